@@ -1,0 +1,12 @@
+# crirl_client_io: file formats (CSV in, JSON/CSV out) for the CLI. No gRPC.
+file(GLOB CRIRL_CLIENT_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cc)
+add_library(crirl_client_io STATIC ${CRIRL_CLIENT_IO_SOURCES})
+target_include_directories(crirl_client_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_client_io PUBLIC crirl_core nlohmann_json::nlohmann_json
+  absl::status absl::statusor absl::strings)
+
+file(GLOB CRIRL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
+if(CRIRL_CLI_SOURCES)
+  add_executable(crirl ${CRIRL_CLI_SOURCES})
+  target_link_libraries(crirl PRIVATE crirl_client_io crirl_core CLI11::CLI11)
+endif()

@@ -1,0 +1,184 @@
+#include "core/crirl.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "absl/strings/str_cat.h"
+#include "core/policy_hessian.h"
+#include "core/status_macros.h"
+
+namespace crirl {
+namespace {
+
+class Stopwatch {
+ public:
+  double Lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+  double Total() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_ = start_;
+};
+
+}  // namespace
+
+absl::Status CrIrlOptions::Validate() const {
+  if (!(eps >= 0.0 && eps < 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat("eps: ", eps, " is outside [0, 1)"));
+  }
+  if (theta.has_value() && !theta->allFinite()) {
+    return absl::InvalidArgumentError("theta: contains NaN or infinite values");
+  }
+  if (max_cached_hessian_doubles < 0) {
+    return absl::InvalidArgumentError("max_cached_hessian_doubles: must be >= 0");
+  }
+  CRIRL_RETURN_IF_ERROR(bc.Validate());
+  CRIRL_RETURN_IF_ERROR(eco_q.Validate());
+  CRIRL_RETURN_IF_ERROR(eco_r.Validate());
+  CRIRL_RETURN_IF_ERROR(selection.Validate());
+  return absl::OkStatus();
+}
+
+absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
+                                        const Matrix* state_features,
+                                        const CrIrlOptions& options,
+                                        const ProgressCallback& progress) {
+  Stopwatch clock;
+  CRIRL_RETURN_IF_ERROR(ValidateDataset(dataset));
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const int32_t num_states = dataset.EffectiveNumStates();
+  const int32_t num_actions = dataset.EffectiveNumActions();
+  if (state_features != nullptr && state_features->rows() < num_states) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("state_features: ", state_features->rows(), " rows but the data needs ",
+                     num_states, " states"));
+  }
+  CRIRL_ASSIGN_OR_RETURN(
+      BoltzmannPolicy policy,
+      state_features != nullptr
+          ? BoltzmannPolicy::Create(*state_features, num_actions, options.eps)
+          : BoltzmannPolicy::CreateTabular(num_states, num_actions, options.eps));
+  CrIrlResult result;
+  CrIrlSummary& sum = result.summary;
+  sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
+  sum.num_steps = dataset.NumSteps();
+  sum.num_states = num_states;
+  sum.num_actions = num_actions;
+  sum.eps = options.eps;
+  sum.num_params = policy.num_params();
+  sum.occupancy = options.occupancy;
+
+  // Step 0 (4.2): the expert's parameters.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, ""}));
+  if (options.theta.has_value()) {
+    if (options.theta->size() != policy.num_params()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "theta: size ", options.theta->size(), " but the policy has ", policy.num_params(),
+          " parameters (", num_actions, " actions x ", policy.num_features(), " features)"));
+    }
+    result.theta = *options.theta;
+    sum.theta_given = true;
+  } else {
+    CRIRL_ASSIGN_OR_RETURN(BcResult bc,
+                           FitBoltzmann(policy, SamplesFromDataset(dataset), options.bc));
+    result.theta = std::move(bc.theta);
+    sum.bc = bc.summary;
+  }
+  sum.seconds["bc"] = clock.Lap();
+
+  // Steps 1-2: D, occupancy, scores.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"occupancy", 0.1, ""}));
+  const VisitedPairs pairs = VisitedPairs::FromDataset(dataset);
+  const Matrix pi = policy.ProbabilityTable(result.theta);
+  const Vector delta = EstimateOccupancy(pairs, dataset, options.occupancy, pi);
+  const ScoreMatrix scores = ComputeScores(policy, result.theta, pairs);
+  sum.num_pairs = pairs.size();
+  sum.num_visited_states = static_cast<int32_t>(pairs.states().size());
+  for (int32_t s : pairs.states())
+    if (static_cast<int32_t>(pairs.PairsOfState(s).size()) == num_actions)
+      ++sum.num_fully_visited_states;
+  sum.num_active_params = static_cast<int32_t>(scores.active_params.size());
+  sum.seconds["occupancy"] = clock.Lap();
+
+  // Step 3: ECO-Q.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_q", 0.2, ""}));
+  const int32_t rank_bound =
+      std::min(sum.num_active_params, sum.num_pairs - sum.num_fully_visited_states);
+  CRIRL_ASSIGN_OR_RETURN(EcoQResult eco_q,
+                         ComputeEcoQ(scores.scores, delta, rank_bound, options.eco_q));
+  sum.eco_q = eco_q.summary;
+  sum.seconds["eco_q"] = clock.Lap();
+
+  // Steps 4-5: ECO-R.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
+  int32_t rows_without_transitions = 0;
+  const SparseMatrix op =
+      options.eco_r.mode == EcoRMode::kModelFree
+          ? ModelFreeShapingOperator(pairs, pi)
+          : ModelBasedBellmanOperator(pairs, dataset, pi, &rows_without_transitions);
+  CRIRL_ASSIGN_OR_RETURN(EcoRResult eco_r, ComputeEcoR(op, eco_q.phi, options.eco_r));
+  eco_r.summary.pairs_without_transitions = rows_without_transitions;
+  sum.eco_r = eco_r.summary;
+  sum.seconds["eco_r"] = clock.Lap();
+
+  // Step 6: Hessian terms.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
+  CRIRL_ASSIGN_OR_RETURN(HessianEstimator hessians,
+                         HessianEstimator::Create(policy, pairs, dataset, scores,
+                                                  options.max_cached_hessian_doubles,
+                                                  progress));
+  sum.hessian_episodes = hessians.num_episodes();
+  sum.hessian_cached = hessians.cached();
+  sum.seconds["hessian"] = clock.Lap();
+
+  // Steps 7-8: selection.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"select", 0.7, ""}));
+  CRIRL_ASSIGN_OR_RETURN(SelectionResult sel,
+                         SelectReward(eco_r.psi, hessians, options.selection, progress));
+  result.reward = std::move(sel.reward);
+  sum.selection = std::move(sel.summary);
+  sum.seconds["select"] = clock.Lap();
+
+  // Diagnostics of the final reward.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"diagnostics", 0.9, ""}));
+  const Matrix h_final = hessians.Hessian(result.reward);
+  sum.reward_hessian_trace = h_final.trace();
+  sum.reward_hessian_eigenvalues =
+      Eigen::SelfAdjointEigenSolver<Matrix>(h_final, Eigen::EigenvaluesOnly).eigenvalues();
+  const double rnorm = result.reward.norm();
+  sum.first_order_residual =
+      (scores.scores.transpose() * (delta.asDiagonal() * result.reward)).norm() / rnorm;
+  sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
+  sum.seconds["diagnostics"] = clock.Lap();
+
+  // Step 9: completion.
+  result.pair_state.resize(pairs.size());
+  result.pair_action.resize(pairs.size());
+  for (int32_t j = 0; j < pairs.size(); ++j) {
+    result.pair_state[j] = pairs.state(j);
+    result.pair_action[j] = pairs.action(j);
+  }
+  if (dataset.num_states > 0 && dataset.num_actions > 0) {
+    CompletionSummary cs;
+    CRIRL_ASSIGN_OR_RETURN(Matrix table,
+                           CompleteReward(pairs, result.reward, dataset.num_states,
+                                          dataset.num_actions, options.completion, &cs));
+    result.table = std::move(table);
+    sum.completion = cs;
+  }
+  sum.seconds["completion"] = clock.Lap();
+  sum.seconds["total"] = clock.Total();
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));
+  return result;
+}
+
+}  // namespace crirl

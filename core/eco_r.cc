@@ -1,0 +1,116 @@
+#include "core/eco_r.h"
+
+#include <chrono>
+#include <map>
+
+#include <Eigen/SVD>
+
+#include "absl/strings/str_cat.h"
+
+namespace crirl {
+
+std::string_view EcoRModeName(EcoRMode mode) {
+  return mode == EcoRMode::kModelBased ? "model-based" : "model-free";
+}
+
+absl::StatusOr<EcoRMode> ParseEcoRMode(std::string_view name) {
+  if (name == "model-free") return EcoRMode::kModelFree;
+  if (name == "model-based") return EcoRMode::kModelBased;
+  return absl::InvalidArgumentError(
+      absl::StrCat("eco_r.mode: unknown mode '", std::string(name), "' (expected model-free or model-based)"));
+}
+
+absl::Status EcoROptions::Validate() const {
+  if (!(relative_tolerance > 0.0 && relative_tolerance < 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "eco_r.relative_tolerance: ", relative_tolerance, " is outside (0, 1)"));
+  }
+  return absl::OkStatus();
+}
+
+SparseMatrix ModelFreeShapingOperator(const VisitedPairs& pairs, ConstMatrixRef pi) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (int32_t s : pairs.states()) {
+    const auto& js = pairs.PairsOfState(s);
+    for (int32_t j : js) {
+      t.emplace_back(j, j, 1.0);
+      for (int32_t jp : js) t.emplace_back(j, jp, -pi(s, pairs.action(jp)));
+    }
+  }
+  SparseMatrix op(pairs.size(), pairs.size());
+  op.setFromTriplets(t.begin(), t.end());
+  return op;
+}
+
+SparseMatrix ModelBasedBellmanOperator(const VisitedPairs& pairs,
+                                       const FiniteDataset& dataset, ConstMatrixRef pi,
+                                       int32_t* rows_without_transitions) {
+  const int32_t n = pairs.size();
+  // Successor counts per pair; -1 stands for the absorbing state.
+  std::vector<std::map<int32_t, double>> next(n);
+  std::vector<double> total(n, 0.0);
+  for (const Episode& e : dataset.episodes) {
+    for (size_t t = 0; t < e.steps.size(); ++t) {
+      const int32_t j = pairs.Find(e.steps[t].state, e.steps[t].action);
+      if (t + 1 < e.steps.size()) {
+        next[j][e.steps[t + 1].state] += 1.0;
+        total[j] += 1.0;
+      } else if (e.terminated) {
+        total[j] += 1.0;  // mass to the absorbing state, whose value is zero
+      }
+    }
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  int32_t missing = 0;
+  for (int32_t j = 0; j < n; ++j) {
+    trip.emplace_back(j, j, 1.0);
+    if (total[j] == 0.0) {
+      ++missing;
+      continue;
+    }
+    for (const auto& [sp, count] : next[j]) {
+      const double p = count / total[j];
+      for (int32_t jp : pairs.PairsOfState(sp)) {
+        trip.emplace_back(j, jp, -dataset.gamma * p * pi(sp, pairs.action(jp)));
+      }
+    }
+  }
+  if (rows_without_transitions != nullptr) *rows_without_transitions = missing;
+  SparseMatrix op(n, n);
+  op.setFromTriplets(trip.begin(), trip.end());
+  return op;
+}
+
+absl::StatusOr<EcoRResult> ComputeEcoR(const SparseMatrix& op, ConstMatrixRef phi,
+                                       const EcoROptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  if (op.rows() != phi.rows() || op.cols() != phi.rows()) {
+    return absl::InvalidArgumentError(absl::StrCat("eco_r: operator is ", op.rows(), " x ",
+                                                   op.cols(), " but Phi has ", phi.rows(),
+                                                   " rows"));
+  }
+  EcoRResult result;
+  EcoRSummary& s = result.summary;
+  s.mode = options.mode;
+  s.input_dimension = static_cast<int32_t>(phi.cols());
+  s.relative_tolerance = options.relative_tolerance;
+  if (phi.cols() == 0) {
+    result.psi = Matrix(phi.rows(), 0);
+    return result;
+  }
+  const Matrix raw = op * phi;
+  Eigen::BDCSVD<Matrix> svd(raw, Eigen::ComputeThinU);
+  const Vector& sv = svd.singularValues();
+  const double threshold = options.relative_tolerance * (sv.size() ? sv(0) : 0.0);
+  int32_t p = 0;
+  while (p < sv.size() && sv(p) > threshold && sv(p) > 0.0) ++p;
+  result.psi = svd.matrixU().leftCols(p);
+  s.dimension = p;
+  s.absolute_threshold = threshold;
+  s.singular_values = sv;
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace crirl

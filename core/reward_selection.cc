@@ -1,0 +1,118 @@
+#include "core/reward_selection.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "absl/strings/str_cat.h"
+
+namespace crirl {
+
+std::string_view CriterionName(Criterion c) {
+  return c == Criterion::kTraceHeuristic ? "tr-heu" : "tr-proj";
+}
+
+absl::StatusOr<Criterion> ParseCriterion(std::string_view name) {
+  if (name == "tr-proj") return Criterion::kTraceProjection;
+  if (name == "tr-heu") return Criterion::kTraceHeuristic;
+  return absl::InvalidArgumentError(
+      absl::StrCat("selection.criterion: unknown criterion '", std::string(name),
+                   "' (expected tr-proj or tr-heu)"));
+}
+
+absl::Status SelectionOptions::Validate() const {
+  if (!(definiteness_ratio >= 0.0 && definiteness_ratio <= 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "selection.definiteness_ratio: ", definiteness_ratio, " is outside [0, 1]"));
+  }
+  if (!(zero_tolerance >= 0.0 && zero_tolerance < 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat("selection.zero_tolerance: ",
+                                                   zero_tolerance, " is outside [0, 1)"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<SelectionResult> SelectReward(ConstMatrixRef psi,
+                                             const HessianEstimator& hessians,
+                                             const SelectionOptions& options,
+                                             const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  const Eigen::Index p = psi.cols();
+  if (psi.rows() != hessians.h().rows()) {
+    return absl::InvalidArgumentError(absl::StrCat("psi: ", psi.rows(),
+                                                   " rows, expected |D| = ",
+                                                   hessians.h().rows()));
+  }
+  if (p == 0) {
+    return absl::FailedPreconditionError(
+        "selection: the ECO-R space is empty (every reward over D moves the policy "
+        "gradient); loosen eco_q.relative_tolerance or supply more demonstrations");
+  }
+  SelectionResult result;
+  SelectionSummary& s = result.summary;
+  s.criterion = options.criterion;
+  s.definiteness_ratio = options.definiteness_ratio;
+  s.num_features = static_cast<int32_t>(p);
+  s.feature_traces = psi.transpose() * hessians.trace_functional();
+
+  if (options.criterion == Criterion::kTraceProjection) {
+    const double norm = s.feature_traces.norm();
+    if (!(norm > 0.0)) {
+      return absl::FailedPreconditionError(
+          "selection (tr-proj): the Hessian trace vanishes on the whole ECO-R space");
+    }
+    s.weights = -s.feature_traces / norm;
+    result.reward = psi * s.weights;
+  } else {
+    s.feature_max_eigenvalues.resize(p);
+    s.feature_min_eigenvalues.resize(p);
+    Vector signed_traces = Vector::Zero(p);
+    Vector sign = Vector::Zero(p);
+    const double r = options.definiteness_ratio;
+    Eigen::SelfAdjointEigenSolver<Matrix> eig;
+    absl::Status cancelled;
+    const bool finished = hessians.ForEachHessian(psi, [&](int32_t i, const Matrix& h) {
+      if (i % 16 == 0) {
+        cancelled = ReportProgress(progress, {"select", static_cast<double>(i) / p,
+                                              absl::StrCat("eigenvalues ", i, " of ", p)});
+        if (!cancelled.ok()) return false;
+      }
+      eig.compute(h, Eigen::EigenvaluesOnly);
+      const double lmin = eig.eigenvalues()(0);
+      const double lmax = eig.eigenvalues()(eig.eigenvalues().size() - 1);
+      s.feature_min_eigenvalues(i) = lmin;
+      s.feature_max_eigenvalues(i) = lmax;
+      const double zero = options.zero_tolerance * std::max(std::abs(lmin), std::abs(lmax));
+      if (std::max(std::abs(lmin), std::abs(lmax)) == 0.0) return true;  // dropped
+      if (lmax <= -r * lmin + zero) {
+        sign(i) = 1.0;
+      } else if (lmin >= -r * lmax - zero) {
+        sign(i) = -1.0;
+      }
+      return true;
+    });
+    if (!finished) return cancelled;
+    for (Eigen::Index i = 0; i < p; ++i) {
+      if (sign(i) > 0) ++s.kept;
+      if (sign(i) < 0) ++s.flipped;
+      signed_traces(i) = sign(i) * s.feature_traces(i);
+    }
+    s.dropped = static_cast<int32_t>(p) - s.kept - s.flipped;
+    const double norm = signed_traces.norm();
+    if (s.kept + s.flipped == 0 || !(norm > 0.0)) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "selection (tr-heu): the definiteness filter kept none of the ", p,
+          " ECO-R features (definiteness_ratio ", r,
+          "); raise selection.definiteness_ratio or use criterion tr-proj"));
+    }
+    // omega on the (possibly flipped) features, mapped back to the basis.
+    s.weights = -(sign.array() * signed_traces.array()).matrix() / norm;
+    result.reward = psi * s.weights;
+  }
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace crirl

@@ -1,0 +1,69 @@
+// Second-order selection of one reward in span(Psi), thesis 4.5 and Alg. 4.1
+// steps 7-8.
+//
+//   tr-proj (default): R = -P_Psi t / ||P_Psi t||, t the trace functional
+//     (tr H(psi) = t^T psi). The minimiser of tr H over unit rewards in
+//     span(Psi): (4.18)-(4.19) without the definiteness filter. Depends only
+//     on span(Psi), not on which orthonormal basis the SVD returned.
+//   tr-heu: (4.18)-(4.19) on the ECO-R features that pass the definiteness
+//     filter of step 7: keep psi_i when lambda_max <= -r lambda_min, flip its
+//     sign when lambda_min >= -r lambda_max, drop it otherwise. r = 0 is the
+//     thesis's strict semidefinite rule; the authors' code used r = 0.1.
+//     Basis-dependent: the result is reported with the weights it used.
+#ifndef CRIRL_CORE_REWARD_SELECTION_H_
+#define CRIRL_CORE_REWARD_SELECTION_H_
+
+#include <cstdint>
+#include <string_view>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/policy_hessian.h"
+#include "core/progress.h"
+#include "core/types.h"
+
+namespace crirl {
+
+enum class Criterion { kTraceProjection, kTraceHeuristic };
+std::string_view CriterionName(Criterion c);  // "tr-proj", "tr-heu"
+absl::StatusOr<Criterion> ParseCriterion(std::string_view name);
+
+struct SelectionOptions {
+  Criterion criterion = Criterion::kTraceProjection;
+  double definiteness_ratio = 0.1;  // r of the tr-heu filter, in [0, 1]
+  // Eigenvalues within zero_tolerance * max|lambda| of zero count as zero in
+  // the filter (round-off in exactly semidefinite Hessians).
+  double zero_tolerance = 1e-12;
+  absl::Status Validate() const;
+};
+
+struct SelectionSummary {
+  Criterion criterion = Criterion::kTraceProjection;
+  double definiteness_ratio = 0.0;
+  int32_t num_features = 0;  // p
+  int32_t kept = 0;          // tr-heu: negative semidefinite-ish, kept as is
+  int32_t flipped = 0;       // tr-heu: positive semidefinite-ish, sign switched
+  int32_t dropped = 0;       // tr-heu: indefinite
+  Vector feature_traces;     // tr H(psi_i), p
+  Vector feature_max_eigenvalues;  // tr-heu only
+  Vector feature_min_eigenvalues;  // tr-heu only
+  Vector weights;            // R = Psi weights (p)
+  double seconds = 0.0;
+};
+
+struct SelectionResult {
+  Vector reward;  // over D, unit norm
+  SelectionSummary summary;
+};
+
+// `psi` is |D| x p with orthonormal columns. FailedPrecondition when no
+// reward can be selected (p = 0, the trace functional vanishes on span(Psi),
+// or the tr-heu filter keeps nothing), with a message saying what to change.
+absl::StatusOr<SelectionResult> SelectReward(ConstMatrixRef psi,
+                                             const HessianEstimator& hessians,
+                                             const SelectionOptions& options,
+                                             const ProgressCallback& progress = {});
+
+}  // namespace crirl
+
+#endif  // CRIRL_CORE_REWARD_SELECTION_H_

@@ -1,0 +1,17 @@
+// The Eigen vocabulary used across crirl (one header, as in Ceres' types).
+#ifndef CRIRL_CORE_TYPES_H_
+#define CRIRL_CORE_TYPES_H_
+
+#include <Eigen/Core>
+
+namespace crirl {
+
+using Vector = Eigen::VectorXd;
+using Matrix = Eigen::MatrixXd;
+using IntVector = Eigen::VectorXi;
+using ConstVectorRef = const Eigen::Ref<const Eigen::VectorXd>&;
+using ConstMatrixRef = const Eigen::Ref<const Eigen::MatrixXd>&;
+
+}  // namespace crirl
+
+#endif  // CRIRL_CORE_TYPES_H_

@@ -1,0 +1,19 @@
+include(GoogleTest)
+
+# One binary per test file: tests/<layer>/<name>_test.cc -> <layer>_<name>_test.
+function(crirl_add_tests layer)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cc)
+  foreach(file ${files})
+    get_filename_component(name ${file} NAME_WE)
+    set(target ${layer}_${name})
+    add_executable(${target} ${file})
+    target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+    target_compile_definitions(${target} PRIVATE
+      CRIRL_BINARY_DIR="${PROJECT_BINARY_DIR}" CRIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+  endforeach()
+endfunction()
+
+crirl_add_tests(core LIBS crirl_core)
+crirl_add_tests(client LIBS crirl_client_io crirl_core)
