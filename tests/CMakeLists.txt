@@ -17,3 +17,8 @@ endfunction()
 
 crirl_add_tests(core LIBS crirl_core)
 crirl_add_tests(client LIBS crirl_client_io crirl_core)
+
+# End-to-end CLI tests on real files (exit codes and messages).
+add_test(NAME integration.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh
+  $<TARGET_FILE:crirl>)
+set_tests_properties(integration.cli PROPERTIES LABELS integration)

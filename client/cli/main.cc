@@ -1,0 +1,230 @@
+// The `crirl` command line: in-process CR-IRL (`solve`) and the Taxi expert
+// generator (`taxi generate`). Exit codes (docs/cli.md):
+//   0 success, 2 usage error, 3 invalid input (bad file, bad value),
+//   4 the data admits no selectable reward (FailedPrecondition), 1 other.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "client/io/csv.h"
+#include "client/io/result_json.h"
+#include "core/crirl.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/finite_mdp.h"
+
+namespace {
+
+int ExitCodeFor(const absl::Status& st) {
+  switch (st.code()) {
+    case absl::StatusCode::kOk: return 0;
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kNotFound:
+    case absl::StatusCode::kOutOfRange: return 3;
+    case absl::StatusCode::kFailedPrecondition: return 4;
+    default: return 1;
+  }
+}
+
+int Fail(const absl::Status& st) {
+  std::cerr << "crirl: error: " << st.message() << "\n";
+  return ExitCodeFor(st);
+}
+
+struct SolveArgs {
+  std::string trajectories, features, theta, out, table;
+  int num_states = 0, num_actions = 0, absorbing_state = -1;
+  double gamma = 0.99, eps = 0.0, l2 = 1e-4;
+  std::string criterion = "tr-proj", eco_r = "model-free", occupancy = "state-times-policy";
+  double eco_q_tol = crirl::EcoQOptions{}.relative_tolerance;
+  double eco_r_tol = crirl::EcoROptions{}.relative_tolerance;
+  double ratio = 0.1;
+  std::optional<double> penalty;
+  bool quiet = false;
+};
+
+int RunSolve(const SolveArgs& a) {
+  crirl::io::TrajectoryCsvOptions csv;
+  csv.num_states = a.num_states;
+  csv.num_actions = a.num_actions;
+  csv.gamma = a.gamma;
+  auto dataset = crirl::io::ReadFiniteTrajectories(a.trajectories, csv);
+  if (!dataset.ok()) return Fail(dataset.status());
+  std::optional<crirl::Matrix> features;
+  if (!a.features.empty()) {
+    auto f = crirl::io::ReadStateFeatures(a.features, a.num_states);
+    if (!f.ok()) return Fail(f.status());
+    features = std::move(*f);
+  }
+  crirl::CrIrlOptions o;
+  o.eps = a.eps;
+  o.bc.l2 = a.l2;
+  o.eco_q.relative_tolerance = a.eco_q_tol;
+  o.eco_r.relative_tolerance = a.eco_r_tol;
+  o.selection.definiteness_ratio = a.ratio;
+  o.completion.absorbing_state = a.absorbing_state;
+  o.completion.unvisited_penalty = a.penalty;
+  auto crit = crirl::ParseCriterion(a.criterion);
+  if (!crit.ok()) return Fail(crit.status());
+  o.selection.criterion = *crit;
+  auto mode = crirl::ParseEcoRMode(a.eco_r);
+  if (!mode.ok()) return Fail(mode.status());
+  o.eco_r.mode = *mode;
+  auto occ = crirl::ParseOccupancyEstimator(a.occupancy);
+  if (!occ.ok()) return Fail(occ.status());
+  o.occupancy = *occ;
+  if (!a.theta.empty()) {
+    auto t = crirl::io::ReadTheta(a.theta);
+    if (!t.ok()) return Fail(t.status());
+    o.theta = std::move(*t);
+  }
+  auto result = crirl::SolveFinite(*dataset, features ? &*features : nullptr, o);
+  if (!result.ok()) return Fail(result.status());
+  if (!a.out.empty()) {
+    if (absl::Status st = crirl::io::WriteResultJson(*result, a.out); !st.ok()) return Fail(st);
+  }
+  if (!a.table.empty()) {
+    if (!result->table.has_value()) {
+      return Fail(absl::InvalidArgumentError(
+          "--table needs --num-states and --num-actions (the reward table is only defined "
+          "when both sizes are known)"));
+    }
+    if (absl::Status st = crirl::io::WriteRewardTable(*result->table, a.table); !st.ok())
+      return Fail(st);
+  }
+  if (!a.quiet) {
+    const crirl::CrIrlSummary& s = result->summary;
+    std::printf(
+        "crirl solve: %d episodes, %lld steps, |D| = %d pairs over %d states\n"
+        "  policy: eps-Boltzmann, k = %d (%d active), %s\n"
+        "  ECO-Q: policy rank %d (bound %d), dimension %d, tolerance %.3g\n"
+        "  ECO-R (%s): dimension %d\n"
+        "  selection (%s): %s\n"
+        "  reward Hessian: trace %.4g, eigenvalues [%.4g, %.4g]; first-order residual %.3g\n"
+        "  time: %.3f s\n",
+        s.num_episodes, static_cast<long long>(s.num_steps), s.num_pairs,
+        s.num_visited_states, s.num_params, s.num_active_params,
+        s.theta_given ? "theta given"
+                      : ("BC mean pi(a|s) " + std::to_string(s.bc->mean_taken_probability)).c_str(),
+        s.eco_q.policy_rank, s.eco_q.rank_bound, s.eco_q.dimension,
+        s.eco_q.relative_tolerance, std::string(crirl::EcoRModeName(s.eco_r.mode)).c_str(),
+        s.eco_r.dimension, std::string(crirl::CriterionName(s.selection.criterion)).c_str(),
+        s.selection.criterion == crirl::Criterion::kTraceHeuristic
+            ? ("kept " + std::to_string(s.selection.kept) + ", flipped " +
+               std::to_string(s.selection.flipped) + ", dropped " +
+               std::to_string(s.selection.dropped)).c_str()
+            : ("basis-free projection of the trace functional onto " +
+               std::to_string(s.selection.num_features) + " ECO-R dimensions").c_str(),
+        s.reward_hessian_trace,
+        s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.minCoeff() : 0.0,
+        s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.maxCoeff() : 0.0,
+        s.first_order_residual, s.seconds.at("total"));
+    if (!a.out.empty()) std::printf("  wrote %s\n", a.out.c_str());
+    if (!a.table.empty()) std::printf("  wrote %s\n", a.table.c_str());
+  }
+  return 0;
+}
+
+struct TaxiArgs {
+  int episodes = 100, horizon = crirl::taxi::kHorizon;
+  double eps = 0.0, l2 = 1e-4;
+  uint64_t seed = 1;
+  std::string out;
+};
+
+int RunTaxiGenerate(const TaxiArgs& a) {
+  crirl::taxi::ExpertOptions eo;
+  eo.eps = a.eps;
+  eo.fit.l2 = a.l2;
+  auto expert = crirl::taxi::MakeExpert(eo);
+  if (!expert.ok()) return Fail(expert.status());
+  crirl::SamplingOptions so;
+  so.num_episodes = a.episodes;
+  so.horizon = a.horizon;
+  so.seed = a.seed;
+  auto data = crirl::SampleEpisodes(expert->mdp, expert->policy, so);
+  if (!data.ok()) return Fail(data.status());
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) return Fail(absl::NotFoundError("cannot create directory " + a.out + ": " + ec.message()));
+  const std::string dir = a.out + "/";
+  for (absl::Status st : {crirl::io::WriteFiniteTrajectories(*data, dir + "trajectories.csv"),
+                          crirl::io::WriteStateFeatures(expert->features, dir + "features.csv"),
+                          crirl::io::WriteTheta(expert->theta, dir + "theta.csv")}) {
+    if (!st.ok()) return Fail(st);
+  }
+  std::printf(
+      "crirl taxi generate: %d episodes (%lld steps), eps %.3g, seed %llu -> %s\n"
+      "  expert: optimal return %.4f, expert return %.4f, fit mean pi(a*|s) %.4f\n"
+      "  wrote trajectories.csv, features.csv (%d x %d), theta.csv (%d values)\n",
+      a.episodes, static_cast<long long>(data->NumSteps()), a.eps,
+      static_cast<unsigned long long>(a.seed), a.out.c_str(), expert->optimal_return,
+      expert->expert_return, expert->fit.mean_taken_probability,
+      static_cast<int>(expert->features.rows()), static_cast<int>(expert->features.cols()),
+      static_cast<int>(expert->theta.size()));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"crirl: Compatible Reward Inverse Reinforcement Learning"};
+  app.require_subcommand(1);
+
+  SolveArgs solve;
+  CLI::App* s = app.add_subcommand("solve", "Run CR-IRL in-process on a trajectory CSV");
+  s->add_option("--trajectories", solve.trajectories,
+                "CSV: episode,t,state,action[,reward][,done]")->required();
+  s->add_option("--features", solve.features, "state features CSV: state,f0,f1,... (default one-hot)");
+  s->add_option("--theta", solve.theta, "expert theta CSV (skips behavioural cloning)");
+  s->add_option("--num-states", solve.num_states, "|S| (0 = unknown)")->check(CLI::NonNegativeNumber);
+  s->add_option("--num-actions", solve.num_actions, "|A| (0 = unknown)")->check(CLI::NonNegativeNumber);
+  s->add_option("--gamma", solve.gamma, "discount factor in (0, 1]")->capture_default_str();
+  s->add_option("--eps", solve.eps, "eps of the eps-Boltzmann policy model")->capture_default_str();
+  s->add_option("--l2", solve.l2, "L2 penalty of behavioural cloning")->capture_default_str();
+  s->add_option("--criterion", solve.criterion, "tr-proj | tr-heu")->capture_default_str();
+  s->add_option("--eco-r", solve.eco_r, "model-free | model-based")->capture_default_str();
+  s->add_option("--occupancy", solve.occupancy, "state-times-policy (4.9) | monte-carlo (4.8)")
+      ->capture_default_str();
+  s->add_option("--eco-q-tolerance", solve.eco_q_tol, "relative SVD tolerance for ECO-Q")
+      ->capture_default_str();
+  s->add_option("--eco-r-tolerance", solve.eco_r_tol, "relative SVD tolerance for ECO-R")
+      ->capture_default_str();
+  s->add_option("--definiteness-ratio", solve.ratio, "tr-heu filter ratio r")->capture_default_str();
+  s->add_option("--unvisited-penalty", solve.penalty,
+                "reward of unvisited pairs (default: min over visited)");
+  s->add_option("--absorbing-state", solve.absorbing_state,
+                "absorbing state id (its reward is translated to 0), -1 for none")
+      ->capture_default_str();
+  s->add_option("--out", solve.out, "write the JSON result here");
+  s->add_option("--table", solve.table, "write the completed reward table CSV here");
+  s->add_flag("--quiet", solve.quiet, "print nothing on success");
+
+  TaxiArgs taxi;
+  CLI::App* t = app.add_subcommand("taxi", "Taxi domain tools");
+  t->require_subcommand(1);
+  CLI::App* tg = t->add_subcommand("generate", "Write Taxi expert trajectories, features and theta");
+  tg->add_option("--episodes", taxi.episodes, "number of episodes")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  tg->add_option("--horizon", taxi.horizon, "maximum steps per episode")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  tg->add_option("--eps", taxi.eps, "expert exploration eps in [0, 1)")->capture_default_str()
+      ->check(CLI::Range(0.0, 0.999999));
+  tg->add_option("--l2", taxi.l2, "L2 penalty of the expert fit")->capture_default_str();
+  tg->add_option("--seed", taxi.seed, "sampling seed")->capture_default_str();
+  tg->add_option("--out", taxi.out, "output directory")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  if (s->parsed()) return RunSolve(solve);
+  if (tg->parsed()) return RunTaxiGenerate(taxi);
+  return 2;
+}
