@@ -64,6 +64,13 @@ Matrix BoltzmannPolicy::ProbabilityTable(ConstVectorRef theta) const {
 }
 
 double BoltzmannPolicy::LogProb(ConstVectorRef theta, int32_t s, int32_t a) const {
+  if (eps_ == 0.0) {
+    // In log space: softmax probabilities underflow to 0 for large logits.
+    Eigen::Map<const Matrix> theta_mat(theta.data(), num_features(), num_actions_);
+    const Vector logits = theta_mat.transpose() * features_.row(s).transpose();
+    const double mx = logits.maxCoeff();
+    return logits(a) - mx - std::log((logits.array() - mx).exp().sum());
+  }
   return std::log(Probabilities(theta, s)(a));
 }
 
@@ -71,9 +78,15 @@ void BoltzmannPolicy::ActionFactors(ConstVectorRef theta, int32_t s, int32_t a, 
                                     Matrix* m) const {
   const Vector p = Softmax(theta, s);
   const double pi_a = (1.0 - eps_) * p(a) + eps_ / num_actions_;
-  // u = grad W / W in action space (see header).
-  Vector u = (eps_ / num_actions_) * p / pi_a;
-  u(a) += (1.0 - eps_) * p(a) / pi_a;
+  // u = grad W / W in action space (see header). For eps = 0, u = e_a
+  // exactly; computing it as p_a / p_a would give NaN once p_a underflows.
+  Vector u = Vector::Zero(num_actions_);
+  if (eps_ == 0.0) {
+    u(a) = 1.0;
+  } else {
+    u = (eps_ / num_actions_) * p / pi_a;
+    u(a) += (1.0 - eps_) * p(a) / pi_a;
+  }
   if (c != nullptr) *c = u - p;
   if (m != nullptr) {
     Matrix mm = -u * u.transpose() + p * p.transpose();

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <limits>
 #include <random>
+#include <sstream>
+#include <string>
 
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
@@ -27,6 +29,12 @@ Matrix RandomMatrix(int32_t rows, int32_t cols, uint64_t seed) {
   for (int32_t i = 0; i < rows; ++i)
     for (int32_t j = 0; j < cols; ++j) m(i, j) = normal(rng);
   return m;
+}
+
+std::string Scientific(double x) {
+  std::ostringstream out;
+  out << std::scientific << x;
+  return out.str();
 }
 
 Vector RandomVector(int32_t n, uint64_t seed) { return RandomMatrix(n, 1, seed).col(0); }
@@ -98,7 +106,7 @@ TEST_P(BoltzmannEpsTest, ScoreMatchesFiniteDifferencesOfLogProb) {
                            << expected.transpose() << "\nScore: " << actual.transpose();
     }
   }
-  RecordProperty("worst_relative_error", std::to_string(worst));
+  RecordProperty("worst_relative_error", Scientific(worst));
 }
 
 TEST_P(BoltzmannEpsTest, LogHessianMatchesFiniteDifferencesOfScore) {
@@ -118,7 +126,7 @@ TEST_P(BoltzmannEpsTest, LogHessianMatchesFiniteDifferencesOfScore) {
                            << expected << "\nLogHessian:\n" << actual;
     }
   }
-  RecordProperty("worst_relative_error", std::to_string(worst));
+  RecordProperty("worst_relative_error", Scientific(worst));
 }
 
 TEST_P(BoltzmannEpsTest, ActionFactorsGiveScoreAndHessianAsKroneckerProducts) {
@@ -151,6 +159,7 @@ TEST_P(BoltzmannEpsTest, ThesisB5PlusSignDisagreesWithFiniteDifferences) {
   const double eps = GetParam();
   const BoltzmannPolicy policy = MakePolicy(eps);
   const Vector theta = RandomVector(policy.num_params(), 37);
+  double smallest_thesis_err = std::numeric_limits<double>::infinity();
   for (int32_t s = 0; s < kStates; ++s) {
     const Vector z = policy.features().row(s).transpose();
     // p = softmax(theta^T zeta_s), computed here independently of the class.
@@ -175,6 +184,7 @@ TEST_P(BoltzmannEpsTest, ThesisB5PlusSignDisagreesWithFiniteDifferences) {
       const double thesis_err = RelativeError(fd, thesis_b5);
       const double corrected_err = RelativeError(fd, corrected);
       const double class_err = RelativeError(fd, policy.LogHessian(theta, s, a));
+      smallest_thesis_err = std::min(smallest_thesis_err, thesis_err);
       EXPECT_GT(thesis_err, 1e-2) << "s=" << s << " a=" << a << " eps=" << eps;
       EXPECT_LT(corrected_err, 1e-6) << "s=" << s << " a=" << a << " eps=" << eps;
       EXPECT_LT(class_err, 1e-6) << "s=" << s << " a=" << a << " eps=" << eps;
@@ -185,6 +195,7 @@ TEST_P(BoltzmannEpsTest, ThesisB5PlusSignDisagreesWithFiniteDifferences) {
       }
     }
   }
+  RecordProperty("smallest_b5_relative_error", Scientific(smallest_thesis_err));
 }
 
 TEST_P(BoltzmannEpsTest, ProbabilitiesAreADistributionBoundedBelowByEpsOverActions) {
@@ -205,6 +216,9 @@ TEST_P(BoltzmannEpsTest, ProbabilitiesAreADistributionBoundedBelowByEpsOverActio
       EXPECT_LE(p.maxCoeff(), 1.0 - eps + eps / kActions + 1e-12);
       EXPECT_LT((table.row(s).transpose() - p).norm(), 1e-14) << "scale=" << scale;
       for (int32_t a = 0; a < kActions; ++a) {
+        // LogProb is log(Probabilities): with eps = 0 and huge logits the
+        // probability underflows to 0 and LogProb is -inf (no log-softmax).
+        if (p(a) < 1e-300) continue;
         EXPECT_NEAR(policy.LogProb(theta, s, a), std::log(p(a)), 1e-12);
       }
     }
