@@ -5,8 +5,24 @@ target_include_directories(crirl_client_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_client_io PUBLIC crirl_core nlohmann_json::nlohmann_json
   absl::status absl::statusor absl::strings)
 
+# crirl_client: C++ client library (StatusOr API over the gRPC stubs).
+file(GLOB CRIRL_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cc)
+if(CRIRL_CLIENT_SOURCES)
+  add_library(crirl_client STATIC ${CRIRL_CLIENT_SOURCES})
+  target_include_directories(crirl_client PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(crirl_client PUBLIC crirl_convert crirl_proto gRPC::grpc++)
+  set(CRIRL_CLI_REMOTE crirl_client)
+endif()
+
 file(GLOB CRIRL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
 if(CRIRL_CLI_SOURCES)
   add_executable(crirl ${CRIRL_CLI_SOURCES})
-  target_link_libraries(crirl PRIVATE crirl_client_io crirl_core CLI11::CLI11)
+  target_link_libraries(crirl PRIVATE ${CRIRL_CLI_REMOTE} crirl_client_io crirl_core CLI11::CLI11)
 endif()
+
+file(GLOB CRIRL_EXAMPLES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/examples/*.cc)
+foreach(file ${CRIRL_EXAMPLES})
+  get_filename_component(name ${file} NAME_WE)
+  add_executable(${name} ${file})
+  target_link_libraries(${name} PRIVATE crirl_client crirl_core)
+endforeach()

@@ -56,6 +56,10 @@ absl::StatusOr<SelectionResult> SelectReward(ConstMatrixRef psi,
   s.definiteness_ratio = options.definiteness_ratio;
   s.num_features = static_cast<int32_t>(p);
   s.feature_traces = psi.transpose() * hessians.trace_functional();
+  s.basis = options.criterion == Criterion::kTraceProjection
+                ? "basis-free (R = -P_Psi t / ||P_Psi t||; weights = Psi^T R for the given Psi)"
+                : "the given orthonormal ECO-R basis Psi (in SolveFinite: left singular "
+                  "vectors of A Phi from Eigen::BDCSVD, decreasing singular values)";
 
   if (options.criterion == Criterion::kTraceProjection) {
     const double norm = s.feature_traces.norm();

@@ -14,6 +14,7 @@
 #define CRIRL_CORE_REWARD_SELECTION_H_
 
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 #include "absl/status/status.h"
@@ -48,6 +49,9 @@ struct SelectionSummary {
   Vector feature_max_eigenvalues;  // tr-heu only
   Vector feature_min_eigenvalues;  // tr-heu only
   Vector weights;            // R = Psi weights (p)
+  // Which basis `weights` refer to: tr-proj's reward does not depend on it;
+  // tr-heu's does (the filter acts on individual basis vectors).
+  std::string basis;
   double seconds = 0.0;
 };
 

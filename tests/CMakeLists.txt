@@ -6,17 +6,28 @@ function(crirl_add_tests layer)
   file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cc)
   foreach(file ${files})
     get_filename_component(name ${file} NAME_WE)
-    set(target ${layer}_${name})
+    string(REPLACE "/" "_" prefix ${layer})
+    set(target ${prefix}_${name})
     add_executable(${target} ${file})
     target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
     target_compile_definitions(${target} PRIVATE
       CRIRL_BINARY_DIR="${PROJECT_BINARY_DIR}" CRIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${prefix})
   endforeach()
 endfunction()
 
 crirl_add_tests(core LIBS crirl_core)
 crirl_add_tests(client LIBS crirl_client_io crirl_core)
+if(TARGET crirl_convert)
+  crirl_add_tests(proto/convert LIBS crirl_convert)
+endif()
+if(TARGET crirl_jobs)
+  crirl_add_tests(server/jobs LIBS crirl_jobs)
+endif()
+if(TARGET crirl_service AND TARGET crirl_client)
+  # Real server on 127.0.0.1:0 driven through the C++ client library.
+  crirl_add_tests(integration LIBS crirl_service crirl_client)
+endif()
 
 # End-to-end CLI tests on real files (exit codes and messages).
 add_test(NAME integration.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh

@@ -65,6 +65,7 @@ nlohmann::json SummaryToJson(const CrIrlSummary& s) {
                     {"kept", s.selection.kept},
                     {"flipped", s.selection.flipped},
                     {"dropped", s.selection.dropped},
+                    {"basis", s.selection.basis},
                     {"weights", VectorJson(s.selection.weights)}};
   j["reward_diagnostics"] = {
       {"hessian_trace", s.reward_hessian_trace},

@@ -1,0 +1,105 @@
+// gRPC handlers of crirl.v1.CrIrl over the job layer. Handlers are thin: map
+// the call's deadline and cancellation into the domain, call JobStore /
+// JobManager / proto conversion, convert the status once
+// (status_convert.h), and write one log line per RPC (method, status code,
+// latency, job or dataset id).
+#ifndef CRIRL_SERVER_SERVICE_CRIRL_SERVICE_H_
+#define CRIRL_SERVER_SERVICE_CRIRL_SERVICE_H_
+
+#include <cstdint>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "crirl/v1/crirl.grpc.pb.h"
+#include "server/jobs/job_manager.h"
+#include "server/jobs/job_store.h"
+
+namespace crirl::service {
+
+struct ServiceOptions {
+  // Largest canonical dataset an upload may build (RESOURCE_EXHAUSTED beyond).
+  int64_t max_dataset_bytes = int64_t{256} << 20;
+  // Largest message the server accepts (gRPC receive limit, applied by
+  // ConfigureServerBuilder).
+  int64_t max_message_bytes = int64_t{16} << 20;
+  // List calls: page_size 0 means default_page_size; larger than
+  // max_page_size is clamped.
+  int32_t default_page_size = 50;
+  int32_t max_page_size = 1000;
+  // All sizes > 0, default_page_size <= max_page_size, max_message_bytes
+  // fits gRPC's int limit.
+  absl::Status Validate() const;
+};
+
+// Applies the transport side of `options` (receive message limit) to a
+// builder.
+void ConfigureServerBuilder(const ServiceOptions& options, grpc::ServerBuilder* builder);
+
+class CrIrlServiceImpl final : public v1::CrIrl::Service {
+ public:
+  // Borrows `store` and `manager` (must outlive the service). `options`
+  // must pass Validate().
+  CrIrlServiceImpl(jobs::JobStore* store, jobs::JobManager* manager,
+                   const ServiceOptions& options);
+
+  grpc::Status UploadDataset(grpc::ServerContext* context,
+                             grpc::ServerReader<v1::UploadDatasetRequest>* reader,
+                             v1::UploadDatasetResponse* response) override;
+  grpc::Status GetDataset(grpc::ServerContext* context, const v1::GetDatasetRequest* request,
+                          v1::DatasetInfo* response) override;
+  grpc::Status ListDatasets(grpc::ServerContext* context,
+                            const v1::ListDatasetsRequest* request,
+                            v1::ListDatasetsResponse* response) override;
+  grpc::Status DeleteDataset(grpc::ServerContext* context,
+                             const v1::DeleteDatasetRequest* request,
+                             v1::DeleteDatasetResponse* response) override;
+
+  grpc::Status SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
+                         v1::Job* response) override;
+  grpc::Status GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request,
+                      v1::Job* response) override;
+  grpc::Status ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
+                        v1::ListJobsResponse* response) override;
+  grpc::Status CancelJob(grpc::ServerContext* context, const v1::CancelJobRequest* request,
+                         v1::Job* response) override;
+  grpc::Status DeleteJob(grpc::ServerContext* context, const v1::DeleteJobRequest* request,
+                         v1::DeleteJobResponse* response) override;
+  grpc::Status WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
+                        grpc::ServerWriter<v1::JobEvent>* writer) override;
+
+  grpc::Status GetResult(grpc::ServerContext* context, const v1::GetResultRequest* request,
+                         grpc::ServerWriter<v1::ResultChunk>* writer) override;
+  grpc::Status EvaluateReward(grpc::ServerContext* context,
+                              const v1::EvaluateRewardRequest* request,
+                              v1::EvaluateRewardResponse* response) override;
+
+ private:
+  // The domain side of each RPC: plain absl::Status, no gRPC status.
+  absl::Status DoUpload(grpc::ServerContext* context,
+                        grpc::ServerReader<v1::UploadDatasetRequest>* reader,
+                        v1::UploadDatasetResponse* response, std::string* dataset_id);
+  absl::Status DoDeleteDataset(const std::string& dataset_id);
+  absl::Status DoListDatasets(const v1::ListDatasetsRequest& request,
+                              v1::ListDatasetsResponse* response);
+  absl::Status DoListJobs(const v1::ListJobsRequest& request, v1::ListJobsResponse* response);
+  absl::Status DoWatch(grpc::ServerContext* context, const v1::WatchJobRequest& request,
+                       grpc::ServerWriter<v1::JobEvent>* writer);
+  absl::Status DoGetResult(grpc::ServerContext* context, const v1::GetResultRequest& request,
+                           grpc::ServerWriter<v1::ResultChunk>* writer);
+  absl::Status DoEvaluate(const v1::EvaluateRewardRequest& request,
+                          v1::EvaluateRewardResponse* response);
+  // The stored result of a SUCCEEDED job; FailedPrecondition otherwise.
+  absl::StatusOr<v1::store::StoredResult> SucceededResult(const std::string& job_id);
+  absl::StatusOr<int32_t> PageSize(int32_t requested) const;
+
+  jobs::JobStore* const store_;
+  jobs::JobManager* const manager_;
+  const ServiceOptions options_;
+};
+
+}  // namespace crirl::service
+
+#endif  // CRIRL_SERVER_SERVICE_CRIRL_SERVICE_H_
