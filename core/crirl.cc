@@ -135,7 +135,7 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   CRIRL_ASSIGN_OR_RETURN(HessianEstimator hessians,
                          HessianEstimator::Create(policy, pairs, dataset, scores,
                                                   options.max_cached_hessian_doubles,
-                                                  progress));
+                                                  SubProgress(progress, 0.5, 0.7)));
   sum.hessian_episodes = hessians.num_episodes();
   sum.hessian_cached = hessians.cached();
   sum.seconds["hessian"] = clock.Lap();
@@ -143,7 +143,8 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   // Steps 7-8: selection.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"select", 0.7, ""}));
   CRIRL_ASSIGN_OR_RETURN(SelectionResult sel,
-                         SelectReward(eco_r.psi, hessians, options.selection, progress));
+                         SelectReward(eco_r.psi, hessians, options.selection,
+                                      SubProgress(progress, 0.7, 0.9)));
   result.reward = std::move(sel.reward);
   sum.selection = std::move(sel.summary);
   sum.seconds["select"] = clock.Lap();

@@ -17,7 +17,7 @@ struct EcoQOptions {
   // the policy rank; the left singular vectors of the others (and the
   // complement of the column space) span the ECO-Q. See docs/algorithm.md for
   // how the default was chosen.
-  double relative_tolerance = 1e-6;
+  double relative_tolerance = 1e-10;
   absl::Status Validate() const;
 };
 

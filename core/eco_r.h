@@ -24,7 +24,10 @@ absl::StatusOr<EcoRMode> ParseEcoRMode(std::string_view name);
 struct EcoROptions {
   EcoRMode mode = EcoRMode::kModelFree;
   // Singular values of A Phi above relative_tolerance * sigma_max span Psi.
-  double relative_tolerance = 1e-10;
+  // Measured on Taxi (docs/algorithm.md): the kept spectrum ends near 4e-3
+  // relative, the null directions of A (fully visited states) sit at <= 2e-8
+  // because Phi is itself exact only to the ECO-Q tolerance.
+  double relative_tolerance = 1e-6;
   absl::Status Validate() const;
 };
 

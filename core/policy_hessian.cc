@@ -59,7 +59,8 @@ absl::StatusOr<HessianEstimator> HessianEstimator::Create(
   for (int32_t e = 0; e < n_ep; ++e) {
     if (e % 16 == 0) {
       absl::Status st = ReportProgress(
-          progress, {"hessian", 0.0, absl::StrCat("episode ", e, " of ", n_ep)});
+          progress, {"hessian", static_cast<double>(e) / n_ep,
+                     absl::StrCat("episode ", e, " of ", n_ep)});
       if (!st.ok()) return st;
     }
     Vector g = Vector::Zero(k);
@@ -71,15 +72,54 @@ absl::StatusOr<HessianEstimator> HessianEstimator::Create(
     est.w_(e) = m.squaredNorm();
     if (cache) est.m_all_.col(e) = Eigen::Map<const Vector>(m.data(), m.size());
   }
-  // h = (Gamma - (Gamma w / sum w) 1^T) / N.
   est.gamma_dense_ = Matrix(pairs.discounted_visits());
-  const double wsum = est.w_.sum();
-  Vector mean_visits = wsum > 0.0 ? Vector(est.gamma_dense_ * est.w_ / wsum)
-                                  : Vector(est.gamma_dense_.rowwise().mean());
-  est.h_ = (est.gamma_dense_.colwise() - mean_visits) / static_cast<double>(n_ep);
-  est.t_ = est.h_ * est.trace_m_;
-  est.gradient_baseline_weights_ = est.g_.colwise().squaredNorm().transpose();
+  est.FinishBaseline();
   return est;
+}
+
+absl::StatusOr<HessianEstimator> HessianEstimator::FromEpisodeTerms(
+    Matrix episode_scores, const std::vector<Matrix>& episode_matrices,
+    const SparseMatrix& discounted_visits) {
+  const Eigen::Index k = episode_scores.rows();
+  const Eigen::Index n_ep = episode_scores.cols();
+  if (n_ep == 0) return absl::InvalidArgumentError("episodes: no episodes");
+  if (static_cast<Eigen::Index>(episode_matrices.size()) != n_ep ||
+      discounted_visits.cols() != n_ep) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "hessian: ", n_ep, " score columns, ", episode_matrices.size(), " matrices and ",
+        discounted_visits.cols(), " visit columns must agree"));
+  }
+  HessianEstimator est;
+  est.k_ = static_cast<int32_t>(k);
+  est.g_ = std::move(episode_scores);
+  est.trace_m_.resize(n_ep);
+  est.w_.resize(n_ep);
+  est.m_all_.resize(k * k, n_ep);
+  for (Eigen::Index e = 0; e < n_ep; ++e) {
+    const Matrix& m = episode_matrices[e];
+    if (m.rows() != k || m.cols() != k) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("hessian: episode ", e, " matrix is ", m.rows(), " x ", m.cols(),
+                       ", expected ", k, " x ", k));
+    }
+    est.trace_m_(e) = m.trace();
+    est.w_(e) = m.squaredNorm();
+    est.m_all_.col(e) = Eigen::Map<const Vector>(m.data(), m.size());
+  }
+  est.gamma_dense_ = Matrix(discounted_visits);
+  est.FinishBaseline();
+  return est;
+}
+
+void HessianEstimator::FinishBaseline() {
+  // h = (Gamma - (Gamma w / sum w) 1^T) / N.
+  const double n_ep = static_cast<double>(gamma_dense_.cols());
+  const double wsum = w_.sum();
+  const Vector mean_visits = wsum > 0.0 ? Vector(gamma_dense_ * w_ / wsum)
+                                        : Vector(gamma_dense_.rowwise().mean());
+  h_ = (gamma_dense_.colwise() - mean_visits) / n_ep;
+  t_ = h_ * trace_m_;
+  gradient_baseline_weights_ = g_.colwise().squaredNorm().transpose();
 }
 
 Matrix HessianEstimator::EpisodeMatrix(int32_t e) const {

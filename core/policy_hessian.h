@@ -43,7 +43,8 @@ ScoreMatrix ComputeScores(const BoltzmannPolicy& policy, ConstVectorRef theta,
 class HessianEstimator {
  public:
   // Builds g_e, tr(M_e), w_e and h. M_e are cached when N k^2 doubles fit in
-  // `max_cached_doubles`, otherwise rebuilt on demand. CancelledError if the
+  // `max_cached_doubles`, otherwise rebuilt on demand. Reports the phase-local
+  // fraction (wrap the callback with SubProgress). CancelledError if the
   // callback asks to stop.
   static absl::StatusOr<HessianEstimator> Create(const BoltzmannPolicy& policy,
                                                  const VisitedPairs& pairs,
@@ -51,6 +52,13 @@ class HessianEstimator {
                                                  const ScoreMatrix& scores,
                                                  int64_t max_cached_doubles,
                                                  const ProgressCallback& progress);
+
+  // Generic form for any policy model: `episode_scores` is k x N (g_e),
+  // `episode_matrices[e]` = M_e (k x k), `discounted_visits` is Gamma
+  // (|D| x N). Used by continuous CR-IRL, where each sample is a pair.
+  static absl::StatusOr<HessianEstimator> FromEpisodeTerms(
+      Matrix episode_scores, const std::vector<Matrix>& episode_matrices,
+      const SparseMatrix& discounted_visits);
 
   int32_t num_params() const { return k_; }
   int32_t num_episodes() const { return static_cast<int32_t>(trace_m_.size()); }
@@ -82,6 +90,9 @@ class HessianEstimator {
  private:
   HessianEstimator() = default;
   Matrix BuildEpisodeMatrix(int32_t e) const;
+  // Fills h_, t_ and the gradient baseline weights from g_, trace_m_, w_ and
+  // gamma_dense_.
+  void FinishBaseline();
   const BoltzmannPolicy* policy_ = nullptr;  // borrowed for rebuilds
   const ScoreMatrix* scores_ = nullptr;
   // Per episode: (pair index, visit count) for rebuilding M_e.

@@ -2,6 +2,7 @@
 #ifndef CRIRL_CORE_PROGRESS_H_
 #define CRIRL_CORE_PROGRESS_H_
 
+#include <algorithm>
 #include <functional>
 #include <string>
 
@@ -28,6 +29,17 @@ inline absl::Status ReportProgress(const ProgressCallback& callback,
     return absl::CancelledError("cancelled during phase '" + progress.phase + "'");
   }
   return absl::OkStatus();
+}
+
+// A callback for a sub-phase that reports its own fraction in [0, 1]: the
+// fraction is mapped to [lo, hi] of the overall job so it never goes back.
+inline ProgressCallback SubProgress(const ProgressCallback& callback, double lo, double hi) {
+  if (!callback) return {};
+  return [callback, lo, hi](const Progress& p) {
+    Progress mapped = p;
+    mapped.fraction = lo + (hi - lo) * std::min(1.0, std::max(0.0, p.fraction));
+    return callback(mapped);
+  };
 }
 
 }  // namespace crirl

@@ -63,6 +63,7 @@ struct SelectionResult {
 // `psi` is |D| x p with orthonormal columns. FailedPrecondition when no
 // reward can be selected (p = 0, the trace functional vanishes on span(Psi),
 // or the tr-heu filter keeps nothing), with a message saying what to change.
+// Reports the phase-local fraction (wrap the callback with SubProgress).
 absl::StatusOr<SelectionResult> SelectReward(ConstMatrixRef psi,
                                              const HessianEstimator& hessians,
                                              const SelectionOptions& options,

@@ -216,13 +216,45 @@ TEST_P(BoltzmannEpsTest, ProbabilitiesAreADistributionBoundedBelowByEpsOverActio
       EXPECT_LE(p.maxCoeff(), 1.0 - eps + eps / kActions + 1e-12);
       EXPECT_LT((table.row(s).transpose() - p).norm(), 1e-14) << "scale=" << scale;
       for (int32_t a = 0; a < kActions; ++a) {
-        // LogProb is log(Probabilities): with eps = 0 and huge logits the
-        // probability underflows to 0 and LogProb is -inf (no log-softmax).
+        const double log_prob = policy.LogProb(theta, s, a);
+        EXPECT_TRUE(std::isfinite(log_prob)) << "scale=" << scale << " s=" << s << " a=" << a;
+        // With eps = 0 and huge logits the probability underflows to 0;
+        // LogProb stays finite (log space) and is checked below.
         if (p(a) < 1e-300) continue;
-        EXPECT_NEAR(policy.LogProb(theta, s, a), std::log(p(a)), 1e-12);
+        EXPECT_NEAR(log_prob, std::log(p(a)), 1e-12 * std::max(1.0, std::abs(log_prob)));
       }
     }
   }
+}
+
+// eps = 0 with logits in the thousands: pi underflows to 0 for most actions,
+// but LogProb is the exact log-softmax and the derivatives stay finite (u = e_a).
+TEST(BoltzmannPolicy, HugeLogitsKeepLogProbAndDerivativesFinite) {
+  const BoltzmannPolicy policy = MakePolicy(0.0);
+  const Vector theta = 1e3 * RandomVector(policy.num_params(), 53);
+  Eigen::Map<const Matrix> theta_mat(theta.data(), kFeatures, kActions);
+  int32_t underflows = 0;
+  for (int32_t s = 0; s < kStates; ++s) {
+    const Vector logits = theta_mat.transpose() * policy.features().row(s).transpose();
+    const double mx = logits.maxCoeff();
+    const double log_sum = mx + std::log((logits.array() - mx).exp().sum());
+    const Vector p = policy.Probabilities(theta, s);
+    for (int32_t a = 0; a < kActions; ++a) {
+      underflows += p(a) == 0.0;
+      EXPECT_NEAR(policy.LogProb(theta, s, a), logits(a) - log_sum,
+                  1e-12 * std::max(1.0, std::abs(logits(a) - log_sum)))
+          << "s=" << s << " a=" << a;
+      EXPECT_TRUE(policy.Score(theta, s, a).allFinite()) << "s=" << s << " a=" << a;
+      EXPECT_TRUE(policy.LogHessian(theta, s, a).allFinite()) << "s=" << s << " a=" << a;
+      // Score factor c = e_a - p.
+      Vector c;
+      policy.ActionFactors(theta, s, a, &c, nullptr);
+      Vector expected = -p;
+      expected(a) += 1.0;
+      EXPECT_LT((c - expected).norm(), 1e-15) << "s=" << s << " a=" << a;
+    }
+  }
+  EXPECT_GT(underflows, 0);  // the case this test is about really happens
 }
 
 // sum_a pi(a|s) grad log pi(a|s) = grad sum_a pi(a|s) = 0, the identity
