@@ -33,3 +33,9 @@ endif()
 add_test(NAME integration.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh
   $<TARGET_FILE:crirl>)
 set_tests_properties(integration.cli PROPERTIES LABELS integration)
+if(TARGET crirl_server)
+  # Real server binary on port 0, driven by the crirl CLI (remote subcommands).
+  add_test(NAME integration.remote_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/remote_cli_test.sh
+    $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
+  set_tests_properties(integration.remote_cli PROPERTIES LABELS integration TIMEOUT 300)
+endif()

@@ -1,7 +1,13 @@
-// The `crirl` command line: in-process CR-IRL (`solve`) and the Taxi expert
-// generator (`taxi generate`). Exit codes (docs/cli.md):
-//   0 success, 2 usage error, 3 invalid input (bad file, bad value),
-//   4 the data admits no selectable reward (FailedPrecondition), 1 other.
+// The `crirl` command line: in-process CR-IRL (`solve`), the Taxi expert
+// generator (`taxi generate`) and the remote subcommands of remote.h
+// (`upload`, `submit`, `status`, `watch`, `result`, `list`, `cancel`,
+// `reward eval`, `run`) that talk to a crirl_server. Exit codes (docs/cli.md):
+//   0 success, 2 usage error, 3 invalid input (bad file, bad value; remote:
+//   INVALID_ARGUMENT, NOT_FOUND, OUT_OF_RANGE, ALREADY_EXISTS),
+//   4 the data admits no selectable reward, or (remote) the request does not
+//   fit the job's state, e.g. the result of an unfinished job
+//   (FailedPrecondition), 5 the server is unavailable or the deadline passed
+//   (remote: UNAVAILABLE, DEADLINE_EXCEEDED), 1 other (incl. a cancelled job).
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -10,6 +16,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "client/cli/remote.h"
 #include "client/io/csv.h"
 #include "client/io/result_json.h"
 #include "core/crirl.h"
@@ -218,6 +225,8 @@ int main(int argc, char** argv) {
   tg->add_option("--seed", taxi.seed, "sampling seed")->capture_default_str();
   tg->add_option("--out", taxi.out, "output directory")->required();
 
+  crirl::cli::RemoteCommands remote(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -226,5 +235,6 @@ int main(int argc, char** argv) {
   }
   if (s->parsed()) return RunSolve(solve);
   if (tg->parsed()) return RunTaxiGenerate(taxi);
+  if (std::optional<int> code = remote.Run()) return *code;
   return 2;
 }

@@ -6,6 +6,7 @@
 #ifndef CRIRL_SERVER_SERVICE_CRIRL_SERVICE_H_
 #define CRIRL_SERVER_SERVICE_CRIRL_SERVICE_H_
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 
@@ -44,6 +45,11 @@ class CrIrlServiceImpl final : public v1::CrIrl::Service {
   // must pass Validate().
   CrIrlServiceImpl(jobs::JobStore* store, jobs::JobManager* manager,
                    const ServiceOptions& options);
+
+  // Makes open WatchJob streams end promptly with UNAVAILABLE (watch again
+  // after the restart) instead of holding a graceful server Shutdown until
+  // its deadline. Call before grpc::Server::Shutdown.
+  void BeginShutdown();
 
   grpc::Status UploadDataset(grpc::ServerContext* context,
                              grpc::ServerReader<v1::UploadDatasetRequest>* reader,
@@ -98,6 +104,7 @@ class CrIrlServiceImpl final : public v1::CrIrl::Service {
   jobs::JobStore* const store_;
   jobs::JobManager* const manager_;
   const ServiceOptions options_;
+  std::atomic<bool> shutting_down_{false};
 };
 
 }  // namespace crirl::service

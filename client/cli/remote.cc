@@ -1,0 +1,799 @@
+#include "client/cli/remote.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <google/protobuf/util/time_util.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "client/io/csv.h"
+#include "client/lib/client.h"
+#include "core/status_macros.h"
+
+namespace crirl::cli {
+namespace {
+
+using client::Client;
+
+// ---------------------------------------------------------------- errors
+
+// The exit codes of main.cc's header comment.
+int ExitCodeFor(absl::StatusCode code) {
+  switch (code) {
+    case absl::StatusCode::kOk: return 0;
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kNotFound:
+    case absl::StatusCode::kOutOfRange:
+    case absl::StatusCode::kAlreadyExists: return 3;
+    case absl::StatusCode::kFailedPrecondition: return 4;
+    case absl::StatusCode::kUnavailable:
+    case absl::StatusCode::kDeadlineExceeded: return 5;
+    default: return 1;
+  }
+}
+
+// A local error (bad file or flag): the message already says what is wrong.
+int FailLocal(const absl::Status& st) {
+  std::cerr << "crirl: error: " << st.message() << "\n";
+  return ExitCodeFor(st.code());
+}
+
+// An error answered by (or on the way to) the server: prefixed with its code.
+int FailRemote(const absl::Status& st, const std::string& server) {
+  std::cerr << "crirl: error: " << absl::StatusCodeToString(st.code()) << ": " << st.message();
+  if (st.code() == absl::StatusCode::kUnavailable) {
+    std::cerr << " (is crirl_server running at " << server << "? see --server)";
+  } else if (st.code() == absl::StatusCode::kDeadlineExceeded) {
+    std::cerr << " (raise --timeout, or --wait for watch/run)";
+  }
+  std::cerr << "\n";
+  return ExitCodeFor(st.code());
+}
+
+// ---------------------------------------------------------------- arguments
+
+struct CommonArgs {
+  std::string server = "localhost:50051";
+  double timeout = 30.0;  // seconds per call, 0 = none
+  double wait = 0.0;      // watch/run: seconds to wait for the job, 0 = until it ends
+};
+
+struct UploadArgs {
+  std::string trajectories, features;
+  int num_states = 0, num_actions = 0, absorbing_state = -1, horizon = 0;
+  double gamma = 0.99;
+  std::vector<std::string> metadata;
+  bool quiet = false;
+};
+
+struct SpecArgs {
+  std::string dataset, theta, request_id;
+  double eps = 0.0;
+  std::optional<double> l2, ratio, penalty;
+  std::string criterion = "tr-proj", eco_r = "model-free";
+  double eco_q_tol = 0.0, eco_r_tol = 0.0;
+  uint64_t seed = 0;
+  std::vector<std::string> labels;
+};
+
+struct ResultArgs {
+  std::string format = "json", out = "-", table;
+};
+
+struct ListArgs {
+  std::string state, dataset, page_token;
+  int page_size = 0;
+  bool all = false;
+};
+
+void AddCommon(CLI::App* app, CommonArgs* a) {
+  app->add_option("--server", a->server, "crirl_server address HOST:PORT")->capture_default_str();
+  app->add_option("--timeout", a->timeout, "seconds per call (0 = no deadline)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+}
+
+void AddJob(CLI::App* app, std::string* job) {
+  app->add_option("-j,--job,job", *job, "job id")->required();
+}
+
+void AddUpload(CLI::App* app, UploadArgs* a) {
+  app->add_option("--trajectories", a->trajectories, "CSV: episode,t,state,action[,reward][,done]")
+      ->required();
+  app->add_option("--features", a->features, "state features CSV: state,f0,f1,... (default one-hot)");
+  app->add_option("--num-states", a->num_states, "|S| (0 = max state id + 1)")
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--num-actions", a->num_actions, "|A| (0 = max action id + 1)")
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--gamma", a->gamma, "discount factor in (0, 1]")->capture_default_str();
+  app->add_option("--absorbing-state", a->absorbing_state, "absorbing state id, -1 for none")
+      ->capture_default_str();
+  app->add_option("--horizon", a->horizon, "informational horizon (0 = longest episode)")
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--metadata", a->metadata, "KEY=VALUE stored with the dataset (repeatable)");
+}
+
+void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
+  if (with_dataset) app->add_option("--dataset", a->dataset, "dataset id (from upload)")->required();
+  app->add_option("--eps", a->eps, "eps of the eps-Boltzmann policy model")->capture_default_str();
+  app->add_option("--l2", a->l2, "L2 penalty of behavioural cloning (server default 1e-4)");
+  app->add_option("--theta", a->theta, "expert theta CSV (skips behavioural cloning)");
+  app->add_option("--criterion", a->criterion, "tr-proj | tr-heu")->capture_default_str();
+  app->add_option("--eco-r", a->eco_r, "model-free | model-based")->capture_default_str();
+  app->add_option("--eco-q-tolerance", a->eco_q_tol, "relative SVD tolerance (0 = default)");
+  app->add_option("--eco-r-tolerance", a->eco_r_tol, "relative SVD tolerance (0 = default)");
+  app->add_option("--definiteness-ratio", a->ratio, "tr-heu filter ratio r (default 0.1)");
+  app->add_option("--unvisited-penalty", a->penalty,
+                  "reward of unvisited pairs (default: min over visited)");
+  app->add_option("--seed", a->seed, "seed recorded with the job")->capture_default_str();
+  app->add_option("--label", a->labels, "KEY=VALUE label of the job (repeatable)");
+  app->add_option("--request-id", a->request_id,
+                  "idempotency key: resubmitting the same spec returns the same job");
+}
+
+void AddResultOutputs(CLI::App* app, ResultArgs* a, bool with_format) {
+  if (with_format) {
+    app->add_option("--format", a->format, "json | csv (the reward table)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"json", "csv"}));
+    app->add_option("--out", a->out, "write here (- = stdout)")->capture_default_str();
+  } else {
+    a->out.clear();
+    app->add_option("--out", a->out, "write the JSON result here");
+  }
+  app->add_option("--table", a->table, "write the reward table CSV here");
+}
+
+absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
+    const std::string& flag, const std::vector<std::string>& items) {
+  std::map<std::string, std::string> out;
+  for (const std::string& item : items) {
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      return absl::InvalidArgumentError(flag + ": \"" + item + "\" is not KEY=VALUE");
+    }
+    out[item.substr(0, eq)] = item.substr(eq + 1);
+  }
+  return out;
+}
+
+absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& dataset_id) {
+  v1::JobSpec spec;
+  spec.set_dataset_id(dataset_id);
+  spec.mutable_boltzmann()->set_eps(a.eps);
+  if (!a.theta.empty()) {
+    CRIRL_ASSIGN_OR_RETURN(const Vector theta, io::ReadTheta(a.theta));
+    spec.mutable_theta()->Add(theta.data(), theta.data() + theta.size());
+  }
+  if (a.l2) spec.set_bc_l2(*a.l2);
+  if (a.eco_r == "model-free") {
+    spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_FREE);
+  } else if (a.eco_r == "model-based") {
+    spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
+  } else {
+    return absl::InvalidArgumentError("--eco-r: \"" + a.eco_r +
+                                      "\" is not model-free or model-based");
+  }
+  if (a.criterion == "tr-proj") {
+    spec.set_criterion(v1::CRITERION_TR_PROJ);
+  } else if (a.criterion == "tr-heu") {
+    spec.set_criterion(v1::CRITERION_TR_HEU);
+  } else {
+    return absl::InvalidArgumentError("--criterion: \"" + a.criterion +
+                                      "\" is not tr-proj or tr-heu");
+  }
+  spec.set_eco_q_tolerance(a.eco_q_tol);
+  spec.set_eco_r_tolerance(a.eco_r_tol);
+  if (a.ratio) spec.set_definiteness_ratio(*a.ratio);
+  if (a.penalty) spec.set_unvisited_penalty(*a.penalty);
+  spec.set_seed(a.seed);
+  CRIRL_ASSIGN_OR_RETURN(const auto labels, ParsePairs("--label", a.labels));
+  for (const auto& [key, value] : labels) (*spec.mutable_labels())[key] = value;
+  return spec;
+}
+
+absl::StatusOr<v1::JobState> ParseState(const std::string& name) {
+  const std::string upper = absl::AsciiStrToUpper(name);
+  v1::JobState state;
+  if (v1::JobState_Parse("JOB_STATE_" + upper, &state) && state != v1::JOB_STATE_UNSPECIFIED) {
+    return state;
+  }
+  return absl::InvalidArgumentError(
+      "--state: \"" + name + "\" is not queued, running, succeeded, failed or cancelled");
+}
+
+std::string StateName(v1::JobState state) {
+  const std::string& name = v1::JobState_Name(state);
+  return name.size() > 10 ? name.substr(10) : name;  // drop "JOB_STATE_"
+}
+
+bool IsFinished(v1::JobState state) {
+  return state == v1::JOB_STATE_SUCCEEDED || state == v1::JOB_STATE_FAILED ||
+         state == v1::JOB_STATE_CANCELLED;
+}
+
+std::string Time(const google::protobuf::Timestamp& t) {
+  if (t.seconds() == 0 && t.nanos() == 0) return "-";
+  return google::protobuf::util::TimeUtil::ToString(t);
+}
+
+std::string Mib(int64_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", static_cast<double>(bytes) / (1 << 20));
+  return buf;
+}
+
+// "[#######---------]  42%"
+std::string Bar(double fraction) {
+  constexpr int kWidth = 30;
+  fraction = std::clamp(fraction, 0.0, 1.0);
+  const int full = static_cast<int>(std::lround(fraction * kWidth));
+  char pct[8];
+  std::snprintf(pct, sizeof pct, "%3d%%", static_cast<int>(std::lround(fraction * 100)));
+  return "[" + std::string(full, '#') + std::string(kWidth - full, '-') + "] " + pct;
+}
+
+// ---------------------------------------------------------------- points CSV
+
+// `state,action` (header required, columns in any order, other columns are
+// errors), the lexical rules of client/io/csv.h.
+absl::Status ReadPoints(const std::string& path, std::vector<int32_t>* states,
+                        std::vector<int32_t>* actions) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError("cannot open " + path);
+  std::string line;
+  int line_no = 0;
+  int state_col = -1, action_col = -1, num_cols = 0;
+  std::vector<std::string> names;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line = line.substr(3);
+    const std::string trimmed(absl::StripAsciiWhitespace(line));
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    std::vector<std::string> fields = absl::StrSplit(trimmed, ',');
+    for (std::string& f : fields) f = std::string(absl::StripAsciiWhitespace(f));
+    if (num_cols == 0) {
+      names = fields;
+      num_cols = static_cast<int>(fields.size());
+      for (int c = 0; c < num_cols; ++c) {
+        int* slot = fields[c] == "state" ? &state_col : fields[c] == "action" ? &action_col : nullptr;
+        if (slot == nullptr || *slot >= 0) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              path, ":", line_no, ":", c + 1, ": ", slot == nullptr ? "unknown" : "duplicate",
+              " column \"", fields[c], "\" (expected state,action)"));
+        }
+        *slot = c;
+      }
+      if (state_col < 0 || action_col < 0) {
+        return absl::InvalidArgumentError(absl::StrCat(path, ":", line_no, ":1: the header needs ",
+                                                       "columns state and action"));
+      }
+      continue;
+    }
+    if (static_cast<int>(fields.size()) != num_cols) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ":", line_no, ":", std::min<int>(fields.size(), num_cols) + 1, ": ",
+          fields.size(), " fields, expected ", num_cols));
+    }
+    for (int c : {state_col, action_col}) {
+      const std::string& f = fields[c];
+      int32_t value = 0;
+      const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), value);
+      if (ec != std::errc() || end != f.data() + f.size() || value < 0) {
+        return absl::InvalidArgumentError(absl::StrCat(path, ":", line_no, ":", c + 1, " (",
+                                                       names[c], "): \"", f,
+                                                       "\" is not a non-negative integer"));
+      }
+      (c == state_col ? states : actions)->push_back(value);
+    }
+  }
+  if (num_cols == 0) return absl::InvalidArgumentError(path + ": no header");
+  if (states->empty()) return absl::InvalidArgumentError(path + ": no data rows");
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------- output
+
+nlohmann::json NumberOrNull(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json ResultJson(const std::string& job_id, const client::JobResult& r) {
+  const v1::ResultHeader& h = r.header;
+  nlohmann::json j;
+  j["format"] = h.has_continuous_model() ? "crirl.continuous_result.v1" : "crirl.finite_result.v1";
+  j["job_id"] = job_id;
+  const std::string& summary = h.diagnostics().summary_json();
+  j["summary"] = summary.empty() ? nlohmann::json(nullptr)
+                                 : nlohmann::json::parse(summary, nullptr, false);
+  nlohmann::json theta = nlohmann::json::array();
+  for (double v : h.theta()) theta.push_back(NumberOrNull(v));
+  j["theta"] = theta;
+  nlohmann::json visited = nlohmann::json::array();
+  for (const v1::VisitedReward& v : h.visited_rewards()) {
+    visited.push_back({{"state", v.state()}, {"action", v.action()}, {"reward", NumberOrNull(v.reward())}});
+  }
+  j["visited_rewards"] = visited;
+  if (r.table.size() > 0) {
+    nlohmann::json table = nlohmann::json::array();
+    for (Eigen::Index s = 0; s < r.table.rows(); ++s) {
+      nlohmann::json row = nlohmann::json::array();
+      for (Eigen::Index a = 0; a < r.table.cols(); ++a) row.push_back(NumberOrNull(r.table(s, a)));
+      table.push_back(row);
+    }
+    j["reward_table"] = table;
+  }
+  if (h.has_continuous_model()) {
+    const v1::ContinuousRewardModel& m = h.continuous_model();
+    j["continuous_model"] = {{"state_dim", m.state_dim()},
+                             {"action_dim", m.action_dim()},
+                             {"support_states", std::vector<double>(m.support_states().begin(),
+                                                                    m.support_states().end())},
+                             {"support_actions", std::vector<double>(m.support_actions().begin(),
+                                                                     m.support_actions().end())},
+                             {"values", std::vector<double>(m.values().begin(), m.values().end())}};
+  }
+  return j;
+}
+
+absl::Status WriteText(const std::string& path, const std::string& text) {
+  if (path == "-") {
+    std::cout << text;
+    return std::cout ? absl::OkStatus() : absl::InternalError("cannot write to stdout");
+  }
+  std::ofstream out(path, std::ios::binary);
+  if (!out) return absl::NotFoundError("cannot create " + path);
+  out << text;
+  out.close();
+  if (!out) return absl::InternalError("cannot write " + path);
+  return absl::OkStatus();
+}
+
+absl::Status WriteTable(const Matrix& table, const std::string& path) {
+  if (table.size() == 0) {
+    return absl::FailedPreconditionError("the job's result has no reward table (continuous domain)");
+  }
+  if (path == "-") return io::WriteRewardTable(table, std::cout);
+  return io::WriteRewardTable(table, path);
+}
+
+void PrintJob(const v1::Job& job) {
+  std::printf("job %s\n  state: %s", job.job_id().c_str(), StateName(job.state()).c_str());
+  if (!job.phase().empty()) {
+    std::printf(" (phase %s, %.0f%%)", job.phase().c_str(), 100.0 * job.progress());
+  }
+  if (job.cancel_requested() && !IsFinished(job.state())) std::printf(", cancel requested");
+  std::printf("\n  dataset: %s\n  created: %s\n  started: %s\n  ended: %s\n  attempts: %d\n",
+              job.spec().dataset_id().c_str(), Time(job.create_time()).c_str(),
+              Time(job.start_time()).c_str(), Time(job.end_time()).c_str(), job.attempts());
+  if (!job.request_id().empty()) std::printf("  request id: %s\n", job.request_id().c_str());
+  if (job.error().code() != 0) {
+    std::printf("  error: %s: %s\n",
+                absl::StatusCodeToString(static_cast<absl::StatusCode>(job.error().code())).c_str(),
+                job.error().message().c_str());
+  }
+}
+
+void PrintDiagnostics(const v1::ResultHeader& h, const Matrix& table) {
+  const v1::Diagnostics& d = h.diagnostics();
+  std::printf(
+      "  |D| = %d pairs; ECO-Q: policy rank %d (bound %d), dimension %d; ECO-R: dimension %d\n",
+      d.num_pairs(), d.policy_rank(), d.rank_bound(), d.eco_q_dimension(), d.eco_r_dimension());
+  if (d.kept() + d.flipped() + d.dropped() > 0) {  // tr-heu's filter ran
+    std::printf("  selection: kept %d, flipped %d, dropped %d\n", d.kept(), d.flipped(),
+                d.dropped());
+  }
+  std::printf("  reward Hessian trace %.4g; first-order residual %.3g\n", d.hessian_trace(),
+              d.first_order_residual());
+  if (auto it = d.seconds().find("total"); it != d.seconds().end()) {
+    std::printf("  solve time: %.3f s\n", it->second);
+  }
+  if (table.size() > 0) {
+    std::printf("  reward table: %d x %d\n", static_cast<int>(table.rows()),
+                static_cast<int>(table.cols()));
+  }
+}
+
+// ---------------------------------------------------------------- commands
+
+class Runner {
+ public:
+  explicit Runner(const CommonArgs& common) : common_(common) {}
+
+  // Connects lazily; exits through FailRemote on error.
+  absl::StatusOr<Client*> Get() {
+    if (client_ == nullptr) {
+      client::ClientOptions o;
+      o.timeout = std::chrono::milliseconds(std::llround(common_.timeout * 1000));
+      o.watch_timeout = std::chrono::milliseconds(std::llround(common_.wait * 1000));
+      CRIRL_ASSIGN_OR_RETURN(client_, Client::Connect(common_.server, o));
+    }
+    return client_.get();
+  }
+  int Fail(const absl::Status& st) const { return FailRemote(st, common_.server); }
+
+  // Upload with a progress bar on a terminal for inputs over 1 MiB.
+  absl::StatusOr<client::UploadResult> Upload(const UploadArgs& a, int* local_exit) {
+    *local_exit = 0;
+    io::TrajectoryCsvOptions csv;
+    csv.num_states = a.num_states;
+    csv.num_actions = a.num_actions;
+    csv.gamma = a.gamma;
+    absl::StatusOr<FiniteDataset> dataset = io::ReadFiniteTrajectories(a.trajectories, csv);
+    if (!dataset.ok()) {
+      *local_exit = FailLocal(dataset.status());
+      return dataset.status();
+    }
+    std::optional<Matrix> features;
+    if (!a.features.empty()) {
+      absl::StatusOr<Matrix> f = io::ReadStateFeatures(a.features, a.num_states);
+      if (!f.ok()) {
+        *local_exit = FailLocal(f.status());
+        return f.status();
+      }
+      features = std::move(*f);
+    }
+    absl::StatusOr<std::map<std::string, std::string>> metadata =
+        ParsePairs("--metadata", a.metadata);
+    if (!metadata.ok()) {
+      *local_exit = FailLocal(metadata.status());
+      return metadata.status();
+    }
+    client::UploadOptions o;
+    o.features = features ? &*features : nullptr;
+    if (a.absorbing_state >= 0) o.absorbing_state = a.absorbing_state;
+    o.horizon = a.horizon;
+    o.metadata = std::move(*metadata);
+    const bool tty = isatty(fileno(stderr)) && !a.quiet;
+    bool drew = false;
+    if (tty) {
+      o.progress = [&drew](int64_t sent, int64_t total) {
+        if (total < (int64_t{1} << 20)) return;
+        drew = true;
+        std::fprintf(stderr, "\rupload %s %s / %s MiB", Bar(static_cast<double>(sent) / total).c_str(),
+                     Mib(sent).c_str(), Mib(total).c_str());
+        std::fflush(stderr);
+      };
+    }
+    CRIRL_ASSIGN_OR_RETURN(Client * c, Get());
+    absl::StatusOr<client::UploadResult> result = c->UploadFinite(*dataset, o);
+    if (drew) std::fprintf(stderr, "\n");
+    return result;
+  }
+
+  // Follows the job to its end; the exit code by its final state.
+  int WatchToEnd(const std::string& job_id, bool quiet_lines) {
+    absl::StatusOr<Client*> c = Get();
+    if (!c.ok()) return Fail(c.status());
+    const bool tty = isatty(fileno(stdout));
+    bool drew = false;
+    const absl::Status st = (*c)->Watch(job_id, [&](const v1::JobEvent& e) {
+      if (tty) {
+        std::printf("\r%s %-10s %-12s %-30.30s", Bar(e.progress()).c_str(), StateName(e.state()).c_str(),
+                    e.phase().c_str(), e.message().c_str());
+        std::fflush(stdout);
+        drew = true;
+      } else if (!quiet_lines) {
+        std::printf("%lld %s %s %.3f %s\n", static_cast<long long>(e.sequence()),
+                    StateName(e.state()).c_str(), e.phase().empty() ? "-" : e.phase().c_str(),
+                    e.progress(), e.message().c_str());
+        std::fflush(stdout);
+      }
+      return true;
+    });
+    if (drew) std::printf("\n");
+    if (!st.ok()) return Fail(st);
+    // The job itself says how (and why) it ended.
+    absl::StatusOr<v1::Job> job = (*c)->GetJob(job_id);
+    if (!job.ok()) return Fail(job.status());
+    switch (job->state()) {
+      case v1::JOB_STATE_SUCCEEDED:
+        std::printf("job %s SUCCEEDED\n", job_id.c_str());
+        return 0;
+      case v1::JOB_STATE_FAILED: {
+        const auto code = static_cast<absl::StatusCode>(job->error().code());
+        std::cerr << "crirl: error: job " << job_id << " FAILED: " << absl::StatusCodeToString(code)
+                  << ": " << job->error().message() << "\n";
+        // The job's own error decides, as for `crirl solve` (e.g. 4 when the
+        // data admits no selectable reward); a transport code of the job is
+        // not the server being unavailable now.
+        const int rc = ExitCodeFor(code);
+        return rc == 0 || rc == 5 ? 1 : rc;
+      }
+      case v1::JOB_STATE_CANCELLED:
+        std::cerr << "crirl: error: job " << job_id << " was cancelled\n";
+        return 1;
+      default:
+        std::cerr << "crirl: error: the watch ended while job " << job_id << " is "
+                  << StateName(job->state()) << "\n";
+        return 1;
+    }
+  }
+
+  int WriteResult(const std::string& job_id, const ResultArgs& a, bool json_to_out,
+                  client::JobResult* out = nullptr) {
+    absl::StatusOr<Client*> c = Get();
+    if (!c.ok()) return Fail(c.status());
+    absl::StatusOr<client::JobResult> r = (*c)->GetResult(job_id);
+    if (!r.ok()) return Fail(r.status());
+    if (!a.out.empty()) {
+      absl::Status st = json_to_out && a.format == "json"
+                            ? WriteText(a.out, ResultJson(job_id, *r).dump(2) + "\n")
+                            : WriteTable(r->table, a.out);
+      if (!st.ok()) return FailLocal(st);
+    }
+    if (!a.table.empty()) {
+      if (absl::Status st = WriteTable(r->table, a.table); !st.ok()) return FailLocal(st);
+    }
+    if (out != nullptr) *out = std::move(*r);
+    return 0;
+  }
+
+ private:
+  const CommonArgs& common_;
+  std::unique_ptr<Client> client_;
+};
+
+}  // namespace
+
+struct RemoteCommands::State {
+  CommonArgs upload_common, submit_common, status_common, watch_common, result_common,
+      list_common, cancel_common, eval_common, run_common;
+  UploadArgs upload, run_upload;
+  SpecArgs submit, run_spec;
+  std::string status_job, watch_job, result_job, cancel_job, eval_job, eval_points, eval_out = "-";
+  ResultArgs result, run_result;
+  ListArgs list;
+  CLI::App *upload_cmd, *submit_cmd, *status_cmd, *watch_cmd, *result_cmd, *list_cmd, *cancel_cmd,
+      *eval_cmd, *run_cmd;
+
+  int RunUpload();
+  int RunSubmit();
+  int RunStatus();
+  int RunWatch();
+  int RunResult();
+  int RunList();
+  int RunCancel();
+  int RunEval();
+  int RunRun();
+};
+
+RemoteCommands::RemoteCommands(CLI::App& app) : state_(std::make_unique<State>()) {
+  State& s = *state_;
+  s.upload_cmd = app.add_subcommand("upload", "Upload a trajectory CSV to a crirl_server");
+  AddUpload(s.upload_cmd, &s.upload);
+  s.upload_cmd->add_flag("--quiet", s.upload.quiet, "print only the dataset id");
+  AddCommon(s.upload_cmd, &s.upload_common);
+
+  s.submit_cmd = app.add_subcommand("submit", "Queue a CR-IRL job on an uploaded dataset");
+  AddSpec(s.submit_cmd, &s.submit, /*with_dataset=*/true);
+  AddCommon(s.submit_cmd, &s.submit_common);
+
+  s.status_cmd = app.add_subcommand("status", "Show a job");
+  AddJob(s.status_cmd, &s.status_job);
+  AddCommon(s.status_cmd, &s.status_common);
+
+  s.watch_cmd = app.add_subcommand("watch", "Follow a job's events until it finishes");
+  AddJob(s.watch_cmd, &s.watch_job);
+  s.watch_cmd->add_option("--wait", s.watch_common.wait, "give up after SECONDS (0 = never)")
+      ->check(CLI::NonNegativeNumber);
+  AddCommon(s.watch_cmd, &s.watch_common);
+
+  s.result_cmd = app.add_subcommand("result", "Download a succeeded job's result");
+  AddJob(s.result_cmd, &s.result_job);
+  AddResultOutputs(s.result_cmd, &s.result, /*with_format=*/true);
+  AddCommon(s.result_cmd, &s.result_common);
+
+  s.list_cmd = app.add_subcommand("list", "List jobs");
+  s.list_cmd->add_option("--state", s.list.state, "queued | running | succeeded | failed | cancelled");
+  s.list_cmd->add_option("--dataset", s.list.dataset, "only jobs of this dataset");
+  s.list_cmd->add_option("--page-size", s.list.page_size, "jobs per page (0 = server default)")
+      ->check(CLI::NonNegativeNumber);
+  s.list_cmd->add_option("--page-token", s.list.page_token, "continue from a previous page");
+  s.list_cmd->add_flag("--all", s.list.all, "follow every page");
+  AddCommon(s.list_cmd, &s.list_common);
+
+  s.cancel_cmd = app.add_subcommand("cancel", "Cancel a queued or running job");
+  AddJob(s.cancel_cmd, &s.cancel_job);
+  AddCommon(s.cancel_cmd, &s.cancel_common);
+
+  CLI::App* reward = app.add_subcommand("reward", "Query a recovered reward");
+  reward->require_subcommand(1);
+  s.eval_cmd = reward->add_subcommand("eval", "Evaluate R(s, a) at the points of a CSV");
+  s.eval_cmd->add_option("-j,--job", s.eval_job, "job id")->required();
+  s.eval_cmd->add_option("--points", s.eval_points, "CSV with columns state,action")->required();
+  s.eval_cmd->add_option("--out", s.eval_out, "write state,action,reward CSV here (- = stdout)")
+      ->capture_default_str();
+  AddCommon(s.eval_cmd, &s.eval_common);
+
+  s.run_cmd = app.add_subcommand("run", "Upload, submit, watch and download in one go");
+  AddUpload(s.run_cmd, &s.run_upload);
+  AddSpec(s.run_cmd, &s.run_spec, /*with_dataset=*/false);
+  AddResultOutputs(s.run_cmd, &s.run_result, /*with_format=*/false);
+  s.run_cmd->add_option("--wait", s.run_common.wait, "give up watching after SECONDS (0 = never)")
+      ->check(CLI::NonNegativeNumber);
+  s.run_cmd->add_flag("--quiet", s.run_upload.quiet, "no progress, only the summary");
+  AddCommon(s.run_cmd, &s.run_common);
+}
+
+RemoteCommands::~RemoteCommands() = default;
+
+std::optional<int> RemoteCommands::Run() {
+  State& s = *state_;
+  if (s.upload_cmd->parsed()) return s.RunUpload();
+  if (s.submit_cmd->parsed()) return s.RunSubmit();
+  if (s.status_cmd->parsed()) return s.RunStatus();
+  if (s.watch_cmd->parsed()) return s.RunWatch();
+  if (s.result_cmd->parsed()) return s.RunResult();
+  if (s.list_cmd->parsed()) return s.RunList();
+  if (s.cancel_cmd->parsed()) return s.RunCancel();
+  if (s.eval_cmd->parsed()) return s.RunEval();
+  if (s.run_cmd->parsed()) return s.RunRun();
+  return std::nullopt;
+}
+
+int RemoteCommands::State::RunUpload() {
+  Runner r(upload_common);
+  int local_exit = 0;
+  absl::StatusOr<client::UploadResult> up = r.Upload(upload, &local_exit);
+  if (local_exit != 0) return local_exit;
+  if (!up.ok()) return r.Fail(up.status());
+  if (upload.quiet) {
+    std::printf("%s\n", up->dataset.dataset_id().c_str());
+  } else {
+    std::printf("dataset %s (%s): %lld episodes, %lld steps, %lld bytes\n",
+                up->dataset.dataset_id().c_str(), up->created ? "created" : "already stored",
+                static_cast<long long>(up->dataset.num_episodes()),
+                static_cast<long long>(up->dataset.num_steps()),
+                static_cast<long long>(up->dataset.size_bytes()));
+  }
+  return 0;
+}
+
+int RemoteCommands::State::RunSubmit() {
+  Runner r(submit_common);
+  absl::StatusOr<v1::JobSpec> spec = BuildSpec(submit, submit.dataset);
+  if (!spec.ok()) return FailLocal(spec.status());
+  absl::StatusOr<Client*> c = r.Get();
+  if (!c.ok()) return r.Fail(c.status());
+  absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, submit.request_id);
+  if (!job.ok()) return r.Fail(job.status());
+  std::printf("%s\n", job->job_id().c_str());
+  return 0;
+}
+
+int RemoteCommands::State::RunStatus() {
+  Runner r(status_common);
+  absl::StatusOr<Client*> c = r.Get();
+  if (!c.ok()) return r.Fail(c.status());
+  absl::StatusOr<v1::Job> job = (*c)->GetJob(status_job);
+  if (!job.ok()) return r.Fail(job.status());
+  PrintJob(*job);
+  return 0;
+}
+
+int RemoteCommands::State::RunWatch() {
+  Runner r(watch_common);
+  return r.WatchToEnd(watch_job, /*quiet_lines=*/false);
+}
+
+int RemoteCommands::State::RunResult() {
+  Runner r(result_common);
+  return r.WriteResult(result_job, result, /*json_to_out=*/true);
+}
+
+int RemoteCommands::State::RunList() {
+  Runner r(list_common);
+  client::ListJobsQuery q;
+  if (!list.state.empty()) {
+    absl::StatusOr<v1::JobState> state = ParseState(list.state);
+    if (!state.ok()) return FailLocal(state.status());
+    q.state = *state;
+  }
+  q.dataset_id = list.dataset;
+  q.page_size = list.page_size;
+  q.page_token = list.page_token;
+  absl::StatusOr<Client*> c = r.Get();
+  if (!c.ok()) return r.Fail(c.status());
+  for (;;) {
+    absl::StatusOr<v1::ListJobsResponse> page = (*c)->ListJobs(q);
+    if (!page.ok()) return r.Fail(page.status());
+    for (const v1::Job& job : page->jobs()) {
+      std::printf("%s\t%s\t%s\t%.0f%%\t%s\t%s\n", job.job_id().c_str(),
+                  StateName(job.state()).c_str(), job.phase().empty() ? "-" : job.phase().c_str(),
+                  100.0 * job.progress(), job.spec().dataset_id().c_str(),
+                  Time(job.create_time()).c_str());
+    }
+    if (page->next_page_token().empty()) break;
+    if (!list.all) {
+      std::fprintf(stderr, "more: --page-token %s\n", page->next_page_token().c_str());
+      break;
+    }
+    q.page_token = page->next_page_token();
+  }
+  return 0;
+}
+
+int RemoteCommands::State::RunCancel() {
+  Runner r(cancel_common);
+  absl::StatusOr<Client*> c = r.Get();
+  if (!c.ok()) return r.Fail(c.status());
+  absl::StatusOr<v1::Job> job = (*c)->Cancel(cancel_job);
+  if (!job.ok()) return r.Fail(job.status());
+  std::printf("job %s: %s%s\n", job->job_id().c_str(), StateName(job->state()).c_str(),
+              job->cancel_requested() && !IsFinished(job->state()) ? " (cancel requested)" : "");
+  return 0;
+}
+
+int RemoteCommands::State::RunEval() {
+  Runner r(eval_common);
+  std::vector<int32_t> states, actions;
+  if (absl::Status st = ReadPoints(eval_points, &states, &actions); !st.ok()) return FailLocal(st);
+  absl::StatusOr<Client*> c = r.Get();
+  if (!c.ok()) return r.Fail(c.status());
+  absl::StatusOr<Vector> rewards = (*c)->EvaluateFinite(eval_job, states, actions);
+  if (!rewards.ok()) return r.Fail(rewards.status());
+  std::ostringstream out;
+  out << "state,action,reward\n";
+  out.precision(17);
+  for (size_t i = 0; i < states.size(); ++i) {
+    out << states[i] << "," << actions[i] << "," << (*rewards)(static_cast<Eigen::Index>(i)) << "\n";
+  }
+  if (absl::Status st = WriteText(eval_out, out.str()); !st.ok()) return FailLocal(st);
+  return 0;
+}
+
+int RemoteCommands::State::RunRun() {
+  Runner r(run_common);
+  const auto start = std::chrono::steady_clock::now();
+  // Validate the spec flags before sending anything.
+  if (absl::StatusOr<v1::JobSpec> check = BuildSpec(run_spec, ""); !check.ok()) {
+    return FailLocal(check.status());
+  }
+  int local_exit = 0;
+  absl::StatusOr<client::UploadResult> up = r.Upload(run_upload, &local_exit);
+  if (local_exit != 0) return local_exit;
+  if (!up.ok()) return r.Fail(up.status());
+  std::printf("crirl run: dataset %s (%s), %lld episodes, %lld steps\n",
+              up->dataset.dataset_id().c_str(), up->created ? "created" : "already stored",
+              static_cast<long long>(up->dataset.num_episodes()),
+              static_cast<long long>(up->dataset.num_steps()));
+  absl::StatusOr<v1::JobSpec> spec = BuildSpec(run_spec, up->dataset.dataset_id());
+  if (!spec.ok()) return FailLocal(spec.status());
+  absl::StatusOr<Client*> c = r.Get();
+  if (!c.ok()) return r.Fail(c.status());
+  absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, run_spec.request_id);
+  if (!job.ok()) return r.Fail(job.status());
+  std::printf("  job %s queued\n", job->job_id().c_str());
+  std::fflush(stdout);
+  if (int rc = r.WatchToEnd(job->job_id(), /*quiet_lines=*/run_upload.quiet); rc != 0) return rc;
+  client::JobResult result;
+  if (int rc = r.WriteResult(job->job_id(), run_result, /*json_to_out=*/true, &result); rc != 0) {
+    return rc;
+  }
+  PrintDiagnostics(result.header, result.table);
+  for (const std::string* path : {&run_result.out, &run_result.table}) {
+    if (!path->empty()) std::printf("  wrote %s\n", path->c_str());
+  }
+  std::printf("  total time: %.3f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return 0;
+}
+
+}  // namespace crirl::cli

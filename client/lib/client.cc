@@ -1,0 +1,436 @@
+#include "client/lib/client.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <type_traits>
+#include <utility>
+
+#include <google/protobuf/io/coded_stream.h>
+#include <grpcpp/grpcpp.h>
+
+#include "absl/strings/str_cat.h"
+
+namespace crirl::client {
+namespace {
+
+int64_t FieldBytes(int64_t message_bytes) {
+  // tag (1 byte for field numbers < 16) + length varint + payload.
+  return 1 +
+         google::protobuf::io::CodedOutputStream::VarintSize64(
+             static_cast<uint64_t>(message_bytes)) +
+         message_bytes;
+}
+
+// Streams `header` and then the steps produced by `make_source()` (a callable
+// `bool(Step*)` returning false after the last step) in chunks of about
+// options.chunk_bytes. `add` appends a step of the right kind to a chunk.
+template <typename Step, typename MakeSource>
+absl::StatusOr<UploadResult> StreamUpload(v1::CrIrl::Stub* stub, grpc::ClientContext* context,
+                                          const v1::DatasetHeader& header,
+                                          const MakeSource& make_source,
+                                          Step* (v1::StepChunk::*add)(),
+                                          const UploadOptions& options) {
+  v1::UploadDatasetRequest request;
+  *request.mutable_header() = header;
+  const int64_t header_bytes = static_cast<int64_t>(request.ByteSizeLong());
+  const int64_t chunk_bytes = std::max<int64_t>(1, options.chunk_bytes);
+
+  // The exact total for progress reports: the same chunking, without
+  // building the chunks.
+  int64_t total_bytes = header_bytes;
+  if (options.progress) {
+    auto source = make_source();
+    Step step;
+    int64_t pending = 0;
+    while (source(&step)) {
+      pending += FieldBytes(static_cast<int64_t>(step.ByteSizeLong()));
+      step.Clear();
+      if (pending >= chunk_bytes) {
+        total_bytes += FieldBytes(pending);
+        pending = 0;
+      }
+    }
+    if (pending > 0) total_bytes += FieldBytes(pending);
+  }
+
+  v1::UploadDatasetResponse response;
+  std::unique_ptr<grpc::ClientWriter<v1::UploadDatasetRequest>> writer =
+      stub->UploadDataset(context, &response);
+  bool open = writer->Write(request);
+  int64_t sent = header_bytes;
+  if (options.progress) options.progress(sent, total_bytes);
+
+  request.Clear();
+  v1::StepChunk* chunk = request.mutable_chunk();
+  int64_t pending = 0;
+  auto flush = [&] {
+    sent += static_cast<int64_t>(request.ByteSizeLong());
+    open = writer->Write(request);
+    if (options.progress) options.progress(std::min(sent, total_bytes), total_bytes);
+    request.Clear();
+    chunk = request.mutable_chunk();
+    pending = 0;
+  };
+  auto source = make_source();
+  while (open) {
+    Step* step = (chunk->*add)();
+    if (!source(step)) {
+      // The last add made an empty step: drop it.
+      if constexpr (std::is_same_v<Step, v1::FiniteStep>) {
+        chunk->mutable_finite_steps()->RemoveLast();
+      } else {
+        chunk->mutable_continuous_steps()->RemoveLast();
+      }
+      break;
+    }
+    pending += FieldBytes(static_cast<int64_t>(step->ByteSizeLong()));
+    if (pending >= chunk_bytes) flush();
+  }
+  if (open && pending > 0) flush();
+  if (open) writer->WritesDone();
+  // When a write failed the server has already answered (e.g. a validation
+  // error): Finish returns its status.
+  const grpc::Status status = writer->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  UploadResult result;
+  result.dataset = std::move(*response.mutable_dataset());
+  result.created = response.created();
+  return result;
+}
+
+void CopyMetadata(const UploadOptions& options, v1::DatasetHeader* header) {
+  for (const auto& [key, value] : options.metadata) (*header->mutable_metadata())[key] = value;
+}
+
+}  // namespace
+
+absl::Status FromGrpcStatus(const grpc::Status& status) {
+  if (status.ok()) return absl::OkStatus();
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
+absl::Status ClientOptions::Validate() const {
+  if (timeout.count() < 0) return absl::InvalidArgumentError("timeout: must be >= 0");
+  if (watch_timeout.count() < 0) return absl::InvalidArgumentError("watch_timeout: must be >= 0");
+  if (max_message_bytes <= 0 || max_message_bytes > std::numeric_limits<int>::max()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_message_bytes: ", max_message_bytes, " must be in [1, 2^31)"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<Client>> Client::Connect(const std::string& target,
+                                                        const ClientOptions& options) {
+  if (target.empty()) return absl::InvalidArgumentError("target: required (host:port)");
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
+  args.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
+  std::shared_ptr<grpc::Channel> channel =
+      grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+  if (channel == nullptr) {
+    return absl::InvalidArgumentError("target: cannot create a channel to \"" + target + "\"");
+  }
+  return std::unique_ptr<Client>(new Client(target, options, v1::CrIrl::NewStub(channel)));
+}
+
+Client::Client(std::string target, const ClientOptions& options,
+               std::unique_ptr<v1::CrIrl::Stub> stub)
+    : target_(std::move(target)), options_(options), stub_(std::move(stub)) {}
+
+void Client::SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const {
+  if (timeout.count() > 0) context->set_deadline(std::chrono::system_clock::now() + timeout);
+}
+
+absl::StatusOr<UploadResult> Client::UploadFinite(const FiniteDataset& dataset,
+                                                  const UploadOptions& options) {
+  v1::DatasetHeader header;
+  v1::FiniteDomain* domain = header.mutable_finite();
+  domain->set_num_states(dataset.EffectiveNumStates());
+  domain->set_num_actions(dataset.EffectiveNumActions());
+  if (options.features != nullptr) {
+    const Matrix& features = *options.features;
+    for (Eigen::Index s = 0; s < features.rows(); ++s) {
+      v1::FeatureRow* row = domain->add_state_features();
+      row->mutable_values()->Reserve(static_cast<int>(features.cols()));
+      for (Eigen::Index f = 0; f < features.cols(); ++f) row->add_values(features(s, f));
+    }
+  }
+  if (options.absorbing_state.has_value()) domain->set_absorbing_state(*options.absorbing_state);
+  header.set_gamma(dataset.gamma);
+  int32_t horizon = options.horizon;
+  if (horizon == 0) {
+    for (const Episode& e : dataset.episodes) {
+      horizon = std::max(horizon, static_cast<int32_t>(e.steps.size()));
+    }
+  }
+  header.set_horizon(horizon);
+  CopyMetadata(options, &header);
+
+  auto make_source = [&dataset] {
+    return [&dataset, e = size_t{0}, t = size_t{0}](v1::FiniteStep* out) mutable {
+      while (e < dataset.episodes.size() && t >= dataset.episodes[e].steps.size()) {
+        ++e;
+        t = 0;
+      }
+      if (e >= dataset.episodes.size()) return false;
+      const Episode& episode = dataset.episodes[e];
+      const Step& step = episode.steps[t];
+      out->set_episode(static_cast<int64_t>(e));
+      out->set_t(static_cast<int32_t>(t));
+      out->set_state(step.state);
+      out->set_action(step.action);
+      if (!std::isnan(step.reward)) out->set_reward(step.reward);
+      if (episode.terminated && t + 1 == episode.steps.size()) out->set_done(true);
+      ++t;
+      return true;
+    };
+  };
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  return StreamUpload<v1::FiniteStep>(stub_.get(), &context, header, make_source,
+                                      &v1::StepChunk::add_finite_steps, options);
+}
+
+absl::StatusOr<UploadResult> Client::UploadContinuous(const ContinuousDataset& dataset,
+                                                      const UploadOptions& options) {
+  if (options.features != nullptr || options.absorbing_state.has_value()) {
+    return absl::InvalidArgumentError(
+        "features / absorbing_state: only finite datasets carry them");
+  }
+  v1::DatasetHeader header;
+  header.mutable_continuous()->set_state_dim(dataset.state_dim);
+  header.mutable_continuous()->set_action_dim(dataset.action_dim);
+  header.set_gamma(dataset.gamma);
+  int32_t horizon = options.horizon;
+  if (horizon == 0) {
+    for (const ContinuousEpisode& e : dataset.episodes) {
+      horizon = std::max(horizon, static_cast<int32_t>(e.num_steps()));
+    }
+  }
+  header.set_horizon(horizon);
+  CopyMetadata(options, &header);
+
+  auto make_source = [&dataset] {
+    return [&dataset, e = size_t{0}, t = Eigen::Index{0}](v1::ContinuousStep* out) mutable {
+      while (e < dataset.episodes.size() && t >= dataset.episodes[e].num_steps()) {
+        ++e;
+        t = 0;
+      }
+      if (e >= dataset.episodes.size()) return false;
+      const ContinuousEpisode& episode = dataset.episodes[e];
+      out->set_episode(static_cast<int64_t>(e));
+      out->set_t(static_cast<int32_t>(t));
+      for (Eigen::Index j = 0; j < episode.states.cols(); ++j) out->add_state(episode.states(t, j));
+      for (Eigen::Index j = 0; j < episode.actions.cols(); ++j) {
+        out->add_action(episode.actions(t, j));
+      }
+      if (episode.rewards.size() > t) out->set_reward(episode.rewards(t));
+      if (episode.terminated && t + 1 == episode.num_steps()) out->set_done(true);
+      ++t;
+      return true;
+    };
+  };
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  return StreamUpload<v1::ContinuousStep>(stub_.get(), &context, header, make_source,
+                                          &v1::StepChunk::add_continuous_steps, options);
+}
+
+absl::StatusOr<v1::DatasetInfo> Client::GetDataset(const std::string& dataset_id) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::GetDatasetRequest request;
+  request.set_dataset_id(dataset_id);
+  v1::DatasetInfo response;
+  if (grpc::Status st = stub_->GetDataset(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  return response;
+}
+
+absl::StatusOr<v1::ListDatasetsResponse> Client::ListDatasets(int32_t page_size,
+                                                              const std::string& page_token) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::ListDatasetsRequest request;
+  request.set_page_size(page_size);
+  request.set_page_token(page_token);
+  v1::ListDatasetsResponse response;
+  if (grpc::Status st = stub_->ListDatasets(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  return response;
+}
+
+absl::Status Client::DeleteDataset(const std::string& dataset_id) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::DeleteDatasetRequest request;
+  request.set_dataset_id(dataset_id);
+  v1::DeleteDatasetResponse response;
+  return FromGrpcStatus(stub_->DeleteDataset(&context, request, &response));
+}
+
+absl::StatusOr<v1::Job> Client::Submit(const v1::JobSpec& spec, const std::string& request_id) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::SubmitJobRequest request;
+  *request.mutable_spec() = spec;
+  request.set_request_id(request_id);
+  v1::Job response;
+  if (grpc::Status st = stub_->SubmitJob(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  return response;
+}
+
+absl::StatusOr<v1::Job> Client::GetJob(const std::string& job_id) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::GetJobRequest request;
+  request.set_job_id(job_id);
+  v1::Job response;
+  if (grpc::Status st = stub_->GetJob(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  return response;
+}
+
+absl::StatusOr<v1::ListJobsResponse> Client::ListJobs(const ListJobsQuery& query) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::ListJobsRequest request;
+  request.set_state(query.state);
+  request.set_dataset_id(query.dataset_id);
+  request.set_page_size(query.page_size);
+  request.set_page_token(query.page_token);
+  v1::ListJobsResponse response;
+  if (grpc::Status st = stub_->ListJobs(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  return response;
+}
+
+absl::StatusOr<v1::Job> Client::Cancel(const std::string& job_id) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::CancelJobRequest request;
+  request.set_job_id(job_id);
+  v1::Job response;
+  if (grpc::Status st = stub_->CancelJob(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  return response;
+}
+
+absl::Status Client::Delete(const std::string& job_id) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::DeleteJobRequest request;
+  request.set_job_id(job_id);
+  v1::DeleteJobResponse response;
+  return FromGrpcStatus(stub_->DeleteJob(&context, request, &response));
+}
+
+absl::Status Client::Watch(const std::string& job_id,
+                           const std::function<bool(const v1::JobEvent&)>& on_event,
+                           int64_t after_sequence) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.watch_timeout);
+  v1::WatchJobRequest request;
+  request.set_job_id(job_id);
+  request.set_after_sequence(after_sequence);
+  std::unique_ptr<grpc::ClientReader<v1::JobEvent>> reader = stub_->WatchJob(&context, request);
+  v1::JobEvent event;
+  bool stopped = false;
+  while (reader->Read(&event)) {
+    if (!on_event(event)) {
+      stopped = true;
+      context.TryCancel();
+      break;
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  if (stopped) return absl::OkStatus();
+  return FromGrpcStatus(status);
+}
+
+absl::StatusOr<JobResult> Client::GetResult(const std::string& job_id, int32_t rows_per_chunk) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::GetResultRequest request;
+  request.set_job_id(job_id);
+  request.set_rows_per_chunk(rows_per_chunk);
+  std::unique_ptr<grpc::ClientReader<v1::ResultChunk>> reader =
+      stub_->GetResult(&context, request);
+
+  JobResult result;
+  bool have_header = false;
+  int64_t next_row = 0;
+  absl::Status local;  // a malformed stream; the first problem sticks
+  v1::ResultChunk chunk;
+  while (local.ok() && reader->Read(&chunk)) {
+    if (chunk.has_header()) {
+      if (have_header) {
+        local = absl::DataLossError("result stream: a second header");
+        break;
+      }
+      have_header = true;
+      result.header = std::move(*chunk.mutable_header());
+      if (result.header.num_states() > 0) {
+        result.table.resize(result.header.num_states(), result.header.num_actions());
+      }
+    } else if (chunk.has_table_rows()) {
+      const v1::RewardTableRows& rows = chunk.table_rows();
+      if (!have_header || rows.first_state() != next_row ||
+          next_row + rows.rows_size() > result.table.rows()) {
+        local = absl::DataLossError(absl::StrCat("result stream: rows from state ",
+                                                 rows.first_state(), " where row ", next_row,
+                                                 " was expected"));
+        break;
+      }
+      for (const v1::FeatureRow& row : rows.rows()) {
+        if (row.values_size() != result.table.cols()) {
+          local = absl::DataLossError(absl::StrCat("result stream: row ", next_row, " has ",
+                                                   row.values_size(), " values, expected ",
+                                                   result.table.cols()));
+          break;
+        }
+        for (int a = 0; a < row.values_size(); ++a) result.table(next_row, a) = row.values(a);
+        ++next_row;
+      }
+    }
+  }
+  if (!local.ok()) context.TryCancel();
+  const grpc::Status status = reader->Finish();
+  if (!local.ok()) return local;
+  if (!status.ok()) return FromGrpcStatus(status);
+  if (!have_header) return absl::DataLossError("result stream: no header");
+  if (next_row != result.table.rows()) {
+    return absl::DataLossError(absl::StrCat("result stream: ", next_row, " of ",
+                                            result.table.rows(), " table rows"));
+  }
+  return result;
+}
+
+absl::StatusOr<Vector> Client::EvaluateFinite(const std::string& job_id,
+                                              const std::vector<int32_t>& states,
+                                              const std::vector<int32_t>& actions) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  v1::EvaluateRewardRequest request;
+  request.set_job_id(job_id);
+  request.mutable_states()->Add(states.begin(), states.end());
+  request.mutable_actions()->Add(actions.begin(), actions.end());
+  v1::EvaluateRewardResponse response;
+  if (grpc::Status st = stub_->EvaluateReward(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  Vector rewards(response.rewards_size());
+  for (int i = 0; i < response.rewards_size(); ++i) rewards(i) = response.rewards(i);
+  return rewards;
+}
+
+}  // namespace crirl::client

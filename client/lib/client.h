@@ -1,0 +1,135 @@
+// C++ client of the crirl.v1.CrIrl service: a StatusOr API over the gRPC
+// stubs that speaks core types (datasets in, reward tables out). Every error
+// is the server's gRPC status as an absl::Status with the same code and
+// message (UNAVAILABLE when the server cannot be reached, DEADLINE_EXCEEDED
+// when the call's timeout passed).
+//
+// Thread-safe: calls may be made concurrently from several threads.
+#ifndef CRIRL_CLIENT_LIB_CLIENT_H_
+#define CRIRL_CLIENT_LIB_CLIENT_H_
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/continuous_dataset.h"
+#include "core/trajectory.h"
+#include "core/types.h"
+#include "crirl/v1/crirl.grpc.pb.h"
+#include "crirl/v1/crirl.pb.h"
+
+namespace crirl::client {
+
+struct ClientOptions {
+  // Deadline of every call except Watch (unary calls, uploads, result
+  // downloads); 0 = none.
+  std::chrono::milliseconds timeout{30000};
+  // Deadline of a Watch call; 0 = until the job finishes.
+  std::chrono::milliseconds watch_timeout{0};
+  // Largest message the client accepts (and sends).
+  int64_t max_message_bytes = int64_t{16} << 20;
+  absl::Status Validate() const;
+};
+
+// Called after each streamed chunk: bytes sent so far and the total.
+using UploadProgress = std::function<void(int64_t bytes_sent, int64_t total_bytes)>;
+
+struct UploadOptions {
+  // Finite only: num_states x F policy features (borrowed; null = one-hot).
+  const Matrix* features = nullptr;
+  // Finite only: the absorbing state id.
+  std::optional<int32_t> absorbing_state;
+  // Informational; 0 = the longest episode.
+  int32_t horizon = 0;
+  std::map<std::string, std::string> metadata;
+  UploadProgress progress;
+  // Steps are streamed in chunks of at most about this many bytes.
+  int64_t chunk_bytes = int64_t{1} << 20;
+};
+
+struct UploadResult {
+  v1::DatasetInfo dataset;  // dataset.dataset_id() is the content id
+  bool created = false;     // false: the same content was already stored
+};
+
+// A job's result, assembled from the GetResult stream.
+struct JobResult {
+  v1::ResultHeader header;  // summary, theta, visited rewards, model
+  Matrix table;             // finite: num_states x num_actions; else empty
+};
+
+struct ListJobsQuery {
+  v1::JobState state = v1::JOB_STATE_UNSPECIFIED;  // UNSPECIFIED = all
+  std::string dataset_id;                          // "" = all
+  int32_t page_size = 0;                           // 0 = server default
+  std::string page_token;
+};
+
+class Client {
+ public:
+  // Creates a channel to `target` ("host:port", any gRPC target syntax).
+  // Connection is lazy: an unreachable server shows up as UNAVAILABLE on
+  // the first call. InvalidArgument for an empty target or bad options.
+  static absl::StatusOr<std::unique_ptr<Client>> Connect(const std::string& target,
+                                                         const ClientOptions& options = {});
+
+  // Streams the dataset: a header (sizes, gamma, features, absorbing state,
+  // metadata) then the steps in chunks. num_states / num_actions 0 (unknown)
+  // are sent as the effective sizes (max id + 1).
+  absl::StatusOr<UploadResult> UploadFinite(const FiniteDataset& dataset,
+                                            const UploadOptions& options = {});
+  // `features` and `absorbing_state` of `options` must be unset.
+  absl::StatusOr<UploadResult> UploadContinuous(const ContinuousDataset& dataset,
+                                                const UploadOptions& options = {});
+  absl::StatusOr<v1::DatasetInfo> GetDataset(const std::string& dataset_id);
+  absl::StatusOr<v1::ListDatasetsResponse> ListDatasets(int32_t page_size = 0,
+                                                        const std::string& page_token = "");
+  absl::Status DeleteDataset(const std::string& dataset_id);
+
+  // `request_id` (optional, <= 128 chars) makes the submission idempotent.
+  absl::StatusOr<v1::Job> Submit(const v1::JobSpec& spec, const std::string& request_id = "");
+  absl::StatusOr<v1::Job> GetJob(const std::string& job_id);
+  absl::StatusOr<v1::ListJobsResponse> ListJobs(const ListJobsQuery& query = {});
+  absl::StatusOr<v1::Job> Cancel(const std::string& job_id);
+  absl::Status Delete(const std::string& job_id);
+
+  // Calls `on_event` for each event (stored ones after `after_sequence`,
+  // then live ones) until the job finishes (OK) or `on_event` returns false
+  // (OK, the call is cancelled).
+  absl::Status Watch(const std::string& job_id,
+                     const std::function<bool(const v1::JobEvent&)>& on_event,
+                     int64_t after_sequence = 0);
+
+  // FailedPrecondition unless the job SUCCEEDED. DataLoss if the stream is
+  // malformed (rows missing, out of order or of the wrong width).
+  absl::StatusOr<JobResult> GetResult(const std::string& job_id, int32_t rows_per_chunk = 0);
+  // R(states[i], actions[i]) of a finite job's reward table.
+  absl::StatusOr<Vector> EvaluateFinite(const std::string& job_id,
+                                        const std::vector<int32_t>& states,
+                                        const std::vector<int32_t>& actions);
+
+  const std::string& target() const { return target_; }
+
+ private:
+  Client(std::string target, const ClientOptions& options,
+         std::unique_ptr<v1::CrIrl::Stub> stub);
+  void SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const;
+
+  const std::string target_;
+  const ClientOptions options_;
+  const std::unique_ptr<v1::CrIrl::Stub> stub_;
+};
+
+// gRPC status -> absl::Status (same code and message).
+absl::Status FromGrpcStatus(const grpc::Status& status);
+
+}  // namespace crirl::client
+
+#endif  // CRIRL_CLIENT_LIB_CLIENT_H_

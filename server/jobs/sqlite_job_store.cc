@@ -1,0 +1,549 @@
+#include "server/jobs/sqlite_job_store.h"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "proto/convert/convert.h"
+
+namespace crirl::jobs {
+namespace {
+
+constexpr int kBusyTimeoutMs = 5000;
+
+// Chooses the code by what the caller should do next: retry (busy, I/O),
+// fix the request (constraint), free space, or report a bug.
+absl::Status SqliteError(sqlite3* db, int rc, const std::string& context) {
+  const std::string message =
+      absl::StrCat(context, ": ", db != nullptr ? sqlite3_errmsg(db) : sqlite3_errstr(rc),
+                   " (sqlite code ", rc, ")");
+  switch (rc & 0xff) {
+    case SQLITE_CONSTRAINT:
+      if (rc == SQLITE_CONSTRAINT_UNIQUE || rc == SQLITE_CONSTRAINT_PRIMARYKEY) {
+        return absl::AlreadyExistsError(message);
+      }
+      return absl::InternalError(message);
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+    case SQLITE_IOERR:
+    case SQLITE_CANTOPEN:
+    case SQLITE_PROTOCOL:
+      return absl::UnavailableError(message);
+    case SQLITE_FULL:
+      return absl::ResourceExhaustedError(message);
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+      return absl::DataLossError(message);
+    case SQLITE_READONLY:
+    case SQLITE_PERM:
+    case SQLITE_AUTH:
+      return absl::PermissionDeniedError(message);
+    default:
+      return absl::InternalError(message);
+  }
+}
+
+int64_t UnixMillis(const google::protobuf::Timestamp& t) {
+  return t.seconds() * 1000 + t.nanos() / 1000000;
+}
+
+google::protobuf::Timestamp NowTimestamp() {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::system_clock::now().time_since_epoch())
+                      .count();
+  google::protobuf::Timestamp t;
+  t.set_seconds(ns / 1000000000);
+  t.set_nanos(static_cast<int32_t>(ns % 1000000000));
+  return t;
+}
+
+}  // namespace
+
+// A prepared statement, reused across calls. Use() hands out a cursor that
+// resets the statement and clears its bindings when it goes out of scope, so
+// no call leaves a statement half-stepped (which would hold a read lock).
+class SqliteJobStore::Statement {
+ public:
+  Statement() = default;
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  absl::Status Prepare(sqlite3* db, const char* sql) {
+    db_ = db;
+    sql_ = sql;
+    const int rc = sqlite3_prepare_v3(db, sql, -1, SQLITE_PREPARE_PERSISTENT, &stmt_, nullptr);
+    if (rc != SQLITE_OK) return SqliteError(db, rc, absl::StrCat("prepare '", sql, "'"));
+    return absl::OkStatus();
+  }
+
+  class Cursor {
+   public:
+    explicit Cursor(Statement* s) : s_(s) {}
+    ~Cursor() {
+      sqlite3_reset(s_->stmt_);
+      sqlite3_clear_bindings(s_->stmt_);
+    }
+    Cursor(const Cursor&) = delete;
+    Cursor& operator=(const Cursor&) = delete;
+
+    Cursor& Bind(int i, const std::string& text) {
+      Check(sqlite3_bind_text(s_->stmt_, i, text.data(), static_cast<int>(text.size()),
+                              SQLITE_TRANSIENT));
+      return *this;
+    }
+    Cursor& BindBlob(int i, const std::string& bytes) {
+      Check(sqlite3_bind_blob(s_->stmt_, i, bytes.data(), static_cast<int>(bytes.size()),
+                              SQLITE_TRANSIENT));
+      return *this;
+    }
+    Cursor& BindNull(int i) {
+      Check(sqlite3_bind_null(s_->stmt_, i));
+      return *this;
+    }
+    Cursor& Bind(int i, int64_t value) {
+      Check(sqlite3_bind_int64(s_->stmt_, i, value));
+      return *this;
+    }
+    // True if a row is available, false when done.
+    absl::StatusOr<bool> Step() {
+      if (!bind_status_.ok()) return bind_status_;
+      const int rc = sqlite3_step(s_->stmt_);
+      if (rc == SQLITE_ROW) return true;
+      if (rc == SQLITE_DONE) return false;
+      return SqliteError(s_->db_, rc, s_->sql_);
+    }
+    // Steps a statement that returns no rows.
+    absl::Status Run() {
+      CRIRL_ASSIGN_OR_RETURN(const bool row, Step());
+      (void)row;
+      return absl::OkStatus();
+    }
+    int64_t Int(int col) const { return sqlite3_column_int64(s_->stmt_, col); }
+    std::string Text(int col) const {
+      const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(s_->stmt_, col));
+      return p == nullptr ? std::string() : std::string(p, sqlite3_column_bytes(s_->stmt_, col));
+    }
+    template <typename Message>
+    absl::StatusOr<Message> Proto(int col) const {
+      Message m;
+      const void* p = sqlite3_column_blob(s_->stmt_, col);
+      const int n = sqlite3_column_bytes(s_->stmt_, col);
+      if (n > 0 && !m.ParseFromArray(p, n)) {
+        return absl::DataLossError(
+            absl::StrCat("cannot parse a stored ", Message::descriptor()->name(), " row"));
+      }
+      return m;
+    }
+
+   private:
+    void Check(int rc) {
+      if (rc != SQLITE_OK && bind_status_.ok()) {
+        bind_status_ = SqliteError(s_->db_, rc, absl::StrCat("bind for '", s_->sql_, "'"));
+      }
+    }
+    Statement* s_;
+    absl::Status bind_status_;
+  };
+
+  Cursor Use() { return Cursor(this); }
+
+ private:
+  sqlite3* db_ = nullptr;
+  const char* sql_ = "";
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+struct SqliteJobStore::Statements {
+  Statement begin, commit, rollback;
+  Statement put_dataset, get_dataset_info, get_dataset_content, list_datasets, dataset_exists,
+      active_jobs_of_dataset, delete_dataset;
+  Statement put_job, get_job, find_job_by_request, list_jobs, job_exists, delete_job;
+  Statement last_seq, insert_event, list_events, delete_events;
+  Statement put_result, get_result, delete_result;
+};
+
+absl::StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string& path) {
+  std::unique_ptr<SqliteJobStore> store(new SqliteJobStore());
+  CRIRL_RETURN_IF_ERROR(store->Init(path));
+  return store;
+}
+
+SqliteJobStore::~SqliteJobStore() {
+  absl::MutexLock lock(&mu_);
+  stmts_.reset();  // finalize before closing
+  if (db_ != nullptr) sqlite3_close_v2(db_);
+}
+
+absl::Status SqliteJobStore::ExecLocked(const char* sql) {
+  char* error = nullptr;
+  const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, &error);
+  if (rc != SQLITE_OK) {
+    absl::Status st = SqliteError(db_, rc, sql);
+    sqlite3_free(error);
+    return st;
+  }
+  return absl::OkStatus();
+}
+
+template <typename Body>
+absl::Status SqliteJobStore::TransactionLocked(Body body) {
+  {
+    auto q = stmts_->begin.Use();
+    CRIRL_RETURN_IF_ERROR(q.Run());
+  }
+  absl::Status st = body();
+  if (st.ok()) {
+    auto q = stmts_->commit.Use();
+    st = q.Run();
+    if (st.ok()) return st;
+  }
+  // The body's error (or the failed COMMIT) is what the caller sees; a
+  // failing ROLLBACK means the transaction is already gone.
+  auto q = stmts_->rollback.Use();
+  (void)q.Run();
+  return st;
+}
+
+absl::Status SqliteJobStore::Init(const std::string& path) {
+  absl::MutexLock lock(&mu_);
+  const int rc = sqlite3_open_v2(path.c_str(), &db_,
+                                 SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                                 nullptr);
+  if (rc != SQLITE_OK) {
+    absl::Status st = SqliteError(db_, rc, absl::StrCat("open '", path, "'"));
+    if ((rc & 0xff) == SQLITE_CANTOPEN) st = absl::UnavailableError(st.message());
+    sqlite3_close_v2(db_);
+    db_ = nullptr;
+    return st;
+  }
+  sqlite3_extended_result_codes(db_, 1);
+  sqlite3_busy_timeout(db_, kBusyTimeoutMs);
+  // ":memory:" stays in journal_mode "memory"; files switch to WAL (readers
+  // never block the writer, and a commit is one append + fsync).
+  CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA journal_mode=WAL"));
+  CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA synchronous=FULL"));
+
+  int64_t version = 0;
+  {
+    Statement get_version;
+    CRIRL_RETURN_IF_ERROR(get_version.Prepare(db_, "PRAGMA user_version"));
+    auto q = get_version.Use();
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (row) version = q.Int(0);
+  }
+  if (version > kSchemaVersion) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("database '", path, "' has schema version ", version,
+                     ", newer than the supported ", kSchemaVersion));
+  }
+  if (version < 1) {
+    CRIRL_RETURN_IF_ERROR(ExecLocked(R"sql(
+      BEGIN IMMEDIATE;
+      CREATE TABLE IF NOT EXISTS datasets (
+        id TEXT PRIMARY KEY NOT NULL,
+        info BLOB NOT NULL,
+        content BLOB NOT NULL,
+        created INTEGER NOT NULL
+      );
+      CREATE TABLE IF NOT EXISTS jobs (
+        id TEXT PRIMARY KEY NOT NULL,
+        request_id TEXT UNIQUE,
+        dataset_id TEXT NOT NULL,
+        state INTEGER NOT NULL,
+        info BLOB NOT NULL
+      );
+      CREATE INDEX IF NOT EXISTS jobs_by_dataset ON jobs (dataset_id, state);
+      CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs (state, id);
+      CREATE TABLE IF NOT EXISTS events (
+        job_id TEXT NOT NULL,
+        seq INTEGER NOT NULL,
+        event BLOB NOT NULL,
+        PRIMARY KEY (job_id, seq)
+      ) WITHOUT ROWID;
+      CREATE TABLE IF NOT EXISTS results (
+        job_id TEXT PRIMARY KEY NOT NULL,
+        result BLOB NOT NULL
+      );
+      PRAGMA user_version = 1;
+      COMMIT;
+    )sql"));
+  }
+
+  stmts_ = std::make_unique<Statements>();
+  Statements& s = *stmts_;
+  const std::pair<Statement*, const char*> all[] = {
+      {&s.begin, "BEGIN IMMEDIATE"},
+      {&s.commit, "COMMIT"},
+      {&s.rollback, "ROLLBACK"},
+      {&s.put_dataset,
+       "INSERT OR IGNORE INTO datasets (id, info, content, created) VALUES (?1, ?2, ?3, ?4)"},
+      {&s.get_dataset_info, "SELECT info FROM datasets WHERE id = ?1"},
+      {&s.get_dataset_content, "SELECT content FROM datasets WHERE id = ?1"},
+      {&s.list_datasets, "SELECT info FROM datasets WHERE id > ?1 ORDER BY id LIMIT ?2"},
+      {&s.dataset_exists, "SELECT 1 FROM datasets WHERE id = ?1"},
+      {&s.active_jobs_of_dataset,
+       "SELECT COUNT(*), MIN(id) FROM jobs WHERE dataset_id = ?1 AND state IN (?2, ?3)"},
+      {&s.delete_dataset, "DELETE FROM datasets WHERE id = ?1"},
+      {&s.put_job,
+       "INSERT INTO jobs (id, request_id, dataset_id, state, info) VALUES (?1, ?2, ?3, ?4, ?5) "
+       "ON CONFLICT (id) DO UPDATE SET request_id = excluded.request_id, "
+       "dataset_id = excluded.dataset_id, state = excluded.state, info = excluded.info"},
+      {&s.get_job, "SELECT info FROM jobs WHERE id = ?1"},
+      {&s.find_job_by_request, "SELECT info FROM jobs WHERE request_id = ?1"},
+      {&s.list_jobs,
+       "SELECT info FROM jobs WHERE id > ?1 AND (?2 = 0 OR state = ?2) "
+       "AND (?3 = '' OR dataset_id = ?3) ORDER BY id LIMIT ?4"},
+      {&s.job_exists, "SELECT 1 FROM jobs WHERE id = ?1"},
+      {&s.delete_job, "DELETE FROM jobs WHERE id = ?1"},
+      {&s.last_seq, "SELECT COALESCE(MAX(seq), 0) FROM events WHERE job_id = ?1"},
+      {&s.insert_event, "INSERT INTO events (job_id, seq, event) VALUES (?1, ?2, ?3)"},
+      {&s.list_events, "SELECT event FROM events WHERE job_id = ?1 AND seq > ?2 ORDER BY seq"},
+      {&s.delete_events, "DELETE FROM events WHERE job_id = ?1"},
+      {&s.put_result,
+       "INSERT INTO results (job_id, result) VALUES (?1, ?2) "
+       "ON CONFLICT (job_id) DO UPDATE SET result = excluded.result"},
+      {&s.get_result, "SELECT result FROM results WHERE job_id = ?1"},
+      {&s.delete_result, "DELETE FROM results WHERE job_id = ?1"},
+  };
+  for (const auto& [stmt, sql] : all) CRIRL_RETURN_IF_ERROR(stmt->Prepare(db_, sql));
+  return absl::OkStatus();
+}
+
+// ------------------------------------------------------------ datasets
+
+absl::StatusOr<bool> SqliteJobStore::PutDataset(const v1::DatasetInfo& info,
+                                                const v1::store::DatasetContent& content) {
+  if (info.dataset_id().empty()) {
+    return absl::InvalidArgumentError("dataset_id: must not be empty");
+  }
+  v1::DatasetInfo stored = info;
+  if (!stored.has_create_time()) *stored.mutable_create_time() = NowTimestamp();
+  const std::string info_bytes = convert::SerializeDeterministic(stored);
+  const std::string content_bytes = convert::SerializeDeterministic(content);
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->put_dataset.Use();
+  q.Bind(1, stored.dataset_id())
+      .BindBlob(2, info_bytes)
+      .BindBlob(3, content_bytes)
+      .Bind(4, UnixMillis(stored.create_time()));
+  CRIRL_RETURN_IF_ERROR(q.Run());
+  return sqlite3_changes(db_) > 0;
+}
+
+absl::StatusOr<v1::DatasetInfo> SqliteJobStore::GetDatasetInfo(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->get_dataset_info.Use();
+  q.Bind(1, id);
+  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+  if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  return q.Proto<v1::DatasetInfo>(0);
+}
+
+absl::StatusOr<v1::store::DatasetContent> SqliteJobStore::GetDatasetContent(
+    const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->get_dataset_content.Use();
+  q.Bind(1, id);
+  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+  if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  return q.Proto<v1::store::DatasetContent>(0);
+}
+
+absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
+    const std::string& after_id, int32_t limit) {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->list_datasets.Use();
+  q.Bind(1, after_id).Bind(2, int64_t{limit > 0 ? limit : -1});
+  std::vector<v1::DatasetInfo> out;
+  while (true) {
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (!row) break;
+    CRIRL_ASSIGN_OR_RETURN(v1::DatasetInfo info, q.Proto<v1::DatasetInfo>(0));
+    out.push_back(std::move(info));
+  }
+  return out;
+}
+
+absl::Status SqliteJobStore::DeleteDataset(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  return TransactionLocked([&]() -> absl::Status {
+    {
+      auto q = stmts_->dataset_exists.Use();
+      q.Bind(1, id);
+      CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+      if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+    }
+    {
+      auto q = stmts_->active_jobs_of_dataset.Use();
+      q.Bind(1, id).Bind(2, int64_t{v1::JOB_STATE_QUEUED}).Bind(3, int64_t{v1::JOB_STATE_RUNNING});
+      CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+      if (row && q.Int(0) > 0) {
+        return absl::FailedPreconditionError(
+            absl::StrCat("dataset '", id, "' is used by ", q.Int(0),
+                         " queued or running job(s) (e.g. ", q.Text(1),
+                         "); cancel them first"));
+      }
+    }
+    auto q = stmts_->delete_dataset.Use();
+    q.Bind(1, id);
+    return q.Run();
+  });
+}
+
+// ------------------------------------------------------------ jobs
+
+absl::Status SqliteJobStore::PutJob(const v1::Job& job) {
+  if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
+  const std::string bytes = convert::SerializeDeterministic(job);
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->put_job.Use();
+  q.Bind(1, job.job_id());
+  if (job.request_id().empty()) {
+    q.BindNull(2);
+  } else {
+    q.Bind(2, job.request_id());
+  }
+  q.Bind(3, job.spec().dataset_id()).Bind(4, int64_t{job.state()}).BindBlob(5, bytes);
+  absl::Status st = q.Run();
+  if (absl::IsAlreadyExists(st)) {
+    return absl::AlreadyExistsError(absl::StrCat("request_id '", job.request_id(),
+                                                 "' is already used by another job"));
+  }
+  return st;
+}
+
+absl::StatusOr<v1::Job> SqliteJobStore::GetJob(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->get_job.Use();
+  q.Bind(1, id);
+  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+  if (!row) return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
+  return q.Proto<v1::Job>(0);
+}
+
+absl::StatusOr<std::optional<v1::Job>> SqliteJobStore::FindJobByRequestId(
+    const std::string& request_id) {
+  if (request_id.empty()) return std::optional<v1::Job>();
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->find_job_by_request.Use();
+  q.Bind(1, request_id);
+  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+  if (!row) return std::optional<v1::Job>();
+  CRIRL_ASSIGN_OR_RETURN(v1::Job job, q.Proto<v1::Job>(0));
+  return std::optional<v1::Job>(std::move(job));
+}
+
+absl::StatusOr<std::vector<v1::Job>> SqliteJobStore::ListJobs(v1::JobState state,
+                                                              const std::string& dataset_id,
+                                                              const std::string& after_id,
+                                                              int32_t limit) {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->list_jobs.Use();
+  q.Bind(1, after_id)
+      .Bind(2, int64_t{state})
+      .Bind(3, dataset_id)
+      .Bind(4, int64_t{limit > 0 ? limit : -1});
+  std::vector<v1::Job> out;
+  while (true) {
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (!row) break;
+    CRIRL_ASSIGN_OR_RETURN(v1::Job job, q.Proto<v1::Job>(0));
+    out.push_back(std::move(job));
+  }
+  return out;
+}
+
+absl::Status SqliteJobStore::JobExistsLocked(const std::string& id) {
+  auto q = stmts_->job_exists.Use();
+  q.Bind(1, id);
+  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+  if (!row) return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
+  return absl::OkStatus();
+}
+
+absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  return TransactionLocked([&]() -> absl::Status {
+    CRIRL_RETURN_IF_ERROR(JobExistsLocked(id));
+    for (Statement* s : {&stmts_->delete_events, &stmts_->delete_result, &stmts_->delete_job}) {
+      auto q = s->Use();
+      q.Bind(1, id);
+      CRIRL_RETURN_IF_ERROR(q.Run());
+    }
+    return absl::OkStatus();
+  });
+}
+
+// ------------------------------------------------------------ events
+
+absl::Status SqliteJobStore::AppendEvent(const v1::JobEvent& event) {
+  const std::string bytes = convert::SerializeDeterministic(event);
+  absl::MutexLock lock(&mu_);
+  return TransactionLocked([&]() -> absl::Status {
+    CRIRL_RETURN_IF_ERROR(JobExistsLocked(event.job_id()));
+    int64_t last = 0;
+    {
+      auto q = stmts_->last_seq.Use();
+      q.Bind(1, event.job_id());
+      CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+      if (row) last = q.Int(0);
+    }
+    if (event.sequence() == last) {
+      return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
+                                                   event.job_id(), "' already exists"));
+    }
+    if (event.sequence() != last + 1) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("event sequence ", event.sequence(), " for job '", event.job_id(),
+                       "', expected ", last + 1));
+    }
+    auto q = stmts_->insert_event.Use();
+    q.Bind(1, event.job_id()).Bind(2, event.sequence()).BindBlob(3, bytes);
+    return q.Run();
+  });
+}
+
+absl::StatusOr<std::vector<v1::JobEvent>> SqliteJobStore::ListEvents(const std::string& job_id,
+                                                                     int64_t after_sequence) {
+  absl::MutexLock lock(&mu_);
+  CRIRL_RETURN_IF_ERROR(JobExistsLocked(job_id));
+  auto q = stmts_->list_events.Use();
+  q.Bind(1, job_id).Bind(2, after_sequence);
+  std::vector<v1::JobEvent> out;
+  while (true) {
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (!row) break;
+    CRIRL_ASSIGN_OR_RETURN(v1::JobEvent event, q.Proto<v1::JobEvent>(0));
+    out.push_back(std::move(event));
+  }
+  return out;
+}
+
+// ------------------------------------------------------------ results
+
+absl::Status SqliteJobStore::PutResult(const std::string& job_id,
+                                       const v1::store::StoredResult& result) {
+  const std::string bytes = convert::SerializeDeterministic(result);
+  absl::MutexLock lock(&mu_);
+  return TransactionLocked([&]() -> absl::Status {
+    CRIRL_RETURN_IF_ERROR(JobExistsLocked(job_id));
+    auto q = stmts_->put_result.Use();
+    q.Bind(1, job_id).BindBlob(2, bytes);
+    return q.Run();
+  });
+}
+
+absl::StatusOr<v1::store::StoredResult> SqliteJobStore::GetResult(const std::string& job_id) {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->get_result.Use();
+  q.Bind(1, job_id);
+  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+  if (!row) return absl::NotFoundError(absl::StrCat("no result for job '", job_id, "'"));
+  return q.Proto<v1::store::StoredResult>(0);
+}
+
+}  // namespace crirl::jobs

@@ -1,0 +1,113 @@
+// JobStore on an embedded SQLite database (one file, or ":memory:" for
+// tests).
+//
+// Durability: WAL journal with synchronous = FULL, so every write that
+// returned OK has been fsync'ed to the WAL and survives a process crash and
+// a power loss (NORMAL would only survive a process crash: an acknowledged
+// SubmitJob could vanish on power loss). Writes are small (job rows, events)
+// and infrequent next to the CR-IRL work, so the extra fsync is cheap.
+// Concurrent access from other processes waits up to 5 s on locks
+// (busy_timeout) before failing with UNAVAILABLE.
+//
+// Schema (PRAGMA user_version = 1): messages are stored as their
+// deterministic protobuf serialisation, with the columns needed for lookups
+// alongside:
+//   datasets(id TEXT PK, info BLOB, content BLOB, created INTEGER unix ms)
+//   jobs(id TEXT PK, request_id TEXT UNIQUE NULL, dataset_id TEXT,
+//        state INTEGER, info BLOB)
+//   events(job_id TEXT, seq INTEGER, event BLOB, PK(job_id, seq))
+//   results(job_id TEXT PK, result BLOB)
+// A database written by a newer schema version is refused
+// (FAILED_PRECONDITION) rather than misread.
+//
+// Errors: NOT_FOUND for missing rows, ALREADY_EXISTS for a request_id held
+// by another job or a duplicate event sequence, FAILED_PRECONDITION for an
+// out-of-order event or deleting a dataset that queued/running jobs use,
+// UNAVAILABLE when the database is busy/locked, RESOURCE_EXHAUSTED when the
+// disk is full, DATA_LOSS for unreadable rows, INTERNAL otherwise (each with
+// SQLite's message). Thread-safe: one connection behind a mutex.
+#ifndef CRIRL_SERVER_JOBS_SQLITE_JOB_STORE_H_
+#define CRIRL_SERVER_JOBS_SQLITE_JOB_STORE_H_
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
+#include "server/jobs/job_store.h"
+
+struct sqlite3;
+
+namespace crirl::jobs {
+
+class SqliteJobStore : public JobStore {
+ public:
+  // Opens (creating if needed) the database at `path` and migrates the
+  // schema. UNAVAILABLE if the file cannot be opened, FAILED_PRECONDITION
+  // for an unknown (newer) schema version.
+  static absl::StatusOr<std::unique_ptr<SqliteJobStore>> Open(const std::string& path);
+  ~SqliteJobStore() override;
+  SqliteJobStore(const SqliteJobStore&) = delete;
+  SqliteJobStore& operator=(const SqliteJobStore&) = delete;
+
+  // The schema version this build writes.
+  static constexpr int kSchemaVersion = 1;
+
+  // Fills info.create_time (now) when it is unset.
+  absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
+                                  const v1::store::DatasetContent& content) override;
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override;
+  absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;
+  // limit <= 0 means no limit.
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+                                                             int32_t limit) override;
+  // FAILED_PRECONDITION while a QUEUED or RUNNING job references the dataset.
+  absl::Status DeleteDataset(const std::string& id) override;
+
+  absl::Status PutJob(const v1::Job& job) override;
+  absl::StatusOr<v1::Job> GetJob(const std::string& id) override;
+  absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
+      const std::string& request_id) override;
+  // limit <= 0 means no limit.
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
+                                                const std::string& dataset_id,
+                                                const std::string& after_id,
+                                                int32_t limit) override;
+  absl::Status DeleteJob(const std::string& id) override;
+
+  // NOT_FOUND for an unknown job; FAILED_PRECONDITION unless the sequence is
+  // exactly one more than the job's last (1 for the first event).
+  absl::Status AppendEvent(const v1::JobEvent& event) override;
+  // NOT_FOUND for an unknown job.
+  absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
+                                                       int64_t after_sequence) override;
+
+  // NOT_FOUND for an unknown job. Replaces an earlier result.
+  absl::Status PutResult(const std::string& job_id,
+                         const v1::store::StoredResult& result) override;
+  absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override;
+
+ private:
+  class Statement;
+  struct Statements;
+  SqliteJobStore() = default;
+  absl::Status Init(const std::string& path);
+  absl::Status ExecLocked(const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status JobExistsLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error).
+  template <typename Body>
+  absl::Status TransactionLocked(Body body) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
+  absl::Mutex mu_;
+  sqlite3* db_ ABSL_GUARDED_BY(mu_) = nullptr;
+  std::unique_ptr<Statements> stmts_ ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace crirl::jobs
+
+#endif  // CRIRL_SERVER_JOBS_SQLITE_JOB_STORE_H_

@@ -1,0 +1,498 @@
+#include "server/service/crirl_service.h"
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <google/protobuf/util/time_util.h>
+#include <spdlog/spdlog.h>
+
+#include "absl/strings/escaping.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "proto/convert/convert.h"
+#include "server/service/status_convert.h"
+
+namespace crirl::service {
+namespace {
+
+// Rows of a streamed reward table are capped so one chunk stays near 1 MiB
+// whatever the client asked for: clients keep gRPC's default receive limit
+// (4 MiB) usable.
+constexpr int64_t kMaxResultChunkBytes = int64_t{1} << 20;
+constexpr int32_t kDefaultRowsPerChunk = 1024;
+
+// Page tokens are opaque to clients: web-safe base64 of "<kind>:<last id>",
+// so a token of one list cannot be replayed on another and junk is rejected.
+std::string EncodePageToken(const std::string& kind, const std::string& last_id) {
+  return absl::WebSafeBase64Escape(kind + ":" + last_id);
+}
+
+absl::StatusOr<std::string> DecodePageToken(const std::string& kind, const std::string& token) {
+  if (token.empty()) return std::string();
+  std::string raw;
+  const std::string prefix = kind + ":";
+  if (!absl::WebSafeBase64Unescape(token, &raw) || !absl::StartsWith(raw, prefix) ||
+      raw.size() == prefix.size()) {
+    return absl::InvalidArgumentError(
+        "page_token: not a token returned by " + kind +
+        " listing (pass the next_page_token of the previous page, or \"\" to start over)");
+  }
+  return raw.substr(prefix.size());
+}
+
+std::string StateName(v1::JobState state) {
+  std::string name = v1::JobState_Name(state);
+  constexpr absl::string_view kPrefix = "JOB_STATE_";
+  if (absl::StartsWith(name, kPrefix)) name = name.substr(kPrefix.size());
+  return name.empty() ? absl::StrCat(static_cast<int>(state)) : name;
+}
+
+absl::Status RequireId(const std::string& field, const std::string& value) {
+  if (value.empty()) return absl::InvalidArgumentError(field + ": required");
+  return absl::OkStatus();
+}
+
+bool PastDeadline(const grpc::ServerContext* context) {
+  return std::chrono::system_clock::now() > context->deadline();
+}
+
+// Why a streaming call stopped early, as the caller should see it.
+absl::Status InterruptedStatus(const grpc::ServerContext* context, const std::string& what) {
+  if (PastDeadline(context)) return absl::DeadlineExceededError("deadline passed " + what);
+  return absl::CancelledError("call cancelled " + what);
+}
+
+// One log line per RPC: method, status code, latency and the resource id.
+class RpcLog {
+ public:
+  explicit RpcLog(const char* method)
+      : method_(method), start_(std::chrono::steady_clock::now()) {}
+
+  void SetId(const char* kind, const std::string& id) {
+    kind_ = kind;
+    id_ = id;
+  }
+
+  // Converts `status` (once) and logs the call.
+  grpc::Status Finish(const absl::Status& status) {
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
+            .count();
+    const std::string id = id_.empty() ? "" : absl::StrCat(" ", kind_, "=", id_);
+    const std::string code = absl::StatusCodeToString(status.code());
+    if (status.ok()) {
+      spdlog::info("rpc={} code={} ms={:.2f}{}", method_, code, ms, id);
+    } else {
+      const bool server_fault = status.code() == absl::StatusCode::kInternal ||
+                                status.code() == absl::StatusCode::kUnknown ||
+                                status.code() == absl::StatusCode::kDataLoss;
+      spdlog::log(server_fault ? spdlog::level::err : spdlog::level::info,
+                  "rpc={} code={} ms={:.2f}{} error=\"{}\"", method_, code, ms, id,
+                  std::string(status.message()));
+    }
+    return ToGrpcStatus(status);
+  }
+
+ private:
+  const char* method_;
+  std::chrono::steady_clock::time_point start_;
+  const char* kind_ = "";
+  std::string id_;
+};
+
+}  // namespace
+
+absl::Status ServiceOptions::Validate() const {
+  if (max_dataset_bytes <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_dataset_bytes: ", max_dataset_bytes, " must be > 0"));
+  }
+  if (max_message_bytes <= 0 || max_message_bytes > std::numeric_limits<int>::max()) {
+    return absl::InvalidArgumentError(absl::StrCat("max_message_bytes: ", max_message_bytes,
+                                                   " must be in [1, 2^31)"));
+  }
+  if (default_page_size <= 0 || max_page_size <= 0 || default_page_size > max_page_size) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "default_page_size: ", default_page_size, " must be in [1, max_page_size = ",
+        max_page_size, "]"));
+  }
+  return absl::OkStatus();
+}
+
+void ConfigureServerBuilder(const ServiceOptions& options, grpc::ServerBuilder* builder) {
+  builder->SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
+}
+
+CrIrlServiceImpl::CrIrlServiceImpl(jobs::JobStore* store, jobs::JobManager* manager,
+                                   const ServiceOptions& options)
+    : store_(store), manager_(manager), options_(options) {}
+
+void CrIrlServiceImpl::BeginShutdown() { shutting_down_.store(true); }
+
+absl::StatusOr<int32_t> CrIrlServiceImpl::PageSize(int32_t requested) const {
+  if (requested < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("page_size: ", requested, " is negative (0 means the default, ",
+                     options_.default_page_size, ")"));
+  }
+  if (requested == 0) return options_.default_page_size;
+  return std::min(requested, options_.max_page_size);
+}
+
+// ------------------------------------------------------------------ datasets
+
+grpc::Status CrIrlServiceImpl::UploadDataset(grpc::ServerContext* context,
+                                             grpc::ServerReader<v1::UploadDatasetRequest>* reader,
+                                             v1::UploadDatasetResponse* response) {
+  RpcLog log("UploadDataset");
+  std::string id;
+  const absl::Status status = DoUpload(context, reader, response, &id);
+  log.SetId("dataset", id);
+  return log.Finish(status);
+}
+
+absl::Status CrIrlServiceImpl::DoUpload(grpc::ServerContext* context,
+                                        grpc::ServerReader<v1::UploadDatasetRequest>* reader,
+                                        v1::UploadDatasetResponse* response,
+                                        std::string* dataset_id) {
+  v1::UploadDatasetRequest message;
+  if (!reader->Read(&message)) {
+    if (context->IsCancelled()) return InterruptedStatus(context, "before the header arrived");
+    return absl::InvalidArgumentError("header: the first message must carry the header");
+  }
+  if (!message.has_header()) {
+    return absl::InvalidArgumentError("header: the first message must carry the header");
+  }
+  CRIRL_ASSIGN_OR_RETURN(convert::DatasetBuilder builder,
+                         convert::DatasetBuilder::Create(message.header()));
+  int64_t index = 0;
+  while (reader->Read(&message)) {
+    ++index;
+    if (message.has_header()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "header: message ", index, " carries a header; only the first message may"));
+    }
+    if (!message.has_chunk()) continue;  // an empty message adds nothing
+    CRIRL_RETURN_IF_ERROR(builder.Add(message.chunk()));
+    if (builder.size_bytes() > options_.max_dataset_bytes) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          "dataset exceeds the server's limit of ", options_.max_dataset_bytes,
+          " bytes (", builder.size_bytes(), " bytes after ", builder.num_steps(),
+          " steps); upload less data or raise the server's --max_dataset_mb"));
+    }
+  }
+  // Read() also ends when the client cancels or the deadline passes: an
+  // incomplete stream must not be stored as a (smaller) dataset.
+  if (context->IsCancelled()) return InterruptedStatus(context, "during the upload");
+
+  v1::DatasetInfo info;
+  CRIRL_ASSIGN_OR_RETURN(v1::store::DatasetContent content, builder.Finish(&info));
+  *dataset_id = info.dataset_id();
+  if (!info.has_header()) *info.mutable_header() = content.header();
+  if (info.size_bytes() == 0) info.set_size_bytes(builder.size_bytes());
+  if (!info.has_create_time()) {
+    *info.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
+  }
+  CRIRL_ASSIGN_OR_RETURN(const bool created, store_->PutDataset(info, content));
+  if (!created) {
+    // Report the stored dataset (its original create_time).
+    CRIRL_ASSIGN_OR_RETURN(info, store_->GetDatasetInfo(info.dataset_id()));
+  }
+  *response->mutable_dataset() = std::move(info);
+  response->set_created(created);
+  return absl::OkStatus();
+}
+
+grpc::Status CrIrlServiceImpl::GetDataset(grpc::ServerContext* context,
+                                          const v1::GetDatasetRequest* request,
+                                          v1::DatasetInfo* response) {
+  RpcLog log("GetDataset");
+  log.SetId("dataset", request->dataset_id());
+  absl::Status status = RequireId("dataset_id", request->dataset_id());
+  if (status.ok()) {
+    absl::StatusOr<v1::DatasetInfo> info = store_->GetDatasetInfo(request->dataset_id());
+    status = info.status();
+    if (info.ok()) *response = std::move(*info);
+  }
+  return log.Finish(status);
+}
+
+grpc::Status CrIrlServiceImpl::ListDatasets(grpc::ServerContext* context,
+                                            const v1::ListDatasetsRequest* request,
+                                            v1::ListDatasetsResponse* response) {
+  RpcLog log("ListDatasets");
+  return log.Finish(DoListDatasets(*request, response));
+}
+
+absl::Status CrIrlServiceImpl::DoListDatasets(const v1::ListDatasetsRequest& request,
+                                              v1::ListDatasetsResponse* response) {
+  CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
+  CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("datasets", request.page_token()));
+  // One extra row tells whether another page follows.
+  CRIRL_ASSIGN_OR_RETURN(std::vector<v1::DatasetInfo> datasets,
+                         store_->ListDatasets(after, page_size + 1));
+  const bool more = static_cast<int64_t>(datasets.size()) > page_size;
+  if (more) datasets.resize(page_size);
+  for (v1::DatasetInfo& info : datasets) *response->add_datasets() = std::move(info);
+  if (more) {
+    response->set_next_page_token(
+        EncodePageToken("datasets", response->datasets(page_size - 1).dataset_id()));
+  }
+  return absl::OkStatus();
+}
+
+grpc::Status CrIrlServiceImpl::DeleteDataset(grpc::ServerContext* context,
+                                             const v1::DeleteDatasetRequest* request,
+                                             v1::DeleteDatasetResponse* response) {
+  RpcLog log("DeleteDataset");
+  log.SetId("dataset", request->dataset_id());
+  return log.Finish(DoDeleteDataset(request->dataset_id()));
+}
+
+absl::Status CrIrlServiceImpl::DoDeleteDataset(const std::string& dataset_id) {
+  CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", dataset_id));
+  // The store refuses (FAILED_PRECONDITION) while queued or running jobs use
+  // the dataset, inside the same transaction as the delete.
+  return store_->DeleteDataset(dataset_id);
+}
+
+// ------------------------------------------------------------------ jobs
+
+grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
+                                         const v1::SubmitJobRequest* request,
+                                         v1::Job* response) {
+  RpcLog log("SubmitJob");
+  log.SetId("dataset", request->spec().dataset_id());
+  // The manager validates the spec (naming the field), the request_id and
+  // the queue limit.
+  absl::StatusOr<v1::Job> job = manager_->Submit(request->spec(), request->request_id());
+  if (job.ok()) {
+    log.SetId("job", job->job_id());
+    *response = std::move(*job);
+  }
+  return log.Finish(job.status());
+}
+
+grpc::Status CrIrlServiceImpl::GetJob(grpc::ServerContext* context,
+                                      const v1::GetJobRequest* request, v1::Job* response) {
+  RpcLog log("GetJob");
+  log.SetId("job", request->job_id());
+  absl::Status status = RequireId("job_id", request->job_id());
+  if (status.ok()) {
+    absl::StatusOr<v1::Job> job = manager_->Get(request->job_id());
+    status = job.status();
+    if (job.ok()) *response = std::move(*job);
+  }
+  return log.Finish(status);
+}
+
+grpc::Status CrIrlServiceImpl::ListJobs(grpc::ServerContext* context,
+                                        const v1::ListJobsRequest* request,
+                                        v1::ListJobsResponse* response) {
+  RpcLog log("ListJobs");
+  return log.Finish(DoListJobs(*request, response));
+}
+
+absl::Status CrIrlServiceImpl::DoListJobs(const v1::ListJobsRequest& request,
+                                          v1::ListJobsResponse* response) {
+  if (!v1::JobState_IsValid(request.state())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("state: ", static_cast<int>(request.state()), " is not a JobState"));
+  }
+  CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
+  CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("jobs", request.page_token()));
+  CRIRL_ASSIGN_OR_RETURN(
+      std::vector<v1::Job> jobs,
+      store_->ListJobs(request.state(), request.dataset_id(), after, page_size + 1));
+  const bool more = static_cast<int64_t>(jobs.size()) > page_size;
+  if (more) jobs.resize(page_size);
+  for (v1::Job& job : jobs) *response->add_jobs() = std::move(job);
+  if (more) {
+    response->set_next_page_token(EncodePageToken("jobs", response->jobs(page_size - 1).job_id()));
+  }
+  return absl::OkStatus();
+}
+
+grpc::Status CrIrlServiceImpl::CancelJob(grpc::ServerContext* context,
+                                         const v1::CancelJobRequest* request,
+                                         v1::Job* response) {
+  RpcLog log("CancelJob");
+  log.SetId("job", request->job_id());
+  absl::Status status = RequireId("job_id", request->job_id());
+  if (status.ok()) {
+    absl::StatusOr<v1::Job> job = manager_->Cancel(request->job_id());
+    status = job.status();
+    if (job.ok()) *response = std::move(*job);
+  }
+  return log.Finish(status);
+}
+
+grpc::Status CrIrlServiceImpl::DeleteJob(grpc::ServerContext* context,
+                                         const v1::DeleteJobRequest* request,
+                                         v1::DeleteJobResponse* response) {
+  RpcLog log("DeleteJob");
+  log.SetId("job", request->job_id());
+  absl::Status status = RequireId("job_id", request->job_id());
+  if (status.ok()) status = manager_->Delete(request->job_id());
+  return log.Finish(status);
+}
+
+grpc::Status CrIrlServiceImpl::WatchJob(grpc::ServerContext* context,
+                                        const v1::WatchJobRequest* request,
+                                        grpc::ServerWriter<v1::JobEvent>* writer) {
+  RpcLog log("WatchJob");
+  log.SetId("job", request->job_id());
+  return log.Finish(DoWatch(context, *request, writer));
+}
+
+absl::Status CrIrlServiceImpl::DoWatch(grpc::ServerContext* context,
+                                       const v1::WatchJobRequest& request,
+                                       grpc::ServerWriter<v1::JobEvent>* writer) {
+  CRIRL_RETURN_IF_ERROR(RequireId("job_id", request.job_id()));
+  if (request.after_sequence() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("after_sequence: ", request.after_sequence(), " is negative"));
+  }
+  bool write_failed = false;
+  int64_t last_sequence = request.after_sequence();
+  const absl::Status status = manager_->Watch(
+      request.job_id(), request.after_sequence(),
+      [&](const v1::JobEvent& event) {
+        if (!writer->Write(event)) write_failed = true;
+        if (!write_failed) last_sequence = event.sequence();
+        return !write_failed;
+      },
+      // The caller's deadline and cancellation reach the domain here.
+      [this, context] {
+        return context->IsCancelled() || PastDeadline(context) || shutting_down_.load();
+      });
+  if (absl::IsCancelled(status) && shutting_down_.load() && !context->IsCancelled() &&
+      !PastDeadline(context)) {
+    return absl::UnavailableError(absl::StrCat(
+        "the server is shutting down; the job resumes after the restart (watch again with "
+        "after_sequence = ", last_sequence, ")"));
+  }
+  if (!status.ok()) return status;
+  if (write_failed || context->IsCancelled() || PastDeadline(context)) {
+    return InterruptedStatus(context, "while watching the job");
+  }
+  return absl::OkStatus();
+}
+
+// ------------------------------------------------------------------ results
+
+absl::StatusOr<v1::store::StoredResult> CrIrlServiceImpl::SucceededResult(
+    const std::string& job_id) {
+  CRIRL_RETURN_IF_ERROR(RequireId("job_id", job_id));
+  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, manager_->Get(job_id));
+  switch (job.state()) {
+    case v1::JOB_STATE_SUCCEEDED:
+      return store_->GetResult(job_id);
+    case v1::JOB_STATE_FAILED:
+      return absl::FailedPreconditionError(absl::StrCat(
+          "job ", job_id, " FAILED (", absl::StatusCodeToString(
+                                            static_cast<absl::StatusCode>(job.error().code())),
+          ": ", job.error().message(), "); it has no result"));
+    case v1::JOB_STATE_CANCELLED:
+      return absl::FailedPreconditionError(
+          absl::StrCat("job ", job_id, " was CANCELLED; it has no result"));
+    default:
+      return absl::FailedPreconditionError(
+          absl::StrCat("job ", job_id, " is ", StateName(job.state()),
+                       "; its result exists once it has SUCCEEDED (watch it until it finishes)"));
+  }
+}
+
+grpc::Status CrIrlServiceImpl::GetResult(grpc::ServerContext* context,
+                                         const v1::GetResultRequest* request,
+                                         grpc::ServerWriter<v1::ResultChunk>* writer) {
+  RpcLog log("GetResult");
+  log.SetId("job", request->job_id());
+  return log.Finish(DoGetResult(context, *request, writer));
+}
+
+absl::Status CrIrlServiceImpl::DoGetResult(grpc::ServerContext* context,
+                                           const v1::GetResultRequest& request,
+                                           grpc::ServerWriter<v1::ResultChunk>* writer) {
+  if (request.rows_per_chunk() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("rows_per_chunk: ", request.rows_per_chunk(), " is negative"));
+  }
+  CRIRL_ASSIGN_OR_RETURN(v1::store::StoredResult result, SucceededResult(request.job_id()));
+
+  const int32_t num_actions = std::max(1, result.header().num_actions());
+  const int64_t row_cap = std::max<int64_t>(1, kMaxResultChunkBytes / (8 * int64_t{num_actions} + 8));
+  const int32_t rows_per_chunk = static_cast<int32_t>(std::min<int64_t>(
+      request.rows_per_chunk() == 0 ? kDefaultRowsPerChunk : request.rows_per_chunk(), row_cap));
+
+  v1::ResultChunk chunk;
+  *chunk.mutable_header() = std::move(*result.mutable_header());
+  chunk.mutable_header()->set_job_id(request.job_id());
+  if (!writer->Write(chunk)) return InterruptedStatus(context, "while sending the result");
+  const int32_t num_rows = result.table_size();
+  for (int32_t first = 0; first < num_rows; first += rows_per_chunk) {
+    chunk.Clear();
+    v1::RewardTableRows* rows = chunk.mutable_table_rows();
+    rows->set_first_state(first);
+    const int32_t end = std::min(num_rows, first + rows_per_chunk);
+    for (int32_t s = first; s < end; ++s) *rows->add_rows() = std::move(*result.mutable_table(s));
+    if (!writer->Write(chunk)) return InterruptedStatus(context, "while sending the result");
+  }
+  return absl::OkStatus();
+}
+
+grpc::Status CrIrlServiceImpl::EvaluateReward(grpc::ServerContext* context,
+                                              const v1::EvaluateRewardRequest* request,
+                                              v1::EvaluateRewardResponse* response) {
+  RpcLog log("EvaluateReward");
+  log.SetId("job", request->job_id());
+  return log.Finish(DoEvaluate(*request, response));
+}
+
+absl::Status CrIrlServiceImpl::DoEvaluate(const v1::EvaluateRewardRequest& request,
+                                          v1::EvaluateRewardResponse* response) {
+  const bool finite_query = request.states_size() > 0 || request.actions_size() > 0;
+  const bool continuous_query = request.query_states_size() > 0 || request.query_actions_size() > 0;
+  if (finite_query && continuous_query) {
+    return absl::InvalidArgumentError(
+        "query_states: give states/actions (finite) or query_states/query_actions "
+        "(continuous), not both");
+  }
+  CRIRL_ASSIGN_OR_RETURN(const v1::store::StoredResult result, SucceededResult(request.job_id()));
+  const bool finite_result = result.table_size() > 0;
+  const bool continuous_result = result.header().has_continuous_model();
+  if (continuous_query) {
+    if (finite_result) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "query_states: job ", request.job_id(),
+          " has a finite reward table; query it with states and actions"));
+    }
+    if (!continuous_result) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "job ", request.job_id(), " has no continuous reward model to evaluate"));
+    }
+    return absl::UnimplementedError(
+        "evaluating continuous reward models on the server is not available yet; download "
+        "the model with GetResult");
+  }
+  if (!finite_result) {
+    if (continuous_result) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "states: job ", request.job_id(),
+          " has a continuous reward; query it with query_states and query_actions"));
+    }
+    return absl::FailedPreconditionError(
+        absl::StrCat("job ", request.job_id(), " has no reward table to evaluate"));
+  }
+  CRIRL_ASSIGN_OR_RETURN(const Vector rewards, convert::EvaluateFinite(result, request));
+  response->mutable_rewards()->Reserve(static_cast<int>(rewards.size()));
+  for (Eigen::Index i = 0; i < rewards.size(); ++i) response->add_rewards(rewards(i));
+  return absl::OkStatus();
+}
+
+}  // namespace crirl::service

@@ -1,0 +1,562 @@
+// The real service on 127.0.0.1:0 over a SqliteJobStore in a temp dir,
+// driven through crirl::client::Client: Taxi upload -> job -> result equal
+// to the in-process SolveFinite, the error codes of the wire contract, paging
+// and a restart over the same store file.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include "absl/synchronization/mutex.h"
+#include "absl/synchronization/notification.h"
+#include "client/lib/client.h"
+#include "core/crirl.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/finite_mdp.h"
+#include "server/jobs/job_manager.h"
+#include "server/jobs/sqlite_job_store.h"
+#include "server/service/crirl_service.h"
+
+namespace crirl {
+namespace {
+
+using client::Client;
+
+// Forwards to a real store; while closed, GetDatasetContent (the first store
+// call of a job once a worker has marked it RUNNING, made outside the
+// manager's lock) blocks, so tests can hold a job RUNNING and others QUEUED.
+class GatedStore final : public jobs::JobStore {
+ public:
+  explicit GatedStore(jobs::JobStore* base) : base_(base) {}
+
+  void Close() {
+    absl::MutexLock lock(&mu_);
+    open_ = false;
+  }
+  void Open() {
+    absl::MutexLock lock(&mu_);
+    open_ = true;
+  }
+  // Waits until a worker is blocked in the gate.
+  bool AwaitBlocked(absl::Duration timeout) {
+    absl::MutexLock lock(&mu_);
+    return mu_.AwaitWithTimeout(absl::Condition(
+                                    +[](int* n) { return *n > 0; }, &blocked_),
+                                timeout);
+  }
+
+  absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
+                                  const v1::store::DatasetContent& content) override {
+    return base_->PutDataset(info, content);
+  }
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override {
+    return base_->GetDatasetInfo(id);
+  }
+  absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override {
+    {
+      absl::MutexLock lock(&mu_);
+      ++blocked_;
+      mu_.Await(absl::Condition(&open_));
+      --blocked_;
+    }
+    return base_->GetDatasetContent(id);
+  }
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+                                                             int32_t limit) override {
+    return base_->ListDatasets(after_id, limit);
+  }
+  absl::Status DeleteDataset(const std::string& id) override { return base_->DeleteDataset(id); }
+  absl::Status PutJob(const v1::Job& job) override { return base_->PutJob(job); }
+  absl::StatusOr<v1::Job> GetJob(const std::string& id) override { return base_->GetJob(id); }
+  absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
+      const std::string& request_id) override {
+    return base_->FindJobByRequestId(request_id);
+  }
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state, const std::string& dataset_id,
+                                                const std::string& after_id,
+                                                int32_t limit) override {
+    return base_->ListJobs(state, dataset_id, after_id, limit);
+  }
+  absl::Status DeleteJob(const std::string& id) override { return base_->DeleteJob(id); }
+  absl::Status AppendEvent(const v1::JobEvent& event) override {
+    return base_->AppendEvent(event);
+  }
+  absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
+                                                       int64_t after_sequence) override {
+    return base_->ListEvents(job_id, after_sequence);
+  }
+  absl::Status PutResult(const std::string& job_id,
+                         const v1::store::StoredResult& result) override {
+    return base_->PutResult(job_id, result);
+  }
+  absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override {
+    return base_->GetResult(job_id);
+  }
+
+ private:
+  jobs::JobStore* const base_;
+  absl::Mutex mu_;
+  bool open_ ABSL_GUARDED_BY(mu_) = true;
+  int blocked_ ABSL_GUARDED_BY(mu_) = 0;
+};
+
+// store -> manager -> service -> grpc::Server on 127.0.0.1:0, torn down in
+// the reverse order (as server/main.cc does).
+class TestServer {
+ public:
+  static std::unique_ptr<TestServer> Start(const std::string& db_path,
+                                           const jobs::JobManagerOptions& job_options = {},
+                                           const service::ServiceOptions& service_options = {}) {
+    auto server = std::unique_ptr<TestServer>(new TestServer);
+    auto store = jobs::SqliteJobStore::Open(db_path);
+    EXPECT_TRUE(store.ok()) << store.status();
+    if (!store.ok()) return nullptr;
+    server->sqlite_ = std::move(*store);
+    server->gate_ = std::make_unique<GatedStore>(server->sqlite_.get());
+    auto manager = jobs::JobManager::Start(server->gate_.get(), job_options);
+    EXPECT_TRUE(manager.ok()) << manager.status();
+    if (!manager.ok()) return nullptr;
+    server->manager_ = std::move(*manager);
+    server->service_ = std::make_unique<service::CrIrlServiceImpl>(
+        server->gate_.get(), server->manager_.get(), service_options);
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &server->port_);
+    service::ConfigureServerBuilder(service_options, &builder);
+    builder.RegisterService(server->service_.get());
+    server->server_ = builder.BuildAndStart();
+    EXPECT_NE(server->server_, nullptr);
+    EXPECT_GT(server->port_, 0);
+    if (server->server_ == nullptr || server->port_ == 0) return nullptr;
+    return server;
+  }
+
+  ~TestServer() { Stop(); }
+
+  void Stop() {
+    if (gate_) gate_->Open();
+    if (server_) {
+      server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+      server_.reset();
+    }
+    if (manager_) {
+      manager_->Shutdown();
+      manager_.reset();
+    }
+    service_.reset();
+    gate_.reset();
+    sqlite_.reset();
+  }
+
+  std::unique_ptr<Client> Connect(std::chrono::milliseconds timeout = std::chrono::seconds(60)) {
+    client::ClientOptions options;
+    options.timeout = timeout;
+    options.watch_timeout = std::chrono::seconds(120);
+    auto c = Client::Connect("127.0.0.1:" + std::to_string(port_), options);
+    EXPECT_TRUE(c.ok()) << c.status();
+    return c.ok() ? std::move(*c) : nullptr;
+  }
+
+  GatedStore& gate() { return *gate_; }
+
+ private:
+  TestServer() = default;
+  std::unique_ptr<jobs::SqliteJobStore> sqlite_;
+  std::unique_ptr<GatedStore> gate_;
+  std::unique_ptr<jobs::JobManager> manager_;
+  std::unique_ptr<service::CrIrlServiceImpl> service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+// Taxi expert data shared by all tests (the expert fit is the slow part).
+struct TaxiData {
+  taxi::Expert expert;
+  FiniteDataset data;
+};
+
+const TaxiData& Taxi() {
+  static const TaxiData* taxi = [] {
+    auto expert = taxi::MakeExpert();
+    EXPECT_TRUE(expert.ok()) << expert.status();
+    SamplingOptions sampling;
+    sampling.num_episodes = 40;
+    sampling.horizon = taxi::kHorizon;
+    sampling.seed = 11;
+    auto data = SampleEpisodes(expert->mdp, expert->policy, sampling);
+    EXPECT_TRUE(data.ok()) << data.status();
+    data->num_states = taxi::kNumStates;
+    data->num_actions = taxi::kNumActions;
+    return new TaxiData{*std::move(expert), *std::move(data)};
+  }();
+  return *taxi;
+}
+
+client::UploadOptions TaxiUpload() {
+  client::UploadOptions o;
+  o.features = &Taxi().expert.features;
+  o.absorbing_state = taxi::kAbsorbingState;
+  o.metadata = {{"domain", "taxi"}};
+  return o;
+}
+
+v1::JobSpec TaxiSpec(const std::string& dataset_id) {
+  v1::JobSpec spec;
+  spec.set_dataset_id(dataset_id);
+  spec.mutable_boltzmann()->set_eps(0.0);
+  spec.set_criterion(v1::CRITERION_TR_PROJ);
+  return spec;
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = std::filesystem::temp_directory_path() /
+           ("crirl_server_test_" + std::to_string(getpid()) + "_" + info->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  std::string DbPath() const { return (dir_ / "crirl.db").string(); }
+
+  // Uploads the Taxi data; the dataset id.
+  static std::string UploadTaxi(Client& c) {
+    auto up = c.UploadFinite(Taxi().data, TaxiUpload());
+    EXPECT_TRUE(up.ok()) << up.status();
+    return up.ok() ? up->dataset.dataset_id() : "";
+  }
+
+  // Watches the job to its end; the events seen.
+  static std::vector<v1::JobEvent> WatchToEnd(Client& c, const std::string& job_id) {
+    std::vector<v1::JobEvent> events;
+    absl::Status st = c.Watch(job_id, [&](const v1::JobEvent& e) {
+      events.push_back(e);
+      return true;
+    });
+    EXPECT_TRUE(st.ok()) << st;
+    return events;
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(ServerTest, ReuploadingTheSameDataReturnsTheSameIdNotCreated) {
+  auto server = TestServer::Start(DbPath());
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+
+  std::vector<std::pair<int64_t, int64_t>> progress;
+  client::UploadOptions o = TaxiUpload();
+  o.chunk_bytes = 2048;  // several chunks
+  o.progress = [&](int64_t sent, int64_t total) { progress.emplace_back(sent, total); };
+  auto first = c->UploadFinite(Taxi().data, o);
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_TRUE(first->created);
+  EXPECT_EQ(first->dataset.dataset_id().rfind("sha256:", 0), 0u) << first->dataset.dataset_id();
+  EXPECT_EQ(first->dataset.num_episodes(), 40);
+  EXPECT_EQ(first->dataset.num_steps(), Taxi().data.NumSteps());
+  EXPECT_EQ(first->dataset.header().finite().num_states(), taxi::kNumStates);
+  EXPECT_EQ(first->dataset.header().metadata().at("domain"), "taxi");
+  ASSERT_GT(progress.size(), 2u);
+  EXPECT_EQ(progress.back().first, progress.back().second) << "the last report is complete";
+
+  auto second = c->UploadFinite(Taxi().data, TaxiUpload());  // other chunking, same content
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_FALSE(second->created);
+  EXPECT_EQ(second->dataset.dataset_id(), first->dataset.dataset_id());
+
+  auto info = c->GetDataset(first->dataset.dataset_id());
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->num_steps(), first->dataset.num_steps());
+}
+
+TEST_F(ServerTest, JobResultEqualsInProcessSolveAndEvaluateMatchesTable) {
+  auto server = TestServer::Start(DbPath());
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  const std::string dataset_id = UploadTaxi(*c);
+  ASSERT_FALSE(dataset_id.empty());
+
+  auto job = c->Submit(TaxiSpec(dataset_id), "taxi-1");
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->state(), v1::JOB_STATE_QUEUED);
+  auto again = c->Submit(TaxiSpec(dataset_id), "taxi-1");
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->job_id(), job->job_id()) << "same request_id and spec: the same job";
+  v1::JobSpec other = TaxiSpec(dataset_id);
+  other.mutable_boltzmann()->set_eps(0.1);
+  EXPECT_EQ(c->Submit(other, "taxi-1").status().code(), absl::StatusCode::kAlreadyExists);
+
+  const std::vector<v1::JobEvent> events = WatchToEnd(*c, job->job_id());
+  ASSERT_FALSE(events.empty());
+  for (size_t i = 0; i < events.size(); ++i) {
+    EXPECT_EQ(events[i].sequence(), static_cast<int64_t>(i + 1));
+    EXPECT_EQ(events[i].job_id(), job->job_id());
+  }
+  EXPECT_EQ(events.front().state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(events.back().state(), v1::JOB_STATE_SUCCEEDED) << events.back().message();
+  auto done = c->GetJob(job->job_id());
+  ASSERT_TRUE(done.ok()) << done.status();
+  EXPECT_EQ(done->state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_DOUBLE_EQ(done->progress(), 1.0);
+
+  auto result = c->GetResult(job->job_id(), /*rows_per_chunk=*/64);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->table.rows(), 501);
+  ASSERT_EQ(result->table.cols(), 6);
+
+  CrIrlOptions options;
+  options.eps = 0.0;
+  options.completion.absorbing_state = taxi::kAbsorbingState;
+  auto expected = SolveFinite(Taxi().data, &Taxi().expert.features, options);
+  ASSERT_TRUE(expected.ok()) << expected.status();
+  ASSERT_TRUE(expected->table.has_value());
+  const double max_diff = (result->table - *expected->table).cwiseAbs().maxCoeff();
+  EXPECT_LE(max_diff, 1e-12) << "remote vs in-process reward table";
+  ASSERT_EQ(result->header.theta_size(), expected->theta.size());
+  EXPECT_EQ(result->header.visited_rewards_size(), static_cast<int>(expected->reward.size()));
+  EXPECT_EQ(result->header.diagnostics().num_pairs(), expected->summary.num_pairs);
+  EXPECT_EQ(result->header.diagnostics().policy_rank(), expected->summary.eco_q.policy_rank);
+
+  const std::vector<int32_t> states = {0, 17, 250, 499, 500};
+  const std::vector<int32_t> actions = {0, 5, 2, 4, 1};
+  auto rewards = c->EvaluateFinite(job->job_id(), states, actions);
+  ASSERT_TRUE(rewards.ok()) << rewards.status();
+  ASSERT_EQ(rewards->size(), 5);
+  for (size_t i = 0; i < states.size(); ++i) {
+    EXPECT_EQ((*rewards)(i), result->table(states[i], actions[i])) << "point " << i;
+  }
+  EXPECT_EQ(c->EvaluateFinite(job->job_id(), {501}, {0}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+
+  // Finished jobs can be deleted; then they are gone.
+  EXPECT_TRUE(c->Delete(job->job_id()).ok());
+  EXPECT_EQ(c->GetJob(job->job_id()).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST_F(ServerTest, BadHeaderIsInvalidArgumentNamingTheField) {
+  auto server = TestServer::Start(DbPath());
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  FiniteDataset bad = Taxi().data;
+  bad.gamma = 1.5;
+  auto up = c->UploadFinite(bad, TaxiUpload());
+  ASSERT_EQ(up.status().code(), absl::StatusCode::kInvalidArgument) << up.status();
+  EXPECT_NE(up.status().message().find("header.gamma"), std::string::npos) << up.status();
+
+  client::UploadOptions o = TaxiUpload();
+  o.absorbing_state = 900;
+  up = c->UploadFinite(Taxi().data, o);
+  ASSERT_EQ(up.status().code(), absl::StatusCode::kInvalidArgument) << up.status();
+  EXPECT_NE(up.status().message().find("absorbing_state"), std::string::npos) << up.status();
+}
+
+TEST_F(ServerTest, UnknownIdsAreNotFound) {
+  auto server = TestServer::Start(DbPath());
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->GetJob("job-0000000000000000").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(c->GetResult("job-0000000000000000").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(c->Cancel("job-0000000000000000").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(c->Watch("job-0000000000000000", [](const v1::JobEvent&) { return true; }).code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(c->GetDataset("sha256:00").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(c->Submit(TaxiSpec("sha256:00")).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(c->GetJob("").status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(ServerTest, ResultOfQueuedOrRunningJobIsFailedPreconditionAndQueueLimitIsExhausted) {
+  jobs::JobManagerOptions job_options;
+  job_options.workers = 1;
+  job_options.max_queued_jobs = 2;
+  auto server = TestServer::Start(DbPath(), job_options);
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  const std::string dataset_id = UploadTaxi(*c);
+  ASSERT_FALSE(dataset_id.empty());
+
+  server->gate().Close();
+  auto running = c->Submit(TaxiSpec(dataset_id));
+  ASSERT_TRUE(running.ok()) << running.status();
+  ASSERT_TRUE(server->gate().AwaitBlocked(absl::Seconds(30)));
+  auto queued1 = c->Submit(TaxiSpec(dataset_id));
+  auto queued2 = c->Submit(TaxiSpec(dataset_id));
+  ASSERT_TRUE(queued1.ok()) << queued1.status();
+  ASSERT_TRUE(queued2.ok()) << queued2.status();
+  auto refused = c->Submit(TaxiSpec(dataset_id));
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted) << refused.status();
+
+  auto state = c->GetJob(running->job_id());
+  ASSERT_TRUE(state.ok());
+  EXPECT_EQ(state->state(), v1::JOB_STATE_RUNNING);
+  for (const std::string& id : {running->job_id(), queued1->job_id()}) {
+    auto r = c->GetResult(id);
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition) << id << ": " << r.status();
+    EXPECT_EQ(c->EvaluateFinite(id, {0}, {0}).status().code(),
+              absl::StatusCode::kFailedPrecondition);
+    EXPECT_EQ(c->Delete(id).code(), absl::StatusCode::kFailedPrecondition);
+  }
+  EXPECT_EQ(c->DeleteDataset(dataset_id).code(), absl::StatusCode::kFailedPrecondition);
+
+  // A queued job is cancelled at once; the running one at its next report.
+  auto cancelled = c->Cancel(queued1->job_id());
+  ASSERT_TRUE(cancelled.ok()) << cancelled.status();
+  EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED);
+  auto stopping = c->Cancel(running->job_id());
+  ASSERT_TRUE(stopping.ok()) << stopping.status();
+  EXPECT_TRUE(stopping->cancel_requested());
+  server->gate().Open();
+  WatchToEnd(*c, running->job_id());
+  auto ended = c->GetJob(running->job_id());
+  ASSERT_TRUE(ended.ok());
+  EXPECT_EQ(ended->state(), v1::JOB_STATE_CANCELLED);
+  WatchToEnd(*c, queued2->job_id());
+  auto last = c->GetJob(queued2->job_id());
+  ASSERT_TRUE(last.ok());
+  EXPECT_EQ(last->state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST_F(ServerTest, DatasetOverTheSizeLimitIsResourceExhausted) {
+  service::ServiceOptions service_options;
+  service_options.max_dataset_bytes = 4096;
+  auto server = TestServer::Start(DbPath(), {}, service_options);
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  client::UploadOptions o;  // no features: the header alone fits
+  o.chunk_bytes = 1024;
+  auto up = c->UploadFinite(Taxi().data, o);
+  EXPECT_EQ(up.status().code(), absl::StatusCode::kResourceExhausted) << up.status();
+  auto list = c->ListDatasets();
+  ASSERT_TRUE(list.ok()) << list.status();
+  EXPECT_EQ(list->datasets_size(), 0) << "nothing stored";
+}
+
+TEST_F(ServerTest, ListJobsPagesThroughAllJobs) {
+  auto server = TestServer::Start(DbPath());
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  const std::string dataset_id = UploadTaxi(*c);
+  ASSERT_FALSE(dataset_id.empty());
+  server->gate().Close();  // keep them from running: the listing is stable
+  std::set<std::string> submitted;
+  for (int i = 0; i < 3; ++i) {
+    auto job = c->Submit(TaxiSpec(dataset_id));
+    ASSERT_TRUE(job.ok()) << job.status();
+    submitted.insert(job->job_id());
+  }
+
+  client::ListJobsQuery q;
+  q.page_size = 2;
+  auto page1 = c->ListJobs(q);
+  ASSERT_TRUE(page1.ok()) << page1.status();
+  EXPECT_EQ(page1->jobs_size(), 2);
+  ASSERT_FALSE(page1->next_page_token().empty());
+  q.page_token = page1->next_page_token();
+  auto page2 = c->ListJobs(q);
+  ASSERT_TRUE(page2.ok()) << page2.status();
+  EXPECT_EQ(page2->jobs_size(), 1);
+  EXPECT_TRUE(page2->next_page_token().empty());
+  std::set<std::string> listed;
+  for (const auto* page : {&*page1, &*page2}) {
+    for (const v1::Job& job : page->jobs()) listed.insert(job.job_id());
+  }
+  EXPECT_EQ(listed, submitted);
+
+  client::ListJobsQuery filtered;
+  filtered.state = v1::JOB_STATE_SUCCEEDED;
+  auto none = c->ListJobs(filtered);
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_EQ(none->jobs_size(), 0);
+
+  client::ListJobsQuery bad;
+  bad.page_token = "not a token";
+  EXPECT_EQ(c->ListJobs(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  bad.page_token = "";
+  bad.page_size = -1;
+  EXPECT_EQ(c->ListJobs(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  // A dataset listing's token is no job listing's token.
+  client::UploadOptions other = TaxiUpload();
+  other.metadata["copy"] = "2";  // other header, other content id
+  ASSERT_TRUE(c->UploadFinite(Taxi().data, other).ok());
+  auto datasets = c->ListDatasets(1);
+  ASSERT_TRUE(datasets.ok()) << datasets.status();
+  EXPECT_EQ(datasets->datasets_size(), 1);
+  ASSERT_FALSE(datasets->next_page_token().empty());
+  auto rest = c->ListDatasets(1, datasets->next_page_token());
+  ASSERT_TRUE(rest.ok()) << rest.status();
+  EXPECT_EQ(rest->datasets_size(), 1);
+  EXPECT_TRUE(rest->next_page_token().empty());
+  bad.page_size = 0;
+  bad.page_token = datasets->next_page_token();
+  EXPECT_EQ(c->ListJobs(bad).status().code(), absl::StatusCode::kInvalidArgument);
+
+  for (const std::string& id : submitted) ASSERT_TRUE(c->Cancel(id).ok());
+  server->gate().Open();
+}
+
+TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
+  std::string job_id;
+  Matrix table;
+  {
+    auto server = TestServer::Start(DbPath());
+    ASSERT_NE(server, nullptr);
+    auto c = server->Connect();
+    ASSERT_NE(c, nullptr);
+    const std::string dataset_id = UploadTaxi(*c);
+    auto job = c->Submit(TaxiSpec(dataset_id));
+    ASSERT_TRUE(job.ok()) << job.status();
+    job_id = job->job_id();
+    WatchToEnd(*c, job_id);
+    auto result = c->GetResult(job_id);
+    ASSERT_TRUE(result.ok()) << result.status();
+    table = result->table;
+    server->Stop();
+  }
+  auto server = TestServer::Start(DbPath());
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  auto job = c->GetJob(job_id);
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->state(), v1::JOB_STATE_SUCCEEDED);
+  auto result = c->GetResult(job_id);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->table.rows(), table.rows());
+  EXPECT_EQ(result->table, table);
+  // Its events are still there: a late watcher sees the whole history.
+  const std::vector<v1::JobEvent> events = WatchToEnd(*c, job_id);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST_F(ServerTest, UnreachableServerIsUnavailable) {
+  client::ClientOptions o;
+  o.timeout = std::chrono::seconds(5);
+  // Port 1 on loopback: nothing listens there.
+  auto c = Client::Connect("127.0.0.1:1", o);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ((*c)->GetJob("job-1").status().code(), absl::StatusCode::kUnavailable);
+}
+
+}  // namespace
+}  // namespace crirl

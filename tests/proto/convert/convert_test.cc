@@ -1,0 +1,788 @@
+// proto <-> core conversion: header and step validation (every error names
+// the field), content ids (sha-256 of the deterministic serialisation),
+// round trips to the core datasets, job spec -> options mapping, stored
+// results and finite reward evaluation, on real Taxi data.
+#include "proto/convert/convert.h"
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "client/io/result_json.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/finite_mdp.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+
+namespace crirl::convert {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::MatchesRegex;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// ------------------------------------------------------------ fixtures
+
+v1::DatasetHeader SmallFiniteHeader() {
+  v1::DatasetHeader h;
+  h.mutable_finite()->set_num_states(4);
+  h.mutable_finite()->set_num_actions(2);
+  h.set_gamma(0.9);
+  h.set_horizon(10);
+  return h;
+}
+
+v1::DatasetHeader SmallContinuousHeader() {
+  v1::DatasetHeader h;
+  h.mutable_continuous()->set_state_dim(2);
+  h.mutable_continuous()->set_action_dim(1);
+  h.set_gamma(0.95);
+  return h;
+}
+
+v1::FiniteStep* AddStep(v1::StepChunk* chunk, int64_t episode, int32_t t, int32_t state,
+                        int32_t action, bool done = false) {
+  v1::FiniteStep* s = chunk->add_finite_steps();
+  s->set_episode(episode);
+  s->set_t(t);
+  s->set_state(state);
+  s->set_action(action);
+  s->set_done(done);
+  return s;
+}
+
+v1::ContinuousStep* AddContinuousStep(v1::StepChunk* chunk, int64_t episode, int32_t t,
+                                      std::vector<double> state, std::vector<double> action) {
+  v1::ContinuousStep* s = chunk->add_continuous_steps();
+  s->set_episode(episode);
+  s->set_t(t);
+  for (double v : state) s->add_state(v);
+  for (double v : action) s->add_action(v);
+  return s;
+}
+
+// Two episodes of the small finite domain: ids 7 (3 steps, done) and 3.
+v1::StepChunk SmallChunk() {
+  v1::StepChunk c;
+  AddStep(&c, 7, 0, 0, 1);
+  AddStep(&c, 7, 1, 1, 0);
+  AddStep(&c, 7, 2, 2, 1, /*done=*/true);
+  AddStep(&c, 3, 0, 3, 0);
+  AddStep(&c, 3, 1, 0, 0);
+  return c;
+}
+
+// Builds content from `header` and `chunks`, failing the test on errors.
+v1::store::DatasetContent Build(const v1::DatasetHeader& header,
+                                const std::vector<v1::StepChunk>& chunks,
+                                v1::DatasetInfo* info) {
+  auto builder = DatasetBuilder::Create(header);
+  EXPECT_TRUE(builder.ok()) << builder.status();
+  for (const v1::StepChunk& c : chunks) {
+    absl::Status st = builder->Add(c);
+    EXPECT_TRUE(st.ok()) << st;
+  }
+  auto content = builder->Finish(info);
+  EXPECT_TRUE(content.ok()) << content.status();
+  return *content;
+}
+
+std::string IdOf(const v1::DatasetHeader& header, const std::vector<v1::StepChunk>& chunks) {
+  v1::DatasetInfo info;
+  Build(header, chunks, &info);
+  return info.dataset_id();
+}
+
+// Taxi (thesis 5.2): expert episodes and the header with the policy features.
+struct TaxiData {
+  taxi::Expert expert;
+  FiniteDataset dataset;
+  v1::DatasetHeader header;
+  std::vector<v1::StepChunk> chunks;  // 100 steps per chunk
+};
+
+const TaxiData& Taxi() {
+  static const TaxiData* data = [] {
+    auto* d = new TaxiData();
+    auto expert = taxi::MakeExpert({});
+    EXPECT_TRUE(expert.ok()) << expert.status();
+    d->expert = *std::move(expert);
+    SamplingOptions so;
+    so.num_episodes = 30;
+    so.horizon = taxi::kHorizon;
+    so.seed = 2718;
+    auto dataset = SampleEpisodes(d->expert.mdp, d->expert.policy, so);
+    EXPECT_TRUE(dataset.ok()) << dataset.status();
+    d->dataset = *std::move(dataset);
+    d->dataset.num_states = taxi::kNumStates;
+    d->dataset.num_actions = taxi::kNumActions;
+
+    v1::FiniteDomain* f = d->header.mutable_finite();
+    f->set_num_states(taxi::kNumStates);
+    f->set_num_actions(taxi::kNumActions);
+    f->set_absorbing_state(taxi::kAbsorbingState);
+    const Matrix features = taxi::Features();
+    for (Eigen::Index s = 0; s < features.rows(); ++s) {
+      v1::FeatureRow* row = f->add_state_features();
+      for (Eigen::Index k = 0; k < features.cols(); ++k) row->add_values(features(s, k));
+    }
+    d->header.set_gamma(taxi::kGamma);
+    d->header.set_horizon(taxi::kHorizon);
+    (*d->header.mutable_metadata())["env"] = "taxi";
+
+    v1::StepChunk chunk;
+    for (size_t e = 0; e < d->dataset.episodes.size(); ++e) {
+      const Episode& ep = d->dataset.episodes[e];
+      for (size_t t = 0; t < ep.steps.size(); ++t) {
+        v1::FiniteStep* s = AddStep(&chunk, static_cast<int64_t>(e), static_cast<int32_t>(t),
+                                    ep.steps[t].state, ep.steps[t].action,
+                                    ep.terminated && t + 1 == ep.steps.size());
+        s->set_reward(ep.steps[t].reward);
+        if (chunk.finite_steps_size() == 100) {
+          d->chunks.push_back(chunk);
+          chunk.Clear();
+        }
+      }
+    }
+    if (chunk.finite_steps_size() > 0) d->chunks.push_back(chunk);
+    return d;
+  }();
+  return *data;
+}
+
+void ExpectInvalid(const absl::Status& st, const std::string& field) {
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr(field));
+}
+
+// First Add error of a builder on `header` fed `chunk`.
+absl::Status AddError(const v1::DatasetHeader& header, const v1::StepChunk& chunk) {
+  auto builder = DatasetBuilder::Create(header);
+  if (!builder.ok()) return builder.status();
+  return builder->Add(chunk);
+}
+
+// ------------------------------------------------------------ content ids
+
+TEST(ContentId, KnownSha256OfFixedBytes) {
+  EXPECT_EQ(ContentId("abc"),
+            "sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(ContentId(""),
+            "sha256:e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+}
+
+TEST(ContentId, SameContentSameIdWhateverTheChunking) {
+  const v1::StepChunk all = SmallChunk();
+  std::vector<v1::StepChunk> one_by_one;
+  for (const v1::FiniteStep& s : all.finite_steps()) {
+    v1::StepChunk c;
+    *c.add_finite_steps() = s;
+    one_by_one.push_back(c);
+  }
+  const std::string id = IdOf(SmallFiniteHeader(), {all});
+  EXPECT_THAT(id, MatchesRegex("sha256:[0-9a-f]{64}"));
+  EXPECT_EQ(IdOf(SmallFiniteHeader(), {all}), id);
+  EXPECT_EQ(IdOf(SmallFiniteHeader(), one_by_one), id);
+}
+
+TEST(ContentId, MetadataInsertionOrderDoesNotMatter) {
+  v1::DatasetHeader forward = SmallFiniteHeader();
+  v1::DatasetHeader backward = SmallFiniteHeader();
+  for (int i = 0; i < 64; ++i) {
+    (*forward.mutable_metadata())[absl::StrCat("key", i)] = absl::StrCat("value", i);
+  }
+  for (int i = 63; i >= 0; --i) {
+    (*backward.mutable_metadata())[absl::StrCat("key", i)] = absl::StrCat("value", i);
+  }
+  EXPECT_EQ(SerializeDeterministic(forward), SerializeDeterministic(backward));
+  EXPECT_EQ(IdOf(forward, {SmallChunk()}), IdOf(backward, {SmallChunk()}));
+}
+
+TEST(ContentId, DifferentContentDifferentId) {
+  const std::string base = IdOf(SmallFiniteHeader(), {SmallChunk()});
+  v1::StepChunk other_action = SmallChunk();
+  other_action.mutable_finite_steps(4)->set_action(1);
+  EXPECT_NE(IdOf(SmallFiniteHeader(), {other_action}), base);
+  v1::DatasetHeader other_gamma = SmallFiniteHeader();
+  other_gamma.set_gamma(0.91);
+  EXPECT_NE(IdOf(other_gamma, {SmallChunk()}), base);
+  v1::DatasetHeader labelled = SmallFiniteHeader();
+  (*labelled.mutable_metadata())["source"] = "test";
+  EXPECT_NE(IdOf(labelled, {SmallChunk()}), base);
+}
+
+TEST(ContentId, IdIsTheSha256OfTheDeterministicContent) {
+  v1::DatasetInfo info;
+  const v1::store::DatasetContent content = Build(SmallFiniteHeader(), {SmallChunk()}, &info);
+  EXPECT_EQ(info.dataset_id(), ContentId(SerializeDeterministic(content)));
+}
+
+// ------------------------------------------------------------ header
+
+TEST(ValidateHeader, AcceptsValidHeaders) {
+  EXPECT_TRUE(ValidateHeader(SmallFiniteHeader()).ok());
+  EXPECT_TRUE(ValidateHeader(SmallContinuousHeader()).ok());
+  EXPECT_TRUE(ValidateHeader(Taxi().header).ok());
+  v1::DatasetHeader h = SmallFiniteHeader();
+  h.set_gamma(1.0);
+  h.mutable_finite()->set_absorbing_state(-1);
+  EXPECT_TRUE(ValidateHeader(h).ok());
+  h.mutable_finite()->set_absorbing_state(0);  // 0 is a valid id
+  EXPECT_TRUE(ValidateHeader(h).ok());
+}
+
+TEST(ValidateHeader, MissingDomain) {
+  v1::DatasetHeader h;
+  h.set_gamma(0.9);
+  ExpectInvalid(ValidateHeader(h), "header.domain");
+}
+
+TEST(ValidateHeader, FiniteSizesMustBePositive) {
+  v1::DatasetHeader h = SmallFiniteHeader();
+  h.mutable_finite()->set_num_states(0);
+  ExpectInvalid(ValidateHeader(h), "header.finite.num_states");
+  h = SmallFiniteHeader();
+  h.mutable_finite()->set_num_actions(-2);
+  ExpectInvalid(ValidateHeader(h), "header.finite.num_actions");
+}
+
+TEST(ValidateHeader, ContinuousDimsMustBePositive) {
+  v1::DatasetHeader h = SmallContinuousHeader();
+  h.mutable_continuous()->set_state_dim(0);
+  ExpectInvalid(ValidateHeader(h), "header.continuous.state_dim");
+  h = SmallContinuousHeader();
+  h.mutable_continuous()->set_action_dim(0);
+  ExpectInvalid(ValidateHeader(h), "header.continuous.action_dim");
+}
+
+TEST(ValidateHeader, GammaOutsideUnitInterval) {
+  for (double gamma : {0.0, -0.5, 1.5, kNaN}) {
+    v1::DatasetHeader h = SmallFiniteHeader();
+    h.set_gamma(gamma);
+    const absl::Status st = ValidateHeader(h);
+    ExpectInvalid(st, "header.gamma");
+  }
+  v1::DatasetHeader h = SmallFiniteHeader();
+  h.set_gamma(1.5);
+  EXPECT_EQ(ValidateHeader(h).message(), "header.gamma: 1.5 is outside (0, 1]");
+}
+
+TEST(ValidateHeader, NegativeHorizon) {
+  v1::DatasetHeader h = SmallFiniteHeader();
+  h.set_horizon(-1);
+  ExpectInvalid(ValidateHeader(h), "header.horizon");
+}
+
+TEST(ValidateHeader, FeatureRowsMustMatchStates) {
+  v1::DatasetHeader h = SmallFiniteHeader();
+  for (int s = 0; s < 3; ++s) h.mutable_finite()->add_state_features()->add_values(1.0);
+  ExpectInvalid(ValidateHeader(h), "header.finite.state_features");
+}
+
+TEST(ValidateHeader, FeatureRowsMustHaveEqualWidth) {
+  v1::DatasetHeader h = SmallFiniteHeader();
+  for (int s = 0; s < 4; ++s) {
+    v1::FeatureRow* row = h.mutable_finite()->add_state_features();
+    row->add_values(1.0);
+    if (s != 2) row->add_values(0.0);
+  }
+  ExpectInvalid(ValidateHeader(h), "header.finite.state_features[2]");
+}
+
+TEST(ValidateHeader, FeatureRowsMustBeNonEmptyAndFinite) {
+  v1::DatasetHeader h = SmallFiniteHeader();
+  for (int s = 0; s < 4; ++s) h.mutable_finite()->add_state_features();
+  ExpectInvalid(ValidateHeader(h), "header.finite.state_features[0]");
+  h = SmallFiniteHeader();
+  for (int s = 0; s < 4; ++s) {
+    h.mutable_finite()->add_state_features()->add_values(s == 1 ? kInf : 1.0);
+  }
+  ExpectInvalid(ValidateHeader(h), "header.finite.state_features[1].values[0]");
+}
+
+TEST(ValidateHeader, AbsorbingStateOutOfRange) {
+  for (int32_t absorbing : {4, -2}) {
+    v1::DatasetHeader h = SmallFiniteHeader();
+    h.mutable_finite()->set_absorbing_state(absorbing);
+    ExpectInvalid(ValidateHeader(h), "header.finite.absorbing_state");
+  }
+}
+
+TEST(DatasetBuilder, CreateRejectsAnInvalidHeader) {
+  v1::DatasetHeader h = SmallFiniteHeader();
+  h.set_gamma(2.0);
+  ExpectInvalid(DatasetBuilder::Create(h).status(), "header.gamma");
+}
+
+// ------------------------------------------------------------ steps
+
+TEST(DatasetBuilder, StateOutOfRangeNamesTheStepInTheChunk) {
+  v1::DatasetHeader h = Taxi().header;
+  v1::StepChunk c;
+  AddStep(&c, 0, 0, 1, 0);
+  AddStep(&c, 0, 1, 2, 0);
+  AddStep(&c, 0, 2, 3, 0);
+  AddStep(&c, 0, 3, 512, 0);
+  const absl::Status st = AddError(h, c);
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(st.message(), "chunk.finite_steps[3].state: 512 is out of range [0, 501)");
+}
+
+TEST(DatasetBuilder, NegativeStateAndActionOutOfRange) {
+  v1::StepChunk c;
+  AddStep(&c, 0, 0, -1, 0);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].state");
+  c.Clear();
+  AddStep(&c, 0, 0, 0, 2);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].action");
+}
+
+TEST(DatasetBuilder, TimeMustStartAtZeroAndIncrease) {
+  v1::StepChunk c;
+  AddStep(&c, 0, 1, 0, 0);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].t");
+  c.Clear();
+  AddStep(&c, 0, 0, 0, 0);
+  AddStep(&c, 0, 2, 0, 0);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].t");
+  c.Clear();
+  AddStep(&c, 0, 0, 0, 0);
+  AddStep(&c, 1, 1, 0, 0);  // a new episode restarts at t = 0
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].t");
+}
+
+TEST(DatasetBuilder, EpisodeMayNotReappear) {
+  v1::StepChunk c;
+  AddStep(&c, 5, 0, 0, 0);
+  AddStep(&c, 2, 0, 0, 0);
+  AddStep(&c, 5, 0, 0, 0);
+  const absl::Status st = AddError(SmallFiniteHeader(), c);
+  ExpectInvalid(st, "chunk.finite_steps[2].episode");
+  EXPECT_THAT(std::string(st.message()), HasSubstr("reappears"));
+}
+
+TEST(DatasetBuilder, DoneOnlyOnTheLastStep) {
+  v1::StepChunk c;
+  AddStep(&c, 0, 0, 0, 0, /*done=*/true);
+  AddStep(&c, 0, 1, 1, 0);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].episode");
+}
+
+TEST(DatasetBuilder, RewardsOnEveryStepOrNone) {
+  v1::StepChunk c;
+  AddStep(&c, 0, 0, 0, 0)->set_reward(1.0);
+  AddStep(&c, 0, 1, 1, 0);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].reward");
+  c.Clear();
+  AddStep(&c, 0, 0, 0, 0);
+  AddStep(&c, 1, 0, 1, 0)->set_reward(1.0);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].reward");
+  c.Clear();
+  AddStep(&c, 0, 0, 0, 0)->set_reward(kNaN);
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].reward");
+}
+
+TEST(DatasetBuilder, StepKindMustMatchTheDomain) {
+  v1::StepChunk c;
+  AddContinuousStep(&c, 0, 0, {0.0, 0.0}, {1.0});
+  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.continuous_steps");
+  c.Clear();
+  AddStep(&c, 0, 0, 0, 0);
+  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.finite_steps");
+}
+
+TEST(DatasetBuilder, ContinuousStepDimensionsAndValues) {
+  v1::StepChunk c;
+  AddContinuousStep(&c, 0, 0, {0.0}, {1.0});
+  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].state");
+  c.Clear();
+  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0, 2.0});
+  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].action");
+  c.Clear();
+  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0});
+  AddContinuousStep(&c, 0, 1, {0.0, kNaN}, {1.0});
+  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[1].state[1]");
+  c.Clear();
+  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {kInf});
+  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].action[0]");
+  c.Clear();
+  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0})->set_reward(kInf);
+  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].reward");
+  c.Clear();
+  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0});
+  AddContinuousStep(&c, 0, 3, {0.0, 1.0}, {1.0});
+  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[1].t");
+}
+
+TEST(DatasetBuilder, FirstErrorSticks) {
+  auto builder = DatasetBuilder::Create(SmallFiniteHeader());
+  ASSERT_TRUE(builder.ok());
+  v1::StepChunk bad;
+  AddStep(&bad, 0, 0, 9, 0);
+  const absl::Status first = builder->Add(bad);
+  ExpectInvalid(first, "chunk.finite_steps[0].state");
+  v1::StepChunk good;
+  AddStep(&good, 0, 0, 0, 0);
+  EXPECT_EQ(builder->Add(good), first);
+  v1::DatasetInfo info;
+  EXPECT_EQ(builder->Finish(&info).status(), first);
+}
+
+TEST(DatasetBuilder, FinishWithoutStepsIsInvalid) {
+  auto builder = DatasetBuilder::Create(SmallFiniteHeader());
+  ASSERT_TRUE(builder.ok());
+  ASSERT_TRUE(builder->Add(v1::StepChunk()).ok());
+  v1::DatasetInfo info;
+  ExpectInvalid(builder->Finish(&info).status(), "dataset");
+}
+
+TEST(DatasetBuilder, RenumbersEpisodesAndCountsBytes) {
+  auto builder = DatasetBuilder::Create(SmallFiniteHeader());
+  ASSERT_TRUE(builder.ok());
+  v1::StepChunk c = SmallChunk();
+  AddStep(&c, 10, 0, 1, 1);
+  ASSERT_TRUE(builder->Add(c).ok());
+  EXPECT_EQ(builder->num_steps(), 6);
+  EXPECT_EQ(builder->num_episodes(), 3);
+  const int64_t counted = builder->size_bytes();
+  v1::DatasetInfo info;
+  auto content = builder->Finish(&info);
+  ASSERT_TRUE(content.ok()) << content.status();
+  EXPECT_EQ(counted, static_cast<int64_t>(content->ByteSizeLong()));
+  EXPECT_EQ(info.size_bytes(), counted);
+  EXPECT_EQ(info.num_steps(), 6);
+  EXPECT_EQ(info.num_episodes(), 3);
+  EXPECT_EQ(info.header().finite().num_states(), 4);
+  std::vector<int64_t> episodes;
+  for (const v1::FiniteStep& s : content->finite_steps()) episodes.push_back(s.episode());
+  EXPECT_EQ(episodes, (std::vector<int64_t>{0, 0, 0, 1, 1, 2}));
+}
+
+// ------------------------------------------------------------ round trips
+
+TEST(ToFiniteDataset, TaxiRoundTripMatches) {
+  const TaxiData& taxi = Taxi();
+  v1::DatasetInfo info;
+  const v1::store::DatasetContent content = Build(taxi.header, taxi.chunks, &info);
+  EXPECT_EQ(info.num_steps(), taxi.dataset.NumSteps());
+  EXPECT_EQ(info.num_episodes(), static_cast<int64_t>(taxi.dataset.episodes.size()));
+  auto back = ToFiniteDataset(content);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->num_states, taxi::kNumStates);
+  EXPECT_EQ(back->num_actions, taxi::kNumActions);
+  EXPECT_DOUBLE_EQ(back->gamma, taxi::kGamma);
+  ASSERT_EQ(back->episodes.size(), taxi.dataset.episodes.size());
+  for (size_t e = 0; e < back->episodes.size(); ++e) {
+    const Episode& a = back->episodes[e];
+    const Episode& b = taxi.dataset.episodes[e];
+    EXPECT_EQ(a.terminated, b.terminated) << "episode " << e;
+    ASSERT_EQ(a.steps.size(), b.steps.size()) << "episode " << e;
+    for (size_t t = 0; t < a.steps.size(); ++t) {
+      EXPECT_EQ(a.steps[t].state, b.steps[t].state);
+      EXPECT_EQ(a.steps[t].action, b.steps[t].action);
+      EXPECT_EQ(a.steps[t].reward, b.steps[t].reward);
+    }
+  }
+  const Matrix features = StateFeatures(content.header().finite());
+  EXPECT_EQ(features, taxi::Features());
+}
+
+TEST(ToFiniteDataset, MissingRewardsBecomeNaN) {
+  auto back = ToFiniteDataset(Build(SmallFiniteHeader(), {SmallChunk()}, nullptr));
+  ASSERT_TRUE(back.ok()) << back.status();
+  ASSERT_EQ(back->episodes.size(), 2u);
+  EXPECT_TRUE(back->episodes[0].terminated);
+  EXPECT_FALSE(back->episodes[1].terminated);
+  EXPECT_TRUE(std::isnan(back->episodes[0].steps[0].reward));
+  EXPECT_FALSE(back->HasRewards());
+  EXPECT_EQ(StateFeatures(SmallFiniteHeader().finite()).size(), 0);
+}
+
+TEST(ToFiniteDataset, RejectsContinuousContent) {
+  v1::StepChunk c;
+  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0});
+  ExpectInvalid(ToFiniteDataset(Build(SmallContinuousHeader(), {c}, nullptr)).status(),
+                "header.domain");
+  ExpectInvalid(ToContinuousDataset(Build(SmallFiniteHeader(), {SmallChunk()}, nullptr)).status(),
+                "header.domain");
+}
+
+TEST(ToContinuousDataset, RoundTripMatches) {
+  v1::StepChunk c;
+  AddContinuousStep(&c, 4, 0, {0.0, 1.0}, {0.5})->set_reward(-1.0);
+  AddContinuousStep(&c, 4, 1, {0.1, 1.1}, {0.6})->set_reward(-2.0);
+  AddContinuousStep(&c, 9, 0, {2.0, 3.0}, {0.7})->set_reward(-3.0);
+  c.mutable_continuous_steps(1)->set_done(true);
+  auto back = ToContinuousDataset(Build(SmallContinuousHeader(), {c}, nullptr));
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->state_dim, 2);
+  EXPECT_EQ(back->action_dim, 1);
+  EXPECT_DOUBLE_EQ(back->gamma, 0.95);
+  ASSERT_EQ(back->episodes.size(), 2u);
+  EXPECT_EQ(back->episodes[0].num_steps(), 2);
+  EXPECT_TRUE(back->episodes[0].terminated);
+  EXPECT_FALSE(back->episodes[1].terminated);
+  EXPECT_DOUBLE_EQ(back->episodes[0].states(1, 1), 1.1);
+  EXPECT_DOUBLE_EQ(back->episodes[1].actions(0, 0), 0.7);
+  EXPECT_DOUBLE_EQ(back->episodes[0].rewards(1), -2.0);
+  EXPECT_TRUE(back->HasRewards());
+}
+
+// ------------------------------------------------------------ options
+
+TEST(ToFiniteOptions, DefaultsForAnEmptySpec) {
+  auto o = ToFiniteOptions(v1::JobSpec(), Taxi().header);
+  ASSERT_TRUE(o.ok()) << o.status();
+  const CrIrlOptions d;
+  EXPECT_EQ(o->eps, 0.0);
+  EXPECT_FALSE(o->theta.has_value());
+  EXPECT_EQ(o->bc.l2, d.bc.l2);
+  EXPECT_EQ(o->eco_r.mode, EcoRMode::kModelFree);
+  EXPECT_EQ(o->selection.criterion, Criterion::kTraceProjection);
+  EXPECT_EQ(o->eco_q.relative_tolerance, d.eco_q.relative_tolerance);
+  EXPECT_EQ(o->eco_r.relative_tolerance, d.eco_r.relative_tolerance);
+  EXPECT_EQ(o->selection.definiteness_ratio, d.selection.definiteness_ratio);
+  EXPECT_FALSE(o->completion.unvisited_penalty.has_value());
+  EXPECT_EQ(o->completion.absorbing_state, taxi::kAbsorbingState);
+
+  auto none = ToFiniteOptions(v1::JobSpec(), SmallFiniteHeader());
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->completion.absorbing_state, -1);
+}
+
+TEST(ToFiniteOptions, MapsEveryField) {
+  v1::JobSpec spec;
+  spec.mutable_boltzmann()->set_eps(0.1);
+  for (int i = 0; i < 6 * 35; ++i) spec.add_theta(0.01 * i);
+  spec.set_bc_l2(1e-3);
+  spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
+  spec.set_criterion(v1::CRITERION_TR_HEU);
+  spec.set_eco_q_tolerance(1e-5);
+  spec.set_eco_r_tolerance(1e-8);
+  spec.set_definiteness_ratio(0.0);  // explicitly set: the strict rule
+  spec.set_unvisited_penalty(-5.0);
+  auto o = ToFiniteOptions(spec, Taxi().header);
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->eps, 0.1);
+  ASSERT_TRUE(o->theta.has_value());
+  EXPECT_EQ(o->theta->size(), 210);
+  EXPECT_DOUBLE_EQ((*o->theta)(7), 0.07);
+  EXPECT_EQ(o->bc.l2, 1e-3);
+  EXPECT_EQ(o->eco_r.mode, EcoRMode::kModelBased);
+  EXPECT_EQ(o->selection.criterion, Criterion::kTraceHeuristic);
+  EXPECT_EQ(o->eco_q.relative_tolerance, 1e-5);
+  EXPECT_EQ(o->eco_r.relative_tolerance, 1e-8);
+  EXPECT_EQ(o->selection.definiteness_ratio, 0.0);
+  EXPECT_EQ(o->completion.unvisited_penalty, -5.0);
+
+  spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_FREE);
+  spec.set_criterion(v1::CRITERION_TR_PROJ);
+  o = ToFiniteOptions(spec, Taxi().header);
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->eco_r.mode, EcoRMode::kModelFree);
+  EXPECT_EQ(o->selection.criterion, Criterion::kTraceProjection);
+}
+
+TEST(ToFiniteOptions, OneHotThetaSizeWithoutFeatures) {
+  v1::JobSpec spec;
+  for (int i = 0; i < 4 * 2; ++i) spec.add_theta(0.0);
+  EXPECT_TRUE(ToFiniteOptions(spec, SmallFiniteHeader()).ok());
+  spec.add_theta(0.0);
+  ExpectInvalid(ToFiniteOptions(spec, SmallFiniteHeader()).status(), "spec.theta");
+}
+
+TEST(ToFiniteOptions, GaussianPolicyOnFiniteDataIsInvalid) {
+  v1::JobSpec spec;
+  spec.mutable_gaussian_linear()->add_sigma(1.0);
+  ExpectInvalid(ToFiniteOptions(spec, Taxi().header).status(), "spec.policy");
+}
+
+TEST(ToFiniteOptions, ContinuousHeaderIsInvalid) {
+  ExpectInvalid(ToFiniteOptions(v1::JobSpec(), SmallContinuousHeader()).status(),
+                "spec.dataset_id");
+}
+
+struct BadSpecCase {
+  const char* name;
+  void (*mutate)(v1::JobSpec*);
+  const char* field;
+};
+
+class ToFiniteOptionsBadSpec : public ::testing::TestWithParam<BadSpecCase> {};
+
+TEST_P(ToFiniteOptionsBadSpec, IsInvalidArgumentNamingTheField) {
+  v1::JobSpec spec;
+  GetParam().mutate(&spec);
+  const absl::Status st = ToFiniteOptions(spec, Taxi().header).status();
+  ExpectInvalid(st, GetParam().field);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Fields, ToFiniteOptionsBadSpec,
+    ::testing::Values(
+        BadSpecCase{"EpsOne", [](v1::JobSpec* s) { s->mutable_boltzmann()->set_eps(1.0); },
+                    "spec.boltzmann.eps"},
+        BadSpecCase{"EpsNegative",
+                    [](v1::JobSpec* s) { s->mutable_boltzmann()->set_eps(-0.1); },
+                    "spec.boltzmann.eps"},
+        BadSpecCase{"EpsNaN", [](v1::JobSpec* s) { s->mutable_boltzmann()->set_eps(kNaN); },
+                    "spec.boltzmann.eps"},
+        BadSpecCase{"ThetaSize", [](v1::JobSpec* s) { s->add_theta(1.0); }, "spec.theta"},
+        BadSpecCase{"ThetaNaN",
+                    [](v1::JobSpec* s) {
+                      for (int i = 0; i < 210; ++i) s->add_theta(i == 3 ? kNaN : 0.0);
+                    },
+                    "spec.theta[3]"},
+        BadSpecCase{"BcL2Negative", [](v1::JobSpec* s) { s->set_bc_l2(-1.0); }, "spec.bc_l2"},
+        BadSpecCase{"BcL2Inf", [](v1::JobSpec* s) { s->set_bc_l2(kInf); }, "spec.bc_l2"},
+        BadSpecCase{"EcoRMode",
+                    [](v1::JobSpec* s) { s->set_eco_r_mode(static_cast<v1::EcoRMode>(9)); },
+                    "spec.eco_r_mode"},
+        BadSpecCase{"Criterion",
+                    [](v1::JobSpec* s) { s->set_criterion(static_cast<v1::Criterion>(7)); },
+                    "spec.criterion"},
+        BadSpecCase{"EcoQTolNegative", [](v1::JobSpec* s) { s->set_eco_q_tolerance(-1e-6); },
+                    "spec.eco_q_tolerance"},
+        BadSpecCase{"EcoQTolOne", [](v1::JobSpec* s) { s->set_eco_q_tolerance(1.0); },
+                    "spec.eco_q_tolerance"},
+        BadSpecCase{"EcoRTolNaN", [](v1::JobSpec* s) { s->set_eco_r_tolerance(kNaN); },
+                    "spec.eco_r_tolerance"},
+        BadSpecCase{"EcoRTolLarge", [](v1::JobSpec* s) { s->set_eco_r_tolerance(2.0); },
+                    "spec.eco_r_tolerance"},
+        BadSpecCase{"RatioLarge", [](v1::JobSpec* s) { s->set_definiteness_ratio(1.5); },
+                    "spec.definiteness_ratio"},
+        BadSpecCase{"RatioNegative", [](v1::JobSpec* s) { s->set_definiteness_ratio(-0.1); },
+                    "spec.definiteness_ratio"},
+        BadSpecCase{"PenaltyInf", [](v1::JobSpec* s) { s->set_unvisited_penalty(-kInf); },
+                    "spec.unvisited_penalty"},
+        BadSpecCase{"KnnOnFinite", [](v1::JobSpec* s) { s->mutable_knn()->set_neighbors(3); },
+                    "spec.knn"}),
+    [](const ::testing::TestParamInfo<BadSpecCase>& info) { return info.param.name; });
+
+// ------------------------------------------------------------ results
+
+struct SolvedTaxi {
+  CrIrlResult result;
+  v1::store::StoredResult stored;
+};
+
+const SolvedTaxi& Solved() {
+  static const SolvedTaxi* solved = [] {
+    auto* s = new SolvedTaxi();
+    const TaxiData& taxi = Taxi();
+    const v1::store::DatasetContent content = Build(taxi.header, taxi.chunks, nullptr);
+    auto dataset = ToFiniteDataset(content);
+    EXPECT_TRUE(dataset.ok()) << dataset.status();
+    auto options = ToFiniteOptions(v1::JobSpec(), content.header());
+    EXPECT_TRUE(options.ok()) << options.status();
+    const Matrix features = StateFeatures(content.header().finite());
+    auto result = SolveFinite(*dataset, &features, *options);
+    EXPECT_TRUE(result.ok()) << result.status();
+    s->result = *std::move(result);
+    s->stored = ToStoredResult("job-test", s->result);
+    return s;
+  }();
+  return *solved;
+}
+
+TEST(ToStoredResult, FillsHeaderDiagnosticsAndTable) {
+  const SolvedTaxi& s = Solved();
+  const CrIrlSummary& sum = s.result.summary;
+  const v1::ResultHeader& h = s.stored.header();
+  EXPECT_EQ(h.job_id(), "job-test");
+  EXPECT_EQ(h.num_states(), taxi::kNumStates);
+  EXPECT_EQ(h.num_actions(), taxi::kNumActions);
+  ASSERT_EQ(s.stored.table_size(), 501);
+  for (const v1::FeatureRow& row : s.stored.table()) ASSERT_EQ(row.values_size(), 6);
+  const Matrix& table = *s.result.table;
+  EXPECT_EQ(s.stored.table(123).values(4), table(123, 4));
+  EXPECT_EQ(s.stored.table(taxi::kAbsorbingState).values(0), 0.0);
+
+  ASSERT_EQ(h.theta_size(), s.result.theta.size());
+  EXPECT_EQ(h.theta(5), s.result.theta(5));
+  ASSERT_EQ(h.visited_rewards_size(), sum.num_pairs);
+  EXPECT_EQ(h.visited_rewards(0).state(), s.result.pair_state[0]);
+  EXPECT_EQ(h.visited_rewards(0).action(), s.result.pair_action[0]);
+  EXPECT_EQ(h.visited_rewards(0).reward(), s.result.reward(0));
+
+  const v1::Diagnostics& d = h.diagnostics();
+  EXPECT_EQ(d.num_pairs(), sum.num_pairs);
+  EXPECT_EQ(d.policy_rank(), sum.eco_q.policy_rank);
+  EXPECT_EQ(d.rank_bound(), sum.eco_q.rank_bound);
+  EXPECT_EQ(d.eco_q_dimension(), sum.eco_q.dimension);
+  EXPECT_EQ(d.eco_r_dimension(), sum.eco_r.dimension);
+  EXPECT_EQ(d.singular_values_size(), sum.eco_q.singular_values.size());
+  EXPECT_EQ(d.kept(), sum.selection.kept);
+  EXPECT_EQ(d.flipped(), sum.selection.flipped);
+  EXPECT_EQ(d.dropped(), sum.selection.dropped);
+  EXPECT_EQ(d.hessian_trace(), sum.reward_hessian_trace);
+  EXPECT_EQ(d.hessian_eigenvalues_size(), sum.reward_hessian_eigenvalues.size());
+  EXPECT_EQ(d.first_order_residual(), sum.first_order_residual);
+  EXPECT_EQ(d.gradient_estimate_norm(), sum.gradient_estimate_norm);
+  EXPECT_EQ(d.seconds_size(), static_cast<int>(sum.seconds.size()));
+  EXPECT_EQ(d.seconds().at("total"), sum.seconds.at("total"));
+  EXPECT_EQ(d.summary_json(), io::SummaryToJson(sum).dump());
+  const nlohmann::json j = nlohmann::json::parse(d.summary_json());
+  EXPECT_EQ(j["data"]["num_pairs"], sum.num_pairs);
+}
+
+TEST(EvaluateFinite, LooksUpTheTable) {
+  const SolvedTaxi& s = Solved();
+  v1::EvaluateRewardRequest req;
+  req.set_job_id("job-test");
+  const std::vector<std::pair<int32_t, int32_t>> queries = {{0, 0}, {17, 3}, {500, 5}, {250, 4}};
+  for (const auto& [st, a] : queries) {
+    req.add_states(st);
+    req.add_actions(a);
+  }
+  auto r = EvaluateFinite(s.stored, req);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->size(), 4);
+  const Matrix& table = *s.result.table;
+  EXPECT_EQ((*r)(0), table(0, 0));
+  EXPECT_EQ((*r)(1), table(17, 3));
+  EXPECT_EQ((*r)(2), 0.0);
+  EXPECT_EQ((*r)(3), table(250, 4));
+  req.clear_states();
+  req.clear_actions();
+  auto empty = EvaluateFinite(s.stored, req);
+  ASSERT_TRUE(empty.ok());
+  EXPECT_EQ(empty->size(), 0);
+}
+
+TEST(EvaluateFinite, ValidationErrors) {
+  const SolvedTaxi& s = Solved();
+  v1::EvaluateRewardRequest req;
+  req.add_states(0);
+  req.add_states(501);
+  req.add_actions(0);
+  req.add_actions(0);
+  EXPECT_EQ(EvaluateFinite(s.stored, req).status().message(),
+            "states[1]: 501 is out of range [0, 501)");
+  req.set_states(1, 3);
+  req.set_actions(0, -1);
+  ExpectInvalid(EvaluateFinite(s.stored, req).status(), "actions[0]");
+  req.add_actions(1);
+  ExpectInvalid(EvaluateFinite(s.stored, req).status(), "actions");
+  v1::EvaluateRewardRequest continuous;
+  continuous.add_query_states(0.5);
+  ExpectInvalid(EvaluateFinite(s.stored, continuous).status(), "query_states");
+  v1::EvaluateRewardRequest ok;
+  ok.add_states(0);
+  ok.add_actions(0);
+  EXPECT_EQ(EvaluateFinite(v1::store::StoredResult(), ok).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+}
+
+}  // namespace
+}  // namespace crirl::convert

@@ -1,0 +1,843 @@
+// JobManager on real Taxi data (thesis 5.2): jobs run to SUCCEEDED with a
+// stored 501-row reward table, events arrive in phase order, validation and
+// idempotency, the queue limit, cancellation of queued and running jobs,
+// failures with their status code, shutdown back to QUEUED and recovery on
+// restart from a database file.
+//
+// Timing-free: a gate in front of the store's GetDatasetContent (which a
+// worker calls after marking a job RUNNING and before the core starts) holds
+// a job in RUNNING for as long as a test needs. Waits have a generous
+// timeout only so that a bug fails the test instead of hanging it.
+#include "server/jobs/job_manager.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/finite_mdp.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "proto/convert/convert.h"
+#include "server/jobs/sqlite_job_store.h"
+
+namespace crirl::jobs {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::MatchesRegex;
+
+// Only guards against hangs; no test asserts how fast anything is.
+constexpr absl::Duration kHangGuard = absl::Seconds(300);
+
+// ------------------------------------------------------------ fixtures
+
+class TempDir {
+ public:
+  TempDir() {
+    static int counter = 0;
+    path_ = std::filesystem::path(::testing::TempDir()) /
+            absl::StrCat("crirl_jobs_test_", getpid(), "_", counter++);
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct TaxiContent {
+  v1::DatasetInfo info;
+  v1::store::DatasetContent content;
+};
+
+// 30 expert episodes with the thesis's policy features in the header.
+const TaxiContent& Taxi() {
+  static const TaxiContent* taxi = [] {
+    auto* t = new TaxiContent();
+    auto expert = taxi::MakeExpert({});
+    EXPECT_TRUE(expert.ok()) << expert.status();
+    SamplingOptions so;
+    so.num_episodes = 30;
+    so.horizon = taxi::kHorizon;
+    so.seed = 4242;
+    auto dataset = SampleEpisodes(expert->mdp, expert->policy, so);
+    EXPECT_TRUE(dataset.ok()) << dataset.status();
+    v1::DatasetHeader header;
+    header.mutable_finite()->set_num_states(taxi::kNumStates);
+    header.mutable_finite()->set_num_actions(taxi::kNumActions);
+    header.mutable_finite()->set_absorbing_state(taxi::kAbsorbingState);
+    const Matrix features = taxi::Features();
+    for (Eigen::Index s = 0; s < features.rows(); ++s) {
+      v1::FeatureRow* row = header.mutable_finite()->add_state_features();
+      for (Eigen::Index k = 0; k < features.cols(); ++k) row->add_values(features(s, k));
+    }
+    header.set_gamma(taxi::kGamma);
+    header.set_horizon(taxi::kHorizon);
+    auto builder = convert::DatasetBuilder::Create(header);
+    EXPECT_TRUE(builder.ok()) << builder.status();
+    for (size_t e = 0; e < dataset->episodes.size(); ++e) {
+      const Episode& ep = dataset->episodes[e];
+      v1::StepChunk chunk;  // one chunk per episode
+      for (size_t i = 0; i < ep.steps.size(); ++i) {
+        v1::FiniteStep* s = chunk.add_finite_steps();
+        s->set_episode(static_cast<int64_t>(e));
+        s->set_t(static_cast<int32_t>(i));
+        s->set_state(ep.steps[i].state);
+        s->set_action(ep.steps[i].action);
+        s->set_done(ep.terminated && i + 1 == ep.steps.size());
+      }
+      EXPECT_TRUE(builder->Add(chunk).ok());
+    }
+    auto content = builder->Finish(&t->info);
+    EXPECT_TRUE(content.ok()) << content.status();
+    t->content = *std::move(content);
+    return t;
+  }();
+  return *taxi;
+}
+
+// A JobStore decorator whose GetDatasetContent blocks while the gate is
+// closed; everything else forwards.
+class GatedStore : public JobStore {
+ public:
+  explicit GatedStore(JobStore* base) : base_(base) {}
+
+  void Close() {
+    absl::MutexLock lock(&mu_);
+    open_ = false;
+  }
+  void Open() {
+    absl::MutexLock lock(&mu_);
+    open_ = true;
+  }
+  // Waits until `n` workers are blocked at the gate.
+  bool AwaitBlocked(int n) {
+    absl::MutexLock lock(&mu_);
+    auto enough = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return blocked_ >= n; };
+    return mu_.AwaitWithTimeout(absl::Condition(&enough), kHangGuard);
+  }
+  int loads() {
+    absl::MutexLock lock(&mu_);
+    return loads_;
+  }
+
+  absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override {
+    {
+      absl::MutexLock lock(&mu_);
+      ++blocked_;
+      mu_.Await(absl::Condition(&open_));
+      --blocked_;
+      ++loads_;
+    }
+    return base_->GetDatasetContent(id);
+  }
+
+  absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
+                                  const v1::store::DatasetContent& content) override {
+    return base_->PutDataset(info, content);
+  }
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override {
+    return base_->GetDatasetInfo(id);
+  }
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+                                                             int32_t limit) override {
+    return base_->ListDatasets(after_id, limit);
+  }
+  absl::Status DeleteDataset(const std::string& id) override { return base_->DeleteDataset(id); }
+  absl::Status PutJob(const v1::Job& job) override { return base_->PutJob(job); }
+  absl::StatusOr<v1::Job> GetJob(const std::string& id) override { return base_->GetJob(id); }
+  absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
+      const std::string& request_id) override {
+    return base_->FindJobByRequestId(request_id);
+  }
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
+                                                const std::string& dataset_id,
+                                                const std::string& after_id,
+                                                int32_t limit) override {
+    return base_->ListJobs(state, dataset_id, after_id, limit);
+  }
+  absl::Status DeleteJob(const std::string& id) override { return base_->DeleteJob(id); }
+  absl::Status AppendEvent(const v1::JobEvent& event) override {
+    return base_->AppendEvent(event);
+  }
+  absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
+                                                       int64_t after_sequence) override {
+    return base_->ListEvents(job_id, after_sequence);
+  }
+  absl::Status PutResult(const std::string& job_id,
+                         const v1::store::StoredResult& result) override {
+    return base_->PutResult(job_id, result);
+  }
+  absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override {
+    return base_->GetResult(job_id);
+  }
+
+ private:
+  JobStore* const base_;
+  absl::Mutex mu_;
+  bool open_ ABSL_GUARDED_BY(mu_) = true;
+  int blocked_ ABSL_GUARDED_BY(mu_) = 0;
+  int loads_ ABSL_GUARDED_BY(mu_) = 0;
+};
+
+v1::JobSpec TaxiSpec() {
+  v1::JobSpec spec;
+  spec.set_dataset_id(Taxi().info.dataset_id());
+  spec.mutable_boltzmann()->set_eps(0.0);
+  return spec;
+}
+
+std::unique_ptr<SqliteJobStore> OpenStore(const std::string& path) {
+  auto store = SqliteJobStore::Open(path);
+  EXPECT_TRUE(store.ok()) << store.status();
+  if (!store.ok()) return nullptr;
+  auto put = (*store)->PutDataset(Taxi().info, Taxi().content);
+  EXPECT_TRUE(put.ok()) << put.status();
+  return *std::move(store);
+}
+
+std::unique_ptr<JobManager> StartOrDie(JobStore* store, int32_t workers = 2,
+                                       int32_t max_queued = 100) {
+  JobManagerOptions options;
+  options.workers = workers;
+  options.max_queued_jobs = max_queued;
+  auto manager = JobManager::Start(store, options);
+  EXPECT_TRUE(manager.ok()) << manager.status();
+  return manager.ok() ? *std::move(manager) : nullptr;
+}
+
+struct Watched {
+  absl::Status status;
+  std::vector<v1::JobEvent> events;
+};
+
+// Watches until the job is finished (or the hang guard fires).
+Watched WatchToEnd(JobManager* manager, const std::string& job_id, int64_t after = 0) {
+  Watched w;
+  const absl::Time deadline = absl::Now() + kHangGuard;
+  w.status = manager->Watch(
+      job_id, after,
+      [&](const v1::JobEvent& e) {
+        w.events.push_back(e);
+        return true;
+      },
+      [&] { return absl::Now() > deadline; });
+  return w;
+}
+
+v1::Job GetOrDie(JobManager* manager, const std::string& job_id) {
+  auto job = manager->Get(job_id);
+  EXPECT_TRUE(job.ok()) << job.status();
+  return job.ok() ? *job : v1::Job();
+}
+
+std::vector<std::string> Phases(const std::vector<v1::JobEvent>& events) {
+  std::vector<std::string> phases;
+  for (const v1::JobEvent& e : events) {
+    if (e.state() == v1::JOB_STATE_RUNNING && !e.phase().empty() &&
+        (phases.empty() || phases.back() != e.phase())) {
+      phases.push_back(e.phase());
+    }
+  }
+  return phases;
+}
+
+void ExpectContiguous(const std::vector<v1::JobEvent>& events, int64_t first) {
+  for (size_t i = 0; i < events.size(); ++i) {
+    EXPECT_EQ(events[i].sequence(), first + static_cast<int64_t>(i)) << "event " << i;
+  }
+}
+
+// ------------------------------------------------------------ options
+
+TEST(JobManager, OptionsAreValidated) {
+  auto store = OpenStore(":memory:");
+  JobManagerOptions options;
+  options.workers = 0;
+  EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(JobManager::Start(store.get(), options).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  options.workers = 1;
+  options.max_queued_jobs = 0;
+  EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("max_queued_jobs"));
+  EXPECT_EQ(JobManager::Start(nullptr, JobManagerOptions()).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(JobManagerOptions().Validate().ok());
+}
+
+// ------------------------------------------------------------ success
+
+TEST(JobManager, TaxiJobRunsToSucceededWithStoredResult) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+  auto job = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->state(), v1::JOB_STATE_QUEUED);
+  EXPECT_THAT(job->job_id(), MatchesRegex("job-[0-9a-f]{16}"));
+  EXPECT_TRUE(job->has_create_time());
+
+  const Watched w = WatchToEnd(manager.get(), job->job_id());
+  ASSERT_TRUE(w.status.ok()) << w.status;
+  ASSERT_GE(w.events.size(), 3u);
+  ExpectContiguous(w.events, 1);
+  EXPECT_EQ(w.events.front().state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(w.events[1].state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(w.events.back().state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_THAT(Phases(w.events), ElementsAre("bc", "occupancy", "eco_q", "eco_r", "hessian",
+                                            "select", "diagnostics", "done"));
+  double progress = 0.0;
+  for (const v1::JobEvent& e : w.events) {
+    EXPECT_EQ(e.job_id(), job->job_id());
+    EXPECT_GE(e.progress(), progress) << "progress never goes back";
+    progress = e.progress();
+  }
+  const nlohmann::json summary = nlohmann::json::parse(w.events.back().summary_json());
+  EXPECT_EQ(summary["data"]["num_states"], taxi::kNumStates);
+
+  const v1::Job done = GetOrDie(manager.get(), job->job_id());
+  EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(done.phase(), "done");
+  EXPECT_EQ(done.progress(), 1.0);
+  EXPECT_EQ(done.attempts(), 1);
+  EXPECT_TRUE(done.has_start_time());
+  EXPECT_TRUE(done.has_end_time());
+  EXPECT_EQ(done.error().code(), 0);
+
+  auto result = store->GetResult(job->job_id());
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->table_size(), 501);
+  EXPECT_EQ(result->header().num_states(), 501);
+  EXPECT_EQ(result->header().num_actions(), 6);
+  EXPECT_EQ(result->header().theta_size(), taxi::kNumActions * taxi::kNumFeatures);
+  EXPECT_GT(result->header().visited_rewards_size(), 0);
+  EXPECT_EQ(result->header().diagnostics().summary_json(), w.events.back().summary_json());
+}
+
+TEST(JobManager, WatchReplaysStoredEventsAfterASequence) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+  auto job = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(job.ok()) << job.status();
+  const Watched all = WatchToEnd(manager.get(), job->job_id());
+  ASSERT_TRUE(all.status.ok()) << all.status;
+
+  const Watched tail = WatchToEnd(manager.get(), job->job_id(), 3);
+  ASSERT_TRUE(tail.status.ok()) << tail.status;
+  ASSERT_EQ(tail.events.size(), all.events.size() - 3);
+  ExpectContiguous(tail.events, 4);
+  const Watched none = WatchToEnd(manager.get(), job->job_id(), all.events.back().sequence());
+  EXPECT_TRUE(none.status.ok()) << none.status;
+  EXPECT_TRUE(none.events.empty());
+
+  int seen = 0;
+  const absl::Status stopped = manager->Watch(
+      job->job_id(), 0, [&](const v1::JobEvent&) { return ++seen < 2; }, nullptr);
+  EXPECT_TRUE(stopped.ok()) << stopped;
+  EXPECT_EQ(seen, 2);
+}
+
+TEST(JobManager, SeveralJobsOnTwoWorkersAllSucceedAndIdsFollowCreationOrder) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get(), /*workers=*/2);
+  std::vector<std::string> ids;
+  for (int i = 0; i < 4; ++i) {
+    v1::JobSpec spec = TaxiSpec();
+    if (i % 2 == 1) spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
+    (*spec.mutable_labels())["i"] = absl::StrCat(i);
+    auto job = manager->Submit(spec, "");
+    ASSERT_TRUE(job.ok()) << job.status();
+    if (!ids.empty()) {
+      EXPECT_LT(ids.back(), job->job_id());
+    }
+    ids.push_back(job->job_id());
+  }
+  for (const std::string& id : ids) {
+    ASSERT_TRUE(WatchToEnd(manager.get(), id).status.ok());
+    EXPECT_EQ(GetOrDie(manager.get(), id).state(), v1::JOB_STATE_SUCCEEDED);
+  }
+  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  ASSERT_TRUE(listed.ok());
+  std::vector<std::string> listed_ids;
+  for (const v1::Job& j : *listed) listed_ids.push_back(j.job_id());
+  EXPECT_EQ(listed_ids, ids);
+}
+
+// ------------------------------------------------------------ validation
+
+TEST(JobManager, SubmitValidatesTheSpecAgainstTheDataset) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+
+  v1::JobSpec unknown = TaxiSpec();
+  unknown.set_dataset_id("sha256:0000");
+  absl::Status st = manager->Submit(unknown, "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kNotFound) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
+
+  st = manager->Submit(v1::JobSpec(), "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
+
+  v1::JobSpec bad_eps = TaxiSpec();
+  bad_eps.mutable_boltzmann()->set_eps(2.0);
+  st = manager->Submit(bad_eps, "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("spec.boltzmann.eps"));
+
+  v1::JobSpec gaussian = TaxiSpec();
+  gaussian.mutable_gaussian_linear()->add_sigma(1.0);
+  st = manager->Submit(gaussian, "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
+
+  st = manager->Submit(TaxiSpec(), std::string(129, 'r')).status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("request_id"));
+
+  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  ASSERT_TRUE(listed.ok());
+  EXPECT_TRUE(listed->empty()) << "rejected submissions store nothing";
+}
+
+TEST(JobManager, ContinuousDatasetsAreNotSupportedYet) {
+  auto store = OpenStore(":memory:");
+  v1::DatasetHeader header;
+  header.mutable_continuous()->set_state_dim(1);
+  header.mutable_continuous()->set_action_dim(1);
+  header.set_gamma(0.9);
+  auto builder = convert::DatasetBuilder::Create(header);
+  ASSERT_TRUE(builder.ok());
+  v1::StepChunk chunk;
+  v1::ContinuousStep* s = chunk.add_continuous_steps();
+  s->add_state(0.5);
+  s->add_action(-0.5);
+  ASSERT_TRUE(builder->Add(chunk).ok());
+  v1::DatasetInfo info;
+  auto content = builder->Finish(&info);
+  ASSERT_TRUE(content.ok());
+  ASSERT_TRUE(store->PutDataset(info, *content).ok());
+  auto manager = StartOrDie(store.get());
+  v1::JobSpec spec;
+  spec.set_dataset_id(info.dataset_id());
+  spec.mutable_gaussian_linear()->add_sigma(1.0);
+  const absl::Status st = manager->Submit(spec, "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kFailedPrecondition) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("continuous jobs are not supported yet"));
+}
+
+TEST(JobManager, UnknownJobsAreNotFound) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+  EXPECT_EQ(manager->Get("job-nope").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Cancel("job-nope").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Delete("job-nope").code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Watch("job-nope", 0, [](const v1::JobEvent&) { return true; }, nullptr)
+                .code(),
+            absl::StatusCode::kNotFound);
+}
+
+// ------------------------------------------------------------ idempotency
+
+TEST(JobManager, SameRequestIdAndSpecReturnsTheExistingJob) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+  v1::JobSpec a = TaxiSpec();
+  (*a.mutable_labels())["team"] = "irl";
+  (*a.mutable_labels())["run"] = "1";
+  v1::JobSpec b = TaxiSpec();  // the same labels, inserted in the other order
+  (*b.mutable_labels())["run"] = "1";
+  (*b.mutable_labels())["team"] = "irl";
+  auto first = manager->Submit(a, "req-42");
+  ASSERT_TRUE(first.ok()) << first.status();
+  auto second = manager->Submit(b, "req-42");
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_EQ(second->job_id(), first->job_id());
+  EXPECT_EQ(second->request_id(), "req-42");
+
+  ASSERT_TRUE(WatchToEnd(manager.get(), first->job_id()).status.ok());
+  auto after = manager->Submit(a, "req-42");  // also once the job has finished
+  ASSERT_TRUE(after.ok()) << after.status();
+  EXPECT_EQ(after->job_id(), first->job_id());
+  EXPECT_EQ(after->state(), v1::JOB_STATE_SUCCEEDED);
+  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  ASSERT_TRUE(listed.ok());
+  EXPECT_EQ(listed->size(), 1u);
+}
+
+TEST(JobManager, SameRequestIdWithAnotherSpecIsAlreadyExists) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+  auto first = manager->Submit(TaxiSpec(), "req-7");
+  ASSERT_TRUE(first.ok()) << first.status();
+  v1::JobSpec other = TaxiSpec();
+  other.set_criterion(v1::CRITERION_TR_HEU);
+  const absl::Status st = manager->Submit(other, "req-7").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kAlreadyExists) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr(first->job_id()));
+  // Without a request_id the same spec makes a new job.
+  auto fresh = manager->Submit(other, "");
+  ASSERT_TRUE(fresh.ok()) << fresh.status();
+  EXPECT_NE(fresh->job_id(), first->job_id());
+}
+
+// ------------------------------------------------------------ queue limit
+
+TEST(JobManager, FullQueueIsResourceExhausted) {
+  auto sqlite = OpenStore(":memory:");
+  GatedStore store(sqlite.get());
+  store.Close();
+  auto manager = StartOrDie(&store, /*workers=*/1, /*max_queued=*/2);
+  auto running = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(running.ok()) << running.status();
+  ASSERT_TRUE(store.AwaitBlocked(1));  // the worker holds it: the queue is empty again
+  std::vector<std::string> queued;
+  for (int i = 0; i < 2; ++i) {
+    auto job = manager->Submit(TaxiSpec(), "");
+    ASSERT_TRUE(job.ok()) << job.status();
+    queued.push_back(job->job_id());
+  }
+  const absl::Status st = manager->Submit(TaxiSpec(), "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kResourceExhausted) << st;
+  EXPECT_EQ(st.message(), "queue is full (2 queued jobs, limit 2)");
+
+  store.Open();
+  ASSERT_TRUE(WatchToEnd(manager.get(), running->job_id()).status.ok());
+  for (const std::string& id : queued) {
+    ASSERT_TRUE(WatchToEnd(manager.get(), id).status.ok());
+    EXPECT_EQ(GetOrDie(manager.get(), id).state(), v1::JOB_STATE_SUCCEEDED);
+  }
+  EXPECT_TRUE(manager->Submit(TaxiSpec(), "").ok()) << "room again once the queue drained";
+}
+
+// ------------------------------------------------------------ cancellation
+
+TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
+  auto sqlite = OpenStore(":memory:");
+  GatedStore store(sqlite.get());
+  store.Close();
+  auto manager = StartOrDie(&store, /*workers=*/1);
+  auto running = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(running.ok());
+  ASSERT_TRUE(store.AwaitBlocked(1));
+  auto queued = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(queued.ok());
+  EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).state(), v1::JOB_STATE_QUEUED);
+
+  auto cancelled = manager->Cancel(queued->job_id());
+  ASSERT_TRUE(cancelled.ok()) << cancelled.status();
+  EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_TRUE(cancelled->cancel_requested());
+  EXPECT_EQ(cancelled->error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
+  EXPECT_TRUE(cancelled->has_end_time());
+  // A queued or running job cannot be deleted; a cancelled one can.
+  EXPECT_EQ(manager->Delete(running->job_id()).code(), absl::StatusCode::kFailedPrecondition);
+
+  store.Open();
+  ASSERT_TRUE(WatchToEnd(manager.get(), running->job_id()).status.ok());
+  EXPECT_EQ(GetOrDie(manager.get(), running->job_id()).state(), v1::JOB_STATE_SUCCEEDED);
+  const Watched w = WatchToEnd(manager.get(), queued->job_id());
+  ASSERT_TRUE(w.status.ok()) << w.status;
+  ASSERT_EQ(w.events.size(), 2u);
+  EXPECT_EQ(w.events[0].state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(w.events[1].state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).attempts(), 0) << "it never ran";
+  EXPECT_EQ(store.loads(), 1) << "only the first job loaded its dataset";
+
+  EXPECT_TRUE(manager->Delete(queued->job_id()).ok());
+  EXPECT_EQ(manager->Get(queued->job_id()).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
+  auto sqlite = OpenStore(":memory:");
+  GatedStore store(sqlite.get());
+  store.Close();
+  auto manager = StartOrDie(&store, /*workers=*/1);
+  auto job = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(job.ok());
+  ASSERT_TRUE(store.AwaitBlocked(1));
+  EXPECT_EQ(GetOrDie(manager.get(), job->job_id()).state(), v1::JOB_STATE_RUNNING);
+
+  auto requested = manager->Cancel(job->job_id());
+  ASSERT_TRUE(requested.ok()) << requested.status();
+  EXPECT_EQ(requested->state(), v1::JOB_STATE_RUNNING) << "cooperative: not stopped yet";
+  EXPECT_TRUE(requested->cancel_requested());
+  auto again = manager->Cancel(job->job_id());
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->cancel_requested());
+
+  store.Open();
+  const Watched w = WatchToEnd(manager.get(), job->job_id());
+  ASSERT_TRUE(w.status.ok()) << w.status;
+  const v1::Job done = GetOrDie(manager.get(), job->job_id());
+  EXPECT_EQ(done.state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(done.error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
+  EXPECT_THAT(done.error().message(), HasSubstr("cancelled by request"));
+  EXPECT_EQ(w.events.back().state(), v1::JOB_STATE_CANCELLED);
+  ExpectContiguous(w.events, 1);
+  bool saw_request = false;
+  for (const v1::JobEvent& e : w.events) saw_request |= e.message() == "cancel requested";
+  EXPECT_TRUE(saw_request);
+  EXPECT_EQ(store.GetResult(job->job_id()).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(JobManager, CancelRunningTraceHeuristicJobMidSolve) {
+  // A slower job (tr-heu on every ECO-R feature); cancelled once the core
+  // has reported its first phase. Whether the cancel lands in bc or later,
+  // the job ends CANCELLED: the core polls the callback between phases and
+  // inside the Hessian and selection loops, and "done" comes after them.
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get(), /*workers=*/1);
+  v1::JobSpec spec = TaxiSpec();
+  spec.set_criterion(v1::CRITERION_TR_HEU);
+  auto job = manager->Submit(spec, "");
+  ASSERT_TRUE(job.ok());
+  std::atomic<bool> cancel_sent{false};
+  absl::Status cancel_status;
+  const absl::Time deadline = absl::Now() + kHangGuard;
+  const absl::Status st = manager->Watch(
+      job->job_id(), 0,
+      [&](const v1::JobEvent& e) {
+        if (e.phase() == "bc" && !cancel_sent.exchange(true)) {
+          cancel_status = manager->Cancel(job->job_id()).status();
+        }
+        return true;
+      },
+      [&] { return absl::Now() > deadline; });
+  ASSERT_TRUE(st.ok()) << st;
+  ASSERT_TRUE(cancel_status.ok()) << cancel_status;
+  const v1::Job done = GetOrDie(manager.get(), job->job_id());
+  std::cout << "tr-heu job ended " << v1::JobState_Name(done.state()) << " in phase '"
+            << done.phase() << "'\n";
+  // The only way to miss is finishing every phase between the bc event and
+  // the cancel; then the job is unchanged, as the API promises.
+  if (done.state() != v1::JOB_STATE_SUCCEEDED) {
+    EXPECT_EQ(done.state(), v1::JOB_STATE_CANCELLED);
+    EXPECT_EQ(done.error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
+  }
+}
+
+TEST(JobManager, CancelFinishedJobLeavesItUnchanged) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+  auto job = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(job.ok());
+  ASSERT_TRUE(WatchToEnd(manager.get(), job->job_id()).status.ok());
+  auto cancelled = manager->Cancel(job->job_id());
+  ASSERT_TRUE(cancelled.ok());
+  EXPECT_EQ(cancelled->state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_FALSE(cancelled->cancel_requested());
+}
+
+TEST(JobManager, WatchStopsWhenTheCallerCancels) {
+  auto sqlite = OpenStore(":memory:");
+  GatedStore store(sqlite.get());
+  store.Close();
+  auto manager = StartOrDie(&store, /*workers=*/1);
+  auto job = manager->Submit(TaxiSpec(), "");
+  ASSERT_TRUE(job.ok());
+  ASSERT_TRUE(store.AwaitBlocked(1));
+  int seen = 0;
+  const absl::Status st = manager->Watch(
+      job->job_id(), 0,
+      [&](const v1::JobEvent&) {
+        ++seen;
+        return true;
+      },
+      [&] { return seen >= 2; });  // QUEUED and RUNNING seen: the client goes away
+  EXPECT_EQ(st.code(), absl::StatusCode::kCancelled) << st;
+  EXPECT_EQ(seen, 2);
+  store.Open();
+  EXPECT_TRUE(WatchToEnd(manager.get(), job->job_id()).status.ok());
+}
+
+// ------------------------------------------------------------ failures
+
+TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
+  // One state, one action ever taken: the data admit no selectable reward,
+  // and the core's FAILED_PRECONDITION is what the job reports.
+  auto store = OpenStore(":memory:");
+  v1::DatasetHeader header;
+  header.mutable_finite()->set_num_states(2);
+  header.mutable_finite()->set_num_actions(2);
+  header.set_gamma(0.9);
+  auto builder = convert::DatasetBuilder::Create(header);
+  ASSERT_TRUE(builder.ok());
+  v1::StepChunk chunk;
+  for (int t = 0; t < 3; ++t) {
+    v1::FiniteStep* s = chunk.add_finite_steps();
+    s->set_t(t);
+    s->set_state(0);
+    s->set_action(0);
+  }
+  ASSERT_TRUE(builder->Add(chunk).ok());
+  v1::DatasetInfo info;
+  auto content = builder->Finish(&info);
+  ASSERT_TRUE(content.ok());
+  ASSERT_TRUE(store->PutDataset(info, *content).ok());
+  auto manager = StartOrDie(store.get());
+  v1::JobSpec spec;
+  spec.set_dataset_id(info.dataset_id());
+  auto job = manager->Submit(spec, "");
+  ASSERT_TRUE(job.ok()) << job.status();
+  const Watched w = WatchToEnd(manager.get(), job->job_id());
+  ASSERT_TRUE(w.status.ok()) << w.status;
+  const v1::Job done = GetOrDie(manager.get(), job->job_id());
+  ASSERT_EQ(done.state(), v1::JOB_STATE_FAILED) << done.DebugString();
+  EXPECT_EQ(done.error().code(), static_cast<int32_t>(absl::StatusCode::kFailedPrecondition))
+      << done.error().message();
+  EXPECT_FALSE(done.error().message().empty());
+  EXPECT_EQ(w.events.back().state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(w.events.back().message(), done.error().message());
+  EXPECT_EQ(store->GetResult(job->job_id()).status().code(), absl::StatusCode::kNotFound);
+}
+
+// ------------------------------------------------------------ shutdown and restart
+
+TEST(JobManager, SubmitAfterShutdownIsUnavailable) {
+  auto store = OpenStore(":memory:");
+  auto manager = StartOrDie(store.get());
+  manager->Shutdown();
+  EXPECT_EQ(manager->Submit(TaxiSpec(), "").status().code(), absl::StatusCode::kUnavailable);
+  manager->Shutdown();  // idempotent
+}
+
+TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
+  TempDir dir;
+  const std::string path = dir.File("jobs.db");
+  std::string first_id, second_id;
+  {
+    auto sqlite = OpenStore(path);
+    GatedStore store(sqlite.get());
+    store.Close();
+    auto manager = StartOrDie(&store, /*workers=*/1);
+    auto first = manager->Submit(TaxiSpec(), "first");
+    ASSERT_TRUE(first.ok());
+    ASSERT_TRUE(store.AwaitBlocked(1));
+    auto second = manager->Submit(TaxiSpec(), "second");
+    ASSERT_TRUE(second.ok());
+    first_id = first->job_id();
+    second_id = second->job_id();
+    EXPECT_EQ(GetOrDie(manager.get(), first_id).state(), v1::JOB_STATE_RUNNING);
+
+    std::thread stopper([&] { manager->Shutdown(); });
+    // Watch returns UNAVAILABLE once the manager is stopping; only then is
+    // the blocked worker released, so it sees the shutdown at its first
+    // progress report.
+    const Watched w = WatchToEnd(manager.get(), first_id);
+    EXPECT_EQ(w.status.code(), absl::StatusCode::kUnavailable) << w.status;
+    store.Open();
+    stopper.join();
+
+    const v1::Job interrupted = GetOrDie(manager.get(), first_id);
+    EXPECT_EQ(interrupted.state(), v1::JOB_STATE_QUEUED) << "not CANCELLED";
+    EXPECT_EQ(interrupted.attempts(), 1);
+    EXPECT_FALSE(interrupted.has_start_time());
+    EXPECT_EQ(GetOrDie(manager.get(), second_id).state(), v1::JOB_STATE_QUEUED);
+  }
+  // A new process: the file is reopened and the manager resumes both jobs.
+  auto store = SqliteJobStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status();
+  auto manager = StartOrDie(store->get(), /*workers=*/1);
+  for (const std::string& id : {first_id, second_id}) {
+    const Watched w = WatchToEnd(manager.get(), id);
+    ASSERT_TRUE(w.status.ok()) << w.status;
+    ExpectContiguous(w.events, 1);
+  }
+  const v1::Job first = GetOrDie(manager.get(), first_id);
+  const v1::Job second = GetOrDie(manager.get(), second_id);
+  EXPECT_EQ(first.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(first.attempts(), 2);
+  EXPECT_EQ(second.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(second.attempts(), 1);
+  // One worker, creation order: the first job started first.
+  EXPECT_LE(first.start_time().seconds() * 1000000000LL + first.start_time().nanos(),
+            second.start_time().seconds() * 1000000000LL + second.start_time().nanos());
+  auto result = (*store)->GetResult(first_id);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->table_size(), 501);
+  // The request ids survived the restart too.
+  auto again = manager->Submit(TaxiSpec(), "first");
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->job_id(), first_id);
+}
+
+TEST(JobManager, StartRequeuesJobsFoundRunningAfterACrash) {
+  TempDir dir;
+  const std::string path = dir.File("crashed.db");
+  const std::string crashed = "job-0000000000000001";
+  const std::string waiting = "job-0000000000000002";
+  const std::string abandoned = "job-0000000000000003";
+  {
+    // What a crashed server leaves behind: a RUNNING job mid-phase, a
+    // QUEUED one, and a RUNNING one whose cancel had been acknowledged.
+    auto store = OpenStore(path);
+    auto put = [&](const std::string& id, v1::JobState state, bool cancel) {
+      v1::Job job;
+      job.set_job_id(id);
+      *job.mutable_spec() = TaxiSpec();
+      job.set_state(state);
+      job.set_cancel_requested(cancel);
+      if (state == v1::JOB_STATE_RUNNING) {
+        job.set_attempts(1);
+        job.set_phase("eco_q");
+        job.set_progress(0.2);
+      }
+      ASSERT_TRUE(store->PutJob(job).ok());
+      v1::JobEvent e;
+      e.set_job_id(id);
+      e.set_sequence(1);
+      e.set_state(state);
+      ASSERT_TRUE(store->AppendEvent(e).ok());
+    };
+    put(crashed, v1::JOB_STATE_RUNNING, false);
+    put(waiting, v1::JOB_STATE_QUEUED, false);
+    put(abandoned, v1::JOB_STATE_RUNNING, true);
+  }
+  auto store = SqliteJobStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status();
+  auto manager = StartOrDie(store->get(), /*workers=*/1);
+
+  const Watched w = WatchToEnd(manager.get(), crashed);
+  ASSERT_TRUE(w.status.ok()) << w.status;
+  ExpectContiguous(w.events, 1);
+  ASSERT_GE(w.events.size(), 2u);
+  EXPECT_EQ(w.events[1].state(), v1::JOB_STATE_QUEUED);
+  EXPECT_THAT(w.events[1].message(), HasSubstr("re-queued after a restart"));
+  const v1::Job recovered = GetOrDie(manager.get(), crashed);
+  EXPECT_EQ(recovered.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(recovered.attempts(), 2);
+
+  ASSERT_TRUE(WatchToEnd(manager.get(), waiting).status.ok());
+  const v1::Job queued = GetOrDie(manager.get(), waiting);
+  EXPECT_EQ(queued.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(queued.attempts(), 1);
+  EXPECT_LE(recovered.start_time().seconds(), queued.start_time().seconds());
+
+  const v1::Job cancelled = GetOrDie(manager.get(), abandoned);
+  EXPECT_EQ(cancelled.state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(cancelled.error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
+  EXPECT_EQ(cancelled.attempts(), 1) << "not run again";
+}
+
+}  // namespace
+}  // namespace crirl::jobs
