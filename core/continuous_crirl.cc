@@ -1,0 +1,257 @@
+#include "core/continuous_crirl.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "absl/strings/str_cat.h"
+#include "core/knn_search.h"
+#include "core/policy_hessian.h"
+#include "core/status_macros.h"
+
+namespace crirl {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// pi_tilde of the module comment, as a sparse row-stochastic n x n matrix.
+absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& policy,
+                                                    ConstVectorRef theta,
+                                                    ConstMatrixRef states,
+                                                    ConstMatrixRef actions,
+                                                    ConstVectorRef own_log_density,
+                                                    int32_t neighbors, double bandwidth,
+                                                    double* bandwidth_used) {
+  const Eigen::Index n = states.rows();
+  const size_t dim = static_cast<size_t>(states.cols());
+  std::vector<double> points(static_cast<size_t>(n) * dim);
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
+  auto searcher = MakeSearcher(points, dim);
+  const size_t k = std::min<size_t>(static_cast<size_t>(neighbors), static_cast<size_t>(n));
+  std::vector<uint32_t> idx(static_cast<size_t>(n) * k);
+  std::vector<double> d2(static_cast<size_t>(n) * k);
+  std::vector<size_t> found(n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    found[j] = searcher->Search(&points[j * dim], k, &idx[j * k], &d2[j * k]);
+  if (!(bandwidth > 0.0)) {
+    // Median distance to the farthest of the k neighbours.
+    std::vector<double> far(n);
+    for (Eigen::Index j = 0; j < n; ++j) far[j] = std::sqrt(d2[j * k + found[j] - 1]);
+    std::nth_element(far.begin(), far.begin() + n / 2, far.end());
+    bandwidth = far[n / 2] > 0.0 ? far[n / 2] : 1.0;
+  }
+  *bandwidth_used = bandwidth;
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<size_t>(n) * k);
+  std::vector<double> logw(k);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    double mx = -std::numeric_limits<double>::infinity();
+    for (size_t q = 0; q < found[j]; ++q) {
+      const uint32_t i = idx[j * k + q];
+      // log K_S + log pi(a_i | s_j) - log pi(a_i | s_i)
+      logw[q] = -0.5 * d2[j * k + q] / (bandwidth * bandwidth) +
+                policy.LogDensity(theta, states.row(j).transpose(), actions.row(i).transpose()) -
+                own_log_density(i);
+      mx = std::max(mx, logw[q]);
+    }
+    double sum = 0.0;
+    for (size_t q = 0; q < found[j]; ++q) sum += std::exp(logw[q] - mx);
+    if (!(sum > 0.0) || !std::isfinite(sum)) {
+      return absl::InternalError(absl::StrCat("value estimate: no usable neighbour weight at sample ", j));
+    }
+    for (size_t q = 0; q < found[j]; ++q)
+      trip.emplace_back(static_cast<int>(j), static_cast<int>(idx[j * k + q]),
+                        std::exp(logw[q] - mx) / sum);
+  }
+  SparseMatrix op(n, n);
+  op.setFromTriplets(trip.begin(), trip.end());
+  return op;
+}
+
+}  // namespace
+
+absl::Status ContinuousCrIrlOptions::Validate() const {
+  if (covariance.size() > 0 && (covariance.rows() != covariance.cols() || !covariance.allFinite())) {
+    return absl::InvalidArgumentError("covariance: must be a finite square matrix");
+  }
+  if (theta.has_value() && !theta->allFinite()) {
+    return absl::InvalidArgumentError("theta: contains NaN or infinite values");
+  }
+  if (!(bc_ridge >= 0.0) || !std::isfinite(bc_ridge)) {
+    return absl::InvalidArgumentError(absl::StrCat("bc_ridge: ", bc_ridge, " must be finite and >= 0"));
+  }
+  if (eco_r.mode != EcoRMode::kModelFree) {
+    return absl::InvalidArgumentError(
+        "eco_r.mode: continuous data supports model-free ECO-R only (the model-based "
+        "operator needs a transition model over the samples)");
+  }
+  if (value_neighbors < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("value_neighbors: ", value_neighbors, " must be >= 1"));
+  }
+  if (!(value_bandwidth >= 0.0) || !std::isfinite(value_bandwidth)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("value_bandwidth: ", value_bandwidth, " must be finite and >= 0"));
+  }
+  if (max_samples < 1) return absl::InvalidArgumentError("max_samples: must be >= 1");
+  CRIRL_RETURN_IF_ERROR(eco_q.Validate());
+  CRIRL_RETURN_IF_ERROR(eco_r.Validate());
+  CRIRL_RETURN_IF_ERROR(selection.Validate());
+  CRIRL_RETURN_IF_ERROR(knn.Validate());
+  return absl::OkStatus();
+}
+
+absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& dataset,
+                                                      const ContinuousCrIrlOptions& options,
+                                                      const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  auto lap = start;
+  auto phase_seconds = [&lap]() {
+    const double s = Seconds(lap);
+    lap = std::chrono::steady_clock::now();
+    return s;
+  };
+  CRIRL_RETURN_IF_ERROR(ValidateContinuousDataset(dataset));
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const int64_t n = dataset.NumSteps();
+  if (n > options.max_samples) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "dataset: ", n, " samples exceed the dense solver's limit max_samples = ",
+        options.max_samples, " (O(n^3) time, O(n^2) memory)"));
+  }
+  const Matrix covariance = options.covariance.size() > 0
+                                ? options.covariance
+                                : Matrix::Identity(dataset.action_dim, dataset.action_dim);
+  if (covariance.rows() != dataset.action_dim) {
+    return absl::InvalidArgumentError(absl::StrCat("covariance: ", covariance.rows(), " x ",
+                                                   covariance.cols(), ", expected action_dim = ",
+                                                   dataset.action_dim));
+  }
+  CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy policy,
+                         GaussianLinearPolicy::Create(covariance, dataset.state_dim, options.gain));
+  ContinuousCrIrlResult result;
+  CrIrlSummary& sum = result.summary;
+  sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
+  sum.num_steps = n;
+  sum.num_pairs = static_cast<int32_t>(n);
+  sum.num_params = policy.num_params();
+  sum.num_active_params = policy.num_params();
+  sum.occupancy = OccupancyEstimator::kMonteCarlo;
+  const Matrix states = dataset.StackedStates();
+  const Matrix actions = dataset.StackedActions();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, ""}));
+  if (options.theta.has_value()) {
+    if (options.theta->size() != policy.num_params()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "theta: size ", options.theta->size(), " but the policy has ", policy.num_params(),
+          " parameters"));
+    }
+    result.theta = *options.theta;
+    sum.theta_given = true;
+  } else {
+    CRIRL_ASSIGN_OR_RETURN(result.theta,
+                           FitGaussianLinearPolicy(policy, states, actions, options.bc_ridge));
+  }
+  sum.seconds["bc"] = phase_seconds();
+
+  // Each sample is its own pair: delta_j = gamma^t / N (4.8), and Gamma has
+  // one entry per sample.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"occupancy", 0.1, ""}));
+  const int32_t n_ep = sum.num_episodes;
+  Vector delta(n);
+  std::vector<Eigen::Triplet<double>> gamma_trip;
+  gamma_trip.reserve(n);
+  {
+    Eigen::Index j = 0;
+    for (int32_t e = 0; e < n_ep; ++e) {
+      double discount = 1.0;
+      for (int64_t t = 0; t < dataset.episodes[e].num_steps(); ++t, ++j) {
+        delta(j) = discount / n_ep;
+        gamma_trip.emplace_back(static_cast<int>(j), e, discount);
+        discount *= dataset.gamma;
+      }
+    }
+  }
+  SparseMatrix gamma_visits(n, n_ep);
+  gamma_visits.setFromTriplets(gamma_trip.begin(), gamma_trip.end());
+  const Matrix scores = policy.ScoreMatrix(result.theta, states, actions);
+  const Vector log_density = policy.LogDensities(result.theta, states, actions);
+  sum.seconds["occupancy"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_q", 0.2, ""}));
+  CRIRL_ASSIGN_OR_RETURN(
+      EcoQResult eco_q,
+      ComputeEcoQ(scores, delta, static_cast<int32_t>(std::min<int64_t>(n, policy.num_params())),
+                  options.eco_q));
+  sum.eco_q = eco_q.summary;
+  sum.seconds["eco_q"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
+  CRIRL_ASSIGN_OR_RETURN(
+      SparseMatrix averaging,
+      StateAveragingOperator(policy, result.theta, states, actions, log_density,
+                             options.value_neighbors, options.value_bandwidth,
+                             &result.value_bandwidth));
+  SparseMatrix op(n, n);
+  op.setIdentity();
+  op -= averaging;
+  CRIRL_ASSIGN_OR_RETURN(EcoRResult eco_r, ComputeEcoR(op, eco_q.phi, options.eco_r));
+  sum.eco_r = eco_r.summary;
+  sum.seconds["eco_r"] = phase_seconds();
+
+  // Per-episode terms of (2.39): g_e and M_e = g_e g_e^T + sum_t Hess log pi.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
+  Matrix g(policy.num_params(), n_ep);
+  std::vector<Matrix> m(n_ep);
+  {
+    Eigen::Index row = 0;
+    for (int32_t e = 0; e < n_ep; ++e) {
+      const Eigen::Index len = dataset.episodes[e].num_steps();
+      g.col(e) = scores.middleRows(row, len).colwise().sum().transpose();
+      m[e] = g.col(e) * g.col(e).transpose() +
+             policy.LogHessianSum(states.middleRows(row, len));
+      row += len;
+    }
+  }
+  CRIRL_ASSIGN_OR_RETURN(HessianEstimator hessians,
+                         HessianEstimator::FromEpisodeTerms(std::move(g), m, gamma_visits));
+  sum.hessian_episodes = n_ep;
+  sum.hessian_cached = true;
+  sum.seconds["hessian"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"select", 0.7, ""}));
+  CRIRL_ASSIGN_OR_RETURN(SelectionResult sel,
+                         SelectReward(eco_r.psi, hessians, options.selection,
+                                      SubProgress(progress, 0.7, 0.85)));
+  result.reward = std::move(sel.reward);
+  sum.selection = std::move(sel.summary);
+  sum.seconds["select"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"diagnostics", 0.85, ""}));
+  const Matrix h_final = hessians.Hessian(result.reward);
+  sum.reward_hessian_trace = h_final.trace();
+  sum.reward_hessian_eigenvalues =
+      Eigen::SelfAdjointEigenSolver<Matrix>(h_final, Eigen::EigenvaluesOnly).eigenvalues();
+  sum.first_order_residual =
+      (scores.transpose() * (delta.asDiagonal() * result.reward)).norm() / result.reward.norm();
+  sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
+  sum.seconds["diagnostics"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.9, ""}));
+  CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model,
+                         KnnRewardModel::Create(states, actions, result.reward, options.knn));
+  result.model = std::move(model);
+  sum.seconds["extension"] = phase_seconds();
+  sum.seconds["total"] = Seconds(start);
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));
+  return result;
+}
+
+}  // namespace crirl
