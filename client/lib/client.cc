@@ -418,12 +418,30 @@ absl::StatusOr<JobResult> Client::GetResult(const std::string& job_id, int32_t r
 absl::StatusOr<Vector> Client::EvaluateFinite(const std::string& job_id,
                                               const std::vector<int32_t>& states,
                                               const std::vector<int32_t>& actions) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::EvaluateRewardRequest request;
   request.set_job_id(job_id);
   request.mutable_states()->Add(states.begin(), states.end());
   request.mutable_actions()->Add(actions.begin(), actions.end());
+  return Evaluate(request);
+}
+
+absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
+                                                  ConstMatrixRef states,
+                                                  ConstMatrixRef actions) {
+  v1::EvaluateRewardRequest request;
+  request.set_job_id(job_id);
+  for (Eigen::Index r = 0; r < states.rows(); ++r) {
+    for (Eigen::Index q = 0; q < states.cols(); ++q) request.add_query_states(states(r, q));
+  }
+  for (Eigen::Index r = 0; r < actions.rows(); ++r) {
+    for (Eigen::Index q = 0; q < actions.cols(); ++q) request.add_query_actions(actions(r, q));
+  }
+  return Evaluate(request);
+}
+
+absl::StatusOr<Vector> Client::Evaluate(const v1::EvaluateRewardRequest& request) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
   v1::EvaluateRewardResponse response;
   if (grpc::Status st = stub_->EvaluateReward(&context, request, &response); !st.ok()) {
     return FromGrpcStatus(st);

@@ -114,10 +114,15 @@ class Client {
   absl::StatusOr<Vector> EvaluateFinite(const std::string& job_id,
                                         const std::vector<int32_t>& states,
                                         const std::vector<int32_t>& actions);
+  // R(states.row(i), actions.row(i)) of a continuous job's kNN reward model,
+  // evaluated on the server.
+  absl::StatusOr<Vector> EvaluateContinuous(const std::string& job_id, ConstMatrixRef states,
+                                            ConstMatrixRef actions);
 
   const std::string& target() const { return target_; }
 
  private:
+  absl::StatusOr<Vector> Evaluate(const v1::EvaluateRewardRequest& request);
   Client(std::string target, const ClientOptions& options,
          std::unique_ptr<v1::CrIrl::Stub> stub);
   void SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const;

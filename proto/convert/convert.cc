@@ -393,6 +393,60 @@ Matrix StateFeatures(const v1::FiniteDomain& domain) {
 
 // ------------------------------------------------------------------ options
 
+namespace {
+
+// ECO-R mode, criterion, tolerances and the tr-heu ratio: the part of a
+// JobSpec that means the same for finite and continuous jobs.
+absl::Status ApplySharedOptions(const v1::JobSpec& spec, EcoQOptions* eco_q, EcoROptions* eco_r,
+                                SelectionOptions* selection) {
+  switch (spec.eco_r_mode()) {
+    case v1::ECO_R_MODE_UNSPECIFIED:
+    case v1::ECO_R_MODE_MODEL_FREE:
+      eco_r->mode = EcoRMode::kModelFree;
+      break;
+    case v1::ECO_R_MODE_MODEL_BASED:
+      eco_r->mode = EcoRMode::kModelBased;
+      break;
+    default:
+      return Invalid("spec.eco_r_mode", absl::StrCat("unknown value ", spec.eco_r_mode()));
+  }
+  switch (spec.criterion()) {
+    case v1::CRITERION_UNSPECIFIED:
+    case v1::CRITERION_TR_PROJ:
+      selection->criterion = Criterion::kTraceProjection;
+      break;
+    case v1::CRITERION_TR_HEU:
+      selection->criterion = Criterion::kTraceHeuristic;
+      break;
+    default:
+      return Invalid("spec.criterion", absl::StrCat("unknown value ", spec.criterion()));
+  }
+  if (spec.eco_q_tolerance() != 0.0) {
+    if (!(spec.eco_q_tolerance() > 0.0 && spec.eco_q_tolerance() < 1.0)) {
+      return Invalid("spec.eco_q_tolerance",
+                     absl::StrCat(spec.eco_q_tolerance(), " is outside (0, 1) (0 = default)"));
+    }
+    eco_q->relative_tolerance = spec.eco_q_tolerance();
+  }
+  if (spec.eco_r_tolerance() != 0.0) {
+    if (!(spec.eco_r_tolerance() > 0.0 && spec.eco_r_tolerance() < 1.0)) {
+      return Invalid("spec.eco_r_tolerance",
+                     absl::StrCat(spec.eco_r_tolerance(), " is outside (0, 1) (0 = default)"));
+    }
+    eco_r->relative_tolerance = spec.eco_r_tolerance();
+  }
+  if (spec.has_definiteness_ratio()) {
+    if (!(spec.definiteness_ratio() >= 0.0 && spec.definiteness_ratio() <= 1.0)) {
+      return Invalid("spec.definiteness_ratio",
+                     absl::StrCat(spec.definiteness_ratio(), " is outside [0, 1]"));
+    }
+    selection->definiteness_ratio = spec.definiteness_ratio();
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
                                              const v1::DatasetHeader& header) {
   if (!header.has_finite()) {
@@ -443,49 +497,7 @@ absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
     }
     o.bc.l2 = spec.bc_l2();
   }
-  switch (spec.eco_r_mode()) {
-    case v1::ECO_R_MODE_UNSPECIFIED:
-    case v1::ECO_R_MODE_MODEL_FREE:
-      o.eco_r.mode = EcoRMode::kModelFree;
-      break;
-    case v1::ECO_R_MODE_MODEL_BASED:
-      o.eco_r.mode = EcoRMode::kModelBased;
-      break;
-    default:
-      return Invalid("spec.eco_r_mode", absl::StrCat("unknown value ", spec.eco_r_mode()));
-  }
-  switch (spec.criterion()) {
-    case v1::CRITERION_UNSPECIFIED:
-    case v1::CRITERION_TR_PROJ:
-      o.selection.criterion = Criterion::kTraceProjection;
-      break;
-    case v1::CRITERION_TR_HEU:
-      o.selection.criterion = Criterion::kTraceHeuristic;
-      break;
-    default:
-      return Invalid("spec.criterion", absl::StrCat("unknown value ", spec.criterion()));
-  }
-  if (spec.eco_q_tolerance() != 0.0) {
-    if (!(spec.eco_q_tolerance() > 0.0 && spec.eco_q_tolerance() < 1.0)) {
-      return Invalid("spec.eco_q_tolerance",
-                     absl::StrCat(spec.eco_q_tolerance(), " is outside (0, 1) (0 = default)"));
-    }
-    o.eco_q.relative_tolerance = spec.eco_q_tolerance();
-  }
-  if (spec.eco_r_tolerance() != 0.0) {
-    if (!(spec.eco_r_tolerance() > 0.0 && spec.eco_r_tolerance() < 1.0)) {
-      return Invalid("spec.eco_r_tolerance",
-                     absl::StrCat(spec.eco_r_tolerance(), " is outside (0, 1) (0 = default)"));
-    }
-    o.eco_r.relative_tolerance = spec.eco_r_tolerance();
-  }
-  if (spec.has_definiteness_ratio()) {
-    if (!(spec.definiteness_ratio() >= 0.0 && spec.definiteness_ratio() <= 1.0)) {
-      return Invalid("spec.definiteness_ratio",
-                     absl::StrCat(spec.definiteness_ratio(), " is outside [0, 1]"));
-    }
-    o.selection.definiteness_ratio = spec.definiteness_ratio();
-  }
+  CRIRL_RETURN_IF_ERROR(ApplySharedOptions(spec, &o.eco_q, &o.eco_r, &o.selection));
   if (spec.has_unvisited_penalty()) {
     if (!std::isfinite(spec.unvisited_penalty())) {
       return Invalid("spec.unvisited_penalty",
@@ -507,12 +519,9 @@ absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
 
 // ------------------------------------------------------------------ results
 
-v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlResult& result) {
-  const CrIrlSummary& s = result.summary;
-  v1::store::StoredResult out;
-  v1::ResultHeader* h = out.mutable_header();
-  h->set_job_id(job_id);
-  v1::Diagnostics* g = h->mutable_diagnostics();
+namespace {
+
+void FillDiagnostics(const CrIrlSummary& s, v1::Diagnostics* g) {
   g->set_num_pairs(s.num_pairs);
   g->set_policy_rank(s.eco_q.policy_rank);
   g->set_rank_bound(s.eco_q.rank_bound);
@@ -532,6 +541,16 @@ v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlRes
   g->set_gradient_estimate_norm(s.gradient_estimate_norm);
   for (const auto& [phase, seconds] : s.seconds) (*g->mutable_seconds())[phase] = seconds;
   g->set_summary_json(io::SummaryToJson(s).dump());
+}
+
+}  // namespace
+
+v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlResult& result) {
+  const CrIrlSummary& s = result.summary;
+  v1::store::StoredResult out;
+  v1::ResultHeader* h = out.mutable_header();
+  h->set_job_id(job_id);
+  FillDiagnostics(s, h->mutable_diagnostics());
 
   for (Eigen::Index i = 0; i < result.theta.size(); ++i) h->add_theta(result.theta(i));
   const size_t num_pairs = std::min({result.pair_state.size(), result.pair_action.size(),
@@ -595,6 +614,188 @@ absl::StatusOr<Vector> EvaluateFinite(const v1::store::StoredResult& result,
     out(i) = row.values(a);
   }
   return out;
+}
+
+// ------------------------------------------------------------ continuous
+
+namespace {
+
+KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& k) {
+  KnnRewardOptions o;
+  if (k.neighbors() != 0) o.num_neighbors = k.neighbors();
+  if (k.state_bandwidth() != 0.0) o.state_bandwidth = k.state_bandwidth();
+  if (k.action_bandwidth() != 0.0) o.action_bandwidth = k.action_bandwidth();
+  o.penalty.enabled = k.penalize();
+  if (k.alpha() != 0.0) o.penalty.alpha = k.alpha();
+  if (k.penalty_neighbors() != 0) o.penalty.num_neighbors = k.penalty_neighbors();
+  if (k.penalty_bandwidth() != 0.0) o.penalty.bandwidth = k.penalty_bandwidth();
+  return o;
+}
+
+v1::KnnRewardSpec FromKnnOptions(const KnnRewardOptions& o) {
+  v1::KnnRewardSpec k;
+  k.set_neighbors(o.num_neighbors);
+  k.set_state_bandwidth(o.state_bandwidth);
+  k.set_action_bandwidth(o.action_bandwidth);
+  k.set_penalize(o.penalty.enabled);
+  k.set_alpha(o.penalty.alpha);
+  k.set_penalty_neighbors(o.penalty.num_neighbors);
+  k.set_penalty_bandwidth(o.penalty.bandwidth);
+  return k;
+}
+
+}  // namespace
+
+absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& spec,
+                                                           const v1::DatasetHeader& header) {
+  if (!header.has_continuous()) {
+    return Invalid("spec.dataset_id", "the dataset is not continuous");
+  }
+  const v1::ContinuousDomain& d = header.continuous();
+  ContinuousCrIrlOptions o;
+  if (spec.policy_case() == v1::JobSpec::kBoltzmann) {
+    return Invalid("spec.policy",
+                   "boltzmann needs a finite dataset; use gaussian_linear for a continuous one");
+  }
+  const v1::GaussianLinearPolicySpec& g = spec.gaussian_linear();
+  if (g.sigma_size() != 0 && g.sigma_size() != d.action_dim()) {
+    return Invalid("spec.gaussian_linear.sigma",
+                   absl::StrCat(g.sigma_size(), " values, expected action_dim = ", d.action_dim(),
+                                " (or none for 1)"));
+  }
+  o.covariance = Matrix::Identity(d.action_dim(), d.action_dim());
+  for (int i = 0; i < g.sigma_size(); ++i) {
+    if (!(g.sigma(i) > 0.0) || !std::isfinite(g.sigma(i))) {
+      return Invalid(absl::StrCat("spec.gaussian_linear.sigma[", i, "]"),
+                     absl::StrCat(g.sigma(i), " must be finite and > 0"));
+    }
+    o.covariance(i, i) = g.sigma(i) * g.sigma(i);
+  }
+  o.gain = g.diagonal() ? GainStructure::kDiagonal : GainStructure::kFull;
+  if (spec.theta_size() > 0) {
+    Vector theta(spec.theta_size());
+    for (int i = 0; i < spec.theta_size(); ++i) {
+      if (!std::isfinite(spec.theta(i))) {
+        return Invalid(absl::StrCat("spec.theta[", i, "]"),
+                       absl::StrCat(spec.theta(i), " is not finite"));
+      }
+      theta(i) = spec.theta(i);
+    }
+    const int64_t expected = g.diagonal() ? std::min(d.state_dim(), d.action_dim())
+                                          : int64_t{d.state_dim()} * d.action_dim();
+    if (theta.size() != expected) {
+      return Invalid("spec.theta", absl::StrCat("size ", theta.size(), " but the policy has ",
+                                                expected, " parameters"));
+    }
+    o.theta = std::move(theta);
+  }
+  if (spec.has_bc_l2()) {
+    if (!(spec.bc_l2() >= 0.0) || !std::isfinite(spec.bc_l2())) {
+      return Invalid("spec.bc_l2", absl::StrCat(spec.bc_l2(), " must be finite and >= 0"));
+    }
+    o.bc_ridge = spec.bc_l2();
+  }
+  if (spec.has_unvisited_penalty()) {
+    return Invalid("spec.unvisited_penalty",
+                   "only applies to finite datasets; continuous rewards use knn.penalize");
+  }
+  CRIRL_RETURN_IF_ERROR(ApplySharedOptions(spec, &o.eco_q, &o.eco_r, &o.selection));
+  if (o.eco_r.mode != EcoRMode::kModelFree) {
+    return Invalid("spec.eco_r_mode", "continuous datasets support model-free ECO-R only");
+  }
+  o.knn = ToKnnOptions(spec.knn());
+  if (absl::Status st = o.knn.Validate(); !st.ok()) {
+    return Invalid("spec.knn", std::string(st.message()));
+  }
+  if (absl::Status st = o.Validate(); !st.ok()) {
+    return Invalid("spec", std::string(st.message()));
+  }
+  return o;
+}
+
+v1::store::StoredResult ToStoredResult(const std::string& job_id,
+                                       const ContinuousCrIrlResult& result) {
+  v1::store::StoredResult out;
+  v1::ResultHeader* h = out.mutable_header();
+  h->set_job_id(job_id);
+  FillDiagnostics(result.summary, h->mutable_diagnostics());
+  for (Eigen::Index i = 0; i < result.theta.size(); ++i) h->add_theta(result.theta(i));
+  if (result.model.has_value()) {
+    const KnnRewardModel& m = *result.model;
+    v1::ContinuousRewardModel* c = h->mutable_continuous_model();
+    c->set_state_dim(m.state_dim());
+    c->set_action_dim(m.action_dim());
+    for (Eigen::Index r = 0; r < m.support_states().rows(); ++r) {
+      for (Eigen::Index q = 0; q < m.support_states().cols(); ++q)
+        c->add_support_states(m.support_states()(r, q));
+      for (Eigen::Index q = 0; q < m.support_actions().cols(); ++q)
+        c->add_support_actions(m.support_actions()(r, q));
+      c->add_values(m.rewards()(r));
+    }
+    *c->mutable_knn() = FromKnnOptions(m.options());
+  }
+  return out;
+}
+
+absl::StatusOr<KnnRewardModel> ToKnnRewardModel(const v1::ContinuousRewardModel& c) {
+  const int64_t n = c.values_size();
+  if (c.state_dim() <= 0 || c.action_dim() <= 0 || n == 0 ||
+      c.support_states_size() != n * c.state_dim() ||
+      c.support_actions_size() != n * c.action_dim()) {
+    return absl::DataLossError("stored continuous reward model has inconsistent sizes");
+  }
+  Matrix states(n, c.state_dim());
+  Matrix actions(n, c.action_dim());
+  Vector values(n);
+  for (int64_t r = 0; r < n; ++r) {
+    for (int q = 0; q < c.state_dim(); ++q) states(r, q) = c.support_states(r * c.state_dim() + q);
+    for (int q = 0; q < c.action_dim(); ++q)
+      actions(r, q) = c.support_actions(r * c.action_dim() + q);
+    values(r) = c.values(r);
+  }
+  auto model = KnnRewardModel::Create(std::move(states), std::move(actions), std::move(values),
+                                      ToKnnOptions(c.knn()));
+  if (!model.ok()) {
+    return absl::DataLossError(absl::StrCat("stored continuous reward model: ",
+                                            model.status().message()));
+  }
+  return model;
+}
+
+absl::StatusOr<Vector> EvaluateContinuous(const v1::store::StoredResult& result,
+                                          const v1::EvaluateRewardRequest& request) {
+  if (!result.header().has_continuous_model()) {
+    return absl::FailedPreconditionError("the result has no continuous reward model");
+  }
+  if (request.states_size() > 0 || request.actions_size() > 0) {
+    return Invalid(request.states_size() > 0 ? "states" : "actions",
+                   "the reward is continuous; pass query_states and query_actions");
+  }
+  const v1::ContinuousRewardModel& c = result.header().continuous_model();
+  if (request.query_states_size() % c.state_dim() != 0) {
+    return Invalid("query_states", absl::StrCat(request.query_states_size(),
+                                                " values is not a multiple of state_dim = ",
+                                                c.state_dim()));
+  }
+  const int64_t m = request.query_states_size() / c.state_dim();
+  if (request.query_actions_size() != m * c.action_dim()) {
+    return Invalid("query_actions",
+                   absl::StrCat(request.query_actions_size(), " values, expected ", m, " x ",
+                                c.action_dim(), " for ", m, " query states"));
+  }
+  Matrix states(m, c.state_dim());
+  Matrix actions(m, c.action_dim());
+  for (int64_t r = 0; r < m; ++r) {
+    for (int q = 0; q < c.state_dim(); ++q) states(r, q) = request.query_states(r * c.state_dim() + q);
+    for (int q = 0; q < c.action_dim(); ++q)
+      actions(r, q) = request.query_actions(r * c.action_dim() + q);
+  }
+  CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model, ToKnnRewardModel(c));
+  absl::StatusOr<Vector> values = model.Evaluate(states, actions);
+  if (!values.ok() && absl::IsInvalidArgument(values.status())) {
+    return Invalid("query", std::string(values.status().message()));
+  }
+  return values;
 }
 
 }  // namespace crirl::convert

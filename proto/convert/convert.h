@@ -11,7 +11,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/continuous_crirl.h"
 #include "core/continuous_dataset.h"
+#include "core/knn_reward.h"
 #include "core/crirl.h"
 #include "core/trajectory.h"
 #include "core/types.h"
@@ -98,6 +100,28 @@ v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlRes
 // "states[i]" / "actions[i]" for out-of-range ids or mismatched lengths.
 absl::StatusOr<Vector> EvaluateFinite(const v1::store::StoredResult& result,
                                       const v1::EvaluateRewardRequest& request);
+
+// Job spec -> core options for a continuous dataset. gaussian_linear (or no
+// policy): sigma = per-action standard deviations (empty = 1), covariance
+// diag(sigma^2); knn fields at 0 take the defaults (neighbors 2, bandwidths 4,
+// penalty neighbors 5, alpha 0.5). InvalidArgument naming "spec.<field>".
+absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& spec,
+                                                           const v1::DatasetHeader& header);
+
+// Continuous core result -> stored result (diagnostics, theta, and the
+// kNN reward model in `header.continuous_model`).
+v1::store::StoredResult ToStoredResult(const std::string& job_id,
+                                       const ContinuousCrIrlResult& result);
+
+// Rebuilds the kNN reward model of a stored result (DataLoss if the stored
+// fields are inconsistent).
+absl::StatusOr<KnnRewardModel> ToKnnRewardModel(const v1::ContinuousRewardModel& model);
+
+// Continuous reward at the request's query points (row-major query_states /
+// query_actions). InvalidArgument naming the field for wrong lengths or
+// non-finite values.
+absl::StatusOr<Vector> EvaluateContinuous(const v1::store::StoredResult& result,
+                                          const v1::EvaluateRewardRequest& request);
 
 }  // namespace crirl::convert
 

@@ -1,5 +1,7 @@
 #include "server/jobs/job_manager.h"
 
+#include "core/continuous_crirl.h"
+
 #include <algorithm>
 #include <cstdint>
 #include <deque>
@@ -77,21 +79,35 @@ void SetError(v1::Job* job, const absl::Status& status) {
   job->mutable_error()->set_message(std::string(status.message()));
 }
 
-// The finite CR-IRL run of one job: content -> core types -> SolveFinite.
-// Exceptions (Eigen's bad_alloc on huge data) become statuses so that a
-// worker thread never takes the process down.
-absl::StatusOr<CrIrlResult> Solve(const v1::store::DatasetContent& content,
-                                  const v1::JobSpec& spec, const ProgressCallback& progress) {
-  if (!content.header().has_finite()) {
-    return absl::FailedPreconditionError(
-        "spec.dataset_id: continuous jobs are not supported yet");
-  }
+// What a finished run stores: the result and the summary for the last event.
+struct SolvedJob {
+  v1::store::StoredResult stored;
+  CrIrlSummary summary;
+};
+
+// The CR-IRL run of one job: content -> core types -> SolveFinite or
+// SolveContinuous -> stored result. Exceptions (Eigen's bad_alloc on huge
+// data) become statuses so that a worker thread never takes the process down.
+absl::StatusOr<SolvedJob> Solve(const std::string& job_id,
+                                const v1::store::DatasetContent& content,
+                                const v1::JobSpec& spec, const ProgressCallback& progress) {
   try {
+    if (content.header().has_continuous()) {
+      CRIRL_ASSIGN_OR_RETURN(ContinuousDataset dataset, convert::ToContinuousDataset(content));
+      CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlOptions options,
+                             convert::ToContinuousOptions(spec, content.header()));
+      CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
+                             SolveContinuous(dataset, options, progress));
+      return SolvedJob{convert::ToStoredResult(job_id, result), result.summary};
+    }
     CRIRL_ASSIGN_OR_RETURN(FiniteDataset dataset, convert::ToFiniteDataset(content));
     CRIRL_ASSIGN_OR_RETURN(CrIrlOptions options,
                            convert::ToFiniteOptions(spec, content.header()));
     const Matrix features = convert::StateFeatures(content.header().finite());
-    return SolveFinite(dataset, features.size() > 0 ? &features : nullptr, options, progress);
+    CRIRL_ASSIGN_OR_RETURN(
+        CrIrlResult result,
+        SolveFinite(dataset, features.size() > 0 ? &features : nullptr, options, progress));
+    return SolvedJob{convert::ToStoredResult(job_id, result), result.summary};
   } catch (const std::bad_alloc&) {
     return absl::ResourceExhaustedError("out of memory while running CR-IRL");
   } catch (const std::exception& e) {
@@ -356,17 +372,17 @@ void JobManager::Impl::Run(const v1::Job& job) {
     return true;
   };
 
-  absl::StatusOr<CrIrlResult> result = [&]() -> absl::StatusOr<CrIrlResult> {
+  absl::StatusOr<SolvedJob> result = [&]() -> absl::StatusOr<SolvedJob> {
     CRIRL_ASSIGN_OR_RETURN(const v1::store::DatasetContent content,
                            store_->GetDatasetContent(job.spec().dataset_id()));
-    return Solve(content, job.spec(), callback);
+    return Solve(id, content, job.spec(), callback);
   }();
 
   absl::MutexLock lock(&mu_);
   running_.erase(id);
   absl::Status outcome = result.status();
   if (result.ok()) {
-    outcome = store_->PutResult(id, convert::ToStoredResult(id, *result));
+    outcome = store_->PutResult(id, result->stored);
     if (outcome.ok()) {
       const std::string summary = io::SummaryToJson(result->summary).dump();
       outcome = UpdateLocked(
@@ -452,11 +468,9 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
         absl::StrCat("spec.dataset_id: dataset '", spec.dataset_id(), "' not found"));
   }
   CRIRL_RETURN_IF_ERROR(info.status());
-  if (!info->header().has_finite()) {
-    return absl::FailedPreconditionError(
-        "spec.dataset_id: continuous jobs are not supported yet");
-  }
-  CRIRL_RETURN_IF_ERROR(convert::ToFiniteOptions(spec, info->header()).status());
+  CRIRL_RETURN_IF_ERROR(info->header().has_continuous()
+                            ? convert::ToContinuousOptions(spec, info->header()).status()
+                            : convert::ToFiniteOptions(spec, info->header()).status());
   if (static_cast<int64_t>(queue_.size()) >= options_.max_queued_jobs) {
     return absl::ResourceExhaustedError(absl::StrCat("queue is full (", queue_.size(),
                                                      " queued jobs, limit ",

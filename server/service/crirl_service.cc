@@ -476,9 +476,12 @@ absl::Status CrIrlServiceImpl::DoEvaluate(const v1::EvaluateRewardRequest& reque
       return absl::FailedPreconditionError(absl::StrCat(
           "job ", request.job_id(), " has no continuous reward model to evaluate"));
     }
-    return absl::UnimplementedError(
-        "evaluating continuous reward models on the server is not available yet; download "
-        "the model with GetResult");
+    // Rebuilds the kd-tree per request: O(n log n), small next to the
+    // queries of a typical batch (docs/benchmarks.md).
+    CRIRL_ASSIGN_OR_RETURN(const Vector rewards, convert::EvaluateContinuous(result, request));
+    response->mutable_rewards()->Reserve(static_cast<int>(rewards.size()));
+    for (Eigen::Index i = 0; i < rewards.size(); ++i) response->add_rewards(rewards(i));
+    return absl::OkStatus();
   }
   if (!finite_result) {
     if (continuous_result) {

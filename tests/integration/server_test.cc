@@ -19,7 +19,9 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/synchronization/notification.h"
 #include "client/lib/client.h"
+#include "core/continuous_crirl.h"
 #include "core/crirl.h"
+#include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "core/finite_mdp.h"
@@ -547,6 +549,74 @@ TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
   const std::vector<v1::JobEvent> events = WatchToEnd(*c, job_id);
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.back().state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+// Continuous end to end: 1D LQG demonstrations -> SolveContinuous on the
+// server -> the kNN reward model in the result and EvaluateReward on it equal
+// the in-process computation.
+TEST_F(ServerTest, ContinuousJobReturnsTheKnnModelAndEvaluatesRemotely) {
+  auto server = TestServer::Start(DbPath());
+  ASSERT_NE(server, nullptr);
+  auto c = server->Connect();
+  ASSERT_NE(c, nullptr);
+  const lqg::LqgSpec spec = lqg::Spec1D();
+  auto gain = lqg::OptimalGain(spec);
+  ASSERT_TRUE(gain.ok()) << gain.status();
+  const Matrix sigma = Matrix::Constant(1, 1, 1.0);
+  lqg::SamplingOptions so;
+  so.num_episodes = 5;
+  so.seed = 4;
+  auto data = lqg::SampleEpisodes(spec, *gain, sigma, so);
+  ASSERT_TRUE(data.ok()) << data.status();
+  auto up = c->UploadContinuous(*data, {});
+  ASSERT_TRUE(up.ok()) << up.status();
+
+  v1::JobSpec js;
+  js.set_dataset_id(up->dataset.dataset_id());
+  js.mutable_gaussian_linear()->add_sigma(1.0);
+  js.mutable_knn()->set_neighbors(3);
+  js.mutable_knn()->set_penalize(true);
+  // A finite-only option on a continuous dataset is refused naming the field.
+  v1::JobSpec bad = js;
+  bad.set_unvisited_penalty(-1.0);
+  auto refused = c->Submit(bad);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(refused.status().message()).find("spec.unvisited_penalty"),
+            std::string::npos)
+      << refused.status();
+
+  auto job = c->Submit(js);
+  ASSERT_TRUE(job.ok()) << job.status();
+  const std::vector<v1::JobEvent> events = WatchToEnd(*c, job->job_id());
+  ASSERT_FALSE(events.empty());
+  ASSERT_EQ(events.back().state(), v1::JOB_STATE_SUCCEEDED) << events.back().message();
+  auto result = c->GetResult(job->job_id());
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_TRUE(result->header.has_continuous_model());
+  EXPECT_EQ(result->header.continuous_model().values_size(), data->NumSteps());
+
+  ContinuousCrIrlOptions options;
+  options.covariance = sigma;
+  options.knn.num_neighbors = 3;
+  options.knn.penalty.enabled = true;
+  auto expected = SolveContinuous(*data, options);
+  ASSERT_TRUE(expected.ok()) << expected.status();
+  Matrix qs(4, 1), qa(4, 1);
+  qs << -4.0, -2.0, 0.5, 3.0;
+  qa << 2.0, 1.0, 0.0, -8.0;
+  auto remote = c->EvaluateContinuous(job->job_id(), qs, qa);
+  ASSERT_TRUE(remote.ok()) << remote.status();
+  auto local = expected->model->Evaluate(qs, qa);
+  ASSERT_TRUE(local.ok()) << local.status();
+  EXPECT_LE((*remote - *local).cwiseAbs().maxCoeff(), 1e-12);
+  // Finite queries on a continuous reward: INVALID_ARGUMENT naming the field.
+  EXPECT_EQ(c->EvaluateFinite(job->job_id(), {0}, {0}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  const Matrix three_states = Matrix::Zero(3, 1);  // 3 states for 4 actions
+  auto mismatch = c->EvaluateContinuous(job->job_id(), three_states, qa);
+  EXPECT_EQ(mismatch.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(mismatch.status().message()).find("query_actions"), std::string::npos)
+      << mismatch.status();
 }
 
 TEST_F(ServerTest, UnreachableServerIsUnavailable) {

@@ -419,7 +419,9 @@ TEST(JobManager, SubmitValidatesTheSpecAgainstTheDataset) {
   EXPECT_TRUE(listed->empty()) << "rejected submissions store nothing";
 }
 
-TEST(JobManager, ContinuousDatasetsAreNotSupportedYet) {
+// A continuous dataset takes continuous policy options only; a finite-domain
+// policy is refused at submit time naming the field.
+TEST(JobManager, ContinuousDatasetsRejectFinitePolicyOptions) {
   auto store = OpenStore(":memory:");
   v1::DatasetHeader header;
   header.mutable_continuous()->set_state_dim(1);
@@ -439,10 +441,15 @@ TEST(JobManager, ContinuousDatasetsAreNotSupportedYet) {
   auto manager = StartOrDie(store.get());
   v1::JobSpec spec;
   spec.set_dataset_id(info.dataset_id());
-  spec.mutable_gaussian_linear()->add_sigma(1.0);
-  const absl::Status st = manager->Submit(spec, "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kFailedPrecondition) << st;
-  EXPECT_THAT(std::string(st.message()), HasSubstr("continuous jobs are not supported yet"));
+  spec.mutable_boltzmann()->set_eps(0.1);
+  absl::Status st = manager->Submit(spec, "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
+  v1::JobSpec sigma = spec;
+  sigma.mutable_gaussian_linear()->add_sigma(-1.0);
+  st = manager->Submit(sigma, "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("spec.gaussian_linear.sigma[0]"));
 }
 
 TEST(JobManager, UnknownJobsAreNotFound) {
