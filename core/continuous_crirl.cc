@@ -242,6 +242,27 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
   sum.first_order_residual =
       (scores.transpose() * (delta.asDiagonal() * result.reward)).norm() / result.reward.norm();
   sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
+  const auto eigenvalues = [](const Matrix& h) -> Vector {
+    return Eigen::SelfAdjointEigenSolver<Matrix>(h, Eigen::EigenvaluesOnly).eigenvalues();
+  };
+  const double lo = result.reward.minCoeff();
+  const double span = result.reward.maxCoeff() - lo;
+  if (span > 0.0) {
+    const Vector scaled = (result.reward.array() - lo) / span;
+    result.scaled_reward_hessian_eigenvalues = eigenvalues(hessians.Hessian(scaled));
+  }
+  if (dataset.HasRewards()) {
+    Vector data_reward(n);
+    Eigen::Index row = 0;
+    for (const auto& e : dataset.episodes) {
+      data_reward.segment(row, e.num_steps()) = e.rewards;
+      row += e.num_steps();
+    }
+    const double dlo = data_reward.minCoeff();
+    const double dspan = data_reward.maxCoeff() - dlo;
+    if (dspan > 0.0) data_reward = (data_reward.array() - dlo) / dspan;
+    result.data_reward_hessian_eigenvalues = eigenvalues(hessians.Hessian(data_reward));
+  }
   sum.seconds["diagnostics"] = phase_seconds();
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.9, ""}));

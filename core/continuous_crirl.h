@@ -59,6 +59,12 @@ struct ContinuousCrIrlResult {
   Vector reward;                        // over the samples, unit norm
   std::optional<KnnRewardModel> model;  // always set on success
   double value_bandwidth = 0.0;         // bandwidth used by the V estimate
+  // Estimated policy Hessian (2.39, same estimator and data) of the reward
+  // scaled to [0, 1] over the samples, the convention of thesis Table 5.3,
+  // and of the data's own reward (e.g. the true LQG reward), scaled the same
+  // way, when the episodes carry one. Eigenvalues, increasing.
+  Vector scaled_reward_hessian_eigenvalues;
+  std::optional<Vector> data_reward_hessian_eigenvalues;
   CrIrlSummary summary;  // num_pairs = samples; finite-only fields stay 0
 };
 

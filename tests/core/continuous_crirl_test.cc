@@ -180,3 +180,40 @@ TEST(ContinuousCrIrl, UserThetaSkipsBehaviouralCloning) {
 
 }  // namespace
 }  // namespace crirl
+
+namespace crirl {
+namespace {
+
+// Thesis Table 5.3 (20 trajectories): CR-IRL's [0,1]-scaled reward has a
+// strongly negative Hessian at k_ML, the original reward's is near -6.
+TEST(ContinuousCrIrlThesis, ScaledRewardHessianIsStronglyNegativeOnTwentyTrajectories) {
+  const lqg::LqgSpec spec = lqg::Spec1D();
+  const Matrix gain = *lqg::OptimalGain(spec);
+  for (double variance : {1.0, 0.01}) {
+    const Matrix sigma = Matrix::Constant(1, 1, variance);
+    lqg::SamplingOptions so;
+    so.num_episodes = 20;
+    so.seed = 2017;
+    auto data = lqg::SampleEpisodes(spec, gain, sigma, so);
+    ASSERT_TRUE(data.ok()) << data.status();
+    ContinuousCrIrlOptions o;
+    o.covariance = sigma;
+    auto r = SolveContinuous(*data, o);
+    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_EQ(r->scaled_reward_hessian_eigenvalues.size(), 1);
+    ASSERT_TRUE(r->data_reward_hessian_eigenvalues.has_value());
+    const double crirl = r->scaled_reward_hessian_eigenvalues(0);
+    const double original = (*r->data_reward_hessian_eigenvalues)(0);
+    std::cout << "sigma^2 = " << variance << ": k_ML = " << r->theta(0)
+              << ", Hessian of the [0,1]-scaled CR-IRL reward " << crirl
+              << ", of the [0,1]-scaled original reward " << original << "\n";
+    EXPECT_LT(crirl, 0.0);
+    // "Strongly negative": far below the original reward's curvature under
+    // the same scaling (measured: -1676 vs -20.3 at sigma^2 = 1, -35898 vs
+    // -112.7 at 0.01; thesis -1854 and -28702 for CR-IRL).
+    EXPECT_LT(crirl, 20.0 * std::min(original, -1.0));
+  }
+}
+
+}  // namespace
+}  // namespace crirl
