@@ -11,7 +11,8 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev
   libspdlog-dev libfmt-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
-  libsqlite3-dev libnanoflann-dev
+  libsqlite3-dev libnanoflann-dev libssl-dev
+  python3 python3-grpcio python3-protobuf
 )
 
 missing=()
