@@ -1,4 +1,4 @@
-# docker compose -f deploy/compose.yaml up --build
+# docker compose -f deploy/docker-compose.yml up --build
 services:
   crirl:
     build:

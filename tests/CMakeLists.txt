@@ -38,4 +38,20 @@ if(TARGET crirl_server)
   add_test(NAME integration.remote_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/remote_cli_test.sh
     $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
   set_tests_properties(integration.remote_cli PROPERTIES LABELS integration TIMEOUT 300)
+  # SIGKILL mid-job, restart on the same store: every job resumes and matches an uninterrupted run.
+  add_test(NAME integration.restart COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/restart_test.sh
+    $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
+  set_tests_properties(integration.restart PROPERTIES LABELS integration TIMEOUT 300)
+  # Python client (stubs generated at test time with protoc + grpc_python_plugin).
+  add_test(NAME integration.python_client COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_client_test.sh
+    ${PROJECT_SOURCE_DIR}/proto $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
+  set_tests_properties(integration.python_client PROPERTIES LABELS integration TIMEOUT 120)
+  # Uploads over 4 MiB (chunked) and the --max_dataset_mb limit.
+  add_test(NAME integration.large_upload COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/large_upload_test.sh
+    $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
+  set_tests_properties(integration.large_upload PROPERTIES LABELS integration TIMEOUT 300)
 endif()
+# Continuous CLI end to end: lqg generate -> solve -> reward eval --model.
+add_test(NAME integration.continuous_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/continuous_cli_test.sh
+  $<TARGET_FILE:crirl>)
+set_tests_properties(integration.continuous_cli PROPERTIES LABELS integration TIMEOUT 300)

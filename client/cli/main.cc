@@ -1,5 +1,8 @@
-// The `crirl` command line: in-process CR-IRL (`solve`), the Taxi expert
-// generator (`taxi generate`) and the remote subcommands of remote.h
+// The `crirl` command line: in-process CR-IRL (`solve`, on finite or, by the
+// trajectory header, continuous data: continuous.h), the expert generators
+// (`taxi generate`; `lqg generate`, `car generate` of continuous.h), local
+// evaluation of a continuous reward model (`reward eval-model`,
+// continuous.h) and the remote subcommands of remote.h
 // (`upload`, `submit`, `status`, `watch`, `result`, `list`, `cancel`,
 // `reward eval`, `run`) that talk to a crirl_server. Exit codes (docs/cli.md):
 //   0 success, 2 usage error, 3 invalid input (bad file, bad value; remote:
@@ -16,6 +19,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "client/cli/continuous.h"
 #include "client/cli/remote.h"
 #include "client/io/csv.h"
 #include "client/io/result_json.h"
@@ -185,7 +189,9 @@ int main(int argc, char** argv) {
   SolveArgs solve;
   CLI::App* s = app.add_subcommand("solve", "Run CR-IRL in-process on a trajectory CSV");
   s->add_option("--trajectories", solve.trajectories,
-                "CSV: episode,t,state,action[,reward][,done]")->required();
+                "CSV: episode,t,state,action[,reward][,done] (finite) or "
+                "episode,t,state_0..,action_0..[,reward][,done] (continuous, detected from the "
+                "header)")->required();
   s->add_option("--features", solve.features, "state features CSV: state,f0,f1,... (default one-hot)");
   s->add_option("--theta", solve.theta, "expert theta CSV (skips behavioural cloning)");
   s->add_option("--num-states", solve.num_states, "|S| (0 = unknown)")->check(CLI::NonNegativeNumber);
@@ -226,6 +232,8 @@ int main(int argc, char** argv) {
   tg->add_option("--out", taxi.out, "output directory")->required();
 
   crirl::cli::RemoteCommands remote(app);
+  // After `remote`: `reward eval-model` joins its `reward` subcommand.
+  crirl::cli::ContinuousCommands continuous(app, *s);
 
   try {
     app.parse(argc, argv);
@@ -233,8 +241,22 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  if (s->parsed()) return RunSolve(solve);
+  if (s->parsed()) {
+    const crirl::cli::SolveCommonArgs common{.trajectories = solve.trajectories,
+                                             .theta = solve.theta,
+                                             .out = solve.out,
+                                             .gamma = solve.gamma,
+                                             .criterion = solve.criterion,
+                                             .eco_r = solve.eco_r,
+                                             .eco_q_tolerance = solve.eco_q_tol,
+                                             .eco_r_tolerance = solve.eco_r_tol,
+                                             .definiteness_ratio = solve.ratio,
+                                             .quiet = solve.quiet};
+    if (std::optional<int> code = continuous.RunSolve(common)) return *code;
+    return RunSolve(solve);
+  }
   if (tg->parsed()) return RunTaxiGenerate(taxi);
+  if (std::optional<int> code = continuous.Run()) return *code;
   if (std::optional<int> code = remote.Run()) return *code;
   return 2;
 }

@@ -1,5 +1,7 @@
 #include "client/cli/remote.h"
 
+#include "client/cli/continuous.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -557,7 +559,8 @@ struct RemoteCommands::State {
       list_common, cancel_common, eval_common, run_common;
   UploadArgs upload, run_upload;
   SpecArgs submit, run_spec;
-  std::string status_job, watch_job, result_job, cancel_job, eval_job, eval_points, eval_out = "-";
+  std::string status_job, watch_job, result_job, cancel_job, eval_job, eval_model, eval_points,
+      eval_out = "-";
   ResultArgs result, run_result;
   ListArgs list;
   CLI::App *upload_cmd, *submit_cmd, *status_cmd, *watch_cmd, *result_cmd, *list_cmd, *cancel_cmd,
@@ -616,8 +619,14 @@ RemoteCommands::RemoteCommands(CLI::App& app) : state_(std::make_unique<State>()
   CLI::App* reward = app.add_subcommand("reward", "Query a recovered reward");
   reward->require_subcommand(1);
   s.eval_cmd = reward->add_subcommand("eval", "Evaluate R(s, a) at the points of a CSV");
-  s.eval_cmd->add_option("-j,--job", s.eval_job, "job id")->required();
-  s.eval_cmd->add_option("--points", s.eval_points, "CSV with columns state,action")->required();
+  CLI::Option* eval_job = s.eval_cmd->add_option("-j,--job", s.eval_job, "job id (remote reward)");
+  CLI::Option* eval_model = s.eval_cmd->add_option(
+      "--model", s.eval_model,
+      "continuous reward model JSON from solve --model/--out (local, instead of --job)");
+  eval_job->excludes(eval_model);
+  s.eval_cmd->add_option("--points", s.eval_points,
+                         "CSV: state,action (finite --job) or state_0..,action_0.. (--model)")
+      ->required();
   s.eval_cmd->add_option("--out", s.eval_out, "write state,action,reward CSV here (- = stdout)")
       ->capture_default_str();
   AddCommon(s.eval_cmd, &s.eval_common);
@@ -742,6 +751,11 @@ int RemoteCommands::State::RunCancel() {
 }
 
 int RemoteCommands::State::RunEval() {
+  if (!eval_model.empty()) return RunRewardEvalModel(eval_model, eval_points, eval_out);
+  if (eval_job.empty()) {
+    std::cerr << "crirl: error: reward eval needs --job J (remote) or --model M (local)\n";
+    return 2;
+  }
   Runner r(eval_common);
   std::vector<int32_t> states, actions;
   if (absl::Status st = ReadPoints(eval_points, &states, &actions); !st.ok()) return FailLocal(st);

@@ -1,0 +1,618 @@
+#include "client/cli/continuous.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "client/io/continuous_csv.h"
+#include "client/io/csv.h"
+#include "client/io/reward_model_json.h"
+#include "core/continuous_crirl.h"
+#include "core/envs/car_on_hill.h"
+#include "core/envs/lqg.h"
+#include "core/status_macros.h"
+
+namespace crirl::cli {
+namespace {
+
+using Json = nlohmann::json;
+
+// ---------------------------------------------------------------- errors
+
+// main.cc's exit codes; a dataset above --max-samples is invalid input too.
+int ExitCodeFor(const absl::Status& st) {
+  switch (st.code()) {
+    case absl::StatusCode::kOk: return 0;
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kNotFound:
+    case absl::StatusCode::kOutOfRange:
+    case absl::StatusCode::kResourceExhausted: return 3;
+    case absl::StatusCode::kFailedPrecondition: return 4;
+    default: return 1;
+  }
+}
+
+int Fail(const absl::Status& st) {
+  std::cerr << "crirl: error: " << st.message() << "\n";
+  return ExitCodeFor(st);
+}
+
+// ---------------------------------------------------------------- arguments
+
+struct SolveFlags {
+  std::vector<double> sigma;  // empty = 1 for every action component
+  bool diagonal_gain = false;
+  double bc_ridge = 0.0;
+  int32_t value_neighbors = 0;
+  double value_bandwidth = 0.0;
+  int32_t neighbors = 0;
+  double state_bandwidth = 0.0;
+  double action_bandwidth = 0.0;
+  bool penalize = false;
+  double alpha = 0.0;
+  int32_t penalty_neighbors = 0;
+  double penalty_bandwidth = 0.0;
+  int64_t max_samples = 0;
+  std::string model;
+
+  // The solver's defaults, so the help text and the core agree.
+  SolveFlags() {
+    const ContinuousCrIrlOptions o;
+    bc_ridge = o.bc_ridge;
+    value_neighbors = o.value_neighbors;
+    value_bandwidth = o.value_bandwidth;
+    neighbors = o.knn.num_neighbors;
+    state_bandwidth = o.knn.state_bandwidth;
+    action_bandwidth = o.knn.action_bandwidth;
+    penalize = o.knn.penalty.enabled;
+    alpha = o.knn.penalty.alpha;
+    penalty_neighbors = o.knn.penalty.num_neighbors;
+    penalty_bandwidth = o.knn.penalty.bandwidth;
+    max_samples = o.max_samples;
+  }
+};
+
+struct EvalArgs {
+  std::string model, points, out = "-";
+};
+
+struct LqgArgs {
+  std::string out, lqg_case = "a";
+  int32_t dim = 1, episodes = 20;
+  double sigma2 = 1.0;
+  uint64_t seed = 1;
+};
+
+struct CarArgs {
+  std::string out;
+  int32_t episodes = 20, grid = 301;
+  double eps = 0.1;
+  uint64_t seed = 1;
+};
+
+// main.cc's `solve` flags that have no meaning on continuous data.
+constexpr const char* kFiniteOnlyFlags[] = {
+    "--features", "--num-states", "--num-actions", "--eps", "--l2", "--occupancy",
+    "--unvisited-penalty", "--absorbing-state", "--table"};
+
+// ---------------------------------------------------------------- helpers
+
+Json MatrixJson(const Matrix& m) {
+  Json rows = Json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    Json row = Json::array();
+    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+Json VectorJson(const Vector& v) {
+  Json out = Json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v(i));
+  return out;
+}
+
+// JSON has no infinity: an unbounded clip is written as null.
+Json NumberOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+absl::Status WriteJson(const Json& json, const std::string& path) {
+  errno = 0;
+  std::ofstream out(path, std::ios::out | std::ios::binary | std::ios::trunc);
+  if (!out.is_open()) {
+    const int saved = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open ", path, " for writing: ",
+                                            saved != 0 ? std::strerror(saved) : "failed"));
+  }
+  out << json.dump(2) << "\n";
+  out.close();
+  if (out.fail()) return absl::InternalError(absl::StrCat("writing ", path, " failed"));
+  return absl::OkStatus();
+}
+
+absl::Status MakeDirectory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return absl::NotFoundError("cannot create directory " + dir + ": " + ec.message());
+  return absl::OkStatus();
+}
+
+// Mean over episodes of the discounted return sum_t gamma^t r_t.
+double MeanDiscountedReturn(const ContinuousDataset& data) {
+  double total = 0.0;
+  for (const ContinuousEpisode& e : data.episodes) {
+    double discount = 1.0;
+    for (Eigen::Index t = 0; t < e.rewards.size(); ++t) {
+      total += discount * e.rewards(t);
+      discount *= data.gamma;
+    }
+  }
+  return data.episodes.empty() ? 0.0 : total / static_cast<double>(data.episodes.size());
+}
+
+std::string Numbers(const Vector& v) {
+  std::vector<std::string> parts;
+  for (Eigen::Index i = 0; i < v.size(); ++i) parts.push_back(absl::StrCat(v(i)));
+  return absl::StrCat("[", absl::StrJoin(parts, ", "), "]");
+}
+
+// ---------------------------------------------------------------- solve
+
+absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
+                                                    const SolveCommonArgs& common,
+                                                    int32_t action_dim) {
+  ContinuousCrIrlOptions o;
+  if (!f.sigma.empty()) {
+    if (f.sigma.size() != 1 && static_cast<int32_t>(f.sigma.size()) != action_dim) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--sigma: ", f.sigma.size(), " values, but the data has action_dim = ", action_dim,
+          " (give one value for every component, or one per component)"));
+    }
+    Vector variance(action_dim);
+    for (int32_t i = 0; i < action_dim; ++i) {
+      const double sigma = f.sigma[f.sigma.size() == 1 ? 0 : i];
+      if (!(sigma > 0.0) || !std::isfinite(sigma)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("--sigma: ", sigma, " must be finite and > 0"));
+      }
+      variance(i) = sigma * sigma;
+    }
+    o.covariance = variance.asDiagonal();
+  }
+  o.gain = f.diagonal_gain ? GainStructure::kDiagonal : GainStructure::kFull;
+  if (!common.theta.empty()) {
+    CRIRL_ASSIGN_OR_RETURN(o.theta, io::ReadTheta(common.theta));
+  }
+  o.bc_ridge = f.bc_ridge;
+  o.eco_q.relative_tolerance = common.eco_q_tolerance;
+  CRIRL_ASSIGN_OR_RETURN(o.eco_r.mode, ParseEcoRMode(common.eco_r));
+  o.eco_r.relative_tolerance = common.eco_r_tolerance;
+  o.value_neighbors = f.value_neighbors;
+  o.value_bandwidth = f.value_bandwidth;
+  CRIRL_ASSIGN_OR_RETURN(o.selection.criterion, ParseCriterion(common.criterion));
+  o.selection.definiteness_ratio = common.definiteness_ratio;
+  o.knn.num_neighbors = f.neighbors;
+  o.knn.state_bandwidth = f.state_bandwidth;
+  o.knn.action_bandwidth = f.action_bandwidth;
+  o.knn.penalty.enabled = f.penalize;
+  o.knn.penalty.alpha = f.alpha;
+  o.knn.penalty.num_neighbors = f.penalty_neighbors;
+  o.knn.penalty.bandwidth = f.penalty_bandwidth;
+  o.max_samples = f.max_samples;
+  return o;
+}
+
+// Option errors name ContinuousCrIrlOptions fields ("state_bandwidth: ...");
+// say which flag sets the field, so the user knows what to change.
+absl::Status NameTheFlag(const absl::Status& st) {
+  static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
+      {"covariance", "--sigma"},
+      {"theta", "--theta"},
+      {"bc_ridge", "--bc-ridge"},
+      {"eco_q.relative_tolerance", "--eco-q-tolerance"},
+      {"eco_r.mode", "--eco-r"},
+      {"eco_r.relative_tolerance", "--eco-r-tolerance"},
+      {"value_neighbors", "--value-neighbors"},
+      {"value_bandwidth", "--value-bandwidth"},
+      {"selection.criterion", "--criterion"},
+      {"selection.definiteness_ratio", "--definiteness-ratio"},
+      {"num_neighbors", "--neighbors"},
+      {"state_bandwidth", "--state-bandwidth"},
+      {"action_bandwidth", "--action-bandwidth"},
+      {"penalty.alpha", "--alpha"},
+      {"penalty.bandwidth", "--penalty-bandwidth"},
+      {"penalty.num_neighbors", "--penalty-neighbors"},
+      {"max_samples", "--max-samples"}};
+  const std::string_view message(st.message().data(), st.message().size());
+  const size_t colon = message.find(": ");
+  if (colon == std::string_view::npos) return st;
+  const std::string_view field = message.substr(0, colon);
+  for (const auto& [name, flag] : kFlags) {
+    if (name == field) {
+      return absl::Status(st.code(), absl::StrCat(std::string(flag), " (", std::string(field),
+                                                  "): ", std::string(message.substr(colon + 2))));
+    }
+  }
+  return st;
+}
+
+void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o,
+                  const ContinuousCrIrlResult& r) {
+  const CrIrlSummary& s = r.summary;
+  const KnnRewardOptions& knn = r.model->options();
+  const std::string theta =
+      r.theta.size() <= 6 ? Numbers(r.theta) : absl::StrCat("(", r.theta.size(), " values)");
+  const std::string penalty =
+      knn.penalty.enabled
+          ? absl::StrCat("penalty alpha ", knn.penalty.alpha, ", k_p = ", knn.penalty.num_neighbors,
+                         ", sigma_p ", knn.penalty.bandwidth)
+          : std::string("no penalty");
+  const std::string selection =
+      s.selection.criterion == Criterion::kTraceHeuristic
+          ? absl::StrCat("kept ", s.selection.kept, ", flipped ", s.selection.flipped,
+                         ", dropped ", s.selection.dropped)
+          : absl::StrCat("basis-free projection of the trace functional onto ",
+                         s.selection.num_features, " ECO-R dimensions");
+  std::printf(
+      "crirl solve: continuous data, %d episodes, %lld samples, state_dim %d, action_dim %d, "
+      "gamma %.4g\n"
+      "  policy: Gaussian linear, %s gain, k = %d, theta %s %s\n"
+      "  ECO-Q: policy rank %d (bound %d), dimension %d, tolerance %.3g\n"
+      "  ECO-R (%s): dimension %d; V estimate over %d neighbours, bandwidth %.4g\n"
+      "  selection (%s): %s\n"
+      "  reward Hessian: trace %.4g, eigenvalues [%.4g, %.4g]; first-order residual %.3g\n"
+      "  model: kNN over %lld support pairs, k = %d, sigma_S %.4g, sigma_A %.4g, %s\n"
+      "  time: %.3f s\n",
+      s.num_episodes, static_cast<long long>(s.num_steps), data.state_dim, data.action_dim,
+      data.gamma, o.gain == GainStructure::kDiagonal ? "diagonal" : "full", s.num_params,
+      s.theta_given ? "given" : "fitted (BC)", theta.c_str(), s.eco_q.policy_rank,
+      s.eco_q.rank_bound, s.eco_q.dimension, s.eco_q.relative_tolerance,
+      std::string(EcoRModeName(s.eco_r.mode)).c_str(), s.eco_r.dimension, o.value_neighbors,
+      r.value_bandwidth, std::string(CriterionName(s.selection.criterion)).c_str(),
+      selection.c_str(), s.reward_hessian_trace,
+      s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.minCoeff() : 0.0,
+      s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.maxCoeff() : 0.0,
+      s.first_order_residual, static_cast<long long>(r.model->num_support()),
+      knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth, penalty.c_str(),
+      s.seconds.count("total") ? s.seconds.at("total") : 0.0);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- commands
+
+struct ContinuousCommands::State {
+  CLI::App* solve = nullptr;
+  std::vector<CLI::Option*> continuous_only;  // flags added to `solve`
+  SolveFlags flags;
+  EvalArgs eval;
+  LqgArgs lqg;
+  CarArgs car;
+  CLI::App *eval_cmd = nullptr, *lqg_cmd = nullptr, *car_cmd = nullptr;
+  CLI::Option* lqg_case = nullptr;
+
+  int RunSolveContinuous(const SolveCommonArgs& common);
+  int RunLqgGenerate();
+  int RunCarGenerate();
+};
+
+ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
+    : state_(std::make_unique<State>()) {
+  State& s = *state_;
+  SolveFlags& f = s.flags;
+  s.solve = &solve;
+  const std::string group = "Continuous data (header state_0.., action_0..)";
+  auto add = [&](CLI::Option* option) {
+    option->group(group);
+    s.continuous_only.push_back(option);
+    return option;
+  };
+  add(solve.add_option("--sigma", f.sigma,
+                       "policy std per action component (one value = all); Sigma = diag(sigma^2)")
+          ->delimiter(',')
+          ->default_str("1"));
+  add(solve.add_flag("--diagonal-gain", f.diagonal_gain, "K = diag(theta) instead of a full gain"));
+  add(solve.add_option("--bc-ridge", f.bc_ridge, "ridge of the closed-form policy fit")
+          ->capture_default_str());
+  add(solve.add_option("--value-neighbors", f.value_neighbors,
+                       "neighbours of the V estimate (shaping step)")
+          ->capture_default_str());
+  add(solve.add_option("--value-bandwidth", f.value_bandwidth,
+                       "kernel bandwidth of the V estimate (0 = median neighbour distance)")
+          ->capture_default_str());
+  add(solve.add_option("--neighbors", f.neighbors, "kNN extension: neighbours k")
+          ->capture_default_str());
+  add(solve.add_option("--state-bandwidth", f.state_bandwidth, "kNN extension: sigma_S")
+          ->capture_default_str());
+  add(solve.add_option("--action-bandwidth", f.action_bandwidth, "kNN extension: sigma_A")
+          ->capture_default_str());
+  add(solve.add_flag("--penalize", f.penalize, "soft penalisation of sparse regions (5.3.3)"));
+  add(solve.add_option("--alpha", f.alpha, "penalisation: weight of the kNN reward in [0, 1]")
+          ->capture_default_str());
+  add(solve.add_option("--penalty-neighbors", f.penalty_neighbors, "penalisation: neighbours k_p")
+          ->capture_default_str());
+  add(solve.add_option("--penalty-bandwidth", f.penalty_bandwidth, "penalisation: sigma_p")
+          ->capture_default_str());
+  add(solve.add_option("--max-samples", f.max_samples,
+                       "refuse more samples than this (the solver is O(n^3))")
+          ->capture_default_str());
+  add(solve.add_option("--model", f.model, "write the reward model JSON here"));
+
+  // `reward` belongs to remote.cc when the remote commands are built in.
+  CLI::App* reward = nullptr;
+  try {
+    reward = app.get_subcommand("reward");
+  } catch (const CLI::OptionNotFound&) {
+    reward = app.add_subcommand("reward", "Query a recovered reward");
+    reward->require_subcommand(1);
+  }
+  s.eval_cmd = reward->add_subcommand(
+      "eval-model", "Evaluate a continuous reward model file at the points of a CSV (local)");
+  s.eval_cmd->add_option("--model", s.eval.model,
+                         "reward model JSON (solve --model) or continuous result JSON (--out)")
+      ->required();
+  s.eval_cmd->add_option("--points", s.eval.points, "CSV with columns state_0..,action_0..")
+      ->required();
+  s.eval_cmd->add_option("--out", s.eval.out, "write state_0..,action_0..,reward CSV (- = stdout)")
+      ->capture_default_str();
+
+  CLI::App* lqg = app.add_subcommand("lqg", "Linear-Quadratic Gaussian regulator tools");
+  lqg->require_subcommand(1);
+  s.lqg_cmd = lqg->add_subcommand("generate", "Write LQG expert trajectories (optimal gain)");
+  s.lqg_cmd->add_option("--out", s.lqg.out, "output directory")->required();
+  s.lqg_cmd->add_option("--dim", s.lqg.dim, "state and action dimension")
+      ->capture_default_str()
+      ->check(CLI::IsMember({1, 2}));
+  s.lqg_case = s.lqg_cmd->add_option("--case", s.lqg.lqg_case,
+                                     "2D only: a = independent, b = coupled dynamics (5.3.5)")
+                   ->capture_default_str()
+                   ->check(CLI::IsMember({"a", "b"}));
+  s.lqg_cmd->add_option("--episodes", s.lqg.episodes, "number of episodes (100 steps each)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  s.lqg_cmd->add_option("--sigma2", s.lqg.sigma2, "expert policy variance: Sigma = sigma2 I")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  s.lqg_cmd->add_option("--seed", s.lqg.seed, "sampling seed")->capture_default_str();
+
+  CLI::App* car = app.add_subcommand("car", "Car on the Hill tools");
+  car->require_subcommand(1);
+  s.car_cmd =
+      car->add_subcommand("generate", "Write eps-noisy Car on the Hill expert trajectories");
+  s.car_cmd->add_option("--out", s.car.out, "output directory")->required();
+  s.car_cmd->add_option("--episodes", s.car.episodes, "number of episodes")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  s.car_cmd->add_option("--eps", s.car.eps, "probability of a uniform random action in [-4, 4]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  s.car_cmd->add_option("--seed", s.car.seed, "sampling seed")->capture_default_str();
+  s.car_cmd->add_option("--grid", s.car.grid,
+                        "expert DP grid points per axis (position and velocity)")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 4001));
+}
+
+ContinuousCommands::~ContinuousCommands() = default;
+
+std::optional<int> ContinuousCommands::RunSolve(const SolveCommonArgs& common) {
+  State& s = *state_;
+  const absl::StatusOr<io::TrajectoryFormat> format =
+      io::DetectTrajectoryFormat(common.trajectories);
+  if (!format.ok()) return std::nullopt;  // the finite reader reports the file
+  if (*format == io::TrajectoryFormat::kFinite) {
+    for (const CLI::Option* option : s.continuous_only) {
+      if (option->count() > 0) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat(
+            option->get_name(), " applies to continuous trajectories only; ",
+            common.trajectories, " has a finite header (continuous data has columns state_0.., "
+            "action_0..)")));
+      }
+    }
+    return std::nullopt;
+  }
+  for (const char* name : kFiniteOnlyFlags) {
+    const CLI::Option* option = s.solve->get_option_no_throw(name);
+    if (option != nullptr && option->count() > 0) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat(name, " applies to finite trajectories only; ", common.trajectories,
+                       " holds continuous trajectories (state_0.. columns)")));
+    }
+  }
+  return s.RunSolveContinuous(common);
+}
+
+int ContinuousCommands::State::RunSolveContinuous(const SolveCommonArgs& common) {
+  io::ContinuousCsvOptions csv;
+  csv.gamma = common.gamma;
+  absl::StatusOr<ContinuousDataset> data =
+      io::ReadContinuousTrajectories(common.trajectories, csv);
+  if (!data.ok()) return Fail(data.status());
+  absl::StatusOr<ContinuousCrIrlOptions> options =
+      BuildOptions(flags, common, data->action_dim);
+  if (!options.ok()) return Fail(NameTheFlag(options.status()));
+  if (absl::Status st = options->Validate(); !st.ok()) return Fail(NameTheFlag(st));
+  absl::StatusOr<ContinuousCrIrlResult> result = SolveContinuous(*data, *options);
+  if (!result.ok()) {
+    if (result.status().code() == absl::StatusCode::kResourceExhausted) {
+      return Fail(absl::ResourceExhaustedError(absl::StrCat(
+          result.status().message(), "; raise --max-samples or use fewer episodes")));
+    }
+    return Fail(NameTheFlag(result.status()));
+  }
+  if (!common.out.empty()) {
+    if (absl::Status st = io::WriteContinuousResultJson(*result, common.out); !st.ok()) {
+      return Fail(st);
+    }
+  }
+  if (!flags.model.empty()) {
+    if (absl::Status st = io::WriteRewardModelJson(*result->model, flags.model); !st.ok()) {
+      return Fail(st);
+    }
+  }
+  if (!common.quiet) {
+    PrintSummary(*data, *options, *result);
+    if (!common.out.empty()) std::printf("  wrote %s\n", common.out.c_str());
+    if (!flags.model.empty()) std::printf("  wrote %s\n", flags.model.c_str());
+  }
+  return 0;
+}
+
+std::optional<int> ContinuousCommands::Run() {
+  State& s = *state_;
+  if (s.eval_cmd->parsed()) return RunRewardEvalModel(s.eval.model, s.eval.points, s.eval.out);
+  if (s.lqg_cmd->parsed()) return s.RunLqgGenerate();
+  if (s.car_cmd->parsed()) return s.RunCarGenerate();
+  return std::nullopt;
+}
+
+int RunRewardEvalModel(const std::string& model_path, const std::string& points_path,
+                       const std::string& out_path) {
+  absl::StatusOr<KnnRewardModel> model = io::ReadRewardModelJson(model_path);
+  if (!model.ok()) return Fail(model.status());
+  io::PointsCsvOptions csv;
+  csv.state_dim = model->state_dim();
+  csv.action_dim = model->action_dim();
+  absl::StatusOr<io::ContinuousPoints> points = io::ReadPoints(points_path, csv);
+  if (!points.ok()) return Fail(points.status());
+  absl::StatusOr<Vector> rewards = model->Evaluate(points->states, points->actions);
+  if (!rewards.ok()) return Fail(rewards.status());
+  const absl::Status st =
+      out_path == "-"
+          ? io::WriteEvaluatedPoints(points->states, points->actions, *rewards, std::cout)
+          : io::WriteEvaluatedPoints(points->states, points->actions, *rewards, out_path);
+  if (!st.ok()) return Fail(st);
+  return 0;
+}
+
+int ContinuousCommands::State::RunLqgGenerate() {
+  if (lqg_case->count() > 0 && lqg.dim != 2) {
+    std::cerr << "crirl: error: --case applies to --dim 2 only (the 1D LQG has one preset)\n";
+    return 2;
+  }
+  const lqg::LqgSpec spec = lqg.dim == 1            ? lqg::Spec1D()
+                            : lqg.lqg_case == "a" ? lqg::Spec2DIndependent()
+                                                  : lqg::Spec2DCoupled();
+  absl::StatusOr<Matrix> gain = lqg::OptimalGain(spec);
+  if (!gain.ok()) return Fail(gain.status());
+  const Matrix sigma = lqg.sigma2 * Matrix::Identity(spec.action_dim(), spec.action_dim());
+  lqg::SamplingOptions so;
+  so.num_episodes = lqg.episodes;
+  so.seed = lqg.seed;
+  absl::StatusOr<ContinuousDataset> data = lqg::SampleEpisodes(spec, *gain, sigma, so);
+  if (!data.ok()) return Fail(data.status());
+  absl::StatusOr<double> expected = lqg::ExpectedReturn(spec, *gain, sigma);
+  if (!expected.ok()) return Fail(expected.status());
+  // theta = vec(K), column-major: the layout of solve --theta (full gain).
+  const Vector theta = Eigen::Map<const Vector>(gain->data(), gain->size());
+
+  const Json expert = {
+      {"format", "crirl.lqg_expert.v1"},
+      {"K", MatrixJson(*gain)},
+      {"theta", VectorJson(theta)},
+      {"sigma2", lqg.sigma2},
+      {"expected_return", *expected},
+      {"spec",
+       {{"preset", lqg.dim == 1 ? "1d" : (lqg.lqg_case == "a" ? "2d-independent" : "2d-coupled")},
+        {"A", MatrixJson(spec.A)},
+        {"B", MatrixJson(spec.B)},
+        {"Q", MatrixJson(spec.Q)},
+        {"R", MatrixJson(spec.R)},
+        {"noise_std", spec.noise_std},
+        {"gamma", spec.gamma},
+        {"horizon", spec.horizon},
+        {"s0", VectorJson(spec.initial_state())},
+        {"action_clip", NumberOrNull(spec.action_clip)},
+        {"state_clip", NumberOrNull(spec.state_clip)}}},
+      {"sampling", {{"episodes", lqg.episodes}, {"seed", lqg.seed}}}};
+
+  if (absl::Status st = MakeDirectory(lqg.out); !st.ok()) return Fail(st);
+  const std::string dir = lqg.out + "/";
+  for (const absl::Status& st : {io::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
+                                 WriteJson(expert, dir + "expert.json"),
+                                 io::WriteTheta(theta, dir + "theta.csv")}) {
+    if (!st.ok()) return Fail(st);
+  }
+  std::printf(
+      "crirl lqg generate: %s, %d episodes (%lld steps), sigma2 %.4g, seed %llu -> %s\n"
+      "  expert: K* = %s, expected return %.4f (exact, unclipped), sample mean return %.4f\n"
+      "  wrote trajectories.csv, expert.json, theta.csv (gamma %.4g)\n",
+      lqg.dim == 1 ? "1D" : (lqg.lqg_case == "a" ? "2D case a" : "2D case b"), lqg.episodes,
+      static_cast<long long>(data->NumSteps()), lqg.sigma2,
+      static_cast<unsigned long long>(lqg.seed), lqg.out.c_str(), Numbers(theta).c_str(),
+      *expected, MeanDiscountedReturn(*data), spec.gamma);
+  return 0;
+}
+
+int ContinuousCommands::State::RunCarGenerate() {
+  const car_on_hill::CarOnHillSpec spec;
+  car_on_hill::ExpertOptions eo;
+  eo.num_positions = car.grid;
+  eo.num_velocities = car.grid;
+  absl::StatusOr<car_on_hill::DpExpert> expert = car_on_hill::DpExpert::Solve(spec, eo);
+  if (!expert.ok()) return Fail(expert.status());
+  car_on_hill::SamplingOptions so;
+  so.num_episodes = car.episodes;
+  so.seed = car.seed;
+  absl::StatusOr<ContinuousDataset> data = car_on_hill::SampleEpisodes(*expert, car.eps, so);
+  if (!data.ok()) return Fail(data.status());
+  int32_t reached_top = 0;
+  for (const ContinuousEpisode& e : data->episodes) {
+    if (e.terminated && e.rewards.size() > 0 && e.rewards(e.rewards.size() - 1) > 0.0) {
+      ++reached_top;
+    }
+  }
+
+  const Json json = {
+      {"format", "crirl.car_on_hill_expert.v1"},
+      {"expert", "grid-dp"},
+      {"eps", car.eps},
+      {"random_action", "uniform"},
+      {"grid", {{"num_positions", eo.num_positions}, {"num_velocities", eo.num_velocities}}},
+      {"value_iteration", {{"iterations", expert->iterations()}, {"residual", expert->residual()}}},
+      {"value_at_s0", expert->Value(spec.initial_state)},
+      {"spec",
+       {{"mass", spec.mass},
+        {"gravity", spec.gravity},
+        {"time_step", spec.time_step},
+        {"integration_step", spec.integration_step},
+        {"gamma", spec.gamma},
+        {"horizon", spec.horizon},
+        {"initial_state", {spec.initial_state.position, spec.initial_state.velocity}}}},
+      {"sampling", {{"episodes", car.episodes}, {"seed", car.seed}}}};
+
+  if (absl::Status st = MakeDirectory(car.out); !st.ok()) return Fail(st);
+  const std::string dir = car.out + "/";
+  for (const absl::Status& st : {io::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
+                                 WriteJson(json, dir + "expert.json")}) {
+    if (!st.ok()) return Fail(st);
+  }
+  std::printf(
+      "crirl car generate: %d episodes (%lld steps), eps %.3g, seed %llu, grid %d x %d -> %s\n"
+      "  expert: V(s0) = %.4f (%d value iterations); %d of %d episodes reach the top, "
+      "mean return %.4f\n"
+      "  wrote trajectories.csv, expert.json (gamma %.4g: pass --gamma %.4g to solve)\n",
+      car.episodes, static_cast<long long>(data->NumSteps()), car.eps,
+      static_cast<unsigned long long>(car.seed), eo.num_positions, eo.num_velocities,
+      car.out.c_str(), expert->Value(spec.initial_state), expert->iterations(), reached_top,
+      car.episodes, MeanDiscountedReturn(*data), spec.gamma, spec.gamma);
+  return 0;
+}
+
+}  // namespace crirl::cli

@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# End-to-end tests of the crirl CLI on continuous data: lqg/car generate ->
+# solve (continuous trajectories detected from the header) -> reward
+# eval-model, and the exit codes and messages on malformed input.
+# Usage: continuous_cli_test.sh path/to/crirl
+set -u
+CRIRL=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+passed=0; failed=0
+check() {  # name expected_exit expected_substring -- command...
+  local name=$1 want=$2 sub=$3; shift 4
+  local out; out=$("$@" 2>&1); local rc=$?
+  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
+    passed=$((passed+1))
+  else
+    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want), output:"; echo "$out" | head -5
+  fi
+}
+
+# --- generate -> solve -> eval (10 episodes x 100 steps: ~1 s to solve)
+check lqg-generate 0 "K* = [-0.615" -- "$CRIRL" lqg generate --out "$dir/l" --episodes 10 --seed 3
+check lqg-header 0 "episode,t,state_0,action_0,reward,done" -- head -1 "$dir/l/trajectories.csv"
+check lqg-rows 0 "1001" -- bash -c "wc -l < '$dir/l/trajectories.csv'"
+check lqg-expert 0 '"format": "crirl.lqg_expert.v1"' -- cat "$dir/l/expert.json"
+check solve 0 "crirl solve: continuous data, 10 episodes, 1000 samples" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --out "$dir/r.json" --model "$dir/m.json"
+check result-json 0 '"format": "crirl.continuous_result.v1"' -- cat "$dir/r.json"
+check model-json 0 '"format": "crirl.knn_reward_model.v1"' -- cat "$dir/m.json"
+check solve-theta-given 0 "theta given" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" \
+  --theta "$dir/l/theta.csv" --penalize --sigma 1 --model "$dir/m2.json"
+
+printf 'state_0,action_0\n-4,2.5\n-2,1.2\n0,0\n1.5,-1\n3,-2\n' > "$dir/p.csv"
+check eval 0 "" -- "$CRIRL" reward eval-model --model "$dir/m.json" --points "$dir/p.csv" \
+  --out "$dir/e.csv"
+check eval-header 0 "state_0,action_0,reward" -- head -1 "$dir/e.csv"
+check eval-rows 0 "6" -- bash -c "wc -l < '$dir/e.csv'"
+check eval-points-kept 0 "1.5,-1," -- sed -n 5p "$dir/e.csv"
+check eval-finite 0 "ok" -- bash -c "awk -F, 'NR > 1 && \$3 !~ /^-?[0-9.e+-]+\$/ {bad=1} END {print bad ? \"bad\" : \"ok\"}' '$dir/e.csv'"
+check eval-stdout 0 "state_0,action_0,reward" -- "$CRIRL" reward eval-model --model "$dir/m.json" \
+  --points "$dir/p.csv"
+check eval-model-via-reward-eval 0 "" -- bash -c "'$CRIRL' reward eval --model '$dir/m.json' \
+  --points '$dir/p.csv' | cmp - '$dir/e.csv'"
+check eval-needs-job-or-model 2 "--job J (remote) or --model M" -- "$CRIRL" reward eval --points "$dir/p.csv"
+check eval-from-result 0 "" -- bash -c "'$CRIRL' reward eval-model --model '$dir/r.json' \
+  --points '$dir/p.csv' | cmp - '$dir/e.csv'"
+check penalized-in-unit-interval 0 "ok" -- bash -c "'$CRIRL' reward eval-model --model '$dir/m2.json' \
+  --points '$dir/p.csv' | awk -F, 'NR > 1 && (\$3 < 0 || \$3 > 1) {bad=1} END {print bad ? \"bad\" : \"ok\"}'"
+
+check lqg-2d 0 "2D case b" -- "$CRIRL" lqg generate --out "$dir/l2" --dim 2 --case b --episodes 2
+check lqg-2d-header 0 "episode,t,state_0,state_1,action_0,action_1,reward,done" -- \
+  head -1 "$dir/l2/trajectories.csv"
+check car-generate 0 "pass --gamma 0.95" -- "$CRIRL" car generate --out "$dir/c" --episodes 2 --grid 41
+check car-solve 0 "state_dim 2, action_dim 1, gamma 0.95" -- "$CRIRL" solve \
+  --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --sigma 4
+
+# --- bad inputs: exit 3 naming the file position or the field
+printf 'episode,t,state_0,action_0\n0,0,1,2\n0,1,x,1\n' > "$dir/bad1.csv"
+check bad-number 3 "bad1.csv:3:3 (state_0): \"x\" is not a number" -- "$CRIRL" solve \
+  --trajectories "$dir/bad1.csv"
+printf 'episode,t,state_0,state_2,action_0\n0,0,1,2,3\n' > "$dir/bad2.csv"
+check column-gap 3 "bad2.csv:1:4 (state_2): state_2 without state_1" -- "$CRIRL" solve \
+  --trajectories "$dir/bad2.csv"
+printf 'episode,t,state_0,action_0,done\n0,0,1,2,1\n0,1,1,2,0\n' > "$dir/bad3.csv"
+check done-mid-episode 3 "bad3.csv:2:5 (done)" -- "$CRIRL" solve --trajectories "$dir/bad3.csv"
+check bad-gamma 3 "gamma" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" --gamma 1.5
+check bad-bandwidth 3 "--state-bandwidth (state_bandwidth)" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --state-bandwidth 0
+check bad-sigma-count 3 "--sigma: 2 values" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --sigma 1,2
+check max-samples 3 "--max-samples" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" \
+  --max-samples 100
+check finite-flag 3 "--table applies to finite trajectories only" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --table "$dir/t.csv"
+printf 'episode,t,state,action\n0,0,1,2\n' > "$dir/finite.csv"
+check continuous-flag 3 "--sigma applies to continuous trajectories only" -- "$CRIRL" solve \
+  --trajectories "$dir/finite.csv" --sigma 2
+check missing-file 3 "nope.csv" -- "$CRIRL" solve --trajectories "$dir/nope.csv"
+
+sed 's/"state_bandwidth": [0-9.e+-]*/"state_bandwidth": 0/' "$dir/m.json" > "$dir/bad_model.json"
+check bad-model 3 "model.kernel.state_bandwidth: must be > 0" -- "$CRIRL" reward eval-model \
+  --model "$dir/bad_model.json" --points "$dir/p.csv"
+printf '{"format": ' > "$dir/broken.json"
+check broken-json 3 "broken.json: not valid JSON" -- "$CRIRL" reward eval-model \
+  --model "$dir/broken.json" --points "$dir/p.csv"
+check wrong-document 3 "format: expected" -- "$CRIRL" reward eval-model \
+  --model "$dir/l/expert.json" --points "$dir/p.csv"
+printf 'state_0,state_1,action_0\n1,2,3\n' > "$dir/p2.csv"
+check points-dim 3 "p2.csv:1:2 (state_1): the header has 2 state columns, expected state_dim = 1" -- \
+  "$CRIRL" reward eval-model --model "$dir/m.json" --points "$dir/p2.csv"
+printf 'state_0,action_0\n1,inf\n' > "$dir/p3.csv"
+check points-value 3 "p3.csv:2:2 (action_0)" -- "$CRIRL" reward eval-model --model "$dir/m.json" \
+  --points "$dir/p3.csv"
+check model-missing 3 "nope.json" -- "$CRIRL" reward eval-model --model "$dir/nope.json" \
+  --points "$dir/p.csv"
+
+# --- usage errors: exit 2
+check usage-eval 2 "--points" -- "$CRIRL" reward eval-model --model "$dir/m.json"
+check usage-case 2 "--case applies to --dim 2" -- "$CRIRL" lqg generate --out "$dir/x" --case b
+check usage-dim 2 "--dim" -- "$CRIRL" lqg generate --out "$dir/x" --dim 3
+check usage-car-eps 2 "--eps" -- "$CRIRL" car generate --out "$dir/x" --eps 2
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]

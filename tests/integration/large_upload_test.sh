@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Large uploads against a real crirl_server: a Taxi trajectory CSV over
+# 4 MiB (gRPC's default message limit) must upload in chunks, be stored with
+# its full step count and be re-uploadable idempotently; a server started
+# with --max_dataset_mb 1 must refuse it with RESOURCE_EXHAUSTED (the CLI
+# maps that code to exit 1, see ExitCodeFor in client/cli/remote.cc).
+# grpc.health.v1 is probed with grpc_health_probe when installed.
+# Usage: large_upload_test.sh path/to/crirl path/to/crirl_server
+set -u
+CRIRL=$1
+SERVER=$2
+dir=$(mktemp -d)
+server_pid=""
+cleanup() {
+  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then kill -KILL "$server_pid"; fi
+  rm -rf "$dir"
+}
+trap cleanup EXIT
+passed=0; failed=0
+check() {  # name expected_exit expected_substring -- command...
+  local name=$1 want=$2 sub=$3; shift 4
+  local out; out=$("$@" 2>&1); local rc=$?
+  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
+    passed=$((passed+1))
+  else
+    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want, output containing '$sub'), output:"
+    echo "$out" | tail -8
+  fi
+}
+start_server() {  # LOGNAME extra-flags...
+  local name=$1; shift
+  "$SERVER" --listen 127.0.0.1:0 --store "$dir/$name.db" --workers 1 "$@" \
+    >"$dir/$name.out" 2>"$dir/$name.err" &
+  server_pid=$!
+  addr=""
+  for _ in $(seq 1 300); do
+    addr=$(sed -n 's/^listening on //p' "$dir/$name.out" | head -1)
+    [ -n "$addr" ] && break
+    kill -0 "$server_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  if [ -z "$addr" ]; then
+    echo "FAIL server ($name) did not report its address; stderr:"; cat "$dir/$name.err"
+    echo "$passed passed, $((failed+1)) failed"; exit 1
+  fi
+}
+stop_server() {
+  kill -TERM "$server_pid"; wait "$server_pid"; local rc=$?; server_pid=""
+  if [ "$rc" -eq 0 ]; then passed=$((passed+1)); else
+    failed=$((failed+1)); echo "FAIL sigterm ($1): server exited $rc"
+  fi
+}
+
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 3000 --seed 21 --out "$dir/t"
+csv="$dir/t/trajectories.csv"
+bytes=$(wc -c <"$csv")
+if [ "$bytes" -gt $((4 << 20)) ]; then passed=$((passed+1)); else
+  failed=$((failed+1)); echo "FAIL csv-size: $bytes bytes, want > 4 MiB"
+fi
+steps=$(($(wc -l <"$csv") - 1))  # minus the header line
+DATA=(--trajectories "$csv" --features "$dir/t/features.csv"
+      --num-states 501 --num-actions 6 --absorbing-state 500)
+
+start_server big
+S=(--server "$addr" --timeout 120)
+check upload 0 "(created): 3000 episodes, $steps steps" -- "$CRIRL" upload "${S[@]}" "${DATA[@]}"
+check upload-again 0 "(already stored): 3000 episodes, $steps steps" -- \
+  "$CRIRL" upload "${S[@]}" "${DATA[@]}"
+dataset=$("$CRIRL" upload "${S[@]}" "${DATA[@]}" --quiet)
+job=$("$CRIRL" submit "${S[@]}" --dataset "$dataset")
+check submit-on-large 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$job"
+check list 0 "$dataset" -- "$CRIRL" list "${S[@]}" --dataset "$dataset" --all
+if command -v grpc_health_probe >/dev/null 2>&1; then
+  check health 0 "SERVING" -- grpc_health_probe -addr="$addr"
+else
+  echo "SKIP health: grpc_health_probe not installed"
+fi
+stop_server big
+
+start_server small --max_dataset_mb 1
+S=(--server "$addr" --timeout 120)
+check over-limit 1 "RESOURCE_EXHAUSTED: dataset exceeds the server's limit of 1048576 bytes" -- \
+  "$CRIRL" upload "${S[@]}" "${DATA[@]}"
+stop_server small
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]

@@ -1,0 +1,115 @@
+#!/usr/bin/env bash
+# Crash recovery of crirl_server: three jobs are queued on one worker (a slow
+# tr-heu one first), the server is killed with SIGKILL while the first one
+# runs, and restarted on the same store (new port). Every job must then
+# finish SUCCEEDED (the interrupted one re-queued, attempts 2), the dataset
+# must still be stored, and each result table must be byte-identical to the
+# same job spec run without interruption (a fresh server for tr-heu,
+# `crirl solve` in-process for the tr-proj ones).
+# Usage: restart_test.sh path/to/crirl path/to/crirl_server
+set -u
+CRIRL=$1
+SERVER=$2
+dir=$(mktemp -d)
+server_pid=""
+cleanup() {
+  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then kill -KILL "$server_pid"; fi
+  rm -rf "$dir"
+}
+trap cleanup EXIT
+passed=0; failed=0
+check() {  # name expected_exit expected_substring -- command...
+  local name=$1 want=$2 sub=$3; shift 4
+  local out; out=$("$@" 2>&1); local rc=$?
+  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
+    passed=$((passed+1))
+  else
+    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want, output containing '$sub'), output:"
+    echo "$out" | tail -8
+  fi
+}
+# start_server STORE LOGNAME: starts crirl_server on port 0, sets server_pid
+# and addr (empty on failure).
+start_server() {
+  "$SERVER" --listen 127.0.0.1:0 --store "$1" --workers 1 \
+    >"$dir/$2.out" 2>"$dir/$2.err" &
+  server_pid=$!
+  addr=""
+  for _ in $(seq 1 300); do
+    addr=$(sed -n 's/^listening on //p' "$dir/$2.out" | head -1)
+    [ -n "$addr" ] && break
+    kill -0 "$server_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  if [ -z "$addr" ]; then
+    echo "FAIL server ($2) did not report its address; stderr:"; cat "$dir/$2.err"
+    echo "$passed passed, $((failed+1)) failed"; exit 1
+  fi
+}
+stop_server() {  # SIGTERM, must exit 0
+  kill -TERM "$server_pid"; wait "$server_pid"; local rc=$?; server_pid=""
+  if [ "$rc" -eq 0 ]; then passed=$((passed+1)); else
+    failed=$((failed+1)); echo "FAIL sigterm ($1): server exited $rc"
+  fi
+}
+
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --seed 11 --out "$dir/t"
+DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
+      --num-states 501 --num-actions 6 --absorbing-state 500)
+SLOW=(--criterion tr-heu --definiteness-ratio 0.5)
+PROJ2=(--eps 0.1)
+
+# --- first server: queue three jobs, SIGKILL while the slow one runs.
+start_server "$dir/crirl.db" first
+S=(--server "$addr" --timeout 60)
+dataset=$("$CRIRL" upload "${S[@]}" "${DATA[@]}" --quiet)
+j1=$("$CRIRL" submit "${S[@]}" --dataset "$dataset" "${SLOW[@]}")
+j2=$("$CRIRL" submit "${S[@]}" --dataset "$dataset")
+j3=$("$CRIRL" submit "${S[@]}" --dataset "$dataset" "${PROJ2[@]}")
+if [ -z "$dataset" ] || [ -z "$j1" ] || [ -z "$j2" ] || [ -z "$j3" ]; then
+  echo "FAIL upload/submit: dataset '$dataset', jobs '$j1' '$j2' '$j3'"
+  echo "$passed passed, $((failed+1)) failed"; exit 1
+fi
+running=0
+for _ in $(seq 1 600); do
+  if "$CRIRL" status "${S[@]}" --job "$j1" 2>/dev/null | grep -q "state: RUNNING"; then
+    running=1; break
+  fi
+  sleep 0.05
+done
+# The crash must hit the slow job while it runs (and before the others ran).
+before=$("$CRIRL" list "${S[@]}" --all 2>&1)
+kill -KILL "$server_pid"; wait "$server_pid" 2>/dev/null; server_pid=""
+if [ "$running" -eq 1 ] && ! grep -q "SUCCEEDED" <<<"$before"; then passed=$((passed+1)); else
+  failed=$((failed+1)); echo "FAIL killed-while-running: running=$running, jobs:"; echo "$before"
+fi
+
+# --- restart on the same store (new port): everything resumes.
+start_server "$dir/crirl.db" second
+S=(--server "$addr" --timeout 120)
+for j in "$j1" "$j2" "$j3"; do
+  check "watch-$j" 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$j"
+  check "status-$j" 0 "state: SUCCEEDED" -- "$CRIRL" status "${S[@]}" --job "$j"
+  check "result-$j" 0 "" -- "$CRIRL" result "${S[@]}" --job "$j" --table "$dir/$j.csv"
+done
+check requeued-attempts 0 "attempts: 2" -- "$CRIRL" status "${S[@]}" --job "$j1"
+check dataset-kept 0 "already stored" -- "$CRIRL" upload "${S[@]}" "${DATA[@]}"
+check dataset-jobs 0 "$j3" -- "$CRIRL" list "${S[@]}" --dataset "$dataset" --all
+check all-succeeded 0 "3" -- bash -c "'$CRIRL' list --server '$addr' --state succeeded --all | wc -l"
+stop_server second
+
+# --- references, uninterrupted.
+start_server "$dir/fresh.db" fresh
+S=(--server "$addr" --timeout 120)
+check fresh-run 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" "${SLOW[@]}" --quiet \
+  --table "$dir/ref1.csv"
+stop_server fresh
+check solve-2 0 "ECO-Q" -- "$CRIRL" solve "${DATA[@]}" --table "$dir/ref2.csv"
+check solve-3 0 "ECO-Q" -- "$CRIRL" solve "${DATA[@]}" "${PROJ2[@]}" --table "$dir/ref3.csv"
+check cmp-tr-heu 0 "" -- cmp "$dir/$j1.csv" "$dir/ref1.csv"
+check cmp-tr-proj 0 "" -- cmp "$dir/$j2.csv" "$dir/ref2.csv"
+check cmp-tr-proj-eps 0 "" -- cmp "$dir/$j3.csv" "$dir/ref3.csv"
+check table-rows 0 "502" -- bash -c "wc -l < '$dir/$j1.csv'"
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
