@@ -79,6 +79,18 @@ def main():
     except grpc.RpcError as e:
         check("health", False, f"{e.code()}: {e.details()}")
 
+    # Server reflection (v1alpha), generically: a ServerReflectionRequest with
+    # list_services = "" (field 7, length-delimited) must list our service.
+    reflect = channel.stream_stream(
+        "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+        request_serializer=lambda b: b, response_deserializer=lambda b: b)
+    try:
+        replies = list(reflect(iter([b"\x3a\x00"]), timeout=TIMEOUT))
+        check("reflection lists crirl.v1.CrIrl",
+              len(replies) == 1 and b"crirl.v1.CrIrl" in replies[0], f"replies {replies!r}")
+    except grpc.RpcError as e:
+        check("reflection lists crirl.v1.CrIrl", False, f"{e.code()}: {e.details()}")
+
     steps = chain_steps()
     up = stub.UploadDataset(upload_requests(0.9, steps), timeout=TIMEOUT)
     ds = up.dataset
