@@ -4,18 +4,7 @@
 # Usage: cli_test.sh path/to/crirl
 set -u
 CRIRL=$1
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
-passed=0; failed=0
-check() {  # name expected_exit expected_substring -- command...
-  local name=$1 want=$2 sub=$3; shift 4
-  local out; out=$("$@" 2>&1); local rc=$?
-  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
-    passed=$((passed+1))
-  else
-    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want), output:"; echo "$out" | head -5
-  fi
-}
+source "$(dirname "$0")/lib.sh"
 
 check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 20 --seed 3 --out "$dir/t"
 check generated-files 0 "episode,t,state,action,reward,done" -- head -1 "$dir/t/trajectories.csv"
@@ -47,5 +36,4 @@ check table-needs-sizes 3 "--table needs" -- "$CRIRL" solve --trajectories "$dir
 check usage 2 "trajectories" -- "$CRIRL" solve
 check usage-sub 2 "" -- "$CRIRL"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish

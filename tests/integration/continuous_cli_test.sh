@@ -5,18 +5,7 @@
 # Usage: continuous_cli_test.sh path/to/crirl
 set -u
 CRIRL=$1
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
-passed=0; failed=0
-check() {  # name expected_exit expected_substring -- command...
-  local name=$1 want=$2 sub=$3; shift 4
-  local out; out=$("$@" 2>&1); local rc=$?
-  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
-    passed=$((passed+1))
-  else
-    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want), output:"; echo "$out" | head -5
-  fi
-}
+source "$(dirname "$0")/lib.sh"
 
 # --- generate -> solve -> eval (10 episodes x 100 steps: ~1 s to solve)
 check lqg-generate 0 "K* = [-0.615" -- "$CRIRL" lqg generate --out "$dir/l" --episodes 10 --seed 3
@@ -100,5 +89,4 @@ check usage-case 2 "--case applies to --dim 2" -- "$CRIRL" lqg generate --out "$
 check usage-dim 2 "--dim" -- "$CRIRL" lqg generate --out "$dir/x" --dim 3
 check usage-car-eps 2 "--eps" -- "$CRIRL" car generate --out "$dir/x" --eps 2
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish

@@ -9,47 +9,7 @@
 set -u
 CRIRL=$1
 SERVER=$2
-dir=$(mktemp -d)
-server_pid=""
-cleanup() {
-  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then kill -KILL "$server_pid"; fi
-  rm -rf "$dir"
-}
-trap cleanup EXIT
-passed=0; failed=0
-check() {  # name expected_exit expected_substring -- command...
-  local name=$1 want=$2 sub=$3; shift 4
-  local out; out=$("$@" 2>&1); local rc=$?
-  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
-    passed=$((passed+1))
-  else
-    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want, output containing '$sub'), output:"
-    echo "$out" | tail -8
-  fi
-}
-start_server() {  # LOGNAME extra-flags...
-  local name=$1; shift
-  "$SERVER" --listen 127.0.0.1:0 --store "$dir/$name.db" --workers 1 "$@" \
-    >"$dir/$name.out" 2>"$dir/$name.err" &
-  server_pid=$!
-  addr=""
-  for _ in $(seq 1 300); do
-    addr=$(sed -n 's/^listening on //p' "$dir/$name.out" | head -1)
-    [ -n "$addr" ] && break
-    kill -0 "$server_pid" 2>/dev/null || break
-    sleep 0.1
-  done
-  if [ -z "$addr" ]; then
-    echo "FAIL server ($name) did not report its address; stderr:"; cat "$dir/$name.err"
-    echo "$passed passed, $((failed+1)) failed"; exit 1
-  fi
-}
-stop_server() {
-  kill -TERM "$server_pid"; wait "$server_pid"; local rc=$?; server_pid=""
-  if [ "$rc" -eq 0 ]; then passed=$((passed+1)); else
-    failed=$((failed+1)); echo "FAIL sigterm ($1): server exited $rc"
-  fi
-}
+source "$(dirname "$0")/lib.sh"
 
 check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 3000 --seed 21 --out "$dir/t"
 csv="$dir/t/trajectories.csv"
@@ -61,7 +21,7 @@ steps=$(($(wc -l <"$csv") - 1))  # minus the header line
 DATA=(--trajectories "$csv" --features "$dir/t/features.csv"
       --num-states 501 --num-actions 6 --absorbing-state 500)
 
-start_server big
+start_server "$dir/big.db" big
 S=(--server "$addr" --timeout 120)
 check upload 0 "(created): 3000 episodes, $steps steps" -- "$CRIRL" upload "${S[@]}" "${DATA[@]}"
 check upload-again 0 "(already stored): 3000 episodes, $steps steps" -- \
@@ -77,11 +37,10 @@ else
 fi
 stop_server big
 
-start_server small --max_dataset_mb 1
+start_server "$dir/small.db" small --max_dataset_mb 1
 S=(--server "$addr" --timeout 120)
 check over-limit 1 "RESOURCE_EXHAUSTED: dataset exceeds the server's limit of 1048576 bytes" -- \
   "$CRIRL" upload "${S[@]}" "${DATA[@]}"
 stop_server small
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish

@@ -16,13 +16,7 @@ if [ -z "$PYTHON" ]; then
   if [ -x /usr/bin/python3 ]; then PYTHON=/usr/bin/python3; else PYTHON=python3; fi
 fi
 PLUGIN=${GRPC_PYTHON_PLUGIN:-/usr/bin/grpc_python_plugin}
-dir=$(mktemp -d)
-server_pid=""
-cleanup() {
-  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then kill -KILL "$server_pid"; fi
-  rm -rf "$dir"
-}
-trap cleanup EXIT
+source "$(dirname "$0")/lib.sh"
 
 if ! "$PYTHON" -c 'import grpc, google.protobuf' 2>/dev/null; then
   echo "FAIL $PYTHON cannot import grpc / google.protobuf (apt-get install python3-grpcio python3-protobuf)"
@@ -34,19 +28,7 @@ if ! protoc -I"$PROTO_DIR" -I/usr/include --python_out="$dir/stubs" --grpc_pytho
   echo "FAIL protoc could not generate the Python stubs"; exit 1
 fi
 
-"$SERVER" --listen 127.0.0.1:0 --store "$dir/crirl.db" --workers 1 \
-  >"$dir/server.out" 2>"$dir/server.err" &
-server_pid=$!
-addr=""
-for _ in $(seq 1 300); do
-  addr=$(sed -n 's/^listening on //p' "$dir/server.out" | head -1)
-  [ -n "$addr" ] && break
-  kill -0 "$server_pid" 2>/dev/null || break
-  sleep 0.1
-done
-if [ -z "$addr" ]; then
-  echo "FAIL server did not report its address; stderr:"; cat "$dir/server.err"; exit 1
-fi
+start_server "$dir/crirl.db" server
 
 "$PYTHON" "$HERE/python_client_test.py" "$dir/stubs" "$addr"
 rc=$?

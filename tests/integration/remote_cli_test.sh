@@ -8,38 +8,9 @@
 set -u
 CRIRL=$1
 SERVER=$2
-dir=$(mktemp -d)
-server_pid=""
-cleanup() {
-  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then kill -KILL "$server_pid"; fi
-  rm -rf "$dir"
-}
-trap cleanup EXIT
-passed=0; failed=0
-check() {  # name expected_exit expected_substring -- command...
-  local name=$1 want=$2 sub=$3; shift 4
-  local out; out=$("$@" 2>&1); local rc=$?
-  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
-    passed=$((passed+1))
-  else
-    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want, output containing '$sub'), output:"
-    echo "$out" | tail -8
-  fi
-}
+source "$(dirname "$0")/lib.sh"
 
-"$SERVER" --listen 127.0.0.1:0 --store "$dir/crirl.db" --workers 1 \
-  >"$dir/server.out" 2>"$dir/server.err" &
-server_pid=$!
-addr=""
-for _ in $(seq 1 300); do
-  addr=$(sed -n 's/^listening on //p' "$dir/server.out" | head -1)
-  [ -n "$addr" ] && break
-  kill -0 "$server_pid" 2>/dev/null || break
-  sleep 0.1
-done
-if [ -z "$addr" ]; then
-  echo "FAIL server did not report its address; stderr:"; cat "$dir/server.err"; exit 1
-fi
+start_server "$dir/crirl.db" server
 S=(--server "$addr" --timeout 60)
 
 check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 30 --seed 5 --out "$dir/t"
@@ -81,12 +52,5 @@ check bad-state 3 "--state" -- "$CRIRL" list "${S[@]}" --state nope
 check unavailable 5 "UNAVAILABLE" -- "$CRIRL" status --server 127.0.0.1:1 --job "$job"
 check usage 2 "" -- "$CRIRL" status "${S[@]}"
 
-kill -TERM "$server_pid"
-wait "$server_pid"; rc=$?
-server_pid=""
-if [ "$rc" -eq 0 ]; then passed=$((passed+1)); else
-  failed=$((failed+1)); echo "FAIL sigterm: server exited $rc"; tail -5 "$dir/server.err"
-fi
-
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+stop_server server
+finish

@@ -10,48 +10,7 @@
 set -u
 CRIRL=$1
 SERVER=$2
-dir=$(mktemp -d)
-server_pid=""
-cleanup() {
-  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then kill -KILL "$server_pid"; fi
-  rm -rf "$dir"
-}
-trap cleanup EXIT
-passed=0; failed=0
-check() {  # name expected_exit expected_substring -- command...
-  local name=$1 want=$2 sub=$3; shift 4
-  local out; out=$("$@" 2>&1); local rc=$?
-  if [ "$rc" -eq "$want" ] && grep -qF -- "$sub" <<<"$out"; then
-    passed=$((passed+1))
-  else
-    failed=$((failed+1)); echo "FAIL $name: exit $rc (want $want, output containing '$sub'), output:"
-    echo "$out" | tail -8
-  fi
-}
-# start_server STORE LOGNAME: starts crirl_server on port 0, sets server_pid
-# and addr (empty on failure).
-start_server() {
-  "$SERVER" --listen 127.0.0.1:0 --store "$1" --workers 1 \
-    >"$dir/$2.out" 2>"$dir/$2.err" &
-  server_pid=$!
-  addr=""
-  for _ in $(seq 1 300); do
-    addr=$(sed -n 's/^listening on //p' "$dir/$2.out" | head -1)
-    [ -n "$addr" ] && break
-    kill -0 "$server_pid" 2>/dev/null || break
-    sleep 0.1
-  done
-  if [ -z "$addr" ]; then
-    echo "FAIL server ($2) did not report its address; stderr:"; cat "$dir/$2.err"
-    echo "$passed passed, $((failed+1)) failed"; exit 1
-  fi
-}
-stop_server() {  # SIGTERM, must exit 0
-  kill -TERM "$server_pid"; wait "$server_pid"; local rc=$?; server_pid=""
-  if [ "$rc" -eq 0 ]; then passed=$((passed+1)); else
-    failed=$((failed+1)); echo "FAIL sigterm ($1): server exited $rc"
-  fi
-}
+source "$(dirname "$0")/lib.sh"
 
 check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --seed 11 --out "$dir/t"
 DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
@@ -111,5 +70,4 @@ check cmp-tr-proj 0 "" -- cmp "$dir/$j2.csv" "$dir/ref2.csv"
 check cmp-tr-proj-eps 0 "" -- cmp "$dir/$j3.csv" "$dir/ref3.csv"
 check table-rows 0 "502" -- bash -c "wc -l < '$dir/$j1.csv'"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish
