@@ -4,3 +4,17 @@ foreach(file ${bench_files})
   add_executable(${name} ${file})
   target_link_libraries(${name} PRIVATE crirl_core benchmark::benchmark)
 endforeach()
+
+# Before/after in one run (bench/run.sh, docs/benchmarks.md): with
+# -DCRIRL_BASELINE_CORE=/path/to/old/libcrirl_core.a the scaling benchmarks
+# are also linked against that archive (listed first, so its objects win)
+# as <name>_before. Only benchmarks whose calls exist in both versions.
+set(CRIRL_BASELINE_CORE "" CACHE FILEPATH "libcrirl_core.a of the baseline for *_before benchmarks")
+if(CRIRL_BASELINE_CORE)
+  foreach(name finite_scaling_bench continuous_scaling_bench)
+    add_executable(${name}_before ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc)
+    target_compile_definitions(${name}_before PRIVATE CRIRL_BASELINE=1)
+    target_link_libraries(${name}_before PRIVATE ${CRIRL_BASELINE_CORE} crirl_core
+                          benchmark::benchmark)
+  endforeach()
+endif()

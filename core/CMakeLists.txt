@@ -10,11 +10,16 @@ find_path(DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp REQUIRED)
 find_library(DSDP_LIBRARY dsdp REQUIRED)
 find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
 find_library(GLPK_LIBRARY glpk REQUIRED)
+# UMFPACK (SuiteSparse): the sparse LU of the ECO-R projector.
+find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(UMFPACK_LIBRARY umfpack REQUIRED)
 find_package(BLAS REQUIRED)
 find_package(LAPACK REQUIRED)
 add_library(crirl_core STATIC ${CRIRL_CORE_SOURCES})
 target_include_directories(crirl_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
-  PRIVATE absl::str_format ${DSDP_LIBRARY} ${GLPK_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
-target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR} ${GLPK_INCLUDE_DIR})
+  PRIVATE absl::str_format ${DSDP_LIBRARY} ${GLPK_LIBRARY} ${UMFPACK_LIBRARY} ${LAPACK_LIBRARIES}
+          ${BLAS_LIBRARIES})
+target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR} ${GLPK_INCLUDE_DIR}
+                           ${UMFPACK_INCLUDE_DIR})

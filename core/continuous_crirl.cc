@@ -49,16 +49,37 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
     bandwidth = far[n / 2] > 0.0 ? far[n / 2] : 1.0;
   }
   *bandwidth_used = bandwidth;
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(static_cast<size_t>(n) * k);
+  // log pi(a_i | s_j) = log_norm - ||L^{-1} a_i - L^{-1} K s_j||^2 / 2 from
+  // whitened columns computed once (no per-neighbour allocation).
+  const Matrix white_actions = policy.Whiten(actions.transpose());                    // da x n
+  const Matrix white_means = policy.Whiten(policy.Gain(theta) * states.transpose());  // da x n
+  const Eigen::Index da = white_actions.rows();
+  const double log_norm = policy.log_normalizer();
+  // The row-stochastic operator, assembled row by row (CSR with sorted
+  // columns) and converted once to the column-major SparseMatrix.
+  using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  RowSparse averaging(n, n);
+  size_t total = 0;
+  for (Eigen::Index j = 0; j < n; ++j) total += found[j];
+  averaging.resizeNonZeros(static_cast<Eigen::Index>(total));
+  int* outer = averaging.outerIndexPtr();
+  int* inner = averaging.innerIndexPtr();
+  double* value = averaging.valuePtr();
   std::vector<double> logw(k);
+  std::vector<std::pair<uint32_t, double>> row(k);
+  size_t pos = 0;
   for (Eigen::Index j = 0; j < n; ++j) {
+    outer[j] = static_cast<int>(pos);
     double mx = -std::numeric_limits<double>::infinity();
     for (size_t q = 0; q < found[j]; ++q) {
       const uint32_t i = idx[j * k + q];
       // log K_S + log pi(a_i | s_j) - log pi(a_i | s_i)
-      logw[q] = -0.5 * d2[j * k + q] / (bandwidth * bandwidth) +
-                policy.LogDensity(theta, states.row(j).transpose(), actions.row(i).transpose()) -
+      double r2 = 0.0;
+      for (Eigen::Index d = 0; d < da; ++d) {
+        const double r = white_actions(d, i) - white_means(d, j);
+        r2 += r * r;
+      }
+      logw[q] = -0.5 * d2[j * k + q] / (bandwidth * bandwidth) + (log_norm - 0.5 * r2) -
                 own_log_density(i);
       mx = std::max(mx, logw[q]);
     }
@@ -68,12 +89,15 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
       return absl::InternalError(absl::StrCat("value estimate: no usable neighbour weight at sample ", j));
     }
     for (size_t q = 0; q < found[j]; ++q)
-      trip.emplace_back(static_cast<int>(j), static_cast<int>(idx[j * k + q]),
-                        std::exp(logw[q] - mx) / sum);
+      row[q] = {idx[j * k + q], std::exp(logw[q] - mx) / sum};
+    std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(found[j]));
+    for (size_t q = 0; q < found[j]; ++q, ++pos) {
+      inner[pos] = static_cast<int>(row[q].first);
+      value[pos] = row[q].second;
+    }
   }
-  SparseMatrix op(n, n);
-  op.setFromTriplets(trip.begin(), trip.end());
-  return op;
+  outer[n] = static_cast<int>(pos);
+  return SparseMatrix(averaging);
 }
 
 }  // namespace
@@ -217,14 +241,17 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
   sum.seconds["eco_q"] = phase_seconds();
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
-  CRIRL_ASSIGN_OR_RETURN(
-      SparseMatrix averaging,
-      StateAveragingOperator(policy, result.theta, states, actions, log_density,
-                             options.value_neighbors, options.value_bandwidth,
-                             &result.value_bandwidth));
   SparseMatrix op(n, n);
-  op.setIdentity();
-  op -= averaging;
+  {
+    // Scoped: the operator is n x value_neighbors non-zeros; keep one copy.
+    CRIRL_ASSIGN_OR_RETURN(
+        SparseMatrix averaging,
+        StateAveragingOperator(policy, result.theta, states, actions, log_density,
+                               options.value_neighbors, options.value_bandwidth,
+                               &result.value_bandwidth));
+    op.setIdentity();
+    op -= averaging;
+  }
   std::optional<EcoRResult> eco_r;
   std::optional<EcoRProjector> projector;
   if (dense) {

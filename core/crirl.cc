@@ -150,9 +150,15 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
 
   // Step 6: Hessian terms.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
+  // tr-proj needs only the trace functional and the diagnostics' one Hessian,
+  // both from the structured form; the other criteria form many Hessians and
+  // use the stored M_e when they fit.
+  const int64_t cache_doubles =
+      options.selection.criterion == Criterion::kTraceProjection
+          ? 0
+          : options.max_cached_hessian_doubles;
   CRIRL_ASSIGN_OR_RETURN(HessianEstimator hessians,
-                         HessianEstimator::Create(policy, pairs, dataset, scores,
-                                                  options.max_cached_hessian_doubles,
+                         HessianEstimator::Create(policy, pairs, dataset, scores, cache_doubles,
                                                   SubProgress(progress, 0.5, 0.7)));
   sum.hessian_episodes = hessians.num_episodes();
   sum.hessian_cached = hessians.cached();

@@ -56,8 +56,10 @@ struct CrIrlOptions {
   EcoRProjectorOptions projector;  // reduced path
   // The dense path refuses more visited pairs than this (ResourceExhausted).
   int32_t max_dense_pairs = 6000;
-  // Per-episode k x k Hessian terms are cached while N k^2 doubles stay below
-  // this (default 2^27 doubles = 1 GiB); above it they are rebuilt on demand.
+  // tr-heu / tr-opt / me-opt: the per-episode k x k Hessian terms M_e are
+  // stored while N k^2 doubles stay below this (default 2^27 doubles = 1
+  // GiB) to batch the many Hessians these criteria form; above it, and for
+  // tr-proj, Hessians come from the structured estimator (policy_hessian.h).
   int64_t max_cached_hessian_doubles = int64_t{1} << 27;
   absl::Status Validate() const;
 };

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <Eigen/SparseLU>
+#include <Eigen/UmfPackSupport>
 
 #include "absl/strings/str_cat.h"
 
@@ -15,7 +17,11 @@ namespace crirl {
 namespace {
 
 using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-using Lu = Eigen::SparseLU<SparseMatrix, Eigen::COLAMDOrdering<int>>;
+using EigenLu = Eigen::SparseLU<SparseMatrix, Eigen::COLAMDOrdering<int>>;
+using UmfpackLu = Eigen::UmfPackLU<SparseMatrix>;
+
+std::string LuError(const EigenLu& lu) { return lu.lastErrorMessage(); }
+std::string LuError(const UmfpackLu&) { return "UMFPACK reported a singular or invalid matrix"; }
 
 // Strongly connected components of the graph with an edge i -> j for every
 // stored non-zero T(i, j), i != j (iterative Tarjan; component ids are in
@@ -95,12 +101,14 @@ SparseMatrix Submatrix(const SparseMatrix& a, const std::vector<int32_t>& row_po
   return out;
 }
 
+// `m` must outlive `lu` (UMFPACK keeps a reference for its solves).
+template <class Lu>
 absl::Status Factorize(const SparseMatrix& m, const char* what, Lu* lu) {
   lu->analyzePattern(m);
   lu->factorize(m);
   if (lu->info() != Eigen::Success) {
     return absl::InternalError(absl::StrCat("eco_r projector: sparse LU of ", what,
-                                            " failed: ", lu->lastErrorMessage()));
+                                            " failed: ", LuError(*lu)));
   }
   return absl::OkStatus();
 }
@@ -120,6 +128,9 @@ absl::Status EcoRProjectorOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat(
         "projector.prune_tolerance: ", prune_tolerance, " is outside [0, 1e-3)"));
   }
+  if (sparse_lu != SparseLuBackend::kUmfpack && sparse_lu != SparseLuBackend::kEigen) {
+    return absl::InvalidArgumentError("projector.sparse_lu: unknown backend");
+  }
   if (!(complement_tolerance > 0.0 && complement_tolerance < 1.0)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "projector.complement_tolerance: ", complement_tolerance, " is outside (0, 1)"));
@@ -130,6 +141,15 @@ absl::Status EcoRProjectorOptions::Validate() const {
 absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
                                                     ConstMatrixRef score_range,
                                                     const EcoRProjectorOptions& options) {
+  if (options.sparse_lu == SparseLuBackend::kEigen)
+    return CreateWith<EigenLu>(op, score_range, options);
+  return CreateWith<UmfpackLu>(op, score_range, options);
+}
+
+template <class Lu>
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
+                                                        ConstMatrixRef score_range,
+                                                        const EcoRProjectorOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   const int32_t n = static_cast<int32_t>(op.rows());
@@ -243,9 +263,12 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
   }
   s.num_transient_pairs = nt;
 
+  // The factored matrices live as long as their factorisations (UMFPACK
+  // solves refer to them).
   Lu lu_tt_transposed;
+  SparseMatrix att_t;
   if (nt > 0) {
-    const SparseMatrix att_t = Submatrix(a, tpos, tpos, nt, nt, /*transpose=*/true);
+    att_t = Submatrix(a, tpos, tpos, nt, nt, /*transpose=*/true);
     if (absl::Status st = Factorize(att_t, "A^T on the transient pairs", &lu_tt_transposed);
         !st.ok())
       return st;
@@ -254,6 +277,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
   // classes), and the reduced system without local index 0, non-singular for
   // an irreducible stochastic block. mu_c (null(A^T)) is stored sparse.
   std::vector<Lu> lu_class(f);
+  std::vector<SparseMatrix> reduced_class(f);
   std::vector<Eigen::Triplet<double>> mu_trip;
   for (int32_t c = 0; c < f; ++c) {
     const int32_t m = static_cast<int32_t>(members[c].size());
@@ -274,7 +298,8 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
       if (t3.row() > 0 && t3.col() > 0) red.emplace_back(t3.row() - 1, t3.col() - 1, t3.value());
       if (t3.row() > 0 && t3.col() == 0) rhs(t3.row() - 1) -= t3.value();
     }
-    SparseMatrix reduced(m - 1, m - 1);
+    SparseMatrix& reduced = reduced_class[c];
+    reduced.resize(m - 1, m - 1);
     reduced.setFromTriplets(red.begin(), red.end());
     reduced.makeCompressed();
     if (absl::Status st = Factorize(reduced, "a closed class of A^T", &lu_class[c]); !st.ok())

@@ -28,6 +28,12 @@
 
 namespace crirl {
 
+// The sparse LU behind the projector's solves. UMFPACK (SuiteSparse, the
+// default) is several times faster than Eigen's SparseLU on the 1e5-1e7
+// sample kNN operators of continuous CR-IRL; Eigen's is the reference the
+// tests compare with (same projector to round-off).
+enum class SparseLuBackend { kUmfpack, kEigen };
+
 struct EcoRProjectorOptions {
   // A closed class of T counts as stochastic (A singular on it) when every
   // row sum is within this of 1. Near-deterministic experts put rows at
@@ -41,6 +47,7 @@ struct EcoRProjectorOptions {
   double complement_tolerance = 1e-10;
   // Entries of T = I - A at or below this are treated as zero (see .cc).
   double prune_tolerance = 1e-13;
+  SparseLuBackend sparse_lu = SparseLuBackend::kUmfpack;
   absl::Status Validate() const;
 };
 
@@ -87,6 +94,10 @@ class EcoRProjector {
 
  private:
   EcoRProjector() = default;
+  template <class Lu>
+  static absl::StatusOr<EcoRProjector> CreateWith(const SparseMatrix& op,
+                                                  ConstMatrixRef score_range,
+                                                  const EcoRProjectorOptions& options);
   Matrix q_;         // |D| x r'
   SparseMatrix mu_;  // |D| x f
   EcoRProjectorSummary summary_;

@@ -162,6 +162,11 @@ double GaussianLinearPolicy::LogDensity(ConstVectorRef theta, ConstVectorRef s,
   return log_norm_ - 0.5 * z.squaredNorm();
 }
 
+Matrix GaussianLinearPolicy::Whiten(ConstMatrixRef x) const {
+  assert(x.rows() == action_dim());
+  return cholesky_.triangularView<Eigen::Lower>().solve(x);
+}
+
 Vector GaussianLinearPolicy::Score(ConstVectorRef theta, ConstVectorRef s, ConstVectorRef a) const {
   assert(a.size() == action_dim());
   const Vector pr = precision_ * (a - Mean(theta, s));

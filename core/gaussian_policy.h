@@ -83,6 +83,12 @@ class GaussianLinearPolicy {
   // a = K s + L z with Sigma = L L^T, z ~ N(0, I).
   Vector Sample(ConstVectorRef theta, ConstVectorRef s, std::mt19937_64* rng) const;
 
+  // L^{-1} x for Sigma = L L^T, per column of x (action_dim x m): then
+  // log pi(a|s) = log_normalizer() - ||L^{-1} a - L^{-1} K s||^2 / 2, which
+  // lets callers evaluate many (s, a) combinations from whitened columns.
+  Matrix Whiten(ConstMatrixRef x) const;
+  double log_normalizer() const { return log_norm_; }
+
   // Batch versions over n samples: states n x state_dim, actions n x
   // action_dim (row j = sample j).
   Vector LogDensities(ConstVectorRef theta, ConstMatrixRef states, ConstMatrixRef actions) const;

@@ -4,6 +4,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
 
 namespace crirl {
 
@@ -34,47 +35,277 @@ ScoreMatrix ComputeScores(const BoltzmannPolicy& policy, ConstVectorRef theta,
   return out;
 }
 
+HessianEstimator HessianEstimator::Prepare(const BoltzmannPolicy& policy,
+                                           const VisitedPairs& pairs,
+                                           const FiniteDataset& dataset,
+                                           const ScoreMatrix& scores) {
+  HessianEstimator est;
+  est.scores_ = &scores;
+  est.num_actions_ = policy.num_actions();
+  const int32_t n_ep = static_cast<int32_t>(dataset.episodes.size());
+  est.k_ = static_cast<int32_t>(scores.scores.cols());
+  est.num_active_features_ = static_cast<int32_t>(scores.active_features.size());
+  // Pairs are sorted by (state, action): each visited state's pairs are a
+  // contiguous range.
+  const int32_t num_pairs = pairs.size();
+  est.pair_vstate_.resize(num_pairs);
+  est.state_begin_.clear();
+  for (int32_t j = 0; j < num_pairs; ++j) {
+    if (j == 0 || pairs.state(j) != pairs.state(j - 1))
+      est.state_begin_.push_back(j);
+    est.pair_vstate_[j] = static_cast<int32_t>(est.state_begin_.size()) - 1;
+  }
+  est.state_begin_.push_back(num_pairs);
+  const int32_t num_vstates = static_cast<int32_t>(est.state_begin_.size()) - 1;
+  est.feature_begin_.assign(1, 0);
+  for (int32_t v = 0; v < num_vstates; ++v) {
+    const int32_t s = pairs.state(est.state_begin_[v]);
+    for (int32_t i = 0; i < est.num_active_features_; ++i) {
+      const double z = policy.features()(s, scores.active_features[i]);
+      if (z == 0.0) continue;
+      est.feature_index_.push_back(i);
+      est.feature_value_.push_back(z);
+    }
+    est.feature_begin_.push_back(static_cast<int32_t>(est.feature_index_.size()));
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<size_t>(dataset.NumSteps()));
+  for (int32_t e = 0; e < n_ep; ++e)
+    for (const Step& st : dataset.episodes[e].steps)
+      trip.emplace_back(pairs.Find(st.state, st.action), e, 1.0);
+  est.counts_.resize(num_pairs, n_ep);
+  est.counts_.setFromTriplets(trip.begin(), trip.end());  // sums duplicates
+  est.counts_.makeCompressed();
+  // g_e = sum_t grad log pi = S^T c_e.
+  est.g_ = scores.scores.transpose() * est.counts_;
+  est.gamma_ = pairs.discounted_visits();
+  return est;
+}
+
 absl::StatusOr<HessianEstimator> HessianEstimator::Create(
     const BoltzmannPolicy& policy, const VisitedPairs& pairs, const FiniteDataset& dataset,
     const ScoreMatrix& scores, int64_t max_cached_doubles, const ProgressCallback& progress) {
-  HessianEstimator est;
-  est.policy_ = &policy;
-  est.scores_ = &scores;
-  const int32_t n_ep = static_cast<int32_t>(dataset.episodes.size());
-  const int32_t k = static_cast<int32_t>(scores.scores.cols());
-  est.k_ = k;
-  est.pair_state_.resize(pairs.size());
-  for (int32_t j = 0; j < pairs.size(); ++j) est.pair_state_[j] = pairs.state(j);
-  est.visits_.resize(n_ep);
-  for (int32_t e = 0; e < n_ep; ++e) {
-    std::map<int32_t, int32_t> count;
-    for (const Step& s : dataset.episodes[e].steps) ++count[pairs.Find(s.state, s.action)];
-    est.visits_[e].assign(count.begin(), count.end());
+  HessianEstimator est = Prepare(policy, pairs, dataset, scores);
+  est.structured_ = true;
+  const int32_t n_ep = est.num_episodes_from_counts();
+  const bool cache = n_ep > 0 && static_cast<int64_t>(est.k_) * est.k_ * n_ep <= max_cached_doubles;
+  CRIRL_RETURN_IF_ERROR(
+      est.StructuredEpisodeNorms(cache ? SubProgress(progress, 0.0, 0.5) : progress));
+  if (cache) {
+    const ProgressCallback sub = SubProgress(progress, 0.5, 1.0);
+    Matrix m_all(static_cast<Eigen::Index>(est.k_) * est.k_, n_ep);
+    for (int32_t e = 0; e < n_ep; ++e) {
+      if (e % 64 == 0) {
+        CRIRL_RETURN_IF_ERROR(ReportProgress(
+            sub, {"hessian", static_cast<double>(e) / n_ep,
+                  absl::StrCat("caching episode ", e, " of ", n_ep)}));
+      }
+      const Matrix m = est.BuildEpisodeMatrix(e);
+      m_all.col(e) = Eigen::Map<const Vector>(m.data(), m.size());
+    }
+    est.m_all_ = std::move(m_all);
   }
-  est.g_.resize(k, n_ep);
+  est.FinishBaseline();
+  return est;
+}
+
+absl::StatusOr<HessianEstimator> HessianEstimator::CreatePerEpisode(
+    const BoltzmannPolicy& policy, const VisitedPairs& pairs, const FiniteDataset& dataset,
+    const ScoreMatrix& scores, int64_t max_cached_doubles, const ProgressCallback& progress) {
+  HessianEstimator est = Prepare(policy, pairs, dataset, scores);
+  const int32_t n_ep = est.num_episodes_from_counts();
+  const int32_t k = est.k_;
   est.trace_m_.resize(n_ep);
   est.w_.resize(n_ep);
   const bool cache = static_cast<int64_t>(k) * k * n_ep <= max_cached_doubles;
-  if (cache) est.m_all_.resize(static_cast<Eigen::Index>(k) * k, n_ep);
+  Matrix m_all;
+  if (cache) m_all.resize(static_cast<Eigen::Index>(k) * k, n_ep);
   for (int32_t e = 0; e < n_ep; ++e) {
     if (e % 16 == 0) {
-      absl::Status st = ReportProgress(
+      CRIRL_RETURN_IF_ERROR(ReportProgress(
           progress, {"hessian", static_cast<double>(e) / n_ep,
-                     absl::StrCat("episode ", e, " of ", n_ep)});
-      if (!st.ok()) return st;
+                     absl::StrCat("episode ", e, " of ", n_ep)}));
     }
-    Vector g = Vector::Zero(k);
-    for (const auto& [j, cnt] : est.visits_[e]) g += cnt * scores.scores.row(j).transpose();
-    est.g_.col(e) = g;
-    // BuildEpisodeMatrix needs g_ filled for e.
     const Matrix m = est.BuildEpisodeMatrix(e);
     est.trace_m_(e) = m.trace();
     est.w_(e) = m.squaredNorm();
-    if (cache) est.m_all_.col(e) = Eigen::Map<const Vector>(m.data(), m.size());
+    if (cache) m_all.col(e) = Eigen::Map<const Vector>(m.data(), m.size());
   }
-  est.gamma_ = pairs.discounted_visits();
+  est.m_all_ = std::move(m_all);
   est.FinishBaseline();
   return est;
+}
+
+absl::Status HessianEstimator::StructuredEpisodeNorms(const ProgressCallback& progress) {
+  const int32_t n_ep = num_episodes_from_counts();
+  const int32_t na = num_actions_;
+  const int32_t nfa = num_active_features_;
+  const int32_t nsym = na * (na + 1) / 2;
+  const int32_t num_vstates = static_cast<int32_t>(state_begin_.size()) - 1;
+  trace_m_.resize(n_ep);
+  w_.resize(n_ep);
+  // ||B_e||^2 for B_e = sum_s kron(m_s, z_s z_s^T) is
+  //   sum_{s, s'} <m_s, m_s'>_F (z_s^T z_s')^2.
+  // Disjoint feature supports (tabular features): only s = s' terms.
+  // Otherwise per episode the cheaper of (a) accumulating the blocks
+  // sum_s m_s(b, d) z_s z_s^T on the feature supports (sum_s nnz(z_s)^2
+  // updates of |A|(|A|+1)/2 numbers) and (b) the Gram form with
+  // K_e = Z_e Z_e^T (q^2 inner products, q = states in the episode).
+  std::vector<int32_t> owner(nfa, -1);
+  bool disjoint = true;
+  for (int32_t v = 0; v < num_vstates && disjoint; ++v) {
+    for (int32_t p = feature_begin_[v]; p < feature_begin_[v + 1]; ++p) {
+      int32_t& o = owner[feature_index_[p]];
+      if (o >= 0 && o != v) {
+        disjoint = false;
+        break;
+      }
+      o = v;
+    }
+  }
+  constexpr int64_t kMaxAccumulatorDoubles = int64_t{1} << 22;
+  const bool use_accumulator =
+      !disjoint && static_cast<int64_t>(nfa) * nfa * nsym <= kMaxAccumulatorDoubles;
+  std::vector<double> acc(use_accumulator ? static_cast<size_t>(nfa) * nfa * nsym : 0, 0.0);
+  std::vector<char> touched_mark(use_accumulator ? static_cast<size_t>(nfa) * nfa : 0, 0);
+  std::vector<int32_t> touched;
+  // Per episode: visited-state indices and symmetric vec(m_s) (off-diagonal
+  // entries scaled by sqrt(2), so dot products are Frobenius products).
+  std::vector<int32_t> ep_states;
+  Matrix ep_m(nsym, 0);
+  Matrix ms(na, na);
+  Vector u(na);
+  const double sqrt2 = std::sqrt(2.0);
+  for (int32_t e = 0; e < n_ep; ++e) {
+    if (e % 256 == 0) {
+      CRIRL_RETURN_IF_ERROR(ReportProgress(
+          progress, {"hessian", static_cast<double>(e) / n_ep,
+                     absl::StrCat("episode ", e, " of ", n_ep)}));
+    }
+    ep_states.clear();
+    int32_t q = 0;
+    const auto g = g_.col(e);
+    double trace_b = 0.0, gbg = 0.0, bb = 0.0;
+    int64_t support_cost = 0;
+    SparseMatrix::InnerIterator it(counts_, e);
+    while (it) {
+      const int32_t v = pair_vstate_[it.row()];
+      ms.setZero();
+      for (; it && pair_vstate_[it.row()] == v; ++it)
+        ms += it.value() * scores_->action_hessian[it.row()];
+      const int32_t f0 = feature_begin_[v], f1 = feature_begin_[v + 1];
+      double zz = 0.0;
+      u.setZero();
+      for (int32_t p = f0; p < f1; ++p) {
+        const double z = feature_value_[p];
+        zz += z * z;
+        for (int32_t b = 0; b < na; ++b) u(b) += g(b * nfa + feature_index_[p]) * z;
+      }
+      // tr kron(m, zz^T) = tr(m) ||z||^2; g^T kron(m, zz^T) g = u^T m u with
+      // u = G_e^T z (G_e the nfa x |A| reshape of g_e).
+      trace_b += ms.trace() * zz;
+      gbg += u.dot(ms * u);
+      if (disjoint) {
+        bb += zz * zz * ms.squaredNorm();
+        continue;
+      }
+      if (q >= ep_m.cols()) ep_m.conservativeResize(nsym, std::max<Eigen::Index>(16, 2 * q));
+      for (int32_t b = 0, t = 0; b < na; ++b)
+        for (int32_t d = b; d < na; ++d, ++t) ep_m(t, q) = b == d ? ms(b, d) : sqrt2 * ms(b, d);
+      ep_states.push_back(v);
+      support_cost += static_cast<int64_t>(f1 - f0) * (f1 - f0);
+      ++q;
+    }
+    if (!disjoint && q > 0) {
+      if (use_accumulator && support_cost <= static_cast<int64_t>(q) * q) {
+        for (int32_t a = 0; a < q; ++a) {
+          const int32_t v = ep_states[a];
+          const auto mv = ep_m.col(a);
+          for (int32_t p = feature_begin_[v]; p < feature_begin_[v + 1]; ++p) {
+            for (int32_t r = feature_begin_[v]; r < feature_begin_[v + 1]; ++r) {
+              const int32_t cell = feature_index_[p] * nfa + feature_index_[r];
+              if (!touched_mark[cell]) {
+                touched_mark[cell] = 1;
+                touched.push_back(cell);
+              }
+              const double zz = feature_value_[p] * feature_value_[r];
+              double* dst = &acc[static_cast<size_t>(cell) * nsym];
+              for (int32_t t = 0; t < nsym; ++t) dst[t] += zz * mv(t);
+            }
+          }
+        }
+        for (int32_t cell : touched) {
+          double* dst = &acc[static_cast<size_t>(cell) * nsym];
+          for (int32_t t = 0; t < nsym; ++t) {
+            bb += dst[t] * dst[t];
+            dst[t] = 0.0;
+          }
+          touched_mark[cell] = 0;
+        }
+        touched.clear();
+      } else {
+        const auto mq = ep_m.leftCols(q);
+        const Matrix mm = mq.transpose() * mq;  // <m_s, m_s'>_F
+        for (int32_t a = 0; a < q; ++a) {
+          for (int32_t c = 0; c <= a; ++c) {
+            const int32_t va = ep_states[a], vc = ep_states[c];
+            // z_a^T z_c over the sorted supports.
+            double kac = 0.0;
+            int32_t p = feature_begin_[va], r = feature_begin_[vc];
+            while (p < feature_begin_[va + 1] && r < feature_begin_[vc + 1]) {
+              if (feature_index_[p] < feature_index_[r]) {
+                ++p;
+              } else if (feature_index_[p] > feature_index_[r]) {
+                ++r;
+              } else {
+                kac += feature_value_[p++] * feature_value_[r++];
+              }
+            }
+            bb += (a == c ? 1.0 : 2.0) * kac * kac * mm(a, c);
+          }
+        }
+      }
+    }
+    const double gg = g.squaredNorm();
+    trace_m_(e) = gg + trace_b;
+    // ||g g^T + B||^2 = ||g||^4 + 2 g^T B g + ||B||^2.
+    w_(e) = gg * gg + 2.0 * gbg + bb;
+  }
+  return absl::OkStatus();
+}
+
+Matrix HessianEstimator::StructuredCombine(ConstVectorRef coeffs) const {
+  const int32_t na = num_actions_;
+  const int32_t nfa = num_active_features_;
+  Matrix out(k_, k_);
+  const Matrix weighted = g_ * coeffs.asDiagonal();
+  out.noalias() = weighted * g_.transpose();
+  const Vector per_pair = counts_ * coeffs;
+  const int32_t num_vstates = static_cast<int32_t>(state_begin_.size()) - 1;
+  Matrix ms(na, na);
+  for (int32_t v = 0; v < num_vstates; ++v) {
+    ms.setZero();
+    bool any = false;
+    for (int32_t j = state_begin_[v]; j < state_begin_[v + 1]; ++j) {
+      if (per_pair(j) == 0.0) continue;
+      ms += per_pair(j) * scores_->action_hessian[j];
+      any = true;
+    }
+    if (!any) continue;
+    const int32_t f0 = feature_begin_[v], f1 = feature_begin_[v + 1];
+    for (int32_t d = 0; d < na; ++d) {
+      for (int32_t b = 0; b < na; ++b) {
+        const double mbd = ms(b, d);
+        if (mbd == 0.0) continue;
+        for (int32_t r = f0; r < f1; ++r) {
+          const double zr = mbd * feature_value_[r];
+          double* col = out.col(d * nfa + feature_index_[r]).data() + b * nfa;
+          for (int32_t p = f0; p < f1; ++p) col[feature_index_[p]] += zr * feature_value_[p];
+        }
+      }
+    }
+  }
+  return out;
 }
 
 absl::StatusOr<HessianEstimator> HessianEstimator::FromEpisodeTerms(
@@ -140,18 +371,21 @@ Matrix HessianEstimator::EpisodeMatrix(int32_t e) const {
 
 Matrix HessianEstimator::BuildEpisodeMatrix(int32_t e) const {
   const ScoreMatrix& sc = *scores_;
-  const int32_t na = policy_->num_actions();
-  const int32_t nfa = static_cast<int32_t>(sc.active_features.size());
+  const int32_t na = num_actions_;
+  const int32_t nfa = num_active_features_;
   // Group the Hessian terms by state: sum_j cnt kron(m_j, z z^T).
   std::map<int32_t, Matrix> per_state;
-  for (const auto& [j, cnt] : visits_[e]) {
-    auto [it, inserted] = per_state.try_emplace(pair_state_[j], Matrix::Zero(na, na));
-    it->second += cnt * sc.action_hessian[j];
+  for (SparseMatrix::InnerIterator it(counts_, e); it; ++it) {
+    const int32_t j = static_cast<int32_t>(it.row());
+    auto [pos, inserted] = per_state.try_emplace(pair_vstate_[j], Matrix::Zero(na, na));
+    pos->second += it.value() * sc.action_hessian[j];
   }
   Matrix m = g_.col(e) * g_.col(e).transpose();
   Vector z(nfa);
-  for (const auto& [s, ms] : per_state) {
-    for (int32_t i = 0; i < nfa; ++i) z(i) = policy_->features()(s, sc.active_features[i]);
+  for (const auto& [v, ms] : per_state) {
+    z.setZero();
+    for (int32_t p = feature_begin_[v]; p < feature_begin_[v + 1]; ++p)
+      z(feature_index_[p]) = feature_value_[p];
     const Matrix zz = z * z.transpose();
     for (int32_t b = 0; b < na; ++b)
       for (int32_t d = 0; d < na; ++d)
@@ -165,6 +399,7 @@ Matrix HessianEstimator::Combine(ConstVectorRef coeffs) const {
     const Vector flat = m_all_ * coeffs;
     return Eigen::Map<const Matrix>(flat.data(), k_, k_);
   }
+  if (structured_) return StructuredCombine(coeffs);
   Matrix out = Matrix::Zero(k_, k_);
   for (int32_t e = 0; e < num_episodes(); ++e)
     if (coeffs(e) != 0.0) out += coeffs(e) * EpisodeMatrix(e);

@@ -42,16 +42,36 @@ ScoreMatrix ComputeScores(const BoltzmannPolicy& policy, ConstVectorRef theta,
 
 class HessianEstimator {
  public:
-  // Builds g_e, tr(M_e), w_e and h. M_e are cached when N k^2 doubles fit in
-  // `max_cached_doubles`, otherwise rebuilt on demand. Reports the phase-local
-  // fraction (wrap the callback with SubProgress). CancelledError if the
-  // callback asks to stop.
+  // The finite (eps-Boltzmann) estimator. The per-step score and log-policy
+  // Hessian depend only on the pair, so every per-episode sum is a
+  // count-weighted sum over the visited pairs (docs/algorithm.md, "Structured
+  // Hessian estimator"): g_e = S^T c_e, tr(M_e) and w_e = ||M_e||_F^2 come
+  // from per-state factors without forming M_e, and
+  //   sum_e coeffs_e M_e = G diag(coeffs) G^T
+  //                        + sum_s kron(sum_{j in s} (C coeffs)_j m_j, z_s z_s^T)
+  // (C the |D| x N visit counts). Cost O(steps + N k + sum_e sum_s nnz(z_s)^2
+  // |A|^2) to build, O(N k^2 + |S| k^2) per Hessian. The M_e are also stored
+  // (for batched Hessians: tr-heu, SDP criteria) when N k^2 doubles fit in
+  // `max_cached_doubles`; pass 0 when only a few Hessians are needed.
+  // `policy` and `scores` are borrowed and must outlive the estimator.
+  // Reports the phase-local fraction (wrap the callback with SubProgress).
+  // CancelledError if the callback asks to stop.
   static absl::StatusOr<HessianEstimator> Create(const BoltzmannPolicy& policy,
                                                  const VisitedPairs& pairs,
                                                  const FiniteDataset& dataset,
                                                  const ScoreMatrix& scores,
                                                  int64_t max_cached_doubles,
                                                  const ProgressCallback& progress);
+
+  // The reference construction the structured one replaced: forms every M_e
+  // (O(steps k^2)) and takes tr(M_e), ||M_e||^2 from it; Combine sums the
+  // cached or rebuilt M_e. Kept so tests can compare the two to round-off.
+  static absl::StatusOr<HessianEstimator> CreatePerEpisode(const BoltzmannPolicy& policy,
+                                                           const VisitedPairs& pairs,
+                                                           const FiniteDataset& dataset,
+                                                           const ScoreMatrix& scores,
+                                                           int64_t max_cached_doubles,
+                                                           const ProgressCallback& progress);
 
   // Generic form for any policy model: `episode_scores` is k x N (g_e),
   // `episode_matrices[e]` = M_e (k x k), `discounted_visits` is Gamma
@@ -97,15 +117,32 @@ class HessianEstimator {
 
  private:
   HessianEstimator() = default;
+  int32_t num_episodes_from_counts() const { return static_cast<int32_t>(counts_.cols()); }
+  // Shared set-up of both finite constructions: counts, g_e, feature rows.
+  static HessianEstimator Prepare(const BoltzmannPolicy& policy, const VisitedPairs& pairs,
+                                  const FiniteDataset& dataset, const ScoreMatrix& scores);
   Matrix BuildEpisodeMatrix(int32_t e) const;
+  // tr(M_e) and ||M_e||_F^2 of the structured form (fills trace_m_, w_).
+  absl::Status StructuredEpisodeNorms(const ProgressCallback& progress);
+  // sum_e coeffs_e M_e from the structured form.
+  Matrix StructuredCombine(ConstVectorRef coeffs) const;
   // Fills mean_visits_, t_ and the gradient baseline weights from g_,
   // trace_m_, w_ and gamma_.
   void FinishBaseline();
-  const BoltzmannPolicy* policy_ = nullptr;  // borrowed for rebuilds
-  const ScoreMatrix* scores_ = nullptr;
-  // Per episode: (pair index, visit count) for rebuilding M_e.
-  std::vector<std::vector<std::pair<int32_t, int32_t>>> visits_;
-  std::vector<int32_t> pair_state_;
+  const ScoreMatrix* scores_ = nullptr;  // borrowed: action_hessian per pair
+  bool structured_ = false;             // Combine via StructuredCombine
+  int32_t num_actions_ = 0;
+  // Finite data: visit counts C (|D| x N) and, per visited state v (in
+  // pairs.states() order), its pairs [state_begin_[v], state_begin_[v+1])
+  // and its active feature row as a sparse support (feature_index_,
+  // feature_value_ in [feature_begin_[v], feature_begin_[v+1])).
+  SparseMatrix counts_;
+  std::vector<int32_t> pair_vstate_;
+  std::vector<int32_t> state_begin_;
+  std::vector<int32_t> feature_begin_;
+  std::vector<int32_t> feature_index_;
+  std::vector<double> feature_value_;
+  int32_t num_active_features_ = 0;
   int32_t k_ = 0;
   Matrix g_;
   Vector trace_m_;

@@ -12,7 +12,7 @@ PACKAGES=(
   libspdlog-dev libfmt-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
   libsqlite3-dev libnanoflann-dev libssl-dev
-  libdsdp-dev libglpk-dev liblapack-dev libblas-dev
+  libdsdp-dev libglpk-dev liblapack-dev libblas-dev libsuitesparse-dev
   python3 python3-grpcio python3-protobuf
 )
 

@@ -703,7 +703,8 @@ TEST_P(TaxiCrIrlTest, SummaryIsConsistent) {
     EXPECT_EQ(s.eco_r.mode, mode);
     EXPECT_EQ(s.selection.num_features, s.eco_r.dimension);
     EXPECT_EQ(s.hessian_episodes, 100);
-    EXPECT_TRUE(s.hessian_cached);
+    // tr-proj needs no stored M_e (the structured estimator, policy_hessian.h).
+    EXPECT_FALSE(s.hessian_cached);
     // tr-proj: weights = -tr / ||tr||, so tr H(R) = -||P_Psi t||.
     EXPECT_NEAR(s.reward_hessian_trace, -s.selection.projected_trace_norm,
                 1e-9 * s.selection.projected_trace_norm);

@@ -1,0 +1,125 @@
+// Finite CR-IRL (SolveFinite, tr-proj, Taxi eps-Boltzmann expert, eps 0.1)
+// for a growing number of episodes, and the Hessian estimator alone against
+// the per-episode reference it replaced (docs/benchmarks.md, issue 13).
+// Run: build/bench/finite_scaling_bench --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "core/crirl.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/expert_policy.h"
+#include "core/policy_hessian.h"
+
+namespace crirl {
+namespace {
+
+double PeakRssMiB() {
+  struct rusage usage;
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB
+}
+
+const FiniteDataset& Data(int episodes) {
+  static auto* cache = new std::map<int, std::unique_ptr<FiniteDataset>>();
+  if (auto it = cache->find(episodes); it != cache->end()) return *it->second;
+  taxi::ExpertOptions eo;
+  eo.eps = 0.1;
+  auto expert = taxi::MakeExpert(eo);
+  if (!expert.ok()) std::abort();
+  SamplingOptions so;
+  so.num_episodes = episodes;
+  so.horizon = taxi::kHorizon;
+  so.seed = 1;
+  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
+  if (!data.ok()) std::abort();
+  data->num_states = taxi::kNumStates;
+  data->num_actions = taxi::kNumActions;
+  return *cache->emplace(episodes, std::make_unique<FiniteDataset>(*std::move(data)))
+              .first->second;
+}
+
+// Whole solve, tr-proj (default), as `crirl solve` runs it.
+void BM_SolveFiniteTaxi(benchmark::State& state) {
+  const FiniteDataset& data = Data(static_cast<int>(state.range(0)));
+  const Matrix features = taxi::Features();
+  CrIrlOptions o;
+  o.eps = 0.1;
+  std::map<std::string, double> phases;
+  for (auto _ : state) {
+    auto r = SolveFinite(data, &features, o);
+    if (!r.ok()) {
+      state.SkipWithError(std::string(r.status().message()).c_str());
+      return;
+    }
+    phases = r->summary.seconds;
+  }
+  state.counters["steps"] = static_cast<double>(data.NumSteps());
+  state.counters["peak_rss_MiB"] = PeakRssMiB();
+  for (const char* p : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select", "diagnostics"})
+    state.counters[std::string(p) + "_s"] = phases[p];
+}
+BENCHMARK(BM_SolveFiniteTaxi)
+    ->Arg(10)->Arg(100)->Arg(1000)->Arg(5000)->Arg(20000)
+    ->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// tr-heu (default definiteness ratio 0.1) on Taxi-100: the dense path with
+// one eigenvalue problem per ECO-R basis vector.
+void BM_SolveFiniteTaxiHeuristic(benchmark::State& state) {
+  const FiniteDataset& data = Data(static_cast<int>(state.range(0)));
+  const Matrix features = taxi::Features();
+  CrIrlOptions o;
+  o.eps = 0.1;
+  o.selection.criterion = Criterion::kTraceHeuristic;
+  std::map<std::string, double> phases;
+  int32_t features_used = 0;
+  for (auto _ : state) {
+    auto r = SolveFinite(data, &features, o);
+    if (!r.ok()) {
+      state.SkipWithError(std::string(r.status().message()).c_str());
+      return;
+    }
+    phases = r->summary.seconds;
+    features_used = r->summary.selection.num_features;
+  }
+  state.counters["eco_r_dim"] = features_used;
+  for (const char* p : {"eco_q", "eco_r", "hessian", "select", "diagnostics"})
+    state.counters[std::string(p) + "_s"] = phases[p];
+}
+BENCHMARK(BM_SolveFiniteTaxiHeuristic)->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+#ifndef CRIRL_BASELINE  // CreatePerEpisode exists only in the new version
+// Hessian estimator + one Hessian (the diagnostics'): structured (arg 1) vs
+// the per-episode reference (arg 0, no cache: as SolveFinite ran it before).
+void BM_HessianEstimatorTaxi(benchmark::State& state) {
+  const FiniteDataset& data = Data(static_cast<int>(state.range(0)));
+  const bool structured = state.range(1) == 1;
+  const Matrix features = taxi::Features();
+  auto expert = MakeExpertPolicy(data, &features, 0.1, std::nullopt, BcOptions{}, {});
+  if (!expert.ok()) std::abort();
+  const VisitedPairs pairs = VisitedPairs::FromDataset(data);
+  const ScoreMatrix scores = ComputeScores(expert->policy, expert->theta, pairs);
+  const Vector psi = Vector::Ones(pairs.size());
+  for (auto _ : state) {
+    auto h = structured
+                 ? HessianEstimator::Create(expert->policy, pairs, data, scores, 0, {})
+                 : HessianEstimator::CreatePerEpisode(expert->policy, pairs, data, scores, 0, {});
+    if (!h.ok()) std::abort();
+    benchmark::DoNotOptimize(h->Hessian(psi));
+  }
+  state.counters["steps"] = static_cast<double>(data.NumSteps());
+}
+BENCHMARK(BM_HessianEstimatorTaxi)
+    ->Args({1000, 0})->Args({1000, 1})->Args({5000, 0})->Args({5000, 1})
+    ->Unit(benchmark::kMillisecond)->Iterations(1);
+#endif  // CRIRL_BASELINE
+
+}  // namespace
+}  // namespace crirl
+
+BENCHMARK_MAIN();

@@ -1,0 +1,78 @@
+// The ECO-R projector's two sparse LU backends (core/eco_r_projector.h):
+// UMFPACK (the default) against Eigen's SparseLU (the reference): the same
+// complement dimension and the same projector and tr-proj reward to
+// round-off, on continuous LQG (a kNN operator) and on Taxi (model-free and
+// model-based operators).
+#include <cmath>
+#include <random>
+
+#include "core/continuous_crirl.h"
+#include "core/crirl.h"
+#include "core/envs/lqg.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "gtest/gtest.h"
+
+namespace crirl {
+namespace {
+
+TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnLqg) {
+  const lqg::LqgSpec spec = lqg::Spec1D();
+  auto gain = lqg::OptimalGain(spec);
+  ASSERT_TRUE(gain.ok()) << gain.status();
+  lqg::SamplingOptions so;
+  so.num_episodes = 30;
+  so.seed = 5;
+  auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Constant(1, 1, 1.0), so);
+  ASSERT_TRUE(data.ok()) << data.status();
+  ContinuousCrIrlOptions o;
+  o.covariance = Matrix::Constant(1, 1, 1.0);
+  o.projector.sparse_lu = SparseLuBackend::kEigen;
+  auto eigen = SolveContinuous(*data, o);
+  ASSERT_TRUE(eigen.ok()) << eigen.status();
+  o.projector.sparse_lu = SparseLuBackend::kUmfpack;
+  auto umfpack = SolveContinuous(*data, o);
+  ASSERT_TRUE(umfpack.ok()) << umfpack.status();
+  ASSERT_TRUE(eigen->summary.projector.has_value());
+  ASSERT_TRUE(umfpack->summary.projector.has_value());
+  EXPECT_EQ(umfpack->summary.projector->complement_dimension,
+            eigen->summary.projector->complement_dimension);
+  EXPECT_EQ(umfpack->summary.projector->num_closed_classes,
+            eigen->summary.projector->num_closed_classes);
+  EXPECT_LT(umfpack->summary.projector->solve_residual, 1e-10);
+  EXPECT_LT((umfpack->reward - eigen->reward).norm(), 1e-9);
+  EXPECT_NEAR(umfpack->summary.reward_hessian_trace, eigen->summary.reward_hessian_trace,
+              1e-9 * std::abs(eigen->summary.reward_hessian_trace));
+}
+
+TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
+  taxi::ExpertOptions eo;
+  eo.eps = 0.1;
+  auto expert = taxi::MakeExpert(eo);
+  ASSERT_TRUE(expert.ok()) << expert.status();
+  SamplingOptions so;
+  so.num_episodes = 80;
+  so.horizon = taxi::kHorizon;
+  so.seed = 3;
+  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
+  ASSERT_TRUE(data.ok()) << data.status();
+  const Matrix features = taxi::Features();
+  for (EcoRMode mode : {EcoRMode::kModelFree, EcoRMode::kModelBased}) {
+    SCOPED_TRACE(mode == EcoRMode::kModelFree ? "model-free" : "model-based");
+    CrIrlOptions o;
+    o.eps = 0.1;
+    o.eco_r.mode = mode;
+    o.solver = SolverPath::kReduced;
+    o.projector.sparse_lu = SparseLuBackend::kEigen;
+    auto eigen = SolveFinite(*data, &features, o);
+    ASSERT_TRUE(eigen.ok()) << eigen.status();
+    o.projector.sparse_lu = SparseLuBackend::kUmfpack;
+    auto umfpack = SolveFinite(*data, &features, o);
+    ASSERT_TRUE(umfpack.ok()) << umfpack.status();
+    EXPECT_EQ(umfpack->summary.eco_r.dimension, eigen->summary.eco_r.dimension);
+    EXPECT_LT((umfpack->reward - eigen->reward).norm(), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace crirl

@@ -1,0 +1,170 @@
+// The structured finite Hessian estimator (HessianEstimator::Create) against
+// the per-episode reference it replaced (CreatePerEpisode, which forms every
+// M_e): the same g_e, tr(M_e), w_e = ||M_e||^2, trace functional, Hessians
+// and gradient to round-off, on Taxi (sparse one-hot groups of features), a
+// random MDP with tabular features (disjoint supports) and one with dense
+// random features (both ||B_e||^2 forms: short and long episodes).
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "core/boltzmann_policy.h"
+#include "core/crirl.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/finite_mdp.h"
+#include "core/policy_hessian.h"
+#include "core/visited_pairs.h"
+#include "gtest/gtest.h"
+
+namespace crirl {
+namespace {
+
+// A random MDP: num_next random successors per (s, a), uniform initial state.
+FiniteMdp RandomMdp(int32_t num_states, int32_t num_actions, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int32_t> state(0, num_states - 1);
+  std::uniform_real_distribution<double> unit(0.1, 1.0);
+  FiniteMdp mdp;
+  mdp.num_states = num_states;
+  mdp.num_actions = num_actions;
+  mdp.gamma = 0.95;
+  mdp.transitions.resize(static_cast<size_t>(num_states) * num_actions);
+  for (auto& t : mdp.transitions) {
+    const double a = unit(rng), b = unit(rng);
+    t = {{state(rng), a / (a + b)}, {state(rng), b / (a + b)}};
+  }
+  mdp.reward = Matrix::Zero(num_states, num_actions);
+  mdp.initial = Vector::Constant(num_states, 1.0 / num_states);
+  return mdp;
+}
+
+struct Problem {
+  FiniteDataset data;
+  std::unique_ptr<BoltzmannPolicy> policy;
+  Vector theta;
+  std::unique_ptr<VisitedPairs> pairs;
+  std::unique_ptr<ScoreMatrix> scores;
+};
+
+std::unique_ptr<Problem> MakeProblem(const FiniteMdp& mdp, ConstMatrixRef expert,
+                                     const Matrix& features, double eps, int32_t episodes,
+                                     int32_t horizon, uint64_t seed) {
+  auto p = std::make_unique<Problem>();
+  SamplingOptions so;
+  so.num_episodes = episodes;
+  so.horizon = horizon;
+  so.seed = seed;
+  auto data = SampleEpisodes(mdp, expert, so);
+  EXPECT_TRUE(data.ok()) << data.status();
+  p->data = *std::move(data);
+  auto policy = BoltzmannPolicy::Create(features, mdp.num_actions, eps);
+  EXPECT_TRUE(policy.ok()) << policy.status();
+  p->policy = std::make_unique<BoltzmannPolicy>(*std::move(policy));
+  std::mt19937_64 rng(seed + 1);
+  std::normal_distribution<double> normal(0.0, 0.7);
+  p->theta.resize(p->policy->num_params());
+  for (Eigen::Index i = 0; i < p->theta.size(); ++i) p->theta(i) = normal(rng);
+  p->pairs = std::make_unique<VisitedPairs>(VisitedPairs::FromDataset(p->data));
+  p->scores = std::make_unique<ScoreMatrix>(ComputeScores(*p->policy, p->theta, *p->pairs));
+  return p;
+}
+
+double RelativeDiff(ConstMatrixRef a, ConstMatrixRef b) {
+  const double scale = std::max(a.norm(), b.norm());
+  return scale > 0.0 ? (a - b).norm() / scale : 0.0;
+}
+
+// Compares the structured estimator (uncached and cached) with the
+// per-episode reference on random rewards.
+void ExpectMatchesReference(const Problem& p) {
+  auto structured = HessianEstimator::Create(*p.policy, *p.pairs, p.data, *p.scores, 0, {});
+  ASSERT_TRUE(structured.ok()) << structured.status();
+  auto cached = HessianEstimator::Create(*p.policy, *p.pairs, p.data, *p.scores,
+                                         int64_t{1} << 27, {});
+  ASSERT_TRUE(cached.ok()) << cached.status();
+  auto reference = HessianEstimator::CreatePerEpisode(*p.policy, *p.pairs, p.data, *p.scores,
+                                                      int64_t{1} << 27, {});
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  EXPECT_FALSE(structured->cached());
+  EXPECT_TRUE(cached->cached());
+  EXPECT_TRUE(reference->cached());
+  EXPECT_LT(RelativeDiff(structured->episode_scores(), reference->episode_scores()), 1e-13);
+  // w_e = ||M_e||^2 from the factored form vs from the formed M_e.
+  for (int32_t e = 0; e < reference->num_episodes(); ++e) {
+    const Matrix m = reference->EpisodeMatrix(e);
+    ASSERT_NEAR(structured->episode_weights()(e), m.squaredNorm(), 1e-11 * m.squaredNorm())
+        << "episode " << e;
+    ASSERT_LT(RelativeDiff(cached->EpisodeMatrix(e), m), 1e-14) << "episode " << e;
+  }
+  EXPECT_LT(RelativeDiff(structured->episode_weights(), reference->episode_weights()), 1e-12);
+  EXPECT_LT(RelativeDiff(structured->trace_functional(), reference->trace_functional()),
+            1e-12);
+  EXPECT_LT(RelativeDiff(structured->mean_visits(), reference->mean_visits()), 1e-12);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 3; ++trial) {
+    Vector psi(p.pairs->size());
+    for (Eigen::Index j = 0; j < psi.size(); ++j) psi(j) = normal(rng);
+    const Matrix h_ref = reference->Hessian(psi);
+    EXPECT_LT(RelativeDiff(structured->Hessian(psi), h_ref), 1e-11) << "trial " << trial;
+    EXPECT_LT(RelativeDiff(cached->Hessian(psi), h_ref), 1e-11) << "trial " << trial;
+    EXPECT_NEAR(structured->Hessian(psi).trace(), structured->trace_functional().dot(psi),
+                1e-10 * h_ref.norm());
+    EXPECT_LT(RelativeDiff(structured->Gradient(psi), reference->Gradient(psi)), 1e-12);
+  }
+}
+
+TEST(StructuredHessian, MatchesPerEpisodeReferenceOnTaxi) {
+  taxi::ExpertOptions eo;
+  eo.eps = 0.1;
+  auto expert = taxi::MakeExpert(eo);
+  ASSERT_TRUE(expert.ok()) << expert.status();
+  auto p = MakeProblem(expert->mdp, expert->policy, taxi::Features(), 0.1, 60, taxi::kHorizon,
+                       11);
+  ExpectMatchesReference(*p);
+}
+
+TEST(StructuredHessian, MatchesPerEpisodeReferenceWithTabularFeatures) {
+  const FiniteMdp mdp = RandomMdp(40, 3, 5);
+  const Matrix uniform = Matrix::Constant(40, 3, 1.0 / 3);
+  auto p = MakeProblem(mdp, uniform, Matrix::Identity(40, 40), 0.2, 30, 60, 5);
+  ExpectMatchesReference(*p);
+}
+
+// Dense features: short episodes take the Gram form of ||B_e||^2 (q^2 < q
+// nnz^2), long ones the accumulated blocks.
+TEST(StructuredHessian, MatchesPerEpisodeReferenceWithDenseFeatures) {
+  const FiniteMdp mdp = RandomMdp(150, 4, 9);
+  const Matrix uniform = Matrix::Constant(150, 4, 0.25);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal;
+  Matrix features(150, 5);
+  for (Eigen::Index i = 0; i < features.size(); ++i) features.data()[i] = normal(rng);
+  for (int32_t horizon : {8, 300}) {
+    for (double eps : {0.0, 0.3}) {
+      SCOPED_TRACE(testing::Message() << "horizon " << horizon << " eps " << eps);
+      auto p = MakeProblem(mdp, uniform, features, eps, 25, horizon, 17);
+      ExpectMatchesReference(*p);
+    }
+  }
+}
+
+TEST(StructuredHessian, CancelledByProgressCallback) {
+  const FiniteMdp mdp = RandomMdp(40, 3, 5);
+  const Matrix uniform = Matrix::Constant(40, 3, 1.0 / 3);
+  auto p = MakeProblem(mdp, uniform, Matrix::Identity(40, 40), 0.2, 30, 60, 5);
+  int calls = 0;
+  auto h = HessianEstimator::Create(*p->policy, *p->pairs, p->data, *p->scores, 0,
+                                    [&calls](const Progress& progress) {
+                                      EXPECT_EQ(progress.phase, "hessian");
+                                      ++calls;
+                                      return false;
+                                    });
+  EXPECT_EQ(h.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(calls, 1);
+}
+
+}  // namespace
+}  // namespace crirl
