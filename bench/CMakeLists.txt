@@ -6,14 +6,18 @@ foreach(file ${bench_files})
 endforeach()
 
 # Before/after in one run (bench/run.sh, docs/benchmarks.md): with
-# -DCRIRL_BASELINE_CORE=/path/to/old/libcrirl_core.a the scaling benchmarks
-# are also linked against that archive (listed first, so its objects win)
-# as <name>_before. Only benchmarks whose calls exist in both versions.
+# -DCRIRL_BASELINE_CORE=/path/to/old/libcrirl_core.a and
+# -DCRIRL_BASELINE_SOURCE=<a checkout of the same commit> the scaling
+# benchmarks are also compiled against the old headers and linked against
+# that archive (listed first, so its objects win) as <name>_before. Only
+# benchmarks whose calls exist in both versions.
 set(CRIRL_BASELINE_CORE "" CACHE FILEPATH "libcrirl_core.a of the baseline for *_before benchmarks")
-if(CRIRL_BASELINE_CORE)
+set(CRIRL_BASELINE_SOURCE "" CACHE PATH "source tree of the baseline (its core/ headers)")
+if(CRIRL_BASELINE_CORE AND CRIRL_BASELINE_SOURCE)
   foreach(name finite_scaling_bench continuous_scaling_bench)
     add_executable(${name}_before ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc)
     target_compile_definitions(${name}_before PRIVATE CRIRL_BASELINE=1)
+    target_include_directories(${name}_before BEFORE PRIVATE ${CRIRL_BASELINE_SOURCE})
     target_link_libraries(${name}_before PRIVATE ${CRIRL_BASELINE_CORE} crirl_core
                           benchmark::benchmark)
   endforeach()

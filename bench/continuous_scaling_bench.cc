@@ -33,6 +33,7 @@ void BM_SolveContinuousLqg(benchmark::State& state) {
   o.covariance = Matrix::Constant(1, 1, 1.0);
   o.max_reduced_samples = int64_t{1} << 30;
   std::map<std::string, double> phases;
+  double projector_seconds = 0.0;
   for (auto _ : state) {
     auto r = SolveContinuous(*data, o);
     if (!r.ok()) {
@@ -40,7 +41,9 @@ void BM_SolveContinuousLqg(benchmark::State& state) {
       return;
     }
     phases = r->summary.seconds;
+    if (r->summary.projector.has_value()) projector_seconds = r->summary.projector->seconds;
   }
+  state.counters["projector_s"] = projector_seconds;
   state.counters["samples"] = static_cast<double>(data->NumSteps());
   state.counters["peak_rss_MiB"] = PeakRssMiB();
   for (const char* p : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select", "diagnostics",

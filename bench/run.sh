@@ -26,13 +26,13 @@ continuous_sizes="100 300 1000 3000 10000"
 for v in after before; do
   suffix=""; [ "$v" = before ] && suffix="_before"
   for n in $finite_sizes; do
-    run "$B/finite_scaling_bench$suffix" "BM_SolveFiniteTaxi/$n\$" "finite_${v}_$n"
+    run "$B/finite_scaling_bench$suffix" "BM_SolveFiniteTaxi/$n/" "finite_${v}_$n"
   done
-  run "$B/finite_scaling_bench$suffix" "BM_SolveFiniteTaxiHeuristic/100\$" "heu_${v}_100"
+  run "$B/finite_scaling_bench$suffix" "BM_SolveFiniteTaxiHeuristic/100/" "heu_${v}_100"
   for n in $continuous_sizes; do
     # The baseline refuses 1e7 samples (max_reduced_samples) and needs > 10 GiB.
     [ "$v" = before ] && [ "$n" = 100000 ] && continue
-    run "$B/continuous_scaling_bench$suffix" "BM_SolveContinuousLqg/$n\$" "cont_${v}_$n"
+    run "$B/continuous_scaling_bench$suffix" "BM_SolveContinuousLqg/$n/" "cont_${v}_$n"
   done
 done
 

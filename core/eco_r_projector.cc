@@ -102,8 +102,19 @@ SparseMatrix Submatrix(const SparseMatrix& a, const std::vector<int32_t>& row_po
 }
 
 // `m` must outlive `lu` (UMFPACK keeps a reference for its solves).
+void Configure(EigenLu*) {}
+// A = I - T has a diagonal 1 - T_jj that can be tiny next to its off-diagonal
+// entries (a sample that dominates its own neighbour average); UMFPACK's
+// symmetric strategy would prefer those diagonal pivots (residuals ~1e-8
+// measured on 2D LQG); the unsymmetric strategy pivots by column and keeps
+// residuals at round-off.
+void Configure(UmfpackLu* lu) {
+  lu->umfpackControl()(UMFPACK_STRATEGY) = UMFPACK_STRATEGY_UNSYMMETRIC;
+}
+
 template <class Lu>
 absl::Status Factorize(const SparseMatrix& m, const char* what, Lu* lu) {
+  Configure(lu);
   lu->analyzePattern(m);
   lu->factorize(m);
   if (lu->info() != Eigen::Success) {

@@ -3,7 +3,9 @@
 // complement dimension and the same projector and tr-proj reward to
 // round-off, on continuous LQG (a kNN operator) and on Taxi (model-free and
 // model-based operators).
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include "core/continuous_crirl.h"
@@ -16,17 +18,24 @@
 namespace crirl {
 namespace {
 
-TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnLqg) {
-  const lqg::LqgSpec spec = lqg::Spec1D();
+class LqgBackendTest : public ::testing::TestWithParam<int> {};
+
+// 1D: the slowly mixing neighbour chain makes A_TT ill-conditioned (see
+// reduced_solver_test.cc), so two exact LUs agree to ~1e-6 in the reward;
+// 2D: to 1e-9.
+TEST_P(LqgBackendTest, UmfpackMatchesEigenSparseLu) {
+  const int dim = GetParam();
+  const lqg::LqgSpec spec = dim == 1 ? lqg::Spec1D() : lqg::Spec2DCoupled();
   auto gain = lqg::OptimalGain(spec);
   ASSERT_TRUE(gain.ok()) << gain.status();
+  const Matrix sigma = Matrix::Identity(dim, dim);
   lqg::SamplingOptions so;
   so.num_episodes = 30;
   so.seed = 5;
-  auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Constant(1, 1, 1.0), so);
+  auto data = lqg::SampleEpisodes(spec, *gain, sigma, so);
   ASSERT_TRUE(data.ok()) << data.status();
   ContinuousCrIrlOptions o;
-  o.covariance = Matrix::Constant(1, 1, 1.0);
+  o.covariance = sigma;
   o.projector.sparse_lu = SparseLuBackend::kEigen;
   auto eigen = SolveContinuous(*data, o);
   ASSERT_TRUE(eigen.ok()) << eigen.status();
@@ -39,11 +48,17 @@ TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnLqg) {
             eigen->summary.projector->complement_dimension);
   EXPECT_EQ(umfpack->summary.projector->num_closed_classes,
             eigen->summary.projector->num_closed_classes);
-  EXPECT_LT(umfpack->summary.projector->solve_residual, 1e-10);
-  EXPECT_LT((umfpack->reward - eigen->reward).norm(), 1e-9);
+  std::cout << dim << "D LQG solve residual: UMFPACK " << umfpack->summary.projector->solve_residual
+            << ", Eigen " << eigen->summary.projector->solve_residual << ", ||dR|| "
+            << (umfpack->reward - eigen->reward).norm() << "\n";
+  EXPECT_LT(umfpack->summary.projector->solve_residual,
+            std::max(1e-12, 10 * eigen->summary.projector->solve_residual));
+  EXPECT_LT((umfpack->reward - eigen->reward).norm(), dim == 1 ? 1e-5 : 1e-9);
   EXPECT_NEAR(umfpack->summary.reward_hessian_trace, eigen->summary.reward_hessian_trace,
               1e-9 * std::abs(eigen->summary.reward_hessian_trace));
 }
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, LqgBackendTest, ::testing::Values(1, 2));
 
 TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
   taxi::ExpertOptions eo;
