@@ -1,37 +1,30 @@
-# crirl_client_io: file formats (CSV in, JSON/CSV out) for the CLI. No gRPC.
-file(GLOB CRIRL_CLIENT_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cc)
-add_library(crirl_client_io STATIC ${CRIRL_CLIENT_IO_SOURCES})
-target_include_directories(crirl_client_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crirl_client_io PUBLIC crirl_core nlohmann_json::nlohmann_json
-  absl::status absl::statusor absl::strings)
+# crirl_client: the C++ client library (StatusOr API over the gRPC stubs).
+add_library(crirl_client STATIC lib/client.cc)
+target_include_directories(crirl_client PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_client PUBLIC crirl_proto crirl_core gRPC::grpc++
+  PRIVATE crirl_convert)
 
-# crirl_client: C++ client library (StatusOr API over the gRPC stubs).
-file(GLOB CRIRL_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cc)
-if(CRIRL_CLIENT_SOURCES)
-  add_library(crirl_client STATIC ${CRIRL_CLIENT_SOURCES})
-  target_include_directories(crirl_client PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(crirl_client PUBLIC crirl_convert crirl_proto gRPC::grpc++)
-  set(CRIRL_CLI_REMOTE crirl_client)
-endif()
+# The `crirl` subcommands, compiled once for both executables (crirl and
+# crirl-eval). In-process solving, generators, the evaluator and the
+# experiments run here, so the CLI links every core tier; the server does not.
+add_library(crirl_cli_commands OBJECT
+  cli/continuous.cc
+  cli/eval.cc
+  cli/exit_codes.cc
+  cli/experiment.cc
+  cli/remote.cc)
+target_link_libraries(crirl_cli_commands PUBLIC crirl_client crirl_convert crirl_formats
+  crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)
 
-file(GLOB CRIRL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
-list(REMOVE_ITEM CRIRL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cc)
-if(CRIRL_CLI_SOURCES)
-  # The subcommands, compiled once for both executables.
-  add_library(crirl_cli_commands OBJECT ${CRIRL_CLI_SOURCES})
-  target_link_libraries(crirl_cli_commands PUBLIC ${CRIRL_CLI_REMOTE} crirl_client_io crirl_core
-    CLI11::CLI11)
-  add_executable(crirl ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cc)
-  target_link_libraries(crirl PRIVATE crirl_cli_commands)
-  # crirl-eval: the same program with `eval` implied (client/cli/eval.h).
-  add_executable(crirl-eval ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cc)
-  target_compile_definitions(crirl-eval PRIVATE CRIRL_IMPLIED_SUBCOMMAND="eval")
-  target_link_libraries(crirl-eval PRIVATE crirl_cli_commands)
-endif()
+add_executable(crirl cli/main.cc)
+target_link_libraries(crirl PRIVATE crirl_cli_commands)
+# crirl-eval: the same program with `eval` implied (client/cli/eval.h).
+add_executable(crirl-eval cli/main.cc)
+target_compile_definitions(crirl-eval PRIVATE CRIRL_IMPLIED_SUBCOMMAND="eval")
+target_link_libraries(crirl-eval PRIVATE crirl_cli_commands)
 
-file(GLOB CRIRL_EXAMPLES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/examples/*.cc)
-foreach(file ${CRIRL_EXAMPLES})
-  get_filename_component(name ${file} NAME_WE)
-  add_executable(${name} ${file})
-  target_link_libraries(${name} PRIVATE crirl_client crirl_core)
+# Sample clients.
+foreach(name continuous_remote taxi_remote)
+  add_executable(${name} examples/${name}.cc)
+  target_link_libraries(${name} PRIVATE crirl_client crirl_envs crirl_core)
 endforeach()

@@ -1,20 +1,46 @@
-# crirl_core: the CR-IRL math. Links Eigen and abseil (status/strings), plus two
-# numerical solvers from Debian: DSDP (semidefinite programs, TR-opt/ME-opt)
-# and GLPK (linear programs, LPAL).
-file(GLOB CRIRL_CORE_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/envs/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/baselines/*.cc)
+# The core tiers, each its own target; links only point down:
+#   crirl_core (CR-IRL math) <- crirl_envs <- crirl_eval <- crirl_experiments
+#   crirl_core <- crirl_baselines <- crirl_experiments
+#   crirl_core <- crirl_formats (file formats, used by client and server)
+# tests/layering_test.sh fails when a file includes a header of a tier that
+# its target does not depend on (the arrows above).
+
+# crirl_core: the CR-IRL math (Alg. 4.1), finite and continuous. Eigen and
+# abseil status/strings, nanoflann (headers) for kNN, DSDP for the exact
+# SDP criteria (TR-opt / ME-opt). No I/O, threads, logging or protobuf.
 find_path(DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp REQUIRED)
 find_library(DSDP_LIBRARY dsdp REQUIRED)
-find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
-find_library(GLPK_LIBRARY glpk REQUIRED)
 find_package(BLAS REQUIRED)
 find_package(LAPACK REQUIRED)
-add_library(crirl_core STATIC ${CRIRL_CORE_SOURCES})
+add_library(crirl_core STATIC
+  behavioral_cloning.cc
+  boltzmann_policy.cc
+  continuous_crirl.cc
+  continuous_dataset.cc
+  crirl.cc
+  eco_q.cc
+  eco_r.cc
+  eco_r_projector.cc
+  expert_policy.cc
+  finite_mdp.cc
+  gaussian_policy.cc
+  hessian_subspace.cc
+  knn_reward.cc
+  knn_search.cc
+  policy_hessian.cc
+  reward_completion.cc
+  reward_selection.cc
+  sdp_criteria.cc
+  trajectory.cc
+  visited_pairs.cc)
 target_include_directories(crirl_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
-  PRIVATE absl::str_format ${DSDP_LIBRARY} ${GLPK_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
-target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR} ${GLPK_INCLUDE_DIR})
+  PRIVATE absl::str_format ${DSDP_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR})
+
+add_subdirectory(envs)
+add_subdirectory(baselines)
+add_subdirectory(eval)
+add_subdirectory(experiments)
+add_subdirectory(formats)

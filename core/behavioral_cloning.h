@@ -7,7 +7,7 @@
 // over weighted (state, action) samples (W = sum of weights). On separable
 // (deterministic-expert) data the unregularised maximiser is at infinity: the
 // softmax saturates, visited-pair scores shrink to ~1e-10 and every later
-// CR-IRL step works on round-off (../docs/algorithm.md, "BC default").
+// CR-IRL step works on round-off (docs/algorithm.md, "BC default").
 // The default l2 = 1e-4 keeps the fit finite and well conditioned.
 #ifndef CRIRL_CORE_BEHAVIORAL_CLONING_H_
 #define CRIRL_CORE_BEHAVIORAL_CLONING_H_

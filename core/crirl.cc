@@ -69,13 +69,18 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   CRIRL_RETURN_IF_ERROR(options.Validate());
   const int32_t num_states = dataset.EffectiveNumStates();
   const int32_t num_actions = dataset.EffectiveNumActions();
-  // Step 0 (4.2): the policy model and the expert's parameters.
-  CRIRL_ASSIGN_OR_RETURN(ExpertPolicy expert,
-                         MakeExpertPolicy(dataset, state_features, options.eps, options.theta,
-                                          options.bc, progress));
-  const BoltzmannPolicy& policy = expert.policy;
   CrIrlResult result;
   CrIrlSummary& sum = result.summary;
+  // Steps 0-2 (4.2, 4.3.1): the expert's policy, D, occupancy, scores.
+  CRIRL_ASSIGN_OR_RETURN(ExpertData data,
+                         PrepareExpertData(dataset, state_features, options.eps, options.theta,
+                                           options.bc, options.occupancy, progress, &clock,
+                                           &sum.seconds));
+  const BoltzmannPolicy& policy = data.expert.policy;
+  const VisitedPairs& pairs = data.pairs;
+  const Matrix& pi = data.pi;
+  const Vector& delta = data.delta;
+  const ScoreMatrix& scores = data.scores;
   sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
   sum.num_steps = dataset.NumSteps();
   sum.num_states = num_states;
@@ -83,25 +88,13 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   sum.eps = options.eps;
   sum.num_params = policy.num_params();
   sum.occupancy = options.occupancy;
-
-  result.theta = std::move(expert.theta);
+  result.theta = data.expert.theta;
   sum.theta_given = options.theta.has_value();
-  sum.bc = expert.bc;
-  sum.seconds["bc"] = clock.Lap();
-
-  // Steps 1-2: D, occupancy, scores.
-  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"occupancy", 0.1, ""}));
-  const VisitedPairs pairs = VisitedPairs::FromDataset(dataset);
-  const Matrix pi = policy.ProbabilityTable(result.theta);
-  const Vector delta = EstimateOccupancy(pairs, dataset, options.occupancy, pi);
-  const ScoreMatrix scores = ComputeScores(policy, result.theta, pairs);
+  sum.bc = data.expert.bc;
   sum.num_pairs = pairs.size();
   sum.num_visited_states = static_cast<int32_t>(pairs.states().size());
-  for (int32_t s : pairs.states())
-    if (static_cast<int32_t>(pairs.PairsOfState(s).size()) == num_actions)
-      ++sum.num_fully_visited_states;
+  sum.num_fully_visited_states = data.num_fully_visited_states;
   sum.num_active_params = static_cast<int32_t>(scores.active_params.size());
-  sum.seconds["occupancy"] = clock.Lap();
 
   sum.solver = ResolveSolverPath(options.solver, options.selection.criterion);
   const bool dense = sum.solver == SolverPath::kDense;
@@ -111,8 +104,7 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
         "max_dense_pairs = ", options.max_dense_pairs,
         " (O(|D|^3) time, O(|D|^2) memory); use solver reduced"));
   }
-  const int32_t rank_bound =
-      std::min(sum.num_active_params, sum.num_pairs - sum.num_fully_visited_states);
+  const int32_t rank_bound = data.rank_bound;
   int32_t rows_without_transitions = 0;
   const SparseMatrix op =
       options.eco_r.mode == EcoRMode::kModelFree
@@ -182,12 +174,7 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   sum.seconds["diagnostics"] = clock.Lap();
 
   // Step 9: completion.
-  result.pair_state.resize(pairs.size());
-  result.pair_action.resize(pairs.size());
-  for (int32_t j = 0; j < pairs.size(); ++j) {
-    result.pair_state[j] = pairs.state(j);
-    result.pair_action[j] = pairs.action(j);
-  }
+  PairIds(pairs, &result.pair_state, &result.pair_action);
   if (dataset.num_states > 0 && dataset.num_actions > 0) {
     CompletionSummary cs;
     CRIRL_ASSIGN_OR_RETURN(Matrix table,

@@ -1,8 +1,7 @@
 // The ECO-R space without an |D| x |D| basis: the orthogonal projector P onto
 // span(Psi) = A null(G^T W) (thesis 4.4, Alg. 4.1 steps 3-5), held through a
 // small basis Q of its orthogonal complement, P y = y - Q Q^T y
-// (../shared/notes/hessian-subspace-reduction.md, section 3;
-// docs/algorithm.md, "Reduced solver").
+// (docs/algorithm.md, "Reduced solver", which gives the derivation).
 //
 // span(Psi)^perp = { y : A^T y in range(W G) }. With U = orth(W G) (|D| x r):
 //   complement = A^{T+} (range(U) cap range(A^T)) + null(A^T).

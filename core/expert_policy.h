@@ -1,4 +1,4 @@
-// Alg. 4.1 step 0 for finite data, shared by CR-IRL (core/crirl.h) and the
+// Alg. 4.1 steps 0-2 for finite data, shared by CR-IRL (core/crirl.h) and the
 // PVF baseline (core/baselines/pvf.h): the eps-Boltzmann policy model over
 // the state features (one-hot when none are given) and the expert's
 // parameters, user-given or fitted by behavioural cloning (4.2).
@@ -6,31 +6,22 @@
 #define CRIRL_CORE_EXPERT_POLICY_H_
 
 #include <chrono>
+#include <cstdint>
+#include <map>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/behavioral_cloning.h"
 #include "core/boltzmann_policy.h"
+#include "core/policy_hessian.h"
 #include "core/progress.h"
 #include "core/trajectory.h"
 #include "core/types.h"
+#include "core/visited_pairs.h"
 
 namespace crirl {
-
-struct ExpertPolicy {
-  BoltzmannPolicy policy;
-  Vector theta;
-  std::optional<BcSummary> bc;  // set when theta was fitted
-};
-
-// Reports phase "bc" once the policy model exists. InvalidArgument when
-// `state_features` has fewer rows than the data's states or a given theta
-// has the wrong size (naming the field); Cancelled if `progress` says stop.
-absl::StatusOr<ExpertPolicy> MakeExpertPolicy(const FiniteDataset& dataset,
-                                              const Matrix* state_features, double eps,
-                                              const std::optional<Vector>& theta,
-                                              const BcOptions& bc,
-                                              const ProgressCallback& progress);
 
 // Seconds since construction (Total) and since the previous Lap.
 class Stopwatch {
@@ -49,6 +40,52 @@ class Stopwatch {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
   std::chrono::steady_clock::time_point last_ = start_;
 };
+
+struct ExpertPolicy {
+  BoltzmannPolicy policy;
+  Vector theta;
+  std::optional<BcSummary> bc;  // set when theta was fitted
+};
+
+// Reports phase "bc" once the policy model exists. InvalidArgument when
+// `state_features` has fewer rows than the data's states or a given theta
+// has the wrong size (naming the field); Cancelled if `progress` says stop.
+absl::StatusOr<ExpertPolicy> MakeExpertPolicy(const FiniteDataset& dataset,
+                                              const Matrix* state_features, double eps,
+                                              const std::optional<Vector>& theta,
+                                              const BcOptions& bc,
+                                              const ProgressCallback& progress);
+
+// Alg. 4.1 steps 0-2 on finite data, shared by CR-IRL (SolveFinite) and the
+// PVF baseline (SolvePvf): the expert policy (step 0, MakeExpertPolicy), the
+// visited pairs D, the policy table pi(a|s) at theta, the occupancy estimate
+// delta over D (4.3.1) and the score matrix (4.7).
+struct ExpertData {
+  ExpertPolicy expert;
+  VisitedPairs pairs;
+  Matrix pi;            // |S| x |A|
+  Vector delta;         // |D|
+  ScoreMatrix scores;   // |D| x active params
+  // States of D with every action visited: each removes one dimension from
+  // the span the scores can reach, so the ECO-Q rank is at most
+  // min(active params, |D| - num_fully_visited_states) (= rank_bound).
+  int32_t num_fully_visited_states = 0;
+  int32_t rank_bound = 0;
+};
+
+// Reports phases "bc" (inside MakeExpertPolicy) and "occupancy" at 0.1;
+// records seconds["bc"] and seconds["occupancy"] from `clock`. Errors as
+// MakeExpertPolicy.
+absl::StatusOr<ExpertData> PrepareExpertData(const FiniteDataset& dataset,
+                                             const Matrix* state_features, double eps,
+                                             const std::optional<Vector>& theta,
+                                             const BcOptions& bc, OccupancyEstimator occupancy,
+                                             const ProgressCallback& progress, Stopwatch* clock,
+                                             std::map<std::string, double>* seconds);
+
+// The ids of D's pairs in order (for results that list the visited rewards).
+void PairIds(const VisitedPairs& pairs, std::vector<int32_t>* states,
+             std::vector<int32_t>* actions);
 
 }  // namespace crirl
 

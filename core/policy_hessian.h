@@ -9,7 +9,7 @@
 // (the scalar optimal baseline of 2.39). Both R_e and b are linear in psi, so
 // H(psi) = sum_e (h_e^T psi) M_e with h_e = (Gamma[:, e] - sum_i w_i Gamma[:, i]
 // / sum w) / N: psi enters only through the |D| x N matrix h
-// (../docs/algorithm.md). tr H(psi) = t^T psi with t = h tr(M).
+// (docs/algorithm.md). tr H(psi) = t^T psi with t = h tr(M).
 #ifndef CRIRL_CORE_POLICY_HESSIAN_H_
 #define CRIRL_CORE_POLICY_HESSIAN_H_
 

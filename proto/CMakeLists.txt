@@ -27,11 +27,14 @@ target_include_directories(crirl_proto PUBLIC ${PROTO_GEN_DIR})
 target_link_libraries(crirl_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_compile_options(crirl_proto PRIVATE -w)
 
-# crirl_convert: the one place where protobuf messages meet core types.
-file(GLOB CRIRL_CONVERT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/convert/*.cc)
-if(CRIRL_CONVERT_SOURCES)
-  add_library(crirl_convert STATIC ${CRIRL_CONVERT_SOURCES})
-  target_include_directories(crirl_convert PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(crirl_convert PUBLIC crirl_proto crirl_core nlohmann_json::nlohmann_json
-    crirl_client_io OpenSSL::Crypto)
-endif()
+# crirl_convert: where protobuf messages meet core types, one file per
+# concept (core never sees a message type).
+add_library(crirl_convert STATIC
+  convert/content_id.cc
+  convert/dataset.cc
+  convert/dataset_builder.cc
+  convert/job_spec.cc
+  convert/stored_result.cc)
+target_include_directories(crirl_convert PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_convert PUBLIC crirl_proto crirl_core
+  PRIVATE crirl_formats OpenSSL::Crypto)

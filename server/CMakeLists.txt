@@ -1,22 +1,26 @@
-# Layers: core <- jobs <- service <- server (enforced by these links).
-file(GLOB CRIRL_JOBS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/jobs/*.cc)
-if(CRIRL_JOBS_SOURCES)
-  add_library(crirl_jobs STATIC ${CRIRL_JOBS_SOURCES})
-  target_include_directories(crirl_jobs PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(crirl_jobs PUBLIC crirl_convert crirl_proto crirl_core
-    absl::synchronization absl::time SQLite::SQLite3 Threads::Threads)
-endif()
+# Layers: core <- jobs <- service <- server (enforced by these links). The
+# server links only what it runs: the CR-IRL math, the conversions and the
+# file formats (summary JSON) -- not the environments, evaluator or
+# baselines.
 
-file(GLOB CRIRL_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cc)
-if(CRIRL_SERVICE_SOURCES)
-  add_library(crirl_service STATIC ${CRIRL_SERVICE_SOURCES})
-  target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
-    gRPC::grpc++_reflection spdlog::spdlog)
-endif()
+# crirl_jobs: job store (SQLite), job manager (queue, workers, state
+# machine), reward evaluation on stored results. No gRPC.
+add_library(crirl_jobs STATIC
+  jobs/job_manager.cc
+  jobs/reward_evaluator.cc
+  jobs/sqlite_job_store.cc)
+target_include_directories(crirl_jobs PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_jobs PUBLIC crirl_convert crirl_proto crirl_core
+  absl::synchronization absl::time SQLite::SQLite3 Threads::Threads)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
-  add_executable(crirl_server main.cc)
-  target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs absl::flags
-    absl::flags_parse spdlog::spdlog)
-endif()
+# crirl_service: the gRPC handlers and the one status conversion.
+add_library(crirl_service STATIC
+  service/crirl_service.cc
+  service/status_convert.cc)
+target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
+  gRPC::grpc++_reflection spdlog::spdlog)
+
+add_executable(crirl_server main.cc)
+target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs absl::flags
+  absl::flags_parse spdlog::spdlog)

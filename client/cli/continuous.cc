@@ -1,5 +1,7 @@
 #include "client/cli/continuous.h"
 
+#include "client/cli/exit_codes.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -20,9 +22,9 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "client/io/continuous_csv.h"
-#include "client/io/csv.h"
-#include "client/io/reward_model_json.h"
+#include "core/formats/continuous_csv.h"
+#include "core/formats/csv.h"
+#include "core/formats/reward_model_json.h"
 #include "core/continuous_crirl.h"
 #include "core/envs/car_on_hill.h"
 #include "core/envs/lqg.h"
@@ -32,26 +34,6 @@ namespace crirl::cli {
 namespace {
 
 using Json = nlohmann::json;
-
-// ---------------------------------------------------------------- errors
-
-// main.cc's exit codes; a dataset above --max-samples is invalid input too.
-int ExitCodeFor(const absl::Status& st) {
-  switch (st.code()) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange:
-    case absl::StatusCode::kResourceExhausted: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    default: return 1;
-  }
-}
-
-int Fail(const absl::Status& st) {
-  std::cerr << "crirl: error: " << st.message() << "\n";
-  return ExitCodeFor(st);
-}
 
 // ---------------------------------------------------------------- arguments
 

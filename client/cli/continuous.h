@@ -2,7 +2,7 @@
 //
 //   solve  on continuous trajectories. main.cc's `solve` reads the header of
 //          --trajectories: a column named state_<i> or action_<i> selects
-//          the continuous solver (client/io/continuous_csv.h), otherwise
+//          the continuous solver (core/formats/continuous_csv.h), otherwise
 //          the finite one. Shared flags: --trajectories, --theta, --gamma,
 //          --criterion, --eco-r (model-free only), --eco-q-tolerance,
 //          --eco-r-tolerance, --definiteness-ratio, --out, --quiet.

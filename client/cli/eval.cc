@@ -1,4 +1,5 @@
 #include "client/cli/eval.h"
+#include "client/cli/exit_codes.h"
 
 #include <cmath>
 #include <cstdio>
@@ -10,30 +11,16 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "client/io/csv.h"
-#include "client/io/reward_model_json.h"
+#include "core/formats/csv.h"
+#include "core/formats/reward_model_json.h"
 #include "client/lib/client.h"
 #include "core/envs/car_on_hill.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
 #include "core/eval/lqg_policy_gradient.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/stored_result.h"
 
 namespace crirl::cli {
-
-int EvalExitCode(const absl::Status& st) {
-  switch (st.code()) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange:
-    case absl::StatusCode::kAlreadyExists: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    case absl::StatusCode::kUnavailable:
-    case absl::StatusCode::kDeadlineExceeded: return 5;
-    default: return 1;
-  }
-}
 
 absl::Status WriteCurvesCsv(const eval::EvaluationResult& r, const std::string& path) {
   std::ofstream out(path);
@@ -71,19 +58,10 @@ struct EvalCommands::State {
 
 namespace {
 
-int Fail(const absl::Status& st) {
-  std::cerr << "crirl eval: error: " << st.message() << "\n";
-  return EvalExitCode(st);
-}
+int EvalFail(const absl::Status& st) { return cli::Fail(st, "crirl eval"); }
 
-int FailRemote(const absl::Status& st, const std::string& server) {
-  std::cerr << "crirl eval: error: " << absl::StatusCodeToString(st.code()) << ": "
-            << st.message();
-  if (st.code() == absl::StatusCode::kUnavailable) {
-    std::cerr << " (is crirl_server running at " << server << "? see --server)";
-  }
-  std::cerr << "\n";
-  return EvalExitCode(st);
+int EvalFailRemote(const absl::Status& st, const std::string& server) {
+  return cli::FailRemote(st, server, "crirl eval");
 }
 
 nlohmann::json Ci(const eval::CurveSummary& s, Eigen::Index i) {
@@ -160,48 +138,48 @@ int EvalCommands::State::Run() {
   std::string source = "true reward";
   if (!table.empty()) {
     if (env != "taxi") {
-      return Fail(absl::InvalidArgumentError("--table: a reward table is for --env taxi (use "
+      return EvalFail(absl::InvalidArgumentError("--table: a reward table is for --env taxi (use "
                                              "--model for " + env + ")"));
     }
     auto t = io::ReadStateFeatures(table, taxi::kNumStates);
-    if (!t.ok()) return Fail(absl::InvalidArgumentError("--table: " + std::string(t.status().message())));
+    if (!t.ok()) return EvalFail(absl::InvalidArgumentError("--table: " + std::string(t.status().message())));
     reward_table = std::move(*t);
     source = table;
   } else if (!model.empty()) {
     if (env == "taxi") {
-      return Fail(absl::InvalidArgumentError(
+      return EvalFail(absl::InvalidArgumentError(
           "--model: a continuous reward model is for --env lqg or car (use --table for taxi)"));
     }
     auto m = io::ReadRewardModelJson(model);
-    if (!m.ok()) return Fail(m.status());
+    if (!m.ok()) return EvalFail(m.status());
     reward_model = std::move(*m);
     source = model;
   } else if (!job.empty()) {
     client::ClientOptions co;
     co.timeout = std::chrono::milliseconds(static_cast<int64_t>(timeout * 1000));
     auto cl = client::Client::Connect(server, co);
-    if (!cl.ok()) return Fail(cl.status());
+    if (!cl.ok()) return EvalFail(cl.status());
     auto res = (*cl)->GetResult(job);
-    if (!res.ok()) return FailRemote(res.status(), server);
+    if (!res.ok()) return EvalFailRemote(res.status(), server);
     source = "job " + job + " at " + server;
     if (res->table.size() > 0) {
       if (env != "taxi") {
-        return Fail(absl::InvalidArgumentError(
+        return EvalFail(absl::InvalidArgumentError(
             "--job: job " + job + " produced a finite reward table; --env " + env +
             " needs a continuous model"));
       }
       reward_table = std::move(res->table);
     } else if (res->header.has_continuous_model()) {
       if (env == "taxi") {
-        return Fail(absl::InvalidArgumentError("--job: job " + job +
+        return EvalFail(absl::InvalidArgumentError("--job: job " + job +
                                                " produced a continuous model; --env taxi needs a "
                                                "finite reward table"));
       }
       auto m = convert::ToKnnRewardModel(res->header.continuous_model());
-      if (!m.ok()) return Fail(m.status());
+      if (!m.ok()) return EvalFail(m.status());
       reward_model = std::move(*m);
     } else {
-      return Fail(absl::InvalidArgumentError("--job: job " + job +
+      return EvalFail(absl::InvalidArgumentError("--job: job " + job +
                                              " has neither a reward table nor a model"));
     }
   }
@@ -213,7 +191,7 @@ int EvalCommands::State::Run() {
   if (env == "taxi") {
     eval::TaxiEvaluationOptions o;
     auto l = eval::ParseFiniteLearner(learner);
-    if (!l.ok()) return Fail(absl::InvalidArgumentError("--learner: " + std::string(l.status().message())));
+    if (!l.ok()) return EvalFail(absl::InvalidArgumentError("--learner: " + std::string(l.status().message())));
     o.learner = *l;
     o.runs = runs;
     o.seed = seed;
@@ -222,15 +200,15 @@ int EvalCommands::State::Run() {
     if (learning_rate > 0) o.learning_rate = learning_rate;
     o.eval_every = eval_every;
     o.expert_eps = expert_eps;
-    if (absl::Status st = o.Validate(); !st.ok()) return Fail(st);
+    if (absl::Status st = o.Validate(); !st.ok()) return EvalFail(st);
     if (reward_table && (reward_table->rows() != taxi::kNumStates ||
                          reward_table->cols() != taxi::kNumActions)) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(
+      return EvalFail(absl::InvalidArgumentError(absl::StrCat(
           table.empty() ? "--job" : "--table", ": reward table is ", reward_table->rows(), " x ",
           reward_table->cols(), ", Taxi needs ", taxi::kNumStates, " x ", taxi::kNumActions)));
     }
     auto r = eval::EvaluateTaxiReward(reward_table ? &*reward_table : nullptr, o);
-    if (!r.ok()) return Fail(r.status());
+    if (!r.ok()) return EvalFail(r.status());
     result = std::move(*r);
     settings.update({{"learner", learner}, {"iterations", o.iterations},
                      {"episodes_per_iteration", o.episodes_per_iteration},
@@ -242,7 +220,7 @@ int EvalCommands::State::Run() {
     if (learner == "gpomdp") {
       o.learner.estimator = eval::GradientEstimator::kGpomdp;
     } else if (learner != "reinforce") {
-      return Fail(absl::InvalidArgumentError("--learner: lqg takes reinforce or gpomdp, got " +
+      return EvalFail(absl::InvalidArgumentError("--learner: lqg takes reinforce or gpomdp, got " +
                                              learner));
     }
     o.runs = runs;
@@ -252,15 +230,15 @@ int EvalCommands::State::Run() {
     if (learning_rate > 0) o.learner.learning_rate = learning_rate;
     o.learner.policy_variance = sigma2;
     o.record_every = eval_every;
-    if (absl::Status st = o.Validate(); !st.ok()) return Fail(st);
+    if (absl::Status st = o.Validate(); !st.ok()) return EvalFail(st);
     if (reward_model && (reward_model->state_dim() != 1 || reward_model->action_dim() != 1)) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(
+      return EvalFail(absl::InvalidArgumentError(absl::StrCat(
           model.empty() ? "--job" : "--model", ": model is over ", reward_model->state_dim(),
           "D states and ", reward_model->action_dim(), "D actions; --env lqg is the 1D LQG")));
     }
     auto r = eval::EvaluateLqgReward(
         spec, reward_model ? eval::KnnBatchReward(*reward_model) : eval::LqgTrueReward(spec), o);
-    if (!r.ok()) return Fail(r.status());
+    if (!r.ok()) return EvalFail(r.status());
     result = std::move(*r);
     settings.update({{"learner", learner}, {"iterations", o.learner.iterations},
                      {"episodes_per_iteration", o.learner.episodes_per_iteration},
@@ -274,9 +252,9 @@ int EvalCommands::State::Run() {
     o.fqi.num_random_episodes = random_episodes;
     o.fqi.fqi.trees.num_trees = trees;
     if (iterations > 0) o.fqi.fqi.iterations = iterations;
-    if (absl::Status st = o.Validate(); !st.ok()) return Fail(st);
+    if (absl::Status st = o.Validate(); !st.ok()) return EvalFail(st);
     if (reward_model && (reward_model->state_dim() != 2 || reward_model->action_dim() != 1)) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(
+      return EvalFail(absl::InvalidArgumentError(absl::StrCat(
           model.empty() ? "--job" : "--model", ": model is over ", reward_model->state_dim(),
           "D states and ", reward_model->action_dim(),
           "D actions; --env car needs (p, v) states and 1D actions")));
@@ -285,7 +263,7 @@ int EvalCommands::State::Run() {
                                      reward_model ? eval::KnnTransitionReward(*reward_model)
                                                   : car_on_hill::TrueRewardFunction(),
                                      o);
-    if (!r.ok()) return Fail(r.status());
+    if (!r.ok()) return EvalFail(r.status());
     result = std::move(r->curves);
     trajectories = std::move(r->trajectories);
     settings.update({{"learner", "fqi"}, {"iterations", o.fqi.fqi.iterations},
@@ -294,8 +272,8 @@ int EvalCommands::State::Run() {
 
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
-  if (ec) return Fail(absl::NotFoundError("--out: cannot create directory " + out + ": " + ec.message()));
-  if (absl::Status st = WriteCurvesCsv(result, out + "/curves.csv"); !st.ok()) return Fail(st);
+  if (ec) return EvalFail(absl::NotFoundError("--out: cannot create directory " + out + ": " + ec.message()));
+  if (absl::Status st = WriteCurvesCsv(result, out + "/curves.csv"); !st.ok()) return EvalFail(st);
   nlohmann::json summary;
   summary["format"] = "crirl.eval_summary.v1";
   summary["settings"] = settings;
@@ -322,7 +300,7 @@ int EvalCommands::State::Run() {
   }
   {
     std::ofstream js(out + "/summary.json");
-    if (!js) return Fail(absl::NotFoundError("cannot create " + out + "/summary.json"));
+    if (!js) return EvalFail(absl::NotFoundError("cannot create " + out + "/summary.json"));
     js << summary.dump(2) << "\n";
   }
   if (!quiet) {

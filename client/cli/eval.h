@@ -50,9 +50,6 @@ class EvalCommands {
   std::unique_ptr<State> state_;
 };
 
-// The exit code of a status (the table of the header comment).
-int EvalExitCode(const absl::Status& status);
-
 // Writes result curves as the curves.csv of the header comment.
 absl::Status WriteCurvesCsv(const eval::EvaluationResult& result, const std::string& path);
 

@@ -1,4 +1,5 @@
 #include "client/cli/experiment.h"
+#include "client/cli/exit_codes.h"
 
 #include <cmath>
 #include <cstdio>
@@ -13,8 +14,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/cli/eval.h"
-#include "client/io/svg_plot.h"
-#include "core/eval/experiments.h"
+#include "core/formats/svg_plot.h"
+#include "core/experiments/experiments.h"
 
 namespace crirl::cli {
 namespace {
@@ -190,7 +191,7 @@ int ExperimentCommands::State::Run() {
   }
   if (!rep.ok()) {
     std::cerr << "crirl experiment: error: " << rep.status().message() << "\n";
-    return EvalExitCode(rep.status());
+    return ExitCode(rep.status());
   }
   std::string command = absl::StrCat("crirl experiment ", name, quick ? " --quick" : "",
                                      runs > 0 ? absl::StrCat(" --runs ", runs) : "",
@@ -199,7 +200,7 @@ int ExperimentCommands::State::Run() {
                                      " --seed ", seed, " --out DIR");
   if (absl::Status st = WriteReport(*rep, out, command); !st.ok()) {
     std::cerr << "crirl experiment: error: " << st.message() << "\n";
-    return EvalExitCode(st);
+    return ExitCode(st);
   }
   if (!quiet) {
     for (const eval::ExperimentTable& t : rep->tables) {

@@ -1,5 +1,5 @@
 // `crirl experiment <taxi|lqg|car> [--quick] [--runs N] [--seed S] --out DIR`:
-// the thesis chapter-5 experiments (core/eval/experiments.h). Writes into
+// the thesis chapter-5 experiments (core/experiments/experiments.h). Writes into
 // DIR, per figure, <id>.csv (series,x,mean,ci_low,ci_high) and <id>.svg;
 // per table, <id>.csv; plus report.md (every table, our numbers next to the
 // thesis's, the thesis's claim for each figure, the settings) and

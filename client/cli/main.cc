@@ -7,7 +7,8 @@
 // `reward eval`, `run`) that talk to a crirl_server, the forward-RL reward
 // evaluator `eval` (eval.h; also built as `crirl-eval`, this program with
 // `eval` implied: CRIRL_IMPLIED_SUBCOMMAND) and the thesis experiments
-// `experiment` (experiment.h). Exit codes (docs/cli.md):
+// `experiment` (experiment.h). Exit codes: client/cli/exit_codes.h
+// (docs/file-formats.md).
 //   0 success, 2 usage error, 3 invalid input (bad file, bad value; remote:
 //   INVALID_ARGUMENT, NOT_FOUND, OUT_OF_RANGE, ALREADY_EXISTS),
 //   4 the data admits no selectable reward, or (remote) the request does not
@@ -25,10 +26,11 @@
 
 #include "client/cli/continuous.h"
 #include "client/cli/eval.h"
+#include "client/cli/exit_codes.h"
 #include "client/cli/experiment.h"
 #include "client/cli/remote.h"
-#include "client/io/csv.h"
-#include "client/io/result_json.h"
+#include "core/formats/csv.h"
+#include "core/formats/result_json.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
@@ -36,21 +38,7 @@
 
 namespace {
 
-int ExitCodeFor(const absl::Status& st) {
-  switch (st.code()) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    default: return 1;
-  }
-}
-
-int Fail(const absl::Status& st) {
-  std::cerr << "crirl: error: " << st.message() << "\n";
-  return ExitCodeFor(st);
-}
+using crirl::cli::Fail;
 
 struct SolveArgs {
   std::string trajectories, features, theta, out, table;

@@ -1,4 +1,5 @@
 #include "client/cli/remote.h"
+#include "client/cli/exit_codes.h"
 
 #include "client/cli/continuous.h"
 
@@ -24,7 +25,10 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "client/io/csv.h"
+#include "core/formats/csv.h"
+#include "core/formats/result_json.h"
+#include "core/formats/reward_model_json.h"
+#include "proto/convert/stored_result.h"
 #include "client/lib/client.h"
 #include "core/status_macros.h"
 
@@ -34,39 +38,6 @@ namespace {
 using client::Client;
 
 // ---------------------------------------------------------------- errors
-
-// The exit codes of main.cc's header comment.
-int ExitCodeFor(absl::StatusCode code) {
-  switch (code) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange:
-    case absl::StatusCode::kAlreadyExists: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    case absl::StatusCode::kUnavailable:
-    case absl::StatusCode::kDeadlineExceeded: return 5;
-    default: return 1;
-  }
-}
-
-// A local error (bad file or flag): the message already says what is wrong.
-int FailLocal(const absl::Status& st) {
-  std::cerr << "crirl: error: " << st.message() << "\n";
-  return ExitCodeFor(st.code());
-}
-
-// An error answered by (or on the way to) the server: prefixed with its code.
-int FailRemote(const absl::Status& st, const std::string& server) {
-  std::cerr << "crirl: error: " << absl::StatusCodeToString(st.code()) << ": " << st.message();
-  if (st.code() == absl::StatusCode::kUnavailable) {
-    std::cerr << " (is crirl_server running at " << server << "? see --server)";
-  } else if (st.code() == absl::StatusCode::kDeadlineExceeded) {
-    std::cerr << " (raise --timeout, or --wait for watch/run)";
-  }
-  std::cerr << "\n";
-  return ExitCodeFor(st.code());
-}
 
 // ---------------------------------------------------------------- arguments
 
@@ -270,107 +241,40 @@ std::string Bar(double fraction) {
   return "[" + std::string(full, '#') + std::string(kWidth - full, '-') + "] " + pct;
 }
 
-// ---------------------------------------------------------------- points CSV
-
-// `state,action` (header required, columns in any order, other columns are
-// errors), the lexical rules of client/io/csv.h.
-absl::Status ReadPoints(const std::string& path, std::vector<int32_t>* states,
-                        std::vector<int32_t>* actions) {
-  std::ifstream in(path);
-  if (!in) return absl::NotFoundError("cannot open " + path);
-  std::string line;
-  int line_no = 0;
-  int state_col = -1, action_col = -1, num_cols = 0;
-  std::vector<std::string> names;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line_no == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line = line.substr(3);
-    const std::string trimmed(absl::StripAsciiWhitespace(line));
-    if (trimmed.empty() || trimmed[0] == '#') continue;
-    std::vector<std::string> fields = absl::StrSplit(trimmed, ',');
-    for (std::string& f : fields) f = std::string(absl::StripAsciiWhitespace(f));
-    if (num_cols == 0) {
-      names = fields;
-      num_cols = static_cast<int>(fields.size());
-      for (int c = 0; c < num_cols; ++c) {
-        int* slot = fields[c] == "state" ? &state_col : fields[c] == "action" ? &action_col : nullptr;
-        if (slot == nullptr || *slot >= 0) {
-          return absl::InvalidArgumentError(absl::StrCat(
-              path, ":", line_no, ":", c + 1, ": ", slot == nullptr ? "unknown" : "duplicate",
-              " column \"", fields[c], "\" (expected state,action)"));
-        }
-        *slot = c;
-      }
-      if (state_col < 0 || action_col < 0) {
-        return absl::InvalidArgumentError(absl::StrCat(path, ":", line_no, ":1: the header needs ",
-                                                       "columns state and action"));
-      }
-      continue;
-    }
-    if (static_cast<int>(fields.size()) != num_cols) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          path, ":", line_no, ":", std::min<int>(fields.size(), num_cols) + 1, ": ",
-          fields.size(), " fields, expected ", num_cols));
-    }
-    for (int c : {state_col, action_col}) {
-      const std::string& f = fields[c];
-      int32_t value = 0;
-      const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), value);
-      if (ec != std::errc() || end != f.data() + f.size() || value < 0) {
-        return absl::InvalidArgumentError(absl::StrCat(path, ":", line_no, ":", c + 1, " (",
-                                                       names[c], "): \"", f,
-                                                       "\" is not a non-negative integer"));
-      }
-      (c == state_col ? states : actions)->push_back(value);
-    }
-  }
-  if (num_cols == 0) return absl::InvalidArgumentError(path + ": no header");
-  if (states->empty()) return absl::InvalidArgumentError(path + ": no data rows");
-  return absl::OkStatus();
-}
-
 // ---------------------------------------------------------------- output
 
-nlohmann::json NumberOrNull(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-nlohmann::json ResultJson(const std::string& job_id, const client::JobResult& r) {
+// The result document of a fetched job, written by the same writers as
+// `crirl solve --out` (core/formats), with the job id added.
+absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const client::JobResult& r) {
   const v1::ResultHeader& h = r.header;
-  nlohmann::json j;
-  j["format"] = h.has_continuous_model() ? "crirl.continuous_result.v1" : "crirl.finite_result.v1";
-  j["job_id"] = job_id;
-  const std::string& summary = h.diagnostics().summary_json();
-  j["summary"] = summary.empty() ? nlohmann::json(nullptr)
-                                 : nlohmann::json::parse(summary, nullptr, false);
-  nlohmann::json theta = nlohmann::json::array();
-  for (double v : h.theta()) theta.push_back(NumberOrNull(v));
-  j["theta"] = theta;
-  nlohmann::json visited = nlohmann::json::array();
-  for (const v1::VisitedReward& v : h.visited_rewards()) {
-    visited.push_back({{"state", v.state()}, {"action", v.action()}, {"reward", NumberOrNull(v.reward())}});
-  }
-  j["visited_rewards"] = visited;
-  if (r.table.size() > 0) {
-    nlohmann::json table = nlohmann::json::array();
-    for (Eigen::Index s = 0; s < r.table.rows(); ++s) {
-      nlohmann::json row = nlohmann::json::array();
-      for (Eigen::Index a = 0; a < r.table.cols(); ++a) row.push_back(NumberOrNull(r.table(s, a)));
-      table.push_back(row);
-    }
-    j["reward_table"] = table;
-  }
+  const std::string& summary_text = h.diagnostics().summary_json();
+  nlohmann::json summary = summary_text.empty()
+                               ? nlohmann::json(nullptr)
+                               : nlohmann::json::parse(summary_text, nullptr, false);
+  Vector theta(h.theta_size());
+  for (int i = 0; i < h.theta_size(); ++i) theta(i) = h.theta(i);
   if (h.has_continuous_model()) {
-    const v1::ContinuousRewardModel& m = h.continuous_model();
-    j["continuous_model"] = {{"state_dim", m.state_dim()},
-                             {"action_dim", m.action_dim()},
-                             {"support_states", std::vector<double>(m.support_states().begin(),
-                                                                    m.support_states().end())},
-                             {"support_actions", std::vector<double>(m.support_actions().begin(),
-                                                                     m.support_actions().end())},
-                             {"values", std::vector<double>(m.values().begin(), m.values().end())}};
+    absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(h.continuous_model());
+    if (!model.ok()) return model.status();
+    io::ContinuousResultDocument d;
+    d.job_id = job_id;
+    d.summary = std::move(summary);
+    d.theta = std::move(theta);
+    d.model = &*model;
+    return io::ContinuousResultToJson(d);
   }
-  return j;
+  io::FiniteResultDocument d;
+  d.job_id = job_id;
+  d.summary = std::move(summary);
+  d.theta = std::move(theta);
+  d.pair_reward.resize(h.visited_rewards_size());
+  for (int i = 0; i < h.visited_rewards_size(); ++i) {
+    d.pair_state.push_back(h.visited_rewards(i).state());
+    d.pair_action.push_back(h.visited_rewards(i).action());
+    d.pair_reward(i) = h.visited_rewards(i).reward();
+  }
+  if (r.table.size() > 0) d.table = &r.table;
+  return io::FiniteResultToJson(d);
 }
 
 absl::Status WriteText(const std::string& path, const std::string& text) {
@@ -458,14 +362,14 @@ class Runner {
     csv.gamma = a.gamma;
     absl::StatusOr<FiniteDataset> dataset = io::ReadFiniteTrajectories(a.trajectories, csv);
     if (!dataset.ok()) {
-      *local_exit = FailLocal(dataset.status());
+      *local_exit = Fail(dataset.status());
       return dataset.status();
     }
     std::optional<Matrix> features;
     if (!a.features.empty()) {
       absl::StatusOr<Matrix> f = io::ReadStateFeatures(a.features, a.num_states);
       if (!f.ok()) {
-        *local_exit = FailLocal(f.status());
+        *local_exit = Fail(f.status());
         return f.status();
       }
       features = std::move(*f);
@@ -473,7 +377,7 @@ class Runner {
     absl::StatusOr<std::map<std::string, std::string>> metadata =
         ParsePairs("--metadata", a.metadata);
     if (!metadata.ok()) {
-      *local_exit = FailLocal(metadata.status());
+      *local_exit = Fail(metadata.status());
       return metadata.status();
     }
     client::UploadOptions o;
@@ -534,8 +438,7 @@ class Runner {
         // The job's own error decides, as for `crirl solve` (e.g. 4 when the
         // data admits no selectable reward); a transport code of the job is
         // not the server being unavailable now.
-        const int rc = ExitCodeFor(code);
-        return rc == 0 || rc == 5 ? 1 : rc;
+        return FailedJobExitCode(code);
       }
       case v1::JOB_STATE_CANCELLED:
         std::cerr << "crirl: error: job " << job_id << " was cancelled\n";
@@ -554,13 +457,17 @@ class Runner {
     absl::StatusOr<client::JobResult> r = (*c)->GetResult(job_id);
     if (!r.ok()) return Fail(r.status());
     if (!a.out.empty()) {
-      absl::Status st = json_to_out && a.format == "json"
-                            ? WriteText(a.out, ResultJson(job_id, *r).dump(2) + "\n")
-                            : WriteTable(r->table, a.out);
-      if (!st.ok()) return FailLocal(st);
+      absl::Status st;
+      if (json_to_out && a.format == "json") {
+        absl::StatusOr<nlohmann::json> doc = ResultJson(job_id, *r);
+        st = doc.ok() ? WriteText(a.out, doc->dump(2) + "\n") : doc.status();
+      } else {
+        st = WriteTable(r->table, a.out);
+      }
+      if (!st.ok()) return Fail(st);
     }
     if (!a.table.empty()) {
-      if (absl::Status st = WriteTable(r->table, a.table); !st.ok()) return FailLocal(st);
+      if (absl::Status st = WriteTable(r->table, a.table); !st.ok()) return Fail(st);
     }
     if (out != nullptr) *out = std::move(*r);
     return 0;
@@ -697,7 +604,7 @@ int RemoteCommands::State::RunUpload() {
 int RemoteCommands::State::RunSubmit() {
   Runner r(submit_common);
   absl::StatusOr<v1::JobSpec> spec = BuildSpec(submit, submit.dataset);
-  if (!spec.ok()) return FailLocal(spec.status());
+  if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
   absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, submit.request_id);
@@ -731,7 +638,7 @@ int RemoteCommands::State::RunList() {
   client::ListJobsQuery q;
   if (!list.state.empty()) {
     absl::StatusOr<v1::JobState> state = ParseState(list.state);
-    if (!state.ok()) return FailLocal(state.status());
+    if (!state.ok()) return Fail(state.status());
     q.state = *state;
   }
   q.dataset_id = list.dataset;
@@ -776,8 +683,10 @@ int RemoteCommands::State::RunEval() {
     return 2;
   }
   Runner r(eval_common);
-  std::vector<int32_t> states, actions;
-  if (absl::Status st = ReadPoints(eval_points, &states, &actions); !st.ok()) return FailLocal(st);
+  absl::StatusOr<io::StateActionPairs> points = io::ReadStateActionPairs(eval_points);
+  if (!points.ok()) return Fail(points.status());
+  const std::vector<int32_t>& states = points->states;
+  const std::vector<int32_t>& actions = points->actions;
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
   absl::StatusOr<Vector> rewards = (*c)->EvaluateFinite(eval_job, states, actions);
@@ -788,7 +697,7 @@ int RemoteCommands::State::RunEval() {
   for (size_t i = 0; i < states.size(); ++i) {
     out << states[i] << "," << actions[i] << "," << (*rewards)(static_cast<Eigen::Index>(i)) << "\n";
   }
-  if (absl::Status st = WriteText(eval_out, out.str()); !st.ok()) return FailLocal(st);
+  if (absl::Status st = WriteText(eval_out, out.str()); !st.ok()) return Fail(st);
   return 0;
 }
 
@@ -797,7 +706,7 @@ int RemoteCommands::State::RunRun() {
   const auto start = std::chrono::steady_clock::now();
   // Validate the spec flags before sending anything.
   if (absl::StatusOr<v1::JobSpec> check = BuildSpec(run_spec, ""); !check.ok()) {
-    return FailLocal(check.status());
+    return Fail(check.status());
   }
   int local_exit = 0;
   absl::StatusOr<client::UploadResult> up = r.Upload(run_upload, &local_exit);
@@ -808,7 +717,7 @@ int RemoteCommands::State::RunRun() {
               static_cast<long long>(up->dataset.num_episodes()),
               static_cast<long long>(up->dataset.num_steps()));
   absl::StatusOr<v1::JobSpec> spec = BuildSpec(run_spec, up->dataset.dataset_id());
-  if (!spec.ok()) return FailLocal(spec.status());
+  if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
   absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, run_spec.request_id);

@@ -10,6 +10,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "absl/strings/str_cat.h"
+#include "proto/convert/dataset.h"
 
 namespace crirl::client {
 namespace {
@@ -99,10 +100,6 @@ absl::StatusOr<UploadResult> StreamUpload(v1::CrIrl::Stub* stub, grpc::ClientCon
   return result;
 }
 
-void CopyMetadata(const UploadOptions& options, v1::DatasetHeader* header) {
-  for (const auto& [key, value] : options.metadata) (*header->mutable_metadata())[key] = value;
-}
-
 }  // namespace
 
 absl::Status FromGrpcStatus(const grpc::Status& status) {
@@ -143,48 +140,25 @@ void Client::SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds
   if (timeout.count() > 0) context->set_deadline(std::chrono::system_clock::now() + timeout);
 }
 
+namespace {
+
+convert::UploadHeaderOptions HeaderOptions(const UploadOptions& options) {
+  convert::UploadHeaderOptions h;
+  h.features = options.features;
+  h.absorbing_state = options.absorbing_state;
+  h.horizon = options.horizon;
+  h.metadata = options.metadata;
+  return h;
+}
+
+}  // namespace
+
 absl::StatusOr<UploadResult> Client::UploadFinite(const FiniteDataset& dataset,
                                                   const UploadOptions& options) {
-  v1::DatasetHeader header;
-  v1::FiniteDomain* domain = header.mutable_finite();
-  domain->set_num_states(dataset.EffectiveNumStates());
-  domain->set_num_actions(dataset.EffectiveNumActions());
-  if (options.features != nullptr) {
-    const Matrix& features = *options.features;
-    for (Eigen::Index s = 0; s < features.rows(); ++s) {
-      v1::FeatureRow* row = domain->add_state_features();
-      row->mutable_values()->Reserve(static_cast<int>(features.cols()));
-      for (Eigen::Index f = 0; f < features.cols(); ++f) row->add_values(features(s, f));
-    }
-  }
-  if (options.absorbing_state.has_value()) domain->set_absorbing_state(*options.absorbing_state);
-  header.set_gamma(dataset.gamma);
-  int32_t horizon = options.horizon;
-  if (horizon == 0) {
-    for (const Episode& e : dataset.episodes) {
-      horizon = std::max(horizon, static_cast<int32_t>(e.steps.size()));
-    }
-  }
-  header.set_horizon(horizon);
-  CopyMetadata(options, &header);
-
+  const v1::DatasetHeader header = convert::ToFiniteHeader(dataset, HeaderOptions(options));
   auto make_source = [&dataset] {
-    return [&dataset, e = size_t{0}, t = size_t{0}](v1::FiniteStep* out) mutable {
-      while (e < dataset.episodes.size() && t >= dataset.episodes[e].steps.size()) {
-        ++e;
-        t = 0;
-      }
-      if (e >= dataset.episodes.size()) return false;
-      const Episode& episode = dataset.episodes[e];
-      const Step& step = episode.steps[t];
-      out->set_episode(static_cast<int64_t>(e));
-      out->set_t(static_cast<int32_t>(t));
-      out->set_state(step.state);
-      out->set_action(step.action);
-      if (!std::isnan(step.reward)) out->set_reward(step.reward);
-      if (episode.terminated && t + 1 == episode.steps.size()) out->set_done(true);
-      ++t;
-      return true;
+    return [source = convert::FiniteStepSource(dataset)](v1::FiniteStep* out) mutable {
+      return source.Next(out);
     };
   };
   grpc::ClientContext context;
@@ -195,46 +169,17 @@ absl::StatusOr<UploadResult> Client::UploadFinite(const FiniteDataset& dataset,
 
 absl::StatusOr<UploadResult> Client::UploadContinuous(const ContinuousDataset& dataset,
                                                       const UploadOptions& options) {
-  if (options.features != nullptr || options.absorbing_state.has_value()) {
-    return absl::InvalidArgumentError(
-        "features / absorbing_state: only finite datasets carry them");
-  }
-  v1::DatasetHeader header;
-  header.mutable_continuous()->set_state_dim(dataset.state_dim);
-  header.mutable_continuous()->set_action_dim(dataset.action_dim);
-  header.set_gamma(dataset.gamma);
-  int32_t horizon = options.horizon;
-  if (horizon == 0) {
-    for (const ContinuousEpisode& e : dataset.episodes) {
-      horizon = std::max(horizon, static_cast<int32_t>(e.num_steps()));
-    }
-  }
-  header.set_horizon(horizon);
-  CopyMetadata(options, &header);
-
+  absl::StatusOr<v1::DatasetHeader> header =
+      convert::ToContinuousHeader(dataset, HeaderOptions(options));
+  if (!header.ok()) return header.status();
   auto make_source = [&dataset] {
-    return [&dataset, e = size_t{0}, t = Eigen::Index{0}](v1::ContinuousStep* out) mutable {
-      while (e < dataset.episodes.size() && t >= dataset.episodes[e].num_steps()) {
-        ++e;
-        t = 0;
-      }
-      if (e >= dataset.episodes.size()) return false;
-      const ContinuousEpisode& episode = dataset.episodes[e];
-      out->set_episode(static_cast<int64_t>(e));
-      out->set_t(static_cast<int32_t>(t));
-      for (Eigen::Index j = 0; j < episode.states.cols(); ++j) out->add_state(episode.states(t, j));
-      for (Eigen::Index j = 0; j < episode.actions.cols(); ++j) {
-        out->add_action(episode.actions(t, j));
-      }
-      if (episode.rewards.size() > t) out->set_reward(episode.rewards(t));
-      if (episode.terminated && t + 1 == episode.num_steps()) out->set_done(true);
-      ++t;
-      return true;
+    return [source = convert::ContinuousStepSource(dataset)](v1::ContinuousStep* out) mutable {
+      return source.Next(out);
     };
   };
   grpc::ClientContext context;
   SetDeadline(&context, options_.timeout);
-  return StreamUpload<v1::ContinuousStep>(stub_.get(), &context, header, make_source,
+  return StreamUpload<v1::ContinuousStep>(stub_.get(), &context, *header, make_source,
                                           &v1::StepChunk::add_continuous_steps, options);
 }
 

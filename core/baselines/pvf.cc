@@ -172,28 +172,22 @@ absl::StatusOr<PvfSolveResult> SolvePvf(const FiniteDataset& dataset,
   CRIRL_RETURN_IF_ERROR(options.Validate());
   const int32_t num_states = dataset.EffectiveNumStates();
   const int32_t num_actions = dataset.EffectiveNumActions();
-  CRIRL_ASSIGN_OR_RETURN(ExpertPolicy expert,
-                         MakeExpertPolicy(dataset, state_features, options.eps, options.theta,
-                                          options.bc, progress));
-  const BoltzmannPolicy& policy = expert.policy;
   PvfSolveResult result;
   PvfSolveSummary& sum = result.summary;
+  CRIRL_ASSIGN_OR_RETURN(ExpertData data,
+                         PrepareExpertData(dataset, state_features, options.eps, options.theta,
+                                           options.bc, options.occupancy, progress, &clock,
+                                           &sum.seconds));
+  const BoltzmannPolicy& policy = data.expert.policy;
+  const VisitedPairs& pairs = data.pairs;
+  const ScoreMatrix& scores = data.scores;
   sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
   sum.num_states = num_states;
   sum.num_actions = num_actions;
   sum.num_params = policy.num_params();
-
-  result.theta = std::move(expert.theta);
-  sum.bc = expert.bc;
-  sum.seconds["bc"] = clock.Lap();
-
-  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"occupancy", 0.1, ""}));
-  const VisitedPairs pairs = VisitedPairs::FromDataset(dataset);
-  const Matrix pi = policy.ProbabilityTable(result.theta);
-  const Vector delta = EstimateOccupancy(pairs, dataset, options.occupancy, pi);
-  const ScoreMatrix scores = ComputeScores(policy, result.theta, pairs);
+  result.theta = data.expert.theta;
+  sum.bc = data.expert.bc;
   sum.num_pairs = pairs.size();
-  sum.seconds["occupancy"] = clock.Lap();
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"pvf", 0.2, ""}));
   CRIRL_ASSIGN_OR_RETURN(StatePvf pvf, ComputeStatePvf(dataset, options.pvf));
@@ -209,17 +203,12 @@ absl::StatusOr<PvfSolveResult> SolvePvf(const FiniteDataset& dataset,
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"projection", 0.3, ""}));
   sum.stationarity = options.stationarity;
   if (options.stationarity != PvfStationarity::kNone) {
-    int32_t full = 0;
-    for (int32_t s : pairs.states())
-      if (static_cast<int32_t>(pairs.PairsOfState(s).size()) == num_actions) ++full;
-    const int32_t rank_bound =
-        std::min(static_cast<int32_t>(scores.active_params.size()), pairs.size() - full);
-    CRIRL_ASSIGN_OR_RETURN(EcoQResult eco_q,
-                           ComputeEcoQ(scores.scores, delta, rank_bound, options.eco_q));
+    CRIRL_ASSIGN_OR_RETURN(EcoQResult eco_q, ComputeEcoQ(scores.scores, data.delta,
+                                                         data.rank_bound, options.eco_q));
     sum.eco_q = eco_q.summary;
     Matrix projected = eco_q.phi * (eco_q.phi.transpose() * features);
     if (options.stationarity == PvfStationarity::kShapedEcoQ) {
-      projected = ModelFreeShapingOperator(pairs, pi) * projected;
+      projected = ModelFreeShapingOperator(pairs, data.pi) * projected;
     }
     // Relative to the unit PVF columns, not to the projected ones: a column
     // the projection annihilates is round-off, however independent it looks.
@@ -249,12 +238,7 @@ absl::StatusOr<PvfSolveResult> SolvePvf(const FiniteDataset& dataset,
   sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
   sum.seconds["select"] = clock.Lap();
 
-  result.pair_state.resize(pairs.size());
-  result.pair_action.resize(pairs.size());
-  for (int32_t j = 0; j < pairs.size(); ++j) {
-    result.pair_state[j] = pairs.state(j);
-    result.pair_action[j] = pairs.action(j);
-  }
+  PairIds(pairs, &result.pair_state, &result.pair_action);
   if (dataset.num_states > 0 && dataset.num_actions > 0) {
     CompletionSummary cs;
     CRIRL_ASSIGN_OR_RETURN(Matrix table,

@@ -1,6 +1,8 @@
+// Over 500 lines by choice: the job state machine (submit, claim, run,
+// cancel, recover, watch) shares one mutex and one event log, and every
+// transition must be read next to the others to see that a job's row and
+// its events change together; splitting it would expose the lock.
 #include "server/jobs/job_manager.h"
-
-#include "core/continuous_crirl.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -13,6 +15,7 @@
 #include <string>
 #include <thread>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "absl/base/const_init.h"
@@ -21,11 +24,14 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
-#include "client/io/result_json.h"
+#include "core/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/progress.h"
 #include "core/status_macros.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
+#include "proto/convert/dataset.h"
+#include "proto/convert/job_spec.h"
+#include "proto/convert/stored_result.h"
 
 namespace crirl::jobs {
 namespace {
@@ -79,35 +85,29 @@ void SetError(v1::Job* job, const absl::Status& status) {
   job->mutable_error()->set_message(std::string(status.message()));
 }
 
-// What a finished run stores: the result and the summary for the last event.
-struct SolvedJob {
-  v1::store::StoredResult stored;
-  CrIrlSummary summary;
-};
-
 // The CR-IRL run of one job: content -> core types -> SolveFinite or
-// SolveContinuous -> stored result. Exceptions (Eigen's bad_alloc on huge
-// data) become statuses so that a worker thread never takes the process down.
-absl::StatusOr<SolvedJob> Solve(const std::string& job_id,
-                                const v1::store::DatasetContent& content,
-                                const v1::JobSpec& spec, const ProgressCallback& progress) {
+// SolveContinuous -> stored result (whose diagnostics carry the summary
+// JSON, built once). `options` were converted from the spec once, at
+// submission or (for a job recovered after a restart) just before the run.
+// Exceptions (Eigen's bad_alloc on huge data) become statuses so that a
+// worker thread never takes the process down.
+absl::StatusOr<v1::store::StoredResult> Solve(const std::string& job_id,
+                                              const v1::store::DatasetContent& content,
+                                              const convert::JobOptions& options,
+                                              const ProgressCallback& progress) {
   try {
-    if (content.header().has_continuous()) {
+    if (const auto* continuous = std::get_if<ContinuousCrIrlOptions>(&options)) {
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset dataset, convert::ToContinuousDataset(content));
-      CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlOptions options,
-                             convert::ToContinuousOptions(spec, content.header()));
       CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
-                             SolveContinuous(dataset, options, progress));
-      return SolvedJob{convert::ToStoredResult(job_id, result), result.summary};
+                             SolveContinuous(dataset, *continuous, progress));
+      return convert::ToStoredResult(job_id, result);
     }
     CRIRL_ASSIGN_OR_RETURN(FiniteDataset dataset, convert::ToFiniteDataset(content));
-    CRIRL_ASSIGN_OR_RETURN(CrIrlOptions options,
-                           convert::ToFiniteOptions(spec, content.header()));
     const Matrix features = convert::StateFeatures(content.header().finite());
-    CRIRL_ASSIGN_OR_RETURN(
-        CrIrlResult result,
-        SolveFinite(dataset, features.size() > 0 ? &features : nullptr, options, progress));
-    return SolvedJob{convert::ToStoredResult(job_id, result), result.summary};
+    CRIRL_ASSIGN_OR_RETURN(CrIrlResult result,
+                           SolveFinite(dataset, features.size() > 0 ? &features : nullptr,
+                                       std::get<CrIrlOptions>(options), progress));
+    return convert::ToStoredResult(job_id, result);
   } catch (const std::bad_alloc&) {
     return absl::ResourceExhaustedError("out of memory while running CR-IRL");
   } catch (const std::exception& e) {
@@ -175,6 +175,11 @@ class JobManager::Impl {
   absl::CondVar events_cv_;  // event_version_ changed or stopping_
   std::deque<std::string> queue_ ABSL_GUARDED_BY(mu_);
   std::map<std::string, RunState> running_ ABSL_GUARDED_BY(mu_);
+  // Options converted at Submit, taken by the worker that runs the job.
+  std::map<std::string, convert::JobOptions> planned_ ABSL_GUARDED_BY(mu_);
+  // The last event sequence of each job this process appended to (read from
+  // the store once per job, the first time).
+  std::map<std::string, int64_t> last_sequence_ ABSL_GUARDED_BY(mu_);
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   uint64_t event_version_ ABSL_GUARDED_BY(mu_) = 0;
 
@@ -195,11 +200,16 @@ absl::StatusOr<v1::Job> JobManager::Impl::UpdateLocked(const std::string& job_id
 
 absl::Status JobManager::Impl::AppendEventLocked(const v1::Job& job, const std::string& message,
                                                  const std::string& summary_json) {
-  CRIRL_ASSIGN_OR_RETURN(const std::vector<v1::JobEvent> events,
-                         store_->ListEvents(job.job_id(), 0));
+  auto last = last_sequence_.find(job.job_id());
+  if (last == last_sequence_.end()) {
+    CRIRL_ASSIGN_OR_RETURN(const std::vector<v1::JobEvent> events,
+                           store_->ListEvents(job.job_id(), 0));
+    last = last_sequence_.emplace(job.job_id(), events.empty() ? 0 : events.back().sequence())
+               .first;
+  }
   v1::JobEvent event;
   event.set_job_id(job.job_id());
-  event.set_sequence(events.empty() ? 1 : events.back().sequence() + 1);
+  event.set_sequence(last->second + 1);
   *event.mutable_time() = Now();
   event.set_state(job.state());
   event.set_phase(job.phase());
@@ -207,6 +217,11 @@ absl::Status JobManager::Impl::AppendEventLocked(const v1::Job& job, const std::
   event.set_message(message);
   event.set_summary_json(summary_json);
   CRIRL_RETURN_IF_ERROR(store_->AppendEvent(event));
+  if (IsFinished(job.state())) {
+    last_sequence_.erase(last);  // rarely appended to again: read back if it is
+  } else {
+    last->second = event.sequence();
+  }
   ++event_version_;
   events_cv_.SignalAll();
   return absl::OkStatus();
@@ -372,19 +387,30 @@ void JobManager::Impl::Run(const v1::Job& job) {
     return true;
   };
 
-  absl::StatusOr<SolvedJob> result = [&]() -> absl::StatusOr<SolvedJob> {
+  std::optional<convert::JobOptions> planned;
+  {
+    absl::MutexLock lock(&mu_);
+    if (auto it = planned_.find(id); it != planned_.end()) {
+      planned = std::move(it->second);
+      planned_.erase(it);
+    }
+  }
+  absl::StatusOr<v1::store::StoredResult> result = [&]() -> absl::StatusOr<v1::store::StoredResult> {
     CRIRL_ASSIGN_OR_RETURN(const v1::store::DatasetContent content,
                            store_->GetDatasetContent(job.spec().dataset_id()));
-    return Solve(id, content, job.spec(), callback);
+    if (!planned.has_value()) {
+      CRIRL_ASSIGN_OR_RETURN(planned, convert::ToJobOptions(job.spec(), content.header()));
+    }
+    return Solve(id, content, *planned, callback);
   }();
 
   absl::MutexLock lock(&mu_);
   running_.erase(id);
   absl::Status outcome = result.status();
   if (result.ok()) {
-    outcome = store_->PutResult(id, result->stored);
+    outcome = store_->PutResult(id, *result);
     if (outcome.ok()) {
-      const std::string summary = io::SummaryToJson(result->summary).dump();
+      const std::string& summary = result->header().diagnostics().summary_json();
       outcome = UpdateLocked(
                     id,
                     [&](v1::Job* j) {
@@ -468,9 +494,8 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
         absl::StrCat("spec.dataset_id: dataset '", spec.dataset_id(), "' not found"));
   }
   CRIRL_RETURN_IF_ERROR(info.status());
-  CRIRL_RETURN_IF_ERROR(info->header().has_continuous()
-                            ? convert::ToContinuousOptions(spec, info->header()).status()
-                            : convert::ToFiniteOptions(spec, info->header()).status());
+  CRIRL_ASSIGN_OR_RETURN(convert::JobOptions options,
+                         convert::ToJobOptions(spec, info->header()));
   if (static_cast<int64_t>(queue_.size()) >= options_.max_queued_jobs) {
     return absl::ResourceExhaustedError(absl::StrCat("queue is full (", queue_.size(),
                                                      " queued jobs, limit ",
@@ -487,6 +512,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
     (void)store_->DeleteJob(job.job_id());  // all or nothing
     return st;
   }
+  planned_.emplace(job.job_id(), std::move(options));
   queue_.push_back(job.job_id());
   work_cv_.Signal();
   return job;
@@ -511,6 +537,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const std::string& job_id) {
   }
   // Queued (or a RUNNING row no worker owns): cancelled at once.
   queue_.erase(std::remove(queue_.begin(), queue_.end(), job_id), queue_.end());
+  planned_.erase(job_id);
   const std::string message = job.state() == v1::JOB_STATE_QUEUED
                                   ? "cancelled by request before it started"
                                   : "cancelled by request";
@@ -536,6 +563,7 @@ absl::Status JobManager::Impl::Delete(const std::string& job_id) {
                      "; cancel it first"));
   }
   CRIRL_RETURN_IF_ERROR(store_->DeleteJob(job_id));
+  last_sequence_.erase(job_id);
   ++event_version_;  // wakes watchers, which then see NotFound
   events_cv_.SignalAll();
   return absl::OkStatus();

@@ -1,3 +1,6 @@
+// Over 500 lines by choice: one class behind the JobStore interface, with
+// its schema, migrations and prepared statements next to the queries that
+// use them.
 #include "server/jobs/sqlite_job_store.h"
 
 #include <sqlite3.h>
@@ -7,7 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
 
 namespace crirl::jobs {
 namespace {

@@ -14,7 +14,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/dataset_builder.h"
 #include "server/service/status_convert.h"
 
 namespace crirl::service {
@@ -456,43 +456,9 @@ grpc::Status CrIrlServiceImpl::EvaluateReward(grpc::ServerContext* context,
 
 absl::Status CrIrlServiceImpl::DoEvaluate(const v1::EvaluateRewardRequest& request,
                                           v1::EvaluateRewardResponse* response) {
-  const bool finite_query = request.states_size() > 0 || request.actions_size() > 0;
-  const bool continuous_query = request.query_states_size() > 0 || request.query_actions_size() > 0;
-  if (finite_query && continuous_query) {
-    return absl::InvalidArgumentError(
-        "query_states: give states/actions (finite) or query_states/query_actions "
-        "(continuous), not both");
-  }
   CRIRL_ASSIGN_OR_RETURN(const v1::store::StoredResult result, SucceededResult(request.job_id()));
-  const bool finite_result = result.table_size() > 0;
-  const bool continuous_result = result.header().has_continuous_model();
-  if (continuous_query) {
-    if (finite_result) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "query_states: job ", request.job_id(),
-          " has a finite reward table; query it with states and actions"));
-    }
-    if (!continuous_result) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          "job ", request.job_id(), " has no continuous reward model to evaluate"));
-    }
-    // Rebuilds the kd-tree per request: O(n log n), small next to the
-    // queries of a typical batch (docs/benchmarks.md).
-    CRIRL_ASSIGN_OR_RETURN(const Vector rewards, convert::EvaluateContinuous(result, request));
-    response->mutable_rewards()->Reserve(static_cast<int>(rewards.size()));
-    for (Eigen::Index i = 0; i < rewards.size(); ++i) response->add_rewards(rewards(i));
-    return absl::OkStatus();
-  }
-  if (!finite_result) {
-    if (continuous_result) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "states: job ", request.job_id(),
-          " has a continuous reward; query it with query_states and query_actions"));
-    }
-    return absl::FailedPreconditionError(
-        absl::StrCat("job ", request.job_id(), " has no reward table to evaluate"));
-  }
-  CRIRL_ASSIGN_OR_RETURN(const Vector rewards, convert::EvaluateFinite(result, request));
+  CRIRL_ASSIGN_OR_RETURN(const Vector rewards,
+                         evaluator_.Evaluate(request.job_id(), result, request));
   response->mutable_rewards()->Reserve(static_cast<int>(rewards.size()));
   for (Eigen::Index i = 0; i < rewards.size(); ++i) response->add_rewards(rewards(i));
   return absl::OkStatus();

@@ -17,6 +17,7 @@
 #include "crirl/v1/crirl.grpc.pb.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/reward_evaluator.h"
 
 namespace crirl::service {
 
@@ -104,6 +105,7 @@ class CrIrlServiceImpl final : public v1::CrIrl::Service {
   jobs::JobStore* const store_;
   jobs::JobManager* const manager_;
   const ServiceOptions options_;
+  jobs::RewardEvaluator evaluator_;
   std::atomic<bool> shutting_down_{false};
 };
 

@@ -13,9 +13,12 @@
 #include "core/trajectory.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -210,7 +213,7 @@ TEST(BehavioralCloning, WeightsActAsRepetitions) {
 
 void ExpectInvalid(const absl::StatusOr<BcResult>& fit, const std::string& field) {
   ASSERT_FALSE(fit.ok()) << "expected an error naming " << field;
-  EXPECT_EQ(fit.status().code(), absl::StatusCode::kInvalidArgument) << fit.status();
+  EXPECT_THAT(fit.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << fit.status();
   EXPECT_THAT(fit.status().message(), HasSubstr(field));
 }
 

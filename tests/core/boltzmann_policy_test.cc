@@ -11,9 +11,12 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -323,12 +326,12 @@ TEST(BoltzmannPolicy, CreateRejectsEpsOutsideUnitInterval) {
   for (double eps : {1.0, -0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
     auto policy = BoltzmannPolicy::Create(RandomMatrix(3, 2, 5), 2, eps);
     ASSERT_FALSE(policy.ok()) << "eps=" << eps;
-    EXPECT_EQ(policy.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(policy.status(), StatusIs(absl::StatusCode::kInvalidArgument));
     EXPECT_THAT(policy.status().message(), HasSubstr("eps"));
   }
   auto tabular = BoltzmannPolicy::CreateTabular(3, 2, 1.0);
   ASSERT_FALSE(tabular.ok());
-  EXPECT_EQ(tabular.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(tabular.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(tabular.status().message(), HasSubstr("eps"));
 }
 
@@ -339,7 +342,7 @@ TEST(BoltzmannPolicy, CreateRejectsNonFiniteFeatures) {
     features(1, 1) = bad;
     auto policy = BoltzmannPolicy::Create(features, 2, 0.0);
     ASSERT_FALSE(policy.ok());
-    EXPECT_EQ(policy.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(policy.status(), StatusIs(absl::StatusCode::kInvalidArgument));
     EXPECT_THAT(policy.status().message(), HasSubstr("state_features"));
   }
 }
@@ -348,7 +351,7 @@ TEST(BoltzmannPolicy, CreateRejectsEmptyFeatures) {
   for (const Matrix& features : {Matrix(0, 3), Matrix(3, 0)}) {
     auto policy = BoltzmannPolicy::Create(features, 2, 0.0);
     ASSERT_FALSE(policy.ok());
-    EXPECT_EQ(policy.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(policy.status(), StatusIs(absl::StatusCode::kInvalidArgument));
     EXPECT_THAT(policy.status().message(), HasSubstr("state_features"));
   }
 }
@@ -356,11 +359,11 @@ TEST(BoltzmannPolicy, CreateRejectsEmptyFeatures) {
 TEST(BoltzmannPolicy, CreateRejectsNonPositiveSizes) {
   auto no_actions = BoltzmannPolicy::Create(RandomMatrix(3, 2, 9), 0, 0.0);
   ASSERT_FALSE(no_actions.ok());
-  EXPECT_EQ(no_actions.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(no_actions.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(no_actions.status().message(), HasSubstr("num_actions"));
   auto no_states = BoltzmannPolicy::CreateTabular(0, 2, 0.0);
   ASSERT_FALSE(no_states.ok());
-  EXPECT_EQ(no_states.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(no_states.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(no_states.status().message(), HasSubstr("num_states"));
 }
 

@@ -10,9 +10,12 @@
 #include "core/continuous_dataset.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::car_on_hill {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -188,7 +191,7 @@ TEST(CarOnHill, ValueIterationReportsNonConvergence) {
   options.num_velocities = 11;
   options.max_iterations = 2;
   absl::StatusOr<DpExpert> expert = DpExpert::Solve(CarOnHillSpec(), options);
-  EXPECT_EQ(expert.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(expert.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_THAT(expert.status().message(), HasSubstr("did not converge"));
 }
 

@@ -9,9 +9,12 @@
 #include "core/gaussian_policy.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -126,7 +129,7 @@ TEST(ContinuousCrIrl, ModelBasedEcoRIsRejectedNamingTheField) {
   o.eco_r.mode = EcoRMode::kModelBased;
   auto r = SolveContinuous(Case1D().data, o);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(r.status().message()), HasSubstr("eco_r.mode"));
 }
 
@@ -136,7 +139,7 @@ TEST(ContinuousCrIrl, TooManySamplesIsResourceExhausted) {
   o.solver = SolverPath::kDense;
   auto r = SolveContinuous(Case1D().data, o);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kResourceExhausted));
   EXPECT_THAT(std::string(r.status().message()), HasSubstr("max_samples"));
   o.solver = SolverPath::kAuto;  // reduced: its own limit
   EXPECT_TRUE(SolveContinuous(Case1D().data, o).ok());
@@ -150,14 +153,14 @@ TEST(ContinuousCrIrl, BadShapesAreInvalidArgument) {
   o.covariance = Matrix::Identity(2, 2);
   auto r = SolveContinuous(Case1D().data, o);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(r.status().message()), HasSubstr("covariance"));
 
   ContinuousCrIrlOptions t = DefaultOptions();
   t.theta = Vector::Zero(3);
   r = SolveContinuous(Case1D().data, t);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(r.status().message()), HasSubstr("theta"));
 
   ContinuousDataset bad = Case1D().data;
@@ -174,7 +177,7 @@ TEST(ContinuousCrIrl, CancellationStopsWithCancelled) {
     return p.phase != "eco_r";
   });
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kCancelled));
   EXPECT_EQ(phases.back(), "eco_r");
 }
 

@@ -32,9 +32,12 @@
 #include "core/visited_pairs.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
@@ -504,7 +507,7 @@ TEST(TaxiCrIrl, TraceHeuristicAtDefaultRatioKeepsNoneAndPointsToTraceProjection)
   ASSERT_FALSE(heu.ok()) << "kept " << heu->summary.kept << " flipped " << heu->summary.flipped
                          << ": update the comment above and the report";
   std::cout << "Taxi eps=0.1 tr-heu ratio 0.1: " << heu.status() << "\n";
-  EXPECT_EQ(heu.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(heu.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_THAT(heu.status().message(), HasSubstr("kept none"));
   EXPECT_THAT(heu.status().message(), HasSubstr("tr-proj"));
   EXPECT_THAT(heu.status().message(), HasSubstr("selection.definiteness_ratio"));
@@ -624,7 +627,7 @@ TEST(TaxiCrIrl, TraceHeuristicThroughSolveFiniteOnDeterministicExpert) {
   if (!result.ok()) {
     // Measured: "kept none of the 393 ECO-R features".
     std::cout << "Taxi eps=0 SolveFinite tr-heu: " << result.status() << "\n";
-    EXPECT_EQ(result.status().code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
     EXPECT_THAT(result.status().message(), HasSubstr("kept none"));
     EXPECT_THAT(result.status().message(), HasSubstr("tr-proj"));
     return;
@@ -774,7 +777,7 @@ TEST(TaxiCrIrl, CancellingAtEcoQReturnsCancelled) {
                               return p.phase != "eco_q";
                             });
   ASSERT_FALSE(result.ok());
-  EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kCancelled));
   EXPECT_THAT(result.status().message(), HasSubstr("eco_q"));
   EXPECT_THAT(seen, ElementsAre("bc", "occupancy", "eco_q"));
 }
@@ -791,7 +794,7 @@ TEST(TaxiCrIrl, CancellingInsideTheHessianPhaseReturnsCancelled) {
                               return hessian_reports < 3;
                             });
   ASSERT_FALSE(result.ok());
-  EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kCancelled));
   EXPECT_THAT(result.status().message(), HasSubstr("hessian"));
   EXPECT_EQ(hessian_reports, 3);
 }
@@ -885,7 +888,7 @@ class MalformedTest : public ::testing::Test {
     auto result =
         SolveFinite(dataset, features != nullptr ? features : &taxi_features, options);
     ASSERT_FALSE(result.ok()) << "expected an error naming " << field;
-    EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument) << result.status();
+    EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << result.status();
     EXPECT_THAT(result.status().message(), HasSubstr(field));
   }
 };
@@ -895,7 +898,7 @@ TEST_F(MalformedTest, SmallDatasetIsAccepted) {
   auto result = SolveFinite(Small(), &features, TaxiOptions(0.1));
   // Either a reward or FailedPrecondition (too little data) -- not invalid.
   if (!result.ok()) {
-    EXPECT_EQ(result.status().code(), absl::StatusCode::kFailedPrecondition) << result.status();
+    EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kFailedPrecondition)) << result.status();
   }
 }
 

@@ -10,9 +10,12 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
@@ -180,7 +183,7 @@ TEST(ValueIteration, GammaOneWithRewardingLoopFailsPrecondition) {
   options.max_iterations = 1000;
   const absl::StatusOr<ValueIterationResult> vi =
       ValueIteration(mdp, mdp.reward, options);
-  EXPECT_EQ(vi.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(vi.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_THAT(vi.status().message(), HasSubstr("max_iterations"));
 }
 
@@ -189,7 +192,7 @@ TEST(ValueIteration, TooFewIterationsFailsPrecondition) {
   options.max_iterations = 5;
   const absl::StatusOr<ValueIterationResult> vi =
       ValueIteration(TwoStateMdp(), TwoStateMdp().reward, options);
-  EXPECT_EQ(vi.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(vi.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 TEST(ValueIteration, RejectsBadOptionsAndRewardShape) {
@@ -197,23 +200,23 @@ TEST(ValueIteration, RejectsBadOptionsAndRewardShape) {
   ValueIterationOptions options;
   options.tolerance = 0.0;
   absl::Status status = ValueIteration(mdp, mdp.reward, options).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("tolerance"));
 
   options = {};
   options.max_iterations = 0;
   status = ValueIteration(mdp, mdp.reward, options).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("max_iterations"));
 
   status = ValueIteration(mdp, Matrix::Zero(3, 2)).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("reward"));
 
   Matrix nan_reward = mdp.reward;
   nan_reward(1, 0) = std::nan("");
   status = ValueIteration(mdp, nan_reward).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("reward(1, 0)"));
 }
 
@@ -286,38 +289,38 @@ TEST(EvaluatePolicy, GammaOneNonTerminatingLoopFailsPrecondition) {
   const FiniteMdp mdp = RiskyMdp(/*gamma=*/1.0);
   const absl::StatusOr<PolicyEvaluation> eval =
       EvaluatePolicy(mdp, mdp.reward, DeterministicPolicyMatrix({1, 1, 0}, 2));
-  EXPECT_EQ(eval.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(eval.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
 
   const absl::StatusOr<Vector> d =
       DiscountedStateOccupancy(mdp, DeterministicPolicyMatrix({1, 1, 0}, 2));
-  EXPECT_EQ(d.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(d.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 TEST(EvaluatePolicy, RejectsBadPolicy) {
   const FiniteMdp mdp = TwoStateMdp();
   absl::Status status = EvaluatePolicy(mdp, mdp.reward, Matrix::Constant(3, 2, 0.5)).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("policy"));
 
   Matrix policy(2, 2);
   policy << 0.5, 0.5,
             0.5, 0.4;
   status = EvaluatePolicy(mdp, mdp.reward, policy).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("policy row 1"));
   EXPECT_THAT(status.message(), HasSubstr("0.9"));
 
   policy << 1.5, -0.5,
             0.5, 0.5;
   status = EvaluatePolicy(mdp, mdp.reward, policy).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("policy(0, 0)"));
 
   // An out-of-range action gives a zero row, rejected downstream.
   const Matrix zero_row = DeterministicPolicyMatrix({0, 7}, 2);
   EXPECT_EQ(zero_row.row(1).sum(), 0.0);
   status = EvaluatePolicy(mdp, mdp.reward, zero_row).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(FiniteMdpOccupancy, SumsToEffectiveHorizonWithoutAbsorbingState) {
@@ -386,13 +389,13 @@ TEST(FiniteMdpValidate, AcceptsWellFormedMdps) {
 TEST(FiniteMdpValidate, RejectsProbabilitiesNotSummingToOne) {
   const absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.transitions[0][0].second = 0.4; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("transitions[0]: probabilities sum to 0.9, not 1"));
 }
 
 TEST(FiniteMdpValidate, RejectsEmptyTransitionRow) {
   const absl::Status status = ValidateAfter([](FiniteMdp& m) { m.transitions[3].clear(); });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("transitions[3]: probabilities sum to 0"));
 }
 
@@ -400,36 +403,36 @@ TEST(FiniteMdpValidate, RejectsNegativeProbability) {
   const absl::Status status = ValidateAfter([](FiniteMdp& m) {
     m.transitions[1] = {{1, 1.5}, {0, -0.5}};
   });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("transitions[1][0]"));
 }
 
 TEST(FiniteMdpValidate, RejectsNextStateOutOfRange) {
   const absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.transitions[2][0].first = 3; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("transitions[2][0]: next state 3"));
 }
 
 TEST(FiniteMdpValidate, RejectsWrongSizes) {
   absl::Status status = ValidateAfter([](FiniteMdp& m) { m.transitions.pop_back(); });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("transitions: has 5 entries"));
 
   status = ValidateAfter([](FiniteMdp& m) { m.reward = Matrix::Zero(3, 3); });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("reward: has shape 3x3"));
 
   status = ValidateAfter([](FiniteMdp& m) { m.initial = Vector::Constant(2, 0.5); });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("initial: has size 2"));
 
   status = ValidateAfter([](FiniteMdp& m) { m.num_states = 0; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("num_states"));
 
   status = ValidateAfter([](FiniteMdp& m) { m.num_actions = -1; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("num_actions"));
 }
 
@@ -438,40 +441,40 @@ TEST(FiniteMdpValidate, RejectsBadGamma) {
     FiniteMdp mdp = RiskyMdp();
     mdp.gamma = gamma;
     const absl::Status status = mdp.Validate();
-    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << gamma;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << gamma;
     EXPECT_THAT(status.message(), HasSubstr("gamma"));
   }
 }
 
 TEST(FiniteMdpValidate, RejectsInitialNotADistribution) {
   absl::Status status = ValidateAfter([](FiniteMdp& m) { m.initial << 0.5, 0.25, 0.0; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("initial: probabilities sum to 0.75"));
 
   status = ValidateAfter([](FiniteMdp& m) { m.initial << 1.5, -0.5, 0.0; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("initial[0]"));
 }
 
 TEST(FiniteMdpValidate, RejectsNonFiniteReward) {
   const absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.reward(1, 1) = INFINITY; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("reward(1, 1)"));
 }
 
 TEST(FiniteMdpValidate, RejectsAbsorbingStateThatIsNotAbsorbing) {
   absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.transitions[5] = {{2, 0.5}, {0, 0.5}}; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("transitions[5][1]: the absorbing state 2"));
 
   status = ValidateAfter([](FiniteMdp& m) { m.reward(2, 1) = 1.0; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("reward(2, 1)"));
 
   status = ValidateAfter([](FiniteMdp& m) { m.absorbing_state = 3; });
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("absorbing_state"));
 }
 
@@ -640,23 +643,23 @@ TEST(SampleEpisodes, RejectsBadOptionsAndStartInAbsorbingState) {
   SamplingOptions options;
   options.horizon = 0;
   absl::Status status = SampleEpisodes(mdp, policy, options).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("horizon"));
 
   options = {};
   options.num_episodes = 0;
   status = SampleEpisodes(mdp, policy, options).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("num_episodes"));
 
   FiniteMdp starts_absorbed = mdp;
   starts_absorbed.initial << 0.5, 0.0, 0.5;
   status = SampleEpisodes(starts_absorbed, policy, {}).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("initial[2]"));
 
   status = SampleEpisodes(mdp, Matrix::Constant(3, 2, 0.4), {}).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("policy row 0"));
 }
 

@@ -13,9 +13,12 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -470,7 +473,7 @@ TEST(GaussianBcTest, RbfRidgeHandlesIllConditionedThesisFeatures) {
     actions(j) = states(j, 1) > 0 ? 4.0 : -4.0;
   }
   auto unregularised = FitGaussianRbfPolicy(*policy, states, actions, 0.0);
-  EXPECT_EQ(unregularised.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(unregularised.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(unregularised.status().message(), HasSubstr("ridge"));
 
   double previous = std::numeric_limits<double>::infinity();
@@ -508,7 +511,7 @@ TEST(GaussianBcTest, FitsFromContinuousDataset) {
 // Errors
 
 void ExpectInvalid(const absl::Status& status, const std::string& field) {
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << status;
   EXPECT_THAT(status.message(), HasSubstr(field)) << status;
 }
 

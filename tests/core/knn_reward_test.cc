@@ -15,9 +15,12 @@
 #include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -416,7 +419,7 @@ TEST(KnnRewardModelTest, CopiesAndRebuildsFromFieldsEvaluateIdentically) {
 // Errors
 
 void ExpectInvalid(const absl::Status& status, const std::string& field) {
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << status;
   EXPECT_THAT(status.message(), HasSubstr(field)) << status;
 }
 

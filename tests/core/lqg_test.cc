@@ -12,9 +12,12 @@
 #include "core/types.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::lqg {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -89,7 +92,7 @@ TEST(Lqg, ValidateNamesTheField) {
 
   spec = Spec1D();
   spec.R = Scalar(0.0);
-  EXPECT_EQ(spec.Validate().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(spec.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(spec.Validate().message(), HasSubstr("R: is not positive definite"));
 
   spec = Spec2DIndependent();
@@ -219,7 +222,7 @@ TEST(Lqg, UnstabilisableSystemFails) {
   spec.A = Scalar(2.0);
   spec.B = Scalar(0.0);  // no control: P grows by gamma a^2 = 3.96 per step
   absl::StatusOr<Matrix> gain = OptimalGain(spec);
-  EXPECT_EQ(gain.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(gain.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_THAT(gain.status().message(), HasSubstr("stabilisable"));
 
   RiccatiOptions options;

@@ -26,9 +26,12 @@
 #include "core/visited_pairs.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -255,10 +258,10 @@ TEST(ReducedProjector, RejectsOperatorsThatAreNotIMinusSubstochastic) {
   op.insert(0, 1) = 0.5;  // T(0, 1) = -0.5 < 0
   op.insert(1, 1) = 1.0;
   auto r = EcoRProjector::Create(op, Matrix::Zero(2, 0));
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(r.status().message(), HasSubstr("negative entry"));
   auto bad_rows = EcoRProjector::Create(op, Matrix::Zero(3, 0));
-  EXPECT_EQ(bad_rows.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(bad_rows.status(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(ReducedSolver, TraceHeuristicNeedsTheDensePath) {
@@ -267,7 +270,7 @@ TEST(ReducedSolver, TraceHeuristicNeedsTheDensePath) {
   CrIrlOptions o = Options(0.1, EcoRMode::kModelFree, SolverPath::kReduced);
   o.selection.criterion = Criterion::kTraceHeuristic;
   auto r = SolveFinite(data, &features, o);
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(r.status().message(), HasSubstr("dense"));
   EXPECT_EQ(ResolveSolverPath(SolverPath::kAuto, Criterion::kTraceHeuristic), SolverPath::kDense);
   EXPECT_EQ(ResolveSolverPath(SolverPath::kAuto, Criterion::kTraceProjection),
@@ -280,7 +283,7 @@ TEST(ReducedSolver, DensePathIsRefusedAboveItsLimit) {
   CrIrlOptions o = Options(0.1, EcoRMode::kModelFree, SolverPath::kDense);
   o.max_dense_pairs = 50;
   auto r = SolveFinite(data, &features, o);
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kResourceExhausted));
   EXPECT_THAT(r.status().message(), HasSubstr("max_dense_pairs = 50"));
   o.solver = SolverPath::kReduced;
   EXPECT_TRUE(SolveFinite(data, &features, o).ok());
@@ -364,7 +367,7 @@ TEST(ReducedSolver, TwentyThousandLqgSamples) {
   ContinuousCrIrlOptions o;
   o.covariance = sigma;
   o.solver = SolverPath::kDense;
-  EXPECT_EQ(SolveContinuous(*data, o).status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(SolveContinuous(*data, o).status(), StatusIs(absl::StatusCode::kResourceExhausted));
   o.solver = SolverPath::kAuto;
   auto r = SolveContinuous(*data, o);
   ASSERT_TRUE(r.ok()) << r.status();
@@ -378,7 +381,7 @@ TEST(ReducedSolver, TwentyThousandLqgSamples) {
   EXPECT_TRUE(std::isfinite(r->summary.first_order_residual));
   EXPECT_GT(r->summary.eco_r.dimension, 19000);
   o.max_reduced_samples = 1000;
-  EXPECT_EQ(SolveContinuous(*data, o).status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(SolveContinuous(*data, o).status(), StatusIs(absl::StatusCode::kResourceExhausted));
 }
 
 }  // namespace

@@ -16,9 +16,12 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -76,20 +79,20 @@ TEST(SdpCriterion, NamesRoundTripAndUnknownIsInvalidArgument) {
   }
   EXPECT_EQ(SdpCriterionName(SdpCriterion::kTraceOpt), "tr-opt");
   EXPECT_EQ(SdpCriterionName(SdpCriterion::kMaxEigenvalueOpt), "me-opt");
-  EXPECT_EQ(ParseSdpCriterion("tr-heu").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(ParseSdpCriterion("tr-heu").status(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(SdpOptions, RejectsNegativeEpsilonAndBadTolerances) {
   SdpOptions o;
   EXPECT_TRUE(o.Validate().ok());
   o.epsilon = -1e-3;
-  EXPECT_EQ(o.Validate().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(o.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
   o = SdpOptions();
   o.gap_tolerance = 0.0;
-  EXPECT_EQ(o.Validate().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(o.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
   o = SdpOptions();
   o.max_iterations = 0;
-  EXPECT_EQ(o.Validate().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(o.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(SecondOrderSdp, RejectsRaggedAndAsymmetricInput) {
@@ -161,7 +164,7 @@ TEST(SecondOrderSdp, EpsilonBeyondBestMarginIsFailedPreconditionNamingEpsilon) {
     auto bad = SolveSecondOrderSdp(DiagonalCase(), c, o);
     ASSERT_FALSE(bad.ok());
     std::cout << bad.status() << "\n";
-    EXPECT_EQ(bad.status().code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_THAT(bad.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
     EXPECT_THAT(bad.status().message(), HasSubstr("H(w) + epsilon I <= 0"));
     EXPECT_THAT(bad.status().message(), HasSubstr("epsilon = 0.75"));
     EXPECT_THAT(bad.status().message(), HasSubstr("epsilon = 0"));
@@ -192,7 +195,7 @@ TEST(SecondOrderSdp, ScalarHessiansAreTheLinearProgramOnTheBall) {
   }
   o.epsilon = 1.01 * hv.norm();
   auto bad = SolveSecondOrderSdp(h, SdpCriterion::kTraceOpt, o);
-  EXPECT_EQ(bad.status().code(), absl::StatusCode::kFailedPrecondition) << bad.status();
+  EXPECT_THAT(bad.status(), StatusIs(absl::StatusCode::kFailedPrecondition)) << bad.status();
   EXPECT_THAT(bad.status().message(), HasSubstr("epsilon ="));
 }
 
@@ -300,7 +303,7 @@ TEST(SecondOrderSdp, BlockedDirectionsAreProjectedOutSoEpsilonStaysMeaningful) {
   o.project_blocked_directions = false;
   auto off = SolveSecondOrderSdp(h, SdpCriterion::kTraceOpt, o);
   std::cout << off.status() << "\n";
-  EXPECT_EQ(off.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(off.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_THAT(off.status().message(), HasSubstr("epsilon = 0.1"));
   EXPECT_THAT(off.status().message(), HasSubstr("1-dimensional null space"));
 
@@ -338,7 +341,7 @@ TEST(SecondOrderSdp, NoNonZeroSemidefiniteHessianIsFailedPrecondition) {
   a(1, 1) = -1.0;
   auto r = SolveSecondOrderSdp({a, -a}, SdpCriterion::kTraceOpt);
   std::cout << r.status() << "\n";
-  EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_THAT(r.status().message(),
               HasSubstr("no non-zero reward in S has a negative semidefinite Hessian"));
 }
@@ -351,7 +354,7 @@ TEST(SecondOrderSdp, MaxEigenvalueOptReportsDegenerateZeroOptimum) {
   h2(0, 1) = h2(1, 0) = 1.0;
   auto me = SolveSecondOrderSdp({h1, h2}, SdpCriterion::kMaxEigenvalueOpt);
   std::cout << me.status() << "\n";
-  EXPECT_EQ(me.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(me.status(), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_THAT(me.status().message(), HasSubstr("use tr-opt"));
   auto tr = SolveSecondOrderSdp({h1, h2}, SdpCriterion::kTraceOpt);
   ASSERT_TRUE(tr.ok()) << tr.status();

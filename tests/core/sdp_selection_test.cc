@@ -28,9 +28,12 @@
 #include "core/visited_pairs.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -147,7 +150,7 @@ TEST(SdpSelection, TaxiOutcomeIsBasisFreeAndMatchesTheReducedPath) {
   std::cout << "Taxi-20 tr-opt, p = " << p << ": reduced " << reduced.status() << "\n  dense "
             << dense.status() << "\n  rotated " << rotated.status() << "\n";
   for (const absl::Status& st : {reduced.status(), dense.status(), rotated.status()}) {
-    EXPECT_EQ(st.code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_THAT(st, StatusIs(absl::StatusCode::kFailedPrecondition));
     EXPECT_THAT(st.message(), HasSubstr("no non-zero reward in S has a negative semidefinite"));
   }
 }

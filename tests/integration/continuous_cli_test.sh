@@ -57,7 +57,7 @@ check bad-bandwidth 3 "--state-bandwidth (state_bandwidth)" -- "$CRIRL" solve \
   --trajectories "$dir/l/trajectories.csv" --state-bandwidth 0
 check bad-sigma-count 3 "--sigma: 2 values" -- "$CRIRL" solve \
   --trajectories "$dir/l/trajectories.csv" --sigma 1,2
-check max-samples 3 "--max-samples" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" \
+check max-samples 6 "--max-samples" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" \
   --max-samples 100 --solver dense
 check max-samples-reduced-ignores 0 "crirl solve: continuous data" -- "$CRIRL" solve \
   --trajectories "$dir/l/trajectories.csv" --max-samples 100

@@ -3,7 +3,7 @@
 # 4 MiB (gRPC's default message limit) must upload in chunks, be stored with
 # its full step count and be re-uploadable idempotently; a server started
 # with --max_dataset_mb 1 must refuse it with RESOURCE_EXHAUSTED (the CLI
-# maps that code to exit 1, see ExitCodeFor in client/cli/remote.cc).
+# maps that code to exit 6, see client/cli/exit_codes.h).
 # grpc.health.v1 is probed with grpc_health_probe when installed.
 # Usage: large_upload_test.sh path/to/crirl path/to/crirl_server
 set -u
@@ -39,7 +39,7 @@ stop_server big
 
 start_server "$dir/small.db" small --max_dataset_mb 1
 S=(--server "$addr" --timeout 120)
-check over-limit 1 "RESOURCE_EXHAUSTED: dataset exceeds the server's limit of 1048576 bytes" -- \
+check over-limit 6 "RESOURCE_EXHAUSTED: dataset exceeds the server's limit of 1048576 bytes" -- \
   "$CRIRL" upload "${S[@]}" "${DATA[@]}"
 stop_server small
 

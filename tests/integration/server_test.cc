@@ -28,178 +28,27 @@
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/service/crirl_service.h"
+#include "tests/support/taxi_fixture.h"
+#include "tests/support/test_server.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::StatusIs;
+
 using client::Client;
 
-// Forwards to a real store; while closed, GetDatasetContent (the first store
-// call of a job once a worker has marked it RUNNING, made outside the
-// manager's lock) blocks, so tests can hold a job RUNNING and others QUEUED.
-class GatedStore final : public jobs::JobStore {
- public:
-  explicit GatedStore(jobs::JobStore* base) : base_(base) {}
-
-  void Close() {
-    absl::MutexLock lock(&mu_);
-    open_ = false;
-  }
-  void Open() {
-    absl::MutexLock lock(&mu_);
-    open_ = true;
-  }
-  // Waits until a worker is blocked in the gate.
-  bool AwaitBlocked(absl::Duration timeout) {
-    absl::MutexLock lock(&mu_);
-    return mu_.AwaitWithTimeout(absl::Condition(
-                                    +[](int* n) { return *n > 0; }, &blocked_),
-                                timeout);
-  }
-
-  absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
-                                  const v1::store::DatasetContent& content) override {
-    return base_->PutDataset(info, content);
-  }
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override {
-    return base_->GetDatasetInfo(id);
-  }
-  absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override {
-    {
-      absl::MutexLock lock(&mu_);
-      ++blocked_;
-      mu_.Await(absl::Condition(&open_));
-      --blocked_;
-    }
-    return base_->GetDatasetContent(id);
-  }
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
-                                                             int32_t limit) override {
-    return base_->ListDatasets(after_id, limit);
-  }
-  absl::Status DeleteDataset(const std::string& id) override { return base_->DeleteDataset(id); }
-  absl::Status PutJob(const v1::Job& job) override { return base_->PutJob(job); }
-  absl::StatusOr<v1::Job> GetJob(const std::string& id) override { return base_->GetJob(id); }
-  absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) override {
-    return base_->FindJobByRequestId(request_id);
-  }
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state, const std::string& dataset_id,
-                                                const std::string& after_id,
-                                                int32_t limit) override {
-    return base_->ListJobs(state, dataset_id, after_id, limit);
-  }
-  absl::Status DeleteJob(const std::string& id) override { return base_->DeleteJob(id); }
-  absl::Status AppendEvent(const v1::JobEvent& event) override {
-    return base_->AppendEvent(event);
-  }
-  absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
-                                                       int64_t after_sequence) override {
-    return base_->ListEvents(job_id, after_sequence);
-  }
-  absl::Status PutResult(const std::string& job_id,
-                         const v1::store::StoredResult& result) override {
-    return base_->PutResult(job_id, result);
-  }
-  absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override {
-    return base_->GetResult(job_id);
-  }
-
- private:
-  jobs::JobStore* const base_;
-  absl::Mutex mu_;
-  bool open_ ABSL_GUARDED_BY(mu_) = true;
-  int blocked_ ABSL_GUARDED_BY(mu_) = 0;
-};
-
-// store -> manager -> service -> grpc::Server on 127.0.0.1:0, torn down in
-// the reverse order (as server/main.cc does).
-class TestServer {
- public:
-  static std::unique_ptr<TestServer> Start(const std::string& db_path,
-                                           const jobs::JobManagerOptions& job_options = {},
-                                           const service::ServiceOptions& service_options = {}) {
-    auto server = std::unique_ptr<TestServer>(new TestServer);
-    auto store = jobs::SqliteJobStore::Open(db_path);
-    EXPECT_TRUE(store.ok()) << store.status();
-    if (!store.ok()) return nullptr;
-    server->sqlite_ = std::move(*store);
-    server->gate_ = std::make_unique<GatedStore>(server->sqlite_.get());
-    auto manager = jobs::JobManager::Start(server->gate_.get(), job_options);
-    EXPECT_TRUE(manager.ok()) << manager.status();
-    if (!manager.ok()) return nullptr;
-    server->manager_ = std::move(*manager);
-    server->service_ = std::make_unique<service::CrIrlServiceImpl>(
-        server->gate_.get(), server->manager_.get(), service_options);
-    grpc::ServerBuilder builder;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &server->port_);
-    service::ConfigureServerBuilder(service_options, &builder);
-    builder.RegisterService(server->service_.get());
-    server->server_ = builder.BuildAndStart();
-    EXPECT_NE(server->server_, nullptr);
-    EXPECT_GT(server->port_, 0);
-    if (server->server_ == nullptr || server->port_ == 0) return nullptr;
-    return server;
-  }
-
-  ~TestServer() { Stop(); }
-
-  void Stop() {
-    if (gate_) gate_->Open();
-    if (server_) {
-      server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
-      server_.reset();
-    }
-    if (manager_) {
-      manager_->Shutdown();
-      manager_.reset();
-    }
-    service_.reset();
-    gate_.reset();
-    sqlite_.reset();
-  }
-
-  std::unique_ptr<Client> Connect(std::chrono::milliseconds timeout = std::chrono::seconds(60)) {
-    client::ClientOptions options;
-    options.timeout = timeout;
-    options.watch_timeout = std::chrono::seconds(120);
-    auto c = Client::Connect("127.0.0.1:" + std::to_string(port_), options);
-    EXPECT_TRUE(c.ok()) << c.status();
-    return c.ok() ? std::move(*c) : nullptr;
-  }
-
-  GatedStore& gate() { return *gate_; }
-
- private:
-  TestServer() = default;
-  std::unique_ptr<jobs::SqliteJobStore> sqlite_;
-  std::unique_ptr<GatedStore> gate_;
-  std::unique_ptr<jobs::JobManager> manager_;
-  std::unique_ptr<service::CrIrlServiceImpl> service_;
-  std::unique_ptr<grpc::Server> server_;
-  int port_ = 0;
-};
+using testutil::TestServer;
 
 // Taxi expert data shared by all tests (the expert fit is the slow part).
 struct TaxiData {
-  taxi::Expert expert;
+  const taxi::Expert& expert;
   FiniteDataset data;
 };
 
 const TaxiData& Taxi() {
-  static const TaxiData* taxi = [] {
-    auto expert = taxi::MakeExpert();
-    EXPECT_TRUE(expert.ok()) << expert.status();
-    SamplingOptions sampling;
-    sampling.num_episodes = 40;
-    sampling.horizon = taxi::kHorizon;
-    sampling.seed = 11;
-    auto data = SampleEpisodes(expert->mdp, expert->policy, sampling);
-    EXPECT_TRUE(data.ok()) << data.status();
-    data->num_states = taxi::kNumStates;
-    data->num_actions = taxi::kNumActions;
-    return new TaxiData{*std::move(expert), *std::move(data)};
-  }();
+  static const TaxiData* taxi = new TaxiData{testutil::TaxiExpert(), testutil::SampleTaxi(40, 11)};
   return *taxi;
 }
 
@@ -302,7 +151,7 @@ TEST_F(ServerTest, JobResultEqualsInProcessSolveAndEvaluateMatchesTable) {
   EXPECT_EQ(again->job_id(), job->job_id()) << "same request_id and spec: the same job";
   v1::JobSpec other = TaxiSpec(dataset_id);
   other.mutable_boltzmann()->set_eps(0.1);
-  EXPECT_EQ(c->Submit(other, "taxi-1").status().code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_THAT(c->Submit(other, "taxi-1").status(), StatusIs(absl::StatusCode::kAlreadyExists));
 
   const std::vector<v1::JobEvent> events = WatchToEnd(*c, job->job_id());
   ASSERT_FALSE(events.empty());
@@ -348,7 +197,7 @@ TEST_F(ServerTest, JobResultEqualsInProcessSolveAndEvaluateMatchesTable) {
 
   // Finished jobs can be deleted; then they are gone.
   EXPECT_TRUE(c->Delete(job->job_id()).ok());
-  EXPECT_EQ(c->GetJob(job->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(c->GetJob(job->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST_F(ServerTest, BadHeaderIsInvalidArgumentNamingTheField) {
@@ -359,13 +208,13 @@ TEST_F(ServerTest, BadHeaderIsInvalidArgumentNamingTheField) {
   FiniteDataset bad = Taxi().data;
   bad.gamma = 1.5;
   auto up = c->UploadFinite(bad, TaxiUpload());
-  ASSERT_EQ(up.status().code(), absl::StatusCode::kInvalidArgument) << up.status();
+  ASSERT_THAT(up.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << up.status();
   EXPECT_NE(up.status().message().find("header.gamma"), std::string::npos) << up.status();
 
   client::UploadOptions o = TaxiUpload();
   o.absorbing_state = 900;
   up = c->UploadFinite(Taxi().data, o);
-  ASSERT_EQ(up.status().code(), absl::StatusCode::kInvalidArgument) << up.status();
+  ASSERT_THAT(up.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << up.status();
   EXPECT_NE(up.status().message().find("absorbing_state"), std::string::npos) << up.status();
 }
 
@@ -374,14 +223,14 @@ TEST_F(ServerTest, UnknownIdsAreNotFound) {
   ASSERT_NE(server, nullptr);
   auto c = server->Connect();
   ASSERT_NE(c, nullptr);
-  EXPECT_EQ(c->GetJob("job-0000000000000000").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(c->GetResult("job-0000000000000000").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(c->Cancel("job-0000000000000000").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(c->GetJob("job-0000000000000000").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(c->GetResult("job-0000000000000000").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(c->Cancel("job-0000000000000000").status(), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(c->Watch("job-0000000000000000", [](const v1::JobEvent&) { return true; }).code(),
             absl::StatusCode::kNotFound);
-  EXPECT_EQ(c->GetDataset("sha256:00").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(c->Submit(TaxiSpec("sha256:00")).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(c->GetJob("").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(c->GetDataset("sha256:00").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(c->Submit(TaxiSpec("sha256:00")).status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(c->GetJob("").status(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST_F(ServerTest, ResultOfQueuedOrRunningJobIsFailedPreconditionAndQueueLimitIsExhausted) {
@@ -398,25 +247,25 @@ TEST_F(ServerTest, ResultOfQueuedOrRunningJobIsFailedPreconditionAndQueueLimitIs
   server->gate().Close();
   auto running = c->Submit(TaxiSpec(dataset_id));
   ASSERT_TRUE(running.ok()) << running.status();
-  ASSERT_TRUE(server->gate().AwaitBlocked(absl::Seconds(30)));
+  ASSERT_TRUE(server->gate().AwaitBlocked(1, absl::Seconds(30)));
   auto queued1 = c->Submit(TaxiSpec(dataset_id));
   auto queued2 = c->Submit(TaxiSpec(dataset_id));
   ASSERT_TRUE(queued1.ok()) << queued1.status();
   ASSERT_TRUE(queued2.ok()) << queued2.status();
   auto refused = c->Submit(TaxiSpec(dataset_id));
-  EXPECT_EQ(refused.status().code(), absl::StatusCode::kResourceExhausted) << refused.status();
+  EXPECT_THAT(refused.status(), StatusIs(absl::StatusCode::kResourceExhausted)) << refused.status();
 
   auto state = c->GetJob(running->job_id());
   ASSERT_TRUE(state.ok());
   EXPECT_EQ(state->state(), v1::JOB_STATE_RUNNING);
   for (const std::string& id : {running->job_id(), queued1->job_id()}) {
     auto r = c->GetResult(id);
-    EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition) << id << ": " << r.status();
+    EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kFailedPrecondition)) << id << ": " << r.status();
     EXPECT_EQ(c->EvaluateFinite(id, {0}, {0}).status().code(),
               absl::StatusCode::kFailedPrecondition);
-    EXPECT_EQ(c->Delete(id).code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_THAT(c->Delete(id), StatusIs(absl::StatusCode::kFailedPrecondition));
   }
-  EXPECT_EQ(c->DeleteDataset(dataset_id).code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(c->DeleteDataset(dataset_id), StatusIs(absl::StatusCode::kFailedPrecondition));
 
   // A queued job is cancelled at once; the running one at its next report.
   auto cancelled = c->Cancel(queued1->job_id());
@@ -446,7 +295,7 @@ TEST_F(ServerTest, DatasetOverTheSizeLimitIsResourceExhausted) {
   client::UploadOptions o;  // no features: the header alone fits
   o.chunk_bytes = 1024;
   auto up = c->UploadFinite(Taxi().data, o);
-  EXPECT_EQ(up.status().code(), absl::StatusCode::kResourceExhausted) << up.status();
+  EXPECT_THAT(up.status(), StatusIs(absl::StatusCode::kResourceExhausted)) << up.status();
   auto list = c->ListDatasets();
   ASSERT_TRUE(list.ok()) << list.status();
   EXPECT_EQ(list->datasets_size(), 0) << "nothing stored";
@@ -492,10 +341,10 @@ TEST_F(ServerTest, ListJobsPagesThroughAllJobs) {
 
   client::ListJobsQuery bad;
   bad.page_token = "not a token";
-  EXPECT_EQ(c->ListJobs(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(c->ListJobs(bad).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   bad.page_token = "";
   bad.page_size = -1;
-  EXPECT_EQ(c->ListJobs(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(c->ListJobs(bad).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   // A dataset listing's token is no job listing's token.
   client::UploadOptions other = TaxiUpload();
   other.metadata["copy"] = "2";  // other header, other content id
@@ -510,7 +359,7 @@ TEST_F(ServerTest, ListJobsPagesThroughAllJobs) {
   EXPECT_TRUE(rest->next_page_token().empty());
   bad.page_size = 0;
   bad.page_token = datasets->next_page_token();
-  EXPECT_EQ(c->ListJobs(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(c->ListJobs(bad).status(), StatusIs(absl::StatusCode::kInvalidArgument));
 
   for (const std::string& id : submitted) ASSERT_TRUE(c->Cancel(id).ok());
   server->gate().Open();
@@ -580,7 +429,7 @@ TEST_F(ServerTest, ContinuousJobReturnsTheKnnModelAndEvaluatesRemotely) {
   v1::JobSpec bad = js;
   bad.set_unvisited_penalty(-1.0);
   auto refused = c->Submit(bad);
-  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(refused.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_NE(std::string(refused.status().message()).find("spec.unvisited_penalty"),
             std::string::npos)
       << refused.status();
@@ -614,7 +463,7 @@ TEST_F(ServerTest, ContinuousJobReturnsTheKnnModelAndEvaluatesRemotely) {
             absl::StatusCode::kInvalidArgument);
   const Matrix three_states = Matrix::Zero(3, 1);  // 3 states for 4 actions
   auto mismatch = c->EvaluateContinuous(job->job_id(), three_states, qa);
-  EXPECT_EQ(mismatch.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(mismatch.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_NE(std::string(mismatch.status().message()).find("query_actions"), std::string::npos)
       << mismatch.status();
 }
@@ -625,7 +474,7 @@ TEST_F(ServerTest, UnreachableServerIsUnavailable) {
   // Port 1 on loopback: nothing listens there.
   auto c = Client::Connect("127.0.0.1:1", o);
   ASSERT_TRUE(c.ok());
-  EXPECT_EQ((*c)->GetJob("job-1").status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_THAT((*c)->GetJob("job-1").status(), StatusIs(absl::StatusCode::kUnavailable));
 }
 
 }  // namespace

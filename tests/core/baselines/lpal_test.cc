@@ -15,9 +15,13 @@
 #include "core/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
+#include "tests/core/baselines/taxi_irl_fixture.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 double TrueReturn(const FiniteMdp& mdp, const Matrix& policy) {
   auto eval = EvaluatePolicy(mdp, mdp.reward, policy);
@@ -154,34 +158,18 @@ TEST(Lpal, InfeasibleFlowIsFailedPrecondition) {
   mdp.reward.row(16).setZero();
   ASSERT_TRUE(mdp.Validate().ok());
   auto lp = SolveLpal(mdp, gridworld::RewardFeature(mdp), Vector::Zero(1));
-  EXPECT_EQ(lp.status().code(), absl::StatusCode::kFailedPrecondition) << lp.status();
+  EXPECT_THAT(lp.status(), StatusIs(absl::StatusCode::kFailedPrecondition)) << lp.status();
   EXPECT_EQ(SolveLpal(mdp, Matrix::Zero(3, 1), Vector::Zero(1)).status().code(),
             absl::StatusCode::kInvalidArgument);
 }
 
 TEST(Lpal, TaxiPolicyFromEstimatedModelBeatsUniform) {
-  const FiniteMdp mdp = taxi::Mdp();
-  const Matrix expert = OptimalPolicy(mdp);
-  SamplingOptions sampling;
-  sampling.num_episodes = 300;
-  sampling.horizon = taxi::kHorizon;
-  sampling.seed = 5;
-  auto data = SampleEpisodes(mdp, expert, sampling);
-  ASSERT_TRUE(data.ok());
-  TransitionModelOptions tm;
-  tm.absorbing_state = taxi::kAbsorbingState;
-  auto model = EstimateTransitionModel(*data, mdp.num_states, mdp.num_actions, tm);
-  ASSERT_TRUE(model.ok()) << model.status();
-  const Matrix zeta = taxi::Features();
-  Matrix phi = Matrix::Zero(mdp.num_states * mdp.num_actions, zeta.cols() * mdp.num_actions);
-  for (int32_t s = 0; s < mdp.num_states; ++s)
-    for (int32_t a = 0; a < mdp.num_actions; ++a)
-      phi.row(s * mdp.num_actions + a).segment(a * zeta.cols(), zeta.cols()) = zeta.row(s);
-  auto mu_e = EmpiricalFeatureExpectations(*data, mdp.num_actions, phi);
-  ASSERT_TRUE(mu_e.ok());
+  const testutil::TaxiIrlData taxi_data = testutil::MakeTaxiIrlData();
+  const FiniteMdp& mdp = taxi_data.mdp;
+  const Matrix& expert = taxi_data.expert;
   LpalOptions options;
   options.signs = LpalFeatureSigns::kBothSigns;
-  auto lp = SolveLpal(model->mdp, phi, *mu_e, options);
+  auto lp = SolveLpal(taxi_data.model.mdp, taxi_data.phi, taxi_data.mu_e, options);
   ASSERT_TRUE(lp.ok()) << lp.status();
   const double j_uniform =
       TrueReturn(mdp, Matrix::Constant(mdp.num_states, mdp.num_actions, 1.0 / mdp.num_actions));

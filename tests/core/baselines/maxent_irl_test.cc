@@ -14,9 +14,13 @@
 #include "core/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
+#include "tests/core/baselines/taxi_irl_fixture.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 Matrix RandomMatrix(int64_t rows, int64_t cols, uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -140,7 +144,7 @@ TEST(MaxEntIrl, ReportsCancellationAndBadOptions) {
   const Matrix phi = gridworld::RewardFeature(mdp);
   const Vector mu_e = Vector::Constant(1, 0.5);
   auto cancelled = SolveMaxEntIrl(mdp, phi, mu_e, {}, [](const Progress&) { return false; });
-  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_THAT(cancelled.status(), StatusIs(absl::StatusCode::kCancelled));
   MaxEntIrlOptions bad;
   bad.l2 = -1.0;
   EXPECT_EQ(SolveMaxEntIrl(mdp, phi, mu_e, bad).status().code(),
@@ -160,29 +164,9 @@ TEST(MaxEntIrl, ReportsCancellationAndBadOptions) {
 }
 
 TEST(MaxEntIrl, TaxiRewardFromEstimatedModelBeatsUniformPolicy) {
-  const FiniteMdp mdp = taxi::Mdp();
-  auto vi = ValueIteration(mdp, mdp.reward);
-  ASSERT_TRUE(vi.ok());
-  const Matrix expert = DeterministicPolicyMatrix(vi->greedy, mdp.num_actions);
-  SamplingOptions sampling;
-  sampling.num_episodes = 300;
-  sampling.horizon = taxi::kHorizon;
-  sampling.seed = 5;
-  auto data = SampleEpisodes(mdp, expert, sampling);
-  ASSERT_TRUE(data.ok());
-  TransitionModelOptions tm;
-  tm.absorbing_state = taxi::kAbsorbingState;
-  auto model = EstimateTransitionModel(*data, mdp.num_states, mdp.num_actions, tm);
-  ASSERT_TRUE(model.ok()) << model.status();
-  // Taxi state features times a one-hot action (35 * 6 features).
-  const Matrix zeta = taxi::Features();
-  Matrix phi = Matrix::Zero(mdp.num_states * mdp.num_actions, zeta.cols() * mdp.num_actions);
-  for (int32_t s = 0; s < mdp.num_states; ++s)
-    for (int32_t a = 0; a < mdp.num_actions; ++a)
-      phi.row(s * mdp.num_actions + a).segment(a * zeta.cols(), zeta.cols()) = zeta.row(s);
-  auto mu_e = EmpiricalFeatureExpectations(*data, mdp.num_actions, phi);
-  ASSERT_TRUE(mu_e.ok());
-  auto irl = SolveMaxEntIrl(model->mdp, phi, *mu_e, {});
+  const testutil::TaxiIrlData taxi_data = testutil::MakeTaxiIrlData();
+  const FiniteMdp& mdp = taxi_data.mdp;
+  auto irl = SolveMaxEntIrl(taxi_data.model.mdp, taxi_data.phi, taxi_data.mu_e, {});
   ASSERT_TRUE(irl.ok()) << irl.status();
   const MaxEntIrlSummary& s = irl->summary;
   const double j_uniform =
@@ -191,12 +175,12 @@ TEST(MaxEntIrl, TaxiRewardFromEstimatedModelBeatsUniformPolicy) {
   const double j_soft = TrueReturn(mdp, irl->policy);
   std::cout << "Taxi ME-IRL: " << s.iterations << " iterations (" << s.stop_reason << "), "
             << s.soft_vi_iterations << " soft-VI sweeps, |grad| " << s.gradient_norm
-            << "\n  J* " << mdp.initial.dot(vi->v) << ", greedy on r_w " << j_irl
+            << "\n  J* " << taxi_data.optimal_return << ", greedy on r_w " << j_irl
             << ", soft policy " << j_soft << ", uniform " << j_uniform << "\n";
   // Measured (seed 5): greedy on r_w 6.3275 = J*, soft policy 2.963,
   // uniform -382.5.
   EXPECT_TRUE(s.converged) << s.stop_reason;
-  EXPECT_GE(j_irl, mdp.initial.dot(vi->v) - 0.1);
+  EXPECT_GE(j_irl, taxi_data.optimal_return - 0.1);
   EXPECT_GT(j_soft, 2.0);
 }
 

@@ -19,9 +19,12 @@
 #include "core/visited_pairs.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 FiniteDataset GridData(int32_t episodes, double greedy_weight, uint64_t seed) {
   const FiniteMdp mdp = gridworld::Make();
@@ -200,17 +203,17 @@ TEST(Pvf, SolvePvfWithTabularPolicyHasNoShapedFeatures) {
   PvfSolveOptions options;
   options.completion.absorbing_state = 16;
   auto sol = SolvePvf(data, nullptr, options);
-  EXPECT_EQ(sol.status().code(), absl::StatusCode::kFailedPrecondition) << sol.status();
+  EXPECT_THAT(sol.status(), StatusIs(absl::StatusCode::kFailedPrecondition)) << sol.status();
 }
 
 TEST(Pvf, SolvePvfRejectsBadOptions) {
   const FiniteDataset data = GridData(5, 0.8, 6);
   PvfSolveOptions options;
   options.pvf.num_features = 0;
-  EXPECT_EQ(SolvePvf(data, nullptr, options).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(SolvePvf(data, nullptr, options).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   options.pvf.num_features = 5;
   options.theta = Vector::Zero(3);
-  EXPECT_EQ(SolvePvf(data, nullptr, options).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(SolvePvf(data, nullptr, options).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   options.theta.reset();
   EXPECT_EQ(SolvePvf(data, nullptr, options, [](const Progress&) { return false; }).status().code(),
             absl::StatusCode::kCancelled);

@@ -12,9 +12,12 @@
 #include "core/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 Episode MakeEpisode(std::vector<std::pair<int32_t, int32_t>> pairs, bool terminated) {
   Episode e;
@@ -80,7 +83,7 @@ TEST(TransitionModel, RejectsTerminatedEpisodesWithoutAbsorbingState) {
   data.num_actions = 1;
   data.episodes.push_back(MakeEpisode({{0, 0}, {1, 0}}, true));
   auto model = EstimateTransitionModel(data, 3, 1, {});
-  EXPECT_EQ(model.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(model.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   TransitionModelOptions bad;
   bad.unvisited = UnvisitedTransition::kAbsorbing;  // needs an absorbing state
   EXPECT_EQ(EstimateTransitionModel(data, 3, 1, bad).status().code(),

@@ -9,9 +9,12 @@
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
 #include "core/knn_reward.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::eval {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -66,11 +69,11 @@ TEST(EvaluateTaxi, RejectsAWrongShapeNamingTheReward) {
   o.runs = 1;
   o.iterations = 1;
   auto r = EvaluateTaxiReward(&bad, o);
-  ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  ASSERT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(r.status().message(), HasSubstr("reward"));
   o.runs = 0;
   EXPECT_THAT(EvaluateTaxiReward(nullptr, o).status().message(), HasSubstr("runs"));
-  EXPECT_EQ(ParseFiniteLearner("sarsa").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(ParseFiniteLearner("sarsa").status(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(EvaluateTaxi, PolicyEvaluationOfTheUniformPolicyMatchesTheReference) {
@@ -122,7 +125,7 @@ TEST(EvaluateLqg, KnnWrapperOfTheSampledTrueRewardBehavesLikeTheTrueReward) {
   EXPECT_NEAR((*out)(0), -0.9 - 0.9 * 0.16, 1e-12);
   Matrix bad(1, 2);
   bad << 1, 2;
-  EXPECT_EQ(r(bad, qa).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r(bad, qa).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   auto t = KnnTransitionReward(*model);
   auto out2 = t(qs, qa, qs);
   ASSERT_TRUE(out2.ok());

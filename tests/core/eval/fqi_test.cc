@@ -9,9 +9,12 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -142,7 +145,7 @@ TEST(Fqi, CallbackErrorStopsIteration) {
         ++calls;
         return iteration == 3 ? absl::CancelledError("stop") : absl::OkStatus();
       });
-  EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kCancelled));
   EXPECT_EQ(calls, 3);
 }
 

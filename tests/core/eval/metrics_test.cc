@@ -7,9 +7,12 @@
 #include "core/types.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::eval {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -26,8 +29,8 @@ TEST(Metrics, StudentTQuantileMatchesTables) {
   EXPECT_NEAR(*StudentTQuantile(0.025, 4), -2.776445105, 1e-8);
   EXPECT_NEAR(*StudentTQuantile(0.975, 1000000), 1.959966, 1e-5);
   EXPECT_EQ(*StudentTQuantile(0.5, 3), 0.0);
-  EXPECT_EQ(StudentTQuantile(1.0, 3).status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(StudentTQuantile(0.9, 0).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(StudentTQuantile(1.0, 3).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(StudentTQuantile(0.9, 0).status(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(Metrics, ConfidenceIntervalMatchesHandComputedTInterval) {
@@ -49,8 +52,8 @@ TEST(Metrics, ConfidenceIntervalMatchesHandComputedTInterval) {
   const ConfidenceInterval one = *MeanConfidenceInterval(Vector::Constant(1, 4.0));
   EXPECT_EQ(one.mean, 4.0);
   EXPECT_TRUE(std::isinf(one.half_width));
-  EXPECT_EQ(MeanConfidenceInterval(Vector()).status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(MeanConfidenceInterval(v, 1.0).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MeanConfidenceInterval(Vector()).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(MeanConfidenceInterval(v, 1.0).status(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(Metrics, AggregateCurvesIsPointwise) {

@@ -13,9 +13,12 @@
 #include "core/types.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::eval {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -227,8 +230,8 @@ TEST(Adam, FirstStepIsLearningRateTimesSign) {
   EXPECT_NEAR(x(1), -0.001, 1e-9);
   AdamOptions bad;
   bad.beta1 = 1.0;
-  EXPECT_EQ(Adam::Create(2, bad).status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(adam.Ascend(Vector::Zero(3), &x).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(Adam::Create(2, bad).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(adam.Ascend(Vector::Zero(3), &x), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 }  // namespace

@@ -8,9 +8,12 @@
 #include "core/types.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::eval {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using Method = SimplexQpOptions::Method;
 
@@ -80,10 +83,10 @@ TEST(SimplexQp, EnumerationAndProjectedGradientAgreeOnRandomProblems) {
 TEST(SimplexQp, RejectsBadMatrices) {
   Matrix asym(2, 2);
   asym << 1, 2, 0, 1;
-  EXPECT_EQ(MinimiseOnSimplex(asym).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MinimiseOnSimplex(asym).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   Matrix neg = -Matrix::Identity(2, 2);
-  EXPECT_EQ(MinimiseOnSimplex(neg).status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(MinimiseOnSimplex(Matrix(2, 3)).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MinimiseOnSimplex(neg).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(MinimiseOnSimplex(Matrix(2, 3)).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   SimplexQpOptions o = With(Method::kEnumerate);
   o.max_enumerate_dim = 3;
   EXPECT_EQ(MinimiseOnSimplex(Matrix::Identity(4, 4), o).status().code(),

@@ -1,8 +1,12 @@
 // proto <-> core conversion: header and step validation (every error names
 // the field), content ids (sha-256 of the deterministic serialisation),
 // round trips to the core datasets, job spec -> options mapping, stored
-// results and finite reward evaluation, on real Taxi data.
-#include "proto/convert/convert.h"
+// results, on real Taxi data (reward evaluation: reward_evaluator_test).
+#include "proto/convert/content_id.h"
+#include "proto/convert/dataset.h"
+#include "proto/convert/dataset_builder.h"
+#include "proto/convert/job_spec.h"
+#include "proto/convert/stored_result.h"
 
 #include <cmath>
 #include <cstdint>
@@ -15,15 +19,20 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#include "client/io/result_json.h"
+#include "core/formats/result_json.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "core/finite_mdp.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/taxi_fixture.h"
 
 namespace crirl::convert {
 namespace {
+
+using ::crirl::testutil::IsOkAndHolds;
+using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 using ::testing::MatchesRegex;
@@ -105,7 +114,6 @@ std::string IdOf(const v1::DatasetHeader& header, const std::vector<v1::StepChun
 
 // Taxi (thesis 5.2): expert episodes and the header with the policy features.
 struct TaxiData {
-  taxi::Expert expert;
   FiniteDataset dataset;
   v1::DatasetHeader header;
   std::vector<v1::StepChunk> chunks;  // 100 steps per chunk
@@ -114,54 +122,16 @@ struct TaxiData {
 const TaxiData& Taxi() {
   static const TaxiData* data = [] {
     auto* d = new TaxiData();
-    auto expert = taxi::MakeExpert({});
-    EXPECT_TRUE(expert.ok()) << expert.status();
-    d->expert = *std::move(expert);
-    SamplingOptions so;
-    so.num_episodes = 30;
-    so.horizon = taxi::kHorizon;
-    so.seed = 2718;
-    auto dataset = SampleEpisodes(d->expert.mdp, d->expert.policy, so);
-    EXPECT_TRUE(dataset.ok()) << dataset.status();
-    d->dataset = *std::move(dataset);
-    d->dataset.num_states = taxi::kNumStates;
-    d->dataset.num_actions = taxi::kNumActions;
-
-    v1::FiniteDomain* f = d->header.mutable_finite();
-    f->set_num_states(taxi::kNumStates);
-    f->set_num_actions(taxi::kNumActions);
-    f->set_absorbing_state(taxi::kAbsorbingState);
-    const Matrix features = taxi::Features();
-    for (Eigen::Index s = 0; s < features.rows(); ++s) {
-      v1::FeatureRow* row = f->add_state_features();
-      for (Eigen::Index k = 0; k < features.cols(); ++k) row->add_values(features(s, k));
-    }
-    d->header.set_gamma(taxi::kGamma);
-    d->header.set_horizon(taxi::kHorizon);
-    (*d->header.mutable_metadata())["env"] = "taxi";
-
-    v1::StepChunk chunk;
-    for (size_t e = 0; e < d->dataset.episodes.size(); ++e) {
-      const Episode& ep = d->dataset.episodes[e];
-      for (size_t t = 0; t < ep.steps.size(); ++t) {
-        v1::FiniteStep* s = AddStep(&chunk, static_cast<int64_t>(e), static_cast<int32_t>(t),
-                                    ep.steps[t].state, ep.steps[t].action,
-                                    ep.terminated && t + 1 == ep.steps.size());
-        s->set_reward(ep.steps[t].reward);
-        if (chunk.finite_steps_size() == 100) {
-          d->chunks.push_back(chunk);
-          chunk.Clear();
-        }
-      }
-    }
-    if (chunk.finite_steps_size() > 0) d->chunks.push_back(chunk);
+    d->dataset = testutil::SampleTaxi(30, 2718);
+    d->header = testutil::TaxiHeader({{"env", "taxi"}});
+    d->chunks = testutil::ToChunks(d->dataset, /*rewards=*/true, testutil::Chunking::kEvery100Steps);
     return d;
   }();
   return *data;
 }
 
 void ExpectInvalid(const absl::Status& st, const std::string& field) {
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr(field));
 }
 
@@ -175,10 +145,12 @@ absl::Status AddError(const v1::DatasetHeader& header, const v1::StepChunk& chun
 // ------------------------------------------------------------ content ids
 
 TEST(ContentId, KnownSha256OfFixedBytes) {
-  EXPECT_EQ(ContentId("abc"),
-            "sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-  EXPECT_EQ(ContentId(""),
-            "sha256:e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_THAT(ContentId("abc"),
+              IsOkAndHolds(
+                  "sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"));
+  EXPECT_THAT(ContentId(""),
+              IsOkAndHolds(
+                  "sha256:e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"));
 }
 
 TEST(ContentId, SameContentSameIdWhateverTheChunking) {
@@ -224,7 +196,7 @@ TEST(ContentId, DifferentContentDifferentId) {
 TEST(ContentId, IdIsTheSha256OfTheDeterministicContent) {
   v1::DatasetInfo info;
   const v1::store::DatasetContent content = Build(SmallFiniteHeader(), {SmallChunk()}, &info);
-  EXPECT_EQ(info.dataset_id(), ContentId(SerializeDeterministic(content)));
+  EXPECT_THAT(ContentId(SerializeDeterministic(content)), IsOkAndHolds(info.dataset_id()));
 }
 
 // ------------------------------------------------------------ header
@@ -334,7 +306,7 @@ TEST(DatasetBuilder, StateOutOfRangeNamesTheStepInTheChunk) {
   AddStep(&c, 0, 2, 3, 0);
   AddStep(&c, 0, 3, 512, 0);
   const absl::Status st = AddError(h, c);
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_EQ(st.message(), "chunk.finite_steps[3].state: 512 is out of range [0, 501)");
 }
 
@@ -734,54 +706,6 @@ TEST(ToStoredResult, FillsHeaderDiagnosticsAndTable) {
   EXPECT_EQ(d.summary_json(), io::SummaryToJson(sum).dump());
   const nlohmann::json j = nlohmann::json::parse(d.summary_json());
   EXPECT_EQ(j["data"]["num_pairs"], sum.num_pairs);
-}
-
-TEST(EvaluateFinite, LooksUpTheTable) {
-  const SolvedTaxi& s = Solved();
-  v1::EvaluateRewardRequest req;
-  req.set_job_id("job-test");
-  const std::vector<std::pair<int32_t, int32_t>> queries = {{0, 0}, {17, 3}, {500, 5}, {250, 4}};
-  for (const auto& [st, a] : queries) {
-    req.add_states(st);
-    req.add_actions(a);
-  }
-  auto r = EvaluateFinite(s.stored, req);
-  ASSERT_TRUE(r.ok()) << r.status();
-  ASSERT_EQ(r->size(), 4);
-  const Matrix& table = *s.result.table;
-  EXPECT_EQ((*r)(0), table(0, 0));
-  EXPECT_EQ((*r)(1), table(17, 3));
-  EXPECT_EQ((*r)(2), 0.0);
-  EXPECT_EQ((*r)(3), table(250, 4));
-  req.clear_states();
-  req.clear_actions();
-  auto empty = EvaluateFinite(s.stored, req);
-  ASSERT_TRUE(empty.ok());
-  EXPECT_EQ(empty->size(), 0);
-}
-
-TEST(EvaluateFinite, ValidationErrors) {
-  const SolvedTaxi& s = Solved();
-  v1::EvaluateRewardRequest req;
-  req.add_states(0);
-  req.add_states(501);
-  req.add_actions(0);
-  req.add_actions(0);
-  EXPECT_EQ(EvaluateFinite(s.stored, req).status().message(),
-            "states[1]: 501 is out of range [0, 501)");
-  req.set_states(1, 3);
-  req.set_actions(0, -1);
-  ExpectInvalid(EvaluateFinite(s.stored, req).status(), "actions[0]");
-  req.add_actions(1);
-  ExpectInvalid(EvaluateFinite(s.stored, req).status(), "actions");
-  v1::EvaluateRewardRequest continuous;
-  continuous.add_query_states(0.5);
-  ExpectInvalid(EvaluateFinite(s.stored, continuous).status(), "query_states");
-  v1::EvaluateRewardRequest ok;
-  ok.add_states(0);
-  ok.add_actions(0);
-  EXPECT_EQ(EvaluateFinite(v1::store::StoredResult(), ok).status().code(),
-            absl::StatusCode::kFailedPrecondition);
 }
 
 }  // namespace

@@ -34,11 +34,18 @@
 #include "core/finite_mdp.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
+#include "proto/convert/dataset_builder.h"
+#include "tests/support/gated_job_store.h"
+#include "tests/support/taxi_fixture.h"
+#include "tests/support/temp_dir.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::jobs {
 namespace {
+
+using ::crirl::testutil::StatusIs;
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
@@ -49,21 +56,8 @@ constexpr absl::Duration kHangGuard = absl::Seconds(300);
 
 // ------------------------------------------------------------ fixtures
 
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    path_ = std::filesystem::path(::testing::TempDir()) /
-            absl::StrCat("crirl_jobs_test_", getpid(), "_", counter++);
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
+using testutil::GatedJobStore;
+using testutil::TempDir;
 
 struct TaxiContent {
   v1::DatasetInfo info;
@@ -73,132 +67,30 @@ struct TaxiContent {
 // 30 expert episodes with the thesis's policy features in the header.
 const TaxiContent& Taxi() {
   static const TaxiContent* taxi = [] {
-    auto* t = new TaxiContent();
-    auto expert = taxi::MakeExpert({});
-    EXPECT_TRUE(expert.ok()) << expert.status();
-    SamplingOptions so;
-    so.num_episodes = 30;
-    so.horizon = taxi::kHorizon;
-    so.seed = 4242;
-    auto dataset = SampleEpisodes(expert->mdp, expert->policy, so);
-    EXPECT_TRUE(dataset.ok()) << dataset.status();
-    v1::DatasetHeader header;
-    header.mutable_finite()->set_num_states(taxi::kNumStates);
-    header.mutable_finite()->set_num_actions(taxi::kNumActions);
-    header.mutable_finite()->set_absorbing_state(taxi::kAbsorbingState);
-    const Matrix features = taxi::Features();
-    for (Eigen::Index s = 0; s < features.rows(); ++s) {
-      v1::FeatureRow* row = header.mutable_finite()->add_state_features();
-      for (Eigen::Index k = 0; k < features.cols(); ++k) row->add_values(features(s, k));
-    }
-    header.set_gamma(taxi::kGamma);
-    header.set_horizon(taxi::kHorizon);
-    auto builder = convert::DatasetBuilder::Create(header);
-    EXPECT_TRUE(builder.ok()) << builder.status();
-    for (size_t e = 0; e < dataset->episodes.size(); ++e) {
-      const Episode& ep = dataset->episodes[e];
-      v1::StepChunk chunk;  // one chunk per episode
-      for (size_t i = 0; i < ep.steps.size(); ++i) {
-        v1::FiniteStep* s = chunk.add_finite_steps();
-        s->set_episode(static_cast<int64_t>(e));
-        s->set_t(static_cast<int32_t>(i));
-        s->set_state(ep.steps[i].state);
-        s->set_action(ep.steps[i].action);
-        s->set_done(ep.terminated && i + 1 == ep.steps.size());
-      }
-      EXPECT_TRUE(builder->Add(chunk).ok());
-    }
-    auto content = builder->Finish(&t->info);
-    EXPECT_TRUE(content.ok()) << content.status();
-    t->content = *std::move(content);
-    return t;
+    testutil::BuiltDataset built = testutil::BuildContent(
+        testutil::TaxiHeader(),
+        testutil::ToChunks(testutil::SampleTaxi(30, 4242), /*rewards=*/false,
+                           testutil::Chunking::kOnePerEpisode));
+    return new TaxiContent{std::move(built.info), std::move(built.content)};
   }();
   return *taxi;
 }
 
-// A JobStore decorator whose GetDatasetContent blocks while the gate is
-// closed; everything else forwards.
-class GatedStore : public JobStore {
+// A gate that waits at most kHangGuard.
+class GatedStore : public GatedJobStore {
  public:
-  explicit GatedStore(JobStore* base) : base_(base) {}
-
-  void Close() {
-    absl::MutexLock lock(&mu_);
-    open_ = false;
-  }
-  void Open() {
-    absl::MutexLock lock(&mu_);
-    open_ = true;
-  }
-  // Waits until `n` workers are blocked at the gate.
-  bool AwaitBlocked(int n) {
-    absl::MutexLock lock(&mu_);
-    auto enough = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return blocked_ >= n; };
-    return mu_.AwaitWithTimeout(absl::Condition(&enough), kHangGuard);
-  }
-  int loads() {
-    absl::MutexLock lock(&mu_);
-    return loads_;
-  }
-
-  absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override {
-    {
-      absl::MutexLock lock(&mu_);
-      ++blocked_;
-      mu_.Await(absl::Condition(&open_));
-      --blocked_;
-      ++loads_;
-    }
-    return base_->GetDatasetContent(id);
-  }
-
-  absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
-                                  const v1::store::DatasetContent& content) override {
-    return base_->PutDataset(info, content);
-  }
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override {
-    return base_->GetDatasetInfo(id);
-  }
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
-                                                             int32_t limit) override {
-    return base_->ListDatasets(after_id, limit);
-  }
-  absl::Status DeleteDataset(const std::string& id) override { return base_->DeleteDataset(id); }
-  absl::Status PutJob(const v1::Job& job) override { return base_->PutJob(job); }
-  absl::StatusOr<v1::Job> GetJob(const std::string& id) override { return base_->GetJob(id); }
-  absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) override {
-    return base_->FindJobByRequestId(request_id);
-  }
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
-                                                const std::string& dataset_id,
-                                                const std::string& after_id,
-                                                int32_t limit) override {
-    return base_->ListJobs(state, dataset_id, after_id, limit);
-  }
-  absl::Status DeleteJob(const std::string& id) override { return base_->DeleteJob(id); }
-  absl::Status AppendEvent(const v1::JobEvent& event) override {
-    return base_->AppendEvent(event);
-  }
-  absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
-                                                       int64_t after_sequence) override {
-    return base_->ListEvents(job_id, after_sequence);
-  }
-  absl::Status PutResult(const std::string& job_id,
-                         const v1::store::StoredResult& result) override {
-    return base_->PutResult(job_id, result);
-  }
-  absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override {
-    return base_->GetResult(job_id);
-  }
-
- private:
-  JobStore* const base_;
-  absl::Mutex mu_;
-  bool open_ ABSL_GUARDED_BY(mu_) = true;
-  int blocked_ ABSL_GUARDED_BY(mu_) = 0;
-  int loads_ ABSL_GUARDED_BY(mu_) = 0;
+  using GatedJobStore::GatedJobStore;
+  bool AwaitBlocked(int n) { return GatedJobStore::AwaitBlocked(n, kHangGuard); }
 };
+
+// Builds the content of `chunks` under `header` and stores it; its info.
+v1::DatasetInfo PutDataset(JobStore* store, const v1::DatasetHeader& header,
+                           const std::vector<v1::StepChunk>& chunks) {
+  testutil::BuiltDataset built = testutil::BuildContent(header, chunks);
+  const absl::StatusOr<bool> put = store->PutDataset(built.info, built.content);
+  EXPECT_TRUE(put.ok()) << put.status();
+  return built.info;
+}
 
 v1::JobSpec TaxiSpec() {
   v1::JobSpec spec;
@@ -274,7 +166,7 @@ TEST(JobManager, OptionsAreValidated) {
   auto store = OpenStore(":memory:");
   JobManagerOptions options;
   options.workers = 0;
-  EXPECT_EQ(options.Validate().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(options.Validate(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_EQ(JobManager::Start(store.get(), options).status().code(),
             absl::StatusCode::kInvalidArgument);
   options.workers = 1;
@@ -391,27 +283,27 @@ TEST(JobManager, SubmitValidatesTheSpecAgainstTheDataset) {
   v1::JobSpec unknown = TaxiSpec();
   unknown.set_dataset_id("sha256:0000");
   absl::Status st = manager->Submit(unknown, "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kNotFound) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kNotFound)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
 
   st = manager->Submit(v1::JobSpec(), "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
 
   v1::JobSpec bad_eps = TaxiSpec();
   bad_eps.mutable_boltzmann()->set_eps(2.0);
   st = manager->Submit(bad_eps, "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.boltzmann.eps"));
 
   v1::JobSpec gaussian = TaxiSpec();
   gaussian.mutable_gaussian_linear()->add_sigma(1.0);
   st = manager->Submit(gaussian, "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
 
   st = manager->Submit(TaxiSpec(), std::string(129, 'r')).status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("request_id"));
 
   auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
@@ -427,37 +319,31 @@ TEST(JobManager, ContinuousDatasetsRejectFinitePolicyOptions) {
   header.mutable_continuous()->set_state_dim(1);
   header.mutable_continuous()->set_action_dim(1);
   header.set_gamma(0.9);
-  auto builder = convert::DatasetBuilder::Create(header);
-  ASSERT_TRUE(builder.ok());
   v1::StepChunk chunk;
   v1::ContinuousStep* s = chunk.add_continuous_steps();
   s->add_state(0.5);
   s->add_action(-0.5);
-  ASSERT_TRUE(builder->Add(chunk).ok());
-  v1::DatasetInfo info;
-  auto content = builder->Finish(&info);
-  ASSERT_TRUE(content.ok());
-  ASSERT_TRUE(store->PutDataset(info, *content).ok());
+  const v1::DatasetInfo info = PutDataset(store.get(), header, {chunk});
   auto manager = StartOrDie(store.get());
   v1::JobSpec spec;
   spec.set_dataset_id(info.dataset_id());
   spec.mutable_boltzmann()->set_eps(0.1);
   absl::Status st = manager->Submit(spec, "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
   v1::JobSpec sigma = spec;
   sigma.mutable_gaussian_linear()->add_sigma(-1.0);
   st = manager->Submit(sigma, "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.gaussian_linear.sigma[0]"));
 }
 
 TEST(JobManager, UnknownJobsAreNotFound) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  EXPECT_EQ(manager->Get("job-nope").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(manager->Cancel("job-nope").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(manager->Delete("job-nope").code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(manager->Get("job-nope").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(manager->Cancel("job-nope").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(manager->Delete("job-nope"), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(manager->Watch("job-nope", 0, [](const v1::JobEvent&) { return true; }, nullptr)
                 .code(),
             absl::StatusCode::kNotFound);
@@ -499,7 +385,7 @@ TEST(JobManager, SameRequestIdWithAnotherSpecIsAlreadyExists) {
   v1::JobSpec other = TaxiSpec();
   other.set_criterion(v1::CRITERION_TR_HEU);
   const absl::Status st = manager->Submit(other, "req-7").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kAlreadyExists) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kAlreadyExists)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr(first->job_id()));
   // Without a request_id the same spec makes a new job.
   auto fresh = manager->Submit(other, "");
@@ -524,7 +410,7 @@ TEST(JobManager, FullQueueIsResourceExhausted) {
     queued.push_back(job->job_id());
   }
   const absl::Status st = manager->Submit(TaxiSpec(), "").status();
-  EXPECT_EQ(st.code(), absl::StatusCode::kResourceExhausted) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kResourceExhausted)) << st;
   EXPECT_EQ(st.message(), "queue is full (2 queued jobs, limit 2)");
 
   store.Open();
@@ -557,7 +443,7 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   EXPECT_EQ(cancelled->error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
   EXPECT_TRUE(cancelled->has_end_time());
   // A queued or running job cannot be deleted; a cancelled one can.
-  EXPECT_EQ(manager->Delete(running->job_id()).code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(manager->Delete(running->job_id()), StatusIs(absl::StatusCode::kFailedPrecondition));
 
   store.Open();
   ASSERT_TRUE(WatchToEnd(manager.get(), running->job_id()).status.ok());
@@ -571,7 +457,7 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   EXPECT_EQ(store.loads(), 1) << "only the first job loaded its dataset";
 
   EXPECT_TRUE(manager->Delete(queued->job_id()).ok());
-  EXPECT_EQ(manager->Get(queued->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(manager->Get(queued->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
@@ -604,7 +490,7 @@ TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
   bool saw_request = false;
   for (const v1::JobEvent& e : w.events) saw_request |= e.message() == "cancel requested";
   EXPECT_TRUE(saw_request);
-  EXPECT_EQ(store.GetResult(job->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store.GetResult(job->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(JobManager, CancelRunningTraceHeuristicJobMidSolve) {
@@ -671,7 +557,7 @@ TEST(JobManager, WatchStopsWhenTheCallerCancels) {
         return true;
       },
       [&] { return seen >= 2; });  // QUEUED and RUNNING seen: the client goes away
-  EXPECT_EQ(st.code(), absl::StatusCode::kCancelled) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kCancelled)) << st;
   EXPECT_EQ(seen, 2);
   store.Open();
   EXPECT_TRUE(WatchToEnd(manager.get(), job->job_id()).status.ok());
@@ -687,8 +573,6 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
   header.mutable_finite()->set_num_states(2);
   header.mutable_finite()->set_num_actions(2);
   header.set_gamma(0.9);
-  auto builder = convert::DatasetBuilder::Create(header);
-  ASSERT_TRUE(builder.ok());
   v1::StepChunk chunk;
   for (int t = 0; t < 3; ++t) {
     v1::FiniteStep* s = chunk.add_finite_steps();
@@ -696,11 +580,7 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
     s->set_state(0);
     s->set_action(0);
   }
-  ASSERT_TRUE(builder->Add(chunk).ok());
-  v1::DatasetInfo info;
-  auto content = builder->Finish(&info);
-  ASSERT_TRUE(content.ok());
-  ASSERT_TRUE(store->PutDataset(info, *content).ok());
+  const v1::DatasetInfo info = PutDataset(store.get(), header, {chunk});
   auto manager = StartOrDie(store.get());
   v1::JobSpec spec;
   spec.set_dataset_id(info.dataset_id());
@@ -715,7 +595,7 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
   EXPECT_FALSE(done.error().message().empty());
   EXPECT_EQ(w.events.back().state(), v1::JOB_STATE_FAILED);
   EXPECT_EQ(w.events.back().message(), done.error().message());
-  EXPECT_EQ(store->GetResult(job->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->GetResult(job->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 // ------------------------------------------------------------ shutdown and restart
@@ -724,7 +604,7 @@ TEST(JobManager, SubmitAfterShutdownIsUnavailable) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
   manager->Shutdown();
-  EXPECT_EQ(manager->Submit(TaxiSpec(), "").status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_THAT(manager->Submit(TaxiSpec(), "").status(), StatusIs(absl::StatusCode::kUnavailable));
   manager->Shutdown();  // idempotent
 }
 
@@ -751,7 +631,7 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
     // the blocked worker released, so it sees the shutdown at its first
     // progress report.
     const Watched w = WatchToEnd(manager.get(), first_id);
-    EXPECT_EQ(w.status.code(), absl::StatusCode::kUnavailable) << w.status;
+    EXPECT_THAT(w.status, StatusIs(absl::StatusCode::kUnavailable)) << w.status;
     store.Open();
     stopper.join();
 

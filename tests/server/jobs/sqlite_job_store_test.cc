@@ -20,30 +20,20 @@
 #include "core/finite_mdp.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
+#include "tests/support/taxi_fixture.h"
+#include "tests/support/temp_dir.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl::jobs {
 namespace {
 
+using ::crirl::testutil::StatusIs;
+
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-// A fresh directory under the test temp dir, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    path_ = std::filesystem::path(::testing::TempDir()) /
-            absl::StrCat("crirl_store_test_", getpid(), "_", counter++);
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
+using testutil::TempDir;
 
 std::unique_ptr<SqliteJobStore> OpenOrDie(const std::string& path) {
   auto store = SqliteJobStore::Open(path);
@@ -59,46 +49,10 @@ struct TaxiContent {
 
 const TaxiContent& Taxi() {
   static const TaxiContent* taxi = [] {
-    auto* t = new TaxiContent();
-    auto expert = taxi::MakeExpert({});
-    EXPECT_TRUE(expert.ok()) << expert.status();
-    SamplingOptions so;
-    so.num_episodes = 20;
-    so.horizon = taxi::kHorizon;
-    so.seed = 99;
-    auto dataset = SampleEpisodes(expert->mdp, expert->policy, so);
-    EXPECT_TRUE(dataset.ok()) << dataset.status();
-    v1::DatasetHeader header;
-    header.mutable_finite()->set_num_states(taxi::kNumStates);
-    header.mutable_finite()->set_num_actions(taxi::kNumActions);
-    header.mutable_finite()->set_absorbing_state(taxi::kAbsorbingState);
-    const Matrix features = taxi::Features();
-    for (Eigen::Index s = 0; s < features.rows(); ++s) {
-      v1::FeatureRow* row = header.mutable_finite()->add_state_features();
-      for (Eigen::Index k = 0; k < features.cols(); ++k) row->add_values(features(s, k));
-    }
-    header.set_gamma(taxi::kGamma);
-    header.set_horizon(taxi::kHorizon);
-    auto builder = convert::DatasetBuilder::Create(header);
-    EXPECT_TRUE(builder.ok()) << builder.status();
-    v1::StepChunk chunk;
-    for (size_t e = 0; e < dataset->episodes.size(); ++e) {
-      const Episode& ep = dataset->episodes[e];
-      for (size_t i = 0; i < ep.steps.size(); ++i) {
-        v1::FiniteStep* s = chunk.add_finite_steps();
-        s->set_episode(static_cast<int64_t>(e));
-        s->set_t(static_cast<int32_t>(i));
-        s->set_state(ep.steps[i].state);
-        s->set_action(ep.steps[i].action);
-        s->set_reward(ep.steps[i].reward);
-        s->set_done(ep.terminated && i + 1 == ep.steps.size());
-      }
-    }
-    EXPECT_TRUE(builder->Add(chunk).ok());
-    auto content = builder->Finish(&t->info);
-    EXPECT_TRUE(content.ok()) << content.status();
-    t->content = *std::move(content);
-    return t;
+    testutil::BuiltDataset built = testutil::BuildContent(
+        testutil::TaxiHeader(), testutil::ToChunks(testutil::SampleTaxi(20, 99), /*rewards=*/true,
+                                                   testutil::Chunking::kOneChunk));
+    return new TaxiContent{std::move(built.info), std::move(built.content)};
   }();
   return *taxi;
 }
@@ -161,7 +115,7 @@ TEST(SqliteJobStore, OpensInMemory) {
 
 TEST(SqliteJobStore, UnopenablePathIsUnavailable) {
   auto store = SqliteJobStore::Open("/nonexistent-crirl-dir/sub/jobs.db");
-  EXPECT_EQ(store.status().code(), absl::StatusCode::kUnavailable) << store.status();
+  EXPECT_THAT(store.status(), StatusIs(absl::StatusCode::kUnavailable)) << store.status();
 }
 
 TEST(SqliteJobStore, FileUsesWalAndRecordsTheSchemaVersion) {
@@ -191,7 +145,7 @@ TEST(SqliteJobStore, NewerSchemaVersionIsRefused) {
   ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 7", nullptr, nullptr, nullptr), SQLITE_OK);
   sqlite3_close(db);
   auto store = SqliteJobStore::Open(path);
-  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition) << store.status();
+  EXPECT_THAT(store.status(), StatusIs(absl::StatusCode::kFailedPrecondition)) << store.status();
   EXPECT_THAT(std::string(store.status().message()), HasSubstr("schema version 7"));
 }
 
@@ -216,14 +170,14 @@ TEST(SqliteJobStore, PutDatasetIsIdempotentByContentId) {
   auto content = store->GetDatasetContent(taxi.info.dataset_id());
   ASSERT_TRUE(content.ok()) << content.status();
   EXPECT_EQ(Bytes(*content), Bytes(taxi.content));
-  EXPECT_EQ(convert::ContentId(Bytes(*content)), taxi.info.dataset_id());
+  EXPECT_EQ(*convert::ContentId(Bytes(*content)), taxi.info.dataset_id());
 }
 
 TEST(SqliteJobStore, MissingDatasetIsNotFound) {
   auto store = OpenOrDie(":memory:");
-  EXPECT_EQ(store->GetDatasetInfo("sha256:00").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->GetDatasetContent("sha256:00").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->DeleteDataset("sha256:00").code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->GetDatasetInfo("sha256:00").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->GetDatasetContent("sha256:00").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->DeleteDataset("sha256:00"), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(SqliteJobStore, EmptyIdsAreInvalid) {
@@ -231,7 +185,7 @@ TEST(SqliteJobStore, EmptyIdsAreInvalid) {
   v1::store::DatasetContent content;
   EXPECT_EQ(store->PutDataset(v1::DatasetInfo(), content).status().code(),
             absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(store->PutJob(v1::Job()).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(store->PutJob(v1::Job()), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(SqliteJobStore, ListDatasetsPagesInIdOrder) {
@@ -261,16 +215,16 @@ TEST(SqliteJobStore, DeleteDatasetRefusedWhileQueuedOrRunningJobsUseIt) {
   ASSERT_TRUE(store->PutDataset(info, content).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_QUEUED)).ok());
   absl::Status st = store->DeleteDataset("sha256:d1");
-  EXPECT_EQ(st.code(), absl::StatusCode::kFailedPrecondition) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kFailedPrecondition)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("job-1"));
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_RUNNING)).ok());
-  EXPECT_EQ(store->DeleteDataset("sha256:d1").code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(store->DeleteDataset("sha256:d1"), StatusIs(absl::StatusCode::kFailedPrecondition));
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_SUCCEEDED)).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-2", "sha256:d1", v1::JOB_STATE_CANCELLED)).ok());
   ASSERT_TRUE(store->DeleteDataset("sha256:d1").ok());
-  EXPECT_EQ(store->GetDatasetInfo("sha256:d1").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->GetDatasetInfo("sha256:d1").status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 // ------------------------------------------------------------ jobs
@@ -291,20 +245,20 @@ TEST(SqliteJobStore, PutJobInsertsAndReplaces) {
   ASSERT_TRUE(got.ok());
   EXPECT_EQ(got->state(), v1::JOB_STATE_RUNNING);
   EXPECT_EQ(got->phase(), "eco_q");
-  EXPECT_EQ(store->GetJob("job-2").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->GetJob("job-2").status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(SqliteJobStore, RequestIdIsUniqueAcrossJobs) {
   auto store = OpenOrDie(":memory:");
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:x", v1::JOB_STATE_QUEUED, "req")).ok());
   const absl::Status st = store->PutJob(MakeJob("job-2", "sha256:y", v1::JOB_STATE_QUEUED, "req"));
-  EXPECT_EQ(st.code(), absl::StatusCode::kAlreadyExists) << st;
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kAlreadyExists)) << st;
   // The holder is untouched and the other job was not written.
   auto holder = store->FindJobByRequestId("req");
   ASSERT_TRUE(holder.ok()) << holder.status();
   ASSERT_TRUE(holder->has_value());
   EXPECT_EQ((*holder)->job_id(), "job-1");
-  EXPECT_EQ(store->GetJob("job-2").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->GetJob("job-2").status(), StatusIs(absl::StatusCode::kNotFound));
   // Jobs without a request_id never conflict.
   EXPECT_TRUE(store->PutJob(MakeJob("job-3", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
   EXPECT_TRUE(store->PutJob(MakeJob("job-4", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
@@ -348,10 +302,10 @@ TEST(SqliteJobStore, DeleteJobRemovesEventsAndResult) {
   result.mutable_header()->set_job_id("job-1");
   ASSERT_TRUE(store->PutResult("job-1", result).ok());
   ASSERT_TRUE(store->DeleteJob("job-1").ok());
-  EXPECT_EQ(store->GetJob("job-1").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->GetResult("job-1").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->ListEvents("job-1", 0).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->DeleteJob("job-1").code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->GetJob("job-1").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->GetResult("job-1").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->ListEvents("job-1", 0).status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->DeleteJob("job-1"), StatusIs(absl::StatusCode::kNotFound));
   // The request_id is free again, and a new job of the same id starts a new log.
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:a", v1::JOB_STATE_QUEUED, "r")).ok());
   EXPECT_TRUE(store->AppendEvent(MakeEvent("job-1", 1, "")).ok());
@@ -384,8 +338,8 @@ TEST(SqliteJobStore, EventsAreOrderedBySequence) {
 
 TEST(SqliteJobStore, EventSequenceErrors) {
   auto store = OpenOrDie(":memory:");
-  EXPECT_EQ(store->AppendEvent(MakeEvent("job-x", 1, "")).code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->ListEvents("job-x", 0).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->AppendEvent(MakeEvent("job-x", 1, "")), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->ListEvents("job-x", 0).status(), StatusIs(absl::StatusCode::kNotFound));
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:a", v1::JOB_STATE_RUNNING)).ok());
   EXPECT_EQ(store->AppendEvent(MakeEvent("job-1", 2, "")).code(),
             absl::StatusCode::kFailedPrecondition);
@@ -410,9 +364,9 @@ TEST(SqliteJobStore, ResultsRoundTripAndReplace) {
     v1::FeatureRow* row = result.add_table();
     for (int a = 0; a < 6; ++a) row->add_values(s * 0.5 - a);
   }
-  EXPECT_EQ(store->PutResult("job-1", result).code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->PutResult("job-1", result), StatusIs(absl::StatusCode::kNotFound));
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:a", v1::JOB_STATE_SUCCEEDED)).ok());
-  EXPECT_EQ(store->GetResult("job-1").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store->GetResult("job-1").status(), StatusIs(absl::StatusCode::kNotFound));
   ASSERT_TRUE(store->PutResult("job-1", result).ok());
   auto got = store->GetResult("job-1");
   ASSERT_TRUE(got.ok()) << got.status();
@@ -513,7 +467,7 @@ TEST(SqliteJobStore, UnreadableRowIsDataLoss) {
             SQLITE_OK);
   sqlite3_close(db);
   auto store = OpenOrDie(path);
-  EXPECT_EQ(store->GetJob("job-1").status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(store->GetJob("job-1").status(), StatusIs(absl::StatusCode::kDataLoss));
 }
 
 }  // namespace

@@ -1,0 +1,468 @@
+#include "core/formats/continuous_csv.h"
+
+#include "core/formats/csv_lexer.h"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <system_error>
+#include <tuple>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/escaping.h"
+#include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+
+namespace crirl::io {
+using namespace csv_internal;  // NOLINT: the shared lexer
+namespace {
+
+// ---------------------------------------------------------------------------
+// Headers with vector columns.
+
+constexpr std::string_view kStatePrefix = "state_";
+constexpr std::string_view kActionPrefix = "action_";
+
+bool StartsWith(std::string_view text, std::string_view prefix) {
+  return text.substr(0, prefix.size()) == prefix;
+}
+
+// The index of `state_<i>` / `action_<i>`: decimal, no sign, no leading zero.
+std::optional<int32_t> ColumnIndex(std::string_view suffix) {
+  if (suffix.empty() || suffix.size() > 9) return std::nullopt;
+  if (suffix.size() > 1 && suffix.front() == '0') return std::nullopt;
+  int32_t index = 0;
+  for (char c : suffix) {
+    if (c < '0' || c > '9') return std::nullopt;
+    index = index * 10 + (c - '0');
+  }
+  return index;
+}
+
+enum ScalarColumn { kEpisode = 0, kT, kReward, kDone, kNumScalars };
+constexpr std::array<std::string_view, kNumScalars> kScalarNames = {"episode", "t", "reward",
+                                                                     "done"};
+
+struct Header {
+  std::vector<std::string> names;
+  std::array<int, kNumScalars> scalar;  // field index, or -1 when absent
+  std::vector<int> state;               // state[i] = field index of state_i
+  std::vector<int> action;
+};
+
+// The field indices of one vector family, checked to be exactly 0..n-1.
+absl::Status CollectFamily(std::string_view source, int64_t line, std::string_view family,
+                           const std::map<int32_t, int>& by_index, std::vector<int>* positions) {
+  const int32_t count = static_cast<int32_t>(by_index.size());
+  if (count == 0) {
+    return FieldError(source, line, 0, "",
+                      absl::StrCat("the header has no ", Av(family), " columns (", Av(family),
+                                   "_0, ", Av(family), "_1, ...)"));
+  }
+  positions->assign(count, -1);
+  for (const auto& [index, field] : by_index) {
+    if (index < count) (*positions)[index] = field;
+  }
+  for (int32_t i = 0; i < count; ++i) {
+    if ((*positions)[i] >= 0) continue;
+    // Indices are distinct, so one at or above `count` exists; the smallest
+    // index above the gap is where the numbering breaks.
+    const auto above = by_index.upper_bound(i);
+    return FieldError(source, line, static_cast<size_t>(above->second),
+                      absl::StrCat(Av(family), "_", above->first),
+                      absl::StrCat(Av(family), "_", above->first, " without ", Av(family), "_", i,
+                                   ": the ", Av(family), " columns must be numbered 0, 1, 2, ... "
+                                   "without gaps"));
+  }
+  return absl::OkStatus();
+}
+
+// Parses a header of scalar columns (those allowed by `allowed`) and the
+// state_<i> / action_<i> families. `columns_help` lists the valid columns
+// for the unknown-column message.
+absl::StatusOr<Header> ParseHeader(std::string_view source, int64_t line, std::string_view text,
+                                   const std::array<bool, kNumScalars>& allowed,
+                                   std::string_view columns_help) {
+  Header header;
+  header.scalar.fill(-1);
+  std::map<int32_t, int> states, actions;
+  const std::vector<std::string_view> names = SplitFields(text);
+  for (size_t i = 0; i < names.size(); ++i) {
+    const std::string_view name = names[i];
+    header.names.emplace_back(name);
+    if (name.empty()) return FieldError(source, line, i, "", "empty column name in the header");
+    int scalar = -1;
+    for (int c = 0; c < kNumScalars; ++c) {
+      if (allowed[c] && kScalarNames[c] == name) scalar = c;
+    }
+    if (scalar >= 0) {
+      if (header.scalar[scalar] >= 0) {
+        return FieldError(source, line, i, name,
+                          absl::StrCat("duplicate column ", Quote(name), " (also column ",
+                                       header.scalar[scalar] + 1, ")"));
+      }
+      header.scalar[scalar] = static_cast<int>(i);
+      continue;
+    }
+    const bool is_state = StartsWith(name, kStatePrefix);
+    const bool is_action = StartsWith(name, kActionPrefix);
+    if (is_state || is_action) {
+      const std::optional<int32_t> index =
+          ColumnIndex(name.substr(is_state ? kStatePrefix.size() : kActionPrefix.size()));
+      if (!index) {
+        return FieldError(source, line, i, name,
+                          absl::StrCat("bad column name ", Quote(name), ": the index after \"",
+                                       is_state ? "state_" : "action_",
+                                       "\" must be a decimal integer without leading zeros"));
+      }
+      std::map<int32_t, int>& family = is_state ? states : actions;
+      if (const auto [it, inserted] = family.emplace(*index, static_cast<int>(i)); !inserted) {
+        return FieldError(source, line, i, name,
+                          absl::StrCat("duplicate column ", Quote(name), " (also column ",
+                                       it->second + 1, ")"));
+      }
+      continue;
+    }
+    std::string hint;
+    if (name == "state" || name == "action") {
+      hint = " (\"state\" and \"action\" are the finite format's columns; continuous data has "
+             "state_0, state_1, ... and action_0, action_1, ...)";
+    } else if (LooksNumeric(name)) {
+      hint = " (the first row must be the header)";
+    }
+    return FieldError(source, line, i, name,
+                      absl::StrCat("unknown column ", Quote(name), "; the columns are ",
+                                   Av(columns_help), hint));
+  }
+  for (int c : {kEpisode, kT}) {
+    if (allowed[c] && header.scalar[c] < 0) {
+      return FieldError(source, line, 0, "",
+                        absl::StrCat("the header is missing the required column \"",
+                                     Av(kScalarNames[c]), "\" (required: ", Av(columns_help),
+                                     ")"));
+    }
+  }
+  CRIRL_RETURN_IF_ERROR(CollectFamily(source, line, "state", states, &header.state));
+  CRIRL_RETURN_IF_ERROR(CollectFamily(source, line, "action", actions, &header.action));
+  return header;
+}
+
+// Row-major values -> rows x cols matrix.
+Matrix FromRowMajor(const std::vector<double>& values, Eigen::Index cols) {
+  const Eigen::Index rows = cols > 0 ? static_cast<Eigen::Index>(values.size()) / cols : 0;
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      values.data(), rows, cols);
+}
+
+void AppendVectorHeader(std::string* out, Eigen::Index state_dim, Eigen::Index action_dim) {
+  for (Eigen::Index i = 0; i < state_dim; ++i) absl::StrAppend(out, i ? "," : "", "state_", i);
+  for (Eigen::Index i = 0; i < action_dim; ++i) absl::StrAppend(out, ",action_", i);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Format detection.
+
+TrajectoryFormat DetectTrajectoryFormat(std::istream& in) {
+  LineReader reader(in);
+  if (!reader.Next()) return TrajectoryFormat::kFinite;
+  for (std::string_view name : SplitFields(reader.text())) {
+    if (StartsWith(name, kStatePrefix) || StartsWith(name, kActionPrefix)) {
+      return TrajectoryFormat::kContinuous;
+    }
+  }
+  return TrajectoryFormat::kFinite;
+}
+
+absl::StatusOr<TrajectoryFormat> DetectTrajectoryFormat(const std::string& path) {
+  std::ifstream file;
+  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
+  return DetectTrajectoryFormat(file);
+}
+
+// ---------------------------------------------------------------------------
+// Trajectories.
+
+absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
+                                                             std::string_view source,
+                                                             const ContinuousCsvOptions& options) {
+  LineReader reader(in);
+  if (!reader.Next()) {
+    CRIRL_RETURN_IF_ERROR(reader.status(source));
+    return FileError(source, "no data rows (the file is empty)");
+  }
+  CRIRL_ASSIGN_OR_RETURN(
+      const Header header,
+      ParseHeader(source, reader.line_number(), reader.text(), {true, true, true, true},
+                  "episode, t, state_0.., action_0.. and optionally reward, done"));
+  const std::vector<std::string>& names = header.names;
+  const int32_t state_dim = static_cast<int32_t>(header.state.size());
+  const int32_t action_dim = static_cast<int32_t>(header.action.size());
+  const int episode_col = header.scalar[kEpisode];
+  const int t_col = header.scalar[kT];
+  const int reward_col = header.scalar[kReward];
+  const int done_col = header.scalar[kDone];
+
+  ContinuousDataset dataset;
+  dataset.state_dim = state_dim;
+  dataset.action_dim = action_dim;
+  if (options.gamma != 0.0) dataset.gamma = options.gamma;
+
+  // The current episode's values, row-major, until it ends.
+  std::vector<double> states, actions, rewards;
+  auto close_episode = [&]() {
+    ContinuousEpisode& episode = dataset.episodes.back();
+    episode.states = FromRowMajor(states, state_dim);
+    episode.actions = FromRowMajor(actions, action_dim);
+    if (reward_col >= 0) {
+      episode.rewards = Eigen::Map<const Vector>(rewards.data(),
+                                                 static_cast<Eigen::Index>(rewards.size()));
+    }
+    states.clear();
+    actions.clear();
+    rewards.clear();
+  };
+
+  std::unordered_map<int64_t, int64_t> finished;  // episode id -> its last line
+  int64_t current_id = 0;
+  int64_t previous_line = 0;
+  bool previous_done = false;
+  int32_t expected_t = 0;
+
+  while (reader.Next()) {
+    const int64_t line = reader.line_number();
+    const std::vector<std::string_view> fields = SplitFields(reader.text());
+    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, names));
+    auto error_at = [&](int col, std::string_view what) {
+      return FieldError(source, line, static_cast<size_t>(col), names[col], what);
+    };
+
+    int64_t id = 0;
+    if (auto error = ParseInt64(fields[episode_col], &id)) return error_at(episode_col, *error);
+    int32_t t = 0;
+    if (auto error = ParseInt32(fields[t_col], &t)) return error_at(t_col, *error);
+    bool done = false;
+    if (done_col >= 0) {
+      int64_t value = 0;
+      if (ParseInt64(fields[done_col], &value) || (value != 0 && value != 1)) {
+        return error_at(done_col, absl::StrCat(Quote(fields[done_col]), " is not 0 or 1"));
+      }
+      done = value == 1;
+    }
+
+    // Episode grouping (before the values, so that the previous episode is
+    // closed before this row's values are collected).
+    const bool new_episode = dataset.episodes.empty() || id != current_id;
+    if (new_episode) {
+      if (const auto it = finished.find(id); it != finished.end()) {
+        return error_at(episode_col,
+                        absl::StrCat("episode ", id, " reappears after episode ", current_id,
+                                     "; the rows of an episode must be contiguous (episode ", id,
+                                     " ended on line ", it->second, ")"));
+      }
+      if (!dataset.episodes.empty()) {
+        finished.emplace(current_id, previous_line);
+        close_episode();
+      }
+      dataset.episodes.emplace_back();
+      current_id = id;
+      expected_t = 0;
+    } else if (previous_done) {
+      return FieldError(source, previous_line, static_cast<size_t>(done_col), names[done_col],
+                        absl::StrCat("done = 1 on a row that is not the last of episode ", id,
+                                     " (line ", line, " continues the episode)"));
+    }
+    if (t != expected_t) {
+      return error_at(t_col, absl::StrCat("expected t = ", expected_t, " in episode ", id,
+                                          new_episode ? " (its first row)" : "", ", got ", t));
+    }
+    ++expected_t;
+
+    for (const auto& [positions, values] :
+         {std::pair{&header.state, &states}, std::pair{&header.action, &actions}}) {
+      for (int col : *positions) {
+        double value = 0.0;
+        if (auto error = ParseFiniteDouble(fields[col], &value)) return error_at(col, *error);
+        values->push_back(value);
+      }
+    }
+    if (reward_col >= 0) {
+      double value = 0.0;
+      if (auto error = ParseFiniteDouble(fields[reward_col], &value)) {
+        return error_at(reward_col, *error);
+      }
+      rewards.push_back(value);
+    }
+    dataset.episodes.back().terminated = done;
+    previous_done = done;
+    previous_line = line;
+  }
+  CRIRL_RETURN_IF_ERROR(reader.status(source));
+  if (dataset.episodes.empty()) return FileError(source, "no data rows (only a header)");
+  close_episode();
+
+  if (absl::Status status = ValidateContinuousDataset(dataset); !status.ok()) {
+    return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
+  }
+  return dataset;
+}
+
+absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(const std::string& path,
+                                                             const ContinuousCsvOptions& options) {
+  std::ifstream file;
+  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
+  return ReadContinuousTrajectories(file, path, options);
+}
+
+absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset, std::ostream& out) {
+  CRIRL_RETURN_IF_ERROR(ValidateContinuousDataset(dataset));
+  const bool rewards = dataset.HasRewards();
+  ChunkedWriter writer(out);
+  std::string* buffer = writer.buffer();
+  buffer->append("episode,t,");
+  AppendVectorHeader(buffer, dataset.state_dim, dataset.action_dim);
+  buffer->append(rewards ? ",reward,done\n" : ",done\n");
+  for (size_t i = 0; i < dataset.episodes.size(); ++i) {
+    const ContinuousEpisode& episode = dataset.episodes[i];
+    for (Eigen::Index t = 0; t < episode.num_steps(); ++t) {
+      absl::StrAppend(buffer, i, ",", t);
+      for (Eigen::Index j = 0; j < dataset.state_dim; ++j) {
+        buffer->push_back(',');
+        AppendDouble(episode.states(t, j), buffer);
+      }
+      for (Eigen::Index j = 0; j < dataset.action_dim; ++j) {
+        buffer->push_back(',');
+        AppendDouble(episode.actions(t, j), buffer);
+      }
+      if (rewards) {
+        buffer->push_back(',');
+        AppendDouble(episode.rewards(t), buffer);
+      }
+      const bool done = episode.terminated && t + 1 == episode.num_steps();
+      buffer->append(done ? ",1\n" : ",0\n");
+      writer.MaybeFlush();
+    }
+  }
+  return writer.Finish();
+}
+
+absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset,
+                                         const std::string& path) {
+  return WriteFile(path,
+                   [&](std::ostream& out) { return WriteContinuousTrajectories(dataset, out); });
+}
+
+// ---------------------------------------------------------------------------
+// Query points.
+
+absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view source,
+                                            const PointsCsvOptions& options) {
+  LineReader reader(in);
+  if (!reader.Next()) {
+    CRIRL_RETURN_IF_ERROR(reader.status(source));
+    return FileError(source, "no data rows (the file is empty)");
+  }
+  const int64_t header_line = reader.line_number();
+  CRIRL_ASSIGN_OR_RETURN(const Header header,
+                         ParseHeader(source, header_line, reader.text(),
+                                     {false, false, false, false}, "state_0.., action_0.."));
+  for (const auto& [family, positions, expected] :
+       {std::tuple{"state", &header.state, options.state_dim},
+        std::tuple{"action", &header.action, options.action_dim}}) {
+    const int32_t count = static_cast<int32_t>(positions->size());
+    if (expected > 0 && count != expected) {
+      // Too many: point at the first extra column; too few: at column 1.
+      const size_t column = count > expected ? static_cast<size_t>((*positions)[expected]) : 0;
+      return FieldError(source, header_line, column,
+                        count > expected ? absl::StrCat(family, "_", expected) : "",
+                        absl::StrCat("the header has ", count, " ", family,
+                                     count == 1 ? " column" : " columns", ", expected ", family,
+                                     "_dim = ", expected));
+    }
+  }
+  const Eigen::Index state_dim = static_cast<Eigen::Index>(header.state.size());
+  const Eigen::Index action_dim = static_cast<Eigen::Index>(header.action.size());
+  std::vector<double> states, actions;
+  while (reader.Next()) {
+    const int64_t line = reader.line_number();
+    const std::vector<std::string_view> fields = SplitFields(reader.text());
+    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header.names));
+    for (const auto& [positions, values] :
+         {std::pair{&header.state, &states}, std::pair{&header.action, &actions}}) {
+      for (int col : *positions) {
+        double value = 0.0;
+        if (auto error = ParseFiniteDouble(fields[col], &value)) {
+          return FieldError(source, line, static_cast<size_t>(col), header.names[col], *error);
+        }
+        values->push_back(value);
+      }
+    }
+  }
+  CRIRL_RETURN_IF_ERROR(reader.status(source));
+  if (states.empty()) return FileError(source, "no data rows (only a header)");
+  ContinuousPoints points;
+  points.states = FromRowMajor(states, state_dim);
+  points.actions = FromRowMajor(actions, action_dim);
+  return points;
+}
+
+absl::StatusOr<ContinuousPoints> ReadPoints(const std::string& path,
+                                            const PointsCsvOptions& options) {
+  std::ifstream file;
+  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
+  return ReadPoints(file, path, options);
+}
+
+absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
+                                  ConstVectorRef rewards, std::ostream& out) {
+  if (states.cols() == 0 || actions.cols() == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "states, actions: ", states.cols(), " and ", actions.cols(),
+        " columns; both need at least one"));
+  }
+  if (actions.rows() != states.rows() || rewards.size() != states.rows()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "rewards: ", states.rows(), " states, ", actions.rows(), " actions and ", rewards.size(),
+        " rewards; all three must have one entry per point"));
+  }
+  ChunkedWriter writer(out);
+  std::string* buffer = writer.buffer();
+  AppendVectorHeader(buffer, states.cols(), actions.cols());
+  buffer->append(",reward\n");
+  for (Eigen::Index i = 0; i < states.rows(); ++i) {
+    for (Eigen::Index j = 0; j < states.cols(); ++j) {
+      if (j > 0) buffer->push_back(',');
+      AppendDouble(states(i, j), buffer);
+    }
+    for (Eigen::Index j = 0; j < actions.cols(); ++j) {
+      buffer->push_back(',');
+      AppendDouble(actions(i, j), buffer);
+    }
+    buffer->push_back(',');
+    AppendDouble(rewards(i), buffer);  // to_chars spells non-finite as nan / inf / -inf
+    buffer->push_back('\n');
+    writer.MaybeFlush();
+  }
+  return writer.Finish();
+}
+
+absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
+                                  ConstVectorRef rewards, const std::string& path) {
+  return WriteFile(path, [&](std::ostream& out) {
+    return WriteEvaluatedPoints(states, actions, rewards, out);
+  });
+}
+
+}  // namespace crirl::io

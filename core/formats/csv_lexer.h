@@ -1,0 +1,279 @@
+// The CSV lexer shared by the finite (csv.cc) and continuous
+// (continuous_csv.cc) readers and writers, so both follow one set of rules
+// (core/formats/csv.h): trimmed fields, '#' comments, BOM, CRLF, error messages
+// "<source>:<line>:<column> (<name>): <what>", shortest round-trip doubles.
+// Internal to client/io.
+#ifndef CRIRL_CORE_FORMATS_CSV_LEXER_H_
+#define CRIRL_CORE_FORMATS_CSV_LEXER_H_
+
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <istream>
+#include <limits>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/escaping.h"
+#include "absl/strings/str_cat.h"
+
+namespace crirl::io::csv_internal {
+
+// ---------------------------------------------------------------------------
+// Lexing.
+
+// Debian's abseil has its own absl::string_view (not std::string_view);
+// StrCat and friends only take the former.
+inline absl::string_view Av(std::string_view s) { return absl::string_view(s.data(), s.size()); }
+
+constexpr std::string_view kWhitespace = " \t\r\v\f";
+
+inline std::string_view Trim(std::string_view s) {
+  const size_t begin = s.find_first_not_of(kWhitespace);
+  if (begin == std::string_view::npos) return {};
+  const size_t end = s.find_last_not_of(kWhitespace);
+  return s.substr(begin, end - begin + 1);
+}
+
+// Yields the non-blank, non-comment lines of a stream, trimmed, with their
+// 1-based physical line numbers.
+class LineReader {
+ public:
+  explicit LineReader(std::istream& in) : in_(in) {}
+
+  // Advances to the next content line; false at end of input (or on a read
+  // error, which status() then reports).
+  bool Next() {
+    while (std::getline(in_, buffer_)) {
+      ++line_number_;
+      std::string_view view = buffer_;
+      if (line_number_ == 1 && view.substr(0, 3) == "\xEF\xBB\xBF") {
+        view.remove_prefix(3);  // UTF-8 byte-order mark
+      }
+      view = Trim(view);
+      if (view.empty() || view.front() == '#') continue;
+      text_ = view;
+      return true;
+    }
+    return false;
+  }
+
+  int64_t line_number() const { return line_number_; }
+  std::string_view text() const { return text_; }
+
+  absl::Status status(std::string_view source) const {
+    if (in_.bad()) {
+      return absl::DataLossError(
+          absl::StrCat(Av(source), ":", line_number_ + 1, ": read error"));
+    }
+    return absl::OkStatus();
+  }
+
+ private:
+  std::istream& in_;
+  std::string buffer_;
+  std::string_view text_;
+  int64_t line_number_ = 0;
+};
+
+// Splits a line at ',' and trims every field.
+inline std::vector<std::string_view> SplitFields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = line.find(',', start);
+    if (comma == std::string_view::npos) {
+      fields.push_back(Trim(line.substr(start)));
+      break;
+    }
+    fields.push_back(Trim(line.substr(start, comma - start)));
+    start = comma + 1;
+  }
+  return fields;
+}
+
+// `"text"` for messages: escaped, and shortened when long.
+inline std::string Quote(std::string_view text) {
+  constexpr size_t kMax = 40;
+  if (text.size() > kMax) {
+    return absl::StrCat("\"", absl::CHexEscape(Av(text.substr(0, kMax))), "...\"");
+  }
+  return absl::StrCat("\"", absl::CHexEscape(Av(text)), "\"");
+}
+
+// "<source>:<line>:<column> (<name>): <what>"; `column` is 0-based here and
+// printed 1-based; the name part is left out when `name` is empty.
+inline absl::Status FieldError(std::string_view source, int64_t line, size_t column,
+                        std::string_view name, std::string_view what) {
+  if (name.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(Av(source), ":", line, ":", column + 1, ": ", Av(what)));
+  }
+  return absl::InvalidArgumentError(absl::StrCat(
+      Av(source), ":", line, ":", column + 1, " (", Av(name), "): ", Av(what)));
+}
+
+inline absl::Status FileError(std::string_view source, std::string_view what) {
+  return absl::InvalidArgumentError(absl::StrCat(Av(source), ": ", Av(what)));
+}
+
+// Parses a decimal integer (optional sign). On failure returns the reason.
+inline std::optional<std::string> ParseInt64(std::string_view text, int64_t* value) {
+  std::string_view digits = text;
+  if (digits.size() > 1 && digits.front() == '+' && digits[1] != '-') {
+    digits.remove_prefix(1);
+  }
+  const char* end = digits.data() + digits.size();
+  const auto [ptr, ec] = std::from_chars(digits.data(), end, *value);
+  if (ec == std::errc::result_out_of_range) {
+    return absl::StrCat(Quote(text), " is out of range for an integer");
+  }
+  if (ec != std::errc() || ptr != end) {
+    return absl::StrCat(Quote(text), " is not an integer");
+  }
+  return std::nullopt;
+}
+
+inline std::optional<std::string> ParseInt32(std::string_view text, int32_t* value) {
+  int64_t wide = 0;
+  if (auto error = ParseInt64(text, &wide)) return error;
+  if (wide < std::numeric_limits<int32_t>::min() ||
+      wide > std::numeric_limits<int32_t>::max()) {
+    return absl::StrCat(Quote(text), " is out of range for a 32-bit integer");
+  }
+  *value = static_cast<int32_t>(wide);
+  return std::nullopt;
+}
+
+// Parses a finite real number. On failure returns the reason.
+inline std::optional<std::string> ParseFiniteDouble(std::string_view text,
+                                             double* value) {
+  std::string_view digits = text;
+  if (digits.size() > 1 && digits.front() == '+' && digits[1] != '-') {
+    digits.remove_prefix(1);
+  }
+  const char* end = digits.data() + digits.size();
+  const auto [ptr, ec] =
+      std::from_chars(digits.data(), end, *value, std::chars_format::general);
+  if (ec == std::errc::result_out_of_range && ptr == end) {
+    return absl::StrCat(Quote(text), " is out of the range of a double");
+  }
+  if (ec != std::errc() || ptr != end) {
+    return absl::StrCat(Quote(text), " is not a number");
+  }
+  if (!std::isfinite(*value)) {
+    return absl::StrCat(Quote(text), " is not a finite number");
+  }
+  return std::nullopt;
+}
+
+// Checks that a data row has exactly `header.size()` fields.
+inline absl::Status CheckFieldCount(std::string_view source, int64_t line,
+                             const std::vector<std::string_view>& fields,
+                             const std::vector<std::string>& header) {
+  if (fields.size() < header.size()) {
+    return FieldError(source, line, fields.size(), header[fields.size()],
+                      absl::StrCat("missing field: the row has ", fields.size(),
+                                   " fields but the header has ", header.size()));
+  }
+  if (fields.size() > header.size()) {
+    return FieldError(source, line, header.size(), "",
+                      absl::StrCat("extra field: the row has ", fields.size(),
+                                   " fields but the header has ", header.size()));
+  }
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------
+// Formatting.
+
+// Shortest representation that reads back bit-identically.
+inline void AppendDouble(double value, std::string* out) {
+  std::array<char, 32> buffer;
+  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  out->append(buffer.data(), result.ptr);
+}
+
+// Accumulates output and writes it to a stream in chunks.
+class ChunkedWriter {
+ public:
+  explicit ChunkedWriter(std::ostream& out) : out_(out) {}
+  std::string* buffer() { return &buffer_; }
+  void MaybeFlush() {
+    if (buffer_.size() >= (1 << 16)) Flush();
+  }
+  absl::Status Finish() {
+    Flush();
+    out_.flush();
+    if (!out_.good()) return absl::InternalError("writing the CSV output failed");
+    return absl::OkStatus();
+  }
+
+ private:
+  void Flush() {
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    buffer_.clear();
+  }
+  std::ostream& out_;
+  std::string buffer_;
+};
+
+// ---------------------------------------------------------------------------
+// Files.
+
+inline absl::Status OpenForReading(const std::string& path, std::ifstream* file) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    return absl::NotFoundError(absl::StrCat("cannot open ", path, ": it is a directory"));
+  }
+  errno = 0;
+  file->open(path, std::ios::in | std::ios::binary);
+  if (!file->is_open()) {
+    const int saved = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open ", path, ": ",
+                                            saved != 0 ? std::strerror(saved) : "failed"));
+  }
+  return absl::OkStatus();
+}
+
+template <typename WriteFn>
+absl::Status WriteFile(const std::string& path, WriteFn write) {
+  errno = 0;
+  std::ofstream file(path, std::ios::out | std::ios::binary | std::ios::trunc);
+  if (!file.is_open()) {
+    const int saved = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open ", path, " for writing: ",
+                                            saved != 0 ? std::strerror(saved) : "failed"));
+  }
+  absl::Status status = write(file);
+  if (!status.ok()) {
+    if (status.code() == absl::StatusCode::kInternal) {
+      return absl::InternalError(absl::StrCat(path, ": ", status.message()));
+    }
+    return status;
+  }
+  file.close();
+  if (file.fail()) return absl::InternalError(absl::StrCat("closing ", path, " failed"));
+  return absl::OkStatus();
+}
+
+// True if a header cell looks like a number (a hint that the header is missing).
+inline bool LooksNumeric(std::string_view text) {
+  return !text.empty() && (std::isdigit(static_cast<unsigned char>(text.front())) ||
+                           text.front() == '-' || text.front() == '+' || text.front() == '.');
+}
+
+}  // namespace crirl::io::csv_internal
+
+#endif  // CRIRL_CORE_FORMATS_CSV_LEXER_H_

@@ -1,0 +1,40 @@
+// JSON form of a CR-IRL result (summary + reward over D + optional table),
+// the format `crirl solve --out` writes (docs/file-formats.md).
+#ifndef CRIRL_CORE_FORMATS_RESULT_JSON_H_
+#define CRIRL_CORE_FORMATS_RESULT_JSON_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/status/status.h"
+#include "core/crirl.h"
+
+namespace crirl::io {
+
+nlohmann::json SummaryToJson(const CrIrlSummary& summary);
+
+// The crirl.finite_result.v1 document, from wherever its parts come (an
+// in-process CrIrlResult, or a job's stored result fetched by the remote
+// CLI): the one writer of this format. Non-finite numbers become null.
+struct FiniteResultDocument {
+  std::string job_id;  // "" = no "job_id" key (in-process results)
+  nlohmann::json summary;
+  Vector theta;
+  std::vector<int32_t> pair_state;
+  std::vector<int32_t> pair_action;
+  Vector pair_reward;
+  const Matrix* table = nullptr;  // borrowed; null = no "reward_table"
+};
+nlohmann::json FiniteResultToJson(const FiniteResultDocument& document);
+
+nlohmann::json ResultToJson(const CrIrlResult& result);
+// Writes ResultToJson(result) (2-space indent). NotFound if the file cannot
+// be created.
+absl::Status WriteResultJson(const CrIrlResult& result, const std::string& path);
+
+}  // namespace crirl::io
+
+#endif  // CRIRL_CORE_FORMATS_RESULT_JSON_H_

@@ -1,0 +1,26 @@
+// Content ids of stored messages: the sha-256 of a deterministic
+// serialisation, so equal content gives equal ids whatever the order in
+// which map entries were inserted.
+#ifndef CRIRL_PROTO_CONVERT_CONTENT_ID_H_
+#define CRIRL_PROTO_CONVERT_CONTENT_ID_H_
+
+#include <string>
+#include <string_view>
+
+#include "absl/status/statusor.h"
+#include "google/protobuf/message_lite.h"
+
+namespace crirl::convert {
+
+// sha-256 of `bytes` as "sha256:<64 lowercase hex>". Internal if OpenSSL
+// fails (only on allocation failure inside it).
+absl::StatusOr<std::string> ContentId(std::string_view bytes);
+
+// The deterministic serialisation of `message` (map entries sorted by key),
+// so equal messages give equal bytes whatever the map insertion order. Used
+// for content ids and for comparing job specs (request_id idempotency).
+std::string SerializeDeterministic(const google::protobuf::MessageLite& message);
+
+}  // namespace crirl::convert
+
+#endif  // CRIRL_PROTO_CONVERT_CONTENT_ID_H_

@@ -1,0 +1,70 @@
+// Datasets both ways: stored content -> core datasets (for a job), and core
+// datasets -> upload header and steps (for the client library).
+#ifndef CRIRL_PROTO_CONVERT_DATASET_H_
+#define CRIRL_PROTO_CONVERT_DATASET_H_
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "core/continuous_dataset.h"
+#include "core/trajectory.h"
+#include "core/types.h"
+#include "crirl/v1/crirl.pb.h"
+#include "crirl/v1/store.pb.h"
+
+namespace crirl::convert {
+
+// Content -> core datasets (content must have passed DatasetBuilder).
+absl::StatusOr<FiniteDataset> ToFiniteDataset(const v1::store::DatasetContent& content);
+absl::StatusOr<ContinuousDataset> ToContinuousDataset(const v1::store::DatasetContent& content);
+// The header's state features as a num_states x F matrix, or an empty
+// matrix when the header has none.
+Matrix StateFeatures(const v1::FiniteDomain& domain);
+
+// What an upload header carries besides the dataset itself.
+struct UploadHeaderOptions {
+  const Matrix* features = nullptr;         // finite only: num_states x F state features
+  std::optional<int32_t> absorbing_state;   // finite only
+  int32_t horizon = 0;                      // 0 = the longest episode
+  std::map<std::string, std::string> metadata;
+};
+
+// The upload header of a core dataset. InvalidArgument if `options` carries
+// finite-only fields for a continuous dataset.
+v1::DatasetHeader ToFiniteHeader(const FiniteDataset& dataset, const UploadHeaderOptions& options);
+absl::StatusOr<v1::DatasetHeader> ToContinuousHeader(const ContinuousDataset& dataset,
+                                                     const UploadHeaderOptions& options);
+
+// The steps of a core dataset in upload order (episode e, time t), one at a
+// time, so a client streams them without building all messages at once.
+// Borrows the dataset.
+class FiniteStepSource {
+ public:
+  explicit FiniteStepSource(const FiniteDataset& dataset) : dataset_(&dataset) {}
+  // Fills `out` with the next step; false after the last.
+  bool Next(v1::FiniteStep* out);
+
+ private:
+  const FiniteDataset* dataset_;
+  size_t episode_ = 0;
+  size_t t_ = 0;
+};
+
+class ContinuousStepSource {
+ public:
+  explicit ContinuousStepSource(const ContinuousDataset& dataset) : dataset_(&dataset) {}
+  bool Next(v1::ContinuousStep* out);
+
+ private:
+  const ContinuousDataset* dataset_;
+  size_t episode_ = 0;
+  Eigen::Index t_ = 0;
+};
+
+}  // namespace crirl::convert
+
+#endif  // CRIRL_PROTO_CONVERT_DATASET_H_

@@ -1,0 +1,75 @@
+// Validation of an upload as it streams in: the dataset header on its own,
+// then every step against it, building the canonical stored content.
+// Errors are InvalidArgument naming the field as the client wrote it, e.g.
+// "header.gamma: 1.5 is outside (0, 1]" or
+// "chunk.finite_steps[3].state: 512 is out of range [0, 501)".
+#ifndef CRIRL_PROTO_CONVERT_DATASET_BUILDER_H_
+#define CRIRL_PROTO_CONVERT_DATASET_BUILDER_H_
+
+#include <cstdint>
+#include <string>
+#include <unordered_set>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "crirl/v1/crirl.pb.h"
+#include "crirl/v1/store.pb.h"
+#include "google/protobuf/message_lite.h"
+#include "google/protobuf/repeated_ptr_field.h"
+
+namespace crirl::convert {
+
+// Checks a dataset header on its own (domain set, sizes > 0, feature rows
+// consistent, gamma in (0, 1], horizon >= 0, absorbing state in range).
+absl::Status ValidateHeader(const v1::DatasetHeader& header);
+
+// Incrementally builds the canonical DatasetContent of an upload: checks every
+// step against the header as it arrives (ids in range, dims, finite values,
+// episode/time order: t = 0, 1, ... within an episode, an episode id may not
+// reappear after another, done only on the last step of an episode,
+// rewards on every step or none), renumbers episodes 0, 1, ..., and counts
+// bytes so the caller can enforce a size limit.
+class DatasetBuilder {
+ public:
+  // InvalidArgument if the header is invalid.
+  static absl::StatusOr<DatasetBuilder> Create(const v1::DatasetHeader& header);
+  // Appends a chunk; the first error sticks (later calls return it again).
+  absl::Status Add(const v1::StepChunk& chunk);
+  int64_t num_steps() const { return num_steps_; }
+  int64_t num_episodes() const { return episodes_; }
+  // Serialized size so far (bytes).
+  int64_t size_bytes() const { return size_bytes_; }
+  // Finishes: InvalidArgument if no steps. Fills `id` ("sha256:<hex>" of the
+  // deterministic serialisation of the content) and the DatasetInfo counts.
+  absl::StatusOr<v1::store::DatasetContent> Finish(v1::DatasetInfo* info);
+
+ private:
+  DatasetBuilder() = default;
+  // Checks and stores steps of one kind; `kind` names the chunk field
+  // ("finite_steps") for error messages.
+  template <typename StepT>
+  absl::Status AddSteps(const google::protobuf::RepeatedPtrField<StepT>& steps,
+                        const char* kind, google::protobuf::RepeatedPtrField<StepT>* stored);
+  // Episode/time-order checks shared by both step kinds; `field` names the
+  // step ("chunk.finite_steps[3]"). Returns the renumbered episode id.
+  absl::StatusOr<int64_t> CheckOrder(const std::string& field, int64_t episode, int32_t t,
+                                     bool has_reward, bool done);
+  void CountStep(const google::protobuf::MessageLite& step);
+
+  v1::store::DatasetContent content_;
+  absl::Status error_;
+  int64_t last_episode_ = -1;  // the client's id of the current episode
+  int64_t episodes_ = 0;
+  int32_t expected_t_ = 0;
+  bool last_done_ = false;
+  int have_reward_ = -1;  // -1 unknown, 0 none, 1 all
+  bool finite_ = true;
+  bool finished_ = false;
+  int64_t num_steps_ = 0;
+  int64_t size_bytes_ = 0;
+  std::unordered_set<int64_t> seen_episodes_;  // client ids of closed episodes
+};
+
+}  // namespace crirl::convert
+
+#endif  // CRIRL_PROTO_CONVERT_DATASET_BUILDER_H_

@@ -1,0 +1,55 @@
+// Shared by the conversion files: the InvalidArgument shape every
+// validation error has ("<field as the client wrote it>: <what>"), and the
+// checks that recur over repeated numeric fields.
+#ifndef CRIRL_PROTO_CONVERT_FIELD_ERROR_H_
+#define CRIRL_PROTO_CONVERT_FIELD_ERROR_H_
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/str_cat.h"
+#include "core/types.h"
+
+namespace crirl::convert {
+
+// InvalidArgument "field: what".
+inline absl::Status Invalid(const std::string& field, const std::string& what) {
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", what));
+}
+
+// "[lo, hi)".
+inline std::string Range(int64_t lo, int64_t hi) {
+  return absl::StrCat("[", lo, ", ", hi, ")");
+}
+
+// The values of a repeated double field as a Vector; InvalidArgument naming
+// "field[i]" for the first value that is not finite.
+template <typename Repeated>
+absl::StatusOr<Vector> FiniteVector(const std::string& field, const Repeated& values) {
+  Vector out(values.size());
+  for (int i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) {
+      return Invalid(absl::StrCat(field, "[", i, "]"), absl::StrCat(values[i], " is not finite"));
+    }
+    out(i) = values[i];
+  }
+  return out;
+}
+
+// InvalidArgument naming `field` unless every value is finite.
+template <typename Repeated>
+absl::Status CheckFinite(const std::string& field, const Repeated& values) {
+  for (int i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) {
+      return Invalid(absl::StrCat(field, "[", i, "]"), absl::StrCat(values[i], " is not finite"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace crirl::convert
+
+#endif  // CRIRL_PROTO_CONVERT_FIELD_ERROR_H_

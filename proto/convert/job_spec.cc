@@ -1,0 +1,255 @@
+#include "proto/convert/job_spec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "proto/convert/field_error.h"
+
+namespace crirl::convert {
+namespace {
+
+int32_t AbsorbingState(const v1::FiniteDomain& d) {
+  return d.has_absorbing_state() ? d.absorbing_state() : -1;
+}
+
+absl::StatusOr<double> BcL2(const v1::JobSpec& spec) {
+  if (!(spec.bc_l2() >= 0.0) || !std::isfinite(spec.bc_l2())) {
+    return Invalid("spec.bc_l2", absl::StrCat(spec.bc_l2(), " must be finite and >= 0"));
+  }
+  return spec.bc_l2();
+}
+
+// ECO-R mode, criterion, tolerances and the tr-heu ratio: the part of a
+// JobSpec that means the same for finite and continuous jobs.
+absl::Status ApplySharedOptions(const v1::JobSpec& spec, EcoQOptions* eco_q, EcoROptions* eco_r,
+                                SelectionOptions* selection, SolverPath* solver) {
+  switch (spec.solver()) {
+    case v1::SOLVER_PATH_UNSPECIFIED:
+    case v1::SOLVER_PATH_AUTO:
+      *solver = SolverPath::kAuto;
+      break;
+    case v1::SOLVER_PATH_REDUCED:
+      *solver = SolverPath::kReduced;
+      break;
+    case v1::SOLVER_PATH_DENSE:
+      *solver = SolverPath::kDense;
+      break;
+    default:
+      return Invalid("spec.solver", absl::StrCat("unknown value ", spec.solver()));
+  }
+  if (spec.has_sdp_epsilon()) {
+    if (!(spec.sdp_epsilon() >= 0.0) || !std::isfinite(spec.sdp_epsilon())) {
+      return Invalid("spec.sdp_epsilon", absl::StrCat(spec.sdp_epsilon(), " must be >= 0"));
+    }
+    selection->sdp.epsilon = spec.sdp_epsilon();
+  }
+  switch (spec.eco_r_mode()) {
+    case v1::ECO_R_MODE_UNSPECIFIED:
+    case v1::ECO_R_MODE_MODEL_FREE:
+      eco_r->mode = EcoRMode::kModelFree;
+      break;
+    case v1::ECO_R_MODE_MODEL_BASED:
+      eco_r->mode = EcoRMode::kModelBased;
+      break;
+    default:
+      return Invalid("spec.eco_r_mode", absl::StrCat("unknown value ", spec.eco_r_mode()));
+  }
+  switch (spec.criterion()) {
+    case v1::CRITERION_UNSPECIFIED:
+    case v1::CRITERION_TR_PROJ:
+      selection->criterion = Criterion::kTraceProjection;
+      break;
+    case v1::CRITERION_TR_HEU:
+      selection->criterion = Criterion::kTraceHeuristic;
+      break;
+    case v1::CRITERION_TR_OPT:
+      selection->criterion = Criterion::kTraceOpt;
+      break;
+    case v1::CRITERION_ME_OPT:
+      selection->criterion = Criterion::kMaxEigenvalueOpt;
+      break;
+    default:
+      return Invalid("spec.criterion", absl::StrCat("unknown value ", spec.criterion()));
+  }
+  if (spec.eco_q_tolerance() != 0.0) {
+    if (!(spec.eco_q_tolerance() > 0.0 && spec.eco_q_tolerance() < 1.0)) {
+      return Invalid("spec.eco_q_tolerance",
+                     absl::StrCat(spec.eco_q_tolerance(), " is outside (0, 1) (0 = default)"));
+    }
+    eco_q->relative_tolerance = spec.eco_q_tolerance();
+  }
+  if (spec.eco_r_tolerance() != 0.0) {
+    if (!(spec.eco_r_tolerance() > 0.0 && spec.eco_r_tolerance() < 1.0)) {
+      return Invalid("spec.eco_r_tolerance",
+                     absl::StrCat(spec.eco_r_tolerance(), " is outside (0, 1) (0 = default)"));
+    }
+    eco_r->relative_tolerance = spec.eco_r_tolerance();
+  }
+  if (spec.has_definiteness_ratio()) {
+    if (!(spec.definiteness_ratio() >= 0.0 && spec.definiteness_ratio() <= 1.0)) {
+      return Invalid("spec.definiteness_ratio",
+                     absl::StrCat(spec.definiteness_ratio(), " is outside [0, 1]"));
+    }
+    selection->definiteness_ratio = spec.definiteness_ratio();
+  }
+  return absl::OkStatus();
+}
+
+
+}  // namespace
+
+KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& k) {
+  KnnRewardOptions o;
+  if (k.neighbors() != 0) o.num_neighbors = k.neighbors();
+  if (k.state_bandwidth() != 0.0) o.state_bandwidth = k.state_bandwidth();
+  if (k.action_bandwidth() != 0.0) o.action_bandwidth = k.action_bandwidth();
+  o.penalty.enabled = k.penalize();
+  if (k.alpha() != 0.0) o.penalty.alpha = k.alpha();
+  if (k.penalty_neighbors() != 0) o.penalty.num_neighbors = k.penalty_neighbors();
+  if (k.penalty_bandwidth() != 0.0) o.penalty.bandwidth = k.penalty_bandwidth();
+  return o;
+}
+
+v1::KnnRewardSpec FromKnnOptions(const KnnRewardOptions& o) {
+  v1::KnnRewardSpec k;
+  k.set_neighbors(o.num_neighbors);
+  k.set_state_bandwidth(o.state_bandwidth);
+  k.set_action_bandwidth(o.action_bandwidth);
+  k.set_penalize(o.penalty.enabled);
+  k.set_alpha(o.penalty.alpha);
+  k.set_penalty_neighbors(o.penalty.num_neighbors);
+  k.set_penalty_bandwidth(o.penalty.bandwidth);
+  return k;
+}
+
+
+absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
+                                             const v1::DatasetHeader& header) {
+  if (!header.has_finite()) {
+    return Invalid("spec.dataset_id", "the dataset is not finite");
+  }
+  const v1::FiniteDomain& d = header.finite();
+  CrIrlOptions o;
+  switch (spec.policy_case()) {
+    case v1::JobSpec::kGaussianLinear:
+      return Invalid("spec.policy",
+                     "gaussian_linear needs a continuous dataset; use boltzmann for a finite "
+                     "dataset");
+    case v1::JobSpec::kBoltzmann:
+      o.eps = spec.boltzmann().eps();
+      if (!(o.eps >= 0.0 && o.eps < 1.0)) {
+        return Invalid("spec.boltzmann.eps", absl::StrCat(o.eps, " is outside [0, 1)"));
+      }
+      break;
+    default:
+      break;  // unset: eps-Boltzmann with eps = 0
+  }
+  if (spec.has_knn()) {
+    return Invalid("spec.knn", "k-NN reward options only apply to continuous datasets");
+  }
+  if (spec.theta_size() > 0) {
+    const int64_t num_features =
+        d.state_features_size() > 0 ? d.state_features(0).values_size() : d.num_states();
+    const int64_t num_params = int64_t{d.num_actions()} * num_features;
+    if (spec.theta_size() != num_params) {
+      return Invalid("spec.theta",
+                     absl::StrCat("size ", spec.theta_size(), " but the policy has ", num_params,
+                                  " parameters (", d.num_actions(), " actions x ",
+                                  num_features, " features)"));
+    }
+    CRIRL_ASSIGN_OR_RETURN(o.theta, FiniteVector("spec.theta", spec.theta()));
+  }
+  if (spec.has_bc_l2()) {
+    CRIRL_ASSIGN_OR_RETURN(o.bc.l2, BcL2(spec));
+  }
+  CRIRL_RETURN_IF_ERROR(ApplySharedOptions(spec, &o.eco_q, &o.eco_r, &o.selection, &o.solver));
+  if (spec.has_unvisited_penalty()) {
+    if (!std::isfinite(spec.unvisited_penalty())) {
+      return Invalid("spec.unvisited_penalty",
+                     absl::StrCat(spec.unvisited_penalty(), " is not finite"));
+    }
+    o.completion.unvisited_penalty = spec.unvisited_penalty();
+  }
+  o.completion.absorbing_state = AbsorbingState(d);
+  // Backstops for anything the checks above did not name (a core option
+  // added later): still InvalidArgument, under the spec.
+  if (absl::Status st = o.Validate(); !st.ok()) {
+    return Invalid("spec", std::string(st.message()));
+  }
+  if (absl::Status st = o.completion.Validate(d.num_states()); !st.ok()) {
+    return Invalid("header.finite", std::string(st.message()));
+  }
+  return o;
+}
+
+absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& spec,
+                                                           const v1::DatasetHeader& header) {
+  if (!header.has_continuous()) {
+    return Invalid("spec.dataset_id", "the dataset is not continuous");
+  }
+  const v1::ContinuousDomain& d = header.continuous();
+  ContinuousCrIrlOptions o;
+  if (spec.policy_case() == v1::JobSpec::kBoltzmann) {
+    return Invalid("spec.policy",
+                   "boltzmann needs a finite dataset; use gaussian_linear for a continuous one");
+  }
+  const v1::GaussianLinearPolicySpec& g = spec.gaussian_linear();
+  if (g.sigma_size() != 0 && g.sigma_size() != d.action_dim()) {
+    return Invalid("spec.gaussian_linear.sigma",
+                   absl::StrCat(g.sigma_size(), " values, expected action_dim = ", d.action_dim(),
+                                " (or none for 1)"));
+  }
+  o.covariance = Matrix::Identity(d.action_dim(), d.action_dim());
+  for (int i = 0; i < g.sigma_size(); ++i) {
+    if (!(g.sigma(i) > 0.0) || !std::isfinite(g.sigma(i))) {
+      return Invalid(absl::StrCat("spec.gaussian_linear.sigma[", i, "]"),
+                     absl::StrCat(g.sigma(i), " must be finite and > 0"));
+    }
+    o.covariance(i, i) = g.sigma(i) * g.sigma(i);
+  }
+  o.gain = g.diagonal() ? GainStructure::kDiagonal : GainStructure::kFull;
+  if (spec.theta_size() > 0) {
+    CRIRL_ASSIGN_OR_RETURN(Vector theta, FiniteVector("spec.theta", spec.theta()));
+    const int64_t expected = g.diagonal() ? std::min(d.state_dim(), d.action_dim())
+                                          : int64_t{d.state_dim()} * d.action_dim();
+    if (theta.size() != expected) {
+      return Invalid("spec.theta", absl::StrCat("size ", theta.size(), " but the policy has ",
+                                                expected, " parameters"));
+    }
+    o.theta = std::move(theta);
+  }
+  if (spec.has_bc_l2()) {
+    CRIRL_ASSIGN_OR_RETURN(o.bc_ridge, BcL2(spec));
+  }
+  if (spec.has_unvisited_penalty()) {
+    return Invalid("spec.unvisited_penalty",
+                   "only applies to finite datasets; continuous rewards use knn.penalize");
+  }
+  CRIRL_RETURN_IF_ERROR(ApplySharedOptions(spec, &o.eco_q, &o.eco_r, &o.selection, &o.solver));
+  if (o.eco_r.mode != EcoRMode::kModelFree) {
+    return Invalid("spec.eco_r_mode", "continuous datasets support model-free ECO-R only");
+  }
+  o.knn = ToKnnOptions(spec.knn());
+  if (absl::Status st = o.knn.Validate(); !st.ok()) {
+    return Invalid("spec.knn", std::string(st.message()));
+  }
+  if (absl::Status st = o.Validate(); !st.ok()) {
+    return Invalid("spec", std::string(st.message()));
+  }
+  return o;
+}
+
+absl::StatusOr<JobOptions> ToJobOptions(const v1::JobSpec& spec,
+                                        const v1::DatasetHeader& header) {
+  if (header.has_continuous()) {
+    CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlOptions o, ToContinuousOptions(spec, header));
+    return JobOptions(std::move(o));
+  }
+  CRIRL_ASSIGN_OR_RETURN(CrIrlOptions o, ToFiniteOptions(spec, header));
+  return JobOptions(std::move(o));
+}
+
+}  // namespace crirl::convert

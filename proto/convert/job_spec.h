@@ -1,0 +1,39 @@
+// Job spec -> core options, checked against the dataset's header. Errors are
+// InvalidArgument naming "spec.<field>" for values out of range or a policy
+// kind that does not fit the domain.
+#ifndef CRIRL_PROTO_CONVERT_JOB_SPEC_H_
+#define CRIRL_PROTO_CONVERT_JOB_SPEC_H_
+
+#include <variant>
+
+#include "absl/status/statusor.h"
+#include "core/continuous_crirl.h"
+#include "core/crirl.h"
+#include "core/knn_reward.h"
+#include "crirl/v1/crirl.pb.h"
+
+namespace crirl::convert {
+
+// Options for a finite dataset.
+absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
+                                             const v1::DatasetHeader& header);
+
+// Options for a continuous dataset. gaussian_linear (or no policy): sigma =
+// per-action standard deviations (empty = 1), covariance diag(sigma^2); knn
+// fields at 0 take the defaults (neighbors 2, bandwidths 4, penalty
+// neighbors 5, alpha 0.5).
+absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& spec,
+                                                           const v1::DatasetHeader& header);
+
+// The options of a job, of the kind its dataset's domain calls for: one
+// conversion per job (SubmitJob converts, the worker runs what it got).
+using JobOptions = std::variant<CrIrlOptions, ContinuousCrIrlOptions>;
+absl::StatusOr<JobOptions> ToJobOptions(const v1::JobSpec& spec, const v1::DatasetHeader& header);
+
+// kNN reward options <-> their wire form (0 = the core default).
+KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& spec);
+v1::KnnRewardSpec FromKnnOptions(const KnnRewardOptions& options);
+
+}  // namespace crirl::convert
+
+#endif  // CRIRL_PROTO_CONVERT_JOB_SPEC_H_

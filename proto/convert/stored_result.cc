@@ -1,0 +1,124 @@
+#include "proto/convert/stored_result.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/formats/result_json.h"
+#include "core/formats/reward_model_json.h"
+#include "proto/convert/job_spec.h"
+
+namespace crirl::convert {
+
+namespace {
+
+void FillDiagnostics(const CrIrlSummary& s, std::string summary_json, v1::Diagnostics* g) {
+  g->set_num_pairs(s.num_pairs);
+  g->set_policy_rank(s.eco_q.policy_rank);
+  g->set_rank_bound(s.eco_q.rank_bound);
+  g->set_eco_q_dimension(s.eco_q.dimension);
+  g->set_eco_r_dimension(s.eco_r.dimension);
+  for (Eigen::Index i = 0; i < s.eco_q.singular_values.size(); ++i) {
+    g->add_singular_values(s.eco_q.singular_values(i));
+  }
+  g->set_kept(s.selection.kept);
+  g->set_flipped(s.selection.flipped);
+  g->set_dropped(s.selection.dropped);
+  g->set_hessian_trace(s.reward_hessian_trace);
+  for (Eigen::Index i = 0; i < s.reward_hessian_eigenvalues.size(); ++i) {
+    g->add_hessian_eigenvalues(s.reward_hessian_eigenvalues(i));
+  }
+  g->set_first_order_residual(s.first_order_residual);
+  g->set_gradient_estimate_norm(s.gradient_estimate_norm);
+  for (const auto& [phase, seconds] : s.seconds) (*g->mutable_seconds())[phase] = seconds;
+  g->set_summary_json(std::move(summary_json));
+  g->set_solver(std::string(SolverPathName(s.solver)));
+  g->set_hessian_subspace_dimension(s.selection.subspace_dimension);
+}
+
+}  // namespace
+
+v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlResult& result) {
+  const CrIrlSummary& s = result.summary;
+  v1::store::StoredResult out;
+  v1::ResultHeader* h = out.mutable_header();
+  h->set_job_id(job_id);
+  FillDiagnostics(s, io::SummaryToJson(s).dump(), h->mutable_diagnostics());
+
+  for (Eigen::Index i = 0; i < result.theta.size(); ++i) h->add_theta(result.theta(i));
+  const size_t num_pairs = std::min({result.pair_state.size(), result.pair_action.size(),
+                                     static_cast<size_t>(result.reward.size())});
+  for (size_t j = 0; j < num_pairs; ++j) {
+    v1::VisitedReward* v = h->add_visited_rewards();
+    v->set_state(result.pair_state[j]);
+    v->set_action(result.pair_action[j]);
+    v->set_reward(result.reward(static_cast<Eigen::Index>(j)));
+  }
+  if (result.table.has_value()) {
+    const Matrix& t = *result.table;
+    h->set_num_states(static_cast<int32_t>(t.rows()));
+    h->set_num_actions(static_cast<int32_t>(t.cols()));
+    out.mutable_table()->Reserve(static_cast<int>(t.rows()));
+    for (Eigen::Index r = 0; r < t.rows(); ++r) {
+      v1::FeatureRow* row = out.add_table();
+      row->mutable_values()->Reserve(static_cast<int>(t.cols()));
+      for (Eigen::Index a = 0; a < t.cols(); ++a) row->add_values(t(r, a));
+    }
+  } else {
+    h->set_num_states(s.num_states);
+    h->set_num_actions(s.num_actions);
+  }
+  return out;
+}
+
+v1::store::StoredResult ToStoredResult(const std::string& job_id,
+                                       const ContinuousCrIrlResult& result) {
+  v1::store::StoredResult out;
+  v1::ResultHeader* h = out.mutable_header();
+  h->set_job_id(job_id);
+  FillDiagnostics(result.summary, io::ContinuousSummaryToJson(result.summary).dump(),
+                  h->mutable_diagnostics());
+  for (Eigen::Index i = 0; i < result.theta.size(); ++i) h->add_theta(result.theta(i));
+  if (result.model.has_value()) {
+    const KnnRewardModel& m = *result.model;
+    v1::ContinuousRewardModel* c = h->mutable_continuous_model();
+    c->set_state_dim(m.state_dim());
+    c->set_action_dim(m.action_dim());
+    for (Eigen::Index r = 0; r < m.support_states().rows(); ++r) {
+      for (Eigen::Index q = 0; q < m.support_states().cols(); ++q)
+        c->add_support_states(m.support_states()(r, q));
+      for (Eigen::Index q = 0; q < m.support_actions().cols(); ++q)
+        c->add_support_actions(m.support_actions()(r, q));
+      c->add_values(m.rewards()(r));
+    }
+    *c->mutable_knn() = FromKnnOptions(m.options());
+  }
+  return out;
+}
+
+absl::StatusOr<KnnRewardModel> ToKnnRewardModel(const v1::ContinuousRewardModel& c) {
+  const int64_t n = c.values_size();
+  if (c.state_dim() <= 0 || c.action_dim() <= 0 || n == 0 ||
+      c.support_states_size() != n * c.state_dim() ||
+      c.support_actions_size() != n * c.action_dim()) {
+    return absl::DataLossError("stored continuous reward model has inconsistent sizes");
+  }
+  Matrix states(n, c.state_dim());
+  Matrix actions(n, c.action_dim());
+  Vector values(n);
+  for (int64_t r = 0; r < n; ++r) {
+    for (int q = 0; q < c.state_dim(); ++q) states(r, q) = c.support_states(r * c.state_dim() + q);
+    for (int q = 0; q < c.action_dim(); ++q)
+      actions(r, q) = c.support_actions(r * c.action_dim() + q);
+    values(r) = c.values(r);
+  }
+  auto model = KnnRewardModel::Create(std::move(states), std::move(actions), std::move(values),
+                                      ToKnnOptions(c.knn()));
+  if (!model.ok()) {
+    return absl::DataLossError(absl::StrCat("stored continuous reward model: ",
+                                            model.status().message()));
+  }
+  return model;
+}
+
+}  // namespace crirl::convert

@@ -1,0 +1,28 @@
+// Core results -> the stored result of a job (diagnostics with the summary
+// JSON built once, theta, visited rewards, the finite reward table or the
+// continuous kNN reward model), and the stored model back to core.
+#ifndef CRIRL_PROTO_CONVERT_STORED_RESULT_H_
+#define CRIRL_PROTO_CONVERT_STORED_RESULT_H_
+
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "core/continuous_crirl.h"
+#include "core/crirl.h"
+#include "core/knn_reward.h"
+#include "crirl/v1/crirl.pb.h"
+#include "crirl/v1/store.pb.h"
+
+namespace crirl::convert {
+
+v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlResult& result);
+v1::store::StoredResult ToStoredResult(const std::string& job_id,
+                                       const ContinuousCrIrlResult& result);
+
+// Rebuilds the kNN reward model of a stored result (DataLoss if the stored
+// fields are inconsistent).
+absl::StatusOr<KnnRewardModel> ToKnnRewardModel(const v1::ContinuousRewardModel& model);
+
+}  // namespace crirl::convert
+
+#endif  // CRIRL_PROTO_CONVERT_STORED_RESULT_H_

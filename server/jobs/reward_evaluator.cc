@@ -1,0 +1,136 @@
+#include "server/jobs/reward_evaluator.h"
+
+#include <algorithm>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "proto/convert/field_error.h"
+#include "proto/convert/stored_result.h"
+
+namespace crirl::jobs {
+namespace {
+
+using convert::Invalid;
+using convert::Range;
+
+absl::StatusOr<Vector> LookUpTable(const v1::store::StoredResult& result,
+                                   const v1::EvaluateRewardRequest& request) {
+  if (request.states_size() != request.actions_size()) {
+    return Invalid("actions", absl::StrCat(request.actions_size(), " values but states has ",
+                                           request.states_size()));
+  }
+  const int32_t num_states = result.header().num_states();
+  const int32_t num_actions = result.header().num_actions();
+  if (result.table_size() != num_states || num_states == 0) {
+    return absl::FailedPreconditionError("the result has no finite reward table");
+  }
+  Vector out(request.states_size());
+  for (int i = 0; i < request.states_size(); ++i) {
+    const int32_t s = request.states(i);
+    const int32_t a = request.actions(i);
+    if (s < 0 || s >= num_states) {
+      return Invalid(absl::StrCat("states[", i, "]"),
+                     absl::StrCat(s, " is out of range ", Range(0, num_states)));
+    }
+    if (a < 0 || a >= num_actions) {
+      return Invalid(absl::StrCat("actions[", i, "]"),
+                     absl::StrCat(a, " is out of range ", Range(0, num_actions)));
+    }
+    const v1::FeatureRow& row = result.table(s);
+    if (a >= row.values_size()) {
+      return absl::DataLossError(absl::StrCat("stored reward table row ", s, " has ",
+                                              row.values_size(), " values, expected ",
+                                              num_actions));
+    }
+    out(i) = row.values(a);
+  }
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<std::shared_ptr<const KnnRewardModel>> RewardEvaluator::Model(
+    const std::string& job_id, const v1::ContinuousRewardModel& stored) {
+  {
+    absl::MutexLock lock(&mu_);
+    for (const auto& [id, model] : cache_) {
+      if (id == job_id) return model;
+    }
+  }
+  // Built outside the lock: two first queries of one job may both build it.
+  CRIRL_ASSIGN_OR_RETURN(KnnRewardModel built, convert::ToKnnRewardModel(stored));
+  auto model = std::make_shared<const KnnRewardModel>(std::move(built));
+  absl::MutexLock lock(&mu_);
+  cache_.emplace_back(job_id, model);
+  while (cache_.size() > std::max<size_t>(1, cache_size_)) cache_.pop_front();
+  return model;
+}
+
+absl::StatusOr<Vector> RewardEvaluator::Evaluate(const std::string& job_id,
+                                                 const v1::store::StoredResult& result,
+                                                 const v1::EvaluateRewardRequest& request) {
+  const bool finite_query = request.states_size() > 0 || request.actions_size() > 0;
+  const bool continuous_query = request.query_states_size() > 0 || request.query_actions_size() > 0;
+  if (finite_query && continuous_query) {
+    return Invalid("query_states",
+                   "give states/actions (finite) or query_states/query_actions (continuous), "
+                   "not both");
+  }
+  const bool finite_result = result.table_size() > 0;
+  const bool continuous_result = result.header().has_continuous_model();
+  if (!continuous_query) {
+    if (!finite_result) {
+      if (continuous_result) {
+        return Invalid("states", absl::StrCat("job ", job_id,
+                                              " has a continuous reward; query it with "
+                                              "query_states and query_actions"));
+      }
+      return absl::FailedPreconditionError(
+          absl::StrCat("job ", job_id, " has no reward table to evaluate"));
+    }
+    return LookUpTable(result, request);
+  }
+  if (finite_result) {
+    return Invalid("query_states",
+                   absl::StrCat("job ", job_id,
+                                " has a finite reward table; query it with states and actions"));
+  }
+  if (!continuous_result) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("job ", job_id, " has no continuous reward model to evaluate"));
+  }
+  const v1::ContinuousRewardModel& c = result.header().continuous_model();
+  if (c.state_dim() <= 0 || c.action_dim() <= 0) {
+    return absl::DataLossError("stored continuous reward model has inconsistent sizes");
+  }
+  if (request.query_states_size() % c.state_dim() != 0) {
+    return Invalid("query_states", absl::StrCat(request.query_states_size(),
+                                                " values is not a multiple of state_dim = ",
+                                                c.state_dim()));
+  }
+  const int64_t m = request.query_states_size() / c.state_dim();
+  if (request.query_actions_size() != m * c.action_dim()) {
+    return Invalid("query_actions",
+                   absl::StrCat(request.query_actions_size(), " values, expected ", m, " x ",
+                                c.action_dim(), " for ", m, " query states"));
+  }
+  Matrix states(m, c.state_dim());
+  Matrix actions(m, c.action_dim());
+  for (int64_t r = 0; r < m; ++r) {
+    for (int q = 0; q < c.state_dim(); ++q) {
+      states(r, q) = request.query_states(r * c.state_dim() + q);
+    }
+    for (int q = 0; q < c.action_dim(); ++q) {
+      actions(r, q) = request.query_actions(r * c.action_dim() + q);
+    }
+  }
+  CRIRL_ASSIGN_OR_RETURN(const std::shared_ptr<const KnnRewardModel> model, Model(job_id, c));
+  absl::StatusOr<Vector> values = model->Evaluate(states, actions);
+  if (!values.ok() && absl::IsInvalidArgument(values.status())) {
+    return Invalid("query", std::string(values.status().message()));
+  }
+  return values;
+}
+
+}  // namespace crirl::jobs

@@ -1,0 +1,52 @@
+// Reward queries on a succeeded job's stored result (EvaluateReward): finite
+// table lookups, or the continuous kNN reward model (thesis 4.3.3) at query
+// points. The kNN model (its kd-tree and normalisers) is built once per job
+// and kept in a small cache, so a client that evaluates in many small
+// batches pays the O(n log n) build once.
+#ifndef CRIRL_SERVER_JOBS_REWARD_EVALUATOR_H_
+#define CRIRL_SERVER_JOBS_REWARD_EVALUATOR_H_
+
+#include <cstddef>
+#include <deque>
+#include <memory>
+#include <string>
+#include <utility>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/status/statusor.h"
+#include "absl/synchronization/mutex.h"
+#include "core/knn_reward.h"
+#include "core/types.h"
+#include "crirl/v1/crirl.pb.h"
+#include "crirl/v1/store.pb.h"
+
+namespace crirl::jobs {
+
+class RewardEvaluator {
+ public:
+  // Keeps the kNN models of the `cache_size` most recently built jobs.
+  explicit RewardEvaluator(size_t cache_size = 8) : cache_size_(cache_size) {}
+
+  // The rewards of the request's (state, action) pairs under the stored
+  // result of job `job_id`. InvalidArgument naming the field for a query of
+  // the wrong kind, wrong lengths, out-of-range ids or non-finite values;
+  // FailedPrecondition when the result has no reward of the queried kind;
+  // DataLoss when the stored result is inconsistent.
+  absl::StatusOr<Vector> Evaluate(const std::string& job_id,
+                                  const v1::store::StoredResult& result,
+                                  const v1::EvaluateRewardRequest& request);
+
+ private:
+  absl::StatusOr<std::shared_ptr<const KnnRewardModel>> Model(
+      const std::string& job_id, const v1::ContinuousRewardModel& stored);
+
+  const size_t cache_size_;
+  absl::Mutex mu_;
+  // Most recent last; job ids are unique, results immutable.
+  std::deque<std::pair<std::string, std::shared_ptr<const KnnRewardModel>>> cache_
+      ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace crirl::jobs
+
+#endif  // CRIRL_SERVER_JOBS_REWARD_EVALUATOR_H_

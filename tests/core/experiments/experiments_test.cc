@@ -1,0 +1,219 @@
+#include "core/experiments/experiments.h"
+
+#include <cmath>
+#include <iostream>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/envs/lqg.h"
+#include "tests/support/status_matchers.h"
+
+namespace crirl::eval {
+namespace {
+
+using ::crirl::testutil::StatusIs;
+
+using ::testing::HasSubstr;
+
+double Check(const ExperimentReport& r, const std::string& name) {
+  for (const auto& [k, v] : r.checks) {
+    if (k == name) return v;
+  }
+  ADD_FAILURE() << "no check " << name;
+  return NAN;
+}
+
+const ExperimentFigure* Figure(const ExperimentReport& r, const std::string& id) {
+  for (const ExperimentFigure& f : r.figures) {
+    if (f.id == id) return &f;
+  }
+  return nullptr;
+}
+
+// The likelihood-ratio gradient / Hessian estimator of the LQG tables
+// against central finite differences of the exact return (closed form).
+TEST(LqgGradientHessian, MatchesFiniteDifferencesOfTheExactReturn) {
+  const lqg::LqgSpec spec = lqg::Spec1D();
+  const double k = -0.4, sigma2 = 1.0, h = 1e-3;
+  lqg::SamplingOptions so;
+  so.num_episodes = 40000;
+  so.seed = 5;
+  auto data = lqg::SampleEpisodes(spec, Matrix::Constant(1, 1, k), Matrix::Constant(1, 1, sigma2),
+                                  so);
+  ASSERT_TRUE(data.ok());
+  auto est = LqgGradientHessian(*data, LqgTrueReward(spec), k, sigma2, false);
+  ASSERT_TRUE(est.ok()) << est.status();
+  auto J = [&](double kk) {
+    return *lqg::ExpectedReturn(spec, Matrix::Constant(1, 1, kk), Matrix::Constant(1, 1, sigma2));
+  };
+  const double fd_grad = (J(k + h) - J(k - h)) / (2 * h);
+  const double fd_hess = (J(k + h) - 2 * J(k) + J(k - h)) / (h * h);
+  const double se_g = est->gradient_std / std::sqrt(40000.0);
+  const double se_h = est->hessian_std / std::sqrt(40000.0);
+  std::cout << "gradient " << est->gradient << " (se " << se_g << ") vs FD " << fd_grad
+            << "; Hessian " << est->hessian << " (se " << se_h << ") vs FD " << fd_hess << "\n";
+  // Measured (40000 episodes, seed 5): gradient -155.3 (se 8.0) vs FD
+  // -156.4; Hessian -1144 (se 126) vs FD -1227. (4000 episodes gave
+  // -205.7 +- 26.8: the no-baseline estimator needs many episodes.)
+  EXPECT_NEAR(est->gradient, fd_grad, 4 * se_g);
+  EXPECT_NEAR(est->gradient_gpomdp, fd_grad, 4 * est->gradient_gpomdp_se);
+  EXPECT_LT(est->gradient_gpomdp_se, se_g);  // the baseline reduces the variance
+  EXPECT_NEAR(est->hessian, fd_hess, 4 * se_h);
+  // Not vacuous: the standard errors are small against the values.
+  EXPECT_LT(se_g, 0.1 * std::abs(fd_grad));
+  EXPECT_LT(se_h, 0.5 * std::abs(fd_hess));
+}
+
+TEST(LqgGradientHessian, RejectsTwoDimensionalData) {
+  ContinuousDataset d;
+  d.state_dim = 2;
+  d.action_dim = 1;
+  EXPECT_EQ(LqgGradientHessian(d, LqgTrueReward(lqg::Spec1D()), -0.5, 1.0, true).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+// E_{a ~ N(k s, sigma2)} A(s, a) = 0 for every s: by 3-point Gauss-Hermite
+// quadrature, exact for the quadratic A.
+TEST(LqgAdvantage, HasZeroMeanUnderThePolicyAndMatchesTheBellmanEquation) {
+  const lqg::LqgSpec spec = lqg::Spec1D();
+  const double k = -0.6, sigma2 = 0.5, sd = std::sqrt(sigma2);
+  BatchReward adv = LqgAdvantageReward(spec, k, sigma2);
+  Matrix s(3, 1), a(3, 1);
+  for (double x : {-4.0, -1.0, 0.0, 2.5}) {
+    s.setConstant(x);
+    a << k * x - std::sqrt(3.0) * sd, k * x, k * x + std::sqrt(3.0) * sd;
+    auto v = adv(s, a);
+    ASSERT_TRUE(v.ok());
+    const double mean = (*v)(0) / 6 + 2 * (*v)(1) / 3 + (*v)(2) / 6;
+    EXPECT_NEAR(mean, 0.0, 1e-10 * (1 + std::abs((*v)(0))));
+  }
+  // A(s, a) - A(s, a') = Q(s, a) - Q(s, a') = r(s,a) - r(s,a') + gamma (V(s'_a) - V(s'_a')),
+  // with V(s) = -P s^2 + const and P from the Lyapunov equation.
+  const double m = 1 + k, P = (0.9 + 0.9 * k * k) / (1 - 0.99 * m * m);
+  Matrix s2(2, 1), a2(2, 1);
+  s2 << 1.5, 1.5;
+  a2 << 0.3, -1.1;
+  auto v = adv(s2, a2);
+  ASSERT_TRUE(v.ok());
+  auto q = [&](double x, double u) { return -0.9 * x * x - 0.9 * u * u - 0.99 * P * (x + u) * (x + u); };
+  EXPECT_NEAR((*v)(0) - (*v)(1), q(1.5, 0.3) - q(1.5, -1.1), 1e-12);
+  EXPECT_THAT(adv(Matrix::Zero(2, 2), a2).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+}
+
+TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
+  TaxiExperimentOptions o;
+  o.runs = 2;
+  o.iterations = 40;
+  o.eval_every = 10;
+  o.expert_episodes = 50;
+  o.eps = {0.1};
+  o.model_based = false;
+  o.trajectory_counts = {};
+  auto r = RunTaxiExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->figures.size(), 2u);  // Fig. 5.3 and 5.4 for eps = 0.1
+  const ExperimentFigure* f = Figure(*r, "fig5_3_eps0.1");
+  ASSERT_NE(f, nullptr);
+  // Six methods; a baseline whose solver fails is left out with a note.
+  ASSERT_GE(f->series.size(), 4u);
+  for (const std::string& n : r->notes) std::cout << "note: " << n << "\n";
+  EXPECT_EQ(f->series[0].label, "true reward");
+  EXPECT_EQ(f->series[1].label, "CR-IRL");
+  EXPECT_EQ(f->series[3].label, "BC");
+  if (f->series.size() > 4) EXPECT_EQ(f->series[4].label, "ME-IRL");
+  for (const Series& s : f->series) {
+    EXPECT_EQ(s.x, (std::vector<double>{0, 10, 20, 30, 40})) << s.label;
+    EXPECT_EQ(s.mean.size(), 5u);
+  }
+  // BC is a policy: a flat line.
+  EXPECT_EQ(f->series[3].mean.front(), f->series[3].mean.back());
+  const double uniform = Check(*r, "fig5_3_eps0.1.uniform_return");
+  const double cr = Check(*r, "fig5_3_eps0.1.CR-IRL.final_return");
+  const double tr = Check(*r, "fig5_3_eps0.1.true reward.final_return");
+  std::cout << "uniform " << uniform << " CR-IRL final " << cr << " true final " << tr
+            << " BC " << Check(*r, "fig5_3_eps0.1.BC.final_return") << "\n";
+  EXPECT_NEAR(f->series[1].mean.front(), uniform, 1e-9 * std::abs(uniform));
+  EXPECT_GT(cr, uniform);
+  ASSERT_EQ(r->tables.size(), 1u);
+  EXPECT_EQ(r->tables[0].rows.size(), f->series.size());
+}
+
+TEST(TaxiExperiment, OptionsAreValidatedByName) {
+  TaxiExperimentOptions o;
+  o.eps = {1.5};
+  EXPECT_THAT(RunTaxiExperiment(o).status().message(), HasSubstr("eps"));
+  o = TaxiExperimentOptions{};
+  o.trajectory_counts = {0};
+  EXPECT_THAT(RunTaxiExperiment(o).status().message(), HasSubstr("trajectory_counts"));
+  LqgExperimentOptions l;
+  l.sigma2 = {};
+  EXPECT_THAT(RunLqgExperiment(l).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  CarExperimentOptions c;
+  c.expert_grid = 1;
+  EXPECT_THAT(RunCarExperiment(c).status().message(), HasSubstr("expert_grid"));
+}
+
+TEST(LqgExperiment, TablesAndCurvesOnOneVariance) {
+  LqgExperimentOptions o;
+  o.runs = 2;
+  o.iterations = 20;
+  o.record_every = 10;
+  o.sigma2 = {1.0};
+  o.table_repeats = 2;
+  o.trajectory_counts = {5};
+  o.neighbours = {1};
+  o.sensitivity_runs = 2;
+  auto r = RunLqgExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->tables.size(), 3u);
+  EXPECT_EQ(r->tables[0].id, "table5_2");
+  EXPECT_EQ(r->tables[0].rows.size(), 5u);
+  // No thesis column for a variance the thesis did not use.
+  EXPECT_EQ(r->tables[0].header.size(), 2u);
+  const double h_cr = Check(*r, "table5_3.CR-IRL.sigma1");
+  const double h_true = Check(*r, "table5_3.true reward.sigma1");
+  std::cout << "Hessian CR-IRL " << h_cr << " true " << h_true << " gradient GIRL-square "
+            << Check(*r, "table5_2.GIRL-square.sigma1") << "\n";
+  // Table 5.3: CR-IRL's Hessian is negative (the expert's parameter is a
+  // maximum). Measured (2 datasets, seed 1): CR-IRL -939, true -1046 on the
+  // [0, 1] scale, so we do not assert the thesis's ordering here (see
+  // docs/results.md).
+  EXPECT_LT(h_cr, 0.0);
+  EXPECT_LT(h_true, 0.0);
+  const ExperimentFigure* f = Figure(*r, "fig5_11_sigma2_1");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(f->series.size(), 6u);  // k* and five rewards
+  for (size_t i = 1; i < f->series.size(); ++i) {
+    EXPECT_NEAR(f->series[i].mean.front(), -0.2, 1e-12) << f->series[i].label;
+  }
+  ASSERT_NE(Figure(*r, "fig5_14_sigma2_1"), nullptr);
+  EXPECT_EQ(Figure(*r, "fig5_14_sigma2_1")->series.size(), 2u);  // 1NN with / without penalty
+}
+
+TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
+  CarExperimentOptions o;
+  o.runs = 1;
+  o.eps = {0.0};
+  o.expert_episodes = 5;
+  o.fqi_iterations = 3;
+  o.random_episodes = 100;
+  o.num_trees = 5;
+  o.expert_grid = 101;
+  auto r = RunCarExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  // car_on_hill.h: the DP expert reaches the top in 19 steps from s0.
+  EXPECT_NEAR(Check(*r, "fig5_20_eps0.expert_return"), std::pow(0.95, 18), 1e-12);
+  ASSERT_EQ(r->figures.size(), 2u);
+  const ExperimentFigure* t = Figure(*r, "fig5_21_eps0");
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->series.size(), 5u);  // 3 expert episodes, BC, CR-IRL + FQI
+  EXPECT_NEAR(t->series[0].x.front(), -0.5, 1e-12);  // every trajectory starts at s0
+  EXPECT_EQ(r->tables[0].rows.size(), 4u);
+  std::cout << "CR-IRL final " << Check(*r, "fig5_20_eps0.CR-IRL.final_return") << " BC "
+            << Check(*r, "fig5_20_eps0.BC.final_return") << "\n";
+}
+
+}  // namespace
+}  // namespace crirl::eval

@@ -1,0 +1,82 @@
+#include "core/formats/svg_plot.h"
+
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include "tests/support/status_matchers.h"
+
+namespace crirl::io {
+namespace {
+
+using ::crirl::testutil::StatusIs;
+
+using ::testing::HasSubstr;
+
+size_t Count(const std::string& s, const std::string& what) {
+  size_t n = 0;
+  for (size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
+  return n;
+}
+
+TEST(SvgPlot, DrawsOneLineAndBandPerSeriesWithEscapedLegend) {
+  std::vector<PlotSeries> s = {
+      {"true <reward>", {0, 1, 2}, {0, 1, 4}, {-1, 0, 3}, {1, 2, 5}, false},
+      {"CR-IRL & co", {0, 1, 2}, {1, 2, 3}, {}, {}, true},
+  };
+  PlotOptions o;
+  o.title = "Fig. 5.3";
+  auto svg = RenderSvgPlot(s, o);
+  ASSERT_TRUE(svg.ok()) << svg.status();
+  EXPECT_EQ(Count(*svg, "class=\"line\""), 2u);
+  EXPECT_EQ(Count(*svg, "class=\"band\""), 1u);  // the second has no band
+  EXPECT_THAT(*svg, HasSubstr("true &lt;reward&gt;"));
+  EXPECT_THAT(*svg, HasSubstr("CR-IRL &amp; co"));
+  EXPECT_THAT(*svg, HasSubstr("stroke-dasharray"));
+  EXPECT_THAT(*svg, HasSubstr("<svg"));
+  EXPECT_THAT(*svg, HasSubstr("</svg>"));
+  // Deterministic.
+  EXPECT_EQ(*svg, *RenderSvgPlot(s, o));
+}
+
+TEST(SvgPlot, MapsTheDataRangeInsideThePlotArea) {
+  // One series from (0, 0) to (10, 10): the first point is at the plot's
+  // lower-left corner (left 70, top 40 + height 350), the last at the upper
+  // right (70 + 470, 40), since 0 and 10 are nice ticks.
+  std::vector<PlotSeries> s = {{"a", {0, 10}, {0, 10}, {}, {}, false}};
+  auto svg = RenderSvgPlot(s, PlotOptions{});
+  ASSERT_TRUE(svg.ok());
+  EXPECT_THAT(*svg, HasSubstr("points=\"70.00,390.00 540.00,40.00 \""));
+}
+
+TEST(SvgPlot, RejectsMismatchedSeriesNamingIt) {
+  std::vector<PlotSeries> s = {{"ok", {0}, {0}, {}, {}, false}, {"bad", {0, 1}, {0}, {}, {}, false}};
+  auto svg = RenderSvgPlot(s, PlotOptions{});
+  ASSERT_THAT(svg.status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(svg.status().message(), HasSubstr("series[1] (bad)"));
+  std::vector<PlotSeries> nan = {{"n", {0}, {std::nan("")}, {}, {}, false}};
+  EXPECT_THAT(RenderSvgPlot(nan, PlotOptions{}).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(RenderSvgPlot({}, PlotOptions{}).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  std::vector<PlotSeries> band = {{"b", {0, 1}, {0, 1}, {0}, {0, 1}, false}};
+  EXPECT_THAT(RenderSvgPlot(band, PlotOptions{}).status().message(), HasSubstr("lower/upper"));
+}
+
+TEST(SvgPlot, NiceTicksCoverTheRangeWithRoundSteps) {
+  EXPECT_EQ(NiceTicks(0, 1000), (std::vector<double>{0, 200, 400, 600, 800, 1000}));
+  std::vector<double> t = NiceTicks(-0.62, -0.2);
+  EXPECT_LE(t.front(), -0.62);
+  EXPECT_GE(t.back(), -0.2);
+  EXPECT_NEAR(t[1] - t[0], 0.1, 1e-12);
+  std::vector<double> c = NiceTicks(3, 3);
+  EXPECT_LE(c.front(), 3);
+  EXPECT_GE(c.back(), 3);
+}
+
+TEST(SvgPlot, WriteReportsAnUncreatableFile) {
+  std::vector<PlotSeries> s = {{"a", {0, 1}, {0, 1}, {}, {}, false}};
+  EXPECT_EQ(WriteSvgPlot(s, PlotOptions{}, "/nonexistent/dir/x.svg").code(),
+            absl::StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace crirl::io

@@ -1,0 +1,191 @@
+// RewardEvaluator: finite table lookups and the continuous kNN model on
+// stored results of real CR-IRL runs (Taxi, 1D LQG), every error naming the
+// field, and the model cache (same values from a cached model; at most
+// cache_size models kept).
+#include "server/jobs/reward_evaluator.h"
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/continuous_crirl.h"
+#include "core/crirl.h"
+#include "core/envs/lqg.h"
+#include "core/envs/taxi.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "proto/convert/dataset.h"
+#include "proto/convert/job_spec.h"
+#include "proto/convert/stored_result.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/taxi_fixture.h"
+
+namespace crirl::jobs {
+namespace {
+
+using ::crirl::testutil::StatusIs;
+using ::testing::HasSubstr;
+
+struct SolvedTaxi {
+  CrIrlResult result;
+  v1::store::StoredResult stored;
+};
+
+const SolvedTaxi& Taxi() {
+  static const SolvedTaxi* solved = [] {
+    auto* s = new SolvedTaxi();
+    const testutil::BuiltDataset built = testutil::BuildContent(
+        testutil::TaxiHeader(), testutil::ToChunks(testutil::SampleTaxi(30, 2718), true,
+                                                   testutil::Chunking::kOneChunk));
+    auto dataset = convert::ToFiniteDataset(built.content);
+    EXPECT_TRUE(dataset.ok()) << dataset.status();
+    auto options = convert::ToFiniteOptions(v1::JobSpec(), built.content.header());
+    EXPECT_TRUE(options.ok()) << options.status();
+    const Matrix features = convert::StateFeatures(built.content.header().finite());
+    auto result = SolveFinite(*dataset, &features, *options);
+    EXPECT_TRUE(result.ok()) << result.status();
+    s->result = *std::move(result);
+    s->stored = convert::ToStoredResult("job-taxi", s->result);
+    return s;
+  }();
+  return *solved;
+}
+
+struct SolvedLqg {
+  ContinuousCrIrlResult result;
+  v1::store::StoredResult stored;
+};
+
+const SolvedLqg& Lqg() {
+  static const SolvedLqg* solved = [] {
+    auto* s = new SolvedLqg();
+    const lqg::LqgSpec spec = lqg::Spec1D();
+    const Matrix gain = *lqg::OptimalGain(spec);
+    const Matrix sigma = Matrix::Constant(1, 1, 1.0);
+    lqg::SamplingOptions so;
+    so.num_episodes = 8;
+    so.seed = 11;
+    auto data = lqg::SampleEpisodes(spec, gain, sigma, so);
+    EXPECT_TRUE(data.ok()) << data.status();
+    ContinuousCrIrlOptions o;
+    o.covariance = sigma;
+    auto result = SolveContinuous(*data, o);
+    EXPECT_TRUE(result.ok()) << result.status();
+    s->result = *std::move(result);
+    s->stored = convert::ToStoredResult("job-lqg", s->result);
+    return s;
+  }();
+  return *solved;
+}
+
+v1::EvaluateRewardRequest ContinuousQuery(const std::vector<std::pair<double, double>>& points) {
+  v1::EvaluateRewardRequest r;
+  for (const auto& [s, a] : points) {
+    r.add_query_states(s);
+    r.add_query_actions(a);
+  }
+  return r;
+}
+
+TEST(RewardEvaluator, LooksUpTheFiniteTable) {
+  const SolvedTaxi& s = Taxi();
+  RewardEvaluator evaluator;
+  v1::EvaluateRewardRequest req;
+  const std::vector<std::pair<int32_t, int32_t>> queries = {{0, 0}, {17, 3}, {500, 5}, {250, 4}};
+  for (const auto& [st, a] : queries) {
+    req.add_states(st);
+    req.add_actions(a);
+  }
+  auto r = evaluator.Evaluate("job-taxi", s.stored, req);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->size(), 4);
+  const Matrix& table = *s.result.table;
+  EXPECT_EQ((*r)(0), table(0, 0));
+  EXPECT_EQ((*r)(1), table(17, 3));
+  EXPECT_EQ((*r)(2), 0.0);
+  EXPECT_EQ((*r)(3), table(250, 4));
+  auto empty = evaluator.Evaluate("job-taxi", s.stored, v1::EvaluateRewardRequest());
+  ASSERT_TRUE(empty.ok());
+  EXPECT_EQ(empty->size(), 0);
+}
+
+TEST(RewardEvaluator, FiniteErrorsNameTheField) {
+  const SolvedTaxi& s = Taxi();
+  RewardEvaluator evaluator;
+  v1::EvaluateRewardRequest req;
+  req.add_states(0);
+  req.add_states(501);
+  req.add_actions(0);
+  req.add_actions(0);
+  EXPECT_THAT(evaluator.Evaluate("job-taxi", s.stored, req),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "states[1]: 501 is out of range [0, 501)"));
+  req.set_states(1, 3);
+  req.set_actions(0, -1);
+  EXPECT_THAT(evaluator.Evaluate("job-taxi", s.stored, req),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("actions[0]")));
+  req.add_actions(1);
+  EXPECT_THAT(evaluator.Evaluate("job-taxi", s.stored, req),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("actions: 3 values")));
+  EXPECT_THAT(evaluator.Evaluate("job-taxi", s.stored, ContinuousQuery({{0.5, 0.1}})),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("query_states: job job-taxi has a finite reward table")));
+  v1::EvaluateRewardRequest ok;
+  ok.add_states(0);
+  ok.add_actions(0);
+  EXPECT_THAT(evaluator.Evaluate("job-x", v1::store::StoredResult(), ok),
+              StatusIs(absl::StatusCode::kFailedPrecondition));
+}
+
+TEST(RewardEvaluator, ContinuousMatchesTheCoreModelAndTheCacheKeepsIt) {
+  const SolvedLqg& s = Lqg();
+  ASSERT_TRUE(s.result.model.has_value());
+  RewardEvaluator evaluator(/*cache_size=*/1);
+  const std::vector<std::pair<double, double>> points = {{0.0, 0.0}, {0.5, -0.2}, {-1.0, 0.7}};
+  Matrix states(3, 1), actions(3, 1);
+  for (int i = 0; i < 3; ++i) {
+    states(i, 0) = points[i].first;
+    actions(i, 0) = points[i].second;
+  }
+  auto expected = s.result.model->Evaluate(states, actions);
+  ASSERT_TRUE(expected.ok()) << expected.status();
+  for (int round = 0; round < 2; ++round) {  // built, then cached
+    auto got = evaluator.Evaluate("job-lqg", s.stored, ContinuousQuery(points));
+    ASSERT_TRUE(got.ok()) << got.status();
+    ASSERT_EQ(got->size(), 3);
+    for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ((*got)(i), (*expected)(i)) << i;
+  }
+  // Another job evicts the first (cache_size 1); both still answer right.
+  auto other = evaluator.Evaluate("job-lqg-2", s.stored, ContinuousQuery(points));
+  ASSERT_TRUE(other.ok());
+  auto again = evaluator.Evaluate("job-lqg", s.stored, ContinuousQuery(points));
+  ASSERT_TRUE(again.ok());
+  EXPECT_DOUBLE_EQ((*again)(1), (*expected)(1));
+}
+
+TEST(RewardEvaluator, ContinuousErrorsNameTheField) {
+  const SolvedLqg& s = Lqg();
+  RewardEvaluator evaluator;
+  v1::EvaluateRewardRequest finite;
+  finite.add_states(0);
+  finite.add_actions(0);
+  EXPECT_THAT(evaluator.Evaluate("job-lqg", s.stored, finite),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("states: job job-lqg has a continuous reward")));
+  v1::EvaluateRewardRequest both = ContinuousQuery({{0.0, 0.0}});
+  both.add_states(0);
+  EXPECT_THAT(evaluator.Evaluate("job-lqg", s.stored, both),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("not both")));
+  v1::EvaluateRewardRequest short_actions = ContinuousQuery({{0.0, 0.0}, {1.0, 1.0}});
+  short_actions.mutable_query_actions()->RemoveLast();
+  EXPECT_THAT(evaluator.Evaluate("job-lqg", s.stored, short_actions),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("query_actions: 1 values, expected 2 x 1")));
+  v1::store::StoredResult broken = s.stored;
+  broken.mutable_header()->mutable_continuous_model()->mutable_values()->RemoveLast();
+  EXPECT_THAT(evaluator.Evaluate("job-broken", broken, ContinuousQuery({{0.0, 0.0}})),
+              StatusIs(absl::StatusCode::kDataLoss));
+}
+
+}  // namespace
+}  // namespace crirl::jobs

@@ -1,0 +1,177 @@
+#include "tests/support/fake_job_store.h"
+
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+
+namespace crirl::testutil {
+
+void FakeJobStore::FailNextPutResult(absl::Status status) {
+  absl::MutexLock lock(&mu_);
+  fail_put_result_ = std::move(status);
+}
+
+void FakeJobStore::FailNextAppendEvent(absl::Status status) {
+  absl::MutexLock lock(&mu_);
+  fail_append_event_ = std::move(status);
+}
+
+absl::StatusOr<bool> FakeJobStore::PutDataset(const v1::DatasetInfo& info,
+                                              const v1::store::DatasetContent& content) {
+  if (info.dataset_id().empty()) return absl::InvalidArgumentError("dataset_id: must not be empty");
+  absl::MutexLock lock(&mu_);
+  return datasets_.emplace(info.dataset_id(), Dataset{info, content}).second;
+}
+
+absl::StatusOr<v1::DatasetInfo> FakeJobStore::GetDatasetInfo(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  auto it = datasets_.find(id);
+  if (it == datasets_.end()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  return it->second.info;
+}
+
+absl::StatusOr<v1::store::DatasetContent> FakeJobStore::GetDatasetContent(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  auto it = datasets_.find(id);
+  if (it == datasets_.end()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  return it->second.content;
+}
+
+absl::StatusOr<std::vector<v1::DatasetInfo>> FakeJobStore::ListDatasets(
+    const std::string& after_id, int32_t limit) {
+  absl::MutexLock lock(&mu_);
+  std::vector<v1::DatasetInfo> out;
+  for (auto it = datasets_.upper_bound(after_id);
+       it != datasets_.end() && static_cast<int32_t>(out.size()) < limit; ++it) {
+    out.push_back(it->second.info);
+  }
+  return out;
+}
+
+absl::Status FakeJobStore::DeleteDataset(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  if (datasets_.count(id) == 0) {
+    return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  }
+  for (const auto& [job_id, job] : jobs_) {
+    if (job.spec().dataset_id() == id &&
+        (job.state() == v1::JOB_STATE_QUEUED || job.state() == v1::JOB_STATE_RUNNING)) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("dataset '", id, "' is used by a queued or running job (e.g. ", job_id,
+                       "); cancel it first"));
+    }
+  }
+  datasets_.erase(id);
+  return absl::OkStatus();
+}
+
+absl::Status FakeJobStore::PutJob(const v1::Job& job) {
+  if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
+  absl::MutexLock lock(&mu_);
+  if (!job.request_id().empty()) {
+    for (const auto& [id, other] : jobs_) {
+      if (id != job.job_id() && other.request_id() == job.request_id()) {
+        return absl::AlreadyExistsError(absl::StrCat("request_id '", job.request_id(),
+                                                     "' is already used by another job"));
+      }
+    }
+  }
+  jobs_[job.job_id()] = job;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::Job> FakeJobStore::GetJob(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
+  return it->second;
+}
+
+absl::StatusOr<std::optional<v1::Job>> FakeJobStore::FindJobByRequestId(
+    const std::string& request_id) {
+  absl::MutexLock lock(&mu_);
+  for (const auto& [id, job] : jobs_) {
+    if (!request_id.empty() && job.request_id() == request_id) return std::optional<v1::Job>(job);
+  }
+  return std::optional<v1::Job>();
+}
+
+absl::StatusOr<std::vector<v1::Job>> FakeJobStore::ListJobs(v1::JobState state,
+                                                            const std::string& dataset_id,
+                                                            const std::string& after_id,
+                                                            int32_t limit) {
+  absl::MutexLock lock(&mu_);
+  std::vector<v1::Job> out;
+  for (auto it = jobs_.upper_bound(after_id);
+       it != jobs_.end() && static_cast<int32_t>(out.size()) < limit; ++it) {
+    const v1::Job& job = it->second;
+    if (state != v1::JOB_STATE_UNSPECIFIED && job.state() != state) continue;
+    if (!dataset_id.empty() && job.spec().dataset_id() != dataset_id) continue;
+    out.push_back(job);
+  }
+  return out;
+}
+
+absl::Status FakeJobStore::DeleteJob(const std::string& id) {
+  absl::MutexLock lock(&mu_);
+  if (jobs_.erase(id) == 0) return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
+  events_.erase(id);
+  results_.erase(id);
+  return absl::OkStatus();
+}
+
+absl::Status FakeJobStore::AppendEvent(const v1::JobEvent& event) {
+  absl::MutexLock lock(&mu_);
+  if (!fail_append_event_.ok()) return std::exchange(fail_append_event_, absl::OkStatus());
+  if (jobs_.count(event.job_id()) == 0) {
+    return absl::NotFoundError(absl::StrCat("job '", event.job_id(), "' not found"));
+  }
+  std::vector<v1::JobEvent>& events = events_[event.job_id()];
+  const int64_t last = events.empty() ? 0 : events.back().sequence();
+  if (event.sequence() == last) {
+    return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
+                                                 event.job_id(), "' already exists"));
+  }
+  if (event.sequence() != last + 1) {
+    return absl::FailedPreconditionError(absl::StrCat("event sequence ", event.sequence(),
+                                                      " for job '", event.job_id(),
+                                                      "', expected ", last + 1));
+  }
+  events.push_back(event);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<v1::JobEvent>> FakeJobStore::ListEvents(const std::string& job_id,
+                                                                   int64_t after_sequence) {
+  absl::MutexLock lock(&mu_);
+  if (jobs_.count(job_id) == 0) {
+    return absl::NotFoundError(absl::StrCat("job '", job_id, "' not found"));
+  }
+  std::vector<v1::JobEvent> out;
+  for (const v1::JobEvent& e : events_[job_id]) {
+    if (e.sequence() > after_sequence) out.push_back(e);
+  }
+  return out;
+}
+
+absl::Status FakeJobStore::PutResult(const std::string& job_id,
+                                     const v1::store::StoredResult& result) {
+  absl::MutexLock lock(&mu_);
+  if (!fail_put_result_.ok()) return std::exchange(fail_put_result_, absl::OkStatus());
+  if (jobs_.count(job_id) == 0) {
+    return absl::NotFoundError(absl::StrCat("job '", job_id, "' not found"));
+  }
+  results_[job_id] = result;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::store::StoredResult> FakeJobStore::GetResult(const std::string& job_id) {
+  absl::MutexLock lock(&mu_);
+  auto it = results_.find(job_id);
+  if (it == results_.end()) {
+    return absl::NotFoundError(absl::StrCat("no result for job '", job_id, "'"));
+  }
+  return it->second;
+}
+
+}  // namespace crirl::testutil

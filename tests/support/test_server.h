@@ -1,0 +1,54 @@
+// A real crirl service on 127.0.0.1:0 for integration tests: SqliteJobStore
+// (in a file the test names) -> GatedJobStore -> JobManager ->
+// CrIrlServiceImpl -> grpc::Server, torn down in the reverse order (as
+// server/main.cc does), with a client library connection factory.
+#ifndef CRIRL_TESTS_SUPPORT_TEST_SERVER_H_
+#define CRIRL_TESTS_SUPPORT_TEST_SERVER_H_
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "client/lib/client.h"
+#include "server/jobs/job_manager.h"
+#include "server/jobs/sqlite_job_store.h"
+#include "server/service/crirl_service.h"
+#include "tests/support/gated_job_store.h"
+
+namespace crirl::testutil {
+
+class TestServer {
+ public:
+  // Null (and a test failure) if any layer fails to start.
+  static std::unique_ptr<TestServer> Start(const std::string& db_path,
+                                           const jobs::JobManagerOptions& job_options = {},
+                                           const service::ServiceOptions& service_options = {});
+  ~TestServer() { Stop(); }
+
+  // Idempotent; opens the gate first so no worker stays blocked.
+  void Stop();
+
+  // A client of this server (null and a test failure on error).
+  std::unique_ptr<client::Client> Connect(
+      std::chrono::milliseconds timeout = std::chrono::seconds(60));
+
+  int port() const { return port_; }
+  std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
+  GatedJobStore& gate() { return *gate_; }
+  jobs::SqliteJobStore& store() { return *sqlite_; }
+
+ private:
+  TestServer() = default;
+  std::unique_ptr<jobs::SqliteJobStore> sqlite_;
+  std::unique_ptr<GatedJobStore> gate_;
+  std::unique_ptr<jobs::JobManager> manager_;
+  std::unique_ptr<service::CrIrlServiceImpl> service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+}  // namespace crirl::testutil
+
+#endif  // CRIRL_TESTS_SUPPORT_TEST_SERVER_H_
