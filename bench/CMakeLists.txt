@@ -2,7 +2,8 @@ file(GLOB bench_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 foreach(file ${bench_files})
   get_filename_component(name ${file} NAME_WE)
   add_executable(${name} ${file})
-  target_link_libraries(${name} PRIVATE crirl_core benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE crirl_experiments crirl_eval crirl_baselines crirl_envs
+    crirl_core benchmark::benchmark)
 endforeach()
 
 # Before/after in one run (bench/run.sh, docs/benchmarks.md): with
@@ -18,7 +19,7 @@ if(CRIRL_BASELINE_CORE AND CRIRL_BASELINE_SOURCE)
     add_executable(${name}_before ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc)
     target_compile_definitions(${name}_before PRIVATE CRIRL_BASELINE=1)
     target_include_directories(${name}_before BEFORE PRIVATE ${CRIRL_BASELINE_SOURCE})
-    target_link_libraries(${name}_before PRIVATE ${CRIRL_BASELINE_CORE} crirl_core
+    target_link_libraries(${name}_before PRIVATE ${CRIRL_BASELINE_CORE} crirl_envs crirl_core
                           benchmark::benchmark)
   endforeach()
 endif()
