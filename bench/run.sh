@@ -62,8 +62,8 @@ def slope(points):
 
 def row(kind, size_key, sizes, phases):
     print(f"\n{kind}")
-    print(f"| size | version | seconds | peak RSS MiB | " + " | ".join(phases) + " |")
-    print("|---|---|---|---|" + "---|" * len(phases))
+    print(f"| size | version | wall s | CPU s | peak RSS MiB | " + " | ".join(phases) + " |")
+    print("|---|---|---|---|---|" + "---|" * len(phases))
     fits = {}
     for v in ("before", "after"):
         pts = []
@@ -72,11 +72,13 @@ def row(kind, size_key, sizes, phases):
             if b is None:
                 continue
             sec = b["real_time"] / 1000.0  # kMillisecond
+            cpu = b["cpu_time"] / 1000.0  # main thread, per iteration
             size = b.get(size_key, n)
             pts.append((size, sec))
             ph = " | ".join(f"{b.get(p + '_s', float('nan')):.3f}" for p in phases)
-            print(f"| {size:.0f} | {v} | {sec:.3f} | {b.get('peak_rss_MiB', float('nan')):.0f} | {ph} |")
+            print(f"| {size:.0f} | {v} | {sec:.3f} | {cpu:.3f} | {b.get('peak_rss_MiB', float('nan')):.0f} | {ph} |")
         fits[v] = (slope(pts), pts)
+    # Exponents on wall time (phases are wall-clock too).
     for v, (s, pts) in fits.items():
         if pts:
             print(f"scaling exponent ({v}, {pts[0][0]:.0f}..{pts[-1][0]:.0f}): {s:.2f}")

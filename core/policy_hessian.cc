@@ -1,5 +1,6 @@
 #include "core/policy_hessian.h"
 
+#include <cmath>
 #include <map>
 
 #include "absl/status/status.h"
@@ -76,8 +77,10 @@ HessianEstimator HessianEstimator::Prepare(const BoltzmannPolicy& policy,
   est.counts_.resize(num_pairs, n_ep);
   est.counts_.setFromTriplets(trip.begin(), trip.end());  // sums duplicates
   est.counts_.makeCompressed();
-  // g_e = sum_t grad log pi = S^T c_e.
-  est.g_ = scores.scores.transpose() * est.counts_;
+  // g_e = sum_t grad log pi = S^T c_e; S^T stored contiguously so that each
+  // visit reads one column (the transposed view would stride by |D|).
+  const Matrix scores_t = scores.scores.transpose();
+  est.g_ = scores_t * est.counts_;
   est.gamma_ = pairs.discounted_visits();
   return est;
 }
@@ -177,7 +180,7 @@ absl::Status HessianEstimator::StructuredEpisodeNorms(const ProgressCallback& pr
   Vector u(na);
   const double sqrt2 = std::sqrt(2.0);
   for (int32_t e = 0; e < n_ep; ++e) {
-    if (e % 256 == 0) {
+    if (e % 16 == 0) {
       CRIRL_RETURN_IF_ERROR(ReportProgress(
           progress, {"hessian", static_cast<double>(e) / n_ep,
                      absl::StrCat("episode ", e, " of ", n_ep)}));
@@ -277,9 +280,24 @@ absl::Status HessianEstimator::StructuredEpisodeNorms(const ProgressCallback& pr
 Matrix HessianEstimator::StructuredCombine(ConstVectorRef coeffs) const {
   const int32_t na = num_actions_;
   const int32_t nfa = num_active_features_;
-  Matrix out(k_, k_);
-  const Matrix weighted = g_ * coeffs.asDiagonal();
-  out.noalias() = weighted * g_.transpose();
+  // G diag(c) G^T = G_+ G_+^T - G_- G_-^T with G_+- the columns sqrt(|c_e|)
+  // g_e of positive / negative c_e: two symmetric rank updates (half the
+  // flops of the general product).
+  Eigen::Index num_pos = 0, num_neg = 0;
+  for (Eigen::Index e = 0; e < coeffs.size(); ++e) {
+    if (coeffs(e) > 0.0) ++num_pos;
+    if (coeffs(e) < 0.0) ++num_neg;
+  }
+  Matrix pos(k_, num_pos), neg(k_, num_neg);
+  for (Eigen::Index e = 0, ip = 0, in = 0; e < coeffs.size(); ++e) {
+    if (coeffs(e) > 0.0) pos.col(ip++) = std::sqrt(coeffs(e)) * g_.col(e);
+    if (coeffs(e) < 0.0) neg.col(in++) = std::sqrt(-coeffs(e)) * g_.col(e);
+  }
+  Matrix out = Matrix::Zero(k_, k_);
+  if (num_pos > 0) out.selfadjointView<Eigen::Lower>().rankUpdate(pos, 1.0);
+  if (num_neg > 0) out.selfadjointView<Eigen::Lower>().rankUpdate(neg, -1.0);
+  for (int32_t c = 1; c < k_; ++c)
+    for (int32_t r = 0; r < c; ++r) out(r, c) = out(c, r);
   const Vector per_pair = counts_ * coeffs;
   const int32_t num_vstates = static_cast<int32_t>(state_begin_.size()) - 1;
   Matrix ms(na, na);

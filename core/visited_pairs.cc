@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -23,9 +24,34 @@ absl::StatusOr<OccupancyEstimator> ParseOccupancyEstimator(std::string_view name
 VisitedPairs VisitedPairs::FromDataset(const FiniteDataset& dataset) {
   VisitedPairs vp;
   vp.num_actions_ = std::max<int64_t>(1, dataset.EffectiveNumActions());
-  std::map<std::pair<int32_t, int32_t>, int64_t> counts;
-  for (const Episode& e : dataset.episodes)
-    for (const Step& s : e.steps) ++counts[{s.state, s.action}];
+  // Visit counts per (state, action), in (state, action) order: a dense
+  // table when |S||A| is small (one pass, no per-step tree insertion),
+  // otherwise an ordered map.
+  std::vector<std::pair<std::pair<int32_t, int32_t>, int64_t>> counts;
+  int32_t max_state = -1, min_id = 0, max_action = -1;
+  for (const Episode& e : dataset.episodes) {
+    for (const Step& s : e.steps) {
+      max_state = std::max(max_state, s.state);
+      max_action = std::max(max_action, s.action);
+      min_id = std::min({min_id, s.state, s.action});
+    }
+  }
+  const int64_t table_size = static_cast<int64_t>(max_state + 1) * vp.num_actions_;
+  if (min_id >= 0 && max_action < vp.num_actions_ && table_size <= (int64_t{1} << 24)) {
+    std::vector<int64_t> table(static_cast<size_t>(table_size), 0);
+    for (const Episode& e : dataset.episodes)
+      for (const Step& s : e.steps) ++table[static_cast<size_t>(s.state) * vp.num_actions_ + s.action];
+    for (int64_t i = 0; i < table_size; ++i)
+      if (table[i] > 0)
+        counts.push_back({{static_cast<int32_t>(i / vp.num_actions_),
+                           static_cast<int32_t>(i % vp.num_actions_)},
+                          table[i]});
+  } else {
+    std::map<std::pair<int32_t, int32_t>, int64_t> tree;
+    for (const Episode& e : dataset.episodes)
+      for (const Step& s : e.steps) ++tree[{s.state, s.action}];
+    counts.assign(tree.begin(), tree.end());
+  }
   for (const auto& [sa, n] : counts) {
     const int32_t j = static_cast<int32_t>(vp.state_.size());
     vp.state_.push_back(sa.first);
