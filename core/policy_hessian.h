@@ -44,8 +44,8 @@ class HessianEstimator {
  public:
   // The finite (eps-Boltzmann) estimator. The per-step score and log-policy
   // Hessian depend only on the pair, so every per-episode sum is a
-  // count-weighted sum over the visited pairs (docs/algorithm.md, "Structured
-  // Hessian estimator"): g_e = S^T c_e, tr(M_e) and w_e = ||M_e||_F^2 come
+  // count-weighted sum over the visited pairs (docs/algorithm.md, choice 6,
+  // "Structured estimator"): g_e = S^T c_e, tr(M_e) and w_e = ||M_e||_F^2 come
   // from per-state factors without forming M_e, and
   //   sum_e coeffs_e M_e = G diag(coeffs) G^T
   //                        + sum_s kron(sum_{j in s} (C coeffs)_j m_j, z_s z_s^T)
@@ -53,7 +53,7 @@ class HessianEstimator {
   // |A|^2) to build, O(N k^2 + |S| k^2) per Hessian. The M_e are also stored
   // (for batched Hessians: tr-heu, SDP criteria) when N k^2 doubles fit in
   // `max_cached_doubles`; pass 0 when only a few Hessians are needed.
-  // `policy` and `scores` are borrowed and must outlive the estimator.
+  // `scores` is borrowed (its per-pair m_j) and must outlive the estimator.
   // Reports the phase-local fraction (wrap the callback with SubProgress).
   // CancelledError if the callback asks to stop.
   static absl::StatusOr<HessianEstimator> Create(const BoltzmannPolicy& policy,
