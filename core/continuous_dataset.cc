@@ -10,6 +10,15 @@ int64_t ContinuousDataset::NumSteps() const {
   return n;
 }
 
+double DiscountedReturn(const ContinuousEpisode& episode, double gamma) {
+  double value = 0.0, discount = 1.0;
+  for (Eigen::Index t = 0; t < episode.rewards.size(); ++t) {
+    value += discount * episode.rewards(t);
+    discount *= gamma;
+  }
+  return value;
+}
+
 bool ContinuousDataset::HasRewards() const {
   if (episodes.empty()) return false;
   for (const auto& e : episodes)

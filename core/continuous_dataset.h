@@ -21,6 +21,9 @@ struct ContinuousEpisode {
   int64_t num_steps() const { return states.rows(); }
 };
 
+// sum_t gamma^t r_t over the episode's rewards (0 when it carries none).
+double DiscountedReturn(const ContinuousEpisode& episode, double gamma);
+
 struct ContinuousDataset {
   int32_t state_dim = 0;
   int32_t action_dim = 0;

@@ -938,12 +938,6 @@ Series TrajectorySeries(const std::string& label, const ContinuousEpisode& e, bo
   return s;
 }
 
-double DiscountedReturn(const ContinuousEpisode& e, double gamma) {
-  double r = 0.0, d = 1.0;
-  for (Eigen::Index t = 0; t < e.rewards.size(); ++t, d *= gamma) r += d * e.rewards(t);
-  return r;
-}
-
 }  // namespace
 
 absl::Status CarExperimentOptions::Validate() const {

@@ -11,11 +11,14 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/random_matrix.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::RandomMatrix;
+using ::crirl::testutil::RandomVector;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
@@ -25,22 +28,11 @@ constexpr int32_t kFeatures = 4;
 constexpr int32_t kActions = 5;
 constexpr double kStep = 1e-5;  // central-difference step
 
-Matrix RandomMatrix(int32_t rows, int32_t cols, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Matrix m(rows, cols);
-  for (int32_t i = 0; i < rows; ++i)
-    for (int32_t j = 0; j < cols; ++j) m(i, j) = normal(rng);
-  return m;
-}
-
 std::string Scientific(double x) {
   std::ostringstream out;
   out << std::scientific << x;
   return out.str();
 }
-
-Vector RandomVector(int32_t n, uint64_t seed) { return RandomMatrix(n, 1, seed).col(0); }
 
 BoltzmannPolicy MakePolicy(double eps) {
   auto policy = BoltzmannPolicy::Create(RandomMatrix(kStates, kFeatures, 11), kActions, eps);

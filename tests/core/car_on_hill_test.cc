@@ -19,15 +19,6 @@ using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
-double DiscountedReturn(const ContinuousEpisode& episode, double gamma) {
-  double value = 0.0, discount = 1.0;
-  for (Eigen::Index t = 0; t < episode.rewards.size(); ++t) {
-    value += discount * episode.rewards(t);
-    discount *= gamma;
-  }
-  return value;
-}
-
 double MaxError(const State& a, const State& b) {
   return std::max(std::abs(a.position - b.position),
                   std::abs(a.velocity - b.velocity));

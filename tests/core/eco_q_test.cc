@@ -26,11 +26,14 @@
 #include "core/visited_pairs.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/random_matrix.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::RandomMatrix;
+using ::crirl::testutil::RandomVector;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
@@ -82,15 +85,6 @@ const TaxiCase& GetTaxiCase(double eps) {
   c->rank_bound = std::min(static_cast<int32_t>(c->scores.scores.cols()),
                            c->pairs->size() - c->fully_visited);
   return *cache->emplace(eps, std::move(c)).first->second;
-}
-
-Matrix RandomMatrix(int32_t rows, int32_t cols, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Matrix m(rows, cols);
-  for (int32_t i = 0; i < rows; ++i)
-    for (int32_t j = 0; j < cols; ++j) m(i, j) = normal(rng);
-  return m;
 }
 
 double OrthonormalityError(const Matrix& q) {

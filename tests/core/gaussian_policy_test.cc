@@ -13,11 +13,14 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/random_matrix.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::RandomMatrix;
+using ::crirl::testutil::RandomVector;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
@@ -26,17 +29,6 @@ constexpr double kStep = 1e-5;  // central-difference step
 // log pi is quadratic in theta, so central differences are exact up to
 // round-off (~eps |log pi| / kStep).
 constexpr double kFdTolerance = 1e-7;
-
-Matrix RandomMatrix(int64_t rows, int64_t cols, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Matrix m(rows, cols);
-  for (int64_t i = 0; i < rows; ++i)
-    for (int64_t j = 0; j < cols; ++j) m(i, j) = normal(rng);
-  return m;
-}
-
-Vector RandomVector(int64_t n, uint64_t seed) { return RandomMatrix(n, 1, seed).col(0); }
 
 // A well-conditioned correlated SPD matrix: B B^T / n + 0.5 I.
 Matrix RandomSpd(int64_t n, uint64_t seed) {

@@ -15,23 +15,17 @@
 #include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/random_matrix.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::RandomMatrix;
+using ::crirl::testutil::RandomVector;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
-
-Matrix RandomMatrix(int64_t rows, int64_t cols, uint64_t seed, double scale = 1.0) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, scale);
-  Matrix m(rows, cols);
-  for (int64_t i = 0; i < rows; ++i)
-    for (int64_t j = 0; j < cols; ++j) m(i, j) = normal(rng);
-  return m;
-}
 
 Matrix Column(std::initializer_list<double> values) {
   Matrix m(values.size(), 1);

@@ -23,16 +23,6 @@ using ::testing::HasSubstr;
 
 Matrix Scalar(double x) { return Matrix::Constant(1, 1, x); }
 
-// Discounted return sum_t gamma^t r_t of one episode.
-double DiscountedReturn(const ContinuousEpisode& episode, double gamma) {
-  double value = 0.0, discount = 1.0;
-  for (Eigen::Index t = 0; t < episode.rewards.size(); ++t) {
-    value += discount * episode.rewards(t);
-    discount *= gamma;
-  }
-  return value;
-}
-
 struct MonteCarlo {
   double mean = 0.0;
   double standard_error = 0.0;

@@ -17,15 +17,6 @@ using ::testing::HasSubstr;
 // steps, 0.95^18.
 const double kExpertReturn = std::pow(0.95, 18);
 
-double DiscountedReturn(const ContinuousEpisode& episode, double gamma) {
-  double value = 0.0, discount = 1.0;
-  for (Eigen::Index t = 0; t < episode.rewards.size(); ++t) {
-    value += discount * episode.rewards(t);
-    discount *= gamma;
-  }
-  return value;
-}
-
 // A reduced version of the thesis setting (1000 episodes, 50 trees) that
 // keeps this test at ~1 s; bench/fqi_bench.cc runs the full one.
 CarOnHillFqiOptions SmallOptions() {
