@@ -22,6 +22,9 @@ find_package(gRPC CONFIG REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)
+find_package(prometheus-cpp CONFIG REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

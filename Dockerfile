@@ -1,5 +1,7 @@
-# crirl server image. Installs through deploy/install-deps.sh, the same script
-# CI (.ci/run -> deploy/test.sh) runs, so every install step here is tested.
+# crirl server image. Both stages install through deploy/install-deps.sh,
+# the same script CI (.ci/run -> deploy/test.sh) runs, so every install step
+# here is tested: the build stage with the toolchain, the runtime stage with
+# `--runtime` (only the shared libraries the binaries load).
 FROM debian:12 AS build
 WORKDIR /src
 COPY deploy/install-deps.sh deploy/install-deps.sh
@@ -9,11 +11,9 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCRIRL_BUILD_TESTS=
       -DCRIRL_BUILD_BENCHMARKS=OFF \
  && cmake --build build --target crirl crirl-eval crirl_server
 
-FROM debian:12
-# The runtime needs the same shared libraries; reuse the script rather than
-# keeping a second package list.
+FROM debian:12 AS runtime
 COPY deploy/install-deps.sh /tmp/install-deps.sh
-RUN bash /tmp/install-deps.sh && rm /tmp/install-deps.sh && rm -rf /var/lib/apt/lists/*
+RUN bash /tmp/install-deps.sh --runtime && rm /tmp/install-deps.sh && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/server/crirl_server /usr/local/bin/crirl_server
 COPY --from=build /src/build/client/crirl /usr/local/bin/crirl
 COPY --from=build /src/build/client/crirl-eval /usr/local/bin/crirl-eval
@@ -21,6 +21,9 @@ RUN useradd --system --home /var/lib/crirl crirl && mkdir -p /var/lib/crirl \
  && chown crirl /var/lib/crirl
 USER crirl
 VOLUME /var/lib/crirl
-EXPOSE 50051
+# 50051 gRPC, 9464 Prometheus metrics (when --metrics_listen is given).
+EXPOSE 50051 9464
 ENTRYPOINT ["/usr/local/bin/crirl_server"]
-CMD ["--listen=0.0.0.0:50051", "--store=/var/lib/crirl/crirl.db", "--workers=2"]
+# The embedded SQLite store by default; replicas pass --store=postgresql://...
+CMD ["--listen=0.0.0.0:50051", "--store=/var/lib/crirl/crirl.db", "--workers=2", \
+     "--metrics_listen=0.0.0.0:9464"]

@@ -2,9 +2,30 @@
 # Installs every Debian 12 package that crirl's build, tests and benchmarks need.
 # Used by README.md, .ci/run and the Dockerfile, so all three stay in step.
 # Idempotent: re-running it on a machine that has everything is a no-op for apt.
+#
+#   install-deps.sh            build + test toolchain (also PostgreSQL 15, whose
+#                              initdb/pg_ctl the tests run in a temp directory)
+#   install-deps.sh --runtime  only the shared libraries the binaries load
+#                              (crirl_server, crirl, crirl-eval): the runtime image
 set -euo pipefail
 
-PACKAGES=(
+MODE=build
+case "${1:-}" in
+  "") ;;
+  --runtime) MODE=runtime ;;
+  *) echo "usage: install-deps.sh [--runtime]" >&2; exit 2 ;;
+esac
+
+# What `ldd` of the three binaries resolves to (dpkg -S), minus libc & co.
+RUNTIME_PACKAGES=(
+  ca-certificates
+  libabsl20220623 libgrpc++1.51 libgrpc29 libprotobuf32
+  libspdlog1.10 libfmt9 libsqlite3-0 libssl3
+  libdsdp-5.8gf libglpk40 liblapack3 libblas3
+  libpqxx-6.4 libpq5 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0
+)
+
+BUILD_PACKAGES=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libeigen3-dev libabsl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
@@ -13,8 +34,12 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
   libsqlite3-dev libnanoflann-dev libssl-dev
   libdsdp-dev libglpk-dev liblapack-dev libblas-dev
-  python3 python3-grpcio python3-protobuf
+  libpqxx-dev prometheus-cpp-dev
+  postgresql-15 postgresql-client-15
+  python3 python3-grpcio python3-protobuf curl
 )
+
+if [ "$MODE" = runtime ]; then PACKAGES=("${RUNTIME_PACKAGES[@]}"); else PACKAGES=("${BUILD_PACKAGES[@]}"); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -22,7 +47,7 @@ for p in "${PACKAGES[@]}"; do
 done
 
 if [ "${#missing[@]}" -eq 0 ]; then
-  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  echo "install-deps: all ${#PACKAGES[@]} $MODE packages present"
   exit 0
 fi
 

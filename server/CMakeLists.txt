@@ -4,7 +4,7 @@ if(CRIRL_JOBS_SOURCES)
   add_library(crirl_jobs STATIC ${CRIRL_JOBS_SOURCES})
   target_include_directories(crirl_jobs PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(crirl_jobs PUBLIC crirl_convert crirl_proto crirl_core
-    absl::synchronization absl::time SQLite::SQLite3 Threads::Threads)
+    absl::synchronization absl::time SQLite::SQLite3 PkgConfig::PQXX Threads::Threads)
 endif()
 
 file(GLOB CRIRL_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cc)
@@ -15,8 +15,14 @@ if(CRIRL_SERVICE_SOURCES)
     gRPC::grpc++_reflection spdlog::spdlog)
 endif()
 
+# Prometheus implementation of the jobs / service metrics interfaces.
+add_library(crirl_metrics STATIC ${CMAKE_CURRENT_SOURCE_DIR}/metrics/prometheus_metrics.cc)
+target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_proto absl::status
+  prometheus-cpp::core prometheus-cpp::pull)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
   add_executable(crirl_server main.cc)
-  target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs absl::flags
+  target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs crirl_metrics absl::flags
     absl::flags_parse spdlog::spdlog)
 endif()

@@ -1,10 +1,16 @@
-// crirl_server: the CR-IRL gRPC service over an embedded SQLite job store.
-// Flags are read once in main into ServerOptions; Run() owns the lifecycle:
-// open store -> start job manager -> serve (crirl.v1.CrIrl, grpc.health.v1,
-// reflection) -> on SIGTERM/SIGINT: report NOT_SERVING, stop accepting and
-// finish in-flight calls within the grace period, stop the job manager
-// (running jobs are stored back as QUEUED and resume on the next start),
-// close the store.
+// crirl_server: the CR-IRL gRPC service over a job store: an embedded
+// SQLite file (one replica) or PostgreSQL (any number of replicas sharing
+// one database, `--store postgresql://...`). Flags are read once in main
+// into ServerOptions; Run() owns the lifecycle: open store -> start job
+// manager -> metrics (--metrics_listen) -> serve (crirl.v1.CrIrl,
+// grpc.health.v1, reflection) -> on SIGTERM/SIGINT: report NOT_SERVING,
+// stop accepting and finish in-flight calls within the grace period, stop
+// the job manager (running jobs are stored back as QUEUED and resume on the
+// next start or on another replica), close the store.
+//
+// One server per port: SO_REUSEPORT is off, so a second server on a taken
+// port fails to bind and exits 1 (instead of sharing the port and splitting
+// the clients between two stores).
 //
 // Prints "listening on HOST:PORT" on stdout once serving (with the real port
 // when --listen asks for port 0), so scripts can find the server. Logs go to
@@ -29,12 +35,25 @@
 #include "absl/flags/usage.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/match.h"
+#include "absl/time/time.h"
 #include "server/jobs/job_manager.h"
+#include "server/jobs/pg_job_store.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "server/metrics/prometheus_metrics.h"
 #include "server/service/crirl_service.h"
 
 ABSL_FLAG(std::string, listen, "0.0.0.0:50051", "address to serve on, HOST:PORT (port 0 = any)");
-ABSL_FLAG(std::string, store, "crirl.db", "path of the embedded SQLite job store");
+ABSL_FLAG(std::string, store, "crirl.db",
+          "job store: a path or sqlite:PATH (embedded SQLite, one replica), or a PostgreSQL URI "
+          "postgresql://USER@HOST[:PORT]/DB (shared by any number of replicas)");
+ABSL_FLAG(int32_t, pg_connections, 0,
+          "PostgreSQL store: connections in the pool (0 = workers + 6)");
+ABSL_FLAG(double, lease_seconds, 10,
+          "how long a claimed job stays leased without a heartbeat; a replica that dies "
+          "loses its jobs to the others after this long");
+ABSL_FLAG(std::string, metrics_listen, "",
+          "HOST:PORT serving Prometheus metrics on /metrics (empty = off)");
 ABSL_FLAG(int32_t, workers, 2, "worker threads running jobs");
 ABSL_FLAG(int32_t, max_queued_jobs, 1000, "queued jobs beyond which SubmitJob is refused");
 ABSL_FLAG(int64_t, max_dataset_mb, 256, "largest dataset an upload may store, MiB");
@@ -44,9 +63,26 @@ ABSL_FLAG(int32_t, shutdown_grace_seconds, 5,
 
 namespace {
 
+bool IsPostgresUri(const std::string& store) {
+  return absl::StartsWith(store, "postgresql://") || absl::StartsWith(store, "postgres://");
+}
+
+// The store for logs: a PostgreSQL URI without its password.
+std::string RedactedStore(const std::string& store) {
+  if (!IsPostgresUri(store)) return store;
+  const size_t scheme = store.find("://") + 3;
+  const size_t at = store.find('@', scheme);
+  if (at == std::string::npos) return store;
+  const size_t colon = store.find(':', scheme);
+  if (colon == std::string::npos || colon > at) return store;
+  return store.substr(0, colon + 1) + "***" + store.substr(at);
+}
+
 struct ServerOptions {
   std::string listen = "0.0.0.0:50051";
   std::string store_path = "crirl.db";
+  int32_t pg_connections = 0;
+  std::string metrics_listen;
   crirl::jobs::JobManagerOptions jobs;
   crirl::service::ServiceOptions service;
   std::chrono::seconds shutdown_grace{5};
@@ -55,7 +91,14 @@ struct ServerOptions {
     if (listen.empty() || listen.find(':') == std::string::npos) {
       return absl::InvalidArgumentError("--listen: \"" + listen + "\" is not HOST:PORT");
     }
-    if (store_path.empty()) return absl::InvalidArgumentError("--store: required");
+    if (store_path.empty() || store_path == "sqlite:") {
+      return absl::InvalidArgumentError("--store: required");
+    }
+    if (!metrics_listen.empty() && metrics_listen.find(':') == std::string::npos) {
+      return absl::InvalidArgumentError("--metrics_listen: \"" + metrics_listen +
+                                        "\" is not HOST:PORT");
+    }
+    if (pg_connections < 0) return absl::InvalidArgumentError("--pg_connections: must be >= 0");
     if (shutdown_grace.count() < 0) {
       return absl::InvalidArgumentError("--shutdown_grace_seconds: must be >= 0");
     }
@@ -79,11 +122,41 @@ sigset_t ShutdownSignals() {
   return set;
 }
 
-int Run(const ServerOptions& options) {
-  auto store = crirl::jobs::SqliteJobStore::Open(options.store_path);
+absl::StatusOr<std::unique_ptr<crirl::jobs::JobStore>> OpenStore(const ServerOptions& options) {
+  if (IsPostgresUri(options.store_path)) {
+    crirl::jobs::PgJobStoreOptions pg;
+    pg.dsn = options.store_path;
+    pg.max_connections =
+        options.pg_connections > 0 ? options.pg_connections : options.jobs.workers + 6;
+    auto store = crirl::jobs::PgJobStore::Open(pg);
+    if (!store.ok()) return store.status();
+    return std::unique_ptr<crirl::jobs::JobStore>(std::move(*store));
+  }
+  std::string path = options.store_path;
+  if (absl::StartsWith(path, "sqlite:")) path = path.substr(7);
+  auto store = crirl::jobs::SqliteJobStore::Open(path);
+  if (!store.ok()) return store.status();
+  return std::unique_ptr<crirl::jobs::JobStore>(std::move(*store));
+}
+
+int Run(ServerOptions options) {
+  const std::string store_name = RedactedStore(options.store_path);
+  auto store = OpenStore(options);
   if (!store.ok()) {
-    spdlog::error("cannot open store {}: {}", options.store_path, store.status().ToString());
+    spdlog::error("cannot open store {}: {}", store_name, store.status().ToString());
     return 1;
+  }
+  std::unique_ptr<crirl::metrics::PrometheusMetrics> metrics;
+  if (!options.metrics_listen.empty()) {
+    auto started = crirl::metrics::PrometheusMetrics::Start(options.metrics_listen,
+                                                            options.jobs.workers);
+    if (!started.ok()) {
+      spdlog::error("{}", std::string(started.status().message()));
+      return 1;
+    }
+    metrics = *std::move(started);
+    options.jobs.metrics = metrics.get();
+    options.service.metrics = metrics.get();
   }
   auto manager = crirl::jobs::JobManager::Start(store->get(), options.jobs);
   if (!manager.ok()) {
@@ -96,18 +169,26 @@ int Run(const ServerOptions& options) {
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
+  // gRPC enables SO_REUSEPORT by default, which lets a second server bind
+  // the same port and take half of the connections.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &port);
   crirl::service::ConfigureServerBuilder(options.service, &builder);
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
-    spdlog::error("cannot listen on {}", options.listen);
+    spdlog::error("cannot listen on {} (is another server using the port?)", options.listen);
     (*manager)->Shutdown();
     return 1;
   }
   const std::string address = BoundAddress(options.listen, port);
   spdlog::info("serving crirl.v1.CrIrl on {} (store {}, {} workers, max {} queued jobs)", address,
-               options.store_path, options.jobs.workers, options.jobs.max_queued_jobs);
+               store_name, options.jobs.workers, options.jobs.max_queued_jobs);
+  if (metrics != nullptr) {
+    spdlog::info("serving Prometheus metrics on {}/metrics",
+                 BoundAddress(options.metrics_listen, metrics->port()));
+    std::printf("metrics on %s\n", BoundAddress(options.metrics_listen, metrics->port()).c_str());
+  }
   std::printf("listening on %s\n", address.c_str());
   std::fflush(stdout);
 
@@ -129,6 +210,7 @@ int Run(const ServerOptions& options) {
   (*manager)->Shutdown();
   manager->reset();
   store->reset();
+  metrics.reset();
   spdlog::info("stopped");
   return 0;
 }
@@ -147,6 +229,15 @@ int main(int argc, char** argv) {
   ServerOptions options;
   options.listen = absl::GetFlag(FLAGS_listen);
   options.store_path = absl::GetFlag(FLAGS_store);
+  options.pg_connections = absl::GetFlag(FLAGS_pg_connections);
+  options.metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
+  const double lease_seconds = absl::GetFlag(FLAGS_lease_seconds);
+  if (!(lease_seconds >= 0.03 && lease_seconds <= 3600)) {
+    std::fprintf(stderr, "crirl_server: --lease_seconds: %g must be in [0.03, 3600]\n",
+                 lease_seconds);
+    return 2;
+  }
+  options.jobs.lease_ttl = absl::Seconds(lease_seconds);
   options.jobs.workers = absl::GetFlag(FLAGS_workers);
   options.jobs.max_queued_jobs = absl::GetFlag(FLAGS_max_queued_jobs);
   const int64_t dataset_mb = absl::GetFlag(FLAGS_max_dataset_mb);

@@ -1,8 +1,10 @@
 include(GoogleTest)
 
 # One binary per test file: tests/<layer>/<name>_test.cc -> <layer>_<name>_test.
+# With POSTGRES, the tests need the fixture `postgres` (below) and find its
+# server through CRIRL_PG_STATE_DIR (tests/support/pg_test_database.h).
 function(crirl_add_tests layer)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "POSTGRES" "" "LIBS" ${ARGN})
   file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cc)
   foreach(file ${files})
     get_filename_component(name ${file} NAME_WE)
@@ -12,9 +14,22 @@ function(crirl_add_tests layer)
     target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
     target_compile_definitions(${target} PRIVATE
       CRIRL_BINARY_DIR="${PROJECT_BINARY_DIR}" CRIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${prefix})
+    if(ARG_POSTGRES)
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${prefix}
+        FIXTURES_REQUIRED postgres ENVIRONMENT CRIRL_PG_STATE_DIR=${CRIRL_PG_STATE_DIR})
+    else()
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${prefix})
+    endif()
   endforeach()
 endfunction()
+
+# One throwaway PostgreSQL server for the whole run (initdb + pg_ctl as a
+# non-root user, random port); tests that need it require the fixture.
+set(CRIRL_PG_STATE_DIR ${PROJECT_BINARY_DIR}/test-postgres)
+add_test(NAME postgres.start COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh start ${CRIRL_PG_STATE_DIR})
+set_tests_properties(postgres.start PROPERTIES FIXTURES_SETUP postgres LABELS postgres TIMEOUT 180)
+add_test(NAME postgres.stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh stop ${CRIRL_PG_STATE_DIR})
+set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres LABELS postgres TIMEOUT 60)
 
 crirl_add_tests(core LIBS crirl_core)
 crirl_add_tests(core/eval LIBS crirl_core)
@@ -24,7 +39,7 @@ if(TARGET crirl_convert)
   crirl_add_tests(proto/convert LIBS crirl_convert)
 endif()
 if(TARGET crirl_jobs)
-  crirl_add_tests(server/jobs LIBS crirl_jobs)
+  crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs)
 endif()
 if(TARGET crirl_service AND TARGET crirl_client)
   # Real server on 127.0.0.1:0 driven through the C++ client library.
@@ -52,6 +67,17 @@ if(TARGET crirl_server)
   add_test(NAME integration.large_upload COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/large_upload_test.sh
     $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
   set_tests_properties(integration.large_upload PROPERTIES LABELS integration TIMEOUT 300)
+  # One server per port (no SO_REUSEPORT) and the Prometheus /metrics endpoint.
+  add_test(NAME integration.ports_metrics COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/ports_metrics_test.sh
+    $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
+  set_tests_properties(integration.ports_metrics PROPERTIES LABELS integration TIMEOUT 300)
+  # Replicas on one PostgreSQL: kill -9 of one of two during 20 jobs; a
+  # partitioned replica whose lease expired does not overwrite the takeover.
+  add_test(NAME integration.replicas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/replicas_test.sh
+    $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server> ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh
+    ${CRIRL_PG_STATE_DIR})
+  set_tests_properties(integration.replicas PROPERTIES LABELS "integration;postgres" TIMEOUT 900
+    FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77)
 endif()
 # Continuous CLI end to end: lqg generate -> solve -> reward eval --model.
 add_test(NAME integration.continuous_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/continuous_cli_test.sh

@@ -1,51 +1,71 @@
-# Single-replica deployment on the embedded SQLite store (one writer).
-# Multi-replica needs the PostgreSQL JobStore (server/jobs/job_store.h).
+# crirl_server replicas on PostgreSQL (docs/operations.md, "Replicas on
+# PostgreSQL"). Stateless pods: any replica serves any call, claims queued
+# jobs from the database (FOR UPDATE SKIP LOCKED) and holds them under a
+# lease it renews; when a pod dies its leases expire after --lease_seconds
+# and the other pods run those jobs again. Apply after postgres.yaml (or
+# point the Secret at your own PostgreSQL 15):
+#   kubectl apply -f deploy/k8s/postgres.yaml -f deploy/k8s/crirl.yaml
+# The single-replica SQLite variant is crirl-sqlite.yaml.
 apiVersion: v1
-kind: PersistentVolumeClaim
+kind: Secret
 metadata:
-  name: crirl-data
-spec:
-  accessModes: ["ReadWriteOnce"]
-  resources:
-    requests:
-      storage: 10Gi
+  name: crirl-store
+type: Opaque
+stringData:
+  # libpq URI of the shared database; replace the password.
+  dsn: postgresql://crirl:change-me@crirl-postgres:5432/crirl
 ---
 apiVersion: apps/v1
-kind: StatefulSet
+kind: Deployment
 metadata:
   name: crirl
 spec:
-  serviceName: crirl
-  replicas: 1
+  replicas: 3
   selector:
     matchLabels: {app: crirl}
+  strategy:
+    # Rolling upgrades: a stopping pod stores its running jobs back as
+    # QUEUED, and the others pick them up at once.
+    type: RollingUpdate
+    rollingUpdate: {maxUnavailable: 1, maxSurge: 1}
   template:
     metadata:
       labels: {app: crirl}
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9464"
+        prometheus.io/path: /metrics
     spec:
+      # The drain on SIGTERM: health NOT_SERVING, in-flight calls get
+      # --shutdown_grace_seconds (20), then running jobs stop at their next
+      # progress report (within about a second) and are stored back QUEUED.
+      # 30 s = 20 s grace + margin for the job write-back and store close.
       terminationGracePeriodSeconds: 30
       containers:
         - name: crirl
           image: crirl:latest
-          args: ["--listen=0.0.0.0:50051", "--store=/var/lib/crirl/crirl.db", "--workers=2",
-                 "--max_queued_jobs=1000", "--max_dataset_mb=256"]
+          env:
+            - name: CRIRL_STORE
+              valueFrom:
+                secretKeyRef: {name: crirl-store, key: dsn}
+          args: ["--listen=0.0.0.0:50051", "--store=$(CRIRL_STORE)", "--workers=2",
+                 "--max_queued_jobs=1000", "--max_dataset_mb=256", "--lease_seconds=10",
+                 "--shutdown_grace_seconds=20", "--metrics_listen=0.0.0.0:9464"]
           ports:
             - {name: grpc, containerPort: 50051}
+            - {name: metrics, containerPort: 9464}
           readinessProbe:
             grpc: {port: 50051}
             periodSeconds: 10
           livenessProbe:
             grpc: {port: 50051}
+            initialDelaySeconds: 10
             periodSeconds: 30
           resources:
+            # Two workers each use about one core; a 256 MiB dataset is held
+            # once as a message plus the solver's matrices.
             requests: {cpu: "2", memory: 2Gi}
             limits: {memory: 8Gi}
-          volumeMounts:
-            - {name: data, mountPath: /var/lib/crirl}
-      volumes:
-        - name: data
-          persistentVolumeClaim:
-            claimName: crirl-data
 ---
 apiVersion: v1
 kind: Service
@@ -55,3 +75,4 @@ spec:
   selector: {app: crirl}
   ports:
     - {name: grpc, port: 50051, targetPort: 50051}
+    - {name: metrics, port: 9464, targetPort: 9464}

@@ -1,10 +1,11 @@
 #include "server/jobs/job_manager.h"
 
+#include <unistd.h>
+
 #include "core/continuous_crirl.h"
 
 #include <algorithm>
 #include <cstdint>
-#include <deque>
 #include <exception>
 #include <map>
 #include <new>
@@ -32,8 +33,9 @@ namespace {
 
 // How often a waiting Watch polls its is_cancelled callback.
 constexpr absl::Duration kWatchPollInterval = absl::Milliseconds(100);
-// Page size when scanning the store at start-up.
-constexpr int32_t kRecoveryPageSize = 500;
+// How often a waiting Watch re-reads the store (events written by other
+// replicas).
+constexpr absl::Duration kWatchStorePollInterval = absl::Milliseconds(500);
 
 google::protobuf::Timestamp Now() {
   const int64_t ns = absl::ToUnixNanos(absl::Now());
@@ -125,20 +127,41 @@ absl::Status JobManagerOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("max_queued_jobs: ", max_queued_jobs, " must be >= 1"));
   }
+  if (lease_ttl < absl::Milliseconds(30)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("lease_ttl: ", absl::FormatDuration(lease_ttl), " must be >= 30ms"));
+  }
+  if (poll_interval <= absl::ZeroDuration()) {
+    return absl::InvalidArgumentError("poll_interval: must be > 0");
+  }
   return absl::OkStatus();
 }
 
-// All job-row read-modify-writes and event appends happen under mu_, so a
-// job's row and its event log change together and sequence numbers never
-// race; Watch reads the row and the events under the same lock, so a job
-// seen finished has its final event stored. The store calls under mu_ are
-// single small SQLite transactions; the CR-IRL work runs outside it.
+namespace {
+
+std::string DefaultOwner() {
+  char host[256] = {0};
+  if (gethostname(host, sizeof(host) - 1) != 0) host[0] = '\0';
+  return absl::StrCat(host[0] != '\0' ? host : "replica", ":", getpid());
+}
+
+}  // namespace
+
+// The store is the queue and the source of truth; every job write is one
+// atomic JobStore::UpdateJob (row + event in one transaction), fenced by the
+// lease while the job runs. mu_ guards only this replica's bookkeeping
+// (running_, stopping_, the event counter that wakes local watchers); store
+// calls are made without it except where noted.
 class JobManager::Impl {
  public:
-  Impl(JobStore* store, const JobManagerOptions& options) : store_(store), options_(options) {}
+  Impl(JobStore* store, const JobManagerOptions& options)
+      : store_(store),
+        options_(options),
+        owner_(options.owner.empty() ? DefaultOwner() : options.owner),
+        metrics_(options.metrics != nullptr ? options.metrics : &no_metrics_) {}
   ~Impl() { Shutdown(); }
 
-  absl::Status Recover();
+  absl::Status Recover() { return ExpireLeases(); }
   void StartWorkers();
   void Shutdown();
 
@@ -152,130 +175,105 @@ class JobManager::Impl {
 
  private:
   struct RunState {
-    bool cancel = false;
+    Lease lease;
+    bool cancel = false;  // requested (here or, via the heartbeat, elsewhere)
+    bool lost = false;    // the lease expired and may be someone else's now
   };
-  // Applies `mutate` to the stored job; when it returns true, stores the job
-  // and appends an event with its state, phase and progress.
-  using Mutation = std::function<bool(v1::Job*)>;
-  absl::StatusOr<v1::Job> UpdateLocked(const std::string& job_id, const Mutation& mutate,
-                                       const std::string& message,
-                                       const std::string& summary_json = "")
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  absl::Status AppendEventLocked(const v1::Job& job, const std::string& message,
-                                 const std::string& summary_json)
-      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  using Mutation = std::function<bool(v1::Job*, std::string*)>;
+  // One atomic store update; wakes local watchers when it wrote.
+  absl::StatusOr<v1::Job> Update(const std::string& job_id, JobUpdate update);
+  void NotifyEvent();
+  // Re-queues (or, with a cancel requested, cancels) jobs whose lease expired.
+  absl::Status ExpireLeases();
+  void RenewLeases();
+  void LeaseLoop();
   void WorkerLoop();
-  void Run(const v1::Job& job);
+  void Run(const ClaimedJob& claimed);
 
   JobStore* const store_;
   const JobManagerOptions options_;
+  const std::string owner_;
+  JobMetrics no_metrics_;
+  JobMetrics* const metrics_;
 
   absl::Mutex mu_;
-  absl::CondVar work_cv_;    // queue_ grew or stopping_
+  absl::CondVar work_cv_;    // a job was queued here or stopping_
   absl::CondVar events_cv_;  // event_version_ changed or stopping_
-  std::deque<std::string> queue_ ABSL_GUARDED_BY(mu_);
   std::map<std::string, RunState> running_ ABSL_GUARDED_BY(mu_);
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
+  bool lease_stop_ ABSL_GUARDED_BY(mu_) = false;
   uint64_t event_version_ ABSL_GUARDED_BY(mu_) = 0;
 
   absl::Mutex workers_mu_;  // serialises StartWorkers / Shutdown
   std::vector<std::thread> workers_ ABSL_GUARDED_BY(workers_mu_);
+  std::thread lease_thread_ ABSL_GUARDED_BY(workers_mu_);
 };
 
-absl::StatusOr<v1::Job> JobManager::Impl::UpdateLocked(const std::string& job_id,
-                                                       const Mutation& mutate,
-                                                       const std::string& message,
-                                                       const std::string& summary_json) {
-  CRIRL_ASSIGN_OR_RETURN(v1::Job job, store_->GetJob(job_id));
-  if (!mutate(&job)) return job;
-  CRIRL_RETURN_IF_ERROR(store_->PutJob(job));
-  CRIRL_RETURN_IF_ERROR(AppendEventLocked(job, message, summary_json));
+absl::StatusOr<v1::Job> JobManager::Impl::Update(const std::string& job_id, JobUpdate update) {
+  bool wrote = false;
+  const Mutation mutate = std::move(update.mutate);
+  update.mutate = [&](v1::Job* j, std::string* message) { return wrote = mutate(j, message); };
+  absl::StatusOr<v1::Job> job = store_->UpdateJob(job_id, update);
+  if (job.ok() && wrote) NotifyEvent();
   return job;
 }
 
-absl::Status JobManager::Impl::AppendEventLocked(const v1::Job& job, const std::string& message,
-                                                 const std::string& summary_json) {
-  CRIRL_ASSIGN_OR_RETURN(const std::vector<v1::JobEvent> events,
-                         store_->ListEvents(job.job_id(), 0));
-  v1::JobEvent event;
-  event.set_job_id(job.job_id());
-  event.set_sequence(events.empty() ? 1 : events.back().sequence() + 1);
-  *event.mutable_time() = Now();
-  event.set_state(job.state());
-  event.set_phase(job.phase());
-  event.set_progress(job.progress());
-  event.set_message(message);
-  event.set_summary_json(summary_json);
-  CRIRL_RETURN_IF_ERROR(store_->AppendEvent(event));
+void JobManager::Impl::NotifyEvent() {
+  absl::MutexLock lock(&mu_);
   ++event_version_;
   events_cv_.SignalAll();
-  return absl::OkStatus();
 }
 
 // ------------------------------------------------------------ lifecycle
 
-absl::Status JobManager::Impl::Recover() {
-  absl::MutexLock lock(&mu_);
-  std::vector<v1::Job> pending;
-  for (v1::JobState state : {v1::JOB_STATE_RUNNING, v1::JOB_STATE_QUEUED}) {
-    std::string after;
-    while (true) {
-      CRIRL_ASSIGN_OR_RETURN(std::vector<v1::Job> page,
-                             store_->ListJobs(state, "", after, kRecoveryPageSize));
-      if (page.empty()) break;
-      after = page.back().job_id();
-      for (v1::Job& job : page) pending.push_back(std::move(job));
-      if (static_cast<int32_t>(page.size()) < kRecoveryPageSize) break;
-    }
-  }
-  // Ids are time-ordered: this is creation order.
-  std::sort(pending.begin(), pending.end(),
-            [](const v1::Job& a, const v1::Job& b) { return a.job_id() < b.job_id(); });
-  for (const v1::Job& job : pending) {
-    if (job.state() == v1::JOB_STATE_RUNNING) {
-      if (job.cancel_requested()) {
-        // The cancel was acknowledged before the crash: honour it rather
-        // than run the job again.
-        CRIRL_RETURN_IF_ERROR(
-            UpdateLocked(
-                job.job_id(),
-                [](v1::Job* j) {
-                  j->set_state(v1::JOB_STATE_CANCELLED);
-                  *j->mutable_end_time() = Now();
-                  SetError(j, absl::CancelledError(
-                                  "cancelled by request (the server restarted before the job "
-                                  "stopped)"));
-                  return true;
-                },
-                "cancelled: the server restarted before the job stopped")
-                .status());
-        continue;
+absl::Status JobManager::Impl::ExpireLeases() {
+  constexpr int32_t kPage = 100;
+  while (true) {
+    CRIRL_ASSIGN_OR_RETURN(const std::vector<Lease> expired, store_->ListExpiredLeases(kPage));
+    int32_t done = 0;
+    for (const Lease& lease : expired) {
+      JobUpdate update;
+      update.fence = Fence::kLeaseExpired;
+      update.lease_token = lease.token;
+      update.mutate = [](v1::Job* j, std::string* message) {
+        if (j->cancel_requested()) {
+          // The cancel was acknowledged before the replica stopped: honour
+          // it rather than run the job again.
+          *message = "cancelled: the server restarted before the job stopped";
+          j->set_state(v1::JOB_STATE_CANCELLED);
+          *j->mutable_end_time() = Now();
+          SetError(j, absl::CancelledError("cancelled by request (the server restarted before "
+                                           "the job stopped)"));
+        } else {
+          *message = absl::StrCat("re-queued after a restart or a lost replica (attempt ",
+                                  j->attempts(), " was interrupted ", DuringPhase(j->phase()),
+                                  "; its lease expired)");
+          j->set_state(v1::JOB_STATE_QUEUED);
+          j->set_phase("");
+          j->set_progress(0.0);
+          j->clear_start_time();
+        }
+        return true;
+      };
+      const absl::StatusOr<v1::Job> job = Update(lease.job_id, std::move(update));
+      if (job.ok()) {
+        ++done;
+        metrics_->LeaseExpired();
+      } else if (!absl::IsFailedPrecondition(job.status()) && !absl::IsNotFound(job.status())) {
+        return job.status();  // another replica got there first otherwise
       }
-      const std::string message =
-          absl::StrCat("re-queued after a restart (attempt ", job.attempts(),
-                       " was interrupted ", DuringPhase(job.phase()), ")");
-      CRIRL_RETURN_IF_ERROR(UpdateLocked(
-                                job.job_id(),
-                                [](v1::Job* j) {
-                                  j->set_state(v1::JOB_STATE_QUEUED);
-                                  j->set_phase("");
-                                  j->set_progress(0.0);
-                                  j->clear_start_time();
-                                  return true;
-                                },
-                                message)
-                                .status());
     }
-    // Recovered jobs were accepted before: they are queued even beyond
-    // max_queued_jobs (new submissions are refused until the queue drains).
-    queue_.push_back(job.job_id());
+    if (static_cast<int32_t>(expired.size()) < kPage || done == 0) break;
   }
+  absl::MutexLock lock(&mu_);
+  work_cv_.SignalAll();
   return absl::OkStatus();
 }
 
 void JobManager::Impl::StartWorkers() {
   absl::MutexLock lock(&workers_mu_);
   for (int32_t i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
+  lease_thread_ = std::thread([this] { LeaseLoop(); });
 }
 
 void JobManager::Impl::Shutdown() {
@@ -287,86 +285,165 @@ void JobManager::Impl::Shutdown() {
     events_cv_.SignalAll();
   }
   // Running jobs stop at their next progress report (the callback sees
-  // stopping_) and are stored back as QUEUED by their worker.
+  // stopping_) and are stored back as QUEUED by their worker, under leases
+  // the lease thread keeps renewing until the workers are gone.
   for (std::thread& t : workers_) t.join();
   workers_.clear();
+  {
+    absl::MutexLock lock(&mu_);
+    lease_stop_ = true;
+    work_cv_.SignalAll();
+  }
+  if (lease_thread_.joinable()) lease_thread_.join();
+}
+
+void JobManager::Impl::RenewLeases() {
+  std::vector<Lease> held;
+  {
+    absl::MutexLock lock(&mu_);
+    for (const auto& [id, run] : running_) {
+      if (!run.lost) held.push_back(run.lease);
+    }
+  }
+  for (const Lease& lease : held) {
+    absl::StatusOr<bool> cancel = store_->RenewLease(lease, options_.lease_ttl);
+    if (cancel.ok()) metrics_->LeaseRenewed();
+    absl::MutexLock lock(&mu_);
+    auto run = running_.find(lease.job_id);
+    if (run == running_.end() || run->second.lease.token != lease.token) continue;
+    if (cancel.ok()) {
+      if (*cancel) run->second.cancel = true;
+    } else if (absl::IsFailedPrecondition(cancel.status())) {
+      // Another replica may run the job now: stop without writing.
+      run->second.lost = true;
+    }
+    // Other errors (the store is unreachable): retry at the next beat; if
+    // the lease expires meanwhile, the fenced writes refuse.
+  }
+}
+
+void JobManager::Impl::LeaseLoop() {
+  const absl::Duration beat = options_.lease_ttl / 3;
+  // Expiry sweeps and job counts are cheaper to do less often than renewals.
+  absl::Time next_sweep = absl::Now();
+  while (true) {
+    {
+      absl::MutexLock lock(&mu_);
+      if (lease_stop_) return;
+      work_cv_.WaitWithTimeout(&mu_, beat);
+      if (lease_stop_) return;
+    }
+    RenewLeases();
+    bool stopping = false;
+    {
+      absl::MutexLock lock(&mu_);
+      stopping = stopping_;
+    }
+    if (!stopping && absl::Now() >= next_sweep) {
+      next_sweep = absl::Now() + beat;
+      (void)ExpireLeases();  // failures: retried at the next sweep
+      if (absl::StatusOr<std::map<v1::JobState, int64_t>> counts = store_->CountJobs();
+          counts.ok()) {
+        metrics_->JobCounts(*counts);
+      }
+    }
+  }
 }
 
 void JobManager::Impl::WorkerLoop() {
   while (true) {
-    v1::Job job;
     {
       absl::MutexLock lock(&mu_);
-      while (!stopping_ && queue_.empty()) work_cv_.Wait(&mu_);
       if (stopping_) return;
-      const std::string id = queue_.front();
-      queue_.pop_front();
-      // Popping and marking RUNNING under one lock: a job is QUEUED in the
-      // store exactly while it is in queue_, so Cancel never misses it.
-      int32_t attempt = 0;
-      absl::StatusOr<v1::Job> started = UpdateLocked(
-          id,
-          [&](v1::Job* j) {
-            if (j->state() != v1::JOB_STATE_QUEUED) return false;
-            j->set_state(v1::JOB_STATE_RUNNING);
-            *j->mutable_start_time() = Now();
-            j->set_attempts(j->attempts() + 1);
-            attempt = j->attempts();
-            return true;
-          },
-          "started");
-      if (!started.ok() || started->state() != v1::JOB_STATE_RUNNING || attempt == 0) {
-        if (started.ok() || absl::IsNotFound(started.status())) continue;  // gone or not queued
-        // The store refused the transition: record the failure if it can.
-        (void)UpdateLocked(
-            id,
-            [&](v1::Job* j) {
-              j->set_state(v1::JOB_STATE_FAILED);
-              *j->mutable_end_time() = Now();
-              SetError(j, started.status());
-              return true;
-            },
-            std::string(started.status().message()));
-        continue;
-      }
-      running_[id] = RunState{};
-      job = *std::move(started);
     }
+    absl::StatusOr<std::optional<ClaimedJob>> claimed =
+        store_->ClaimJob(owner_, options_.lease_ttl, "started");
+    if (!claimed.ok() || !claimed->has_value()) {
+      // Nothing queued (or the store is unreachable): wait for a local
+      // submission or poll again.
+      absl::MutexLock lock(&mu_);
+      if (!stopping_) work_cv_.WaitWithTimeout(&mu_, options_.poll_interval);
+      continue;
+    }
+    NotifyEvent();
+    metrics_->LeaseClaimed();
+    ClaimedJob job = **std::move(claimed);
+    int32_t busy = 0;
+    {
+      absl::MutexLock lock(&mu_);
+      RunState& run = running_[job.lease.job_id];
+      run.lease = job.lease;
+      run.cancel = job.job.cancel_requested();
+      busy = static_cast<int32_t>(running_.size());
+    }
+    metrics_->BusyWorkers(busy, options_.workers);
     Run(job);
+    {
+      absl::MutexLock lock(&mu_);
+      running_.erase(job.lease.job_id);
+      busy = static_cast<int32_t>(running_.size());
+    }
+    metrics_->BusyWorkers(busy, options_.workers);
   }
 }
 
-void JobManager::Impl::Run(const v1::Job& job) {
+void JobManager::Impl::Run(const ClaimedJob& claimed) {
+  const v1::Job& job = claimed.job;
   const std::string& id = job.job_id();
+  const Lease lease = claimed.lease;
   std::string phase;
   double progress = 0.0;
   absl::Status store_error;  // the first store failure during the run sticks
   bool cancelled_by_request = false;
   bool interrupted = false;
+  bool lost = false;
+  absl::Time phase_start = absl::Now();
+
+  auto fenced = [&](Mutation mutate, std::string message) {
+    JobUpdate update;
+    update.mutate = std::move(mutate);
+    update.message = std::move(message);
+    update.fence = Fence::kLeaseHeld;
+    update.lease_token = lease.token;
+    return update;
+  };
 
   const ProgressCallback callback = [&](const Progress& p) -> bool {
-    absl::MutexLock lock(&mu_);
-    if (running_[id].cancel) {
-      cancelled_by_request = true;
-      return false;
-    }
-    if (stopping_) {
-      interrupted = true;
-      return false;
+    {
+      absl::MutexLock lock(&mu_);
+      const RunState& run = running_[id];
+      if (run.lost) {
+        lost = true;
+        return false;
+      }
+      if (run.cancel) {
+        cancelled_by_request = true;
+        return false;
+      }
+      if (stopping_) {
+        interrupted = true;
+        return false;
+      }
     }
     if (p.phase == phase) return true;  // inner reports only poll for cancellation
+    const absl::Time now = absl::Now();
+    metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(now - phase_start));
+    phase_start = now;
     phase = p.phase;
     progress = std::max(progress, std::clamp(p.fraction, 0.0, 1.0));
-    absl::StatusOr<v1::Job> updated = UpdateLocked(
-        id,
-        [&](v1::Job* j) {
-          j->set_phase(phase);
-          j->set_progress(progress);
-          return true;
-        },
-        p.message);
+    absl::StatusOr<v1::Job> updated = Update(id, fenced(
+                                                     [&](v1::Job* j, std::string*) {
+                                                       j->set_phase(phase);
+                                                       j->set_progress(progress);
+                                                       return true;
+                                                     },
+                                                     p.message));
     if (!updated.ok()) {
-      store_error = updated.status();
+      if (absl::IsFailedPrecondition(updated.status())) {
+        lost = true;
+      } else {
+        store_error = updated.status();
+      }
       return false;
     }
     return true;
@@ -377,25 +454,39 @@ void JobManager::Impl::Run(const v1::Job& job) {
                            store_->GetDatasetContent(job.spec().dataset_id()));
     return Solve(id, content, job.spec(), callback);
   }();
+  metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(absl::Now() - phase_start));
+  {
+    absl::MutexLock lock(&mu_);
+    if (running_[id].lost) lost = true;
+  }
+  if (lost) {
+    // The lease expired: the job is (or will be) re-run elsewhere, and the
+    // fence would refuse any write anyway.
+    metrics_->LeaseLost();
+    return;
+  }
 
-  absl::MutexLock lock(&mu_);
-  running_.erase(id);
   absl::Status outcome = result.status();
   if (result.ok()) {
-    outcome = store_->PutResult(id, result->stored);
+    const std::string summary = io::SummaryToJson(result->summary).dump();
+    JobUpdate done = fenced(
+        [&](v1::Job* j, std::string*) {
+          j->set_state(v1::JOB_STATE_SUCCEEDED);
+          j->set_progress(1.0);
+          *j->mutable_end_time() = Now();
+          return true;
+        },
+        "succeeded");
+    done.summary_json = summary;
+    done.result = &result->stored;  // the result and SUCCEEDED commit together
+    outcome = Update(id, done).status();
     if (outcome.ok()) {
-      const std::string summary = io::SummaryToJson(result->summary).dump();
-      outcome = UpdateLocked(
-                    id,
-                    [&](v1::Job* j) {
-                      j->set_state(v1::JOB_STATE_SUCCEEDED);
-                      j->set_progress(1.0);
-                      *j->mutable_end_time() = Now();
-                      return true;
-                    },
-                    "succeeded", summary)
-                    .status();
-      if (outcome.ok()) return;
+      metrics_->JobFinished(v1::JOB_STATE_SUCCEEDED);
+      return;
+    }
+    if (absl::IsFailedPrecondition(outcome)) {
+      metrics_->LeaseLost();
+      return;
     }
   } else if (!store_error.ok()) {
     outcome = store_error;
@@ -403,19 +494,23 @@ void JobManager::Impl::Run(const v1::Job& job) {
 
   Mutation mutate;
   std::string message;
+  v1::JobState final_state = v1::JOB_STATE_FAILED;
   if (absl::IsCancelled(outcome) && cancelled_by_request) {
     message = absl::StrCat("cancelled by request ", DuringPhase(phase));
-    mutate = [&](v1::Job* j) {
+    final_state = v1::JOB_STATE_CANCELLED;
+    mutate = [&](v1::Job* j, std::string*) {
       j->set_state(v1::JOB_STATE_CANCELLED);
       *j->mutable_end_time() = Now();
       SetError(j, absl::CancelledError(message));
       return true;
     };
   } else if (absl::IsCancelled(outcome) && interrupted) {
-    // Not the client's doing: resume on the next start.
+    // Not the client's doing: resume on the next start (or on another
+    // replica at once).
     message = absl::StrCat("interrupted by shutdown ", DuringPhase(phase),
                            "; re-queued for the next start");
-    mutate = [](v1::Job* j) {
+    final_state = v1::JOB_STATE_QUEUED;
+    mutate = [](v1::Job* j, std::string*) {
       j->set_state(v1::JOB_STATE_QUEUED);
       j->set_phase("");
       j->set_progress(0.0);
@@ -424,41 +519,47 @@ void JobManager::Impl::Run(const v1::Job& job) {
     };
   } else {
     message = std::string(outcome.message());
-    mutate = [&](v1::Job* j) {
+    mutate = [&](v1::Job* j, std::string*) {
       j->set_state(v1::JOB_STATE_FAILED);
       *j->mutable_end_time() = Now();
       SetError(j, outcome);
       return true;
     };
   }
-  // If even this write fails the job stays RUNNING in the store, and the
-  // next start re-queues it.
-  (void)UpdateLocked(id, mutate, message);
+  // If even this write fails the job stays RUNNING in the store, its lease
+  // expires, and a replica (this one after a restart) re-queues it.
+  if (Update(id, fenced(mutate, message)).ok() && final_state != v1::JOB_STATE_QUEUED) {
+    metrics_->JobFinished(final_state);
+  }
 }
 
 // ------------------------------------------------------------ API
 
 absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
                                                  const std::string& request_id) {
-  absl::MutexLock lock(&mu_);
-  if (stopping_) return absl::UnavailableError("the job manager is shutting down");
+  {
+    absl::MutexLock lock(&mu_);
+    if (stopping_) return absl::UnavailableError("the job manager is shutting down");
+  }
   if (request_id.size() > 128) {
     return absl::InvalidArgumentError(
         absl::StrCat("request_id: ", request_id.size(), " characters, at most 128"));
   }
-  if (!request_id.empty()) {
+  auto existing_job = [&]() -> absl::StatusOr<std::optional<v1::Job>> {
+    if (request_id.empty()) return std::optional<v1::Job>();
     CRIRL_ASSIGN_OR_RETURN(const std::optional<v1::Job> existing,
                            store_->FindJobByRequestId(request_id));
-    if (existing.has_value()) {
-      if (convert::SerializeDeterministic(existing->spec()) ==
-          convert::SerializeDeterministic(spec)) {
-        return *existing;
-      }
-      return absl::AlreadyExistsError(absl::StrCat("request_id '", request_id,
-                                                   "' was already used for job '",
-                                                   existing->job_id(), "' with another spec"));
+    if (!existing.has_value()) return existing;
+    if (convert::SerializeDeterministic(existing->spec()) ==
+        convert::SerializeDeterministic(spec)) {
+      return existing;
     }
-  }
+    return absl::AlreadyExistsError(absl::StrCat("request_id '", request_id,
+                                                 "' was already used for job '",
+                                                 existing->job_id(), "' with another spec"));
+  };
+  CRIRL_ASSIGN_OR_RETURN(std::optional<v1::Job> existing, existing_job());
+  if (existing.has_value()) return *std::move(existing);
   if (spec.dataset_id().empty()) {
     return absl::InvalidArgumentError("spec.dataset_id: is required");
   }
@@ -471,8 +572,12 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   CRIRL_RETURN_IF_ERROR(info->header().has_continuous()
                             ? convert::ToContinuousOptions(spec, info->header()).status()
                             : convert::ToFiniteOptions(spec, info->header()).status());
-  if (static_cast<int64_t>(queue_.size()) >= options_.max_queued_jobs) {
-    return absl::ResourceExhaustedError(absl::StrCat("queue is full (", queue_.size(),
+  // The queue is the store's, shared by all replicas.
+  CRIRL_ASSIGN_OR_RETURN(const auto counts, store_->CountJobs());
+  const auto queued_it = counts.find(v1::JOB_STATE_QUEUED);
+  const int64_t queued = queued_it == counts.end() ? 0 : queued_it->second;
+  if (queued >= options_.max_queued_jobs) {
+    return absl::ResourceExhaustedError(absl::StrCat("queue is full (", queued,
                                                      " queued jobs, limit ",
                                                      options_.max_queued_jobs, ")"));
   }
@@ -482,52 +587,48 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   *job.mutable_spec() = spec;
   job.set_state(v1::JOB_STATE_QUEUED);
   *job.mutable_create_time() = Now();
-  CRIRL_RETURN_IF_ERROR(store_->PutJob(job));
-  if (absl::Status st = AppendEventLocked(job, "queued", ""); !st.ok()) {
-    (void)store_->DeleteJob(job.job_id());  // all or nothing
-    return st;
+  absl::Status created = store_->CreateJob(job, "queued");
+  if (absl::IsAlreadyExists(created) && !request_id.empty()) {
+    // The same request_id submitted concurrently (maybe on another
+    // replica): answer as if this call had come second.
+    CRIRL_ASSIGN_OR_RETURN(existing, existing_job());
+    if (existing.has_value()) return *std::move(existing);
   }
-  queue_.push_back(job.job_id());
+  CRIRL_RETURN_IF_ERROR(created);
+  NotifyEvent();
+  absl::MutexLock lock(&mu_);
   work_cv_.Signal();
   return job;
 }
 
 absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const std::string& job_id) {
+  JobUpdate update;
+  update.mutate = [](v1::Job* j, std::string* message) {
+    if (IsFinished(j->state())) return false;
+    if (j->state() == v1::JOB_STATE_RUNNING) {
+      // Cooperative: the replica running it stops at the next progress
+      // report (another replica learns of it at its next heartbeat).
+      if (j->cancel_requested()) return false;
+      j->set_cancel_requested(true);
+      *message = "cancel requested";
+      return true;
+    }
+    *message = "cancelled by request before it started";
+    j->set_state(v1::JOB_STATE_CANCELLED);
+    j->set_cancel_requested(true);
+    *j->mutable_end_time() = Now();
+    SetError(j, absl::CancelledError(*message));
+    return true;
+  };
+  CRIRL_ASSIGN_OR_RETURN(v1::Job job, Update(job_id, std::move(update)));
   absl::MutexLock lock(&mu_);
-  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, store_->GetJob(job_id));
-  if (IsFinished(job.state())) return job;
-  auto running = running_.find(job_id);
-  if (job.state() == v1::JOB_STATE_RUNNING && running != running_.end()) {
-    // Cooperative: the worker stops at the next progress report.
-    running->second.cancel = true;
-    if (job.cancel_requested()) return job;
-    return UpdateLocked(
-        job_id,
-        [](v1::Job* j) {
-          j->set_cancel_requested(true);
-          return true;
-        },
-        "cancel requested");
+  if (auto running = running_.find(job_id); running != running_.end()) {
+    running->second.cancel = true;  // a job of this replica stops at once
   }
-  // Queued (or a RUNNING row no worker owns): cancelled at once.
-  queue_.erase(std::remove(queue_.begin(), queue_.end(), job_id), queue_.end());
-  const std::string message = job.state() == v1::JOB_STATE_QUEUED
-                                  ? "cancelled by request before it started"
-                                  : "cancelled by request";
-  return UpdateLocked(
-      job_id,
-      [&](v1::Job* j) {
-        j->set_state(v1::JOB_STATE_CANCELLED);
-        j->set_cancel_requested(true);
-        *j->mutable_end_time() = Now();
-        SetError(j, absl::CancelledError(message));
-        return true;
-      },
-      message);
+  return job;
 }
 
 absl::Status JobManager::Impl::Delete(const std::string& job_id) {
-  absl::MutexLock lock(&mu_);
   CRIRL_ASSIGN_OR_RETURN(const v1::Job job, store_->GetJob(job_id));
   if (!IsFinished(job.state())) {
     return absl::FailedPreconditionError(
@@ -536,8 +637,7 @@ absl::Status JobManager::Impl::Delete(const std::string& job_id) {
                      "; cancel it first"));
   }
   CRIRL_RETURN_IF_ERROR(store_->DeleteJob(job_id));
-  ++event_version_;  // wakes watchers, which then see NotFound
-  events_cv_.SignalAll();
+  NotifyEvent();  // wakes watchers, which then see NotFound
   return absl::OkStatus();
 }
 
@@ -548,15 +648,16 @@ absl::Status JobManager::Impl::Watch(const std::string& job_id, int64_t after_se
   while (true) {
     uint64_t version = 0;
     bool stopping = false;
-    v1::Job job;
-    std::vector<v1::JobEvent> events;
     {
       absl::MutexLock lock(&mu_);
       version = event_version_;
       stopping = stopping_;
-      CRIRL_ASSIGN_OR_RETURN(job, store_->GetJob(job_id));
-      CRIRL_ASSIGN_OR_RETURN(events, store_->ListEvents(job_id, last));
     }
+    // The job row is read before the events: a job seen finished has its
+    // final event stored (row and event commit together).
+    CRIRL_ASSIGN_OR_RETURN(const v1::Job job, store_->GetJob(job_id));
+    CRIRL_ASSIGN_OR_RETURN(const std::vector<v1::JobEvent> events,
+                           store_->ListEvents(job_id, last));
     // Callbacks run without the lock: a slow consumer never stalls workers.
     for (const v1::JobEvent& event : events) {
       if (!on_event(event)) return absl::OkStatus();
@@ -567,12 +668,15 @@ absl::Status JobManager::Impl::Watch(const std::string& job_id, int64_t after_se
       return absl::UnavailableError(
           "the job manager is shutting down; the job resumes after the restart");
     }
+    // Local writes wake the watcher at once; those of other replicas are
+    // seen by polling the store every kWatchStorePollInterval.
+    const absl::Time poll_store_at = absl::Now() + kWatchStorePollInterval;
     while (true) {
       if (is_cancelled && is_cancelled()) return absl::CancelledError("watch cancelled");
       absl::MutexLock lock(&mu_);
       if (event_version_ != version || stopping_) break;
       events_cv_.WaitWithTimeout(&mu_, kWatchPollInterval);
-      if (event_version_ != version || stopping_) break;
+      if (event_version_ != version || stopping_ || absl::Now() >= poll_store_at) break;
     }
   }
 }

@@ -1,21 +1,73 @@
 // Durable storage of datasets, jobs, job events and results, behind an
-// interface so a PostgreSQL implementation can follow the embedded SQLite one
-// (sqlite_job_store.h). Transport-free: messages are the protobuf types of
-// proto/crirl/v1 (no gRPC).
+// interface with two implementations: the embedded SQLite store
+// (sqlite_job_store.h, one process) and the PostgreSQL store
+// (pg_job_store.h, N replicas on one database). Transport-free: messages are
+// the protobuf types of proto/crirl/v1 (no gRPC).
+//
+// The second half of the interface ("Atomic job updates and leases") is what
+// lets several replicas share one store: the store itself is the queue
+// (ClaimJob), a claimed job is held under a lease that its replica renews
+// (RenewLease) and that expires when the replica dies or loses the database
+// (ListExpiredLeases), and every write of a running job is fenced by its
+// lease token, so a replica whose lease expired cannot overwrite the work of
+// the replica that took the job over.
 #ifndef CRIRL_SERVER_JOBS_JOB_STORE_H_
 #define CRIRL_SERVER_JOBS_JOB_STORE_H_
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/time/time.h"
 #include "crirl/v1/crirl.pb.h"
 #include "crirl/v1/store.pb.h"
 
 namespace crirl::jobs {
+
+// A claim on a RUNNING job: `token` is unique per claim (a new claim of the
+// same job gets a new token), so it fences writes of an older claim.
+struct Lease {
+  std::string job_id;
+  int64_t token = 0;
+};
+
+// What a fenced write requires of the stored job.
+enum class Fence {
+  kNone,          // nothing: cancel, delete, submit
+  kLeaseHeld,     // RUNNING under `lease_token`, lease not expired
+  kLeaseExpired,  // RUNNING under `lease_token` (0: under no lease), lease expired
+};
+
+// One atomic read-modify-write of a job row (JobStore::UpdateJob).
+struct JobUpdate {
+  // Called on the stored job, locked for the transaction, with `message`
+  // holding update.message (mutate may replace it: the message can depend
+  // on the row); returns false to leave the job (and the event log)
+  // unchanged. Must not call the store.
+  std::function<bool(v1::Job* job, std::string* message)> mutate;
+  // The event appended when mutate returns true (state, phase and progress
+  // are taken from the updated job; sequence = last + 1).
+  std::string message;
+  std::string summary_json;
+  // Stored in the same transaction when set (borrowed).
+  const v1::store::StoredResult* result = nullptr;
+  Fence fence = Fence::kNone;
+  int64_t lease_token = 0;
+};
+
+struct ClaimedJob {
+  v1::Job job;  // RUNNING, attempts incremented, start_time set
+  Lease lease;
+};
+
+// The event a store appends for `job` (time = now).
+v1::JobEvent MakeJobEvent(const v1::Job& job, int64_t sequence, const std::string& message,
+                          const std::string& summary_json);
 
 class JobStore {
  public:
@@ -55,6 +107,36 @@ class JobStore {
   virtual absl::Status PutResult(const std::string& job_id,
                                  const v1::store::StoredResult& result) = 0;
   virtual absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) = 0;
+
+  // ------------------------------------------------ atomic job updates and leases
+
+  // Inserts a new job and its first event (sequence 1, `message`) in one
+  // transaction. AlreadyExists if the id or the request_id is taken.
+  virtual absl::Status CreateJob(const v1::Job& job, const std::string& message) = 0;
+  // Reads the job with a row lock, applies update.mutate and, when it
+  // returns true, writes the job, appends its event and stores the result,
+  // all in one transaction. A job leaving RUNNING drops its lease. NotFound
+  // for an unknown job; FailedPrecondition ("lease ... lost") when the fence
+  // does not hold (nothing written). Returns the stored job.
+  virtual absl::StatusOr<v1::Job> UpdateJob(const std::string& job_id,
+                                            const JobUpdate& update) = 0;
+  // Claims the oldest QUEUED job (by id) for `owner` under a new lease of
+  // `ttl`: RUNNING, attempts + 1, start_time now, event `message`. Several
+  // replicas claiming at once never get the same job. nullopt when nothing
+  // is queued.
+  virtual absl::StatusOr<std::optional<ClaimedJob>> ClaimJob(const std::string& owner,
+                                                             absl::Duration ttl,
+                                                             const std::string& message) = 0;
+  // Extends a held lease to now + ttl and returns the job's
+  // cancel_requested (how a cancel reaches the replica running the job).
+  // FailedPrecondition when the lease is no longer held (expired, or the
+  // job was re-queued or finished).
+  virtual absl::StatusOr<bool> RenewLease(const Lease& lease, absl::Duration ttl) = 0;
+  // RUNNING jobs whose lease has expired (or that have none), oldest first,
+  // at most `limit`; re-queue them with UpdateJob and Fence::kLeaseExpired.
+  virtual absl::StatusOr<std::vector<Lease>> ListExpiredLeases(int32_t limit) = 0;
+  // Number of jobs in each state (states without jobs are absent).
+  virtual absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() = 0;
 };
 
 }  // namespace crirl::jobs

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <utility>
 
+#include "absl/time/clock.h"
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
 #include "proto/convert/convert.h"
@@ -164,6 +165,7 @@ struct SqliteJobStore::Statements {
   Statement put_job, get_job, find_job_by_request, list_jobs, job_exists, delete_job;
   Statement last_seq, insert_event, list_events, delete_events;
   Statement put_result, get_result, delete_result;
+  Statement insert_job, oldest_in_state, ids_in_state, count_jobs;
 };
 
 absl::StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string& path) {
@@ -308,6 +310,11 @@ absl::Status SqliteJobStore::Init(const std::string& path) {
        "ON CONFLICT (job_id) DO UPDATE SET result = excluded.result"},
       {&s.get_result, "SELECT result FROM results WHERE job_id = ?1"},
       {&s.delete_result, "DELETE FROM results WHERE job_id = ?1"},
+      {&s.insert_job,
+       "INSERT INTO jobs (id, request_id, dataset_id, state, info) VALUES (?1, ?2, ?3, ?4, ?5)"},
+      {&s.oldest_in_state, "SELECT info FROM jobs WHERE state = ?1 ORDER BY id LIMIT 1"},
+      {&s.ids_in_state, "SELECT id FROM jobs WHERE state = ?1 ORDER BY id"},
+      {&s.count_jobs, "SELECT state, COUNT(*) FROM jobs GROUP BY state"},
   };
   for (const auto& [stmt, sql] : all) CRIRL_RETURN_IF_ERROR(stmt->Prepare(db_, sql));
   return absl::OkStatus();
@@ -398,8 +405,12 @@ absl::Status SqliteJobStore::DeleteDataset(const std::string& id) {
 
 absl::Status SqliteJobStore::PutJob(const v1::Job& job) {
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
-  const std::string bytes = convert::SerializeDeterministic(job);
   absl::MutexLock lock(&mu_);
+  return PutJobLocked(job);
+}
+
+absl::Status SqliteJobStore::PutJobLocked(const v1::Job& job) {
+  const std::string bytes = convert::SerializeDeterministic(job);
   auto q = stmts_->put_job.Use();
   q.Bind(1, job.job_id());
   if (job.request_id().empty()) {
@@ -418,6 +429,10 @@ absl::Status SqliteJobStore::PutJob(const v1::Job& job) {
 
 absl::StatusOr<v1::Job> SqliteJobStore::GetJob(const std::string& id) {
   absl::MutexLock lock(&mu_);
+  return GetJobLocked(id);
+}
+
+absl::StatusOr<v1::Job> SqliteJobStore::GetJobLocked(const std::string& id) {
   auto q = stmts_->get_job.Use();
   q.Bind(1, id);
   CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
@@ -481,30 +496,34 @@ absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
 // ------------------------------------------------------------ events
 
 absl::Status SqliteJobStore::AppendEvent(const v1::JobEvent& event) {
-  const std::string bytes = convert::SerializeDeterministic(event);
   absl::MutexLock lock(&mu_);
   return TransactionLocked([&]() -> absl::Status {
     CRIRL_RETURN_IF_ERROR(JobExistsLocked(event.job_id()));
-    int64_t last = 0;
-    {
-      auto q = stmts_->last_seq.Use();
-      q.Bind(1, event.job_id());
-      CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-      if (row) last = q.Int(0);
-    }
-    if (event.sequence() == last) {
-      return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
-                                                   event.job_id(), "' already exists"));
-    }
-    if (event.sequence() != last + 1) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("event sequence ", event.sequence(), " for job '", event.job_id(),
-                       "', expected ", last + 1));
-    }
-    auto q = stmts_->insert_event.Use();
-    q.Bind(1, event.job_id()).Bind(2, event.sequence()).BindBlob(3, bytes);
-    return q.Run();
+    return AppendEventLocked(event);
   });
+}
+
+absl::StatusOr<int64_t> SqliteJobStore::LastSequenceLocked(const std::string& job_id) {
+  auto q = stmts_->last_seq.Use();
+  q.Bind(1, job_id);
+  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+  return row ? q.Int(0) : 0;
+}
+
+absl::Status SqliteJobStore::AppendEventLocked(const v1::JobEvent& event) {
+  const std::string bytes = convert::SerializeDeterministic(event);
+  CRIRL_ASSIGN_OR_RETURN(const int64_t last, LastSequenceLocked(event.job_id()));
+  if (event.sequence() == last) {
+    return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
+                                                 event.job_id(), "' already exists"));
+  }
+  if (event.sequence() != last + 1) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "event sequence ", event.sequence(), " for job '", event.job_id(), "', expected ", last + 1));
+  }
+  auto q = stmts_->insert_event.Use();
+  q.Bind(1, event.job_id()).Bind(2, event.sequence()).BindBlob(3, bytes);
+  return q.Run();
 }
 
 absl::StatusOr<std::vector<v1::JobEvent>> SqliteJobStore::ListEvents(const std::string& job_id,
@@ -527,14 +546,19 @@ absl::StatusOr<std::vector<v1::JobEvent>> SqliteJobStore::ListEvents(const std::
 
 absl::Status SqliteJobStore::PutResult(const std::string& job_id,
                                        const v1::store::StoredResult& result) {
-  const std::string bytes = convert::SerializeDeterministic(result);
   absl::MutexLock lock(&mu_);
   return TransactionLocked([&]() -> absl::Status {
     CRIRL_RETURN_IF_ERROR(JobExistsLocked(job_id));
-    auto q = stmts_->put_result.Use();
-    q.Bind(1, job_id).BindBlob(2, bytes);
-    return q.Run();
+    return PutResultLocked(job_id, result);
   });
+}
+
+absl::Status SqliteJobStore::PutResultLocked(const std::string& job_id,
+                                             const v1::store::StoredResult& result) {
+  const std::string bytes = convert::SerializeDeterministic(result);
+  auto q = stmts_->put_result.Use();
+  q.Bind(1, job_id).BindBlob(2, bytes);
+  return q.Run();
 }
 
 absl::StatusOr<v1::store::StoredResult> SqliteJobStore::GetResult(const std::string& job_id) {
@@ -544,6 +568,138 @@ absl::StatusOr<v1::store::StoredResult> SqliteJobStore::GetResult(const std::str
   CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
   if (!row) return absl::NotFoundError(absl::StrCat("no result for job '", job_id, "'"));
   return q.Proto<v1::store::StoredResult>(0);
+}
+
+// ------------------------------------------------------------ atomic updates and leases
+
+absl::Status SqliteJobStore::CreateJob(const v1::Job& job, const std::string& message) {
+  if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
+  const std::string bytes = convert::SerializeDeterministic(job);
+  absl::MutexLock lock(&mu_);
+  return TransactionLocked([&]() -> absl::Status {
+    {
+      auto q = stmts_->insert_job.Use();
+      q.Bind(1, job.job_id());
+      if (job.request_id().empty()) {
+        q.BindNull(2);
+      } else {
+        q.Bind(2, job.request_id());
+      }
+      q.Bind(3, job.spec().dataset_id()).Bind(4, int64_t{job.state()}).BindBlob(5, bytes);
+      absl::Status st = q.Run();
+      if (absl::IsAlreadyExists(st)) {
+        return absl::AlreadyExistsError(absl::StrCat("job '", job.job_id(), "' or request_id '",
+                                                     job.request_id(), "' already exists"));
+      }
+      CRIRL_RETURN_IF_ERROR(st);
+    }
+    return AppendEventLocked(MakeJobEvent(job, 1, message, ""));
+  });
+}
+
+absl::StatusOr<v1::Job> SqliteJobStore::UpdateJob(const std::string& job_id,
+                                                  const JobUpdate& update) {
+  absl::MutexLock lock(&mu_);
+  v1::Job job;
+  CRIRL_RETURN_IF_ERROR(TransactionLocked([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(job, GetJobLocked(job_id));
+    if (update.fence != Fence::kNone) {
+      const auto held = leases_.find(job_id);
+      const bool running = job.state() == v1::JOB_STATE_RUNNING;
+      const bool expired = held == leases_.end() || held->second.expires <= absl::Now();
+      const int64_t token = held == leases_.end() ? 0 : held->second.token;
+      const bool ok = running && token == update.lease_token &&
+                      (update.fence == Fence::kLeaseHeld ? !expired : expired);
+      if (!ok) {
+        return absl::FailedPreconditionError(
+            absl::StrCat("lease ", update.lease_token, " of job '", job_id, "' lost (",
+                         running ? "claimed again or expired" : "job no longer running", ")"));
+      }
+    }
+    std::string message = update.message;
+    if (!update.mutate(&job, &message)) return absl::OkStatus();
+    CRIRL_RETURN_IF_ERROR(PutJobLocked(job));
+    CRIRL_ASSIGN_OR_RETURN(const int64_t last, LastSequenceLocked(job_id));
+    CRIRL_RETURN_IF_ERROR(
+        AppendEventLocked(MakeJobEvent(job, last + 1, message, update.summary_json)));
+    if (update.result != nullptr) CRIRL_RETURN_IF_ERROR(PutResultLocked(job_id, *update.result));
+    return absl::OkStatus();
+  }));
+  // After the commit, so a rolled-back write keeps the lease.
+  if (job.state() != v1::JOB_STATE_RUNNING) leases_.erase(job_id);
+  return job;
+}
+
+absl::StatusOr<std::optional<ClaimedJob>> SqliteJobStore::ClaimJob(const std::string& owner,
+                                                                   absl::Duration ttl,
+                                                                   const std::string& message) {
+  absl::MutexLock lock(&mu_);
+  std::optional<ClaimedJob> claimed;
+  CRIRL_RETURN_IF_ERROR(TransactionLocked([&]() -> absl::Status {
+    auto q = stmts_->oldest_in_state.Use();
+    q.Bind(1, int64_t{v1::JOB_STATE_QUEUED});
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (!row) return absl::OkStatus();
+    CRIRL_ASSIGN_OR_RETURN(v1::Job job, q.Proto<v1::Job>(0));
+    job.set_state(v1::JOB_STATE_RUNNING);
+    *job.mutable_start_time() = NowTimestamp();
+    job.set_attempts(job.attempts() + 1);
+    CRIRL_RETURN_IF_ERROR(PutJobLocked(job));
+    CRIRL_ASSIGN_OR_RETURN(const int64_t last, LastSequenceLocked(job.job_id()));
+    CRIRL_RETURN_IF_ERROR(AppendEventLocked(MakeJobEvent(job, last + 1, message, "")));
+    claimed = ClaimedJob{std::move(job), Lease{}};
+    return absl::OkStatus();
+  }));
+  if (claimed.has_value()) {
+    claimed->lease = Lease{claimed->job.job_id(), ++last_token_};
+    leases_[claimed->lease.job_id] = HeldLease{claimed->lease.token, absl::Now() + ttl};
+  }
+  return claimed;
+}
+
+absl::StatusOr<bool> SqliteJobStore::RenewLease(const Lease& lease, absl::Duration ttl) {
+  absl::MutexLock lock(&mu_);
+  const auto held = leases_.find(lease.job_id);
+  if (held == leases_.end() || held->second.token != lease.token ||
+      held->second.expires <= absl::Now()) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("lease ", lease.token, " of job '", lease.job_id, "' lost"));
+  }
+  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetJobLocked(lease.job_id));
+  held->second.expires = absl::Now() + ttl;
+  return job.cancel_requested();
+}
+
+absl::StatusOr<std::vector<Lease>> SqliteJobStore::ListExpiredLeases(int32_t limit) {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->ids_in_state.Use();
+  q.Bind(1, int64_t{v1::JOB_STATE_RUNNING});
+  std::vector<Lease> out;
+  const absl::Time now = absl::Now();
+  while (static_cast<int32_t>(out.size()) < limit) {
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (!row) break;
+    const std::string id = q.Text(0);
+    const auto held = leases_.find(id);
+    if (held == leases_.end()) {
+      out.push_back(Lease{id, 0});
+    } else if (held->second.expires <= now) {
+      out.push_back(Lease{id, held->second.token});
+    }
+  }
+  return out;
+}
+
+absl::StatusOr<std::map<v1::JobState, int64_t>> SqliteJobStore::CountJobs() {
+  absl::MutexLock lock(&mu_);
+  auto q = stmts_->count_jobs.Use();
+  std::map<v1::JobState, int64_t> out;
+  while (true) {
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (!row) break;
+    out[static_cast<v1::JobState>(q.Int(0))] = q.Int(1);
+  }
+  return out;
 }
 
 }  // namespace crirl::jobs

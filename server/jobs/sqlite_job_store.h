@@ -26,10 +26,16 @@
 // UNAVAILABLE when the database is busy/locked, RESOURCE_EXHAUSTED when the
 // disk is full, DATA_LOSS for unreadable rows, INTERNAL otherwise (each with
 // SQLite's message). Thread-safe: one connection behind a mutex.
+//
+// Leases: the store has one process, so leases live in memory (a map from
+// job id to token and expiry, guarded by the same mutex). A database opened
+// by a new process holds no leases, so every job it finds RUNNING is listed
+// by ListExpiredLeases: that is how a restart re-queues interrupted jobs.
 #ifndef CRIRL_SERVER_JOBS_SQLITE_JOB_STORE_H_
 #define CRIRL_SERVER_JOBS_SQLITE_JOB_STORE_H_
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -92,6 +98,16 @@ class SqliteJobStore : public JobStore {
                          const v1::store::StoredResult& result) override;
   absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override;
 
+  // ------------------------------------------------ atomic job updates and leases
+  absl::Status CreateJob(const v1::Job& job, const std::string& message) override;
+  absl::StatusOr<v1::Job> UpdateJob(const std::string& job_id, const JobUpdate& update) override;
+  absl::StatusOr<std::optional<ClaimedJob>> ClaimJob(const std::string& owner,
+                                                     absl::Duration ttl,
+                                                     const std::string& message) override;
+  absl::StatusOr<bool> RenewLease(const Lease& lease, absl::Duration ttl) override;
+  absl::StatusOr<std::vector<Lease>> ListExpiredLeases(int32_t limit) override;
+  absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override;
+
  private:
   class Statement;
   struct Statements;
@@ -99,6 +115,13 @@ class SqliteJobStore : public JobStore {
   absl::Status Init(const std::string& path);
   absl::Status ExecLocked(const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status JobExistsLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::StatusOr<v1::Job> GetJobLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status PutJobLocked(const v1::Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status AppendEventLocked(const v1::JobEvent& event) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::StatusOr<int64_t> LastSequenceLocked(const std::string& job_id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status PutResultLocked(const std::string& job_id, const v1::store::StoredResult& result)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error).
   template <typename Body>
   absl::Status TransactionLocked(Body body) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -106,6 +129,13 @@ class SqliteJobStore : public JobStore {
   absl::Mutex mu_;
   sqlite3* db_ ABSL_GUARDED_BY(mu_) = nullptr;
   std::unique_ptr<Statements> stmts_ ABSL_GUARDED_BY(mu_);
+
+  struct HeldLease {
+    int64_t token = 0;
+    absl::Time expires;
+  };
+  std::map<std::string, HeldLease> leases_ ABSL_GUARDED_BY(mu_);
+  int64_t last_token_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
 }  // namespace crirl::jobs

@@ -70,8 +70,8 @@ absl::Status InterruptedStatus(const grpc::ServerContext* context, const std::st
 // One log line per RPC: method, status code, latency and the resource id.
 class RpcLog {
  public:
-  explicit RpcLog(const char* method)
-      : method_(method), start_(std::chrono::steady_clock::now()) {}
+  RpcLog(const char* method, ServiceMetrics* metrics)
+      : method_(method), metrics_(metrics), start_(std::chrono::steady_clock::now()) {}
 
   void SetId(const char* kind, const std::string& id) {
     kind_ = kind;
@@ -85,6 +85,7 @@ class RpcLog {
             .count();
     const std::string id = id_.empty() ? "" : absl::StrCat(" ", kind_, "=", id_);
     const std::string code = absl::StatusCodeToString(status.code());
+    if (metrics_ != nullptr) metrics_->Rpc(method_, status.code(), ms / 1000.0);
     if (status.ok()) {
       spdlog::info("rpc={} code={} ms={:.2f}{}", method_, code, ms, id);
     } else {
@@ -100,6 +101,7 @@ class RpcLog {
 
  private:
   const char* method_;
+  ServiceMetrics* metrics_;
   std::chrono::steady_clock::time_point start_;
   const char* kind_ = "";
   std::string id_;
@@ -149,7 +151,7 @@ absl::StatusOr<int32_t> CrIrlServiceImpl::PageSize(int32_t requested) const {
 grpc::Status CrIrlServiceImpl::UploadDataset(grpc::ServerContext* context,
                                              grpc::ServerReader<v1::UploadDatasetRequest>* reader,
                                              v1::UploadDatasetResponse* response) {
-  RpcLog log("UploadDataset");
+  RpcLog log("UploadDataset", options_.metrics);
   std::string id;
   const absl::Status status = DoUpload(context, reader, response, &id);
   log.SetId("dataset", id);
@@ -203,6 +205,7 @@ absl::Status CrIrlServiceImpl::DoUpload(grpc::ServerContext* context,
     // Report the stored dataset (its original create_time).
     CRIRL_ASSIGN_OR_RETURN(info, store_->GetDatasetInfo(info.dataset_id()));
   }
+  if (options_.metrics != nullptr) options_.metrics->Upload(info.size_bytes(), info.num_steps());
   *response->mutable_dataset() = std::move(info);
   response->set_created(created);
   return absl::OkStatus();
@@ -211,7 +214,7 @@ absl::Status CrIrlServiceImpl::DoUpload(grpc::ServerContext* context,
 grpc::Status CrIrlServiceImpl::GetDataset(grpc::ServerContext* context,
                                           const v1::GetDatasetRequest* request,
                                           v1::DatasetInfo* response) {
-  RpcLog log("GetDataset");
+  RpcLog log("GetDataset", options_.metrics);
   log.SetId("dataset", request->dataset_id());
   absl::Status status = RequireId("dataset_id", request->dataset_id());
   if (status.ok()) {
@@ -225,7 +228,7 @@ grpc::Status CrIrlServiceImpl::GetDataset(grpc::ServerContext* context,
 grpc::Status CrIrlServiceImpl::ListDatasets(grpc::ServerContext* context,
                                             const v1::ListDatasetsRequest* request,
                                             v1::ListDatasetsResponse* response) {
-  RpcLog log("ListDatasets");
+  RpcLog log("ListDatasets", options_.metrics);
   return log.Finish(DoListDatasets(*request, response));
 }
 
@@ -249,7 +252,7 @@ absl::Status CrIrlServiceImpl::DoListDatasets(const v1::ListDatasetsRequest& req
 grpc::Status CrIrlServiceImpl::DeleteDataset(grpc::ServerContext* context,
                                              const v1::DeleteDatasetRequest* request,
                                              v1::DeleteDatasetResponse* response) {
-  RpcLog log("DeleteDataset");
+  RpcLog log("DeleteDataset", options_.metrics);
   log.SetId("dataset", request->dataset_id());
   return log.Finish(DoDeleteDataset(request->dataset_id()));
 }
@@ -266,7 +269,7 @@ absl::Status CrIrlServiceImpl::DoDeleteDataset(const std::string& dataset_id) {
 grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
                                          const v1::SubmitJobRequest* request,
                                          v1::Job* response) {
-  RpcLog log("SubmitJob");
+  RpcLog log("SubmitJob", options_.metrics);
   log.SetId("dataset", request->spec().dataset_id());
   // The manager validates the spec (naming the field), the request_id and
   // the queue limit.
@@ -280,7 +283,7 @@ grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
 
 grpc::Status CrIrlServiceImpl::GetJob(grpc::ServerContext* context,
                                       const v1::GetJobRequest* request, v1::Job* response) {
-  RpcLog log("GetJob");
+  RpcLog log("GetJob", options_.metrics);
   log.SetId("job", request->job_id());
   absl::Status status = RequireId("job_id", request->job_id());
   if (status.ok()) {
@@ -294,7 +297,7 @@ grpc::Status CrIrlServiceImpl::GetJob(grpc::ServerContext* context,
 grpc::Status CrIrlServiceImpl::ListJobs(grpc::ServerContext* context,
                                         const v1::ListJobsRequest* request,
                                         v1::ListJobsResponse* response) {
-  RpcLog log("ListJobs");
+  RpcLog log("ListJobs", options_.metrics);
   return log.Finish(DoListJobs(*request, response));
 }
 
@@ -321,7 +324,7 @@ absl::Status CrIrlServiceImpl::DoListJobs(const v1::ListJobsRequest& request,
 grpc::Status CrIrlServiceImpl::CancelJob(grpc::ServerContext* context,
                                          const v1::CancelJobRequest* request,
                                          v1::Job* response) {
-  RpcLog log("CancelJob");
+  RpcLog log("CancelJob", options_.metrics);
   log.SetId("job", request->job_id());
   absl::Status status = RequireId("job_id", request->job_id());
   if (status.ok()) {
@@ -335,7 +338,7 @@ grpc::Status CrIrlServiceImpl::CancelJob(grpc::ServerContext* context,
 grpc::Status CrIrlServiceImpl::DeleteJob(grpc::ServerContext* context,
                                          const v1::DeleteJobRequest* request,
                                          v1::DeleteJobResponse* response) {
-  RpcLog log("DeleteJob");
+  RpcLog log("DeleteJob", options_.metrics);
   log.SetId("job", request->job_id());
   absl::Status status = RequireId("job_id", request->job_id());
   if (status.ok()) status = manager_->Delete(request->job_id());
@@ -345,7 +348,7 @@ grpc::Status CrIrlServiceImpl::DeleteJob(grpc::ServerContext* context,
 grpc::Status CrIrlServiceImpl::WatchJob(grpc::ServerContext* context,
                                         const v1::WatchJobRequest* request,
                                         grpc::ServerWriter<v1::JobEvent>* writer) {
-  RpcLog log("WatchJob");
+  RpcLog log("WatchJob", options_.metrics);
   log.SetId("job", request->job_id());
   return log.Finish(DoWatch(context, *request, writer));
 }
@@ -411,7 +414,7 @@ absl::StatusOr<v1::store::StoredResult> CrIrlServiceImpl::SucceededResult(
 grpc::Status CrIrlServiceImpl::GetResult(grpc::ServerContext* context,
                                          const v1::GetResultRequest* request,
                                          grpc::ServerWriter<v1::ResultChunk>* writer) {
-  RpcLog log("GetResult");
+  RpcLog log("GetResult", options_.metrics);
   log.SetId("job", request->job_id());
   return log.Finish(DoGetResult(context, *request, writer));
 }
@@ -449,7 +452,7 @@ absl::Status CrIrlServiceImpl::DoGetResult(grpc::ServerContext* context,
 grpc::Status CrIrlServiceImpl::EvaluateReward(grpc::ServerContext* context,
                                               const v1::EvaluateRewardRequest* request,
                                               v1::EvaluateRewardResponse* response) {
-  RpcLog log("EvaluateReward");
+  RpcLog log("EvaluateReward", options_.metrics);
   log.SetId("job", request->job_id());
   return log.Finish(DoEvaluate(*request, response));
 }

@@ -17,6 +17,7 @@
 #include "crirl/v1/crirl.grpc.pb.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/job_store.h"
+#include "server/service/service_metrics.h"
 
 namespace crirl::service {
 
@@ -30,6 +31,8 @@ struct ServiceOptions {
   // max_page_size is clamped.
   int32_t default_page_size = 50;
   int32_t max_page_size = 1000;
+  // Borrowed, may be null: receives one call per RPC and per upload.
+  ServiceMetrics* metrics = nullptr;
   // All sizes > 0, default_page_size <= max_page_size, max_message_bytes
   // fits gRPC's int limit.
   absl::Status Validate() const;

@@ -191,6 +191,26 @@ class GatedStore : public JobStore {
   absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override {
     return base_->GetResult(job_id);
   }
+  absl::Status CreateJob(const v1::Job& job, const std::string& message) override {
+    return base_->CreateJob(job, message);
+  }
+  absl::StatusOr<v1::Job> UpdateJob(const std::string& job_id, const JobUpdate& update) override {
+    return base_->UpdateJob(job_id, update);
+  }
+  absl::StatusOr<std::optional<ClaimedJob>> ClaimJob(const std::string& owner,
+                                                     absl::Duration ttl,
+                                                     const std::string& message) override {
+    return base_->ClaimJob(owner, ttl, message);
+  }
+  absl::StatusOr<bool> RenewLease(const Lease& lease, absl::Duration ttl) override {
+    return base_->RenewLease(lease, ttl);
+  }
+  absl::StatusOr<std::vector<Lease>> ListExpiredLeases(int32_t limit) override {
+    return base_->ListExpiredLeases(limit);
+  }
+  absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override {
+    return base_->CountJobs();
+  }
 
  private:
   JobStore* const base_;

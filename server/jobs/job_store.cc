@@ -1,0 +1,23 @@
+#include "server/jobs/job_store.h"
+
+#include "absl/time/clock.h"
+
+namespace crirl::jobs {
+
+v1::JobEvent MakeJobEvent(const v1::Job& job, int64_t sequence, const std::string& message,
+                          const std::string& summary_json) {
+  const int64_t ns = absl::ToUnixNanos(absl::Now());
+  v1::JobEvent event;
+  event.set_job_id(job.job_id());
+  event.set_sequence(sequence);
+  event.mutable_time()->set_seconds(ns / 1000000000);
+  event.mutable_time()->set_nanos(static_cast<int32_t>(ns % 1000000000));
+  event.set_state(job.state());
+  event.set_phase(job.phase());
+  event.set_progress(job.progress());
+  event.set_message(message);
+  event.set_summary_json(summary_json);
+  return event;
+}
+
+}  // namespace crirl::jobs

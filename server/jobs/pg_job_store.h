@@ -1,0 +1,130 @@
+// JobStore on PostgreSQL (libpqxx), shared by N stateless crirl_server
+// replicas.
+//
+// Queue and leases: ClaimJob takes the oldest QUEUED job with
+// `SELECT ... FOR UPDATE SKIP LOCKED`, so concurrent claims on any number of
+// replicas never get the same row and never wait for each other. A claim
+// stores (lease_owner, lease_token from a sequence, lease_expires) on the
+// job row; lease times use the database clock (clock_timestamp()), so the
+// replicas' clocks do not matter. Every write of a running job checks the
+// token and the expiry inside the same transaction (the row is locked
+// FOR UPDATE), so a replica whose lease expired cannot overwrite the result
+// of the replica that took the job over.
+//
+// Schema: versioned migrations in table schema_migrations, applied at Open
+// under a transaction-scoped advisory lock (replicas starting together
+// migrate once); a database with a newer version than this build knows is
+// refused (FAILED_PRECONDITION). Version 1:
+//   datasets(id PK, tenant, info BYTEA, size_bytes, num_chunks, created)
+//   dataset_chunks(dataset_id FK CASCADE, idx, data BYTEA, PK(dataset_id, idx))
+//   jobs(id PK, tenant, request_id UNIQUE NULL, dataset_id, state, attempts,
+//        info BYTEA, lease_owner, lease_token, lease_expires)
+//   events(job_id FK CASCADE, seq, event BYTEA, PK(job_id, seq))
+//   results(job_id PK FK CASCADE, result BYTEA)
+//   sequence lease_tokens
+// Messages are stored as their deterministic protobuf serialisation.
+//
+// Dataset contents are streamed: PutDataset serialises the message straight
+// into rows of kChunkBytes (1 MiB) and GetDatasetContent parses it from the
+// rows one chunk at a time, so a 256 MiB dataset is held once (the message)
+// plus about one chunk, not as several whole serialised copies.
+//
+// Errors: NOT_FOUND, ALREADY_EXISTS (unique violations), FAILED_PRECONDITION
+// (lost lease, event order, dataset in use, newer schema), UNAVAILABLE
+// (connection lost, server shutting down, serialisation failure or deadlock:
+// retry), RESOURCE_EXHAUSTED (disk full, too many connections),
+// PERMISSION_DENIED (authentication, privileges), DATA_LOSS (unparsable
+// rows), INTERNAL otherwise, each with PostgreSQL's message.
+//
+// Thread-safe: a pool of up to `max_connections` connections; a call takes
+// one for its transaction. A connection that breaks is dropped and replaced
+// by the next call.
+#ifndef CRIRL_SERVER_JOBS_PG_JOB_STORE_H_
+#define CRIRL_SERVER_JOBS_PG_JOB_STORE_H_
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "server/jobs/job_store.h"
+
+namespace pqxx {
+class connection;
+}
+
+namespace crirl::jobs {
+
+struct PgJobStoreOptions {
+  // libpq connection string or URI, e.g. postgresql://crirl@db:5432/crirl.
+  std::string dsn;
+  // Connections in the pool (>= 1); size it to workers + concurrent RPCs.
+  int32_t max_connections = 8;
+  absl::Status Validate() const;
+};
+
+class PgJobStore : public JobStore {
+ public:
+  // Connects, applies missing migrations. UNAVAILABLE if the server cannot
+  // be reached, FAILED_PRECONDITION for a newer schema.
+  static absl::StatusOr<std::unique_ptr<PgJobStore>> Open(const PgJobStoreOptions& options);
+  ~PgJobStore() override;
+  PgJobStore(const PgJobStore&) = delete;
+  PgJobStore& operator=(const PgJobStore&) = delete;
+
+  static constexpr int kSchemaVersion = 1;
+  static constexpr int64_t kChunkBytes = int64_t{1} << 20;
+
+  absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
+                                  const v1::store::DatasetContent& content) override;
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override;
+  absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+                                                             int32_t limit) override;
+  absl::Status DeleteDataset(const std::string& id) override;
+
+  absl::Status PutJob(const v1::Job& job) override;
+  absl::StatusOr<v1::Job> GetJob(const std::string& id) override;
+  absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
+      const std::string& request_id) override;
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
+                                                const std::string& dataset_id,
+                                                const std::string& after_id,
+                                                int32_t limit) override;
+  absl::Status DeleteJob(const std::string& id) override;
+
+  absl::Status AppendEvent(const v1::JobEvent& event) override;
+  absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
+                                                       int64_t after_sequence) override;
+
+  absl::Status PutResult(const std::string& job_id,
+                         const v1::store::StoredResult& result) override;
+  absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override;
+
+  // ------------------------------------------------ atomic job updates and leases
+  absl::Status CreateJob(const v1::Job& job, const std::string& message) override;
+  absl::StatusOr<v1::Job> UpdateJob(const std::string& job_id, const JobUpdate& update) override;
+  absl::StatusOr<std::optional<ClaimedJob>> ClaimJob(const std::string& owner,
+                                                     absl::Duration ttl,
+                                                     const std::string& message) override;
+  absl::StatusOr<bool> RenewLease(const Lease& lease, absl::Duration ttl) override;
+  absl::StatusOr<std::vector<Lease>> ListExpiredLeases(int32_t limit) override;
+  absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override;
+
+ private:
+  class Pool;
+  explicit PgJobStore(std::unique_ptr<Pool> pool);
+  // Runs `body` on a pooled connection; converts libpqxx exceptions.
+  absl::Status WithConnection(const char* what,
+                              const std::function<absl::Status(pqxx::connection&)>& body);
+  std::unique_ptr<Pool> pool_;
+};
+
+}  // namespace crirl::jobs
+
+#endif  // CRIRL_SERVER_JOBS_PG_JOB_STORE_H_
