@@ -597,7 +597,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   CRIRL_RETURN_IF_ERROR(created);
   NotifyEvent();
   absl::MutexLock lock(&mu_);
-  work_cv_.Signal();
+  work_cv_.SignalAll();  // the lease thread waits on it too
   return job;
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <exception>
+#include <functional>
 #include <pqxx/pqxx>
 #include <utility>
 
@@ -315,9 +316,9 @@ absl::Status PgJobStoreOptions::Validate() const {
 
 // ------------------------------------------------------------ pool
 
-class PgJobStore::Pool {
+class PgConnectionPool {
  public:
-  explicit Pool(PgJobStoreOptions options) : options_(std::move(options)) {}
+  explicit PgConnectionPool(PgJobStoreOptions options) : options_(std::move(options)) {}
 
   // A connection with every statement prepared; throws what libpqxx throws.
   std::unique_ptr<pqxx::connection> Acquire() {
@@ -363,32 +364,37 @@ class PgJobStore::Pool {
   int32_t open_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
-PgJobStore::PgJobStore(std::unique_ptr<Pool> pool) : pool_(std::move(pool)) {}
+PgJobStore::PgJobStore(std::unique_ptr<PgConnectionPool> pool) : pool_(std::move(pool)) {}
 PgJobStore::~PgJobStore() = default;
 
-absl::Status PgJobStore::WithConnection(
-    const char* what, const std::function<absl::Status(pqxx::connection&)>& body) {
+namespace {
+
+// Runs `body` on a pooled connection; converts libpqxx exceptions. An
+// exception leaves the transaction (a local of `body`) rolled back; a broken
+// connection reports !is_open() and is dropped by Release.
+absl::Status WithConnection(PgConnectionPool* pool, const char* what,
+                            const std::function<absl::Status(pqxx::connection&)>& body) {
   std::unique_ptr<pqxx::connection> c;
   absl::Status st;
   try {
-    c = pool_->Acquire();
+    c = pool->Acquire();
     st = body(*c);
   } catch (...) {
     st = FromException(what);
-    // After a failed statement libpqxx has rolled back; a broken connection
-    // reports !is_open() and is dropped by Release.
   }
-  pool_->Release(std::move(c));
+  pool->Release(std::move(c));
   return st;
 }
 
+}  // namespace
+
 absl::StatusOr<std::unique_ptr<PgJobStore>> PgJobStore::Open(const PgJobStoreOptions& options) {
   CRIRL_RETURN_IF_ERROR(options.Validate());
-  std::unique_ptr<PgJobStore> store(new PgJobStore(std::make_unique<Pool>(options)));
-  CRIRL_RETURN_IF_ERROR(store->WithConnection("migrate", [](pqxx::connection& c) -> absl::Status {
+  std::unique_ptr<PgJobStore> store(new PgJobStore(std::make_unique<PgConnectionPool>(options)));
+  CRIRL_RETURN_IF_ERROR(WithConnection(store->pool_.get(), "migrate", [](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     txn.exec0("SET LOCAL client_min_messages = warning");
-    txn.exec_params0("SELECT pg_advisory_xact_lock($1)", kMigrationLockKey);
+    txn.exec_params("SELECT pg_advisory_xact_lock($1)", kMigrationLockKey);
     txn.exec0(
         "CREATE TABLE IF NOT EXISTS schema_migrations ("
         " version INTEGER PRIMARY KEY, applied TIMESTAMPTZ NOT NULL DEFAULT now())");
@@ -423,7 +429,7 @@ absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
     stored.mutable_create_time()->set_nanos(static_cast<int32_t>(ns % 1000000000));
   }
   bool created = false;
-  CRIRL_RETURN_IF_ERROR(WithConnection("put dataset", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "put dataset", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const int64_t size = static_cast<int64_t>(content.ByteSizeLong());  // also caches sizes
     // Waits for a concurrent upload of the same id to commit, then skips.
@@ -450,7 +456,7 @@ absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
 
 absl::StatusOr<v1::DatasetInfo> PgJobStore::GetDatasetInfo(const std::string& id) {
   v1::DatasetInfo info;
-  CRIRL_RETURN_IF_ERROR(WithConnection("get dataset", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "get dataset", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("get_dataset_info", id);
     if (r.empty()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
@@ -463,7 +469,7 @@ absl::StatusOr<v1::DatasetInfo> PgJobStore::GetDatasetInfo(const std::string& id
 absl::StatusOr<v1::store::DatasetContent> PgJobStore::GetDatasetContent(const std::string& id) {
   v1::store::DatasetContent content;
   CRIRL_RETURN_IF_ERROR(
-      WithConnection("get dataset content", [&](pqxx::connection& c) -> absl::Status {
+      WithConnection(pool_.get(), "get dataset content", [&](pqxx::connection& c) -> absl::Status {
         pqxx::work txn(c);
         const pqxx::result r = txn.exec_prepared("get_dataset_info", id);
         if (r.empty()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
@@ -483,7 +489,7 @@ absl::StatusOr<v1::store::DatasetContent> PgJobStore::GetDatasetContent(const st
 absl::StatusOr<std::vector<v1::DatasetInfo>> PgJobStore::ListDatasets(const std::string& after_id,
                                                                        int32_t limit) {
   std::vector<v1::DatasetInfo> out;
-  CRIRL_RETURN_IF_ERROR(WithConnection("list datasets", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "list datasets", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("list_datasets", after_id,
                                              int64_t{limit > 0 ? limit : INT32_MAX});
@@ -497,7 +503,7 @@ absl::StatusOr<std::vector<v1::DatasetInfo>> PgJobStore::ListDatasets(const std:
 }
 
 absl::Status PgJobStore::DeleteDataset(const std::string& id) {
-  return WithConnection("delete dataset", [&](pqxx::connection& c) -> absl::Status {
+  return WithConnection(pool_.get(), "delete dataset", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     if (txn.exec_prepared("lock_dataset", id).empty()) {
       return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
@@ -520,7 +526,7 @@ absl::Status PgJobStore::DeleteDataset(const std::string& id) {
 
 absl::Status PgJobStore::PutJob(const v1::Job& job) {
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
-  absl::Status st = WithConnection("put job", [&](pqxx::connection& c) -> absl::Status {
+  absl::Status st = WithConnection(pool_.get(), "put job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     txn.exec_prepared0("put_job", job.job_id(), job.request_id(), job.spec().dataset_id(),
                        int64_t{job.state()}, int64_t{job.attempts()},
@@ -537,7 +543,7 @@ absl::Status PgJobStore::PutJob(const v1::Job& job) {
 
 absl::StatusOr<v1::Job> PgJobStore::GetJob(const std::string& id) {
   v1::Job job;
-  CRIRL_RETURN_IF_ERROR(WithConnection("get job", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "get job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("get_job", id);
     if (r.empty()) return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
@@ -551,7 +557,7 @@ absl::StatusOr<std::optional<v1::Job>> PgJobStore::FindJobByRequestId(
     const std::string& request_id) {
   std::optional<v1::Job> job;
   if (request_id.empty()) return job;
-  CRIRL_RETURN_IF_ERROR(WithConnection("find job", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "find job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("find_job_by_request", request_id);
     if (r.empty()) return absl::OkStatus();
@@ -566,7 +572,7 @@ absl::StatusOr<std::vector<v1::Job>> PgJobStore::ListJobs(v1::JobState state,
                                                           const std::string& after_id,
                                                           int32_t limit) {
   std::vector<v1::Job> out;
-  CRIRL_RETURN_IF_ERROR(WithConnection("list jobs", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "list jobs", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("list_jobs", after_id, int64_t{state}, dataset_id,
                                              int64_t{limit > 0 ? limit : INT32_MAX});
@@ -580,7 +586,7 @@ absl::StatusOr<std::vector<v1::Job>> PgJobStore::ListJobs(v1::JobState state,
 }
 
 absl::Status PgJobStore::DeleteJob(const std::string& id) {
-  return WithConnection("delete job", [&](pqxx::connection& c) -> absl::Status {
+  return WithConnection(pool_.get(), "delete job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     // Events and the result go with the row (ON DELETE CASCADE).
     if (txn.exec_prepared("delete_job", id).affected_rows() == 0) {
@@ -594,7 +600,7 @@ absl::Status PgJobStore::DeleteJob(const std::string& id) {
 // ------------------------------------------------------------ events
 
 absl::Status PgJobStore::AppendEvent(const v1::JobEvent& event) {
-  return WithConnection("append event", [&](pqxx::connection& c) -> absl::Status {
+  return WithConnection(pool_.get(), "append event", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     CRIRL_ASSIGN_OR_RETURN(const std::optional<LockedJob> locked, LockJob(txn, event.job_id()));
     if (!locked.has_value()) {
@@ -620,7 +626,7 @@ absl::Status PgJobStore::AppendEvent(const v1::JobEvent& event) {
 absl::StatusOr<std::vector<v1::JobEvent>> PgJobStore::ListEvents(const std::string& job_id,
                                                                  int64_t after_sequence) {
   std::vector<v1::JobEvent> out;
-  CRIRL_RETURN_IF_ERROR(WithConnection("list events", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "list events", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     if (txn.exec_prepared("get_job", job_id).empty()) {
       return absl::NotFoundError(absl::StrCat("job '", job_id, "' not found"));
@@ -639,7 +645,7 @@ absl::StatusOr<std::vector<v1::JobEvent>> PgJobStore::ListEvents(const std::stri
 
 absl::Status PgJobStore::PutResult(const std::string& job_id,
                                    const v1::store::StoredResult& result) {
-  return WithConnection("put result", [&](pqxx::connection& c) -> absl::Status {
+  return WithConnection(pool_.get(), "put result", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     if (txn.exec_prepared("get_job", job_id).empty()) {
       return absl::NotFoundError(absl::StrCat("job '", job_id, "' not found"));
@@ -652,7 +658,7 @@ absl::Status PgJobStore::PutResult(const std::string& job_id,
 
 absl::StatusOr<v1::store::StoredResult> PgJobStore::GetResult(const std::string& job_id) {
   v1::store::StoredResult result;
-  CRIRL_RETURN_IF_ERROR(WithConnection("get result", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "get result", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("get_result", job_id);
     if (r.empty()) return absl::NotFoundError(absl::StrCat("no result for job '", job_id, "'"));
@@ -666,7 +672,7 @@ absl::StatusOr<v1::store::StoredResult> PgJobStore::GetResult(const std::string&
 
 absl::Status PgJobStore::CreateJob(const v1::Job& job, const std::string& message) {
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
-  absl::Status st = WithConnection("create job", [&](pqxx::connection& c) -> absl::Status {
+  absl::Status st = WithConnection(pool_.get(), "create job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     txn.exec_prepared0("insert_job", job.job_id(), job.request_id(), job.spec().dataset_id(),
                        int64_t{job.state()}, int64_t{job.attempts()},
@@ -687,7 +693,7 @@ absl::Status PgJobStore::CreateJob(const v1::Job& job, const std::string& messag
 absl::StatusOr<v1::Job> PgJobStore::UpdateJob(const std::string& job_id,
                                               const JobUpdate& update) {
   v1::Job job;
-  CRIRL_RETURN_IF_ERROR(WithConnection("update job", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "update job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     CRIRL_ASSIGN_OR_RETURN(std::optional<LockedJob> locked, LockJob(txn, job_id));
     if (!locked.has_value()) return absl::NotFoundError(absl::StrCat("job '", job_id, "' not found"));
@@ -725,7 +731,7 @@ absl::StatusOr<std::optional<ClaimedJob>> PgJobStore::ClaimJob(const std::string
                                                                absl::Duration ttl,
                                                                const std::string& message) {
   std::optional<ClaimedJob> claimed;
-  CRIRL_RETURN_IF_ERROR(WithConnection("claim job", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "claim job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("claim_next", int64_t{v1::JOB_STATE_QUEUED});
     if (r.empty()) return absl::OkStatus();
@@ -749,7 +755,7 @@ absl::StatusOr<std::optional<ClaimedJob>> PgJobStore::ClaimJob(const std::string
 
 absl::StatusOr<bool> PgJobStore::RenewLease(const Lease& lease, absl::Duration ttl) {
   bool cancel = false;
-  CRIRL_RETURN_IF_ERROR(WithConnection("renew lease", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "renew lease", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("renew_lease", lease.job_id, lease.token,
                                              Micros(ttl), int64_t{v1::JOB_STATE_RUNNING});
@@ -767,7 +773,7 @@ absl::StatusOr<bool> PgJobStore::RenewLease(const Lease& lease, absl::Duration t
 
 absl::StatusOr<std::vector<Lease>> PgJobStore::ListExpiredLeases(int32_t limit) {
   std::vector<Lease> out;
-  CRIRL_RETURN_IF_ERROR(WithConnection("expired leases", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "expired leases", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r =
         txn.exec_prepared("expired_leases", int64_t{v1::JOB_STATE_RUNNING}, int64_t{limit});
@@ -779,7 +785,7 @@ absl::StatusOr<std::vector<Lease>> PgJobStore::ListExpiredLeases(int32_t limit) 
 
 absl::StatusOr<std::map<v1::JobState, int64_t>> PgJobStore::CountJobs() {
   std::map<v1::JobState, int64_t> out;
-  CRIRL_RETURN_IF_ERROR(WithConnection("count jobs", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "count jobs", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     for (const pqxx::row& row : txn.exec_prepared("count_jobs")) {
       out[static_cast<v1::JobState>(row[0].as<int>())] = row[1].as<int64_t>();

@@ -43,7 +43,6 @@
 #define CRIRL_SERVER_JOBS_PG_JOB_STORE_H_
 
 #include <cstdint>
-#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -54,11 +53,9 @@
 #include "absl/status/statusor.h"
 #include "server/jobs/job_store.h"
 
-namespace pqxx {
-class connection;
-}
-
 namespace crirl::jobs {
+
+class PgConnectionPool;  // pg_job_store.cc
 
 struct PgJobStoreOptions {
   // libpq connection string or URI, e.g. postgresql://crirl@db:5432/crirl.
@@ -117,12 +114,8 @@ class PgJobStore : public JobStore {
   absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override;
 
  private:
-  class Pool;
-  explicit PgJobStore(std::unique_ptr<Pool> pool);
-  // Runs `body` on a pooled connection; converts libpqxx exceptions.
-  absl::Status WithConnection(const char* what,
-                              const std::function<absl::Status(pqxx::connection&)>& body);
-  std::unique_ptr<Pool> pool_;
+  explicit PgJobStore(std::unique_ptr<PgConnectionPool> pool);
+  std::unique_ptr<PgConnectionPool> pool_;
 };
 
 }  // namespace crirl::jobs

@@ -35,7 +35,9 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "proto/convert/convert.h"
+#include "server/jobs/pg_job_store.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "tests/support/pg_test_database.h"
 
 namespace crirl::jobs {
 namespace {
@@ -864,6 +866,58 @@ TEST(JobManager, StartRequeuesJobsFoundRunningAfterACrash) {
   EXPECT_EQ(cancelled.state(), v1::JOB_STATE_CANCELLED);
   EXPECT_EQ(cancelled.error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
   EXPECT_EQ(cancelled.attempts(), 1) << "not run again";
+}
+
+// Two replicas: two managers, each with its own connection pool, on one
+// PostgreSQL database. Every job runs exactly once (one "started" event,
+// attempts 1), and a watch on either manager follows jobs the other runs.
+TEST(JobManager, TwoManagersOnOnePostgresDatabaseRunEveryJobOnce) {
+  const testing::PgTestDatabase db = testing::NewPgTestDatabase("two_managers");
+  if (!db.skip.empty()) GTEST_SKIP() << db.skip;
+  PgJobStoreOptions pg;
+  pg.dsn = db.dsn;
+  auto store_a = PgJobStore::Open(pg);
+  ASSERT_TRUE(store_a.ok()) << store_a.status();
+  auto store_b = PgJobStore::Open(pg);
+  ASSERT_TRUE(store_b.ok()) << store_b.status();
+  ASSERT_TRUE((*store_a)->PutDataset(Taxi().info, Taxi().content).ok());
+  JobManagerOptions options;
+  options.workers = 1;
+  options.owner = "replica-a";
+  auto a = JobManager::Start(store_a->get(), options);
+  ASSERT_TRUE(a.ok()) << a.status();
+  options.owner = "replica-b";
+  auto b = JobManager::Start(store_b->get(), options);
+  ASSERT_TRUE(b.ok()) << b.status();
+
+  std::vector<std::string> ids;
+  for (int i = 0; i < 6; ++i) {
+    JobManager* m = (i % 2 == 0 ? a : b)->get();
+    auto job = m->Submit(TaxiSpec(), absl::StrCat("req-", i));
+    ASSERT_TRUE(job.ok()) << job.status();
+    ids.push_back(job->job_id());
+  }
+  // The same request_id on the other replica answers with the same job.
+  auto again = (*b)->Submit(TaxiSpec(), "req-0");
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->job_id(), ids[0]);
+
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const Watched w = WatchToEnd((i % 2 == 0 ? b : a)->get(), ids[i]);  // the other one
+    ASSERT_TRUE(w.status.ok()) << w.status;
+    ExpectContiguous(w.events, 1);
+    int started = 0;
+    for (const v1::JobEvent& e : w.events) started += e.message() == "started";
+    EXPECT_EQ(started, 1) << ids[i];
+    ASSERT_FALSE(w.events.empty());
+    EXPECT_EQ(w.events.back().state(), v1::JOB_STATE_SUCCEEDED);
+    const v1::Job job = GetOrDie(a->get(), ids[i]);
+    EXPECT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED);
+    EXPECT_EQ(job.attempts(), 1);
+    auto result = (*store_b)->GetResult(ids[i]);
+    ASSERT_TRUE(result.ok()) << result.status();
+    EXPECT_EQ(result->table_size(), 501);
+  }
 }
 
 }  // namespace
