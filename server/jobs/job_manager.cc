@@ -438,12 +438,18 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
                                                        return true;
                                                      },
                                                      p.message));
+    if (absl::IsFailedPrecondition(updated.status())) {
+      lost = true;  // the lease is gone: stop without writing
+      return false;
+    }
+    if (absl::IsUnavailable(updated.status())) {
+      // A transient store failure costs one progress event, not the run:
+      // the final write (fenced) decides, and if it cannot be made either
+      // the lease expires and the job runs again.
+      return true;
+    }
     if (!updated.ok()) {
-      if (absl::IsFailedPrecondition(updated.status())) {
-        lost = true;
-      } else {
-        store_error = updated.status();
-      }
+      store_error = updated.status();
       return false;
     }
     return true;
@@ -528,9 +534,9 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
   }
   // If even this write fails the job stays RUNNING in the store, its lease
   // expires, and a replica (this one after a restart) re-queues it.
-  if (Update(id, fenced(mutate, message)).ok() && final_state != v1::JOB_STATE_QUEUED) {
-    metrics_->JobFinished(final_state);
-  }
+  const absl::Status written = Update(id, fenced(mutate, message)).status();
+  if (written.ok() && final_state != v1::JOB_STATE_QUEUED) metrics_->JobFinished(final_state);
+  if (absl::IsFailedPrecondition(written)) metrics_->LeaseLost();
 }
 
 // ------------------------------------------------------------ API

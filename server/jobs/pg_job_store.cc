@@ -138,6 +138,7 @@ constexpr std::pair<const char*, const char*> kStatements[] = {
 absl::Status FromSqlState(const std::string& state, const std::string& message) {
   if (state == "23505") return absl::AlreadyExistsError(message);
   if (state == "40001" || state == "40P01" || absl::StartsWith(state, "08") ||
+      state == "55P03" || state == "25P03" || state == "57014" ||
       state == "57P01" || state == "57P02" || state == "57P03") {
     return absl::UnavailableError(message);
   }
@@ -311,6 +312,10 @@ absl::Status PgJobStoreOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("max_connections: ", max_connections, " must be >= 1"));
   }
+  if (lock_timeout < absl::Milliseconds(1) || idle_in_transaction_timeout < absl::Milliseconds(1)) {
+    return absl::InvalidArgumentError(
+        "lock_timeout, idle_in_transaction_timeout: must be >= 1ms");
+  }
   return absl::OkStatus();
 }
 
@@ -337,6 +342,13 @@ class PgConnectionPool {
     }
     try {
       auto c = std::make_unique<pqxx::connection>(options_.dsn);
+      {
+        pqxx::nontransaction session(*c);
+        session.exec(absl::StrCat(
+            "SET lock_timeout = ", absl::ToInt64Milliseconds(options_.lock_timeout),
+            "; SET idle_in_transaction_session_timeout = ",
+            absl::ToInt64Milliseconds(options_.idle_in_transaction_timeout)));
+      }
       for (const auto& [name, sql] : kStatements) c->prepare(name, sql);
       return c;
     } catch (...) {

@@ -51,6 +51,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/time/time.h"
 #include "server/jobs/job_store.h"
 
 namespace crirl::jobs {
@@ -62,6 +63,14 @@ struct PgJobStoreOptions {
   std::string dsn;
   // Connections in the pool (>= 1); size it to workers + concurrent RPCs.
   int32_t max_connections = 8;
+  // Session settings of every connection. A statement waiting longer than
+  // lock_timeout for a row lock fails (UNAVAILABLE, retried by the caller),
+  // and PostgreSQL ends a session left idle inside a transaction for
+  // idle_in_transaction_timeout: a frozen or partitioned replica cannot hold
+  // a job's row lock, and so keep the other replicas from taking the job
+  // over, for longer than that.
+  absl::Duration lock_timeout = absl::Seconds(5);                 // > 0
+  absl::Duration idle_in_transaction_timeout = absl::Seconds(5);  // > 0
   absl::Status Validate() const;
 };
 

@@ -109,6 +109,7 @@ for _ in $(seq 1 1200); do
   [ -n "$victim" ] && [ "$done_jobs" -ge 2 ] && break
   victim=""; sleep 0.05
 done
+echo "kill -9 of replica a (pid ${pid[a]}) while it runs $victim, $done_jobs of 20 jobs finished"
 kill -KILL "${pid[a]}"; wait "${pid[a]}" 2>/dev/null; unset 'pid[a]'
 if [ -n "$victim" ]; then passed=$((passed+1)); else
   failed=$((failed+1)); echo "FAIL kill-mid-job: replica a never ran a job"
@@ -125,13 +126,13 @@ for i in "${!jobs[@]}"; do
     *) echo "FAIL events of $j: $verdict" ;;
   esac
 done
-check all-succeeded 0 "20" -- bash -c "'$CRIRL' list --server '${addr[b]}' --state succeeded --all | wc -l"
-check exactly-once 0 "20" -- echo "$ok"
+check all-succeeded 0 "" -- test "$("$CRIRL" list --server "${addr[b]}" --state succeeded --all | wc -l)" -eq 20
+check exactly-once 0 "" -- test "$ok" -eq 20
 check victim-rerun 0 "attempts: 2" -- "$CRIRL" status --server "${addr[b]}" --job "$victim"
 check victim-requeued 0 "re-queued after a restart or a lost replica" -- \
   "$CRIRL" watch --server "${addr[b]}" --job "$victim"
 # Only jobs A was running were re-run (one worker: exactly the victim).
-check one-rerun 0 "1" -- echo "$twice"
+check one-rerun 0 "" -- test "$twice" -eq 1
 for k in 0 1 2 3; do
   # shellcheck disable=SC2086
   check "solve-$k" 0 "ECO-Q" -- "$CRIRL" solve "${DATA[@]}" ${SPECS[$k]} --table "$dir/ref$k.csv"
@@ -140,7 +141,7 @@ same=0
 for i in "${!jobs[@]}"; do
   cmp -s "$dir/${jobs[$i]}.csv" "$dir/ref${job_spec[$i]}.csv" && same=$((same+1))
 done
-check results-identical 0 "20" -- echo "$same"
+check results-identical 0 "" -- test "$same" -eq 20
 check claims-metric 0 "" -- test "$(metric crirl_lease_claims_total b)" -ge 10
 
 # --- 2. partition: B frozen past its lease while running; C takes over.
@@ -163,8 +164,8 @@ for _ in $(seq 1 600); do
   [ "$lost" = "1" ] && break
   sleep 0.1
 done
-check partitioned-running 0 "1" -- echo "$running"
-check partitioned-abandons 0 "1" -- echo "$lost"
+check partitioned-running 0 "" -- test "$running" -eq 1
+check partitioned-abandons 0 "" -- test "$lost" = 1
 verdict=$(events_ok "$slow" "${addr[c]}")
 check partition-once 0 "ok 2" -- echo "$verdict"
 "$CRIRL" result --server "${addr[b]}" --job "$slow" --table "$dir/slow-after.csv" >/dev/null 2>&1

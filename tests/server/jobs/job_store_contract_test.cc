@@ -33,6 +33,8 @@
 #include "tests/server/jobs/store_test_util.h"
 #include "tests/support/pg_test_database.h"
 
+#include <pqxx/pqxx>
+
 namespace crirl::jobs {
 namespace {
 
@@ -59,6 +61,7 @@ class JobStoreContract : public ::testing::TestWithParam<StoreKind> {
     }
     const testing::PgTestDatabase db = testing::NewPgTestDatabase(name);
     if (!db.skip.empty()) GTEST_SKIP() << db.skip;
+    dsn_ = db.dsn;
     PgJobStoreOptions options;
     options.dsn = db.dsn;
     auto store = PgJobStore::Open(options);
@@ -70,9 +73,11 @@ class JobStoreContract : public ::testing::TestWithParam<StoreKind> {
     if (!dir_.empty()) std::filesystem::remove_all(dir_);
   }
   JobStore* Store() { return store_.get(); }
+  const std::string& dsn() const { return dsn_; }
 
  private:
   std::filesystem::path dir_;
+  std::string dsn_;  // PostgreSQL only
   std::unique_ptr<JobStore> store_;
 };
 
@@ -628,6 +633,43 @@ TEST_P(JobStoreContract, AReplicaWhoseLeaseExpiredCannotOverwriteTheTakeover) {
   for (const v1::JobEvent& e : *events) succeeded += e.state() == v1::JOB_STATE_SUCCEEDED;
   EXPECT_EQ(succeeded, 1);
   EXPECT_EQ(store->GetJob("job-1")->state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+// PostgreSQL only: a replica frozen inside a transaction (SIGSTOP, a
+// partition) holds the job's row lock. Other replicas' writes give up after
+// lock_timeout (UNAVAILABLE, retried) instead of hanging, and the server
+// ends the frozen session after idle_in_transaction_timeout, so the job can
+// be taken over.
+TEST_P(JobStoreContract, AFrozenTransactionCannotHoldAJobForever) {
+  if (GetParam() != StoreKind::kPostgres) GTEST_SKIP() << "row locks across processes: PostgreSQL";
+  PgJobStoreOptions options;
+  options.dsn = dsn();
+  options.lock_timeout = absl::Milliseconds(200);
+  options.idle_in_transaction_timeout = absl::Milliseconds(500);
+  auto opened = PgJobStore::Open(options);
+  ASSERT_TRUE(opened.ok()) << opened.status();
+  PgJobStore* store = opened->get();
+  ASSERT_TRUE(store->CreateJob(Queued("job-1"), "queued").ok());
+
+  pqxx::connection frozen(dsn());
+  {
+    pqxx::nontransaction session(frozen);
+    session.exec("SET idle_in_transaction_session_timeout = 500");
+  }
+  auto txn = std::make_unique<pqxx::work>(frozen);
+  txn->exec("SELECT 1 FROM jobs WHERE id = 'job-1' FOR UPDATE");
+  JobUpdate cancel;
+  cancel.mutate = [](v1::Job* j, std::string*) {
+    j->set_state(v1::JOB_STATE_CANCELLED);
+    return true;
+  };
+  const absl::Status blocked = store->UpdateJob("job-1", cancel).status();
+  EXPECT_EQ(blocked.code(), absl::StatusCode::kUnavailable) << blocked;
+  absl::SleepFor(absl::Milliseconds(1500));  // past the frozen session's idle timeout
+  const absl::Status after = store->UpdateJob("job-1", cancel).status();
+  EXPECT_TRUE(after.ok()) << after;
+  EXPECT_EQ(store->GetJob("job-1")->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_ANY_THROW(txn->commit()) << "the server ended the frozen session";
 }
 
 }  // namespace
