@@ -1,8 +1,10 @@
+// Over 500 lines by choice: the job state machine (submit, claim, run,
+// cancel, recover, watch) shares one mutex and one event log, and every
+// transition must be read next to the others to see that a job's row and
+// its events change together; splitting it would expose the lock.
 #include "server/jobs/job_manager.h"
 
 #include <unistd.h>
-
-#include "core/continuous_crirl.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -14,6 +16,7 @@
 #include <string>
 #include <thread>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "absl/base/const_init.h"
@@ -22,11 +25,14 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
-#include "client/io/result_json.h"
+#include "core/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/progress.h"
 #include "core/status_macros.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
+#include "proto/convert/dataset.h"
+#include "proto/convert/job_spec.h"
+#include "proto/convert/stored_result.h"
 
 namespace crirl::jobs {
 namespace {
@@ -81,35 +87,29 @@ void SetError(v1::Job* job, const absl::Status& status) {
   job->mutable_error()->set_message(std::string(status.message()));
 }
 
-// What a finished run stores: the result and the summary for the last event.
-struct SolvedJob {
-  v1::store::StoredResult stored;
-  CrIrlSummary summary;
-};
-
 // The CR-IRL run of one job: content -> core types -> SolveFinite or
-// SolveContinuous -> stored result. Exceptions (Eigen's bad_alloc on huge
+// SolveContinuous -> stored result (whose diagnostics carry the summary
+// JSON, built once). `options` were converted from the spec once, at
+// submission or (for a job submitted to another replica, or recovered after
+// a restart) just before the run. Exceptions (Eigen's bad_alloc on huge
 // data) become statuses so that a worker thread never takes the process down.
-absl::StatusOr<SolvedJob> Solve(const std::string& job_id,
-                                const v1::store::DatasetContent& content,
-                                const v1::JobSpec& spec, const ProgressCallback& progress) {
+absl::StatusOr<v1::store::StoredResult> Solve(const std::string& job_id,
+                                              const v1::store::DatasetContent& content,
+                                              const convert::JobOptions& options,
+                                              const ProgressCallback& progress) {
   try {
-    if (content.header().has_continuous()) {
+    if (const auto* continuous = std::get_if<ContinuousCrIrlOptions>(&options)) {
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset dataset, convert::ToContinuousDataset(content));
-      CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlOptions options,
-                             convert::ToContinuousOptions(spec, content.header()));
       CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
-                             SolveContinuous(dataset, options, progress));
-      return SolvedJob{convert::ToStoredResult(job_id, result), result.summary};
+                             SolveContinuous(dataset, *continuous, progress));
+      return convert::ToStoredResult(job_id, result);
     }
     CRIRL_ASSIGN_OR_RETURN(FiniteDataset dataset, convert::ToFiniteDataset(content));
-    CRIRL_ASSIGN_OR_RETURN(CrIrlOptions options,
-                           convert::ToFiniteOptions(spec, content.header()));
     const Matrix features = convert::StateFeatures(content.header().finite());
-    CRIRL_ASSIGN_OR_RETURN(
-        CrIrlResult result,
-        SolveFinite(dataset, features.size() > 0 ? &features : nullptr, options, progress));
-    return SolvedJob{convert::ToStoredResult(job_id, result), result.summary};
+    CRIRL_ASSIGN_OR_RETURN(CrIrlResult result,
+                           SolveFinite(dataset, features.size() > 0 ? &features : nullptr,
+                                       std::get<CrIrlOptions>(options), progress));
+    return convert::ToStoredResult(job_id, result);
   } catch (const std::bad_alloc&) {
     return absl::ResourceExhaustedError("out of memory while running CR-IRL");
   } catch (const std::exception& e) {
@@ -200,6 +200,11 @@ class JobManager::Impl {
   absl::CondVar work_cv_;    // a job was queued here or stopping_
   absl::CondVar events_cv_;  // event_version_ changed or stopping_
   std::map<std::string, RunState> running_ ABSL_GUARDED_BY(mu_);
+  // Options converted at Submit, taken by the worker that runs the job if it
+  // is one of this replica's (others convert the spec again). Bounded to
+  // max_queued_jobs entries, dropping the oldest: those are the likeliest to
+  // have been claimed by another replica.
+  std::map<std::string, convert::JobOptions> planned_ ABSL_GUARDED_BY(mu_);
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   bool lease_stop_ ABSL_GUARDED_BY(mu_) = false;
   uint64_t event_version_ ABSL_GUARDED_BY(mu_) = 0;
@@ -455,10 +460,22 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
     return true;
   };
 
-  absl::StatusOr<SolvedJob> result = [&]() -> absl::StatusOr<SolvedJob> {
+  std::optional<convert::JobOptions> planned;
+  {
+    absl::MutexLock lock(&mu_);
+    if (auto it = planned_.find(id); it != planned_.end()) {
+      planned = std::move(it->second);
+      planned_.erase(it);
+    }
+  }
+  absl::StatusOr<v1::store::StoredResult> result =
+      [&]() -> absl::StatusOr<v1::store::StoredResult> {
     CRIRL_ASSIGN_OR_RETURN(const v1::store::DatasetContent content,
                            store_->GetDatasetContent(job.spec().dataset_id()));
-    return Solve(id, content, job.spec(), callback);
+    if (!planned.has_value()) {
+      CRIRL_ASSIGN_OR_RETURN(planned, convert::ToJobOptions(job.spec(), content.header()));
+    }
+    return Solve(id, content, *planned, callback);
   }();
   metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(absl::Now() - phase_start));
   {
@@ -474,7 +491,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
 
   absl::Status outcome = result.status();
   if (result.ok()) {
-    const std::string summary = io::SummaryToJson(result->summary).dump();
+    const std::string& summary = result->header().diagnostics().summary_json();
     JobUpdate done = fenced(
         [&](v1::Job* j, std::string*) {
           j->set_state(v1::JOB_STATE_SUCCEEDED);
@@ -484,7 +501,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
         },
         "succeeded");
     done.summary_json = summary;
-    done.result = &result->stored;  // the result and SUCCEEDED commit together
+    done.result = &*result;  // the result and SUCCEEDED commit together
     outcome = Update(id, done).status();
     if (outcome.ok()) {
       metrics_->JobFinished(v1::JOB_STATE_SUCCEEDED);
@@ -575,9 +592,8 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
         absl::StrCat("spec.dataset_id: dataset '", spec.dataset_id(), "' not found"));
   }
   CRIRL_RETURN_IF_ERROR(info.status());
-  CRIRL_RETURN_IF_ERROR(info->header().has_continuous()
-                            ? convert::ToContinuousOptions(spec, info->header()).status()
-                            : convert::ToFiniteOptions(spec, info->header()).status());
+  CRIRL_ASSIGN_OR_RETURN(convert::JobOptions options,
+                         convert::ToJobOptions(spec, info->header()));
   // The queue is the store's, shared by all replicas.
   CRIRL_ASSIGN_OR_RETURN(const auto counts, store_->CountJobs());
   const auto queued_it = counts.find(v1::JOB_STATE_QUEUED);
@@ -603,6 +619,10 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   CRIRL_RETURN_IF_ERROR(created);
   NotifyEvent();
   absl::MutexLock lock(&mu_);
+  planned_.emplace(job.job_id(), std::move(options));
+  while (static_cast<int64_t>(planned_.size()) > options_.max_queued_jobs) {
+    planned_.erase(planned_.begin());
+  }
   work_cv_.SignalAll();  // the lease thread waits on it too
   return job;
 }
@@ -631,6 +651,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const std::string& job_id) {
   if (auto running = running_.find(job_id); running != running_.end()) {
     running->second.cancel = true;  // a job of this replica stops at once
   }
+  if (IsFinished(job.state())) planned_.erase(job_id);
   return job;
 }
 

@@ -16,7 +16,7 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "core/status_macros.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
 
 namespace crirl::jobs {
 namespace {

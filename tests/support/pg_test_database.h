@@ -17,7 +17,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 
-namespace crirl::testing {
+namespace crirl::testutil {
 
 struct PgTestDatabase {
   std::string dsn;   // empty when skipped
@@ -63,6 +63,6 @@ inline PgTestDatabase NewPgTestDatabase(const std::string& name) {
   return {absl::StrCat(dsn, "/", db), ""};
 }
 
-}  // namespace crirl::testing
+}  // namespace crirl::testutil
 
 #endif  // CRIRL_TESTS_SUPPORT_PG_TEST_DATABASE_H_

@@ -26,7 +26,7 @@
 #include "absl/time/time.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
 #include "server/jobs/job_store.h"
 #include "server/jobs/pg_job_store.h"
 #include "server/jobs/sqlite_job_store.h"
@@ -59,7 +59,7 @@ class JobStoreContract : public ::testing::TestWithParam<StoreKind> {
       store_ = *std::move(store);
       return;
     }
-    const testing::PgTestDatabase db = testing::NewPgTestDatabase(name);
+    const testutil::PgTestDatabase db = testutil::NewPgTestDatabase(name);
     if (!db.skip.empty()) GTEST_SKIP() << db.skip;
     dsn_ = db.dsn;
     PgJobStoreOptions options;
@@ -140,7 +140,7 @@ TEST_P(JobStoreContract, PutDatasetIsIdempotentByContentId) {
   auto content = store->GetDatasetContent(taxi.info.dataset_id());
   ASSERT_TRUE(content.ok()) << content.status();
   EXPECT_EQ(Bytes(*content), Bytes(taxi.content));
-  EXPECT_EQ(convert::ContentId(Bytes(*content)), taxi.info.dataset_id());
+  EXPECT_EQ(*convert::ContentId(Bytes(*content)), taxi.info.dataset_id());
 }
 
 TEST_P(JobStoreContract, MissingDatasetIsNotFound) {

@@ -11,7 +11,8 @@
 #include "core/envs/taxi_expert.h"
 #include "core/finite_mdp.h"
 #include "gtest/gtest.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/content_id.h"
+#include "proto/convert/dataset_builder.h"
 #include "server/jobs/job_store.h"
 
 namespace crirl::jobs::store_test {
