@@ -28,7 +28,7 @@ target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
 # interfaces.
 add_library(crirl_metrics STATIC metrics/prometheus_metrics.cc)
 target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_proto absl::status
+target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
   prometheus-cpp::core prometheus-cpp::pull)
 
 add_executable(crirl_server main.cc)
