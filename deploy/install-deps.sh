@@ -21,7 +21,7 @@ RUNTIME_PACKAGES=(
   ca-certificates
   libabsl20220623 libgrpc++1.51 libgrpc29 libprotobuf32
   libspdlog1.10 libfmt9 libsqlite3-0 libssl3
-  libdsdp-5.8gf libglpk40 liblapack3 libblas3
+  libdsdp-5.8gf libglpk40 liblapack3 libblas3 libumfpack5
   libpqxx-6.4 libpq5 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0
 )
 
@@ -33,7 +33,7 @@ BUILD_PACKAGES=(
   libspdlog-dev libfmt-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
   libsqlite3-dev libnanoflann-dev libssl-dev
-  libdsdp-dev libglpk-dev liblapack-dev libblas-dev
+  libdsdp-dev libglpk-dev liblapack-dev libblas-dev libsuitesparse-dev
   libpqxx-dev prometheus-cpp-dev
   postgresql-15 postgresql-client-15
   python3 python3-grpcio python3-protobuf curl
