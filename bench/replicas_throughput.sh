@@ -6,7 +6,7 @@
 # real deployment), generates Taxi-100 demonstrations (100 episodes, seed
 # 11), and for each configuration submits JOBS tr-proj jobs (eps 0) and
 # times from the first submission to the last SUCCEEDED:
-#   sqlite x1   one replica on an SQLite file
+#   sqlite x1   one replica on an SQLite file (first and last)
 #   pg x1/2/3   1, 2, 3 replicas on one fresh database
 # every replica with --workers 1. Prints one line per configuration:
 #   config replicas jobs seconds jobs_per_min seconds_per_job
@@ -66,8 +66,11 @@ run() {  # run CONFIG REPLICAS STORE
 }
 
 echo "config replicas succeeded seconds jobs_per_min seconds_per_job"
-run sqlite 1 "$work/bench.db"
+# SQLite before and after the PostgreSQL runs, so that a change in the
+# machine's load shows up as a difference between the two SQLite lines.
+run sqlite 1 "$work/bench1.db"
 for n in 1 2 3; do
   dsn=$(bash "$PG" createdb "$work/pg" "bench_$n")
   run pg "$n" "$dsn"
 done
+run sqlite 1 "$work/bench2.db"

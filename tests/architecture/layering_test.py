@@ -30,7 +30,7 @@ ALLOWED = {
     "client/lib": ["core", "proto", "proto/convert"],
     "client/cli": CORE_TIERS + ["proto", "proto/convert", "client/lib"],
     "client/examples": ["core", "core/envs", "proto", "client/lib"],
-    "bench": CORE_TIERS,
+    "bench": CORE_TIERS + ["proto", "server/jobs"],
 }
 # System headers that the core tiers must not use (STYLE.md: core is math).
 CORE_FORBIDDEN = re.compile(r"#include\s*[<\"](grpcpp/|grpc/|google/protobuf/|spdlog/|thread>)")
