@@ -86,26 +86,34 @@ DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
 SPECS=("--eps 0" "--eps 0.05" "--eps 0.1" "--eps 0.2")
 
 # --- 1. kill -9 one of two replicas during 20 jobs.
+# A starts first and takes the even jobs, so that it is sure to be running one
+# when it is killed even on a loaded machine (with both replicas racing from
+# the start, a starved A could see B claim every job); B then joins, takes the
+# odd jobs and shares the queue.
 start_replica a
-start_replica b
 check metrics-served 0 "crirl_workers 1" -- curl -s "http://${metrics[a]}/metrics"
 dataset=$("$CRIRL" upload --server "${addr[a]}" "${DATA[@]}" --quiet)
 jobs=(); job_spec=()
-for i in $(seq 0 19); do
-  k=$((i % 4)); r=$([ $((i % 2)) -eq 0 ] && echo a || echo b)
+submit_job() {  # submit_job INDEX REPLICA
+  local k=$(($1 % 4))
   # shellcheck disable=SC2086
-  j=$("$CRIRL" submit --server "${addr[$r]}" --dataset "$dataset" ${SPECS[$k]})
-  jobs+=("$j"); job_spec+=("$k")
-done
+  jobs[$1]=$("$CRIRL" submit --server "${addr[$2]}" --dataset "$dataset" ${SPECS[$k]})
+  job_spec[$1]=$k
+}
+for i in $(seq 0 2 18); do submit_job "$i" a; done
+start_replica b
+for i in $(seq 1 2 19); do submit_job "$i" b; done
 if [ "${#jobs[@]}" -ne 20 ] || [ -z "${jobs[19]}" ]; then
   echo "FAIL submit: ${jobs[*]}"; echo "$passed passed, $((failed+1)) failed"; exit 1
 fi
 # Kill A while it runs a job (its lease rows name it host:pid), after some
 # jobs have finished so that the kill falls mid-run, not at the start.
-victim=""
-for _ in $(seq 1 1200); do
-  done_jobs=$("${PSQL[@]}" -c "SELECT count(*) FROM jobs WHERE state = 3")
-  victim=$("${PSQL[@]}" -c "SELECT id FROM jobs WHERE state = 2 AND lease_owner LIKE '%:${pid[a]}'")
+victim=""; done_jobs=0
+deadline=$((SECONDS + 240))
+while [ $SECONDS -lt $deadline ]; do
+  row=$("${PSQL[@]}" -c "SELECT (SELECT count(*) FROM jobs WHERE state = 3) || ' ' ||
+    coalesce((SELECT id FROM jobs WHERE state = 2 AND lease_owner LIKE '%:${pid[a]}' LIMIT 1), '')")
+  done_jobs=${row%% *}; victim=${row#* }; [ "$victim" = "$row" ] && victim=""
   [ -n "$victim" ] && [ "$done_jobs" -ge 2 ] && break
   victim=""; sleep 0.05
 done
@@ -142,7 +150,7 @@ for i in "${!jobs[@]}"; do
   cmp -s "$dir/${jobs[$i]}.csv" "$dir/ref${job_spec[$i]}.csv" && same=$((same+1))
 done
 check results-identical 0 "" -- test "$same" -eq 20
-check claims-metric 0 "" -- test "$(metric crirl_lease_claims_total b)" -ge 10
+check claims-metric 0 "" -- test "$(metric crirl_lease_claims_total b)" -ge 2  # at least the re-run of the victim and one job of its own
 
 # --- 2. partition: B frozen past its lease while running; C takes over.
 SLOW=(--criterion tr-heu --definiteness-ratio 0.5)
