@@ -18,3 +18,4 @@ target_link_libraries(crirl_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
   PRIVATE absl::str_format ${DSDP_LIBRARY} ${GLPK_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
 target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR} ${GLPK_INCLUDE_DIR})
+add_subdirectory(formats)

@@ -20,6 +20,8 @@ crirl_add_tests(core LIBS crirl_core)
 crirl_add_tests(core/eval LIBS crirl_core)
 crirl_add_tests(core/baselines LIBS crirl_core)
 crirl_add_tests(client LIBS crirl_client_io crirl_core)
+# Readers of Minari/D4RL HDF5, imitation npz, JSONL (fixtures by python3-h5py at test time).
+crirl_add_tests(core/formats LIBS crirl_dataset_formats)
 if(TARGET crirl_convert)
   crirl_add_tests(proto/convert LIBS crirl_convert)
 endif()

@@ -1,0 +1,107 @@
+// One reader interface for expert demonstrations in the formats the field
+// keeps them in (docs/file-formats.md):
+//
+//   kCsv    crirl's CSV (client/io/csv.h, client/io/continuous_csv.h), with
+//           foreign column names mapped by DatasetReadOptions::columns and
+//           tab-separated files (.tsv) accepted;
+//   kHdf5   Minari (episode_N groups) and D4RL (flat arrays) HDF5 files
+//           (hdf5_dataset.h);
+//   kNpz    imitation's saved trajectories (obs, acts, infos, terminal, rews,
+//           indices) in a numpy .npz archive (npz_dataset.h);
+//   kJsonl  one step or one episode per line (jsonl_dataset.h).
+//
+// Every reader returns either a FiniteDataset (integer / Discrete states and
+// actions) or a ContinuousDataset (real / Box ones) that passed the core's
+// validation, so a command never sees a format. Errors are InvalidArgument
+// naming the file, the dataset or key, and the index ("d.h5:episode_3/actions[7]:
+// ..."), NotFound when the file cannot be opened; a file that is not what its
+// extension says gets an InvalidArgument saying so, never a crash.
+#ifndef CRIRL_CORE_FORMATS_DATASET_READER_H_
+#define CRIRL_CORE_FORMATS_DATASET_READER_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/continuous_dataset.h"
+#include "core/trajectory.h"
+
+namespace crirl::formats {
+
+enum class DatasetFormat { kAuto, kCsv, kTsv, kHdf5, kNpz, kJsonl };
+
+// "auto", "csv", "tsv", "hdf5" (also "h5"), "npz", "jsonl" (also "ndjson").
+// InvalidArgument listing the names otherwise.
+absl::StatusOr<DatasetFormat> ParseDatasetFormat(std::string_view name);
+std::string_view DatasetFormatName(DatasetFormat format);
+// The format a path's extension names: .csv, .tsv, .h5/.hdf5/.hdf,
+// .npz, .jsonl/.ndjson/.json. InvalidArgument (naming the path and the
+// --format flag) for any other extension.
+absl::StatusOr<DatasetFormat> FormatFromPath(const std::string& path);
+
+// Which kind of data a reader should produce. kAuto decides from the file
+// (integer / Discrete -> finite, real / Box -> continuous).
+enum class DataKind { kAuto, kFinite, kContinuous };
+
+// A read dataset: exactly one of the two core types.
+using TrajectoryData = std::variant<FiniteDataset, ContinuousDataset>;
+
+inline bool IsFinite(const TrajectoryData& d) { return std::holds_alternative<FiniteDataset>(d); }
+
+struct DatasetReadOptions {
+  // Finite sizes. 0: from the file's attributes (Minari's Discrete spaces,
+  // our num_states / num_actions attributes), else inferred as max id + 1.
+  // When given and the file also declares a size, the two must agree.
+  int32_t num_states = 0;
+  int32_t num_actions = 0;
+  // Discount; 0 keeps the file's (an HDF5 `gamma` attribute) or the core's
+  // default 0.99.
+  double gamma = 0.0;
+  DataKind kind = DataKind::kAuto;
+  // Column / key renames for CSV, TSV and JSONL: {crirl field, name in the
+  // file}, e.g. {"state", "observation"}. The crirl fields are episode, t,
+  // state, action, reward, done (continuous CSV: state_<i>, action_<i>; a
+  // mapped `state` of a continuous file names the prefix, e.g. state=obs
+  // reads obs_0, obs_1, ...). The name "-" as the crirl field drops the
+  // file's column ({"-", "Unnamed: 0"}, the index column pandas writes).
+  std::vector<std::pair<std::string, std::string>> columns;
+};
+
+// Reads one file of one format.
+class DatasetReader {
+ public:
+  virtual ~DatasetReader() = default;
+  virtual absl::StatusOr<TrajectoryData> Read(const std::string& path,
+                                              const DatasetReadOptions& options) const = 0;
+};
+
+// The reader of `format` (not kAuto).
+std::unique_ptr<DatasetReader> MakeDatasetReader(DatasetFormat format);
+
+// Reads `path` in `format` (kAuto: FormatFromPath). The dataset is validated
+// (ValidateDataset / ValidateContinuousDataset); a forced `options.kind` that
+// the file cannot provide is InvalidArgument.
+absl::StatusOr<TrajectoryData> ReadDataset(const std::string& path,
+                                           DatasetFormat format = DatasetFormat::kAuto,
+                                           const DatasetReadOptions& options = {});
+
+// Writes `data` to `path` in `format` (kAuto: FormatFromPath): CSV/TSV as
+// crirl's CSV, HDF5 in Minari's layout, npz in imitation's, JSONL one
+// episode per line. Reading the file back gives the same dataset bit for bit
+// (sizes and gamma kept where the format has room: HDF5 attributes, JSONL
+// header line; CSV and npz keep neither).
+absl::Status WriteDataset(const TrajectoryData& data, const std::string& path,
+                          DatasetFormat format = DatasetFormat::kAuto);
+
+// Parses "field=name" as given to --column. InvalidArgument otherwise.
+absl::StatusOr<std::pair<std::string, std::string>> ParseColumnMapping(std::string_view spec);
+
+}  // namespace crirl::formats
+
+#endif  // CRIRL_CORE_FORMATS_DATASET_READER_H_

@@ -1,0 +1,515 @@
+#include "core/formats/hdf5_dataset.h"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_replace.h"
+#include "core/formats/episode_arrays.h"
+
+namespace crirl::formats {
+namespace {
+
+// Owns an HDF5 identifier.
+class Handle {
+ public:
+  Handle() = default;
+  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, -1)), close_(o.close_) {}
+  Handle& operator=(Handle&& o) noexcept {
+    std::swap(id_, o.id_);
+    std::swap(close_, o.close_);
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() {
+    if (id_ >= 0 && close_ != nullptr) close_(id_);
+  }
+  hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+
+ private:
+  hid_t id_ = -1;
+  herr_t (*close_)(hid_t) = nullptr;
+};
+
+// libhdf5 prints its error stack to stderr by default; our messages say
+// what went wrong instead.
+void SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+bool Exists(hid_t loc, const std::string& name) { return H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0; }
+
+std::vector<std::string> MemberNames(hid_t group) {
+  std::vector<std::string> names;
+  H5G_info_t info;
+  if (H5Gget_info(group, &info) < 0) return names;
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t n = H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (n < 0) continue;
+    std::string name(static_cast<size_t>(n), '\0');
+    H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1,
+                       H5P_DEFAULT);
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+std::string TypeClassName(H5T_class_t c) {
+  switch (c) {
+    case H5T_STRING: return "string";
+    case H5T_COMPOUND: return "compound";
+    case H5T_OPAQUE: return "opaque";
+    case H5T_BITFIELD: return "bitfield";
+    case H5T_REFERENCE: return "reference";
+    case H5T_VLEN: return "variable-length";
+    case H5T_ARRAY: return "array";
+    case H5T_TIME: return "time";
+    default: return "unknown";
+  }
+}
+
+// Reads dataset `name` of group `loc` as numbers; `label` = "file:path".
+absl::StatusOr<NumericArray> ReadArray(hid_t loc, const std::string& name, const std::string& label) {
+  if (!Exists(loc, name)) return absl::InvalidArgumentError(absl::StrCat(label, ": missing"));
+  Handle obj(H5Oopen(loc, name.c_str(), H5P_DEFAULT), H5Oclose);
+  if (!obj.ok()) return absl::InvalidArgumentError(absl::StrCat(label, ": cannot be opened (damaged file?)"));
+  if (H5Iget_type(obj.get()) == H5I_GROUP) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        label, ": a group with keys [", absl::StrJoin(MemberNames(obj.get()), ", "),
+        "] (a nested Dict space); crirl reads flat Box or Discrete arrays: flatten the "
+        "observations into one array first"));
+  }
+  if (H5Iget_type(obj.get()) != H5I_DATASET) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": not a dataset"));
+  }
+  const hid_t dset = obj.get();
+  Handle type(H5Dget_type(dset), H5Tclose);
+  Handle space(H5Dget_space(dset), H5Sclose);
+  if (!type.ok() || !space.ok()) return absl::InvalidArgumentError(absl::StrCat(label, ": unreadable header"));
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        label, ": rank ", rank, " dataset; crirl reads one row per step (rank 1 or 2)"));
+  }
+  hsize_t dims[2] = {0, 1};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  NumericArray a;
+  a.shape.push_back(static_cast<int64_t>(dims[0]));
+  if (rank == 2) a.shape.push_back(static_cast<int64_t>(dims[1]));
+  const size_t count = static_cast<size_t>(dims[0]) * (rank == 2 ? dims[1] : 1);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls == H5T_INTEGER || cls == H5T_FLOAT) {
+    a.integral = cls == H5T_INTEGER;
+    a.values.resize(count);
+    if (count > 0 && H5Dread(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.values.data()) < 0) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": cannot read the data (truncated file?)"));
+    }
+    return a;
+  }
+  if (cls == H5T_ENUM) {
+    // numpy booleans (h5py writes an int8 enum FALSE = 0, TRUE = 1).
+    Handle super(H5Tget_super(type.get()), H5Tclose);
+    Handle mem(H5Tget_native_type(type.get(), H5T_DIR_ASCEND), H5Tclose);
+    const size_t size = H5Tget_size(mem.get());
+    if (!super.ok() || !mem.ok() || size > 8) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": unsupported enum type"));
+    }
+    const bool is_signed = H5Tget_sign(super.get()) == H5T_SGN_2;
+    std::vector<unsigned char> raw(count * size);
+    if (count > 0 && H5Dread(dset, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": cannot read the data (truncated file?)"));
+    }
+    a.integral = true;
+    a.values.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+      int64_t v = 0;
+      if (size == 1) v = is_signed ? static_cast<int8_t>(raw[i]) : raw[i];
+      else if (size == 2) { int16_t x; uint16_t u; std::memcpy(&x, &raw[i * 2], 2); std::memcpy(&u, &raw[i * 2], 2); v = is_signed ? x : u; }
+      else if (size == 4) { int32_t x; uint32_t u; std::memcpy(&x, &raw[i * 4], 4); std::memcpy(&u, &raw[i * 4], 4); v = is_signed ? x : u; }
+      else { std::memcpy(&v, &raw[i * 8], 8); }
+      a.values[i] = static_cast<double>(v);
+    }
+    return a;
+  }
+  return absl::InvalidArgumentError(absl::StrCat(label, ": ", TypeClassName(cls),
+                                                 " data, expected numbers or booleans"));
+}
+
+// A root attribute as a string (variable or fixed length), if present.
+absl::StatusOr<std::optional<std::string>> StringAttribute(hid_t loc, const char* name,
+                                                           const std::string& label) {
+  if (H5Aexists(loc, name) <= 0) return std::optional<std::string>();
+  Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
+  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  if (!attr.ok() || !type.ok()) return absl::InvalidArgumentError(absl::StrCat(label, ": unreadable"));
+  if (H5Tget_class(type.get()) != H5T_STRING) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": expected a string attribute"));
+  }
+  Handle space(H5Aget_space(attr.get()), H5Sclose);
+  if (H5Sget_simple_extent_npoints(space.get()) != 1) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": expected one string"));
+  }
+  if (H5Tis_variable_str(type.get()) > 0) {
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
+    char* buf = nullptr;
+    if (H5Aread(attr.get(), mem.get(), &buf) < 0 || buf == nullptr) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": unreadable"));
+    }
+    std::string s(buf);
+    H5free_memory(buf);
+    return std::optional<std::string>(std::move(s));
+  }
+  const size_t size = H5Tget_size(type.get());
+  std::string s(size, '\0');
+  if (H5Aread(attr.get(), type.get(), s.data()) < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": unreadable"));
+  }
+  s.resize(std::strlen(s.c_str()));
+  return std::optional<std::string>(std::move(s));
+}
+
+// A numeric scalar root attribute, if present.
+absl::StatusOr<std::optional<double>> NumberAttribute(hid_t loc, const char* name, const std::string& label) {
+  if (H5Aexists(loc, name) <= 0) return std::optional<double>();
+  Handle attr(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose);
+  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  Handle space(H5Aget_space(attr.get()), H5Sclose);
+  if (!attr.ok() || !type.ok() || !space.ok()) return absl::InvalidArgumentError(absl::StrCat(label, ": unreadable"));
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if ((cls != H5T_INTEGER && cls != H5T_FLOAT) || H5Sget_simple_extent_npoints(space.get()) != 1) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": expected a number"));
+  }
+  double v = 0;
+  if (H5Aread(attr.get(), H5T_NATIVE_DOUBLE, &v) < 0) return absl::InvalidArgumentError(absl::StrCat(label, ": unreadable"));
+  return std::optional<double>(v);
+}
+
+// Minari's serialised gymnasium space (JSON; Python's json writes
+// Infinity / NaN for unbounded Box limits, which strict JSON lacks).
+absl::StatusOr<SpaceInfo> ParseSpace(const std::string& text, const std::string& label) {
+  const std::string strict = absl::StrReplaceAll(text, {{"-Infinity", "null"}, {"Infinity", "null"}, {"NaN", "null"}});
+  nlohmann::json j = nlohmann::json::parse(strict, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("type") || !j["type"].is_string()) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": not a serialised space (JSON with a \"type\")"));
+  }
+  const std::string type = j["type"].get<std::string>();
+  SpaceInfo info;
+  if (type == "Discrete") {
+    if (!j.contains("n") || !j["n"].is_number_integer() || j["n"].get<int64_t>() <= 0 ||
+        j["n"].get<int64_t>() > std::numeric_limits<int32_t>::max()) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": Discrete space without a valid \"n\""));
+    }
+    info.discrete_n = j["n"].get<int64_t>();
+    if (j.contains("start") && j["start"].is_number_integer()) info.discrete_start = j["start"].get<int64_t>();
+    return info;
+  }
+  if (type == "Box") {
+    info.box = true;
+    return info;
+  }
+  std::string keys;
+  if (type == "Dict" && j.contains("subspaces") && j["subspaces"].is_object()) {
+    std::vector<std::string> names;
+    for (auto it = j["subspaces"].begin(); it != j["subspaces"].end(); ++it) names.push_back(it.key());
+    keys = absl::StrCat(" with keys [", absl::StrJoin(names, ", "), "]");
+  }
+  return absl::InvalidArgumentError(absl::StrCat(label, ": a ", type, " space", keys,
+                                                 "; crirl reads Discrete or Box spaces"));
+}
+
+absl::StatusOr<SpaceInfo> SpaceOf(hid_t root, const std::string& source, const char* space_attr,
+                                  const char* size_attr) {
+  const std::string label = absl::StrCat(source, ":@", space_attr);
+  absl::StatusOr<std::optional<std::string>> text = StringAttribute(root, space_attr, label);
+  if (!text.ok()) return text.status();
+  if (text->has_value()) return ParseSpace(**text, label);
+  const std::string size_label = absl::StrCat(source, ":@", size_attr);
+  absl::StatusOr<std::optional<double>> n = NumberAttribute(root, size_attr, size_label);
+  if (!n.ok()) return n.status();
+  SpaceInfo info;
+  if (n->has_value()) {
+    if (!(**n >= 1 && **n <= std::numeric_limits<int32_t>::max() && **n == static_cast<int64_t>(**n))) {
+      return absl::InvalidArgumentError(absl::StrCat(size_label, ": ", FormatDouble(**n), " is not a positive integer"));
+    }
+    info.discrete_n = static_cast<int64_t>(**n);
+  }
+  return info;
+}
+
+// terminations / terminals: only the last step of an episode may be set.
+absl::StatusOr<bool> LastFlag(const std::optional<NumericArray>& flags, int64_t steps, const std::string& label) {
+  if (!flags.has_value()) return false;
+  if (flags->rows() != steps || flags->cols() != 1) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": ", flags->rows(), " entries for ", steps, " steps"));
+  }
+  for (int64_t i = 0; i + 1 < steps; ++i) {
+    if (flags->values[i] != 0) {
+      return absl::InvalidArgumentError(absl::StrCat(label, "[", i, "]: set before the episode's last step ", steps - 1));
+    }
+  }
+  return flags->values[steps - 1] != 0;
+}
+
+absl::StatusOr<std::vector<RawEpisode>> ReadMinari(hid_t root, const std::string& source,
+                                                   const std::vector<std::string>& members) {
+  std::vector<std::pair<int64_t, std::string>> groups;
+  for (const std::string& m : members) {
+    if (m.rfind("episode_", 0) != 0 || m.size() == 8) continue;
+    const std::string digits = m.substr(8);
+    if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }) || digits.size() > 15) continue;
+    groups.emplace_back(std::stoll(digits), m);
+  }
+  std::sort(groups.begin(), groups.end());
+  std::vector<RawEpisode> episodes;
+  for (const auto& [id, name] : groups) {
+    Handle g(H5Gopen2(root, name.c_str(), H5P_DEFAULT), H5Gclose);
+    const std::string base = absl::StrCat(source, ":", name);
+    if (!g.ok()) return absl::InvalidArgumentError(absl::StrCat(base, ": not a group"));
+    RawEpisode e;
+    e.label = base;
+    e.observations_label = base + "/observations";
+    e.actions_label = base + "/actions";
+    e.rewards_label = base + "/rewards";
+    absl::StatusOr<NumericArray> obs = ReadArray(g.get(), "observations", e.observations_label);
+    if (!obs.ok()) return obs.status();
+    absl::StatusOr<NumericArray> acts = ReadArray(g.get(), "actions", e.actions_label);
+    if (!acts.ok()) return acts.status();
+    e.observations = std::move(*obs);
+    e.actions = std::move(*acts);
+    if (Exists(g.get(), "rewards")) {
+      absl::StatusOr<NumericArray> rews = ReadArray(g.get(), "rewards", e.rewards_label);
+      if (!rews.ok()) return rews.status();
+      e.rewards = std::move(*rews);
+    }
+    std::optional<NumericArray> terminations;
+    if (Exists(g.get(), "terminations")) {
+      absl::StatusOr<NumericArray> t = ReadArray(g.get(), "terminations", base + "/terminations");
+      if (!t.ok()) return t.status();
+      terminations = std::move(*t);
+    }
+    absl::StatusOr<bool> terminated = LastFlag(terminations, e.actions.rows(), base + "/terminations");
+    if (!terminated.ok()) return terminated.status();
+    e.terminated = *terminated;
+    episodes.push_back(std::move(e));
+  }
+  return episodes;
+}
+
+absl::StatusOr<std::vector<RawEpisode>> ReadD4rl(hid_t root, const std::string& source) {
+  absl::StatusOr<NumericArray> obs = ReadArray(root, "observations", source + ":observations");
+  if (!obs.ok()) return obs.status();
+  absl::StatusOr<NumericArray> acts = ReadArray(root, "actions", source + ":actions");
+  if (!acts.ok()) return acts.status();
+  const int64_t n = acts->rows();
+  if (obs->rows() != n) {
+    return absl::InvalidArgumentError(absl::StrCat(source, ":observations: ", obs->rows(), " rows, ", source,
+                                                   ":actions has ", n));
+  }
+  std::optional<NumericArray> rews, terminals, timeouts;
+  for (auto [name, slot] : {std::pair{"rewards", &rews}, std::pair{"terminals", &terminals},
+                            std::pair{"timeouts", &timeouts}}) {
+    if (!Exists(root, name)) continue;
+    const std::string label = absl::StrCat(source, ":", name);
+    absl::StatusOr<NumericArray> a = ReadArray(root, name, label);
+    if (!a.ok()) return a.status();
+    if (a->rows() != n || a->cols() != 1) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": shape (", a->rows(), ", ", a->cols(),
+                                                     "), expected (", n, ",) like actions"));
+    }
+    *slot = std::move(*a);
+  }
+  auto slice = [](const NumericArray& a, int64_t begin, int64_t end) {
+    NumericArray s;
+    s.integral = a.integral;
+    s.shape = a.shape;
+    s.shape[0] = end - begin;
+    s.values.assign(a.values.begin() + begin * a.cols(), a.values.begin() + end * a.cols());
+    return s;
+  };
+  std::vector<RawEpisode> episodes;
+  int64_t begin = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    const bool term = terminals.has_value() && terminals->values[i] != 0;
+    const bool timeout = timeouts.has_value() && timeouts->values[i] != 0;
+    if (!term && !timeout && i + 1 < n) continue;
+    RawEpisode e;
+    e.label = absl::StrCat(source, ":steps ", begin, "..", i);
+    e.observations_label = source + ":observations";
+    e.actions_label = source + ":actions";
+    e.rewards_label = source + ":rewards";
+    e.observations_offset = e.actions_offset = e.rewards_offset = begin;
+    e.observations = slice(*obs, begin, i + 1);
+    e.actions = slice(*acts, begin, i + 1);
+    if (rews.has_value()) e.rewards = slice(*rews, begin, i + 1);
+    e.terminated = term;
+    episodes.push_back(std::move(e));
+    begin = i + 1;
+  }
+  return episodes;
+}
+
+// --- writing -----------------------------------------------------------
+
+absl::Status WriteStringAttribute(hid_t loc, const char* name, const std::string& value) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attr(H5Acreate2(loc, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  const char* p = value.c_str();
+  if (!attr.ok() || H5Awrite(attr.get(), type.get(), &p) < 0) {
+    return absl::InternalError(absl::StrCat("cannot write attribute ", name));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status WriteNumberAttribute(hid_t loc, const char* name, hid_t file_type, hid_t mem_type, const void* value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attr(H5Acreate2(loc, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!attr.ok() || H5Awrite(attr.get(), mem_type, value) < 0) {
+    return absl::InternalError(absl::StrCat("cannot write attribute ", name));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status WriteArray(hid_t loc, const char* name, hid_t file_type, hid_t mem_type,
+                        const std::vector<hsize_t>& dims, const void* data) {
+  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  Handle dset(H5Dcreate2(loc, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!dset.ok() || H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
+    return absl::InternalError(absl::StrCat("cannot write dataset ", name));
+  }
+  return absl::OkStatus();
+}
+
+std::string BoxJson(int64_t dim) {
+  std::vector<std::string> low(dim, "-Infinity"), high(dim, "Infinity");
+  return absl::StrCat(R"({"type": "Box", "dtype": "float64", "shape": [)", dim, R"(], "low": [)",
+                      absl::StrJoin(low, ", "), R"(], "high": [)", absl::StrJoin(high, ", "), "]}");
+}
+
+}  // namespace
+
+absl::StatusOr<TrajectoryData> ReadHdf5Dataset(const std::string& path, const DatasetReadOptions& options) {
+  SilenceHdf5();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return absl::NotFoundError(absl::StrCat(path, ": cannot open (no such file)"));
+  }
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": not an HDF5 file (pass --format to read it as another format)"));
+  }
+  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) return absl::InvalidArgumentError(absl::StrCat(path, ": cannot be opened as HDF5 (truncated or damaged?)"));
+  Handle root(H5Gopen2(file.get(), "/", H5P_DEFAULT), H5Gclose);
+  if (!root.ok()) return absl::InvalidArgumentError(absl::StrCat(path, ": no root group (damaged file?)"));
+  const std::vector<std::string> members = MemberNames(root.get());
+  const bool minari = std::any_of(members.begin(), members.end(),
+                                  [](const std::string& m) { return m.rfind("episode_", 0) == 0; });
+  const bool d4rl = Exists(root.get(), "observations");
+  if (!minari && !d4rl) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": neither Minari's layout (episode_N groups) nor D4RL's (observations, actions, "
+        "rewards, terminals, timeouts); top-level keys: [", absl::StrJoin(members, ", "), "]"));
+  }
+  absl::StatusOr<SpaceInfo> obs_space = SpaceOf(root.get(), path, "observation_space", "num_states");
+  if (!obs_space.ok()) return obs_space.status();
+  absl::StatusOr<SpaceInfo> act_space = SpaceOf(root.get(), path, "action_space", "num_actions");
+  if (!act_space.ok()) return act_space.status();
+  absl::StatusOr<std::optional<double>> gamma = NumberAttribute(root.get(), "gamma", path + ":@gamma");
+  if (!gamma.ok()) return gamma.status();
+  absl::StatusOr<std::vector<RawEpisode>> episodes =
+      minari ? ReadMinari(root.get(), path, members) : ReadD4rl(root.get(), path);
+  if (!episodes.ok()) return episodes.status();
+  return BuildDataset(std::move(*episodes), *obs_space, *act_space, options, path, gamma->value_or(0.0));
+}
+
+absl::Status WriteHdf5Dataset(const TrajectoryData& data, const std::string& path) {
+  SilenceHdf5();
+  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
+  const hid_t root = file.get();
+  const bool finite = IsFinite(data);
+  const std::vector<RawEpisode> episodes = ToRawEpisodes(data);
+  int64_t total_steps = 0;
+  for (const RawEpisode& e : episodes) total_steps += e.actions.rows();
+  const int64_t total_episodes = static_cast<int64_t>(episodes.size());
+  double gamma = 0;
+  if (finite) {
+    const auto& f = std::get<FiniteDataset>(data);
+    gamma = f.gamma;
+    const std::string obs_json = absl::StrCat(R"({"type": "Discrete", "dtype": "int64", "start": 0, "n": )", f.EffectiveNumStates(), "}");
+    const std::string act_json = absl::StrCat(R"({"type": "Discrete", "dtype": "int64", "start": 0, "n": )", f.EffectiveNumActions(), "}");
+    if (auto st = WriteStringAttribute(root, "observation_space", obs_json); !st.ok()) return st;
+    if (auto st = WriteStringAttribute(root, "action_space", act_json); !st.ok()) return st;
+  } else {
+    const auto& c = std::get<ContinuousDataset>(data);
+    gamma = c.gamma;
+    if (auto st = WriteStringAttribute(root, "observation_space", BoxJson(c.state_dim)); !st.ok()) return st;
+    if (auto st = WriteStringAttribute(root, "action_space", BoxJson(c.action_dim)); !st.ok()) return st;
+  }
+  for (auto st : {WriteNumberAttribute(root, "gamma", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &gamma),
+                  WriteNumberAttribute(root, "total_episodes", H5T_STD_I64LE, H5T_NATIVE_INT64, &total_episodes),
+                  WriteNumberAttribute(root, "total_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, &total_steps),
+                  WriteStringAttribute(root, "writer", "crirl convert")}) {
+    if (!st.ok()) return st;
+  }
+  // numpy's bool as h5py stores it: an int8 enum FALSE / TRUE.
+  Handle bool_type(H5Tenum_create(H5T_NATIVE_INT8), H5Tclose);
+  const int8_t kFalse = 0, kTrue = 1;
+  H5Tenum_insert(bool_type.get(), "FALSE", &kFalse);
+  H5Tenum_insert(bool_type.get(), "TRUE", &kTrue);
+  for (int64_t i = 0; i < total_episodes; ++i) {
+    const RawEpisode& e = episodes[i];
+    const std::string name = absl::StrCat("episode_", i);
+    Handle g(H5Gcreate2(root, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    if (!g.ok()) return absl::InternalError(absl::StrCat(path, ": cannot create group ", name));
+    if (auto st = WriteNumberAttribute(g.get(), "id", H5T_STD_I64LE, H5T_NATIVE_INT64, &i); !st.ok()) return st;
+    const int64_t t = e.actions.rows();
+    // T + 1 observations: the last repeats the final state (not in the data).
+    std::vector<double> obs = e.observations.values;
+    const int64_t obs_cols = e.observations.cols();
+    obs.insert(obs.end(), e.observations.values.end() - obs_cols, e.observations.values.end());
+    std::vector<hsize_t> obs_dims{static_cast<hsize_t>(t + 1)}, act_dims{static_cast<hsize_t>(t)};
+    if (!finite) {
+      obs_dims.push_back(static_cast<hsize_t>(obs_cols));
+      act_dims.push_back(static_cast<hsize_t>(e.actions.cols()));
+    }
+    const hid_t value_type = finite ? H5T_STD_I64LE : H5T_IEEE_F64LE;
+    std::vector<int8_t> terminations(t, 0), truncations(t, 0);
+    terminations[t - 1] = e.terminated ? 1 : 0;
+    truncations[t - 1] = e.terminated ? 0 : 1;
+    for (auto st : {WriteArray(g.get(), "observations", value_type, H5T_NATIVE_DOUBLE, obs_dims, obs.data()),
+                    WriteArray(g.get(), "actions", value_type, H5T_NATIVE_DOUBLE, act_dims, e.actions.values.data()),
+                    WriteArray(g.get(), "terminations", bool_type.get(), bool_type.get(), {static_cast<hsize_t>(t)}, terminations.data()),
+                    WriteArray(g.get(), "truncations", bool_type.get(), bool_type.get(), {static_cast<hsize_t>(t)}, truncations.data())}) {
+      if (!st.ok()) return absl::Status(st.code(), absl::StrCat(path, ":", name, ": ", st.message()));
+    }
+    if (e.rewards.has_value()) {
+      if (auto st = WriteArray(g.get(), "rewards", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {static_cast<hsize_t>(t)},
+                               e.rewards->values.data());
+          !st.ok()) {
+        return st;
+      }
+    }
+  }
+  if (H5Fflush(root, H5F_SCOPE_GLOBAL) < 0) return absl::InternalError(absl::StrCat(path, ": write failed"));
+  return absl::OkStatus();
+}
+
+}  // namespace crirl::formats
