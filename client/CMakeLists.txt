@@ -35,3 +35,6 @@ foreach(file ${CRIRL_EXAMPLES})
   add_executable(${name} ${file})
   target_link_libraries(${name} PRIVATE crirl_client crirl_core)
 endforeach()
+
+# The Python client package (client/python), stubs in the build tree.
+add_subdirectory(python)
