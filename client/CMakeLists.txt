@@ -20,13 +20,15 @@ if(CRIRL_CLI_SOURCES)
   # The subcommands, compiled once for both executables.
   add_library(crirl_cli_commands OBJECT ${CRIRL_CLI_SOURCES})
   target_link_libraries(crirl_cli_commands PUBLIC ${CRIRL_CLI_REMOTE} crirl_client_io crirl_core
-    CLI11::CLI11)
+    crirl_dataset_formats CLI11::CLI11)
   add_executable(crirl ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cc)
   target_link_libraries(crirl PRIVATE crirl_cli_commands)
+  target_compile_definitions(crirl PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")
   # crirl-eval: the same program with `eval` implied (client/cli/eval.h).
   add_executable(crirl-eval ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cc)
   target_compile_definitions(crirl-eval PRIVATE CRIRL_IMPLIED_SUBCOMMAND="eval")
   target_link_libraries(crirl-eval PRIVATE crirl_cli_commands)
+  target_compile_definitions(crirl-eval PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")
 endif()
 
 file(GLOB CRIRL_EXAMPLES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/examples/*.cc)

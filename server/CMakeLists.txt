@@ -18,5 +18,6 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
   add_executable(crirl_server main.cc)
   target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs absl::flags
-    absl::flags_parse spdlog::spdlog)
+    absl::flags_reflection spdlog::spdlog)
+  target_compile_definitions(crirl_server PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")
 endif()

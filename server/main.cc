@@ -15,8 +15,13 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <algorithm>
+#include <cstring>
+#include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
@@ -24,9 +29,9 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "absl/flags/commandlineflag.h"
 #include "absl/flags/flag.h"
-#include "absl/flags/parse.h"
-#include "absl/flags/usage.h"
+#include "absl/flags/reflection.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "server/jobs/job_manager.h"
@@ -42,7 +47,109 @@ ABSL_FLAG(int64_t, max_message_mb, 16, "largest message the server accepts, MiB"
 ABSL_FLAG(int32_t, shutdown_grace_seconds, 5,
           "on SIGTERM/SIGINT, how long in-flight calls may take before they are cancelled");
 
+#ifndef CRIRL_VERSION
+#define CRIRL_VERSION "unknown"
+#endif
+
 namespace {
+
+// The flags defined in this file (absl also registers its own, e.g.
+// --flagfile, which the server does not offer), by their kebab-case name.
+std::vector<absl::CommandLineFlag*> ServerFlags() {
+  std::vector<absl::CommandLineFlag*> flags;
+  for (const auto& [name, flag] : absl::GetAllFlags()) {
+    if (flag->Filename().find("server/main.cc") != std::string::npos) flags.push_back(flag);
+  }
+  std::sort(flags.begin(), flags.end(),
+            [](const absl::CommandLineFlag* a, const absl::CommandLineFlag* b) { return a->Name() < b->Name(); });
+  return flags;
+}
+
+std::string Kebab(absl::string_view name) {
+  std::string s(name);
+  std::replace(s.begin(), s.end(), '_', '-');
+  return s;
+}
+
+void PrintHelp() {
+  std::printf("crirl_server %s: the CR-IRL gRPC service.\nUsage: crirl_server [flags]\n\nFlags:\n", CRIRL_VERSION);
+  for (const absl::CommandLineFlag* f : ServerFlags()) {
+    std::printf("  --%-26s %s (default: %s)\n", Kebab(f->Name()).c_str(), f->Help().c_str(),
+                f->DefaultValue().c_str());
+  }
+  std::printf("  --%-26s %s\n  --%-26s %s\n", "help", "print this list and exit", "version",
+              "print the version and exit");
+  std::printf("\nFlags are --name=value or --name value; the old snake_case spellings "
+              "(--max_dataset_mb) are accepted for one release.\nExit codes: 0 clean shutdown, "
+              "1 startup failure, 2 bad flags.\n");
+}
+
+// Parses argv into the flags: kebab-case names (snake_case accepted as an
+// alias), --help, --version. Returns the exit code when main should stop
+// (0 after --help / --version, 2 on an unknown flag or a bad value).
+std::optional<int> ParseServerFlags(int argc, char** argv) {
+  const std::vector<absl::CommandLineFlag*> flags = ServerFlags();
+  auto find = [&](std::string name) -> absl::CommandLineFlag* {
+    std::replace(name.begin(), name.end(), '-', '_');
+    for (absl::CommandLineFlag* f : flags) {
+      if (f->Name() == name) return f;
+    }
+    return nullptr;
+  };
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h" || arg == "-help" || arg == "--helpfull") {
+      PrintHelp();
+      return 0;
+    }
+    if (arg == "--version") {
+      std::printf("crirl_server %s\n", CRIRL_VERSION);
+      return 0;
+    }
+    if (arg.rfind("--", 0) != 0 || arg.size() == 2) {
+      std::fprintf(stderr, "crirl_server: unexpected argument \"%s\" (flags are --name=value; see --help)\n",
+                   arg.c_str());
+      return 2;
+    }
+    std::string name = arg.substr(2), value;
+    bool has_value = false;
+    if (const size_t eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_value = true;
+    }
+    absl::CommandLineFlag* flag = find(name);
+    if (flag == nullptr && !has_value && name.rfind("no", 0) == 0) {
+      // --nofoo for a boolean flag.
+      if (absl::CommandLineFlag* f = find(name.substr(2)); f != nullptr && f->IsOfType<bool>()) {
+        flag = f;
+        value = "false";
+        has_value = true;
+      }
+    }
+    if (flag == nullptr) {
+      std::fprintf(stderr, "crirl_server: unknown flag --%s (see --help)\n", name.c_str());
+      return 2;
+    }
+    if (!has_value) {
+      if (flag->IsOfType<bool>()) {
+        value = "true";
+      } else if (i + 1 < argc) {
+        value = argv[++i];
+      } else {
+        std::fprintf(stderr, "crirl_server: --%s needs a value\n", Kebab(flag->Name()).c_str());
+        return 2;
+      }
+    }
+    std::string error;
+    if (!flag->ParseFrom(value, &error)) {
+      std::fprintf(stderr, "crirl_server: --%s: \"%s\": %s\n", Kebab(flag->Name()).c_str(), value.c_str(),
+                   error.c_str());
+      return 2;
+    }
+  }
+  return std::nullopt;
+}
 
 struct ServerOptions {
   std::string listen = "0.0.0.0:50051";
@@ -57,7 +164,7 @@ struct ServerOptions {
     }
     if (store_path.empty()) return absl::InvalidArgumentError("--store: required");
     if (shutdown_grace.count() < 0) {
-      return absl::InvalidArgumentError("--shutdown_grace_seconds: must be >= 0");
+      return absl::InvalidArgumentError("--shutdown-grace-seconds: must be >= 0");
     }
     if (absl::Status st = jobs.Validate(); !st.ok()) return st;
     return service.Validate();
@@ -140,8 +247,7 @@ int main(int argc, char** argv) {
   const sigset_t signals = ShutdownSignals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  absl::SetProgramUsageMessage("crirl_server: CR-IRL gRPC service. Usage: crirl_server [flags]");
-  absl::ParseCommandLine(argc, argv);
+  if (std::optional<int> code = ParseServerFlags(argc, argv)) return *code;
   spdlog::set_default_logger(spdlog::stderr_color_mt("crirl_server"));
 
   ServerOptions options;
@@ -152,12 +258,12 @@ int main(int argc, char** argv) {
   const int64_t dataset_mb = absl::GetFlag(FLAGS_max_dataset_mb);
   const int64_t message_mb = absl::GetFlag(FLAGS_max_message_mb);
   if (dataset_mb <= 0 || dataset_mb > (int64_t{1} << 30)) {
-    std::fprintf(stderr, "crirl_server: --max_dataset_mb: %lld must be in [1, 2^30]\n",
+    std::fprintf(stderr, "crirl_server: --max-dataset-mb: %lld must be in [1, 2^30]\n",
                  static_cast<long long>(dataset_mb));
     return 2;
   }
   if (message_mb <= 0 || message_mb >= 2048) {
-    std::fprintf(stderr, "crirl_server: --max_message_mb: %lld must be in [1, 2047]\n",
+    std::fprintf(stderr, "crirl_server: --max-message-mb: %lld must be in [1, 2047]\n",
                  static_cast<long long>(message_mb));
     return 2;
   }

@@ -50,11 +50,25 @@ if(TARGET crirl_server)
   add_test(NAME integration.python_client COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_client_test.sh
     ${PROJECT_SOURCE_DIR}/proto $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
   set_tests_properties(integration.python_client PROPERTIES LABELS integration TIMEOUT 120)
+  # Server flags: --help, --version, kebab-case with snake_case aliases, exit 2 on bad flags.
+  add_test(NAME integration.server_flags COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/server_flags_test.sh
+    $<TARGET_FILE:crirl_server> ${PROJECT_VERSION})
+  set_tests_properties(integration.server_flags PROPERTIES LABELS integration TIMEOUT 60)
+  # The crirl Python package (client/python): offline pip install, readers, Client on a real server.
+  if(TARGET crirl_python)
+    add_test(NAME integration.python_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_package_test.sh
+      ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl_server>)
+    set_tests_properties(integration.python_package PROPERTIES LABELS integration TIMEOUT 300)
+  endif()
   # Uploads over 4 MiB (chunked) and the --max_dataset_mb limit.
   add_test(NAME integration.large_upload COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/large_upload_test.sh
     $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
   set_tests_properties(integration.large_upload PROPERTIES LABELS integration TIMEOUT 300)
 endif()
+# Trajectory formats through the CLI (convert, solve on HDF5/npz/JSONL, --column, broken files, plot).
+add_test(NAME integration.formats_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/formats_cli_test.sh
+  $<TARGET_FILE:crirl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(integration.formats_cli PROPERTIES LABELS integration TIMEOUT 300)
 # Continuous CLI end to end: lqg generate -> solve -> reward eval --model.
 add_test(NAME integration.continuous_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/continuous_cli_test.sh
   $<TARGET_FILE:crirl>)

@@ -24,6 +24,8 @@
 #include <CLI/CLI.hpp>
 
 #include "client/cli/continuous.h"
+#include "client/cli/data.h"
+#include "client/cli/plot.h"
 #include "client/cli/eval.h"
 #include "client/cli/experiment.h"
 #include "client/cli/remote.h"
@@ -195,6 +197,13 @@ int RunTaxiGenerate(const TaxiArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifndef CRIRL_VERSION
+#define CRIRL_VERSION "unknown"
+#endif
+  if (argc == 2 && std::string(argv[1]) == "--version") {
+    std::printf("%s %s\n", std::filesystem::path(argv[0]).filename().c_str(), CRIRL_VERSION);
+    return 0;
+  }
 #ifdef CRIRL_IMPLIED_SUBCOMMAND
   // crirl-eval: `crirl-eval ARGS` is `crirl eval ARGS`.
   std::vector<char*> implied_argv(argv, argv + argc);
@@ -263,6 +272,8 @@ int main(int argc, char** argv) {
   crirl::cli::ContinuousCommands continuous(app, *s);
   crirl::cli::EvalCommands eval(app);
   crirl::cli::ExperimentCommands experiment(app);
+  crirl::cli::DataCommands data(app);  // convert, datasets, jobs
+  crirl::cli::PlotCommands plot(app);
 
   try {
     app.parse(argc, argv);
@@ -291,5 +302,7 @@ int main(int argc, char** argv) {
   if (std::optional<int> code = remote.Run()) return *code;
   if (std::optional<int> code = eval.Run()) return *code;
   if (std::optional<int> code = experiment.Run()) return *code;
+  if (std::optional<int> code = data.Run()) return *code;
+  if (std::optional<int> code = plot.Run()) return *code;
   return 2;
 }

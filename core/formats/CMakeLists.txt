@@ -13,8 +13,9 @@ add_library(crirl_dataset_formats STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_dataset.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/jsonl_dataset.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/npy.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/npz_dataset.cc)
+  ${CMAKE_CURRENT_SOURCE_DIR}/npz_dataset.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/svg_heatmap.cc)
 target_include_directories(crirl_dataset_formats PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_dataset_formats
   PUBLIC crirl_core crirl_client_io absl::status absl::statusor absl::strings
-  PRIVATE PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP nlohmann_json::nlohmann_json)
+  PRIVATE PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP absl::str_format nlohmann_json::nlohmann_json)

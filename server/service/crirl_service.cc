@@ -183,7 +183,7 @@ absl::Status CrIrlServiceImpl::DoUpload(grpc::ServerContext* context,
       return absl::ResourceExhaustedError(absl::StrCat(
           "dataset exceeds the server's limit of ", options_.max_dataset_bytes,
           " bytes (", builder.size_bytes(), " bytes after ", builder.num_steps(),
-          " steps); upload less data or raise the server's --max_dataset_mb"));
+          " steps); upload less data or raise the server's --max-dataset-mb"));
     }
   }
   // Read() also ends when the client cancels or the deadline passes: an

@@ -1,0 +1,385 @@
+#include "client/cli/plot.h"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
+#include "client/cli/trajectory_input.h"
+#include "client/io/csv.h"
+#include "client/io/reward_model_json.h"
+#include "client/io/svg_plot.h"
+#include "client/lib/client.h"
+#include "core/envs/taxi.h"
+#include "core/formats/svg_heatmap.h"
+#include "core/knn_reward.h"
+#include "proto/convert/convert.h"
+
+namespace crirl::cli {
+namespace {
+
+int ExitCodeFor(absl::StatusCode code) {
+  switch (code) {
+    case absl::StatusCode::kOk: return 0;
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kNotFound:
+    case absl::StatusCode::kOutOfRange: return 3;
+    case absl::StatusCode::kFailedPrecondition: return 4;
+    case absl::StatusCode::kUnavailable:
+    case absl::StatusCode::kDeadlineExceeded: return 5;
+    default: return 1;
+  }
+}
+
+int Fail(const absl::Status& st) {
+  std::cerr << "crirl: error: " << st.message() << "\n";
+  return ExitCodeFor(st.code());
+}
+
+absl::StatusOr<client::JobResult> FetchResult(const std::string& server, double timeout, const std::string& job) {
+  client::ClientOptions o;
+  o.timeout = std::chrono::milliseconds(std::llround(timeout * 1000));
+  absl::StatusOr<std::unique_ptr<client::Client>> c = client::Client::Connect(server, o);
+  if (!c.ok()) return c.status();
+  absl::StatusOr<client::JobResult> r = (*c)->GetResult(job);
+  if (!r.ok()) return absl::Status(r.status().code(), absl::StrCat("--job ", job, ": ", r.status().message()));
+  return r;
+}
+
+// Column index of "state_<i>" / "action_<i>" in the joint (state, action) vector.
+absl::StatusOr<int> Coordinate(const std::string& flag, const std::string& name, int state_dim, int action_dim) {
+  auto index = [&](const std::string& prefix, int dim) -> std::optional<int> {
+    if (name.rfind(prefix, 0) != 0) return std::nullopt;
+    int i = -1;
+    const char* b = name.data() + prefix.size();
+    const auto [p, ec] = std::from_chars(b, name.data() + name.size(), i);
+    if (ec != std::errc() || p != name.data() + name.size() || i < 0 || i >= dim) return std::nullopt;
+    return i;
+  };
+  if (auto i = index("state_", state_dim)) return *i;
+  if (auto i = index("action_", action_dim)) return state_dim + *i;
+  return absl::InvalidArgumentError(absl::StrCat(flag, ": \"", name, "\" is not state_0..state_", state_dim - 1,
+                                                 " or action_0..action_", action_dim - 1));
+}
+
+}  // namespace
+
+absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metric, const std::string& title,
+                           const std::string& svg_path) {
+  std::ifstream in(csv_path);
+  if (!in) return absl::NotFoundError(absl::StrCat(csv_path, ": cannot open"));
+  std::string line;
+  int line_no = 0;
+  int mean_col = -1, low_col = -1, high_col = -1;
+  io::PlotSeries s;
+  s.label = metric;
+  std::vector<std::string> metrics;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string text(absl::StripAsciiWhitespace(line));
+    if (text.empty() || text[0] == '#') continue;
+    std::vector<std::string> fields = absl::StrSplit(text, ',');
+    if (mean_col < 0) {
+      for (size_t c = 0; c < fields.size(); ++c) {
+        if (absl::EndsWith(fields[c], "_mean")) metrics.push_back(fields[c].substr(0, fields[c].size() - 5));
+        if (fields[c] == metric + "_mean") mean_col = static_cast<int>(c);
+        if (fields[c] == metric + "_ci_low") low_col = static_cast<int>(c);
+        if (fields[c] == metric + "_ci_high") high_col = static_cast<int>(c);
+      }
+      if (fields.empty() || fields[0] != "iteration" || mean_col < 0) {
+        return absl::InvalidArgumentError(absl::StrCat(csv_path, ":", line_no, ": no column ", metric,
+                                                       "_mean in an eval curves header (metrics: ",
+                                                       absl::StrJoin(metrics, ", "), ")"));
+      }
+      continue;
+    }
+    double v[4];
+    const int cols[4] = {0, mean_col, low_col, high_col};
+    for (int k = 0; k < 4; ++k) {
+      if (cols[k] < 0) { v[k] = std::nan(""); continue; }
+      if (cols[k] >= static_cast<int>(fields.size()) ||
+          std::from_chars(fields[cols[k]].data(), fields[cols[k]].data() + fields[cols[k]].size(), v[k]).ec != std::errc() ||
+          !std::isfinite(v[k])) {
+        return absl::InvalidArgumentError(absl::StrCat(csv_path, ":", line_no, ":", cols[k] + 1, ": not a finite number"));
+      }
+    }
+    s.x.push_back(v[0]);
+    s.mean.push_back(v[1]);
+    if (low_col >= 0 && high_col >= 0) {
+      s.lower.push_back(v[2]);
+      s.upper.push_back(v[3]);
+    }
+  }
+  if (s.x.empty()) return absl::InvalidArgumentError(absl::StrCat(csv_path, ": no data rows"));
+  io::PlotOptions o;
+  o.title = title.empty() ? absl::StrCat("learning curve: ", metric, " (mean, 95% interval)") : title;
+  o.x_label = "iteration";
+  o.y_label = metric;
+  return io::WriteSvgPlot({s}, o, svg_path);
+}
+
+struct PlotCommands::State {
+  CLI::App *taxi = nullptr, *surface = nullptr, *curves = nullptr, *diagnostics = nullptr;
+  std::string table, model, job, result, curves_csv, trajectories, out, metric = "return", title;
+  std::string x = "state_0", y = "action_0";
+  std::string server = "localhost:50051";
+  double timeout = 30;
+  int resolution = 60;
+  TrajectoryInputArgs input;
+
+  void AddJob(CLI::App* app) {
+    app->add_option("--job", job, "a finished job's id (with --server)");
+    app->add_option("--server", server, "crirl_server address")->capture_default_str();
+    app->add_option("--timeout", timeout, "seconds per call")->capture_default_str();
+  }
+
+  int RunTaxi() const {
+    if (table.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot taxi: give exactly one of --table, --job"));
+    Matrix r;
+    if (!table.empty()) {
+      absl::StatusOr<Matrix> t = io::ReadStateFeatures(table, taxi::kNumStates);
+      if (!t.ok()) return Fail(t.status());
+      r = std::move(*t);
+    } else {
+      absl::StatusOr<client::JobResult> res = FetchResult(server, timeout, job);
+      if (!res.ok()) return Fail(res.status());
+      r = std::move(res->table);
+    }
+    if (r.rows() < taxi::kNumGridStates || r.cols() != taxi::kNumActions) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(table.empty() ? "--job" : "--table", ": reward table is ",
+                                                          r.rows(), " x ", r.cols(), ", Taxi needs ", taxi::kNumStates,
+                                                          " x ", taxi::kNumActions)));
+    }
+    static const char* const kPlaces[] = {"R", "G", "Y", "B", "taxi"};
+    std::vector<formats::HeatmapPanel> panels;
+    for (int32_t p = 0; p < 5; ++p) {
+      for (int32_t d = 0; d < 4; ++d) {
+        formats::HeatmapPanel panel;
+        panel.title = absl::StrCat("passenger ", kPlaces[p], ", destination ", kPlaces[d]);
+        panel.rows = panel.cols = 5;
+        for (int32_t row = 0; row < 5; ++row) {
+          for (int32_t col = 0; col < 5; ++col) {
+            const int32_t s = taxi::Encode({row, col, p, d});
+            Eigen::Index best = 0;
+            const double v = r.row(s).maxCoeff(&best);
+            panel.values.push_back(v);
+            using G = formats::CellGlyph;
+            const G glyphs[] = {G::kDown, G::kUp, G::kRight, G::kLeft, G::kText, G::kText};
+            panel.glyphs.push_back(glyphs[best]);
+            panel.texts.push_back(best == taxi::kPickup ? "P" : best == taxi::kDropoff ? "D" : "");
+          }
+        }
+        panels.push_back(std::move(panel));
+      }
+    }
+    formats::HeatmapOptions o;
+    o.title = title.empty() ? "Taxi reward: max_a R(s, a) and the greedy action (P pickup, D dropoff)" : title;
+    o.value_label = "max_a R(s,a)";
+    o.columns = 4;
+    o.panel_size = 120;
+    if (absl::Status st = formats::WriteSvgHeatmaps(panels, o, out); !st.ok()) return Fail(st);
+    std::printf("wrote %s\n", out.c_str());
+    return 0;
+  }
+
+  int RunSurface() const {
+    if (model.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot surface: give exactly one of --model, --job"));
+    absl::StatusOr<KnnRewardModel> m = absl::UnknownError("");
+    if (!model.empty()) {
+      m = io::ReadRewardModelJson(model);
+    } else {
+      absl::StatusOr<client::JobResult> res = FetchResult(server, timeout, job);
+      if (!res.ok()) return Fail(res.status());
+      if (!res->header.has_continuous_model()) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat("--job ", job, ": a finite job (use plot taxi)")));
+      }
+      m = convert::ToKnnRewardModel(res->header.continuous_model());
+    }
+    if (!m.ok()) return Fail(m.status());
+    const int ds = m->state_dim(), da = m->action_dim();
+    absl::StatusOr<int> xi = Coordinate("--x", x, ds, da), yi = Coordinate("--y", y, ds, da);
+    if (!xi.ok()) return Fail(xi.status());
+    if (!yi.ok()) return Fail(yi.status());
+    if (*xi == *yi) return Fail(absl::InvalidArgumentError("--x and --y name the same coordinate"));
+    Matrix joint(m->num_support(), ds + da);
+    joint << m->support_states(), m->support_actions();
+    // Samples to overlay: the given trajectories, else the model's support.
+    Matrix samples = joint;
+    if (!trajectories.empty()) {
+      absl::StatusOr<formats::TrajectoryData> data = ReadTrajectoryInput(trajectories, input);
+      if (!data.ok()) return Fail(data.status());
+      if (formats::IsFinite(*data)) return Fail(absl::InvalidArgumentError("--trajectories: finite data"));
+      const auto& c = std::get<ContinuousDataset>(*data);
+      if (c.state_dim != ds || c.action_dim != da) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat("--trajectories: ", c.state_dim, "+", c.action_dim,
+                                                            " dimensions, the model has ", ds, "+", da)));
+      }
+      samples.resize(c.NumSteps(), ds + da);
+      samples << c.StackedStates(), c.StackedActions();
+    }
+    const Eigen::RowVectorXd mean = joint.colwise().mean();
+    auto range = [&](int c) {
+      double lo = joint.col(c).minCoeff(), hi = joint.col(c).maxCoeff();
+      const double pad = hi > lo ? 0.05 * (hi - lo) : 0.5;
+      return std::pair{lo - pad, hi + pad};
+    };
+    const auto [x_lo, x_hi] = range(*xi);
+    const auto [y_lo, y_hi] = range(*yi);
+    const int n = resolution;
+    Matrix qs(n * n, ds), qa(n * n, da);
+    for (int r = 0; r < n; ++r) {
+      for (int c = 0; c < n; ++c) {
+        Eigen::RowVectorXd q = mean;
+        q(*xi) = x_lo + (c + 0.5) / n * (x_hi - x_lo);
+        q(*yi) = y_hi - (r + 0.5) / n * (y_hi - y_lo);  // row 0 at the top
+        qs.row(r * n + c) = q.head(ds);
+        qa.row(r * n + c) = q.tail(da);
+      }
+    }
+    absl::StatusOr<Vector> values = m->Evaluate(qs, qa);
+    if (!values.ok()) return Fail(values.status());
+    formats::HeatmapPanel panel;
+    panel.rows = panel.cols = n;
+    panel.values.assign(values->data(), values->data() + values->size());
+    panel.x_min = x_lo;
+    panel.x_max = x_hi;
+    panel.y_min = y_lo;
+    panel.y_max = y_hi;
+    panel.x_label = x;
+    panel.y_label = y;
+    panel.title = ds + da > 2 ? "other coordinates at the support mean" : "";
+    for (Eigen::Index i = 0; i < samples.rows(); ++i) {
+      panel.points_x.push_back(samples(i, *xi));
+      panel.points_y.push_back(samples(i, *yi));
+    }
+    formats::HeatmapOptions o;
+    o.title = title.empty() ? absl::StrCat("kNN reward over (", x, ", ", y, "), samples overlaid") : title;
+    o.value_label = "R(s, a)";
+    o.panel_size = 420;
+    o.columns = 1;
+    if (absl::Status st = formats::WriteSvgHeatmaps({panel}, o, out); !st.ok()) return Fail(st);
+    std::printf("wrote %s\n", out.c_str());
+    return 0;
+  }
+
+  int RunCurves() const {
+    if (absl::Status st = PlotCurvesCsv(curves_csv, metric, title, out); !st.ok()) return Fail(st);
+    std::printf("wrote %s\n", out.c_str());
+    return 0;
+  }
+
+  int RunDiagnostics() const {
+    if (result.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot diagnostics: give exactly one of --result, --job"));
+    std::vector<double> singular, eigen;
+    if (!result.empty()) {
+      std::ifstream in(result);
+      if (!in) return Fail(absl::NotFoundError(absl::StrCat(result, ": cannot open")));
+      nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+      if (j.is_discarded() || !j.contains("summary")) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat(result, ": not a crirl result JSON (no \"summary\")")));
+      }
+      const nlohmann::json& s = j["summary"];
+      auto take = [](const nlohmann::json& a, std::vector<double>* out) {
+        if (!a.is_array()) return;
+        for (const auto& v : a) out->push_back(v.is_number() ? v.get<double>() : std::nan(""));
+      };
+      if (s.contains("eco_q")) take(s["eco_q"].value("singular_values", nlohmann::json()), &singular);
+      if (s.contains("reward_diagnostics")) take(s["reward_diagnostics"].value("hessian_eigenvalues", nlohmann::json()), &eigen);
+    } else {
+      absl::StatusOr<client::JobResult> res = FetchResult(server, timeout, job);
+      if (!res.ok()) return Fail(res.status());
+      const v1::Diagnostics& d = res->header.diagnostics();
+      singular.assign(d.singular_values().begin(), d.singular_values().end());
+      eigen.assign(d.hessian_eigenvalues().begin(), d.hessian_eigenvalues().end());
+    }
+    std::vector<std::string> parts;
+    auto plot = [&](const std::vector<double>& v, const std::string& what, const std::string& label, bool log10) -> absl::Status {
+      io::PlotSeries s;
+      s.label = label;
+      for (size_t i = 0; i < v.size(); ++i) {
+        if (!std::isfinite(v[i]) || (log10 && v[i] <= 0)) continue;
+        s.x.push_back(static_cast<double>(i + 1));
+        s.mean.push_back(log10 ? std::log10(v[i]) : v[i]);
+      }
+      if (s.x.empty()) return absl::OkStatus();
+      io::PlotOptions o;
+      o.title = what;
+      o.x_label = "index";
+      o.y_label = label;
+      o.markers = true;
+      absl::StatusOr<std::string> svg = io::RenderSvgPlot({s}, o);
+      if (!svg.ok()) return svg.status();
+      std::string body = *svg;
+      if (body.rfind("<?xml", 0) == 0) body = body.substr(body.find('\n') + 1);
+      parts.push_back(std::move(body));
+      return absl::OkStatus();
+    };
+    if (absl::Status st = plot(singular, "ECO-Q: singular values of the score matrix (Alg. 4.1 step 2)", "log10 singular value", true); !st.ok()) return Fail(st);
+    if (absl::Status st = plot(eigen, "Hessian of the expected return w.r.t. theta: eigenvalues of the selected reward", "eigenvalue", false); !st.ok()) return Fail(st);
+    if (parts.empty()) return Fail(absl::InvalidArgumentError("the result has no singular values or Hessian eigenvalues"));
+    std::ofstream f(out, std::ios::binary | std::ios::trunc);
+    if (!f) return Fail(absl::NotFoundError(absl::StrCat(out, ": cannot create")));
+    const int w = 720, h = 440;
+    f << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h * parts.size() << "\">\n";
+    for (size_t i = 0; i < parts.size(); ++i) {
+      f << "<g transform=\"translate(0," << h * i << ")\">\n" << parts[i] << "</g>\n";
+    }
+    f << "</svg>\n";
+    f.flush();
+    if (!f) return Fail(absl::InternalError(absl::StrCat(out, ": write failed")));
+    std::printf("wrote %s\n", out.c_str());
+    return 0;
+  }
+};
+
+PlotCommands::PlotCommands(CLI::App& app) : state_(std::make_unique<State>()) {
+  State& s = *state_;
+  CLI::App* plot = app.add_subcommand("plot", "SVG pictures: Taxi reward maps, reward surfaces, learning curves, diagnostics");
+  plot->require_subcommand(1);
+  s.taxi = plot->add_subcommand("taxi", "Taxi reward heat maps with the greedy policy's arrows");
+  s.taxi->add_option("--table", s.table, "reward table CSV (state,a0..a5)");
+  s.AddJob(s.taxi);
+  s.surface = plot->add_subcommand("surface", "a continuous reward over a 2-D slice, samples overlaid");
+  s.surface->add_option("--model", s.model, "kNN reward model or continuous result JSON");
+  s.AddJob(s.surface);
+  s.surface->add_option("--x", s.x, "horizontal coordinate: state_<i> or action_<i>")->capture_default_str();
+  s.surface->add_option("--y", s.y, "vertical coordinate")->capture_default_str();
+  s.surface->add_option("--trajectories", s.trajectories, "samples to overlay (default: the model's support)");
+  AddTrajectoryInput(s.surface, &s.input);
+  s.surface->add_option("--resolution", s.resolution, "grid cells per side")->capture_default_str()->check(CLI::Range(4, 400));
+  s.curves = plot->add_subcommand("curves", "learning curves of crirl eval (curves.csv)");
+  s.curves->add_option("--curves", s.curves_csv, "crirl eval's DIR/curves.csv")->required();
+  s.curves->add_option("--metric", s.metric, "metric to plot (return, kl, k, success, ...)")->capture_default_str();
+  s.diagnostics = plot->add_subcommand("diagnostics", "ECO-Q singular values and Hessian eigenvalues of a result");
+  s.diagnostics->add_option("--result", s.result, "result JSON (crirl solve --out or crirl result)");
+  s.AddJob(s.diagnostics);
+  for (CLI::App* sub : {s.taxi, s.surface, s.curves, s.diagnostics}) {
+    sub->add_option("--out", s.out, "SVG file to write")->required();
+    sub->add_option("--title", s.title, "figure title");
+  }
+}
+
+PlotCommands::~PlotCommands() = default;
+
+std::optional<int> PlotCommands::Run() {
+  State& s = *state_;
+  if (s.taxi->parsed()) return s.RunTaxi();
+  if (s.surface->parsed()) return s.RunSurface();
+  if (s.curves->parsed()) return s.RunCurves();
+  if (s.diagnostics->parsed()) return s.RunDiagnostics();
+  return std::nullopt;
+}
+
+}  // namespace crirl::cli

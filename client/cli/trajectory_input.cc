@@ -1,0 +1,47 @@
+#include "client/cli/trajectory_input.h"
+
+#include "absl/strings/str_cat.h"
+
+namespace crirl::cli {
+
+void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args, const std::string& format_flag) {
+  app->add_option(format_flag, args->format,
+                  "trajectory file format: auto (from the extension) | csv | tsv | hdf5 (Minari, "
+                  "D4RL) | npz (imitation) | jsonl")
+      ->capture_default_str();
+  app->add_option("--column", args->columns,
+                  "FIELD=NAME: read the file's column/key NAME as crirl's FIELD (episode, t, state, "
+                  "action, reward, done), -=NAME drops it (repeatable; csv, tsv, jsonl)");
+  app->add_option("--kind", args->kind, "auto | finite | continuous (auto: from the data)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "finite", "continuous"}));
+}
+
+absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& path,
+                                                            const TrajectoryInputArgs& args,
+                                                            int32_t num_states, int32_t num_actions,
+                                                            double gamma) {
+  absl::StatusOr<formats::DatasetFormat> format = formats::ParseDatasetFormat(args.format);
+  if (!format.ok()) return format.status();
+  formats::DatasetReadOptions options;
+  options.num_states = num_states;
+  options.num_actions = num_actions;
+  options.gamma = gamma;
+  options.kind = args.kind == "finite"       ? formats::DataKind::kFinite
+                 : args.kind == "continuous" ? formats::DataKind::kContinuous
+                                             : formats::DataKind::kAuto;
+  for (const std::string& spec : args.columns) {
+    absl::StatusOr<std::pair<std::string, std::string>> m = formats::ParseColumnMapping(spec);
+    if (!m.ok()) return m.status();
+    options.columns.push_back(*m);
+  }
+  return formats::ReadDataset(path, *format, options);
+}
+
+std::string TrajectoriesHelp() {
+  return "trajectory file: crirl CSV (episode,t,state,action[,reward][,done], or state_0..,"
+         "action_0.. for continuous data), TSV, Minari/D4RL HDF5, imitation npz or JSONL "
+         "(docs/file-formats.md; format from the extension or --format)";
+}
+
+}  // namespace crirl::cli

@@ -1,0 +1,43 @@
+// The trajectory input flags of every command that takes --trajectories
+// (solve, upload, run, convert, plot): --format, --column, --kind, read
+// through the one reader interface of core/formats/dataset_reader.h.
+#ifndef CRIRL_CLIENT_CLI_TRAJECTORY_INPUT_H_
+#define CRIRL_CLIENT_CLI_TRAJECTORY_INPUT_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "absl/status/statusor.h"
+#include "core/formats/dataset_reader.h"
+
+namespace crirl::cli {
+
+struct TrajectoryInputArgs {
+  std::string format = "auto";       // --format
+  std::vector<std::string> columns;  // --column FIELD=NAME (repeatable)
+  std::string kind = "auto";         // --kind auto|finite|continuous
+};
+
+// Adds --format, --column and --kind to `app`. `format_flag` names the
+// format flag ("--format", or e.g. "--from" where --format means something
+// else).
+void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args,
+                        const std::string& format_flag = "--format");
+
+// Reads `path` with the flags. Sizes and gamma as in DatasetReadOptions
+// (0 = from the file or inferred).
+absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& path,
+                                                            const TrajectoryInputArgs& args,
+                                                            int32_t num_states = 0,
+                                                            int32_t num_actions = 0,
+                                                            double gamma = 0.0);
+
+// "[--format hdf5|npz|...] description" help text for --trajectories.
+std::string TrajectoriesHelp();
+
+}  // namespace crirl::cli
+
+#endif  // CRIRL_CLIENT_CLI_TRAJECTORY_INPUT_H_

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# crirl_server's flags: --help lists them (kebab-case) and exits 0,
+# --version prints the CMake project version, an unknown flag or a bad
+# value exits 2 naming it, and the old snake_case spellings still work.
+# Usage: server_flags_test.sh path/to/crirl_server VERSION
+set -u
+SERVER=$1
+VERSION=$2
+source "$(dirname "$0")/lib.sh"
+
+check "help" 0 "--max-dataset-mb" -- "$SERVER" --help
+check "help-defaults" 0 "(default: 0.0.0.0:50051)" -- "$SERVER" --help
+check "version" 0 "crirl_server $VERSION" -- "$SERVER" --version
+check "unknown-flag" 2 "unknown flag --bogus" -- "$SERVER" --bogus
+check "bad-value" 2 "--workers: \"many\"" -- "$SERVER" --workers=many
+check "missing-value" 2 "--store needs a value" -- "$SERVER" --store
+check "range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max-dataset-mb 0
+check "old-spelling-range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max_dataset_mb=0
+# Both spellings start a server.
+start_server "$dir/a.db" kebab --max-dataset-mb 1 --shutdown-grace-seconds=1
+stop_server kebab
+start_server "$dir/b.db" snake --max_dataset_mb 1 --shutdown_grace_seconds=1
+stop_server snake
+finish
