@@ -61,7 +61,7 @@ check "unknown-ext" 3 "pass --format" -- "$CRIRL" convert "$F/finite.csv" "$dir/
 T=$dir/taxi/trajectories.csv
 for ext in h5 npz jsonl; do "$CRIRL" convert --quiet "$T" "$dir/taxi/t.$ext"; done
 SOLVE=(solve --features "$dir/taxi/features.csv" --num-states 501 --num-actions 6 --absorbing-state 500
-       --eps 0.1 --criterion tr-heu --quiet)
+       --eps 0.1 --quiet)
 check "solve-csv" 0 "" -- "$CRIRL" "${SOLVE[@]}" --trajectories "$T" --table "$dir/r_csv.csv"
 for ext in h5 npz jsonl; do
   check "solve-$ext" 0 "" -- "$CRIRL" "${SOLVE[@]}" --trajectories "$dir/taxi/t.$ext" --table "$dir/r_$ext.csv"
@@ -72,5 +72,5 @@ done
 check "plot-taxi" 0 "wrote" -- "$CRIRL" plot taxi --table "$dir/r_csv.csv" --out "$dir/taxi.svg"
 n=$(grep -c ">passenger " "$dir/taxi.svg" 2>/dev/null || echo 0)
 if [ "$n" -eq 20 ]; then passed=$((passed+1)); else failed=$((failed+1)); echo "FAIL plot-taxi: $n panels, want 20"; fi
-check "plot-taxi-bad-table" 3 "Taxi needs 501 x 6" -- "$CRIRL" plot taxi --table "$dir/ref.csv" --out "$dir/x.svg"
+check "plot-taxi-bad-table" 3 "Taxi needs 501 x 6" -- "$CRIRL" plot taxi --table "$dir/taxi/features.csv" --out "$dir/x.svg"
 finish
