@@ -1,5 +1,7 @@
 #include "client/cli/continuous.h"
 
+#include "client/cli/exit_codes.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -20,9 +22,9 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "client/io/continuous_csv.h"
-#include "client/io/csv.h"
-#include "client/io/reward_model_json.h"
+#include "core/formats/continuous_csv.h"
+#include "core/formats/csv.h"
+#include "core/formats/reward_model_json.h"
 #include "core/continuous_crirl.h"
 #include "core/envs/car_on_hill.h"
 #include "core/envs/lqg.h"
@@ -32,26 +34,6 @@ namespace crirl::cli {
 namespace {
 
 using Json = nlohmann::json;
-
-// ---------------------------------------------------------------- errors
-
-// main.cc's exit codes; a dataset above --max-samples is invalid input too.
-int ExitCodeFor(const absl::Status& st) {
-  switch (st.code()) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange:
-    case absl::StatusCode::kResourceExhausted: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    default: return 1;
-  }
-}
-
-int Fail(const absl::Status& st) {
-  std::cerr << "crirl: error: " << st.message() << "\n";
-  return ExitCodeFor(st);
-}
 
 // ---------------------------------------------------------------- arguments
 
@@ -417,16 +399,15 @@ ContinuousCommands::~ContinuousCommands() = default;
 
 std::optional<int> ContinuousCommands::RunSolve(const SolveCommonArgs& common) {
   State& s = *state_;
-  const absl::StatusOr<io::TrajectoryFormat> format =
-      io::DetectTrajectoryFormat(common.trajectories);
-  if (!format.ok()) return std::nullopt;  // the finite reader reports the file
-  if (*format == io::TrajectoryFormat::kFinite) {
+  if (common.data == nullptr) return std::nullopt;
+  if (formats::IsFinite(*common.data)) {
     for (const CLI::Option* option : s.continuous_only) {
       if (option->count() > 0) {
         return Fail(absl::InvalidArgumentError(absl::StrCat(
             option->get_name(), " applies to continuous trajectories only; ",
-            common.trajectories, " has a finite header (continuous data has columns state_0.., "
-            "action_0..)")));
+            common.trajectories,
+            " holds finite data (integer states and actions; continuous data has real ones, "
+            "e.g. CSV columns state_0.., action_0..)")));
       }
     }
     return std::nullopt;
@@ -436,18 +417,14 @@ std::optional<int> ContinuousCommands::RunSolve(const SolveCommonArgs& common) {
     if (option != nullptr && option->count() > 0) {
       return Fail(absl::InvalidArgumentError(
           absl::StrCat(name, " applies to finite trajectories only; ", common.trajectories,
-                       " holds continuous trajectories (state_0.. columns)")));
+                       " holds continuous trajectories (real-valued states and actions)")));
     }
   }
   return s.RunSolveContinuous(common);
 }
 
 int ContinuousCommands::State::RunSolveContinuous(const SolveCommonArgs& common) {
-  io::ContinuousCsvOptions csv;
-  csv.gamma = common.gamma;
-  absl::StatusOr<ContinuousDataset> data =
-      io::ReadContinuousTrajectories(common.trajectories, csv);
-  if (!data.ok()) return Fail(data.status());
+  const ContinuousDataset* data = &std::get<ContinuousDataset>(*common.data);
   absl::StatusOr<ContinuousCrIrlOptions> options =
       BuildOptions(flags, common, data->action_dim);
   if (!options.ok()) return Fail(NameTheFlag(options.status()));

@@ -2,7 +2,7 @@
 //
 //   solve  on continuous trajectories. main.cc's `solve` reads the header of
 //          --trajectories: a column named state_<i> or action_<i> selects
-//          the continuous solver (client/io/continuous_csv.h), otherwise
+//          the continuous solver (core/formats/continuous_csv.h), otherwise
 //          the finite one. Shared flags: --trajectories, --theta, --gamma,
 //          --criterion, --eco-r (model-free only), --eco-q-tolerance,
 //          --eco-r-tolerance, --definiteness-ratio, --out, --quiet.
@@ -49,11 +49,15 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/formats/dataset_reader.h"
+
 namespace crirl::cli {
 
 // The values of main.cc's `solve` flags that also apply to continuous data.
 struct SolveCommonArgs {
   std::string trajectories, theta, out;
+  // The trajectories, read once by main through core/formats (any format).
+  const formats::TrajectoryData* data = nullptr;
   double gamma = 0.99;
   std::string criterion = "tr-proj";
   std::string eco_r = "model-free";

@@ -11,41 +11,13 @@
 #include <google/protobuf/util/time_util.h>
 
 #include "absl/strings/str_cat.h"
+#include "client/cli/exit_codes.h"
 #include "client/cli/trajectory_input.h"
 #include "client/lib/client.h"
 #include "core/formats/dataset_reader.h"
 
 namespace crirl::cli {
 namespace {
-
-// The exit codes of docs/file-formats.md.
-int ExitCodeFor(absl::StatusCode code) {
-  switch (code) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange:
-    case absl::StatusCode::kAlreadyExists: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    case absl::StatusCode::kUnavailable:
-    case absl::StatusCode::kDeadlineExceeded: return 5;
-    default: return 1;
-  }
-}
-
-int FailLocal(const absl::Status& st) {
-  std::cerr << "crirl: error: " << st.message() << "\n";
-  return ExitCodeFor(st.code());
-}
-
-int FailRemote(const absl::Status& st, const std::string& server) {
-  std::cerr << "crirl: error: " << absl::StatusCodeToString(st.code()) << ": " << st.message();
-  if (st.code() == absl::StatusCode::kUnavailable) {
-    std::cerr << " (is crirl_server running at " << server << "? see --server)";
-  }
-  std::cerr << "\n";
-  return ExitCodeFor(st.code());
-}
 
 std::string Json(const google::protobuf::Message& m) {
   std::string out;
@@ -104,11 +76,11 @@ struct DataCommands::State {
   int RunConvert() const {
     absl::StatusOr<formats::TrajectoryData> data =
         ReadTrajectoryInput(in, input, num_states, num_actions, gamma);
-    if (!data.ok()) return FailLocal(data.status());
+    if (!data.ok()) return Fail(data.status());
     absl::StatusOr<formats::DatasetFormat> format = formats::ParseDatasetFormat(to);
-    if (!format.ok()) return FailLocal(absl::InvalidArgumentError(absl::StrCat(
+    if (!format.ok()) return Fail(absl::InvalidArgumentError(absl::StrCat(
         "--to", format.status().message().substr(8))));
-    if (absl::Status st = formats::WriteDataset(*data, out, *format); !st.ok()) return FailLocal(st);
+    if (absl::Status st = formats::WriteDataset(*data, out, *format); !st.ok()) return Fail(st);
     if (!quiet) {
       const bool finite = formats::IsFinite(*data);
       const int64_t episodes = finite ? std::get<FiniteDataset>(*data).episodes.size()
@@ -124,7 +96,7 @@ struct DataCommands::State {
 
   int RunDatasetsList() const {
     absl::StatusOr<std::unique_ptr<client::Client>> c = remote.Connect();
-    if (!c.ok()) return FailLocal(c.status());
+    if (!c.ok()) return Fail(c.status());
     v1::ListDatasetsResponse all;
     std::string token;
     do {
@@ -148,7 +120,7 @@ struct DataCommands::State {
 
   int RunDatasetsShow() const {
     absl::StatusOr<std::unique_ptr<client::Client>> c = remote.Connect();
-    if (!c.ok()) return FailLocal(c.status());
+    if (!c.ok()) return Fail(c.status());
     absl::StatusOr<v1::DatasetInfo> d = (*c)->GetDataset(id);
     if (!d.ok()) return FailRemote(d.status(), remote.server);
     if (json) {
@@ -173,7 +145,7 @@ struct DataCommands::State {
 
   int RunDelete(bool dataset) const {
     absl::StatusOr<std::unique_ptr<client::Client>> c = remote.Connect();
-    if (!c.ok()) return FailLocal(c.status());
+    if (!c.ok()) return Fail(c.status());
     absl::Status st = dataset ? (*c)->DeleteDataset(id) : (*c)->Delete(id);
     if (!st.ok()) return FailRemote(st, remote.server);
     std::printf("deleted %s %s\n", dataset ? "dataset" : "job", id.c_str());

@@ -7,7 +7,8 @@
 // `reward eval`, `run`) that talk to a crirl_server, the forward-RL reward
 // evaluator `eval` (eval.h; also built as `crirl-eval`, this program with
 // `eval` implied: CRIRL_IMPLIED_SUBCOMMAND) and the thesis experiments
-// `experiment` (experiment.h). Exit codes (docs/cli.md):
+// `experiment` (experiment.h). Exit codes: client/cli/exit_codes.h
+// (docs/file-formats.md).
 //   0 success, 2 usage error, 3 invalid input (bad file, bad value; remote:
 //   INVALID_ARGUMENT, NOT_FOUND, OUT_OF_RANGE, ALREADY_EXISTS),
 //   4 the data admits no selectable reward, or (remote) the request does not
@@ -26,11 +27,13 @@
 #include "client/cli/continuous.h"
 #include "client/cli/data.h"
 #include "client/cli/plot.h"
+#include "client/cli/trajectory_input.h"
 #include "client/cli/eval.h"
+#include "client/cli/exit_codes.h"
 #include "client/cli/experiment.h"
 #include "client/cli/remote.h"
-#include "client/io/csv.h"
-#include "client/io/result_json.h"
+#include "core/formats/csv.h"
+#include "core/formats/result_json.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
@@ -38,21 +41,7 @@
 
 namespace {
 
-int ExitCodeFor(const absl::Status& st) {
-  switch (st.code()) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    default: return 1;
-  }
-}
-
-int Fail(const absl::Status& st) {
-  std::cerr << "crirl: error: " << st.message() << "\n";
-  return ExitCodeFor(st);
-}
+using crirl::cli::Fail;
 
 struct SolveArgs {
   std::string trajectories, features, theta, out, table;
@@ -66,15 +55,10 @@ struct SolveArgs {
   double sdp_epsilon = 0.0;
   std::optional<double> penalty;
   bool quiet = false;
+  crirl::cli::TrajectoryInputArgs input;
 };
 
-int RunSolve(const SolveArgs& a) {
-  crirl::io::TrajectoryCsvOptions csv;
-  csv.num_states = a.num_states;
-  csv.num_actions = a.num_actions;
-  csv.gamma = a.gamma;
-  auto dataset = crirl::io::ReadFiniteTrajectories(a.trajectories, csv);
-  if (!dataset.ok()) return Fail(dataset.status());
+int RunSolve(const SolveArgs& a, const crirl::FiniteDataset* dataset) {
   std::optional<crirl::Matrix> features;
   if (!a.features.empty()) {
     auto f = crirl::io::ReadStateFeatures(a.features, a.num_states);
@@ -218,9 +202,9 @@ int main(int argc, char** argv) {
   SolveArgs solve;
   CLI::App* s = app.add_subcommand("solve", "Run CR-IRL in-process on a trajectory CSV");
   s->add_option("--trajectories", solve.trajectories,
-                "CSV: episode,t,state,action[,reward][,done] (finite) or "
-                "episode,t,state_0..,action_0..[,reward][,done] (continuous, detected from the "
-                "header)")->required();
+                crirl::cli::TrajectoriesHelp() + "; finite or continuous data, detected from "
+                "the file")->required();
+  crirl::cli::AddTrajectoryInput(s, &solve.input);
   s->add_option("--features", solve.features, "state features CSV: state,f0,f1,... (default one-hot)");
   s->add_option("--theta", solve.theta, "expert theta CSV (skips behavioural cloning)");
   s->add_option("--num-states", solve.num_states, "|S| (0 = unknown)")->check(CLI::NonNegativeNumber);
@@ -282,9 +266,13 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   if (s->parsed()) {
+    absl::StatusOr<crirl::formats::TrajectoryData> data = crirl::cli::ReadTrajectoryInput(
+        solve.trajectories, solve.input, solve.num_states, solve.num_actions, solve.gamma);
+    if (!data.ok()) return Fail(data.status());
     const crirl::cli::SolveCommonArgs common{.trajectories = solve.trajectories,
                                              .theta = solve.theta,
                                              .out = solve.out,
+                                             .data = &*data,
                                              .gamma = solve.gamma,
                                              .criterion = solve.criterion,
                                              .eco_r = solve.eco_r,
@@ -295,7 +283,7 @@ int main(int argc, char** argv) {
                                              .sdp_epsilon = solve.sdp_epsilon,
                                              .quiet = solve.quiet};
     if (std::optional<int> code = continuous.RunSolve(common)) return *code;
-    return RunSolve(solve);
+    return RunSolve(solve, &std::get<crirl::FiniteDataset>(*data));
   }
   if (tg->parsed()) return RunTaxiGenerate(taxi);
   if (std::optional<int> code = continuous.Run()) return *code;

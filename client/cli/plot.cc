@@ -18,35 +18,18 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "client/cli/trajectory_input.h"
-#include "client/io/csv.h"
-#include "client/io/reward_model_json.h"
-#include "client/io/svg_plot.h"
+#include "client/cli/exit_codes.h"
+#include "core/formats/csv.h"
+#include "core/formats/reward_model_json.h"
+#include "core/formats/svg_plot.h"
 #include "client/lib/client.h"
 #include "core/envs/taxi.h"
 #include "core/formats/svg_heatmap.h"
 #include "core/knn_reward.h"
-#include "proto/convert/convert.h"
+#include "proto/convert/stored_result.h"
 
 namespace crirl::cli {
 namespace {
-
-int ExitCodeFor(absl::StatusCode code) {
-  switch (code) {
-    case absl::StatusCode::kOk: return 0;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kNotFound:
-    case absl::StatusCode::kOutOfRange: return 3;
-    case absl::StatusCode::kFailedPrecondition: return 4;
-    case absl::StatusCode::kUnavailable:
-    case absl::StatusCode::kDeadlineExceeded: return 5;
-    default: return 1;
-  }
-}
-
-int Fail(const absl::Status& st) {
-  std::cerr << "crirl: error: " << st.message() << "\n";
-  return ExitCodeFor(st.code());
-}
 
 absl::StatusOr<client::JobResult> FetchResult(const std::string& server, double timeout, const std::string& job) {
   client::ClientOptions o;

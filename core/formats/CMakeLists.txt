@@ -1,21 +1,27 @@
-# crirl_dataset_formats: demonstrations in the field's formats (Minari / D4RL
-# HDF5 via libhdf5, imitation's npz via libzip, JSONL, foreign CSV / TSV)
-# behind one reader interface (dataset_reader.h). To be folded into
-# crirl_formats with client/io.
+# crirl_formats: file formats shared by the client (CLI) and the server:
+# trajectory / feature CSV readers on one lexer, result and reward-model
+# JSON, SVG plots and heat maps, and the readers / writers of the field's
+# trajectory formats behind one interface (dataset_reader.h): Minari / D4RL
+# HDF5 (libhdf5), imitation's npz (libzip + a .npy reader), JSONL, foreign
+# CSV / TSV. Depends only on the math's types.
 # pkg-config: FindHDF5 try-compiles C (the project is CXX only) and Debian's
 # libzip CMake config demands the zipcmp tools (package zipcmp).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CRIRL_HDF5 REQUIRED IMPORTED_TARGET hdf5)
 pkg_check_modules(CRIRL_LIBZIP REQUIRED IMPORTED_TARGET libzip)
-add_library(crirl_dataset_formats STATIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/dataset_reader.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/episode_arrays.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/hdf5_dataset.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/jsonl_dataset.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/npy.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/npz_dataset.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/svg_heatmap.cc)
-target_include_directories(crirl_dataset_formats PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crirl_dataset_formats
-  PUBLIC crirl_core crirl_client_io absl::status absl::statusor absl::strings
-  PRIVATE PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP absl::str_format nlohmann_json::nlohmann_json)
+add_library(crirl_formats STATIC
+  continuous_csv.cc
+  csv.cc
+  dataset_reader.cc
+  episode_arrays.cc
+  hdf5_dataset.cc
+  jsonl_dataset.cc
+  npy.cc
+  npz_dataset.cc
+  result_json.cc
+  reward_model_json.cc
+  svg_heatmap.cc
+  svg_plot.cc)
+target_link_libraries(crirl_formats PUBLIC crirl_core nlohmann_json::nlohmann_json
+  absl::status absl::statusor absl::strings
+  PRIVATE absl::str_format PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP)

@@ -59,7 +59,7 @@ check "unknown-ext" 3 "pass --format" -- "$CRIRL" convert "$F/finite.csv" "$dir/
 # solve on every format of a Taxi dataset: the same reward table.
 "$CRIRL" taxi generate --episodes 30 --eps 0.1 --seed 3 --out "$dir/taxi" >/dev/null
 T=$dir/taxi/trajectories.csv
-for ext in h5 npz jsonl; do "$CRIRL" convert --quiet "$T" "$dir/taxi/t.$ext"; done
+for ext in h5 npz jsonl; do "$CRIRL" convert --quiet --num-states 501 --num-actions 6 "$T" "$dir/taxi/t.$ext"; done
 SOLVE=(solve --features "$dir/taxi/features.csv" --num-states 501 --num-actions 6 --absorbing-state 500
        --eps 0.1 --quiet)
 check "solve-csv" 0 "" -- "$CRIRL" "${SOLVE[@]}" --trajectories "$T" --table "$dir/r_csv.csv"
