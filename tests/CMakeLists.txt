@@ -73,6 +73,10 @@ if(TARGET crirl_python)
     ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl_server>)
   set_tests_properties(integration.python_package PROPERTIES LABELS integration TIMEOUT 300)
 endif()
+# Continuous data through upload/run/submit/result --model/reward eval --job; store management.
+add_test(NAME integration.continuous_remote_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/continuous_remote_cli_test.sh
+  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
+set_tests_properties(integration.continuous_remote_cli PROPERTIES LABELS integration TIMEOUT 300)
 # Trajectory formats through the CLI (convert, solve on HDF5/npz/JSONL, --column, broken files, plot).
 add_test(NAME integration.formats_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/formats_cli_test.sh
   $<TARGET_FILE:crirl> ${PROJECT_SOURCE_DIR})

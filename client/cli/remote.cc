@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include <google/protobuf/util/json_util.h>
 #include <google/protobuf/util/time_util.h>
 #include <nlohmann/json.hpp>
 
@@ -25,9 +26,12 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "client/cli/trajectory_input.h"
+#include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
 #include "core/formats/result_json.h"
 #include "core/formats/reward_model_json.h"
+#include "core/knn_reward.h"
 #include "proto/convert/stored_result.h"
 #include "client/lib/client.h"
 #include "core/status_macros.h"
@@ -53,6 +57,7 @@ struct UploadArgs {
   double gamma = 0.99;
   std::vector<std::string> metadata;
   bool quiet = false;
+  TrajectoryInputArgs input;
 };
 
 struct SpecArgs {
@@ -64,10 +69,17 @@ struct SpecArgs {
   double eco_q_tol = 0.0, eco_r_tol = 0.0;
   uint64_t seed = 0;
   std::vector<std::string> labels;
+  // Continuous datasets: the options of `crirl solve` that the wire spec
+  // carries (GaussianLinearPolicySpec, KnnRewardSpec).
+  std::vector<double> sigma;
+  bool diagonal_gain = false;
+  std::optional<int32_t> neighbors, penalty_neighbors;
+  std::optional<double> state_bandwidth, action_bandwidth, alpha, penalty_bandwidth;
+  bool penalize = false;
 };
 
 struct ResultArgs {
-  std::string format = "json", out = "-", table;
+  std::string format = "json", out = "-", table, model;
 };
 
 struct ListArgs {
@@ -88,8 +100,8 @@ void AddJob(CLI::App* app, std::string* job) {
 }
 
 void AddUpload(CLI::App* app, UploadArgs* a) {
-  app->add_option("--trajectories", a->trajectories, "CSV: episode,t,state,action[,reward][,done]")
-      ->required();
+  app->add_option("--trajectories", a->trajectories, TrajectoriesHelp())->required();
+  AddTrajectoryInput(app, &a->input);
   app->add_option("--features", a->features, "state features CSV: state,f0,f1,... (default one-hot)");
   app->add_option("--num-states", a->num_states, "|S| (0 = max state id + 1)")
       ->check(CLI::NonNegativeNumber);
@@ -122,6 +134,17 @@ void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
   app->add_option("--label", a->labels, "KEY=VALUE label of the job (repeatable)");
   app->add_option("--request-id", a->request_id,
                   "idempotency key: resubmitting the same spec returns the same job");
+  // Continuous datasets (the flags of `crirl solve` on continuous data).
+  app->add_option("--sigma", a->sigma,
+                  "continuous: policy standard deviation per action component (default 1)");
+  app->add_flag("--diagonal-gain", a->diagonal_gain, "continuous: K = diag(theta) instead of a full gain");
+  app->add_option("--neighbors", a->neighbors, "continuous: kNN extension neighbours k (default 2)");
+  app->add_option("--state-bandwidth", a->state_bandwidth, "continuous: kNN sigma_S (default 4)");
+  app->add_option("--action-bandwidth", a->action_bandwidth, "continuous: kNN sigma_A (default 4)");
+  app->add_flag("--penalize", a->penalize, "continuous: soft penalisation of sparse regions (5.3.3)");
+  app->add_option("--alpha", a->alpha, "continuous: penalisation weight of the kNN reward in [0, 1]");
+  app->add_option("--penalty-neighbors", a->penalty_neighbors, "continuous: penalisation neighbours k_p");
+  app->add_option("--penalty-bandwidth", a->penalty_bandwidth, "continuous: penalisation sigma_p");
 }
 
 void AddResultOutputs(CLI::App* app, ResultArgs* a, bool with_format) {
@@ -135,6 +158,8 @@ void AddResultOutputs(CLI::App* app, ResultArgs* a, bool with_format) {
     app->add_option("--out", a->out, "write the JSON result here");
   }
   app->add_option("--table", a->table, "write the reward table CSV here");
+  app->add_option("--model", a->model,
+                  "continuous: write the kNN reward model JSON here (as crirl solve --model)");
 }
 
 absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
@@ -150,10 +175,46 @@ absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
   return out;
 }
 
-absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& dataset_id) {
+// `continuous`: the dataset's domain (the policy model and the flags that
+// apply follow from it; a flag of the other domain is an error naming it).
+absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& dataset_id,
+                                      bool continuous = false) {
   v1::JobSpec spec;
   spec.set_dataset_id(dataset_id);
-  spec.mutable_boltzmann()->set_eps(a.eps);
+  const bool continuous_flags = !a.sigma.empty() || a.diagonal_gain || a.neighbors ||
+                                a.state_bandwidth || a.action_bandwidth || a.penalize || a.alpha ||
+                                a.penalty_neighbors || a.penalty_bandwidth;
+  if (continuous) {
+    if (a.eps != 0.0) return absl::InvalidArgumentError("--eps applies to finite datasets only");
+    if (a.penalty) {
+      return absl::InvalidArgumentError(
+          "--unvisited-penalty applies to finite datasets only (continuous: --penalize)");
+    }
+    v1::GaussianLinearPolicySpec* g = spec.mutable_gaussian_linear();
+    for (double v : a.sigma) g->add_sigma(v);
+    g->set_diagonal(a.diagonal_gain);
+    if (a.neighbors || a.state_bandwidth || a.action_bandwidth || a.penalize || a.alpha ||
+        a.penalty_neighbors || a.penalty_bandwidth) {
+      // Unset fields keep crirl solve's defaults (KnnRewardOptions).
+      const KnnRewardOptions d;
+      v1::KnnRewardSpec* k = spec.mutable_knn();
+      k->set_neighbors(a.neighbors.value_or(d.num_neighbors));
+      k->set_state_bandwidth(a.state_bandwidth.value_or(d.state_bandwidth));
+      k->set_action_bandwidth(a.action_bandwidth.value_or(d.action_bandwidth));
+      k->set_penalize(a.penalize);
+      k->set_alpha(a.alpha.value_or(d.penalty.alpha));
+      k->set_penalty_neighbors(a.penalty_neighbors.value_or(d.penalty.num_neighbors));
+      k->set_penalty_bandwidth(a.penalty_bandwidth.value_or(d.penalty.bandwidth));
+    }
+  } else {
+    if (continuous_flags) {
+      return absl::InvalidArgumentError(
+          "--sigma, --diagonal-gain, --neighbors, --state-bandwidth, --action-bandwidth, "
+          "--penalize, --alpha, --penalty-neighbors and --penalty-bandwidth apply to continuous "
+          "datasets only");
+    }
+    spec.mutable_boltzmann()->set_eps(a.eps);
+  }
   if (!a.theta.empty()) {
     CRIRL_ASSIGN_OR_RETURN(const Vector theta, io::ReadTheta(a.theta));
     spec.mutable_theta()->Add(theta.data(), theta.data() + theta.size());
@@ -218,6 +279,17 @@ std::string StateName(v1::JobState state) {
 bool IsFinished(v1::JobState state) {
   return state == v1::JOB_STATE_SUCCEEDED || state == v1::JOB_STATE_FAILED ||
          state == v1::JOB_STATE_CANCELLED;
+}
+
+// The proto3 JSON mapping of a wire message (--json output).
+std::string MessageJson(const google::protobuf::Message& m) {
+  std::string out;
+  google::protobuf::util::JsonPrintOptions o;
+  o.add_whitespace = true;
+  o.preserve_proto_field_names = true;
+  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  return out;
 }
 
 std::string Time(const google::protobuf::Timestamp& t) {
@@ -356,14 +428,19 @@ class Runner {
   // Upload with a progress bar on a terminal for inputs over 1 MiB.
   absl::StatusOr<client::UploadResult> Upload(const UploadArgs& a, int* local_exit) {
     *local_exit = 0;
-    io::TrajectoryCsvOptions csv;
-    csv.num_states = a.num_states;
-    csv.num_actions = a.num_actions;
-    csv.gamma = a.gamma;
-    absl::StatusOr<FiniteDataset> dataset = io::ReadFiniteTrajectories(a.trajectories, csv);
+    absl::StatusOr<formats::TrajectoryData> dataset =
+        ReadTrajectoryInput(a.trajectories, a.input, a.num_states, a.num_actions, a.gamma);
     if (!dataset.ok()) {
       *local_exit = Fail(dataset.status());
       return dataset.status();
+    }
+    const bool continuous = !formats::IsFinite(*dataset);
+    if (continuous && (!a.features.empty() || a.absorbing_state >= 0)) {
+      const absl::Status st = absl::InvalidArgumentError(absl::StrCat(
+          a.features.empty() ? "--absorbing-state" : "--features", " applies to finite data only; ",
+          a.trajectories, " holds continuous trajectories"));
+      *local_exit = Fail(st);
+      return st;
     }
     std::optional<Matrix> features;
     if (!a.features.empty()) {
@@ -397,7 +474,9 @@ class Runner {
       };
     }
     CRIRL_ASSIGN_OR_RETURN(Client * c, Get());
-    absl::StatusOr<client::UploadResult> result = c->UploadFinite(*dataset, o);
+    absl::StatusOr<client::UploadResult> result =
+        continuous ? c->UploadContinuous(std::get<ContinuousDataset>(*dataset), o)
+                   : c->UploadFinite(std::get<FiniteDataset>(*dataset), o);
     if (drew) std::fprintf(stderr, "\n");
     return result;
   }
@@ -469,6 +548,15 @@ class Runner {
     if (!a.table.empty()) {
       if (absl::Status st = WriteTable(r->table, a.table); !st.ok()) return Fail(st);
     }
+    if (!a.model.empty()) {
+      if (!r->header.has_continuous_model()) {
+        return Fail(absl::FailedPreconditionError(
+            "--model: the job's result has no continuous reward model (finite domain: use --table)"));
+      }
+      absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(r->header.continuous_model());
+      if (!model.ok()) return Fail(model.status());
+      if (absl::Status st = io::WriteRewardModelJson(*model, a.model); !st.ok()) return Fail(st);
+    }
     if (out != nullptr) *out = std::move(*r);
     return 0;
   }
@@ -489,6 +577,7 @@ struct RemoteCommands::State {
       eval_out = "-";
   ResultArgs result, run_result;
   ListArgs list;
+  bool json = false;  // status / list --json
   CLI::App *upload_cmd, *submit_cmd, *status_cmd, *watch_cmd, *result_cmd, *list_cmd, *cancel_cmd,
       *eval_cmd, *run_cmd;
 
@@ -516,6 +605,7 @@ RemoteCommands::RemoteCommands(CLI::App& app) : state_(std::make_unique<State>()
 
   s.status_cmd = app.add_subcommand("status", "Show a job");
   AddJob(s.status_cmd, &s.status_job);
+  s.status_cmd->add_flag("--json", s.json, "print the job as JSON");
   AddCommon(s.status_cmd, &s.status_common);
 
   s.watch_cmd = app.add_subcommand("watch", "Follow a job's events until it finishes");
@@ -536,6 +626,7 @@ RemoteCommands::RemoteCommands(CLI::App& app) : state_(std::make_unique<State>()
       ->check(CLI::NonNegativeNumber);
   s.list_cmd->add_option("--page-token", s.list.page_token, "continue from a previous page");
   s.list_cmd->add_flag("--all", s.list.all, "follow every page");
+  s.list_cmd->add_flag("--json", s.json, "print {\"jobs\": [...]} as JSON (no header line)");
   AddCommon(s.list_cmd, &s.list_common);
 
   s.cancel_cmd = app.add_subcommand("cancel", "Cancel a queued or running job");
@@ -603,10 +694,14 @@ int RemoteCommands::State::RunUpload() {
 
 int RemoteCommands::State::RunSubmit() {
   Runner r(submit_common);
-  absl::StatusOr<v1::JobSpec> spec = BuildSpec(submit, submit.dataset);
-  if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
+  // The dataset's domain decides the policy model (Boltzmann or Gaussian).
+  absl::StatusOr<v1::DatasetInfo> info = (*c)->GetDataset(submit.dataset);
+  if (!info.ok()) return r.Fail(info.status());
+  absl::StatusOr<v1::JobSpec> spec =
+      BuildSpec(submit, submit.dataset, info->header().has_continuous());
+  if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, submit.request_id);
   if (!job.ok()) return r.Fail(job.status());
   std::printf("%s\n", job->job_id().c_str());
@@ -619,6 +714,10 @@ int RemoteCommands::State::RunStatus() {
   if (!c.ok()) return r.Fail(c.status());
   absl::StatusOr<v1::Job> job = (*c)->GetJob(status_job);
   if (!job.ok()) return r.Fail(job.status());
+  if (json) {
+    std::printf("%s\n", MessageJson(*job).c_str());
+    return 0;
+  }
   PrintJob(*job);
   return 0;
 }
@@ -646,9 +745,18 @@ int RemoteCommands::State::RunList() {
   q.page_token = list.page_token;
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
+  v1::ListJobsResponse all;
+  if (!json) std::printf("JOB\tSTATE\tPHASE\tPROGRESS\tDATASET\tCREATED\n");
   for (;;) {
     absl::StatusOr<v1::ListJobsResponse> page = (*c)->ListJobs(q);
     if (!page.ok()) return r.Fail(page.status());
+    if (json) {
+      for (const v1::Job& job : page->jobs()) *all.add_jobs() = job;
+      all.set_next_page_token(list.all ? "" : page->next_page_token());
+      if (page->next_page_token().empty() || !list.all) break;
+      q.page_token = page->next_page_token();
+      continue;
+    }
     for (const v1::Job& job : page->jobs()) {
       std::printf("%s\t%s\t%s\t%.0f%%\t%s\t%s\n", job.job_id().c_str(),
                   StateName(job.state()).c_str(), job.phase().empty() ? "-" : job.phase().c_str(),
@@ -662,6 +770,7 @@ int RemoteCommands::State::RunList() {
     }
     q.page_token = page->next_page_token();
   }
+  if (json) std::printf("%s\n", MessageJson(all).c_str());
   return 0;
 }
 
@@ -683,6 +792,21 @@ int RemoteCommands::State::RunEval() {
     return 2;
   }
   Runner r(eval_common);
+  // Continuous points (state_0.., action_0.. columns) query the job's kNN model.
+  if (absl::StatusOr<io::TrajectoryFormat> kind = io::DetectTrajectoryFormat(eval_points);
+      kind.ok() && *kind == io::TrajectoryFormat::kContinuous) {
+    absl::StatusOr<io::ContinuousPoints> cpoints = io::ReadPoints(eval_points);
+    if (!cpoints.ok()) return Fail(cpoints.status());
+    absl::StatusOr<Client*> cc = r.Get();
+    if (!cc.ok()) return r.Fail(cc.status());
+    absl::StatusOr<Vector> crewards = (*cc)->EvaluateContinuous(eval_job, cpoints->states, cpoints->actions);
+    if (!crewards.ok()) return r.Fail(crewards.status());
+    absl::Status st = eval_out == "-"
+                          ? io::WriteEvaluatedPoints(cpoints->states, cpoints->actions, *crewards, std::cout)
+                          : io::WriteEvaluatedPoints(cpoints->states, cpoints->actions, *crewards, eval_out);
+    if (!st.ok()) return Fail(st);
+    return 0;
+  }
   absl::StatusOr<io::StateActionPairs> points = io::ReadStateActionPairs(eval_points);
   if (!points.ok()) return Fail(points.status());
   const std::vector<int32_t>& states = points->states;
@@ -705,7 +829,11 @@ int RemoteCommands::State::RunRun() {
   Runner r(run_common);
   const auto start = std::chrono::steady_clock::now();
   // Validate the spec flags before sending anything.
-  if (absl::StatusOr<v1::JobSpec> check = BuildSpec(run_spec, ""); !check.ok()) {
+  const bool continuous_flags = !run_spec.sigma.empty() || run_spec.diagonal_gain ||
+                                run_spec.neighbors || run_spec.state_bandwidth ||
+                                run_spec.action_bandwidth || run_spec.penalize || run_spec.alpha ||
+                                run_spec.penalty_neighbors || run_spec.penalty_bandwidth;
+  if (absl::StatusOr<v1::JobSpec> check = BuildSpec(run_spec, "", continuous_flags); !check.ok()) {
     return Fail(check.status());
   }
   int local_exit = 0;
@@ -716,7 +844,8 @@ int RemoteCommands::State::RunRun() {
               up->dataset.dataset_id().c_str(), up->created ? "created" : "already stored",
               static_cast<long long>(up->dataset.num_episodes()),
               static_cast<long long>(up->dataset.num_steps()));
-  absl::StatusOr<v1::JobSpec> spec = BuildSpec(run_spec, up->dataset.dataset_id());
+  absl::StatusOr<v1::JobSpec> spec = BuildSpec(run_spec, up->dataset.dataset_id(),
+                                               up->dataset.header().has_continuous());
   if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
@@ -730,7 +859,7 @@ int RemoteCommands::State::RunRun() {
     return rc;
   }
   PrintDiagnostics(result.header, result.table);
-  for (const std::string* path : {&run_result.out, &run_result.table}) {
+  for (const std::string* path : {&run_result.out, &run_result.table, &run_result.model}) {
     if (!path->empty()) std::printf("  wrote %s\n", path->c_str());
   }
   std::printf("  total time: %.3f s\n",

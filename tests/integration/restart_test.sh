@@ -54,7 +54,7 @@ done
 check requeued-attempts 0 "attempts: 2" -- "$CRIRL" status "${S[@]}" --job "$j1"
 check dataset-kept 0 "already stored" -- "$CRIRL" upload "${S[@]}" "${DATA[@]}"
 check dataset-jobs 0 "$j3" -- "$CRIRL" list "${S[@]}" --dataset "$dataset" --all
-check all-succeeded 0 "3" -- bash -c "'$CRIRL' list --server '$addr' --state succeeded --all | wc -l"
+check all-succeeded 0 "3" -- bash -c "'$CRIRL' list --server '$addr' --state succeeded --all | tail -n +2 | wc -l"
 stop_server second
 
 # --- references, uninterrupted.

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Continuous data through the remote CLI against a real crirl_server:
+# upload / run / submit with the continuous options of `crirl solve`,
+# `result --model` equal (byte for byte) to `crirl solve --model` on the same
+# input, `reward eval --job` equal to `reward eval-model` on that model,
+# --json / header lines, `datasets list|show|delete`, `jobs delete`.
+# Usage: continuous_remote_cli_test.sh path/to/crirl path/to/crirl_server
+set -u
+CRIRL=$1
+SERVER=$2
+source "$(dirname "$0")/lib.sh"
+
+"$CRIRL" lqg generate --out "$dir/l" --episodes 5 --seed 4 >/dev/null
+T=$dir/l/trajectories.csv
+OPTS=(--sigma 0.5 --neighbors 3 --state-bandwidth 2 --penalize --alpha 0.4)
+check solve-local 0 "" -- "$CRIRL" solve --trajectories "$T" "${OPTS[@]}" --model "$dir/local.json" --quiet
+"$CRIRL" convert --quiet "$T" "$dir/l.h5"
+
+start_server "$dir/crirl.db" server
+S=(--server "$addr" --timeout 120)
+check run 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" --trajectories "$T" "${OPTS[@]}" --model "$dir/remote.json" --quiet
+check same-model-as-solve 0 "" -- cmp "$dir/local.json" "$dir/remote.json"
+
+# upload from HDF5 (same content, same id), submit, watch, result --model.
+check upload-h5 0 "already stored" -- "$CRIRL" upload "${S[@]}" --trajectories "$dir/l.h5"
+dataset=$("$CRIRL" upload "${S[@]}" --trajectories "$dir/l.h5" --quiet)
+job=$("$CRIRL" submit "${S[@]}" --dataset "$dataset" "${OPTS[@]}" 2>&1)
+check watch 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$job"
+check result-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$job" --out "$dir/r.json" --model "$dir/submit.json"
+check same-model-submit 0 "" -- cmp "$dir/local.json" "$dir/submit.json"
+check finite-flag-refused 3 "--eps applies to finite datasets only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --eps 0.1
+check table-of-continuous 4 "no reward table" -- "$CRIRL" result "${S[@]}" --job "$job" --table "$dir/t.csv"
+
+printf 'state_0,action_0\n-4,2.5\n-2,1.2\n0,0\n1.5,-1\n3,-2\n' > "$dir/p.csv"
+"$CRIRL" reward eval-model --model "$dir/local.json" --points "$dir/p.csv" --out "$dir/e_local.csv"
+check reward-eval-job 0 "" -- "$CRIRL" reward eval "${S[@]}" --job "$job" --points "$dir/p.csv" --out "$dir/e_remote.csv"
+check same-eval 0 "" -- cmp "$dir/e_local.csv" "$dir/e_remote.csv"
+
+# Store management and output for scripts.
+check datasets-list-header 0 "DATASET" -- "$CRIRL" datasets list "${S[@]}"
+check datasets-list 0 "$dataset" -- "$CRIRL" datasets list "${S[@]}"
+check datasets-list-json 0 "\"dataset_id\": \"$dataset\"" -- "$CRIRL" datasets list "${S[@]}" --json
+check datasets-show 0 "domain: continuous 1+1" -- "$CRIRL" datasets show "${S[@]}" "$dataset"
+check status-json 0 "\"state\": \"JOB_STATE_SUCCEEDED\"" -- "$CRIRL" status "${S[@]}" --job "$job" --json
+check list-header 0 "JOB	STATE	PHASE" -- "$CRIRL" list "${S[@]}"
+check list-json 0 "\"job_id\": \"$job\"" -- "$CRIRL" list "${S[@]}" --json --all
+check jobs-delete 0 "deleted job $job" -- "$CRIRL" jobs delete "${S[@]}" "$job"
+check jobs-delete-again 3 "NOT_FOUND" -- "$CRIRL" jobs delete "${S[@]}" "$job"
+other=$("$CRIRL" list "${S[@]}" --json --all | grep -o '"job_id": "[^"]*"' | head -1 | cut -d'"' -f4)
+[ -n "$other" ] && "$CRIRL" jobs delete "${S[@]}" "$other" >/dev/null
+check datasets-delete 0 "deleted dataset $dataset" -- "$CRIRL" datasets delete "${S[@]}" "$dataset"
+check datasets-show-deleted 3 "NOT_FOUND" -- "$CRIRL" datasets show "${S[@]}" "$dataset"
+stop_server server
+finish
