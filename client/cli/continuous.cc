@@ -202,6 +202,8 @@ absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
   return o;
 }
 
+}  // namespace
+
 // Option errors name ContinuousCrIrlOptions fields ("state_bandwidth: ...");
 // say which flag sets the field, so the user knows what to change.
 absl::Status NameTheFlag(const absl::Status& st) {
@@ -225,18 +227,29 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"penalty.bandwidth", "--penalty-bandwidth"},
       {"penalty.num_neighbors", "--penalty-neighbors"},
       {"max_samples", "--max-samples"}};
-  const std::string_view message(st.message().data(), st.message().size());
-  const size_t colon = message.find(": ");
-  if (colon == std::string_view::npos) return st;
-  const std::string_view field = message.substr(0, colon);
+  // Advice inside a message ("loosen eco_q.relative_tolerance") names the
+  // flag too; only dotted option paths, which no prose word matches.
+  std::string text(st.message().data(), st.message().size());
+  const size_t colon = text.find(": ");
   for (const auto& [name, flag] : kFlags) {
-    if (name == field) {
-      return absl::Status(st.code(), absl::StrCat(std::string(flag), " (", std::string(field),
-                                                  "): ", std::string(message.substr(colon + 2))));
+    if (name.find('.') == std::string_view::npos) continue;
+    const size_t from = colon == std::string::npos ? 0 : colon + 2;
+    for (size_t at = text.find(name, from); at != std::string::npos; at = text.find(name, at + flag.size())) {
+      text.replace(at, name.size(), flag);
     }
   }
-  return st;
+  if (colon != std::string::npos) {
+    const std::string field = text.substr(0, colon);
+    for (const auto& [name, flag] : kFlags) {
+      if (name == field) {
+        return absl::Status(st.code(), absl::StrCat(std::string(flag), " (", field, "): ", text.substr(colon + 2)));
+      }
+    }
+  }
+  return absl::Status(st.code(), text);
 }
+
+namespace {
 
 void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o,
                   const ContinuousCrIrlResult& r) {

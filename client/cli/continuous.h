@@ -49,6 +49,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/status/status.h"
 #include "core/formats/dataset_reader.h"
 
 namespace crirl::cli {
@@ -68,6 +69,11 @@ struct SolveCommonArgs {
   double sdp_epsilon = 0.0;
   bool quiet = false;
 };
+
+// An option error or advice of the core ("state_bandwidth: ...", "loosen
+// eco_q.relative_tolerance") rewritten to name the CLI flag that sets it
+// ("--state-bandwidth (state_bandwidth): ...", "loosen --eco-q-tolerance").
+absl::Status NameTheFlag(const absl::Status& st);
 
 class ContinuousCommands {
  public:

@@ -1,4 +1,5 @@
 #include "client/cli/eval.h"
+#include "client/cli/plot.h"
 #include "client/cli/exit_codes.h"
 
 #include <cmath>
@@ -47,7 +48,7 @@ absl::Status WriteCurvesCsv(const eval::EvaluationResult& r, const std::string& 
 struct EvalCommands::State {
   CLI::App* cmd = nullptr;
   std::string env, table, model, job, server = "localhost:50051", out, learner = "reinforce";
-  bool true_reward = false, quiet = false;
+  bool true_reward = false, quiet = false, no_plot = false;
   int runs = 5, iterations = 0, episodes = 100, eval_every = 10, random_episodes = 1000,
       trees = 50;
   double learning_rate = 0.0, expert_eps = 0.0, sigma2 = 0.01, timeout = 30;
@@ -115,8 +116,9 @@ EvalCommands::EvalCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   c->add_option("--trees", s.trees, "car: extra-trees per FQI iteration")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  c->add_option("--out", s.out, "output directory (curves.csv, summary.json)")->required();
+  c->add_option("--out", s.out, "output directory (curves.csv, curves.svg, summary.json)")->required();
   c->add_flag("--quiet", s.quiet, "print nothing on success");
+  c->add_flag("--no-plot", s.no_plot, "do not write curves.svg");
 }
 
 EvalCommands::~EvalCommands() = default;
@@ -274,6 +276,16 @@ int EvalCommands::State::Run() {
   std::filesystem::create_directories(out, ec);
   if (ec) return EvalFail(absl::NotFoundError("--out: cannot create directory " + out + ": " + ec.message()));
   if (absl::Status st = WriteCurvesCsv(result, out + "/curves.csv"); !st.ok()) return EvalFail(st);
+  if (!no_plot) {
+    // The learning curve of the return, drawn from the CSV just written
+    // (the same code as `crirl plot curves`).
+    if (absl::Status st = PlotCurvesCsv(out + "/curves.csv", "return",
+                                        absl::StrCat(env, ": return of the policy learned on the reward (mean, 95% interval)"),
+                                        out + "/curves.svg");
+        !st.ok()) {
+      return EvalFail(st);
+    }
+  }
   nlohmann::json summary;
   summary["format"] = "crirl.eval_summary.v1";
   summary["settings"] = settings;
@@ -315,7 +327,8 @@ int EvalCommands::State::Run() {
                   m.summary.mean(0), m.summary.lower(0), m.summary.upper(0), m.summary.mean(last),
                   m.summary.lower(last), m.summary.upper(last));
     }
-    std::printf("  wrote %s/curves.csv, %s/summary.json\n", out.c_str(), out.c_str());
+    std::printf("  wrote %s/curves.csv,%s %s/summary.json\n", out.c_str(),
+                no_plot ? "" : absl::StrCat(" ", out, "/curves.svg,").c_str(), out.c_str());
   }
   return 0;
 }

@@ -24,6 +24,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/strings/str_cat.h"
 #include "client/cli/continuous.h"
 #include "client/cli/data.h"
 #include "client/cli/plot.h"
@@ -92,7 +93,19 @@ int RunSolve(const SolveArgs& a, const crirl::FiniteDataset* dataset) {
     o.theta = std::move(*t);
   }
   auto result = crirl::SolveFinite(*dataset, features ? &*features : nullptr, o);
-  if (!result.ok()) return Fail(result.status());
+  if (!result.ok()) {
+    absl::Status st = crirl::cli::NameTheFlag(result.status());
+    if (st.code() == absl::StatusCode::kFailedPrecondition && !features && a.theta.empty() &&
+        st.message().find("ECO-R space is empty") != absl::string_view::npos) {
+      // One-hot features give every visited pair its own policy parameter,
+      // so the model-free ECO-R vanish on D (docs/algorithm.md).
+      st = absl::FailedPreconditionError(absl::StrCat(
+          st.message(), "; with one-hot (tabular) features pass --features (e.g. the "
+          "features.csv of `crirl taxi generate`), --eco-r model-based, or a larger "
+          "--eco-q-tolerance"));
+    }
+    return Fail(st);
+  }
   if (!a.out.empty()) {
     if (absl::Status st = crirl::io::WriteResultJson(*result, a.out); !st.ok()) return Fail(st);
   }

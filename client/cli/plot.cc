@@ -160,8 +160,11 @@ struct PlotCommands::State {
             panel.values.push_back(v);
             using G = formats::CellGlyph;
             const G glyphs[] = {G::kDown, G::kUp, G::kRight, G::kLeft, G::kText, G::kText};
-            panel.glyphs.push_back(glyphs[best]);
-            panel.texts.push_back(best == taxi::kPickup ? "P" : best == taxi::kDropoff ? "D" : "");
+            // No greedy action where every action has the same reward (an
+            // unvisited state: the completion's penalty everywhere).
+            const bool tie = r.row(s).minCoeff() == v;
+            panel.glyphs.push_back(tie ? G::kNone : glyphs[best]);
+            panel.texts.push_back(tie ? "" : best == taxi::kPickup ? "P" : best == taxi::kDropoff ? "D" : "");
           }
         }
         panels.push_back(std::move(panel));
