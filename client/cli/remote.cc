@@ -281,6 +281,43 @@ bool IsFinished(v1::JobState state) {
          state == v1::JOB_STATE_CANCELLED;
 }
 
+// The server names JobSpec fields ("spec.knn.neighbors: ..."); say which
+// flag of this CLI sets the field.
+absl::Status NameSpecFlag(const absl::Status& st) {
+  static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
+      {"spec.gaussian_linear.sigma", "--sigma"},
+      {"spec.knn.neighbors", "--neighbors"},
+      {"spec.knn.state_bandwidth", "--state-bandwidth"},
+      {"spec.knn.action_bandwidth", "--action-bandwidth"},
+      {"spec.knn.alpha", "--alpha"},
+      {"spec.knn.penalty_neighbors", "--penalty-neighbors"},
+      {"spec.knn.penalty_bandwidth", "--penalty-bandwidth"},
+      {"spec.boltzmann.eps", "--eps"},
+      {"spec.theta", "--theta"},
+      {"spec.bc_l2", "--l2"},
+      {"spec.eco_q_tolerance", "--eco-q-tolerance"},
+      {"spec.eco_r_tolerance", "--eco-r-tolerance"},
+      {"spec.definiteness_ratio", "--definiteness-ratio"},
+      {"spec.unvisited_penalty", "--unvisited-penalty"},
+      {"spec.sdp_epsilon", "--sdp-epsilon"}};
+  const std::string message(st.message());
+  for (const auto& [field, flag] : kFlags) {
+    if (message.rfind(field, 0) == 0) {
+      return absl::Status(st.code(), absl::StrCat(std::string(flag), " (", std::string(field), ")",
+                                                  message.substr(field.size())));
+    }
+  }
+  // "spec.knn: num_neighbors: ..." / "spec: ...": the core's option names.
+  for (const std::string_view prefix : {std::string_view("spec.knn: "), std::string_view("spec: ")}) {
+    if (message.rfind(prefix, 0) == 0) {
+      const absl::Status inner =
+          NameTheFlag(absl::Status(st.code(), message.substr(prefix.size())));
+      return absl::Status(st.code(), absl::StrCat(std::string(prefix), std::string(inner.message())));
+    }
+  }
+  return NameTheFlag(st);
+}
+
 // The proto3 JSON mapping of a wire message (--json output).
 std::string MessageJson(const google::protobuf::Message& m) {
   std::string out;
@@ -513,7 +550,7 @@ class Runner {
       case v1::JOB_STATE_FAILED: {
         const auto code = static_cast<absl::StatusCode>(job->error().code());
         std::cerr << "crirl: error: job " << job_id << " FAILED: " << absl::StatusCodeToString(code)
-                  << ": " << job->error().message() << "\n";
+                  << ": " << NameTheFlag(absl::UnknownError(job->error().message())).message() << "\n";
         // The job's own error decides, as for `crirl solve` (e.g. 4 when the
         // data admits no selectable reward); a transport code of the job is
         // not the server being unavailable now.
@@ -703,7 +740,7 @@ int RemoteCommands::State::RunSubmit() {
       BuildSpec(submit, submit.dataset, info->header().has_continuous());
   if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, submit.request_id);
-  if (!job.ok()) return r.Fail(job.status());
+  if (!job.ok()) return r.Fail(NameSpecFlag(job.status()));
   std::printf("%s\n", job->job_id().c_str());
   return 0;
 }
@@ -850,7 +887,7 @@ int RemoteCommands::State::RunRun() {
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
   absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, run_spec.request_id);
-  if (!job.ok()) return r.Fail(job.status());
+  if (!job.ok()) return r.Fail(NameSpecFlag(job.status()));
   std::printf("  job %s queued\n", job->job_id().c_str());
   std::fflush(stdout);
   if (int rc = r.WatchToEnd(job->job_id(), /*quiet_lines=*/run_upload.quiet); rc != 0) return rc;

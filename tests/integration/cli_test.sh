@@ -29,7 +29,7 @@ check missing-file 3 "nope.csv" -- "$CRIRL" solve --trajectories "$dir/nope.csv"
 check bad-gamma 3 "gamma" -- "$CRIRL" solve --trajectories "$dir/t/trajectories.csv" --gamma 1.5
 check bad-criterion 3 "criterion" -- "$CRIRL" solve --trajectories "$dir/t/trajectories.csv" --criterion nope
 printf '1\n2\n' > "$dir/theta.csv"
-check theta-size 3 "theta: size 2" -- "$CRIRL" solve --trajectories "$dir/t/trajectories.csv" \
+check theta-size 3 "--theta (theta): size 2" -- "$CRIRL" solve --trajectories "$dir/t/trajectories.csv" \
   --features "$dir/t/features.csv" --theta "$dir/theta.csv"
 check table-needs-sizes 3 "--table needs" -- "$CRIRL" solve --trajectories "$dir/t/trajectories.csv" \
   --features "$dir/t/features.csv" --table "$dir/x.csv"

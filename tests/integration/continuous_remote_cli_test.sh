@@ -29,6 +29,8 @@ check watch 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$job"
 check result-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$job" --out "$dir/r.json" --model "$dir/submit.json"
 check same-model-submit 0 "" -- cmp "$dir/local.json" "$dir/submit.json"
 check finite-flag-refused 3 "--eps applies to finite datasets only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --eps 0.1
+check bad-alpha-names-flag 3 "--alpha (penalty.alpha): 2 is outside" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --alpha 2
+check bad-sigma-names-flag 3 "--sigma (spec.gaussian_linear.sigma)[0]" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --sigma -1
 check table-of-continuous 4 "no reward table" -- "$CRIRL" result "${S[@]}" --job "$job" --table "$dir/t.csv"
 
 printf 'state_0,action_0\n-4,2.5\n-2,1.2\n0,0\n1.5,-1\n3,-2\n' > "$dir/p.csv"
