@@ -3,15 +3,18 @@
 # file formats (summary JSON) -- not the environments, evaluator or
 # baselines.
 
-# crirl_jobs: job store (SQLite), job manager (queue, workers, state
-# machine), reward evaluation on stored results. No gRPC.
+# crirl_jobs: job stores (SQLite, PostgreSQL), job manager (workers claiming
+# from the store, leases, state machine), reward evaluation on stored
+# results. No gRPC.
 add_library(crirl_jobs STATIC
   jobs/job_manager.cc
+  jobs/job_store.cc
+  jobs/pg_job_store.cc
   jobs/reward_evaluator.cc
   jobs/sqlite_job_store.cc)
 target_include_directories(crirl_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_jobs PUBLIC crirl_convert crirl_proto crirl_core
-  absl::synchronization absl::time SQLite::SQLite3 Threads::Threads)
+  absl::synchronization absl::time SQLite::SQLite3 PkgConfig::PQXX Threads::Threads)
 
 # crirl_service: the gRPC handlers and the one status conversion.
 add_library(crirl_service STATIC
@@ -21,7 +24,14 @@ target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
   gRPC::grpc++_reflection spdlog::spdlog)
 
+# crirl_metrics: the Prometheus implementation of the jobs / service metrics
+# interfaces.
+add_library(crirl_metrics STATIC metrics/prometheus_metrics.cc)
+target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
+  prometheus-cpp::core prometheus-cpp::pull)
+
 add_executable(crirl_server main.cc)
-target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs absl::flags
+target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs crirl_metrics absl::flags
   absl::flags_reflection spdlog::spdlog)
 target_compile_definitions(crirl_server PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")

@@ -13,6 +13,7 @@
 
 #include "absl/base/thread_annotations.h"
 #include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
 #include "server/jobs/job_store.h"
 
 namespace crirl::testutil {
@@ -45,7 +46,28 @@ class FakeJobStore final : public jobs::JobStore {
                          const v1::store::StoredResult& result) override;
   absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override;
 
+  absl::Status CreateJob(const v1::Job& job, const std::string& message) override;
+  absl::StatusOr<v1::Job> UpdateJob(const std::string& job_id,
+                                    const jobs::JobUpdate& update) override;
+  absl::StatusOr<std::optional<jobs::ClaimedJob>> ClaimJob(const std::string& owner,
+                                                           absl::Duration ttl,
+                                                           const std::string& message) override;
+  absl::StatusOr<bool> RenewLease(const jobs::Lease& lease, absl::Duration ttl) override;
+  absl::StatusOr<std::vector<jobs::Lease>> ListExpiredLeases(int32_t limit) override;
+  absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override;
+
  private:
+  struct HeldLease {
+    int64_t token = 0;
+    absl::Time expires;
+  };
+  // Appends the next event of a job (mu_ held).
+  absl::Status AppendNextLocked(const v1::Job& job, const std::string& message,
+                                const std::string& summary_json)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  std::map<std::string, HeldLease> leases_ ABSL_GUARDED_BY(mu_);
+  int64_t last_token_ ABSL_GUARDED_BY(mu_) = 0;
+
   struct Dataset {
     v1::DatasetInfo info;
     v1::store::DatasetContent content;

@@ -5,6 +5,7 @@
 #define CRIRL_TESTS_SUPPORT_FORWARDING_JOB_STORE_H_
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,6 +58,27 @@ class ForwardingJobStore : public jobs::JobStore {
   }
   absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override {
     return base_->GetResult(job_id);
+  }
+  absl::Status CreateJob(const v1::Job& job, const std::string& message) override {
+    return base_->CreateJob(job, message);
+  }
+  absl::StatusOr<v1::Job> UpdateJob(const std::string& job_id,
+                                    const jobs::JobUpdate& update) override {
+    return base_->UpdateJob(job_id, update);
+  }
+  absl::StatusOr<std::optional<jobs::ClaimedJob>> ClaimJob(const std::string& owner,
+                                                           absl::Duration ttl,
+                                                           const std::string& message) override {
+    return base_->ClaimJob(owner, ttl, message);
+  }
+  absl::StatusOr<bool> RenewLease(const jobs::Lease& lease, absl::Duration ttl) override {
+    return base_->RenewLease(lease, ttl);
+  }
+  absl::StatusOr<std::vector<jobs::Lease>> ListExpiredLeases(int32_t limit) override {
+    return base_->ListExpiredLeases(limit);
+  }
+  absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override {
+    return base_->CountJobs();
   }
 
  protected:
