@@ -168,6 +168,7 @@ std::optional<int> ParseServerFlags(int argc, char** argv) {
     }
   }
   return std::nullopt;
+}
 
 bool IsPostgresUri(const std::string& store) {
   return absl::StartsWith(store, "postgresql://") || absl::StartsWith(store, "postgres://");
