@@ -126,7 +126,7 @@ for i in "${!jobs[@]}"; do
     *) echo "FAIL events of $j: $verdict" ;;
   esac
 done
-check all-succeeded 0 "" -- test "$("$CRIRL" list --server "${addr[b]}" --state succeeded --all | wc -l)" -eq 20
+check all-succeeded 0 "" -- test "$("$CRIRL" list --server "${addr[b]}" --state succeeded --all | tail -n +2 | wc -l)" -eq 20
 check exactly-once 0 "" -- test "$ok" -eq 20
 check victim-rerun 0 "attempts: 2" -- "$CRIRL" status --server "${addr[b]}" --job "$victim"
 check victim-requeued 0 "re-queued after a restart or a lost replica" -- \
