@@ -9,22 +9,30 @@ target_link_libraries(crirl_client PUBLIC crirl_proto crirl_core gRPC::grpc++
 # experiments run here, so the CLI links every core tier; the server does not.
 add_library(crirl_cli_commands OBJECT
   cli/continuous.cc
+  cli/data.cc
   cli/eval.cc
   cli/exit_codes.cc
   cli/experiment.cc
-  cli/remote.cc)
+  cli/plot.cc
+  cli/remote.cc
+  cli/trajectory_input.cc)
 target_link_libraries(crirl_cli_commands PUBLIC crirl_client crirl_convert crirl_formats
   crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)
 
 add_executable(crirl cli/main.cc)
 target_link_libraries(crirl PRIVATE crirl_cli_commands)
+target_compile_definitions(crirl PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")
 # crirl-eval: the same program with `eval` implied (client/cli/eval.h).
 add_executable(crirl-eval cli/main.cc)
 target_compile_definitions(crirl-eval PRIVATE CRIRL_IMPLIED_SUBCOMMAND="eval")
 target_link_libraries(crirl-eval PRIVATE crirl_cli_commands)
+target_compile_definitions(crirl-eval PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")
 
 # Sample clients.
 foreach(name continuous_remote taxi_remote)
   add_executable(${name} examples/${name}.cc)
   target_link_libraries(${name} PRIVATE crirl_client crirl_envs crirl_core)
 endforeach()
+
+# The Python client package (client/python), stubs in the build tree.
+add_subdirectory(python)

@@ -23,6 +23,7 @@ RUNTIME_PACKAGES=(
   libspdlog1.10 libfmt9 libsqlite3-0 libssl3
   libdsdp-5.8gf libglpk40 liblapack3 libblas3 libumfpack5
   libpqxx-6.4 libpq5 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0
+  libhdf5-103-1 libzip4
 )
 
 BUILD_PACKAGES=(
@@ -36,7 +37,9 @@ BUILD_PACKAGES=(
   libdsdp-dev libglpk-dev liblapack-dev libblas-dev libsuitesparse-dev
   libpqxx-dev prometheus-cpp-dev
   postgresql-15 postgresql-client-15
-  python3 python3-grpcio python3-protobuf curl
+  libhdf5-dev libzip-dev
+  python3 python3-grpcio python3-protobuf python3-numpy python3-h5py python3-setuptools python3-pip
+  curl
 )
 
 if [ "$MODE" = runtime ]; then PACKAGES=("${RUNTIME_PACKAGES[@]}"); else PACKAGES=("${BUILD_PACKAGES[@]}"); fi

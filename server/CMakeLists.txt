@@ -33,4 +33,5 @@ target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto 
 
 add_executable(crirl_server main.cc)
 target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs crirl_metrics absl::flags
-  absl::flags_parse spdlog::spdlog)
+  absl::flags_reflection spdlog::spdlog)
+target_compile_definitions(crirl_server PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")

@@ -49,11 +49,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/status/status.h"
+#include "core/formats/dataset_reader.h"
+
 namespace crirl::cli {
 
 // The values of main.cc's `solve` flags that also apply to continuous data.
 struct SolveCommonArgs {
   std::string trajectories, theta, out;
+  // The trajectories, read once by main through core/formats (any format).
+  const formats::TrajectoryData* data = nullptr;
   double gamma = 0.99;
   std::string criterion = "tr-proj";
   std::string eco_r = "model-free";
@@ -64,6 +69,11 @@ struct SolveCommonArgs {
   double sdp_epsilon = 0.0;
   bool quiet = false;
 };
+
+// An option error or advice of the core ("state_bandwidth: ...", "loosen
+// eco_q.relative_tolerance") rewritten to name the CLI flag that sets it
+// ("--state-bandwidth (state_bandwidth): ...", "loosen --eco-q-tolerance").
+absl::Status NameTheFlag(const absl::Status& st);
 
 class ContinuousCommands {
  public:

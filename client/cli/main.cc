@@ -24,7 +24,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/strings/str_cat.h"
 #include "client/cli/continuous.h"
+#include "client/cli/data.h"
+#include "client/cli/plot.h"
+#include "client/cli/trajectory_input.h"
 #include "client/cli/eval.h"
 #include "client/cli/exit_codes.h"
 #include "client/cli/experiment.h"
@@ -52,15 +56,10 @@ struct SolveArgs {
   double sdp_epsilon = 0.0;
   std::optional<double> penalty;
   bool quiet = false;
+  crirl::cli::TrajectoryInputArgs input;
 };
 
-int RunSolve(const SolveArgs& a) {
-  crirl::io::TrajectoryCsvOptions csv;
-  csv.num_states = a.num_states;
-  csv.num_actions = a.num_actions;
-  csv.gamma = a.gamma;
-  auto dataset = crirl::io::ReadFiniteTrajectories(a.trajectories, csv);
-  if (!dataset.ok()) return Fail(dataset.status());
+int RunSolve(const SolveArgs& a, const crirl::FiniteDataset* dataset) {
   std::optional<crirl::Matrix> features;
   if (!a.features.empty()) {
     auto f = crirl::io::ReadStateFeatures(a.features, a.num_states);
@@ -94,7 +93,19 @@ int RunSolve(const SolveArgs& a) {
     o.theta = std::move(*t);
   }
   auto result = crirl::SolveFinite(*dataset, features ? &*features : nullptr, o);
-  if (!result.ok()) return Fail(result.status());
+  if (!result.ok()) {
+    absl::Status st = crirl::cli::NameTheFlag(result.status());
+    if (st.code() == absl::StatusCode::kFailedPrecondition && !features && a.theta.empty() &&
+        st.message().find("ECO-R space is empty") != absl::string_view::npos) {
+      // One-hot features give every visited pair its own policy parameter,
+      // so the model-free ECO-R vanish on D (docs/algorithm.md).
+      st = absl::FailedPreconditionError(absl::StrCat(
+          st.message(), "; with one-hot (tabular) features pass --features (e.g. the "
+          "features.csv of `crirl taxi generate`), --eco-r model-based, or a larger "
+          "--eco-q-tolerance"));
+    }
+    return Fail(st);
+  }
   if (!a.out.empty()) {
     if (absl::Status st = crirl::io::WriteResultJson(*result, a.out); !st.ok()) return Fail(st);
   }
@@ -183,6 +194,13 @@ int RunTaxiGenerate(const TaxiArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifndef CRIRL_VERSION
+#define CRIRL_VERSION "unknown"
+#endif
+  if (argc == 2 && std::string(argv[1]) == "--version") {
+    std::printf("%s %s\n", std::filesystem::path(argv[0]).filename().c_str(), CRIRL_VERSION);
+    return 0;
+  }
 #ifdef CRIRL_IMPLIED_SUBCOMMAND
   // crirl-eval: `crirl-eval ARGS` is `crirl eval ARGS`.
   std::vector<char*> implied_argv(argv, argv + argc);
@@ -197,9 +215,9 @@ int main(int argc, char** argv) {
   SolveArgs solve;
   CLI::App* s = app.add_subcommand("solve", "Run CR-IRL in-process on a trajectory CSV");
   s->add_option("--trajectories", solve.trajectories,
-                "CSV: episode,t,state,action[,reward][,done] (finite) or "
-                "episode,t,state_0..,action_0..[,reward][,done] (continuous, detected from the "
-                "header)")->required();
+                crirl::cli::TrajectoriesHelp() + "; finite or continuous data, detected from "
+                "the file")->required();
+  crirl::cli::AddTrajectoryInput(s, &solve.input);
   s->add_option("--features", solve.features, "state features CSV: state,f0,f1,... (default one-hot)");
   s->add_option("--theta", solve.theta, "expert theta CSV (skips behavioural cloning)");
   s->add_option("--num-states", solve.num_states, "|S| (0 = unknown)")->check(CLI::NonNegativeNumber);
@@ -251,6 +269,8 @@ int main(int argc, char** argv) {
   crirl::cli::ContinuousCommands continuous(app, *s);
   crirl::cli::EvalCommands eval(app);
   crirl::cli::ExperimentCommands experiment(app);
+  crirl::cli::DataCommands data(app);  // convert, datasets, jobs
+  crirl::cli::PlotCommands plot(app);
 
   try {
     app.parse(argc, argv);
@@ -259,9 +279,13 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   if (s->parsed()) {
+    absl::StatusOr<crirl::formats::TrajectoryData> data = crirl::cli::ReadTrajectoryInput(
+        solve.trajectories, solve.input, solve.num_states, solve.num_actions, solve.gamma);
+    if (!data.ok()) return Fail(data.status());
     const crirl::cli::SolveCommonArgs common{.trajectories = solve.trajectories,
                                              .theta = solve.theta,
                                              .out = solve.out,
+                                             .data = &*data,
                                              .gamma = solve.gamma,
                                              .criterion = solve.criterion,
                                              .eco_r = solve.eco_r,
@@ -272,12 +296,14 @@ int main(int argc, char** argv) {
                                              .sdp_epsilon = solve.sdp_epsilon,
                                              .quiet = solve.quiet};
     if (std::optional<int> code = continuous.RunSolve(common)) return *code;
-    return RunSolve(solve);
+    return RunSolve(solve, &std::get<crirl::FiniteDataset>(*data));
   }
   if (tg->parsed()) return RunTaxiGenerate(taxi);
   if (std::optional<int> code = continuous.Run()) return *code;
   if (std::optional<int> code = remote.Run()) return *code;
   if (std::optional<int> code = eval.Run()) return *code;
   if (std::optional<int> code = experiment.Run()) return *code;
+  if (std::optional<int> code = data.Run()) return *code;
+  if (std::optional<int> code = plot.Run()) return *code;
   return 2;
 }

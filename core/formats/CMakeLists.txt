@@ -1,11 +1,27 @@
 # crirl_formats: file formats shared by the client (CLI) and the server:
 # trajectory / feature CSV readers on one lexer, result and reward-model
-# JSON, SVG plots. Depends only on the math's types.
+# JSON, SVG plots and heat maps, and the readers / writers of the field's
+# trajectory formats behind one interface (dataset_reader.h): Minari / D4RL
+# HDF5 (libhdf5), imitation's npz (libzip + a .npy reader), JSONL, foreign
+# CSV / TSV. Depends only on the math's types.
+# pkg-config: FindHDF5 try-compiles C (the project is CXX only) and Debian's
+# libzip CMake config demands the zipcmp tools (package zipcmp).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CRIRL_HDF5 REQUIRED IMPORTED_TARGET hdf5)
+pkg_check_modules(CRIRL_LIBZIP REQUIRED IMPORTED_TARGET libzip)
 add_library(crirl_formats STATIC
   continuous_csv.cc
   csv.cc
+  dataset_reader.cc
+  episode_arrays.cc
+  hdf5_dataset.cc
+  jsonl_dataset.cc
+  npy.cc
+  npz_dataset.cc
   result_json.cc
   reward_model_json.cc
+  svg_heatmap.cc
   svg_plot.cc)
 target_link_libraries(crirl_formats PUBLIC crirl_core nlohmann_json::nlohmann_json
-  absl::status absl::statusor absl::strings PRIVATE absl::str_format)
+  absl::status absl::statusor absl::strings
+  PRIVATE absl::str_format PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP)

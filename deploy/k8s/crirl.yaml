@@ -49,8 +49,8 @@ spec:
               valueFrom:
                 secretKeyRef: {name: crirl-store, key: dsn}
           args: ["--listen=0.0.0.0:50051", "--store=$(CRIRL_STORE)", "--workers=2",
-                 "--max_queued_jobs=1000", "--max_dataset_mb=256", "--lease_seconds=10",
-                 "--shutdown_grace_seconds=20", "--metrics_listen=0.0.0.0:9464"]
+                 "--max-queued-jobs=1000", "--max-dataset-mb=256", "--lease-seconds=10",
+                 "--shutdown-grace-seconds=20", "--metrics-listen=0.0.0.0:9464"]
           ports:
             - {name: grpc, containerPort: 50051}
             - {name: metrics, containerPort: 9464}

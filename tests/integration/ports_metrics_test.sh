@@ -16,7 +16,7 @@ check second-on-same-port 1 "cannot listen on $addr" -- \
   "$SERVER" --listen "$addr" --store "$dir/second.db" --workers 1
 check second-on-metrics-port 1 "cannot serve metrics on $maddr" -- \
   "$SERVER" --listen 127.0.0.1:0 --store "$dir/third.db" --workers 1 --metrics_listen "$maddr"
-check bad-metrics-flag 2 "--metrics_listen" -- \
+check bad-metrics-flag 2 "--metrics-listen" -- \
   "$SERVER" --listen 127.0.0.1:0 --store "$dir/fourth.db" --metrics_listen nonsense
 
 check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 20 --seed 5 --out "$dir/t"
