@@ -109,7 +109,11 @@ set_tests_properties(integration.ports_metrics PROPERTIES LABELS integration TIM
 add_test(NAME integration.replicas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/replicas_test.sh
   $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server> ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh
   ${CRIRL_PG_STATE_DIR})
-set_tests_properties(integration.replicas PROPERTIES LABELS "integration;postgres" TIMEOUT 900
+# RUN_SERIAL: run next to another CPU-heavy test (integration.experiment),
+# replica A was never seen running a job in 3 of 3 tries while it passes 5 of
+# 5 alone; until that is understood (docs/operations.md, "Known issues") it
+# runs alone.
+set_tests_properties(integration.replicas PROPERTIES LABELS "integration;postgres" TIMEOUT 900 RUN_SERIAL TRUE
   FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77)
 # Continuous CLI end to end: lqg generate -> solve -> reward eval --model.
 add_test(NAME integration.continuous_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/continuous_cli_test.sh

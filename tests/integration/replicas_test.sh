@@ -118,6 +118,10 @@ while [ $SECONDS -lt $deadline ]; do
   victim=""; sleep 0.05
 done
 echo "kill -9 of replica a (pid ${pid[a]}) while it runs $victim, $done_jobs of 20 jobs finished"
+if [ -z "$victim" ]; then
+  echo "replica a's log:"; tail -20 "$dir/a.err"
+  "${PSQL[@]}" -c "SELECT id, state, lease_owner, attempts FROM jobs ORDER BY id" | head -25
+fi
 kill -KILL "${pid[a]}"; wait "${pid[a]}" 2>/dev/null; unset 'pid[a]'
 if [ -n "$victim" ]; then passed=$((passed+1)); else
   failed=$((failed+1)); echo "FAIL kill-mid-job: replica a never ran a job"
