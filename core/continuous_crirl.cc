@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -21,13 +22,12 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-// pi_tilde of the module comment, as a sparse row-stochastic n x n matrix.
 absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& policy,
                                                     ConstVectorRef theta,
                                                     ConstMatrixRef states,
                                                     ConstMatrixRef actions,
                                                     ConstVectorRef own_log_density,
-                                                    int32_t neighbors, double bandwidth,
+                                                    const ContinuousCrIrlOptions& options,
                                                     double* bandwidth_used) {
   const Eigen::Index n = states.rows();
   const size_t dim = static_cast<size_t>(states.cols());
@@ -35,20 +35,49 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
   for (Eigen::Index j = 0; j < n; ++j)
     for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
   auto searcher = MakeSearcher(points, dim);
-  const size_t k = std::min<size_t>(static_cast<size_t>(neighbors), static_cast<size_t>(n));
+  const size_t k =
+      std::min<size_t>(static_cast<size_t>(options.value_neighbors), static_cast<size_t>(n));
   std::vector<uint32_t> idx(static_cast<size_t>(n) * k);
   std::vector<double> d2(static_cast<size_t>(n) * k);
   std::vector<size_t> found(n);
   for (Eigen::Index j = 0; j < n; ++j)
     found[j] = searcher->Search(&points[j * dim], k, &idx[j * k], &d2[j * k]);
-  if (!(bandwidth > 0.0)) {
-    // Median distance to the farthest of the k neighbours.
+
+  // Per-row bandwidth h_j.
+  std::vector<double> h(static_cast<size_t>(n), options.value_bandwidth);
+  *bandwidth_used = 0.0;
+  const bool authors = options.value_estimator == ValueEstimator::kAuthors;
+  if (!authors && !(options.value_bandwidth > 0.0)) {
     std::vector<double> far(n);
     for (Eigen::Index j = 0; j < n; ++j) far[j] = std::sqrt(d2[j * k + found[j] - 1]);
-    std::nth_element(far.begin(), far.begin() + n / 2, far.end());
-    bandwidth = far[n / 2] > 0.0 ? far[n / 2] : 1.0;
+    std::vector<double> sorted = far;
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    const double median = sorted[n / 2] > 0.0 ? sorted[n / 2] : 1.0;
+    switch (options.value_bandwidth_rule) {
+      case ValueBandwidthRule::kMedianNeighbour:
+        std::fill(h.begin(), h.end(), median);
+        break;
+      case ValueBandwidthRule::kAdaptive:
+        // A sample whose k_S neighbours all coincide with it gets the median.
+        for (Eigen::Index j = 0; j < n; ++j) h[j] = far[j] > 0.0 ? far[j] : median;
+        break;
+      case ValueBandwidthRule::kStateScale: {
+        const Matrix centred = states.rowwise() - states.colwise().mean();
+        const double var = centred.squaredNorm() / (static_cast<double>(n) * dim);
+        const double d = static_cast<double>(dim);
+        double scale = std::sqrt(var) * std::pow(4.0 / ((d + 2.0) * static_cast<double>(n)),
+                                                 1.0 / (d + 4.0));
+        if (!(scale > 0.0)) scale = median;
+        std::fill(h.begin(), h.end(), scale);
+        break;
+      }
+    }
+    *bandwidth_used = median;
+    if (options.value_bandwidth_rule != ValueBandwidthRule::kAdaptive) *bandwidth_used = h[0];
+  } else if (!authors) {
+    *bandwidth_used = options.value_bandwidth;
   }
-  *bandwidth_used = bandwidth;
+
   std::vector<Eigen::Triplet<double>> trip;
   trip.reserve(static_cast<size_t>(n) * k);
   std::vector<double> logw(k);
@@ -56,10 +85,17 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
     double mx = -std::numeric_limits<double>::infinity();
     for (size_t q = 0; q < found[j]; ++q) {
       const uint32_t i = idx[j * k + q];
-      // log K_S + log pi(a_i | s_j) - log pi(a_i | s_i)
-      logw[q] = -0.5 * d2[j * k + q] / (bandwidth * bandwidth) +
-                policy.LogDensity(theta, states.row(j).transpose(), actions.row(i).transpose()) -
-                own_log_density(i);
+      if (authors) {
+        // The authors' weight: neighbour i's own action density at its own
+        // state, pi(a_i | s_i).
+        logw[q] = own_log_density(i);
+      } else {
+        // log K_S + log pi(a_i | s_j) - log pi(a_i | s_i)
+        logw[q] = -0.5 * d2[j * k + q] / (h[j] * h[j]) +
+                  policy.LogDensity(theta, states.row(j).transpose(),
+                                    actions.row(i).transpose()) -
+                  own_log_density(i);
+      }
       mx = std::max(mx, logw[q]);
     }
     double sum = 0.0;
@@ -77,6 +113,56 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
 }
 
 }  // namespace
+
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& policy,
+                                                    ConstVectorRef theta, ConstMatrixRef states,
+                                                    ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used) {
+  if (states.rows() != actions.rows() || states.rows() < 1 ||
+      states.cols() != policy.state_dim() || actions.cols() != policy.action_dim() ||
+      theta.size() != policy.num_params()) {
+    return absl::InvalidArgumentError("states/actions/theta: shapes do not match the policy");
+  }
+  if (options.value_neighbors < 1) {
+    return absl::InvalidArgumentError("value_neighbors: must be >= 1");
+  }
+  double unused = 0.0;
+  const Vector own = policy.LogDensities(theta, states, actions);
+  return StateAveragingOperator(policy, theta, states, actions, own, options,
+                                bandwidth_used != nullptr ? bandwidth_used : &unused);
+}
+
+std::string_view ValueEstimatorName(ValueEstimator e) {
+  return e == ValueEstimator::kAuthors ? "authors" : "kernel-importance";
+}
+
+absl::StatusOr<ValueEstimator> ParseValueEstimator(std::string_view name) {
+  for (ValueEstimator e : {ValueEstimator::kKernelImportance, ValueEstimator::kAuthors}) {
+    if (name == ValueEstimatorName(e)) return e;
+  }
+  return absl::InvalidArgumentError(absl::StrCat("value_estimator: unknown \"", std::string(name),
+                                                 "\" (expected kernel-importance or authors)"));
+}
+
+std::string_view ValueBandwidthRuleName(ValueBandwidthRule r) {
+  switch (r) {
+    case ValueBandwidthRule::kMedianNeighbour: return "median";
+    case ValueBandwidthRule::kAdaptive: return "adaptive";
+    case ValueBandwidthRule::kStateScale: return "scale";
+  }
+  return "?";
+}
+
+absl::StatusOr<ValueBandwidthRule> ParseValueBandwidthRule(std::string_view name) {
+  for (ValueBandwidthRule r : {ValueBandwidthRule::kMedianNeighbour, ValueBandwidthRule::kAdaptive,
+                               ValueBandwidthRule::kStateScale}) {
+    if (name == ValueBandwidthRuleName(r)) return r;
+  }
+  return absl::InvalidArgumentError(absl::StrCat("value_bandwidth_rule: unknown \"",
+                                                 std::string(name),
+                                                 "\" (expected median, adaptive or scale)"));
+}
 
 absl::Status ContinuousCrIrlOptions::Validate() const {
   if (covariance.size() > 0 && (covariance.rows() != covariance.cols() || !covariance.allFinite())) {
@@ -220,8 +306,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
   CRIRL_ASSIGN_OR_RETURN(
       SparseMatrix averaging,
       StateAveragingOperator(policy, result.theta, states, actions, log_density,
-                             options.value_neighbors, options.value_bandwidth,
-                             &result.value_bandwidth));
+                             options, &result.value_bandwidth));
   SparseMatrix op(n, n);
   op.setIdentity();
   op -= averaging;

@@ -10,13 +10,18 @@
 //   w_ji  propto  K_S(s_j, s_i) * pi(a_i | s_j) / pi(a_i | s_i),
 // (Gaussian kernel in state space times the ratio that turns neighbour i's
 // action, drawn at s_i, into a draw at s_j), normalised over i in N(j).
-// Row j of pi_tilde holds w_j. (The authors' code used weights pi(a_i|s_i)
-// over 10 neighbours and normalised by columns, a bug; docs/algorithm.md.)
+// Row j of pi_tilde holds w_j. The kernel's bandwidth h is chosen by
+// ValueBandwidthRule (docs/algorithm.md and docs/results.md measure the
+// rules on 1D LQG). The thesis authors' estimator is available as
+// ValueEstimator::kAuthors: w_ji propto pi(a_i | s_i) over the k_S nearest
+// samples (j included), row-normalised. (Their code normalised by columns,
+// a bug; docs/algorithm.md.)
 #ifndef CRIRL_CORE_CONTINUOUS_CRIRL_H_
 #define CRIRL_CORE_CONTINUOUS_CRIRL_H_
 
 #include <cstdint>
 #include <optional>
+#include <string_view>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -33,6 +38,34 @@
 
 namespace crirl {
 
+enum class ValueEstimator {
+  kKernelImportance,  // K_S(s_j, s_i) pi(a_i|s_j) / pi(a_i|s_i) (module comment)
+  kAuthors,           // pi(a_i | s_i), row-normalised over the k_S nearest
+};
+// "kernel-importance" | "authors".
+std::string_view ValueEstimatorName(ValueEstimator e);
+absl::StatusOr<ValueEstimator> ParseValueEstimator(std::string_view name);
+
+// How K_S's bandwidth is chosen when value_bandwidth = 0.
+enum class ValueBandwidthRule {
+  // One h for all samples: the median over samples of the distance to the
+  // k_S-th neighbour. In the sparse tails of the state distribution (where
+  // the LQG's reward curvature lives) a sample's neighbours are many h away,
+  // its weight collapses onto itself (V(s_j) = Q(s_j, a_j)) and the shaping
+  // step loses those rows: the cause of learners pointed the wrong way.
+  kMedianNeighbour,
+  // Per sample j (a "balloon" kernel): h_j = the distance to its own k_S-th
+  // neighbour, so every row spreads its weight over its neighbours.
+  kAdaptive,
+  // One h from the data's scale, Silverman's rule of thumb for a Gaussian
+  // kernel: h = sigma (4 / ((d + 2) n))^(1 / (d + 4)), sigma the pooled
+  // standard deviation of the states, d the state dimension, n the samples.
+  kStateScale,
+};
+// "median" | "adaptive" | "scale".
+std::string_view ValueBandwidthRuleName(ValueBandwidthRule r);
+absl::StatusOr<ValueBandwidthRule> ParseValueBandwidthRule(std::string_view name);
+
 struct ContinuousCrIrlOptions {
   // Policy model: a ~ N(K s, Sigma) with fixed Sigma (thesis 5.3, B.4).
   // Empty covariance = identity.
@@ -44,8 +77,10 @@ struct ContinuousCrIrlOptions {
   EcoQOptions eco_q;
   EcoROptions eco_r;      // model-free only on continuous data
   // The V estimate of the shaping step (see above).
+  ValueEstimator value_estimator = ValueEstimator::kKernelImportance;
   int32_t value_neighbors = 10;
-  double value_bandwidth = 0.0;  // 0 = median distance to the k_S-th neighbour
+  double value_bandwidth = 0.0;  // > 0: this h for every sample; 0: value_bandwidth_rule
+  ValueBandwidthRule value_bandwidth_rule = ValueBandwidthRule::kAdaptive;
   SelectionOptions selection;
   KnnRewardOptions knn;   // the extension to unseen pairs (4.3.3, 5.3.3)
   // Reduced (default for tr-proj) or dense path, as in CrIrlOptions.
@@ -63,7 +98,9 @@ struct ContinuousCrIrlResult {
   Vector theta;
   Vector reward;                        // over the samples, unit norm
   std::optional<KnnRewardModel> model;  // always set on success
-  double value_bandwidth = 0.0;         // bandwidth used by the V estimate
+  // Bandwidth used by the V estimate (for kAdaptive the median of the
+  // per-sample bandwidths; 0 for kAuthors, which has no kernel).
+  double value_bandwidth = 0.0;
   // Estimated policy Hessian (2.39, same estimator and data) of the reward
   // scaled to [0, 1] over the samples, the convention of thesis Table 5.3,
   // and of the data's own reward (e.g. the true LQG reward), scaled the same
@@ -72,6 +109,19 @@ struct ContinuousCrIrlResult {
   std::optional<Vector> data_reward_hessian_eigenvalues;
   CrIrlSummary summary;  // num_pairs = samples; finite-only fields stay 0
 };
+
+// pi_tilde of the module comment, the V estimate of the shaping step
+// Psi = (I - pi_tilde) Phi (eq. 4.14 with V(s_j) = sum_i pi_tilde_ji Q(s_i, a_i)),
+// as a sparse n x n matrix whose rows sum to 1, for the samples (states,
+// actions) (n rows each) under the policy with parameters theta. Uses
+// options.value_estimator, value_neighbors, value_bandwidth and
+// value_bandwidth_rule; *bandwidth_used (nullable) as in the result.
+// Exposed for tests. InvalidArgument on shapes that do not match the policy.
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& policy,
+                                                    ConstVectorRef theta, ConstMatrixRef states,
+                                                    ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used);
 
 // Errors: InvalidArgument for bad data/options (naming the field),
 // ResourceExhausted above max_samples (dense) / max_reduced_samples (reduced), FailedPrecondition when no reward can

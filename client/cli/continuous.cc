@@ -61,6 +61,7 @@ struct SolveFlags {
   double bc_ridge = 0.0;
   int32_t value_neighbors = 0;
   double value_bandwidth = 0.0;
+  std::string value_estimator, value_bandwidth_rule;
   int32_t neighbors = 0;
   double state_bandwidth = 0.0;
   double action_bandwidth = 0.0;
@@ -77,6 +78,8 @@ struct SolveFlags {
     bc_ridge = o.bc_ridge;
     value_neighbors = o.value_neighbors;
     value_bandwidth = o.value_bandwidth;
+    value_estimator = std::string(ValueEstimatorName(o.value_estimator));
+    value_bandwidth_rule = std::string(ValueBandwidthRuleName(o.value_bandwidth_rule));
     neighbors = o.knn.num_neighbors;
     state_bandwidth = o.knn.state_bandwidth;
     action_bandwidth = o.knn.action_bandwidth;
@@ -205,6 +208,8 @@ absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
   o.eco_r.relative_tolerance = common.eco_r_tolerance;
   o.value_neighbors = f.value_neighbors;
   o.value_bandwidth = f.value_bandwidth;
+  CRIRL_ASSIGN_OR_RETURN(o.value_estimator, ParseValueEstimator(f.value_estimator));
+  CRIRL_ASSIGN_OR_RETURN(o.value_bandwidth_rule, ParseValueBandwidthRule(f.value_bandwidth_rule));
   CRIRL_ASSIGN_OR_RETURN(o.selection.criterion, ParseCriterion(common.criterion));
   o.selection.definiteness_ratio = common.definiteness_ratio;
   o.selection.sdp.epsilon = common.sdp_epsilon;
@@ -231,7 +236,9 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"eco_r.mode", "--eco-r"},
       {"eco_r.relative_tolerance", "--eco-r-tolerance"},
       {"value_neighbors", "--value-neighbors"},
+      {"value_bandwidth_rule", "--value-bandwidth-rule"},
       {"value_bandwidth", "--value-bandwidth"},
+      {"value_estimator", "--value-estimator"},
       {"selection.criterion", "--criterion"},
       {"selection.definiteness_ratio", "--definiteness-ratio"},
       {"selection.sdp", "--sdp-epsilon"},
@@ -338,8 +345,20 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
                        "neighbours of the V estimate (shaping step)")
           ->capture_default_str());
   add(solve.add_option("--value-bandwidth", f.value_bandwidth,
-                       "kernel bandwidth of the V estimate (0 = median neighbour distance)")
+                       "kernel bandwidth of the V estimate (0 = --value-bandwidth-rule)")
           ->capture_default_str());
+  add(solve.add_option("--value-bandwidth-rule", f.value_bandwidth_rule,
+                       "V estimate bandwidth when --value-bandwidth is 0: adaptive (each "
+                       "sample's k-th neighbour distance) | median (one h, the median of "
+                       "those) | scale (Silverman's rule on the states' std)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"adaptive", "median", "scale"})));
+  add(solve.add_option("--value-estimator", f.value_estimator,
+                       "V estimate of the shaping step: kernel-importance (kernel x "
+                       "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
+                       "row-normalised, the thesis authors' estimator)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"kernel-importance", "authors"})));
   add(solve.add_option("--neighbors", f.neighbors, "kNN extension: neighbours k")
           ->capture_default_str());
   add(solve.add_option("--state-bandwidth", f.state_bandwidth, "kNN extension: sigma_S")

@@ -59,7 +59,8 @@ absl::Status WriteCurvesCsv(const eval::EvaluationResult& r, const std::string& 
 
 struct EvalCommands::State {
   CLI::App* cmd = nullptr;
-  std::string env, table, model, job, server = "localhost:50051", out, learner = "reinforce";
+  std::string env, table, model, job, server = "localhost:50051", out, learner = "reinforce",
+      features, adam = "standard";
   bool true_reward = false, quiet = false;
   int runs = 5, iterations = 0, episodes = 100, eval_every = 10, random_episodes = 1000,
       trees = 50;
@@ -130,6 +131,14 @@ EvalCommands::EvalCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       ->check(CLI::PositiveNumber);
   c->add_option("--expert-eps", s.expert_eps, "taxi: eps of the expert for the KL metric")
       ->capture_default_str();
+  c->add_option("--features", s.features,
+                "taxi: the learner's state features CSV (state,f0,f1,..., 501 states; "
+                "default: the thesis's 40-feature encoding)");
+  c->add_option("--adam", s.adam,
+                "standard (Kingma & Ba, bias-corrected) | no-bias-correction (the thesis "
+                "authors' Adam: first steps about 3.2 x learning rate)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"standard", "no-bias-correction"}));
   c->add_option("--sigma2", s.sigma2, "lqg: learner policy variance")->capture_default_str();
   c->add_option("--random-episodes", s.random_episodes, "car: FQI training episodes")
       ->capture_default_str()
@@ -206,6 +215,10 @@ int EvalCommands::State::Run() {
     }
   }
 
+  if (!features.empty() && env != "taxi") {
+    return Fail(absl::InvalidArgumentError("--features: learner state features are for --env "
+                                           "taxi (lqg and car learners are linear in the state)"));
+  }
   eval::EvaluationResult result;
   nlohmann::json settings = {{"env", env}, {"source", source}, {"runs", runs},
                              {"seed", seed}};
@@ -222,6 +235,14 @@ int EvalCommands::State::Run() {
     if (learning_rate > 0) o.learning_rate = learning_rate;
     o.eval_every = eval_every;
     o.expert_eps = expert_eps;
+    o.adam_bias_correction = adam == "standard";
+    if (!features.empty()) {
+      auto f = io::ReadStateFeatures(features, taxi::kNumStates);
+      if (!f.ok()) {
+        return Fail(absl::InvalidArgumentError("--features: " + std::string(f.status().message())));
+      }
+      o.learner_features = std::move(*f);
+    }
     if (absl::Status st = o.Validate(); !st.ok()) return Fail(st);
     if (reward_table && (reward_table->rows() != taxi::kNumStates ||
                          reward_table->cols() != taxi::kNumActions)) {
@@ -235,7 +256,11 @@ int EvalCommands::State::Run() {
     settings.update({{"learner", learner}, {"iterations", o.iterations},
                      {"episodes_per_iteration", o.episodes_per_iteration},
                      {"learning_rate", o.learning_rate}, {"eval_every", o.eval_every},
-                     {"expert_eps", o.expert_eps}});
+                     {"expert_eps", o.expert_eps}, {"adam", adam},
+                     {"features", features.empty() ? std::string("thesis (40)") : features},
+                     {"num_features", o.learner_features.size() > 0
+                                          ? o.learner_features.cols()
+                                          : Eigen::Index{taxi::kNumFeatures}}});
   } else if (env == "lqg") {
     const lqg::LqgSpec spec = lqg::Spec1D();
     eval::LqgEvaluationOptions o;
@@ -250,6 +275,7 @@ int EvalCommands::State::Run() {
     if (iterations > 0) o.learner.iterations = iterations;
     o.learner.episodes_per_iteration = episodes;
     if (learning_rate > 0) o.learner.learning_rate = learning_rate;
+    o.learner.adam_bias_correction = adam == "standard";
     o.learner.policy_variance = sigma2;
     o.record_every = eval_every;
     if (absl::Status st = o.Validate(); !st.ok()) return Fail(st);
@@ -265,6 +291,7 @@ int EvalCommands::State::Run() {
     settings.update({{"learner", learner}, {"iterations", o.learner.iterations},
                      {"episodes_per_iteration", o.learner.episodes_per_iteration},
                      {"learning_rate", o.learner.learning_rate}, {"sigma2", sigma2},
+                     {"adam", adam},
                      {"record_every", o.record_every}});
   } else {
     const car_on_hill::CarOnHillSpec spec;

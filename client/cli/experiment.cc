@@ -12,6 +12,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "client/cli/eval.h"
 #include "client/io/svg_plot.h"
 #include "core/eval/experiments.h"
@@ -117,9 +118,11 @@ absl::Status WriteReport(const eval::ExperimentReport& rep, const std::string& d
 
 struct ExperimentCommands::State {
   CLI::App* cmd = nullptr;
-  std::string name, out;
-  bool quick = false, quiet = false;
-  int runs = 0, iterations = 0;
+  std::string name, out, adam = "standard";
+  std::vector<std::string> methods;
+  std::vector<double> eps;
+  bool quick = false, quiet = false, model_free_only = false, no_sweep = false;
+  int runs = 0, iterations = 0, datasets = 0;
   uint64_t seed = 1;
   int Run();
 };
@@ -127,9 +130,11 @@ struct ExperimentCommands::State {
 ExperimentCommands::ExperimentCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   State& s = *state_;
   s.cmd = app.add_subcommand("experiment", "Run a thesis chapter-5 experiment");
-  s.cmd->add_option("name", s.name, "taxi | lqg | car")
+  s.cmd->add_option("name", s.name,
+                    "taxi | lqg | car | lqg-value (the V-estimate study of the continuous "
+                    "shaping step)")
       ->required()
-      ->check(CLI::IsMember({"taxi", "lqg", "car"}));
+      ->check(CLI::IsMember({"taxi", "lqg", "car", "lqg-value"}));
   s.cmd->add_flag("--quick", s.quick, "few runs / iterations (about a minute)");
   s.cmd->add_option("--runs", s.runs, "override the number of runs (0 = variant default)")
       ->check(CLI::NonNegativeNumber);
@@ -137,6 +142,26 @@ ExperimentCommands::ExperimentCommands(CLI::App& app) : state_(std::make_unique<
                     "override the learner iterations (taxi REINFORCE, lqg REINFORCE, car FQI; "
                     "0 = variant default)")
       ->check(CLI::NonNegativeNumber);
+  s.cmd->add_option("--datasets", s.datasets,
+                    "taxi, lqg-value: independent expert data sets, each with --runs learner "
+                    "seeds (0 = variant default: taxi 1, lqg-value 20)")
+      ->check(CLI::NonNegativeNumber);
+  s.cmd->add_option("--methods", s.methods,
+                    "taxi: methods to run, comma-separated display names (default: the "
+                    "variant's), e.g. \"true reward,CR-IRL,BC\"")
+      ->delimiter(',');
+  s.cmd->add_option("--eps", s.eps, "taxi, car: expert eps values, comma-separated (default: the "
+                                     "thesis's)")
+      ->delimiter(',');
+  s.cmd->add_flag("--model-free-only", s.model_free_only,
+                  "taxi: skip the model-based ECO-R figures (5.5-5.6)");
+  s.cmd->add_flag("--no-sweep", s.no_sweep,
+                  "taxi: skip the trajectory-count sweep (Fig. 5.8-5.9)");
+  s.cmd->add_option("--adam", s.adam,
+                    "taxi, lqg: standard (bias-corrected) | no-bias-correction (the thesis "
+                    "authors' Adam)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"standard", "no-bias-correction"}));
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--quiet", s.quiet, "print nothing on success");
@@ -173,18 +198,48 @@ int ExperimentCommands::State::Run() {
     eval::TaxiExperimentOptions o = quick ? eval::QuickTaxiExperiment() : eval::TaxiExperimentOptions{};
     if (runs > 0) o.runs = runs;
     if (iterations > 0) o.iterations = iterations;
+    if (datasets > 0) o.datasets = datasets;
+    o.adam_bias_correction = adam == "standard";
+    if (!eps.empty()) o.eps = eps;
+    if (model_free_only) o.model_based = false;
+    if (no_sweep) o.trajectory_counts.clear();
+    if (!methods.empty()) {
+      o.methods.clear();
+      for (const std::string& m : methods) {
+        absl::StatusOr<eval::Method> parsed = eval::ParseMethod(m);
+        if (!parsed.ok()) {
+          std::cerr << "crirl experiment: error: --methods: " << parsed.status().message() << "\n";
+          return 3;
+        }
+        o.methods.push_back(*parsed);
+      }
+    }
     o.seed = seed;
     rep = eval::RunTaxiExperiment(o, progress);
   } else if (name == "lqg") {
     eval::LqgExperimentOptions o = quick ? eval::QuickLqgExperiment() : eval::LqgExperimentOptions{};
     if (runs > 0) o.runs = runs;
     if (iterations > 0) o.iterations = iterations;
+    o.adam_bias_correction = adam == "standard";
     o.seed = seed;
     rep = eval::RunLqgExperiment(o, progress);
+  } else if (name == "lqg-value") {
+    eval::LqgValueStudyOptions o =
+        quick ? eval::QuickLqgValueStudy() : eval::LqgValueStudyOptions{};
+    if (runs > 0) o.runs = runs;
+    if (datasets > 0) o.datasets = datasets;
+    if (iterations > 0) {
+      std::erase_if(o.checkpoints, [&](int32_t c) { return c >= iterations; });
+      o.checkpoints.push_back(iterations);
+    }
+    o.adam_bias_correction = adam == "standard";
+    o.seed = seed;
+    rep = eval::RunLqgValueStudy(o, progress);
   } else {
     eval::CarExperimentOptions o = quick ? eval::QuickCarExperiment() : eval::CarExperimentOptions{};
     if (runs > 0) o.runs = runs;
     if (iterations > 0) o.fqi_iterations = iterations;
+    if (!eps.empty()) o.eps = eps;
     o.seed = seed;
     rep = eval::RunCarExperiment(o, progress);
   }
@@ -196,6 +251,15 @@ int ExperimentCommands::State::Run() {
                                      runs > 0 ? absl::StrCat(" --runs ", runs) : "",
                                      iterations > 0 ? absl::StrCat(" --iterations ", iterations)
                                                     : "",
+                                     datasets > 0 ? absl::StrCat(" --datasets ", datasets) : "",
+                                     methods.empty()
+                                         ? ""
+                                         : absl::StrCat(" --methods \"",
+                                                        absl::StrJoin(methods, ","), "\""),
+                                     adam != "standard" ? " --adam " + adam : "",
+                                     eps.empty() ? "" : " --eps " + absl::StrJoin(eps, ","),
+                                     model_free_only ? " --model-free-only" : "",
+                                     no_sweep ? " --no-sweep" : "",
                                      " --seed ", seed, " --out DIR");
   if (absl::Status st = WriteReport(*rep, out, command); !st.ok()) {
     std::cerr << "crirl experiment: error: " << st.message() << "\n";

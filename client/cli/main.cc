@@ -156,14 +156,16 @@ struct TaxiArgs {
   int episodes = 100, horizon = crirl::taxi::kHorizon;
   double eps = 0.0, l2 = 1e-4;
   uint64_t seed = 1;
-  std::string out;
+  std::string out, features = "thesis";
 };
 
 int RunTaxiGenerate(const TaxiArgs& a) {
   crirl::taxi::ExpertOptions eo;
   eo.eps = a.eps;
   eo.fit.l2 = a.l2;
-  auto expert = crirl::taxi::MakeExpert(eo);
+  auto set = crirl::taxi::ParseFeatureSet(a.features);
+  if (!set.ok()) return Fail(set.status());
+  auto expert = crirl::taxi::MakeExpert(eo, crirl::taxi::Features(*set));
   if (!expert.ok()) return Fail(expert.status());
   crirl::SamplingOptions so;
   so.num_episodes = a.episodes;
@@ -182,11 +184,13 @@ int RunTaxiGenerate(const TaxiArgs& a) {
   }
   std::printf(
       "crirl taxi generate: %d episodes (%lld steps), eps %.3g, seed %llu -> %s\n"
-      "  expert: optimal return %.4f, expert return %.4f, fit mean pi(a*|s) %.4f\n"
+      "  expert (%s features): optimal return %.4f, expert return %.4f, fit mean pi(a*|s) "
+      "%.4f, min %.4f\n"
       "  wrote trajectories.csv, features.csv (%d x %d), theta.csv (%d values)\n",
       a.episodes, static_cast<long long>(data->NumSteps()), a.eps,
-      static_cast<unsigned long long>(a.seed), a.out.c_str(), expert->optimal_return,
-      expert->expert_return, expert->fit.mean_taken_probability,
+      static_cast<unsigned long long>(a.seed), a.out.c_str(), a.features.c_str(),
+      expert->optimal_return, expert->expert_return, expert->fit.mean_taken_probability,
+      expert->min_greedy_probability,
       static_cast<int>(expert->features.rows()), static_cast<int>(expert->features.cols()),
       static_cast<int>(expert->theta.size()));
   return 0;
@@ -256,6 +260,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 0.999999));
   tg->add_option("--l2", taxi.l2, "L2 penalty of the expert fit")->capture_default_str();
   tg->add_option("--seed", taxi.seed, "sampling seed")->capture_default_str();
+  tg->add_option("--features", taxi.features,
+                 "policy features: thesis (40 per state, 240 parameters) | additive (35, the "
+                 "old encoding, for comparison)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"thesis", "additive"}));
   tg->add_option("--out", taxi.out, "output directory")->required();
 
   crirl::cli::RemoteCommands remote(app);

@@ -3,6 +3,8 @@
 #include <array>
 #include <cstddef>
 
+#include "absl/strings/str_cat.h"
+
 namespace crirl::taxi {
 namespace {
 
@@ -153,12 +155,45 @@ Matrix Features() {
   Matrix features = Matrix::Zero(kNumStates, kNumFeatures);
   for (int32_t id = 0; id < kNumGridStates; ++id) {
     const TaxiState st = Decode(id);
+    const bool on_board = st.passenger == kPassengerInTaxi;
+    const auto& target = kLocations[on_board ? st.destination : st.passenger];
+    features(id, st.row * kCols + st.col) = 1.0;                 // 0..24
+    if (!on_board) features(id, 25 + st.passenger) = 1.0;        // 25..28
+    features(id, 29 + st.destination) = 1.0;                     // 29..32
+    if (target[0] != st.row) features(id, target[0] < st.row ? 33 : 34) = 1.0;
+    if (target[1] != st.col) features(id, target[1] < st.col ? 35 : 36) = 1.0;
+    if (target[0] == st.row && target[1] == st.col) features(id, on_board ? 37 : 38) = 1.0;
+  }
+  features(kAbsorbingState, 39) = 1.0;
+  return features;
+}
+
+Matrix AdditiveFeatures() {
+  Matrix features = Matrix::Zero(kNumStates, kNumAdditiveFeatures);
+  for (int32_t id = 0; id < kNumGridStates; ++id) {
+    const TaxiState st = Decode(id);
     features(id, st.row * kCols + st.col) = 1.0;          // 0..24
     features(id, 25 + st.passenger) = 1.0;                // 25..29
     features(id, 30 + st.destination) = 1.0;              // 30..33
     if (st.passenger == kPassengerInTaxi) features(id, 34) = 1.0;  // 34
   }
   return features;
+}
+
+std::string_view FeatureSetName(FeatureSet set) {
+  return set == FeatureSet::kAdditive ? "additive" : "thesis";
+}
+
+absl::StatusOr<FeatureSet> ParseFeatureSet(std::string_view name) {
+  for (FeatureSet set : {FeatureSet::kThesis, FeatureSet::kAdditive}) {
+    if (name == FeatureSetName(set)) return set;
+  }
+  return absl::InvalidArgumentError(absl::StrCat("features: unknown encoding \"", std::string(name),
+                                                 "\" (expected thesis or additive)"));
+}
+
+Matrix Features(FeatureSet set) {
+  return set == FeatureSet::kAdditive ? AdditiveFeatures() : Features();
 }
 
 }  // namespace crirl::taxi

@@ -22,6 +22,9 @@
 #define CRIRL_CORE_ENVS_TAXI_H_
 
 #include <cstdint>
+#include <string_view>
+
+#include "absl/status/statusor.h"
 
 #include "core/finite_mdp.h"
 #include "core/types.h"
@@ -35,8 +38,10 @@ inline constexpr int32_t kNumActions = 6;
 inline constexpr int32_t kPassengerInTaxi = 4;
 inline constexpr double kGamma = 0.99;
 inline constexpr int32_t kHorizon = 100;
-// Policy features per state (see Features()).
-inline constexpr int32_t kNumFeatures = 35;
+// Policy features per state: the thesis's encoding (Features()) and the
+// additive one kept for comparison (AdditiveFeatures()).
+inline constexpr int32_t kNumFeatures = 40;
+inline constexpr int32_t kNumAdditiveFeatures = 35;
 
 enum Action : int32_t {
   kSouth = 0, kNorth = 1, kEast = 2, kWest = 3, kPickup = 4, kDropoff = 5
@@ -53,12 +58,42 @@ TaxiState Decode(int32_t id);
 // The exact model (P, R, mu) with the absorbing state; passes Validate().
 FiniteMdp Mdp();
 
-// The thesis's policy features zeta_s (thesis 5.2: "current location,
-// passenger location, destination location, whether the passenger has already
-// been picked up"), one-hot: taxi cell (25) | passenger location R,G,Y,B,taxi
-// (5) | destination (4) | on board (1). kNumStates x kNumFeatures; the
-// absorbing state's row is zero.
+// The policy features zeta_s behind the thesis's Taxi numbers (thesis 5.2:
+// "current location, passenger location, destination location, whether the
+// passenger has already been picked up"; 40 per state, so 6 x 40 = 240
+// Boltzmann parameters, the thesis's count). With the target = the
+// destination when the passenger is in the taxi, else the passenger's
+// landmark, seven one-hot blocks (a value outside a block's range gives an
+// all-zero block):
+//   0-24   taxi cell 5 row + col
+//   25-28  passenger landmark (in the taxi: all zero)
+//   29-32  destination
+//   33-34  row direction to the target: 33 target row < row (north),
+//          34 target row > row (south); same row: all zero
+//   35-36  column direction: 35 target col < col (west), 36 target col > col
+//          (east); same column: all zero
+//   37-38  37 at the target with the passenger on board (drop-off legal),
+//          38 at the target without it (pick-up legal)
+//   39     the absorbing state (its only non-zero column)
+// The direction and at-target blocks make the optimal policy representable
+// by an additive (per-action linear) score; see
+// /work/shared/notes/taxi-features.md for the measured consequences.
+// kNumStates x kNumFeatures.
 Matrix Features();
+
+// The additive encoding without direction-to-target blocks: taxi cell (25) |
+// passenger location R,G,Y,B,taxi (5) | destination (4) | on board (1);
+// kNumStates x kNumAdditiveFeatures, the absorbing state's row zero. It
+// cannot represent the optimal policy (ML fit P(a* | s) about 0.72); kept
+// for comparison (`crirl taxi generate --features additive`).
+Matrix AdditiveFeatures();
+
+enum class FeatureSet { kThesis, kAdditive };
+// "thesis" | "additive".
+std::string_view FeatureSetName(FeatureSet set);
+// InvalidArgument naming `features` for another name.
+absl::StatusOr<FeatureSet> ParseFeatureSet(std::string_view name);
+Matrix Features(FeatureSet set);
 
 }  // namespace crirl::taxi
 

@@ -24,18 +24,26 @@ struct ExpertOptions {
 
 struct Expert {
   FiniteMdp mdp;
-  std::vector<int32_t> optimal_actions;  // greedy optimal action per state
+  // An optimal action per state: among ties, the one the features favour
+  // (see MakeExpert); ValueIteration's lowest-index choice off the fitted
+  // states.
+  std::vector<int32_t> optimal_actions;
   double optimal_return = 0.0;           // mu^T V* of the deterministic optimum
-  Matrix features;                       // Features()
+  Matrix features;                       // Features() unless given
   Vector theta;                          // fitted expert parameters
   double eps = 0.0;
   Matrix policy;                         // pi_theta,eps table (kNumStates x kNumActions)
   double expert_return = 0.0;            // exact mu^T V^pi of the expert
+  // min over the fitted states of pi(a* | s) (the notes' check that the
+  // features represent the optimal policy: >= 0.95 with Features()).
+  double min_greedy_probability = 0.0;
   BcSummary fit;
 };
 
 // Fits the expert on every reachable state (passenger in the taxi or waiting
-// at a location other than its destination), each with weight 1.
+// at a location other than its destination), each with weight 1, to a
+// deterministic optimal policy whose ties are broken by a first fit to the
+// uniform distribution over each state's optimal actions.
 absl::StatusOr<Expert> MakeExpert(const ExpertOptions& options = {});
 // The same with other policy features (kNumStates rows).
 absl::StatusOr<Expert> MakeExpert(const ExpertOptions& options, Matrix features);

@@ -163,6 +163,12 @@ absl::Status TaxiEvaluationOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("expert_eps: must be in [0, 1), got ", expert_eps));
   }
+  if (learner_features.size() > 0 &&
+      (learner_features.rows() != taxi::kNumStates || !learner_features.allFinite())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "learner_features: ", learner_features.rows(), " rows, expected ", taxi::kNumStates,
+        " finite rows (one per Taxi state, the absorbing state included)"));
+  }
   if (!(speed_fraction > 0.0 && speed_fraction <= 1.0)) {
     return absl::InvalidArgumentError(
         absl::StrCat("speed_fraction: must be in (0, 1], got ", speed_fraction));
@@ -239,13 +245,17 @@ absl::StatusOr<EvaluationResult> EvaluateTaxiReward(const Matrix* reward,
       }
     } else {
       CRIRL_ASSIGN_OR_RETURN(BoltzmannPolicy policy,
-                             BoltzmannPolicy::Create(c.expert.features, mdp.num_actions, 0.0));
+                             BoltzmannPolicy::Create(options.learner_features.size() > 0
+                                                         ? options.learner_features
+                                                         : c.expert.features,
+                                                     mdp.num_actions, 0.0));
       FinitePolicyGradientOptions po;
       po.estimator = options.learner == FiniteLearner::kGpomdp ? GradientEstimator::kGpomdp
                                                                : GradientEstimator::kReinforce;
       po.iterations = options.iterations;
       po.episodes_per_iteration = options.episodes_per_iteration;
       po.learning_rate = options.learning_rate;
+      po.adam_bias_correction = options.adam_bias_correction;
       po.seed = seed;
       po.eval_every = options.eval_every;
       CRIRL_ASSIGN_OR_RETURN(

@@ -70,6 +70,10 @@ struct TaxiEvaluationOptions {
   int32_t iterations = 1000;     // policy-gradient updates / VI sweeps
   int32_t episodes_per_iteration = 100;
   double learning_rate = 0.008;  // Adam (thesis 5.2.1)
+  bool adam_bias_correction = true;  // false = the thesis authors' Adam
+  // The learner's state features (taxi::kNumStates rows); empty = the
+  // thesis encoding taxi::Features().
+  Matrix learner_features;
   int32_t eval_every = 10;       // curve points at 0, e, 2e, ... and the last
   uint64_t seed = 1;
   // The expert whose policy the KL metric compares against and whose exact

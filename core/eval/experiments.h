@@ -15,14 +15,18 @@
 //   RunCarExperiment   5.4.1: FQI curves for eps in {0, 0.1, 0.2} (Fig. 5.20)
 //                      and greedy trajectories (Fig. 5.21).
 //
-// Methods are entries of a table of "producers" (name -> reward or policy
-// from the expert data), so the IRL baselines of core/baselines/ join as one
-// entry each.
+// Methods are values of the enum Method; each experiment takes a list of
+// them and keeps one producer per method (method -> reward or policy from
+// the expert data), so an IRL baseline of core/baselines/ joins as one enum
+// value and one producer. MethodName() is the display name used in figures,
+// tables and check names. The drivers live in taxi_experiment.cc,
+// lqg_experiment.cc and car_experiment.cc.
 #ifndef CRIRL_CORE_EVAL_EXPERIMENTS_H_
 #define CRIRL_CORE_EVAL_EXPERIMENTS_H_
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -35,6 +39,28 @@
 #include "core/types.h"
 
 namespace crirl::eval {
+
+enum class Method {
+  kTrueReward,  // the environment's own reward
+  kCrIrl,       // CR-IRL (Alg. 4.1)
+  kAdvantage,   // the expert's advantage function on the true reward
+  kBc,          // behavioural cloning (a policy, evaluated as it is)
+  kMaxEntIrl,   // ME-IRL on the ECO-R features
+  kLpal,        // LPAL on the ECO-R features (a policy)
+  kPvf,         // proto-value functions + tr-heu
+  kGirlAbsVal,  // GIRL with |s|, |a| features (LQG)
+  kGirlSquare,  // GIRL with s^2, a^2 features (LQG)
+};
+// "true reward", "CR-IRL", "advantage", "BC", "ME-IRL", "LPAL", "PVF",
+// "GIRL-abs-val", "GIRL-square".
+const char* MethodName(Method method);
+// The method whose MethodName is `name`; InvalidArgument naming `methods`
+// otherwise.
+absl::StatusOr<Method> ParseMethod(std::string_view name);
+// Every method of the Taxi experiment (5.2.1), in figure order.
+std::vector<Method> TaxiMethods();
+// Every method of the LQG experiment (5.3), in table order.
+std::vector<Method> LqgMethods();
 
 // One line of a figure: mean and 95% interval at each x.
 struct Series {
@@ -78,10 +104,21 @@ struct TaxiExperimentOptions {
   int32_t expert_episodes = 100;
   std::vector<double> eps = {0.0, 0.1};
   bool model_based = true;      // also Fig. 5.5-5.6
-  // ME-IRL and LPAL (core/baselines/): ME-IRL's soft value iterations make
-  // them the slowest methods (minutes on Taxi), so the quick variant omits
-  // them; the unit test covers them.
-  bool include_baselines = true;
+  // Methods to run (a subset of TaxiMethods(), in figure order). ME-IRL's
+  // soft value iterations make it and LPAL the slowest methods (minutes on
+  // Taxi), so the quick variant omits them and PVF; the unit test covers them.
+  std::vector<Method> methods = TaxiMethods();
+  // Independent expert data sets (seeds seed, seed + 1, ...); each
+  // data-dependent method is learned on each and evaluated with `runs`
+  // learner seeds, so its curves aggregate datasets x runs runs. The
+  // data-independent ones (true reward, advantage) use datasets x runs
+  // learner seeds directly.
+  int32_t datasets = 1;
+  // The learner's Adam: standard (bias-corrected) or the thesis authors'.
+  bool adam_bias_correction = true;
+  // Iterations at which the taxi_checkpoints table reports the return
+  // (those beyond `iterations` are skipped).
+  std::vector<int32_t> checkpoints = {30, 100, 300};
   // Fig. 5.8-5.9: counts of expert trajectories (empty = skip); each point is
   // the return / KL after sensitivity_iterations of REINFORCE.
   // (Thesis: 40 runs x 1000 iterations; ~40 ms per iteration here, so the
@@ -104,10 +141,30 @@ struct LqgExperimentOptions {
   std::vector<int32_t> trajectory_counts = {5, 10, 20, 50};  // Fig. 5.13
   std::vector<int32_t> neighbours = {1, 5, 50};              // Fig. 5.14: 1NN .. 50NN
   int32_t sensitivity_runs = 3;
+  bool adam_bias_correction = true;  // the learner's Adam (see Taxi)
   uint64_t seed = 1;
   absl::Status Validate() const;
 };
 LqgExperimentOptions QuickLqgExperiment();
+
+// The value-estimate study of the continuous shaping step (issue 11, 1D
+// LQG): for each sigma^2 and each of `datasets` expert data sets (seeds
+// seed, seed + 1, ...; `expert_episodes` trajectories of the optimal gain),
+// CR-IRL (tr-proj, penalised kNN extension) with each V estimator, then
+// REINFORCE from k0 = -0.2 (thesis 5.3.1 settings, learner variance =
+// sigma^2) with `runs` learner seeds shared by every reward of the data set
+// (paired with the true reward's). Reports |k - k*| after each checkpoint.
+struct LqgValueStudyOptions {
+  int32_t datasets = 20;
+  std::vector<double> sigma2 = {1.0, 0.01};
+  int32_t expert_episodes = 20;
+  int32_t runs = 1;
+  std::vector<int32_t> checkpoints = {100, 600};  // increasing; the last = iterations
+  bool adam_bias_correction = true;
+  uint64_t seed = 11;
+  absl::Status Validate() const;
+};
+LqgValueStudyOptions QuickLqgValueStudy();
 
 struct CarExperimentOptions {
   int32_t runs = 5;             // thesis: not stated for Fig. 5.20
@@ -153,6 +210,8 @@ absl::StatusOr<GradientHessianEstimate> LqgGradientHessian(const ContinuousDatas
 absl::StatusOr<ExperimentReport> RunTaxiExperiment(const TaxiExperimentOptions& options,
                                                    const ProgressCallback& progress = {});
 absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& options,
+                                                  const ProgressCallback& progress = {});
+absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& options,
                                                   const ProgressCallback& progress = {});
 absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& options,
                                                   const ProgressCallback& progress = {});

@@ -147,6 +147,7 @@ absl::StatusOr<FinitePolicyGradientResult> TrainFinitePolicyGradient(
   }
   AdamOptions adam_options;
   adam_options.learning_rate = options.learning_rate;
+  adam_options.bias_correction = options.adam_bias_correction;
   CRIRL_ASSIGN_OR_RETURN(Adam adam, Adam::Create(k, adam_options));
 
   FinitePolicyGradientResult result;

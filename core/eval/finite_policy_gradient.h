@@ -58,6 +58,7 @@ struct FinitePolicyGradientOptions {
   int32_t episodes_per_iteration = 100;
   int32_t horizon = 100;
   double learning_rate = 0.008;  // Adam, other Adam parameters default
+  bool adam_bias_correction = true;  // AdamOptions::bias_correction
   Vector theta0;                 // empty = zero (the uniform policy)
   uint64_t seed = 1;
   // Exact metrics at iterations 0, eval_every, 2 eval_every, ... and after

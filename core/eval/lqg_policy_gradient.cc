@@ -61,6 +61,7 @@ absl::StatusOr<LqgPolicyGradientResult> TrainLqgPolicyGradient(
   Vector theta = policy.ThetaFromGain(k0);
   AdamOptions adam_options;
   adam_options.learning_rate = options.learning_rate;
+  adam_options.bias_correction = options.adam_bias_correction;
   CRIRL_ASSIGN_OR_RETURN(Adam adam, Adam::Create(policy.num_params(), adam_options));
 
   LqgPolicyGradientResult result;

@@ -44,6 +44,7 @@ struct LqgPolicyGradientOptions {
   int32_t iterations = 600;
   int32_t episodes_per_iteration = 100;
   double learning_rate = 0.002;
+  bool adam_bias_correction = true;  // AdamOptions::bias_correction
   // Initial gain, action_dim x state_dim; empty = -0.2 I (k0 = -0.2 in 1D).
   Matrix k0;
   double policy_variance = 0.01;  // sigma^2, Sigma = sigma^2 I

@@ -147,8 +147,8 @@ absl::Status Adam::Ascend(ConstVectorRef gradient, Vector* theta) {
   ++num_steps_;
   m_ = options_.beta1 * m_ + (1.0 - options_.beta1) * gradient;
   v_ = options_.beta2 * v_ + (1.0 - options_.beta2) * gradient.cwiseAbs2();
-  const double c1 = 1.0 - std::pow(options_.beta1, num_steps_);
-  const double c2 = 1.0 - std::pow(options_.beta2, num_steps_);
+  const double c1 = options_.bias_correction ? 1.0 - std::pow(options_.beta1, num_steps_) : 1.0;
+  const double c2 = options_.bias_correction ? 1.0 - std::pow(options_.beta2, num_steps_) : 1.0;
   *theta += (options_.learning_rate * (m_ / c1).array() /
              ((v_ / c2).array().sqrt() + options_.epsilon))
                 .matrix();

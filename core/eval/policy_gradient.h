@@ -73,6 +73,10 @@ struct AdamOptions {
   double beta1 = 0.9;
   double beta2 = 0.999;
   double epsilon = 1e-8;
+  // Kingma & Ba's bias correction of the moment estimates. The thesis
+  // authors' Adam has none (m_hat = m, v_hat = v), so its first steps are
+  // (1 - beta1) / sqrt(1 - beta2) = 3.16 x learning_rate per component.
+  bool bias_correction = true;
   // learning_rate > 0, betas in [0, 1), epsilon > 0, all finite.
   absl::Status Validate() const;
 };
@@ -80,7 +84,8 @@ struct AdamOptions {
 // Adam (thesis 2.5.3, Kingma & Ba) as gradient ASCENT:
 //   m <- beta1 m + (1 - beta1) g,   v <- beta2 v + (1 - beta2) g^2,
 //   theta <- theta + alpha m_hat / (sqrt(v_hat) + eps),
-//   m_hat = m / (1 - beta1^t), v_hat = v / (1 - beta2^t).
+//   m_hat = m / (1 - beta1^t), v_hat = v / (1 - beta2^t)
+// (m_hat = m, v_hat = v without bias_correction).
 // To minimise f, pass g = -grad f.
 class Adam {
  public:

@@ -1,6 +1,7 @@
 #include "core/continuous_crirl.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <random>
 #include <vector>
@@ -176,6 +177,103 @@ TEST(ContinuousCrIrl, CancellationStopsWithCancelled) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), absl::StatusCode::kCancelled);
   EXPECT_EQ(phases.back(), "eco_r");
+}
+
+// The authors' V estimate, written out from its definition: row i of
+// pi_tilde puts weight pi(a_j | s_j) / sum on each of the 10 samples nearest
+// to s_i in state space (i included) and 0 elsewhere.
+TEST(ValueAveraging, AuthorsEstimatorIsRowNormalisedOwnDensityOverTenNeighbours) {
+  const ContinuousDataset& d = Case1D().data;
+  const Matrix states = d.StackedStates(), actions = d.StackedActions();
+  const GaussianLinearPolicy policy = *GaussianLinearPolicy::Create(Case1D().sigma, 1);
+  const Vector theta = Vector::Constant(1, Case1D().gain(0, 0));
+  ContinuousCrIrlOptions o = DefaultOptions();
+  o.value_estimator = ValueEstimator::kAuthors;
+  double h = -1.0;
+  const absl::StatusOr<SparseMatrix> op =
+      ValueAveragingOperator(policy, theta, states, actions, o, &h);
+  ASSERT_TRUE(op.ok()) << op.status();
+  EXPECT_EQ(h, 0.0);  // no kernel
+  const Eigen::Index n = states.rows();
+  const Matrix dense = Matrix(*op);
+  for (Eigen::Index i = 0; i < n; i += 37) {
+    std::vector<std::pair<double, Eigen::Index>> by_distance;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      by_distance.push_back({std::abs(states(j, 0) - states(i, 0)), j});
+    }
+    std::sort(by_distance.begin(), by_distance.end());
+    Vector expected = Vector::Zero(n);
+    double sum = 0.0;
+    for (int q = 0; q < 10; ++q) {
+      const Eigen::Index j = by_distance[q].second;
+      expected(j) = std::exp(policy.LogDensity(theta, states.row(j).transpose(),
+                                               actions.row(j).transpose()));
+      sum += expected(j);
+    }
+    expected /= sum;
+    EXPECT_LT((dense.row(i).transpose() - expected).cwiseAbs().maxCoeff(), 1e-12) << i;
+    EXPECT_GT(dense(i, i), 0.0);  // i is among its own neighbours
+  }
+  EXPECT_LT((dense.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-12);
+}
+
+// The adaptive bandwidth: row i's kernel width is its own distance to its
+// 10th neighbour, so the farthest of its neighbours keeps weight
+// exp(-1/2) x its importance ratio, relative to i itself (distance 0,
+// ratio 1); the median rule gives one h to every row.
+TEST(ValueAveraging, AdaptiveBandwidthSpreadsEveryRowOverItsNeighbours) {
+  const ContinuousDataset& d = Case1D().data;
+  const Matrix states = d.StackedStates(), actions = d.StackedActions();
+  const GaussianLinearPolicy policy = *GaussianLinearPolicy::Create(Case1D().sigma, 1);
+  const Vector theta = Vector::Constant(1, Case1D().gain(0, 0));
+  const Eigen::Index n = states.rows();
+  double max_self_median = 0.0, max_self_adaptive = 0.0;
+  for (ValueBandwidthRule rule : {ValueBandwidthRule::kMedianNeighbour,
+                                  ValueBandwidthRule::kAdaptive,
+                                  ValueBandwidthRule::kStateScale}) {
+    ContinuousCrIrlOptions o = DefaultOptions();
+    o.value_bandwidth_rule = rule;
+    double h = 0.0;
+    const absl::StatusOr<SparseMatrix> op =
+        ValueAveragingOperator(policy, theta, states, actions, o, &h);
+    ASSERT_TRUE(op.ok()) << op.status();
+    EXPECT_GT(h, 0.0);
+    const Matrix dense = Matrix(*op);
+    EXPECT_LT((dense.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-12);
+    double max_self = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) max_self = std::max(max_self, dense(i, i));
+    if (rule == ValueBandwidthRule::kMedianNeighbour) max_self_median = max_self;
+    if (rule == ValueBandwidthRule::kAdaptive) max_self_adaptive = max_self;
+    if (rule == ValueBandwidthRule::kStateScale) {
+      // Silverman: h = std(s) (4 / (3 n))^(1/5) in 1D.
+      const double mean = states.col(0).mean();
+      const double sd = std::sqrt((states.col(0).array() - mean).square().sum() / n);
+      EXPECT_NEAR(h, sd * std::pow(4.0 / (3.0 * n), 0.2), 1e-12 * sd);
+    }
+  }
+  std::cout << "largest self weight: median h " << max_self_median << ", adaptive h "
+            << max_self_adaptive << "\n";
+  // In the sparse tails the median h collapses a row onto its own sample;
+  // the adaptive one never gives a sample much more than its share.
+  EXPECT_GT(max_self_median, 0.9);
+  EXPECT_LT(max_self_adaptive, max_self_median);
+  ContinuousCrIrlOptions bad = DefaultOptions();
+  EXPECT_EQ(ValueAveragingOperator(policy, Vector::Zero(2), states, actions, bad, nullptr)
+                .status()
+                .code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(ValueAveraging, NamesRoundTrip) {
+  for (ValueEstimator e : {ValueEstimator::kKernelImportance, ValueEstimator::kAuthors}) {
+    EXPECT_EQ(*ParseValueEstimator(ValueEstimatorName(e)), e);
+  }
+  for (ValueBandwidthRule r : {ValueBandwidthRule::kMedianNeighbour, ValueBandwidthRule::kAdaptive,
+                               ValueBandwidthRule::kStateScale}) {
+    EXPECT_EQ(*ParseValueBandwidthRule(ValueBandwidthRuleName(r)), r);
+  }
+  EXPECT_THAT(ParseValueEstimator("nearest").status().message(), HasSubstr("value_estimator"));
+  EXPECT_THAT(ParseValueBandwidthRule("cv").status().message(), HasSubstr("value_bandwidth_rule"));
 }
 
 TEST(ContinuousCrIrl, UserThetaSkipsBehaviouralCloning) {

@@ -39,6 +39,27 @@ check taxi-local 0 "wrote" -- "$EVAL" --env taxi --table "$dir/t/table.csv" --ru
 check taxi-local-equals-remote 0 "" -- cmp "$dir/et/curves.csv" "$dir/el/curves.csv"
 check taxi-vi 0 "wrote" -- "$EVAL" --env taxi --table "$dir/t/table.csv" --learner value-iteration \
   --iterations 40 --out "$dir/ev"
+# The learner on the user's own state features (--features), and the
+# authors' Adam without bias correction (--adam no-bias-correction).
+check generate-additive 0 "(501 x 35)" -- "$CRIRL" taxi generate --episodes 5 --features additive \
+  --out "$dir/ta"
+check taxi-own-features 0 "wrote" -- "$EVAL" --env taxi --true-reward --features "$dir/ta/features.csv" \
+  --runs 1 --iterations 20 --out "$dir/ef"
+nf=$(value '.settings.num_features' "$dir/ef/summary.json")
+holds taxi-own-features-used "$nf == 35"
+check taxi-std-adam 0 "wrote" -- "$EVAL" --env taxi --true-reward --runs 1 --iterations 20 --out "$dir/es"
+check taxi-raw-adam 0 "wrote" -- "$EVAL" --env taxi --true-reward --runs 1 --iterations 20 \
+  --adam no-bias-correction --out "$dir/er"
+fs=$(value '.metrics.return.final.mean' "$dir/es/summary.json")
+fr=$(value '.metrics.return.final.mean' "$dir/er/summary.json")
+fo=$(value '.metrics.return.final.mean' "$dir/ef/summary.json")
+echo "taxi true reward after 20 it.: 40 features $fs (authors' Adam $fr), additive 35 $fo"
+# Larger first steps (about 3.2 x lr) learn more in 20 iterations.
+holds taxi-raw-adam-faster "$fr > $fs"
+check features-not-lqg 3 "--features" -- "$EVAL" --env lqg --true-reward --features "$dir/ta/features.csv" \
+  --out "$dir/x"
+check features-bad-rows 3 "--features" -- "$EVAL" --env taxi --true-reward --features "$dir/t/trajectories.csv" \
+  --out "$dir/x"
 
 "$CONT" "$addr" lqg 20 0.01 1 >"$dir/lqg.out" 2>&1
 check lqg-job 0 "SUCCEEDED" -- cat "$dir/lqg.out"

@@ -137,6 +137,57 @@ TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
   EXPECT_EQ(r->tables[0].rows.size(), f->series.size());
 }
 
+// Data sets x learner runs: each data-dependent method's curves aggregate
+// datasets x runs runs; the checkpoint table reports the return at the
+// requested iterations; methods run in the order given.
+TEST(TaxiExperiment, DatasetsMultiplyTheRunsAndCheckpointsAreReported) {
+  TaxiExperimentOptions o;
+  o.runs = 1;
+  o.datasets = 2;
+  o.iterations = 20;
+  o.eval_every = 10;
+  o.expert_episodes = 30;
+  o.eps = {0.1};
+  o.model_based = false;
+  o.trajectory_counts = {};
+  o.methods = {Method::kTrueReward, Method::kBc, Method::kCrIrl};
+  o.checkpoints = {10, 20, 300};
+  auto r = RunTaxiExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  const ExperimentFigure* f = Figure(*r, "fig5_3_eps0.1");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(f->series.size(), 3u);
+  EXPECT_EQ(f->series[1].label, "BC");
+  EXPECT_EQ(f->series[2].label, "CR-IRL");
+  ASSERT_EQ(r->tables.size(), 2u);
+  const ExperimentTable& t = r->tables[1];
+  EXPECT_EQ(t.id, "taxi_checkpoints");
+  // eps, ECO-R, method, n = 10, n = 20 (300 > iterations is skipped), runs.
+  EXPECT_EQ(t.header.size(), 6u);
+  ASSERT_EQ(t.rows.size(), 3u);
+  for (const auto& row : t.rows) EXPECT_EQ(row.back(), "2") << row[2];
+  EXPECT_NEAR(Check(*r, "fig5_3_eps0.1.CR-IRL.return_at20"),
+              Check(*r, "fig5_3_eps0.1.CR-IRL.final_return"), 1e-12);
+  // BC's two policies (one per data set) differ, so its interval is open.
+  EXPECT_LT(f->series[1].lower.back(), f->series[1].upper.back());
+}
+
+TEST(TaxiExperiment, MethodListsAreValidated) {
+  TaxiExperimentOptions o;
+  o.methods = {Method::kTrueReward, Method::kGirlSquare};
+  EXPECT_THAT(RunTaxiExperiment(o).status().message(), HasSubstr("GIRL-square"));
+  o.methods = {Method::kTrueReward, Method::kBc, Method::kBc};
+  EXPECT_THAT(RunTaxiExperiment(o).status().message(), HasSubstr("twice"));
+  o.methods = {Method::kCrIrl};
+  EXPECT_THAT(RunTaxiExperiment(o).status().message(), HasSubstr("true reward"));
+  o = TaxiExperimentOptions{};
+  o.datasets = 0;
+  EXPECT_THAT(RunTaxiExperiment(o).status().message(), HasSubstr("datasets"));
+  for (Method m : TaxiMethods()) EXPECT_EQ(*ParseMethod(MethodName(m)), m);
+  for (Method m : LqgMethods()) EXPECT_EQ(*ParseMethod(MethodName(m)), m);
+  EXPECT_EQ(ParseMethod("GAIL").status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 TEST(TaxiExperiment, OptionsAreValidatedByName) {
   TaxiExperimentOptions o;
   o.eps = {1.5};

@@ -231,5 +231,34 @@ TEST(Adam, FirstStepIsLearningRateTimesSign) {
   EXPECT_EQ(adam.Ascend(Vector::Zero(3), &x).code(), absl::StatusCode::kInvalidArgument);
 }
 
+// The thesis authors' Adam (no bias correction): step t is
+// alpha m_t / (sqrt(v_t) + eps) with m_t, v_t the raw moving averages; for a
+// constant gradient g, m_t = (1 - b1^t) g and v_t = (1 - b2^t) g^2, so the
+// first step is alpha (1 - b1) / sqrt(1 - b2) = 3.162 alpha (the issue's
+// "about 3.2 x lr"), and it decays towards alpha as t grows.
+TEST(Adam, WithoutBiasCorrectionFirstStepsAreAboutThreeTimesLarger) {
+  AdamOptions o;
+  o.learning_rate = 0.008;
+  o.bias_correction = false;
+  Adam raw = *Adam::Create(1, o);
+  Adam corrected = *Adam::Create(1, AdamOptions{.learning_rate = 0.008});
+  Vector x = Vector::Zero(1), y = Vector::Zero(1);
+  const Vector g = Vector::Constant(1, 2.5);
+  double previous = 0.0;
+  for (int t = 1; t <= 50; ++t) {
+    ASSERT_TRUE(raw.Ascend(g, &x).ok());
+    ASSERT_TRUE(corrected.Ascend(g, &y).ok());
+    const double step = x(0) - previous;
+    previous = x(0);
+    const double expected = 0.008 * (1 - std::pow(0.9, t)) /
+                            (std::sqrt(1 - std::pow(0.999, t)) * 2.5 + 1e-8) * 2.5;
+    EXPECT_NEAR(step, expected, 1e-12) << t;
+    if (t == 1) EXPECT_NEAR(step / 0.008, 0.1 / std::sqrt(0.001), 1e-6);
+  }
+  // The corrected Adam moved 50 alpha; the raw one further.
+  EXPECT_NEAR(y(0), 50 * 0.008, 1e-8);
+  EXPECT_GT(x(0), 1.5 * y(0));
+}
+
 }  // namespace
 }  // namespace crirl::eval

@@ -563,7 +563,7 @@ TEST(ToFiniteOptions, DefaultsForAnEmptySpec) {
 TEST(ToFiniteOptions, MapsEveryField) {
   v1::JobSpec spec;
   spec.mutable_boltzmann()->set_eps(0.1);
-  for (int i = 0; i < 6 * 35; ++i) spec.add_theta(0.01 * i);
+  for (int i = 0; i < taxi::kNumActions * taxi::kNumFeatures; ++i) spec.add_theta(0.01 * i);
   spec.set_bc_l2(1e-3);
   spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
   spec.set_criterion(v1::CRITERION_TR_HEU);
@@ -575,7 +575,7 @@ TEST(ToFiniteOptions, MapsEveryField) {
   ASSERT_TRUE(o.ok()) << o.status();
   EXPECT_EQ(o->eps, 0.1);
   ASSERT_TRUE(o->theta.has_value());
-  EXPECT_EQ(o->theta->size(), 210);
+  EXPECT_EQ(o->theta->size(), taxi::kNumActions * taxi::kNumFeatures);
   EXPECT_DOUBLE_EQ((*o->theta)(7), 0.07);
   EXPECT_EQ(o->bc.l2, 1e-3);
   EXPECT_EQ(o->eco_r.mode, EcoRMode::kModelBased);
@@ -640,7 +640,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadSpecCase{"ThetaSize", [](v1::JobSpec* s) { s->add_theta(1.0); }, "spec.theta"},
         BadSpecCase{"ThetaNaN",
                     [](v1::JobSpec* s) {
-                      for (int i = 0; i < 210; ++i) s->add_theta(i == 3 ? kNaN : 0.0);
+                      for (int i = 0; i < taxi::kNumActions * taxi::kNumFeatures; ++i) s->add_theta(i == 3 ? kNaN : 0.0);
                     },
                     "spec.theta[3]"},
         BadSpecCase{"BcL2Negative", [](v1::JobSpec* s) { s->set_bc_l2(-1.0); }, "spec.bc_l2"},

@@ -1,0 +1,248 @@
+// Thesis 5.4: the Car on the Hill experiment (Fig. 5.20-5.21), see
+// experiments.h.
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/continuous_crirl.h"
+#include "core/envs/car_on_hill.h"
+#include "core/eval/evaluate.h"
+#include "core/eval/experiment_common.h"
+#include "core/eval/experiments.h"
+#include "core/gaussian_policy.h"
+#include "core/status_macros.h"
+
+namespace crirl::eval {
+
+using internal::EpsTag;
+using internal::FigId;
+using internal::Fmt;
+using internal::SeriesFrom;
+
+namespace {
+
+// The BC policy's deterministic rollout from s0: a = clip(K s) of the ML
+// Gaussian linear policy (its mean action), scored by the true return.
+struct Rollout {
+  ContinuousEpisode episode;
+  double discounted_return = 0.0;
+  bool reached_goal = false;
+};
+
+Rollout RolloutLinear(const car_on_hill::CarOnHillSpec& spec, ConstMatrixRef K) {
+  Rollout out;
+  car_on_hill::State s = spec.initial_state;
+  std::vector<double> ps, vs, as, rs;
+  double disc = 1.0;
+  for (int32_t t = 0; t < spec.horizon; ++t) {
+    double a = K(0, 0) * s.position + K(0, 1) * s.velocity;
+    a = std::clamp(a, -car_on_hill::kMaxAction, car_on_hill::kMaxAction);
+    const car_on_hill::Transition tr = car_on_hill::Step(spec, s, a);
+    ps.push_back(s.position);
+    vs.push_back(s.velocity);
+    as.push_back(a);
+    rs.push_back(tr.reward);
+    out.discounted_return += disc * tr.reward;
+    disc *= spec.gamma;
+    s = tr.next;
+    if (tr.terminal) {
+      out.reached_goal = tr.reward > 0.0;
+      out.episode.terminated = true;
+      break;
+    }
+  }
+  const Eigen::Index n = static_cast<Eigen::Index>(ps.size());
+  out.episode.states.resize(n, 2);
+  out.episode.actions.resize(n, 1);
+  out.episode.rewards.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    out.episode.states(i, 0) = ps[static_cast<size_t>(i)];
+    out.episode.states(i, 1) = vs[static_cast<size_t>(i)];
+    out.episode.actions(i, 0) = as[static_cast<size_t>(i)];
+    out.episode.rewards(i) = rs[static_cast<size_t>(i)];
+  }
+  return out;
+}
+
+Series TrajectorySeries(const std::string& label, const ContinuousEpisode& e, bool dashed) {
+  Series s;
+  s.label = label;
+  s.dashed = dashed;
+  for (Eigen::Index t = 0; t < e.num_steps(); ++t) {
+    s.x.push_back(e.states(t, 0));
+    s.mean.push_back(e.states(t, 1));
+  }
+  s.lower = s.mean;
+  s.upper = s.mean;
+  return s;
+}
+
+double DiscountedReturn(const ContinuousEpisode& e, double gamma) {
+  double r = 0.0, d = 1.0;
+  for (Eigen::Index t = 0; t < e.rewards.size(); ++t, d *= gamma) r += d * e.rewards(t);
+  return r;
+}
+
+}  // namespace
+
+absl::Status CarExperimentOptions::Validate() const {
+  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive(fqi_iterations, "fqi_iterations"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive(random_episodes, "random_episodes"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive(num_trees, "num_trees"));
+  if (expert_grid < 2) return absl::InvalidArgumentError("expert_grid: must be >= 2");
+  for (double e : eps) {
+    if (!(e >= 0.0 && e <= 1.0)) return absl::InvalidArgumentError("eps: values must be in [0, 1]");
+  }
+  if (eps.empty()) return absl::InvalidArgumentError("eps: empty");
+  return absl::OkStatus();
+}
+
+CarExperimentOptions QuickCarExperiment() {
+  CarExperimentOptions o;
+  o.runs = 2;
+  o.fqi_iterations = 15;
+  o.random_episodes = 400;
+  o.num_trees = 20;
+  o.expert_grid = 101;
+  return o;
+}
+
+absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& options,
+                                                  const ProgressCallback& progress) {
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const car_on_hill::CarOnHillSpec spec;
+  car_on_hill::ExpertOptions xo;
+  xo.num_positions = options.expert_grid;
+  xo.num_velocities = options.expert_grid;
+  CRIRL_ASSIGN_OR_RETURN(car_on_hill::DpExpert expert, car_on_hill::DpExpert::Solve(spec, xo));
+  ExperimentReport rep;
+  rep.name = "car";
+  rep.notes.push_back(absl::StrFormat(
+      "FQI with extra-trees (%d trees, min split 5, min leaf 2), %d iterations, %d random "
+      "episodes from s0, %d runs; expert = grid DP (%d^2), %d expert trajectories; CR-IRL with "
+      "the linear Gaussian policy a ~ N(K s, 1) (the thesis uses RBF features, 5.8) and the "
+      "unpenalised kNN extension (k = 2, sigma = 4) over (s, a); BC = mean action of the ML "
+      "linear Gaussian policy, clipped to [-4, 4].",
+      options.num_trees, options.fqi_iterations, options.random_episodes, options.runs,
+      options.expert_grid, options.expert_episodes));
+  CarEvaluationOptions eo;
+  eo.runs = options.runs;
+  eo.seed = options.seed;
+  eo.fqi.num_random_episodes = options.random_episodes;
+  eo.fqi.fqi.iterations = options.fqi_iterations;
+  eo.fqi.fqi.trees.num_trees = options.num_trees;
+  std::vector<double> xs;
+  for (int32_t i = 1; i <= options.fqi_iterations; ++i) xs.push_back(i);
+
+  // The true reward's curve does not depend on eps: compute it once.
+  CRIRL_ASSIGN_OR_RETURN(CarEvaluationResult truth,
+                         EvaluateCarReward(spec, car_on_hill::TrueRewardFunction(), eo,
+                                           SubProgress(progress, 0.0, 0.25)));
+  ExperimentTable table{"car_final", "Car on the Hill: return from s0 per method",
+                        {"eps", "method", "final FQI return", "reached +1", "steps"},
+                        {}};
+  const double nsteps = static_cast<double>(options.eps.size());
+  double step = 0.0;
+  for (double eps : options.eps) {
+    car_on_hill::SamplingOptions so;
+    so.num_episodes = options.expert_episodes;
+    so.seed = options.seed;
+    CRIRL_ASSIGN_OR_RETURN(ContinuousDataset data, car_on_hill::SampleEpisodes(expert, eps, so));
+    ContinuousCrIrlOptions co;
+    co.covariance = Matrix::Identity(1, 1);
+    CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult cr, SolveContinuous(data, co));
+    CRIRL_ASSIGN_OR_RETURN(
+        CarEvaluationResult crirl,
+        EvaluateCarReward(spec, KnnTransitionReward(*cr.model), eo,
+                          SubProgress(progress, 0.25 + 0.75 * step / nsteps,
+                                      0.25 + 0.75 * (step + 1) / nsteps)));
+    CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy pol,
+                           GaussianLinearPolicy::Create(Matrix::Identity(1, 1), 2));
+    CRIRL_ASSIGN_OR_RETURN(Vector theta, FitGaussianLinearPolicy(pol, data));
+    Matrix K(1, 2);
+    K << theta(0), theta(1);  // vec(K), action_dim 1
+    const Rollout bc = RolloutLinear(spec, K);
+    // The DP expert's own greedy rollout (deterministic) for reference.
+    car_on_hill::SamplingOptions one;
+    one.num_episodes = 1;
+    CRIRL_ASSIGN_OR_RETURN(ContinuousDataset opt, car_on_hill::SampleEpisodes(expert, 0.0, one));
+    const double expert_return = DiscountedReturn(opt.episodes[0], spec.gamma);
+
+    ExperimentFigure fig{FigId("fig5_20", "eps", eps),
+                         absl::StrFormat("Fig. 5.20 (eps = %g): Car on the Hill return from s0", eps),
+                         "FQI iteration", "discounted return (true reward)", {},
+                         "FQI converges faster to the optimal policy with the CR-IRL reward than "
+                         "with the original reward, regardless of eps."};
+    fig.series.push_back(SeriesFrom("true reward", truth.curves, "initial_return"));
+    fig.series.push_back(SeriesFrom("CR-IRL", crirl.curves, "initial_return"));
+    Series bcs{"BC", xs, std::vector<double>(xs.size(), bc.discounted_return),
+               std::vector<double>(xs.size(), bc.discounted_return),
+               std::vector<double>(xs.size(), bc.discounted_return), true};
+    fig.series.push_back(bcs);
+    Series ex{"expert (DP)", xs, std::vector<double>(xs.size(), expert_return),
+              std::vector<double>(xs.size(), expert_return),
+              std::vector<double>(xs.size(), expert_return), true};
+    fig.series.push_back(ex);
+    rep.figures.push_back(fig);
+
+    ExperimentFigure traj{FigId("fig5_21", "eps", eps),
+                          absl::StrFormat("Fig. 5.21 (eps = %g): trajectories in (p, v)", eps),
+                          "position p", "velocity v", {},
+                          "With eps = 0 the trajectories almost overlap; noisy expert "
+                          "trajectories may fail; BC reaches +1 but not optimally; the CR-IRL "
+                          "FQI policy reaches +1 in almost the minimum number of steps."};
+    for (size_t i = 0; i < std::min<size_t>(3, data.episodes.size()); ++i) {
+      traj.series.push_back(TrajectorySeries(absl::StrCat("expert ", i + 1), data.episodes[i], true));
+    }
+    traj.series.push_back(TrajectorySeries("BC", bc.episode, false));
+    traj.series.push_back(TrajectorySeries("CR-IRL + FQI", crirl.trajectories[0], false));
+    rep.figures.push_back(std::move(traj));
+
+    const double cr_final = crirl.curves.Find("initial_return")->summary.mean(
+        crirl.curves.Find("initial_return")->summary.mean.size() - 1);
+    const double tr_final = truth.curves.Find("initial_return")->summary.mean(
+        truth.curves.Find("initial_return")->summary.mean.size() - 1);
+    const ContinuousEpisode& ce = crirl.trajectories[0];
+    const bool cr_goal = ce.rewards.size() > 0 && ce.rewards(ce.rewards.size() - 1) > 0.0;
+    const ContinuousEpisode& te = truth.trajectories[0];
+    const bool tr_goal = te.rewards.size() > 0 && te.rewards(te.rewards.size() - 1) > 0.0;
+    table.rows.push_back({EpsTag(eps), "true reward", Fmt(tr_final), tr_goal ? "yes" : "no",
+                          std::to_string(te.num_steps())});
+    table.rows.push_back({EpsTag(eps), "CR-IRL", Fmt(cr_final), cr_goal ? "yes" : "no",
+                          std::to_string(ce.num_steps())});
+    table.rows.push_back({EpsTag(eps), "BC", Fmt(bc.discounted_return),
+                          bc.reached_goal ? "yes" : "no", std::to_string(bc.episode.num_steps())});
+    table.rows.push_back({EpsTag(eps), "expert (DP)", Fmt(expert_return), "yes",
+                          std::to_string(opt.episodes[0].num_steps())});
+    const std::string id = fig.id;
+    rep.checks.emplace_back(id + ".CR-IRL.final_return", cr_final);
+    rep.checks.emplace_back(id + ".true reward.final_return", tr_final);
+    rep.checks.emplace_back(id + ".CR-IRL.reached_goal", cr_goal ? 1.0 : 0.0);
+    rep.checks.emplace_back(id + ".CR-IRL.steps", static_cast<double>(ce.num_steps()));
+    rep.checks.emplace_back(id + ".BC.final_return", bc.discounted_return);
+    rep.checks.emplace_back(id + ".expert_return", expert_return);
+    // Learning speed: first FQI iteration whose return from s0 is within 1e-9
+    // of the expert's (never = iterations + 1), per method (run-mean curve).
+    for (auto [name, r] : {std::pair<const char*, const CarEvaluationResult*>{"CR-IRL", &crirl},
+                           {"true reward", &truth}}) {
+      const Vector& m = r->curves.Find("initial_return")->summary.mean;
+      double first = options.fqi_iterations + 1.0;
+      for (Eigen::Index i = 0; i < m.size(); ++i) {
+        if (m(i) >= expert_return - 1e-9) {
+          first = static_cast<double>(i + 1);
+          break;
+        }
+      }
+      rep.checks.emplace_back(absl::StrCat(id, ".", name, ".first_optimal"), first);
+    }
+    if (rep.seeds.empty()) rep.seeds = crirl.curves.seeds;
+    step += 1.0;
+  }
+  rep.tables.push_back(std::move(table));
+  return rep;
+}
+
+}  // namespace crirl::eval

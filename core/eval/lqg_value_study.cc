@@ -1,0 +1,228 @@
+// The V-estimate study of experiments.h (RunLqgValueStudy).
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/continuous_crirl.h"
+#include "core/envs/lqg.h"
+#include "core/eval/evaluate.h"
+#include "core/eval/experiment_common.h"
+#include "core/eval/experiments.h"
+#include "core/eval/lqg_policy_gradient.h"
+#include "core/status_macros.h"
+
+namespace crirl::eval {
+namespace {
+
+struct Variant {
+  std::string name;
+  ValueEstimator estimator;
+  ValueBandwidthRule rule;
+};
+
+std::vector<Variant> Variants() {
+  return {{"kernel, median h", ValueEstimator::kKernelImportance,
+           ValueBandwidthRule::kMedianNeighbour},
+          {"kernel, adaptive h", ValueEstimator::kKernelImportance, ValueBandwidthRule::kAdaptive},
+          {"kernel, scale h", ValueEstimator::kKernelImportance, ValueBandwidthRule::kStateScale},
+          {"authors", ValueEstimator::kAuthors, ValueBandwidthRule::kAdaptive}};
+}
+
+// Quantile q of v by linear interpolation (v non-empty).
+double Quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+// The mean over runs of |k - k*| at each checkpoint.
+std::vector<double> ErrorsAt(const EvaluationResult& r, const std::vector<int32_t>& checkpoints) {
+  std::vector<double> out;
+  for (int32_t c : checkpoints) out.push_back(internal::MeanAt(r, "gain_error", c));
+  return out;
+}
+
+}  // namespace
+
+absl::Status LqgValueStudyOptions::Validate() const {
+  CRIRL_RETURN_IF_ERROR(internal::Positive(datasets, "datasets"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
+  CRIRL_RETURN_IF_ERROR(internal::AllPositive(sigma2, "sigma2"));
+  CRIRL_RETURN_IF_ERROR(internal::AllPositive(checkpoints, "checkpoints"));
+  if (sigma2.empty()) return absl::InvalidArgumentError("sigma2: empty");
+  if (checkpoints.empty() || !std::is_sorted(checkpoints.begin(), checkpoints.end())) {
+    return absl::InvalidArgumentError("checkpoints: must be non-empty and increasing");
+  }
+  return absl::OkStatus();
+}
+
+LqgValueStudyOptions QuickLqgValueStudy() {
+  LqgValueStudyOptions o;
+  o.datasets = 5;
+  o.checkpoints = {100, 300};
+  return o;
+}
+
+absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& options,
+                                                  const ProgressCallback& progress) {
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const lqg::LqgSpec spec = lqg::Spec1D();
+  CRIRL_ASSIGN_OR_RETURN(Matrix K, lqg::OptimalGain(spec));
+  const double kstar = K(0, 0);
+  const std::vector<Variant> variants = Variants();
+  const int32_t iterations = options.checkpoints.back();
+  int32_t every = options.checkpoints.front();
+  for (int32_t c : options.checkpoints) every = std::gcd(every, c);
+
+  ExperimentReport rep;
+  rep.name = "lqg-value";
+  rep.notes.push_back(absl::StrFormat(
+      "1D LQG, k* = %.5f, k0 = -0.2 (|k0 - k*| = %.4f); %d data sets per sigma^2 (%d "
+      "trajectories, seeds %llu..%llu), %d learner run(s) per reward (the same seeds for the "
+      "true reward and every estimator of a data set); REINFORCE + Adam lr 0.002 (%s), 100 "
+      "episodes/iteration, learner variance = sigma^2; CR-IRL = tr-proj with the penalised kNN "
+      "extension (k = 2, sigma = 4, k_p = 5, alpha = 0.5), V estimate over 10 neighbours.",
+      kstar, std::abs(-0.2 - kstar), options.datasets, options.expert_episodes,
+      static_cast<unsigned long long>(options.seed),
+      static_cast<unsigned long long>(options.seed + options.datasets - 1), options.runs,
+      options.adam_bias_correction ? "bias-corrected" : "without bias correction"));
+  ExperimentTable table{"lqg_value_study",
+                        "1D LQG: |k - k*| after n REINFORCE iterations, per V estimator "
+                        "(median [q1, q3], max over data sets)",
+                        {"sigma^2", "reward"},
+                        {}};
+  for (int32_t c : options.checkpoints) {
+    table.header.push_back(absl::StrCat("|k - k*| n = ", c));
+    table.header.push_back(absl::StrCat("max n = ", c));
+    table.header.push_back(absl::StrCat("<= true n = ", c));
+  }
+  table.header.push_back("moved away from k*");
+  table.header.push_back("failed");
+
+  const double total = static_cast<double>(options.sigma2.size()) * options.datasets;
+  double step = 0.0;
+  for (double s2 : options.sigma2) {
+    // err[v][d][c]: variant v (0 = true reward), data set d, checkpoint c.
+    std::vector<std::vector<std::vector<double>>> err(variants.size() + 1);
+    std::vector<int32_t> failed(variants.size() + 1, 0), away(variants.size() + 1, 0);
+    std::vector<double> bandwidths(variants.size(), 0.0);
+    for (int32_t d = 0; d < options.datasets; ++d) {
+      lqg::SamplingOptions so;
+      so.num_episodes = options.expert_episodes;
+      so.seed = options.seed + static_cast<uint64_t>(d);
+      CRIRL_ASSIGN_OR_RETURN(ContinuousDataset data,
+                             lqg::SampleEpisodes(spec, K, Matrix::Constant(1, 1, s2), so));
+      LqgEvaluationOptions e;
+      e.runs = options.runs;
+      e.record_every = every;
+      e.seed = options.seed + static_cast<uint64_t>(d) * 1000;
+      e.learner.iterations = iterations;
+      e.learner.policy_variance = s2;
+      e.learner.adam_bias_correction = options.adam_bias_correction;
+      const double lo = step / total, width = 1.0 / total / (variants.size() + 1);
+      std::vector<BatchReward> rewards = {LqgTrueReward(spec)};
+      std::vector<bool> ok = {true};
+      for (size_t v = 0; v < variants.size(); ++v) {
+        ContinuousCrIrlOptions co;
+        co.covariance = Matrix::Constant(1, 1, s2);
+        co.knn.penalty.enabled = true;
+        co.value_estimator = variants[v].estimator;
+        co.value_bandwidth_rule = variants[v].rule;
+        absl::StatusOr<ContinuousCrIrlResult> cr = SolveContinuous(data, co);
+        if (!cr.ok()) {
+          rep.notes.push_back(absl::StrFormat("sigma^2 %g, data set %d, %s: CR-IRL failed: %s", s2,
+                                              d, variants[v].name,
+                                              std::string(cr.status().message())));
+          rewards.push_back(nullptr);
+          ok.push_back(false);
+          continue;
+        }
+        bandwidths[v] += cr->value_bandwidth / options.datasets;
+        rewards.push_back(KnnBatchReward(*cr->model));
+        ok.push_back(true);
+      }
+      for (size_t v = 0; v < rewards.size(); ++v) {
+        if (!ok[v]) {
+          ++failed[v];
+          err[v].push_back(std::vector<double>(options.checkpoints.size(), NAN));
+          continue;
+        }
+        CRIRL_ASSIGN_OR_RETURN(
+            EvaluationResult r,
+            EvaluateLqgReward(spec, rewards[v], e,
+                              SubProgress(progress, lo + v * width, lo + (v + 1) * width)));
+        err[v].push_back(ErrorsAt(r, options.checkpoints));
+        const MetricCurves* k = r.Find("k");
+        // Moved away: the final k is farther from k* than k0 was.
+        if (std::abs(k->summary.mean(k->summary.mean.size() - 1) - kstar) >
+            std::abs(-0.2 - kstar)) {
+          ++away[v];
+        }
+      }
+      step += 1.0;
+    }
+    // Paired comparison with the true reward needs both on the data set; a
+    // failed solve counts as "not at least as close".
+    for (size_t v = 0; v <= variants.size(); ++v) {
+      const std::string name = v == 0 ? "true reward" : variants[v - 1].name;
+      std::vector<std::string> row = {internal::EpsTag(s2), name};
+      for (size_t c = 0; c < options.checkpoints.size(); ++c) {
+        std::vector<double> vals;
+        for (const auto& per : err[v]) {
+          if (!std::isnan(per[c])) vals.push_back(per[c]);
+        }
+        if (vals.empty()) {
+          row.insert(row.end(), {"-", "-", "-"});
+          continue;
+        }
+        const double med = Quantile(vals, 0.5), q1 = Quantile(vals, 0.25),
+                     q3 = Quantile(vals, 0.75), mx = Quantile(vals, 1.0);
+        row.push_back(absl::StrFormat("%.3g [%.3g, %.3g]", med, q1, q3));
+        row.push_back(internal::Fmt(mx));
+        if (v == 0) {
+          row.push_back("-");
+        } else {
+          // At least as close as the true reward on the same data set and
+          // learner seeds (a failed solve is not).
+          int32_t as_close = 0;
+          for (int32_t d = 0; d < options.datasets; ++d) {
+            const double mine = err[v][d][c], truth = err[0][d][c];
+            if (!std::isnan(mine) && mine <= truth + 1e-12) ++as_close;
+          }
+          const double frac = static_cast<double>(as_close) / options.datasets;
+          row.push_back(absl::StrFormat("%.2f", frac));
+          rep.checks.emplace_back(absl::StrFormat("lqg_value.%s.sigma%g.frac_at_least_true_at%d",
+                                                  name, s2, options.checkpoints[c]),
+                                  frac);
+        }
+        rep.checks.emplace_back(
+            absl::StrFormat("lqg_value.%s.sigma%g.median_err_at%d", name, s2, options.checkpoints[c]),
+            med);
+        rep.checks.emplace_back(
+            absl::StrFormat("lqg_value.%s.sigma%g.max_err_at%d", name, s2, options.checkpoints[c]),
+            mx);
+      }
+      row.push_back(std::to_string(away[v]));
+      row.push_back(std::to_string(failed[v]));
+      rep.checks.emplace_back(absl::StrFormat("lqg_value.%s.sigma%g.moved_away", name, s2),
+                              away[v]);
+      table.rows.push_back(std::move(row));
+    }
+    for (size_t v = 0; v < variants.size(); ++v) {
+      if (variants[v].estimator == ValueEstimator::kAuthors) continue;
+      rep.notes.push_back(absl::StrFormat("sigma^2 %g, %s: mean bandwidth %.4g", s2,
+                                          variants[v].name, bandwidths[v]));
+    }
+  }
+  rep.tables.push_back(std::move(table));
+  return rep;
+}
+
+}  // namespace crirl::eval
