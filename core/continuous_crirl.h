@@ -49,10 +49,10 @@ absl::StatusOr<ValueEstimator> ParseValueEstimator(std::string_view name);
 // How K_S's bandwidth is chosen when value_bandwidth = 0.
 enum class ValueBandwidthRule {
   // One h for all samples: the median over samples of the distance to the
-  // k_S-th neighbour. In the sparse tails of the state distribution (where
-  // the LQG's reward curvature lives) a sample's neighbours are many h away,
-  // its weight collapses onto itself (V(s_j) = Q(s_j, a_j)) and the shaping
-  // step loses those rows: the cause of learners pointed the wrong way.
+  // k_S-th neighbour. In the sparse tails of the state distribution a
+  // sample's neighbours are many h away and its row collapses onto itself
+  // (V(s_j) = Q(s_j, a_j)); measured on 1D LQG, this did not change how well
+  // the recovered reward teaches REINFORCE (docs/results.md).
   kMedianNeighbour,
   // Per sample j (a "balloon" kernel): h_j = the distance to its own k_S-th
   // neighbour, so every row spreads its weight over its neighbours.
@@ -80,7 +80,9 @@ struct ContinuousCrIrlOptions {
   ValueEstimator value_estimator = ValueEstimator::kKernelImportance;
   int32_t value_neighbors = 10;
   double value_bandwidth = 0.0;  // > 0: this h for every sample; 0: value_bandwidth_rule
-  ValueBandwidthRule value_bandwidth_rule = ValueBandwidthRule::kAdaptive;
+  // The median rule stays the default: docs/results.md ("V estimate study")
+  // measured no difference between the rules and the authors' estimator.
+  ValueBandwidthRule value_bandwidth_rule = ValueBandwidthRule::kMedianNeighbour;
   SelectionOptions selection;
   KnnRewardOptions knn;   // the extension to unseen pairs (4.3.3, 5.3.3)
   // Reduced (default for tr-proj) or dense path, as in CrIrlOptions.
