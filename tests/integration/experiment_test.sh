@@ -40,6 +40,20 @@ done
 crk=$(value "fig5_4_eps0.CR-IRL.final_kl" "$T"); trk=$(value "fig5_4_eps0.true reward.final_kl" "$T")
 holds "taxi-crirl-kl-below-true-eps0" "$crk < $trk"
 
+# Fig. 5.3's claim on the thesis's 40 features with the authors' Adam (no
+# bias correction): CR-IRL's reward teaches faster than the true reward.
+# Measured (this command, seed 1): return after 30 iterations CR-IRL -64.5,
+# true reward -101.5; docs/results.md (5 data sets x 2 seeds, eps 0.1): after 30
+# iterations CR-IRL -63.5, true reward -101.5 (it stalls near -100: it avoids
+# the penalties but never delivers); after 100, -10.1 vs -100.7.
+check taxi-authors-adam 0 "" -- "$CRIRL" experiment taxi --runs 2 --iterations 30 --eps 0.1 \
+  --methods "true reward,CR-IRL" --model-free-only --no-sweep --adam no-bias-correction --quiet \
+  --out "$dir/taxi_adam"
+A=$dir/taxi_adam/checks.json
+cr30=$(value "fig5_3_eps0.1.CR-IRL.return_at30" "$A"); tr30=$(value "fig5_3_eps0.1.true reward.return_at30" "$A")
+echo "taxi authors' Adam eps 0.1, return after 30 iterations: CR-IRL $cr30 true $tr30"
+holds "taxi-fig5_3-crirl-faster" "$cr30 > $tr30 + 20"
+
 check lqg 0 "" -- "$CRIRL" experiment lqg --quick --quiet --out "$dir/lqg"
 check lqg-table52 0 "Table 5.2" -- cat "$dir/lqg/report.md"
 check lqg-table-thesis 0 "-0.7514 ± 55.45" -- cat "$dir/lqg/table5_2.csv"
