@@ -435,13 +435,14 @@ absl::StatusOr<ExperimentReport> RunTaxiExperiment(const TaxiExperimentOptions& 
                                  SampleEpisodes(expert.mdp, expert.policy, sampling));
           absl::StatusOr<FiniteProduct> prod =
               p.produce(TaxiInput{&expert, &d, EcoRMode::kModelFree});
-          if (!prod.ok() && !Essential(p.method)) {
+          if (!prod.ok()) {
+            // Few trajectories can leave no ECO-R direction (the policy rank
+            // fills |D|): a point of the sweep, not the experiment, fails.
             rep.notes.push_back(absl::StrFormat("Fig. 5.8 eps %g, %d trajectories: %s failed: %s",
                                                 eps, count, name,
                                                 std::string(prod.status().message())));
             continue;
           }
-          if (!prod.ok()) return prod.status();
           CRIRL_ASSIGN_OR_RETURN(EvaluationResult r, EvaluateProduct(*prod, so_eval, {}));
           for (auto [metric, series] :
                {std::pair<const char*, Series*>{"return", &rs}, {"kl", &ks}}) {

@@ -136,8 +136,9 @@ TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
             << " BC " << Check(*r, "fig5_3_eps0.1.BC.final_return") << "\n";
   EXPECT_NEAR(f->series[1].mean.front(), uniform, 1e-9 * std::abs(uniform));
   EXPECT_GT(cr, uniform);
-  ASSERT_EQ(r->tables.size(), 1u);
+  ASSERT_EQ(r->tables.size(), 2u);  // taxi_speed and taxi_checkpoints (n = 30 <= 40)
   EXPECT_EQ(r->tables[0].rows.size(), f->series.size());
+  EXPECT_EQ(r->tables[1].rows.size(), f->series.size());
 }
 
 // Data sets x learner runs: each data-dependent method's curves aggregate
