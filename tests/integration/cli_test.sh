@@ -6,10 +6,12 @@ set -u
 CRIRL=$1
 source "$(dirname "$0")/lib.sh"
 
-check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 20 --seed 3 --out "$dir/t"
+# 50 episodes with eps 0.1: on the thesis's 240 parameters, 20 eps = 0
+# episodes leave no ECO-R direction (the policy rank fills |D|).
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 50 --eps 0.1 --seed 3 --out "$dir/t"
 # The thesis's 40 state features per state (6 x 40 = 240 parameters).
 check generated-shapes 0 "features.csv (501 x 40), theta.csv (240 values)" -- \
-  "$CRIRL" taxi generate --episodes 20 --seed 3 --out "$dir/t"
+  "$CRIRL" taxi generate --episodes 50 --eps 0.1 --seed 3 --out "$dir/t"
 check generate-bad-features 2 "features" -- "$CRIRL" taxi generate --features onehot --out "$dir/x"
 check generated-files 0 "episode,t,state,action,reward,done" -- head -1 "$dir/t/trajectories.csv"
 check solve 0 "ECO-Q: policy rank" -- "$CRIRL" solve --trajectories "$dir/t/trajectories.csv" \
