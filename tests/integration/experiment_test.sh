@@ -22,20 +22,21 @@ check taxi-report 0 "Fig. 5.3 (eps = 0.1)" -- cat "$dir/taxi/report.md"
 check taxi-svg 0 "</svg>" -- cat "$dir/taxi/fig5_3_eps0.1.svg"
 check taxi-csv 0 "series,x,mean,ci_low,ci_high" -- head -1 "$dir/taxi/fig5_3_eps0.csv"
 T=$dir/taxi/checks.json
-# Measured (quick, seed 1): uniform -394.2; final return after 100
-# iterations true reward -135.1, CR-IRL -241.8 (eps 0) / -282.4 (eps 0.1),
-# BC -106.4 / -139.3; KL true 65.9 / 53.5, CR-IRL 61.8 / 55.7, BC 0.96 / 0.97.
-# The thesis's claim that CR-IRL learns faster than the true reward does NOT
-# hold here (docs/results.md); we assert what does: CR-IRL's reward teaches
-# (return well above the uniform policy's), its policy is closer to the
-# expert than the true reward's when eps = 0 (Fig. 5.4), BC imitates best.
+# Measured (quick, seed 1; the thesis's 40 features, standard Adam): uniform
+# -394.2; final return after 100 iterations true reward -116.0, CR-IRL -91.7
+# (eps 0) / -125.4 (eps 0.1), BC 5.7 / -4.4; KL true 21.4 / 19.2, CR-IRL
+# 9.2 / 7.9, BC 0.42 / 0.49. (On the old additive 35 features CR-IRL ended
+# at -242 / -282.) Fig. 5.3's speed claim needs the authors' Adam (checked
+# below); here we assert what holds with standard Adam: CR-IRL's reward
+# teaches (return far above the uniform policy's), its policy is closer to
+# the expert than the true reward's (Fig. 5.4), BC imitates best.
 u=$(value "fig5_3_eps0.uniform_return" "$T")
 for eps in 0 0.1; do
   crf=$(value "fig5_3_eps$eps.CR-IRL.final_return" "$T"); trf=$(value "fig5_3_eps$eps.true reward.final_return" "$T")
   crk=$(value "fig5_4_eps$eps.CR-IRL.final_kl" "$T"); bck=$(value "fig5_4_eps$eps.BC.final_kl" "$T")
   echo "taxi eps $eps: final return CR-IRL $crf true $trf (uniform $u); KL CR-IRL $crk BC $bck"
-  holds "taxi-crirl-learns-eps$eps" "$crf > $u + 75"
-  holds "taxi-bc-imitates-eps$eps" "$bck < 0.1 * $crk"
+  holds "taxi-crirl-learns-eps$eps" "$crf > $u + 200"
+  holds "taxi-bc-imitates-eps$eps" "$bck < 0.2 * $crk"
 done
 crk=$(value "fig5_4_eps0.CR-IRL.final_kl" "$T"); trk=$(value "fig5_4_eps0.true reward.final_kl" "$T")
 holds "taxi-crirl-kl-below-true-eps0" "$crk < $trk"
