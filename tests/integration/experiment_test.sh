@@ -36,7 +36,7 @@ for eps in 0 0.1; do
   crk=$(value "fig5_4_eps$eps.CR-IRL.final_kl" "$T"); bck=$(value "fig5_4_eps$eps.BC.final_kl" "$T")
   echo "taxi eps $eps: final return CR-IRL $crf true $trf (uniform $u); KL CR-IRL $crk BC $bck"
   holds "taxi-crirl-learns-eps$eps" "$crf > $u + 200"
-  holds "taxi-bc-imitates-eps$eps" "$bck < 0.2 * $crk"
+  holds "taxi-bc-imitates-eps$eps" "$bck < 0.1 * $crk"
 done
 crk=$(value "fig5_4_eps0.CR-IRL.final_kl" "$T"); trk=$(value "fig5_4_eps0.true reward.final_kl" "$T")
 holds "taxi-crirl-kl-below-true-eps0" "$crk < $trk"
