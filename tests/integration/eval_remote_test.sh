@@ -31,8 +31,9 @@ check taxi-curves 0 "iteration,return_mean,return_ci_low,return_ci_high" -- head
 u=$(value '.reference.uniform_return' "$dir/et/summary.json")
 f=$(value '.metrics.return.final.mean' "$dir/et/summary.json")
 echo "taxi remote: uniform $u -> final $f"
-# Measured (seeds 1-2, 100 iterations): -394.2 -> -293.6.
-holds taxi-remote-learns "$f > $u + 50"
+# Measured (seeds 1-2, 100 iterations, the thesis's 40 features): -394.2 ->
+# -118.8 (-293.6 on the old additive 35 features).
+holds taxi-remote-learns "$f > $u + 200"
 # The same table from the local file gives the same numbers (same seeds).
 check taxi-local 0 "wrote" -- "$EVAL" --env taxi --table "$dir/t/table.csv" --runs 2 --iterations 100 \
   --expert-eps 0.1 --out "$dir/el"
@@ -54,7 +55,8 @@ fs=$(value '.metrics.return.final.mean' "$dir/es/summary.json")
 fr=$(value '.metrics.return.final.mean' "$dir/er/summary.json")
 fo=$(value '.metrics.return.final.mean' "$dir/ef/summary.json")
 echo "taxi true reward after 20 it.: 40 features $fs (authors' Adam $fr), additive 35 $fo"
-# Larger first steps (about 3.2 x lr) learn more in 20 iterations.
+# Larger first steps (about 3.2 x lr) learn more in 20 iterations. Measured
+# (seed 1): 40 features -221.7, authors' Adam -103.4, additive 35 -271.1.
 holds taxi-raw-adam-faster "$fr > $fs"
 check features-not-lqg 3 "--features" -- "$EVAL" --env lqg --true-reward --features "$dir/ta/features.csv" \
   --out "$dir/x"
