@@ -58,7 +58,9 @@ const TaxiCase& GetTaxiCase(double eps) {
   c->eps = eps;
   taxi::ExpertOptions eo;
   eo.eps = eps;
-  auto expert = taxi::MakeExpert(eo);
+  // Measured on the additive 35 features (the comments below); kept on
+  // them explicitly (issue 11 made the 40-feature encoding the default).
+  auto expert = taxi::MakeExpert(eo, taxi::AdditiveFeatures());
   EXPECT_TRUE(expert.ok()) << expert.status();
   SamplingOptions so;
   so.num_episodes = 100;
@@ -67,7 +69,7 @@ const TaxiCase& GetTaxiCase(double eps) {
   auto dataset = SampleEpisodes(expert->mdp, expert->policy, so);
   EXPECT_TRUE(dataset.ok()) << dataset.status();
   c->dataset = *std::move(dataset);
-  auto policy = BoltzmannPolicy::Create(taxi::Features(), taxi::kNumActions, eps);
+  auto policy = BoltzmannPolicy::Create(taxi::AdditiveFeatures(), taxi::kNumActions, eps);
   EXPECT_TRUE(policy.ok()) << policy.status();
   c->policy = std::make_unique<BoltzmannPolicy>(*std::move(policy));
   c->theta = expert->theta;
