@@ -250,15 +250,17 @@ TEST(Pvf, TaxiSolvePvfWithHundredPvfs) {
             << "; greedy J on the table " << eval->expected_return << ", uniform "
             << uniform->expected_return << ", expert " << expert->expert_return << ", "
             << s.seconds.at("total") << " s\n";
-  // Measured (seed 8): |D| 515, 274 graph states in 5 components, PVF dim
-  // 381 -> 360 (the whole model-free ECO-R space of this data), kept 28,
-  // flipped 20; greedy J on the table -438 vs uniform -382 and the fitted
-  // Boltzmann expert -88 (thesis 5.2.1: PVFs with tr-heu perform poorly).
+  // Measured (seed 8, the thesis's 40 features, issue 11): |D| 291, 241
+  // graph states in 4 components, PVF dim 288 -> 105 (the model-free ECO-R
+  // space of this data), kept 8, flipped 15; greedy J on the table -300 vs
+  // uniform -382 and the fitted Boltzmann expert 4.92 (thesis 5.2.1: PVFs
+  // with tr-heu perform poorly). (Additive 35 features: |D| 515, 5
+  // components, 381 -> 360, J -438 vs expert -88.)
   EXPECT_NEAR(sol->reward.norm(), 1.0, 1e-12);
   EXPECT_TRUE(sol->table->allFinite());
   EXPECT_GT(s.selection.kept + s.selection.flipped, 0);
-  EXPECT_EQ(s.graph_components, 5);
-  EXPECT_EQ(s.projected_dimension, 360);
+  EXPECT_EQ(s.graph_components, 4);
+  EXPECT_EQ(s.projected_dimension, 105);
 }
 
 }  // namespace
