@@ -122,7 +122,9 @@ struct TaxiData {
 const TaxiData& Taxi() {
   static const TaxiData* data = [] {
     auto* d = new TaxiData();
-    d->dataset = testutil::SampleTaxi(30, 2718);
+    // 100 episodes: 30 eps = 0 episodes leave no ECO-R direction on the
+    // thesis's 240 parameters (the policy rank fills |D|).
+    d->dataset = testutil::SampleTaxi(100, 2718);
     d->header = testutil::TaxiHeader({{"env", "taxi"}});
     d->chunks = testutil::ToChunks(d->dataset, /*rewards=*/true, testutil::Chunking::kEvery100Steps);
     return d;
