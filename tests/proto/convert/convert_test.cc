@@ -122,7 +122,9 @@ struct TaxiData {
 const TaxiData& Taxi() {
   static const TaxiData* data = [] {
     auto* d = new TaxiData();
-    d->dataset = testutil::SampleTaxi(30, 2718);
+    // 100 episodes: 30 eps = 0 episodes leave no ECO-R direction on the
+    // thesis's 240 parameters (the policy rank fills |D|).
+    d->dataset = testutil::SampleTaxi(100, 2718);
     d->header = testutil::TaxiHeader({{"env", "taxi"}});
     d->chunks = testutil::ToChunks(d->dataset, /*rewards=*/true, testutil::Chunking::kEvery100Steps);
     return d;
@@ -535,7 +537,7 @@ TEST(ToFiniteOptions, DefaultsForAnEmptySpec) {
 TEST(ToFiniteOptions, MapsEveryField) {
   v1::JobSpec spec;
   spec.mutable_boltzmann()->set_eps(0.1);
-  for (int i = 0; i < 6 * 35; ++i) spec.add_theta(0.01 * i);
+  for (int i = 0; i < taxi::kNumActions * taxi::kNumFeatures; ++i) spec.add_theta(0.01 * i);
   spec.set_bc_l2(1e-3);
   spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
   spec.set_criterion(v1::CRITERION_TR_HEU);
@@ -547,7 +549,7 @@ TEST(ToFiniteOptions, MapsEveryField) {
   ASSERT_TRUE(o.ok()) << o.status();
   EXPECT_EQ(o->eps, 0.1);
   ASSERT_TRUE(o->theta.has_value());
-  EXPECT_EQ(o->theta->size(), 210);
+  EXPECT_EQ(o->theta->size(), taxi::kNumActions * taxi::kNumFeatures);
   EXPECT_DOUBLE_EQ((*o->theta)(7), 0.07);
   EXPECT_EQ(o->bc.l2, 1e-3);
   EXPECT_EQ(o->eco_r.mode, EcoRMode::kModelBased);
@@ -612,7 +614,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadSpecCase{"ThetaSize", [](v1::JobSpec* s) { s->add_theta(1.0); }, "spec.theta"},
         BadSpecCase{"ThetaNaN",
                     [](v1::JobSpec* s) {
-                      for (int i = 0; i < 210; ++i) s->add_theta(i == 3 ? kNaN : 0.0);
+                      for (int i = 0; i < taxi::kNumActions * taxi::kNumFeatures; ++i) s->add_theta(i == 3 ? kNaN : 0.0);
                     },
                     "spec.theta[3]"},
         BadSpecCase{"BcL2Negative", [](v1::JobSpec* s) { s->set_bc_l2(-1.0); }, "spec.bc_l2"},
