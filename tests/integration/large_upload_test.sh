@@ -11,7 +11,7 @@ CRIRL=$1
 SERVER=$2
 source "$(dirname "$0")/lib.sh"
 
-check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 3000 --seed 21 --out "$dir/t"
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 20000 --seed 21 --out "$dir/t"
 csv="$dir/t/trajectories.csv"
 bytes=$(wc -c <"$csv")
 if [ "$bytes" -gt $((4 << 20)) ]; then passed=$((passed+1)); else
@@ -23,8 +23,8 @@ DATA=(--trajectories "$csv" --features "$dir/t/features.csv"
 
 start_server "$dir/big.db" big
 S=(--server "$addr" --timeout 120)
-check upload 0 "(created): 3000 episodes, $steps steps" -- "$CRIRL" upload "${S[@]}" "${DATA[@]}"
-check upload-again 0 "(already stored): 3000 episodes, $steps steps" -- \
+check upload 0 "(created): 20000 episodes, $steps steps" -- "$CRIRL" upload "${S[@]}" "${DATA[@]}"
+check upload-again 0 "(already stored): 20000 episodes, $steps steps" -- \
   "$CRIRL" upload "${S[@]}" "${DATA[@]}"
 dataset=$("$CRIRL" upload "${S[@]}" "${DATA[@]}" --quiet)
 job=$("$CRIRL" submit "${S[@]}" --dataset "$dataset")

@@ -19,7 +19,7 @@ check second-on-metrics-port 1 "cannot serve metrics on $maddr" -- \
 check bad-metrics-flag 2 "--metrics-listen" -- \
   "$SERVER" --listen 127.0.0.1:0 --store "$dir/fourth.db" --metrics_listen nonsense
 
-check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 20 --seed 5 --out "$dir/t"
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --seed 5 --out "$dir/t"
 check run 0 "SUCCEEDED" -- "$CRIRL" run --server "$addr" --timeout 120 \
   --trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv" \
   --num-states 501 --num-actions 6 --absorbing-state 500 --quiet --table "$dir/r.csv"

@@ -13,7 +13,7 @@ source "$(dirname "$0")/lib.sh"
 start_server "$dir/crirl.db" server
 S=(--server "$addr" --timeout 60)
 
-check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 30 --seed 5 --out "$dir/t"
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --seed 5 --out "$dir/t"
 DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
       --num-states 501 --num-actions 6 --absorbing-state 500)
 check run 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" --out "$dir/r.json" \

@@ -35,7 +35,7 @@ const SolvedTaxi& Taxi() {
   static const SolvedTaxi* solved = [] {
     auto* s = new SolvedTaxi();
     const testutil::BuiltDataset built = testutil::BuildContent(
-        testutil::TaxiHeader(), testutil::ToChunks(testutil::SampleTaxi(30, 2718), true,
+        testutil::TaxiHeader(), testutil::ToChunks(testutil::SampleTaxi(100, 2718), true,
                                                    testutil::Chunking::kOneChunk));
     auto dataset = convert::ToFiniteDataset(built.content);
     EXPECT_TRUE(dataset.ok()) << dataset.status();
