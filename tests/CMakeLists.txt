@@ -109,10 +109,10 @@ set_tests_properties(integration.ports_metrics PROPERTIES LABELS integration TIM
 add_test(NAME integration.replicas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/replicas_test.sh
   $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server> ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh
   ${CRIRL_PG_STATE_DIR})
-# RUN_SERIAL: run next to another CPU-heavy test (integration.experiment),
-# replica A was never seen running a job in 3 of 3 tries while it passes 5 of
-# 5 alone; until that is understood (docs/operations.md, "Known issues") it
-# runs alone.
+# RUN_SERIAL: it runs PostgreSQL and three servers on 2 s leases; alone it
+# keeps the lease timing away from other tests' CPU load. (Its jobs are tr-heu
+# so that a job outlasts its submission: the cause of "replica A never ran a
+# job", see docs/operations.md.)
 set_tests_properties(integration.replicas PROPERTIES LABELS "integration;postgres" TIMEOUT 900 RUN_SERIAL TRUE
   FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77)
 # Continuous CLI end to end: lqg generate -> solve -> reward eval --model.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Replicas on one PostgreSQL (real processes, real database):
 #  1. kill -9: two crirl_server replicas (one worker each, 2 s leases) share
-#     a fresh database; 20 Taxi jobs (4 specs x 5) are submitted to both;
+#     a fresh database; 20 Taxi tr-heu jobs (4 specs x 5) are submitted to both;
 #     replica A is killed with SIGKILL while it runs a job. Replica B must
 #     take over: 20/20 SUCCEEDED, each result table byte-identical to the
 #     uninterrupted in-process `crirl solve` of its spec, each job with
@@ -83,6 +83,11 @@ events_ok() {
 check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --seed 11 --out "$dir/t"
 DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
       --num-states 501 --num-actions 6 --absorbing-state 500)
+# tr-heu jobs (about 0.5 s each here) so that a job outlasts its submission
+# (about 80 ms) and the queue stays deep while the test looks for one that A
+# runs: with tr-proj jobs (about 50 ms on the 40 features) each job finished
+# before the next was submitted, and A was never seen running one.
+HEU=(--criterion tr-heu --definiteness-ratio 0.5)
 SPECS=("--eps 0" "--eps 0.05" "--eps 0.1" "--eps 0.2")
 
 # --- 1. kill -9 one of two replicas during 20 jobs.
@@ -97,7 +102,7 @@ jobs=(); job_spec=()
 submit_job() {  # submit_job INDEX REPLICA
   local k=$(($1 % 4))
   # shellcheck disable=SC2086
-  jobs[$1]=$("$CRIRL" submit --server "${addr[$2]}" --dataset "$dataset" ${SPECS[$k]})
+  jobs[$1]=$("$CRIRL" submit --server "${addr[$2]}" --dataset "$dataset" "${HEU[@]}" ${SPECS[$k]})
   job_spec[$1]=$k
 }
 for i in $(seq 0 2 18); do submit_job "$i" a; done
@@ -119,7 +124,7 @@ while [ $SECONDS -lt $deadline ]; do
 done
 echo "kill -9 of replica a (pid ${pid[a]}) while it runs $victim, $done_jobs of 20 jobs finished"
 if [ -z "$victim" ]; then
-  echo "replica a's log:"; tail -20 "$dir/a.err"
+  echo "replica a's claims: $(metric crirl_lease_claims_total a); log:"; tail -20 "$dir/a.err"
   "${PSQL[@]}" -c "SELECT id, state, lease_owner, attempts FROM jobs ORDER BY id" | head -25
 fi
 kill -KILL "${pid[a]}"; wait "${pid[a]}" 2>/dev/null; unset 'pid[a]'
@@ -147,7 +152,7 @@ check victim-requeued 0 "re-queued after a restart or a lost replica" -- \
 check one-rerun 0 "" -- test "$twice" -eq 1
 for k in 0 1 2 3; do
   # shellcheck disable=SC2086
-  check "solve-$k" 0 "ECO-Q" -- "$CRIRL" solve "${DATA[@]}" ${SPECS[$k]} --table "$dir/ref$k.csv"
+  check "solve-$k" 0 "ECO-Q" -- "$CRIRL" solve "${DATA[@]}" "${HEU[@]}" ${SPECS[$k]} --table "$dir/ref$k.csv"
 done
 same=0
 for i in "${!jobs[@]}"; do
@@ -158,14 +163,22 @@ check claims-metric 0 "" -- test "$(metric crirl_lease_claims_total b)" -ge 2  #
 
 # --- 2. partition: B frozen past its lease while running; C takes over.
 SLOW=(--criterion tr-heu --definiteness-ratio 0.5)
-slow=$("$CRIRL" submit --server "${addr[b]}" --dataset "$dataset" "${SLOW[@]}")
+# B must be frozen while it still runs the job: if the job finished between
+# the poll and SIGSTOP (a few ms of a 0.5 s job), resume B and try a new job.
 running=0
-for _ in $(seq 1 600); do
-  [ "$("${PSQL[@]}" -c "SELECT lease_owner FROM jobs WHERE id = '$slow' AND state = 2")" != "" ] &&
-    { running=1; break; }
-  sleep 0.05
+for _try in 1 2 3; do
+  slow=$("$CRIRL" submit --server "${addr[b]}" --dataset "$dataset" "${SLOW[@]}")
+  for _ in $(seq 1 600); do
+    [ "$("${PSQL[@]}" -c "SELECT lease_owner FROM jobs WHERE id = '$slow' AND state = 2")" != "" ] &&
+      { running=1; break; }
+    sleep 0.05
+  done
+  kill -STOP "${pid[b]}"
+  [ "$running" -eq 1 ] &&
+    [ "$("${PSQL[@]}" -c "SELECT state FROM jobs WHERE id = '$slow'")" = "2" ] && break
+  echo "job $slow was not running when B was frozen; retrying"
+  running=0; kill -CONT "${pid[b]}"
 done
-kill -STOP "${pid[b]}"
 start_replica c
 check takeover 0 "SUCCEEDED" -- "$CRIRL" watch --server "${addr[c]}" --timeout 300 --job "$slow"
 "$CRIRL" result --server "${addr[c]}" --job "$slow" --table "$dir/slow-c.csv" >/dev/null 2>&1
