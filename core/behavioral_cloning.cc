@@ -5,6 +5,7 @@
 #include <map>
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
 
 namespace crirl {
 namespace {
@@ -96,7 +97,8 @@ std::vector<WeightedPair> SamplesFromDataset(const FiniteDataset& dataset) {
 
 absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
                                       const std::vector<WeightedPair>& samples,
-                                      const BcOptions& options) {
+                                      const BcOptions& options,
+                                      const ProgressCallback& progress) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   if (samples.empty()) return absl::InvalidArgumentError("samples: no samples to fit");
@@ -146,6 +148,7 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
     double rr = r.squaredNorm();
     const double cg_tol = std::min(0.1, std::sqrt(gnorm)) * std::sqrt(rr);
     for (int32_t k = 0; k < options.max_cg_iterations && std::sqrt(rr) > cg_tol; ++k) {
+      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, absl::StrCat("iteration ", it)}));
       Matrix hp = NegHessianTimes(policy, data, ev, p, options.l2) + damping * p;
       const double curv = (p.array() * hp.array()).sum();
       if (curv <= 1e-300) {

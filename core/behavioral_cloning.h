@@ -18,6 +18,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/boltzmann_policy.h"
+#include "core/progress.h"
 #include "core/trajectory.h"
 #include "core/types.h"
 
@@ -56,10 +57,12 @@ struct BcResult {
 
 // Fits theta by damped Newton-CG with Hessian-vector products in Kronecker
 // form (no k x k matrix), starting from zero. InvalidArgument for empty or
-// out-of-range samples or negative weights.
+// out-of-range samples or negative weights. `progress` (phase "bc") is
+// polled every Newton and CG iteration; CancelledError if it asks to stop.
 absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
                                       const std::vector<WeightedPair>& samples,
-                                      const BcOptions& options = {});
+                                      const BcOptions& options = {},
+                                      const ProgressCallback& progress = {});
 
 // Every step of every episode as a unit-weight sample.
 std::vector<WeightedPair> SamplesFromDataset(const FiniteDataset& dataset);

@@ -28,7 +28,8 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
                                                     ConstMatrixRef actions,
                                                     ConstVectorRef own_log_density,
                                                     int32_t neighbors, double bandwidth,
-                                                    double* bandwidth_used) {
+                                                    double* bandwidth_used,
+                                                    const ProgressCallback& progress) {
   const Eigen::Index n = states.rows();
   const size_t dim = static_cast<size_t>(states.cols());
   std::vector<double> points(static_cast<size_t>(n) * dim);
@@ -39,8 +40,10 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
   std::vector<uint32_t> idx(static_cast<size_t>(n) * k);
   std::vector<double> d2(static_cast<size_t>(n) * k);
   std::vector<size_t> found(n);
-  for (Eigen::Index j = 0; j < n; ++j)
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (j % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
     found[j] = searcher->Search(&points[j * dim], k, &idx[j * k], &d2[j * k]);
+  }
   if (!(bandwidth > 0.0)) {
     // Median distance to the farthest of the k neighbours.
     std::vector<double> far(n);
@@ -53,6 +56,7 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
   trip.reserve(static_cast<size_t>(n) * k);
   std::vector<double> logw(k);
   for (Eigen::Index j = 0; j < n; ++j) {
+    if (j % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
     double mx = -std::numeric_limits<double>::infinity();
     for (size_t q = 0; q < found[j]; ++q) {
       const uint32_t i = idx[j * k + q];
@@ -221,7 +225,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
       SparseMatrix averaging,
       StateAveragingOperator(policy, result.theta, states, actions, log_density,
                              options.value_neighbors, options.value_bandwidth,
-                             &result.value_bandwidth));
+                             &result.value_bandwidth, progress));
   SparseMatrix op(n, n);
   op.setIdentity();
   op -= averaging;
@@ -232,7 +236,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
     sum.eco_r = eco_r->summary;
     eco_q.reset();  // |D| x |D|: release before the Hessian phase
   } else {
-    CRIRL_ASSIGN_OR_RETURN(projector, EcoRProjector::Create(op, range->range, options.projector));
+    CRIRL_ASSIGN_OR_RETURN(projector, EcoRProjector::Create(op, range->range, options.projector, progress));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range->summary.dimension;
@@ -249,6 +253,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
   {
     Eigen::Index row = 0;
     for (int32_t e = 0; e < n_ep; ++e) {
+      if (e % 64 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
       const Eigen::Index len = dataset.episodes[e].num_steps();
       g.col(e) = scores.middleRows(row, len).colwise().sum().transpose();
       m[e] = g.col(e) * g.col(e).transpose() +
@@ -306,7 +311,8 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.9, ""}));
   CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model,
-                         KnnRewardModel::Create(states, actions, result.reward, options.knn));
+                         KnnRewardModel::Create(states, actions, result.reward, options.knn,
+                                                SubProgress(progress, 0.9, 1.0)));
   result.model = std::move(model);
   sum.seconds["extension"] = phase_seconds();
   sum.seconds["total"] = Seconds(start);

@@ -137,7 +137,7 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
     sum.eco_q = range.summary;
     sum.seconds["eco_q"] = clock.Lap();
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
-    CRIRL_ASSIGN_OR_RETURN(projector, EcoRProjector::Create(op, range.range, options.projector));
+    CRIRL_ASSIGN_OR_RETURN(projector, EcoRProjector::Create(op, range.range, options.projector, progress));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range.summary.dimension;

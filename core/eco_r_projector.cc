@@ -10,6 +10,7 @@
 #include <Eigen/SparseLU>
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
 
 namespace crirl {
 namespace {
@@ -129,7 +130,8 @@ absl::Status EcoRProjectorOptions::Validate() const {
 
 absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
                                                     ConstMatrixRef score_range,
-                                                    const EcoRProjectorOptions& options) {
+                                                    const EcoRProjectorOptions& options,
+                                                    const ProgressCallback& progress) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   const int32_t n = static_cast<int32_t>(op.rows());
@@ -256,6 +258,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
   std::vector<Lu> lu_class(f);
   std::vector<Eigen::Triplet<double>> mu_trip;
   for (int32_t c = 0; c < f; ++c) {
+    if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "classes"}));
     const int32_t m = static_cast<int32_t>(members[c].size());
     if (m == 1) {
       mu_trip.emplace_back(members[c][0], c, 1.0);
@@ -335,6 +338,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
       // Class rows: A_cc^T y_c = v_c - (A^T y_T)_c.
       const Matrix rhs_all = v - a.transpose() * y;
       for (int32_t c = 0; c < f; ++c) {
+        if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "solves"}));
         const int32_t m = static_cast<int32_t>(members[c].size());
         if (m == 1) continue;  // A_cc = 0 and (consistency) rhs = 0: y_c = 0
         Matrix rhs(m - 1, nv);

@@ -23,6 +23,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/progress.h"
 #include "core/types.h"
 #include "core/visited_pairs.h"
 
@@ -70,9 +71,11 @@ class EcoRProjector {
   // `op` is A (|D| x |D|), `score_range` an orthonormal basis U of range(W G)
   // (see ScoreRange in core/eco_q.h). InvalidArgument on size mismatch or when
   // T = I - A has negative entries or row sums above 1; Internal when a sparse
-  // factorisation fails.
+  // factorisation fails. `progress` (phase "eco_r") is polled between the
+  // per-class factorisations and solves; CancelledError if it asks to stop.
   static absl::StatusOr<EcoRProjector> Create(const SparseMatrix& op, ConstMatrixRef score_range,
-                                              const EcoRProjectorOptions& options = {});
+                                              const EcoRProjectorOptions& options = {},
+                                              const ProgressCallback& progress = {});
 
   // P y (columns of y projected onto span(Psi)).
   Matrix Apply(ConstMatrixRef y) const;

@@ -31,7 +31,7 @@ absl::StatusOr<ExpertPolicy> MakeExpertPolicy(const FiniteDataset& dataset,
     }
     return ExpertPolicy{std::move(policy), *theta, std::nullopt};
   }
-  CRIRL_ASSIGN_OR_RETURN(BcResult fit, FitBoltzmann(policy, SamplesFromDataset(dataset), bc));
+  CRIRL_ASSIGN_OR_RETURN(BcResult fit, FitBoltzmann(policy, SamplesFromDataset(dataset), bc, progress));
   return ExpertPolicy{std::move(policy), std::move(fit.theta), fit.summary};
 }
 

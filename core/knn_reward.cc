@@ -165,7 +165,8 @@ absl::Status KnnRewardOptions::Validate() const {
 
 absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Matrix support_actions,
                                                       Vector rewards,
-                                                      const KnnRewardOptions& options) {
+                                                      const KnnRewardOptions& options,
+                                                      const ProgressCallback& progress) {
   CRIRL_RETURN_IF_ERROR(options.Validate());
   const int64_t n = support_states.rows();
   if (n == 0 || support_states.cols() == 0) {
@@ -236,6 +237,7 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
     std::vector<double> d2(index->k_p);
     double p_max = 0.0;
     for (size_t i = 0; i < un; ++i) {
+      if (i % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.5, ""}));
       const double* q = points.data() + i * dim;
       const size_t found = tree.Search(q, index->k_p, idx.data(), d2.data());
       for (size_t j = 0; j < found; ++j)

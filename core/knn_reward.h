@@ -59,6 +59,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/progress.h"
 #include "core/types.h"
 
 namespace crirl {
@@ -89,9 +90,12 @@ class KnnRewardModel {
   // scaled support (O(n log n)) and, with the penalty, P_max (n k_p-NN
   // queries). InvalidArgument naming the field: "support_states",
   // "support_actions", "rewards", or an options field.
+  // `progress` (phase "extension") is polled while the penalty normaliser
+  // is computed; CancelledError if it asks to stop.
   static absl::StatusOr<KnnRewardModel> Create(Matrix support_states, Matrix support_actions,
                                                Vector rewards,
-                                               const KnnRewardOptions& options = {});
+                                               const KnnRewardOptions& options = {},
+                                               const ProgressCallback& progress = {});
 
   // The fields Create() takes (for serialisation).
   const Matrix& support_states() const { return states_; }

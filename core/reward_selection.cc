@@ -113,7 +113,7 @@ absl::StatusOr<SelectionResult> SelectReward(ConstMatrixRef psi,
     });
     CRIRL_ASSIGN_OR_RETURN(SdpResult sdp,
                            SolveSecondOrderSdp(basis_hessians, ToSdp(options.criterion),
-                                               options.sdp));
+                                               options.sdp, progress));
     s.basis = "the given orthonormal ECO-R basis Psi (the SDP optimum is basis-independent)";
     s.weights = sdp.weights;
     result.reward = psi * sdp.weights;
@@ -219,7 +219,7 @@ absl::StatusOr<SelectionResult> SelectRewardReduced(const EcoRProjector& project
       return st;
     CRIRL_ASSIGN_OR_RETURN(SdpResult sdp, SolveSecondOrderSdp(sub.hessians,
                                                               ToSdp(options.criterion),
-                                                              options.sdp));
+                                                              options.sdp, progress));
     s.basis = "orthonormal basis of the Hessian-relevant subspace S (basis-independent optimum)";
     s.weights = sdp.weights;
     result.reward = SubspaceReward(projector, hessians, sub, sdp.weights);

@@ -162,9 +162,37 @@ absl::Status SdpOptions::Validate() const {
   return absl::OkStatus();
 }
 
+namespace {
+
+// DSDP calls this once per iteration; a cancelled job makes DSDP stop with
+// DSDP_USER_TERMINATION at the next one.
+struct DsdpMonitor {
+  const ProgressCallback* progress;
+  int max_iterations;
+  bool cancelled = false;
+};
+
+int MonitorDsdp(DSDP dsdp, void* context) {
+  auto* monitor = static_cast<DsdpMonitor*>(context);
+  int iteration = 0;
+  DSDPGetIts(dsdp, &iteration);
+  const double fraction = 0.2 + 0.7 * std::min(1.0, double(iteration) / monitor->max_iterations);
+  if (!ReportProgress(*monitor->progress,
+                      {"select", fraction, absl::StrCat("semidefinite program, iteration ",
+                                                        iteration)})
+           .ok()) {
+    monitor->cancelled = true;
+    DSDPSetConvergenceFlag(dsdp, DSDP_USER_TERMINATION);
+  }
+  return 0;
+}
+
+}  // namespace
+
 absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessians,
                                               SdpCriterion criterion,
-                                              const SdpOptions& options) {
+                                              const SdpOptions& options,
+                                              const ProgressCallback& progress) {
   const auto start = std::chrono::steady_clock::now();
   CRIRL_RETURN_IF_ERROR(options.Validate());
   const std::string name(SdpCriterionName(criterion));
@@ -329,10 +357,13 @@ absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessian
   }
   CRIRL_DSDP_CALL(DSDPSetGapTolerance(dsdp, options.gap_tolerance));
   CRIRL_DSDP_CALL(DSDPSetMaxIts(dsdp, options.max_iterations));
+  DsdpMonitor monitor{&progress, std::max(1, options.max_iterations)};
+  if (progress) CRIRL_DSDP_CALL(DSDPSetMonitor(dsdp, MonitorDsdp, &monitor));
   const auto setup_start = std::chrono::steady_clock::now();
   CRIRL_DSDP_CALL(DSDPSetup(dsdp));
   const auto solve_start = std::chrono::steady_clock::now();
   CRIRL_DSDP_CALL(DSDPSolve(dsdp));
+  if (monitor.cancelled) return absl::CancelledError("cancelled during the semidefinite program");
   s.setup_seconds = std::chrono::duration<double>(solve_start - setup_start).count();
   s.solve_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();

@@ -69,6 +69,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/progress.h"
 #include "core/types.h"
 
 namespace crirl {
@@ -144,9 +145,12 @@ struct SdpResult {
 // Solves tr-opt or me-opt over w in R^m for H(w) = sum_i w_i hessians[i].
 // Preconditions: m >= 1, every matrix k x k, symmetric (relative 1e-8) and
 // finite. See the file comment for the reductions and every failure.
+// `progress` is polled once per DSDP iteration (through DSDP's monitor);
+// CancelledError if it asks to stop.
 absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessians,
                                               SdpCriterion criterion,
-                                              const SdpOptions& options = {});
+                                              const SdpOptions& options = {},
+                                              const ProgressCallback& progress = {});
 
 }  // namespace crirl
 

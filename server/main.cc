@@ -1,10 +1,12 @@
 // crirl_server: the CR-IRL gRPC service over an embedded SQLite job store.
 // Flags are read once in main into ServerOptions; Run() owns the lifecycle:
-// open store -> start job manager -> serve (crirl.v1.CrIrl, grpc.health.v1,
-// reflection) -> on SIGTERM/SIGINT: report NOT_SERVING, stop accepting and
-// finish in-flight calls within the grace period, stop the job manager
-// (running jobs are stored back as QUEUED and resume on the next start),
-// close the store.
+// lock + open store -> start job manager -> serve (crirl.v1.CrIrl,
+// grpc.health.v1, reflection; TLS and bearer tokens when configured) -> on
+// SIGHUP: reload the tokens file -> on SIGTERM/SIGINT: report NOT_SERVING,
+// ask running jobs to stop (they poll within their loops), stop accepting
+// and finish in-flight calls, and wait for the jobs, all within the grace
+// period (running jobs are stored back as QUEUED without using an attempt
+// and resume on the next start), close the store.
 //
 // Prints "listening on HOST:PORT" on stdout once serving (with the real port
 // when --listen asks for port 0), so scripts can find the server. Logs go to
@@ -15,13 +17,17 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
+#include <grpcpp/security/server_credentials.h>
 #include <spdlog/spdlog.h>
 
 #include "absl/flags/flag.h"
@@ -29,24 +35,43 @@
 #include "absl/flags/usage.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "server/service/auth.h"
 #include "server/service/crirl_service.h"
+#include "server/service/log_format.h"
+#include "server/service/rpc_interceptor.h"
 
-ABSL_FLAG(std::string, listen, "0.0.0.0:50051", "address to serve on, HOST:PORT (port 0 = any)");
+ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
+          "address to serve on, HOST:PORT (port 0 = any); 0.0.0.0:PORT to accept other hosts");
 ABSL_FLAG(std::string, store, "crirl.db", "path of the embedded SQLite job store");
 ABSL_FLAG(int32_t, workers, 2, "worker threads running jobs");
 ABSL_FLAG(int32_t, max_queued_jobs, 1000, "queued jobs beyond which SubmitJob is refused");
 ABSL_FLAG(int64_t, max_dataset_mb, 256, "largest dataset an upload may store, MiB");
 ABSL_FLAG(int64_t, max_message_mb, 16, "largest message the server accepts, MiB");
 ABSL_FLAG(int32_t, shutdown_grace_seconds, 5,
-          "on SIGTERM/SIGINT, how long in-flight calls may take before they are cancelled");
+          "on SIGTERM/SIGINT, how long in-flight calls and running jobs may take to stop");
+ABSL_FLAG(std::string, auth_tokens_file, "",
+          "bearer tokens, one \"TOKEN TENANT [user|admin]\" a line (reloaded on SIGHUP); "
+          "empty = no authentication, one tenant");
+ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain of the server (with --tls_key)");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of the server");
+ABSL_FLAG(std::string, tls_client_ca, "",
+          "PEM CA bundle: require and verify client certificates (mutual TLS)");
+ABSL_FLAG(int32_t, max_attempts, 3,
+          "starts of a job in all; a job the process dies under this often ends FAILED");
+ABSL_FLAG(int64_t, max_job_memory_mb, 4096,
+          "SubmitJob refuses jobs whose estimated memory exceeds this, MiB");
+ABSL_FLAG(std::string, log_format, "text", "log lines on stderr: text or json");
 
 namespace {
 
 struct ServerOptions {
-  std::string listen = "0.0.0.0:50051";
+  std::string listen = "127.0.0.1:50051";
   std::string store_path = "crirl.db";
+  std::string auth_tokens_file;
+  std::string tls_cert, tls_key, tls_client_ca;
   crirl::jobs::JobManagerOptions jobs;
   crirl::service::ServiceOptions service;
   std::chrono::seconds shutdown_grace{5};
@@ -59,6 +84,12 @@ struct ServerOptions {
     if (shutdown_grace.count() < 0) {
       return absl::InvalidArgumentError("--shutdown_grace_seconds: must be >= 0");
     }
+    if (tls_cert.empty() != tls_key.empty()) {
+      return absl::InvalidArgumentError("--tls_cert and --tls_key: give both or neither");
+    }
+    if (!tls_client_ca.empty() && tls_cert.empty()) {
+      return absl::InvalidArgumentError("--tls_client_ca: needs --tls_cert and --tls_key");
+    }
     if (absl::Status st = jobs.Validate(); !st.ok()) return st;
     return service.Validate();
   }
@@ -69,17 +100,69 @@ std::string BoundAddress(const std::string& listen, int port) {
   return absl::StrCat(listen.substr(0, listen.rfind(':')), ":", port);
 }
 
-// SIGTERM / SIGINT are blocked in every thread (the mask is inherited by the
-// threads gRPC and the job manager start later) and taken by sigwait in main.
-sigset_t ShutdownSignals() {
+// SIGTERM / SIGINT / SIGHUP are blocked in every thread (the mask is
+// inherited by the threads gRPC and the job manager start later) and taken
+// by sigwait in main.
+sigset_t HandledSignals() {
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
   return set;
 }
 
+absl::StatusOr<std::string> ReadFile(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(flag, ": cannot read '", path, "'"));
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(
+    const ServerOptions& options) {
+  if (options.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions ssl(
+      options.tls_client_ca.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                                    : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  auto cert = ReadFile("--tls_cert", options.tls_cert);
+  if (!cert.ok()) return cert.status();
+  auto key = ReadFile("--tls_key", options.tls_key);
+  if (!key.ok()) return key.status();
+  pair.cert_chain = *std::move(cert);
+  pair.private_key = *std::move(key);
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  if (!options.tls_client_ca.empty()) {
+    auto ca = ReadFile("--tls_client_ca", options.tls_client_ca);
+    if (!ca.ok()) return ca.status();
+    ssl.pem_root_certs = *std::move(ca);
+  }
+  return grpc::SslServerCredentials(ssl);
+}
+
+bool IsLoopback(const std::string& listen) {
+  const std::string host = listen.substr(0, listen.rfind(':'));
+  return host == "127.0.0.1" || host == "localhost" || host == "[::1]" ||
+         host.rfind("127.", 0) == 0 || host.rfind("unix:", 0) == 0;
+}
+
 int Run(const ServerOptions& options) {
+  std::unique_ptr<crirl::service::TokenAuthenticator> auth;
+  if (!options.auth_tokens_file.empty()) {
+    auto loaded = crirl::service::TokenAuthenticator::FromFile(options.auth_tokens_file);
+    if (!loaded.ok()) {
+      spdlog::error("cannot load tokens: {}", loaded.status().message());
+      return 1;
+    }
+    auth = *std::move(loaded);
+  }
+  auto credentials = Credentials(options);
+  if (!credentials.ok()) {
+    spdlog::error("cannot set up TLS: {}", credentials.status().message());
+    return 1;
+  }
   auto store = crirl::jobs::SqliteJobStore::Open(options.store_path);
   if (!store.ok()) {
     spdlog::error("cannot open store {}: {}", options.store_path, store.status().ToString());
@@ -90,14 +173,19 @@ int Run(const ServerOptions& options) {
     spdlog::error("cannot start the job manager: {}", manager.status().ToString());
     return 1;
   }
-  crirl::service::CrIrlServiceImpl service(store->get(), manager->get(), options.service);
+  crirl::service::ServiceOptions service_options = options.service;
+  service_options.auth = auth.get();
+  crirl::service::CrIrlServiceImpl service(store->get(), manager->get(), service_options);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(options.listen, *credentials, &port);
   crirl::service::ConfigureServerBuilder(options.service, &builder);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(crirl::service::MakeParseFailureInterceptorFactory());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
@@ -106,27 +194,63 @@ int Run(const ServerOptions& options) {
     return 1;
   }
   const std::string address = BoundAddress(options.listen, port);
-  spdlog::info("serving crirl.v1.CrIrl on {} (store {}, {} workers, max {} queued jobs)", address,
-               options.store_path, options.jobs.workers, options.jobs.max_queued_jobs);
+  spdlog::info(
+      "serving crirl.v1.CrIrl on {} ({}, {}; store {}, {} workers, max {} queued jobs, max {} "
+      "attempts, max {} MiB per job)",
+      address, options.tls_cert.empty() ? "plaintext" : (options.tls_client_ca.empty() ? "TLS" : "mutual TLS"),
+      auth ? absl::StrCat(auth->size(), " tokens") : std::string("no authentication"),
+      options.store_path, options.jobs.workers, options.jobs.max_queued_jobs,
+      options.jobs.max_attempts, options.jobs.max_job_memory_bytes >> 20);
+  if (!IsLoopback(options.listen) && (options.tls_cert.empty() || !auth)) {
+    spdlog::warn("listening on {} beyond loopback {}{}; anyone who reaches the port can use it",
+                 options.listen, options.tls_cert.empty() ? "without TLS" : "",
+                 auth ? "" : (options.tls_cert.empty() ? " and without tokens" : "without tokens"));
+  }
   std::printf("listening on %s\n", address.c_str());
   std::fflush(stdout);
 
-  const sigset_t signals = ShutdownSignals();
+  const sigset_t signals = HandledSignals();
   int signal_number = 0;
-  sigwait(&signals, &signal_number);
+  while (true) {
+    sigwait(&signals, &signal_number);
+    if (signal_number != SIGHUP) break;
+    if (!auth) {
+      spdlog::info("received SIGHUP; no --auth_tokens_file to reload");
+      continue;
+    }
+    const absl::Status reloaded = auth->Reload();
+    if (reloaded.ok()) {
+      spdlog::info("received SIGHUP; reloaded {} tokens from {}", auth->size(),
+                   options.auth_tokens_file);
+    } else {
+      spdlog::error("received SIGHUP; kept the previous tokens: {}", reloaded.message());
+    }
+  }
   spdlog::info("received {}, shutting down (grace {} s)",
                signal_number == SIGTERM ? "SIGTERM" : "SIGINT", options.shutdown_grace.count());
+  const auto deadline = std::chrono::system_clock::now() + options.shutdown_grace;
 
   if (grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService()) {
     health->Shutdown();
   }
-  // Open WatchJob streams end now (UNAVAILABLE: watch again after the
-  // restart); the server stops accepting calls at once and cancels those
-  // still running at the deadline.
+  // Jobs start stopping now, in parallel with the calls: open WatchJob
+  // streams end (UNAVAILABLE: watch again after the restart); the server
+  // stops accepting calls at once and cancels those still running at the
+  // deadline.
+  (*manager)->BeginShutdown();
   service.BeginShutdown();
-  server->Shutdown(std::chrono::system_clock::now() + options.shutdown_grace);
+  server->Shutdown(deadline);
   server->Wait();
-  (*manager)->Shutdown();
+  if (!(*manager)->Shutdown(absl::FromChrono(deadline))) {
+    // A job did not reach a cancellation point in time (a single long
+    // library call): the manager stored it back as QUEUED; end the process
+    // without waiting for its worker.
+    spdlog::warn("a running job did not stop within the grace period; it was re-queued and "
+                 "the process exits without waiting for it");
+    spdlog::shutdown();
+    std::fflush(nullptr);
+    std::_Exit(0);
+  }
   manager->reset();
   store->reset();
   spdlog::info("stopped");
@@ -137,18 +261,35 @@ int Run(const ServerOptions& options) {
 
 int main(int argc, char** argv) {
   // Before any thread exists, so all of them inherit the mask.
-  const sigset_t signals = ShutdownSignals();
+  const sigset_t signals = HandledSignals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   absl::SetProgramUsageMessage("crirl_server: CR-IRL gRPC service. Usage: crirl_server [flags]");
   absl::ParseCommandLine(argc, argv);
-  spdlog::set_default_logger(spdlog::stderr_color_mt("crirl_server"));
+  if (absl::Status st =
+          crirl::service::ConfigureLogging("crirl_server", absl::GetFlag(FLAGS_log_format));
+      !st.ok()) {
+    std::fprintf(stderr, "crirl_server: %s\n", std::string(st.message()).c_str());
+    return 2;
+  }
 
   ServerOptions options;
   options.listen = absl::GetFlag(FLAGS_listen);
   options.store_path = absl::GetFlag(FLAGS_store);
   options.jobs.workers = absl::GetFlag(FLAGS_workers);
   options.jobs.max_queued_jobs = absl::GetFlag(FLAGS_max_queued_jobs);
+  options.jobs.max_attempts = absl::GetFlag(FLAGS_max_attempts);
+  const int64_t job_mb = absl::GetFlag(FLAGS_max_job_memory_mb);
+  if (job_mb <= 0 || job_mb > (int64_t{1} << 30)) {
+    std::fprintf(stderr, "crirl_server: --max_job_memory_mb: %lld must be in [1, 2^30]\n",
+                 static_cast<long long>(job_mb));
+    return 2;
+  }
+  options.jobs.max_job_memory_bytes = job_mb << 20;
+  options.auth_tokens_file = absl::GetFlag(FLAGS_auth_tokens_file);
+  options.tls_cert = absl::GetFlag(FLAGS_tls_cert);
+  options.tls_key = absl::GetFlag(FLAGS_tls_key);
+  options.tls_client_ca = absl::GetFlag(FLAGS_tls_client_ca);
   const int64_t dataset_mb = absl::GetFlag(FLAGS_max_dataset_mb);
   const int64_t message_mb = absl::GetFlag(FLAGS_max_message_mb);
   if (dataset_mb <= 0 || dataset_mb > (int64_t{1} << 30)) {

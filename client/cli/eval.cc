@@ -60,6 +60,7 @@ absl::Status WriteCurvesCsv(const eval::EvaluationResult& r, const std::string& 
 struct EvalCommands::State {
   CLI::App* cmd = nullptr;
   std::string env, table, model, job, server = "localhost:50051", out, learner = "reinforce";
+  std::string token, tls_ca;
   bool true_reward = false, quiet = false;
   int runs = 5, iterations = 0, episodes = 100, eval_every = 10, random_episodes = 1000,
       trees = 50;
@@ -107,6 +108,8 @@ EvalCommands::EvalCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   c->add_option("--model", s.model, "kNN reward model / continuous result JSON, for lqg and car");
   c->add_option("--job", s.job, "fetch the reward of this finished job from --server");
   c->add_option("--server", s.server, "crirl_server address for --job")->capture_default_str();
+  c->add_option("--token", s.token, "bearer token for --server (default: $CRIRL_TOKEN)");
+  c->add_option("--tls-ca", s.tls_ca, "connect to --server with TLS, trusting this PEM CA file");
   c->add_option("--timeout", s.timeout, "seconds per server call (0 = none)")
       ->capture_default_str();
   c->add_flag("--true-reward", s.true_reward, "evaluate the environment's own reward");
@@ -179,6 +182,9 @@ int EvalCommands::State::Run() {
   } else if (!job.empty()) {
     client::ClientOptions co;
     co.timeout = std::chrono::milliseconds(static_cast<int64_t>(timeout * 1000));
+    co.token = token;
+    co.FromEnvironment();
+    co.tls_ca_file = tls_ca;
     auto cl = client::Client::Connect(server, co);
     if (!cl.ok()) return Fail(cl.status());
     auto res = (*cl)->GetResult(job);

@@ -74,6 +74,9 @@ struct CommonArgs {
   std::string server = "localhost:50051";
   double timeout = 30.0;  // seconds per call, 0 = none
   double wait = 0.0;      // watch/run: seconds to wait for the job, 0 = until it ends
+  std::string token;      // bearer token ("" = CRIRL_TOKEN, else none)
+  std::string tls_ca, tls_cert, tls_key;
+  bool tls = false;
 };
 
 struct UploadArgs {
@@ -110,6 +113,12 @@ void AddCommon(CLI::App* app, CommonArgs* a) {
   app->add_option("--timeout", a->timeout, "seconds per call (0 = no deadline)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  app->add_option("--token", a->token,
+                  "bearer token for a server with --auth_tokens_file (default: $CRIRL_TOKEN)");
+  app->add_flag("--tls", a->tls, "connect with TLS, trusting the system's CAs");
+  app->add_option("--tls-ca", a->tls_ca, "connect with TLS, trusting the CAs in this PEM file");
+  app->add_option("--tls-cert", a->tls_cert, "client certificate (PEM) for mutual TLS");
+  app->add_option("--tls-key", a->tls_key, "client private key (PEM) for mutual TLS");
 }
 
 void AddJob(CLI::App* app, std::string* job) {
@@ -443,6 +452,12 @@ class Runner {
       client::ClientOptions o;
       o.timeout = std::chrono::milliseconds(std::llround(common_.timeout * 1000));
       o.watch_timeout = std::chrono::milliseconds(std::llround(common_.wait * 1000));
+      o.token = common_.token;
+      o.FromEnvironment();
+      o.tls = common_.tls;
+      o.tls_ca_file = common_.tls_ca;
+      o.tls_cert_file = common_.tls_cert;
+      o.tls_key_file = common_.tls_key;
       CRIRL_ASSIGN_OR_RETURN(client_, Client::Connect(common_.server, o));
     }
     return client_.get();

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <limits>
+#include <sstream>
 #include <type_traits>
 #include <utility>
 
@@ -10,6 +13,8 @@
 #include <grpcpp/grpcpp.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "proto/convert/convert.h"
 
 namespace crirl::client {
 namespace {
@@ -33,6 +38,39 @@ absl::StatusOr<UploadResult> StreamUpload(v1::CrIrl::Stub* stub, grpc::ClientCon
                                           const UploadOptions& options) {
   v1::UploadDatasetRequest request;
   *request.mutable_header() = header;
+  if (options.verify) {
+    // The server builds the same canonical content; its id and step count
+    // go in the header. A local conversion error is left to the server to
+    // report (with the same message), so nothing is announced then.
+    absl::StatusOr<convert::DatasetBuilder> builder = convert::DatasetBuilder::Create(header);
+    if (builder.ok()) {
+      auto source = make_source();
+      v1::StepChunk chunk;
+      int64_t steps = 0;
+      Step* step = (chunk.*add)();
+      bool ok = true;
+      while (ok && source(step)) {
+        ++steps;
+        if (steps % 4096 == 0) {
+          ok = builder->Add(chunk).ok();
+          chunk.Clear();
+        }
+        step = (chunk.*add)();
+      }
+      if constexpr (std::is_same_v<Step, v1::FiniteStep>) {
+        chunk.mutable_finite_steps()->RemoveLast();
+      } else {
+        chunk.mutable_continuous_steps()->RemoveLast();
+      }
+      if (ok && builder->Add(chunk).ok()) {
+        v1::DatasetInfo expected;
+        if (builder->Finish(&expected).ok()) {
+          request.mutable_header()->set_expected_sha256(expected.dataset_id());
+          request.mutable_header()->set_expected_num_steps(steps);
+        }
+      }
+    }
+  }
   const int64_t header_bytes = static_cast<int64_t>(request.ByteSizeLong());
   const int64_t chunk_bytes = std::max<int64_t>(1, options.chunk_bytes);
 
@@ -113,6 +151,12 @@ absl::Status FromGrpcStatus(const grpc::Status& status) {
 absl::Status ClientOptions::Validate() const {
   if (timeout.count() < 0) return absl::InvalidArgumentError("timeout: must be >= 0");
   if (watch_timeout.count() < 0) return absl::InvalidArgumentError("watch_timeout: must be >= 0");
+  if (tls_cert_file.empty() != tls_key_file.empty()) {
+    return absl::InvalidArgumentError("tls_cert_file and tls_key_file: give both or neither");
+  }
+  if (token.find_first_of("\r\n") != std::string::npos) {
+    return absl::InvalidArgumentError("token: must not contain line breaks");
+  }
   if (max_message_bytes <= 0 || max_message_bytes > std::numeric_limits<int>::max()) {
     return absl::InvalidArgumentError(
         absl::StrCat("max_message_bytes: ", max_message_bytes, " must be in [1, 2^31)"));
@@ -127,8 +171,26 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(const std::string& targe
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   args.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
-  std::shared_ptr<grpc::Channel> channel =
-      grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (options.tls || !options.tls_ca_file.empty() || !options.tls_cert_file.empty()) {
+    grpc::SslCredentialsOptions ssl;
+    auto read = [](const std::string& flag, const std::string& path) -> absl::StatusOr<std::string> {
+      std::ifstream in(path, std::ios::binary);
+      if (!in) return absl::InvalidArgumentError(absl::StrCat(flag, ": cannot read '", path, "'"));
+      std::ostringstream out;
+      out << in.rdbuf();
+      return out.str();
+    };
+    if (!options.tls_ca_file.empty()) {
+      CRIRL_ASSIGN_OR_RETURN(ssl.pem_root_certs, read("tls_ca_file", options.tls_ca_file));
+    }
+    if (!options.tls_cert_file.empty()) {
+      CRIRL_ASSIGN_OR_RETURN(ssl.pem_cert_chain, read("tls_cert_file", options.tls_cert_file));
+      CRIRL_ASSIGN_OR_RETURN(ssl.pem_private_key, read("tls_key_file", options.tls_key_file));
+    }
+    credentials = grpc::SslCredentials(ssl);
+  }
+  std::shared_ptr<grpc::Channel> channel = grpc::CreateCustomChannel(target, credentials, args);
   if (channel == nullptr) {
     return absl::InvalidArgumentError("target: cannot create a channel to \"" + target + "\"");
   }
@@ -141,6 +203,12 @@ Client::Client(std::string target, const ClientOptions& options,
 
 void Client::SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const {
   if (timeout.count() > 0) context->set_deadline(std::chrono::system_clock::now() + timeout);
+  if (!options_.token.empty()) context->AddMetadata("authorization", "Bearer " + options_.token);
+}
+
+void ClientOptions::FromEnvironment() {
+  if (!token.empty()) return;
+  if (const char* env = std::getenv("CRIRL_TOKEN"); env != nullptr) token = env;
 }
 
 absl::StatusOr<UploadResult> Client::UploadFinite(const FiniteDataset& dataset,

@@ -35,7 +35,18 @@ struct ClientOptions {
   std::chrono::milliseconds watch_timeout{0};
   // Largest message the client accepts (and sends).
   int64_t max_message_bytes = int64_t{16} << 20;
+  // Bearer token sent as "authorization: Bearer <token>" on every call
+  // ("" = none). FromEnvironment() fills it from CRIRL_TOKEN.
+  std::string token;
+  // TLS: when `tls` (or tls_ca_file is set), the channel is TLS-secured;
+  // tls_ca_file is a PEM bundle of the CAs to trust ("" = the system's).
+  // tls_cert_file / tls_key_file: a client certificate for mutual TLS.
+  bool tls = false;
+  std::string tls_ca_file;
+  std::string tls_cert_file, tls_key_file;
   absl::Status Validate() const;
+  // token from CRIRL_TOKEN when `token` is empty.
+  void FromEnvironment();
 };
 
 // Called after each streamed chunk: bytes sent so far and the total.
@@ -52,6 +63,11 @@ struct UploadOptions {
   UploadProgress progress;
   // Steps are streamed in chunks of at most about this many bytes.
   int64_t chunk_bytes = int64_t{1} << 20;
+  // Upload integrity: compute the content id and the step count locally
+  // (the same canonical conversion the server uses) and send them in the
+  // header, so the server refuses (DATA_LOSS) an upload that arrived
+  // different. Costs one extra pass and a copy of the data in memory.
+  bool verify = true;
 };
 
 struct UploadResult {
@@ -125,6 +141,7 @@ class Client {
   absl::StatusOr<Vector> Evaluate(const v1::EvaluateRewardRequest& request);
   Client(std::string target, const ClientOptions& options,
          std::unique_ptr<v1::CrIrl::Stub> stub);
+  // Sets the call's deadline (0 = none) and its authorization metadata.
   void SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const;
 
   const std::string target_;

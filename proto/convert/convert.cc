@@ -113,8 +113,12 @@ absl::StatusOr<DatasetBuilder> DatasetBuilder::Create(const v1::DatasetHeader& h
   CRIRL_RETURN_IF_ERROR(ValidateHeader(header));
   DatasetBuilder b;
   *b.content_.mutable_header() = header;
+  // The integrity fields describe the transfer, not the data: the stored
+  // content (and so the id) is the same with or without them.
+  b.content_.mutable_header()->clear_expected_sha256();
+  b.content_.mutable_header()->clear_expected_num_steps();
   b.finite_ = header.has_finite();
-  b.size_bytes_ = DelimitedFieldSize(header.ByteSizeLong());
+  b.size_bytes_ = DelimitedFieldSize(b.content_.header().ByteSizeLong());
   return b;
 }
 

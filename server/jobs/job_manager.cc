@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "absl/base/const_init.h"
 #include "absl/base/thread_annotations.h"
 #include "absl/strings/str_cat.h"
@@ -26,6 +28,8 @@
 #include "core/progress.h"
 #include "core/status_macros.h"
 #include "proto/convert/convert.h"
+#include "server/jobs/job_memory.h"
+#include "server/jobs/safe_log.h"
 
 namespace crirl::jobs {
 namespace {
@@ -125,6 +129,17 @@ absl::Status JobManagerOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("max_queued_jobs: ", max_queued_jobs, " must be >= 1"));
   }
+  if (max_attempts < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_attempts: ", max_attempts, " must be >= 1"));
+  }
+  if (max_job_memory_bytes <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_job_memory_bytes: ", max_job_memory_bytes, " must be > 0"));
+  }
+  if (progress_event_interval < absl::ZeroDuration()) {
+    return absl::InvalidArgumentError("progress_event_interval: must be >= 0");
+  }
   return absl::OkStatus();
 }
 
@@ -136,17 +151,19 @@ absl::Status JobManagerOptions::Validate() const {
 class JobManager::Impl {
  public:
   Impl(JobStore* store, const JobManagerOptions& options) : store_(store), options_(options) {}
-  ~Impl() { Shutdown(); }
+  ~Impl() { Shutdown(absl::InfiniteFuture()); }
 
   absl::Status Recover();
   void StartWorkers();
-  void Shutdown();
+  void BeginShutdown();
+  bool Shutdown(absl::Time deadline);
 
-  absl::StatusOr<v1::Job> Submit(const v1::JobSpec& spec, const std::string& request_id);
-  absl::StatusOr<v1::Job> Get(const std::string& job_id) { return store_->GetJob(job_id); }
-  absl::StatusOr<v1::Job> Cancel(const std::string& job_id);
-  absl::Status Delete(const std::string& job_id);
-  absl::Status Watch(const std::string& job_id, int64_t after_sequence,
+  absl::StatusOr<v1::Job> Submit(const Scope& scope, const v1::JobSpec& spec,
+                                 const std::string& request_id);
+  absl::StatusOr<v1::Job> Get(const Scope& scope, const std::string& job_id);
+  absl::StatusOr<v1::Job> Cancel(const Scope& scope, const std::string& job_id);
+  absl::Status Delete(const Scope& scope, const std::string& job_id);
+  absl::Status Watch(const Scope& scope, const std::string& job_id, int64_t after_sequence,
                      const std::function<bool(const v1::JobEvent&)>& on_event,
                      const std::function<bool()>& is_cancelled);
 
@@ -176,6 +193,9 @@ class JobManager::Impl {
   std::deque<std::string> queue_ ABSL_GUARDED_BY(mu_);
   std::map<std::string, RunState> running_ ABSL_GUARDED_BY(mu_);
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
+  // Shutdown's deadline passed with jobs still running: their workers must
+  // not write any more (Shutdown stored the jobs back as QUEUED).
+  bool abandoned_ ABSL_GUARDED_BY(mu_) = false;
   uint64_t event_version_ ABSL_GUARDED_BY(mu_) = 0;
 
   absl::Mutex workers_mu_;  // serialises StartWorkers / Shutdown
@@ -221,7 +241,7 @@ absl::Status JobManager::Impl::Recover() {
     std::string after;
     while (true) {
       CRIRL_ASSIGN_OR_RETURN(std::vector<v1::Job> page,
-                             store_->ListJobs(state, "", after, kRecoveryPageSize));
+                             store_->ListJobs(Scope::All(), state, "", after, kRecoveryPageSize));
       if (page.empty()) break;
       after = page.back().job_id();
       for (v1::Job& job : page) pending.push_back(std::move(job));
@@ -233,6 +253,25 @@ absl::Status JobManager::Impl::Recover() {
             [](const v1::Job& a, const v1::Job& b) { return a.job_id() < b.job_id(); });
   for (const v1::Job& job : pending) {
     if (job.state() == v1::JOB_STATE_RUNNING) {
+      if (job.attempts() >= options_.max_attempts) {
+        // The process died under every start of this job (out of memory,
+        // a crash in a library): running it again would only repeat that.
+        const std::string message = absl::StrCat(
+            "the server process ended while running this job ", job.attempts(),
+            " time(s) (last ", DuringPhase(job.phase()), "); not retried (--max_attempts = ",
+            options_.max_attempts, "). The job may need more memory than the server has");
+        CRIRL_RETURN_IF_ERROR(UpdateLocked(
+                                  job.job_id(),
+                                  [&](v1::Job* j) {
+                                    j->set_state(v1::JOB_STATE_FAILED);
+                                    *j->mutable_end_time() = Now();
+                                    SetError(j, absl::AbortedError(message));
+                                    return true;
+                                  },
+                                  message)
+                                  .status());
+        continue;
+      }
       if (job.cancel_requested()) {
         // The cancel was acknowledged before the crash: honour it rather
         // than run the job again.
@@ -278,18 +317,47 @@ void JobManager::Impl::StartWorkers() {
   for (int32_t i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
 }
 
-void JobManager::Impl::Shutdown() {
+void JobManager::Impl::BeginShutdown() {
+  absl::MutexLock lock(&mu_);
+  stopping_ = true;
+  work_cv_.SignalAll();
+  events_cv_.SignalAll();
+}
+
+bool JobManager::Impl::Shutdown(absl::Time deadline) {
   absl::MutexLock workers_lock(&workers_mu_);
+  BeginShutdown();
+  // Running jobs stop at their next progress poll (the callback sees
+  // stopping_) and are stored back as QUEUED by their worker.
   {
     absl::MutexLock lock(&mu_);
-    stopping_ = true;
-    work_cv_.SignalAll();
-    events_cv_.SignalAll();
+    if (abandoned_) return false;
+    const absl::Condition idle(
+        +[](std::map<std::string, RunState>* running) { return running->empty(); }, &running_);
+    if (!mu_.AwaitWithDeadline(idle, deadline)) {
+      for (const auto& [id, state] : running_) {
+        (void)UpdateLocked(
+            id,
+            [](v1::Job* j) {
+              j->set_state(v1::JOB_STATE_QUEUED);
+              j->set_phase("");
+              j->set_progress(0.0);
+              j->clear_start_time();
+              j->set_attempts(std::max(0, j->attempts() - 1));
+              return true;
+            },
+            "interrupted by shutdown (it did not stop within the grace period); re-queued for "
+            "the next start");
+      }
+      abandoned_ = true;
+      for (std::thread& t : workers_) t.detach();
+      workers_.clear();
+      return false;
+    }
   }
-  // Running jobs stop at their next progress report (the callback sees
-  // stopping_) and are stored back as QUEUED by their worker.
   for (std::thread& t : workers_) t.join();
   workers_.clear();
+  return true;
 }
 
 void JobManager::Impl::WorkerLoop() {
@@ -343,9 +411,12 @@ void JobManager::Impl::Run(const v1::Job& job) {
   absl::Status store_error;  // the first store failure during the run sticks
   bool cancelled_by_request = false;
   bool interrupted = false;
+  absl::Time last_event = absl::Now();
+  std::string last_message;
 
   const ProgressCallback callback = [&](const Progress& p) -> bool {
     absl::MutexLock lock(&mu_);
+    if (abandoned_) return false;
     if (running_[id].cancel) {
       cancelled_by_request = true;
       return false;
@@ -354,9 +425,20 @@ void JobManager::Impl::Run(const v1::Job& job) {
       interrupted = true;
       return false;
     }
-    if (p.phase == phase) return true;  // inner reports only poll for cancellation
+    const double fraction = std::max(progress, std::clamp(p.fraction, 0.0, 1.0));
+    if (p.phase == phase) {
+      // Inner reports poll for cancellation; now and then they also become
+      // an event, so watchers see a long phase advance.
+      const absl::Time now = absl::Now();
+      if (now - last_event < options_.progress_event_interval ||
+          (fraction == progress && p.message == last_message)) {
+        return true;
+      }
+    }
     phase = p.phase;
-    progress = std::max(progress, std::clamp(p.fraction, 0.0, 1.0));
+    progress = fraction;
+    last_message = p.message;
+    last_event = absl::Now();
     absl::StatusOr<v1::Job> updated = UpdateLocked(
         id,
         [&](v1::Job* j) {
@@ -380,6 +462,7 @@ void JobManager::Impl::Run(const v1::Job& job) {
 
   absl::MutexLock lock(&mu_);
   running_.erase(id);
+  if (abandoned_) return;  // Shutdown stored the job back already
   absl::Status outcome = result.status();
   if (result.ok()) {
     outcome = store_->PutResult(id, result->stored);
@@ -420,6 +503,7 @@ void JobManager::Impl::Run(const v1::Job& job) {
       j->set_phase("");
       j->set_progress(0.0);
       j->clear_start_time();
+      j->set_attempts(std::max(0, j->attempts() - 1));  // not the job's fault
       return true;
     };
   } else {
@@ -431,6 +515,15 @@ void JobManager::Impl::Run(const v1::Job& job) {
       return true;
     };
   }
+  // Failures are logged here once (the RPC that submitted the job is long
+  // gone); their text comes from the core, with ids of this server's making.
+  if (!absl::IsCancelled(outcome)) {
+    spdlog::warn("job={} tenant={} state=FAILED code={} {} error=\"{}\"", id,
+                 SafeForLog(job.tenant(), 64), absl::StatusCodeToString(outcome.code()),
+                 DuringPhase(phase), SafeForLog(message, 1024));
+  } else {
+    spdlog::info("job={} {}", id, SafeForLog(message, 1024));
+  }
   // If even this write fails the job stays RUNNING in the store, and the
   // next start re-queues it.
   (void)UpdateLocked(id, mutate, message);
@@ -438,7 +531,7 @@ void JobManager::Impl::Run(const v1::Job& job) {
 
 // ------------------------------------------------------------ API
 
-absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
+absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::JobSpec& spec,
                                                  const std::string& request_id) {
   absl::MutexLock lock(&mu_);
   if (stopping_) return absl::UnavailableError("the job manager is shutting down");
@@ -448,7 +541,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   }
   if (!request_id.empty()) {
     CRIRL_ASSIGN_OR_RETURN(const std::optional<v1::Job> existing,
-                           store_->FindJobByRequestId(request_id));
+                           store_->FindJobByRequestId(scope.tenant(), request_id));
     if (existing.has_value()) {
       if (convert::SerializeDeterministic(existing->spec()) ==
           convert::SerializeDeterministic(spec)) {
@@ -462,12 +555,16 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   if (spec.dataset_id().empty()) {
     return absl::InvalidArgumentError("spec.dataset_id: is required");
   }
-  absl::StatusOr<v1::DatasetInfo> info = store_->GetDatasetInfo(spec.dataset_id());
+  absl::StatusOr<v1::DatasetInfo> info = store_->GetDatasetInfo(scope, spec.dataset_id());
   if (absl::IsNotFound(info.status())) {
     return absl::NotFoundError(
         absl::StrCat("spec.dataset_id: dataset '", spec.dataset_id(), "' not found"));
   }
   CRIRL_RETURN_IF_ERROR(info.status());
+  // Before the spec is converted: the conversion itself allocates (the
+  // action_dim^2 covariance), and nothing large may happen on this thread.
+  CRIRL_RETURN_IF_ERROR(
+      CheckJobMemory(EstimateJobMemory(*info, spec), options_.max_job_memory_bytes));
   CRIRL_RETURN_IF_ERROR(info->header().has_continuous()
                             ? convert::ToContinuousOptions(spec, info->header()).status()
                             : convert::ToFiniteOptions(spec, info->header()).status());
@@ -478,6 +575,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   }
   v1::Job job;
   job.set_job_id(NewJobId());
+  job.set_tenant(scope.tenant());
   job.set_request_id(request_id);
   *job.mutable_spec() = spec;
   job.set_state(v1::JOB_STATE_QUEUED);
@@ -492,9 +590,23 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   return job;
 }
 
-absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const std::string& job_id) {
+// The stored job if `scope` admits it; otherwise NOT_FOUND, worded as for a
+// job that does not exist.
+static absl::StatusOr<v1::Job> GetScoped(JobStore* store, const Scope& scope, const std::string& id) {
+  absl::StatusOr<v1::Job> job = store->GetJob(id);
+  if (job.ok() && !scope.Admits(job->tenant())) {
+    return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
+  }
+  return job;
+}
+
+absl::StatusOr<v1::Job> JobManager::Impl::Get(const Scope& scope, const std::string& job_id) {
+  return GetScoped(store_, scope, job_id);
+}
+
+absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const Scope& scope, const std::string& job_id) {
   absl::MutexLock lock(&mu_);
-  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, store_->GetJob(job_id));
+  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(store_, scope, job_id));
   if (IsFinished(job.state())) return job;
   auto running = running_.find(job_id);
   if (job.state() == v1::JOB_STATE_RUNNING && running != running_.end()) {
@@ -526,9 +638,9 @@ absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const std::string& job_id) {
       message);
 }
 
-absl::Status JobManager::Impl::Delete(const std::string& job_id) {
+absl::Status JobManager::Impl::Delete(const Scope& scope, const std::string& job_id) {
   absl::MutexLock lock(&mu_);
-  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, store_->GetJob(job_id));
+  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(store_, scope, job_id));
   if (!IsFinished(job.state())) {
     return absl::FailedPreconditionError(
         absl::StrCat("job '", job_id, "' is ",
@@ -541,7 +653,8 @@ absl::Status JobManager::Impl::Delete(const std::string& job_id) {
   return absl::OkStatus();
 }
 
-absl::Status JobManager::Impl::Watch(const std::string& job_id, int64_t after_sequence,
+absl::Status JobManager::Impl::Watch(const Scope& scope, const std::string& job_id,
+                                     int64_t after_sequence,
                                      const std::function<bool(const v1::JobEvent&)>& on_event,
                                      const std::function<bool()>& is_cancelled) {
   int64_t last = after_sequence;
@@ -554,7 +667,7 @@ absl::Status JobManager::Impl::Watch(const std::string& job_id, int64_t after_se
       absl::MutexLock lock(&mu_);
       version = event_version_;
       stopping = stopping_;
-      CRIRL_ASSIGN_OR_RETURN(job, store_->GetJob(job_id));
+      CRIRL_ASSIGN_OR_RETURN(job, GetScoped(store_, scope, job_id));
       CRIRL_ASSIGN_OR_RETURN(events, store_->ListEvents(job_id, last));
     }
     // Callbacks run without the lock: a slow consumer never stalls workers.
@@ -591,27 +704,39 @@ absl::StatusOr<std::unique_ptr<JobManager>> JobManager::Start(JobStore* store,
 
 JobManager::JobManager(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
-JobManager::~JobManager() { Shutdown(); }
+JobManager::~JobManager() {
+  // After an abandoning Shutdown the process is about to end: leave the
+  // workers alone rather than wait for them.
+  if (impl_->Shutdown(absl::InfiniteFuture())) return;
+  (void)impl_.release();
+}
 
-void JobManager::Shutdown() { impl_->Shutdown(); }
+void JobManager::BeginShutdown() { impl_->BeginShutdown(); }
 
-absl::StatusOr<v1::Job> JobManager::Submit(const v1::JobSpec& spec,
+bool JobManager::Shutdown(absl::Time deadline) { return impl_->Shutdown(deadline); }
+
+absl::StatusOr<v1::Job> JobManager::Submit(const Scope& scope, const v1::JobSpec& spec,
                                            const std::string& request_id) {
-  return impl_->Submit(spec, request_id);
+  return impl_->Submit(scope, spec, request_id);
 }
 
-absl::StatusOr<v1::Job> JobManager::Get(const std::string& job_id) { return impl_->Get(job_id); }
-
-absl::StatusOr<v1::Job> JobManager::Cancel(const std::string& job_id) {
-  return impl_->Cancel(job_id);
+absl::StatusOr<v1::Job> JobManager::Get(const Scope& scope, const std::string& job_id) {
+  return impl_->Get(scope, job_id);
 }
 
-absl::Status JobManager::Delete(const std::string& job_id) { return impl_->Delete(job_id); }
+absl::StatusOr<v1::Job> JobManager::Cancel(const Scope& scope, const std::string& job_id) {
+  return impl_->Cancel(scope, job_id);
+}
 
-absl::Status JobManager::Watch(const std::string& job_id, int64_t after_sequence,
+absl::Status JobManager::Delete(const Scope& scope, const std::string& job_id) {
+  return impl_->Delete(scope, job_id);
+}
+
+absl::Status JobManager::Watch(const Scope& scope, const std::string& job_id,
+                               int64_t after_sequence,
                                const std::function<bool(const v1::JobEvent&)>& on_event,
                                const std::function<bool()>& is_cancelled) {
-  return impl_->Watch(job_id, after_sequence, on_event, is_cancelled);
+  return impl_->Watch(scope, job_id, after_sequence, on_event, is_cancelled);
 }
 
 }  // namespace crirl::jobs

@@ -1,8 +1,16 @@
 // The transport-free job layer: a bounded queue with worker threads running
 // CR-IRL jobs from a JobStore. States QUEUED -> RUNNING -> SUCCEEDED /
 // FAILED / CANCELLED; progress comes from the core's callback; the first
-// error sticks. On start, jobs found RUNNING (a crash or restart) are
-// re-queued with attempts + 1.
+// error sticks. On start, jobs found RUNNING (the process died under them)
+// are re-queued, at most max_attempts starts in all: a job that keeps
+// killing its process ends FAILED instead of looping. A job stopped by a
+// shutdown is re-queued without using an attempt.
+//
+// Tenancy: every call takes the caller's Scope (job_store.h); a job outside
+// it is NOT_FOUND. Cancellation and shutdown reach a running job through the
+// core's progress callback, which every long loop polls (about every 0.1 s),
+// so a cancelled job ends within a second; progress inside a phase becomes
+// an event at most every progress_event_interval.
 #ifndef CRIRL_SERVER_JOBS_JOB_MANAGER_H_
 #define CRIRL_SERVER_JOBS_JOB_MANAGER_H_
 
@@ -13,6 +21,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/time/time.h"
 #include "crirl/v1/crirl.pb.h"
 #include "server/jobs/job_store.h"
 
@@ -21,6 +30,14 @@ namespace crirl::jobs {
 struct JobManagerOptions {
   int32_t workers = 2;             // >= 1
   int32_t max_queued_jobs = 1000;  // RESOURCE_EXHAUSTED beyond
+  // Starts of a job in all (>= 1): a job found RUNNING at start-up with this
+  // many attempts ends FAILED (ABORTED) rather than running again.
+  int32_t max_attempts = 3;
+  // SubmitJob refuses jobs whose estimated memory (job_memory.h) exceeds
+  // this, RESOURCE_EXHAUSTED; > 0.
+  int64_t max_job_memory_bytes = int64_t{4096} << 20;
+  // Least time between two in-phase progress events of one job (>= 0).
+  absl::Duration progress_event_interval = absl::Seconds(1);
   absl::Status Validate() const;
 };
 
@@ -30,23 +47,34 @@ class JobManager {
   // starts the workers.
   static absl::StatusOr<std::unique_ptr<JobManager>> Start(JobStore* store,
                                                            const JobManagerOptions& options);
-  // Stops accepting jobs, asks running jobs to stop, and joins the workers;
-  // interrupted jobs are stored back as QUEUED so a restart resumes them.
   ~JobManager();
-  void Shutdown();
+  // Stops accepting and starting jobs and asks running jobs to stop; returns
+  // at once (Shutdown waits). Call when the shutdown begins, so jobs drain
+  // while the server finishes its calls.
+  void BeginShutdown();
+  // BeginShutdown, then waits for running jobs until `deadline`; they are
+  // stored back as QUEUED (no attempt used) so a restart resumes them.
+  // Returns false if some job had not stopped by the deadline: those are
+  // stored back as QUEUED by Shutdown itself and their workers are
+  // abandoned (they write nothing more); the caller must then end the
+  // process without destroying the manager or the store.
+  bool Shutdown(absl::Time deadline = absl::InfiniteFuture());
 
-  // Validates the spec against the dataset (NotFound for an unknown dataset,
-  // InvalidArgument naming the field), applies request_id idempotency, stores
-  // the job QUEUED and enqueues it.
-  absl::StatusOr<v1::Job> Submit(const v1::JobSpec& spec, const std::string& request_id);
-  absl::StatusOr<v1::Job> Get(const std::string& job_id);
-  absl::StatusOr<v1::Job> Cancel(const std::string& job_id);
-  absl::Status Delete(const std::string& job_id);
+  // Validates the spec against the dataset in `scope` (NotFound for an
+  // unknown dataset, InvalidArgument naming the field, RESOURCE_EXHAUSTED
+  // for the memory estimate or a full queue), applies request_id
+  // idempotency within scope.tenant(), stores the job QUEUED under
+  // scope.tenant() and enqueues it.
+  absl::StatusOr<v1::Job> Submit(const Scope& scope, const v1::JobSpec& spec,
+                                 const std::string& request_id);
+  absl::StatusOr<v1::Job> Get(const Scope& scope, const std::string& job_id);
+  absl::StatusOr<v1::Job> Cancel(const Scope& scope, const std::string& job_id);
+  absl::Status Delete(const Scope& scope, const std::string& job_id);
 
   // Calls `on_event` for every stored event after `after_sequence`, then for
   // live events, until the job is finished, `on_event` returns false, or
   // `is_cancelled` returns true (polled). Returns the final status.
-  absl::Status Watch(const std::string& job_id, int64_t after_sequence,
+  absl::Status Watch(const Scope& scope, const std::string& job_id, int64_t after_sequence,
                      const std::function<bool(const v1::JobEvent&)>& on_event,
                      const std::function<bool()>& is_cancelled);
 

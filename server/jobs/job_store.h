@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -17,30 +18,69 @@
 
 namespace crirl::jobs {
 
+// Which tenant's rows a call sees. A tenant scope sees the rows whose
+// `tenant` field equals it; All() (the admin role, and the job runner) sees
+// every tenant's. tenant() is the caller's own tenant in both cases: new
+// rows are written under it and request ids are looked up in it. Rows
+// written before tenants existed have tenant "" (the tenant of a server
+// without --auth_tokens_file).
+class Scope {
+ public:
+  static Scope Tenant(std::string tenant) { return Scope(std::move(tenant), false); }
+  static Scope All(std::string own_tenant = "") { return Scope(std::move(own_tenant), true); }
+  bool all() const { return all_; }
+  const std::string& tenant() const { return tenant_; }
+  bool Admits(const std::string& row_tenant) const { return all_ || row_tenant == tenant_; }
+
+ private:
+  Scope(std::string tenant, bool all) : tenant_(std::move(tenant)), all_(all) {}
+  std::string tenant_;
+  bool all_;
+};
+
+// Tenancy contract (every implementation): datasets are keyed by
+// (tenant, dataset_id), so two tenants uploading the same content hold two
+// rows with the same content id; jobs carry job.tenant() and request_ids are
+// unique per tenant. A row outside the scope is NOT_FOUND, exactly as if it
+// did not exist.
 class JobStore {
  public:
   virtual ~JobStore() = default;
 
-  // Datasets are immutable and keyed by content id. Returns true if stored,
-  // false if a dataset with this id already existed (nothing written).
+  // Datasets are immutable and keyed by (info.tenant(), content id).
+  // Returns true if stored, false if this tenant already held a dataset
+  // with this id (nothing written).
   virtual absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                           const v1::store::DatasetContent& content) = 0;
-  virtual absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) = 0;
+  // With Scope::All() and several tenants' copies: the first by tenant.
+  virtual absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
+                                                         const std::string& id) = 0;
+  // Content is addressed by its sha-256, so every tenant's copy is the same
+  // bytes: unscoped (the job runner reads it; handlers check the scope with
+  // GetDatasetInfo first).
   virtual absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) = 0;
-  // Datasets ordered by id, strictly after `after_id` ("" = from the start).
-  virtual absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+  // Datasets ordered by id (then tenant), strictly after `after_id`
+  // ("" = from the start).
+  virtual absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const Scope& scope,
+                                                                     const std::string& after_id,
                                                                      int32_t limit) = 0;
-  virtual absl::Status DeleteDataset(const std::string& id) = 0;  // NotFound if absent
+  // Deletes the scope's copies (Scope::All(): every tenant's). NotFound if
+  // none; FAILED_PRECONDITION while a queued/running job in the scope uses it.
+  virtual absl::Status DeleteDataset(const Scope& scope, const std::string& id) = 0;
 
   // Inserts or replaces the job (keyed by job_id). request_id, when not
-  // empty, is unique: AlreadyExists if another job holds it.
+  // empty, is unique within job.tenant(): AlreadyExists if another job of
+  // the tenant holds it.
   virtual absl::Status PutJob(const v1::Job& job) = 0;
+  // Job ids are globally unique: unscoped (the job manager checks
+  // job.tenant() against the caller's scope).
   virtual absl::StatusOr<v1::Job> GetJob(const std::string& id) = 0;
+  // The tenant's job holding request_id (request ids are per tenant).
   virtual absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) = 0;
-  // Jobs ordered by job_id, strictly after `after_id`; state UNSPECIFIED and
-  // empty dataset_id match all.
-  virtual absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
+      const std::string& tenant, const std::string& request_id) = 0;
+  // Jobs in the scope ordered by job_id, strictly after `after_id`; state
+  // UNSPECIFIED and empty dataset_id match all.
+  virtual absl::StatusOr<std::vector<v1::Job>> ListJobs(const Scope& scope, v1::JobState state,
                                                         const std::string& dataset_id,
                                                         const std::string& after_id,
                                                         int32_t limit) = 0;

@@ -1,8 +1,13 @@
 #include "server/jobs/sqlite_job_store.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
+#include <sys/file.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -166,9 +171,10 @@ struct SqliteJobStore::Statements {
   Statement put_result, get_result, delete_result;
 };
 
-absl::StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string& path) {
+absl::StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string& path,
+                                                                     const OpenOptions& options) {
   std::unique_ptr<SqliteJobStore> store(new SqliteJobStore());
-  CRIRL_RETURN_IF_ERROR(store->Init(path));
+  CRIRL_RETURN_IF_ERROR(store->Init(path, options));
   return store;
 }
 
@@ -176,6 +182,39 @@ SqliteJobStore::~SqliteJobStore() {
   absl::MutexLock lock(&mu_);
   stmts_.reset();  // finalize before closing
   if (db_ != nullptr) sqlite3_close_v2(db_);
+  if (lock_fd_ >= 0) close(lock_fd_);  // releases the flock
+}
+
+absl::Status SqliteJobStore::LockLocked(const std::string& path) {
+  const std::string lock_path = path + ".lock";
+  lock_fd_ = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot open lock file '", lock_path, "': ", std::strerror(errno)));
+  }
+  if (flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {0};
+    const ssize_t n = pread(lock_fd_, buf, sizeof(buf) - 1, 0);
+    std::string holder = n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string("?");
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    close(lock_fd_);
+    lock_fd_ = -1;
+    if (err == EWOULDBLOCK) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "store '", path, "' is in use by another crirl_server (pid ", holder,
+          ", lock file '", lock_path, "'); one server per SQLite store"));
+    }
+    return absl::UnavailableError(
+        absl::StrCat("cannot lock '", lock_path, "': ", std::strerror(err)));
+  }
+  // The holder's pid, for the message of the next server that tries.
+  const std::string pid = absl::StrCat(getpid(), "\n");
+  if (ftruncate(lock_fd_, 0) != 0 || pwrite(lock_fd_, pid.data(), pid.size(), 0) < 0) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot write lock file '", lock_path, "': ", std::strerror(errno)));
+  }
+  return absl::OkStatus();
 }
 
 absl::Status SqliteJobStore::ExecLocked(const char* sql) {
@@ -208,8 +247,12 @@ absl::Status SqliteJobStore::TransactionLocked(Body body) {
   return st;
 }
 
-absl::Status SqliteJobStore::Init(const std::string& path) {
+absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& options) {
   absl::MutexLock lock(&mu_);
+  // The lock comes before the database is touched: a second server must not
+  // even run the migration, let alone recover the first one's jobs.
+  const bool in_memory = path == ":memory:" || path.empty();
+  if (options.exclusive && !in_memory) CRIRL_RETURN_IF_ERROR(LockLocked(path));
   const int rc = sqlite3_open_v2(path.c_str(), &db_,
                                  SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
                                  nullptr);
@@ -272,6 +315,44 @@ absl::Status SqliteJobStore::Init(const std::string& path) {
       COMMIT;
     )sql"));
   }
+  if (version < 2) {
+    // Version 2: tenants. Datasets are keyed by (tenant, id) and request
+    // ids are unique per tenant; existing rows belong to tenant "".
+    CRIRL_RETURN_IF_ERROR(ExecLocked(R"sql(
+      BEGIN IMMEDIATE;
+      CREATE TABLE datasets_v2 (
+        tenant TEXT NOT NULL DEFAULT '',
+        id TEXT NOT NULL,
+        info BLOB NOT NULL,
+        content BLOB NOT NULL,
+        created INTEGER NOT NULL,
+        PRIMARY KEY (tenant, id)
+      );
+      INSERT INTO datasets_v2 (tenant, id, info, content, created)
+        SELECT '', id, info, content, created FROM datasets;
+      DROP TABLE datasets;
+      ALTER TABLE datasets_v2 RENAME TO datasets;
+      CREATE INDEX datasets_by_id ON datasets (id, tenant);
+      CREATE TABLE jobs_v2 (
+        id TEXT PRIMARY KEY NOT NULL,
+        tenant TEXT NOT NULL DEFAULT '',
+        request_id TEXT,
+        dataset_id TEXT NOT NULL,
+        state INTEGER NOT NULL,
+        info BLOB NOT NULL,
+        UNIQUE (tenant, request_id)
+      );
+      INSERT INTO jobs_v2 (id, tenant, request_id, dataset_id, state, info)
+        SELECT id, '', request_id, dataset_id, state, info FROM jobs;
+      DROP TABLE jobs;
+      ALTER TABLE jobs_v2 RENAME TO jobs;
+      CREATE INDEX jobs_by_dataset ON jobs (dataset_id, state);
+      CREATE INDEX jobs_by_state ON jobs (state, id);
+      CREATE INDEX jobs_by_tenant ON jobs (tenant, id);
+      PRAGMA user_version = 2;
+      COMMIT;
+    )sql"));
+  }
 
   stmts_ = std::make_unique<Statements>();
   Statements& s = *stmts_;
@@ -279,24 +360,35 @@ absl::Status SqliteJobStore::Init(const std::string& path) {
       {&s.begin, "BEGIN IMMEDIATE"},
       {&s.commit, "COMMIT"},
       {&s.rollback, "ROLLBACK"},
+      // Scoped statements take (?all, ?tenant) and match every row when
+      // ?all = 1.
       {&s.put_dataset,
-       "INSERT OR IGNORE INTO datasets (id, info, content, created) VALUES (?1, ?2, ?3, ?4)"},
-      {&s.get_dataset_info, "SELECT info FROM datasets WHERE id = ?1"},
-      {&s.get_dataset_content, "SELECT content FROM datasets WHERE id = ?1"},
-      {&s.list_datasets, "SELECT info FROM datasets WHERE id > ?1 ORDER BY id LIMIT ?2"},
-      {&s.dataset_exists, "SELECT 1 FROM datasets WHERE id = ?1"},
+       "INSERT OR IGNORE INTO datasets (tenant, id, info, content, created) "
+       "VALUES (?1, ?2, ?3, ?4, ?5)"},
+      {&s.get_dataset_info,
+       "SELECT info FROM datasets WHERE id = ?1 AND (?2 = 1 OR tenant = ?3) "
+       "ORDER BY tenant LIMIT 1"},
+      {&s.get_dataset_content, "SELECT content FROM datasets WHERE id = ?1 LIMIT 1"},
+      {&s.list_datasets,
+       "SELECT info FROM datasets WHERE id > ?1 AND (?2 = 1 OR tenant = ?3) "
+       "ORDER BY id, tenant LIMIT ?4"},
+      {&s.dataset_exists,
+       "SELECT 1 FROM datasets WHERE id = ?1 AND (?2 = 1 OR tenant = ?3) LIMIT 1"},
       {&s.active_jobs_of_dataset,
-       "SELECT COUNT(*), MIN(id) FROM jobs WHERE dataset_id = ?1 AND state IN (?2, ?3)"},
-      {&s.delete_dataset, "DELETE FROM datasets WHERE id = ?1"},
+       "SELECT COUNT(*), MIN(id) FROM jobs WHERE dataset_id = ?1 AND state IN (?2, ?3) "
+       "AND (?4 = 1 OR tenant = ?5)"},
+      {&s.delete_dataset, "DELETE FROM datasets WHERE id = ?1 AND (?2 = 1 OR tenant = ?3)"},
       {&s.put_job,
-       "INSERT INTO jobs (id, request_id, dataset_id, state, info) VALUES (?1, ?2, ?3, ?4, ?5) "
-       "ON CONFLICT (id) DO UPDATE SET request_id = excluded.request_id, "
-       "dataset_id = excluded.dataset_id, state = excluded.state, info = excluded.info"},
+       "INSERT INTO jobs (id, tenant, request_id, dataset_id, state, info) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6) "
+       "ON CONFLICT (id) DO UPDATE SET tenant = excluded.tenant, "
+       "request_id = excluded.request_id, dataset_id = excluded.dataset_id, "
+       "state = excluded.state, info = excluded.info"},
       {&s.get_job, "SELECT info FROM jobs WHERE id = ?1"},
-      {&s.find_job_by_request, "SELECT info FROM jobs WHERE request_id = ?1"},
+      {&s.find_job_by_request, "SELECT info FROM jobs WHERE tenant = ?1 AND request_id = ?2"},
       {&s.list_jobs,
        "SELECT info FROM jobs WHERE id > ?1 AND (?2 = 0 OR state = ?2) "
-       "AND (?3 = '' OR dataset_id = ?3) ORDER BY id LIMIT ?4"},
+       "AND (?3 = '' OR dataset_id = ?3) AND (?4 = 1 OR tenant = ?5) ORDER BY id LIMIT ?6"},
       {&s.job_exists, "SELECT 1 FROM jobs WHERE id = ?1"},
       {&s.delete_job, "DELETE FROM jobs WHERE id = ?1"},
       {&s.last_seq, "SELECT COALESCE(MAX(seq), 0) FROM events WHERE job_id = ?1"},
@@ -326,18 +418,20 @@ absl::StatusOr<bool> SqliteJobStore::PutDataset(const v1::DatasetInfo& info,
   const std::string content_bytes = convert::SerializeDeterministic(content);
   absl::MutexLock lock(&mu_);
   auto q = stmts_->put_dataset.Use();
-  q.Bind(1, stored.dataset_id())
-      .BindBlob(2, info_bytes)
-      .BindBlob(3, content_bytes)
-      .Bind(4, UnixMillis(stored.create_time()));
+  q.Bind(1, stored.tenant())
+      .Bind(2, stored.dataset_id())
+      .BindBlob(3, info_bytes)
+      .BindBlob(4, content_bytes)
+      .Bind(5, UnixMillis(stored.create_time()));
   CRIRL_RETURN_IF_ERROR(q.Run());
   return sqlite3_changes(db_) > 0;
 }
 
-absl::StatusOr<v1::DatasetInfo> SqliteJobStore::GetDatasetInfo(const std::string& id) {
+absl::StatusOr<v1::DatasetInfo> SqliteJobStore::GetDatasetInfo(const Scope& scope,
+                                                               const std::string& id) {
   absl::MutexLock lock(&mu_);
   auto q = stmts_->get_dataset_info.Use();
-  q.Bind(1, id);
+  q.Bind(1, id).Bind(2, int64_t{scope.all()}).Bind(3, scope.tenant());
   CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
   if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
   return q.Proto<v1::DatasetInfo>(0);
@@ -354,10 +448,13 @@ absl::StatusOr<v1::store::DatasetContent> SqliteJobStore::GetDatasetContent(
 }
 
 absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
-    const std::string& after_id, int32_t limit) {
+    const Scope& scope, const std::string& after_id, int32_t limit) {
   absl::MutexLock lock(&mu_);
   auto q = stmts_->list_datasets.Use();
-  q.Bind(1, after_id).Bind(2, int64_t{limit > 0 ? limit : -1});
+  q.Bind(1, after_id)
+      .Bind(2, int64_t{scope.all()})
+      .Bind(3, scope.tenant())
+      .Bind(4, int64_t{limit > 0 ? limit : -1});
   std::vector<v1::DatasetInfo> out;
   while (true) {
     CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
@@ -368,18 +465,22 @@ absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
   return out;
 }
 
-absl::Status SqliteJobStore::DeleteDataset(const std::string& id) {
+absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string& id) {
   absl::MutexLock lock(&mu_);
   return TransactionLocked([&]() -> absl::Status {
     {
       auto q = stmts_->dataset_exists.Use();
-      q.Bind(1, id);
+      q.Bind(1, id).Bind(2, int64_t{scope.all()}).Bind(3, scope.tenant());
       CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
       if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
     }
     {
       auto q = stmts_->active_jobs_of_dataset.Use();
-      q.Bind(1, id).Bind(2, int64_t{v1::JOB_STATE_QUEUED}).Bind(3, int64_t{v1::JOB_STATE_RUNNING});
+      q.Bind(1, id)
+          .Bind(2, int64_t{v1::JOB_STATE_QUEUED})
+          .Bind(3, int64_t{v1::JOB_STATE_RUNNING})
+          .Bind(4, int64_t{scope.all()})
+          .Bind(5, scope.tenant());
       CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
       if (row && q.Int(0) > 0) {
         return absl::FailedPreconditionError(
@@ -389,7 +490,7 @@ absl::Status SqliteJobStore::DeleteDataset(const std::string& id) {
       }
     }
     auto q = stmts_->delete_dataset.Use();
-    q.Bind(1, id);
+    q.Bind(1, id).Bind(2, int64_t{scope.all()}).Bind(3, scope.tenant());
     return q.Run();
   });
 }
@@ -401,13 +502,13 @@ absl::Status SqliteJobStore::PutJob(const v1::Job& job) {
   const std::string bytes = convert::SerializeDeterministic(job);
   absl::MutexLock lock(&mu_);
   auto q = stmts_->put_job.Use();
-  q.Bind(1, job.job_id());
+  q.Bind(1, job.job_id()).Bind(2, job.tenant());
   if (job.request_id().empty()) {
-    q.BindNull(2);
+    q.BindNull(3);
   } else {
-    q.Bind(2, job.request_id());
+    q.Bind(3, job.request_id());
   }
-  q.Bind(3, job.spec().dataset_id()).Bind(4, int64_t{job.state()}).BindBlob(5, bytes);
+  q.Bind(4, job.spec().dataset_id()).Bind(5, int64_t{job.state()}).BindBlob(6, bytes);
   absl::Status st = q.Run();
   if (absl::IsAlreadyExists(st)) {
     return absl::AlreadyExistsError(absl::StrCat("request_id '", job.request_id(),
@@ -426,18 +527,19 @@ absl::StatusOr<v1::Job> SqliteJobStore::GetJob(const std::string& id) {
 }
 
 absl::StatusOr<std::optional<v1::Job>> SqliteJobStore::FindJobByRequestId(
-    const std::string& request_id) {
+    const std::string& tenant, const std::string& request_id) {
   if (request_id.empty()) return std::optional<v1::Job>();
   absl::MutexLock lock(&mu_);
   auto q = stmts_->find_job_by_request.Use();
-  q.Bind(1, request_id);
+  q.Bind(1, tenant).Bind(2, request_id);
   CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
   if (!row) return std::optional<v1::Job>();
   CRIRL_ASSIGN_OR_RETURN(v1::Job job, q.Proto<v1::Job>(0));
   return std::optional<v1::Job>(std::move(job));
 }
 
-absl::StatusOr<std::vector<v1::Job>> SqliteJobStore::ListJobs(v1::JobState state,
+absl::StatusOr<std::vector<v1::Job>> SqliteJobStore::ListJobs(const Scope& scope,
+                                                              v1::JobState state,
                                                               const std::string& dataset_id,
                                                               const std::string& after_id,
                                                               int32_t limit) {
@@ -446,7 +548,9 @@ absl::StatusOr<std::vector<v1::Job>> SqliteJobStore::ListJobs(v1::JobState state
   q.Bind(1, after_id)
       .Bind(2, int64_t{state})
       .Bind(3, dataset_id)
-      .Bind(4, int64_t{limit > 0 ? limit : -1});
+      .Bind(4, int64_t{scope.all()})
+      .Bind(5, scope.tenant())
+      .Bind(6, int64_t{limit > 0 ? limit : -1});
   std::vector<v1::Job> out;
   while (true) {
     CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());

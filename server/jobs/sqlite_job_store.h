@@ -9,12 +9,19 @@
 // Concurrent access from other processes waits up to 5 s on locks
 // (busy_timeout) before failing with UNAVAILABLE.
 //
-// Schema (PRAGMA user_version = 1): messages are stored as their
-// deterministic protobuf serialisation, with the columns needed for lookups
-// alongside:
-//   datasets(id TEXT PK, info BLOB, content BLOB, created INTEGER unix ms)
-//   jobs(id TEXT PK, request_id TEXT UNIQUE NULL, dataset_id TEXT,
-//        state INTEGER, info BLOB)
+// One writer: Open takes an exclusive flock on "<path>.lock" (holding the
+// owner's pid) before touching the database, so a second server on the same
+// store fails with FAILED_PRECONDITION naming that pid instead of recovering
+// (re-queueing) the first one's running jobs. The lock dies with the
+// process, also on SIGKILL.
+//
+// Schema (PRAGMA user_version = 2; version 1 is migrated, its rows belong to
+// tenant ""): messages are stored as their deterministic protobuf
+// serialisation, with the columns needed for lookups alongside:
+//   datasets(tenant TEXT, id TEXT, info BLOB, content BLOB, created INTEGER
+//            unix ms, PK(tenant, id))
+//   jobs(id TEXT PK, tenant TEXT, request_id TEXT NULL, dataset_id TEXT,
+//        state INTEGER, info BLOB, UNIQUE(tenant, request_id))
 //   events(job_id TEXT, seq INTEGER, event BLOB, PK(job_id, seq))
 //   results(job_id TEXT PK, result BLOB)
 // A database written by a newer schema version is refused
@@ -47,34 +54,44 @@ namespace crirl::jobs {
 
 class SqliteJobStore : public JobStore {
  public:
+  struct OpenOptions {
+    // Take the "<path>.lock" flock (ignored for ":memory:").
+    bool exclusive = true;
+  };
   // Opens (creating if needed) the database at `path` and migrates the
   // schema. UNAVAILABLE if the file cannot be opened, FAILED_PRECONDITION
-  // for an unknown (newer) schema version.
-  static absl::StatusOr<std::unique_ptr<SqliteJobStore>> Open(const std::string& path);
+  // for an unknown (newer) schema version or a store another process holds.
+  static absl::StatusOr<std::unique_ptr<SqliteJobStore>> Open(const std::string& path,
+                                                              const OpenOptions& options);
+  static absl::StatusOr<std::unique_ptr<SqliteJobStore>> Open(const std::string& path) {
+    return Open(path, OpenOptions());
+  }
   ~SqliteJobStore() override;
   SqliteJobStore(const SqliteJobStore&) = delete;
   SqliteJobStore& operator=(const SqliteJobStore&) = delete;
 
   // The schema version this build writes.
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   // Fills info.create_time (now) when it is unset.
   absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                   const v1::store::DatasetContent& content) override;
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override;
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
+                                                 const std::string& id) override;
   absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;
   // limit <= 0 means no limit.
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const Scope& scope,
+                                                             const std::string& after_id,
                                                              int32_t limit) override;
   // FAILED_PRECONDITION while a QUEUED or RUNNING job references the dataset.
-  absl::Status DeleteDataset(const std::string& id) override;
+  absl::Status DeleteDataset(const Scope& scope, const std::string& id) override;
 
   absl::Status PutJob(const v1::Job& job) override;
   absl::StatusOr<v1::Job> GetJob(const std::string& id) override;
   absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) override;
+      const std::string& tenant, const std::string& request_id) override;
   // limit <= 0 means no limit.
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(const Scope& scope, v1::JobState state,
                                                 const std::string& dataset_id,
                                                 const std::string& after_id,
                                                 int32_t limit) override;
@@ -96,7 +113,8 @@ class SqliteJobStore : public JobStore {
   class Statement;
   struct Statements;
   SqliteJobStore() = default;
-  absl::Status Init(const std::string& path);
+  absl::Status Init(const std::string& path, const OpenOptions& options);
+  absl::Status LockLocked(const std::string& path) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status ExecLocked(const char* sql) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status JobExistsLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error).
@@ -106,6 +124,7 @@ class SqliteJobStore : public JobStore {
   absl::Mutex mu_;
   sqlite3* db_ ABSL_GUARDED_BY(mu_) = nullptr;
   std::unique_ptr<Statements> stmts_ ABSL_GUARDED_BY(mu_);
+  int lock_fd_ ABSL_GUARDED_BY(mu_) = -1;
 };
 
 }  // namespace crirl::jobs

@@ -8,13 +8,20 @@
 #include <vector>
 
 #include <google/protobuf/util/time_util.h>
+#include <grpcpp/impl/codegen/proto_utils.h>
+#include <grpcpp/support/method_handler.h>
 #include <spdlog/spdlog.h>
 
+#include <exception>
+#include <new>
+
+#include "absl/strings/ascii.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
 #include "proto/convert/convert.h"
+#include "server/jobs/safe_log.h"
 #include "server/service/status_convert.h"
 
 namespace crirl::service {
@@ -67,7 +74,8 @@ absl::Status InterruptedStatus(const grpc::ServerContext* context, const std::st
   return absl::CancelledError("call cancelled " + what);
 }
 
-// One log line per RPC: method, status code, latency and the resource id.
+// One log line per RPC: method, status code, latency, tenant and the
+// resource id. Ids and messages may carry client text: capped and escaped.
 class RpcLog {
  public:
   explicit RpcLog(const char* method)
@@ -75,25 +83,29 @@ class RpcLog {
 
   void SetId(const char* kind, const std::string& id) {
     kind_ = kind;
-    id_ = id;
+    id_ = jobs::SafeForLog(id);
   }
+  void SetTenant(const std::string& tenant) { tenant_ = jobs::SafeForLog(tenant, 64); }
 
   // Converts `status` (once) and logs the call.
   grpc::Status Finish(const absl::Status& status) {
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
             .count();
-    const std::string id = id_.empty() ? "" : absl::StrCat(" ", kind_, "=", id_);
+    std::string ids;
+    if (!tenant_.empty()) absl::StrAppend(&ids, " tenant=", tenant_);
+    if (!id_.empty()) absl::StrAppend(&ids, " ", kind_, "=", id_);
     const std::string code = absl::StatusCodeToString(status.code());
     if (status.ok()) {
-      spdlog::info("rpc={} code={} ms={:.2f}{}", method_, code, ms, id);
+      spdlog::info("rpc={} code={} ms={:.2f}{}", method_, code, ms, ids);
     } else {
       const bool server_fault = status.code() == absl::StatusCode::kInternal ||
                                 status.code() == absl::StatusCode::kUnknown ||
-                                status.code() == absl::StatusCode::kDataLoss;
-      spdlog::log(server_fault ? spdlog::level::err : spdlog::level::info,
-                  "rpc={} code={} ms={:.2f}{} error=\"{}\"", method_, code, ms, id,
-                  std::string(status.message()));
+                                status.code() == absl::StatusCode::kDataLoss ||
+                                status.code() == absl::StatusCode::kResourceExhausted;
+      spdlog::log(server_fault ? spdlog::level::warn : spdlog::level::info,
+                  "rpc={} code={} ms={:.2f}{} error=\"{}\"", method_, code, ms, ids,
+                  jobs::SafeForLog(status.message(), 1024));
     }
     return ToGrpcStatus(status);
   }
@@ -103,7 +115,31 @@ class RpcLog {
   std::chrono::steady_clock::time_point start_;
   const char* kind_ = "";
   std::string id_;
+  std::string tenant_;
 };
+
+// Runs a handler body; an exception (allocation failure in a library, a
+// bug) becomes a typed status instead of gRPC's bare UNKNOWN.
+template <typename Body>
+absl::Status Guarded(Body body) {
+  try {
+    return body();
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError("out of memory while handling the request");
+  } catch (const std::length_error& e) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("a request size is beyond what the server can allocate (", e.what(), ")"));
+  } catch (const std::exception& e) {
+    return absl::InternalError(absl::StrCat("unexpected error: ", e.what()));
+  }
+}
+
+// "sha256:<hex>" or "<hex>" -> "sha256:<hex>" lowercase.
+std::string NormalizeSha256(const std::string& value) {
+  std::string hex = absl::AsciiStrToLower(value);
+  if (absl::StartsWith(hex, "sha256:")) hex = hex.substr(7);
+  return "sha256:" + hex;
+}
 
 }  // namespace
 
@@ -130,7 +166,27 @@ void ConfigureServerBuilder(const ServiceOptions& options, grpc::ServerBuilder* 
 
 CrIrlServiceImpl::CrIrlServiceImpl(jobs::JobStore* store, jobs::JobManager* manager,
                                    const ServiceOptions& options)
-    : store_(store), manager_(manager), options_(options) {}
+    : store_(store), manager_(manager), options_(options) {
+  // UploadDataset reads raw messages and parses them itself: the generated
+  // reader's Read() returns false for an unparseable message exactly as for
+  // the end of the stream, which would store a truncated dataset. Method 0
+  // is UploadDataset (the order of crirl.proto).
+  MarkMethodStreamed(
+      0, new grpc::internal::ClientStreamingHandler<CrIrlServiceImpl, grpc::ByteBuffer,
+                                                    grpc::ByteBuffer>(
+             [](CrIrlServiceImpl* service, grpc::ServerContext* context,
+                grpc::ServerReader<grpc::ByteBuffer>* reader, grpc::ByteBuffer* response) {
+               return service->UploadDatasetRaw(context, reader, response);
+             },
+             this));
+}
+
+absl::StatusOr<Principal> CrIrlServiceImpl::Caller(const grpc::ServerContext& context,
+                                                   RpcLogTenant set_tenant) const {
+  CRIRL_ASSIGN_OR_RETURN(Principal who, Authenticate(options_.auth, context));
+  set_tenant(who.tenant);
+  return who;
+}
 
 void CrIrlServiceImpl::BeginShutdown() { shutting_down_.store(true); }
 
@@ -149,29 +205,83 @@ absl::StatusOr<int32_t> CrIrlServiceImpl::PageSize(int32_t requested) const {
 grpc::Status CrIrlServiceImpl::UploadDataset(grpc::ServerContext* context,
                                              grpc::ServerReader<v1::UploadDatasetRequest>* reader,
                                              v1::UploadDatasetResponse* response) {
+  // Not reached: the constructor routes the method to UploadDatasetRaw.
+  return grpc::Status(grpc::StatusCode::UNIMPLEMENTED, "UploadDataset: raw handler expected");
+}
+
+grpc::Status CrIrlServiceImpl::UploadDatasetRaw(grpc::ServerContext* context,
+                                                grpc::ServerReader<grpc::ByteBuffer>* reader,
+                                                grpc::ByteBuffer* response) {
   RpcLog log("UploadDataset");
   std::string id;
-  const absl::Status status = DoUpload(context, reader, response, &id);
+  v1::UploadDatasetResponse message;
+  absl::Status status = Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    return DoUpload(who, context, reader, &message, &id);
+  });
   log.SetId("dataset", id);
+  if (status.ok()) {
+    bool own = false;
+    const grpc::Status serialized =
+        grpc::SerializationTraits<v1::UploadDatasetResponse>::Serialize(message, response, &own);
+    if (!serialized.ok()) status = absl::InternalError("cannot serialize the response");
+  }
   return log.Finish(status);
 }
 
-absl::Status CrIrlServiceImpl::DoUpload(grpc::ServerContext* context,
-                                        grpc::ServerReader<v1::UploadDatasetRequest>* reader,
+// Reads the next message of the upload into `message`. False at the end of
+// the stream (or when the call ended); an error for bytes that are not an
+// UploadDatasetRequest.
+static absl::StatusOr<bool> ReadUploadMessage(grpc::ServerReader<grpc::ByteBuffer>* reader,
+                                              int64_t index, v1::UploadDatasetRequest* message) {
+  grpc::ByteBuffer buffer;
+  if (!reader->Read(&buffer)) return false;
+  message->Clear();
+  const grpc::Status parsed =
+      grpc::SerializationTraits<v1::UploadDatasetRequest>::Deserialize(&buffer, message);
+  if (!parsed.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "message ", index, ": not a valid crirl.v1.UploadDatasetRequest (cannot parse); "
+        "nothing was stored"));
+  }
+  return true;
+}
+
+absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContext* context,
+                                        grpc::ServerReader<grpc::ByteBuffer>* reader,
                                         v1::UploadDatasetResponse* response,
                                         std::string* dataset_id) {
   v1::UploadDatasetRequest message;
-  if (!reader->Read(&message)) {
+  CRIRL_ASSIGN_OR_RETURN(bool more, ReadUploadMessage(reader, 0, &message));
+  if (!more) {
     if (context->IsCancelled()) return InterruptedStatus(context, "before the header arrived");
     return absl::InvalidArgumentError("header: the first message must carry the header");
   }
   if (!message.has_header()) {
     return absl::InvalidArgumentError("header: the first message must carry the header");
   }
+  const std::string expected_sha256 = message.header().expected_sha256();
+  const bool check_steps = message.header().has_expected_num_steps();
+  const int64_t expected_steps = message.header().expected_num_steps();
+  if (!expected_sha256.empty()) {
+    const std::string normal = NormalizeSha256(expected_sha256);
+    if (normal.size() != 7 + 64 ||
+        normal.find_first_not_of("0123456789abcdef", 7) != std::string::npos) {
+      return absl::InvalidArgumentError(
+          "header.expected_sha256: not 64 hex digits (optionally after \"sha256:\")");
+    }
+  }
+  if (check_steps && expected_steps < 1) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "header.expected_num_steps: ", expected_steps, " must be >= 1"));
+  }
   CRIRL_ASSIGN_OR_RETURN(convert::DatasetBuilder builder,
                          convert::DatasetBuilder::Create(message.header()));
   int64_t index = 0;
-  while (reader->Read(&message)) {
+  while (true) {
+    CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &message));
+    if (!more) break;
     ++index;
     if (message.has_header()) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -189,10 +299,21 @@ absl::Status CrIrlServiceImpl::DoUpload(grpc::ServerContext* context,
   // Read() also ends when the client cancels or the deadline passes: an
   // incomplete stream must not be stored as a (smaller) dataset.
   if (context->IsCancelled()) return InterruptedStatus(context, "during the upload");
+  if (check_steps && builder.num_steps() != expected_steps) {
+    return absl::DataLossError(absl::StrCat(
+        "header.expected_num_steps: the client announced ", expected_steps,
+        " steps but the server received ", builder.num_steps(), "; nothing was stored"));
+  }
 
   v1::DatasetInfo info;
   CRIRL_ASSIGN_OR_RETURN(v1::store::DatasetContent content, builder.Finish(&info));
   *dataset_id = info.dataset_id();
+  if (!expected_sha256.empty() && NormalizeSha256(expected_sha256) != info.dataset_id()) {
+    return absl::DataLossError(absl::StrCat(
+        "header.expected_sha256: the client announced ", NormalizeSha256(expected_sha256),
+        " but the received content hashes to ", info.dataset_id(), "; nothing was stored"));
+  }
+  info.set_tenant(who.tenant);
   if (!info.has_header()) *info.mutable_header() = content.header();
   if (info.size_bytes() == 0) info.set_size_bytes(builder.size_bytes());
   if (!info.has_create_time()) {
@@ -201,7 +322,9 @@ absl::Status CrIrlServiceImpl::DoUpload(grpc::ServerContext* context,
   CRIRL_ASSIGN_OR_RETURN(const bool created, store_->PutDataset(info, content));
   if (!created) {
     // Report the stored dataset (its original create_time).
-    CRIRL_ASSIGN_OR_RETURN(info, store_->GetDatasetInfo(info.dataset_id()));
+    CRIRL_ASSIGN_OR_RETURN(info,
+                           store_->GetDatasetInfo(jobs::Scope::Tenant(who.tenant),
+                                                  info.dataset_id()));
   }
   *response->mutable_dataset() = std::move(info);
   response->set_created(created);
@@ -213,29 +336,34 @@ grpc::Status CrIrlServiceImpl::GetDataset(grpc::ServerContext* context,
                                           v1::DatasetInfo* response) {
   RpcLog log("GetDataset");
   log.SetId("dataset", request->dataset_id());
-  absl::Status status = RequireId("dataset_id", request->dataset_id());
-  if (status.ok()) {
-    absl::StatusOr<v1::DatasetInfo> info = store_->GetDatasetInfo(request->dataset_id());
-    status = info.status();
-    if (info.ok()) *response = std::move(*info);
-  }
-  return log.Finish(status);
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request->dataset_id()));
+    CRIRL_ASSIGN_OR_RETURN(*response, store_->GetDatasetInfo(who.scope(), request->dataset_id()));
+    return absl::OkStatus();
+  }));
 }
 
 grpc::Status CrIrlServiceImpl::ListDatasets(grpc::ServerContext* context,
                                             const v1::ListDatasetsRequest* request,
                                             v1::ListDatasetsResponse* response) {
   RpcLog log("ListDatasets");
-  return log.Finish(DoListDatasets(*request, response));
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    return DoListDatasets(who, *request, response);
+  }));
 }
 
-absl::Status CrIrlServiceImpl::DoListDatasets(const v1::ListDatasetsRequest& request,
+absl::Status CrIrlServiceImpl::DoListDatasets(const Principal& who,
+                                              const v1::ListDatasetsRequest& request,
                                               v1::ListDatasetsResponse* response) {
   CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
   CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("datasets", request.page_token()));
   // One extra row tells whether another page follows.
   CRIRL_ASSIGN_OR_RETURN(std::vector<v1::DatasetInfo> datasets,
-                         store_->ListDatasets(after, page_size + 1));
+                         store_->ListDatasets(who.scope(), after, page_size + 1));
   const bool more = static_cast<int64_t>(datasets.size()) > page_size;
   if (more) datasets.resize(page_size);
   for (v1::DatasetInfo& info : datasets) *response->add_datasets() = std::move(info);
@@ -251,14 +379,14 @@ grpc::Status CrIrlServiceImpl::DeleteDataset(grpc::ServerContext* context,
                                              v1::DeleteDatasetResponse* response) {
   RpcLog log("DeleteDataset");
   log.SetId("dataset", request->dataset_id());
-  return log.Finish(DoDeleteDataset(request->dataset_id()));
-}
-
-absl::Status CrIrlServiceImpl::DoDeleteDataset(const std::string& dataset_id) {
-  CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", dataset_id));
-  // The store refuses (FAILED_PRECONDITION) while queued or running jobs use
-  // the dataset, inside the same transaction as the delete.
-  return store_->DeleteDataset(dataset_id);
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request->dataset_id()));
+    // The store refuses (FAILED_PRECONDITION) while queued or running jobs
+    // use the dataset, inside the same transaction as the delete.
+    return store_->DeleteDataset(who.scope(), request->dataset_id());
+  }));
 }
 
 // ------------------------------------------------------------------ jobs
@@ -268,37 +396,43 @@ grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
                                          v1::Job* response) {
   RpcLog log("SubmitJob");
   log.SetId("dataset", request->spec().dataset_id());
-  // The manager validates the spec (naming the field), the request_id and
-  // the queue limit.
-  absl::StatusOr<v1::Job> job = manager_->Submit(request->spec(), request->request_id());
-  if (job.ok()) {
-    log.SetId("job", job->job_id());
-    *response = std::move(*job);
-  }
-  return log.Finish(job.status());
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    // The manager validates the spec (naming the field), its memory
+    // estimate, the request_id and the queue limit.
+    CRIRL_ASSIGN_OR_RETURN(*response,
+                           manager_->Submit(who.scope(), request->spec(), request->request_id()));
+    log.SetId("job", response->job_id());
+    return absl::OkStatus();
+  }));
 }
 
 grpc::Status CrIrlServiceImpl::GetJob(grpc::ServerContext* context,
                                       const v1::GetJobRequest* request, v1::Job* response) {
   RpcLog log("GetJob");
   log.SetId("job", request->job_id());
-  absl::Status status = RequireId("job_id", request->job_id());
-  if (status.ok()) {
-    absl::StatusOr<v1::Job> job = manager_->Get(request->job_id());
-    status = job.status();
-    if (job.ok()) *response = std::move(*job);
-  }
-  return log.Finish(status);
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
+    CRIRL_ASSIGN_OR_RETURN(*response, manager_->Get(who.scope(), request->job_id()));
+    return absl::OkStatus();
+  }));
 }
 
 grpc::Status CrIrlServiceImpl::ListJobs(grpc::ServerContext* context,
                                         const v1::ListJobsRequest* request,
                                         v1::ListJobsResponse* response) {
   RpcLog log("ListJobs");
-  return log.Finish(DoListJobs(*request, response));
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    return DoListJobs(who, *request, response);
+  }));
 }
 
-absl::Status CrIrlServiceImpl::DoListJobs(const v1::ListJobsRequest& request,
+absl::Status CrIrlServiceImpl::DoListJobs(const Principal& who, const v1::ListJobsRequest& request,
                                           v1::ListJobsResponse* response) {
   if (!v1::JobState_IsValid(request.state())) {
     return absl::InvalidArgumentError(
@@ -306,9 +440,9 @@ absl::Status CrIrlServiceImpl::DoListJobs(const v1::ListJobsRequest& request,
   }
   CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
   CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("jobs", request.page_token()));
-  CRIRL_ASSIGN_OR_RETURN(
-      std::vector<v1::Job> jobs,
-      store_->ListJobs(request.state(), request.dataset_id(), after, page_size + 1));
+  CRIRL_ASSIGN_OR_RETURN(std::vector<v1::Job> jobs,
+                         store_->ListJobs(who.scope(), request.state(), request.dataset_id(),
+                                          after, page_size + 1));
   const bool more = static_cast<int64_t>(jobs.size()) > page_size;
   if (more) jobs.resize(page_size);
   for (v1::Job& job : jobs) *response->add_jobs() = std::move(job);
@@ -323,13 +457,13 @@ grpc::Status CrIrlServiceImpl::CancelJob(grpc::ServerContext* context,
                                          v1::Job* response) {
   RpcLog log("CancelJob");
   log.SetId("job", request->job_id());
-  absl::Status status = RequireId("job_id", request->job_id());
-  if (status.ok()) {
-    absl::StatusOr<v1::Job> job = manager_->Cancel(request->job_id());
-    status = job.status();
-    if (job.ok()) *response = std::move(*job);
-  }
-  return log.Finish(status);
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
+    CRIRL_ASSIGN_OR_RETURN(*response, manager_->Cancel(who.scope(), request->job_id()));
+    return absl::OkStatus();
+  }));
 }
 
 grpc::Status CrIrlServiceImpl::DeleteJob(grpc::ServerContext* context,
@@ -337,9 +471,12 @@ grpc::Status CrIrlServiceImpl::DeleteJob(grpc::ServerContext* context,
                                          v1::DeleteJobResponse* response) {
   RpcLog log("DeleteJob");
   log.SetId("job", request->job_id());
-  absl::Status status = RequireId("job_id", request->job_id());
-  if (status.ok()) status = manager_->Delete(request->job_id());
-  return log.Finish(status);
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
+    return manager_->Delete(who.scope(), request->job_id());
+  }));
 }
 
 grpc::Status CrIrlServiceImpl::WatchJob(grpc::ServerContext* context,
@@ -347,10 +484,14 @@ grpc::Status CrIrlServiceImpl::WatchJob(grpc::ServerContext* context,
                                         grpc::ServerWriter<v1::JobEvent>* writer) {
   RpcLog log("WatchJob");
   log.SetId("job", request->job_id());
-  return log.Finish(DoWatch(context, *request, writer));
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    return DoWatch(who, context, *request, writer);
+  }));
 }
 
-absl::Status CrIrlServiceImpl::DoWatch(grpc::ServerContext* context,
+absl::Status CrIrlServiceImpl::DoWatch(const Principal& who, grpc::ServerContext* context,
                                        const v1::WatchJobRequest& request,
                                        grpc::ServerWriter<v1::JobEvent>* writer) {
   CRIRL_RETURN_IF_ERROR(RequireId("job_id", request.job_id()));
@@ -361,7 +502,7 @@ absl::Status CrIrlServiceImpl::DoWatch(grpc::ServerContext* context,
   bool write_failed = false;
   int64_t last_sequence = request.after_sequence();
   const absl::Status status = manager_->Watch(
-      request.job_id(), request.after_sequence(),
+      who.scope(), request.job_id(), request.after_sequence(),
       [&](const v1::JobEvent& event) {
         if (!writer->Write(event)) write_failed = true;
         if (!write_failed) last_sequence = event.sequence();
@@ -387,9 +528,9 @@ absl::Status CrIrlServiceImpl::DoWatch(grpc::ServerContext* context,
 // ------------------------------------------------------------------ results
 
 absl::StatusOr<v1::store::StoredResult> CrIrlServiceImpl::SucceededResult(
-    const std::string& job_id) {
+    const Principal& who, const std::string& job_id) {
   CRIRL_RETURN_IF_ERROR(RequireId("job_id", job_id));
-  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, manager_->Get(job_id));
+  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, manager_->Get(who.scope(), job_id));
   switch (job.state()) {
     case v1::JOB_STATE_SUCCEEDED:
       return store_->GetResult(job_id);
@@ -413,17 +554,21 @@ grpc::Status CrIrlServiceImpl::GetResult(grpc::ServerContext* context,
                                          grpc::ServerWriter<v1::ResultChunk>* writer) {
   RpcLog log("GetResult");
   log.SetId("job", request->job_id());
-  return log.Finish(DoGetResult(context, *request, writer));
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    return DoGetResult(who, context, *request, writer);
+  }));
 }
 
-absl::Status CrIrlServiceImpl::DoGetResult(grpc::ServerContext* context,
+absl::Status CrIrlServiceImpl::DoGetResult(const Principal& who, grpc::ServerContext* context,
                                            const v1::GetResultRequest& request,
                                            grpc::ServerWriter<v1::ResultChunk>* writer) {
   if (request.rows_per_chunk() < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("rows_per_chunk: ", request.rows_per_chunk(), " is negative"));
   }
-  CRIRL_ASSIGN_OR_RETURN(v1::store::StoredResult result, SucceededResult(request.job_id()));
+  CRIRL_ASSIGN_OR_RETURN(v1::store::StoredResult result, SucceededResult(who, request.job_id()));
 
   const int32_t num_actions = std::max(1, result.header().num_actions());
   const int64_t row_cap = std::max<int64_t>(1, kMaxResultChunkBytes / (8 * int64_t{num_actions} + 8));
@@ -451,10 +596,15 @@ grpc::Status CrIrlServiceImpl::EvaluateReward(grpc::ServerContext* context,
                                               v1::EvaluateRewardResponse* response) {
   RpcLog log("EvaluateReward");
   log.SetId("job", request->job_id());
-  return log.Finish(DoEvaluate(*request, response));
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    return DoEvaluate(who, *request, response);
+  }));
 }
 
-absl::Status CrIrlServiceImpl::DoEvaluate(const v1::EvaluateRewardRequest& request,
+absl::Status CrIrlServiceImpl::DoEvaluate(const Principal& who,
+                                          const v1::EvaluateRewardRequest& request,
                                           v1::EvaluateRewardResponse* response) {
   const bool finite_query = request.states_size() > 0 || request.actions_size() > 0;
   const bool continuous_query = request.query_states_size() > 0 || request.query_actions_size() > 0;
@@ -463,7 +613,8 @@ absl::Status CrIrlServiceImpl::DoEvaluate(const v1::EvaluateRewardRequest& reque
         "query_states: give states/actions (finite) or query_states/query_actions "
         "(continuous), not both");
   }
-  CRIRL_ASSIGN_OR_RETURN(const v1::store::StoredResult result, SucceededResult(request.job_id()));
+  CRIRL_ASSIGN_OR_RETURN(const v1::store::StoredResult result,
+                         SucceededResult(who, request.job_id()));
   const bool finite_result = result.table_size() > 0;
   const bool continuous_result = result.header().has_continuous_model();
   if (continuous_query) {

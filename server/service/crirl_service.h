@@ -2,12 +2,16 @@
 // the call's deadline and cancellation into the domain, call JobStore /
 // JobManager / proto conversion, convert the status once
 // (status_convert.h), and write one log line per RPC (method, status code,
-// latency, job or dataset id).
+// latency, tenant, job or dataset id; client strings capped and escaped).
+// Every handler first authenticates the caller (auth.h) and works in its
+// tenant's scope; an exception in a handler becomes a typed status
+// (RESOURCE_EXHAUSTED for allocation failures), never gRPC's UNKNOWN.
 #ifndef CRIRL_SERVER_SERVICE_CRIRL_SERVICE_H_
 #define CRIRL_SERVER_SERVICE_CRIRL_SERVICE_H_
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include <grpcpp/grpcpp.h>
@@ -17,6 +21,7 @@
 #include "crirl/v1/crirl.grpc.pb.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/job_store.h"
+#include "server/service/auth.h"
 
 namespace crirl::service {
 
@@ -30,6 +35,8 @@ struct ServiceOptions {
   // max_page_size is clamped.
   int32_t default_page_size = 50;
   int32_t max_page_size = 1000;
+  // Bearer tokens (borrowed, may be null: no authentication, one tenant "").
+  const TokenAuthenticator* auth = nullptr;
   // All sizes > 0, default_page_size <= max_page_size, max_message_bytes
   // fits gRPC's int limit.
   absl::Status Validate() const;
@@ -51,9 +58,14 @@ class CrIrlServiceImpl final : public v1::CrIrl::Service {
   // its deadline. Call before grpc::Server::Shutdown.
   void BeginShutdown();
 
+  // Replaced by UploadDatasetRaw in the constructor (it parses messages
+  // itself, so an unparseable one fails the upload instead of ending it).
   grpc::Status UploadDataset(grpc::ServerContext* context,
                              grpc::ServerReader<v1::UploadDatasetRequest>* reader,
                              v1::UploadDatasetResponse* response) override;
+  grpc::Status UploadDatasetRaw(grpc::ServerContext* context,
+                                grpc::ServerReader<grpc::ByteBuffer>* reader,
+                                grpc::ByteBuffer* response);
   grpc::Status GetDataset(grpc::ServerContext* context, const v1::GetDatasetRequest* request,
                           v1::DatasetInfo* response) override;
   grpc::Status ListDatasets(grpc::ServerContext* context,
@@ -83,22 +95,29 @@ class CrIrlServiceImpl final : public v1::CrIrl::Service {
                               v1::EvaluateRewardResponse* response) override;
 
  private:
+  // The authenticated caller; `set_tenant` receives its tenant for the log.
+  using RpcLogTenant = std::function<void(const std::string&)>;
+  absl::StatusOr<Principal> Caller(const grpc::ServerContext& context,
+                                   RpcLogTenant set_tenant) const;
   // The domain side of each RPC: plain absl::Status, no gRPC status.
-  absl::Status DoUpload(grpc::ServerContext* context,
-                        grpc::ServerReader<v1::UploadDatasetRequest>* reader,
+  absl::Status DoUpload(const Principal& who, grpc::ServerContext* context,
+                        grpc::ServerReader<grpc::ByteBuffer>* reader,
                         v1::UploadDatasetResponse* response, std::string* dataset_id);
-  absl::Status DoDeleteDataset(const std::string& dataset_id);
-  absl::Status DoListDatasets(const v1::ListDatasetsRequest& request,
+  absl::Status DoListDatasets(const Principal& who, const v1::ListDatasetsRequest& request,
                               v1::ListDatasetsResponse* response);
-  absl::Status DoListJobs(const v1::ListJobsRequest& request, v1::ListJobsResponse* response);
-  absl::Status DoWatch(grpc::ServerContext* context, const v1::WatchJobRequest& request,
+  absl::Status DoListJobs(const Principal& who, const v1::ListJobsRequest& request,
+                          v1::ListJobsResponse* response);
+  absl::Status DoWatch(const Principal& who, grpc::ServerContext* context,
+                       const v1::WatchJobRequest& request,
                        grpc::ServerWriter<v1::JobEvent>* writer);
-  absl::Status DoGetResult(grpc::ServerContext* context, const v1::GetResultRequest& request,
+  absl::Status DoGetResult(const Principal& who, grpc::ServerContext* context,
+                           const v1::GetResultRequest& request,
                            grpc::ServerWriter<v1::ResultChunk>* writer);
-  absl::Status DoEvaluate(const v1::EvaluateRewardRequest& request,
+  absl::Status DoEvaluate(const Principal& who, const v1::EvaluateRewardRequest& request,
                           v1::EvaluateRewardResponse* response);
   // The stored result of a SUCCEEDED job; FailedPrecondition otherwise.
-  absl::StatusOr<v1::store::StoredResult> SucceededResult(const std::string& job_id);
+  absl::StatusOr<v1::store::StoredResult> SucceededResult(const Principal& who,
+                                                          const std::string& job_id);
   absl::StatusOr<int32_t> PageSize(int32_t requested) const;
 
   jobs::JobStore* const store_;

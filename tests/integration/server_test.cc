@@ -61,8 +61,9 @@ class GatedStore final : public jobs::JobStore {
                                   const v1::store::DatasetContent& content) override {
     return base_->PutDataset(info, content);
   }
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override {
-    return base_->GetDatasetInfo(id);
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const jobs::Scope& scope,
+                                                 const std::string& id) override {
+    return base_->GetDatasetInfo(scope, id);
   }
   absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override {
     {
@@ -73,21 +74,25 @@ class GatedStore final : public jobs::JobStore {
     }
     return base_->GetDatasetContent(id);
   }
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const jobs::Scope& scope,
+                                                             const std::string& after_id,
                                                              int32_t limit) override {
-    return base_->ListDatasets(after_id, limit);
+    return base_->ListDatasets(scope, after_id, limit);
   }
-  absl::Status DeleteDataset(const std::string& id) override { return base_->DeleteDataset(id); }
+  absl::Status DeleteDataset(const jobs::Scope& scope, const std::string& id) override {
+    return base_->DeleteDataset(scope, id);
+  }
   absl::Status PutJob(const v1::Job& job) override { return base_->PutJob(job); }
   absl::StatusOr<v1::Job> GetJob(const std::string& id) override { return base_->GetJob(id); }
   absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) override {
-    return base_->FindJobByRequestId(request_id);
+      const std::string& tenant, const std::string& request_id) override {
+    return base_->FindJobByRequestId(tenant, request_id);
   }
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state, const std::string& dataset_id,
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(const jobs::Scope& scope, v1::JobState state,
+                                                const std::string& dataset_id,
                                                 const std::string& after_id,
                                                 int32_t limit) override {
-    return base_->ListJobs(state, dataset_id, after_id, limit);
+    return base_->ListJobs(scope, state, dataset_id, after_id, limit);
   }
   absl::Status DeleteJob(const std::string& id) override { return base_->DeleteJob(id); }
   absl::Status AppendEvent(const v1::JobEvent& event) override {

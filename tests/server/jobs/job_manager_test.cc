@@ -156,25 +156,29 @@ class GatedStore : public JobStore {
                                   const v1::store::DatasetContent& content) override {
     return base_->PutDataset(info, content);
   }
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override {
-    return base_->GetDatasetInfo(id);
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
+                                                 const std::string& id) override {
+    return base_->GetDatasetInfo(scope, id);
   }
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const Scope& scope,
+                                                             const std::string& after_id,
                                                              int32_t limit) override {
-    return base_->ListDatasets(after_id, limit);
+    return base_->ListDatasets(scope, after_id, limit);
   }
-  absl::Status DeleteDataset(const std::string& id) override { return base_->DeleteDataset(id); }
+  absl::Status DeleteDataset(const Scope& scope, const std::string& id) override {
+    return base_->DeleteDataset(scope, id);
+  }
   absl::Status PutJob(const v1::Job& job) override { return base_->PutJob(job); }
   absl::StatusOr<v1::Job> GetJob(const std::string& id) override { return base_->GetJob(id); }
   absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) override {
-    return base_->FindJobByRequestId(request_id);
+      const std::string& tenant, const std::string& request_id) override {
+    return base_->FindJobByRequestId(tenant, request_id);
   }
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(const Scope& scope, v1::JobState state,
                                                 const std::string& dataset_id,
                                                 const std::string& after_id,
                                                 int32_t limit) override {
-    return base_->ListJobs(state, dataset_id, after_id, limit);
+    return base_->ListJobs(scope, state, dataset_id, after_id, limit);
   }
   absl::Status DeleteJob(const std::string& id) override { return base_->DeleteJob(id); }
   absl::Status AppendEvent(const v1::JobEvent& event) override {
@@ -235,7 +239,7 @@ struct Watched {
 Watched WatchToEnd(JobManager* manager, const std::string& job_id, int64_t after = 0) {
   Watched w;
   const absl::Time deadline = absl::Now() + kHangGuard;
-  w.status = manager->Watch(
+  w.status = manager->Watch(Scope::All(), 
       job_id, after,
       [&](const v1::JobEvent& e) {
         w.events.push_back(e);
@@ -246,7 +250,7 @@ Watched WatchToEnd(JobManager* manager, const std::string& job_id, int64_t after
 }
 
 v1::Job GetOrDie(JobManager* manager, const std::string& job_id) {
-  auto job = manager->Get(job_id);
+  auto job = manager->Get(Scope::All(), job_id);
   EXPECT_TRUE(job.ok()) << job.status();
   return job.ok() ? *job : v1::Job();
 }
@@ -290,7 +294,7 @@ TEST(JobManager, OptionsAreValidated) {
 TEST(JobManager, TaxiJobRunsToSucceededWithStoredResult) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok()) << job.status();
   EXPECT_EQ(job->state(), v1::JOB_STATE_QUEUED);
   EXPECT_THAT(job->job_id(), MatchesRegex("job-[0-9a-f]{16}"));
@@ -336,7 +340,7 @@ TEST(JobManager, TaxiJobRunsToSucceededWithStoredResult) {
 TEST(JobManager, WatchReplaysStoredEventsAfterASequence) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok()) << job.status();
   const Watched all = WatchToEnd(manager.get(), job->job_id());
   ASSERT_TRUE(all.status.ok()) << all.status;
@@ -350,7 +354,7 @@ TEST(JobManager, WatchReplaysStoredEventsAfterASequence) {
   EXPECT_TRUE(none.events.empty());
 
   int seen = 0;
-  const absl::Status stopped = manager->Watch(
+  const absl::Status stopped = manager->Watch(Scope::All(), 
       job->job_id(), 0, [&](const v1::JobEvent&) { return ++seen < 2; }, nullptr);
   EXPECT_TRUE(stopped.ok()) << stopped;
   EXPECT_EQ(seen, 2);
@@ -364,7 +368,7 @@ TEST(JobManager, SeveralJobsOnTwoWorkersAllSucceedAndIdsFollowCreationOrder) {
     v1::JobSpec spec = TaxiSpec();
     if (i % 2 == 1) spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
     (*spec.mutable_labels())["i"] = absl::StrCat(i);
-    auto job = manager->Submit(spec, "");
+    auto job = manager->Submit(Scope::All(), spec, "");
     ASSERT_TRUE(job.ok()) << job.status();
     if (!ids.empty()) {
       EXPECT_LT(ids.back(), job->job_id());
@@ -375,7 +379,7 @@ TEST(JobManager, SeveralJobsOnTwoWorkersAllSucceedAndIdsFollowCreationOrder) {
     ASSERT_TRUE(WatchToEnd(manager.get(), id).status.ok());
     EXPECT_EQ(GetOrDie(manager.get(), id).state(), v1::JOB_STATE_SUCCEEDED);
   }
-  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(listed.ok());
   std::vector<std::string> listed_ids;
   for (const v1::Job& j : *listed) listed_ids.push_back(j.job_id());
@@ -390,31 +394,31 @@ TEST(JobManager, SubmitValidatesTheSpecAgainstTheDataset) {
 
   v1::JobSpec unknown = TaxiSpec();
   unknown.set_dataset_id("sha256:0000");
-  absl::Status st = manager->Submit(unknown, "").status();
+  absl::Status st = manager->Submit(Scope::All(), unknown, "").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kNotFound) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
 
-  st = manager->Submit(v1::JobSpec(), "").status();
+  st = manager->Submit(Scope::All(), v1::JobSpec(), "").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
 
   v1::JobSpec bad_eps = TaxiSpec();
   bad_eps.mutable_boltzmann()->set_eps(2.0);
-  st = manager->Submit(bad_eps, "").status();
+  st = manager->Submit(Scope::All(), bad_eps, "").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.boltzmann.eps"));
 
   v1::JobSpec gaussian = TaxiSpec();
   gaussian.mutable_gaussian_linear()->add_sigma(1.0);
-  st = manager->Submit(gaussian, "").status();
+  st = manager->Submit(Scope::All(), gaussian, "").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
 
-  st = manager->Submit(TaxiSpec(), std::string(129, 'r')).status();
+  st = manager->Submit(Scope::All(), TaxiSpec(), std::string(129, 'r')).status();
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("request_id"));
 
-  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(listed.ok());
   EXPECT_TRUE(listed->empty()) << "rejected submissions store nothing";
 }
@@ -442,12 +446,12 @@ TEST(JobManager, ContinuousDatasetsRejectFinitePolicyOptions) {
   v1::JobSpec spec;
   spec.set_dataset_id(info.dataset_id());
   spec.mutable_boltzmann()->set_eps(0.1);
-  absl::Status st = manager->Submit(spec, "").status();
+  absl::Status st = manager->Submit(Scope::All(), spec, "").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
   v1::JobSpec sigma = spec;
   sigma.mutable_gaussian_linear()->add_sigma(-1.0);
-  st = manager->Submit(sigma, "").status();
+  st = manager->Submit(Scope::All(), sigma, "").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.gaussian_linear.sigma[0]"));
 }
@@ -455,10 +459,10 @@ TEST(JobManager, ContinuousDatasetsRejectFinitePolicyOptions) {
 TEST(JobManager, UnknownJobsAreNotFound) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  EXPECT_EQ(manager->Get("job-nope").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(manager->Cancel("job-nope").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(manager->Delete("job-nope").code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(manager->Watch("job-nope", 0, [](const v1::JobEvent&) { return true; }, nullptr)
+  EXPECT_EQ(manager->Get(Scope::All(), "job-nope").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Cancel(Scope::All(), "job-nope").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Delete(Scope::All(), "job-nope").code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Watch(Scope::All(), "job-nope", 0, [](const v1::JobEvent&) { return true; }, nullptr)
                 .code(),
             absl::StatusCode::kNotFound);
 }
@@ -474,19 +478,19 @@ TEST(JobManager, SameRequestIdAndSpecReturnsTheExistingJob) {
   v1::JobSpec b = TaxiSpec();  // the same labels, inserted in the other order
   (*b.mutable_labels())["run"] = "1";
   (*b.mutable_labels())["team"] = "irl";
-  auto first = manager->Submit(a, "req-42");
+  auto first = manager->Submit(Scope::All(), a, "req-42");
   ASSERT_TRUE(first.ok()) << first.status();
-  auto second = manager->Submit(b, "req-42");
+  auto second = manager->Submit(Scope::All(), b, "req-42");
   ASSERT_TRUE(second.ok()) << second.status();
   EXPECT_EQ(second->job_id(), first->job_id());
   EXPECT_EQ(second->request_id(), "req-42");
 
   ASSERT_TRUE(WatchToEnd(manager.get(), first->job_id()).status.ok());
-  auto after = manager->Submit(a, "req-42");  // also once the job has finished
+  auto after = manager->Submit(Scope::All(), a, "req-42");  // also once the job has finished
   ASSERT_TRUE(after.ok()) << after.status();
   EXPECT_EQ(after->job_id(), first->job_id());
   EXPECT_EQ(after->state(), v1::JOB_STATE_SUCCEEDED);
-  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(listed.ok());
   EXPECT_EQ(listed->size(), 1u);
 }
@@ -494,15 +498,15 @@ TEST(JobManager, SameRequestIdAndSpecReturnsTheExistingJob) {
 TEST(JobManager, SameRequestIdWithAnotherSpecIsAlreadyExists) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto first = manager->Submit(TaxiSpec(), "req-7");
+  auto first = manager->Submit(Scope::All(), TaxiSpec(), "req-7");
   ASSERT_TRUE(first.ok()) << first.status();
   v1::JobSpec other = TaxiSpec();
   other.set_criterion(v1::CRITERION_TR_HEU);
-  const absl::Status st = manager->Submit(other, "req-7").status();
+  const absl::Status st = manager->Submit(Scope::All(), other, "req-7").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kAlreadyExists) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr(first->job_id()));
   // Without a request_id the same spec makes a new job.
-  auto fresh = manager->Submit(other, "");
+  auto fresh = manager->Submit(Scope::All(), other, "");
   ASSERT_TRUE(fresh.ok()) << fresh.status();
   EXPECT_NE(fresh->job_id(), first->job_id());
 }
@@ -514,16 +518,16 @@ TEST(JobManager, FullQueueIsResourceExhausted) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1, /*max_queued=*/2);
-  auto running = manager->Submit(TaxiSpec(), "");
+  auto running = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(running.ok()) << running.status();
   ASSERT_TRUE(store.AwaitBlocked(1));  // the worker holds it: the queue is empty again
   std::vector<std::string> queued;
   for (int i = 0; i < 2; ++i) {
-    auto job = manager->Submit(TaxiSpec(), "");
+    auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
     ASSERT_TRUE(job.ok()) << job.status();
     queued.push_back(job->job_id());
   }
-  const absl::Status st = manager->Submit(TaxiSpec(), "").status();
+  const absl::Status st = manager->Submit(Scope::All(), TaxiSpec(), "").status();
   EXPECT_EQ(st.code(), absl::StatusCode::kResourceExhausted) << st;
   EXPECT_EQ(st.message(), "queue is full (2 queued jobs, limit 2)");
 
@@ -533,7 +537,7 @@ TEST(JobManager, FullQueueIsResourceExhausted) {
     ASSERT_TRUE(WatchToEnd(manager.get(), id).status.ok());
     EXPECT_EQ(GetOrDie(manager.get(), id).state(), v1::JOB_STATE_SUCCEEDED);
   }
-  EXPECT_TRUE(manager->Submit(TaxiSpec(), "").ok()) << "room again once the queue drained";
+  EXPECT_TRUE(manager->Submit(Scope::All(), TaxiSpec(), "").ok()) << "room again once the queue drained";
 }
 
 // ------------------------------------------------------------ cancellation
@@ -543,21 +547,21 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1);
-  auto running = manager->Submit(TaxiSpec(), "");
+  auto running = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(running.ok());
   ASSERT_TRUE(store.AwaitBlocked(1));
-  auto queued = manager->Submit(TaxiSpec(), "");
+  auto queued = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(queued.ok());
   EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).state(), v1::JOB_STATE_QUEUED);
 
-  auto cancelled = manager->Cancel(queued->job_id());
+  auto cancelled = manager->Cancel(Scope::All(), queued->job_id());
   ASSERT_TRUE(cancelled.ok()) << cancelled.status();
   EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED);
   EXPECT_TRUE(cancelled->cancel_requested());
   EXPECT_EQ(cancelled->error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
   EXPECT_TRUE(cancelled->has_end_time());
   // A queued or running job cannot be deleted; a cancelled one can.
-  EXPECT_EQ(manager->Delete(running->job_id()).code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(manager->Delete(Scope::All(), running->job_id()).code(), absl::StatusCode::kFailedPrecondition);
 
   store.Open();
   ASSERT_TRUE(WatchToEnd(manager.get(), running->job_id()).status.ok());
@@ -570,8 +574,8 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).attempts(), 0) << "it never ran";
   EXPECT_EQ(store.loads(), 1) << "only the first job loaded its dataset";
 
-  EXPECT_TRUE(manager->Delete(queued->job_id()).ok());
-  EXPECT_EQ(manager->Get(queued->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_TRUE(manager->Delete(Scope::All(), queued->job_id()).ok());
+  EXPECT_EQ(manager->Get(Scope::All(), queued->job_id()).status().code(), absl::StatusCode::kNotFound);
 }
 
 TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
@@ -579,16 +583,16 @@ TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1);
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok());
   ASSERT_TRUE(store.AwaitBlocked(1));
   EXPECT_EQ(GetOrDie(manager.get(), job->job_id()).state(), v1::JOB_STATE_RUNNING);
 
-  auto requested = manager->Cancel(job->job_id());
+  auto requested = manager->Cancel(Scope::All(), job->job_id());
   ASSERT_TRUE(requested.ok()) << requested.status();
   EXPECT_EQ(requested->state(), v1::JOB_STATE_RUNNING) << "cooperative: not stopped yet";
   EXPECT_TRUE(requested->cancel_requested());
-  auto again = manager->Cancel(job->job_id());
+  auto again = manager->Cancel(Scope::All(), job->job_id());
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->cancel_requested());
 
@@ -616,16 +620,16 @@ TEST(JobManager, CancelRunningTraceHeuristicJobMidSolve) {
   auto manager = StartOrDie(store.get(), /*workers=*/1);
   v1::JobSpec spec = TaxiSpec();
   spec.set_criterion(v1::CRITERION_TR_HEU);
-  auto job = manager->Submit(spec, "");
+  auto job = manager->Submit(Scope::All(), spec, "");
   ASSERT_TRUE(job.ok());
   std::atomic<bool> cancel_sent{false};
   absl::Status cancel_status;
   const absl::Time deadline = absl::Now() + kHangGuard;
-  const absl::Status st = manager->Watch(
+  const absl::Status st = manager->Watch(Scope::All(), 
       job->job_id(), 0,
       [&](const v1::JobEvent& e) {
         if (e.phase() == "bc" && !cancel_sent.exchange(true)) {
-          cancel_status = manager->Cancel(job->job_id()).status();
+          cancel_status = manager->Cancel(Scope::All(), job->job_id()).status();
         }
         return true;
       },
@@ -646,10 +650,10 @@ TEST(JobManager, CancelRunningTraceHeuristicJobMidSolve) {
 TEST(JobManager, CancelFinishedJobLeavesItUnchanged) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok());
   ASSERT_TRUE(WatchToEnd(manager.get(), job->job_id()).status.ok());
-  auto cancelled = manager->Cancel(job->job_id());
+  auto cancelled = manager->Cancel(Scope::All(), job->job_id());
   ASSERT_TRUE(cancelled.ok());
   EXPECT_EQ(cancelled->state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_FALSE(cancelled->cancel_requested());
@@ -660,11 +664,11 @@ TEST(JobManager, WatchStopsWhenTheCallerCancels) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1);
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok());
   ASSERT_TRUE(store.AwaitBlocked(1));
   int seen = 0;
-  const absl::Status st = manager->Watch(
+  const absl::Status st = manager->Watch(Scope::All(), 
       job->job_id(), 0,
       [&](const v1::JobEvent&) {
         ++seen;
@@ -704,7 +708,7 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
   auto manager = StartOrDie(store.get());
   v1::JobSpec spec;
   spec.set_dataset_id(info.dataset_id());
-  auto job = manager->Submit(spec, "");
+  auto job = manager->Submit(Scope::All(), spec, "");
   ASSERT_TRUE(job.ok()) << job.status();
   const Watched w = WatchToEnd(manager.get(), job->job_id());
   ASSERT_TRUE(w.status.ok()) << w.status;
@@ -724,7 +728,7 @@ TEST(JobManager, SubmitAfterShutdownIsUnavailable) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
   manager->Shutdown();
-  EXPECT_EQ(manager->Submit(TaxiSpec(), "").status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(manager->Submit(Scope::All(), TaxiSpec(), "").status().code(), absl::StatusCode::kUnavailable);
   manager->Shutdown();  // idempotent
 }
 
@@ -737,10 +741,10 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
     GatedStore store(sqlite.get());
     store.Close();
     auto manager = StartOrDie(&store, /*workers=*/1);
-    auto first = manager->Submit(TaxiSpec(), "first");
+    auto first = manager->Submit(Scope::All(), TaxiSpec(), "first");
     ASSERT_TRUE(first.ok());
     ASSERT_TRUE(store.AwaitBlocked(1));
-    auto second = manager->Submit(TaxiSpec(), "second");
+    auto second = manager->Submit(Scope::All(), TaxiSpec(), "second");
     ASSERT_TRUE(second.ok());
     first_id = first->job_id();
     second_id = second->job_id();
@@ -783,7 +787,7 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_EQ(result->table_size(), 501);
   // The request ids survived the restart too.
-  auto again = manager->Submit(TaxiSpec(), "first");
+  auto again = manager->Submit(Scope::All(), TaxiSpec(), "first");
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->job_id(), first_id);
 }

@@ -154,7 +154,7 @@ std::vector<std::string> JobIds(const std::vector<v1::Job>& jobs) {
 TEST(SqliteJobStore, OpensInMemory) {
   auto store = SqliteJobStore::Open(":memory:");
   ASSERT_TRUE(store.ok()) << store.status();
-  auto list = (*store)->ListDatasets("", 10);
+  auto list = (*store)->ListDatasets(Scope::All(), "", 10);
   ASSERT_TRUE(list.ok()) << list.status();
   EXPECT_TRUE(list->empty());
 }
@@ -207,7 +207,7 @@ TEST(SqliteJobStore, PutDatasetIsIdempotentByContentId) {
   ASSERT_TRUE(again.ok()) << again.status();
   EXPECT_FALSE(*again);
 
-  auto info = store->GetDatasetInfo(taxi.info.dataset_id());
+  auto info = store->GetDatasetInfo(Scope::All(), taxi.info.dataset_id());
   ASSERT_TRUE(info.ok()) << info.status();
   EXPECT_EQ(info->dataset_id(), taxi.info.dataset_id());
   EXPECT_EQ(info->num_steps(), taxi.info.num_steps());
@@ -221,9 +221,9 @@ TEST(SqliteJobStore, PutDatasetIsIdempotentByContentId) {
 
 TEST(SqliteJobStore, MissingDatasetIsNotFound) {
   auto store = OpenOrDie(":memory:");
-  EXPECT_EQ(store->GetDatasetInfo("sha256:00").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->GetDatasetInfo(Scope::All(), "sha256:00").status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(store->GetDatasetContent("sha256:00").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->DeleteDataset("sha256:00").code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->DeleteDataset(Scope::All(), "sha256:00").code(), absl::StatusCode::kNotFound);
 }
 
 TEST(SqliteJobStore, EmptyIdsAreInvalid) {
@@ -240,16 +240,16 @@ TEST(SqliteJobStore, ListDatasetsPagesInIdOrder) {
     v1::store::DatasetContent content;
     ASSERT_TRUE(store->PutDataset(SmallDataset(id, &content), content).ok());
   }
-  auto first = store->ListDatasets("", 3);
+  auto first = store->ListDatasets(Scope::All(), "", 3);
   ASSERT_TRUE(first.ok()) << first.status();
   ASSERT_EQ(first->size(), 3u);
   EXPECT_EQ((*first)[0].dataset_id(), "sha256:a");
   EXPECT_EQ((*first)[2].dataset_id(), "sha256:c");
-  auto rest = store->ListDatasets((*first)[2].dataset_id(), 3);
+  auto rest = store->ListDatasets(Scope::All(), (*first)[2].dataset_id(), 3);
   ASSERT_TRUE(rest.ok());
   ASSERT_EQ(rest->size(), 1u);
   EXPECT_EQ((*rest)[0].dataset_id(), "sha256:d");
-  auto all = store->ListDatasets("", 0);
+  auto all = store->ListDatasets(Scope::All(), "", 0);
   ASSERT_TRUE(all.ok());
   EXPECT_EQ(all->size(), 4u);
 }
@@ -260,17 +260,17 @@ TEST(SqliteJobStore, DeleteDatasetRefusedWhileQueuedOrRunningJobsUseIt) {
   const v1::DatasetInfo info = SmallDataset("sha256:d1", &content);
   ASSERT_TRUE(store->PutDataset(info, content).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_QUEUED)).ok());
-  absl::Status st = store->DeleteDataset("sha256:d1");
+  absl::Status st = store->DeleteDataset(Scope::All(), "sha256:d1");
   EXPECT_EQ(st.code(), absl::StatusCode::kFailedPrecondition) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("job-1"));
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_RUNNING)).ok());
-  EXPECT_EQ(store->DeleteDataset("sha256:d1").code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(store->DeleteDataset(Scope::All(), "sha256:d1").code(), absl::StatusCode::kFailedPrecondition);
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_SUCCEEDED)).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-2", "sha256:d1", v1::JOB_STATE_CANCELLED)).ok());
-  ASSERT_TRUE(store->DeleteDataset("sha256:d1").ok());
-  EXPECT_EQ(store->GetDatasetInfo("sha256:d1").status().code(), absl::StatusCode::kNotFound);
+  ASSERT_TRUE(store->DeleteDataset(Scope::All(), "sha256:d1").ok());
+  EXPECT_EQ(store->GetDatasetInfo(Scope::All(), "sha256:d1").status().code(), absl::StatusCode::kNotFound);
 }
 
 // ------------------------------------------------------------ jobs
@@ -300,7 +300,7 @@ TEST(SqliteJobStore, RequestIdIsUniqueAcrossJobs) {
   const absl::Status st = store->PutJob(MakeJob("job-2", "sha256:y", v1::JOB_STATE_QUEUED, "req"));
   EXPECT_EQ(st.code(), absl::StatusCode::kAlreadyExists) << st;
   // The holder is untouched and the other job was not written.
-  auto holder = store->FindJobByRequestId("req");
+  auto holder = store->FindJobByRequestId("", "req");
   ASSERT_TRUE(holder.ok()) << holder.status();
   ASSERT_TRUE(holder->has_value());
   EXPECT_EQ((*holder)->job_id(), "job-1");
@@ -308,10 +308,10 @@ TEST(SqliteJobStore, RequestIdIsUniqueAcrossJobs) {
   // Jobs without a request_id never conflict.
   EXPECT_TRUE(store->PutJob(MakeJob("job-3", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
   EXPECT_TRUE(store->PutJob(MakeJob("job-4", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
-  auto none = store->FindJobByRequestId("other");
+  auto none = store->FindJobByRequestId("", "other");
   ASSERT_TRUE(none.ok());
   EXPECT_FALSE(none->has_value());
-  auto empty = store->FindJobByRequestId("");
+  auto empty = store->FindJobByRequestId("", "");
   ASSERT_TRUE(empty.ok());
   EXPECT_FALSE(empty->has_value());
 }
@@ -323,19 +323,19 @@ TEST(SqliteJobStore, ListJobsFiltersAndPages) {
   ASSERT_TRUE(store->PutJob(MakeJob("job-2", "sha256:b", v1::JOB_STATE_QUEUED)).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-4", "sha256:b", v1::JOB_STATE_RUNNING)).ok());
 
-  auto all = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto all = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(all.ok()) << all.status();
   EXPECT_THAT(JobIds(*all), ElementsAre("job-1", "job-2", "job-3", "job-4"));
-  auto queued = store->ListJobs(v1::JOB_STATE_QUEUED, "", "", 10);
+  auto queued = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "", "", 10);
   ASSERT_TRUE(queued.ok());
   EXPECT_THAT(JobIds(*queued), ElementsAre("job-2", "job-3"));
-  auto of_b = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "sha256:b", "", 10);
+  auto of_b = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "sha256:b", "", 10);
   ASSERT_TRUE(of_b.ok());
   EXPECT_THAT(JobIds(*of_b), ElementsAre("job-2", "job-4"));
-  auto queued_a = store->ListJobs(v1::JOB_STATE_QUEUED, "sha256:a", "", 10);
+  auto queued_a = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "sha256:a", "", 10);
   ASSERT_TRUE(queued_a.ok());
   EXPECT_THAT(JobIds(*queued_a), ElementsAre("job-3"));
-  auto page = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "job-1", 2);
+  auto page = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "job-1", 2);
   ASSERT_TRUE(page.ok());
   EXPECT_THAT(JobIds(*page), ElementsAre("job-2", "job-3"));
 }
@@ -440,7 +440,7 @@ TEST(SqliteJobStore, ConcurrentWritersAndReaders) {
                       .ok());
       for (int i = 1; i <= kEvents; ++i) {
         ASSERT_TRUE(store->AppendEvent(MakeEvent(id, i, "select")).ok());
-        ASSERT_TRUE(store->ListJobs(v1::JOB_STATE_RUNNING, "", "", 0).ok());
+        ASSERT_TRUE(store->ListJobs(Scope::All(), v1::JOB_STATE_RUNNING, "", "", 0).ok());
       }
     });
   }
@@ -480,10 +480,10 @@ TEST(SqliteJobStore, DataSurvivesClosingAndReopening) {
   auto created = store->PutDataset(taxi.info, taxi.content);
   ASSERT_TRUE(created.ok());
   EXPECT_FALSE(*created);
-  auto job = store->FindJobByRequestId("r1");
+  auto job = store->FindJobByRequestId("", "r1");
   ASSERT_TRUE(job.ok() && job->has_value());
   EXPECT_EQ((*job)->job_id(), "job-1");
-  auto queued = store->ListJobs(v1::JOB_STATE_QUEUED, "", "", 0);
+  auto queued = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "", "", 0);
   ASSERT_TRUE(queued.ok());
   EXPECT_THAT(JobIds(*queued), ElementsAre("job-2"));
   auto events = store->ListEvents("job-1", 0);
@@ -495,7 +495,7 @@ TEST(SqliteJobStore, DataSurvivesClosingAndReopening) {
   ASSERT_TRUE(got.ok());
   EXPECT_EQ(Bytes(*got), Bytes(result));
   // The schema survives too: the dataset is still protected by job-2.
-  EXPECT_EQ(store->DeleteDataset(taxi.info.dataset_id()).code(),
+  EXPECT_EQ(store->DeleteDataset(Scope::All(), taxi.info.dataset_id()).code(),
             absl::StatusCode::kFailedPrecondition);
 }
 

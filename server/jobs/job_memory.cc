@@ -1,0 +1,129 @@
+#include "server/jobs/job_memory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace crirl::jobs {
+namespace {
+
+constexpr double kDouble = 8.0;
+// Matches core's defaults (CrIrlOptions::max_dense_pairs,
+// max_cached_hessian_doubles): the core refuses more dense pairs itself
+// right after the occupancy phase, and caches M_e only up to this size.
+constexpr double kMaxDensePairs = 6000;
+constexpr double kMaxCachedHessianDoubles = double(int64_t{1} << 27);
+
+std::string Dims(double a, double b) { return absl::StrFormat("%.0f x %.0f", a, b); }
+
+}  // namespace
+
+const JobMemoryTerm& JobMemoryEstimate::Largest() const {
+  return *std::max_element(terms.begin(), terms.end(),
+                           [](const JobMemoryTerm& a, const JobMemoryTerm& b) {
+                             return a.bytes < b.bytes;
+                           });
+}
+
+std::string FormatBytes(double bytes) {
+  if (bytes >= double(int64_t{1} << 30)) return absl::StrFormat("%.1f GiB", bytes / (1 << 30));
+  if (bytes >= double(1 << 20)) return absl::StrFormat("%.1f MiB", bytes / (1 << 20));
+  return absl::StrFormat("%.0f KiB", std::ceil(bytes / 1024));
+}
+
+JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::JobSpec& spec) {
+  JobMemoryEstimate e;
+  auto add = [&](std::string field, std::string what, double bytes) {
+    e.terms.push_back({std::move(field), std::move(what), bytes});
+    e.total_bytes += bytes;
+  };
+  const v1::DatasetHeader& h = dataset.header();
+  const double n = std::max<double>(1, dataset.num_steps());
+  const double episodes = std::max<double>(1, dataset.num_episodes());
+  // The stored blob, the parsed content and the core's dataset.
+  add("dataset", absl::StrCat("dataset copies: 3 x ", dataset.size_bytes(), " bytes"),
+      3.0 * std::max<double>(0, dataset.size_bytes()));
+
+  if (h.has_continuous()) {
+    const double ds = std::max(1, h.continuous().state_dim());
+    const double da = std::max(1, h.continuous().action_dim());
+    const bool diagonal = spec.gaussian_linear().diagonal();
+    const double p = diagonal ? std::min(ds, da) : ds * da;
+    add("header.continuous.action_dim",
+        absl::StrCat("policy covariance and its factors: 4 x ", Dims(da, da), " doubles"),
+        4 * da * da * kDouble);
+    add("header.continuous.state_dim",
+        absl::StrCat("policy parameters (Gaussian gain): ", Dims(p, p),
+                     " doubles for the fit and the Hessian, 4 copies"),
+        4 * p * p * kDouble);
+    add("dataset.num_steps",
+        absl::StrCat("samples x parameters (scores, ECO-Q/ECO-R range): 4 x ", Dims(n, p),
+                     " doubles"),
+        4 * n * p * kDouble);
+    add("dataset.num_episodes",
+        absl::StrCat("per-episode Hessian terms: ", episodes, " x ", Dims(p, p), " doubles"),
+        episodes * p * p * kDouble);
+    const double k = std::max({2, spec.knn().neighbors(), spec.knn().penalty_neighbors(), 5});
+    add("spec.knn.neighbors",
+        absl::StrCat("k-NN index and neighbour lists: ", Dims(n, ds + da + 3 * k), " doubles"),
+        n * (ds + da + 3 * k) * kDouble);
+    return e;
+  }
+
+  const double s = std::max(1, h.finite().num_states());
+  const double a = std::max(1, h.finite().num_actions());
+  const bool tabular = h.finite().state_features_size() == 0;
+  const double f = tabular ? s : std::max(1, h.finite().state_features(0).values_size());
+  add(tabular ? "header.finite.num_states" : "header.finite.state_features",
+      absl::StrCat(tabular ? "tabular policy features (identity): " : "policy features: ",
+                   Dims(s, f), " doubles, 2 copies"),
+      2 * s * f * kDouble);
+  add("header.finite.num_actions",
+      absl::StrCat("policy and reward tables (num_states x num_actions): 4 x ", Dims(s, a),
+                   " doubles"),
+      4 * s * a * kDouble);
+  const double params = a * f;
+  add("header.finite.num_states",
+      absl::StrCat("policy parameters (num_actions x features) for behavioural cloning: 16 x ",
+                   params, " doubles"),
+      16 * params * kDouble);
+  // Visited pairs and the parameters active on them.
+  const double pairs = std::min(n, s * a);
+  const double k = a * std::min(f, tabular ? std::min(s, n) : f);
+  add("dataset.num_steps",
+      absl::StrCat("scores over visited pairs: ", Dims(pairs, k), " doubles, plus ", pairs,
+                   " x ", Dims(a, a), " action Hessians"),
+      pairs * (k + a * a + a) * kDouble);
+  const bool dense = spec.criterion() == v1::CRITERION_TR_HEU ||
+                     spec.solver() == v1::SOLVER_PATH_DENSE;
+  if (dense) {
+    const double d = std::min(pairs, kMaxDensePairs);
+    add("spec.solver",
+        absl::StrCat("dense ECO-Q/ECO-R bases: 6 x ", Dims(d, d), " doubles"), 6 * d * d * kDouble);
+  } else {
+    const double r = std::min(pairs, k);
+    add("spec.solver",
+        absl::StrCat("reduced ECO-R projector: 4 x ", Dims(pairs, r), " doubles"),
+        4 * pairs * r * kDouble);
+  }
+  const double hk = std::min(k, pairs * a);
+  add("dataset.num_episodes",
+      absl::StrCat("Hessian estimator: 6 x ", Dims(hk, hk), " doubles plus the per-episode cache"),
+      (6 * hk * hk + std::min(episodes * hk * hk, kMaxCachedHessianDoubles)) * kDouble);
+  return e;
+}
+
+absl::Status CheckJobMemory(const JobMemoryEstimate& estimate, int64_t limit_bytes) {
+  if (limit_bytes <= 0 || estimate.total_bytes <= double(limit_bytes)) return absl::OkStatus();
+  const JobMemoryTerm& big = estimate.Largest();
+  return absl::ResourceExhaustedError(absl::StrCat(
+      big.field, ": the job would need about ", FormatBytes(estimate.total_bytes),
+      " of memory, more than the server's limit of ", FormatBytes(double(limit_bytes)),
+      " (--max_job_memory_mb); the largest part is ", big.what, " = ", FormatBytes(big.bytes),
+      ". Use a smaller domain or fewer samples, or ask the operator to raise the limit"));
+}
+
+}  // namespace crirl::jobs

@@ -1,0 +1,28 @@
+// Client-supplied strings on their way into a log line: capped and escaped,
+// so a 1 MiB id costs a few hundred bytes of log and a newline or an escape
+// sequence in an id cannot forge or garble a line.
+#ifndef CRIRL_SERVER_JOBS_SAFE_LOG_H_
+#define CRIRL_SERVER_JOBS_SAFE_LOG_H_
+
+#include <cstddef>
+#include <string>
+
+#include "absl/strings/escaping.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
+
+namespace crirl::jobs {
+
+// The first `max_bytes` bytes of `s` with control characters, quotes,
+// backslashes and non-ASCII bytes C-escaped (\n, \x1b, ...), and
+// "...(N bytes)" when cut.
+inline std::string SafeForLog(absl::string_view s, size_t max_bytes = 128) {
+  const bool cut = s.size() > max_bytes;
+  std::string out = absl::CHexEscape(cut ? s.substr(0, max_bytes) : s);
+  if (cut) absl::StrAppend(&out, "...(", s.size(), " bytes)");
+  return out;
+}
+
+}  // namespace crirl::jobs
+
+#endif  // CRIRL_SERVER_JOBS_SAFE_LOG_H_

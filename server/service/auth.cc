@@ -1,0 +1,130 @@
+#include "server/service/auth.h"
+
+#include <openssl/crypto.h>
+#include <openssl/evp.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "core/status_macros.h"
+
+namespace crirl::service {
+namespace {
+
+std::array<unsigned char, 32> Sha256(absl::string_view bytes) {
+  std::array<unsigned char, 32> out{};
+  unsigned int length = 0;
+  EVP_Digest(bytes.data(), bytes.size(), out.data(), &length, EVP_sha256(), nullptr);
+  return out;
+}
+
+constexpr size_t kMaxTokenLength = 4096;
+
+}  // namespace
+
+absl::StatusOr<std::vector<TokenAuthenticator::Entry>> TokenAuthenticator::Parse(
+    const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError(absl::StrCat("--auth_tokens_file: cannot read '", path, "'"));
+  std::vector<Entry> entries;
+  std::set<std::array<unsigned char, 32>> seen;
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    const absl::string_view trimmed = absl::StripAsciiWhitespace(line);
+    if (trimmed.empty() || absl::StartsWith(trimmed, "#")) continue;
+    const std::vector<absl::string_view> fields =
+        absl::StrSplit(trimmed, absl::ByAnyChar(" \t"), absl::SkipEmpty());
+    const std::string where = absl::StrCat(path, ":", line_number);
+    if (fields.size() < 2 || fields.size() > 3) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where, ": expected \"TOKEN TENANT [ROLE]\", found ", fields.size(), " field(s)"));
+    }
+    if (fields[0].size() < 16 || fields[0].size() > kMaxTokenLength) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ": the token must have 16 to ", kMaxTokenLength, " characters"));
+    }
+    Entry e;
+    e.digest = Sha256(fields[0]);
+    e.principal.tenant = std::string(fields[1]);
+    if (fields.size() == 3) {
+      if (fields[2] == "admin") {
+        e.principal.admin = true;
+      } else if (fields[2] != "user") {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ": role '", fields[2], "' is not user or admin"));
+      }
+    }
+    if (!seen.insert(e.digest).second) {
+      return absl::InvalidArgumentError(absl::StrCat(where, ": the token repeats an earlier one"));
+    }
+    entries.push_back(std::move(e));
+  }
+  if (entries.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--auth_tokens_file: '", path, "' has no tokens (nobody could call)"));
+  }
+  return entries;
+}
+
+absl::StatusOr<std::unique_ptr<TokenAuthenticator>> TokenAuthenticator::FromFile(
+    const std::string& path) {
+  std::unique_ptr<TokenAuthenticator> auth(new TokenAuthenticator(path));
+  CRIRL_RETURN_IF_ERROR(auth->Reload());
+  return auth;
+}
+
+absl::Status TokenAuthenticator::Reload() {
+  CRIRL_ASSIGN_OR_RETURN(std::vector<Entry> entries, Parse(path_));
+  absl::MutexLock lock(&mu_);
+  entries_ = std::move(entries);
+  return absl::OkStatus();
+}
+
+int32_t TokenAuthenticator::size() const {
+  absl::MutexLock lock(&mu_);
+  return static_cast<int32_t>(entries_.size());
+}
+
+absl::StatusOr<Principal> TokenAuthenticator::Authenticate(
+    const std::string& authorization) const {
+  constexpr absl::string_view kBearer = "Bearer ";
+  if (authorization.empty()) {
+    return absl::UnauthenticatedError(
+        "authorization: this server needs a bearer token (metadata \"authorization: Bearer "
+        "<token>\"; the CLI takes --token or CRIRL_TOKEN)");
+  }
+  if (!absl::StartsWithIgnoreCase(authorization, kBearer) ||
+      authorization.size() > kBearer.size() + kMaxTokenLength) {
+    return absl::UnauthenticatedError("authorization: not \"Bearer <token>\"");
+  }
+  const std::array<unsigned char, 32> digest =
+      Sha256(absl::string_view(authorization).substr(kBearer.size()));
+  absl::MutexLock lock(&mu_);
+  const Entry* match = nullptr;
+  // Every entry is compared: no early exit.
+  for (const Entry& e : entries_) {
+    if (CRYPTO_memcmp(e.digest.data(), digest.data(), digest.size()) == 0) match = &e;
+  }
+  if (match == nullptr) return absl::UnauthenticatedError("authorization: unknown token");
+  return match->principal;
+}
+
+absl::StatusOr<Principal> Authenticate(const TokenAuthenticator* auth,
+                                       const grpc::ServerContext& context) {
+  if (auth == nullptr) return Principal{"", true};
+  const auto& metadata = context.client_metadata();
+  const auto it = metadata.find("authorization");
+  const std::string value =
+      it == metadata.end() ? std::string() : std::string(it->second.data(), it->second.size());
+  return auth->Authenticate(value);
+}
+
+}  // namespace crirl::service
