@@ -11,6 +11,15 @@ endif()
 
 option(CRIRL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CRIRL_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+# AddressSanitizer + UndefinedBehaviorSanitizer for every target (use a
+# separate build directory; deploy/sanitize.sh runs the service and jobs
+# tests under it).
+option(CRIRL_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(CRIRL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(absl REQUIRED)

@@ -13,7 +13,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
   libsqlite3-dev libnanoflann-dev libssl-dev
   libdsdp-dev libglpk-dev liblapack-dev libblas-dev
-  python3 python3-grpcio python3-protobuf
+  python3 python3-grpcio python3-protobuf openssl
 )
 
 missing=()

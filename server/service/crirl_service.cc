@@ -14,6 +14,7 @@
 
 #include <exception>
 #include <new>
+#include <stdexcept>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/escaping.h"

@@ -141,6 +141,25 @@ std::vector<WeightedPair> SeparableSamples() {
   return samples;
 }
 
+// Every CG iteration polls the callback: a cancel ends the fit at once.
+TEST(BehavioralCloning, CancelInsideTheFitIsCancelledAfterOneMoreIteration) {
+  auto policy = BoltzmannPolicy::CreateTabular(kStates, kActions, 0.0);
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  int polls = 0;
+  auto full = FitBoltzmann(*policy, SeparableSamples(), BcOptions{}, [&](const Progress& p) {
+    EXPECT_EQ(p.phase, "bc");
+    ++polls;
+    return true;
+  });
+  ASSERT_TRUE(full.ok()) << full.status();
+  EXPECT_GE(polls, full->summary.iterations);
+  int seen = 0;
+  auto cancelled = FitBoltzmann(*policy, SeparableSamples(), BcOptions{},
+                                [&](const Progress&) { return ++seen < 3; });
+  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(seen, 3);
+}
+
 TEST(BehavioralCloning, UnregularisedFitSaturatesOnSeparableData) {
   auto policy = BoltzmannPolicy::CreateTabular(kStates, kActions, 0.0);
   ASSERT_TRUE(policy.ok()) << policy.status();

@@ -132,6 +132,26 @@ TEST(SecondOrderSdp, TraceOptMatchesHandSolvedDiagonalCase) {
   EXPECT_LE(r->summary.dual_objective, r->summary.primal_objective + 1e-9);
 }
 
+// DSDP's monitor polls the callback once per interior-point iteration, so a
+// cancelled job stops inside the solve rather than after it.
+TEST(SecondOrderSdp, ProgressIsPolledEveryIterationAndCancelStopsTheSolve) {
+  int calls = 0;
+  auto counted = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt, {},
+                                     [&](const Progress& p) {
+                                       EXPECT_EQ(p.phase, "select");
+                                       ++calls;
+                                       return true;
+                                     });
+  ASSERT_TRUE(counted.ok()) << counted.status();
+  EXPECT_GE(calls, counted->summary.iterations);
+  EXPECT_GT(counted->summary.iterations, 2);
+  int before_stop = 0;
+  auto cancelled = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt, {},
+                                       [&](const Progress&) { return ++before_stop < 2; });
+  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled) << cancelled.status();
+  EXPECT_EQ(before_stop, 2) << "DSDP stops at the iteration after the refusal";
+}
+
 TEST(SecondOrderSdp, MaxEigenvalueOptMatchesHandSolvedDiagonalCase) {
   auto r = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kMaxEigenvalueOpt);
   ASSERT_TRUE(r.ok()) << r.status();

@@ -9,7 +9,12 @@ EvaluateReward agrees with the table. Also checks grpc.health.v1 Check
 {status: SERVING} encodes as b"\\x08\\x01") and that gamma = 1.5 is refused
 with INVALID_ARGUMENT naming "gamma".
 
-Usage: python_client_test.py STUBS_DIR HOST:PORT
+With CA_FILE TOKEN_A TOKEN_B (a server with --tls_cert and
+--auth_tokens_file) it instead checks the secure round trip: TLS channel +
+bearer token upload and list, UNAUTHENTICATED without a token, and tenant B
+seeing NOT_FOUND for tenant A's dataset.
+
+Usage: python_client_test.py STUBS_DIR HOST:PORT [CA_FILE TOKEN_A TOKEN_B]
 Prints "N passed, M failed"; exits non-zero on failure.
 """
 import random
@@ -64,7 +69,36 @@ def upload_requests(gamma, steps, chunks=3):
         yield pb.UploadDatasetRequest(chunk=pb.StepChunk(finite_steps=steps[i:i + size]))
 
 
+def secure_main(ca_file, token_a, token_b):
+    with open(ca_file, "rb") as f:
+        creds = grpc.ssl_channel_credentials(root_certificates=f.read())
+    channel = grpc.secure_channel(ADDRESS, creds)
+    grpc.channel_ready_future(channel).result(timeout=TIMEOUT)
+    stub = pb_grpc.CrIrlStub(channel)
+    auth_a = [("authorization", "Bearer " + token_a)]
+    auth_b = [("authorization", "Bearer " + token_b)]
+    up = stub.UploadDataset(upload_requests(0.9, chain_steps()), timeout=TIMEOUT, metadata=auth_a)
+    check("tls-upload", up.dataset.dataset_id.startswith("sha256:") and up.dataset.tenant == "a",
+          str(up.dataset.tenant))
+    listed = stub.ListDatasets(pb.ListDatasetsRequest(), timeout=TIMEOUT, metadata=auth_a)
+    check("tls-list", len(listed.datasets) == 1, str(len(listed.datasets)))
+    try:
+        stub.ListDatasets(pb.ListDatasetsRequest(), timeout=TIMEOUT)
+        check("tls-no-token", False, "listing without a token succeeded")
+    except grpc.RpcError as e:
+        check("tls-no-token", e.code() == grpc.StatusCode.UNAUTHENTICATED, f"{e.code()}")
+    try:
+        stub.GetDataset(pb.GetDatasetRequest(dataset_id=up.dataset.dataset_id), timeout=TIMEOUT,
+                        metadata=auth_b)
+        check("tls-other-tenant", False, "tenant b read tenant a's dataset")
+    except grpc.RpcError as e:
+        check("tls-other-tenant", e.code() == grpc.StatusCode.NOT_FOUND, f"{e.code()}")
+
+
 def main():
+    if len(sys.argv) > 5:
+        secure_main(sys.argv[3], sys.argv[4], sys.argv[5])
+        return
     channel = grpc.insecure_channel(ADDRESS)
     grpc.channel_ready_future(channel).result(timeout=TIMEOUT)
     stub = pb_grpc.CrIrlStub(channel)

@@ -761,7 +761,7 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
 
     const v1::Job interrupted = GetOrDie(manager.get(), first_id);
     EXPECT_EQ(interrupted.state(), v1::JOB_STATE_QUEUED) << "not CANCELLED";
-    EXPECT_EQ(interrupted.attempts(), 1);
+    EXPECT_EQ(interrupted.attempts(), 0) << "a shutdown does not use an attempt";
     EXPECT_FALSE(interrupted.has_start_time());
     EXPECT_EQ(GetOrDie(manager.get(), second_id).state(), v1::JOB_STATE_QUEUED);
   }
@@ -777,7 +777,7 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
   const v1::Job first = GetOrDie(manager.get(), first_id);
   const v1::Job second = GetOrDie(manager.get(), second_id);
   EXPECT_EQ(first.state(), v1::JOB_STATE_SUCCEEDED);
-  EXPECT_EQ(first.attempts(), 2);
+  EXPECT_EQ(first.attempts(), 1);
   EXPECT_EQ(second.state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(second.attempts(), 1);
   // One worker, creation order: the first job started first.
@@ -848,6 +848,100 @@ TEST(JobManager, StartRequeuesJobsFoundRunningAfterACrash) {
   EXPECT_EQ(cancelled.state(), v1::JOB_STATE_CANCELLED);
   EXPECT_EQ(cancelled.error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
   EXPECT_EQ(cancelled.attempts(), 1) << "not run again";
+}
+
+// A job the process died under max_attempts times ends FAILED instead of
+// killing every restart; one below the cap runs once more.
+TEST(JobManager, AJobThatKeptKillingItsProcessEndsFailedNotInALoop) {
+  TempDir dir;
+  const std::string path = dir.File("loop.db");
+  const std::string doomed = "job-0000000000000001";
+  const std::string last_chance = "job-0000000000000002";
+  {
+    auto store = OpenStore(path);
+    for (const auto& [id, attempts] : {std::pair{doomed, 3}, std::pair{last_chance, 2}}) {
+      v1::Job job;
+      job.set_job_id(id);
+      *job.mutable_spec() = TaxiSpec();
+      job.set_state(v1::JOB_STATE_RUNNING);
+      job.set_attempts(attempts);
+      job.set_phase("hessian");
+      ASSERT_TRUE(store->PutJob(job).ok());
+      v1::JobEvent e;
+      e.set_job_id(id);
+      e.set_sequence(1);
+      e.set_state(v1::JOB_STATE_RUNNING);
+      ASSERT_TRUE(store->AppendEvent(e).ok());
+    }
+  }
+  auto store = SqliteJobStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status();
+  JobManagerOptions options;
+  options.workers = 1;
+  options.max_attempts = 3;
+  auto manager = JobManager::Start(store->get(), options);
+  ASSERT_TRUE(manager.ok()) << manager.status();
+  const v1::Job failed = GetOrDie(manager->get(), doomed);
+  EXPECT_EQ(failed.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(failed.error().code(), static_cast<int32_t>(absl::StatusCode::kAborted));
+  EXPECT_THAT(failed.error().message(), HasSubstr("3 time(s)"));
+  EXPECT_THAT(failed.error().message(), HasSubstr("phase 'hessian'"));
+  EXPECT_THAT(failed.error().message(), HasSubstr("--max_attempts = 3"));
+  ASSERT_TRUE(WatchToEnd(manager->get(), last_chance).status.ok());
+  const v1::Job ran = GetOrDie(manager->get(), last_chance);
+  EXPECT_EQ(ran.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(ran.attempts(), 3);
+}
+
+// Tenants: a job is NOT_FOUND outside its tenant's scope, request ids are
+// per tenant, and Scope::All sees every tenant's jobs.
+TEST(JobManager, JobsAreScopedByTenant) {
+  TempDir dir;
+  auto store = OpenStore(dir.File("tenants.db"));
+  v1::DatasetInfo b_info = Taxi().info;
+  b_info.set_tenant("b");
+  ASSERT_TRUE(store->PutDataset(b_info, Taxi().content).ok());
+  auto manager = StartOrDie(store.get(), /*workers=*/1);
+  const Scope b = Scope::Tenant("b"), c = Scope::Tenant("c");
+  auto job = manager->Submit(b, TaxiSpec(), "r");
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->tenant(), "b");
+  EXPECT_EQ(manager->Get(c, job->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Cancel(c, job->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Delete(c, job->job_id()).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Watch(c, job->job_id(), 0, [](const v1::JobEvent&) { return true; },
+                           nullptr)
+                .code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Submit(c, TaxiSpec(), "r").status().code(), absl::StatusCode::kNotFound)
+      << "c has no copy of the dataset";
+  auto again = manager->Submit(b, TaxiSpec(), "r");
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->job_id(), job->job_id());
+  auto mine = manager->Submit(Scope::All(""), TaxiSpec(), "r");
+  ASSERT_TRUE(mine.ok()) << mine.status();
+  EXPECT_NE(mine->job_id(), job->job_id()) << "request ids are per tenant";
+  EXPECT_TRUE(manager->Get(Scope::All(), job->job_id()).ok());
+  auto of_b = store->ListJobs(b, v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  ASSERT_TRUE(of_b.ok());
+  EXPECT_EQ(of_b->size(), 1u);
+}
+
+// The memory estimate refuses before anything is converted or stored.
+TEST(JobManager, SubmitRefusesAJobWhoseEstimatedMemoryExceedsTheLimit) {
+  TempDir dir;
+  auto store = OpenStore(dir.File("memory.db"));
+  JobManagerOptions options;
+  options.max_job_memory_bytes = int64_t{1} << 20;  // 1 MiB: Taxi needs more
+  auto manager = JobManager::Start(store.get(), options);
+  ASSERT_TRUE(manager.ok());
+  const absl::Status st = (*manager)->Submit(Scope::All(), TaxiSpec(), "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kResourceExhausted) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("--max_job_memory_mb"));
+  EXPECT_THAT(std::string(st.message()), HasSubstr("1.0 MiB"));
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  ASSERT_TRUE(listed.ok());
+  EXPECT_TRUE(listed->empty());
 }
 
 }  // namespace

@@ -316,6 +316,71 @@ TEST(SqliteJobStore, RequestIdIsUniqueAcrossJobs) {
   EXPECT_FALSE(empty->has_value());
 }
 
+// Tenancy contract (job_store.h): datasets keyed by (tenant, id), request
+// ids per tenant, rows outside the scope NOT_FOUND.
+TEST(SqliteJobStore, TenantsHoldTheirOwnCopiesAndRequestIds) {
+  auto store = OpenOrDie(":memory:");
+  const TaxiContent& taxi = Taxi();
+  v1::DatasetInfo a = taxi.info, b = taxi.info;
+  a.set_tenant("a");
+  b.set_tenant("b");
+  EXPECT_TRUE(*store->PutDataset(a, taxi.content));
+  EXPECT_TRUE(*store->PutDataset(b, taxi.content)) << "b's copy is a row of its own";
+  EXPECT_FALSE(*store->PutDataset(b, taxi.content));
+  const std::string id = taxi.info.dataset_id();
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("a"), id)->tenant(), "a");
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("c"), id).status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->ListDatasets(Scope::Tenant("b"), "", 0)->size(), 1u);
+  EXPECT_EQ(store->ListDatasets(Scope::All(), "", 0)->size(), 2u);
+  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("c"), id).code(), absl::StatusCode::kNotFound);
+  ASSERT_TRUE(store->DeleteDataset(Scope::Tenant("a"), id).ok());
+  EXPECT_TRUE(store->GetDatasetInfo(Scope::Tenant("b"), id).ok()) << "b's copy stays";
+  EXPECT_TRUE(store->GetDatasetContent(id).ok());
+
+  v1::Job ja = MakeJob("job-1", id, v1::JOB_STATE_QUEUED, "req");
+  ja.set_tenant("a");
+  v1::Job jb = MakeJob("job-2", id, v1::JOB_STATE_QUEUED, "req");
+  jb.set_tenant("b");
+  ASSERT_TRUE(store->PutJob(ja).ok());
+  ASSERT_TRUE(store->PutJob(jb).ok()) << "the same request id in another tenant";
+  EXPECT_EQ((*store->FindJobByRequestId("b", "req"))->job_id(), "job-2");
+  EXPECT_FALSE(store->FindJobByRequestId("c", "req")->has_value());
+  EXPECT_EQ(store->ListJobs(Scope::Tenant("a"), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 1u);
+  EXPECT_EQ(store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 2u);
+  // b's queued job holds b's copy; a's delete of a copy it no longer has is NOT_FOUND.
+  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("b"), id).code(),
+            absl::StatusCode::kFailedPrecondition);
+}
+
+// A version-1 file (before tenants) is migrated in place: its rows belong
+// to tenant "".
+TEST(SqliteJobStore, VersionOneStoreIsMigratedToTenants) {
+  TempDir dir;
+  const std::string path = dir.File("v1.db");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  const char* v1_schema = R"sql(
+    CREATE TABLE datasets (id TEXT PRIMARY KEY NOT NULL, info BLOB NOT NULL,
+                           content BLOB NOT NULL, created INTEGER NOT NULL);
+    CREATE TABLE jobs (id TEXT PRIMARY KEY NOT NULL, request_id TEXT UNIQUE,
+                       dataset_id TEXT NOT NULL, state INTEGER NOT NULL, info BLOB NOT NULL);
+    CREATE TABLE events (job_id TEXT NOT NULL, seq INTEGER NOT NULL, event BLOB NOT NULL,
+                         PRIMARY KEY (job_id, seq)) WITHOUT ROWID;
+    CREATE TABLE results (job_id TEXT PRIMARY KEY NOT NULL, result BLOB NOT NULL);
+    INSERT INTO jobs VALUES ('job-old', 'req-old', 'sha256:x', 3, x'');
+    PRAGMA user_version = 1;
+  )sql";
+  ASSERT_EQ(sqlite3_exec(db, v1_schema, nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  auto store = OpenOrDie(path);
+  ASSERT_NE(store, nullptr);
+  auto found = store->FindJobByRequestId("", "req-old");
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_TRUE(found->has_value());
+  EXPECT_EQ(store->ListJobs(Scope::Tenant(""), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 1u);
+}
+
 TEST(SqliteJobStore, ListJobsFiltersAndPages) {
   auto store = OpenOrDie(":memory:");
   ASSERT_TRUE(store->PutJob(MakeJob("job-3", "sha256:a", v1::JOB_STATE_QUEUED)).ok());

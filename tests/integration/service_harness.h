@@ -1,0 +1,208 @@
+// A real crirl service on 127.0.0.1:0 assembled as server/main.cc does
+// (SQLite store -> job manager -> service with bearer tokens -> gRPC server
+// with the parse-failure interceptor, health service and optional TLS), for
+// the security and fuzz tests. Temp files live in a per-test directory.
+#ifndef CRIRL_TESTS_INTEGRATION_SERVICE_HARNESS_H_
+#define CRIRL_TESTS_INTEGRATION_SERVICE_HARNESS_H_
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <gtest/gtest.h>
+
+#include "client/lib/client.h"
+#include "core/trajectory.h"
+#include "server/jobs/job_manager.h"
+#include "server/jobs/sqlite_job_store.h"
+#include "server/service/auth.h"
+#include "server/service/crirl_service.h"
+#include "server/service/rpc_interceptor.h"
+
+namespace crirl::testing_support {
+
+inline std::string ReadAll(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+// A fresh directory under /tmp, removed at destruction.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    path_ = std::filesystem::temp_directory_path() /
+            ("crirl_" + tag + "_" + std::to_string(getpid()) + "_" +
+             std::to_string(std::random_device{}()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  std::filesystem::path File(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Tokens of the tests' tenants.
+inline constexpr char kTokenA[] = "token-of-tenant-a-0123456789";
+inline constexpr char kTokenB[] = "token-of-tenant-b-0123456789";
+inline constexpr char kTokenAdmin[] = "token-of-the-operator-0123456789";
+
+struct HarnessOptions {
+  bool auth = true;   // tokens file with tenants a, b and an admin
+  bool tls = false;   // self-signed certificate made with the openssl CLI
+  jobs::JobManagerOptions jobs;
+  service::ServiceOptions service;
+};
+
+class ServiceHarness {
+ public:
+  static std::unique_ptr<ServiceHarness> Start(const HarnessOptions& options) {
+    std::unique_ptr<ServiceHarness> h(new ServiceHarness(options));
+    if (!h->Init()) return nullptr;
+    return h;
+  }
+  ~ServiceHarness() {
+    if (server_) server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+    server_.reset();
+    if (manager_) manager_->Shutdown();
+    manager_.reset();
+    service_.reset();
+    store_.reset();
+  }
+
+  std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
+  std::string ca_file() const { return dir_.File("cert.pem").string(); }
+  jobs::SqliteJobStore& store() { return *store_; }
+  std::shared_ptr<grpc::Channel> Channel(bool tls) const {
+    std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
+    if (tls) {
+      grpc::SslCredentialsOptions ssl;
+      ssl.pem_root_certs = ReadAll(ca_file());
+      creds = grpc::SslCredentials(ssl);
+    }
+    return grpc::CreateChannel(target(), creds);
+  }
+
+  std::unique_ptr<client::Client> Connect(const std::string& token, bool tls) const {
+    client::ClientOptions o;
+    o.timeout = std::chrono::seconds(60);
+    o.watch_timeout = std::chrono::seconds(120);
+    o.token = token;
+    if (tls) o.tls_ca_file = ca_file();
+    auto c = client::Client::Connect(target(), o);
+    EXPECT_TRUE(c.ok()) << c.status();
+    return c.ok() ? std::move(*c) : nullptr;
+  }
+  std::unique_ptr<client::Client> Connect(const std::string& token) const {
+    return Connect(token, options_.tls);
+  }
+
+ private:
+  explicit ServiceHarness(const HarnessOptions& options) : options_(options), dir_("harness") {}
+
+  bool Init() {
+    if (options_.auth) {
+      std::ofstream tokens(dir_.File("tokens"));
+      tokens << "# test tenants\n"
+             << kTokenA << " a\n"
+             << kTokenB << " b user\n"
+             << kTokenAdmin << " ops admin\n";
+      tokens.close();
+      auto auth = service::TokenAuthenticator::FromFile(dir_.File("tokens").string());
+      EXPECT_TRUE(auth.ok()) << auth.status();
+      if (!auth.ok()) return false;
+      auth_ = std::move(*auth);
+    }
+    std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
+    if (options_.tls) {
+      const std::string cmd =
+          "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost "
+          "-addext subjectAltName=IP:127.0.0.1,DNS:localhost -keyout '" +
+          dir_.File("key.pem").string() + "' -out '" + dir_.File("cert.pem").string() +
+          "' >/dev/null 2>&1";
+      EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+      grpc::SslServerCredentialsOptions ssl;
+      ssl.pem_key_cert_pairs.push_back(
+          {ReadAll(dir_.File("key.pem")), ReadAll(dir_.File("cert.pem"))});
+      creds = grpc::SslServerCredentials(ssl);
+    }
+    auto store = jobs::SqliteJobStore::Open(dir_.File("crirl.db").string());
+    EXPECT_TRUE(store.ok()) << store.status();
+    if (!store.ok()) return false;
+    store_ = std::move(*store);
+    auto manager = jobs::JobManager::Start(store_.get(), options_.jobs);
+    EXPECT_TRUE(manager.ok()) << manager.status();
+    if (!manager.ok()) return false;
+    manager_ = std::move(*manager);
+    service::ServiceOptions so = options_.service;
+    so.auth = auth_.get();
+    service_ = std::make_unique<service::CrIrlServiceImpl>(store_.get(), manager_.get(), so);
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort("127.0.0.1:0", creds, &port_);
+    service::ConfigureServerBuilder(so, &builder);
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> ic;
+    ic.push_back(service::MakeParseFailureInterceptorFactory());
+    builder.experimental().SetInterceptorCreators(std::move(ic));
+    builder.RegisterService(service_.get());
+    server_ = builder.BuildAndStart();
+    EXPECT_NE(server_, nullptr);
+    return server_ != nullptr && port_ > 0;
+  }
+
+  const HarnessOptions options_;
+  TempDir dir_;
+  std::unique_ptr<service::TokenAuthenticator> auth_;
+  std::unique_ptr<jobs::SqliteJobStore> store_;
+  std::unique_ptr<jobs::JobManager> manager_;
+  std::unique_ptr<service::CrIrlServiceImpl> service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+// A small finite dataset (a random walk on a 6-state chain) whose job
+// finishes in milliseconds.
+inline FiniteDataset SmallChain(uint32_t seed = 3) {
+  std::mt19937 rng(seed);
+  FiniteDataset d;
+  d.num_states = 6;
+  d.num_actions = 2;
+  d.gamma = 0.9;
+  for (int e = 0; e < 12; ++e) {
+    Episode ep;
+    int s = static_cast<int>(rng() % 6);
+    for (int t = 0; t < 8; ++t) {
+      const int a = (rng() % 4 == 0) ? 0 : 1;  // mostly "right"
+      ep.steps.push_back({s, a});
+      s = a == 1 ? std::min(5, s + 1) : std::max(0, s - 1);
+    }
+    d.episodes.push_back(std::move(ep));
+  }
+  return d;
+}
+
+inline v1::JobSpec SmallSpec(const std::string& dataset_id) {
+  v1::JobSpec spec;
+  spec.set_dataset_id(dataset_id);
+  spec.mutable_boltzmann()->set_eps(0.0);
+  return spec;
+}
+
+}  // namespace crirl::testing_support
+
+#endif  // CRIRL_TESTS_INTEGRATION_SERVICE_HARNESS_H_
