@@ -153,14 +153,14 @@ int Run(const ServerOptions& options) {
   if (!options.auth_tokens_file.empty()) {
     auto loaded = crirl::service::TokenAuthenticator::FromFile(options.auth_tokens_file);
     if (!loaded.ok()) {
-      spdlog::error("cannot load tokens: {}", loaded.status().message());
+      spdlog::error("cannot load tokens: {}", std::string(loaded.status().message()));
       return 1;
     }
     auth = *std::move(loaded);
   }
   auto credentials = Credentials(options);
   if (!credentials.ok()) {
-    spdlog::error("cannot set up TLS: {}", credentials.status().message());
+    spdlog::error("cannot set up TLS: {}", std::string(credentials.status().message()));
     return 1;
   }
   auto store = crirl::jobs::SqliteJobStore::Open(options.store_path);
@@ -223,7 +223,7 @@ int Run(const ServerOptions& options) {
       spdlog::info("received SIGHUP; reloaded {} tokens from {}", auth->size(),
                    options.auth_tokens_file);
     } else {
-      spdlog::error("received SIGHUP; kept the previous tokens: {}", reloaded.message());
+      spdlog::error("received SIGHUP; kept the previous tokens: {}", std::string(reloaded.message()));
     }
   }
   spdlog::info("received {}, shutting down (grace {} s)",

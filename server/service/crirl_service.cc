@@ -60,8 +60,16 @@ std::string StateName(v1::JobState state) {
   return name.empty() ? absl::StrCat(static_cast<int>(state)) : name;
 }
 
+// Ids are server-made ("job-" + 16 hex, "sha256:" + 64 hex): anything much
+// longer is refused before it reaches the store or a message.
+constexpr size_t kMaxIdBytes = 256;
+
 absl::Status RequireId(const std::string& field, const std::string& value) {
   if (value.empty()) return absl::InvalidArgumentError(field + ": required");
+  if (value.size() > kMaxIdBytes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": ", value.size(), " bytes, at most ", kMaxIdBytes));
+  }
   return absl::OkStatus();
 }
 
@@ -400,6 +408,9 @@ grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
   return log.Finish(Guarded([&]() -> absl::Status {
     CRIRL_ASSIGN_OR_RETURN(const Principal who,
                            Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+    if (!request->spec().dataset_id().empty()) {
+      CRIRL_RETURN_IF_ERROR(RequireId("spec.dataset_id", request->spec().dataset_id()));
+    }
     // The manager validates the spec (naming the field), its memory
     // estimate, the request_id and the queue limit.
     CRIRL_ASSIGN_OR_RETURN(*response,
@@ -438,6 +449,9 @@ absl::Status CrIrlServiceImpl::DoListJobs(const Principal& who, const v1::ListJo
   if (!v1::JobState_IsValid(request.state())) {
     return absl::InvalidArgumentError(
         absl::StrCat("state: ", static_cast<int>(request.state()), " is not a JobState"));
+  }
+  if (!request.dataset_id().empty()) {
+    CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request.dataset_id()));
   }
   CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
   CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("jobs", request.page_token()));

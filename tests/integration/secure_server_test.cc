@@ -71,6 +71,10 @@ grpc::Status RawUpload(grpc::Channel* channel, const std::vector<std::string>& m
   }
   call->WritesDone(reinterpret_cast<void*>(3));
   cq.Next(&tag, &ok);
+  // The response (if any) must be read before the status arrives.
+  grpc::ByteBuffer response;
+  call->Read(&response, reinterpret_cast<void*>(5));
+  cq.Next(&tag, &ok);
   grpc::Status status;
   call->Finish(&status, reinterpret_cast<void*>(4));
   cq.Next(&tag, &ok);

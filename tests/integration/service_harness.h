@@ -196,10 +196,14 @@ inline FiniteDataset SmallChain(uint32_t seed = 3) {
   return d;
 }
 
+// Model-based ECO-R: with a tabular policy the model-free ECO-R are exactly
+// zero (docs/algorithm.md), so the job would fail by design.
 inline v1::JobSpec SmallSpec(const std::string& dataset_id) {
   v1::JobSpec spec;
   spec.set_dataset_id(dataset_id);
   spec.mutable_boltzmann()->set_eps(0.0);
+  spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
+  spec.set_solver(v1::SOLVER_PATH_REDUCED);
   return spec;
 }
 

@@ -1,0 +1,63 @@
+// Client strings on their way into a log line (server/jobs/safe_log.h).
+#include "server/jobs/safe_log.h"
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "server/jobs/job_memory.h"
+
+namespace crirl::jobs {
+namespace {
+
+TEST(SafeForLog, ControlCharactersQuotesAndNonAsciiAreEscaped) {
+  EXPECT_EQ(SafeForLog("job-1\nrpc=Forged code=OK"), "job-1\\nrpc=Forged code=OK");
+  EXPECT_EQ(SafeForLog("a\"b\\c\x1b[31m\xff"), "a\\\"b\\\\c\\x1b[31m\\xff");
+  EXPECT_EQ(SafeForLog("phase 'bc'"), "phase 'bc'");
+}
+
+TEST(SafeForLog, LongStringsAreCutAndSayHowLongTheyWere) {
+  const std::string huge(1 << 20, 'x');
+  const std::string logged = SafeForLog(huge);
+  EXPECT_EQ(logged, std::string(128, 'x') + "...(1048576 bytes)");
+  EXPECT_EQ(SafeForLog(std::string(200, '\n'), 10).size(), 10 * 2 + std::string("...(200 bytes)").size());
+}
+
+TEST(JobMemory, TabularFeaturesOfFiftyThousandStatesDominateAndAreRefused) {
+  v1::DatasetInfo info;
+  info.mutable_header()->mutable_finite()->set_num_states(50000);
+  info.mutable_header()->mutable_finite()->set_num_actions(4);
+  info.set_num_steps(1);
+  info.set_num_episodes(1);
+  const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
+  EXPECT_EQ(e.Largest().field, "header.finite.num_states");
+  EXPECT_DOUBLE_EQ(e.Largest().bytes, 2.0 * 50000 * 50000 * 8);
+  const absl::Status st = CheckJobMemory(e, int64_t{4096} << 20);
+  EXPECT_EQ(st.code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(std::string(st.message()).find("37.3 GiB"), std::string::npos) << st;
+}
+
+TEST(JobMemory, ContinuousActionDimSquaredIsCountedBeforeAnythingIsAllocated) {
+  v1::DatasetInfo info;
+  info.mutable_header()->mutable_continuous()->set_state_dim(1);
+  info.mutable_header()->mutable_continuous()->set_action_dim(1000000);
+  info.set_num_steps(10);
+  const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
+  EXPECT_EQ(e.Largest().field, "header.continuous.action_dim");
+  EXPECT_GT(e.total_bytes, 1e13);  // 4 x 1e12 doubles: not representable in int64 MiB checks
+  EXPECT_EQ(CheckJobMemory(e, int64_t{4096} << 20).code(), absl::StatusCode::kResourceExhausted);
+}
+
+TEST(JobMemory, ASmallTaxiSizedJobFitsTheDefaultLimit) {
+  v1::DatasetInfo info;
+  info.mutable_header()->mutable_finite()->set_num_states(501);
+  info.mutable_header()->mutable_finite()->set_num_actions(6);
+  info.set_num_steps(40 * 50);
+  info.set_num_episodes(40);
+  info.set_size_bytes(40 * 50 * 12);
+  const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
+  EXPECT_TRUE(CheckJobMemory(e, int64_t{4096} << 20).ok()) << FormatBytes(e.total_bytes);
+}
+
+}  // namespace
+}  // namespace crirl::jobs
