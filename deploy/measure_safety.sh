@@ -33,12 +33,33 @@ for kind in "tr-heu --definiteness-ratio 0.5 --eps 0.1" "tr-opt --eps 0.1" "tr-p
   job=$("$CRIRL" submit "${S[@]}" --dataset "$dataset" --criterion $kind)
   wait_state "$job" RUNNING >/dev/null
   sleep 1.5  # well inside a phase
-  phase=$("$CRIRL" status "${S[@]}" --job "$job" | sed -n 's/^phase: //p')
+  phase=$("$CRIRL" status "${S[@]}" --job "$job" | sed -n 's/.*(phase \([a-z_]*\).*/\1/p')
   t0=$(now_ms)
   "$CRIRL" cancel "${S[@]}" --job "$job" >/dev/null
   waited=$(wait_state "$job" CANCELLED)
   echo "cancel $kind (phase $phase): CANCELLED $(( $(now_ms) - t0 )) ms after CancelJob"
 done
+
+# A continuous job on 1e6 samples (1D LQG, 10000 episodes x 100 steps),
+# uploaded and submitted by the example client; cancelled once it runs.
+REMOTE=$PWD/$B/client/continuous_remote
+if [ -x "$REMOTE" ]; then
+  "$REMOTE" "$addr" lqg 10000 >"$dir/remote.out" 2>&1 &
+  remote_pid=$!
+  cjob=""
+  for _ in $(seq 1 3000); do
+    cjob=$("$CRIRL" list "${S[@]}" --state running 2>/dev/null | grep -o 'job-[0-9a-f]*' | head -1)
+    [ -n "$cjob" ] && break
+    sleep 0.05
+  done
+  sleep 1.5
+  phase=$("$CRIRL" status "${S[@]}" --job "$cjob" | sed -n 's/.*(phase \([a-z_]*\).*/\1/p')
+  t0=$(now_ms)
+  "$CRIRL" cancel "${S[@]}" --job "$cjob" >/dev/null
+  wait_state "$cjob" CANCELLED >/dev/null
+  echo "cancel continuous 1e6 samples (phase $phase): CANCELLED $(( $(now_ms) - t0 )) ms after CancelJob"
+  wait "$remote_pid"
+fi
 
 job=$("$CRIRL" submit "${S[@]}" --dataset "$dataset" --criterion tr-heu --definiteness-ratio 0.5)
 wait_state "$job" RUNNING >/dev/null
