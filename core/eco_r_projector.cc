@@ -247,6 +247,9 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
 
   Lu lu_tt_transposed;
   if (nt > 0) {
+    // One sparse LU that cannot be interrupted (seconds at 1e6 samples):
+    // poll before it, and after it through the solves below.
+    CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "transient block LU"}));
     const SparseMatrix att_t = Submatrix(a, tpos, tpos, nt, nt, /*transpose=*/true);
     if (absl::Status st = Factorize(att_t, "A^T on the transient pairs", &lu_tt_transposed);
         !st.ok())
@@ -295,6 +298,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
   // probabilities spanning null(A): h_c = 1 on class c, 0 on other classes,
   // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
   // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
   Matrix v = score_range;
   const Eigen::Index r = score_range.cols();
   if (f > 0 && r > 0) {
