@@ -15,6 +15,8 @@ int ExitCode(absl::StatusCode code) {
     case absl::StatusCode::kUnavailable:
     case absl::StatusCode::kDeadlineExceeded: return 5;
     case absl::StatusCode::kResourceExhausted: return 6;
+    case absl::StatusCode::kUnauthenticated:
+    case absl::StatusCode::kPermissionDenied: return 7;
     default: return 1;
   }
 }

@@ -10,6 +10,8 @@
 //   5 UNAVAILABLE / DEADLINE_EXCEEDED: the server is not there or too slow
 //   6 RESOURCE_EXHAUSTED: a limit was exceeded (local --max-samples, the
 //     server's dataset, queue or memory limits); the message names it
+//   7 UNAUTHENTICATED / PERMISSION_DENIED: no or a wrong token (--token,
+//     CRIRL_TOKEN) or client certificate
 #ifndef CRIRL_CLIENT_CLI_EXIT_CODES_H_
 #define CRIRL_CLIENT_CLI_EXIT_CODES_H_
 
