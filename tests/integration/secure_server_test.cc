@@ -268,8 +268,8 @@ TEST(SecureServer, JobsBeyondTheMemoryLimitAreRefusedAtSubmitNamingTheField) {
 }
 
 TEST(SecureServer, ASecondServerOnTheSameStoreIsRefusedNamingTheHolder) {
-  testing_support::TempDir dir("lock");
-  const std::string path = dir.File("crirl.db").string();
+  testing_support::TempDir dir("crirl_lock");
+  const std::string path = dir.File("crirl.db");
   auto first = jobs::SqliteJobStore::Open(path);
   ASSERT_TRUE(first.ok()) << first.status();
   auto second = jobs::SqliteJobStore::Open(path);

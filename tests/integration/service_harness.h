@@ -28,6 +28,7 @@
 #include "server/service/auth.h"
 #include "server/service/crirl_service.h"
 #include "server/service/rpc_interceptor.h"
+#include "tests/support/temp_dir.h"
 
 namespace crirl::testing_support {
 
@@ -38,24 +39,7 @@ inline std::string ReadAll(const std::filesystem::path& path) {
   return out.str();
 }
 
-// A fresh directory under /tmp, removed at destruction.
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    path_ = std::filesystem::temp_directory_path() /
-            ("crirl_" + tag + "_" + std::to_string(getpid()) + "_" +
-             std::to_string(std::random_device{}()));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::filesystem::path File(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+using testutil::TempDir;
 
 // Tokens of the tests' tenants.
 inline constexpr char kTokenA[] = "token-of-tenant-a-0123456789";
@@ -86,7 +70,7 @@ class ServiceHarness {
   }
 
   std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
-  std::string ca_file() const { return dir_.File("cert.pem").string(); }
+  std::string ca_file() const { return dir_.File("cert.pem"); }
   jobs::SqliteJobStore& store() { return *store_; }
   std::shared_ptr<grpc::Channel> Channel(bool tls) const {
     std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
@@ -113,7 +97,7 @@ class ServiceHarness {
   }
 
  private:
-  explicit ServiceHarness(const HarnessOptions& options) : options_(options), dir_("harness") {}
+  explicit ServiceHarness(const HarnessOptions& options) : options_(options), dir_("crirl_harness") {}
 
   bool Init() {
     if (options_.auth) {
@@ -123,7 +107,7 @@ class ServiceHarness {
              << kTokenB << " b user\n"
              << kTokenAdmin << " ops admin\n";
       tokens.close();
-      auto auth = service::TokenAuthenticator::FromFile(dir_.File("tokens").string());
+      auto auth = service::TokenAuthenticator::FromFile(dir_.File("tokens"));
       EXPECT_TRUE(auth.ok()) << auth.status();
       if (!auth.ok()) return false;
       auth_ = std::move(*auth);
@@ -133,7 +117,7 @@ class ServiceHarness {
       const std::string cmd =
           "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost "
           "-addext subjectAltName=IP:127.0.0.1,DNS:localhost -keyout '" +
-          dir_.File("key.pem").string() + "' -out '" + dir_.File("cert.pem").string() +
+          dir_.File("key.pem") + "' -out '" + dir_.File("cert.pem") +
           "' >/dev/null 2>&1";
       EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
       grpc::SslServerCredentialsOptions ssl;
@@ -141,7 +125,7 @@ class ServiceHarness {
           {ReadAll(dir_.File("key.pem")), ReadAll(dir_.File("cert.pem"))});
       creds = grpc::SslServerCredentials(ssl);
     }
-    auto store = jobs::SqliteJobStore::Open(dir_.File("crirl.db").string());
+    auto store = jobs::SqliteJobStore::Open(dir_.File("crirl.db"));
     EXPECT_TRUE(store.ok()) << store.status();
     if (!store.ok()) return false;
     store_ = std::move(*store);
