@@ -28,7 +28,8 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
                                                     ConstMatrixRef actions,
                                                     ConstVectorRef own_log_density,
                                                     const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used) {
+                                                    double* bandwidth_used,
+                                                    const ProgressCallback& progress) {
   const Eigen::Index n = states.rows();
   const size_t dim = static_cast<size_t>(states.cols());
   std::vector<double> points(static_cast<size_t>(n) * dim);
@@ -40,8 +41,10 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
   std::vector<uint32_t> idx(static_cast<size_t>(n) * k);
   std::vector<double> d2(static_cast<size_t>(n) * k);
   std::vector<size_t> found(n);
-  for (Eigen::Index j = 0; j < n; ++j)
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (j % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
     found[j] = searcher->Search(&points[j * dim], k, &idx[j * k], &d2[j * k]);
+  }
 
   // Per-row bandwidth h_j.
   std::vector<double> h(static_cast<size_t>(n), options.value_bandwidth);
@@ -97,6 +100,7 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
   std::vector<std::pair<uint32_t, double>> row(k);
   size_t pos = 0;
   for (Eigen::Index j = 0; j < n; ++j) {
+    if (j % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
     outer[j] = static_cast<int>(pos);
     double mx = -std::numeric_limits<double>::infinity();
     for (size_t q = 0; q < found[j]; ++q) {
@@ -152,7 +156,7 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& 
   double unused = 0.0;
   const Vector own = policy.LogDensities(theta, states, actions);
   return StateAveragingOperator(policy, theta, states, actions, own, options,
-                                bandwidth_used != nullptr ? bandwidth_used : &unused);
+                                bandwidth_used != nullptr ? bandwidth_used : &unused, {});
 }
 
 std::string_view ValueEstimatorName(ValueEstimator e) {
@@ -331,7 +335,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
     CRIRL_ASSIGN_OR_RETURN(
         SparseMatrix averaging,
         StateAveragingOperator(policy, result.theta, states, actions, log_density, options,
-                               &result.value_bandwidth));
+                               &result.value_bandwidth, progress));
     op.setIdentity();
     op -= averaging;
   }
@@ -342,7 +346,8 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
     sum.eco_r = eco_r->summary;
     eco_q.reset();  // |D| x |D|: release before the Hessian phase
   } else {
-    CRIRL_ASSIGN_OR_RETURN(projector, EcoRProjector::Create(op, range->range, options.projector));
+    CRIRL_ASSIGN_OR_RETURN(projector,
+                           EcoRProjector::Create(op, range->range, options.projector, progress));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range->summary.dimension;
@@ -359,6 +364,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
   {
     Eigen::Index row = 0;
     for (int32_t e = 0; e < n_ep; ++e) {
+      if (e % 64 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
       const Eigen::Index len = dataset.episodes[e].num_steps();
       g.col(e) = scores.middleRows(row, len).colwise().sum().transpose();
       m[e] = g.col(e) * g.col(e).transpose() +
@@ -416,7 +422,8 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.9, ""}));
   CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model,
-                         KnnRewardModel::Create(states, actions, result.reward, options.knn));
+                         KnnRewardModel::Create(states, actions, result.reward, options.knn,
+                                                SubProgress(progress, 0.9, 1.0)));
   result.model = std::move(model);
   sum.seconds["extension"] = phase_seconds();
   sum.seconds["total"] = Seconds(start);

@@ -12,6 +12,7 @@
 #include <Eigen/UmfPackSupport>
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
 
 namespace crirl {
 namespace {
@@ -151,16 +152,18 @@ absl::Status EcoRProjectorOptions::Validate() const {
 
 absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
                                                     ConstMatrixRef score_range,
-                                                    const EcoRProjectorOptions& options) {
+                                                    const EcoRProjectorOptions& options,
+                                                    const ProgressCallback& progress) {
   if (options.sparse_lu == SparseLuBackend::kEigen)
-    return CreateWith<EigenLu>(op, score_range, options);
-  return CreateWith<UmfpackLu>(op, score_range, options);
+    return CreateWith<EigenLu>(op, score_range, options, progress);
+  return CreateWith<UmfpackLu>(op, score_range, options, progress);
 }
 
 template <class Lu>
 absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
                                                         ConstMatrixRef score_range,
-                                                        const EcoRProjectorOptions& options) {
+                                                        const EcoRProjectorOptions& options,
+                                                        const ProgressCallback& progress) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   const int32_t n = static_cast<int32_t>(op.rows());
@@ -279,6 +282,9 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
   Lu lu_tt_transposed;
   SparseMatrix att_t;
   if (nt > 0) {
+    // One sparse LU that cannot be interrupted (seconds at 1e6 samples):
+    // poll before it, and after it through the solves below.
+    CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "transient block LU"}));
     att_t = Submatrix(a, tpos, tpos, nt, nt, /*transpose=*/true);
     if (absl::Status st = Factorize(att_t, "A^T on the transient pairs", &lu_tt_transposed);
         !st.ok())
@@ -291,6 +297,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
   std::vector<SparseMatrix> reduced_class(f);
   std::vector<Eigen::Triplet<double>> mu_trip;
   for (int32_t c = 0; c < f; ++c) {
+    if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "classes"}));
     const int32_t m = static_cast<int32_t>(members[c].size());
     if (m == 1) {
       mu_trip.emplace_back(members[c][0], c, 1.0);
@@ -328,6 +335,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
   // probabilities spanning null(A): h_c = 1 on class c, 0 on other classes,
   // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
   // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
   Matrix v = score_range;
   const Eigen::Index r = score_range.cols();
   if (f > 0 && r > 0) {
@@ -371,6 +379,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
       // Class rows: A_cc^T y_c = v_c - (A^T y_T)_c.
       const Matrix rhs_all = v - a.transpose() * y;
       for (int32_t c = 0; c < f; ++c) {
+        if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "solves"}));
         const int32_t m = static_cast<int32_t>(members[c].size());
         if (m == 1) continue;  // A_cc = 0 and (consistency) rhs = 0: y_c = 0
         Matrix rhs(m - 1, nv);

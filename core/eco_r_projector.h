@@ -22,6 +22,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/progress.h"
 #include "core/types.h"
 #include "core/visited_pairs.h"
 
@@ -76,9 +77,11 @@ class EcoRProjector {
   // `op` is A (|D| x |D|), `score_range` an orthonormal basis U of range(W G)
   // (see ScoreRange in core/eco_q.h). InvalidArgument on size mismatch or when
   // T = I - A has negative entries or row sums above 1; Internal when a sparse
-  // factorisation fails.
+  // factorisation fails. `progress` (phase "eco_r") is polled between the
+  // per-class factorisations and solves; CancelledError if it asks to stop.
   static absl::StatusOr<EcoRProjector> Create(const SparseMatrix& op, ConstMatrixRef score_range,
-                                              const EcoRProjectorOptions& options = {});
+                                              const EcoRProjectorOptions& options = {},
+                                              const ProgressCallback& progress = {});
 
   // P y (columns of y projected onto span(Psi)).
   Matrix Apply(ConstMatrixRef y) const;
@@ -96,7 +99,8 @@ class EcoRProjector {
   template <class Lu>
   static absl::StatusOr<EcoRProjector> CreateWith(const SparseMatrix& op,
                                                   ConstMatrixRef score_range,
-                                                  const EcoRProjectorOptions& options);
+                                                  const EcoRProjectorOptions& options,
+                                                  const ProgressCallback& progress);
   Matrix q_;         // |D| x r'
   SparseMatrix mu_;  // |D| x f
   EcoRProjectorSummary summary_;

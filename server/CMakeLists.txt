@@ -4,25 +4,31 @@
 # baselines.
 
 # crirl_jobs: job stores (SQLite, PostgreSQL), job manager (workers claiming
-# from the store, leases, state machine), reward evaluation on stored
-# results. No gRPC.
+# from the store, leases, state machine), memory estimates at submit, reward
+# evaluation on stored results. No gRPC.
 add_library(crirl_jobs STATIC
   jobs/job_manager.cc
+  jobs/job_memory.cc
   jobs/job_store.cc
   jobs/pg_job_store.cc
   jobs/reward_evaluator.cc
   jobs/sqlite_job_store.cc)
 target_include_directories(crirl_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_jobs PUBLIC crirl_convert crirl_proto crirl_core
-  absl::synchronization absl::time SQLite::SQLite3 PkgConfig::PQXX Threads::Threads)
+  absl::synchronization absl::time SQLite::SQLite3 PkgConfig::PQXX Threads::Threads
+  spdlog::spdlog)
 
-# crirl_service: the gRPC handlers and the one status conversion.
+# crirl_service: the gRPC handlers, bearer tokens, the parse-failure
+# interceptor, the log format and the one status conversion.
 add_library(crirl_service STATIC
+  service/auth.cc
   service/crirl_service.cc
+  service/log_format.cc
+  service/rpc_interceptor.cc
   service/status_convert.cc)
 target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
-  gRPC::grpc++_reflection spdlog::spdlog)
+  gRPC::grpc++_reflection spdlog::spdlog OpenSSL::Crypto)
 
 # crirl_metrics: the Prometheus implementation of the jobs / service metrics
 # interfaces.
@@ -33,5 +39,5 @@ target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto 
 
 add_executable(crirl_server main.cc)
 target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs crirl_metrics absl::flags
-  absl::flags_reflection spdlog::spdlog)
+  absl::flags_reflection absl::flags_parse absl::time spdlog::spdlog)
 target_compile_definitions(crirl_server PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")

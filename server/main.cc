@@ -3,10 +3,14 @@
 // one database, `--store postgresql://...`). Flags are read once in main
 // into ServerOptions; Run() owns the lifecycle: open store -> start job
 // manager -> metrics (--metrics-listen) -> serve (crirl.v1.CrIrl,
-// grpc.health.v1, reflection) -> on SIGTERM/SIGINT: report NOT_SERVING,
-// stop accepting and finish in-flight calls within the grace period, stop
-// the job manager (running jobs are stored back as QUEUED and resume on the
-// next start or on another replica), close the store.
+// grpc.health.v1, reflection; TLS and bearer tokens when configured) -> on
+// SIGHUP: reload the tokens file -> on SIGTERM/SIGINT: report NOT_SERVING,
+// ask running jobs to stop (they poll within their loops), stop accepting
+// and finish in-flight calls, and wait for the jobs, all within the grace
+// period (running jobs are stored back as QUEUED without using an attempt
+// and resume on the next start or on another replica), close the store.
+// The embedded SQLite store is held under an exclusive lock
+// (<store>.lock): a second server on the same file exits 1.
 //
 // One server per port: SO_REUSEPORT is off, so a second server on a taken
 // port fails to bind and exits 1 (instead of sharing the port and splitting
@@ -22,17 +26,20 @@
 #include <cstdint>
 #include <cstdio>
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
+#include <grpcpp/security/server_credentials.h>
 #include <spdlog/spdlog.h>
 
 #include "absl/flags/commandlineflag.h"
@@ -46,9 +53,13 @@
 #include "server/jobs/pg_job_store.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/metrics/prometheus_metrics.h"
+#include "server/service/auth.h"
 #include "server/service/crirl_service.h"
+#include "server/service/log_format.h"
+#include "server/service/rpc_interceptor.h"
 
-ABSL_FLAG(std::string, listen, "0.0.0.0:50051", "address to serve on, HOST:PORT (port 0 = any)");
+ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
+          "address to serve on, HOST:PORT (port 0 = any); 0.0.0.0:PORT to accept other hosts");
 ABSL_FLAG(std::string, store, "crirl.db",
           "job store: a path or sqlite:PATH (embedded SQLite, one replica), or a PostgreSQL URI "
           "postgresql://USER@HOST[:PORT]/DB (shared by any number of replicas)");
@@ -64,7 +75,19 @@ ABSL_FLAG(int32_t, max_queued_jobs, 1000, "queued jobs beyond which SubmitJob is
 ABSL_FLAG(int64_t, max_dataset_mb, 256, "largest dataset an upload may store, MiB");
 ABSL_FLAG(int64_t, max_message_mb, 16, "largest message the server accepts, MiB");
 ABSL_FLAG(int32_t, shutdown_grace_seconds, 5,
-          "on SIGTERM/SIGINT, how long in-flight calls may take before they are cancelled");
+          "on SIGTERM/SIGINT, how long in-flight calls and running jobs may take to stop");
+ABSL_FLAG(std::string, auth_tokens_file, "",
+          "bearer tokens, one \"TOKEN TENANT [user|admin]\" a line (reloaded on SIGHUP); "
+          "empty = no authentication, one tenant");
+ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain of the server (with --tls_key)");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of the server");
+ABSL_FLAG(std::string, tls_client_ca, "",
+          "PEM CA bundle: require and verify client certificates (mutual TLS)");
+ABSL_FLAG(int32_t, max_attempts, 3,
+          "starts of a job in all; a job the process dies under this often ends FAILED");
+ABSL_FLAG(int64_t, max_job_memory_mb, 4096,
+          "SubmitJob refuses jobs whose estimated memory exceeds this, MiB");
+ABSL_FLAG(std::string, log_format, "text", "log lines on stderr: text or json");
 
 #ifndef CRIRL_VERSION
 #define CRIRL_VERSION "unknown"
@@ -186,10 +209,12 @@ std::string RedactedStore(const std::string& store) {
 }
 
 struct ServerOptions {
-  std::string listen = "0.0.0.0:50051";
+  std::string listen = "127.0.0.1:50051";
   std::string store_path = "crirl.db";
   int32_t pg_connections = 0;
   std::string metrics_listen;
+  std::string auth_tokens_file;
+  std::string tls_cert, tls_key, tls_client_ca;
   crirl::jobs::JobManagerOptions jobs;
   crirl::service::ServiceOptions service;
   std::chrono::seconds shutdown_grace{5};
@@ -209,6 +234,12 @@ struct ServerOptions {
     if (shutdown_grace.count() < 0) {
       return absl::InvalidArgumentError("--shutdown-grace-seconds: must be >= 0");
     }
+    if (tls_cert.empty() != tls_key.empty()) {
+      return absl::InvalidArgumentError("--tls-cert and --tls-key: give both or neither");
+    }
+    if (!tls_client_ca.empty() && tls_cert.empty()) {
+      return absl::InvalidArgumentError("--tls-client-ca: needs --tls-cert and --tls-key");
+    }
     if (absl::Status st = jobs.Validate(); !st.ok()) return st;
     return service.Validate();
   }
@@ -219,13 +250,15 @@ std::string BoundAddress(const std::string& listen, int port) {
   return absl::StrCat(listen.substr(0, listen.rfind(':')), ":", port);
 }
 
-// SIGTERM / SIGINT are blocked in every thread (the mask is inherited by the
-// threads gRPC and the job manager start later) and taken by sigwait in main.
-sigset_t ShutdownSignals() {
+// SIGTERM / SIGINT / SIGHUP are blocked in every thread (the mask is
+// inherited by the threads gRPC and the job manager start later) and taken
+// by sigwait in Run.
+sigset_t HandledSignals() {
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
   return set;
 }
 
@@ -246,7 +279,57 @@ absl::StatusOr<std::unique_ptr<crirl::jobs::JobStore>> OpenStore(const ServerOpt
   return std::unique_ptr<crirl::jobs::JobStore>(std::move(*store));
 }
 
+absl::StatusOr<std::string> ReadFile(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(flag, ": cannot read '", path, "'"));
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(
+    const ServerOptions& options) {
+  if (options.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions ssl(
+      options.tls_client_ca.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                                    : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  auto cert = ReadFile("--tls-cert", options.tls_cert);
+  if (!cert.ok()) return cert.status();
+  auto key = ReadFile("--tls-key", options.tls_key);
+  if (!key.ok()) return key.status();
+  pair.cert_chain = *std::move(cert);
+  pair.private_key = *std::move(key);
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  if (!options.tls_client_ca.empty()) {
+    auto ca = ReadFile("--tls-client-ca", options.tls_client_ca);
+    if (!ca.ok()) return ca.status();
+    ssl.pem_root_certs = *std::move(ca);
+  }
+  return grpc::SslServerCredentials(ssl);
+}
+
+bool IsLoopback(const std::string& listen) {
+  const std::string host = listen.substr(0, listen.rfind(':'));
+  return host == "127.0.0.1" || host == "localhost" || host == "[::1]" ||
+         host.rfind("127.", 0) == 0 || host.rfind("unix:", 0) == 0;
+}
+
 int Run(ServerOptions options) {
+  std::unique_ptr<crirl::service::TokenAuthenticator> auth;
+  if (!options.auth_tokens_file.empty()) {
+    auto loaded = crirl::service::TokenAuthenticator::FromFile(options.auth_tokens_file);
+    if (!loaded.ok()) {
+      spdlog::error("cannot load tokens: {}", std::string(loaded.status().message()));
+      return 1;
+    }
+    auth = *std::move(loaded);
+  }
+  auto credentials = Credentials(options);
+  if (!credentials.ok()) {
+    spdlog::error("cannot set up TLS: {}", std::string(credentials.status().message()));
+    return 1;
+  }
   const std::string store_name = RedactedStore(options.store_path);
   auto store = OpenStore(options);
   if (!store.ok()) {
@@ -270,6 +353,7 @@ int Run(ServerOptions options) {
     spdlog::error("cannot start the job manager: {}", manager.status().ToString());
     return 1;
   }
+  options.service.auth = auth.get();
   crirl::service::CrIrlServiceImpl service(store->get(), manager->get(), options.service);
 
   grpc::EnableDefaultHealthCheckService(true);
@@ -279,8 +363,11 @@ int Run(ServerOptions options) {
   // gRPC enables SO_REUSEPORT by default, which lets a second server bind
   // the same port and take half of the connections.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(options.listen, *credentials, &port);
   crirl::service::ConfigureServerBuilder(options.service, &builder);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(crirl::service::MakeParseFailureInterceptorFactory());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
@@ -289,8 +376,20 @@ int Run(ServerOptions options) {
     return 1;
   }
   const std::string address = BoundAddress(options.listen, port);
-  spdlog::info("serving crirl.v1.CrIrl on {} (store {}, {} workers, max {} queued jobs)", address,
-               store_name, options.jobs.workers, options.jobs.max_queued_jobs);
+  spdlog::info(
+      "serving crirl.v1.CrIrl on {} ({}, {}; store {}, {} workers, max {} queued jobs, max {} "
+      "attempts, max {} MiB per job)",
+      address,
+      options.tls_cert.empty() ? "plaintext"
+                               : (options.tls_client_ca.empty() ? "TLS" : "mutual TLS"),
+      auth ? absl::StrCat(auth->size(), " tokens") : std::string("no authentication"),
+      store_name, options.jobs.workers, options.jobs.max_queued_jobs, options.jobs.max_attempts,
+      options.jobs.max_job_memory_bytes >> 20);
+  if (!IsLoopback(options.listen) && (options.tls_cert.empty() || !auth)) {
+    spdlog::warn("listening on {} beyond loopback {}{}; anyone who reaches the port can use it",
+                 options.listen, options.tls_cert.empty() ? "without TLS" : "",
+                 auth ? "" : (options.tls_cert.empty() ? " and without tokens" : "without tokens"));
+  }
   if (metrics != nullptr) {
     spdlog::info("serving Prometheus metrics on {}/metrics",
                  BoundAddress(options.metrics_listen, metrics->port()));
@@ -299,22 +398,49 @@ int Run(ServerOptions options) {
   std::printf("listening on %s\n", address.c_str());
   std::fflush(stdout);
 
-  const sigset_t signals = ShutdownSignals();
+  const sigset_t signals = HandledSignals();
   int signal_number = 0;
-  sigwait(&signals, &signal_number);
+  while (true) {
+    sigwait(&signals, &signal_number);
+    if (signal_number != SIGHUP) break;
+    if (!auth) {
+      spdlog::info("received SIGHUP; no --auth-tokens-file to reload");
+      continue;
+    }
+    const absl::Status reloaded = auth->Reload();
+    if (reloaded.ok()) {
+      spdlog::info("received SIGHUP; reloaded {} tokens from {}", auth->size(),
+                   options.auth_tokens_file);
+    } else {
+      spdlog::error("received SIGHUP; kept the previous tokens: {}",
+                    std::string(reloaded.message()));
+    }
+  }
   spdlog::info("received {}, shutting down (grace {} s)",
                signal_number == SIGTERM ? "SIGTERM" : "SIGINT", options.shutdown_grace.count());
+  const auto deadline = std::chrono::system_clock::now() + options.shutdown_grace;
 
   if (grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService()) {
     health->Shutdown();
   }
-  // Open WatchJob streams end now (UNAVAILABLE: watch again after the
-  // restart); the server stops accepting calls at once and cancels those
-  // still running at the deadline.
+  // Jobs start stopping now, in parallel with the calls: open WatchJob
+  // streams end (UNAVAILABLE: watch again after the restart); the server
+  // stops accepting calls at once and cancels those still running at the
+  // deadline.
+  (*manager)->BeginShutdown();
   service.BeginShutdown();
-  server->Shutdown(std::chrono::system_clock::now() + options.shutdown_grace);
+  server->Shutdown(deadline);
   server->Wait();
-  (*manager)->Shutdown();
+  if (!(*manager)->Shutdown(absl::FromChrono(deadline))) {
+    // A job did not reach a cancellation point in time (a single long
+    // library call): the manager stored it back as QUEUED; end the process
+    // without waiting for its worker.
+    spdlog::warn("a running job did not stop within the grace period; it was re-queued and "
+                 "the process exits without waiting for it");
+    spdlog::shutdown();
+    std::fflush(nullptr);
+    std::_Exit(0);
+  }
   manager->reset();
   store->reset();
   metrics.reset();
@@ -326,11 +452,16 @@ int Run(ServerOptions options) {
 
 int main(int argc, char** argv) {
   // Before any thread exists, so all of them inherit the mask.
-  const sigset_t signals = ShutdownSignals();
+  const sigset_t signals = HandledSignals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   if (std::optional<int> code = ParseServerFlags(argc, argv)) return *code;
-  spdlog::set_default_logger(spdlog::stderr_color_mt("crirl_server"));
+  if (absl::Status st =
+          crirl::service::ConfigureLogging("crirl_server", absl::GetFlag(FLAGS_log_format));
+      !st.ok()) {
+    std::fprintf(stderr, "crirl_server: --log-format: %s\n", std::string(st.message()).c_str());
+    return 2;
+  }
 
   ServerOptions options;
   options.listen = absl::GetFlag(FLAGS_listen);
@@ -346,6 +477,18 @@ int main(int argc, char** argv) {
   options.jobs.lease_ttl = absl::Seconds(lease_seconds);
   options.jobs.workers = absl::GetFlag(FLAGS_workers);
   options.jobs.max_queued_jobs = absl::GetFlag(FLAGS_max_queued_jobs);
+  options.jobs.max_attempts = absl::GetFlag(FLAGS_max_attempts);
+  const int64_t job_mb = absl::GetFlag(FLAGS_max_job_memory_mb);
+  if (job_mb <= 0 || job_mb > (int64_t{1} << 30)) {
+    std::fprintf(stderr, "crirl_server: --max-job-memory-mb: %lld must be in [1, 2^30]\n",
+                 static_cast<long long>(job_mb));
+    return 2;
+  }
+  options.jobs.max_job_memory_bytes = job_mb << 20;
+  options.auth_tokens_file = absl::GetFlag(FLAGS_auth_tokens_file);
+  options.tls_cert = absl::GetFlag(FLAGS_tls_cert);
+  options.tls_key = absl::GetFlag(FLAGS_tls_key);
+  options.tls_client_ca = absl::GetFlag(FLAGS_tls_client_ca);
   const int64_t dataset_mb = absl::GetFlag(FLAGS_max_dataset_mb);
   const int64_t message_mb = absl::GetFlag(FLAGS_max_message_mb);
   if (dataset_mb <= 0 || dataset_mb > (int64_t{1} << 30)) {

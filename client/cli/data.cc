@@ -44,15 +44,29 @@ std::string Domain(const v1::DatasetHeader& h) {
 struct Remote {
   std::string server = "localhost:50051";
   double timeout = 30.0;
+  std::string token, tls_ca, tls_cert, tls_key;
+  bool tls = false;
   void Add(CLI::App* app) {
     app->add_option("--server", server, "crirl_server address HOST:PORT")->capture_default_str();
     app->add_option("--timeout", timeout, "seconds per call (0 = no deadline)")
         ->capture_default_str()
         ->check(CLI::NonNegativeNumber);
+    app->add_option("--token", token,
+                    "bearer token for a server with --auth-tokens-file (default: $CRIRL_TOKEN)");
+    app->add_flag("--tls", tls, "connect with TLS, trusting the system's CAs");
+    app->add_option("--tls-ca", tls_ca, "connect with TLS, trusting the CAs in this PEM file");
+    app->add_option("--tls-cert", tls_cert, "client certificate (PEM) for mutual TLS");
+    app->add_option("--tls-key", tls_key, "client private key (PEM) for mutual TLS");
   }
   absl::StatusOr<std::unique_ptr<client::Client>> Connect() const {
     client::ClientOptions o;
     o.timeout = std::chrono::milliseconds(std::llround(timeout * 1000));
+    o.token = token;
+    o.FromEnvironment();
+    o.tls = tls;
+    o.tls_ca_file = tls_ca;
+    o.tls_cert_file = tls_cert;
+    o.tls_key_file = tls_key;
     return client::Client::Connect(server, o);
   }
 };

@@ -34,6 +34,7 @@ namespace {
 absl::StatusOr<client::JobResult> FetchResult(const std::string& server, double timeout, const std::string& job) {
   client::ClientOptions o;
   o.timeout = std::chrono::milliseconds(std::llround(timeout * 1000));
+  o.FromEnvironment();  // CRIRL_TOKEN for a server with tokens
   absl::StatusOr<std::unique_ptr<client::Client>> c = client::Client::Connect(server, o);
   if (!c.ok()) return c.status();
   absl::StatusOr<client::JobResult> r = (*c)->GetResult(job);

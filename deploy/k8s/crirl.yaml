@@ -48,8 +48,18 @@ spec:
             - name: CRIRL_STORE
               valueFrom:
                 secretKeyRef: {name: crirl-store, key: dsn}
+          # Bearer tokens come from the secret crirl-auth
+          # (kubectl create secret generic crirl-auth --from-file=tokens);
+          # two workers x 3 GiB per job stay under the 8Gi limit. TLS is
+          # left to the mesh / ingress here: Kubernetes' gRPC probes speak
+          # plaintext. To terminate TLS in crirl_server instead, add
+          # tls.crt/tls.key to the secret, the flags
+          # --tls_cert=/etc/crirl/tls.crt --tls_key=/etc/crirl/tls.key, and
+          # switch both probes to tcpSocket: {port: 50051}.
           args: ["--listen=0.0.0.0:50051", "--store=$(CRIRL_STORE)", "--workers=2",
                  "--max-queued-jobs=1000", "--max-dataset-mb=256", "--lease-seconds=10",
+                 "--max_job_memory_mb=3072", "--max_attempts=3", "--log_format=json",
+                 "--auth_tokens_file=/etc/crirl/tokens",
                  "--shutdown-grace-seconds=20", "--metrics-listen=0.0.0.0:9464"]
           ports:
             - {name: grpc, containerPort: 50051}
@@ -66,6 +76,12 @@ spec:
             # once as a message plus the solver's matrices.
             requests: {cpu: "2", memory: 2Gi}
             limits: {memory: 8Gi}
+          volumeMounts:
+            - {name: auth, mountPath: /etc/crirl, readOnly: true}
+      volumes:
+        - name: auth
+          secret:
+            secretName: crirl-auth
 ---
 apiVersion: v1
 kind: Service

@@ -19,6 +19,8 @@
 #include <variant>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "absl/base/const_init.h"
 #include "absl/base/thread_annotations.h"
 #include "absl/strings/str_cat.h"
@@ -33,6 +35,8 @@
 #include "proto/convert/dataset.h"
 #include "proto/convert/job_spec.h"
 #include "proto/convert/stored_result.h"
+#include "server/jobs/job_memory.h"
+#include "server/jobs/safe_log.h"
 
 namespace crirl::jobs {
 namespace {
@@ -127,6 +131,17 @@ absl::Status JobManagerOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("max_queued_jobs: ", max_queued_jobs, " must be >= 1"));
   }
+  if (max_attempts < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_attempts: ", max_attempts, " must be >= 1"));
+  }
+  if (max_job_memory_bytes <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_job_memory_bytes: ", max_job_memory_bytes, " must be > 0"));
+  }
+  if (progress_event_interval < absl::ZeroDuration()) {
+    return absl::InvalidArgumentError("progress_event_interval: must be >= 0");
+  }
   if (lease_ttl < absl::Milliseconds(30)) {
     return absl::InvalidArgumentError(
         absl::StrCat("lease_ttl: ", absl::FormatDuration(lease_ttl), " must be >= 30ms"));
@@ -159,17 +174,19 @@ class JobManager::Impl {
         options_(options),
         owner_(options.owner.empty() ? DefaultOwner() : options.owner),
         metrics_(options.metrics != nullptr ? options.metrics : &no_metrics_) {}
-  ~Impl() { Shutdown(); }
+  ~Impl() { Shutdown(absl::InfiniteFuture()); }
 
   absl::Status Recover() { return ExpireLeases(); }
   void StartWorkers();
-  void Shutdown();
+  void BeginShutdown();
+  bool Shutdown(absl::Time deadline);
 
-  absl::StatusOr<v1::Job> Submit(const v1::JobSpec& spec, const std::string& request_id);
-  absl::StatusOr<v1::Job> Get(const std::string& job_id) { return store_->GetJob(job_id); }
-  absl::StatusOr<v1::Job> Cancel(const std::string& job_id);
-  absl::Status Delete(const std::string& job_id);
-  absl::Status Watch(const std::string& job_id, int64_t after_sequence,
+  absl::StatusOr<v1::Job> Submit(const Scope& scope, const v1::JobSpec& spec,
+                                 const std::string& request_id);
+  absl::StatusOr<v1::Job> Get(const Scope& scope, const std::string& job_id);
+  absl::StatusOr<v1::Job> Cancel(const Scope& scope, const std::string& job_id);
+  absl::Status Delete(const Scope& scope, const std::string& job_id);
+  absl::Status Watch(const Scope& scope, const std::string& job_id, int64_t after_sequence,
                      const std::function<bool(const v1::JobEvent&)>& on_event,
                      const std::function<bool()>& is_cancelled);
 
@@ -207,6 +224,9 @@ class JobManager::Impl {
   std::map<std::string, convert::JobOptions> planned_ ABSL_GUARDED_BY(mu_);
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   bool lease_stop_ ABSL_GUARDED_BY(mu_) = false;
+  // Shutdown's deadline passed with jobs still running: their workers must
+  // not write any more (Shutdown stored the jobs back as QUEUED).
+  bool abandoned_ ABSL_GUARDED_BY(mu_) = false;
   uint64_t event_version_ ABSL_GUARDED_BY(mu_) = 0;
 
   absl::Mutex workers_mu_;  // serialises StartWorkers / Shutdown
@@ -240,7 +260,20 @@ absl::Status JobManager::Impl::ExpireLeases() {
       JobUpdate update;
       update.fence = Fence::kLeaseExpired;
       update.lease_token = lease.token;
-      update.mutate = [](v1::Job* j, std::string* message) {
+      update.mutate = [this](v1::Job* j, std::string* message) {
+        if (!j->cancel_requested() && j->attempts() >= options_.max_attempts) {
+          // Every start of this job ended with its replica (out of memory,
+          // a crash in a library, a kill): running it again would only
+          // repeat that.
+          *message = absl::StrCat(
+              "the server process ended while running this job ", j->attempts(),
+              " time(s) (last ", DuringPhase(j->phase()), "); not retried (--max_attempts = ",
+              options_.max_attempts, "). The job may need more memory than the server has");
+          j->set_state(v1::JOB_STATE_FAILED);
+          *j->mutable_end_time() = Now();
+          SetError(j, absl::AbortedError(*message));
+          return true;
+        }
         if (j->cancel_requested()) {
           // The cancel was acknowledged before the replica stopped: honour
           // it rather than run the job again.
@@ -281,18 +314,58 @@ void JobManager::Impl::StartWorkers() {
   lease_thread_ = std::thread([this] { LeaseLoop(); });
 }
 
-void JobManager::Impl::Shutdown() {
+void JobManager::Impl::BeginShutdown() {
+  absl::MutexLock lock(&mu_);
+  stopping_ = true;
+  work_cv_.SignalAll();
+  events_cv_.SignalAll();
+}
+
+bool JobManager::Impl::Shutdown(absl::Time deadline) {
   absl::MutexLock workers_lock(&workers_mu_);
-  {
-    absl::MutexLock lock(&mu_);
-    stopping_ = true;
-    work_cv_.SignalAll();
-    events_cv_.SignalAll();
-  }
-  // Running jobs stop at their next progress report (the callback sees
+  BeginShutdown();
+  // Running jobs stop at their next progress poll (the callback sees
   // stopping_) and are stored back as QUEUED by their worker, under leases
   // the lease thread keeps renewing until the workers are gone.
-  for (std::thread& t : workers_) t.join();
+  bool drained = true;
+  std::vector<std::pair<std::string, Lease>> stuck;
+  {
+    absl::MutexLock lock(&mu_);
+    if (abandoned_) return false;
+    const absl::Condition idle(
+        +[](std::map<std::string, RunState>* running) { return running->empty(); }, &running_);
+    if (!mu_.AwaitWithDeadline(idle, deadline)) {
+      drained = false;
+      abandoned_ = true;  // from here on those workers write nothing
+      for (const auto& [id, run] : running_) {
+        if (!run.lost) stuck.emplace_back(id, run.lease);
+      }
+    }
+  }
+  if (drained) {
+    for (std::thread& t : workers_) t.join();
+  } else {
+    // Store the stuck jobs back (their leases are still held: fenced) so
+    // that a restart, or another replica at once, runs them again.
+    for (const auto& [id, lease] : stuck) {
+      JobUpdate update;
+      update.fence = Fence::kLeaseHeld;
+      update.lease_token = lease.token;
+      update.message =
+          "interrupted by shutdown (it did not stop within the grace period); re-queued for "
+          "the next start";
+      update.mutate = [](v1::Job* j, std::string*) {
+        j->set_state(v1::JOB_STATE_QUEUED);
+        j->set_phase("");
+        j->set_progress(0.0);
+        j->clear_start_time();
+        j->set_attempts(std::max(0, j->attempts() - 1));  // not the job's fault
+        return true;
+      };
+      (void)Update(id, std::move(update));
+    }
+    for (std::thread& t : workers_) t.detach();
+  }
   workers_.clear();
   {
     absl::MutexLock lock(&mu_);
@@ -300,6 +373,7 @@ void JobManager::Impl::Shutdown() {
     work_cv_.SignalAll();
   }
   if (lease_thread_.joinable()) lease_thread_.join();
+  return drained;
 }
 
 void JobManager::Impl::RenewLeases() {
@@ -403,6 +477,8 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
   bool interrupted = false;
   bool lost = false;
   absl::Time phase_start = absl::Now();
+  absl::Time last_event = absl::Now();
+  std::string last_message;
 
   auto fenced = [&](Mutation mutate, std::string message) {
     JobUpdate update;
@@ -417,6 +493,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
     {
       absl::MutexLock lock(&mu_);
       const RunState& run = running_[id];
+      if (abandoned_) return false;
       if (run.lost) {
         lost = true;
         return false;
@@ -430,12 +507,23 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
         return false;
       }
     }
-    if (p.phase == phase) return true;  // inner reports only poll for cancellation
     const absl::Time now = absl::Now();
-    metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(now - phase_start));
-    phase_start = now;
+    const double fraction = std::max(progress, std::clamp(p.fraction, 0.0, 1.0));
+    if (p.phase == phase) {
+      // Inner reports poll for cancellation; now and then they also become
+      // an event, so watchers see a long phase advance.
+      if (now - last_event < options_.progress_event_interval ||
+          (fraction == progress && p.message == last_message)) {
+        return true;
+      }
+    } else {
+      metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(now - phase_start));
+      phase_start = now;
+    }
     phase = p.phase;
-    progress = std::max(progress, std::clamp(p.fraction, 0.0, 1.0));
+    progress = fraction;
+    last_message = p.message;
+    last_event = now;
     absl::StatusOr<v1::Job> updated = Update(id, fenced(
                                                      [&](v1::Job* j, std::string*) {
                                                        j->set_phase(phase);
@@ -480,6 +568,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
   metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(absl::Now() - phase_start));
   {
     absl::MutexLock lock(&mu_);
+    if (abandoned_) return;  // Shutdown stored the job back already
     if (running_[id].lost) lost = true;
   }
   if (lost) {
@@ -538,6 +627,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
       j->set_phase("");
       j->set_progress(0.0);
       j->clear_start_time();
+      j->set_attempts(std::max(0, j->attempts() - 1));  // not the job's fault
       return true;
     };
   } else {
@@ -549,6 +639,15 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
       return true;
     };
   }
+  // Failures are logged here once (the RPC that submitted the job is long
+  // gone); their text comes from the core, with ids of this server's making.
+  if (final_state == v1::JOB_STATE_FAILED) {
+    spdlog::warn("job={} tenant={} state=FAILED code={} {} error=\"{}\"", id,
+                 SafeForLog(job.tenant(), 64), absl::StatusCodeToString(outcome.code()),
+                 DuringPhase(phase), SafeForLog(message, 1024));
+  } else {
+    spdlog::info("job={} {}", id, SafeForLog(message, 1024));
+  }
   // If even this write fails the job stays RUNNING in the store, its lease
   // expires, and a replica (this one after a restart) re-queues it.
   const absl::Status written = Update(id, fenced(mutate, message)).status();
@@ -558,7 +657,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
 
 // ------------------------------------------------------------ API
 
-absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
+absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::JobSpec& spec,
                                                  const std::string& request_id) {
   {
     absl::MutexLock lock(&mu_);
@@ -571,7 +670,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   auto existing_job = [&]() -> absl::StatusOr<std::optional<v1::Job>> {
     if (request_id.empty()) return std::optional<v1::Job>();
     CRIRL_ASSIGN_OR_RETURN(const std::optional<v1::Job> existing,
-                           store_->FindJobByRequestId(request_id));
+                           store_->FindJobByRequestId(scope.tenant(), request_id));
     if (!existing.has_value()) return existing;
     if (convert::SerializeDeterministic(existing->spec()) ==
         convert::SerializeDeterministic(spec)) {
@@ -586,12 +685,16 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   if (spec.dataset_id().empty()) {
     return absl::InvalidArgumentError("spec.dataset_id: is required");
   }
-  absl::StatusOr<v1::DatasetInfo> info = store_->GetDatasetInfo(spec.dataset_id());
+  absl::StatusOr<v1::DatasetInfo> info = store_->GetDatasetInfo(scope, spec.dataset_id());
   if (absl::IsNotFound(info.status())) {
     return absl::NotFoundError(
         absl::StrCat("spec.dataset_id: dataset '", spec.dataset_id(), "' not found"));
   }
   CRIRL_RETURN_IF_ERROR(info.status());
+  // Before the spec is converted: the conversion itself allocates (the
+  // action_dim^2 covariance), and nothing large may happen on this thread.
+  CRIRL_RETURN_IF_ERROR(
+      CheckJobMemory(EstimateJobMemory(*info, spec), options_.max_job_memory_bytes));
   CRIRL_ASSIGN_OR_RETURN(convert::JobOptions options,
                          convert::ToJobOptions(spec, info->header()));
   // The queue is the store's, shared by all replicas.
@@ -605,6 +708,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   }
   v1::Job job;
   job.set_job_id(NewJobId());
+  job.set_tenant(scope.tenant());
   job.set_request_id(request_id);
   *job.mutable_spec() = spec;
   job.set_state(v1::JOB_STATE_QUEUED);
@@ -627,7 +731,24 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const v1::JobSpec& spec,
   return job;
 }
 
-absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const std::string& job_id) {
+// The stored job if `scope` admits it; otherwise NOT_FOUND, worded as for a
+// job that does not exist.
+static absl::StatusOr<v1::Job> GetScoped(JobStore* store, const Scope& scope,
+                                         const std::string& id) {
+  absl::StatusOr<v1::Job> job = store->GetJob(id);
+  if (job.ok() && !scope.Admits(job->tenant())) {
+    return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
+  }
+  return job;
+}
+
+absl::StatusOr<v1::Job> JobManager::Impl::Get(const Scope& scope, const std::string& job_id) {
+  return GetScoped(store_, scope, job_id);
+}
+
+absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const Scope& scope, const std::string& job_id) {
+  // A job's tenant never changes, so checking it before the update is safe.
+  CRIRL_RETURN_IF_ERROR(GetScoped(store_, scope, job_id).status());
   JobUpdate update;
   update.mutate = [](v1::Job* j, std::string* message) {
     if (IsFinished(j->state())) return false;
@@ -655,8 +776,8 @@ absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const std::string& job_id) {
   return job;
 }
 
-absl::Status JobManager::Impl::Delete(const std::string& job_id) {
-  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, store_->GetJob(job_id));
+absl::Status JobManager::Impl::Delete(const Scope& scope, const std::string& job_id) {
+  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(store_, scope, job_id));
   if (!IsFinished(job.state())) {
     return absl::FailedPreconditionError(
         absl::StrCat("job '", job_id, "' is ",
@@ -668,7 +789,8 @@ absl::Status JobManager::Impl::Delete(const std::string& job_id) {
   return absl::OkStatus();
 }
 
-absl::Status JobManager::Impl::Watch(const std::string& job_id, int64_t after_sequence,
+absl::Status JobManager::Impl::Watch(const Scope& scope, const std::string& job_id,
+                                     int64_t after_sequence,
                                      const std::function<bool(const v1::JobEvent&)>& on_event,
                                      const std::function<bool()>& is_cancelled) {
   int64_t last = after_sequence;
@@ -682,7 +804,7 @@ absl::Status JobManager::Impl::Watch(const std::string& job_id, int64_t after_se
     }
     // The job row is read before the events: a job seen finished has its
     // final event stored (row and event commit together).
-    CRIRL_ASSIGN_OR_RETURN(const v1::Job job, store_->GetJob(job_id));
+    CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(store_, scope, job_id));
     CRIRL_ASSIGN_OR_RETURN(const std::vector<v1::JobEvent> events,
                            store_->ListEvents(job_id, last));
     // Callbacks run without the lock: a slow consumer never stalls workers.
@@ -722,27 +844,39 @@ absl::StatusOr<std::unique_ptr<JobManager>> JobManager::Start(JobStore* store,
 
 JobManager::JobManager(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
-JobManager::~JobManager() { Shutdown(); }
+JobManager::~JobManager() {
+  // After an abandoning Shutdown the process is about to end: leave the
+  // workers alone rather than wait for them.
+  if (impl_->Shutdown(absl::InfiniteFuture())) return;
+  (void)impl_.release();
+}
 
-void JobManager::Shutdown() { impl_->Shutdown(); }
+void JobManager::BeginShutdown() { impl_->BeginShutdown(); }
 
-absl::StatusOr<v1::Job> JobManager::Submit(const v1::JobSpec& spec,
+bool JobManager::Shutdown(absl::Time deadline) { return impl_->Shutdown(deadline); }
+
+absl::StatusOr<v1::Job> JobManager::Submit(const Scope& scope, const v1::JobSpec& spec,
                                            const std::string& request_id) {
-  return impl_->Submit(spec, request_id);
+  return impl_->Submit(scope, spec, request_id);
 }
 
-absl::StatusOr<v1::Job> JobManager::Get(const std::string& job_id) { return impl_->Get(job_id); }
-
-absl::StatusOr<v1::Job> JobManager::Cancel(const std::string& job_id) {
-  return impl_->Cancel(job_id);
+absl::StatusOr<v1::Job> JobManager::Get(const Scope& scope, const std::string& job_id) {
+  return impl_->Get(scope, job_id);
 }
 
-absl::Status JobManager::Delete(const std::string& job_id) { return impl_->Delete(job_id); }
+absl::StatusOr<v1::Job> JobManager::Cancel(const Scope& scope, const std::string& job_id) {
+  return impl_->Cancel(scope, job_id);
+}
 
-absl::Status JobManager::Watch(const std::string& job_id, int64_t after_sequence,
+absl::Status JobManager::Delete(const Scope& scope, const std::string& job_id) {
+  return impl_->Delete(scope, job_id);
+}
+
+absl::Status JobManager::Watch(const Scope& scope, const std::string& job_id,
+                               int64_t after_sequence,
                                const std::function<bool(const v1::JobEvent&)>& on_event,
                                const std::function<bool()>& is_cancelled) {
-  return impl_->Watch(job_id, after_sequence, on_event, is_cancelled);
+  return impl_->Watch(scope, job_id, after_sequence, on_event, is_cancelled);
 }
 
 }  // namespace crirl::jobs

@@ -68,32 +68,59 @@ constexpr const char* kMigrations[] = {
       );
       CREATE SEQUENCE lease_tokens;
     )sql",
+    // 2: tenants. Datasets are keyed by (tenant, id) (each tenant's upload
+    // is its own row and chunks, as in the SQLite store) and request ids are
+    // unique per tenant; existing rows belong to tenant ''.
+    R"sql(
+      ALTER TABLE dataset_chunks DROP CONSTRAINT dataset_chunks_dataset_id_fkey;
+      ALTER TABLE dataset_chunks DROP CONSTRAINT dataset_chunks_pkey;
+      ALTER TABLE dataset_chunks ADD COLUMN tenant TEXT NOT NULL DEFAULT '';
+      ALTER TABLE dataset_chunks ADD PRIMARY KEY (tenant, dataset_id, idx);
+      ALTER TABLE datasets DROP CONSTRAINT datasets_pkey;
+      ALTER TABLE datasets ADD PRIMARY KEY (tenant, id);
+      ALTER TABLE dataset_chunks ADD FOREIGN KEY (tenant, dataset_id)
+        REFERENCES datasets (tenant, id) ON DELETE CASCADE;
+      CREATE INDEX datasets_by_id ON datasets (id, tenant);
+      ALTER TABLE jobs DROP CONSTRAINT jobs_request_id_key;
+      ALTER TABLE jobs ADD CONSTRAINT jobs_tenant_request_id_key UNIQUE (tenant, request_id);
+      CREATE INDEX jobs_by_tenant ON jobs (tenant, id);
+    )sql",
 };
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == PgJobStore::kSchemaVersion);
 
 // Prepared on every pooled connection.
+// Scoped statements take ($all, $tenant) and match every tenant's rows when
+// $all is true.
 constexpr std::pair<const char*, const char*> kStatements[] = {
     {"put_dataset",
-     "INSERT INTO datasets (id, info, size_bytes, num_chunks) VALUES ($1, $2, $3, 0) "
-     "ON CONFLICT (id) DO NOTHING"},
-    {"set_chunks", "UPDATE datasets SET num_chunks = $2 WHERE id = $1"},
-    {"put_chunk", "INSERT INTO dataset_chunks (dataset_id, idx, data) VALUES ($1, $2, $3)"},
-    {"get_chunk", "SELECT data FROM dataset_chunks WHERE dataset_id = $1 AND idx = $2"},
-    {"get_dataset_info", "SELECT info, num_chunks FROM datasets WHERE id = $1"},
-    {"list_datasets", "SELECT info FROM datasets WHERE id > $1 ORDER BY id LIMIT $2"},
-    {"lock_dataset", "SELECT 1 FROM datasets WHERE id = $1 FOR UPDATE"},
+     "INSERT INTO datasets (tenant, id, info, size_bytes, num_chunks) VALUES ($1, $2, $3, $4, 0) "
+     "ON CONFLICT (tenant, id) DO NOTHING"},
+    {"set_chunks", "UPDATE datasets SET num_chunks = $3 WHERE tenant = $1 AND id = $2"},
+    {"put_chunk",
+     "INSERT INTO dataset_chunks (tenant, dataset_id, idx, data) VALUES ($1, $2, $3, $4)"},
+    {"get_chunk",
+     "SELECT data FROM dataset_chunks WHERE tenant = $1 AND dataset_id = $2 AND idx = $3"},
+    {"get_dataset_info",
+     "SELECT info, num_chunks, tenant FROM datasets WHERE id = $1 AND ($2 OR tenant = $3) "
+     "ORDER BY tenant LIMIT 1"},
+    {"list_datasets",
+     "SELECT info FROM datasets WHERE id > $1 AND ($2 OR tenant = $3) "
+     "ORDER BY id, tenant LIMIT $4"},
+    {"lock_dataset",
+     "SELECT 1 FROM datasets WHERE id = $1 AND ($2 OR tenant = $3) FOR UPDATE"},
     {"active_jobs_of_dataset",
-     "SELECT COUNT(*), MIN(id) FROM jobs WHERE dataset_id = $1 AND state IN ($2, $3)"},
-    {"delete_dataset", "DELETE FROM datasets WHERE id = $1"},
+     "SELECT COUNT(*), MIN(id) FROM jobs WHERE dataset_id = $1 AND state IN ($2, $3) "
+     "AND ($4 OR tenant = $5)"},
+    {"delete_dataset", "DELETE FROM datasets WHERE id = $1 AND ($2 OR tenant = $3)"},
     {"put_job",
-     "INSERT INTO jobs (id, request_id, dataset_id, state, attempts, info) "
-     "VALUES ($1, NULLIF($2, ''), $3, $4, $5, $6) "
-     "ON CONFLICT (id) DO UPDATE SET request_id = excluded.request_id, "
+     "INSERT INTO jobs (id, tenant, request_id, dataset_id, state, attempts, info) "
+     "VALUES ($1, $2, NULLIF($3, ''), $4, $5, $6, $7) "
+     "ON CONFLICT (id) DO UPDATE SET tenant = excluded.tenant, request_id = excluded.request_id, "
      "dataset_id = excluded.dataset_id, state = excluded.state, "
      "attempts = excluded.attempts, info = excluded.info"},
     {"insert_job",
-     "INSERT INTO jobs (id, request_id, dataset_id, state, attempts, info) "
-     "VALUES ($1, NULLIF($2, ''), $3, $4, $5, $6)"},
+     "INSERT INTO jobs (id, tenant, request_id, dataset_id, state, attempts, info) "
+     "VALUES ($1, $2, NULLIF($3, ''), $4, $5, $6, $7)"},
     {"get_job", "SELECT info FROM jobs WHERE id = $1"},
     {"lock_job",
      "SELECT info, COALESCE(lease_token, 0), "
@@ -104,10 +131,10 @@ constexpr std::pair<const char*, const char*> kStatements[] = {
      "lease_owner = CASE WHEN $5 THEN lease_owner END, "
      "lease_token = CASE WHEN $5 THEN lease_token END, "
      "lease_expires = CASE WHEN $5 THEN lease_expires END WHERE id = $1"},
-    {"find_job_by_request", "SELECT info FROM jobs WHERE request_id = $1"},
+    {"find_job_by_request", "SELECT info FROM jobs WHERE tenant = $1 AND request_id = $2"},
     {"list_jobs",
      "SELECT info FROM jobs WHERE id > $1 AND ($2 = 0 OR state = $2) "
-     "AND ($3 = '' OR dataset_id = $3) ORDER BY id LIMIT $4"},
+     "AND ($3 = '' OR dataset_id = $3) AND ($4 OR tenant = $5) ORDER BY id LIMIT $6"},
     {"delete_job", "DELETE FROM jobs WHERE id = $1"},
     {"last_seq", "SELECT COALESCE(MAX(seq), 0) FROM events WHERE job_id = $1"},
     {"insert_event", "INSERT INTO events (job_id, seq, event) VALUES ($1, $2, $3)"},
@@ -189,8 +216,8 @@ int64_t Micros(absl::Duration d) { return absl::ToInt64Microseconds(d); }
 // (protobuf only sees `false`) and reported by Finish.
 class ChunkWriter : public google::protobuf::io::CopyingOutputStream {
  public:
-  ChunkWriter(pqxx::work* txn, std::string dataset_id)
-      : txn_(txn), dataset_id_(std::move(dataset_id)) {
+  ChunkWriter(pqxx::work* txn, std::string tenant, std::string dataset_id)
+      : txn_(txn), tenant_(std::move(tenant)), dataset_id_(std::move(dataset_id)) {
     buffer_.reserve(PgJobStore::kChunkBytes);
   }
   bool Write(const void* data, int size) override {
@@ -218,7 +245,7 @@ class ChunkWriter : public google::protobuf::io::CopyingOutputStream {
  private:
   bool Flush() {
     try {
-      txn_->exec_prepared0("put_chunk", dataset_id_, chunks_,
+      txn_->exec_prepared0("put_chunk", tenant_, dataset_id_, chunks_,
                            pqxx::binarystring(buffer_.data(), buffer_.size()));
     } catch (...) {
       error_ = std::current_exception();
@@ -229,6 +256,7 @@ class ChunkWriter : public google::protobuf::io::CopyingOutputStream {
     return true;
   }
   pqxx::work* txn_;
+  const std::string tenant_;
   const std::string dataset_id_;
   std::string buffer_;
   int32_t chunks_ = 0;
@@ -238,13 +266,16 @@ class ChunkWriter : public google::protobuf::io::CopyingOutputStream {
 // Rows of dataset_chunks -> bytes, one chunk in memory at a time.
 class ChunkReader : public google::protobuf::io::CopyingInputStream {
  public:
-  ChunkReader(pqxx::work* txn, std::string dataset_id, int32_t num_chunks)
-      : txn_(txn), dataset_id_(std::move(dataset_id)), num_chunks_(num_chunks) {}
+  ChunkReader(pqxx::work* txn, std::string tenant, std::string dataset_id, int32_t num_chunks)
+      : txn_(txn),
+        tenant_(std::move(tenant)),
+        dataset_id_(std::move(dataset_id)),
+        num_chunks_(num_chunks) {}
   int Read(void* buffer, int size) override {
     while (offset_ == chunk_.size()) {
       if (next_ == num_chunks_) return 0;  // end of stream
       try {
-        const pqxx::result r = txn_->exec_prepared("get_chunk", dataset_id_, next_);
+        const pqxx::result r = txn_->exec_prepared("get_chunk", tenant_, dataset_id_, next_);
         if (r.empty()) {
           missing_ = true;
           return -1;
@@ -268,6 +299,7 @@ class ChunkReader : public google::protobuf::io::CopyingInputStream {
 
  private:
   pqxx::work* txn_;
+  const std::string tenant_;
   const std::string dataset_id_;
   const int32_t num_chunks_;
   int32_t next_ = 0;
@@ -445,10 +477,11 @@ absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
     pqxx::work txn(c);
     const int64_t size = static_cast<int64_t>(content.ByteSizeLong());  // also caches sizes
     // Waits for a concurrent upload of the same id to commit, then skips.
-    const pqxx::result r = txn.exec_prepared("put_dataset", stored.dataset_id(),
-                                             Bytes(convert::SerializeDeterministic(stored)), size);
+    const pqxx::result r =
+        txn.exec_prepared("put_dataset", stored.tenant(), stored.dataset_id(),
+                          Bytes(convert::SerializeDeterministic(stored)), size);
     if (r.affected_rows() == 0) return absl::OkStatus();
-    ChunkWriter writer(&txn, stored.dataset_id());
+    ChunkWriter writer(&txn, stored.tenant(), stored.dataset_id());
     bool serialized = false;
     {
       google::protobuf::io::CopyingOutputStreamAdaptor adaptor(&writer, 1 << 16);
@@ -458,7 +491,7 @@ absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
     }  // the coded stream hands its last bytes to the adaptor here
     const int32_t chunks = writer.Finish();
     if (!serialized) return absl::InternalError("cannot serialise the dataset content");
-    txn.exec_prepared0("set_chunks", stored.dataset_id(), chunks);
+    txn.exec_prepared0("set_chunks", stored.tenant(), stored.dataset_id(), chunks);
     txn.commit();
     created = true;
     return absl::OkStatus();
@@ -466,11 +499,12 @@ absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
   return created;
 }
 
-absl::StatusOr<v1::DatasetInfo> PgJobStore::GetDatasetInfo(const std::string& id) {
+absl::StatusOr<v1::DatasetInfo> PgJobStore::GetDatasetInfo(const Scope& scope,
+                                                            const std::string& id) {
   v1::DatasetInfo info;
   CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "get dataset", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    const pqxx::result r = txn.exec_prepared("get_dataset_info", id);
+    const pqxx::result r = txn.exec_prepared("get_dataset_info", id, scope.all(), scope.tenant());
     if (r.empty()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
     CRIRL_ASSIGN_OR_RETURN(info, Parse<v1::DatasetInfo>(r[0][0]));
     return absl::OkStatus();
@@ -483,9 +517,10 @@ absl::StatusOr<v1::store::DatasetContent> PgJobStore::GetDatasetContent(const st
   CRIRL_RETURN_IF_ERROR(
       WithConnection(pool_.get(), "get dataset content", [&](pqxx::connection& c) -> absl::Status {
         pqxx::work txn(c);
-        const pqxx::result r = txn.exec_prepared("get_dataset_info", id);
+        // Every tenant's copy holds the same bytes (the id is their sha-256).
+        const pqxx::result r = txn.exec_prepared("get_dataset_info", id, true, "");
         if (r.empty()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
-        ChunkReader reader(&txn, id, r[0][1].as<int32_t>());
+        ChunkReader reader(&txn, r[0][2].as<std::string>(), id, r[0][1].as<int32_t>());
         google::protobuf::io::CopyingInputStreamAdaptor adaptor(&reader, 1 << 16);
         const bool parsed = content.ParseFromZeroCopyStream(&adaptor);
         if (reader.error()) std::rethrow_exception(reader.error());
@@ -498,12 +533,13 @@ absl::StatusOr<v1::store::DatasetContent> PgJobStore::GetDatasetContent(const st
   return content;
 }
 
-absl::StatusOr<std::vector<v1::DatasetInfo>> PgJobStore::ListDatasets(const std::string& after_id,
+absl::StatusOr<std::vector<v1::DatasetInfo>> PgJobStore::ListDatasets(const Scope& scope,
+                                                                       const std::string& after_id,
                                                                        int32_t limit) {
   std::vector<v1::DatasetInfo> out;
   CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "list datasets", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    const pqxx::result r = txn.exec_prepared("list_datasets", after_id,
+    const pqxx::result r = txn.exec_prepared("list_datasets", after_id, scope.all(), scope.tenant(),
                                              int64_t{limit > 0 ? limit : INT32_MAX});
     for (const pqxx::row& row : r) {
       CRIRL_ASSIGN_OR_RETURN(v1::DatasetInfo info, Parse<v1::DatasetInfo>(row[0]));
@@ -514,21 +550,21 @@ absl::StatusOr<std::vector<v1::DatasetInfo>> PgJobStore::ListDatasets(const std:
   return out;
 }
 
-absl::Status PgJobStore::DeleteDataset(const std::string& id) {
+absl::Status PgJobStore::DeleteDataset(const Scope& scope, const std::string& id) {
   return WithConnection(pool_.get(), "delete dataset", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    if (txn.exec_prepared("lock_dataset", id).empty()) {
+    if (txn.exec_prepared("lock_dataset", id, scope.all(), scope.tenant()).empty()) {
       return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
     }
     const pqxx::row active =
         txn.exec_prepared1("active_jobs_of_dataset", id, int64_t{v1::JOB_STATE_QUEUED},
-                           int64_t{v1::JOB_STATE_RUNNING});
+                           int64_t{v1::JOB_STATE_RUNNING}, scope.all(), scope.tenant());
     if (active[0].as<int64_t>() > 0) {
       return absl::FailedPreconditionError(absl::StrCat(
           "dataset '", id, "' is used by ", active[0].as<int64_t>(),
           " queued or running job(s) (e.g. ", active[1].as<std::string>(), "); cancel them first"));
     }
-    txn.exec_prepared0("delete_dataset", id);
+    txn.exec_prepared0("delete_dataset", id, scope.all(), scope.tenant());
     txn.commit();
     return absl::OkStatus();
   });
@@ -540,7 +576,8 @@ absl::Status PgJobStore::PutJob(const v1::Job& job) {
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
   absl::Status st = WithConnection(pool_.get(), "put job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    txn.exec_prepared0("put_job", job.job_id(), job.request_id(), job.spec().dataset_id(),
+    txn.exec_prepared0("put_job", job.job_id(), job.tenant(), job.request_id(),
+                       job.spec().dataset_id(),
                        int64_t{job.state()}, int64_t{job.attempts()},
                        Bytes(convert::SerializeDeterministic(job)));
     txn.commit();
@@ -566,12 +603,12 @@ absl::StatusOr<v1::Job> PgJobStore::GetJob(const std::string& id) {
 }
 
 absl::StatusOr<std::optional<v1::Job>> PgJobStore::FindJobByRequestId(
-    const std::string& request_id) {
+    const std::string& tenant, const std::string& request_id) {
   std::optional<v1::Job> job;
   if (request_id.empty()) return job;
   CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "find job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    const pqxx::result r = txn.exec_prepared("find_job_by_request", request_id);
+    const pqxx::result r = txn.exec_prepared("find_job_by_request", tenant, request_id);
     if (r.empty()) return absl::OkStatus();
     CRIRL_ASSIGN_OR_RETURN(job, Parse<v1::Job>(r[0][0]));
     return absl::OkStatus();
@@ -579,15 +616,16 @@ absl::StatusOr<std::optional<v1::Job>> PgJobStore::FindJobByRequestId(
   return job;
 }
 
-absl::StatusOr<std::vector<v1::Job>> PgJobStore::ListJobs(v1::JobState state,
+absl::StatusOr<std::vector<v1::Job>> PgJobStore::ListJobs(const Scope& scope, v1::JobState state,
                                                           const std::string& dataset_id,
                                                           const std::string& after_id,
                                                           int32_t limit) {
   std::vector<v1::Job> out;
   CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "list jobs", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    const pqxx::result r = txn.exec_prepared("list_jobs", after_id, int64_t{state}, dataset_id,
-                                             int64_t{limit > 0 ? limit : INT32_MAX});
+    const pqxx::result r =
+        txn.exec_prepared("list_jobs", after_id, int64_t{state}, dataset_id, scope.all(),
+                          scope.tenant(), int64_t{limit > 0 ? limit : INT32_MAX});
     for (const pqxx::row& row : r) {
       CRIRL_ASSIGN_OR_RETURN(v1::Job job, Parse<v1::Job>(row[0]));
       out.push_back(std::move(job));
@@ -686,7 +724,8 @@ absl::Status PgJobStore::CreateJob(const v1::Job& job, const std::string& messag
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
   absl::Status st = WithConnection(pool_.get(), "create job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    txn.exec_prepared0("insert_job", job.job_id(), job.request_id(), job.spec().dataset_id(),
+    txn.exec_prepared0("insert_job", job.job_id(), job.tenant(), job.request_id(),
+                       job.spec().dataset_id(),
                        int64_t{job.state()}, int64_t{job.attempts()},
                        Bytes(convert::SerializeDeterministic(job)));
     const v1::JobEvent event = MakeJobEvent(job, 1, message, "");

@@ -83,22 +83,24 @@ class PgJobStore : public JobStore {
   PgJobStore(const PgJobStore&) = delete;
   PgJobStore& operator=(const PgJobStore&) = delete;
 
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
   static constexpr int64_t kChunkBytes = int64_t{1} << 20;
 
   absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                   const v1::store::DatasetContent& content) override;
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override;
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
+                                                 const std::string& id) override;
   absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const Scope& scope,
+                                                             const std::string& after_id,
                                                              int32_t limit) override;
-  absl::Status DeleteDataset(const std::string& id) override;
+  absl::Status DeleteDataset(const Scope& scope, const std::string& id) override;
 
   absl::Status PutJob(const v1::Job& job) override;
   absl::StatusOr<v1::Job> GetJob(const std::string& id) override;
   absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) override;
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state,
+      const std::string& tenant, const std::string& request_id) override;
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(const Scope& scope, v1::JobState state,
                                                 const std::string& dataset_id,
                                                 const std::string& after_id,
                                                 int32_t limit) override;

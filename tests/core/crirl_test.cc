@@ -781,7 +781,9 @@ TEST(TaxiCrIrl, CancellingAtEcoQReturnsCancelled) {
   std::vector<std::string> seen;
   auto result = SolveFinite(run.dataset, &run.features, TaxiOptions(0.1),
                             [&](const Progress& p) {
-                              seen.push_back(p.phase);
+                              // Phases in order (BC also polls inside its
+                              // phase: repeats of one phase collapse).
+                              if (seen.empty() || seen.back() != p.phase) seen.push_back(p.phase);
                               return p.phase != "eco_q";
                             });
   ASSERT_FALSE(result.ok());

@@ -47,4 +47,21 @@ fi
 if [ "$rc" -ne 0 ] && [ -z "$py_line" ]; then failed=$((failed+1)); fi
 if [ "$rc" -ne 0 ]; then echo "server log tail:"; tail -5 "$dir/server.err"; fi
 stop_server server
+
+# Tokens: the same package against a server with --auth-tokens-file.
+TOKEN_A=0123456789abcdef0123456789abcdef
+TOKEN_B=fedcba9876543210fedcba9876543210
+printf '%s a\n%s b\n' "$TOKEN_A" "$TOKEN_B" >"$dir/tokens"
+start_server "$dir/tokens.db" tokens --auth-tokens-file "$dir/tokens"
+PYTHONPATH="$dir/site" "$PYTHON" "$HERE/python_tokens_test.py" "$addr" "$TOKEN_A" "$TOKEN_B" \
+  >"$dir/tokens.out" 2>&1
+rc=$?
+grep -v ' passed, ' "$dir/tokens.out" || true
+py_line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$dir/tokens.out" | tail -1)
+if [ -n "$py_line" ]; then
+  passed=$((passed + $(echo "$py_line" | cut -d' ' -f1)))
+  failed=$((failed + $(echo "$py_line" | cut -d' ' -f3)))
+fi
+if [ "$rc" -ne 0 ] && [ -z "$py_line" ]; then failed=$((failed+1)); fi
+stop_server tokens
 finish

@@ -9,7 +9,7 @@ VERSION=$2
 source "$(dirname "$0")/lib.sh"
 
 check "help" 0 "--max-dataset-mb" -- "$SERVER" --help
-check "help-defaults" 0 "(default: 0.0.0.0:50051)" -- "$SERVER" --help
+check "help-defaults" 0 "(default: 127.0.0.1:50051)" -- "$SERVER" --help
 check "version" 0 "crirl_server $VERSION" -- "$SERVER" --version
 check "unknown-flag" 2 "unknown flag --bogus" -- "$SERVER" --bogus
 check "bad-value" 2 "--workers: \"many\"" -- "$SERVER" --workers=many

@@ -17,52 +17,74 @@ void FakeJobStore::FailNextAppendEvent(absl::Status status) {
   fail_append_event_ = std::move(status);
 }
 
+namespace {
+
+std::string DatasetKey(const std::string& id, const std::string& tenant) {
+  return id + std::string(1, '\0') + tenant;
+}
+
+bool HasIdPrefix(const std::string& key, const std::string& id) {
+  return key.size() > id.size() && key.compare(0, id.size(), id) == 0 && key[id.size()] == '\0';
+}
+
+}  // namespace
+
 absl::StatusOr<bool> FakeJobStore::PutDataset(const v1::DatasetInfo& info,
                                               const v1::store::DatasetContent& content) {
   if (info.dataset_id().empty()) return absl::InvalidArgumentError("dataset_id: must not be empty");
   absl::MutexLock lock(&mu_);
-  return datasets_.emplace(info.dataset_id(), Dataset{info, content}).second;
+  return datasets_.emplace(DatasetKey(info.dataset_id(), info.tenant()), Dataset{info, content})
+      .second;
 }
 
-absl::StatusOr<v1::DatasetInfo> FakeJobStore::GetDatasetInfo(const std::string& id) {
+absl::StatusOr<v1::DatasetInfo> FakeJobStore::GetDatasetInfo(const jobs::Scope& scope,
+                                                             const std::string& id) {
   absl::MutexLock lock(&mu_);
-  auto it = datasets_.find(id);
-  if (it == datasets_.end()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
-  return it->second.info;
+  for (auto it = datasets_.lower_bound(DatasetKey(id, ""));
+       it != datasets_.end() && HasIdPrefix(it->first, id); ++it) {
+    if (scope.Admits(it->second.info.tenant())) return it->second.info;
+  }
+  return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
 }
 
 absl::StatusOr<v1::store::DatasetContent> FakeJobStore::GetDatasetContent(const std::string& id) {
   absl::MutexLock lock(&mu_);
-  auto it = datasets_.find(id);
-  if (it == datasets_.end()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  auto it = datasets_.lower_bound(DatasetKey(id, ""));
+  if (it == datasets_.end() || !HasIdPrefix(it->first, id)) {
+    return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  }
   return it->second.content;
 }
 
 absl::StatusOr<std::vector<v1::DatasetInfo>> FakeJobStore::ListDatasets(
-    const std::string& after_id, int32_t limit) {
+    const jobs::Scope& scope, const std::string& after_id, int32_t limit) {
   absl::MutexLock lock(&mu_);
   std::vector<v1::DatasetInfo> out;
-  for (auto it = datasets_.upper_bound(after_id);
-       it != datasets_.end() && static_cast<int32_t>(out.size()) < limit; ++it) {
-    out.push_back(it->second.info);
+  // Every copy of after_id sorts below after_id + '\1'.
+  auto it = after_id.empty() ? datasets_.begin() : datasets_.upper_bound(after_id + "\x01");
+  for (; it != datasets_.end() && (limit <= 0 || static_cast<int32_t>(out.size()) < limit); ++it) {
+    if (scope.Admits(it->second.info.tenant())) out.push_back(it->second.info);
   }
   return out;
 }
 
-absl::Status FakeJobStore::DeleteDataset(const std::string& id) {
+absl::Status FakeJobStore::DeleteDataset(const jobs::Scope& scope, const std::string& id) {
   absl::MutexLock lock(&mu_);
-  if (datasets_.count(id) == 0) {
-    return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
+  std::vector<std::string> keys;
+  for (auto it = datasets_.lower_bound(DatasetKey(id, ""));
+       it != datasets_.end() && HasIdPrefix(it->first, id); ++it) {
+    if (scope.Admits(it->second.info.tenant())) keys.push_back(it->first);
   }
+  if (keys.empty()) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
   for (const auto& [job_id, job] : jobs_) {
-    if (job.spec().dataset_id() == id &&
+    if (job.spec().dataset_id() == id && scope.Admits(job.tenant()) &&
         (job.state() == v1::JOB_STATE_QUEUED || job.state() == v1::JOB_STATE_RUNNING)) {
       return absl::FailedPreconditionError(
           absl::StrCat("dataset '", id, "' is used by a queued or running job (e.g. ", job_id,
                        "); cancel it first"));
     }
   }
-  datasets_.erase(id);
+  for (const std::string& key : keys) datasets_.erase(key);
   return absl::OkStatus();
 }
 
@@ -71,7 +93,8 @@ absl::Status FakeJobStore::PutJob(const v1::Job& job) {
   absl::MutexLock lock(&mu_);
   if (!job.request_id().empty()) {
     for (const auto& [id, other] : jobs_) {
-      if (id != job.job_id() && other.request_id() == job.request_id()) {
+      if (id != job.job_id() && other.tenant() == job.tenant() &&
+          other.request_id() == job.request_id()) {
         return absl::AlreadyExistsError(absl::StrCat("request_id '", job.request_id(),
                                                      "' is already used by another job"));
       }
@@ -89,25 +112,29 @@ absl::StatusOr<v1::Job> FakeJobStore::GetJob(const std::string& id) {
 }
 
 absl::StatusOr<std::optional<v1::Job>> FakeJobStore::FindJobByRequestId(
-    const std::string& request_id) {
+    const std::string& tenant, const std::string& request_id) {
   absl::MutexLock lock(&mu_);
   for (const auto& [id, job] : jobs_) {
-    if (!request_id.empty() && job.request_id() == request_id) return std::optional<v1::Job>(job);
+    if (!request_id.empty() && job.tenant() == tenant && job.request_id() == request_id) {
+      return std::optional<v1::Job>(job);
+    }
   }
   return std::optional<v1::Job>();
 }
 
-absl::StatusOr<std::vector<v1::Job>> FakeJobStore::ListJobs(v1::JobState state,
+absl::StatusOr<std::vector<v1::Job>> FakeJobStore::ListJobs(const jobs::Scope& scope,
+                                                            v1::JobState state,
                                                             const std::string& dataset_id,
                                                             const std::string& after_id,
                                                             int32_t limit) {
   absl::MutexLock lock(&mu_);
   std::vector<v1::Job> out;
   for (auto it = jobs_.upper_bound(after_id);
-       it != jobs_.end() && static_cast<int32_t>(out.size()) < limit; ++it) {
+       it != jobs_.end() && (limit <= 0 || static_cast<int32_t>(out.size()) < limit); ++it) {
     const v1::Job& job = it->second;
     if (state != v1::JOB_STATE_UNSPECIFIED && job.state() != state) continue;
     if (!dataset_id.empty() && job.spec().dataset_id() != dataset_id) continue;
+    if (!scope.Admits(job.tenant())) continue;
     out.push_back(job);
   }
   return out;

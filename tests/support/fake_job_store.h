@@ -26,16 +26,18 @@ class FakeJobStore final : public jobs::JobStore {
 
   absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                   const v1::store::DatasetContent& content) override;
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const std::string& id) override;
+  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const jobs::Scope& scope,
+                                                 const std::string& id) override;
   absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const std::string& after_id,
+  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const jobs::Scope& scope,
+                                                             const std::string& after_id,
                                                              int32_t limit) override;
-  absl::Status DeleteDataset(const std::string& id) override;
+  absl::Status DeleteDataset(const jobs::Scope& scope, const std::string& id) override;
   absl::Status PutJob(const v1::Job& job) override;
   absl::StatusOr<v1::Job> GetJob(const std::string& id) override;
   absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& request_id) override;
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(v1::JobState state, const std::string& dataset_id,
+      const std::string& tenant, const std::string& request_id) override;
+  absl::StatusOr<std::vector<v1::Job>> ListJobs(const jobs::Scope& scope, v1::JobState state, const std::string& dataset_id,
                                                 const std::string& after_id,
                                                 int32_t limit) override;
   absl::Status DeleteJob(const std::string& id) override;
@@ -73,6 +75,7 @@ class FakeJobStore final : public jobs::JobStore {
     v1::store::DatasetContent content;
   };
   absl::Mutex mu_;
+  // Keyed by dataset id + '\0' + tenant: ordered by id, then tenant.
   std::map<std::string, Dataset> datasets_ ABSL_GUARDED_BY(mu_);
   std::map<std::string, v1::Job> jobs_ ABSL_GUARDED_BY(mu_);
   std::map<std::string, std::vector<v1::JobEvent>> events_ ABSL_GUARDED_BY(mu_);

@@ -4,6 +4,7 @@ docs/api.md). Errors are grpc.RpcError with the server's code and message
 from __future__ import annotations
 
 import json
+import os
 import uuid
 from dataclasses import dataclass, field
 from typing import Callable, Dict, Iterator, List, Optional, Sequence, Union
@@ -47,17 +48,80 @@ class Result:
     knn: Dict = field(default_factory=dict)
 
 
+class _BearerToken(grpc.UnaryUnaryClientInterceptor, grpc.UnaryStreamClientInterceptor,
+                   grpc.StreamUnaryClientInterceptor, grpc.StreamStreamClientInterceptor):
+    """Adds "authorization: Bearer TOKEN" to every call (plaintext or TLS
+    channels alike, as the C++ client does)."""
+
+    def __init__(self, token: str):
+        self._metadata = ("authorization", "Bearer " + token)
+
+    def _details(self, details):
+        metadata = list(details.metadata or []) + [self._metadata]
+        fields = {f: getattr(details, f, None) for f in
+                  ("method", "timeout", "credentials", "wait_for_ready", "compression")}
+        return _CallDetails(metadata=metadata, **fields)
+
+    def intercept_unary_unary(self, continuation, details, request):
+        return continuation(self._details(details), request)
+
+    def intercept_unary_stream(self, continuation, details, request):
+        return continuation(self._details(details), request)
+
+    def intercept_stream_unary(self, continuation, details, requests):
+        return continuation(self._details(details), requests)
+
+    def intercept_stream_stream(self, continuation, details, requests):
+        return continuation(self._details(details), requests)
+
+
+@dataclass
+class _CallDetails(grpc.ClientCallDetails):
+    method: str
+    timeout: Optional[float]
+    metadata: Optional[list]
+    credentials: Optional[grpc.CallCredentials]
+    wait_for_ready: Optional[bool]
+    compression: Optional[grpc.Compression]
+
+
+def _read(path: Optional[str]) -> Optional[bytes]:
+    if not path:
+        return None
+    with open(path, "rb") as f:
+        return f.read()
+
+
 class Client:
-    """client = Client("localhost:50051"); ds = client.upload(formats.read("d.h5"))"""
+    """client = Client("localhost:50051"); ds = client.upload(formats.read("d.h5"))
+
+    A server with --auth-tokens-file needs `token` (default: $CRIRL_TOKEN);
+    one with --tls-cert needs `tls=True` (system CAs) or `tls_ca` (a PEM
+    file), and for mutual TLS `tls_cert` / `tls_key`. Another tenant's ids
+    are NOT_FOUND."""
 
     def __init__(self, address: str = "localhost:50051", timeout: float = 60.0,
-                 channel: Optional[grpc.Channel] = None):
+                 channel: Optional[grpc.Channel] = None, *, token: Optional[str] = None,
+                 tls: bool = False, tls_ca: Optional[str] = None,
+                 tls_cert: Optional[str] = None, tls_key: Optional[str] = None):
         self.timeout = timeout
-        self.channel = channel or grpc.insecure_channel(address)
+        if channel is None:
+            if tls or tls_ca or tls_cert:
+                if bool(tls_cert) != bool(tls_key):
+                    raise ValueError("tls_cert and tls_key: give both or neither")
+                creds = grpc.ssl_channel_credentials(root_certificates=_read(tls_ca),
+                                                     private_key=_read(tls_key),
+                                                     certificate_chain=_read(tls_cert))
+                channel = grpc.secure_channel(address, creds)
+            else:
+                channel = grpc.insecure_channel(address)
+        self._raw_channel = channel
+        token = token if token is not None else os.environ.get("CRIRL_TOKEN", "")
+        self.channel = grpc.intercept_channel(channel, _BearerToken(token)) if token else channel
         self.stub = pb_grpc.CrIrlStub(self.channel)
 
     def close(self):
-        self.channel.close()
+        self._raw_channel.close()
 
     def __enter__(self):
         return self
@@ -66,7 +130,7 @@ class Client:
         self.close()
 
     def wait_ready(self, timeout: Optional[float] = None):
-        grpc.channel_ready_future(self.channel).result(timeout=timeout or self.timeout)
+        grpc.channel_ready_future(self._raw_channel).result(timeout=timeout or self.timeout)
 
     # ------------------------------------------------------------ datasets
     def upload(self, data: Union[formats.Dataset, str], *, gamma: Optional[float] = None,

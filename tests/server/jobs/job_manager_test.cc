@@ -129,7 +129,7 @@ struct Watched {
 Watched WatchToEnd(JobManager* manager, const std::string& job_id, int64_t after = 0) {
   Watched w;
   const absl::Time deadline = absl::Now() + kHangGuard;
-  w.status = manager->Watch(
+  w.status = manager->Watch(Scope::All(), 
       job_id, after,
       [&](const v1::JobEvent& e) {
         w.events.push_back(e);
@@ -140,7 +140,7 @@ Watched WatchToEnd(JobManager* manager, const std::string& job_id, int64_t after
 }
 
 v1::Job GetOrDie(JobManager* manager, const std::string& job_id) {
-  auto job = manager->Get(job_id);
+  auto job = manager->Get(Scope::All(), job_id);
   EXPECT_TRUE(job.ok()) << job.status();
   return job.ok() ? *job : v1::Job();
 }
@@ -184,7 +184,7 @@ TEST(JobManager, OptionsAreValidated) {
 TEST(JobManager, TaxiJobRunsToSucceededWithStoredResult) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok()) << job.status();
   EXPECT_EQ(job->state(), v1::JOB_STATE_QUEUED);
   EXPECT_THAT(job->job_id(), MatchesRegex("job-[0-9a-f]{16}"));
@@ -230,7 +230,7 @@ TEST(JobManager, TaxiJobRunsToSucceededWithStoredResult) {
 TEST(JobManager, WatchReplaysStoredEventsAfterASequence) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok()) << job.status();
   const Watched all = WatchToEnd(manager.get(), job->job_id());
   ASSERT_TRUE(all.status.ok()) << all.status;
@@ -244,7 +244,7 @@ TEST(JobManager, WatchReplaysStoredEventsAfterASequence) {
   EXPECT_TRUE(none.events.empty());
 
   int seen = 0;
-  const absl::Status stopped = manager->Watch(
+  const absl::Status stopped = manager->Watch(Scope::All(), 
       job->job_id(), 0, [&](const v1::JobEvent&) { return ++seen < 2; }, nullptr);
   EXPECT_TRUE(stopped.ok()) << stopped;
   EXPECT_EQ(seen, 2);
@@ -258,7 +258,7 @@ TEST(JobManager, SeveralJobsOnTwoWorkersAllSucceedAndIdsFollowCreationOrder) {
     v1::JobSpec spec = TaxiSpec();
     if (i % 2 == 1) spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
     (*spec.mutable_labels())["i"] = absl::StrCat(i);
-    auto job = manager->Submit(spec, "");
+    auto job = manager->Submit(Scope::All(), spec, "");
     ASSERT_TRUE(job.ok()) << job.status();
     if (!ids.empty()) {
       EXPECT_LT(ids.back(), job->job_id());
@@ -269,7 +269,7 @@ TEST(JobManager, SeveralJobsOnTwoWorkersAllSucceedAndIdsFollowCreationOrder) {
     ASSERT_TRUE(WatchToEnd(manager.get(), id).status.ok());
     EXPECT_EQ(GetOrDie(manager.get(), id).state(), v1::JOB_STATE_SUCCEEDED);
   }
-  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(listed.ok());
   std::vector<std::string> listed_ids;
   for (const v1::Job& j : *listed) listed_ids.push_back(j.job_id());
@@ -284,31 +284,31 @@ TEST(JobManager, SubmitValidatesTheSpecAgainstTheDataset) {
 
   v1::JobSpec unknown = TaxiSpec();
   unknown.set_dataset_id("sha256:0000");
-  absl::Status st = manager->Submit(unknown, "").status();
+  absl::Status st = manager->Submit(Scope::All(), unknown, "").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kNotFound)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
 
-  st = manager->Submit(v1::JobSpec(), "").status();
+  st = manager->Submit(Scope::All(), v1::JobSpec(), "").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.dataset_id"));
 
   v1::JobSpec bad_eps = TaxiSpec();
   bad_eps.mutable_boltzmann()->set_eps(2.0);
-  st = manager->Submit(bad_eps, "").status();
+  st = manager->Submit(Scope::All(), bad_eps, "").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.boltzmann.eps"));
 
   v1::JobSpec gaussian = TaxiSpec();
   gaussian.mutable_gaussian_linear()->add_sigma(1.0);
-  st = manager->Submit(gaussian, "").status();
+  st = manager->Submit(Scope::All(), gaussian, "").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
 
-  st = manager->Submit(TaxiSpec(), std::string(129, 'r')).status();
+  st = manager->Submit(Scope::All(), TaxiSpec(), std::string(129, 'r')).status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("request_id"));
 
-  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(listed.ok());
   EXPECT_TRUE(listed->empty()) << "rejected submissions store nothing";
 }
@@ -330,12 +330,12 @@ TEST(JobManager, ContinuousDatasetsRejectFinitePolicyOptions) {
   v1::JobSpec spec;
   spec.set_dataset_id(info.dataset_id());
   spec.mutable_boltzmann()->set_eps(0.1);
-  absl::Status st = manager->Submit(spec, "").status();
+  absl::Status st = manager->Submit(Scope::All(), spec, "").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.policy"));
   v1::JobSpec sigma = spec;
   sigma.mutable_gaussian_linear()->add_sigma(-1.0);
-  st = manager->Submit(sigma, "").status();
+  st = manager->Submit(Scope::All(), sigma, "").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("spec.gaussian_linear.sigma[0]"));
 }
@@ -343,10 +343,10 @@ TEST(JobManager, ContinuousDatasetsRejectFinitePolicyOptions) {
 TEST(JobManager, UnknownJobsAreNotFound) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  EXPECT_THAT(manager->Get("job-nope").status(), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_THAT(manager->Cancel("job-nope").status(), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_THAT(manager->Delete("job-nope"), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_EQ(manager->Watch("job-nope", 0, [](const v1::JobEvent&) { return true; }, nullptr)
+  EXPECT_THAT(manager->Get(Scope::All(), "job-nope").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(manager->Cancel(Scope::All(), "job-nope").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(manager->Delete(Scope::All(), "job-nope"), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_EQ(manager->Watch(Scope::All(), "job-nope", 0, [](const v1::JobEvent&) { return true; }, nullptr)
                 .code(),
             absl::StatusCode::kNotFound);
 }
@@ -362,19 +362,19 @@ TEST(JobManager, SameRequestIdAndSpecReturnsTheExistingJob) {
   v1::JobSpec b = TaxiSpec();  // the same labels, inserted in the other order
   (*b.mutable_labels())["run"] = "1";
   (*b.mutable_labels())["team"] = "irl";
-  auto first = manager->Submit(a, "req-42");
+  auto first = manager->Submit(Scope::All(), a, "req-42");
   ASSERT_TRUE(first.ok()) << first.status();
-  auto second = manager->Submit(b, "req-42");
+  auto second = manager->Submit(Scope::All(), b, "req-42");
   ASSERT_TRUE(second.ok()) << second.status();
   EXPECT_EQ(second->job_id(), first->job_id());
   EXPECT_EQ(second->request_id(), "req-42");
 
   ASSERT_TRUE(WatchToEnd(manager.get(), first->job_id()).status.ok());
-  auto after = manager->Submit(a, "req-42");  // also once the job has finished
+  auto after = manager->Submit(Scope::All(), a, "req-42");  // also once the job has finished
   ASSERT_TRUE(after.ok()) << after.status();
   EXPECT_EQ(after->job_id(), first->job_id());
   EXPECT_EQ(after->state(), v1::JOB_STATE_SUCCEEDED);
-  auto listed = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(listed.ok());
   EXPECT_EQ(listed->size(), 1u);
 }
@@ -382,15 +382,15 @@ TEST(JobManager, SameRequestIdAndSpecReturnsTheExistingJob) {
 TEST(JobManager, SameRequestIdWithAnotherSpecIsAlreadyExists) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto first = manager->Submit(TaxiSpec(), "req-7");
+  auto first = manager->Submit(Scope::All(), TaxiSpec(), "req-7");
   ASSERT_TRUE(first.ok()) << first.status();
   v1::JobSpec other = TaxiSpec();
   other.set_criterion(v1::CRITERION_TR_HEU);
-  const absl::Status st = manager->Submit(other, "req-7").status();
+  const absl::Status st = manager->Submit(Scope::All(), other, "req-7").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kAlreadyExists)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr(first->job_id()));
   // Without a request_id the same spec makes a new job.
-  auto fresh = manager->Submit(other, "");
+  auto fresh = manager->Submit(Scope::All(), other, "");
   ASSERT_TRUE(fresh.ok()) << fresh.status();
   EXPECT_NE(fresh->job_id(), first->job_id());
 }
@@ -402,16 +402,16 @@ TEST(JobManager, FullQueueIsResourceExhausted) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1, /*max_queued=*/2);
-  auto running = manager->Submit(TaxiSpec(), "");
+  auto running = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(running.ok()) << running.status();
   ASSERT_TRUE(store.AwaitBlocked(1));  // the worker holds it: the queue is empty again
   std::vector<std::string> queued;
   for (int i = 0; i < 2; ++i) {
-    auto job = manager->Submit(TaxiSpec(), "");
+    auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
     ASSERT_TRUE(job.ok()) << job.status();
     queued.push_back(job->job_id());
   }
-  const absl::Status st = manager->Submit(TaxiSpec(), "").status();
+  const absl::Status st = manager->Submit(Scope::All(), TaxiSpec(), "").status();
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kResourceExhausted)) << st;
   EXPECT_EQ(st.message(), "queue is full (2 queued jobs, limit 2)");
 
@@ -421,7 +421,7 @@ TEST(JobManager, FullQueueIsResourceExhausted) {
     ASSERT_TRUE(WatchToEnd(manager.get(), id).status.ok());
     EXPECT_EQ(GetOrDie(manager.get(), id).state(), v1::JOB_STATE_SUCCEEDED);
   }
-  EXPECT_TRUE(manager->Submit(TaxiSpec(), "").ok()) << "room again once the queue drained";
+  EXPECT_TRUE(manager->Submit(Scope::All(), TaxiSpec(), "").ok()) << "room again once the queue drained";
 }
 
 // ------------------------------------------------------------ cancellation
@@ -431,21 +431,21 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1);
-  auto running = manager->Submit(TaxiSpec(), "");
+  auto running = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(running.ok());
   ASSERT_TRUE(store.AwaitBlocked(1));
-  auto queued = manager->Submit(TaxiSpec(), "");
+  auto queued = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(queued.ok());
   EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).state(), v1::JOB_STATE_QUEUED);
 
-  auto cancelled = manager->Cancel(queued->job_id());
+  auto cancelled = manager->Cancel(Scope::All(), queued->job_id());
   ASSERT_TRUE(cancelled.ok()) << cancelled.status();
   EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED);
   EXPECT_TRUE(cancelled->cancel_requested());
   EXPECT_EQ(cancelled->error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
   EXPECT_TRUE(cancelled->has_end_time());
   // A queued or running job cannot be deleted; a cancelled one can.
-  EXPECT_THAT(manager->Delete(running->job_id()), StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_THAT(manager->Delete(Scope::All(), running->job_id()), StatusIs(absl::StatusCode::kFailedPrecondition));
 
   store.Open();
   ASSERT_TRUE(WatchToEnd(manager.get(), running->job_id()).status.ok());
@@ -458,8 +458,8 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).attempts(), 0) << "it never ran";
   EXPECT_EQ(store.loads(), 1) << "only the first job loaded its dataset";
 
-  EXPECT_TRUE(manager->Delete(queued->job_id()).ok());
-  EXPECT_THAT(manager->Get(queued->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_TRUE(manager->Delete(Scope::All(), queued->job_id()).ok());
+  EXPECT_THAT(manager->Get(Scope::All(), queued->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
@@ -467,16 +467,16 @@ TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1);
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok());
   ASSERT_TRUE(store.AwaitBlocked(1));
   EXPECT_EQ(GetOrDie(manager.get(), job->job_id()).state(), v1::JOB_STATE_RUNNING);
 
-  auto requested = manager->Cancel(job->job_id());
+  auto requested = manager->Cancel(Scope::All(), job->job_id());
   ASSERT_TRUE(requested.ok()) << requested.status();
   EXPECT_EQ(requested->state(), v1::JOB_STATE_RUNNING) << "cooperative: not stopped yet";
   EXPECT_TRUE(requested->cancel_requested());
-  auto again = manager->Cancel(job->job_id());
+  auto again = manager->Cancel(Scope::All(), job->job_id());
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->cancel_requested());
 
@@ -504,16 +504,16 @@ TEST(JobManager, CancelRunningTraceHeuristicJobMidSolve) {
   auto manager = StartOrDie(store.get(), /*workers=*/1);
   v1::JobSpec spec = TaxiSpec();
   spec.set_criterion(v1::CRITERION_TR_HEU);
-  auto job = manager->Submit(spec, "");
+  auto job = manager->Submit(Scope::All(), spec, "");
   ASSERT_TRUE(job.ok());
   std::atomic<bool> cancel_sent{false};
   absl::Status cancel_status;
   const absl::Time deadline = absl::Now() + kHangGuard;
-  const absl::Status st = manager->Watch(
+  const absl::Status st = manager->Watch(Scope::All(), 
       job->job_id(), 0,
       [&](const v1::JobEvent& e) {
         if (e.phase() == "bc" && !cancel_sent.exchange(true)) {
-          cancel_status = manager->Cancel(job->job_id()).status();
+          cancel_status = manager->Cancel(Scope::All(), job->job_id()).status();
         }
         return true;
       },
@@ -534,10 +534,10 @@ TEST(JobManager, CancelRunningTraceHeuristicJobMidSolve) {
 TEST(JobManager, CancelFinishedJobLeavesItUnchanged) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok());
   ASSERT_TRUE(WatchToEnd(manager.get(), job->job_id()).status.ok());
-  auto cancelled = manager->Cancel(job->job_id());
+  auto cancelled = manager->Cancel(Scope::All(), job->job_id());
   ASSERT_TRUE(cancelled.ok());
   EXPECT_EQ(cancelled->state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_FALSE(cancelled->cancel_requested());
@@ -548,11 +548,11 @@ TEST(JobManager, WatchStopsWhenTheCallerCancels) {
   GatedStore store(sqlite.get());
   store.Close();
   auto manager = StartOrDie(&store, /*workers=*/1);
-  auto job = manager->Submit(TaxiSpec(), "");
+  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(job.ok());
   ASSERT_TRUE(store.AwaitBlocked(1));
   int seen = 0;
-  const absl::Status st = manager->Watch(
+  const absl::Status st = manager->Watch(Scope::All(), 
       job->job_id(), 0,
       [&](const v1::JobEvent&) {
         ++seen;
@@ -586,7 +586,7 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
   auto manager = StartOrDie(store.get());
   v1::JobSpec spec;
   spec.set_dataset_id(info.dataset_id());
-  auto job = manager->Submit(spec, "");
+  auto job = manager->Submit(Scope::All(), spec, "");
   ASSERT_TRUE(job.ok()) << job.status();
   const Watched w = WatchToEnd(manager.get(), job->job_id());
   ASSERT_TRUE(w.status.ok()) << w.status;
@@ -606,7 +606,7 @@ TEST(JobManager, SubmitAfterShutdownIsUnavailable) {
   auto store = OpenStore(":memory:");
   auto manager = StartOrDie(store.get());
   manager->Shutdown();
-  EXPECT_THAT(manager->Submit(TaxiSpec(), "").status(), StatusIs(absl::StatusCode::kUnavailable));
+  EXPECT_THAT(manager->Submit(Scope::All(), TaxiSpec(), "").status(), StatusIs(absl::StatusCode::kUnavailable));
   manager->Shutdown();  // idempotent
 }
 
@@ -619,10 +619,10 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
     GatedStore store(sqlite.get());
     store.Close();
     auto manager = StartOrDie(&store, /*workers=*/1);
-    auto first = manager->Submit(TaxiSpec(), "first");
+    auto first = manager->Submit(Scope::All(), TaxiSpec(), "first");
     ASSERT_TRUE(first.ok());
     ASSERT_TRUE(store.AwaitBlocked(1));
-    auto second = manager->Submit(TaxiSpec(), "second");
+    auto second = manager->Submit(Scope::All(), TaxiSpec(), "second");
     ASSERT_TRUE(second.ok());
     first_id = first->job_id();
     second_id = second->job_id();
@@ -639,7 +639,7 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
 
     const v1::Job interrupted = GetOrDie(manager.get(), first_id);
     EXPECT_EQ(interrupted.state(), v1::JOB_STATE_QUEUED) << "not CANCELLED";
-    EXPECT_EQ(interrupted.attempts(), 1);
+    EXPECT_EQ(interrupted.attempts(), 0) << "a shutdown does not use an attempt";
     EXPECT_FALSE(interrupted.has_start_time());
     EXPECT_EQ(GetOrDie(manager.get(), second_id).state(), v1::JOB_STATE_QUEUED);
   }
@@ -655,7 +655,7 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
   const v1::Job first = GetOrDie(manager.get(), first_id);
   const v1::Job second = GetOrDie(manager.get(), second_id);
   EXPECT_EQ(first.state(), v1::JOB_STATE_SUCCEEDED);
-  EXPECT_EQ(first.attempts(), 2);
+  EXPECT_EQ(first.attempts(), 1);
   EXPECT_EQ(second.state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(second.attempts(), 1);
   // One worker, creation order: the first job started first.
@@ -665,7 +665,7 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_EQ(result->table_size(), 501);
   // The request ids survived the restart too.
-  auto again = manager->Submit(TaxiSpec(), "first");
+  auto again = manager->Submit(Scope::All(), TaxiSpec(), "first");
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->job_id(), first_id);
 }
@@ -753,12 +753,12 @@ TEST(JobManager, TwoManagersOnOnePostgresDatabaseRunEveryJobOnce) {
   std::vector<std::string> ids;
   for (int i = 0; i < 6; ++i) {
     JobManager* m = (i % 2 == 0 ? a : b)->get();
-    auto job = m->Submit(TaxiSpec(), absl::StrCat("req-", i));
+    auto job = m->Submit(Scope::All(), TaxiSpec(), absl::StrCat("req-", i));
     ASSERT_TRUE(job.ok()) << job.status();
     ids.push_back(job->job_id());
   }
   // The same request_id on the other replica answers with the same job.
-  auto again = (*b)->Submit(TaxiSpec(), "req-0");
+  auto again = (*b)->Submit(Scope::All(), TaxiSpec(), "req-0");
   ASSERT_TRUE(again.ok()) << again.status();
   EXPECT_EQ(again->job_id(), ids[0]);
 
@@ -778,6 +778,100 @@ TEST(JobManager, TwoManagersOnOnePostgresDatabaseRunEveryJobOnce) {
     ASSERT_TRUE(result.ok()) << result.status();
     EXPECT_EQ(result->table_size(), 501);
   }
+}
+
+// A job the process died under max_attempts times ends FAILED instead of
+// killing every restart; one below the cap runs once more.
+TEST(JobManager, AJobThatKeptKillingItsProcessEndsFailedNotInALoop) {
+  TempDir dir;
+  const std::string path = dir.File("loop.db");
+  const std::string doomed = "job-0000000000000001";
+  const std::string last_chance = "job-0000000000000002";
+  {
+    auto store = OpenStore(path);
+    for (const auto& [id, attempts] : {std::pair{doomed, 3}, std::pair{last_chance, 2}}) {
+      v1::Job job;
+      job.set_job_id(id);
+      *job.mutable_spec() = TaxiSpec();
+      job.set_state(v1::JOB_STATE_RUNNING);
+      job.set_attempts(attempts);
+      job.set_phase("hessian");
+      ASSERT_TRUE(store->PutJob(job).ok());
+      v1::JobEvent e;
+      e.set_job_id(id);
+      e.set_sequence(1);
+      e.set_state(v1::JOB_STATE_RUNNING);
+      ASSERT_TRUE(store->AppendEvent(e).ok());
+    }
+  }
+  auto store = SqliteJobStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status();
+  JobManagerOptions options;
+  options.workers = 1;
+  options.max_attempts = 3;
+  auto manager = JobManager::Start(store->get(), options);
+  ASSERT_TRUE(manager.ok()) << manager.status();
+  const v1::Job failed = GetOrDie(manager->get(), doomed);
+  EXPECT_EQ(failed.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(failed.error().code(), static_cast<int32_t>(absl::StatusCode::kAborted));
+  EXPECT_THAT(failed.error().message(), HasSubstr("3 time(s)"));
+  EXPECT_THAT(failed.error().message(), HasSubstr("phase 'hessian'"));
+  EXPECT_THAT(failed.error().message(), HasSubstr("--max_attempts = 3"));
+  ASSERT_TRUE(WatchToEnd(manager->get(), last_chance).status.ok());
+  const v1::Job ran = GetOrDie(manager->get(), last_chance);
+  EXPECT_EQ(ran.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(ran.attempts(), 3);
+}
+
+// Tenants: a job is NOT_FOUND outside its tenant's scope, request ids are
+// per tenant, and Scope::All sees every tenant's jobs.
+TEST(JobManager, JobsAreScopedByTenant) {
+  TempDir dir;
+  auto store = OpenStore(dir.File("tenants.db"));
+  v1::DatasetInfo b_info = Taxi().info;
+  b_info.set_tenant("b");
+  ASSERT_TRUE(store->PutDataset(b_info, Taxi().content).ok());
+  auto manager = StartOrDie(store.get(), /*workers=*/1);
+  const Scope b = Scope::Tenant("b"), c = Scope::Tenant("c");
+  auto job = manager->Submit(b, TaxiSpec(), "r");
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->tenant(), "b");
+  EXPECT_EQ(manager->Get(c, job->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Cancel(c, job->job_id()).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Delete(c, job->job_id()).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Watch(c, job->job_id(), 0, [](const v1::JobEvent&) { return true; },
+                           nullptr)
+                .code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(manager->Submit(c, TaxiSpec(), "r").status().code(), absl::StatusCode::kNotFound)
+      << "c has no copy of the dataset";
+  auto again = manager->Submit(b, TaxiSpec(), "r");
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->job_id(), job->job_id());
+  auto mine = manager->Submit(Scope::All(""), TaxiSpec(), "r");
+  ASSERT_TRUE(mine.ok()) << mine.status();
+  EXPECT_NE(mine->job_id(), job->job_id()) << "request ids are per tenant";
+  EXPECT_TRUE(manager->Get(Scope::All(), job->job_id()).ok());
+  auto of_b = store->ListJobs(b, v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  ASSERT_TRUE(of_b.ok());
+  EXPECT_EQ(of_b->size(), 1u);
+}
+
+// The memory estimate refuses before anything is converted or stored.
+TEST(JobManager, SubmitRefusesAJobWhoseEstimatedMemoryExceedsTheLimit) {
+  TempDir dir;
+  auto store = OpenStore(dir.File("memory.db"));
+  JobManagerOptions options;
+  options.max_job_memory_bytes = int64_t{1} << 20;  // 1 MiB: Taxi needs more
+  auto manager = JobManager::Start(store.get(), options);
+  ASSERT_TRUE(manager.ok());
+  const absl::Status st = (*manager)->Submit(Scope::All(), TaxiSpec(), "").status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kResourceExhausted) << st;
+  EXPECT_THAT(std::string(st.message()), HasSubstr("--max_job_memory_mb"));
+  EXPECT_THAT(std::string(st.message()), HasSubstr("1.0 MiB"));
+  auto listed = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  ASSERT_TRUE(listed.ok());
+  EXPECT_TRUE(listed->empty());
 }
 
 }  // namespace

@@ -121,6 +121,72 @@ JobUpdate Requeue(const Lease& expired) {
 
 // ------------------------------------------------------------ shared behaviour
 
+// Tenancy (job_store.h): datasets keyed by (tenant, id), each tenant's copy
+// its own row; request ids unique per tenant (PutJob and CreateJob); rows
+// outside the scope NOT_FOUND; Scope::All() sees every tenant's.
+TEST_P(JobStoreContract, TenantsHoldTheirOwnCopiesAndRequestIds) {
+  JobStore* store = Store();
+  const TaxiContent& taxi = Taxi();
+  v1::DatasetInfo a = taxi.info, b = taxi.info;
+  a.set_tenant("a");
+  b.set_tenant("b");
+  const std::string& id = taxi.info.dataset_id();
+  ASSERT_TRUE(*store->PutDataset(a, taxi.content));
+  ASSERT_TRUE(*store->PutDataset(b, taxi.content)) << "b's upload is b's own row";
+  EXPECT_FALSE(*store->PutDataset(a, taxi.content)) << "a already holds it";
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("a"), id)->tenant(), "a");
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("b"), id)->tenant(), "b");
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("c"), id).status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->GetDatasetInfo(Scope::All(), id)->tenant(), "a") << "first by tenant";
+  EXPECT_EQ(store->ListDatasets(Scope::Tenant("b"), "", 0)->size(), 1u);
+  EXPECT_EQ(store->ListDatasets(Scope::Tenant("c"), "", 0)->size(), 0u);
+  EXPECT_EQ(store->ListDatasets(Scope::All(), "", 0)->size(), 2u);
+
+  // Request ids: the same one in two tenants, refused twice in one.
+  v1::Job ja = Queued("job-a1", "req"), jb = Queued("job-b1", "req");
+  ja.mutable_spec()->set_dataset_id(id);
+  jb.mutable_spec()->set_dataset_id(id);
+  ja.set_tenant("a");
+  jb.set_tenant("b");
+  ASSERT_TRUE(store->CreateJob(ja, "queued").ok());
+  ASSERT_TRUE(store->CreateJob(jb, "queued").ok()) << "the same request id in another tenant";
+  v1::Job ja2 = Queued("job-a2", "req");
+  ja2.set_tenant("a");
+  EXPECT_EQ(store->CreateJob(ja2, "queued").code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_EQ(store->PutJob(ja2).code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_EQ((*store->FindJobByRequestId("a", "req"))->job_id(), "job-a1");
+  EXPECT_EQ((*store->FindJobByRequestId("b", "req"))->job_id(), "job-b1");
+  EXPECT_FALSE(store->FindJobByRequestId("", "req")->has_value());
+  EXPECT_EQ(store->ListJobs(Scope::Tenant("a"), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 1u);
+  EXPECT_EQ(store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 2u);
+  EXPECT_EQ(store->GetJob("job-b1")->tenant(), "b");
+
+  // Deleting: another tenant's copy is NOT_FOUND; a's queued job holds a's
+  // copy; b's copy stays when a's goes.
+  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("c"), id).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("a"), id).code(),
+            absl::StatusCode::kFailedPrecondition);
+  JobUpdate cancel;
+  cancel.mutate = [](v1::Job* j, std::string*) {
+    j->set_state(v1::JOB_STATE_CANCELLED);
+    return true;
+  };
+  cancel.message = "cancelled";
+  ASSERT_TRUE(store->UpdateJob("job-a1", cancel).ok());
+  ASSERT_TRUE(store->DeleteDataset(Scope::Tenant("a"), id).ok());
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("a"), id).status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_TRUE(store->GetDatasetInfo(Scope::Tenant("b"), id).ok()) << "b's copy stays";
+  auto content = store->GetDatasetContent(id);
+  ASSERT_TRUE(content.ok()) << content.status();
+  EXPECT_EQ(content->header().finite().num_states(), taxi.content.header().finite().num_states());
+  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("b"), id).code(),
+            absl::StatusCode::kFailedPrecondition)
+      << "b's queued job uses b's copy";
+}
+
+
 TEST_P(JobStoreContract, PutDatasetIsIdempotentByContentId) {
   JobStore* store = Store();
   const TaxiContent& taxi = Taxi();
@@ -131,7 +197,7 @@ TEST_P(JobStoreContract, PutDatasetIsIdempotentByContentId) {
   ASSERT_TRUE(again.ok()) << again.status();
   EXPECT_FALSE(*again);
 
-  auto info = store->GetDatasetInfo(taxi.info.dataset_id());
+  auto info = store->GetDatasetInfo(Scope::All(), taxi.info.dataset_id());
   ASSERT_TRUE(info.ok()) << info.status();
   EXPECT_EQ(info->dataset_id(), taxi.info.dataset_id());
   EXPECT_EQ(info->num_steps(), taxi.info.num_steps());
@@ -145,9 +211,9 @@ TEST_P(JobStoreContract, PutDatasetIsIdempotentByContentId) {
 
 TEST_P(JobStoreContract, MissingDatasetIsNotFound) {
   JobStore* store = Store();
-  EXPECT_EQ(store->GetDatasetInfo("sha256:00").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->GetDatasetInfo(Scope::All(), "sha256:00").status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(store->GetDatasetContent("sha256:00").status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->DeleteDataset("sha256:00").code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->DeleteDataset(Scope::All(), "sha256:00").code(), absl::StatusCode::kNotFound);
 }
 
 TEST_P(JobStoreContract, EmptyIdsAreInvalid) {
@@ -164,16 +230,16 @@ TEST_P(JobStoreContract, ListDatasetsPagesInIdOrder) {
     v1::store::DatasetContent content;
     ASSERT_TRUE(store->PutDataset(SmallDataset(id, &content), content).ok());
   }
-  auto first = store->ListDatasets("", 3);
+  auto first = store->ListDatasets(Scope::All(), "", 3);
   ASSERT_TRUE(first.ok()) << first.status();
   ASSERT_EQ(first->size(), 3u);
   EXPECT_EQ((*first)[0].dataset_id(), "sha256:a");
   EXPECT_EQ((*first)[2].dataset_id(), "sha256:c");
-  auto rest = store->ListDatasets((*first)[2].dataset_id(), 3);
+  auto rest = store->ListDatasets(Scope::All(), (*first)[2].dataset_id(), 3);
   ASSERT_TRUE(rest.ok());
   ASSERT_EQ(rest->size(), 1u);
   EXPECT_EQ((*rest)[0].dataset_id(), "sha256:d");
-  auto all = store->ListDatasets("", 0);
+  auto all = store->ListDatasets(Scope::All(), "", 0);
   ASSERT_TRUE(all.ok());
   EXPECT_EQ(all->size(), 4u);
 }
@@ -184,17 +250,17 @@ TEST_P(JobStoreContract, DeleteDatasetRefusedWhileQueuedOrRunningJobsUseIt) {
   const v1::DatasetInfo info = SmallDataset("sha256:d1", &content);
   ASSERT_TRUE(store->PutDataset(info, content).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_QUEUED)).ok());
-  absl::Status st = store->DeleteDataset("sha256:d1");
+  absl::Status st = store->DeleteDataset(Scope::All(), "sha256:d1");
   EXPECT_EQ(st.code(), absl::StatusCode::kFailedPrecondition) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("job-1"));
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_RUNNING)).ok());
-  EXPECT_EQ(store->DeleteDataset("sha256:d1").code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(store->DeleteDataset(Scope::All(), "sha256:d1").code(), absl::StatusCode::kFailedPrecondition);
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_SUCCEEDED)).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-2", "sha256:d1", v1::JOB_STATE_CANCELLED)).ok());
-  ASSERT_TRUE(store->DeleteDataset("sha256:d1").ok());
-  EXPECT_EQ(store->GetDatasetInfo("sha256:d1").status().code(), absl::StatusCode::kNotFound);
+  ASSERT_TRUE(store->DeleteDataset(Scope::All(), "sha256:d1").ok());
+  EXPECT_EQ(store->GetDatasetInfo(Scope::All(), "sha256:d1").status().code(), absl::StatusCode::kNotFound);
 }
 
 TEST_P(JobStoreContract, PutJobInsertsAndReplaces) {
@@ -222,7 +288,7 @@ TEST_P(JobStoreContract, RequestIdIsUniqueAcrossJobs) {
   const absl::Status st = store->PutJob(MakeJob("job-2", "sha256:y", v1::JOB_STATE_QUEUED, "req"));
   EXPECT_EQ(st.code(), absl::StatusCode::kAlreadyExists) << st;
   // The holder is untouched and the other job was not written.
-  auto holder = store->FindJobByRequestId("req");
+  auto holder = store->FindJobByRequestId("", "req");
   ASSERT_TRUE(holder.ok()) << holder.status();
   ASSERT_TRUE(holder->has_value());
   EXPECT_EQ((*holder)->job_id(), "job-1");
@@ -230,10 +296,10 @@ TEST_P(JobStoreContract, RequestIdIsUniqueAcrossJobs) {
   // Jobs without a request_id never conflict.
   EXPECT_TRUE(store->PutJob(MakeJob("job-3", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
   EXPECT_TRUE(store->PutJob(MakeJob("job-4", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
-  auto none = store->FindJobByRequestId("other");
+  auto none = store->FindJobByRequestId("", "other");
   ASSERT_TRUE(none.ok());
   EXPECT_FALSE(none->has_value());
-  auto empty = store->FindJobByRequestId("");
+  auto empty = store->FindJobByRequestId("", "");
   ASSERT_TRUE(empty.ok());
   EXPECT_FALSE(empty->has_value());
 }
@@ -245,19 +311,19 @@ TEST_P(JobStoreContract, ListJobsFiltersAndPages) {
   ASSERT_TRUE(store->PutJob(MakeJob("job-2", "sha256:b", v1::JOB_STATE_QUEUED)).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-4", "sha256:b", v1::JOB_STATE_RUNNING)).ok());
 
-  auto all = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto all = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(all.ok()) << all.status();
   EXPECT_THAT(JobIds(*all), ElementsAre("job-1", "job-2", "job-3", "job-4"));
-  auto queued = store->ListJobs(v1::JOB_STATE_QUEUED, "", "", 10);
+  auto queued = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "", "", 10);
   ASSERT_TRUE(queued.ok());
   EXPECT_THAT(JobIds(*queued), ElementsAre("job-2", "job-3"));
-  auto of_b = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "sha256:b", "", 10);
+  auto of_b = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "sha256:b", "", 10);
   ASSERT_TRUE(of_b.ok());
   EXPECT_THAT(JobIds(*of_b), ElementsAre("job-2", "job-4"));
-  auto queued_a = store->ListJobs(v1::JOB_STATE_QUEUED, "sha256:a", "", 10);
+  auto queued_a = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "sha256:a", "", 10);
   ASSERT_TRUE(queued_a.ok());
   EXPECT_THAT(JobIds(*queued_a), ElementsAre("job-3"));
-  auto page = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "job-1", 2);
+  auto page = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "job-1", 2);
   ASSERT_TRUE(page.ok());
   EXPECT_THAT(JobIds(*page), ElementsAre("job-2", "job-3"));
 }
@@ -355,7 +421,7 @@ TEST_P(JobStoreContract, ConcurrentWritersAndReaders) {
                       .ok());
       for (int i = 1; i <= kEvents; ++i) {
         ASSERT_TRUE(store->AppendEvent(MakeEvent(id, i, "select")).ok());
-        ASSERT_TRUE(store->ListJobs(v1::JOB_STATE_RUNNING, "", "", 0).ok());
+        ASSERT_TRUE(store->ListJobs(Scope::All(), v1::JOB_STATE_RUNNING, "", "", 0).ok());
       }
     });
   }
@@ -390,7 +456,7 @@ TEST_P(JobStoreContract, LargeDatasetRoundTripsAcrossChunks) {
   ASSERT_TRUE(got.ok()) << got.status();
   EXPECT_EQ(got->finite_steps_size(), 300000);
   EXPECT_EQ(Bytes(*got), Bytes(content));
-  ASSERT_TRUE(store->DeleteDataset("sha256:big").ok());
+  ASSERT_TRUE(store->DeleteDataset(Scope::All(), "sha256:big").ok());
   EXPECT_EQ(store->GetDatasetContent("sha256:big").status().code(), absl::StatusCode::kNotFound);
 }
 

@@ -108,7 +108,7 @@ std::vector<std::string> JobIds(const std::vector<v1::Job>& jobs) {
 TEST(SqliteJobStore, OpensInMemory) {
   auto store = SqliteJobStore::Open(":memory:");
   ASSERT_TRUE(store.ok()) << store.status();
-  auto list = (*store)->ListDatasets("", 10);
+  auto list = (*store)->ListDatasets(Scope::All(), "", 10);
   ASSERT_TRUE(list.ok()) << list.status();
   EXPECT_TRUE(list->empty());
 }
@@ -133,7 +133,7 @@ TEST(SqliteJobStore, FileUsesWalAndRecordsTheSchemaVersion) {
     return value;
   };
   EXPECT_EQ(pragma("PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(pragma("PRAGMA user_version"), "1");
+  EXPECT_EQ(pragma("PRAGMA user_version"), "2");
   sqlite3_close(db);
 }
 
@@ -161,7 +161,7 @@ TEST(SqliteJobStore, PutDatasetIsIdempotentByContentId) {
   ASSERT_TRUE(again.ok()) << again.status();
   EXPECT_FALSE(*again);
 
-  auto info = store->GetDatasetInfo(taxi.info.dataset_id());
+  auto info = store->GetDatasetInfo(Scope::All(), taxi.info.dataset_id());
   ASSERT_TRUE(info.ok()) << info.status();
   EXPECT_EQ(info->dataset_id(), taxi.info.dataset_id());
   EXPECT_EQ(info->num_steps(), taxi.info.num_steps());
@@ -175,9 +175,9 @@ TEST(SqliteJobStore, PutDatasetIsIdempotentByContentId) {
 
 TEST(SqliteJobStore, MissingDatasetIsNotFound) {
   auto store = OpenOrDie(":memory:");
-  EXPECT_THAT(store->GetDatasetInfo("sha256:00").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->GetDatasetInfo(Scope::All(), "sha256:00").status(), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(store->GetDatasetContent("sha256:00").status(), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_THAT(store->DeleteDataset("sha256:00"), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store->DeleteDataset(Scope::All(), "sha256:00"), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(SqliteJobStore, EmptyIdsAreInvalid) {
@@ -194,16 +194,16 @@ TEST(SqliteJobStore, ListDatasetsPagesInIdOrder) {
     v1::store::DatasetContent content;
     ASSERT_TRUE(store->PutDataset(SmallDataset(id, &content), content).ok());
   }
-  auto first = store->ListDatasets("", 3);
+  auto first = store->ListDatasets(Scope::All(), "", 3);
   ASSERT_TRUE(first.ok()) << first.status();
   ASSERT_EQ(first->size(), 3u);
   EXPECT_EQ((*first)[0].dataset_id(), "sha256:a");
   EXPECT_EQ((*first)[2].dataset_id(), "sha256:c");
-  auto rest = store->ListDatasets((*first)[2].dataset_id(), 3);
+  auto rest = store->ListDatasets(Scope::All(), (*first)[2].dataset_id(), 3);
   ASSERT_TRUE(rest.ok());
   ASSERT_EQ(rest->size(), 1u);
   EXPECT_EQ((*rest)[0].dataset_id(), "sha256:d");
-  auto all = store->ListDatasets("", 0);
+  auto all = store->ListDatasets(Scope::All(), "", 0);
   ASSERT_TRUE(all.ok());
   EXPECT_EQ(all->size(), 4u);
 }
@@ -214,17 +214,17 @@ TEST(SqliteJobStore, DeleteDatasetRefusedWhileQueuedOrRunningJobsUseIt) {
   const v1::DatasetInfo info = SmallDataset("sha256:d1", &content);
   ASSERT_TRUE(store->PutDataset(info, content).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_QUEUED)).ok());
-  absl::Status st = store->DeleteDataset("sha256:d1");
+  absl::Status st = store->DeleteDataset(Scope::All(), "sha256:d1");
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kFailedPrecondition)) << st;
   EXPECT_THAT(std::string(st.message()), HasSubstr("job-1"));
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_RUNNING)).ok());
-  EXPECT_THAT(store->DeleteDataset("sha256:d1"), StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_THAT(store->DeleteDataset(Scope::All(), "sha256:d1"), StatusIs(absl::StatusCode::kFailedPrecondition));
 
   ASSERT_TRUE(store->PutJob(MakeJob("job-1", "sha256:d1", v1::JOB_STATE_SUCCEEDED)).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-2", "sha256:d1", v1::JOB_STATE_CANCELLED)).ok());
-  ASSERT_TRUE(store->DeleteDataset("sha256:d1").ok());
-  EXPECT_THAT(store->GetDatasetInfo("sha256:d1").status(), StatusIs(absl::StatusCode::kNotFound));
+  ASSERT_TRUE(store->DeleteDataset(Scope::All(), "sha256:d1").ok());
+  EXPECT_THAT(store->GetDatasetInfo(Scope::All(), "sha256:d1").status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 // ------------------------------------------------------------ jobs
@@ -254,7 +254,7 @@ TEST(SqliteJobStore, RequestIdIsUniqueAcrossJobs) {
   const absl::Status st = store->PutJob(MakeJob("job-2", "sha256:y", v1::JOB_STATE_QUEUED, "req"));
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kAlreadyExists)) << st;
   // The holder is untouched and the other job was not written.
-  auto holder = store->FindJobByRequestId("req");
+  auto holder = store->FindJobByRequestId("", "req");
   ASSERT_TRUE(holder.ok()) << holder.status();
   ASSERT_TRUE(holder->has_value());
   EXPECT_EQ((*holder)->job_id(), "job-1");
@@ -262,12 +262,77 @@ TEST(SqliteJobStore, RequestIdIsUniqueAcrossJobs) {
   // Jobs without a request_id never conflict.
   EXPECT_TRUE(store->PutJob(MakeJob("job-3", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
   EXPECT_TRUE(store->PutJob(MakeJob("job-4", "sha256:x", v1::JOB_STATE_QUEUED)).ok());
-  auto none = store->FindJobByRequestId("other");
+  auto none = store->FindJobByRequestId("", "other");
   ASSERT_TRUE(none.ok());
   EXPECT_FALSE(none->has_value());
-  auto empty = store->FindJobByRequestId("");
+  auto empty = store->FindJobByRequestId("", "");
   ASSERT_TRUE(empty.ok());
   EXPECT_FALSE(empty->has_value());
+}
+
+// Tenancy contract (job_store.h): datasets keyed by (tenant, id), request
+// ids per tenant, rows outside the scope NOT_FOUND.
+TEST(SqliteJobStore, TenantsHoldTheirOwnCopiesAndRequestIds) {
+  auto store = OpenOrDie(":memory:");
+  const TaxiContent& taxi = Taxi();
+  v1::DatasetInfo a = taxi.info, b = taxi.info;
+  a.set_tenant("a");
+  b.set_tenant("b");
+  EXPECT_TRUE(*store->PutDataset(a, taxi.content));
+  EXPECT_TRUE(*store->PutDataset(b, taxi.content)) << "b's copy is a row of its own";
+  EXPECT_FALSE(*store->PutDataset(b, taxi.content));
+  const std::string id = taxi.info.dataset_id();
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("a"), id)->tenant(), "a");
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("c"), id).status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->ListDatasets(Scope::Tenant("b"), "", 0)->size(), 1u);
+  EXPECT_EQ(store->ListDatasets(Scope::All(), "", 0)->size(), 2u);
+  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("c"), id).code(), absl::StatusCode::kNotFound);
+  ASSERT_TRUE(store->DeleteDataset(Scope::Tenant("a"), id).ok());
+  EXPECT_TRUE(store->GetDatasetInfo(Scope::Tenant("b"), id).ok()) << "b's copy stays";
+  EXPECT_TRUE(store->GetDatasetContent(id).ok());
+
+  v1::Job ja = MakeJob("job-1", id, v1::JOB_STATE_QUEUED, "req");
+  ja.set_tenant("a");
+  v1::Job jb = MakeJob("job-2", id, v1::JOB_STATE_QUEUED, "req");
+  jb.set_tenant("b");
+  ASSERT_TRUE(store->PutJob(ja).ok());
+  ASSERT_TRUE(store->PutJob(jb).ok()) << "the same request id in another tenant";
+  EXPECT_EQ((*store->FindJobByRequestId("b", "req"))->job_id(), "job-2");
+  EXPECT_FALSE(store->FindJobByRequestId("c", "req")->has_value());
+  EXPECT_EQ(store->ListJobs(Scope::Tenant("a"), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 1u);
+  EXPECT_EQ(store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 2u);
+  // b's queued job holds b's copy; a's delete of a copy it no longer has is NOT_FOUND.
+  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("b"), id).code(),
+            absl::StatusCode::kFailedPrecondition);
+}
+
+// A version-1 file (before tenants) is migrated in place: its rows belong
+// to tenant "".
+TEST(SqliteJobStore, VersionOneStoreIsMigratedToTenants) {
+  TempDir dir;
+  const std::string path = dir.File("v1.db");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  const char* v1_schema = R"sql(
+    CREATE TABLE datasets (id TEXT PRIMARY KEY NOT NULL, info BLOB NOT NULL,
+                           content BLOB NOT NULL, created INTEGER NOT NULL);
+    CREATE TABLE jobs (id TEXT PRIMARY KEY NOT NULL, request_id TEXT UNIQUE,
+                       dataset_id TEXT NOT NULL, state INTEGER NOT NULL, info BLOB NOT NULL);
+    CREATE TABLE events (job_id TEXT NOT NULL, seq INTEGER NOT NULL, event BLOB NOT NULL,
+                         PRIMARY KEY (job_id, seq)) WITHOUT ROWID;
+    CREATE TABLE results (job_id TEXT PRIMARY KEY NOT NULL, result BLOB NOT NULL);
+    INSERT INTO jobs VALUES ('job-old', 'req-old', 'sha256:x', 3, x'');
+    PRAGMA user_version = 1;
+  )sql";
+  ASSERT_EQ(sqlite3_exec(db, v1_schema, nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  auto store = OpenOrDie(path);
+  ASSERT_NE(store, nullptr);
+  auto found = store->FindJobByRequestId("", "req-old");
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_TRUE(found->has_value());
+  EXPECT_EQ(store->ListJobs(Scope::Tenant(""), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 1u);
 }
 
 TEST(SqliteJobStore, ListJobsFiltersAndPages) {
@@ -277,19 +342,19 @@ TEST(SqliteJobStore, ListJobsFiltersAndPages) {
   ASSERT_TRUE(store->PutJob(MakeJob("job-2", "sha256:b", v1::JOB_STATE_QUEUED)).ok());
   ASSERT_TRUE(store->PutJob(MakeJob("job-4", "sha256:b", v1::JOB_STATE_RUNNING)).ok());
 
-  auto all = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "", 0);
+  auto all = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);
   ASSERT_TRUE(all.ok()) << all.status();
   EXPECT_THAT(JobIds(*all), ElementsAre("job-1", "job-2", "job-3", "job-4"));
-  auto queued = store->ListJobs(v1::JOB_STATE_QUEUED, "", "", 10);
+  auto queued = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "", "", 10);
   ASSERT_TRUE(queued.ok());
   EXPECT_THAT(JobIds(*queued), ElementsAre("job-2", "job-3"));
-  auto of_b = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "sha256:b", "", 10);
+  auto of_b = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "sha256:b", "", 10);
   ASSERT_TRUE(of_b.ok());
   EXPECT_THAT(JobIds(*of_b), ElementsAre("job-2", "job-4"));
-  auto queued_a = store->ListJobs(v1::JOB_STATE_QUEUED, "sha256:a", "", 10);
+  auto queued_a = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "sha256:a", "", 10);
   ASSERT_TRUE(queued_a.ok());
   EXPECT_THAT(JobIds(*queued_a), ElementsAre("job-3"));
-  auto page = store->ListJobs(v1::JOB_STATE_UNSPECIFIED, "", "job-1", 2);
+  auto page = store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "job-1", 2);
   ASSERT_TRUE(page.ok());
   EXPECT_THAT(JobIds(*page), ElementsAre("job-2", "job-3"));
 }
@@ -394,7 +459,7 @@ TEST(SqliteJobStore, ConcurrentWritersAndReaders) {
                       .ok());
       for (int i = 1; i <= kEvents; ++i) {
         ASSERT_TRUE(store->AppendEvent(MakeEvent(id, i, "select")).ok());
-        ASSERT_TRUE(store->ListJobs(v1::JOB_STATE_RUNNING, "", "", 0).ok());
+        ASSERT_TRUE(store->ListJobs(Scope::All(), v1::JOB_STATE_RUNNING, "", "", 0).ok());
       }
     });
   }
@@ -434,10 +499,10 @@ TEST(SqliteJobStore, DataSurvivesClosingAndReopening) {
   auto created = store->PutDataset(taxi.info, taxi.content);
   ASSERT_TRUE(created.ok());
   EXPECT_FALSE(*created);
-  auto job = store->FindJobByRequestId("r1");
+  auto job = store->FindJobByRequestId("", "r1");
   ASSERT_TRUE(job.ok() && job->has_value());
   EXPECT_EQ((*job)->job_id(), "job-1");
-  auto queued = store->ListJobs(v1::JOB_STATE_QUEUED, "", "", 0);
+  auto queued = store->ListJobs(Scope::All(), v1::JOB_STATE_QUEUED, "", "", 0);
   ASSERT_TRUE(queued.ok());
   EXPECT_THAT(JobIds(*queued), ElementsAre("job-2"));
   auto events = store->ListEvents("job-1", 0);
@@ -449,7 +514,7 @@ TEST(SqliteJobStore, DataSurvivesClosingAndReopening) {
   ASSERT_TRUE(got.ok());
   EXPECT_EQ(Bytes(*got), Bytes(result));
   // The schema survives too: the dataset is still protected by job-2.
-  EXPECT_EQ(store->DeleteDataset(taxi.info.dataset_id()).code(),
+  EXPECT_EQ(store->DeleteDataset(Scope::All(), taxi.info.dataset_id()).code(),
             absl::StatusCode::kFailedPrecondition);
 }
 
