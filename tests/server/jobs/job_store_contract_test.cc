@@ -738,5 +738,90 @@ TEST_P(JobStoreContract, AFrozenTransactionCannotHoldAJobForever) {
   EXPECT_ANY_THROW(txn->commit()) << "the server ended the frozen session";
 }
 
+// A PostgreSQL database written by a server of schema version 1 (before
+// tenants), as that release created it, is migrated in place on Open: its
+// dataset (with its chunk) and its job belong to tenant "", the request id
+// is found there, and a second tenant may reuse both the content and the
+// request id.
+TEST(PgJobStoreMigration, VersionOneDatabaseIsMigratedToTenants) {
+  const testutil::PgTestDatabase db = testutil::NewPgTestDatabase("migrate_v1");
+  if (!db.skip.empty()) GTEST_SKIP() << db.skip;
+  const TaxiContent& taxi = Taxi();
+  const std::string& id = taxi.info.dataset_id();
+  {
+    pqxx::connection c(db.dsn);
+    pqxx::work txn(c);
+    txn.exec0("SET LOCAL client_min_messages = warning");
+    // Migration 1 exactly as released (server/jobs/pg_job_store.cc).
+    txn.exec0(R"sql(
+      CREATE TABLE schema_migrations (version INTEGER PRIMARY KEY,
+                                      applied TIMESTAMPTZ NOT NULL DEFAULT now());
+      CREATE TABLE datasets (id TEXT PRIMARY KEY, tenant TEXT NOT NULL DEFAULT '',
+        info BYTEA NOT NULL, size_bytes BIGINT NOT NULL, num_chunks INTEGER NOT NULL,
+        created TIMESTAMPTZ NOT NULL DEFAULT now());
+      CREATE TABLE dataset_chunks (
+        dataset_id TEXT NOT NULL REFERENCES datasets (id) ON DELETE CASCADE,
+        idx INTEGER NOT NULL, data BYTEA NOT NULL, PRIMARY KEY (dataset_id, idx));
+      CREATE TABLE jobs (id TEXT PRIMARY KEY, tenant TEXT NOT NULL DEFAULT '',
+        request_id TEXT UNIQUE, dataset_id TEXT NOT NULL, state INTEGER NOT NULL,
+        attempts INTEGER NOT NULL DEFAULT 0, info BYTEA NOT NULL, lease_owner TEXT,
+        lease_token BIGINT, lease_expires TIMESTAMPTZ);
+      CREATE INDEX jobs_by_state ON jobs (state, id);
+      CREATE INDEX jobs_by_dataset ON jobs (dataset_id, state);
+      CREATE TABLE events (job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+        seq BIGINT NOT NULL, event BYTEA NOT NULL, PRIMARY KEY (job_id, seq));
+      CREATE TABLE results (job_id TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+        result BYTEA NOT NULL);
+      CREATE SEQUENCE lease_tokens;
+      INSERT INTO schema_migrations (version) VALUES (1);
+    )sql");
+    const std::string content = convert::SerializeDeterministic(taxi.content);
+    ASSERT_LT(static_cast<int64_t>(content.size()), PgJobStore::kChunkBytes);
+    txn.exec_params0("INSERT INTO datasets (id, info, size_bytes, num_chunks) VALUES ($1, $2, $3, 1)",
+                     id, pqxx::binarystring(convert::SerializeDeterministic(taxi.info)),
+                     static_cast<int64_t>(content.size()));
+    txn.exec_params0("INSERT INTO dataset_chunks (dataset_id, idx, data) VALUES ($1, 0, $2)", id,
+                     pqxx::binarystring(content));
+    v1::Job job = Queued("job-old", "req-old");
+    job.mutable_spec()->set_dataset_id(id);
+    txn.exec_params0(
+        "INSERT INTO jobs (id, request_id, dataset_id, state, info) VALUES ($1, $2, $3, $4, $5)",
+        job.job_id(), job.request_id(), id, int64_t{job.state()},
+        pqxx::binarystring(convert::SerializeDeterministic(job)));
+    txn.commit();
+  }
+  PgJobStoreOptions options;
+  options.dsn = db.dsn;
+  auto opened = PgJobStore::Open(options);
+  ASSERT_TRUE(opened.ok()) << opened.status();
+  PgJobStore* store = opened->get();
+  {
+    pqxx::connection c(db.dsn);
+    pqxx::work txn(c);
+    EXPECT_EQ(txn.exec1("SELECT MAX(version) FROM schema_migrations")[0].as<int>(),
+              PgJobStore::kSchemaVersion);
+  }
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant(""), id)->dataset_id(), id);
+  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("a"), id).status().code(),
+            absl::StatusCode::kNotFound);
+  auto content = store->GetDatasetContent(id);
+  ASSERT_TRUE(content.ok()) << content.status();
+  EXPECT_EQ(convert::SerializeDeterministic(*content),
+            convert::SerializeDeterministic(taxi.content));
+  auto found = store->FindJobByRequestId("", "req-old");
+  ASSERT_TRUE(found.ok() && found->has_value()) << found.status();
+  EXPECT_EQ((*found)->job_id(), "job-old");
+  // Tenant "a" uploads the same content and reuses the request id.
+  v1::DatasetInfo a = taxi.info;
+  a.set_tenant("a");
+  EXPECT_TRUE(*store->PutDataset(a, taxi.content));
+  v1::Job ja = Queued("job-a", "req-old");
+  ja.set_tenant("a");
+  EXPECT_TRUE(store->CreateJob(ja, "queued").ok());
+  EXPECT_EQ(store->ListDatasets(Scope::All(), "", 0)->size(), 2u);
+  // Opening again applies nothing more.
+  EXPECT_TRUE(PgJobStore::Open(options).ok());
+}
+
 }  // namespace
 }  // namespace crirl::jobs

@@ -270,42 +270,7 @@ TEST(SqliteJobStore, RequestIdIsUniqueAcrossJobs) {
   EXPECT_FALSE(empty->has_value());
 }
 
-// Tenancy contract (job_store.h): datasets keyed by (tenant, id), request
-// ids per tenant, rows outside the scope NOT_FOUND.
-TEST(SqliteJobStore, TenantsHoldTheirOwnCopiesAndRequestIds) {
-  auto store = OpenOrDie(":memory:");
-  const TaxiContent& taxi = Taxi();
-  v1::DatasetInfo a = taxi.info, b = taxi.info;
-  a.set_tenant("a");
-  b.set_tenant("b");
-  EXPECT_TRUE(*store->PutDataset(a, taxi.content));
-  EXPECT_TRUE(*store->PutDataset(b, taxi.content)) << "b's copy is a row of its own";
-  EXPECT_FALSE(*store->PutDataset(b, taxi.content));
-  const std::string id = taxi.info.dataset_id();
-  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("a"), id)->tenant(), "a");
-  EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("c"), id).status().code(),
-            absl::StatusCode::kNotFound);
-  EXPECT_EQ(store->ListDatasets(Scope::Tenant("b"), "", 0)->size(), 1u);
-  EXPECT_EQ(store->ListDatasets(Scope::All(), "", 0)->size(), 2u);
-  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("c"), id).code(), absl::StatusCode::kNotFound);
-  ASSERT_TRUE(store->DeleteDataset(Scope::Tenant("a"), id).ok());
-  EXPECT_TRUE(store->GetDatasetInfo(Scope::Tenant("b"), id).ok()) << "b's copy stays";
-  EXPECT_TRUE(store->GetDatasetContent(id).ok());
-
-  v1::Job ja = MakeJob("job-1", id, v1::JOB_STATE_QUEUED, "req");
-  ja.set_tenant("a");
-  v1::Job jb = MakeJob("job-2", id, v1::JOB_STATE_QUEUED, "req");
-  jb.set_tenant("b");
-  ASSERT_TRUE(store->PutJob(ja).ok());
-  ASSERT_TRUE(store->PutJob(jb).ok()) << "the same request id in another tenant";
-  EXPECT_EQ((*store->FindJobByRequestId("b", "req"))->job_id(), "job-2");
-  EXPECT_FALSE(store->FindJobByRequestId("c", "req")->has_value());
-  EXPECT_EQ(store->ListJobs(Scope::Tenant("a"), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 1u);
-  EXPECT_EQ(store->ListJobs(Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0)->size(), 2u);
-  // b's queued job holds b's copy; a's delete of a copy it no longer has is NOT_FOUND.
-  EXPECT_EQ(store->DeleteDataset(Scope::Tenant("b"), id).code(),
-            absl::StatusCode::kFailedPrecondition);
-}
+// Tenancy itself is in job_store_contract_test.cc (both stores).
 
 // A version-1 file (before tenants) is migrated in place: its rows belong
 // to tenant "".
