@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,10 +23,46 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& policy,
-                                                    ConstVectorRef theta,
+// A Gaussian policy's log pi(a_i | s_j) for any (i, j) from per-sample
+// columns: log_norm - ||actions.col(i) - means.col(j)||^2 / 2, whitened by the
+// noise's Cholesky factor (linear) or by sigma (RBF), computed once so the
+// averaging operator allocates nothing per neighbour.
+struct WhitenedSamples {
+  Matrix actions;  // action_dim x n
+  Matrix means;    // action_dim x n
+  double log_norm = 0.0;
+};
+
+WhitenedSamples Whitened(const GaussianLinearPolicy& policy, ConstVectorRef theta,
+                         ConstMatrixRef states, ConstMatrixRef actions) {
+  return {policy.Whiten(actions.transpose()), policy.Whiten(policy.Gain(theta) * states.transpose()),
+          policy.log_normalizer()};
+}
+
+// Eq. (5.8): the mean is w^T phi(s_j), the noise sigma^2 (B.6).
+WhitenedSamples Whitened(const GaussianRbfPolicy& policy, ConstVectorRef theta,
+                         ConstMatrixRef states, ConstMatrixRef actions) {
+  const double inv_sigma = 1.0 / std::sqrt(policy.variance());
+  return {actions.transpose() * inv_sigma,
+          (policy.FeatureMatrix(states) * theta).transpose() * inv_sigma,
+          -0.5 * std::log(2.0 * std::numbers::pi * policy.variance())};
+}
+
+absl::StatusOr<Vector> FitPolicy(const GaussianLinearPolicy& policy, ConstMatrixRef states,
+                                 ConstMatrixRef actions, double ridge) {
+  return FitGaussianLinearPolicy(policy, states, actions, ridge);
+}
+
+absl::StatusOr<Vector> FitPolicy(const GaussianRbfPolicy& policy, ConstMatrixRef states,
+                                 ConstMatrixRef actions, double ridge) {
+  return FitGaussianRbfPolicy(policy, states, actions, ridge);
+}
+
+int32_t ActionDim(const GaussianLinearPolicy& policy) { return policy.action_dim(); }
+int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
+
+absl::StatusOr<SparseMatrix> StateAveragingOperator(const WhitenedSamples& whitened,
                                                     ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
                                                     ConstVectorRef own_log_density,
                                                     const ContinuousCrIrlOptions& options,
                                                     double* bandwidth_used,
@@ -80,12 +117,12 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
   } else if (!authors) {
     *bandwidth_used = options.value_bandwidth;
   }
-  // log pi(a_i | s_j) = log_norm - ||L^{-1} a_i - L^{-1} K s_j||^2 / 2 from
-  // whitened columns computed once (no per-neighbour allocation).
-  const Matrix white_actions = policy.Whiten(actions.transpose());                    // da x n
-  const Matrix white_means = policy.Whiten(policy.Gain(theta) * states.transpose());  // da x n
+  // log pi(a_i | s_j) = log_norm - ||L^{-1} a_i - L^{-1} K s_j||^2 / 2 (linear;
+  // RBF: L = sigma, K s_j = w^T phi(s_j)) from whitened columns.
+  const Matrix& white_actions = whitened.actions;  // da x n
+  const Matrix& white_means = whitened.means;      // da x n
   const Eigen::Index da = white_actions.rows();
-  const double log_norm = policy.log_normalizer();
+  const double log_norm = whitened.log_norm;
   // The row-stochastic operator, assembled row by row (CSR with sorted
   // columns) and converted once to the column-major SparseMatrix.
   using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
@@ -138,15 +175,15 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const GaussianLinearPolicy& 
   return SparseMatrix(averaging);
 }
 
-}  // namespace
-
-absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& policy,
-                                                    ConstVectorRef theta, ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
-                                                    const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used) {
+template <typename Policy>
+absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
+                                                        ConstVectorRef theta,
+                                                        ConstMatrixRef states,
+                                                        ConstMatrixRef actions,
+                                                        const ContinuousCrIrlOptions& options,
+                                                        double* bandwidth_used) {
   if (states.rows() != actions.rows() || states.rows() < 1 ||
-      states.cols() != policy.state_dim() || actions.cols() != policy.action_dim() ||
+      states.cols() != policy.state_dim() || actions.cols() != ActionDim(policy) ||
       theta.size() != policy.num_params()) {
     return absl::InvalidArgumentError("states/actions/theta: shapes do not match the policy");
   }
@@ -155,8 +192,120 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& 
   }
   double unused = 0.0;
   const Vector own = policy.LogDensities(theta, states, actions);
-  return StateAveragingOperator(policy, theta, states, actions, own, options,
+  return StateAveragingOperator(Whitened(policy, theta, states, actions), states, own, options,
                                 bandwidth_used != nullptr ? bandwidth_used : &unused, {});
+}
+
+}  // namespace
+
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& policy,
+                                                    ConstVectorRef theta, ConstMatrixRef states,
+                                                    ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used) {
+  return ValueAveragingOperatorImpl(policy, theta, states, actions, options, bandwidth_used);
+}
+
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianRbfPolicy& policy,
+                                                    ConstVectorRef theta, ConstMatrixRef states,
+                                                    ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used) {
+  return ValueAveragingOperatorImpl(policy, theta, states, actions, options, bandwidth_used);
+}
+
+std::string_view ContinuousPolicyModelName(ContinuousPolicyModel m) {
+  return m == ContinuousPolicyModel::kGaussianRbf ? "rbf" : "linear";
+}
+
+absl::StatusOr<ContinuousPolicyModel> ParseContinuousPolicyModel(std::string_view name) {
+  for (ContinuousPolicyModel m :
+       {ContinuousPolicyModel::kGaussianLinear, ContinuousPolicyModel::kGaussianRbf}) {
+    if (name == ContinuousPolicyModelName(m)) return m;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("policy: unknown \"", std::string(name), "\" (expected linear or rbf)"));
+}
+
+absl::Status RbfPolicyOptions::Validate() const {
+  if (centres_per_dim < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("rbf.centres_per_dim: ", centres_per_dim, " must be >= 1"));
+  }
+  if (!(width >= 0.0) || !std::isfinite(width)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("rbf.width: ", width, " must be finite and > 0 (0 = the grid default)"));
+  }
+  if (lower.size() != upper.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("rbf.lower: ", lower.size(),
+                                                   " values but rbf.upper has ", upper.size()));
+  }
+  if (!lower.allFinite() || !upper.allFinite()) {
+    return absl::InvalidArgumentError("rbf.lower: the grid range must be finite");
+  }
+  for (Eigen::Index d = 0; d < lower.size(); ++d) {
+    if (lower(d) > upper(d)) {
+      return absl::InvalidArgumentError(absl::StrCat("rbf.lower: [", d, "] = ", lower(d),
+                                                     " exceeds rbf.upper = ", upper(d)));
+    }
+  }
+  if (max_centres < 1) return absl::InvalidArgumentError("rbf.max_centres: must be >= 1");
+  return absl::OkStatus();
+}
+
+absl::StatusOr<GaussianRbfPolicy> BuildRbfPolicy(const ContinuousCrIrlOptions& options,
+                                                 ConstMatrixRef states) {
+  const RbfPolicyOptions& o = options.rbf;
+  CRIRL_RETURN_IF_ERROR(o.Validate());
+  const Eigen::Index dim = states.cols();
+  if (states.rows() < 1 || dim < 1) {
+    return absl::InvalidArgumentError("states: no samples to place the RBF grid on");
+  }
+  if (o.lower.size() != 0 && o.lower.size() != dim) {
+    return absl::InvalidArgumentError(absl::StrCat("rbf.lower: ", o.lower.size(),
+                                                   " values, expected state_dim = ", dim));
+  }
+  // centres_per_dim^state_dim, refused before it can overflow.
+  double total = 1.0;
+  for (Eigen::Index d = 0; d < dim; ++d) total *= o.centres_per_dim;
+  if (total > static_cast<double>(o.max_centres)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("rbf.centres_per_dim: ", o.centres_per_dim, "^", dim, " = ", total,
+                     " centres exceed rbf.max_centres = ", o.max_centres));
+  }
+  const Vector lower = o.lower.size() != 0 ? o.lower : Vector(states.colwise().minCoeff().transpose());
+  const Vector upper = o.upper.size() != 0 ? o.upper : Vector(states.colwise().maxCoeff().transpose());
+  absl::StatusOr<Matrix> centres = GaussianRbfPolicy::GridCentres(
+      lower, upper, std::vector<int32_t>(static_cast<size_t>(dim), o.centres_per_dim));
+  if (!centres.ok()) {
+    return absl::Status(centres.status().code(), absl::StrCat("rbf: ", centres.status().message()));
+  }
+  double width = o.width;
+  if (width == 0.0) {
+    const double range = (upper - lower).maxCoeff();
+    double h = o.centres_per_dim > 1 ? range / (o.centres_per_dim - 1) : range;
+    if (!(h > 0.0)) h = 1.0;
+    width = 1.0 / (2.0 * h * h);
+  }
+  double variance = 1.0;
+  if (options.covariance.size() > 0) {
+    if (options.covariance.rows() != 1 || options.covariance.cols() != 1) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("covariance: ", options.covariance.rows(), " x ", options.covariance.cols(),
+                       ", the RBF policy (eq. 5.8) has a scalar action: expected 1 x 1"));
+    }
+    variance = options.covariance(0, 0);
+  }
+  if (!(variance > 0.0) || !std::isfinite(variance)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("covariance: sigma^2 = ", variance, " must be finite and > 0"));
+  }
+  absl::StatusOr<GaussianRbfPolicy> policy =
+      GaussianRbfPolicy::Create(*std::move(centres), Vector::Constant(1, width), variance, o.bias);
+  if (!policy.ok()) {
+    return absl::Status(policy.status().code(), absl::StrCat("rbf: ", policy.status().message()));
+  }
+  return policy;
 }
 
 std::string_view ValueEstimatorName(ValueEstimator e) {
@@ -194,6 +343,12 @@ absl::Status ContinuousCrIrlOptions::Validate() const {
   if (covariance.size() > 0 && (covariance.rows() != covariance.cols() || !covariance.allFinite())) {
     return absl::InvalidArgumentError("covariance: must be a finite square matrix");
   }
+  if (policy == ContinuousPolicyModel::kGaussianRbf) {
+    if (gain != GainStructure::kFull) {
+      return absl::InvalidArgumentError("gain: the diagonal gain applies to the linear policy only");
+    }
+    CRIRL_RETURN_IF_ERROR(rbf.Validate());
+  }
   if (theta.has_value() && !theta->allFinite()) {
     return absl::InvalidArgumentError("theta: contains NaN or infinite values");
   }
@@ -229,41 +384,25 @@ absl::Status ContinuousCrIrlOptions::Validate() const {
   return absl::OkStatus();
 }
 
-absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& dataset,
-                                                      const ContinuousCrIrlOptions& options,
-                                                      const ProgressCallback& progress) {
-  const auto start = std::chrono::steady_clock::now();
-  auto lap = start;
+namespace {
+
+// Alg. 4.1 on the samples under either Gaussian policy: the policy enters
+// through ScoreMatrix (4.9), LogDensities and the whitened log pi(a_i|s_j)
+// of the V estimate (4.14), and LogHessianSum (2.39).
+template <typename Policy>
+absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
+    const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options, const Policy& policy,
+    ConstMatrixRef states, ConstMatrixRef actions, SolverPath path,
+    std::chrono::steady_clock::time_point start, double setup_seconds,
+    const ProgressCallback& progress) {
+  auto lap = std::chrono::steady_clock::now();
   auto phase_seconds = [&lap]() {
     const double s = Seconds(lap);
     lap = std::chrono::steady_clock::now();
     return s;
   };
-  CRIRL_RETURN_IF_ERROR(ValidateContinuousDataset(dataset));
-  CRIRL_RETURN_IF_ERROR(options.Validate());
   const int64_t n = dataset.NumSteps();
-  const SolverPath path = ResolveSolverPath(options.solver, options.selection.criterion);
   const bool dense = path == SolverPath::kDense;
-  if (dense && n > options.max_samples) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "dataset: ", n, " samples exceed the dense solver's limit max_samples = ",
-        options.max_samples, " (O(n^3) time, O(n^2) memory); use solver reduced"));
-  }
-  if (!dense && n > options.max_reduced_samples) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "dataset: ", n, " samples exceed the reduced solver's limit max_reduced_samples = ",
-        options.max_reduced_samples));
-  }
-  const Matrix covariance = options.covariance.size() > 0
-                                ? options.covariance
-                                : Matrix::Identity(dataset.action_dim, dataset.action_dim);
-  if (covariance.rows() != dataset.action_dim) {
-    return absl::InvalidArgumentError(absl::StrCat("covariance: ", covariance.rows(), " x ",
-                                                   covariance.cols(), ", expected action_dim = ",
-                                                   dataset.action_dim));
-  }
-  CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy policy,
-                         GaussianLinearPolicy::Create(covariance, dataset.state_dim, options.gain));
   ContinuousCrIrlResult result;
   CrIrlSummary& sum = result.summary;
   sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
@@ -273,8 +412,6 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
   sum.num_active_params = policy.num_params();
   sum.occupancy = OccupancyEstimator::kMonteCarlo;
   sum.solver = path;
-  const Matrix states = dataset.StackedStates();
-  const Matrix actions = dataset.StackedActions();
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, ""}));
   if (options.theta.has_value()) {
@@ -286,10 +423,9 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
     result.theta = *options.theta;
     sum.theta_given = true;
   } else {
-    CRIRL_ASSIGN_OR_RETURN(result.theta,
-                           FitGaussianLinearPolicy(policy, states, actions, options.bc_ridge));
+    CRIRL_ASSIGN_OR_RETURN(result.theta, FitPolicy(policy, states, actions, options.bc_ridge));
   }
-  sum.seconds["bc"] = phase_seconds();
+  sum.seconds["bc"] = setup_seconds + phase_seconds();
 
   // Each sample is its own pair: delta_j = gamma^t / N (4.8), and Gamma has
   // one entry per sample.
@@ -334,8 +470,8 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
     // Scoped: the operator is n x value_neighbors non-zeros; keep one copy.
     CRIRL_ASSIGN_OR_RETURN(
         SparseMatrix averaging,
-        StateAveragingOperator(policy, result.theta, states, actions, log_density, options,
-                               &result.value_bandwidth, progress));
+        StateAveragingOperator(Whitened(policy, result.theta, states, actions), states,
+                               log_density, options, &result.value_bandwidth, progress));
     op.setIdentity();
     op -= averaging;
   }
@@ -428,6 +564,75 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
   sum.seconds["extension"] = phase_seconds();
   sum.seconds["total"] = Seconds(start);
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));
+  return result;
+}
+
+}  // namespace
+
+absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& dataset,
+                                                      const ContinuousCrIrlOptions& options,
+                                                      const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  auto lap = start;
+  auto phase_seconds = [&lap]() {
+    const double s = Seconds(lap);
+    lap = std::chrono::steady_clock::now();
+    return s;
+  };
+  CRIRL_RETURN_IF_ERROR(ValidateContinuousDataset(dataset));
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const int64_t n = dataset.NumSteps();
+  const SolverPath path = ResolveSolverPath(options.solver, options.selection.criterion);
+  const bool dense = path == SolverPath::kDense;
+  if (dense && n > options.max_samples) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "dataset: ", n, " samples exceed the dense solver's limit max_samples = ",
+        options.max_samples, " (O(n^3) time, O(n^2) memory); use solver reduced"));
+  }
+  if (!dense && n > options.max_reduced_samples) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "dataset: ", n, " samples exceed the reduced solver's limit max_reduced_samples = ",
+        options.max_reduced_samples));
+  }
+  const Matrix states = dataset.StackedStates();
+  const Matrix actions = dataset.StackedActions();
+  if (options.policy == ContinuousPolicyModel::kGaussianRbf) {
+    if (dataset.action_dim != 1) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "policy: the RBF policy (eq. 5.8) has a scalar action; the data has action_dim = ",
+          dataset.action_dim));
+    }
+    CRIRL_ASSIGN_OR_RETURN(GaussianRbfPolicy policy, BuildRbfPolicy(options, states));
+    CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
+                           SolveWithPolicy(dataset, options, policy, states, actions, path,
+                                           start, phase_seconds(), progress));
+    RbfPolicySummary rbf;
+    rbf.centres_per_dim = options.rbf.centres_per_dim;
+    rbf.num_centres = policy.num_centres();
+    rbf.lower = policy.centres().colwise().minCoeff().transpose();
+    rbf.upper = policy.centres().colwise().maxCoeff().transpose();
+    rbf.width = policy.deltas()(0);
+    rbf.variance = policy.variance();
+    rbf.bias = policy.bias_feature();
+    result.summary.policy_model = "gaussian-rbf";
+    result.summary.rbf = std::move(rbf);
+    result.rbf_policy = std::move(policy);
+    return result;
+  }
+  const Matrix covariance = options.covariance.size() > 0
+                                ? options.covariance
+                                : Matrix::Identity(dataset.action_dim, dataset.action_dim);
+  if (covariance.rows() != dataset.action_dim) {
+    return absl::InvalidArgumentError(absl::StrCat("covariance: ", covariance.rows(), " x ",
+                                                   covariance.cols(), ", expected action_dim = ",
+                                                   dataset.action_dim));
+  }
+  CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy policy,
+                         GaussianLinearPolicy::Create(covariance, dataset.state_dim, options.gain));
+  ContinuousCrIrlResult result;
+  CRIRL_ASSIGN_OR_RETURN(result, SolveWithPolicy(dataset, options, policy, states, actions, path,
+                                                 start, phase_seconds(), progress));
+  result.summary.policy_model = "gaussian-linear";
   return result;
 }
 

@@ -66,12 +66,48 @@ enum class ValueBandwidthRule {
 std::string_view ValueBandwidthRuleName(ValueBandwidthRule r);
 absl::StatusOr<ValueBandwidthRule> ParseValueBandwidthRule(std::string_view name);
 
+// The policy model whose score, log-density and log-Hessian drive ECO-Q
+// (4.9), the V estimate of the shaping step (4.14) and the policy Hessian
+// (2.39).
+enum class ContinuousPolicyModel {
+  kGaussianLinear,  // a ~ N(K s, Sigma), thesis 5.3 (B.4)
+  kGaussianRbf,     // a ~ N(w^T phi(s), sigma^2), thesis 5.4, eq. (5.8) (B.6)
+};
+// "linear" | "rbf".
+std::string_view ContinuousPolicyModelName(ContinuousPolicyModel m);
+absl::StatusOr<ContinuousPolicyModel> ParseContinuousPolicyModel(std::string_view name);
+
+// The Gaussian RBF features of eq. (5.8): phi_i(s) = exp(-width ||s - c_i||^2)
+// with the centres c_i on a regular grid (GaussianRbfPolicy::GridCentres) of
+// centres_per_dim points per state dimension, num_centres =
+// centres_per_dim^state_dim, plus the constant feature when `bias` is set.
+struct RbfPolicyOptions {
+  int32_t centres_per_dim = 5;  // >= 1 (thesis 5.4: 40)
+  // The grid's range per state dimension (state_dim entries each, lower <=
+  // upper); both empty (the default) = the data's min / max per dimension.
+  // Thesis 5.4: lower (-4, -3), upper (4, 3).
+  Vector lower, upper;
+  // delta > 0 (thesis 5.4: 0.01); 0 (the default) = 1 / (2 h^2) with h the
+  // largest grid spacing over the dimensions ((upper - lower) / (N - 1);
+  // for N = 1 the largest range; 1 when every range is 0), so that
+  // neighbouring features overlap at exp(-1/2) along that axis.
+  double width = 0.0;
+  bool bias = false;
+  // Refuse more centres than this (the n x k feature matrix and the k x k
+  // per-episode Hessian terms grow with it): InvalidArgument.
+  int64_t max_centres = 4096;
+  absl::Status Validate() const;  // errors name "rbf.<field>"
+};
+
 struct ContinuousCrIrlOptions {
-  // Policy model: a ~ N(K s, Sigma) with fixed Sigma (thesis 5.3, B.4).
-  // Empty covariance = identity.
+  ContinuousPolicyModel policy = ContinuousPolicyModel::kGaussianLinear;
+  // Policy noise: Sigma of the linear policy (thesis 5.3, B.4), and for the
+  // RBF policy the 1 x 1 sigma^2 (thesis 5.4: 0.01). Empty = identity.
   Matrix covariance;
-  GainStructure gain = GainStructure::kFull;
-  // User-given theta = vec(K) (skips behavioural cloning).
+  GainStructure gain = GainStructure::kFull;  // linear policy only
+  RbfPolicyOptions rbf;                       // RBF policy only
+  // User-given theta (vec(K) for the linear policy, w for the RBF policy;
+  // skips behavioural cloning).
   std::optional<Vector> theta;
   double bc_ridge = 0.0;  // ridge of the closed-form ML fit (B.7)
   EcoQOptions eco_q;
@@ -98,6 +134,9 @@ struct ContinuousCrIrlOptions {
 
 struct ContinuousCrIrlResult {
   Vector theta;
+  // The RBF policy of the run (its centres and widths), when policy =
+  // kGaussianRbf: with theta it is the behavioural-cloning policy.
+  std::optional<GaussianRbfPolicy> rbf_policy;
   Vector reward;                        // over the samples, unit norm
   std::optional<KnnRewardModel> model;  // always set on success
   // Bandwidth used by the V estimate (for kAdaptive the median of the
@@ -124,6 +163,20 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& 
                                                     ConstMatrixRef actions,
                                                     const ContinuousCrIrlOptions& options,
                                                     double* bandwidth_used);
+
+// Same for the RBF policy (scalar actions): log pi(a_i | s_j) from eq. (5.8).
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianRbfPolicy& policy,
+                                                    ConstVectorRef theta, ConstMatrixRef states,
+                                                    ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used);
+
+// The RBF policy that SolveContinuous uses for `states` (n x state_dim):
+// the grid of options.rbf over its range (default the states' min / max),
+// width options.rbf.width (or its default), variance options.covariance
+// (1 x 1, empty = 1). InvalidArgument naming "rbf.<field>" or "covariance".
+absl::StatusOr<GaussianRbfPolicy> BuildRbfPolicy(const ContinuousCrIrlOptions& options,
+                                                 ConstMatrixRef states);
 
 // Errors: InvalidArgument for bad data/options (naming the field),
 // ResourceExhausted above max_samples (dense) / max_reduced_samples (reduced), FailedPrecondition when no reward can

@@ -64,6 +64,16 @@ struct CrIrlOptions {
   absl::Status Validate() const;
 };
 
+// The Gaussian RBF policy of a continuous run (eq. 5.8).
+struct RbfPolicySummary {
+  int32_t centres_per_dim = 0;
+  int32_t num_centres = 0;
+  Vector lower, upper;  // the grid's range per state dimension
+  double width = 0.0;   // delta
+  double variance = 0.0;  // sigma^2
+  bool bias = false;
+};
+
 struct CrIrlSummary {
   // Data.
   int32_t num_episodes = 0;
@@ -75,6 +85,9 @@ struct CrIrlSummary {
   int32_t num_actions = 0;
   // Policy.
   double eps = 0.0;
+  // Continuous runs: "gaussian-linear" or "gaussian-rbf" (with `rbf`).
+  std::string policy_model;
+  std::optional<RbfPolicySummary> rbf;
   int32_t num_params = 0;         // k = |A| * num_features
   int32_t num_active_params = 0;  // parameters touching a visited state
   bool theta_given = false;
