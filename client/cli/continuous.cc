@@ -40,6 +40,10 @@ using Json = nlohmann::json;
 struct SolveFlags {
   std::vector<double> sigma;  // empty = 1 for every action component
   bool diagonal_gain = false;
+  std::string policy;         // linear | rbf
+  int32_t rbf_centres = 0;
+  double rbf_width = 0.0;
+  bool rbf_bias = false;
   double bc_ridge = 0.0;
   int32_t value_neighbors = 0;
   double value_bandwidth = 0.0;
@@ -57,6 +61,10 @@ struct SolveFlags {
   // The solver's defaults, so the help text and the core agree.
   SolveFlags() {
     const ContinuousCrIrlOptions o;
+    policy = std::string(ContinuousPolicyModelName(o.policy));
+    rbf_centres = o.rbf.centres_per_dim;
+    rbf_width = o.rbf.width;
+    rbf_bias = o.rbf.bias;
     bc_ridge = o.bc_ridge;
     value_neighbors = o.value_neighbors;
     value_bandwidth = o.value_bandwidth;
@@ -181,6 +189,19 @@ absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
     o.covariance = variance.asDiagonal();
   }
   o.gain = f.diagonal_gain ? GainStructure::kDiagonal : GainStructure::kFull;
+  CRIRL_ASSIGN_OR_RETURN(o.policy, ParseContinuousPolicyModel(f.policy));
+  if (o.policy == ContinuousPolicyModel::kGaussianRbf && f.sigma.size() > 1) {
+    return absl::InvalidArgumentError(
+        "covariance: the RBF policy (eq. 5.8) has a scalar action: give --sigma one value");
+  }
+  if (o.policy == ContinuousPolicyModel::kGaussianLinear &&
+      (f.rbf_centres != o.rbf.centres_per_dim || f.rbf_width != o.rbf.width || f.rbf_bias)) {
+    return absl::InvalidArgumentError(
+        "--rbf-centres, --rbf-width and --rbf-bias apply to --policy rbf only");
+  }
+  o.rbf.centres_per_dim = f.rbf_centres;
+  o.rbf.width = f.rbf_width;
+  o.rbf.bias = f.rbf_bias;
   if (!common.theta.empty()) {
     CRIRL_ASSIGN_OR_RETURN(o.theta, io::ReadTheta(common.theta));
   }
@@ -214,6 +235,10 @@ absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
 absl::Status NameTheFlag(const absl::Status& st) {
   static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
       {"covariance", "--sigma"},
+      {"policy", "--policy"},
+      {"gain", "--diagonal-gain"},
+      {"rbf.centres_per_dim", "--rbf-centres"},
+      {"rbf.width", "--rbf-width"},
       {"theta", "--theta"},
       {"bc_ridge", "--bc-ridge"},
       {"eco_q.relative_tolerance", "--eco-q-tolerance"},
@@ -269,6 +294,14 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
           ? absl::StrCat("penalty alpha ", knn.penalty.alpha, ", k_p = ", knn.penalty.num_neighbors,
                          ", sigma_p ", knn.penalty.bandwidth)
           : std::string("no penalty");
+  const std::string policy =
+      s.rbf.has_value()
+          ? absl::StrCat("Gaussian RBF (eq. 5.8), ", s.rbf->num_centres, " centres (",
+                         s.rbf->centres_per_dim, " per dimension) on ", Numbers(s.rbf->lower),
+                         " .. ", Numbers(s.rbf->upper), ", width ", s.rbf->width, ", sigma^2 ",
+                         s.rbf->variance, s.rbf->bias ? ", bias" : "")
+          : absl::StrCat("Gaussian linear, ",
+                         o.gain == GainStructure::kDiagonal ? "diagonal" : "full", " gain");
   const std::string selection =
       s.selection.criterion == Criterion::kTraceHeuristic
           ? absl::StrCat("kept ", s.selection.kept, ", flipped ", s.selection.flipped,
@@ -278,7 +311,7 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
   std::printf(
       "crirl solve: continuous data, %d episodes, %lld samples, state_dim %d, action_dim %d, "
       "gamma %.4g\n"
-      "  policy: Gaussian linear, %s gain, k = %d, theta %s %s\n"
+      "  policy: %s, k = %d, theta %s %s\n"
       "  ECO-Q: policy rank %d (bound %d), dimension %d, tolerance %.3g\n"
       "  ECO-R (%s): dimension %d; V estimate over %d neighbours, bandwidth %.4g\n"
       "  selection (%s): %s\n"
@@ -286,7 +319,7 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
       "  model: kNN over %lld support pairs, k = %d, sigma_S %.4g, sigma_A %.4g, %s\n"
       "  time: %.3f s\n",
       s.num_episodes, static_cast<long long>(s.num_steps), data.state_dim, data.action_dim,
-      data.gamma, o.gain == GainStructure::kDiagonal ? "diagonal" : "full", s.num_params,
+      data.gamma, policy.c_str(), s.num_params,
       s.theta_given ? "given" : "fitted (BC)", theta.c_str(), s.eco_q.policy_rank,
       s.eco_q.rank_bound, s.eco_q.dimension, s.eco_q.relative_tolerance,
       std::string(EcoRModeName(s.eco_r.mode)).c_str(), s.eco_r.dimension, o.value_neighbors,
@@ -334,6 +367,20 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
           ->delimiter(',')
           ->default_str("1"));
   add(solve.add_flag("--diagonal-gain", f.diagonal_gain, "K = diag(theta) instead of a full gain"));
+  add(solve.add_option("--policy", f.policy,
+                       "policy model: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), "
+                       "sigma^2), Gaussian RBF features, eq. 5.8, scalar action)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"linear", "rbf"})));
+  add(solve.add_option("--rbf-centres", f.rbf_centres,
+                       "--policy rbf: centres per state dimension, on a grid over the data's "
+                       "min/max")
+          ->capture_default_str());
+  add(solve.add_option("--rbf-width", f.rbf_width,
+                       "--policy rbf: delta of exp(-delta ||s - c||^2) (0 = 1 / (2 h^2), h the "
+                       "largest grid spacing)")
+          ->capture_default_str());
+  add(solve.add_flag("--rbf-bias", f.rbf_bias, "--policy rbf: add a constant feature"));
   add(solve.add_option("--bc-ridge", f.bc_ridge, "ridge of the closed-form policy fit")
           ->capture_default_str());
   add(solve.add_option("--value-neighbors", f.value_neighbors,

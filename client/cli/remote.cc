@@ -73,9 +73,13 @@ struct SpecArgs {
   uint64_t seed = 0;
   std::vector<std::string> labels;
   // Continuous datasets: the options of `crirl solve` that the wire spec
-  // carries (GaussianLinearPolicySpec, KnnRewardSpec).
+  // carries (GaussianLinearPolicySpec or GaussianRbfPolicySpec, KnnRewardSpec).
   std::vector<double> sigma;
   bool diagonal_gain = false;
+  std::string policy = "linear";  // linear | rbf (GaussianRbfPolicySpec)
+  std::optional<int32_t> rbf_centres;
+  std::optional<double> rbf_width;
+  bool rbf_bias = false;
   std::optional<int32_t> neighbors, penalty_neighbors;
   std::optional<double> state_bandwidth, action_bandwidth, alpha, penalty_bandwidth;
   bool penalize = false;
@@ -147,6 +151,18 @@ void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
   app->add_option("--sigma", a->sigma,
                   "continuous: policy standard deviation per action component (default 1)");
   app->add_flag("--diagonal-gain", a->diagonal_gain, "continuous: K = diag(theta) instead of a full gain");
+  app->add_option("--policy", a->policy,
+                  "continuous: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), sigma^2), "
+                  "eq. 5.8, scalar action)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"linear", "rbf"}));
+  app->add_option("--rbf-centres", a->rbf_centres,
+                  "continuous, --policy rbf: centres per state dimension on a grid over the "
+                  "data's range (default 5)");
+  app->add_option("--rbf-width", a->rbf_width,
+                  "continuous, --policy rbf: delta of exp(-delta ||s - c||^2) (default "
+                  "1 / (2 h^2), h the grid spacing)");
+  app->add_flag("--rbf-bias", a->rbf_bias, "continuous, --policy rbf: add a constant feature");
   app->add_option("--neighbors", a->neighbors, "continuous: kNN extension neighbours k (default 2)");
   app->add_option("--state-bandwidth", a->state_bandwidth, "continuous: kNN sigma_S (default 4)");
   app->add_option("--action-bandwidth", a->action_bandwidth, "continuous: kNN sigma_A (default 4)");
@@ -184,24 +200,48 @@ absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
   return out;
 }
 
+// Whether any flag of continuous datasets was given.
+bool HasContinuousFlags(const SpecArgs& a) {
+  return !a.sigma.empty() || a.diagonal_gain || a.policy != "linear" || a.rbf_centres ||
+         a.rbf_width || a.rbf_bias || a.neighbors || a.state_bandwidth || a.action_bandwidth ||
+         a.penalize || a.alpha || a.penalty_neighbors || a.penalty_bandwidth;
+}
+
 // `continuous`: the dataset's domain (the policy model and the flags that
 // apply follow from it; a flag of the other domain is an error naming it).
 absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& dataset_id,
                                       bool continuous = false) {
   v1::JobSpec spec;
   spec.set_dataset_id(dataset_id);
-  const bool continuous_flags = !a.sigma.empty() || a.diagonal_gain || a.neighbors ||
-                                a.state_bandwidth || a.action_bandwidth || a.penalize || a.alpha ||
-                                a.penalty_neighbors || a.penalty_bandwidth;
+  const bool continuous_flags = HasContinuousFlags(a);
   if (continuous) {
     if (a.eps != 0.0) return absl::InvalidArgumentError("--eps applies to finite datasets only");
     if (a.penalty) {
       return absl::InvalidArgumentError(
           "--unvisited-penalty applies to finite datasets only (continuous: --penalize)");
     }
-    v1::GaussianLinearPolicySpec* g = spec.mutable_gaussian_linear();
-    for (double v : a.sigma) g->add_sigma(v);
-    g->set_diagonal(a.diagonal_gain);
+    if (a.policy == "rbf") {
+      if (a.diagonal_gain) {
+        return absl::InvalidArgumentError("--diagonal-gain applies to --policy linear only");
+      }
+      if (a.sigma.size() > 1) {
+        return absl::InvalidArgumentError(
+            "--sigma: the RBF policy (eq. 5.8) has a scalar action: give one value");
+      }
+      v1::GaussianRbfPolicySpec* g = spec.mutable_gaussian_rbf();
+      if (!a.sigma.empty()) g->set_sigma(a.sigma[0]);
+      if (a.rbf_centres) g->set_centres_per_dim(*a.rbf_centres);
+      if (a.rbf_width) g->set_width(*a.rbf_width);
+      g->set_bias(a.rbf_bias);
+    } else {
+      if (a.rbf_centres || a.rbf_width || a.rbf_bias) {
+        return absl::InvalidArgumentError(
+            "--rbf-centres, --rbf-width and --rbf-bias apply to --policy rbf only");
+      }
+      v1::GaussianLinearPolicySpec* g = spec.mutable_gaussian_linear();
+      for (double v : a.sigma) g->add_sigma(v);
+      g->set_diagonal(a.diagonal_gain);
+    }
     if (a.neighbors || a.state_bandwidth || a.action_bandwidth || a.penalize || a.alpha ||
         a.penalty_neighbors || a.penalty_bandwidth) {
       // Unset fields keep crirl solve's defaults (KnnRewardOptions).
@@ -218,7 +258,8 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& data
   } else {
     if (continuous_flags) {
       return absl::InvalidArgumentError(
-          "--sigma, --diagonal-gain, --neighbors, --state-bandwidth, --action-bandwidth, "
+          "--sigma, --diagonal-gain, --policy, --rbf-centres, --rbf-width, --rbf-bias, "
+          "--neighbors, --state-bandwidth, --action-bandwidth, "
           "--penalize, --alpha, --penalty-neighbors and --penalty-bandwidth apply to continuous "
           "datasets only");
     }
@@ -295,6 +336,10 @@ bool IsFinished(v1::JobState state) {
 absl::Status NameSpecFlag(const absl::Status& st) {
   static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
       {"spec.gaussian_linear.sigma", "--sigma"},
+      {"spec.gaussian_rbf.centres_per_dim", "--rbf-centres"},
+      {"spec.gaussian_rbf.width", "--rbf-width"},
+      {"spec.gaussian_rbf.sigma", "--sigma"},
+      {"spec.gaussian_rbf", "--policy"},
       {"spec.knn.neighbors", "--neighbors"},
       {"spec.knn.state_bandwidth", "--state-bandwidth"},
       {"spec.knn.action_bandwidth", "--action-bandwidth"},
@@ -881,10 +926,7 @@ int RemoteCommands::State::RunRun() {
   Runner r(run_common);
   const auto start = std::chrono::steady_clock::now();
   // Validate the spec flags before sending anything.
-  const bool continuous_flags = !run_spec.sigma.empty() || run_spec.diagonal_gain ||
-                                run_spec.neighbors || run_spec.state_bandwidth ||
-                                run_spec.action_bandwidth || run_spec.penalize || run_spec.alpha ||
-                                run_spec.penalty_neighbors || run_spec.penalty_bandwidth;
+  const bool continuous_flags = HasContinuousFlags(run_spec);
   if (absl::StatusOr<v1::JobSpec> check = BuildSpec(run_spec, "", continuous_flags); !check.ok()) {
     return Fail(check.status());
   }

@@ -328,11 +328,22 @@ absl::StatusOr<KnnRewardModel> ReadRewardModelJson(const std::string& path) {
 Json ContinuousSummaryToJson(const CrIrlSummary& s) {
   Json j = SummaryToJson(s);
   // SummaryToJson describes the finite domain's eps-Boltzmann policy; the
-  // continuous solver fits the Gaussian linear policy a ~ N(K s, Sigma).
-  j["policy"] = {{"model", "gaussian-linear"},
+  // continuous solver fits the Gaussian linear policy a ~ N(K s, Sigma) or
+  // the RBF policy of eq. (5.8), whose grid makes theta = w interpretable.
+  j["policy"] = {{"model", s.policy_model.empty() ? std::string("gaussian-linear") : s.policy_model},
                  {"num_params", s.num_params},
                  {"num_active_params", s.num_active_params},
                  {"theta_given", s.theta_given}};
+  if (s.rbf.has_value()) {
+    const RbfPolicySummary& r = *s.rbf;
+    j["policy"]["rbf"] = {{"centres_per_dim", r.centres_per_dim},
+                          {"num_centres", r.num_centres},
+                          {"lower", VectorArray(r.lower)},
+                          {"upper", VectorArray(r.upper)},
+                          {"width", r.width},
+                          {"variance", r.variance},
+                          {"bias", r.bias}};
+  }
   return j;
 }
 

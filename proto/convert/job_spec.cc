@@ -99,6 +99,87 @@ absl::Status ApplySharedOptions(const v1::JobSpec& spec, EcoQOptions* eco_q, Eco
 }
 
 
+// gaussian_linear (or no policy): Sigma = diag(sigma^2), sigma empty = 1.
+absl::Status ApplyLinearPolicy(const v1::JobSpec& spec, const v1::ContinuousDomain& d,
+                               ContinuousCrIrlOptions* o) {
+  o->policy = ContinuousPolicyModel::kGaussianLinear;
+  const v1::GaussianLinearPolicySpec& g = spec.gaussian_linear();
+  if (g.sigma_size() != 0 && g.sigma_size() != d.action_dim()) {
+    return Invalid("spec.gaussian_linear.sigma",
+                   absl::StrCat(g.sigma_size(), " values, expected action_dim = ", d.action_dim(),
+                                " (or none for 1)"));
+  }
+  o->covariance = Matrix::Identity(d.action_dim(), d.action_dim());
+  for (int i = 0; i < g.sigma_size(); ++i) {
+    if (!(g.sigma(i) > 0.0) || !std::isfinite(g.sigma(i))) {
+      return Invalid(absl::StrCat("spec.gaussian_linear.sigma[", i, "]"),
+                     absl::StrCat(g.sigma(i), " must be finite and > 0"));
+    }
+    o->covariance(i, i) = g.sigma(i) * g.sigma(i);
+  }
+  o->gain = g.diagonal() ? GainStructure::kDiagonal : GainStructure::kFull;
+  if (spec.theta_size() > 0) {
+    CRIRL_ASSIGN_OR_RETURN(Vector theta, FiniteVector("spec.theta", spec.theta()));
+    const int64_t expected = g.diagonal() ? std::min(d.state_dim(), d.action_dim())
+                                          : int64_t{d.state_dim()} * d.action_dim();
+    if (theta.size() != expected) {
+      return Invalid("spec.theta", absl::StrCat("size ", theta.size(), " but the policy has ",
+                                                expected, " parameters"));
+    }
+    o->theta = std::move(theta);
+  }
+  return absl::OkStatus();
+}
+
+// gaussian_rbf: eq. (5.8) with a scalar action; 0 fields take the defaults
+// (5 centres per dimension, the grid-spacing width, sigma 1).
+absl::Status ApplyRbfPolicy(const v1::JobSpec& spec, const v1::ContinuousDomain& d,
+                            ContinuousCrIrlOptions* o) {
+  const v1::GaussianRbfPolicySpec& r = spec.gaussian_rbf();
+  o->policy = ContinuousPolicyModel::kGaussianRbf;
+  if (d.action_dim() != 1) {
+    return Invalid("spec.gaussian_rbf",
+                   absl::StrCat("the RBF policy (eq. 5.8) has a scalar action; the dataset has "
+                                "action_dim = ",
+                                d.action_dim(), " (use gaussian_linear)"));
+  }
+  if (r.centres_per_dim() < 0) {
+    return Invalid("spec.gaussian_rbf.centres_per_dim",
+                   absl::StrCat(r.centres_per_dim(), " must be >= 1 (0 = default ",
+                                o->rbf.centres_per_dim, ")"));
+  }
+  if (r.centres_per_dim() > 0) o->rbf.centres_per_dim = r.centres_per_dim();
+  double centres = 1.0;
+  for (int32_t i = 0; i < std::max(1, d.state_dim()); ++i) centres *= o->rbf.centres_per_dim;
+  if (centres > static_cast<double>(o->rbf.max_centres)) {
+    return Invalid("spec.gaussian_rbf.centres_per_dim",
+                   absl::StrCat(o->rbf.centres_per_dim, "^", d.state_dim(), " = ", centres,
+                                " centres exceed the limit ", o->rbf.max_centres));
+  }
+  if (!(r.width() >= 0.0) || !std::isfinite(r.width())) {
+    return Invalid("spec.gaussian_rbf.width",
+                   absl::StrCat(r.width(), " must be finite and > 0 (0 = the grid default)"));
+  }
+  o->rbf.width = r.width();
+  if (!(r.sigma() >= 0.0) || !std::isfinite(r.sigma())) {
+    return Invalid("spec.gaussian_rbf.sigma",
+                   absl::StrCat(r.sigma(), " must be finite and > 0 (0 = default 1)"));
+  }
+  const double sigma = r.sigma() > 0.0 ? r.sigma() : 1.0;
+  o->covariance = Matrix::Constant(1, 1, sigma * sigma);
+  o->rbf.bias = r.bias();
+  if (spec.theta_size() > 0) {
+    CRIRL_ASSIGN_OR_RETURN(Vector theta, FiniteVector("spec.theta", spec.theta()));
+    const int64_t expected = static_cast<int64_t>(centres) + (r.bias() ? 1 : 0);
+    if (theta.size() != expected) {
+      return Invalid("spec.theta", absl::StrCat("size ", theta.size(), " but the RBF policy has ",
+                                                expected, " parameters"));
+    }
+    o->theta = std::move(theta);
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& k) {
@@ -137,6 +218,10 @@ absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
     case v1::JobSpec::kGaussianLinear:
       return Invalid("spec.policy",
                      "gaussian_linear needs a continuous dataset; use boltzmann for a finite "
+                     "dataset");
+    case v1::JobSpec::kGaussianRbf:
+      return Invalid("spec.policy",
+                     "gaussian_rbf needs a continuous dataset; use boltzmann for a finite "
                      "dataset");
     case v1::JobSpec::kBoltzmann:
       o.eps = spec.boltzmann().eps();
@@ -196,30 +281,10 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
     return Invalid("spec.policy",
                    "boltzmann needs a finite dataset; use gaussian_linear for a continuous one");
   }
-  const v1::GaussianLinearPolicySpec& g = spec.gaussian_linear();
-  if (g.sigma_size() != 0 && g.sigma_size() != d.action_dim()) {
-    return Invalid("spec.gaussian_linear.sigma",
-                   absl::StrCat(g.sigma_size(), " values, expected action_dim = ", d.action_dim(),
-                                " (or none for 1)"));
-  }
-  o.covariance = Matrix::Identity(d.action_dim(), d.action_dim());
-  for (int i = 0; i < g.sigma_size(); ++i) {
-    if (!(g.sigma(i) > 0.0) || !std::isfinite(g.sigma(i))) {
-      return Invalid(absl::StrCat("spec.gaussian_linear.sigma[", i, "]"),
-                     absl::StrCat(g.sigma(i), " must be finite and > 0"));
-    }
-    o.covariance(i, i) = g.sigma(i) * g.sigma(i);
-  }
-  o.gain = g.diagonal() ? GainStructure::kDiagonal : GainStructure::kFull;
-  if (spec.theta_size() > 0) {
-    CRIRL_ASSIGN_OR_RETURN(Vector theta, FiniteVector("spec.theta", spec.theta()));
-    const int64_t expected = g.diagonal() ? std::min(d.state_dim(), d.action_dim())
-                                          : int64_t{d.state_dim()} * d.action_dim();
-    if (theta.size() != expected) {
-      return Invalid("spec.theta", absl::StrCat("size ", theta.size(), " but the policy has ",
-                                                expected, " parameters"));
-    }
-    o.theta = std::move(theta);
+  if (spec.policy_case() == v1::JobSpec::kGaussianRbf) {
+    CRIRL_RETURN_IF_ERROR(ApplyRbfPolicy(spec, d, &o));
+  } else {
+    CRIRL_RETURN_IF_ERROR(ApplyLinearPolicy(spec, d, &o));
   }
   if (spec.has_bc_l2()) {
     CRIRL_ASSIGN_OR_RETURN(o.bc_ridge, BcL2(spec));

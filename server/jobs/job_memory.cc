@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/continuous_crirl.h"
 
 namespace crirl::jobs {
 namespace {
@@ -50,13 +51,28 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
   if (h.has_continuous()) {
     const double ds = std::max(1, h.continuous().state_dim());
     const double da = std::max(1, h.continuous().action_dim());
+    const bool rbf = spec.policy_case() == v1::JobSpec::kGaussianRbf;
     const bool diagonal = spec.gaussian_linear().diagonal();
-    const double p = diagonal ? std::min(ds, da) : ds * da;
+    // The RBF policy (eq. 5.8): k = centres_per_dim^state_dim (+ bias)
+    // parameters, 0 = the core's default per dimension.
+    const double per_dim = spec.gaussian_rbf().centres_per_dim() > 0
+                               ? spec.gaussian_rbf().centres_per_dim()
+                               : RbfPolicyOptions().centres_per_dim;
+    const double p = rbf ? std::pow(per_dim, ds) + (spec.gaussian_rbf().bias() ? 1 : 0)
+                         : (diagonal ? std::min(ds, da) : ds * da);
+    if (rbf) {
+      // phi(s_j) for every sample, built for the fit, the scores, the
+      // densities and the Hessian terms (at most 2 alive), and the centres.
+      add("spec.gaussian_rbf.centres_per_dim",
+          absl::StrCat("RBF feature matrix (samples x features): 2 x ", Dims(n, p),
+                       " doubles, plus ", Dims(p, ds), " centres"),
+          (2 * n * p + p * ds) * kDouble);
+    }
     add("header.continuous.action_dim",
         absl::StrCat("policy covariance and its factors: 4 x ", Dims(da, da), " doubles"),
         4 * da * da * kDouble);
     add("header.continuous.state_dim",
-        absl::StrCat("policy parameters (Gaussian gain): ", Dims(p, p),
+        absl::StrCat(rbf ? "policy parameters (RBF weights): " : "policy parameters (Gaussian gain): ", Dims(p, p),
                      " doubles for the fit and the Hessian, 4 copies"),
         4 * p * p * kDouble);
     add("dataset.num_steps",

@@ -8,7 +8,8 @@
 // the |S| x |S| identity), the |S| x |A| policy and reward tables, the
 // |D| x k score matrix over active parameters, the dense solver's |D|^2
 // bases, the k x k Hessians (and the per-episode cache), the continuous
-// policy's action_dim^2 covariance and per-episode parameter^2 matrices, the
+// policy's action_dim^2 covariance and per-episode parameter^2 matrices (the
+// RBF policy: k = centres_per_dim^state_dim, and its n x k feature matrix), the
 // k-NN index, and a few copies of the dataset itself. Each term is counted
 // with the number of copies the core holds at once; the estimate is meant to
 // be within a small factor of the measured peak (docs/operations.md), never

@@ -2,7 +2,7 @@
 # Continuous data through the remote CLI against a real crirl_server:
 # upload / run / submit with the continuous options of `crirl solve`,
 # `result --model` equal (byte for byte) to `crirl solve --model` on the same
-# input, `reward eval --job` equal to `reward eval-model` on that model,
+# input (linear and RBF policies), `reward eval --job` equal to `reward eval-model` on that model,
 # --json / header lines, `datasets list|show|delete`, `jobs delete`.
 # Usage: continuous_remote_cli_test.sh path/to/crirl path/to/crirl_server
 set -u
@@ -21,6 +21,28 @@ S=(--server "$addr" --timeout 120)
 check run 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" --trajectories "$T" "${OPTS[@]}" --model "$dir/remote.json" --quiet
 check same-model-as-solve 0 "" -- cmp "$dir/local.json" "$dir/remote.json"
 
+# The Gaussian RBF policy (eq. 5.8) end to end: `run --policy rbf` stores the
+# same reward model (byte for byte) and theta as in-process `solve --policy
+# rbf`, and it is not the linear policy's reward.
+RBF=(--policy rbf --rbf-centres 6 --rbf-width 0.3 --sigma 0.5 --neighbors 3)
+check solve-local-rbf 0 "Gaussian RBF (eq. 5.8), 6 centres" -- "$CRIRL" solve --trajectories "$T" "${RBF[@]}" --model "$dir/local_rbf.json" --out "$dir/local_rbf_result.json"
+check run-rbf 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" --trajectories "$T" "${RBF[@]}" --model "$dir/remote_rbf.json" --out "$dir/remote_rbf_result.json" --quiet
+check same-rbf-model-as-solve 0 "" -- cmp "$dir/local_rbf.json" "$dir/remote_rbf.json"
+check rbf-differs-from-linear 1 "" -- cmp -s "$dir/local.json" "$dir/local_rbf.json"
+same_theta() {  # local and remote result JSON: same policy, theta and rewards
+  python3 - "$1" "$2" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+pa, pb = a["summary"]["policy"], b["summary"]["policy"]
+assert pa["model"] == pb["model"] == "gaussian-rbf", (pa, pb)
+assert pa["rbf"] == pb["rbf"] and pa["rbf"]["num_centres"] == 6 and pa["rbf"]["width"] == 0.3, (pa, pb)
+assert len(a["theta"]) == 6 and a["theta"] == b["theta"], (a["theta"], b["theta"])
+assert a["model"]["values"] == b["model"]["values"]
+print("same theta", a["theta"])
+PY
+}
+check same-rbf-theta-as-solve 0 "same theta" -- same_theta "$dir/local_rbf_result.json" "$dir/remote_rbf_result.json"
+
 # upload from HDF5 (same content, same id), submit, watch, result --model.
 check upload-h5 0 "already stored" -- "$CRIRL" upload "${S[@]}" --trajectories "$dir/l.h5"
 dataset=$("$CRIRL" upload "${S[@]}" --trajectories "$dir/l.h5" --quiet)
@@ -30,6 +52,9 @@ check result-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$job" --out "$dir/r.
 check same-model-submit 0 "" -- cmp "$dir/local.json" "$dir/submit.json"
 check finite-flag-refused 3 "--eps applies to finite datasets only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --eps 0.1
 check bad-alpha-names-flag 3 "--alpha (penalty.alpha): 2 is outside" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --alpha 2
+check bad-rbf-centres-names-flag 3 "--rbf-centres (spec.gaussian_rbf.centres_per_dim): -1 must be >= 1" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --policy rbf --rbf-centres -1
+check bad-rbf-width-names-flag 3 "--rbf-width (spec.gaussian_rbf.width)" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --policy rbf --rbf-width -2
+check rbf-flag-needs-rbf-policy 3 "apply to --policy rbf only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --rbf-centres 3
 check bad-sigma-names-flag 3 "--sigma (spec.gaussian_linear.sigma)[0]" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --sigma -1
 check table-of-continuous 4 "no reward table" -- "$CRIRL" result "${S[@]}" --job "$job" --table "$dir/t.csv"
 

@@ -710,5 +710,75 @@ TEST(ToStoredResult, FillsHeaderDiagnosticsAndTable) {
   EXPECT_EQ(j["data"]["num_pairs"], sum.num_pairs);
 }
 
+// GaussianRbfPolicySpec -> the RBF options of eq. (5.8); 0 fields = defaults.
+v1::DatasetHeader ContinuousHeader(int32_t state_dim, int32_t action_dim) {
+  v1::DatasetHeader h = SmallContinuousHeader();
+  h.mutable_continuous()->set_state_dim(state_dim);
+  h.mutable_continuous()->set_action_dim(action_dim);
+  return h;
+}
+
+TEST(ToContinuousOptions, GaussianRbfSpecSetsThePolicyOptions) {
+  v1::JobSpec spec;
+  v1::GaussianRbfPolicySpec* r = spec.mutable_gaussian_rbf();
+  r->set_centres_per_dim(4);
+  r->set_width(0.25);
+  r->set_sigma(0.1);
+  r->set_bias(true);
+  for (int i = 0; i < 4 * 4 + 1; ++i) spec.add_theta(0.5);
+  auto o = ToContinuousOptions(spec, ContinuousHeader(2, 1));
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->policy, ContinuousPolicyModel::kGaussianRbf);
+  EXPECT_EQ(o->rbf.centres_per_dim, 4);
+  EXPECT_EQ(o->rbf.width, 0.25);
+  EXPECT_TRUE(o->rbf.bias);
+  ASSERT_EQ(o->covariance.rows(), 1);
+  EXPECT_DOUBLE_EQ(o->covariance(0, 0), 0.01);
+  ASSERT_TRUE(o->theta.has_value());
+  EXPECT_EQ(o->theta->size(), 17);
+
+  // All zero: the core's defaults (5 per dimension, grid width, sigma 1).
+  v1::JobSpec defaults;
+  defaults.mutable_gaussian_rbf();
+  o = ToContinuousOptions(defaults, ContinuousHeader(2, 1));
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->rbf.centres_per_dim, RbfPolicyOptions().centres_per_dim);
+  EXPECT_EQ(o->rbf.width, 0.0);
+  EXPECT_FALSE(o->rbf.bias);
+  EXPECT_EQ(o->covariance(0, 0), 1.0);
+
+  // No policy: the linear one, as before.
+  o = ToContinuousOptions(v1::JobSpec(), ContinuousHeader(2, 1));
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->policy, ContinuousPolicyModel::kGaussianLinear);
+}
+
+TEST(ToContinuousOptions, BadGaussianRbfSpecNamesTheField) {
+  auto bad = [](void (*mutate)(v1::JobSpec*), int32_t state_dim, int32_t action_dim,
+                const std::string& field) {
+    v1::JobSpec spec;
+    spec.mutable_gaussian_rbf();
+    mutate(&spec);
+    ExpectInvalid(ToContinuousOptions(spec, ContinuousHeader(state_dim, action_dim)).status(),
+                  field);
+  };
+  bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_centres_per_dim(-1); }, 2, 1,
+      "spec.gaussian_rbf.centres_per_dim");
+  // 100^2 = 10000 centres exceed the 4096 limit.
+  bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_centres_per_dim(100); }, 2, 1,
+      "spec.gaussian_rbf.centres_per_dim");
+  bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_width(-0.5); }, 2, 1,
+      "spec.gaussian_rbf.width");
+  bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_width(kNaN); }, 2, 1,
+      "spec.gaussian_rbf.width");
+  bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_sigma(-1.0); }, 2, 1,
+      "spec.gaussian_rbf.sigma");
+  bad([](v1::JobSpec* s) { s->add_theta(1.0); }, 2, 1, "spec.theta");
+  bad([](v1::JobSpec*) {}, 2, 2, "spec.gaussian_rbf");
+  v1::JobSpec spec;
+  spec.mutable_gaussian_rbf();
+  ExpectInvalid(ToFiniteOptions(spec, Taxi().header).status(), "spec.policy");
+}
+
 }  // namespace
 }  // namespace crirl::convert

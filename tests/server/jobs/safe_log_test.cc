@@ -59,5 +59,31 @@ TEST(JobMemory, ASmallTaxiSizedJobFitsTheDefaultLimit) {
   EXPECT_TRUE(CheckJobMemory(e, int64_t{4096} << 20).ok()) << FormatBytes(e.total_bytes);
 }
 
+TEST(JobMemory, RbfFeatureMatrixIsCountedFromTheCentresPerDimension) {
+  v1::DatasetInfo info;
+  info.mutable_header()->mutable_continuous()->set_state_dim(2);
+  info.mutable_header()->mutable_continuous()->set_action_dim(1);
+  info.set_num_steps(100000);
+  info.set_num_episodes(20);
+  v1::JobSpec spec;
+  spec.mutable_gaussian_rbf()->set_centres_per_dim(40);  // thesis 5.4: 1600 centres
+  spec.mutable_gaussian_rbf()->set_bias(true);
+  const JobMemoryEstimate e = EstimateJobMemory(info, spec);
+  const double k = 40.0 * 40.0 + 1.0;
+  bool found = false;
+  for (const JobMemoryTerm& t : e.terms) {
+    if (t.field != "spec.gaussian_rbf.centres_per_dim") continue;
+    found = true;
+    EXPECT_DOUBLE_EQ(t.bytes, (2.0 * 100000 * k + k * 2) * 8);
+  }
+  EXPECT_TRUE(found);
+  // The scores (4 x n x k doubles) are the largest term: 5.1 GB.
+  EXPECT_EQ(e.Largest().field, "dataset.num_steps");
+  EXPECT_DOUBLE_EQ(e.Largest().bytes, 4.0 * 100000 * k * 8);
+  EXPECT_EQ(CheckJobMemory(e, int64_t{4096} << 20).code(), absl::StatusCode::kResourceExhausted);
+  // The linear policy on the same data: 2 parameters, far below the limit.
+  EXPECT_TRUE(CheckJobMemory(EstimateJobMemory(info, v1::JobSpec()), int64_t{4096} << 20).ok());
+}
+
 }  // namespace
 }  // namespace crirl::jobs
