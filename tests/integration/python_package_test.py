@@ -119,6 +119,15 @@ def main():
         cev = client.evaluate(cjob.job_id, cres.support_states, cres.support_actions)
         check("1nn-at-support-is-value", np.array_equal(cev, cres.values), f"{cev[:3]} vs {cres.values[:3]}")
         check("theta", cres.theta.shape == (1,) and abs(cres.theta[0] + 0.5) < 0.1, str(cres.theta))
+    # The Gaussian RBF policy (eq. 5.8): 4 centres on the data's range plus the bias.
+    rjob = client.submit(cinfo.dataset_id, rbf={"centres_per_dim": 4, "sigma": 0.1, "bias": True},
+                         knn={"neighbors": 1}, bc_l2=1e-6)
+    rfinal = client.watch(rjob.job_id)
+    check("rbf-succeeded", rfinal.state == pb.JOB_STATE_SUCCEEDED,
+          f"{crirl.state_name(rfinal.state)} {rfinal.error.message}")
+    if rfinal.state == pb.JOB_STATE_SUCCEEDED:
+        rres = client.result(rjob.job_id)
+        check("rbf-theta", rres.theta.shape == (5,), str(rres.theta))
 
     # ---- store management
     listed = {d.dataset_id for d in client.datasets()}

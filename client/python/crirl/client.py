@@ -212,15 +212,20 @@ class Client:
                eco_q_tolerance: float = 0.0, eco_r_tolerance: float = 0.0,
                definiteness_ratio: Optional[float] = None, penalty: Optional[float] = None,
                knn: Optional[Dict] = None, seed: int = 0, labels: Optional[Dict[str, str]] = None,
-               request_id: Optional[str] = None) -> pb.Job:
+               request_id: Optional[str] = None, rbf: Optional[Dict] = None) -> pb.Job:
         """Queues a CR-IRL job: eps for a finite Boltzmann policy, sigma (one
-        per action component) for a continuous linear Gaussian one; knn keys
-        are those of KnnRewardSpec (neighbors, state_bandwidth, penalize,
-        alpha, ...)."""
+        per action component) for a continuous linear Gaussian one; rbf (keys
+        of GaussianRbfPolicySpec: centres_per_dim, width, sigma, bias) for the
+        continuous Gaussian RBF policy of thesis eq. (5.8); knn keys are those
+        of KnnRewardSpec (neighbors, state_bandwidth, penalize, alpha, ...)."""
         spec = pb.JobSpec(dataset_id=dataset_id, criterion=_CRITERIA[criterion], solver=_SOLVERS[solver],
                           eco_r_mode=_ECO_R[eco_r], eco_q_tolerance=eco_q_tolerance,
                           eco_r_tolerance=eco_r_tolerance, seed=seed, labels=labels or {})
-        if sigma is not None:
+        if rbf is not None:
+            if sigma is not None or diagonal:
+                raise ValueError("rbf: give the RBF policy's sigma inside rbf; diagonal is linear-only")
+            spec.gaussian_rbf.CopyFrom(pb.GaussianRbfPolicySpec(**rbf))
+        elif sigma is not None:
             spec.gaussian_linear.CopyFrom(pb.GaussianLinearPolicySpec(sigma=list(sigma), diagonal=diagonal))
         else:
             spec.boltzmann.CopyFrom(pb.BoltzmannPolicySpec(eps=eps or 0.0))
