@@ -119,7 +119,8 @@ absl::Status WriteReport(const eval::ExperimentReport& rep, const std::string& d
 
 struct ExperimentCommands::State {
   CLI::App* cmd = nullptr;
-  std::string name, out, adam = "standard";
+  CLI::Option* policy_option = nullptr;
+  std::string name, out, adam = "standard", policy = "rbf";
   std::vector<std::string> methods;
   std::vector<double> eps;
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false;
@@ -163,6 +164,11 @@ ExperimentCommands::ExperimentCommands(CLI::App& app) : state_(std::make_unique<
                     "authors' Adam)")
       ->capture_default_str()
       ->check(CLI::IsMember({"standard", "no-bias-correction"}));
+  s.policy_option = s.cmd->add_option("--policy", s.policy,
+                    "car: CR-IRL's and BC's policy model: rbf (eq. 5.8, 40 x 40 centres, as "
+                    "the thesis) | linear (a ~ N(K s, 1))")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"rbf", "linear"}));
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--quiet", s.quiet, "print nothing on success");
@@ -176,6 +182,10 @@ std::optional<int> ExperimentCommands::Run() {
 }
 
 int ExperimentCommands::State::Run() {
+  if (policy_option->count() > 0 && name != "car") {
+    std::cerr << "crirl experiment: error: --policy applies to the car experiment only\n";
+    return 3;
+  }
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) {
@@ -242,6 +252,8 @@ int ExperimentCommands::State::Run() {
     if (iterations > 0) o.fqi_iterations = iterations;
     if (!eps.empty()) o.eps = eps;
     o.seed = seed;
+    o.policy = policy == "linear" ? ContinuousPolicyModel::kGaussianLinear
+                                  : ContinuousPolicyModel::kGaussianRbf;
     rep = eval::RunCarExperiment(o, progress);
   }
   if (!rep.ok()) {

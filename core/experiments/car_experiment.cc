@@ -2,6 +2,7 @@
 // experiments.h.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -22,21 +23,25 @@ using internal::SeriesFrom;
 
 namespace {
 
-// The BC policy's deterministic rollout from s0: a = clip(K s) of the ML
-// Gaussian linear policy (its mean action), scored by the true return.
+// The BC policy's deterministic rollout from s0: a = clip(mean(s)) of the ML
+// Gaussian policy (K s for the linear one, w^T phi(s) for the RBF one, eq.
+// 5.8), scored by the true return.
 struct Rollout {
   ContinuousEpisode episode;
   double discounted_return = 0.0;
   bool reached_goal = false;
 };
 
-Rollout RolloutLinear(const car_on_hill::CarOnHillSpec& spec, ConstMatrixRef K) {
+Rollout RolloutMean(const car_on_hill::CarOnHillSpec& spec,
+                    const std::function<double(const Vector&)>& mean) {
   Rollout out;
   car_on_hill::State s = spec.initial_state;
   std::vector<double> ps, vs, as, rs;
   double disc = 1.0;
+  Vector state(2);
   for (int32_t t = 0; t < spec.horizon; ++t) {
-    double a = K(0, 0) * s.position + K(0, 1) * s.velocity;
+    state << s.position, s.velocity;
+    double a = mean(state);
     a = std::clamp(a, -car_on_hill::kMaxAction, car_on_hill::kMaxAction);
     const car_on_hill::Transition tr = car_on_hill::Step(spec, s, a);
     ps.push_back(s.position);
@@ -91,6 +96,16 @@ absl::Status CarExperimentOptions::Validate() const {
     if (!(e >= 0.0 && e <= 1.0)) return absl::InvalidArgumentError("eps: values must be in [0, 1]");
   }
   if (eps.empty()) return absl::InvalidArgumentError("eps: empty");
+  CRIRL_RETURN_IF_ERROR(internal::Positive(rbf_centres_per_dim, "rbf_centres_per_dim"));
+  if (!(rbf_width > 0.0) || !std::isfinite(rbf_width)) {
+    return absl::InvalidArgumentError("rbf_width: must be finite and > 0");
+  }
+  if (!(rbf_variance > 0.0) || !std::isfinite(rbf_variance)) {
+    return absl::InvalidArgumentError("rbf_variance: must be finite and > 0");
+  }
+  if (!(rbf_bc_ridge >= 0.0) || !std::isfinite(rbf_bc_ridge)) {
+    return absl::InvalidArgumentError("rbf_bc_ridge: must be finite and >= 0");
+  }
   return absl::OkStatus();
 }
 
@@ -114,14 +129,21 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
   CRIRL_ASSIGN_OR_RETURN(car_on_hill::DpExpert expert, car_on_hill::DpExpert::Solve(spec, xo));
   ExperimentReport rep;
   rep.name = "car";
+  const bool rbf = options.policy == ContinuousPolicyModel::kGaussianRbf;
+  const std::string policy_text =
+      rbf ? absl::StrFormat("the Gaussian RBF policy of eq. (5.8), %d x %d centres on [-4, 4] x "
+                            "[-3, 3], delta %g, sigma^2 %g, BC ridge %g (as the thesis)",
+                            options.rbf_centres_per_dim, options.rbf_centres_per_dim,
+                            options.rbf_width, options.rbf_variance, options.rbf_bc_ridge)
+          : std::string("the linear Gaussian policy a ~ N(K s, 1) (the thesis uses RBF "
+                        "features, 5.8)");
   rep.notes.push_back(absl::StrFormat(
       "FQI with extra-trees (%d trees, min split 5, min leaf 2), %d iterations, %d random "
       "episodes from s0, %d runs; expert = grid DP (%d^2), %d expert trajectories; CR-IRL with "
-      "the linear Gaussian policy a ~ N(K s, 1) (the thesis uses RBF features, 5.8) and the "
-      "unpenalised kNN extension (k = 2, sigma = 4) over (s, a); BC = mean action of the ML "
-      "linear Gaussian policy, clipped to [-4, 4].",
+      "%s and the unpenalised kNN extension (k = 2, sigma = 4) over (s, a); BC = mean action "
+      "of the same ML policy, clipped to [-4, 4].",
       options.num_trees, options.fqi_iterations, options.random_episodes, options.runs,
-      options.expert_grid, options.expert_episodes));
+      options.expert_grid, options.expert_episodes, policy_text));
   CarEvaluationOptions eo;
   eo.runs = options.runs;
   eo.seed = options.seed;
@@ -147,18 +169,39 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
     CRIRL_ASSIGN_OR_RETURN(ContinuousDataset data, car_on_hill::SampleEpisodes(expert, eps, so));
     ContinuousCrIrlOptions co;
     co.covariance = Matrix::Identity(1, 1);
+    if (rbf) {
+      co.policy = ContinuousPolicyModel::kGaussianRbf;
+      co.covariance = Matrix::Constant(1, 1, options.rbf_variance);
+      co.rbf.centres_per_dim = options.rbf_centres_per_dim;
+      co.rbf.lower = Eigen::Vector2d(-4.0, -3.0);
+      co.rbf.upper = Eigen::Vector2d(4.0, 3.0);
+      co.rbf.width = options.rbf_width;
+      co.bc_ridge = options.rbf_bc_ridge;
+    }
     CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult cr, SolveContinuous(data, co));
+    rep.notes.push_back(absl::StrFormat(
+        "eps %g: %d samples, %d policy parameters, policy rank %d, ECO-Q dimension %d, ECO-R "
+        "dimension %d",
+        eps, static_cast<int>(cr.summary.num_steps), cr.summary.num_params,
+        cr.summary.eco_q.policy_rank, cr.summary.eco_q.dimension, cr.summary.eco_r.dimension));
     CRIRL_ASSIGN_OR_RETURN(
         CarEvaluationResult crirl,
         EvaluateCarReward(spec, KnnTransitionReward(*cr.model), eo,
                           SubProgress(progress, 0.25 + 0.75 * step / nsteps,
                                       0.25 + 0.75 * (step + 1) / nsteps)));
-    CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy pol,
-                           GaussianLinearPolicy::Create(Matrix::Identity(1, 1), 2));
-    CRIRL_ASSIGN_OR_RETURN(Vector theta, FitGaussianLinearPolicy(pol, data));
-    Matrix K(1, 2);
-    K << theta(0), theta(1);  // vec(K), action_dim 1
-    const Rollout bc = RolloutLinear(spec, K);
+    // BC: the ML policy CR-IRL used (its theta is the closed-form fit, B.7).
+    Rollout bc;
+    if (rbf) {
+      const GaussianRbfPolicy& pol = *cr.rbf_policy;
+      const Vector w = cr.theta;
+      bc = RolloutMean(spec, [&](const Vector& s) { return pol.Mean(w, s); });
+    } else {
+      CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy pol,
+                             GaussianLinearPolicy::Create(Matrix::Identity(1, 1), 2));
+      CRIRL_ASSIGN_OR_RETURN(Vector theta, FitGaussianLinearPolicy(pol, data));
+      // vec(K), action_dim 1.
+      bc = RolloutMean(spec, [&](const Vector& s) { return theta(0) * s(0) + theta(1) * s(1); });
+    }
     // The DP expert's own greedy rollout (deterministic) for reference.
     car_on_hill::SamplingOptions one;
     one.num_episodes = 1;
@@ -217,6 +260,8 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
     rep.checks.emplace_back(id + ".CR-IRL.reached_goal", cr_goal ? 1.0 : 0.0);
     rep.checks.emplace_back(id + ".CR-IRL.steps", static_cast<double>(ce.num_steps()));
     rep.checks.emplace_back(id + ".BC.final_return", bc.discounted_return);
+    rep.checks.emplace_back(id + ".BC.reached_goal", bc.reached_goal ? 1.0 : 0.0);
+    rep.checks.emplace_back(id + ".policy_rank", cr.summary.eco_q.policy_rank);
     rep.checks.emplace_back(id + ".expert_return", expert_return);
     // Learning speed: first FQI iteration whose return from s0 is within 1e-9
     // of the expert's (never = iterations + 1), per method (run-mean curve).

@@ -32,6 +32,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/continuous_crirl.h"
 #include "core/continuous_dataset.h"
 #include "core/envs/lqg.h"
 #include "core/eval/lqg_policy_gradient.h"
@@ -175,6 +176,17 @@ struct CarExperimentOptions {
   int32_t num_trees = 50;
   int32_t expert_grid = 301;    // DpExpert grid (car_on_hill.h)
   uint64_t seed = 1;
+  // CR-IRL's and BC's policy model. Thesis 5.4 (eq. 5.8): the Gaussian RBF
+  // policy, 40 x 40 centres on [-4, 4] x [-3, 3], delta 0.01, sigma^2 0.01;
+  // kGaussianLinear is a ~ N(K s, 1) over (p, v), the model of the earlier
+  // runs (docs/results.md).
+  ContinuousPolicyModel policy = ContinuousPolicyModel::kGaussianRbf;
+  int32_t rbf_centres_per_dim = 40;
+  double rbf_width = 0.01;
+  double rbf_variance = 0.01;
+  // Ridge of the behavioural cloning fit (B.7): delta = 0.01 makes the
+  // 1600 features nearly collinear, their normal equations singular.
+  double rbf_bc_ridge = 1e-6;
   absl::Status Validate() const;
 };
 CarExperimentOptions QuickCarExperiment();

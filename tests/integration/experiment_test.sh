@@ -87,10 +87,12 @@ check car 0 "" -- "$CRIRL" experiment car --quick --quiet --out "$dir/car"
 check car-traj 0 "</svg>" -- cat "$dir/car/fig5_21_eps0.1.svg"
 C=$dir/car/checks.json
 # Measured (quick, seed 1): FQI on the true reward reaches the DP expert's
-# return 0.3972 (= 0.95^18) from s0 at iteration 11 for every eps. Our
-# CR-IRL reward (linear Gaussian policy model, no reward at the goal's
-# absorbing state) does NOT teach FQI to reach the goal (docs/results.md),
-# so only its curve's range is checked.
+# return 0.3972 (= 0.95^18) from s0 at iteration 11 for every eps. With the
+# thesis's RBF policy (eq. 5.8, 40 x 40 centres) BC reaches +1 for every eps,
+# not optimally (0.3406 / 0.1661 / 0.1748: 22 / 36 / 35 steps), as the
+# thesis says. Our CR-IRL reward (no reward at the goal's absorbing state)
+# does NOT teach FQI to reach the goal (docs/results.md), so only its
+# curve's range is checked.
 for eps in 0 0.1 0.2; do
   t=$(value "fig5_20_eps$eps.true reward.final_return" "$C"); x=$(value "fig5_20_eps$eps.expert_return" "$C")
   r=$(value "fig5_20_eps$eps.CR-IRL.final_return" "$C"); b=$(value "fig5_20_eps$eps.BC.final_return" "$C")
@@ -98,5 +100,7 @@ for eps in 0 0.1 0.2; do
   holds "car-true-reward-optimal-eps$eps" "$t > $x - 1e-9"
   holds "car-crirl-in-range-eps$eps" "$r >= -1 && $r <= $x + 1e-9"
   holds "car-bc-suboptimal-eps$eps" "$b < $x"
+  holds "car-rbf-bc-reaches-goal-eps$eps" "$(value "fig5_20_eps$eps.BC.reached_goal" "$C") == 1"
 done
+check car-policy-other-experiment 3 "--policy applies to the car experiment only" -- "$CRIRL" experiment lqg --quick --policy linear --out "$dir/x"
 finish
