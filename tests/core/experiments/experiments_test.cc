@@ -205,6 +205,13 @@ TEST(TaxiExperiment, OptionsAreValidatedByName) {
   CarExperimentOptions c;
   c.expert_grid = 1;
   EXPECT_THAT(RunCarExperiment(c).status().message(), HasSubstr("expert_grid"));
+  c = CarExperimentOptions{};
+  c.rbf_width = 0.0;
+  EXPECT_THAT(RunCarExperiment(c).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(RunCarExperiment(c).status().message(), HasSubstr("rbf_width"));
+  c = CarExperimentOptions{};
+  c.rbf_centres_per_dim = 0;
+  EXPECT_THAT(RunCarExperiment(c).status().message(), HasSubstr("rbf_centres_per_dim"));
 }
 
 TEST(LqgExperiment, TablesAndCurvesOnOneVariance) {
@@ -263,7 +270,13 @@ TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
   EXPECT_EQ(t->series.size(), 5u);  // 3 expert episodes, BC, CR-IRL + FQI
   EXPECT_NEAR(t->series[0].x.front(), -0.5, 1e-12);  // every trajectory starts at s0
   EXPECT_EQ(r->tables[0].rows.size(), 4u);
-  std::cout << "CR-IRL final " << Check(*r, "fig5_20_eps0.CR-IRL.final_return") << " BC "
+  // The thesis's RBF policy (eq. 5.8): 1600 parameters, of which the wide
+  // (delta = 0.01) features leave a small numerical rank.
+  const double rank = Check(*r, "fig5_20_eps0.policy_rank");
+  EXPECT_GT(rank, 1.0);
+  EXPECT_LT(rank, 100.0);
+  std::cout << "policy rank " << rank << "; CR-IRL final "
+            << Check(*r, "fig5_20_eps0.CR-IRL.final_return") << " BC "
             << Check(*r, "fig5_20_eps0.BC.final_return") << "\n";
 }
 
