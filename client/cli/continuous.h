@@ -10,6 +10,13 @@
 //            --sigma S[,S...]     policy std per action component (one value
 //                                 = every component); Sigma = diag(S^2); 1
 //            --diagonal-gain      K = diag(theta) instead of a full gain
+//            --policy linear|rbf  the policy model (linear); rbf = the
+//                                 Gaussian RBF policy of eq. (5.8), scalar
+//                                 actions, with --sigma one value and
+//            --rbf-centres N      centres per state dimension on a grid over
+//                                 the data's min/max (5)
+//            --rbf-width W        delta (0 = 1 / (2 h^2), h the grid spacing)
+//            --rbf-bias           a constant feature
 //            --bc-ridge R         ridge of the closed-form fit (0)
 //            --value-neighbors N  neighbours of the V estimate (10)
 //            --value-bandwidth H  its kernel bandwidth (0 = median distance)
