@@ -423,7 +423,14 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
     result.theta = *options.theta;
     sum.theta_given = true;
   } else {
-    CRIRL_ASSIGN_OR_RETURN(result.theta, FitPolicy(policy, states, actions, options.bc_ridge));
+    absl::StatusOr<Vector> fit = FitPolicy(policy, states, actions, options.bc_ridge);
+    if (!fit.ok()) {
+      // The fit names its own argument; here it is this option.
+      std::string message(fit.status().message());
+      if (message.rfind("ridge: ", 0) == 0) message = "bc_ridge: " + message.substr(7);
+      return absl::Status(fit.status().code(), message);
+    }
+    result.theta = *std::move(fit);
   }
   sum.seconds["bc"] = setup_seconds + phase_seconds();
 

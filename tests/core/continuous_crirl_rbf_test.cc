@@ -296,6 +296,12 @@ TEST(ContinuousCrIrlRbf, BadOptionsAreInvalidArgumentNamingTheField) {
   o = RbfOptions();
   o.theta = Vector::Zero(3);
   ExpectInvalid(o, c.data, "theta");
+  // Nearly constant features (delta 1e-4 on [-2, 2]) without a ridge: the
+  // normal equations of B.7 are singular; the error names the option.
+  o = RbfOptions();
+  o.rbf.width = 1e-4;
+  o.bc_ridge = 0.0;
+  ExpectInvalid(o, c.data, "bc_ridge");
   // A 2-D action: eq. (5.8) is scalar.
   ContinuousDataset two = c.data;
   two.action_dim = 2;

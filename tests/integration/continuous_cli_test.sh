@@ -57,6 +57,28 @@ check bad-bandwidth 3 "--state-bandwidth (state_bandwidth)" -- "$CRIRL" solve \
   --trajectories "$dir/l/trajectories.csv" --state-bandwidth 0
 check bad-sigma-count 3 "--sigma: 2 values" -- "$CRIRL" solve \
   --trajectories "$dir/l/trajectories.csv" --sigma 1,2
+# --- the Gaussian RBF policy (eq. 5.8): flags and their errors
+check car-solve-rbf 0 "Gaussian RBF (eq. 5.8), 36 centres (6 per dimension)" -- "$CRIRL" solve \
+  --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --policy rbf --rbf-centres 6 --sigma 0.5 \
+  --rbf-bias --bc-ridge 1e-6 --out "$dir/rc.json"
+check rbf-singular-fit-names-bc-ridge 3 "--bc-ridge (bc_ridge): the normal equations are singular" -- \
+  "$CRIRL" solve --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --policy rbf \
+  --rbf-centres 6 --rbf-bias
+check car-solve-rbf-json 0 '"model": "gaussian-rbf"' -- cat "$dir/rc.json"
+check car-solve-rbf-theta 0 "37" -- bash -c "jq '.theta | length' '$dir/rc.json'"
+check rbf-bad-centres 3 "--rbf-centres (rbf.centres_per_dim): 0 must be >= 1" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --policy rbf --rbf-centres 0
+check rbf-too-many-centres 3 "--rbf-centres (rbf.centres_per_dim): 100^2 = 10000 centres" -- \
+  "$CRIRL" solve --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --policy rbf --rbf-centres 100
+check rbf-bad-width 3 "--rbf-width (rbf.width)" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --policy rbf --rbf-width -1
+check rbf-flag-without-rbf 3 "apply to --policy rbf only" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --rbf-width 0.5
+check rbf-diagonal-gain 3 "--diagonal-gain (gain)" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --policy rbf --diagonal-gain
+check rbf-vector-action 3 "--policy (policy): the RBF policy (eq. 5.8) has a scalar action" -- \
+  "$CRIRL" solve --trajectories "$dir/l2/trajectories.csv" --policy rbf
+check bad-policy 2 "linear" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" --policy quadratic
 check max-samples 6 "--max-samples" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" \
   --max-samples 100 --solver dense
 check max-samples-reduced-ignores 0 "crirl solve: continuous data" -- "$CRIRL" solve \
