@@ -5,15 +5,12 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "core/envs/taxi.h"
-#include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
-#include "gtest/gtest.h"
 #include "proto/convert/content_id.h"
-#include "proto/convert/dataset_builder.h"
 #include "server/jobs/job_store.h"
+#include "tests/support/taxi_fixture.h"
 
 namespace crirl::jobs::store_test {
 
@@ -25,46 +22,10 @@ struct TaxiContent {
 
 inline const TaxiContent& Taxi() {
   static const TaxiContent* taxi = [] {
-    auto* t = new TaxiContent();
-    auto expert = taxi::MakeExpert({});
-    EXPECT_TRUE(expert.ok()) << expert.status();
-    SamplingOptions so;
-    so.num_episodes = 20;
-    so.horizon = taxi::kHorizon;
-    so.seed = 99;
-    auto dataset = SampleEpisodes(expert->mdp, expert->policy, so);
-    EXPECT_TRUE(dataset.ok()) << dataset.status();
-    v1::DatasetHeader header;
-    header.mutable_finite()->set_num_states(taxi::kNumStates);
-    header.mutable_finite()->set_num_actions(taxi::kNumActions);
-    header.mutable_finite()->set_absorbing_state(taxi::kAbsorbingState);
-    const Matrix features = taxi::Features();
-    for (Eigen::Index s = 0; s < features.rows(); ++s) {
-      v1::FeatureRow* row = header.mutable_finite()->add_state_features();
-      for (Eigen::Index k = 0; k < features.cols(); ++k) row->add_values(features(s, k));
-    }
-    header.set_gamma(taxi::kGamma);
-    header.set_horizon(taxi::kHorizon);
-    auto builder = convert::DatasetBuilder::Create(header);
-    EXPECT_TRUE(builder.ok()) << builder.status();
-    v1::StepChunk chunk;
-    for (size_t e = 0; e < dataset->episodes.size(); ++e) {
-      const Episode& ep = dataset->episodes[e];
-      for (size_t i = 0; i < ep.steps.size(); ++i) {
-        v1::FiniteStep* s = chunk.add_finite_steps();
-        s->set_episode(static_cast<int64_t>(e));
-        s->set_t(static_cast<int32_t>(i));
-        s->set_state(ep.steps[i].state);
-        s->set_action(ep.steps[i].action);
-        s->set_reward(ep.steps[i].reward);
-        s->set_done(ep.terminated && i + 1 == ep.steps.size());
-      }
-    }
-    EXPECT_TRUE(builder->Add(chunk).ok());
-    auto content = builder->Finish(&t->info);
-    EXPECT_TRUE(content.ok()) << content.status();
-    t->content = *std::move(content);
-    return t;
+    testutil::BuiltDataset built = testutil::BuildContent(
+        testutil::TaxiHeader(), testutil::ToChunks(testutil::SampleTaxi(20, 99), /*rewards=*/true,
+                                                   testutil::Chunking::kOneChunk));
+    return new TaxiContent{std::move(built.info), std::move(built.content)};
   }();
   return *taxi;
 }
