@@ -117,6 +117,10 @@ class SqliteJobStore::Statement {
       Check(sqlite3_bind_int64(s_->stmt_, i, value));
       return *this;
     }
+    // A scoped statement's pair (?i = all, ?i+1 = tenant).
+    Cursor& BindScope(int i, const Scope& scope) {
+      return Bind(i, int64_t{scope.all()}).Bind(i + 1, scope.tenant());
+    }
     // True if a row is available, false when done.
     absl::StatusOr<bool> Step() {
       if (!bind_status_.ok()) return bind_status_;
@@ -146,6 +150,17 @@ class SqliteJobStore::Statement {
             absl::StrCat("cannot parse a stored ", Message::descriptor()->name(), " row"));
       }
       return m;
+    }
+    // Every remaining row's column `col`, parsed.
+    template <typename Message>
+    absl::StatusOr<std::vector<Message>> Protos(int col) {
+      std::vector<Message> out;
+      while (true) {
+        CRIRL_ASSIGN_OR_RETURN(const bool row, Step());
+        if (!row) return out;
+        CRIRL_ASSIGN_OR_RETURN(Message m, Proto<Message>(col));
+        out.push_back(std::move(m));
+      }
     }
 
    private:
@@ -442,7 +457,7 @@ absl::StatusOr<v1::DatasetInfo> SqliteJobStore::GetDatasetInfo(const Scope& scop
                                                                const std::string& id) {
   absl::MutexLock lock(&mu_);
   auto q = stmts_->get_dataset_info.Use();
-  q.Bind(1, id).Bind(2, int64_t{scope.all()}).Bind(3, scope.tenant());
+  q.Bind(1, id).BindScope(2, scope);
   CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
   if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
   return q.Proto<v1::DatasetInfo>(0);
@@ -462,18 +477,8 @@ absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
     const Scope& scope, const std::string& after_id, int32_t limit) {
   absl::MutexLock lock(&mu_);
   auto q = stmts_->list_datasets.Use();
-  q.Bind(1, after_id)
-      .Bind(2, int64_t{scope.all()})
-      .Bind(3, scope.tenant())
-      .Bind(4, int64_t{limit > 0 ? limit : -1});
-  std::vector<v1::DatasetInfo> out;
-  while (true) {
-    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-    if (!row) break;
-    CRIRL_ASSIGN_OR_RETURN(v1::DatasetInfo info, q.Proto<v1::DatasetInfo>(0));
-    out.push_back(std::move(info));
-  }
-  return out;
+  q.Bind(1, after_id).BindScope(2, scope).Bind(4, int64_t{limit > 0 ? limit : -1});
+  return q.Protos<v1::DatasetInfo>(0);
 }
 
 absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string& id) {
@@ -481,7 +486,7 @@ absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string
   return TransactionLocked([&]() -> absl::Status {
     {
       auto q = stmts_->dataset_exists.Use();
-      q.Bind(1, id).Bind(2, int64_t{scope.all()}).Bind(3, scope.tenant());
+      q.Bind(1, id).BindScope(2, scope);
       CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
       if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
     }
@@ -490,8 +495,7 @@ absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string
       q.Bind(1, id)
           .Bind(2, int64_t{v1::JOB_STATE_QUEUED})
           .Bind(3, int64_t{v1::JOB_STATE_RUNNING})
-          .Bind(4, int64_t{scope.all()})
-          .Bind(5, scope.tenant());
+          .BindScope(4, scope);
       CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
       if (row && q.Int(0) > 0) {
         return absl::FailedPreconditionError(
@@ -501,7 +505,7 @@ absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string
       }
     }
     auto q = stmts_->delete_dataset.Use();
-    q.Bind(1, id).Bind(2, int64_t{scope.all()}).Bind(3, scope.tenant());
+    q.Bind(1, id).BindScope(2, scope);
     return q.Run();
   });
 }
@@ -514,9 +518,9 @@ absl::Status SqliteJobStore::PutJob(const v1::Job& job) {
   return PutJobLocked(job);
 }
 
-absl::Status SqliteJobStore::PutJobLocked(const v1::Job& job) {
+absl::Status SqliteJobStore::WriteJobRowLocked(Statement& stmt, const v1::Job& job) {
   const std::string bytes = convert::SerializeDeterministic(job);
-  auto q = stmts_->put_job.Use();
+  auto q = stmt.Use();
   q.Bind(1, job.job_id()).Bind(2, job.tenant());
   if (job.request_id().empty()) {
     q.BindNull(3);
@@ -524,7 +528,11 @@ absl::Status SqliteJobStore::PutJobLocked(const v1::Job& job) {
     q.Bind(3, job.request_id());
   }
   q.Bind(4, job.spec().dataset_id()).Bind(5, int64_t{job.state()}).BindBlob(6, bytes);
-  absl::Status st = q.Run();
+  return q.Run();
+}
+
+absl::Status SqliteJobStore::PutJobLocked(const v1::Job& job) {
+  const absl::Status st = WriteJobRowLocked(stmts_->put_job, job);
   if (absl::IsAlreadyExists(st)) {
     return absl::AlreadyExistsError(absl::StrCat("request_id '", job.request_id(),
                                                  "' is already used by another job"));
@@ -567,17 +575,9 @@ absl::StatusOr<std::vector<v1::Job>> SqliteJobStore::ListJobs(const Scope& scope
   q.Bind(1, after_id)
       .Bind(2, int64_t{state})
       .Bind(3, dataset_id)
-      .Bind(4, int64_t{scope.all()})
-      .Bind(5, scope.tenant())
+      .BindScope(4, scope)
       .Bind(6, int64_t{limit > 0 ? limit : -1});
-  std::vector<v1::Job> out;
-  while (true) {
-    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-    if (!row) break;
-    CRIRL_ASSIGN_OR_RETURN(v1::Job job, q.Proto<v1::Job>(0));
-    out.push_back(std::move(job));
-  }
-  return out;
+  return q.Protos<v1::Job>(0);
 }
 
 absl::Status SqliteJobStore::JobExistsLocked(const std::string& id) {
@@ -640,14 +640,7 @@ absl::StatusOr<std::vector<v1::JobEvent>> SqliteJobStore::ListEvents(const std::
   CRIRL_RETURN_IF_ERROR(JobExistsLocked(job_id));
   auto q = stmts_->list_events.Use();
   q.Bind(1, job_id).Bind(2, after_sequence);
-  std::vector<v1::JobEvent> out;
-  while (true) {
-    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-    if (!row) break;
-    CRIRL_ASSIGN_OR_RETURN(v1::JobEvent event, q.Proto<v1::JobEvent>(0));
-    out.push_back(std::move(event));
-  }
-  return out;
+  return q.Protos<v1::JobEvent>(0);
 }
 
 // ------------------------------------------------------------ results
@@ -682,25 +675,14 @@ absl::StatusOr<v1::store::StoredResult> SqliteJobStore::GetResult(const std::str
 
 absl::Status SqliteJobStore::CreateJob(const v1::Job& job, const std::string& message) {
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
-  const std::string bytes = convert::SerializeDeterministic(job);
   absl::MutexLock lock(&mu_);
   return TransactionLocked([&]() -> absl::Status {
-    {
-      auto q = stmts_->insert_job.Use();
-      q.Bind(1, job.job_id()).Bind(2, job.tenant());
-      if (job.request_id().empty()) {
-        q.BindNull(3);
-      } else {
-        q.Bind(3, job.request_id());
-      }
-      q.Bind(4, job.spec().dataset_id()).Bind(5, int64_t{job.state()}).BindBlob(6, bytes);
-      absl::Status st = q.Run();
-      if (absl::IsAlreadyExists(st)) {
-        return absl::AlreadyExistsError(absl::StrCat("job '", job.job_id(), "' or request_id '",
-                                                     job.request_id(), "' already exists"));
-      }
-      CRIRL_RETURN_IF_ERROR(st);
+    const absl::Status st = WriteJobRowLocked(stmts_->insert_job, job);
+    if (absl::IsAlreadyExists(st)) {
+      return absl::AlreadyExistsError(absl::StrCat("job '", job.job_id(), "' or request_id '",
+                                                   job.request_id(), "' already exists"));
     }
+    CRIRL_RETURN_IF_ERROR(st);
     return AppendEventLocked(MakeJobEvent(job, 1, message, ""));
   });
 }

@@ -135,6 +135,11 @@ class SqliteJobStore : public JobStore {
   absl::Status JobExistsLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::StatusOr<v1::Job> GetJobLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status PutJobLocked(const v1::Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Runs `stmt` (put_job or insert_job) on the job's row: (id, tenant,
+  // request_id or NULL, dataset_id, state, info). ALREADY_EXISTS as SQLite
+  // says it; the callers word the message.
+  absl::Status WriteJobRowLocked(Statement& stmt, const v1::Job& job)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status AppendEventLocked(const v1::JobEvent& event) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::StatusOr<int64_t> LastSequenceLocked(const std::string& job_id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
