@@ -78,13 +78,6 @@ const TaxiContent& Taxi() {
   return *taxi;
 }
 
-// A gate that waits at most kHangGuard.
-class GatedStore : public GatedJobStore {
- public:
-  using GatedJobStore::GatedJobStore;
-  bool AwaitBlocked(int n) { return GatedJobStore::AwaitBlocked(n, kHangGuard); }
-};
-
 // Builds the content of `chunks` under `header` and stores it; its info.
 v1::DatasetInfo PutDataset(JobStore* store, const v1::DatasetHeader& header,
                            const std::vector<v1::StepChunk>& chunks) {
@@ -119,6 +112,31 @@ std::unique_ptr<JobManager> StartOrDie(JobStore* store, int32_t workers = 2,
   EXPECT_TRUE(manager.ok()) << manager.status();
   return manager.ok() ? *std::move(manager) : nullptr;
 }
+
+// A manager of `workers` on OpenStore(path) behind a closed gate: a job a
+// worker starts stays RUNNING (before its dataset loads) until store.Open().
+// Members are destroyed in reverse: the manager before the stores.
+struct GatedManager {
+  explicit GatedManager(const std::string& path = ":memory:", int32_t workers = 1,
+                        int32_t max_queued = 100)
+      : sqlite(OpenStore(path)), store(sqlite.get()) {
+    store.Close();
+    manager = StartOrDie(&store, workers, max_queued);
+  }
+  // Submits a Taxi job and waits (at most kHangGuard) until a worker holds
+  // it at the gate (one held job at a time).
+  absl::StatusOr<v1::Job> SubmitHeld(const std::string& request_id = "") {
+    auto job = manager->Submit(Scope::All(), TaxiSpec(), request_id);
+    if (job.ok() && !store.AwaitBlocked(1, kHangGuard)) {
+      return absl::DeadlineExceededError("no worker reached the gate");
+    }
+    return job;
+  }
+
+  std::unique_ptr<SqliteJobStore> sqlite;
+  GatedJobStore store;
+  std::unique_ptr<JobManager> manager;
+};
 
 struct Watched {
   absl::Status status;
@@ -398,13 +416,11 @@ TEST(JobManager, SameRequestIdWithAnotherSpecIsAlreadyExists) {
 // ------------------------------------------------------------ queue limit
 
 TEST(JobManager, FullQueueIsResourceExhausted) {
-  auto sqlite = OpenStore(":memory:");
-  GatedStore store(sqlite.get());
-  store.Close();
-  auto manager = StartOrDie(&store, /*workers=*/1, /*max_queued=*/2);
-  auto running = manager->Submit(Scope::All(), TaxiSpec(), "");
+  GatedManager gated(":memory:", /*workers=*/1, /*max_queued=*/2);
+  GatedJobStore& store = gated.store;
+  auto& manager = gated.manager;
+  auto running = gated.SubmitHeld();  // the worker holds it: the queue is empty again
   ASSERT_TRUE(running.ok()) << running.status();
-  ASSERT_TRUE(store.AwaitBlocked(1));  // the worker holds it: the queue is empty again
   std::vector<std::string> queued;
   for (int i = 0; i < 2; ++i) {
     auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
@@ -427,13 +443,11 @@ TEST(JobManager, FullQueueIsResourceExhausted) {
 // ------------------------------------------------------------ cancellation
 
 TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
-  auto sqlite = OpenStore(":memory:");
-  GatedStore store(sqlite.get());
-  store.Close();
-  auto manager = StartOrDie(&store, /*workers=*/1);
-  auto running = manager->Submit(Scope::All(), TaxiSpec(), "");
-  ASSERT_TRUE(running.ok());
-  ASSERT_TRUE(store.AwaitBlocked(1));
+  GatedManager gated;
+  GatedJobStore& store = gated.store;
+  auto& manager = gated.manager;
+  auto running = gated.SubmitHeld();
+  ASSERT_TRUE(running.ok()) << running.status();
   auto queued = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(queued.ok());
   EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).state(), v1::JOB_STATE_QUEUED);
@@ -463,13 +477,11 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
 }
 
 TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
-  auto sqlite = OpenStore(":memory:");
-  GatedStore store(sqlite.get());
-  store.Close();
-  auto manager = StartOrDie(&store, /*workers=*/1);
-  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
-  ASSERT_TRUE(job.ok());
-  ASSERT_TRUE(store.AwaitBlocked(1));
+  GatedManager gated;
+  GatedJobStore& store = gated.store;
+  auto& manager = gated.manager;
+  auto job = gated.SubmitHeld();
+  ASSERT_TRUE(job.ok()) << job.status();
   EXPECT_EQ(GetOrDie(manager.get(), job->job_id()).state(), v1::JOB_STATE_RUNNING);
 
   auto requested = manager->Cancel(Scope::All(), job->job_id());
@@ -544,13 +556,11 @@ TEST(JobManager, CancelFinishedJobLeavesItUnchanged) {
 }
 
 TEST(JobManager, WatchStopsWhenTheCallerCancels) {
-  auto sqlite = OpenStore(":memory:");
-  GatedStore store(sqlite.get());
-  store.Close();
-  auto manager = StartOrDie(&store, /*workers=*/1);
-  auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
-  ASSERT_TRUE(job.ok());
-  ASSERT_TRUE(store.AwaitBlocked(1));
+  GatedManager gated;
+  GatedJobStore& store = gated.store;
+  auto& manager = gated.manager;
+  auto job = gated.SubmitHeld();
+  ASSERT_TRUE(job.ok()) << job.status();
   int seen = 0;
   const absl::Status st = manager->Watch(Scope::All(), 
       job->job_id(), 0,
@@ -615,13 +625,11 @@ TEST(JobManager, ShutdownRequeuesInterruptedJobsAndRestartFinishesThem) {
   const std::string path = dir.File("jobs.db");
   std::string first_id, second_id;
   {
-    auto sqlite = OpenStore(path);
-    GatedStore store(sqlite.get());
-    store.Close();
-    auto manager = StartOrDie(&store, /*workers=*/1);
-    auto first = manager->Submit(Scope::All(), TaxiSpec(), "first");
-    ASSERT_TRUE(first.ok());
-    ASSERT_TRUE(store.AwaitBlocked(1));
+    GatedManager gated(path);
+    GatedJobStore& store = gated.store;
+  auto& manager = gated.manager;
+    auto first = gated.SubmitHeld("first");
+    ASSERT_TRUE(first.ok()) << first.status();
     auto second = manager->Submit(Scope::All(), TaxiSpec(), "second");
     ASSERT_TRUE(second.ok());
     first_id = first->job_id();
