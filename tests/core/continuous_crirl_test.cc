@@ -10,6 +10,7 @@
 #include "core/gaussian_policy.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
@@ -32,10 +33,7 @@ const LqgCase& Case1D() {
     out->spec = lqg::Spec1D();
     out->gain = *lqg::OptimalGain(out->spec);
     out->sigma = Matrix::Constant(1, 1, 1.0);
-    lqg::SamplingOptions so;
-    so.num_episodes = 8;
-    so.seed = 11;
-    out->data = *lqg::SampleEpisodes(out->spec, out->gain, out->sigma, so);
+    out->data = *testutil::SampleLqgExpert(out->spec, 1.0, /*num_episodes=*/8, /*seed=*/11);
     return out;
   }();
   return *c;
@@ -297,14 +295,10 @@ namespace {
 // Thesis Table 5.3 (20 trajectories): CR-IRL's [0,1]-scaled reward has a
 // strongly negative Hessian at k_ML, the original reward's is near -6.
 TEST(ContinuousCrIrlThesis, ScaledRewardHessianIsStronglyNegativeOnTwentyTrajectories) {
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  const Matrix gain = *lqg::OptimalGain(spec);
   for (double variance : {1.0, 0.01}) {
     const Matrix sigma = Matrix::Constant(1, 1, variance);
-    lqg::SamplingOptions so;
-    so.num_episodes = 20;
-    so.seed = 2017;
-    auto data = lqg::SampleEpisodes(spec, gain, sigma, so);
+    auto data = testutil::SampleLqgExpert(lqg::Spec1D(), variance, /*num_episodes=*/20,
+                                          /*seed=*/2017);
     ASSERT_TRUE(data.ok()) << data.status();
     ContinuousCrIrlOptions o;
     o.covariance = sigma;

@@ -14,6 +14,7 @@
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "gtest/gtest.h"
+#include "tests/support/expert_data.h"
 
 namespace crirl {
 namespace {
@@ -26,13 +27,8 @@ class LqgBackendTest : public ::testing::TestWithParam<int> {};
 TEST_P(LqgBackendTest, UmfpackMatchesEigenSparseLu) {
   const int dim = GetParam();
   const lqg::LqgSpec spec = dim == 1 ? lqg::Spec1D() : lqg::Spec2DCoupled();
-  auto gain = lqg::OptimalGain(spec);
-  ASSERT_TRUE(gain.ok()) << gain.status();
   const Matrix sigma = Matrix::Identity(dim, dim);
-  lqg::SamplingOptions so;
-  so.num_episodes = 30;
-  so.seed = 5;
-  auto data = lqg::SampleEpisodes(spec, *gain, sigma, so);
+  auto data = testutil::SampleLqgExpert(spec, 1.0, /*num_episodes=*/30, /*seed=*/5);
   ASSERT_TRUE(data.ok()) << data.status();
   ContinuousCrIrlOptions o;
   o.covariance = sigma;
@@ -61,16 +57,9 @@ TEST_P(LqgBackendTest, UmfpackMatchesEigenSparseLu) {
 INSTANTIATE_TEST_SUITE_P(Dimensions, LqgBackendTest, ::testing::Values(1, 2));
 
 TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
-  taxi::ExpertOptions eo;
-  eo.eps = 0.1;
-  auto expert = taxi::MakeExpert(eo);
-  ASSERT_TRUE(expert.ok()) << expert.status();
-  SamplingOptions so;
-  so.num_episodes = 80;
-  so.horizon = taxi::kHorizon;
-  so.seed = 3;
-  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
-  ASSERT_TRUE(data.ok()) << data.status();
+  auto sampled = testutil::SampleTaxiExpert(0.1, /*num_episodes=*/80, /*seed=*/3);
+  ASSERT_TRUE(sampled.ok()) << sampled.status();
+  const FiniteDataset& data = sampled->data;
   const Matrix features = taxi::Features();
   for (EcoRMode mode : {EcoRMode::kModelFree, EcoRMode::kModelBased}) {
     SCOPED_TRACE(mode == EcoRMode::kModelFree ? "model-free" : "model-based");
@@ -79,10 +68,10 @@ TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
     o.eco_r.mode = mode;
     o.solver = SolverPath::kReduced;
     o.projector.sparse_lu = SparseLuBackend::kEigen;
-    auto eigen = SolveFinite(*data, &features, o);
+    auto eigen = SolveFinite(data, &features, o);
     ASSERT_TRUE(eigen.ok()) << eigen.status();
     o.projector.sparse_lu = SparseLuBackend::kUmfpack;
-    auto umfpack = SolveFinite(*data, &features, o);
+    auto umfpack = SolveFinite(data, &features, o);
     ASSERT_TRUE(umfpack.ok()) << umfpack.status();
     EXPECT_EQ(umfpack->summary.eco_r.dimension, eigen->summary.eco_r.dimension);
     EXPECT_LT((umfpack->reward - eigen->reward).norm(), 1e-9);

@@ -26,6 +26,7 @@
 #include "core/visited_pairs.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
@@ -38,19 +39,10 @@ using ::testing::HasSubstr;
 const FiniteDataset& TaxiData(double eps) {
   static auto* cache = new std::map<double, FiniteDataset>();
   if (auto it = cache->find(eps); it != cache->end()) return it->second;
-  taxi::ExpertOptions eo;
-  eo.eps = eps;
-  auto expert = taxi::MakeExpert(eo);
-  EXPECT_TRUE(expert.ok()) << expert.status();
-  SamplingOptions so;
-  so.num_episodes = 100;
-  so.horizon = taxi::kHorizon;
-  so.seed = 20240601;
-  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
-  EXPECT_TRUE(data.ok()) << data.status();
-  data->num_states = taxi::kNumStates;
-  data->num_actions = taxi::kNumActions;
-  return cache->emplace(eps, *std::move(data)).first->second;
+  auto sampled = testutil::SampleTaxiExpert(eps, /*num_episodes=*/100, /*seed=*/20240601);
+  EXPECT_TRUE(sampled.ok()) << sampled.status();
+  FiniteDataset data = sampled.ok() ? std::move(sampled->data) : FiniteDataset();
+  return cache->emplace(eps, std::move(data)).first->second;
 }
 
 CrIrlOptions Options(double eps, EcoRMode mode, SolverPath path) {
@@ -297,13 +289,8 @@ class LqgReducedTest : public ::testing::TestWithParam<int> {};
 TEST_P(LqgReducedTest, ReducedMatchesDenseOnTwentyTrajectories) {
   const int dim = GetParam();
   const lqg::LqgSpec spec = dim == 1 ? lqg::Spec1D() : lqg::Spec2DCoupled();
-  auto gain = lqg::OptimalGain(spec);
-  ASSERT_TRUE(gain.ok()) << gain.status();
   const Matrix sigma = Matrix::Identity(dim, dim);
-  lqg::SamplingOptions so;
-  so.num_episodes = 20;
-  so.seed = 2017;
-  auto data = lqg::SampleEpisodes(spec, *gain, sigma, so);
+  auto data = testutil::SampleLqgExpert(spec, 1.0, /*num_episodes=*/20, /*seed=*/2017);
   ASSERT_TRUE(data.ok()) << data.status();
   ContinuousCrIrlOptions o;
   o.covariance = sigma;
@@ -355,15 +342,9 @@ INSTANTIATE_TEST_SUITE_P(Dimensions, LqgReducedTest, ::testing::Values(1, 2));
 // 200 trajectories (2e4 samples) are refused by the dense path and solved by
 // the reduced one; the reward still has negative curvature at k_ML.
 TEST(ReducedSolver, TwentyThousandLqgSamples) {
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  auto gain = lqg::OptimalGain(spec);
-  ASSERT_TRUE(gain.ok());
   const Matrix sigma = Matrix::Identity(1, 1);
-  lqg::SamplingOptions so;
-  so.num_episodes = 200;
-  so.seed = 5;
-  auto data = lqg::SampleEpisodes(spec, *gain, sigma, so);
-  ASSERT_TRUE(data.ok());
+  auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/200, /*seed=*/5);
+  ASSERT_TRUE(data.ok()) << data.status();
   ContinuousCrIrlOptions o;
   o.covariance = sigma;
   o.solver = SolverPath::kDense;

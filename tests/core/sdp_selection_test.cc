@@ -28,6 +28,7 @@
 #include "core/visited_pairs.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
@@ -39,15 +40,9 @@ using ::testing::HasSubstr;
 
 ContinuousDataset LqgData(const lqg::LqgSpec& spec, int32_t episodes, uint64_t seed,
                           double variance) {
-  auto gain = lqg::OptimalGain(spec);
-  EXPECT_TRUE(gain.ok()) << gain.status();
-  const Eigen::Index d = gain->rows();
-  lqg::SamplingOptions so;
-  so.num_episodes = episodes;
-  so.seed = seed;
-  auto data = lqg::SampleEpisodes(spec, *gain, variance * Matrix::Identity(d, d), so);
+  auto data = testutil::SampleLqgExpert(spec, variance, episodes, seed);
   EXPECT_TRUE(data.ok()) << data.status();
-  return *std::move(data);
+  return data.ok() ? *std::move(data) : ContinuousDataset();
 }
 
 ContinuousCrIrlOptions LqgOptions(int dim, double variance, Criterion c, SolverPath path) {
@@ -103,40 +98,31 @@ TEST(SdpSelection, ReducedAndDenseAgreeOnTwoDimensionalLqg) {
 // TR-opt's optimum is w = 0 and every path reports FailedPrecondition rather
 // than returning a zero reward.
 TEST(SdpSelection, TaxiOutcomeIsBasisFreeAndMatchesTheReducedPath) {
-  taxi::ExpertOptions eo;
-  eo.eps = 0.1;
-  auto expert = taxi::MakeExpert(eo);
-  ASSERT_TRUE(expert.ok());
-  SamplingOptions so;
-  so.num_episodes = 20;
-  so.horizon = taxi::kHorizon;
-  so.seed = 99;
-  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
-  ASSERT_TRUE(data.ok());
-  data->num_states = taxi::kNumStates;
-  data->num_actions = taxi::kNumActions;
+  auto sampled = testutil::SampleTaxiExpert(0.1, /*num_episodes=*/20, /*seed=*/99);
+  ASSERT_TRUE(sampled.ok()) << sampled.status();
+  const FiniteDataset& data = sampled->data;
   const Matrix features = taxi::Features();
   CrIrlOptions o;
   o.eps = 0.1;
   o.completion.absorbing_state = taxi::kAbsorbingState;
   o.selection.criterion = Criterion::kTraceOpt;
   o.solver = SolverPath::kReduced;
-  auto reduced = SolveFinite(*data, &features, o);
+  auto reduced = SolveFinite(data, &features, o);
   o.solver = SolverPath::kDense;
-  auto dense = SolveFinite(*data, &features, o);
-  auto tr_proj = SolveFinite(*data, &features, CrIrlOptions{.eps = 0.1});
+  auto dense = SolveFinite(data, &features, o);
+  auto tr_proj = SolveFinite(data, &features, CrIrlOptions{.eps = 0.1});
   ASSERT_TRUE(tr_proj.ok()) << tr_proj.status();
   auto policy = BoltzmannPolicy::Create(features, taxi::kNumActions, 0.1);
   ASSERT_TRUE(policy.ok());
-  const VisitedPairs pairs = VisitedPairs::FromDataset(*data);
+  const VisitedPairs pairs = VisitedPairs::FromDataset(data);
   const Matrix pi = policy->ProbabilityTable(tr_proj->theta);
-  const Vector delta = EstimateOccupancy(pairs, *data, OccupancyEstimator::kStateTimesPolicy, pi);
+  const Vector delta = EstimateOccupancy(pairs, data, OccupancyEstimator::kStateTimesPolicy, pi);
   const ScoreMatrix scores = ComputeScores(*policy, tr_proj->theta, pairs);
   auto eco_q = ComputeEcoQ(scores.scores, delta, 0);
   ASSERT_TRUE(eco_q.ok());
   auto eco_r = ComputeEcoR(ModelFreeShapingOperator(pairs, pi), eco_q->phi);
   ASSERT_TRUE(eco_r.ok());
-  auto hess = HessianEstimator::Create(*policy, pairs, *data, scores, int64_t{1} << 27, {});
+  auto hess = HessianEstimator::Create(*policy, pairs, data, scores, int64_t{1} << 27, {});
   ASSERT_TRUE(hess.ok());
   const Eigen::Index p = eco_r->psi.cols();
   std::mt19937_64 rng(1);

@@ -28,6 +28,7 @@
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/service/crirl_service.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/taxi_fixture.h"
 #include "tests/support/test_server.h"
 #include "tests/support/status_matchers.h"
@@ -408,14 +409,8 @@ TEST_F(ServerTest, ContinuousJobReturnsTheKnnModelAndEvaluatesRemotely) {
   ASSERT_NE(server, nullptr);
   auto c = server->Connect();
   ASSERT_NE(c, nullptr);
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  auto gain = lqg::OptimalGain(spec);
-  ASSERT_TRUE(gain.ok()) << gain.status();
   const Matrix sigma = Matrix::Constant(1, 1, 1.0);
-  lqg::SamplingOptions so;
-  so.num_episodes = 5;
-  so.seed = 4;
-  auto data = lqg::SampleEpisodes(spec, *gain, sigma, so);
+  auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/5, /*seed=*/4);
   ASSERT_TRUE(data.ok()) << data.status();
   auto up = c->UploadContinuous(*data, {});
   ASSERT_TRUE(up.ok()) << up.status();

@@ -18,6 +18,7 @@
 #include "core/policy_hessian.h"
 #include "core/visited_pairs.h"
 #include "gtest/gtest.h"
+#include "tests/support/expert_data.h"
 
 namespace crirl {
 namespace {
@@ -45,22 +46,18 @@ TEST(PairFeatures, ExtendsByZeroOutsideVisitedPairs) {
 }
 
 TEST(EcoRFeatures, TaxiMaxEntOnModelFreeEcoRGreedyRewardBeatsUniform) {
-  auto expert = taxi::MakeExpert({});
-  ASSERT_TRUE(expert.ok()) << expert.status();
-  const FiniteMdp& mdp = expert->mdp;
-  SamplingOptions sampling;
-  sampling.num_episodes = 100;
-  sampling.horizon = taxi::kHorizon;
-  sampling.seed = 8;
-  auto data = SampleEpisodes(mdp, expert->policy, sampling);
-  ASSERT_TRUE(data.ok());
+  auto sampled = testutil::SampleTaxiExpert(0.0, /*num_episodes=*/100, /*seed=*/8);
+  ASSERT_TRUE(sampled.ok()) << sampled.status();
+  const taxi::Expert& expert = sampled->expert;
+  const FiniteMdp& mdp = expert.mdp;
+  const FiniteDataset& data = sampled->data;
   // Alg. 4.1 steps 1-5 with the expert's own theta.
-  auto policy = BoltzmannPolicy::Create(expert->features, taxi::kNumActions, 0.0);
+  auto policy = BoltzmannPolicy::Create(expert.features, taxi::kNumActions, 0.0);
   ASSERT_TRUE(policy.ok());
-  const VisitedPairs pairs = VisitedPairs::FromDataset(*data);
-  const Matrix pi = policy->ProbabilityTable(expert->theta);
-  const Vector delta = EstimateOccupancy(pairs, *data, OccupancyEstimator::kStateTimesPolicy, pi);
-  const ScoreMatrix scores = ComputeScores(*policy, expert->theta, pairs);
+  const VisitedPairs pairs = VisitedPairs::FromDataset(data);
+  const Matrix pi = policy->ProbabilityTable(expert.theta);
+  const Vector delta = EstimateOccupancy(pairs, data, OccupancyEstimator::kStateTimesPolicy, pi);
+  const ScoreMatrix scores = ComputeScores(*policy, expert.theta, pairs);
   auto eco_q = ComputeEcoQ(scores.scores, delta, 0);
   ASSERT_TRUE(eco_q.ok()) << eco_q.status();
   auto eco_r = ComputeEcoR(ModelFreeShapingOperator(pairs, pi), eco_q->phi);
@@ -70,9 +67,9 @@ TEST(EcoRFeatures, TaxiMaxEntOnModelFreeEcoRGreedyRewardBeatsUniform) {
 
   TransitionModelOptions tm;
   tm.absorbing_state = taxi::kAbsorbingState;
-  auto model = EstimateTransitionModel(*data, mdp.num_states, mdp.num_actions, tm);
+  auto model = EstimateTransitionModel(data, mdp.num_states, mdp.num_actions, tm);
   ASSERT_TRUE(model.ok()) << model.status();
-  auto mu_e = EmpiricalFeatureExpectations(*data, mdp.num_actions, *phi);
+  auto mu_e = EmpiricalFeatureExpectations(data, mdp.num_actions, *phi);
   ASSERT_TRUE(mu_e.ok());
 
   auto irl = SolveMaxEntIrl(model->mdp, *phi, *mu_e);
@@ -93,7 +90,7 @@ TEST(EcoRFeatures, TaxiMaxEntOnModelFreeEcoRGreedyRewardBeatsUniform) {
             << irl->summary.stop_reason << ", |grad| " << irl->summary.gradient_norm
             << "), greedy J " << j_irl_greedy << ", soft J "
             << j_irl_soft << " (" << irl->summary.seconds << " s)\n  expert "
-            << expert->expert_return << ", uniform " << j_uniform << "\n";
+            << expert.expert_return << ", uniform " << j_uniform << "\n";
   // Measured (seed 8): 143 iterations, stopped by round-off ("line search
   // failed", |grad| printed above); greedy J on r_w -100 (fitted expert -88,
   // uniform -382), soft policy on the estimated model -409: the soft policy
@@ -101,7 +98,7 @@ TEST(EcoRFeatures, TaxiMaxEntOnModelFreeEcoRGreedyRewardBeatsUniform) {
   // (thesis 5.2.1: ME-IRL does poorly at eps = 0 with the estimated model).
   EXPECT_GT(irl->summary.objective, irl->summary.initial_objective);
   EXPECT_GT(j_irl_greedy, j_uniform + 200.0);
-  EXPECT_LT(j_irl_greedy, expert->expert_return + 1.0);
+  EXPECT_LT(j_irl_greedy, expert.expert_return + 1.0);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "core/visited_pairs.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
@@ -220,27 +221,23 @@ TEST(Pvf, SolvePvfRejectsBadOptions) {
 }
 
 TEST(Pvf, TaxiSolvePvfWithHundredPvfs) {
-  auto expert = taxi::MakeExpert({});
-  ASSERT_TRUE(expert.ok()) << expert.status();
-  SamplingOptions sampling;
-  sampling.num_episodes = 100;
-  sampling.horizon = taxi::kHorizon;
-  sampling.seed = 8;
-  auto data = SampleEpisodes(expert->mdp, expert->policy, sampling);
-  ASSERT_TRUE(data.ok());
+  auto sampled = testutil::SampleTaxiExpert(0.0, /*num_episodes=*/100, /*seed=*/8);
+  ASSERT_TRUE(sampled.ok()) << sampled.status();
+  const taxi::Expert& expert = sampled->expert;
+  const FiniteDataset& data = sampled->data;
   PvfSolveOptions options;
-  options.theta = expert->theta;
+  options.theta = expert.theta;
   options.pvf.num_features = 100;  // thesis 5.2.1, Fig. 5.7
   options.completion.absorbing_state = taxi::kAbsorbingState;
-  auto sol = SolvePvf(*data, &expert->features, options);
+  auto sol = SolvePvf(data, &expert.features, options);
   ASSERT_TRUE(sol.ok()) << sol.status();
   const PvfSolveSummary& s = sol->summary;
-  auto vi = ValueIteration(expert->mdp, *sol->table);
+  auto vi = ValueIteration(expert.mdp, *sol->table);
   ASSERT_TRUE(vi.ok());
-  auto eval = EvaluatePolicy(expert->mdp, expert->mdp.reward,
+  auto eval = EvaluatePolicy(expert.mdp, expert.mdp.reward,
                              DeterministicPolicyMatrix(vi->greedy, taxi::kNumActions));
   ASSERT_TRUE(eval.ok());
-  auto uniform = EvaluatePolicy(expert->mdp, expert->mdp.reward,
+  auto uniform = EvaluatePolicy(expert.mdp, expert.mdp.reward,
                                 Matrix::Constant(taxi::kNumStates, taxi::kNumActions, 1.0 / 6));
   ASSERT_TRUE(uniform.ok());
   std::cout << "Taxi PVF: |D| " << s.num_pairs << ", graph " << s.graph_states << " states, "
@@ -248,7 +245,7 @@ TEST(Pvf, TaxiSolvePvfWithHundredPvfs) {
             << " -> projected " << s.projected_dimension << ", kept " << s.selection.kept
             << " flipped " << s.selection.flipped << " dropped " << s.selection.dropped
             << "; greedy J on the table " << eval->expected_return << ", uniform "
-            << uniform->expected_return << ", expert " << expert->expert_return << ", "
+            << uniform->expected_return << ", expert " << expert.expert_return << ", "
             << s.seconds.at("total") << " s\n";
   // Measured (seed 8, the thesis's 40 features, issue 11): |D| 291, 241
   // graph states in 4 components, PVF dim 288 -> 105 (the model-free ECO-R

@@ -20,6 +20,7 @@
 #include "core/knn_reward.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl::io {
@@ -312,9 +313,7 @@ TEST(WriteContinuousTrajectories, RoundTripIsBitIdentical) {
 
 TEST(WriteContinuousTrajectories, FileRoundTripOfSampledLqgData) {
   const lqg::LqgSpec spec = lqg::Spec2DCoupled();
-  const auto gain = lqg::OptimalGain(spec);
-  ASSERT_TRUE(gain.ok()) << gain.status();
-  const auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Identity(2, 2), {3, 7});
+  const auto data = testutil::SampleLqgExpert(spec, 1.0, /*num_episodes=*/3, /*seed=*/7);
   ASSERT_TRUE(data.ok()) << data.status();
   const std::string path = TempPath("lqg.csv");
   ASSERT_TRUE(WriteContinuousTrajectories(*data, path).ok());
@@ -572,10 +571,7 @@ TEST(RewardModelJson, DocumentErrorsStartWithTheSource) {
 // Continuous result JSON.
 
 TEST(ContinuousResultJson, HoldsTheModelAndReadsBackAsOne) {
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  const auto gain = lqg::OptimalGain(spec);
-  ASSERT_TRUE(gain.ok()) << gain.status();
-  const auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Identity(1, 1), {3, 2});
+  const auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/3, /*seed=*/2);
   ASSERT_TRUE(data.ok()) << data.status();
   const auto result = SolveContinuous(*data, ContinuousCrIrlOptions{});
   ASSERT_TRUE(result.ok()) << result.status();

@@ -17,6 +17,7 @@
 #include "proto/convert/dataset.h"
 #include "proto/convert/job_spec.h"
 #include "proto/convert/stored_result.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/taxi_fixture.h"
 
@@ -59,13 +60,8 @@ struct SolvedLqg {
 const SolvedLqg& Lqg() {
   static const SolvedLqg* solved = [] {
     auto* s = new SolvedLqg();
-    const lqg::LqgSpec spec = lqg::Spec1D();
-    const Matrix gain = *lqg::OptimalGain(spec);
     const Matrix sigma = Matrix::Constant(1, 1, 1.0);
-    lqg::SamplingOptions so;
-    so.num_episodes = 8;
-    so.seed = 11;
-    auto data = lqg::SampleEpisodes(spec, gain, sigma, so);
+    auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/8, /*seed=*/11);
     EXPECT_TRUE(data.ok()) << data.status();
     ContinuousCrIrlOptions o;
     o.covariance = sigma;

@@ -1,0 +1,57 @@
+// Seeded expert demonstrations for tests: the eps-Boltzmann Taxi expert
+// (thesis 5.2) and the LQG's optimal linear-Gaussian policy (thesis 5.3).
+// Header-only; the test links crirl_envs and crirl_core.
+#ifndef CRIRL_TESTS_SUPPORT_EXPERT_DATA_H_
+#define CRIRL_TESTS_SUPPORT_EXPERT_DATA_H_
+
+#include <cstdint>
+#include <utility>
+
+#include "absl/status/statusor.h"
+#include "core/continuous_dataset.h"
+#include "core/envs/lqg.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/finite_mdp.h"
+#include "core/status_macros.h"
+#include "core/trajectory.h"
+
+namespace crirl::testutil {
+
+struct TaxiExpertData {
+  taxi::Expert expert;
+  FiniteDataset data;
+};
+
+// taxi::MakeExpert with exploration `eps` (other options default) and
+// `num_episodes` of its episodes at the thesis horizon, sampled with `seed`.
+inline absl::StatusOr<TaxiExpertData> SampleTaxiExpert(double eps, int32_t num_episodes,
+                                                       uint64_t seed) {
+  taxi::ExpertOptions eo;
+  eo.eps = eps;
+  TaxiExpertData out;
+  CRIRL_ASSIGN_OR_RETURN(out.expert, taxi::MakeExpert(eo));
+  SamplingOptions so;
+  so.num_episodes = num_episodes;
+  so.horizon = taxi::kHorizon;
+  so.seed = seed;
+  CRIRL_ASSIGN_OR_RETURN(out.data, SampleEpisodes(out.expert.mdp, out.expert.policy, so));
+  return out;
+}
+
+// `num_episodes` LQG episodes of a ~ N(K* s, variance I), K* the optimal
+// gain of `spec` (lqg::OptimalGain), sampled with `seed`.
+inline absl::StatusOr<ContinuousDataset> SampleLqgExpert(const lqg::LqgSpec& spec,
+                                                         double variance,
+                                                         int32_t num_episodes, uint64_t seed) {
+  CRIRL_ASSIGN_OR_RETURN(const Matrix gain, lqg::OptimalGain(spec));
+  const Eigen::Index m = gain.rows();
+  lqg::SamplingOptions so;
+  so.num_episodes = num_episodes;
+  so.seed = seed;
+  return lqg::SampleEpisodes(spec, gain, variance * Matrix::Identity(m, m), so);
+}
+
+}  // namespace crirl::testutil
+
+#endif  // CRIRL_TESTS_SUPPORT_EXPERT_DATA_H_
