@@ -24,6 +24,7 @@
 #include "absl/strings/str_join.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
+#include "core/formats/json_values.h"
 #include "core/formats/reward_model_json.h"
 #include "core/continuous_crirl.h"
 #include "core/envs/car_on_hill.h"
@@ -98,38 +99,8 @@ constexpr const char* kFiniteOnlyFlags[] = {
 
 // ---------------------------------------------------------------- helpers
 
-Json MatrixJson(const Matrix& m) {
-  Json rows = Json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    Json row = Json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-Json VectorJson(const Vector& v) {
-  Json out = Json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v(i));
-  return out;
-}
-
 // JSON has no infinity: an unbounded clip is written as null.
 Json NumberOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
-
-absl::Status WriteJson(const Json& json, const std::string& path) {
-  errno = 0;
-  std::ofstream out(path, std::ios::out | std::ios::binary | std::ios::trunc);
-  if (!out.is_open()) {
-    const int saved = errno;
-    return absl::NotFoundError(absl::StrCat("cannot open ", path, " for writing: ",
-                                            saved != 0 ? std::strerror(saved) : "failed"));
-  }
-  out << json.dump(2) << "\n";
-  out.close();
-  if (out.fail()) return absl::InternalError(absl::StrCat("writing ", path, " failed"));
-  return absl::OkStatus();
-}
 
 absl::Status MakeDirectory(const std::string& dir) {
   std::error_code ec;
@@ -541,20 +512,20 @@ int ContinuousCommands::State::RunLqgGenerate() {
 
   const Json expert = {
       {"format", "crirl.lqg_expert.v1"},
-      {"K", MatrixJson(*gain)},
-      {"theta", VectorJson(theta)},
+      {"K", io::MatrixToJson(*gain)},
+      {"theta", io::VectorToJson(theta)},
       {"sigma2", lqg.sigma2},
       {"expected_return", *expected},
       {"spec",
        {{"preset", lqg.dim == 1 ? "1d" : (lqg.lqg_case == "a" ? "2d-independent" : "2d-coupled")},
-        {"A", MatrixJson(spec.A)},
-        {"B", MatrixJson(spec.B)},
-        {"Q", MatrixJson(spec.Q)},
-        {"R", MatrixJson(spec.R)},
+        {"A", io::MatrixToJson(spec.A)},
+        {"B", io::MatrixToJson(spec.B)},
+        {"Q", io::MatrixToJson(spec.Q)},
+        {"R", io::MatrixToJson(spec.R)},
         {"noise_std", spec.noise_std},
         {"gamma", spec.gamma},
         {"horizon", spec.horizon},
-        {"s0", VectorJson(spec.initial_state())},
+        {"s0", io::VectorToJson(spec.initial_state())},
         {"action_clip", NumberOrNull(spec.action_clip)},
         {"state_clip", NumberOrNull(spec.state_clip)}}},
       {"sampling", {{"episodes", lqg.episodes}, {"seed", lqg.seed}}}};
@@ -562,7 +533,7 @@ int ContinuousCommands::State::RunLqgGenerate() {
   if (absl::Status st = MakeDirectory(lqg.out); !st.ok()) return Fail(st);
   const std::string dir = lqg.out + "/";
   for (const absl::Status& st : {io::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
-                                 WriteJson(expert, dir + "expert.json"),
+                                 io::WriteJsonFile(expert, dir + "expert.json"),
                                  io::WriteTheta(theta, dir + "theta.csv")}) {
     if (!st.ok()) return Fail(st);
   }
@@ -617,7 +588,7 @@ int ContinuousCommands::State::RunCarGenerate() {
   if (absl::Status st = MakeDirectory(car.out); !st.ok()) return Fail(st);
   const std::string dir = car.out + "/";
   for (const absl::Status& st : {io::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
-                                 WriteJson(json, dir + "expert.json")}) {
+                                 io::WriteJsonFile(json, dir + "expert.json")}) {
     if (!st.ok()) return Fail(st);
   }
   std::printf(

@@ -15,6 +15,7 @@ add_library(crirl_formats STATIC
   dataset_reader.cc
   episode_arrays.cc
   hdf5_dataset.cc
+  json_values.cc
   jsonl_dataset.cc
   npy.cc
   npz_dataset.cc

@@ -6,19 +6,9 @@
 #include <fstream>
 #include <vector>
 
+#include "core/formats/json_values.h"
+
 namespace crirl::io {
-namespace {
-
-nlohmann::json VectorJson(const Vector& v) {
-  nlohmann::json out = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    // JSON has no NaN/inf; write null for them.
-    if (std::isfinite(v(i))) out.push_back(v(i)); else out.push_back(nullptr);
-  }
-  return out;
-}
-
-}  // namespace
 
 nlohmann::json SummaryToJson(const CrIrlSummary& s) {
   nlohmann::json j;
@@ -52,7 +42,7 @@ nlohmann::json SummaryToJson(const CrIrlSummary& s) {
                 {"spectrum_gap", std::isfinite(s.eco_q.spectrum_gap)
                                      ? nlohmann::json(s.eco_q.spectrum_gap)
                                      : nlohmann::json(nullptr)},
-                {"singular_values", VectorJson(s.eco_q.singular_values)}};
+                {"singular_values", VectorToJson(s.eco_q.singular_values)}};
   j["eco_r"] = {{"mode", std::string(EcoRModeName(s.eco_r.mode))},
                 {"input_dimension", s.eco_r.input_dimension},
                 {"dimension", s.eco_r.dimension},
@@ -85,7 +75,7 @@ nlohmann::json SummaryToJson(const CrIrlSummary& s) {
                     {"flipped", s.selection.flipped},
                     {"dropped", s.selection.dropped},
                     {"basis", s.selection.basis},
-                    {"weights", VectorJson(s.selection.weights)},
+                    {"weights", VectorToJson(s.selection.weights)},
                     {"path", s.selection.path},
                     {"subspace_dimension", s.selection.subspace_dimension}};
   if (s.selection.sdp.has_value()) {
@@ -111,7 +101,7 @@ nlohmann::json SummaryToJson(const CrIrlSummary& s) {
                                      ? s.reward_hessian_eigenvalues.maxCoeff() : 0.0},
       {"hessian_min_eigenvalue", s.reward_hessian_eigenvalues.size()
                                      ? s.reward_hessian_eigenvalues.minCoeff() : 0.0},
-      {"hessian_eigenvalues", VectorJson(s.reward_hessian_eigenvalues)},
+      {"hessian_eigenvalues", VectorToJson(s.reward_hessian_eigenvalues)},
       {"first_order_residual", s.first_order_residual},
       {"gradient_estimate_norm", s.gradient_estimate_norm}};
   if (s.completion.has_value()) {
@@ -129,7 +119,7 @@ nlohmann::json FiniteResultToJson(const FiniteResultDocument& d) {
   j["format"] = "crirl.finite_result.v1";
   if (!d.job_id.empty()) j["job_id"] = d.job_id;
   j["summary"] = d.summary;
-  j["theta"] = VectorJson(d.theta);
+  j["theta"] = VectorToJson(d.theta);
   nlohmann::json pairs = nlohmann::json::array();
   const size_t n = std::min({d.pair_state.size(), d.pair_action.size(),
                              static_cast<size_t>(d.pair_reward.size())});
@@ -143,7 +133,7 @@ nlohmann::json FiniteResultToJson(const FiniteResultDocument& d) {
   if (d.table != nullptr && d.table->size() > 0) {
     nlohmann::json rows = nlohmann::json::array();
     for (Eigen::Index s = 0; s < d.table->rows(); ++s) {
-      rows.push_back(VectorJson(d.table->row(s).transpose()));
+      rows.push_back(VectorToJson(d.table->row(s).transpose()));
     }
     j["reward_table"] = std::move(rows);
   }

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "core/formats/json_values.h"
 #include "core/formats/result_json.h"
 #include "core/status_macros.h"
 
@@ -123,38 +124,6 @@ absl::StatusOr<Matrix> Rows(const Json& value, std::string_view path, int64_t ro
   return out;
 }
 
-Json MatrixRows(const Matrix& m) {
-  Json rows = Json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    Json row = Json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-Json VectorArray(const Vector& v) {
-  Json out = Json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (std::isfinite(v(i))) out.push_back(v(i)); else out.push_back(nullptr);
-  }
-  return out;
-}
-
-absl::Status WriteJsonFile(const Json& json, const std::string& path) {
-  errno = 0;
-  std::ofstream out(path, std::ios::out | std::ios::binary | std::ios::trunc);
-  if (!out.is_open()) {
-    const int saved = errno;
-    return absl::NotFoundError(absl::StrCat("cannot open ", path, " for writing: ",
-                                            saved != 0 ? std::strerror(saved) : "failed"));
-  }
-  out << json.dump(2) << "\n";
-  out.close();
-  if (out.fail()) return absl::InternalError(absl::StrCat("writing ", path, " failed"));
-  return absl::OkStatus();
-}
-
 }  // namespace
 
 Json RewardModelToJson(const KnnRewardModel& model) {
@@ -163,9 +132,9 @@ Json RewardModelToJson(const KnnRewardModel& model) {
   j["format"] = std::string(kRewardModelFormat);
   j["state_dim"] = model.state_dim();
   j["action_dim"] = model.action_dim();
-  j["support_states"] = MatrixRows(model.support_states());
-  j["support_actions"] = MatrixRows(model.support_actions());
-  j["values"] = VectorArray(model.rewards());
+  j["support_states"] = MatrixToJson(model.support_states());
+  j["support_actions"] = MatrixToJson(model.support_actions());
+  j["values"] = VectorToJson(model.rewards());
   j["kernel"] = {{"num_neighbors", o.num_neighbors},
                  {"state_bandwidth", o.state_bandwidth},
                  {"action_bandwidth", o.action_bandwidth}};
@@ -341,7 +310,7 @@ Json ContinuousResultToJson(const ContinuousResultDocument& d) {
   j["format"] = std::string(kContinuousResultFormat);
   if (!d.job_id.empty()) j["job_id"] = d.job_id;
   j["summary"] = d.summary;
-  j["theta"] = VectorArray(d.theta);
+  j["theta"] = VectorToJson(d.theta);
   if (d.value_bandwidth.has_value()) j["value_bandwidth"] = *d.value_bandwidth;
   j["model"] = d.model != nullptr ? RewardModelToJson(*d.model) : Json(nullptr);
   return j;

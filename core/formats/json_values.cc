@@ -1,0 +1,40 @@
+#include "core/formats/json_values.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include "absl/strings/str_cat.h"
+
+namespace crirl::io {
+
+nlohmann::json VectorToJson(const Vector& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (std::isfinite(v(i))) out.push_back(v(i)); else out.push_back(nullptr);
+  }
+  return out;
+}
+
+nlohmann::json MatrixToJson(const Matrix& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) rows.push_back(VectorToJson(m.row(i).transpose()));
+  return rows;
+}
+
+absl::Status WriteJsonFile(const nlohmann::json& json, const std::string& path) {
+  errno = 0;
+  std::ofstream out(path, std::ios::out | std::ios::binary | std::ios::trunc);
+  if (!out.is_open()) {
+    const int saved = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open ", path, " for writing: ",
+                                            saved != 0 ? std::strerror(saved) : "failed"));
+  }
+  out << json.dump(2) << "\n";
+  out.close();
+  if (out.fail()) return absl::InternalError(absl::StrCat("writing ", path, " failed"));
+  return absl::OkStatus();
+}
+
+}  // namespace crirl::io
