@@ -68,6 +68,17 @@ size_t BruteForceSearch(const std::vector<double>& points, size_t dim, const dou
   return count;
 }
 
+// The tree's k nearest with their distances recomputed from `points` and
+// sorted by (d2, index): what BruteForceSearch returns, bit for bit.
+size_t SearchSorted(const Searcher& tree, const std::vector<double>& points, size_t dim,
+                    const double* query, size_t k, uint32_t* idx, double* d2) {
+  const size_t found = tree.Search(query, k, idx, d2);
+  for (size_t i = 0; i < found; ++i)
+    d2[i] = SquaredDistance(query, points.data() + idx[i] * dim, dim);
+  SortNeighbors(found, idx, d2);
+  return found;
+}
+
 absl::Status CheckPositive(double value, const char* field) {
   if (!(value > 0.0) || !std::isfinite(value)) {
     return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " must be finite and > 0"));
@@ -239,10 +250,7 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
     for (size_t i = 0; i < un; ++i) {
       if (i % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.5, ""}));
       const double* q = points.data() + i * dim;
-      const size_t found = tree.Search(q, index->k_p, idx.data(), d2.data());
-      for (size_t j = 0; j < found; ++j)
-        d2[j] = SquaredDistance(q, points.data() + idx[j] * dim, dim);
-      SortNeighbors(found, idx.data(), d2.data());
+      const size_t found = SearchSorted(tree, points, dim, q, index->k_p, idx.data(), d2.data());
       double p = 0.0;
       for (size_t j = 0; j < found; ++j) p += std::exp(-0.5 * d2[j] * index->penalty_scale);
       p_max = std::max(p_max, p);
@@ -298,69 +306,57 @@ double Combine(const KnnRewardModel& model, const KnnRewardModel::Index& index, 
   return alpha * r_bar + (1.0 - alpha) * p_bar;
 }
 
+// The loop Evaluate and EvaluateBruteForce share: per query row, the
+// k_query nearest scaled reward points (and, with a separate penalty space,
+// the k_p nearest penalty points) from the trees or, when `brute_force`, by
+// exhaustive search, then Combine.
+Vector EvaluateRows(const KnnRewardModel& model, const KnnRewardModel::Index& index,
+                    ConstMatrixRef states, ConstMatrixRef actions, bool brute_force) {
+  const size_t dim = index.dim;
+  auto search = [&](const Searcher* tree, const std::vector<double>& points, const double* q,
+                    size_t k, uint32_t* idx, double* d2) {
+    if (brute_force) {
+      BruteForceSearch(points, dim, q, k, idx, d2);
+    } else {
+      SearchSorted(*tree, points, dim, q, k, idx, d2);
+    }
+  };
+  const KnnRewardOptions& options = model.options();
+  const double inv_s = 1.0 / options.state_bandwidth;
+  const double inv_a = 1.0 / options.action_bandwidth;
+  const double inv_p = 1.0 / options.penalty.bandwidth;
+  const bool separate_penalty = index.k_p > 0 && !index.penalty_shared;
+  Scratch scratch(index);
+  Vector out(states.rows());
+  for (Eigen::Index j = 0; j < states.rows(); ++j) {
+    double* q = scratch.query.data();
+    ScaleInto(states.row(j), actions.row(j), inv_s, inv_a, q);
+    search(index.reward_tree.get(), index.reward_points, q, index.k_query, scratch.idx.data(),
+           scratch.d2.data());
+    if (separate_penalty) {
+      double* qp = scratch.penalty_query.data();
+      ScaleInto(states.row(j), actions.row(j), inv_p, inv_p, qp);
+      search(index.penalty_tree.get(), index.penalty_points, qp, index.k_p,
+             scratch.penalty_idx.data(), scratch.penalty_d2.data());
+    }
+    out(j) =
+        Combine(model, index, scratch.idx.data(), scratch.d2.data(), scratch.penalty_d2.data());
+  }
+  return out;
+}
+
 }  // namespace
 
 absl::StatusOr<Vector> KnnRewardModel::Evaluate(ConstMatrixRef states,
                                                 ConstMatrixRef actions) const {
   CRIRL_RETURN_IF_ERROR(CheckQuery(states, actions));
-  const Index& index = *index_;
-  const size_t dim = index.dim;
-  const double inv_s = 1.0 / options_.state_bandwidth;
-  const double inv_a = 1.0 / options_.action_bandwidth;
-  const double inv_p = 1.0 / options_.penalty.bandwidth;
-  const bool separate_penalty = index.k_p > 0 && !index.penalty_shared;
-  Scratch scratch(index);
-  Vector out(states.rows());
-  for (Eigen::Index j = 0; j < states.rows(); ++j) {
-    double* q = scratch.query.data();
-    ScaleInto(states.row(j), actions.row(j), inv_s, inv_a, q);
-    const size_t found =
-        index.reward_tree->Search(q, index.k_query, scratch.idx.data(), scratch.d2.data());
-    for (size_t i = 0; i < found; ++i)
-      scratch.d2[i] = SquaredDistance(q, index.reward_points.data() + scratch.idx[i] * dim, dim);
-    SortNeighbors(found, scratch.idx.data(), scratch.d2.data());
-    if (separate_penalty) {
-      double* qp = scratch.penalty_query.data();
-      ScaleInto(states.row(j), actions.row(j), inv_p, inv_p, qp);
-      const size_t pfound = index.penalty_tree->Search(qp, index.k_p, scratch.penalty_idx.data(),
-                                                       scratch.penalty_d2.data());
-      for (size_t i = 0; i < pfound; ++i)
-        scratch.penalty_d2[i] =
-            SquaredDistance(qp, index.penalty_points.data() + scratch.penalty_idx[i] * dim, dim);
-      SortNeighbors(pfound, scratch.penalty_idx.data(), scratch.penalty_d2.data());
-    }
-    out(j) =
-        Combine(*this, index, scratch.idx.data(), scratch.d2.data(), scratch.penalty_d2.data());
-  }
-  return out;
+  return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/false);
 }
 
 absl::StatusOr<Vector> KnnRewardModel::EvaluateBruteForce(ConstMatrixRef states,
                                                           ConstMatrixRef actions) const {
   CRIRL_RETURN_IF_ERROR(CheckQuery(states, actions));
-  const Index& index = *index_;
-  const size_t dim = index.dim;
-  const double inv_s = 1.0 / options_.state_bandwidth;
-  const double inv_a = 1.0 / options_.action_bandwidth;
-  const double inv_p = 1.0 / options_.penalty.bandwidth;
-  const bool separate_penalty = index.k_p > 0 && !index.penalty_shared;
-  Scratch scratch(index);
-  Vector out(states.rows());
-  for (Eigen::Index j = 0; j < states.rows(); ++j) {
-    double* q = scratch.query.data();
-    ScaleInto(states.row(j), actions.row(j), inv_s, inv_a, q);
-    BruteForceSearch(index.reward_points, dim, q, index.k_query, scratch.idx.data(),
-                     scratch.d2.data());
-    if (separate_penalty) {
-      double* qp = scratch.penalty_query.data();
-      ScaleInto(states.row(j), actions.row(j), inv_p, inv_p, qp);
-      BruteForceSearch(index.penalty_points, dim, qp, index.k_p, scratch.penalty_idx.data(),
-                       scratch.penalty_d2.data());
-    }
-    out(j) =
-        Combine(*this, index, scratch.idx.data(), scratch.d2.data(), scratch.penalty_d2.data());
-  }
-  return out;
+  return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/true);
 }
 
 }  // namespace crirl
