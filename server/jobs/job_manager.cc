@@ -121,6 +121,17 @@ absl::StatusOr<v1::store::StoredResult> Solve(const std::string& job_id,
   }
 }
 
+// A job a shutdown interrupted, back to QUEUED as if it had never started:
+// the attempt is not counted against it (JobUpdate::mutate).
+bool RequeueInterrupted(v1::Job* j, std::string*) {
+  j->set_state(v1::JOB_STATE_QUEUED);
+  j->set_phase("");
+  j->set_progress(0.0);
+  j->clear_start_time();
+  j->set_attempts(std::max(0, j->attempts() - 1));  // not the job's fault
+  return true;
+}
+
 }  // namespace
 
 absl::Status JobManagerOptions::Validate() const {
@@ -354,14 +365,7 @@ bool JobManager::Impl::Shutdown(absl::Time deadline) {
       update.message =
           "interrupted by shutdown (it did not stop within the grace period); re-queued for "
           "the next start";
-      update.mutate = [](v1::Job* j, std::string*) {
-        j->set_state(v1::JOB_STATE_QUEUED);
-        j->set_phase("");
-        j->set_progress(0.0);
-        j->clear_start_time();
-        j->set_attempts(std::max(0, j->attempts() - 1));  // not the job's fault
-        return true;
-      };
+      update.mutate = RequeueInterrupted;
       (void)Update(id, std::move(update));
     }
     for (std::thread& t : workers_) t.detach();
@@ -622,14 +626,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
     message = absl::StrCat("interrupted by shutdown ", DuringPhase(phase),
                            "; re-queued for the next start");
     final_state = v1::JOB_STATE_QUEUED;
-    mutate = [](v1::Job* j, std::string*) {
-      j->set_state(v1::JOB_STATE_QUEUED);
-      j->set_phase("");
-      j->set_progress(0.0);
-      j->clear_start_time();
-      j->set_attempts(std::max(0, j->attempts() - 1));  // not the job's fault
-      return true;
-    };
+    mutate = RequeueInterrupted;
   } else {
     message = std::string(outcome.message());
     mutate = [&](v1::Job* j, std::string*) {
