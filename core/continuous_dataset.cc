@@ -1,6 +1,8 @@
 #include "core/continuous_dataset.h"
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl {
 
@@ -47,9 +49,7 @@ Matrix ContinuousDataset::StackedActions() const {
 }
 
 absl::Status ValidateContinuousDataset(const ContinuousDataset& d) {
-  if (!(d.gamma > 0.0 && d.gamma <= 1.0)) {
-    return absl::InvalidArgumentError(absl::StrCat("gamma: ", d.gamma, " is outside (0, 1]"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckDiscount(d.gamma));
   if (d.state_dim < 1) {
     return absl::InvalidArgumentError(absl::StrCat("state_dim: ", d.state_dim, " must be >= 1"));
   }

@@ -12,6 +12,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl {
 namespace {
@@ -191,19 +192,10 @@ int32_t SampleIndex(std::mt19937_64& rng, int32_t n, WeightAt weight_at) {
 }  // namespace
 
 absl::Status FiniteMdp::Validate() const {
-  if (num_states <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_states: ", num_states, " is not positive"));
-  }
-  if (num_actions <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_actions: ", num_actions, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_states, "num_states"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_actions, "num_actions"));
   // Written as `!(...)` so that NaN fails too.
-  if (!(gamma > 0.0 && gamma <= 1.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("gamma: ", gamma, " is outside (0, 1]"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckDiscount(gamma));
   const int64_t num_pairs = static_cast<int64_t>(num_states) * num_actions;
   if (static_cast<int64_t>(transitions.size()) != num_pairs) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -291,26 +283,14 @@ absl::Status FiniteMdp::Validate() const {
 }
 
 absl::Status ValueIterationOptions::Validate() const {
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "tolerance: ", tolerance, " is not a positive finite number"));
-  }
-  if (max_iterations <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_iterations: ", max_iterations, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(tolerance, "tolerance"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(max_iterations, "max_iterations"));
   return absl::OkStatus();
 }
 
 absl::Status SamplingOptions::Validate() const {
-  if (num_episodes <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_episodes: ", num_episodes, " is not positive"));
-  }
-  if (horizon <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("horizon: ", horizon, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_episodes, "num_episodes"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(horizon, "horizon"));
   return absl::OkStatus();
 }
 

@@ -5,6 +5,8 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl {
 
@@ -41,11 +43,7 @@ int32_t FiniteDataset::EffectiveNumActions() const {
 }
 
 absl::Status ValidateDataset(const FiniteDataset& dataset) {
-  // Written as `!(x > 0)` so that NaN fails too.
-  if (!(dataset.gamma > 0.0 && dataset.gamma <= 1.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("gamma: ", dataset.gamma, " is outside (0, 1]"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckDiscount(dataset.gamma));
   if (dataset.num_states < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("num_states: ", dataset.num_states, " is negative"));

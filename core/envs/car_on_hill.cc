@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl::car_on_hill {
 namespace {
@@ -66,31 +67,19 @@ double Evaluate(const Interpolation& w, const double* values) {
 }  // namespace
 
 absl::Status CarOnHillSpec::Validate() const {
-  if (!(mass > 0.0) || !std::isfinite(mass)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("mass: ", mass, " is not a positive finite number"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(mass, "mass"));
   if (!(gravity >= 0.0) || !std::isfinite(gravity)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "gravity: ", gravity, " is not a non-negative finite number"));
   }
-  if (!(time_step > 0.0) || !std::isfinite(time_step)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "time_step: ", time_step, " is not a positive finite number"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(time_step, "time_step"));
   if (!(integration_step > 0.0 && integration_step <= time_step)) {
     return absl::InvalidArgumentError(
         absl::StrCat("integration_step: ", integration_step,
                      " is outside (0, time_step = ", time_step, "]"));
   }
-  if (!(gamma > 0.0 && gamma <= 1.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("gamma: ", gamma, " is outside (0, 1]"));
-  }
-  if (horizon < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("horizon: ", horizon, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckDiscount(gamma));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(horizon, "horizon"));
   if (!std::isfinite(initial_state.position) ||
       !std::isfinite(initial_state.velocity) || IsTerminal(initial_state)) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -228,14 +217,8 @@ absl::Status ExpertOptions::Validate() const {
         "num_positions: ", num_positions, " x num_velocities: ",
         num_velocities, " exceeds 1e8 grid points"));
   }
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "tolerance: ", tolerance, " is not a positive finite number"));
-  }
-  if (max_iterations <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_iterations: ", max_iterations, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(tolerance, "tolerance"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(max_iterations, "max_iterations"));
   return absl::OkStatus();
 }
 
@@ -323,10 +306,7 @@ double DpExpert::Action(const State& s) const {
 }
 
 absl::Status SamplingOptions::Validate() const {
-  if (num_episodes <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_episodes: ", num_episodes, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_episodes, "num_episodes"));
   if (random_action != RandomAction::kUniform &&
       random_action != RandomAction::kExtremes) {
     return absl::InvalidArgumentError(absl::StrCat(

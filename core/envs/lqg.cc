@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl::lqg {
 namespace {
@@ -156,14 +157,8 @@ absl::Status LqgSpec::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat(
         "noise_std: ", noise_std, " is not a non-negative finite number"));
   }
-  if (!(gamma > 0.0 && gamma <= 1.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("gamma: ", gamma, " is outside (0, 1]"));
-  }
-  if (horizon < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("horizon: ", horizon, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckDiscount(gamma));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(horizon, "horizon"));
   CRIRL_RETURN_IF_ERROR(CheckClip(action_clip, "action_clip"));
   CRIRL_RETURN_IF_ERROR(CheckClip(state_clip, "state_clip"));
   if (s0.size() != 0) {
@@ -218,14 +213,8 @@ LqgSpec Spec2DCoupled() {
 }
 
 absl::Status RiccatiOptions::Validate() const {
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "tolerance: ", tolerance, " is not a positive finite number"));
-  }
-  if (max_iterations <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_iterations: ", max_iterations, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(tolerance, "tolerance"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(max_iterations, "max_iterations"));
   return absl::OkStatus();
 }
 
@@ -297,10 +286,7 @@ Vector NextState(const LqgSpec& spec, ConstVectorRef state,
 }
 
 absl::Status SamplingOptions::Validate() const {
-  if (num_episodes <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_episodes: ", num_episodes, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_episodes, "num_episodes"));
   return absl::OkStatus();
 }
 

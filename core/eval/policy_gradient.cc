@@ -5,14 +5,14 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl::eval {
 namespace {
 
 absl::Status ValidateEpisodes(const std::vector<ScoredEpisode>& episodes, double gamma) {
-  if (!(gamma > 0.0 && gamma <= 1.0)) {
-    return absl::InvalidArgumentError(absl::StrCat("gamma: ", gamma, " is outside (0, 1]"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckDiscount(gamma));
   if (episodes.size() < 2) {
     return absl::InvalidArgumentError(
         absl::StrCat("episodes: ", episodes.size(), " given, at least 2 are needed"));

@@ -1,0 +1,37 @@
+// The field checks behind the core's and the environments' Validate()
+// methods: one wording per rule, INVALID_ARGUMENT naming the field, so a
+// caller (or a job's error) reads the same message whichever options it set.
+// Each check is written as "ok if in range", so NaN fails it.
+#ifndef CRIRL_CORE_VALIDATE_H_
+#define CRIRL_CORE_VALIDATE_H_
+
+#include <cmath>
+#include <cstdint>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+
+namespace crirl {
+
+// "<field>: <value> is not positive" unless value > 0.
+inline absl::Status CheckPositive(int64_t value, const char* field) {
+  if (value > 0) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " is not positive"));
+}
+
+// "<field>: <value> is not a positive finite number" unless 0 < value < inf.
+inline absl::Status CheckPositiveFinite(double value, const char* field) {
+  if (value > 0.0 && std::isfinite(value)) return absl::OkStatus();
+  return absl::InvalidArgumentError(
+      absl::StrCat(field, ": ", value, " is not a positive finite number"));
+}
+
+// A discount factor: "<field>: <value> is outside (0, 1]" unless 0 < value <= 1.
+inline absl::Status CheckDiscount(double value, const char* field = "gamma") {
+  if (value > 0.0 && value <= 1.0) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " is outside (0, 1]"));
+}
+
+}  // namespace crirl
+
+#endif  // CRIRL_CORE_VALIDATE_H_
