@@ -4,10 +4,12 @@
 //   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument));
 //   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("spec.eps")));
 //   EXPECT_THAT(value_or, IsOkAndHolds(42));
+//   ExpectInvalid(value_or, {"spec.eps", "outside"});  // INVALID_ARGUMENT naming all
 // A failure prints the actual code and message.
 #ifndef CRIRL_TESTS_SUPPORT_STATUS_MATCHERS_H_
 #define CRIRL_TESTS_SUPPORT_STATUS_MATCHERS_H_
 
+#include <initializer_list>
 #include <ostream>
 #include <string>
 #include <utility>
@@ -129,6 +131,15 @@ template <typename InnerMatcher>
 internal::IsOkAndHoldsMatcher<std::decay_t<InnerMatcher>> IsOkAndHolds(InnerMatcher&& inner) {
   return internal::IsOkAndHoldsMatcher<std::decay_t<InnerMatcher>>(
       std::forward<InnerMatcher>(inner));
+}
+
+// Asserts InvalidArgument with every one of `parts` in the message.
+template <typename T>
+void ExpectInvalid(const absl::StatusOr<T>& result, std::initializer_list<const char*> parts) {
+  ASSERT_FALSE(result.ok());
+  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << result.status();
+  const std::string message(result.status().message());
+  for (const char* part : parts) EXPECT_THAT(message, ::testing::HasSubstr(part));
 }
 
 }  // namespace crirl::testutil

@@ -21,36 +21,20 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
+#include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl::io {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
+using ::crirl::testutil::ExpectSameBits;
+using ::crirl::testutil::ExpectSameEpisodes;
+using ::crirl::testutil::SameBits;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 using Json = nlohmann::json;
-
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
-
-void ExpectSameBits(const Matrix& a, const Matrix& b, const std::string& what) {
-  ASSERT_EQ(a.rows(), b.rows()) << what;
-  ASSERT_EQ(a.cols(), b.cols()) << what;
-  for (Eigen::Index i = 0; i < a.rows(); ++i) {
-    for (Eigen::Index j = 0; j < a.cols(); ++j) {
-      EXPECT_TRUE(SameBits(a(i, j), b(i, j)))
-          << what << "(" << i << ", " << j << "): " << a(i, j) << " vs " << b(i, j);
-    }
-  }
-}
-
-template <typename T>
-void ExpectInvalid(const absl::StatusOr<T>& result, std::initializer_list<const char*> parts) {
-  ASSERT_FALSE(result.ok());
-  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << result.status();
-  const std::string message(result.status().message());
-  for (const char* part : parts) EXPECT_THAT(message, HasSubstr(part));
-}
 
 std::string TempPath(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / ("crirl_continuous_io_test_" + name))
@@ -96,19 +80,6 @@ ContinuousDataset TrickyDataset(bool with_rewards) {
     d.episodes.push_back(episode);
   }
   return d;
-}
-
-void ExpectSameDataset(const ContinuousDataset& a, const ContinuousDataset& b) {
-  EXPECT_EQ(a.state_dim, b.state_dim);
-  EXPECT_EQ(a.action_dim, b.action_dim);
-  ASSERT_EQ(a.episodes.size(), b.episodes.size());
-  for (size_t e = 0; e < a.episodes.size(); ++e) {
-    const std::string where = "episode " + std::to_string(e);
-    EXPECT_EQ(a.episodes[e].terminated, b.episodes[e].terminated) << where;
-    ExpectSameBits(a.episodes[e].states, b.episodes[e].states, where + " states");
-    ExpectSameBits(a.episodes[e].actions, b.episodes[e].actions, where + " actions");
-    ExpectSameBits(a.episodes[e].rewards, b.episodes[e].rewards, where + " rewards");
-  }
 }
 
 // ---------------------------------------------------------------------------
@@ -306,7 +277,7 @@ TEST(WriteContinuousTrajectories, RoundTripIsBitIdentical) {
     ASSERT_TRUE(WriteContinuousTrajectories(original, out).ok());
     const auto back = Parse(out.str());
     ASSERT_TRUE(back.ok()) << back.status() << "\n" << out.str();
-    ExpectSameDataset(original, *back);
+    ExpectSameEpisodes(original, *back);
     EXPECT_EQ(back->HasRewards(), rewards);
   }
 }
@@ -320,7 +291,7 @@ TEST(WriteContinuousTrajectories, FileRoundTripOfSampledLqgData) {
   const auto back = ReadContinuousTrajectories(path, {.gamma = spec.gamma});
   ASSERT_TRUE(back.ok()) << back.status();
   EXPECT_EQ(back->gamma, spec.gamma);
-  ExpectSameDataset(*data, *back);
+  ExpectSameEpisodes(*data, *back);
   std::filesystem::remove(path);
 }
 

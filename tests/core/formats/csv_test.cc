@@ -12,18 +12,21 @@
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl::io {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
+using ::crirl::testutil::ExpectSameBits;
+using ::crirl::testutil::ExpectSameEpisodes;
+using ::crirl::testutil::SameBits;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 
 // Bitwise equality of doubles (distinguishes -0.0 from 0.0).
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
-
 absl::StatusOr<FiniteDataset> ParseTrajectories(const std::string& text,
                                                 const TrajectoryCsvOptions& options = {}) {
   std::istringstream in(text);
@@ -38,15 +41,6 @@ absl::StatusOr<Matrix> ParseFeatures(const std::string& text, int32_t num_states
 absl::StatusOr<Vector> ParseTheta(const std::string& text) {
   std::istringstream in(text);
   return ReadTheta(in, "theta.csv");
-}
-
-// Asserts InvalidArgument with every one of `parts` in the message.
-template <typename T>
-void ExpectInvalid(const absl::StatusOr<T>& result, std::initializer_list<const char*> parts) {
-  ASSERT_FALSE(result.ok());
-  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << result.status();
-  const std::string message(result.status().message());
-  for (const char* part : parts) EXPECT_THAT(message, HasSubstr(part));
 }
 
 std::string TempPath(const std::string& name) {
@@ -79,25 +73,6 @@ FiniteDataset SampleDataset(bool with_rewards) {
     dataset.episodes.push_back(episode);
   }
   return dataset;
-}
-
-void ExpectSameDataset(const FiniteDataset& a, const FiniteDataset& b) {
-  ASSERT_EQ(a.episodes.size(), b.episodes.size());
-  for (size_t e = 0; e < a.episodes.size(); ++e) {
-    EXPECT_EQ(a.episodes[e].terminated, b.episodes[e].terminated) << "episode " << e;
-    ASSERT_EQ(a.episodes[e].steps.size(), b.episodes[e].steps.size()) << "episode " << e;
-    for (size_t t = 0; t < a.episodes[e].steps.size(); ++t) {
-      const Step& x = a.episodes[e].steps[t];
-      const Step& y = b.episodes[e].steps[t];
-      EXPECT_EQ(x.state, y.state);
-      EXPECT_EQ(x.action, y.action);
-      if (std::isnan(x.reward)) {
-        EXPECT_TRUE(std::isnan(y.reward));
-      } else {
-        EXPECT_TRUE(SameBits(x.reward, y.reward)) << x.reward << " vs " << y.reward;
-      }
-    }
-  }
 }
 
 // ---------------------------------------------------------------------------
@@ -410,7 +385,7 @@ TEST(WriteFiniteTrajectoriesTest, RoundTripWithRewardsBitIdentical) {
   const auto result = ReadFiniteTrajectories(in, "roundtrip.csv");
   ASSERT_TRUE(result.ok()) << result.status() << "\n" << out.str();
   EXPECT_TRUE(result->HasRewards());
-  ExpectSameDataset(dataset, *result);
+  ExpectSameEpisodes(dataset, *result);
 }
 
 TEST(WriteFiniteTrajectoriesTest, RoundTripWithoutRewards) {
@@ -422,7 +397,7 @@ TEST(WriteFiniteTrajectoriesTest, RoundTripWithoutRewards) {
   const auto result = ReadFiniteTrajectories(in, "roundtrip.csv");
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_FALSE(result->HasRewards());
-  ExpectSameDataset(dataset, *result);
+  ExpectSameEpisodes(dataset, *result);
 }
 
 TEST(WriteFiniteTrajectoriesTest, RoundTripThroughFile) {
@@ -435,7 +410,7 @@ TEST(WriteFiniteTrajectoriesTest, RoundTripThroughFile) {
   EXPECT_EQ(result->num_states, 11);
   EXPECT_EQ(result->num_actions, 4);
   EXPECT_EQ(result->gamma, 0.95);
-  ExpectSameDataset(dataset, *result);
+  ExpectSameEpisodes(dataset, *result);
   std::filesystem::remove(path);
 }
 
@@ -542,15 +517,6 @@ Matrix SampleMatrix() {
   return m;
 }
 
-void ExpectSameMatrix(const Matrix& a, const Matrix& b) {
-  ASSERT_EQ(a.rows(), b.rows());
-  ASSERT_EQ(a.cols(), b.cols());
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (Eigen::Index j = 0; j < a.cols(); ++j)
-      EXPECT_TRUE(SameBits(a(i, j), b(i, j))) << i << "," << j << ": " << a(i, j) << " vs "
-                                              << b(i, j);
-}
-
 TEST(WriteStateFeaturesTest, ExactText) {
   Matrix m(2, 2);
   m << 1, 0.5, -2, 0.1;
@@ -566,7 +532,7 @@ TEST(WriteStateFeaturesTest, RoundTripBitIdentical) {
   std::istringstream in(out.str());
   const auto result = ReadStateFeatures(in, "rt.csv", 4);
   ASSERT_TRUE(result.ok()) << result.status();
-  ExpectSameMatrix(m, *result);
+  ExpectSameBits(m, *result);
 }
 
 TEST(WriteStateFeaturesTest, RoundTripThroughFile) {
@@ -575,7 +541,7 @@ TEST(WriteStateFeaturesTest, RoundTripThroughFile) {
   ASSERT_TRUE(WriteStateFeatures(m, path).ok());
   const auto result = ReadStateFeatures(path);
   ASSERT_TRUE(result.ok()) << result.status();
-  ExpectSameMatrix(m, *result);
+  ExpectSameBits(m, *result);
   std::filesystem::remove(path);
 }
 
@@ -605,7 +571,7 @@ TEST(WriteRewardTableTest, RoundTripViaReadStateFeatures) {
   EXPECT_THAT(ReadAll(path), ::testing::StartsWith("state,a0,a1,a2\n"));
   const auto result = ReadStateFeatures(path, 4);
   ASSERT_TRUE(result.ok()) << result.status();
-  ExpectSameMatrix(r, *result);
+  ExpectSameBits(r, *result);
   std::filesystem::remove(path);
 }
 

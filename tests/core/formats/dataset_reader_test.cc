@@ -13,9 +13,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/support/same_bits.h"
+
 namespace crirl::formats {
 namespace {
 
+using ::crirl::testutil::ExpectSameEpisodes;
+using ::crirl::testutil::SameBits;
 using ::testing::HasSubstr;
 
 std::string Python() {
@@ -45,45 +49,16 @@ class DatasetReaderTest : public ::testing::Test {
 std::string* DatasetReaderTest::dir_ = nullptr;
 bool DatasetReaderTest::fixtures_ok_ = false;
 
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
-
 void ExpectSameFinite(const FiniteDataset& a, const FiniteDataset& b) {
   EXPECT_EQ(a.num_states, b.num_states);
   EXPECT_EQ(a.num_actions, b.num_actions);
   EXPECT_TRUE(SameBits(a.gamma, b.gamma));
-  ASSERT_EQ(a.episodes.size(), b.episodes.size());
-  for (size_t e = 0; e < a.episodes.size(); ++e) {
-    EXPECT_EQ(a.episodes[e].terminated, b.episodes[e].terminated) << "episode " << e;
-    ASSERT_EQ(a.episodes[e].steps.size(), b.episodes[e].steps.size()) << "episode " << e;
-    for (size_t t = 0; t < a.episodes[e].steps.size(); ++t) {
-      const Step& x = a.episodes[e].steps[t];
-      const Step& y = b.episodes[e].steps[t];
-      EXPECT_EQ(x.state, y.state) << e << "," << t;
-      EXPECT_EQ(x.action, y.action) << e << "," << t;
-      EXPECT_TRUE(SameBits(x.reward, y.reward)) << e << "," << t << ": " << x.reward << " vs " << y.reward;
-    }
-  }
-}
-
-void ExpectSameBits(const Matrix& a, const Matrix& b, const std::string& what) {
-  ASSERT_EQ(a.rows(), b.rows()) << what;
-  ASSERT_EQ(a.cols(), b.cols()) << what;
-  for (Eigen::Index i = 0; i < a.size(); ++i) {
-    EXPECT_TRUE(SameBits(a.data()[i], b.data()[i])) << what << "[" << i << "]: " << a.data()[i] << " vs " << b.data()[i];
-  }
+  ExpectSameEpisodes(a, b);
 }
 
 void ExpectSameContinuous(const ContinuousDataset& a, const ContinuousDataset& b) {
-  EXPECT_EQ(a.state_dim, b.state_dim);
-  EXPECT_EQ(a.action_dim, b.action_dim);
   EXPECT_TRUE(SameBits(a.gamma, b.gamma));
-  ASSERT_EQ(a.episodes.size(), b.episodes.size());
-  for (size_t e = 0; e < a.episodes.size(); ++e) {
-    EXPECT_EQ(a.episodes[e].terminated, b.episodes[e].terminated) << "episode " << e;
-    ExpectSameBits(a.episodes[e].states, b.episodes[e].states, "states " + std::to_string(e));
-    ExpectSameBits(a.episodes[e].actions, b.episodes[e].actions, "actions " + std::to_string(e));
-    ExpectSameBits(a.episodes[e].rewards, b.episodes[e].rewards, "rewards " + std::to_string(e));
-  }
+  ExpectSameEpisodes(a, b);
 }
 
 DatasetReadOptions Sized() {
