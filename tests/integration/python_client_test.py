@@ -26,22 +26,10 @@ ADDRESS = sys.argv[2]
 import grpc  # noqa: E402
 from crirl.v1 import crirl_pb2 as pb  # noqa: E402
 from crirl.v1 import crirl_pb2_grpc as pb_grpc  # noqa: E402
+from checks import check, finish  # noqa: E402
 
 NUM_STATES, NUM_ACTIONS, EPISODES, HORIZON = 3, 2, 20, 10
 TIMEOUT = 60
-
-passed = 0
-failed = 0
-
-
-def check(name, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
-    return ok
 
 
 def chain_steps(seed=7):
@@ -217,5 +205,4 @@ if __name__ == "__main__":
         check("rpc", False, f"{e.code()}: {e.details()}")
     except Exception as e:  # noqa: BLE001
         check("exception", False, repr(e))
-    print(f"{passed} passed, {failed} failed")
-    sys.exit(0 if failed == 0 else 1)
+    finish()

@@ -20,19 +20,9 @@ import numpy as np
 import crirl
 from crirl import Client, formats
 from crirl.v1 import crirl_pb2 as pb
+from checks import check, finish
 
 FIXTURES, ADDRESS = sys.argv[1], sys.argv[2]
-passed = failed = 0
-
-
-def check(name, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
-    return ok
 
 
 def chain(num_episodes=20, horizon=10, seed=7):
@@ -144,5 +134,4 @@ if __name__ == "__main__":
         import traceback
         traceback.print_exc()
         check("exception", False, repr(e))
-    print(f"{passed} passed, {failed} failed")
-    sys.exit(0 if failed == 0 else 1)
+    finish()

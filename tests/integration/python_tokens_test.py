@@ -9,18 +9,9 @@ import grpc
 import numpy as np
 
 from crirl import Client
+from checks import check, finish
 
 ADDRESS, TOKEN_A, TOKEN_B = sys.argv[1:4]
-passed = failed = 0
-
-
-def check(name, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
 
 
 def code_of(fn):
@@ -53,5 +44,4 @@ check("other-tenant-dataset",
       code_of(lambda: b.stub.GetDataset(__import__("crirl.v1.crirl_pb2", fromlist=["x"]).GetDatasetRequest(
           dataset_id=info.dataset_id), timeout=30)) == grpc.StatusCode.NOT_FOUND)
 check("other-tenant-submit", code_of(lambda: b.submit(info.dataset_id)) == grpc.StatusCode.NOT_FOUND)
-print(f"{passed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+finish()
