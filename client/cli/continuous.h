@@ -79,7 +79,7 @@ class ContinuousCommands {
  public:
   // Adds the continuous-only flags to `solve` and the subcommands above to
   // `app`. `reward eval-model` joins an existing `reward` subcommand (the
-  // remote one), so construct this after RemoteCommands. Both must outlive
+  // remote one), so construct this after AddRemoteCommands. Both must outlive
   // this object.
   ContinuousCommands(CLI::App& app, CLI::App& solve);
   ~ContinuousCommands();

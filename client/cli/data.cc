@@ -73,7 +73,9 @@ struct Remote {
 
 }  // namespace
 
-struct DataCommands::State {
+struct DataState final : CommandGroup {
+  std::optional<int> RunParsed() override;
+
   // convert
   CLI::App* convert = nullptr;
   std::string in, out, to = "auto";
@@ -167,8 +169,9 @@ struct DataCommands::State {
   }
 };
 
-DataCommands::DataCommands(CLI::App& app) : state_(std::make_unique<State>()) {
-  State& s = *state_;
+std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app) {
+  auto state = std::make_unique<DataState>();
+  DataState& s = *state;
   s.convert = app.add_subcommand("convert", "Convert trajectories between formats (csv, tsv, hdf5, npz, jsonl)");
   s.convert->add_option("in", s.in, TrajectoriesHelp())->required();
   s.convert->add_option("out", s.out, "output file (format from the extension or --to)")->required();
@@ -196,12 +199,11 @@ DataCommands::DataCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   s.job_delete = jobs->add_subcommand("delete", "Delete a finished job (cancel a queued or running one first)");
   s.remote.Add(s.job_delete);
   s.job_delete->add_option("id,--job", s.id, "job id")->required();
+  return state;
 }
 
-DataCommands::~DataCommands() = default;
-
-std::optional<int> DataCommands::Run() {
-  State& s = *state_;
+std::optional<int> DataState::RunParsed() {
+  DataState& s = *this;
   if (s.convert->parsed()) return s.RunConvert();
   if (s.ds_list->parsed()) return s.RunDatasetsList();
   if (s.ds_show->parsed()) return s.RunDatasetsShow();

@@ -16,26 +16,15 @@
 #define CRIRL_CLIENT_CLI_DATA_H_
 
 #include <memory>
-#include <optional>
 
 #include <CLI/CLI.hpp>
 
+#include "client/cli/command_group.h"
+
 namespace crirl::cli {
 
-class DataCommands {
- public:
-  explicit DataCommands(CLI::App& app);
-  ~DataCommands();
-  DataCommands(const DataCommands&) = delete;
-  DataCommands& operator=(const DataCommands&) = delete;
-
-  // After app.parse(): the exit code of the subcommand that ran, or nullopt.
-  std::optional<int> Run();
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
-};
+// Registers the subcommands above on `app` (which must outlive the group).
+std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app);
 
 }  // namespace crirl::cli
 

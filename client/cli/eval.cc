@@ -45,7 +45,9 @@ absl::Status WriteCurvesCsv(const eval::EvaluationResult& r, const std::string& 
   return absl::OkStatus();
 }
 
-struct EvalCommands::State {
+struct EvalState final : CommandGroup {
+  std::optional<int> RunParsed() override;
+
   CLI::App* cmd = nullptr;
   std::string env, table, model, job, server = "localhost:50051", out, learner = "reinforce",
       features, adam = "standard";
@@ -77,8 +79,9 @@ nlohmann::json Ci(const eval::CurveSummary& s, Eigen::Index i) {
 
 }  // namespace
 
-EvalCommands::EvalCommands(CLI::App& app) : state_(std::make_unique<State>()) {
-  State& s = *state_;
+std::unique_ptr<CommandGroup> AddEvalCommands(CLI::App& app) {
+  auto state = std::make_unique<EvalState>();
+  EvalState& s = *state;
   s.cmd = app.add_subcommand("eval", "Evaluate a reward by forward RL on a built-in environment");
   CLI::App* c = s.cmd;
   c->add_option("--env", s.env, "taxi | lqg (1D, Table 5.1) | car")
@@ -131,16 +134,15 @@ EvalCommands::EvalCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   c->add_option("--out", s.out, "output directory (curves.csv, curves.svg, summary.json)")->required();
   c->add_flag("--quiet", s.quiet, "print nothing on success");
   c->add_flag("--no-plot", s.no_plot, "do not write curves.svg");
+  return state;
 }
 
-EvalCommands::~EvalCommands() = default;
-
-std::optional<int> EvalCommands::Run() {
-  if (!state_->cmd->parsed()) return std::nullopt;
-  return state_->Run();
+std::optional<int> EvalState::RunParsed() {
+  if (!cmd->parsed()) return std::nullopt;
+  return Run();
 }
 
-int EvalCommands::State::Run() {
+int EvalState::Run() {
   const int given = !table.empty() + !model.empty() + !job.empty() + (true_reward ? 1 : 0);
   if (given != 1) {
     std::cerr << "crirl eval: error: give exactly one of --table, --model, --job, --true-reward\n";

@@ -26,29 +26,18 @@
 #define CRIRL_CLIENT_CLI_EVAL_H_
 
 #include <memory>
-#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "absl/status/status.h"
+#include "client/cli/command_group.h"
 #include "core/eval/evaluate.h"
 
 namespace crirl::cli {
 
-class EvalCommands {
- public:
-  explicit EvalCommands(CLI::App& app);
-  ~EvalCommands();
-  EvalCommands(const EvalCommands&) = delete;
-  EvalCommands& operator=(const EvalCommands&) = delete;
-  // After app.parse(): runs `eval` if it was parsed, else nullopt.
-  std::optional<int> Run();
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
-};
+// Registers the subcommands above on `app` (which must outlive the group).
+std::unique_ptr<CommandGroup> AddEvalCommands(CLI::App& app);
 
 // Writes result curves as the curves.csv of the header comment.
 absl::Status WriteCurvesCsv(const eval::EvaluationResult& result, const std::string& path);

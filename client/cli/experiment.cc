@@ -117,7 +117,9 @@ absl::Status WriteReport(const eval::ExperimentReport& rep, const std::string& d
 
 }  // namespace
 
-struct ExperimentCommands::State {
+struct ExperimentState final : CommandGroup {
+  std::optional<int> RunParsed() override;
+
   CLI::App* cmd = nullptr;
   std::string name, out, adam = "standard";
   std::vector<std::string> methods;
@@ -128,8 +130,9 @@ struct ExperimentCommands::State {
   int Run();
 };
 
-ExperimentCommands::ExperimentCommands(CLI::App& app) : state_(std::make_unique<State>()) {
-  State& s = *state_;
+std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
+  auto state = std::make_unique<ExperimentState>();
+  ExperimentState& s = *state;
   s.cmd = app.add_subcommand("experiment", "Run a thesis chapter-5 experiment");
   s.cmd->add_option("name", s.name,
                     "taxi | lqg | car | lqg-value (the V-estimate study of the continuous "
@@ -166,16 +169,15 @@ ExperimentCommands::ExperimentCommands(CLI::App& app) : state_(std::make_unique<
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--quiet", s.quiet, "print nothing on success");
+  return state;
 }
 
-ExperimentCommands::~ExperimentCommands() = default;
-
-std::optional<int> ExperimentCommands::Run() {
-  if (!state_->cmd->parsed()) return std::nullopt;
-  return state_->Run();
+std::optional<int> ExperimentState::RunParsed() {
+  if (!cmd->parsed()) return std::nullopt;
+  return Run();
 }
 
-int ExperimentCommands::State::Run() {
+int ExperimentState::Run() {
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) {

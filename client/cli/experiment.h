@@ -9,24 +9,15 @@
 #define CRIRL_CLIENT_CLI_EXPERIMENT_H_
 
 #include <memory>
-#include <optional>
 
 #include <CLI/CLI.hpp>
 
+#include "client/cli/command_group.h"
+
 namespace crirl::cli {
 
-class ExperimentCommands {
- public:
-  explicit ExperimentCommands(CLI::App& app);
-  ~ExperimentCommands();
-  ExperimentCommands(const ExperimentCommands&) = delete;
-  ExperimentCommands& operator=(const ExperimentCommands&) = delete;
-  std::optional<int> Run();
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
-};
+// Registers the subcommands above on `app` (which must outlive the group).
+std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app);
 
 }  // namespace crirl::cli
 

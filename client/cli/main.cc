@@ -273,13 +273,13 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"thesis", "additive"}));
   tg->add_option("--out", taxi.out, "output directory")->required();
 
-  crirl::cli::RemoteCommands remote(app);
+  const std::unique_ptr<crirl::cli::CommandGroup> remote = crirl::cli::AddRemoteCommands(app);
   // After `remote`: `reward eval-model` joins its `reward` subcommand.
   crirl::cli::ContinuousCommands continuous(app, *s);
-  crirl::cli::EvalCommands eval(app);
-  crirl::cli::ExperimentCommands experiment(app);
-  crirl::cli::DataCommands data(app);  // convert, datasets, jobs
-  crirl::cli::PlotCommands plot(app);
+  const std::unique_ptr<crirl::cli::CommandGroup> eval = crirl::cli::AddEvalCommands(app);
+  const std::unique_ptr<crirl::cli::CommandGroup> experiment = crirl::cli::AddExperimentCommands(app);
+  const std::unique_ptr<crirl::cli::CommandGroup> data = crirl::cli::AddDataCommands(app);  // convert, datasets, jobs
+  const std::unique_ptr<crirl::cli::CommandGroup> plot = crirl::cli::AddPlotCommands(app);
 
   try {
     app.parse(argc, argv);
@@ -309,10 +309,10 @@ int main(int argc, char** argv) {
   }
   if (tg->parsed()) return RunTaxiGenerate(taxi);
   if (std::optional<int> code = continuous.Run()) return *code;
-  if (std::optional<int> code = remote.Run()) return *code;
-  if (std::optional<int> code = eval.Run()) return *code;
-  if (std::optional<int> code = experiment.Run()) return *code;
-  if (std::optional<int> code = data.Run()) return *code;
-  if (std::optional<int> code = plot.Run()) return *code;
+  if (std::optional<int> code = remote->RunParsed()) return *code;
+  if (std::optional<int> code = eval->RunParsed()) return *code;
+  if (std::optional<int> code = experiment->RunParsed()) return *code;
+  if (std::optional<int> code = data->RunParsed()) return *code;
+  if (std::optional<int> code = plot->RunParsed()) return *code;
   return 2;
 }

@@ -114,7 +114,9 @@ absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metri
   return io::WriteSvgPlot({s}, o, svg_path);
 }
 
-struct PlotCommands::State {
+struct PlotState final : CommandGroup {
+  std::optional<int> RunParsed() override;
+
   CLI::App *taxi = nullptr, *surface = nullptr, *curves = nullptr, *diagnostics = nullptr;
   std::string table, model, job, result, curves_csv, trajectories, out, metric = "return", title;
   std::string x = "state_0", y = "action_0";
@@ -331,8 +333,9 @@ struct PlotCommands::State {
   }
 };
 
-PlotCommands::PlotCommands(CLI::App& app) : state_(std::make_unique<State>()) {
-  State& s = *state_;
+std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
+  auto state = std::make_unique<PlotState>();
+  PlotState& s = *state;
   CLI::App* plot = app.add_subcommand("plot", "SVG pictures: Taxi reward maps, reward surfaces, learning curves, diagnostics");
   plot->require_subcommand(1);
   s.taxi = plot->add_subcommand("taxi", "Taxi reward heat maps with the greedy policy's arrows");
@@ -356,12 +359,11 @@ PlotCommands::PlotCommands(CLI::App& app) : state_(std::make_unique<State>()) {
     sub->add_option("--out", s.out, "SVG file to write")->required();
     sub->add_option("--title", s.title, "figure title");
   }
+  return state;
 }
 
-PlotCommands::~PlotCommands() = default;
-
-std::optional<int> PlotCommands::Run() {
-  State& s = *state_;
+std::optional<int> PlotState::RunParsed() {
+  PlotState& s = *this;
   if (s.taxi->parsed()) return s.RunTaxi();
   if (s.surface->parsed()) return s.RunSurface();
   if (s.curves->parsed()) return s.RunCurves();

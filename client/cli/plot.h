@@ -17,27 +17,17 @@
 #define CRIRL_CLIENT_CLI_PLOT_H_
 
 #include <memory>
-#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "absl/status/status.h"
+#include "client/cli/command_group.h"
 
 namespace crirl::cli {
 
-class PlotCommands {
- public:
-  explicit PlotCommands(CLI::App& app);
-  ~PlotCommands();
-  PlotCommands(const PlotCommands&) = delete;
-  PlotCommands& operator=(const PlotCommands&) = delete;
-  std::optional<int> Run();
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
-};
+// Registers the subcommands above on `app` (which must outlive the group).
+std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app);
 
 // The curves of `metric` in an eval curves.csv (iteration,<m>_mean,
 // <m>_ci_low,<m>_ci_high,...) as an SVG line plot with bands. InvalidArgument

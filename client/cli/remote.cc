@@ -620,7 +620,9 @@ class Runner {
 
 }  // namespace
 
-struct RemoteCommands::State {
+struct RemoteState final : CommandGroup {
+  std::optional<int> RunParsed() override;
+
   CommonArgs upload_common, submit_common, status_common, watch_common, result_common,
       list_common, cancel_common, eval_common, run_common;
   UploadArgs upload, run_upload;
@@ -644,8 +646,9 @@ struct RemoteCommands::State {
   int RunRun();
 };
 
-RemoteCommands::RemoteCommands(CLI::App& app) : state_(std::make_unique<State>()) {
-  State& s = *state_;
+std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
+  auto state = std::make_unique<RemoteState>();
+  RemoteState& s = *state;
   s.upload_cmd = app.add_subcommand("upload", "Upload a trajectory CSV to a crirl_server");
   AddUpload(s.upload_cmd, &s.upload);
   s.upload_cmd->add_flag("--quiet", s.upload.quiet, "print only the dataset id");
@@ -708,12 +711,11 @@ RemoteCommands::RemoteCommands(CLI::App& app) : state_(std::make_unique<State>()
       ->check(CLI::NonNegativeNumber);
   s.run_cmd->add_flag("--quiet", s.run_upload.quiet, "no progress, only the summary");
   AddCommon(s.run_cmd, &s.run_common);
+  return state;
 }
 
-RemoteCommands::~RemoteCommands() = default;
-
-std::optional<int> RemoteCommands::Run() {
-  State& s = *state_;
+std::optional<int> RemoteState::RunParsed() {
+  RemoteState& s = *this;
   if (s.upload_cmd->parsed()) return s.RunUpload();
   if (s.submit_cmd->parsed()) return s.RunSubmit();
   if (s.status_cmd->parsed()) return s.RunStatus();
@@ -726,7 +728,7 @@ std::optional<int> RemoteCommands::Run() {
   return std::nullopt;
 }
 
-int RemoteCommands::State::RunUpload() {
+int RemoteState::RunUpload() {
   Runner r(upload_common);
   int local_exit = 0;
   absl::StatusOr<client::UploadResult> up = r.Upload(upload, &local_exit);
@@ -744,7 +746,7 @@ int RemoteCommands::State::RunUpload() {
   return 0;
 }
 
-int RemoteCommands::State::RunSubmit() {
+int RemoteState::RunSubmit() {
   Runner r(submit_common);
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
@@ -760,7 +762,7 @@ int RemoteCommands::State::RunSubmit() {
   return 0;
 }
 
-int RemoteCommands::State::RunStatus() {
+int RemoteState::RunStatus() {
   Runner r(status_common);
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
@@ -774,17 +776,17 @@ int RemoteCommands::State::RunStatus() {
   return 0;
 }
 
-int RemoteCommands::State::RunWatch() {
+int RemoteState::RunWatch() {
   Runner r(watch_common);
   return r.WatchToEnd(watch_job, /*quiet_lines=*/false);
 }
 
-int RemoteCommands::State::RunResult() {
+int RemoteState::RunResult() {
   Runner r(result_common);
   return r.WriteResult(result_job, result, /*json_to_out=*/true);
 }
 
-int RemoteCommands::State::RunList() {
+int RemoteState::RunList() {
   Runner r(list_common);
   client::ListJobsQuery q;
   if (!list.state.empty()) {
@@ -826,7 +828,7 @@ int RemoteCommands::State::RunList() {
   return 0;
 }
 
-int RemoteCommands::State::RunCancel() {
+int RemoteState::RunCancel() {
   Runner r(cancel_common);
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
@@ -837,7 +839,7 @@ int RemoteCommands::State::RunCancel() {
   return 0;
 }
 
-int RemoteCommands::State::RunEval() {
+int RemoteState::RunEval() {
   if (!eval_model.empty()) return RunRewardEvalModel(eval_model, eval_points, eval_out);
   if (eval_job.empty()) {
     std::cerr << "crirl: error: reward eval needs --job J (remote) or --model M (local)\n";
@@ -877,7 +879,7 @@ int RemoteCommands::State::RunEval() {
   return 0;
 }
 
-int RemoteCommands::State::RunRun() {
+int RemoteState::RunRun() {
   Runner r(run_common);
   const auto start = std::chrono::steady_clock::now();
   // Validate the spec flags before sending anything.

@@ -20,28 +20,15 @@
 #define CRIRL_CLIENT_CLI_REMOTE_H_
 
 #include <memory>
-#include <optional>
 
 #include <CLI/CLI.hpp>
 
+#include "client/cli/command_group.h"
+
 namespace crirl::cli {
 
-class RemoteCommands {
- public:
-  // Registers the remote subcommands on `app` (which must outlive this).
-  explicit RemoteCommands(CLI::App& app);
-  ~RemoteCommands();
-  RemoteCommands(const RemoteCommands&) = delete;
-  RemoteCommands& operator=(const RemoteCommands&) = delete;
-
-  // After app.parse(): runs the remote subcommand that was parsed and
-  // returns its exit code, or nullopt when none of them was parsed.
-  std::optional<int> Run();
-
- private:
-  struct State;
-  std::unique_ptr<State> state_;
-};
+// Registers the subcommands above on `app` (which must outlive the group).
+std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app);
 
 }  // namespace crirl::cli
 
