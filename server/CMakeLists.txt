@@ -10,6 +10,7 @@ add_library(crirl_jobs STATIC
   jobs/job_manager.cc
   jobs/job_memory.cc
   jobs/job_store.cc
+  jobs/lease_table.cc
   jobs/pg_job_store.cc
   jobs/reward_evaluator.cc
   jobs/sqlite_job_store.cc)

@@ -1,5 +1,6 @@
 #include "server/jobs/job_store.h"
 
+#include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 
 namespace crirl::jobs {
@@ -18,6 +19,18 @@ v1::JobEvent MakeJobEvent(const v1::Job& job, int64_t sequence, const std::strin
   event.set_message(message);
   event.set_summary_json(summary_json);
   return event;
+}
+
+absl::Status CheckNextSequence(const v1::JobEvent& event, int64_t last) {
+  if (event.sequence() == last) {
+    return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
+                                                 event.job_id(), "' already exists"));
+  }
+  if (event.sequence() != last + 1) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "event sequence ", event.sequence(), " for job '", event.job_id(), "', expected ", last + 1));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace crirl::jobs

@@ -70,6 +70,11 @@ struct ClaimedJob {
 v1::JobEvent MakeJobEvent(const v1::Job& job, int64_t sequence, const std::string& message,
                           const std::string& summary_json);
 
+// The sequence rule of every store's AppendEvent, given the job's last
+// stored sequence (0 before the first event): OK for last + 1,
+// ALREADY_EXISTS for last (a retried append), FAILED_PRECONDITION otherwise.
+absl::Status CheckNextSequence(const v1::JobEvent& event, int64_t last);
+
 // Which tenant's rows a call sees. A tenant scope sees the rows whose
 // `tenant` field equals it; All() (the admin role, and the job runner) sees
 // every tenant's. tenant() is the caller's own tenant in both cases: new

@@ -657,15 +657,7 @@ absl::Status PgJobStore::AppendEvent(const v1::JobEvent& event) {
       return absl::NotFoundError(absl::StrCat("job '", event.job_id(), "' not found"));
     }
     const int64_t last = txn.exec_prepared1("last_seq", event.job_id())[0].as<int64_t>();
-    if (event.sequence() == last) {
-      return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
-                                                   event.job_id(), "' already exists"));
-    }
-    if (event.sequence() != last + 1) {
-      return absl::FailedPreconditionError(absl::StrCat("event sequence ", event.sequence(),
-                                                        " for job '", event.job_id(),
-                                                        "', expected ", last + 1));
-    }
+    CRIRL_RETURN_IF_ERROR(CheckNextSequence(event, last));
     txn.exec_prepared0("insert_event", event.job_id(), event.sequence(),
                        Bytes(convert::SerializeDeterministic(event)));
     txn.commit();

@@ -621,14 +621,7 @@ absl::StatusOr<int64_t> SqliteJobStore::LastSequenceLocked(const std::string& jo
 absl::Status SqliteJobStore::AppendEventLocked(const v1::JobEvent& event) {
   const std::string bytes = convert::SerializeDeterministic(event);
   CRIRL_ASSIGN_OR_RETURN(const int64_t last, LastSequenceLocked(event.job_id()));
-  if (event.sequence() == last) {
-    return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
-                                                 event.job_id(), "' already exists"));
-  }
-  if (event.sequence() != last + 1) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "event sequence ", event.sequence(), " for job '", event.job_id(), "', expected ", last + 1));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckNextSequence(event, last));
   auto q = stmts_->insert_event.Use();
   q.Bind(1, event.job_id()).Bind(2, event.sequence()).BindBlob(3, bytes);
   return q.Run();
@@ -693,19 +686,8 @@ absl::StatusOr<v1::Job> SqliteJobStore::UpdateJob(const std::string& job_id,
   v1::Job job;
   CRIRL_RETURN_IF_ERROR(TransactionLocked([&]() -> absl::Status {
     CRIRL_ASSIGN_OR_RETURN(job, GetJobLocked(job_id));
-    if (update.fence != Fence::kNone) {
-      const auto held = leases_.find(job_id);
-      const bool running = job.state() == v1::JOB_STATE_RUNNING;
-      const bool expired = held == leases_.end() || held->second.expires <= absl::Now();
-      const int64_t token = held == leases_.end() ? 0 : held->second.token;
-      const bool ok = running && token == update.lease_token &&
-                      (update.fence == Fence::kLeaseHeld ? !expired : expired);
-      if (!ok) {
-        return absl::FailedPreconditionError(
-            absl::StrCat("lease ", update.lease_token, " of job '", job_id, "' lost (",
-                         running ? "claimed again or expired" : "job no longer running", ")"));
-      }
-    }
+    CRIRL_RETURN_IF_ERROR(leases_.CheckFence(job_id, job.state() == v1::JOB_STATE_RUNNING,
+                                             update.fence, update.lease_token));
     std::string message = update.message;
     if (!update.mutate(&job, &message)) return absl::OkStatus();
     CRIRL_RETURN_IF_ERROR(PutJobLocked(job));
@@ -716,7 +698,7 @@ absl::StatusOr<v1::Job> SqliteJobStore::UpdateJob(const std::string& job_id,
     return absl::OkStatus();
   }));
   // After the commit, so a rolled-back write keeps the lease.
-  if (job.state() != v1::JOB_STATE_RUNNING) leases_.erase(job_id);
+  if (job.state() != v1::JOB_STATE_RUNNING) leases_.Release(job_id);
   return job;
 }
 
@@ -740,23 +722,15 @@ absl::StatusOr<std::optional<ClaimedJob>> SqliteJobStore::ClaimJob(const std::st
     claimed = ClaimedJob{std::move(job), Lease{}};
     return absl::OkStatus();
   }));
-  if (claimed.has_value()) {
-    claimed->lease = Lease{claimed->job.job_id(), ++last_token_};
-    leases_[claimed->lease.job_id] = HeldLease{claimed->lease.token, absl::Now() + ttl};
-  }
+  if (claimed.has_value()) claimed->lease = leases_.Grant(claimed->job.job_id(), ttl);
   return claimed;
 }
 
 absl::StatusOr<bool> SqliteJobStore::RenewLease(const Lease& lease, absl::Duration ttl) {
   absl::MutexLock lock(&mu_);
-  const auto held = leases_.find(lease.job_id);
-  if (held == leases_.end() || held->second.token != lease.token ||
-      held->second.expires <= absl::Now()) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("lease ", lease.token, " of job '", lease.job_id, "' lost"));
-  }
+  CRIRL_RETURN_IF_ERROR(leases_.CheckLive(lease));
   CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetJobLocked(lease.job_id));
-  held->second.expires = absl::Now() + ttl;
+  leases_.Extend(lease.job_id, ttl);
   return job.cancel_requested();
 }
 
@@ -769,13 +743,7 @@ absl::StatusOr<std::vector<Lease>> SqliteJobStore::ListExpiredLeases(int32_t lim
   while (static_cast<int32_t>(out.size()) < limit) {
     CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
     if (!row) break;
-    const std::string id = q.Text(0);
-    const auto held = leases_.find(id);
-    if (held == leases_.end()) {
-      out.push_back(Lease{id, 0});
-    } else if (held->second.expires <= now) {
-      out.push_back(Lease{id, held->second.token});
-    }
+    if (std::optional<Lease> expired = leases_.Expired(q.Text(0), now)) out.push_back(*expired);
   }
   return out;
 }

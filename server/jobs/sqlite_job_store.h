@@ -53,6 +53,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/lease_table.h"
 
 struct sqlite3;
 
@@ -153,12 +154,7 @@ class SqliteJobStore : public JobStore {
   sqlite3* db_ ABSL_GUARDED_BY(mu_) = nullptr;
   std::unique_ptr<Statements> stmts_ ABSL_GUARDED_BY(mu_);
 
-  struct HeldLease {
-    int64_t token = 0;
-    absl::Time expires;
-  };
-  std::map<std::string, HeldLease> leases_ ABSL_GUARDED_BY(mu_);
-  int64_t last_token_ ABSL_GUARDED_BY(mu_) = 0;
+  LeaseTable leases_ ABSL_GUARDED_BY(mu_);
   int lock_fd_ ABSL_GUARDED_BY(mu_) = -1;
 };
 

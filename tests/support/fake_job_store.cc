@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
+#include "core/status_macros.h"
 
 namespace crirl::testutil {
 
@@ -156,15 +157,7 @@ absl::Status FakeJobStore::AppendEvent(const v1::JobEvent& event) {
   }
   std::vector<v1::JobEvent>& events = events_[event.job_id()];
   const int64_t last = events.empty() ? 0 : events.back().sequence();
-  if (event.sequence() == last) {
-    return absl::AlreadyExistsError(absl::StrCat("event ", event.sequence(), " of job '",
-                                                 event.job_id(), "' already exists"));
-  }
-  if (event.sequence() != last + 1) {
-    return absl::FailedPreconditionError(absl::StrCat("event sequence ", event.sequence(),
-                                                      " for job '", event.job_id(),
-                                                      "', expected ", last + 1));
-  }
+  CRIRL_RETURN_IF_ERROR(jobs::CheckNextSequence(event, last));
   events.push_back(event);
   return absl::OkStatus();
 }
@@ -236,17 +229,8 @@ absl::StatusOr<v1::Job> FakeJobStore::UpdateJob(const std::string& job_id,
   absl::MutexLock lock(&mu_);
   auto it = jobs_.find(job_id);
   if (it == jobs_.end()) return absl::NotFoundError(absl::StrCat("job '", job_id, "' not found"));
-  if (update.fence != jobs::Fence::kNone) {
-    const auto held = leases_.find(job_id);
-    const bool running = it->second.state() == v1::JOB_STATE_RUNNING;
-    const bool expired = held == leases_.end() || held->second.expires <= absl::Now();
-    const int64_t token = held == leases_.end() ? 0 : held->second.token;
-    if (!running || token != update.lease_token ||
-        (update.fence == jobs::Fence::kLeaseHeld ? expired : !expired)) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("lease ", update.lease_token, " of job '", job_id, "' lost"));
-    }
-  }
+  CRIRL_RETURN_IF_ERROR(leases_.CheckFence(job_id, it->second.state() == v1::JOB_STATE_RUNNING,
+                                           update.fence, update.lease_token));
   v1::Job job = it->second;
   std::string message = update.message;
   if (!update.mutate(&job, &message)) return job;
@@ -256,7 +240,7 @@ absl::StatusOr<v1::Job> FakeJobStore::UpdateJob(const std::string& job_id,
   if (absl::Status st = AppendNextLocked(job, message, update.summary_json); !st.ok()) return st;
   it->second = job;
   if (update.result != nullptr) results_[job_id] = *update.result;
-  if (job.state() != v1::JOB_STATE_RUNNING) leases_.erase(job_id);
+  if (job.state() != v1::JOB_STATE_RUNNING) leases_.Release(job_id);
   return job;
 }
 
@@ -273,21 +257,15 @@ absl::StatusOr<std::optional<jobs::ClaimedJob>> FakeJobStore::ClaimJob(
     claimed.mutable_start_time()->set_nanos(static_cast<int32_t>(ns % 1000000000));
     if (absl::Status st = AppendNextLocked(claimed, message, ""); !st.ok()) return st;
     job = claimed;
-    leases_[id] = HeldLease{++last_token_, absl::Now() + ttl};
-    return std::optional<jobs::ClaimedJob>(jobs::ClaimedJob{claimed, jobs::Lease{id, last_token_}});
+    return std::optional<jobs::ClaimedJob>(jobs::ClaimedJob{claimed, leases_.Grant(id, ttl)});
   }
   return std::optional<jobs::ClaimedJob>();
 }
 
 absl::StatusOr<bool> FakeJobStore::RenewLease(const jobs::Lease& lease, absl::Duration ttl) {
   absl::MutexLock lock(&mu_);
-  const auto held = leases_.find(lease.job_id);
-  if (held == leases_.end() || held->second.token != lease.token ||
-      held->second.expires <= absl::Now()) {
-    return absl::FailedPreconditionError(
-        absl::StrCat("lease ", lease.token, " of job '", lease.job_id, "' lost"));
-  }
-  held->second.expires = absl::Now() + ttl;
+  CRIRL_RETURN_IF_ERROR(leases_.CheckLive(lease));
+  leases_.Extend(lease.job_id, ttl);
   return jobs_[lease.job_id].cancel_requested();
 }
 
@@ -297,11 +275,8 @@ absl::StatusOr<std::vector<jobs::Lease>> FakeJobStore::ListExpiredLeases(int32_t
   for (const auto& [id, job] : jobs_) {
     if (static_cast<int32_t>(out.size()) >= limit) break;
     if (job.state() != v1::JOB_STATE_RUNNING) continue;
-    const auto held = leases_.find(id);
-    if (held == leases_.end()) {
-      out.push_back(jobs::Lease{id, 0});
-    } else if (held->second.expires <= absl::Now()) {
-      out.push_back(jobs::Lease{id, held->second.token});
+    if (std::optional<jobs::Lease> expired = leases_.Expired(id, absl::Now())) {
+      out.push_back(*expired);
     }
   }
   return out;

@@ -15,6 +15,7 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/lease_table.h"
 
 namespace crirl::testutil {
 
@@ -59,16 +60,11 @@ class FakeJobStore final : public jobs::JobStore {
   absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override;
 
  private:
-  struct HeldLease {
-    int64_t token = 0;
-    absl::Time expires;
-  };
   // Appends the next event of a job (mu_ held).
   absl::Status AppendNextLocked(const v1::Job& job, const std::string& message,
                                 const std::string& summary_json)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  std::map<std::string, HeldLease> leases_ ABSL_GUARDED_BY(mu_);
-  int64_t last_token_ ABSL_GUARDED_BY(mu_) = 0;
+  jobs::LeaseTable leases_ ABSL_GUARDED_BY(mu_);
 
   struct Dataset {
     v1::DatasetInfo info;
