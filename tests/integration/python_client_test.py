@@ -26,7 +26,7 @@ ADDRESS = sys.argv[2]
 import grpc  # noqa: E402
 from crirl.v1 import crirl_pb2 as pb  # noqa: E402
 from crirl.v1 import crirl_pb2_grpc as pb_grpc  # noqa: E402
-from checks import check, finish  # noqa: E402
+from checks import check, run  # noqa: E402
 
 NUM_STATES, NUM_ACTIONS, EPISODES, HORIZON = 3, 2, 20, 10
 TIMEOUT = 60
@@ -199,10 +199,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except grpc.RpcError as e:
-        check("rpc", False, f"{e.code()}: {e.details()}")
-    except Exception as e:  # noqa: BLE001
-        check("exception", False, repr(e))
-    finish()
+    run(main)

@@ -20,7 +20,7 @@ import numpy as np
 import crirl
 from crirl import Client, formats
 from crirl.v1 import crirl_pb2 as pb
-from checks import check, finish
+from checks import check, run
 
 FIXTURES, ADDRESS = sys.argv[1], sys.argv[2]
 
@@ -126,12 +126,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except grpc.RpcError as e:
-        check("rpc", False, f"{e.code()}: {e.details()}")
-    except Exception as e:  # noqa: BLE001
-        import traceback
-        traceback.print_exc()
-        check("exception", False, repr(e))
-    finish()
+    run(main)
