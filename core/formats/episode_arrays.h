@@ -25,6 +25,15 @@ struct NumericArray {
   bool integral = false;
   int64_t rows() const { return shape.empty() ? 0 : shape[0]; }
   int64_t cols() const { return shape.size() < 2 ? 1 : shape[1]; }
+  // Rows [begin, end), same rank and columns.
+  NumericArray Rows(int64_t begin, int64_t end) const {
+    NumericArray s;
+    s.integral = integral;
+    s.shape = shape;
+    s.shape[0] = end - begin;
+    s.values.assign(values.begin() + begin * cols(), values.begin() + end * cols());
+    return s;
+  }
 };
 
 // One episode of T steps. `label` names it in messages, e.g.

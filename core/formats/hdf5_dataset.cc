@@ -333,14 +333,6 @@ absl::StatusOr<std::vector<RawEpisode>> ReadD4rl(hid_t root, const std::string& 
     }
     *slot = std::move(*a);
   }
-  auto slice = [](const NumericArray& a, int64_t begin, int64_t end) {
-    NumericArray s;
-    s.integral = a.integral;
-    s.shape = a.shape;
-    s.shape[0] = end - begin;
-    s.values.assign(a.values.begin() + begin * a.cols(), a.values.begin() + end * a.cols());
-    return s;
-  };
   std::vector<RawEpisode> episodes;
   int64_t begin = 0;
   for (int64_t i = 0; i < n; ++i) {
@@ -353,9 +345,9 @@ absl::StatusOr<std::vector<RawEpisode>> ReadD4rl(hid_t root, const std::string& 
     e.actions_label = source + ":actions";
     e.rewards_label = source + ":rewards";
     e.observations_offset = e.actions_offset = e.rewards_offset = begin;
-    e.observations = slice(*obs, begin, i + 1);
-    e.actions = slice(*acts, begin, i + 1);
-    if (rews.has_value()) e.rewards = slice(*rews, begin, i + 1);
+    e.observations = obs->Rows(begin, i + 1);
+    e.actions = acts->Rows(begin, i + 1);
+    if (rews.has_value()) e.rewards = rews->Rows(begin, i + 1);
     e.terminated = term;
     episodes.push_back(std::move(e));
     begin = i + 1;

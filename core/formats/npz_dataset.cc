@@ -67,15 +67,6 @@ absl::StatusOr<std::optional<NumericArray>> Member(zip_t* zip, const std::string
   return std::optional<NumericArray>(std::move(*a));
 }
 
-NumericArray Slice(const NumericArray& a, int64_t begin, int64_t end) {
-  NumericArray s;
-  s.integral = a.integral;
-  s.shape = a.shape;
-  s.shape[0] = end - begin;
-  s.values.assign(a.values.begin() + begin * a.cols(), a.values.begin() + end * a.cols());
-  return s;
-}
-
 }  // namespace
 
 absl::StatusOr<TrajectoryData> ReadNpzDataset(const std::string& path, const DatasetReadOptions& options) {
@@ -145,9 +136,9 @@ absl::StatusOr<TrajectoryData> ReadNpzDataset(const std::string& path, const Dat
     e.rewards_label = path + ":rews.npy";
     e.observations_offset = begin + i;
     e.actions_offset = e.rewards_offset = begin;
-    e.observations = Slice(obs, begin + i, end + i + 1);
-    e.actions = Slice(acts, begin, end);
-    if (m["rews"].has_value()) e.rewards = Slice(*m["rews"], begin, end);
+    e.observations = obs.Rows(begin + i, end + i + 1);
+    e.actions = acts.Rows(begin, end);
+    if (m["rews"].has_value()) e.rewards = m["rews"]->Rows(begin, end);
     e.terminated = terminal.values[i] != 0;
     episodes.push_back(std::move(e));
     begin = end;

@@ -84,6 +84,18 @@ class ServerTest : public ::testing::Test {
   }
   std::string DbPath() const { return (dir_ / "crirl.db").string(); }
 
+  // A server on DbPath() and a client of it; either is null (with a test
+  // failure) when it cannot start. The client goes before the server.
+  struct Connected {
+    std::unique_ptr<TestServer> server;
+    std::unique_ptr<Client> client;
+  };
+  Connected StartAndConnect() const {
+    Connected out{TestServer::Start(DbPath()), nullptr};
+    if (out.server != nullptr) out.client = out.server->Connect();
+    return out;
+  }
+
   // Uploads the Taxi data; the dataset id.
   static std::string UploadTaxi(Client& c) {
     auto up = c.UploadFinite(Taxi().data, TaxiUpload());
@@ -106,9 +118,7 @@ class ServerTest : public ::testing::Test {
 };
 
 TEST_F(ServerTest, ReuploadingTheSameDataReturnsTheSameIdNotCreated) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
 
   std::vector<std::pair<int64_t, int64_t>> progress;
@@ -137,9 +147,7 @@ TEST_F(ServerTest, ReuploadingTheSameDataReturnsTheSameIdNotCreated) {
 }
 
 TEST_F(ServerTest, JobResultEqualsInProcessSolveAndEvaluateMatchesTable) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   const std::string dataset_id = UploadTaxi(*c);
   ASSERT_FALSE(dataset_id.empty());
@@ -202,9 +210,7 @@ TEST_F(ServerTest, JobResultEqualsInProcessSolveAndEvaluateMatchesTable) {
 }
 
 TEST_F(ServerTest, BadHeaderIsInvalidArgumentNamingTheField) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   FiniteDataset bad = Taxi().data;
   bad.gamma = 1.5;
@@ -220,9 +226,7 @@ TEST_F(ServerTest, BadHeaderIsInvalidArgumentNamingTheField) {
 }
 
 TEST_F(ServerTest, UnknownIdsAreNotFound) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   EXPECT_THAT(c->GetJob("job-0000000000000000").status(), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(c->GetResult("job-0000000000000000").status(), StatusIs(absl::StatusCode::kNotFound));
@@ -303,9 +307,7 @@ TEST_F(ServerTest, DatasetOverTheSizeLimitIsResourceExhausted) {
 }
 
 TEST_F(ServerTest, ListJobsPagesThroughAllJobs) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   const std::string dataset_id = UploadTaxi(*c);
   ASSERT_FALSE(dataset_id.empty());
@@ -370,9 +372,7 @@ TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
   std::string job_id;
   Matrix table;
   {
-    auto server = TestServer::Start(DbPath());
-    ASSERT_NE(server, nullptr);
-    auto c = server->Connect();
+    auto [server, c] = StartAndConnect();
     ASSERT_NE(c, nullptr);
     const std::string dataset_id = UploadTaxi(*c);
     auto job = c->Submit(TaxiSpec(dataset_id));
@@ -384,9 +384,7 @@ TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
     table = result->table;
     server->Stop();
   }
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   auto job = c->GetJob(job_id);
   ASSERT_TRUE(job.ok()) << job.status();
@@ -405,9 +403,7 @@ TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
 // server -> the kNN reward model in the result and EvaluateReward on it equal
 // the in-process computation.
 TEST_F(ServerTest, ContinuousJobReturnsTheKnnModelAndEvaluatesRemotely) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   const Matrix sigma = Matrix::Constant(1, 1, 1.0);
   auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/5, /*seed=*/4);
