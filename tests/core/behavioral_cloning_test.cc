@@ -18,6 +18,7 @@
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
@@ -228,12 +229,6 @@ TEST(BehavioralCloning, WeightsActAsRepetitions) {
   EXPECT_LT((a->theta - b->theta).norm(), 1e-8);
   EXPECT_NEAR(policy->Probabilities(a->theta, 0)(0), 0.75, 1e-3);
   EXPECT_NEAR(policy->Probabilities(a->theta, 1)(0), 0.5, 1e-9);
-}
-
-void ExpectInvalid(const absl::StatusOr<BcResult>& fit, const std::string& field) {
-  ASSERT_FALSE(fit.ok()) << "expected an error naming " << field;
-  EXPECT_THAT(fit.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << fit.status();
-  EXPECT_THAT(fit.status().message(), HasSubstr(field));
 }
 
 TEST(BehavioralCloning, RejectsEmptySamples) {

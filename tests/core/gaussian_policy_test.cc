@@ -19,6 +19,7 @@
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::RandomMatrix;
 using ::crirl::testutil::RandomVector;
 using ::crirl::testutil::StatusIs;
@@ -501,11 +502,6 @@ TEST(GaussianBcTest, FitsFromContinuousDataset) {
 
 // ---------------------------------------------------------------------------
 // Errors
-
-void ExpectInvalid(const absl::Status& status, const std::string& field) {
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << status;
-  EXPECT_THAT(status.message(), HasSubstr(field)) << status;
-}
 
 TEST(GaussianPolicyErrorsTest, LinearCreateRejectsBadCovarianceAndDims) {
   Matrix not_spd(2, 2);

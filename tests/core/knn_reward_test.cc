@@ -21,6 +21,7 @@
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::RandomMatrix;
 using ::crirl::testutil::RandomVector;
 using ::crirl::testutil::StatusIs;
@@ -411,11 +412,6 @@ TEST(KnnRewardModelTest, CopiesAndRebuildsFromFieldsEvaluateIdentically) {
 
 // ---------------------------------------------------------------------------
 // Errors
-
-void ExpectInvalid(const absl::Status& status, const std::string& field) {
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << status;
-  EXPECT_THAT(status.message(), HasSubstr(field)) << status;
-}
 
 TEST(KnnRewardModelErrorsTest, CreateRejectsBadSupport) {
   const Matrix s = RandomMatrix(4, 2, 1), a = RandomMatrix(4, 1, 2);

@@ -133,6 +133,19 @@ internal::IsOkAndHoldsMatcher<std::decay_t<InnerMatcher>> IsOkAndHolds(InnerMatc
       std::forward<InnerMatcher>(inner));
 }
 
+// Expects INVALID_ARGUMENT with `part` (e.g. the field's name) in the message.
+inline void ExpectInvalid(const absl::Status& status, const std::string& part) {
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << status;
+  EXPECT_THAT(std::string(status.message()), ::testing::HasSubstr(part)) << status;
+}
+
+// Asserts an error, then ExpectInvalid(result.status(), part).
+template <typename T>
+void ExpectInvalid(const absl::StatusOr<T>& result, const std::string& part) {
+  ASSERT_FALSE(result.ok()) << "expected an error naming " << part;
+  ExpectInvalid(result.status(), part);
+}
+
 // Asserts InvalidArgument with every one of `parts` in the message.
 template <typename T>
 void ExpectInvalid(const absl::StatusOr<T>& result, std::initializer_list<const char*> parts) {

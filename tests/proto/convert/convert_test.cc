@@ -31,6 +31,7 @@
 namespace crirl::convert {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::IsOkAndHolds;
 using ::crirl::testutil::StatusIs;
 
@@ -130,11 +131,6 @@ const TaxiData& Taxi() {
     return d;
   }();
   return *data;
-}
-
-void ExpectInvalid(const absl::Status& st, const std::string& field) {
-  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument)) << st;
-  EXPECT_THAT(std::string(st.message()), HasSubstr(field));
 }
 
 // First Add error of a builder on `header` fed `chunk`.
