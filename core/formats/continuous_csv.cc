@@ -199,10 +199,7 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
                                                              std::string_view source,
                                                              const ContinuousCsvOptions& options) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
   CRIRL_ASSIGN_OR_RETURN(
       const Header header,
       ParseHeader(source, reader.line_number(), reader.text(), {true, true, true, true},
@@ -370,10 +367,7 @@ absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset,
 absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view source,
                                             const PointsCsvOptions& options) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
   const int64_t header_line = reader.line_number();
   CRIRL_ASSIGN_OR_RETURN(const Header header,
                          ParseHeader(source, header_line, reader.text(),

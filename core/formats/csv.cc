@@ -49,10 +49,7 @@ std::optional<TrajectoryColumn> TrajectoryColumnByName(std::string_view name) {
 absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     std::istream& in, std::string_view source, const TrajectoryCsvOptions& options) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
 
   // Header.
   const int64_t header_line = reader.line_number();
@@ -247,10 +244,7 @@ absl::Status WriteFiniteTrajectories(const FiniteDataset& dataset, const std::st
 absl::StatusOr<Matrix> ReadStateFeatures(std::istream& in, std::string_view source,
                                          int32_t expected_num_states) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
   const int64_t header_line = reader.line_number();
   std::vector<std::string> header;
   for (std::string_view name : SplitFields(reader.text())) header.emplace_back(name);

@@ -128,6 +128,14 @@ inline absl::Status FileError(std::string_view source, std::string_view what) {
   return absl::InvalidArgumentError(absl::StrCat(Av(source), ": ", Av(what)));
 }
 
+// Advances `reader` to the first content line (the header): the read
+// error, or FileError "no data rows (the file is empty)" when there is none.
+inline absl::Status ReadHeaderLine(LineReader& reader, std::string_view source) {
+  if (reader.Next()) return absl::OkStatus();
+  if (absl::Status st = reader.status(source); !st.ok()) return st;
+  return FileError(source, "no data rows (the file is empty)");
+}
+
 // Parses a decimal integer (optional sign). On failure returns the reason.
 inline std::optional<std::string> ParseInt64(std::string_view text, int64_t* value) {
   std::string_view digits = text;
