@@ -7,6 +7,7 @@
 #include <map>
 
 #include "core/continuous_crirl.h"
+#include "bench/bench_util.h"
 #include "core/envs/lqg.h"
 
 namespace crirl {
@@ -16,14 +17,7 @@ const ContinuousDataset& Data(int episodes) {
   static std::map<int, ContinuousDataset>* cache = new std::map<int, ContinuousDataset>();
   auto it = cache->find(episodes);
   if (it != cache->end()) return it->second;
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  auto gain = lqg::OptimalGain(spec);
-  lqg::SamplingOptions so;
-  so.num_episodes = episodes;
-  so.seed = 1;
-  auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Constant(1, 1, 1.0), so);
-  if (!data.ok()) std::abort();
-  return cache->emplace(episodes, std::move(*data)).first->second;
+  return cache->emplace(episodes, bench::SampleLqg1D(episodes)).first->second;
 }
 
 void BM_SolveContinuousLqg1D(benchmark::State& state) {

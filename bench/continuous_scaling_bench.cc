@@ -3,39 +3,27 @@
 // RSS. Run one size per process for a meaningful peak (bench/run.sh does):
 //   build/bench/continuous_scaling_bench --benchmark_filter='/10000$'
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 
 #include <cstdlib>
 #include <map>
 #include <string>
 
 #include "core/continuous_crirl.h"
+#include "bench/bench_util.h"
 #include "core/envs/lqg.h"
 
 namespace crirl {
 namespace {
 
-double PeakRssMiB() {
-  struct rusage usage;
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB
-}
-
 void BM_SolveContinuousLqg(benchmark::State& state) {
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  auto gain = lqg::OptimalGain(spec);
-  lqg::SamplingOptions so;
-  so.num_episodes = static_cast<int32_t>(state.range(0));
-  so.seed = 1;
-  auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Constant(1, 1, 1.0), so);
-  if (!data.ok()) std::abort();
+  const ContinuousDataset data = bench::SampleLqg1D(static_cast<int32_t>(state.range(0)));
   ContinuousCrIrlOptions o;
   o.covariance = Matrix::Constant(1, 1, 1.0);
   o.max_reduced_samples = int64_t{1} << 30;
   std::map<std::string, double> phases;
   double projector_seconds = 0.0;
   for (auto _ : state) {
-    auto r = SolveContinuous(*data, o);
+    auto r = SolveContinuous(data, o);
     if (!r.ok()) {
       state.SkipWithError(std::string(r.status().message()).c_str());
       return;
@@ -44,8 +32,8 @@ void BM_SolveContinuousLqg(benchmark::State& state) {
     if (r->summary.projector.has_value()) projector_seconds = r->summary.projector->seconds;
   }
   state.counters["projector_s"] = projector_seconds;
-  state.counters["samples"] = static_cast<double>(data->NumSteps());
-  state.counters["peak_rss_MiB"] = PeakRssMiB();
+  state.counters["samples"] = static_cast<double>(data.NumSteps());
+  state.counters["peak_rss_MiB"] = bench::PeakRssMiB();
   for (const char* p : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select", "diagnostics",
                         "extension"})
     state.counters[std::string(p) + "_s"] = phases[p];

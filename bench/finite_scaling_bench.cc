@@ -3,13 +3,13 @@
 // the per-episode reference it replaced (docs/benchmarks.md, issue 13).
 // Run: build/bench/finite_scaling_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 
 #include <cstdlib>
 #include <map>
 #include <memory>
 #include <string>
 
+#include "bench/bench_util.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
@@ -18,12 +18,6 @@
 
 namespace crirl {
 namespace {
-
-double PeakRssMiB() {
-  struct rusage usage;
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB
-}
 
 const FiniteDataset& Data(int episodes) {
   static auto* cache = new std::map<int, std::unique_ptr<FiniteDataset>>();
@@ -60,7 +54,7 @@ void BM_SolveFiniteTaxi(benchmark::State& state) {
     phases = r->summary.seconds;
   }
   state.counters["steps"] = static_cast<double>(data.NumSteps());
-  state.counters["peak_rss_MiB"] = PeakRssMiB();
+  state.counters["peak_rss_MiB"] = bench::PeakRssMiB();
   for (const char* p : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select", "diagnostics"})
     state.counters[std::string(p) + "_s"] = phases[p];
 }

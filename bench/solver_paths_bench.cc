@@ -4,7 +4,6 @@
 //   build/bench/solver_paths_bench taxi 100 reduced
 //   build/bench/solver_paths_bench lqg 1000 reduced     (1000 x 100 = 1e5 samples)
 // bench/solver_paths.sh runs the whole table. Prints one JSON object.
-#include <sys/resource.h>
 
 #include <chrono>
 #include <cstdio>
@@ -12,6 +11,7 @@
 #include <map>
 #include <string>
 
+#include "bench/bench_util.h"
 #include "core/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/lqg.h"
@@ -22,19 +22,13 @@
 namespace crirl {
 namespace {
 
-double PeakRssMiB() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: KiB
-}
-
 void Print(const char* domain, int episodes, const CrIrlSummary& s, double wall) {
   std::printf("{\"domain\": \"%s\", \"episodes\": %d, \"samples\": %lld, \"pairs\": %d, "
               "\"solver\": \"%s\", \"eco_r_dimension\": %d, \"wall_seconds\": %.3f, "
               "\"peak_rss_mib\": %.1f, \"phases\": {",
               domain, episodes, static_cast<long long>(s.num_steps), s.num_pairs,
               std::string(SolverPathName(s.solver)).c_str(), s.eco_r.dimension, wall,
-              PeakRssMiB());
+              bench::PeakRssMiB());
   bool first = true;
   for (const auto& [phase, sec] : s.seconds) {
     std::printf("%s\"%s\": %.4f", first ? "" : ", ", phase.c_str(), sec);
@@ -84,18 +78,13 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (domain == "lqg") {
-    const lqg::LqgSpec spec = lqg::Spec1D();
-    auto gain = lqg::OptimalGain(spec);
-    lqg::SamplingOptions so;
-    so.num_episodes = episodes;
-    so.seed = 1;
-    auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Constant(1, 1, 1.0), so);
+    const ContinuousDataset data = bench::SampleLqg1D(episodes);
     ContinuousCrIrlOptions o;
     o.covariance = Matrix::Constant(1, 1, 1.0);
     o.solver = *path;
     o.max_samples = int64_t{1} << 40;
     const auto start = std::chrono::steady_clock::now();
-    auto r = SolveContinuous(*data, o);
+    auto r = SolveContinuous(data, o);
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!r.ok()) {

@@ -1,0 +1,40 @@
+// What the benchmarks share: the process's peak memory and the 1D LQG
+// expert data (thesis 5.3, Table 5.1) they time.
+#ifndef CRIRL_BENCH_BENCH_UTIL_H_
+#define CRIRL_BENCH_BENCH_UTIL_H_
+
+#include <sys/resource.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <utility>
+
+#include "core/continuous_dataset.h"
+#include "core/envs/lqg.h"
+
+namespace crirl::bench {
+
+// Peak resident set size of this process in MiB (Linux reports KiB).
+inline double PeakRssMiB() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
+// `episodes` 1D LQG episodes of the optimal gain with sigma^2 = 1, seed 1;
+// aborts on error (a benchmark has no one to report to).
+inline ContinuousDataset SampleLqg1D(int32_t episodes) {
+  const lqg::LqgSpec spec = lqg::Spec1D();
+  auto gain = lqg::OptimalGain(spec);
+  if (!gain.ok()) std::abort();
+  lqg::SamplingOptions so;
+  so.num_episodes = episodes;
+  so.seed = 1;
+  auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Constant(1, 1, 1.0), so);
+  if (!data.ok()) std::abort();
+  return *std::move(data);
+}
+
+}  // namespace crirl::bench
+
+#endif  // CRIRL_BENCH_BENCH_UTIL_H_
