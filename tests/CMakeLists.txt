@@ -62,53 +62,48 @@ add_test(NAME architecture.layering
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/architecture/layering_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(architecture.layering PROPERTIES LABELS architecture)
 
+# An end-to-end script test: integration.<name> runs
+# `bash integration/<name>_test.sh ARGS...`, label integration, TIMEOUT
+# seconds when given (else CTest's default).
+function(crirl_add_script_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "ARGS" ${ARGN})
+  add_test(NAME integration.${name}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/${name}_test.sh ${ARG_ARGS})
+  set_tests_properties(integration.${name} PROPERTIES LABELS integration)
+  if(ARG_TIMEOUT)
+    set_tests_properties(integration.${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  endif()
+endfunction()
+
 # End-to-end CLI tests on real files (exit codes and messages).
-add_test(NAME integration.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.sh
-  $<TARGET_FILE:crirl>)
-set_tests_properties(integration.cli PROPERTIES LABELS integration)
+crirl_add_script_test(cli ARGS $<TARGET_FILE:crirl>)
 # Real server binary on port 0, driven by the crirl CLI (remote subcommands).
-add_test(NAME integration.remote_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/remote_cli_test.sh
-  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
-set_tests_properties(integration.remote_cli PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(remote_cli TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # SIGKILL mid-job, restart on the same store: every job resumes and matches an uninterrupted run.
-add_test(NAME integration.restart COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/restart_test.sh
-  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
-set_tests_properties(integration.restart PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(restart TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Python client (stubs generated at test time with protoc + grpc_python_plugin).
-add_test(NAME integration.python_client COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_client_test.sh
-  ${PROJECT_SOURCE_DIR}/proto $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
-set_tests_properties(integration.python_client PROPERTIES LABELS integration TIMEOUT 120)
+crirl_add_script_test(python_client TIMEOUT 120
+  ARGS ${PROJECT_SOURCE_DIR}/proto $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Server flags: --help, --version, kebab-case with snake_case aliases, exit 2 on bad flags.
-add_test(NAME integration.server_flags COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/server_flags_test.sh
-  $<TARGET_FILE:crirl_server> ${PROJECT_VERSION})
-set_tests_properties(integration.server_flags PROPERTIES LABELS integration TIMEOUT 60)
+crirl_add_script_test(server_flags TIMEOUT 60 ARGS $<TARGET_FILE:crirl_server> ${PROJECT_VERSION})
 # The crirl Python package (client/python): offline pip install, readers, Client on a real server.
 if(TARGET crirl_python)
-  add_test(NAME integration.python_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_package_test.sh
-    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl_server>)
-  set_tests_properties(integration.python_package PROPERTIES LABELS integration TIMEOUT 300)
+  crirl_add_script_test(python_package TIMEOUT 300
+    ARGS ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl_server>)
 endif()
 # Continuous data through upload/run/submit/result --model/reward eval --job; store management.
-add_test(NAME integration.continuous_remote_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/continuous_remote_cli_test.sh
-  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
-set_tests_properties(integration.continuous_remote_cli PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(continuous_remote_cli TIMEOUT 300
+  ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Trajectory formats through the CLI (convert, solve on HDF5/npz/JSONL, --column, broken files, plot).
-add_test(NAME integration.formats_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/formats_cli_test.sh
-  $<TARGET_FILE:crirl> ${PROJECT_SOURCE_DIR})
-set_tests_properties(integration.formats_cli PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(formats_cli TIMEOUT 300 ARGS $<TARGET_FILE:crirl> ${PROJECT_SOURCE_DIR})
 # Uploads over 4 MiB (chunked) and the --max-dataset-mb limit.
-add_test(NAME integration.large_upload COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/large_upload_test.sh
-  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
-set_tests_properties(integration.large_upload PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(large_upload TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # One server per port (no SO_REUSEPORT) and the Prometheus /metrics endpoint.
-add_test(NAME integration.ports_metrics COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/ports_metrics_test.sh
-  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
-set_tests_properties(integration.ports_metrics PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(ports_metrics TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Replicas on one PostgreSQL: kill -9 of one of two during 20 jobs; a
 # partitioned replica whose lease expired does not overwrite the takeover.
-add_test(NAME integration.replicas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/replicas_test.sh
-  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server> ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh
-  ${CRIRL_PG_STATE_DIR})
+crirl_add_script_test(replicas ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>
+  ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.sh ${CRIRL_PG_STATE_DIR})
 # RUN_SERIAL: it runs PostgreSQL and three servers on 2 s leases; alone it
 # keeps the lease timing away from other tests' CPU load. (Its jobs are tr-heu
 # so that a job outlasts its submission: the cause of "replica A never ran a
@@ -116,13 +111,8 @@ add_test(NAME integration.replicas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/inte
 set_tests_properties(integration.replicas PROPERTIES LABELS "integration;postgres" TIMEOUT 900 RUN_SERIAL TRUE
   FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77)
 # Continuous CLI end to end: lqg generate -> solve -> reward eval --model.
-add_test(NAME integration.continuous_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/continuous_cli_test.sh
-  $<TARGET_FILE:crirl>)
-set_tests_properties(integration.continuous_cli PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(continuous_cli TIMEOUT 300 ARGS $<TARGET_FILE:crirl>)
 # Thesis chapter-5 experiments (--quick) and the evaluator on server jobs.
-add_test(NAME integration.experiment COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/experiment_test.sh
-  $<TARGET_FILE:crirl>)
-set_tests_properties(integration.experiment PROPERTIES LABELS integration TIMEOUT 1500)
-add_test(NAME integration.eval_remote COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/eval_remote_test.sh
-  $<TARGET_FILE:crirl> $<TARGET_FILE:crirl-eval> $<TARGET_FILE:crirl_server> $<TARGET_FILE:continuous_remote>)
-set_tests_properties(integration.eval_remote PROPERTIES LABELS integration TIMEOUT 300)
+crirl_add_script_test(experiment TIMEOUT 1500 ARGS $<TARGET_FILE:crirl>)
+crirl_add_script_test(eval_remote TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl-eval>
+  $<TARGET_FILE:crirl_server> $<TARGET_FILE:continuous_remote>)
