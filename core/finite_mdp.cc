@@ -43,15 +43,7 @@ absl::Status ValidateStateActionMatrix(const FiniteMdp& mdp, ConstMatrixRef m,
         name, ": has shape ", m.rows(), "x", m.cols(), ", expected num_states x ",
         "num_actions = ", mdp.num_states, "x", mdp.num_actions));
   }
-  for (Eigen::Index s = 0; s < m.rows(); ++s) {
-    for (Eigen::Index a = 0; a < m.cols(); ++a) {
-      if (!std::isfinite(m(s, a))) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            name, "(", s, ", ", a, "): ", m(s, a), " is not finite"));
-      }
-    }
-  }
-  return absl::OkStatus();
+  return CheckFiniteEntries(m, name);
 }
 
 // A stochastic policy: the right shape, entries in [0, 1], rows summing to 1.
@@ -229,14 +221,7 @@ absl::Status FiniteMdp::Validate() const {
         ", expected num_states x num_actions = ", num_states, "x",
         num_actions));
   }
-  for (int32_t s = 0; s < num_states; ++s) {
-    for (int32_t a = 0; a < num_actions; ++a) {
-      if (!std::isfinite(reward(s, a))) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "reward(", s, ", ", a, "): ", reward(s, a), " is not finite"));
-      }
-    }
-  }
+  CRIRL_RETURN_IF_ERROR(CheckFiniteEntries(reward, "reward"));
   if (initial.size() != num_states) {
     return absl::InvalidArgumentError(
         absl::StrCat("initial: has size ", initial.size(),

@@ -10,6 +10,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/types.h"
 
 namespace crirl {
 
@@ -24,6 +25,20 @@ inline absl::Status CheckPositiveFinite(double value, const char* field) {
   if (value > 0.0 && std::isfinite(value)) return absl::OkStatus();
   return absl::InvalidArgumentError(
       absl::StrCat(field, ": ", value, " is not a positive finite number"));
+}
+
+// "<field>(i, j): <value> is not finite" for the first non-finite entry,
+// row by row.
+inline absl::Status CheckFiniteEntries(ConstMatrixRef m, const char* field) {
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) {
+      if (!std::isfinite(m(i, j))) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(field, "(", i, ", ", j, "): ", m(i, j), " is not finite"));
+      }
+    }
+  }
+  return absl::OkStatus();
 }
 
 // A discount factor: "<field>: <value> is outside (0, 1]" unless 0 < value <= 1.

@@ -63,15 +63,7 @@ absl::Status CheckShape(ConstMatrixRef m, Eigen::Index rows, Eigen::Index cols,
     return absl::InvalidArgumentError(absl::StrCat(
         name, ": has ", m.cols(), " columns, expected ", cols_name, " = ", cols));
   }
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    for (Eigen::Index j = 0; j < m.cols(); ++j) {
-      if (!std::isfinite(m(i, j))) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            name, "(", i, ", ", j, "): ", m(i, j), " is not finite"));
-      }
-    }
-  }
-  return absl::OkStatus();
+  return CheckFiniteEntries(m, name);
 }
 
 // Symmetric, and its smallest eigenvalue >= 0 (strictly > 0 when
