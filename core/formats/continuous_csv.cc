@@ -310,17 +310,15 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
   if (dataset.episodes.empty()) return FileError(source, "no data rows (only a header)");
   close_episode();
 
-  if (absl::Status status = ValidateContinuousDataset(dataset); !status.ok()) {
-    return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
-  }
+  CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateContinuousDataset(dataset)));
   return dataset;
 }
 
 absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(const std::string& path,
                                                              const ContinuousCsvOptions& options) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadContinuousTrajectories(file, path, options);
+  return ReadFile(path, [&](std::istream& in) {
+    return ReadContinuousTrajectories(in, path, options);
+  });
 }
 
 absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset, std::ostream& out) {
@@ -414,9 +412,7 @@ absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view s
 
 absl::StatusOr<ContinuousPoints> ReadPoints(const std::string& path,
                                             const PointsCsvOptions& options) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadPoints(file, path, options);
+  return ReadFile(path, [&](std::istream& in) { return ReadPoints(in, path, options); });
 }
 
 absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,

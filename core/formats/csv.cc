@@ -192,17 +192,15 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     return FileError(source, "no data rows (only a header)");
   }
 
-  if (absl::Status status = ValidateDataset(dataset); !status.ok()) {
-    return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
-  }
+  CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateDataset(dataset)));
   return dataset;
 }
 
 absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(const std::string& path,
                                                      const TrajectoryCsvOptions& options) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadFiniteTrajectories(file, path, options);
+  return ReadFile(path, [&](std::istream& in) {
+    return ReadFiniteTrajectories(in, path, options);
+  });
 }
 
 absl::Status WriteFiniteTrajectories(const FiniteDataset& dataset, std::ostream& out) {
@@ -335,9 +333,9 @@ absl::StatusOr<Matrix> ReadStateFeatures(std::istream& in, std::string_view sour
 }
 
 absl::StatusOr<Matrix> ReadStateFeatures(const std::string& path, int32_t expected_num_states) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadStateFeatures(file, path, expected_num_states);
+  return ReadFile(path, [&](std::istream& in) {
+    return ReadStateFeatures(in, path, expected_num_states);
+  });
 }
 
 namespace {
@@ -431,9 +429,7 @@ absl::StatusOr<Vector> ReadTheta(std::istream& in, std::string_view source) {
 }
 
 absl::StatusOr<Vector> ReadTheta(const std::string& path) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadTheta(file, path);
+  return ReadFile(path, [&](std::istream& in) { return ReadTheta(in, path); });
 }
 
 absl::Status WriteTheta(ConstVectorRef theta, std::ostream& out) {
@@ -504,9 +500,7 @@ absl::StatusOr<StateActionPairs> ReadStateActionPairs(std::istream& in,
 }
 
 absl::StatusOr<StateActionPairs> ReadStateActionPairs(const std::string& path) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadStateActionPairs(file, path);
+  return ReadFile(path, [&](std::istream& in) { return ReadStateActionPairs(in, path); });
 }
 
 }  // namespace crirl::io

@@ -22,6 +22,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -253,6 +254,22 @@ inline absl::Status OpenForReading(const std::string& path, std::ifstream* file)
                                             saved != 0 ? std::strerror(saved) : "failed"));
   }
   return absl::OkStatus();
+}
+
+// The file form of a stream reader: opens `path` (OpenForReading) and
+// returns read(stream).
+template <typename ReadFn>
+auto ReadFile(const std::string& path, ReadFn read)
+    -> decltype(read(std::declval<std::istream&>())) {
+  std::ifstream file;
+  if (absl::Status st = OpenForReading(path, &file); !st.ok()) return st;
+  return read(file);
+}
+
+// `status` with "<source>: " before its message; OK stays OK.
+inline absl::Status PrefixSource(std::string_view source, const absl::Status& status) {
+  if (status.ok()) return status;
+  return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
 }
 
 template <typename WriteFn>
