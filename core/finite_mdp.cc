@@ -12,6 +12,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl {
 namespace {
@@ -42,15 +43,7 @@ absl::Status ValidateStateActionMatrix(const FiniteMdp& mdp, ConstMatrixRef m,
         name, ": has shape ", m.rows(), "x", m.cols(), ", expected num_states x ",
         "num_actions = ", mdp.num_states, "x", mdp.num_actions));
   }
-  for (Eigen::Index s = 0; s < m.rows(); ++s) {
-    for (Eigen::Index a = 0; a < m.cols(); ++a) {
-      if (!std::isfinite(m(s, a))) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            name, "(", s, ", ", a, "): ", m(s, a), " is not finite"));
-      }
-    }
-  }
-  return absl::OkStatus();
+  return CheckFiniteEntries(m, name);
 }
 
 // A stochastic policy: the right shape, entries in [0, 1], rows summing to 1.
@@ -191,19 +184,10 @@ int32_t SampleIndex(std::mt19937_64& rng, int32_t n, WeightAt weight_at) {
 }  // namespace
 
 absl::Status FiniteMdp::Validate() const {
-  if (num_states <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_states: ", num_states, " is not positive"));
-  }
-  if (num_actions <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_actions: ", num_actions, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_states, "num_states"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_actions, "num_actions"));
   // Written as `!(...)` so that NaN fails too.
-  if (!(gamma > 0.0 && gamma <= 1.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("gamma: ", gamma, " is outside (0, 1]"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckDiscount(gamma));
   const int64_t num_pairs = static_cast<int64_t>(num_states) * num_actions;
   if (static_cast<int64_t>(transitions.size()) != num_pairs) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -237,14 +221,7 @@ absl::Status FiniteMdp::Validate() const {
         ", expected num_states x num_actions = ", num_states, "x",
         num_actions));
   }
-  for (int32_t s = 0; s < num_states; ++s) {
-    for (int32_t a = 0; a < num_actions; ++a) {
-      if (!std::isfinite(reward(s, a))) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "reward(", s, ", ", a, "): ", reward(s, a), " is not finite"));
-      }
-    }
-  }
+  CRIRL_RETURN_IF_ERROR(CheckFiniteEntries(reward, "reward"));
   if (initial.size() != num_states) {
     return absl::InvalidArgumentError(
         absl::StrCat("initial: has size ", initial.size(),
@@ -291,26 +268,14 @@ absl::Status FiniteMdp::Validate() const {
 }
 
 absl::Status ValueIterationOptions::Validate() const {
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "tolerance: ", tolerance, " is not a positive finite number"));
-  }
-  if (max_iterations <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_iterations: ", max_iterations, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(tolerance, "tolerance"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(max_iterations, "max_iterations"));
   return absl::OkStatus();
 }
 
 absl::Status SamplingOptions::Validate() const {
-  if (num_episodes <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_episodes: ", num_episodes, " is not positive"));
-  }
-  if (horizon <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("horizon: ", horizon, " is not positive"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(num_episodes, "num_episodes"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(horizon, "horizon"));
   return absl::OkStatus();
 }
 

@@ -199,10 +199,7 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
                                                              std::string_view source,
                                                              const ContinuousCsvOptions& options) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
   CRIRL_ASSIGN_OR_RETURN(
       const Header header,
       ParseHeader(source, reader.line_number(), reader.text(), {true, true, true, true},
@@ -313,17 +310,15 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
   if (dataset.episodes.empty()) return FileError(source, "no data rows (only a header)");
   close_episode();
 
-  if (absl::Status status = ValidateContinuousDataset(dataset); !status.ok()) {
-    return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
-  }
+  CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateContinuousDataset(dataset)));
   return dataset;
 }
 
 absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(const std::string& path,
                                                              const ContinuousCsvOptions& options) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadContinuousTrajectories(file, path, options);
+  return ReadFile(path, [&](std::istream& in) {
+    return ReadContinuousTrajectories(in, path, options);
+  });
 }
 
 absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset, std::ostream& out) {
@@ -370,10 +365,7 @@ absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset,
 absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view source,
                                             const PointsCsvOptions& options) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
   const int64_t header_line = reader.line_number();
   CRIRL_ASSIGN_OR_RETURN(const Header header,
                          ParseHeader(source, header_line, reader.text(),
@@ -420,9 +412,7 @@ absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view s
 
 absl::StatusOr<ContinuousPoints> ReadPoints(const std::string& path,
                                             const PointsCsvOptions& options) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadPoints(file, path, options);
+  return ReadFile(path, [&](std::istream& in) { return ReadPoints(in, path, options); });
 }
 
 absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,

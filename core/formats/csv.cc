@@ -49,10 +49,7 @@ std::optional<TrajectoryColumn> TrajectoryColumnByName(std::string_view name) {
 absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     std::istream& in, std::string_view source, const TrajectoryCsvOptions& options) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
 
   // Header.
   const int64_t header_line = reader.line_number();
@@ -195,17 +192,15 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     return FileError(source, "no data rows (only a header)");
   }
 
-  if (absl::Status status = ValidateDataset(dataset); !status.ok()) {
-    return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
-  }
+  CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateDataset(dataset)));
   return dataset;
 }
 
 absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(const std::string& path,
                                                      const TrajectoryCsvOptions& options) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadFiniteTrajectories(file, path, options);
+  return ReadFile(path, [&](std::istream& in) {
+    return ReadFiniteTrajectories(in, path, options);
+  });
 }
 
 absl::Status WriteFiniteTrajectories(const FiniteDataset& dataset, std::ostream& out) {
@@ -247,10 +242,7 @@ absl::Status WriteFiniteTrajectories(const FiniteDataset& dataset, const std::st
 absl::StatusOr<Matrix> ReadStateFeatures(std::istream& in, std::string_view source,
                                          int32_t expected_num_states) {
   LineReader reader(in);
-  if (!reader.Next()) {
-    CRIRL_RETURN_IF_ERROR(reader.status(source));
-    return FileError(source, "no data rows (the file is empty)");
-  }
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
   const int64_t header_line = reader.line_number();
   std::vector<std::string> header;
   for (std::string_view name : SplitFields(reader.text())) header.emplace_back(name);
@@ -341,9 +333,9 @@ absl::StatusOr<Matrix> ReadStateFeatures(std::istream& in, std::string_view sour
 }
 
 absl::StatusOr<Matrix> ReadStateFeatures(const std::string& path, int32_t expected_num_states) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadStateFeatures(file, path, expected_num_states);
+  return ReadFile(path, [&](std::istream& in) {
+    return ReadStateFeatures(in, path, expected_num_states);
+  });
 }
 
 namespace {
@@ -437,9 +429,7 @@ absl::StatusOr<Vector> ReadTheta(std::istream& in, std::string_view source) {
 }
 
 absl::StatusOr<Vector> ReadTheta(const std::string& path) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadTheta(file, path);
+  return ReadFile(path, [&](std::istream& in) { return ReadTheta(in, path); });
 }
 
 absl::Status WriteTheta(ConstVectorRef theta, std::ostream& out) {
@@ -510,9 +500,7 @@ absl::StatusOr<StateActionPairs> ReadStateActionPairs(std::istream& in,
 }
 
 absl::StatusOr<StateActionPairs> ReadStateActionPairs(const std::string& path) {
-  std::ifstream file;
-  CRIRL_RETURN_IF_ERROR(OpenForReading(path, &file));
-  return ReadStateActionPairs(file, path);
+  return ReadFile(path, [&](std::istream& in) { return ReadStateActionPairs(in, path); });
 }
 
 }  // namespace crirl::io

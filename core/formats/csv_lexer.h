@@ -22,6 +22,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -126,6 +127,14 @@ inline absl::Status FieldError(std::string_view source, int64_t line, size_t col
 
 inline absl::Status FileError(std::string_view source, std::string_view what) {
   return absl::InvalidArgumentError(absl::StrCat(Av(source), ": ", Av(what)));
+}
+
+// Advances `reader` to the first content line (the header): the read
+// error, or FileError "no data rows (the file is empty)" when there is none.
+inline absl::Status ReadHeaderLine(LineReader& reader, std::string_view source) {
+  if (reader.Next()) return absl::OkStatus();
+  if (absl::Status st = reader.status(source); !st.ok()) return st;
+  return FileError(source, "no data rows (the file is empty)");
 }
 
 // Parses a decimal integer (optional sign). On failure returns the reason.
@@ -245,6 +254,22 @@ inline absl::Status OpenForReading(const std::string& path, std::ifstream* file)
                                             saved != 0 ? std::strerror(saved) : "failed"));
   }
   return absl::OkStatus();
+}
+
+// The file form of a stream reader: opens `path` (OpenForReading) and
+// returns read(stream).
+template <typename ReadFn>
+auto ReadFile(const std::string& path, ReadFn read)
+    -> decltype(read(std::declval<std::istream&>())) {
+  std::ifstream file;
+  if (absl::Status st = OpenForReading(path, &file); !st.ok()) return st;
+  return read(file);
+}
+
+// `status` with "<source>: " before its message; OK stays OK.
+inline absl::Status PrefixSource(std::string_view source, const absl::Status& status) {
+  if (status.ok()) return status;
+  return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
 }
 
 template <typename WriteFn>

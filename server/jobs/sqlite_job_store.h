@@ -53,6 +53,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/lease_table.h"
 
 struct sqlite3;
 
@@ -135,6 +136,11 @@ class SqliteJobStore : public JobStore {
   absl::Status JobExistsLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::StatusOr<v1::Job> GetJobLocked(const std::string& id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status PutJobLocked(const v1::Job& job) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Runs `stmt` (put_job or insert_job) on the job's row: (id, tenant,
+  // request_id or NULL, dataset_id, state, info). ALREADY_EXISTS as SQLite
+  // says it; the callers word the message.
+  absl::Status WriteJobRowLocked(Statement& stmt, const v1::Job& job)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status AppendEventLocked(const v1::JobEvent& event) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::StatusOr<int64_t> LastSequenceLocked(const std::string& job_id)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -148,12 +154,7 @@ class SqliteJobStore : public JobStore {
   sqlite3* db_ ABSL_GUARDED_BY(mu_) = nullptr;
   std::unique_ptr<Statements> stmts_ ABSL_GUARDED_BY(mu_);
 
-  struct HeldLease {
-    int64_t token = 0;
-    absl::Time expires;
-  };
-  std::map<std::string, HeldLease> leases_ ABSL_GUARDED_BY(mu_);
-  int64_t last_token_ ABSL_GUARDED_BY(mu_) = 0;
+  LeaseTable leases_ ABSL_GUARDED_BY(mu_);
   int lock_fd_ ABSL_GUARDED_BY(mu_) = -1;
 };
 

@@ -20,19 +20,9 @@ import numpy as np
 import crirl
 from crirl import Client, formats
 from crirl.v1 import crirl_pb2 as pb
+from checks import check, run
 
 FIXTURES, ADDRESS = sys.argv[1], sys.argv[2]
-passed = failed = 0
-
-
-def check(name, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
-    return ok
 
 
 def chain(num_episodes=20, horizon=10, seed=7):
@@ -145,13 +135,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except grpc.RpcError as e:
-        check("rpc", False, f"{e.code()}: {e.details()}")
-    except Exception as e:  # noqa: BLE001
-        import traceback
-        traceback.print_exc()
-        check("exception", False, repr(e))
-    print(f"{passed} passed, {failed} failed")
-    sys.exit(0 if failed == 0 else 1)
+    run(main)

@@ -28,6 +28,7 @@
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/service/crirl_service.h"
+#include "tests/support/expert_data.h"
 #include "tests/support/taxi_fixture.h"
 #include "tests/support/test_server.h"
 #include "tests/support/status_matchers.h"
@@ -83,6 +84,18 @@ class ServerTest : public ::testing::Test {
   }
   std::string DbPath() const { return (dir_ / "crirl.db").string(); }
 
+  // A server on DbPath() and a client of it; either is null (with a test
+  // failure) when it cannot start. The client goes before the server.
+  struct Connected {
+    std::unique_ptr<TestServer> server;
+    std::unique_ptr<Client> client;
+  };
+  Connected StartAndConnect() const {
+    Connected out{TestServer::Start(DbPath()), nullptr};
+    if (out.server != nullptr) out.client = out.server->Connect();
+    return out;
+  }
+
   // Uploads the Taxi data; the dataset id.
   static std::string UploadTaxi(Client& c) {
     auto up = c.UploadFinite(Taxi().data, TaxiUpload());
@@ -105,9 +118,7 @@ class ServerTest : public ::testing::Test {
 };
 
 TEST_F(ServerTest, ReuploadingTheSameDataReturnsTheSameIdNotCreated) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
 
   std::vector<std::pair<int64_t, int64_t>> progress;
@@ -136,9 +147,7 @@ TEST_F(ServerTest, ReuploadingTheSameDataReturnsTheSameIdNotCreated) {
 }
 
 TEST_F(ServerTest, JobResultEqualsInProcessSolveAndEvaluateMatchesTable) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   const std::string dataset_id = UploadTaxi(*c);
   ASSERT_FALSE(dataset_id.empty());
@@ -201,9 +210,7 @@ TEST_F(ServerTest, JobResultEqualsInProcessSolveAndEvaluateMatchesTable) {
 }
 
 TEST_F(ServerTest, BadHeaderIsInvalidArgumentNamingTheField) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   FiniteDataset bad = Taxi().data;
   bad.gamma = 1.5;
@@ -219,9 +226,7 @@ TEST_F(ServerTest, BadHeaderIsInvalidArgumentNamingTheField) {
 }
 
 TEST_F(ServerTest, UnknownIdsAreNotFound) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   EXPECT_THAT(c->GetJob("job-0000000000000000").status(), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(c->GetResult("job-0000000000000000").status(), StatusIs(absl::StatusCode::kNotFound));
@@ -302,9 +307,7 @@ TEST_F(ServerTest, DatasetOverTheSizeLimitIsResourceExhausted) {
 }
 
 TEST_F(ServerTest, ListJobsPagesThroughAllJobs) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   const std::string dataset_id = UploadTaxi(*c);
   ASSERT_FALSE(dataset_id.empty());
@@ -369,9 +372,7 @@ TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
   std::string job_id;
   Matrix table;
   {
-    auto server = TestServer::Start(DbPath());
-    ASSERT_NE(server, nullptr);
-    auto c = server->Connect();
+    auto [server, c] = StartAndConnect();
     ASSERT_NE(c, nullptr);
     const std::string dataset_id = UploadTaxi(*c);
     auto job = c->Submit(TaxiSpec(dataset_id));
@@ -383,9 +384,7 @@ TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
     table = result->table;
     server->Stop();
   }
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
   auto job = c->GetJob(job_id);
   ASSERT_TRUE(job.ok()) << job.status();
@@ -404,18 +403,10 @@ TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
 // server -> the kNN reward model in the result and EvaluateReward on it equal
 // the in-process computation.
 TEST_F(ServerTest, ContinuousJobReturnsTheKnnModelAndEvaluatesRemotely) {
-  auto server = TestServer::Start(DbPath());
-  ASSERT_NE(server, nullptr);
-  auto c = server->Connect();
+  auto [server, c] = StartAndConnect();
   ASSERT_NE(c, nullptr);
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  auto gain = lqg::OptimalGain(spec);
-  ASSERT_TRUE(gain.ok()) << gain.status();
   const Matrix sigma = Matrix::Constant(1, 1, 1.0);
-  lqg::SamplingOptions so;
-  so.num_episodes = 5;
-  so.seed = 4;
-  auto data = lqg::SampleEpisodes(spec, *gain, sigma, so);
+  auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/5, /*seed=*/4);
   ASSERT_TRUE(data.ok()) << data.status();
   auto up = c->UploadContinuous(*data, {});
   ASSERT_TRUE(up.ok()) << up.status();
