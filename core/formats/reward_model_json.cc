@@ -307,8 +307,8 @@ Json ContinuousSummaryToJson(const CrIrlSummary& s) {
     const RbfPolicySummary& r = *s.rbf;
     j["policy"]["rbf"] = {{"centres_per_dim", r.centres_per_dim},
                           {"num_centres", r.num_centres},
-                          {"lower", VectorArray(r.lower)},
-                          {"upper", VectorArray(r.upper)},
+                          {"lower", VectorToJson(r.lower)},
+                          {"upper", VectorToJson(r.upper)},
                           {"width", r.width},
                           {"variance", r.variance},
                           {"bias", r.bias}};
