@@ -163,6 +163,11 @@ struct LqgValueStudyOptions {
   std::vector<int32_t> checkpoints = {100, 600};  // increasing; the last = iterations
   bool adam_bias_correction = true;
   uint64_t seed = 11;
+  // The return landscape J_psi(k) of every reward (true reward included) on
+  // the grid k = -1.2, -1.15, ..., 0 by Monte Carlo over this many episodes
+  // with common random numbers (0 = skip): where its maximiser lies and
+  // which way it slopes at k0 = -0.2, next to where the learner went.
+  int32_t landscape_episodes = 200;
   absl::Status Validate() const;
 };
 LqgValueStudyOptions QuickLqgValueStudy();

@@ -41,6 +41,40 @@ double Quantile(std::vector<double> v, double q) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
+// J_psi(k) = E[sum_t gamma^t psi(s_t, a_t)] of the 1D Gaussian policy
+// N(k s, s2) under `reward`, for each k of `grid`, by Monte Carlo over
+// `episodes` episodes of spec.horizon steps with common random numbers (the
+// same seed for every k, so differences between grid points are not noise
+// of the sampling). Used to tell a reward that is wrong far from the expert
+// (its maximiser is away from k*) from one whose learner went astray.
+absl::StatusOr<std::vector<double>> ReturnLandscape(const lqg::LqgSpec& spec,
+                                                    const BatchReward& reward, double s2,
+                                                    const std::vector<double>& grid,
+                                                    int32_t episodes, uint64_t seed) {
+  std::vector<double> out;
+  out.reserve(grid.size());
+  lqg::SamplingOptions so;
+  so.num_episodes = episodes;
+  so.seed = seed;
+  for (double k : grid) {
+    CRIRL_ASSIGN_OR_RETURN(ContinuousDataset data,
+                           lqg::SampleEpisodes(spec, Matrix::Constant(1, 1, k),
+                                               Matrix::Constant(1, 1, s2), so));
+    CRIRL_ASSIGN_OR_RETURN(Vector r, reward(data.StackedStates(), data.StackedActions()));
+    double total = 0.0;
+    int64_t row = 0;
+    for (const ContinuousEpisode& e : data.episodes) {
+      double discount = 1.0;
+      for (int64_t t = 0; t < e.num_steps(); ++t, ++row) {
+        total += discount * r(row);
+        discount *= spec.gamma;
+      }
+    }
+    out.push_back(total / episodes);
+  }
+  return out;
+}
+
 // The mean over runs of |k - k*| at each checkpoint.
 std::vector<double> ErrorsAt(const EvaluationResult& r, const std::vector<int32_t>& checkpoints) {
   std::vector<double> out;
@@ -56,6 +90,9 @@ absl::Status LqgValueStudyOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(sigma2, "sigma2"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(checkpoints, "checkpoints"));
+  if (landscape_episodes < 0) {
+    return absl::InvalidArgumentError("landscape_episodes: must be >= 0");
+  }
   if (sigma2.empty()) return absl::InvalidArgumentError("sigma2: empty");
   if (checkpoints.empty() || !std::is_sorted(checkpoints.begin(), checkpoints.end())) {
     return absl::InvalidArgumentError("checkpoints: must be non-empty and increasing");
@@ -80,6 +117,25 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
   const int32_t iterations = options.checkpoints.back();
   int32_t every = options.checkpoints.front();
   for (int32_t c : options.checkpoints) every = std::gcd(every, c);
+
+  // The landscape grid -1.2, -1.15, ..., 0 (index i = k / 0.05 + 24).
+  std::vector<double> grid;
+  for (int i = -24; i <= 0; ++i) grid.push_back(0.05 * i);
+  auto grid_at = [](double k) { return static_cast<size_t>(std::lround(k / 0.05) + 24); };
+  ExperimentTable landscape{"lqg_value_landscape",
+                            "1D LQG: each reward's return landscape J_psi(k) (Monte Carlo, "
+                            "common random numbers) per data set: its maximiser on the grid, "
+                            "its slope at k0 = -0.2, and where REINFORCE ended",
+                            {"sigma^2", "data seed", "reward", "argmax k", "slope at k0",
+                             "final k", "moved away"},
+                            {}};
+  ExperimentTable landscape_summary{
+      "lqg_value_landscape_summary",
+      "1D LQG: return landscapes over data sets (argmax of J_psi(k) on the grid; slope at "
+      "k0 = -0.2 from J(-0.25) - J(-0.15))",
+      {"sigma^2", "reward", "argmax k median [min, max]", "argmax within 0.1 of k*",
+       "slope at k0 towards k*", "moved away", "moved away with the slope at k0 away"},
+      {}};
 
   ExperimentReport rep;
   rep.name = "lqg-value";
@@ -113,6 +169,10 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
     std::vector<std::vector<std::vector<double>>> err(variants.size() + 1);
     std::vector<int32_t> failed(variants.size() + 1, 0), away(variants.size() + 1, 0);
     std::vector<double> bandwidths(variants.size(), 0.0);
+    // Per variant and data set: the landscape's maximiser, whether it rises
+    // from k0 towards k* (J(-0.25) > J(-0.15)), the final k, moved away.
+    std::vector<std::vector<double>> argmax(variants.size() + 1), final_k(variants.size() + 1);
+    std::vector<std::vector<int>> toward(variants.size() + 1), went_away(variants.size() + 1);
     for (int32_t d = 0; d < options.datasets; ++d) {
       lqg::SamplingOptions so;
       so.num_episodes = options.expert_episodes;
@@ -160,10 +220,24 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
                               SubProgress(progress, lo + v * width, lo + (v + 1) * width)));
         err[v].push_back(ErrorsAt(r, options.checkpoints));
         const MetricCurves* k = r.Find("k");
+        const double last_k = k->summary.mean(k->summary.mean.size() - 1);
         // Moved away: the final k is farther from k* than k0 was.
-        if (std::abs(k->summary.mean(k->summary.mean.size() - 1) - kstar) >
-            std::abs(-0.2 - kstar)) {
-          ++away[v];
+        const bool moved_away = std::abs(last_k - kstar) > std::abs(-0.2 - kstar);
+        if (moved_away) ++away[v];
+        if (options.landscape_episodes > 0) {
+          CRIRL_ASSIGN_OR_RETURN(
+              std::vector<double> j,
+              ReturnLandscape(spec, rewards[v], s2, grid, options.landscape_episodes,
+                              options.seed + static_cast<uint64_t>(d) * 1000 + 999));
+          argmax[v].push_back(grid[std::max_element(j.begin(), j.end()) - j.begin()]);
+          toward[v].push_back(j[grid_at(-0.25)] > j[grid_at(-0.15)] ? 1 : 0);
+          final_k[v].push_back(last_k);
+          went_away[v].push_back(moved_away ? 1 : 0);
+          landscape.rows.push_back(
+              {internal::EpsTag(s2), std::to_string(options.seed + static_cast<uint64_t>(d)),
+               v == 0 ? "true reward" : variants[v - 1].name, internal::Fmt(argmax[v].back()),
+               toward[v].back() ? "towards k*" : "away from k*", internal::Fmt(last_k),
+               moved_away ? "yes" : "no"});
         }
       }
       step += 1.0;
@@ -215,6 +289,28 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
                               away[v]);
       table.rows.push_back(std::move(row));
     }
+    for (size_t v = 0; options.landscape_episodes > 0 && v <= variants.size(); ++v) {
+      const std::string name = v == 0 ? "true reward" : variants[v - 1].name;
+      const size_t n = argmax[v].size();
+      if (n == 0) continue;
+      int32_t near = 0, up = 0, gone = 0, gone_down = 0;
+      for (size_t i = 0; i < n; ++i) {
+        near += std::abs(argmax[v][i] - kstar) <= 0.1 ? 1 : 0;
+        up += toward[v][i];
+        gone += went_away[v][i];
+        gone_down += went_away[v][i] && !toward[v][i] ? 1 : 0;
+      }
+      landscape_summary.rows.push_back(
+          {internal::EpsTag(s2), name,
+           absl::StrFormat("%.3g [%.3g, %.3g]", Quantile(argmax[v], 0.5),
+                           Quantile(argmax[v], 0.0), Quantile(argmax[v], 1.0)),
+           absl::StrFormat("%d / %zu", near, n), absl::StrFormat("%d / %zu", up, n),
+           absl::StrFormat("%d / %zu", gone, n), absl::StrFormat("%d / %d", gone_down, gone)});
+      rep.checks.emplace_back(absl::StrFormat("lqg_value.%s.sigma%g.argmax_near_kstar", name, s2),
+                              static_cast<double>(near) / n);
+      rep.checks.emplace_back(absl::StrFormat("lqg_value.%s.sigma%g.slope_towards", name, s2),
+                              static_cast<double>(up) / n);
+    }
     for (size_t v = 0; v < variants.size(); ++v) {
       if (variants[v].estimator == ValueEstimator::kAuthors) continue;
       rep.notes.push_back(absl::StrFormat("sigma^2 %g, %s: mean bandwidth %.4g", s2,
@@ -222,6 +318,10 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
     }
   }
   rep.tables.push_back(std::move(table));
+  if (options.landscape_episodes > 0) {
+    rep.tables.push_back(std::move(landscape_summary));
+    rep.tables.push_back(std::move(landscape));
+  }
   return rep;
 }
 

@@ -251,6 +251,40 @@ TEST(LqgExperiment, TablesAndCurvesOnOneVariance) {
   EXPECT_EQ(Figure(*r, "fig5_14_sigma2_1")->series.size(), 2u);  // 1NN with / without penalty
 }
 
+// The V-estimate study on one data set: the paired table and the return
+// landscapes. The true reward's Monte Carlo landscape must peak at the grid
+// point nearest k* = -0.615 (-0.6) and rise from k0 towards it; a CR-IRL
+// reward gets one landscape row per estimator.
+TEST(LqgValueStudy, TablesAndTheTrueRewardsLandscapePeakAtKStar) {
+  LqgValueStudyOptions o;
+  o.datasets = 1;
+  o.sigma2 = {1.0};
+  o.checkpoints = {5};
+  o.landscape_episodes = 40;
+  auto r = RunLqgValueStudy(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->tables.size(), 3u);
+  EXPECT_EQ(r->tables[0].id, "lqg_value_study");
+  EXPECT_EQ(r->tables[0].rows.size(), 5u);  // true reward + 4 estimators
+  EXPECT_EQ(r->tables[1].id, "lqg_value_landscape_summary");
+  EXPECT_EQ(r->tables[2].id, "lqg_value_landscape");
+  ASSERT_EQ(r->tables[2].rows.size(), 5u);
+  EXPECT_EQ(r->tables[2].rows[0][2], "true reward");
+  EXPECT_EQ(r->tables[2].rows[0][3], "-0.6");
+  EXPECT_EQ(Check(*r, "lqg_value.true reward.sigma1.argmax_near_kstar"), 1.0);
+  EXPECT_EQ(Check(*r, "lqg_value.true reward.sigma1.slope_towards"), 1.0);
+  const double cr = Check(*r, "lqg_value.kernel, median h.sigma1.argmax_near_kstar");
+  EXPECT_TRUE(cr == 0.0 || cr == 1.0);
+
+  o.landscape_episodes = 0;  // skipped: the paired table only
+  r = RunLqgValueStudy(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->tables.size(), 1u);
+  o.landscape_episodes = -1;
+  EXPECT_THAT(RunLqgValueStudy(o).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("landscape_episodes")));
+}
+
 TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
   CarExperimentOptions o;
   o.runs = 1;
