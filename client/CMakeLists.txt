@@ -15,6 +15,7 @@ add_library(crirl_cli_commands OBJECT
   cli/experiment.cc
   cli/plot.cc
   cli/remote.cc
+  cli/run_cache.cc
   cli/trajectory_input.cc)
 target_link_libraries(crirl_cli_commands PUBLIC crirl_client crirl_convert crirl_formats
   crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)

@@ -15,6 +15,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "client/cli/eval.h"
+#include "client/cli/run_cache.h"
 #include "core/formats/svg_plot.h"
 #include "core/experiments/experiments.h"
 
@@ -125,7 +126,7 @@ struct ExperimentState final : CommandGroup {
   std::string name, out, adam = "standard", policy = "rbf";
   std::vector<std::string> methods;
   std::vector<double> eps;
-  bool quick = false, quiet = false, model_free_only = false, no_sweep = false;
+  bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
   int runs = 0, iterations = 0, datasets = 0;
   uint64_t seed = 1;
   int Run();
@@ -174,6 +175,10 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
       ->check(CLI::IsMember({"rbf", "linear"}));
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
+  s.cmd->add_flag("--resume", s.resume,
+                  "taxi, lqg: reuse the learner runs kept under OUT/runs by an earlier "
+                  "(interrupted) invocation with the same settings; without it they are "
+                  "recomputed (and kept again)");
   s.cmd->add_flag("--quiet", s.quiet, "print nothing on success");
   return state;
 }
@@ -206,6 +211,9 @@ int ExperimentState::Run() {
       return true;
     };
   }
+  // Every learner run of taxi / lqg is kept as it finishes (run_cache.h),
+  // so an interrupted full-count run loses at most the unit in progress.
+  DirectoryRunCache cache((std::filesystem::path(out) / "runs").string(), resume);
   absl::StatusOr<eval::ExperimentReport> rep;
   if (name == "taxi") {
     eval::TaxiExperimentOptions o = quick ? eval::QuickTaxiExperiment() : eval::TaxiExperimentOptions{};
@@ -228,6 +236,7 @@ int ExperimentState::Run() {
       }
     }
     o.seed = seed;
+    o.cache = &cache;
     rep = eval::RunTaxiExperiment(o, progress);
   } else if (name == "lqg") {
     eval::LqgExperimentOptions o = quick ? eval::QuickLqgExperiment() : eval::LqgExperimentOptions{};
@@ -235,6 +244,7 @@ int ExperimentState::Run() {
     if (iterations > 0) o.iterations = iterations;
     o.adam_bias_correction = adam == "standard";
     o.seed = seed;
+    o.cache = &cache;
     rep = eval::RunLqgExperiment(o, progress);
   } else if (name == "lqg-value") {
     eval::LqgValueStudyOptions o =
@@ -286,6 +296,11 @@ int ExperimentState::Run() {
     }
     std::printf("wrote %zu figures (CSV + SVG), %zu tables, report.md, checks.json to %s\n",
                 rep->figures.size(), rep->tables.size(), out.c_str());
+    if (cache.reused() + cache.stored() > 0) {
+      std::printf("learner runs: %lld reused, %lld computed (kept under %s/runs)\n",
+                  static_cast<long long>(cache.reused()), static_cast<long long>(cache.stored()),
+                  out.c_str());
+    }
   }
   return 0;
 }

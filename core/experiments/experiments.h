@@ -25,6 +25,7 @@
 #define CRIRL_CORE_EXPERIMENTS_EXPERIMENTS_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -35,6 +36,7 @@
 #include "core/continuous_crirl.h"
 #include "core/continuous_dataset.h"
 #include "core/envs/lqg.h"
+#include "core/eval/evaluate.h"
 #include "core/eval/lqg_policy_gradient.h"
 #include "core/progress.h"
 #include "core/types.h"
@@ -62,6 +64,21 @@ absl::StatusOr<Method> ParseMethod(std::string_view name);
 std::vector<Method> TaxiMethods();
 // Every method of the LQG experiment (5.3), in table order.
 std::vector<Method> LqgMethods();
+
+// Learner results kept across invocations, so that an interrupted
+// full-count experiment resumes where it stopped (client/cli/experiment.cc
+// keeps them as one JSON file each under the output directory). The key
+// names the experiment, every setting the result depends on and the unit
+// of work (method, eps, ECO-R mode, data set, seeds), so a result is reused
+// only by a run that would compute it again identically (with the same
+// binary). Load: nullopt when absent or unreadable (the unit is recomputed);
+// a Store failure ends the experiment.
+class RunCache {
+ public:
+  virtual ~RunCache() = default;
+  virtual std::optional<EvaluationResult> Load(const std::string& key) = 0;
+  virtual absl::Status Store(const std::string& key, const EvaluationResult& result) = 0;
+};
 
 // One line of a figure: mean and 95% interval at each x.
 struct Series {
@@ -127,6 +144,9 @@ struct TaxiExperimentOptions {
   std::vector<int32_t> trajectory_counts = {10, 50, 100, 200};
   int32_t sensitivity_iterations = 200;
   uint64_t seed = 1;
+  // Borrowed; null = no caching. Units: one method's learner runs on one
+  // data set (Fig. 5.3-5.6).
+  RunCache* cache = nullptr;
   absl::Status Validate() const;
 };
 // The quick variant (about a minute on this machine).
@@ -144,6 +164,9 @@ struct LqgExperimentOptions {
   int32_t sensitivity_runs = 3;
   bool adam_bias_correction = true;  // the learner's Adam (see Taxi)
   uint64_t seed = 1;
+  // Borrowed; null = no caching. Units: one reward's learner runs per
+  // sigma^2 (Fig. 5.11-5.12).
+  RunCache* cache = nullptr;
   absl::Status Validate() const;
 };
 LqgExperimentOptions QuickLqgExperiment();

@@ -318,10 +318,24 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
                                  {kstar, kstar}, {kstar, kstar}, {kstar, kstar}, true});
     for (auto& [method, reward] : set.rewards) {
       const std::string name(MethodName(method));
-      CRIRL_ASSIGN_OR_RETURN(
-          EvaluationResult r,
-          EvaluateLqgReward(spec, reward, e,
-                            SubProgress(progress, step / total, (step + 0.2) / total)));
+      // Every setting the learner runs depend on (the expert data: seed,
+      // count and sigma^2; the reward's own settings are fixed here).
+      const std::string key = absl::StrFormat(
+          "lqg.v1|method=%s|sigma2=%.17g|expert_episodes=%d|data_seed=%llu|runs=%d|seed=%llu|"
+          "iterations=%d|episodes=%d|lr=%.17g|adam_bias_correction=%d|record_every=%d",
+          name, s2, options.expert_episodes, static_cast<unsigned long long>(options.seed),
+          e.runs, static_cast<unsigned long long>(e.seed), e.learner.iterations,
+          e.learner.episodes_per_iteration, e.learner.learning_rate,
+          e.learner.adam_bias_correction ? 1 : 0, e.record_every);
+      std::optional<EvaluationResult> cached;
+      if (options.cache != nullptr) cached = options.cache->Load(key);
+      if (!cached.has_value()) {
+        CRIRL_ASSIGN_OR_RETURN(
+            cached, EvaluateLqgReward(spec, reward, e,
+                                      SubProgress(progress, step / total, (step + 0.2) / total)));
+        if (options.cache != nullptr) CRIRL_RETURN_IF_ERROR(options.cache->Store(key, *cached));
+      }
+      const EvaluationResult& r = *cached;
       kfig.series.push_back(SeriesFrom(name, r, "k"));
       jfig.series.push_back(SeriesFrom(name, r, "return"));
       const Series& ks = kfig.series.back();

@@ -189,13 +189,43 @@ absl::StatusOr<EvaluationResult> EvaluateProduct(const FiniteProduct& p,
 // data-independent method) produce, then train with the learner seeds of
 // that data set; the runs are merged. nullopt (with a note) when a
 // non-essential method fails on some data set.
+// The cache key of one unit of EvaluateOverDatasets: every setting its
+// result depends on (data set d is sampled with seed `data_seed`).
+std::string UnitKey(const FiniteProducer& p, const taxi::Expert& expert, EcoRMode mode,
+                    const TaxiEvaluationOptions& o, int32_t expert_episodes, uint64_t data_seed) {
+  return absl::StrFormat(
+      "taxi.v1|method=%s|eps=%.17g|mode=%s|data=%s|expert_episodes=%d|learner=%s|runs=%d|"
+      "seed=%llu|iterations=%d|episodes=%d|lr=%.17g|adam_bias_correction=%d|eval_every=%d|"
+      "speed_fraction=%.17g",
+      MethodName(p.method), expert.eps,
+      p.depends_on_eco_r ? (mode == EcoRMode::kModelFree ? "model-free" : "model-based") : "-",
+      p.depends_on_data ? std::to_string(data_seed) : "-", expert_episodes,
+      FiniteLearnerName(o.learner), o.runs, static_cast<unsigned long long>(o.seed),
+      o.iterations, o.episodes_per_iteration, o.learning_rate, o.adam_bias_correction ? 1 : 0,
+      o.eval_every, o.speed_fraction);
+}
+
 absl::StatusOr<std::optional<EvaluationResult>> EvaluateOverDatasets(
     const FiniteProducer& p, const taxi::Expert& expert, const std::vector<FiniteDataset>& data,
-    EcoRMode mode, const TaxiEvaluationOptions& to, const ProgressCallback& progress,
-    std::vector<std::string>* notes) {
+    EcoRMode mode, const TaxiEvaluationOptions& to, const TaxiExperimentOptions& options,
+    const ProgressCallback& progress, std::vector<std::string>* notes) {
   const int32_t num_sets = p.depends_on_data ? static_cast<int32_t>(data.size()) : 1;
   std::vector<EvaluationResult> parts;
   for (int32_t d = 0; d < num_sets; ++d) {
+    TaxiEvaluationOptions o = to;
+    if (p.depends_on_data) {
+      o.seed = to.seed + static_cast<uint64_t>(d) * static_cast<uint64_t>(to.runs);
+    } else {
+      o.runs = to.runs * static_cast<int32_t>(data.size());
+    }
+    const std::string key = UnitKey(p, expert, mode, o, options.expert_episodes,
+                                    options.seed + static_cast<uint64_t>(d));
+    if (options.cache != nullptr) {
+      if (std::optional<EvaluationResult> hit = options.cache->Load(key); hit.has_value()) {
+        parts.push_back(std::move(*hit));
+        continue;
+      }
+    }
     absl::StatusOr<FiniteProduct> produced = p.produce(TaxiInput{&expert, &data[d], mode});
     if (!produced.ok() && !Essential(p.method)) {
       notes->push_back(absl::StrFormat("eps %g, %s ECO-R, data set %d: %s failed: %s", expert.eps,
@@ -205,17 +235,12 @@ absl::StatusOr<std::optional<EvaluationResult>> EvaluateOverDatasets(
       return std::optional<EvaluationResult>();
     }
     if (!produced.ok()) return produced.status();
-    TaxiEvaluationOptions o = to;
-    if (p.depends_on_data) {
-      o.seed = to.seed + static_cast<uint64_t>(d) * static_cast<uint64_t>(to.runs);
-    } else {
-      o.runs = to.runs * static_cast<int32_t>(data.size());
-    }
     CRIRL_ASSIGN_OR_RETURN(
         EvaluationResult r,
         EvaluateProduct(*produced, o,
                         SubProgress(progress, static_cast<double>(d) / num_sets,
                                     static_cast<double>(d + 1) / num_sets)));
+    if (options.cache != nullptr) CRIRL_RETURN_IF_ERROR(options.cache->Store(key, r));
     parts.push_back(std::move(r));
   }
   CRIRL_ASSIGN_OR_RETURN(EvaluationResult merged, internal::MergeRuns(std::move(parts)));
@@ -351,7 +376,7 @@ absl::StatusOr<ExperimentReport> RunTaxiExperiment(const TaxiExperimentOptions& 
         if (r == nullptr) {
           const double lo = (done + static_cast<double>(pi) / producers.size()) / steps;
           const double hi = (done + static_cast<double>(pi + 1) / producers.size()) / steps;
-          CRIRL_ASSIGN_OR_RETURN(fresh, EvaluateOverDatasets(p, expert, datasets, mode, to,
+          CRIRL_ASSIGN_OR_RETURN(fresh, EvaluateOverDatasets(p, expert, datasets, mode, to, options,
                                                              SubProgress(progress, lo, hi),
                                                              &rep.notes));
           if (!fresh.has_value()) continue;

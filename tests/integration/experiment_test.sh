@@ -55,6 +55,20 @@ cr30=$(value "fig5_3_eps0.1.CR-IRL.return_at30" "$A"); tr30=$(value "fig5_3_eps0
 echo "taxi authors' Adam eps 0.1, return after 30 iterations: CR-IRL $cr30 true $tr30"
 holds "taxi-fig5_3-crirl-faster" "$cr30 > $tr30 + 20"
 
+# Resuming (--resume): the same command reuses every learner run kept under
+# OUT/runs (the true reward once, CR-IRL per data set) and writes the same
+# numbers; a damaged entry is recomputed, not trusted.
+cp "$A" "$dir/taxi_adam_first.json"
+adam_cmd=("$CRIRL" experiment taxi --runs 2 --iterations 30 --eps 0.1 --methods "true reward,CR-IRL"
+  --model-free-only --no-sweep --adam no-bias-correction --resume --out "$dir/taxi_adam")
+check taxi-resume 0 "learner runs: 2 reused, 0 computed" -- "${adam_cmd[@]}"
+check taxi-resume-identical 0 "" -- cmp "$dir/taxi_adam_first.json" "$A"
+check taxi-runs-kept 0 "2" -- sh -c "ls '$dir/taxi_adam/runs' | grep -c '\.json\$'"
+victim=$(ls "$dir/taxi_adam/runs"/*.json | head -1)
+head -c 100 "$victim" > "$victim.cut" && mv "$victim.cut" "$victim"
+check taxi-resume-damaged 0 "learner runs: 1 reused, 1 computed" -- "${adam_cmd[@]}"
+check taxi-resume-damaged-identical 0 "" -- cmp "$dir/taxi_adam_first.json" "$A"
+
 check lqg 0 "" -- "$CRIRL" experiment lqg --quick --quiet --out "$dir/lqg"
 check lqg-table52 0 "Table 5.2" -- cat "$dir/lqg/report.md"
 check lqg-table-thesis 0 "-0.7514 ± 55.45" -- cat "$dir/lqg/table5_2.csv"

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -174,6 +175,62 @@ TEST(TaxiExperiment, DatasetsMultiplyTheRunsAndCheckpointsAreReported) {
               Check(*r, "fig5_3_eps0.1.CR-IRL.final_return"), 1e-12);
   // BC's two policies (one per data set) differ, so its interval is open.
   EXPECT_LT(f->series[1].lower.back(), f->series[1].upper.back());
+}
+
+// An in-memory RunCache (the CLI's keeps files; run_cache.h).
+class MemoryRunCache : public RunCache {
+ public:
+  std::optional<EvaluationResult> Load(const std::string& key) override {
+    ++loads;
+    for (const auto& [k, r] : entries) {
+      if (k == key) {
+        ++hits;
+        return r;
+      }
+    }
+    return std::nullopt;
+  }
+  absl::Status Store(const std::string& key, const EvaluationResult& r) override {
+    entries.emplace_back(key, r);
+    return absl::OkStatus();
+  }
+  std::vector<std::pair<std::string, EvaluationResult>> entries;
+  int loads = 0, hits = 0;
+};
+
+// Resuming from the cache gives the same report as computing; each unit
+// (method x data set; the data-independent true reward once) is stored
+// once under its own key, and a changed setting misses the cache.
+TEST(TaxiExperiment, ARunCacheResumesToTheSameReport) {
+  TaxiExperimentOptions o;
+  o.runs = 1;
+  o.datasets = 2;
+  o.iterations = 10;
+  o.eval_every = 5;
+  o.expert_episodes = 30;
+  o.eps = {0.1};
+  o.model_based = false;
+  o.trajectory_counts = {};
+  o.methods = {Method::kTrueReward, Method::kCrIrl};
+  MemoryRunCache cache;
+  o.cache = &cache;
+  auto first = RunTaxiExperiment(o);
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_EQ(cache.hits, 0);
+  ASSERT_EQ(cache.entries.size(), 3u);  // true reward once, CR-IRL per data set
+  EXPECT_NE(cache.entries[1].first, cache.entries[2].first);
+  auto resumed = RunTaxiExperiment(o);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_EQ(cache.hits, 3);
+  EXPECT_EQ(cache.entries.size(), 3u);
+  ASSERT_EQ(first->checks.size(), resumed->checks.size());
+  for (size_t i = 0; i < first->checks.size(); ++i) {
+    EXPECT_EQ(first->checks[i], resumed->checks[i]);
+  }
+  o.iterations = 15;
+  ASSERT_TRUE(RunTaxiExperiment(o).ok());
+  EXPECT_EQ(cache.hits, 3);  // nothing reused at other settings
+  EXPECT_EQ(cache.entries.size(), 6u);
 }
 
 TEST(TaxiExperiment, MethodListsAreValidated) {
