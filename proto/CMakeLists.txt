@@ -34,6 +34,7 @@ add_library(crirl_convert STATIC
   convert/dataset.cc
   convert/dataset_builder.cc
   convert/job_spec.cc
+  convert/mapped_bytes.cc
   convert/stored_result.cc)
 target_include_directories(crirl_convert PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_convert PUBLIC crirl_proto crirl_core

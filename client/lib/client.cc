@@ -37,16 +37,25 @@ absl::StatusOr<UploadResult> StreamUpload(v1::CrIrl::Stub* stub, grpc::ClientCon
                                           const MakeSource& make_source,
                                           Step* (v1::StepChunk::*add)(),
                                           const UploadOptions& options) {
+  auto drop_last = [](v1::StepChunk* chunk) {
+    if constexpr (std::is_same_v<Step, v1::FiniteStep>) {
+      chunk->mutable_finite_steps()->RemoveLast();
+    } else {
+      chunk->mutable_continuous_steps()->RemoveLast();
+    }
+  };
   v1::UploadDatasetRequest request;
   *request.mutable_header() = header;
   if (options.verify) {
     // The server builds the same canonical content; its id and step count
-    // go in the header. A local conversion error is left to the server to
-    // report (with the same message), so nothing is announced then.
-    absl::StatusOr<convert::DatasetBuilder> builder = convert::DatasetBuilder::Create(header);
+    // go in the header. The builder only hashes (no copy of the data). A
+    // local conversion error is left to the server to report (with the
+    // same message), so nothing is announced then.
+    absl::StatusOr<convert::DatasetBuilder> builder =
+        convert::DatasetBuilder::Create(header, convert::DatasetBuilder::Keep::kIdOnly);
     if (builder.ok()) {
       auto source = make_source();
-      v1::StepChunk chunk;
+      v1::StepChunk chunk;  // Clear() keeps its steps for reuse
       int64_t steps = 0;
       Step* step = (chunk.*add)();
       bool ok = true;
@@ -58,14 +67,10 @@ absl::StatusOr<UploadResult> StreamUpload(v1::CrIrl::Stub* stub, grpc::ClientCon
         }
         step = (chunk.*add)();
       }
-      if constexpr (std::is_same_v<Step, v1::FiniteStep>) {
-        chunk.mutable_finite_steps()->RemoveLast();
-      } else {
-        chunk.mutable_continuous_steps()->RemoveLast();
-      }
+      drop_last(&chunk);
       if (ok && builder->Add(chunk).ok()) {
         v1::DatasetInfo expected;
-        if (builder->Finish(&expected).ok()) {
+        if (builder->FinishBytes(&expected).ok()) {
           request.mutable_header()->set_expected_sha256(expected.dataset_id());
           request.mutable_header()->set_expected_num_steps(steps);
         }
@@ -100,27 +105,25 @@ absl::StatusOr<UploadResult> StreamUpload(v1::CrIrl::Stub* stub, grpc::ClientCon
   int64_t sent = header_bytes;
   if (options.progress) options.progress(sent, total_bytes);
 
+  // One chunk message, lent to the request for each write and cleared
+  // (keeping its step messages) for the next.
   request.Clear();
-  v1::StepChunk* chunk = request.mutable_chunk();
+  auto chunk = std::make_unique<v1::StepChunk>();
   int64_t pending = 0;
   auto flush = [&] {
+    request.set_allocated_chunk(chunk.release());
     sent += static_cast<int64_t>(request.ByteSizeLong());
     open = writer->Write(request);
     if (options.progress) options.progress(std::min(sent, total_bytes), total_bytes);
-    request.Clear();
-    chunk = request.mutable_chunk();
+    chunk.reset(request.release_chunk());
+    chunk->Clear();
     pending = 0;
   };
   auto source = make_source();
   while (open) {
-    Step* step = (chunk->*add)();
+    Step* step = ((*chunk).*add)();
     if (!source(step)) {
-      // The last add made an empty step: drop it.
-      if constexpr (std::is_same_v<Step, v1::FiniteStep>) {
-        chunk->mutable_finite_steps()->RemoveLast();
-      } else {
-        chunk->mutable_continuous_steps()->RemoveLast();
-      }
+      drop_last(chunk.get());  // the last add made an empty step
       break;
     }
     pending += FieldBytes(static_cast<int64_t>(step->ByteSizeLong()));

@@ -61,12 +61,15 @@ struct UploadOptions {
   int32_t horizon = 0;
   std::map<std::string, std::string> metadata;
   UploadProgress progress;
-  // Steps are streamed in chunks of at most about this many bytes.
-  int64_t chunk_bytes = int64_t{1} << 20;
+  // Steps are streamed in chunks of at most about this many bytes. The
+  // server parses one message at a time (a message object per step, about 4x
+  // the wire size for continuous steps), so small chunks keep its memory
+  // low; 256 KiB messages still cost nothing measurable per message.
+  int64_t chunk_bytes = int64_t{1} << 18;
   // Upload integrity: compute the content id and the step count locally
   // (the same canonical conversion the server uses) and send them in the
   // header, so the server refuses (DATA_LOSS) an upload that arrived
-  // different. Costs one extra pass and a copy of the data in memory.
+  // different. Costs one extra pass over the data (hashing, no copy).
   bool verify = true;
 };
 

@@ -7,13 +7,9 @@
 #include "google/protobuf/io/zero_copy_stream_impl_lite.h"
 
 namespace crirl::convert {
+namespace {
 
-absl::StatusOr<std::string> ContentId(std::string_view bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  if (EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(), nullptr) != 1) {
-    return absl::InternalError("content id: OpenSSL EVP_Digest(sha256) failed");
-  }
+std::string FormatId(const unsigned char* digest, unsigned int length) {
   static constexpr char kHex[] = "0123456789abcdef";
   std::string out = "sha256:";
   out.reserve(7 + 2 * length);
@@ -22,6 +18,52 @@ absl::StatusOr<std::string> ContentId(std::string_view bytes) {
     out.push_back(kHex[digest[i] & 0xf]);
   }
   return out;
+}
+
+}  // namespace
+
+absl::StatusOr<std::string> ContentId(std::string_view bytes) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  if (EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(), nullptr) != 1) {
+    return absl::InternalError("content id: OpenSSL EVP_Digest(sha256) failed");
+  }
+  return FormatId(digest, length);
+}
+
+struct ContentHasher::State {
+  EVP_MD_CTX* ctx = nullptr;
+  bool ok = false;  // the context is initialised and every update succeeded
+  bool finished = false;
+  ~State() { EVP_MD_CTX_free(ctx); }
+};
+
+ContentHasher::ContentHasher() : state_(std::make_unique<State>()) {
+  state_->ctx = EVP_MD_CTX_new();
+  state_->ok = state_->ctx != nullptr &&
+               EVP_DigestInit_ex(state_->ctx, EVP_sha256(), nullptr) == 1;
+}
+
+ContentHasher::~ContentHasher() = default;
+ContentHasher::ContentHasher(ContentHasher&&) noexcept = default;
+ContentHasher& ContentHasher::operator=(ContentHasher&&) noexcept = default;
+
+void ContentHasher::Update(std::string_view bytes) {
+  if (!state_->ok || state_->finished || bytes.empty()) return;
+  state_->ok = EVP_DigestUpdate(state_->ctx, bytes.data(), bytes.size()) == 1;
+}
+
+absl::StatusOr<std::string> ContentHasher::Finish() {
+  if (state_->finished) {
+    return absl::FailedPreconditionError("content id: the hash was already finished");
+  }
+  state_->finished = true;
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  if (!state_->ok || EVP_DigestFinal_ex(state_->ctx, digest, &length) != 1) {
+    return absl::InternalError("content id: OpenSSL EVP_Digest(sha256) failed");
+  }
+  return FormatId(digest, length);
 }
 
 std::string SerializeDeterministic(const google::protobuf::MessageLite& message) {

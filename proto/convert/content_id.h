@@ -4,6 +4,7 @@
 #ifndef CRIRL_PROTO_CONVERT_CONTENT_ID_H_
 #define CRIRL_PROTO_CONVERT_CONTENT_ID_H_
 
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -15,6 +16,24 @@ namespace crirl::convert {
 // sha-256 of `bytes` as "sha256:<64 lowercase hex>". Internal if OpenSSL
 // fails (only on allocation failure inside it).
 absl::StatusOr<std::string> ContentId(std::string_view bytes);
+
+// The same id computed over bytes that arrive in pieces: Update(a);
+// Update(b); Finish() == ContentId(a + b). Finish ends the hash (a second
+// call is FailedPrecondition); Internal as for ContentId.
+class ContentHasher {
+ public:
+  ContentHasher();
+  ~ContentHasher();
+  ContentHasher(ContentHasher&&) noexcept;
+  ContentHasher& operator=(ContentHasher&&) noexcept;
+
+  void Update(std::string_view bytes);
+  absl::StatusOr<std::string> Finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 // The deterministic serialisation of `message` (map entries sorted by key),
 // so equal messages give equal bytes whatever the map insertion order. Used

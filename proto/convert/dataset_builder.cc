@@ -1,11 +1,15 @@
 #include "proto/convert/dataset_builder.h"
 
 #include <cmath>
+#include <cstdint>
+#include <string>
+#include <string_view>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
 #include "google/protobuf/io/coded_stream.h"
+#include "google/protobuf/wire_format_lite.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/field_error.h"
 
@@ -59,45 +63,87 @@ absl::Status ValidateFiniteDomain(const v1::FiniteDomain& d) {
   return absl::OkStatus();
 }
 
-absl::Status CheckReward(const std::string& field, bool has_reward, double reward) {
+// The name of step `index` of a chunk's `kind` field as the client wrote it
+// ("chunk.finite_steps[3]"); built only for an error message.
+struct StepField {
+  const char* kind;
+  int index;
+  std::string Name() const { return absl::StrCat("chunk.", kind, "[", index, "]"); }
+  std::string Sub(const char* member) const { return absl::StrCat(Name(), ".", member); }
+};
+
+absl::Status CheckReward(const StepField& field, bool has_reward, double reward) {
   if (has_reward && !std::isfinite(reward)) {
-    return Invalid(absl::StrCat(field, ".reward"), absl::StrCat(reward, " is not finite"));
+    return Invalid(field.Sub("reward"), absl::StrCat(reward, " is not finite"));
+  }
+  return absl::OkStatus();
+}
+
+// CheckFinite's error for the first value of `values` that is not finite.
+template <typename Repeated>
+absl::Status CheckFiniteValues(const StepField& field, const char* member,
+                               const Repeated& values) {
+  for (int i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) return CheckFinite(field.Sub(member), values);
   }
   return absl::OkStatus();
 }
 
 // The per-kind value checks of one step against the header.
-absl::Status CheckStepValues(const std::string& field, const v1::FiniteStep& step,
+absl::Status CheckStepValues(const StepField& field, const v1::FiniteStep& step,
                              const v1::DatasetHeader& header) {
   const v1::FiniteDomain& d = header.finite();
   if (step.state() < 0 || step.state() >= d.num_states()) {
-    return Invalid(absl::StrCat(field, ".state"),
+    return Invalid(field.Sub("state"),
                    absl::StrCat(step.state(), " is out of range ", Range(0, d.num_states())));
   }
   if (step.action() < 0 || step.action() >= d.num_actions()) {
-    return Invalid(absl::StrCat(field, ".action"),
+    return Invalid(field.Sub("action"),
                    absl::StrCat(step.action(), " is out of range ", Range(0, d.num_actions())));
   }
   return CheckReward(field, step.has_reward(), step.reward());
 }
 
-absl::Status CheckStepValues(const std::string& field, const v1::ContinuousStep& step,
+absl::Status CheckStepValues(const StepField& field, const v1::ContinuousStep& step,
                              const v1::DatasetHeader& header) {
   const v1::ContinuousDomain& d = header.continuous();
   if (step.state_size() != d.state_dim()) {
-    return Invalid(absl::StrCat(field, ".state"),
+    return Invalid(field.Sub("state"),
                    absl::StrCat(step.state_size(), " values, expected state_dim = ",
                                 d.state_dim()));
   }
   if (step.action_size() != d.action_dim()) {
-    return Invalid(absl::StrCat(field, ".action"),
+    return Invalid(field.Sub("action"),
                    absl::StrCat(step.action_size(), " values, expected action_dim = ",
                                 d.action_dim()));
   }
-  CRIRL_RETURN_IF_ERROR(CheckFinite(absl::StrCat(field, ".state"), step.state()));
-  CRIRL_RETURN_IF_ERROR(CheckFinite(absl::StrCat(field, ".action"), step.action()));
+  CRIRL_RETURN_IF_ERROR(CheckFiniteValues(field, "state", step.state()));
+  CRIRL_RETURN_IF_ERROR(CheckFiniteValues(field, "action", step.action()));
   return CheckReward(field, step.has_reward(), step.reward());
 }
+
+// Appends `message` as a length-delimited field `field_number` (< 16, so a
+// one-byte tag) to `out`: the bytes the field contributes to its parent's
+// serialisation.
+void AppendDelimited(int field_number, const google::protobuf::MessageLite& message,
+                     MappedBytes* out) {
+  const size_t payload = message.ByteSizeLong();
+  auto* target = reinterpret_cast<uint8_t*>(
+      out->Extend(static_cast<size_t>(DelimitedFieldSize(payload))));
+  target = CodedOutputStream::WriteTagToArray(
+      google::protobuf::internal::WireFormatLite::MakeTag(
+          field_number, google::protobuf::internal::WireFormatLite::WIRETYPE_LENGTH_DELIMITED),
+      target);
+  target = CodedOutputStream::WriteVarint64ToArray(payload, target);
+  message.SerializeWithCachedSizesToArray(target);
+}
+
+// DatasetContent's field numbers (crirl/v1/store.proto).
+constexpr int kHeaderField = v1::store::DatasetContent::kHeaderFieldNumber;
+constexpr int kFiniteStepsField = v1::store::DatasetContent::kFiniteStepsFieldNumber;
+constexpr int kContinuousStepsField = v1::store::DatasetContent::kContinuousStepsFieldNumber;
+static_assert(kHeaderField < 16 && kFiniteStepsField < 16 && kContinuousStepsField < 16,
+              "one-byte tags");
 
 }  // namespace
 
@@ -132,30 +178,44 @@ absl::Status ValidateHeader(const v1::DatasetHeader& header) {
 
 // ------------------------------------------------------------------ builder
 
-absl::StatusOr<DatasetBuilder> DatasetBuilder::Create(const v1::DatasetHeader& header) {
+absl::StatusOr<DatasetBuilder> DatasetBuilder::Create(const v1::DatasetHeader& header,
+                                                      Keep keep) {
   CRIRL_RETURN_IF_ERROR(ValidateHeader(header));
   DatasetBuilder b;
-  *b.content_.mutable_header() = header;
+  b.header_ = header;
   // The integrity fields describe the transfer, not the data: the stored
   // content (and so the id) is the same with or without them.
-  b.content_.mutable_header()->clear_expected_sha256();
-  b.content_.mutable_header()->clear_expected_num_steps();
+  b.header_.clear_expected_sha256();
+  b.header_.clear_expected_num_steps();
+  b.keep_ = keep;
   b.finite_ = header.has_finite();
-  b.size_bytes_ = DelimitedFieldSize(b.content_.header().ByteSizeLong());
+  // The message's serialisation begins with its header field; the header
+  // has maps (metadata), so it is serialised deterministically.
+  const std::string header_bytes = SerializeDeterministic(b.header_);
+  uint8_t prefix[1 + 10];
+  prefix[0] = static_cast<uint8_t>(google::protobuf::internal::WireFormatLite::MakeTag(
+      kHeaderField, google::protobuf::internal::WireFormatLite::WIRETYPE_LENGTH_DELIMITED));
+  const uint8_t* end = CodedOutputStream::WriteVarint64ToArray(header_bytes.size(), prefix + 1);
+  b.bytes_.Append(std::string_view(reinterpret_cast<const char*>(prefix), end - prefix));
+  b.bytes_.Append(header_bytes);
+  b.size_bytes_ = static_cast<int64_t>(b.bytes_.size());
   return b;
 }
 
-void DatasetBuilder::CountStep(const google::protobuf::MessageLite& step) {
-  size_bytes_ += DelimitedFieldSize(step.ByteSizeLong());
+void DatasetBuilder::AppendStep(int field_number, const google::protobuf::MessageLite& step) {
+  const size_t before = bytes_.size();
+  AppendDelimited(field_number, step, &bytes_);
+  size_bytes_ += static_cast<int64_t>(bytes_.size() - before);
   ++num_steps_;
 }
 
-absl::StatusOr<int64_t> DatasetBuilder::CheckOrder(const std::string& field, int64_t episode,
+template <typename FieldName>
+absl::StatusOr<int64_t> DatasetBuilder::CheckOrder(const FieldName& field, int64_t episode,
                                                    int32_t t, bool has_reward, bool done) {
   const bool same = episodes_ > 0 && episode == last_episode_;
   if (same) {
     if (last_done_) {
-      return Invalid(absl::StrCat(field, ".episode"),
+      return Invalid(field.Sub("episode"),
                      absl::StrCat("episode ", episode,
                                   " continues after its done step (done is only allowed on "
                                   "the last step of an episode)"));
@@ -163,20 +223,20 @@ absl::StatusOr<int64_t> DatasetBuilder::CheckOrder(const std::string& field, int
   } else {
     if (episodes_ > 0) seen_episodes_.insert(last_episode_);
     if (seen_episodes_.count(episode) > 0) {
-      return Invalid(absl::StrCat(field, ".episode"),
+      return Invalid(field.Sub("episode"),
                      absl::StrCat("episode ", episode, " reappears after episode ", last_episode_,
                                   " (the steps of an episode must be contiguous)"));
     }
     expected_t_ = 0;
   }
   if (t != expected_t_) {
-    return Invalid(absl::StrCat(field, ".t"),
+    return Invalid(field.Sub("t"),
                    absl::StrCat(t, ", expected ", expected_t_, " (episode ", episode,
                                 " in time order from 0)"));
   }
   const int reward_flag = has_reward ? 1 : 0;
   if (have_reward_ >= 0 && reward_flag != have_reward_) {
-    return Invalid(absl::StrCat(field, ".reward"),
+    return Invalid(field.Sub("reward"),
                    has_reward ? "present, but earlier steps carry none (rewards on every step "
                                 "or none)"
                               : "missing, but earlier steps carry one (rewards on every step "
@@ -195,19 +255,22 @@ absl::StatusOr<int64_t> DatasetBuilder::CheckOrder(const std::string& field, int
 
 template <typename StepT>
 absl::Status DatasetBuilder::AddSteps(const google::protobuf::RepeatedPtrField<StepT>& steps,
-                                      const char* kind,
-                                      google::protobuf::RepeatedPtrField<StepT>* stored) {
+                                      const char* kind, StepT* scratch) {
   for (int i = 0; i < steps.size(); ++i) {
     const StepT& step = steps[i];
-    const std::string field = absl::StrCat("chunk.", kind, "[", i, "]");
-    CRIRL_RETURN_IF_ERROR(CheckStepValues(field, step, content_.header()));
+    const StepField field{kind, i};
+    CRIRL_RETURN_IF_ERROR(CheckStepValues(field, step, header_));
     CRIRL_ASSIGN_OR_RETURN(
         const int64_t episode,
         CheckOrder(field, step.episode(), step.t(), step.has_reward(), step.done()));
-    StepT* kept = stored->Add();
-    *kept = step;
-    kept->set_episode(episode);
-    CountStep(*kept);
+    const int field_number = finite_ ? kFiniteStepsField : kContinuousStepsField;
+    if (step.episode() == episode) {
+      AppendStep(field_number, step);  // numbered 0, 1, ... (as the client library sends)
+    } else {
+      *scratch = step;
+      scratch->set_episode(episode);
+      AppendStep(field_number, *scratch);
+    }
   }
   return absl::OkStatus();
 }
@@ -221,19 +284,24 @@ absl::Status DatasetBuilder::Add(const v1::StepChunk& chunk) {
   if (finite_) {
     error_ = chunk.continuous_steps_size() > 0
                  ? Invalid("chunk.continuous_steps", "the dataset is finite; send finite_steps")
-                 : AddSteps(chunk.finite_steps(), "finite_steps",
-                            content_.mutable_finite_steps());
+                 : AddSteps(chunk.finite_steps(), "finite_steps", &finite_scratch_);
   } else {
     error_ = chunk.finite_steps_size() > 0
                  ? Invalid("chunk.finite_steps",
                            "the dataset is continuous; send continuous_steps")
-                 : AddSteps(chunk.continuous_steps(), "continuous_steps",
-                            content_.mutable_continuous_steps());
+                 : AddSteps(chunk.continuous_steps(), "continuous_steps", &continuous_scratch_);
+  }
+  if (!error_.ok()) return error_;
+  hasher_.Update(bytes_.view().substr(hashed_));
+  hashed_ = bytes_.size();
+  if (keep_ == Keep::kIdOnly) {
+    bytes_.Clear();  // keeps its mapping for the next chunk
+    hashed_ = 0;
   }
   return error_;
 }
 
-absl::StatusOr<v1::store::DatasetContent> DatasetBuilder::Finish(v1::DatasetInfo* info) {
+absl::StatusOr<MappedBytes> DatasetBuilder::FinishBytes(v1::DatasetInfo* info) {
   if (!error_.ok()) return error_;
   if (finished_) {
     error_ = absl::FailedPreconditionError("dataset builder: Finish called twice");
@@ -241,16 +309,31 @@ absl::StatusOr<v1::store::DatasetContent> DatasetBuilder::Finish(v1::DatasetInfo
   }
   if (num_steps_ == 0) return Invalid("dataset", "no steps were uploaded");
   finished_ = true;
-  const std::string bytes = SerializeDeterministic(content_);
+  hasher_.Update(bytes_.view().substr(hashed_));
+  hashed_ = bytes_.size();
+  CRIRL_ASSIGN_OR_RETURN(std::string id, hasher_.Finish());
   if (info != nullptr) {
-    CRIRL_ASSIGN_OR_RETURN(std::string id, ContentId(bytes));
     info->set_dataset_id(std::move(id));
-    *info->mutable_header() = content_.header();
+    *info->mutable_header() = header_;
     info->set_num_episodes(episodes_);
     info->set_num_steps(num_steps_);
-    info->set_size_bytes(static_cast<int64_t>(bytes.size()));
+    info->set_size_bytes(size_bytes_);
   }
-  return std::move(content_);
+  if (keep_ == Keep::kIdOnly) return MappedBytes();
+  return std::move(bytes_);
+}
+
+absl::StatusOr<v1::store::DatasetContent> DatasetBuilder::Finish(v1::DatasetInfo* info) {
+  if (keep_ == Keep::kIdOnly && error_.ok()) {
+    return absl::FailedPreconditionError(
+        "dataset builder: Finish needs the content (Keep::kContent); use FinishBytes");
+  }
+  CRIRL_ASSIGN_OR_RETURN(const MappedBytes bytes, FinishBytes(info));
+  v1::store::DatasetContent content;
+  if (!content.ParseFromArray(bytes.view().data(), static_cast<int>(bytes.size()))) {
+    return absl::InternalError("dataset builder: cannot parse the built content");
+  }
+  return content;
 }
 
 }  // namespace crirl::convert

@@ -14,6 +14,8 @@
 #include "absl/status/statusor.h"
 #include "crirl/v1/crirl.pb.h"
 #include "crirl/v1/store.pb.h"
+#include "proto/convert/content_id.h"
+#include "proto/convert/mapped_bytes.h"
 #include "google/protobuf/message_lite.h"
 #include "google/protobuf/repeated_ptr_field.h"
 
@@ -29,34 +31,62 @@ absl::Status ValidateHeader(const v1::DatasetHeader& header);
 // reappear after another, done only on the last step of an episode,
 // rewards on every step or none), renumbers episodes 0, 1, ..., and counts
 // bytes so the caller can enforce a size limit.
+//
+// The content is kept as its deterministic serialisation, appended step by
+// step (header first, then the steps in order: exactly the bytes
+// SerializeDeterministic gives for the message), and hashed as it grows, so
+// an upload costs about its serialised size in memory rather than one heap
+// message per step, and the id needs no second pass.
 class DatasetBuilder {
  public:
+  // What the builder keeps of the accepted steps.
+  enum class Keep {
+    kContent,  // the serialised content, to store it
+    kIdOnly,   // only the running sha-256 and the counts (a client computing
+               // the id and step count it announces); Finish has no content
+  };
+
   // InvalidArgument if the header is invalid.
-  static absl::StatusOr<DatasetBuilder> Create(const v1::DatasetHeader& header);
+  static absl::StatusOr<DatasetBuilder> Create(const v1::DatasetHeader& header,
+                                               Keep keep = Keep::kContent);
   // Appends a chunk; the first error sticks (later calls return it again).
   absl::Status Add(const v1::StepChunk& chunk);
   int64_t num_steps() const { return num_steps_; }
   int64_t num_episodes() const { return episodes_; }
   // Serialized size so far (bytes).
   int64_t size_bytes() const { return size_bytes_; }
-  // Finishes: InvalidArgument if no steps. Fills `id` ("sha256:<hex>" of the
-  // deterministic serialisation of the content) and the DatasetInfo counts.
+  // Finishes: InvalidArgument if no steps. Fills `info` (when not null) with
+  // the id ("sha256:<hex>" of the deterministic serialisation of the
+  // content), the stored header and the counts, and returns that
+  // serialisation (what a store keeps; empty with Keep::kIdOnly).
+  absl::StatusOr<MappedBytes> FinishBytes(v1::DatasetInfo* info);
+  // FinishBytes parsed back into the message (FailedPrecondition with
+  // Keep::kIdOnly). Costs a message per step: for tests and small data.
   absl::StatusOr<v1::store::DatasetContent> Finish(v1::DatasetInfo* info);
 
  private:
   DatasetBuilder() = default;
-  // Checks and stores steps of one kind; `kind` names the chunk field
+  // Checks and appends steps of one kind; `kind` names the chunk field
   // ("finite_steps") for error messages.
   template <typename StepT>
-  absl::Status AddSteps(const google::protobuf::RepeatedPtrField<StepT>& steps,
-                        const char* kind, google::protobuf::RepeatedPtrField<StepT>* stored);
+  absl::Status AddSteps(const google::protobuf::RepeatedPtrField<StepT>& steps, const char* kind,
+                        StepT* scratch);
   // Episode/time-order checks shared by both step kinds; `field` names the
-  // step ("chunk.finite_steps[3]"). Returns the renumbered episode id.
-  absl::StatusOr<int64_t> CheckOrder(const std::string& field, int64_t episode, int32_t t,
+  // step ("chunk.finite_steps[3]") and is only called on an error. Returns
+  // the renumbered episode id.
+  template <typename FieldName>
+  absl::StatusOr<int64_t> CheckOrder(const FieldName& field, int64_t episode, int32_t t,
                                      bool has_reward, bool done);
-  void CountStep(const google::protobuf::MessageLite& step);
+  // Appends `step` as one element of the content's repeated step field.
+  void AppendStep(int field_number, const google::protobuf::MessageLite& step);
 
-  v1::store::DatasetContent content_;
+  v1::DatasetHeader header_;  // as stored: without the integrity fields
+  Keep keep_ = Keep::kContent;
+  MappedBytes bytes_;      // the serialised content (kIdOnly: the current chunk's)
+  size_t hashed_ = 0;      // bytes_[0, hashed_) went into hasher_
+  ContentHasher hasher_;
+  v1::FiniteStep finite_scratch_;  // a step whose episode id is renumbered
+  v1::ContinuousStep continuous_scratch_;
   absl::Status error_;
   int64_t last_episode_ = -1;  // the client's id of the current episode
   int64_t episodes_ = 0;

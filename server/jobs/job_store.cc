@@ -5,6 +5,16 @@
 
 namespace crirl::jobs {
 
+absl::StatusOr<bool> JobStore::PutSerializedDataset(const v1::DatasetInfo& info,
+                                                    std::string_view content_bytes) {
+  v1::store::DatasetContent content;
+  if (!content.ParseFromArray(content_bytes.data(), static_cast<int>(content_bytes.size()))) {
+    return absl::DataLossError(
+        absl::StrCat("dataset '", info.dataset_id(), "': the content bytes do not parse"));
+  }
+  return PutDataset(info, content);
+}
+
 v1::JobEvent MakeJobEvent(const v1::Job& job, int64_t sequence, const std::string& message,
                           const std::string& summary_json) {
   const int64_t ns = absl::ToUnixNanos(absl::Now());

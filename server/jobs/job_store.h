@@ -19,6 +19,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -109,6 +110,12 @@ class JobStore {
   // with this id (nothing written).
   virtual absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                           const v1::store::DatasetContent& content) = 0;
+  // PutDataset of content already serialised (deterministically: the bytes
+  // convert::DatasetBuilder::FinishBytes returns), so that an upload is not
+  // held as a message and a second serialised copy. The default parses the
+  // bytes and calls PutDataset (DataLoss if they do not parse).
+  virtual absl::StatusOr<bool> PutSerializedDataset(const v1::DatasetInfo& info,
+                                                    std::string_view content_bytes);
   // With Scope::All() and several tenants' copies: the first by tenant.
   virtual absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
                                                          const std::string& id) = 0;

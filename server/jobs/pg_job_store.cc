@@ -461,8 +461,14 @@ absl::StatusOr<std::unique_ptr<PgJobStore>> PgJobStore::Open(const PgJobStoreOpt
 
 // ------------------------------------------------------------ datasets
 
-absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
-                                            const v1::store::DatasetContent& content) {
+namespace {
+
+// PutDataset's transaction: the info row (skipped, false, when the tenant
+// already holds the id), then `write` fills the chunk rows (false if the
+// content could not be serialised).
+absl::StatusOr<bool> PutDatasetRows(PgConnectionPool* pool, const v1::DatasetInfo& info,
+                                    const std::function<int64_t()>& size,
+                                    const std::function<bool(ChunkWriter*)>& write) {
   if (info.dataset_id().empty()) {
     return absl::InvalidArgumentError("dataset_id: must not be empty");
   }
@@ -473,22 +479,15 @@ absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
     stored.mutable_create_time()->set_nanos(static_cast<int32_t>(ns % 1000000000));
   }
   bool created = false;
-  CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "put dataset", [&](pqxx::connection& c) -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(WithConnection(pool, "put dataset", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    const int64_t size = static_cast<int64_t>(content.ByteSizeLong());  // also caches sizes
     // Waits for a concurrent upload of the same id to commit, then skips.
     const pqxx::result r =
         txn.exec_prepared("put_dataset", stored.tenant(), stored.dataset_id(),
-                          Bytes(convert::SerializeDeterministic(stored)), size);
+                          Bytes(convert::SerializeDeterministic(stored)), size());
     if (r.affected_rows() == 0) return absl::OkStatus();
     ChunkWriter writer(&txn, stored.tenant(), stored.dataset_id());
-    bool serialized = false;
-    {
-      google::protobuf::io::CopyingOutputStreamAdaptor adaptor(&writer, 1 << 16);
-      google::protobuf::io::CodedOutputStream coded(&adaptor);
-      coded.SetSerializationDeterministic(true);
-      serialized = content.SerializeToCodedStream(&coded);
-    }  // the coded stream hands its last bytes to the adaptor here
+    const bool serialized = write(&writer);
     const int32_t chunks = writer.Finish();
     if (!serialized) return absl::InternalError("cannot serialise the dataset content");
     txn.exec_prepared0("set_chunks", stored.tenant(), stored.dataset_id(), chunks);
@@ -497,6 +496,36 @@ absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
     return absl::OkStatus();
   }));
   return created;
+}
+
+}  // namespace
+
+absl::StatusOr<bool> PgJobStore::PutDataset(const v1::DatasetInfo& info,
+                                            const v1::store::DatasetContent& content) {
+  return PutDatasetRows(
+      pool_.get(), info,
+      [&] { return static_cast<int64_t>(content.ByteSizeLong()); },  // also caches sizes
+      [&](ChunkWriter* writer) {
+        google::protobuf::io::CopyingOutputStreamAdaptor adaptor(writer, 1 << 16);
+        google::protobuf::io::CodedOutputStream coded(&adaptor);
+        coded.SetSerializationDeterministic(true);
+        return content.SerializeToCodedStream(&coded);
+        // the coded stream hands its last bytes to the adaptor on destruction
+      });
+}
+
+absl::StatusOr<bool> PgJobStore::PutSerializedDataset(const v1::DatasetInfo& info,
+                                                      std::string_view content_bytes) {
+  return PutDatasetRows(
+      pool_.get(), info, [&] { return static_cast<int64_t>(content_bytes.size()); },
+      [&](ChunkWriter* writer) {
+        for (size_t at = 0; at < content_bytes.size();) {
+          const size_t n = std::min<size_t>(content_bytes.size() - at, size_t{1} << 30);
+          if (!writer->Write(content_bytes.data() + at, static_cast<int>(n))) return false;
+          at += n;
+        }
+        return true;
+      });
 }
 
 absl::StatusOr<v1::DatasetInfo> PgJobStore::GetDatasetInfo(const Scope& scope,

@@ -88,6 +88,9 @@ class PgJobStore : public JobStore {
 
   absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                   const v1::store::DatasetContent& content) override;
+  // Writes the bytes straight into the chunk rows.
+  absl::StatusOr<bool> PutSerializedDataset(const v1::DatasetInfo& info,
+                                            std::string_view content_bytes) override;
   absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
                                                  const std::string& id) override;
   absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;

@@ -109,6 +109,11 @@ class SqliteJobStore::Statement {
                               SQLITE_TRANSIENT));
       return *this;
     }
+    // `bytes` must outlive the statement's use (no copy).
+    Cursor& BindBlobView(int i, std::string_view bytes) {
+      Check(sqlite3_bind_blob64(s_->stmt_, i, bytes.data(), bytes.size(), SQLITE_STATIC));
+      return *this;
+    }
     Cursor& BindNull(int i) {
       Check(sqlite3_bind_null(s_->stmt_, i));
       return *this;
@@ -435,19 +440,23 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
 
 absl::StatusOr<bool> SqliteJobStore::PutDataset(const v1::DatasetInfo& info,
                                                 const v1::store::DatasetContent& content) {
+  return PutSerializedDataset(info, convert::SerializeDeterministic(content));
+}
+
+absl::StatusOr<bool> SqliteJobStore::PutSerializedDataset(const v1::DatasetInfo& info,
+                                                          std::string_view content_bytes) {
   if (info.dataset_id().empty()) {
     return absl::InvalidArgumentError("dataset_id: must not be empty");
   }
   v1::DatasetInfo stored = info;
   if (!stored.has_create_time()) *stored.mutable_create_time() = NowTimestamp();
   const std::string info_bytes = convert::SerializeDeterministic(stored);
-  const std::string content_bytes = convert::SerializeDeterministic(content);
   absl::MutexLock lock(&mu_);
   auto q = stmts_->put_dataset.Use();
   q.Bind(1, stored.tenant())
       .Bind(2, stored.dataset_id())
       .BindBlob(3, info_bytes)
-      .BindBlob(4, content_bytes)
+      .BindBlobView(4, content_bytes)
       .Bind(5, UnixMillis(stored.create_time()));
   CRIRL_RETURN_IF_ERROR(q.Run());
   return sqlite3_changes(db_) > 0;

@@ -83,6 +83,9 @@ class SqliteJobStore : public JobStore {
   // Fills info.create_time (now) when it is unset.
   absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                   const v1::store::DatasetContent& content) override;
+  // Binds the bytes without copying them (SQLite still builds its record).
+  absl::StatusOr<bool> PutSerializedDataset(const v1::DatasetInfo& info,
+                                            std::string_view content_bytes) override;
   absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
                                                  const std::string& id) override;
   absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include <google/protobuf/arena.h>
 #include <google/protobuf/util/time_util.h>
 #include <grpcpp/impl/codegen/proto_utils.h>
 #include <grpcpp/support/method_handler.h>
@@ -241,16 +242,17 @@ grpc::Status CrIrlServiceImpl::UploadDatasetRaw(grpc::ServerContext* context,
   return log.Finish(status);
 }
 
-// Reads the next message of the upload into `message`. False at the end of
-// the stream (or when the call ended); an error for bytes that are not an
-// UploadDatasetRequest.
+// Reads the next message of the upload into a new message on `arena`
+// (`*message`). False at the end of the stream (or when the call ended); an
+// error for bytes that are not an UploadDatasetRequest.
 static absl::StatusOr<bool> ReadUploadMessage(grpc::ServerReader<grpc::ByteBuffer>* reader,
-                                              int64_t index, v1::UploadDatasetRequest* message) {
+                                              int64_t index, google::protobuf::Arena* arena,
+                                              v1::UploadDatasetRequest** message) {
   grpc::ByteBuffer buffer;
   if (!reader->Read(&buffer)) return false;
-  message->Clear();
+  *message = google::protobuf::Arena::CreateMessage<v1::UploadDatasetRequest>(arena);
   const grpc::Status parsed =
-      grpc::SerializationTraits<v1::UploadDatasetRequest>::Deserialize(&buffer, message);
+      grpc::SerializationTraits<v1::UploadDatasetRequest>::Deserialize(&buffer, *message);
   if (!parsed.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(
         "message ", index, ": not a valid crirl.v1.UploadDatasetRequest (cannot parse); "
@@ -263,18 +265,25 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
                                         grpc::ServerReader<grpc::ByteBuffer>* reader,
                                         v1::UploadDatasetResponse* response,
                                         std::string* dataset_id) {
-  v1::UploadDatasetRequest message;
-  CRIRL_ASSIGN_OR_RETURN(bool more, ReadUploadMessage(reader, 0, &message));
+  // One message at a time lives on the arena (its steps are allocated in a
+  // few blocks, not one by one), and is dropped once the builder has
+  // appended its steps to the content bytes.
+  google::protobuf::ArenaOptions arena_options;
+  arena_options.start_block_size = 64 << 10;
+  arena_options.max_block_size = 1 << 20;
+  google::protobuf::Arena arena(arena_options);
+  v1::UploadDatasetRequest* message = nullptr;
+  CRIRL_ASSIGN_OR_RETURN(bool more, ReadUploadMessage(reader, 0, &arena, &message));
   if (!more) {
     if (context->IsCancelled()) return InterruptedStatus(context, "before the header arrived");
     return absl::InvalidArgumentError("header: the first message must carry the header");
   }
-  if (!message.has_header()) {
+  if (!message->has_header()) {
     return absl::InvalidArgumentError("header: the first message must carry the header");
   }
-  const std::string expected_sha256 = message.header().expected_sha256();
-  const bool check_steps = message.header().has_expected_num_steps();
-  const int64_t expected_steps = message.header().expected_num_steps();
+  const std::string expected_sha256 = message->header().expected_sha256();
+  const bool check_steps = message->header().has_expected_num_steps();
+  const int64_t expected_steps = message->header().expected_num_steps();
   if (!expected_sha256.empty()) {
     const std::string normal = NormalizeSha256(expected_sha256);
     if (normal.size() != 7 + 64 ||
@@ -288,18 +297,19 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
         "header.expected_num_steps: ", expected_steps, " must be >= 1"));
   }
   CRIRL_ASSIGN_OR_RETURN(convert::DatasetBuilder builder,
-                         convert::DatasetBuilder::Create(message.header()));
+                         convert::DatasetBuilder::Create(message->header()));
   int64_t index = 0;
   while (true) {
-    CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &message));
+    arena.Reset();
+    CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &arena, &message));
     if (!more) break;
     ++index;
-    if (message.has_header()) {
+    if (message->has_header()) {
       return absl::InvalidArgumentError(absl::StrCat(
           "header: message ", index, " carries a header; only the first message may"));
     }
-    if (!message.has_chunk()) continue;  // an empty message adds nothing
-    CRIRL_RETURN_IF_ERROR(builder.Add(message.chunk()));
+    if (!message->has_chunk()) continue;  // an empty message adds nothing
+    CRIRL_RETURN_IF_ERROR(builder.Add(message->chunk()));
     if (builder.size_bytes() > options_.max_dataset_bytes) {
       return absl::ResourceExhaustedError(absl::StrCat(
           "dataset exceeds the server's limit of ", options_.max_dataset_bytes,
@@ -307,6 +317,7 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
           " steps); upload less data or raise the server's --max-dataset-mb"));
     }
   }
+  arena.Reset();
   // Read() also ends when the client cancels or the deadline passes: an
   // incomplete stream must not be stored as a (smaller) dataset.
   if (context->IsCancelled()) return InterruptedStatus(context, "during the upload");
@@ -317,7 +328,7 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
   }
 
   v1::DatasetInfo info;
-  CRIRL_ASSIGN_OR_RETURN(v1::store::DatasetContent content, builder.Finish(&info));
+  CRIRL_ASSIGN_OR_RETURN(const convert::MappedBytes content, builder.FinishBytes(&info));
   *dataset_id = info.dataset_id();
   if (!expected_sha256.empty() && NormalizeSha256(expected_sha256) != info.dataset_id()) {
     return absl::DataLossError(absl::StrCat(
@@ -325,12 +336,10 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
         " but the received content hashes to ", info.dataset_id(), "; nothing was stored"));
   }
   info.set_tenant(who.tenant);
-  if (!info.has_header()) *info.mutable_header() = content.header();
-  if (info.size_bytes() == 0) info.set_size_bytes(builder.size_bytes());
   if (!info.has_create_time()) {
     *info.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
   }
-  CRIRL_ASSIGN_OR_RETURN(const bool created, store_->PutDataset(info, content));
+  CRIRL_ASSIGN_OR_RETURN(const bool created, store_->PutSerializedDataset(info, content.view()));
   if (!created) {
     // Report the stored dataset (its original create_time).
     CRIRL_ASSIGN_OR_RETURN(info,
