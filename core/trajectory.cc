@@ -67,24 +67,25 @@ absl::Status ValidateDataset(const FiniteDataset& dataset) {
     }
     for (size_t t = 0; t < e.steps.size(); ++t) {
       const Step& s = e.steps[t];
-      const std::string where = absl::StrCat("episodes[", i, "].steps[", t, "]");
+      // Built only for an error: this loop runs once per step.
+      auto where = [&] { return absl::StrCat("episodes[", i, "].steps[", t, "]"); };
       if (s.state < 0 || (dataset.num_states > 0 && s.state >= dataset.num_states)) {
         return absl::InvalidArgumentError(absl::StrCat(
-            where, ".state: ", s.state, " is out of range [0, ",
+            where(), ".state: ", s.state, " is out of range [0, ",
             dataset.num_states > 0 ? absl::StrCat(dataset.num_states) : "inf", ")"));
       }
       if (s.action < 0 || (dataset.num_actions > 0 && s.action >= dataset.num_actions)) {
         return absl::InvalidArgumentError(absl::StrCat(
-            where, ".action: ", s.action, " is out of range [0, ",
+            where(), ".action: ", s.action, " is out of range [0, ",
             dataset.num_actions > 0 ? absl::StrCat(dataset.num_actions) : "inf", ")"));
       }
       if (std::isinf(s.reward)) {
         return absl::InvalidArgumentError(
-            absl::StrCat(where, ".reward: reward is infinite"));
+            absl::StrCat(where(), ".reward: reward is infinite"));
       }
       if (std::isnan(s.reward) == first_has_reward) {
         return absl::InvalidArgumentError(absl::StrCat(
-            where, ".reward: ",
+            where(), ".reward: ",
             first_has_reward ? "reward is NaN or missing while earlier steps have rewards"
                              : "reward given while earlier steps have none"));
       }

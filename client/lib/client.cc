@@ -112,7 +112,7 @@ absl::StatusOr<UploadResult> StreamUpload(v1::CrIrl::Stub* stub, grpc::ClientCon
   int64_t pending = 0;
   auto flush = [&] {
     request.set_allocated_chunk(chunk.release());
-    sent += static_cast<int64_t>(request.ByteSizeLong());
+    sent += FieldBytes(pending);  // == request.ByteSizeLong(), without a pass over the steps
     open = writer->Write(request);
     if (options.progress) options.progress(std::min(sent, total_bytes), total_bytes);
     chunk.reset(request.release_chunk());

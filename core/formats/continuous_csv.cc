@@ -238,9 +238,10 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
   bool previous_done = false;
   int32_t expected_t = 0;
 
+  std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
-    const std::vector<std::string_view> fields = SplitFields(reader.text());
+    SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, names));
     auto error_at = [&](int col, std::string_view what) {
       return FieldError(source, line, static_cast<size_t>(col), names[col], what);
@@ -387,9 +388,10 @@ absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view s
   const Eigen::Index state_dim = static_cast<Eigen::Index>(header.state.size());
   const Eigen::Index action_dim = static_cast<Eigen::Index>(header.action.size());
   std::vector<double> states, actions;
+  std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
-    const std::vector<std::string_view> fields = SplitFields(reader.text());
+    SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header.names));
     for (const auto& [positions, values] :
          {std::pair{&header.state, &states}, std::pair{&header.action, &actions}}) {

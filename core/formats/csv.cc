@@ -110,9 +110,15 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
   const int reward_col = position[kReward];
   const int done_col = position[kDone];
 
+  // The current episode's steps, copied into it once it ends (one
+  // allocation per episode rather than one per doubling).
+  std::vector<Step> steps;
+  auto close_episode = [&] { dataset.episodes.back().steps.assign(steps.begin(), steps.end()); };
+
+  std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
-    const std::vector<std::string_view> fields = SplitFields(reader.text());
+    SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header));
     auto error_at = [&](int col, std::string_view what) {
       return FieldError(source, line, static_cast<size_t>(col), header[col], what);
@@ -166,7 +172,11 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
                                      "; the rows of an episode must be contiguous (episode ",
                                      id, " ended on line ", it->second, ")"));
       }
-      if (!dataset.episodes.empty()) finished.emplace(current_id, previous_line);
+      if (!dataset.episodes.empty()) {
+        finished.emplace(current_id, previous_line);
+        close_episode();
+        steps.clear();
+      }
       dataset.episodes.emplace_back();
       current_id = id;
       expected_t = 0;
@@ -182,7 +192,7 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     ++expected_t;
 
     Episode& episode = dataset.episodes.back();
-    episode.steps.push_back(step);
+    steps.push_back(step);
     episode.terminated = done;
     previous_done = done;
     previous_line = line;
@@ -191,6 +201,7 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
   if (dataset.episodes.empty()) {
     return FileError(source, "no data rows (only a header)");
   }
+  close_episode();
 
   CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateDataset(dataset)));
   return dataset;
@@ -268,9 +279,10 @@ absl::StatusOr<Matrix> ReadStateFeatures(std::istream& in, std::string_view sour
   std::vector<double> values;  // row-major, in file order
   std::unordered_map<int32_t, int64_t> line_of_state;
   int32_t max_state = -1;
+  std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
-    const std::vector<std::string_view> fields = SplitFields(reader.text());
+    SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header));
     int32_t state = 0;
     if (auto error = ParseInt32(fields[0], &state)) {
@@ -399,9 +411,10 @@ absl::StatusOr<Vector> ReadTheta(std::istream& in, std::string_view source) {
   std::vector<double> values;
   size_t width = 0;
   int64_t first_line = 0;
+  std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
-    const std::vector<std::string_view> fields = SplitFields(reader.text());
+    SplitFieldsInto(reader.text(), &fields);
     if (width == 0) {
       width = fields.size();
       first_line = line;
@@ -483,8 +496,9 @@ absl::StatusOr<StateActionPairs> ReadStateActionPairs(std::istream& in,
                       "the header needs columns state and action");
   }
   StateActionPairs out;
+  std::vector<std::string_view> fields;  // reused: no allocation per row
   while (lines.Next()) {
-    const std::vector<std::string_view> fields = SplitFields(lines.text());
+    SplitFieldsInto(lines.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, lines.line_number(), fields, header));
     for (int c : {state_col, action_col}) {
       int32_t value = 0;

@@ -48,7 +48,8 @@ inline std::string_view Trim(std::string_view s) {
 }
 
 // Yields the non-blank, non-comment lines of a stream, trimmed, with their
-// 1-based physical line numbers.
+// 1-based physical line numbers. One line buffer is reused, so reading
+// allocates nothing per line once it is as long as the longest line.
 class LineReader {
  public:
   explicit LineReader(std::istream& in) : in_(in) {}
@@ -88,19 +89,25 @@ class LineReader {
   int64_t line_number_ = 0;
 };
 
-// Splits a line at ',' and trims every field.
-inline std::vector<std::string_view> SplitFields(std::string_view line) {
-  std::vector<std::string_view> fields;
+// Splits a line at ',' and trims every field, into `fields` (cleared
+// first; reusing one vector across lines allocates nothing per line).
+inline void SplitFieldsInto(std::string_view line, std::vector<std::string_view>* fields) {
+  fields->clear();
   size_t start = 0;
   while (true) {
     const size_t comma = line.find(',', start);
     if (comma == std::string_view::npos) {
-      fields.push_back(Trim(line.substr(start)));
+      fields->push_back(Trim(line.substr(start)));
       break;
     }
-    fields.push_back(Trim(line.substr(start, comma - start)));
+    fields->push_back(Trim(line.substr(start, comma - start)));
     start = comma + 1;
   }
+}
+
+inline std::vector<std::string_view> SplitFields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  SplitFieldsInto(line, &fields);
   return fields;
 }
 

@@ -2,11 +2,15 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <streambuf>
 #include <string>
+#include <string_view>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -43,10 +47,15 @@ bool IsContentLine(std::string_view line) {
 absl::StatusOr<std::string> NormaliseCsv(const std::string& path, bool tsv, const DatasetReadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open"));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
+  // Read straight into the string (a stringstream would hold two copies).
+  std::string text;
+  std::error_code size_error;
+  const std::uintmax_t size = std::filesystem::file_size(path, size_error);
+  if (!size_error) text.reserve(static_cast<size_t>(size));
+  for (char block[1 << 16]; in.read(block, sizeof block) || in.gcount() > 0;) {
+    text.append(block, static_cast<size_t>(in.gcount()));
+  }
   if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read error"));
-  std::string text = buffer.str();
   if (!tsv && options.columns.empty() && options.kind != DataKind::kContinuous) {
     // Fast path: crirl's own CSV, unless the first column is an unnamed index.
     size_t pos = 0;
@@ -133,15 +142,27 @@ absl::StatusOr<std::string> NormaliseCsv(const std::string& path, bool tsv, cons
   return absl::StrJoin(lines, "\n");
 }
 
+// A read-only stream buffer over text in memory (borrowed).
+class ViewStreamBuf : public std::streambuf {
+ public:
+  explicit ViewStreamBuf(std::string_view text) {
+    char* begin = const_cast<char*>(text.data());  // never written: get area only
+    setg(begin, begin, begin + text.size());
+  }
+};
+
 class CsvReader : public DatasetReader {
  public:
   explicit CsvReader(bool tsv) : tsv_(tsv) {}
   absl::StatusOr<TrajectoryData> Read(const std::string& path, const DatasetReadOptions& options) const override {
     absl::StatusOr<std::string> text = NormaliseCsv(path, tsv_, options);
     if (!text.ok()) return text.status();
-    std::istringstream detect(*text);
+    // Streams over the text itself (an istringstream would copy it).
+    ViewStreamBuf detect_buffer(*text);
+    std::istream detect(&detect_buffer);
     const bool continuous = io::DetectTrajectoryFormat(detect) == io::TrajectoryFormat::kContinuous;
-    std::istringstream in(*text);
+    ViewStreamBuf buffer(*text);
+    std::istream in(&buffer);
     if (continuous) {
       if (options.kind == DataKind::kFinite) {
         return absl::InvalidArgumentError(absl::StrCat(path, ": continuous columns (state_0..), but --kind finite"));
