@@ -5,6 +5,7 @@
 # baseline (*_before binaries) in the same run, plus the log-log scaling
 # exponents (least squares of log time on log size).
 # Usage: bash bench/run.sh [build-dir]
+#   (ends with the upload row, bench/upload_throughput.sh; UPLOAD=0 skips it)
 #   FULL=1 adds the 1e7-sample LQG row (about a minute and a few GiB).
 set -euo pipefail
 BUILD="${1:-build}"
@@ -89,3 +90,13 @@ row("heu", "eco_r_dim", [100], ["eco_q", "eco_r", "hessian", "select", "diagnost
 row("cont", "samples", [100, 300, 1000, 3000, 10000, 100000],
     ["eco_q", "eco_r", "hessian", "select", "diagnostics", "extension"])
 EOF
+
+# The upload row (docs/benchmarks.md, "Upload"): `crirl upload` to a real
+# crirl_server on 127.0.0.1:0 (bench/upload_throughput.sh; BEFORE_CRIRL /
+# BEFORE_SERVER add the baseline's binaries). UPLOAD=0 skips it.
+if [ "${UPLOAD:-1}" = 1 ] && [ -x "$BUILD/client/crirl" ] && [ -x "$BUILD/server/crirl_server" ]; then
+  echo
+  echo "upload"
+  bash "$(dirname "$0")/upload_throughput.sh" "$BUILD/client/crirl" "$BUILD/server/crirl_server" \
+    "${UPLOAD_RUNS:-3}"
+fi

@@ -4,7 +4,8 @@
 # 127.0.0.1:0 with its default embedded SQLite store.
 #
 # Generates the data once (Taxi: 20000 episodes, expert eps 0.87, seed 1,
-# 1.81e6 steps, 35 MB of CSV; LQG: 2D, 2600 episodes, 2.6e5 steps, 28 MB),
+# 1.81e6 steps, 35 MB of CSV, 37 MB stored; LQG: 2D, 5200 episodes, 5.2e5
+# steps, 55 MB of CSV, 27 MB stored),
 # then for each dataset and each of RUNS repetitions starts a fresh server,
 # reads its resident set (VmRSS) once it listens, runs the upload under
 # /usr/bin/time -v (client wall time, CPU time and peak RSS), and reads the
@@ -16,8 +17,14 @@
 # `crirl upload` (parsing, sending, the server's storing), steps_per_s =
 # steps / wall_s, server_delta is VmHWM after the upload minus VmRSS before
 # it, and ratio = server_delta / bytes. On a loaded machine the CPU columns
-# are the comparable ones.
-# Usage: upload_throughput.sh crirl crirl_server [RUNS] [WORKDIR]
+# are the comparable ones. (`taxi generate --eps 0.1` samples far shorter
+# episodes since the expert was refitted; eps 0.87 gives the issue's 1.81e6
+# steps for 20000 episodes.)
+#
+# With BEFORE_CRIRL and BEFORE_SERVER set (binaries of the baseline), every
+# repetition also runs them, so before and after alternate in one session;
+# the version is the first column.
+# Usage: [BEFORE_CRIRL=.. BEFORE_SERVER=..] upload_throughput.sh crirl crirl_server [RUNS] [WORKDIR]
 #   WORKDIR keeps the generated CSVs between invocations (default: a temp
 #   directory removed on exit).
 set -euo pipefail
@@ -36,15 +43,15 @@ trap cleanup EXIT
 [ -f "$work/taxi/trajectories.csv" ] ||
   "$CRIRL" taxi generate --episodes 20000 --eps 0.87 --seed 1 --out "$work/taxi" >/dev/null
 [ -f "$work/lqg/trajectories.csv" ] ||
-  "$CRIRL" lqg generate --dim 2 --episodes 2600 --seed 1 --out "$work/lqg" >/dev/null
+  "$CRIRL" lqg generate --dim 2 --episodes 5200 --seed 1 --out "$work/lqg" >/dev/null
 
 kib() { sed -n "s/^$2:[[:space:]]*\([0-9]*\) kB/\1/p" "/proc/$1/status"; }
 ticks() { awk '{ print $14 + $15 }' "/proc/$1/stat"; }  # utime + stime
 
-run() {  # run LABEL CSV
-  local label=$1 csv=$2
+run() {  # run VERSION CRIRL SERVER LABEL CSV
+  local version=$1 crirl=$2 server=$3 label=$4 csv=$5
   rm -f "$work/bench.db"*
-  "$SERVER" --listen 127.0.0.1:0 --store "$work/bench.db" --workers 1 \
+  "$server" --listen 127.0.0.1:0 --store "$work/bench.db" --workers 1 \
     >"$work/server.out" 2>"$work/server.err" &
   pid=$!
   local addr=""
@@ -56,7 +63,7 @@ run() {  # run LABEL CSV
   [ -n "$addr" ] || { echo "server did not start" >&2; cat "$work/server.err" >&2; exit 1; }
   local before; before=$(kib "$pid" VmRSS)
   local cpu0; cpu0=$(ticks "$pid")
-  /usr/bin/time -v "$CRIRL" upload --server "$addr" --trajectories "$csv" --timeout 0 \
+  /usr/bin/time -v "$crirl" upload --server "$addr" --trajectories "$csv" --timeout 0 \
     >"$work/upload.out" 2>"$work/upload.time"
   local peak; peak=$(kib "$pid" VmHWM)
   local cpu1; cpu1=$(ticks "$pid")
@@ -68,18 +75,22 @@ run() {  # run LABEL CSV
   client=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$work/upload.time")
   user=$(sed -n 's/.*User time (seconds): //p' "$work/upload.time")
   sys=$(sed -n 's/.*System time (seconds): //p' "$work/upload.time")
-  awk -v l="$label" -v n="$steps" -v b="$bytes" -v w="$wall" -v c="$client" \
-      -v before="$before" -v peak="$peak" -v cc="$user + $sys" -v hz="$(getconf CLK_TCK)" \
-      -v sc="$((cpu1 - cpu0))" 'BEGIN {
-    split(cc, q, " [+] "); ccpu = q[1] + q[2];
+  awk -v v="$version" -v l="$label" -v n="$steps" -v b="$bytes" -v w="$wall" -v c="$client" \
+      -v before="$before" -v peak="$peak" -v user="$user" -v sys="$sys" \
+      -v hz="$(getconf CLK_TCK)" -v sc="$((cpu1 - cpu0))" 'BEGIN {
+    ccpu = user + sys;
     k = split(w, p, ":"); s = 0; for (i = 1; i <= k; ++i) s = s * 60 + p[i];
     d = (peak - before) * 1024;
-    printf "%-5s %d %d %.2f %.3g %.2f %.2f %.0f %.0f %.2f\n", l, n, b, s, n / s, ccpu, sc / hz,
+    printf "%-6s %-5s %d %d %.2f %.3g %.2f %.2f %.0f %.0f %.2f\n", v, l, n, b, s, n / s, ccpu, sc / hz,
            c / 1024, d / 1048576, d / b }'
 }
 
-echo "data steps bytes wall_s steps_per_s client_cpu_s server_cpu_s client_MiB server_delta_MiB ratio"
+echo "version data steps bytes wall_s steps_per_s client_cpu_s server_cpu_s client_MiB server_delta_MiB ratio"
 for _ in $(seq 1 "$RUNS"); do
-  run taxi "$work/taxi/trajectories.csv"
-  run lqg "$work/lqg/trajectories.csv"
+  for data in taxi lqg; do
+    if [ -n "${BEFORE_CRIRL:-}" ]; then
+      run before "$BEFORE_CRIRL" "$BEFORE_SERVER" "$data" "$work/$data/trajectories.csv"
+    fi
+    run after "$CRIRL" "$SERVER" "$data" "$work/$data/trajectories.csv"
+  done
 done
