@@ -209,6 +209,25 @@ TEST_P(JobStoreContract, PutDatasetIsIdempotentByContentId) {
   EXPECT_EQ(*convert::ContentId(Bytes(*content)), taxi.info.dataset_id());
 }
 
+// The upload's path: the content as the builder's serialised bytes.
+TEST_P(JobStoreContract, PutSerializedDatasetStoresTheSameBytes) {
+  JobStore* store = Store();
+  const TaxiContent& taxi = Taxi();
+  const std::string bytes = Bytes(taxi.content);
+  auto created = store->PutSerializedDataset(taxi.info, bytes);
+  ASSERT_TRUE(created.ok()) << created.status();
+  EXPECT_TRUE(*created);
+  auto again = store->PutDataset(taxi.info, taxi.content);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_FALSE(*again) << "the same id, whichever way it came";
+  auto content = store->GetDatasetContent(taxi.info.dataset_id());
+  ASSERT_TRUE(content.ok()) << content.status();
+  EXPECT_EQ(Bytes(*content), bytes);
+  auto info = store->GetDatasetInfo(Scope::All(), taxi.info.dataset_id());
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->size_bytes(), taxi.info.size_bytes());
+}
+
 TEST_P(JobStoreContract, MissingDatasetIsNotFound) {
   JobStore* store = Store();
   EXPECT_EQ(store->GetDatasetInfo(Scope::All(), "sha256:00").status().code(), absl::StatusCode::kNotFound);
