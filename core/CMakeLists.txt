@@ -25,6 +25,7 @@ add_library(crirl_core STATIC
   eco_r.cc
   eco_r_projector.cc
   expert_policy.cc
+  extreme_eigenvalues.cc
   finite_mdp.cc
   gaussian_policy.cc
   hessian_subspace.cc

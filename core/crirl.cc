@@ -143,12 +143,17 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   // Step 6: Hessian terms.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
   // tr-proj needs only the trace functional and the diagnostics' one Hessian,
-  // both from the structured form; the other criteria form many Hessians and
-  // use the stored M_e when they fit.
-  const int64_t cache_doubles =
-      options.selection.criterion == Criterion::kTraceProjection
-          ? 0
-          : options.max_cached_hessian_doubles;
+  // both from the structured form, and tr-heu's Lanczos runs only
+  // matrix-free products of it (HessianEstimator::Products); the SDP
+  // criteria and tr-heu's dense reference form many Hessians and use the
+  // stored M_e when they fit.
+  const SelectionOptions& sel_options = options.selection;
+  const bool forms_many_hessians =
+      sel_options.criterion == Criterion::kTraceOpt ||
+      sel_options.criterion == Criterion::kMaxEigenvalueOpt ||
+      (sel_options.criterion == Criterion::kTraceHeuristic &&
+       sel_options.eigen_solver == ExtremeEigenvalueSolver::kDense);
+  const int64_t cache_doubles = forms_many_hessians ? options.max_cached_hessian_doubles : 0;
   CRIRL_ASSIGN_OR_RETURN(HessianEstimator hessians,
                          HessianEstimator::Create(policy, pairs, dataset, scores, cache_doubles,
                                                   SubProgress(progress, 0.5, 0.7)));

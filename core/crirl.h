@@ -56,10 +56,12 @@ struct CrIrlOptions {
   EcoRProjectorOptions projector;  // reduced path
   // The dense path refuses more visited pairs than this (ResourceExhausted).
   int32_t max_dense_pairs = 6000;
-  // tr-heu / tr-opt / me-opt: the per-episode k x k Hessian terms M_e are
-  // stored while N k^2 doubles stay below this (default 2^27 doubles = 1
-  // GiB) to batch the many Hessians these criteria form; above it, and for
-  // tr-proj, Hessians come from the structured estimator (policy_hessian.h).
+  // tr-opt / me-opt and tr-heu with the dense eigensolver: the per-episode
+  // k x k Hessian terms M_e are stored while N k^2 doubles stay below this
+  // (default 2^27 doubles = 1 GiB) to batch the many Hessians these form;
+  // above it, for tr-proj and for tr-heu's Lanczos runs (matrix-free
+  // products), Hessians come from the structured estimator
+  // (policy_hessian.h).
   int64_t max_cached_hessian_doubles = int64_t{1} << 27;
   absl::Status Validate() const;
 };

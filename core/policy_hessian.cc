@@ -445,6 +445,90 @@ bool HessianEstimator::ForEachHessian(
   return true;
 }
 
+HessianEstimator::Products HessianEstimator::MakeProducts(ConstMatrixRef coeffs) const {
+  Products out(this);
+  out.coeffs_ = coeffs;
+  const Eigen::Index b = coeffs.cols();
+  if (!structured_) {
+    out.formed_.reserve(b);
+    if (cached()) {
+      const Matrix flat = m_all_ * coeffs;  // k^2 x b
+      for (Eigen::Index i = 0; i < b; ++i)
+        out.formed_.push_back(Eigen::Map<const Matrix>(flat.col(i).data(), k_, k_));
+    } else {
+      for (Eigen::Index i = 0; i < b; ++i) out.formed_.push_back(Combine(coeffs.col(i)));
+    }
+    return out;
+  }
+  const int32_t na = num_actions_;
+  const int32_t num_pairs = static_cast<int32_t>(counts_.rows());
+  const int32_t num_vstates = static_cast<int32_t>(state_begin_.size()) - 1;
+  out.action_scores_.resize(na, num_pairs);
+  for (int32_t j = 0; j < num_pairs; ++j) out.action_scores_.col(j) = scores_->action_score[j];
+  // m_s(c) = sum_{j in s} (C c)_j m_j, as in StructuredCombine.
+  const Matrix per_pair = counts_ * coeffs;  // |D| x b
+  out.state_hessians_.assign(b, Matrix::Zero(static_cast<Eigen::Index>(na) * na, num_vstates));
+  for (Eigen::Index i = 0; i < b; ++i) {
+    for (int32_t v = 0; v < num_vstates; ++v) {
+      Eigen::Map<Matrix> ms(out.state_hessians_[i].col(v).data(), na, na);
+      for (int32_t j = state_begin_[v]; j < state_begin_[v + 1]; ++j)
+        if (per_pair(j, i) != 0.0) ms += per_pair(j, i) * scores_->action_hessian[j];
+    }
+  }
+  out.pair_values_.resize(num_pairs);
+  out.episode_values_.resize(counts_.cols());
+  out.state_values_.resize(na, num_vstates);
+  return out;
+}
+
+void HessianEstimator::Products::Apply(int32_t i, ConstVectorRef v, Eigen::Ref<Vector> out) {
+  if (!formed_.empty()) {
+    out.noalias() = formed_[i] * v;
+    return;
+  }
+  const HessianEstimator& e = *est_;
+  const int32_t na = e.num_actions_;
+  const int32_t nfa = e.num_active_features_;
+  const int32_t num_vstates = static_cast<int32_t>(e.state_begin_.size()) - 1;
+  const double* vd = v.data();
+  // u_s = G_s^T v with G_s the nfa x |A| reshape restricted to z_s: the
+  // score of pair j of s is kron(c_j, z_s), so (S v)_j = c_j^T u_s, and the
+  // log-policy Hessian term of s acts on v through u_s as well.
+  for (int32_t s = 0; s < num_vstates; ++s) {
+    double* u = state_values_.col(s).data();
+    for (int32_t a = 0; a < na; ++a) u[a] = 0.0;
+    for (int32_t p = e.feature_begin_[s]; p < e.feature_begin_[s + 1]; ++p) {
+      const double z = e.feature_value_[p];
+      const double* vf = vd + e.feature_index_[p];
+      for (int32_t a = 0; a < na; ++a) u[a] += vf[a * nfa] * z;
+    }
+    for (int32_t j = e.state_begin_[s]; j < e.state_begin_[s + 1]; ++j) {
+      const double* c = action_scores_.col(j).data();
+      double sv = 0.0;
+      for (int32_t a = 0; a < na; ++a) sv += c[a] * u[a];
+      pair_values_(j) = sv;
+    }
+  }
+  // G diag(coeffs_i) G^T v = S^T C diag(coeffs_i) C^T S v.
+  episode_values_.noalias() = e.counts_.transpose() * pair_values_;
+  episode_values_.array() *= coeffs_.col(i).array();
+  pair_values_.noalias() = e.counts_ * episode_values_;
+  out.setZero();
+  double* od = out.data();
+  Vector w(na);
+  for (int32_t s = 0; s < num_vstates; ++s) {
+    const Eigen::Map<const Matrix> ms(state_hessians_[i].col(s).data(), na, na);
+    w.noalias() = ms * state_values_.col(s);
+    for (int32_t j = e.state_begin_[s]; j < e.state_begin_[s + 1]; ++j)
+      w += pair_values_(j) * action_scores_.col(j);
+    for (int32_t p = e.feature_begin_[s]; p < e.feature_begin_[s + 1]; ++p) {
+      const double z = e.feature_value_[p];
+      double* of = od + e.feature_index_[p];
+      for (int32_t a = 0; a < na; ++a) of[a * nfa] += w(a) * z;
+    }
+  }
+}
+
 Vector HessianEstimator::Gradient(ConstVectorRef psi) const {
   const Vector returns = gamma_.transpose() * psi;
   const double wsum = gradient_baseline_weights_.sum();

@@ -111,6 +111,40 @@ class HessianEstimator {
   bool ForEachHessian(ConstMatrixRef psi,
                       const std::function<bool(int32_t, const Matrix&)>& visit) const;
 
+  // The maps v -> H_i v, H_i = sum_e coeffs(e, i) M_e, for the b columns of
+  // an N x b coefficient block (coeffs = h^T psi: H_i = H(psi_i)), for
+  // iterative eigensolvers. On the structured estimator the products are
+  // matrix-free:
+  //   H_i v = S^T C diag(coeffs_i) C^T S v
+  //           + sum_s kron(m_s(coeffs_i), z_s z_s^T) v
+  // (G = S^T C; m_s(c) = sum_{j in s} (C c)_j m_j), O(sum_s nnz(z_s) |A|
+  // + |S_D| |A|^2 + |D| |A| + nnz(C)) per product instead of O(k^2) for a
+  // formed H_i and O(N k^2) to form it. Other estimators form the b
+  // Hessians once (Combine) and multiply. Borrows the estimator.
+  class Products {
+   public:
+    int32_t size() const { return static_cast<int32_t>(coeffs_.cols()); }
+    int32_t num_params() const { return est_->k_; }
+    // out = H_i v (k).
+    void Apply(int32_t i, ConstVectorRef v, Eigen::Ref<Vector> out);
+
+   private:
+    friend class HessianEstimator;
+    explicit Products(const HessianEstimator* est) : est_(est) {}
+    const HessianEstimator* est_;
+    Matrix coeffs_;           // N x b
+    // Structured: m_s(coeffs_i) as |A|^2 x (num visited states) per i,
+    // column-major |A| x |A|; the action factors c_j as |A| x |D|.
+    std::vector<Matrix> state_hessians_;
+    Matrix action_scores_;
+    // Scratch of Apply: S v (|D|), C^T S v (N), per-state G_s^T v (|A| x
+    // num visited states).
+    Vector pair_values_, episode_values_;
+    Matrix state_values_;
+    std::vector<Matrix> formed_;  // other estimators: the b Hessians
+  };
+  Products MakeProducts(ConstMatrixRef coeffs) const;
+
   // REINFORCE gradient estimate (2.36) with the scalar optimal baseline
   // b = sum ||g_e||^2 R_e / sum ||g_e||^2, for a reward over D.
   Vector Gradient(ConstVectorRef psi) const;

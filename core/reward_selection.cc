@@ -1,7 +1,9 @@
 #include "core/reward_selection.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -24,6 +26,10 @@ std::string_view CriterionName(Criterion c) {
       break;
   }
   return "tr-proj";
+}
+
+std::string_view ExtremeEigenvalueSolverName(ExtremeEigenvalueSolver s) {
+  return s == ExtremeEigenvalueSolver::kDense ? "dense" : "lanczos";
 }
 
 namespace {
@@ -56,6 +62,9 @@ absl::Status SelectionOptions::Validate() const {
   if (!(zero_tolerance >= 0.0 && zero_tolerance < 1.0)) {
     return absl::InvalidArgumentError(absl::StrCat("selection.zero_tolerance: ",
                                                    zero_tolerance, " is outside [0, 1)"));
+  }
+  if (absl::Status st = lanczos.Validate(); !st.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("selection.", st.message()));
   }
   if (absl::Status st = sdp.Validate(); !st.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("selection.sdp: ", st.message()));
@@ -131,32 +140,74 @@ absl::StatusOr<SelectionResult> SelectReward(ConstMatrixRef psi,
   } else {
     s.feature_max_eigenvalues.resize(p);
     s.feature_min_eigenvalues.resize(p);
+    s.eigen_solver = options.eigen_solver;
     Vector signed_traces = Vector::Zero(p);
     Vector sign = Vector::Zero(p);
     const double r = options.definiteness_ratio;
-    Eigen::SelfAdjointEigenSolver<Matrix> eig;
-    absl::Status cancelled;
-    const bool finished = hessians.ForEachHessian(psi, [&](int32_t i, const Matrix& h) {
-      if (i % 16 == 0) {
-        cancelled = ReportProgress(progress, {"select", static_cast<double>(i) / p,
-                                              absl::StrCat("eigenvalues ", i, " of ", p)});
-        if (!cancelled.ok()) return false;
-      }
-      eig.compute(h, Eigen::EigenvaluesOnly);
-      const double lmin = eig.eigenvalues()(0);
-      const double lmax = eig.eigenvalues()(eig.eigenvalues().size() - 1);
+    // Step 7's filter on lambda_min, lambda_max of H(psi_i) (4.18).
+    auto classify = [&](Eigen::Index i, double lmin, double lmax) {
       s.feature_min_eigenvalues(i) = lmin;
       s.feature_max_eigenvalues(i) = lmax;
       const double zero = options.zero_tolerance * std::max(std::abs(lmin), std::abs(lmax));
-      if (std::max(std::abs(lmin), std::abs(lmax)) == 0.0) return true;  // dropped
+      if (std::max(std::abs(lmin), std::abs(lmax)) == 0.0) return;  // dropped
       if (lmax <= -r * lmin + zero) {
         sign(i) = 1.0;
       } else if (lmin >= -r * lmax - zero) {
         sign(i) = -1.0;
       }
-      return true;
-    });
-    if (!finished) return cancelled;
+    };
+    auto report = [&](Eigen::Index i) {
+      return ReportProgress(progress, {"select", static_cast<double>(i) / p,
+                                       absl::StrCat("eigenvalues ", i, " of ", p)});
+    };
+    Eigen::SelfAdjointEigenSolver<Matrix> eig;
+    auto dense_extremes = [&](Eigen::Index i, const Matrix& h) {
+      eig.compute(h, Eigen::EigenvaluesOnly);
+      classify(i, eig.eigenvalues()(0), eig.eigenvalues()(eig.eigenvalues().size() - 1));
+    };
+    if (options.eigen_solver == ExtremeEigenvalueSolver::kDense) {
+      absl::Status cancelled;
+      const bool finished = hessians.ForEachHessian(psi, [&](int32_t i, const Matrix& h) {
+        if (i % 16 == 0) {
+          cancelled = report(i);
+          if (!cancelled.ok()) return false;
+        }
+        dense_extremes(i, h);
+        return true;
+      });
+      if (!finished) return cancelled;
+    } else {
+      // H(psi_i) = sum_e (h^T psi_i)_e M_e: the Lanczos runs see each
+      // Hessian only through products, 16 features per batch of prepared
+      // operators (the cancellation check of the dense loop kept per batch).
+      const Matrix coeffs = hessians.HTransposeTimes(psi);  // N x p
+      const int32_t k = hessians.num_params();
+      std::mt19937_64 rng(options.lanczos_seed);
+      std::normal_distribution<double> normal;
+      Vector start(k);
+      constexpr Eigen::Index kBatch = 16;
+      for (Eigen::Index i0 = 0; k > 0 && i0 < p; i0 += kBatch) {
+        CRIRL_RETURN_IF_ERROR(report(i0));
+        const Eigen::Index nb = std::min(kBatch, p - i0);
+        HessianEstimator::Products products = hessians.MakeProducts(coeffs.middleCols(i0, nb));
+        for (Eigen::Index b = 0; b < nb; ++b) {
+          for (int32_t j = 0; j < k; ++j) start(j) = normal(rng);
+          const ExtremeEigenvalues ev = LanczosExtremeEigenvalues(
+              k,
+              [&](ConstVectorRef v, Eigen::Ref<Vector> out) {
+                products.Apply(static_cast<int32_t>(b), v, out);
+              },
+              start, options.lanczos);
+          s.lanczos_products += ev.iterations;
+          if (ev.converged) {
+            classify(i0 + b, ev.min, ev.max);
+          } else {
+            ++s.dense_eigen_fallbacks;
+            dense_extremes(i0 + b, hessians.Combine(coeffs.col(i0 + b)));
+          }
+        }
+      }
+    }
     for (Eigen::Index i = 0; i < p; ++i) {
       if (sign(i) > 0) ++s.kept;
       if (sign(i) < 0) ++s.flipped;

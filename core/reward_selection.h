@@ -26,6 +26,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/eco_r_projector.h"
+#include "core/extreme_eigenvalues.h"
 #include "core/policy_hessian.h"
 #include "core/progress.h"
 #include "core/sdp_criteria.h"
@@ -38,12 +39,29 @@ enum class Criterion { kTraceProjection, kTraceHeuristic, kTraceOpt, kMaxEigenva
 std::string_view CriterionName(Criterion c);
 absl::StatusOr<Criterion> ParseCriterion(std::string_view name);
 
+// How tr-heu finds lambda_min and lambda_max of each feature's Hessian (the
+// only part of its spectrum the filter (4.18) uses).
+//   kLanczos (default): core/extreme_eigenvalues.h on the products
+//     v -> H(psi_i) v (HessianEstimator::Products: matrix-free on the finite
+//     structured estimator), from a seeded random start. A feature whose run
+//     does not converge within lanczos.max_iterations is redone with kDense.
+//   kDense: the reference: every k x k Hessian formed and fully
+//     eigendecomposed (Eigen::SelfAdjointEigenSolver), O(k^3) each.
+enum class ExtremeEigenvalueSolver { kLanczos, kDense };
+// "lanczos", "dense"
+std::string_view ExtremeEigenvalueSolverName(ExtremeEigenvalueSolver s);
+
 struct SelectionOptions {
   Criterion criterion = Criterion::kTraceProjection;
   double definiteness_ratio = 0.1;  // r of the tr-heu filter, in [0, 1]
   // Eigenvalues within zero_tolerance * max|lambda| of zero count as zero in
   // the filter (round-off in exactly semidefinite Hessians).
   double zero_tolerance = 1e-12;
+  ExtremeEigenvalueSolver eigen_solver = ExtremeEigenvalueSolver::kLanczos;  // tr-heu
+  // tr-heu with kLanczos: stopping rule (residual of both extreme Ritz pairs
+  // <= 1e-12 max|theta|, at most 100 products) and the start vectors' seed.
+  LanczosOptions lanczos;
+  uint64_t lanczos_seed = 1;
   // Reduced path: eigenvalues of the Gram matrix of S (core/hessian_subspace.h)
   // at or below this relative to the largest are dropped.
   double subspace_tolerance = 1e-9;
@@ -64,6 +82,11 @@ struct SelectionSummary {
   Vector feature_traces;     // tr H(psi_i), p
   Vector feature_max_eigenvalues;  // tr-heu only
   Vector feature_min_eigenvalues;  // tr-heu only
+  // tr-heu: the solver used, Hessian-vector products of the Lanczos runs and
+  // the features that fell back to the dense eigensolver.
+  ExtremeEigenvalueSolver eigen_solver = ExtremeEigenvalueSolver::kLanczos;
+  int64_t lanczos_products = 0;
+  int32_t dense_eigen_fallbacks = 0;
   Vector weights;            // R = Psi weights (p); SDP: weights on the basis used
   // tr-proj: ||P_Psi t||, so that tr H(R) = -projected_trace_norm (4.19).
   double projected_trace_norm = 0.0;
