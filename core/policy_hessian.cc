@@ -478,6 +478,7 @@ HessianEstimator::Products HessianEstimator::MakeProducts(ConstMatrixRef coeffs)
   out.pair_values_.resize(num_pairs);
   out.episode_values_.resize(counts_.cols());
   out.state_values_.resize(na, num_vstates);
+  out.work_.resize(na);
   return out;
 }
 
@@ -515,16 +516,29 @@ void HessianEstimator::Products::Apply(int32_t i, ConstVectorRef v, Eigen::Ref<V
   pair_values_.noalias() = e.counts_ * episode_values_;
   out.setZero();
   double* od = out.data();
-  Vector w(na);
+  double* w = work_.data();
+  const double* hs = state_hessians_[i].data();
+  const double* cs = action_scores_.data();
+  const double* pv = pair_values_.data();
   for (int32_t s = 0; s < num_vstates; ++s) {
-    const Eigen::Map<const Matrix> ms(state_hessians_[i].col(s).data(), na, na);
-    w.noalias() = ms * state_values_.col(s);
-    for (int32_t j = e.state_begin_[s]; j < e.state_begin_[s + 1]; ++j)
-      w += pair_values_(j) * action_scores_.col(j);
+    // w = m_s u_s + sum_{j in s} (C diag(coeffs_i) C^T S v)_j c_j (|A|).
+    const double* u = state_values_.col(s).data();
+    const double* ms = hs + static_cast<size_t>(s) * na * na;
+    for (int32_t b = 0; b < na; ++b) w[b] = 0.0;
+    for (int32_t d = 0; d < na; ++d) {
+      const double ud = u[d];
+      const double* col = ms + d * na;
+      for (int32_t b = 0; b < na; ++b) w[b] += col[b] * ud;
+    }
+    for (int32_t j = e.state_begin_[s]; j < e.state_begin_[s + 1]; ++j) {
+      const double x = pv[j];
+      const double* c = cs + static_cast<size_t>(j) * na;
+      for (int32_t b = 0; b < na; ++b) w[b] += x * c[b];
+    }
     for (int32_t p = e.feature_begin_[s]; p < e.feature_begin_[s + 1]; ++p) {
       const double z = e.feature_value_[p];
       double* of = od + e.feature_index_[p];
-      for (int32_t a = 0; a < na; ++a) of[a * nfa] += w(a) * z;
+      for (int32_t a = 0; a < na; ++a) of[a * nfa] += w[a] * z;
     }
   }
 }

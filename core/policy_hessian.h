@@ -139,7 +139,7 @@ class HessianEstimator {
     Matrix action_scores_;
     // Scratch of Apply: S v (|D|), C^T S v (N), per-state G_s^T v (|A| x
     // num visited states).
-    Vector pair_values_, episode_values_;
+    Vector pair_values_, episode_values_, work_;
     Matrix state_values_;
     std::vector<Matrix> formed_;  // other estimators: the b Hessians
   };
