@@ -3,7 +3,8 @@
 // M_e): the same g_e, tr(M_e), w_e = ||M_e||^2, trace functional, Hessians
 // and gradient to round-off, on Taxi (sparse one-hot groups of features), a
 // random MDP with tabular features (disjoint supports) and one with dense
-// random features (both ||B_e||^2 forms: short and long episodes).
+// random features (both ||B_e||^2 forms: short and long episodes); and the
+// Hessian-vector products tr-heu's Lanczos runs use.
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -113,6 +114,23 @@ void ExpectMatchesReference(const Problem& p) {
     EXPECT_NEAR(structured->Hessian(psi).trace(), structured->trace_functional().dot(psi),
                 1e-10 * h_ref.norm());
     EXPECT_LT(RelativeDiff(structured->Gradient(psi), reference->Gradient(psi)), 1e-12);
+  }
+  // Products (tr-heu's Lanczos runs): H_i v without forming H_i on the
+  // structured estimator, from formed H_i on the others.
+  Matrix psi_block(p.pairs->size(), 5);
+  for (Eigen::Index j = 0; j < psi_block.size(); ++j) psi_block.data()[j] = normal(rng);
+  const Matrix coeffs = reference->HTransposeTimes(psi_block);
+  for (const HessianEstimator* est : {&*structured, &*cached, &*reference}) {
+    HessianEstimator::Products products = est->MakeProducts(coeffs);
+    ASSERT_EQ(products.size(), 5);
+    ASSERT_EQ(products.num_params(), reference->num_params());
+    for (int32_t i = 0; i < 5; ++i) {
+      const Matrix h_ref = reference->Combine(coeffs.col(i));
+      Vector v(h_ref.rows()), out(h_ref.rows());
+      for (Eigen::Index j = 0; j < v.size(); ++j) v(j) = normal(rng);
+      products.Apply(i, v, out);
+      EXPECT_LT(RelativeDiff(out, h_ref * v), 1e-12) << "column " << i;
+    }
   }
 }
 
