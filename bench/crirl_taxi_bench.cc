@@ -94,7 +94,8 @@ void BM_Hessian(benchmark::State& state) {
         HessianEstimator::Create(p.policy, p.pairs, f.data, p.scores, int64_t{1} << 27, {}));
 }
 
-void SelectBench(benchmark::State& state, Criterion criterion) {
+void SelectBench(benchmark::State& state, Criterion criterion,
+                 ExtremeEigenvalueSolver eigen_solver = ExtremeEigenvalueSolver::kLanczos) {
   const double eps = state.range(0) / 10.0;
   const Fixture& f = GetFixture(eps);
   const Prepared p = Prepare(f, eps);
@@ -103,11 +104,17 @@ void SelectBench(benchmark::State& state, Criterion criterion) {
   auto h = HessianEstimator::Create(p.policy, p.pairs, f.data, p.scores, int64_t{1} << 27, {});
   SelectionOptions so;
   so.criterion = criterion;
+  so.eigen_solver = eigen_solver;
   for (auto _ : state) benchmark::DoNotOptimize(SelectReward(r->psi, *h, so));
   state.counters["eco_r_dim"] = r->summary.dimension;
 }
 void BM_SelectTrProj(benchmark::State& state) { SelectBench(state, Criterion::kTraceProjection); }
+// tr-heu: Lanczos on matrix-free Hessian products (default) and the dense
+// reference (every Hessian formed from the cached M_e and eigendecomposed).
 void BM_SelectTrHeu(benchmark::State& state) { SelectBench(state, Criterion::kTraceHeuristic); }
+void BM_SelectTrHeuDenseEigen(benchmark::State& state) {
+  SelectBench(state, Criterion::kTraceHeuristic, ExtremeEigenvalueSolver::kDense);
+}
 
 void BM_SolveFiniteEndToEnd(benchmark::State& state) {
   const double eps = state.range(0) / 10.0;
@@ -125,6 +132,7 @@ BENCHMARK(BM_EcoR)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Hessian)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SelectTrProj)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SelectTrHeu)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_SelectTrHeuDenseEigen)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_SolveFiniteEndToEnd)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace

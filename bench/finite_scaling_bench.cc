@@ -1,5 +1,6 @@
 // Finite CR-IRL (SolveFinite, tr-proj, Taxi eps-Boltzmann expert, eps 0.1)
-// for a growing number of episodes, and the Hessian estimator alone against
+// for a growing number of episodes, tr-heu on Taxi-100 (Lanczos and dense
+// extreme eigenvalues), and the Hessian estimator alone against
 // the per-episode reference it replaced (docs/benchmarks.md, issue 13).
 // Run: build/bench/finite_scaling_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
@@ -63,15 +64,20 @@ BENCHMARK(BM_SolveFiniteTaxi)
     ->Unit(benchmark::kMillisecond)->Iterations(1);
 
 // tr-heu (default definiteness ratio 0.1) on Taxi-100: the dense path with
-// one eigenvalue problem per ECO-R basis vector.
-void BM_SolveFiniteTaxiHeuristic(benchmark::State& state) {
+// lambda_min, lambda_max of one Hessian per ECO-R basis vector (Lanczos on
+// matrix-free products by default; the baseline: full eigendecompositions).
+void TaxiHeuristic(benchmark::State& state, bool dense_eigen) {
   const FiniteDataset& data = Data(static_cast<int>(state.range(0)));
   const Matrix features = taxi::Features();
   CrIrlOptions o;
   o.eps = 0.1;
   o.selection.criterion = Criterion::kTraceHeuristic;
+#ifndef CRIRL_BASELINE
+  if (dense_eigen) o.selection.eigen_solver = ExtremeEigenvalueSolver::kDense;
+#endif
   std::map<std::string, double> phases;
   int32_t features_used = 0;
+  double products = 0.0;
   for (auto _ : state) {
     auto r = SolveFinite(data, &features, o);
     if (!r.ok()) {
@@ -80,12 +86,25 @@ void BM_SolveFiniteTaxiHeuristic(benchmark::State& state) {
     }
     phases = r->summary.seconds;
     features_used = r->summary.selection.num_features;
+#ifndef CRIRL_BASELINE
+    products = static_cast<double>(r->summary.selection.lanczos_products);
+#endif
   }
   state.counters["eco_r_dim"] = features_used;
+  state.counters["lanczos_products"] = products;
   for (const char* p : {"eco_q", "eco_r", "hessian", "select", "diagnostics"})
     state.counters[std::string(p) + "_s"] = phases[p];
 }
+void BM_SolveFiniteTaxiHeuristic(benchmark::State& state) { TaxiHeuristic(state, false); }
 BENCHMARK(BM_SolveFiniteTaxiHeuristic)->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(3);
+#ifndef CRIRL_BASELINE
+// The same with the dense reference eigensolver (SelectionOptions::eigen_solver).
+void BM_SolveFiniteTaxiHeuristicDenseEigen(benchmark::State& state) {
+  TaxiHeuristic(state, true);
+}
+BENCHMARK(BM_SolveFiniteTaxiHeuristicDenseEigen)
+    ->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(3);
+#endif  // CRIRL_BASELINE
 
 #ifndef CRIRL_BASELINE  // CreatePerEpisode exists only in the new version
 // Hessian estimator + one Hessian (the diagnostics'): structured (arg 1) vs

@@ -10,6 +10,9 @@
 //     sign when lambda_min >= -r lambda_max, drop it otherwise. r = 0 is the
 //     thesis's strict semidefinite rule; the authors' code used r = 0.1.
 //     Basis-dependent: the result is reported with the weights it used.
+//     lambda_min and lambda_max come from Lanczos runs on matrix-free
+//     Hessian products (SelectionOptions::eigen_solver; the dense reference
+//     eigendecomposes every formed Hessian).
 //   tr-opt (4.17) and me-opt (4.5.1): exact semidefinite programs
 //     (core/sdp_criteria.h, DSDP) over the Hessians of an orthonormal basis:
 //     the whole ECO-R basis on the dense path, the Hessian-relevant subspace
