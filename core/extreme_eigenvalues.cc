@@ -97,7 +97,9 @@ double LastEigenvectorComponent(const Vector& a, const Vector& b, int32_t m, dou
 // overshoots to the left, possibly past max mu_k (detected by a
 // non-negative leading pivot): a bisection step inside the bracket then.
 // f' = -1 - sum_k xi_k^2 / (x - mu_k)^2 comes from the same recurrence.
-// About 10 evaluations of O(m) where bisection needs about 60.
+// Each evaluation is O(m); far from convergence Newton needs a handful
+// where bisection needs about 60, and once theta - max mu_k is below the
+// precision of theta (a converged Ritz value) the bracket ends it.
 double LargestEigenvalue(const Vector& a, const Vector& b2, int32_t m, double sign, double hi,
                            double norm_t) {
   constexpr double kEps = std::numeric_limits<double>::epsilon();
