@@ -1,7 +1,7 @@
 include(GoogleTest)
 
 # Test support (tests/support/): status matchers, temp dirs, the Taxi
-# fixture, job-store fakes and decorators, a real server on 127.0.0.1:0.
+# fixture, job-store decorators, a real server on 127.0.0.1:0.
 add_library(crirl_test_support INTERFACE)
 target_include_directories(crirl_test_support INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_test_support INTERFACE GTest::gmock absl::status absl::statusor)
@@ -10,7 +10,7 @@ add_library(crirl_test_support_data STATIC support/taxi_fixture.cc)
 target_link_libraries(crirl_test_support_data PUBLIC crirl_test_support crirl_convert crirl_envs
   crirl_core GTest::gtest)
 
-add_library(crirl_test_support_server STATIC support/fake_job_store.cc support/test_server.cc)
+add_library(crirl_test_support_server STATIC support/test_server.cc)
 target_link_libraries(crirl_test_support_server PUBLIC crirl_test_support_data crirl_service
   crirl_jobs crirl_client GTest::gtest)
 

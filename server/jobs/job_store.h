@@ -106,7 +106,8 @@ class JobStore {
 
   // Datasets are immutable and keyed by (info.tenant(), content id).
   // Returns true if stored, false if this tenant already held a dataset
-  // with this id (nothing written).
+  // with this id (nothing written). Fills info.create_time (now) when it is
+  // unset.
   virtual absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
                                           const v1::store::DatasetContent& content) = 0;
   // With Scope::All() and several tenants' copies: the first by tenant.
@@ -117,7 +118,7 @@ class JobStore {
   // GetDatasetInfo first).
   virtual absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) = 0;
   // Datasets ordered by id (then tenant), strictly after `after_id`
-  // ("" = from the start).
+  // ("" = from the start); limit <= 0 means no limit.
   virtual absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const Scope& scope,
                                                                      const std::string& after_id,
                                                                      int32_t limit) = 0;
@@ -136,7 +137,7 @@ class JobStore {
   virtual absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
       const std::string& tenant, const std::string& request_id) = 0;
   // Jobs in the scope ordered by job_id, strictly after `after_id`; state
-  // UNSPECIFIED and empty dataset_id match all.
+  // UNSPECIFIED and empty dataset_id match all; limit <= 0 means no limit.
   virtual absl::StatusOr<std::vector<v1::Job>> ListJobs(const Scope& scope, v1::JobState state,
                                                         const std::string& dataset_id,
                                                         const std::string& after_id,
@@ -144,11 +145,13 @@ class JobStore {
   // Deletes the job, its events and its result. NotFound if absent.
   virtual absl::Status DeleteJob(const std::string& id) = 0;
 
-  // Events of a job, sequence numbers strictly increasing from 1.
+  // Events of a job, sequence numbers strictly increasing from 1
+  // (CheckNextSequence). NotFound for an unknown job.
   virtual absl::Status AppendEvent(const v1::JobEvent& event) = 0;
   virtual absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
                                                                int64_t after_sequence) = 0;
 
+  // NotFound for an unknown job. Replaces an earlier result.
   virtual absl::Status PutResult(const std::string& job_id,
                                  const v1::store::StoredResult& result) = 0;
   virtual absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) = 0;
@@ -184,6 +187,52 @@ class JobStore {
   // Number of jobs in each state (states without jobs are absent).
   virtual absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() = 0;
 };
+
+// The override of every JobStore method, for the class body of a store
+// (SqliteJobStore, PgJobStore): the list is written once, next to the
+// interface it must match, so a method added above is declared in every
+// store by adding it here. The contract is the interface's; a store's header
+// says only where it differs or what it adds.
+#define CRIRL_JOB_STORE_OVERRIDES                                                          \
+  absl::StatusOr<bool> PutDataset(const ::crirl::v1::DatasetInfo& info,                   \
+                                  const ::crirl::v1::store::DatasetContent& content)       \
+      override;                                                                            \
+  absl::StatusOr<::crirl::v1::DatasetInfo> GetDatasetInfo(const ::crirl::jobs::Scope& scope, \
+                                                          const std::string& id) override; \
+  absl::StatusOr<::crirl::v1::store::DatasetContent> GetDatasetContent(const std::string& id) \
+      override;                                                                            \
+  absl::StatusOr<std::vector<::crirl::v1::DatasetInfo>> ListDatasets(                      \
+      const ::crirl::jobs::Scope& scope, const std::string& after_id, int32_t limit)       \
+      override;                                                                            \
+  absl::Status DeleteDataset(const ::crirl::jobs::Scope& scope, const std::string& id)     \
+      override;                                                                            \
+  absl::Status PutJob(const ::crirl::v1::Job& job) override;                               \
+  absl::StatusOr<::crirl::v1::Job> GetJob(const std::string& id) override;                 \
+  absl::StatusOr<std::optional<::crirl::v1::Job>> FindJobByRequestId(                      \
+      const std::string& tenant, const std::string& request_id) override;                  \
+  absl::StatusOr<std::vector<::crirl::v1::Job>> ListJobs(                                  \
+      const ::crirl::jobs::Scope& scope, ::crirl::v1::JobState state,                      \
+      const std::string& dataset_id, const std::string& after_id, int32_t limit) override; \
+  absl::Status DeleteJob(const std::string& id) override;                                  \
+  absl::Status AppendEvent(const ::crirl::v1::JobEvent& event) override;                   \
+  absl::StatusOr<std::vector<::crirl::v1::JobEvent>> ListEvents(const std::string& job_id, \
+                                                                int64_t after_sequence)    \
+      override;                                                                            \
+  absl::Status PutResult(const std::string& job_id,                                        \
+                         const ::crirl::v1::store::StoredResult& result) override;         \
+  absl::StatusOr<::crirl::v1::store::StoredResult> GetResult(const std::string& job_id)    \
+      override;                                                                            \
+  absl::Status CreateJob(const ::crirl::v1::Job& job, const std::string& message) override; \
+  absl::StatusOr<::crirl::v1::Job> UpdateJob(const std::string& job_id,                    \
+                                             const ::crirl::jobs::JobUpdate& update)       \
+      override;                                                                            \
+  absl::StatusOr<std::optional<::crirl::jobs::ClaimedJob>> ClaimJob(                       \
+      const std::string& owner, absl::Duration ttl, const std::string& message) override;  \
+  absl::StatusOr<bool> RenewLease(const ::crirl::jobs::Lease& lease, absl::Duration ttl)   \
+      override;                                                                            \
+  absl::StatusOr<std::vector<::crirl::jobs::Lease>> ListExpiredLeases(int32_t limit)       \
+      override;                                                                            \
+  absl::StatusOr<std::map<::crirl::v1::JobState, int64_t>> CountJobs() override
 
 }  // namespace crirl::jobs
 

@@ -1,7 +1,7 @@
-// The leases of a store whose every writer lives in one process (SQLite,
-// the tests' FakeJobStore): a fresh token per claim and an expiry, kept in
-// memory next to the rows (a restart loses them, and then every RUNNING job
-// reads as expired, which is what recovery wants). Not thread-safe: the
+// The leases of a store whose every writer lives in one process (SQLite): a
+// fresh token per claim and an expiry, kept in memory next to the rows (a
+// restart loses them, and then every RUNNING job reads as expired, which is
+// what recovery wants). Not thread-safe: the
 // store's mutex guards it.
 #ifndef CRIRL_SERVER_JOBS_LEASE_TABLE_H_
 #define CRIRL_SERVER_JOBS_LEASE_TABLE_H_

@@ -326,6 +326,15 @@ absl::StatusOr<std::optional<LockedJob>> LockJob(pqxx::work& txn, const std::str
   return std::optional<LockedJob>(std::move(locked));
 }
 
+// Runs `statement` (put_job or insert_job) on the job's row: (id, tenant,
+// request_id, dataset_id, state, attempts, info). A unique violation reaches
+// the caller as ALREADY_EXISTS; the callers word the message.
+void WriteJobRow(pqxx::work& txn, const char* statement, const v1::Job& job) {
+  txn.exec_prepared0(statement, job.job_id(), job.tenant(), job.request_id(),
+                     job.spec().dataset_id(), int64_t{job.state()}, int64_t{job.attempts()},
+                     Bytes(convert::SerializeDeterministic(job)));
+}
+
 // Appends the next event of a job whose row the transaction has locked (so
 // sequences never race).
 void AppendNextEvent(pqxx::work& txn, const v1::Job& job, const std::string& message,
@@ -576,10 +585,7 @@ absl::Status PgJobStore::PutJob(const v1::Job& job) {
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
   absl::Status st = WithConnection(pool_.get(), "put job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    txn.exec_prepared0("put_job", job.job_id(), job.tenant(), job.request_id(),
-                       job.spec().dataset_id(),
-                       int64_t{job.state()}, int64_t{job.attempts()},
-                       Bytes(convert::SerializeDeterministic(job)));
+    WriteJobRow(txn, "put_job", job);
     txn.commit();
     return absl::OkStatus();
   });
@@ -716,10 +722,7 @@ absl::Status PgJobStore::CreateJob(const v1::Job& job, const std::string& messag
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
   absl::Status st = WithConnection(pool_.get(), "create job", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
-    txn.exec_prepared0("insert_job", job.job_id(), job.tenant(), job.request_id(),
-                       job.spec().dataset_id(),
-                       int64_t{job.state()}, int64_t{job.attempts()},
-                       Bytes(convert::SerializeDeterministic(job)));
+    WriteJobRow(txn, "insert_job", job);
     const v1::JobEvent event = MakeJobEvent(job, 1, message, "");
     txn.exec_prepared0("insert_event", job.job_id(), int64_t{1},
                        Bytes(convert::SerializeDeterministic(event)));

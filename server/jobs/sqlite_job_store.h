@@ -80,51 +80,8 @@ class SqliteJobStore : public JobStore {
   // The schema version this build writes.
   static constexpr int kSchemaVersion = 2;
 
-  // Fills info.create_time (now) when it is unset.
-  absl::StatusOr<bool> PutDataset(const v1::DatasetInfo& info,
-                                  const v1::store::DatasetContent& content) override;
-  absl::StatusOr<v1::DatasetInfo> GetDatasetInfo(const Scope& scope,
-                                                 const std::string& id) override;
-  absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) override;
-  // limit <= 0 means no limit.
-  absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const Scope& scope,
-                                                             const std::string& after_id,
-                                                             int32_t limit) override;
-  // FAILED_PRECONDITION while a QUEUED or RUNNING job references the dataset.
-  absl::Status DeleteDataset(const Scope& scope, const std::string& id) override;
-
-  absl::Status PutJob(const v1::Job& job) override;
-  absl::StatusOr<v1::Job> GetJob(const std::string& id) override;
-  absl::StatusOr<std::optional<v1::Job>> FindJobByRequestId(
-      const std::string& tenant, const std::string& request_id) override;
-  // limit <= 0 means no limit.
-  absl::StatusOr<std::vector<v1::Job>> ListJobs(const Scope& scope, v1::JobState state,
-                                                const std::string& dataset_id,
-                                                const std::string& after_id,
-                                                int32_t limit) override;
-  absl::Status DeleteJob(const std::string& id) override;
-
-  // NOT_FOUND for an unknown job; FAILED_PRECONDITION unless the sequence is
-  // exactly one more than the job's last (1 for the first event).
-  absl::Status AppendEvent(const v1::JobEvent& event) override;
-  // NOT_FOUND for an unknown job.
-  absl::StatusOr<std::vector<v1::JobEvent>> ListEvents(const std::string& job_id,
-                                                       int64_t after_sequence) override;
-
-  // NOT_FOUND for an unknown job. Replaces an earlier result.
-  absl::Status PutResult(const std::string& job_id,
-                         const v1::store::StoredResult& result) override;
-  absl::StatusOr<v1::store::StoredResult> GetResult(const std::string& job_id) override;
-
-  // ------------------------------------------------ atomic job updates and leases
-  absl::Status CreateJob(const v1::Job& job, const std::string& message) override;
-  absl::StatusOr<v1::Job> UpdateJob(const std::string& job_id, const JobUpdate& update) override;
-  absl::StatusOr<std::optional<ClaimedJob>> ClaimJob(const std::string& owner,
-                                                     absl::Duration ttl,
-                                                     const std::string& message) override;
-  absl::StatusOr<bool> RenewLease(const Lease& lease, absl::Duration ttl) override;
-  absl::StatusOr<std::vector<Lease>> ListExpiredLeases(int32_t limit) override;
-  absl::StatusOr<std::map<v1::JobState, int64_t>> CountJobs() override;
+  // Every JobStore method, with the interface's contract (job_store.h).
+  CRIRL_JOB_STORE_OVERRIDES;
 
  private:
   class Statement;
