@@ -7,6 +7,7 @@ broken files.
 
 Usage: make_fixtures.py OUTDIR
 """
+import collections
 import json
 import os
 import sys
@@ -34,30 +35,38 @@ def path(name):
     return os.path.join(OUT, name)
 
 
-with open(path("finite.csv"), "w") as f:
-    f.write("episode,t,state,action,reward,done\n")
-    for e, (s, a, r) in enumerate(finite):
-        for t in range(len(s)):
-            done = int(TERMINATED[e] and t == len(s) - 1)
-            f.write(f"{e},{t},{s[t]},{a[t]},{r[t]!r},{done}\n")
+Step = collections.namedtuple("Step", "e t s a r last done")
 
-# Gym-style CSV: pandas index column, other names, an extra truncated column.
-with open(path("finite_gym.csv"), "w") as f:
-    f.write(",episode_id,step,observation,action,reward,terminated,truncated\n")
-    i = 0
-    for e, (s, a, r) in enumerate(finite):
+
+def steps(episodes, terminated):
+    """Every step in order: episode e, time t, state, action, reward, whether
+    it is the episode's last, and whether it ends a terminated episode."""
+    for e, (s, a, r) in enumerate(episodes):
         for t in range(len(s)):
             last = t == len(s) - 1
-            term = int(TERMINATED[e] and last)
-            f.write(f"{i},{e},{t},{s[t]},{a[t]},{r[t]!r},{term},{int(last and not term)}\n")
-            i += 1
+            yield Step(e, t, s[t], a[t], r[t], last, bool(terminated[e] and last))
 
-with open(path("finite.tsv"), "w") as f:
-    f.write("episode\tt\tstate\taction\treward\tdone\n")
-    for e, (s, a, r) in enumerate(finite):
-        for t in range(len(s)):
-            done = int(TERMINATED[e] and t == len(s) - 1)
-            f.write(f"{e}\t{t}\t{s[t]}\t{a[t]}\t{r[t]!r}\t{done}\n")
+
+def write_lines(name, lines, header=None):
+    """A text file of `header` (if any) and `lines`, one a line."""
+    with open(path(name), "w") as f:
+        if header is not None:
+            f.write(header + "\n")
+        for line in lines:
+            f.write(line + "\n")
+
+
+write_lines("finite.csv", (f"{x.e},{x.t},{x.s},{x.a},{x.r!r},{int(x.done)}"
+                           for x in steps(finite, TERMINATED)),
+            header="episode,t,state,action,reward,done")
+# Gym-style CSV: pandas index column, other names, an extra truncated column.
+write_lines("finite_gym.csv",
+            (f"{i},{x.e},{x.t},{x.s},{x.a},{x.r!r},{int(x.done)},{int(x.last and not x.done)}"
+             for i, x in enumerate(steps(finite, TERMINATED))),
+            header=",episode_id,step,observation,action,reward,terminated,truncated")
+write_lines("finite.tsv", (f"{x.e}\t{x.t}\t{x.s}\t{x.a}\t{x.r!r}\t{int(x.done)}"
+                           for x in steps(finite, TERMINATED)),
+            header="episode\tt\tstate\taction\treward\tdone")
 
 
 def discrete(n):
@@ -128,12 +137,10 @@ write_minari("finite_minari.h5", finite, TERMINATED, discrete(NUM_STATES), discr
 write_d4rl("finite_d4rl.hdf5", finite, TERMINATED, timeout_last=False)
 write_imitation("finite.npz", finite, TERMINATED, lambda s: s[-1:])
 
-with open(path("finite_steps.jsonl"), "w") as f:
-    for e, (s, a, r) in enumerate(finite):
-        for t in range(len(s)):
-            f.write(json.dumps({"episode": e, "t": t, "state": int(s[t]), "action": int(a[t]),
-                                "reward": float(r[t]),
-                                "done": bool(TERMINATED[e] and t == len(s) - 1)}) + "\n")
+write_lines("finite_steps.jsonl",
+            (json.dumps({"episode": x.e, "t": x.t, "state": int(x.s), "action": int(x.a),
+                         "reward": float(x.r), "done": x.done})
+             for x in steps(finite, TERMINATED)))
 with open(path("finite_episodes.jsonl"), "w") as f:
     for e, (s, a, r) in enumerate(finite):
         f.write(json.dumps({"states": s.tolist(), "actions": a.tolist(), "rewards": r.tolist(),
@@ -155,28 +162,20 @@ for length in C_LENGTHS:
     r = rng.normal(size=length).astype(np.float32).astype(np.float64)
     cont.append((s, a, r))
 
-with open(path("continuous.csv"), "w") as f:
-    f.write("episode,t,state_0,state_1,action_0,reward,done\n")
-    for e, (s, a, r) in enumerate(cont):
-        for t in range(len(s)):
-            done = int(C_TERMINATED[e] and t == len(s) - 1)
-            f.write(f"{e},{t},{s[t, 0]!r},{s[t, 1]!r},{a[t, 0]!r},{r[t]!r},{done}\n")
-with open(path("continuous_obs.csv"), "w") as f:
-    f.write("episode,t,obs_0,obs_1,act_0,reward,done\n")
-    for e, (s, a, r) in enumerate(cont):
-        for t in range(len(s)):
-            done = int(C_TERMINATED[e] and t == len(s) - 1)
-            f.write(f"{e},{t},{s[t, 0]!r},{s[t, 1]!r},{a[t, 0]!r},{r[t]!r},{done}\n")
+# The same rows under crirl's column names and under observation-style ones.
+for name, header in [("continuous.csv", "episode,t,state_0,state_1,action_0,reward,done"),
+                     ("continuous_obs.csv", "episode,t,obs_0,obs_1,act_0,reward,done")]:
+    write_lines(name, (f"{x.e},{x.t},{x.s[0]!r},{x.s[1]!r},{x.a[0]!r},{x.r!r},{int(x.done)}"
+                       for x in steps(cont, C_TERMINATED)),
+                header=header)
 
 write_minari("continuous_minari.h5", cont, C_TERMINATED, box(2), box(1), lambda s: s[-1:] + 0.5)
 write_d4rl("continuous_d4rl.h5", cont, C_TERMINATED, cast=np.float32)
 write_imitation("continuous.npz", cont, C_TERMINATED, lambda s: s[-1:] * 2, compressed=False)
-with open(path("continuous.jsonl"), "w") as f:
-    for e, (s, a, r) in enumerate(cont):
-        for t in range(len(s)):
-            f.write(json.dumps({"episode": e, "t": t, "state": s[t].tolist(), "action": a[t].tolist(),
-                                "reward": float(r[t]),
-                                "done": bool(C_TERMINATED[e] and t == len(s) - 1)}) + "\n")
+write_lines("continuous.jsonl",
+            (json.dumps({"episode": x.e, "t": x.t, "state": x.s.tolist(), "action": x.a.tolist(),
+                         "reward": float(x.r), "done": x.done})
+             for x in steps(cont, C_TERMINATED)))
 
 # ---- broken files.
 with open(path("finite_minari.h5"), "rb") as f:
