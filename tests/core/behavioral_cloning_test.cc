@@ -19,9 +19,6 @@ namespace crirl {
 namespace {
 
 using ::crirl::testutil::ExpectInvalid;
-using ::crirl::testutil::StatusIs;
-
-using ::testing::HasSubstr;
 
 constexpr int32_t kStates = 3;
 constexpr int32_t kActions = 4;

@@ -15,6 +15,7 @@
 namespace crirl::car_on_hill {
 namespace {
 
+using ::crirl::testutil::ExpectValidateNames;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
@@ -153,20 +154,13 @@ TEST(CarOnHill, IntegratorMatchesAFineReference) {
 TEST(CarOnHill, ValidateNamesTheField) {
   CarOnHillSpec spec;
   EXPECT_TRUE(spec.Validate().ok());
-  spec.integration_step = 0.2;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("integration_step"));
-  spec = CarOnHillSpec();
-  spec.gamma = 1.5;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("gamma"));
-  spec = CarOnHillSpec();
-  spec.mass = 0.0;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("mass"));
-  spec = CarOnHillSpec();
-  spec.initial_state = {1.5, 0.0};
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("initial_state"));
-  spec = CarOnHillSpec();
-  spec.horizon = 0;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("horizon"));
+  ExpectValidateNames(spec, {
+      {"integration_step", [](CarOnHillSpec& s) { s.integration_step = 0.2; }},
+      {"gamma", [](CarOnHillSpec& s) { s.gamma = 1.5; }},
+      {"mass", [](CarOnHillSpec& s) { s.mass = 0.0; }},
+      {"initial_state", [](CarOnHillSpec& s) { s.initial_state = {1.5, 0.0}; }},
+      {"horizon", [](CarOnHillSpec& s) { s.horizon = 0; }},
+  });
 
   ExpertOptions options;
   options.num_positions = 1;

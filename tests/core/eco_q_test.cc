@@ -32,11 +32,8 @@
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::RandomMatrix;
-using ::crirl::testutil::RandomVector;
-using ::crirl::testutil::StatusIs;
-
-using ::testing::HasSubstr;
 
 // Everything ECO-Q / ECO-R need, for one Taxi expert.
 struct TaxiCase {
@@ -363,39 +360,33 @@ TEST(EcoQ, RejectsBadInputs) {
   delta(2) = -1e-3;
   auto negative = ComputeEcoQ(scores, delta, 2);
   ASSERT_FALSE(negative.ok());
-  EXPECT_THAT(negative.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(negative.status().message(), HasSubstr("delta"));
+  ExpectInvalid(negative.status(), "delta");
 
   delta(2) = std::numeric_limits<double>::quiet_NaN();
   auto nan = ComputeEcoQ(scores, delta, 2);
   ASSERT_FALSE(nan.ok());
-  EXPECT_THAT(nan.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(nan.status().message(), HasSubstr("delta"));
+  ExpectInvalid(nan.status(), "delta");
 
   auto mismatch = ComputeEcoQ(scores, Vector::Constant(3, 0.25), 2);
   ASSERT_FALSE(mismatch.ok());
-  EXPECT_THAT(mismatch.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(mismatch.status().message(), HasSubstr("delta: size 3"));
+  ExpectInvalid(mismatch.status(), "delta: size 3");
 
   Matrix bad_scores = scores;
   bad_scores(1, 1) = std::numeric_limits<double>::infinity();
   auto bad = ComputeEcoQ(bad_scores, Vector::Constant(4, 0.25), 2);
   ASSERT_FALSE(bad.ok());
-  EXPECT_THAT(bad.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(bad.status().message(), HasSubstr("scores"));
+  ExpectInvalid(bad.status(), "scores");
 
   auto empty = ComputeEcoQ(Matrix(0, 2), Vector(0), 0);
   ASSERT_FALSE(empty.ok());
-  EXPECT_THAT(empty.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(empty.status().message(), HasSubstr("scores"));
+  ExpectInvalid(empty.status(), "scores");
 
   for (double tol : {0.0, 1.0, -1e-6, std::numeric_limits<double>::quiet_NaN()}) {
     EcoQOptions options;
     options.relative_tolerance = tol;
     auto r = ComputeEcoQ(scores, Vector::Constant(4, 0.25), 2, options);
     ASSERT_FALSE(r.ok()) << "tolerance " << tol;
-    EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-    EXPECT_THAT(r.status().message(), HasSubstr("eco_q.relative_tolerance"));
+    ExpectInvalid(r.status(), "eco_q.relative_tolerance");
   }
 }
 
@@ -553,20 +544,17 @@ TEST(EcoR, RejectsSizeMismatchAndBadTolerance) {
   const SparseMatrix op = ModelFreeShapingOperator(pairs, h.pi);
   auto mismatch = ComputeEcoR(op, RandomMatrix(5, 2, 1));
   ASSERT_FALSE(mismatch.ok());
-  EXPECT_THAT(mismatch.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(mismatch.status().message(), HasSubstr("Phi has 5 rows"));
+  ExpectInvalid(mismatch.status(), "Phi has 5 rows");
   for (double tol : {0.0, 1.0, 2.0, std::numeric_limits<double>::quiet_NaN()}) {
     EcoROptions options;
     options.relative_tolerance = tol;
     auto r = ComputeEcoR(op, RandomMatrix(4, 2, 1), options);
     ASSERT_FALSE(r.ok()) << "tolerance " << tol;
-    EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-    EXPECT_THAT(r.status().message(), HasSubstr("eco_r.relative_tolerance"));
+    ExpectInvalid(r.status(), "eco_r.relative_tolerance");
   }
   auto mode = ParseEcoRMode("model-ish");
   ASSERT_FALSE(mode.ok());
-  EXPECT_THAT(mode.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(mode.status().message(), HasSubstr("eco_r.mode"));
+  ExpectInvalid(mode.status(), "eco_r.mode");
 }
 
 TEST(EcoR, EmptyPhiGivesEmptyPsi) {

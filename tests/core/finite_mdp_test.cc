@@ -15,6 +15,7 @@
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::ElementsAre;
@@ -200,24 +201,20 @@ TEST(ValueIteration, RejectsBadOptionsAndRewardShape) {
   ValueIterationOptions options;
   options.tolerance = 0.0;
   absl::Status status = ValueIteration(mdp, mdp.reward, options).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("tolerance"));
+  ExpectInvalid(status, "tolerance");
 
   options = {};
   options.max_iterations = 0;
   status = ValueIteration(mdp, mdp.reward, options).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("max_iterations"));
+  ExpectInvalid(status, "max_iterations");
 
   status = ValueIteration(mdp, Matrix::Zero(3, 2)).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("reward"));
+  ExpectInvalid(status, "reward");
 
   Matrix nan_reward = mdp.reward;
   nan_reward(1, 0) = std::nan("");
   status = ValueIteration(mdp, nan_reward).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("reward(1, 0)"));
+  ExpectInvalid(status, "reward(1, 0)");
 }
 
 TEST(EvaluatePolicy, GreedyPolicyMatchesValueIteration) {
@@ -299,22 +296,19 @@ TEST(EvaluatePolicy, GammaOneNonTerminatingLoopFailsPrecondition) {
 TEST(EvaluatePolicy, RejectsBadPolicy) {
   const FiniteMdp mdp = TwoStateMdp();
   absl::Status status = EvaluatePolicy(mdp, mdp.reward, Matrix::Constant(3, 2, 0.5)).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("policy"));
+  ExpectInvalid(status, "policy");
 
   Matrix policy(2, 2);
   policy << 0.5, 0.5,
             0.5, 0.4;
   status = EvaluatePolicy(mdp, mdp.reward, policy).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("policy row 1"));
+  ExpectInvalid(status, "policy row 1");
   EXPECT_THAT(status.message(), HasSubstr("0.9"));
 
   policy << 1.5, -0.5,
             0.5, 0.5;
   status = EvaluatePolicy(mdp, mdp.reward, policy).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("policy(0, 0)"));
+  ExpectInvalid(status, "policy(0, 0)");
 
   // An out-of-range action gives a zero row, rejected downstream.
   const Matrix zero_row = DeterministicPolicyMatrix({0, 7}, 2);
@@ -389,51 +383,42 @@ TEST(FiniteMdpValidate, AcceptsWellFormedMdps) {
 TEST(FiniteMdpValidate, RejectsProbabilitiesNotSummingToOne) {
   const absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.transitions[0][0].second = 0.4; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("transitions[0]: probabilities sum to 0.9, not 1"));
+  ExpectInvalid(status, "transitions[0]: probabilities sum to 0.9, not 1");
 }
 
 TEST(FiniteMdpValidate, RejectsEmptyTransitionRow) {
   const absl::Status status = ValidateAfter([](FiniteMdp& m) { m.transitions[3].clear(); });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("transitions[3]: probabilities sum to 0"));
+  ExpectInvalid(status, "transitions[3]: probabilities sum to 0");
 }
 
 TEST(FiniteMdpValidate, RejectsNegativeProbability) {
   const absl::Status status = ValidateAfter([](FiniteMdp& m) {
     m.transitions[1] = {{1, 1.5}, {0, -0.5}};
   });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("transitions[1][0]"));
+  ExpectInvalid(status, "transitions[1][0]");
 }
 
 TEST(FiniteMdpValidate, RejectsNextStateOutOfRange) {
   const absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.transitions[2][0].first = 3; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("transitions[2][0]: next state 3"));
+  ExpectInvalid(status, "transitions[2][0]: next state 3");
 }
 
 TEST(FiniteMdpValidate, RejectsWrongSizes) {
   absl::Status status = ValidateAfter([](FiniteMdp& m) { m.transitions.pop_back(); });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("transitions: has 5 entries"));
+  ExpectInvalid(status, "transitions: has 5 entries");
 
   status = ValidateAfter([](FiniteMdp& m) { m.reward = Matrix::Zero(3, 3); });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("reward: has shape 3x3"));
+  ExpectInvalid(status, "reward: has shape 3x3");
 
   status = ValidateAfter([](FiniteMdp& m) { m.initial = Vector::Constant(2, 0.5); });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("initial: has size 2"));
+  ExpectInvalid(status, "initial: has size 2");
 
   status = ValidateAfter([](FiniteMdp& m) { m.num_states = 0; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("num_states"));
+  ExpectInvalid(status, "num_states");
 
   status = ValidateAfter([](FiniteMdp& m) { m.num_actions = -1; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("num_actions"));
+  ExpectInvalid(status, "num_actions");
 }
 
 TEST(FiniteMdpValidate, RejectsBadGamma) {
@@ -448,34 +433,28 @@ TEST(FiniteMdpValidate, RejectsBadGamma) {
 
 TEST(FiniteMdpValidate, RejectsInitialNotADistribution) {
   absl::Status status = ValidateAfter([](FiniteMdp& m) { m.initial << 0.5, 0.25, 0.0; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("initial: probabilities sum to 0.75"));
+  ExpectInvalid(status, "initial: probabilities sum to 0.75");
 
   status = ValidateAfter([](FiniteMdp& m) { m.initial << 1.5, -0.5, 0.0; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("initial[0]"));
+  ExpectInvalid(status, "initial[0]");
 }
 
 TEST(FiniteMdpValidate, RejectsNonFiniteReward) {
   const absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.reward(1, 1) = INFINITY; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("reward(1, 1)"));
+  ExpectInvalid(status, "reward(1, 1)");
 }
 
 TEST(FiniteMdpValidate, RejectsAbsorbingStateThatIsNotAbsorbing) {
   absl::Status status =
       ValidateAfter([](FiniteMdp& m) { m.transitions[5] = {{2, 0.5}, {0, 0.5}}; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("transitions[5][1]: the absorbing state 2"));
+  ExpectInvalid(status, "transitions[5][1]: the absorbing state 2");
 
   status = ValidateAfter([](FiniteMdp& m) { m.reward(2, 1) = 1.0; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("reward(2, 1)"));
+  ExpectInvalid(status, "reward(2, 1)");
 
   status = ValidateAfter([](FiniteMdp& m) { m.absorbing_state = 3; });
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("absorbing_state"));
+  ExpectInvalid(status, "absorbing_state");
 }
 
 bool SameEpisodes(const FiniteDataset& a, const FiniteDataset& b) {
@@ -570,15 +549,19 @@ TEST(SampleEpisodes, TerminatesOnAbsorbingState) {
   EXPECT_NEAR(from_zero / 50.0, 0.75, 4 * 0.061);
 }
 
+// Episodes of RiskyMdp() under the policy that is risky (action 0)
+// everywhere, the default seed.
+absl::StatusOr<FiniteDataset> SampleAlwaysRisky(int32_t num_episodes, int32_t horizon) {
+  SamplingOptions options;
+  options.num_episodes = num_episodes;
+  options.horizon = horizon;
+  return SampleEpisodes(RiskyMdp(), DeterministicPolicyMatrix({0, 0, 0}, 2), options);
+}
+
 TEST(SampleEpisodes, HorizonTruncatesBeforeTermination) {
   // Risky at 0 forever with horizon 1: episodes from 0 are truncated unless
   // the first coin ends them.
-  const FiniteMdp mdp = RiskyMdp();
-  SamplingOptions options;
-  options.num_episodes = 200;
-  options.horizon = 1;
-  const absl::StatusOr<FiniteDataset> data =
-      SampleEpisodes(mdp, DeterministicPolicyMatrix({0, 0, 0}, 2), options);
+  const absl::StatusOr<FiniteDataset> data = SampleAlwaysRisky(/*num_episodes=*/200, /*horizon=*/1);
   ASSERT_TRUE(data.ok()) << data.status();
   int32_t terminated = 0;
   for (const Episode& e : data->episodes) {
@@ -621,12 +604,8 @@ TEST(SampleEpisodes, ActionFrequenciesMatchPolicy) {
 
 TEST(SampleEpisodes, TransitionFrequenciesMatchModel) {
   // Risky at 0: half the steps from 0 end the episode.
-  const FiniteMdp mdp = RiskyMdp();
-  SamplingOptions options;
-  options.num_episodes = 2000;
-  options.horizon = 100;
   const absl::StatusOr<FiniteDataset> data =
-      SampleEpisodes(mdp, DeterministicPolicyMatrix({0, 0, 0}, 2), options);
+      SampleAlwaysRisky(/*num_episodes=*/2000, /*horizon=*/100);
   ASSERT_TRUE(data.ok()) << data.status();
   double steps_from_zero = 0, ends_from_zero = 0;
   for (const Episode& e : data->episodes) {
@@ -643,24 +622,20 @@ TEST(SampleEpisodes, RejectsBadOptionsAndStartInAbsorbingState) {
   SamplingOptions options;
   options.horizon = 0;
   absl::Status status = SampleEpisodes(mdp, policy, options).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("horizon"));
+  ExpectInvalid(status, "horizon");
 
   options = {};
   options.num_episodes = 0;
   status = SampleEpisodes(mdp, policy, options).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("num_episodes"));
+  ExpectInvalid(status, "num_episodes");
 
   FiniteMdp starts_absorbed = mdp;
   starts_absorbed.initial << 0.5, 0.0, 0.5;
   status = SampleEpisodes(starts_absorbed, policy, {}).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("initial[2]"));
+  ExpectInvalid(status, "initial[2]");
 
   status = SampleEpisodes(mdp, Matrix::Constant(3, 2, 0.4), {}).status();
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(status.message(), HasSubstr("policy row 0"));
+  ExpectInvalid(status, "policy row 0");
 }
 
 }  // namespace

@@ -145,15 +145,28 @@ struct LinearCase {
   GainStructure structure;
 };
 
-class LinearDerivativesTest : public ::testing::TestWithParam<LinearCase> {};
+// A point (theta, s, a) at which derivatives are compared.
+struct Point {
+  Vector theta;
+  Vector s;
+  Vector a;
+};
 
-TEST_P(LinearDerivativesTest, ScoreMatchesFiniteDifferencesOfLogDensity) {
+class LinearDerivativesTest : public ::testing::TestWithParam<LinearCase> {
+ protected:
+  // theta, s and a drawn with seeds `seed`, seed + 100 and seed + 200.
+  Point RandomPoint(uint64_t seed) const {
+    return {RandomVector(policy.num_params(), seed), RandomVector(c.state_dim, seed + 100),
+            RandomVector(c.action_dim, seed + 200)};
+  }
+
   const LinearCase c = GetParam();
   const GaussianLinearPolicy policy = MakeLinear(c.state_dim, c.action_dim, c.structure);
+};
+
+TEST_P(LinearDerivativesTest, ScoreMatchesFiniteDifferencesOfLogDensity) {
   for (uint64_t sample = 0; sample < 5; ++sample) {
-    const Vector theta = RandomVector(policy.num_params(), 100 + sample);
-    const Vector s = RandomVector(c.state_dim, 200 + sample);
-    const Vector a = RandomVector(c.action_dim, 300 + sample);
+    const auto [theta, s, a] = RandomPoint(100 + sample);
     const Matrix fd = FiniteDifference(
         [&](const Vector& t) { return Matrix::Constant(1, 1, policy.LogDensity(t, s, a)); }, theta);
     const Vector score = policy.Score(theta, s, a);
@@ -163,12 +176,8 @@ TEST_P(LinearDerivativesTest, ScoreMatchesFiniteDifferencesOfLogDensity) {
 }
 
 TEST_P(LinearDerivativesTest, LogHessianMatchesFiniteDifferencesOfScore) {
-  const LinearCase c = GetParam();
-  const GaussianLinearPolicy policy = MakeLinear(c.state_dim, c.action_dim, c.structure);
   for (uint64_t sample = 0; sample < 5; ++sample) {
-    const Vector theta = RandomVector(policy.num_params(), 400 + sample);
-    const Vector s = RandomVector(c.state_dim, 500 + sample);
-    const Vector a = RandomVector(c.action_dim, 600 + sample);
+    const auto [theta, s, a] = RandomPoint(400 + sample);
     const Matrix fd =
         FiniteDifference([&](const Vector& t) { return Matrix(policy.Score(t, s, a)); }, theta);
     const Matrix h = policy.LogHessian(theta, s, a);
@@ -178,8 +187,6 @@ TEST_P(LinearDerivativesTest, LogHessianMatchesFiniteDifferencesOfScore) {
 }
 
 TEST_P(LinearDerivativesTest, BatchMethodsMatchPerSample) {
-  const LinearCase c = GetParam();
-  const GaussianLinearPolicy policy = MakeLinear(c.state_dim, c.action_dim, c.structure);
   const Vector theta = RandomVector(policy.num_params(), 7);
   const Matrix states = RandomMatrix(6, c.state_dim, 8);
   const Matrix actions = RandomMatrix(6, c.action_dim, 9);
@@ -274,14 +281,21 @@ TEST(GaussianRbfPolicyTest, FeaturesMatchDefinition) {
               -0.5 * std::log(2 * std::numbers::pi * 0.01) - r * r / 0.02, 1e-10);
 }
 
-class RbfDerivativesTest : public ::testing::TestWithParam<bool> {};
+class RbfDerivativesTest : public ::testing::TestWithParam<bool> {
+ protected:
+  // theta, s and the action drawn with seeds `seed`, seed + 10 and seed + 20.
+  Point RandomPoint(uint64_t seed) const {
+    return {RandomVector(policy.num_params(), seed), RandomVector(2, seed + 10),
+            RandomVector(1, seed + 20)};
+  }
+
+  const GaussianRbfPolicy policy = MakeRbf(GetParam());
+};
 
 TEST_P(RbfDerivativesTest, ScoreMatchesFiniteDifferencesOfLogDensity) {
-  const GaussianRbfPolicy policy = MakeRbf(GetParam());
   for (uint64_t sample = 0; sample < 5; ++sample) {
-    const Vector theta = RandomVector(policy.num_params(), 10 + sample);
-    const Vector s = RandomVector(2, 20 + sample);
-    const double a = RandomVector(1, 30 + sample)(0);
+    const auto [theta, s, action] = RandomPoint(10 + sample);
+    const double a = action(0);
     const Matrix fd = FiniteDifference(
         [&](const Vector& t) { return Matrix::Constant(1, 1, policy.LogDensity(t, s, a)); }, theta);
     EXPECT_LT(RelativeError(fd.transpose(), policy.Score(theta, s, a)), kFdTolerance);
@@ -289,11 +303,9 @@ TEST_P(RbfDerivativesTest, ScoreMatchesFiniteDifferencesOfLogDensity) {
 }
 
 TEST_P(RbfDerivativesTest, LogHessianMatchesFiniteDifferencesOfScore) {
-  const GaussianRbfPolicy policy = MakeRbf(GetParam());
   for (uint64_t sample = 0; sample < 5; ++sample) {
-    const Vector theta = RandomVector(policy.num_params(), 40 + sample);
-    const Vector s = RandomVector(2, 50 + sample);
-    const double a = RandomVector(1, 60 + sample)(0);
+    const auto [theta, s, action] = RandomPoint(40 + sample);
+    const double a = action(0);
     const Matrix fd =
         FiniteDifference([&](const Vector& t) { return Matrix(policy.Score(t, s, a)); }, theta);
     const Matrix h = policy.LogHessian(theta, s, a);
@@ -305,7 +317,6 @@ TEST_P(RbfDerivativesTest, LogHessianMatchesFiniteDifferencesOfScore) {
 }
 
 TEST_P(RbfDerivativesTest, BatchMethodsMatchPerSample) {
-  const GaussianRbfPolicy policy = MakeRbf(GetParam());
   const Vector theta = RandomVector(policy.num_params(), 1);
   const Matrix states = RandomMatrix(7, 2, 2);
   const Vector actions = RandomVector(7, 3);

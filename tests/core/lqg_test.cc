@@ -17,6 +17,7 @@
 namespace crirl::lqg {
 namespace {
 
+using ::crirl::testutil::ExpectValidateNames;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
@@ -89,27 +90,15 @@ TEST(Lqg, ValidateNamesTheField) {
   spec.Q(0, 1) = 0.3;
   EXPECT_THAT(spec.Validate().message(), HasSubstr("Q: is not symmetric"));
 
-  spec = Spec1D();
-  spec.gamma = 0.0;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("gamma"));
-  spec = Spec1D();
-  spec.noise_std = -1.0;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("noise_std"));
-  spec = Spec1D();
-  spec.horizon = 0;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("horizon"));
-  spec = Spec1D();
-  spec.action_clip = 0.0;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("action_clip"));
-  spec = Spec1D();
-  spec.s0 = Vector::Constant(2, -4.0);
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("s0: has size 2"));
-  spec = Spec1D();
-  spec.s0(0) = 11.0;
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("s0[0]"));
-  spec = Spec1D();
-  spec.A(0, 0) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THAT(spec.Validate().message(), HasSubstr("A(0, 0)"));
+  ExpectValidateNames(Spec1D(), {
+      {"gamma", [](LqgSpec& s) { s.gamma = 0.0; }},
+      {"noise_std", [](LqgSpec& s) { s.noise_std = -1.0; }},
+      {"horizon", [](LqgSpec& s) { s.horizon = 0; }},
+      {"action_clip", [](LqgSpec& s) { s.action_clip = 0.0; }},
+      {"s0: has size 2", [](LqgSpec& s) { s.s0 = Vector::Constant(2, -4.0); }},
+      {"s0[0]", [](LqgSpec& s) { s.s0(0) = 11.0; }},
+      {"A(0, 0)", [](LqgSpec& s) { s.A(0, 0) = std::numeric_limits<double>::quiet_NaN(); }},
+  });
 
   // Clipping may be disabled with +inf.
   spec = Spec1D();

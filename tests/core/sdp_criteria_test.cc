@@ -117,13 +117,18 @@ std::vector<Matrix> DiagonalCase() {
   return {h1, h2};
 }
 
+// Prints a solve of DiagonalCase() next to its exact objective.
+void PrintDiagonalSolve(const char* criterion, const SdpResult& r, double exact) {
+  std::cout << std::setprecision(10) << criterion << " diagonal: w = " << r.weights.transpose()
+            << " objective = " << r.summary.objective << " (exact " << exact
+            << ") gap = " << r.summary.relative_gap << " its = " << r.summary.iterations << " "
+            << r.summary.termination << "\n";
+}
+
 TEST(SecondOrderSdp, TraceOptMatchesHandSolvedDiagonalCase) {
   auto r = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt);
   ASSERT_TRUE(r.ok()) << r.status();
-  std::cout << std::setprecision(10) << "tr-opt diagonal: w = " << r->weights.transpose()
-            << " objective = " << r->summary.objective << " (exact " << -3.0 / std::sqrt(2.0)
-            << ") gap = " << r->summary.relative_gap << " its = " << r->summary.iterations
-            << " " << r->summary.termination << "\n";
+  PrintDiagonalSolve("tr-opt", *r, -3.0 / std::sqrt(2.0));
   EXPECT_NEAR(r->summary.objective, -3.0 / std::sqrt(2.0), 1e-7);
   EXPECT_NEAR(r->weights(0), 1.0 / std::sqrt(2.0), 1e-6);
   EXPECT_NEAR(r->weights(1), 1.0 / std::sqrt(2.0), 1e-6);
@@ -158,10 +163,7 @@ TEST(SecondOrderSdp, ProgressIsPolledEveryIterationAndCancelStopsTheSolve) {
 TEST(SecondOrderSdp, MaxEigenvalueOptMatchesHandSolvedDiagonalCase) {
   auto r = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kMaxEigenvalueOpt);
   ASSERT_TRUE(r.ok()) << r.status();
-  std::cout << std::setprecision(10) << "me-opt diagonal: w = " << r->weights.transpose()
-            << " objective = " << r->summary.objective << " (exact " << -3.0 / std::sqrt(17.0)
-            << ") gap = " << r->summary.relative_gap << " its = " << r->summary.iterations
-            << "\n";
+  PrintDiagonalSolve("me-opt", *r, -3.0 / std::sqrt(17.0));
   EXPECT_NEAR(r->summary.objective, -3.0 / std::sqrt(17.0), 1e-7);
   EXPECT_NEAR(r->weights(0), 1.0 / std::sqrt(17.0), 1e-6);
   EXPECT_NEAR(r->weights(1), 4.0 / std::sqrt(17.0), 1e-6);

@@ -5,10 +5,12 @@
 //   EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("spec.eps")));
 //   EXPECT_THAT(value_or, IsOkAndHolds(42));
 //   ExpectInvalid(value_or, {"spec.eps", "outside"});  // INVALID_ARGUMENT naming all
+//   ExpectValidateNames(Spec(), {{"gamma", [](Spec& s) { s.gamma = 2; }}});
 // A failure prints the actual code and message.
 #ifndef CRIRL_TESTS_SUPPORT_STATUS_MATCHERS_H_
 #define CRIRL_TESTS_SUPPORT_STATUS_MATCHERS_H_
 
+#include <functional>
 #include <initializer_list>
 #include <ostream>
 #include <string>
@@ -153,6 +155,25 @@ void ExpectInvalid(const absl::StatusOr<T>& result, std::initializer_list<const 
   EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kInvalidArgument)) << result.status();
   const std::string message(result.status().message());
   for (const char* part : parts) EXPECT_THAT(message, ::testing::HasSubstr(part));
+}
+
+// One field of an options struct broken: `breaks` changes a valid value so
+// that Validate() fails, with a message that must contain `part`.
+template <typename Options>
+struct BrokenField {
+  const char* part;
+  std::function<void(Options&)> breaks;
+};
+
+// For each case, a copy of `valid` broken by it fails Validate() with a
+// message containing the case's part.
+template <typename Options>
+void ExpectValidateNames(const Options& valid, std::initializer_list<BrokenField<Options>> cases) {
+  for (const BrokenField<Options>& c : cases) {
+    Options broken = valid;
+    c.breaks(broken);
+    EXPECT_THAT(std::string(broken.Validate().message()), ::testing::HasSubstr(c.part));
+  }
 }
 
 }  // namespace crirl::testutil

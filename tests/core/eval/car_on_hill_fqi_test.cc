@@ -26,6 +26,15 @@ CarOnHillFqiOptions SmallOptions() {
   return options;
 }
 
+// Still smaller, for tests of plumbing rather than of learning.
+CarOnHillFqiOptions TinyOptions(int32_t episodes, int32_t iterations, int32_t trees) {
+  CarOnHillFqiOptions options;
+  options.num_random_episodes = episodes;
+  options.fqi.iterations = iterations;
+  options.fqi.trees.num_trees = trees;
+  return options;
+}
+
 TEST(CarOnHillFqi, TrueRewardGreedyPolicyReachesTheTop) {
   const CarOnHillSpec spec;
   auto result = RunCarOnHillFqi(spec, TrueRewardFunction(), SmallOptions());
@@ -73,10 +82,7 @@ TEST(CarOnHillFqi, EvaluationUsesTheTrueRewardWhateverTheTrainingReward) {
   // policy always takes the first action (-4); its score must still be the
   // true return of that policy, computed here directly.
   const CarOnHillSpec spec;
-  CarOnHillFqiOptions options;
-  options.num_random_episodes = 20;
-  options.fqi.iterations = 3;
-  options.fqi.trees.num_trees = 2;
+  CarOnHillFqiOptions options = TinyOptions(/*episodes=*/20, /*iterations=*/3, /*trees=*/2);
   options.evaluation_initial_states = ErnstGridInitialStates();
   auto zero = [](ConstMatrixRef states, ConstMatrixRef, ConstMatrixRef)
       -> absl::StatusOr<Vector> { return Vector::Zero(states.rows()); };
@@ -107,10 +113,7 @@ TEST(CarOnHillFqi, ScaledRewardGivesTheSamePolicies) {
   // Scaling the training reward by 2 scales every target exactly (a power
   // of 2), so the trees make the same splits and every greedy policy, hence
   // every true return, is identical. Also checks determinism.
-  CarOnHillFqiOptions options;
-  options.num_random_episodes = 60;
-  options.fqi.iterations = 8;
-  options.fqi.trees.num_trees = 4;
+  CarOnHillFqiOptions options = TinyOptions(/*episodes=*/60, /*iterations=*/8, /*trees=*/4);
   const TransitionRewardFunction truth = TrueRewardFunction();
   auto doubled = [&truth](ConstMatrixRef s, ConstMatrixRef a,
                           ConstMatrixRef next) -> absl::StatusOr<Vector> {
@@ -147,10 +150,7 @@ TEST(CarOnHillFqi, ErnstGridIsTheTwoHundredEightyNineNonTerminalStates) {
 
 TEST(CarOnHillFqi, ErrorsAreReported) {
   const CarOnHillSpec spec;
-  CarOnHillFqiOptions options;
-  options.num_random_episodes = 5;
-  options.fqi.iterations = 2;
-  options.fqi.trees.num_trees = 1;
+  CarOnHillFqiOptions options = TinyOptions(/*episodes=*/5, /*iterations=*/2, /*trees=*/1);
 
   CarOnHillFqiOptions bad = options;
   bad.num_random_episodes = 0;

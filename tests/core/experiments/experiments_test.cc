@@ -103,15 +103,22 @@ TEST(LqgAdvantage, HasZeroMeanUnderThePolicyAndMatchesTheBellmanEquation) {
   EXPECT_THAT(adv(Matrix::Zero(2, 2), a2).status(), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
-TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
+// A small Taxi experiment: eps 0.1, model-free ECO-R, a point every 10
+// iterations, no sweep over trajectory counts.
+TaxiExperimentOptions SmallTaxi(int32_t runs, int32_t iterations, int32_t expert_episodes) {
   TaxiExperimentOptions o;
-  o.runs = 2;
-  o.iterations = 40;
+  o.runs = runs;
+  o.iterations = iterations;
   o.eval_every = 10;
-  o.expert_episodes = 50;
+  o.expert_episodes = expert_episodes;
   o.eps = {0.1};
   o.model_based = false;
   o.trajectory_counts = {};
+  return o;
+}
+
+TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
+  const TaxiExperimentOptions o = SmallTaxi(/*runs=*/2, /*iterations=*/40, /*expert_episodes=*/50);
   auto r = RunTaxiExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->figures.size(), 2u);  // Fig. 5.3 and 5.4 for eps = 0.1
@@ -146,15 +153,8 @@ TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
 // datasets x runs runs; the checkpoint table reports the return at the
 // requested iterations; methods run in the order given.
 TEST(TaxiExperiment, DatasetsMultiplyTheRunsAndCheckpointsAreReported) {
-  TaxiExperimentOptions o;
-  o.runs = 1;
+  TaxiExperimentOptions o = SmallTaxi(/*runs=*/1, /*iterations=*/20, /*expert_episodes=*/30);
   o.datasets = 2;
-  o.iterations = 20;
-  o.eval_every = 10;
-  o.expert_episodes = 30;
-  o.eps = {0.1};
-  o.model_based = false;
-  o.trajectory_counts = {};
   o.methods = {Method::kTrueReward, Method::kBc, Method::kCrIrl};
   o.checkpoints = {10, 20, 300};
   auto r = RunTaxiExperiment(o);

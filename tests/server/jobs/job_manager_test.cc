@@ -138,6 +138,18 @@ struct GatedManager {
   std::unique_ptr<JobManager> manager;
 };
 
+// A test with a GatedManager() whose first job, `held`, a worker holds
+// RUNNING at the gate.
+class JobManagerHeldJob : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_TRUE(held.ok()) << held.status(); }
+
+  GatedManager gated;
+  GatedJobStore& store = gated.store;
+  std::unique_ptr<JobManager>& manager = gated.manager;
+  absl::StatusOr<v1::Job> held = gated.SubmitHeld();
+};
+
 struct Watched {
   absl::Status status;
   std::vector<v1::JobEvent> events;
@@ -442,12 +454,7 @@ TEST(JobManager, FullQueueIsResourceExhausted) {
 
 // ------------------------------------------------------------ cancellation
 
-TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
-  GatedManager gated;
-  GatedJobStore& store = gated.store;
-  auto& manager = gated.manager;
-  auto running = gated.SubmitHeld();
-  ASSERT_TRUE(running.ok()) << running.status();
+TEST_F(JobManagerHeldJob, CancelQueuedJobEndsCancelledAtOnce) {
   auto queued = manager->Submit(Scope::All(), TaxiSpec(), "");
   ASSERT_TRUE(queued.ok());
   EXPECT_EQ(GetOrDie(manager.get(), queued->job_id()).state(), v1::JOB_STATE_QUEUED);
@@ -459,11 +466,11 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   EXPECT_EQ(cancelled->error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
   EXPECT_TRUE(cancelled->has_end_time());
   // A queued or running job cannot be deleted; a cancelled one can.
-  EXPECT_THAT(manager->Delete(Scope::All(), running->job_id()), StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_THAT(manager->Delete(Scope::All(), held->job_id()), StatusIs(absl::StatusCode::kFailedPrecondition));
 
   store.Open();
-  ASSERT_TRUE(WatchToEnd(manager.get(), running->job_id()).status.ok());
-  EXPECT_EQ(GetOrDie(manager.get(), running->job_id()).state(), v1::JOB_STATE_SUCCEEDED);
+  ASSERT_TRUE(WatchToEnd(manager.get(), held->job_id()).status.ok());
+  EXPECT_EQ(GetOrDie(manager.get(), held->job_id()).state(), v1::JOB_STATE_SUCCEEDED);
   const Watched w = WatchToEnd(manager.get(), queued->job_id());
   ASSERT_TRUE(w.status.ok()) << w.status;
   ASSERT_EQ(w.events.size(), 2u);
@@ -476,26 +483,21 @@ TEST(JobManager, CancelQueuedJobEndsCancelledAtOnce) {
   EXPECT_THAT(manager->Get(Scope::All(), queued->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
-TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
-  GatedManager gated;
-  GatedJobStore& store = gated.store;
-  auto& manager = gated.manager;
-  auto job = gated.SubmitHeld();
-  ASSERT_TRUE(job.ok()) << job.status();
-  EXPECT_EQ(GetOrDie(manager.get(), job->job_id()).state(), v1::JOB_STATE_RUNNING);
+TEST_F(JobManagerHeldJob, CancelRunningJobStopsAtTheNextProgressReport) {
+  EXPECT_EQ(GetOrDie(manager.get(), held->job_id()).state(), v1::JOB_STATE_RUNNING);
 
-  auto requested = manager->Cancel(Scope::All(), job->job_id());
+  auto requested = manager->Cancel(Scope::All(), held->job_id());
   ASSERT_TRUE(requested.ok()) << requested.status();
   EXPECT_EQ(requested->state(), v1::JOB_STATE_RUNNING) << "cooperative: not stopped yet";
   EXPECT_TRUE(requested->cancel_requested());
-  auto again = manager->Cancel(Scope::All(), job->job_id());
+  auto again = manager->Cancel(Scope::All(), held->job_id());
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->cancel_requested());
 
   store.Open();
-  const Watched w = WatchToEnd(manager.get(), job->job_id());
+  const Watched w = WatchToEnd(manager.get(), held->job_id());
   ASSERT_TRUE(w.status.ok()) << w.status;
-  const v1::Job done = GetOrDie(manager.get(), job->job_id());
+  const v1::Job done = GetOrDie(manager.get(), held->job_id());
   EXPECT_EQ(done.state(), v1::JOB_STATE_CANCELLED);
   EXPECT_EQ(done.error().code(), static_cast<int32_t>(absl::StatusCode::kCancelled));
   EXPECT_THAT(done.error().message(), HasSubstr("cancelled by request"));
@@ -504,7 +506,7 @@ TEST(JobManager, CancelRunningJobStopsAtTheNextProgressReport) {
   bool saw_request = false;
   for (const v1::JobEvent& e : w.events) saw_request |= e.message() == "cancel requested";
   EXPECT_TRUE(saw_request);
-  EXPECT_THAT(store.GetResult(job->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store.GetResult(held->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(JobManager, CancelRunningTraceHeuristicJobMidSolve) {
@@ -555,15 +557,10 @@ TEST(JobManager, CancelFinishedJobLeavesItUnchanged) {
   EXPECT_FALSE(cancelled->cancel_requested());
 }
 
-TEST(JobManager, WatchStopsWhenTheCallerCancels) {
-  GatedManager gated;
-  GatedJobStore& store = gated.store;
-  auto& manager = gated.manager;
-  auto job = gated.SubmitHeld();
-  ASSERT_TRUE(job.ok()) << job.status();
+TEST_F(JobManagerHeldJob, WatchStopsWhenTheCallerCancels) {
   int seen = 0;
   const absl::Status st = manager->Watch(Scope::All(), 
-      job->job_id(), 0,
+      held->job_id(), 0,
       [&](const v1::JobEvent&) {
         ++seen;
         return true;
@@ -572,7 +569,7 @@ TEST(JobManager, WatchStopsWhenTheCallerCancels) {
   EXPECT_THAT(st, StatusIs(absl::StatusCode::kCancelled)) << st;
   EXPECT_EQ(seen, 2);
   store.Open();
-  EXPECT_TRUE(WatchToEnd(manager.get(), job->job_id()).status.ok());
+  EXPECT_TRUE(WatchToEnd(manager.get(), held->job_id()).status.ok());
 }
 
 // ------------------------------------------------------------ failures
