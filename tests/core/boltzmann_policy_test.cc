@@ -82,6 +82,23 @@ Matrix KroneckerWithFeatures(const Matrix& m, const Vector& z) {
   return out;
 }
 
+// Calls check(s, a, &relative_error) for every state-action pair, stopping
+// at a fatal failure; then records the worst error as the test property
+// worst_relative_error.
+template <typename Check>
+void CheckEveryPairRecordingTheWorst(Check check) {
+  double worst = 0.0;
+  for (int32_t s = 0; s < kStates; ++s) {
+    for (int32_t a = 0; a < kActions; ++a) {
+      double err = 0.0;
+      check(s, a, &err);
+      if (::testing::Test::HasFatalFailure()) return;
+      worst = std::max(worst, err);
+    }
+  }
+  ::testing::Test::RecordProperty("worst_relative_error", Scientific(worst));
+}
+
 class BoltzmannEpsTest : public ::testing::TestWithParam<double> {};
 
 INSTANTIATE_TEST_SUITE_P(Eps, BoltzmannEpsTest, ::testing::Values(0.0, 0.1, 0.3));
@@ -89,39 +106,29 @@ INSTANTIATE_TEST_SUITE_P(Eps, BoltzmannEpsTest, ::testing::Values(0.0, 0.1, 0.3)
 TEST_P(BoltzmannEpsTest, ScoreMatchesFiniteDifferencesOfLogProb) {
   const BoltzmannPolicy policy = MakePolicy(GetParam());
   const Vector theta = RandomVector(policy.num_params(), 23);
-  double worst = 0.0;
-  for (int32_t s = 0; s < kStates; ++s) {
-    for (int32_t a = 0; a < kActions; ++a) {
-      const Vector expected = FiniteDifferenceScore(policy, theta, s, a);
-      const Vector actual = policy.Score(theta, s, a);
-      ASSERT_EQ(actual.size(), policy.num_params());
-      const double err = RelativeError(expected, actual);
-      worst = std::max(worst, err);
-      EXPECT_LT(err, 1e-6) << "s=" << s << " a=" << a << "\nfinite differences: "
-                           << expected.transpose() << "\nScore: " << actual.transpose();
-    }
-  }
-  RecordProperty("worst_relative_error", Scientific(worst));
+  CheckEveryPairRecordingTheWorst([&](int32_t s, int32_t a, double* err) {
+    const Vector expected = FiniteDifferenceScore(policy, theta, s, a);
+    const Vector actual = policy.Score(theta, s, a);
+    ASSERT_EQ(actual.size(), policy.num_params());
+    *err = RelativeError(expected, actual);
+    EXPECT_LT(*err, 1e-6) << "s=" << s << " a=" << a << "\nfinite differences: "
+                          << expected.transpose() << "\nScore: " << actual.transpose();
+  });
 }
 
 TEST_P(BoltzmannEpsTest, LogHessianMatchesFiniteDifferencesOfScore) {
   const BoltzmannPolicy policy = MakePolicy(GetParam());
   const Vector theta = RandomVector(policy.num_params(), 29);
-  double worst = 0.0;
-  for (int32_t s = 0; s < kStates; ++s) {
-    for (int32_t a = 0; a < kActions; ++a) {
-      const Matrix expected = FiniteDifferenceHessian(policy, theta, s, a);
-      const Matrix actual = policy.LogHessian(theta, s, a);
-      ASSERT_EQ(actual.rows(), policy.num_params());
-      ASSERT_EQ(actual.cols(), policy.num_params());
-      EXPECT_LT((actual - actual.transpose()).norm(), 1e-12);
-      const double err = RelativeError(expected, actual);
-      worst = std::max(worst, err);
-      EXPECT_LT(err, 1e-6) << "s=" << s << " a=" << a << "\nfinite differences:\n"
-                           << expected << "\nLogHessian:\n" << actual;
-    }
-  }
-  RecordProperty("worst_relative_error", Scientific(worst));
+  CheckEveryPairRecordingTheWorst([&](int32_t s, int32_t a, double* err) {
+    const Matrix expected = FiniteDifferenceHessian(policy, theta, s, a);
+    const Matrix actual = policy.LogHessian(theta, s, a);
+    ASSERT_EQ(actual.rows(), policy.num_params());
+    ASSERT_EQ(actual.cols(), policy.num_params());
+    EXPECT_LT((actual - actual.transpose()).norm(), 1e-12);
+    *err = RelativeError(expected, actual);
+    EXPECT_LT(*err, 1e-6) << "s=" << s << " a=" << a << "\nfinite differences:\n"
+                          << expected << "\nLogHessian:\n" << actual;
+  });
 }
 
 TEST_P(BoltzmannEpsTest, ActionFactorsGiveScoreAndHessianAsKroneckerProducts) {

@@ -92,6 +92,15 @@ v1::Job Queued(const std::string& id, const std::string& request_id = "") {
   return MakeJob(id, "sha256:a", v1::JOB_STATE_QUEUED, request_id);
 }
 
+// Creates Queued("job-1") and claims it for `owner` under a lease of `ttl`.
+void CreateAndClaim(JobStore* store, const std::string& owner, absl::Duration ttl,
+                    Lease* lease) {
+  ASSERT_TRUE(store->CreateJob(Queued("job-1"), "queued").ok());
+  auto claimed = store->ClaimJob(owner, ttl, "started");
+  ASSERT_TRUE(claimed.ok() && claimed->has_value());
+  *lease = (*claimed)->lease;
+}
+
 // A JobUpdate that ends the job SUCCEEDED with `result`, fenced by `token`.
 JobUpdate Succeed(int64_t token, const v1::store::StoredResult* result) {
   JobUpdate update;
@@ -590,10 +599,8 @@ TEST_P(JobStoreContract, ConcurrentClaimsNeverShareAJob) {
 
 TEST_P(JobStoreContract, RenewalCarriesCancelRequestsUntilTheLeaseIsLost) {
   JobStore* store = Store();
-  ASSERT_TRUE(store->CreateJob(Queued("job-1"), "queued").ok());
-  auto claimed = store->ClaimJob("replica-a", absl::Seconds(30), "started");
-  ASSERT_TRUE(claimed.ok() && claimed->has_value());
-  const Lease lease = (*claimed)->lease;
+  Lease lease;
+  ASSERT_NO_FATAL_FAILURE(CreateAndClaim(store, "replica-a", absl::Seconds(30), &lease));
   auto renewed = store->RenewLease(lease, absl::Seconds(30));
   ASSERT_TRUE(renewed.ok()) << renewed.status();
   EXPECT_FALSE(*renewed);
@@ -650,10 +657,8 @@ TEST_P(JobStoreContract, RunningJobsWithoutALiveLeaseAreListedAsExpired) {
 // the job over and finishes it. A's late writes must all be refused.
 TEST_P(JobStoreContract, AReplicaWhoseLeaseExpiredCannotOverwriteTheTakeover) {
   JobStore* store = Store();
-  ASSERT_TRUE(store->CreateJob(Queued("job-1"), "queued").ok());
-  auto a = store->ClaimJob("replica-a", absl::Milliseconds(50), "started");
-  ASSERT_TRUE(a.ok() && a->has_value());
-  const Lease lease_a = (*a)->lease;
+  Lease lease_a;
+  ASSERT_NO_FATAL_FAILURE(CreateAndClaim(store, "replica-a", absl::Milliseconds(50), &lease_a));
   absl::SleepFor(absl::Milliseconds(200));
 
   auto expired = store->ListExpiredLeases(10);

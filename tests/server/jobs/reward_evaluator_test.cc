@@ -27,10 +27,15 @@ namespace {
 using ::crirl::testutil::StatusIs;
 using ::testing::HasSubstr;
 
-struct SolvedTaxi {
-  CrIrlResult result;
+// A job solved once per process: the core's result and the stored result
+// built from it.
+template <typename Result>
+struct Solved {
+  Result result;
   v1::store::StoredResult stored;
 };
+using SolvedTaxi = Solved<CrIrlResult>;
+using SolvedLqg = Solved<ContinuousCrIrlResult>;
 
 const SolvedTaxi& Taxi() {
   static const SolvedTaxi* solved = [] {
@@ -51,11 +56,6 @@ const SolvedTaxi& Taxi() {
   }();
   return *solved;
 }
-
-struct SolvedLqg {
-  ContinuousCrIrlResult result;
-  v1::store::StoredResult stored;
-};
 
 const SolvedLqg& Lqg() {
   static const SolvedLqg* solved = [] {

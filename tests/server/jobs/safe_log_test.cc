@@ -1,6 +1,7 @@
 // Client strings on their way into a log line (server/jobs/safe_log.h).
 #include "server/jobs/safe_log.h"
 
+#include <cstdint>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -9,6 +10,29 @@
 
 namespace crirl::jobs {
 namespace {
+
+v1::DatasetHeader FiniteHeader(int32_t num_states, int32_t num_actions) {
+  v1::DatasetHeader header;
+  header.mutable_finite()->set_num_states(num_states);
+  header.mutable_finite()->set_num_actions(num_actions);
+  return header;
+}
+
+v1::DatasetHeader ContinuousHeader(int32_t state_dim, int32_t action_dim) {
+  v1::DatasetHeader header;
+  header.mutable_continuous()->set_state_dim(state_dim);
+  header.mutable_continuous()->set_action_dim(action_dim);
+  return header;
+}
+
+// What EstimateJobMemory reads of a dataset: its header and sizes.
+v1::DatasetInfo Info(const v1::DatasetHeader& header, int64_t num_steps, int64_t num_episodes) {
+  v1::DatasetInfo info;
+  *info.mutable_header() = header;
+  info.set_num_steps(num_steps);
+  info.set_num_episodes(num_episodes);
+  return info;
+}
 
 TEST(SafeForLog, ControlCharactersQuotesAndNonAsciiAreEscaped) {
   EXPECT_EQ(SafeForLog("job-1\nrpc=Forged code=OK"), "job-1\\nrpc=Forged code=OK");
@@ -24,11 +48,7 @@ TEST(SafeForLog, LongStringsAreCutAndSayHowLongTheyWere) {
 }
 
 TEST(JobMemory, TabularFeaturesOfFiftyThousandStatesDominateAndAreRefused) {
-  v1::DatasetInfo info;
-  info.mutable_header()->mutable_finite()->set_num_states(50000);
-  info.mutable_header()->mutable_finite()->set_num_actions(4);
-  info.set_num_steps(1);
-  info.set_num_episodes(1);
+  const v1::DatasetInfo info = Info(FiniteHeader(50000, 4), /*num_steps=*/1, /*num_episodes=*/1);
   const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
   EXPECT_EQ(e.Largest().field, "header.finite.num_states");
   EXPECT_DOUBLE_EQ(e.Largest().bytes, 2.0 * 50000 * 50000 * 8);
@@ -38,10 +58,8 @@ TEST(JobMemory, TabularFeaturesOfFiftyThousandStatesDominateAndAreRefused) {
 }
 
 TEST(JobMemory, ContinuousActionDimSquaredIsCountedBeforeAnythingIsAllocated) {
-  v1::DatasetInfo info;
-  info.mutable_header()->mutable_continuous()->set_state_dim(1);
-  info.mutable_header()->mutable_continuous()->set_action_dim(1000000);
-  info.set_num_steps(10);
+  const v1::DatasetInfo info =
+      Info(ContinuousHeader(1, 1000000), /*num_steps=*/10, /*num_episodes=*/0);
   const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
   EXPECT_EQ(e.Largest().field, "header.continuous.action_dim");
   EXPECT_GT(e.total_bytes, 1e13);  // 4 x 1e12 doubles: not representable in int64 MiB checks
@@ -49,22 +67,15 @@ TEST(JobMemory, ContinuousActionDimSquaredIsCountedBeforeAnythingIsAllocated) {
 }
 
 TEST(JobMemory, ASmallTaxiSizedJobFitsTheDefaultLimit) {
-  v1::DatasetInfo info;
-  info.mutable_header()->mutable_finite()->set_num_states(501);
-  info.mutable_header()->mutable_finite()->set_num_actions(6);
-  info.set_num_steps(40 * 50);
-  info.set_num_episodes(40);
+  v1::DatasetInfo info = Info(FiniteHeader(501, 6), /*num_steps=*/40 * 50, /*num_episodes=*/40);
   info.set_size_bytes(40 * 50 * 12);
   const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
   EXPECT_TRUE(CheckJobMemory(e, int64_t{4096} << 20).ok()) << FormatBytes(e.total_bytes);
 }
 
 TEST(JobMemory, RbfFeatureMatrixIsCountedFromTheCentresPerDimension) {
-  v1::DatasetInfo info;
-  info.mutable_header()->mutable_continuous()->set_state_dim(2);
-  info.mutable_header()->mutable_continuous()->set_action_dim(1);
-  info.set_num_steps(100000);
-  info.set_num_episodes(20);
+  const v1::DatasetInfo info =
+      Info(ContinuousHeader(2, 1), /*num_steps=*/100000, /*num_episodes=*/20);
   v1::JobSpec spec;
   spec.mutable_gaussian_rbf()->set_centres_per_dim(40);  // thesis 5.4: 1600 centres
   spec.mutable_gaussian_rbf()->set_bias(true);
