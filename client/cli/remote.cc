@@ -11,10 +11,13 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include <google/protobuf/util/json_util.h>
@@ -200,6 +203,23 @@ absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
   return out;
 }
 
+// The value `name` stands for among `choices` (name, value); otherwise
+// InvalidArgument `flag: "name" is not a, b or c`.
+template <typename Enum>
+absl::StatusOr<Enum> ParseChoice(
+    const std::string& flag, const std::string& name,
+    std::initializer_list<std::pair<std::string_view, Enum>> choices) {
+  std::string names;
+  size_t i = 0;
+  for (const auto& [choice, value] : choices) {
+    if (name == choice) return value;
+    names += i == 0 ? "" : (i + 1 == choices.size() ? " or " : ", ");
+    names += choice;
+    ++i;
+  }
+  return absl::InvalidArgumentError(flag + ": \"" + name + "\" is not " + names);
+}
+
 // Whether any flag of continuous datasets was given.
 bool HasContinuousFlags(const SpecArgs& a) {
   return !a.sigma.empty() || a.diagonal_gain || a.policy != "linear" || a.rbf_centres ||
@@ -270,36 +290,24 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& data
     spec.mutable_theta()->Add(theta.data(), theta.data() + theta.size());
   }
   if (a.l2) spec.set_bc_l2(*a.l2);
-  if (a.eco_r == "model-free") {
-    spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_FREE);
-  } else if (a.eco_r == "model-based") {
-    spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
-  } else {
-    return absl::InvalidArgumentError("--eco-r: \"" + a.eco_r +
-                                      "\" is not model-free or model-based");
-  }
-  if (a.criterion == "tr-proj") {
-    spec.set_criterion(v1::CRITERION_TR_PROJ);
-  } else if (a.criterion == "tr-heu") {
-    spec.set_criterion(v1::CRITERION_TR_HEU);
-  } else if (a.criterion == "tr-opt") {
-    spec.set_criterion(v1::CRITERION_TR_OPT);
-  } else if (a.criterion == "me-opt") {
-    spec.set_criterion(v1::CRITERION_ME_OPT);
-  } else {
-    return absl::InvalidArgumentError("--criterion: \"" + a.criterion +
-                                      "\" is not tr-proj, tr-heu, tr-opt or me-opt");
-  }
-  if (a.solver == "auto") {
-    spec.set_solver(v1::SOLVER_PATH_AUTO);
-  } else if (a.solver == "reduced") {
-    spec.set_solver(v1::SOLVER_PATH_REDUCED);
-  } else if (a.solver == "dense") {
-    spec.set_solver(v1::SOLVER_PATH_DENSE);
-  } else {
-    return absl::InvalidArgumentError("--solver: \"" + a.solver +
-                                      "\" is not auto, reduced or dense");
-  }
+  CRIRL_ASSIGN_OR_RETURN(const v1::EcoRMode eco_r,
+                         ParseChoice<v1::EcoRMode>("--eco-r", a.eco_r,
+                                                   {{"model-free", v1::ECO_R_MODE_MODEL_FREE},
+                                                    {"model-based", v1::ECO_R_MODE_MODEL_BASED}}));
+  spec.set_eco_r_mode(eco_r);
+  CRIRL_ASSIGN_OR_RETURN(const v1::Criterion criterion,
+                         ParseChoice<v1::Criterion>("--criterion", a.criterion,
+                                                    {{"tr-proj", v1::CRITERION_TR_PROJ},
+                                                     {"tr-heu", v1::CRITERION_TR_HEU},
+                                                     {"tr-opt", v1::CRITERION_TR_OPT},
+                                                     {"me-opt", v1::CRITERION_ME_OPT}}));
+  spec.set_criterion(criterion);
+  CRIRL_ASSIGN_OR_RETURN(const v1::SolverPath solver,
+                         ParseChoice<v1::SolverPath>("--solver", a.solver,
+                                                     {{"auto", v1::SOLVER_PATH_AUTO},
+                                                      {"reduced", v1::SOLVER_PATH_REDUCED},
+                                                      {"dense", v1::SOLVER_PATH_DENSE}}));
+  spec.set_solver(solver);
   if (a.sdp_epsilon) spec.set_sdp_epsilon(*a.sdp_epsilon);
   spec.set_eco_q_tolerance(a.eco_q_tol);
   spec.set_eco_r_tolerance(a.eco_r_tol);

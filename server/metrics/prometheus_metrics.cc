@@ -37,85 +37,55 @@ std::string StateLabel(v1::JobState state) {
   return name.empty() ? absl::StrCat(static_cast<int>(state)) : name;
 }
 
+// A metric family registered on `r`; `builder` is prometheus::BuildCounter(),
+// BuildGauge() or BuildHistogram().
+template <typename Builder>
+auto& Family(Builder builder, prometheus::Registry& r, const char* name, const char* help) {
+  return builder.Name(name).Help(help).Register(r);
+}
+
+// The one unlabelled metric of a new family.
+template <typename Builder>
+auto& One(Builder builder, prometheus::Registry& r, const char* name, const char* help) {
+  return Family(std::move(builder), r, name, help).Add({});
+}
+
 }  // namespace
 
 struct PrometheusMetrics::Families {
   explicit Families(prometheus::Registry& r)
-      : rpc_requests(prometheus::BuildCounter()
-                         .Name("crirl_rpc_requests_total")
-                         .Help("Finished RPCs by method and status code")
-                         .Register(r)),
-        rpc_duration(prometheus::BuildHistogram()
-                         .Name("crirl_rpc_duration_seconds")
-                         .Help("RPC latency by method and status code")
-                         .Register(r)),
-        jobs(prometheus::BuildGauge()
-                 .Name("crirl_jobs")
-                 .Help("Jobs in the store by state (all replicas)")
-                 .Register(r)),
-        queue_depth(prometheus::BuildGauge()
-                        .Name("crirl_queue_depth")
-                        .Help("QUEUED jobs in the store (all replicas)")
-                        .Register(r)
-                        .Add({})),
-        finished(prometheus::BuildCounter()
-                     .Name("crirl_jobs_finished_total")
-                     .Help("Runs of this replica that ended a job, by final state")
-                     .Register(r)),
-        phase_duration(prometheus::BuildHistogram()
-                           .Name("crirl_job_phase_duration_seconds")
-                           .Help("Time spent in each CR-IRL phase")
-                           .Register(r)),
-        upload_bytes(prometheus::BuildCounter()
-                         .Name("crirl_upload_bytes_total")
-                         .Help("Canonical bytes of uploaded datasets")
-                         .Register(r)
-                         .Add({})),
-        upload_steps(prometheus::BuildCounter()
-                         .Name("crirl_upload_steps_total")
-                         .Help("Steps of uploaded datasets")
-                         .Register(r)
-                         .Add({})),
-        uploads(prometheus::BuildCounter()
-                    .Name("crirl_uploads_total")
-                    .Help("Successful uploads")
-                    .Register(r)
-                    .Add({})),
-        lease_claims(prometheus::BuildCounter()
-                         .Name("crirl_lease_claims_total")
-                         .Help("Jobs claimed by this replica (new leases)")
-                         .Register(r)
-                         .Add({})),
-        lease_renewals(prometheus::BuildCounter()
-                           .Name("crirl_lease_renewals_total")
-                           .Help("Lease heartbeats of this replica")
-                           .Register(r)
-                           .Add({})),
-        lease_expiries(prometheus::BuildCounter()
-                           .Name("crirl_lease_expiries_total")
-                           .Help("Expired leases (of any replica) this replica re-queued")
-                           .Register(r)
-                           .Add({})),
-        leases_lost(prometheus::BuildCounter()
-                        .Name("crirl_leases_lost_total")
-                        .Help("Runs of this replica abandoned because their lease expired")
-                        .Register(r)
-                        .Add({})),
-        workers(prometheus::BuildGauge()
-                    .Name("crirl_workers")
-                    .Help("Worker threads of this replica")
-                    .Register(r)
-                    .Add({})),
-        workers_busy(prometheus::BuildGauge()
-                         .Name("crirl_workers_busy")
-                         .Help("Workers of this replica running a job")
-                         .Register(r)
-                         .Add({})),
-        utilisation(prometheus::BuildGauge()
-                        .Name("crirl_worker_utilisation")
-                        .Help("Busy workers / workers of this replica")
-                        .Register(r)
-                        .Add({})) {}
+      : rpc_requests(Family(prometheus::BuildCounter(), r, "crirl_rpc_requests_total",
+                            "Finished RPCs by method and status code")),
+        rpc_duration(Family(prometheus::BuildHistogram(), r, "crirl_rpc_duration_seconds",
+                            "RPC latency by method and status code")),
+        jobs(Family(prometheus::BuildGauge(), r, "crirl_jobs",
+                    "Jobs in the store by state (all replicas)")),
+        queue_depth(One(prometheus::BuildGauge(), r, "crirl_queue_depth",
+                        "QUEUED jobs in the store (all replicas)")),
+        finished(Family(prometheus::BuildCounter(), r, "crirl_jobs_finished_total",
+                        "Runs of this replica that ended a job, by final state")),
+        phase_duration(Family(prometheus::BuildHistogram(), r, "crirl_job_phase_duration_seconds",
+                              "Time spent in each CR-IRL phase")),
+        upload_bytes(One(prometheus::BuildCounter(), r, "crirl_upload_bytes_total",
+                         "Canonical bytes of uploaded datasets")),
+        upload_steps(One(prometheus::BuildCounter(), r, "crirl_upload_steps_total",
+                         "Steps of uploaded datasets")),
+        uploads(One(prometheus::BuildCounter(), r, "crirl_uploads_total",
+                    "Successful uploads")),
+        lease_claims(One(prometheus::BuildCounter(), r, "crirl_lease_claims_total",
+                         "Jobs claimed by this replica (new leases)")),
+        lease_renewals(One(prometheus::BuildCounter(), r, "crirl_lease_renewals_total",
+                           "Lease heartbeats of this replica")),
+        lease_expiries(One(prometheus::BuildCounter(), r, "crirl_lease_expiries_total",
+                           "Expired leases (of any replica) this replica re-queued")),
+        leases_lost(One(prometheus::BuildCounter(), r, "crirl_leases_lost_total",
+                        "Runs of this replica abandoned because their lease expired")),
+        workers(One(prometheus::BuildGauge(), r, "crirl_workers",
+                    "Worker threads of this replica")),
+        workers_busy(One(prometheus::BuildGauge(), r, "crirl_workers_busy",
+                         "Workers of this replica running a job")),
+        utilisation(One(prometheus::BuildGauge(), r, "crirl_worker_utilisation",
+                        "Busy workers / workers of this replica")) {}
 
   prometheus::Family<prometheus::Counter>& rpc_requests;
   prometheus::Family<prometheus::Histogram>& rpc_duration;
