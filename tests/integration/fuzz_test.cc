@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "crirl/v1/crirl.pb.h"
+#include "tests/integration/raw_call.h"
 #include "tests/integration/service_harness.h"
 
 namespace crirl {
@@ -24,6 +25,8 @@ namespace {
 
 using testing_support::HarnessOptions;
 using testing_support::kTokenA;
+using testing_support::RawStreamCall;
+using testing_support::RawUnaryCall;
 using testing_support::ServiceHarness;
 
 enum class Kind { kUnary, kServerStream, kClientStream };
@@ -115,50 +118,14 @@ std::string Payload(std::mt19937_64& rng, const std::string& valid) {
   return out;
 }
 
-grpc::ByteBuffer ToBuffer(const std::string& bytes) {
-  grpc::Slice slice(bytes);
-  return grpc::ByteBuffer(&slice, 1);
-}
-
 // Runs one call; its status. The deadline turns a hang into
 // DEADLINE_EXCEEDED, which the test rejects.
 grpc::Status Call(grpc::GenericStub& stub, const Method& m, const std::vector<std::string>& in) {
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
   context.AddMetadata("authorization", std::string("Bearer ") + kTokenA);
-  grpc::CompletionQueue cq;
-  void* tag = nullptr;
-  bool ok = false;
-  grpc::Status status;
-  if (m.kind == Kind::kUnary) {
-    grpc::ByteBuffer request = ToBuffer(in[0]), response;
-    auto call = stub.PrepareUnaryCall(&context, m.name, request, &cq);
-    call->StartCall();
-    call->Finish(&response, &status, reinterpret_cast<void*>(1));
-    cq.Next(&tag, &ok);
-    return status;
-  }
-  auto call = stub.PrepareCall(&context, m.name, &cq);
-  call->StartCall(reinterpret_cast<void*>(1));
-  cq.Next(&tag, &ok);
-  for (const std::string& bytes : in) {
-    if (!ok) break;
-    call->Write(ToBuffer(bytes), reinterpret_cast<void*>(2));
-    cq.Next(&tag, &ok);
-  }
-  if (ok) {
-    call->WritesDone(reinterpret_cast<void*>(3));
-    cq.Next(&tag, &ok);
-  }
-  // Drain the responses (watch / result streams end by themselves).
-  grpc::ByteBuffer response;
-  while (true) {
-    call->Read(&response, reinterpret_cast<void*>(4));
-    if (!cq.Next(&tag, &ok) || !ok) break;
-  }
-  call->Finish(&status, reinterpret_cast<void*>(5));
-  cq.Next(&tag, &ok);
-  return status;
+  if (m.kind == Kind::kUnary) return RawUnaryCall(stub, &context, m.name, in[0]);
+  return RawStreamCall(stub, &context, m.name, in);
 }
 
 int EnvInt(const char* name, int fallback) {

@@ -13,6 +13,7 @@
 #include "client/lib/client.h"
 #include "crirl/v1/crirl.pb.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "tests/integration/raw_call.h"
 #include "tests/integration/service_harness.h"
 
 namespace crirl {
@@ -23,13 +24,16 @@ using testing_support::HarnessOptions;
 using testing_support::kTokenA;
 using testing_support::kTokenAdmin;
 using testing_support::kTokenB;
+using testing_support::RawStreamCall;
+using testing_support::RawUnaryCall;
 using testing_support::ServiceHarness;
 using testing_support::SmallChain;
 using testing_support::SmallSpec;
 
-grpc::ByteBuffer ToBuffer(const std::string& bytes) {
-  grpc::Slice slice(bytes);
-  return grpc::ByteBuffer(&slice, 1);
+// A 10 s deadline and, unless `token` is empty, its bearer token.
+void Authorize(grpc::ClientContext* context, const std::string& token) {
+  context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  if (!token.empty()) context->AddMetadata("authorization", std::string("Bearer ") + token);
 }
 
 // One unary call with raw request bytes.
@@ -37,18 +41,8 @@ grpc::Status RawUnary(grpc::Channel* channel, const std::string& method, const s
                       const std::string& token = kTokenA) {
   grpc::GenericStub stub(channel->shared_from_this());
   grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  if (!token.empty()) context.AddMetadata("authorization", std::string("Bearer ") + token);
-  grpc::ByteBuffer request = ToBuffer(bytes), response;
-  grpc::CompletionQueue cq;
-  auto call = stub.PrepareUnaryCall(&context, method, request, &cq);
-  call->StartCall();
-  grpc::Status status;
-  call->Finish(&response, &status, reinterpret_cast<void*>(1));
-  void* tag = nullptr;
-  bool ok = false;
-  EXPECT_TRUE(cq.Next(&tag, &ok));
-  return status;
+  Authorize(&context, token);
+  return RawUnaryCall(stub, &context, method, bytes);
 }
 
 // An UploadDataset stream of raw messages.
@@ -56,29 +50,8 @@ grpc::Status RawUpload(grpc::Channel* channel, const std::vector<std::string>& m
                        const std::string& token = kTokenA) {
   grpc::GenericStub stub(channel->shared_from_this());
   grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-  if (!token.empty()) context.AddMetadata("authorization", std::string("Bearer ") + token);
-  grpc::CompletionQueue cq;
-  auto call = stub.PrepareCall(&context, "/crirl.v1.CrIrl/UploadDataset", &cq);
-  void* tag = nullptr;
-  bool ok = false;
-  call->StartCall(reinterpret_cast<void*>(1));
-  cq.Next(&tag, &ok);
-  for (const std::string& m : messages) {
-    if (!ok) break;
-    call->Write(ToBuffer(m), reinterpret_cast<void*>(2));
-    cq.Next(&tag, &ok);
-  }
-  call->WritesDone(reinterpret_cast<void*>(3));
-  cq.Next(&tag, &ok);
-  // The response (if any) must be read before the status arrives.
-  grpc::ByteBuffer response;
-  call->Read(&response, reinterpret_cast<void*>(5));
-  cq.Next(&tag, &ok);
-  grpc::Status status;
-  call->Finish(&status, reinterpret_cast<void*>(4));
-  cq.Next(&tag, &ok);
-  return status;
+  Authorize(&context, token);
+  return RawStreamCall(stub, &context, "/crirl.v1.CrIrl/UploadDataset", messages);
 }
 
 std::string Serialized(const google::protobuf::Message& m) { return m.SerializeAsString(); }
