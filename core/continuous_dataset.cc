@@ -28,24 +28,29 @@ bool ContinuousDataset::HasRewards() const {
   return true;
 }
 
-Matrix ContinuousDataset::StackedStates() const {
-  Matrix out(NumSteps(), state_dim);
+namespace {
+
+// The rows of every episode's `member` (states or actions, `dim` columns),
+// stacked in episode order.
+Matrix StackRows(const std::vector<ContinuousEpisode>& episodes, int64_t num_steps, int32_t dim,
+                 Matrix ContinuousEpisode::*member) {
+  Matrix out(num_steps, dim);
   Eigen::Index row = 0;
   for (const auto& e : episodes) {
-    out.middleRows(row, e.num_steps()) = e.states;
+    out.middleRows(row, e.num_steps()) = e.*member;
     row += e.num_steps();
   }
   return out;
 }
 
+}  // namespace
+
+Matrix ContinuousDataset::StackedStates() const {
+  return StackRows(episodes, NumSteps(), state_dim, &ContinuousEpisode::states);
+}
+
 Matrix ContinuousDataset::StackedActions() const {
-  Matrix out(NumSteps(), action_dim);
-  Eigen::Index row = 0;
-  for (const auto& e : episodes) {
-    out.middleRows(row, e.num_steps()) = e.actions;
-    row += e.num_steps();
-  }
-  return out;
+  return StackRows(episodes, NumSteps(), action_dim, &ContinuousEpisode::actions);
 }
 
 absl::Status ValidateContinuousDataset(const ContinuousDataset& d) {

@@ -26,20 +26,25 @@ bool FiniteDataset::HasRewards() const {
   return true;
 }
 
-int32_t FiniteDataset::EffectiveNumStates() const {
-  if (num_states > 0) return num_states;
+namespace {
+
+// One more than the largest `member` (state or action id) of any step; 0
+// for a dataset without steps.
+int32_t OnePastLargest(const std::vector<Episode>& episodes, int32_t Step::*member) {
   int32_t m = -1;
   for (const Episode& e : episodes)
-    for (const Step& s : e.steps) m = std::max(m, s.state);
+    for (const Step& s : e.steps) m = std::max(m, s.*member);
   return m + 1;
 }
 
+}  // namespace
+
+int32_t FiniteDataset::EffectiveNumStates() const {
+  return num_states > 0 ? num_states : OnePastLargest(episodes, &Step::state);
+}
+
 int32_t FiniteDataset::EffectiveNumActions() const {
-  if (num_actions > 0) return num_actions;
-  int32_t m = -1;
-  for (const Episode& e : episodes)
-    for (const Step& s : e.steps) m = std::max(m, s.action);
-  return m + 1;
+  return num_actions > 0 ? num_actions : OnePastLargest(episodes, &Step::action);
 }
 
 absl::Status ValidateDataset(const FiniteDataset& dataset) {

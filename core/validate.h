@@ -20,6 +20,12 @@ inline absl::Status CheckPositive(int64_t value, const char* field) {
   return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " is not positive"));
 }
 
+// "<field>: <value> is below <min>" unless value >= min.
+inline absl::Status CheckAtLeast(int64_t value, int64_t min, const char* field) {
+  if (value >= min) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " is below ", min));
+}
+
 // "<field>: <value> is not a positive finite number" unless 0 < value < inf.
 inline absl::Status CheckPositiveFinite(double value, const char* field) {
   if (value > 0.0 && std::isfinite(value)) return absl::OkStatus();

@@ -204,14 +204,8 @@ Transition Step(const CarOnHillSpec& spec, const State& s, double action) {
 }
 
 absl::Status ExpertOptions::Validate() const {
-  if (num_positions < 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_positions: ", num_positions, " is below 2"));
-  }
-  if (num_velocities < 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_velocities: ", num_velocities, " is below 2"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(num_positions, 2, "num_positions"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(num_velocities, 2, "num_velocities"));
   if (static_cast<int64_t>(num_positions) * num_velocities > 100'000'000) {
     return absl::InvalidArgumentError(absl::StrCat(
         "num_positions: ", num_positions, " x num_velocities: ",

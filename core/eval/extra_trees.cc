@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl {
 namespace {
@@ -33,18 +34,9 @@ struct PendingNode {
 }  // namespace
 
 absl::Status ExtraTreesOptions::Validate() const {
-  if (num_trees < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("num_trees: ", num_trees, " is below 1"));
-  }
-  if (min_samples_split < 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("min_samples_split: ", min_samples_split, " is below 2"));
-  }
-  if (min_samples_leaf < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("min_samples_leaf: ", min_samples_leaf, " is below 1"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(num_trees, 1, "num_trees"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(min_samples_split, 2, "min_samples_split"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(min_samples_leaf, 1, "min_samples_leaf"));
   if (num_candidate_attributes < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
         "num_candidate_attributes: ", num_candidate_attributes,

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl::eval {
 namespace {
@@ -110,16 +111,11 @@ absl::StatusOr<double> ExpertKlDivergence(const FiniteMdp& mdp, ConstMatrixRef e
 }
 
 absl::Status FinitePolicyGradientOptions::Validate() const {
-  if (iterations < 0) return absl::InvalidArgumentError(absl::StrCat("iterations: ", iterations, " < 0"));
-  if (episodes_per_iteration < 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("episodes_per_iteration: ", episodes_per_iteration, " < 2"));
-  }
-  if (horizon < 1) return absl::InvalidArgumentError(absl::StrCat("horizon: ", horizon, " < 1"));
-  if (eval_every < 1) return absl::InvalidArgumentError(absl::StrCat("eval_every: ", eval_every, " < 1"));
-  if (!(learning_rate > 0.0) || !std::isfinite(learning_rate)) {
-    return absl::InvalidArgumentError(absl::StrCat("learning_rate: ", learning_rate, " must be > 0"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(iterations, 0, "iterations"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(episodes_per_iteration, 2, "episodes_per_iteration"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(horizon, 1, "horizon"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(eval_every, 1, "eval_every"));
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(learning_rate, "learning_rate"));
   if (!theta0.allFinite()) return absl::InvalidArgumentError("theta0: not finite");
   return absl::OkStatus();
 }

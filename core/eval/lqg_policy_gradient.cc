@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 
 namespace crirl::eval {
 
@@ -27,18 +28,10 @@ BatchReward LqgTrueReward(const lqg::LqgSpec& spec) {
 }
 
 absl::Status LqgPolicyGradientOptions::Validate() const {
-  if (iterations < 0) return absl::InvalidArgumentError(absl::StrCat("iterations: ", iterations, " < 0"));
-  if (episodes_per_iteration < 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("episodes_per_iteration: ", episodes_per_iteration, " < 2"));
-  }
-  if (!(learning_rate > 0.0) || !std::isfinite(learning_rate)) {
-    return absl::InvalidArgumentError(absl::StrCat("learning_rate: ", learning_rate, " must be > 0"));
-  }
-  if (!(policy_variance > 0.0) || !std::isfinite(policy_variance)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("policy_variance: ", policy_variance, " must be > 0"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(iterations, 0, "iterations"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(episodes_per_iteration, 2, "episodes_per_iteration"));
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(learning_rate, "learning_rate"));
+  CRIRL_RETURN_IF_ERROR(CheckPositiveFinite(policy_variance, "policy_variance"));
   if (!k0.allFinite()) return absl::InvalidArgumentError("k0: not finite");
   return absl::OkStatus();
 }

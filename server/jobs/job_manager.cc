@@ -31,6 +31,7 @@
 #include "core/crirl.h"
 #include "core/progress.h"
 #include "core/status_macros.h"
+#include "core/validate.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/dataset.h"
 #include "proto/convert/job_spec.h"
@@ -135,21 +136,10 @@ bool RequeueInterrupted(v1::Job* j, std::string*) {
 }  // namespace
 
 absl::Status JobManagerOptions::Validate() const {
-  if (workers < 1) {
-    return absl::InvalidArgumentError(absl::StrCat("workers: ", workers, " must be >= 1"));
-  }
-  if (max_queued_jobs < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_queued_jobs: ", max_queued_jobs, " must be >= 1"));
-  }
-  if (max_attempts < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_attempts: ", max_attempts, " must be >= 1"));
-  }
-  if (max_job_memory_bytes <= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_job_memory_bytes: ", max_job_memory_bytes, " must be > 0"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(workers, 1, "workers"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(max_queued_jobs, 1, "max_queued_jobs"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(max_attempts, 1, "max_attempts"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(max_job_memory_bytes, "max_job_memory_bytes"));
   if (progress_event_interval < absl::ZeroDuration()) {
     return absl::InvalidArgumentError("progress_event_interval: must be >= 0");
   }
