@@ -16,7 +16,8 @@ add_library(crirl_cli_commands OBJECT
   cli/plot.cc
   cli/remote.cc
   cli/run_cache.cc
-  cli/trajectory_input.cc)
+  cli/trajectory_input.cc
+  cli/wire_text.cc)
 target_link_libraries(crirl_cli_commands PUBLIC crirl_client crirl_convert crirl_formats
   crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)
 

@@ -6,14 +6,35 @@
 #ifndef CRIRL_CLIENT_CLI_COMMAND_GROUP_H_
 #define CRIRL_CLIENT_CLI_COMMAND_GROUP_H_
 
+#include <functional>
 #include <optional>
+#include <utility>
+#include <vector>
+
+#include <CLI/CLI.hpp>
 
 namespace crirl::cli {
 
 class CommandGroup {
  public:
   virtual ~CommandGroup() = default;
-  virtual std::optional<int> RunParsed() = 0;
+  // Unless a group overrides it: the `run` of the parsed subcommand among
+  // those registered with Runs().
+  virtual std::optional<int> RunParsed() {
+    for (const auto& [sub, run] : runs_) {
+      if (sub->parsed()) return run();
+    }
+    return std::nullopt;
+  }
+  // Registers `run` as what RunParsed() does when `sub` was parsed, next to
+  // the subcommand's definition; returns `sub`.
+  CLI::App* Runs(CLI::App* sub, std::function<int()> run) {
+    runs_.emplace_back(sub, std::move(run));
+    return sub;
+  }
+
+ private:
+  std::vector<std::pair<CLI::App*, std::function<int()>>> runs_;
 };
 
 }  // namespace crirl::cli

@@ -7,31 +7,15 @@
 #include <string>
 #include <vector>
 
-#include <google/protobuf/util/json_util.h>
-#include <google/protobuf/util/time_util.h>
-
 #include "absl/strings/str_cat.h"
 #include "client/cli/exit_codes.h"
 #include "client/cli/trajectory_input.h"
+#include "client/cli/wire_text.h"
 #include "client/lib/client.h"
 #include "core/formats/dataset_reader.h"
 
 namespace crirl::cli {
 namespace {
-
-std::string Json(const google::protobuf::Message& m) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions o;
-  o.add_whitespace = true;
-  o.preserve_proto_field_names = true;
-  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
-  return out;
-}
-
-std::string Time(const google::protobuf::Timestamp& t) {
-  if (t.seconds() == 0 && t.nanos() == 0) return "-";
-  return google::protobuf::util::TimeUtil::ToString(t);
-}
 
 std::string Domain(const v1::DatasetHeader& h) {
   if (h.has_finite()) return absl::StrCat("finite ", h.finite().num_states(), "x", h.finite().num_actions());
@@ -74,8 +58,6 @@ struct Remote {
 }  // namespace
 
 struct DataState final : CommandGroup {
-  std::optional<int> RunParsed() override;
-
   // convert
   CLI::App* convert = nullptr;
   std::string in, out, to = "auto";
@@ -122,14 +104,14 @@ struct DataState final : CommandGroup {
       token = page->next_page_token();
     } while (!token.empty());
     if (json) {
-      std::cout << Json(all) << "\n";
+      std::cout << MessageJson(all) << "\n";
       return 0;
     }
     std::printf("%-73s %-18s %8s %10s %8s %s\n", "DATASET", "DOMAIN", "EPISODES", "STEPS", "MIB", "CREATED");
     for (const v1::DatasetInfo& d : all.datasets()) {
       std::printf("%-73s %-18s %8lld %10lld %8.2f %s\n", d.dataset_id().c_str(), Domain(d.header()).c_str(),
                   static_cast<long long>(d.num_episodes()), static_cast<long long>(d.num_steps()),
-                  static_cast<double>(d.size_bytes()) / (1 << 20), Time(d.create_time()).c_str());
+                  static_cast<double>(d.size_bytes()) / (1 << 20), TimestampText(d.create_time()).c_str());
     }
     return 0;
   }
@@ -140,14 +122,14 @@ struct DataState final : CommandGroup {
     absl::StatusOr<v1::DatasetInfo> d = (*c)->GetDataset(id);
     if (!d.ok()) return FailRemote(d.status(), remote.server);
     if (json) {
-      std::cout << Json(*d) << "\n";
+      std::cout << MessageJson(*d) << "\n";
       return 0;
     }
     const v1::DatasetHeader& h = d->header();
     std::printf("dataset %s\n  domain: %s\n  gamma: %.17g\n  episodes: %lld\n  steps: %lld\n  size: %lld bytes\n  created: %s\n",
                 d->dataset_id().c_str(), Domain(h).c_str(), h.gamma(), static_cast<long long>(d->num_episodes()),
                 static_cast<long long>(d->num_steps()), static_cast<long long>(d->size_bytes()),
-                Time(d->create_time()).c_str());
+                TimestampText(d->create_time()).c_str());
     if (h.has_finite()) {
       std::printf("  features: %s\n", h.finite().state_features_size() > 0
                                           ? absl::StrCat(h.finite().state_features(0).values_size(), " per state").c_str()
@@ -172,7 +154,8 @@ struct DataState final : CommandGroup {
 std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app) {
   auto state = std::make_unique<DataState>();
   DataState& s = *state;
-  s.convert = app.add_subcommand("convert", "Convert trajectories between formats (csv, tsv, hdf5, npz, jsonl)");
+  s.convert = s.Runs(app.add_subcommand("convert", "Convert trajectories between formats (csv, tsv, hdf5, npz, jsonl)"),
+                     [&s] { return s.RunConvert(); });
   s.convert->add_option("in", s.in, TrajectoriesHelp())->required();
   s.convert->add_option("out", s.out, "output file (format from the extension or --to)")->required();
   AddTrajectoryInput(s.convert, &s.input);
@@ -187,29 +170,26 @@ std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app) {
 
   CLI::App* datasets = app.add_subcommand("datasets", "List, show or delete the server's datasets");
   datasets->require_subcommand(1);
-  s.ds_list = datasets->add_subcommand("list", "List every dataset (header line, or --json)");
-  s.ds_show = datasets->add_subcommand("show", "Show one dataset");
-  s.ds_delete = datasets->add_subcommand("delete", "Delete a dataset (refused while queued or running jobs use it)");
+  s.ds_list = s.Runs(datasets->add_subcommand("list", "List every dataset (header line, or --json)"),
+                     [&s] { return s.RunDatasetsList(); });
+  s.ds_show = s.Runs(datasets->add_subcommand("show", "Show one dataset"),
+                     [&s] { return s.RunDatasetsShow(); });
+  s.ds_delete = s.Runs(
+      datasets->add_subcommand("delete", "Delete a dataset (refused while queued or running jobs use it)"),
+      [&s] { return s.RunDelete(/*dataset=*/true); });
   for (CLI::App* sub : {s.ds_list, s.ds_show, s.ds_delete}) s.remote.Add(sub);
   for (CLI::App* sub : {s.ds_list, s.ds_show}) sub->add_flag("--json", s.json, "print JSON");
   for (CLI::App* sub : {s.ds_show, s.ds_delete}) sub->add_option("id,--dataset", s.id, "dataset id")->required();
 
   CLI::App* jobs = app.add_subcommand("jobs", "Manage the server's jobs");
   jobs->require_subcommand(1);
-  s.job_delete = jobs->add_subcommand("delete", "Delete a finished job (cancel a queued or running one first)");
+  s.job_delete = s.Runs(
+      jobs->add_subcommand("delete", "Delete a finished job (cancel a queued or running one first)"),
+      [&s] { return s.RunDelete(/*dataset=*/false); });
   s.remote.Add(s.job_delete);
   s.job_delete->add_option("id,--job", s.id, "job id")->required();
   return state;
 }
 
-std::optional<int> DataState::RunParsed() {
-  DataState& s = *this;
-  if (s.convert->parsed()) return s.RunConvert();
-  if (s.ds_list->parsed()) return s.RunDatasetsList();
-  if (s.ds_show->parsed()) return s.RunDatasetsShow();
-  if (s.ds_delete->parsed()) return s.RunDelete(/*dataset=*/true);
-  if (s.job_delete->parsed()) return s.RunDelete(/*dataset=*/false);
-  return std::nullopt;
-}
 
 }  // namespace crirl::cli

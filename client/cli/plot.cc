@@ -115,8 +115,6 @@ absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metri
 }
 
 struct PlotState final : CommandGroup {
-  std::optional<int> RunParsed() override;
-
   CLI::App *taxi = nullptr, *surface = nullptr, *curves = nullptr, *diagnostics = nullptr;
   std::string table, model, job, result, curves_csv, trajectories, out, metric = "return", title;
   std::string x = "state_0", y = "action_0";
@@ -338,10 +336,13 @@ std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   PlotState& s = *state;
   CLI::App* plot = app.add_subcommand("plot", "SVG pictures: Taxi reward maps, reward surfaces, learning curves, diagnostics");
   plot->require_subcommand(1);
-  s.taxi = plot->add_subcommand("taxi", "Taxi reward heat maps with the greedy policy's arrows");
+  s.taxi = s.Runs(plot->add_subcommand("taxi", "Taxi reward heat maps with the greedy policy's arrows"),
+                  [&s] { return s.RunTaxi(); });
   s.taxi->add_option("--table", s.table, "reward table CSV (state,a0..a5)");
   s.AddJob(s.taxi);
-  s.surface = plot->add_subcommand("surface", "a continuous reward over a 2-D slice, samples overlaid");
+  s.surface = s.Runs(
+      plot->add_subcommand("surface", "a continuous reward over a 2-D slice, samples overlaid"),
+      [&s] { return s.RunSurface(); });
   s.surface->add_option("--model", s.model, "kNN reward model or continuous result JSON");
   s.AddJob(s.surface);
   s.surface->add_option("--x", s.x, "horizontal coordinate: state_<i> or action_<i>")->capture_default_str();
@@ -349,10 +350,13 @@ std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   s.surface->add_option("--trajectories", s.trajectories, "samples to overlay (default: the model's support)");
   AddTrajectoryInput(s.surface, &s.input);
   s.surface->add_option("--resolution", s.resolution, "grid cells per side")->capture_default_str()->check(CLI::Range(4, 400));
-  s.curves = plot->add_subcommand("curves", "learning curves of crirl eval (curves.csv)");
+  s.curves = s.Runs(plot->add_subcommand("curves", "learning curves of crirl eval (curves.csv)"),
+                    [&s] { return s.RunCurves(); });
   s.curves->add_option("--curves", s.curves_csv, "crirl eval's DIR/curves.csv")->required();
   s.curves->add_option("--metric", s.metric, "metric to plot (return, kl, k, success, ...)")->capture_default_str();
-  s.diagnostics = plot->add_subcommand("diagnostics", "ECO-Q singular values and Hessian eigenvalues of a result");
+  s.diagnostics = s.Runs(
+      plot->add_subcommand("diagnostics", "ECO-Q singular values and Hessian eigenvalues of a result"),
+      [&s] { return s.RunDiagnostics(); });
   s.diagnostics->add_option("--result", s.result, "result JSON (crirl solve --out or crirl result)");
   s.AddJob(s.diagnostics);
   for (CLI::App* sub : {s.taxi, s.surface, s.curves, s.diagnostics}) {
@@ -362,13 +366,5 @@ std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   return state;
 }
 
-std::optional<int> PlotState::RunParsed() {
-  PlotState& s = *this;
-  if (s.taxi->parsed()) return s.RunTaxi();
-  if (s.surface->parsed()) return s.RunSurface();
-  if (s.curves->parsed()) return s.RunCurves();
-  if (s.diagnostics->parsed()) return s.RunDiagnostics();
-  return std::nullopt;
-}
 
 }  // namespace crirl::cli
