@@ -202,15 +202,9 @@ class MemoryRunCache : public RunCache {
 // (method x data set; the data-independent true reward once) is stored
 // once under its own key, and a changed setting misses the cache.
 TEST(TaxiExperiment, ARunCacheResumesToTheSameReport) {
-  TaxiExperimentOptions o;
-  o.runs = 1;
+  TaxiExperimentOptions o = SmallTaxi(/*runs=*/1, /*iterations=*/10, /*expert_episodes=*/30);
   o.datasets = 2;
-  o.iterations = 10;
   o.eval_every = 5;
-  o.expert_episodes = 30;
-  o.eps = {0.1};
-  o.model_based = false;
-  o.trajectory_counts = {};
   o.methods = {Method::kTrueReward, Method::kCrIrl};
   MemoryRunCache cache;
   o.cache = &cache;
