@@ -11,14 +11,15 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
-#include <google/protobuf/util/json_util.h>
-#include <google/protobuf/util/time_util.h>
 #include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
@@ -27,6 +28,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "client/cli/trajectory_input.h"
+#include "client/cli/wire_text.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
 #include "core/formats/result_json.h"
@@ -200,6 +202,23 @@ absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
   return out;
 }
 
+// The value `name` stands for among `choices` (name, value); otherwise
+// InvalidArgument `flag: "name" is not a, b or c`.
+template <typename Enum>
+absl::StatusOr<Enum> ParseChoice(
+    const std::string& flag, const std::string& name,
+    std::initializer_list<std::pair<std::string_view, Enum>> choices) {
+  std::string names;
+  size_t i = 0;
+  for (const auto& [choice, value] : choices) {
+    if (name == choice) return value;
+    names += i == 0 ? "" : (i + 1 == choices.size() ? " or " : ", ");
+    names += choice;
+    ++i;
+  }
+  return absl::InvalidArgumentError(flag + ": \"" + name + "\" is not " + names);
+}
+
 // Whether any flag of continuous datasets was given.
 bool HasContinuousFlags(const SpecArgs& a) {
   return !a.sigma.empty() || a.diagonal_gain || a.policy != "linear" || a.rbf_centres ||
@@ -270,36 +289,24 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& data
     spec.mutable_theta()->Add(theta.data(), theta.data() + theta.size());
   }
   if (a.l2) spec.set_bc_l2(*a.l2);
-  if (a.eco_r == "model-free") {
-    spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_FREE);
-  } else if (a.eco_r == "model-based") {
-    spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
-  } else {
-    return absl::InvalidArgumentError("--eco-r: \"" + a.eco_r +
-                                      "\" is not model-free or model-based");
-  }
-  if (a.criterion == "tr-proj") {
-    spec.set_criterion(v1::CRITERION_TR_PROJ);
-  } else if (a.criterion == "tr-heu") {
-    spec.set_criterion(v1::CRITERION_TR_HEU);
-  } else if (a.criterion == "tr-opt") {
-    spec.set_criterion(v1::CRITERION_TR_OPT);
-  } else if (a.criterion == "me-opt") {
-    spec.set_criterion(v1::CRITERION_ME_OPT);
-  } else {
-    return absl::InvalidArgumentError("--criterion: \"" + a.criterion +
-                                      "\" is not tr-proj, tr-heu, tr-opt or me-opt");
-  }
-  if (a.solver == "auto") {
-    spec.set_solver(v1::SOLVER_PATH_AUTO);
-  } else if (a.solver == "reduced") {
-    spec.set_solver(v1::SOLVER_PATH_REDUCED);
-  } else if (a.solver == "dense") {
-    spec.set_solver(v1::SOLVER_PATH_DENSE);
-  } else {
-    return absl::InvalidArgumentError("--solver: \"" + a.solver +
-                                      "\" is not auto, reduced or dense");
-  }
+  CRIRL_ASSIGN_OR_RETURN(const v1::EcoRMode eco_r,
+                         ParseChoice<v1::EcoRMode>("--eco-r", a.eco_r,
+                                                   {{"model-free", v1::ECO_R_MODE_MODEL_FREE},
+                                                    {"model-based", v1::ECO_R_MODE_MODEL_BASED}}));
+  spec.set_eco_r_mode(eco_r);
+  CRIRL_ASSIGN_OR_RETURN(const v1::Criterion criterion,
+                         ParseChoice<v1::Criterion>("--criterion", a.criterion,
+                                                    {{"tr-proj", v1::CRITERION_TR_PROJ},
+                                                     {"tr-heu", v1::CRITERION_TR_HEU},
+                                                     {"tr-opt", v1::CRITERION_TR_OPT},
+                                                     {"me-opt", v1::CRITERION_ME_OPT}}));
+  spec.set_criterion(criterion);
+  CRIRL_ASSIGN_OR_RETURN(const v1::SolverPath solver,
+                         ParseChoice<v1::SolverPath>("--solver", a.solver,
+                                                     {{"auto", v1::SOLVER_PATH_AUTO},
+                                                      {"reduced", v1::SOLVER_PATH_REDUCED},
+                                                      {"dense", v1::SOLVER_PATH_DENSE}}));
+  spec.set_solver(solver);
   if (a.sdp_epsilon) spec.set_sdp_epsilon(*a.sdp_epsilon);
   spec.set_eco_q_tolerance(a.eco_q_tol);
   spec.set_eco_r_tolerance(a.eco_r_tol);
@@ -370,22 +377,6 @@ absl::Status NameSpecFlag(const absl::Status& st) {
     }
   }
   return NameTheFlag(st);
-}
-
-// The proto3 JSON mapping of a wire message (--json output).
-std::string MessageJson(const google::protobuf::Message& m) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions o;
-  o.add_whitespace = true;
-  o.preserve_proto_field_names = true;
-  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
-  while (!out.empty() && out.back() == '\n') out.pop_back();
-  return out;
-}
-
-std::string Time(const google::protobuf::Timestamp& t) {
-  if (t.seconds() == 0 && t.nanos() == 0) return "-";
-  return google::protobuf::util::TimeUtil::ToString(t);
 }
 
 std::string Mib(int64_t bytes) {
@@ -468,8 +459,8 @@ void PrintJob(const v1::Job& job) {
   }
   if (job.cancel_requested() && !IsFinished(job.state())) std::printf(", cancel requested");
   std::printf("\n  dataset: %s\n  created: %s\n  started: %s\n  ended: %s\n  attempts: %d\n",
-              job.spec().dataset_id().c_str(), Time(job.create_time()).c_str(),
-              Time(job.start_time()).c_str(), Time(job.end_time()).c_str(), job.attempts());
+              job.spec().dataset_id().c_str(), TimestampText(job.create_time()).c_str(),
+              TimestampText(job.start_time()).c_str(), TimestampText(job.end_time()).c_str(), job.attempts());
   if (!job.request_id().empty()) std::printf("  request id: %s\n", job.request_id().c_str());
   if (job.error().code() != 0) {
     std::printf("  error: %s: %s\n",
@@ -521,6 +512,14 @@ class Runner {
     return client_.get();
   }
   int Fail(const absl::Status& st) const { return FailRemote(st, common_.server); }
+
+  // What `call` returns on the connected client, or the connection error.
+  template <typename Call>
+  absl::StatusOr<v1::Job> JobCall(Call call) {
+    absl::StatusOr<Client*> c = Get();
+    if (!c.ok()) return c.status();
+    return call(**c);
+  }
 
   // Upload with a progress bar on a terminal for inputs over 1 MiB.
   absl::StatusOr<client::UploadResult> Upload(const UploadArgs& a, int* local_exit) {
@@ -666,8 +665,6 @@ class Runner {
 }  // namespace
 
 struct RemoteState final : CommandGroup {
-  std::optional<int> RunParsed() override;
-
   CommonArgs upload_common, submit_common, status_common, watch_common, result_common,
       list_common, cancel_common, eval_common, run_common;
   UploadArgs upload, run_upload;
@@ -694,32 +691,44 @@ struct RemoteState final : CommandGroup {
 std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
   auto state = std::make_unique<RemoteState>();
   RemoteState& s = *state;
-  s.upload_cmd = app.add_subcommand("upload", "Upload a trajectory CSV to a crirl_server");
+  s.upload_cmd = s.Runs(
+      app.add_subcommand("upload", "Upload a trajectory CSV to a crirl_server"),
+      [&s] { return s.RunUpload(); });
   AddUpload(s.upload_cmd, &s.upload);
   s.upload_cmd->add_flag("--quiet", s.upload.quiet, "print only the dataset id");
   AddCommon(s.upload_cmd, &s.upload_common);
 
-  s.submit_cmd = app.add_subcommand("submit", "Queue a CR-IRL job on an uploaded dataset");
+  s.submit_cmd = s.Runs(
+      app.add_subcommand("submit", "Queue a CR-IRL job on an uploaded dataset"),
+      [&s] { return s.RunSubmit(); });
   AddSpec(s.submit_cmd, &s.submit, /*with_dataset=*/true);
   AddCommon(s.submit_cmd, &s.submit_common);
 
-  s.status_cmd = app.add_subcommand("status", "Show a job");
+  s.status_cmd = s.Runs(
+      app.add_subcommand("status", "Show a job"),
+      [&s] { return s.RunStatus(); });
   AddJob(s.status_cmd, &s.status_job);
   s.status_cmd->add_flag("--json", s.json, "print the job as JSON");
   AddCommon(s.status_cmd, &s.status_common);
 
-  s.watch_cmd = app.add_subcommand("watch", "Follow a job's events until it finishes");
+  s.watch_cmd = s.Runs(
+      app.add_subcommand("watch", "Follow a job's events until it finishes"),
+      [&s] { return s.RunWatch(); });
   AddJob(s.watch_cmd, &s.watch_job);
   s.watch_cmd->add_option("--wait", s.watch_common.wait, "give up after SECONDS (0 = never)")
       ->check(CLI::NonNegativeNumber);
   AddCommon(s.watch_cmd, &s.watch_common);
 
-  s.result_cmd = app.add_subcommand("result", "Download a succeeded job's result");
+  s.result_cmd = s.Runs(
+      app.add_subcommand("result", "Download a succeeded job's result"),
+      [&s] { return s.RunResult(); });
   AddJob(s.result_cmd, &s.result_job);
   AddResultOutputs(s.result_cmd, &s.result, /*with_format=*/true);
   AddCommon(s.result_cmd, &s.result_common);
 
-  s.list_cmd = app.add_subcommand("list", "List jobs");
+  s.list_cmd = s.Runs(
+      app.add_subcommand("list", "List jobs"),
+      [&s] { return s.RunList(); });
   s.list_cmd->add_option("--state", s.list.state, "queued | running | succeeded | failed | cancelled");
   s.list_cmd->add_option("--dataset", s.list.dataset, "only jobs of this dataset");
   s.list_cmd->add_option("--page-size", s.list.page_size, "jobs per page (0 = server default)")
@@ -729,13 +738,17 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
   s.list_cmd->add_flag("--json", s.json, "print {\"jobs\": [...]} as JSON (no header line)");
   AddCommon(s.list_cmd, &s.list_common);
 
-  s.cancel_cmd = app.add_subcommand("cancel", "Cancel a queued or running job");
+  s.cancel_cmd = s.Runs(
+      app.add_subcommand("cancel", "Cancel a queued or running job"),
+      [&s] { return s.RunCancel(); });
   AddJob(s.cancel_cmd, &s.cancel_job);
   AddCommon(s.cancel_cmd, &s.cancel_common);
 
   CLI::App* reward = app.add_subcommand("reward", "Query a recovered reward");
   reward->require_subcommand(1);
-  s.eval_cmd = reward->add_subcommand("eval", "Evaluate R(s, a) at the points of a CSV");
+  s.eval_cmd = s.Runs(
+      reward->add_subcommand("eval", "Evaluate R(s, a) at the points of a CSV"),
+      [&s] { return s.RunEval(); });
   CLI::Option* eval_job = s.eval_cmd->add_option("-j,--job", s.eval_job, "job id (remote reward)");
   CLI::Option* eval_model = s.eval_cmd->add_option(
       "--model", s.eval_model,
@@ -748,7 +761,9 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
       ->capture_default_str();
   AddCommon(s.eval_cmd, &s.eval_common);
 
-  s.run_cmd = app.add_subcommand("run", "Upload, submit, watch and download in one go");
+  s.run_cmd = s.Runs(
+      app.add_subcommand("run", "Upload, submit, watch and download in one go"),
+      [&s] { return s.RunRun(); });
   AddUpload(s.run_cmd, &s.run_upload);
   AddSpec(s.run_cmd, &s.run_spec, /*with_dataset=*/false);
   AddResultOutputs(s.run_cmd, &s.run_result, /*with_format=*/false);
@@ -759,19 +774,6 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
   return state;
 }
 
-std::optional<int> RemoteState::RunParsed() {
-  RemoteState& s = *this;
-  if (s.upload_cmd->parsed()) return s.RunUpload();
-  if (s.submit_cmd->parsed()) return s.RunSubmit();
-  if (s.status_cmd->parsed()) return s.RunStatus();
-  if (s.watch_cmd->parsed()) return s.RunWatch();
-  if (s.result_cmd->parsed()) return s.RunResult();
-  if (s.list_cmd->parsed()) return s.RunList();
-  if (s.cancel_cmd->parsed()) return s.RunCancel();
-  if (s.eval_cmd->parsed()) return s.RunEval();
-  if (s.run_cmd->parsed()) return s.RunRun();
-  return std::nullopt;
-}
 
 int RemoteState::RunUpload() {
   Runner r(upload_common);
@@ -809,9 +811,7 @@ int RemoteState::RunSubmit() {
 
 int RemoteState::RunStatus() {
   Runner r(status_common);
-  absl::StatusOr<Client*> c = r.Get();
-  if (!c.ok()) return r.Fail(c.status());
-  absl::StatusOr<v1::Job> job = (*c)->GetJob(status_job);
+  absl::StatusOr<v1::Job> job = r.JobCall([&](Client& c) { return c.GetJob(status_job); });
   if (!job.ok()) return r.Fail(job.status());
   if (json) {
     std::printf("%s\n", MessageJson(*job).c_str());
@@ -860,7 +860,7 @@ int RemoteState::RunList() {
       std::printf("%s\t%s\t%s\t%.0f%%\t%s\t%s\n", job.job_id().c_str(),
                   StateName(job.state()).c_str(), job.phase().empty() ? "-" : job.phase().c_str(),
                   100.0 * job.progress(), job.spec().dataset_id().c_str(),
-                  Time(job.create_time()).c_str());
+                  TimestampText(job.create_time()).c_str());
     }
     if (page->next_page_token().empty()) break;
     if (!list.all) {
@@ -875,9 +875,7 @@ int RemoteState::RunList() {
 
 int RemoteState::RunCancel() {
   Runner r(cancel_common);
-  absl::StatusOr<Client*> c = r.Get();
-  if (!c.ok()) return r.Fail(c.status());
-  absl::StatusOr<v1::Job> job = (*c)->Cancel(cancel_job);
+  absl::StatusOr<v1::Job> job = r.JobCall([&](Client& c) { return c.Cancel(cancel_job); });
   if (!job.ok()) return r.Fail(job.status());
   std::printf("job %s: %s%s\n", job->job_id().c_str(), StateName(job->state()).c_str(),
               job->cancel_requested() && !IsFinished(job->state()) ? " (cancel requested)" : "");
