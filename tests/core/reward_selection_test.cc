@@ -28,6 +28,7 @@
 #include "core/visited_pairs.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/random_mdp.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
@@ -36,23 +37,9 @@ namespace {
 using ::crirl::testutil::StatusIs;
 using ::testing::HasSubstr;
 
-// A random MDP: two random successors per (s, a), uniform initial state.
+// A random MDP (tests/support/random_mdp.h).
 FiniteMdp RandomMdp(int32_t num_states, int32_t num_actions, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<int32_t> state(0, num_states - 1);
-  std::uniform_real_distribution<double> unit(0.1, 1.0);
-  FiniteMdp mdp;
-  mdp.num_states = num_states;
-  mdp.num_actions = num_actions;
-  mdp.gamma = 0.95;
-  mdp.transitions.resize(static_cast<size_t>(num_states) * num_actions);
-  for (auto& t : mdp.transitions) {
-    const double a = unit(rng), b = unit(rng);
-    t = {{state(rng), a / (a + b)}, {state(rng), b / (a + b)}};
-  }
-  mdp.reward = Matrix::Zero(num_states, num_actions);
-  mdp.initial = Vector::Constant(num_states, 1.0 / num_states);
-  return mdp;
+  return testutil::TwoSuccessorMdp(num_states, num_actions, seed);
 }
 
 // Alg. 4.1 steps 0-5 at a given theta (model-free ECO-R) and the three
