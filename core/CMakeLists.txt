@@ -8,7 +8,10 @@
 # crirl_core: the CR-IRL math (Alg. 4.1), finite and continuous. Eigen and
 # abseil status/strings, nanoflann (headers) for kNN, DSDP for the exact
 # SDP criteria (TR-opt / ME-opt), UMFPACK (SuiteSparse) for the sparse LU of
-# the ECO-R projector. No I/O, threads, logging or protobuf.
+# the ECO-R projector. No I/O, threads, logging or protobuf; the one
+# exception is abandonable_call.cc, which runs an uninterruptible library call
+# (the projector's sparse LU) on a thread so that a cancel returns at once
+# (reason at the top of abandonable_call.h).
 find_path(DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp REQUIRED)
 find_library(DSDP_LIBRARY dsdp REQUIRED)
 find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
@@ -16,6 +19,7 @@ find_library(UMFPACK_LIBRARY umfpack REQUIRED)
 find_package(BLAS REQUIRED)
 find_package(LAPACK REQUIRED)
 add_library(crirl_core STATIC
+  abandonable_call.cc
   behavioral_cloning.cc
   boltzmann_policy.cc
   continuous_crirl.cc
@@ -39,7 +43,7 @@ add_library(crirl_core STATIC
 target_include_directories(crirl_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
-  PRIVATE absl::str_format ${DSDP_LIBRARY} ${UMFPACK_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+  PRIVATE absl::str_format absl::synchronization absl::time Threads::Threads ${DSDP_LIBRARY} ${UMFPACK_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
 target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR} ${UMFPACK_INCLUDE_DIR})
 
 add_subdirectory(envs)

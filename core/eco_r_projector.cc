@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/QR>
@@ -12,6 +14,7 @@
 #include <Eigen/UmfPackSupport>
 
 #include "absl/strings/str_cat.h"
+#include "core/abandonable_call.h"
 #include "core/status_macros.h"
 
 namespace crirl {
@@ -123,6 +126,32 @@ absl::Status Factorize(const SparseMatrix& m, const char* what, Lu* lu) {
                                             " failed: ", LuError(*lu)));
   }
   return absl::OkStatus();
+}
+
+// The transient block A_TT^T and its LU, shared between the projector and
+// the thread that factorises it and solves with it (RunAbandonable): after a
+// cancel that thread may outlive Create, and frees both when it ends. The
+// matrix is declared first: UMFPACK's solves refer to it, so it goes last.
+template <class Lu>
+struct TransientLu {
+  SparseMatrix att_t;
+  Lu lu;
+};
+
+// lu^{-1} rhs, run through RunAbandonable (inputs and output shared with the
+// solving thread so that an abandoned solve touches only what it owns).
+template <class Lu>
+absl::StatusOr<Matrix> AbandonableSolve(const std::shared_ptr<TransientLu<Lu>>& block,
+                                        Matrix rhs, const std::function<absl::Status()>& poll) {
+  auto in = std::make_shared<Matrix>(std::move(rhs));
+  auto out = std::make_shared<Matrix>();
+  CRIRL_RETURN_IF_ERROR(RunAbandonable(
+      [block, in, out] {
+        *out = block->lu.solve(*in);
+        return absl::OkStatus();
+      },
+      poll));
+  return std::move(*out);  // the solving thread has finished with it
 }
 
 }  // namespace
@@ -277,18 +306,26 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
   }
   s.num_transient_pairs = nt;
 
-  // The factored matrices live as long as their factorisations (UMFPACK
-  // solves refer to them).
-  Lu lu_tt_transposed;
-  SparseMatrix att_t;
+  // The transient block's sparse LU cannot be interrupted and takes seconds
+  // at 1e6 samples: with a callback it runs on its own thread while this one
+  // polls (core/abandonable_call.h), and so do the solves with it.
+  const std::function<absl::Status()> poll_lu =
+      progress ? std::function<absl::Status()>([&progress] {
+        return ReportProgress(progress, {"eco_r", 0.4, "transient block LU"});
+      })
+               : std::function<absl::Status()>();
+  std::shared_ptr<TransientLu<Lu>> transient;
   if (nt > 0) {
-    // One sparse LU that cannot be interrupted (seconds at 1e6 samples):
-    // poll before it, and after it through the solves below.
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "transient block LU"}));
-    att_t = Submatrix(a, tpos, tpos, nt, nt, /*transpose=*/true);
-    if (absl::Status st = Factorize(att_t, "A^T on the transient pairs", &lu_tt_transposed);
-        !st.ok())
-      return st;
+    transient = std::make_shared<TransientLu<Lu>>();
+    transient->att_t = Submatrix(a, tpos, tpos, nt, nt, /*transpose=*/true);
+    CRIRL_RETURN_IF_ERROR(RunAbandonable(
+        [transient, hook = progress ? options.before_transient_factorization
+                                    : std::function<void()>()] {
+          if (hook) hook();
+          return Factorize(transient->att_t, "A^T on the transient pairs", &transient->lu);
+        },
+        poll_lu));
   }
   // Per class c: A_cc^T from the class's own columns (O(nnz) over all
   // classes), and the reduced system without local index 0, non-singular for
@@ -346,7 +383,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
       Matrix ut(nt, r);
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) ut.row(tpos[i]) = score_range.row(i);
-      const Matrix z = lu_tt_transposed.solve(ut);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix z, AbandonableSolve(transient, std::move(ut), poll_lu));
       for (int k = 0; k < a.outerSize(); ++k)
         for (SparseMatrix::InnerIterator it(a, k); it; ++it)
           if (tpos[it.row()] >= 0 && cls[it.col()] >= 0)
@@ -371,7 +408,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
       Matrix vt(nt, nv);
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) vt.row(tpos[i]) = v.row(i);
-      const Matrix yt = lu_tt_transposed.solve(vt);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, AbandonableSolve(transient, std::move(vt), poll_lu));
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) y.row(i) = yt.row(tpos[i]);
     }

@@ -19,6 +19,7 @@
 #define CRIRL_CORE_ECO_R_PROJECTOR_H_
 
 #include <cstdint>
+#include <functional>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -48,6 +49,12 @@ struct EcoRProjectorOptions {
   // Entries of T = I - A at or below this are treated as zero (see .cc).
   double prune_tolerance = 1e-13;
   SparseLuBackend sparse_lu = SparseLuBackend::kUmfpack;
+  // Test seam: when set, called on the factorisation's own thread right
+  // before the transient block's LU starts (only when a progress callback is
+  // given: that is when the LU runs on its own thread). Tests block here to
+  // cancel while the factorisation is running. Not validated, not copied to
+  // the summary; leave empty in production.
+  std::function<void()> before_transient_factorization;
   absl::Status Validate() const;
 };
 
@@ -78,7 +85,11 @@ class EcoRProjector {
   // (see ScoreRange in core/eco_q.h). InvalidArgument on size mismatch or when
   // T = I - A has negative entries or row sums above 1; Internal when a sparse
   // factorisation fails. `progress` (phase "eco_r") is polled between the
-  // per-class factorisations and solves; CancelledError if it asks to stop.
+  // steps, the per-class factorisations and solves, and every 20 ms while the
+  // transient block's sparse LU and its solves run (on a thread of their own,
+  // core/abandonable_call.h, when `progress` is set); CancelledError as soon as
+  // it asks to stop. A cancel during that LU returns at once: the abandoned
+  // thread keeps a core busy until the factorisation ends and then frees it.
   static absl::StatusOr<EcoRProjector> Create(const SparseMatrix& op, ConstMatrixRef score_range,
                                               const EcoRProjectorOptions& options = {},
                                               const ProgressCallback& progress = {});
