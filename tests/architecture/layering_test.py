@@ -34,6 +34,10 @@ ALLOWED = {
 }
 # System headers that the core tiers must not use (STYLE.md: core is math).
 CORE_FORBIDDEN = re.compile(r"#include\s*[<\"](grpcpp/|grpc/|google/protobuf/|spdlog/|thread>)")
+# The one core file allowed a thread: it runs an uninterruptible library call
+# (the ECO-R projector's sparse LU) so that a cancel returns at once; the
+# reason is at the top of core/abandonable_call.h.
+CORE_THREAD_EXCEPTIONS = {"core/abandonable_call.cc"}
 INCLUDE = re.compile(r'^\s*#\s*include\s*"([^"]+)"', re.M)
 
 
@@ -69,6 +73,8 @@ def check(root):
                                     f"but {folder} may include only {sorted(allowed)}")
             if folder in CORE_TIERS:
                 m = CORE_FORBIDDEN.search(text)
+                if m and m.group(0).endswith("thread>") and str(rel) in CORE_THREAD_EXCEPTIONS:
+                    m = None
                 if m:
                     failures.append(f"{rel}: {m.group(0)}: the core tiers use no gRPC, "
                                     "protobuf, logging or threads")
