@@ -22,6 +22,8 @@ void BM_SolveContinuousLqg(benchmark::State& state) {
   o.max_reduced_samples = int64_t{1} << 30;
   std::map<std::string, double> phases;
   double projector_seconds = 0.0;
+  EcoRProjectorSummary projector;
+  Vector reward;
   for (auto _ : state) {
     auto r = SolveContinuous(data, o);
     if (!r.ok()) {
@@ -29,17 +31,31 @@ void BM_SolveContinuousLqg(benchmark::State& state) {
       return;
     }
     phases = r->summary.seconds;
-    if (r->summary.projector.has_value()) projector_seconds = r->summary.projector->seconds;
+    if (r->summary.projector.has_value()) {
+      projector_seconds = r->summary.projector->seconds;
+      projector = *r->summary.projector;
+    }
+    reward = r->reward;
   }
   state.counters["projector_s"] = projector_seconds;
   state.counters["samples"] = static_cast<double>(data.NumSteps());
   state.counters["peak_rss_MiB"] = bench::PeakRssMiB();
+  // The projector's structure and the result, to compare versions: the
+  // reward is unit-norm, so its first entries and its sum identify it.
+  state.counters["transient"] = projector.num_transient_pairs;
+  state.counters["closed"] = projector.num_closed_classes;
+  state.counters["dim"] = projector.dimension;
+  state.counters["residual"] = projector.solve_residual;
+  if (reward.size() > 0) {
+    state.counters["reward_sum"] = reward.sum();
+    state.counters["reward_0"] = reward(0);
+  }
   for (const char* p : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select", "diagnostics",
                         "extension"})
     state.counters[std::string(p) + "_s"] = phases[p];
 }
 BENCHMARK(BM_SolveContinuousLqg)
-    ->Arg(100)->Arg(300)->Arg(1000)->Arg(3000)->Arg(10000)
+    ->Arg(100)->Arg(300)->Arg(1000)->Arg(3000)->Arg(10000)->Arg(30000)->Arg(100000)
     ->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace

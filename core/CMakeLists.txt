@@ -7,8 +7,8 @@
 
 # crirl_core: the CR-IRL math (Alg. 4.1), finite and continuous. Eigen and
 # abseil status/strings, nanoflann (headers) for kNN, DSDP for the exact
-# SDP criteria (TR-opt / ME-opt), UMFPACK (SuiteSparse) for the sparse LU of
-# the ECO-R projector. No I/O, threads, logging or protobuf; the one
+# SDP criteria (TR-opt / ME-opt), KLU and UMFPACK (SuiteSparse) for the
+# sparse LU of the ECO-R projector. No I/O, threads, logging or protobuf; the one
 # exception is abandonable_call.cc, which runs an uninterruptible library call
 # (the projector's sparse LU) on a thread so that a cancel returns at once
 # (reason at the top of abandonable_call.h).
@@ -16,6 +16,14 @@ find_path(DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp REQUIRED)
 find_library(DSDP_LIBRARY dsdp REQUIRED)
 find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(UMFPACK_LIBRARY umfpack REQUIRED)
+find_path(KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse REQUIRED)
+# KLU and BTF statically: their runtime packages are not in the deploy image
+# (deploy/install-deps.sh), AMD / COLAMD / SuiteSparse_config come with UMFPACK.
+find_library(KLU_LIBRARY NAMES libklu.a klu REQUIRED)
+find_library(BTF_LIBRARY NAMES libbtf.a btf REQUIRED)
+find_library(AMD_LIBRARY amd REQUIRED)
+find_library(COLAMD_LIBRARY colamd REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
 find_package(BLAS REQUIRED)
 find_package(LAPACK REQUIRED)
 add_library(crirl_core STATIC
@@ -43,8 +51,10 @@ add_library(crirl_core STATIC
 target_include_directories(crirl_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
-  PRIVATE absl::str_format absl::synchronization absl::time Threads::Threads ${DSDP_LIBRARY} ${UMFPACK_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
-target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR} ${UMFPACK_INCLUDE_DIR})
+  PRIVATE absl::str_format absl::synchronization absl::time Threads::Threads ${DSDP_LIBRARY} ${UMFPACK_LIBRARY}
+  ${KLU_LIBRARY} ${BTF_LIBRARY} ${AMD_LIBRARY} ${COLAMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+target_include_directories(crirl_core SYSTEM PRIVATE ${DSDP_INCLUDE_DIR} ${UMFPACK_INCLUDE_DIR}
+  ${KLU_INCLUDE_DIR})
 
 add_subdirectory(envs)
 add_subdirectory(baselines)

@@ -61,26 +61,28 @@ absl::StatusOr<Vector> FitPolicy(const GaussianRbfPolicy& policy, ConstMatrixRef
 int32_t ActionDim(const GaussianLinearPolicy& policy) { return policy.action_dim(); }
 int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
 
-absl::StatusOr<SparseMatrix> StateAveragingOperator(const WhitenedSamples& whitened,
-                                                    ConstMatrixRef states,
-                                                    ConstVectorRef own_log_density,
-                                                    const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used,
-                                                    const ProgressCallback& progress) {
+// pi_tilde (header) in compressed rows: what the projector takes as T.
+absl::StatusOr<RowSparseMatrix> StateAveragingOperator(const WhitenedSamples& whitened,
+                                                       ConstMatrixRef states,
+                                                       ConstVectorRef own_log_density,
+                                                       const ContinuousCrIrlOptions& options,
+                                                       double* bandwidth_used,
+                                                       const ProgressCallback& progress) {
   const Eigen::Index n = states.rows();
   const size_t dim = static_cast<size_t>(states.cols());
-  std::vector<double> points(static_cast<size_t>(n) * dim);
-  for (Eigen::Index j = 0; j < n; ++j)
-    for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
-  auto searcher = MakeSearcher(points, dim);
   const size_t k =
       std::min<size_t>(static_cast<size_t>(options.value_neighbors), static_cast<size_t>(n));
   std::vector<uint32_t> idx(static_cast<size_t>(n) * k);
   std::vector<double> d2(static_cast<size_t>(n) * k);
-  std::vector<size_t> found(n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    if (j % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
-    found[j] = searcher->Search(&points[j * dim], k, &idx[j * k], &d2[j * k]);
+  {
+    std::vector<double> points(static_cast<size_t>(n) * dim);
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
+    // Ties at the k-th neighbour go to the lowest sample index (1D LQG
+    // starts every episode at the same state), whichever search runs.
+    CRIRL_RETURN_IF_ERROR(AllNearestNeighbours(
+        points, dim, k, AllNeighboursMethod::kAuto, idx.data(), d2.data(),
+        [&progress] { return ReportProgress(progress, {"eco_r", 0.35, "neighbours"}); }));
   }
 
   // Per-row bandwidth h_j.
@@ -89,7 +91,7 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const WhitenedSamples& white
   const bool authors = options.value_estimator == ValueEstimator::kAuthors;
   if (!authors && !(options.value_bandwidth > 0.0)) {
     std::vector<double> far(n);
-    for (Eigen::Index j = 0; j < n; ++j) far[j] = std::sqrt(d2[j * k + found[j] - 1]);
+    for (Eigen::Index j = 0; j < n; ++j) far[j] = std::sqrt(d2[j * k + k - 1]);
     std::vector<double> sorted = far;
     std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
     const double median = sorted[n / 2] > 0.0 ? sorted[n / 2] : 1.0;
@@ -124,11 +126,9 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const WhitenedSamples& white
   const Eigen::Index da = white_actions.rows();
   const double log_norm = whitened.log_norm;
   // The row-stochastic operator, assembled row by row (CSR with sorted
-  // columns) and converted once to the column-major SparseMatrix.
-  using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
-  RowSparse averaging(n, n);
-  size_t total = 0;
-  for (Eigen::Index j = 0; j < n; ++j) total += found[j];
+  // columns), the form the projector takes.
+  RowSparseMatrix averaging(n, n);
+  const size_t total = static_cast<size_t>(n) * k;
   averaging.resizeNonZeros(static_cast<Eigen::Index>(total));
   int* outer = averaging.outerIndexPtr();
   int* inner = averaging.innerIndexPtr();
@@ -140,7 +140,7 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const WhitenedSamples& white
     if (j % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
     outer[j] = static_cast<int>(pos);
     double mx = -std::numeric_limits<double>::infinity();
-    for (size_t q = 0; q < found[j]; ++q) {
+    for (size_t q = 0; q < k; ++q) {
       const uint32_t i = idx[j * k + q];
       if (authors) {
         // The authors' weight: neighbour i's own action density at its own
@@ -159,20 +159,20 @@ absl::StatusOr<SparseMatrix> StateAveragingOperator(const WhitenedSamples& white
       mx = std::max(mx, logw[q]);
     }
     double sum = 0.0;
-    for (size_t q = 0; q < found[j]; ++q) sum += std::exp(logw[q] - mx);
+    for (size_t q = 0; q < k; ++q) sum += std::exp(logw[q] - mx);
     if (!(sum > 0.0) || !std::isfinite(sum)) {
       return absl::InternalError(absl::StrCat("value estimate: no usable neighbour weight at sample ", j));
     }
-    for (size_t q = 0; q < found[j]; ++q)
+    for (size_t q = 0; q < k; ++q)
       row[q] = {idx[j * k + q], std::exp(logw[q] - mx) / sum};
-    std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(found[j]));
-    for (size_t q = 0; q < found[j]; ++q, ++pos) {
+    std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(k));
+    for (size_t q = 0; q < k; ++q, ++pos) {
       inner[pos] = static_cast<int>(row[q].first);
       value[pos] = row[q].second;
     }
   }
   outer[n] = static_cast<int>(pos);
-  return SparseMatrix(averaging);
+  return averaging;
 }
 
 template <typename Policy>
@@ -192,8 +192,11 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
   }
   double unused = 0.0;
   const Vector own = policy.LogDensities(theta, states, actions);
-  return StateAveragingOperator(Whitened(policy, theta, states, actions), states, own, options,
-                                bandwidth_used != nullptr ? bandwidth_used : &unused, {});
+  CRIRL_ASSIGN_OR_RETURN(
+      RowSparseMatrix rows,
+      StateAveragingOperator(Whitened(policy, theta, states, actions), states, own, options,
+                             bandwidth_used != nullptr ? bandwidth_used : &unused, {}));
+  return SparseMatrix(rows);
 }
 
 }  // namespace
@@ -472,25 +475,29 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   sum.seconds["eco_q"] = phase_seconds();
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
-  SparseMatrix op(n, n);
-  {
-    // Scoped: the operator is n x value_neighbors non-zeros; keep one copy.
-    CRIRL_ASSIGN_OR_RETURN(
-        SparseMatrix averaging,
-        StateAveragingOperator(Whitened(policy, result.theta, states, actions), states,
-                               log_density, options, &result.value_bandwidth, progress));
-    op.setIdentity();
-    op -= averaging;
-  }
+  // pi_tilde of (4.14), T = I - A: the n x value_neighbors operator, one copy
+  // alive (moved into the projector on the reduced path).
+  CRIRL_ASSIGN_OR_RETURN(
+      RowSparseMatrix averaging,
+      StateAveragingOperator(Whitened(policy, result.theta, states, actions), states, log_density,
+                             options, &result.value_bandwidth, progress));
   std::optional<EcoRResult> eco_r;
   std::optional<EcoRProjector> projector;
   if (dense) {
+    SparseMatrix op(n, n);
+    {
+      const SparseMatrix columns = averaging;
+      averaging = RowSparseMatrix();
+      op.setIdentity();
+      op -= columns;
+    }
     CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q->phi, options.eco_r));
     sum.eco_r = eco_r->summary;
     eco_q.reset();  // |D| x |D|: release before the Hessian phase
   } else {
     CRIRL_ASSIGN_OR_RETURN(projector,
-                           EcoRProjector::Create(op, range->range, options.projector, progress));
+                           EcoRProjector::CreateFromTransition(std::move(averaging), range->range,
+                                                               options.projector, progress));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range->summary.dimension;

@@ -8,10 +8,12 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <Eigen/SparseLU>
-#include <Eigen/UmfPackSupport>
+#include <klu.h>
+#include <umfpack.h>
 
 #include "absl/strings/str_cat.h"
 #include "core/abandonable_call.h"
@@ -20,29 +22,79 @@
 namespace crirl {
 namespace {
 
-using RowSparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 using EigenLu = Eigen::SparseLU<SparseMatrix, Eigen::COLAMDOrdering<int>>;
-using UmfpackLu = Eigen::UmfPackLU<SparseMatrix>;
 
 std::string LuError(const EigenLu& lu) { return lu.lastErrorMessage(); }
-std::string LuError(const UmfpackLu&) { return "UMFPACK reported a singular or invalid matrix"; }
+
+// UMFPACK through its C API, the calls Eigen's UmfPackLU makes (defaults,
+// symbolic, numeric, solve with the default iterative refinement), so that
+// every backend has the same small interface here. `m` must outlive it: the
+// refinement reads A.
+class UmfpackLu {
+ public:
+  UmfpackLu() {
+    umfpack_di_defaults(control_);
+    // A = I - T has a diagonal 1 - T_jj that can be tiny next to its
+    // off-diagonal entries (a sample that dominates its own neighbour
+    // average); UMFPACK's symmetric strategy would prefer those diagonal
+    // pivots (residuals ~1e-8 measured on 2D LQG); the unsymmetric strategy
+    // pivots by column and keeps residuals at round-off.
+    control_[UMFPACK_STRATEGY] = UMFPACK_STRATEGY_UNSYMMETRIC;
+  }
+  ~UmfpackLu() {
+    if (numeric_ != nullptr) umfpack_di_free_numeric(&numeric_);
+  }
+  UmfpackLu(const UmfpackLu&) = delete;
+  UmfpackLu& operator=(const UmfpackLu&) = delete;
+
+  // status: UMFPACK's return code (UMFPACK_OK = 0 on success; a singular
+  // matrix is a warning, 1, and counts as failure as it did through Eigen).
+  int Factorize(const SparseMatrix& m) {
+    matrix_ = &m;
+    const int n = static_cast<int>(m.rows());
+    void* symbolic = nullptr;
+    int status = umfpack_di_symbolic(n, n, m.outerIndexPtr(), m.innerIndexPtr(), m.valuePtr(),
+                                     &symbolic, control_, info_);
+    if (status == UMFPACK_OK) {
+      status = umfpack_di_numeric(m.outerIndexPtr(), m.innerIndexPtr(), m.valuePtr(), symbolic,
+                                  &numeric_, control_, info_);
+    }
+    if (symbolic != nullptr) umfpack_di_free_symbolic(&symbolic);
+    return status;
+  }
+  Matrix solve(const Matrix& b) const {
+    Matrix x(b.rows(), b.cols());
+    for (Eigen::Index j = 0; j < b.cols(); ++j) {
+      umfpack_di_solve(UMFPACK_A, matrix_->outerIndexPtr(), matrix_->innerIndexPtr(),
+                       matrix_->valuePtr(), x.col(j).data(), b.col(j).data(), numeric_, control_,
+                       info_);
+    }
+    return x;
+  }
+
+ private:
+  const SparseMatrix* matrix_ = nullptr;
+  void* numeric_ = nullptr;
+  double control_[UMFPACK_CONTROL];
+  mutable double info_[UMFPACK_INFO];
+};
 
 // Strongly connected components of the graph with an edge i -> j for every
 // stored non-zero T(i, j), i != j (iterative Tarjan; component ids are in
 // reverse topological order, which we do not rely on).
-std::vector<int32_t> StronglyConnectedComponents(const RowSparse& t, int32_t* num_components) {
+std::vector<int32_t> StronglyConnectedComponents(const RowSparseMatrix& t, int32_t* num_components) {
   const int32_t n = static_cast<int32_t>(t.rows());
   std::vector<int32_t> index(n, -1), low(n, 0), comp(n, -1), stack;
   std::vector<char> on_stack(n, 0);
   struct Frame {
     int32_t v;
-    RowSparse::InnerIterator it;
+    RowSparseMatrix::InnerIterator it;
   };
   std::vector<Frame> call;
   int32_t counter = 0, ncomp = 0;
   for (int32_t root = 0; root < n; ++root) {
     if (index[root] >= 0) continue;
-    call.push_back({root, RowSparse::InnerIterator(t, root)});
+    call.push_back({root, RowSparseMatrix::InnerIterator(t, root)});
     index[root] = low[root] = counter++;
     stack.push_back(root);
     on_stack[root] = 1;
@@ -57,7 +109,7 @@ std::vector<int32_t> StronglyConnectedComponents(const RowSparse& t, int32_t* nu
           index[w] = low[w] = counter++;
           stack.push_back(w);
           on_stack[w] = 1;
-          call.push_back({w, RowSparse::InnerIterator(t, w)});
+          call.push_back({w, RowSparseMatrix::InnerIterator(t, w)});
           descended = true;
           break;
         }
@@ -83,42 +135,61 @@ std::vector<int32_t> StronglyConnectedComponents(const RowSparse& t, int32_t* nu
   return comp;
 }
 
-// The submatrix a(rows, cols) for index lists (position maps given).
-SparseMatrix Submatrix(const SparseMatrix& a, const std::vector<int32_t>& row_pos,
-                       const std::vector<int32_t>& col_pos, int32_t nrows, int32_t ncols,
-                       bool transpose) {
-  std::vector<Eigen::Triplet<double>> trip;
-  for (int k = 0; k < a.outerSize(); ++k) {
-    for (SparseMatrix::InnerIterator it(a, k); it; ++it) {
-      const int32_t r = row_pos[it.row()], c = col_pos[it.col()];
-      if (r < 0 || c < 0) continue;
-      if (transpose) {
-        trip.emplace_back(c, r, it.value());
-      } else {
-        trip.emplace_back(r, c, it.value());
-      }
-    }
+// KLU (SuiteSparse): a block triangular form, AMD per block and a
+// left-looking LU. The transient blocks of the kNN operators have almost no
+// fill (nnz(L + U) ~ nnz(A)), which is KLU's case: measured at 1e6 1D LQG
+// samples it factorises in about half UMFPACK's time and solves in a third.
+// tol = 1: plain partial pivoting, no preference for the diagonal (the
+// reason UMFPACK runs its unsymmetric strategy, see UmfpackLu).
+class KluLu {
+ public:
+  KluLu() {
+    klu_defaults(&common_);
+    common_.tol = 1.0;
   }
-  SparseMatrix out(transpose ? ncols : nrows, transpose ? nrows : ncols);
-  out.setFromTriplets(trip.begin(), trip.end());
-  out.makeCompressed();
-  return out;
+  ~KluLu() {
+    if (numeric_ != nullptr) klu_free_numeric(&numeric_, &common_);
+    if (symbolic_ != nullptr) klu_free_symbolic(&symbolic_, &common_);
+  }
+  KluLu(const KluLu&) = delete;
+  KluLu& operator=(const KluLu&) = delete;
+
+  // 0 on success, else KLU's status (KLU_SINGULAR = 1, negative = error).
+  int Factorize(const SparseMatrix& m) {
+    const int n = static_cast<int>(m.rows());
+    // KLU takes non-const pointers and does not write through them.
+    int* ap = const_cast<int*>(m.outerIndexPtr());
+    int* ai = const_cast<int*>(m.innerIndexPtr());
+    symbolic_ = klu_analyze(n, ap, ai, &common_);
+    if (symbolic_ == nullptr) return common_.status != KLU_OK ? common_.status : -1;
+    numeric_ = klu_factor(ap, ai, const_cast<double*>(m.valuePtr()), symbolic_, &common_);
+    if (numeric_ == nullptr) return common_.status != KLU_OK ? common_.status : -1;
+    return common_.status == KLU_OK ? 0 : common_.status;
+  }
+  Matrix solve(const Matrix& b) const {
+    Matrix x = b;
+    klu_solve(symbolic_, numeric_, static_cast<int>(x.rows()), static_cast<int>(x.cols()),
+              x.data(), &common_);
+    return x;
+  }
+
+ private:
+  klu_symbolic* symbolic_ = nullptr;
+  klu_numeric* numeric_ = nullptr;
+  mutable klu_common common_;  // klu_solve reports through it
+};
+
+absl::Status Factorize(const SparseMatrix& m, const char* what, KluLu* lu) {
+  if (const int status = lu->Factorize(m); status != 0) {
+    return absl::InternalError(absl::StrCat("eco_r projector: sparse LU (KLU) of ", what,
+                                            " failed: status ", status,
+                                            " (singular or invalid matrix)"));
+  }
+  return absl::OkStatus();
 }
 
 // `m` must outlive `lu` (UMFPACK keeps a reference for its solves).
-void Configure(EigenLu*) {}
-// A = I - T has a diagonal 1 - T_jj that can be tiny next to its off-diagonal
-// entries (a sample that dominates its own neighbour average); UMFPACK's
-// symmetric strategy would prefer those diagonal pivots (residuals ~1e-8
-// measured on 2D LQG); the unsymmetric strategy pivots by column and keeps
-// residuals at round-off.
-void Configure(UmfpackLu* lu) {
-  lu->umfpackControl()(UMFPACK_STRATEGY) = UMFPACK_STRATEGY_UNSYMMETRIC;
-}
-
-template <class Lu>
-absl::Status Factorize(const SparseMatrix& m, const char* what, Lu* lu) {
-  Configure(lu);
+absl::Status Factorize(const SparseMatrix& m, const char* what, EigenLu* lu) {
   lu->analyzePattern(m);
   lu->factorize(m);
   if (lu->info() != Eigen::Success) {
@@ -128,30 +199,88 @@ absl::Status Factorize(const SparseMatrix& m, const char* what, Lu* lu) {
   return absl::OkStatus();
 }
 
-// The transient block A_TT^T and its LU, shared between the projector and
-// the thread that factorises it and solves with it (RunAbandonable): after a
-// cancel that thread may outlive Create, and frees both when it ends. The
-// matrix is declared first: UMFPACK's solves refer to it, so it goes last.
+absl::Status Factorize(const SparseMatrix& m, const char* what, UmfpackLu* lu) {
+  if (const int status = lu->Factorize(m); status != UMFPACK_OK) {
+    return absl::InternalError(absl::StrCat("eco_r projector: sparse LU of ", what,
+                                            " failed: UMFPACK status ", status,
+                                            " (singular or invalid matrix)"));
+  }
+  return absl::OkStatus();
+}
+
+// A block of A^T to factorise (the transient block, or a closed class without
+// its first pair) and its LU, shared between the projector and the thread
+// that factorises it and solves with it (RunAbandonable): after a cancel that
+// thread may outlive Create, and frees both when it ends. The matrix is
+// declared first: UMFPACK's solves refer to it, so it goes last.
 template <class Lu>
-struct TransientLu {
-  SparseMatrix att_t;
+struct FactoredBlock {
+  SparseMatrix matrix;
   Lu lu;
+  // Closed classes of at most kDenseClassSize pairs: a dense partial-pivot
+  // LU instead (the sparse libraries' per-call setup dominated the 7117
+  // small classes of 1e6 1D LQG samples).
+  bool dense = false;
+  Eigen::PartialPivLU<Matrix> dense_lu;
+  Matrix Solve(const Matrix& rhs) const {
+    if (dense) return dense_lu.solve(rhs);
+    return lu.solve(rhs);
+  }
 };
 
-// lu^{-1} rhs, run through RunAbandonable (inputs and output shared with the
-// solving thread so that an abandoned solve touches only what it owns).
+absl::Status FactorizeBlock(const char* what, FactoredBlock<KluLu>* b) {
+  return Factorize(b->matrix, what, &b->lu);
+}
+absl::Status FactorizeBlock(const char* what, FactoredBlock<UmfpackLu>* b) {
+  return Factorize(b->matrix, what, &b->lu);
+}
+absl::Status FactorizeBlock(const char* what, FactoredBlock<EigenLu>* b) {
+  return Factorize(b->matrix, what, &b->lu);
+}
+
+constexpr int32_t kDenseClassSize = 128;
+
+// Closed classes at least this large are factorised and solved on their own
+// thread as the transient block is (a single 1e6-sample class would take
+// seconds); smaller ones inline, polled every 256 classes.
+constexpr int32_t kThreadedClassSize = 20000;
+
+// lu^{-1} rhs, through RunAbandonable when `poll` is set (inputs and output
+// shared with the solving thread, so an abandoned solve touches only what it
+// owns).
 template <class Lu>
-absl::StatusOr<Matrix> AbandonableSolve(const std::shared_ptr<TransientLu<Lu>>& block,
-                                        Matrix rhs, const std::function<absl::Status()>& poll) {
+absl::StatusOr<Matrix> BlockSolve(const std::shared_ptr<FactoredBlock<Lu>>& block, Matrix rhs,
+                                  const std::function<absl::Status()>& poll) {
+  if (!poll) return block->Solve(rhs);
   auto in = std::make_shared<Matrix>(std::move(rhs));
   auto out = std::make_shared<Matrix>();
   CRIRL_RETURN_IF_ERROR(RunAbandonable(
       [block, in, out] {
-        *out = block->lu.solve(*in);
+        *out = block->Solve(*in);
         return absl::OkStatus();
       },
       poll));
   return std::move(*out);  // the solving thread has finished with it
+}
+
+// (I - T)^T y for T given as rows: row i of T scatters into the rows j of the
+// result, the diagonal 1 - T_ii as one term, in the order of i (as a
+// column-major I - T's transpose-times would sum).
+Matrix IdentityMinusTransposeTimes(const RowSparseMatrix& t, const Matrix& y) {
+  Matrix out = Matrix::Zero(y.rows(), y.cols());
+  for (Eigen::Index i = 0; i < t.outerSize(); ++i) {
+    bool diagonal = false;
+    for (RowSparseMatrix::InnerIterator it(t, i); it; ++it) {
+      if (it.col() == i) {
+        out.row(i) += (1.0 - it.value()) * y.row(i);
+        diagonal = true;
+      } else {
+        out.row(it.col()) += (-it.value()) * y.row(i);
+      }
+    }
+    if (!diagonal) out.row(i) += y.row(i);
+  }
+  return out;
 }
 
 }  // namespace
@@ -169,7 +298,8 @@ absl::Status EcoRProjectorOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat(
         "projector.prune_tolerance: ", prune_tolerance, " is outside [0, 1e-3)"));
   }
-  if (sparse_lu != SparseLuBackend::kUmfpack && sparse_lu != SparseLuBackend::kEigen) {
+  if (sparse_lu != SparseLuBackend::kKlu && sparse_lu != SparseLuBackend::kUmfpack &&
+      sparse_lu != SparseLuBackend::kEigen) {
     return absl::InvalidArgumentError("projector.sparse_lu: unknown backend");
   }
   if (!(complement_tolerance > 0.0 && complement_tolerance < 1.0)) {
@@ -183,17 +313,6 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
                                                     ConstMatrixRef score_range,
                                                     const EcoRProjectorOptions& options,
                                                     const ProgressCallback& progress) {
-  if (options.sparse_lu == SparseLuBackend::kEigen)
-    return CreateWith<EigenLu>(op, score_range, options, progress);
-  return CreateWith<UmfpackLu>(op, score_range, options, progress);
-}
-
-template <class Lu>
-absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
-                                                        ConstMatrixRef score_range,
-                                                        const EcoRProjectorOptions& options,
-                                                        const ProgressCallback& progress) {
-  const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   const int32_t n = static_cast<int32_t>(op.rows());
   if (op.cols() != n || score_range.rows() != n) {
@@ -201,33 +320,62 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
                                                    op.cols(), ", score range has ",
                                                    score_range.rows(), " rows"));
   }
-  if (n == 0) return absl::InvalidArgumentError("projector: no visited pairs");
-  int32_t out_pruned_entries = 0;
-  // T = I - A, row-major for the graph and the row sums. Entries of T below
-  // prune_tolerance are dropped, and the solves below use A' = I - T' with
-  // the pruned T': a perturbation of at most prune_tolerance per entry that
-  // removes numerically absent edges (kernel weights that underflowed to
-  // ~1e-300 make samples look transient while A has an exactly zero row).
-  RowSparse t(n, n);
-  SparseMatrix a(n, n);
+  // T = I - A, row-major for the graph, the row sums and the blocks.
+  RowSparseMatrix t;
   {
     SparseMatrix ident(n, n);
     ident.setIdentity();
-    SparseMatrix tc = ident - op;
-    int32_t pruned = 0;
-    tc.prune([&](const Eigen::Index&, const Eigen::Index&, const double& value) {
-      const bool keep = std::abs(value) > options.prune_tolerance;
-      if (!keep) ++pruned;
-      return keep;
-    });
-    out_pruned_entries = pruned;
+    const SparseMatrix tc = ident - op;
     t = tc;
-    t.makeCompressed();
   }
+  return CreateFromTransition(std::move(t), score_range, options, progress);
+}
+
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromTransition(
+    RowSparseMatrix transition, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
+    const ProgressCallback& progress) {
+  if (options.sparse_lu == SparseLuBackend::kEigen)
+    return CreateWith<EigenLu>(std::move(transition), score_range, options, progress);
+  if (options.sparse_lu == SparseLuBackend::kUmfpack)
+    return CreateWith<UmfpackLu>(std::move(transition), score_range, options, progress);
+  return CreateWith<KluLu>(std::move(transition), score_range, options, progress);
+}
+
+template <class Lu>
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
+                                                        ConstMatrixRef score_range,
+                                                        const EcoRProjectorOptions& options,
+                                                        const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  const int32_t n = static_cast<int32_t>(t.rows());
+  if (t.cols() != n || score_range.rows() != n) {
+    return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", t.rows(), " x ",
+                                                   t.cols(), ", score range has ",
+                                                   score_range.rows(), " rows"));
+  }
+  if (n == 0) return absl::InvalidArgumentError("projector: no visited pairs");
+  // Each O(nnz) step below takes well under a second at 1e6 samples; the
+  // callback is asked between them.
+  auto poll = [&progress](const char* what) {
+    return ReportProgress(progress, {"eco_r", 0.38, what});
+  };
+  CRIRL_RETURN_IF_ERROR(poll("closed classes"));
+  // Entries of T below prune_tolerance are dropped (in place), and the solves
+  // below use A' = I - T' with the pruned T': a perturbation of at most
+  // prune_tolerance per entry that removes numerically absent edges (kernel
+  // weights that underflowed to ~1e-300 make samples look transient while A
+  // has an exactly zero row).
+  int32_t pruned = 0;
+  t.prune([&](const Eigen::Index&, const Eigen::Index&, const double& value) {
+    const bool keep = std::abs(value) > options.prune_tolerance;
+    if (!keep) ++pruned;
+    return keep;
+  });
   constexpr double kNegativeSlack = 1e-12;
   Vector row_sum = Vector::Zero(n);
   for (int32_t i = 0; i < n; ++i) {
-    for (RowSparse::InnerIterator it(t, i); it; ++it) {
+    for (RowSparseMatrix::InnerIterator it(t, i); it; ++it) {
       if (it.value() < -kNegativeSlack) {
         return absl::InvalidArgumentError(
             absl::StrCat("projector: I - A has a negative entry ", it.value(), " at (", i, ", ",
@@ -246,18 +394,20 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
   s.num_pairs = n;
   s.score_rank = static_cast<int32_t>(score_range.cols());
   s.closed_class_tolerance = options.closed_class_tolerance;
-  s.pruned_entries = out_pruned_entries;
+  s.pruned_entries = pruned;
 
   // Closed classes: components whose rows keep all but closed_class_tolerance
   // of their mass inside the component (leaks and missing mass together).
   // Those are the singular blocks of A up to that tolerance; their leaking
-  // entries are dropped from A' so that the block structure is exact.
+  // entries are dropped from T' (in place) so that the block structure is
+  // exact.
   int32_t ncomp = 0;
   const std::vector<int32_t> comp = StronglyConnectedComponents(t, &ncomp);
+  CRIRL_RETURN_IF_ERROR(poll("closed classes"));
   s.num_classes = ncomp;
   Vector inside = Vector::Zero(n);
   for (int32_t i = 0; i < n; ++i)
-    for (RowSparse::InnerIterator it(t, i); it; ++it)
+    for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
       if (comp[it.col()] == comp[i]) inside(i) += it.value();
   std::vector<double> deficit(ncomp, 0.0), min_deficit(ncomp, 1.0);
   for (int32_t i = 0; i < n; ++i) {
@@ -276,20 +426,9 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
     }
   }
   s.num_closed_classes = f;
-  {
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(static_cast<size_t>(t.nonZeros()) + n);
-    for (int32_t i = 0; i < n; ++i) {
-      trip.emplace_back(i, i, 1.0);
-      const bool closed = class_of_comp[comp[i]] >= 0;
-      for (RowSparse::InnerIterator it(t, i); it; ++it) {
-        if (closed && comp[it.col()] != comp[i]) continue;
-        trip.emplace_back(i, static_cast<int>(it.col()), -it.value());
-      }
-    }
-    a.setFromTriplets(trip.begin(), trip.end());
-    a.makeCompressed();
-  }
+  t.prune([&](const Eigen::Index& i, const Eigen::Index& j, const double&) {
+    return class_of_comp[comp[i]] < 0 || comp[j] == comp[i];
+  });
   // Positions: transient pairs, and each class's pairs.
   std::vector<int32_t> tpos(n, -1), cpos(n, -1), cls(n, -1);
   std::vector<std::vector<int32_t>> members(f);
@@ -314,24 +453,64 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
         return ReportProgress(progress, {"eco_r", 0.4, "transient block LU"});
       })
                : std::function<absl::Status()>();
-  std::shared_ptr<TransientLu<Lu>> transient;
+  std::shared_ptr<FactoredBlock<Lu>> transient;
   if (nt > 0) {
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "transient block LU"}));
-    transient = std::make_shared<TransientLu<Lu>>();
-    transient->att_t = Submatrix(a, tpos, tpos, nt, nt, /*transpose=*/true);
+    // A_TT^T in compressed columns is A_TT in compressed rows: read straight
+    // off T's rows (sorted columns; tpos keeps their order), with the
+    // diagonal 1 - T_ii merged in at its place.
+    transient = std::make_shared<FactoredBlock<Lu>>();
+    SparseMatrix& att_t = transient->matrix;
+    Eigen::Index nnz = nt;
+    for (int32_t i = 0; i < n; ++i)
+      if (tpos[i] >= 0)
+        for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
+          if (tpos[it.col()] >= 0 && it.col() != i) ++nnz;
+    att_t.resize(nt, nt);
+    att_t.resizeNonZeros(nnz);
+    int* outer = att_t.outerIndexPtr();
+    int* inner = att_t.innerIndexPtr();
+    double* value = att_t.valuePtr();
+    Eigen::Index pos = 0;
+    for (int32_t i = 0; i < n; ++i) {
+      const int32_t ti = tpos[i];
+      if (ti < 0) continue;
+      outer[ti] = static_cast<int>(pos);
+      bool diagonal = false;
+      auto put_diagonal = [&](double t_ii) {
+        inner[pos] = ti;
+        value[pos++] = 1.0 - t_ii;
+        diagonal = true;
+      };
+      for (RowSparseMatrix::InnerIterator it(t, i); it; ++it) {
+        const int32_t tj = tpos[it.col()];
+        if (tj < 0) continue;
+        if (it.col() == i) {
+          put_diagonal(it.value());
+          continue;
+        }
+        if (!diagonal && it.col() > i) put_diagonal(0.0);
+        inner[pos] = tj;
+        value[pos++] = -it.value();
+      }
+      if (!diagonal) put_diagonal(0.0);
+    }
+    outer[nt] = static_cast<int>(pos);
     CRIRL_RETURN_IF_ERROR(RunAbandonable(
         [transient, hook = progress ? options.before_transient_factorization
                                     : std::function<void()>()] {
           if (hook) hook();
-          return Factorize(transient->att_t, "A^T on the transient pairs", &transient->lu);
+          return FactorizeBlock("A^T on the transient pairs", transient.get());
         },
         poll_lu));
   }
-  // Per class c: A_cc^T from the class's own columns (O(nnz) over all
+  // Per class c: A_cc^T from the class's own rows of T (O(nnz) over all
   // classes), and the reduced system without local index 0, non-singular for
   // an irreducible stochastic block. mu_c (null(A^T)) is stored sparse.
-  std::vector<Lu> lu_class(f);
-  std::vector<SparseMatrix> reduced_class(f);
+  std::vector<std::shared_ptr<FactoredBlock<Lu>>> class_lu(f);
+  auto class_poll = [&](int32_t m) {
+    return m >= kThreadedClassSize ? poll_lu : std::function<absl::Status()>();
+  };
   std::vector<Eigen::Triplet<double>> mu_trip;
   for (int32_t c = 0; c < f; ++c) {
     if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "classes"}));
@@ -340,29 +519,42 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
       mu_trip.emplace_back(members[c][0], c, 1.0);
       continue;
     }
-    std::vector<Eigen::Triplet<double>> trip, red;
-    for (int32_t q = 0; q < m; ++q) {
-      for (SparseMatrix::InnerIterator it(a, members[c][q]); it; ++it) {
-        if (cls[it.row()] != c) continue;
-        // a(i, j) = A_cc(cpos[i], q)  ->  A_cc^T(q, cpos[i])
-        trip.emplace_back(q, cpos[it.row()], it.value());
-      }
-    }
+    // A_cc(p, cpos[j]) = [i = j] - T_ij for row i = members[c][p], i.e.
+    // A_cc^T(cpos[j], p); without local index 0 it is the reduced system,
+    // and -A_cc^T(q, 0) = T(members[c][0], members[c][q]) its right side.
+    std::vector<Eigen::Triplet<double>> red;
     Vector rhs = Vector::Zero(m - 1);
-    for (const auto& t3 : trip) {
-      if (t3.row() > 0 && t3.col() > 0) red.emplace_back(t3.row() - 1, t3.col() - 1, t3.value());
-      if (t3.row() > 0 && t3.col() == 0) rhs(t3.row() - 1) -= t3.value();
+    for (int32_t p = 0; p < m; ++p) {
+      const int32_t i = members[c][p];
+      bool diagonal = false;
+      for (RowSparseMatrix::InnerIterator it(t, i); it; ++it) {
+        if (cls[it.col()] != c) continue;
+        const int32_t q = cpos[it.col()];
+        const double a_pq = it.col() == i ? 1.0 - it.value() : -it.value();
+        if (it.col() == i) diagonal = true;
+        if (q > 0 && p > 0) red.emplace_back(q - 1, p - 1, a_pq);
+        if (q > 0 && p == 0) rhs(q - 1) -= a_pq;
+      }
+      if (!diagonal && p > 0) red.emplace_back(p - 1, p - 1, 1.0);
     }
-    SparseMatrix& reduced = reduced_class[c];
-    reduced.resize(m - 1, m - 1);
-    reduced.setFromTriplets(red.begin(), red.end());
-    reduced.makeCompressed();
-    if (absl::Status st = Factorize(reduced, "a closed class of A^T", &lu_class[c]); !st.ok())
-      return st;
-    const Vector rest = lu_class[c].solve(rhs);
+    auto block = std::make_shared<FactoredBlock<Lu>>();
+    block->matrix.resize(m - 1, m - 1);
+    block->matrix.setFromTriplets(red.begin(), red.end());
+    block->matrix.makeCompressed();
+    if (m <= kDenseClassSize) {
+      block->dense = true;
+      block->dense_lu.compute(Matrix(block->matrix));
+      block->matrix = SparseMatrix();
+    } else {
+      CRIRL_RETURN_IF_ERROR(RunAbandonable(
+          [block] { return FactorizeBlock("a closed class of A^T", block.get()); },
+          class_poll(m)));
+    }
+    CRIRL_ASSIGN_OR_RETURN(const Matrix rest, BlockSolve(block, Matrix(rhs), class_poll(m)));
     const double norm = std::sqrt(1.0 + rest.squaredNorm());
     mu_trip.emplace_back(members[c][0], c, 1.0 / norm);
-    for (int32_t q = 1; q < m; ++q) mu_trip.emplace_back(members[c][q], c, rest(q - 1) / norm);
+    for (int32_t q = 1; q < m; ++q) mu_trip.emplace_back(members[c][q], c, rest(q - 1, 0) / norm);
+    class_lu[c] = std::move(block);
   }
   out.mu_.resize(n, f);
   out.mu_.setFromTriplets(mu_trip.begin(), mu_trip.end());
@@ -383,11 +575,13 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
       Matrix ut(nt, r);
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) ut.row(tpos[i]) = score_range.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix z, AbandonableSolve(transient, std::move(ut), poll_lu));
-      for (int k = 0; k < a.outerSize(); ++k)
-        for (SparseMatrix::InnerIterator it(a, k); it; ++it)
-          if (tpos[it.row()] >= 0 && cls[it.col()] >= 0)
-            x.row(cls[it.col()]) -= it.value() * z.row(tpos[it.row()]);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix z, BlockSolve(transient, std::move(ut), poll_lu));
+      // A_Tc = -T_Tc: the transient rows' entries into closed classes.
+      for (int32_t i = 0; i < n; ++i) {
+        if (tpos[i] < 0) continue;
+        for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
+          if (cls[it.col()] >= 0) x.row(cls[it.col()]) -= (-it.value()) * z.row(tpos[i]);
+      }
     }
     // Scale rows by the class part of ||h_c|| (sqrt of the class size), so
     // the singular values are comparable with cosines.
@@ -408,30 +602,32 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(const SparseMatrix& op,
       Matrix vt(nt, nv);
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) vt.row(tpos[i]) = v.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, AbandonableSolve(transient, std::move(vt), poll_lu));
+      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, BlockSolve(transient, std::move(vt), poll_lu));
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) y.row(i) = yt.row(tpos[i]);
     }
     if (f > 0) {
       // Class rows: A_cc^T y_c = v_c - (A^T y_T)_c.
-      const Matrix rhs_all = v - a.transpose() * y;
+      const Matrix rhs_all = v - IdentityMinusTransposeTimes(t, y);
       for (int32_t c = 0; c < f; ++c) {
         if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "solves"}));
         const int32_t m = static_cast<int32_t>(members[c].size());
         if (m == 1) continue;  // A_cc = 0 and (consistency) rhs = 0: y_c = 0
         Matrix rhs(m - 1, nv);
         for (int32_t q = 1; q < m; ++q) rhs.row(q - 1) = rhs_all.row(members[c][q]);
-        const Matrix yc = lu_class[c].solve(rhs);
+        CRIRL_ASSIGN_OR_RETURN(const Matrix yc, BlockSolve(class_lu[c], std::move(rhs), class_poll(m)));
         for (int32_t q = 1; q < m; ++q) y.row(members[c][q]) = yc.row(q - 1);
       }
     }
     const double vmax = v.cwiseAbs().maxCoeff();
     s.solve_residual =
-        vmax > 0.0 ? (Matrix(a.transpose() * y) - v).cwiseAbs().maxCoeff() / vmax : 0.0;
+        vmax > 0.0 ? (IdentityMinusTransposeTimes(t, y) - v).cwiseAbs().maxCoeff() / vmax : 0.0;
   }
+  t = RowSparseMatrix();  // the largest input: free it before the QR
 
   // Complement = [orth(Y - Mu Mu^T Y), Mu]: the mu_c have disjoint supports,
   // so after normalisation they are already orthonormal.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "complement"}));
   int32_t qy = 0;
   if (nv > 0) {
     Matrix gen = y - out.mu_ * (out.mu_.transpose() * y);

@@ -29,11 +29,17 @@
 
 namespace crirl {
 
-// The sparse LU behind the projector's solves. UMFPACK (SuiteSparse, the
-// default) is several times faster than Eigen's SparseLU on the 1e5-1e7
-// sample kNN operators of continuous CR-IRL; Eigen's is the reference the
-// tests compare with (same projector to round-off).
-enum class SparseLuBackend { kUmfpack, kEigen };
+// T = I - A in compressed rows (the form the projector works in).
+using RowSparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+
+// The sparse LU behind the projector's solves. KLU (SuiteSparse, the
+// default) is about twice as fast as UMFPACK on the transient blocks of the
+// 1e5-1e6 sample kNN operators of continuous CR-IRL (they have almost no
+// fill), and UMFPACK several times faster than Eigen's SparseLU; all three
+// are exact LUs with partial pivoting and give the same projector to
+// round-off (tests/core/eco_r_projector_test.cc). Eigen's is the reference.
+// Closed classes of at most 128 pairs use a dense LU whatever the backend.
+enum class SparseLuBackend { kKlu, kUmfpack, kEigen };
 
 struct EcoRProjectorOptions {
   // A closed class of T counts as stochastic (A singular on it) when every
@@ -48,7 +54,7 @@ struct EcoRProjectorOptions {
   double complement_tolerance = 1e-10;
   // Entries of T = I - A at or below this are treated as zero (see .cc).
   double prune_tolerance = 1e-13;
-  SparseLuBackend sparse_lu = SparseLuBackend::kUmfpack;
+  SparseLuBackend sparse_lu = SparseLuBackend::kKlu;
   // Test seam: when set, called on the factorisation's own thread right
   // before the transient block's LU starts (only when a progress callback is
   // given: that is when the LU runs on its own thread). Tests block here to
@@ -94,6 +100,14 @@ class EcoRProjector {
                                               const EcoRProjectorOptions& options = {},
                                               const ProgressCallback& progress = {});
 
+  // The same projector from T = I - A itself, in rows (continuous CR-IRL's
+  // averaging operator is T), taken by value so that the caller can move it
+  // in: it is pruned in place and the transient block is read off its rows,
+  // with no copy of A. Same errors as Create.
+  static absl::StatusOr<EcoRProjector> CreateFromTransition(
+      RowSparseMatrix transition, ConstMatrixRef score_range,
+      const EcoRProjectorOptions& options = {}, const ProgressCallback& progress = {});
+
   // P y (columns of y projected onto span(Psi)).
   Matrix Apply(ConstMatrixRef y) const;
   // Q^T y for the orthonormal basis Q = [Q_y, Mu] of span(Psi)^perp
@@ -108,8 +122,7 @@ class EcoRProjector {
  private:
   EcoRProjector() = default;
   template <class Lu>
-  static absl::StatusOr<EcoRProjector> CreateWith(const SparseMatrix& op,
-                                                  ConstMatrixRef score_range,
+  static absl::StatusOr<EcoRProjector> CreateWith(RowSparseMatrix t, ConstMatrixRef score_range,
                                                   const EcoRProjectorOptions& options,
                                                   const ProgressCallback& progress);
   Matrix q_;         // |D| x r'

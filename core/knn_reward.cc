@@ -33,21 +33,6 @@ inline bool Before(double d2a, uint32_t ia, double d2b, uint32_t ib) {
   return d2a < d2b || (d2a == d2b && ia < ib);
 }
 
-// Insertion sort by (d2, index): k is small.
-void SortNeighbors(size_t count, uint32_t* idx, double* d2) {
-  for (size_t i = 1; i < count; ++i) {
-    const uint32_t ii = idx[i];
-    const double di = d2[i];
-    size_t j = i;
-    for (; j > 0 && Before(di, ii, d2[j - 1], idx[j - 1]); --j) {
-      idx[j] = idx[j - 1];
-      d2[j] = d2[j - 1];
-    }
-    idx[j] = ii;
-    d2[j] = di;
-  }
-}
-
 // Exhaustive k-NN, sorted by (d2, index).
 size_t BruteForceSearch(const std::vector<double>& points, size_t dim, const double* query,
                         size_t k, uint32_t* idx, double* d2) {
@@ -75,7 +60,7 @@ size_t SearchSorted(const Searcher& tree, const std::vector<double>& points, siz
   const size_t found = tree.Search(query, k, idx, d2);
   for (size_t i = 0; i < found; ++i)
     d2[i] = SquaredDistance(query, points.data() + idx[i] * dim, dim);
-  SortNeighbors(found, idx, d2);
+  SortByDistanceThenIndex(found, idx, d2);
   return found;
 }
 

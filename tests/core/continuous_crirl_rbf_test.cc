@@ -19,7 +19,10 @@ namespace {
 
 // The 1D LQG (thesis 5.3) under K* with sigma^2 = 1, 8 episodes: the linear
 // path's outputs, recorded (as hexadecimal doubles) from commit c14e7e2,
-// before SolveContinuous took either policy.
+// before SolveContinuous took either policy. The dense path still matches
+// bit for bit; the reduced path to 1e-10 relative since issue 13 (the
+// projector's LU is KLU, small closed classes a dense LU, sums in row
+// order: measured differences ~1e-12).
 TEST(ContinuousCrIrlLinearPin, LinearPathIsBitIdenticalToBeforeTheRbfPolicy) {
   const lqg::LqgSpec spec = lqg::Spec1D();
   const Matrix gain = *lqg::OptimalGain(spec);
@@ -48,9 +51,14 @@ TEST(ContinuousCrIrlLinearPin, LinearPathIsBitIdenticalToBeforeTheRbfPolicy) {
                                   0x1.555fcf3677dep-6,   -0x1.5f6771731981p+8,
                                   0x1.65630b9811eaep-4};
     for (size_t i = 0; i < expected.size(); ++i) {
-      EXPECT_EQ(values[i], expected[i]) << "value " << i << " on the "
-                                        << SolverPathName(path) << " path: " << std::hexfloat
-                                        << values[i] << " vs " << expected[i];
+      if (path == SolverPath::kDense) {
+        EXPECT_EQ(values[i], expected[i]) << "value " << i << " on the "
+                                          << SolverPathName(path) << " path: " << std::hexfloat
+                                          << values[i] << " vs " << expected[i];
+      } else {
+        EXPECT_NEAR(values[i], expected[i], 1e-10 * std::abs(expected[i]))
+            << "value " << i << " on the " << SolverPathName(path) << " path";
+      }
     }
     EXPECT_EQ(r->summary.policy_model, "gaussian-linear");
     EXPECT_FALSE(r->rbf_policy.has_value());

@@ -1,8 +1,9 @@
-// The ECO-R projector's two sparse LU backends (core/eco_r_projector.h):
-// UMFPACK (the default) against Eigen's SparseLU (the reference): the same
+// The ECO-R projector's sparse LU backends (core/eco_r_projector.h): KLU (the
+// default) and UMFPACK against Eigen's SparseLU (the reference): the same
 // complement dimension and the same projector and tr-proj reward to
 // round-off, on continuous LQG (a kNN operator) and on Taxi (model-free and
-// model-based operators).
+// model-based operators); T = I - A given directly against A; and the
+// cancel of a running transient-block factorisation.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -10,6 +11,7 @@
 #include <future>
 #include <iostream>
 #include <random>
+#include <tuple>
 #include <thread>
 #include <vector>
 
@@ -18,6 +20,8 @@
 #include "core/abandonable_call.h"
 #include "core/continuous_crirl.h"
 #include "core/crirl.h"
+#include "core/eco_r_projector.h"
+#include "core/gaussian_policy.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
@@ -30,13 +34,18 @@ namespace {
 
 using ::crirl::testutil::StatusIs;
 
-class LqgBackendTest : public ::testing::TestWithParam<int> {};
+class LqgBackendTest
+    : public ::testing::TestWithParam<std::tuple<int, SparseLuBackend>> {};
+
+const char* BackendName(SparseLuBackend b) {
+  return b == SparseLuBackend::kKlu ? "KLU" : b == SparseLuBackend::kUmfpack ? "UMFPACK" : "Eigen";
+}
 
 // 1D: the slowly mixing neighbour chain makes A_TT ill-conditioned (see
 // reduced_solver_test.cc), so two exact LUs agree to ~1e-6 in the reward;
 // 2D: to 1e-9.
-TEST_P(LqgBackendTest, UmfpackMatchesEigenSparseLu) {
-  const int dim = GetParam();
+TEST_P(LqgBackendTest, MatchesEigenSparseLu) {
+  const auto [dim, backend] = GetParam();
   const lqg::LqgSpec spec = dim == 1 ? lqg::Spec1D() : lqg::Spec2DCoupled();
   const Matrix sigma = Matrix::Identity(dim, dim);
   auto data = testutil::SampleLqgExpert(spec, 1.0, /*num_episodes=*/30, /*seed=*/5);
@@ -46,28 +55,32 @@ TEST_P(LqgBackendTest, UmfpackMatchesEigenSparseLu) {
   o.projector.sparse_lu = SparseLuBackend::kEigen;
   auto eigen = SolveContinuous(*data, o);
   ASSERT_TRUE(eigen.ok()) << eigen.status();
-  o.projector.sparse_lu = SparseLuBackend::kUmfpack;
-  auto umfpack = SolveContinuous(*data, o);
-  ASSERT_TRUE(umfpack.ok()) << umfpack.status();
+  o.projector.sparse_lu = backend;
+  auto other = SolveContinuous(*data, o);
+  ASSERT_TRUE(other.ok()) << other.status();
   ASSERT_TRUE(eigen->summary.projector.has_value());
-  ASSERT_TRUE(umfpack->summary.projector.has_value());
-  EXPECT_EQ(umfpack->summary.projector->complement_dimension,
+  ASSERT_TRUE(other->summary.projector.has_value());
+  EXPECT_EQ(other->summary.projector->complement_dimension,
             eigen->summary.projector->complement_dimension);
-  EXPECT_EQ(umfpack->summary.projector->num_closed_classes,
+  EXPECT_EQ(other->summary.projector->num_closed_classes,
             eigen->summary.projector->num_closed_classes);
-  std::cout << dim << "D LQG solve residual: UMFPACK " << umfpack->summary.projector->solve_residual
-            << ", Eigen " << eigen->summary.projector->solve_residual << ", ||dR|| "
-            << (umfpack->reward - eigen->reward).norm() << "\n";
-  EXPECT_LT(umfpack->summary.projector->solve_residual,
+  std::cout << dim << "D LQG solve residual: " << BackendName(backend) << " "
+            << other->summary.projector->solve_residual << ", Eigen "
+            << eigen->summary.projector->solve_residual << ", ||dR|| "
+            << (other->reward - eigen->reward).norm() << "\n";
+  EXPECT_LT(other->summary.projector->solve_residual,
             std::max(1e-12, 10 * eigen->summary.projector->solve_residual));
-  EXPECT_LT((umfpack->reward - eigen->reward).norm(), dim == 1 ? 1e-5 : 1e-9);
-  EXPECT_NEAR(umfpack->summary.reward_hessian_trace, eigen->summary.reward_hessian_trace,
+  EXPECT_LT((other->reward - eigen->reward).norm(), dim == 1 ? 1e-5 : 1e-9);
+  EXPECT_NEAR(other->summary.reward_hessian_trace, eigen->summary.reward_hessian_trace,
               1e-9 * std::abs(eigen->summary.reward_hessian_trace));
 }
 
-INSTANTIATE_TEST_SUITE_P(Dimensions, LqgBackendTest, ::testing::Values(1, 2));
+INSTANTIATE_TEST_SUITE_P(
+    DimensionsAndBackends, LqgBackendTest,
+    ::testing::Combine(::testing::Values(1, 2),
+                       ::testing::Values(SparseLuBackend::kKlu, SparseLuBackend::kUmfpack)));
 
-TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
+TEST(EcoRProjectorBackends, KluAndUmfpackMatchEigenSparseLuOnTaxi) {
   auto sampled = testutil::SampleTaxiExpert(0.1, /*num_episodes=*/80, /*seed=*/3);
   ASSERT_TRUE(sampled.ok()) << sampled.status();
   const FiniteDataset& data = sampled->data;
@@ -81,12 +94,52 @@ TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
     o.projector.sparse_lu = SparseLuBackend::kEigen;
     auto eigen = SolveFinite(data, &features, o);
     ASSERT_TRUE(eigen.ok()) << eigen.status();
-    o.projector.sparse_lu = SparseLuBackend::kUmfpack;
-    auto umfpack = SolveFinite(data, &features, o);
-    ASSERT_TRUE(umfpack.ok()) << umfpack.status();
-    EXPECT_EQ(umfpack->summary.eco_r.dimension, eigen->summary.eco_r.dimension);
-    EXPECT_LT((umfpack->reward - eigen->reward).norm(), 1e-9);
+    for (SparseLuBackend backend : {SparseLuBackend::kKlu, SparseLuBackend::kUmfpack}) {
+      SCOPED_TRACE(BackendName(backend));
+      o.projector.sparse_lu = backend;
+      auto other = SolveFinite(data, &features, o);
+      ASSERT_TRUE(other.ok()) << other.status();
+      EXPECT_EQ(other->summary.eco_r.dimension, eigen->summary.eco_r.dimension);
+      EXPECT_LT((other->reward - eigen->reward).norm(), 1e-9);
+    }
   }
+}
+
+// CreateFromTransition(T) is Create(I - T) without the copies: the same
+// projector to round-off (the diagonal 1 - (1 - T_jj) is where they differ),
+// on a kNN operator with closed classes and on a random chain.
+TEST(EcoRProjectorTransition, TransitionInputMatchesOperatorInput) {
+  auto data = testutil::SampleLqgExpert(lqg::Spec2DCoupled(), 1.0, /*num_episodes=*/20,
+                                        /*seed=*/9);
+  ASSERT_TRUE(data.ok()) << data.status();
+  ContinuousCrIrlOptions o;
+  o.covariance = Matrix::Identity(2, 2);
+  auto policy = GaussianLinearPolicy::Create(o.covariance, 2, GainStructure::kFull);
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  const Matrix states = data->StackedStates();
+  const Matrix actions = data->StackedActions();
+  const Vector theta = Vector::Constant(policy->num_params(), -0.3);
+  auto averaging = ValueAveragingOperator(*policy, theta, states, actions, o, nullptr);
+  ASSERT_TRUE(averaging.ok()) << averaging.status();
+  const Eigen::Index n = states.rows();
+  SparseMatrix ident(n, n);
+  ident.setIdentity();
+  const SparseMatrix op = ident - *averaging;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> normal;
+  Matrix g(n, 4);
+  for (Eigen::Index i = 0; i < g.size(); ++i) g.data()[i] = normal(rng);
+  const Matrix range = Eigen::HouseholderQR<Matrix>(g).householderQ() * Matrix::Identity(n, 4);
+  auto from_op = EcoRProjector::Create(op, range);
+  ASSERT_TRUE(from_op.ok()) << from_op.status();
+  auto from_t = EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range);
+  ASSERT_TRUE(from_t.ok()) << from_t.status();
+  EXPECT_GT(from_t->summary().num_closed_classes, 0);
+  EXPECT_GT(from_t->summary().num_transient_pairs, 0);
+  EXPECT_EQ(from_t->summary().complement_dimension, from_op->summary().complement_dimension);
+  EXPECT_EQ(from_t->summary().num_closed_classes, from_op->summary().num_closed_classes);
+  const Matrix y = Matrix::Identity(n, n);
+  EXPECT_LT((from_t->Apply(y) - from_op->Apply(y)).cwiseAbs().maxCoeff(), 1e-10);
 }
 
 // A = I - T for a random sub-stochastic chain: rows i < n - 1 spread 0.9 of
