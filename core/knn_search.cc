@@ -49,6 +49,7 @@ class KdTreeSearcher final : public Searcher {
   void SearchWithin(const double* query, double d2_limit,
                     std::vector<std::pair<uint32_t, double>>* out) const override {
     // nanoflann keeps d2 < radius: the next double above the limit keeps <=.
+    // (Its pruning is not exact at the boundary: callers add a slack.)
     const double radius = std::nextafter(d2_limit, std::numeric_limits<double>::infinity());
     tree_.radiusSearch(query, radius, *out, nanoflann::SearchParams(32, 0.0f, /*sorted=*/false));
   }
@@ -83,9 +84,23 @@ absl::Status KdTreeNeighbours(const std::vector<double>& points, size_t dim, siz
     tree->Search(q, kq, qi.data(), qd.data());
     uint32_t* out_i = idx + j * k;
     double* out_d = d2 + j * k;
-    if (kq > k && qd[k] == qd[k - 1]) {
+    // nanoflann prunes a node by a bounding distance summed up incrementally,
+    // which can exceed a point's exact distance by a few ulps: a point tied
+    // at the boundary may hide. Hence a relative slack on both the tie test
+    // and the radius, and an exact filter on the (exactly computed) leaf
+    // distances.
+    const double big_d = qd[k - 1];
+    const double slack = big_d * (1.0 + 1e-9) + std::numeric_limits<double>::denorm_min();
+    bool tied = false;
+    if (kq > k && qd[k] <= slack) {
       within.clear();
-      tree->SearchWithin(q, qd[k - 1], &within);
+      tree->SearchWithin(q, slack, &within);
+      within.erase(std::remove_if(within.begin(), within.end(),
+                                  [big_d](const auto& p) { return p.second > big_d; }),
+                   within.end());
+      tied = within.size() >= k;
+    }
+    if (tied) {
       // Thousands of tied points on duplicated states: select, then sort k.
       auto before = [](const auto& a, const auto& b) {
         return Before(a.second, a.first, b.second, b.first);
