@@ -18,11 +18,14 @@ start_server "$dir/crirl.db" server --workers 1 --shutdown_grace_seconds 5
 S=(--server "$addr" --timeout 60)
 dataset=$("$CRIRL" upload "${S[@]}" "${DATA[@]}" --quiet)
 
-# wait_state JOB STATE: polls every 10 ms; prints the ms it waited.
+# wait_state JOB STATE: polls every 10 ms; prints the ms it waited. Gives up
+# when the job ends in another state (a job that finished before its cancel).
 wait_state() {
-  local t0; t0=$(now_ms)
+  local t0 out; t0=$(now_ms)
   for _ in $(seq 1 6000); do
-    "$CRIRL" status "${S[@]}" --job "$1" 2>/dev/null | grep -q "state: $2" && break
+    out=$("$CRIRL" status "${S[@]}" --job "$1" 2>/dev/null)
+    grep -q "state: $2" <<<"$out" && break
+    grep -qE "state: (SUCCEEDED|FAILED|CANCELLED)" <<<"$out" && { echo "ended $(sed -n 's/.*state: \([A-Z]*\).*/\1/p' <<<"$out" | head -1) instead of $2" >&2; break; }
     sleep 0.01
   done
   echo $(( $(now_ms) - t0 ))
@@ -50,6 +53,12 @@ if [ -x "$REMOTE" ]; then
   for _ in $(seq 1 3000); do
     cjob=$("$CRIRL" list "${S[@]}" --state running 2>/dev/null | grep -o 'job-[0-9a-f]*' | head -1)
     [ -n "$cjob" ] && break
+    sleep 0.05
+  done
+  # Into phase eco_r (the kNN operator, then the projector), then 1.5 s on:
+  # at 1e6 samples that is inside the projector's transient-block LU.
+  for _ in $(seq 1 3000); do
+    "$CRIRL" status "${S[@]}" --job "$cjob" 2>/dev/null | grep -q "phase eco_r" && break
     sleep 0.05
   done
   sleep 1.5
