@@ -1,31 +1,51 @@
-// The ECO-R projector's two sparse LU backends (core/eco_r_projector.h):
-// UMFPACK (the default) against Eigen's SparseLU (the reference): the same
+// The ECO-R projector's sparse LU backends (core/eco_r_projector.h): KLU (the
+// default) and UMFPACK against Eigen's SparseLU (the reference): the same
 // complement dimension and the same projector and tr-proj reward to
 // round-off, on continuous LQG (a kNN operator) and on Taxi (model-free and
-// model-based operators).
+// model-based operators); T = I - A given directly against A; and the
+// cancel of a running transient-block factorisation.
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <future>
 #include <iostream>
 #include <random>
+#include <tuple>
+#include <thread>
+#include <vector>
 
+#include <Eigen/QR>
+
+#include "core/abandonable_call.h"
 #include "core/continuous_crirl.h"
 #include "core/crirl.h"
+#include "core/eco_r_projector.h"
+#include "core/gaussian_policy.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {
 
-class LqgBackendTest : public ::testing::TestWithParam<int> {};
+using ::crirl::testutil::StatusIs;
+
+class LqgBackendTest
+    : public ::testing::TestWithParam<std::tuple<int, SparseLuBackend>> {};
+
+const char* BackendName(SparseLuBackend b) {
+  return b == SparseLuBackend::kKlu ? "KLU" : b == SparseLuBackend::kUmfpack ? "UMFPACK" : "Eigen";
+}
 
 // 1D: the slowly mixing neighbour chain makes A_TT ill-conditioned (see
 // reduced_solver_test.cc), so two exact LUs agree to ~1e-6 in the reward;
 // 2D: to 1e-9.
-TEST_P(LqgBackendTest, UmfpackMatchesEigenSparseLu) {
-  const int dim = GetParam();
+TEST_P(LqgBackendTest, MatchesEigenSparseLu) {
+  const auto [dim, backend] = GetParam();
   const lqg::LqgSpec spec = dim == 1 ? lqg::Spec1D() : lqg::Spec2DCoupled();
   const Matrix sigma = Matrix::Identity(dim, dim);
   auto data = testutil::SampleLqgExpert(spec, 1.0, /*num_episodes=*/30, /*seed=*/5);
@@ -35,28 +55,32 @@ TEST_P(LqgBackendTest, UmfpackMatchesEigenSparseLu) {
   o.projector.sparse_lu = SparseLuBackend::kEigen;
   auto eigen = SolveContinuous(*data, o);
   ASSERT_TRUE(eigen.ok()) << eigen.status();
-  o.projector.sparse_lu = SparseLuBackend::kUmfpack;
-  auto umfpack = SolveContinuous(*data, o);
-  ASSERT_TRUE(umfpack.ok()) << umfpack.status();
+  o.projector.sparse_lu = backend;
+  auto other = SolveContinuous(*data, o);
+  ASSERT_TRUE(other.ok()) << other.status();
   ASSERT_TRUE(eigen->summary.projector.has_value());
-  ASSERT_TRUE(umfpack->summary.projector.has_value());
-  EXPECT_EQ(umfpack->summary.projector->complement_dimension,
+  ASSERT_TRUE(other->summary.projector.has_value());
+  EXPECT_EQ(other->summary.projector->complement_dimension,
             eigen->summary.projector->complement_dimension);
-  EXPECT_EQ(umfpack->summary.projector->num_closed_classes,
+  EXPECT_EQ(other->summary.projector->num_closed_classes,
             eigen->summary.projector->num_closed_classes);
-  std::cout << dim << "D LQG solve residual: UMFPACK " << umfpack->summary.projector->solve_residual
-            << ", Eigen " << eigen->summary.projector->solve_residual << ", ||dR|| "
-            << (umfpack->reward - eigen->reward).norm() << "\n";
-  EXPECT_LT(umfpack->summary.projector->solve_residual,
+  std::cout << dim << "D LQG solve residual: " << BackendName(backend) << " "
+            << other->summary.projector->solve_residual << ", Eigen "
+            << eigen->summary.projector->solve_residual << ", ||dR|| "
+            << (other->reward - eigen->reward).norm() << "\n";
+  EXPECT_LT(other->summary.projector->solve_residual,
             std::max(1e-12, 10 * eigen->summary.projector->solve_residual));
-  EXPECT_LT((umfpack->reward - eigen->reward).norm(), dim == 1 ? 1e-5 : 1e-9);
-  EXPECT_NEAR(umfpack->summary.reward_hessian_trace, eigen->summary.reward_hessian_trace,
+  EXPECT_LT((other->reward - eigen->reward).norm(), dim == 1 ? 1e-5 : 1e-9);
+  EXPECT_NEAR(other->summary.reward_hessian_trace, eigen->summary.reward_hessian_trace,
               1e-9 * std::abs(eigen->summary.reward_hessian_trace));
 }
 
-INSTANTIATE_TEST_SUITE_P(Dimensions, LqgBackendTest, ::testing::Values(1, 2));
+INSTANTIATE_TEST_SUITE_P(
+    DimensionsAndBackends, LqgBackendTest,
+    ::testing::Combine(::testing::Values(1, 2),
+                       ::testing::Values(SparseLuBackend::kKlu, SparseLuBackend::kUmfpack)));
 
-TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
+TEST(EcoRProjectorBackends, KluAndUmfpackMatchEigenSparseLuOnTaxi) {
   auto sampled = testutil::SampleTaxiExpert(0.1, /*num_episodes=*/80, /*seed=*/3);
   ASSERT_TRUE(sampled.ok()) << sampled.status();
   const FiniteDataset& data = sampled->data;
@@ -70,12 +94,143 @@ TEST(EcoRProjectorBackends, UmfpackMatchesEigenSparseLuOnTaxi) {
     o.projector.sparse_lu = SparseLuBackend::kEigen;
     auto eigen = SolveFinite(data, &features, o);
     ASSERT_TRUE(eigen.ok()) << eigen.status();
-    o.projector.sparse_lu = SparseLuBackend::kUmfpack;
-    auto umfpack = SolveFinite(data, &features, o);
-    ASSERT_TRUE(umfpack.ok()) << umfpack.status();
-    EXPECT_EQ(umfpack->summary.eco_r.dimension, eigen->summary.eco_r.dimension);
-    EXPECT_LT((umfpack->reward - eigen->reward).norm(), 1e-9);
+    for (SparseLuBackend backend : {SparseLuBackend::kKlu, SparseLuBackend::kUmfpack}) {
+      SCOPED_TRACE(BackendName(backend));
+      o.projector.sparse_lu = backend;
+      auto other = SolveFinite(data, &features, o);
+      ASSERT_TRUE(other.ok()) << other.status();
+      EXPECT_EQ(other->summary.eco_r.dimension, eigen->summary.eco_r.dimension);
+      EXPECT_LT((other->reward - eigen->reward).norm(), 1e-9);
+    }
   }
+}
+
+// CreateFromTransition(T) is Create(I - T) without the copies: the same
+// projector to round-off (the diagonal 1 - (1 - T_jj) is where they differ),
+// on a kNN operator with closed classes and on a random chain.
+TEST(EcoRProjectorTransition, TransitionInputMatchesOperatorInput) {
+  auto data = testutil::SampleLqgExpert(lqg::Spec2DCoupled(), 1.0, /*num_episodes=*/20,
+                                        /*seed=*/9);
+  ASSERT_TRUE(data.ok()) << data.status();
+  ContinuousCrIrlOptions o;
+  o.covariance = Matrix::Identity(2, 2);
+  auto policy = GaussianLinearPolicy::Create(o.covariance, 2, GainStructure::kFull);
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  const Matrix states = data->StackedStates();
+  const Matrix actions = data->StackedActions();
+  const Vector theta = Vector::Constant(policy->num_params(), -0.3);
+  auto averaging = ValueAveragingOperator(*policy, theta, states, actions, o, nullptr);
+  ASSERT_TRUE(averaging.ok()) << averaging.status();
+  const Eigen::Index n = states.rows();
+  SparseMatrix ident(n, n);
+  ident.setIdentity();
+  const SparseMatrix op = ident - *averaging;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> normal;
+  Matrix g(n, 4);
+  for (Eigen::Index i = 0; i < g.size(); ++i) g.data()[i] = normal(rng);
+  const Matrix range = Eigen::HouseholderQR<Matrix>(g).householderQ() * Matrix::Identity(n, 4);
+  auto from_op = EcoRProjector::Create(op, range);
+  ASSERT_TRUE(from_op.ok()) << from_op.status();
+  auto from_t = EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range);
+  ASSERT_TRUE(from_t.ok()) << from_t.status();
+  EXPECT_GT(from_t->summary().num_closed_classes, 0);
+  EXPECT_GT(from_t->summary().num_transient_pairs, 0);
+  EXPECT_EQ(from_t->summary().complement_dimension, from_op->summary().complement_dimension);
+  EXPECT_EQ(from_t->summary().num_closed_classes, from_op->summary().num_closed_classes);
+  const Matrix y = Matrix::Identity(n, n);
+  EXPECT_LT((from_t->Apply(y) - from_op->Apply(y)).cwiseAbs().maxCoeff(), 1e-10);
+}
+
+// A = I - T for a random sub-stochastic chain: rows i < n - 1 spread 0.9 of
+// their mass over up to three later samples (transient), the last sample is
+// absorbing (one closed class). A random orthonormal U of rank 3.
+struct ChainProblem {
+  SparseMatrix op;
+  Matrix range;
+};
+
+ChainProblem RandomChain(int32_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0.1, 1.0);
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int32_t i = 0; i < n; ++i) {
+    trip.emplace_back(i, i, 1.0);
+    if (i == n - 1) {
+      trip.emplace_back(i, i, -1.0);
+      continue;
+    }
+    const int32_t width = std::min(3, n - 1 - i);
+    std::vector<double> w(width);
+    double sum = 0.0;
+    for (double& x : w) sum += (x = unit(rng));
+    for (int32_t q = 0; q < width; ++q) trip.emplace_back(i, i + 1 + q, -0.9 * w[q] / sum);
+  }
+  ChainProblem p;
+  p.op.resize(n, n);
+  p.op.setFromTriplets(trip.begin(), trip.end());
+  std::normal_distribution<double> normal;
+  Matrix g(n, 3);
+  for (Eigen::Index i = 0; i < g.size(); ++i) g.data()[i] = normal(rng);
+  p.range = Eigen::HouseholderQR<Matrix>(g).householderQ() * Matrix::Identity(n, 3);
+  return p;
+}
+
+// The transient LU runs on its own thread while the caller polls: a cancel
+// that arrives while it runs returns Cancelled before the factorisation ends
+// (the hook holds it until the test lets go), and the abandoned thread then
+// finishes and frees its inputs.
+TEST(EcoRProjectorCancel, CancelDuringTheTransientLuReturnsBeforeTheFactorisationEnds) {
+  const ChainProblem p = RandomChain(2000, 11);
+  const int32_t baseline = RunningAbandonableCalls();
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::atomic<bool> factorising{false}, hook_returned{false};
+  EcoRProjectorOptions o;
+  o.before_transient_factorization = [&factorising, &hook_returned, released] {
+    factorising = true;
+    released.wait();
+    hook_returned = true;
+  };
+  std::vector<std::string> messages;
+  auto proj = EcoRProjector::Create(p.op, p.range, o, [&](const Progress& progress) {
+    messages.push_back(progress.message);
+    return !factorising.load();  // cancel once the factorisation has started
+  });
+  EXPECT_THAT(proj.status(), StatusIs(absl::StatusCode::kCancelled));
+  EXPECT_FALSE(hook_returned);  // the factorisation had not even left the hook
+  EXPECT_EQ(RunningAbandonableCalls(), baseline + 1);
+  ASSERT_FALSE(messages.empty());
+  EXPECT_EQ(messages.back(), "transient block LU");
+  release.set_value();
+  // The abandoned thread factorises, then frees the block and its LU.
+  while (RunningAbandonableCalls() > baseline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_TRUE(hook_returned);
+}
+
+// With a callback that never cancels, the threaded LU and solves give the
+// projector the direct (callback-free) path gives, bit for bit.
+TEST(EcoRProjectorCancel, ThreadedFactorisationGivesTheSameProjector) {
+  const ChainProblem p = RandomChain(500, 12);
+  bool hook_ran = false;
+  EcoRProjectorOptions o;
+  o.before_transient_factorization = [&hook_ran] { hook_ran = true; };
+  auto direct = EcoRProjector::Create(p.op, p.range, o);
+  ASSERT_TRUE(direct.ok()) << direct.status();
+  EXPECT_FALSE(hook_ran);  // no callback: the LU ran inline
+  int polls = 0;
+  auto threaded = EcoRProjector::Create(p.op, p.range, o, [&polls](const Progress&) {
+    ++polls;
+    return true;
+  });
+  ASSERT_TRUE(threaded.ok()) << threaded.status();
+  EXPECT_TRUE(hook_ran);
+  EXPECT_GT(polls, 0);
+  EXPECT_EQ(threaded->summary().num_transient_pairs, 499);
+  EXPECT_EQ(threaded->summary().num_closed_classes, 1);
+  const Matrix y = Matrix::Identity(500, 500);
+  EXPECT_EQ(threaded->Apply(y), direct->Apply(y));
 }
 
 }  // namespace
