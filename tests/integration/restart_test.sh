@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Crash recovery of crirl_server: three jobs are queued on one worker (a slow
-# tr-heu one first), the server is killed with SIGKILL while the first one
+# tr-heu one first, on 8000 expert episodes), the server is killed with SIGKILL while the first one
 # runs, and restarted on the same store (new port). Every job must then
 # finish SUCCEEDED (the interrupted one re-queued, attempts 2), the dataset
 # must still be stored, and each result table must be byte-identical to the
@@ -12,7 +12,9 @@ CRIRL=$1
 SERVER=$2
 source "$(dirname "$0")/lib.sh"
 
-check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --seed 11 --out "$dir/t"
+# 8000 episodes: tr-heu on them takes ~4 s of CPU (0.2 s on 100 episodes
+# since its Lanczos path, too short to be killed while it runs).
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 8000 --seed 11 --out "$dir/t"
 DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
       --num-states 501 --num-actions 6 --absorbing-state 500)
 SLOW=(--criterion tr-heu --definiteness-ratio 0.5)
