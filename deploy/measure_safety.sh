@@ -11,7 +11,7 @@ SERVER=$PWD/$B/server/crirl_server
 source "$(dirname "$0")/../tests/integration/lib.sh"
 now_ms() { date +%s%3N; }
 
-"$CRIRL" taxi generate --episodes 400 --seed 5 --out "$dir/t" >/dev/null
+"$CRIRL" taxi generate --episodes 8000 --seed 5 --out "$dir/t" >/dev/null
 DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
       --num-states 501 --num-actions 6 --absorbing-state 500)
 start_server "$dir/crirl.db" server --workers 1 --shutdown_grace_seconds 5
