@@ -80,13 +80,14 @@ events_ok() {
   fi
 }
 
-check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --seed 11 --out "$dir/t"
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 4000 --seed 11 --out "$dir/t"
 DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
       --num-states 501 --num-actions 6 --absorbing-state 500)
-# tr-heu jobs (about 0.5 s each here) so that a job outlasts its submission
-# (about 80 ms) and the queue stays deep while the test looks for one that A
-# runs: with tr-proj jobs (about 50 ms on the 40 features) each job finished
-# before the next was submitted, and A was never seen running one.
+# tr-heu jobs on 4000 expert episodes (about 2.4 s each here) so that a job
+# outlasts its submission (about 80 ms) and the queue stays deep while the
+# test looks for one that A runs: with tr-proj jobs (about 50 ms on the 40
+# features), and with tr-heu on 100 episodes since its Lanczos path (0.2 s),
+# the jobs finished before A was seen running one.
 HEU=(--criterion tr-heu --definiteness-ratio 0.5)
 SPECS=("--eps 0" "--eps 0.05" "--eps 0.1" "--eps 0.2")
 
@@ -164,7 +165,7 @@ check claims-metric 0 "" -- test "$(metric crirl_lease_claims_total b)" -ge 2  #
 # --- 2. partition: B frozen past its lease while running; C takes over.
 SLOW=(--criterion tr-heu --definiteness-ratio 0.5)
 # B must be frozen while it still runs the job: if the job finished between
-# the poll and SIGSTOP (a few ms of a 0.5 s job), resume B and try a new job.
+# the poll and SIGSTOP (a few ms of a 2 s job), resume B and try a new job.
 running=0
 for _try in 1 2 3; do
   slow=$("$CRIRL" submit --server "${addr[b]}" --dataset "$dataset" "${SLOW[@]}")
