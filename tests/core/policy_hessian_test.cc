@@ -23,11 +23,6 @@
 namespace crirl {
 namespace {
 
-// A random MDP (tests/support/random_mdp.h).
-FiniteMdp RandomMdp(int32_t num_states, int32_t num_actions, uint64_t seed) {
-  return testutil::TwoSuccessorMdp(num_states, num_actions, seed);
-}
-
 struct Problem {
   FiniteDataset data;
   std::unique_ptr<BoltzmannPolicy> policy;
@@ -132,7 +127,7 @@ TEST(StructuredHessian, MatchesPerEpisodeReferenceOnTaxi) {
 }
 
 TEST(StructuredHessian, MatchesPerEpisodeReferenceWithTabularFeatures) {
-  const FiniteMdp mdp = RandomMdp(40, 3, 5);
+  const FiniteMdp mdp = testutil::TwoSuccessorMdp(40, 3, 5);
   const Matrix uniform = Matrix::Constant(40, 3, 1.0 / 3);
   auto p = MakeProblem(mdp, uniform, Matrix::Identity(40, 40), 0.2, 30, 60, 5);
   ExpectMatchesReference(*p);
@@ -141,7 +136,7 @@ TEST(StructuredHessian, MatchesPerEpisodeReferenceWithTabularFeatures) {
 // Dense features: short episodes take the Gram form of ||B_e||^2 (q^2 < q
 // nnz^2), long ones the accumulated blocks.
 TEST(StructuredHessian, MatchesPerEpisodeReferenceWithDenseFeatures) {
-  const FiniteMdp mdp = RandomMdp(150, 4, 9);
+  const FiniteMdp mdp = testutil::TwoSuccessorMdp(150, 4, 9);
   const Matrix uniform = Matrix::Constant(150, 4, 0.25);
   std::mt19937_64 rng(3);
   std::normal_distribution<double> normal;
@@ -157,7 +152,7 @@ TEST(StructuredHessian, MatchesPerEpisodeReferenceWithDenseFeatures) {
 }
 
 TEST(StructuredHessian, CancelledByProgressCallback) {
-  const FiniteMdp mdp = RandomMdp(40, 3, 5);
+  const FiniteMdp mdp = testutil::TwoSuccessorMdp(40, 3, 5);
   const Matrix uniform = Matrix::Constant(40, 3, 1.0 / 3);
   auto p = MakeProblem(mdp, uniform, Matrix::Identity(40, 40), 0.2, 30, 60, 5);
   int calls = 0;

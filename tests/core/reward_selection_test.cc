@@ -37,11 +37,6 @@ namespace {
 using ::crirl::testutil::StatusIs;
 using ::testing::HasSubstr;
 
-// A random MDP (tests/support/random_mdp.h).
-FiniteMdp RandomMdp(int32_t num_states, int32_t num_actions, uint64_t seed) {
-  return testutil::TwoSuccessorMdp(num_states, num_actions, seed);
-}
-
 // Alg. 4.1 steps 0-5 at a given theta (model-free ECO-R) and the three
 // Hessian estimators. Heap-allocated: the estimators borrow policy/scores.
 struct Problem {
@@ -113,7 +108,7 @@ std::unique_ptr<Problem> TaxiProblem(int32_t episodes) {
 std::unique_ptr<Problem> RandomProblem(int32_t num_states, int32_t num_actions,
                                        const Matrix& features, double eps, int32_t episodes,
                                        int32_t horizon, uint64_t seed) {
-  const FiniteMdp mdp = RandomMdp(num_states, num_actions, seed);
+  const FiniteMdp mdp = testutil::TwoSuccessorMdp(num_states, num_actions, seed);
   SamplingOptions so;
   so.num_episodes = episodes;
   so.horizon = horizon;
