@@ -258,8 +258,11 @@ absl::StatusOr<SelectionResult> SelectRewardReduced(const EcoRProjector& project
   s.num_features = projector.dimension();
   s.path = "reduced";
   if (IsSdp(options.criterion)) {
+    HessianSubspaceOptions subspace_options;
+    subspace_options.relative_tolerance = options.subspace_tolerance;
     CRIRL_ASSIGN_OR_RETURN(HessianSubspace sub, ComputeHessianSubspace(projector, hessians,
-                                                                       options.subspace_tolerance));
+                                                                       subspace_options,
+                                                                       progress));
     s.subspace_dimension = sub.dimension();
     if (sub.dimension() == 0) {
       return absl::FailedPreconditionError(

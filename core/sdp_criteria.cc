@@ -1,11 +1,14 @@
 #include "core/sdp_criteria.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
-#include <mutex>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -13,6 +16,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/abandonable_call.h"
 #include "core/status_macros.h"
 
 extern "C" {
@@ -164,140 +168,72 @@ absl::Status SdpOptions::Validate() const {
 
 namespace {
 
-// DSDP calls this once per iteration; a cancelled job makes DSDP stop with
-// DSDP_USER_TERMINATION at the next one.
-struct DsdpMonitor {
-  const ProgressCallback* progress;
-  int max_iterations;
-  bool cancelled = false;
+// The rank of the map w -> H(w) and its row space (SolveSecondOrderSdp),
+// owned jointly by the caller and the thread that computes it
+// (RunAbandonable), which may outlive a cancelled call.
+struct MapRank {
+  Matrix map;  // p x m, column i = svec of H_i
+  double tolerance = 0.0;
+  double scale = 0.0;   // sigma_max
+  Matrix weight_basis;  // m x r, orthonormal
+  Matrix reduced_map;   // p x r, map * weight_basis / scale
+
+  absl::Status Run() {
+    Eigen::BDCSVD<Matrix> svd(map, Eigen::ComputeThinV);
+    const Vector& sigma = svd.singularValues();
+    scale = sigma(0);
+    int64_t r = 0;
+    while (r < sigma.size() && sigma(r) > tolerance * scale) ++r;
+    weight_basis = svd.matrixV().leftCols(r);
+    reduced_map = (map * weight_basis) / scale;
+    map.resize(0, 0);
+    return absl::OkStatus();
+  }
+};
+
+// One DSDP solve: its inputs, outputs and the flags shared with the caller.
+// DSDP has no callback inside an iteration (one iteration of a few hundred
+// weights on a 240 x 240 LMI takes seconds), so the solve runs on a thread of
+// its own (RunAbandonable) while the caller polls the cancel. DSDP calls the
+// monitor once per iteration: it records the iteration and, once the caller
+// has walked away, stops DSDP (DSDP_USER_TERMINATION), so an abandoned solve
+// ends at the next iteration and releases the DSDP lock.
+struct DsdpRun {
+  // Inputs.
+  Matrix reduced_map;  // p x r
+  int64_t n = 0;       // LMI size
+  bool me_opt = false;
+  double eps = 0.0;  // scaled epsilon
+  double gap_tolerance = 0.0;
+  int max_iterations = 1;
+  std::function<void()> before_solve;  // test seam (SdpOptions)
+  // Shared with the caller while it runs.
+  std::atomic<bool> abandoned{false};
+  std::atomic<int> iteration{0};
+  // Outputs.
+  DSDPTerminationReason reason = CONTINUE_ITERATING;
+  DSDPSolutionType type = DSDP_PDUNKNOWN;
+  int iterations = 0;
+  double dd = 0.0, pp = 0.0, penalty = 0.0;
+  Vector y;
+  double setup_seconds = 0.0, solve_seconds = 0.0;
+
+  absl::Status Run();
 };
 
 int MonitorDsdp(DSDP dsdp, void* context) {
-  auto* monitor = static_cast<DsdpMonitor*>(context);
+  auto* run = static_cast<DsdpRun*>(context);
   int iteration = 0;
   DSDPGetIts(dsdp, &iteration);
-  const double fraction = 0.2 + 0.7 * std::min(1.0, double(iteration) / monitor->max_iterations);
-  if (!ReportProgress(*monitor->progress,
-                      {"select", fraction, absl::StrCat("semidefinite program, iteration ",
-                                                        iteration)})
-           .ok()) {
-    monitor->cancelled = true;
-    DSDPSetConvergenceFlag(dsdp, DSDP_USER_TERMINATION);
-  }
+  run->iteration.store(iteration);
+  if (run->abandoned.load()) DSDPSetConvergenceFlag(dsdp, DSDP_USER_TERMINATION);
   return 0;
 }
 
-}  // namespace
-
-absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessians,
-                                              SdpCriterion criterion,
-                                              const SdpOptions& options,
-                                              const ProgressCallback& progress) {
-  const auto start = std::chrono::steady_clock::now();
-  CRIRL_RETURN_IF_ERROR(options.Validate());
-  const std::string name(SdpCriterionName(criterion));
-  const bool me_opt = criterion == SdpCriterion::kMaxEigenvalueOpt;
-  const int64_t m = static_cast<int64_t>(hessians.size());
-  if (m == 0) return absl::InvalidArgumentError(name + ": no Hessians (m = 0)");
-  const int64_t k = hessians[0].rows();
-  if (k == 0) return absl::InvalidArgumentError(name + ": Hessians are 0 x 0");
-  std::vector<Matrix> sym(m);
-  for (int64_t i = 0; i < m; ++i) {
-    const Matrix& h = hessians[i];
-    if (h.rows() != k || h.cols() != k) {
-      return absl::InvalidArgumentError(absl::StrCat(name, ": Hessian ", i, " is ", h.rows(),
-                                                     " x ", h.cols(), ", expected ", k,
-                                                     " x ", k));
-    }
-    if (!h.allFinite()) {
-      return absl::InvalidArgumentError(absl::StrCat(name, ": Hessian ", i, " is not finite"));
-    }
-    const double asym = (h - h.transpose()).cwiseAbs().maxCoeff();
-    const double size = h.cwiseAbs().maxCoeff();
-    if (asym > 1e-8 * size) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          name, ": Hessian ", i, " is not symmetric (max |H - H^T| = ", asym,
-          ", max |H| = ", size, ")"));
-    }
-    sym[i] = 0.5 * (h + h.transpose());
-  }
-
-  SdpResult result;
-  SdpSummary& s = result.summary;
-  s.criterion = criterion;
-  s.epsilon = options.epsilon;
-  s.num_weights = static_cast<int32_t>(m);
-  s.matrix_size = static_cast<int32_t>(k);
-
-  // Common null space: null(sum_i H_i^2) = {x : H_i x = 0 for all i}. The
-  // Gram eigenvalues only resolve singular values down to ~1e-8, so small
-  // ones are confirmed by the residual sqrt(sum_i ||H_i x||^2) itself.
-  Matrix gram = Matrix::Zero(k, k);
-  for (const Matrix& h : sym) gram.noalias() += h * h;
-  Eigen::SelfAdjointEigenSolver<Matrix> gram_es(gram);
-  if (gram_es.info() != Eigen::Success) {
-    return absl::InternalError(name + ": eigendecomposition of sum_i H_i^2 failed");
-  }
-  const double gram_max = gram_es.eigenvalues()(k - 1);
-  if (!(gram_max > 0.0)) {
-    return absl::FailedPreconditionError(
-        name + ": every Hessian is zero, so no reward in S has a curvature to select by");
-  }
-  const double sigma_stack = std::sqrt(gram_max);
-  std::vector<int64_t> kept_directions;
-  const double candidate = std::max(options.blocked_tolerance, 1e-12) * gram_max;
-  for (int64_t j = 0; j < k; ++j) {
-    bool blocked = false;
-    if (gram_es.eigenvalues()(j) <= candidate) {
-      const Vector v = gram_es.eigenvectors().col(j);
-      double residual2 = 0.0;
-      for (const Matrix& h : sym) residual2 += (h * v).squaredNorm();
-      blocked = std::sqrt(residual2) <= options.blocked_tolerance * sigma_stack;
-    }
-    if (!blocked) kept_directions.push_back(j);
-  }
-  s.blocked_dimension = static_cast<int32_t>(k - kept_directions.size());
-  s.projected = options.project_blocked_directions && s.blocked_dimension > 0;
-  if (options.epsilon > 0.0 && s.blocked_dimension > 0 && !s.projected) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        name, ": H(w) + epsilon I <= 0 is infeasible for every w with epsilon = ",
-        options.epsilon, ": the Hessians share a ", s.blocked_dimension,
-        "-dimensional null space (blocked-to-zero eigenvalues, thesis 4.5.1); set "
-        "project_blocked_directions or use epsilon = 0"));
-  }
-
-  // The LMI lives on range(basis): identity, or the complement of the
-  // blocked directions.
-  const int64_t n = s.projected ? static_cast<int64_t>(kept_directions.size()) : k;
-  s.lmi_size = static_cast<int32_t>(n);
-  Matrix basis;
-  if (s.projected) {
-    basis.resize(k, n);
-    for (int64_t j = 0; j < n; ++j) basis.col(j) = gram_es.eigenvectors().col(kept_directions[j]);
-  }
+absl::Status DsdpRun::Run() {
+  if (before_solve) before_solve();
+  const int64_t r = reduced_map.cols();
   const int64_t packed = n * (n + 1) / 2;
-  Matrix map(packed, m);  // column i = svec of the (projected) H_i
-  for (int64_t i = 0; i < m; ++i) {
-    if (s.projected) {
-      const Matrix reduced = basis.transpose() * sym[i] * basis;
-      SymmetricVectorize(reduced, map.col(i).data());
-    } else {
-      SymmetricVectorize(sym[i], map.col(i).data());
-    }
-  }
-
-  // Weights along null(w -> H(w)) only spend norm; keep the row space.
-  Eigen::BDCSVD<Matrix> map_svd(map, Eigen::ComputeThinV);
-  const Vector& sigma = map_svd.singularValues();
-  const double scale = sigma(0);
-  s.scale = scale;
-  int64_t r = 0;
-  while (r < sigma.size() && sigma(r) > options.map_tolerance * scale) ++r;
-  s.hessian_map_rank = static_cast<int32_t>(r);
-  const Matrix weight_basis = map_svd.matrixV().leftCols(r);  // m x r, orthonormal
-  const Matrix reduced_map = (map * weight_basis) / scale;    // p x r, sigma_max = 1
-  const double eps = options.epsilon / scale;
-
   // Variables y = (z_1..z_r [, t]); DSDP maximizes b^T y s.t. C - sum y A >= 0.
   const int num_vars = static_cast<int>(r + (me_opt ? 1 : 0));
   const int num_blocks = me_opt ? 3 : 2;
@@ -355,31 +291,184 @@ absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessian
                                             static_cast<int>(r + 1), 1.0, 0, index.data(),
                                             value.data(), 1));
   }
-  CRIRL_DSDP_CALL(DSDPSetGapTolerance(dsdp, options.gap_tolerance));
-  CRIRL_DSDP_CALL(DSDPSetMaxIts(dsdp, options.max_iterations));
-  DsdpMonitor monitor{&progress, std::max(1, options.max_iterations)};
-  if (progress) CRIRL_DSDP_CALL(DSDPSetMonitor(dsdp, MonitorDsdp, &monitor));
+  CRIRL_DSDP_CALL(DSDPSetGapTolerance(dsdp, gap_tolerance));
+  CRIRL_DSDP_CALL(DSDPSetMaxIts(dsdp, max_iterations));
+  CRIRL_DSDP_CALL(DSDPSetMonitor(dsdp, MonitorDsdp, this));
   const auto setup_start = std::chrono::steady_clock::now();
   CRIRL_DSDP_CALL(DSDPSetup(dsdp));
   const auto solve_start = std::chrono::steady_clock::now();
   CRIRL_DSDP_CALL(DSDPSolve(dsdp));
-  if (monitor.cancelled) return absl::CancelledError("cancelled during the semidefinite program");
-  s.setup_seconds = std::chrono::duration<double>(solve_start - setup_start).count();
-  s.solve_seconds =
+  setup_seconds = std::chrono::duration<double>(solve_start - setup_start).count();
+  solve_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
 
-  DSDPTerminationReason reason = CONTINUE_ITERATING;
-  DSDPSolutionType type = DSDP_PDUNKNOWN;
   CRIRL_DSDP_CALL(DSDPStopReason(dsdp, &reason));
   CRIRL_DSDP_CALL(DSDPGetSolutionType(dsdp, &type));
-  int iterations = 0;
-  double dd = 0.0, pp = 0.0, penalty = 0.0;
   CRIRL_DSDP_CALL(DSDPGetR(dsdp, &penalty));
   CRIRL_DSDP_CALL(DSDPGetIts(dsdp, &iterations));
   CRIRL_DSDP_CALL(DSDPGetDDObjective(dsdp, &dd));
   CRIRL_DSDP_CALL(DSDPGetPPObjective(dsdp, &pp));
-  Vector y(num_vars);
+  y.resize(num_vars);
   CRIRL_DSDP_CALL(DSDPGetY(dsdp, y.data(), num_vars));
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessians,
+                                              SdpCriterion criterion,
+                                              const SdpOptions& options,
+                                              const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const std::string name(SdpCriterionName(criterion));
+  const bool me_opt = criterion == SdpCriterion::kMaxEigenvalueOpt;
+  const int64_t m = static_cast<int64_t>(hessians.size());
+  if (m == 0) return absl::InvalidArgumentError(name + ": no Hessians (m = 0)");
+  const int64_t k = hessians[0].rows();
+  if (k == 0) return absl::InvalidArgumentError(name + ": Hessians are 0 x 0");
+  std::vector<Matrix> sym(m);
+  for (int64_t i = 0; i < m; ++i) {
+    const Matrix& h = hessians[i];
+    if (h.rows() != k || h.cols() != k) {
+      return absl::InvalidArgumentError(absl::StrCat(name, ": Hessian ", i, " is ", h.rows(),
+                                                     " x ", h.cols(), ", expected ", k,
+                                                     " x ", k));
+    }
+    if (!h.allFinite()) {
+      return absl::InvalidArgumentError(absl::StrCat(name, ": Hessian ", i, " is not finite"));
+    }
+    const double asym = (h - h.transpose()).cwiseAbs().maxCoeff();
+    const double size = h.cwiseAbs().maxCoeff();
+    if (asym > 1e-8 * size) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          name, ": Hessian ", i, " is not symmetric (max |H - H^T| = ", asym,
+          ", max |H| = ", size, ")"));
+    }
+    sym[i] = 0.5 * (h + h.transpose());
+  }
+
+  SdpResult result;
+  SdpSummary& s = result.summary;
+  s.criterion = criterion;
+  s.epsilon = options.epsilon;
+  s.num_weights = static_cast<int32_t>(m);
+  s.matrix_size = static_cast<int32_t>(k);
+
+  // Common null space: null(sum_i H_i^2) = {x : H_i x = 0 for all i}. The
+  // Gram eigenvalues only resolve singular values down to ~1e-8, so small
+  // ones are confirmed by the residual sqrt(sum_i ||H_i x||^2) itself.
+  // The set-up below is O(m k^3 + p m^2): seconds for hundreds of Hessians,
+  // so it polls the cancel between Hessians.
+  auto poll_setup = [&](int64_t i, const char* what) -> absl::Status {
+    if (!progress || i % 8 != 0) return absl::OkStatus();
+    return ReportProgress(progress,
+                          {"select", 0.2, absl::StrCat("semidefinite program set-up: ", what)});
+  };
+  Matrix gram = Matrix::Zero(k, k);
+  for (int64_t i = 0; i < m; ++i) {
+    CRIRL_RETURN_IF_ERROR(poll_setup(i, "sum_i H_i^2"));
+    gram.noalias() += sym[i] * sym[i];
+  }
+  Eigen::SelfAdjointEigenSolver<Matrix> gram_es(gram);
+  if (gram_es.info() != Eigen::Success) {
+    return absl::InternalError(name + ": eigendecomposition of sum_i H_i^2 failed");
+  }
+  const double gram_max = gram_es.eigenvalues()(k - 1);
+  if (!(gram_max > 0.0)) {
+    return absl::FailedPreconditionError(
+        name + ": every Hessian is zero, so no reward in S has a curvature to select by");
+  }
+  const double sigma_stack = std::sqrt(gram_max);
+  std::vector<int64_t> kept_directions;
+  const double candidate = std::max(options.blocked_tolerance, 1e-12) * gram_max;
+  for (int64_t j = 0; j < k; ++j) {
+    bool blocked = false;
+    if (gram_es.eigenvalues()(j) <= candidate) {
+      CRIRL_RETURN_IF_ERROR(poll_setup(0, "blocked directions"));
+      const Vector v = gram_es.eigenvectors().col(j);
+      double residual2 = 0.0;
+      for (const Matrix& h : sym) residual2 += (h * v).squaredNorm();
+      blocked = std::sqrt(residual2) <= options.blocked_tolerance * sigma_stack;
+    }
+    if (!blocked) kept_directions.push_back(j);
+  }
+  s.blocked_dimension = static_cast<int32_t>(k - kept_directions.size());
+  s.projected = options.project_blocked_directions && s.blocked_dimension > 0;
+  if (options.epsilon > 0.0 && s.blocked_dimension > 0 && !s.projected) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        name, ": H(w) + epsilon I <= 0 is infeasible for every w with epsilon = ",
+        options.epsilon, ": the Hessians share a ", s.blocked_dimension,
+        "-dimensional null space (blocked-to-zero eigenvalues, thesis 4.5.1); set "
+        "project_blocked_directions or use epsilon = 0"));
+  }
+
+  // The LMI lives on range(basis): identity, or the complement of the
+  // blocked directions.
+  const int64_t n = s.projected ? static_cast<int64_t>(kept_directions.size()) : k;
+  s.lmi_size = static_cast<int32_t>(n);
+  Matrix basis;
+  if (s.projected) {
+    basis.resize(k, n);
+    for (int64_t j = 0; j < n; ++j) basis.col(j) = gram_es.eigenvectors().col(kept_directions[j]);
+  }
+  const int64_t packed = n * (n + 1) / 2;
+  Matrix map(packed, m);  // column i = svec of the (projected) H_i
+  for (int64_t i = 0; i < m; ++i) {
+    CRIRL_RETURN_IF_ERROR(poll_setup(i, "packing the Hessians"));
+    if (s.projected) {
+      const Matrix reduced = basis.transpose() * sym[i] * basis;
+      SymmetricVectorize(reduced, map.col(i).data());
+    } else {
+      SymmetricVectorize(sym[i], map.col(i).data());
+    }
+  }
+
+  // Weights along null(w -> H(w)) only spend norm; keep the row space. The
+  // SVD (O(p m^2)) runs on a thread of its own while the cancel is polled.
+  auto rank = std::make_shared<MapRank>();
+  rank->map = std::move(map);
+  rank->tolerance = options.map_tolerance;
+  std::function<absl::Status()> poll_svd;
+  if (progress) poll_svd = [&] { return poll_setup(0, "SVD of the Hessian map"); };
+  CRIRL_RETURN_IF_ERROR(RunAbandonable([rank] { return rank->Run(); }, poll_svd));
+  const double scale = rank->scale;
+  s.scale = scale;
+  const int64_t r = rank->weight_basis.cols();
+  s.hessian_map_rank = static_cast<int32_t>(r);
+  const Matrix weight_basis = std::move(rank->weight_basis);  // m x r, orthonormal
+  const double eps = options.epsilon / scale;
+
+  auto run = std::make_shared<DsdpRun>();
+  run->reduced_map = std::move(rank->reduced_map);
+  rank.reset();
+  run->n = n;
+  run->me_opt = me_opt;
+  run->eps = eps;
+  run->gap_tolerance = options.gap_tolerance;
+  run->max_iterations = options.max_iterations;
+  std::function<absl::Status()> poll_dsdp;
+  if (progress) {
+    run->before_solve = options.before_solve;
+    const int max_iterations = std::max(1, options.max_iterations);
+    poll_dsdp = [&progress, run = run.get(), max_iterations] {
+      const int iteration = run->iteration.load();
+      const double fraction = 0.2 + 0.7 * std::min(1.0, double(iteration) / max_iterations);
+      absl::Status st = ReportProgress(
+          progress, {"select", fraction,
+                     absl::StrCat("semidefinite program, iteration ", iteration)});
+      if (!st.ok()) run->abandoned.store(true);
+      return st;
+    };
+  }
+  CRIRL_RETURN_IF_ERROR(RunAbandonable([run] { return run->Run(); }, poll_dsdp));
+  s.setup_seconds = run->setup_seconds;
+  s.solve_seconds = run->solve_seconds;
+  const DSDPTerminationReason reason = run->reason;
+  const DSDPSolutionType type = run->type;
+  const int iterations = run->iterations;
+  const double dd = run->dd, pp = run->pp, penalty = run->penalty;
+  const Vector& y = run->y;
   s.iterations = iterations;
   s.converged = reason == DSDP_CONVERGED;
   s.termination = absl::StrCat(TerminationText(reason), "; ", SolutionTypeText(type),

@@ -63,6 +63,7 @@
 #define CRIRL_CORE_SDP_CRITERIA_H_
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -101,6 +102,10 @@ struct SdpOptions {
   // An optimum with objective >= -degenerate_tolerance * sigma_max counts as
   // 0 (the degenerate cases above).
   double degenerate_tolerance = 1e-6;
+  // Test seam: called on the DSDP solve's own thread before it starts (only
+  // when a progress callback is given: that is when the solve runs on its
+  // own thread). Tests block here to cancel while DSDP runs.
+  std::function<void()> before_solve;
   absl::Status Validate() const;
 };
 
@@ -145,8 +150,12 @@ struct SdpResult {
 // Solves tr-opt or me-opt over w in R^m for H(w) = sum_i w_i hessians[i].
 // Preconditions: m >= 1, every matrix k x k, symmetric (relative 1e-8) and
 // finite. See the file comment for the reductions and every failure.
-// `progress` is polled once per DSDP iteration (through DSDP's monitor);
-// CancelledError if it asks to stop.
+// `progress` is polled between Hessians during the set-up and every 20 ms
+// while the SVD of the map and DSDP run on a thread of their own
+// (core/abandonable_call.h; one DSDP iteration takes seconds for hundreds of
+// weights); CancelledError as soon as it asks to stop. An abandoned DSDP
+// solve stops at its next iteration (its monitor sees the flag) and releases
+// the DSDP lock; an abandoned SVD runs to its end, then frees its matrices.
 absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessians,
                                               SdpCriterion criterion,
                                               const SdpOptions& options = {},

@@ -3,14 +3,21 @@
 // tr-proj reward, on real Taxi data (eps 0.1 and the L2-regularised eps 0
 // expert, model-free and model-based) and on small MDPs that exercise the
 // singular blocks (fully visited states) and the range(U) cap range(A^T) step.
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
+#include <future>
 #include <map>
+#include <optional>
 #include <random>
+#include <string>
+#include <thread>
 #include <tuple>
 #include <vector>
 
+#include "core/abandonable_call.h"
 #include "core/boltzmann_policy.h"
 #include "core/continuous_crirl.h"
 #include "core/crirl.h"
@@ -197,30 +204,57 @@ TEST(ReducedProjector, ModelBasedOperatorHasNoClosedClass) {
   EXPECT_LT(r->summary.projector->solve_residual, 1e-10);
 }
 
-// The Hessian-relevant subspace: dimension <= N - 1, orthonormal basis, and
-// its Hessians reproduce H(psi) for psi in span(Psi).
-TEST(HessianSubspace, BasisIsOrthonormalAndCarriesEveryHessian) {
-  const FiniteDataset& data = TaxiData(0.1);
+// The projector and Hessian terms of the reduced path on Taxi data.
+struct SubspaceInputs {
+  VisitedPairs pairs;
+  std::optional<EcoRProjector> projector;
+  std::optional<HessianEstimator> hessians;
+};
+
+SubspaceInputs TaxiSubspaceInputs(const FiniteDataset& data) {
   const Matrix features = taxi::Features();
+  SubspaceInputs in;
   auto r = SolveFinite(data, &features,
                        Options(0.1, EcoRMode::kModelFree, SolverPath::kReduced));
-  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r.ok()) << r.status();
+  if (!r.ok()) return in;
   auto policy = BoltzmannPolicy::Create(features, taxi::kNumActions, 0.1);
-  ASSERT_TRUE(policy.ok());
-  const VisitedPairs pairs = VisitedPairs::FromDataset(data);
+  EXPECT_TRUE(policy.ok());
+  in.pairs = VisitedPairs::FromDataset(data);
   const Matrix pi = policy->ProbabilityTable(r->theta);
-  const Vector delta = EstimateOccupancy(pairs, data, OccupancyEstimator::kStateTimesPolicy, pi);
-  const ScoreMatrix scores = ComputeScores(*policy, r->theta, pairs);
+  const Vector delta =
+      EstimateOccupancy(in.pairs, data, OccupancyEstimator::kStateTimesPolicy, pi);
+  const ScoreMatrix scores = ComputeScores(*policy, r->theta, in.pairs);
   auto range = ComputeScoreRange(scores.scores, delta, 0);
-  ASSERT_TRUE(range.ok());
-  auto proj = EcoRProjector::Create(ModelFreeShapingOperator(pairs, pi), range->range);
-  ASSERT_TRUE(proj.ok());
-  auto hess = HessianEstimator::Create(*policy, pairs, data, scores, int64_t{1} << 27, {});
-  ASSERT_TRUE(hess.ok());
-  auto sub = ComputeHessianSubspace(*proj, *hess, 1e-9);
+  EXPECT_TRUE(range.ok());
+  auto proj = EcoRProjector::Create(ModelFreeShapingOperator(in.pairs, pi), range->range);
+  EXPECT_TRUE(proj.ok());
+  auto hess = HessianEstimator::Create(*policy, in.pairs, data, scores, int64_t{1} << 27, {});
+  EXPECT_TRUE(hess.ok());
+  if (proj.ok()) in.projector.emplace(*std::move(proj));
+  if (hess.ok()) in.hessians.emplace(*std::move(hess));
+  return in;
+}
+
+// The Hessian-relevant subspace: dimension <= N - 1, orthonormal basis, and
+// its Hessians reproduce H(psi) for psi in span(Psi). Both Gram sides.
+class HessianSubspaceSides : public ::testing::TestWithParam<SubspaceSide> {};
+
+TEST_P(HessianSubspaceSides, BasisIsOrthonormalAndCarriesEveryHessian) {
+  SubspaceInputs in = TaxiSubspaceInputs(TaxiData(0.1));
+  ASSERT_TRUE(in.projector && in.hessians);
+  const EcoRProjector* proj = &*in.projector;
+  const HessianEstimator* hess = &*in.hessians;
+  HessianSubspaceOptions so;
+  so.side = GetParam();
+  auto sub = ComputeHessianSubspace(*proj, *hess, so);
   ASSERT_TRUE(sub.ok()) << sub.status();
   std::cout << "dim S = " << sub->dimension() << " (N = " << hess->num_episodes()
-            << ", ECO-R " << proj->dimension() << ")\n";
+            << ", |D| = " << hess->num_pairs() << ", ECO-R " << proj->dimension() << ")\n";
+  EXPECT_EQ(sub->side, GetParam() == SubspaceSide::kAuto
+                           ? (hess->num_pairs() < hess->num_episodes() ? SubspaceSide::kPairs
+                                                                       : SubspaceSide::kEpisodes)
+                           : GetParam());
   EXPECT_LE(sub->dimension(), hess->num_episodes() - 1);
   EXPECT_GT(sub->dimension(), hess->num_episodes() / 2);
   // Explicit basis vectors: orthonormal and inside span(Psi).
@@ -232,7 +266,7 @@ TEST(HessianSubspace, BasisIsOrthonormalAndCarriesEveryHessian) {
   // onto S, expressed through the subspace Hessians.
   std::mt19937_64 rng(3);
   std::normal_distribution<double> nd;
-  Vector psi(pairs.size());
+  Vector psi(in.pairs.size());
   for (Eigen::Index j = 0; j < psi.size(); ++j) psi(j) = nd(rng);
   psi = proj->Apply(psi);
   const Vector w = basis.transpose() * psi;
@@ -242,6 +276,92 @@ TEST(HessianSubspace, BasisIsOrthonormalAndCarriesEveryHessian) {
   EXPECT_LT((h_sub - h_direct).norm(), 1e-6 * h_direct.norm());
   // SubspaceReward maps weights back to the same reward.
   EXPECT_LT((SubspaceReward(*proj, *hess, *sub, w) - basis * w).norm(), 1e-10 * psi.norm());
+}
+
+INSTANTIATE_TEST_SUITE_P(Sides, HessianSubspaceSides,
+                         ::testing::Values(SubspaceSide::kEpisodes, SubspaceSide::kPairs,
+                                           SubspaceSide::kAuto));
+
+// The two Gram sides span the same S: equal dimension, equal projector onto
+// S, and Hessians related by the same rotation (sum_i H(s_i) (x) s_i agrees).
+TEST(HessianSubspace, PairsAndEpisodesSidesGiveTheSameSubspace) {
+  SubspaceInputs in = TaxiSubspaceInputs(TaxiData(0.1));
+  ASSERT_TRUE(in.projector && in.hessians);
+  HessianSubspaceOptions episodes, pairs;
+  episodes.side = SubspaceSide::kEpisodes;
+  pairs.side = SubspaceSide::kPairs;
+  auto a = ComputeHessianSubspace(*in.projector, *in.hessians, episodes);
+  auto b = ComputeHessianSubspace(*in.projector, *in.hessians, pairs);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->dimension(), b->dimension());
+  const Matrix ba = in.projector->Apply(in.hessians->HTimes(a->coefficients));
+  const Matrix bb = in.projector->Apply(in.hessians->HTimes(b->coefficients));
+  EXPECT_LT((ba * ba.transpose() - bb * bb.transpose()).cwiseAbs().maxCoeff(), 1e-8);
+  // The leading non-zero Gram eigenvalues agree.
+  const int32_t d = a->dimension();
+  EXPECT_LT((a->gram_eigenvalues.head(d) - b->gram_eigenvalues.head(d)).norm(),
+            1e-8 * a->gram_eigenvalues.head(d).norm());
+  // H(s) for s = a given reward in S, through each basis.
+  const Vector target = ba.col(0) + 0.5 * ba.col(d - 1);
+  const Vector wa = ba.transpose() * target, wb = bb.transpose() * target;
+  Matrix ha = Matrix::Zero(in.hessians->num_params(), in.hessians->num_params());
+  Matrix hb = ha;
+  for (int32_t i = 0; i < d; ++i) {
+    ha += wa(i) * a->hessians[i];
+    hb += wb(i) * b->hessians[i];
+  }
+  EXPECT_LT((ha - hb).norm(), 1e-7 * ha.norm());
+}
+
+// The Gram step runs on its own thread while progress is polled: a cancel
+// that arrives while it runs returns Cancelled before it ends, and the
+// abandoned thread then finishes and frees its copies.
+TEST(HessianSubspace, CancelDuringTheEigendecompositionReturnsBeforeItEnds) {
+  SubspaceInputs in = TaxiSubspaceInputs(TaxiData(0.1));
+  ASSERT_TRUE(in.projector && in.hessians);
+  const int32_t baseline = RunningAbandonableCalls();
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::atomic<bool> started{false}, hook_returned{false};
+  HessianSubspaceOptions so;
+  so.before_eigendecomposition = [&started, &hook_returned, released] {
+    started = true;
+    released.wait();
+    hook_returned = true;
+  };
+  std::vector<std::string> messages;
+  auto sub = ComputeHessianSubspace(*in.projector, *in.hessians, so, [&](const Progress& p) {
+    messages.push_back(p.message);
+    return !started.load();
+  });
+  EXPECT_THAT(sub.status(), StatusIs(absl::StatusCode::kCancelled));
+  EXPECT_FALSE(hook_returned);
+  EXPECT_EQ(RunningAbandonableCalls(), baseline + 1);
+  ASSERT_FALSE(messages.empty());
+  EXPECT_THAT(messages.back(), HasSubstr("Hessian-relevant subspace: eigendecomposition"));
+  release.set_value();
+  while (RunningAbandonableCalls() > baseline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_TRUE(hook_returned);
+}
+
+// With a callback that never cancels, the threaded Gram step gives the same
+// subspace as the inline one, bit for bit, and the Hessian loop is polled.
+TEST(HessianSubspace, PolledComputationMatchesTheInlineOne) {
+  SubspaceInputs in = TaxiSubspaceInputs(TaxiData(0.1));
+  ASSERT_TRUE(in.projector && in.hessians);
+  auto direct = ComputeHessianSubspace(*in.projector, *in.hessians, {});
+  int hessian_polls = 0;
+  auto polled = ComputeHessianSubspace(*in.projector, *in.hessians, {}, [&](const Progress& p) {
+    if (p.message.find("Hessian-relevant subspace: Hessian ") == 0) ++hessian_polls;
+    return true;
+  });
+  ASSERT_TRUE(direct.ok() && polled.ok());
+  EXPECT_EQ(direct->coefficients, polled->coefficients);
+  ASSERT_EQ(direct->hessians.size(), polled->hessians.size());
+  for (size_t i = 0; i < direct->hessians.size(); ++i)
+    EXPECT_EQ(direct->hessians[i], polled->hessians[i]);
+  EXPECT_EQ(hessian_polls, (direct->dimension() + 7) / 8);
 }
 
 TEST(ReducedProjector, RejectsOperatorsThatAreNotIMinusSubstochastic) {

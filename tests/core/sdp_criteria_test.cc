@@ -3,17 +3,23 @@
 // blocked-to-zero directions, infeasible and degenerate cases.
 #include "core/sdp_criteria.h"
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <iomanip>
 #include <iostream>
+#include <future>
 #include <random>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
 #include "absl/status/status.h"
+#include "core/abandonable_call.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/status_matchers.h"
@@ -140,9 +146,9 @@ TEST(SecondOrderSdp, TraceOptMatchesHandSolvedDiagonalCase) {
   EXPECT_LE(r->summary.dual_objective, r->summary.primal_objective + 1e-9);
 }
 
-// DSDP's monitor polls the callback once per interior-point iteration, so a
-// cancelled job stops inside the solve rather than after it.
-TEST(SecondOrderSdp, ProgressIsPolledEveryIterationAndCancelStopsTheSolve) {
+// Progress is reported from the set-up and while DSDP runs (on its own
+// thread); a refusal during the set-up stops the solve there.
+TEST(SecondOrderSdp, ProgressIsReportedAndCancelStopsTheSolve) {
   int calls = 0;
   auto counted = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt, {},
                                      [&](const Progress& p) {
@@ -151,13 +157,50 @@ TEST(SecondOrderSdp, ProgressIsPolledEveryIterationAndCancelStopsTheSolve) {
                                        return true;
                                      });
   ASSERT_TRUE(counted.ok()) << counted.status();
-  EXPECT_GE(calls, counted->summary.iterations);
+  EXPECT_GE(calls, 2);  // sum_i H_i^2 and the packing, at least
   EXPECT_GT(counted->summary.iterations, 2);
+  auto direct = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt);
+  ASSERT_TRUE(direct.ok());
+  EXPECT_EQ(counted->weights, direct->weights);  // threaded = inline, bit for bit
   int before_stop = 0;
   auto cancelled = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt, {},
                                        [&](const Progress&) { return ++before_stop < 2; });
   EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled) << cancelled.status();
-  EXPECT_EQ(before_stop, 2) << "DSDP stops at the iteration after the refusal";
+  EXPECT_EQ(before_stop, 2) << "the solve stops at the first poll after the refusal";
+}
+
+// DSDP has no callback inside an iteration, so it runs on a thread of its
+// own: a cancel while it runs returns Cancelled at once (the hook holds the
+// solve), the abandoned solve stops at its next iteration and releases the
+// DSDP lock, so the next solve goes ahead.
+TEST(SecondOrderSdp, CancelDuringTheDsdpSolveReturnsBeforeItEnds) {
+  const int32_t baseline = RunningAbandonableCalls();
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::atomic<bool> solving{false}, hook_returned{false};
+  SdpOptions o;
+  o.before_solve = [&solving, &hook_returned, released] {
+    solving = true;
+    released.wait();
+    hook_returned = true;
+  };
+  std::string last_message;
+  auto r = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt, o,
+                               [&](const Progress& p) {
+                                 last_message = p.message;
+                                 return !solving.load();
+                               });
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kCancelled) << r.status();
+  EXPECT_FALSE(hook_returned);
+  EXPECT_EQ(RunningAbandonableCalls(), baseline + 1);
+  EXPECT_EQ(last_message, "semidefinite program, iteration 0");
+  release.set_value();
+  while (RunningAbandonableCalls() > baseline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_TRUE(hook_returned);
+  auto next = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt);
+  ASSERT_TRUE(next.ok()) << next.status();
+  EXPECT_NEAR(next->summary.objective, -3.0 / std::sqrt(2.0), 1e-7);
 }
 
 TEST(SecondOrderSdp, MaxEigenvalueOptMatchesHandSolvedDiagonalCase) {
