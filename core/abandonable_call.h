@@ -4,9 +4,12 @@
 // Why a thread in the core (STYLE.md keeps threads out of it): some library
 // calls cannot be interrupted, in particular UMFPACK's sparse LU of the
 // ECO-R projector's transient block (core/eco_r_projector.cc), seconds at
-// 1e6 samples, with no callback. A job must still stop within a second of a
-// cancel (STYLE.md habit 13), and the thread inside such a call can only
-// return early if it is not the thread that runs the call. RunAbandonable
+// 1e6 samples, with no callback; likewise the eigendecomposition of the
+// Hessian-relevant subspace's Gram matrix (core/hessian_subspace.cc) and
+// DSDP's interior-point iterations (core/sdp_criteria.cc). A job must still
+// stop within a second of a cancel (STYLE.md habit 13), and the thread inside
+// such a call can only return early if it is not the thread that runs the
+// call. RunAbandonable
 // runs the call on a thread of its own and waits for it in short slices,
 // polling the caller's cancel/progress callback between slices (on the
 // caller's thread, so the callback needs no locking); when the poll asks to
