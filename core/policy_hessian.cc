@@ -1,3 +1,7 @@
+// Over 500 lines by choice: the Hessian estimator (2.39) has a per-episode
+// form and a structured per-state form (issue 13) that must give the same
+// numbers; they are kept side by side so that each term of one can be
+// checked against the other.
 #include "core/policy_hessian.h"
 
 #include <cmath>

@@ -1,3 +1,8 @@
+// Over 500 lines by choice: the two SDP criteria share every step (input
+// checks, the blocked-direction and map-rank reductions, the DSDP problem and
+// its threaded solve, the feasibility and degeneracy verdicts), and each
+// verdict reads the same summary; split, the reductions would have to be
+// re-derived in two places.
 #include "core/sdp_criteria.h"
 
 #include <algorithm>

@@ -19,6 +19,9 @@
 // Prints "listening on HOST:PORT" on stdout once serving (with the real port
 // when --listen asks for port 0), so scripts can find the server. Logs go to
 // stderr. Exit codes: 0 clean shutdown, 1 startup failure, 2 bad flags.
+//
+// Just over 500 lines: the flag table and the lifecycle above read top to
+// bottom in one file, so that every flag's use is next to its definition.
 #include <pthread.h>
 #include <signal.h>
 

@@ -1,3 +1,6 @@
+// Just over 500 lines: the Taxi experiment's methods, data sets, learner
+// seeds and sweeps are one pipeline (Fig. 5.3-5.9) whose stages pass the
+// same run cache and report; see experiments.h.
 // Thesis 5.2.1: the Taxi experiment (Fig. 5.3-5.9), see experiments.h.
 #include <algorithm>
 #include <cmath>

@@ -1,3 +1,6 @@
+// Just over 500 lines: one reader for the two HDF5 layouts the field uses
+// (Minari episode groups, D4RL flat arrays), sharing the dataset probing,
+// type checks and error messages naming the HDF5 path.
 #include "core/formats/hdf5_dataset.h"
 
 #include <hdf5.h>

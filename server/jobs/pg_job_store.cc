@@ -1,3 +1,7 @@
+// Over 500 lines by choice: one class behind the JobStore interface for
+// PostgreSQL, with its schema, migrations, prepared statements and the
+// claim/lease queries that make replicas safe, next to each other (as in
+// sqlite_job_store.cc).
 #include "server/jobs/pg_job_store.h"
 
 #include <google/protobuf/io/coded_stream.h>
