@@ -1,7 +1,10 @@
 #include "core/hessian_subspace.h"
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
+#include <string>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -13,55 +16,71 @@
 namespace crirl {
 namespace {
 
-// Everything the Gram step reads and writes, owned jointly by the caller and
+// Columns per block of the O(min(N, |D|)^2 q) products below: the cancel is
+// polled between blocks.
+constexpr Eigen::Index kGramBlock = 256;
+
+// The Gram matrix of P h on `side` (header comment), formed on the caller's
+// thread block by block.
+absl::StatusOr<Matrix> GramMatrix(const EcoRProjector& projector, const HessianEstimator& hessians,
+                                  SubspaceSide side,
+                                  const std::function<absl::Status()>& poll) {
+  const SparseMatrix& gamma = hessians.discounted_visits();
+  const Vector& m = hessians.mean_visits();
+  const double n_ep = static_cast<double>(hessians.num_episodes());
+  auto polled = [&poll] { return poll ? poll() : absl::OkStatus(); };
+  Matrix gram;
+  if (side == SubspaceSide::kEpisodes) {
+    // K = h^T h - (Q^T h)^T (Q^T h), h = (Gamma - m 1^T) / N.
+    gram = Matrix(SparseMatrix(gamma.transpose() * gamma));
+    const Vector gtm = gamma.transpose() * m;
+    gram.colwise() -= gtm;
+    gram.rowwise() -= gtm.transpose();
+    gram.array() += m.squaredNorm();
+    gram /= n_ep * n_ep;
+    Matrix qth = projector.ComplementTransposeTimes(gamma);  // q x N
+    qth.colwise() -= projector.ComplementTransposeTimes(m).col(0);
+    qth /= n_ep;
+    for (Eigen::Index b = 0; b < gram.cols(); b += kGramBlock) {
+      CRIRL_RETURN_IF_ERROR(polled());
+      const Eigen::Index w = std::min(kGramBlock, gram.cols() - b);
+      gram.middleCols(b, w).noalias() -= qth.transpose() * qth.middleCols(b, w);
+    }
+  } else {
+    // C = P X P with X = h h^T = (Gamma Gamma^T - g m^T - m g^T + N m m^T) / N^2,
+    // g = Gamma 1; P applied to blocks of columns, P X P = P (P X)^T.
+    Matrix x = Matrix(SparseMatrix(gamma * gamma.transpose()));
+    const Vector g = gamma * Vector::Ones(gamma.cols());
+    x.noalias() -= g * m.transpose();
+    x.noalias() -= m * g.transpose();
+    x.noalias() += n_ep * (m * m.transpose());
+    x /= n_ep * n_ep;
+    for (int pass = 0; pass < 2; ++pass) {
+      for (Eigen::Index b = 0; b < x.cols(); b += kGramBlock) {
+        CRIRL_RETURN_IF_ERROR(polled());
+        const Eigen::Index w = std::min(kGramBlock, x.cols() - b);
+        x.middleCols(b, w) = projector.Apply(x.middleCols(b, w));
+      }
+      x.transposeInPlace();
+    }
+    gram = std::move(x);
+  }
+  gram = 0.5 * (gram + gram.transpose());
+  return gram;
+}
+
+// The eigendecomposition of the Gram matrix, owned jointly by the caller and
 // the thread that runs it (RunAbandonable): after a cancel that thread may
-// outlive the call and frees all of it when it ends.
-struct GramStep {
-  // Inputs (copies: the caller's projector and estimator may be gone).
-  EcoRProjector projector;
-  SparseMatrix gamma;  // Gamma, |D| x N
-  Vector mean_visits;  // m
-  SubspaceSide side = SubspaceSide::kEpisodes;
+// outlive the call and frees the matrices when it ends.
+struct GramEigen {
+  Matrix gram;  // input, freed once decomposed
   double relative_tolerance = 0.0;
   std::function<void()> before;  // test seam
-  // Outputs.
-  Vector eigenvalues;  // decreasing
-  Matrix coefficients;  // N x dim: s_i = P h coefficients.col(i)
-  Matrix combine;       // N x dim: H(s_i) = sum_e combine(e, i) M_e
-
-  explicit GramStep(EcoRProjector p) : projector(std::move(p)) {}
+  Vector eigenvalues;            // all, decreasing
+  Matrix vectors;                // the leading dim eigenvectors, same order
 
   absl::Status Run() {
     if (before) before();
-    const double n_ep = static_cast<double>(gamma.cols());
-    const Vector& m = mean_visits;
-    Matrix gram;
-    if (side == SubspaceSide::kEpisodes) {
-      // K = h^T h - (Q^T h)^T (Q^T h), h = (Gamma - m 1^T) / N.
-      const Matrix gtg = Matrix(SparseMatrix(gamma.transpose() * gamma));
-      const Vector gtm = gamma.transpose() * m;
-      gram = gtg;
-      gram.colwise() -= gtm;
-      gram.rowwise() -= gtm.transpose();
-      gram.array() += m.squaredNorm();
-      gram /= n_ep * n_ep;
-      Matrix qth = projector.ComplementTransposeTimes(gamma);  // q x N
-      qth.colwise() -= projector.ComplementTransposeTimes(m).col(0);
-      qth /= n_ep;
-      gram.noalias() -= qth.transpose() * qth;
-    } else {
-      // C = P X P with X = h h^T = (Gamma Gamma^T - g m^T - m g^T + N m m^T) / N^2,
-      // g = Gamma 1.
-      Matrix x = Matrix(SparseMatrix(gamma * gamma.transpose()));
-      const Vector g = gamma * Vector::Ones(gamma.cols());
-      x.noalias() -= g * m.transpose();
-      x.noalias() -= m * g.transpose();
-      x.noalias() += n_ep * (m * m.transpose());
-      x /= n_ep * n_ep;
-      const Matrix px = projector.Apply(x);
-      gram = projector.Apply(px.transpose());
-    }
-    gram = 0.5 * (gram + gram.transpose());
     Eigen::SelfAdjointEigenSolver<Matrix> eig(gram);
     if (eig.info() != Eigen::Success) {
       return absl::InternalError("subspace: eigendecomposition of the Gram matrix failed");
@@ -73,19 +92,7 @@ struct GramStep {
     Eigen::Index dim = 0;
     while (dim < n && eigenvalues(dim) > relative_tolerance * lmax && eigenvalues(dim) > 0.0)
       ++dim;
-    // Leading eigenvectors, in decreasing order of their eigenvalues.
-    const Matrix vectors = eig.eigenvectors().rightCols(dim).rowwise().reverse();
-    const Vector lambda = eigenvalues.head(dim);
-    if (side == SubspaceSide::kEpisodes) {
-      coefficients = vectors * lambda.cwiseSqrt().cwiseInverse().asDiagonal();
-      combine = vectors * lambda.cwiseSqrt().asDiagonal();
-    } else {
-      // h^T U = (Gamma^T U - 1 (m^T U)) / N.
-      combine = gamma.transpose() * vectors;
-      combine.rowwise() -= m.transpose() * vectors;
-      combine /= n_ep;
-      coefficients = combine * lambda.cwiseInverse().asDiagonal();
-    }
+    vectors = eig.eigenvectors().rightCols(dim).rowwise().reverse();
     return absl::OkStatus();
   }
 };
@@ -112,26 +119,42 @@ absl::StatusOr<HessianSubspace> ComputeHessianSubspace(const EcoRProjector& proj
     side = hessians.num_pairs() < hessians.num_episodes() ? SubspaceSide::kPairs
                                                            : SubspaceSide::kEpisodes;
   }
-  auto step = std::make_shared<GramStep>(projector);
-  step->gamma = hessians.discounted_visits();
-  step->mean_visits = hessians.mean_visits();
-  step->side = side;
-  step->relative_tolerance = relative_tolerance;
-  if (progress) step->before = options.before_eigendecomposition;
-  const std::string what =
-      absl::StrCat("Hessian-relevant subspace: eigendecomposition of the ",
-                   side == SubspaceSide::kPairs ? hessians.num_pairs() : hessians.num_episodes(),
-                   "-square Gram matrix");
-  std::function<absl::Status()> poll;
-  if (progress) poll = [&] { return ReportProgress(progress, {"select", 0.02, what}); };
-  CRIRL_RETURN_IF_ERROR(RunAbandonable([step] { return step->Run(); }, poll));
+  const int32_t size =
+      side == SubspaceSide::kPairs ? hessians.num_pairs() : hessians.num_episodes();
+  auto poll_with = [&progress](std::string what) -> std::function<absl::Status()> {
+    if (!progress) return {};
+    return [&progress, what = std::move(what)] {
+      return ReportProgress(progress, {"select", 0.02, what});
+    };
+  };
+  auto eig = std::make_shared<GramEigen>();
+  eig->relative_tolerance = relative_tolerance;
+  if (progress) eig->before = options.before_eigendecomposition;
+  CRIRL_ASSIGN_OR_RETURN(
+      eig->gram,
+      GramMatrix(projector, hessians, side,
+                 poll_with(absl::StrCat("Hessian-relevant subspace: ", size,
+                                        "-square Gram matrix"))));
+  CRIRL_RETURN_IF_ERROR(RunAbandonable(
+      [eig] { return eig->Run(); },
+      poll_with(absl::StrCat("Hessian-relevant subspace: eigendecomposition of the ", size,
+                             "-square Gram matrix"))));
 
   HessianSubspace out;
   out.relative_tolerance = relative_tolerance;
   out.side = side;
-  out.gram_eigenvalues = std::move(step->eigenvalues);
-  out.coefficients = std::move(step->coefficients);
-  const Eigen::Index dim = out.coefficients.cols();
+  out.gram_eigenvalues = std::move(eig->eigenvalues);
+  const Matrix& vectors = eig->vectors;
+  const Eigen::Index dim = vectors.cols();
+  const Vector lambda = out.gram_eigenvalues.head(dim);
+  Matrix combine;  // N x dim: H(s_i) = sum_e combine(e, i) M_e
+  if (side == SubspaceSide::kEpisodes) {
+    out.coefficients = vectors * lambda.cwiseSqrt().cwiseInverse().asDiagonal();
+    combine = vectors * lambda.cwiseSqrt().asDiagonal();
+  } else {
+    combine = hessians.HTransposeTimes(vectors);  // h^T U
+    out.coefficients = combine * lambda.cwiseInverse().asDiagonal();
+  }
   out.hessians.reserve(dim);
   for (Eigen::Index i = 0; i < dim; ++i) {
     // One Hessian is O(|S| k^2) (structured) or O(N k^2); poll between them.
@@ -140,7 +163,7 @@ absl::StatusOr<HessianSubspace> ComputeHessianSubspace(const EcoRProjector& proj
           progress, {"select", 0.05 + 0.1 * static_cast<double>(i) / dim,
                      absl::StrCat("Hessian-relevant subspace: Hessian ", i, " of ", dim)}));
     }
-    out.hessians.push_back(hessians.Combine(step->combine.col(i)));
+    out.hessians.push_back(hessians.Combine(combine.col(i)));
   }
   return out;
 }

@@ -17,10 +17,11 @@
 // Both give the same S and, up to a rotation of the basis, the same
 // Hessians (tests/core/reduced_solver_test.cc compares them).
 //
-// Cancel: the Gram matrix and its eigendecomposition (O(min(N, |D|)^3), a
-// minute at N = 8000) run on a thread of their own (core/abandonable_call.h)
-// while `progress` is polled; the per-basis-vector Hessians are polled one
-// by one.
+// Cancel: the Gram matrix is formed in blocks of columns with `progress`
+// polled between them; its eigendecomposition (O(min(N, |D|)^3), minutes at
+// N = 8000) runs on a thread of its own (core/abandonable_call.h) that owns
+// only the Gram matrix, while `progress` is polled; the per-basis-vector
+// Hessians are polled every 8.
 #ifndef CRIRL_CORE_HESSIAN_SUBSPACE_H_
 #define CRIRL_CORE_HESSIAN_SUBSPACE_H_
 
@@ -68,7 +69,7 @@ struct HessianSubspace {
 // InvalidArgument for a tolerance outside (0, 1) or mismatched sizes;
 // CancelledError as soon as `progress` asks to stop (an eigendecomposition
 // then running is abandoned: it keeps a core busy until it ends, then frees
-// its matrices).
+// its matrix).
 absl::StatusOr<HessianSubspace> ComputeHessianSubspace(
     const EcoRProjector& projector, const HessianEstimator& hessians,
     const HessianSubspaceOptions& options, const ProgressCallback& progress = {});

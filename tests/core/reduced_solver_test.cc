@@ -345,6 +345,27 @@ TEST(HessianSubspace, CancelDuringTheEigendecompositionReturnsBeforeItEnds) {
   EXPECT_TRUE(hook_returned);
 }
 
+// Forming the Gram matrix polls between blocks of columns on the caller's
+// thread: a refusal there returns Cancelled without starting a thread.
+TEST(HessianSubspace, CancelWhileFormingTheGramMatrixStartsNoThread) {
+  SubspaceInputs in = TaxiSubspaceInputs(TaxiData(0.1));
+  ASSERT_TRUE(in.projector && in.hessians);
+  const int32_t baseline = RunningAbandonableCalls();
+  for (SubspaceSide side : {SubspaceSide::kEpisodes, SubspaceSide::kPairs}) {
+    HessianSubspaceOptions so;
+    so.side = side;
+    std::string seen;
+    auto sub = ComputeHessianSubspace(*in.projector, *in.hessians, so, [&](const Progress& p) {
+      seen = p.message;
+      return false;
+    });
+    EXPECT_THAT(sub.status(), StatusIs(absl::StatusCode::kCancelled));
+    EXPECT_THAT(seen, HasSubstr("-square Gram matrix"));
+    EXPECT_THAT(seen, ::testing::Not(HasSubstr("eigendecomposition")));
+    EXPECT_EQ(RunningAbandonableCalls(), baseline);
+  }
+}
+
 // With a callback that never cancels, the threaded Gram step gives the same
 // subspace as the inline one, bit for bit, and the Hessian loop is polled.
 TEST(HessianSubspace, PolledComputationMatchesTheInlineOne) {
