@@ -1,5 +1,6 @@
 #include "core/formats/continuous_csv.h"
 
+#include "core/formats/csv_episodes.h"
 #include "core/formats/csv_lexer.h"
 
 #include <algorithm>
@@ -207,10 +208,9 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
   const std::vector<std::string>& names = header.names;
   const int32_t state_dim = static_cast<int32_t>(header.state.size());
   const int32_t action_dim = static_cast<int32_t>(header.action.size());
-  const int episode_col = header.scalar[kEpisode];
-  const int t_col = header.scalar[kT];
   const int reward_col = header.scalar[kReward];
-  const int done_col = header.scalar[kDone];
+  EpisodeGrouper grouper(source, names, header.scalar[kEpisode], header.scalar[kT],
+                         header.scalar[kDone]);
 
   ContinuousDataset dataset;
   dataset.state_dim = state_dim;
@@ -232,61 +232,24 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
     rewards.clear();
   };
 
-  std::unordered_map<int64_t, int64_t> finished;  // episode id -> its last line
-  int64_t current_id = 0;
-  int64_t previous_line = 0;
-  bool previous_done = false;
-  int32_t expected_t = 0;
-
   std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
     SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, names));
-    auto error_at = [&](int col, std::string_view what) {
-      return FieldError(source, line, static_cast<size_t>(col), names[col], what);
-    };
+    auto error_at = [&](int col, std::string_view what) { return grouper.ErrorAt(line, col, what); };
 
-    int64_t id = 0;
-    if (auto error = ParseInt64(fields[episode_col], &id)) return error_at(episode_col, *error);
-    int32_t t = 0;
-    if (auto error = ParseInt32(fields[t_col], &t)) return error_at(t_col, *error);
-    bool done = false;
-    if (done_col >= 0) {
-      int64_t value = 0;
-      if (ParseInt64(fields[done_col], &value) || (value != 0 && value != 1)) {
-        return error_at(done_col, absl::StrCat(Quote(fields[done_col]), " is not 0 or 1"));
-      }
-      done = value == 1;
-    }
+    EpisodeKey key;
+    CRIRL_RETURN_IF_ERROR(grouper.ParseIdAndT(line, fields, &key));
+    CRIRL_RETURN_IF_ERROR(grouper.ParseDone(line, fields, &key));
 
     // Episode grouping (before the values, so that the previous episode is
     // closed before this row's values are collected).
-    const bool new_episode = dataset.episodes.empty() || id != current_id;
+    CRIRL_ASSIGN_OR_RETURN(const bool new_episode, grouper.Add(line, key));
     if (new_episode) {
-      if (const auto it = finished.find(id); it != finished.end()) {
-        return error_at(episode_col,
-                        absl::StrCat("episode ", id, " reappears after episode ", current_id,
-                                     "; the rows of an episode must be contiguous (episode ", id,
-                                     " ended on line ", it->second, ")"));
-      }
-      if (!dataset.episodes.empty()) {
-        finished.emplace(current_id, previous_line);
-        close_episode();
-      }
+      if (!dataset.episodes.empty()) close_episode();
       dataset.episodes.emplace_back();
-      current_id = id;
-      expected_t = 0;
-    } else if (previous_done) {
-      return FieldError(source, previous_line, static_cast<size_t>(done_col), names[done_col],
-                        absl::StrCat("done = 1 on a row that is not the last of episode ", id,
-                                     " (line ", line, " continues the episode)"));
     }
-    if (t != expected_t) {
-      return error_at(t_col, absl::StrCat("expected t = ", expected_t, " in episode ", id,
-                                          new_episode ? " (its first row)" : "", ", got ", t));
-    }
-    ++expected_t;
 
     for (const auto& [positions, values] :
          {std::pair{&header.state, &states}, std::pair{&header.action, &actions}}) {
@@ -303,12 +266,9 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
       }
       rewards.push_back(value);
     }
-    dataset.episodes.back().terminated = done;
-    previous_done = done;
-    previous_line = line;
+    dataset.episodes.back().terminated = key.done;
   }
-  CRIRL_RETURN_IF_ERROR(reader.status(source));
-  if (dataset.episodes.empty()) return FileError(source, "no data rows (only a header)");
+  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, !dataset.episodes.empty()));
   close_episode();
 
   CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateContinuousDataset(dataset)));
@@ -404,8 +364,7 @@ absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view s
       }
     }
   }
-  CRIRL_RETURN_IF_ERROR(reader.status(source));
-  if (states.empty()) return FileError(source, "no data rows (only a header)");
+  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, !states.empty()));
   ContinuousPoints points;
   points.states = FromRowMajor(states, state_dim);
   points.actions = FromRowMajor(actions, action_dim);

@@ -3,6 +3,7 @@
 // one writer each.
 #include "core/formats/csv.h"
 
+#include "core/formats/csv_episodes.h"
 #include "core/formats/csv_lexer.h"
 
 #include <algorithm>
@@ -96,19 +97,10 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
   dataset.num_actions = options.num_actions;
   if (options.gamma != 0.0) dataset.gamma = options.gamma;
 
-  // Episode bookkeeping.
-  std::unordered_map<int64_t, int64_t> finished;  // episode id -> its last line
-  int64_t current_id = 0;
-  int64_t previous_line = 0;
-  bool previous_done = false;
-  int32_t expected_t = 0;
-
-  const int episode_col = position[kEpisode];
-  const int t_col = position[kT];
   const int state_col = position[kState];
   const int action_col = position[kAction];
   const int reward_col = position[kReward];
-  const int done_col = position[kDone];
+  EpisodeGrouper grouper(source, header, position[kEpisode], position[kT], position[kDone]);
 
   // The current episode's steps, copied into it once it ends (one
   // allocation per episode rather than one per doubling).
@@ -120,14 +112,10 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     const int64_t line = reader.line_number();
     SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header));
-    auto error_at = [&](int col, std::string_view what) {
-      return FieldError(source, line, static_cast<size_t>(col), header[col], what);
-    };
+    auto error_at = [&](int col, std::string_view what) { return grouper.ErrorAt(line, col, what); };
 
-    int64_t id = 0;
-    if (auto error = ParseInt64(fields[episode_col], &id)) return error_at(episode_col, *error);
-    int32_t t = 0;
-    if (auto error = ParseInt32(fields[t_col], &t)) return error_at(t_col, *error);
+    EpisodeKey key;
+    CRIRL_RETURN_IF_ERROR(grouper.ParseIdAndT(line, fields, &key));
     Step step;
     if (auto error = ParseInt32(fields[state_col], &step.state)) {
       return error_at(state_col, *error);
@@ -140,14 +128,7 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
         return error_at(reward_col, *error);
       }
     }
-    bool done = false;
-    if (done_col >= 0) {
-      int64_t value = 0;
-      if (ParseInt64(fields[done_col], &value) || (value != 0 && value != 1)) {
-        return error_at(done_col, absl::StrCat(Quote(fields[done_col]), " is not 0 or 1"));
-      }
-      done = value == 1;
-    }
+    CRIRL_RETURN_IF_ERROR(grouper.ParseDone(line, fields, &key));
 
     // Ids.
     auto check_id = [&](int col, int32_t value, int32_t size, std::string_view size_name)
@@ -163,44 +144,18 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     CRIRL_RETURN_IF_ERROR(
         check_id(action_col, step.action, options.num_actions, "num_actions"));
 
-    // Episode grouping.
-    const bool new_episode = dataset.episodes.empty() || id != current_id;
+    CRIRL_ASSIGN_OR_RETURN(const bool new_episode, grouper.Add(line, key));
     if (new_episode) {
-      if (const auto it = finished.find(id); it != finished.end()) {
-        return error_at(episode_col,
-                        absl::StrCat("episode ", id, " reappears after episode ", current_id,
-                                     "; the rows of an episode must be contiguous (episode ",
-                                     id, " ended on line ", it->second, ")"));
-      }
       if (!dataset.episodes.empty()) {
-        finished.emplace(current_id, previous_line);
         close_episode();
         steps.clear();
       }
       dataset.episodes.emplace_back();
-      current_id = id;
-      expected_t = 0;
-    } else if (previous_done) {
-      return FieldError(source, previous_line, static_cast<size_t>(done_col), header[done_col],
-                        absl::StrCat("done = 1 on a row that is not the last of episode ", id,
-                                     " (line ", line, " continues the episode)"));
     }
-    if (t != expected_t) {
-      return error_at(t_col, absl::StrCat("expected t = ", expected_t, " in episode ", id,
-                                          new_episode ? " (its first row)" : "", ", got ", t));
-    }
-    ++expected_t;
-
-    Episode& episode = dataset.episodes.back();
     steps.push_back(step);
-    episode.terminated = done;
-    previous_done = done;
-    previous_line = line;
+    dataset.episodes.back().terminated = key.done;
   }
-  CRIRL_RETURN_IF_ERROR(reader.status(source));
-  if (dataset.episodes.empty()) {
-    return FileError(source, "no data rows (only a header)");
-  }
+  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, !dataset.episodes.empty()));
   close_episode();
 
   CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateDataset(dataset)));
@@ -311,8 +266,7 @@ absl::StatusOr<Matrix> ReadStateFeatures(std::istream& in, std::string_view sour
     states.push_back(state);
     max_state = std::max(max_state, state);
   }
-  CRIRL_RETURN_IF_ERROR(reader.status(source));
-  if (states.empty()) return FileError(source, "no data rows (only a header)");
+  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, !states.empty()));
 
   const int64_t num_states =
       expected_num_states > 0 ? expected_num_states : static_cast<int64_t>(max_state) + 1;

@@ -144,6 +144,14 @@ inline absl::Status ReadHeaderLine(LineReader& reader, std::string_view source) 
   return FileError(source, "no data rows (the file is empty)");
 }
 
+// After a header's data rows: the read error, or FileError "no data rows
+// (only a header)" when there were none.
+inline absl::Status EndOfDataRows(LineReader& reader, std::string_view source, bool any_rows) {
+  if (absl::Status st = reader.status(source); !st.ok()) return st;
+  if (!any_rows) return FileError(source, "no data rows (only a header)");
+  return absl::OkStatus();
+}
+
 // Parses a decimal integer (optional sign). On failure returns the reason.
 inline std::optional<std::string> ParseInt64(std::string_view text, int64_t* value) {
   std::string_view digits = text;
