@@ -86,17 +86,15 @@ Series TrajectorySeries(const std::string& label, const ContinuousEpisode& e, bo
 }  // namespace
 
 absl::Status CarExperimentOptions::Validate() const {
-  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(fqi_iterations, "fqi_iterations"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(random_episodes, "random_episodes"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(num_trees, "num_trees"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive({{"runs", runs}, {"expert_episodes", expert_episodes},
+      {"fqi_iterations", fqi_iterations}, {"random_episodes", random_episodes},
+      {"num_trees", num_trees}}));
   if (expert_grid < 2) return absl::InvalidArgumentError("expert_grid: must be >= 2");
   for (double e : eps) {
     if (!(e >= 0.0 && e <= 1.0)) return absl::InvalidArgumentError("eps: values must be in [0, 1]");
   }
   if (eps.empty()) return absl::InvalidArgumentError("eps: empty");
-  CRIRL_RETURN_IF_ERROR(internal::Positive(rbf_centres_per_dim, "rbf_centres_per_dim"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive({{"rbf_centres_per_dim", rbf_centres_per_dim}}));
   if (!(rbf_width > 0.0) || !std::isfinite(rbf_width)) {
     return absl::InvalidArgumentError("rbf_width: must be finite and > 0");
   }

@@ -9,8 +9,12 @@
 
 namespace crirl::eval::internal {
 
-absl::Status Positive(int32_t v, const char* name) {
-  if (v < 1) return absl::InvalidArgumentError(absl::StrCat(name, ": must be >= 1, got ", v));
+absl::Status Positive(std::initializer_list<CountOption> options) {
+  for (const CountOption& o : options) {
+    if (o.value < 1) {
+      return absl::InvalidArgumentError(absl::StrCat(o.name, ": must be >= 1, got ", o.value));
+    }
+  }
   return absl::OkStatus();
 }
 

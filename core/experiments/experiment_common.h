@@ -6,6 +6,7 @@
 #define CRIRL_CORE_EXPERIMENTS_EXPERIMENT_COMMON_H_
 
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -17,8 +18,13 @@
 
 namespace crirl::eval::internal {
 
-// InvalidArgument naming `name` unless v >= 1.
-absl::Status Positive(int32_t v, const char* name);
+// An option that must be >= 1 (a count), by name.
+struct CountOption {
+  const char* name;
+  int32_t value;
+};
+// InvalidArgument naming the first of `options` below 1.
+absl::Status Positive(std::initializer_list<CountOption> options);
 
 // InvalidArgument naming `name` unless every value is > 0.
 template <typename T>

@@ -149,12 +149,9 @@ absl::StatusOr<LqgRewardSet> LqgRewards(const lqg::LqgSpec& spec, const Continuo
 }  // namespace
 
 absl::Status LqgExperimentOptions::Validate() const {
-  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(iterations, "iterations"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(record_every, "record_every"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(table_repeats, "table_repeats"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(sensitivity_runs, "sensitivity_runs"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive({{"runs", runs}, {"iterations", iterations},
+      {"record_every", record_every}, {"expert_episodes", expert_episodes},
+      {"table_repeats", table_repeats}, {"sensitivity_runs", sensitivity_runs}}));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(sigma2, "sigma2"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(trajectory_counts, "trajectory_counts"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(neighbours, "neighbours"));

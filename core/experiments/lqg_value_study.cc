@@ -85,9 +85,8 @@ std::vector<double> ErrorsAt(const EvaluationResult& r, const std::vector<int32_
 }  // namespace
 
 absl::Status LqgValueStudyOptions::Validate() const {
-  CRIRL_RETURN_IF_ERROR(internal::Positive(datasets, "datasets"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive({{"datasets", datasets},
+      {"expert_episodes", expert_episodes}, {"runs", runs}}));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(sigma2, "sigma2"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(checkpoints, "checkpoints"));
   if (landscape_episodes < 0) {

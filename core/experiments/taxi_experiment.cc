@@ -250,12 +250,9 @@ absl::StatusOr<std::optional<EvaluationResult>> EvaluateOverDatasets(
 }  // namespace
 
 absl::Status TaxiExperimentOptions::Validate() const {
-  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(iterations, "iterations"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(eval_every, "eval_every"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(sensitivity_iterations, "sensitivity_iterations"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(datasets, "datasets"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive({{"runs", runs}, {"iterations", iterations},
+      {"eval_every", eval_every}, {"expert_episodes", expert_episodes},
+      {"sensitivity_iterations", sensitivity_iterations}, {"datasets", datasets}}));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(trajectory_counts, "trajectory_counts"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(checkpoints, "checkpoints"));
   CRIRL_RETURN_IF_ERROR(internal::CheckMethods(methods, TaxiMethods(), "methods"));
