@@ -4,6 +4,7 @@
 #include <chrono>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -200,6 +201,22 @@ absl::StatusOr<Principal> CrIrlServiceImpl::Caller(const grpc::ServerContext& co
   return who;
 }
 
+template <typename Body>
+grpc::Status CrIrlServiceImpl::Handle(const char* method, const grpc::ServerContext& context,
+                                      const char* id_kind, const std::string& id, Body body) {
+  RpcLog log(method, options_.metrics);
+  if (id_kind != nullptr) log.SetId(id_kind, id);
+  return log.Finish(Guarded([&]() -> absl::Status {
+    CRIRL_ASSIGN_OR_RETURN(const Principal who,
+                           Caller(context, [&](const std::string& t) { log.SetTenant(t); }));
+    if constexpr (std::is_invocable_v<Body, const Principal&, RpcLog&>) {
+      return body(who, log);
+    } else {
+      return body(who);
+    }
+  }));
+}
+
 void CrIrlServiceImpl::BeginShutdown() { shutting_down_.store(true); }
 
 absl::StatusOr<int32_t> CrIrlServiceImpl::PageSize(int32_t requested) const {
@@ -355,26 +372,21 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
 grpc::Status CrIrlServiceImpl::GetDataset(grpc::ServerContext* context,
                                           const v1::GetDatasetRequest* request,
                                           v1::DatasetInfo* response) {
-  RpcLog log("GetDataset", options_.metrics);
-  log.SetId("dataset", request->dataset_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request->dataset_id()));
-    CRIRL_ASSIGN_OR_RETURN(*response, store_->GetDatasetInfo(who.scope(), request->dataset_id()));
-    return absl::OkStatus();
-  }));
+  return Handle("GetDataset", *context, "dataset", request->dataset_id(),
+                [&](const Principal& who) -> absl::Status {
+                  CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request->dataset_id()));
+                  CRIRL_ASSIGN_OR_RETURN(
+                      *response, store_->GetDatasetInfo(who.scope(), request->dataset_id()));
+                  return absl::OkStatus();
+                });
 }
 
 grpc::Status CrIrlServiceImpl::ListDatasets(grpc::ServerContext* context,
                                             const v1::ListDatasetsRequest* request,
                                             v1::ListDatasetsResponse* response) {
-  RpcLog log("ListDatasets", options_.metrics);
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+  return Handle("ListDatasets", *context, nullptr, {}, [&](const Principal& who) -> absl::Status {
     return DoListDatasets(who, *request, response);
-  }));
+  });
 }
 
 absl::Status CrIrlServiceImpl::DoListDatasets(const Principal& who,
@@ -398,16 +410,13 @@ absl::Status CrIrlServiceImpl::DoListDatasets(const Principal& who,
 grpc::Status CrIrlServiceImpl::DeleteDataset(grpc::ServerContext* context,
                                              const v1::DeleteDatasetRequest* request,
                                              v1::DeleteDatasetResponse* response) {
-  RpcLog log("DeleteDataset", options_.metrics);
-  log.SetId("dataset", request->dataset_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request->dataset_id()));
-    // The store refuses (FAILED_PRECONDITION) while queued or running jobs
-    // use the dataset, inside the same transaction as the delete.
-    return store_->DeleteDataset(who.scope(), request->dataset_id());
-  }));
+  return Handle("DeleteDataset", *context, "dataset", request->dataset_id(),
+                [&](const Principal& who) -> absl::Status {
+                  CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request->dataset_id()));
+                  // The store refuses (FAILED_PRECONDITION) while queued or running jobs
+                  // use the dataset, inside the same transaction as the delete.
+                  return store_->DeleteDataset(who.scope(), request->dataset_id());
+                });
 }
 
 // ------------------------------------------------------------------ jobs
@@ -415,45 +424,37 @@ grpc::Status CrIrlServiceImpl::DeleteDataset(grpc::ServerContext* context,
 grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
                                          const v1::SubmitJobRequest* request,
                                          v1::Job* response) {
-  RpcLog log("SubmitJob", options_.metrics);
-  log.SetId("dataset", request->spec().dataset_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    if (!request->spec().dataset_id().empty()) {
-      CRIRL_RETURN_IF_ERROR(RequireId("spec.dataset_id", request->spec().dataset_id()));
-    }
-    // The manager validates the spec (naming the field), its memory
-    // estimate, the request_id and the queue limit.
-    CRIRL_ASSIGN_OR_RETURN(*response,
-                           manager_->Submit(who.scope(), request->spec(), request->request_id()));
-    log.SetId("job", response->job_id());
-    return absl::OkStatus();
-  }));
+  return Handle(
+      "SubmitJob", *context, "dataset", request->spec().dataset_id(),
+      [&](const Principal& who, RpcLog& log) -> absl::Status {
+        if (!request->spec().dataset_id().empty()) {
+          CRIRL_RETURN_IF_ERROR(RequireId("spec.dataset_id", request->spec().dataset_id()));
+        }
+        // The manager validates the spec (naming the field), its memory
+        // estimate, the request_id and the queue limit.
+        CRIRL_ASSIGN_OR_RETURN(
+            *response, manager_->Submit(who.scope(), request->spec(), request->request_id()));
+        log.SetId("job", response->job_id());
+        return absl::OkStatus();
+      });
 }
 
 grpc::Status CrIrlServiceImpl::GetJob(grpc::ServerContext* context,
                                       const v1::GetJobRequest* request, v1::Job* response) {
-  RpcLog log("GetJob", options_.metrics);
-  log.SetId("job", request->job_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
-    CRIRL_ASSIGN_OR_RETURN(*response, manager_->Get(who.scope(), request->job_id()));
-    return absl::OkStatus();
-  }));
+  return Handle("GetJob", *context, "job", request->job_id(),
+                [&](const Principal& who) -> absl::Status {
+                  CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
+                  CRIRL_ASSIGN_OR_RETURN(*response, manager_->Get(who.scope(), request->job_id()));
+                  return absl::OkStatus();
+                });
 }
 
 grpc::Status CrIrlServiceImpl::ListJobs(grpc::ServerContext* context,
                                         const v1::ListJobsRequest* request,
                                         v1::ListJobsResponse* response) {
-  RpcLog log("ListJobs", options_.metrics);
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
+  return Handle("ListJobs", *context, nullptr, {}, [&](const Principal& who) -> absl::Status {
     return DoListJobs(who, *request, response);
-  }));
+  });
 }
 
 absl::Status CrIrlServiceImpl::DoListJobs(const Principal& who, const v1::ListJobsRequest& request,
@@ -482,40 +483,31 @@ absl::Status CrIrlServiceImpl::DoListJobs(const Principal& who, const v1::ListJo
 grpc::Status CrIrlServiceImpl::CancelJob(grpc::ServerContext* context,
                                          const v1::CancelJobRequest* request,
                                          v1::Job* response) {
-  RpcLog log("CancelJob", options_.metrics);
-  log.SetId("job", request->job_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
-    CRIRL_ASSIGN_OR_RETURN(*response, manager_->Cancel(who.scope(), request->job_id()));
-    return absl::OkStatus();
-  }));
+  return Handle(
+      "CancelJob", *context, "job", request->job_id(), [&](const Principal& who) -> absl::Status {
+        CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
+        CRIRL_ASSIGN_OR_RETURN(*response, manager_->Cancel(who.scope(), request->job_id()));
+        return absl::OkStatus();
+      });
 }
 
 grpc::Status CrIrlServiceImpl::DeleteJob(grpc::ServerContext* context,
                                          const v1::DeleteJobRequest* request,
                                          v1::DeleteJobResponse* response) {
-  RpcLog log("DeleteJob", options_.metrics);
-  log.SetId("job", request->job_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
-    return manager_->Delete(who.scope(), request->job_id());
-  }));
+  return Handle("DeleteJob", *context, "job", request->job_id(),
+                [&](const Principal& who) -> absl::Status {
+                  CRIRL_RETURN_IF_ERROR(RequireId("job_id", request->job_id()));
+                  return manager_->Delete(who.scope(), request->job_id());
+                });
 }
 
 grpc::Status CrIrlServiceImpl::WatchJob(grpc::ServerContext* context,
                                         const v1::WatchJobRequest* request,
                                         grpc::ServerWriter<v1::JobEvent>* writer) {
-  RpcLog log("WatchJob", options_.metrics);
-  log.SetId("job", request->job_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    return DoWatch(who, context, *request, writer);
-  }));
+  return Handle("WatchJob", *context, "job", request->job_id(),
+                [&](const Principal& who) -> absl::Status {
+                  return DoWatch(who, context, *request, writer);
+                });
 }
 
 absl::Status CrIrlServiceImpl::DoWatch(const Principal& who, grpc::ServerContext* context,
@@ -579,13 +571,10 @@ absl::StatusOr<v1::store::StoredResult> CrIrlServiceImpl::SucceededResult(
 grpc::Status CrIrlServiceImpl::GetResult(grpc::ServerContext* context,
                                          const v1::GetResultRequest* request,
                                          grpc::ServerWriter<v1::ResultChunk>* writer) {
-  RpcLog log("GetResult", options_.metrics);
-  log.SetId("job", request->job_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    return DoGetResult(who, context, *request, writer);
-  }));
+  return Handle("GetResult", *context, "job", request->job_id(),
+                [&](const Principal& who) -> absl::Status {
+                  return DoGetResult(who, context, *request, writer);
+                });
 }
 
 absl::Status CrIrlServiceImpl::DoGetResult(const Principal& who, grpc::ServerContext* context,
@@ -621,13 +610,9 @@ absl::Status CrIrlServiceImpl::DoGetResult(const Principal& who, grpc::ServerCon
 grpc::Status CrIrlServiceImpl::EvaluateReward(grpc::ServerContext* context,
                                               const v1::EvaluateRewardRequest* request,
                                               v1::EvaluateRewardResponse* response) {
-  RpcLog log("EvaluateReward", options_.metrics);
-  log.SetId("job", request->job_id());
-  return log.Finish(Guarded([&]() -> absl::Status {
-    CRIRL_ASSIGN_OR_RETURN(const Principal who,
-                           Caller(*context, [&](const std::string& t) { log.SetTenant(t); }));
-    return DoEvaluate(who, *request, response);
-  }));
+  return Handle(
+      "EvaluateReward", *context, "job", request->job_id(),
+      [&](const Principal& who) -> absl::Status { return DoEvaluate(who, *request, response); });
 }
 
 absl::Status CrIrlServiceImpl::DoEvaluate(const Principal& who,

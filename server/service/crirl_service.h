@@ -103,6 +103,14 @@ class CrIrlServiceImpl final : public v1::CrIrl::Service {
   using RpcLogTenant = std::function<void(const std::string&)>;
   absl::StatusOr<Principal> Caller(const grpc::ServerContext& context,
                                    RpcLogTenant set_tenant) const;
+  // One RPC as the handlers run it: one log line and the metrics for
+  // `method` (naming the resource `id_kind`=`id` unless `id_kind` is null),
+  // the caller authenticated, then `body(who)` with exceptions turned into
+  // statuses; the status is converted once. A body taking (who, log) may name
+  // the resource it creates with log.SetId.
+  template <typename Body>
+  grpc::Status Handle(const char* method, const grpc::ServerContext& context,
+                      const char* id_kind, const std::string& id, Body body);
   // The domain side of each RPC: plain absl::Status, no gRPC status.
   absl::Status DoUpload(const Principal& who, grpc::ServerContext* context,
                         grpc::ServerReader<grpc::ByteBuffer>* reader,
