@@ -206,6 +206,19 @@ void Client::SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds
   if (!options_.token.empty()) context->AddMetadata("authorization", "Bearer " + options_.token);
 }
 
+template <typename Request, typename Response>
+absl::StatusOr<Response> Client::Call(
+    grpc::Status (v1::CrIrl::Stub::*method)(grpc::ClientContext*, const Request&, Response*),
+    const Request& request) {
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  Response response;
+  if (grpc::Status st = (stub_.get()->*method)(&context, request, &response); !st.ok()) {
+    return FromGrpcStatus(st);
+  }
+  return response;
+}
+
 void ClientOptions::FromEnvironment() {
   if (!token.empty()) return;
   if (const char* env = std::getenv("CRIRL_TOKEN"); env != nullptr) token = env;
@@ -255,99 +268,57 @@ absl::StatusOr<UploadResult> Client::UploadContinuous(const ContinuousDataset& d
 }
 
 absl::StatusOr<v1::DatasetInfo> Client::GetDataset(const std::string& dataset_id) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::GetDatasetRequest request;
   request.set_dataset_id(dataset_id);
-  v1::DatasetInfo response;
-  if (grpc::Status st = stub_->GetDataset(&context, request, &response); !st.ok()) {
-    return FromGrpcStatus(st);
-  }
-  return response;
+  return Call(&v1::CrIrl::Stub::GetDataset, request);
 }
 
 absl::StatusOr<v1::ListDatasetsResponse> Client::ListDatasets(int32_t page_size,
                                                               const std::string& page_token) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::ListDatasetsRequest request;
   request.set_page_size(page_size);
   request.set_page_token(page_token);
-  v1::ListDatasetsResponse response;
-  if (grpc::Status st = stub_->ListDatasets(&context, request, &response); !st.ok()) {
-    return FromGrpcStatus(st);
-  }
-  return response;
+  return Call(&v1::CrIrl::Stub::ListDatasets, request);
 }
 
 absl::Status Client::DeleteDataset(const std::string& dataset_id) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::DeleteDatasetRequest request;
   request.set_dataset_id(dataset_id);
-  v1::DeleteDatasetResponse response;
-  return FromGrpcStatus(stub_->DeleteDataset(&context, request, &response));
+  return Call(&v1::CrIrl::Stub::DeleteDataset, request).status();
 }
 
 absl::StatusOr<v1::Job> Client::Submit(const v1::JobSpec& spec, const std::string& request_id) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::SubmitJobRequest request;
   *request.mutable_spec() = spec;
   request.set_request_id(request_id);
-  v1::Job response;
-  if (grpc::Status st = stub_->SubmitJob(&context, request, &response); !st.ok()) {
-    return FromGrpcStatus(st);
-  }
-  return response;
+  return Call(&v1::CrIrl::Stub::SubmitJob, request);
 }
 
 absl::StatusOr<v1::Job> Client::GetJob(const std::string& job_id) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::GetJobRequest request;
   request.set_job_id(job_id);
-  v1::Job response;
-  if (grpc::Status st = stub_->GetJob(&context, request, &response); !st.ok()) {
-    return FromGrpcStatus(st);
-  }
-  return response;
+  return Call(&v1::CrIrl::Stub::GetJob, request);
 }
 
 absl::StatusOr<v1::ListJobsResponse> Client::ListJobs(const ListJobsQuery& query) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::ListJobsRequest request;
   request.set_state(query.state);
   request.set_dataset_id(query.dataset_id);
   request.set_page_size(query.page_size);
   request.set_page_token(query.page_token);
-  v1::ListJobsResponse response;
-  if (grpc::Status st = stub_->ListJobs(&context, request, &response); !st.ok()) {
-    return FromGrpcStatus(st);
-  }
-  return response;
+  return Call(&v1::CrIrl::Stub::ListJobs, request);
 }
 
 absl::StatusOr<v1::Job> Client::Cancel(const std::string& job_id) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::CancelJobRequest request;
   request.set_job_id(job_id);
-  v1::Job response;
-  if (grpc::Status st = stub_->CancelJob(&context, request, &response); !st.ok()) {
-    return FromGrpcStatus(st);
-  }
-  return response;
+  return Call(&v1::CrIrl::Stub::CancelJob, request);
 }
 
 absl::Status Client::Delete(const std::string& job_id) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
   v1::DeleteJobRequest request;
   request.set_job_id(job_id);
-  v1::DeleteJobResponse response;
-  return FromGrpcStatus(stub_->DeleteJob(&context, request, &response));
+  return Call(&v1::CrIrl::Stub::DeleteJob, request).status();
 }
 
 absl::Status Client::Watch(const std::string& job_id,
@@ -456,14 +427,11 @@ absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
 }
 
 absl::StatusOr<Vector> Client::Evaluate(const v1::EvaluateRewardRequest& request) {
-  grpc::ClientContext context;
-  SetDeadline(&context, options_.timeout);
-  v1::EvaluateRewardResponse response;
-  if (grpc::Status st = stub_->EvaluateReward(&context, request, &response); !st.ok()) {
-    return FromGrpcStatus(st);
-  }
-  Vector rewards(response.rewards_size());
-  for (int i = 0; i < response.rewards_size(); ++i) rewards(i) = response.rewards(i);
+  absl::StatusOr<v1::EvaluateRewardResponse> response =
+      Call(&v1::CrIrl::Stub::EvaluateReward, request);
+  if (!response.ok()) return response.status();
+  Vector rewards(response->rewards_size());
+  for (int i = 0; i < response->rewards_size(); ++i) rewards(i) = response->rewards(i);
   return rewards;
 }
 

@@ -146,6 +146,13 @@ class Client {
          std::unique_ptr<v1::CrIrl::Stub> stub);
   // Sets the call's deadline (0 = none) and its authorization metadata.
   void SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const;
+  // One unary call under options_.timeout: the response, or the call's
+  // status (FromGrpcStatus).
+  template <typename Request, typename Response>
+  absl::StatusOr<Response> Call(grpc::Status (v1::CrIrl::Stub::*method)(grpc::ClientContext*,
+                                                                          const Request&,
+                                                                          Response*),
+                                const Request& request);
 
   const std::string target_;
   const ClientOptions options_;
