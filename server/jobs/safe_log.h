@@ -12,33 +12,41 @@
 
 namespace crirl::jobs {
 
+// Appends `s` to `out` with \n, \r, \t, \" and \\ escaped by name and
+// every other byte passed to `append_byte(u, out)`, which escapes what its
+// format needs (SafeForLog, JSON strings).
+template <typename AppendByte>
+void AppendEscaped(absl::string_view s, std::string* out, AppendByte append_byte) {
+  for (const char c : s) {
+    switch (c) {
+      case '\n': *out += "\\n"; break;
+      case '\r': *out += "\\r"; break;
+      case '\t': *out += "\\t"; break;
+      case '"': *out += "\\\""; break;
+      case '\\': *out += "\\\\"; break;
+      default: append_byte(static_cast<unsigned char>(c), out);
+    }
+  }
+}
+
 // The first `max_bytes` bytes of `s` with control characters, double
 // quotes, backslashes and non-ASCII bytes C-escaped (\n, \", \x1b, ...),
 // and "...(N bytes)" when cut.
 inline std::string SafeForLog(absl::string_view s, size_t max_bytes = 128) {
   const bool cut = s.size() > max_bytes;
   const absl::string_view kept = cut ? s.substr(0, max_bytes) : s;
-  static constexpr char kHex[] = "0123456789abcdef";
   std::string out;
   out.reserve(kept.size() + 8);
-  for (const char c : kept) {
-    const auto u = static_cast<unsigned char>(c);
-    switch (c) {
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      default:
-        if (u < 0x20 || u >= 0x7f) {
-          out += "\\x";
-          out.push_back(kHex[u >> 4]);
-          out.push_back(kHex[u & 0xf]);
-        } else {
-          out.push_back(c);
-        }
+  AppendEscaped(kept, &out, [](unsigned char u, std::string* dest) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    if (u < 0x20 || u >= 0x7f) {
+      *dest += "\\x";
+      dest->push_back(kHex[u >> 4]);
+      dest->push_back(kHex[u & 0xf]);
+    } else {
+      dest->push_back(static_cast<char>(u));
     }
-  }
+  });
   if (cut) absl::StrAppend(&out, "...(", s.size(), " bytes)");
   return out;
 }

@@ -7,6 +7,8 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "server/jobs/safe_log.h"
+
 namespace crirl::service {
 namespace {
 
@@ -27,24 +29,15 @@ class JsonMessageFlag final : public spdlog::custom_flag_formatter {
 std::string JsonEscape(const std::string& s) {
   std::string out;
   out.reserve(s.size() + 8);
-  for (const char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (u < 0x20 || u == 0x7f) {
-          char buf[8];
-          std::snprintf(buf, sizeof(buf), "\\u%04x", u);
-          out += buf;
-        } else {
-          out += c;
-        }
+  jobs::AppendEscaped(s, &out, [](unsigned char u, std::string* dest) {
+    if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", u);
+      *dest += buf;
+    } else {
+      dest->push_back(static_cast<char>(u));
     }
-  }
+  });
   return out;
 }
 
