@@ -38,16 +38,7 @@ SolverPath ResolveSolverPath(SolverPath requested, Criterion criterion) {
 }
 
 absl::Status CrIrlOptions::Validate() const {
-  if (!(eps >= 0.0 && eps < 1.0)) {
-    return absl::InvalidArgumentError(absl::StrCat("eps: ", eps, " is outside [0, 1)"));
-  }
-  if (theta.has_value() && !theta->allFinite()) {
-    return absl::InvalidArgumentError("theta: contains NaN or infinite values");
-  }
-  if (max_cached_hessian_doubles < 0) {
-    return absl::InvalidArgumentError("max_cached_hessian_doubles: must be >= 0");
-  }
-  CRIRL_RETURN_IF_ERROR(bc.Validate());
+  CRIRL_RETURN_IF_ERROR(ValidateExpertOptions(*this));
   CRIRL_RETURN_IF_ERROR(eco_q.Validate());
   CRIRL_RETURN_IF_ERROR(eco_r.Validate());
   CRIRL_RETURN_IF_ERROR(selection.Validate());
@@ -67,31 +58,22 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   Stopwatch clock;
   CRIRL_RETURN_IF_ERROR(ValidateDataset(dataset));
   CRIRL_RETURN_IF_ERROR(options.Validate());
-  const int32_t num_states = dataset.EffectiveNumStates();
-  const int32_t num_actions = dataset.EffectiveNumActions();
   CrIrlResult result;
   CrIrlSummary& sum = result.summary;
   // Steps 0-2 (4.2, 4.3.1): the expert's policy, D, occupancy, scores.
-  CRIRL_ASSIGN_OR_RETURN(ExpertData data,
-                         PrepareExpertData(dataset, state_features, options.eps, options.theta,
-                                           options.bc, options.occupancy, progress, &clock,
-                                           &sum.seconds));
+  CRIRL_ASSIGN_OR_RETURN(ExpertData data, PrepareExpertData(dataset, state_features, options,
+                                                            progress, &clock, &sum.seconds));
   const BoltzmannPolicy& policy = data.expert.policy;
   const VisitedPairs& pairs = data.pairs;
   const Matrix& pi = data.pi;
   const Vector& delta = data.delta;
   const ScoreMatrix& scores = data.scores;
-  sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
+  SummarizeExpertData(dataset, data, &sum);
   sum.num_steps = dataset.NumSteps();
-  sum.num_states = num_states;
-  sum.num_actions = num_actions;
   sum.eps = options.eps;
-  sum.num_params = policy.num_params();
   sum.occupancy = options.occupancy;
   result.theta = data.expert.theta;
   sum.theta_given = options.theta.has_value();
-  sum.bc = data.expert.bc;
-  sum.num_pairs = pairs.size();
   sum.num_visited_states = static_cast<int32_t>(pairs.states().size());
   sum.num_fully_visited_states = data.num_fully_visited_states;
   sum.num_active_params = static_cast<int32_t>(scores.active_params.size());
@@ -185,15 +167,8 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
   sum.seconds["diagnostics"] = clock.Lap();
 
   // Step 9: completion.
-  PairIds(pairs, &result.pair_state, &result.pair_action);
-  if (dataset.num_states > 0 && dataset.num_actions > 0) {
-    CompletionSummary cs;
-    CRIRL_ASSIGN_OR_RETURN(Matrix table,
-                           CompleteReward(pairs, result.reward, dataset.num_states,
-                                          dataset.num_actions, options.completion, &cs));
-    result.table = std::move(table);
-    sum.completion = cs;
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CompleteResult(pairs, dataset, options.completion, &result, &sum.completion));
   sum.seconds["completion"] = clock.Lap();
   sum.seconds["total"] = clock.Total();
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));

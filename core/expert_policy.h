@@ -10,13 +10,17 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/str_cat.h"
 #include "core/behavioral_cloning.h"
 #include "core/boltzmann_policy.h"
 #include "core/policy_hessian.h"
 #include "core/progress.h"
+#include "core/reward_completion.h"
 #include "core/trajectory.h"
 #include "core/types.h"
 #include "core/visited_pairs.h"
@@ -86,6 +90,66 @@ absl::StatusOr<ExpertData> PrepareExpertData(const FiniteDataset& dataset,
 // The ids of D's pairs in order (for results that list the visited rewards).
 void PairIds(const VisitedPairs& pairs, std::vector<int32_t>* states,
              std::vector<int32_t>* actions);
+
+// What the finite solvers (CrIrlOptions, PvfSolveOptions and their results)
+// share, written once:
+
+// Checks, in this order: eps in [0, 1), theta finite, max_cached_hessian_doubles
+// >= 0, bc. InvalidArgument naming the field.
+template <typename Options>
+absl::Status ValidateExpertOptions(const Options& options) {
+  if (!(options.eps >= 0.0 && options.eps < 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat("eps: ", options.eps, " is outside [0, 1)"));
+  }
+  if (options.theta.has_value() && !options.theta->allFinite()) {
+    return absl::InvalidArgumentError("theta: contains NaN or infinite values");
+  }
+  if (options.max_cached_hessian_doubles < 0) {
+    return absl::InvalidArgumentError("max_cached_hessian_doubles: must be >= 0");
+  }
+  return options.bc.Validate();
+}
+
+// PrepareExpertData with the eps, theta, bc and occupancy of `options`.
+template <typename Options>
+absl::StatusOr<ExpertData> PrepareExpertData(const FiniteDataset& dataset,
+                                             const Matrix* state_features, const Options& options,
+                                             const ProgressCallback& progress, Stopwatch* clock,
+                                             std::map<std::string, double>* seconds) {
+  return PrepareExpertData(dataset, state_features, options.eps, options.theta, options.bc,
+                           options.occupancy, progress, clock, seconds);
+}
+
+// The sizes and expert fit of `data` into a solver summary: episodes,
+// effective states and actions, parameters, BC, |D|.
+template <typename Summary>
+void SummarizeExpertData(const FiniteDataset& dataset, const ExpertData& data, Summary* sum) {
+  sum->num_episodes = static_cast<int32_t>(dataset.episodes.size());
+  sum->num_states = dataset.EffectiveNumStates();
+  sum->num_actions = dataset.EffectiveNumActions();
+  sum->num_params = data.expert.policy.num_params();
+  sum->bc = data.expert.bc;
+  sum->num_pairs = data.pairs.size();
+}
+
+// Alg. 4.1 step 9 into a solver result: the ids of D and, when the dataset
+// gives both num_states and num_actions, `result->reward` completed to the
+// |S| x |A| table (CompleteReward), its summary into `*completion`.
+template <typename Result>
+absl::Status CompleteResult(const VisitedPairs& pairs, const FiniteDataset& dataset,
+                            const CompletionOptions& options, Result* result,
+                            std::optional<CompletionSummary>* completion) {
+  PairIds(pairs, &result->pair_state, &result->pair_action);
+  if (dataset.num_states > 0 && dataset.num_actions > 0) {
+    CompletionSummary cs;
+    absl::StatusOr<Matrix> table = CompleteReward(pairs, result->reward, dataset.num_states,
+                                                  dataset.num_actions, options, &cs);
+    if (!table.ok()) return table.status();
+    result->table = std::move(*table);
+    *completion = cs;
+  }
+  return absl::OkStatus();
+}
 
 }  // namespace crirl
 

@@ -148,16 +148,7 @@ absl::StatusOr<Matrix> PvfPairFeatures(const VisitedPairs& pairs, const StatePvf
 }
 
 absl::Status PvfSolveOptions::Validate() const {
-  if (!(eps >= 0.0 && eps < 1.0)) {
-    return absl::InvalidArgumentError(absl::StrCat("eps: ", eps, " is outside [0, 1)"));
-  }
-  if (theta.has_value() && !theta->allFinite()) {
-    return absl::InvalidArgumentError("theta: contains NaN or infinite values");
-  }
-  if (max_cached_hessian_doubles < 0) {
-    return absl::InvalidArgumentError("max_cached_hessian_doubles: must be >= 0");
-  }
-  CRIRL_RETURN_IF_ERROR(bc.Validate());
+  CRIRL_RETURN_IF_ERROR(ValidateExpertOptions(*this));
   CRIRL_RETURN_IF_ERROR(pvf.Validate());
   CRIRL_RETURN_IF_ERROR(eco_q.Validate());
   return selection.Validate();
@@ -170,24 +161,15 @@ absl::StatusOr<PvfSolveResult> SolvePvf(const FiniteDataset& dataset,
   Stopwatch clock;
   CRIRL_RETURN_IF_ERROR(ValidateDataset(dataset));
   CRIRL_RETURN_IF_ERROR(options.Validate());
-  const int32_t num_states = dataset.EffectiveNumStates();
-  const int32_t num_actions = dataset.EffectiveNumActions();
   PvfSolveResult result;
   PvfSolveSummary& sum = result.summary;
-  CRIRL_ASSIGN_OR_RETURN(ExpertData data,
-                         PrepareExpertData(dataset, state_features, options.eps, options.theta,
-                                           options.bc, options.occupancy, progress, &clock,
-                                           &sum.seconds));
+  CRIRL_ASSIGN_OR_RETURN(ExpertData data, PrepareExpertData(dataset, state_features, options,
+                                                            progress, &clock, &sum.seconds));
   const BoltzmannPolicy& policy = data.expert.policy;
   const VisitedPairs& pairs = data.pairs;
   const ScoreMatrix& scores = data.scores;
-  sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
-  sum.num_states = num_states;
-  sum.num_actions = num_actions;
-  sum.num_params = policy.num_params();
+  SummarizeExpertData(dataset, data, &sum);
   result.theta = data.expert.theta;
-  sum.bc = data.expert.bc;
-  sum.num_pairs = pairs.size();
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"pvf", 0.2, ""}));
   CRIRL_ASSIGN_OR_RETURN(StatePvf pvf, ComputeStatePvf(dataset, options.pvf));
@@ -196,7 +178,7 @@ absl::StatusOr<PvfSolveResult> SolvePvf(const FiniteDataset& dataset,
   sum.graph_components = pvf.num_components;
   sum.pvf_eigenvalues = pvf.eigenvalues;
   CRIRL_ASSIGN_OR_RETURN(Matrix features,
-                         PvfPairFeatures(pairs, pvf, num_actions, options.pvf));
+                         PvfPairFeatures(pairs, pvf, sum.num_actions, options.pvf));
   sum.pvf_dimension = static_cast<int32_t>(features.cols());
   sum.seconds["pvf"] = clock.Lap();
 
@@ -238,15 +220,8 @@ absl::StatusOr<PvfSolveResult> SolvePvf(const FiniteDataset& dataset,
   sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
   sum.seconds["select"] = clock.Lap();
 
-  PairIds(pairs, &result.pair_state, &result.pair_action);
-  if (dataset.num_states > 0 && dataset.num_actions > 0) {
-    CompletionSummary cs;
-    CRIRL_ASSIGN_OR_RETURN(Matrix table,
-                           CompleteReward(pairs, result.reward, dataset.num_states,
-                                          dataset.num_actions, options.completion, &cs));
-    result.table = std::move(table);
-    sum.completion = cs;
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CompleteResult(pairs, dataset, options.completion, &result, &sum.completion));
   result.features = std::move(features);
   sum.seconds["completion"] = clock.Lap();
   sum.seconds["total"] = clock.Total();
