@@ -7,6 +7,7 @@
 #define CRIRL_CLIENT_CLI_COMMAND_GROUP_H_
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -36,6 +37,14 @@ class CommandGroup {
  private:
   std::vector<std::pair<CLI::App*, std::function<int()>>> runs_;
 };
+
+// The registrars of the groups that export nothing else, each documented at
+// the top of its .cc (eval.h and plot.h declare theirs beside their other
+// functions). Each registers its subcommands on `app` (which must outlive
+// the group).
+std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app);        // data.cc
+std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app);  // experiment.cc
+std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app);      // remote.cc
 
 }  // namespace crirl::cli
 

@@ -1,4 +1,18 @@
-#include "client/cli/data.h"
+// Data and store management subcommands of `crirl`:
+//
+//   convert IN OUT [--format F] [--to F] [--column FIELD=NAME]... [--kind K]
+//                  [--num-states N] [--num-actions N] [--gamma G]
+//        any trajectory format -> any (csv, tsv, hdf5 = Minari layout,
+//        npz = imitation layout, jsonl), by OUT's extension or --to
+//   datasets list [--json]          every stored dataset (all pages)
+//   datasets show ID [--json]
+//   datasets delete ID
+//   jobs delete ID
+//
+// The remote ones take --server and --timeout like remote.cc's. Tabular
+// output starts with a header line; --json prints the wire messages as JSON
+// (proto3 JSON mapping).
+#include "client/cli/command_group.h"
 
 #include <chrono>
 #include <cmath>

@@ -1,4 +1,11 @@
-#include "client/cli/experiment.h"
+// `crirl experiment <taxi|lqg|car> [--quick] [--runs N] [--seed S] --out DIR`:
+// the thesis chapter-5 experiments (core/experiments/experiments.h). Writes into
+// DIR, per figure, <id>.csv (series,x,mean,ci_low,ci_high) and <id>.svg;
+// per table, <id>.csv; plus report.md (every table, our numbers next to the
+// thesis's, the thesis's claim for each figure, the settings) and
+// checks.json (the named scalar outcomes the integration test asserts).
+// --quick: few runs/iterations (about a minute each on a 2-core machine).
+#include "client/cli/command_group.h"
 #include "client/cli/exit_codes.h"
 
 #include <cmath>

@@ -2,12 +2,12 @@
 // trajectory header, continuous data: continuous.h), the expert generators
 // (`taxi generate`; `lqg generate`, `car generate` of continuous.h), local
 // evaluation of a continuous reward model (`reward eval-model`,
-// continuous.h) and the remote subcommands of remote.h
+// continuous.h) and the remote subcommands of remote.cc
 // (`upload`, `submit`, `status`, `watch`, `result`, `list`, `cancel`,
 // `reward eval`, `run`) that talk to a crirl_server, the forward-RL reward
 // evaluator `eval` (eval.h; also built as `crirl-eval`, this program with
 // `eval` implied: CRIRL_IMPLIED_SUBCOMMAND) and the thesis experiments
-// `experiment` (experiment.h). Exit codes: client/cli/exit_codes.h
+// `experiment` (experiment.cc). Exit codes: client/cli/exit_codes.h
 // (docs/file-formats.md).
 //   0 success, 2 usage error, 3 invalid input (bad file, bad value; remote:
 //   INVALID_ARGUMENT, NOT_FOUND, OUT_OF_RANGE, ALREADY_EXISTS),
@@ -26,13 +26,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/cli/continuous.h"
-#include "client/cli/data.h"
+#include "client/cli/command_group.h"
 #include "client/cli/plot.h"
 #include "client/cli/trajectory_input.h"
 #include "client/cli/eval.h"
 #include "client/cli/exit_codes.h"
-#include "client/cli/experiment.h"
-#include "client/cli/remote.h"
 #include "core/formats/csv.h"
 #include "core/formats/result_json.h"
 #include "core/crirl.h"
