@@ -226,6 +226,20 @@ void ClientOptions::FromEnvironment() {
 
 namespace {
 
+// A request naming one dataset, or one job.
+template <typename Request>
+Request ForDataset(const std::string& dataset_id) {
+  Request request;
+  request.set_dataset_id(dataset_id);
+  return request;
+}
+template <typename Request>
+Request ForJob(const std::string& job_id) {
+  Request request;
+  request.set_job_id(job_id);
+  return request;
+}
+
 convert::UploadHeaderOptions HeaderOptions(const UploadOptions& options) {
   convert::UploadHeaderOptions h;
   h.features = options.features;
@@ -268,9 +282,7 @@ absl::StatusOr<UploadResult> Client::UploadContinuous(const ContinuousDataset& d
 }
 
 absl::StatusOr<v1::DatasetInfo> Client::GetDataset(const std::string& dataset_id) {
-  v1::GetDatasetRequest request;
-  request.set_dataset_id(dataset_id);
-  return Call(&v1::CrIrl::Stub::GetDataset, request);
+  return Call(&v1::CrIrl::Stub::GetDataset, ForDataset<v1::GetDatasetRequest>(dataset_id));
 }
 
 absl::StatusOr<v1::ListDatasetsResponse> Client::ListDatasets(int32_t page_size,
@@ -282,9 +294,8 @@ absl::StatusOr<v1::ListDatasetsResponse> Client::ListDatasets(int32_t page_size,
 }
 
 absl::Status Client::DeleteDataset(const std::string& dataset_id) {
-  v1::DeleteDatasetRequest request;
-  request.set_dataset_id(dataset_id);
-  return Call(&v1::CrIrl::Stub::DeleteDataset, request).status();
+  return Call(&v1::CrIrl::Stub::DeleteDataset, ForDataset<v1::DeleteDatasetRequest>(dataset_id))
+      .status();
 }
 
 absl::StatusOr<v1::Job> Client::Submit(const v1::JobSpec& spec, const std::string& request_id) {
@@ -295,9 +306,7 @@ absl::StatusOr<v1::Job> Client::Submit(const v1::JobSpec& spec, const std::strin
 }
 
 absl::StatusOr<v1::Job> Client::GetJob(const std::string& job_id) {
-  v1::GetJobRequest request;
-  request.set_job_id(job_id);
-  return Call(&v1::CrIrl::Stub::GetJob, request);
+  return Call(&v1::CrIrl::Stub::GetJob, ForJob<v1::GetJobRequest>(job_id));
 }
 
 absl::StatusOr<v1::ListJobsResponse> Client::ListJobs(const ListJobsQuery& query) {
@@ -310,15 +319,11 @@ absl::StatusOr<v1::ListJobsResponse> Client::ListJobs(const ListJobsQuery& query
 }
 
 absl::StatusOr<v1::Job> Client::Cancel(const std::string& job_id) {
-  v1::CancelJobRequest request;
-  request.set_job_id(job_id);
-  return Call(&v1::CrIrl::Stub::CancelJob, request);
+  return Call(&v1::CrIrl::Stub::CancelJob, ForJob<v1::CancelJobRequest>(job_id));
 }
 
 absl::Status Client::Delete(const std::string& job_id) {
-  v1::DeleteJobRequest request;
-  request.set_job_id(job_id);
-  return Call(&v1::CrIrl::Stub::DeleteJob, request).status();
+  return Call(&v1::CrIrl::Stub::DeleteJob, ForJob<v1::DeleteJobRequest>(job_id)).status();
 }
 
 absl::Status Client::Watch(const std::string& job_id,
