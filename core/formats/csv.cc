@@ -112,7 +112,9 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     const int64_t line = reader.line_number();
     SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header));
-    auto error_at = [&](int col, std::string_view what) { return grouper.ErrorAt(line, col, what); };
+    auto error_at = [&](int col, std::string_view what) {
+      return grouper.ErrorAt(line, col, what);
+    };
 
     EpisodeKey key;
     CRIRL_RETURN_IF_ERROR(grouper.ParseIdAndT(line, fields, &key));

@@ -256,19 +256,27 @@ class ChunkedWriter {
 // ---------------------------------------------------------------------------
 // Files.
 
+// Opens `file` on `path` in `mode`; NotFound "cannot open <path><purpose>:
+// <the OS's reason>" when it cannot.
+template <typename FileStream>
+absl::Status OpenStream(const std::string& path, std::ios::openmode mode,
+                        std::string_view purpose, FileStream* file) {
+  errno = 0;
+  file->open(path, mode);
+  if (!file->is_open()) {
+    const int saved = errno;
+    return absl::NotFoundError(absl::StrCat("cannot open ", path, Av(purpose), ": ",
+                                            saved != 0 ? std::strerror(saved) : "failed"));
+  }
+  return absl::OkStatus();
+}
+
 inline absl::Status OpenForReading(const std::string& path, std::ifstream* file) {
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) {
     return absl::NotFoundError(absl::StrCat("cannot open ", path, ": it is a directory"));
   }
-  errno = 0;
-  file->open(path, std::ios::in | std::ios::binary);
-  if (!file->is_open()) {
-    const int saved = errno;
-    return absl::NotFoundError(absl::StrCat("cannot open ", path, ": ",
-                                            saved != 0 ? std::strerror(saved) : "failed"));
-  }
-  return absl::OkStatus();
+  return OpenStream(path, std::ios::in | std::ios::binary, "", file);
 }
 
 // The file form of a stream reader: opens `path` (OpenForReading) and
@@ -287,15 +295,16 @@ inline absl::Status PrefixSource(std::string_view source, const absl::Status& st
   return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
 }
 
+// Opens `path` for writing (truncated, binary); NotFound with the OS's
+// reason when it cannot.
+inline absl::Status OpenForWriting(const std::string& path, std::ofstream* file) {
+  return OpenStream(path, std::ios::out | std::ios::binary | std::ios::trunc, " for writing", file);
+}
+
 template <typename WriteFn>
 absl::Status WriteFile(const std::string& path, WriteFn write) {
-  errno = 0;
-  std::ofstream file(path, std::ios::out | std::ios::binary | std::ios::trunc);
-  if (!file.is_open()) {
-    const int saved = errno;
-    return absl::NotFoundError(absl::StrCat("cannot open ", path, " for writing: ",
-                                            saved != 0 ? std::strerror(saved) : "failed"));
-  }
+  std::ofstream file;
+  if (absl::Status st = OpenForWriting(path, &file); !st.ok()) return st;
   absl::Status status = write(file);
   if (!status.ok()) {
     if (status.code() == absl::StatusCode::kInternal) {

@@ -1,11 +1,10 @@
 #include "core/formats/json_values.h"
 
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <fstream>
 
 #include "absl/strings/str_cat.h"
+#include "core/formats/csv_lexer.h"
 
 namespace crirl::io {
 
@@ -24,13 +23,8 @@ nlohmann::json MatrixToJson(const Matrix& m) {
 }
 
 absl::Status WriteJsonFile(const nlohmann::json& json, const std::string& path) {
-  errno = 0;
-  std::ofstream out(path, std::ios::out | std::ios::binary | std::ios::trunc);
-  if (!out.is_open()) {
-    const int saved = errno;
-    return absl::NotFoundError(absl::StrCat("cannot open ", path, " for writing: ",
-                                            saved != 0 ? std::strerror(saved) : "failed"));
-  }
+  std::ofstream out;
+  if (absl::Status st = csv_internal::OpenForWriting(path, &out); !st.ok()) return st;
   out << json.dump(2) << "\n";
   out.close();
   if (out.fail()) return absl::InternalError(absl::StrCat("writing ", path, " failed"));
