@@ -6,30 +6,20 @@
 #include <Eigen/Eigenvalues>
 
 #include "absl/strings/str_cat.h"
+#include "core/enum_names.h"
 #include "core/expert_policy.h"
 #include "core/policy_hessian.h"
 #include "core/status_macros.h"
 
 namespace crirl {
 
-std::string_view SolverPathName(SolverPath path) {
-  switch (path) {
-    case SolverPath::kReduced:
-      return "reduced";
-    case SolverPath::kDense:
-      return "dense";
-    case SolverPath::kAuto:
-      break;
-  }
-  return "auto";
-}
+constexpr EnumName<SolverPath> kSolverPaths[] = {
+    {SolverPath::kAuto, "auto"}, {SolverPath::kReduced, "reduced"}, {SolverPath::kDense, "dense"}};
+
+std::string_view SolverPathName(SolverPath path) { return NameIn(kSolverPaths, path, "auto"); }
 
 absl::StatusOr<SolverPath> ParseSolverPath(std::string_view name) {
-  if (name == "auto") return SolverPath::kAuto;
-  if (name == "reduced") return SolverPath::kReduced;
-  if (name == "dense") return SolverPath::kDense;
-  return absl::InvalidArgumentError(absl::StrCat(
-      "solver: unknown solver path '", std::string(name), "' (expected auto, reduced or dense)"));
+  return ParseIn(kSolverPaths, name, "solver: unknown solver path ", '\'');
 }
 
 SolverPath ResolveSolverPath(SolverPath requested, Criterion criterion) {

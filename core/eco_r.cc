@@ -8,18 +8,17 @@
 #include <Eigen/SVD>
 
 #include "absl/strings/str_cat.h"
+#include "core/enum_names.h"
 
 namespace crirl {
 
-std::string_view EcoRModeName(EcoRMode mode) {
-  return mode == EcoRMode::kModelBased ? "model-based" : "model-free";
-}
+constexpr EnumName<EcoRMode> kEcoRModes[] = {{EcoRMode::kModelFree, "model-free"},
+                                             {EcoRMode::kModelBased, "model-based"}};
+
+std::string_view EcoRModeName(EcoRMode mode) { return NameIn(kEcoRModes, mode, "model-free"); }
 
 absl::StatusOr<EcoRMode> ParseEcoRMode(std::string_view name) {
-  if (name == "model-free") return EcoRMode::kModelFree;
-  if (name == "model-based") return EcoRMode::kModelBased;
-  return absl::InvalidArgumentError(
-      absl::StrCat("eco_r.mode: unknown mode '", std::string(name), "' (expected model-free or model-based)"));
+  return ParseIn(kEcoRModes, name, "eco_r.mode: unknown mode ", '\'');
 }
 
 absl::Status EcoROptions::Validate() const {

@@ -7,18 +7,20 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/enum_names.h"
 
 namespace crirl {
 
+constexpr EnumName<OccupancyEstimator> kOccupancyEstimators[] = {
+    {OccupancyEstimator::kStateTimesPolicy, "state-times-policy"},
+    {OccupancyEstimator::kMonteCarlo, "monte-carlo"}};
+
 std::string_view OccupancyEstimatorName(OccupancyEstimator e) {
-  return e == OccupancyEstimator::kMonteCarlo ? "monte-carlo" : "state-times-policy";
+  return NameIn(kOccupancyEstimators, e, "state-times-policy");
 }
 
 absl::StatusOr<OccupancyEstimator> ParseOccupancyEstimator(std::string_view name) {
-  if (name == "state-times-policy") return OccupancyEstimator::kStateTimesPolicy;
-  if (name == "monte-carlo") return OccupancyEstimator::kMonteCarlo;
-  return absl::InvalidArgumentError(absl::StrCat(
-      "occupancy: unknown estimator '", std::string(name), "' (expected state-times-policy or monte-carlo)"));
+  return ParseIn(kOccupancyEstimators, name, "occupancy: unknown estimator ", '\'');
 }
 
 VisitedPairs VisitedPairs::FromDataset(const FiniteDataset& dataset) {

@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/boltzmann_policy.h"
 #include "core/eco_r.h"
+#include "core/enum_names.h"
 #include "core/expert_policy.h"
 #include "core/policy_hessian.h"
 #include "core/status_macros.h"
@@ -26,12 +27,11 @@ int32_t Find(std::vector<int32_t>& parent, int32_t i) {
 }  // namespace
 
 std::string_view PvfStationarityName(PvfStationarity s) {
-  switch (s) {
-    case PvfStationarity::kNone: return "none";
-    case PvfStationarity::kProjectScores: return "project";
-    case PvfStationarity::kShapedEcoQ: return "shaped";
-  }
-  return "shaped";
+  static constexpr EnumName<PvfStationarity> kNames[] = {
+      {PvfStationarity::kNone, "none"},
+      {PvfStationarity::kProjectScores, "project"},
+      {PvfStationarity::kShapedEcoQ, "shaped"}};
+  return NameIn(kNames, s, "shaped");
 }
 
 absl::Status PvfOptions::Validate() const {

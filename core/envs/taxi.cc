@@ -4,6 +4,7 @@
 #include <cstddef>
 
 #include "absl/strings/str_cat.h"
+#include "core/enum_names.h"
 
 namespace crirl::taxi {
 namespace {
@@ -180,16 +181,13 @@ Matrix AdditiveFeatures() {
   return features;
 }
 
-std::string_view FeatureSetName(FeatureSet set) {
-  return set == FeatureSet::kAdditive ? "additive" : "thesis";
-}
+constexpr EnumName<FeatureSet> kFeatureSets[] = {{FeatureSet::kThesis, "thesis"},
+                                                 {FeatureSet::kAdditive, "additive"}};
+
+std::string_view FeatureSetName(FeatureSet set) { return NameIn(kFeatureSets, set, "thesis"); }
 
 absl::StatusOr<FeatureSet> ParseFeatureSet(std::string_view name) {
-  for (FeatureSet set : {FeatureSet::kThesis, FeatureSet::kAdditive}) {
-    if (name == FeatureSetName(set)) return set;
-  }
-  return absl::InvalidArgumentError(absl::StrCat("features: unknown encoding \"", std::string(name),
-                                                 "\" (expected thesis or additive)"));
+  return ParseIn(kFeatureSets, name, "features: unknown encoding ", '"');
 }
 
 Matrix Features(FeatureSet set) {

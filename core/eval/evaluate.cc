@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/boltzmann_policy.h"
+#include "core/enum_names.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "core/eval/finite_policy_gradient.h"
@@ -125,22 +126,17 @@ std::optional<double> EvaluationResult::Reference(std::string_view name) const {
   return std::nullopt;
 }
 
+constexpr EnumName<FiniteLearner> kFiniteLearners[] = {
+    {FiniteLearner::kReinforce, "reinforce"},
+    {FiniteLearner::kGpomdp, "gpomdp"},
+    {FiniteLearner::kValueIteration, "value-iteration"}};
+
 std::string_view FiniteLearnerName(FiniteLearner learner) {
-  switch (learner) {
-    case FiniteLearner::kReinforce: return "reinforce";
-    case FiniteLearner::kGpomdp: return "gpomdp";
-    case FiniteLearner::kValueIteration: return "value-iteration";
-  }
-  return "?";
+  return NameIn(kFiniteLearners, learner, "?");
 }
 
 absl::StatusOr<FiniteLearner> ParseFiniteLearner(std::string_view name) {
-  for (FiniteLearner l :
-       {FiniteLearner::kReinforce, FiniteLearner::kGpomdp, FiniteLearner::kValueIteration}) {
-    if (name == FiniteLearnerName(l)) return l;
-  }
-  return absl::InvalidArgumentError(absl::StrCat(
-      "learner: unknown \"", std::string(name), "\" (expected reinforce, gpomdp or value-iteration)"));
+  return ParseIn(kFiniteLearners, name, "learner: unknown ", '"');
 }
 
 absl::Status TaxiEvaluationOptions::Validate() const {
