@@ -19,6 +19,7 @@
 #include "crirl/v1/crirl.pb.h"
 #include "tests/integration/raw_call.h"
 #include "tests/integration/service_harness.h"
+#include "tests/support/dataset_headers.h"
 
 namespace crirl {
 namespace {
@@ -66,9 +67,7 @@ std::vector<Method> Methods() {
   v1::ListDatasetsRequest list_datasets;
   list_datasets.set_page_size(2);
   v1::UploadDatasetRequest header;
-  header.mutable_header()->mutable_finite()->set_num_states(4);
-  header.mutable_header()->mutable_finite()->set_num_actions(2);
-  header.mutable_header()->set_gamma(0.9);
+  *header.mutable_header() = testutil::FiniteHeader(4, 2);
   return {
       {"/crirl.v1.CrIrl/UploadDataset", Kind::kClientStream, header.SerializeAsString()},
       {"/crirl.v1.CrIrl/GetDataset", Kind::kUnary, get_dataset.SerializeAsString()},

@@ -15,6 +15,7 @@
 #include "server/jobs/sqlite_job_store.h"
 #include "tests/integration/raw_call.h"
 #include "tests/integration/service_harness.h"
+#include "tests/support/dataset_headers.h"
 
 namespace crirl {
 namespace {
@@ -58,9 +59,7 @@ std::string Serialized(const google::protobuf::Message& m) { return m.SerializeA
 
 v1::UploadDatasetRequest SmallHeader() {
   v1::UploadDatasetRequest r;
-  r.mutable_header()->mutable_finite()->set_num_states(6);
-  r.mutable_header()->mutable_finite()->set_num_actions(2);
-  r.mutable_header()->set_gamma(0.9);
+  *r.mutable_header() = testutil::FiniteHeader(6, 2);
   return r;
 }
 

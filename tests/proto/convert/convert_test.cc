@@ -25,6 +25,7 @@
 #include "core/finite_mdp.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/dataset_headers.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/taxi_fixture.h"
 
@@ -44,20 +45,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // ------------------------------------------------------------ fixtures
 
 v1::DatasetHeader SmallFiniteHeader() {
-  v1::DatasetHeader h;
-  h.mutable_finite()->set_num_states(4);
-  h.mutable_finite()->set_num_actions(2);
-  h.set_gamma(0.9);
+  v1::DatasetHeader h = testutil::FiniteHeader(4, 2);
   h.set_horizon(10);
   return h;
 }
 
 v1::DatasetHeader SmallContinuousHeader() {
-  v1::DatasetHeader h;
-  h.mutable_continuous()->set_state_dim(2);
-  h.mutable_continuous()->set_action_dim(1);
-  h.set_gamma(0.95);
-  return h;
+  return testutil::ContinuousHeader(2, 1, 0.95);
 }
 
 v1::FiniteStep* AddStep(v1::StepChunk* chunk, int64_t episode, int32_t t, int32_t state,
@@ -217,22 +211,26 @@ TEST(ValidateHeader, MissingDomain) {
   ExpectInvalid(ValidateHeader(h), "header.domain");
 }
 
-TEST(ValidateHeader, FiniteSizesMustBePositive) {
-  v1::DatasetHeader h = SmallFiniteHeader();
-  h.mutable_finite()->set_num_states(0);
-  ExpectInvalid(ValidateHeader(h), "header.finite.num_states");
-  h = SmallFiniteHeader();
-  h.mutable_finite()->set_num_actions(-2);
-  ExpectInvalid(ValidateHeader(h), "header.finite.num_actions");
-}
-
-TEST(ValidateHeader, ContinuousDimsMustBePositive) {
-  v1::DatasetHeader h = SmallContinuousHeader();
-  h.mutable_continuous()->set_state_dim(0);
-  ExpectInvalid(ValidateHeader(h), "header.continuous.state_dim");
-  h = SmallContinuousHeader();
-  h.mutable_continuous()->set_action_dim(0);
-  ExpectInvalid(ValidateHeader(h), "header.continuous.action_dim");
+TEST(ValidateHeader, SizesAndDimsMustBePositive) {
+  const struct {
+    v1::DatasetHeader valid;
+    const char* field;
+    void (*breaks)(v1::DatasetHeader&);
+  } cases[] = {
+      {SmallFiniteHeader(), "header.finite.num_states",
+       [](v1::DatasetHeader& h) { h.mutable_finite()->set_num_states(0); }},
+      {SmallFiniteHeader(), "header.finite.num_actions",
+       [](v1::DatasetHeader& h) { h.mutable_finite()->set_num_actions(-2); }},
+      {SmallContinuousHeader(), "header.continuous.state_dim",
+       [](v1::DatasetHeader& h) { h.mutable_continuous()->set_state_dim(0); }},
+      {SmallContinuousHeader(), "header.continuous.action_dim",
+       [](v1::DatasetHeader& h) { h.mutable_continuous()->set_action_dim(0); }},
+  };
+  for (const auto& c : cases) {
+    v1::DatasetHeader h = c.valid;
+    c.breaks(h);
+    ExpectInvalid(ValidateHeader(h), c.field);
+  }
 }
 
 TEST(ValidateHeader, GammaOutsideUnitInterval) {

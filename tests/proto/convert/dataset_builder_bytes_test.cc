@@ -12,6 +12,7 @@
 
 #include "gtest/gtest.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/dataset_headers.h"
 #include "tests/support/taxi_fixture.h"
 
 namespace crirl::convert {
@@ -90,10 +91,7 @@ void ExpectSameAsReference(const v1::DatasetHeader& header,
 }
 
 v1::DatasetHeader FiniteHeader() {
-  v1::DatasetHeader h;
-  h.mutable_finite()->set_num_states(5);
-  h.mutable_finite()->set_num_actions(3);
-  h.set_gamma(0.9);
+  v1::DatasetHeader h = testutil::FiniteHeader(5, 3);
   h.set_horizon(7);
   return h;
 }
@@ -137,10 +135,7 @@ TEST(DatasetBuilderBytes, RenumberedEpisodesMetadataAndIntegrityFields) {
 }
 
 TEST(DatasetBuilderBytes, ContinuousStepsAndUnknownFieldsAreKeptAsSent) {
-  v1::DatasetHeader h;
-  h.mutable_continuous()->set_state_dim(2);
-  h.mutable_continuous()->set_action_dim(1);
-  h.set_gamma(1.0);
+  const v1::DatasetHeader h = testutil::ContinuousHeader(2, 1, 1.0);
   v1::StepChunk c;
   for (int i = 0; i < 6; ++i) {
     v1::ContinuousStep* s = c.add_continuous_steps();

@@ -36,6 +36,7 @@
 #include "gtest/gtest.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/dataset_builder.h"
+#include "tests/support/dataset_headers.h"
 #include "tests/support/gated_job_store.h"
 #include "tests/support/taxi_fixture.h"
 #include "tests/support/temp_dir.h"
@@ -347,10 +348,7 @@ TEST(JobManager, SubmitValidatesTheSpecAgainstTheDataset) {
 // policy is refused at submit time naming the field.
 TEST(JobManager, ContinuousDatasetsRejectFinitePolicyOptions) {
   auto store = OpenStore(":memory:");
-  v1::DatasetHeader header;
-  header.mutable_continuous()->set_state_dim(1);
-  header.mutable_continuous()->set_action_dim(1);
-  header.set_gamma(0.9);
+  const v1::DatasetHeader header = testutil::ContinuousHeader(1, 1);
   v1::StepChunk chunk;
   v1::ContinuousStep* s = chunk.add_continuous_steps();
   s->add_state(0.5);
@@ -578,10 +576,7 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
   // One state, one action ever taken: the data admit no selectable reward,
   // and the core's FAILED_PRECONDITION is what the job reports.
   auto store = OpenStore(":memory:");
-  v1::DatasetHeader header;
-  header.mutable_finite()->set_num_states(2);
-  header.mutable_finite()->set_num_actions(2);
-  header.set_gamma(0.9);
+  const v1::DatasetHeader header = testutil::FiniteHeader(2, 2);
   v1::StepChunk chunk;
   for (int t = 0; t < 3; ++t) {
     v1::FiniteStep* s = chunk.add_finite_steps();

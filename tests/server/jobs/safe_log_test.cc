@@ -7,23 +7,13 @@
 #include <gtest/gtest.h>
 
 #include "server/jobs/job_memory.h"
+#include "tests/support/dataset_headers.h"
 
 namespace crirl::jobs {
 namespace {
 
-v1::DatasetHeader FiniteHeader(int32_t num_states, int32_t num_actions) {
-  v1::DatasetHeader header;
-  header.mutable_finite()->set_num_states(num_states);
-  header.mutable_finite()->set_num_actions(num_actions);
-  return header;
-}
-
-v1::DatasetHeader ContinuousHeader(int32_t state_dim, int32_t action_dim) {
-  v1::DatasetHeader header;
-  header.mutable_continuous()->set_state_dim(state_dim);
-  header.mutable_continuous()->set_action_dim(action_dim);
-  return header;
-}
+using testutil::ContinuousHeader;
+using testutil::FiniteHeader;
 
 // What EstimateJobMemory reads of a dataset: its header and sizes.
 v1::DatasetInfo Info(const v1::DatasetHeader& header, int64_t num_steps, int64_t num_episodes) {

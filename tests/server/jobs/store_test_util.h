@@ -10,6 +10,7 @@
 
 #include "proto/convert/content_id.h"
 #include "server/jobs/job_store.h"
+#include "tests/support/dataset_headers.h"
 #include "tests/support/taxi_fixture.h"
 
 namespace crirl::jobs::store_test {
@@ -33,9 +34,7 @@ inline const TaxiContent& Taxi() {
 inline v1::DatasetInfo SmallDataset(const std::string& id, v1::store::DatasetContent* content) {
   v1::DatasetInfo info;
   info.set_dataset_id(id);
-  info.mutable_header()->mutable_finite()->set_num_states(3);
-  info.mutable_header()->mutable_finite()->set_num_actions(2);
-  info.mutable_header()->set_gamma(0.9);
+  *info.mutable_header() = testutil::FiniteHeader(3, 2);
   info.set_num_steps(1);
   info.set_num_episodes(1);
   *content->mutable_header() = info.header();
