@@ -28,10 +28,7 @@ using ::testing::HasSubstr;
 //   Q(0, stay) = gamma V(0) = 17.1, Q(0, switch) = 19,
 //   Q(1, stay) = 2 + gamma V(1) = 20, Q(1, switch) = gamma V(0) = 17.1.
 FiniteMdp TwoStateMdp() {
-  FiniteMdp mdp;
-  mdp.num_states = 2;
-  mdp.num_actions = 2;
-  mdp.gamma = 0.9;
+  FiniteMdp mdp{.num_states = 2, .num_actions = 2, .gamma = 0.9};
   mdp.transitions = {{{0, 1.0}}, {{1, 1.0}},   // state 0: stay, switch
                      {{1, 1.0}}, {{0, 1.0}}};  // state 1: stay, switch
   mdp.reward.resize(2, 2);
@@ -51,10 +48,7 @@ FiniteMdp TwoStateMdp() {
 //   Q(0, risky) = 1 + 0.45 * 2.7 = 2.215, Q(0, safe) = 2.7,
 //   Q(1, end) = 3, Q(1, back) = 2.43, and the absorbing row is 0.
 FiniteMdp RiskyMdp(double gamma = 0.9) {
-  FiniteMdp mdp;
-  mdp.num_states = 3;
-  mdp.num_actions = 2;
-  mdp.gamma = gamma;
+  FiniteMdp mdp{.num_states = 3, .num_actions = 2, .gamma = gamma};
   mdp.transitions = {{{2, 0.5}, {0, 0.5}}, {{1, 1.0}},  // state 0
                      {{2, 1.0}}, {{0, 1.0}},            // state 1
                      {{2, 1.0}}, {{2, 1.0}}};           // absorbing
@@ -74,10 +68,7 @@ FiniteMdp RandomMdp(int32_t num_states, int32_t num_actions, double gamma,
                     uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  FiniteMdp mdp;
-  mdp.num_states = num_states;
-  mdp.num_actions = num_actions;
-  mdp.gamma = gamma;
+  FiniteMdp mdp{.num_states = num_states, .num_actions = num_actions, .gamma = gamma};
   for (int32_t i = 0; i < num_states * num_actions; ++i) {
     std::vector<std::pair<int32_t, double>> row;
     double total = 0.0;
@@ -173,10 +164,7 @@ TEST(ValueIteration, GammaOneConvergesWhenEpisodesTerminate) {
 }
 
 TEST(ValueIteration, GammaOneWithRewardingLoopFailsPrecondition) {
-  FiniteMdp mdp;
-  mdp.num_states = 1;
-  mdp.num_actions = 1;
-  mdp.gamma = 1.0;
+  FiniteMdp mdp{.num_states = 1, .num_actions = 1, .gamma = 1.0};
   mdp.transitions = {{{0, 1.0}}};
   mdp.reward = Matrix::Constant(1, 1, 1.0);
   mdp.initial = Vector::Ones(1);
@@ -575,10 +563,7 @@ TEST(SampleEpisodes, HorizonTruncatesBeforeTermination) {
 }
 
 TEST(SampleEpisodes, ActionFrequenciesMatchPolicy) {
-  FiniteMdp mdp;
-  mdp.num_states = 1;
-  mdp.num_actions = 3;
-  mdp.gamma = 0.9;
+  FiniteMdp mdp{.num_states = 1, .num_actions = 3, .gamma = 0.9};
   mdp.transitions = {{{0, 1.0}}, {{0, 1.0}}, {{0, 1.0}}};
   mdp.reward = Matrix::Zero(1, 3);
   mdp.initial = Vector::Ones(1);

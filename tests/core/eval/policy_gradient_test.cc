@@ -25,10 +25,7 @@ using ::testing::HasSubstr;
 // 3 live states + absorbing state 3; action 1 in state 2 ends the episode
 // with probability 0.5, so episodes have different lengths.
 FiniteMdp ChainMdp() {
-  FiniteMdp mdp;
-  mdp.num_states = 4;
-  mdp.num_actions = 2;
-  mdp.gamma = 0.9;
+  FiniteMdp mdp{.num_states = 4, .num_actions = 2, .gamma = 0.9};
   mdp.absorbing_state = 3;
   mdp.transitions.resize(8);
   mdp.transitions[0 * 2 + 0] = {{0, 0.8}, {1, 0.2}};
