@@ -10,6 +10,7 @@
 #include "core/continuous_dataset.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl::car_on_hill {
@@ -270,13 +271,10 @@ TEST_F(CarOnHillExpert, SamplingIsReproducible) {
   EXPECT_EQ(a->action_dim, 1);
   EXPECT_EQ(a->gamma, 0.95);
   EXPECT_TRUE(a->HasRewards());
+  testutil::ExpectSameEpisodes(*a, *b);
   bool any_off_grid_action = false;
   for (size_t i = 0; i < a->episodes.size(); ++i) {
     const ContinuousEpisode& e = a->episodes[i];
-    EXPECT_EQ(e.states, b->episodes[i].states);
-    EXPECT_EQ(e.actions, b->episodes[i].actions);
-    EXPECT_EQ(e.rewards, b->episodes[i].rewards);
-    EXPECT_EQ(e.terminated, b->episodes[i].terminated);
     EXPECT_EQ(e.states(0, 0), -0.5);
     EXPECT_EQ(e.states(0, 1), 0.0);
     EXPECT_LE(e.actions.cwiseAbs().maxCoeff(), 4.0);

@@ -12,6 +12,7 @@
 #include "core/types.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl::lqg {
@@ -247,12 +248,8 @@ TEST(Lqg, SamplingIsReproducibleAndConsistentWithTheDynamics) {
   ASSERT_EQ(a->episodes.size(), 20u);
   EXPECT_EQ(a->NumSteps(), 20 * 100);
   EXPECT_TRUE(a->HasRewards());
-  for (size_t i = 0; i < a->episodes.size(); ++i) {
-    EXPECT_EQ(a->episodes[i].states, b->episodes[i].states);
-    EXPECT_EQ(a->episodes[i].actions, b->episodes[i].actions);
-    EXPECT_EQ(a->episodes[i].rewards, b->episodes[i].rewards);
-    EXPECT_FALSE(a->episodes[i].terminated);
-  }
+  testutil::ExpectSameEpisodes(*a, *b);
+  for (const ContinuousEpisode& e : a->episodes) EXPECT_FALSE(e.terminated);
   options.seed = 8;
   absl::StatusOr<ContinuousDataset> c = SampleEpisodes(spec, *K, sigma, options);
   ASSERT_TRUE(c.ok());
