@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "bench/bench_util.h"
 #include "core/crirl.h"
@@ -39,21 +40,29 @@ const FiniteDataset& Data(int episodes) {
               .first->second;
 }
 
+// One SolveFinite into `*summary`; false after SkipWithError(its error).
+bool SolveOrSkip(benchmark::State& state, const FiniteDataset& data, const Matrix& features,
+                 const CrIrlOptions& options, CrIrlSummary* summary) {
+  auto r = SolveFinite(data, &features, options);
+  if (!r.ok()) {
+    state.SkipWithError(std::string(r.status().message()).c_str());
+    return false;
+  }
+  *summary = std::move(r->summary);
+  return true;
+}
+
 // Whole solve, tr-proj (default), as `crirl solve` runs it.
 void BM_SolveFiniteTaxi(benchmark::State& state) {
   const FiniteDataset& data = Data(static_cast<int>(state.range(0)));
   const Matrix features = taxi::Features();
   CrIrlOptions o;
   o.eps = 0.1;
-  std::map<std::string, double> phases;
+  CrIrlSummary summary;
   for (auto _ : state) {
-    auto r = SolveFinite(data, &features, o);
-    if (!r.ok()) {
-      state.SkipWithError(std::string(r.status().message()).c_str());
-      return;
-    }
-    phases = r->summary.seconds;
+    if (!SolveOrSkip(state, data, features, o, &summary)) return;
   }
+  std::map<std::string, double> phases = summary.seconds;
   state.counters["steps"] = static_cast<double>(data.NumSteps());
   state.counters["peak_rss_MiB"] = bench::PeakRssMiB();
   for (const char* p : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select", "diagnostics"})
@@ -75,22 +84,16 @@ void TaxiHeuristic(benchmark::State& state, bool dense_eigen) {
 #ifndef CRIRL_BASELINE
   if (dense_eigen) o.selection.eigen_solver = ExtremeEigenvalueSolver::kDense;
 #endif
-  std::map<std::string, double> phases;
-  int32_t features_used = 0;
-  double products = 0.0;
+  CrIrlSummary summary;
   for (auto _ : state) {
-    auto r = SolveFinite(data, &features, o);
-    if (!r.ok()) {
-      state.SkipWithError(std::string(r.status().message()).c_str());
-      return;
-    }
-    phases = r->summary.seconds;
-    features_used = r->summary.selection.num_features;
-#ifndef CRIRL_BASELINE
-    products = static_cast<double>(r->summary.selection.lanczos_products);
-#endif
+    if (!SolveOrSkip(state, data, features, o, &summary)) return;
   }
-  state.counters["eco_r_dim"] = features_used;
+  std::map<std::string, double> phases = summary.seconds;
+  state.counters["eco_r_dim"] = summary.selection.num_features;
+  double products = 0.0;
+#ifndef CRIRL_BASELINE
+  products = static_cast<double>(summary.selection.lanczos_products);
+#endif
   state.counters["lanczos_products"] = products;
   for (const char* p : {"eco_q", "eco_r", "hessian", "select", "diagnostics"})
     state.counters[std::string(p) + "_s"] = phases[p];

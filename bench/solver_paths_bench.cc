@@ -37,6 +37,22 @@ void Print(const char* domain, int episodes, const CrIrlSummary& s, double wall)
   std::printf("}, \"hessian_trace\": %.6g}\n", s.reward_hessian_trace);
 }
 
+// Times `solve()` and prints its summary: exit code 0, or 1 after printing
+// its error.
+template <typename Solve>
+int TimedRun(const char* domain, int episodes, Solve solve) {
+  const auto start = std::chrono::steady_clock::now();
+  auto r = solve();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s\n", std::string(r.status().message()).c_str());
+    return 1;
+  }
+  Print(domain, episodes, r->summary, wall);
+  return 0;
+}
+
 int Main(int argc, char** argv) {
   if (argc != 4) {
     std::fprintf(stderr, "usage: %s taxi|lqg EPISODES reduced|dense\n", argv[0]);
@@ -66,16 +82,7 @@ int Main(int argc, char** argv) {
     o.solver = *path;
     o.completion.absorbing_state = taxi::kAbsorbingState;
     o.max_dense_pairs = 1 << 30;
-    const auto start = std::chrono::steady_clock::now();
-    auto r = SolveFinite(*data, &features, o);
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!r.ok()) {
-      std::fprintf(stderr, "%s\n", std::string(r.status().message()).c_str());
-      return 1;
-    }
-    Print("taxi", episodes, r->summary, wall);
-    return 0;
+    return TimedRun("taxi", episodes, [&] { return SolveFinite(*data, &features, o); });
   }
   if (domain == "lqg") {
     const ContinuousDataset data = bench::SampleLqg1D(episodes);
@@ -83,16 +90,7 @@ int Main(int argc, char** argv) {
     o.covariance = Matrix::Constant(1, 1, 1.0);
     o.solver = *path;
     o.max_samples = int64_t{1} << 40;
-    const auto start = std::chrono::steady_clock::now();
-    auto r = SolveContinuous(data, o);
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!r.ok()) {
-      std::fprintf(stderr, "%s\n", std::string(r.status().message()).c_str());
-      return 1;
-    }
-    Print("lqg1d", episodes, r->summary, wall);
-    return 0;
+    return TimedRun("lqg1d", episodes, [&] { return SolveContinuous(data, o); });
   }
   std::fprintf(stderr, "unknown domain %s\n", domain.c_str());
   return 2;
