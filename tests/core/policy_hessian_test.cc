@@ -7,6 +7,7 @@
 // Hessian-vector products tr-heu's Lanczos runs use.
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -18,18 +19,13 @@
 #include "core/policy_hessian.h"
 #include "core/visited_pairs.h"
 #include "tests/support/random_mdp.h"
+#include "tests/support/scored_policy.h"
 #include "gtest/gtest.h"
 
 namespace crirl {
 namespace {
 
-struct Problem {
-  FiniteDataset data;
-  std::unique_ptr<BoltzmannPolicy> policy;
-  Vector theta;
-  std::unique_ptr<VisitedPairs> pairs;
-  std::unique_ptr<ScoreMatrix> scores;
-};
+using Problem = testutil::ScoredPolicy;
 
 std::unique_ptr<Problem> MakeProblem(const FiniteMdp& mdp, ConstMatrixRef expert,
                                      const Matrix& features, double eps, int32_t episodes,
@@ -41,16 +37,8 @@ std::unique_ptr<Problem> MakeProblem(const FiniteMdp& mdp, ConstMatrixRef expert
   so.seed = seed;
   auto data = SampleEpisodes(mdp, expert, so);
   EXPECT_TRUE(data.ok()) << data.status();
-  p->data = *std::move(data);
-  auto policy = BoltzmannPolicy::Create(features, mdp.num_actions, eps);
-  EXPECT_TRUE(policy.ok()) << policy.status();
-  p->policy = std::make_unique<BoltzmannPolicy>(*std::move(policy));
-  std::mt19937_64 rng(seed + 1);
-  std::normal_distribution<double> normal(0.0, 0.7);
-  p->theta.resize(p->policy->num_params());
-  for (Eigen::Index i = 0; i < p->theta.size(); ++i) p->theta(i) = normal(rng);
-  p->pairs = std::make_unique<VisitedPairs>(VisitedPairs::FromDataset(p->data));
-  p->scores = std::make_unique<ScoreMatrix>(ComputeScores(*p->policy, p->theta, *p->pairs));
+  testutil::ScorePolicy(*std::move(data), features, mdp.num_actions, eps, std::nullopt, seed + 1,
+                        p.get());
   return p;
 }
 

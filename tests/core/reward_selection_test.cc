@@ -29,6 +29,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/random_mdp.h"
+#include "tests/support/scored_policy.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl {
@@ -39,12 +40,7 @@ using ::testing::HasSubstr;
 
 // Alg. 4.1 steps 0-5 at a given theta (model-free ECO-R) and the three
 // Hessian estimators. Heap-allocated: the estimators borrow policy/scores.
-struct Problem {
-  FiniteDataset data;
-  std::unique_ptr<BoltzmannPolicy> policy;
-  Vector theta;
-  std::unique_ptr<VisitedPairs> pairs;
-  std::unique_ptr<ScoreMatrix> scores;
+struct Problem : testutil::ScoredPolicy {
   Matrix psi;
   std::optional<HessianEstimator> structured, cached, per_episode;
 };
@@ -53,23 +49,10 @@ std::unique_ptr<Problem> MakeProblem(FiniteDataset data, const Matrix& features,
                                      int32_t num_actions, double eps,
                                      const std::optional<Vector>& theta, uint64_t seed) {
   auto p = std::make_unique<Problem>();
-  p->data = std::move(data);
-  auto policy = BoltzmannPolicy::Create(features, num_actions, eps);
-  EXPECT_TRUE(policy.ok()) << policy.status();
-  p->policy = std::make_unique<BoltzmannPolicy>(*std::move(policy));
-  if (theta.has_value()) {
-    p->theta = *theta;
-  } else {
-    std::mt19937_64 rng(seed);
-    std::normal_distribution<double> normal(0.0, 0.7);
-    p->theta.resize(p->policy->num_params());
-    for (Eigen::Index i = 0; i < p->theta.size(); ++i) p->theta(i) = normal(rng);
-  }
-  p->pairs = std::make_unique<VisitedPairs>(VisitedPairs::FromDataset(p->data));
+  testutil::ScorePolicy(std::move(data), features, num_actions, eps, theta, seed, p.get());
   const Matrix pi = p->policy->ProbabilityTable(p->theta);
   const Vector delta =
       EstimateOccupancy(*p->pairs, p->data, OccupancyEstimator::kStateTimesPolicy, pi);
-  p->scores = std::make_unique<ScoreMatrix>(ComputeScores(*p->policy, p->theta, *p->pairs));
   auto eco_q = ComputeEcoQ(p->scores->scores, delta, 0);
   EXPECT_TRUE(eco_q.ok()) << eco_q.status();
   auto eco_r = ComputeEcoR(ModelFreeShapingOperator(*p->pairs, pi), eco_q->phi);
