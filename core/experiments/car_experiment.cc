@@ -108,13 +108,8 @@ absl::Status CarExperimentOptions::Validate() const {
 }
 
 CarExperimentOptions QuickCarExperiment() {
-  CarExperimentOptions o;
-  o.runs = 2;
-  o.fqi_iterations = 15;
-  o.random_episodes = 400;
-  o.num_trees = 20;
-  o.expert_grid = 101;
-  return o;
+  return {.runs = 2, .fqi_iterations = 15, .random_episodes = 400, .num_trees = 20,
+          .expert_grid = 101};
 }
 
 absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& options,

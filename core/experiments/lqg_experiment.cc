@@ -160,15 +160,13 @@ absl::Status LqgExperimentOptions::Validate() const {
 }
 
 LqgExperimentOptions QuickLqgExperiment() {
-  LqgExperimentOptions o;
-  o.runs = 2;
-  o.iterations = 300;  // Adam moves k by <= ~0.002 per step: 300 to reach k*
-  o.record_every = 10;
-  o.table_repeats = 2;
-  o.trajectory_counts = {5, 20};
-  o.neighbours = {1, 50};
-  o.sensitivity_runs = 1;
-  return o;
+  return {.runs = 2,
+          .iterations = 300,  // Adam moves k by <= ~0.002 per step: 300 to reach k*
+          .record_every = 10,
+          .table_repeats = 2,
+          .trajectory_counts = {5, 20},
+          .neighbours = {1, 50},
+          .sensitivity_runs = 1};
 }
 
 absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& options,

@@ -99,12 +99,7 @@ absl::Status LqgValueStudyOptions::Validate() const {
   return absl::OkStatus();
 }
 
-LqgValueStudyOptions QuickLqgValueStudy() {
-  LqgValueStudyOptions o;
-  o.datasets = 5;
-  o.checkpoints = {100, 300};
-  return o;
-}
+LqgValueStudyOptions QuickLqgValueStudy() { return {.datasets = 5, .checkpoints = {100, 300}}; }
 
 absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& options,
                                                   const ProgressCallback& progress) {

@@ -268,15 +268,13 @@ absl::Status TaxiExperimentOptions::Validate() const {
 }
 
 TaxiExperimentOptions QuickTaxiExperiment() {
-  TaxiExperimentOptions o;
-  o.runs = 2;
-  o.iterations = 100;
-  o.eval_every = 10;
-  o.trajectory_counts = {10, 100};
-  o.sensitivity_iterations = 60;
-  o.methods = {Method::kTrueReward, Method::kCrIrl, Method::kAdvantage, Method::kBc};
-  o.model_based = true;
-  return o;
+  return {.runs = 2,
+          .iterations = 100,
+          .eval_every = 10,
+          .model_based = true,
+          .methods = {Method::kTrueReward, Method::kCrIrl, Method::kAdvantage, Method::kBc},
+          .trajectory_counts = {10, 100},
+          .sensitivity_iterations = 60};
 }
 
 absl::StatusOr<ExperimentReport> RunTaxiExperiment(const TaxiExperimentOptions& options,

@@ -106,15 +106,13 @@ TEST(LqgAdvantage, HasZeroMeanUnderThePolicyAndMatchesTheBellmanEquation) {
 // A small Taxi experiment: eps 0.1, model-free ECO-R, a point every 10
 // iterations, no sweep over trajectory counts.
 TaxiExperimentOptions SmallTaxi(int32_t runs, int32_t iterations, int32_t expert_episodes) {
-  TaxiExperimentOptions o;
-  o.runs = runs;
-  o.iterations = iterations;
-  o.eval_every = 10;
-  o.expert_episodes = expert_episodes;
-  o.eps = {0.1};
-  o.model_based = false;
-  o.trajectory_counts = {};
-  return o;
+  return {.runs = runs,
+          .iterations = iterations,
+          .eval_every = 10,
+          .expert_episodes = expert_episodes,
+          .eps = {0.1},
+          .model_based = false,
+          .trajectory_counts = {}};
 }
 
 TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
@@ -266,15 +264,14 @@ TEST(TaxiExperiment, OptionsAreValidatedByName) {
 }
 
 TEST(LqgExperiment, TablesAndCurvesOnOneVariance) {
-  LqgExperimentOptions o;
-  o.runs = 2;
-  o.iterations = 20;
-  o.record_every = 10;
-  o.sigma2 = {1.0};
-  o.table_repeats = 2;
-  o.trajectory_counts = {5};
-  o.neighbours = {1};
-  o.sensitivity_runs = 2;
+  const LqgExperimentOptions o{.runs = 2,
+                               .iterations = 20,
+                               .record_every = 10,
+                               .sigma2 = {1.0},
+                               .table_repeats = 2,
+                               .trajectory_counts = {5},
+                               .neighbours = {1},
+                               .sensitivity_runs = 2};
   auto r = RunLqgExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->tables.size(), 3u);
@@ -307,11 +304,8 @@ TEST(LqgExperiment, TablesAndCurvesOnOneVariance) {
 // point nearest k* = -0.615 (-0.6) and rise from k0 towards it; a CR-IRL
 // reward gets one landscape row per estimator.
 TEST(LqgValueStudy, TablesAndTheTrueRewardsLandscapePeakAtKStar) {
-  LqgValueStudyOptions o;
-  o.datasets = 1;
-  o.sigma2 = {1.0};
-  o.checkpoints = {5};
-  o.landscape_episodes = 40;
+  LqgValueStudyOptions o{
+      .datasets = 1, .sigma2 = {1.0}, .checkpoints = {5}, .landscape_episodes = 40};
   auto r = RunLqgValueStudy(o);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->tables.size(), 3u);
@@ -337,14 +331,13 @@ TEST(LqgValueStudy, TablesAndTheTrueRewardsLandscapePeakAtKStar) {
 }
 
 TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
-  CarExperimentOptions o;
-  o.runs = 1;
-  o.eps = {0.0};
-  o.expert_episodes = 5;
-  o.fqi_iterations = 3;
-  o.random_episodes = 100;
-  o.num_trees = 5;
-  o.expert_grid = 101;
+  const CarExperimentOptions o{.runs = 1,
+                               .expert_episodes = 5,
+                               .eps = {0.0},
+                               .fqi_iterations = 3,
+                               .random_episodes = 100,
+                               .num_trees = 5,
+                               .expert_grid = 101};
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   // car_on_hill.h: the DP expert reaches the top in 19 steps from s0.
