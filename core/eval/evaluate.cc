@@ -245,15 +245,15 @@ absl::StatusOr<EvaluationResult> EvaluateTaxiReward(const Matrix* reward,
                                                          ? options.learner_features
                                                          : c.expert.features,
                                                      mdp.num_actions, 0.0));
-      FinitePolicyGradientOptions po;
-      po.estimator = options.learner == FiniteLearner::kGpomdp ? GradientEstimator::kGpomdp
-                                                               : GradientEstimator::kReinforce;
-      po.iterations = options.iterations;
-      po.episodes_per_iteration = options.episodes_per_iteration;
-      po.learning_rate = options.learning_rate;
-      po.adam_bias_correction = options.adam_bias_correction;
-      po.seed = seed;
-      po.eval_every = options.eval_every;
+      const FinitePolicyGradientOptions po{
+          .estimator = options.learner == FiniteLearner::kGpomdp ? GradientEstimator::kGpomdp
+                                                                 : GradientEstimator::kReinforce,
+          .iterations = options.iterations,
+          .episodes_per_iteration = options.episodes_per_iteration,
+          .learning_rate = options.learning_rate,
+          .adam_bias_correction = options.adam_bias_correction,
+          .seed = seed,
+          .eval_every = options.eval_every};
       CRIRL_ASSIGN_OR_RETURN(
           FinitePolicyGradientResult r,
           TrainFinitePolicyGradient(mdp, training, policy, &c.expert.policy, po,

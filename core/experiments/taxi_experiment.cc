@@ -333,13 +333,12 @@ absl::StatusOr<ExperimentReport> RunTaxiExperiment(const TaxiExperimentOptions& 
       CRIRL_ASSIGN_OR_RETURN(FiniteDataset data, SampleEpisodes(expert.mdp, expert.policy, so));
       datasets.push_back(std::move(data));
     }
-    TaxiEvaluationOptions to;
-    to.runs = options.runs;
-    to.iterations = options.iterations;
-    to.eval_every = options.eval_every;
-    to.seed = options.seed;
-    to.expert_eps = eps;
-    to.adam_bias_correction = options.adam_bias_correction;
+    const TaxiEvaluationOptions to{.runs = options.runs,
+                                   .iterations = options.iterations,
+                                   .adam_bias_correction = options.adam_bias_correction,
+                                   .eval_every = options.eval_every,
+                                   .seed = options.seed,
+                                   .expert_eps = eps};
     std::vector<std::pair<Method, EvaluationResult>> cache;  // mode-independent ones
     for (EcoRMode mode : modes) {
       const bool mf = mode == EcoRMode::kModelFree;
