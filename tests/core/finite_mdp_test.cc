@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <random>
 #include <vector>
 
@@ -107,17 +108,24 @@ Matrix DensePolicyTransitions(const FiniteMdp& mdp, const Matrix& policy) {
   return p;
 }
 
+// The entries of `actual`, row by row, within `tol` of `expected`.
+void ExpectEntriesNear(const Matrix& actual, std::initializer_list<double> expected, double tol) {
+  ASSERT_EQ(actual.size(), static_cast<Eigen::Index>(expected.size()));
+  const double* want = expected.begin();
+  for (Eigen::Index i = 0; i < actual.rows(); ++i) {
+    for (Eigen::Index j = 0; j < actual.cols(); ++j) {
+      EXPECT_NEAR(actual(i, j), *want++, tol) << "entry (" << i << ", " << j << ")";
+    }
+  }
+}
+
 TEST(ValueIteration, MatchesHandComputedTwoStateMdp) {
   const FiniteMdp mdp = TwoStateMdp();
   ASSERT_TRUE(mdp.Validate().ok());
   const absl::StatusOr<ValueIterationResult> vi = ValueIteration(mdp, mdp.reward);
   ASSERT_TRUE(vi.ok()) << vi.status();
-  EXPECT_NEAR(vi->v(0), 19.0, 1e-8);
-  EXPECT_NEAR(vi->v(1), 20.0, 1e-8);
-  EXPECT_NEAR(vi->q(0, 0), 17.1, 1e-8);
-  EXPECT_NEAR(vi->q(0, 1), 19.0, 1e-8);
-  EXPECT_NEAR(vi->q(1, 0), 20.0, 1e-8);
-  EXPECT_NEAR(vi->q(1, 1), 17.1, 1e-8);
+  ExpectEntriesNear(vi->v, {19.0, 20.0}, 1e-8);
+  ExpectEntriesNear(vi->q, {17.1, 19.0, 20.0, 17.1}, 1e-8);
   EXPECT_THAT(vi->greedy, ElementsAre(1, 0));
   EXPECT_LT(vi->residual, 1e-10);
   EXPECT_GT(vi->iterations, 1);
@@ -128,13 +136,9 @@ TEST(ValueIteration, MatchesHandComputedAbsorbingMdp) {
   ASSERT_TRUE(mdp.Validate().ok());
   const absl::StatusOr<ValueIterationResult> vi = ValueIteration(mdp, mdp.reward);
   ASSERT_TRUE(vi.ok()) << vi.status();
-  EXPECT_NEAR(vi->v(0), 2.7, 1e-9);
-  EXPECT_NEAR(vi->v(1), 3.0, 1e-9);
+  ExpectEntriesNear(vi->v.head(2), {2.7, 3.0}, 1e-9);
   EXPECT_EQ(vi->v(2), 0.0);
-  EXPECT_NEAR(vi->q(0, 0), 2.215, 1e-9);
-  EXPECT_NEAR(vi->q(0, 1), 2.7, 1e-9);
-  EXPECT_NEAR(vi->q(1, 0), 3.0, 1e-9);
-  EXPECT_NEAR(vi->q(1, 1), 2.43, 1e-9);
+  ExpectEntriesNear(vi->q.topRows(2), {2.215, 2.7, 3.0, 2.43}, 1e-9);
   EXPECT_THAT(vi->greedy, ElementsAre(1, 0, 0));
 }
 
