@@ -150,41 +150,17 @@ absl::StatusOr<v1::DatasetHeader> ToContinuousHeader(const ContinuousDataset& da
   return header;
 }
 
-bool FiniteStepSource::Next(v1::FiniteStep* out) {
-  const auto& episodes = dataset_->episodes;
-  while (episode_ < episodes.size() && t_ >= episodes[episode_].steps.size()) {
-    ++episode_;
-    t_ = 0;
-  }
-  if (episode_ >= episodes.size()) return false;
-  const Episode& episode = episodes[episode_];
-  const Step& step = episode.steps[t_];
-  out->set_episode(static_cast<int64_t>(episode_));
-  out->set_t(static_cast<int32_t>(t_));
+void FillStep(const Episode& episode, int64_t t, v1::FiniteStep* out) {
+  const Step& step = episode.steps[static_cast<size_t>(t)];
   out->set_state(step.state);
   out->set_action(step.action);
   if (!std::isnan(step.reward)) out->set_reward(step.reward);
-  if (episode.terminated && t_ + 1 == episode.steps.size()) out->set_done(true);
-  ++t_;
-  return true;
 }
 
-bool ContinuousStepSource::Next(v1::ContinuousStep* out) {
-  const auto& episodes = dataset_->episodes;
-  while (episode_ < episodes.size() && t_ >= episodes[episode_].num_steps()) {
-    ++episode_;
-    t_ = 0;
-  }
-  if (episode_ >= episodes.size()) return false;
-  const ContinuousEpisode& episode = episodes[episode_];
-  out->set_episode(static_cast<int64_t>(episode_));
-  out->set_t(static_cast<int32_t>(t_));
-  for (Eigen::Index j = 0; j < episode.states.cols(); ++j) out->add_state(episode.states(t_, j));
-  for (Eigen::Index j = 0; j < episode.actions.cols(); ++j) out->add_action(episode.actions(t_, j));
-  if (episode.rewards.size() > t_) out->set_reward(episode.rewards(t_));
-  if (episode.terminated && t_ + 1 == episode.num_steps()) out->set_done(true);
-  ++t_;
-  return true;
+void FillStep(const ContinuousEpisode& episode, int64_t t, v1::ContinuousStep* out) {
+  for (Eigen::Index j = 0; j < episode.states.cols(); ++j) out->add_state(episode.states(t, j));
+  for (Eigen::Index j = 0; j < episode.actions.cols(); ++j) out->add_action(episode.actions(t, j));
+  if (episode.rewards.size() > t) out->set_reward(episode.rewards(t));
 }
 
 }  // namespace crirl::convert

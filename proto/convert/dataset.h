@@ -39,31 +39,46 @@ v1::DatasetHeader ToFiniteHeader(const FiniteDataset& dataset, const UploadHeade
 absl::StatusOr<v1::DatasetHeader> ToContinuousHeader(const ContinuousDataset& dataset,
                                                      const UploadHeaderOptions& options);
 
+// What StepSource needs of each kind of episode: its length, and step `t`
+// into the wire message (the fields besides episode, t and done).
+inline int64_t StepCount(const Episode& episode) {
+  return static_cast<int64_t>(episode.steps.size());
+}
+inline int64_t StepCount(const ContinuousEpisode& episode) { return episode.num_steps(); }
+void FillStep(const Episode& episode, int64_t t, v1::FiniteStep* out);
+void FillStep(const ContinuousEpisode& episode, int64_t t, v1::ContinuousStep* out);
+
 // The steps of a core dataset in upload order (episode e, time t), one at a
 // time, so a client streams them without building all messages at once.
 // Borrows the dataset.
-class FiniteStepSource {
+template <typename Dataset, typename WireStep>
+class StepSource {
  public:
-  explicit FiniteStepSource(const FiniteDataset& dataset) : dataset_(&dataset) {}
+  explicit StepSource(const Dataset& dataset) : dataset_(&dataset) {}
   // Fills `out` with the next step; false after the last.
-  bool Next(v1::FiniteStep* out);
+  bool Next(WireStep* out) {
+    const auto& episodes = dataset_->episodes;
+    while (episode_ < episodes.size() && t_ >= StepCount(episodes[episode_])) {
+      ++episode_;
+      t_ = 0;
+    }
+    if (episode_ >= episodes.size()) return false;
+    const auto& episode = episodes[episode_];
+    out->set_episode(static_cast<int64_t>(episode_));
+    out->set_t(static_cast<int32_t>(t_));
+    FillStep(episode, t_, out);
+    if (episode.terminated && t_ + 1 == StepCount(episode)) out->set_done(true);
+    ++t_;
+    return true;
+  }
 
  private:
-  const FiniteDataset* dataset_;
+  const Dataset* dataset_;
   size_t episode_ = 0;
-  size_t t_ = 0;
+  int64_t t_ = 0;
 };
-
-class ContinuousStepSource {
- public:
-  explicit ContinuousStepSource(const ContinuousDataset& dataset) : dataset_(&dataset) {}
-  bool Next(v1::ContinuousStep* out);
-
- private:
-  const ContinuousDataset* dataset_;
-  size_t episode_ = 0;
-  Eigen::Index t_ = 0;
-};
+using FiniteStepSource = StepSource<FiniteDataset, v1::FiniteStep>;
+using ContinuousStepSource = StepSource<ContinuousDataset, v1::ContinuousStep>;
 
 }  // namespace crirl::convert
 
