@@ -149,12 +149,9 @@ absl::StatusOr<LqgRewardSet> LqgRewards(const lqg::LqgSpec& spec, const Continuo
 }  // namespace
 
 absl::Status LqgExperimentOptions::Validate() const {
-  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(iterations, "iterations"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(record_every, "record_every"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(table_repeats, "table_repeats"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(sensitivity_runs, "sensitivity_runs"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive({{"runs", runs}, {"iterations", iterations},
+      {"record_every", record_every}, {"expert_episodes", expert_episodes},
+      {"table_repeats", table_repeats}, {"sensitivity_runs", sensitivity_runs}}));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(sigma2, "sigma2"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(trajectory_counts, "trajectory_counts"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(neighbours, "neighbours"));
@@ -163,15 +160,13 @@ absl::Status LqgExperimentOptions::Validate() const {
 }
 
 LqgExperimentOptions QuickLqgExperiment() {
-  LqgExperimentOptions o;
-  o.runs = 2;
-  o.iterations = 300;  // Adam moves k by <= ~0.002 per step: 300 to reach k*
-  o.record_every = 10;
-  o.table_repeats = 2;
-  o.trajectory_counts = {5, 20};
-  o.neighbours = {1, 50};
-  o.sensitivity_runs = 1;
-  return o;
+  return {.runs = 2,
+          .iterations = 300,  // Adam moves k by <= ~0.002 per step: 300 to reach k*
+          .record_every = 10,
+          .table_repeats = 2,
+          .trajectory_counts = {5, 20},
+          .neighbours = {1, 50},
+          .sensitivity_runs = 1};
 }
 
 absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& options,

@@ -253,12 +253,9 @@ absl::StatusOr<std::optional<EvaluationResult>> EvaluateOverDatasets(
 }  // namespace
 
 absl::Status TaxiExperimentOptions::Validate() const {
-  CRIRL_RETURN_IF_ERROR(internal::Positive(runs, "runs"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(iterations, "iterations"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(eval_every, "eval_every"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(expert_episodes, "expert_episodes"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(sensitivity_iterations, "sensitivity_iterations"));
-  CRIRL_RETURN_IF_ERROR(internal::Positive(datasets, "datasets"));
+  CRIRL_RETURN_IF_ERROR(internal::Positive({{"runs", runs}, {"iterations", iterations},
+      {"eval_every", eval_every}, {"expert_episodes", expert_episodes},
+      {"sensitivity_iterations", sensitivity_iterations}, {"datasets", datasets}}));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(trajectory_counts, "trajectory_counts"));
   CRIRL_RETURN_IF_ERROR(internal::AllPositive(checkpoints, "checkpoints"));
   CRIRL_RETURN_IF_ERROR(internal::CheckMethods(methods, TaxiMethods(), "methods"));
@@ -274,15 +271,13 @@ absl::Status TaxiExperimentOptions::Validate() const {
 }
 
 TaxiExperimentOptions QuickTaxiExperiment() {
-  TaxiExperimentOptions o;
-  o.runs = 2;
-  o.iterations = 100;
-  o.eval_every = 10;
-  o.trajectory_counts = {10, 100};
-  o.sensitivity_iterations = 60;
-  o.methods = {Method::kTrueReward, Method::kCrIrl, Method::kAdvantage, Method::kBc};
-  o.model_based = true;
-  return o;
+  return {.runs = 2,
+          .iterations = 100,
+          .eval_every = 10,
+          .model_based = true,
+          .methods = {Method::kTrueReward, Method::kCrIrl, Method::kAdvantage, Method::kBc},
+          .trajectory_counts = {10, 100},
+          .sensitivity_iterations = 60};
 }
 
 absl::StatusOr<ExperimentReport> RunTaxiExperiment(const TaxiExperimentOptions& options,
@@ -341,13 +336,12 @@ absl::StatusOr<ExperimentReport> RunTaxiExperiment(const TaxiExperimentOptions& 
       CRIRL_ASSIGN_OR_RETURN(FiniteDataset data, SampleEpisodes(expert.mdp, expert.policy, so));
       datasets.push_back(std::move(data));
     }
-    TaxiEvaluationOptions to;
-    to.runs = options.runs;
-    to.iterations = options.iterations;
-    to.eval_every = options.eval_every;
-    to.seed = options.seed;
-    to.expert_eps = eps;
-    to.adam_bias_correction = options.adam_bias_correction;
+    const TaxiEvaluationOptions to{.runs = options.runs,
+                                   .iterations = options.iterations,
+                                   .adam_bias_correction = options.adam_bias_correction,
+                                   .eval_every = options.eval_every,
+                                   .seed = options.seed,
+                                   .expert_eps = eps};
     std::vector<std::pair<Method, EvaluationResult>> cache;  // mode-independent ones
     for (EcoRMode mode : modes) {
       const bool mf = mode == EcoRMode::kModelFree;

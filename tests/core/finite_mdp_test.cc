@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <random>
 #include <vector>
 
@@ -28,10 +29,7 @@ using ::testing::HasSubstr;
 //   Q(0, stay) = gamma V(0) = 17.1, Q(0, switch) = 19,
 //   Q(1, stay) = 2 + gamma V(1) = 20, Q(1, switch) = gamma V(0) = 17.1.
 FiniteMdp TwoStateMdp() {
-  FiniteMdp mdp;
-  mdp.num_states = 2;
-  mdp.num_actions = 2;
-  mdp.gamma = 0.9;
+  FiniteMdp mdp{.num_states = 2, .num_actions = 2, .gamma = 0.9};
   mdp.transitions = {{{0, 1.0}}, {{1, 1.0}},   // state 0: stay, switch
                      {{1, 1.0}}, {{0, 1.0}}};  // state 1: stay, switch
   mdp.reward.resize(2, 2);
@@ -51,10 +49,7 @@ FiniteMdp TwoStateMdp() {
 //   Q(0, risky) = 1 + 0.45 * 2.7 = 2.215, Q(0, safe) = 2.7,
 //   Q(1, end) = 3, Q(1, back) = 2.43, and the absorbing row is 0.
 FiniteMdp RiskyMdp(double gamma = 0.9) {
-  FiniteMdp mdp;
-  mdp.num_states = 3;
-  mdp.num_actions = 2;
-  mdp.gamma = gamma;
+  FiniteMdp mdp{.num_states = 3, .num_actions = 2, .gamma = gamma};
   mdp.transitions = {{{2, 0.5}, {0, 0.5}}, {{1, 1.0}},  // state 0
                      {{2, 1.0}}, {{0, 1.0}},            // state 1
                      {{2, 1.0}}, {{2, 1.0}}};           // absorbing
@@ -74,10 +69,7 @@ FiniteMdp RandomMdp(int32_t num_states, int32_t num_actions, double gamma,
                     uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  FiniteMdp mdp;
-  mdp.num_states = num_states;
-  mdp.num_actions = num_actions;
-  mdp.gamma = gamma;
+  FiniteMdp mdp{.num_states = num_states, .num_actions = num_actions, .gamma = gamma};
   for (int32_t i = 0; i < num_states * num_actions; ++i) {
     std::vector<std::pair<int32_t, double>> row;
     double total = 0.0;
@@ -116,17 +108,24 @@ Matrix DensePolicyTransitions(const FiniteMdp& mdp, const Matrix& policy) {
   return p;
 }
 
+// The entries of `actual`, row by row, within `tol` of `expected`.
+void ExpectEntriesNear(const Matrix& actual, std::initializer_list<double> expected, double tol) {
+  ASSERT_EQ(actual.size(), static_cast<Eigen::Index>(expected.size()));
+  const double* want = expected.begin();
+  for (Eigen::Index i = 0; i < actual.rows(); ++i) {
+    for (Eigen::Index j = 0; j < actual.cols(); ++j) {
+      EXPECT_NEAR(actual(i, j), *want++, tol) << "entry (" << i << ", " << j << ")";
+    }
+  }
+}
+
 TEST(ValueIteration, MatchesHandComputedTwoStateMdp) {
   const FiniteMdp mdp = TwoStateMdp();
   ASSERT_TRUE(mdp.Validate().ok());
   const absl::StatusOr<ValueIterationResult> vi = ValueIteration(mdp, mdp.reward);
   ASSERT_TRUE(vi.ok()) << vi.status();
-  EXPECT_NEAR(vi->v(0), 19.0, 1e-8);
-  EXPECT_NEAR(vi->v(1), 20.0, 1e-8);
-  EXPECT_NEAR(vi->q(0, 0), 17.1, 1e-8);
-  EXPECT_NEAR(vi->q(0, 1), 19.0, 1e-8);
-  EXPECT_NEAR(vi->q(1, 0), 20.0, 1e-8);
-  EXPECT_NEAR(vi->q(1, 1), 17.1, 1e-8);
+  ExpectEntriesNear(vi->v, {19.0, 20.0}, 1e-8);
+  ExpectEntriesNear(vi->q, {17.1, 19.0, 20.0, 17.1}, 1e-8);
   EXPECT_THAT(vi->greedy, ElementsAre(1, 0));
   EXPECT_LT(vi->residual, 1e-10);
   EXPECT_GT(vi->iterations, 1);
@@ -137,13 +136,9 @@ TEST(ValueIteration, MatchesHandComputedAbsorbingMdp) {
   ASSERT_TRUE(mdp.Validate().ok());
   const absl::StatusOr<ValueIterationResult> vi = ValueIteration(mdp, mdp.reward);
   ASSERT_TRUE(vi.ok()) << vi.status();
-  EXPECT_NEAR(vi->v(0), 2.7, 1e-9);
-  EXPECT_NEAR(vi->v(1), 3.0, 1e-9);
+  ExpectEntriesNear(vi->v.head(2), {2.7, 3.0}, 1e-9);
   EXPECT_EQ(vi->v(2), 0.0);
-  EXPECT_NEAR(vi->q(0, 0), 2.215, 1e-9);
-  EXPECT_NEAR(vi->q(0, 1), 2.7, 1e-9);
-  EXPECT_NEAR(vi->q(1, 0), 3.0, 1e-9);
-  EXPECT_NEAR(vi->q(1, 1), 2.43, 1e-9);
+  ExpectEntriesNear(vi->q.topRows(2), {2.215, 2.7, 3.0, 2.43}, 1e-9);
   EXPECT_THAT(vi->greedy, ElementsAre(1, 0, 0));
 }
 
@@ -173,10 +168,7 @@ TEST(ValueIteration, GammaOneConvergesWhenEpisodesTerminate) {
 }
 
 TEST(ValueIteration, GammaOneWithRewardingLoopFailsPrecondition) {
-  FiniteMdp mdp;
-  mdp.num_states = 1;
-  mdp.num_actions = 1;
-  mdp.gamma = 1.0;
+  FiniteMdp mdp{.num_states = 1, .num_actions = 1, .gamma = 1.0};
   mdp.transitions = {{{0, 1.0}}};
   mdp.reward = Matrix::Constant(1, 1, 1.0);
   mdp.initial = Vector::Ones(1);
@@ -575,10 +567,7 @@ TEST(SampleEpisodes, HorizonTruncatesBeforeTermination) {
 }
 
 TEST(SampleEpisodes, ActionFrequenciesMatchPolicy) {
-  FiniteMdp mdp;
-  mdp.num_states = 1;
-  mdp.num_actions = 3;
-  mdp.gamma = 0.9;
+  FiniteMdp mdp{.num_states = 1, .num_actions = 3, .gamma = 0.9};
   mdp.transitions = {{{0, 1.0}}, {{0, 1.0}}, {{0, 1.0}}};
   mdp.reward = Matrix::Zero(1, 3);
   mdp.initial = Vector::Ones(1);
