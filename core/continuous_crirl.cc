@@ -61,19 +61,30 @@ absl::StatusOr<Vector> FitPolicy(const GaussianRbfPolicy& policy, ConstMatrixRef
 int32_t ActionDim(const GaussianLinearPolicy& policy) { return policy.action_dim(); }
 int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
 
-// pi_tilde (header) in compressed rows: what the projector takes as T.
-absl::StatusOr<RowSparseMatrix> StateAveragingOperator(const WhitenedSamples& whitened,
-                                                       ConstMatrixRef states,
-                                                       ConstVectorRef own_log_density,
-                                                       const ContinuousCrIrlOptions& options,
-                                                       double* bandwidth_used,
-                                                       const ProgressCallback& progress) {
+// pi_tilde (header) in compressed rows, written to *averaging: what the
+// projector takes as T. (An out-parameter: Eigen 3.4's SparseMatrix has no
+// move constructor, so returning it through StatusOr would copy it twice.)
+absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrixRef states,
+                                    ConstVectorRef own_log_density,
+                                    const ContinuousCrIrlOptions& options, double* bandwidth_used,
+                                    const ProgressCallback& progress,
+                                    RowSparseMatrix* averaging) {
   const Eigen::Index n = states.rows();
   const size_t dim = static_cast<size_t>(states.cols());
   const size_t k =
       std::min<size_t>(static_cast<size_t>(options.value_neighbors), static_cast<size_t>(n));
-  std::vector<uint32_t> idx(static_cast<size_t>(n) * k);
-  std::vector<double> d2(static_cast<size_t>(n) * k);
+  // Every row has exactly k entries, so the neighbour lists are searched
+  // straight into the CSR arrays (row j at j * k) and each row is turned into
+  // weights in place: no separate n x k index and distance arrays.
+  const size_t total = static_cast<size_t>(n) * k;
+  *averaging = RowSparseMatrix(n, n);
+  averaging->resizeNonZeros(static_cast<Eigen::Index>(total));
+  int* outer = averaging->outerIndexPtr();
+  int* inner = averaging->innerIndexPtr();
+  double* value = averaging->valuePtr();
+  // int and uint32_t may alias (signed / unsigned variants of one type).
+  uint32_t* idx = reinterpret_cast<uint32_t*>(inner);
+  double* d2 = value;
   {
     std::vector<double> points(static_cast<size_t>(n) * dim);
     for (Eigen::Index j = 0; j < n; ++j)
@@ -81,7 +92,7 @@ absl::StatusOr<RowSparseMatrix> StateAveragingOperator(const WhitenedSamples& wh
     // Ties at the k-th neighbour go to the lowest sample index (1D LQG
     // starts every episode at the same state), whichever search runs.
     CRIRL_RETURN_IF_ERROR(AllNearestNeighbours(
-        points, dim, k, AllNeighboursMethod::kAuto, idx.data(), d2.data(),
+        points, dim, k, AllNeighboursMethod::kAuto, idx, d2,
         [&progress] { return ReportProgress(progress, {"eco_r", 0.35, "neighbours"}); }));
   }
 
@@ -126,13 +137,8 @@ absl::StatusOr<RowSparseMatrix> StateAveragingOperator(const WhitenedSamples& wh
   const Eigen::Index da = white_actions.rows();
   const double log_norm = whitened.log_norm;
   // The row-stochastic operator, assembled row by row (CSR with sorted
-  // columns), the form the projector takes.
-  RowSparseMatrix averaging(n, n);
-  const size_t total = static_cast<size_t>(n) * k;
-  averaging.resizeNonZeros(static_cast<Eigen::Index>(total));
-  int* outer = averaging.outerIndexPtr();
-  int* inner = averaging.innerIndexPtr();
-  double* value = averaging.valuePtr();
+  // columns), the form the projector takes. Row j's neighbours are read
+  // into logw / row before its entries are overwritten.
   std::vector<double> logw(k);
   std::vector<std::pair<uint32_t, double>> row(k);
   size_t pos = 0;
@@ -172,7 +178,7 @@ absl::StatusOr<RowSparseMatrix> StateAveragingOperator(const WhitenedSamples& wh
     }
   }
   outer[n] = static_cast<int>(pos);
-  return averaging;
+  return absl::OkStatus();
 }
 
 template <typename Policy>
@@ -192,10 +198,10 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
   }
   double unused = 0.0;
   const Vector own = policy.LogDensities(theta, states, actions);
-  CRIRL_ASSIGN_OR_RETURN(
-      RowSparseMatrix rows,
+  RowSparseMatrix rows;
+  CRIRL_RETURN_IF_ERROR(
       StateAveragingOperator(Whitened(policy, theta, states, actions), states, own, options,
-                             bandwidth_used != nullptr ? bandwidth_used : &unused, {}));
+                             bandwidth_used != nullptr ? bandwidth_used : &unused, {}, &rows));
   return SparseMatrix(rows);
 }
 
@@ -477,17 +483,17 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
   // pi_tilde of (4.14), T = I - A: the n x value_neighbors operator, one copy
   // alive (moved into the projector on the reduced path).
-  CRIRL_ASSIGN_OR_RETURN(
-      RowSparseMatrix averaging,
+  RowSparseMatrix averaging;
+  CRIRL_RETURN_IF_ERROR(
       StateAveragingOperator(Whitened(policy, result.theta, states, actions), states, log_density,
-                             options, &result.value_bandwidth, progress));
+                             options, &result.value_bandwidth, progress, &averaging));
   std::optional<EcoRResult> eco_r;
   std::optional<EcoRProjector> projector;
   if (dense) {
     SparseMatrix op(n, n);
     {
       const SparseMatrix columns = averaging;
-      averaging = RowSparseMatrix();
+      RowSparseMatrix().swap(averaging);
       op.setIdentity();
       op -= columns;
     }

@@ -332,17 +332,19 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
 }
 
 absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromTransition(
-    RowSparseMatrix transition, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
+    RowSparseMatrix&& transition, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
     const ProgressCallback& progress) {
+  RowSparseMatrix t;
+  t.swap(transition);
   if (options.sparse_lu == SparseLuBackend::kEigen)
-    return CreateWith<EigenLu>(std::move(transition), score_range, options, progress);
+    return CreateWith<EigenLu>(t, score_range, options, progress);
   if (options.sparse_lu == SparseLuBackend::kUmfpack)
-    return CreateWith<UmfpackLu>(std::move(transition), score_range, options, progress);
-  return CreateWith<KluLu>(std::move(transition), score_range, options, progress);
+    return CreateWith<UmfpackLu>(t, score_range, options, progress);
+  return CreateWith<KluLu>(t, score_range, options, progress);
 }
 
 template <class Lu>
-absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
                                                         ConstMatrixRef score_range,
                                                         const EcoRProjectorOptions& options,
                                                         const ProgressCallback& progress) {
@@ -623,7 +625,9 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
     s.solve_residual =
         vmax > 0.0 ? (IdentityMinusTransposeTimes(t, y) - v).cwiseAbs().maxCoeff() / vmax : 0.0;
   }
-  t = RowSparseMatrix();  // the largest input: free it before the QR
+  // The largest input: free it before the QR (assigning an empty matrix
+  // would keep Eigen's storage allocated).
+  RowSparseMatrix().swap(t);
 
   // Complement = [orth(Y - Mu Mu^T Y), Mu]: the mu_c have disjoint supports,
   // so after normalisation they are already orthonormal.

@@ -101,11 +101,13 @@ class EcoRProjector {
                                               const ProgressCallback& progress = {});
 
   // The same projector from T = I - A itself, in rows (continuous CR-IRL's
-  // averaging operator is T), taken by value so that the caller can move it
-  // in: it is pruned in place and the transient block is read off its rows,
-  // with no copy of A. Same errors as Create.
+  // averaging operator is T), taken by rvalue so that the caller moves it in:
+  // it is pruned in place and the transient block is read off its rows, with
+  // no copy of A. (Eigen 3.4's SparseMatrix has no move constructor: a
+  // by-value parameter would copy all of it; this swaps.) Same errors as
+  // Create.
   static absl::StatusOr<EcoRProjector> CreateFromTransition(
-      RowSparseMatrix transition, ConstMatrixRef score_range,
+      RowSparseMatrix&& transition, ConstMatrixRef score_range,
       const EcoRProjectorOptions& options = {}, const ProgressCallback& progress = {});
 
   // P y (columns of y projected onto span(Psi)).
@@ -122,7 +124,7 @@ class EcoRProjector {
  private:
   EcoRProjector() = default;
   template <class Lu>
-  static absl::StatusOr<EcoRProjector> CreateWith(RowSparseMatrix t, ConstMatrixRef score_range,
+  static absl::StatusOr<EcoRProjector> CreateWith(RowSparseMatrix& t, ConstMatrixRef score_range,
                                                   const EcoRProjectorOptions& options,
                                                   const ProgressCallback& progress);
   Matrix q_;         // |D| x r'
