@@ -64,11 +64,14 @@ int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
 // pi_tilde (header) in compressed rows, written to *averaging: what the
 // projector takes as T. (An out-parameter: Eigen 3.4's SparseMatrix has no
 // move constructor, so returning it through StatusOr would copy it twice.)
+// In 1D, *state_order (if not null) receives the samples sorted by state,
+// the order in which T is banded; empty otherwise.
 absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrixRef states,
                                     ConstVectorRef own_log_density,
                                     const ContinuousCrIrlOptions& options, double* bandwidth_used,
                                     const ProgressCallback& progress,
-                                    RowSparseMatrix* averaging) {
+                                    RowSparseMatrix* averaging,
+                                    std::vector<uint32_t>* state_order) {
   const Eigen::Index n = states.rows();
   const size_t dim = static_cast<size_t>(states.cols());
   const size_t k =
@@ -93,7 +96,8 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
     // starts every episode at the same state), whichever search runs.
     CRIRL_RETURN_IF_ERROR(AllNearestNeighbours(
         points, dim, k, AllNeighboursMethod::kAuto, idx, d2,
-        [&progress] { return ReportProgress(progress, {"eco_r", 0.35, "neighbours"}); }));
+        [&progress] { return ReportProgress(progress, {"eco_r", 0.35, "neighbours"}); },
+        state_order));
   }
 
   // Per-row bandwidth h_j.
@@ -201,7 +205,8 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
   RowSparseMatrix rows;
   CRIRL_RETURN_IF_ERROR(
       StateAveragingOperator(Whitened(policy, theta, states, actions), states, own, options,
-                             bandwidth_used != nullptr ? bandwidth_used : &unused, {}, &rows));
+                             bandwidth_used != nullptr ? bandwidth_used : &unused, {}, &rows,
+                             nullptr));
   return SparseMatrix(rows);
 }
 
@@ -484,9 +489,11 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   // pi_tilde of (4.14), T = I - A: the n x value_neighbors operator, one copy
   // alive (moved into the projector on the reduced path).
   RowSparseMatrix averaging;
+  std::vector<uint32_t> state_order;
   CRIRL_RETURN_IF_ERROR(
       StateAveragingOperator(Whitened(policy, result.theta, states, actions), states, log_density,
-                             options, &result.value_bandwidth, progress, &averaging));
+                             options, &result.value_bandwidth, progress, &averaging,
+                             &state_order));
   std::optional<EcoRResult> eco_r;
   std::optional<EcoRProjector> projector;
   if (dense) {
@@ -503,7 +510,8 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   } else {
     CRIRL_ASSIGN_OR_RETURN(projector,
                            EcoRProjector::CreateFromTransition(std::move(averaging), range->range,
-                                                               options.projector, progress));
+                                                               options.projector, progress,
+                                                               state_order));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range->summary.dimension;

@@ -154,13 +154,22 @@ class KluLu {
   KluLu(const KluLu&) = delete;
   KluLu& operator=(const KluLu&) = delete;
 
+  // Factorise in the matrix's own order: no BTF, no AMD (see
+  // CreateFromTransition's banded_order).
+  void UseGivenOrder() { given_order_ = true; }
+
   // 0 on success, else KLU's status (KLU_SINGULAR = 1, negative = error).
   int Factorize(const SparseMatrix& m) {
     const int n = static_cast<int>(m.rows());
     // KLU takes non-const pointers and does not write through them.
     int* ap = const_cast<int*>(m.outerIndexPtr());
     int* ai = const_cast<int*>(m.innerIndexPtr());
-    symbolic_ = klu_analyze(n, ap, ai, &common_);
+    if (given_order_) {
+      common_.btf = 0;
+      symbolic_ = klu_analyze_given(n, ap, ai, nullptr, nullptr, &common_);
+    } else {
+      symbolic_ = klu_analyze(n, ap, ai, &common_);
+    }
     if (symbolic_ == nullptr) return common_.status != KLU_OK ? common_.status : -1;
     numeric_ = klu_factor(ap, ai, const_cast<double*>(m.valuePtr()), symbolic_, &common_);
     if (numeric_ == nullptr) return common_.status != KLU_OK ? common_.status : -1;
@@ -174,6 +183,7 @@ class KluLu {
   }
 
  private:
+  bool given_order_ = false;
   klu_symbolic* symbolic_ = nullptr;
   klu_numeric* numeric_ = nullptr;
   mutable klu_common common_;  // klu_solve reports through it
@@ -227,6 +237,16 @@ struct FactoredBlock {
     return lu.solve(rhs);
   }
 };
+
+// Only KLU is told to keep a given order; UMFPACK and Eigen order as always.
+bool UseGivenOrder(KluLu* lu) {
+  lu->UseGivenOrder();
+  return true;
+}
+template <class Lu>
+bool UseGivenOrder(Lu*) {
+  return false;
+}
 
 absl::Status FactorizeBlock(const char* what, FactoredBlock<KluLu>* b) {
   return Factorize(b->matrix, what, &b->lu);
@@ -328,26 +348,27 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
     const SparseMatrix tc = ident - op;
     t = tc;
   }
-  return CreateFromTransition(std::move(t), score_range, options, progress);
+  return CreateFromTransition(std::move(t), score_range, options, progress, {});
 }
 
 absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromTransition(
     RowSparseMatrix&& transition, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
-    const ProgressCallback& progress) {
+    const ProgressCallback& progress, std::span<const uint32_t> banded_order) {
   RowSparseMatrix t;
   t.swap(transition);
   if (options.sparse_lu == SparseLuBackend::kEigen)
-    return CreateWith<EigenLu>(t, score_range, options, progress);
+    return CreateWith<EigenLu>(t, score_range, options, progress, banded_order);
   if (options.sparse_lu == SparseLuBackend::kUmfpack)
-    return CreateWith<UmfpackLu>(t, score_range, options, progress);
-  return CreateWith<KluLu>(t, score_range, options, progress);
+    return CreateWith<UmfpackLu>(t, score_range, options, progress, banded_order);
+  return CreateWith<KluLu>(t, score_range, options, progress, banded_order);
 }
 
 template <class Lu>
 absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
                                                         ConstMatrixRef score_range,
                                                         const EcoRProjectorOptions& options,
-                                                        const ProgressCallback& progress) {
+                                                        const ProgressCallback& progress,
+                                                        std::span<const uint32_t> banded_order) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   const int32_t n = static_cast<int32_t>(t.rows());
@@ -357,6 +378,20 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
                                                    score_range.rows(), " rows"));
   }
   if (n == 0) return absl::InvalidArgumentError("projector: no visited pairs");
+  const bool ordered = options.use_banded_order && !banded_order.empty();
+  if (!banded_order.empty()) {
+    if (banded_order.size() != static_cast<size_t>(n)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "projector: banded_order has ", banded_order.size(), " entries for ", n, " pairs"));
+    }
+    std::vector<char> seen(n, 0);
+    for (const uint32_t i : banded_order) {
+      if (i >= static_cast<uint32_t>(n) || seen[i]) {
+        return absl::InvalidArgumentError("projector: banded_order is not a permutation");
+      }
+      seen[i] = 1;
+    }
+  }
   // Each O(nnz) step below takes well under a second at 1e6 samples; the
   // callback is asked between them.
   auto poll = [&progress](const char* what) {
@@ -434,16 +469,19 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   // Positions: transient pairs, and each class's pairs.
   std::vector<int32_t> tpos(n, -1), cpos(n, -1), cls(n, -1);
   std::vector<std::vector<int32_t>> members(f);
-  int32_t nt = 0;
   for (int32_t i = 0; i < n; ++i) {
     const int32_t c = class_of_comp[comp[i]];
-    if (c < 0) {
-      tpos[i] = nt++;
-    } else {
+    if (c >= 0) {
       cls[i] = c;
       cpos[i] = static_cast<int32_t>(members[c].size());
       members[c].push_back(i);
     }
+  }
+  // The transient pairs in index order, or in banded_order.
+  int32_t nt = 0;
+  for (int32_t p = 0; p < n; ++p) {
+    const int32_t i = ordered ? static_cast<int32_t>(banded_order[p]) : p;
+    if (cls[i] < 0) tpos[i] = nt++;
   }
   s.num_transient_pairs = nt;
 
@@ -459,9 +497,11 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   if (nt > 0) {
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "transient block LU"}));
     // A_TT^T in compressed columns is A_TT in compressed rows: read straight
-    // off T's rows (sorted columns; tpos keeps their order), with the
-    // diagonal 1 - T_ii merged in at its place.
+    // off T's rows (sorted columns; in index order tpos keeps their order),
+    // with the diagonal 1 - T_ii merged in at its place. In banded_order the
+    // rows come in that order and each row's columns are sorted afterwards.
     transient = std::make_shared<FactoredBlock<Lu>>();
+    s.given_order = ordered && UseGivenOrder(&transient->lu);
     SparseMatrix& att_t = transient->matrix;
     Eigen::Index nnz = nt;
     for (int32_t i = 0; i < n; ++i)
@@ -474,10 +514,13 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     int* inner = att_t.innerIndexPtr();
     double* value = att_t.valuePtr();
     Eigen::Index pos = 0;
-    for (int32_t i = 0; i < n; ++i) {
+    std::vector<std::pair<int, double>> sorted_row;
+    for (int32_t p = 0; p < n; ++p) {
+      const int32_t i = ordered ? static_cast<int32_t>(banded_order[p]) : p;
       const int32_t ti = tpos[i];
       if (ti < 0) continue;
       outer[ti] = static_cast<int>(pos);
+      const Eigen::Index row_start = pos;
       bool diagonal = false;
       auto put_diagonal = [&](double t_ii) {
         inner[pos] = ti;
@@ -496,6 +539,15 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
         value[pos++] = -it.value();
       }
       if (!diagonal) put_diagonal(0.0);
+      if (ordered) {
+        sorted_row.clear();
+        for (Eigen::Index q = row_start; q < pos; ++q) sorted_row.emplace_back(inner[q], value[q]);
+        std::sort(sorted_row.begin(), sorted_row.end());
+        for (Eigen::Index q = row_start; q < pos; ++q) {
+          inner[q] = sorted_row[q - row_start].first;
+          value[q] = sorted_row[q - row_start].second;
+        }
+      }
     }
     outer[nt] = static_cast<int>(pos);
     CRIRL_RETURN_IF_ERROR(RunAbandonable(

@@ -20,6 +20,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -55,6 +56,9 @@ struct EcoRProjectorOptions {
   // Entries of T = I - A at or below this are treated as zero (see .cc).
   double prune_tolerance = 1e-13;
   SparseLuBackend sparse_lu = SparseLuBackend::kKlu;
+  // Use CreateFromTransition's banded_order when one is given (false: ignore
+  // it, the reference path: index order, KLU's BTF + AMD).
+  bool use_banded_order = true;
   // Test seam: when set, called on the factorisation's own thread right
   // before the transient block's LU starts (only when a progress callback is
   // given: that is when the LU runs on its own thread). Tests block here to
@@ -82,6 +86,8 @@ struct EcoRProjectorSummary {
   double min_transient_row_deficit = 0.0;
   // ||A^T Y - V||_max / ||V||_max of the sparse solves.
   double solve_residual = 0.0;
+  // The transient block was factorised in the caller's banded_order.
+  bool given_order = false;
   double seconds = 0.0;
 };
 
@@ -106,9 +112,18 @@ class EcoRProjector {
   // no copy of A. (Eigen 3.4's SparseMatrix has no move constructor: a
   // by-value parameter would copy all of it; this swaps.) Same errors as
   // Create.
+  //
+  // `banded_order` (optional): a permutation of the pairs along which T is
+  // local, e.g. the samples sorted by a 1D state, so that T in that order is
+  // (nearly) banded. The transient block is then assembled in that order and
+  // KLU factorises it as given (no block triangular form, no AMD: on a banded
+  // block neither saves fill, and both cost more than the factorisation's
+  // own pivoting). The projector is the same to round-off. InvalidArgument
+  // when it is not a permutation of 0..|D|-1.
   static absl::StatusOr<EcoRProjector> CreateFromTransition(
       RowSparseMatrix&& transition, ConstMatrixRef score_range,
-      const EcoRProjectorOptions& options = {}, const ProgressCallback& progress = {});
+      const EcoRProjectorOptions& options = {}, const ProgressCallback& progress = {},
+      std::span<const uint32_t> banded_order = {});
 
   // P y (columns of y projected onto span(Psi)).
   Matrix Apply(ConstMatrixRef y) const;
@@ -126,7 +141,8 @@ class EcoRProjector {
   template <class Lu>
   static absl::StatusOr<EcoRProjector> CreateWith(RowSparseMatrix& t, ConstMatrixRef score_range,
                                                   const EcoRProjectorOptions& options,
-                                                  const ProgressCallback& progress);
+                                                  const ProgressCallback& progress,
+                                                  std::span<const uint32_t> banded_order);
   Matrix q_;         // |D| x r'
   SparseMatrix mu_;  // |D| x f
   EcoRProjectorSummary summary_;

@@ -126,7 +126,8 @@ absl::Status KdTreeNeighbours(const std::vector<double>& points, size_t dim, siz
 // query) are crossed in one step, and within a run the positions are in
 // index order, so the lowest tied indices are the first of each run.
 absl::Status SortedWindowNeighbours(const std::vector<double>& x, size_t k, uint32_t* idx,
-                                    double* d2, const std::function<absl::Status()>& poll) {
+                                    double* d2, const std::function<absl::Status()>& poll,
+                                    std::vector<uint32_t>* sorted_order) {
   const size_t n = x.size();
   std::vector<uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
@@ -206,6 +207,7 @@ absl::Status SortedWindowNeighbours(const std::vector<double>& x, size_t k, uint
     }
     SortByDistanceThenIndex(k, oi, od);
   }
+  if (sorted_order != nullptr) *sorted_order = std::move(order);
   return absl::OkStatus();
 }
 
@@ -252,7 +254,9 @@ std::unique_ptr<Searcher> MakeSearcher(const std::vector<double>& points, size_t
 
 absl::Status AllNearestNeighbours(const std::vector<double>& points, size_t dim, size_t k,
                                   AllNeighboursMethod method, uint32_t* idx, double* d2,
-                                  const std::function<absl::Status()>& poll) {
+                                  const std::function<absl::Status()>& poll,
+                                  std::vector<uint32_t>* sorted_order) {
+  if (sorted_order != nullptr) sorted_order->clear();
   if (dim == 0 || points.size() % dim != 0) {
     return absl::InvalidArgumentError("points: size is not a multiple of dim >= 1");
   }
@@ -265,7 +269,7 @@ absl::Status AllNearestNeighbours(const std::vector<double>& points, size_t dim,
   }
   if (method == AllNeighboursMethod::kSortedWindow ||
       (method == AllNeighboursMethod::kAuto && dim == 1)) {
-    return SortedWindowNeighbours(points, k, idx, d2, poll);
+    return SortedWindowNeighbours(points, k, idx, d2, poll, sorted_order);
   }
   return KdTreeNeighbours(points, dim, k, idx, d2, poll);
 }

@@ -52,9 +52,12 @@ enum class AllNeighboursMethod { kAuto, kKdTree, kSortedWindow };
 //     outwards over the sorted neighbours and whole runs of equal values for
 //     the ties. O(n log n + n k).
 // `poll` (may be empty) is called every 4096 points; its error is returned.
+// `sorted_order` (may be null): when the sorted window runs, receives the
+// permutation that sorts the points by (value, index); left empty otherwise.
 absl::Status AllNearestNeighbours(const std::vector<double>& points, size_t dim, size_t k,
                                   AllNeighboursMethod method, uint32_t* idx, double* d2,
-                                  const std::function<absl::Status()>& poll = {});
+                                  const std::function<absl::Status()>& poll = {},
+                                  std::vector<uint32_t>* sorted_order = nullptr);
 
 }  // namespace crirl
 

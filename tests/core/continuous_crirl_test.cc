@@ -286,6 +286,29 @@ TEST(ContinuousCrIrl, UserThetaSkipsBehaviouralCloning) {
   EXPECT_EQ(r->theta(0), Case1D().gain(0, 0));
 }
 
+// 1D: the reduced path hands the projector the samples sorted by state
+// (T is banded in that order; KLU then factorises the transient block as
+// given). The reward is the one of the index-order reference to 1e-9.
+TEST(ContinuousCrIrl, SortedStateOrderGivesTheIndexOrderReward) {
+  auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/60, /*seed=*/21);
+  ASSERT_TRUE(data.ok()) << data.status();
+  ContinuousCrIrlOptions o = DefaultOptions();
+  o.solver = SolverPath::kReduced;
+  auto sorted = SolveContinuous(*data, o);
+  ASSERT_TRUE(sorted.ok()) << sorted.status();
+  o.projector.use_banded_order = false;
+  auto index_order = SolveContinuous(*data, o);
+  ASSERT_TRUE(index_order.ok()) << index_order.status();
+  ASSERT_TRUE(sorted->summary.projector.has_value());
+  ASSERT_TRUE(index_order->summary.projector.has_value());
+  EXPECT_TRUE(sorted->summary.projector->given_order);
+  EXPECT_FALSE(index_order->summary.projector->given_order);
+  EXPECT_EQ(sorted->summary.eco_r.dimension, index_order->summary.eco_r.dimension);
+  EXPECT_LT((sorted->reward - index_order->reward).norm(), 1e-9 * index_order->reward.norm())
+      << "sorted " << sorted->reward.head(3).transpose() << " vs index order "
+      << index_order->reward.head(3).transpose();
+}
+
 }  // namespace
 }  // namespace crirl
 

@@ -142,6 +142,86 @@ TEST(EcoRProjectorTransition, TransitionInputMatchesOperatorInput) {
   EXPECT_LT((from_t->Apply(y) - from_op->Apply(y)).cwiseAbs().maxCoeff(), 1e-10);
 }
 
+// The banded order (1D samples sorted by state: the transient block
+// assembled in that order and factorised by KLU as given, no BTF / AMD)
+// against index order with KLU's own ordering, and against Eigen's SparseLU:
+// the same classes and the same projector to round-off, on a 1D LQG kNN
+// operator with closed classes and ties (every episode starts at s0).
+TEST(EcoRProjectorTransition, BandedOrderMatchesIndexOrder) {
+  auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/40, /*seed=*/3);
+  ASSERT_TRUE(data.ok()) << data.status();
+  ContinuousCrIrlOptions o;
+  o.covariance = Matrix::Identity(1, 1);
+  auto policy = GaussianLinearPolicy::Create(o.covariance, 1, GainStructure::kFull);
+  ASSERT_TRUE(policy.ok()) << policy.status();
+  const Matrix states = data->StackedStates();
+  const Matrix actions = data->StackedActions();
+  const Vector theta = Vector::Constant(policy->num_params(), -0.4);
+  auto averaging = ValueAveragingOperator(*policy, theta, states, actions, o, nullptr);
+  ASSERT_TRUE(averaging.ok()) << averaging.status();
+  const Eigen::Index n = states.rows();
+  std::vector<uint32_t> order(static_cast<size_t>(n));
+  for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&states](uint32_t a, uint32_t b) { return states(a, 0) < states(b, 0); });
+  // U = orth(A^T g) lies in range(A^T): nothing is dropped from the
+  // intersection, so the particular solutions go through the transient LU.
+  std::mt19937 rng(8);
+  std::normal_distribution<double> normal;
+  Matrix g(n, 2);
+  for (Eigen::Index i = 0; i < g.size(); ++i) g.data()[i] = normal(rng);
+  SparseMatrix ident(n, n);
+  ident.setIdentity();
+  const SparseMatrix op = ident - *averaging;
+  const Matrix atg = op.transpose() * g;
+  const Matrix range = Eigen::HouseholderQR<Matrix>(atg).householderQ() * Matrix::Identity(n, 2);
+  auto index_order = EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range);
+  ASSERT_TRUE(index_order.ok()) << index_order.status();
+  auto banded =
+      EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range, {}, {}, order);
+  ASSERT_TRUE(banded.ok()) << banded.status();
+  EcoRProjectorOptions ignore;
+  ignore.use_banded_order = false;
+  auto ignored =
+      EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range, ignore, {}, order);
+  ASSERT_TRUE(ignored.ok()) << ignored.status();
+  EcoRProjectorOptions eigen_options;
+  eigen_options.sparse_lu = SparseLuBackend::kEigen;
+  auto eigen = EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range,
+                                                   eigen_options, {}, order);
+  ASSERT_TRUE(eigen.ok()) << eigen.status();
+  EXPECT_TRUE(banded->summary().given_order);
+  EXPECT_FALSE(index_order->summary().given_order);
+  EXPECT_FALSE(ignored->summary().given_order);
+  EXPECT_FALSE(eigen->summary().given_order);  // Eigen's SparseLU orders by COLAMD anyway
+  EXPECT_GT(banded->summary().num_closed_classes, 0);
+  EXPECT_GT(banded->summary().num_transient_pairs, 0);
+  EXPECT_EQ(banded->summary().num_transient_pairs, index_order->summary().num_transient_pairs);
+  EXPECT_EQ(banded->summary().num_closed_classes, index_order->summary().num_closed_classes);
+  EXPECT_EQ(banded->summary().complement_dimension,
+            index_order->summary().complement_dimension);
+  EXPECT_EQ(banded->summary().intersection_dropped, 0);
+  EXPECT_EQ(index_order->summary().intersection_dropped, 0);
+  Matrix y(n, 8);
+  for (Eigen::Index i = 0; i < y.size(); ++i) y.data()[i] = normal(rng);
+  const Matrix reference = index_order->Apply(y);
+  const double banded_diff = (banded->Apply(y) - reference).cwiseAbs().maxCoeff();
+  const double eigen_diff = (eigen->Apply(y) - reference).cwiseAbs().maxCoeff();
+  std::cout << "1D LQG, n = " << n << ": |P y| max diff vs KLU in index order: banded KLU "
+            << banded_diff << ", Eigen SparseLU " << eigen_diff << "; solve residual banded "
+            << banded->summary().solve_residual << ", index order "
+            << index_order->summary().solve_residual << ", Eigen "
+            << eigen->summary().solve_residual << "\n";
+  EXPECT_EQ((ignored->Apply(y) - reference).cwiseAbs().maxCoeff(), 0.0);
+  // The slowly mixing 1D neighbour chain makes A_TT ill-conditioned: any two
+  // exact LUs differ well above 1e-10 here (KLU vs Eigen by ~3e-5 at this
+  // size). The banded order must be no further from KLU's index order than
+  // the reference LU is, and solve as accurately.
+  EXPECT_LT(banded_diff, 2.0 * std::max(eigen_diff, 1e-12));
+  EXPECT_LT(banded->summary().solve_residual,
+            10.0 * std::max(index_order->summary().solve_residual, 1e-13));
+}
+
 // A = I - T for a random sub-stochastic chain: rows i < n - 1 spread 0.9 of
 // their mass over up to three later samples (transient), the last sample is
 // absorbing (one closed class). A random orthonormal U of rank 3.
@@ -174,6 +254,28 @@ ChainProblem RandomChain(int32_t n, uint32_t seed) {
   for (Eigen::Index i = 0; i < g.size(); ++i) g.data()[i] = normal(rng);
   p.range = Eigen::HouseholderQR<Matrix>(g).householderQ() * Matrix::Identity(n, 3);
   return p;
+}
+
+TEST(EcoRProjectorTransition, BandedOrderMustBeAPermutation) {
+  const ChainProblem p = RandomChain(6, 2);
+  SparseMatrix ident(6, 6);
+  ident.setIdentity();
+  const RowSparseMatrix t = SparseMatrix(ident - p.op);
+  const std::vector<uint32_t> short_order = {0, 1, 2};
+  EXPECT_THAT(EcoRProjector::CreateFromTransition(RowSparseMatrix(t), p.range, {}, {}, short_order)
+                  .status(),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  const std::vector<uint32_t> repeated = {0, 1, 2, 3, 4, 4};
+  EXPECT_THAT(
+      EcoRProjector::CreateFromTransition(RowSparseMatrix(t), p.range, {}, {}, repeated).status(),
+      StatusIs(absl::StatusCode::kInvalidArgument));
+  const std::vector<uint32_t> reversed = {5, 4, 3, 2, 1, 0};
+  auto ok = EcoRProjector::CreateFromTransition(RowSparseMatrix(t), p.range, {}, {}, reversed);
+  ASSERT_TRUE(ok.ok()) << ok.status();
+  auto reference = EcoRProjector::Create(p.op, p.range);
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  const Matrix y = Matrix::Identity(6, 6);
+  EXPECT_LT((ok->Apply(y) - reference->Apply(y)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 // The transient LU runs on its own thread while the caller polls: a cancel

@@ -125,5 +125,22 @@ TEST(AllNeighbours, RejectsBadArgumentsAndStopsWhenThePollFails) {
   }
 }
 
+// The window hands out its sort: the points by (value, index); the kd-tree
+// leaves the order empty.
+TEST(AllNeighbours, SortedWindowReportsItsOrderByValueThenIndex) {
+  const std::vector<double> x = {0.5, -1.0, 0.5, 2.0, -1.0, 0.0};
+  std::vector<uint32_t> idx(x.size() * 2);
+  std::vector<double> d2(x.size() * 2);
+  std::vector<uint32_t> order = {7};
+  ASSERT_TRUE(AllNearestNeighbours(x, 1, 2, AllNeighboursMethod::kAuto, idx.data(), d2.data(), {},
+                                   &order)
+                  .ok());
+  EXPECT_EQ(order, (std::vector<uint32_t>{1, 4, 5, 0, 2, 3}));
+  ASSERT_TRUE(AllNearestNeighbours(x, 1, 2, AllNeighboursMethod::kKdTree, idx.data(), d2.data(),
+                                   {}, &order)
+                  .ok());
+  EXPECT_TRUE(order.empty());
+}
+
 }  // namespace
 }  // namespace crirl
