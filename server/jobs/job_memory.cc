@@ -82,6 +82,25 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
     add("dataset.num_episodes",
         absl::StrCat("per-episode Hessian terms: ", episodes, " x ", Dims(p, p), " doubles"),
         episodes * p * p * kDouble);
+    const bool dense = spec.criterion() == v1::CRITERION_TR_HEU ||
+                       spec.solver() == v1::SOLVER_PATH_DENSE;
+    if (!dense) {
+      // The reduced path's value estimate and ECO-R projector: the averaging
+      // operator T (n x value_neighbors in CSR, 12 bytes an entry), the
+      // transient block A_TT^T (up to n x (value_neighbors + 1)) and its
+      // sparse LU (nnz(L + U) ~ nnz(A_TT) on these blocks; KLU's packed
+      // storage and workspace about twice that), plus the kNN and SCC
+      // arrays. Fitted to the peak RSS of bench/continuous_scaling_bench
+      // (1D LQG, docs/benchmarks.md, issue 13 third round): 54 / 593 /
+      // 5967 MiB above the process's own at 1e5 / 1e6 / 1e7 samples, against
+      // 66 / 664 / 6640 MiB estimated (4 x 12 x 11 = 528 bytes a sample here, plus the terms
+      // above and below, without the stored dataset).
+      const double kv = ContinuousCrIrlOptions().value_neighbors;
+      add("dataset.num_steps",
+          absl::StrCat("value-estimate operator and ECO-R projector LU: 4 x ",
+                       Dims(n, kv + 1), " entries of 12 bytes"),
+          4 * n * (kv + 1) * 12);
+    }
     const double k = std::max({2, spec.knn().neighbors(), spec.knn().penalty_neighbors(), 5});
     add("spec.knn.neighbors",
         absl::StrCat("k-NN index and neighbour lists: ", Dims(n, ds + da + 3 * k), " doubles"),

@@ -66,6 +66,27 @@ TEST(JobMemory, ContinuousActionDimSquaredIsCountedBeforeAnythingIsAllocated) {
   EXPECT_EQ(CheckJobMemory(e, int64_t{4096} << 20).code(), absl::StatusCode::kResourceExhausted);
 }
 
+// The reduced continuous path's n x k value-estimate operator and the
+// projector's LU are counted: the estimate without the stored dataset is
+// an upper bound, within 1.5x, of the peak RSS measured for 1D LQG by
+// bench/continuous_scaling_bench (docs/benchmarks.md, issue 13 third round)
+// above the process's own 15 MiB (its peak at 1e4 samples).
+TEST(JobMemory, ReducedContinuousEstimateBoundsTheMeasuredPeak) {
+  struct Measured {
+    int64_t samples;
+    double peak_mib;
+  };
+  for (const Measured m : {Measured{100000, 69.0 - 15.0}, Measured{1000000, 608.0 - 15.0},
+                           Measured{10000000, 5982.0 - 15.0}}) {
+    const v1::DatasetInfo info =
+        Info(ContinuousHeader(1, 1), /*num_steps=*/m.samples, /*num_episodes=*/m.samples / 100);
+    const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
+    const double mib = e.total_bytes / double(1 << 20);
+    EXPECT_GE(mib, m.peak_mib) << m.samples << " samples";
+    EXPECT_LE(mib, 1.5 * m.peak_mib) << m.samples << " samples";
+  }
+}
+
 TEST(JobMemory, ASmallTaxiSizedJobFitsTheDefaultLimit) {
   v1::DatasetInfo info = Info(FiniteHeader(501, 6), /*num_steps=*/40 * 50, /*num_episodes=*/40);
   info.set_size_bytes(40 * 50 * 12);
