@@ -126,9 +126,12 @@ struct ContinuousCrIrlOptions {
   EcoRProjectorOptions projector;
   // The dense path is O(n^3) time and O(n^2) memory in the number of
   // samples n; above max_samples it refuses with ResourceExhausted. The
-  // reduced path is about linear in n and refuses above max_reduced_samples.
+  // reduced path is about linear in n and refuses above max_reduced_samples
+  // (1e7 1D LQG samples: about 75 s of CPU and 6 GiB peak RSS,
+  // docs/benchmarks.md; the server's memory estimate, server/jobs/
+  // job_memory.cc, counts that, so --max_job_memory_mb bounds it first).
   int64_t max_samples = 6000;
-  int64_t max_reduced_samples = 2000000;
+  int64_t max_reduced_samples = 10000000;
   absl::Status Validate() const;
 };
 
