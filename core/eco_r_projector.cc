@@ -365,17 +365,17 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromTransition(
 
 template <class Lu>
 absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
-                                                        ConstMatrixRef score_range,
+                                                        ConstMatrixRef score_range_in,
                                                         const EcoRProjectorOptions& options,
                                                         const ProgressCallback& progress,
                                                         std::span<const uint32_t> banded_order) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   const int32_t n = static_cast<int32_t>(t.rows());
-  if (t.cols() != n || score_range.rows() != n) {
+  if (t.cols() != n || score_range_in.rows() != n) {
     return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", t.rows(), " x ",
                                                    t.cols(), ", score range has ",
-                                                   score_range.rows(), " rows"));
+                                                   score_range_in.rows(), " rows"));
   }
   if (n == 0) return absl::InvalidArgumentError("projector: no visited pairs");
   const bool ordered = options.use_banded_order && !banded_order.empty();
@@ -425,6 +425,43 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
           "projector: row ", i, " of I - A sums to ", row_sum(i), " > 1"));
     }
   }
+
+  // In banded_order, everything below works on T relabelled by it, P^T T P
+  // with pair p = banded_order[p] (rows in that order, columns mapped and
+  // sorted), and on U's rows in that order; Q and Mu are mapped back at the
+  // end. The relabelled T is local in memory: the graph search, the class
+  // sums and the transient block no longer jump across n-long arrays (at
+  // 1e7 samples those cache misses were a third of the projector's time).
+  Matrix relabelled_range;
+  if (ordered) {
+    std::vector<int32_t> rank(n);
+    for (int32_t p = 0; p < n; ++p) rank[banded_order[p]] = p;
+    RowSparseMatrix relabelled(n, n);
+    relabelled.resizeNonZeros(t.nonZeros());
+    int* outer = relabelled.outerIndexPtr();
+    int* inner = relabelled.innerIndexPtr();
+    double* value = relabelled.valuePtr();
+    std::vector<std::pair<int, double>> row;
+    Eigen::Index pos = 0;
+    for (int32_t p = 0; p < n; ++p) {
+      outer[p] = static_cast<int>(pos);
+      row.clear();
+      for (RowSparseMatrix::InnerIterator it(t, banded_order[p]); it; ++it)
+        row.emplace_back(rank[it.col()], it.value());
+      std::sort(row.begin(), row.end());
+      for (const auto& [col, val] : row) {
+        inner[pos] = col;
+        value[pos++] = val;
+      }
+    }
+    outer[n] = static_cast<int>(pos);
+    t.swap(relabelled);
+    RowSparseMatrix().swap(relabelled);
+    relabelled_range.resize(n, score_range_in.cols());
+    for (int32_t p = 0; p < n; ++p) relabelled_range.row(p) = score_range_in.row(banded_order[p]);
+  }
+  using RangeRef = Eigen::Ref<const Matrix>;
+  const RangeRef score_range = ordered ? RangeRef(relabelled_range) : RangeRef(score_range_in);
 
   EcoRProjector out;
   EcoRProjectorSummary& s = out.summary_;
@@ -477,12 +514,21 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
       members[c].push_back(i);
     }
   }
-  // The transient pairs in index order, or in banded_order.
-  int32_t nt = 0;
-  for (int32_t p = 0; p < n; ++p) {
-    const int32_t i = ordered ? static_cast<int32_t>(banded_order[p]) : p;
-    if (cls[i] < 0) tpos[i] = nt++;
+  if (ordered) {
+    // Each class's pairs in original index order, as without the order: the
+    // first (the one its reduced system leaves out) matters because a closed
+    // class is stochastic only to closed_class_tolerance (on the
+    // ill-conditioned 1D chains another choice moved the reward by 0.5 %),
+    // and the same order gives the same dense LUs, pivots and all.
+    for (std::vector<int32_t>& m : members) {
+      std::sort(m.begin(), m.end(),
+                [&](int32_t a, int32_t b) { return banded_order[a] < banded_order[b]; });
+      for (size_t q = 0; q < m.size(); ++q) cpos[m[q]] = static_cast<int32_t>(q);
+    }
   }
+  int32_t nt = 0;
+  for (int32_t i = 0; i < n; ++i)
+    if (cls[i] < 0) tpos[i] = nt++;
   s.num_transient_pairs = nt;
 
   // The transient block's sparse LU cannot be interrupted and takes seconds
@@ -497,9 +543,8 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   if (nt > 0) {
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "transient block LU"}));
     // A_TT^T in compressed columns is A_TT in compressed rows: read straight
-    // off T's rows (sorted columns; in index order tpos keeps their order),
-    // with the diagonal 1 - T_ii merged in at its place. In banded_order the
-    // rows come in that order and each row's columns are sorted afterwards.
+    // off T's rows (sorted columns; tpos keeps their order), with the
+    // diagonal 1 - T_ii merged in at its place.
     transient = std::make_shared<FactoredBlock<Lu>>();
     s.given_order = ordered && UseGivenOrder(&transient->lu);
     SparseMatrix& att_t = transient->matrix;
@@ -514,13 +559,10 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     int* inner = att_t.innerIndexPtr();
     double* value = att_t.valuePtr();
     Eigen::Index pos = 0;
-    std::vector<std::pair<int, double>> sorted_row;
-    for (int32_t p = 0; p < n; ++p) {
-      const int32_t i = ordered ? static_cast<int32_t>(banded_order[p]) : p;
+    for (int32_t i = 0; i < n; ++i) {
       const int32_t ti = tpos[i];
       if (ti < 0) continue;
       outer[ti] = static_cast<int>(pos);
-      const Eigen::Index row_start = pos;
       bool diagonal = false;
       auto put_diagonal = [&](double t_ii) {
         inner[pos] = ti;
@@ -539,15 +581,6 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
         value[pos++] = -it.value();
       }
       if (!diagonal) put_diagonal(0.0);
-      if (ordered) {
-        sorted_row.clear();
-        for (Eigen::Index q = row_start; q < pos; ++q) sorted_row.emplace_back(inner[q], value[q]);
-        std::sort(sorted_row.begin(), sorted_row.end());
-        for (Eigen::Index q = row_start; q < pos; ++q) {
-          inner[q] = sorted_row[q - row_start].first;
-          value[q] = sorted_row[q - row_start].second;
-        }
-      }
     }
     outer[nt] = static_cast<int>(pos);
     CRIRL_RETURN_IF_ERROR(RunAbandonable(
@@ -697,6 +730,16 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     out.q_ = qr.householderQ() * Matrix::Identity(n, qy);
   } else {
     out.q_ = Matrix(n, 0);
+  }
+  if (ordered) {
+    // Back from the relabelling: row p is pair banded_order[p].
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> back(n);
+    for (int32_t p = 0; p < n; ++p) back.indices()[p] = static_cast<int>(banded_order[p]);
+    if (out.q_.cols() > 0) out.q_ = back * out.q_;
+    if (f > 0) {
+      out.mu_ = back * out.mu_;
+      out.mu_.makeCompressed();
+    }
   }
   s.complement_dimension = qy + f;
   s.dimension = n - s.complement_dimension;

@@ -86,7 +86,7 @@ struct EcoRProjectorSummary {
   double min_transient_row_deficit = 0.0;
   // ||A^T Y - V||_max / ||V||_max of the sparse solves.
   double solve_residual = 0.0;
-  // The transient block was factorised in the caller's banded_order.
+  // The transient block was factorised by KLU in the caller's banded_order.
   bool given_order = false;
   double seconds = 0.0;
 };
@@ -115,11 +115,17 @@ class EcoRProjector {
   //
   // `banded_order` (optional): a permutation of the pairs along which T is
   // local, e.g. the samples sorted by a 1D state, so that T in that order is
-  // (nearly) banded. The transient block is then assembled in that order and
-  // KLU factorises it as given (no block triangular form, no AMD: on a banded
-  // block neither saves fill, and both cost more than the factorisation's
-  // own pivoting). The projector is the same to round-off. InvalidArgument
-  // when it is not a permutation of 0..|D|-1.
+  // (nearly) banded. The projector then works on T relabelled in that order
+  // (memory-local graph search and blocks; Q and Mu come back in the
+  // caller's order), and KLU factorises the transient block as given (no
+  // block triangular form, no AMD: on a banded block neither saves fill,
+  // and both cost more than the factorisation's own pivoting); UMFPACK and
+  // Eigen still order it themselves. Each closed class keeps its pairs in
+  // index order, so only the transient LU's pivots change: the same
+  // projector to round-off (amplified by A_TT's condition number, as
+  // between any two exact LUs). InvalidArgument when it is not a
+  // permutation of 0..|D|-1; EcoRProjectorOptions::use_banded_order = false
+  // ignores it.
   static absl::StatusOr<EcoRProjector> CreateFromTransition(
       RowSparseMatrix&& transition, ConstMatrixRef score_range,
       const EcoRProjectorOptions& options = {}, const ProgressCallback& progress = {},
