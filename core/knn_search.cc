@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 
 #include <nanoflann.hpp>
 
@@ -130,12 +129,18 @@ absl::Status SortedWindowNeighbours(const std::vector<double>& x, size_t k, uint
                                     std::vector<uint32_t>* sorted_order) {
   const size_t n = x.size();
   std::vector<uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&x](uint32_t a, uint32_t b) {
-    return x[a] < x[b] || (x[a] == x[b] && a < b);
-  });
   std::vector<double> v(n);
-  for (size_t p = 0; p < n; ++p) v[p] = x[order[p]];
+  {
+    // (value, index) pairs sort in the same order as indices compared
+    // through x, without an indirect load per comparison.
+    std::vector<std::pair<double, uint32_t>> keyed(n);
+    for (size_t i = 0; i < n; ++i) keyed[i] = {x[i], static_cast<uint32_t>(i)};
+    std::sort(keyed.begin(), keyed.end());
+    for (size_t p = 0; p < n; ++p) {
+      v[p] = keyed[p].first;
+      order[p] = keyed[p].second;
+    }
+  }
   // [run_start[p], run_end[p]): the run of values equal to v[p].
   std::vector<uint32_t> run_start(n), run_end(n);
   for (size_t p = 0; p < n; ++p)
