@@ -154,13 +154,22 @@ class KluLu {
   KluLu(const KluLu&) = delete;
   KluLu& operator=(const KluLu&) = delete;
 
+  // Factorise in the matrix's own order: no BTF, no AMD (see
+  // CreateFromTransition's banded_order).
+  void UseGivenOrder() { given_order_ = true; }
+
   // 0 on success, else KLU's status (KLU_SINGULAR = 1, negative = error).
   int Factorize(const SparseMatrix& m) {
     const int n = static_cast<int>(m.rows());
     // KLU takes non-const pointers and does not write through them.
     int* ap = const_cast<int*>(m.outerIndexPtr());
     int* ai = const_cast<int*>(m.innerIndexPtr());
-    symbolic_ = klu_analyze(n, ap, ai, &common_);
+    if (given_order_) {
+      common_.btf = 0;
+      symbolic_ = klu_analyze_given(n, ap, ai, nullptr, nullptr, &common_);
+    } else {
+      symbolic_ = klu_analyze(n, ap, ai, &common_);
+    }
     if (symbolic_ == nullptr) return common_.status != KLU_OK ? common_.status : -1;
     numeric_ = klu_factor(ap, ai, const_cast<double*>(m.valuePtr()), symbolic_, &common_);
     if (numeric_ == nullptr) return common_.status != KLU_OK ? common_.status : -1;
@@ -174,6 +183,7 @@ class KluLu {
   }
 
  private:
+  bool given_order_ = false;
   klu_symbolic* symbolic_ = nullptr;
   klu_numeric* numeric_ = nullptr;
   mutable klu_common common_;  // klu_solve reports through it
@@ -227,6 +237,16 @@ struct FactoredBlock {
     return lu.solve(rhs);
   }
 };
+
+// Only KLU is told to keep a given order; UMFPACK and Eigen order as always.
+bool UseGivenOrder(KluLu* lu) {
+  lu->UseGivenOrder();
+  return true;
+}
+template <class Lu>
+bool UseGivenOrder(Lu*) {
+  return false;
+}
 
 absl::Status FactorizeBlock(const char* what, FactoredBlock<KluLu>* b) {
   return Factorize(b->matrix, what, &b->lu);
@@ -328,33 +348,50 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
     const SparseMatrix tc = ident - op;
     t = tc;
   }
-  return CreateFromTransition(std::move(t), score_range, options, progress);
+  return CreateFromTransition(std::move(t), score_range, options, progress, {});
 }
 
 absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromTransition(
-    RowSparseMatrix transition, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
-    const ProgressCallback& progress) {
+    RowSparseMatrix&& transition, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
+    const ProgressCallback& progress, std::span<const uint32_t> banded_order) {
+  RowSparseMatrix t;
+  t.swap(transition);
   if (options.sparse_lu == SparseLuBackend::kEigen)
-    return CreateWith<EigenLu>(std::move(transition), score_range, options, progress);
+    return CreateWith<EigenLu>(t, score_range, options, progress, banded_order);
   if (options.sparse_lu == SparseLuBackend::kUmfpack)
-    return CreateWith<UmfpackLu>(std::move(transition), score_range, options, progress);
-  return CreateWith<KluLu>(std::move(transition), score_range, options, progress);
+    return CreateWith<UmfpackLu>(t, score_range, options, progress, banded_order);
+  return CreateWith<KluLu>(t, score_range, options, progress, banded_order);
 }
 
 template <class Lu>
-absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
-                                                        ConstMatrixRef score_range,
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
+                                                        ConstMatrixRef score_range_in,
                                                         const EcoRProjectorOptions& options,
-                                                        const ProgressCallback& progress) {
+                                                        const ProgressCallback& progress,
+                                                        std::span<const uint32_t> banded_order) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   const int32_t n = static_cast<int32_t>(t.rows());
-  if (t.cols() != n || score_range.rows() != n) {
+  if (t.cols() != n || score_range_in.rows() != n) {
     return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", t.rows(), " x ",
                                                    t.cols(), ", score range has ",
-                                                   score_range.rows(), " rows"));
+                                                   score_range_in.rows(), " rows"));
   }
   if (n == 0) return absl::InvalidArgumentError("projector: no visited pairs");
+  const bool ordered = options.use_banded_order && !banded_order.empty();
+  if (!banded_order.empty()) {
+    if (banded_order.size() != static_cast<size_t>(n)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "projector: banded_order has ", banded_order.size(), " entries for ", n, " pairs"));
+    }
+    std::vector<char> seen(n, 0);
+    for (const uint32_t i : banded_order) {
+      if (i >= static_cast<uint32_t>(n) || seen[i]) {
+        return absl::InvalidArgumentError("projector: banded_order is not a permutation");
+      }
+      seen[i] = 1;
+    }
+  }
   // Each O(nnz) step below takes well under a second at 1e6 samples; the
   // callback is asked between them.
   auto poll = [&progress](const char* what) {
@@ -388,6 +425,43 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
           "projector: row ", i, " of I - A sums to ", row_sum(i), " > 1"));
     }
   }
+
+  // In banded_order, everything below works on T relabelled by it, P^T T P
+  // with pair p = banded_order[p] (rows in that order, columns mapped and
+  // sorted), and on U's rows in that order; Q and Mu are mapped back at the
+  // end. The relabelled T is local in memory: the graph search, the class
+  // sums and the transient block no longer jump across n-long arrays (at
+  // 1e7 samples those cache misses were a third of the projector's time).
+  Matrix relabelled_range;
+  if (ordered) {
+    std::vector<int32_t> rank(n);
+    for (int32_t p = 0; p < n; ++p) rank[banded_order[p]] = p;
+    RowSparseMatrix relabelled(n, n);
+    relabelled.resizeNonZeros(t.nonZeros());
+    int* outer = relabelled.outerIndexPtr();
+    int* inner = relabelled.innerIndexPtr();
+    double* value = relabelled.valuePtr();
+    std::vector<std::pair<int, double>> row;
+    Eigen::Index pos = 0;
+    for (int32_t p = 0; p < n; ++p) {
+      outer[p] = static_cast<int>(pos);
+      row.clear();
+      for (RowSparseMatrix::InnerIterator it(t, banded_order[p]); it; ++it)
+        row.emplace_back(rank[it.col()], it.value());
+      std::sort(row.begin(), row.end());
+      for (const auto& [col, val] : row) {
+        inner[pos] = col;
+        value[pos++] = val;
+      }
+    }
+    outer[n] = static_cast<int>(pos);
+    t.swap(relabelled);
+    RowSparseMatrix().swap(relabelled);
+    relabelled_range.resize(n, score_range_in.cols());
+    for (int32_t p = 0; p < n; ++p) relabelled_range.row(p) = score_range_in.row(banded_order[p]);
+  }
+  using RangeRef = Eigen::Ref<const Matrix>;
+  const RangeRef score_range = ordered ? RangeRef(relabelled_range) : RangeRef(score_range_in);
 
   EcoRProjector out;
   EcoRProjectorSummary& s = out.summary_;
@@ -432,17 +506,29 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
   // Positions: transient pairs, and each class's pairs.
   std::vector<int32_t> tpos(n, -1), cpos(n, -1), cls(n, -1);
   std::vector<std::vector<int32_t>> members(f);
-  int32_t nt = 0;
   for (int32_t i = 0; i < n; ++i) {
     const int32_t c = class_of_comp[comp[i]];
-    if (c < 0) {
-      tpos[i] = nt++;
-    } else {
+    if (c >= 0) {
       cls[i] = c;
       cpos[i] = static_cast<int32_t>(members[c].size());
       members[c].push_back(i);
     }
   }
+  if (ordered) {
+    // Each class's pairs in original index order, as without the order: the
+    // first (the one its reduced system leaves out) matters because a closed
+    // class is stochastic only to closed_class_tolerance (on the
+    // ill-conditioned 1D chains another choice moved the reward by 0.5 %),
+    // and the same order gives the same dense LUs, pivots and all.
+    for (std::vector<int32_t>& m : members) {
+      std::sort(m.begin(), m.end(),
+                [&](int32_t a, int32_t b) { return banded_order[a] < banded_order[b]; });
+      for (size_t q = 0; q < m.size(); ++q) cpos[m[q]] = static_cast<int32_t>(q);
+    }
+  }
+  int32_t nt = 0;
+  for (int32_t i = 0; i < n; ++i)
+    if (cls[i] < 0) tpos[i] = nt++;
   s.num_transient_pairs = nt;
 
   // The transient block's sparse LU cannot be interrupted and takes seconds
@@ -460,6 +546,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
     // off T's rows (sorted columns; tpos keeps their order), with the
     // diagonal 1 - T_ii merged in at its place.
     transient = std::make_shared<FactoredBlock<Lu>>();
+    s.given_order = ordered && UseGivenOrder(&transient->lu);
     SparseMatrix& att_t = transient->matrix;
     Eigen::Index nnz = nt;
     for (int32_t i = 0; i < n; ++i)
@@ -623,7 +710,9 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
     s.solve_residual =
         vmax > 0.0 ? (IdentityMinusTransposeTimes(t, y) - v).cwiseAbs().maxCoeff() / vmax : 0.0;
   }
-  t = RowSparseMatrix();  // the largest input: free it before the QR
+  // The largest input: free it before the QR (assigning an empty matrix
+  // would keep Eigen's storage allocated).
+  RowSparseMatrix().swap(t);
 
   // Complement = [orth(Y - Mu Mu^T Y), Mu]: the mu_c have disjoint supports,
   // so after normalisation they are already orthonormal.
@@ -641,6 +730,16 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix t,
     out.q_ = qr.householderQ() * Matrix::Identity(n, qy);
   } else {
     out.q_ = Matrix(n, 0);
+  }
+  if (ordered) {
+    // Back from the relabelling: row p is pair banded_order[p].
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> back(n);
+    for (int32_t p = 0; p < n; ++p) back.indices()[p] = static_cast<int>(banded_order[p]);
+    if (out.q_.cols() > 0) out.q_ = back * out.q_;
+    if (f > 0) {
+      out.mu_ = back * out.mu_;
+      out.mu_.makeCompressed();
+    }
   }
   s.complement_dimension = qy + f;
   s.dimension = n - s.complement_dimension;
