@@ -1,3 +1,7 @@
+// Over 500 lines by choice: Alg. 4.1 for continuous data in one place, the
+// dense reference path next to the reduced one (kNN operator, projector,
+// penalised extension), so that each step of one can be compared with the
+// other's.
 #include "core/continuous_crirl.h"
 
 #include <algorithm>

@@ -1,3 +1,8 @@
+// Over 500 lines by choice: the projector's construction is one algorithm
+// (closed classes, the transient LU, the range(U) cap range(A^T) step, the
+// complement's orthonormalisation; header comment) over three sparse LU
+// backends and two sample orders, and its steps share the same index maps;
+// split, each piece would need those maps passed through an interface.
 #include "core/eco_r_projector.h"
 
 #include <algorithm>

@@ -1,3 +1,6 @@
+// Over 500 lines by choice: one handler per RPC of crirl.v1.CrIrl, each a
+// few lines over the shared Handle() (log line, authentication, tenant
+// scope, status conversion); the upload's streaming checks are the longest.
 #include "server/service/crirl_service.h"
 
 #include <algorithm>
