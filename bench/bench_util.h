@@ -1,5 +1,5 @@
 // What the benchmarks share: the process's peak memory and the 1D LQG
-// expert data (thesis 5.3, Table 5.1) they time.
+// (thesis 5.3, Table 5.1) and Taxi expert data they time.
 #ifndef CRIRL_BENCH_BENCH_UTIL_H_
 #define CRIRL_BENCH_BENCH_UTIL_H_
 
@@ -11,6 +11,10 @@
 
 #include "core/continuous_dataset.h"
 #include "core/envs/lqg.h"
+#include "core/envs/taxi.h"
+#include "core/envs/taxi_expert.h"
+#include "core/expert_policy.h"
+#include "core/finite_mdp.h"
 
 namespace crirl::bench {
 
@@ -32,6 +36,24 @@ inline ContinuousDataset SampleLqg1D(int32_t episodes) {
   so.seed = 1;
   auto data = lqg::SampleEpisodes(spec, *gain, Matrix::Constant(1, 1, 1.0), so);
   if (!data.ok()) std::abort();
+  return *std::move(data);
+}
+
+// `episodes` Taxi episodes of the eps-Boltzmann expert (eps 0.1) from
+// `seed`; aborts on error.
+inline FiniteDataset SampleTaxi(int32_t episodes, uint64_t seed) {
+  taxi::ExpertOptions eo;
+  eo.eps = 0.1;
+  auto expert = taxi::MakeExpert(eo);
+  if (!expert.ok()) std::abort();
+  SamplingOptions so;
+  so.num_episodes = episodes;
+  so.horizon = taxi::kHorizon;
+  so.seed = seed;
+  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
+  if (!data.ok()) std::abort();
+  data->num_states = taxi::kNumStates;
+  data->num_actions = taxi::kNumActions;
   return *std::move(data);
 }
 

@@ -24,19 +24,7 @@ namespace {
 const FiniteDataset& Data(int episodes) {
   static auto* cache = new std::map<int, std::unique_ptr<FiniteDataset>>();
   if (auto it = cache->find(episodes); it != cache->end()) return *it->second;
-  taxi::ExpertOptions eo;
-  eo.eps = 0.1;
-  auto expert = taxi::MakeExpert(eo);
-  if (!expert.ok()) std::abort();
-  SamplingOptions so;
-  so.num_episodes = episodes;
-  so.horizon = taxi::kHorizon;
-  so.seed = 1;
-  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
-  if (!data.ok()) std::abort();
-  data->num_states = taxi::kNumStates;
-  data->num_actions = taxi::kNumActions;
-  return *cache->emplace(episodes, std::make_unique<FiniteDataset>(*std::move(data)))
+  return *cache->emplace(episodes, std::make_unique<FiniteDataset>(bench::SampleTaxi(episodes, 1)))
               .first->second;
 }
 

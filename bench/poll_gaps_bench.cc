@@ -15,15 +15,12 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <memory>
 #include <string>
 
 #include "bench/bench_util.h"
 #include "core/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
-#include "core/envs/taxi_expert.h"
-#include "core/expert_policy.h"
 
 namespace crirl {
 namespace {
@@ -94,22 +91,8 @@ void BM_PollGapsContinuousLqg(benchmark::State& state) {
 BENCHMARK(BM_PollGapsContinuousLqg)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 const FiniteDataset& TaxiData(int episodes) {
-  static auto* cache = new std::unique_ptr<FiniteDataset>();
-  if (*cache) return **cache;
-  taxi::ExpertOptions eo;
-  eo.eps = 0.1;
-  auto expert = taxi::MakeExpert(eo);
-  if (!expert.ok()) std::abort();
-  SamplingOptions so;
-  so.num_episodes = episodes;
-  so.horizon = taxi::kHorizon;
-  so.seed = 5;
-  auto data = SampleEpisodes(expert->mdp, expert->policy, so);
-  if (!data.ok()) std::abort();
-  data->num_states = taxi::kNumStates;
-  data->num_actions = taxi::kNumActions;
-  *cache = std::make_unique<FiniteDataset>(*std::move(data));
-  return **cache;
+  static auto* data = new FiniteDataset(bench::SampleTaxi(episodes, 5));
+  return *data;
 }
 
 void TaxiGaps(benchmark::State& state, Criterion criterion, const char* name) {

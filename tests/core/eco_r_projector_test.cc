@@ -5,14 +5,10 @@
 // model-based operators); T = I - A given directly against A; and the
 // cancel of a running transient-block factorisation.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
-#include <future>
 #include <iostream>
 #include <random>
 #include <tuple>
-#include <thread>
 #include <vector>
 
 #include <Eigen/QR>
@@ -28,6 +24,7 @@
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/held_call.h"
 
 namespace crirl {
 namespace {
@@ -284,31 +281,22 @@ TEST(EcoRProjectorTransition, BandedOrderMustBeAPermutation) {
 // finishes and frees its inputs.
 TEST(EcoRProjectorCancel, CancelDuringTheTransientLuReturnsBeforeTheFactorisationEnds) {
   const ChainProblem p = RandomChain(2000, 11);
-  const int32_t baseline = RunningAbandonableCalls();
-  std::promise<void> release;
-  std::shared_future<void> released = release.get_future().share();
-  std::atomic<bool> factorising{false}, hook_returned{false};
+  testutil::HeldCall held;
   EcoRProjectorOptions o;
-  o.before_transient_factorization = [&factorising, &hook_returned, released] {
-    factorising = true;
-    released.wait();
-    hook_returned = true;
-  };
+  o.before_transient_factorization = held.Hook();
   std::vector<std::string> messages;
   auto proj = EcoRProjector::Create(p.op, p.range, o, [&](const Progress& progress) {
     messages.push_back(progress.message);
-    return !factorising.load();  // cancel once the factorisation has started
+    return !held.started();  // cancel once the factorisation has started
   });
   EXPECT_THAT(proj.status(), StatusIs(absl::StatusCode::kCancelled));
-  EXPECT_FALSE(hook_returned);  // the factorisation had not even left the hook
-  EXPECT_EQ(RunningAbandonableCalls(), baseline + 1);
+  EXPECT_FALSE(held.returned());  // the factorisation had not even left the hook
+  EXPECT_EQ(held.running(), 1);
   ASSERT_FALSE(messages.empty());
   EXPECT_EQ(messages.back(), "transient block LU");
-  release.set_value();
   // The abandoned thread factorises, then frees the block and its LU.
-  while (RunningAbandonableCalls() > baseline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  EXPECT_TRUE(hook_returned);
+  held.ReleaseAndWait();
+  EXPECT_TRUE(held.returned());
 }
 
 // With a callback that never cancels, the threaded LU and solves give the

@@ -3,17 +3,13 @@
 // tr-proj reward, on real Taxi data (eps 0.1 and the L2-regularised eps 0
 // expert, model-free and model-based) and on small MDPs that exercise the
 // singular blocks (fully visited states) and the range(U) cap range(A^T) step.
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
-#include <future>
 #include <map>
 #include <optional>
 #include <random>
 #include <string>
-#include <thread>
 #include <tuple>
 #include <vector>
 
@@ -35,6 +31,7 @@
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/held_call.h"
 
 namespace crirl {
 namespace {
@@ -319,30 +316,21 @@ TEST(HessianSubspace, PairsAndEpisodesSidesGiveTheSameSubspace) {
 TEST(HessianSubspace, CancelDuringTheEigendecompositionReturnsBeforeItEnds) {
   SubspaceInputs in = TaxiSubspaceInputs(TaxiData(0.1));
   ASSERT_TRUE(in.projector && in.hessians);
-  const int32_t baseline = RunningAbandonableCalls();
-  std::promise<void> release;
-  std::shared_future<void> released = release.get_future().share();
-  std::atomic<bool> started{false}, hook_returned{false};
+  testutil::HeldCall held;
   HessianSubspaceOptions so;
-  so.before_eigendecomposition = [&started, &hook_returned, released] {
-    started = true;
-    released.wait();
-    hook_returned = true;
-  };
+  so.before_eigendecomposition = held.Hook();
   std::vector<std::string> messages;
   auto sub = ComputeHessianSubspace(*in.projector, *in.hessians, so, [&](const Progress& p) {
     messages.push_back(p.message);
-    return !started.load();
+    return !held.started();
   });
   EXPECT_THAT(sub.status(), StatusIs(absl::StatusCode::kCancelled));
-  EXPECT_FALSE(hook_returned);
-  EXPECT_EQ(RunningAbandonableCalls(), baseline + 1);
+  EXPECT_FALSE(held.returned());
+  EXPECT_EQ(held.running(), 1);
   ASSERT_FALSE(messages.empty());
   EXPECT_THAT(messages.back(), HasSubstr("Hessian-relevant subspace: eigendecomposition"));
-  release.set_value();
-  while (RunningAbandonableCalls() > baseline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  EXPECT_TRUE(hook_returned);
+  held.ReleaseAndWait();
+  EXPECT_TRUE(held.returned());
 }
 
 // Forming the Gram matrix polls between blocks of columns on the caller's

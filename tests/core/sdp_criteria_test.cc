@@ -3,26 +3,22 @@
 // blocked-to-zero directions, infeasible and degenerate cases.
 #include "core/sdp_criteria.h"
 
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <iomanip>
 #include <iostream>
-#include <future>
 #include <random>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
 #include "absl/status/status.h"
-#include "core/abandonable_call.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/held_call.h"
 
 namespace crirl {
 namespace {
@@ -174,30 +170,21 @@ TEST(SecondOrderSdp, ProgressIsReportedAndCancelStopsTheSolve) {
 // solve), the abandoned solve stops at its next iteration and releases the
 // DSDP lock, so the next solve goes ahead.
 TEST(SecondOrderSdp, CancelDuringTheDsdpSolveReturnsBeforeItEnds) {
-  const int32_t baseline = RunningAbandonableCalls();
-  std::promise<void> release;
-  std::shared_future<void> released = release.get_future().share();
-  std::atomic<bool> solving{false}, hook_returned{false};
+  testutil::HeldCall held;
   SdpOptions o;
-  o.before_solve = [&solving, &hook_returned, released] {
-    solving = true;
-    released.wait();
-    hook_returned = true;
-  };
+  o.before_solve = held.Hook();
   std::string last_message;
   auto r = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt, o,
                                [&](const Progress& p) {
                                  last_message = p.message;
-                                 return !solving.load();
+                                 return !held.started();
                                });
   EXPECT_EQ(r.status().code(), absl::StatusCode::kCancelled) << r.status();
-  EXPECT_FALSE(hook_returned);
-  EXPECT_EQ(RunningAbandonableCalls(), baseline + 1);
+  EXPECT_FALSE(held.returned());
+  EXPECT_EQ(held.running(), 1);
   EXPECT_EQ(last_message, "semidefinite program, iteration 0");
-  release.set_value();
-  while (RunningAbandonableCalls() > baseline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  EXPECT_TRUE(hook_returned);
+  held.ReleaseAndWait();
+  EXPECT_TRUE(held.returned());
   auto next = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt);
   ASSERT_TRUE(next.ok()) << next.status();
   EXPECT_NEAR(next->summary.objective, -3.0 / std::sqrt(2.0), 1e-7);
