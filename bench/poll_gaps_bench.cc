@@ -3,8 +3,8 @@
 // a job polls its cancel, for the job kinds of deploy/measure_safety.sh run
 // in-process: continuous tr-proj on 1e6 1D LQG samples, and Taxi with 8000
 // expert episodes under tr-heu and tr-opt (tr-opt is stopped by its own
-// callback at DSDP's second iteration: a full solve over ~600 weights takes
-// many minutes). Two gaps per run: wall time (what a cancel waits for on
+// callback once DSDP runs on its abandonable thread: a full solve over ~600
+// weights takes many minutes). Two gaps per run: wall time (what a cancel waits for on
 // this machine, load included) and the calling thread's CPU time (the work
 // done between polls; an abandonable call shows as wall with almost no CPU).
 // The phase and message on each side of the longest gap are printed.
@@ -108,8 +108,9 @@ void TaxiGaps(benchmark::State& state, Criterion criterion, const char* name) {
     gaps = GapRecorder();
     auto r = SolveFinite(data, &features, o, [&gaps](const Progress& p) {
       gaps.Record(p);
-      // tr-opt: stop once DSDP has done an iteration (the rest is more of them).
-      return p.message.find("semidefinite program, iteration 2") == std::string::npos;
+      // tr-opt: stop once DSDP runs (on its own thread, polled every 20 ms;
+      // its iterations take minutes at this size).
+      return p.message.find("semidefinite program, iteration") == std::string::npos;
     });
     if (!r.ok() && !absl::IsCancelled(r.status())) {
       state.SkipWithError(std::string(r.status().message()).c_str());

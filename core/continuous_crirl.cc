@@ -508,7 +508,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
       op.setIdentity();
       op -= columns;
     }
-    CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q->phi, options.eco_r));
+    CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q->phi, options.eco_r, progress));
     sum.eco_r = eco_r->summary;
     eco_q.reset();  // |D| x |D|: release before the Hessian phase
   } else {

@@ -93,7 +93,7 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
     sum.eco_q = eco_q.summary;
     sum.seconds["eco_q"] = clock.Lap();
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
-    CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q.phi, options.eco_r));
+    CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q.phi, options.eco_r, progress));
     sum.eco_r = eco_r->summary;
   } else {
     CRIRL_ASSIGN_OR_RETURN(ScoreRangeResult range,

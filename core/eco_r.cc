@@ -3,12 +3,16 @@
 #include <chrono>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
+#include <memory>
 
 #include <Eigen/SVD>
 
 #include "absl/strings/str_cat.h"
+#include "core/abandonable_call.h"
 #include "core/enum_names.h"
+#include "core/status_macros.h"
 
 namespace crirl {
 
@@ -83,7 +87,8 @@ SparseMatrix ModelBasedBellmanOperator(const VisitedPairs& pairs,
 }
 
 absl::StatusOr<EcoRResult> ComputeEcoR(const SparseMatrix& op, ConstMatrixRef phi,
-                                       const EcoROptions& options) {
+                                       const EcoROptions& options,
+                                       const ProgressCallback& progress) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   if (op.rows() != phi.rows() || op.cols() != phi.rows()) {
@@ -100,9 +105,27 @@ absl::StatusOr<EcoRResult> ComputeEcoR(const SparseMatrix& op, ConstMatrixRef ph
     result.psi = Matrix(phi.rows(), 0);
     return result;
   }
-  const Matrix raw = op * phi;
-  Eigen::BDCSVD<Matrix> svd(raw, Eigen::ComputeThinU);
-  const Vector& sv = svd.singularValues();
+  // The SVD's input and outputs, shared with the thread that computes it
+  // (which may outlive a cancelled call and then frees them).
+  struct Svd {
+    Matrix raw;
+    Vector sv;
+    Matrix u;
+  };
+  auto svd = std::make_shared<Svd>();
+  svd->raw = op * phi;
+  std::function<absl::Status()> poll;
+  if (progress) poll = [&progress] { return ReportProgress(progress, {"eco_r", 0.35, "SVD of A Phi"}); };
+  CRIRL_RETURN_IF_ERROR(RunAbandonable(
+      [svd] {
+        Eigen::BDCSVD<Matrix> f(svd->raw, Eigen::ComputeThinU);
+        svd->sv = f.singularValues();
+        svd->u = f.matrixU();
+        svd->raw.resize(0, 0);
+        return absl::OkStatus();
+      },
+      poll));
+  const Vector& sv = svd->sv;
   // Relative to the larger of sigma_max and ||A||_1: when A annihilates all
   // of Phi (e.g. tabular ECO-Q that are constant on fully visited states),
   // every singular value is round-off and a purely relative rule would keep
@@ -117,7 +140,7 @@ absl::StatusOr<EcoRResult> ComputeEcoR(const SparseMatrix& op, ConstMatrixRef ph
       options.relative_tolerance * std::max(sv.size() ? sv(0) : 0.0, op_norm1);
   int32_t p = 0;
   while (p < sv.size() && sv(p) > threshold && sv(p) > 0.0) ++p;
-  result.psi = svd.matrixU().leftCols(p);
+  result.psi = svd->u.leftCols(p);
   s.dimension = p;
   s.absolute_threshold = threshold;
   s.singular_values = sv;

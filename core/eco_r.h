@@ -11,6 +11,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/progress.h"
 #include "core/trajectory.h"
 #include "core/types.h"
 #include "core/visited_pairs.h"
@@ -65,9 +66,13 @@ SparseMatrix ModelBasedBellmanOperator(const VisitedPairs& pairs,
                                        const FiniteDataset& dataset, ConstMatrixRef pi,
                                        int32_t* rows_without_transitions = nullptr);
 
-// Psi = orth(A Phi) by SVD.
+// Psi = orth(A Phi) by SVD. With `progress` set the SVD (O(|D| p^2), seconds
+// for thousands of pairs, no callback inside) runs on a thread of its own
+// (core/abandonable_call.h) while `progress` is polled every 20 ms;
+// CancelledError as soon as it asks to stop.
 absl::StatusOr<EcoRResult> ComputeEcoR(const SparseMatrix& op, ConstMatrixRef phi,
-                                       const EcoROptions& options = {});
+                                       const EcoROptions& options = {},
+                                       const ProgressCallback& progress = {});
 
 }  // namespace crirl
 

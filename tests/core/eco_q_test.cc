@@ -3,6 +3,7 @@
 #include "core/eco_q.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
@@ -10,11 +11,14 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <Eigen/SVD>
 
 #include "absl/status/status.h"
+#include "core/abandonable_call.h"
 #include "core/behavioral_cloning.h"
 #include "core/boltzmann_policy.h"
 #include "core/eco_r.h"
@@ -555,6 +559,35 @@ TEST(EcoR, RejectsSizeMismatchAndBadTolerance) {
   auto mode = ParseEcoRMode("model-ish");
   ASSERT_FALSE(mode.ok());
   ExpectInvalid(mode.status(), "eco_r.mode");
+}
+
+// With a progress callback the SVD runs on an abandonable thread: the same
+// Psi bit for bit when nothing cancels; a cancel while it runs returns
+// Cancelled at the first poll and the abandoned SVD then ends alone.
+TEST(EcoR, PolledSvdMatchesInlineAndCancelReturnsAtTheFirstPoll) {
+  const HandBuilt h = MakeHandBuilt();
+  const VisitedPairs pairs = VisitedPairs::FromDataset(h.dataset);
+  const SparseMatrix op = ModelFreeShapingOperator(pairs, h.pi);
+  const Matrix phi = RandomMatrix(4, 3, 7);
+  auto inline_r = ComputeEcoR(op, phi);
+  auto polled = ComputeEcoR(op, phi, {}, [](const Progress&) { return true; });
+  ASSERT_TRUE(inline_r.ok() && polled.ok());
+  EXPECT_EQ(inline_r->psi, polled->psi);
+  EXPECT_EQ(inline_r->summary.singular_values, polled->summary.singular_values);
+
+  // 1500 x 300: the SVD takes far longer than the 20 ms poll interval.
+  const int32_t baseline = RunningAbandonableCalls();
+  SparseMatrix ident(1500, 1500);
+  ident.setIdentity();
+  std::string message;
+  auto cancelled = ComputeEcoR(ident, RandomMatrix(1500, 300, 8), {}, [&](const Progress& p) {
+    message = p.phase + ": " + p.message;
+    return false;
+  });
+  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled) << cancelled.status();
+  EXPECT_EQ(message, "eco_r: SVD of A Phi");
+  while (RunningAbandonableCalls() > baseline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 TEST(EcoR, EmptyPhiGivesEmptyPsi) {
