@@ -332,8 +332,16 @@ absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessian
   if (m == 0) return absl::InvalidArgumentError(name + ": no Hessians (m = 0)");
   const int64_t k = hessians[0].rows();
   if (k == 0) return absl::InvalidArgumentError(name + ": Hessians are 0 x 0");
+  // The set-up below is O(m k^3 + p m^2): seconds for hundreds of Hessians,
+  // so it polls the cancel between Hessians.
+  auto poll_setup = [&](int64_t i, const char* what) -> absl::Status {
+    if (!progress || i % 8 != 0) return absl::OkStatus();
+    return ReportProgress(progress,
+                          {"select", 0.2, absl::StrCat("semidefinite program set-up: ", what)});
+  };
   std::vector<Matrix> sym(m);
   for (int64_t i = 0; i < m; ++i) {
+    CRIRL_RETURN_IF_ERROR(poll_setup(i, "checking the Hessians"));
     const Matrix& h = hessians[i];
     if (h.rows() != k || h.cols() != k) {
       return absl::InvalidArgumentError(absl::StrCat(name, ": Hessian ", i, " is ", h.rows(),
@@ -363,13 +371,6 @@ absl::StatusOr<SdpResult> SolveSecondOrderSdp(const std::vector<Matrix>& hessian
   // Common null space: null(sum_i H_i^2) = {x : H_i x = 0 for all i}. The
   // Gram eigenvalues only resolve singular values down to ~1e-8, so small
   // ones are confirmed by the residual sqrt(sum_i ||H_i x||^2) itself.
-  // The set-up below is O(m k^3 + p m^2): seconds for hundreds of Hessians,
-  // so it polls the cancel between Hessians.
-  auto poll_setup = [&](int64_t i, const char* what) -> absl::Status {
-    if (!progress || i % 8 != 0) return absl::OkStatus();
-    return ReportProgress(progress,
-                          {"select", 0.2, absl::StrCat("semidefinite program set-up: ", what)});
-  };
   Matrix gram = Matrix::Zero(k, k);
   for (int64_t i = 0; i < m; ++i) {
     CRIRL_RETURN_IF_ERROR(poll_setup(i, "sum_i H_i^2"));
