@@ -431,6 +431,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     }
   }
 
+  CRIRL_RETURN_IF_ERROR(poll("relabelling"));
   // In banded_order, everything below works on T relabelled by it, P^T T P
   // with pair p = banded_order[p] (rows in that order, columns mapped and
   // sorted), and on U's rows in that order; Q and Mu are mapped back at the
@@ -449,6 +450,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     std::vector<std::pair<int, double>> row;
     Eigen::Index pos = 0;
     for (int32_t p = 0; p < n; ++p) {
+      if (p % 65536 == 0) CRIRL_RETURN_IF_ERROR(poll("relabelling"));
       outer[p] = static_cast<int>(pos);
       row.clear();
       for (RowSparseMatrix::InnerIterator it(t, banded_order[p]); it; ++it)
@@ -465,6 +467,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     relabelled_range.resize(n, score_range_in.cols());
     for (int32_t p = 0; p < n; ++p) relabelled_range.row(p) = score_range_in.row(banded_order[p]);
   }
+  CRIRL_RETURN_IF_ERROR(poll("strongly connected components"));
   using RangeRef = Eigen::Ref<const Matrix>;
   const RangeRef score_range = ordered ? RangeRef(relabelled_range) : RangeRef(score_range_in);
 
