@@ -97,7 +97,7 @@ BENCHMARK(BM_SolveFiniteTaxiHeuristicDenseEigen)
     ->Arg(100)->Unit(benchmark::kMillisecond)->Iterations(3);
 #endif  // CRIRL_BASELINE
 
-#ifndef CRIRL_BASELINE  // CreatePerEpisode exists only in the new version
+#ifndef CRIRL_BASELINE  // HessianConstruction exists only in the new version
 // Hessian estimator + one Hessian (the diagnostics'): structured (arg 1) vs
 // the per-episode reference (arg 0, no cache: as SolveFinite ran it before).
 void BM_HessianEstimatorTaxi(benchmark::State& state) {
@@ -110,9 +110,9 @@ void BM_HessianEstimatorTaxi(benchmark::State& state) {
   const ScoreMatrix scores = ComputeScores(expert->policy, expert->theta, pairs);
   const Vector psi = Vector::Ones(pairs.size());
   for (auto _ : state) {
-    auto h = structured
-                 ? HessianEstimator::Create(expert->policy, pairs, data, scores, 0, {})
-                 : HessianEstimator::CreatePerEpisode(expert->policy, pairs, data, scores, 0, {});
+    auto h = HessianEstimator::Create(expert->policy, pairs, data, scores, 0, {},
+                                      structured ? HessianConstruction::kStructured
+                                                 : HessianConstruction::kPerEpisode);
     if (!h.ok()) std::abort();
     benchmark::DoNotOptimize(h->Hessian(psi));
   }

@@ -154,15 +154,11 @@ absl::StatusOr<HessianSubspace> ComputeHessianSubspace(const EcoRProjector& proj
   } else {
     // h^T U (N x dim), in polled blocks of columns (0.9 s of CPU in one
     // product for 8000 Taxi episodes x 1511 basis vectors).
-    combine.resize(hessians.num_episodes(), dim);
-    for (Eigen::Index b = 0; b < dim; b += kGramBlock) {
-      if (progress) {
-        CRIRL_RETURN_IF_ERROR(ReportProgress(
-            progress, {"select", 0.05, "Hessian-relevant subspace: basis coefficients"}));
-      }
-      const Eigen::Index w = std::min(kGramBlock, dim - b);
-      combine.middleCols(b, w) = hessians.HTransposeTimes(vectors.middleCols(b, w));
-    }
+    CRIRL_ASSIGN_OR_RETURN(
+        combine, hessians.HTransposeTimes(vectors, kGramBlock, [&] {
+          return ReportProgress(
+              progress, {"select", 0.05, "Hessian-relevant subspace: basis coefficients"});
+        }));
     out.coefficients = combine * lambda.cwiseInverse().asDiagonal();
   }
   out.hessians.reserve(dim);

@@ -91,56 +91,53 @@ HessianEstimator HessianEstimator::Prepare(const BoltzmannPolicy& policy,
 
 absl::StatusOr<HessianEstimator> HessianEstimator::Create(
     const BoltzmannPolicy& policy, const VisitedPairs& pairs, const FiniteDataset& dataset,
-    const ScoreMatrix& scores, int64_t max_cached_doubles, const ProgressCallback& progress) {
+    const ScoreMatrix& scores, int64_t max_cached_doubles, const ProgressCallback& progress,
+    HessianConstruction construction) {
   HessianEstimator est = Prepare(policy, pairs, dataset, scores);
-  est.structured_ = true;
   const int32_t n_ep = est.num_episodes_from_counts();
   const bool cache = n_ep > 0 && static_cast<int64_t>(est.k_) * est.k_ * n_ep <= max_cached_doubles;
-  CRIRL_RETURN_IF_ERROR(
-      est.StructuredEpisodeNorms(cache ? SubProgress(progress, 0.0, 0.5) : progress));
-  if (cache) {
-    const ProgressCallback sub = SubProgress(progress, 0.5, 1.0);
-    Matrix m_all(static_cast<Eigen::Index>(est.k_) * est.k_, n_ep);
-    for (int32_t e = 0; e < n_ep; ++e) {
-      if (e % 64 == 0) {
-        CRIRL_RETURN_IF_ERROR(ReportProgress(
-            sub, {"hessian", static_cast<double>(e) / n_ep,
-                  absl::StrCat("caching episode ", e, " of ", n_ep)}));
-      }
-      const Matrix m = est.BuildEpisodeMatrix(e);
-      m_all.col(e) = Eigen::Map<const Vector>(m.data(), m.size());
+  if (construction == HessianConstruction::kStructured) {
+    est.structured_ = true;
+    CRIRL_RETURN_IF_ERROR(
+        est.StructuredEpisodeNorms(cache ? SubProgress(progress, 0.0, 0.5) : progress));
+    if (cache) {
+      CRIRL_RETURN_IF_ERROR(est.FormEpisodeMatrices(SubProgress(progress, 0.5, 1.0), 64,
+                                                    "caching episode ", /*cache=*/true,
+                                                    /*norms=*/false));
     }
-    est.m_all_ = std::move(m_all);
+  } else {
+    CRIRL_RETURN_IF_ERROR(
+        est.FormEpisodeMatrices(progress, 16, "episode ", cache, /*norms=*/true));
   }
   est.FinishBaseline();
   return est;
 }
 
-absl::StatusOr<HessianEstimator> HessianEstimator::CreatePerEpisode(
-    const BoltzmannPolicy& policy, const VisitedPairs& pairs, const FiniteDataset& dataset,
-    const ScoreMatrix& scores, int64_t max_cached_doubles, const ProgressCallback& progress) {
-  HessianEstimator est = Prepare(policy, pairs, dataset, scores);
-  const int32_t n_ep = est.num_episodes_from_counts();
-  const int32_t k = est.k_;
-  est.trace_m_.resize(n_ep);
-  est.w_.resize(n_ep);
-  const bool cache = static_cast<int64_t>(k) * k * n_ep <= max_cached_doubles;
+absl::Status HessianEstimator::FormEpisodeMatrices(const ProgressCallback& progress,
+                                                   int32_t poll_every, const char* label,
+                                                   bool cache, bool norms) {
+  const int32_t n_ep = num_episodes_from_counts();
+  if (norms) {
+    trace_m_.resize(n_ep);
+    w_.resize(n_ep);
+  }
   Matrix m_all;
-  if (cache) m_all.resize(static_cast<Eigen::Index>(k) * k, n_ep);
+  if (cache) m_all.resize(static_cast<Eigen::Index>(k_) * k_, n_ep);
   for (int32_t e = 0; e < n_ep; ++e) {
-    if (e % 16 == 0) {
+    if (e % poll_every == 0) {
       CRIRL_RETURN_IF_ERROR(ReportProgress(
           progress, {"hessian", static_cast<double>(e) / n_ep,
-                     absl::StrCat("episode ", e, " of ", n_ep)}));
+                     absl::StrCat(label, e, " of ", n_ep)}));
     }
-    const Matrix m = est.BuildEpisodeMatrix(e);
-    est.trace_m_(e) = m.trace();
-    est.w_(e) = m.squaredNorm();
+    const Matrix m = BuildEpisodeMatrix(e);
+    if (norms) {
+      trace_m_(e) = m.trace();
+      w_(e) = m.squaredNorm();
+    }
     if (cache) m_all.col(e) = Eigen::Map<const Vector>(m.data(), m.size());
   }
-  est.m_all_ = std::move(m_all);
-  est.FinishBaseline();
-  return est;
+  m_all_ = std::move(m_all);
+  return absl::OkStatus();
 }
 
 absl::Status HessianEstimator::StructuredEpisodeNorms(const ProgressCallback& progress) {
@@ -378,6 +375,18 @@ Matrix HessianEstimator::HTransposeTimes(ConstMatrixRef psi) const {
   Matrix out = gamma_.transpose() * psi;
   out.rowwise() -= mean_visits_.transpose() * psi;
   return out / static_cast<double>(num_episodes());
+}
+
+absl::StatusOr<Matrix> HessianEstimator::HTransposeTimes(
+    ConstMatrixRef psi, Eigen::Index block_cols,
+    const std::function<absl::Status()>& poll) const {
+  Matrix out(num_episodes(), psi.cols());
+  for (Eigen::Index c = 0; c < psi.cols(); c += block_cols) {
+    CRIRL_RETURN_IF_ERROR(poll());
+    const Eigen::Index w = std::min(block_cols, psi.cols() - c);
+    out.middleCols(c, w) = HTransposeTimes(psi.middleCols(c, w));
+  }
+  return out;
 }
 
 Matrix HessianEstimator::HTimes(ConstMatrixRef c) const {

@@ -40,6 +40,9 @@ struct ScoreMatrix {
 ScoreMatrix ComputeScores(const BoltzmannPolicy& policy, ConstVectorRef theta,
                           const VisitedPairs& pairs);
 
+// How HessianEstimator::Create forms the finite estimator's per-episode terms.
+enum class HessianConstruction { kStructured, kPerEpisode };
+
 class HessianEstimator {
  public:
   // The finite (eps-Boltzmann) estimator. The per-step score and log-policy
@@ -56,22 +59,14 @@ class HessianEstimator {
   // `scores` is borrowed (its per-pair m_j) and must outlive the estimator.
   // Reports the phase-local fraction (wrap the callback with SubProgress).
   // CancelledError if the callback asks to stop.
-  static absl::StatusOr<HessianEstimator> Create(const BoltzmannPolicy& policy,
-                                                 const VisitedPairs& pairs,
-                                                 const FiniteDataset& dataset,
-                                                 const ScoreMatrix& scores,
-                                                 int64_t max_cached_doubles,
-                                                 const ProgressCallback& progress);
-
-  // The reference construction the structured one replaced: forms every M_e
-  // (O(steps k^2)) and takes tr(M_e), ||M_e||^2 from it; Combine sums the
-  // cached or rebuilt M_e. Kept so tests can compare the two to round-off.
-  static absl::StatusOr<HessianEstimator> CreatePerEpisode(const BoltzmannPolicy& policy,
-                                                           const VisitedPairs& pairs,
-                                                           const FiniteDataset& dataset,
-                                                           const ScoreMatrix& scores,
-                                                           int64_t max_cached_doubles,
-                                                           const ProgressCallback& progress);
+  // HessianConstruction::kPerEpisode is the reference construction the
+  // structured one replaced: it forms every M_e (O(steps k^2)) and takes
+  // tr(M_e), ||M_e||^2 from it; Combine sums the cached or rebuilt M_e. Kept
+  // so tests can compare the two to round-off.
+  static absl::StatusOr<HessianEstimator> Create(
+      const BoltzmannPolicy& policy, const VisitedPairs& pairs, const FiniteDataset& dataset,
+      const ScoreMatrix& scores, int64_t max_cached_doubles, const ProgressCallback& progress,
+      HessianConstruction construction = HessianConstruction::kStructured);
 
   // Generic form for any policy model: `episode_scores` is k x N (g_e),
   // `episode_matrices[e]` = M_e (k x k), `discounted_visits` is Gamma
@@ -88,6 +83,11 @@ class HessianEstimator {
   // and m = Gamma w / sum w, so no dense |D| x N matrix is ever held.
   // h^T psi (N x p): H(psi.col(i)) = sum_e (h^T psi)(e, i) M_e.
   Matrix HTransposeTimes(ConstMatrixRef psi) const;
+  // The same product in blocks of `block_cols` columns of psi, calling
+  // `poll` before each block and returning its first error (a cancel); the
+  // blocks are independent, so the result equals the one-shot product.
+  absl::StatusOr<Matrix> HTransposeTimes(ConstMatrixRef psi, Eigen::Index block_cols,
+                                         const std::function<absl::Status()>& poll) const;
   // h c (|D| x p) for N x p coefficients c.
   Matrix HTimes(ConstMatrixRef c) const;
   // Gamma (|D| x N) and m (|D|).
@@ -156,6 +156,11 @@ class HessianEstimator {
   static HessianEstimator Prepare(const BoltzmannPolicy& policy, const VisitedPairs& pairs,
                                   const FiniteDataset& dataset, const ScoreMatrix& scores);
   Matrix BuildEpisodeMatrix(int32_t e) const;
+  // Forms every M_e, polling every `poll_every` episodes (message `label` e
+  // "of" N); keeps tr(M_e), ||M_e||_F^2 in trace_m_, w_ if `norms`, and the
+  // M_e themselves in m_all_ if `cache`.
+  absl::Status FormEpisodeMatrices(const ProgressCallback& progress, int32_t poll_every,
+                                   const char* label, bool cache, bool norms);
   // tr(M_e) and ||M_e||_F^2 of the structured form (fills trace_m_, w_).
   absl::Status StructuredEpisodeNorms(const ProgressCallback& progress);
   // sum_e coeffs_e M_e from the structured form.

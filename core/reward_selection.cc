@@ -182,12 +182,8 @@ absl::StatusOr<SelectionResult> SelectReward(ConstMatrixRef psi,
       // operators (the cancellation check of the dense loop kept per batch).
       // N x p, in blocks of columns with a poll between them (0.7 s of CPU
       // in one product for 8000 Taxi episodes x 1514 features).
-      Matrix coeffs(hessians.num_episodes(), p);
-      for (Eigen::Index c = 0; c < p; c += 128) {
-        CRIRL_RETURN_IF_ERROR(report(0));
-        const Eigen::Index w = std::min<Eigen::Index>(128, p - c);
-        coeffs.middleCols(c, w) = hessians.HTransposeTimes(psi.middleCols(c, w));
-      }
+      CRIRL_ASSIGN_OR_RETURN(const Matrix coeffs,
+                             hessians.HTransposeTimes(psi, 128, [&] { return report(0); }));
       const int32_t k = hessians.num_params();
       std::mt19937_64 rng(options.lanczos_seed);
       std::normal_distribution<double> normal;

@@ -1,6 +1,6 @@
 // The structured finite Hessian estimator (HessianEstimator::Create) against
-// the per-episode reference it replaced (CreatePerEpisode, which forms every
-// M_e): the same g_e, tr(M_e), w_e = ||M_e||^2, trace functional, Hessians
+// the per-episode reference it replaced (HessianConstruction::kPerEpisode,
+// which forms every M_e): the same g_e, tr(M_e), w_e = ||M_e||^2, trace functional, Hessians
 // and gradient to round-off, on Taxi (sparse one-hot groups of features), a
 // random MDP with tabular features (disjoint supports) and one with dense
 // random features (both ||B_e||^2 forms: short and long episodes); and the
@@ -55,8 +55,8 @@ void ExpectMatchesReference(const Problem& p) {
   auto cached = HessianEstimator::Create(*p.policy, *p.pairs, p.data, *p.scores,
                                          int64_t{1} << 27, {});
   ASSERT_TRUE(cached.ok()) << cached.status();
-  auto reference = HessianEstimator::CreatePerEpisode(*p.policy, *p.pairs, p.data, *p.scores,
-                                                      int64_t{1} << 27, {});
+  auto reference = HessianEstimator::Create(*p.policy, *p.pairs, p.data, *p.scores,
+                                            int64_t{1} << 27, {}, HessianConstruction::kPerEpisode);
   ASSERT_TRUE(reference.ok()) << reference.status();
   EXPECT_FALSE(structured->cached());
   EXPECT_TRUE(cached->cached());
@@ -152,6 +152,37 @@ TEST(StructuredHessian, CancelledByProgressCallback) {
                                     });
   EXPECT_EQ(h.status().code(), absl::StatusCode::kCancelled);
   EXPECT_EQ(calls, 1);
+}
+
+// The blocked, polled h^T psi (tr-heu's coefficients, the pairs side of the
+// Hessian-relevant subspace) equals the one-shot product, polls once per
+// block, and stops at the first poll that fails.
+TEST(StructuredHessian, BlockedHTransposeTimesMatchesOneShotAndStopsOnPoll) {
+  const FiniteMdp mdp = testutil::TwoSuccessorMdp(40, 3, 5);
+  const Matrix uniform = Matrix::Constant(40, 3, 1.0 / 3);
+  auto p = MakeProblem(mdp, uniform, Matrix::Identity(40, 40), 0.2, 30, 60, 5);
+  auto h = HessianEstimator::Create(*p->policy, *p->pairs, p->data, *p->scores, 0, {});
+  ASSERT_TRUE(h.ok()) << h.status();
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> normal;
+  Matrix psi(p->pairs->size(), 11);
+  for (Eigen::Index i = 0; i < psi.size(); ++i) psi.data()[i] = normal(rng);
+  const Matrix one_shot = h->HTransposeTimes(psi);
+  ASSERT_EQ(one_shot.rows(), h->num_episodes());
+  int polls = 0;
+  auto blocked = h->HTransposeTimes(psi, 4, [&polls] {
+    ++polls;
+    return absl::OkStatus();
+  });
+  ASSERT_TRUE(blocked.ok()) << blocked.status();
+  EXPECT_EQ(polls, 3);  // columns 0-3, 4-7, 8-10
+  EXPECT_LT(RelativeDiff(*blocked, one_shot), 1e-15);
+  polls = 0;
+  auto stopped = h->HTransposeTimes(psi, 4, [&polls] {
+    return ++polls == 2 ? absl::CancelledError("stop") : absl::OkStatus();
+  });
+  EXPECT_EQ(stopped.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(polls, 2);
 }
 
 }  // namespace

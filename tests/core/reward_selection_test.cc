@@ -62,8 +62,9 @@ std::unique_ptr<Problem> MakeProblem(FiniteDataset data, const Matrix& features,
       HessianEstimator::Create(*p->policy, *p->pairs, p->data, *p->scores, 0, {});
   auto cached = HessianEstimator::Create(*p->policy, *p->pairs, p->data, *p->scores,
                                          int64_t{1} << 27, {});
-  auto per_episode = HessianEstimator::CreatePerEpisode(*p->policy, *p->pairs, p->data,
-                                                        *p->scores, int64_t{1} << 27, {});
+  auto per_episode =
+      HessianEstimator::Create(*p->policy, *p->pairs, p->data, *p->scores, int64_t{1} << 27, {},
+                               HessianConstruction::kPerEpisode);
   EXPECT_TRUE(structured.ok() && cached.ok() && per_episode.ok());
   p->structured = *std::move(structured);
   p->cached = *std::move(cached);
