@@ -68,10 +68,12 @@ int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
 // pi_tilde (header) in compressed rows, written to *averaging: what the
 // projector takes as T. (An out-parameter: Eigen 3.4's SparseMatrix has no
 // move constructor, so returning it through StatusOr would copy it twice.)
-// In 1D, *state_order (if not null) receives the samples sorted by state,
-// the order in which T is banded; empty otherwise.
-absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrixRef states,
-                                    ConstVectorRef own_log_density,
+// With `state_order` (may be null) in 1D, T is built relabelled by the
+// samples sorted by state: row and column p are sample (*state_order)[p],
+// the order in which T is banded; otherwise (and *state_order left empty)
+// in sample order. The entries are the same numbers either way.
+absl::Status StateAveragingOperator(WhitenedSamples whitened, ConstMatrixRef states,
+                                    ConstVectorRef own_log_density_in,
                                     const ContinuousCrIrlOptions& options, double* bandwidth_used,
                                     const ProgressCallback& progress,
                                     RowSparseMatrix* averaging,
@@ -92,17 +94,41 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
   // int and uint32_t may alias (signed / unsigned variants of one type).
   uint32_t* idx = reinterpret_cast<uint32_t*>(inner);
   double* d2 = value;
+  const bool sorted = state_order != nullptr && dim == 1;
+  if (state_order != nullptr) state_order->clear();
   {
     std::vector<double> points(static_cast<size_t>(n) * dim);
     for (Eigen::Index j = 0; j < n; ++j)
       for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
     // Ties at the k-th neighbour go to the lowest sample index (1D LQG
     // starts every episode at the same state), whichever search runs.
-    CRIRL_RETURN_IF_ERROR(AllNearestNeighbours(
-        points, dim, k, AllNeighboursMethod::kAuto, idx, d2,
-        [&progress] { return ReportProgress(progress, {"eco_r", 0.35, "neighbours"}); },
-        state_order));
+    const auto poll = [&progress] {
+      return ReportProgress(progress, {"eco_r", 0.35, "neighbours"});
+    };
+    CRIRL_RETURN_IF_ERROR(
+        sorted ? SortedNearestNeighbours1D(points, k, idx, d2, state_order, poll)
+               : AllNearestNeighbours(points, dim, k, AllNeighboursMethod::kAuto, idx, d2, poll));
   }
+  // The per-sample inputs of the weights in the lists' labels, so that the
+  // loop below reads its neighbours' columns from nearby memory.
+  Vector sorted_log_density;
+  if (sorted) {
+    const std::vector<uint32_t>& order = *state_order;
+    const auto permuted = [&order, n](const Matrix& m) {
+      Matrix out(m.rows(), n);
+      for (Eigen::Index p = 0; p < n; ++p) out.col(p) = m.col(order[p]);
+      return out;
+    };
+    whitened.actions = permuted(whitened.actions);
+    whitened.means = permuted(whitened.means);
+    sorted_log_density.resize(n);
+    for (Eigen::Index p = 0; p < n; ++p) sorted_log_density(p) = own_log_density_in(order[p]);
+  }
+  const double* own_log_density =
+      sorted ? sorted_log_density.data() : own_log_density_in.data();
+  const auto sample = [sorted, state_order](Eigen::Index j) -> int64_t {
+    return sorted ? (*state_order)[j] : j;
+  };
 
   // Per-row bandwidth h_j.
   std::vector<double> h(static_cast<size_t>(n), options.value_bandwidth);
@@ -146,7 +172,9 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
   const double log_norm = whitened.log_norm;
   // The row-stochastic operator, assembled row by row (CSR with sorted
   // columns), the form the projector takes. Row j's neighbours are read
-  // into logw / row before its entries are overwritten.
+  // into logw / row before its entries are overwritten; they come in
+  // (distance, sample index) order in both labellings, so the sums below
+  // add the same terms in the same order.
   std::vector<double> logw(k);
   std::vector<std::pair<uint32_t, double>> row(k);
   size_t pos = 0;
@@ -159,7 +187,7 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
       if (authors) {
         // The authors' weight: neighbour i's own action density at its own
         // state, pi(a_i | s_i).
-        logw[q] = own_log_density(i);
+        logw[q] = own_log_density[i];
       } else {
         // log K_S + log pi(a_i | s_j) - log pi(a_i | s_i)
         double r2 = 0.0;
@@ -168,14 +196,15 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
           r2 += r * r;
         }
         logw[q] = -0.5 * d2[j * k + q] / (h[j] * h[j]) + (log_norm - 0.5 * r2) -
-                  own_log_density(i);
+                  own_log_density[i];
       }
       mx = std::max(mx, logw[q]);
     }
     double sum = 0.0;
     for (size_t q = 0; q < k; ++q) sum += std::exp(logw[q] - mx);
     if (!(sum > 0.0) || !std::isfinite(sum)) {
-      return absl::InternalError(absl::StrCat("value estimate: no usable neighbour weight at sample ", j));
+      return absl::InternalError(
+          absl::StrCat("value estimate: no usable neighbour weight at sample ", sample(j)));
     }
     for (size_t q = 0; q < k; ++q)
       row[q] = {idx[j * k + q], std::exp(logw[q] - mx) / sum};
@@ -491,13 +520,15 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
   // pi_tilde of (4.14), T = I - A: the n x value_neighbors operator, one copy
-  // alive (moved into the projector on the reduced path).
+  // alive (moved into the projector on the reduced path). In 1D the reduced
+  // path builds it in state order, the projector's banded order.
   RowSparseMatrix averaging;
   std::vector<uint32_t> state_order;
+  const bool banded = !dense && options.projector.use_banded_order;
   CRIRL_RETURN_IF_ERROR(
       StateAveragingOperator(Whitened(policy, result.theta, states, actions), states, log_density,
                              options, &result.value_bandwidth, progress, &averaging,
-                             &state_order));
+                             banded ? &state_order : nullptr));
   std::optional<EcoRResult> eco_r;
   std::optional<EcoRProjector> projector;
   if (dense) {
@@ -512,10 +543,14 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
     sum.eco_r = eco_r->summary;
     eco_q.reset();  // |D| x |D|: release before the Hessian phase
   } else {
-    CRIRL_ASSIGN_OR_RETURN(projector,
-                           EcoRProjector::CreateFromTransition(std::move(averaging), range->range,
-                                                               options.projector, progress,
-                                                               state_order));
+    CRIRL_ASSIGN_OR_RETURN(
+        projector,
+        state_order.empty()
+            ? EcoRProjector::CreateFromTransition(std::move(averaging), range->range,
+                                                  options.projector, progress)
+            : EcoRProjector::CreateFromBandedTransition(std::move(averaging), state_order,
+                                                        range->range, options.projector,
+                                                        progress));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range->summary.dimension;

@@ -308,6 +308,42 @@ Matrix IdentityMinusTransposeTimes(const RowSparseMatrix& t, const Matrix& y) {
   return out;
 }
 
+absl::Status CheckShapes(Eigen::Index rows, Eigen::Index cols, Eigen::Index range_rows) {
+  if (cols == rows && range_rows == rows) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", rows, " x ", cols,
+                                                 ", score range has ", range_rows, " rows"));
+}
+
+// P^T T P, in place: row p of the result is row old_of_new[p] of *t, its
+// columns renamed by new_of_old (the inverse permutation) and sorted.
+// Polled every 65536 rows.
+absl::Status Relabel(std::span<const uint32_t> old_of_new, std::span<const uint32_t> new_of_old,
+                     const std::function<absl::Status()>& poll, RowSparseMatrix* t) {
+  const Eigen::Index n = t->rows();
+  RowSparseMatrix relabelled(n, n);
+  relabelled.resizeNonZeros(t->nonZeros());
+  int* outer = relabelled.outerIndexPtr();
+  int* inner = relabelled.innerIndexPtr();
+  double* value = relabelled.valuePtr();
+  std::vector<std::pair<int, double>> row;
+  Eigen::Index pos = 0;
+  for (Eigen::Index p = 0; p < n; ++p) {
+    if (p % 65536 == 0) CRIRL_RETURN_IF_ERROR(poll());
+    outer[p] = static_cast<int>(pos);
+    row.clear();
+    for (RowSparseMatrix::InnerIterator it(*t, old_of_new[p]); it; ++it)
+      row.emplace_back(static_cast<int>(new_of_old[it.col()]), it.value());
+    std::sort(row.begin(), row.end());
+    for (const auto& [col, val] : row) {
+      inner[pos] = col;
+      value[pos++] = val;
+    }
+  }
+  outer[n] = static_cast<int>(pos);
+  t->swap(relabelled);
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status EcoRProjectorOptions::Validate() const {
@@ -339,12 +375,8 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
                                                     const EcoRProjectorOptions& options,
                                                     const ProgressCallback& progress) {
   if (absl::Status st = options.Validate(); !st.ok()) return st;
-  const int32_t n = static_cast<int32_t>(op.rows());
-  if (op.cols() != n || score_range.rows() != n) {
-    return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", op.rows(), " x ",
-                                                   op.cols(), ", score range has ",
-                                                   score_range.rows(), " rows"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckShapes(op.rows(), op.cols(), score_range.rows()));
+  const Eigen::Index n = op.rows();
   // T = I - A, row-major for the graph, the row sums and the blocks.
   RowSparseMatrix t;
   {
@@ -361,11 +393,29 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromTransition(
     const ProgressCallback& progress, std::span<const uint32_t> banded_order) {
   RowSparseMatrix t;
   t.swap(transition);
+  return CreateWithBackend(t, score_range, options, progress, banded_order, false);
+}
+
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromBandedTransition(
+    RowSparseMatrix&& banded_transition, std::span<const uint32_t> banded_order,
+    ConstMatrixRef score_range, const EcoRProjectorOptions& options,
+    const ProgressCallback& progress) {
+  if (banded_order.empty()) {
+    return absl::InvalidArgumentError("projector: banded_transition needs its banded_order");
+  }
+  RowSparseMatrix t;
+  t.swap(banded_transition);
+  return CreateWithBackend(t, score_range, options, progress, banded_order, true);
+}
+
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateWithBackend(
+    RowSparseMatrix& t, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
+    const ProgressCallback& progress, std::span<const uint32_t> banded_order, bool relabelled) {
   if (options.sparse_lu == SparseLuBackend::kEigen)
-    return CreateWith<EigenLu>(t, score_range, options, progress, banded_order);
+    return CreateWith<EigenLu>(t, score_range, options, progress, banded_order, relabelled);
   if (options.sparse_lu == SparseLuBackend::kUmfpack)
-    return CreateWith<UmfpackLu>(t, score_range, options, progress, banded_order);
-  return CreateWith<KluLu>(t, score_range, options, progress, banded_order);
+    return CreateWith<UmfpackLu>(t, score_range, options, progress, banded_order, relabelled);
+  return CreateWith<KluLu>(t, score_range, options, progress, banded_order, relabelled);
 }
 
 template <class Lu>
@@ -373,28 +423,29 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
                                                         ConstMatrixRef score_range_in,
                                                         const EcoRProjectorOptions& options,
                                                         const ProgressCallback& progress,
-                                                        std::span<const uint32_t> banded_order) {
+                                                        std::span<const uint32_t> banded_order,
+                                                        bool relabelled) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
+  CRIRL_RETURN_IF_ERROR(CheckShapes(t.rows(), t.cols(), score_range_in.rows()));
   const int32_t n = static_cast<int32_t>(t.rows());
-  if (t.cols() != n || score_range_in.rows() != n) {
-    return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", t.rows(), " x ",
-                                                   t.cols(), ", score range has ",
-                                                   score_range_in.rows(), " rows"));
-  }
   if (n == 0) return absl::InvalidArgumentError("projector: no visited pairs");
   const bool ordered = options.use_banded_order && !banded_order.empty();
+  // rank: the inverse of banded_order (pair i sits at position rank[i]).
+  std::vector<uint32_t> rank;
   if (!banded_order.empty()) {
     if (banded_order.size() != static_cast<size_t>(n)) {
       return absl::InvalidArgumentError(absl::StrCat(
           "projector: banded_order has ", banded_order.size(), " entries for ", n, " pairs"));
     }
-    std::vector<char> seen(n, 0);
-    for (const uint32_t i : banded_order) {
-      if (i >= static_cast<uint32_t>(n) || seen[i]) {
+    const uint32_t unset = static_cast<uint32_t>(n);
+    rank.assign(n, unset);
+    for (uint32_t p = 0; p < static_cast<uint32_t>(n); ++p) {
+      const uint32_t i = banded_order[p];
+      if (i >= unset || rank[i] != unset) {
         return absl::InvalidArgumentError("projector: banded_order is not a permutation");
       }
-      seen[i] = 1;
+      rank[i] = p;
     }
   }
   // Each O(nnz) step below takes well under a second at 1e6 samples; the
@@ -402,6 +453,14 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   auto poll = [&progress](const char* what) {
     return ReportProgress(progress, {"eco_r", 0.38, what});
   };
+  const std::function<absl::Status()> poll_relabelling = [&poll] { return poll("relabelling"); };
+  if (relabelled && !ordered) {
+    // The reference path: back to pair order.
+    CRIRL_RETURN_IF_ERROR(Relabel(rank, banded_order, poll_relabelling, &t));
+    relabelled = false;
+  }
+  // The pair behind row / column i of t, for the messages below.
+  const auto pair = [&](Eigen::Index i) -> int64_t { return relabelled ? banded_order[i] : i; };
   CRIRL_RETURN_IF_ERROR(poll("closed classes"));
   // Entries of T below prune_tolerance are dropped (in place), and the solves
   // below use A' = I - T' with the pruned T': a perturbation of at most
@@ -420,14 +479,14 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     for (RowSparseMatrix::InnerIterator it(t, i); it; ++it) {
       if (it.value() < -kNegativeSlack) {
         return absl::InvalidArgumentError(
-            absl::StrCat("projector: I - A has a negative entry ", it.value(), " at (", i, ", ",
-                         it.col(), "); A must be I minus a sub-stochastic matrix"));
+            absl::StrCat("projector: I - A has a negative entry ", it.value(), " at (", pair(i),
+                         ", ", pair(it.col()), "); A must be I minus a sub-stochastic matrix"));
       }
       row_sum(i) += it.value();
     }
     if (row_sum(i) > 1.0 + 1e-9) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "projector: row ", i, " of I - A sums to ", row_sum(i), " > 1"));
+          "projector: row ", pair(i), " of I - A sums to ", row_sum(i), " > 1"));
     }
   }
 
@@ -435,38 +494,17 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   // In banded_order, everything below works on T relabelled by it, P^T T P
   // with pair p = banded_order[p] (rows in that order, columns mapped and
   // sorted), and on U's rows in that order; Q and Mu are mapped back at the
-  // end. The relabelled T is local in memory: the graph search, the class
-  // sums and the transient block no longer jump across n-long arrays (at
-  // 1e7 samples those cache misses were a third of the projector's time).
+  // end (CreateFromBandedTransition's T comes relabelled). The relabelled T
+  // is local in memory: the graph search, the class sums and the transient
+  // block no longer jump across n-long arrays (at 1e7 samples those cache
+  // misses were a third of the projector's time).
   Matrix relabelled_range;
   if (ordered) {
-    std::vector<int32_t> rank(n);
-    for (int32_t p = 0; p < n; ++p) rank[banded_order[p]] = p;
-    RowSparseMatrix relabelled(n, n);
-    relabelled.resizeNonZeros(t.nonZeros());
-    int* outer = relabelled.outerIndexPtr();
-    int* inner = relabelled.innerIndexPtr();
-    double* value = relabelled.valuePtr();
-    std::vector<std::pair<int, double>> row;
-    Eigen::Index pos = 0;
-    for (int32_t p = 0; p < n; ++p) {
-      if (p % 65536 == 0) CRIRL_RETURN_IF_ERROR(poll("relabelling"));
-      outer[p] = static_cast<int>(pos);
-      row.clear();
-      for (RowSparseMatrix::InnerIterator it(t, banded_order[p]); it; ++it)
-        row.emplace_back(rank[it.col()], it.value());
-      std::sort(row.begin(), row.end());
-      for (const auto& [col, val] : row) {
-        inner[pos] = col;
-        value[pos++] = val;
-      }
-    }
-    outer[n] = static_cast<int>(pos);
-    t.swap(relabelled);
-    RowSparseMatrix().swap(relabelled);
+    if (!relabelled) CRIRL_RETURN_IF_ERROR(Relabel(banded_order, rank, poll_relabelling, &t));
     relabelled_range.resize(n, score_range_in.cols());
     for (int32_t p = 0; p < n; ++p) relabelled_range.row(p) = score_range_in.row(banded_order[p]);
   }
+  std::vector<uint32_t>().swap(rank);
   CRIRL_RETURN_IF_ERROR(poll("strongly connected components"));
   using RangeRef = Eigen::Ref<const Matrix>;
   const RangeRef score_range = ordered ? RangeRef(relabelled_range) : RangeRef(score_range_in);

@@ -131,6 +131,19 @@ class EcoRProjector {
       const EcoRProjectorOptions& options = {}, const ProgressCallback& progress = {},
       std::span<const uint32_t> banded_order = {});
 
+  // CreateFromTransition with T already in banded_order: row and column p of
+  // `banded_transition` are pair banded_order[p], i.e. it is P^T T P, the
+  // matrix CreateFromTransition relabels T into (continuous CR-IRL builds
+  // its 1D averaging operator so and skips that pass and its copy). The same
+  // projector, in the caller's pair order; errors name pairs in that order.
+  // With use_banded_order = false it is relabelled back to pair order first
+  // (the reference path). InvalidArgument as CreateFromTransition, also when
+  // banded_order is empty.
+  static absl::StatusOr<EcoRProjector> CreateFromBandedTransition(
+      RowSparseMatrix&& banded_transition, std::span<const uint32_t> banded_order,
+      ConstMatrixRef score_range, const EcoRProjectorOptions& options = {},
+      const ProgressCallback& progress = {});
+
   // P y (columns of y projected onto span(Psi)).
   Matrix Apply(ConstMatrixRef y) const;
   // Q^T y for the orthonormal basis Q = [Q_y, Mu] of span(Psi)^perp
@@ -144,11 +157,19 @@ class EcoRProjector {
 
  private:
   EcoRProjector() = default;
+  // `t` is in pair order, or in banded_order when `relabelled`.
+  static absl::StatusOr<EcoRProjector> CreateWithBackend(RowSparseMatrix& t,
+                                                         ConstMatrixRef score_range,
+                                                         const EcoRProjectorOptions& options,
+                                                         const ProgressCallback& progress,
+                                                         std::span<const uint32_t> banded_order,
+                                                         bool relabelled);
   template <class Lu>
   static absl::StatusOr<EcoRProjector> CreateWith(RowSparseMatrix& t, ConstMatrixRef score_range,
                                                   const EcoRProjectorOptions& options,
                                                   const ProgressCallback& progress,
-                                                  std::span<const uint32_t> banded_order);
+                                                  std::span<const uint32_t> banded_order,
+                                                  bool relabelled);
   Matrix q_;         // |D| x r'
   SparseMatrix mu_;  // |D| x f
   EcoRProjectorSummary summary_;

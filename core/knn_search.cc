@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <nanoflann.hpp>
 
@@ -57,6 +58,19 @@ class KdTreeSearcher final : public Searcher {
   PointCloud cloud_;  // referenced by tree_: declared first, never moved
   Tree tree_;
 };
+
+// The searcher for dim, with the dimension fixed at compile time for the
+// dimensions listed in Dims (nanoflann's fastest case), dynamic otherwise.
+template <int32_t... Dims>
+std::unique_ptr<Searcher> MakeKdTreeSearcher(const double* data, size_t n, size_t dim,
+                                             std::integer_sequence<int32_t, Dims...>) {
+  std::unique_ptr<Searcher> out;
+  ((dim == static_cast<size_t>(Dims) &&
+    (out = std::make_unique<KdTreeSearcher<Dims>>(data, n, dim), true)) ||
+   ...);
+  if (out == nullptr) out = std::make_unique<KdTreeSearcher<-1>>(data, n, dim);
+  return out;
+}
 
 inline bool Before(double d2a, uint32_t ia, double d2b, uint32_t ib) {
   return d2a < d2b || (d2a == d2b && ia < ib);
@@ -120,10 +134,31 @@ absl::Status KdTreeNeighbours(const std::vector<double>& points, size_t dim, siz
   return absl::OkStatus();
 }
 
+// Insertion sort of count neighbours by (d2, key(label)): k is small.
+template <class Key>
+void SortByDistanceThenKey(size_t count, uint32_t* label, double* d2, const Key& key) {
+  for (size_t i = 1; i < count; ++i) {
+    const uint32_t li = label[i];
+    const uint32_t ki = key(li);
+    const double di = d2[i];
+    size_t j = i;
+    for (; j > 0 && Before(di, ki, d2[j - 1], key(label[j - 1])); --j) {
+      label[j] = label[j - 1];
+      d2[j] = d2[j - 1];
+    }
+    label[j] = li;
+    d2[j] = di;
+  }
+}
+
 // 1D: points sorted by (value, index); the k nearest of sorted position p
 // lie in a window around p. Runs of equal values (equal distances to any
 // query) are crossed in one step, and within a run the positions are in
 // index order, so the lowest tied indices are the first of each run.
+// kSortedLabels: row p and its entries are sorted positions (the header's
+// SortedNearestNeighbours1D); else point indices. Either way ties and the
+// order within a row go by point index, so both label the same lists.
+template <bool kSortedLabels>
 absl::Status SortedWindowNeighbours(const std::vector<double>& x, size_t k, uint32_t* idx,
                                     double* d2, const std::function<absl::Status()>& poll,
                                     std::vector<uint32_t>* sorted_order) {
@@ -148,6 +183,12 @@ absl::Status SortedWindowNeighbours(const std::vector<double>& x, size_t k, uint
   for (size_t p = n; p-- > 0;)
     run_end[p] = p + 1 < n && v[p + 1] == v[p] ? run_end[p + 1] : static_cast<uint32_t>(p + 1);
 
+  // label: what the lists store for sorted position pos; key: the point
+  // index behind a label (ties and row order go by it).
+  auto label = [&order](size_t pos) -> uint32_t {
+    return kSortedLabels ? static_cast<uint32_t>(pos) : order[pos];
+  };
+  auto key = [&order](uint32_t l) -> uint32_t { return kSortedLabels ? order[l] : l; };
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::vector<uint32_t> ties;
   for (size_t p = 0; p < n; ++p) {
@@ -189,94 +230,71 @@ absl::Status SortedWindowNeighbours(const std::vector<double>& x, size_t k, uint
     auto take_runs = [&](size_t from, size_t to) {
       for (size_t s = from; s < to; s = run_end[s]) {
         const size_t e = std::min<size_t>(run_end[s], s + t);
-        for (size_t pos = s; pos < e; ++pos) ties.push_back(order[pos]);
+        for (size_t pos = s; pos < e; ++pos) ties.push_back(label(pos));
       }
     };
     take_runs(lo, a);
     take_runs(b, hi);
     if (ties.size() > t) {
       std::nth_element(ties.begin(), ties.begin() + static_cast<std::ptrdiff_t>(t - 1),
-                       ties.end());
+                       ties.end(), [&key](uint32_t l, uint32_t m) { return key(l) < key(m); });
     }
-    const size_t j = order[p];
-    uint32_t* oi = idx + j * k;
-    double* od = d2 + j * k;
+    const size_t row = label(p);
+    uint32_t* oi = idx + row * k;
+    double* od = d2 + row * k;
     size_t c = 0;
     for (size_t pos = a; pos < b; ++pos, ++c) {
-      oi[c] = order[pos];
+      oi[c] = label(pos);
       od[c] = dist(pos);
     }
     for (size_t q2 = 0; q2 < t; ++q2, ++c) {
       oi[c] = ties[q2];
       od[c] = big_d;
     }
-    SortByDistanceThenIndex(k, oi, od);
+    SortByDistanceThenKey(k, oi, od, key);
   }
   if (sorted_order != nullptr) *sorted_order = std::move(order);
+  return absl::OkStatus();
+}
+
+absl::Status CheckNeighbourCount(size_t n, size_t k) {
+  if (k < 1 || k > n) return absl::InvalidArgumentError("k: must be in [1, number of points]");
   return absl::OkStatus();
 }
 
 }  // namespace
 
 void SortByDistanceThenIndex(size_t count, uint32_t* idx, double* d2) {
-  for (size_t i = 1; i < count; ++i) {
-    const uint32_t ii = idx[i];
-    const double di = d2[i];
-    size_t j = i;
-    for (; j > 0 && Before(di, ii, d2[j - 1], idx[j - 1]); --j) {
-      idx[j] = idx[j - 1];
-      d2[j] = d2[j - 1];
-    }
-    idx[j] = ii;
-    d2[j] = di;
-  }
+  SortByDistanceThenKey(count, idx, d2, [](uint32_t i) { return i; });
 }
 
 std::unique_ptr<Searcher> MakeSearcher(const std::vector<double>& points, size_t dim) {
-  const double* data = points.data();
-  const size_t n = points.size() / dim;
-  switch (dim) {
-    case 1:
-      return std::make_unique<KdTreeSearcher<1>>(data, n, dim);
-    case 2:
-      return std::make_unique<KdTreeSearcher<2>>(data, n, dim);
-    case 3:
-      return std::make_unique<KdTreeSearcher<3>>(data, n, dim);
-    case 4:
-      return std::make_unique<KdTreeSearcher<4>>(data, n, dim);
-    case 5:
-      return std::make_unique<KdTreeSearcher<5>>(data, n, dim);
-    case 6:
-      return std::make_unique<KdTreeSearcher<6>>(data, n, dim);
-    case 7:
-      return std::make_unique<KdTreeSearcher<7>>(data, n, dim);
-    case 8:
-      return std::make_unique<KdTreeSearcher<8>>(data, n, dim);
-    default:
-      return std::make_unique<KdTreeSearcher<-1>>(data, n, dim);
-  }
+  return MakeKdTreeSearcher(points.data(), points.size() / dim, dim,
+                            std::integer_sequence<int32_t, 1, 2, 3, 4, 5, 6, 7, 8>());
 }
 
 absl::Status AllNearestNeighbours(const std::vector<double>& points, size_t dim, size_t k,
                                   AllNeighboursMethod method, uint32_t* idx, double* d2,
-                                  const std::function<absl::Status()>& poll,
-                                  std::vector<uint32_t>* sorted_order) {
-  if (sorted_order != nullptr) sorted_order->clear();
+                                  const std::function<absl::Status()>& poll) {
   if (dim == 0 || points.size() % dim != 0) {
     return absl::InvalidArgumentError("points: size is not a multiple of dim >= 1");
   }
-  const size_t n = points.size() / dim;
-  if (k < 1 || k > n) {
-    return absl::InvalidArgumentError("k: must be in [1, number of points]");
-  }
+  CRIRL_RETURN_IF_ERROR(CheckNeighbourCount(points.size() / dim, k));
   if (method == AllNeighboursMethod::kSortedWindow && dim != 1) {
     return absl::InvalidArgumentError("method: the sorted window needs dim = 1");
   }
   if (method == AllNeighboursMethod::kSortedWindow ||
       (method == AllNeighboursMethod::kAuto && dim == 1)) {
-    return SortedWindowNeighbours(points, k, idx, d2, poll, sorted_order);
+    return SortedWindowNeighbours<false>(points, k, idx, d2, poll, nullptr);
   }
   return KdTreeNeighbours(points, dim, k, idx, d2, poll);
+}
+
+absl::Status SortedNearestNeighbours1D(const std::vector<double>& x, size_t k, uint32_t* idx,
+                                       double* d2, std::vector<uint32_t>* sorted_order,
+                                       const std::function<absl::Status()>& poll) {
+  CRIRL_RETURN_IF_ERROR(CheckNeighbourCount(x.size(), k));
+  return SortedWindowNeighbours<true>(x, k, idx, d2, poll, sorted_order);
 }
 
 }  // namespace crirl

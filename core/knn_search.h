@@ -52,12 +52,22 @@ enum class AllNeighboursMethod { kAuto, kKdTree, kSortedWindow };
 //     outwards over the sorted neighbours and whole runs of equal values for
 //     the ties. O(n log n + n k).
 // `poll` (may be empty) is called every 4096 points; its error is returned.
-// `sorted_order` (may be null): when the sorted window runs, receives the
-// permutation that sorts the points by (value, index); left empty otherwise.
 absl::Status AllNearestNeighbours(const std::vector<double>& points, size_t dim, size_t k,
                                   AllNeighboursMethod method, uint32_t* idx, double* d2,
-                                  const std::function<absl::Status()>& poll = {},
-                                  std::vector<uint32_t>* sorted_order = nullptr);
+                                  const std::function<absl::Status()>& poll = {});
+
+// 1D: AllNearestNeighbours' lists (the sorted window) labelled in the
+// window's sort. *sorted_order receives the permutation that sorts the
+// points `x` by (value, index); row p of idx / d2 then lists the neighbours
+// of point sorted_order[p] as positions in that order (position q is point
+// sorted_order[q]): the same neighbours, distances and (distance, point
+// index) order as AllNearestNeighbours' row sorted_order[p]. Rows and
+// neighbours close in x are close in memory, and the caller skips relabelling
+// (continuous CR-IRL builds its averaging operator in this order). Same
+// errors and polling as AllNearestNeighbours.
+absl::Status SortedNearestNeighbours1D(const std::vector<double>& x, size_t k, uint32_t* idx,
+                                       double* d2, std::vector<uint32_t>* sorted_order,
+                                       const std::function<absl::Status()>& poll = {});
 
 }  // namespace crirl
 

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -273,6 +274,57 @@ TEST(EcoRProjectorTransition, BandedOrderMustBeAPermutation) {
   ASSERT_TRUE(reference.ok()) << reference.status();
   const Matrix y = Matrix::Identity(6, 6);
   EXPECT_LT((ok->Apply(y) - reference->Apply(y)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+// CreateFromBandedTransition takes P^T T P itself: the same projector, bit
+// for bit, as CreateFromTransition relabelling T by the same order, and with
+// use_banded_order = false the same as T in index order.
+TEST(EcoRProjectorTransition, BandedTransitionIsTheRelabelledTransition) {
+  const int32_t n = 60;
+  const ChainProblem p = RandomChain(n, 3);
+  SparseMatrix ident(n, n);
+  ident.setIdentity();
+  const RowSparseMatrix t = SparseMatrix(ident - p.op);
+  std::vector<uint32_t> order(n);
+  for (int32_t i = 0; i < n; ++i) order[i] = static_cast<uint32_t>(i);
+  std::shuffle(order.begin(), order.end(), std::mt19937(4));
+  std::vector<uint32_t> rank(n);
+  for (int32_t q = 0; q < n; ++q) rank[order[q]] = static_cast<uint32_t>(q);
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int32_t i = 0; i < n; ++i)
+    for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
+      trip.emplace_back(rank[i], rank[it.col()], it.value());
+  RowSparseMatrix banded(n, n);
+  banded.setFromTriplets(trip.begin(), trip.end());
+
+  auto relabelling = EcoRProjector::CreateFromTransition(RowSparseMatrix(t), p.range, {}, {}, order);
+  ASSERT_TRUE(relabelling.ok()) << relabelling.status();
+  auto given = EcoRProjector::CreateFromBandedTransition(RowSparseMatrix(banded), order, p.range);
+  ASSERT_TRUE(given.ok()) << given.status();
+  EXPECT_TRUE(given->summary().given_order);
+  const Matrix y = Matrix::Identity(n, n);
+  EXPECT_EQ((given->Apply(y) - relabelling->Apply(y)).cwiseAbs().maxCoeff(), 0.0);
+
+  EcoRProjectorOptions ignore;
+  ignore.use_banded_order = false;
+  auto index_order = EcoRProjector::CreateFromTransition(RowSparseMatrix(t), p.range);
+  ASSERT_TRUE(index_order.ok()) << index_order.status();
+  auto back = EcoRProjector::CreateFromBandedTransition(RowSparseMatrix(banded), order, p.range,
+                                                        ignore);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_FALSE(back->summary().given_order);
+  EXPECT_EQ((back->Apply(y) - index_order->Apply(y)).cwiseAbs().maxCoeff(), 0.0);
+
+  EXPECT_THAT(EcoRProjector::CreateFromBandedTransition(RowSparseMatrix(banded), {}, p.range)
+                  .status(),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  // Errors name the caller's pairs: a negative entry of pair 7's row.
+  RowSparseMatrix negative = banded;
+  negative.coeffRef(rank[7], rank[7]) = -0.5;
+  const absl::Status bad =
+      EcoRProjector::CreateFromBandedTransition(std::move(negative), order, p.range).status();
+  EXPECT_THAT(bad, StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_NE(bad.message().find("at (7, 7)"), std::string::npos) << bad.message();
 }
 
 // The transient LU runs on its own thread while the caller polls: a cancel

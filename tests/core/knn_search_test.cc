@@ -125,21 +125,45 @@ TEST(AllNeighbours, RejectsBadArgumentsAndStopsWhenThePollFails) {
   }
 }
 
-// The window hands out its sort: the points by (value, index); the kd-tree
-// leaves the order empty.
-TEST(AllNeighbours, SortedWindowReportsItsOrderByValueThenIndex) {
+// SortedNearestNeighbours1D hands out its sort, the points by (value,
+// index), and the window's lists in it: row p is point order[p], whose
+// neighbours are the brute force's, as positions, bit for bit.
+TEST(SortedNeighbours, ListsAreTheBruteForceListsInTheSortOrder) {
   const std::vector<double> x = {0.5, -1.0, 0.5, 2.0, -1.0, 0.0};
   std::vector<uint32_t> idx(x.size() * 2);
   std::vector<double> d2(x.size() * 2);
   std::vector<uint32_t> order = {7};
-  ASSERT_TRUE(AllNearestNeighbours(x, 1, 2, AllNeighboursMethod::kAuto, idx.data(), d2.data(), {},
-                                   &order)
-                  .ok());
+  ASSERT_TRUE(SortedNearestNeighbours1D(x, 2, idx.data(), d2.data(), &order).ok());
   EXPECT_EQ(order, (std::vector<uint32_t>{1, 4, 5, 0, 2, 3}));
-  ASSERT_TRUE(AllNearestNeighbours(x, 1, 2, AllNeighboursMethod::kKdTree, idx.data(), d2.data(),
-                                   {}, &order)
-                  .ok());
-  EXPECT_TRUE(order.empty());
+  for (size_t k : {size_t{1}, size_t{2}, size_t{10}, size_t{37}}) {
+    SCOPED_TRACE(k);
+    const std::vector<double> points = TiedPoints(1200, 1, 11);
+    const Lists expected = BruteForce(points, 1, k);
+    Lists got{std::vector<uint32_t>(points.size() * k), std::vector<double>(points.size() * k)};
+    ASSERT_TRUE(
+        SortedNearestNeighbours1D(points, k, got.idx.data(), got.d2.data(), &order).ok());
+    ASSERT_EQ(order.size(), points.size());
+    for (size_t p = 0; p < order.size(); ++p) {
+      for (size_t q = 0; q < k; ++q) {
+        ASSERT_EQ(order[got.idx[p * k + q]], expected.idx[order[p] * k + q]) << p << " " << q;
+        ASSERT_EQ(got.d2[p * k + q], expected.d2[order[p] * k + q]) << p << " " << q;
+      }
+    }
+  }
+}
+
+TEST(SortedNeighbours, RejectsBadKAndStopsWhenThePollFails) {
+  const std::vector<double> x = TiedPoints(10, 1, 2);
+  std::vector<uint32_t> idx(200);
+  std::vector<double> d2(200);
+  std::vector<uint32_t> order;
+  EXPECT_THAT(SortedNearestNeighbours1D(x, 11, idx.data(), d2.data(), &order),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(SortedNearestNeighbours1D(x, 0, idx.data(), d2.data(), &order),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(SortedNearestNeighbours1D(x, 2, idx.data(), d2.data(), &order,
+                                        [] { return absl::CancelledError("stop"); }),
+              StatusIs(absl::StatusCode::kCancelled));
 }
 
 }  // namespace
