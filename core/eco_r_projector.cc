@@ -637,18 +637,74 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
         },
         poll_lu));
   }
+  // range(U) cap range(A^T) = U null(H^T U), H = [h_1..h_f] the absorption
+  // probabilities spanning null(A): h_c = 1 on class c, 0 on other classes,
+  // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
+  // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
+  Matrix v = score_range;
+  const Eigen::Index r = score_range.cols();
+  if (f > 0 && r > 0) {
+    Matrix x = Matrix::Zero(f, r);
+    for (int32_t i = 0; i < n; ++i)
+      if (cls[i] >= 0) x.row(cls[i]) += score_range.row(i);
+    if (nt > 0) {
+      Matrix ut(nt, r);
+      for (int32_t i = 0; i < n; ++i)
+        if (tpos[i] >= 0) ut.row(tpos[i]) = score_range.row(i);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix z, BlockSolve(transient, std::move(ut), poll_lu));
+      // A_Tc = -T_Tc: the transient rows' entries into closed classes.
+      for (int32_t i = 0; i < n; ++i) {
+        if (tpos[i] < 0) continue;
+        for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
+          if (cls[it.col()] >= 0) x.row(cls[it.col()]) -= (-it.value()) * z.row(tpos[i]);
+      }
+    }
+    // Scale rows by the class part of ||h_c|| (sqrt of the class size), so
+    // the singular values are comparable with cosines.
+    for (int32_t c = 0; c < f; ++c) x.row(c) /= std::sqrt(static_cast<double>(members[c].size()));
+    Eigen::JacobiSVD<Matrix> svd(x, Eigen::ComputeFullV);
+    const Vector& sv = svd.singularValues();
+    int32_t dropped = 0;
+    while (dropped < sv.size() && sv(dropped) > options.intersection_tolerance) ++dropped;
+    s.intersection_dropped = dropped;
+    v = score_range * svd.matrixV().rightCols(r - dropped);
+  }
+
+  // Particular solutions of A^T Y = V: the transient rows first, then each
+  // class's rows from A_cc^T y_c = v_c - (A^T y_T)_c, solved with the same
+  // LU as the class's mu_c below.
+  const Eigen::Index nv = v.cols();
+  Matrix y = Matrix::Zero(n, nv);
+  Matrix class_rhs;  // v - A^T y_T (its class rows are used)
+  if (nv > 0) {
+    if (nt > 0) {
+      Matrix vt(nt, nv);
+      for (int32_t i = 0; i < n; ++i)
+        if (tpos[i] >= 0) vt.row(tpos[i]) = v.row(i);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, BlockSolve(transient, std::move(vt), poll_lu));
+      for (int32_t i = 0; i < n; ++i)
+        if (tpos[i] >= 0) y.row(i) = yt.row(tpos[i]);
+    }
+    if (f > 0) class_rhs = v - IdentityMinusTransposeTimes(t, y);
+  }
+  transient.reset();  // an abandoned solve's thread may still hold it
+
   // Per class c: A_cc^T from the class's own rows of T (O(nnz) over all
   // classes), and the reduced system without local index 0, non-singular for
-  // an irreducible stochastic block. mu_c (null(A^T)) is stored sparse.
-  std::vector<std::shared_ptr<FactoredBlock<Lu>>> class_lu(f);
+  // an irreducible stochastic block. mu_c (null(A^T)) is stored sparse. Each
+  // class's LU is dropped once its solves are done: kept for all classes,
+  // the dense ones alone held over 1 GiB at 1e7 samples.
   auto class_poll = [&](int32_t m) {
     return m >= kThreadedClassSize ? poll_lu : std::function<absl::Status()>();
   };
   std::vector<Eigen::Triplet<double>> mu_trip;
+  mu_trip.reserve(static_cast<size_t>(n - nt));
   for (int32_t c = 0; c < f; ++c) {
     if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "classes"}));
     const int32_t m = static_cast<int32_t>(members[c].size());
     if (m == 1) {
+      // A_cc = 0 and (consistency) the particular rhs is 0: y_c = 0.
       mu_trip.emplace_back(members[c][0], c, 1.0);
       continue;
     }
@@ -687,71 +743,18 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     const double norm = std::sqrt(1.0 + rest.squaredNorm());
     mu_trip.emplace_back(members[c][0], c, 1.0 / norm);
     for (int32_t q = 1; q < m; ++q) mu_trip.emplace_back(members[c][q], c, rest(q - 1, 0) / norm);
-    class_lu[c] = std::move(block);
+    if (nv > 0) {
+      Matrix yrhs(m - 1, nv);
+      for (int32_t q = 1; q < m; ++q) yrhs.row(q - 1) = class_rhs.row(members[c][q]);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix yc, BlockSolve(block, std::move(yrhs), class_poll(m)));
+      for (int32_t q = 1; q < m; ++q) y.row(members[c][q]) = yc.row(q - 1);
+    }
   }
+  Matrix().swap(class_rhs);
   out.mu_.resize(n, f);
   out.mu_.setFromTriplets(mu_trip.begin(), mu_trip.end());
   out.mu_.makeCompressed();
-
-  // range(U) cap range(A^T) = U null(H^T U), H = [h_1..h_f] the absorption
-  // probabilities spanning null(A): h_c = 1 on class c, 0 on other classes,
-  // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
-  // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
-  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
-  Matrix v = score_range;
-  const Eigen::Index r = score_range.cols();
-  if (f > 0 && r > 0) {
-    Matrix x = Matrix::Zero(f, r);
-    for (int32_t i = 0; i < n; ++i)
-      if (cls[i] >= 0) x.row(cls[i]) += score_range.row(i);
-    if (nt > 0) {
-      Matrix ut(nt, r);
-      for (int32_t i = 0; i < n; ++i)
-        if (tpos[i] >= 0) ut.row(tpos[i]) = score_range.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix z, BlockSolve(transient, std::move(ut), poll_lu));
-      // A_Tc = -T_Tc: the transient rows' entries into closed classes.
-      for (int32_t i = 0; i < n; ++i) {
-        if (tpos[i] < 0) continue;
-        for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
-          if (cls[it.col()] >= 0) x.row(cls[it.col()]) -= (-it.value()) * z.row(tpos[i]);
-      }
-    }
-    // Scale rows by the class part of ||h_c|| (sqrt of the class size), so
-    // the singular values are comparable with cosines.
-    for (int32_t c = 0; c < f; ++c) x.row(c) /= std::sqrt(static_cast<double>(members[c].size()));
-    Eigen::JacobiSVD<Matrix> svd(x, Eigen::ComputeFullV);
-    const Vector& sv = svd.singularValues();
-    int32_t dropped = 0;
-    while (dropped < sv.size() && sv(dropped) > options.intersection_tolerance) ++dropped;
-    s.intersection_dropped = dropped;
-    v = score_range * svd.matrixV().rightCols(r - dropped);
-  }
-
-  // Particular solutions of A^T Y = V.
-  const Eigen::Index nv = v.cols();
-  Matrix y = Matrix::Zero(n, nv);
   if (nv > 0) {
-    if (nt > 0) {
-      Matrix vt(nt, nv);
-      for (int32_t i = 0; i < n; ++i)
-        if (tpos[i] >= 0) vt.row(tpos[i]) = v.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, BlockSolve(transient, std::move(vt), poll_lu));
-      for (int32_t i = 0; i < n; ++i)
-        if (tpos[i] >= 0) y.row(i) = yt.row(tpos[i]);
-    }
-    if (f > 0) {
-      // Class rows: A_cc^T y_c = v_c - (A^T y_T)_c.
-      const Matrix rhs_all = v - IdentityMinusTransposeTimes(t, y);
-      for (int32_t c = 0; c < f; ++c) {
-        if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "solves"}));
-        const int32_t m = static_cast<int32_t>(members[c].size());
-        if (m == 1) continue;  // A_cc = 0 and (consistency) rhs = 0: y_c = 0
-        Matrix rhs(m - 1, nv);
-        for (int32_t q = 1; q < m; ++q) rhs.row(q - 1) = rhs_all.row(members[c][q]);
-        CRIRL_ASSIGN_OR_RETURN(const Matrix yc, BlockSolve(class_lu[c], std::move(rhs), class_poll(m)));
-        for (int32_t q = 1; q < m; ++q) y.row(members[c][q]) = yc.row(q - 1);
-      }
-    }
     const double vmax = v.cwiseAbs().maxCoeff();
     s.solve_residual =
         vmax > 0.0 ? (IdentityMinusTransposeTimes(t, y) - v).cwiseAbs().maxCoeff() / vmax : 0.0;
