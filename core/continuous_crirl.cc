@@ -52,6 +52,17 @@ WhitenedSamples Whitened(const GaussianRbfPolicy& policy, ConstVectorRef theta,
           -0.5 * std::log(2.0 * std::numbers::pi * policy.variance())};
 }
 
+// The options' wording (clients and the CLI tests match it): "<field>:
+// <value> must be <rule>" unless `ok`.
+template <typename T>
+absl::Status CheckOption(bool ok, const char* field, T value, const char* rule) {
+  if (ok) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " must be ", rule));
+}
+
+// Finite and >= 0; NaN is not.
+bool FiniteNonNegative(double value) { return value >= 0.0 && std::isfinite(value); }
+
 absl::StatusOr<Vector> FitPolicy(const GaussianLinearPolicy& policy, ConstMatrixRef states,
                                  ConstMatrixRef actions, double ridge) {
   return FitGaussianLinearPolicy(policy, states, actions, ridge);
@@ -275,14 +286,10 @@ absl::StatusOr<ContinuousPolicyModel> ParseContinuousPolicyModel(std::string_vie
 }
 
 absl::Status RbfPolicyOptions::Validate() const {
-  if (centres_per_dim < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("rbf.centres_per_dim: ", centres_per_dim, " must be >= 1"));
-  }
-  if (!(width >= 0.0) || !std::isfinite(width)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("rbf.width: ", width, " must be finite and > 0 (0 = the grid default)"));
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(centres_per_dim >= 1, "rbf.centres_per_dim", centres_per_dim, ">= 1"));
+  CRIRL_RETURN_IF_ERROR(CheckOption(FiniteNonNegative(width), "rbf.width", width,
+                                    "finite and > 0 (0 = the grid default)"));
   if (lower.size() != upper.size()) {
     return absl::InvalidArgumentError(absl::StrCat("rbf.lower: ", lower.size(),
                                                    " values but rbf.upper has ", upper.size()));
@@ -399,22 +406,17 @@ absl::Status ContinuousCrIrlOptions::Validate() const {
   if (theta.has_value() && !theta->allFinite()) {
     return absl::InvalidArgumentError("theta: contains NaN or infinite values");
   }
-  if (!(bc_ridge >= 0.0) || !std::isfinite(bc_ridge)) {
-    return absl::InvalidArgumentError(absl::StrCat("bc_ridge: ", bc_ridge, " must be finite and >= 0"));
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(FiniteNonNegative(bc_ridge), "bc_ridge", bc_ridge, "finite and >= 0"));
   if (eco_r.mode != EcoRMode::kModelFree) {
     return absl::InvalidArgumentError(
         "eco_r.mode: continuous data supports model-free ECO-R only (the model-based "
         "operator needs a transition model over the samples)");
   }
-  if (value_neighbors < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("value_neighbors: ", value_neighbors, " must be >= 1"));
-  }
-  if (!(value_bandwidth >= 0.0) || !std::isfinite(value_bandwidth)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("value_bandwidth: ", value_bandwidth, " must be finite and >= 0"));
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(value_neighbors >= 1, "value_neighbors", value_neighbors, ">= 1"));
+  CRIRL_RETURN_IF_ERROR(CheckOption(FiniteNonNegative(value_bandwidth), "value_bandwidth",
+                                    value_bandwidth, "finite and >= 0"));
   if (max_samples < 1) return absl::InvalidArgumentError("max_samples: must be >= 1");
   if (max_reduced_samples < 1) {
     return absl::InvalidArgumentError("max_reduced_samples: must be >= 1");
