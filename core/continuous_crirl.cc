@@ -487,22 +487,29 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   // one entry per sample.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"occupancy", 0.1, ""}));
   const int32_t n_ep = sum.num_episodes;
+  // Gamma (n x episodes, gamma^t at sample j of episode e) is assembled
+  // directly in compressed columns: column e holds its episode's samples,
+  // which are consecutive rows (no n-triplet sort).
   Vector delta(n);
-  std::vector<Eigen::Triplet<double>> gamma_trip;
-  gamma_trip.reserve(n);
+  SparseMatrix gamma_visits(n, n_ep);
+  gamma_visits.resizeNonZeros(n);
   {
+    int* outer = gamma_visits.outerIndexPtr();
+    int* inner = gamma_visits.innerIndexPtr();
+    double* value = gamma_visits.valuePtr();
     Eigen::Index j = 0;
     for (int32_t e = 0; e < n_ep; ++e) {
+      outer[e] = static_cast<int>(j);
       double discount = 1.0;
       for (int64_t t = 0; t < dataset.episodes[e].num_steps(); ++t, ++j) {
         delta(j) = discount / n_ep;
-        gamma_trip.emplace_back(static_cast<int>(j), e, discount);
+        inner[j] = static_cast<int>(j);
+        value[j] = discount;
         discount *= dataset.gamma;
       }
     }
+    outer[n_ep] = static_cast<int>(j);
   }
-  SparseMatrix gamma_visits(n, n_ep);
-  gamma_visits.setFromTriplets(gamma_trip.begin(), gamma_trip.end());
   const Matrix scores = policy.ScoreMatrix(result.theta, states, actions);
   const Vector log_density = policy.LogDensities(result.theta, states, actions);
   sum.seconds["occupancy"] = phase_seconds();
