@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -108,17 +109,22 @@ absl::Status StateAveragingOperator(WhitenedSamples whitened, ConstMatrixRef sta
   const bool sorted = state_order != nullptr && dim == 1;
   if (state_order != nullptr) state_order->clear();
   {
-    std::vector<double> points(static_cast<size_t>(n) * dim);
-    for (Eigen::Index j = 0; j < n; ++j)
-      for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
     // Ties at the k-th neighbour go to the lowest sample index (1D LQG
     // starts every episode at the same state), whichever search runs.
     const auto poll = [&progress] {
       return ReportProgress(progress, {"eco_r", 0.35, "neighbours"});
     };
-    CRIRL_RETURN_IF_ERROR(
-        sorted ? SortedNearestNeighbours1D(points, k, idx, d2, state_order, poll)
-               : AllNearestNeighbours(points, dim, k, AllNeighboursMethod::kAuto, idx, d2, poll));
+    if (sorted) {
+      CRIRL_RETURN_IF_ERROR(SortedNearestNeighbours1D(
+          std::span<const double>(states.col(0).data(), static_cast<size_t>(n)), k, idx, d2,
+          state_order, poll));
+    } else {
+      std::vector<double> points(static_cast<size_t>(n) * dim);
+      for (Eigen::Index j = 0; j < n; ++j)
+        for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
+      CRIRL_RETURN_IF_ERROR(
+          AllNearestNeighbours(points, dim, k, AllNeighboursMethod::kAuto, idx, d2, poll));
+    }
   }
   // The per-sample inputs of the weights in the lists' labels, so that the
   // loop below reads its neighbours' columns from nearby memory.

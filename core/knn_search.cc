@@ -159,7 +159,7 @@ void SortByDistanceThenKey(size_t count, uint32_t* label, double* d2, const Key&
 // SortedNearestNeighbours1D); else point indices. Either way ties and the
 // order within a row go by point index, so both label the same lists.
 template <bool kSortedLabels>
-absl::Status SortedWindowNeighbours(const std::vector<double>& x, size_t k, uint32_t* idx,
+absl::Status SortedWindowNeighbours(std::span<const double> x, size_t k, uint32_t* idx,
                                     double* d2, const std::function<absl::Status()>& poll,
                                     std::vector<uint32_t>* sorted_order) {
   const size_t n = x.size();
@@ -290,7 +290,7 @@ absl::Status AllNearestNeighbours(const std::vector<double>& points, size_t dim,
   return KdTreeNeighbours(points, dim, k, idx, d2, poll);
 }
 
-absl::Status SortedNearestNeighbours1D(const std::vector<double>& x, size_t k, uint32_t* idx,
+absl::Status SortedNearestNeighbours1D(std::span<const double> x, size_t k, uint32_t* idx,
                                        double* d2, std::vector<uint32_t>* sorted_order,
                                        const std::function<absl::Status()>& poll) {
   CRIRL_RETURN_IF_ERROR(CheckNeighbourCount(x.size(), k));

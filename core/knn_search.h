@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -65,7 +66,7 @@ absl::Status AllNearestNeighbours(const std::vector<double>& points, size_t dim,
 // neighbours close in x are close in memory, and the caller skips relabelling
 // (continuous CR-IRL builds its averaging operator in this order). Same
 // errors and polling as AllNearestNeighbours.
-absl::Status SortedNearestNeighbours1D(const std::vector<double>& x, size_t k, uint32_t* idx,
+absl::Status SortedNearestNeighbours1D(std::span<const double> x, size_t k, uint32_t* idx,
                                        double* d2, std::vector<uint32_t>* sorted_order,
                                        const std::function<absl::Status()>& poll = {});
 
