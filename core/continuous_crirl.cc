@@ -235,13 +235,14 @@ absl::Status StateAveragingOperator(WhitenedSamples whitened, ConstMatrixRef sta
   return absl::OkStatus();
 }
 
+}  // namespace
+
 template <typename Policy>
-absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
-                                                        ConstVectorRef theta,
-                                                        ConstMatrixRef states,
-                                                        ConstMatrixRef actions,
-                                                        const ContinuousCrIrlOptions& options,
-                                                        double* bandwidth_used) {
+  requires std::same_as<Policy, GaussianLinearPolicy> || std::same_as<Policy, GaussianRbfPolicy>
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const Policy& policy, ConstVectorRef theta,
+                                                    ConstMatrixRef states, ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used) {
   if (states.rows() != actions.rows() || states.rows() < 1 ||
       states.cols() != policy.state_dim() || actions.cols() != ActionDim(policy) ||
       theta.size() != policy.num_params()) {
@@ -260,23 +261,12 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
   return SparseMatrix(rows);
 }
 
-}  // namespace
-
-absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& policy,
-                                                    ConstVectorRef theta, ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
-                                                    const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used) {
-  return ValueAveragingOperatorImpl(policy, theta, states, actions, options, bandwidth_used);
-}
-
-absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianRbfPolicy& policy,
-                                                    ConstVectorRef theta, ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
-                                                    const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used) {
-  return ValueAveragingOperatorImpl(policy, theta, states, actions, options, bandwidth_used);
-}
+template absl::StatusOr<SparseMatrix> ValueAveragingOperator(
+    const GaussianLinearPolicy&, ConstVectorRef, ConstMatrixRef, ConstMatrixRef,
+    const ContinuousCrIrlOptions&, double*);
+template absl::StatusOr<SparseMatrix> ValueAveragingOperator(
+    const GaussianRbfPolicy&, ConstVectorRef, ConstMatrixRef, ConstMatrixRef,
+    const ContinuousCrIrlOptions&, double*);
 
 std::string_view ContinuousPolicyModelName(ContinuousPolicyModel m) {
   return m == ContinuousPolicyModel::kGaussianRbf ? "rbf" : "linear";
@@ -498,23 +488,19 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   // which are consecutive rows (no n-triplet sort).
   Vector delta(n);
   SparseMatrix gamma_visits(n, n_ep);
-  gamma_visits.resizeNonZeros(n);
+  gamma_visits.reserve(n);
   {
-    int* outer = gamma_visits.outerIndexPtr();
-    int* inner = gamma_visits.innerIndexPtr();
-    double* value = gamma_visits.valuePtr();
     Eigen::Index j = 0;
     for (int32_t e = 0; e < n_ep; ++e) {
-      outer[e] = static_cast<int>(j);
+      gamma_visits.startVec(e);
       double discount = 1.0;
       for (int64_t t = 0; t < dataset.episodes[e].num_steps(); ++t, ++j) {
         delta(j) = discount / n_ep;
-        inner[j] = static_cast<int>(j);
-        value[j] = discount;
+        gamma_visits.insertBack(j, e) = discount;
         discount *= dataset.gamma;
       }
     }
-    outer[n_ep] = static_cast<int>(j);
+    gamma_visits.finalize();
   }
   const Matrix scores = policy.ScoreMatrix(result.theta, states, actions);
   const Vector log_density = policy.LogDensities(result.theta, states, actions);

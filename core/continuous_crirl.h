@@ -19,6 +19,7 @@
 #ifndef CRIRL_CORE_CONTINUOUS_CRIRL_H_
 #define CRIRL_CORE_CONTINUOUS_CRIRL_H_
 
+#include <concepts>
 #include <cstdint>
 #include <optional>
 #include <string_view>
@@ -161,16 +162,12 @@ struct ContinuousCrIrlResult {
 // options.value_estimator, value_neighbors, value_bandwidth and
 // value_bandwidth_rule; *bandwidth_used (nullable) as in the result.
 // Exposed for tests. InvalidArgument on shapes that do not match the policy.
-absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& policy,
-                                                    ConstVectorRef theta, ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
-                                                    const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used);
-
-// Same for the RBF policy (scalar actions): log pi(a_i | s_j) from eq. (5.8).
-absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianRbfPolicy& policy,
-                                                    ConstVectorRef theta, ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
+// Policy: GaussianLinearPolicy, or GaussianRbfPolicy (scalar actions:
+// log pi(a_i | s_j) from eq. (5.8)); defined for those two in the .cc.
+template <typename Policy>
+  requires std::same_as<Policy, GaussianLinearPolicy> || std::same_as<Policy, GaussianRbfPolicy>
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const Policy& policy, ConstVectorRef theta,
+                                                    ConstMatrixRef states, ConstMatrixRef actions,
                                                     const ContinuousCrIrlOptions& options,
                                                     double* bandwidth_used);
 
