@@ -91,15 +91,19 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
       // sparse LU (nnz(L + U) ~ nnz(A_TT) on these blocks; KLU's packed
       // storage and workspace about twice that), plus the kNN and SCC
       // arrays. Fitted to the peak RSS of bench/continuous_scaling_bench
-      // (1D LQG, docs/benchmarks.md, issue 13 third round): 54 / 593 /
-      // 5967 MiB above the process's own at 1e5 / 1e6 / 1e7 samples, against
-      // 66 / 664 / 6640 MiB estimated (4 x 12 x 11 = 528 bytes a sample here, plus the terms
-      // above and below, without the stored dataset).
+      // (1D LQG, docs/benchmarks.md, issue 13 fourth round): 41 / 463 /
+      // 4611 MiB above the process's own at 1e5 / 1e6 / 1e7 samples, against
+      // 54 / 538 / 5379 MiB estimated (3 x 12 x 11 = 396 bytes a sample here,
+      // plus the terms above and below, without the stored dataset). In 1D
+      // T is built in the projector's sorted order (no relabelled copy);
+      // other dimensions keep the earlier fit of 4 copies (fitted in 1D
+      // before that change; 2D was never measured).
       const double kv = ContinuousCrIrlOptions().value_neighbors;
+      const double copies = ds == 1 ? 3 : 4;
       add("dataset.num_steps",
-          absl::StrCat("value-estimate operator and ECO-R projector LU: 4 x ",
+          absl::StrCat("value-estimate operator and ECO-R projector LU: ", copies, " x ",
                        Dims(n, kv + 1), " entries of 12 bytes"),
-          4 * n * (kv + 1) * 12);
+          copies * n * (kv + 1) * 12);
     }
     const double k = std::max({2, spec.knn().neighbors(), spec.knn().penalty_neighbors(), 5});
     add("spec.knn.neighbors",

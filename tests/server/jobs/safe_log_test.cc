@@ -59,15 +59,15 @@ TEST(JobMemory, ContinuousActionDimSquaredIsCountedBeforeAnythingIsAllocated) {
 // The reduced continuous path's n x k value-estimate operator and the
 // projector's LU are counted: the estimate without the stored dataset is
 // an upper bound, within 1.5x, of the peak RSS measured for 1D LQG by
-// bench/continuous_scaling_bench (docs/benchmarks.md, issue 13 third round)
+// bench/continuous_scaling_bench (docs/benchmarks.md, issue 13 fourth round)
 // above the process's own 15 MiB (its peak at 1e4 samples).
 TEST(JobMemory, ReducedContinuousEstimateBoundsTheMeasuredPeak) {
   struct Measured {
     int64_t samples;
     double peak_mib;
   };
-  for (const Measured m : {Measured{100000, 69.0 - 15.0}, Measured{1000000, 608.0 - 15.0},
-                           Measured{10000000, 5982.0 - 15.0}}) {
+  for (const Measured m : {Measured{100000, 56.0 - 15.0}, Measured{1000000, 478.0 - 15.0},
+                           Measured{10000000, 4626.0 - 15.0}}) {
     const v1::DatasetInfo info =
         Info(ContinuousHeader(1, 1), /*num_steps=*/m.samples, /*num_episodes=*/m.samples / 100);
     const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
