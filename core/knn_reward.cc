@@ -211,7 +211,12 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
   for (size_t i = 0; i < un; ++i)
     ScaleInto(support_states.row(i), support_actions.row(i), inv_s, inv_a,
               index->reward_points.data() + i * dim);
+  // The tree builds cannot be polled inside (nanoflann): poll between them,
+  // so the scaling and each build are separate stretches (~0.2 s each at
+  // 1e6 samples).
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.1, "index"}));
   index->reward_tree = MakeSearcher(index->reward_points, dim);
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "index"}));
 
   if (penalty) {
     const double inv_p = 1.0 / options.penalty.bandwidth;
@@ -223,6 +228,7 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
       for (size_t i = 0; i < un; ++i)
         ScaleInto(support_states.row(i), support_actions.row(i), inv_p, inv_p,
                   index->penalty_points.data() + i * dim);
+      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "penalty index"}));
       index->penalty_tree = MakeSearcher(index->penalty_points, dim);
     }
     // P_max = max_i sum over the k_p nearest of support pair i.
