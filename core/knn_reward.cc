@@ -5,12 +5,14 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/abandonable_call.h"
 #include "core/status_macros.h"
 
 namespace crirl {
@@ -211,11 +213,28 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
   for (size_t i = 0; i < un; ++i)
     ScaleInto(support_states.row(i), support_actions.row(i), inv_s, inv_a,
               index->reward_points.data() + i * dim);
-  // The tree builds cannot be polled inside (nanoflann): poll between them,
-  // so the scaling and each build are separate stretches (~0.2 s each at
-  // 1e6 samples).
+  // A tree build cannot be polled inside (nanoflann; ~3 s at 1e7 samples):
+  // with a callback it runs on a thread of its own while this one polls
+  // (core/abandonable_call.h). The thread owns what it touches (`index`).
+  const std::function<absl::Status()> poll_build =
+      progress ? std::function<absl::Status()>([&progress] {
+        return ReportProgress(progress, {"extension", 0.1, "index"});
+      })
+               : std::function<absl::Status()>();
+  const auto build_tree = [&poll_build, &index, dim](bool penalty_tree) {
+    return RunAbandonable(
+        [index, dim, penalty_tree] {
+          if (penalty_tree) {
+            index->penalty_tree = MakeSearcher(index->penalty_points, dim);
+          } else {
+            index->reward_tree = MakeSearcher(index->reward_points, dim);
+          }
+          return absl::OkStatus();
+        },
+        poll_build);
+  };
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.1, "index"}));
-  index->reward_tree = MakeSearcher(index->reward_points, dim);
+  CRIRL_RETURN_IF_ERROR(build_tree(false));
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "index"}));
 
   if (penalty) {
@@ -229,7 +248,7 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
         ScaleInto(support_states.row(i), support_actions.row(i), inv_p, inv_p,
                   index->penalty_points.data() + i * dim);
       CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "penalty index"}));
-      index->penalty_tree = MakeSearcher(index->penalty_points, dim);
+      CRIRL_RETURN_IF_ERROR(build_tree(true));
     }
     // P_max = max_i sum over the k_p nearest of support pair i.
     const std::vector<double>& points =

@@ -90,9 +90,10 @@ class KnnRewardModel {
   // scaled support (O(n log n)) and, with the penalty, P_max (n k_p-NN
   // queries). InvalidArgument naming the field: "support_states",
   // "support_actions", "rewards", or an options field.
-  // `progress` (phase "extension") is polled around each kd-tree build and
-  // while the penalty normaliser is computed; CancelledError if it asks to
-  // stop.
+  // `progress` (phase "extension") is polled every 20 ms while a kd-tree is
+  // built (on a thread of its own when `progress` is set,
+  // core/abandonable_call.h) and while the penalty normaliser is computed;
+  // CancelledError as soon as it asks to stop.
   static absl::StatusOr<KnnRewardModel> Create(Matrix support_states, Matrix support_actions,
                                                Vector rewards,
                                                const KnnRewardOptions& options = {},
