@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,17 @@ WhitenedSamples Whitened(const GaussianRbfPolicy& policy, ConstVectorRef theta,
           -0.5 * std::log(2.0 * std::numbers::pi * policy.variance())};
 }
 
+// The options' wording (clients and the CLI tests match it): "<field>:
+// <value> must be <rule>" unless `ok`.
+template <typename T>
+absl::Status CheckOption(bool ok, const char* field, T value, const char* rule) {
+  if (ok) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " must be ", rule));
+}
+
+// Finite and >= 0; NaN is not.
+bool FiniteNonNegative(double value) { return value >= 0.0 && std::isfinite(value); }
+
 absl::StatusOr<Vector> FitPolicy(const GaussianLinearPolicy& policy, ConstMatrixRef states,
                                  ConstMatrixRef actions, double ridge) {
   return FitGaussianLinearPolicy(policy, states, actions, ridge);
@@ -68,10 +80,12 @@ int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
 // pi_tilde (header) in compressed rows, written to *averaging: what the
 // projector takes as T. (An out-parameter: Eigen 3.4's SparseMatrix has no
 // move constructor, so returning it through StatusOr would copy it twice.)
-// In 1D, *state_order (if not null) receives the samples sorted by state,
-// the order in which T is banded; empty otherwise.
-absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrixRef states,
-                                    ConstVectorRef own_log_density,
+// With `state_order` (may be null) in 1D, T is built relabelled by the
+// samples sorted by state: row and column p are sample (*state_order)[p],
+// the order in which T is banded; otherwise (and *state_order left empty)
+// in sample order. The entries are the same numbers either way.
+absl::Status StateAveragingOperator(WhitenedSamples whitened, ConstMatrixRef states,
+                                    ConstVectorRef own_log_density_in,
                                     const ContinuousCrIrlOptions& options, double* bandwidth_used,
                                     const ProgressCallback& progress,
                                     RowSparseMatrix* averaging,
@@ -92,17 +106,46 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
   // int and uint32_t may alias (signed / unsigned variants of one type).
   uint32_t* idx = reinterpret_cast<uint32_t*>(inner);
   double* d2 = value;
+  const bool sorted = state_order != nullptr && dim == 1;
+  if (state_order != nullptr) state_order->clear();
   {
-    std::vector<double> points(static_cast<size_t>(n) * dim);
-    for (Eigen::Index j = 0; j < n; ++j)
-      for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
     // Ties at the k-th neighbour go to the lowest sample index (1D LQG
     // starts every episode at the same state), whichever search runs.
-    CRIRL_RETURN_IF_ERROR(AllNearestNeighbours(
-        points, dim, k, AllNeighboursMethod::kAuto, idx, d2,
-        [&progress] { return ReportProgress(progress, {"eco_r", 0.35, "neighbours"}); },
-        state_order));
+    const auto poll = [&progress] {
+      return ReportProgress(progress, {"eco_r", 0.35, "neighbours"});
+    };
+    if (sorted) {
+      CRIRL_RETURN_IF_ERROR(SortedNearestNeighbours1D(
+          std::span<const double>(states.col(0).data(), static_cast<size_t>(n)), k, idx, d2,
+          state_order, poll));
+    } else {
+      std::vector<double> points(static_cast<size_t>(n) * dim);
+      for (Eigen::Index j = 0; j < n; ++j)
+        for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
+      CRIRL_RETURN_IF_ERROR(
+          AllNearestNeighbours(points, dim, k, AllNeighboursMethod::kAuto, idx, d2, poll));
+    }
   }
+  // The per-sample inputs of the weights in the lists' labels, so that the
+  // loop below reads its neighbours' columns from nearby memory.
+  Vector sorted_log_density;
+  if (sorted) {
+    const std::vector<uint32_t>& order = *state_order;
+    const auto permuted = [&order, n](const Matrix& m) {
+      Matrix out(m.rows(), n);
+      for (Eigen::Index p = 0; p < n; ++p) out.col(p) = m.col(order[p]);
+      return out;
+    };
+    whitened.actions = permuted(whitened.actions);
+    whitened.means = permuted(whitened.means);
+    sorted_log_density.resize(n);
+    for (Eigen::Index p = 0; p < n; ++p) sorted_log_density(p) = own_log_density_in(order[p]);
+  }
+  const double* own_log_density =
+      sorted ? sorted_log_density.data() : own_log_density_in.data();
+  const auto sample = [sorted, state_order](Eigen::Index j) -> int64_t {
+    return sorted ? (*state_order)[j] : j;
+  };
 
   // Per-row bandwidth h_j.
   std::vector<double> h(static_cast<size_t>(n), options.value_bandwidth);
@@ -146,7 +189,9 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
   const double log_norm = whitened.log_norm;
   // The row-stochastic operator, assembled row by row (CSR with sorted
   // columns), the form the projector takes. Row j's neighbours are read
-  // into logw / row before its entries are overwritten.
+  // into logw / row before its entries are overwritten; they come in
+  // (distance, sample index) order in both labellings, so the sums below
+  // add the same terms in the same order.
   std::vector<double> logw(k);
   std::vector<std::pair<uint32_t, double>> row(k);
   size_t pos = 0;
@@ -159,7 +204,7 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
       if (authors) {
         // The authors' weight: neighbour i's own action density at its own
         // state, pi(a_i | s_i).
-        logw[q] = own_log_density(i);
+        logw[q] = own_log_density[i];
       } else {
         // log K_S + log pi(a_i | s_j) - log pi(a_i | s_i)
         double r2 = 0.0;
@@ -168,14 +213,15 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
           r2 += r * r;
         }
         logw[q] = -0.5 * d2[j * k + q] / (h[j] * h[j]) + (log_norm - 0.5 * r2) -
-                  own_log_density(i);
+                  own_log_density[i];
       }
       mx = std::max(mx, logw[q]);
     }
     double sum = 0.0;
     for (size_t q = 0; q < k; ++q) sum += std::exp(logw[q] - mx);
     if (!(sum > 0.0) || !std::isfinite(sum)) {
-      return absl::InternalError(absl::StrCat("value estimate: no usable neighbour weight at sample ", j));
+      return absl::InternalError(
+          absl::StrCat("value estimate: no usable neighbour weight at sample ", sample(j)));
     }
     for (size_t q = 0; q < k; ++q)
       row[q] = {idx[j * k + q], std::exp(logw[q] - mx) / sum};
@@ -189,13 +235,14 @@ absl::Status StateAveragingOperator(const WhitenedSamples& whitened, ConstMatrix
   return absl::OkStatus();
 }
 
+}  // namespace
+
 template <typename Policy>
-absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
-                                                        ConstVectorRef theta,
-                                                        ConstMatrixRef states,
-                                                        ConstMatrixRef actions,
-                                                        const ContinuousCrIrlOptions& options,
-                                                        double* bandwidth_used) {
+  requires std::same_as<Policy, GaussianLinearPolicy> || std::same_as<Policy, GaussianRbfPolicy>
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const Policy& policy, ConstVectorRef theta,
+                                                    ConstMatrixRef states, ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used) {
   if (states.rows() != actions.rows() || states.rows() < 1 ||
       states.cols() != policy.state_dim() || actions.cols() != ActionDim(policy) ||
       theta.size() != policy.num_params()) {
@@ -214,23 +261,12 @@ absl::StatusOr<SparseMatrix> ValueAveragingOperatorImpl(const Policy& policy,
   return SparseMatrix(rows);
 }
 
-}  // namespace
-
-absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianLinearPolicy& policy,
-                                                    ConstVectorRef theta, ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
-                                                    const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used) {
-  return ValueAveragingOperatorImpl(policy, theta, states, actions, options, bandwidth_used);
-}
-
-absl::StatusOr<SparseMatrix> ValueAveragingOperator(const GaussianRbfPolicy& policy,
-                                                    ConstVectorRef theta, ConstMatrixRef states,
-                                                    ConstMatrixRef actions,
-                                                    const ContinuousCrIrlOptions& options,
-                                                    double* bandwidth_used) {
-  return ValueAveragingOperatorImpl(policy, theta, states, actions, options, bandwidth_used);
-}
+template absl::StatusOr<SparseMatrix> ValueAveragingOperator(
+    const GaussianLinearPolicy&, ConstVectorRef, ConstMatrixRef, ConstMatrixRef,
+    const ContinuousCrIrlOptions&, double*);
+template absl::StatusOr<SparseMatrix> ValueAveragingOperator(
+    const GaussianRbfPolicy&, ConstVectorRef, ConstMatrixRef, ConstMatrixRef,
+    const ContinuousCrIrlOptions&, double*);
 
 std::string_view ContinuousPolicyModelName(ContinuousPolicyModel m) {
   return m == ContinuousPolicyModel::kGaussianRbf ? "rbf" : "linear";
@@ -246,14 +282,10 @@ absl::StatusOr<ContinuousPolicyModel> ParseContinuousPolicyModel(std::string_vie
 }
 
 absl::Status RbfPolicyOptions::Validate() const {
-  if (centres_per_dim < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("rbf.centres_per_dim: ", centres_per_dim, " must be >= 1"));
-  }
-  if (!(width >= 0.0) || !std::isfinite(width)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("rbf.width: ", width, " must be finite and > 0 (0 = the grid default)"));
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(centres_per_dim >= 1, "rbf.centres_per_dim", centres_per_dim, ">= 1"));
+  CRIRL_RETURN_IF_ERROR(CheckOption(FiniteNonNegative(width), "rbf.width", width,
+                                    "finite and > 0 (0 = the grid default)"));
   if (lower.size() != upper.size()) {
     return absl::InvalidArgumentError(absl::StrCat("rbf.lower: ", lower.size(),
                                                    " values but rbf.upper has ", upper.size()));
@@ -370,22 +402,17 @@ absl::Status ContinuousCrIrlOptions::Validate() const {
   if (theta.has_value() && !theta->allFinite()) {
     return absl::InvalidArgumentError("theta: contains NaN or infinite values");
   }
-  if (!(bc_ridge >= 0.0) || !std::isfinite(bc_ridge)) {
-    return absl::InvalidArgumentError(absl::StrCat("bc_ridge: ", bc_ridge, " must be finite and >= 0"));
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(FiniteNonNegative(bc_ridge), "bc_ridge", bc_ridge, "finite and >= 0"));
   if (eco_r.mode != EcoRMode::kModelFree) {
     return absl::InvalidArgumentError(
         "eco_r.mode: continuous data supports model-free ECO-R only (the model-based "
         "operator needs a transition model over the samples)");
   }
-  if (value_neighbors < 1) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("value_neighbors: ", value_neighbors, " must be >= 1"));
-  }
-  if (!(value_bandwidth >= 0.0) || !std::isfinite(value_bandwidth)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("value_bandwidth: ", value_bandwidth, " must be finite and >= 0"));
-  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(value_neighbors >= 1, "value_neighbors", value_neighbors, ">= 1"));
+  CRIRL_RETURN_IF_ERROR(CheckOption(FiniteNonNegative(value_bandwidth), "value_bandwidth",
+                                    value_bandwidth, "finite and >= 0"));
   if (max_samples < 1) return absl::InvalidArgumentError("max_samples: must be >= 1");
   if (max_reduced_samples < 1) {
     return absl::InvalidArgumentError("max_reduced_samples: must be >= 1");
@@ -456,22 +483,25 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   // one entry per sample.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"occupancy", 0.1, ""}));
   const int32_t n_ep = sum.num_episodes;
+  // Gamma (n x episodes, gamma^t at sample j of episode e) is assembled
+  // directly in compressed columns: column e holds its episode's samples,
+  // which are consecutive rows (no n-triplet sort).
   Vector delta(n);
-  std::vector<Eigen::Triplet<double>> gamma_trip;
-  gamma_trip.reserve(n);
+  SparseMatrix gamma_visits(n, n_ep);
+  gamma_visits.reserve(n);
   {
     Eigen::Index j = 0;
     for (int32_t e = 0; e < n_ep; ++e) {
+      gamma_visits.startVec(e);
       double discount = 1.0;
       for (int64_t t = 0; t < dataset.episodes[e].num_steps(); ++t, ++j) {
         delta(j) = discount / n_ep;
-        gamma_trip.emplace_back(static_cast<int>(j), e, discount);
+        gamma_visits.insertBack(j, e) = discount;
         discount *= dataset.gamma;
       }
     }
+    gamma_visits.finalize();
   }
-  SparseMatrix gamma_visits(n, n_ep);
-  gamma_visits.setFromTriplets(gamma_trip.begin(), gamma_trip.end());
   const Matrix scores = policy.ScoreMatrix(result.theta, states, actions);
   const Vector log_density = policy.LogDensities(result.theta, states, actions);
   sum.seconds["occupancy"] = phase_seconds();
@@ -491,13 +521,15 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
   // pi_tilde of (4.14), T = I - A: the n x value_neighbors operator, one copy
-  // alive (moved into the projector on the reduced path).
+  // alive (moved into the projector on the reduced path). In 1D the reduced
+  // path builds it in state order, the projector's banded order.
   RowSparseMatrix averaging;
   std::vector<uint32_t> state_order;
+  const bool banded = !dense && options.projector.use_banded_order;
   CRIRL_RETURN_IF_ERROR(
       StateAveragingOperator(Whitened(policy, result.theta, states, actions), states, log_density,
                              options, &result.value_bandwidth, progress, &averaging,
-                             &state_order));
+                             banded ? &state_order : nullptr));
   std::optional<EcoRResult> eco_r;
   std::optional<EcoRProjector> projector;
   if (dense) {
@@ -512,10 +544,14 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
     sum.eco_r = eco_r->summary;
     eco_q.reset();  // |D| x |D|: release before the Hessian phase
   } else {
-    CRIRL_ASSIGN_OR_RETURN(projector,
-                           EcoRProjector::CreateFromTransition(std::move(averaging), range->range,
-                                                               options.projector, progress,
-                                                               state_order));
+    CRIRL_ASSIGN_OR_RETURN(
+        projector,
+        state_order.empty()
+            ? EcoRProjector::CreateFromTransition(std::move(averaging), range->range,
+                                                  options.projector, progress)
+            : EcoRProjector::CreateFromBandedTransition(std::move(averaging), state_order,
+                                                        range->range, options.projector,
+                                                        progress));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range->summary.dimension;

@@ -308,6 +308,42 @@ Matrix IdentityMinusTransposeTimes(const RowSparseMatrix& t, const Matrix& y) {
   return out;
 }
 
+absl::Status CheckShapes(Eigen::Index rows, Eigen::Index cols, Eigen::Index range_rows) {
+  if (cols == rows && range_rows == rows) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", rows, " x ", cols,
+                                                 ", score range has ", range_rows, " rows"));
+}
+
+// P^T T P, in place: row p of the result is row old_of_new[p] of *t, its
+// columns renamed by new_of_old (the inverse permutation) and sorted.
+// Polled every 65536 rows.
+absl::Status Relabel(std::span<const uint32_t> old_of_new, std::span<const uint32_t> new_of_old,
+                     const std::function<absl::Status()>& poll, RowSparseMatrix* t) {
+  const Eigen::Index n = t->rows();
+  RowSparseMatrix relabelled(n, n);
+  relabelled.resizeNonZeros(t->nonZeros());
+  int* outer = relabelled.outerIndexPtr();
+  int* inner = relabelled.innerIndexPtr();
+  double* value = relabelled.valuePtr();
+  std::vector<std::pair<int, double>> row;
+  Eigen::Index pos = 0;
+  for (Eigen::Index p = 0; p < n; ++p) {
+    if (p % 65536 == 0) CRIRL_RETURN_IF_ERROR(poll());
+    outer[p] = static_cast<int>(pos);
+    row.clear();
+    for (RowSparseMatrix::InnerIterator it(*t, old_of_new[p]); it; ++it)
+      row.emplace_back(static_cast<int>(new_of_old[it.col()]), it.value());
+    std::sort(row.begin(), row.end());
+    for (const auto& [col, val] : row) {
+      inner[pos] = col;
+      value[pos++] = val;
+    }
+  }
+  outer[n] = static_cast<int>(pos);
+  t->swap(relabelled);
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status EcoRProjectorOptions::Validate() const {
@@ -339,12 +375,8 @@ absl::StatusOr<EcoRProjector> EcoRProjector::Create(const SparseMatrix& op,
                                                     const EcoRProjectorOptions& options,
                                                     const ProgressCallback& progress) {
   if (absl::Status st = options.Validate(); !st.ok()) return st;
-  const int32_t n = static_cast<int32_t>(op.rows());
-  if (op.cols() != n || score_range.rows() != n) {
-    return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", op.rows(), " x ",
-                                                   op.cols(), ", score range has ",
-                                                   score_range.rows(), " rows"));
-  }
+  CRIRL_RETURN_IF_ERROR(CheckShapes(op.rows(), op.cols(), score_range.rows()));
+  const Eigen::Index n = op.rows();
   // T = I - A, row-major for the graph, the row sums and the blocks.
   RowSparseMatrix t;
   {
@@ -361,11 +393,29 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromTransition(
     const ProgressCallback& progress, std::span<const uint32_t> banded_order) {
   RowSparseMatrix t;
   t.swap(transition);
+  return CreateWithBackend(t, score_range, options, progress, banded_order, false);
+}
+
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateFromBandedTransition(
+    RowSparseMatrix&& banded_transition, std::span<const uint32_t> banded_order,
+    ConstMatrixRef score_range, const EcoRProjectorOptions& options,
+    const ProgressCallback& progress) {
+  if (banded_order.empty()) {
+    return absl::InvalidArgumentError("projector: banded_transition needs its banded_order");
+  }
+  RowSparseMatrix t;
+  t.swap(banded_transition);
+  return CreateWithBackend(t, score_range, options, progress, banded_order, true);
+}
+
+absl::StatusOr<EcoRProjector> EcoRProjector::CreateWithBackend(
+    RowSparseMatrix& t, ConstMatrixRef score_range, const EcoRProjectorOptions& options,
+    const ProgressCallback& progress, std::span<const uint32_t> banded_order, bool relabelled) {
   if (options.sparse_lu == SparseLuBackend::kEigen)
-    return CreateWith<EigenLu>(t, score_range, options, progress, banded_order);
+    return CreateWith<EigenLu>(t, score_range, options, progress, banded_order, relabelled);
   if (options.sparse_lu == SparseLuBackend::kUmfpack)
-    return CreateWith<UmfpackLu>(t, score_range, options, progress, banded_order);
-  return CreateWith<KluLu>(t, score_range, options, progress, banded_order);
+    return CreateWith<UmfpackLu>(t, score_range, options, progress, banded_order, relabelled);
+  return CreateWith<KluLu>(t, score_range, options, progress, banded_order, relabelled);
 }
 
 template <class Lu>
@@ -373,28 +423,29 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
                                                         ConstMatrixRef score_range_in,
                                                         const EcoRProjectorOptions& options,
                                                         const ProgressCallback& progress,
-                                                        std::span<const uint32_t> banded_order) {
+                                                        std::span<const uint32_t> banded_order,
+                                                        bool relabelled) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
+  CRIRL_RETURN_IF_ERROR(CheckShapes(t.rows(), t.cols(), score_range_in.rows()));
   const int32_t n = static_cast<int32_t>(t.rows());
-  if (t.cols() != n || score_range_in.rows() != n) {
-    return absl::InvalidArgumentError(absl::StrCat("projector: operator is ", t.rows(), " x ",
-                                                   t.cols(), ", score range has ",
-                                                   score_range_in.rows(), " rows"));
-  }
   if (n == 0) return absl::InvalidArgumentError("projector: no visited pairs");
   const bool ordered = options.use_banded_order && !banded_order.empty();
+  // rank: the inverse of banded_order (pair i sits at position rank[i]).
+  std::vector<uint32_t> rank;
   if (!banded_order.empty()) {
     if (banded_order.size() != static_cast<size_t>(n)) {
       return absl::InvalidArgumentError(absl::StrCat(
           "projector: banded_order has ", banded_order.size(), " entries for ", n, " pairs"));
     }
-    std::vector<char> seen(n, 0);
-    for (const uint32_t i : banded_order) {
-      if (i >= static_cast<uint32_t>(n) || seen[i]) {
+    const uint32_t unset = static_cast<uint32_t>(n);
+    rank.assign(n, unset);
+    for (uint32_t p = 0; p < static_cast<uint32_t>(n); ++p) {
+      const uint32_t i = banded_order[p];
+      if (i >= unset || rank[i] != unset) {
         return absl::InvalidArgumentError("projector: banded_order is not a permutation");
       }
-      seen[i] = 1;
+      rank[i] = p;
     }
   }
   // Each O(nnz) step below takes well under a second at 1e6 samples; the
@@ -402,6 +453,14 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   auto poll = [&progress](const char* what) {
     return ReportProgress(progress, {"eco_r", 0.38, what});
   };
+  const std::function<absl::Status()> poll_relabelling = [&poll] { return poll("relabelling"); };
+  if (relabelled && !ordered) {
+    // The reference path: back to pair order.
+    CRIRL_RETURN_IF_ERROR(Relabel(rank, banded_order, poll_relabelling, &t));
+    relabelled = false;
+  }
+  // The pair behind row / column i of t, for the messages below.
+  const auto pair = [&](Eigen::Index i) -> int64_t { return relabelled ? banded_order[i] : i; };
   CRIRL_RETURN_IF_ERROR(poll("closed classes"));
   // Entries of T below prune_tolerance are dropped (in place), and the solves
   // below use A' = I - T' with the pruned T': a perturbation of at most
@@ -420,14 +479,14 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     for (RowSparseMatrix::InnerIterator it(t, i); it; ++it) {
       if (it.value() < -kNegativeSlack) {
         return absl::InvalidArgumentError(
-            absl::StrCat("projector: I - A has a negative entry ", it.value(), " at (", i, ", ",
-                         it.col(), "); A must be I minus a sub-stochastic matrix"));
+            absl::StrCat("projector: I - A has a negative entry ", it.value(), " at (", pair(i),
+                         ", ", pair(it.col()), "); A must be I minus a sub-stochastic matrix"));
       }
       row_sum(i) += it.value();
     }
     if (row_sum(i) > 1.0 + 1e-9) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "projector: row ", i, " of I - A sums to ", row_sum(i), " > 1"));
+          "projector: row ", pair(i), " of I - A sums to ", row_sum(i), " > 1"));
     }
   }
 
@@ -435,38 +494,17 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   // In banded_order, everything below works on T relabelled by it, P^T T P
   // with pair p = banded_order[p] (rows in that order, columns mapped and
   // sorted), and on U's rows in that order; Q and Mu are mapped back at the
-  // end. The relabelled T is local in memory: the graph search, the class
-  // sums and the transient block no longer jump across n-long arrays (at
-  // 1e7 samples those cache misses were a third of the projector's time).
+  // end (CreateFromBandedTransition's T comes relabelled). The relabelled T
+  // is local in memory: the graph search, the class sums and the transient
+  // block no longer jump across n-long arrays (at 1e7 samples those cache
+  // misses were a third of the projector's time).
   Matrix relabelled_range;
   if (ordered) {
-    std::vector<int32_t> rank(n);
-    for (int32_t p = 0; p < n; ++p) rank[banded_order[p]] = p;
-    RowSparseMatrix relabelled(n, n);
-    relabelled.resizeNonZeros(t.nonZeros());
-    int* outer = relabelled.outerIndexPtr();
-    int* inner = relabelled.innerIndexPtr();
-    double* value = relabelled.valuePtr();
-    std::vector<std::pair<int, double>> row;
-    Eigen::Index pos = 0;
-    for (int32_t p = 0; p < n; ++p) {
-      if (p % 65536 == 0) CRIRL_RETURN_IF_ERROR(poll("relabelling"));
-      outer[p] = static_cast<int>(pos);
-      row.clear();
-      for (RowSparseMatrix::InnerIterator it(t, banded_order[p]); it; ++it)
-        row.emplace_back(rank[it.col()], it.value());
-      std::sort(row.begin(), row.end());
-      for (const auto& [col, val] : row) {
-        inner[pos] = col;
-        value[pos++] = val;
-      }
-    }
-    outer[n] = static_cast<int>(pos);
-    t.swap(relabelled);
-    RowSparseMatrix().swap(relabelled);
+    if (!relabelled) CRIRL_RETURN_IF_ERROR(Relabel(banded_order, rank, poll_relabelling, &t));
     relabelled_range.resize(n, score_range_in.cols());
     for (int32_t p = 0; p < n; ++p) relabelled_range.row(p) = score_range_in.row(banded_order[p]);
   }
+  std::vector<uint32_t>().swap(rank);
   CRIRL_RETURN_IF_ERROR(poll("strongly connected components"));
   using RangeRef = Eigen::Ref<const Matrix>;
   const RangeRef score_range = ordered ? RangeRef(relabelled_range) : RangeRef(score_range_in);
@@ -599,18 +637,74 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
         },
         poll_lu));
   }
+  // range(U) cap range(A^T) = U null(H^T U), H = [h_1..h_f] the absorption
+  // probabilities spanning null(A): h_c = 1 on class c, 0 on other classes,
+  // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
+  // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
+  Matrix v = score_range;
+  const Eigen::Index r = score_range.cols();
+  if (f > 0 && r > 0) {
+    Matrix x = Matrix::Zero(f, r);
+    for (int32_t i = 0; i < n; ++i)
+      if (cls[i] >= 0) x.row(cls[i]) += score_range.row(i);
+    if (nt > 0) {
+      Matrix ut(nt, r);
+      for (int32_t i = 0; i < n; ++i)
+        if (tpos[i] >= 0) ut.row(tpos[i]) = score_range.row(i);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix z, BlockSolve(transient, std::move(ut), poll_lu));
+      // A_Tc = -T_Tc: the transient rows' entries into closed classes.
+      for (int32_t i = 0; i < n; ++i) {
+        if (tpos[i] < 0) continue;
+        for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
+          if (cls[it.col()] >= 0) x.row(cls[it.col()]) -= (-it.value()) * z.row(tpos[i]);
+      }
+    }
+    // Scale rows by the class part of ||h_c|| (sqrt of the class size), so
+    // the singular values are comparable with cosines.
+    for (int32_t c = 0; c < f; ++c) x.row(c) /= std::sqrt(static_cast<double>(members[c].size()));
+    Eigen::JacobiSVD<Matrix> svd(x, Eigen::ComputeFullV);
+    const Vector& sv = svd.singularValues();
+    int32_t dropped = 0;
+    while (dropped < sv.size() && sv(dropped) > options.intersection_tolerance) ++dropped;
+    s.intersection_dropped = dropped;
+    v = score_range * svd.matrixV().rightCols(r - dropped);
+  }
+
+  // Particular solutions of A^T Y = V: the transient rows first, then each
+  // class's rows from A_cc^T y_c = v_c - (A^T y_T)_c, solved with the same
+  // LU as the class's mu_c below.
+  const Eigen::Index nv = v.cols();
+  Matrix y = Matrix::Zero(n, nv);
+  Matrix class_rhs;  // v - A^T y_T (its class rows are used)
+  if (nv > 0) {
+    if (nt > 0) {
+      Matrix vt(nt, nv);
+      for (int32_t i = 0; i < n; ++i)
+        if (tpos[i] >= 0) vt.row(tpos[i]) = v.row(i);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, BlockSolve(transient, std::move(vt), poll_lu));
+      for (int32_t i = 0; i < n; ++i)
+        if (tpos[i] >= 0) y.row(i) = yt.row(tpos[i]);
+    }
+    if (f > 0) class_rhs = v - IdentityMinusTransposeTimes(t, y);
+  }
+  transient.reset();  // an abandoned solve's thread may still hold it
+
   // Per class c: A_cc^T from the class's own rows of T (O(nnz) over all
   // classes), and the reduced system without local index 0, non-singular for
-  // an irreducible stochastic block. mu_c (null(A^T)) is stored sparse.
-  std::vector<std::shared_ptr<FactoredBlock<Lu>>> class_lu(f);
+  // an irreducible stochastic block. mu_c (null(A^T)) is stored sparse. Each
+  // class's LU is dropped once its solves are done: kept for all classes,
+  // the dense ones alone held over 1 GiB at 1e7 samples.
   auto class_poll = [&](int32_t m) {
     return m >= kThreadedClassSize ? poll_lu : std::function<absl::Status()>();
   };
   std::vector<Eigen::Triplet<double>> mu_trip;
+  mu_trip.reserve(static_cast<size_t>(n - nt));
   for (int32_t c = 0; c < f; ++c) {
     if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "classes"}));
     const int32_t m = static_cast<int32_t>(members[c].size());
     if (m == 1) {
+      // A_cc = 0 and (consistency) the particular rhs is 0: y_c = 0.
       mu_trip.emplace_back(members[c][0], c, 1.0);
       continue;
     }
@@ -649,71 +743,18 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     const double norm = std::sqrt(1.0 + rest.squaredNorm());
     mu_trip.emplace_back(members[c][0], c, 1.0 / norm);
     for (int32_t q = 1; q < m; ++q) mu_trip.emplace_back(members[c][q], c, rest(q - 1, 0) / norm);
-    class_lu[c] = std::move(block);
+    if (nv > 0) {
+      Matrix yrhs(m - 1, nv);
+      for (int32_t q = 1; q < m; ++q) yrhs.row(q - 1) = class_rhs.row(members[c][q]);
+      CRIRL_ASSIGN_OR_RETURN(const Matrix yc, BlockSolve(block, std::move(yrhs), class_poll(m)));
+      for (int32_t q = 1; q < m; ++q) y.row(members[c][q]) = yc.row(q - 1);
+    }
   }
+  Matrix().swap(class_rhs);
   out.mu_.resize(n, f);
   out.mu_.setFromTriplets(mu_trip.begin(), mu_trip.end());
   out.mu_.makeCompressed();
-
-  // range(U) cap range(A^T) = U null(H^T U), H = [h_1..h_f] the absorption
-  // probabilities spanning null(A): h_c = 1 on class c, 0 on other classes,
-  // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
-  // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
-  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
-  Matrix v = score_range;
-  const Eigen::Index r = score_range.cols();
-  if (f > 0 && r > 0) {
-    Matrix x = Matrix::Zero(f, r);
-    for (int32_t i = 0; i < n; ++i)
-      if (cls[i] >= 0) x.row(cls[i]) += score_range.row(i);
-    if (nt > 0) {
-      Matrix ut(nt, r);
-      for (int32_t i = 0; i < n; ++i)
-        if (tpos[i] >= 0) ut.row(tpos[i]) = score_range.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix z, BlockSolve(transient, std::move(ut), poll_lu));
-      // A_Tc = -T_Tc: the transient rows' entries into closed classes.
-      for (int32_t i = 0; i < n; ++i) {
-        if (tpos[i] < 0) continue;
-        for (RowSparseMatrix::InnerIterator it(t, i); it; ++it)
-          if (cls[it.col()] >= 0) x.row(cls[it.col()]) -= (-it.value()) * z.row(tpos[i]);
-      }
-    }
-    // Scale rows by the class part of ||h_c|| (sqrt of the class size), so
-    // the singular values are comparable with cosines.
-    for (int32_t c = 0; c < f; ++c) x.row(c) /= std::sqrt(static_cast<double>(members[c].size()));
-    Eigen::JacobiSVD<Matrix> svd(x, Eigen::ComputeFullV);
-    const Vector& sv = svd.singularValues();
-    int32_t dropped = 0;
-    while (dropped < sv.size() && sv(dropped) > options.intersection_tolerance) ++dropped;
-    s.intersection_dropped = dropped;
-    v = score_range * svd.matrixV().rightCols(r - dropped);
-  }
-
-  // Particular solutions of A^T Y = V.
-  const Eigen::Index nv = v.cols();
-  Matrix y = Matrix::Zero(n, nv);
   if (nv > 0) {
-    if (nt > 0) {
-      Matrix vt(nt, nv);
-      for (int32_t i = 0; i < n; ++i)
-        if (tpos[i] >= 0) vt.row(tpos[i]) = v.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, BlockSolve(transient, std::move(vt), poll_lu));
-      for (int32_t i = 0; i < n; ++i)
-        if (tpos[i] >= 0) y.row(i) = yt.row(tpos[i]);
-    }
-    if (f > 0) {
-      // Class rows: A_cc^T y_c = v_c - (A^T y_T)_c.
-      const Matrix rhs_all = v - IdentityMinusTransposeTimes(t, y);
-      for (int32_t c = 0; c < f; ++c) {
-        if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "solves"}));
-        const int32_t m = static_cast<int32_t>(members[c].size());
-        if (m == 1) continue;  // A_cc = 0 and (consistency) rhs = 0: y_c = 0
-        Matrix rhs(m - 1, nv);
-        for (int32_t q = 1; q < m; ++q) rhs.row(q - 1) = rhs_all.row(members[c][q]);
-        CRIRL_ASSIGN_OR_RETURN(const Matrix yc, BlockSolve(class_lu[c], std::move(rhs), class_poll(m)));
-        for (int32_t q = 1; q < m; ++q) y.row(members[c][q]) = yc.row(q - 1);
-      }
-    }
     const double vmax = v.cwiseAbs().maxCoeff();
     s.solve_residual =
         vmax > 0.0 ? (IdentityMinusTransposeTimes(t, y) - v).cwiseAbs().maxCoeff() / vmax : 0.0;
