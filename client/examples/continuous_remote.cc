@@ -14,15 +14,13 @@
 #include <cstdlib>
 #include <string>
 
+#include "client/examples/failure.h"
 #include "client/lib/client.h"
 #include "core/envs/car_on_hill.h"
 #include "core/envs/lqg.h"
 
 namespace {
-int Fail(const char* what, const absl::Status& st) {
-  std::fprintf(stderr, "continuous_remote: %s: %s\n", what, st.ToString().c_str());
-  return 1;
-}
+constexpr crirl::examples::Failure Fail("continuous_remote");
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -11,18 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "client/examples/failure.h"
 #include "client/lib/client.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "core/finite_mdp.h"
 
 namespace {
-
-int Fail(const char* what, const absl::Status& st) {
-  std::fprintf(stderr, "taxi_remote: %s: %s\n", what, st.ToString().c_str());
-  return 1;
-}
-
+constexpr crirl::examples::Failure Fail("taxi_remote");
 }  // namespace
 
 int main(int argc, char** argv) {
