@@ -5,9 +5,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
@@ -74,6 +76,63 @@ FiniteDataset SampleDataset(bool with_rewards) {
   }
   return dataset;
 }
+
+// ---------------------------------------------------------------------------
+// What every reader does alike: a text without data rows is INVALID_ARGUMENT,
+// a missing path NOT_FOUND naming the path.
+
+struct NoDataText {
+  std::string text;
+  std::vector<std::string> parts;  // each in the error message
+};
+
+struct ReaderCase {
+  std::string name;
+  std::function<absl::Status(const std::string& text)> parse;
+  std::function<absl::Status(const std::string& path)> read;
+  std::string missing_file;
+  std::vector<NoDataText> no_data;
+};
+
+void PrintTo(const ReaderCase& c, std::ostream* os) { *os << c.name; }
+
+class EveryReaderTest : public ::testing::TestWithParam<ReaderCase> {};
+
+TEST_P(EveryReaderTest, TextWithoutDataRowsRejected) {
+  for (const NoDataText& c : GetParam().no_data) {
+    const absl::Status status = GetParam().parse(c.text);
+    for (const std::string& part : c.parts) ExpectInvalid(status, part);
+  }
+}
+
+TEST_P(EveryReaderTest, PathNotFound) {
+  const std::string path = TempPath(GetParam().missing_file);
+  EXPECT_THAT(GetParam().read(path), StatusIs(absl::StatusCode::kNotFound, HasSubstr(path)));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Csv, EveryReaderTest,
+    ::testing::Values(
+        ReaderCase{"FiniteTrajectories",
+                   [](const std::string& text) { return ParseTrajectories(text).status(); },
+                   [](const std::string& path) { return ReadFiniteTrajectories(path).status(); },
+                   "does_not_exist.csv",
+                   {{"", {"demo.csv", "no data rows"}},
+                    {"# only a comment\n\n", {"no data rows"}},
+                    {"episode,t,state,action\n", {"demo.csv", "no data rows"}},
+                    {"episode,t,state,action\r\n\r\n# x\r\n", {"no data rows"}}}},
+        ReaderCase{"StateFeatures",
+                   [](const std::string& text) { return ParseFeatures(text).status(); },
+                   [](const std::string& path) { return ReadStateFeatures(path).status(); },
+                   "missing_features.csv",
+                   {{"", {"features.csv", "no data rows"}},
+                    {"state,f0\n", {"features.csv", "no data rows"}}}},
+        ReaderCase{"Theta", [](const std::string& text) { return ParseTheta(text).status(); },
+                   [](const std::string& path) { return ReadTheta(path).status(); },
+                   "missing_theta.csv",
+                   {{"", {"theta.csv", "no data rows"}},
+                    {"# nothing\n\n", {"theta.csv", "no data rows"}}}}),
+    [](const ::testing::TestParamInfo<ReaderCase>& info) { return info.param.name; });
 
 // ---------------------------------------------------------------------------
 // Trajectories: reading.
@@ -171,16 +230,6 @@ TEST(ReadFiniteTrajectoriesTest, CrlfCommentsBlankLinesAndWhitespace) {
 TEST(ReadFiniteTrajectoriesTest, LineNumbersCountCommentsAndBlankLines) {
   ExpectInvalid(ParseTrajectories("# c\n\nepisode,t,state,action\r\n\r\n0,0,x,1\r\n"),
                 {"demo.csv:5:3 (state)", "\"x\" is not an integer"});
-}
-
-TEST(ReadFiniteTrajectoriesTest, EmptyFile) {
-  ExpectInvalid(ParseTrajectories(""), {"demo.csv", "no data rows"});
-  ExpectInvalid(ParseTrajectories("# only a comment\n\n"), {"no data rows"});
-}
-
-TEST(ReadFiniteTrajectoriesTest, HeaderOnly) {
-  ExpectInvalid(ParseTrajectories("episode,t,state,action\n"), {"demo.csv", "no data rows"});
-  ExpectInvalid(ParseTrajectories("episode,t,state,action\r\n\r\n# x\r\n"), {"no data rows"});
 }
 
 TEST(ReadFiniteTrajectoriesTest, UnknownColumn) {
@@ -322,14 +371,6 @@ TEST(ReadFiniteTrajectoriesTest, ValidateDatasetErrorsArePrefixedWithSource) {
                 {"demo.csv: ", "num_states"});
 }
 
-TEST(ReadFiniteTrajectoriesTest, PathNotFound) {
-  const std::string path = TempPath("does_not_exist.csv");
-  const auto result = ReadFiniteTrajectories(path);
-  ASSERT_FALSE(result.ok());
-  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_THAT(std::string(result.status().message()), HasSubstr(path));
-}
-
 TEST(ReadFiniteTrajectoriesTest, PathErrorsUsePathAsSource) {
   const std::string path = TempPath("bad_traj.csv");
   {
@@ -416,9 +457,8 @@ TEST(WriteFiniteTrajectoriesTest, RoundTripThroughFile) {
 
 TEST(WriteFiniteTrajectoriesTest, UnwritablePath) {
   const std::string path = TempPath("no_such_dir/sub/traj.csv");
-  const absl::Status status = WriteFiniteTrajectories(SampleDataset(true), path);
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_THAT(std::string(status.message()), HasSubstr(path));
+  EXPECT_THAT(WriteFiniteTrajectories(SampleDataset(true), path),
+              StatusIs(absl::StatusCode::kNotFound, HasSubstr(path)));
 }
 
 // ---------------------------------------------------------------------------
@@ -493,19 +533,6 @@ TEST(ReadStateFeaturesTest, BadValues) {
                 {"features.csv:2:3 (angle)", "missing field"});
   ExpectInvalid(ParseFeatures("state,speed,angle\n0,1,2,3\n"),
                 {"features.csv:2:4", "extra field"});
-}
-
-TEST(ReadStateFeaturesTest, EmptyAndHeaderOnly) {
-  ExpectInvalid(ParseFeatures(""), {"features.csv", "no data rows"});
-  ExpectInvalid(ParseFeatures("state,f0\n"), {"features.csv", "no data rows"});
-}
-
-TEST(ReadStateFeaturesTest, PathNotFound) {
-  const std::string path = TempPath("missing_features.csv");
-  const auto result = ReadStateFeatures(path);
-  ASSERT_FALSE(result.ok());
-  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_THAT(std::string(result.status().message()), HasSubstr(path));
 }
 
 Matrix SampleMatrix() {
@@ -616,19 +643,6 @@ TEST(ReadThetaTest, NonNumbersRejected) {
 
 TEST(ReadThetaTest, HeaderNotAllowed) {
   ExpectInvalid(ParseTheta("theta\n1\n2\n"), {"theta.csv:1:1", "no header"});
-}
-
-TEST(ReadThetaTest, Empty) {
-  ExpectInvalid(ParseTheta(""), {"theta.csv", "no data rows"});
-  ExpectInvalid(ParseTheta("# nothing\n\n"), {"theta.csv", "no data rows"});
-}
-
-TEST(ReadThetaTest, PathNotFound) {
-  const std::string path = TempPath("missing_theta.csv");
-  const auto result = ReadTheta(path);
-  ASSERT_FALSE(result.ok());
-  EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_THAT(std::string(result.status().message()), HasSubstr(path));
 }
 
 TEST(ReadThetaTest, DirectoryIsNotFound) {
