@@ -3,8 +3,8 @@
 # documented exit codes and messages on malformed input.
 # Usage: cli_test.sh path/to/crirl
 set -u
-CRIRL=$1
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL -- "$@"
 
 # 50 episodes with eps 0.1: on the thesis's 240 parameters, 20 eps = 0
 # episodes leave no ECO-R direction (the policy rank fills |D|).

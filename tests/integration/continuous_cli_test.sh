@@ -4,8 +4,8 @@
 # eval-model, and the exit codes and messages on malformed input.
 # Usage: continuous_cli_test.sh path/to/crirl
 set -u
-CRIRL=$1
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL -- "$@"
 
 # --- generate -> solve -> eval (10 episodes x 100 steps: ~1 s to solve)
 check lqg-generate 0 "K* = [-0.615" -- "$CRIRL" lqg generate --out "$dir/l" --episodes 10 --seed 3

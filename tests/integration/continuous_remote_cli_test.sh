@@ -6,9 +6,8 @@
 # --json / header lines, `datasets list|show|delete`, `jobs delete`.
 # Usage: continuous_remote_cli_test.sh path/to/crirl path/to/crirl_server
 set -u
-CRIRL=$1
-SERVER=$2
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL SERVER -- "$@"
 
 "$CRIRL" lqg generate --out "$dir/l" --episodes 5 --seed 4 >/dev/null
 T=$dir/l/trajectories.csv

@@ -5,11 +5,8 @@
 # local-file paths and the documented exit codes.
 # Usage: eval_remote_test.sh crirl crirl-eval crirl_server continuous_remote
 set -u
-CRIRL=$1
-EVAL=$2
-SERVER=$3
-CONT=$4
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL EVAL SERVER CONT -- "$@"
 start_server "$dir/crirl.db" server
 S=(--server "$addr" --timeout 60)
 value() { jq -r "$1" "$2"; }

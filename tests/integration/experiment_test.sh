@@ -5,8 +5,8 @@
 # variants, seed 1; see the comments).
 # Usage: experiment_test.sh path/to/crirl
 set -u
-CRIRL=$1
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL -- "$@"
 
 # value NAME FILE: a named check of checks.json.
 value() { jq -r --arg k "$1" '.checks[$k]' "$2"; }

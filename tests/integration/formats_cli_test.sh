@@ -6,9 +6,8 @@
 # exit 3 naming the file, and `crirl plot` writes the pictures.
 # Usage: formats_cli_test.sh path/to/crirl SOURCE_DIR
 set -u
-CRIRL=$1
-SRC=$2
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL SRC -- "$@"
 PYTHON=/usr/bin/python3; [ -x "$PYTHON" ] || PYTHON=python3
 F=$dir/fixtures
 if ! "$PYTHON" "$SRC/tests/core/formats/make_fixtures.py" "$F" >/dev/null; then

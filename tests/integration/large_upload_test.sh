@@ -7,9 +7,8 @@
 # grpc.health.v1 is probed with grpc_health_probe when installed.
 # Usage: large_upload_test.sh path/to/crirl path/to/crirl_server
 set -u
-CRIRL=$1
-SERVER=$2
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL SERVER -- "$@"
 
 check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 20000 --seed 21 --out "$dir/t"
 csv="$dir/t/trajectories.csv"

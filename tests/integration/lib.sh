@@ -1,8 +1,8 @@
-# Shared helpers of the integration test scripts; `source` it after setting
-# CRIRL (and SERVER, for the server helpers). Provides a temp dir `$dir`
-# removed on exit (with any server still running killed), `check`,
-# `start_server` / `stop_server` and `finish`, which prints the
-# "N passed, M failed" line and returns non-zero on failure.
+# Shared helpers of the integration test scripts; `source` it, then name the
+# script's arguments with `script_args` (CRIRL, and SERVER for the server
+# helpers). Provides a temp dir `$dir` removed on exit (with any server still
+# running killed), `check`, `start_server` / `stop_server` and `finish`,
+# which prints the "N passed, M failed" line and returns non-zero on failure.
 dir=$(mktemp -d)
 server_pid=""
 passed=0; failed=0
@@ -11,6 +11,20 @@ cleanup() {
   rm -rf "$dir"
 }
 trap cleanup EXIT
+
+# script_args NAME... -- "$@": the script's arguments, in order, into the
+# variables NAME...; a missing one ends the script (exit 2) with a usage line.
+script_args() {
+  local names=()
+  while [ "$1" != "--" ]; do names+=("$1"); shift; done
+  shift
+  if [ $# -lt ${#names[@]} ]; then
+    echo "usage: $(basename "$0") ${names[*]}" >&2
+    exit 2
+  fi
+  local name
+  for name in "${names[@]}"; do printf -v "$name" '%s' "$1"; shift; done
+}
 
 check() {  # name expected_exit expected_substring -- command...
   local name=$1 want=$2 sub=$3; shift 4

@@ -6,9 +6,8 @@
 # code, uploads (bytes, steps), jobs by state, leases and workers.
 # Usage: ports_metrics_test.sh path/to/crirl path/to/crirl_server
 set -u
-CRIRL=$1
-SERVER=$2
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL SERVER -- "$@"
 
 start_server "$dir/first.db" first --metrics_listen 127.0.0.1:0
 maddr=$(sed -n 's/^metrics on //p' "$dir/first.out" | head -1)

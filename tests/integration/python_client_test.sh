@@ -5,9 +5,6 @@
 # (python3-grpcio, python3-protobuf).
 # Usage: python_client_test.sh PROTO_DIR path/to/crirl path/to/crirl_server
 set -u
-PROTO_DIR=$1
-CRIRL=$2  # the CLI, for the TLS round trip
-SERVER=$3
 HERE=$(cd "$(dirname "$0")" && pwd)
 # Debian's python3-grpcio lives in /usr/lib/python3/dist-packages: prefer the
 # system interpreter over one earlier on PATH (pyenv, venv).
@@ -17,6 +14,7 @@ if [ -z "$PYTHON" ]; then
 fi
 PLUGIN=${GRPC_PYTHON_PLUGIN:-/usr/bin/grpc_python_plugin}
 source "$(dirname "$0")/lib.sh"
+script_args PROTO_DIR CRIRL SERVER -- "$@"  # CRIRL: the CLI, for the TLS round trip
 
 if ! "$PYTHON" -c 'import grpc, google.protobuf' 2>/dev/null; then
   echo "FAIL $PYTHON cannot import grpc / google.protobuf (apt-get install python3-grpcio python3-protobuf)"

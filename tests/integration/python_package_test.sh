@@ -7,15 +7,13 @@
 # fixtures and runs python_package_test.py.
 # Usage: python_package_test.sh SOURCE_DIR BUILD_PY_DIR path/to/crirl_server
 set -u
-SRC=$1
-BUILD_PY=$2
-SERVER=$3
 HERE=$(cd "$(dirname "$0")" && pwd)
 PYTHON=${PYTHON:-}
 if [ -z "$PYTHON" ]; then
   if [ -x /usr/bin/python3 ]; then PYTHON=/usr/bin/python3; else PYTHON=python3; fi
 fi
 source "$HERE/lib.sh"
+script_args SRC BUILD_PY SERVER -- "$@"
 
 mkdir -p "$dir/pkg" "$dir/site" "$dir/fixtures"
 cp -r "$SRC/client/python/." "$dir/pkg/"

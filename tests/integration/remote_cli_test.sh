@@ -6,9 +6,8 @@
 # checked, and SIGTERM must shut the server down cleanly (exit 0).
 # Usage: remote_cli_test.sh path/to/crirl path/to/crirl_server
 set -u
-CRIRL=$1
-SERVER=$2
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL SERVER -- "$@"
 
 start_server "$dir/crirl.db" server
 S=(--server "$addr" --timeout 60)

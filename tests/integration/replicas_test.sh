@@ -15,11 +15,8 @@
 # Usage: replicas_test.sh crirl crirl_server postgres.sh PG_STATE_DIR
 # Exits 77 (CTest: skipped) when the fixture has no PostgreSQL.
 set -u
-CRIRL=$1
-SERVER=$2
-PG=$3
-PG_STATE=$4
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL SERVER PG PG_STATE -- "$@"
 
 if [ -f "$PG_STATE/skipped" ]; then
   echo "SKIPPED: no PostgreSQL for the tests: $(cat "$PG_STATE/skipped")"; exit 77

@@ -8,9 +8,8 @@
 # `crirl solve` in-process for the tr-proj ones).
 # Usage: restart_test.sh path/to/crirl path/to/crirl_server
 set -u
-CRIRL=$1
-SERVER=$2
 source "$(dirname "$0")/lib.sh"
+script_args CRIRL SERVER -- "$@"
 
 # 8000 episodes: tr-heu on them takes ~4 s of CPU (0.2 s on 100 episodes
 # since its Lanczos path, too short to be killed while it runs).

@@ -4,9 +4,8 @@
 # value exits 2 naming it, and the old snake_case spellings still work.
 # Usage: server_flags_test.sh path/to/crirl_server VERSION
 set -u
-SERVER=$1
-VERSION=$2
 source "$(dirname "$0")/lib.sh"
+script_args SERVER VERSION -- "$@"
 
 check "help" 0 "--max-dataset-mb" -- "$SERVER" --help
 check "help-defaults" 0 "(default: 127.0.0.1:50051)" -- "$SERVER" --help
