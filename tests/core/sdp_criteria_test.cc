@@ -119,21 +119,28 @@ std::vector<Matrix> DiagonalCase() {
   return {h1, h2};
 }
 
-// Prints a solve of DiagonalCase() next to its exact objective.
-void PrintDiagonalSolve(const char* criterion, const SdpResult& r, double exact) {
-  std::cout << std::setprecision(10) << criterion << " diagonal: w = " << r.weights.transpose()
-            << " objective = " << r.summary.objective << " (exact " << exact
-            << ") gap = " << r.summary.relative_gap << " its = " << r.summary.iterations << " "
-            << r.summary.termination << "\n";
+// Solves DiagonalCase() with `criterion` (printed as `name`) into *r, prints
+// the solve next to its exact objective, and expects the hand solution: the
+// objective `exact` (to 1e-7) at weights (w0, w1) (to 1e-6).
+void SolveDiagonalCase(SdpCriterion criterion, const char* name, double exact, double w0,
+                       double w1, absl::StatusOr<SdpResult>* r) {
+  *r = SolveSecondOrderSdp(DiagonalCase(), criterion);
+  ASSERT_TRUE(r->ok()) << r->status();
+  const SdpSummary& sum = (*r)->summary;
+  std::cout << std::setprecision(10) << name << " diagonal: w = " << (*r)->weights.transpose()
+            << " objective = " << sum.objective << " (exact " << exact
+            << ") gap = " << sum.relative_gap << " its = " << sum.iterations << " "
+            << sum.termination << "\n";
+  EXPECT_NEAR(sum.objective, exact, 1e-7);
+  EXPECT_NEAR((*r)->weights(0), w0, 1e-6);
+  EXPECT_NEAR((*r)->weights(1), w1, 1e-6);
 }
 
 TEST(SecondOrderSdp, TraceOptMatchesHandSolvedDiagonalCase) {
-  auto r = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kTraceOpt);
-  ASSERT_TRUE(r.ok()) << r.status();
-  PrintDiagonalSolve("tr-opt", *r, -3.0 / std::sqrt(2.0));
-  EXPECT_NEAR(r->summary.objective, -3.0 / std::sqrt(2.0), 1e-7);
-  EXPECT_NEAR(r->weights(0), 1.0 / std::sqrt(2.0), 1e-6);
-  EXPECT_NEAR(r->weights(1), 1.0 / std::sqrt(2.0), 1e-6);
+  absl::StatusOr<SdpResult> r;
+  ASSERT_NO_FATAL_FAILURE(SolveDiagonalCase(SdpCriterion::kTraceOpt, "tr-opt",
+                                            -3.0 / std::sqrt(2.0), 1.0 / std::sqrt(2.0),
+                                            1.0 / std::sqrt(2.0), &r));
   EXPECT_TRUE(r->summary.feasible);
   EXPECT_TRUE(r->summary.converged);
   EXPECT_EQ(r->summary.blocked_dimension, 0);
@@ -191,12 +198,10 @@ TEST(SecondOrderSdp, CancelDuringTheDsdpSolveReturnsBeforeItEnds) {
 }
 
 TEST(SecondOrderSdp, MaxEigenvalueOptMatchesHandSolvedDiagonalCase) {
-  auto r = SolveSecondOrderSdp(DiagonalCase(), SdpCriterion::kMaxEigenvalueOpt);
-  ASSERT_TRUE(r.ok()) << r.status();
-  PrintDiagonalSolve("me-opt", *r, -3.0 / std::sqrt(17.0));
-  EXPECT_NEAR(r->summary.objective, -3.0 / std::sqrt(17.0), 1e-7);
-  EXPECT_NEAR(r->weights(0), 1.0 / std::sqrt(17.0), 1e-6);
-  EXPECT_NEAR(r->weights(1), 4.0 / std::sqrt(17.0), 1e-6);
+  absl::StatusOr<SdpResult> r;
+  ASSERT_NO_FATAL_FAILURE(SolveDiagonalCase(SdpCriterion::kMaxEigenvalueOpt, "me-opt",
+                                            -3.0 / std::sqrt(17.0), 1.0 / std::sqrt(17.0),
+                                            4.0 / std::sqrt(17.0), &r));
   EXPECT_DOUBLE_EQ(r->summary.max_eigenvalue, r->summary.objective);
   EXPECT_NEAR(r->summary.weight_norm, 1.0, 1e-6);
 }
