@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -198,44 +199,45 @@ TEST(ReadContinuousTrajectories, MissingColumns) {
 
 constexpr char kHeader[] = "episode,t,state_0,state_1,action_0,reward,done\n";
 
-TEST(ReadContinuousTrajectories, BadValuesNameLineColumnAndField) {
-  const std::string h = kHeader;
-  ExpectInvalid(Parse(h + "0,0,1,2,3,4,0\n0,1,1,oops,3,4,0\n"),
-                {"demo.csv:3:4 (state_1): \"oops\" is not a number"});
-  ExpectInvalid(Parse(h + "0,0,1,2,nan,4,0\n"),
-                {"demo.csv:2:5 (action_0): \"nan\" is not a finite number"});
-  ExpectInvalid(Parse(h + "0,0,1,2,3,-inf,0\n"),
-                {"demo.csv:2:6 (reward): \"-inf\" is not a finite number"});
-  ExpectInvalid(Parse(h + "0,0,1,2,3,1e999,0\n"),
-                {"demo.csv:2:6 (reward): \"1e999\" is out of the range of a double"});
-  ExpectInvalid(Parse(h + "0,0,1,,3,4,0\n"), {"demo.csv:2:4 (state_1): \"\" is not a number"});
-  ExpectInvalid(Parse(h + "e,0,1,2,3,4,0\n"),
-                {"demo.csv:2:1 (episode): \"e\" is not an integer"});
-  ExpectInvalid(Parse(h + "0,0.5,1,2,3,4,0\n"), {"demo.csv:2:2 (t): \"0.5\" is not an integer"});
-  ExpectInvalid(Parse(h + "0,0,1,2,3,4,2\n"), {"demo.csv:2:7 (done): \"2\" is not 0 or 1"});
-}
+// Rows after kHeader and the parts of the error each must give.
+struct RowErrorCase {
+  std::string rows;
+  std::vector<std::string> parts;
+};
 
-TEST(ReadContinuousTrajectories, FieldCountErrors) {
-  const std::string h = kHeader;
-  ExpectInvalid(Parse(h + "0,0,1,2\n"),
-                {"demo.csv:2:5 (action_0): missing field: the row has 4 fields but the header "
-                 "has 7"});
-  ExpectInvalid(Parse(h + "0,0,1,2,3,4,0,9\n"),
-                {"demo.csv:2:8: extra field: the row has 8 fields but the header has 7"});
-}
-
-TEST(ReadContinuousTrajectories, GroupingErrors) {
-  const std::string h = kHeader;
-  ExpectInvalid(Parse(h + "0,1,1,2,3,4,0\n"),
-                {"demo.csv:2:2 (t): expected t = 0 in episode 0 (its first row), got 1"});
-  ExpectInvalid(Parse(h + "0,0,1,2,3,4,0\n0,2,1,2,3,4,0\n"),
-                {"demo.csv:3:2 (t): expected t = 1 in episode 0, got 2"});
-  ExpectInvalid(Parse(h + "5,0,1,2,3,4,0\n6,0,1,2,3,4,0\n5,0,1,2,3,4,0\n"),
-                {"demo.csv:4:1 (episode): episode 5 reappears after episode 6",
-                 "episode 5 ended on line 2"});
-  ExpectInvalid(Parse(h + "0,0,1,2,3,4,1\n0,1,1,2,3,4,0\n"),
-                {"demo.csv:2:7 (done): done = 1 on a row that is not the last of episode 0",
-                 "line 3 continues"});
+TEST(ReadContinuousTrajectories, RowErrorsNameLineColumnAndField) {
+  const RowErrorCase cases[] = {
+      // Bad values.
+      {"0,0,1,2,3,4,0\n0,1,1,oops,3,4,0\n", {"demo.csv:3:4 (state_1): \"oops\" is not a number"}},
+      {"0,0,1,2,nan,4,0\n", {"demo.csv:2:5 (action_0): \"nan\" is not a finite number"}},
+      {"0,0,1,2,3,-inf,0\n", {"demo.csv:2:6 (reward): \"-inf\" is not a finite number"}},
+      {"0,0,1,2,3,1e999,0\n",
+       {"demo.csv:2:6 (reward): \"1e999\" is out of the range of a double"}},
+      {"0,0,1,,3,4,0\n", {"demo.csv:2:4 (state_1): \"\" is not a number"}},
+      {"e,0,1,2,3,4,0\n", {"demo.csv:2:1 (episode): \"e\" is not an integer"}},
+      {"0,0.5,1,2,3,4,0\n", {"demo.csv:2:2 (t): \"0.5\" is not an integer"}},
+      {"0,0,1,2,3,4,2\n", {"demo.csv:2:7 (done): \"2\" is not 0 or 1"}},
+      // Field counts.
+      {"0,0,1,2\n",
+       {"demo.csv:2:5 (action_0): missing field: the row has 4 fields but the header has 7"}},
+      {"0,0,1,2,3,4,0,9\n",
+       {"demo.csv:2:8: extra field: the row has 8 fields but the header has 7"}},
+      // Grouping into episodes.
+      {"0,1,1,2,3,4,0\n",
+       {"demo.csv:2:2 (t): expected t = 0 in episode 0 (its first row), got 1"}},
+      {"0,0,1,2,3,4,0\n0,2,1,2,3,4,0\n", {"demo.csv:3:2 (t): expected t = 1 in episode 0, got 2"}},
+      {"5,0,1,2,3,4,0\n6,0,1,2,3,4,0\n5,0,1,2,3,4,0\n",
+       {"demo.csv:4:1 (episode): episode 5 reappears after episode 6", "episode 5 ended on line 2"}},
+      {"0,0,1,2,3,4,1\n0,1,1,2,3,4,0\n",
+       {"demo.csv:2:7 (done): done = 1 on a row that is not the last of episode 0",
+        "line 3 continues"}},
+  };
+  for (const RowErrorCase& c : cases) {
+    SCOPED_TRACE(c.rows);
+    const auto result = Parse(kHeader + c.rows);
+    ASSERT_FALSE(result.ok());
+    for (const std::string& part : c.parts) ExpectInvalid(result.status(), part);
+  }
 }
 
 TEST(ReadContinuousTrajectories, DatasetValidationIsPrefixedWithTheSource) {
