@@ -10,6 +10,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <utility>
@@ -132,6 +134,21 @@ absl::Status AddError(const v1::DatasetHeader& header, const v1::StepChunk& chun
   auto builder = DatasetBuilder::Create(header);
   if (!builder.ok()) return builder.status();
   return builder->Add(chunk);
+}
+
+// A chunk that a fresh builder of the header must refuse, naming `part`:
+// `fill` adds its steps.
+struct BadChunk {
+  const char* part;
+  std::function<void(v1::StepChunk*)> fill;
+};
+
+void ExpectChunksInvalid(const v1::DatasetHeader& header, std::initializer_list<BadChunk> cases) {
+  for (const BadChunk& c : cases) {
+    v1::StepChunk chunk;
+    c.fill(&chunk);
+    ExpectInvalid(AddError(header, chunk), c.part);
+  }
 }
 
 // ------------------------------------------------------------ content ids
@@ -307,26 +324,24 @@ TEST(DatasetBuilder, StateOutOfRangeNamesTheStepInTheChunk) {
 }
 
 TEST(DatasetBuilder, NegativeStateAndActionOutOfRange) {
-  v1::StepChunk c;
-  AddStep(&c, 0, 0, -1, 0);
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].state");
-  c.Clear();
-  AddStep(&c, 0, 0, 0, 2);
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].action");
+  ExpectChunksInvalid(
+      SmallFiniteHeader(),
+      {{"chunk.finite_steps[0].state", [](v1::StepChunk* c) { AddStep(c, 0, 0, -1, 0); }},
+       {"chunk.finite_steps[0].action", [](v1::StepChunk* c) { AddStep(c, 0, 0, 0, 2); }}});
 }
 
 TEST(DatasetBuilder, TimeMustStartAtZeroAndIncrease) {
-  v1::StepChunk c;
-  AddStep(&c, 0, 1, 0, 0);
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].t");
-  c.Clear();
-  AddStep(&c, 0, 0, 0, 0);
-  AddStep(&c, 0, 2, 0, 0);
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].t");
-  c.Clear();
-  AddStep(&c, 0, 0, 0, 0);
-  AddStep(&c, 1, 1, 0, 0);  // a new episode restarts at t = 0
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].t");
+  ExpectChunksInvalid(SmallFiniteHeader(),
+                      {{"chunk.finite_steps[0].t", [](v1::StepChunk* c) { AddStep(c, 0, 1, 0, 0); }},
+                       {"chunk.finite_steps[1].t",
+                        [](v1::StepChunk* c) {
+                          AddStep(c, 0, 0, 0, 0);
+                          AddStep(c, 0, 2, 0, 0);
+                        }},
+                       {"chunk.finite_steps[1].t", [](v1::StepChunk* c) {
+                          AddStep(c, 0, 0, 0, 0);
+                          AddStep(c, 1, 1, 0, 0);  // a new episode restarts at t = 0
+                        }}});
 }
 
 TEST(DatasetBuilder, EpisodeMayNotReappear) {
@@ -347,49 +362,49 @@ TEST(DatasetBuilder, DoneOnlyOnTheLastStep) {
 }
 
 TEST(DatasetBuilder, RewardsOnEveryStepOrNone) {
-  v1::StepChunk c;
-  AddStep(&c, 0, 0, 0, 0)->set_reward(1.0);
-  AddStep(&c, 0, 1, 1, 0);
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].reward");
-  c.Clear();
-  AddStep(&c, 0, 0, 0, 0);
-  AddStep(&c, 1, 0, 1, 0)->set_reward(1.0);
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[1].reward");
-  c.Clear();
-  AddStep(&c, 0, 0, 0, 0)->set_reward(kNaN);
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.finite_steps[0].reward");
+  ExpectChunksInvalid(SmallFiniteHeader(),
+                      {{"chunk.finite_steps[1].reward",
+                        [](v1::StepChunk* c) {
+                          AddStep(c, 0, 0, 0, 0)->set_reward(1.0);
+                          AddStep(c, 0, 1, 1, 0);
+                        }},
+                       {"chunk.finite_steps[1].reward",
+                        [](v1::StepChunk* c) {
+                          AddStep(c, 0, 0, 0, 0);
+                          AddStep(c, 1, 0, 1, 0)->set_reward(1.0);
+                        }},
+                       {"chunk.finite_steps[0].reward",
+                        [](v1::StepChunk* c) { AddStep(c, 0, 0, 0, 0)->set_reward(kNaN); }}});
 }
 
 TEST(DatasetBuilder, StepKindMustMatchTheDomain) {
-  v1::StepChunk c;
-  AddContinuousStep(&c, 0, 0, {0.0, 0.0}, {1.0});
-  ExpectInvalid(AddError(SmallFiniteHeader(), c), "chunk.continuous_steps");
-  c.Clear();
-  AddStep(&c, 0, 0, 0, 0);
-  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.finite_steps");
+  ExpectChunksInvalid(SmallFiniteHeader(), {{"chunk.continuous_steps", [](v1::StepChunk* c) {
+                                               AddContinuousStep(c, 0, 0, {0.0, 0.0}, {1.0});
+                                             }}});
+  ExpectChunksInvalid(SmallContinuousHeader(),
+                      {{"chunk.finite_steps", [](v1::StepChunk* c) { AddStep(c, 0, 0, 0, 0); }}});
 }
 
 TEST(DatasetBuilder, ContinuousStepDimensionsAndValues) {
-  v1::StepChunk c;
-  AddContinuousStep(&c, 0, 0, {0.0}, {1.0});
-  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].state");
-  c.Clear();
-  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0, 2.0});
-  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].action");
-  c.Clear();
-  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0});
-  AddContinuousStep(&c, 0, 1, {0.0, kNaN}, {1.0});
-  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[1].state[1]");
-  c.Clear();
-  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {kInf});
-  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].action[0]");
-  c.Clear();
-  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0})->set_reward(kInf);
-  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[0].reward");
-  c.Clear();
-  AddContinuousStep(&c, 0, 0, {0.0, 1.0}, {1.0});
-  AddContinuousStep(&c, 0, 3, {0.0, 1.0}, {1.0});
-  ExpectInvalid(AddError(SmallContinuousHeader(), c), "chunk.continuous_steps[1].t");
+  ExpectChunksInvalid(
+      SmallContinuousHeader(),
+      {{"chunk.continuous_steps[0].state",
+        [](v1::StepChunk* c) { AddContinuousStep(c, 0, 0, {0.0}, {1.0}); }},
+       {"chunk.continuous_steps[0].action",
+        [](v1::StepChunk* c) { AddContinuousStep(c, 0, 0, {0.0, 1.0}, {1.0, 2.0}); }},
+       {"chunk.continuous_steps[1].state[1]",
+        [](v1::StepChunk* c) {
+          AddContinuousStep(c, 0, 0, {0.0, 1.0}, {1.0});
+          AddContinuousStep(c, 0, 1, {0.0, kNaN}, {1.0});
+        }},
+       {"chunk.continuous_steps[0].action[0]",
+        [](v1::StepChunk* c) { AddContinuousStep(c, 0, 0, {0.0, 1.0}, {kInf}); }},
+       {"chunk.continuous_steps[0].reward",
+        [](v1::StepChunk* c) { AddContinuousStep(c, 0, 0, {0.0, 1.0}, {1.0})->set_reward(kInf); }},
+       {"chunk.continuous_steps[1].t", [](v1::StepChunk* c) {
+          AddContinuousStep(c, 0, 0, {0.0, 1.0}, {1.0});
+          AddContinuousStep(c, 0, 3, {0.0, 1.0}, {1.0});
+        }}});
 }
 
 TEST(DatasetBuilder, FirstErrorSticks) {
