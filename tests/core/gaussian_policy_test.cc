@@ -429,19 +429,35 @@ TEST(GaussianBcTest, RidgeShrinksAndMatchesClosedForm) {
   }
 }
 
+// n two-dimensional states (x, y) and an action for each: per sample, x and
+// y are drawn from `rng` with `draw_x` and `draw_y`, then the action is
+// act(state, rng).
+struct StateActions {
+  Matrix states;
+  Vector actions;
+};
+
+template <typename DrawX, typename DrawY, typename Act>
+StateActions SampleStateActions(int n, DrawX draw_x, DrawY draw_y, const Act& act,
+                                std::mt19937_64* rng) {
+  StateActions sa{Matrix(n, 2), Vector(n)};
+  for (int j = 0; j < n; ++j) {
+    sa.states(j, 0) = draw_x(*rng);
+    sa.states(j, 1) = draw_y(*rng);
+    sa.actions(j) = act(Vector(sa.states.row(j).transpose()), rng);
+  }
+  return sa;
+}
+
 TEST(GaussianBcTest, RbfRecoversKnownWeights) {
   const GaussianRbfPolicy policy = MakeRbf(/*bias=*/true, /*variance=*/0.01);
   const Vector w = RandomVector(policy.num_params(), 77);
   std::mt19937_64 rng(78);
   std::uniform_real_distribution<double> uniform(-1.5, 1.5);
   constexpr int kN = 4000;
-  Matrix states(kN, 2);
-  Vector actions(kN);
-  for (int j = 0; j < kN; ++j) {
-    states(j, 0) = uniform(rng);
-    states(j, 1) = uniform(rng);
-    actions(j) = policy.Sample(w, states.row(j).transpose(), &rng);
-  }
+  const auto [states, actions] = SampleStateActions(
+      kN, uniform, uniform,
+      [&](const Vector& s, std::mt19937_64* r) { return policy.Sample(w, s, r); }, &rng);
   auto fit = FitGaussianRbfPolicy(policy, states, actions);
   ASSERT_TRUE(fit.ok()) << fit.status();
   // The weights are correlated (overlapping RBFs), so compare the means: the
@@ -468,14 +484,9 @@ TEST(GaussianBcTest, RbfRidgeHandlesIllConditionedThesisFeatures) {
   ASSERT_TRUE(policy.ok()) << policy.status();
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> position(-1.0, 1.0), speed(-3.0, 3.0);
-  constexpr int kN = 1000;
-  Matrix states(kN, 2);
-  Vector actions(kN);
-  for (int j = 0; j < kN; ++j) {
-    states(j, 0) = position(rng);
-    states(j, 1) = speed(rng);
-    actions(j) = states(j, 1) > 0 ? 4.0 : -4.0;
-  }
+  const auto [states, actions] = SampleStateActions(
+      1000, position, speed,
+      [](const Vector& s, std::mt19937_64*) { return s(1) > 0 ? 4.0 : -4.0; }, &rng);
   auto unregularised = FitGaussianRbfPolicy(*policy, states, actions, 0.0);
   EXPECT_THAT(unregularised.status(), StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(unregularised.status().message(), HasSubstr("ridge"));
