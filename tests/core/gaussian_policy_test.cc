@@ -22,9 +22,6 @@ namespace {
 using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::RandomMatrix;
 using ::crirl::testutil::RandomVector;
-using ::crirl::testutil::StatusIs;
-
-using ::testing::HasSubstr;
 
 constexpr double kStep = 1e-5;  // central-difference step
 // log pi is quadratic in theta, so central differences are exact up to
@@ -488,8 +485,7 @@ TEST(GaussianBcTest, RbfRidgeHandlesIllConditionedThesisFeatures) {
       1000, position, speed,
       [](const Vector& s, std::mt19937_64*) { return s(1) > 0 ? 4.0 : -4.0; }, &rng);
   auto unregularised = FitGaussianRbfPolicy(*policy, states, actions, 0.0);
-  EXPECT_THAT(unregularised.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(unregularised.status().message(), HasSubstr("ridge"));
+  ExpectInvalid(unregularised, "ridge");
 
   double previous = std::numeric_limits<double>::infinity();
   for (double ridge : {1e-6, 1e-3, 1.0}) {
@@ -528,9 +524,7 @@ TEST(GaussianBcTest, FitsFromContinuousDataset) {
 TEST(GaussianPolicyErrorsTest, LinearCreateRejectsBadCovarianceAndDims) {
   Matrix not_spd(2, 2);
   not_spd << 1, 2, 2, 1;  // eigenvalues 3, -1
-  ExpectInvalid(GaussianLinearPolicy::Create(not_spd, 2).status(), "covariance");
-  EXPECT_THAT(GaussianLinearPolicy::Create(not_spd, 2).status().message(),
-              HasSubstr("positive definite"));
+  ExpectInvalid(GaussianLinearPolicy::Create(not_spd, 2), {"covariance", "positive definite"});
   Matrix asymmetric(2, 2);
   asymmetric << 1, 0.5, 0, 1;
   ExpectInvalid(GaussianLinearPolicy::Create(asymmetric, 2).status(), "covariance");
