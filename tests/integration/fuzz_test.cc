@@ -7,11 +7,13 @@
 // (default 14) make longer runs (deploy/fuzz.sh).
 #include <chrono>
 #include <cstdlib>
+#include <initializer_list>
 #include <map>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <google/protobuf/descriptor.h>
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -33,14 +35,15 @@ using testing_support::ServiceHarness;
 enum class Kind { kUnary, kServerStream, kClientStream };
 
 struct Method {
-  const char* name;
+  std::string name;  // "/crirl.v1.CrIrl/<rpc>"
   Kind kind;
   // A valid request of this method (mutated by the fuzzer); ids in it name
   // nothing that exists, so even an intact copy changes nothing.
   std::string valid;
 };
 
-std::vector<Method> Methods() {
+// The valid request of each request type, by its full name.
+std::map<std::string, std::string> ValidRequests() {
   v1::JobSpec spec;
   spec.set_dataset_id("sha256:" + std::string(64, '0'));
   spec.mutable_boltzmann()->set_eps(0.1);
@@ -48,40 +51,61 @@ std::vector<Method> Methods() {
   v1::SubmitJobRequest submit;
   *submit.mutable_spec() = spec;
   submit.set_request_id("fuzz");
+  const std::string job_id = "job-0000000000000000";
   v1::GetJobRequest get_job;
-  get_job.set_job_id("job-0000000000000000");
+  get_job.set_job_id(job_id);
+  v1::CancelJobRequest cancel_job;
+  cancel_job.set_job_id(job_id);
+  v1::DeleteJobRequest delete_job;
+  delete_job.set_job_id(job_id);
   v1::ListJobsRequest list_jobs;
   list_jobs.set_page_size(3);
   list_jobs.set_state(v1::JOB_STATE_QUEUED);
   v1::WatchJobRequest watch;
-  watch.set_job_id("job-0000000000000000");
+  watch.set_job_id(job_id);
   v1::GetResultRequest result;
-  result.set_job_id("job-0000000000000000");
+  result.set_job_id(job_id);
   result.set_rows_per_chunk(2);
   v1::EvaluateRewardRequest evaluate;
-  evaluate.set_job_id("job-0000000000000000");
+  evaluate.set_job_id(job_id);
   evaluate.add_states(1);
   evaluate.add_actions(0);
   v1::GetDatasetRequest get_dataset;
   get_dataset.set_dataset_id("sha256:00");
+  v1::DeleteDatasetRequest delete_dataset;
+  delete_dataset.set_dataset_id("sha256:00");
   v1::ListDatasetsRequest list_datasets;
   list_datasets.set_page_size(2);
   v1::UploadDatasetRequest header;
   *header.mutable_header() = testutil::FiniteHeader(4, 2);
-  return {
-      {"/crirl.v1.CrIrl/UploadDataset", Kind::kClientStream, header.SerializeAsString()},
-      {"/crirl.v1.CrIrl/GetDataset", Kind::kUnary, get_dataset.SerializeAsString()},
-      {"/crirl.v1.CrIrl/ListDatasets", Kind::kUnary, list_datasets.SerializeAsString()},
-      {"/crirl.v1.CrIrl/DeleteDataset", Kind::kUnary, get_dataset.SerializeAsString()},
-      {"/crirl.v1.CrIrl/SubmitJob", Kind::kUnary, submit.SerializeAsString()},
-      {"/crirl.v1.CrIrl/GetJob", Kind::kUnary, get_job.SerializeAsString()},
-      {"/crirl.v1.CrIrl/ListJobs", Kind::kUnary, list_jobs.SerializeAsString()},
-      {"/crirl.v1.CrIrl/CancelJob", Kind::kUnary, get_job.SerializeAsString()},
-      {"/crirl.v1.CrIrl/DeleteJob", Kind::kUnary, get_job.SerializeAsString()},
-      {"/crirl.v1.CrIrl/WatchJob", Kind::kServerStream, watch.SerializeAsString()},
-      {"/crirl.v1.CrIrl/GetResult", Kind::kServerStream, result.SerializeAsString()},
-      {"/crirl.v1.CrIrl/EvaluateReward", Kind::kUnary, evaluate.SerializeAsString()},
-  };
+  std::map<std::string, std::string> valid;
+  for (const google::protobuf::Message* m : std::initializer_list<const google::protobuf::Message*>{
+           &header, &get_dataset, &list_datasets, &delete_dataset, &submit, &get_job, &list_jobs,
+           &cancel_job, &delete_job, &watch, &result, &evaluate}) {
+    valid[m->GetDescriptor()->full_name()] = m->SerializeAsString();
+  }
+  return valid;
+}
+
+// Every method of crirl.v1.CrIrl, in the order of the proto, read from the
+// service descriptor (a new RPC without a valid request fails the test).
+std::vector<Method> Methods() {
+  const std::map<std::string, std::string> valid = ValidRequests();
+  const google::protobuf::ServiceDescriptor* service =
+      v1::JobSpec::descriptor()->file()->FindServiceByName("CrIrl");
+  EXPECT_NE(service, nullptr);
+  std::vector<Method> methods;
+  for (int i = 0; service != nullptr && i < service->method_count(); ++i) {
+    const google::protobuf::MethodDescriptor* m = service->method(i);
+    const auto request = valid.find(m->input_type()->full_name());
+    EXPECT_NE(request, valid.end()) << "no valid request for " << m->full_name();
+    const Kind kind = m->client_streaming()   ? Kind::kClientStream
+                      : m->server_streaming() ? Kind::kServerStream
+                                              : Kind::kUnary;
+    methods.push_back({"/" + service->full_name() + "/" + m->name(), kind,
+                       request == valid.end() ? "" : request->second});
+  }
+  return methods;
 }
 
 // Random bytes, a valid message with bytes flipped, truncated or extended,
@@ -176,7 +200,7 @@ TEST(Fuzz, MalformedAndRandomPayloadsOnEveryRpcChangeNothingSilently) {
                 c != grpc::StatusCode::UNAUTHENTICATED)
         << "payload " << i << " on " << m.name << ": code " << c << " " << st.error_message();
     if (st.ok() && m.kind == Kind::kClientStream) ++created_datasets;
-    if (st.ok() && std::string(m.name) == "/crirl.v1.CrIrl/SubmitJob") ++created_jobs;
+    if (st.ok() && m.name == "/crirl.v1.CrIrl/SubmitJob") ++created_jobs;
   }
   for (const auto& [code, n] : codes) std::printf("code %d: %d calls\n", int(code), n);
 
