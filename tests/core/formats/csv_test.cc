@@ -137,6 +137,16 @@ INSTANTIATE_TEST_SUITE_P(
 // ---------------------------------------------------------------------------
 // Trajectories: reading.
 
+// The read succeeded with one episode per flag, terminated as the flag says.
+void ExpectTerminated(const absl::StatusOr<FiniteDataset>& result,
+                      const std::vector<bool>& terminated) {
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->episodes.size(), terminated.size());
+  for (size_t e = 0; e < terminated.size(); ++e) {
+    EXPECT_EQ(result->episodes[e].terminated, terminated[e]) << "episode " << e;
+  }
+}
+
 TEST(ReadFiniteTrajectoriesTest, ParsesAllColumns) {
   const auto result = ParseTrajectories(
       "episode,t,state,action,reward,done\n"
@@ -193,10 +203,7 @@ TEST(ReadFiniteTrajectoriesTest, MissingOptionalColumns) {
       "0,0,1,2\n"
       "0,1,3,0\n"
       "1,0,5,1\n");
-  ASSERT_TRUE(result.ok()) << result.status();
-  ASSERT_EQ(result->episodes.size(), 2u);
-  EXPECT_FALSE(result->episodes[0].terminated);
-  EXPECT_FALSE(result->episodes[1].terminated);
+  ASSERT_NO_FATAL_FAILURE(ExpectTerminated(result, {false, false}));
   EXPECT_FALSE(result->HasRewards());
   EXPECT_TRUE(std::isnan(result->episodes[0].steps[0].reward));
   EXPECT_EQ(result->episodes[1].steps[0].state, 5);
@@ -204,8 +211,7 @@ TEST(ReadFiniteTrajectoriesTest, MissingOptionalColumns) {
 
 TEST(ReadFiniteTrajectoriesTest, OnlyDoneOptionalColumn) {
   const auto result = ParseTrajectories("episode,t,state,action,done\n0,0,1,2,1\n");
-  ASSERT_TRUE(result.ok()) << result.status();
-  EXPECT_TRUE(result->episodes[0].terminated);
+  ASSERT_NO_FATAL_FAILURE(ExpectTerminated(result, {true}));
   EXPECT_FALSE(result->HasRewards());
 }
 
@@ -320,11 +326,7 @@ TEST(ReadFiniteTrajectoriesTest, DoneOnLastRowOfEachEpisode) {
                                         "0,0,1,1,1\n"
                                         "1,0,2,1,1\n"
                                         "2,0,2,1,0\n");
-  ASSERT_TRUE(result.ok()) << result.status();
-  ASSERT_EQ(result->episodes.size(), 3u);
-  EXPECT_TRUE(result->episodes[0].terminated);
-  EXPECT_TRUE(result->episodes[1].terminated);
-  EXPECT_FALSE(result->episodes[2].terminated);
+  ExpectTerminated(result, {true, true, false});
 }
 
 TEST(ReadFiniteTrajectoriesTest, NonContiguousEpisodeRejected) {
