@@ -262,19 +262,12 @@ TEST_F(CarOnHillExpert, SamplingIsReproducible) {
   SamplingOptions options;
   options.num_episodes = 20;
   options.seed = 5;
-  absl::StatusOr<ContinuousDataset> a = SampleEpisodes(expert(), 0.2, options);
-  absl::StatusOr<ContinuousDataset> b = SampleEpisodes(expert(), 0.2, options);
-  ASSERT_TRUE(a.ok()) << a.status();
-  ASSERT_TRUE(b.ok());
-  ASSERT_TRUE(ValidateContinuousDataset(*a).ok());
-  EXPECT_EQ(a->state_dim, 2);
-  EXPECT_EQ(a->action_dim, 1);
-  EXPECT_EQ(a->gamma, 0.95);
-  EXPECT_TRUE(a->HasRewards());
-  testutil::ExpectSameEpisodes(*a, *b);
+  ContinuousDataset a;
+  ASSERT_NO_FATAL_FAILURE(testutil::ExpectReproducibleSample(
+      [&] { return SampleEpisodes(expert(), 0.2, options); }, 2, 1, 0.95, &a));
   bool any_off_grid_action = false;
-  for (size_t i = 0; i < a->episodes.size(); ++i) {
-    const ContinuousEpisode& e = a->episodes[i];
+  for (size_t i = 0; i < a.episodes.size(); ++i) {
+    const ContinuousEpisode& e = a.episodes[i];
     EXPECT_EQ(e.states(0, 0), -0.5);
     EXPECT_EQ(e.states(0, 1), 0.0);
     EXPECT_LE(e.actions.cwiseAbs().maxCoeff(), 4.0);
@@ -297,8 +290,8 @@ TEST_F(CarOnHillExpert, SamplingIsReproducible) {
   ASSERT_TRUE(c.ok());
   bool differs = false;
   for (size_t i = 0; i < c->episodes.size(); ++i) {
-    differs |= c->episodes[i].actions.rows() != a->episodes[i].actions.rows() ||
-               c->episodes[i].actions != a->episodes[i].actions;
+    differs |= c->episodes[i].actions.rows() != a.episodes[i].actions.rows() ||
+               c->episodes[i].actions != a.episodes[i].actions;
   }
   EXPECT_TRUE(differs);
 

@@ -237,27 +237,20 @@ TEST(Lqg, SamplingIsReproducibleAndConsistentWithTheDynamics) {
   SamplingOptions options;
   options.num_episodes = 20;
   options.seed = 7;
-  absl::StatusOr<ContinuousDataset> a = SampleEpisodes(spec, *K, sigma, options);
-  absl::StatusOr<ContinuousDataset> b = SampleEpisodes(spec, *K, sigma, options);
-  ASSERT_TRUE(a.ok()) << a.status();
-  ASSERT_TRUE(b.ok());
-  ASSERT_TRUE(ValidateContinuousDataset(*a).ok());
-  EXPECT_EQ(a->state_dim, 2);
-  EXPECT_EQ(a->action_dim, 2);
-  EXPECT_EQ(a->gamma, 0.99);
-  ASSERT_EQ(a->episodes.size(), 20u);
-  EXPECT_EQ(a->NumSteps(), 20 * 100);
-  EXPECT_TRUE(a->HasRewards());
-  testutil::ExpectSameEpisodes(*a, *b);
-  for (const ContinuousEpisode& e : a->episodes) EXPECT_FALSE(e.terminated);
+  ContinuousDataset a;
+  ASSERT_NO_FATAL_FAILURE(testutil::ExpectReproducibleSample(
+      [&] { return SampleEpisodes(spec, *K, sigma, options); }, 2, 2, 0.99, &a));
+  ASSERT_EQ(a.episodes.size(), 20u);
+  EXPECT_EQ(a.NumSteps(), 20 * 100);
+  for (const ContinuousEpisode& e : a.episodes) EXPECT_FALSE(e.terminated);
   options.seed = 8;
   absl::StatusOr<ContinuousDataset> c = SampleEpisodes(spec, *K, sigma, options);
   ASSERT_TRUE(c.ok());
-  EXPECT_NE(a->episodes[0].actions, c->episodes[0].actions);
+  EXPECT_NE(a.episodes[0].actions, c->episodes[0].actions);
 
   // Every episode starts at s0, rewards are Reward(s_t, a_t), and the
   // increments s_{t+1} - A s_t - B clip(a_t) are the state noise.
-  const ContinuousEpisode& e = a->episodes[3];
+  const ContinuousEpisode& e = a.episodes[3];
   EXPECT_EQ(Vector(e.states.row(0).transpose()), spec.initial_state());
   for (Eigen::Index t = 0; t < e.num_steps(); ++t) {
     EXPECT_DOUBLE_EQ(e.rewards(t), Reward(spec, e.states.row(t).transpose(),

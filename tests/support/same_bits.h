@@ -4,8 +4,12 @@
 #ifndef CRIRL_TESTS_SUPPORT_SAME_BITS_H_
 #define CRIRL_TESTS_SUPPORT_SAME_BITS_H_
 
+#include <cstdint>
 #include <cstring>
 #include <string>
+#include <utility>
+
+#include "absl/status/statusor.h"
 
 #include "core/continuous_dataset.h"
 #include "core/trajectory.h"
@@ -59,6 +63,25 @@ inline void ExpectSameEpisodes(const ContinuousDataset& a, const ContinuousDatas
     ExpectSameBits(a.episodes[e].actions, b.episodes[e].actions, where + " actions");
     ExpectSameBits(a.episodes[e].rewards, b.episodes[e].rewards, where + " rewards");
   }
+}
+
+// A seeded sampler called twice: both calls succeed and give the same
+// episodes, the first a valid dataset with rewards of these sizes and
+// discount; it is moved to *first for the caller's own checks.
+template <typename Sample>
+void ExpectReproducibleSample(const Sample& sample, int32_t state_dim, int32_t action_dim,
+                              double gamma, ContinuousDataset* first) {
+  absl::StatusOr<ContinuousDataset> a = sample();
+  absl::StatusOr<ContinuousDataset> b = sample();
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok());
+  ASSERT_TRUE(ValidateContinuousDataset(*a).ok());
+  EXPECT_EQ(a->state_dim, state_dim);
+  EXPECT_EQ(a->action_dim, action_dim);
+  EXPECT_EQ(a->gamma, gamma);
+  EXPECT_TRUE(a->HasRewards());
+  ExpectSameEpisodes(*a, *b);
+  *first = std::move(*a);
 }
 
 }  // namespace crirl::testutil
