@@ -18,6 +18,21 @@ absl::Status Positive(std::initializer_list<CountOption> options) {
   return absl::OkStatus();
 }
 
+absl::StatusOr<Lqg1D> MakeLqg1D() {
+  Lqg1D lqg1d{lqg::Spec1D(), Matrix(), 0.0};
+  CRIRL_ASSIGN_OR_RETURN(lqg1d.K, lqg::OptimalGain(lqg1d.spec));
+  lqg1d.kstar = lqg1d.K(0, 0);
+  return lqg1d;
+}
+
+absl::StatusOr<ContinuousDataset> Lqg1D::SampleExpert(double sigma2, int32_t num_episodes,
+                                                      uint64_t seed) const {
+  lqg::SamplingOptions so;
+  so.num_episodes = num_episodes;
+  so.seed = seed;
+  return lqg::SampleEpisodes(spec, K, Matrix::Constant(1, 1, sigma2), so);
+}
+
 absl::Status CheckMethods(const std::vector<Method>& methods, const std::vector<Method>& allowed,
                           const char* name) {
   if (methods.empty()) return absl::InvalidArgumentError(absl::StrCat(name, ": empty"));

@@ -13,6 +13,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
+#include "core/continuous_dataset.h"
+#include "core/envs/lqg.h"
 #include "core/eval/evaluate.h"
 #include "core/experiments/experiments.h"
 
@@ -57,6 +59,19 @@ double MeanAt(const EvaluationResult& r, const std::string& metric, int32_t iter
 std::string Fmt(double v);                       // "%.4g"
 std::string PlusMinus(double m, double s);       // "m ± s"
 void MeanStd(const std::vector<double>& v, double* mean, double* sd);
+
+// The 1D LQG of thesis 5.3.1 (Table 5.1, lqg::Spec1D) and its optimal gain,
+// shared by the LQG experiment and the value-estimate study.
+struct Lqg1D {
+  lqg::LqgSpec spec;
+  Matrix K;          // the optimal gain, 1 x 1
+  double kstar = 0;  // K(0, 0)
+
+  // `num_episodes` episodes of the expert a ~ N(k* s, sigma2), seeded.
+  absl::StatusOr<ContinuousDataset> SampleExpert(double sigma2, int32_t num_episodes,
+                                                 uint64_t seed) const;
+};
+absl::StatusOr<Lqg1D> MakeLqg1D();
 
 // The runs of several evaluations of one reward (e.g. one per expert data
 // set) as one result: runs, seeds and speeds concatenated, summaries

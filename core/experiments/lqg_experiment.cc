@@ -172,9 +172,8 @@ LqgExperimentOptions QuickLqgExperiment() {
 absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& options,
                                                   const ProgressCallback& progress) {
   CRIRL_RETURN_IF_ERROR(options.Validate());
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  CRIRL_ASSIGN_OR_RETURN(Matrix K, lqg::OptimalGain(spec));
-  const double kstar = K(0, 0);
+  CRIRL_ASSIGN_OR_RETURN(const internal::Lqg1D lqg1d, internal::MakeLqg1D());
+  const double kstar = lqg1d.kstar;
   ExperimentReport rep;
   rep.name = "lqg";
   rep.notes.push_back(absl::StrFormat(
@@ -229,12 +228,10 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
   for (size_t si = 0; si < options.sigma2.size(); ++si) {
     const double s2 = options.sigma2[si];
     for (int32_t rep_i = 0; rep_i < options.table_repeats; ++rep_i) {
-      lqg::SamplingOptions so;
-      so.num_episodes = options.expert_episodes;
-      so.seed = options.seed + 100 + static_cast<uint64_t>(rep_i);
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset d,
-                             lqg::SampleEpisodes(spec, K, Matrix::Constant(1, 1, s2), so));
-      CRIRL_ASSIGN_OR_RETURN(LqgRewardSet set, LqgRewards(spec, d, kstar, s2, true, knn));
+                             lqg1d.SampleExpert(s2, options.expert_episodes,
+                                                options.seed + 100 + static_cast<uint64_t>(rep_i)));
+      CRIRL_ASSIGN_OR_RETURN(LqgRewardSet set, LqgRewards(lqg1d.spec, d, kstar, s2, true, knn));
       // At the expert's ML parameter, the point where CR-IRL and GIRL
       // impose their conditions.
       CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy pol,
@@ -290,12 +287,9 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
                               {"sigma^2", "method", "final k", "|k - k*|", "final return"},
                               {}};
   for (double s2 : options.sigma2) {
-    lqg::SamplingOptions so;
-    so.num_episodes = options.expert_episodes;
-    so.seed = options.seed;
     CRIRL_ASSIGN_OR_RETURN(ContinuousDataset d,
-                           lqg::SampleEpisodes(spec, K, Matrix::Constant(1, 1, s2), so));
-    CRIRL_ASSIGN_OR_RETURN(LqgRewardSet set, LqgRewards(spec, d, kstar, s2, true, knn));
+                           lqg1d.SampleExpert(s2, options.expert_episodes, options.seed));
+    CRIRL_ASSIGN_OR_RETURN(LqgRewardSet set, LqgRewards(lqg1d.spec, d, kstar, s2, true, knn));
     LqgEvaluationOptions e = eo;
     e.learner.policy_variance = s2;
     ExperimentFigure kfig{FigId("fig5_11", "sigma2_", s2),
@@ -326,7 +320,7 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
       if (options.cache != nullptr) cached = options.cache->Load(key);
       if (!cached.has_value()) {
         CRIRL_ASSIGN_OR_RETURN(
-            cached, EvaluateLqgReward(spec, reward, e,
+            cached, EvaluateLqgReward(lqg1d.spec, reward, e,
                                       SubProgress(progress, step / total, (step + 0.2) / total)));
         if (options.cache != nullptr) CRIRL_RETURN_IF_ERROR(options.cache->Store(key, *cached));
       }
@@ -368,12 +362,10 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
     es.record_every = options.iterations;
     std::vector<Series> ks_series, js_series;
     for (int32_t count : options.trajectory_counts) {
-      lqg::SamplingOptions sc;
-      sc.num_episodes = count;
-      sc.seed = options.seed + 1000;
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset dc,
-                             lqg::SampleEpisodes(spec, K, Matrix::Constant(1, 1, s2), sc));
-      CRIRL_ASSIGN_OR_RETURN(LqgRewardSet sc_set, LqgRewards(spec, dc, kstar, s2, false, knn));
+                             lqg1d.SampleExpert(s2, count, options.seed + 1000));
+      CRIRL_ASSIGN_OR_RETURN(LqgRewardSet sc_set,
+                             LqgRewards(lqg1d.spec, dc, kstar, s2, false, knn));
       for (size_t m = 0; m < sc_set.rewards.size(); ++m) {
         if (ks_series.size() <= m) {
           const std::string name(MethodName(sc_set.rewards[m].first));
@@ -381,7 +373,7 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
           js_series.push_back(Series{name, {}, {}, {}, {}});
         }
         CRIRL_ASSIGN_OR_RETURN(EvaluationResult r,
-                               EvaluateLqgReward(spec, sc_set.rewards[m].second, es));
+                               EvaluateLqgReward(lqg1d.spec, sc_set.rewards[m].second, es));
         for (auto [metric, series] : {std::pair<const char*, Series*>{"k", &ks_series[m]},
                                       {"return", &js_series[m]}}) {
           const MetricCurves* mc = r.Find(metric);
@@ -423,7 +415,7 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
             KnnRewardModel::Create(set.crirl->support_states(), set.crirl->support_actions(),
                                    set.crirl->rewards(), ko));
         CRIRL_ASSIGN_OR_RETURN(EvaluationResult r,
-                               EvaluateLqgReward(spec, KnnBatchReward(model), en));
+                               EvaluateLqgReward(lqg1d.spec, KnnBatchReward(model), en));
         Series s = SeriesFrom(absl::StrFormat("%dNN%s", nn, pen ? " pen" : ""), r, "k");
         s.dashed = !pen;
         rep.checks.emplace_back(absl::StrFormat("%s.%dNN.%s.final_gain_error", nf.id, nn,

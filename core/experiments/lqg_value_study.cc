@@ -104,9 +104,8 @@ LqgValueStudyOptions QuickLqgValueStudy() { return {.datasets = 5, .checkpoints 
 absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& options,
                                                   const ProgressCallback& progress) {
   CRIRL_RETURN_IF_ERROR(options.Validate());
-  const lqg::LqgSpec spec = lqg::Spec1D();
-  CRIRL_ASSIGN_OR_RETURN(Matrix K, lqg::OptimalGain(spec));
-  const double kstar = K(0, 0);
+  CRIRL_ASSIGN_OR_RETURN(const internal::Lqg1D lqg1d, internal::MakeLqg1D());
+  const double kstar = lqg1d.kstar;
   const std::vector<Variant> variants = Variants();
   const int32_t iterations = options.checkpoints.back();
   int32_t every = options.checkpoints.front();
@@ -168,11 +167,9 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
     std::vector<std::vector<double>> argmax(variants.size() + 1), final_k(variants.size() + 1);
     std::vector<std::vector<int>> toward(variants.size() + 1), went_away(variants.size() + 1);
     for (int32_t d = 0; d < options.datasets; ++d) {
-      lqg::SamplingOptions so;
-      so.num_episodes = options.expert_episodes;
-      so.seed = options.seed + static_cast<uint64_t>(d);
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset data,
-                             lqg::SampleEpisodes(spec, K, Matrix::Constant(1, 1, s2), so));
+                             lqg1d.SampleExpert(s2, options.expert_episodes,
+                                                options.seed + static_cast<uint64_t>(d)));
       LqgEvaluationOptions e;
       e.runs = options.runs;
       e.record_every = every;
@@ -181,7 +178,7 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
       e.learner.policy_variance = s2;
       e.learner.adam_bias_correction = options.adam_bias_correction;
       const double lo = step / total, width = 1.0 / total / (variants.size() + 1);
-      std::vector<BatchReward> rewards = {LqgTrueReward(spec)};
+      std::vector<BatchReward> rewards = {LqgTrueReward(lqg1d.spec)};
       std::vector<bool> ok = {true};
       for (size_t v = 0; v < variants.size(); ++v) {
         ContinuousCrIrlOptions co;
@@ -210,7 +207,7 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
         }
         CRIRL_ASSIGN_OR_RETURN(
             EvaluationResult r,
-            EvaluateLqgReward(spec, rewards[v], e,
+            EvaluateLqgReward(lqg1d.spec, rewards[v], e,
                               SubProgress(progress, lo + v * width, lo + (v + 1) * width)));
         err[v].push_back(ErrorsAt(r, options.checkpoints));
         const MetricCurves* k = r.Find("k");
@@ -221,7 +218,7 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
         if (options.landscape_episodes > 0) {
           CRIRL_ASSIGN_OR_RETURN(
               std::vector<double> j,
-              ReturnLandscape(spec, rewards[v], s2, grid, options.landscape_episodes,
+              ReturnLandscape(lqg1d.spec, rewards[v], s2, grid, options.landscape_episodes,
                               options.seed + static_cast<uint64_t>(d) * 1000 + 999));
           argmax[v].push_back(grid[std::max_element(j.begin(), j.end()) - j.begin()]);
           toward[v].push_back(j[grid_at(-0.25)] > j[grid_at(-0.15)] ? 1 : 0);
