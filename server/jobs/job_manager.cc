@@ -182,14 +182,8 @@ class JobManager::Impl {
   void BeginShutdown();
   bool Shutdown(absl::Time deadline);
 
-  absl::StatusOr<v1::Job> Submit(const Scope& scope, const v1::JobSpec& spec,
-                                 const std::string& request_id);
-  absl::StatusOr<v1::Job> Get(const Scope& scope, const std::string& job_id);
-  absl::StatusOr<v1::Job> Cancel(const Scope& scope, const std::string& job_id);
-  absl::Status Delete(const Scope& scope, const std::string& job_id);
-  absl::Status Watch(const Scope& scope, const std::string& job_id, int64_t after_sequence,
-                     const std::function<bool(const v1::JobEvent&)>& on_event,
-                     const std::function<bool()>& is_cancelled);
+  // The API (JobManager::Submit ... Watch) works on the state below.
+  friend class JobManager;
 
  private:
   struct RunState {
@@ -644,11 +638,11 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
 
 // ------------------------------------------------------------ API
 
-absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::JobSpec& spec,
-                                                 const std::string& request_id) {
+absl::StatusOr<v1::Job> JobManager::Submit(const Scope& scope, const v1::JobSpec& spec,
+                                           const std::string& request_id) {
   {
-    absl::MutexLock lock(&mu_);
-    if (stopping_) return absl::UnavailableError("the job manager is shutting down");
+    absl::MutexLock lock(&impl_->mu_);
+    if (impl_->stopping_) return absl::UnavailableError("the job manager is shutting down");
   }
   if (request_id.size() > 128) {
     return absl::InvalidArgumentError(
@@ -657,7 +651,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::J
   auto existing_job = [&]() -> absl::StatusOr<std::optional<v1::Job>> {
     if (request_id.empty()) return std::optional<v1::Job>();
     CRIRL_ASSIGN_OR_RETURN(const std::optional<v1::Job> existing,
-                           store_->FindJobByRequestId(scope.tenant(), request_id));
+                           impl_->store_->FindJobByRequestId(scope.tenant(), request_id));
     if (!existing.has_value()) return existing;
     if (convert::SerializeDeterministic(existing->spec()) ==
         convert::SerializeDeterministic(spec)) {
@@ -672,7 +666,8 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::J
   if (spec.dataset_id().empty()) {
     return absl::InvalidArgumentError("spec.dataset_id: is required");
   }
-  absl::StatusOr<v1::DatasetInfo> info = store_->GetDatasetInfo(scope, spec.dataset_id());
+  absl::StatusOr<v1::DatasetInfo> info =
+      impl_->store_->GetDatasetInfo(scope, spec.dataset_id());
   if (absl::IsNotFound(info.status())) {
     return absl::NotFoundError(
         absl::StrCat("spec.dataset_id: dataset '", spec.dataset_id(), "' not found"));
@@ -681,17 +676,17 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::J
   // Before the spec is converted: the conversion itself allocates (the
   // action_dim^2 covariance), and nothing large may happen on this thread.
   CRIRL_RETURN_IF_ERROR(
-      CheckJobMemory(EstimateJobMemory(*info, spec), options_.max_job_memory_bytes));
+      CheckJobMemory(EstimateJobMemory(*info, spec), impl_->options_.max_job_memory_bytes));
   CRIRL_ASSIGN_OR_RETURN(convert::JobOptions options,
                          convert::ToJobOptions(spec, info->header()));
   // The queue is the store's, shared by all replicas.
-  CRIRL_ASSIGN_OR_RETURN(const auto counts, store_->CountJobs());
+  CRIRL_ASSIGN_OR_RETURN(const auto counts, impl_->store_->CountJobs());
   const auto queued_it = counts.find(v1::JOB_STATE_QUEUED);
   const int64_t queued = queued_it == counts.end() ? 0 : queued_it->second;
-  if (queued >= options_.max_queued_jobs) {
+  if (queued >= impl_->options_.max_queued_jobs) {
     return absl::ResourceExhaustedError(absl::StrCat("queue is full (", queued,
                                                      " queued jobs, limit ",
-                                                     options_.max_queued_jobs, ")"));
+                                                     impl_->options_.max_queued_jobs, ")"));
   }
   v1::Job job;
   job.set_job_id(NewJobId());
@@ -700,7 +695,7 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::J
   *job.mutable_spec() = spec;
   job.set_state(v1::JOB_STATE_QUEUED);
   *job.mutable_create_time() = Now();
-  absl::Status created = store_->CreateJob(job, "queued");
+  absl::Status created = impl_->store_->CreateJob(job, "queued");
   if (absl::IsAlreadyExists(created) && !request_id.empty()) {
     // The same request_id submitted concurrently (maybe on another
     // replica): answer as if this call had come second.
@@ -708,13 +703,13 @@ absl::StatusOr<v1::Job> JobManager::Impl::Submit(const Scope& scope, const v1::J
     if (existing.has_value()) return *std::move(existing);
   }
   CRIRL_RETURN_IF_ERROR(created);
-  NotifyEvent();
-  absl::MutexLock lock(&mu_);
-  planned_.emplace(job.job_id(), std::move(options));
-  while (static_cast<int64_t>(planned_.size()) > options_.max_queued_jobs) {
-    planned_.erase(planned_.begin());
+  impl_->NotifyEvent();
+  absl::MutexLock lock(&impl_->mu_);
+  impl_->planned_.emplace(job.job_id(), std::move(options));
+  while (static_cast<int64_t>(impl_->planned_.size()) > impl_->options_.max_queued_jobs) {
+    impl_->planned_.erase(impl_->planned_.begin());
   }
-  work_cv_.SignalAll();  // the lease thread waits on it too
+  impl_->work_cv_.SignalAll();  // the lease thread waits on it too
   return job;
 }
 
@@ -729,13 +724,13 @@ static absl::StatusOr<v1::Job> GetScoped(JobStore* store, const Scope& scope,
   return job;
 }
 
-absl::StatusOr<v1::Job> JobManager::Impl::Get(const Scope& scope, const std::string& job_id) {
-  return GetScoped(store_, scope, job_id);
+absl::StatusOr<v1::Job> JobManager::Get(const Scope& scope, const std::string& job_id) {
+  return GetScoped(impl_->store_, scope, job_id);
 }
 
-absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const Scope& scope, const std::string& job_id) {
+absl::StatusOr<v1::Job> JobManager::Cancel(const Scope& scope, const std::string& job_id) {
   // A job's tenant never changes, so checking it before the update is safe.
-  CRIRL_RETURN_IF_ERROR(GetScoped(store_, scope, job_id).status());
+  CRIRL_RETURN_IF_ERROR(GetScoped(impl_->store_, scope, job_id).status());
   JobUpdate update;
   update.mutate = [](v1::Job* j, std::string* message) {
     if (IsFinished(j->state())) return false;
@@ -754,46 +749,46 @@ absl::StatusOr<v1::Job> JobManager::Impl::Cancel(const Scope& scope, const std::
     SetError(j, absl::CancelledError(*message));
     return true;
   };
-  CRIRL_ASSIGN_OR_RETURN(v1::Job job, Update(job_id, std::move(update)));
-  absl::MutexLock lock(&mu_);
-  if (auto running = running_.find(job_id); running != running_.end()) {
+  CRIRL_ASSIGN_OR_RETURN(v1::Job job, impl_->Update(job_id, std::move(update)));
+  absl::MutexLock lock(&impl_->mu_);
+  if (auto running = impl_->running_.find(job_id); running != impl_->running_.end()) {
     running->second.cancel = true;  // a job of this replica stops at once
   }
-  if (IsFinished(job.state())) planned_.erase(job_id);
+  if (IsFinished(job.state())) impl_->planned_.erase(job_id);
   return job;
 }
 
-absl::Status JobManager::Impl::Delete(const Scope& scope, const std::string& job_id) {
-  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(store_, scope, job_id));
+absl::Status JobManager::Delete(const Scope& scope, const std::string& job_id) {
+  CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(impl_->store_, scope, job_id));
   if (!IsFinished(job.state())) {
     return absl::FailedPreconditionError(
         absl::StrCat("job '", job_id, "' is ",
                      job.state() == v1::JOB_STATE_QUEUED ? "queued" : "running",
                      "; cancel it first"));
   }
-  CRIRL_RETURN_IF_ERROR(store_->DeleteJob(job_id));
-  NotifyEvent();  // wakes watchers, which then see NotFound
+  CRIRL_RETURN_IF_ERROR(impl_->store_->DeleteJob(job_id));
+  impl_->NotifyEvent();  // wakes watchers, which then see NotFound
   return absl::OkStatus();
 }
 
-absl::Status JobManager::Impl::Watch(const Scope& scope, const std::string& job_id,
-                                     int64_t after_sequence,
-                                     const std::function<bool(const v1::JobEvent&)>& on_event,
-                                     const std::function<bool()>& is_cancelled) {
+absl::Status JobManager::Watch(const Scope& scope, const std::string& job_id,
+                               int64_t after_sequence,
+                               const std::function<bool(const v1::JobEvent&)>& on_event,
+                               const std::function<bool()>& is_cancelled) {
   int64_t last = after_sequence;
   while (true) {
     uint64_t version = 0;
     bool stopping = false;
     {
-      absl::MutexLock lock(&mu_);
-      version = event_version_;
-      stopping = stopping_;
+      absl::MutexLock lock(&impl_->mu_);
+      version = impl_->event_version_;
+      stopping = impl_->stopping_;
     }
     // The job row is read before the events: a job seen finished has its
     // final event stored (row and event commit together).
-    CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(store_, scope, job_id));
+    CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(impl_->store_, scope, job_id));
     CRIRL_ASSIGN_OR_RETURN(const std::vector<v1::JobEvent> events,
-                           store_->ListEvents(job_id, last));
+                           impl_->store_->ListEvents(job_id, last));
     // Callbacks run without the lock: a slow consumer never stalls workers.
     for (const v1::JobEvent& event : events) {
       if (!on_event(event)) return absl::OkStatus();
@@ -809,10 +804,12 @@ absl::Status JobManager::Impl::Watch(const Scope& scope, const std::string& job_
     const absl::Time poll_store_at = absl::Now() + kWatchStorePollInterval;
     while (true) {
       if (is_cancelled && is_cancelled()) return absl::CancelledError("watch cancelled");
-      absl::MutexLock lock(&mu_);
-      if (event_version_ != version || stopping_) break;
-      events_cv_.WaitWithTimeout(&mu_, kWatchPollInterval);
-      if (event_version_ != version || stopping_ || absl::Now() >= poll_store_at) break;
+      absl::MutexLock lock(&impl_->mu_);
+      if (impl_->event_version_ != version || impl_->stopping_) break;
+      impl_->events_cv_.WaitWithTimeout(&impl_->mu_, kWatchPollInterval);
+      if (impl_->event_version_ != version || impl_->stopping_ || absl::Now() >= poll_store_at) {
+        break;
+      }
     }
   }
 }
@@ -841,29 +838,5 @@ JobManager::~JobManager() {
 void JobManager::BeginShutdown() { impl_->BeginShutdown(); }
 
 bool JobManager::Shutdown(absl::Time deadline) { return impl_->Shutdown(deadline); }
-
-absl::StatusOr<v1::Job> JobManager::Submit(const Scope& scope, const v1::JobSpec& spec,
-                                           const std::string& request_id) {
-  return impl_->Submit(scope, spec, request_id);
-}
-
-absl::StatusOr<v1::Job> JobManager::Get(const Scope& scope, const std::string& job_id) {
-  return impl_->Get(scope, job_id);
-}
-
-absl::StatusOr<v1::Job> JobManager::Cancel(const Scope& scope, const std::string& job_id) {
-  return impl_->Cancel(scope, job_id);
-}
-
-absl::Status JobManager::Delete(const Scope& scope, const std::string& job_id) {
-  return impl_->Delete(scope, job_id);
-}
-
-absl::Status JobManager::Watch(const Scope& scope, const std::string& job_id,
-                               int64_t after_sequence,
-                               const std::function<bool(const v1::JobEvent&)>& on_event,
-                               const std::function<bool()>& is_cancelled) {
-  return impl_->Watch(scope, job_id, after_sequence, on_event, is_cancelled);
-}
 
 }  // namespace crirl::jobs
