@@ -38,6 +38,8 @@
 #include <utility>
 #include <vector>
 
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/generated_enum_reflection.h>
 #include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
@@ -221,18 +223,23 @@ absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
 }
 
 // The value `name` stands for among `choices` (name, value); otherwise
-// InvalidArgument `flag: "name" is not a, b or c`.
+// The value of a proto enum that `name` spells as a flag value: the value's
+// name without the enum's prefix (that of its UNSPECIFIED value), in lower
+// case with '-' for '_' (CRITERION_TR_PROJ is "tr-proj"). UNSPECIFIED is no
+// choice. Otherwise InvalidArgument `flag: "name" is not a, b or c`, the
+// choices in the order of the .proto.
 template <typename Enum>
-absl::StatusOr<Enum> ParseChoice(
-    const std::string& flag, const std::string& name,
-    std::initializer_list<std::pair<std::string_view, Enum>> choices) {
+absl::StatusOr<Enum> ParseProtoChoice(const std::string& flag, const std::string& name) {
+  const google::protobuf::EnumDescriptor* d = google::protobuf::GetEnumDescriptor<Enum>();
+  const std::string& unspecified = d->value(0)->name();  // <PREFIX>UNSPECIFIED
+  const size_t prefix = unspecified.size() - std::string_view("UNSPECIFIED").size();
   std::string names;
-  size_t i = 0;
-  for (const auto& [choice, value] : choices) {
-    if (name == choice) return value;
-    names += i == 0 ? "" : (i + 1 == choices.size() ? " or " : ", ");
+  for (int i = 1; i < d->value_count(); ++i) {
+    std::string choice = absl::AsciiStrToLower(d->value(i)->name().substr(prefix));
+    std::replace(choice.begin(), choice.end(), '_', '-');
+    if (name == choice) return static_cast<Enum>(d->value(i)->number());
+    names += i == 1 ? "" : (i + 1 == d->value_count() ? " or " : ", ");
     names += choice;
-    ++i;
   }
   return absl::InvalidArgumentError(flag + ": \"" + name + "\" is not " + names);
 }
@@ -308,22 +315,13 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& data
   }
   if (a.l2) spec.set_bc_l2(*a.l2);
   CRIRL_ASSIGN_OR_RETURN(const v1::EcoRMode eco_r,
-                         ParseChoice<v1::EcoRMode>("--eco-r", a.eco_r,
-                                                   {{"model-free", v1::ECO_R_MODE_MODEL_FREE},
-                                                    {"model-based", v1::ECO_R_MODE_MODEL_BASED}}));
+                         ParseProtoChoice<v1::EcoRMode>("--eco-r", a.eco_r));
   spec.set_eco_r_mode(eco_r);
   CRIRL_ASSIGN_OR_RETURN(const v1::Criterion criterion,
-                         ParseChoice<v1::Criterion>("--criterion", a.criterion,
-                                                    {{"tr-proj", v1::CRITERION_TR_PROJ},
-                                                     {"tr-heu", v1::CRITERION_TR_HEU},
-                                                     {"tr-opt", v1::CRITERION_TR_OPT},
-                                                     {"me-opt", v1::CRITERION_ME_OPT}}));
+                         ParseProtoChoice<v1::Criterion>("--criterion", a.criterion));
   spec.set_criterion(criterion);
   CRIRL_ASSIGN_OR_RETURN(const v1::SolverPath solver,
-                         ParseChoice<v1::SolverPath>("--solver", a.solver,
-                                                     {{"auto", v1::SOLVER_PATH_AUTO},
-                                                      {"reduced", v1::SOLVER_PATH_REDUCED},
-                                                      {"dense", v1::SOLVER_PATH_DENSE}}));
+                         ParseProtoChoice<v1::SolverPath>("--solver", a.solver));
   spec.set_solver(solver);
   if (a.sdp_epsilon) spec.set_sdp_epsilon(*a.sdp_epsilon);
   spec.set_eco_q_tolerance(a.eco_q_tol);
@@ -695,6 +693,16 @@ struct RemoteState final : CommandGroup {
   CLI::App *upload_cmd, *submit_cmd, *status_cmd, *watch_cmd, *result_cmd, *list_cmd, *cancel_cmd,
       *eval_cmd, *run_cmd;
 
+  // A subcommand of `parent` on one job (-j/--job into *job) run by `run`;
+  // the caller adds its own flags, then AddCommon.
+  CLI::App* JobCommand(CLI::App& parent, const char* name, const char* description,
+                       int (RemoteState::*run)(), std::string* job) {
+    CLI::App* cmd =
+        Runs(parent.add_subcommand(name, description), [this, run] { return (this->*run)(); });
+    AddJob(cmd, job);
+    return cmd;
+  }
+
   int RunUpload();
   int RunSubmit();
   int RunStatus();
@@ -722,25 +730,18 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
   AddSpec(s.submit_cmd, &s.submit, /*with_dataset=*/true);
   AddCommon(s.submit_cmd, &s.submit_common);
 
-  s.status_cmd = s.Runs(
-      app.add_subcommand("status", "Show a job"),
-      [&s] { return s.RunStatus(); });
-  AddJob(s.status_cmd, &s.status_job);
+  s.status_cmd = s.JobCommand(app, "status", "Show a job", &RemoteState::RunStatus, &s.status_job);
   s.status_cmd->add_flag("--json", s.json, "print the job as JSON");
   AddCommon(s.status_cmd, &s.status_common);
 
-  s.watch_cmd = s.Runs(
-      app.add_subcommand("watch", "Follow a job's events until it finishes"),
-      [&s] { return s.RunWatch(); });
-  AddJob(s.watch_cmd, &s.watch_job);
+  s.watch_cmd = s.JobCommand(app, "watch", "Follow a job's events until it finishes",
+                               &RemoteState::RunWatch, &s.watch_job);
   s.watch_cmd->add_option("--wait", s.watch_common.wait, "give up after SECONDS (0 = never)")
       ->check(CLI::NonNegativeNumber);
   AddCommon(s.watch_cmd, &s.watch_common);
 
-  s.result_cmd = s.Runs(
-      app.add_subcommand("result", "Download a succeeded job's result"),
-      [&s] { return s.RunResult(); });
-  AddJob(s.result_cmd, &s.result_job);
+  s.result_cmd = s.JobCommand(app, "result", "Download a succeeded job's result",
+                               &RemoteState::RunResult, &s.result_job);
   AddResultOutputs(s.result_cmd, &s.result, /*with_format=*/true);
   AddCommon(s.result_cmd, &s.result_common);
 
@@ -756,10 +757,8 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
   s.list_cmd->add_flag("--json", s.json, "print {\"jobs\": [...]} as JSON (no header line)");
   AddCommon(s.list_cmd, &s.list_common);
 
-  s.cancel_cmd = s.Runs(
-      app.add_subcommand("cancel", "Cancel a queued or running job"),
-      [&s] { return s.RunCancel(); });
-  AddJob(s.cancel_cmd, &s.cancel_job);
+  s.cancel_cmd = s.JobCommand(app, "cancel", "Cancel a queued or running job",
+                               &RemoteState::RunCancel, &s.cancel_job);
   AddCommon(s.cancel_cmd, &s.cancel_common);
 
   CLI::App* reward = app.add_subcommand("reward", "Query a recovered reward");
