@@ -7,6 +7,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
@@ -17,11 +18,9 @@
 namespace crirl {
 namespace {
 
+using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::RandomMatrix;
 using ::crirl::testutil::RandomVector;
-using ::crirl::testutil::StatusIs;
-
-using ::testing::HasSubstr;
 
 constexpr int32_t kStates = 7;
 constexpr int32_t kFeatures = 4;
@@ -103,31 +102,47 @@ class BoltzmannEpsTest : public ::testing::TestWithParam<double> {};
 
 INSTANTIATE_TEST_SUITE_P(Eps, BoltzmannEpsTest, ::testing::Values(0.0, 0.1, 0.3));
 
-TEST_P(BoltzmannEpsTest, ScoreMatchesFiniteDifferencesOfLogProb) {
-  const BoltzmannPolicy policy = MakePolicy(GetParam());
-  const Vector theta = RandomVector(policy.num_params(), 23);
-  CheckEveryPairRecordingTheWorst([&](int32_t s, int32_t a, double* err) {
-    const Vector expected = FiniteDifferenceScore(policy, theta, s, a);
-    const Vector actual = policy.Score(theta, s, a);
-    ASSERT_EQ(actual.size(), policy.num_params());
-    *err = RelativeError(expected, actual);
-    EXPECT_LT(*err, 1e-6) << "s=" << s << " a=" << a << "\nfinite differences: "
-                          << expected.transpose() << "\nScore: " << actual.transpose();
-  });
-}
+// The analytic derivatives checked against central differences: Score
+// against those of LogProb, LogHessian against those of Score.
+enum class Derivative { kScore, kLogHessian };
 
-TEST_P(BoltzmannEpsTest, LogHessianMatchesFiniteDifferencesOfScore) {
-  const BoltzmannPolicy policy = MakePolicy(GetParam());
-  const Vector theta = RandomVector(policy.num_params(), 29);
+const char* DerivativeName(Derivative d) {
+  return d == Derivative::kScore ? "Score" : "LogHessian";
+}
+void PrintTo(Derivative d, std::ostream* os) { *os << DerivativeName(d); }
+
+class BoltzmannDerivativeTest
+    : public ::testing::TestWithParam<std::tuple<double, Derivative>> {};
+
+INSTANTIATE_TEST_SUITE_P(
+    EpsAndDerivative, BoltzmannDerivativeTest,
+    ::testing::Combine(::testing::Values(0.0, 0.1, 0.3),
+                       ::testing::Values(Derivative::kScore, Derivative::kLogHessian)),
+    [](const ::testing::TestParamInfo<std::tuple<double, Derivative>>& info) {
+      return "Eps0" + std::to_string(static_cast<int>(std::get<0>(info.param) * 10 + 0.5)) +
+             DerivativeName(std::get<1>(info.param));
+    });
+
+TEST_P(BoltzmannDerivativeTest, MatchesFiniteDifferences) {
+  const auto [eps, derivative] = GetParam();
+  const bool hessian = derivative == Derivative::kLogHessian;
+  const BoltzmannPolicy policy = MakePolicy(eps);
+  const Vector theta = RandomVector(policy.num_params(), hessian ? 29 : 23);
   CheckEveryPairRecordingTheWorst([&](int32_t s, int32_t a, double* err) {
-    const Matrix expected = FiniteDifferenceHessian(policy, theta, s, a);
-    const Matrix actual = policy.LogHessian(theta, s, a);
+    const Matrix expected = hessian ? FiniteDifferenceHessian(policy, theta, s, a)
+                                    : Matrix(FiniteDifferenceScore(policy, theta, s, a));
+    const Matrix actual =
+        hessian ? policy.LogHessian(theta, s, a) : Matrix(policy.Score(theta, s, a));
     ASSERT_EQ(actual.rows(), policy.num_params());
-    ASSERT_EQ(actual.cols(), policy.num_params());
-    EXPECT_LT((actual - actual.transpose()).norm(), 1e-12);
+    if (hessian) {
+      ASSERT_EQ(actual.cols(), policy.num_params());
+      EXPECT_LT((actual - actual.transpose()).norm(), 1e-12);
+    } else {
+      ASSERT_EQ(actual.cols(), 1);
+    }
     *err = RelativeError(expected, actual);
     EXPECT_LT(*err, 1e-6) << "s=" << s << " a=" << a << "\nfinite differences:\n"
-                          << expected << "\nLogHessian:\n" << actual;
+                          << expected << "\n" << DerivativeName(derivative) << ":\n" << actual;
   });
 }
 
@@ -323,15 +338,10 @@ TEST(BoltzmannPolicy, CreateTabularHasOneHotFeaturesAndStatesTimesActionsParams)
 
 TEST(BoltzmannPolicy, CreateRejectsEpsOutsideUnitInterval) {
   for (double eps : {1.0, -0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
-    auto policy = BoltzmannPolicy::Create(RandomMatrix(3, 2, 5), 2, eps);
-    ASSERT_FALSE(policy.ok()) << "eps=" << eps;
-    EXPECT_THAT(policy.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-    EXPECT_THAT(policy.status().message(), HasSubstr("eps"));
+    SCOPED_TRACE(::testing::Message() << "eps=" << eps);
+    ExpectInvalid(BoltzmannPolicy::Create(RandomMatrix(3, 2, 5), 2, eps), "eps");
   }
-  auto tabular = BoltzmannPolicy::CreateTabular(3, 2, 1.0);
-  ASSERT_FALSE(tabular.ok());
-  EXPECT_THAT(tabular.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(tabular.status().message(), HasSubstr("eps"));
+  ExpectInvalid(BoltzmannPolicy::CreateTabular(3, 2, 1.0), "eps");
 }
 
 TEST(BoltzmannPolicy, CreateRejectsNonFiniteFeatures) {
@@ -339,31 +349,19 @@ TEST(BoltzmannPolicy, CreateRejectsNonFiniteFeatures) {
                      std::numeric_limits<double>::infinity()}) {
     Matrix features = RandomMatrix(3, 2, 7);
     features(1, 1) = bad;
-    auto policy = BoltzmannPolicy::Create(features, 2, 0.0);
-    ASSERT_FALSE(policy.ok());
-    EXPECT_THAT(policy.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-    EXPECT_THAT(policy.status().message(), HasSubstr("state_features"));
+    ExpectInvalid(BoltzmannPolicy::Create(features, 2, 0.0), "state_features");
   }
 }
 
 TEST(BoltzmannPolicy, CreateRejectsEmptyFeatures) {
   for (const Matrix& features : {Matrix(0, 3), Matrix(3, 0)}) {
-    auto policy = BoltzmannPolicy::Create(features, 2, 0.0);
-    ASSERT_FALSE(policy.ok());
-    EXPECT_THAT(policy.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-    EXPECT_THAT(policy.status().message(), HasSubstr("state_features"));
+    ExpectInvalid(BoltzmannPolicy::Create(features, 2, 0.0), "state_features");
   }
 }
 
 TEST(BoltzmannPolicy, CreateRejectsNonPositiveSizes) {
-  auto no_actions = BoltzmannPolicy::Create(RandomMatrix(3, 2, 9), 0, 0.0);
-  ASSERT_FALSE(no_actions.ok());
-  EXPECT_THAT(no_actions.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(no_actions.status().message(), HasSubstr("num_actions"));
-  auto no_states = BoltzmannPolicy::CreateTabular(0, 2, 0.0);
-  ASSERT_FALSE(no_states.ok());
-  EXPECT_THAT(no_states.status(), StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(no_states.status().message(), HasSubstr("num_states"));
+  ExpectInvalid(BoltzmannPolicy::Create(RandomMatrix(3, 2, 9), 0, 0.0), "num_actions");
+  ExpectInvalid(BoltzmannPolicy::CreateTabular(0, 2, 0.0), "num_states");
 }
 
 }  // namespace
