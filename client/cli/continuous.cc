@@ -1,5 +1,6 @@
 #include "client/cli/continuous.h"
 
+#include "client/cli/choice_flag.h"
 #include "client/cli/exit_codes.h"
 
 #include <cerrno>
@@ -338,11 +339,10 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
           ->delimiter(',')
           ->default_str("1"));
   add(solve.add_flag("--diagonal-gain", f.diagonal_gain, "K = diag(theta) instead of a full gain"));
-  add(solve.add_option("--policy", f.policy,
-                       "policy model: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), "
-                       "sigma^2), Gaussian RBF features, eq. 5.8, scalar action)")
-          ->capture_default_str()
-          ->check(CLI::IsMember({"linear", "rbf"})));
+  add(AddChoice(&solve, "--policy", f.policy,
+                "policy model: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), "
+                "sigma^2), Gaussian RBF features, eq. 5.8, scalar action)",
+                {"linear", "rbf"}));
   add(solve.add_option("--rbf-centres", f.rbf_centres,
                        "--policy rbf: centres per state dimension, on a grid over the data's "
                        "min/max")
@@ -360,18 +360,16 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
   add(solve.add_option("--value-bandwidth", f.value_bandwidth,
                        "kernel bandwidth of the V estimate (0 = --value-bandwidth-rule)")
           ->capture_default_str());
-  add(solve.add_option("--value-bandwidth-rule", f.value_bandwidth_rule,
-                       "V estimate bandwidth when --value-bandwidth is 0: adaptive (each "
-                       "sample's k-th neighbour distance) | median (one h, the median of "
-                       "those) | scale (Silverman's rule on the states' std)")
-          ->capture_default_str()
-          ->check(CLI::IsMember({"adaptive", "median", "scale"})));
-  add(solve.add_option("--value-estimator", f.value_estimator,
-                       "V estimate of the shaping step: kernel-importance (kernel x "
-                       "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
-                       "row-normalised, the thesis authors' estimator)")
-          ->capture_default_str()
-          ->check(CLI::IsMember({"kernel-importance", "authors"})));
+  add(AddChoice(&solve, "--value-bandwidth-rule", f.value_bandwidth_rule,
+                "V estimate bandwidth when --value-bandwidth is 0: adaptive (each "
+                "sample's k-th neighbour distance) | median (one h, the median of "
+                "those) | scale (Silverman's rule on the states' std)",
+                {"adaptive", "median", "scale"}));
+  add(AddChoice(&solve, "--value-estimator", f.value_estimator,
+                "V estimate of the shaping step: kernel-importance (kernel x "
+                "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
+                "row-normalised, the thesis authors' estimator)",
+                {"kernel-importance", "authors"}));
   add(solve.add_option("--neighbors", f.neighbors, "kNN extension: neighbours k")
           ->capture_default_str());
   add(solve.add_option("--state-bandwidth", f.state_bandwidth, "kNN extension: sigma_S")
@@ -412,13 +410,9 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
   lqg->require_subcommand(1);
   s.lqg_cmd = lqg->add_subcommand("generate", "Write LQG expert trajectories (optimal gain)");
   s.lqg_cmd->add_option("--out", s.lqg.out, "output directory")->required();
-  s.lqg_cmd->add_option("--dim", s.lqg.dim, "state and action dimension")
-      ->capture_default_str()
-      ->check(CLI::IsMember({1, 2}));
-  s.lqg_case = s.lqg_cmd->add_option("--case", s.lqg.lqg_case,
-                                     "2D only: a = independent, b = coupled dynamics (5.3.5)")
-                   ->capture_default_str()
-                   ->check(CLI::IsMember({"a", "b"}));
+  AddChoice(s.lqg_cmd, "--dim", s.lqg.dim, "state and action dimension", {1, 2});
+  s.lqg_case = AddChoice(s.lqg_cmd, "--case", s.lqg.lqg_case,
+                         "2D only: a = independent, b = coupled dynamics (5.3.5)", {"a", "b"});
   s.lqg_cmd->add_option("--episodes", s.lqg.episodes, "number of episodes (100 steps each)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);

@@ -1,4 +1,5 @@
 #include "client/cli/eval.h"
+#include "client/cli/choice_flag.h"
 #include "client/cli/plot.h"
 #include "client/cli/exit_codes.h"
 
@@ -119,11 +120,10 @@ std::unique_ptr<CommandGroup> AddEvalCommands(CLI::App& app) {
   c->add_option("--features", s.features,
                 "taxi: the learner's state features CSV (state,f0,f1,..., 501 states; "
                 "default: the thesis's 40-feature encoding)");
-  c->add_option("--adam", s.adam,
-                "standard (Kingma & Ba, bias-corrected) | no-bias-correction (the thesis "
-                "authors' Adam: first steps about 3.2 x learning rate)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"standard", "no-bias-correction"}));
+  AddChoice(c, "--adam", s.adam,
+            "standard (Kingma & Ba, bias-corrected) | no-bias-correction (the thesis "
+            "authors' Adam: first steps about 3.2 x learning rate)",
+            {"standard", "no-bias-correction"});
   c->add_option("--sigma2", s.sigma2, "lqg: learner policy variance")->capture_default_str();
   c->add_option("--random-episodes", s.random_episodes, "car: FQI training episodes")
       ->capture_default_str()

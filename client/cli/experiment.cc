@@ -5,6 +5,7 @@
 // thesis's, the thesis's claim for each figure, the settings) and
 // checks.json (the named scalar outcomes the integration test asserts).
 // --quick: few runs/iterations (about a minute each on a 2-core machine).
+#include "client/cli/choice_flag.h"
 #include "client/cli/command_group.h"
 #include "client/cli/exit_codes.h"
 
@@ -170,16 +171,15 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
                   "taxi: skip the model-based ECO-R figures (5.5-5.6)");
   s.cmd->add_flag("--no-sweep", s.no_sweep,
                   "taxi: skip the trajectory-count sweep (Fig. 5.8-5.9)");
-  s.cmd->add_option("--adam", s.adam,
-                    "taxi, lqg: standard (bias-corrected) | no-bias-correction (the thesis "
-                    "authors' Adam)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"standard", "no-bias-correction"}));
-  s.policy_option = s.cmd->add_option("--policy", s.policy,
-                    "car: CR-IRL's and BC's policy model: rbf (eq. 5.8, 40 x 40 centres, as "
-                    "the thesis) | linear (a ~ N(K s, 1))")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"rbf", "linear"}));
+  AddChoice(s.cmd, "--adam", s.adam,
+            "taxi, lqg: standard (bias-corrected) | no-bias-correction (the thesis "
+            "authors' Adam)",
+            {"standard", "no-bias-correction"});
+  s.policy_option =
+      AddChoice(s.cmd, "--policy", s.policy,
+                "car: CR-IRL's and BC's policy model: rbf (eq. 5.8, 40 x 40 centres, as "
+                "the thesis) | linear (a ~ N(K s, 1))",
+                {"rbf", "linear"});
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--resume", s.resume,

@@ -25,6 +25,7 @@
 #include <CLI/CLI.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "client/cli/choice_flag.h"
 #include "client/cli/continuous.h"
 #include "client/cli/command_group.h"
 #include "client/cli/plot.h"
@@ -264,11 +265,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 0.999999));
   tg->add_option("--l2", taxi.l2, "L2 penalty of the expert fit")->capture_default_str();
   tg->add_option("--seed", taxi.seed, "sampling seed")->capture_default_str();
-  tg->add_option("--features", taxi.features,
-                 "policy features: thesis (40 per state, 240 parameters) | additive (35, the "
-                 "old encoding, for comparison)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"thesis", "additive"}));
+  crirl::cli::AddChoice(
+      tg, "--features", taxi.features,
+      "policy features: thesis (40 per state, 240 parameters) | additive (35, the "
+      "old encoding, for comparison)",
+      {"thesis", "additive"});
   tg->add_option("--out", taxi.out, "output directory")->required();
 
   const std::unique_ptr<crirl::cli::CommandGroup> remote = crirl::cli::AddRemoteCommands(app);

@@ -16,6 +16,7 @@
 // per call, default 30, 0 = none). `--job J` may also be given as the first
 // positional argument. Exit codes are those of main.cc's header comment;
 // errors from the server print "crirl: error: CODE: message".
+#include "client/cli/choice_flag.h"
 #include "client/cli/command_group.h"
 #include "client/cli/exit_codes.h"
 
@@ -173,11 +174,10 @@ void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
   app->add_option("--sigma", a->sigma,
                   "continuous: policy standard deviation per action component (default 1)");
   app->add_flag("--diagonal-gain", a->diagonal_gain, "continuous: K = diag(theta) instead of a full gain");
-  app->add_option("--policy", a->policy,
-                  "continuous: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), sigma^2), "
-                  "eq. 5.8, scalar action)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"linear", "rbf"}));
+  AddChoice(app, "--policy", a->policy,
+            "continuous: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), sigma^2), "
+            "eq. 5.8, scalar action)",
+            {"linear", "rbf"});
   app->add_option("--rbf-centres", a->rbf_centres,
                   "continuous, --policy rbf: centres per state dimension on a grid over the "
                   "data's range (default 5)");
@@ -196,9 +196,7 @@ void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
 
 void AddResultOutputs(CLI::App* app, ResultArgs* a, bool with_format) {
   if (with_format) {
-    app->add_option("--format", a->format, "json | csv (the reward table)")
-        ->capture_default_str()
-        ->check(CLI::IsMember({"json", "csv"}));
+    AddChoice(app, "--format", a->format, "json | csv (the reward table)", {"json", "csv"});
     app->add_option("--out", a->out, "write here (- = stdout)")->capture_default_str();
   } else {
     a->out.clear();

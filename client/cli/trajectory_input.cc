@@ -1,6 +1,7 @@
 #include "client/cli/trajectory_input.h"
 
 #include "absl/strings/str_cat.h"
+#include "client/cli/choice_flag.h"
 
 namespace crirl::cli {
 
@@ -12,9 +13,8 @@ void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args, const std::str
   app->add_option("--column", args->columns,
                   "FIELD=NAME: read the file's column/key NAME as crirl's FIELD (episode, t, state, "
                   "action, reward, done), -=NAME drops it (repeatable; csv, tsv, jsonl)");
-  app->add_option("--kind", args->kind, "auto | finite | continuous (auto: from the data)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "finite", "continuous"}));
+  AddChoice(app, "--kind", args->kind, "auto | finite | continuous (auto: from the data)",
+            {"auto", "finite", "continuous"});
 }
 
 absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& path,
