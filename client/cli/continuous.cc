@@ -40,47 +40,17 @@ using Json = nlohmann::json;
 // ---------------------------------------------------------------- arguments
 
 struct SolveFlags {
+  // The numeric and on/off flags are bound to these fields, so the help
+  // text shows the solver's own defaults.
+  ContinuousCrIrlOptions options;
   std::vector<double> sigma;  // empty = 1 for every action component
   bool diagonal_gain = false;
-  std::string policy;         // linear | rbf
-  int32_t rbf_centres = 0;
-  double rbf_width = 0.0;
-  bool rbf_bias = false;
-  double bc_ridge = 0.0;
-  int32_t value_neighbors = 0;
-  double value_bandwidth = 0.0;
-  std::string value_estimator, value_bandwidth_rule;
-  int32_t neighbors = 0;
-  double state_bandwidth = 0.0;
-  double action_bandwidth = 0.0;
-  bool penalize = false;
-  double alpha = 0.0;
-  int32_t penalty_neighbors = 0;
-  double penalty_bandwidth = 0.0;
-  int64_t max_samples = 0;
+  // The names of options.policy, value_estimator and value_bandwidth_rule.
+  std::string policy = std::string(ContinuousPolicyModelName(options.policy));
+  std::string value_estimator = std::string(ValueEstimatorName(options.value_estimator));
+  std::string value_bandwidth_rule =
+      std::string(ValueBandwidthRuleName(options.value_bandwidth_rule));
   std::string model;
-
-  // The solver's defaults, so the help text and the core agree.
-  SolveFlags() {
-    const ContinuousCrIrlOptions o;
-    policy = std::string(ContinuousPolicyModelName(o.policy));
-    rbf_centres = o.rbf.centres_per_dim;
-    rbf_width = o.rbf.width;
-    rbf_bias = o.rbf.bias;
-    bc_ridge = o.bc_ridge;
-    value_neighbors = o.value_neighbors;
-    value_bandwidth = o.value_bandwidth;
-    value_estimator = std::string(ValueEstimatorName(o.value_estimator));
-    value_bandwidth_rule = std::string(ValueBandwidthRuleName(o.value_bandwidth_rule));
-    neighbors = o.knn.num_neighbors;
-    state_bandwidth = o.knn.state_bandwidth;
-    action_bandwidth = o.knn.action_bandwidth;
-    penalize = o.knn.penalty.enabled;
-    alpha = o.knn.penalty.alpha;
-    penalty_neighbors = o.knn.penalty.num_neighbors;
-    penalty_bandwidth = o.knn.penalty.bandwidth;
-    max_samples = o.max_samples;
-  }
 };
 
 struct EvalArgs {
@@ -142,7 +112,8 @@ std::string Numbers(const Vector& v) {
 absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
                                                     const SolveCommonArgs& common,
                                                     int32_t action_dim) {
-  ContinuousCrIrlOptions o;
+  const ContinuousCrIrlOptions defaults;
+  ContinuousCrIrlOptions o = f.options;
   if (!f.sigma.empty()) {
     if (f.sigma.size() != 1 && static_cast<int32_t>(f.sigma.size()) != action_dim) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -167,36 +138,23 @@ absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
         "covariance: the RBF policy (eq. 5.8) has a scalar action: give --sigma one value");
   }
   if (o.policy == ContinuousPolicyModel::kGaussianLinear &&
-      (f.rbf_centres != o.rbf.centres_per_dim || f.rbf_width != o.rbf.width || f.rbf_bias)) {
+      (o.rbf.centres_per_dim != defaults.rbf.centres_per_dim ||
+       o.rbf.width != defaults.rbf.width || o.rbf.bias)) {
     return absl::InvalidArgumentError(
         "--rbf-centres, --rbf-width and --rbf-bias apply to --policy rbf only");
   }
-  o.rbf.centres_per_dim = f.rbf_centres;
-  o.rbf.width = f.rbf_width;
-  o.rbf.bias = f.rbf_bias;
   if (!common.theta.empty()) {
     CRIRL_ASSIGN_OR_RETURN(o.theta, io::ReadTheta(common.theta));
   }
-  o.bc_ridge = f.bc_ridge;
   o.eco_q.relative_tolerance = common.eco_q_tolerance;
   CRIRL_ASSIGN_OR_RETURN(o.eco_r.mode, ParseEcoRMode(common.eco_r));
   o.eco_r.relative_tolerance = common.eco_r_tolerance;
-  o.value_neighbors = f.value_neighbors;
-  o.value_bandwidth = f.value_bandwidth;
   CRIRL_ASSIGN_OR_RETURN(o.value_estimator, ParseValueEstimator(f.value_estimator));
   CRIRL_ASSIGN_OR_RETURN(o.value_bandwidth_rule, ParseValueBandwidthRule(f.value_bandwidth_rule));
   CRIRL_ASSIGN_OR_RETURN(o.selection.criterion, ParseCriterion(common.criterion));
   o.selection.definiteness_ratio = common.definiteness_ratio;
   o.selection.sdp.epsilon = common.sdp_epsilon;
   CRIRL_ASSIGN_OR_RETURN(o.solver, ParseSolverPath(common.solver));
-  o.knn.num_neighbors = f.neighbors;
-  o.knn.state_bandwidth = f.state_bandwidth;
-  o.knn.action_bandwidth = f.action_bandwidth;
-  o.knn.penalty.enabled = f.penalize;
-  o.knn.penalty.alpha = f.alpha;
-  o.knn.penalty.num_neighbors = f.penalty_neighbors;
-  o.knn.penalty.bandwidth = f.penalty_bandwidth;
-  o.max_samples = f.max_samples;
   return o;
 }
 
@@ -343,21 +301,21 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
                 "policy model: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), "
                 "sigma^2), Gaussian RBF features, eq. 5.8, scalar action)",
                 {"linear", "rbf"}));
-  add(solve.add_option("--rbf-centres", f.rbf_centres,
+  add(solve.add_option("--rbf-centres", f.options.rbf.centres_per_dim,
                        "--policy rbf: centres per state dimension, on a grid over the data's "
                        "min/max")
           ->capture_default_str());
-  add(solve.add_option("--rbf-width", f.rbf_width,
+  add(solve.add_option("--rbf-width", f.options.rbf.width,
                        "--policy rbf: delta of exp(-delta ||s - c||^2) (0 = 1 / (2 h^2), h the "
                        "largest grid spacing)")
           ->capture_default_str());
-  add(solve.add_flag("--rbf-bias", f.rbf_bias, "--policy rbf: add a constant feature"));
-  add(solve.add_option("--bc-ridge", f.bc_ridge, "ridge of the closed-form policy fit")
+  add(solve.add_flag("--rbf-bias", f.options.rbf.bias, "--policy rbf: add a constant feature"));
+  add(solve.add_option("--bc-ridge", f.options.bc_ridge, "ridge of the closed-form policy fit")
           ->capture_default_str());
-  add(solve.add_option("--value-neighbors", f.value_neighbors,
+  add(solve.add_option("--value-neighbors", f.options.value_neighbors,
                        "neighbours of the V estimate (shaping step)")
           ->capture_default_str());
-  add(solve.add_option("--value-bandwidth", f.value_bandwidth,
+  add(solve.add_option("--value-bandwidth", f.options.value_bandwidth,
                        "kernel bandwidth of the V estimate (0 = --value-bandwidth-rule)")
           ->capture_default_str());
   add(AddChoice(&solve, "--value-bandwidth-rule", f.value_bandwidth_rule,
@@ -370,20 +328,25 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
                 "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
                 "row-normalised, the thesis authors' estimator)",
                 {"kernel-importance", "authors"}));
-  add(solve.add_option("--neighbors", f.neighbors, "kNN extension: neighbours k")
+  add(solve.add_option("--neighbors", f.options.knn.num_neighbors, "kNN extension: neighbours k")
           ->capture_default_str());
-  add(solve.add_option("--state-bandwidth", f.state_bandwidth, "kNN extension: sigma_S")
+  add(solve.add_option("--state-bandwidth", f.options.knn.state_bandwidth, "kNN extension: sigma_S")
           ->capture_default_str());
-  add(solve.add_option("--action-bandwidth", f.action_bandwidth, "kNN extension: sigma_A")
+  add(solve.add_option("--action-bandwidth", f.options.knn.action_bandwidth,
+                       "kNN extension: sigma_A")
           ->capture_default_str());
-  add(solve.add_flag("--penalize", f.penalize, "soft penalisation of sparse regions (5.3.3)"));
-  add(solve.add_option("--alpha", f.alpha, "penalisation: weight of the kNN reward in [0, 1]")
+  add(solve.add_flag("--penalize", f.options.knn.penalty.enabled,
+                     "soft penalisation of sparse regions (5.3.3)"));
+  add(solve.add_option("--alpha", f.options.knn.penalty.alpha,
+                       "penalisation: weight of the kNN reward in [0, 1]")
           ->capture_default_str());
-  add(solve.add_option("--penalty-neighbors", f.penalty_neighbors, "penalisation: neighbours k_p")
+  add(solve.add_option("--penalty-neighbors", f.options.knn.penalty.num_neighbors,
+                       "penalisation: neighbours k_p")
           ->capture_default_str());
-  add(solve.add_option("--penalty-bandwidth", f.penalty_bandwidth, "penalisation: sigma_p")
+  add(solve.add_option("--penalty-bandwidth", f.options.knn.penalty.bandwidth,
+                       "penalisation: sigma_p")
           ->capture_default_str());
-  add(solve.add_option("--max-samples", f.max_samples,
+  add(solve.add_option("--max-samples", f.options.max_samples,
                        "dense solver: refuse more samples than this (it is O(n^3))")
           ->capture_default_str());
   add(solve.add_option("--model", f.model, "write the reward model JSON here"));
