@@ -417,7 +417,7 @@ class LqgReducedTest : public ::testing::TestWithParam<int> {};
 
 TEST_P(LqgReducedTest, ReducedMatchesDenseOnTwentyTrajectories) {
   const int dim = GetParam();
-  const lqg::LqgSpec spec = dim == 1 ? lqg::Spec1D() : lqg::Spec2DCoupled();
+  const lqg::LqgSpec spec = testutil::LqgSpecOfDim(dim);
   const Matrix sigma = Matrix::Identity(dim, dim);
   auto data = testutil::SampleLqgExpert(spec, 1.0, /*num_episodes=*/20, /*seed=*/2017);
   ASSERT_TRUE(data.ok()) << data.status();

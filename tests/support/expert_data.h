@@ -39,6 +39,12 @@ inline absl::StatusOr<TaxiExpertData> SampleTaxiExpert(double eps, int32_t num_e
   return out;
 }
 
+// The tests' LQG of state (and action) dimension `dim`: the thesis's 1D LQG
+// (Table 5.1) for 1, the coupled 2D one (5.3.5) otherwise.
+inline lqg::LqgSpec LqgSpecOfDim(int dim) {
+  return dim == 1 ? lqg::Spec1D() : lqg::Spec2DCoupled();
+}
+
 // `num_episodes` LQG episodes of a ~ N(K* s, variance I), K* the optimal
 // gain of `spec` (lqg::OptimalGain), sampled with `seed`.
 inline absl::StatusOr<ContinuousDataset> SampleLqgExpert(const lqg::LqgSpec& spec,
