@@ -375,6 +375,14 @@ TEST(WriteEvaluatedPoints, WritesOneRowPerPoint) {
 // ---------------------------------------------------------------------------
 // Reward model JSON.
 
+// Options with no field at its default, so the round trip shows each one.
+KnnRewardOptions ModelOptions(bool penalty) {
+  return {.num_neighbors = 3,
+          .state_bandwidth = 0.7,
+          .action_bandwidth = 1.3,
+          .penalty = {.enabled = penalty, .alpha = 0.3, .bandwidth = 0.9, .num_neighbors = 4}};
+}
+
 KnnRewardModel RandomModel(bool penalty, uint64_t seed = 5) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 2.0);
@@ -387,15 +395,7 @@ KnnRewardModel RandomModel(bool penalty, uint64_t seed = 5) {
     actions(i, 0) = normal(rng);
     values(i) = normal(rng) / 7.0;
   }
-  KnnRewardOptions options;
-  options.num_neighbors = 3;
-  options.state_bandwidth = 0.7;
-  options.action_bandwidth = 1.3;
-  options.penalty.enabled = penalty;
-  options.penalty.alpha = 0.3;
-  options.penalty.bandwidth = 0.9;
-  options.penalty.num_neighbors = 4;
-  auto model = KnnRewardModel::Create(states, actions, values, options);
+  auto model = KnnRewardModel::Create(states, actions, values, ModelOptions(penalty));
   EXPECT_TRUE(model.ok()) << model.status();
   return *model;
 }
@@ -426,13 +426,15 @@ TEST(RewardModelJson, RoundTripKeepsFieldsAndEvaluations) {
     ExpectSameBits(model.support_states(), back->support_states(), "support_states");
     ExpectSameBits(model.support_actions(), back->support_actions(), "support_actions");
     ExpectSameBits(model.rewards(), back->rewards(), "values");
-    EXPECT_EQ(back->options().num_neighbors, 3);
-    EXPECT_EQ(back->options().state_bandwidth, 0.7);
-    EXPECT_EQ(back->options().action_bandwidth, 1.3);
-    EXPECT_EQ(back->options().penalty.enabled, penalty);
-    EXPECT_EQ(back->options().penalty.alpha, 0.3);
-    EXPECT_EQ(back->options().penalty.bandwidth, 0.9);
-    EXPECT_EQ(back->options().penalty.num_neighbors, 4);
+    const KnnRewardOptions& o = back->options();
+    const KnnRewardOptions expected = ModelOptions(penalty);
+    EXPECT_EQ(o.num_neighbors, expected.num_neighbors);
+    EXPECT_EQ(o.state_bandwidth, expected.state_bandwidth);
+    EXPECT_EQ(o.action_bandwidth, expected.action_bandwidth);
+    EXPECT_EQ(o.penalty.enabled, expected.penalty.enabled);
+    EXPECT_EQ(o.penalty.alpha, expected.penalty.alpha);
+    EXPECT_EQ(o.penalty.bandwidth, expected.penalty.bandwidth);
+    EXPECT_EQ(o.penalty.num_neighbors, expected.penalty.num_neighbors);
     EXPECT_TRUE(SameBits(model.penalty_normalizer(), back->penalty_normalizer()));
     ExpectSameEvaluations(model, *back);
   }
