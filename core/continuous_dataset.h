@@ -21,6 +21,16 @@ struct ContinuousEpisode {
   int64_t num_steps() const { return states.rows(); }
 };
 
+// A borrowed view of one episode's values, row-major (as a file holds
+// them): what a reader that does not keep the dataset hands over.
+struct ContinuousEpisodeRows {
+  int64_t num_steps = 0;
+  const double* states = nullptr;   // num_steps x state_dim
+  const double* actions = nullptr;  // num_steps x action_dim
+  const double* rewards = nullptr;  // num_steps values, or null: no rewards
+  bool terminated = false;
+};
+
 // sum_t gamma^t r_t over the episode's rewards (0 when it carries none).
 double DiscountedReturn(const ContinuousEpisode& episode, double gamma);
 

@@ -542,6 +542,9 @@ class Runner {
   // Upload with a progress bar on a terminal for inputs over 1 MiB.
   absl::StatusOr<client::UploadResult> Upload(const UploadArgs& a, int* local_exit) {
     *local_exit = 0;
+    if (std::optional<absl::StatusOr<client::UploadResult>> streamed = UploadStreaming(a, local_exit)) {
+      return *std::move(streamed);
+    }
     absl::StatusOr<formats::TrajectoryData> dataset =
         ReadTrajectoryInput(a.trajectories, a.input, a.num_states, a.num_actions, a.gamma);
     if (!dataset.ok()) {
@@ -592,6 +595,55 @@ class Runner {
         continuous ? c->UploadContinuous(std::get<ContinuousDataset>(*dataset), o)
                    : c->UploadFinite(std::get<FiniteDataset>(*dataset), o);
     if (drew) std::fprintf(stderr, "\n");
+    return result;
+  }
+
+  // crirl's own continuous CSV is sent while it is parsed (the file mapped,
+  // never held as a dataset; the id and step count in the trailer). nullopt
+  // when the input is anything else, or a flag would fail, so that Upload's
+  // reading path reports every error in its order.
+  std::optional<absl::StatusOr<client::UploadResult>> UploadStreaming(const UploadArgs& a,
+                                                                      int* local_exit) {
+    if (!a.features.empty() || a.absorbing_state >= 0) return std::nullopt;
+    absl::StatusOr<std::map<std::string, std::string>> metadata =
+        ParsePairs("--metadata", a.metadata);
+    if (!metadata.ok()) return std::nullopt;
+    std::unique_ptr<formats::ContinuousCsvStream> file =
+        OpenTrajectoryStream(a.trajectories, a.input, a.num_states, a.num_actions, a.gamma);
+    if (file == nullptr) return std::nullopt;
+    absl::StatusOr<Client*> c = Get();
+    if (!c.ok()) return c.status();
+    io::ContinuousCsvEpisodes& episodes = file->episodes();
+    client::ContinuousStream stream;
+    stream.state_dim = episodes.state_dim();
+    stream.action_dim = episodes.action_dim();
+    stream.gamma = file->gamma();
+    if (a.horizon == 0) stream.longest_episode = episodes.LongestEpisode();
+    absl::Status local;  // the file's error, if reading it failed
+    stream.produce = [&](const auto& on_episode) {
+      local = episodes.ReadEpisodes(on_episode);
+      return local;
+    };
+    client::UploadOptions o;
+    o.horizon = a.horizon;
+    o.metadata = std::move(*metadata);
+    const bool tty = isatty(fileno(stderr)) && !a.quiet;
+    bool drew = false;
+    if (tty) {
+      // The total of the stream is not known: the bar shows the file read.
+      const int64_t total = file->size_bytes();
+      o.progress = [&drew, &episodes, total](int64_t, int64_t) {
+        if (total < (int64_t{1} << 20)) return;
+        drew = true;
+        const int64_t read = episodes.bytes_read();
+        std::fprintf(stderr, "\rupload %s %s / %s MiB read", Bar(static_cast<double>(read) / total).c_str(),
+                     Mib(read).c_str(), Mib(total).c_str());
+        std::fflush(stderr);
+      };
+    }
+    absl::StatusOr<client::UploadResult> result = (*c)->UploadContinuousStream(stream, o);
+    if (drew) std::fprintf(stderr, "\n");
+    if (!local.ok() && !result.ok()) *local_exit = Fail(local);
     return result;
   }
 

@@ -17,10 +17,11 @@ void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args, const std::str
       ->check(CLI::IsMember({"auto", "finite", "continuous"}));
 }
 
-absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& path,
-                                                            const TrajectoryInputArgs& args,
-                                                            int32_t num_states, int32_t num_actions,
-                                                            double gamma) {
+namespace {
+
+// The reader's format and options for the flags.
+absl::StatusOr<std::pair<formats::DatasetFormat, formats::DatasetReadOptions>> ReadOptions(
+    const TrajectoryInputArgs& args, int32_t num_states, int32_t num_actions, double gamma) {
   absl::StatusOr<formats::DatasetFormat> format = formats::ParseDatasetFormat(args.format);
   if (!format.ok()) return format.status();
   formats::DatasetReadOptions options;
@@ -35,7 +36,26 @@ absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& p
     if (!m.ok()) return m.status();
     options.columns.push_back(*m);
   }
-  return formats::ReadDataset(path, *format, options);
+  return std::pair{*format, std::move(options)};
+}
+
+}  // namespace
+
+absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& path,
+                                                            const TrajectoryInputArgs& args,
+                                                            int32_t num_states, int32_t num_actions,
+                                                            double gamma) {
+  auto options = ReadOptions(args, num_states, num_actions, gamma);
+  if (!options.ok()) return options.status();
+  return formats::ReadDataset(path, options->first, options->second);
+}
+
+std::unique_ptr<formats::ContinuousCsvStream> OpenTrajectoryStream(
+    const std::string& path, const TrajectoryInputArgs& args, int32_t num_states,
+    int32_t num_actions, double gamma) {
+  auto options = ReadOptions(args, num_states, num_actions, gamma);
+  if (!options.ok()) return nullptr;
+  return formats::OpenContinuousCsvStream(path, options->first, options->second);
 }
 
 std::string TrajectoriesHelp() {

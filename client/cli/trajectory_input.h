@@ -5,6 +5,7 @@
 #define CRIRL_CLIENT_CLI_TRAJECTORY_INPUT_H_
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,13 @@ absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& p
                                                             int32_t num_states = 0,
                                                             int32_t num_actions = 0,
                                                             double gamma = 0.0);
+
+// The file of ReadTrajectoryInput(path, args, ...) as a stream of episodes,
+// when it is crirl's own continuous CSV (formats::OpenContinuousCsvStream);
+// null otherwise (and on every error, which ReadTrajectoryInput reports).
+std::unique_ptr<formats::ContinuousCsvStream> OpenTrajectoryStream(
+    const std::string& path, const TrajectoryInputArgs& args, int32_t num_states = 0,
+    int32_t num_actions = 0, double gamma = 0.0);
 
 // "[--format hdf5|npz|...] description" help text for --trajectories.
 std::string TrajectoriesHelp();

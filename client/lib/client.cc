@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -11,11 +12,14 @@
 
 #include <google/protobuf/io/coded_stream.h>
 #include <grpcpp/grpcpp.h>
+#include <grpcpp/support/byte_buffer.h>
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
 #include "proto/convert/dataset.h"
+#include "proto/convert/content_id.h"
 #include "proto/convert/dataset_builder.h"
+#include "crirl/v1/store.pb.h"
 
 namespace crirl::client {
 namespace {
@@ -194,12 +198,16 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(const std::string& targe
   if (channel == nullptr) {
     return absl::InvalidArgumentError("target: cannot create a channel to \"" + target + "\"");
   }
-  return std::unique_ptr<Client>(new Client(target, options, v1::CrIrl::NewStub(channel)));
+  return std::unique_ptr<Client>(
+      new Client(target, options, channel, v1::CrIrl::NewStub(channel)));
 }
 
 Client::Client(std::string target, const ClientOptions& options,
-               std::unique_ptr<v1::CrIrl::Stub> stub)
-    : target_(std::move(target)), options_(options), stub_(std::move(stub)) {}
+               std::shared_ptr<grpc::Channel> channel, std::unique_ptr<v1::CrIrl::Stub> stub)
+    : target_(std::move(target)),
+      options_(options),
+      channel_(std::move(channel)),
+      stub_(std::move(stub)) {}
 
 void Client::SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const {
   if (timeout.count() > 0) context->set_deadline(std::chrono::system_clock::now() + timeout);
@@ -279,6 +287,165 @@ absl::StatusOr<UploadResult> Client::UploadContinuous(const ContinuousDataset& d
   SetDeadline(&context, options_.timeout);
   return StreamUpload<v1::ContinuousStep>(stub_.get(), &context, *header, make_source,
                                           &v1::StepChunk::add_continuous_steps, options);
+}
+
+namespace {
+
+// The chunks of a streaming continuous upload, built as bytes: each step is
+// encoded once, as the content's step field, hashed, then relabelled as the
+// chunk's step field (the two differ only in the tag byte) and sent.
+class ContinuousChunker {
+ public:
+  ContinuousChunker(int32_t state_dim, int32_t action_dim, size_t chunk_bytes)
+      : state_dim_(state_dim), action_dim_(action_dim), chunk_bytes_(chunk_bytes) {
+    message_.reserve(kHeadroom + chunk_bytes + 4096);
+    message_.resize(kHeadroom);
+  }
+
+  // Appends the episode's steps (numbered `episode`); true when the chunk is
+  // full.
+  bool Add(const ContinuousEpisodeRows& rows, int64_t episode) {
+    for (int64_t t = 0; t < rows.num_steps; ++t) {
+      step_offsets_.push_back(message_.size());
+      convert::AppendContinuousStepField(
+          kContentField, episode, static_cast<int32_t>(t), rows.states + t * state_dim_,
+          state_dim_, rows.actions + t * action_dim_, action_dim_,
+          rows.rewards != nullptr ? rows.rewards + t : nullptr,
+          rows.terminated && t + 1 == rows.num_steps, &message_);
+    }
+    num_steps_ += rows.num_steps;
+    return message_.size() - kHeadroom >= chunk_bytes_;
+  }
+
+  bool empty() const { return message_.size() == kHeadroom; }
+  int64_t num_steps() const { return num_steps_; }
+
+  // Hashes the pending steps into `hasher` and returns them as one
+  // serialised UploadDatasetRequest{chunk}; the chunker is empty after.
+  grpc::ByteBuffer Take(convert::ContentHasher* hasher) {
+    const size_t payload = message_.size() - kHeadroom;
+    hasher->Update(std::string_view(message_).substr(kHeadroom));
+    for (const size_t offset : step_offsets_) message_[offset] = kChunkStepTag;
+    // UploadDatasetRequest.chunk (field 2) = StepChunk bytes, in the headroom.
+    uint8_t prefix[1 + 10];
+    prefix[0] = kRequestChunkTag;
+    const size_t prefix_size =
+        google::protobuf::io::CodedOutputStream::WriteVarint64ToArray(payload, prefix + 1) -
+        prefix;
+    char* start = message_.data() + kHeadroom - prefix_size;
+    std::memcpy(start, prefix, prefix_size);
+    grpc::Slice slice(start, prefix_size + payload);
+    message_.resize(kHeadroom);
+    step_offsets_.clear();
+    return grpc::ByteBuffer(&slice, 1);
+  }
+
+ private:
+  static constexpr size_t kHeadroom = 11;
+  static constexpr int kContentField = v1::store::DatasetContent::kContinuousStepsFieldNumber;
+  // Length-delimited tags: StepChunk.continuous_steps (2) and
+  // UploadDatasetRequest.chunk (2).
+  static constexpr char kChunkStepTag = (v1::StepChunk::kContinuousStepsFieldNumber << 3) | 2;
+  static constexpr uint8_t kRequestChunkTag = (v1::UploadDatasetRequest::kChunkFieldNumber << 3) | 2;
+
+  const int32_t state_dim_, action_dim_;
+  const size_t chunk_bytes_;
+  std::string message_;               // kHeadroom bytes, then the steps
+  std::vector<size_t> step_offsets_;  // where each pending step's tag is
+  int64_t num_steps_ = 0;
+};
+
+template <typename Message>
+grpc::ByteBuffer Serialized(const Message& message) {
+  grpc::ByteBuffer buffer;
+  bool own = false;
+  (void)grpc::SerializationTraits<Message>::Serialize(message, &buffer, &own);
+  return buffer;
+}
+
+}  // namespace
+
+absl::StatusOr<UploadResult> Client::UploadContinuousStream(const ContinuousStream& stream,
+                                                            const UploadOptions& options) {
+  ContinuousDataset shape;  // the header's fields; no episodes
+  shape.state_dim = stream.state_dim;
+  shape.action_dim = stream.action_dim;
+  shape.gamma = stream.gamma;
+  convert::UploadHeaderOptions header_options = HeaderOptions(options);
+  if (header_options.horizon == 0) {
+    header_options.horizon = static_cast<int32_t>(stream.longest_episode);
+  }
+  CRIRL_ASSIGN_OR_RETURN(v1::DatasetHeader header,
+                         convert::ToContinuousHeader(shape, header_options));
+  if (shape.state_dim < 1 || shape.action_dim < 1) {
+    return absl::InvalidArgumentError("state_dim, action_dim: both must be >= 1");
+  }
+  convert::ContentHasher hasher;
+  hasher.Update(convert::ContentPrefix(header));
+
+  grpc::ClientContext context;
+  SetDeadline(&context, options_.timeout);
+  const grpc::internal::RpcMethod method(
+      "/crirl.v1.CrIrl/UploadDataset", grpc::internal::RpcMethod::CLIENT_STREAMING, channel_);
+  grpc::ByteBuffer response_bytes;
+  std::unique_ptr<grpc::ClientWriter<grpc::ByteBuffer>> writer(
+      grpc::internal::ClientWriterFactory<grpc::ByteBuffer>::Create(channel_.get(), method,
+                                                                   &context, &response_bytes));
+  v1::UploadDatasetRequest request;
+  *request.mutable_header() = header;
+  bool open = writer->Write(Serialized(request));
+  int64_t sent = static_cast<int64_t>(request.ByteSizeLong());
+  if (options.progress) options.progress(sent, 0);
+
+  ContinuousChunker chunker(stream.state_dim, stream.action_dim,
+                            static_cast<size_t>(std::max<int64_t>(1, options.chunk_bytes)));
+  auto flush = [&] {
+    grpc::ByteBuffer chunk = chunker.Take(&hasher);
+    sent += static_cast<int64_t>(chunk.Length());
+    open = writer->Write(chunk);
+    if (options.progress) options.progress(sent, 0);
+  };
+  int64_t episodes = 0;
+  int64_t longest = 0;
+  // The write failed: the server has answered (Finish says what).
+  const absl::Status closed = absl::AbortedError("the server ended the upload");
+  absl::Status produced = stream.produce([&](const ContinuousEpisodeRows& rows) -> absl::Status {
+    longest = std::max(longest, rows.num_steps);
+    if (chunker.Add(rows, episodes++)) flush();
+    return open ? absl::OkStatus() : closed;
+  });
+  if (produced.ok() && options.horizon == 0 && longest != stream.longest_episode) {
+    produced = absl::InternalError(absl::StrCat(
+        "upload: the longest episode has ", longest, " steps, but ", stream.longest_episode,
+        " were announced as the horizon; nothing was stored"));
+  }
+  if (!produced.ok() && open) {
+    // A local error: cancel, so that the server stores nothing.
+    context.TryCancel();
+    (void)writer->Finish();
+    return produced;
+  }
+  if (open && !chunker.empty()) flush();
+  if (open && options.verify && chunker.num_steps() > 0) {
+    v1::UploadDatasetRequest trailer;
+    CRIRL_ASSIGN_OR_RETURN(*trailer.mutable_trailer()->mutable_expected_sha256(),
+                           hasher.Finish());
+    trailer.mutable_trailer()->set_expected_num_steps(chunker.num_steps());
+    open = writer->Write(Serialized(trailer));
+  }
+  if (open) writer->WritesDone();
+  const grpc::Status status = writer->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  v1::UploadDatasetResponse response;
+  if (!grpc::SerializationTraits<v1::UploadDatasetResponse>::Deserialize(&response_bytes,
+                                                                          &response)
+           .ok()) {
+    return absl::DataLossError("upload: the server's response does not parse");
+  }
+  UploadResult result;
+  result.dataset = std::move(*response.mutable_dataset());
+  result.created = response.created();
+  return result;
 }
 
 absl::StatusOr<v1::DatasetInfo> Client::GetDataset(const std::string& dataset_id) {

@@ -73,6 +73,24 @@ struct UploadOptions {
   bool verify = true;
 };
 
+// A continuous dataset produced while it is sent (UploadContinuousStream),
+// e.g. a file parsed episode by episode.
+struct ContinuousStream {
+  int32_t state_dim = 0;
+  int32_t action_dim = 0;
+  double gamma = 0.99;
+  // The length of the longest episode `produce` will give, known before the
+  // first (e.g. from a scan of the file): the header's horizon when
+  // UploadOptions::horizon is 0. An upload whose episodes turn out otherwise
+  // is cancelled (Internal).
+  int64_t longest_episode = 0;
+  // Calls on_episode for every episode in order and returns OK, or the
+  // first error (its own or on_episode's).
+  std::function<absl::Status(const std::function<absl::Status(const ContinuousEpisodeRows&)>&
+                                 on_episode)>
+      produce;
+};
+
 struct UploadResult {
   v1::DatasetInfo dataset;  // dataset.dataset_id() is the content id
   bool created = false;     // false: the same content was already stored
@@ -107,6 +125,17 @@ class Client {
   // `features` and `absorbing_state` of `options` must be unset.
   absl::StatusOr<UploadResult> UploadContinuous(const ContinuousDataset& dataset,
                                                 const UploadOptions& options = {});
+  // The same upload of a dataset that is produced while it is sent: each
+  // chunk goes out as soon as `stream.produce` has given its steps, so
+  // reading, hashing and the server's work overlap. With options.verify the
+  // content id and step count are announced in the trailer (a server older
+  // than the trailer ignores it and does not check). An error of
+  // `stream.produce` cancels the call, so the server stores nothing, and is
+  // returned as it is. options.progress gets (bytes sent, 0): the total is
+  // not known in advance. The same content id as UploadContinuous of the
+  // same episodes.
+  absl::StatusOr<UploadResult> UploadContinuousStream(const ContinuousStream& stream,
+                                                      const UploadOptions& options = {});
   absl::StatusOr<v1::DatasetInfo> GetDataset(const std::string& dataset_id);
   absl::StatusOr<v1::ListDatasetsResponse> ListDatasets(int32_t page_size = 0,
                                                         const std::string& page_token = "");
@@ -142,7 +171,7 @@ class Client {
 
  private:
   absl::StatusOr<Vector> Evaluate(const v1::EvaluateRewardRequest& request);
-  Client(std::string target, const ClientOptions& options,
+  Client(std::string target, const ClientOptions& options, std::shared_ptr<grpc::Channel> channel,
          std::unique_ptr<v1::CrIrl::Stub> stub);
   // Sets the call's deadline (0 = none) and its authorization metadata.
   void SetDeadline(grpc::ClientContext* context, std::chrono::milliseconds timeout) const;
@@ -156,6 +185,7 @@ class Client {
 
   const std::string target_;
   const ClientOptions options_;
+  const std::shared_ptr<grpc::Channel> channel_;  // for calls on raw bytes
   const std::unique_ptr<v1::CrIrl::Stub> stub_;
 };
 

@@ -196,40 +196,45 @@ absl::StatusOr<TrajectoryFormat> DetectTrajectoryFormat(const std::string& path)
 // ---------------------------------------------------------------------------
 // Trajectories.
 
-absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
-                                                             std::string_view source,
-                                                             const ContinuousCsvOptions& options) {
-  LineReader reader(in);
-  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
-  CRIRL_ASSIGN_OR_RETURN(
-      const Header header,
-      ParseHeader(source, reader.line_number(), reader.text(), {true, true, true, true},
-                  "episode, t, state_0.., action_0.. and optionally reward, done"));
+namespace {
+
+constexpr std::string_view kTrajectoryColumns =
+    "episode, t, state_0.., action_0.. and optionally reward, done";
+
+// The header of a trajectory file (the reader is at the header line).
+absl::StatusOr<Header> ParseTrajectoryHeader(const LineReader& reader, std::string_view source) {
+  return ParseHeader(source, reader.line_number(), reader.text(), {true, true, true, true},
+                     kTrajectoryColumns);
+}
+
+// Reads the data rows after `header`, calling on_episode(rows) for every
+// episode in file order once its last row has been read. The first error,
+// the file's or on_episode's, ends reading.
+template <typename OnEpisode>
+absl::Status ReadEpisodeRows(LineReader& reader, std::string_view source, const Header& header,
+                             const OnEpisode& on_episode) {
   const std::vector<std::string>& names = header.names;
-  const int32_t state_dim = static_cast<int32_t>(header.state.size());
-  const int32_t action_dim = static_cast<int32_t>(header.action.size());
   const int reward_col = header.scalar[kReward];
   EpisodeGrouper grouper(source, names, header.scalar[kEpisode], header.scalar[kT],
                          header.scalar[kDone]);
 
-  ContinuousDataset dataset;
-  dataset.state_dim = state_dim;
-  dataset.action_dim = action_dim;
-  if (options.gamma != 0.0) dataset.gamma = options.gamma;
-
-  // The current episode's values, row-major, until it ends.
+  // The current episode's values, row-major, until it ends (reused: the
+  // buffers grow to the longest episode and no further).
   std::vector<double> states, actions, rewards;
-  auto close_episode = [&]() {
-    ContinuousEpisode& episode = dataset.episodes.back();
-    episode.states = FromRowMajor(states, state_dim);
-    episode.actions = FromRowMajor(actions, action_dim);
-    if (reward_col >= 0) {
-      episode.rewards = Eigen::Map<const Vector>(rewards.data(),
-                                                 static_cast<Eigen::Index>(rewards.size()));
-    }
+  bool terminated = false;
+  bool any_rows = false;
+  auto close_episode = [&]() -> absl::Status {
+    ContinuousEpisodeRows rows;
+    rows.num_steps = static_cast<int64_t>(states.size() / header.state.size());
+    rows.states = states.data();
+    rows.actions = actions.data();
+    rows.rewards = reward_col >= 0 ? rewards.data() : nullptr;
+    rows.terminated = terminated;
+    absl::Status status = on_episode(rows);
     states.clear();
     actions.clear();
     rewards.clear();
+    return status;
   };
 
   std::vector<std::string_view> fields;  // reused: no allocation per row
@@ -248,10 +253,8 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
     // Episode grouping (before the values, so that the previous episode is
     // closed before this row's values are collected).
     CRIRL_ASSIGN_OR_RETURN(const bool new_episode, grouper.Add(line, key));
-    if (new_episode) {
-      if (!dataset.episodes.empty()) close_episode();
-      dataset.episodes.emplace_back();
-    }
+    if (new_episode && any_rows) CRIRL_RETURN_IF_ERROR(close_episode());
+    any_rows = true;
 
     for (const auto& [positions, values] :
          {std::pair{&header.state, &states}, std::pair{&header.action, &actions}}) {
@@ -268,11 +271,38 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
       }
       rewards.push_back(value);
     }
-    dataset.episodes.back().terminated = key.done;
+    terminated = key.done;
   }
-  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, !dataset.episodes.empty()));
-  close_episode();
+  return FinishEpisodes(reader, source, any_rows, close_episode);
+}
 
+// Rows -> the dataset's episode (column-major matrices).
+void AppendEpisode(const ContinuousEpisodeRows& rows, ContinuousDataset* dataset) {
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  ContinuousEpisode& episode = dataset->episodes.emplace_back();
+  const Eigen::Index n = static_cast<Eigen::Index>(rows.num_steps);
+  episode.states = Eigen::Map<const RowMajor>(rows.states, n, dataset->state_dim);
+  episode.actions = Eigen::Map<const RowMajor>(rows.actions, n, dataset->action_dim);
+  if (rows.rewards != nullptr) episode.rewards = Eigen::Map<const Vector>(rows.rewards, n);
+  episode.terminated = rows.terminated;
+}
+
+}  // namespace
+
+absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
+                                                             std::string_view source,
+                                                             const ContinuousCsvOptions& options) {
+  LineReader reader(in);
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(reader, source));
+  CRIRL_ASSIGN_OR_RETURN(const Header header, ParseTrajectoryHeader(reader, source));
+  ContinuousDataset dataset;
+  dataset.state_dim = static_cast<int32_t>(header.state.size());
+  dataset.action_dim = static_cast<int32_t>(header.action.size());
+  if (options.gamma != 0.0) dataset.gamma = options.gamma;
+  CRIRL_RETURN_IF_ERROR(ReadEpisodeRows(reader, source, header, [&](const ContinuousEpisodeRows& rows) {
+    AppendEpisode(rows, &dataset);
+    return absl::OkStatus();
+  }));
   CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateContinuousDataset(dataset)));
   return dataset;
 }
@@ -282,6 +312,74 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(const std::string& 
   return ReadFile(path, [&](std::istream& in) {
     return ReadContinuousTrajectories(in, path, options);
   });
+}
+
+// ---------------------------------------------------------------------------
+// Episode by episode.
+
+struct ContinuousCsvEpisodes::State {
+  State(std::string_view text, std::string source)
+      : source(std::move(source)), text_size(text.size()), reader(text) {}
+  std::string source;
+  size_t text_size;
+  LineReader reader;  // at the header line until ReadEpisodes
+  Header header;
+  bool read = false;
+};
+
+ContinuousCsvEpisodes::ContinuousCsvEpisodes(std::unique_ptr<State> state)
+    : state_(std::move(state)) {}
+ContinuousCsvEpisodes::~ContinuousCsvEpisodes() = default;
+
+absl::StatusOr<std::unique_ptr<ContinuousCsvEpisodes>> ContinuousCsvEpisodes::Open(
+    std::string_view text, std::string_view source) {
+  auto state = std::make_unique<State>(text, std::string(source));
+  CRIRL_RETURN_IF_ERROR(ReadHeaderLine(state->reader, state->source));
+  CRIRL_ASSIGN_OR_RETURN(state->header, ParseTrajectoryHeader(state->reader, state->source));
+  return std::unique_ptr<ContinuousCsvEpisodes>(new ContinuousCsvEpisodes(std::move(state)));
+}
+
+int32_t ContinuousCsvEpisodes::state_dim() const {
+  return static_cast<int32_t>(state_->header.state.size());
+}
+int32_t ContinuousCsvEpisodes::action_dim() const {
+  return static_cast<int32_t>(state_->header.action.size());
+}
+bool ContinuousCsvEpisodes::has_rewards() const { return state_->header.scalar[kReward] >= 0; }
+
+int64_t ContinuousCsvEpisodes::LongestEpisode() const {
+  // Runs of rows with the same episode id, as the reader groups them; rows
+  // it would reject end a run here and fail in ReadEpisodes.
+  LineReader reader(state_->reader.rest());
+  const size_t episode_col = static_cast<size_t>(state_->header.scalar[kEpisode]);
+  int64_t longest = 0, run = 0, current = 0;
+  while (reader.Next()) {
+    std::string_view text = reader.text();
+    for (size_t i = 0; i < episode_col; ++i) {
+      const size_t comma = text.find(',');
+      text.remove_prefix(comma == std::string_view::npos ? text.size() : comma + 1);
+    }
+    int64_t id = 0;
+    const bool ok = !ParseInt64(Trim(text.substr(0, text.find(','))), &id).has_value();
+    if (ok && run > 0 && id == current) {
+      ++run;
+    } else {
+      run = ok ? 1 : 0;
+      current = id;
+    }
+    longest = std::max(longest, run);
+  }
+  return longest;
+}
+
+int64_t ContinuousCsvEpisodes::bytes_read() const {
+  return static_cast<int64_t>(state_->text_size - state_->reader.rest().size());
+}
+
+absl::Status ContinuousCsvEpisodes::ReadEpisodes(const EpisodeFn& on_episode) {
+  if (state_->read) return absl::FailedPreconditionError("ReadEpisodes: called twice");
+  state_->read = true;
+  return ReadEpisodeRows(state_->reader, state_->source, state_->header, on_episode);
 }
 
 absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset, std::ostream& out) {

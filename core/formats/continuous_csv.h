@@ -22,7 +22,10 @@
 #ifndef CRIRL_CORE_FORMATS_CONTINUOUS_CSV_H_
 #define CRIRL_CORE_FORMATS_CONTINUOUS_CSV_H_
 
+#include <cstdint>
+#include <functional>
 #include <istream>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <string_view>
@@ -70,6 +73,41 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(
     std::istream& in, std::string_view source_name, const ContinuousCsvOptions& options = {});
 absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(
     const std::string& path, const ContinuousCsvOptions& options = {});
+
+// The same file read episode by episode, without holding the dataset: for
+// streaming it (an upload) while it is parsed. Reads the text in memory
+// (borrowed: it must outlive the reader), with the errors and the episodes of
+// ReadContinuousTrajectories except ValidateContinuousDataset's, which on a
+// file that parses can only concern the gamma the caller chooses.
+
+class ContinuousCsvEpisodes {
+ public:
+  using EpisodeFn = std::function<absl::Status(const ContinuousEpisodeRows&)>;
+  // Reads the header: its errors are ReadContinuousTrajectories'.
+  static absl::StatusOr<std::unique_ptr<ContinuousCsvEpisodes>> Open(std::string_view text,
+                                                                     std::string_view source);
+  ~ContinuousCsvEpisodes();
+
+  int32_t state_dim() const;
+  int32_t action_dim() const;
+  bool has_rewards() const;
+  // The number of steps of the longest episode ReadEpisodes will produce when
+  // the file parses (a scan of the episode column; rows with an unreadable id
+  // do not count); computed for the header's horizon before streaming.
+  int64_t LongestEpisode() const;
+  // Bytes of the text read so far (for progress).
+  int64_t bytes_read() const;
+  // Reads the data rows, calling on_episode for every episode in file order
+  // once its last row is read; the first error (the file's, as
+  // ReadContinuousTrajectories reports it, or on_episode's) ends reading.
+  // Once only (FailedPrecondition after).
+  absl::Status ReadEpisodes(const EpisodeFn& on_episode);
+
+ private:
+  struct State;
+  explicit ContinuousCsvEpisodes(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
 
 // Writes the header (state/action columns in index order, `reward` only
 // when dataset.HasRewards(), `done` always), episodes numbered 0, 1, ...,

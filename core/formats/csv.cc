@@ -157,9 +157,10 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     steps.push_back(step);
     dataset.episodes.back().terminated = key.done;
   }
-  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, !dataset.episodes.empty()));
-  close_episode();
-
+  CRIRL_RETURN_IF_ERROR(FinishEpisodes(reader, source, !dataset.episodes.empty(), [&] {
+    close_episode();
+    return absl::OkStatus();
+  }));
   CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateDataset(dataset)));
   return dataset;
 }

@@ -15,6 +15,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
 #include "core/formats/csv_lexer.h"
+#include "core/status_macros.h"
 
 namespace crirl::io::csv_internal {
 
@@ -105,6 +106,16 @@ class EpisodeGrouper {
   bool previous_done_ = false;
   int32_t expected_t_ = 0;
 };
+
+// The end of a trajectory file's data rows: the read error, or "no data
+// rows (only a header)" when there were none; then close_last() (which
+// hands over the last episode and may fail).
+template <typename CloseLast>
+absl::Status FinishEpisodes(LineReader& reader, std::string_view source, bool any_rows,
+                            const CloseLast& close_last) {
+  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, any_rows));
+  return close_last();
+}
 
 }  // namespace crirl::io::csv_internal
 

@@ -6,6 +6,7 @@
 #ifndef CRIRL_CORE_FORMATS_CSV_LEXER_H_
 #define CRIRL_CORE_FORMATS_CSV_LEXER_H_
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <cerrno>
@@ -50,16 +51,21 @@ inline std::string_view Trim(std::string_view s) {
 // Yields the non-blank, non-comment lines of a stream, trimmed, with their
 // 1-based physical line numbers. One line buffer is reused, so reading
 // allocates nothing per line once it is as long as the longest line.
+// Over text in memory (the string_view constructor) the lines are views into
+// it: nothing is copied, and the lines are the same as std::getline would
+// give over that text.
 class LineReader {
  public:
-  explicit LineReader(std::istream& in) : in_(in) {}
+  explicit LineReader(std::istream& in) : in_(&in) {}
+  explicit LineReader(std::string_view text) : rest_(text) {}
 
   // Advances to the next content line; false at end of input (or on a read
   // error, which status() then reports).
   bool Next() {
-    while (std::getline(in_, buffer_)) {
+    std::string_view line;
+    while (NextPhysical(&line)) {
       ++line_number_;
-      std::string_view view = buffer_;
+      std::string_view view = line;
       if (line_number_ == 1 && view.substr(0, 3) == "\xEF\xBB\xBF") {
         view.remove_prefix(3);  // UTF-8 byte-order mark
       }
@@ -73,9 +79,11 @@ class LineReader {
 
   int64_t line_number() const { return line_number_; }
   std::string_view text() const { return text_; }
+  // Over text in memory: the bytes not read yet.
+  std::string_view rest() const { return rest_; }
 
   absl::Status status(std::string_view source) const {
-    if (in_.bad()) {
+    if (in_ != nullptr && in_->bad()) {
       return absl::DataLossError(
           absl::StrCat(Av(source), ":", line_number_ + 1, ": read error"));
     }
@@ -83,7 +91,24 @@ class LineReader {
   }
 
  private:
-  std::istream& in_;
+  bool NextPhysical(std::string_view* line) {
+    if (in_ != nullptr) {
+      if (!std::getline(*in_, buffer_)) return false;
+      *line = buffer_;
+      return true;
+    }
+    if (rest_.empty()) return false;
+    const void* newline = std::memchr(rest_.data(), '\n', rest_.size());
+    const size_t length = newline == nullptr
+                              ? rest_.size()
+                              : static_cast<size_t>(static_cast<const char*>(newline) - rest_.data());
+    *line = rest_.substr(0, length);
+    rest_.remove_prefix(std::min(rest_.size(), length + 1));
+    return true;
+  }
+
+  std::istream* in_ = nullptr;  // null: reading `rest_`
+  std::string_view rest_;
   std::string buffer_;
   std::string_view text_;
   int64_t line_number_ = 0;

@@ -14,6 +14,11 @@
 #include <utility>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -23,6 +28,7 @@
 #include "core/formats/hdf5_dataset.h"
 #include "core/formats/jsonl_dataset.h"
 #include "core/formats/npz_dataset.h"
+#include "core/validate.h"
 
 namespace crirl::formats {
 namespace {
@@ -38,6 +44,19 @@ std::string_view TrimView(std::string_view s) {
 bool IsContentLine(std::string_view line) {
   const std::string_view t = TrimView(line);
   return !t.empty() && t.front() != '#';
+}
+
+// True if the header (the first content line) of `text` starts with a
+// column with an empty name (the index pandas writes).
+bool HasUnnamedFirstColumn(std::string_view text) {
+  for (size_t pos = 0; pos < text.size();) {
+    const size_t end = std::min(text.find('\n', pos), text.size());
+    std::string_view line = text.substr(pos, end - pos);
+    if (pos == 0 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
+    if (IsContentLine(line)) return TrimView(line).front() == ',';
+    pos = end + 1;
+  }
+  return false;
 }
 
 // Rewrites a foreign CSV / TSV into crirl's CSV, line for line (so the CSV
@@ -58,17 +77,7 @@ absl::StatusOr<std::string> NormaliseCsv(const std::string& path, bool tsv, cons
   if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read error"));
   if (!tsv && options.columns.empty() && options.kind != DataKind::kContinuous) {
     // Fast path: crirl's own CSV, unless the first column is an unnamed index.
-    size_t pos = 0;
-    while (pos < text.size()) {
-      const size_t end = std::min(text.find('\n', pos), text.size());
-      std::string_view line(text.data() + pos, end - pos);
-      if (pos == 0 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
-      if (IsContentLine(line)) {
-        if (TrimView(line).front() != ',') return text;
-        break;
-      }
-      pos = end + 1;
-    }
+    if (!HasUnnamedFirstColumn(text)) return text;
   }
   std::vector<std::string> lines = absl::StrSplit(text, '\n');
   const char sep = tsv ? '\t' : ',';
@@ -281,6 +290,53 @@ absl::StatusOr<TrajectoryData> ReadDataset(const std::string& path, DatasetForma
     return absl::InvalidArgumentError(absl::StrCat(path, ": finite data, but --kind continuous"));
   }
   return data;
+}
+
+ContinuousCsvStream::~ContinuousCsvStream() {
+  episodes_.reset();  // reads the mapping
+  if (data_ != nullptr) munmap(data_, size_);
+}
+
+std::unique_ptr<ContinuousCsvStream> OpenContinuousCsvStream(const std::string& path,
+                                                             DatasetFormat format,
+                                                             const DatasetReadOptions& options) {
+  if (format == DatasetFormat::kAuto) {
+    absl::StatusOr<DatasetFormat> f = FormatFromPath(path);
+    if (!f.ok()) return nullptr;
+    format = *f;
+  }
+  if (format != DatasetFormat::kCsv || !options.columns.empty() || options.kind != DataKind::kAuto) {
+    return nullptr;
+  }
+  std::unique_ptr<ContinuousCsvStream> stream(new ContinuousCsvStream);
+  stream->gamma_ = options.gamma != 0.0 ? options.gamma : ContinuousDataset().gamma;
+  if (!CheckDiscount(stream->gamma_).ok()) return nullptr;
+  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return nullptr;
+  struct stat st;
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size == 0) {
+    close(fd);
+    return nullptr;
+  }
+  stream->size_ = static_cast<size_t>(st.st_size);
+  // MAP_POPULATE: the page-cache pages are mapped in one go rather than by
+  // one fault per few pages as the parser advances.
+  void* data = mmap(nullptr, stream->size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+  close(fd);
+  if (data == MAP_FAILED) return nullptr;
+  stream->data_ = data;
+  const std::string_view text(static_cast<const char*>(data), stream->size_);
+  // As NormaliseCsv's fast path: a first column with an empty name (an
+  // index) is rewritten there, so such a file is not streamed.
+  if (HasUnnamedFirstColumn(text)) return nullptr;
+  ViewStreamBuf detect_buffer(text);
+  std::istream detect(&detect_buffer);
+  if (io::DetectTrajectoryFormat(detect) != io::TrajectoryFormat::kContinuous) return nullptr;
+  absl::StatusOr<std::unique_ptr<io::ContinuousCsvEpisodes>> episodes =
+      io::ContinuousCsvEpisodes::Open(text, path);
+  if (!episodes.ok()) return nullptr;
+  stream->episodes_ = std::move(*episodes);
+  return stream;
 }
 
 absl::Status WriteDataset(const TrajectoryData& data, const std::string& path, DatasetFormat format) {

@@ -30,6 +30,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/continuous_dataset.h"
+#include "core/formats/continuous_csv.h"
 #include "core/trajectory.h"
 
 namespace crirl::formats {
@@ -83,6 +84,38 @@ class DatasetReader {
 
 // The reader of `format` (not kAuto).
 std::unique_ptr<DatasetReader> MakeDatasetReader(DatasetFormat format);
+
+// crirl's own continuous CSV, mapped into memory (read-only) and read
+// episode by episode, so that it can be sent while it is parsed.
+class ContinuousCsvStream {
+ public:
+  ~ContinuousCsvStream();
+  ContinuousCsvStream(const ContinuousCsvStream&) = delete;
+  ContinuousCsvStream& operator=(const ContinuousCsvStream&) = delete;
+
+  io::ContinuousCsvEpisodes& episodes() { return *episodes_; }
+  // The dataset's discount: options.gamma, or the core's default.
+  double gamma() const { return gamma_; }
+  int64_t size_bytes() const { return static_cast<int64_t>(size_); }
+
+ private:
+  friend std::unique_ptr<ContinuousCsvStream> OpenContinuousCsvStream(
+      const std::string&, DatasetFormat, const DatasetReadOptions&);
+  ContinuousCsvStream() = default;
+  void* data_ = nullptr;  // the mapping, or null for an empty file
+  size_t size_ = 0;
+  double gamma_ = 0.0;
+  std::unique_ptr<io::ContinuousCsvEpisodes> episodes_;
+};
+
+// The stream of `path` when ReadDataset(path, format, options) would read it
+// as crirl's own continuous CSV as it is (csv format, no column mapping,
+// kind auto, no unnamed index column, a valid gamma) and its header parses;
+// null otherwise, including on every error, which ReadDataset then reports.
+// The episodes and errors of ReadEpisodes are those of ReadDataset.
+std::unique_ptr<ContinuousCsvStream> OpenContinuousCsvStream(const std::string& path,
+                                                             DatasetFormat format,
+                                                             const DatasetReadOptions& options);
 
 // Reads `path` in `format` (kAuto: FormatFromPath). The dataset is validated
 // (ValidateDataset / ValidateContinuousDataset); a forced `options.kind` that

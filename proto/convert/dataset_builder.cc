@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -176,6 +177,93 @@ absl::Status ValidateHeader(const v1::DatasetHeader& header) {
   return absl::OkStatus();
 }
 
+// ------------------------------------------------------------------ bytes
+
+std::string ContentPrefix(const v1::DatasetHeader& header) {
+  v1::DatasetHeader stored = header;
+  // The integrity fields describe the transfer, not the data: the stored
+  // content (and so the id) is the same with or without them.
+  stored.clear_expected_sha256();
+  stored.clear_expected_num_steps();
+  // The message's serialisation begins with its header field; the header
+  // has maps (metadata), so it is serialised deterministically.
+  const std::string header_bytes = SerializeDeterministic(stored);
+  uint8_t prefix[1 + 10];
+  prefix[0] = static_cast<uint8_t>(google::protobuf::internal::WireFormatLite::MakeTag(
+      kHeaderField, google::protobuf::internal::WireFormatLite::WIRETYPE_LENGTH_DELIMITED));
+  const uint8_t* end = CodedOutputStream::WriteVarint64ToArray(header_bytes.size(), prefix + 1);
+  std::string out(reinterpret_cast<const char*>(prefix), end - prefix);
+  out += header_bytes;
+  return out;
+}
+
+namespace {
+
+using google::protobuf::internal::WireFormatLite;
+
+uint8_t* PutVarint(uint64_t value, uint8_t* target) {
+  return CodedOutputStream::WriteVarint64ToArray(value, target);
+}
+
+uint8_t* PutDoubles(const double* values, int32_t count, uint8_t* target) {
+  // Little-endian IEEE doubles, as WireFormatLite writes them on this
+  // (little-endian) platform.
+  static_assert(sizeof(double) == 8);
+  std::memcpy(target, values, 8 * static_cast<size_t>(count));
+  return target + 8 * static_cast<size_t>(count);
+}
+
+}  // namespace
+
+void AppendContinuousStepField(int field_number, int64_t episode, int32_t t, const double* state,
+                               int32_t state_dim, const double* action, int32_t action_dim,
+                               const double* reward, bool done, std::string* out) {
+  // ContinuousStep's fields in number order, proto3 defaults left out:
+  // 1 episode (varint), 2 t (varint, int32 sign-extended), 3 state and 4
+  // action (packed doubles), 5 reward (fixed64, explicit presence), 6 done.
+  const size_t state_bytes = 8 * static_cast<size_t>(state_dim);
+  const size_t action_bytes = 8 * static_cast<size_t>(action_dim);
+  size_t payload = 0;
+  if (episode != 0) payload += 1 + CodedOutputStream::VarintSize64(static_cast<uint64_t>(episode));
+  if (t != 0) payload += 1 + CodedOutputStream::VarintSize64(static_cast<uint64_t>(int64_t{t}));
+  if (state_dim > 0) payload += 1 + CodedOutputStream::VarintSize64(state_bytes) + state_bytes;
+  if (action_dim > 0) payload += 1 + CodedOutputStream::VarintSize64(action_bytes) + action_bytes;
+  if (reward != nullptr) payload += 1 + 8;
+  if (done) payload += 2;
+  const size_t old_size = out->size();
+  out->resize(old_size + 1 + CodedOutputStream::VarintSize64(payload) + payload);
+  auto* p = reinterpret_cast<uint8_t*>(out->data() + old_size);
+  *p++ = static_cast<uint8_t>(
+      WireFormatLite::MakeTag(field_number, WireFormatLite::WIRETYPE_LENGTH_DELIMITED));
+  p = PutVarint(payload, p);
+  if (episode != 0) {
+    *p++ = WireFormatLite::MakeTag(1, WireFormatLite::WIRETYPE_VARINT);
+    p = PutVarint(static_cast<uint64_t>(episode), p);
+  }
+  if (t != 0) {
+    *p++ = WireFormatLite::MakeTag(2, WireFormatLite::WIRETYPE_VARINT);
+    p = PutVarint(static_cast<uint64_t>(int64_t{t}), p);
+  }
+  if (state_dim > 0) {
+    *p++ = WireFormatLite::MakeTag(3, WireFormatLite::WIRETYPE_LENGTH_DELIMITED);
+    p = PutVarint(state_bytes, p);
+    p = PutDoubles(state, state_dim, p);
+  }
+  if (action_dim > 0) {
+    *p++ = WireFormatLite::MakeTag(4, WireFormatLite::WIRETYPE_LENGTH_DELIMITED);
+    p = PutVarint(action_bytes, p);
+    p = PutDoubles(action, action_dim, p);
+  }
+  if (reward != nullptr) {
+    *p++ = WireFormatLite::MakeTag(5, WireFormatLite::WIRETYPE_FIXED64);
+    p = PutDoubles(reward, 1, p);
+  }
+  if (done) {
+    *p++ = WireFormatLite::MakeTag(6, WireFormatLite::WIRETYPE_VARINT);
+    *p++ = 1;
+  }
+}
+
 // ------------------------------------------------------------------ builder
 
 absl::StatusOr<DatasetBuilder> DatasetBuilder::Create(const v1::DatasetHeader& header,
@@ -189,15 +277,7 @@ absl::StatusOr<DatasetBuilder> DatasetBuilder::Create(const v1::DatasetHeader& h
   b.header_.clear_expected_num_steps();
   b.keep_ = keep;
   b.finite_ = header.has_finite();
-  // The message's serialisation begins with its header field; the header
-  // has maps (metadata), so it is serialised deterministically.
-  const std::string header_bytes = SerializeDeterministic(b.header_);
-  uint8_t prefix[1 + 10];
-  prefix[0] = static_cast<uint8_t>(google::protobuf::internal::WireFormatLite::MakeTag(
-      kHeaderField, google::protobuf::internal::WireFormatLite::WIRETYPE_LENGTH_DELIMITED));
-  const uint8_t* end = CodedOutputStream::WriteVarint64ToArray(header_bytes.size(), prefix + 1);
-  b.bytes_.Append(std::string_view(reinterpret_cast<const char*>(prefix), end - prefix));
-  b.bytes_.Append(header_bytes);
+  b.bytes_.Append(ContentPrefix(header));
   b.size_bytes_ = static_cast<int64_t>(b.bytes_.size());
   return b;
 }

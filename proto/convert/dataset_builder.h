@@ -25,6 +25,22 @@ namespace crirl::convert {
 // consistent, gamma in (0, 1], horizon >= 0, absorbing state in range).
 absl::Status ValidateHeader(const v1::DatasetHeader& header);
 
+// The bytes the canonical content's serialisation begins with: its header
+// field (the header without the integrity fields, serialised
+// deterministically). The content id is the sha-256 of these bytes followed
+// by every step field (AppendContinuousStepField with field number
+// v1::store::DatasetContent::kContinuousStepsFieldNumber).
+std::string ContentPrefix(const v1::DatasetHeader& header);
+
+// Appends a v1::ContinuousStep as the length-delimited field `field_number`
+// (1..15) of its parent to `out`: byte for byte what protobuf's
+// serialisation of the parent gives for that element (the message object is
+// never built). `reward` is null for a step without one; state and action
+// are `state_dim` / `action_dim` values (>= 1).
+void AppendContinuousStepField(int field_number, int64_t episode, int32_t t, const double* state,
+                               int32_t state_dim, const double* action, int32_t action_dim,
+                               const double* reward, bool done, std::string* out);
+
 // Incrementally builds the canonical DatasetContent of an upload: checks every
 // step against the header as it arrives (ids in range, dims, finite values,
 // episode/time order: t = 0, 1, ... within an episode, an episode id may not

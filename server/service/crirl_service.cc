@@ -281,6 +281,53 @@ static absl::StatusOr<bool> ReadUploadMessage(grpc::ServerReader<grpc::ByteBuffe
   return true;
 }
 
+namespace {
+
+// What the client announced about its upload, in the header or the trailer
+// (each field in one of them).
+struct UploadIntegrity {
+  std::string sha256;  // normalised ("sha256:<hex>"); empty: not announced
+  const char* sha256_field = "header";
+  bool check_steps = false;
+  int64_t steps = 0;
+  const char* steps_field = "header";
+
+  // `where` is "header" or "trailer".
+  absl::Status Announce(const char* where, const std::string& expected_sha256, bool has_steps,
+                        int64_t expected_steps) {
+    if (!expected_sha256.empty()) {
+      if (!sha256.empty()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_sha256: already announced in the ", sha256_field));
+      }
+      const std::string normal = NormalizeSha256(expected_sha256);
+      if (normal.size() != 7 + 64 ||
+          normal.find_first_not_of("0123456789abcdef", 7) != std::string::npos) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_sha256: not 64 hex digits (optionally after \"sha256:\")"));
+      }
+      sha256 = normal;
+      sha256_field = where;
+    }
+    if (has_steps) {
+      if (check_steps) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_num_steps: already announced in the ", steps_field));
+      }
+      if (expected_steps < 1) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_num_steps: ", expected_steps, " must be >= 1"));
+      }
+      check_steps = true;
+      steps = expected_steps;
+      steps_field = where;
+    }
+    return absl::OkStatus();
+  }
+};
+
+}  // namespace
+
 absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContext* context,
                                         grpc::ServerReader<grpc::ByteBuffer>* reader,
                                         v1::UploadDatasetResponse* response,
@@ -301,32 +348,34 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
   if (!message->has_header()) {
     return absl::InvalidArgumentError("header: the first message must carry the header");
   }
-  const std::string expected_sha256 = message->header().expected_sha256();
-  const bool check_steps = message->header().has_expected_num_steps();
-  const int64_t expected_steps = message->header().expected_num_steps();
-  if (!expected_sha256.empty()) {
-    const std::string normal = NormalizeSha256(expected_sha256);
-    if (normal.size() != 7 + 64 ||
-        normal.find_first_not_of("0123456789abcdef", 7) != std::string::npos) {
-      return absl::InvalidArgumentError(
-          "header.expected_sha256: not 64 hex digits (optionally after \"sha256:\")");
-    }
-  }
-  if (check_steps && expected_steps < 1) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "header.expected_num_steps: ", expected_steps, " must be >= 1"));
-  }
+  UploadIntegrity integrity;
+  CRIRL_RETURN_IF_ERROR(integrity.Announce("header", message->header().expected_sha256(),
+                                           message->header().has_expected_num_steps(),
+                                           message->header().expected_num_steps()));
   CRIRL_ASSIGN_OR_RETURN(convert::DatasetBuilder builder,
                          convert::DatasetBuilder::Create(message->header()));
   int64_t index = 0;
+  int64_t trailer_index = 0;  // the trailer's message index, 0 before it
   while (true) {
     arena.Reset();
     CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &arena, &message));
     if (!more) break;
     ++index;
+    if (trailer_index > 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "trailer: message ", index, " follows the trailer (message ", trailer_index,
+          "); the trailer must be the last message; nothing was stored"));
+    }
     if (message->has_header()) {
       return absl::InvalidArgumentError(absl::StrCat(
           "header: message ", index, " carries a header; only the first message may"));
+    }
+    if (message->has_trailer()) {
+      trailer_index = index;
+      CRIRL_RETURN_IF_ERROR(integrity.Announce("trailer", message->trailer().expected_sha256(),
+                                               message->trailer().has_expected_num_steps(),
+                                               message->trailer().expected_num_steps()));
+      continue;
     }
     if (!message->has_chunk()) continue;  // an empty message adds nothing
     CRIRL_RETURN_IF_ERROR(builder.Add(message->chunk()));
@@ -341,18 +390,18 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
   // Read() also ends when the client cancels or the deadline passes: an
   // incomplete stream must not be stored as a (smaller) dataset.
   if (context->IsCancelled()) return InterruptedStatus(context, "during the upload");
-  if (check_steps && builder.num_steps() != expected_steps) {
+  if (integrity.check_steps && builder.num_steps() != integrity.steps) {
     return absl::DataLossError(absl::StrCat(
-        "header.expected_num_steps: the client announced ", expected_steps,
+        integrity.steps_field, ".expected_num_steps: the client announced ", integrity.steps,
         " steps but the server received ", builder.num_steps(), "; nothing was stored"));
   }
 
   v1::DatasetInfo info;
   CRIRL_ASSIGN_OR_RETURN(const convert::MappedBytes content, builder.FinishBytes(&info));
   *dataset_id = info.dataset_id();
-  if (!expected_sha256.empty() && NormalizeSha256(expected_sha256) != info.dataset_id()) {
+  if (!integrity.sha256.empty() && integrity.sha256 != info.dataset_id()) {
     return absl::DataLossError(absl::StrCat(
-        "header.expected_sha256: the client announced ", NormalizeSha256(expected_sha256),
+        integrity.sha256_field, ".expected_sha256: the client announced ", integrity.sha256,
         " but the received content hashes to ", info.dataset_id(), "; nothing was stored"));
   }
   info.set_tenant(who.tenant);
