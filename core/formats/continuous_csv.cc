@@ -240,14 +240,11 @@ absl::Status ReadEpisodeRows(LineReader& reader, std::string_view source, const 
   std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
-    SplitFieldsInto(reader.text(), &fields);
-    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, names));
+    EpisodeKey key;
+    CRIRL_RETURN_IF_ERROR(grouper.SplitRow(reader, &fields, &key));
     auto error_at = [&](int col, std::string_view what) {
       return grouper.ErrorAt(line, col, what);
     };
-
-    EpisodeKey key;
-    CRIRL_RETURN_IF_ERROR(grouper.ParseIdAndT(line, fields, &key));
     CRIRL_RETURN_IF_ERROR(grouper.ParseDone(line, fields, &key));
 
     // Episode grouping (before the values, so that the previous episode is
@@ -299,12 +296,12 @@ absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(std::istream& in,
   dataset.state_dim = static_cast<int32_t>(header.state.size());
   dataset.action_dim = static_cast<int32_t>(header.action.size());
   if (options.gamma != 0.0) dataset.gamma = options.gamma;
-  CRIRL_RETURN_IF_ERROR(ReadEpisodeRows(reader, source, header, [&](const ContinuousEpisodeRows& rows) {
-    AppendEpisode(rows, &dataset);
-    return absl::OkStatus();
-  }));
-  CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateContinuousDataset(dataset)));
-  return dataset;
+  CRIRL_RETURN_IF_ERROR(
+      ReadEpisodeRows(reader, source, header, [&](const ContinuousEpisodeRows& rows) {
+        AppendEpisode(rows, &dataset);
+        return absl::OkStatus();
+      }));
+  return Validated(source, std::move(dataset), ValidateContinuousDataset);
 }
 
 absl::StatusOr<ContinuousDataset> ReadContinuousTrajectories(const std::string& path,

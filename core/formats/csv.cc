@@ -110,14 +110,11 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
   std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
-    SplitFieldsInto(reader.text(), &fields);
-    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header));
+    EpisodeKey key;
+    CRIRL_RETURN_IF_ERROR(grouper.SplitRow(reader, &fields, &key));
     auto error_at = [&](int col, std::string_view what) {
       return grouper.ErrorAt(line, col, what);
     };
-
-    EpisodeKey key;
-    CRIRL_RETURN_IF_ERROR(grouper.ParseIdAndT(line, fields, &key));
     Step step;
     if (auto error = ParseInt32(fields[state_col], &step.state)) {
       return error_at(state_col, *error);
@@ -161,8 +158,8 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     close_episode();
     return absl::OkStatus();
   }));
-  CRIRL_RETURN_IF_ERROR(PrefixSource(source, ValidateDataset(dataset)));
-  return dataset;
+  return Validated(source, std::move(dataset),
+                   [](const FiniteDataset& d) { return ValidateDataset(d); });
 }
 
 absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(const std::string& path,

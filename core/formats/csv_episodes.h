@@ -35,6 +35,15 @@ class EpisodeGrouper {
       : source_(source), names_(names), episode_col_(episode_col), t_col_(t_col),
         done_col_(done_col) {}
 
+  // Splits the reader's current row into `fields`, checks that it has one
+  // field per header column, and parses its episode and t into `key`.
+  absl::Status SplitRow(const LineReader& reader, std::vector<std::string_view>* fields,
+                        EpisodeKey* key) const {
+    SplitFieldsInto(reader.text(), fields);
+    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source_, reader.line_number(), *fields, names_));
+    return ParseIdAndT(reader.line_number(), *fields, key);
+  }
+
   // Parses the row's episode and t fields into `key`.
   absl::Status ParseIdAndT(int64_t line, const std::vector<std::string_view>& fields,
                            EpisodeKey* key) const {

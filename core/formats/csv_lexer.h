@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 
@@ -318,6 +319,15 @@ auto ReadFile(const std::string& path, ReadFn read)
 inline absl::Status PrefixSource(std::string_view source, const absl::Status& status) {
   if (status.ok()) return status;
   return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
+}
+
+// `dataset` once validate(dataset) passes; otherwise its error with
+// "<source>: " before the message (PrefixSource).
+template <typename Dataset, typename Validate>
+absl::StatusOr<Dataset> Validated(std::string_view source, Dataset dataset,
+                                  const Validate& validate) {
+  if (absl::Status st = validate(dataset); !st.ok()) return PrefixSource(source, st);
+  return std::move(dataset);
 }
 
 // Opens `path` for writing (truncated, binary); NotFound with the OS's
