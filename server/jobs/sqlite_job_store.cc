@@ -204,10 +204,45 @@ absl::StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::
 }
 
 SqliteJobStore::~SqliteJobStore() {
+  if (checkpointer_.joinable()) {
+    {
+      absl::MutexLock lock(&checkpoint_mu_);
+      checkpoint_stop_ = true;
+    }
+    checkpoint_cv_.Signal();
+    checkpointer_.join();
+  }
+  // The last connection to close checkpoints what is left.
+  if (checkpoint_db_ != nullptr) sqlite3_close_v2(checkpoint_db_);
   absl::MutexLock lock(&mu_);
   stmts_.reset();  // finalize before closing
   if (db_ != nullptr) sqlite3_close_v2(db_);
   if (lock_fd_ >= 0) close(lock_fd_);  // releases the flock
+}
+
+int SqliteJobStore::OnWalCommit(void* store, sqlite3* /*db*/, const char* /*name*/, int frames) {
+  if (frames >= kCheckpointFrames) {
+    auto* self = static_cast<SqliteJobStore*>(store);
+    absl::MutexLock lock(&self->checkpoint_mu_);
+    self->checkpoint_wanted_ = true;
+    self->checkpoint_cv_.Signal();
+  }
+  return SQLITE_OK;
+}
+
+void SqliteJobStore::CheckpointLoop() {
+  while (true) {
+    {
+      absl::MutexLock lock(&checkpoint_mu_);
+      while (!checkpoint_wanted_ && !checkpoint_stop_) checkpoint_cv_.Wait(&checkpoint_mu_);
+      if (checkpoint_stop_) return;
+      checkpoint_wanted_ = false;
+    }
+    // PASSIVE copies what no reader still needs; what is left goes with a
+    // later commit's wake-up (or the close).
+    (void)sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr,
+                                    nullptr);
+  }
 }
 
 absl::Status SqliteJobStore::LockLocked(const std::string& path) {
@@ -294,6 +329,16 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
   // never block the writer, and a commit is one append + fsync).
   CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA journal_mode=WAL"));
   CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA synchronous=FULL"));
+  if (!in_memory &&
+      sqlite3_open_v2(path.c_str(), &checkpoint_db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX,
+                      nullptr) == SQLITE_OK) {
+    sqlite3_busy_timeout(checkpoint_db_, kBusyTimeoutMs);
+    sqlite3_wal_hook(db_, &SqliteJobStore::OnWalCommit, this);  // replaces the autocheckpoint
+    checkpointer_ = std::thread([this] { CheckpointLoop(); });
+  } else if (checkpoint_db_ != nullptr) {
+    sqlite3_close_v2(checkpoint_db_);  // keep SQLite's autocheckpoint
+    checkpoint_db_ = nullptr;
+  }
 
   int64_t version = 0;
   {

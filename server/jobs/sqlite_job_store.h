@@ -46,6 +46,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
@@ -108,6 +109,22 @@ class SqliteJobStore : public JobStore {
   // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error).
   template <typename Body>
   absl::Status TransactionLocked(Body body) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
+  // The WAL is copied into the database file off the commit path: a commit
+  // that leaves kCheckpointFrames or more frames in the WAL (SQLite's own
+  // autocheckpoint threshold) wakes checkpointer_, which checkpoints through
+  // its own connection (PASSIVE: it never blocks the writer), instead of
+  // the commit doing it before it returns (for a large upload, as long as
+  // the commit itself). Files only; ":memory:" has no WAL.
+  static constexpr int kCheckpointFrames = 1000;
+  static int OnWalCommit(void* store, sqlite3* db, const char* name, int frames);
+  void CheckpointLoop();
+  absl::Mutex checkpoint_mu_;
+  absl::CondVar checkpoint_cv_;
+  bool checkpoint_wanted_ ABSL_GUARDED_BY(checkpoint_mu_) = false;
+  bool checkpoint_stop_ ABSL_GUARDED_BY(checkpoint_mu_) = false;
+  sqlite3* checkpoint_db_ = nullptr;  // checkpointer_'s own connection
+  std::thread checkpointer_;
 
   absl::Mutex mu_;
   sqlite3* db_ ABSL_GUARDED_BY(mu_) = nullptr;
