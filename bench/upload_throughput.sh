@@ -51,6 +51,9 @@ ticks() { awk '{ print $14 + $15 }' "/proc/$1/stat"; }  # utime + stime
 run() {  # run VERSION CRIRL SERVER LABEL CSV
   local version=$1 crirl=$2 server=$3 label=$4 csv=$5
   rm -f "$work/bench.db"*
+  # The previous run's store is still being written back; without this its
+  # writeback lands in this run's commit (fdatasync), whichever version ran.
+  sync
   "$server" --listen 127.0.0.1:0 --store "$work/bench.db" --workers 1 \
     >"$work/server.out" 2>"$work/server.err" &
   pid=$!
