@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
@@ -379,6 +380,158 @@ absl::Status DatasetBuilder::Add(const v1::StepChunk& chunk) {
     hashed_ = 0;
   }
   return error_;
+}
+
+namespace {
+
+// A shortest-form varint at `*p` (< end) that is not 0; advances `*p`.
+bool ReadCanonicalVarint(const uint8_t** p, const uint8_t* end, uint64_t* value) {
+  // At most 9 bytes (values < 2^63, all that is accepted here), so no bit
+  // is lost to overflow.
+  uint64_t v = 0;
+  for (int shift = 0; shift <= 56 && *p < end; shift += 7) {
+    const uint8_t byte = *(*p)++;
+    v |= static_cast<uint64_t>(byte & 0x7f) << shift;
+    if ((byte & 0x80) == 0) {
+      // A zero last byte would be a longer form than needed (and 0 alone
+      // is the default, which protobuf leaves out).
+      if (byte == 0 || v == 0) return false;
+      *value = v;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool FiniteDoubles(const uint8_t* p, size_t count) {
+  for (size_t i = 0; i < count; ++i) {
+    double v;
+    std::memcpy(&v, p + 8 * i, 8);
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+// One continuous step in canonical form.
+struct RawStep {
+  int64_t episode = 0;
+  int32_t t = 0;
+  bool has_reward = false;
+  bool done = false;
+};
+
+// Parses the step payload [p, end) if it is exactly what
+// AppendContinuousStepField writes for some finite step of these dims.
+bool ParseCanonicalStep(const uint8_t* p, const uint8_t* end, int32_t state_dim,
+                        int32_t action_dim, RawStep* step) {
+  uint64_t v = 0;
+  if (p < end && *p == 0x08) {  // 1: episode
+    ++p;
+    if (!ReadCanonicalVarint(&p, end, &v) || v > static_cast<uint64_t>(INT64_MAX)) return false;
+    step->episode = static_cast<int64_t>(v);
+  }
+  if (p < end && *p == 0x10) {  // 2: t
+    ++p;
+    if (!ReadCanonicalVarint(&p, end, &v) || v > static_cast<uint64_t>(INT32_MAX)) return false;
+    step->t = static_cast<int32_t>(v);
+  }
+  for (const auto& [tag, dim] : {std::pair<uint8_t, int32_t>{0x1a, state_dim},  // 3: state
+                                 std::pair<uint8_t, int32_t>{0x22, action_dim}}) {  // 4: action
+    if (p >= end || *p != tag) return false;
+    ++p;
+    if (!ReadCanonicalVarint(&p, end, &v) || v != 8 * static_cast<uint64_t>(dim) ||
+        static_cast<uint64_t>(end - p) < v || !FiniteDoubles(p, static_cast<size_t>(dim))) {
+      return false;
+    }
+    p += v;
+  }
+  if (p < end && *p == 0x29) {  // 5: reward
+    if (end - p < 9 || !FiniteDoubles(p + 1, 1)) return false;
+    step->has_reward = true;
+    p += 9;
+  }
+  if (p < end && *p == 0x30) {  // 6: done
+    if (end - p < 2 || p[1] != 1) return false;
+    step->done = true;
+    p += 2;
+  }
+  return p == end;
+}
+
+}  // namespace
+
+bool DatasetBuilder::TryAddSerializedChunk(std::string_view chunk_bytes) {
+  if (!error_.ok() || finished_ || finite_) return false;
+  const int32_t state_dim = header_.continuous().state_dim();
+  const int32_t action_dim = header_.continuous().action_dim();
+  // Pass 1: parse and check every step against a copy of the order state;
+  // nothing of the builder changes unless all are accepted.
+  int64_t last_episode = last_episode_, episodes = episodes_;
+  int32_t expected_t = expected_t_;
+  bool last_done = last_done_;
+  int have_reward = have_reward_;
+  std::vector<int64_t> closed;  // episodes this chunk closes
+  std::vector<size_t> tags;     // offsets of the step tags in chunk_bytes
+  const auto* begin = reinterpret_cast<const uint8_t*>(chunk_bytes.data());
+  const uint8_t* p = begin;
+  const uint8_t* const end = begin + chunk_bytes.size();
+  while (p < end) {
+    if (*p != 0x12) return false;  // StepChunk.continuous_steps
+    tags.push_back(static_cast<size_t>(p - begin));
+    ++p;
+    uint64_t length = 0;
+    if (!ReadCanonicalVarint(&p, end, &length) || static_cast<uint64_t>(end - p) < length) {
+      return false;
+    }
+    RawStep step;
+    if (!ParseCanonicalStep(p, p + length, state_dim, action_dim, &step)) return false;
+    p += length;
+    // CheckOrder's rules, and the episode already renumbered.
+    const bool same = episodes > 0 && step.episode == last_episode;
+    if (same) {
+      if (last_done || step.episode != episodes - 1) return false;
+    } else {
+      if (step.episode != episodes) return false;
+      if (episodes > 0) closed.push_back(last_episode);
+      if (seen_episodes_.count(step.episode) > 0) return false;
+      for (int64_t id : closed) {
+        if (id == step.episode) return false;
+      }
+      expected_t = 0;
+    }
+    if (step.t != expected_t) return false;
+    const int reward_flag = step.has_reward ? 1 : 0;
+    if (have_reward >= 0 && reward_flag != have_reward) return false;
+    have_reward = reward_flag;
+    if (!same) {
+      last_episode = step.episode;
+      ++episodes;
+    }
+    ++expected_t;
+    last_done = step.done;
+  }
+  // Pass 2: the content's step fields are the chunk's with the field
+  // number of DatasetContent.continuous_steps in each tag.
+  const size_t before = bytes_.size();
+  char* out = bytes_.Extend(chunk_bytes.size());
+  std::memcpy(out, chunk_bytes.data(), chunk_bytes.size());
+  constexpr char kContentTag = (kContinuousStepsField << 3) | 2;
+  for (size_t offset : tags) out[offset] = kContentTag;
+  size_bytes_ += static_cast<int64_t>(bytes_.size() - before);
+  num_steps_ += static_cast<int64_t>(tags.size());
+  seen_episodes_.insert(closed.begin(), closed.end());
+  last_episode_ = last_episode;
+  episodes_ = episodes;
+  expected_t_ = expected_t;
+  last_done_ = last_done;
+  have_reward_ = have_reward;
+  hasher_.Update(bytes_.view().substr(hashed_));
+  hashed_ = bytes_.size();
+  if (keep_ == Keep::kIdOnly) {
+    bytes_.Clear();
+    hashed_ = 0;
+  }
+  return true;
 }
 
 absl::StatusOr<MappedBytes> DatasetBuilder::FinishBytes(v1::DatasetInfo* info) {

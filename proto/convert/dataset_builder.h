@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <unordered_set>
 
 #include "absl/status/status.h"
@@ -67,6 +68,14 @@ class DatasetBuilder {
                                                Keep keep = Keep::kContent);
   // Appends a chunk; the first error sticks (later calls return it again).
   absl::Status Add(const v1::StepChunk& chunk);
+  // Add of a serialised StepChunk without parsing it into messages, when
+  // the bytes are continuous steps exactly as protobuf serialises them
+  // (AppendContinuousStepField: fields in order, defaults left out, packed
+  // values, shortest varints, no unknown fields) with episodes already
+  // numbered 0, 1, ..., and every step is accepted: then the same content,
+  // counts and hash as Add, and true. Otherwise false with nothing changed:
+  // the caller parses the bytes and calls Add, which reports any error.
+  bool TryAddSerializedChunk(std::string_view chunk_bytes);
   int64_t num_steps() const { return num_steps_; }
   int64_t num_episodes() const { return episodes_; }
   // Serialized size so far (bytes).

@@ -12,8 +12,10 @@
 #include <vector>
 
 #include <google/protobuf/arena.h>
+#include <google/protobuf/io/coded_stream.h>
 #include <google/protobuf/util/time_util.h>
 #include <grpcpp/impl/codegen/proto_utils.h>
+#include <grpcpp/support/byte_buffer.h>
 #include <grpcpp/support/method_handler.h>
 #include <spdlog/spdlog.h>
 
@@ -262,14 +264,56 @@ grpc::Status CrIrlServiceImpl::UploadDatasetRaw(grpc::ServerContext* context,
   return log.Finish(status);
 }
 
+// UploadDatasetRequest{chunk = 2} whose framing is canonical (one tag, the
+// shortest length, nothing after), handed to the builder as bytes.
+static bool TryAddRawChunk(grpc::ByteBuffer& buffer, convert::DatasetBuilder* builder,
+                           std::string* flat) {
+  std::vector<grpc::Slice> slices;
+  if (!buffer.Dump(&slices).ok() || slices.empty()) return false;
+  std::string_view bytes;
+  if (slices.size() == 1) {
+    bytes = std::string_view(reinterpret_cast<const char*>(slices[0].begin()), slices[0].size());
+  } else {
+    flat->clear();
+    for (const grpc::Slice& s : slices) {
+      flat->append(reinterpret_cast<const char*>(s.begin()), s.size());
+    }
+    bytes = *flat;
+  }
+  if (bytes.size() < 2 || bytes[0] != static_cast<char>(
+                                          (v1::UploadDatasetRequest::kChunkFieldNumber << 3) | 2)) {
+    return false;
+  }
+  google::protobuf::io::CodedInputStream in(reinterpret_cast<const uint8_t*>(bytes.data()) + 1,
+                                            static_cast<int>(bytes.size() - 1));
+  uint32_t length = 0;
+  if (!in.ReadVarint32(&length)) return false;
+  const size_t prefix = 1 + static_cast<size_t>(in.CurrentPosition());
+  if (prefix != 1 + google::protobuf::io::CodedOutputStream::VarintSize32(length) ||
+      prefix + length != bytes.size()) {
+    return false;
+  }
+  return builder->TryAddSerializedChunk(bytes.substr(prefix));
+}
+
 // Reads the next message of the upload into a new message on `arena`
 // (`*message`). False at the end of the stream (or when the call ended); an
 // error for bytes that are not an UploadDatasetRequest.
+// With `builder` (after the header, before a trailer), a chunk message in
+// canonical form goes straight to builder->TryAddSerializedChunk, skipping
+// the parse into messages; *message is then null. `flat` holds the bytes of
+// a message that arrived in several slices.
 static absl::StatusOr<bool> ReadUploadMessage(grpc::ServerReader<grpc::ByteBuffer>* reader,
                                               int64_t index, google::protobuf::Arena* arena,
-                                              v1::UploadDatasetRequest** message) {
+                                              v1::UploadDatasetRequest** message,
+                                              convert::DatasetBuilder* builder = nullptr,
+                                              std::string* flat = nullptr) {
   grpc::ByteBuffer buffer;
   if (!reader->Read(&buffer)) return false;
+  if (builder != nullptr && TryAddRawChunk(buffer, builder, flat)) {
+    *message = nullptr;
+    return true;
+  }
   *message = google::protobuf::Arena::CreateMessage<v1::UploadDatasetRequest>(arena);
   const grpc::Status parsed =
       grpc::SerializationTraits<v1::UploadDatasetRequest>::Deserialize(&buffer, *message);
@@ -354,13 +398,27 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
                                            message->header().expected_num_steps()));
   CRIRL_ASSIGN_OR_RETURN(convert::DatasetBuilder builder,
                          convert::DatasetBuilder::Create(message->header()));
+  auto CheckDatasetSize = [&](const convert::DatasetBuilder& b) -> absl::Status {
+    if (b.size_bytes() <= options_.max_dataset_bytes) return absl::OkStatus();
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "dataset exceeds the server's limit of ", options_.max_dataset_bytes, " bytes (",
+        b.size_bytes(), " bytes after ", b.num_steps(),
+        " steps); upload less data or raise the server's --max-dataset-mb"));
+  };
+  std::string flat;  // a chunk that arrived in several slices
   int64_t index = 0;
   int64_t trailer_index = 0;  // the trailer's message index, 0 before it
   while (true) {
     arena.Reset();
-    CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &arena, &message));
+    CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &arena, &message,
+                                                   trailer_index > 0 ? nullptr : &builder,
+                                                   &flat));
     if (!more) break;
     ++index;
+    if (message == nullptr) {  // a chunk the builder took as bytes
+      CRIRL_RETURN_IF_ERROR(CheckDatasetSize(builder));
+      continue;
+    }
     if (trailer_index > 0) {
       return absl::InvalidArgumentError(absl::StrCat(
           "trailer: message ", index, " follows the trailer (message ", trailer_index,
@@ -379,12 +437,7 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
     }
     if (!message->has_chunk()) continue;  // an empty message adds nothing
     CRIRL_RETURN_IF_ERROR(builder.Add(message->chunk()));
-    if (builder.size_bytes() > options_.max_dataset_bytes) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "dataset exceeds the server's limit of ", options_.max_dataset_bytes,
-          " bytes (", builder.size_bytes(), " bytes after ", builder.num_steps(),
-          " steps); upload less data or raise the server's --max-dataset-mb"));
-    }
+    CRIRL_RETURN_IF_ERROR(CheckDatasetSize(builder));
   }
   arena.Reset();
   // Read() also ends when the client cancels or the deadline passes: an
