@@ -42,11 +42,19 @@ inline absl::string_view Av(std::string_view s) { return absl::string_view(s.dat
 
 constexpr std::string_view kWhitespace = " \t\r\v\f";
 
+inline bool IsWhitespace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+// s without the kWhitespace around it. (A loop rather than
+// find_first_not_of(kWhitespace), which calls memchr over the set for every
+// character: Trim runs on every field of every row.)
 inline std::string_view Trim(std::string_view s) {
-  const size_t begin = s.find_first_not_of(kWhitespace);
-  if (begin == std::string_view::npos) return {};
-  const size_t end = s.find_last_not_of(kWhitespace);
-  return s.substr(begin, end - begin + 1);
+  size_t begin = 0, end = s.size();
+  while (begin < end && IsWhitespace(s[begin])) ++begin;
+  if (begin == end) return {};
+  while (IsWhitespace(s[end - 1])) --end;
+  return s.substr(begin, end - begin);
 }
 
 // Yields the non-blank, non-comment lines of a stream, trimmed, with their
@@ -117,18 +125,17 @@ class LineReader {
 
 // Splits a line at ',' and trims every field, into `fields` (cleared
 // first; reusing one vector across lines allocates nothing per line).
+// (One pass over the bytes: fields are short, so a memchr per field costs
+// more than it saves.)
 inline void SplitFieldsInto(std::string_view line, std::vector<std::string_view>* fields) {
   fields->clear();
   size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    if (comma == std::string_view::npos) {
-      fields->push_back(Trim(line.substr(start)));
-      break;
-    }
-    fields->push_back(Trim(line.substr(start, comma - start)));
-    start = comma + 1;
+  for (size_t i = 0; i < line.size(); ++i) {
+    if (line[i] != ',') continue;
+    fields->push_back(Trim(line.substr(start, i - start)));
+    start = i + 1;
   }
+  fields->push_back(Trim(line.substr(start)));
 }
 
 inline std::vector<std::string_view> SplitFields(std::string_view line) {
