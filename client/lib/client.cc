@@ -380,6 +380,10 @@ absl::StatusOr<UploadResult> Client::UploadContinuousStream(const ContinuousStre
   if (shape.state_dim < 1 || shape.action_dim < 1) {
     return absl::InvalidArgumentError("state_dim, action_dim: both must be >= 1");
   }
+  if (options.horizon == 0 && stream.longest_episode < 1) {
+    return absl::InvalidArgumentError(
+        "longest_episode: needed (>= 1) for the header's horizon when options.horizon is 0");
+  }
   convert::ContentHasher hasher;
   hasher.Update(convert::ContentPrefix(header));
 
@@ -436,6 +440,9 @@ absl::StatusOr<UploadResult> Client::UploadContinuousStream(const ContinuousStre
   if (open) writer->WritesDone();
   const grpc::Status status = writer->Finish();
   if (!status.ok()) return FromGrpcStatus(status);
+  if (!produced.ok()) {  // a write failed, yet the server says OK
+    return absl::InternalError("upload: the stream broke before the last step was sent");
+  }
   v1::UploadDatasetResponse response;
   if (!grpc::SerializationTraits<v1::UploadDatasetResponse>::Deserialize(&response_bytes,
                                                                           &response)

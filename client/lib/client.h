@@ -81,8 +81,9 @@ struct ContinuousStream {
   double gamma = 0.99;
   // The length of the longest episode `produce` will give, known before the
   // first (e.g. from a scan of the file): the header's horizon when
-  // UploadOptions::horizon is 0. An upload whose episodes turn out otherwise
-  // is cancelled (Internal).
+  // UploadOptions::horizon is 0 (then required: InvalidArgument before
+  // anything is sent without it). An upload whose episodes turn out
+  // otherwise is cancelled (Internal).
   int64_t longest_episode = 0;
   // Calls on_episode for every episode in order and returns OK, or the
   // first error (its own or on_episode's).
