@@ -15,6 +15,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
 #include "core/formats/csv_lexer.h"
+#include "core/status_macros.h"
 
 namespace crirl::io::csv_internal {
 
@@ -33,6 +34,15 @@ class EpisodeGrouper {
                  int t_col, int done_col)
       : source_(source), names_(names), episode_col_(episode_col), t_col_(t_col),
         done_col_(done_col) {}
+
+  // Splits the reader's current row into `fields`, checks that it has one
+  // field per header column, and parses its episode and t into `key`.
+  absl::Status SplitRow(const LineReader& reader, std::vector<std::string_view>* fields,
+                        EpisodeKey* key) const {
+    SplitFieldsInto(reader.text(), fields);
+    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source_, reader.line_number(), *fields, names_));
+    return ParseIdAndT(reader.line_number(), *fields, key);
+  }
 
   // Parses the row's episode and t fields into `key`.
   absl::Status ParseIdAndT(int64_t line, const std::vector<std::string_view>& fields,
@@ -105,6 +115,16 @@ class EpisodeGrouper {
   bool previous_done_ = false;
   int32_t expected_t_ = 0;
 };
+
+// The end of a trajectory file's data rows: the read error, or "no data
+// rows (only a header)" when there were none; then close_last() (which
+// hands over the last episode and may fail).
+template <typename CloseLast>
+absl::Status FinishEpisodes(LineReader& reader, std::string_view source, bool any_rows,
+                            const CloseLast& close_last) {
+  CRIRL_RETURN_IF_ERROR(EndOfDataRows(reader, source, any_rows));
+  return close_last();
+}
 
 }  // namespace crirl::io::csv_internal
 

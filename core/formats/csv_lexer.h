@@ -6,6 +6,7 @@
 #ifndef CRIRL_CORE_FORMATS_CSV_LEXER_H_
 #define CRIRL_CORE_FORMATS_CSV_LEXER_H_
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <cerrno>
@@ -26,6 +27,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 
@@ -40,26 +42,39 @@ inline absl::string_view Av(std::string_view s) { return absl::string_view(s.dat
 
 constexpr std::string_view kWhitespace = " \t\r\v\f";
 
+inline bool IsWhitespace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+// s without the kWhitespace around it. (A loop rather than
+// find_first_not_of(kWhitespace), which calls memchr over the set for every
+// character: Trim runs on every field of every row.)
 inline std::string_view Trim(std::string_view s) {
-  const size_t begin = s.find_first_not_of(kWhitespace);
-  if (begin == std::string_view::npos) return {};
-  const size_t end = s.find_last_not_of(kWhitespace);
-  return s.substr(begin, end - begin + 1);
+  size_t begin = 0, end = s.size();
+  while (begin < end && IsWhitespace(s[begin])) ++begin;
+  if (begin == end) return {};
+  while (IsWhitespace(s[end - 1])) --end;
+  return s.substr(begin, end - begin);
 }
 
 // Yields the non-blank, non-comment lines of a stream, trimmed, with their
 // 1-based physical line numbers. One line buffer is reused, so reading
 // allocates nothing per line once it is as long as the longest line.
+// Over text in memory (the string_view constructor) the lines are views into
+// it: nothing is copied, and the lines are the same as std::getline would
+// give over that text.
 class LineReader {
  public:
-  explicit LineReader(std::istream& in) : in_(in) {}
+  explicit LineReader(std::istream& in) : in_(&in) {}
+  explicit LineReader(std::string_view text) : rest_(text) {}
 
   // Advances to the next content line; false at end of input (or on a read
   // error, which status() then reports).
   bool Next() {
-    while (std::getline(in_, buffer_)) {
+    std::string_view line;
+    while (NextPhysical(&line)) {
       ++line_number_;
-      std::string_view view = buffer_;
+      std::string_view view = line;
       if (line_number_ == 1 && view.substr(0, 3) == "\xEF\xBB\xBF") {
         view.remove_prefix(3);  // UTF-8 byte-order mark
       }
@@ -73,9 +88,11 @@ class LineReader {
 
   int64_t line_number() const { return line_number_; }
   std::string_view text() const { return text_; }
+  // Over text in memory: the bytes not read yet.
+  std::string_view rest() const { return rest_; }
 
   absl::Status status(std::string_view source) const {
-    if (in_.bad()) {
+    if (in_ != nullptr && in_->bad()) {
       return absl::DataLossError(
           absl::StrCat(Av(source), ":", line_number_ + 1, ": read error"));
     }
@@ -83,7 +100,24 @@ class LineReader {
   }
 
  private:
-  std::istream& in_;
+  bool NextPhysical(std::string_view* line) {
+    if (in_ != nullptr) {
+      if (!std::getline(*in_, buffer_)) return false;
+      *line = buffer_;
+      return true;
+    }
+    if (rest_.empty()) return false;
+    const void* newline = std::memchr(rest_.data(), '\n', rest_.size());
+    const size_t length = newline == nullptr
+                              ? rest_.size()
+                              : static_cast<size_t>(static_cast<const char*>(newline) - rest_.data());
+    *line = rest_.substr(0, length);
+    rest_.remove_prefix(std::min(rest_.size(), length + 1));
+    return true;
+  }
+
+  std::istream* in_ = nullptr;  // null: reading `rest_`
+  std::string_view rest_;
   std::string buffer_;
   std::string_view text_;
   int64_t line_number_ = 0;
@@ -91,18 +125,17 @@ class LineReader {
 
 // Splits a line at ',' and trims every field, into `fields` (cleared
 // first; reusing one vector across lines allocates nothing per line).
+// (One pass over the bytes: fields are short, so a memchr per field costs
+// more than it saves.)
 inline void SplitFieldsInto(std::string_view line, std::vector<std::string_view>* fields) {
   fields->clear();
   size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    if (comma == std::string_view::npos) {
-      fields->push_back(Trim(line.substr(start)));
-      break;
-    }
-    fields->push_back(Trim(line.substr(start, comma - start)));
-    start = comma + 1;
+  for (size_t i = 0; i < line.size(); ++i) {
+    if (line[i] != ',') continue;
+    fields->push_back(Trim(line.substr(start, i - start)));
+    start = i + 1;
   }
+  fields->push_back(Trim(line.substr(start)));
 }
 
 inline std::vector<std::string_view> SplitFields(std::string_view line) {
@@ -293,6 +326,15 @@ auto ReadFile(const std::string& path, ReadFn read)
 inline absl::Status PrefixSource(std::string_view source, const absl::Status& status) {
   if (status.ok()) return status;
   return absl::Status(status.code(), absl::StrCat(Av(source), ": ", status.message()));
+}
+
+// `dataset` once validate(dataset) passes; otherwise its error with
+// "<source>: " before the message (PrefixSource).
+template <typename Dataset, typename Validate>
+absl::StatusOr<Dataset> Validated(std::string_view source, Dataset dataset,
+                                  const Validate& validate) {
+  if (absl::Status st = validate(dataset); !st.ok()) return PrefixSource(source, st);
+  return std::move(dataset);
 }
 
 // Opens `path` for writing (truncated, binary); NotFound with the OS's

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <unordered_set>
 
 #include "absl/status/status.h"
@@ -24,6 +25,22 @@ namespace crirl::convert {
 // Checks a dataset header on its own (domain set, sizes > 0, feature rows
 // consistent, gamma in (0, 1], horizon >= 0, absorbing state in range).
 absl::Status ValidateHeader(const v1::DatasetHeader& header);
+
+// The bytes the canonical content's serialisation begins with: its header
+// field (the header without the integrity fields, serialised
+// deterministically). The content id is the sha-256 of these bytes followed
+// by every step field (AppendContinuousStepField with field number
+// v1::store::DatasetContent::kContinuousStepsFieldNumber).
+std::string ContentPrefix(const v1::DatasetHeader& header);
+
+// Appends a v1::ContinuousStep as the length-delimited field `field_number`
+// (1..15) of its parent to `out`: byte for byte what protobuf's
+// serialisation of the parent gives for that element (the message object is
+// never built). `reward` is null for a step without one; state and action
+// are `state_dim` / `action_dim` values (>= 1).
+void AppendContinuousStepField(int field_number, int64_t episode, int32_t t, const double* state,
+                               int32_t state_dim, const double* action, int32_t action_dim,
+                               const double* reward, bool done, std::string* out);
 
 // Incrementally builds the canonical DatasetContent of an upload: checks every
 // step against the header as it arrives (ids in range, dims, finite values,
@@ -51,6 +68,14 @@ class DatasetBuilder {
                                                Keep keep = Keep::kContent);
   // Appends a chunk; the first error sticks (later calls return it again).
   absl::Status Add(const v1::StepChunk& chunk);
+  // Add of a serialised StepChunk without parsing it into messages, when
+  // the bytes are continuous steps exactly as protobuf serialises them
+  // (AppendContinuousStepField: fields in order, defaults left out, packed
+  // values, shortest varints, no unknown fields) with episodes already
+  // numbered 0, 1, ..., and every step is accepted: then the same content,
+  // counts and hash as Add, and true. Otherwise false with nothing changed:
+  // the caller parses the bytes and calls Add, which reports any error.
+  bool TryAddSerializedChunk(std::string_view chunk_bytes);
   int64_t num_steps() const { return num_steps_; }
   int64_t num_episodes() const { return episodes_; }
   // Serialized size so far (bytes).

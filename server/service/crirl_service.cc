@@ -12,8 +12,10 @@
 #include <vector>
 
 #include <google/protobuf/arena.h>
+#include <google/protobuf/io/coded_stream.h>
 #include <google/protobuf/util/time_util.h>
 #include <grpcpp/impl/codegen/proto_utils.h>
+#include <grpcpp/support/byte_buffer.h>
 #include <grpcpp/support/method_handler.h>
 #include <spdlog/spdlog.h>
 
@@ -262,14 +264,56 @@ grpc::Status CrIrlServiceImpl::UploadDatasetRaw(grpc::ServerContext* context,
   return log.Finish(status);
 }
 
+// UploadDatasetRequest{chunk = 2} whose framing is canonical (one tag, the
+// shortest length, nothing after), handed to the builder as bytes.
+static bool TryAddRawChunk(grpc::ByteBuffer& buffer, convert::DatasetBuilder* builder,
+                           std::string* flat) {
+  std::vector<grpc::Slice> slices;
+  if (!buffer.Dump(&slices).ok() || slices.empty()) return false;
+  std::string_view bytes;
+  if (slices.size() == 1) {
+    bytes = std::string_view(reinterpret_cast<const char*>(slices[0].begin()), slices[0].size());
+  } else {
+    flat->clear();
+    for (const grpc::Slice& s : slices) {
+      flat->append(reinterpret_cast<const char*>(s.begin()), s.size());
+    }
+    bytes = *flat;
+  }
+  if (bytes.size() < 2 || bytes[0] != static_cast<char>(
+                                          (v1::UploadDatasetRequest::kChunkFieldNumber << 3) | 2)) {
+    return false;
+  }
+  google::protobuf::io::CodedInputStream in(reinterpret_cast<const uint8_t*>(bytes.data()) + 1,
+                                            static_cast<int>(bytes.size() - 1));
+  uint32_t length = 0;
+  if (!in.ReadVarint32(&length)) return false;
+  const size_t prefix = 1 + static_cast<size_t>(in.CurrentPosition());
+  if (prefix != 1 + google::protobuf::io::CodedOutputStream::VarintSize32(length) ||
+      prefix + length != bytes.size()) {
+    return false;
+  }
+  return builder->TryAddSerializedChunk(bytes.substr(prefix));
+}
+
 // Reads the next message of the upload into a new message on `arena`
 // (`*message`). False at the end of the stream (or when the call ended); an
 // error for bytes that are not an UploadDatasetRequest.
+// With `builder` (after the header, before a trailer), a chunk message in
+// canonical form goes straight to builder->TryAddSerializedChunk, skipping
+// the parse into messages; *message is then null. `flat` holds the bytes of
+// a message that arrived in several slices.
 static absl::StatusOr<bool> ReadUploadMessage(grpc::ServerReader<grpc::ByteBuffer>* reader,
                                               int64_t index, google::protobuf::Arena* arena,
-                                              v1::UploadDatasetRequest** message) {
+                                              v1::UploadDatasetRequest** message,
+                                              convert::DatasetBuilder* builder = nullptr,
+                                              std::string* flat = nullptr) {
   grpc::ByteBuffer buffer;
   if (!reader->Read(&buffer)) return false;
+  if (builder != nullptr && TryAddRawChunk(buffer, builder, flat)) {
+    *message = nullptr;
+    return true;
+  }
   *message = google::protobuf::Arena::CreateMessage<v1::UploadDatasetRequest>(arena);
   const grpc::Status parsed =
       grpc::SerializationTraits<v1::UploadDatasetRequest>::Deserialize(&buffer, *message);
@@ -280,6 +324,53 @@ static absl::StatusOr<bool> ReadUploadMessage(grpc::ServerReader<grpc::ByteBuffe
   }
   return true;
 }
+
+namespace {
+
+// What the client announced about its upload, in the header or the trailer
+// (each field in one of them).
+struct UploadIntegrity {
+  std::string sha256;  // normalised ("sha256:<hex>"); empty: not announced
+  const char* sha256_field = "header";
+  bool check_steps = false;
+  int64_t steps = 0;
+  const char* steps_field = "header";
+
+  // `where` is "header" or "trailer".
+  absl::Status Announce(const char* where, const std::string& expected_sha256, bool has_steps,
+                        int64_t expected_steps) {
+    if (!expected_sha256.empty()) {
+      if (!sha256.empty()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_sha256: already announced in the ", sha256_field));
+      }
+      const std::string normal = NormalizeSha256(expected_sha256);
+      if (normal.size() != 7 + 64 ||
+          normal.find_first_not_of("0123456789abcdef", 7) != std::string::npos) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_sha256: not 64 hex digits (optionally after \"sha256:\")"));
+      }
+      sha256 = normal;
+      sha256_field = where;
+    }
+    if (has_steps) {
+      if (check_steps) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_num_steps: already announced in the ", steps_field));
+      }
+      if (expected_steps < 1) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            where, ".expected_num_steps: ", expected_steps, " must be >= 1"));
+      }
+      check_steps = true;
+      steps = expected_steps;
+      steps_field = where;
+    }
+    return absl::OkStatus();
+  }
+};
+
+}  // namespace
 
 absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContext* context,
                                         grpc::ServerReader<grpc::ByteBuffer>* reader,
@@ -301,58 +392,69 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
   if (!message->has_header()) {
     return absl::InvalidArgumentError("header: the first message must carry the header");
   }
-  const std::string expected_sha256 = message->header().expected_sha256();
-  const bool check_steps = message->header().has_expected_num_steps();
-  const int64_t expected_steps = message->header().expected_num_steps();
-  if (!expected_sha256.empty()) {
-    const std::string normal = NormalizeSha256(expected_sha256);
-    if (normal.size() != 7 + 64 ||
-        normal.find_first_not_of("0123456789abcdef", 7) != std::string::npos) {
-      return absl::InvalidArgumentError(
-          "header.expected_sha256: not 64 hex digits (optionally after \"sha256:\")");
-    }
-  }
-  if (check_steps && expected_steps < 1) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "header.expected_num_steps: ", expected_steps, " must be >= 1"));
-  }
+  UploadIntegrity integrity;
+  CRIRL_RETURN_IF_ERROR(integrity.Announce("header", message->header().expected_sha256(),
+                                           message->header().has_expected_num_steps(),
+                                           message->header().expected_num_steps()));
   CRIRL_ASSIGN_OR_RETURN(convert::DatasetBuilder builder,
                          convert::DatasetBuilder::Create(message->header()));
+  auto CheckDatasetSize = [&](const convert::DatasetBuilder& b) -> absl::Status {
+    if (b.size_bytes() <= options_.max_dataset_bytes) return absl::OkStatus();
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "dataset exceeds the server's limit of ", options_.max_dataset_bytes, " bytes (",
+        b.size_bytes(), " bytes after ", b.num_steps(),
+        " steps); upload less data or raise the server's --max-dataset-mb"));
+  };
+  std::string flat;  // a chunk that arrived in several slices
   int64_t index = 0;
+  int64_t trailer_index = 0;  // the trailer's message index, 0 before it
   while (true) {
     arena.Reset();
-    CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &arena, &message));
+    CRIRL_ASSIGN_OR_RETURN(more, ReadUploadMessage(reader, index + 1, &arena, &message,
+                                                   trailer_index > 0 ? nullptr : &builder,
+                                                   &flat));
     if (!more) break;
     ++index;
+    if (message == nullptr) {  // a chunk the builder took as bytes
+      CRIRL_RETURN_IF_ERROR(CheckDatasetSize(builder));
+      continue;
+    }
+    if (trailer_index > 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "trailer: message ", index, " follows the trailer (message ", trailer_index,
+          "); the trailer must be the last message; nothing was stored"));
+    }
     if (message->has_header()) {
       return absl::InvalidArgumentError(absl::StrCat(
           "header: message ", index, " carries a header; only the first message may"));
     }
+    if (message->has_trailer()) {
+      trailer_index = index;
+      CRIRL_RETURN_IF_ERROR(integrity.Announce("trailer", message->trailer().expected_sha256(),
+                                               message->trailer().has_expected_num_steps(),
+                                               message->trailer().expected_num_steps()));
+      continue;
+    }
     if (!message->has_chunk()) continue;  // an empty message adds nothing
     CRIRL_RETURN_IF_ERROR(builder.Add(message->chunk()));
-    if (builder.size_bytes() > options_.max_dataset_bytes) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "dataset exceeds the server's limit of ", options_.max_dataset_bytes,
-          " bytes (", builder.size_bytes(), " bytes after ", builder.num_steps(),
-          " steps); upload less data or raise the server's --max-dataset-mb"));
-    }
+    CRIRL_RETURN_IF_ERROR(CheckDatasetSize(builder));
   }
   arena.Reset();
   // Read() also ends when the client cancels or the deadline passes: an
   // incomplete stream must not be stored as a (smaller) dataset.
   if (context->IsCancelled()) return InterruptedStatus(context, "during the upload");
-  if (check_steps && builder.num_steps() != expected_steps) {
+  if (integrity.check_steps && builder.num_steps() != integrity.steps) {
     return absl::DataLossError(absl::StrCat(
-        "header.expected_num_steps: the client announced ", expected_steps,
+        integrity.steps_field, ".expected_num_steps: the client announced ", integrity.steps,
         " steps but the server received ", builder.num_steps(), "; nothing was stored"));
   }
 
   v1::DatasetInfo info;
   CRIRL_ASSIGN_OR_RETURN(const convert::MappedBytes content, builder.FinishBytes(&info));
   *dataset_id = info.dataset_id();
-  if (!expected_sha256.empty() && NormalizeSha256(expected_sha256) != info.dataset_id()) {
+  if (!integrity.sha256.empty() && integrity.sha256 != info.dataset_id()) {
     return absl::DataLossError(absl::StrCat(
-        "header.expected_sha256: the client announced ", NormalizeSha256(expected_sha256),
+        integrity.sha256_field, ".expected_sha256: the client announced ", integrity.sha256,
         " but the received content hashes to ", info.dataset_id(), "; nothing was stored"));
   }
   info.set_tenant(who.tenant);
