@@ -580,11 +580,18 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   // The transient block's sparse LU cannot be interrupted and takes seconds
   // at 1e6 samples: with a callback it runs on its own thread while this one
   // polls (core/abandonable_call.h), and so do the solves with it.
-  const std::function<absl::Status()> poll_lu =
-      progress ? std::function<absl::Status()>([&progress] {
-        return ReportProgress(progress, {"eco_r", 0.4, "transient block LU"});
-      })
-               : std::function<absl::Status()>();
+  // The polls of the calls that run abandonable report where the phase is,
+  // so the fraction never goes back: 0.4 up to the transient block's LU,
+  // 0.45 from the intersection on.
+  auto make_poll = [&progress](double fraction, const char* what) {
+    return progress ? std::function<absl::Status()>([&progress, fraction, what] {
+      return ReportProgress(progress, {"eco_r", fraction, what});
+    })
+                    : std::function<absl::Status()>();
+  };
+  const std::function<absl::Status()> poll_lu = make_poll(0.4, "transient block LU");
+  const std::function<absl::Status()> poll_solves = make_poll(0.45, "transient block solves");
+  const std::function<absl::Status()> poll_classes = make_poll(0.45, "classes");
   std::shared_ptr<FactoredBlock<Lu>> transient;
   if (nt > 0) {
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "transient block LU"}));
@@ -652,7 +659,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
       Matrix ut(nt, r);
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) ut.row(tpos[i]) = score_range.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix z, BlockSolve(transient, std::move(ut), poll_lu));
+      CRIRL_ASSIGN_OR_RETURN(const Matrix z, BlockSolve(transient, std::move(ut), poll_solves));
       // A_Tc = -T_Tc: the transient rows' entries into closed classes.
       for (int32_t i = 0; i < n; ++i) {
         if (tpos[i] < 0) continue;
@@ -682,7 +689,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
       Matrix vt(nt, nv);
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) vt.row(tpos[i]) = v.row(i);
-      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, BlockSolve(transient, std::move(vt), poll_lu));
+      CRIRL_ASSIGN_OR_RETURN(const Matrix yt, BlockSolve(transient, std::move(vt), poll_solves));
       for (int32_t i = 0; i < n; ++i)
         if (tpos[i] >= 0) y.row(i) = yt.row(tpos[i]);
     }
@@ -696,12 +703,12 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   // class's LU is dropped once its solves are done: kept for all classes,
   // the dense ones alone held over 1 GiB at 1e7 samples.
   auto class_poll = [&](int32_t m) {
-    return m >= kThreadedClassSize ? poll_lu : std::function<absl::Status()>();
+    return m >= kThreadedClassSize ? poll_classes : std::function<absl::Status()>();
   };
   std::vector<Eigen::Triplet<double>> mu_trip;
   mu_trip.reserve(static_cast<size_t>(n - nt));
   for (int32_t c = 0; c < f; ++c) {
-    if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.4, "classes"}));
+    if (c % 256 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "classes"}));
     const int32_t m = static_cast<int32_t>(members[c].size());
     if (m == 1) {
       // A_cc = 0 and (consistency) the particular rhs is 0: y_c = 0.
