@@ -1,3 +1,8 @@
+// Just over 500 lines by choice: the continuous trajectory CSV in one place,
+// its header grammar (indexed state_i / action_i families), the row reader
+// both entry points share (the whole-file ReadContinuousTrajectories and the
+// episode-at-a-time ContinuousCsvEpisodes that `crirl upload` streams from),
+// so the two cannot drift apart in what they accept or how they word errors.
 #include "core/formats/continuous_csv.h"
 
 #include "core/formats/csv_episodes.h"

@@ -1,3 +1,9 @@
+// Over 500 lines by choice: the upload's one validating builder of the
+// canonical dataset content, with its two ways in (StepChunk messages, and
+// chunks already in canonical encoding taken as bytes by
+// TryAddSerializedChunk, which must accept exactly what the message path
+// accepts and fall back to it otherwise); keeping both next to the checks
+// they share is what keeps the stored bytes and content ids identical.
 #include "proto/convert/dataset_builder.h"
 
 #include <cmath>
