@@ -15,6 +15,8 @@
 //   fit the job's state, e.g. the result of an unfinished job
 //   (FailedPrecondition), 5 the server is unavailable or the deadline passed
 //   (remote: UNAVAILABLE, DEADLINE_EXCEEDED), 1 other (incl. a cancelled job).
+#include <malloc.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -197,6 +199,15 @@ int RunTaxiGenerate(const TaxiArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // crirl is a one-shot process: keep freed memory in its heap instead of
+  // handing it back to the kernel and faulting it in again. With glibc's
+  // defaults, page faults were about a fifth of a whole `crirl solve` (Taxi,
+  // 1.81e6 steps: 1.50 -> 1.25 s wall; 1D LQG, 1e6 samples: 4.6 -> 3.4 s,
+  // peak RSS 503 -> 575 MiB; docs/benchmarks.md). Results are unchanged. The
+  // server keeps the defaults, so its memory goes back after each job.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, 256 << 20);
 #ifndef CRIRL_VERSION
 #define CRIRL_VERSION "unknown"
 #endif
