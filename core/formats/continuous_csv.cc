@@ -165,10 +165,13 @@ absl::StatusOr<Header> ParseHeader(std::string_view source, int64_t line, std::s
 }
 
 // Row-major values -> rows x cols matrix.
+Matrix FromRowMajor(const double* values, Eigen::Index rows, Eigen::Index cols) {
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      values, rows, cols);
+}
 Matrix FromRowMajor(const std::vector<double>& values, Eigen::Index cols) {
   const Eigen::Index rows = cols > 0 ? static_cast<Eigen::Index>(values.size()) / cols : 0;
-  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      values.data(), rows, cols);
+  return FromRowMajor(values.data(), rows, cols);
 }
 
 void AppendVectorHeader(std::string* out, Eigen::Index state_dim, Eigen::Index action_dim) {
@@ -280,11 +283,10 @@ absl::Status ReadEpisodeRows(LineReader& reader, std::string_view source, const 
 
 // Rows -> the dataset's episode (column-major matrices).
 void AppendEpisode(const ContinuousEpisodeRows& rows, ContinuousDataset* dataset) {
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   ContinuousEpisode& episode = dataset->episodes.emplace_back();
   const Eigen::Index n = static_cast<Eigen::Index>(rows.num_steps);
-  episode.states = Eigen::Map<const RowMajor>(rows.states, n, dataset->state_dim);
-  episode.actions = Eigen::Map<const RowMajor>(rows.actions, n, dataset->action_dim);
+  episode.states = FromRowMajor(rows.states, n, dataset->state_dim);
+  episode.actions = FromRowMajor(rows.actions, n, dataset->action_dim);
   if (rows.rewards != nullptr) episode.rewards = Eigen::Map<const Vector>(rows.rewards, n);
   episode.terminated = rows.terminated;
 }
