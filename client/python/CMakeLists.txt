@@ -20,7 +20,8 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/proto/crirl/v1/crirl.proto
   DEPENDS ${PROJECT_SOURCE_DIR}/proto/crirl/v1/crirl.proto
   COMMENT "protoc (python) crirl/v1/crirl.proto")
-set(PY_SOURCES crirl/__init__.py crirl/client.py crirl/formats.py crirl/v1/__init__.py)
+set(PY_SOURCES crirl/__init__.py crirl/client.py crirl/errors.py crirl/formats.py
+               crirl/reward_model.py crirl/wrappers.py crirl/v1/__init__.py)
 set(PY_COPIES)
 foreach(f ${PY_SOURCES})
   add_custom_command(

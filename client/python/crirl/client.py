@@ -1,8 +1,13 @@
-"""A thin, numpy-friendly client of crirl_server (wire API crirl.v1,
-docs/api.md). Errors are grpc.RpcError with the server's code and message
-(INVALID_ARGUMENT names the field)."""
+"""A numpy-friendly client of crirl_server (wire API crirl.v1, docs/api.md).
+
+Calls return small dataclasses (Job, DatasetInfo, JobEvent, Result) with
+string states ("QUEUED", "RUNNING", "SUCCEEDED", "FAILED", "CANCELLED");
+failed calls raise the crirl.errors class of their gRPC code (NotFound is a
+LookupError, InvalidArgument a ValueError naming the field, ...)."""
 from __future__ import annotations
 
+import datetime
+import functools
 import json
 import os
 import uuid
@@ -12,28 +17,159 @@ from typing import Callable, Dict, Iterator, List, Optional, Sequence, Union
 import grpc
 import numpy as np
 
-from crirl import formats
+from crirl import errors, formats
+from crirl.reward_model import KnnRewardModel, RewardModel, TableRewardModel
 from crirl.v1 import crirl_pb2 as pb
 from crirl.v1 import crirl_pb2_grpc as pb_grpc
 
-_CRITERIA = {"tr-proj": pb.CRITERION_TR_PROJ, "tr-heu": pb.CRITERION_TR_HEU,
-             "tr-opt": pb.CRITERION_TR_OPT, "me-opt": pb.CRITERION_ME_OPT}
-_SOLVERS = {"auto": pb.SOLVER_PATH_AUTO, "reduced": pb.SOLVER_PATH_REDUCED, "dense": pb.SOLVER_PATH_DENSE}
-_ECO_R = {"model-free": pb.ECO_R_MODE_MODEL_FREE, "model-based": pb.ECO_R_MODE_MODEL_BASED}
-FINISHED = (pb.JOB_STATE_SUCCEEDED, pb.JOB_STATE_FAILED, pb.JOB_STATE_CANCELLED)
+CRITERIA = {"tr-proj": pb.CRITERION_TR_PROJ, "tr-heu": pb.CRITERION_TR_HEU,
+            "tr-opt": pb.CRITERION_TR_OPT, "me-opt": pb.CRITERION_ME_OPT}
+SOLVERS = {"auto": pb.SOLVER_PATH_AUTO, "reduced": pb.SOLVER_PATH_REDUCED, "dense": pb.SOLVER_PATH_DENSE}
+ECO_R_MODES = {"model-free": pb.ECO_R_MODE_MODEL_FREE, "model-based": pb.ECO_R_MODE_MODEL_BASED}
+JOB_STATES = ("QUEUED", "RUNNING", "SUCCEEDED", "FAILED", "CANCELLED")
+FINISHED = ("SUCCEEDED", "FAILED", "CANCELLED")
 
 
-def state_name(state: int) -> str:
-    """"SUCCEEDED" for pb.JOB_STATE_SUCCEEDED, etc."""
+def state_name(state: Union[int, str]) -> str:
+    """"SUCCEEDED" for pb.JOB_STATE_SUCCEEDED (or for "SUCCEEDED")."""
+    if isinstance(state, str):
+        return state
     return pb.JobState.Name(state).replace("JOB_STATE_", "")
+
+
+def _choice(field_name: str, value: str, table: Dict[str, int]) -> int:
+    """table[value], or ValueError naming the field and the valid values."""
+    if value not in table:
+        raise ValueError(f"{field_name}: {value!r} is not one of {', '.join(table)}")
+    return table[value]
+
+
+def _time(ts) -> Optional[datetime.datetime]:
+    if ts is None or (ts.seconds == 0 and ts.nanos == 0):
+        return None
+    return ts.ToDatetime().replace(tzinfo=datetime.timezone.utc)
+
+
+@dataclass
+class Job:
+    """A job as the server reports it. state is one of JOB_STATES; when
+    FAILED (or CANCELLED), error_code is the gRPC code name of the failure
+    and error_message the server's message. proto is the wire message."""
+
+    job_id: str
+    state: str
+    phase: str = ""
+    progress: float = 0.0
+    dataset_id: str = ""
+    error_code: str = ""
+    error_message: str = ""
+    labels: Dict[str, str] = field(default_factory=dict)
+    attempts: int = 0
+    cancel_requested: bool = False
+    tenant: str = ""
+    request_id: str = ""
+    create_time: Optional[datetime.datetime] = None
+    start_time: Optional[datetime.datetime] = None
+    end_time: Optional[datetime.datetime] = None
+    proto: Optional[pb.Job] = field(default=None, repr=False, compare=False)
+
+    @property
+    def finished(self) -> bool:
+        """True once SUCCEEDED, FAILED or CANCELLED."""
+        return self.state in FINISHED
+
+    @property
+    def succeeded(self) -> bool:
+        """True when SUCCEEDED."""
+        return self.state == "SUCCEEDED"
+
+    @classmethod
+    def from_proto(cls, j: pb.Job) -> "Job":
+        """The dataclass of a crirl.v1.Job message."""
+        code = ""
+        if j.error.code:
+            code = next((c.name for c in grpc.StatusCode if c.value[0] == j.error.code), str(j.error.code))
+        return cls(job_id=j.job_id, state=state_name(j.state), phase=j.phase, progress=j.progress,
+                   dataset_id=j.spec.dataset_id, error_code=code, error_message=j.error.message,
+                   labels=dict(j.spec.labels), attempts=j.attempts, cancel_requested=j.cancel_requested,
+                   tenant=j.tenant, request_id=j.request_id, create_time=_time(j.create_time),
+                   start_time=_time(j.start_time), end_time=_time(j.end_time), proto=j)
+
+
+@dataclass
+class JobEvent:
+    """One event of Client.watch: sequence 1, 2, ... per job; summary is
+    the phase's summary (the result summary's keys) when a phase finished."""
+
+    job_id: str
+    sequence: int
+    state: str
+    phase: str
+    progress: float
+    message: str = ""
+    summary: Dict = field(default_factory=dict)
+    time: Optional[datetime.datetime] = None
+
+    @classmethod
+    def from_proto(cls, e: pb.JobEvent) -> "JobEvent":
+        """The dataclass of a crirl.v1.JobEvent message."""
+        return cls(job_id=e.job_id, sequence=e.sequence, state=state_name(e.state), phase=e.phase,
+                   progress=e.progress, message=e.message,
+                   summary=json.loads(e.summary_json) if e.summary_json else {}, time=_time(e.time))
+
+
+@dataclass
+class DatasetInfo:
+    """A stored dataset. domain is "finite" (num_states, num_actions,
+    absorbing_state or None, num_features) or "continuous" (state_dim,
+    action_dim). created is True when this upload stored it, False when the
+    same content was already stored (uploads are content-addressed), None
+    outside an upload. proto is the wire message."""
+
+    dataset_id: str
+    domain: str
+    num_episodes: int
+    num_steps: int
+    size_bytes: int
+    gamma: float
+    horizon: int = 0
+    num_states: int = 0
+    num_actions: int = 0
+    absorbing_state: Optional[int] = None
+    num_features: int = 0
+    state_dim: int = 0
+    action_dim: int = 0
+    metadata: Dict[str, str] = field(default_factory=dict)
+    tenant: str = ""
+    created: Optional[bool] = None
+    create_time: Optional[datetime.datetime] = None
+    proto: Optional[pb.DatasetInfo] = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def from_proto(cls, d: pb.DatasetInfo, created: Optional[bool] = None) -> "DatasetInfo":
+        """The dataclass of a crirl.v1.DatasetInfo message."""
+        h = d.header
+        info = cls(dataset_id=d.dataset_id, domain=h.WhichOneof("domain") or "", num_episodes=d.num_episodes,
+                   num_steps=d.num_steps, size_bytes=d.size_bytes, gamma=h.gamma, horizon=h.horizon,
+                   metadata=dict(h.metadata), tenant=d.tenant, created=created,
+                   create_time=_time(d.create_time), proto=d)
+        if h.HasField("finite"):
+            f = h.finite
+            info.num_states, info.num_actions = f.num_states, f.num_actions
+            info.absorbing_state = f.absorbing_state if f.HasField("absorbing_state") else None
+            info.num_features = len(f.state_features[0].values) if f.state_features else 0
+        elif h.HasField("continuous"):
+            info.state_dim, info.action_dim = h.continuous.state_dim, h.continuous.action_dim
+        return info
 
 
 @dataclass
 class Result:
     """A finished job's result. Finite: reward_table (num_states x
     num_actions), visited (n x 3: state, action, reward). Continuous: the kNN
-    reward model's support_states (n x d), support_actions (n x m) and
-    values (n)."""
+    reward model's support_states (n x d), support_actions (n x m), values
+    (n) and knn (the KnnRewardSpec fields). reward_model() evaluates either
+    locally."""
 
     job_id: str
     theta: np.ndarray
@@ -46,6 +182,16 @@ class Result:
     support_actions: Optional[np.ndarray] = None
     values: Optional[np.ndarray] = None
     knn: Dict = field(default_factory=dict)
+
+    def reward_model(self) -> RewardModel:
+        """The reward as a local crirl.RewardModel: a TableRewardModel over
+        reward_table, or the KnnRewardModel of the continuous result (the
+        model EvaluateReward and `crirl reward eval` evaluate)."""
+        if self.support_states is not None:
+            return KnnRewardModel.from_spec(self.support_states, self.support_actions, self.values, self.knn)
+        if self.reward_table is None:
+            raise ValueError("reward_table: this finite result has no table")
+        return TableRewardModel(self.reward_table)
 
 
 class _BearerToken(grpc.UnaryUnaryClientInterceptor, grpc.UnaryStreamClientInterceptor,
@@ -92,15 +238,31 @@ def _read(path: Optional[str]) -> Optional[bytes]:
         return f.read()
 
 
+def _rpc(method):
+    """Decorator: a grpc.RpcError escaping `method` becomes its
+    crirl.errors class."""
+    @functools.wraps(method)
+    def wrapper(*args, **kwargs):
+        try:
+            return method(*args, **kwargs)
+        except errors.CrirlError:
+            raise
+        except grpc.RpcError as e:
+            raise errors.from_rpc_error(e) from None
+    return wrapper
+
+
 class Client:
     """client = Client("localhost:50051"); ds = client.upload(formats.read("d.h5"))
 
-    A server with --auth-tokens-file needs `token` (default: $CRIRL_TOKEN);
-    one with --tls-cert needs `tls=True` (system CAs) or `tls_ca` (a PEM
-    file), and for mutual TLS `tls_cert` / `tls_key`. Another tenant's ids
-    are NOT_FOUND."""
+    `timeout` is each unary call's deadline in seconds (None = none); the
+    streams of watch() have no deadline unless given one. A server with
+    --auth-tokens-file needs `token` (default: $CRIRL_TOKEN); one with
+    --tls-cert needs `tls=True` (system CAs) or `tls_ca` (a PEM file), and
+    for mutual TLS `tls_cert` / `tls_key`. Another tenant's ids are
+    NOT_FOUND (crirl.errors.NotFound, a LookupError)."""
 
-    def __init__(self, address: str = "localhost:50051", timeout: float = 60.0,
+    def __init__(self, address: str = "localhost:50051", timeout: Optional[float] = 60.0,
                  channel: Optional[grpc.Channel] = None, *, token: Optional[str] = None,
                  tls: bool = False, tls_ca: Optional[str] = None,
                  tls_cert: Optional[str] = None, tls_key: Optional[str] = None):
@@ -121,6 +283,7 @@ class Client:
         self.stub = pb_grpc.CrIrlStub(self.channel)
 
     def close(self):
+        """Closes the channel."""
         self._raw_channel.close()
 
     def __enter__(self):
@@ -130,38 +293,56 @@ class Client:
         self.close()
 
     def wait_ready(self, timeout: Optional[float] = None):
-        grpc.channel_ready_future(self._raw_channel).result(timeout=timeout or self.timeout)
+        """Blocks until the channel is connected; crirl.errors.Unavailable
+        after `timeout` seconds (default: the client's timeout)."""
+        try:
+            grpc.channel_ready_future(self._raw_channel).result(timeout=timeout or self.timeout)
+        except grpc.FutureTimeoutError:
+            raise errors.Unavailable(grpc.StatusCode.UNAVAILABLE,
+                                     "the server did not answer (is crirl_server running? TLS settings?)") from None
 
     # ------------------------------------------------------------ datasets
+    @_rpc
     def upload(self, data: Union[formats.Dataset, str], *, gamma: Optional[float] = None,
-               features: Optional[np.ndarray] = None, absorbing_state: Optional[int] = None,
+               features: Union[None, str, np.ndarray] = None, absorbing_state: Optional[int] = None,
                num_states: int = 0, num_actions: int = 0, horizon: int = 0,
                metadata: Optional[Dict[str, str]] = None, chunk_steps: int = 4096,
-               **read_options) -> pb.DatasetInfo:
+               **read_options) -> DatasetInfo:
         """Uploads a Dataset, or a file path read with formats.read
         (read_options: format=, columns=). Finite data need num_states /
-        num_actions (from the data, the file or the arguments)."""
+        num_actions (from the arguments, the file, or max id + 1, as the
+        CLI). features: the policy's state features, a (num_states x F)
+        array or a `state,f0,...` CSV path (formats.read_features; default
+        one-hot). horizon 0 = the longest episode, as `crirl upload`, so the
+        same data get the same dataset id from both clients."""
         if isinstance(data, str):
             data = formats.read(data, num_states=num_states, num_actions=num_actions, **read_options)
+        if horizon == 0:
+            horizon = max(len(a) for a in data.actions)
         header = pb.DatasetHeader(gamma=gamma or data.gamma, horizon=horizon, metadata=metadata or {})
         if data.finite:
             ns = num_states or data.num_states or int(max(s.max() for s in data.states)) + 1
             na = num_actions or data.num_actions or int(max(a.max() for a in data.actions)) + 1
             domain = pb.FiniteDomain(num_states=ns, num_actions=na)
             if features is not None:
+                if isinstance(features, (str, os.PathLike)):
+                    features = formats.read_features(os.fspath(features), ns)
                 domain.state_features.extend(pb.FeatureRow(values=row) for row in np.asarray(features, float))
-            if absorbing_state is not None:
+            if absorbing_state is not None and absorbing_state >= 0:
                 domain.absorbing_state = absorbing_state
             header.finite.CopyFrom(domain)
         else:
+            if features is not None or absorbing_state is not None:
+                raise ValueError("features, absorbing_state: finite data only; this dataset is continuous")
             header.continuous.CopyFrom(pb.ContinuousDomain(state_dim=data.states[0].shape[1],
                                                            action_dim=data.actions[0].shape[1]))
-        return self.stub.UploadDataset(self._upload_requests(header, data, chunk_steps),
-                                       timeout=self.timeout).dataset
+        r = self.stub.UploadDataset(self._upload_requests(header, data, chunk_steps), timeout=self.timeout)
+        return DatasetInfo.from_proto(r.dataset, created=r.created)
 
     def upload_arrays(self, states, actions, episode_lengths=None, episode_ids=None, rewards=None,
-                      terminated=None, **kwargs) -> pb.DatasetInfo:
-        """Uploads flat per-step arrays (see formats.Dataset.from_arrays)."""
+                      terminated=None, **kwargs) -> DatasetInfo:
+        """Uploads flat per-step arrays (see formats.Dataset.from_arrays);
+        kwargs are upload's."""
         data = formats.Dataset.from_arrays(states, actions, episode_lengths=episode_lengths,
                                            episode_ids=episode_ids, rewards=rewards, terminated=terminated)
         return self.upload(data, **kwargs)
@@ -193,38 +374,57 @@ class Client:
         if n:
             yield pb.UploadDatasetRequest(chunk=chunk)
 
-    def datasets(self) -> List[pb.DatasetInfo]:
+    @_rpc
+    def dataset(self, dataset_id: str) -> DatasetInfo:
+        """The stored dataset's description; NotFound if there is none."""
+        return DatasetInfo.from_proto(self.stub.GetDataset(pb.GetDatasetRequest(dataset_id=dataset_id),
+                                                           timeout=self.timeout))
+
+    @_rpc
+    def datasets(self) -> List[DatasetInfo]:
+        """Every stored dataset of the caller's tenant (all pages)."""
         out, token = [], ""
         while True:
             r = self.stub.ListDatasets(pb.ListDatasetsRequest(page_size=1000, page_token=token), timeout=self.timeout)
-            out.extend(r.datasets)
+            out.extend(DatasetInfo.from_proto(d) for d in r.datasets)
             token = r.next_page_token
             if not token:
                 return out
 
+    @_rpc
     def delete_dataset(self, dataset_id: str):
+        """Deletes a dataset; FailedPrecondition while queued or running
+        jobs use it."""
         self.stub.DeleteDataset(pb.DeleteDatasetRequest(dataset_id=dataset_id), timeout=self.timeout)
 
     # ------------------------------------------------------------ jobs
+    @_rpc
     def submit(self, dataset_id: str, *, eps: Optional[float] = None, sigma: Optional[Sequence[float]] = None,
                diagonal: bool = False, criterion: str = "tr-proj", solver: str = "auto",
                eco_r: str = "model-free", theta: Optional[Sequence[float]] = None, bc_l2: Optional[float] = None,
                eco_q_tolerance: float = 0.0, eco_r_tolerance: float = 0.0,
                definiteness_ratio: Optional[float] = None, penalty: Optional[float] = None,
                knn: Optional[Dict] = None, seed: int = 0, labels: Optional[Dict[str, str]] = None,
-               request_id: Optional[str] = None, rbf: Optional[Dict] = None) -> pb.Job:
-        """Queues a CR-IRL job: eps for a finite Boltzmann policy, sigma (one
-        per action component) for a continuous linear Gaussian one; rbf (keys
-        of GaussianRbfPolicySpec: centres_per_dim, width, sigma, bias) for the
-        continuous Gaussian RBF policy of thesis eq. (5.8); knn keys are those
-        of KnnRewardSpec (neighbors, state_bandwidth, penalize, alpha, ...)."""
-        spec = pb.JobSpec(dataset_id=dataset_id, criterion=_CRITERIA[criterion], solver=_SOLVERS[solver],
-                          eco_r_mode=_ECO_R[eco_r], eco_q_tolerance=eco_q_tolerance,
+               request_id: Optional[str] = None, rbf: Optional[Dict] = None,
+               sdp_epsilon: Optional[float] = None) -> Job:
+        """Queues a CR-IRL job and returns it (QUEUED). eps for a finite
+        Boltzmann policy, sigma (one per action component) for a continuous
+        linear Gaussian one; rbf (keys of GaussianRbfPolicySpec:
+        centres_per_dim, width, sigma, bias) for the continuous Gaussian RBF
+        policy of thesis eq. (5.8); knn keys are those of KnnRewardSpec
+        (neighbors, state_bandwidth, action_bandwidth, penalize, alpha,
+        penalty_neighbors, penalty_bandwidth). criterion: tr-proj | tr-heu |
+        tr-opt | me-opt; solver: auto | reduced | dense; eco_r: model-free |
+        model-based (ValueError listing them otherwise). The tolerances are
+        ECO-Q's and ECO-R's relative rank tolerances (0 = server default)."""
+        spec = pb.JobSpec(dataset_id=dataset_id, criterion=_choice("criterion", criterion, CRITERIA),
+                          solver=_choice("solver", solver, SOLVERS),
+                          eco_r_mode=_choice("eco_r", eco_r, ECO_R_MODES), eco_q_tolerance=eco_q_tolerance,
                           eco_r_tolerance=eco_r_tolerance, seed=seed, labels=labels or {})
         if rbf is not None:
             if sigma is not None or diagonal:
                 raise ValueError("rbf: give the RBF policy's sigma inside rbf; diagonal is linear-only")
-            spec.gaussian_rbf.CopyFrom(pb.GaussianRbfPolicySpec(**rbf))
+            spec.gaussian_rbf.CopyFrom(_message(pb.GaussianRbfPolicySpec, "rbf", rbf))
         elif sigma is not None:
             spec.gaussian_linear.CopyFrom(pb.GaussianLinearPolicySpec(sigma=list(sigma), diagonal=diagonal))
         else:
@@ -237,41 +437,85 @@ class Client:
             spec.definiteness_ratio = definiteness_ratio
         if penalty is not None:
             spec.unvisited_penalty = penalty
+        if sdp_epsilon is not None:
+            spec.sdp_epsilon = sdp_epsilon
         if knn:
-            spec.knn.CopyFrom(pb.KnnRewardSpec(**knn))
-        return self.stub.SubmitJob(pb.SubmitJobRequest(spec=spec, request_id=request_id or uuid.uuid4().hex),
-                                   timeout=self.timeout)
+            spec.knn.CopyFrom(_message(pb.KnnRewardSpec, "knn", knn))
+        return Job.from_proto(self.stub.SubmitJob(
+            pb.SubmitJobRequest(spec=spec, request_id=request_id or uuid.uuid4().hex), timeout=self.timeout))
 
-    def job(self, job_id: str) -> pb.Job:
-        return self.stub.GetJob(pb.GetJobRequest(job_id=job_id), timeout=self.timeout)
+    @_rpc
+    def job(self, job_id: str) -> Job:
+        """The job's current state; NotFound if there is none."""
+        return Job.from_proto(self.stub.GetJob(pb.GetJobRequest(job_id=job_id), timeout=self.timeout))
 
-    def jobs(self, state: int = pb.JOB_STATE_UNSPECIFIED, dataset_id: str = "") -> List[pb.Job]:
+    @_rpc
+    def jobs(self, state: Union[str, int, None] = None, dataset_id: str = "") -> List[Job]:
+        """Every job (all pages), or those in `state` (one of JOB_STATES)
+        and of `dataset_id`."""
+        if state is None or state == "":
+            wire_state = pb.JOB_STATE_UNSPECIFIED
+        elif isinstance(state, str):
+            wire_state = _choice("state", state, {s: pb.JobState.Value("JOB_STATE_" + s) for s in JOB_STATES})
+        else:
+            wire_state = state
         out, token = [], ""
         while True:
-            r = self.stub.ListJobs(pb.ListJobsRequest(page_size=1000, page_token=token, state=state,
+            r = self.stub.ListJobs(pb.ListJobsRequest(page_size=1000, page_token=token, state=wire_state,
                                                       dataset_id=dataset_id), timeout=self.timeout)
-            out.extend(r.jobs)
+            out.extend(Job.from_proto(j) for j in r.jobs)
             token = r.next_page_token
             if not token:
                 return out
 
-    def cancel(self, job_id: str) -> pb.Job:
-        return self.stub.CancelJob(pb.CancelJobRequest(job_id=job_id), timeout=self.timeout)
+    @_rpc
+    def cancel(self, job_id: str) -> Job:
+        """Asks a queued or running job to stop; returns the job."""
+        return Job.from_proto(self.stub.CancelJob(pb.CancelJobRequest(job_id=job_id), timeout=self.timeout))
 
+    @_rpc
     def delete_job(self, job_id: str):
+        """Deletes a finished job and its result."""
         self.stub.DeleteJob(pb.DeleteJobRequest(job_id=job_id), timeout=self.timeout)
 
-    def watch(self, job_id: str, callback: Optional[Callable[[pb.JobEvent], None]] = None,
-              timeout: Optional[float] = None) -> pb.Job:
-        """Streams the job's events to callback(event) until it finishes;
-        returns the final Job."""
-        for event in self.stub.WatchJob(pb.WatchJobRequest(job_id=job_id), timeout=timeout or self.timeout):
+    @_rpc
+    def watch(self, job_id: str, callback: Optional[Callable[[JobEvent], None]] = None,
+              timeout: Optional[float] = None, *, raise_on_failure: bool = False) -> Job:
+        """Streams the job's events to callback(event) until it finishes and
+        returns the final Job. No deadline unless `timeout` (seconds) is
+        given: a long job is watched to its end (DeadlineExceeded, a
+        TimeoutError, when the timeout passes; the job goes on). With
+        raise_on_failure, a FAILED or CANCELLED job raises
+        crirl.errors.JobFailed (its .job is the final Job)."""
+        for event in self.stub.WatchJob(pb.WatchJobRequest(job_id=job_id), timeout=timeout):
             if callback is not None:
-                callback(event)
-        return self.job(job_id)
+                callback(JobEvent.from_proto(event))
+        final = self.job(job_id)
+        if raise_on_failure and final.state in ("FAILED", "CANCELLED"):
+            raise errors.JobFailed(final)
+        return final
+
+    def run(self, data: Union[formats.Dataset, str], *, callback: Optional[Callable[[JobEvent], None]] = None,
+            gamma: Optional[float] = None, features: Union[None, str, np.ndarray] = None,
+            absorbing_state: Optional[int] = None, num_states: int = 0, num_actions: int = 0,
+            horizon: int = 0, metadata: Optional[Dict[str, str]] = None, read_options: Optional[Dict] = None,
+            **spec) -> Result:
+        """Upload, submit, watch and download in one call, like `crirl run`:
+        `data` and the upload keywords as upload(), `spec` the keywords of
+        submit() (eps=, sigma=, criterion=, knn=, ...). Returns the Result;
+        raises crirl.errors.JobFailed if the job fails."""
+        info = self.upload(data, gamma=gamma, features=features, absorbing_state=absorbing_state,
+                           num_states=num_states, num_actions=num_actions, horizon=horizon, metadata=metadata,
+                           **(read_options or {}))
+        job = self.submit(info.dataset_id, **spec)
+        self.watch(job.job_id, callback=callback, raise_on_failure=True)
+        return self.result(job.job_id)
 
     # ------------------------------------------------------------ results
+    @_rpc
     def result(self, job_id: str) -> Result:
+        """The succeeded job's result (FailedPrecondition before it
+        finishes). Finite results carry the full reward table."""
         header, rows = None, {}
         for chunk in self.stub.GetResult(pb.GetResultRequest(job_id=job_id), timeout=self.timeout):
             if chunk.HasField("header"):
@@ -294,9 +538,11 @@ class Client:
             res.visited = np.array([[v.state, v.action, v.reward] for v in header.visited_rewards])
         return res
 
+    @_rpc
     def evaluate(self, job_id: str, states, actions) -> np.ndarray:
-        """The job's reward at query points: integer arrays (finite) or
-        (n x d), (n x m) real arrays (continuous)."""
+        """The job's reward at query points, on the server: integer arrays
+        (finite) or (n x d), (n x m) real arrays (continuous). For many
+        queries, Result.reward_model() evaluates locally."""
         states, actions = np.asarray(states), np.asarray(actions)
         req = pb.EvaluateRewardRequest(job_id=job_id)
         if states.ndim == 1 and np.issubdtype(states.dtype, np.integer):
@@ -306,3 +552,12 @@ class Client:
             req.query_states.extend(np.asarray(states, float).reshape(len(states), -1).ravel().tolist())
             req.query_actions.extend(np.asarray(actions, float).reshape(len(actions), -1).ravel().tolist())
         return np.array(self.stub.EvaluateReward(req, timeout=self.timeout).rewards)
+
+
+def _message(cls, name: str, values: Dict):
+    """cls(**values), or ValueError naming the unknown keys and the valid ones."""
+    known = [f.name for f in cls.DESCRIPTOR.fields]
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        raise ValueError(f"{name}: unknown key(s) {', '.join(unknown)}; valid: {', '.join(known)}")
+    return cls(**values)
