@@ -39,6 +39,7 @@ BUILD_PACKAGES=(
   postgresql-15 postgresql-client-15
   libhdf5-dev libzip-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-h5py python3-setuptools python3-pip
+  python3-scipy python3-pytest
   curl openssl
 )
 

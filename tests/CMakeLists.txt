@@ -90,6 +90,20 @@ crirl_add_script_test(server_flags TIMEOUT 60 ARGS $<TARGET_FILE:crirl_server> $
 if(TARGET crirl_python)
   crirl_add_script_test(python_package TIMEOUT 300
     ARGS ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl_server>)
+  # The package's pytest suite (tests/python): RewardModel against `crirl reward
+  # eval`, the readers against the C++ readers on one table of bad files, the
+  # client, wrappers, quickstart and README snippet on a real server. Debian's
+  # interpreter: python3-pytest and python3-scipy are Debian packages.
+  find_program(CRIRL_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT CRIRL_DEBIAN_PYTHON3)
+    find_program(CRIRL_DEBIAN_PYTHON3 python3)
+  endif()
+  add_test(NAME python.pytest
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/client/python
+            CRIRL_BIN=$<TARGET_FILE:crirl> CRIRL_SERVER=$<TARGET_FILE:crirl_server>
+            CRIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+            ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.pytest PROPERTIES LABELS "integration;python" TIMEOUT 900)
 endif()
 # Continuous data through upload/run/submit/result --model/reward eval --job; store management.
 crirl_add_script_test(continuous_remote_cli TIMEOUT 300

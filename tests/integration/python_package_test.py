@@ -53,8 +53,8 @@ def main():
     final = client.watch(job.job_id, callback=events.append)
     check("watch-callback", len(events) > 0 and [e.sequence for e in events] == list(range(1, len(events) + 1)),
           str([e.sequence for e in events]))
-    check("job-succeeded", final.state == pb.JOB_STATE_SUCCEEDED and crirl.state_name(final.state) == "SUCCEEDED",
-          f"{crirl.state_name(final.state)} {final.error.message}")
+    check("job-succeeded", final.state == "SUCCEEDED" and crirl.state_name(pb.JOB_STATE_SUCCEEDED) == "SUCCEEDED",
+          f"{final.state} {final.error_message}")
     res = client.result(job.job_id)
     check("table-shape", res.reward_table is not None and res.reward_table.shape == (3, 2), str(res.reward_table))
     pairs_s = np.repeat(np.arange(3), 2)
@@ -97,12 +97,11 @@ def main():
             x = x + u
         lens.append(15)
     cinfo = client.upload_arrays(np.array(st), np.array(ac), episode_lengths=lens, rewards=np.array(rw), gamma=0.9)
-    check("upload-continuous", cinfo.header.HasField("continuous") and cinfo.num_steps == 150, str(cinfo.header))
+    check("upload-continuous", cinfo.domain == "continuous" and cinfo.num_steps == 150, str(cinfo))
     cjob = client.submit(cinfo.dataset_id, sigma=[0.1], knn={"neighbors": 1})
     cfinal = client.watch(cjob.job_id)
-    check("continuous-succeeded", cfinal.state == pb.JOB_STATE_SUCCEEDED,
-          f"{crirl.state_name(cfinal.state)} {cfinal.error.message}")
-    if cfinal.state == pb.JOB_STATE_SUCCEEDED:
+    check("continuous-succeeded", cfinal.state == "SUCCEEDED", f"{cfinal.state} {cfinal.error_message}")
+    if cfinal.succeeded:
         cres = client.result(cjob.job_id)
         check("model-arrays", cres.support_states.shape == (150, 1) and cres.values.shape == (150,),
               f"{None if cres.support_states is None else cres.support_states.shape}")
@@ -113,9 +112,8 @@ def main():
     rjob = client.submit(cinfo.dataset_id, rbf={"centres_per_dim": 4, "sigma": 0.1, "bias": True},
                          knn={"neighbors": 1}, bc_l2=1e-6)
     rfinal = client.watch(rjob.job_id)
-    check("rbf-succeeded", rfinal.state == pb.JOB_STATE_SUCCEEDED,
-          f"{crirl.state_name(rfinal.state)} {rfinal.error.message}")
-    if rfinal.state == pb.JOB_STATE_SUCCEEDED:
+    check("rbf-succeeded", rfinal.state == "SUCCEEDED", f"{rfinal.state} {rfinal.error_message}")
+    if rfinal.succeeded:
         rres = client.result(rjob.job_id)
         check("rbf-theta", rres.theta.shape == (5,), str(rres.theta))
 

@@ -134,7 +134,12 @@ class JobFailed(RuntimeError):
     is "job J FAILED: message"."""
 
     def __init__(self, job):
-        super().__init__(f"job {job.job_id} {job.state}: {job.error_message or '(no message)'}")
+        message = f"job {job.job_id} {job.state}: {job.error_message or '(no message)'}"
+        if "ECO-R space is empty" in job.error_message:
+            # The server's hint names its option fields; these are the client's.
+            message += ("; from Python: upload(..., features=...) (e.g. the features.csv of `crirl taxi "
+                        "generate`), or submit(..., eco_r='model-based') or a larger eco_q_tolerance")
+        super().__init__(message)
         self.job = job
 
 

@@ -285,3 +285,139 @@ def _read_jsonl(path, fmt, columns):
     return _arrays_to_dataset(path, obs, acts, rews, [e.get("terminated", False) for e in episodes],
                               int(header.get("num_states", 0)), int(header.get("num_actions", 0)),
                               gamma=float(header.get("gamma", 0.99)))
+
+
+# ---------------------------------------------------------------------------
+# The CSV lexer of core/formats/csv_lexer.h: lines trimmed, blank and '#'
+# lines skipped, a UTF-8 BOM dropped, fields split at ',' and trimmed, and
+# messages "<source>:<line>:<column> (<name>): <what>".
+
+def _csv_lines(path: str):
+    """(line number, trimmed text) of the content lines of a CSV file."""
+    with open(path, "rb") as f:
+        raw = f.read()
+    text = raw.decode("utf-8", errors="replace")
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    for number, line in enumerate(text.split("\n"), 1):
+        line = line.strip(" \t\r\f\v")
+        if line and not line.startswith("#"):
+            yield number, line
+
+
+def _split(line: str) -> List[str]:
+    return [f.strip(" \t\r\f\v") for f in line.split(",")]
+
+
+def _quote(text: str) -> str:
+    shown = text[:40]
+    escaped = shown.encode("unicode_escape").decode("ascii").replace('"', '\\"')
+    return f'"{escaped}..."' if len(text) > 40 else f'"{escaped}"'
+
+
+def _field_error(source, line, column, name, what) -> FormatError:
+    """FieldError of csv_lexer.h; `column` is 0-based."""
+    if name:
+        return FormatError(f"{source}:{line}:{column + 1} ({name}): {what}")
+    return FormatError(f"{source}:{line}:{column + 1}: {what}")
+
+
+_INT_RE = None
+
+
+def _parse_int32(text: str) -> int:
+    """int, or ValueError(reason) as csv_lexer.h ParseInt32."""
+    import re
+    global _INT_RE
+    if _INT_RE is None:
+        _INT_RE = re.compile(r"[+-]?[0-9]+\Z")
+    digits = text[1:] if len(text) > 1 and text[0] == "+" and text[1] != "-" else text
+    if not _INT_RE.match(digits) or digits.startswith("+"):
+        raise ValueError(f"{_quote(text)} is not an integer")
+    v = int(digits)
+    if not -2**63 <= v < 2**63:
+        raise ValueError(f"{_quote(text)} is out of range for an integer")
+    if not -2**31 <= v < 2**31:
+        raise ValueError(f"{_quote(text)} is out of range for a 32-bit integer")
+    return v
+
+
+def _parse_finite(text: str) -> float:
+    """float, or ValueError(reason) as csv_lexer.h ParseFiniteDouble."""
+    import re
+    digits = text[1:] if len(text) > 1 and text[0] == "+" and text[1] != "-" else text
+    if not re.match(r"-?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?\Z", digits):
+        if re.match(r"-?(inf|infinity|nan)\Z", digits, re.IGNORECASE):
+            raise ValueError(f"{_quote(text)} is not a finite number")
+        raise ValueError(f"{_quote(text)} is not a number")
+    v = float(digits)
+    if not np.isfinite(v):
+        raise ValueError(f"{_quote(text)} is out of the range of a double")
+    return v
+
+
+def _looks_numeric(text: str) -> bool:
+    return bool(text) and (text[0].isdigit() or text[0] in "-+.")
+
+
+def read_features(path: str, num_states: int = 0) -> np.ndarray:
+    """The state features CSV (`state,f0,f1,...`, one row per state id
+    0..S-1 in any order; docs/file-formats.md) as an S x F float64 array.
+    S is num_states when > 0, else max id + 1. FormatError with the C++
+    reader's message (core/formats/csv.h ReadStateFeatures) otherwise."""
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"cannot open {path}: No such file or directory")
+    lines = _csv_lines(path)
+    first = next(lines, None)
+    if first is None:
+        raise FormatError(f"{path}: no data rows (the file is empty)")
+    header_line, header_text = first
+    header = _split(header_text)
+    if header[0] != "state":
+        raise _field_error(path, header_line, 0, header[0],
+                           f'the first column of the header must be "state", got {_quote(header[0])}'
+                           + (" (the first row must be the header)" if _looks_numeric(header[0]) else ""))
+    if len(header) < 2:
+        raise _field_error(path, header_line, 1, "", 'the header has no feature columns after "state"')
+    for i, name in enumerate(header[1:], 1):
+        if not name:
+            raise _field_error(path, header_line, i, "", "empty column name in the header")
+    rows: Dict[int, List[float]] = {}
+    line_of: Dict[int, int] = {}
+    for line, text in lines:
+        fields = _split(text)
+        if len(fields) < len(header):
+            raise _field_error(path, line, len(fields), header[len(fields)],
+                               f"missing field: the row has {len(fields)} fields but the header has {len(header)}")
+        if len(fields) > len(header):
+            raise _field_error(path, line, len(header), "",
+                               f"extra field: the row has {len(fields)} fields but the header has {len(header)}")
+        try:
+            s = _parse_int32(fields[0])
+        except ValueError as e:
+            raise _field_error(path, line, 0, "state", str(e)) from None
+        if s < 0:
+            raise _field_error(path, line, 0, "state", f"{s} is negative")
+        if num_states > 0 and s >= num_states:
+            raise _field_error(path, line, 0, "state",
+                               f"{s} is out of range [0, {num_states}) (num_states = {num_states})")
+        if s in line_of:
+            raise _field_error(path, line, 0, "state", f"duplicate state {s} (first on line {line_of[s]})")
+        values = []
+        for f in range(1, len(header)):
+            try:
+                values.append(_parse_finite(fields[f]))
+            except ValueError as e:
+                raise _field_error(path, line, f, header[f], str(e)) from None
+        rows[s], line_of[s] = values, line
+    if not rows:
+        raise FormatError(f"{path}: no data rows (only a header)")
+    n = num_states if num_states > 0 else max(rows) + 1
+    if len(rows) != n:
+        missing = next(i for i in range(n) if i not in rows)
+        why = f"num_states = {num_states}" if num_states > 0 else f"inferred from the largest state id, {max(rows)}"
+        raise FormatError(f"{path}: state {missing} has no row; every state 0..{n - 1} needs exactly one ({why})")
+    out = np.empty((n, len(header) - 1))
+    for s, values in rows.items():
+        out[s] = values
+    return out

@@ -1,0 +1,154 @@
+"""crirl.Client on a real crirl_server: exceptions by gRPC code family,
+dataclasses with string states, validated choices, watch() without a
+deadline, raise_on_failure, Client.run, Result.reward_model() against the
+server's EvaluateReward, and the same dataset id from `crirl upload` and
+from Python."""
+import numpy as np
+import pytest
+
+import crirl
+from crirl import errors, formats
+
+
+def test_not_found_is_a_lookup_error(client):
+    with pytest.raises(LookupError) as e:
+        client.job("job-does-not-exist")
+    assert isinstance(e.value, errors.NotFound) and isinstance(e.value, crirl.errors.CrirlError)
+    assert e.value.code().name == "NOT_FOUND" and "job-does-not-exist" in e.value.details()
+    with pytest.raises(errors.NotFound):
+        client.dataset("sha256:" + "0" * 64)
+
+
+def test_invalid_argument_is_a_value_error_naming_the_field(client):
+    with pytest.raises(ValueError) as e:
+        client.upload_arrays(np.array([0, 1, 2]), np.array([1, 1, 0]), num_states=3, num_actions=2, gamma=1.5)
+    assert isinstance(e.value, errors.InvalidArgument) and "gamma" in e.value.details()
+
+
+def test_error_classes_cover_the_code_families():
+    import grpc
+    table = {"INVALID_ARGUMENT": ValueError, "OUT_OF_RANGE": ValueError, "NOT_FOUND": LookupError,
+             "UNAUTHENTICATED": PermissionError, "PERMISSION_DENIED": PermissionError,
+             "UNAVAILABLE": ConnectionError, "DEADLINE_EXCEEDED": TimeoutError,
+             "UNIMPLEMENTED": NotImplementedError, "ALREADY_EXISTS": FileExistsError,
+             "FAILED_PRECONDITION": RuntimeError, "RESOURCE_EXHAUSTED": RuntimeError, "INTERNAL": RuntimeError}
+    for name, builtin in table.items():
+        cls = errors.error_class(getattr(grpc.StatusCode, name))
+        assert issubclass(cls, builtin) and issubclass(cls, grpc.RpcError), name
+
+
+def test_unreachable_server_is_a_connection_error():
+    c = crirl.Client("127.0.0.1:1", timeout=2)
+    with pytest.raises(ConnectionError):
+        c.datasets()
+    with pytest.raises(errors.Unavailable):
+        c.wait_ready(timeout=0.5)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"criterion": "tr_proj"}, "criterion: 'tr_proj' is not one of tr-proj, tr-heu, tr-opt, me-opt"),
+    ({"solver": "fast"}, "solver: 'fast' is not one of auto, reduced, dense"),
+    ({"eco_r": "mb"}, "eco_r: 'mb' is not one of model-free, model-based"),
+    ({"knn": {"k": 3}}, "knn: unknown key(s) k; valid: neighbors, state_bandwidth"),
+])
+def test_bad_choices_list_the_valid_values(client, kwargs, message):
+    with pytest.raises(ValueError) as e:
+        client.submit("sha256:" + "0" * 64, **kwargs)
+    assert message in str(e.value)
+
+
+def test_jobs_state_filter_is_validated(client):
+    with pytest.raises(ValueError, match="state: 'DONE' is not one of QUEUED, RUNNING, SUCCEEDED"):
+        client.jobs(state="DONE")
+
+
+def upload_taxi(client, taxi, features=True):
+    data = formats.read(str(taxi / "trajectories.csv"), num_states=501, num_actions=6)
+    return client.upload(data, features=str(taxi / "features.csv") if features else None,
+                         absorbing_state=500, gamma=0.99)
+
+
+def test_dataclasses_and_string_states(client, taxi):
+    info = upload_taxi(client, taxi)
+    assert isinstance(info, crirl.DatasetInfo) and info.domain == "finite"
+    assert (info.num_states, info.num_actions, info.absorbing_state, info.num_features) == (501, 6, 500, 40)
+    longest = max(len(a) for a in formats.read(str(taxi / "trajectories.csv")).actions)
+    assert info.num_episodes == 50 and info.horizon == longest and info.gamma == 0.99
+    again = upload_taxi(client, taxi)
+    assert again.dataset_id == info.dataset_id and again.created is False
+    assert client.dataset(info.dataset_id).num_steps == info.num_steps
+    job = client.submit(info.dataset_id, eps=0.1, labels={"who": "pytest"})
+    assert isinstance(job, crirl.Job) and job.state in ("QUEUED", "RUNNING", "SUCCEEDED")
+    assert job.dataset_id == info.dataset_id and job.labels == {"who": "pytest"}
+    events = []
+    final = client.watch(job.job_id, callback=events.append)
+    assert final.state == "SUCCEEDED" and final.succeeded and final.finished and final.progress == 1.0
+    assert [e.sequence for e in events] == list(range(1, len(events) + 1))
+    assert all(isinstance(e, crirl.JobEvent) and e.state in crirl.JOB_STATES for e in events)
+    assert events[-1].state == "SUCCEEDED"
+    assert job.job_id in {j.job_id for j in client.jobs(state="SUCCEEDED")}
+    assert final.create_time is not None and final.end_time >= final.create_time
+
+
+def test_failed_job_raises_when_asked_and_names_the_python_fix(client, taxi):
+    info = upload_taxi(client, taxi, features=False)  # one-hot features: the ECO-R space is empty
+    job = client.submit(info.dataset_id, eps=0.1)
+    final = client.watch(job.job_id)
+    assert final.state == "FAILED" and "ECO-R space is empty" in final.error_message
+    assert final.error_code == "FAILED_PRECONDITION"
+    with pytest.raises(crirl.JobFailed) as e:
+        client.watch(job.job_id, raise_on_failure=True)
+    assert e.value.job.state == "FAILED"
+    assert "upload(..., features=" in str(e.value) and "eco_q_tolerance" in str(e.value)
+
+
+def test_run_and_finite_reward_model_equal_the_server(client, taxi):
+    result = client.run(str(taxi / "trajectories.csv"), num_states=501, num_actions=6,
+                        features=str(taxi / "features.csv"), absorbing_state=500, eps=0.1)
+    model = result.reward_model()
+    assert isinstance(model, crirl.TableRewardModel) and model.table.shape == (501, 6)
+    s = np.repeat(np.arange(501), 6)
+    a = np.tile(np.arange(6), 501)
+    np.testing.assert_array_equal(model(s, a), client.evaluate(result.job_id, s, a))
+
+
+def test_continuous_reward_model_equals_evaluate_reward(client, lqg):
+    for knn in ({}, {"penalize": True, "neighbors": 3, "penalty_bandwidth": 0.7},
+                {"penalize": True, "state_bandwidth": 0.5, "action_bandwidth": 2.0, "alpha": 0.3}):
+        result = client.run(str(lqg / "trajectories.csv"), sigma=[1.0], knn=knn)
+        model = result.reward_model()
+        assert isinstance(model, crirl.KnnRewardModel)
+        rng = np.random.default_rng(5)
+        s = rng.uniform(-5, 5, (300, 1))
+        a = rng.uniform(-5, 5, (300, 1))
+        np.testing.assert_allclose(model(s, a), client.evaluate(result.job_id, s, a), rtol=1e-9, atol=0)
+
+
+def test_watch_has_no_deadline_by_default(server, client, lqg, tmp_path, cli):
+    # A dense-solver job on 2500 samples takes seconds; a client whose unary
+    # deadline is 0.5 s still watches it to the end.
+    cli("lqg", "generate", "--dim", 1, "--episodes", 25, "--out", tmp_path)
+    info = client.upload(str(tmp_path / "trajectories.csv"))
+    short = crirl.Client(server, timeout=0.5)
+    job = client.submit(info.dataset_id, sigma=[1.0], solver="dense")
+    with pytest.raises(TimeoutError):
+        short.watch(job.job_id, timeout=0.05)  # an explicit stream deadline still applies
+    final = short.watch(job.job_id)
+    assert final.state == "SUCCEEDED", final.error_message
+    took = (final.end_time - final.start_time).total_seconds()
+    assert took > 0.5, f"the job took {took} s: too short to show the stream outlives the 0.5 s deadline"
+    short.close()
+
+
+@pytest.mark.parametrize("name, extra", [
+    ("taxi", ["--num-states", 501, "--num-actions", 6, "--absorbing-state", 500]),
+    ("lqg", []),
+])
+def test_same_dataset_id_from_the_cli_and_python(client, server, cli, taxi, lqg, tmp_path, name, extra):
+    d = {"taxi": taxi, "lqg": lqg}[name]
+    h5 = tmp_path / "data.h5"
+    cli("convert", d / "trajectories.csv", h5, *extra[:4])
+    for path in (d / "trajectories.csv", h5):
+        out = cli("upload", "--server", server, "--quiet", "--trajectories", path, *extra).stdout.strip()
+        kwargs = {"num_states": 501, "num_actions": 6, "absorbing_state": 500} if name == "taxi" else {}
+        assert client.upload(str(path), **kwargs).dataset_id == out, path
