@@ -135,7 +135,8 @@ def test_throughput_of_a_1e4_point_1d_model():
     model = crirl.KnnRewardModel(s, a, -(s ** 2 + a ** 2).ravel())
     qi = rng.integers(0, 10000, 10 ** 6)
     qs, qa = s[qi] + 0.05 * rng.normal(size=(10 ** 6, 1)), a[qi] + 0.05 * rng.normal(size=(10 ** 6, 1))
-    t = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     r = model(qs, qa)
-    print(f"\n1e6 queries on a 1e4-point 1D model: {1e6 / (time.perf_counter() - t):.3g} queries/s")
+    print(f"\n1e6 queries on a 1e4-point 1D model: {1e6 / (time.process_time() - cpu):.3g} queries per CPU "
+          f"second, {1e6 / (time.perf_counter() - wall):.3g} per wall second")
     assert r.shape == (10 ** 6,) and np.all(np.isfinite(r))

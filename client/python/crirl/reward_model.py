@@ -434,9 +434,11 @@ class KnnRewardModel(RewardModel):
 
 
 def _tree(points):
-    """A cKDTree tuned for many small-k queries: sliding-midpoint splits
-    (balanced_tree=False) and leaves of 16 points query about 2x faster than
-    scipy's defaults on 1e4-point 2-D supports (measured, docs/benchmarks.md)."""
+    """A cKDTree for many small-k queries: sliding-midpoint splits
+    (balanced_tree=False) and 16-point leaves. On a 1e4-point 2-D support
+    (bench/python_reward_model_bench.py, docs/benchmarks.md) queries away
+    from the data run 2x faster than with scipy's defaults and queries near
+    it 15% slower."""
     from scipy.spatial import cKDTree  # python3-scipy
     return cKDTree(points, leafsize=16, balanced_tree=False, compact_nodes=False)
 
