@@ -47,10 +47,12 @@ class Dataset:
 
     @property
     def finite(self) -> bool:
+        """True for finite data (1-D integer state arrays)."""
         return np.asarray(self.states[0]).ndim == 1
 
     @property
     def num_steps(self) -> int:
+        """Steps over all episodes."""
         return int(sum(len(a) for a in self.actions))
 
     @classmethod
