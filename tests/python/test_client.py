@@ -100,6 +100,15 @@ def test_failed_job_raises_when_asked_and_names_the_python_fix(client, taxi):
         client.watch(job.job_id, raise_on_failure=True)
     assert e.value.job.state == "FAILED"
     assert "upload(..., features=" in str(e.value) and "eco_q_tolerance" in str(e.value)
+    assert "eco_q.relative_tolerance" in final.error_message  # the server's own words are kept on the Job
+    assert "eco_q.relative_tolerance" not in str(e.value)     # the exception names submit()'s keyword
+
+
+def test_tr_heu_failure_names_the_submit_keyword(client, taxi):
+    info = upload_taxi(client, taxi)
+    with pytest.raises(crirl.JobFailed) as e:
+        client.watch(client.submit(info.dataset_id, eps=0.1, criterion="tr-heu").job_id, raise_on_failure=True)
+    assert "raise definiteness_ratio" in str(e.value), str(e.value)
 
 
 def test_run_and_finite_reward_model_equal_the_server(client, taxi):

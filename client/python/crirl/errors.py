@@ -129,16 +129,44 @@ class Internal(CrirlError, RuntimeError):
     grpc_codes = (grpc.StatusCode.INTERNAL, grpc.StatusCode.UNKNOWN, grpc.StatusCode.DATA_LOSS)
 
 
+# The server's messages name its option paths; these are submit()'s keywords
+# (as the CLI's NameTheFlag names its flags). Only dotted paths, which no
+# prose word matches.
+SUBMIT_NAMES = {
+    "eco_q.relative_tolerance": "eco_q_tolerance",
+    "eco_r.relative_tolerance": "eco_r_tolerance",
+    "eco_r.mode": "eco_r",
+    "selection.definiteness_ratio": "definiteness_ratio",
+    "selection.criterion": "criterion",
+    "selection.sdp": "sdp_epsilon",
+    "rbf.centres_per_dim": "rbf['centres_per_dim']",
+    "rbf.width": "rbf['width']",
+    "penalty.alpha": "knn['alpha']",
+    "penalty.bandwidth": "knn['penalty_bandwidth']",
+    "penalty.num_neighbors": "knn['penalty_neighbors']",
+}
+
+
+def submit_names(message: str) -> str:
+    """`message` with the server's option paths replaced by the keywords of
+    Client.submit ("loosen eco_q.relative_tolerance" -> "loosen
+    eco_q_tolerance")."""
+    for path, name in SUBMIT_NAMES.items():
+        message = message.replace(path, name)
+    return message
+
+
 class JobFailed(RuntimeError):
-    """A job ended FAILED or CANCELLED. `job` is the final crirl.Job; str()
-    is "job J FAILED: message"."""
+    """A job ended FAILED or CANCELLED. `job` is the final crirl.Job (its
+    error_message is the server's); str() is "job J FAILED: message" with
+    the option paths the server names given as submit() keywords."""
 
     def __init__(self, job):
-        message = f"job {job.job_id} {job.state}: {job.error_message or '(no message)'}"
+        message = f"job {job.job_id} {job.state}: {submit_names(job.error_message) or '(no message)'}"
         if "ECO-R space is empty" in job.error_message:
             # The server's hint names its option fields; these are the client's.
             message += ("; from Python: upload(..., features=...) (e.g. the features.csv of `crirl taxi "
-                        "generate`), or submit(..., eco_r='model-based') or a larger eco_q_tolerance")
+                        "generate`), or submit(..., eco_r='model-based') or a larger submit(..., eco_q_tolerance=)")
         super().__init__(message)
         self.job = job
 
@@ -169,4 +197,4 @@ def from_rpc_error(error: grpc.RpcError) -> CrirlError:
 __all__ = ["AlreadyExists", "Cancelled", "CrirlError", "DeadlineExceeded", "FailedPrecondition",
            "Internal", "InvalidArgument", "JobFailed", "NotFound", "PermissionDenied",
            "ResourceExhausted", "Unauthenticated", "Unavailable", "Unimplemented", "error_class",
-           "from_rpc_error"]
+           "from_rpc_error", "submit_names"]
