@@ -78,3 +78,31 @@ def test_example_trains_towards_the_expert_gain_on_the_learned_reward(tmp_path, 
     assert error == pytest.approx(abs(k - k_star)) and error < 0.3, (k, k_star)
     # The learner saw only the learned reward, in [0, 1] per step with the penalty.
     assert all(0 <= learned <= 100 for learned, _ in history)
+
+
+def test_subclasses_gymnasium_wrapper_when_importable(tmp_path):
+    """gymnasium is not in Debian: a stand-in module with gymnasium's Wrapper
+    contract (__init__(env) keeps env) shows the class switches base."""
+    import subprocess
+    import sys
+    (tmp_path / "gymnasium").mkdir()
+    (tmp_path / "gymnasium" / "__init__.py").write_text(
+        "class Wrapper:\n"
+        "    def __init__(self, env):\n"
+        "        self.env = env\n"
+        "        self.wrapped_by_gymnasium = True\n")
+    code = (
+        "import gymnasium, numpy as np, crirl\n"
+        "from crirl.wrappers import RewardWrapper, HAVE_GYMNASIUM\n"
+        "class Env:\n"
+        "    def reset(self, seed=None, options=None): return 0, {}\n"
+        "    def step(self, a): return 1, -1.0, False, False, {}\n"
+        "w = RewardWrapper(Env(), crirl.TableRewardModel(np.array([[3.0, 4.0], [5.0, 6.0]])))\n"
+        "assert HAVE_GYMNASIUM and isinstance(w, gymnasium.Wrapper) and w.wrapped_by_gymnasium\n"
+        "w.reset()\n"
+        "print(w.step(1))\n")
+    env = dict(os.environ)
+    env["PYTHONPATH"] = f"{tmp_path}{os.pathsep}{env.get('PYTHONPATH', '')}"
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "(1, 4.0, False, False, {'true_reward': -1.0})"
