@@ -134,9 +134,9 @@ def test_continuous_reward_model_equals_evaluate_reward(client, lqg):
 
 
 def test_watch_has_no_deadline_by_default(server, client, lqg, tmp_path, cli):
-    # A dense-solver job on 2500 samples takes seconds; a client whose unary
+    # A dense-solver job on 1500 samples takes seconds (docs/algorithm.md: 6.5 s for 2000); a client whose unary
     # deadline is 0.5 s still watches it to the end.
-    cli("lqg", "generate", "--dim", 1, "--episodes", 25, "--out", tmp_path)
+    cli("lqg", "generate", "--dim", 1, "--episodes", 15, "--out", tmp_path)
     info = client.upload(str(tmp_path / "trajectories.csv"))
     short = crirl.Client(server, timeout=0.5)
     job = client.submit(info.dataset_id, sigma=[1.0], solver="dense")
