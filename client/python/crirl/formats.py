@@ -1,16 +1,17 @@
 """Demonstrations as numpy arrays, read from the formats crirl's CLI reads
 (docs/file-formats.md): crirl CSV / TSV (with column renames), Minari and
-D4RL HDF5 (h5py, optional), imitation's npz and JSONL. The layouts and rules
-are those of core/formats/*.h; the C++ readers are the reference and the
-tests compare the two.
+D4RL HDF5 (h5py, optional), imitation's npz and JSONL, plus the state
+features CSV. Each reader is a port of its C++ counterpart in core/formats
+(the reference): the same files are accepted and refused, with the same
+messages, raised as FormatError (a ValueError). tests/python/bad_files.py
+is one table of files that tests/python/test_formats.py reads both ways.
 """
 from __future__ import annotations
 
-import csv
 import json
 import os
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional
 
 import numpy as np
 
