@@ -944,12 +944,14 @@ class _Column:
         self.rows.append(row)
 
     def array(self) -> np.ndarray:
-        a = np.array(self.rows, dtype=np.int64 if self.integral else np.float64) if self.rows else np.zeros(0)
-        if self.integral and self.rows:
-            a = np.array(self.rows, dtype=np.float64)
-            if np.all(np.abs(a) < 2**62):
-                a = a.astype(np.int64)
-        return a[:, 0] if self.rank == 1 and self.rows else a
+        """The values (as doubles, like the C++ NumericArray), typed int64
+        when every value was a JSON integer; rank 1 for scalar steps."""
+        if not self.rows:
+            return np.zeros(0)
+        a = np.array(self.rows, dtype=np.float64)
+        if self.integral and np.all(np.abs(a) < 2.0**63):
+            a = a.astype(np.int64)  # (huge integers stay doubles: the id check reports them)
+        return a[:, 0] if self.rank == 1 else a
 
 
 def _reject_constant(name):
