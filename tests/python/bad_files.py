@@ -152,6 +152,33 @@ BAD = [
     ("npz-bad-split", "i.npz", npz(obs=np.arange(5), acts=np.zeros(3, np.int64), indices=np.array([7]),
                                    terminal=np.array([True, True])), [], {}),
     ("npz-not-zip", "i.npz", text("hello"), [], {}),
+    ("npz-real-obs-int-acts", "i.npz", npz(obs=np.array([0.5, 1.5, 2.5]), acts=np.array([1, 0]),
+                                           indices=np.zeros(0, np.int64), terminal=np.array([False])), [], {}),
+    ("npz-rews-rows", "i.npz", npz(obs=np.array([0, 1, 2]), acts=np.array([1, 0]), rews=np.zeros(3),
+                                   indices=np.zeros(0, np.int64), terminal=np.array([False])), [], {}),
+    ("npz-terminal-count", "i.npz", npz(obs=np.array([0, 1, 2]), acts=np.array([1, 0]),
+                                        indices=np.zeros(0, np.int64), terminal=np.array([False, True])), [], {}),
+    ("minari-rank3", "m.h5", minari(np.zeros((3, 2, 2)), np.zeros((2, 1))), [], {}),
+    ("minari-columns-differ", "m.h5", h5(lambda h: [h.create_dataset(f"episode_{i}/{k}", data=v) for i, cols in
+                                                    enumerate((1, 2)) for k, v in
+                                                    (("observations", np.zeros((3, cols))),
+                                                     ("actions", np.zeros((2, 1))))]), [], {}),
+    ("minari-bad-space-json", "m.h5", minari(np.array([0, 1]), np.array([1]), obs_space="{not json"), [], {}),
+    ("minari-discrete-without-n", "m.h5", minari(np.array([0, 1]), np.array([1]),
+                                                 obs_space='{"type": "Discrete"}'), [], {}),
+    ("minari-kind-finite-box", "m.h5", minari(np.array([[0.5], [1.5]]), np.array([[0.1]])), ["--kind", "finite"],
+     {"kind": "finite"}),
+    ("minari-empty-episode", "m.h5", minari(np.zeros(1, np.int64), np.zeros(0, np.int64)), [], {}),
+    ("jsonl-episode-shapes", "a.jsonl", text('{"states": [[0.5, 1], [1.5]], "actions": [[1.0], [0.0]]}\n'), [], {}),
+    ("jsonl-bad-flag", "a.jsonl", text('{"states": [0], "actions": [1], "terminated": 2}\n'), [], {}),
+    ("jsonl-only-header", "a.jsonl", text('{"format": "crirl.trajectories.v1", "gamma": 0.9}\n'), [], {}),
+    ("jsonl-reward-missing-later", "a.jsonl", text('{"episode": 0, "t": 0, "state": 1, "action": 1, "reward": 1}\n'
+                                                   '{"episode": 0, "t": 1, "state": 1, "action": 1}\n'), [], {}),
+    ("jsonl-episode-reappears", "a.jsonl", text('{"episode": 0, "t": 0, "state": 1, "action": 1}\n'
+                                                '{"episode": 1, "t": 0, "state": 1, "action": 1}\n'
+                                                '{"episode": 0, "t": 1, "state": 1, "action": 1}\n'), [], {}),
+    ("csv-bad-format-flag", "a.csv", text(HDR), ["--format", "parquet"], {"format": "parquet"}),
+    ("unknown-extension", "a.parquet", text(HDR), [], {}),
 ]
 
 GOOD = [
@@ -169,6 +196,16 @@ GOOD = [
                                     '{"episode": 4, "t": 1, "state": 2, "action": 0, "reward": 1, "done": 1}\n'
                                     '{"episode": 9, "t": 0, "state": 0, "action": 1, "reward": 2}\n'), [], {}),
     ("csv-pandas-index", "a.csv", text(",episode,t,state,action\n0,0,0,1,1\n1,0,1,2,0\n"), [], {}),
+    ("tsv", "a.tsv", text("episode\tt\tstate\taction\treward\n0\t0\t1\t1\t0.5\n0\t1\t2\t0\t1\n"), [], {}),
+    ("ccsv-kind-continuous-scalar", "a.csv", text("episode,t,state,action\n0,0,1,1\n0,1,2,0\n"),
+     ["--kind", "continuous"], {"kind": "continuous"}),
+    ("jsonl-continuous-episodes", "a.jsonl", text('{"states": [[0.5, 1], [1.5, 2]], "actions": [[1.0], [0.0]], '
+                                                  '"rewards": [1, 2.5], "terminated": true}\n'), [], {}),
+    ("d4rl-int-obs", "d.h5", d4rl(observations=np.array([[0], [1], [2]]), actions=np.array([1, 0, 1]),
+                                  terminals=np.array([False, False, True])), [], {}),
+    ("npz-continuous", "i.npz", npz(obs=np.array([[0.0], [1.0], [2.0], [5.0], [6.0]]),
+                                    acts=np.array([[0.5], [0.5], [1.0]]), indices=np.array([2]),
+                                    terminal=np.array([True, False]), rews=np.array([1.0, 2.0, 3.0])), [], {}),
     ("csv-gym-names", "a.csv", text("episode_id,step,observation,action,terminated,truncated\n0,0,1,1,0,0\n"
                                     "0,1,2,0,1,0\n"),
      ["--column", "episode=episode_id", "--column", "t=step", "--column", "state=observation",
