@@ -99,7 +99,7 @@ if(TARGET crirl_python)
     find_program(CRIRL_DEBIAN_PYTHON3 python3)
   endif()
   add_test(NAME python.pytest
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/client/python
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/client/python PYTHONDONTWRITEBYTECODE=1
             CRIRL_BIN=$<TARGET_FILE:crirl> CRIRL_SERVER=$<TARGET_FILE:crirl_server>
             CRIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}
             ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
