@@ -161,3 +161,18 @@ def test_same_dataset_id_from_the_cli_and_python(client, server, cli, taxi, lqg,
         out = cli("upload", "--server", server, "--quiet", "--trajectories", path, *extra).stdout.strip()
         kwargs = {"num_states": 501, "num_actions": 6, "absorbing_state": 500} if name == "taxi" else {}
         assert client.upload(str(path), **kwargs).dataset_id == out, path
+
+
+def test_server_model_saved_from_python_is_what_the_cli_evaluates(client, lqg, tmp_path, cli):
+    result = client.run(str(lqg / "trajectories.csv"), sigma=[1.0], knn={"penalize": True})
+    model = result.reward_model()
+    model.save(str(tmp_path / "m.json"))
+    rng = np.random.default_rng(9)
+    s, a = rng.uniform(-4, 4, (50, 1)), rng.uniform(-4, 4, (50, 1))
+    with open(tmp_path / "p.csv", "w") as f:
+        f.write("state_0,action_0\n" + "".join(f"{x!r},{y!r}\n" for x, y in zip(s[:, 0], a[:, 0])))
+    cli("reward", "eval", "--model", tmp_path / "m.json", "--points", tmp_path / "p.csv", "--out", tmp_path / "r.csv")
+    expected = np.loadtxt(tmp_path / "r.csv", delimiter=",", skiprows=1)[:, -1]
+    np.testing.assert_array_equal(crirl.RewardModel.load(str(tmp_path / "m.json"))(s, a), model(s, a))
+    np.testing.assert_allclose(model(s, a), expected, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(client.evaluate(result.job_id, s, a), expected, rtol=1e-9, atol=0)

@@ -388,6 +388,14 @@ class KnnRewardModel(RewardModel):
                 "penalty": {"enabled": o.penalize, "alpha": o.alpha, "bandwidth": o.penalty_bandwidth,
                             "num_neighbors": o.penalty_neighbors}}
 
+    def save(self, path: str):
+        """Writes the model as crirl.knn_reward_model.v1 JSON (shortest
+        round-trip numbers), the file `crirl reward eval --model`, `crirl
+        eval --model` and `crirl plot surface --model` read."""
+        with open(path, "w", encoding="utf-8") as f:
+            json.dump(self.to_json(), f, indent=2)
+            f.write("\n")
+
     def _query(self, x, dim, name) -> np.ndarray:
         x = np.asarray(x, dtype=np.float64)
         if x.ndim == 1:
