@@ -20,8 +20,14 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/proto/crirl/v1/crirl.proto
   DEPENDS ${PROJECT_SOURCE_DIR}/proto/crirl/v1/crirl.proto
   COMMENT "protoc (python) crirl/v1/crirl.proto")
-set(PY_SOURCES crirl/__init__.py crirl/client.py crirl/errors.py crirl/formats.py
-               crirl/reward_model.py crirl/wrappers.py crirl/v1/__init__.py)
+set(PY_SOURCES crirl/__init__.py crirl/client.py crirl/errors.py crirl/reward_model.py
+               crirl/wrappers.py crirl/v1/__init__.py
+               crirl/formats/__init__.py crirl/formats/csv_dataset.py crirl/formats/csv_lexer.py
+               crirl/formats/dataset.py crirl/formats/episode_arrays.py crirl/formats/features.py
+               crirl/formats/hdf5_dataset.py crirl/formats/jsonl_dataset.py crirl/formats/npz_dataset.py)
+# crirl.formats was one module before it became a package: a stale copy in an
+# existing build tree would sit next to the package directory.
+file(REMOVE ${PY_OUT}/crirl/formats.py)
 set(PY_COPIES)
 foreach(f ${PY_SOURCES})
   add_custom_command(

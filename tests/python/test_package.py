@@ -9,9 +9,16 @@ import crirl.reward_model
 import crirl.wrappers
 
 
+def modules():
+    import importlib
+    import pkgutil
+    names = ["crirl.client", "crirl.errors", "crirl.reward_model", "crirl.wrappers", "crirl.formats"]
+    names += [f"crirl.formats.{m.name}" for m in pkgutil.iter_modules(crirl.formats.__path__)]
+    return [importlib.import_module(n) for n in names]
+
+
 def public_members():
-    import crirl.client
-    for module in (crirl.client, crirl.errors, crirl.formats, crirl.reward_model, crirl.wrappers):
+    for module in modules():
         for name, obj in vars(module).items():
             if name.startswith("_") or getattr(obj, "__module__", None) != module.__name__:
                 continue
