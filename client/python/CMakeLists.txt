@@ -20,7 +20,7 @@ add_custom_command(
           ${PROJECT_SOURCE_DIR}/proto/crirl/v1/crirl.proto
   DEPENDS ${PROJECT_SOURCE_DIR}/proto/crirl/v1/crirl.proto
   COMMENT "protoc (python) crirl/v1/crirl.proto")
-set(PY_SOURCES crirl/__init__.py crirl/client.py crirl/errors.py crirl/reward_model.py
+set(PY_SOURCES crirl/__init__.py crirl/client.py crirl/errors.py crirl/messages.py crirl/reward_model.py
                crirl/wrappers.py crirl/v1/__init__.py
                crirl/formats/__init__.py crirl/formats/csv_dataset.py crirl/formats/csv_lexer.py
                crirl/formats/dataset.py crirl/formats/episode_arrays.py crirl/formats/features.py

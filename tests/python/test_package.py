@@ -12,7 +12,7 @@ import crirl.wrappers
 def modules():
     import importlib
     import pkgutil
-    names = ["crirl.client", "crirl.errors", "crirl.reward_model", "crirl.wrappers", "crirl.formats"]
+    names = ["crirl.client", "crirl.errors", "crirl.messages", "crirl.reward_model", "crirl.wrappers", "crirl.formats"]
     names += [f"crirl.formats.{m.name}" for m in pkgutil.iter_modules(crirl.formats.__path__)]
     return [importlib.import_module(n) for n in names]
 

@@ -13,8 +13,8 @@ InvalidArgument a ValueError, ...); crirl.wrappers puts a learned reward
 into a gymnasium-style environment.
 """
 from crirl import errors, formats
-from crirl.client import (FINISHED, JOB_STATES, Client, DatasetInfo, Job, JobEvent, Result,
-                          state_name)
+from crirl.client import Client
+from crirl.messages import FINISHED, JOB_STATES, DatasetInfo, Job, JobEvent, Result, state_name
 from crirl.errors import JobFailed
 from crirl.formats import Dataset, FormatError, read
 from crirl.reward_model import KnnOptions, KnnRewardModel, RewardModel, TableRewardModel
