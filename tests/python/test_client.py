@@ -176,3 +176,18 @@ def test_server_model_saved_from_python_is_what_the_cli_evaluates(client, lqg, t
     np.testing.assert_array_equal(crirl.RewardModel.load(str(tmp_path / "m.json"))(s, a), model(s, a))
     np.testing.assert_allclose(model(s, a), expected, rtol=1e-9, atol=0)
     np.testing.assert_allclose(client.evaluate(result.job_id, s, a), expected, rtol=1e-9, atol=0)
+
+
+@pytest.mark.xfail(strict=True, reason="crirl upload/run pass --gamma's default 0.99 to the reader, overriding an "
+                   "HDF5 file's @gamma that crirl convert and Python keep (client/cli/remote.cc UploadArgs; "
+                   "reported to the lead): remove this marker with that fix")
+def test_same_dataset_id_for_a_file_that_declares_gamma(client, server, cli, tmp_path):
+    import h5py
+    path = tmp_path / "g.h5"
+    with h5py.File(path, "w") as h:
+        h.attrs["gamma"] = 0.95
+        h["episode_0/observations"] = np.array([0, 1, 2])
+        h["episode_0/actions"] = np.array([1, 1])
+    info = client.upload(str(path))
+    assert info.gamma == 0.95
+    assert cli("upload", "--server", server, "--quiet", "--trajectories", path).stdout.strip() == info.dataset_id
