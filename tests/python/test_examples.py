@@ -18,7 +18,11 @@ def readme_snippet():
 
 
 def env():
+    """The environment with PYTHONPATH made absolute (the snippet runs in
+    another directory)."""
     e = dict(os.environ)
+    paths = [os.path.abspath(p) for p in e.get("PYTHONPATH", "").split(os.pathsep) if p]
+    e["PYTHONPATH"] = os.pathsep.join(paths)
     return e
 
 
