@@ -34,6 +34,8 @@ add_library(crirl_convert STATIC
   convert/dataset.cc
   convert/dataset_builder.cc
   convert/job_spec.cc
+  convert/job_state.cc
+  convert/string_map.cc
   convert/mapped_bytes.cc
   convert/stored_result.cc)
 target_include_directories(crirl_convert PUBLIC ${PROJECT_SOURCE_DIR})

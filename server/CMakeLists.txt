@@ -36,7 +36,7 @@ target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
 add_library(crirl_metrics STATIC metrics/prometheus_metrics.cc)
 target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
-  prometheus-cpp::core prometheus-cpp::pull)
+  prometheus-cpp::core civetweb::civetweb-cpp)
 
 add_executable(crirl_server main.cc)
 target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs crirl_metrics absl::flags

@@ -20,6 +20,7 @@
 #include "google/protobuf/wire_format_lite.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/field_error.h"
+#include "proto/convert/string_map.h"
 
 namespace crirl::convert {
 namespace {
@@ -178,6 +179,7 @@ absl::Status ValidateHeader(const v1::DatasetHeader& header) {
   if (!(header.gamma() > 0.0 && header.gamma() <= 1.0)) {
     return Invalid("header.gamma", absl::StrCat(header.gamma(), " is outside (0, 1]"));
   }
+  CRIRL_RETURN_IF_ERROR(ValidateStringMap(header.metadata(), "header.metadata"));
   if (header.horizon() < 0) {
     return Invalid("header.horizon", absl::StrCat(header.horizon(), " must be >= 0"));
   }

@@ -35,6 +35,8 @@
 #include "proto/convert/content_id.h"
 #include "proto/convert/dataset.h"
 #include "proto/convert/job_spec.h"
+#include "proto/convert/job_state.h"
+#include "proto/convert/string_map.h"
 #include "proto/convert/stored_result.h"
 #include "server/jobs/job_memory.h"
 #include "server/jobs/safe_log.h"
@@ -54,11 +56,6 @@ google::protobuf::Timestamp Now() {
   t.set_seconds(ns / 1000000000);
   t.set_nanos(static_cast<int32_t>(ns % 1000000000));
   return t;
-}
-
-bool IsFinished(v1::JobState state) {
-  return state == v1::JOB_STATE_SUCCEEDED || state == v1::JOB_STATE_FAILED ||
-         state == v1::JOB_STATE_CANCELLED;
 }
 
 // "job-" + 16 hex digits: 44 bits of Unix milliseconds, then 20 random bits,
@@ -140,6 +137,10 @@ absl::Status JobManagerOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(CheckAtLeast(max_queued_jobs, 1, "max_queued_jobs"));
   CRIRL_RETURN_IF_ERROR(CheckAtLeast(max_attempts, 1, "max_attempts"));
   CRIRL_RETURN_IF_ERROR(CheckPositive(max_job_memory_bytes, "max_job_memory_bytes"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(end_write_attempts, 1, "end_write_attempts"));
+  if (end_write_backoff <= absl::ZeroDuration()) {
+    return absl::InvalidArgumentError("end_write_backoff: must be > 0");
+  }
   if (progress_event_interval < absl::ZeroDuration()) {
     return absl::InvalidArgumentError("progress_event_interval: must be >= 0");
   }
@@ -201,6 +202,12 @@ class JobManager::Impl {
   void LeaseLoop();
   void WorkerLoop();
   void Run(const ClaimedJob& claimed);
+  // The fenced write of a job's end, retried end_write_attempts times with
+  // a doubling backoff while the store fails (not when the lease is lost or
+  // the job is gone); the last status.
+  absl::StatusOr<v1::Job> WriteEnd(const std::string& job_id, const JobUpdate& update);
+  void LogLeaseLost(const std::string& job_id, const std::string& state,
+                    const absl::Status& status);
 
   JobStore* const store_;
   const JobManagerOptions options_;
@@ -223,6 +230,9 @@ class JobManager::Impl {
   // not write any more (Shutdown stored the jobs back as QUEUED).
   bool abandoned_ ABSL_GUARDED_BY(mu_) = false;
   uint64_t event_version_ ABSL_GUARDED_BY(mu_) = 0;
+  // Since when ClaimJob fails (InfinitePast while it works), for the log.
+  absl::Time claim_failing_since_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
+  absl::Time next_claim_error_log_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
 
   absl::Mutex workers_mu_;  // serialises StartWorkers / Shutdown
   std::vector<std::thread> workers_ ABSL_GUARDED_BY(workers_mu_);
@@ -288,10 +298,22 @@ absl::Status JobManager::Impl::ExpireLeases() {
         }
         return true;
       };
+      std::string logged;
+      const Mutation mutate = std::move(update.mutate);
+      update.mutate = [&](v1::Job* j, std::string* message) {
+        const bool wrote = mutate(j, message);
+        if (wrote) logged = *message;
+        return wrote;
+      };
       const absl::StatusOr<v1::Job> job = Update(lease.job_id, std::move(update));
       if (job.ok()) {
         ++done;
         metrics_->LeaseExpired();
+        if (!logged.empty()) {
+          spdlog::warn("job={} tenant={} state={}: {}", lease.job_id, SafeForLog(job->tenant(), 64),
+                       convert::JobStateName(job->state()),
+                       SafeForLog(logged, 512));
+        }
       } else if (!absl::IsFailedPrecondition(job.status()) && !absl::IsNotFound(job.status())) {
         return job.status();  // another replica got there first otherwise
       }
@@ -425,9 +447,30 @@ void JobManager::Impl::WorkerLoop() {
     }
     absl::StatusOr<std::optional<ClaimedJob>> claimed =
         store_->ClaimJob(owner_, options_.lease_ttl, "started");
+    if (claimed.ok()) {
+      absl::MutexLock lock(&mu_);
+      if (claim_failing_since_ != absl::InfinitePast()) {
+        spdlog::info("claiming queued jobs works again");
+        claim_failing_since_ = absl::InfinitePast();
+      }
+    }
     if (!claimed.ok() || !claimed->has_value()) {
       // Nothing queued (or the store is unreachable): wait for a local
-      // submission or poll again.
+      // submission or poll again. A failing claim is logged when it starts
+      // failing and every minute while it goes on, not at every poll.
+      if (!claimed.ok()) {
+        const absl::Time now = absl::Now();
+        absl::MutexLock lock(&mu_);
+        if (claim_failing_since_ == absl::InfinitePast() || now >= next_claim_error_log_) {
+          spdlog::error("cannot claim a queued job: {} (failing since {}); queued jobs wait",
+                        SafeForLog(claimed.status().message(), 512),
+                        absl::FormatTime(claim_failing_since_ == absl::InfinitePast()
+                                             ? now
+                                             : claim_failing_since_));
+          if (claim_failing_since_ == absl::InfinitePast()) claim_failing_since_ = now;
+          next_claim_error_log_ = now + absl::Minutes(1);
+        }
+      }
       absl::MutexLock lock(&mu_);
       if (!stopping_) work_cv_.WaitWithTimeout(&mu_, options_.poll_interval);
       continue;
@@ -579,17 +622,21 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
         "succeeded");
     done.summary_json = summary;
     done.result = &*result;  // the result and SUCCEEDED commit together
-    outcome = Update(id, done).status();
+    outcome = WriteEnd(id, done).status();
     if (outcome.ok()) {
+      spdlog::info("job={} state=SUCCEEDED", id);
       metrics_->JobFinished(v1::JOB_STATE_SUCCEEDED);
       return;
     }
     if (absl::IsFailedPrecondition(outcome)) {
+      LogLeaseLost(id, "SUCCEEDED", outcome);
       metrics_->LeaseLost();
       return;
     }
-  } else if (!store_error.ok()) {
-    outcome = store_error;
+    // The result could not be stored: record that instead (a smaller write
+    // that a full disk may still take), else the job is re-queued below.
+    outcome = absl::Status(outcome.code(),
+                           absl::StrCat("the result could not be stored: ", outcome.message()));
   }
 
   Mutation mutate;
@@ -602,6 +649,31 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
       j->set_state(v1::JOB_STATE_CANCELLED);
       *j->mutable_end_time() = Now();
       SetError(j, absl::CancelledError(message));
+      return true;
+    };
+  } else if (!store_error.ok() && !result.ok()) {
+    // The store refused a progress write (a full disk, say): not the job's
+    // fault, so it runs again once the store takes writes, as a lost lease
+    // would (counted against max_attempts, so a store that never recovers
+    // does not loop).
+    message = absl::StrCat("re-queued: the store refused a write ", DuringPhase(phase), " (",
+                           store_error.message(), ")");
+    final_state = v1::JOB_STATE_QUEUED;
+    mutate = [&](v1::Job* j, std::string* m) {
+      if (j->attempts() >= options_.max_attempts) {
+        *m = absl::StrCat("the store refused a write ", DuringPhase(phase), " on attempt ",
+                          j->attempts(), " of ", options_.max_attempts, ": ",
+                          store_error.message());
+        message = *m;
+        j->set_state(v1::JOB_STATE_FAILED);
+        *j->mutable_end_time() = Now();
+        SetError(j, absl::Status(store_error.code(), *m));
+        return true;
+      }
+      j->set_state(v1::JOB_STATE_QUEUED);
+      j->set_phase("");
+      j->set_progress(0.0);
+      j->clear_start_time();
       return true;
     };
   } else if (absl::IsCancelled(outcome) && interrupted) {
@@ -620,20 +692,71 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
       return true;
     };
   }
-  // Failures are logged here once (the RPC that submitted the job is long
-  // gone); their text comes from the core, with ids of this server's making.
-  if (final_state == v1::JOB_STATE_FAILED) {
-    spdlog::warn("job={} tenant={} state=FAILED code={} {} error=\"{}\"", id,
-                 SafeForLog(job.tenant(), 64), absl::StatusCodeToString(outcome.code()),
-                 DuringPhase(phase), SafeForLog(message, 1024));
-  } else {
-    spdlog::info("job={} {}", id, SafeForLog(message, 1024));
+  // Logged once the store has the outcome, so the log says what the store
+  // holds (the RPC that submitted the job is long gone); texts come from the
+  // core, with ids of this server's making.
+  const absl::StatusOr<v1::Job> stored = WriteEnd(id, fenced(mutate, message));
+  const absl::Status written = stored.status();
+  if (stored.ok()) final_state = stored->state();
+  const std::string state_name = convert::JobStateName(final_state);
+  if (written.ok()) {
+    if (final_state == v1::JOB_STATE_FAILED) {
+      spdlog::warn("job={} tenant={} state=FAILED code={} {} error=\"{}\"", id,
+                   SafeForLog(job.tenant(), 64), absl::StatusCodeToString(outcome.code()),
+                   DuringPhase(phase), SafeForLog(message, 1024));
+    } else {
+      spdlog::info("job={} state={} {}", id, state_name, SafeForLog(message, 1024));
+    }
+    if (final_state != v1::JOB_STATE_QUEUED) metrics_->JobFinished(final_state);
+    return;
   }
-  // If even this write fails the job stays RUNNING in the store, its lease
-  // expires, and a replica (this one after a restart) re-queues it.
-  const absl::Status written = Update(id, fenced(mutate, message)).status();
-  if (written.ok() && final_state != v1::JOB_STATE_QUEUED) metrics_->JobFinished(final_state);
-  if (absl::IsFailedPrecondition(written)) metrics_->LeaseLost();
+  if (absl::IsFailedPrecondition(written)) {
+    LogLeaseLost(id, state_name, written);
+    metrics_->LeaseLost();
+    return;
+  }
+  // The store refused even this: the job stays RUNNING under a lease that
+  // nobody renews from now on, and the lease sweep re-queues it (fenced)
+  // once the store takes writes again.
+  spdlog::error(
+      "job={} tenant={} could not record state={} ({}): {}; it stays RUNNING in the store and "
+      "is re-queued when its lease expires and the store accepts writes",
+      id, SafeForLog(job.tenant(), 64), state_name, SafeForLog(message, 256),
+      SafeForLog(written.message(), 512));
+  metrics_->LeaseLost();
+}
+
+absl::StatusOr<v1::Job> JobManager::Impl::WriteEnd(const std::string& job_id,
+                                                   const JobUpdate& update) {
+  absl::Duration backoff = options_.end_write_backoff;
+  for (int32_t attempt = 1;; ++attempt) {
+    absl::StatusOr<v1::Job> job = Update(job_id, update);
+    const absl::Status st = job.status();
+    // FAILED_PRECONDITION: the lease is gone (another replica may own the
+    // job); NOT_FOUND: the job was deleted. Neither improves with time.
+    if (st.ok() || absl::IsFailedPrecondition(st) || absl::IsNotFound(st) ||
+        attempt >= options_.end_write_attempts) {
+      return job;
+    }
+    spdlog::warn("job={} storing its end failed (attempt {} of {}): {}; retrying in {}", job_id,
+                 attempt, options_.end_write_attempts, SafeForLog(st.message(), 512),
+                 absl::FormatDuration(backoff));
+    absl::MutexLock lock(&mu_);
+    // The lease thread keeps the lease alive meanwhile (the job is still in
+    // running_); a shutdown cuts the wait short.
+    if (abandoned_ || running_[job_id].lost) return st;
+    const absl::Time until = absl::Now() + backoff;
+    while (!stopping_ && absl::Now() < until) work_cv_.WaitWithDeadline(&mu_, until);
+    if (abandoned_ || running_[job_id].lost) return st;
+    backoff *= 2;
+  }
+}
+
+void JobManager::Impl::LogLeaseLost(const std::string& job_id, const std::string& state,
+                                    const absl::Status& status) {
+  spdlog::warn("job={} not recorded as {}: its lease was lost ({}); the replica holding the "
+               "job now decides its outcome",
+               job_id, state, SafeForLog(status.message(), 512));
 }
 
 // ------------------------------------------------------------ API
@@ -666,6 +789,7 @@ absl::StatusOr<v1::Job> JobManager::Submit(const Scope& scope, const v1::JobSpec
   if (spec.dataset_id().empty()) {
     return absl::InvalidArgumentError("spec.dataset_id: is required");
   }
+  CRIRL_RETURN_IF_ERROR(convert::ValidateStringMap(spec.labels(), "spec.labels"));
   absl::StatusOr<v1::DatasetInfo> info =
       impl_->store_->GetDatasetInfo(scope, spec.dataset_id());
   if (absl::IsNotFound(info.status())) {
@@ -733,7 +857,7 @@ absl::StatusOr<v1::Job> JobManager::Cancel(const Scope& scope, const std::string
   CRIRL_RETURN_IF_ERROR(GetScoped(impl_->store_, scope, job_id).status());
   JobUpdate update;
   update.mutate = [](v1::Job* j, std::string* message) {
-    if (IsFinished(j->state())) return false;
+    if (convert::IsFinished(j->state())) return false;
     if (j->state() == v1::JOB_STATE_RUNNING) {
       // Cooperative: the replica running it stops at the next progress
       // report (another replica learns of it at its next heartbeat).
@@ -754,13 +878,13 @@ absl::StatusOr<v1::Job> JobManager::Cancel(const Scope& scope, const std::string
   if (auto running = impl_->running_.find(job_id); running != impl_->running_.end()) {
     running->second.cancel = true;  // a job of this replica stops at once
   }
-  if (IsFinished(job.state())) impl_->planned_.erase(job_id);
+  if (convert::IsFinished(job.state())) impl_->planned_.erase(job_id);
   return job;
 }
 
 absl::Status JobManager::Delete(const Scope& scope, const std::string& job_id) {
   CRIRL_ASSIGN_OR_RETURN(const v1::Job job, GetScoped(impl_->store_, scope, job_id));
-  if (!IsFinished(job.state())) {
+  if (!convert::IsFinished(job.state())) {
     return absl::FailedPreconditionError(
         absl::StrCat("job '", job_id, "' is ",
                      job.state() == v1::JOB_STATE_QUEUED ? "queued" : "running",
@@ -794,7 +918,7 @@ absl::Status JobManager::Watch(const Scope& scope, const std::string& job_id,
       if (!on_event(event)) return absl::OkStatus();
       last = event.sequence();
     }
-    if (IsFinished(job.state())) return absl::OkStatus();
+    if (convert::IsFinished(job.state())) return absl::OkStatus();
     if (stopping) {
       return absl::UnavailableError(
           "the job manager is shutting down; the job resumes after the restart");

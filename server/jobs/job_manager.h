@@ -59,6 +59,13 @@ struct JobManagerOptions {
   int64_t max_job_memory_bytes = int64_t{4096} << 20;
   // Least time between two in-phase progress events of one job (>= 0).
   absl::Duration progress_event_interval = absl::Seconds(1);
+  // Storing a job's end (its result and SUCCEEDED, or FAILED / CANCELLED)
+  // is tried this many times (>= 1), waiting end_write_backoff (> 0), then
+  // twice as long each time, while the store fails (a full disk, a
+  // PostgreSQL restart). If every try fails the job stays RUNNING and the
+  // lease sweep re-queues it once the store takes writes again.
+  int32_t end_write_attempts = 5;
+  absl::Duration end_write_backoff = absl::Milliseconds(200);
   absl::Status Validate() const;
 };
 

@@ -124,11 +124,13 @@ class JobStore {
   // bytes: unscoped (the job runner reads it; handlers check the scope with
   // GetDatasetInfo first).
   virtual absl::StatusOr<v1::store::DatasetContent> GetDatasetContent(const std::string& id) = 0;
-  // Datasets ordered by id (then tenant), strictly after `after_id`
-  // ("" = from the start); limit <= 0 means no limit.
-  virtual absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const Scope& scope,
-                                                                     const std::string& after_id,
-                                                                     int32_t limit) = 0;
+  // Datasets ordered by (id, tenant), strictly after (after_id,
+  // after_tenant) ("", "" = from the start): a page that ends inside one id's
+  // copies (Scope::All(), several tenants) resumes at the next copy. limit
+  // <= 0 means no limit.
+  virtual absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(
+      const Scope& scope, const std::string& after_id, const std::string& after_tenant,
+      int32_t limit) = 0;
   // Deletes the scope's copies (Scope::All(): every tenant's). NotFound if
   // none; FAILED_PRECONDITION while a queued/running job in the scope uses it.
   virtual absl::Status DeleteDataset(const Scope& scope, const std::string& id) = 0;
@@ -211,8 +213,8 @@ class JobStore {
   absl::StatusOr<::crirl::v1::store::DatasetContent> GetDatasetContent(const std::string& id) \
       override;                                                                            \
   absl::StatusOr<std::vector<::crirl::v1::DatasetInfo>> ListDatasets(                      \
-      const ::crirl::jobs::Scope& scope, const std::string& after_id, int32_t limit)       \
-      override;                                                                            \
+      const ::crirl::jobs::Scope& scope, const std::string& after_id,                      \
+      const std::string& after_tenant, int32_t limit) override;                            \
   absl::Status DeleteDataset(const ::crirl::jobs::Scope& scope, const std::string& id)     \
       override;                                                                            \
   absl::Status PutJob(const ::crirl::v1::Job& job) override;                               \

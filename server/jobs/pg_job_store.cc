@@ -108,7 +108,7 @@ constexpr std::pair<const char*, const char*> kStatements[] = {
      "SELECT info, num_chunks, tenant FROM datasets WHERE id = $1 AND ($2 OR tenant = $3) "
      "ORDER BY tenant LIMIT 1"},
     {"list_datasets",
-     "SELECT info FROM datasets WHERE id > $1 AND ($2 OR tenant = $3) "
+     "SELECT info FROM datasets WHERE (id, tenant) > ($1, $5) AND ($2 OR tenant = $3) "
      "ORDER BY id, tenant LIMIT $4"},
     {"lock_dataset",
      "SELECT 1 FROM datasets WHERE id = $1 AND ($2 OR tenant = $3) FOR UPDATE"},
@@ -575,14 +575,14 @@ absl::StatusOr<v1::store::DatasetContent> PgJobStore::GetDatasetContent(const st
   return content;
 }
 
-absl::StatusOr<std::vector<v1::DatasetInfo>> PgJobStore::ListDatasets(const Scope& scope,
-                                                                       const std::string& after_id,
-                                                                       int32_t limit) {
+absl::StatusOr<std::vector<v1::DatasetInfo>> PgJobStore::ListDatasets(
+    const Scope& scope, const std::string& after_id, const std::string& after_tenant,
+    int32_t limit) {
   std::vector<v1::DatasetInfo> out;
   CRIRL_RETURN_IF_ERROR(WithConnection(pool_.get(), "list datasets", [&](pqxx::connection& c) -> absl::Status {
     pqxx::work txn(c);
     const pqxx::result r = txn.exec_prepared("list_datasets", after_id, scope.all(), scope.tenant(),
-                                             int64_t{limit > 0 ? limit : INT32_MAX});
+                                             int64_t{limit > 0 ? limit : INT32_MAX}, after_tenant);
     for (const pqxx::row& row : r) {
       CRIRL_ASSIGN_OR_RETURN(v1::DatasetInfo info, Parse<v1::DatasetInfo>(row[0]));
       out.push_back(std::move(info));

@@ -8,6 +8,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -220,9 +221,24 @@ SqliteJobStore::~SqliteJobStore() {
   if (lock_fd_ >= 0) close(lock_fd_);  // releases the flock
 }
 
-int SqliteJobStore::OnWalCommit(void* store, sqlite3* /*db*/, const char* /*name*/, int frames) {
+int SqliteJobStore::OnWalCommit(void* store, sqlite3* db, const char* /*name*/, int frames) {
+  // Runs in the committing thread, under mu_, after the commit.
+  auto* self = static_cast<SqliteJobStore*>(store);
+  const int added = frames >= self->wal_frames_seen_ ? frames - self->wal_frames_seen_ : frames;
+  self->wal_frames_seen_ = frames;
+  if (frames >= kWalHardFrames && added < kCheckpointFrames) {
+    // Small commits came faster than the checkpointer copies them: fold
+    // the WAL here, before this commit returns (back-pressure), so that it
+    // stays under kWalHardFrames plus one commit. A single large commit (an
+    // upload) is left to the checkpointer, off its RPC's path.
+    const int rc =
+        sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_TRUNCATE, nullptr, nullptr);
+    if (rc == SQLITE_OK) self->wal_frames_seen_ = 0;
+    absl::MutexLock lock(&self->checkpoint_mu_);
+    ++self->stats_.inline_checkpoints;
+    return SQLITE_OK;
+  }
   if (frames >= kCheckpointFrames) {
-    auto* self = static_cast<SqliteJobStore*>(store);
     absl::MutexLock lock(&self->checkpoint_mu_);
     self->checkpoint_wanted_ = true;
     self->checkpoint_cv_.Signal();
@@ -238,11 +254,51 @@ void SqliteJobStore::CheckpointLoop() {
       if (checkpoint_stop_) return;
       checkpoint_wanted_ = false;
     }
-    // PASSIVE copies what no reader still needs; what is left goes with a
-    // later commit's wake-up (or the close).
-    (void)sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr,
-                                    nullptr);
+    CheckpointOnce();
   }
+}
+
+void SqliteJobStore::CheckpointOnce() {
+  // Two steps. PASSIVE copies what it can without waiting for the writer:
+  // the bulk of the frames (a large upload's) never blocks a commit. Then,
+  // under the store's mutex (so no statement of ours is open and the
+  // writer lock is free at once), TRUNCATE copies the few frames committed
+  // meanwhile and empties the WAL file. Without that step a writer that
+  // commits while the checkpoint runs keeps the WAL from ever restarting:
+  // under steady writes it grew with every commit (32 MB for 400 job rows
+  // in the test), and SQLite's own busy wait for the writer lock lost every
+  // race to back-to-back commits.
+  int wal_frames = -1;
+  int copied_frames = -1;
+  int rc = sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_PASSIVE,
+                                     &wal_frames, &copied_frames);
+  if (rc == SQLITE_OK && wal_frames >= 0) {
+    absl::MutexLock lock(&mu_);
+    rc = sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_TRUNCATE,
+                                   nullptr, nullptr);
+    // BUSY: another process reads the store (the sqlite3 shell, a backup);
+    // what was copied stays copied and the next wake-up tries again.
+    if (rc == SQLITE_BUSY) rc = SQLITE_OK;
+  }
+  absl::Status st;
+  if (rc != SQLITE_OK) {
+    st = SqliteError(checkpoint_db_, rc, "checkpoint");
+  } else if (wal_frames < 0) {
+    // SQLite reports -1 when the connection has no WAL open: the checkpoint
+    // did nothing (Init's first read on this connection prevents it).
+    st = absl::InternalError("checkpoint: the checkpoint connection has no WAL open");
+  }
+  absl::MutexLock lock(&checkpoint_mu_);
+  ++stats_.checkpoints;
+  stats_.wal_frames = std::max(wal_frames, 0);
+  stats_.copied_frames = std::max(copied_frames, 0);
+  stats_.total_copied_frames += std::max(copied_frames, 0);
+  stats_.last_error = st;
+}
+
+SqliteJobStore::CheckpointStats SqliteJobStore::Checkpoints() const {
+  absl::MutexLock lock(&checkpoint_mu_);
+  return stats_;
 }
 
 absl::Status SqliteJobStore::LockLocked(const std::string& path) {
@@ -329,10 +385,20 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
   // never block the writer, and a commit is one append + fsync).
   CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA journal_mode=WAL"));
   CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA synchronous=FULL"));
+  CRIRL_RETURN_IF_ERROR(ExecLocked(
+      absl::StrCat("PRAGMA journal_size_limit=", kWalSizeLimitBytes).c_str()));
   if (!in_memory &&
       sqlite3_open_v2(path.c_str(), &checkpoint_db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX,
                       nullptr) == SQLITE_OK) {
     sqlite3_busy_timeout(checkpoint_db_, kBusyTimeoutMs);
+    // A connection opens the WAL at its first read; until then SQLite's
+    // checkpoint returns OK and copies nothing (the WAL then grew without
+    // bound while the server ran). One read here opens it for good.
+    if (const int read_rc = sqlite3_exec(checkpoint_db_, "SELECT count(*) FROM sqlite_master",
+                                         nullptr, nullptr, nullptr);
+        read_rc != SQLITE_OK) {
+      return SqliteError(checkpoint_db_, read_rc, "open the checkpoint connection");
+    }
     sqlite3_wal_hook(db_, &SqliteJobStore::OnWalCommit, this);  // replaces the autocheckpoint
     checkpointer_ = std::thread([this] { CheckpointLoop(); });
   } else if (checkpoint_db_ != nullptr) {
@@ -440,7 +506,7 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
        "ORDER BY tenant LIMIT 1"},
       {&s.get_dataset_content, "SELECT content FROM datasets WHERE id = ?1 LIMIT 1"},
       {&s.list_datasets,
-       "SELECT info FROM datasets WHERE id > ?1 AND (?2 = 1 OR tenant = ?3) "
+       "SELECT info FROM datasets WHERE (id, tenant) > (?1, ?5) AND (?2 = 1 OR tenant = ?3) "
        "ORDER BY id, tenant LIMIT ?4"},
       {&s.dataset_exists,
        "SELECT 1 FROM datasets WHERE id = ?1 AND (?2 = 1 OR tenant = ?3) LIMIT 1"},
@@ -528,10 +594,12 @@ absl::StatusOr<v1::store::DatasetContent> SqliteJobStore::GetDatasetContent(
 }
 
 absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
-    const Scope& scope, const std::string& after_id, int32_t limit) {
+    const Scope& scope, const std::string& after_id, const std::string& after_tenant,
+    int32_t limit) {
   absl::MutexLock lock(&mu_);
   auto q = stmts_->list_datasets.Use();
   q.Bind(1, after_id).BindScope(2, scope).Bind(4, int64_t{limit > 0 ? limit : -1});
+  q.Bind(5, after_tenant);
   return q.Protos<v1::DatasetInfo>(0);
 }
 

@@ -81,6 +81,37 @@ class SqliteJobStore : public JobStore {
   // The schema version this build writes.
   static constexpr int kSchemaVersion = 2;
 
+  // What the checkpoints have done (files only; all zero for ":memory:").
+  // `checkpoints` counts the background checkpointer's runs: `wal_frames`
+  // is the WAL's length in frames at the last one and `copied_frames` how
+  // many of them were in the database file when it returned (summed over
+  // all runs in `total_copied_frames`); `last_error` is the last run's
+  // status. `inline_checkpoints` counts the commits that folded the WAL
+  // themselves because it had reached kWalHardFrames.
+  struct CheckpointStats {
+    int64_t checkpoints = 0;
+    int64_t wal_frames = 0;
+    int64_t copied_frames = 0;
+    int64_t total_copied_frames = 0;
+    int64_t inline_checkpoints = 0;
+    absl::Status last_error;
+  };
+  CheckpointStats Checkpoints() const;
+  // The WAL is copied into the database file off the commit path: a commit
+  // that leaves kCheckpointFrames or more frames in the WAL (SQLite's own
+  // autocheckpoint threshold) wakes a checkpointer thread, which
+  // checkpoints through its own connection (PASSIVE: it never blocks the
+  // writer), instead of the commit doing it before it returns (for a large
+  // upload, as long as the commit itself). Files only; ":memory:" has no WAL.
+  static constexpr int kCheckpointFrames = 1000;
+  // Past this many frames (6 MiB of 4 KiB pages) a commit of fewer than
+  // kCheckpointFrames frames checkpoints (TRUNCATE) before it returns.
+  static constexpr int kWalHardFrames = 1536;
+  // The WAL file is truncated back to this size when SQLite restarts it
+  // after a complete checkpoint (PRAGMA journal_size_limit), so a burst of
+  // writes (a large upload) does not leave a large file behind.
+  static constexpr int64_t kWalSizeLimitBytes = int64_t{4} << 20;
+
   // PutSerializedDataset binds the bytes without copying them (SQLite still
   // builds its record once).
   // Every JobStore method, with the interface's contract (job_store.h).
@@ -110,20 +141,18 @@ class SqliteJobStore : public JobStore {
   template <typename Body>
   absl::Status TransactionLocked(Body body) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
-  // The WAL is copied into the database file off the commit path: a commit
-  // that leaves kCheckpointFrames or more frames in the WAL (SQLite's own
-  // autocheckpoint threshold) wakes checkpointer_, which checkpoints through
-  // its own connection (PASSIVE: it never blocks the writer), instead of
-  // the commit doing it before it returns (for a large upload, as long as
-  // the commit itself). Files only; ":memory:" has no WAL.
-  static constexpr int kCheckpointFrames = 1000;
   static int OnWalCommit(void* store, sqlite3* db, const char* name, int frames);
   void CheckpointLoop();
-  absl::Mutex checkpoint_mu_;
+  // One PASSIVE checkpoint through checkpoint_db_, recorded in stats_.
+  void CheckpointOnce();
+  mutable absl::Mutex checkpoint_mu_;
   absl::CondVar checkpoint_cv_;
   bool checkpoint_wanted_ ABSL_GUARDED_BY(checkpoint_mu_) = false;
   bool checkpoint_stop_ ABSL_GUARDED_BY(checkpoint_mu_) = false;
+  CheckpointStats stats_ ABSL_GUARDED_BY(checkpoint_mu_);
   sqlite3* checkpoint_db_ = nullptr;  // checkpointer_'s own connection
+  // The WAL's length at the last commit (OnWalCommit, which runs under mu_).
+  int wal_frames_seen_ = 0;
   std::thread checkpointer_;
 
   absl::Mutex mu_;

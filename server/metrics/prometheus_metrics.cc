@@ -1,12 +1,14 @@
 #include "server/metrics/prometheus_metrics.h"
 
+#include <CivetServer.h>
 #include <prometheus/counter.h>
-#include <prometheus/exposer.h>
 #include <prometheus/gauge.h>
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
+#include <prometheus/text_serializer.h>
 
 #include <exception>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -105,28 +107,84 @@ struct PrometheusMetrics::Families {
   prometheus::Gauge& utilisation;
 };
 
+// GET /metrics: the registry in Prometheus's text format, after the bearer
+// token check when one is set.
+class PrometheusMetrics::Endpoint : public CivetHandler {
+ public:
+  Endpoint(std::shared_ptr<prometheus::Registry> registry, std::string token)
+      : registry_(std::move(registry)), expected_(token.empty() ? "" : "Bearer " + token) {}
+
+  bool handleGet(CivetServer* /*server*/, mg_connection* conn) override {
+    if (!expected_.empty()) {
+      const char* given = mg_get_header(conn, "Authorization");
+      if (given == nullptr || !SameBytes(given, expected_)) {
+        static constexpr std::string_view kBody = "401 Unauthorized: send the scrape token\n";
+        mg_printf(conn,
+                  "HTTP/1.1 401 Unauthorized\r\nWWW-Authenticate: Bearer realm=\"crirl\"\r\n"
+                  "Content-Type: text/plain; charset=utf-8\r\nContent-Length: %zu\r\n"
+                  "Connection: close\r\n\r\n",
+                  kBody.size());
+        mg_write(conn, kBody.data(), kBody.size());
+        return true;
+      }
+    }
+    const std::string body = prometheus::TextSerializer().Serialize(registry_->Collect());
+    mg_printf(conn,
+              "HTTP/1.1 200 OK\r\nContent-Type: text/plain; version=0.0.4; charset=utf-8\r\n"
+              "Content-Length: %zu\r\nConnection: close\r\n\r\n",
+              body.size());
+    mg_write(conn, body.data(), body.size());
+    return true;
+  }
+
+ private:
+  // Compares in time independent of where equal-length strings differ.
+  static bool SameBytes(std::string_view given, std::string_view expected) {
+    if (given.size() != expected.size()) return false;
+    unsigned char diff = 0;
+    for (size_t i = 0; i < given.size(); ++i) {
+      diff |= static_cast<unsigned char>(given[i] ^ expected[i]);
+    }
+    return diff == 0;
+  }
+
+  const std::shared_ptr<prometheus::Registry> registry_;
+  const std::string expected_;
+};
+
 PrometheusMetrics::PrometheusMetrics()
     : registry_(std::make_shared<prometheus::Registry>()),
       f_(std::make_unique<Families>(*registry_)) {}
 
-PrometheusMetrics::~PrometheusMetrics() = default;
+PrometheusMetrics::~PrometheusMetrics() {
+  server_.reset();  // stops the HTTP threads before the endpoint goes
+}
 
 absl::StatusOr<std::unique_ptr<PrometheusMetrics>> PrometheusMetrics::Start(
-    const std::string& listen, int32_t workers) {
+    const std::string& listen, int32_t workers, const MetricsHttpOptions& http) {
+  if (http.threads < 1 || http.request_timeout_ms <= 0) {
+    return absl::InvalidArgumentError("metrics: threads must be >= 1 and the timeout > 0");
+  }
   std::unique_ptr<PrometheusMetrics> m(new PrometheusMetrics());
+  m->endpoint_ = std::make_unique<Endpoint>(m->registry_, http.bearer_token);
+  const std::vector<std::string> options = {
+      "listening_ports", listen,
+      "num_threads", absl::StrCat(http.threads),
+      "request_timeout_ms", absl::StrCat(http.request_timeout_ms),
+      "enable_keep_alive", "no"};
   try {
-    m->exposer_ = std::make_unique<prometheus::Exposer>(listen, /*num_threads=*/1);
+    m->server_ = std::make_unique<CivetServer>(options);
   } catch (const std::exception& e) {
     return absl::UnavailableError(
-        absl::StrCat("--metrics_listen: cannot serve metrics on ", listen, ": ", e.what()));
+        absl::StrCat("--metrics-listen: cannot serve metrics on ", listen, ": ", e.what()));
   }
-  const std::vector<int> ports = m->exposer_->GetListeningPorts();
+  const std::vector<int> ports = m->server_->getListeningPorts();
   if (ports.empty()) {
     return absl::UnavailableError(
-        absl::StrCat("--metrics_listen: cannot serve metrics on ", listen));
+        absl::StrCat("--metrics-listen: cannot serve metrics on ", listen));
   }
   m->port_ = ports.front();
-  m->exposer_->RegisterCollectable(m->registry_);
+  m->server_->addHandler("/metrics", m->endpoint_.get());
   m->f_->workers.Set(workers);
   // Every job state appears from the first scrape on (0 until counted).
   for (v1::JobState s : {v1::JOB_STATE_QUEUED, v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED,

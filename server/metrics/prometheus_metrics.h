@@ -1,6 +1,9 @@
 // Prometheus metrics of one crirl_server replica (prometheus-cpp), served
-// as text on http://HOST:PORT/metrics by an embedded HTTP server
-// (--metrics_listen). Implements the observer interfaces of the job layer
+// as text on http://HOST:PORT/metrics by an embedded civetweb server
+// (--metrics-listen): several worker threads and a short request timeout, so
+// an idle or slow connection cannot hold the endpoint, and an optional bearer
+// token (--metrics-token-file) that every scrape must send
+// ("Authorization: Bearer TOKEN"; 401 otherwise). Implements the observer interfaces of the job layer
 // (jobs::JobMetrics) and of the service layer (service::ServiceMetrics), so
 // neither layer depends on prometheus-cpp. Families (docs/operations.md):
 //   crirl_rpc_requests_total{method,code}, crirl_rpc_duration_seconds{method,code}
@@ -24,19 +27,28 @@
 #include "server/jobs/job_metrics.h"
 #include "server/service/service_metrics.h"
 
+class CivetServer;
 namespace prometheus {
-class Exposer;
 class Registry;
 }  // namespace prometheus
 
 namespace crirl::metrics {
 
+struct MetricsHttpOptions {
+  // Non-empty: scrapes must send "Authorization: Bearer <token>".
+  std::string bearer_token;
+  // HTTP worker threads (>= 1) and how long one waits for a request on an
+  // accepted connection before closing it (> 0).
+  int32_t threads = 4;
+  int32_t request_timeout_ms = 2000;
+};
+
 class PrometheusMetrics final : public jobs::JobMetrics, public service::ServiceMetrics {
  public:
   // Starts serving /metrics on `listen` (HOST:PORT; port 0 picks one).
   // UNAVAILABLE when the address cannot be bound.
-  static absl::StatusOr<std::unique_ptr<PrometheusMetrics>> Start(const std::string& listen,
-                                                                  int32_t workers);
+  static absl::StatusOr<std::unique_ptr<PrometheusMetrics>> Start(
+      const std::string& listen, int32_t workers, const MetricsHttpOptions& http = {});
   ~PrometheusMetrics() override;
 
   // The bound port (the real one when `listen` asked for 0).
@@ -58,10 +70,12 @@ class PrometheusMetrics final : public jobs::JobMetrics, public service::Service
 
  private:
   struct Families;
+  class Endpoint;
   PrometheusMetrics();
   std::shared_ptr<prometheus::Registry> registry_;
   std::unique_ptr<Families> f_;
-  std::unique_ptr<prometheus::Exposer> exposer_;
+  std::unique_ptr<Endpoint> endpoint_;  // before server_: outlives its calls
+  std::unique_ptr<CivetServer> server_;
   int port_ = 0;
 };
 

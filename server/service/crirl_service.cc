@@ -29,6 +29,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
 #include "proto/convert/dataset_builder.h"
+#include "proto/convert/job_state.h"
 #include "server/jobs/safe_log.h"
 #include "server/service/status_convert.h"
 
@@ -43,6 +44,32 @@ constexpr int32_t kDefaultRowsPerChunk = 1024;
 
 // Page tokens are opaque to clients: web-safe base64 of "<kind>:<last id>",
 // so a token of one list cannot be replayed on another and junk is rejected.
+// A listing's page holds at most this many bytes of rows (however large the
+// rows are, e.g. their labels), so that it stays well within gRPC's default
+// 4 MiB receive limit of every client; a page cut short by it says so with
+// a next_page_token like any other.
+constexpr size_t kMaxPageBytes = size_t{2} << 20;
+
+// Moves `rows` into `page` until it holds `page_size` rows or adding the next
+// would pass kMaxPageBytes (the first row always goes in). True when rows
+// are left over: another page follows.
+template <typename Row>
+bool FillPage(std::vector<Row>& rows, int32_t page_size,
+              google::protobuf::RepeatedPtrField<Row>* page) {
+  size_t bytes = 0;
+  size_t taken = 0;
+  for (Row& row : rows) {
+    const size_t size = row.ByteSizeLong();
+    if (taken == static_cast<size_t>(page_size) || (taken > 0 && bytes + size > kMaxPageBytes)) {
+      break;
+    }
+    bytes += size;
+    ++taken;
+    *page->Add() = std::move(row);
+  }
+  return taken < rows.size();
+}
+
 std::string EncodePageToken(const std::string& kind, const std::string& last_id) {
   return absl::WebSafeBase64Escape(kind + ":" + last_id);
 }
@@ -58,13 +85,6 @@ absl::StatusOr<std::string> DecodePageToken(const std::string& kind, const std::
         " listing (pass the next_page_token of the previous page, or \"\" to start over)");
   }
   return raw.substr(prefix.size());
-}
-
-std::string StateName(v1::JobState state) {
-  std::string name = v1::JobState_Name(state);
-  constexpr absl::string_view kPrefix = "JOB_STATE_";
-  if (absl::StartsWith(name, kPrefix)) name = name.substr(kPrefix.size());
-  return name.empty() ? absl::StrCat(static_cast<int>(state)) : name;
 }
 
 // Ids are server-made ("job-" + 16 hex, "sha256:" + 64 hex): anything much
@@ -499,15 +519,21 @@ absl::Status CrIrlServiceImpl::DoListDatasets(const Principal& who,
                                               v1::ListDatasetsResponse* response) {
   CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
   CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("datasets", request.page_token()));
+  // The cursor is (id, tenant): one content can be held by several tenants.
+  // A token without a tenant (from an older server) resumes after every
+  // copy of its id, as it did.
+  const size_t split = after.find('\n');
+  const std::string after_id = after.substr(0, split);
+  const std::string after_tenant =
+      split == std::string::npos ? (after.empty() ? "" : "\x7f") : after.substr(split + 1);
   // One extra row tells whether another page follows.
   CRIRL_ASSIGN_OR_RETURN(std::vector<v1::DatasetInfo> datasets,
-                         store_->ListDatasets(who.scope(), after, page_size + 1));
-  const bool more = static_cast<int64_t>(datasets.size()) > page_size;
-  if (more) datasets.resize(page_size);
-  for (v1::DatasetInfo& info : datasets) *response->add_datasets() = std::move(info);
+                         store_->ListDatasets(who.scope(), after_id, after_tenant, page_size + 1));
+  const bool more = FillPage(datasets, page_size, response->mutable_datasets());
   if (more) {
+    const v1::DatasetInfo& last = *response->datasets().rbegin();
     response->set_next_page_token(
-        EncodePageToken("datasets", response->datasets(page_size - 1).dataset_id()));
+        EncodePageToken("datasets", absl::StrCat(last.dataset_id(), "\n", last.tenant())));
   }
   return absl::OkStatus();
 }
@@ -576,11 +602,9 @@ absl::Status CrIrlServiceImpl::DoListJobs(const Principal& who, const v1::ListJo
   CRIRL_ASSIGN_OR_RETURN(std::vector<v1::Job> jobs,
                          store_->ListJobs(who.scope(), request.state(), request.dataset_id(),
                                           after, page_size + 1));
-  const bool more = static_cast<int64_t>(jobs.size()) > page_size;
-  if (more) jobs.resize(page_size);
-  for (v1::Job& job : jobs) *response->add_jobs() = std::move(job);
+  const bool more = FillPage(jobs, page_size, response->mutable_jobs());
   if (more) {
-    response->set_next_page_token(EncodePageToken("jobs", response->jobs(page_size - 1).job_id()));
+    response->set_next_page_token(EncodePageToken("jobs", response->jobs().rbegin()->job_id()));
   }
   return absl::OkStatus();
 }
@@ -668,7 +692,7 @@ absl::StatusOr<v1::store::StoredResult> CrIrlServiceImpl::SucceededResult(
           absl::StrCat("job ", job_id, " was CANCELLED; it has no result"));
     default:
       return absl::FailedPreconditionError(
-          absl::StrCat("job ", job_id, " is ", StateName(job.state()),
+          absl::StrCat("job ", job_id, " is ", convert::JobStateName(job.state()),
                        "; its result exists once it has SUCCEEDED (watch it until it finishes)"));
   }
 }

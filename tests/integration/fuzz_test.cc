@@ -212,7 +212,7 @@ TEST(Fuzz, MalformedAndRandomPayloadsOnEveryRpcChangeNothingSilently) {
   ASSERT_TRUE(after.ok()) << after.status();
   EXPECT_EQ(after->table, before->table);
   EXPECT_EQ(a->GetJob(job->job_id())->state(), v1::JOB_STATE_SUCCEEDED);
-  auto datasets = h->store().ListDatasets(jobs::Scope::All(), "", 0);
+  auto datasets = h->store().ListDatasets(jobs::Scope::All(), "", "", 0);
   ASSERT_TRUE(datasets.ok());
   EXPECT_LE(static_cast<int>(datasets->size()), 1 + created_datasets);
   auto jobs = h->store().ListJobs(jobs::Scope::All(), v1::JOB_STATE_UNSPECIFIED, "", "", 0);

@@ -78,7 +78,7 @@ v1::UploadDatasetRequest SmallChunk(int episodes) {
 }
 
 int64_t NumDatasets(jobs::SqliteJobStore& store) {
-  auto all = store.ListDatasets(jobs::Scope::All(), "", 0);
+  auto all = store.ListDatasets(jobs::Scope::All(), "", "", 0);
   EXPECT_TRUE(all.ok()) << all.status();
   return all.ok() ? static_cast<int64_t>(all->size()) : -1;
 }

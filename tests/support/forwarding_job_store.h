@@ -31,8 +31,9 @@ class ForwardingJobStore : public jobs::JobStore {
   }
   absl::StatusOr<std::vector<v1::DatasetInfo>> ListDatasets(const jobs::Scope& scope,
                                                              const std::string& after_id,
+                                                             const std::string& after_tenant,
                                                              int32_t limit) override {
-    return base_->ListDatasets(scope, after_id, limit);
+    return base_->ListDatasets(scope, after_id, after_tenant, limit);
   }
   absl::Status DeleteDataset(const jobs::Scope& scope, const std::string& id) override {
     return base_->DeleteDataset(scope, id);

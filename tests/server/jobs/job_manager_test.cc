@@ -36,7 +36,11 @@
 #include "gtest/gtest.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/dataset_builder.h"
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
+
 #include "tests/support/dataset_headers.h"
+#include "tests/support/failing_writes_job_store.h"
 #include "tests/support/gated_job_store.h"
 #include "tests/support/taxi_fixture.h"
 #include "tests/support/temp_dir.h"
@@ -600,6 +604,122 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
   EXPECT_EQ(w.events.back().state(), v1::JOB_STATE_FAILED);
   EXPECT_EQ(w.events.back().message(), done.error().message());
   EXPECT_THAT(store->GetResult(job->job_id()).status(), StatusIs(absl::StatusCode::kNotFound));
+}
+
+// ------------------------------------------------------------ failed writes
+
+// The default logger's lines while it lives (then the previous logger).
+class CapturedLog {
+ public:
+  CapturedLog()
+      : previous_(spdlog::default_logger()),
+        sink_(std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000)) {
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("captured", sink_));
+  }
+  ~CapturedLog() { spdlog::set_default_logger(previous_); }
+  // The lines that mention `needle`.
+  std::vector<std::string> Lines(const std::string& needle) const {
+    std::vector<std::string> out;
+    for (const std::string& line : sink_->last_formatted()) {
+      if (line.find(needle) != std::string::npos) out.push_back(line);
+    }
+    return out;
+  }
+
+ private:
+  std::shared_ptr<spdlog::logger> previous_;
+  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink_;
+};
+
+// Waits (at most kHangGuard) until `done` holds.
+template <typename Pred>
+bool AwaitTrue(Pred done) {
+  const absl::Time deadline = absl::Now() + kHangGuard;
+  while (!done()) {
+    if (absl::Now() > deadline) return false;
+    absl::SleepFor(absl::Milliseconds(5));
+  }
+  return true;
+}
+
+// A manager over Gated(FailingWrites(SQLite)), with short backoffs and leases
+// so that the lease sweep runs often.
+struct FailingManager {
+  FailingManager() : sqlite(OpenStore(":memory:")), failing(sqlite.get()), gated(&failing) {
+    gated.Close();
+    JobManagerOptions options;
+    options.workers = 1;
+    options.lease_ttl = absl::Milliseconds(300);
+    options.end_write_attempts = 4;
+    options.end_write_backoff = absl::Milliseconds(5);
+    auto started = JobManager::Start(&gated, options);
+    EXPECT_TRUE(started.ok()) << started.status();
+    if (started.ok()) manager = *std::move(started);
+  }
+  std::unique_ptr<SqliteJobStore> sqlite;
+  testutil::FailingWritesJobStore failing;
+  GatedJobStore gated;
+  std::unique_ptr<JobManager> manager;
+};
+
+TEST(JobManager, EndWriteThatFailsForAWhileIsRetriedAndTheJobSucceedsOnItsFirstAttempt) {
+  CapturedLog log;
+  FailingManager m;
+  ASSERT_NE(m.manager, nullptr);
+  auto job = m.manager->Submit(Scope::All(), TaxiSpec(), "");
+  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_TRUE(m.gated.AwaitBlocked(1, kHangGuard));
+  m.failing.FailEndWrites(2);  // the disk is full for the first two tries
+  m.gated.Open();
+  const Watched w = WatchToEnd(m.manager.get(), job->job_id());
+  ASSERT_TRUE(w.status.ok()) << w.status;
+  const v1::Job done = GetOrDie(m.manager.get(), job->job_id());
+  EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.DebugString();
+  EXPECT_EQ(done.attempts(), 1) << "the outcome was kept, not re-run";
+  EXPECT_EQ(m.failing.refused(), 2);
+  auto result = m.sqlite->GetResult(job->job_id());
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->table_size(), 501);
+  // The worker logs after the write that the watcher already saw.
+  EXPECT_TRUE(AwaitTrue([&] { return !log.Lines("state=SUCCEEDED").empty(); }));
+  EXPECT_THAT(log.Lines("state=FAILED"), ::testing::IsEmpty());
+  EXPECT_EQ(log.Lines("storing its end failed").size(), 2u);
+  EXPECT_EQ(log.Lines("state=SUCCEEDED").size(), 1u);
+}
+
+TEST(JobManager, JobWhoseEveryWriteIsRefusedStaysRunningThenRunsAgainWhenTheStoreRecovers) {
+  CapturedLog log;
+  FailingManager m;
+  ASSERT_NE(m.manager, nullptr);
+  auto job = m.manager->Submit(Scope::All(), TaxiSpec(), "");
+  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_TRUE(m.gated.AwaitBlocked(1, kHangGuard));
+  m.failing.SetFull(true);  // every write from here on fails, as on a full disk
+  m.gated.Open();
+  // The run stops at its first refused progress write; its end is refused
+  // end_write_attempts (4) times.
+  ASSERT_TRUE(AwaitTrue([&] { return !log.Lines("could not record").empty(); }));
+  const std::vector<std::string> lines = log.Lines(job->job_id());
+  EXPECT_EQ(log.Lines("could not record state=QUEUED").size(), 1u)
+      << "the log says what the store holds: " << ::testing::PrintToString(lines);
+  EXPECT_THAT(log.Lines("state=FAILED"), ::testing::IsEmpty());
+  EXPECT_EQ(log.Lines("storing its end failed").size(), 3u);
+  const v1::Job stuck = GetOrDie(m.manager.get(), job->job_id());
+  EXPECT_EQ(stuck.state(), v1::JOB_STATE_RUNNING) << "and the store says RUNNING";
+
+  m.failing.SetFull(false);  // space again: the sweep re-queues, a worker re-runs
+  const Watched w = WatchToEnd(m.manager.get(), job->job_id());
+  ASSERT_TRUE(w.status.ok()) << w.status;
+  const v1::Job done = GetOrDie(m.manager.get(), job->job_id());
+  EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.DebugString();
+  EXPECT_EQ(done.attempts(), 2);
+  bool requeued = false;
+  for (const v1::JobEvent& e : w.events) {
+    requeued = requeued || (e.state() == v1::JOB_STATE_QUEUED &&
+                            e.message().find("re-queued") != std::string::npos);
+  }
+  EXPECT_TRUE(requeued) << "the re-queue is an event";
+  EXPECT_EQ(log.Lines("state=QUEUED: re-queued").size(), 1u) << "and a log line";
 }
 
 // ------------------------------------------------------------ shutdown and restart

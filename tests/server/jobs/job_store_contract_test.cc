@@ -148,9 +148,9 @@ TEST_P(JobStoreContract, TenantsHoldTheirOwnCopiesAndRequestIds) {
   EXPECT_EQ(store->GetDatasetInfo(Scope::Tenant("c"), id).status().code(),
             absl::StatusCode::kNotFound);
   EXPECT_EQ(store->GetDatasetInfo(Scope::All(), id)->tenant(), "a") << "first by tenant";
-  EXPECT_EQ(store->ListDatasets(Scope::Tenant("b"), "", 0)->size(), 1u);
-  EXPECT_EQ(store->ListDatasets(Scope::Tenant("c"), "", 0)->size(), 0u);
-  EXPECT_EQ(store->ListDatasets(Scope::All(), "", 0)->size(), 2u);
+  EXPECT_EQ(store->ListDatasets(Scope::Tenant("b"), "", "", 0)->size(), 1u);
+  EXPECT_EQ(store->ListDatasets(Scope::Tenant("c"), "", "", 0)->size(), 0u);
+  EXPECT_EQ(store->ListDatasets(Scope::All(), "", "", 0)->size(), 2u);
 
   // Request ids: the same one in two tenants, refused twice in one.
   v1::Job ja = Queued("job-a1", "req"), jb = Queued("job-b1", "req");
@@ -258,18 +258,47 @@ TEST_P(JobStoreContract, ListDatasetsPagesInIdOrder) {
     v1::store::DatasetContent content;
     ASSERT_TRUE(store->PutDataset(SmallDataset(id, &content), content).ok());
   }
-  auto first = store->ListDatasets(Scope::All(), "", 3);
+  auto first = store->ListDatasets(Scope::All(), "", "", 3);
   ASSERT_TRUE(first.ok()) << first.status();
   ASSERT_EQ(first->size(), 3u);
   EXPECT_EQ((*first)[0].dataset_id(), "sha256:a");
   EXPECT_EQ((*first)[2].dataset_id(), "sha256:c");
-  auto rest = store->ListDatasets(Scope::All(), (*first)[2].dataset_id(), 3);
+  auto rest =
+      store->ListDatasets(Scope::All(), (*first)[2].dataset_id(), (*first)[2].tenant(), 3);
   ASSERT_TRUE(rest.ok());
   ASSERT_EQ(rest->size(), 1u);
   EXPECT_EQ((*rest)[0].dataset_id(), "sha256:d");
-  auto all = store->ListDatasets(Scope::All(), "", 0);
+  auto all = store->ListDatasets(Scope::All(), "", "", 0);
   ASSERT_TRUE(all.ok());
   EXPECT_EQ(all->size(), 4u);
+}
+
+// Two tenants holding the same content are two rows with one id: pages of
+// one row must reach both (the cursor was the id alone, and the second
+// tenant's copy was skipped).
+TEST_P(JobStoreContract, ListDatasetsPagesOfOneReachEveryTenantsCopyOfOneId) {
+  JobStore* store = Store();
+  v1::store::DatasetContent content;
+  for (const char* tenant : {"b", "a", "c"}) {
+    v1::DatasetInfo info = SmallDataset("sha256:same", &content);
+    info.set_tenant(tenant);
+    ASSERT_TRUE(store->PutDataset(info, content).ok());
+  }
+  v1::DatasetInfo other = SmallDataset("sha256:zz", &content);
+  other.set_tenant("a");
+  ASSERT_TRUE(store->PutDataset(other, content).ok());
+  std::vector<std::string> seen;
+  std::string after_id, after_tenant;
+  for (int page = 0; page < 10; ++page) {
+    auto rows = store->ListDatasets(Scope::All(), after_id, after_tenant, 1);
+    ASSERT_TRUE(rows.ok()) << rows.status();
+    if (rows->empty()) break;
+    ASSERT_EQ(rows->size(), 1u);
+    after_id = rows->front().dataset_id();
+    after_tenant = rows->front().tenant();
+    seen.push_back(after_id + "/" + after_tenant);
+  }
+  EXPECT_THAT(seen, ElementsAre("sha256:same/a", "sha256:same/b", "sha256:same/c", "sha256:zz/a"));
 }
 
 TEST_P(JobStoreContract, DeleteDatasetRefusedWhileQueuedOrRunningJobsUseIt) {
@@ -842,7 +871,7 @@ TEST(PgJobStoreMigration, VersionOneDatabaseIsMigratedToTenants) {
   v1::Job ja = Queued("job-a", "req-old");
   ja.set_tenant("a");
   EXPECT_TRUE(store->CreateJob(ja, "queued").ok());
-  EXPECT_EQ(store->ListDatasets(Scope::All(), "", 0)->size(), 2u);
+  EXPECT_EQ(store->ListDatasets(Scope::All(), "", "", 0)->size(), 2u);
   // Opening again applies nothing more.
   EXPECT_TRUE(PgJobStore::Open(options).ok());
 }

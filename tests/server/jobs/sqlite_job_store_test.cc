@@ -7,8 +7,13 @@
 #include "server/jobs/sqlite_job_store.h"
 
 #include <sqlite3.h>
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cstdint>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
@@ -39,7 +44,7 @@ std::unique_ptr<SqliteJobStore> OpenOrDie(const std::string& path) {
 TEST(SqliteJobStore, OpensInMemory) {
   auto store = SqliteJobStore::Open(":memory:");
   ASSERT_TRUE(store.ok()) << store.status();
-  auto list = (*store)->ListDatasets(Scope::All(), "", 10);
+  auto list = (*store)->ListDatasets(Scope::All(), "", "", 10);
   ASSERT_TRUE(list.ok()) << list.status();
   EXPECT_TRUE(list->empty());
 }
@@ -157,6 +162,93 @@ TEST(SqliteJobStore, DataSurvivesClosingAndReopening) {
   // The schema survives too: the dataset is still protected by job-2.
   EXPECT_EQ(store->DeleteDataset(Scope::All(), taxi.info.dataset_id()).code(),
             absl::StatusCode::kFailedPrecondition);
+}
+
+// ------------------------------------------------------------ WAL
+
+int64_t FileSize(const std::string& path) {
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0 ? static_cast<int64_t>(st.st_size) : -1;
+}
+
+// A dataset content of about `bytes` bytes (1e5 one-step episodes' worth of
+// finite steps per 600 kB): one commit that writes that many WAL frames.
+v1::DatasetInfo LargeDataset(const std::string& id, int64_t bytes,
+                             v1::store::DatasetContent* content) {
+  v1::DatasetInfo info = SmallDataset(id, content);
+  const int64_t steps = bytes / 6;
+  for (int64_t i = 1; i < steps; ++i) {
+    v1::FiniteStep* s = content->add_finite_steps();
+    s->set_state(static_cast<int32_t>(1 + i % 2));
+    s->set_action(static_cast<int32_t>(1 + i % 2));
+  }
+  info.set_num_steps(steps);
+  return info;
+}
+
+// Waits (without a time budget of its own: the 60 s bound only keeps a broken
+// checkpointer from hanging the suite) for the background checkpointer to
+// have run `n` times.
+SqliteJobStore::CheckpointStats AwaitCheckpoints(const SqliteJobStore& store, int64_t n) {
+  for (int i = 0; i < 6000 && store.Checkpoints().checkpoints < n; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return store.Checkpoints();
+}
+
+TEST(SqliteJobStore, CheckpointerCopiesTheWalIntoTheDatabaseFileWhileOpen) {
+  TempDir dir;
+  const std::string path = dir.File("wal.db");
+  auto store = OpenOrDie(path);
+  ASSERT_NE(store, nullptr);
+  v1::store::DatasetContent content;
+  // ~6 MB in one commit: more than kCheckpointFrames (1000) 4 KiB frames.
+  const v1::DatasetInfo info = LargeDataset("sha256:large", 6 << 20, &content);
+  ASSERT_TRUE(store->PutDataset(info, content).ok());
+  const SqliteJobStore::CheckpointStats stats = AwaitCheckpoints(*store, 1);
+  ASSERT_GE(stats.checkpoints, 1);
+  EXPECT_TRUE(stats.last_error.ok()) << stats.last_error;
+  EXPECT_GT(stats.wal_frames, SqliteJobStore::kCheckpointFrames);
+  EXPECT_EQ(stats.copied_frames, stats.wal_frames);
+  // The content is in the database file itself, not only in the WAL (it
+  // stayed at 4 KiB before: the checkpoint connection had no WAL open).
+  EXPECT_GT(FileSize(path), int64_t{5} << 20);
+  // The next commit restarts the WAL and cuts it back to the size limit.
+  ASSERT_TRUE(store->PutJob(MakeJob("job-1", info.dataset_id(), v1::JOB_STATE_QUEUED)).ok());
+  EXPECT_LE(FileSize(path + "-wal"), SqliteJobStore::kWalSizeLimitBytes);
+  auto got = store->GetDatasetContent(info.dataset_id());
+  ASSERT_TRUE(got.ok()) << got.status();
+  EXPECT_EQ(got->finite_steps_size(), content.finite_steps_size());
+}
+
+TEST(SqliteJobStore, WalStaysBoundedUnderManySmallCommits) {
+  TempDir dir;
+  const std::string path = dir.File("jobs.db");
+  auto store = OpenOrDie(path);
+  ASSERT_NE(store, nullptr);
+  const TaxiContent& taxi = Taxi();
+  ASSERT_TRUE(store->PutDataset(taxi.info, taxi.content).ok());
+  // Job rows with events and results, as a running server writes them.
+  v1::store::StoredResult result;
+  for (int v = 0; v < 3006; ++v) result.add_table()->add_values(0.25 * v);
+  int64_t max_wal = 0;
+  for (int i = 0; i < 400; ++i) {
+    const std::string id = "job-" + std::to_string(i);
+    ASSERT_TRUE(store->PutJob(MakeJob(id, taxi.info.dataset_id(), v1::JOB_STATE_SUCCEEDED)).ok());
+    ASSERT_TRUE(store->AppendEvent(MakeEvent(id, 1, "bc")).ok());
+    ASSERT_TRUE(store->PutResult(id, result).ok());
+    max_wal = std::max(max_wal, FileSize(path + "-wal"));
+  }
+  const SqliteJobStore::CheckpointStats stats = AwaitCheckpoints(*store, 1);
+  EXPECT_GE(stats.checkpoints, 1);
+  EXPECT_TRUE(stats.last_error.ok()) << stats.last_error;
+  EXPECT_GT(stats.total_copied_frames + stats.inline_checkpoints, 0);
+  // 400 results of 3006 doubles are ~10 MB of pages: without checkpoints the
+  // WAL would hold them all (32 MB with a background checkpointer alone).
+  EXPECT_LT(max_wal, int64_t{8} << 20)
+      << "largest WAL seen: " << max_wal << " bytes; " << stats.checkpoints
+      << " background and " << stats.inline_checkpoints << " inline checkpoints";
+  EXPECT_GT(FileSize(path), int64_t{4} << 20);
 }
 
 TEST(SqliteJobStore, UnreadableRowIsDataLoss) {
