@@ -368,6 +368,62 @@ TEST_F(ServerTest, ListJobsPagesThroughAllJobs) {
   server->gate().Open();
 }
 
+// 16 KiB of labels a job is the most a spec may carry; 150 such jobs are
+// 2.5 MB of rows, more than a page may hold (2 MiB): the listing is cut
+// short by bytes with a token, and every job is still reached. One label
+// too many, a value too long or oversized metadata is INVALID_ARGUMENT
+// naming the field.
+TEST_F(ServerTest, LabelsAreBoundedAndListPagesStayUnderTheByteLimitWhateverTheRowsHold) {
+  auto [server, c] = StartAndConnect();
+  ASSERT_NE(c, nullptr);
+  const std::string dataset_id = UploadTaxi(*c);
+  ASSERT_FALSE(dataset_id.empty());
+  server->gate().Close();
+
+  v1::JobSpec too_many = TaxiSpec(dataset_id);
+  for (int i = 0; i < 65; ++i) (*too_many.mutable_labels())["k" + std::to_string(i)] = "v";
+  auto refused = c->Submit(too_many);
+  EXPECT_THAT(refused.status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_EQ(refused.status().message(), "spec.labels: 65 entries, at most 64");
+  v1::JobSpec too_long = TaxiSpec(dataset_id);
+  (*too_long.mutable_labels())["note"] = std::string(5000, 'x');
+  EXPECT_EQ(c->Submit(too_long).status().message(),
+            "spec.labels[\"note\"]: 5000 bytes, at most 1024");
+  client::UploadOptions big_metadata = TaxiUpload();
+  big_metadata.metadata["notes"] = std::string(2000, 'm');
+  auto up = c->UploadFinite(Taxi().data, big_metadata);
+  EXPECT_THAT(up.status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_EQ(up.status().message(), "header.metadata[\"notes\"]: 2000 bytes, at most 1024");
+
+  std::set<std::string> submitted;
+  for (int i = 0; i < 150; ++i) {
+    v1::JobSpec spec = TaxiSpec(dataset_id);
+    for (int l = 0; l < 16; ++l) {
+      (*spec.mutable_labels())[absl::StrCat("l", l)] = std::string(1000, 'a' + l);
+    }
+    auto job = c->Submit(spec);
+    ASSERT_TRUE(job.ok()) << job.status();
+    submitted.insert(job->job_id());
+  }
+  client::ListJobsQuery q;
+  q.page_size = 1000;
+  std::set<std::string> listed;
+  int pages = 0;
+  do {
+    auto page = c->ListJobs(q);
+    ASSERT_TRUE(page.ok()) << page.status();
+    EXPECT_LE(page->ByteSizeLong(), size_t{2} << 20) << "page " << pages;
+    EXPECT_GT(page->jobs_size(), 0);
+    for (const v1::Job& job : page->jobs()) listed.insert(job.job_id());
+    q.page_token = page->next_page_token();
+    ++pages;
+  } while (!q.page_token.empty() && pages < 10);
+  EXPECT_EQ(pages, 2);
+  EXPECT_EQ(listed, submitted);
+  for (const std::string& id : submitted) ASSERT_TRUE(c->Cancel(id).ok());
+  server->gate().Open();
+}
+
 TEST_F(ServerTest, FinishedJobAndResultSurviveARestart) {
   std::string job_id;
   Matrix table;
