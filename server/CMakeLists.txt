@@ -26,7 +26,8 @@ add_library(crirl_service STATIC
   service/crirl_service.cc
   service/log_format.cc
   service/rpc_interceptor.cc
-  service/status_convert.cc)
+  service/status_convert.cc
+  service/stream_limits.cc)
 target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
   gRPC::grpc++_reflection spdlog::spdlog OpenSSL::Crypto)

@@ -88,21 +88,25 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
       // The reduced path's value estimate and ECO-R projector: the averaging
       // operator T (n x value_neighbors in CSR, 12 bytes an entry), the
       // transient block A_TT^T (up to n x (value_neighbors + 1)) and its
-      // sparse LU (nnz(L + U) ~ nnz(A_TT) on these blocks; KLU's packed
-      // storage and workspace about twice that), plus the kNN and SCC
-      // arrays. Fitted to the peak RSS of bench/continuous_scaling_bench
-      // (1D LQG, docs/benchmarks.md, issue 13 fourth round): 41 / 463 /
-      // 4611 MiB above the process's own at 1e5 / 1e6 / 1e7 samples, against
-      // 54 / 538 / 5379 MiB estimated (3 x 12 x 11 = 396 bytes a sample here,
-      // plus the terms above and below, without the stored dataset). In 1D
-      // T is built in the projector's sorted order (no relabelled copy);
-      // other dimensions keep the earlier fit of 4 copies (fitted in 1D
-      // before that change; 2D was never measured).
+      // sparse LU, plus the kNN and SCC arrays, counted in copies of
+      // n x (value_neighbors + 1) entries of 12 bytes.
+      // - 1D state: T is banded, built in the projector's sorted order, and
+      //   KLU factorises it with little fill: 3.5 copies. Fitted to the peak
+      //   RSS of bench/continuous_scaling_bench (41 / 463 / 4611 MiB above
+      //   the process's own at 1e5 / 1e6 / 1e7 samples) and of a whole job
+      //   (tests/server/jobs/job_memory_test.cc: +65 MiB at 1e5).
+      // - 2D state and more: the kNN graph over (s, a) is no band, the LU
+      //   fills in, and the peak grows a little faster than n. Measured
+      //   whole jobs (job_memory_test.cc) on 2D LQG, linear policy: +59 /
+      //   +229 / +744 MiB at 3e4 / 1e5 / 3e5 samples, 2.0 -> 2.5 kB a
+      //   sample; 2D state with a scalar action +207 MiB and RBF +298 MiB
+      //   at 1e5. 1.15 log2(n) copies (at least 4) bound them by 1.2-1.3x.
       const double kv = ContinuousCrIrlOptions().value_neighbors;
-      const double copies = ds == 1 ? 3 : 4;
+      const double copies = ds == 1 ? 3.5 : std::max(4.0, 1.15 * std::log2(n));
       add("dataset.num_steps",
-          absl::StrCat("value-estimate operator and ECO-R projector LU: ", copies, " x ",
-                       Dims(n, kv + 1), " entries of 12 bytes"),
+          absl::StrFormat("value-estimate operator and ECO-R projector LU: %.1f x %s entries "
+                          "of 12 bytes",
+                          copies, Dims(n, kv + 1)),
           copies * n * (kv + 1) * 12);
     }
     const double k = std::max({2, spec.knn().neighbors(), spec.knn().penalty_neighbors(), 5});

@@ -83,8 +83,11 @@ absl::StatusOr<std::unique_ptr<TokenAuthenticator>> TokenAuthenticator::FromFile
 
 absl::Status TokenAuthenticator::Reload() {
   CRIRL_ASSIGN_OR_RETURN(std::vector<Entry> entries, Parse(path_));
-  absl::MutexLock lock(&mu_);
-  entries_ = std::move(entries);
+  {
+    absl::MutexLock lock(&mu_);
+    entries_ = std::move(entries);
+  }
+  generation_.fetch_add(1, std::memory_order_acq_rel);
   return absl::OkStatus();
 }
 
@@ -125,6 +128,20 @@ absl::StatusOr<Principal> Authenticate(const TokenAuthenticator* auth,
   const std::string value =
       it == metadata.end() ? std::string() : std::string(it->second.data(), it->second.size());
   return auth->Authenticate(value);
+}
+
+absl::Status StillAuthenticated(const TokenAuthenticator* auth,
+                                const grpc::ServerContext& context,
+                                uint64_t* seen_generation) {
+  if (auth == nullptr) return absl::OkStatus();
+  const uint64_t now = auth->generation();
+  if (now == *seen_generation) return absl::OkStatus();
+  *seen_generation = now;
+  const absl::Status st = Authenticate(auth, context).status();
+  if (st.ok()) return st;
+  return absl::UnauthenticatedError(
+      "the token was revoked while the stream was open (the server reloaded its tokens "
+      "file); the stream ended");
 }
 
 }  // namespace crirl::service

@@ -10,6 +10,7 @@
 #define CRIRL_SERVER_SERVICE_AUTH_H_
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -50,6 +51,10 @@ class TokenAuthenticator {
 
   int32_t size() const;
 
+  // Counts the successful Reload()s: a long-lived call re-checks its token
+  // when this changed (so a token removed from the file ends its streams).
+  uint64_t generation() const { return generation_.load(std::memory_order_acquire); }
+
  private:
   struct Entry {
     std::array<unsigned char, 32> digest;  // sha-256 of the token
@@ -61,7 +66,16 @@ class TokenAuthenticator {
   const std::string path_;
   mutable absl::Mutex mu_;
   std::vector<Entry> entries_ ABSL_GUARDED_BY(mu_);
+  std::atomic<uint64_t> generation_{0};
 };
+
+// For a stream: OK while the caller of `context` still authenticates. With
+// `auth` null always OK; otherwise the token is checked again only when the
+// tokens were reloaded since *seen_generation (updated). UNAUTHENTICATED
+// "the token was revoked ..." once it no longer authenticates.
+absl::Status StillAuthenticated(const TokenAuthenticator* auth,
+                                const grpc::ServerContext& context,
+                                uint64_t* seen_generation);
 
 // The caller of `context`: with `auth` null (no --auth_tokens_file), the
 // single tenant "" with the admin role (everything is one tenant's).

@@ -190,6 +190,11 @@ absl::Status ServiceOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat("max_message_bytes: ", max_message_bytes,
                                                    " must be in [1, 2^31)"));
   }
+  if (max_watch_streams_per_tenant < 0 || max_uploads_per_tenant < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_watch_streams_per_tenant / max_uploads_per_tenant: ", max_watch_streams_per_tenant,
+        " / ", max_uploads_per_tenant, " must be >= 0 (0 = no cap)"));
+  }
   if (default_page_size <= 0 || max_page_size <= 0 || default_page_size > max_page_size) {
     return absl::InvalidArgumentError(absl::StrCat(
         "default_page_size: ", default_page_size, " must be in [1, max_page_size = ",
@@ -204,7 +209,13 @@ void ConfigureServerBuilder(const ServiceOptions& options, grpc::ServerBuilder* 
 
 CrIrlServiceImpl::CrIrlServiceImpl(jobs::JobStore* store, jobs::JobManager* manager,
                                    const ServiceOptions& options)
-    : store_(store), manager_(manager), options_(options) {
+    : store_(store),
+      manager_(manager),
+      options_(options),
+      watch_streams_("open WatchJob streams", "--max-watch-streams-per-tenant",
+                     options.max_watch_streams_per_tenant),
+      uploads_("uploads in progress", "--max-uploads-per-tenant",
+               options.max_uploads_per_tenant) {
   // UploadDataset reads raw messages and parses them itself: the generated
   // reader's Read() returns false for an unparseable message exactly as for
   // the end of the stream, which would store a truncated dataset. Method 0
@@ -403,6 +414,8 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
   arena_options.start_block_size = 64 << 10;
   arena_options.max_block_size = 1 << 20;
   google::protobuf::Arena arena(arena_options);
+  CRIRL_ASSIGN_OR_RETURN(const StreamLimits::Slot slot, uploads_.Acquire(who.tenant));
+  uint64_t tokens_seen = options_.auth != nullptr ? options_.auth->generation() : 0;
   v1::UploadDatasetRequest* message = nullptr;
   CRIRL_ASSIGN_OR_RETURN(bool more, ReadUploadMessage(reader, 0, &arena, &message));
   if (!more) {
@@ -435,6 +448,7 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
                                                    &flat));
     if (!more) break;
     ++index;
+    CRIRL_RETURN_IF_ERROR(StillAuthenticated(options_.auth, *context, &tokens_seen));
     if (message == nullptr) {  // a chunk the builder took as bytes
       CRIRL_RETURN_IF_ERROR(CheckDatasetSize(builder));
       continue;
@@ -647,8 +661,13 @@ absl::Status CrIrlServiceImpl::DoWatch(const Principal& who, grpc::ServerContext
     return absl::InvalidArgumentError(
         absl::StrCat("after_sequence: ", request.after_sequence(), " is negative"));
   }
+  CRIRL_ASSIGN_OR_RETURN(const StreamLimits::Slot slot, watch_streams_.Acquire(who.tenant));
   bool write_failed = false;
   int64_t last_sequence = request.after_sequence();
+  // Polled with the cancellation (every 100 ms): a token removed from the
+  // file by a reload ends the stream.
+  uint64_t tokens_seen = options_.auth != nullptr ? options_.auth->generation() : 0;
+  absl::Status revoked;
   const absl::Status status = manager_->Watch(
       who.scope(), request.job_id(), request.after_sequence(),
       [&](const v1::JobEvent& event) {
@@ -657,9 +676,12 @@ absl::Status CrIrlServiceImpl::DoWatch(const Principal& who, grpc::ServerContext
         return !write_failed;
       },
       // The caller's deadline and cancellation reach the domain here.
-      [this, context] {
-        return context->IsCancelled() || PastDeadline(context) || shutting_down_.load();
+      [&] {
+        if (revoked.ok()) revoked = StillAuthenticated(options_.auth, *context, &tokens_seen);
+        return !revoked.ok() || context->IsCancelled() || PastDeadline(context) ||
+               shutting_down_.load();
       });
+  if (!revoked.ok()) return revoked;
   if (absl::IsCancelled(status) && shutting_down_.load() && !context->IsCancelled() &&
       !PastDeadline(context)) {
     return absl::UnavailableError(absl::StrCat(

@@ -24,6 +24,7 @@
 #include "server/jobs/reward_evaluator.h"
 #include "server/service/service_metrics.h"
 #include "server/service/auth.h"
+#include "server/service/stream_limits.h"
 
 namespace crirl::service {
 
@@ -41,6 +42,10 @@ struct ServiceOptions {
   ServiceMetrics* metrics = nullptr;
   // Bearer tokens (borrowed, may be null: no authentication, one tenant "").
   const TokenAuthenticator* auth = nullptr;
+  // Per tenant, at most this many open WatchJob streams and uploads in
+  // progress (RESOURCE_EXHAUSTED beyond; 0 = no cap).
+  int32_t max_watch_streams_per_tenant = 64;
+  int32_t max_uploads_per_tenant = 8;
   // All sizes > 0, default_page_size <= max_page_size, max_message_bytes
   // fits gRPC's int limit.
   absl::Status Validate() const;
@@ -136,6 +141,8 @@ class CrIrlServiceImpl final : public v1::CrIrl::Service {
   jobs::JobManager* const manager_;
   const ServiceOptions options_;
   jobs::RewardEvaluator evaluator_;
+  StreamLimits watch_streams_;
+  StreamLimits uploads_;
   std::atomic<bool> shutting_down_{false};
 };
 
