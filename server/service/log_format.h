@@ -11,8 +11,14 @@
 namespace crirl::service {
 
 // `format` is "text" or "json" (InvalidArgument otherwise). Installs the
-// default logger named `name`.
+// default logger named `name`, and routes libprotobuf's and gRPC core's own
+// log lines through it (RouteLibraryLogs).
+
 absl::Status ConfigureLogging(const std::string& name, const std::string& format);
+
+// libprotobuf's and gRPC core's log lines go to spdlog's default logger
+// ("libprotobuf FILE:LINE: message", "grpc FILE:LINE: message", escaped).
+void RouteLibraryLogs();
 
 // `s` as the inside of a JSON string literal.
 std::string JsonEscape(const std::string& s);
