@@ -799,6 +799,7 @@ absl::StatusOr<v1::Job> JobManager::Submit(const Scope& scope, const v1::JobSpec
   CRIRL_RETURN_IF_ERROR(info.status());
   // Before the spec is converted: the conversion itself allocates (the
   // action_dim^2 covariance), and nothing large may happen on this thread.
+  CRIRL_RETURN_IF_ERROR(CheckJobShape(*info, spec));
   CRIRL_RETURN_IF_ERROR(
       CheckJobMemory(EstimateJobMemory(*info, spec), impl_->options_.max_job_memory_bytes));
   CRIRL_ASSIGN_OR_RETURN(convert::JobOptions options,

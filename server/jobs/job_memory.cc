@@ -159,6 +159,23 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
   return e;
 }
 
+absl::Status CheckJobShape(const v1::DatasetInfo& dataset, const v1::JobSpec& spec) {
+  if (spec.policy_case() != v1::JobSpec::kGaussianRbf || !dataset.header().has_continuous()) {
+    return absl::OkStatus();
+  }
+  const RbfPolicyOptions defaults;
+  const double per_dim = spec.gaussian_rbf().centres_per_dim() > 0
+                             ? spec.gaussian_rbf().centres_per_dim()
+                             : defaults.centres_per_dim;
+  const int ds = std::max(1, dataset.header().continuous().state_dim());
+  const double centres = std::pow(per_dim, ds);
+  if (centres <= static_cast<double>(defaults.max_centres)) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrFormat(
+      "spec.gaussian_rbf.centres_per_dim: %.0f per dimension over state_dim = %d is %.3g "
+      "centres, more than the %d the RBF policy allows (eq. 5.8: centres_per_dim^state_dim)",
+      per_dim, ds, centres, defaults.max_centres));
+}
+
 absl::Status CheckJobMemory(const JobMemoryEstimate& estimate, int64_t limit_bytes) {
   if (limit_bytes <= 0 || estimate.total_bytes <= double(limit_bytes)) return absl::OkStatus();
   const JobMemoryTerm& big = estimate.Largest();

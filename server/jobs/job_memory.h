@@ -44,6 +44,12 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
 
 // RESOURCE_EXHAUSTED when the estimate exceeds `limit_bytes`, naming the
 // largest term's field, the estimate and the limit.
+// What the estimate cannot meaningfully count, refused by field before it
+// is made: an RBF grid of more centres (centres_per_dim^state_dim) than the
+// core's RbfPolicyOptions::max_centres is INVALID_ARGUMENT naming
+// spec.gaussian_rbf.centres_per_dim (it was a 3e44 GiB estimate).
+absl::Status CheckJobShape(const v1::DatasetInfo& dataset, const v1::JobSpec& spec);
+
 absl::Status CheckJobMemory(const JobMemoryEstimate& estimate, int64_t limit_bytes);
 
 // "1.5 GiB", "320.0 MiB", "12 KiB".

@@ -1,5 +1,7 @@
 #include "server/service/auth.h"
 
+#include <sys/stat.h>
+
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
 
@@ -11,6 +13,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "core/status_macros.h"
 
@@ -31,7 +34,16 @@ constexpr size_t kMaxTokenLength = 4096;
 absl::StatusOr<std::vector<TokenAuthenticator::Entry>> TokenAuthenticator::Parse(
     const std::string& path) {
   std::ifstream in(path);
-  if (!in) return absl::NotFoundError(absl::StrCat("--auth_tokens_file: cannot read '", path, "'"));
+  if (!in) return absl::NotFoundError(absl::StrCat("--auth-tokens-file: cannot read '", path, "'"));
+  // Whoever can write the file can give themselves a token (an admin one):
+  // a file every user may write is refused, not silently trusted.
+  struct stat st {};
+  if (stat(path.c_str(), &st) == 0 && (st.st_mode & S_IWOTH) != 0) {
+    return absl::PermissionDeniedError(absl::StrFormat(
+        "--auth-tokens-file: '%s' is writable by every user (mode %04o), so anyone on this host "
+        "could add a token; chmod o-w '%s' (0600 is usual)",
+        path, st.st_mode & 07777, path));
+  }
   std::vector<Entry> entries;
   std::set<std::array<unsigned char, 32>> seen;
   std::string line;
@@ -69,7 +81,7 @@ absl::StatusOr<std::vector<TokenAuthenticator::Entry>> TokenAuthenticator::Parse
   }
   if (entries.empty()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("--auth_tokens_file: '", path, "' has no tokens (nobody could call)"));
+        absl::StrCat("--auth-tokens-file: '", path, "' has no tokens (nobody could call)"));
   }
   return entries;
 }

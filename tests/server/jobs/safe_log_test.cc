@@ -77,6 +77,22 @@ TEST(JobMemory, ReducedContinuousEstimateBoundsTheMeasuredPeak) {
   }
 }
 
+TEST(JobMemory, AnRbfGridOfTooManyCentresIsRefusedOnItsFieldBeforeAnyEstimate) {
+  const v1::DatasetInfo info =
+      Info(ContinuousHeader(20, 1), /*num_steps=*/1000, /*num_episodes=*/10);
+  v1::JobSpec spec;
+  spec.mutable_gaussian_rbf()->set_centres_per_dim(200);
+  const absl::Status st = CheckJobShape(info, spec);
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(st.message(),
+            "spec.gaussian_rbf.centres_per_dim: 200 per dimension over state_dim = 20 is 1.05e+46 "
+            "centres, more than the 4096 the RBF policy allows (eq. 5.8: "
+            "centres_per_dim^state_dim)");
+  spec.mutable_gaussian_rbf()->set_centres_per_dim(64);  // 64^2 = 4096 in 2D: allowed
+  EXPECT_TRUE(CheckJobShape(Info(ContinuousHeader(2, 1), 1000, 10), spec).ok());
+  EXPECT_TRUE(CheckJobShape(info, v1::JobSpec()).ok()) << "the linear policy has no grid";
+}
+
 TEST(JobMemory, ASmallTaxiSizedJobFitsTheDefaultLimit) {
   v1::DatasetInfo info = Info(FiniteHeader(501, 6), /*num_steps=*/40 * 50, /*num_episodes=*/40);
   info.set_size_bytes(40 * 50 * 12);
