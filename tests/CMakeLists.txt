@@ -90,6 +90,8 @@ crirl_add_script_test(python_client TIMEOUT 120
 crirl_add_script_test(server_flags TIMEOUT 60 ARGS $<TARGET_FILE:crirl_server> ${PROJECT_VERSION})
 # --log-format json: every stderr line is JSON, libprotobuf and gRPC core included.
 crirl_add_script_test(log_json TIMEOUT 120 ARGS $<TARGET_FILE:crirl_server>)
+# A real full disk (SQLite on a 16 MiB tmpfs, root): checkpoints, the reserve, deletes, restart.
+crirl_add_script_test(disk_full TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # The crirl Python package (client/python): offline pip install, readers, Client on a real server.
 if(TARGET crirl_python)
   crirl_add_script_test(python_package TIMEOUT 300

@@ -29,7 +29,6 @@ absl::Status ValidateStringMap(const google::protobuf::Map<std::string, std::str
   const std::map<std::string, std::string> sorted(map.begin(), map.end());
   size_t total = 0;
   for (const auto& [key, value] : sorted) {
-    if (key.empty()) return Invalid(field, "a key is empty");
     if (key.size() > kMaxStringMapKeyBytes) {
       return Invalid(field, absl::StrCat("key ", Quoted(key), " has ", key.size(),
                                          " bytes, at most ", kMaxStringMapKeyBytes));

@@ -20,7 +20,7 @@ constexpr size_t kMaxStringMapValueBytes = 1024;
 // Keys and values together.
 constexpr size_t kMaxStringMapTotalBytes = 16 << 10;
 
-// OK within the bounds above and with non-empty keys; else InvalidArgument
+// OK within the bounds above (an empty key is a key); else InvalidArgument
 // naming `field` (e.g. "spec.labels" or "spec.labels[\"owner\"]") and the
 // bound.
 absl::Status ValidateStringMap(const google::protobuf::Map<std::string, std::string>& map,

@@ -946,7 +946,16 @@ absl::StatusOr<std::unique_ptr<JobManager>> JobManager::Start(JobStore* store,
   if (store == nullptr) return absl::InvalidArgumentError("store: must not be null");
   CRIRL_RETURN_IF_ERROR(options.Validate());
   auto impl = std::make_unique<Impl>(store, options);
-  CRIRL_RETURN_IF_ERROR(impl->Recover());
+  if (absl::Status recovered = impl->Recover(); !recovered.ok()) {
+    // A store that is there but refuses writes (a full disk, PostgreSQL
+    // failing over) should not keep the server down: the lease sweep
+    // retries the recovery every lease_ttl / 3 once workers run.
+    if (!absl::IsResourceExhausted(recovered) && !absl::IsUnavailable(recovered)) {
+      return recovered;
+    }
+    spdlog::error("cannot re-queue the jobs left RUNNING yet: {}; retrying in the background",
+                  SafeForLog(recovered.message(), 512));
+  }
   impl->StartWorkers();
   return std::unique_ptr<JobManager>(new JobManager(std::move(impl)));
 }

@@ -14,6 +14,8 @@
 #include <cstring>
 #include <utility>
 
+#include <spdlog/spdlog.h>
+
 #include "absl/time/clock.h"
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
@@ -232,7 +234,7 @@ int SqliteJobStore::OnWalCommit(void* store, sqlite3* db, const char* /*name*/, 
     // stays under kWalHardFrames plus one commit. A single large commit (an
     // upload) is left to the checkpointer, off its RPC's path.
     const int rc =
-        sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_TRUNCATE, nullptr, nullptr);
+        sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
     if (rc == SQLITE_OK) self->wal_frames_seen_ = 0;
     absl::MutexLock lock(&self->checkpoint_mu_);
     ++self->stats_.inline_checkpoints;
@@ -262,8 +264,11 @@ void SqliteJobStore::CheckpointOnce() {
   // Two steps. PASSIVE copies what it can without waiting for the writer:
   // the bulk of the frames (a large upload's) never blocks a commit. Then,
   // under the store's mutex (so no statement of ours is open and the
-  // writer lock is free at once), TRUNCATE copies the few frames committed
-  // meanwhile and empties the WAL file. Without that step a writer that
+  // writer lock is free at once), RESTART copies the few frames committed
+  // meanwhile and makes the next commit start the WAL over (writing into the
+  // file's first pages again; journal_size_limit cuts a larger file back to
+  // kWalSizeLimitBytes). The file itself stays: on a full disk those pages
+  // are where a DeleteDataset's commit goes, so space can be freed. Without that step a writer that
   // commits while the checkpoint runs keeps the WAL from ever restarting:
   // under steady writes it grew with every commit (32 MB for 400 job rows
   // in the test), and SQLite's own busy wait for the writer lock lost every
@@ -272,10 +277,16 @@ void SqliteJobStore::CheckpointOnce() {
   int copied_frames = -1;
   int rc = sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_PASSIVE,
                                      &wal_frames, &copied_frames);
-  if (rc == SQLITE_OK && wal_frames >= 0) {
+  if ((rc & 0xff) == SQLITE_FULL) {
+    // The database file cannot grow to take the WAL's pages: release the
+    // reserve (which folds the WAL itself).
     absl::MutexLock lock(&mu_);
-    rc = sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_TRUNCATE,
+    if (ReleaseReserveLocked()) rc = SQLITE_OK;
+  } else if (rc == SQLITE_OK && wal_frames >= 0) {
+    absl::MutexLock lock(&mu_);
+    rc = sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_RESTART,
                                    nullptr, nullptr);
+    if ((rc & 0xff) == SQLITE_FULL && ReleaseReserveLocked()) rc = SQLITE_OK;
     // BUSY: another process reads the store (the sqlite3 shell, a backup);
     // what was copied stays copied and the next wake-up tries again.
     if (rc == SQLITE_BUSY) rc = SQLITE_OK;
@@ -346,21 +357,78 @@ absl::Status SqliteJobStore::ExecLocked(const char* sql) {
 
 template <typename Body>
 absl::Status SqliteJobStore::TransactionLocked(Body body) {
-  {
-    auto q = stmts_->begin.Use();
-    CRIRL_RETURN_IF_ERROR(q.Run());
+  absl::Status st;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    {
+      auto q = stmts_->begin.Use();
+      st = q.Run();
+    }
+    if (st.ok()) {
+      st = body();
+      if (st.ok()) {
+        auto q = stmts_->commit.Use();
+        st = q.Run();
+        if (st.ok()) return st;
+      }
+      // The body's error (or the failed COMMIT) is what the caller sees; a
+      // failing ROLLBACK means the transaction is already gone.
+      auto q = stmts_->rollback.Use();
+      (void)q.Run();
+    }
+    // RESOURCE_EXHAUSTED is SQLITE_FULL: with the reserve released there is
+    // room for this (small) transaction.
+    if (!absl::IsResourceExhausted(st) || !ReleaseReserveLocked()) return st;
   }
-  absl::Status st = body();
-  if (st.ok()) {
-    auto q = stmts_->commit.Use();
-    st = q.Run();
-    if (st.ok()) return st;
-  }
-  // The body's error (or the failed COMMIT) is what the caller sees; a
-  // failing ROLLBACK means the transaction is already gone.
-  auto q = stmts_->rollback.Use();
-  (void)q.Run();
   return st;
+}
+
+bool SqliteJobStore::ReleaseReserveLocked() {
+  if (!low_space_) {
+    spdlog::error(
+        "store {}: the disk is full; released the {} MiB reserve so that job updates, deletes "
+        "and checkpoints go on; new datasets are refused until space is freed (delete datasets "
+        "or jobs, or free disk space)",
+        path_, reserve_bytes_ >> 20);
+  }
+  low_space_ = true;
+  if (!reserve_held_) return false;
+  reserve_held_ = false;
+  (void)unlink((path_ + ".reserve").c_str());
+  // Now the WAL can be folded into a database file that may need to grow.
+  (void)sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+  return true;
+}
+
+void SqliteJobStore::TakeReserveLocked() {
+  if (reserve_bytes_ <= 0 || reserve_held_) return;
+  const std::string reserve = path_ + ".reserve";
+  const int fd = open(reserve.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+  if (fd < 0) return;
+  const int err = posix_fallocate(fd, 0, static_cast<off_t>(reserve_bytes_));
+  close(fd);
+  if (err != 0) {
+    (void)unlink(reserve.c_str());  // keep no partial reserve
+    if (!low_space_) {
+      spdlog::warn("store {}: cannot set aside the {} MiB reserve ({}); new datasets are refused "
+                   "until there is space",
+                   path_, reserve_bytes_ >> 20, std::strerror(err));
+    }
+    low_space_ = true;
+    return;
+  }
+  reserve_held_ = true;
+  if (low_space_) {
+    spdlog::info("store {}: the {} MiB reserve is set aside again; new datasets are accepted",
+                 path_, reserve_bytes_ >> 20);
+  }
+  low_space_ = false;
+}
+
+void SqliteJobStore::AfterDeleteLocked() {
+  if (path_.empty()) return;  // ":memory:"
+  (void)ExecLocked("PRAGMA incremental_vacuum");
+  (void)sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+  if (low_space_) TakeReserveLocked();
 }
 
 absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& options) {
@@ -369,6 +437,10 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
   // even run the migration, let alone recover the first one's jobs.
   const bool in_memory = path == ":memory:" || path.empty();
   if (options.exclusive && !in_memory) CRIRL_RETURN_IF_ERROR(LockLocked(path));
+  if (!in_memory) {
+    path_ = path;
+    reserve_bytes_ = options.reserve_bytes;
+  }
   const int rc = sqlite3_open_v2(path.c_str(), &db_,
                                  SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
                                  nullptr);
@@ -420,6 +492,11 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
                      ", newer than the supported ", kSchemaVersion));
   }
   if (version < 1) {
+    // Before the first table: deleted rows give their pages back to the
+    // file system (AfterDeleteLocked), so the file grows only with the data
+    // kept. Stores created before this keep auto_vacuum = NONE (changing it
+    // needs a VACUUM, i.e. twice the space).
+    CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA auto_vacuum=INCREMENTAL"));
     CRIRL_RETURN_IF_ERROR(ExecLocked(R"sql(
       BEGIN IMMEDIATE;
       CREATE TABLE IF NOT EXISTS datasets (
@@ -544,6 +621,7 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
       {&s.count_jobs, "SELECT state, COUNT(*) FROM jobs GROUP BY state"},
   };
   for (const auto& [stmt, sql] : all) CRIRL_RETURN_IF_ERROR(stmt->Prepare(db_, sql));
+  if (!path_.empty()) TakeReserveLocked();
   return absl::OkStatus();
 }
 
@@ -563,13 +641,28 @@ absl::StatusOr<bool> SqliteJobStore::PutSerializedDataset(const v1::DatasetInfo&
   if (!stored.has_create_time()) *stored.mutable_create_time() = NowTimestamp();
   const std::string info_bytes = convert::SerializeDeterministic(stored);
   absl::MutexLock lock(&mu_);
+  if (low_space_) TakeReserveLocked();  // the operator may have freed space
+  if (low_space_) {
+    // Content the tenant already holds needs no write.
+    auto exists = stmts_->dataset_exists.Use();
+    exists.Bind(1, stored.dataset_id()).BindScope(2, Scope::Tenant(stored.tenant()));
+    CRIRL_ASSIGN_OR_RETURN(const bool held, exists.Step());
+    if (held) return false;
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the store's disk is full (its ", reserve_bytes_ >> 20,
+        " MiB reserve is in use): no new datasets until space is freed; delete datasets or "
+        "jobs, or ask the operator to free disk space"));
+  }
   auto q = stmts_->put_dataset.Use();
   q.Bind(1, stored.tenant())
       .Bind(2, stored.dataset_id())
       .BindBlob(3, info_bytes)
       .BindBlobView(4, content_bytes)
       .Bind(5, UnixMillis(stored.create_time()));
-  CRIRL_RETURN_IF_ERROR(q.Run());
+  if (absl::Status st = q.Run(); !st.ok()) {
+    if (absl::IsResourceExhausted(st)) (void)ReleaseReserveLocked();
+    return st;
+  }
   return sqlite3_changes(db_) > 0;
 }
 
@@ -605,7 +698,7 @@ absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
 
 absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string& id) {
   absl::MutexLock lock(&mu_);
-  return TransactionLocked([&]() -> absl::Status {
+  const absl::Status st = TransactionLocked([&]() -> absl::Status {
     {
       auto q = stmts_->dataset_exists.Use();
       q.Bind(1, id).BindScope(2, scope);
@@ -630,6 +723,8 @@ absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string
     q.Bind(1, id).BindScope(2, scope);
     return q.Run();
   });
+  if (st.ok()) AfterDeleteLocked();
+  return st;
 }
 
 // ------------------------------------------------------------ jobs
@@ -712,7 +807,7 @@ absl::Status SqliteJobStore::JobExistsLocked(const std::string& id) {
 
 absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
   absl::MutexLock lock(&mu_);
-  return TransactionLocked([&]() -> absl::Status {
+  const absl::Status st = TransactionLocked([&]() -> absl::Status {
     CRIRL_RETURN_IF_ERROR(JobExistsLocked(id));
     for (Statement* s : {&stmts_->delete_events, &stmts_->delete_result, &stmts_->delete_job}) {
       auto q = s->Use();
@@ -721,6 +816,8 @@ absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
     }
     return absl::OkStatus();
   });
+  if (st.ok()) AfterDeleteLocked();
+  return st;
 }
 
 // ------------------------------------------------------------ events

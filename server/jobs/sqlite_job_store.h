@@ -65,6 +65,13 @@ class SqliteJobStore : public JobStore {
   struct OpenOptions {
     // Take the "<path>.lock" flock (ignored for ":memory:").
     bool exclusive = true;
+    // Disk space set aside in "<path>.reserve" (files only; 0 = none). When
+    // the disk fills up, the store releases it, so that job state changes,
+    // deletes and checkpoints still have room, and refuses new datasets
+    // until the reserve can be set aside again (after deletes, or once the
+    // operator freed space). Without it a full disk wedged the store: even a
+    // DeleteDataset could not commit.
+    int64_t reserve_bytes = int64_t{4} << 20;
   };
   // Opens (creating if needed) the database at `path` and migrates the
   // schema. UNAVAILABLE if the file cannot be opened, FAILED_PRECONDITION
@@ -105,7 +112,7 @@ class SqliteJobStore : public JobStore {
   // upload, as long as the commit itself). Files only; ":memory:" has no WAL.
   static constexpr int kCheckpointFrames = 1000;
   // Past this many frames (6 MiB of 4 KiB pages) a commit of fewer than
-  // kCheckpointFrames frames checkpoints (TRUNCATE) before it returns.
+  // kCheckpointFrames frames checkpoints (RESTART) before it returns.
   static constexpr int kWalHardFrames = 1536;
   // The WAL file is truncated back to this size when SQLite restarts it
   // after a complete checkpoint (PRAGMA journal_size_limit), so a burst of
@@ -137,9 +144,21 @@ class SqliteJobStore : public JobStore {
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status PutResultLocked(const std::string& job_id, const v1::store::StoredResult& result)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error).
+  // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error). A
+  // transaction refused by a full disk runs once more after the reserve is
+  // released (ReleaseReserveLocked).
   template <typename Body>
   absl::Status TransactionLocked(Body body) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The disk is full: releases the reserve (true if it was held) and
+  // enters low-space mode, logged once.
+  bool ReleaseReserveLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Sets the reserve aside (posix_fallocate); leaves low-space mode when it
+  // succeeds.
+  void TakeReserveLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // After a delete: returns the freed pages to the file system (incremental
+  // vacuum; new stores are created with auto_vacuum = INCREMENTAL), folds
+  // the WAL, and in low-space mode tries to take the reserve again.
+  void AfterDeleteLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   static int OnWalCommit(void* store, sqlite3* db, const char* name, int frames);
   void CheckpointLoop();
@@ -160,6 +179,10 @@ class SqliteJobStore : public JobStore {
   std::unique_ptr<Statements> stmts_ ABSL_GUARDED_BY(mu_);
 
   LeaseTable leases_ ABSL_GUARDED_BY(mu_);
+  std::string path_ ABSL_GUARDED_BY(mu_);
+  int64_t reserve_bytes_ ABSL_GUARDED_BY(mu_) = 0;
+  bool reserve_held_ ABSL_GUARDED_BY(mu_) = false;
+  bool low_space_ ABSL_GUARDED_BY(mu_) = false;
   int lock_fd_ ABSL_GUARDED_BY(mu_) = -1;
 };
 

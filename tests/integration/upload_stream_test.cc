@@ -55,7 +55,7 @@ ContinuousDataset RandomDataset(int episodes, bool rewards, uint32_t seed) {
 }
 
 int64_t NumDatasets(jobs::SqliteJobStore& store) {
-  auto all = store.ListDatasets(jobs::Scope::All(), "", 0);
+  auto all = store.ListDatasets(jobs::Scope::All(), "", "", 0);
   EXPECT_TRUE(all.ok()) << all.status();
   return all.ok() ? static_cast<int64_t>(all->size()) : -1;
 }

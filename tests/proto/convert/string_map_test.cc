@@ -46,16 +46,16 @@ TEST(ValidateStringMap, LongValueNamesItsKey) {
             "spec.labels[\"notes\"]: 1025 bytes, at most 1024");
 }
 
-TEST(ValidateStringMap, LongOrEmptyKeysAreRefusedAndQuotedSafely) {
+TEST(ValidateStringMap, LongKeysAreRefusedAndQuotedSafely) {
   Map long_key;
   long_key[std::string(kMaxStringMapKeyBytes + 1, '\n')] = "v";
   const std::string message(ValidateStringMap(long_key, "header.metadata").message());
   EXPECT_THAT(message, HasSubstr("header.metadata: key \"\\n\\n"));
   EXPECT_THAT(message, HasSubstr("...\" has 129 bytes, at most 128"));
   EXPECT_EQ(message.find('\n'), std::string::npos) << "no raw control bytes in the message";
-  Map empty_key;
+  Map empty_key;  // accepted before the bounds, and still
   empty_key[""] = "v";
-  EXPECT_EQ(ValidateStringMap(empty_key, "spec.labels").message(), "spec.labels: a key is empty");
+  EXPECT_TRUE(ValidateStringMap(empty_key, "spec.labels").ok());
 }
 
 TEST(ValidateStringMap, TotalSizeIsBounded) {
