@@ -26,7 +26,8 @@ add_library(crirl_service STATIC
   service/crirl_service.cc
   service/log_format.cc
   service/rpc_interceptor.cc
-  service/status_convert.cc)
+  service/status_convert.cc
+  service/stream_limits.cc)
 target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
   gRPC::grpc++_reflection spdlog::spdlog OpenSSL::Crypto)
@@ -36,7 +37,7 @@ target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
 add_library(crirl_metrics STATIC metrics/prometheus_metrics.cc)
 target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
-  prometheus-cpp::core prometheus-cpp::pull)
+  prometheus-cpp::core civetweb::civetweb-cpp)
 
 add_executable(crirl_server main.cc)
 target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs crirl_metrics absl::flags

@@ -53,6 +53,8 @@ crirl_add_tests(core/experiments LIBS crirl_experiments)
 crirl_add_tests(core/formats LIBS crirl_formats crirl_envs crirl_core)
 crirl_add_tests(proto/convert LIBS crirl_convert crirl_formats crirl_test_support_data)
 crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs crirl_test_support_server)
+crirl_add_tests(server/metrics LIBS crirl_metrics)
+crirl_add_tests(server/service LIBS crirl_service)
 # Real server on 127.0.0.1:0 driven through the C++ client library.
 crirl_add_tests(integration LIBS crirl_test_support_server crirl_envs)
 
@@ -86,6 +88,10 @@ crirl_add_script_test(python_client TIMEOUT 120
   ARGS ${PROJECT_SOURCE_DIR}/proto $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Server flags: --help, --version, kebab-case with snake_case aliases, exit 2 on bad flags.
 crirl_add_script_test(server_flags TIMEOUT 60 ARGS $<TARGET_FILE:crirl_server> ${PROJECT_VERSION})
+# --log-format json: every stderr line is JSON, libprotobuf and gRPC core included.
+crirl_add_script_test(log_json TIMEOUT 120 ARGS $<TARGET_FILE:crirl_server>)
+# A real full disk (SQLite on a 16 MiB tmpfs, root): checkpoints, the reserve, deletes, restart.
+crirl_add_script_test(disk_full TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # The crirl Python package (client/python): offline pip install, readers, Client on a real server.
 if(TARGET crirl_python)
   crirl_add_script_test(python_package TIMEOUT 300
