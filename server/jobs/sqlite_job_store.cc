@@ -453,6 +453,18 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
   }
   sqlite3_extended_result_codes(db_, 1);
   sqlite3_busy_timeout(db_, kBusyTimeoutMs);
+  if (!in_memory) {
+    // A new (empty) file: deleted rows give their pages back to the file
+    // system (AfterDeleteLocked), so the file grows only with the data kept.
+    // It has to be set before anything is written, WAL mode included;
+    // stores created before this keep auto_vacuum = NONE (changing it needs
+    // a VACUUM, i.e. twice the space).
+    Statement pages;
+    CRIRL_RETURN_IF_ERROR(pages.Prepare(db_, "PRAGMA page_count"));
+    auto q = pages.Use();
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (row && q.Int(0) == 0) CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA auto_vacuum=INCREMENTAL"));
+  }
   // ":memory:" stays in journal_mode "memory"; files switch to WAL (readers
   // never block the writer, and a commit is one append + fsync).
   CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA journal_mode=WAL"));
@@ -492,11 +504,6 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
                      ", newer than the supported ", kSchemaVersion));
   }
   if (version < 1) {
-    // Before the first table: deleted rows give their pages back to the
-    // file system (AfterDeleteLocked), so the file grows only with the data
-    // kept. Stores created before this keep auto_vacuum = NONE (changing it
-    // needs a VACUUM, i.e. twice the space).
-    CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA auto_vacuum=INCREMENTAL"));
     CRIRL_RETURN_IF_ERROR(ExecLocked(R"sql(
       BEGIN IMMEDIATE;
       CREATE TABLE IF NOT EXISTS datasets (

@@ -251,6 +251,23 @@ TEST(SqliteJobStore, WalStaysBoundedUnderManySmallCommits) {
   EXPECT_GT(FileSize(path), int64_t{4} << 20);
 }
 
+TEST(SqliteJobStore, ADeletedDatasetGivesItsSpaceBackToTheFileSystem) {
+  TempDir dir;
+  const std::string path = dir.File("shrink.db");
+  auto store = OpenOrDie(path);
+  ASSERT_NE(store, nullptr);
+  v1::store::DatasetContent content;
+  const v1::DatasetInfo info = LargeDataset("sha256:large", 6 << 20, &content);
+  ASSERT_TRUE(store->PutDataset(info, content).ok());
+  AwaitCheckpoints(*store, 1);
+  const int64_t full = FileSize(path);
+  EXPECT_GT(full, int64_t{5} << 20);
+  ASSERT_TRUE(store->DeleteDataset(Scope::All(), info.dataset_id()).ok());
+  // auto_vacuum = INCREMENTAL on a new file, a vacuum and a checkpoint after
+  // the delete: the file is back to its tables' few pages.
+  EXPECT_LT(FileSize(path), int64_t{256} << 10) << "was " << full << " bytes";
+}
+
 TEST(SqliteJobStore, UnreadableRowIsDataLoss) {
   TempDir dir;
   const std::string path = dir.File("corrupt.db");
