@@ -22,6 +22,10 @@ if(CRIRL_BASELINE_CORE AND CRIRL_BASELINE_SOURCE)
   foreach(name finite_scaling_bench continuous_scaling_bench)
     add_executable(${name}_before ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc)
     target_compile_definitions(${name}_before PRIVATE CRIRL_BASELINE=1)
+    # A baseline from before core/ had folders (bench/core_headers.h).
+    if(EXISTS ${CRIRL_BASELINE_SOURCE}/core/finite_mdp.h)
+      target_compile_definitions(${name}_before PRIVATE CRIRL_BASELINE_FLAT_CORE=1)
+    endif()
     target_include_directories(${name}_before BEFORE PRIVATE ${CRIRL_BASELINE_SOURCE})
     target_link_libraries(${name}_before PRIVATE ${CRIRL_BASELINE_CORE} crirl_envs crirl_core
                           benchmark::benchmark)

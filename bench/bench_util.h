@@ -9,12 +9,7 @@
 #include <cstdlib>
 #include <utility>
 
-#include "core/continuous_dataset.h"
-#include "core/envs/lqg.h"
-#include "core/envs/taxi.h"
-#include "core/envs/taxi_expert.h"
-#include "core/expert_policy.h"
-#include "core/finite_mdp.h"
+#include "bench/core_headers.h"
 
 namespace crirl::bench {
 

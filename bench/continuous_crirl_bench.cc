@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <map>
 
-#include "core/continuous_crirl.h"
 #include "bench/bench_util.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/envs/lqg.h"
 
 namespace crirl {

@@ -8,9 +8,8 @@
 #include <map>
 #include <string>
 
-#include "core/continuous_crirl.h"
 #include "bench/bench_util.h"
-#include "core/envs/lqg.h"
+#include "bench/core_headers.h"
 
 namespace crirl {
 namespace {

@@ -4,14 +4,14 @@
 
 #include <cstdlib>
 
-#include "core/behavioral_cloning.h"
 #include "core/crirl.h"
-#include "core/eco_q.h"
-#include "core/eco_r.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/policy_hessian.h"
-#include "core/reward_selection.h"
+#include "core/steps/behavioral_cloning.h"
+#include "core/steps/eco_q.h"
+#include "core/steps/eco_r.h"
+#include "core/steps/policy_hessian.h"
+#include "core/steps/reward_selection.h"
 
 namespace crirl {
 namespace {

@@ -15,8 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "core/boltzmann_policy.h"
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
@@ -24,7 +23,8 @@
 #include "core/eval/finite_policy_gradient.h"
 #include "core/eval/lqg_policy_gradient.h"
 #include "core/eval/metrics.h"
-#include "core/finite_mdp.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
 
 namespace crirl {
 namespace {

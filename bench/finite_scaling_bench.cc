@@ -12,11 +12,7 @@
 #include <utility>
 
 #include "bench/bench_util.h"
-#include "core/crirl.h"
-#include "core/envs/taxi.h"
-#include "core/envs/taxi_expert.h"
-#include "core/expert_policy.h"
-#include "core/policy_hessian.h"
+#include "bench/core_headers.h"
 
 namespace crirl {
 namespace {

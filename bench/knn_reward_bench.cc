@@ -1,4 +1,4 @@
-// Times the kNN-extended continuous reward (core/knn_reward.h): batches of
+// Times the kNN-extended continuous reward (core/continuous/knn_reward.h): batches of
 // 1e5 query pairs against 1e4 and 1e5 support pairs, plain (4.3.3) and
 // soft-penalised (5.3.3), plus model construction (kd-tree + P_max).
 // Run: build/bench/knn_reward_bench --benchmark_counters_tabular=true
@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <random>
 
-#include "core/knn_reward.h"
+#include "core/continuous/knn_reward.h"
 
 namespace crirl {
 namespace {

@@ -18,7 +18,7 @@
 #include <string>
 
 #include "bench/bench_util.h"
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
 

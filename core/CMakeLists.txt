@@ -2,16 +2,33 @@
 #   crirl_core (CR-IRL math) <- crirl_envs <- crirl_eval <- crirl_experiments
 #   crirl_core <- crirl_baselines <- crirl_experiments
 #   crirl_core <- crirl_formats (file formats, used by client and server)
-# tests/layering_test.sh fails when a file includes a header of a tier that
-# its target does not depend on (the arrows above).
+# tests/architecture/layering_test.py (CTest architecture.layering) fails when
+# a file includes a header of a tier that its target does not depend on (the
+# arrows above, and inside crirl_core: base <- linalg, finite <- steps <-
+# continuous, docs/architecture.md).
 
-# crirl_core: the CR-IRL math (Alg. 4.1), finite and continuous. Eigen and
-# abseil status/strings, nanoflann (headers) for kNN, DSDP for the exact
-# SDP criteria (TR-opt / ME-opt), KLU and UMFPACK (SuiteSparse) for the
-# sparse LU of the ECO-R projector. No I/O, threads, logging or protobuf; the one
-# exception is abandonable_call.cc, which runs an uninterruptible library call
-# (the projector's sparse LU) on a thread so that a cancel returns at once
-# (reason at the top of abandonable_call.h).
+# crirl_core: the CR-IRL math (Alg. 4.1), finite and continuous, by folder:
+#   crirl.{h,cc}  the finite driver (SolveFinite) and the table of Alg. 4.1's
+#                 steps and their files
+#   base/         the Eigen vocabulary, status macros, progress callback,
+#                 option checks, enum names, abandonable calls
+#   linalg/       the projector's sparse LU back ends (KLU, UMFPACK, Eigen) and
+#                 SCC search, the DSDP adapter, extreme eigenvalues (Lanczos)
+#   finite/       finite data, the eps-Boltzmann policy, visited pairs D, MDPs
+#   steps/        the steps of Alg. 4.1 (BC, ECO-Q, ECO-R and its projector,
+#                 Hessians, selection, SDP criteria, completion) and the
+#                 shared solve summary
+#   continuous/   continuous data, Gaussian policies, the continuous driver
+#                 (SolveContinuous), the kNN search and reward model
+# Links Eigen and abseil status/strings (public), nanoflann (headers) for kNN,
+# DSDP for the exact SDP criteria (TR-opt / ME-opt), KLU and UMFPACK
+# (SuiteSparse) for the projector's sparse LU, LAPACK/BLAS, absl
+# synchronization and Threads (private). No I/O, gRPC, protobuf or logging.
+# Threads: base/abandonable_call.cc runs an uninterruptible library call (a
+# sparse LU, an SVD or eigendecomposition, a DSDP solve, a kNN build) on a
+# thread of its own so that a cancel returns at once (reason at the top of
+# base/abandonable_call.h); linalg/dsdp.cc holds the one lock, around DSDP's
+# process-wide state.
 find_path(DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp REQUIRED)
 find_library(DSDP_LIBRARY dsdp REQUIRED)
 find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
@@ -27,28 +44,33 @@ find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
 find_package(BLAS REQUIRED)
 find_package(LAPACK REQUIRED)
 add_library(crirl_core STATIC
-  abandonable_call.cc
-  behavioral_cloning.cc
-  boltzmann_policy.cc
-  continuous_crirl.cc
-  continuous_dataset.cc
   crirl.cc
-  eco_q.cc
-  eco_r.cc
-  eco_r_projector.cc
-  expert_policy.cc
-  extreme_eigenvalues.cc
-  finite_mdp.cc
-  gaussian_policy.cc
-  hessian_subspace.cc
-  knn_reward.cc
-  knn_search.cc
-  policy_hessian.cc
-  reward_completion.cc
-  reward_selection.cc
-  sdp_criteria.cc
-  trajectory.cc
-  visited_pairs.cc)
+  base/abandonable_call.cc
+  linalg/dsdp.cc
+  linalg/extreme_eigenvalues.cc
+  linalg/sparse_lu.cc
+  linalg/strongly_connected_components.cc
+  finite/boltzmann_policy.cc
+  finite/finite_mdp.cc
+  finite/trajectory.cc
+  finite/visited_pairs.cc
+  steps/behavioral_cloning.cc
+  steps/eco_q.cc
+  steps/eco_r.cc
+  steps/eco_r_projector.cc
+  steps/expert_policy.cc
+  steps/hessian_subspace.cc
+  steps/policy_hessian.cc
+  steps/reward_completion.cc
+  steps/reward_selection.cc
+  steps/sdp_criteria.cc
+  steps/summary.cc
+  continuous/continuous_crirl.cc
+  continuous/continuous_dataset.cc
+  continuous/gaussian_policy.cc
+  continuous/knn_reward.cc
+  continuous/knn_search.cc
+  continuous/rbf_policy_options.cc)
 target_include_directories(crirl_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings

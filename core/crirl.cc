@@ -6,26 +6,12 @@
 #include <Eigen/Eigenvalues>
 
 #include "absl/strings/str_cat.h"
-#include "core/enum_names.h"
-#include "core/expert_policy.h"
-#include "core/policy_hessian.h"
-#include "core/status_macros.h"
+#include "core/base/enum_names.h"
+#include "core/base/status_macros.h"
+#include "core/steps/expert_policy.h"
+#include "core/steps/policy_hessian.h"
 
 namespace crirl {
-
-constexpr EnumName<SolverPath> kSolverPaths[] = {
-    {SolverPath::kAuto, "auto"}, {SolverPath::kReduced, "reduced"}, {SolverPath::kDense, "dense"}};
-
-std::string_view SolverPathName(SolverPath path) { return NameIn(kSolverPaths, path, "auto"); }
-
-absl::StatusOr<SolverPath> ParseSolverPath(std::string_view name) {
-  return ParseIn(kSolverPaths, name, "solver: unknown solver path ", '\'');
-}
-
-SolverPath ResolveSolverPath(SolverPath requested, Criterion criterion) {
-  if (requested != SolverPath::kAuto) return requested;
-  return criterion == Criterion::kTraceHeuristic ? SolverPath::kDense : SolverPath::kReduced;
-}
 
 absl::Status CrIrlOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(ValidateExpertOptions(*this));

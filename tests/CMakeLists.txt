@@ -47,6 +47,10 @@ add_test(NAME postgres.stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/pos
 set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres LABELS postgres TIMEOUT 60)
 
 crirl_add_tests(core LIBS crirl_core crirl_envs)
+foreach(folder base linalg finite steps continuous)
+  crirl_add_tests(core/${folder} LIBS crirl_core crirl_envs)
+endforeach()
+crirl_add_tests(core/envs LIBS crirl_envs crirl_core)
 crirl_add_tests(core/eval LIBS crirl_eval crirl_envs crirl_core)
 crirl_add_tests(core/baselines LIBS crirl_baselines crirl_envs crirl_core)
 crirl_add_tests(core/experiments LIBS crirl_experiments)

@@ -23,14 +23,14 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/base/status_macros.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/envs/car_on_hill.h"
+#include "core/envs/lqg.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
 #include "core/formats/json_values.h"
 #include "core/formats/reward_model_json.h"
-#include "core/continuous_crirl.h"
-#include "core/envs/car_on_hill.h"
-#include "core/envs/lqg.h"
-#include "core/status_macros.h"
 
 namespace crirl::cli {
 namespace {

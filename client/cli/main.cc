@@ -28,18 +28,18 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/cli/choice_flag.h"
-#include "client/cli/continuous.h"
 #include "client/cli/command_group.h"
-#include "client/cli/plot.h"
-#include "client/cli/trajectory_input.h"
+#include "client/cli/continuous.h"
 #include "client/cli/eval.h"
 #include "client/cli/exit_codes.h"
-#include "core/formats/csv.h"
-#include "core/formats/result_json.h"
+#include "client/cli/plot.h"
+#include "client/cli/trajectory_input.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
+#include "core/formats/csv.h"
+#include "core/formats/result_json.h"
 
 namespace {
 

@@ -12,20 +12,20 @@
 
 #include <nlohmann/json.hpp>
 
-#include "absl/strings/str_cat.h"
 #include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
-#include "client/cli/trajectory_input.h"
 #include "client/cli/exit_codes.h"
+#include "client/cli/trajectory_input.h"
+#include "client/lib/client.h"
+#include "core/continuous/knn_reward.h"
+#include "core/envs/taxi.h"
 #include "core/formats/csv.h"
 #include "core/formats/reward_model_json.h"
-#include "core/formats/svg_plot.h"
-#include "client/lib/client.h"
-#include "core/envs/taxi.h"
 #include "core/formats/svg_heatmap.h"
-#include "core/knn_reward.h"
+#include "core/formats/svg_plot.h"
 #include "proto/convert/stored_result.h"
 
 namespace crirl::cli {

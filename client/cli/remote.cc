@@ -50,14 +50,14 @@
 #include "absl/strings/str_split.h"
 #include "client/cli/trajectory_input.h"
 #include "client/cli/wire_text.h"
+#include "client/lib/client.h"
+#include "core/base/status_macros.h"
+#include "core/continuous/knn_reward.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
 #include "core/formats/result_json.h"
 #include "core/formats/reward_model_json.h"
-#include "core/knn_reward.h"
 #include "proto/convert/stored_result.h"
-#include "client/lib/client.h"
-#include "core/status_macros.h"
 
 namespace crirl::cli {
 namespace {

@@ -15,7 +15,7 @@
 #include "client/lib/client.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 
 namespace {
 constexpr crirl::examples::Failure Fail("taxi_remote");

@@ -15,11 +15,11 @@
 #include <grpcpp/support/byte_buffer.h>
 
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
-#include "proto/convert/dataset.h"
-#include "proto/convert/content_id.h"
-#include "proto/convert/dataset_builder.h"
+#include "core/base/status_macros.h"
 #include "crirl/v1/store.pb.h"
+#include "proto/convert/content_id.h"
+#include "proto/convert/dataset.h"
+#include "proto/convert/dataset_builder.h"
 
 namespace crirl::client {
 namespace {

@@ -19,9 +19,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/continuous_dataset.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/continuous/continuous_dataset.h"
+#include "core/finite/trajectory.h"
 #include "crirl/v1/crirl.grpc.pb.h"
 #include "crirl/v1/crirl.pb.h"
 

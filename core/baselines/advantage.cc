@@ -1,6 +1,6 @@
 #include "core/baselines/advantage.h"
 
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
 
 namespace crirl {
 

@@ -7,8 +7,8 @@
 #define CRIRL_CORE_BASELINES_ADVANTAGE_H_
 
 #include "absl/status/statusor.h"
-#include "core/finite_mdp.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/finite/finite_mdp.h"
 
 namespace crirl {
 

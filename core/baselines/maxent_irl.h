@@ -25,10 +25,10 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/finite_mdp.h"
-#include "core/progress.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/base/progress.h"
+#include "core/base/types.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/trajectory.h"
 
 namespace crirl {
 

@@ -7,8 +7,8 @@
 #include <cstdint>
 
 #include "absl/status/statusor.h"
-#include "core/types.h"
-#include "core/visited_pairs.h"
+#include "core/base/types.h"
+#include "core/finite/visited_pairs.h"
 
 namespace crirl {
 

@@ -9,12 +9,12 @@
 #include <Eigen/Eigenvalues>
 
 #include "absl/strings/str_cat.h"
-#include "core/boltzmann_policy.h"
-#include "core/eco_r.h"
-#include "core/enum_names.h"
-#include "core/expert_policy.h"
-#include "core/policy_hessian.h"
-#include "core/status_macros.h"
+#include "core/base/enum_names.h"
+#include "core/base/status_macros.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/steps/eco_r.h"
+#include "core/steps/expert_policy.h"
+#include "core/steps/policy_hessian.h"
 
 namespace crirl {
 namespace {

@@ -28,14 +28,14 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/behavioral_cloning.h"
-#include "core/eco_q.h"
-#include "core/progress.h"
-#include "core/reward_completion.h"
-#include "core/reward_selection.h"
-#include "core/trajectory.h"
-#include "core/types.h"
-#include "core/visited_pairs.h"
+#include "core/base/progress.h"
+#include "core/base/types.h"
+#include "core/finite/trajectory.h"
+#include "core/finite/visited_pairs.h"
+#include "core/steps/behavioral_cloning.h"
+#include "core/steps/eco_q.h"
+#include "core/steps/reward_completion.h"
+#include "core/steps/reward_selection.h"
 
 namespace crirl {
 

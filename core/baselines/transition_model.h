@@ -3,7 +3,7 @@
 // model-based evaluation use when only expert trajectories are available
 // (thesis 5.2, 5.2.1).
 //
-// Counting follows core/eco_r.cc's ModelBasedBellmanOperator (whose counts
+// Counting follows core/steps/eco_r.cc's ModelBasedBellmanOperator (whose counts
 // live inside that operator and only over D): a transition is counted between
 // consecutive steps of an episode; the last step of a terminated episode
 // moves to the absorbing state; the last step of a truncated episode has no
@@ -16,9 +16,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/finite_mdp.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/trajectory.h"
 
 namespace crirl {
 

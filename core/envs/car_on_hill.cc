@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
-#include "core/validate.h"
+#include "core/base/status_macros.h"
+#include "core/base/validate.h"
 
 namespace crirl::car_on_hill {
 namespace {

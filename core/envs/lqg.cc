@@ -9,8 +9,8 @@
 #include <Eigen/Eigenvalues>
 
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
-#include "core/validate.h"
+#include "core/base/status_macros.h"
+#include "core/base/validate.h"
 
 namespace crirl::lqg {
 namespace {

@@ -4,7 +4,7 @@
 #include <cstddef>
 
 #include "absl/strings/str_cat.h"
-#include "core/enum_names.h"
+#include "core/base/enum_names.h"
 
 namespace crirl::taxi {
 namespace {

@@ -26,8 +26,8 @@
 
 #include "absl/status/statusor.h"
 
-#include "core/finite_mdp.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/finite/finite_mdp.h"
 
 namespace crirl::taxi {
 

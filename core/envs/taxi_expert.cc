@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
 #include "core/envs/taxi.h"
-#include "core/status_macros.h"
 
 namespace crirl::taxi {
 

@@ -8,11 +8,11 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/behavioral_cloning.h"
-#include "core/boltzmann_policy.h"
-#include "core/finite_mdp.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/trajectory.h"
+#include "core/steps/behavioral_cloning.h"
 
 namespace crirl::taxi {
 

@@ -32,18 +32,18 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/continuous_dataset.h"
+#include "core/base/progress.h"
+#include "core/base/types.h"
+#include "core/continuous/continuous_dataset.h"
 #include "core/envs/car_on_hill.h"
 #include "core/eval/fqi.h"
-#include "core/progress.h"
-#include "core/types.h"
 
 namespace crirl::car_on_hill {
 
 // The training reward of a batch of transitions: states and next_states
 // are num_samples x 2 (p, v), actions num_samples x 1; returns num_samples
 // rewards. A recovered continuous reward (e.g. the kNN model of
-// core/knn_reward.h over (state, action)) is wrapped as one of these.
+// core/continuous/knn_reward.h over (state, action)) is wrapped as one of these.
 using TransitionRewardFunction = std::function<absl::StatusOr<Vector>(
     ConstMatrixRef states, ConstMatrixRef actions, ConstMatrixRef next_states)>;
 

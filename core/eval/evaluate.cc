@@ -5,13 +5,13 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "core/boltzmann_policy.h"
-#include "core/enum_names.h"
+#include "core/base/enum_names.h"
+#include "core/base/status_macros.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "core/eval/finite_policy_gradient.h"
-#include "core/finite_mdp.h"
-#include "core/status_macros.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
 
 namespace crirl::eval {
 namespace {

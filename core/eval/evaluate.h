@@ -25,15 +25,15 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/base/progress.h"
+#include "core/base/types.h"
+#include "core/continuous/knn_reward.h"
 #include "core/envs/car_on_hill.h"
 #include "core/envs/lqg.h"
 #include "core/eval/car_on_hill_fqi.h"
 #include "core/eval/lqg_policy_gradient.h"
 #include "core/eval/metrics.h"
 #include "core/eval/policy_gradient.h"
-#include "core/knn_reward.h"
-#include "core/progress.h"
-#include "core/types.h"
 
 namespace crirl::eval {
 

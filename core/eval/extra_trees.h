@@ -32,7 +32,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
-#include "core/types.h"
+#include "core/base/types.h"
 
 namespace crirl {
 

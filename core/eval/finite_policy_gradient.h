@@ -15,11 +15,11 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/boltzmann_policy.h"
+#include "core/base/progress.h"
+#include "core/base/types.h"
 #include "core/eval/policy_gradient.h"
-#include "core/finite_mdp.h"
-#include "core/progress.h"
-#include "core/types.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
 
 namespace crirl::eval {
 

@@ -22,8 +22,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "core/base/types.h"
 #include "core/eval/extra_trees.h"
-#include "core/types.h"
 
 namespace crirl {
 

@@ -21,11 +21,11 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/continuous_dataset.h"
+#include "core/base/types.h"
+#include "core/continuous/continuous_dataset.h"
+#include "core/continuous/gaussian_policy.h"
 #include "core/eval/policy_gradient.h"
 #include "core/eval/simplex_qp.h"
-#include "core/gaussian_policy.h"
-#include "core/types.h"
 
 namespace crirl::eval {
 

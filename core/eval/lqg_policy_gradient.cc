@@ -5,8 +5,8 @@
 #include <random>
 
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
-#include "core/validate.h"
+#include "core/base/status_macros.h"
+#include "core/base/validate.h"
 
 namespace crirl::eval {
 

@@ -18,11 +18,11 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/base/progress.h"
+#include "core/base/types.h"
+#include "core/continuous/gaussian_policy.h"
 #include "core/envs/lqg.h"
 #include "core/eval/policy_gradient.h"
-#include "core/gaussian_policy.h"
-#include "core/progress.h"
-#include "core/types.h"
 
 namespace crirl::eval {
 

@@ -6,13 +6,13 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/continuous_crirl.h"
+#include "core/base/status_macros.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/continuous/gaussian_policy.h"
 #include "core/envs/car_on_hill.h"
 #include "core/eval/evaluate.h"
 #include "core/experiments/experiment_common.h"
 #include "core/experiments/experiments.h"
-#include "core/gaussian_policy.h"
-#include "core/status_macros.h"
 
 namespace crirl::eval {
 

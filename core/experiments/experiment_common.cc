@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "absl/strings/str_format.h"
+#include "core/base/status_macros.h"
 #include "core/eval/metrics.h"
-#include "core/status_macros.h"
 
 namespace crirl::eval::internal {
 

@@ -13,7 +13,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
-#include "core/continuous_dataset.h"
+#include "core/continuous/continuous_dataset.h"
 #include "core/envs/lqg.h"
 #include "core/eval/evaluate.h"
 #include "core/experiments/experiments.h"

@@ -33,13 +33,13 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/continuous_crirl.h"
-#include "core/continuous_dataset.h"
+#include "core/base/progress.h"
+#include "core/base/types.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/continuous/continuous_dataset.h"
 #include "core/envs/lqg.h"
 #include "core/eval/evaluate.h"
 #include "core/eval/lqg_policy_gradient.h"
-#include "core/progress.h"
-#include "core/types.h"
 
 namespace crirl::eval {
 

@@ -6,16 +6,16 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/continuous_crirl.h"
+#include "core/base/status_macros.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/continuous/gaussian_policy.h"
+#include "core/continuous/knn_reward.h"
 #include "core/envs/lqg.h"
 #include "core/eval/evaluate.h"
-#include "core/experiments/experiment_common.h"
-#include "core/experiments/experiments.h"
 #include "core/eval/girl.h"
 #include "core/eval/policy_gradient.h"
-#include "core/gaussian_policy.h"
-#include "core/knn_reward.h"
-#include "core/status_macros.h"
+#include "core/experiments/experiment_common.h"
+#include "core/experiments/experiments.h"
 
 namespace crirl::eval {
 

@@ -7,13 +7,13 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/continuous_crirl.h"
+#include "core/base/status_macros.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/envs/lqg.h"
 #include "core/eval/evaluate.h"
+#include "core/eval/lqg_policy_gradient.h"
 #include "core/experiments/experiment_common.h"
 #include "core/experiments/experiments.h"
-#include "core/eval/lqg_policy_gradient.h"
-#include "core/status_macros.h"
 
 namespace crirl::eval {
 namespace {

@@ -28,7 +28,7 @@
 
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
 
 namespace crirl::io {
 using namespace csv_internal;  // NOLINT: the shared lexer

@@ -32,8 +32,8 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/continuous_dataset.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/continuous/continuous_dataset.h"
 
 namespace crirl::io {
 

@@ -25,7 +25,7 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
 
 namespace crirl::io {
 using namespace csv_internal;  // NOLINT: this file's own lexer

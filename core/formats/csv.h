@@ -38,8 +38,8 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/finite/trajectory.h"
 
 namespace crirl::io {
 

@@ -14,8 +14,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
 #include "core/formats/csv_lexer.h"
-#include "core/status_macros.h"
 
 namespace crirl::io::csv_internal {
 

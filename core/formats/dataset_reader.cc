@@ -23,12 +23,12 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "core/base/validate.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
 #include "core/formats/hdf5_dataset.h"
 #include "core/formats/jsonl_dataset.h"
 #include "core/formats/npz_dataset.h"
-#include "core/validate.h"
 
 namespace crirl::formats {
 namespace {

@@ -29,9 +29,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/continuous_dataset.h"
+#include "core/continuous/continuous_dataset.h"
+#include "core/finite/trajectory.h"
 #include "core/formats/continuous_csv.h"
-#include "core/trajectory.h"
 
 namespace crirl::formats {
 

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
-#include "core/types.h"
+#include "core/base/types.h"
 
 namespace crirl::io {
 

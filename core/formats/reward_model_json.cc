@@ -10,9 +10,9 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
 #include "core/formats/json_values.h"
 #include "core/formats/result_json.h"
-#include "core/status_macros.h"
 
 namespace crirl::io {
 namespace {

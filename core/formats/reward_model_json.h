@@ -1,5 +1,5 @@
 // JSON forms of the continuous-domain outputs: the kNN reward model of
-// core/knn_reward.h (`crirl solve --model`, read by `crirl reward
+// core/continuous/knn_reward.h (`crirl solve --model`, read by `crirl reward
 // eval-model`) and the continuous CR-IRL result (`crirl solve --out` on
 // continuous data).
 //
@@ -40,8 +40,8 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/continuous_crirl.h"
-#include "core/knn_reward.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/continuous/knn_reward.h"
 
 namespace crirl::io {
 

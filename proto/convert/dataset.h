@@ -10,9 +10,9 @@
 #include <string>
 
 #include "absl/status/statusor.h"
-#include "core/continuous_dataset.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/continuous/continuous_dataset.h"
+#include "core/finite/trajectory.h"
 #include "crirl/v1/crirl.pb.h"
 #include "crirl/v1/store.pb.h"
 

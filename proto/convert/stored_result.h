@@ -7,9 +7,9 @@
 #include <string>
 
 #include "absl/status/statusor.h"
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/continuous/knn_reward.h"
 #include "core/crirl.h"
-#include "core/knn_reward.h"
 #include "crirl/v1/crirl.pb.h"
 #include "crirl/v1/store.pb.h"
 

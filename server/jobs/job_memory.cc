@@ -6,7 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
 
 namespace crirl::jobs {
 namespace {

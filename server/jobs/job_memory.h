@@ -4,7 +4,7 @@
 // anything large is allocated, on the request thread or on a worker.
 //
 // The terms follow the allocations of core/crirl.cc and
-// core/continuous_crirl.cc: the dense feature matrix (tabular policies use
+// core/continuous/continuous_crirl.cc: the dense feature matrix (tabular policies use
 // the |S| x |S| identity), the |S| x |A| policy and reward tables, the
 // |D| x k score matrix over active parameters, the dense solver's |D|^2
 // bases, the k x k Hessians (and the per-episode cache), the continuous

@@ -15,8 +15,8 @@
 #include "absl/base/thread_annotations.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
-#include "core/knn_reward.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/continuous/knn_reward.h"
 #include "crirl/v1/crirl.pb.h"
 #include "crirl/v1/store.pb.h"
 

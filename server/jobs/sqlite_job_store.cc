@@ -13,9 +13,9 @@
 #include <cstring>
 #include <utility>
 
-#include "absl/time/clock.h"
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
+#include "absl/time/clock.h"
+#include "core/base/status_macros.h"
 #include "proto/convert/content_id.h"
 
 namespace crirl::jobs {

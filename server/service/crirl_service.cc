@@ -27,7 +27,7 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
 #include "proto/convert/dataset_builder.h"
 #include "server/jobs/safe_log.h"
 #include "server/service/status_convert.h"

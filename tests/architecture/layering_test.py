@@ -13,31 +13,40 @@ import pathlib
 import re
 import sys
 
-CORE_TIERS = ["core", "core/envs", "core/baselines", "core/eval", "core/experiments",
-              "core/formats"]
+# crirl_core's folders (one target, five tiers inside it): base <- linalg,
+# finite <- steps <- continuous; the finite driver at core/ (crirl.h) sees
+# all but continuous. Continuous code includes no finite-only header.
+CORE_MATH = ["core", "core/base", "core/linalg", "core/finite", "core/steps", "core/continuous"]
+CORE_TIERS = CORE_MATH + ["core/envs", "core/baselines", "core/eval", "core/experiments",
+                          "core/formats"]
 ALLOWED = {
-    "core": [],
-    "core/envs": ["core"],
-    "core/baselines": ["core"],
-    "core/eval": ["core", "core/envs"],
-    "core/experiments": ["core", "core/envs", "core/baselines", "core/eval"],
-    "core/formats": ["core"],
-    "proto/convert": ["core", "core/formats", "proto"],
-    "server/jobs": ["core", "proto", "proto/convert"],
-    "server/service": ["core", "proto", "proto/convert", "server/jobs"],
-    "server/metrics": ["core", "proto", "server/jobs", "server/service"],
-    "server": ["core", "proto", "server/jobs", "server/service", "server/metrics"],
-    "client/lib": ["core", "proto", "proto/convert"],
+    "core/base": [],
+    "core/linalg": ["core/base"],
+    "core/finite": ["core/base"],
+    "core/steps": ["core/base", "core/linalg", "core/finite"],
+    "core/continuous": ["core/base", "core/linalg", "core/steps"],
+    "core": ["core/base", "core/linalg", "core/finite", "core/steps"],
+    "core/envs": CORE_MATH,
+    "core/baselines": CORE_MATH,
+    "core/eval": CORE_MATH + ["core/envs"],
+    "core/experiments": CORE_MATH + ["core/envs", "core/baselines", "core/eval"],
+    "core/formats": CORE_MATH,
+    "proto/convert": CORE_MATH + ["core/formats", "proto"],
+    "server/jobs": CORE_MATH + ["proto", "proto/convert"],
+    "server/service": CORE_MATH + ["proto", "proto/convert", "server/jobs"],
+    "server/metrics": CORE_MATH + ["proto", "server/jobs", "server/service"],
+    "server": CORE_MATH + ["proto", "server/jobs", "server/service", "server/metrics"],
+    "client/lib": CORE_MATH + ["proto", "proto/convert"],
     "client/cli": CORE_TIERS + ["proto", "proto/convert", "client/lib"],
-    "client/examples": ["core", "core/envs", "proto", "client/lib"],
+    "client/examples": CORE_MATH + ["core/envs", "proto", "client/lib"],
     "bench": CORE_TIERS + ["proto", "server/jobs"],
 }
 # System headers that the core tiers must not use (STYLE.md: core is math).
 CORE_FORBIDDEN = re.compile(r"#include\s*[<\"](grpcpp/|grpc/|google/protobuf/|spdlog/|thread>)")
 # The one core file allowed a thread: it runs an uninterruptible library call
-# (the ECO-R projector's sparse LU) so that a cancel returns at once; the
-# reason is at the top of core/abandonable_call.h.
-CORE_THREAD_EXCEPTIONS = {"core/abandonable_call.cc"}
+# (the ECO-R projector's sparse LU, an SVD, a DSDP solve, a kNN tree build) so that a cancel
+# returns at once; the reason is at the top of core/base/abandonable_call.h.
+CORE_THREAD_EXCEPTIONS = {"core/base/abandonable_call.cc"}
 INCLUDE = re.compile(r'^\s*#\s*include\s*"([^"]+)"', re.M)
 
 
@@ -86,11 +95,13 @@ def self_test():
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
         root = pathlib.Path(tmp)
-        (root / "core").mkdir()
+        (root / "core" / "continuous").mkdir(parents=True)
         (root / "core" / "bad.cc").write_text('#include "core/envs/taxi.h"\n#include <grpcpp/grpcpp.h>\n')
-        (root / "core" / "good.cc").write_text('#include "core/types.h"\n#include "absl/status/status.h"\n')
+        (root / "core" / "good.cc").write_text('#include "core/base/types.h"\n#include "absl/status/status.h"\n')
+        (root / "core" / "continuous" / "bad.h").write_text('#include "core/finite/visited_pairs.h"\n')
+        (root / "core" / "continuous" / "good.h").write_text('#include "core/steps/summary.h"\n')
         failures, checked = check(root)
-        return checked == 2 and len(failures) == 2 and all("bad.cc" in f for f in failures)
+        return checked == 4 and len(failures) == 3 and all("bad." in f for f in failures)
 
 
 def main():

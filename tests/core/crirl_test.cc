@@ -19,17 +19,17 @@
 #include <vector>
 
 #include "absl/status/status.h"
-#include "core/boltzmann_policy.h"
-#include "core/eco_q.h"
-#include "core/eco_r.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
-#include "core/policy_hessian.h"
-#include "core/reward_completion.h"
-#include "core/reward_selection.h"
-#include "core/trajectory.h"
-#include "core/visited_pairs.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/trajectory.h"
+#include "core/finite/visited_pairs.h"
+#include "core/steps/eco_q.h"
+#include "core/steps/eco_r.h"
+#include "core/steps/policy_hessian.h"
+#include "core/steps/reward_completion.h"
+#include "core/steps/reward_selection.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/status_matchers.h"
@@ -846,8 +846,8 @@ TEST(TaxiCrIrl, ProgressPhasesArriveInOrder) {
   EXPECT_THAT(heu_phases, ElementsAre("bc", "occupancy", "eco_q", "eco_r", "hessian", "select"));
 }
 
-// KNOWN BUG (core/policy_hessian.cc:61-62 and core/reward_selection.cc:82):
-// Progress::fraction is documented (core/progress.h:15) as the OVERALL
+// KNOWN BUG (core/steps/policy_hessian.cc:61-62 and core/steps/reward_selection.cc:82):
+// Progress::fraction is documented (core/base/progress.h:15) as the OVERALL
 // completion in [0, 1], but HessianEstimator::Create reports
 // {"hessian", 0.0, "episode e of N"} -- always 0.0 -- right after SolveFinite
 // reported {"hessian", 0.5} (core/crirl.cc:134), and SelectReward (tr-heu)

@@ -1,4 +1,4 @@
-// The reduced solver (core/eco_r_projector.h, core/hessian_subspace.h) against
+// The reduced solver (core/steps/eco_r_projector.h, core/steps/hessian_subspace.h) against
 // the dense reference path: same ECO-R dimension, same projector, same
 // tr-proj reward, on real Taxi data (eps 0.1 and the L2-regularised eps 0
 // expert, model-free and model-based) and on small MDPs that exercise the
@@ -13,25 +13,25 @@
 #include <tuple>
 #include <vector>
 
-#include "core/abandonable_call.h"
-#include "core/boltzmann_policy.h"
-#include "core/continuous_crirl.h"
+#include "core/base/abandonable_call.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/lqg.h"
-#include "core/eco_q.h"
-#include "core/eco_r.h"
-#include "core/eco_r_projector.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
-#include "core/hessian_subspace.h"
-#include "core/policy_hessian.h"
-#include "core/visited_pairs.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/visited_pairs.h"
+#include "core/steps/eco_q.h"
+#include "core/steps/eco_r.h"
+#include "core/steps/eco_r_projector.h"
+#include "core/steps/hessian_subspace.h"
+#include "core/steps/policy_hessian.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
-#include "tests/support/status_matchers.h"
 #include "tests/support/held_call.h"
+#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {

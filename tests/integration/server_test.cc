@@ -19,19 +19,19 @@
 #include "absl/synchronization/mutex.h"
 #include "absl/synchronization/notification.h"
 #include "client/lib/client.h"
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/service/crirl_service.h"
 #include "tests/support/expert_data.h"
+#include "tests/support/status_matchers.h"
 #include "tests/support/taxi_fixture.h"
 #include "tests/support/test_server.h"
-#include "tests/support/status_matchers.h"
 
 namespace crirl {
 namespace {

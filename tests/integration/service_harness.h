@@ -22,7 +22,7 @@
 #include <gtest/gtest.h>
 
 #include "client/lib/client.h"
-#include "core/trajectory.h"
+#include "core/finite/trajectory.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/service/auth.h"

@@ -8,13 +8,13 @@
 #include <utility>
 
 #include "absl/status/statusor.h"
-#include "core/continuous_dataset.h"
+#include "core/base/status_macros.h"
+#include "core/continuous/continuous_dataset.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
-#include "core/status_macros.h"
-#include "core/trajectory.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/trajectory.h"
 
 namespace crirl::testutil {
 

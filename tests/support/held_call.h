@@ -1,4 +1,4 @@
-// Holds a call that runs on an abandonable thread (core/abandonable_call.h)
+// Holds a call that runs on an abandonable thread (core/base/abandonable_call.h)
 // at its test seam until the test lets go, so that a test can cancel while
 // the call is known to be running, check that the caller returned first, and
 // then wait for the abandoned thread to finish and free what it owns.
@@ -12,7 +12,7 @@
 #include <future>
 #include <thread>
 
-#include "core/abandonable_call.h"
+#include "core/base/abandonable_call.h"
 
 namespace crirl::testutil {
 

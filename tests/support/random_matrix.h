@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <random>
 
-#include "core/types.h"
+#include "core/base/types.h"
 
 namespace crirl::testutil {
 

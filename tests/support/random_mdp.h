@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <random>
 
-#include "core/finite_mdp.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/finite/finite_mdp.h"
 
 namespace crirl::testutil {
 

@@ -11,9 +11,9 @@
 
 #include "absl/status/statusor.h"
 
-#include "core/continuous_dataset.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/continuous/continuous_dataset.h"
+#include "core/finite/trajectory.h"
 #include "gtest/gtest.h"
 
 namespace crirl::testutil {

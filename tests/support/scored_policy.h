@@ -10,11 +10,11 @@
 #include <random>
 #include <utility>
 
-#include "core/boltzmann_policy.h"
-#include "core/policy_hessian.h"
-#include "core/trajectory.h"
-#include "core/types.h"
-#include "core/visited_pairs.h"
+#include "core/base/types.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/trajectory.h"
+#include "core/finite/visited_pairs.h"
+#include "core/steps/policy_hessian.h"
 #include "gtest/gtest.h"
 
 namespace crirl::testutil {

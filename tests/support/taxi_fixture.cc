@@ -3,7 +3,7 @@
 #include <utility>
 
 #include "core/envs/taxi.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "proto/convert/dataset_builder.h"
 

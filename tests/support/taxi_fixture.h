@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/envs/taxi_expert.h"
-#include "core/trajectory.h"
+#include "core/finite/trajectory.h"
 #include "crirl/v1/crirl.pb.h"
 #include "crirl/v1/store.pb.h"
 

@@ -7,7 +7,7 @@
 #include <iostream>
 
 #include "core/envs/taxi.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
 

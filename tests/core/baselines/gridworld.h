@@ -13,8 +13,8 @@
 #include <random>
 #include <vector>
 
-#include "core/finite_mdp.h"
-#include "core/types.h"
+#include "core/base/types.h"
+#include "core/finite/finite_mdp.h"
 
 namespace crirl::gridworld {
 

@@ -12,7 +12,7 @@
 #include "core/baselines/maxent_irl.h"
 #include "core/baselines/transition_model.h"
 #include "core/envs/taxi.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
 #include "tests/core/baselines/taxi_irl_fixture.h"

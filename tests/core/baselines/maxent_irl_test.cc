@@ -11,7 +11,7 @@
 #include "absl/status/status.h"
 #include "core/baselines/transition_model.h"
 #include "core/envs/taxi.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
 #include "tests/core/baselines/taxi_irl_fixture.h"

@@ -10,13 +10,13 @@
 #include <set>
 
 #include "absl/status/status.h"
-#include "core/boltzmann_policy.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
-#include "core/policy_hessian.h"
-#include "core/visited_pairs.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/visited_pairs.h"
+#include "core/steps/policy_hessian.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
 #include "tests/support/expert_data.h"

@@ -7,12 +7,12 @@
 
 #include <cstdint>
 
+#include "core/base/types.h"
 #include "core/baselines/maxent_irl.h"
 #include "core/baselines/transition_model.h"
 #include "core/envs/taxi.h"
-#include "core/finite_mdp.h"
-#include "core/trajectory.h"
-#include "core/types.h"
+#include "core/finite/finite_mdp.h"
+#include "core/finite/trajectory.h"
 #include "gtest/gtest.h"
 
 namespace crirl::testutil {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 #include "gtest/gtest.h"
 #include "tests/core/baselines/gridworld.h"
 #include "tests/support/status_matchers.h"

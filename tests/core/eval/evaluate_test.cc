@@ -6,9 +6,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/continuous/knn_reward.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"
-#include "core/knn_reward.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl::eval {

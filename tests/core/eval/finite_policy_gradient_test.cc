@@ -4,10 +4,10 @@
 #include <cstdio>
 
 #include "absl/status/status.h"
-#include "core/boltzmann_policy.h"
+#include "core/base/types.h"
 #include "core/envs/taxi.h"
-#include "core/finite_mdp.h"
-#include "core/types.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 

@@ -4,9 +4,9 @@
 #include <cstdio>
 
 #include "absl/status/status.h"
+#include "core/base/types.h"
+#include "core/continuous/gaussian_policy.h"
 #include "core/envs/lqg.h"
-#include "core/gaussian_policy.h"
-#include "core/types.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 

@@ -4,8 +4,8 @@
 #include <cstdio>
 
 #include "absl/status/status.h"
+#include "core/base/types.h"
 #include "core/envs/lqg.h"
-#include "core/types.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 

@@ -5,12 +5,12 @@
 #include <vector>
 
 #include "absl/status/status.h"
-#include "core/boltzmann_policy.h"
+#include "core/base/types.h"
+#include "core/continuous/gaussian_policy.h"
 #include "core/envs/lqg.h"
 #include "core/eval/finite_policy_gradient.h"
-#include "core/finite_mdp.h"
-#include "core/gaussian_policy.h"
-#include "core/types.h"
+#include "core/finite/boltzmann_policy.h"
+#include "core/finite/finite_mdp.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/status_matchers.h"

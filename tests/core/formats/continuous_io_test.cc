@@ -14,11 +14,11 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/continuous/knn_reward.h"
+#include "core/envs/lqg.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/reward_model_json.h"
-#include "core/continuous_crirl.h"
-#include "core/envs/lqg.h"
-#include "core/knn_reward.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"

@@ -21,10 +21,10 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#include "core/formats/result_json.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
+#include "core/formats/result_json.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/dataset_headers.h"

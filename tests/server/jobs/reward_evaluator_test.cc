@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/lqg.h"
 #include "core/envs/taxi.h"

@@ -1,0 +1,620 @@
+// Over 500 lines by choice: Alg. 4.1 for continuous data in one place, the
+// dense reference path next to the reduced one (kNN operator, projector,
+// penalised extension), so that each step of one can be compared with the
+// other's.
+#include "core/continuous/continuous_crirl.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
+#include "core/base/validate.h"
+#include "core/continuous/knn_search.h"
+#include "core/steps/policy_hessian.h"
+
+namespace crirl {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// A Gaussian policy's log pi(a_i | s_j) for any (i, j) from per-sample
+// columns: log_norm - ||actions.col(i) - means.col(j)||^2 / 2, whitened by the
+// noise's Cholesky factor (linear) or by sigma (RBF), computed once so the
+// averaging operator allocates nothing per neighbour.
+struct WhitenedSamples {
+  Matrix actions;  // action_dim x n
+  Matrix means;    // action_dim x n
+  double log_norm = 0.0;
+};
+
+WhitenedSamples Whitened(const GaussianLinearPolicy& policy, ConstVectorRef theta,
+                         ConstMatrixRef states, ConstMatrixRef actions) {
+  return {policy.Whiten(actions.transpose()), policy.Whiten(policy.Gain(theta) * states.transpose()),
+          policy.log_normalizer()};
+}
+
+// Eq. (5.8): the mean is w^T phi(s_j), the noise sigma^2 (B.6).
+WhitenedSamples Whitened(const GaussianRbfPolicy& policy, ConstVectorRef theta,
+                         ConstMatrixRef states, ConstMatrixRef actions) {
+  const double inv_sigma = 1.0 / std::sqrt(policy.variance());
+  return {actions.transpose() * inv_sigma,
+          (policy.FeatureMatrix(states) * theta).transpose() * inv_sigma,
+          -0.5 * std::log(2.0 * std::numbers::pi * policy.variance())};
+}
+
+absl::StatusOr<Vector> FitPolicy(const GaussianLinearPolicy& policy, ConstMatrixRef states,
+                                 ConstMatrixRef actions, double ridge) {
+  return FitGaussianLinearPolicy(policy, states, actions, ridge);
+}
+
+absl::StatusOr<Vector> FitPolicy(const GaussianRbfPolicy& policy, ConstMatrixRef states,
+                                 ConstMatrixRef actions, double ridge) {
+  return FitGaussianRbfPolicy(policy, states, actions, ridge);
+}
+
+int32_t ActionDim(const GaussianLinearPolicy& policy) { return policy.action_dim(); }
+int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
+
+// pi_tilde (header) in compressed rows, written to *averaging: what the
+// projector takes as T. (An out-parameter: Eigen 3.4's SparseMatrix has no
+// move constructor, so returning it through StatusOr would copy it twice.)
+// With `state_order` (may be null) in 1D, T is built relabelled by the
+// samples sorted by state: row and column p are sample (*state_order)[p],
+// the order in which T is banded; otherwise (and *state_order left empty)
+// in sample order. The entries are the same numbers either way.
+absl::Status StateAveragingOperator(WhitenedSamples whitened, ConstMatrixRef states,
+                                    ConstVectorRef own_log_density_in,
+                                    const ContinuousCrIrlOptions& options, double* bandwidth_used,
+                                    const ProgressCallback& progress,
+                                    RowSparseMatrix* averaging,
+                                    std::vector<uint32_t>* state_order) {
+  const Eigen::Index n = states.rows();
+  const size_t dim = static_cast<size_t>(states.cols());
+  const size_t k =
+      std::min<size_t>(static_cast<size_t>(options.value_neighbors), static_cast<size_t>(n));
+  // Every row has exactly k entries, so the neighbour lists are searched
+  // straight into the CSR arrays (row j at j * k) and each row is turned into
+  // weights in place: no separate n x k index and distance arrays.
+  const size_t total = static_cast<size_t>(n) * k;
+  *averaging = RowSparseMatrix(n, n);
+  averaging->resizeNonZeros(static_cast<Eigen::Index>(total));
+  int* outer = averaging->outerIndexPtr();
+  int* inner = averaging->innerIndexPtr();
+  double* value = averaging->valuePtr();
+  // int and uint32_t may alias (signed / unsigned variants of one type).
+  uint32_t* idx = reinterpret_cast<uint32_t*>(inner);
+  double* d2 = value;
+  const bool sorted = state_order != nullptr && dim == 1;
+  if (state_order != nullptr) state_order->clear();
+  {
+    // Ties at the k-th neighbour go to the lowest sample index (1D LQG
+    // starts every episode at the same state), whichever search runs.
+    const auto poll = [&progress] {
+      return ReportProgress(progress, {"eco_r", 0.35, "neighbours"});
+    };
+    if (sorted) {
+      CRIRL_RETURN_IF_ERROR(SortedNearestNeighbours1D(
+          std::span<const double>(states.col(0).data(), static_cast<size_t>(n)), k, idx, d2,
+          state_order, poll));
+    } else {
+      std::vector<double> points(static_cast<size_t>(n) * dim);
+      for (Eigen::Index j = 0; j < n; ++j)
+        for (size_t d = 0; d < dim; ++d) points[j * dim + d] = states(j, d);
+      CRIRL_RETURN_IF_ERROR(
+          AllNearestNeighbours(points, dim, k, AllNeighboursMethod::kAuto, idx, d2, poll));
+    }
+  }
+  // The per-sample inputs of the weights in the lists' labels, so that the
+  // loop below reads its neighbours' columns from nearby memory.
+  Vector sorted_log_density;
+  if (sorted) {
+    const std::vector<uint32_t>& order = *state_order;
+    const auto permuted = [&order, n](const Matrix& m) {
+      Matrix out(m.rows(), n);
+      for (Eigen::Index p = 0; p < n; ++p) out.col(p) = m.col(order[p]);
+      return out;
+    };
+    whitened.actions = permuted(whitened.actions);
+    whitened.means = permuted(whitened.means);
+    sorted_log_density.resize(n);
+    for (Eigen::Index p = 0; p < n; ++p) sorted_log_density(p) = own_log_density_in(order[p]);
+  }
+  const double* own_log_density =
+      sorted ? sorted_log_density.data() : own_log_density_in.data();
+  const auto sample = [sorted, state_order](Eigen::Index j) -> int64_t {
+    return sorted ? (*state_order)[j] : j;
+  };
+
+  // Per-row bandwidth h_j.
+  std::vector<double> h(static_cast<size_t>(n), options.value_bandwidth);
+  *bandwidth_used = 0.0;
+  const bool authors = options.value_estimator == ValueEstimator::kAuthors;
+  if (!authors && !(options.value_bandwidth > 0.0)) {
+    std::vector<double> far(n);
+    for (Eigen::Index j = 0; j < n; ++j) far[j] = std::sqrt(d2[j * k + k - 1]);
+    std::vector<double> sorted = far;
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    const double median = sorted[n / 2] > 0.0 ? sorted[n / 2] : 1.0;
+    switch (options.value_bandwidth_rule) {
+      case ValueBandwidthRule::kMedianNeighbour:
+        std::fill(h.begin(), h.end(), median);
+        break;
+      case ValueBandwidthRule::kAdaptive:
+        // A sample whose k_S neighbours all coincide with it gets the median.
+        for (Eigen::Index j = 0; j < n; ++j) h[j] = far[j] > 0.0 ? far[j] : median;
+        break;
+      case ValueBandwidthRule::kStateScale: {
+        const Matrix centred = states.rowwise() - states.colwise().mean();
+        const double var = centred.squaredNorm() / (static_cast<double>(n) * dim);
+        const double d = static_cast<double>(dim);
+        double scale = std::sqrt(var) * std::pow(4.0 / ((d + 2.0) * static_cast<double>(n)),
+                                                 1.0 / (d + 4.0));
+        if (!(scale > 0.0)) scale = median;
+        std::fill(h.begin(), h.end(), scale);
+        break;
+      }
+    }
+    *bandwidth_used = median;
+    if (options.value_bandwidth_rule != ValueBandwidthRule::kAdaptive) *bandwidth_used = h[0];
+  } else if (!authors) {
+    *bandwidth_used = options.value_bandwidth;
+  }
+  // log pi(a_i | s_j) = log_norm - ||L^{-1} a_i - L^{-1} K s_j||^2 / 2 (linear;
+  // RBF: L = sigma, K s_j = w^T phi(s_j)) from whitened columns.
+  const Matrix& white_actions = whitened.actions;  // da x n
+  const Matrix& white_means = whitened.means;      // da x n
+  const Eigen::Index da = white_actions.rows();
+  const double log_norm = whitened.log_norm;
+  // The row-stochastic operator, assembled row by row (CSR with sorted
+  // columns), the form the projector takes. Row j's neighbours are read
+  // into logw / row before its entries are overwritten; they come in
+  // (distance, sample index) order in both labellings, so the sums below
+  // add the same terms in the same order.
+  std::vector<double> logw(k);
+  std::vector<std::pair<uint32_t, double>> row(k);
+  size_t pos = 0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (j % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
+    outer[j] = static_cast<int>(pos);
+    double mx = -std::numeric_limits<double>::infinity();
+    for (size_t q = 0; q < k; ++q) {
+      const uint32_t i = idx[j * k + q];
+      if (authors) {
+        // The authors' weight: neighbour i's own action density at its own
+        // state, pi(a_i | s_i).
+        logw[q] = own_log_density[i];
+      } else {
+        // log K_S + log pi(a_i | s_j) - log pi(a_i | s_i)
+        double r2 = 0.0;
+        for (Eigen::Index d = 0; d < da; ++d) {
+          const double r = white_actions(d, i) - white_means(d, j);
+          r2 += r * r;
+        }
+        logw[q] = -0.5 * d2[j * k + q] / (h[j] * h[j]) + (log_norm - 0.5 * r2) -
+                  own_log_density[i];
+      }
+      mx = std::max(mx, logw[q]);
+    }
+    double sum = 0.0;
+    for (size_t q = 0; q < k; ++q) sum += std::exp(logw[q] - mx);
+    if (!(sum > 0.0) || !std::isfinite(sum)) {
+      return absl::InternalError(
+          absl::StrCat("value estimate: no usable neighbour weight at sample ", sample(j)));
+    }
+    for (size_t q = 0; q < k; ++q)
+      row[q] = {idx[j * k + q], std::exp(logw[q] - mx) / sum};
+    std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(k));
+    for (size_t q = 0; q < k; ++q, ++pos) {
+      inner[pos] = static_cast<int>(row[q].first);
+      value[pos] = row[q].second;
+    }
+  }
+  outer[n] = static_cast<int>(pos);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+template <typename Policy>
+  requires std::same_as<Policy, GaussianLinearPolicy> || std::same_as<Policy, GaussianRbfPolicy>
+absl::StatusOr<SparseMatrix> ValueAveragingOperator(const Policy& policy, ConstVectorRef theta,
+                                                    ConstMatrixRef states, ConstMatrixRef actions,
+                                                    const ContinuousCrIrlOptions& options,
+                                                    double* bandwidth_used) {
+  if (states.rows() != actions.rows() || states.rows() < 1 ||
+      states.cols() != policy.state_dim() || actions.cols() != ActionDim(policy) ||
+      theta.size() != policy.num_params()) {
+    return absl::InvalidArgumentError("states/actions/theta: shapes do not match the policy");
+  }
+  if (options.value_neighbors < 1) {
+    return absl::InvalidArgumentError("value_neighbors: must be >= 1");
+  }
+  double unused = 0.0;
+  const Vector own = policy.LogDensities(theta, states, actions);
+  RowSparseMatrix rows;
+  CRIRL_RETURN_IF_ERROR(
+      StateAveragingOperator(Whitened(policy, theta, states, actions), states, own, options,
+                             bandwidth_used != nullptr ? bandwidth_used : &unused, {}, &rows,
+                             nullptr));
+  return SparseMatrix(rows);
+}
+
+template absl::StatusOr<SparseMatrix> ValueAveragingOperator(
+    const GaussianLinearPolicy&, ConstVectorRef, ConstMatrixRef, ConstMatrixRef,
+    const ContinuousCrIrlOptions&, double*);
+template absl::StatusOr<SparseMatrix> ValueAveragingOperator(
+    const GaussianRbfPolicy&, ConstVectorRef, ConstMatrixRef, ConstMatrixRef,
+    const ContinuousCrIrlOptions&, double*);
+
+std::string_view ContinuousPolicyModelName(ContinuousPolicyModel m) {
+  return m == ContinuousPolicyModel::kGaussianRbf ? "rbf" : "linear";
+}
+
+absl::StatusOr<ContinuousPolicyModel> ParseContinuousPolicyModel(std::string_view name) {
+  for (ContinuousPolicyModel m :
+       {ContinuousPolicyModel::kGaussianLinear, ContinuousPolicyModel::kGaussianRbf}) {
+    if (name == ContinuousPolicyModelName(m)) return m;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("policy: unknown \"", std::string(name), "\" (expected linear or rbf)"));
+}
+
+std::string_view ValueEstimatorName(ValueEstimator e) {
+  return e == ValueEstimator::kAuthors ? "authors" : "kernel-importance";
+}
+
+absl::StatusOr<ValueEstimator> ParseValueEstimator(std::string_view name) {
+  for (ValueEstimator e : {ValueEstimator::kKernelImportance, ValueEstimator::kAuthors}) {
+    if (name == ValueEstimatorName(e)) return e;
+  }
+  return absl::InvalidArgumentError(absl::StrCat("value_estimator: unknown \"", std::string(name),
+                                                 "\" (expected kernel-importance or authors)"));
+}
+
+std::string_view ValueBandwidthRuleName(ValueBandwidthRule r) {
+  switch (r) {
+    case ValueBandwidthRule::kMedianNeighbour: return "median";
+    case ValueBandwidthRule::kAdaptive: return "adaptive";
+    case ValueBandwidthRule::kStateScale: return "scale";
+  }
+  return "?";
+}
+
+absl::StatusOr<ValueBandwidthRule> ParseValueBandwidthRule(std::string_view name) {
+  for (ValueBandwidthRule r : {ValueBandwidthRule::kMedianNeighbour, ValueBandwidthRule::kAdaptive,
+                               ValueBandwidthRule::kStateScale}) {
+    if (name == ValueBandwidthRuleName(r)) return r;
+  }
+  return absl::InvalidArgumentError(absl::StrCat("value_bandwidth_rule: unknown \"",
+                                                 std::string(name),
+                                                 "\" (expected median, adaptive or scale)"));
+}
+
+absl::Status ContinuousCrIrlOptions::Validate() const {
+  if (covariance.size() > 0 && (covariance.rows() != covariance.cols() || !covariance.allFinite())) {
+    return absl::InvalidArgumentError("covariance: must be a finite square matrix");
+  }
+  if (policy == ContinuousPolicyModel::kGaussianRbf) {
+    if (gain != GainStructure::kFull) {
+      return absl::InvalidArgumentError("gain: the diagonal gain applies to the linear policy only");
+    }
+    CRIRL_RETURN_IF_ERROR(rbf.Validate());
+  }
+  if (theta.has_value() && !theta->allFinite()) {
+    return absl::InvalidArgumentError("theta: contains NaN or infinite values");
+  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(FiniteNonNegative(bc_ridge), "bc_ridge", bc_ridge, "finite and >= 0"));
+  if (eco_r.mode != EcoRMode::kModelFree) {
+    return absl::InvalidArgumentError(
+        "eco_r.mode: continuous data supports model-free ECO-R only (the model-based "
+        "operator needs a transition model over the samples)");
+  }
+  CRIRL_RETURN_IF_ERROR(
+      CheckOption(value_neighbors >= 1, "value_neighbors", value_neighbors, ">= 1"));
+  CRIRL_RETURN_IF_ERROR(CheckOption(FiniteNonNegative(value_bandwidth), "value_bandwidth",
+                                    value_bandwidth, "finite and >= 0"));
+  if (max_samples < 1) return absl::InvalidArgumentError("max_samples: must be >= 1");
+  if (max_reduced_samples < 1) {
+    return absl::InvalidArgumentError("max_reduced_samples: must be >= 1");
+  }
+  if (solver == SolverPath::kReduced && selection.criterion == Criterion::kTraceHeuristic) {
+    return absl::InvalidArgumentError(
+        "solver: tr-heu filters individual ECO-R basis vectors and needs solver dense (or auto)");
+  }
+  CRIRL_RETURN_IF_ERROR(projector.Validate());
+  CRIRL_RETURN_IF_ERROR(eco_q.Validate());
+  CRIRL_RETURN_IF_ERROR(eco_r.Validate());
+  CRIRL_RETURN_IF_ERROR(selection.Validate());
+  CRIRL_RETURN_IF_ERROR(knn.Validate());
+  return absl::OkStatus();
+}
+
+namespace {
+
+// Alg. 4.1 on the samples under either Gaussian policy: the policy enters
+// through ScoreMatrix (4.9), LogDensities and the whitened log pi(a_i|s_j)
+// of the V estimate (4.14), and LogHessianSum (2.39).
+template <typename Policy>
+absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
+    const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options, const Policy& policy,
+    ConstMatrixRef states, ConstMatrixRef actions, SolverPath path,
+    std::chrono::steady_clock::time_point start, double setup_seconds,
+    const ProgressCallback& progress) {
+  auto lap = std::chrono::steady_clock::now();
+  auto phase_seconds = [&lap]() {
+    const double s = Seconds(lap);
+    lap = std::chrono::steady_clock::now();
+    return s;
+  };
+  const int64_t n = dataset.NumSteps();
+  const bool dense = path == SolverPath::kDense;
+  ContinuousCrIrlResult result;
+  CrIrlSummary& sum = result.summary;
+  sum.num_episodes = static_cast<int32_t>(dataset.episodes.size());
+  sum.num_steps = n;
+  sum.num_pairs = static_cast<int32_t>(n);
+  sum.num_params = policy.num_params();
+  sum.num_active_params = policy.num_params();
+  sum.occupancy = OccupancyEstimator::kMonteCarlo;
+  sum.solver = path;
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, ""}));
+  if (options.theta.has_value()) {
+    if (options.theta->size() != policy.num_params()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "theta: size ", options.theta->size(), " but the policy has ", policy.num_params(),
+          " parameters"));
+    }
+    result.theta = *options.theta;
+    sum.theta_given = true;
+  } else {
+    absl::StatusOr<Vector> fit = FitPolicy(policy, states, actions, options.bc_ridge);
+    if (!fit.ok()) {
+      // The fit names its own argument; here it is this option.
+      std::string message(fit.status().message());
+      if (message.rfind("ridge: ", 0) == 0) message = "bc_ridge: " + message.substr(7);
+      return absl::Status(fit.status().code(), message);
+    }
+    result.theta = *std::move(fit);
+  }
+  sum.seconds["bc"] = setup_seconds + phase_seconds();
+
+  // Each sample is its own pair: delta_j = gamma^t / N (4.8), and Gamma has
+  // one entry per sample.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"occupancy", 0.1, ""}));
+  const int32_t n_ep = sum.num_episodes;
+  // Gamma (n x episodes, gamma^t at sample j of episode e) is assembled
+  // directly in compressed columns: column e holds its episode's samples,
+  // which are consecutive rows (no n-triplet sort).
+  Vector delta(n);
+  SparseMatrix gamma_visits(n, n_ep);
+  gamma_visits.reserve(n);
+  {
+    Eigen::Index j = 0;
+    for (int32_t e = 0; e < n_ep; ++e) {
+      gamma_visits.startVec(e);
+      double discount = 1.0;
+      for (int64_t t = 0; t < dataset.episodes[e].num_steps(); ++t, ++j) {
+        delta(j) = discount / n_ep;
+        gamma_visits.insertBack(j, e) = discount;
+        discount *= dataset.gamma;
+      }
+    }
+    gamma_visits.finalize();
+  }
+  const Matrix scores = policy.ScoreMatrix(result.theta, states, actions);
+  const Vector log_density = policy.LogDensities(result.theta, states, actions);
+  sum.seconds["occupancy"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_q", 0.2, ""}));
+  const int32_t rank_bound = static_cast<int32_t>(std::min<int64_t>(n, policy.num_params()));
+  std::optional<EcoQResult> eco_q;
+  std::optional<ScoreRangeResult> range;
+  if (dense) {
+    CRIRL_ASSIGN_OR_RETURN(eco_q, ComputeEcoQ(scores, delta, rank_bound, options.eco_q));
+    sum.eco_q = eco_q->summary;
+  } else {
+    CRIRL_ASSIGN_OR_RETURN(range, ComputeScoreRange(scores, delta, rank_bound, options.eco_q));
+    sum.eco_q = range->summary;
+  }
+  sum.seconds["eco_q"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
+  // pi_tilde of (4.14), T = I - A: the n x value_neighbors operator, one copy
+  // alive (moved into the projector on the reduced path). In 1D the reduced
+  // path builds it in state order, the projector's banded order.
+  RowSparseMatrix averaging;
+  std::vector<uint32_t> state_order;
+  const bool banded = !dense && options.projector.use_banded_order;
+  CRIRL_RETURN_IF_ERROR(
+      StateAveragingOperator(Whitened(policy, result.theta, states, actions), states, log_density,
+                             options, &result.value_bandwidth, progress, &averaging,
+                             banded ? &state_order : nullptr));
+  std::optional<EcoRResult> eco_r;
+  std::optional<EcoRProjector> projector;
+  if (dense) {
+    SparseMatrix op(n, n);
+    {
+      const SparseMatrix columns = averaging;
+      RowSparseMatrix().swap(averaging);
+      op.setIdentity();
+      op -= columns;
+    }
+    CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q->phi, options.eco_r, progress));
+    sum.eco_r = eco_r->summary;
+    eco_q.reset();  // |D| x |D|: release before the Hessian phase
+  } else {
+    CRIRL_ASSIGN_OR_RETURN(
+        projector,
+        state_order.empty()
+            ? EcoRProjector::CreateFromTransition(std::move(averaging), range->range,
+                                                  options.projector, progress)
+            : EcoRProjector::CreateFromBandedTransition(std::move(averaging), state_order,
+                                                        range->range, options.projector,
+                                                        progress));
+    sum.projector = projector->summary();
+    sum.eco_r.mode = options.eco_r.mode;
+    sum.eco_r.input_dimension = range->summary.dimension;
+    sum.eco_r.dimension = projector->dimension();
+    sum.eco_r.relative_tolerance = options.projector.complement_tolerance;
+    sum.eco_r.seconds = projector->summary().seconds;
+  }
+  sum.seconds["eco_r"] = phase_seconds();
+
+  // Per-episode terms of (2.39): g_e and M_e = g_e g_e^T + sum_t Hess log pi.
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
+  Matrix g(policy.num_params(), n_ep);
+  std::vector<Matrix> m(n_ep);
+  {
+    Eigen::Index row = 0;
+    for (int32_t e = 0; e < n_ep; ++e) {
+      if (e % 64 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"hessian", 0.5, ""}));
+      const Eigen::Index len = dataset.episodes[e].num_steps();
+      g.col(e) = scores.middleRows(row, len).colwise().sum().transpose();
+      m[e] = g.col(e) * g.col(e).transpose() +
+             policy.LogHessianSum(states.middleRows(row, len));
+      row += len;
+    }
+  }
+  CRIRL_ASSIGN_OR_RETURN(HessianEstimator hessians,
+                         HessianEstimator::FromEpisodeTerms(std::move(g), m, gamma_visits));
+  sum.hessian_episodes = n_ep;
+  sum.hessian_cached = true;
+  sum.seconds["hessian"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"select", 0.7, ""}));
+  CRIRL_ASSIGN_OR_RETURN(
+      SelectionResult sel,
+      dense ? SelectReward(eco_r->psi, hessians, options.selection,
+                           SubProgress(progress, 0.7, 0.85))
+            : SelectRewardReduced(*projector, hessians, options.selection,
+                                  SubProgress(progress, 0.7, 0.85)));
+  result.reward = std::move(sel.reward);
+  sum.selection = std::move(sel.summary);
+  sum.seconds["select"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"diagnostics", 0.85, ""}));
+  const Matrix h_final = hessians.Hessian(result.reward);
+  sum.reward_hessian_trace = h_final.trace();
+  sum.reward_hessian_eigenvalues =
+      Eigen::SelfAdjointEigenSolver<Matrix>(h_final, Eigen::EigenvaluesOnly).eigenvalues();
+  sum.first_order_residual =
+      (scores.transpose() * (delta.asDiagonal() * result.reward)).norm() / result.reward.norm();
+  sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
+  const auto eigenvalues = [](const Matrix& h) -> Vector {
+    return Eigen::SelfAdjointEigenSolver<Matrix>(h, Eigen::EigenvaluesOnly).eigenvalues();
+  };
+  const double lo = result.reward.minCoeff();
+  const double span = result.reward.maxCoeff() - lo;
+  if (span > 0.0) {
+    const Vector scaled = (result.reward.array() - lo) / span;
+    result.scaled_reward_hessian_eigenvalues = eigenvalues(hessians.Hessian(scaled));
+  }
+  if (dataset.HasRewards()) {
+    Vector data_reward(n);
+    Eigen::Index row = 0;
+    for (const auto& e : dataset.episodes) {
+      data_reward.segment(row, e.num_steps()) = e.rewards;
+      row += e.num_steps();
+    }
+    const double dlo = data_reward.minCoeff();
+    const double dspan = data_reward.maxCoeff() - dlo;
+    if (dspan > 0.0) data_reward = (data_reward.array() - dlo) / dspan;
+    result.data_reward_hessian_eigenvalues = eigenvalues(hessians.Hessian(data_reward));
+  }
+  sum.seconds["diagnostics"] = phase_seconds();
+
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.9, ""}));
+  CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model,
+                         KnnRewardModel::Create(states, actions, result.reward, options.knn,
+                                                SubProgress(progress, 0.9, 1.0)));
+  result.model = std::move(model);
+  sum.seconds["extension"] = phase_seconds();
+  sum.seconds["total"] = Seconds(start);
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));
+  return result;
+}
+
+}  // namespace
+
+absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& dataset,
+                                                      const ContinuousCrIrlOptions& options,
+                                                      const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  auto lap = start;
+  auto phase_seconds = [&lap]() {
+    const double s = Seconds(lap);
+    lap = std::chrono::steady_clock::now();
+    return s;
+  };
+  CRIRL_RETURN_IF_ERROR(ValidateContinuousDataset(dataset));
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const int64_t n = dataset.NumSteps();
+  const SolverPath path = ResolveSolverPath(options.solver, options.selection.criterion);
+  const bool dense = path == SolverPath::kDense;
+  if (dense && n > options.max_samples) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "dataset: ", n, " samples exceed the dense solver's limit max_samples = ",
+        options.max_samples, " (O(n^3) time, O(n^2) memory); use solver reduced"));
+  }
+  if (!dense && n > options.max_reduced_samples) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "dataset: ", n, " samples exceed the reduced solver's limit max_reduced_samples = ",
+        options.max_reduced_samples));
+  }
+  const Matrix states = dataset.StackedStates();
+  const Matrix actions = dataset.StackedActions();
+  if (options.policy == ContinuousPolicyModel::kGaussianRbf) {
+    if (dataset.action_dim != 1) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "policy: the RBF policy (eq. 5.8) has a scalar action; the data has action_dim = ",
+          dataset.action_dim));
+    }
+    CRIRL_ASSIGN_OR_RETURN(GaussianRbfPolicy policy, BuildRbfPolicy(options, states));
+    CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
+                           SolveWithPolicy(dataset, options, policy, states, actions, path,
+                                           start, phase_seconds(), progress));
+    RbfPolicySummary rbf;
+    rbf.centres_per_dim = options.rbf.centres_per_dim;
+    rbf.num_centres = policy.num_centres();
+    rbf.lower = policy.centres().colwise().minCoeff().transpose();
+    rbf.upper = policy.centres().colwise().maxCoeff().transpose();
+    rbf.width = policy.deltas()(0);
+    rbf.variance = policy.variance();
+    rbf.bias = policy.bias_feature();
+    result.summary.policy_model = "gaussian-rbf";
+    result.summary.rbf = std::move(rbf);
+    result.rbf_policy = std::move(policy);
+    return result;
+  }
+  const Matrix covariance = options.covariance.size() > 0
+                                ? options.covariance
+                                : Matrix::Identity(dataset.action_dim, dataset.action_dim);
+  if (covariance.rows() != dataset.action_dim) {
+    return absl::InvalidArgumentError(absl::StrCat("covariance: ", covariance.rows(), " x ",
+                                                   covariance.cols(), ", expected action_dim = ",
+                                                   dataset.action_dim));
+  }
+  CRIRL_ASSIGN_OR_RETURN(GaussianLinearPolicy policy,
+                         GaussianLinearPolicy::Create(covariance, dataset.state_dim, options.gain));
+  ContinuousCrIrlResult result;
+  CRIRL_ASSIGN_OR_RETURN(result, SolveWithPolicy(dataset, options, policy, states, actions, path,
+                                                 start, phase_seconds(), progress));
+  result.summary.policy_model = "gaussian-linear";
+  return result;
+}
+
+}  // namespace crirl

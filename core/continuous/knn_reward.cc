@@ -1,0 +1,372 @@
+#include "core/continuous/knn_reward.h"
+#include "core/continuous/knn_search.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/base/abandonable_call.h"
+#include "core/base/status_macros.h"
+
+namespace crirl {
+namespace {
+
+constexpr int64_t kMaxSupport = int64_t{1} << 31;
+
+// One squared distance, used by both search paths so that they see the same
+// floating-point values.
+inline double SquaredDistance(const double* x, const double* y, size_t dim) {
+  double sum = 0.0;
+  for (size_t d = 0; d < dim; ++d) {
+    const double diff = x[d] - y[d];
+    sum += diff * diff;
+  }
+  return sum;
+}
+
+inline bool Before(double d2a, uint32_t ia, double d2b, uint32_t ib) {
+  return d2a < d2b || (d2a == d2b && ia < ib);
+}
+
+// Exhaustive k-NN, sorted by (d2, index).
+size_t BruteForceSearch(const std::vector<double>& points, size_t dim, const double* query,
+                        size_t k, uint32_t* idx, double* d2) {
+  const size_t n = points.size() / dim;
+  size_t count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double d = SquaredDistance(query, points.data() + i * dim, dim);
+    const uint32_t ui = static_cast<uint32_t>(i);
+    if (count == k && !Before(d, ui, d2[count - 1], idx[count - 1])) continue;
+    size_t j = count < k ? count++ : k - 1;
+    for (; j > 0 && Before(d, ui, d2[j - 1], idx[j - 1]); --j) {
+      idx[j] = idx[j - 1];
+      d2[j] = d2[j - 1];
+    }
+    idx[j] = ui;
+    d2[j] = d;
+  }
+  return count;
+}
+
+// The tree's k nearest with their distances recomputed from `points` and
+// sorted by (d2, index): what BruteForceSearch returns, bit for bit.
+size_t SearchSorted(const Searcher& tree, const std::vector<double>& points, size_t dim,
+                    const double* query, size_t k, uint32_t* idx, double* d2) {
+  const size_t found = tree.Search(query, k, idx, d2);
+  for (size_t i = 0; i < found; ++i)
+    d2[i] = SquaredDistance(query, points.data() + idx[i] * dim, dim);
+  SortByDistanceThenIndex(found, idx, d2);
+  return found;
+}
+
+absl::Status CheckPositive(double value, const char* field) {
+  if (!(value > 0.0) || !std::isfinite(value)) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ": ", value, " must be finite and > 0"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckMatrix(ConstMatrixRef m, const char* field) {
+  if (!m.allFinite()) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ": contains NaN or infinite values"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+
+struct KnnRewardModel::Index {
+  size_t dim = 0;                     // ds + da
+  size_t k = 0;                       // min(k, n)
+  size_t k_p = 0;                     // min(k_p, n); 0 without the penalty
+  size_t k_query = 0;                 // neighbours fetched from the reward tree
+  std::vector<double> reward_points;  // n x dim, (s / sigma_S, a / sigma_A)
+  std::unique_ptr<Searcher> reward_tree;
+  // With the penalty: when sigma_S == sigma_A the penalty space is the reward
+  // space times sigma_S / sigma_p, so the k_p nearest come from reward_tree
+  // and d2_p = d2 * penalty_scale; otherwise a second tree over
+  // (s, a) / sigma_p.
+  bool penalty_shared = false;
+  double penalty_scale = 1.0;
+  std::vector<double> penalty_points;
+  std::unique_ptr<Searcher> penalty_tree;
+};
+
+namespace {
+
+// Per-batch scratch: no allocation per query.
+struct Scratch {
+  explicit Scratch(const KnnRewardModel::Index& index)
+      : query(index.dim),
+        penalty_query(index.dim),
+        idx(std::max<size_t>(index.k_query, 1)),
+        d2(idx.size()),
+        penalty_idx(std::max<size_t>(index.k_p, 1)),
+        penalty_d2(penalty_idx.size()) {}
+  std::vector<double> query, penalty_query;
+  std::vector<uint32_t> idx;
+  std::vector<double> d2;
+  std::vector<uint32_t> penalty_idx;
+  std::vector<double> penalty_d2;
+};
+
+// (s * inv_s, a * inv_a) into out[0, ds + da). Templated so that rows of
+// column-major matrices are read in place (an Eigen::Ref would copy them).
+template <typename S, typename A>
+void ScaleInto(const S& s, const A& a, double inv_s, double inv_a, double* out) {
+  const Eigen::Index ds = s.size();
+  for (Eigen::Index d = 0; d < ds; ++d) out[d] = s(d) * inv_s;
+  for (Eigen::Index d = 0; d < a.size(); ++d) out[ds + d] = a(d) * inv_a;
+}
+
+// Kernel-weighted mean of the first k values (sorted, d2[0] minimal).
+double KernelMean(const uint32_t* idx, const double* d2, size_t k, const Vector& values) {
+  const double d0 = d2[0];
+  double num = 0.0, den = 0.0;
+  for (size_t i = 0; i < k; ++i) {
+    const double w = std::exp(-0.5 * (d2[i] - d0));
+    num += w * values(idx[i]);
+    den += w;
+  }
+  return num / den;
+}
+
+}  // namespace
+
+absl::Status KnnRewardOptions::Validate() const {
+  if (num_neighbors < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("num_neighbors: ", num_neighbors, " must be >= 1"));
+  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(state_bandwidth, "state_bandwidth"));
+  CRIRL_RETURN_IF_ERROR(CheckPositive(action_bandwidth, "action_bandwidth"));
+  if (!(penalty.alpha >= 0.0 && penalty.alpha <= 1.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("penalty.alpha: ", penalty.alpha, " is outside [0, 1]"));
+  }
+  CRIRL_RETURN_IF_ERROR(CheckPositive(penalty.bandwidth, "penalty.bandwidth"));
+  if (penalty.num_neighbors < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("penalty.num_neighbors: ", penalty.num_neighbors, " must be >= 1"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Matrix support_actions,
+                                                      Vector rewards,
+                                                      const KnnRewardOptions& options,
+                                                      const ProgressCallback& progress) {
+  CRIRL_RETURN_IF_ERROR(options.Validate());
+  const int64_t n = support_states.rows();
+  if (n == 0 || support_states.cols() == 0) {
+    return absl::InvalidArgumentError(absl::StrCat("support_states: ", n, " x ",
+                                                   support_states.cols(),
+                                                   ", expected at least one row and column"));
+  }
+  if (n >= kMaxSupport) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("support_states: ", n, " rows, at most 2^31 - 1 supported"));
+  }
+  if (support_actions.rows() != n || support_actions.cols() == 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("support_actions: ", support_actions.rows(), " x ", support_actions.cols(),
+                     ", expected ", n, " rows (one per support state) and at least one column"));
+  }
+  if (rewards.size() != n) {
+    return absl::InvalidArgumentError(absl::StrCat("rewards: size ", rewards.size(), ", expected ",
+                                                   n, " (one per support pair)"));
+  }
+  CRIRL_RETURN_IF_ERROR(CheckMatrix(support_states, "support_states"));
+  CRIRL_RETURN_IF_ERROR(CheckMatrix(support_actions, "support_actions"));
+  CRIRL_RETURN_IF_ERROR(CheckMatrix(rewards, "rewards"));
+
+  KnnRewardModel model;
+  model.options_ = options;
+  model.reward_min_ = rewards.minCoeff();
+  model.reward_max_ = rewards.maxCoeff();
+
+  auto index = std::make_shared<Index>();
+  const size_t ds = static_cast<size_t>(support_states.cols());
+  const size_t da = static_cast<size_t>(support_actions.cols());
+  const size_t dim = ds + da;
+  const size_t un = static_cast<size_t>(n);
+  index->dim = dim;
+  index->k = std::min<size_t>(static_cast<size_t>(options.num_neighbors), un);
+  const bool penalty = options.penalty.enabled;
+  index->k_p =
+      penalty ? std::min<size_t>(static_cast<size_t>(options.penalty.num_neighbors), un) : 0;
+  index->penalty_shared = penalty && options.state_bandwidth == options.action_bandwidth;
+  index->k_query = index->penalty_shared ? std::max(index->k, index->k_p) : index->k;
+
+  const double inv_s = 1.0 / options.state_bandwidth;
+  const double inv_a = 1.0 / options.action_bandwidth;
+  index->reward_points.resize(un * dim);
+  for (size_t i = 0; i < un; ++i)
+    ScaleInto(support_states.row(i), support_actions.row(i), inv_s, inv_a,
+              index->reward_points.data() + i * dim);
+  // A tree build cannot be polled inside (nanoflann; ~3 s at 1e7 samples):
+  // with a callback it runs on a thread of its own while this one polls
+  // (core/base/abandonable_call.h). The thread owns what it touches (`index`).
+  const std::function<absl::Status()> poll_build =
+      progress ? std::function<absl::Status()>([&progress] {
+        return ReportProgress(progress, {"extension", 0.1, "index"});
+      })
+               : std::function<absl::Status()>();
+  const auto build_tree = [&poll_build, &index, dim](bool penalty_tree) {
+    return RunAbandonable(
+        [index, dim, penalty_tree] {
+          if (penalty_tree) {
+            index->penalty_tree = MakeSearcher(index->penalty_points, dim);
+          } else {
+            index->reward_tree = MakeSearcher(index->reward_points, dim);
+          }
+          return absl::OkStatus();
+        },
+        poll_build);
+  };
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.1, "index"}));
+  CRIRL_RETURN_IF_ERROR(build_tree(false));
+  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "index"}));
+
+  if (penalty) {
+    const double inv_p = 1.0 / options.penalty.bandwidth;
+    if (index->penalty_shared) {
+      const double ratio = options.state_bandwidth * inv_p;
+      index->penalty_scale = ratio * ratio;
+    } else {
+      index->penalty_points.resize(un * dim);
+      for (size_t i = 0; i < un; ++i)
+        ScaleInto(support_states.row(i), support_actions.row(i), inv_p, inv_p,
+                  index->penalty_points.data() + i * dim);
+      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "penalty index"}));
+      CRIRL_RETURN_IF_ERROR(build_tree(true));
+    }
+    // P_max = max_i sum over the k_p nearest of support pair i.
+    const std::vector<double>& points =
+        index->penalty_shared ? index->reward_points : index->penalty_points;
+    const Searcher& tree = index->penalty_shared ? *index->reward_tree : *index->penalty_tree;
+    std::vector<uint32_t> idx(index->k_p);
+    std::vector<double> d2(index->k_p);
+    double p_max = 0.0;
+    for (size_t i = 0; i < un; ++i) {
+      if (i % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.5, ""}));
+      const double* q = points.data() + i * dim;
+      const size_t found = SearchSorted(tree, points, dim, q, index->k_p, idx.data(), d2.data());
+      double p = 0.0;
+      for (size_t j = 0; j < found; ++j) p += std::exp(-0.5 * d2[j] * index->penalty_scale);
+      p_max = std::max(p_max, p);
+    }
+    model.penalty_normalizer_ = p_max;
+  }
+
+  model.states_ = std::move(support_states);
+  model.actions_ = std::move(support_actions);
+  model.rewards_ = std::move(rewards);
+  model.index_ = std::move(index);
+  return model;
+}
+
+absl::Status KnnRewardModel::CheckQuery(ConstMatrixRef states, ConstMatrixRef actions) const {
+  if (states.cols() != state_dim()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("states: ", states.cols(), " columns, expected state_dim = ", state_dim()));
+  }
+  if (actions.cols() != action_dim()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "actions: ", actions.cols(), " columns, expected action_dim = ", action_dim()));
+  }
+  if (actions.rows() != states.rows()) {
+    return absl::InvalidArgumentError(absl::StrCat("actions: ", actions.rows(), " rows, expected ",
+                                                   states.rows(), " (one per state)"));
+  }
+  CRIRL_RETURN_IF_ERROR(CheckMatrix(states, "states"));
+  CRIRL_RETURN_IF_ERROR(CheckMatrix(actions, "actions"));
+  return absl::OkStatus();
+}
+
+namespace {
+
+// The model's value from sorted neighbour lists: `idx/d2` in the reward space
+// (index.k_query entries), `pidx/pd2` in the penalty space (index.k_p
+// entries) when the penalty tree is separate.
+double Combine(const KnnRewardModel& model, const KnnRewardModel::Index& index, const uint32_t* idx,
+               const double* d2, const double* pd2) {
+  const double r_hat = KernelMean(idx, d2, index.k, model.rewards());
+  if (index.k_p == 0) return r_hat;
+  const double range = model.reward_max() - model.reward_min();
+  const double r_bar =
+      range > 0.0 ? std::clamp((r_hat - model.reward_min()) / range, 0.0, 1.0) : 0.0;
+  double p = 0.0;
+  if (index.penalty_shared) {
+    for (size_t i = 0; i < index.k_p; ++i) p += std::exp(-0.5 * d2[i] * index.penalty_scale);
+  } else {
+    for (size_t i = 0; i < index.k_p; ++i) p += std::exp(-0.5 * pd2[i]);
+  }
+  const double p_bar = std::min(1.0, p / model.penalty_normalizer());
+  const double alpha = model.options().penalty.alpha;
+  return alpha * r_bar + (1.0 - alpha) * p_bar;
+}
+
+// The loop Evaluate and EvaluateBruteForce share: per query row, the
+// k_query nearest scaled reward points (and, with a separate penalty space,
+// the k_p nearest penalty points) from the trees or, when `brute_force`, by
+// exhaustive search, then Combine.
+Vector EvaluateRows(const KnnRewardModel& model, const KnnRewardModel::Index& index,
+                    ConstMatrixRef states, ConstMatrixRef actions, bool brute_force) {
+  const size_t dim = index.dim;
+  auto search = [&](const Searcher* tree, const std::vector<double>& points, const double* q,
+                    size_t k, uint32_t* idx, double* d2) {
+    if (brute_force) {
+      BruteForceSearch(points, dim, q, k, idx, d2);
+    } else {
+      SearchSorted(*tree, points, dim, q, k, idx, d2);
+    }
+  };
+  const KnnRewardOptions& options = model.options();
+  const double inv_s = 1.0 / options.state_bandwidth;
+  const double inv_a = 1.0 / options.action_bandwidth;
+  const double inv_p = 1.0 / options.penalty.bandwidth;
+  const bool separate_penalty = index.k_p > 0 && !index.penalty_shared;
+  Scratch scratch(index);
+  Vector out(states.rows());
+  for (Eigen::Index j = 0; j < states.rows(); ++j) {
+    double* q = scratch.query.data();
+    ScaleInto(states.row(j), actions.row(j), inv_s, inv_a, q);
+    search(index.reward_tree.get(), index.reward_points, q, index.k_query, scratch.idx.data(),
+           scratch.d2.data());
+    if (separate_penalty) {
+      double* qp = scratch.penalty_query.data();
+      ScaleInto(states.row(j), actions.row(j), inv_p, inv_p, qp);
+      search(index.penalty_tree.get(), index.penalty_points, qp, index.k_p,
+             scratch.penalty_idx.data(), scratch.penalty_d2.data());
+    }
+    out(j) =
+        Combine(model, index, scratch.idx.data(), scratch.d2.data(), scratch.penalty_d2.data());
+  }
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<Vector> KnnRewardModel::Evaluate(ConstMatrixRef states,
+                                                ConstMatrixRef actions) const {
+  CRIRL_RETURN_IF_ERROR(CheckQuery(states, actions));
+  return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/false);
+}
+
+absl::StatusOr<Vector> KnnRewardModel::EvaluateBruteForce(ConstMatrixRef states,
+                                                          ConstMatrixRef actions) const {
+  CRIRL_RETURN_IF_ERROR(CheckQuery(states, actions));
+  return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/true);
+}
+
+}  // namespace crirl

@@ -1,0 +1,207 @@
+#include "core/steps/behavioral_cloning.h"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
+
+namespace crirl {
+namespace {
+
+// Per visited state: action counts (normalised by total weight).
+struct StateCounts {
+  int32_t state;
+  Vector counts;  // size |A|
+};
+
+struct Eval {
+  double objective = 0.0;
+  double mean_log_likelihood = 0.0;
+  Matrix gradient;               // num_features x |A| (theta layout)
+  std::vector<Matrix> curvature;  // per state, |A| x |A| sum_a n_sa m_sa
+};
+
+Eval Evaluate(const BoltzmannPolicy& policy, const std::vector<StateCounts>& data,
+              ConstVectorRef theta, double l2, bool with_curvature) {
+  const int32_t na = policy.num_actions();
+  const int32_t nf = policy.num_features();
+  Eval ev;
+  ev.gradient = Matrix::Zero(nf, na);
+  if (with_curvature) ev.curvature.resize(data.size());
+  Vector c;
+  Matrix m;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const StateCounts& sc = data[i];
+    const Vector probs = policy.Probabilities(theta, sc.state);
+    Vector g = Vector::Zero(na);
+    Matrix mm = Matrix::Zero(na, na);
+    for (int32_t a = 0; a < na; ++a) {
+      const double n = sc.counts(a);
+      if (n == 0.0) continue;
+      ev.mean_log_likelihood += n * std::log(probs(a));
+      policy.ActionFactors(theta, sc.state, a, &c, with_curvature ? &m : nullptr);
+      g += n * c;
+      if (with_curvature) mm += n * m;
+    }
+    ev.gradient += policy.features().row(sc.state).transpose() * g.transpose();
+    if (with_curvature) ev.curvature[i] = std::move(mm);
+  }
+  Eigen::Map<const Matrix> theta_mat(theta.data(), nf, na);
+  ev.objective = ev.mean_log_likelihood - 0.5 * l2 * theta.squaredNorm();
+  ev.gradient -= l2 * theta_mat;
+  return ev;
+}
+
+// (-Hessian of L) v, in Kronecker form: kron(M, z z^T) vec(V) = vec(z z^T V M).
+Matrix NegHessianTimes(const BoltzmannPolicy& policy, const std::vector<StateCounts>& data,
+                       const Eval& ev, const Matrix& v, double l2) {
+  Matrix out = l2 * v;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const auto z = policy.features().row(data[i].state);
+    const Eigen::RowVectorXd zv = z * v;  // 1 x |A|
+    out -= z.transpose() * (zv * ev.curvature[i]);
+  }
+  return out;
+}
+
+}  // namespace
+
+absl::Status BcOptions::Validate() const {
+  if (!(l2 >= 0.0) || !std::isfinite(l2)) {
+    return absl::InvalidArgumentError(absl::StrCat("bc.l2: ", l2, " must be finite and >= 0"));
+  }
+  if (max_iterations < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("bc.max_iterations: ", max_iterations, " must be >= 1"));
+  }
+  if (!(gradient_tolerance > 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("bc.gradient_tolerance: ", gradient_tolerance, " must be > 0"));
+  }
+  if (max_cg_iterations < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("bc.max_cg_iterations: ", max_cg_iterations, " must be >= 1"));
+  }
+  return absl::OkStatus();
+}
+
+std::vector<WeightedPair> SamplesFromDataset(const FiniteDataset& dataset) {
+  std::vector<WeightedPair> out;
+  out.reserve(dataset.NumSteps());
+  for (const Episode& e : dataset.episodes)
+    for (const Step& s : e.steps) out.push_back({s.state, s.action, 1.0});
+  return out;
+}
+
+absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
+                                      const std::vector<WeightedPair>& samples,
+                                      const BcOptions& options,
+                                      const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  if (samples.empty()) return absl::InvalidArgumentError("samples: no samples to fit");
+  const int32_t na = policy.num_actions();
+  const int32_t nf = policy.num_features();
+  std::map<int32_t, Vector> by_state;
+  double total = 0.0;
+  for (size_t j = 0; j < samples.size(); ++j) {
+    const WeightedPair& p = samples[j];
+    if (p.state < 0 || p.state >= policy.num_states()) {
+      return absl::InvalidArgumentError(absl::StrCat("samples[", j, "].state: ", p.state,
+                                                     " is out of range [0, ",
+                                                     policy.num_states(), ")"));
+    }
+    if (p.action < 0 || p.action >= na) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "samples[", j, "].action: ", p.action, " is out of range [0, ", na, ")"));
+    }
+    if (!(p.weight >= 0.0) || !std::isfinite(p.weight)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("samples[", j, "].weight: ", p.weight, " must be finite and >= 0"));
+    }
+    auto [it, inserted] = by_state.try_emplace(p.state, Vector::Zero(na));
+    it->second(p.action) += p.weight;
+    total += p.weight;
+  }
+  if (!(total > 0.0)) return absl::InvalidArgumentError("samples: all weights are zero");
+  std::vector<StateCounts> data;
+  data.reserve(by_state.size());
+  for (auto& [s, counts] : by_state) data.push_back({s, counts / total});
+
+  Vector theta = Vector::Zero(policy.num_params());
+  BcResult result;
+  Eval ev = Evaluate(policy, data, theta, options.l2, /*with_curvature=*/true);
+  int32_t it = 0;
+  double gnorm = ev.gradient.cwiseAbs().maxCoeff();
+  // Levenberg damping: grows when a step fails, shrinks when it succeeds.
+  double damping = 1e-3;
+  for (; it < options.max_iterations && gnorm > options.gradient_tolerance; ++it) {
+    // Solve (-H + damping I) d = g by conjugate gradients. -H is PSD for
+    // eps = 0 (log-likelihood concave); for eps > 0 it may not be, and CG
+    // stops at the first direction of non-positive curvature.
+    const Matrix& g = ev.gradient;
+    Matrix d = Matrix::Zero(nf, na);
+    Matrix r = g;
+    Matrix p = r;
+    double rr = r.squaredNorm();
+    const double cg_tol = std::min(0.1, std::sqrt(gnorm)) * std::sqrt(rr);
+    for (int32_t k = 0; k < options.max_cg_iterations && std::sqrt(rr) > cg_tol; ++k) {
+      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, absl::StrCat("iteration ", it)}));
+      Matrix hp = NegHessianTimes(policy, data, ev, p, options.l2) + damping * p;
+      const double curv = (p.array() * hp.array()).sum();
+      if (curv <= 1e-300) {
+        if (k == 0) d = g;  // fall back to steepest ascent
+        break;
+      }
+      const double alpha = rr / curv;
+      d += alpha * p;
+      r -= alpha * hp;
+      const double rr_new = r.squaredNorm();
+      p = r + (rr_new / rr) * p;
+      rr = rr_new;
+    }
+    // Backtracking (Armijo) on L along d.
+    const double slope = (g.array() * d.array()).sum();
+    double step = 1.0;
+    bool accepted = false;
+    Vector trial;
+    Eval trial_ev;
+    for (int32_t ls = 0; ls < 40; ++ls) {
+      trial = theta + step * Eigen::Map<const Vector>(d.data(), d.size());
+      trial_ev = Evaluate(policy, data, trial, options.l2, /*with_curvature=*/false);
+      if (std::isfinite(trial_ev.objective) &&
+          trial_ev.objective >= ev.objective + 1e-4 * step * slope) {
+        accepted = true;
+        break;
+      }
+      step *= 0.5;
+    }
+    if (!accepted) {
+      damping *= 10.0;
+      if (damping > 1e8) break;
+      continue;
+    }
+    damping = std::max(1e-8, damping * (step == 1.0 ? 0.3 : 1.0));
+    theta = std::move(trial);
+    ev = Evaluate(policy, data, theta, options.l2, /*with_curvature=*/true);
+    gnorm = ev.gradient.cwiseAbs().maxCoeff();
+  }
+  result.summary.converged = gnorm <= options.gradient_tolerance;
+  result.summary.iterations = it;
+  result.summary.gradient_norm = gnorm;
+  result.summary.objective = ev.objective;
+  result.summary.mean_log_likelihood = ev.mean_log_likelihood;
+  result.summary.theta_norm = theta.norm();
+  result.summary.num_samples = static_cast<int64_t>(samples.size());
+  double taken = 0.0;
+  for (const StateCounts& sc : data) taken += sc.counts.dot(policy.Probabilities(theta, sc.state));
+  result.summary.mean_taken_probability = taken;
+  result.theta = std::move(theta);
+  result.summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace crirl

@@ -1,0 +1,97 @@
+#include "core/steps/eco_q.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/SVD>
+
+#include "absl/strings/str_cat.h"
+
+namespace crirl {
+
+absl::Status EcoQOptions::Validate() const {
+  if (!(relative_tolerance > 0.0 && relative_tolerance < 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "eco_q.relative_tolerance: ", relative_tolerance, " is outside (0, 1)"));
+  }
+  return absl::OkStatus();
+}
+
+namespace {
+
+absl::Status CheckInputs(ConstMatrixRef scores, ConstVectorRef delta) {
+  const Eigen::Index n = scores.rows();
+  if (n == 0) return absl::InvalidArgumentError("scores: no visited pairs");
+  if (delta.size() != n) {
+    return absl::InvalidArgumentError(absl::StrCat("delta: size ", delta.size(),
+                                                   " does not match |D| = ", n));
+  }
+  if (!delta.allFinite() || (delta.array() < 0.0).any()) {
+    return absl::InvalidArgumentError("delta: occupancy weights must be finite and >= 0");
+  }
+  if (!scores.allFinite()) return absl::InvalidArgumentError("scores: NaN or infinite score");
+  return absl::OkStatus();
+}
+
+// The rank rule shared by both paths; fills everything but `seconds`.
+EcoQSummary RankSummary(const Vector& sv, Eigen::Index n, Eigen::Index k, int32_t rank_bound,
+                        const EcoQOptions& options) {
+  const double sigma_max = sv.size() > 0 ? sv(0) : 0.0;
+  const double threshold = options.relative_tolerance * sigma_max;
+  int32_t rank = 0;
+  while (rank < sv.size() && sv(rank) > threshold && sv(rank) > 0.0) ++rank;
+  EcoQSummary s;
+  s.num_pairs = static_cast<int32_t>(n);
+  s.num_params = static_cast<int32_t>(k);
+  s.policy_rank = rank;
+  s.rank_bound = rank_bound;
+  s.dimension = static_cast<int32_t>(n - rank);
+  s.relative_tolerance = options.relative_tolerance;
+  s.absolute_threshold = threshold;
+  s.spectrum_gap = (rank > 0 && rank < sv.size())
+                       ? (sv(rank) > 0.0 ? sv(rank - 1) / sv(rank)
+                                         : std::numeric_limits<double>::infinity())
+                       : std::numeric_limits<double>::infinity();
+  s.singular_values = sv;
+  return s;
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+absl::StatusOr<EcoQResult> ComputeEcoQ(ConstMatrixRef scores, ConstVectorRef delta,
+                                       int32_t rank_bound, const EcoQOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  if (absl::Status st = CheckInputs(scores, delta); !st.ok()) return st;
+  const Eigen::Index n = scores.rows();
+  const Matrix weighted = delta.asDiagonal() * scores;
+  Eigen::BDCSVD<Matrix> svd(weighted, Eigen::ComputeFullU);
+  EcoQResult result;
+  result.summary = RankSummary(svd.singularValues(), n, scores.cols(), rank_bound, options);
+  result.phi = svd.matrixU().rightCols(n - result.summary.policy_rank);
+  result.summary.seconds = SecondsSince(start);
+  return result;
+}
+
+absl::StatusOr<ScoreRangeResult> ComputeScoreRange(ConstMatrixRef scores, ConstVectorRef delta,
+                                                   int32_t rank_bound,
+                                                   const EcoQOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  if (absl::Status st = CheckInputs(scores, delta); !st.ok()) return st;
+  const Matrix weighted = delta.asDiagonal() * scores;
+  Eigen::BDCSVD<Matrix> svd(weighted, Eigen::ComputeThinU);
+  ScoreRangeResult result;
+  result.summary =
+      RankSummary(svd.singularValues(), scores.rows(), scores.cols(), rank_bound, options);
+  result.range = svd.matrixU().leftCols(result.summary.policy_rank);
+  result.summary.seconds = SecondsSince(start);
+  return result;
+}
+
+}  // namespace crirl

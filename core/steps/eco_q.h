@@ -1,0 +1,63 @@
+// Expert's COmpatible Q-features (ECO-Q), thesis 4.3.2 and Alg. 4.1 step 3:
+// an orthonormal basis Phi of null(G^T D), G the |D| x k score matrix and
+// D = diag(delta), computed by SVD of D G (null(G^T D) = range(D G)^perp).
+#ifndef CRIRL_CORE_STEPS_ECO_Q_H_
+#define CRIRL_CORE_STEPS_ECO_Q_H_
+
+#include <cstdint>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/base/types.h"
+
+namespace crirl {
+
+struct EcoQOptions {
+  // Singular values of D G above relative_tolerance * sigma_max count towards
+  // the policy rank; the left singular vectors of the others (and the
+  // complement of the column space) span the ECO-Q. See docs/algorithm.md for
+  // how the default was chosen.
+  double relative_tolerance = 1e-10;
+  absl::Status Validate() const;
+};
+
+struct EcoQSummary {
+  int32_t num_pairs = 0;        // |D|
+  int32_t num_params = 0;       // k (active parameters)
+  int32_t policy_rank = 0;      // rank of D G at the tolerance
+  int32_t rank_bound = 0;       // Prop. 4.1 on D: min(k, |D| - fully visited states)
+  int32_t dimension = 0;        // |D| - policy_rank
+  double relative_tolerance = 0.0;
+  double absolute_threshold = 0.0;  // relative_tolerance * sigma_max
+  // sigma_rank / sigma_{rank+1} (inf when nothing falls below the threshold):
+  // how clear the rank decision was.
+  double spectrum_gap = 0.0;
+  Vector singular_values;       // all min(|D|, k), decreasing
+  double seconds = 0.0;
+};
+
+struct EcoQResult {
+  Matrix phi;  // |D| x dimension, orthonormal columns
+  EcoQSummary summary;
+};
+
+// `scores` is |D| x k (row j = grad log pi at pair j), `delta` the occupancy
+// weights (size |D|, non-negative); `rank_bound` is reported as given.
+// InvalidArgument on size mismatch or negative / non-finite weights.
+absl::StatusOr<EcoQResult> ComputeEcoQ(ConstMatrixRef scores, ConstVectorRef delta,
+                                       int32_t rank_bound, const EcoQOptions& options = {});
+
+// The reduced solver's half of the same step: an orthonormal basis U of
+// range(D G) (|D| x policy_rank, same rank rule and summary as ComputeEcoQ),
+// from a thin SVD: O(|D| k^2) time, no |D| x |D| matrix. ECO-Q = range(U)^perp.
+struct ScoreRangeResult {
+  Matrix range;  // |D| x policy_rank, orthonormal columns
+  EcoQSummary summary;
+};
+absl::StatusOr<ScoreRangeResult> ComputeScoreRange(ConstMatrixRef scores, ConstVectorRef delta,
+                                                   int32_t rank_bound,
+                                                   const EcoQOptions& options = {});
+
+}  // namespace crirl
+
+#endif  // CRIRL_CORE_STEPS_ECO_Q_H_
