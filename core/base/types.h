@@ -12,10 +12,7 @@ using Matrix = Eigen::MatrixXd;
 using IntVector = Eigen::VectorXi;
 using ConstVectorRef = const Eigen::Ref<const Eigen::VectorXd>&;
 using ConstMatrixRef = const Eigen::Ref<const Eigen::MatrixXd>&;
-// Column-major sparse: the operators over the visited pairs (A, Gamma,
-// pi_tilde) and the sparse ECO-Q/ECO-R inputs.
-using SparseMatrix = Eigen::SparseMatrix<double>;
-// Compressed rows: T = I - A, the form the ECO-R projector works in.
+using SparseMatrix = Eigen::SparseMatrix<double>;  // operators over D (A, Gamma)
 using RowSparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
 }  // namespace crirl
