@@ -27,8 +27,8 @@
 # Threads: base/abandonable_call.cc runs an uninterruptible library call (a
 # sparse LU, an SVD or eigendecomposition, a DSDP solve, a kNN build) on a
 # thread of its own so that a cancel returns at once (reason at the top of
-# base/abandonable_call.h); linalg/dsdp.cc holds the one lock, around DSDP's
-# process-wide state.
+# base/abandonable_call.h, whose absl::Mutex hands the result back);
+# linalg/dsdp.cc serialises solves around DSDP's process-wide state.
 find_path(DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp REQUIRED)
 find_library(DSDP_LIBRARY dsdp REQUIRED)
 find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)

@@ -5,20 +5,23 @@
 // its own header; the drivers string them together and collect the
 // summaries in CrIrlSummary (core/steps/summary.h).
 //
-// Where each step of Alg. 4.1 lives (docs/algorithm.md has the equations):
+// Where each step of Alg. 4.1 lives (docs/algorithm.md has the equations);
+// "reduced" is the reduced solver path (SolverPath), "continuous" the
+// continuous driver where it differs:
 //
-//   step                          finite (dense path)         reduced path / continuous
-//   0  expert parameters theta    steps/behavioral_cloning.h  continuous/gaussian_policy.h (ML fit)
-//      policy model, scores       finite/boltzmann_policy.h   continuous/gaussian_policy.h
-//   0-2 expert data (D, delta, G) steps/expert_policy.h       continuous/continuous_crirl.cc
-//   1-2 D, occupancy delta        finite/visited_pairs.h      (each sample is a pair)
-//   3  ECO-Q  Phi = null(G^T D)   steps/eco_q.h               steps/eco_r_projector.h
-//   4-5 ECO-R Psi = orth(A Phi)   steps/eco_r.h               steps/eco_r_projector.h
-//        pi_tilde (4.14)          steps/eco_r.h               continuous/continuous_crirl.h
-//   6  policy Hessians (2.39)     steps/policy_hessian.h      steps/hessian_subspace.h
-//   7-8 selection (tr-heu, ...)   steps/reward_selection.h    steps/reward_selection.h
-//        TR-opt / ME-opt (SDP)    steps/sdp_criteria.h        steps/sdp_criteria.h
-//   9  completion / extension     steps/reward_completion.h   continuous/knn_reward.h
+//   step  what                   file
+//   0     theta (BC, 4.4)        steps/behavioral_cloning.h; continuous: continuous/gaussian_policy.h
+//         policy model           finite/boltzmann_policy.h; continuous: continuous/gaussian_policy.h
+//         scores G (4.9)         steps/policy_hessian.h; continuous: continuous/gaussian_policy.h
+//   0-2   expert data, together  steps/expert_policy.h; continuous: continuous/continuous_crirl.cc
+//   1-2   D, occupancy delta     finite/visited_pairs.h; continuous: every sample is a pair
+//   3     ECO-Q (4.7)            steps/eco_q.h; reduced: steps/eco_r_projector.h
+//   4-5   ECO-R (4.14 / 4.12)    steps/eco_r.h; reduced: steps/eco_r_projector.h;
+//                                continuous pi_tilde: continuous/continuous_crirl.h
+//   6     Hessians (2.39)        steps/policy_hessian.h; reduced: steps/hessian_subspace.h
+//   7-8   selection              steps/reward_selection.h; TR-opt / ME-opt: steps/sdp_criteria.h
+//   9     completion             steps/reward_completion.h; continuous: continuous/knn_reward.h
+//         what a solve reports   steps/summary.h (CrIrlSummary, SolverPath)
 //
 // Below the steps: core/base (Eigen vocabulary, status macros, progress
 // callback, option checks, abandonable calls), core/linalg (the projector's

@@ -3,7 +3,7 @@
 #include <atomic>
 #include <memory>
 #include <system_error>
-#include <thread>  // the core's one thread: see the header comment
+#include <thread>  // the one place in core that starts threads: see the header comment
 #include <utility>
 
 #include "absl/base/thread_annotations.h"

@@ -64,15 +64,20 @@
 
 namespace crirl {
 
+// The kNN defaults (k and k_p below), named so that callers estimating a
+// job's memory (server/jobs/job_memory.cc) read the same numbers.
+inline constexpr int32_t kDefaultKnnNeighbors = 2;
+inline constexpr int32_t kDefaultKnnPenaltyNeighbors = 5;
+
 struct KnnPenaltyOptions {
   bool enabled = false;
   double alpha = 0.5;         // weight of Rbar, in [0, 1]
   double bandwidth = 4.0;     // sigma_p > 0
-  int32_t num_neighbors = 5;  // k_p >= 1
+  int32_t num_neighbors = kDefaultKnnPenaltyNeighbors;  // k_p >= 1
 };
 
 struct KnnRewardOptions {
-  int32_t num_neighbors = 2;      // k >= 1
+  int32_t num_neighbors = kDefaultKnnNeighbors;  // k >= 1
   double state_bandwidth = 4.0;   // sigma_S > 0
   double action_bandwidth = 4.0;  // sigma_A > 0
   KnnPenaltyOptions penalty;

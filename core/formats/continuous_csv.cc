@@ -30,7 +30,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 using namespace csv_internal;  // NOLINT: the shared lexer
 namespace {
 
@@ -520,4 +520,4 @@ absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
   });
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

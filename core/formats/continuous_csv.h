@@ -34,8 +34,9 @@
 #include "absl/status/statusor.h"
 #include "core/base/types.h"
 #include "core/continuous/continuous_dataset.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 // ---------------------------------------------------------------------------
 // Which trajectory format a file holds.
@@ -150,6 +151,6 @@ absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
 absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
                                   ConstVectorRef rewards, const std::string& path);
 
-}  // namespace crirl::io
+}  // namespace crirl::formats
 
 #endif  // CRIRL_CORE_FORMATS_CONTINUOUS_CSV_H_

@@ -27,7 +27,7 @@
 #include "absl/strings/str_join.h"
 #include "core/base/status_macros.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 using namespace csv_internal;  // NOLINT: this file's own lexer
 namespace {
 
@@ -471,4 +471,4 @@ absl::StatusOr<StateActionPairs> ReadStateActionPairs(const std::string& path) {
   return ReadFile(path, [&](std::istream& in) { return ReadStateActionPairs(in, path); });
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -40,8 +40,9 @@
 #include "absl/status/statusor.h"
 #include "core/base/types.h"
 #include "core/finite/trajectory.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 // ---------------------------------------------------------------------------
 // Trajectories.
@@ -144,6 +145,6 @@ absl::StatusOr<StateActionPairs> ReadStateActionPairs(std::istream& in,
                                                       std::string_view source_name);
 absl::StatusOr<StateActionPairs> ReadStateActionPairs(const std::string& path);
 
-}  // namespace crirl::io
+}  // namespace crirl::formats
 
 #endif  // CRIRL_CORE_FORMATS_CSV_H_

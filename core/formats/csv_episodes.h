@@ -16,8 +16,9 @@
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
 #include "core/formats/csv_lexer.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io::csv_internal {
+namespace crirl::formats::csv_internal {
 
 // The episode, t and done fields of one row.
 struct EpisodeKey {
@@ -126,6 +127,6 @@ absl::Status FinishEpisodes(LineReader& reader, std::string_view source, bool an
   return close_last();
 }
 
-}  // namespace crirl::io::csv_internal
+}  // namespace crirl::formats::csv_internal
 
 #endif  // CRIRL_CORE_FORMATS_CSV_EPISODES_H_

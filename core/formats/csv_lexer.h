@@ -30,8 +30,9 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io::csv_internal {
+namespace crirl::formats::csv_internal {
 
 // ---------------------------------------------------------------------------
 // Lexing.
@@ -365,6 +366,6 @@ inline bool LooksNumeric(std::string_view text) {
                            text.front() == '-' || text.front() == '+' || text.front() == '.');
 }
 
-}  // namespace crirl::io::csv_internal
+}  // namespace crirl::formats::csv_internal
 
 #endif  // CRIRL_CORE_FORMATS_CSV_LEXER_H_

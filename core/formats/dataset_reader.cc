@@ -169,24 +169,24 @@ class CsvReader : public DatasetReader {
     // Streams over the text itself (an istringstream would copy it).
     ViewStreamBuf detect_buffer(*text);
     std::istream detect(&detect_buffer);
-    const bool continuous = io::DetectTrajectoryFormat(detect) == io::TrajectoryFormat::kContinuous;
+    const bool continuous = formats::DetectTrajectoryFormat(detect) == formats::TrajectoryFormat::kContinuous;
     ViewStreamBuf buffer(*text);
     std::istream in(&buffer);
     if (continuous) {
       if (options.kind == DataKind::kFinite) {
         return absl::InvalidArgumentError(absl::StrCat(path, ": continuous columns (state_0..), but --kind finite"));
       }
-      io::ContinuousCsvOptions csv;
+      formats::ContinuousCsvOptions csv;
       csv.gamma = options.gamma;
-      absl::StatusOr<ContinuousDataset> d = io::ReadContinuousTrajectories(in, path, csv);
+      absl::StatusOr<ContinuousDataset> d = formats::ReadContinuousTrajectories(in, path, csv);
       if (!d.ok()) return d.status();
       return TrajectoryData(std::move(*d));
     }
-    io::TrajectoryCsvOptions csv;
+    formats::TrajectoryCsvOptions csv;
     csv.num_states = options.num_states;
     csv.num_actions = options.num_actions;
     csv.gamma = options.gamma;
-    absl::StatusOr<FiniteDataset> d = io::ReadFiniteTrajectories(in, path, csv);
+    absl::StatusOr<FiniteDataset> d = formats::ReadFiniteTrajectories(in, path, csv);
     if (!d.ok()) return d.status();
     return TrajectoryData(std::move(*d));
   }
@@ -205,8 +205,8 @@ class FunctionReader : public DatasetReader {
 
 absl::Status WriteCsv(const TrajectoryData& data, const std::string& path, bool tsv) {
   std::ostringstream out;
-  absl::Status st = IsFinite(data) ? io::WriteFiniteTrajectories(std::get<FiniteDataset>(data), out)
-                                   : io::WriteContinuousTrajectories(std::get<ContinuousDataset>(data), out);
+  absl::Status st = IsFinite(data) ? formats::WriteFiniteTrajectories(std::get<FiniteDataset>(data), out)
+                                   : formats::WriteContinuousTrajectories(std::get<ContinuousDataset>(data), out);
   if (!st.ok()) return st;
   std::string text = out.str();
   if (tsv) std::replace(text.begin(), text.end(), ',', '\t');
@@ -331,9 +331,9 @@ std::unique_ptr<ContinuousCsvStream> OpenContinuousCsvStream(const std::string& 
   if (HasUnnamedFirstColumn(text)) return nullptr;
   ViewStreamBuf detect_buffer(text);
   std::istream detect(&detect_buffer);
-  if (io::DetectTrajectoryFormat(detect) != io::TrajectoryFormat::kContinuous) return nullptr;
-  absl::StatusOr<std::unique_ptr<io::ContinuousCsvEpisodes>> episodes =
-      io::ContinuousCsvEpisodes::Open(text, path);
+  if (formats::DetectTrajectoryFormat(detect) != formats::TrajectoryFormat::kContinuous) return nullptr;
+  absl::StatusOr<std::unique_ptr<formats::ContinuousCsvEpisodes>> episodes =
+      formats::ContinuousCsvEpisodes::Open(text, path);
   if (!episodes.ok()) return nullptr;
   stream->episodes_ = std::move(*episodes);
   return stream;

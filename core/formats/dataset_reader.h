@@ -93,7 +93,7 @@ class ContinuousCsvStream {
   ContinuousCsvStream(const ContinuousCsvStream&) = delete;
   ContinuousCsvStream& operator=(const ContinuousCsvStream&) = delete;
 
-  io::ContinuousCsvEpisodes& episodes() { return *episodes_; }
+  formats::ContinuousCsvEpisodes& episodes() { return *episodes_; }
   // The dataset's discount: options.gamma, or the core's default.
   double gamma() const { return gamma_; }
   int64_t size_bytes() const { return static_cast<int64_t>(size_); }
@@ -105,7 +105,7 @@ class ContinuousCsvStream {
   void* data_ = nullptr;  // the mapping, or null for an empty file
   size_t size_ = 0;
   double gamma_ = 0.0;
-  std::unique_ptr<io::ContinuousCsvEpisodes> episodes_;
+  std::unique_ptr<formats::ContinuousCsvEpisodes> episodes_;
 };
 
 // The stream of `path` when ReadDataset(path, format, options) would read it

@@ -6,7 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/formats/csv_lexer.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 nlohmann::json VectorToJson(const Vector& v) {
   nlohmann::json out = nlohmann::json::array();
@@ -31,4 +31,4 @@ absl::Status WriteJsonFile(const nlohmann::json& json, const std::string& path) 
   return absl::OkStatus();
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -10,8 +10,9 @@
 
 #include "absl/status/status.h"
 #include "core/base/types.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 // [v_0, v_1, ...], null for a non-finite entry.
 nlohmann::json VectorToJson(const Vector& v);
@@ -22,6 +23,6 @@ nlohmann::json MatrixToJson(const Matrix& m);
 // the file cannot be opened (with the OS reason), Internal if writing fails.
 absl::Status WriteJsonFile(const nlohmann::json& json, const std::string& path);
 
-}  // namespace crirl::io
+}  // namespace crirl::formats
 
 #endif  // CRIRL_CORE_FORMATS_JSON_VALUES_H_

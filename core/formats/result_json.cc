@@ -8,7 +8,7 @@
 
 #include "core/formats/json_values.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 nlohmann::json SummaryToJson(const CrIrlSummary& s) {
   nlohmann::json j;
@@ -159,4 +159,4 @@ absl::Status WriteResultJson(const CrIrlResult& result, const std::string& path)
   return absl::OkStatus();
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -11,8 +11,9 @@
 
 #include "absl/status/status.h"
 #include "core/crirl.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 nlohmann::json SummaryToJson(const CrIrlSummary& summary);
 
@@ -35,6 +36,6 @@ nlohmann::json ResultToJson(const CrIrlResult& result);
 // be created.
 absl::Status WriteResultJson(const CrIrlResult& result, const std::string& path);
 
-}  // namespace crirl::io
+}  // namespace crirl::formats
 
 #endif  // CRIRL_CORE_FORMATS_RESULT_JSON_H_

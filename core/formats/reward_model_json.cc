@@ -14,7 +14,7 @@
 #include "core/formats/json_values.h"
 #include "core/formats/result_json.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 using Json = nlohmann::json;
@@ -344,4 +344,4 @@ absl::Status WriteContinuousResultJson(const ContinuousCrIrlResult& result,
   return WriteJsonFile(ContinuousResultToJson(result), path);
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -42,8 +42,9 @@
 #include "absl/status/statusor.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/continuous/knn_reward.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 inline constexpr std::string_view kRewardModelFormat = "crirl.knn_reward_model.v1";
 inline constexpr std::string_view kContinuousResultFormat = "crirl.continuous_result.v1";
@@ -94,6 +95,6 @@ nlohmann::json ContinuousResultToJson(const ContinuousCrIrlResult& result);
 absl::Status WriteContinuousResultJson(const ContinuousCrIrlResult& result,
                                        const std::string& path);
 
-}  // namespace crirl::io
+}  // namespace crirl::formats
 
 #endif  // CRIRL_CORE_FORMATS_REWARD_MODEL_JSON_H_

@@ -9,7 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 // Colour-blind-friendly palette (Okabe-Ito), cycled.
@@ -200,4 +200,4 @@ absl::Status WriteSvgPlot(const std::vector<PlotSeries>& series, const PlotOptio
   return absl::OkStatus();
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -11,8 +11,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/formats/io_namespace.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 
 struct PlotSeries {
   std::string label;
@@ -45,6 +46,6 @@ absl::StatusOr<std::string> RenderSvgPlot(const std::vector<PlotSeries>& series,
 absl::Status WriteSvgPlot(const std::vector<PlotSeries>& series, const PlotOptions& options,
                           const std::string& path);
 
-}  // namespace crirl::io
+}  // namespace crirl::formats
 
 #endif  // CRIRL_CORE_FORMATS_SVG_PLOT_H_

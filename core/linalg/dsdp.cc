@@ -105,9 +105,8 @@ absl::Status DsdpRun::Run() {
   const int num_vars = static_cast<int>(r + (me_opt ? 1 : 0));
   const int num_blocks = me_opt ? 3 : 2;
   // DSDP keeps process-wide state; the job server runs several workers, so
-  // solves are serialised here. The one lock in core: it guards a third-party
-  // library's globals, not ours. Declared before `problem` so it is released
-  // after DSDPDestroy.
+  // solves are serialised here. It guards a third-party library's globals,
+  // not ours. Declared before `problem` so it is released after DSDPDestroy.
   static std::mutex* const dsdp_mutex = new std::mutex;
   std::lock_guard<std::mutex> dsdp_lock(*dsdp_mutex);
   DsdpProblem problem;

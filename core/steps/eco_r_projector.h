@@ -26,7 +26,6 @@
 #include "absl/status/statusor.h"
 #include "core/base/progress.h"
 #include "core/base/types.h"
-#include "core/finite/visited_pairs.h"
 
 namespace crirl {
 

@@ -1,5 +1,5 @@
 // The episode-by-episode reader of continuous CSV text
-// (io::ContinuousCsvEpisodes, what a streaming upload reads) against the
+// (formats::ContinuousCsvEpisodes, what a streaming upload reads) against the
 // dataset reader: the same episodes, values bit for bit, and the same error
 // for every input, including thousands of random mutations of a good file;
 // LongestEpisode; and formats::OpenContinuousCsvStream choosing to stream
@@ -19,7 +19,7 @@
 #include "core/formats/dataset_reader.h"
 #include "gtest/gtest.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 std::string Num(double v) {
@@ -238,4 +238,4 @@ TEST_F(OpenContinuousCsvStreamTest, StreamsOnlyWhatReadDatasetReadsAsItIs) {
 }
 
 }  // namespace
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -25,7 +25,7 @@
 #include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 using ::crirl::testutil::ExpectInvalid;
@@ -579,4 +579,4 @@ TEST(ContinuousResultJson, HoldsTheModelAndReadsBackAsOne) {
 }
 
 }  // namespace
-}  // namespace crirl::io
+}  // namespace crirl::formats

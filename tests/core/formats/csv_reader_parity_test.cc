@@ -22,7 +22,7 @@
 #include "core/formats/csv.h"
 #include "gtest/gtest.h"
 
-namespace crirl::io::parity {
+namespace crirl::formats::parity {
 namespace {
 
 std::string Num(double v) {
@@ -79,7 +79,7 @@ std::string Theta(const crirl::Vector& v) {
   return out + "]";
 }
 
-std::string Pairs(const crirl::io::StateActionPairs& p) {
+std::string Pairs(const crirl::formats::StateActionPairs& p) {
   std::string out;
   for (size_t i = 0; i < p.states.size(); ++i) {
     out += std::to_string(p.states[i]) + "," + std::to_string(p.actions[i]) + ";";
@@ -87,7 +87,7 @@ std::string Pairs(const crirl::io::StateActionPairs& p) {
   return out;
 }
 
-std::string Points(const crirl::io::ContinuousPoints& p) {
+std::string Points(const crirl::formats::ContinuousPoints& p) {
   return Mat(p.states) + Mat(p.actions);
 }
 
@@ -97,7 +97,7 @@ std::string RunReader(std::string_view kind, std::string_view input, int a, int 
   std::istringstream in{std::string(input)};
   const std::string_view source = "t.csv";
   if (kind == "finite") {
-    crirl::io::TrajectoryCsvOptions o;
+    crirl::formats::TrajectoryCsvOptions o;
     o.num_states = a;
     o.num_actions = b;
     return Dump<crirl::FiniteDataset>(ReadFiniteTrajectories(in, source, o), Finite);
@@ -107,19 +107,19 @@ std::string RunReader(std::string_view kind, std::string_view input, int a, int 
                                           Continuous);
   }
   if (kind == "features") {
-    return Dump<crirl::Matrix>(crirl::io::ReadStateFeatures(in, source, a), Mat);
+    return Dump<crirl::Matrix>(crirl::formats::ReadStateFeatures(in, source, a), Mat);
   }
-  if (kind == "theta") return Dump<crirl::Vector>(crirl::io::ReadTheta(in, source), Theta);
+  if (kind == "theta") return Dump<crirl::Vector>(crirl::formats::ReadTheta(in, source), Theta);
   if (kind == "pairs") {
-    return Dump<crirl::io::StateActionPairs>(crirl::io::ReadStateActionPairs(in, source), Pairs);
+    return Dump<crirl::formats::StateActionPairs>(crirl::formats::ReadStateActionPairs(in, source), Pairs);
   }
   if (kind == "points") {
-    crirl::io::PointsCsvOptions o;
+    crirl::formats::PointsCsvOptions o;
     o.state_dim = a;
     o.action_dim = b;
-    return Dump<crirl::io::ContinuousPoints>(crirl::io::ReadPoints(in, source, o), Points);
+    return Dump<crirl::formats::ContinuousPoints>(crirl::formats::ReadPoints(in, source, o), Points);
   }
-  return crirl::io::DetectTrajectoryFormat(in) == crirl::io::TrajectoryFormat::kContinuous
+  return crirl::formats::DetectTrajectoryFormat(in) == crirl::formats::TrajectoryFormat::kContinuous
              ? "continuous"
              : "finite";
 }
@@ -501,4 +501,4 @@ TEST(CsvReaderParity, AReadErrorIsReportedAfterTheLinesBeforeIt) {
 }
 
 }  // namespace
-}  // namespace crirl::io::parity
+}  // namespace crirl::formats::parity

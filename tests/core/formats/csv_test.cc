@@ -17,7 +17,7 @@
 #include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 using ::crirl::testutil::ExpectInvalid;
@@ -686,4 +686,4 @@ TEST(WriteThetaTest, RejectsNonFiniteAndEmpty) {
 }
 
 }  // namespace
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 #include "tests/support/status_matchers.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 using ::crirl::testutil::StatusIs;
@@ -79,4 +79,4 @@ TEST(SvgPlot, WriteReportsAnUncreatableFile) {
 }
 
 }  // namespace
-}  // namespace crirl::io
+}  // namespace crirl::formats
