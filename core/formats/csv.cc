@@ -25,9 +25,9 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 using namespace csv_internal;  // NOLINT: this file's own lexer
 namespace {
 
@@ -471,4 +471,4 @@ absl::StatusOr<StateActionPairs> ReadStateActionPairs(const std::string& path) {
   return ReadFile(path, [&](std::istream& in) { return ReadStateActionPairs(in, path); });
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -16,9 +16,9 @@
 
 #include <spdlog/spdlog.h>
 
-#include "absl/time/clock.h"
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
+#include "absl/time/clock.h"
+#include "core/base/status_macros.h"
 #include "proto/convert/content_id.h"
 
 namespace crirl::jobs {

@@ -23,6 +23,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -31,23 +33,20 @@
 #include "absl/time/time.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
-#include "core/finite_mdp.h"
+#include "core/finite/finite_mdp.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/dataset_builder.h"
-#include <spdlog/sinks/ringbuffer_sink.h>
-#include <spdlog/spdlog.h>
-
+#include "server/jobs/pg_job_store.h"
+#include "server/jobs/sqlite_job_store.h"
 #include "tests/support/dataset_headers.h"
 #include "tests/support/failing_writes_job_store.h"
 #include "tests/support/gated_job_store.h"
-#include "tests/support/taxi_fixture.h"
-#include "tests/support/temp_dir.h"
-#include "server/jobs/pg_job_store.h"
-#include "server/jobs/sqlite_job_store.h"
 #include "tests/support/pg_test_database.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/taxi_fixture.h"
+#include "tests/support/temp_dir.h"
 
 namespace crirl::jobs {
 namespace {
