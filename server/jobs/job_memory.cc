@@ -6,17 +6,19 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/continuous/knn_reward.h"
+#include "core/crirl.h"
 #include "core/continuous/continuous_crirl.h"
 
 namespace crirl::jobs {
 namespace {
 
 constexpr double kDouble = 8.0;
-// Matches core's defaults (CrIrlOptions::max_dense_pairs,
+// Core's defaults (CrIrlOptions::max_dense_pairs,
 // max_cached_hessian_doubles): the core refuses more dense pairs itself
 // right after the occupancy phase, and caches M_e only up to this size.
-constexpr double kMaxDensePairs = 6000;
-constexpr double kMaxCachedHessianDoubles = double(int64_t{1} << 27);
+constexpr double kMaxDensePairs = kDefaultMaxDensePairs;
+constexpr double kMaxCachedHessianDoubles = double(kDefaultMaxCachedHessianDoubles);
 
 std::string Dims(double a, double b) { return absl::StrFormat("%.0f x %.0f", a, b); }
 
@@ -109,7 +111,8 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
                           copies, Dims(n, kv + 1)),
           copies * n * (kv + 1) * 12);
     }
-    const double k = std::max({2, spec.knn().neighbors(), spec.knn().penalty_neighbors(), 5});
+    const double k = std::max({kDefaultKnnNeighbors, spec.knn().neighbors(),
+                               spec.knn().penalty_neighbors(), kDefaultKnnPenaltyNeighbors});
     add("spec.knn.neighbors",
         absl::StrCat("k-NN index and neighbour lists: ", Dims(n, ds + da + 3 * k), " doubles"),
         n * (ds + da + 3 * k) * kDouble);

@@ -233,9 +233,7 @@ int SqliteJobStore::OnWalCommit(void* store, sqlite3* db, const char* /*name*/, 
     // the WAL here, before this commit returns (back-pressure), so that it
     // stays under kWalHardFrames plus one commit. A single large commit (an
     // upload) is left to the checkpointer, off its RPC's path.
-    const int rc =
-        sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
-    if (rc == SQLITE_OK) self->wal_frames_seen_ = 0;
+    if (self->FoldWalLocked() == SQLITE_OK) self->wal_frames_seen_ = 0;
     absl::MutexLock lock(&self->checkpoint_mu_);
     ++self->stats_.inline_checkpoints;
     return SQLITE_OK;
@@ -395,7 +393,7 @@ bool SqliteJobStore::ReleaseReserveLocked() {
   reserve_held_ = false;
   (void)unlink((path_ + ".reserve").c_str());
   // Now the WAL can be folded into a database file that may need to grow.
-  (void)sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+  (void)FoldWalLocked();
   return true;
 }
 
@@ -427,8 +425,20 @@ void SqliteJobStore::TakeReserveLocked() {
 void SqliteJobStore::AfterDeleteLocked() {
   if (path_.empty()) return;  // ":memory:"
   (void)ExecLocked("PRAGMA incremental_vacuum");
-  (void)sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+  (void)FoldWalLocked();
   if (low_space_) TakeReserveLocked();
+}
+
+int SqliteJobStore::FoldWalLocked() {
+  // BUSY: the checkpointer thread is inside its PASSIVE step (SQLite does
+  // not wait for another checkpoint); that takes milliseconds, and with mu_
+  // held it cannot start another one.
+  int rc = SQLITE_BUSY;
+  for (int attempt = 0; attempt < 200 && rc == SQLITE_BUSY; ++attempt) {
+    if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    rc = sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+  }
+  return rc;
 }
 
 absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& options) {

@@ -159,6 +159,10 @@ class SqliteJobStore : public JobStore {
   // vacuum; new stores are created with auto_vacuum = INCREMENTAL), folds
   // the WAL, and in low-space mode tries to take the reserve again.
   void AfterDeleteLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // A RESTART checkpoint through db_, retried for up to a second while the
+  // checkpointer thread's PASSIVE step holds the checkpoint lock; SQLite's
+  // result code.
+  int FoldWalLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   static int OnWalCommit(void* store, sqlite3* db, const char* name, int frames);
   void CheckpointLoop();
