@@ -188,7 +188,7 @@ KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& k) {
   if (k.state_bandwidth() != 0.0) o.state_bandwidth = k.state_bandwidth();
   if (k.action_bandwidth() != 0.0) o.action_bandwidth = k.action_bandwidth();
   o.penalty.enabled = k.penalize();
-  if (k.alpha() != 0.0) o.penalty.alpha = k.alpha();
+  if (k.has_alpha()) o.penalty.alpha = k.alpha();  // 0 is a valid weight: presence decides
   if (k.penalty_neighbors() != 0) o.penalty.num_neighbors = k.penalty_neighbors();
   if (k.penalty_bandwidth() != 0.0) o.penalty.bandwidth = k.penalty_bandwidth();
   return o;

@@ -21,7 +21,7 @@ absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
 // Options for a continuous dataset. gaussian_linear (or no policy): sigma =
 // per-action standard deviations (empty = 1), covariance diag(sigma^2); knn
 // fields at 0 take the defaults (neighbors 2, bandwidths 4, penalty
-// neighbors 5, alpha 0.5).
+// neighbors 5); alpha unset takes 0.5 (an explicit 0 is alpha 0).
 absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& spec,
                                                            const v1::DatasetHeader& header);
 
@@ -30,7 +30,8 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
 using JobOptions = std::variant<CrIrlOptions, ContinuousCrIrlOptions>;
 absl::StatusOr<JobOptions> ToJobOptions(const v1::JobSpec& spec, const v1::DatasetHeader& header);
 
-// kNN reward options <-> their wire form (0 = the core default).
+// kNN reward options <-> their wire form (0 = the core default; alpha:
+// unset = the core default).
 KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& spec);
 v1::KnnRewardSpec FromKnnOptions(const KnnRewardOptions& options);
 

@@ -19,6 +19,14 @@ start_server "$dir/crirl.db" server
 S=(--server "$addr" --timeout 120)
 check run 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" --trajectories "$T" "${OPTS[@]}" --model "$dir/remote.json" --quiet
 check same-model-as-solve 0 "" -- cmp "$dir/local.json" "$dir/remote.json"
+# alpha 0 (the reward is the penalty alone) means 0 both ways: the wire spec
+# carries it with field presence instead of reading 0 as "default 0.5".
+A0=(--sigma 0.5 --neighbors 3 --penalize --alpha 0)
+check solve-alpha-0 0 "penalty alpha 0," -- "$CRIRL" solve --trajectories "$T" "${A0[@]}" --model "$dir/local_a0.json"
+check run-alpha-0 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" --trajectories "$T" "${A0[@]}" --model "$dir/remote_a0.json" --quiet
+check same-alpha-0-model-as-solve 0 "" -- cmp "$dir/local_a0.json" "$dir/remote_a0.json"
+check solve-alpha-default 0 "penalty alpha 0.5," -- "$CRIRL" solve --trajectories "$T" "${A0[@]:0:5}" --model "$dir/local_a05.json"
+check alpha-0-is-not-the-default 1 "" -- cmp -s "$dir/local_a05.json" "$dir/local_a0.json"
 
 # The Gaussian RBF policy (eq. 5.8) end to end: `run --policy rbf` stores the
 # same reward model (byte for byte) and theta as in-process `solve --policy
