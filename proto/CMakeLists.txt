@@ -35,7 +35,8 @@ add_library(crirl_convert STATIC
   convert/dataset_builder.cc
   convert/job_spec.cc
   convert/mapped_bytes.cc
-  convert/stored_result.cc)
+  convert/stored_result.cc
+  convert/upload_chunks.cc)
 target_include_directories(crirl_convert PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_convert PUBLIC crirl_proto crirl_core
   PRIVATE crirl_formats OpenSSL::Crypto)

@@ -19,6 +19,7 @@
 #include "proto/convert/dataset.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/dataset_builder.h"
+#include "proto/convert/upload_chunks.h"
 #include "crirl/v1/store.pb.h"
 
 namespace crirl::client {
@@ -291,70 +292,6 @@ absl::StatusOr<UploadResult> Client::UploadContinuous(const ContinuousDataset& d
 
 namespace {
 
-// The chunks of a streaming continuous upload, built as bytes: each step is
-// encoded once, as the content's step field, hashed, then relabelled as the
-// chunk's step field (the two differ only in the tag byte) and sent.
-class ContinuousChunker {
- public:
-  ContinuousChunker(int32_t state_dim, int32_t action_dim, size_t chunk_bytes)
-      : state_dim_(state_dim), action_dim_(action_dim), chunk_bytes_(chunk_bytes) {
-    message_.reserve(kHeadroom + chunk_bytes + 4096);
-    message_.resize(kHeadroom);
-  }
-
-  // Appends the episode's steps (numbered `episode`); true when the chunk is
-  // full.
-  bool Add(const ContinuousEpisodeRows& rows, int64_t episode) {
-    for (int64_t t = 0; t < rows.num_steps; ++t) {
-      step_offsets_.push_back(message_.size());
-      convert::AppendContinuousStepField(
-          kContentField, episode, static_cast<int32_t>(t), rows.states + t * state_dim_,
-          state_dim_, rows.actions + t * action_dim_, action_dim_,
-          rows.rewards != nullptr ? rows.rewards + t : nullptr,
-          rows.terminated && t + 1 == rows.num_steps, &message_);
-    }
-    num_steps_ += rows.num_steps;
-    return message_.size() - kHeadroom >= chunk_bytes_;
-  }
-
-  bool empty() const { return message_.size() == kHeadroom; }
-  int64_t num_steps() const { return num_steps_; }
-
-  // Hashes the pending steps into `hasher` and returns them as one
-  // serialised UploadDatasetRequest{chunk}; the chunker is empty after.
-  grpc::ByteBuffer Take(convert::ContentHasher* hasher) {
-    const size_t payload = message_.size() - kHeadroom;
-    hasher->Update(std::string_view(message_).substr(kHeadroom));
-    for (const size_t offset : step_offsets_) message_[offset] = kChunkStepTag;
-    // UploadDatasetRequest.chunk (field 2) = StepChunk bytes, in the headroom.
-    uint8_t prefix[1 + 10];
-    prefix[0] = kRequestChunkTag;
-    const size_t prefix_size =
-        google::protobuf::io::CodedOutputStream::WriteVarint64ToArray(payload, prefix + 1) -
-        prefix;
-    char* start = message_.data() + kHeadroom - prefix_size;
-    std::memcpy(start, prefix, prefix_size);
-    grpc::Slice slice(start, prefix_size + payload);
-    message_.resize(kHeadroom);
-    step_offsets_.clear();
-    return grpc::ByteBuffer(&slice, 1);
-  }
-
- private:
-  static constexpr size_t kHeadroom = 11;
-  static constexpr int kContentField = v1::store::DatasetContent::kContinuousStepsFieldNumber;
-  // Length-delimited tags: StepChunk.continuous_steps (2) and
-  // UploadDatasetRequest.chunk (2).
-  static constexpr char kChunkStepTag = (v1::StepChunk::kContinuousStepsFieldNumber << 3) | 2;
-  static constexpr uint8_t kRequestChunkTag = (v1::UploadDatasetRequest::kChunkFieldNumber << 3) | 2;
-
-  const int32_t state_dim_, action_dim_;
-  const size_t chunk_bytes_;
-  std::string message_;               // kHeadroom bytes, then the steps
-  std::vector<size_t> step_offsets_;  // where each pending step's tag is
-  int64_t num_steps_ = 0;
-};
-
 template <typename Message>
 grpc::ByteBuffer Serialized(const Message& message) {
   grpc::ByteBuffer buffer;
@@ -401,10 +338,13 @@ absl::StatusOr<UploadResult> Client::UploadContinuousStream(const ContinuousStre
   int64_t sent = static_cast<int64_t>(request.ByteSizeLong());
   if (options.progress) options.progress(sent, 0);
 
-  ContinuousChunker chunker(stream.state_dim, stream.action_dim,
-                            static_cast<size_t>(std::max<int64_t>(1, options.chunk_bytes)));
+  convert::ContinuousChunkEncoder chunker(
+      stream.state_dim, stream.action_dim,
+      static_cast<size_t>(std::max<int64_t>(1, options.chunk_bytes)));
   auto flush = [&] {
-    grpc::ByteBuffer chunk = chunker.Take(&hasher);
+    const std::string_view bytes = chunker.Take(&hasher);
+    grpc::Slice slice(bytes.data(), bytes.size());
+    grpc::ByteBuffer chunk(&slice, 1);
     sent += static_cast<int64_t>(chunk.Length());
     open = writer->Write(chunk);
     if (options.progress) options.progress(sent, 0);

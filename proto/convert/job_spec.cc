@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
@@ -180,6 +182,69 @@ absl::Status ApplyRbfPolicy(const v1::JobSpec& spec, const v1::ContinuousDomain&
   return absl::OkStatus();
 }
 
+// The continuous-only fields of the shaping step and the dense solver, as
+// (given, name) pairs.
+std::vector<std::pair<bool, std::string>> ContinuousOnlyFields(const v1::JobSpec& spec) {
+  return {{spec.value_estimator() != v1::VALUE_ESTIMATOR_UNSPECIFIED, "spec.value_estimator"},
+          {spec.has_value_neighbors(), "spec.value_neighbors"},
+          {spec.has_value_bandwidth(), "spec.value_bandwidth"},
+          {spec.value_bandwidth_rule() != v1::VALUE_BANDWIDTH_RULE_UNSPECIFIED,
+           "spec.value_bandwidth_rule"},
+          {spec.has_max_samples(), "spec.max_samples"}};
+}
+
+// The V estimate of the shaping step and the dense solver's sample limit
+// (continuous only); unset fields keep the core defaults.
+absl::Status ApplyValueOptions(const v1::JobSpec& spec, ContinuousCrIrlOptions* o) {
+  switch (spec.value_estimator()) {
+    case v1::VALUE_ESTIMATOR_UNSPECIFIED:
+    case v1::VALUE_ESTIMATOR_KERNEL_IMPORTANCE:
+      o->value_estimator = ValueEstimator::kKernelImportance;
+      break;
+    case v1::VALUE_ESTIMATOR_AUTHORS:
+      o->value_estimator = ValueEstimator::kAuthors;
+      break;
+    default:
+      return Invalid("spec.value_estimator", absl::StrCat("unknown value ", spec.value_estimator()));
+  }
+  switch (spec.value_bandwidth_rule()) {
+    case v1::VALUE_BANDWIDTH_RULE_UNSPECIFIED:
+    case v1::VALUE_BANDWIDTH_RULE_MEDIAN:
+      o->value_bandwidth_rule = ValueBandwidthRule::kMedianNeighbour;
+      break;
+    case v1::VALUE_BANDWIDTH_RULE_ADAPTIVE:
+      o->value_bandwidth_rule = ValueBandwidthRule::kAdaptive;
+      break;
+    case v1::VALUE_BANDWIDTH_RULE_SCALE:
+      o->value_bandwidth_rule = ValueBandwidthRule::kStateScale;
+      break;
+    default:
+      return Invalid("spec.value_bandwidth_rule",
+                     absl::StrCat("unknown value ", spec.value_bandwidth_rule()));
+  }
+  if (spec.has_value_neighbors()) {
+    if (spec.value_neighbors() < 1) {
+      return Invalid("spec.value_neighbors", absl::StrCat(spec.value_neighbors(), " must be >= 1"));
+    }
+    o->value_neighbors = spec.value_neighbors();
+  }
+  if (spec.has_value_bandwidth()) {
+    if (!(spec.value_bandwidth() >= 0.0) || !std::isfinite(spec.value_bandwidth())) {
+      return Invalid("spec.value_bandwidth",
+                     absl::StrCat(spec.value_bandwidth(),
+                                  " must be finite and >= 0 (0 = value_bandwidth_rule)"));
+    }
+    o->value_bandwidth = spec.value_bandwidth();
+  }
+  if (spec.has_max_samples()) {
+    if (spec.max_samples() < 1) {
+      return Invalid("spec.max_samples", absl::StrCat(spec.max_samples(), " must be >= 1"));
+    }
+    o->max_samples = spec.max_samples();
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& k) {
@@ -251,6 +316,20 @@ absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
     CRIRL_ASSIGN_OR_RETURN(o.bc.l2, BcL2(spec));
   }
   CRIRL_RETURN_IF_ERROR(ApplySharedOptions(spec, &o.eco_q, &o.eco_r, &o.selection, &o.solver));
+  switch (spec.occupancy()) {
+    case v1::OCCUPANCY_ESTIMATOR_UNSPECIFIED:
+    case v1::OCCUPANCY_ESTIMATOR_STATE_TIMES_POLICY:
+      o.occupancy = OccupancyEstimator::kStateTimesPolicy;
+      break;
+    case v1::OCCUPANCY_ESTIMATOR_MONTE_CARLO:
+      o.occupancy = OccupancyEstimator::kMonteCarlo;
+      break;
+    default:
+      return Invalid("spec.occupancy", absl::StrCat("unknown value ", spec.occupancy()));
+  }
+  for (const auto& [present, field] : ContinuousOnlyFields(spec)) {
+    if (present) return Invalid(field, "only applies to continuous datasets");
+  }
   if (spec.has_unvisited_penalty()) {
     if (!std::isfinite(spec.unvisited_penalty())) {
       return Invalid("spec.unvisited_penalty",
@@ -297,6 +376,10 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
   if (o.eco_r.mode != EcoRMode::kModelFree) {
     return Invalid("spec.eco_r_mode", "continuous datasets support model-free ECO-R only");
   }
+  if (spec.occupancy() != v1::OCCUPANCY_ESTIMATOR_UNSPECIFIED) {
+    return Invalid("spec.occupancy", "only applies to finite datasets");
+  }
+  CRIRL_RETURN_IF_ERROR(ApplyValueOptions(spec, &o));
   o.knn = ToKnnOptions(spec.knn());
   if (absl::Status st = o.knn.Validate(); !st.ok()) {
     return Invalid("spec.knn", std::string(st.message()));
