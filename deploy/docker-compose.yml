@@ -11,8 +11,8 @@ x-crirl: &crirl
     postgres: {condition: service_healthy}
   command: ["--listen=0.0.0.0:50051",
             "--store=postgresql://crirl:crirl@postgres:5432/crirl",
-            "--workers=2", "--lease_seconds=10", "--shutdown_grace_seconds=20",
-            "--metrics_listen=0.0.0.0:9464"]
+            "--workers=2", "--lease-seconds=10", "--shutdown-grace-seconds=20",
+            "--metrics-listen=0.0.0.0:9464"]
   stop_signal: SIGTERM
   stop_grace_period: 30s
   healthcheck:

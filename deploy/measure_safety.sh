@@ -14,7 +14,7 @@ now_ms() { date +%s%3N; }
 "$CRIRL" taxi generate --episodes 8000 --seed 5 --out "$dir/t" >/dev/null
 DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
       --num-states 501 --num-actions 6 --absorbing-state 500)
-start_server "$dir/crirl.db" server --workers 1 --shutdown_grace_seconds 5
+start_server "$dir/crirl.db" server --workers 1 --shutdown-grace-seconds 5
 S=(--server "$addr" --timeout 60)
 dataset=$("$CRIRL" upload "${S[@]}" "${DATA[@]}" --quiet)
 

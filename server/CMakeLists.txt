@@ -26,7 +26,8 @@ add_library(crirl_service STATIC
   service/crirl_service.cc
   service/log_format.cc
   service/rpc_interceptor.cc
-  service/status_convert.cc)
+  service/status_convert.cc
+  service/upload_stream.cc)
 target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
   gRPC::grpc++_reflection spdlog::spdlog OpenSSL::Crypto)
@@ -38,7 +39,16 @@ target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
   prometheus-cpp::core prometheus-cpp::pull)
 
+# crirl_server_lib: the one server assembly (server.h: job manager ->
+# service -> gRPC with health, reflection, SO_REUSEPORT off, the parse-
+# failure interceptor), used by main.cc and every test harness, and the
+# flag table with its kebab-case parser (server_flags.h).
+add_library(crirl_server_lib STATIC server.cc server_flags.cc)
+target_include_directories(crirl_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_server_lib PUBLIC crirl_service crirl_jobs gRPC::grpc++
+  gRPC::grpc++_reflection absl::flags absl::flags_reflection absl::time)
+
 add_executable(crirl_server main.cc)
-target_link_libraries(crirl_server PRIVATE crirl_service crirl_jobs crirl_metrics absl::flags
-  absl::flags_reflection absl::flags_parse absl::time spdlog::spdlog)
+target_link_libraries(crirl_server PRIVATE crirl_server_lib crirl_service crirl_jobs crirl_metrics
+  absl::flags absl::flags_reflection absl::flags_parse absl::time spdlog::spdlog)
 target_compile_definitions(crirl_server PRIVATE CRIRL_VERSION="${PROJECT_VERSION}")

@@ -11,8 +11,8 @@ target_link_libraries(crirl_test_support_data PUBLIC crirl_test_support crirl_co
   crirl_core GTest::gtest)
 
 add_library(crirl_test_support_server STATIC support/test_server.cc)
-target_link_libraries(crirl_test_support_server PUBLIC crirl_test_support_data crirl_service
-  crirl_jobs crirl_client GTest::gtest)
+target_link_libraries(crirl_test_support_server PUBLIC crirl_test_support_data crirl_server_lib
+  crirl_service crirl_jobs crirl_client GTest::gtest)
 
 # One binary per test file: tests/<layer>/<name>_test.cc -> <layer>_<name>_test.
 # With POSTGRES, the tests need the fixture `postgres` (below) and find its
@@ -52,6 +52,7 @@ crirl_add_tests(core/baselines LIBS crirl_baselines crirl_envs crirl_core)
 crirl_add_tests(core/experiments LIBS crirl_experiments)
 crirl_add_tests(core/formats LIBS crirl_formats crirl_envs crirl_core)
 crirl_add_tests(proto/convert LIBS crirl_convert crirl_formats crirl_test_support_data)
+crirl_add_tests(server LIBS crirl_server_lib crirl_test_support_server)
 crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs crirl_test_support_server)
 # Real server on 127.0.0.1:0 driven through the C++ client library.
 crirl_add_tests(integration LIBS crirl_test_support_server crirl_envs)

@@ -28,7 +28,7 @@ spec:
         - name: crirl
           image: crirl:latest
           args: ["--listen=0.0.0.0:50051", "--store=/var/lib/crirl/crirl.db", "--workers=2",
-                 "--max_queued_jobs=1000", "--max_dataset_mb=256"]
+                 "--max-queued-jobs=1000", "--max-dataset-mb=256"]
           ports:
             - {name: grpc, containerPort: 50051}
           readinessProbe:

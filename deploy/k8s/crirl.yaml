@@ -1,7 +1,7 @@
 # crirl_server replicas on PostgreSQL (docs/operations.md, "Replicas on
 # PostgreSQL"). Stateless pods: any replica serves any call, claims queued
 # jobs from the database (FOR UPDATE SKIP LOCKED) and holds them under a
-# lease it renews; when a pod dies its leases expire after --lease_seconds
+# lease it renews; when a pod dies its leases expire after --lease-seconds
 # and the other pods run those jobs again. Apply after postgres.yaml (or
 # point the Secret at your own PostgreSQL 15):
 #   kubectl apply -f deploy/k8s/postgres.yaml -f deploy/k8s/crirl.yaml
@@ -37,7 +37,7 @@ spec:
         prometheus.io/path: /metrics
     spec:
       # The drain on SIGTERM: health NOT_SERVING, in-flight calls get
-      # --shutdown_grace_seconds (20), then running jobs stop at their next
+      # --shutdown-grace-seconds (20), then running jobs stop at their next
       # progress report (within about a second) and are stored back QUEUED.
       # 30 s = 20 s grace + margin for the job write-back and store close.
       terminationGracePeriodSeconds: 30
@@ -54,12 +54,12 @@ spec:
           # left to the mesh / ingress here: Kubernetes' gRPC probes speak
           # plaintext. To terminate TLS in crirl_server instead, add
           # tls.crt/tls.key to the secret, the flags
-          # --tls_cert=/etc/crirl/tls.crt --tls_key=/etc/crirl/tls.key, and
+          # --tls-cert=/etc/crirl/tls.crt --tls-key=/etc/crirl/tls.key, and
           # switch both probes to tcpSocket: {port: 50051}.
           args: ["--listen=0.0.0.0:50051", "--store=$(CRIRL_STORE)", "--workers=2",
                  "--max-queued-jobs=1000", "--max-dataset-mb=256", "--lease-seconds=10",
-                 "--max_job_memory_mb=3072", "--max_attempts=3", "--log_format=json",
-                 "--auth_tokens_file=/etc/crirl/tokens",
+                 "--max-job-memory-mb=3072", "--max-attempts=3", "--log-format=json",
+                 "--auth-tokens-file=/etc/crirl/tokens",
                  "--shutdown-grace-seconds=20", "--metrics-listen=0.0.0.0:9464"]
           ports:
             - {name: grpc, containerPort: 50051}

@@ -27,10 +27,13 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "core/continuous_crirl.h"
 #include "core/status_macros.h"
 #include "proto/convert/dataset_builder.h"
+#include "proto/convert/job_state.h"
 #include "server/jobs/safe_log.h"
 #include "server/service/status_convert.h"
+#include "server/service/upload_stream.h"
 
 namespace crirl::service {
 namespace {
@@ -58,13 +61,6 @@ absl::StatusOr<std::string> DecodePageToken(const std::string& kind, const std::
         " listing (pass the next_page_token of the previous page, or \"\" to start over)");
   }
   return raw.substr(prefix.size());
-}
-
-std::string StateName(v1::JobState state) {
-  std::string name = v1::JobState_Name(state);
-  constexpr absl::string_view kPrefix = "JOB_STATE_";
-  if (absl::StartsWith(name, kPrefix)) name = name.substr(kPrefix.size());
-  return name.empty() ? absl::StrCat(static_cast<int>(state)) : name;
 }
 
 // Ids are server-made ("job-" + 16 hex, "sha256:" + 64 hex): anything much
@@ -150,13 +146,6 @@ absl::Status Guarded(Body body) {
   } catch (const std::exception& e) {
     return absl::InternalError(absl::StrCat("unexpected error: ", e.what()));
   }
-}
-
-// "sha256:<hex>" or "<hex>" -> "sha256:<hex>" lowercase.
-std::string NormalizeSha256(const std::string& value) {
-  std::string hex = absl::AsciiStrToLower(value);
-  if (absl::StartsWith(hex, "sha256:")) hex = hex.substr(7);
-  return "sha256:" + hex;
 }
 
 }  // namespace
@@ -263,114 +252,6 @@ grpc::Status CrIrlServiceImpl::UploadDatasetRaw(grpc::ServerContext* context,
   }
   return log.Finish(status);
 }
-
-// UploadDatasetRequest{chunk = 2} whose framing is canonical (one tag, the
-// shortest length, nothing after), handed to the builder as bytes.
-static bool TryAddRawChunk(grpc::ByteBuffer& buffer, convert::DatasetBuilder* builder,
-                           std::string* flat) {
-  std::vector<grpc::Slice> slices;
-  if (!buffer.Dump(&slices).ok() || slices.empty()) return false;
-  std::string_view bytes;
-  if (slices.size() == 1) {
-    bytes = std::string_view(reinterpret_cast<const char*>(slices[0].begin()), slices[0].size());
-  } else {
-    flat->clear();
-    for (const grpc::Slice& s : slices) {
-      flat->append(reinterpret_cast<const char*>(s.begin()), s.size());
-    }
-    bytes = *flat;
-  }
-  if (bytes.size() < 2 || bytes[0] != static_cast<char>(
-                                          (v1::UploadDatasetRequest::kChunkFieldNumber << 3) | 2)) {
-    return false;
-  }
-  google::protobuf::io::CodedInputStream in(reinterpret_cast<const uint8_t*>(bytes.data()) + 1,
-                                            static_cast<int>(bytes.size() - 1));
-  uint32_t length = 0;
-  if (!in.ReadVarint32(&length)) return false;
-  const size_t prefix = 1 + static_cast<size_t>(in.CurrentPosition());
-  if (prefix != 1 + google::protobuf::io::CodedOutputStream::VarintSize32(length) ||
-      prefix + length != bytes.size()) {
-    return false;
-  }
-  return builder->TryAddSerializedChunk(bytes.substr(prefix));
-}
-
-// Reads the next message of the upload into a new message on `arena`
-// (`*message`). False at the end of the stream (or when the call ended); an
-// error for bytes that are not an UploadDatasetRequest.
-// With `builder` (after the header, before a trailer), a chunk message in
-// canonical form goes straight to builder->TryAddSerializedChunk, skipping
-// the parse into messages; *message is then null. `flat` holds the bytes of
-// a message that arrived in several slices.
-static absl::StatusOr<bool> ReadUploadMessage(grpc::ServerReader<grpc::ByteBuffer>* reader,
-                                              int64_t index, google::protobuf::Arena* arena,
-                                              v1::UploadDatasetRequest** message,
-                                              convert::DatasetBuilder* builder = nullptr,
-                                              std::string* flat = nullptr) {
-  grpc::ByteBuffer buffer;
-  if (!reader->Read(&buffer)) return false;
-  if (builder != nullptr && TryAddRawChunk(buffer, builder, flat)) {
-    *message = nullptr;
-    return true;
-  }
-  *message = google::protobuf::Arena::CreateMessage<v1::UploadDatasetRequest>(arena);
-  const grpc::Status parsed =
-      grpc::SerializationTraits<v1::UploadDatasetRequest>::Deserialize(&buffer, *message);
-  if (!parsed.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "message ", index, ": not a valid crirl.v1.UploadDatasetRequest (cannot parse); "
-        "nothing was stored"));
-  }
-  return true;
-}
-
-namespace {
-
-// What the client announced about its upload, in the header or the trailer
-// (each field in one of them).
-struct UploadIntegrity {
-  std::string sha256;  // normalised ("sha256:<hex>"); empty: not announced
-  const char* sha256_field = "header";
-  bool check_steps = false;
-  int64_t steps = 0;
-  const char* steps_field = "header";
-
-  // `where` is "header" or "trailer".
-  absl::Status Announce(const char* where, const std::string& expected_sha256, bool has_steps,
-                        int64_t expected_steps) {
-    if (!expected_sha256.empty()) {
-      if (!sha256.empty()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ".expected_sha256: already announced in the ", sha256_field));
-      }
-      const std::string normal = NormalizeSha256(expected_sha256);
-      if (normal.size() != 7 + 64 ||
-          normal.find_first_not_of("0123456789abcdef", 7) != std::string::npos) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ".expected_sha256: not 64 hex digits (optionally after \"sha256:\")"));
-      }
-      sha256 = normal;
-      sha256_field = where;
-    }
-    if (has_steps) {
-      if (check_steps) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ".expected_num_steps: already announced in the ", steps_field));
-      }
-      if (expected_steps < 1) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ".expected_num_steps: ", expected_steps, " must be >= 1"));
-      }
-      check_steps = true;
-      steps = expected_steps;
-      steps_field = where;
-    }
-    return absl::OkStatus();
-  }
-};
-
-}  // namespace
 
 absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContext* context,
                                         grpc::ServerReader<grpc::ByteBuffer>* reader,
@@ -526,6 +407,24 @@ grpc::Status CrIrlServiceImpl::DeleteDataset(grpc::ServerContext* context,
 
 // ------------------------------------------------------------------ jobs
 
+// The job memory estimate (server/jobs/job_memory.cc) assumes the core's
+// dense sample limit and V-estimate neighbours: a spec may lower them, not
+// raise them past what the estimate bounded.
+static absl::Status CheckSpecLimits(const v1::JobSpec& spec) {
+  const ContinuousCrIrlOptions defaults;
+  if (spec.has_max_samples() && spec.max_samples() > defaults.max_samples) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("spec.max_samples: ", spec.max_samples(), " is above this server's limit ",
+                     defaults.max_samples, " (the dense solver is O(n^3))"));
+  }
+  if (spec.has_value_neighbors() && spec.value_neighbors() > defaults.value_neighbors) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("spec.value_neighbors: ", spec.value_neighbors(),
+                     " is above this server's limit ", defaults.value_neighbors));
+  }
+  return absl::OkStatus();
+}
+
 grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
                                          const v1::SubmitJobRequest* request,
                                          v1::Job* response) {
@@ -535,6 +434,7 @@ grpc::Status CrIrlServiceImpl::SubmitJob(grpc::ServerContext* context,
         if (!request->spec().dataset_id().empty()) {
           CRIRL_RETURN_IF_ERROR(RequireId("spec.dataset_id", request->spec().dataset_id()));
         }
+        CRIRL_RETURN_IF_ERROR(CheckSpecLimits(request->spec()));
         // The manager validates the spec (naming the field), its memory
         // estimate, the request_id and the queue limit.
         CRIRL_ASSIGN_OR_RETURN(
@@ -668,7 +568,7 @@ absl::StatusOr<v1::store::StoredResult> CrIrlServiceImpl::SucceededResult(
           absl::StrCat("job ", job_id, " was CANCELLED; it has no result"));
     default:
       return absl::FailedPreconditionError(
-          absl::StrCat("job ", job_id, " is ", StateName(job.state()),
+          absl::StrCat("job ", job_id, " is ", convert::StateName(job.state()),
                        "; its result exists once it has SUCCEEDED (watch it until it finishes)"));
   }
 }

@@ -15,6 +15,13 @@ check "bad-value" 2 "--workers: \"many\"" -- "$SERVER" --workers=many
 check "missing-value" 2 "--store needs a value" -- "$SERVER" --store
 check "range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max-dataset-mb 0
 check "old-spelling-range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max_dataset_mb=0
+# The deploy files spell every server flag in kebab-case, and the server
+# knows each one (a flag it does not know exits 2 before --help).
+deploy=$(cd "$(dirname "$0")/../../deploy" && pwd)
+mapfile -t deploy_flags < <(grep -ho -- '"--[a-z0-9-]*=[^"]*"' "$deploy"/docker-compose.yml "$deploy"/k8s/*.yaml | tr -d '"' | sort -u)
+check "deploy-flags-found" 0 "" -- test "${#deploy_flags[@]}" -ge 5
+check "deploy-flags-kebab-case" 1 "" -- grep -rqE -- '--[a-z0-9]+_[a-z0-9_]*' "$deploy"/docker-compose.yml "$deploy"/k8s
+check "deploy-flags-known" 0 "Flags:" -- "$SERVER" "${deploy_flags[@]}" --help
 # Both spellings start a server.
 start_server "$dir/a.db" kebab --max-dataset-mb 1 --shutdown-grace-seconds=1
 stop_server kebab

@@ -1,7 +1,8 @@
-// A real crirl service on 127.0.0.1:0 assembled as server/main.cc does
-// (SQLite store -> job manager -> service with bearer tokens -> gRPC server
-// with the parse-failure interceptor, health service and optional TLS), for
-// the security and fuzz tests. Temp files live in a per-test directory.
+// A real crirl service on 127.0.0.1:0 with bearer tokens and optional TLS,
+// assembled by server/server.h exactly as server/main.cc runs it (SQLite
+// store -> job manager -> service -> gRPC server with the parse-failure
+// interceptor, health service and SO_REUSEPORT off), for the security and
+// fuzz tests. Temp files live in a per-test directory.
 #ifndef CRIRL_TESTS_INTEGRATION_SERVICE_HARNESS_H_
 #define CRIRL_TESTS_INTEGRATION_SERVICE_HARNESS_H_
 
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <utility>
 #include <random>
 #include <sstream>
 #include <string>
@@ -25,6 +27,7 @@
 #include "core/trajectory.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "server/server.h"
 #include "server/service/auth.h"
 #include "server/service/crirl_service.h"
 #include "server/service/rpc_interceptor.h"
@@ -61,11 +64,7 @@ class ServiceHarness {
     return h;
   }
   ~ServiceHarness() {
-    if (server_) server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
-    server_.reset();
-    if (manager_) manager_->Shutdown();
-    manager_.reset();
-    service_.reset();
+    server_.reset();  // calls end within 2 s, then the running jobs are waited for
     store_.reset();
   }
 
@@ -129,33 +128,26 @@ class ServiceHarness {
     EXPECT_TRUE(store.ok()) << store.status();
     if (!store.ok()) return false;
     store_ = std::move(*store);
-    auto manager = jobs::JobManager::Start(store_.get(), options_.jobs);
-    EXPECT_TRUE(manager.ok()) << manager.status();
-    if (!manager.ok()) return false;
-    manager_ = std::move(*manager);
-    service::ServiceOptions so = options_.service;
-    so.auth = auth_.get();
-    service_ = std::make_unique<service::CrIrlServiceImpl>(store_.get(), manager_.get(), so);
-    grpc::EnableDefaultHealthCheckService(true);
-    grpc::ServerBuilder builder;
-    builder.AddListeningPort("127.0.0.1:0", creds, &port_);
-    service::ConfigureServerBuilder(so, &builder);
-    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> ic;
-    ic.push_back(service::MakeParseFailureInterceptorFactory());
-    builder.experimental().SetInterceptorCreators(std::move(ic));
-    builder.RegisterService(service_.get());
-    server_ = builder.BuildAndStart();
-    EXPECT_NE(server_, nullptr);
-    return server_ != nullptr && port_ > 0;
+    // The production assembly (server/server.h), as server/main.cc runs it.
+    server::ServerOptions so;
+    so.listen = "127.0.0.1:0";
+    so.credentials = creds;
+    so.jobs = options_.jobs;
+    so.service = options_.service;
+    so.service.auth = auth_.get();
+    auto started = server::Server::BuildAndStart(store_.get(), std::move(so));
+    EXPECT_TRUE(started.ok()) << started.status();
+    if (!started.ok()) return false;
+    server_ = *std::move(started);
+    port_ = server_->port();
+    return true;
   }
 
   const HarnessOptions options_;
   TempDir dir_;
   std::unique_ptr<service::TokenAuthenticator> auth_;
   std::unique_ptr<jobs::SqliteJobStore> store_;
-  std::unique_ptr<jobs::JobManager> manager_;
-  std::unique_ptr<service::CrIrlServiceImpl> service_;
-  std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<server::Server> server_;
   int port_ = 0;
 };
 

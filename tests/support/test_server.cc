@@ -15,34 +15,22 @@ std::unique_ptr<TestServer> TestServer::Start(const std::string& db_path,
   if (!store.ok()) return nullptr;
   server->sqlite_ = std::move(*store);
   server->gate_ = std::make_unique<GatedJobStore>(server->sqlite_.get());
-  auto manager = jobs::JobManager::Start(server->gate_.get(), job_options);
-  EXPECT_TRUE(manager.ok()) << manager.status();
-  if (!manager.ok()) return nullptr;
-  server->manager_ = std::move(*manager);
-  server->service_ = std::make_unique<service::CrIrlServiceImpl>(
-      server->gate_.get(), server->manager_.get(), service_options);
-  grpc::ServerBuilder builder;
-  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &server->port_);
-  service::ConfigureServerBuilder(service_options, &builder);
-  builder.RegisterService(server->service_.get());
-  server->server_ = builder.BuildAndStart();
-  EXPECT_NE(server->server_, nullptr);
-  EXPECT_GT(server->port_, 0);
-  if (server->server_ == nullptr || server->port_ == 0) return nullptr;
+  crirl::server::ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.jobs = job_options;
+  options.service = service_options;
+  auto started = crirl::server::Server::BuildAndStart(server->gate_.get(), std::move(options));
+  EXPECT_TRUE(started.ok()) << started.status();
+  if (!started.ok()) return nullptr;
+  server->server_ = *std::move(started);
+  server->port_ = server->server_->port();
   return server;
 }
 
 void TestServer::Stop() {
   if (gate_) gate_->Open();
-  if (server_) {
-    server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
-    server_.reset();
-  }
-  if (manager_) {
-    manager_->Shutdown();
-    manager_.reset();
-  }
-  service_.reset();
+  // Calls end within 2 s, then the running jobs are waited for.
+  server_.reset();
   gate_.reset();
   sqlite_.reset();
 }

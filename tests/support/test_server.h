@@ -1,7 +1,8 @@
 // A real crirl service on 127.0.0.1:0 for integration tests: SqliteJobStore
-// (in a file the test names) -> GatedJobStore -> JobManager ->
-// CrIrlServiceImpl -> grpc::Server, torn down in the reverse order (as
-// server/main.cc does), with a client library connection factory.
+// (in a file the test names) -> GatedJobStore -> the production assembly of
+// server/server.h (JobManager -> CrIrlServiceImpl -> grpc::Server with the
+// health service, SO_REUSEPORT off and the parse-failure interceptor, as
+// server/main.cc runs it), with a client library connection factory.
 #ifndef CRIRL_TESTS_SUPPORT_TEST_SERVER_H_
 #define CRIRL_TESTS_SUPPORT_TEST_SERVER_H_
 
@@ -14,6 +15,7 @@
 #include "client/lib/client.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "server/server.h"
 #include "server/service/crirl_service.h"
 #include "tests/support/gated_job_store.h"
 
@@ -43,9 +45,7 @@ class TestServer {
   TestServer() = default;
   std::unique_ptr<jobs::SqliteJobStore> sqlite_;
   std::unique_ptr<GatedJobStore> gate_;
-  std::unique_ptr<jobs::JobManager> manager_;
-  std::unique_ptr<service::CrIrlServiceImpl> service_;
-  std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<server::Server> server_;
   int port_ = 0;
 };
 

@@ -1,0 +1,117 @@
+#include "server/server.h"
+
+#include <fstream>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
+#include "server/service/rpc_interceptor.h"
+
+namespace crirl::server {
+namespace {
+
+absl::StatusOr<std::string> ReadFile(const std::string& flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(flag, ": cannot read '", path, "'"));
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+}  // namespace
+
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> TlsCredentials(
+    const std::string& cert_file, const std::string& key_file, const std::string& client_ca_file) {
+  grpc::SslServerCredentialsOptions ssl(
+      client_ca_file.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                             : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  auto cert = ReadFile("--tls-cert", cert_file);
+  if (!cert.ok()) return cert.status();
+  auto key = ReadFile("--tls-key", key_file);
+  if (!key.ok()) return key.status();
+  pair.cert_chain = *std::move(cert);
+  pair.private_key = *std::move(key);
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  if (!client_ca_file.empty()) {
+    auto ca = ReadFile("--tls-client-ca", client_ca_file);
+    if (!ca.ok()) return ca.status();
+    ssl.pem_root_certs = *std::move(ca);
+  }
+  return grpc::SslServerCredentials(ssl);
+}
+
+std::string BoundAddress(const std::string& listen, int port) {
+  return absl::StrCat(listen.substr(0, listen.rfind(':')), ":", port);
+}
+
+absl::StatusOr<std::unique_ptr<Server>> Server::BuildAndStart(jobs::JobStore* store,
+                                                              ServerOptions options) {
+  std::unique_ptr<Server> s(new Server);
+  s->options_ = std::move(options);
+  const ServerOptions& o = s->options_;
+  auto manager = jobs::JobManager::Start(store, o.jobs);
+  if (!manager.ok()) {
+    return absl::Status(manager.status().code(),
+                        absl::StrCat("cannot start the job manager: ", manager.status().ToString()));
+  }
+  s->manager_ = *std::move(manager);
+  s->jobs_stopped_ = false;
+  s->service_ = std::make_unique<service::CrIrlServiceImpl>(store, s->manager_.get(), o.service);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  // One server per port: a second one on a taken port fails to bind
+  // instead of sharing it (and splitting the clients between two stores).
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  builder.AddListeningPort(o.listen,
+                           o.credentials ? o.credentials : grpc::InsecureServerCredentials(),
+                           &s->port_);
+  service::ConfigureServerBuilder(o.service, &builder);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(service::MakeParseFailureInterceptorFactory());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
+  builder.RegisterService(s->service_.get());
+  s->grpc_ = builder.BuildAndStart();
+  if (s->grpc_ == nullptr || s->port_ == 0) {
+    s->grpc_.reset();
+    s->manager_->Shutdown();
+    s->jobs_stopped_ = true;
+    s->shut_down_ = true;
+    return absl::UnavailableError(
+        absl::StrCat("cannot listen on ", o.listen, " (is another server using the port?)"));
+  }
+  return s;
+}
+
+Server::~Server() {
+  Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2), absl::InfiniteFuture());
+}
+
+std::string Server::address() const { return BoundAddress(options_.listen, port_); }
+
+bool Server::Shutdown(std::chrono::system_clock::time_point deadline) {
+  return Shutdown(deadline, absl::FromChrono(deadline));
+}
+
+bool Server::Shutdown(std::chrono::system_clock::time_point deadline, absl::Time jobs_deadline) {
+  if (shut_down_) return jobs_stopped_;
+  shut_down_ = true;
+  if (grpc::HealthCheckServiceInterface* health = grpc_->GetHealthCheckService()) {
+    health->Shutdown();
+  }
+  manager_->BeginShutdown();
+  service_->BeginShutdown();
+  grpc_->Shutdown(deadline);
+  grpc_->Wait();
+  jobs_stopped_ = manager_->Shutdown(jobs_deadline);
+  return jobs_stopped_;
+}
+
+}  // namespace crirl::server
