@@ -52,6 +52,7 @@ crirl_add_tests(core/baselines LIBS crirl_baselines crirl_envs crirl_core)
 crirl_add_tests(core/experiments LIBS crirl_experiments)
 crirl_add_tests(core/formats LIBS crirl_formats crirl_envs crirl_core)
 crirl_add_tests(proto/convert LIBS crirl_convert crirl_formats crirl_test_support_data)
+crirl_add_tests(client/cli LIBS crirl_cli_base crirl_test_support_data)
 crirl_add_tests(server LIBS crirl_server_lib crirl_test_support_server)
 crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs crirl_test_support_server)
 # Real server on 127.0.0.1:0 driven through the C++ client library.
@@ -111,6 +112,8 @@ crirl_add_script_test(replicas ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_ser
 # job", see docs/operations.md.)
 set_tests_properties(integration.replicas PROPERTIES LABELS "integration;postgres" TIMEOUT 900 RUN_SERIAL TRUE
   FIXTURES_REQUIRED postgres SKIP_RETURN_CODE 77)
+# The connection flags over TLS: every remote command group, and the TLS failures named (exit 7).
+crirl_add_script_test(tls_cli TIMEOUT 120 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Continuous CLI end to end: lqg generate -> solve -> reward eval --model.
 crirl_add_script_test(continuous_cli TIMEOUT 300 ARGS $<TARGET_FILE:crirl>)
 # Thesis chapter-5 experiments (--quick) and the evaluator on server jobs.

@@ -39,20 +39,6 @@ using Json = nlohmann::json;
 
 // ---------------------------------------------------------------- arguments
 
-struct SolveFlags {
-  // The numeric and on/off flags are bound to these fields, so the help
-  // text shows the solver's own defaults.
-  ContinuousCrIrlOptions options;
-  std::vector<double> sigma;  // empty = 1 for every action component
-  bool diagonal_gain = false;
-  // The names of options.policy, value_estimator and value_bandwidth_rule.
-  std::string policy = std::string(ContinuousPolicyModelName(options.policy));
-  std::string value_estimator = std::string(ValueEstimatorName(options.value_estimator));
-  std::string value_bandwidth_rule =
-      std::string(ValueBandwidthRuleName(options.value_bandwidth_rule));
-  std::string model;
-};
-
 struct EvalArgs {
   std::string model, points, out = "-";
 };
@@ -70,11 +56,6 @@ struct CarArgs {
   double eps = 0.1;
   uint64_t seed = 1;
 };
-
-// main.cc's `solve` flags that have no meaning on continuous data.
-constexpr const char* kFiniteOnlyFlags[] = {
-    "--features", "--num-states", "--num-actions", "--eps", "--l2", "--occupancy",
-    "--unvisited-penalty", "--absorbing-state", "--table"};
 
 // ---------------------------------------------------------------- helpers
 
@@ -107,250 +88,23 @@ std::string Numbers(const Vector& v) {
   return absl::StrCat("[", absl::StrJoin(parts, ", "), "]");
 }
 
-// ---------------------------------------------------------------- solve
-
-absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
-                                                    const SolveCommonArgs& common,
-                                                    int32_t action_dim) {
-  const ContinuousCrIrlOptions defaults;
-  ContinuousCrIrlOptions o = f.options;
-  if (!f.sigma.empty()) {
-    if (f.sigma.size() != 1 && static_cast<int32_t>(f.sigma.size()) != action_dim) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "--sigma: ", f.sigma.size(), " values, but the data has action_dim = ", action_dim,
-          " (give one value for every component, or one per component)"));
-    }
-    Vector variance(action_dim);
-    for (int32_t i = 0; i < action_dim; ++i) {
-      const double sigma = f.sigma[f.sigma.size() == 1 ? 0 : i];
-      if (!(sigma > 0.0) || !std::isfinite(sigma)) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("--sigma: ", sigma, " must be finite and > 0"));
-      }
-      variance(i) = sigma * sigma;
-    }
-    o.covariance = variance.asDiagonal();
-  }
-  o.gain = f.diagonal_gain ? GainStructure::kDiagonal : GainStructure::kFull;
-  CRIRL_ASSIGN_OR_RETURN(o.policy, ParseContinuousPolicyModel(f.policy));
-  if (o.policy == ContinuousPolicyModel::kGaussianRbf && f.sigma.size() > 1) {
-    return absl::InvalidArgumentError(
-        "covariance: the RBF policy (eq. 5.8) has a scalar action: give --sigma one value");
-  }
-  if (o.policy == ContinuousPolicyModel::kGaussianLinear &&
-      (o.rbf.centres_per_dim != defaults.rbf.centres_per_dim ||
-       o.rbf.width != defaults.rbf.width || o.rbf.bias)) {
-    return absl::InvalidArgumentError(
-        "--rbf-centres, --rbf-width and --rbf-bias apply to --policy rbf only");
-  }
-  if (!common.theta.empty()) {
-    CRIRL_ASSIGN_OR_RETURN(o.theta, io::ReadTheta(common.theta));
-  }
-  o.eco_q.relative_tolerance = common.eco_q_tolerance;
-  CRIRL_ASSIGN_OR_RETURN(o.eco_r.mode, ParseEcoRMode(common.eco_r));
-  o.eco_r.relative_tolerance = common.eco_r_tolerance;
-  CRIRL_ASSIGN_OR_RETURN(o.value_estimator, ParseValueEstimator(f.value_estimator));
-  CRIRL_ASSIGN_OR_RETURN(o.value_bandwidth_rule, ParseValueBandwidthRule(f.value_bandwidth_rule));
-  CRIRL_ASSIGN_OR_RETURN(o.selection.criterion, ParseCriterion(common.criterion));
-  o.selection.definiteness_ratio = common.definiteness_ratio;
-  o.selection.sdp.epsilon = common.sdp_epsilon;
-  CRIRL_ASSIGN_OR_RETURN(o.solver, ParseSolverPath(common.solver));
-  return o;
-}
-
-}  // namespace
-
-// Option errors name ContinuousCrIrlOptions fields ("state_bandwidth: ...");
-// say which flag sets the field, so the user knows what to change.
-absl::Status NameTheFlag(const absl::Status& st) {
-  static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
-      {"covariance", "--sigma"},
-      {"policy", "--policy"},
-      {"gain", "--diagonal-gain"},
-      {"rbf.centres_per_dim", "--rbf-centres"},
-      {"rbf.width", "--rbf-width"},
-      {"theta", "--theta"},
-      {"bc_ridge", "--bc-ridge"},
-      {"eco_q.relative_tolerance", "--eco-q-tolerance"},
-      {"eco_r.mode", "--eco-r"},
-      {"eco_r.relative_tolerance", "--eco-r-tolerance"},
-      {"value_neighbors", "--value-neighbors"},
-      {"value_bandwidth_rule", "--value-bandwidth-rule"},
-      {"value_bandwidth", "--value-bandwidth"},
-      {"value_estimator", "--value-estimator"},
-      {"selection.criterion", "--criterion"},
-      {"selection.definiteness_ratio", "--definiteness-ratio"},
-      {"selection.sdp", "--sdp-epsilon"},
-      {"solver", "--solver"},
-      {"num_neighbors", "--neighbors"},
-      {"state_bandwidth", "--state-bandwidth"},
-      {"action_bandwidth", "--action-bandwidth"},
-      {"penalty.alpha", "--alpha"},
-      {"penalty.bandwidth", "--penalty-bandwidth"},
-      {"penalty.num_neighbors", "--penalty-neighbors"},
-      {"max_samples", "--max-samples"}};
-  // Advice inside a message ("loosen eco_q.relative_tolerance") names the
-  // flag too; only dotted option paths, which no prose word matches.
-  std::string text(st.message().data(), st.message().size());
-  const size_t colon = text.find(": ");
-  for (const auto& [name, flag] : kFlags) {
-    if (name.find('.') == std::string_view::npos) continue;
-    const size_t from = colon == std::string::npos ? 0 : colon + 2;
-    for (size_t at = text.find(name, from); at != std::string::npos; at = text.find(name, at + flag.size())) {
-      text.replace(at, name.size(), flag);
-    }
-  }
-  if (colon != std::string::npos) {
-    const std::string field = text.substr(0, colon);
-    for (const auto& [name, flag] : kFlags) {
-      if (name == field) {
-        return absl::Status(st.code(), absl::StrCat(std::string(flag), " (", field, "): ", text.substr(colon + 2)));
-      }
-    }
-  }
-  return absl::Status(st.code(), text);
-}
-
-namespace {
-
-void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o,
-                  const ContinuousCrIrlResult& r) {
-  const CrIrlSummary& s = r.summary;
-  const KnnRewardOptions& knn = r.model->options();
-  const std::string theta =
-      r.theta.size() <= 6 ? Numbers(r.theta) : absl::StrCat("(", r.theta.size(), " values)");
-  const std::string penalty =
-      knn.penalty.enabled
-          ? absl::StrCat("penalty alpha ", knn.penalty.alpha, ", k_p = ", knn.penalty.num_neighbors,
-                         ", sigma_p ", knn.penalty.bandwidth)
-          : std::string("no penalty");
-  const std::string policy =
-      s.rbf.has_value()
-          ? absl::StrCat("Gaussian RBF (eq. 5.8), ", s.rbf->num_centres, " centres (",
-                         s.rbf->centres_per_dim, " per dimension) on ", Numbers(s.rbf->lower),
-                         " .. ", Numbers(s.rbf->upper), ", width ", s.rbf->width, ", sigma^2 ",
-                         s.rbf->variance, s.rbf->bias ? ", bias" : "")
-          : absl::StrCat("Gaussian linear, ",
-                         o.gain == GainStructure::kDiagonal ? "diagonal" : "full", " gain");
-  const std::string selection =
-      s.selection.criterion == Criterion::kTraceHeuristic
-          ? absl::StrCat("kept ", s.selection.kept, ", flipped ", s.selection.flipped,
-                         ", dropped ", s.selection.dropped)
-          : absl::StrCat("basis-free projection of the trace functional onto ",
-                         s.selection.num_features, " ECO-R dimensions");
-  std::printf(
-      "crirl solve: continuous data, %d episodes, %lld samples, state_dim %d, action_dim %d, "
-      "gamma %.4g\n"
-      "  policy: %s, k = %d, theta %s %s\n"
-      "  ECO-Q: policy rank %d (bound %d), dimension %d, tolerance %.3g\n"
-      "  ECO-R (%s): dimension %d; V estimate over %d neighbours, bandwidth %.4g\n"
-      "  selection (%s): %s\n"
-      "  reward Hessian: trace %.4g, eigenvalues [%.4g, %.4g]; first-order residual %.3g\n"
-      "  model: kNN over %lld support pairs, k = %d, sigma_S %.4g, sigma_A %.4g, %s\n"
-      "  time: %.3f s\n",
-      s.num_episodes, static_cast<long long>(s.num_steps), data.state_dim, data.action_dim,
-      data.gamma, policy.c_str(), s.num_params,
-      s.theta_given ? "given" : "fitted (BC)", theta.c_str(), s.eco_q.policy_rank,
-      s.eco_q.rank_bound, s.eco_q.dimension, s.eco_q.relative_tolerance,
-      std::string(EcoRModeName(s.eco_r.mode)).c_str(), s.eco_r.dimension, o.value_neighbors,
-      r.value_bandwidth, std::string(CriterionName(s.selection.criterion)).c_str(),
-      selection.c_str(), s.reward_hessian_trace,
-      s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.minCoeff() : 0.0,
-      s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.maxCoeff() : 0.0,
-      s.first_order_residual, static_cast<long long>(r.model->num_support()),
-      knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth, penalty.c_str(),
-      s.seconds.count("total") ? s.seconds.at("total") : 0.0);
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------- commands
 
 struct ContinuousCommands::State {
-  CLI::App* solve = nullptr;
-  std::vector<CLI::Option*> continuous_only;  // flags added to `solve`
-  SolveFlags flags;
   EvalArgs eval;
   LqgArgs lqg;
   CarArgs car;
   CLI::App *eval_cmd = nullptr, *lqg_cmd = nullptr, *car_cmd = nullptr;
   CLI::Option* lqg_case = nullptr;
 
-  int RunSolveContinuous(const SolveCommonArgs& common);
   int RunLqgGenerate();
   int RunCarGenerate();
 };
 
-ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
-    : state_(std::make_unique<State>()) {
+ContinuousCommands::ContinuousCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   State& s = *state_;
-  SolveFlags& f = s.flags;
-  s.solve = &solve;
-  const std::string group = "Continuous data (header state_0.., action_0..)";
-  auto add = [&](CLI::Option* option) {
-    option->group(group);
-    s.continuous_only.push_back(option);
-    return option;
-  };
-  add(solve.add_option("--sigma", f.sigma,
-                       "policy std per action component (one value = all); Sigma = diag(sigma^2)")
-          ->delimiter(',')
-          ->default_str("1"));
-  add(solve.add_flag("--diagonal-gain", f.diagonal_gain, "K = diag(theta) instead of a full gain"));
-  add(AddChoice(&solve, "--policy", f.policy,
-                "policy model: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), "
-                "sigma^2), Gaussian RBF features, eq. 5.8, scalar action)",
-                {"linear", "rbf"}));
-  add(solve.add_option("--rbf-centres", f.options.rbf.centres_per_dim,
-                       "--policy rbf: centres per state dimension, on a grid over the data's "
-                       "min/max")
-          ->capture_default_str());
-  add(solve.add_option("--rbf-width", f.options.rbf.width,
-                       "--policy rbf: delta of exp(-delta ||s - c||^2) (0 = 1 / (2 h^2), h the "
-                       "largest grid spacing)")
-          ->capture_default_str());
-  add(solve.add_flag("--rbf-bias", f.options.rbf.bias, "--policy rbf: add a constant feature"));
-  add(solve.add_option("--bc-ridge", f.options.bc_ridge, "ridge of the closed-form policy fit")
-          ->capture_default_str());
-  add(solve.add_option("--value-neighbors", f.options.value_neighbors,
-                       "neighbours of the V estimate (shaping step)")
-          ->capture_default_str());
-  add(solve.add_option("--value-bandwidth", f.options.value_bandwidth,
-                       "kernel bandwidth of the V estimate (0 = --value-bandwidth-rule)")
-          ->capture_default_str());
-  add(AddChoice(&solve, "--value-bandwidth-rule", f.value_bandwidth_rule,
-                "V estimate bandwidth when --value-bandwidth is 0: adaptive (each "
-                "sample's k-th neighbour distance) | median (one h, the median of "
-                "those) | scale (Silverman's rule on the states' std)",
-                {"adaptive", "median", "scale"}));
-  add(AddChoice(&solve, "--value-estimator", f.value_estimator,
-                "V estimate of the shaping step: kernel-importance (kernel x "
-                "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
-                "row-normalised, the thesis authors' estimator)",
-                {"kernel-importance", "authors"}));
-  add(solve.add_option("--neighbors", f.options.knn.num_neighbors, "kNN extension: neighbours k")
-          ->capture_default_str());
-  add(solve.add_option("--state-bandwidth", f.options.knn.state_bandwidth, "kNN extension: sigma_S")
-          ->capture_default_str());
-  add(solve.add_option("--action-bandwidth", f.options.knn.action_bandwidth,
-                       "kNN extension: sigma_A")
-          ->capture_default_str());
-  add(solve.add_flag("--penalize", f.options.knn.penalty.enabled,
-                     "soft penalisation of sparse regions (5.3.3)"));
-  add(solve.add_option("--alpha", f.options.knn.penalty.alpha,
-                       "penalisation: weight of the kNN reward in [0, 1]")
-          ->capture_default_str());
-  add(solve.add_option("--penalty-neighbors", f.options.knn.penalty.num_neighbors,
-                       "penalisation: neighbours k_p")
-          ->capture_default_str());
-  add(solve.add_option("--penalty-bandwidth", f.options.knn.penalty.bandwidth,
-                       "penalisation: sigma_p")
-          ->capture_default_str());
-  add(solve.add_option("--max-samples", f.options.max_samples,
-                       "dense solver: refuse more samples than this (it is O(n^3))")
-          ->capture_default_str());
-  add(solve.add_option("--model", f.model, "write the reward model JSON here"));
-
   // `reward` belongs to remote.cc when the remote commands are built in.
   CLI::App* reward = nullptr;
   try {
@@ -403,68 +157,6 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
 }
 
 ContinuousCommands::~ContinuousCommands() = default;
-
-std::optional<int> ContinuousCommands::RunSolve(const SolveCommonArgs& common) {
-  State& s = *state_;
-  if (common.data == nullptr) return std::nullopt;
-  if (formats::IsFinite(*common.data)) {
-    for (const CLI::Option* option : s.continuous_only) {
-      if (option->count() > 0) {
-        return Fail(absl::InvalidArgumentError(absl::StrCat(
-            option->get_name(), " applies to continuous trajectories only; ",
-            common.trajectories,
-            " holds finite data (integer states and actions; continuous data has real ones, "
-            "e.g. CSV columns state_0.., action_0..)")));
-      }
-    }
-    return std::nullopt;
-  }
-  for (const char* name : kFiniteOnlyFlags) {
-    const CLI::Option* option = s.solve->get_option_no_throw(name);
-    if (option != nullptr && option->count() > 0) {
-      return Fail(absl::InvalidArgumentError(
-          absl::StrCat(name, " applies to finite trajectories only; ", common.trajectories,
-                       " holds continuous trajectories (real-valued states and actions)")));
-    }
-  }
-  return s.RunSolveContinuous(common);
-}
-
-int ContinuousCommands::State::RunSolveContinuous(const SolveCommonArgs& common) {
-  const ContinuousDataset* data = &std::get<ContinuousDataset>(*common.data);
-  absl::StatusOr<ContinuousCrIrlOptions> options =
-      BuildOptions(flags, common, data->action_dim);
-  if (!options.ok()) return Fail(NameTheFlag(options.status()));
-  if (absl::Status st = options->Validate(); !st.ok()) return Fail(NameTheFlag(st));
-  absl::StatusOr<ContinuousCrIrlResult> result = SolveContinuous(*data, *options);
-  if (!result.ok()) {
-    if (result.status().code() == absl::StatusCode::kResourceExhausted) {
-      return Fail(absl::ResourceExhaustedError(absl::StrCat(
-          result.status().message(),
-          options->solver == SolverPath::kDense || options->selection.criterion ==
-                                                         Criterion::kTraceHeuristic
-              ? "; raise --max-samples, use --solver reduced or fewer episodes"
-              : "; use fewer episodes")));
-    }
-    return Fail(NameTheFlag(result.status()));
-  }
-  if (!common.out.empty()) {
-    if (absl::Status st = io::WriteContinuousResultJson(*result, common.out); !st.ok()) {
-      return Fail(st);
-    }
-  }
-  if (!flags.model.empty()) {
-    if (absl::Status st = io::WriteRewardModelJson(*result->model, flags.model); !st.ok()) {
-      return Fail(st);
-    }
-  }
-  if (!common.quiet) {
-    PrintSummary(*data, *options, *result);
-    if (!common.out.empty()) std::printf("  wrote %s\n", common.out.c_str());
-    if (!flags.model.empty()) std::printf("  wrote %s\n", flags.model.c_str());
-  }
-  return 0;
-}
 
 std::optional<int> ContinuousCommands::Run() {
   State& s = *state_;

@@ -9,7 +9,7 @@
 //   datasets delete ID
 //   jobs delete ID
 //
-// The remote ones take --server and --timeout like remote.cc's. Tabular
+// The remote ones take the connection flags of remote_flags.h. Tabular
 // output starts with a header line; --json prints the wire messages as JSON
 // (proto3 JSON mapping).
 #include "client/cli/command_group.h"
@@ -23,6 +23,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/cli/exit_codes.h"
+#include "client/cli/remote_flags.h"
 #include "client/cli/trajectory_input.h"
 #include "client/cli/wire_text.h"
 #include "client/lib/client.h"
@@ -39,36 +40,6 @@ std::string Domain(const v1::DatasetHeader& h) {
   return "-";
 }
 
-struct Remote {
-  std::string server = "localhost:50051";
-  double timeout = 30.0;
-  std::string token, tls_ca, tls_cert, tls_key;
-  bool tls = false;
-  void Add(CLI::App* app) {
-    app->add_option("--server", server, "crirl_server address HOST:PORT")->capture_default_str();
-    app->add_option("--timeout", timeout, "seconds per call (0 = no deadline)")
-        ->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
-    app->add_option("--token", token,
-                    "bearer token for a server with --auth-tokens-file (default: $CRIRL_TOKEN)");
-    app->add_flag("--tls", tls, "connect with TLS, trusting the system's CAs");
-    app->add_option("--tls-ca", tls_ca, "connect with TLS, trusting the CAs in this PEM file");
-    app->add_option("--tls-cert", tls_cert, "client certificate (PEM) for mutual TLS");
-    app->add_option("--tls-key", tls_key, "client private key (PEM) for mutual TLS");
-  }
-  absl::StatusOr<std::unique_ptr<client::Client>> Connect() const {
-    client::ClientOptions o;
-    o.timeout = std::chrono::milliseconds(std::llround(timeout * 1000));
-    o.token = token;
-    o.FromEnvironment();
-    o.tls = tls;
-    o.tls_ca_file = tls_ca;
-    o.tls_cert_file = tls_cert;
-    o.tls_key_file = tls_key;
-    return client::Client::Connect(server, o);
-  }
-};
-
 }  // namespace
 
 struct DataState final : CommandGroup {
@@ -81,7 +52,7 @@ struct DataState final : CommandGroup {
   bool quiet = false;
   // datasets / jobs
   CLI::App *ds_list = nullptr, *ds_show = nullptr, *ds_delete = nullptr, *job_delete = nullptr;
-  Remote remote;
+  RemoteFlags remote;
   std::string id;
   bool json = false;
 
@@ -107,13 +78,13 @@ struct DataState final : CommandGroup {
   }
 
   int RunDatasetsList() const {
-    absl::StatusOr<std::unique_ptr<client::Client>> c = remote.Connect();
+    absl::StatusOr<std::unique_ptr<client::Client>> c = Connect(remote);
     if (!c.ok()) return Fail(c.status());
     v1::ListDatasetsResponse all;
     std::string token;
     do {
       absl::StatusOr<v1::ListDatasetsResponse> page = (*c)->ListDatasets(1000, token);
-      if (!page.ok()) return FailRemote(page.status(), remote.server);
+      if (!page.ok()) return FailRemote(page.status(), remote);
       for (const v1::DatasetInfo& d : page->datasets()) *all.add_datasets() = d;
       token = page->next_page_token();
     } while (!token.empty());
@@ -131,10 +102,10 @@ struct DataState final : CommandGroup {
   }
 
   int RunDatasetsShow() const {
-    absl::StatusOr<std::unique_ptr<client::Client>> c = remote.Connect();
+    absl::StatusOr<std::unique_ptr<client::Client>> c = Connect(remote);
     if (!c.ok()) return Fail(c.status());
     absl::StatusOr<v1::DatasetInfo> d = (*c)->GetDataset(id);
-    if (!d.ok()) return FailRemote(d.status(), remote.server);
+    if (!d.ok()) return FailRemote(d.status(), remote);
     if (json) {
       std::cout << MessageJson(*d) << "\n";
       return 0;
@@ -156,10 +127,10 @@ struct DataState final : CommandGroup {
   }
 
   int RunDelete(bool dataset) const {
-    absl::StatusOr<std::unique_ptr<client::Client>> c = remote.Connect();
+    absl::StatusOr<std::unique_ptr<client::Client>> c = Connect(remote);
     if (!c.ok()) return Fail(c.status());
     absl::Status st = dataset ? (*c)->DeleteDataset(id) : (*c)->Delete(id);
-    if (!st.ok()) return FailRemote(st, remote.server);
+    if (!st.ok()) return FailRemote(st, remote);
     std::printf("deleted %s %s\n", dataset ? "dataset" : "job", id.c_str());
     return 0;
   }
@@ -191,7 +162,7 @@ std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app) {
   s.ds_delete = s.Runs(
       datasets->add_subcommand("delete", "Delete a dataset (refused while queued or running jobs use it)"),
       [&s] { return s.RunDelete(/*dataset=*/true); });
-  for (CLI::App* sub : {s.ds_list, s.ds_show, s.ds_delete}) s.remote.Add(sub);
+  for (CLI::App* sub : {s.ds_list, s.ds_show, s.ds_delete}) AddRemoteFlags(sub, &s.remote);
   for (CLI::App* sub : {s.ds_list, s.ds_show}) sub->add_flag("--json", s.json, "print JSON");
   for (CLI::App* sub : {s.ds_show, s.ds_delete}) sub->add_option("id,--dataset", s.id, "dataset id")->required();
 
@@ -200,7 +171,7 @@ std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app) {
   s.job_delete = s.Runs(
       jobs->add_subcommand("delete", "Delete a finished job (cancel a queued or running one first)"),
       [&s] { return s.RunDelete(/*dataset=*/false); });
-  s.remote.Add(s.job_delete);
+  AddRemoteFlags(s.job_delete, &s.remote);
   s.job_delete->add_option("id,--job", s.id, "job id")->required();
   return state;
 }

@@ -2,6 +2,7 @@
 #include "client/cli/choice_flag.h"
 #include "client/cli/plot.h"
 #include "client/cli/exit_codes.h"
+#include "client/cli/remote_flags.h"
 
 #include <cmath>
 #include <cstdio>
@@ -50,13 +51,12 @@ struct EvalState final : CommandGroup {
   std::optional<int> RunParsed() override;
 
   CLI::App* cmd = nullptr;
-  std::string env, table, model, job, server = "localhost:50051", out, learner = "reinforce",
-      features, adam = "standard";
-  std::string token, tls_ca;
+  std::string env, table, model, job, out, learner = "reinforce", features, adam = "standard";
+  RemoteFlags remote;  // --job
   bool true_reward = false, quiet = false, no_plot = false;
   int runs = 5, iterations = 0, episodes = 100, eval_every = 10, random_episodes = 1000,
       trees = 50;
-  double learning_rate = 0.0, expert_eps = 0.0, sigma2 = 0.01, timeout = 30;
+  double learning_rate = 0.0, expert_eps = 0.0, sigma2 = 0.01;
   uint64_t seed = 1;
 
   int Run();
@@ -66,8 +66,8 @@ namespace {
 
 int EvalFail(const absl::Status& st) { return cli::Fail(st, "crirl eval"); }
 
-int EvalFailRemote(const absl::Status& st, const std::string& server) {
-  return cli::FailRemote(st, server, "crirl eval");
+int EvalFailRemote(const absl::Status& st, const RemoteFlags& remote) {
+  return cli::FailRemote(st, remote, "crirl eval");
 }
 
 nlohmann::json Ci(const eval::CurveSummary& s, Eigen::Index i) {
@@ -91,11 +91,7 @@ std::unique_ptr<CommandGroup> AddEvalCommands(CLI::App& app) {
   c->add_option("--table", s.table, "reward table CSV (state,a0,a1,...), for taxi");
   c->add_option("--model", s.model, "kNN reward model / continuous result JSON, for lqg and car");
   c->add_option("--job", s.job, "fetch the reward of this finished job from --server");
-  c->add_option("--server", s.server, "crirl_server address for --job")->capture_default_str();
-  c->add_option("--token", s.token, "bearer token for --server (default: $CRIRL_TOKEN)");
-  c->add_option("--tls-ca", s.tls_ca, "connect to --server with TLS, trusting this PEM CA file");
-  c->add_option("--timeout", s.timeout, "seconds per server call (0 = none)")
-      ->capture_default_str();
+  AddRemoteFlags(c, &s.remote, "crirl_server address for --job");
   c->add_flag("--true-reward", s.true_reward, "evaluate the environment's own reward");
   c->add_option("--learner", s.learner, "taxi: reinforce | gpomdp | value-iteration; lqg: "
                                         "reinforce | gpomdp; car: FQI always")
@@ -171,16 +167,11 @@ int EvalState::Run() {
     reward_model = std::move(*m);
     source = model;
   } else if (!job.empty()) {
-    client::ClientOptions co;
-    co.timeout = std::chrono::milliseconds(static_cast<int64_t>(timeout * 1000));
-    co.token = token;
-    co.FromEnvironment();
-    co.tls_ca_file = tls_ca;
-    auto cl = client::Client::Connect(server, co);
+    auto cl = Connect(remote);
     if (!cl.ok()) return EvalFail(cl.status());
     auto res = (*cl)->GetResult(job);
-    if (!res.ok()) return EvalFailRemote(res.status(), server);
-    source = "job " + job + " at " + server;
+    if (!res.ok()) return EvalFailRemote(res.status(), remote);
+    source = "job " + job + " at " + remote.server;
     if (res->table.size() > 0) {
       if (env != "taxi") {
         return EvalFail(absl::InvalidArgumentError(

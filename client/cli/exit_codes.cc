@@ -1,6 +1,8 @@
 #include "client/cli/exit_codes.h"
 
 #include <iostream>
+#include <new>
+#include <string>
 
 namespace crirl::cli {
 
@@ -42,6 +44,14 @@ int FailRemote(const absl::Status& status, const std::string& server,
 int FailedJobExitCode(absl::StatusCode code) {
   const int rc = ExitCode(code);
   return rc == 0 || rc == 5 ? 1 : rc;
+}
+
+int FailException(const std::exception& e, const std::string& program) {
+  const bool memory = dynamic_cast<const std::bad_alloc*>(&e) != nullptr;
+  return Fail(memory ? absl::ResourceExhaustedError(
+                           "internal error: out of memory (std::bad_alloc); try smaller input")
+                     : absl::InternalError(std::string("internal error: ") + e.what()),
+              program);
 }
 
 }  // namespace crirl::cli

@@ -15,11 +15,15 @@
 #ifndef CRIRL_CLIENT_CLI_EXIT_CODES_H_
 #define CRIRL_CLIENT_CLI_EXIT_CODES_H_
 
+#include <exception>
 #include <string>
 
 #include "absl/status/status.h"
 
 namespace crirl::cli {
+
+// 2: a usage error (CLI11's parse errors, and flags that do not go together).
+inline constexpr int kUsageExitCode = 2;
 
 int ExitCode(absl::StatusCode code);
 inline int ExitCode(const absl::Status& status) { return ExitCode(status.code()); }
@@ -38,6 +42,12 @@ int FailRemote(const absl::Status& status, const std::string& server,
 // no selectable reward); a transport code of the job is not the server
 // being unavailable now, so 0 and 5 become 1.
 int FailedJobExitCode(absl::StatusCode code);
+
+// What escaped a command as a C++ exception (std::bad_alloc from a large
+// input, a std::exception from a library): "<program>: error: internal
+// error: <what>" on stderr, and the exit code of the status it stands for
+// (RESOURCE_EXHAUSTED for bad_alloc: 6; INTERNAL otherwise: 1).
+int FailException(const std::exception& e, const std::string& program = "crirl");
 
 }  // namespace crirl::cli
 

@@ -197,15 +197,15 @@ std::optional<int> ExperimentState::RunParsed() {
 
 int ExperimentState::Run() {
   if (policy_option->count() > 0 && name != "car") {
-    std::cerr << "crirl experiment: error: --policy applies to the car experiment only\n";
-    return 3;
+    return Fail(absl::InvalidArgumentError("--policy applies to the car experiment only"),
+                "crirl experiment");
   }
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) {
-    std::cerr << "crirl experiment: error: --out: cannot create " << out << ": " << ec.message()
-              << "\n";
-    return 3;
+    return Fail(absl::InvalidArgumentError(
+                    absl::StrCat("--out: cannot create ", out, ": ", ec.message())),
+                "crirl experiment");
   }
   ProgressCallback progress;
   if (!quiet) {
@@ -236,8 +236,9 @@ int ExperimentState::Run() {
       for (const std::string& m : methods) {
         absl::StatusOr<eval::Method> parsed = eval::ParseMethod(m);
         if (!parsed.ok()) {
-          std::cerr << "crirl experiment: error: --methods: " << parsed.status().message() << "\n";
-          return 3;
+          return Fail(absl::InvalidArgumentError(
+                          absl::StrCat("--methods: ", parsed.status().message())),
+                      "crirl experiment");
         }
         o.methods.push_back(*parsed);
       }

@@ -22,6 +22,7 @@
 #include "core/formats/csv.h"
 #include "core/formats/reward_model_json.h"
 #include "core/formats/svg_plot.h"
+#include "client/cli/remote_flags.h"
 #include "client/lib/client.h"
 #include "core/envs/taxi.h"
 #include "core/formats/svg_heatmap.h"
@@ -31,14 +32,14 @@
 namespace crirl::cli {
 namespace {
 
-absl::StatusOr<client::JobResult> FetchResult(const std::string& server, double timeout, const std::string& job) {
-  client::ClientOptions o;
-  o.timeout = std::chrono::milliseconds(std::llround(timeout * 1000));
-  o.FromEnvironment();  // CRIRL_TOKEN for a server with tokens
-  absl::StatusOr<std::unique_ptr<client::Client>> c = client::Client::Connect(server, o);
+absl::StatusOr<client::JobResult> FetchResult(const RemoteFlags& remote, const std::string& job) {
+  absl::StatusOr<std::unique_ptr<client::Client>> c = Connect(remote);
   if (!c.ok()) return c.status();
   absl::StatusOr<client::JobResult> r = (*c)->GetResult(job);
-  if (!r.ok()) return absl::Status(r.status().code(), absl::StrCat("--job ", job, ": ", r.status().message()));
+  if (!r.ok()) {
+    const absl::Status st = ExplainTls(r.status(), remote);
+    return absl::Status(st.code(), absl::StrCat("--job ", job, ": ", st.message()));
+  }
   return r;
 }
 
@@ -118,15 +119,13 @@ struct PlotState final : CommandGroup {
   CLI::App *taxi = nullptr, *surface = nullptr, *curves = nullptr, *diagnostics = nullptr;
   std::string table, model, job, result, curves_csv, trajectories, out, metric = "return", title;
   std::string x = "state_0", y = "action_0";
-  std::string server = "localhost:50051";
-  double timeout = 30;
+  RemoteFlags remote;  // --job
   int resolution = 60;
   TrajectoryInputArgs input;
 
   void AddJob(CLI::App* app) {
     app->add_option("--job", job, "a finished job's id (with --server)");
-    app->add_option("--server", server, "crirl_server address")->capture_default_str();
-    app->add_option("--timeout", timeout, "seconds per call")->capture_default_str();
+    AddRemoteFlags(app, &remote, "crirl_server address");
   }
 
   int RunTaxi() const {
@@ -137,7 +136,7 @@ struct PlotState final : CommandGroup {
       if (!t.ok()) return Fail(t.status());
       r = std::move(*t);
     } else {
-      absl::StatusOr<client::JobResult> res = FetchResult(server, timeout, job);
+      absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
       r = std::move(res->table);
     }
@@ -187,7 +186,7 @@ struct PlotState final : CommandGroup {
     if (!model.empty()) {
       m = io::ReadRewardModelJson(model);
     } else {
-      absl::StatusOr<client::JobResult> res = FetchResult(server, timeout, job);
+      absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
       if (!res->header.has_continuous_model()) {
         return Fail(absl::InvalidArgumentError(absl::StrCat("--job ", job, ": a finite job (use plot taxi)")));
@@ -285,7 +284,7 @@ struct PlotState final : CommandGroup {
       if (s.contains("eco_q")) take(s["eco_q"].value("singular_values", nlohmann::json()), &singular);
       if (s.contains("reward_diagnostics")) take(s["reward_diagnostics"].value("hessian_eigenvalues", nlohmann::json()), &eigen);
     } else {
-      absl::StatusOr<client::JobResult> res = FetchResult(server, timeout, job);
+      absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
       const v1::Diagnostics& d = res->header.diagnostics();
       singular.assign(d.singular_values().begin(), d.singular_values().end());

@@ -3,7 +3,7 @@
 //
 //   upload     --trajectories F [--features F] [--num-states N] [--num-actions N]
 //              [--gamma G] [--absorbing-state S] [--horizon H] [--metadata K=V]...
-//   submit     --dataset ID [spec flags] [--request-id R]
+//   submit     --dataset ID [spec flags] [--seed N] [--label K=V]... [--request-id R]
 //   status     --job J
 //   watch      --job J [--wait SECONDS]
 //   result     --job J [--format json|csv] [--out PATH] [--table PATH]
@@ -12,70 +12,56 @@
 //   reward eval --job J --points P.csv [--out PATH]
 //   run        upload flags + spec flags [--wait SECONDS] [--out PATH] [--table PATH]
 //
-// Every one takes --server (default localhost:50051) and --timeout (seconds
-// per call, default 30, 0 = none). `--job J` may also be given as the first
-// positional argument. Exit codes are those of main.cc's header comment;
+// The spec flags are client/cli/spec_flags.h's (the same as `crirl solve`'s);
+// every command takes the connection flags of client/cli/remote_flags.h
+// (--server, --timeout, --token, --tls...). `--job J` may also be given as
+// the first positional argument. Exit codes: client/cli/exit_codes.h;
 // errors from the server print "crirl: error: CODE: message".
-#include "client/cli/choice_flag.h"
-#include "client/cli/command_group.h"
-#include "client/cli/exit_codes.h"
-
-#include "client/cli/continuous.h"
-
 #include <unistd.h>
 
-#include <algorithm>
-#include <charconv>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
-#include <string_view>
 #include <utility>
 #include <vector>
-
-#include <google/protobuf/descriptor.h>
-#include <google/protobuf/generated_enum_reflection.h>
-#include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
-#include "absl/strings/str_split.h"
+#include "client/cli/choice_flag.h"
+#include "client/cli/command_group.h"
+#include "client/cli/continuous.h"
+#include "client/cli/exit_codes.h"
+#include "client/cli/remote_flags.h"
+#include "client/cli/result_output.h"
+#include "client/cli/spec_flags.h"
 #include "client/cli/trajectory_input.h"
 #include "client/cli/wire_text.h"
+#include "client/lib/client.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
-#include "core/formats/result_json.h"
 #include "core/formats/reward_model_json.h"
 #include "core/knn_reward.h"
-#include "proto/convert/stored_result.h"
-#include "client/lib/client.h"
 #include "core/status_macros.h"
+#include "proto/convert/job_state.h"
+#include "proto/convert/stored_result.h"
 
 namespace crirl::cli {
 namespace {
 
 using client::Client;
-
-// ---------------------------------------------------------------- errors
+using convert::IsFinished;
+using convert::StateName;
 
 // ---------------------------------------------------------------- arguments
 
-struct CommonArgs {
-  std::string server = "localhost:50051";
-  double timeout = 30.0;  // seconds per call, 0 = none
-  double wait = 0.0;      // watch/run: seconds to wait for the job, 0 = until it ends
-  std::string token;      // bearer token ("" = CRIRL_TOKEN, else none)
-  std::string tls_ca, tls_cert, tls_key;
-  bool tls = false;
-};
+// The connection flags of one subcommand (remote_flags.h; --wait set by
+// watch and run).
+using CommonArgs = RemoteFlags;
 
 struct UploadArgs {
   std::string trajectories, features;
@@ -86,26 +72,12 @@ struct UploadArgs {
   TrajectoryInputArgs input;
 };
 
+// submit / run: the solver flags (spec_flags.h) and the job's own.
 struct SpecArgs {
-  std::string dataset, theta, request_id;
-  double eps = 0.0;
-  std::optional<double> l2, ratio, penalty;
-  std::string criterion = "tr-proj", eco_r = "model-free", solver = "auto";
-  std::optional<double> sdp_epsilon;
-  double eco_q_tol = 0.0, eco_r_tol = 0.0;
+  std::string dataset, request_id;
   uint64_t seed = 0;
   std::vector<std::string> labels;
-  // Continuous datasets: the options of `crirl solve` that the wire spec
-  // carries (GaussianLinearPolicySpec or GaussianRbfPolicySpec, KnnRewardSpec).
-  std::vector<double> sigma;
-  bool diagonal_gain = false;
-  std::string policy = "linear";  // linear | rbf (GaussianRbfPolicySpec)
-  std::optional<int32_t> rbf_centres;
-  std::optional<double> rbf_width;
-  bool rbf_bias = false;
-  std::optional<int32_t> neighbors, penalty_neighbors;
-  std::optional<double> state_bandwidth, action_bandwidth, alpha, penalty_bandwidth;
-  bool penalize = false;
+  SpecFlags flags;
 };
 
 struct ResultArgs {
@@ -118,18 +90,7 @@ struct ListArgs {
   bool all = false;
 };
 
-void AddCommon(CLI::App* app, CommonArgs* a) {
-  app->add_option("--server", a->server, "crirl_server address HOST:PORT")->capture_default_str();
-  app->add_option("--timeout", a->timeout, "seconds per call (0 = no deadline)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  app->add_option("--token", a->token,
-                  "bearer token for a server with --auth_tokens_file (default: $CRIRL_TOKEN)");
-  app->add_flag("--tls", a->tls, "connect with TLS, trusting the system's CAs");
-  app->add_option("--tls-ca", a->tls_ca, "connect with TLS, trusting the CAs in this PEM file");
-  app->add_option("--tls-cert", a->tls_cert, "client certificate (PEM) for mutual TLS");
-  app->add_option("--tls-key", a->tls_key, "client private key (PEM) for mutual TLS");
-}
+void AddCommon(CLI::App* app, CommonArgs* a) { AddRemoteFlags(app, a); }
 
 void AddJob(CLI::App* app, std::string* job) {
   app->add_option("-j,--job,job", *job, "job id")->required();
@@ -153,45 +114,11 @@ void AddUpload(CLI::App* app, UploadArgs* a) {
 
 void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
   if (with_dataset) app->add_option("--dataset", a->dataset, "dataset id (from upload)")->required();
-  app->add_option("--eps", a->eps, "eps of the eps-Boltzmann policy model")->capture_default_str();
-  app->add_option("--l2", a->l2, "L2 penalty of behavioural cloning (server default 1e-4)");
-  app->add_option("--theta", a->theta, "expert theta CSV (skips behavioural cloning)");
-  app->add_option("--criterion", a->criterion, "tr-proj | tr-heu | tr-opt | me-opt")
-      ->capture_default_str();
-  app->add_option("--solver", a->solver, "auto | reduced | dense")->capture_default_str();
-  app->add_option("--sdp-epsilon", a->sdp_epsilon, "tr-opt/me-opt margin (default 0)");
-  app->add_option("--eco-r", a->eco_r, "model-free | model-based")->capture_default_str();
-  app->add_option("--eco-q-tolerance", a->eco_q_tol, "relative SVD tolerance (0 = default)");
-  app->add_option("--eco-r-tolerance", a->eco_r_tol, "relative SVD tolerance (0 = default)");
-  app->add_option("--definiteness-ratio", a->ratio, "tr-heu filter ratio r (default 0.1)");
-  app->add_option("--unvisited-penalty", a->penalty,
-                  "reward of unvisited pairs (default: min over visited)");
+  AddSpecFlags(app, &a->flags);
   app->add_option("--seed", a->seed, "seed recorded with the job")->capture_default_str();
   app->add_option("--label", a->labels, "KEY=VALUE label of the job (repeatable)");
   app->add_option("--request-id", a->request_id,
                   "idempotency key: resubmitting the same spec returns the same job");
-  // Continuous datasets (the flags of `crirl solve` on continuous data).
-  app->add_option("--sigma", a->sigma,
-                  "continuous: policy standard deviation per action component (default 1)");
-  app->add_flag("--diagonal-gain", a->diagonal_gain, "continuous: K = diag(theta) instead of a full gain");
-  AddChoice(app, "--policy", a->policy,
-            "continuous: linear (a ~ N(K s, Sigma)) | rbf (a ~ N(w^T phi(s), sigma^2), "
-            "eq. 5.8, scalar action)",
-            {"linear", "rbf"});
-  app->add_option("--rbf-centres", a->rbf_centres,
-                  "continuous, --policy rbf: centres per state dimension on a grid over the "
-                  "data's range (default 5)");
-  app->add_option("--rbf-width", a->rbf_width,
-                  "continuous, --policy rbf: delta of exp(-delta ||s - c||^2) (default "
-                  "1 / (2 h^2), h the grid spacing)");
-  app->add_flag("--rbf-bias", a->rbf_bias, "continuous, --policy rbf: add a constant feature");
-  app->add_option("--neighbors", a->neighbors, "continuous: kNN extension neighbours k (default 2)");
-  app->add_option("--state-bandwidth", a->state_bandwidth, "continuous: kNN sigma_S (default 4)");
-  app->add_option("--action-bandwidth", a->action_bandwidth, "continuous: kNN sigma_A (default 4)");
-  app->add_flag("--penalize", a->penalize, "continuous: soft penalisation of sparse regions (5.3.3)");
-  app->add_option("--alpha", a->alpha, "continuous: penalisation weight of the kNN reward in [0, 1]");
-  app->add_option("--penalty-neighbors", a->penalty_neighbors, "continuous: penalisation neighbours k_p");
-  app->add_option("--penalty-bandwidth", a->penalty_bandwidth, "continuous: penalisation sigma_p");
 }
 
 void AddResultOutputs(CLI::App* app, ResultArgs* a, bool with_format) {
@@ -220,112 +147,11 @@ absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
   return out;
 }
 
-// The value `name` stands for among `choices` (name, value); otherwise
-// The value of a proto enum that `name` spells as a flag value: the value's
-// name without the enum's prefix (that of its UNSPECIFIED value), in lower
-// case with '-' for '_' (CRITERION_TR_PROJ is "tr-proj"). UNSPECIFIED is no
-// choice. Otherwise InvalidArgument `flag: "name" is not a, b or c`, the
-// choices in the order of the .proto.
-template <typename Enum>
-absl::StatusOr<Enum> ParseProtoChoice(const std::string& flag, const std::string& name) {
-  const google::protobuf::EnumDescriptor* d = google::protobuf::GetEnumDescriptor<Enum>();
-  const std::string& unspecified = d->value(0)->name();  // <PREFIX>UNSPECIFIED
-  const size_t prefix = unspecified.size() - std::string_view("UNSPECIFIED").size();
-  std::string names;
-  for (int i = 1; i < d->value_count(); ++i) {
-    std::string choice = absl::AsciiStrToLower(d->value(i)->name().substr(prefix));
-    std::replace(choice.begin(), choice.end(), '_', '-');
-    if (name == choice) return static_cast<Enum>(d->value(i)->number());
-    names += i == 1 ? "" : (i + 1 == d->value_count() ? " or " : ", ");
-    names += choice;
-  }
-  return absl::InvalidArgumentError(flag + ": \"" + name + "\" is not " + names);
-}
-
-// Whether any flag of continuous datasets was given.
-bool HasContinuousFlags(const SpecArgs& a) {
-  return !a.sigma.empty() || a.diagonal_gain || a.policy != "linear" || a.rbf_centres ||
-         a.rbf_width || a.rbf_bias || a.neighbors || a.state_bandwidth || a.action_bandwidth ||
-         a.penalize || a.alpha || a.penalty_neighbors || a.penalty_bandwidth;
-}
-
-// `continuous`: the dataset's domain (the policy model and the flags that
-// apply follow from it; a flag of the other domain is an error naming it).
-absl::StatusOr<v1::JobSpec> BuildSpec(const SpecArgs& a, const std::string& dataset_id,
-                                      bool continuous = false) {
-  v1::JobSpec spec;
+// The wire spec of submit/run for a dataset with `header`.
+absl::StatusOr<v1::JobSpec> BuildJobSpec(const SpecArgs& a, const std::string& dataset_id,
+                                         const v1::DatasetHeader& header) {
+  CRIRL_ASSIGN_OR_RETURN(v1::JobSpec spec, BuildSpec(a.flags, header));
   spec.set_dataset_id(dataset_id);
-  const bool continuous_flags = HasContinuousFlags(a);
-  if (continuous) {
-    if (a.eps != 0.0) return absl::InvalidArgumentError("--eps applies to finite datasets only");
-    if (a.penalty) {
-      return absl::InvalidArgumentError(
-          "--unvisited-penalty applies to finite datasets only (continuous: --penalize)");
-    }
-    if (a.policy == "rbf") {
-      if (a.diagonal_gain) {
-        return absl::InvalidArgumentError("--diagonal-gain applies to --policy linear only");
-      }
-      if (a.sigma.size() > 1) {
-        return absl::InvalidArgumentError(
-            "--sigma: the RBF policy (eq. 5.8) has a scalar action: give one value");
-      }
-      v1::GaussianRbfPolicySpec* g = spec.mutable_gaussian_rbf();
-      if (!a.sigma.empty()) g->set_sigma(a.sigma[0]);
-      if (a.rbf_centres) g->set_centres_per_dim(*a.rbf_centres);
-      if (a.rbf_width) g->set_width(*a.rbf_width);
-      g->set_bias(a.rbf_bias);
-    } else {
-      if (a.rbf_centres || a.rbf_width || a.rbf_bias) {
-        return absl::InvalidArgumentError(
-            "--rbf-centres, --rbf-width and --rbf-bias apply to --policy rbf only");
-      }
-      v1::GaussianLinearPolicySpec* g = spec.mutable_gaussian_linear();
-      for (double v : a.sigma) g->add_sigma(v);
-      g->set_diagonal(a.diagonal_gain);
-    }
-    if (a.neighbors || a.state_bandwidth || a.action_bandwidth || a.penalize || a.alpha ||
-        a.penalty_neighbors || a.penalty_bandwidth) {
-      // Unset fields keep crirl solve's defaults (KnnRewardOptions).
-      const KnnRewardOptions d;
-      v1::KnnRewardSpec* k = spec.mutable_knn();
-      k->set_neighbors(a.neighbors.value_or(d.num_neighbors));
-      k->set_state_bandwidth(a.state_bandwidth.value_or(d.state_bandwidth));
-      k->set_action_bandwidth(a.action_bandwidth.value_or(d.action_bandwidth));
-      k->set_penalize(a.penalize);
-      k->set_alpha(a.alpha.value_or(d.penalty.alpha));
-      k->set_penalty_neighbors(a.penalty_neighbors.value_or(d.penalty.num_neighbors));
-      k->set_penalty_bandwidth(a.penalty_bandwidth.value_or(d.penalty.bandwidth));
-    }
-  } else {
-    if (continuous_flags) {
-      return absl::InvalidArgumentError(
-          "--sigma, --diagonal-gain, --policy, --rbf-centres, --rbf-width, --rbf-bias, "
-          "--neighbors, --state-bandwidth, --action-bandwidth, "
-          "--penalize, --alpha, --penalty-neighbors and --penalty-bandwidth apply to continuous "
-          "datasets only");
-    }
-    spec.mutable_boltzmann()->set_eps(a.eps);
-  }
-  if (!a.theta.empty()) {
-    CRIRL_ASSIGN_OR_RETURN(const Vector theta, io::ReadTheta(a.theta));
-    spec.mutable_theta()->Add(theta.data(), theta.data() + theta.size());
-  }
-  if (a.l2) spec.set_bc_l2(*a.l2);
-  CRIRL_ASSIGN_OR_RETURN(const v1::EcoRMode eco_r,
-                         ParseProtoChoice<v1::EcoRMode>("--eco-r", a.eco_r));
-  spec.set_eco_r_mode(eco_r);
-  CRIRL_ASSIGN_OR_RETURN(const v1::Criterion criterion,
-                         ParseProtoChoice<v1::Criterion>("--criterion", a.criterion));
-  spec.set_criterion(criterion);
-  CRIRL_ASSIGN_OR_RETURN(const v1::SolverPath solver,
-                         ParseProtoChoice<v1::SolverPath>("--solver", a.solver));
-  spec.set_solver(solver);
-  if (a.sdp_epsilon) spec.set_sdp_epsilon(*a.sdp_epsilon);
-  spec.set_eco_q_tolerance(a.eco_q_tol);
-  spec.set_eco_r_tolerance(a.eco_r_tol);
-  if (a.ratio) spec.set_definiteness_ratio(*a.ratio);
-  if (a.penalty) spec.set_unvisited_penalty(*a.penalty);
   spec.set_seed(a.seed);
   CRIRL_ASSIGN_OR_RETURN(const auto labels, ParsePairs("--label", a.labels));
   for (const auto& [key, value] : labels) (*spec.mutable_labels())[key] = value;
@@ -342,167 +168,6 @@ absl::StatusOr<v1::JobState> ParseState(const std::string& name) {
       "--state: \"" + name + "\" is not queued, running, succeeded, failed or cancelled");
 }
 
-std::string StateName(v1::JobState state) {
-  const std::string& name = v1::JobState_Name(state);
-  return name.size() > 10 ? name.substr(10) : name;  // drop "JOB_STATE_"
-}
-
-bool IsFinished(v1::JobState state) {
-  return state == v1::JOB_STATE_SUCCEEDED || state == v1::JOB_STATE_FAILED ||
-         state == v1::JOB_STATE_CANCELLED;
-}
-
-// The server names JobSpec fields ("spec.knn.neighbors: ..."); say which
-// flag of this CLI sets the field.
-absl::Status NameSpecFlag(const absl::Status& st) {
-  static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
-      {"spec.gaussian_linear.sigma", "--sigma"},
-      {"spec.gaussian_rbf.centres_per_dim", "--rbf-centres"},
-      {"spec.gaussian_rbf.width", "--rbf-width"},
-      {"spec.gaussian_rbf.sigma", "--sigma"},
-      {"spec.gaussian_rbf", "--policy"},
-      {"spec.knn.neighbors", "--neighbors"},
-      {"spec.knn.state_bandwidth", "--state-bandwidth"},
-      {"spec.knn.action_bandwidth", "--action-bandwidth"},
-      {"spec.knn.alpha", "--alpha"},
-      {"spec.knn.penalty_neighbors", "--penalty-neighbors"},
-      {"spec.knn.penalty_bandwidth", "--penalty-bandwidth"},
-      {"spec.boltzmann.eps", "--eps"},
-      {"spec.theta", "--theta"},
-      {"spec.bc_l2", "--l2"},
-      {"spec.eco_q_tolerance", "--eco-q-tolerance"},
-      {"spec.eco_r_tolerance", "--eco-r-tolerance"},
-      {"spec.definiteness_ratio", "--definiteness-ratio"},
-      {"spec.unvisited_penalty", "--unvisited-penalty"},
-      {"spec.sdp_epsilon", "--sdp-epsilon"}};
-  const std::string message(st.message());
-  for (const auto& [field, flag] : kFlags) {
-    if (message.rfind(field, 0) == 0) {
-      return absl::Status(st.code(), absl::StrCat(std::string(flag), " (", std::string(field), ")",
-                                                  message.substr(field.size())));
-    }
-  }
-  // "spec.knn: num_neighbors: ..." / "spec: ...": the core's option names.
-  for (const std::string_view prefix : {std::string_view("spec.knn: "), std::string_view("spec: ")}) {
-    if (message.rfind(prefix, 0) == 0) {
-      const absl::Status inner =
-          NameTheFlag(absl::Status(st.code(), message.substr(prefix.size())));
-      return absl::Status(st.code(), absl::StrCat(std::string(prefix), std::string(inner.message())));
-    }
-  }
-  return NameTheFlag(st);
-}
-
-std::string Mib(int64_t bytes) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", static_cast<double>(bytes) / (1 << 20));
-  return buf;
-}
-
-// "[#######---------]  42%"
-std::string Bar(double fraction) {
-  constexpr int kWidth = 30;
-  fraction = std::clamp(fraction, 0.0, 1.0);
-  const int full = static_cast<int>(std::lround(fraction * kWidth));
-  char pct[8];
-  std::snprintf(pct, sizeof pct, "%3d%%", static_cast<int>(std::lround(fraction * 100)));
-  return "[" + std::string(full, '#') + std::string(kWidth - full, '-') + "] " + pct;
-}
-
-// ---------------------------------------------------------------- output
-
-// The result document of a fetched job, written by the same writers as
-// `crirl solve --out` (core/formats), with the job id added.
-absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const client::JobResult& r) {
-  const v1::ResultHeader& h = r.header;
-  const std::string& summary_text = h.diagnostics().summary_json();
-  nlohmann::json summary = summary_text.empty()
-                               ? nlohmann::json(nullptr)
-                               : nlohmann::json::parse(summary_text, nullptr, false);
-  Vector theta(h.theta_size());
-  for (int i = 0; i < h.theta_size(); ++i) theta(i) = h.theta(i);
-  if (h.has_continuous_model()) {
-    absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(h.continuous_model());
-    if (!model.ok()) return model.status();
-    io::ContinuousResultDocument d;
-    d.job_id = job_id;
-    d.summary = std::move(summary);
-    d.theta = std::move(theta);
-    d.model = &*model;
-    return io::ContinuousResultToJson(d);
-  }
-  io::FiniteResultDocument d;
-  d.job_id = job_id;
-  d.summary = std::move(summary);
-  d.theta = std::move(theta);
-  d.pair_reward.resize(h.visited_rewards_size());
-  for (int i = 0; i < h.visited_rewards_size(); ++i) {
-    d.pair_state.push_back(h.visited_rewards(i).state());
-    d.pair_action.push_back(h.visited_rewards(i).action());
-    d.pair_reward(i) = h.visited_rewards(i).reward();
-  }
-  if (r.table.size() > 0) d.table = &r.table;
-  return io::FiniteResultToJson(d);
-}
-
-absl::Status WriteText(const std::string& path, const std::string& text) {
-  if (path == "-") {
-    std::cout << text;
-    return std::cout ? absl::OkStatus() : absl::InternalError("cannot write to stdout");
-  }
-  std::ofstream out(path, std::ios::binary);
-  if (!out) return absl::NotFoundError("cannot create " + path);
-  out << text;
-  out.close();
-  if (!out) return absl::InternalError("cannot write " + path);
-  return absl::OkStatus();
-}
-
-absl::Status WriteTable(const Matrix& table, const std::string& path) {
-  if (table.size() == 0) {
-    return absl::FailedPreconditionError("the job's result has no reward table (continuous domain)");
-  }
-  if (path == "-") return io::WriteRewardTable(table, std::cout);
-  return io::WriteRewardTable(table, path);
-}
-
-void PrintJob(const v1::Job& job) {
-  std::printf("job %s\n  state: %s", job.job_id().c_str(), StateName(job.state()).c_str());
-  if (!job.phase().empty()) {
-    std::printf(" (phase %s, %.0f%%)", job.phase().c_str(), 100.0 * job.progress());
-  }
-  if (job.cancel_requested() && !IsFinished(job.state())) std::printf(", cancel requested");
-  std::printf("\n  dataset: %s\n  created: %s\n  started: %s\n  ended: %s\n  attempts: %d\n",
-              job.spec().dataset_id().c_str(), TimestampText(job.create_time()).c_str(),
-              TimestampText(job.start_time()).c_str(), TimestampText(job.end_time()).c_str(), job.attempts());
-  if (!job.request_id().empty()) std::printf("  request id: %s\n", job.request_id().c_str());
-  if (job.error().code() != 0) {
-    std::printf("  error: %s: %s\n",
-                absl::StatusCodeToString(static_cast<absl::StatusCode>(job.error().code())).c_str(),
-                job.error().message().c_str());
-  }
-}
-
-void PrintDiagnostics(const v1::ResultHeader& h, const Matrix& table) {
-  const v1::Diagnostics& d = h.diagnostics();
-  std::printf(
-      "  |D| = %d pairs; ECO-Q: policy rank %d (bound %d), dimension %d; ECO-R: dimension %d\n",
-      d.num_pairs(), d.policy_rank(), d.rank_bound(), d.eco_q_dimension(), d.eco_r_dimension());
-  if (d.kept() + d.flipped() + d.dropped() > 0) {  // tr-heu's filter ran
-    std::printf("  selection: kept %d, flipped %d, dropped %d\n", d.kept(), d.flipped(),
-                d.dropped());
-  }
-  std::printf("  reward Hessian trace %.4g; first-order residual %.3g\n", d.hessian_trace(),
-              d.first_order_residual());
-  if (auto it = d.seconds().find("total"); it != d.seconds().end()) {
-    std::printf("  solve time: %.3f s\n", it->second);
-  }
-  if (table.size() > 0) {
-    std::printf("  reward table: %d x %d\n", static_cast<int>(table.rows()),
-                static_cast<int>(table.cols()));
-  }
-}
-
 // ---------------------------------------------------------------- commands
 
 class Runner {
@@ -512,20 +177,11 @@ class Runner {
   // Connects lazily; exits through FailRemote on error.
   absl::StatusOr<Client*> Get() {
     if (client_ == nullptr) {
-      client::ClientOptions o;
-      o.timeout = std::chrono::milliseconds(std::llround(common_.timeout * 1000));
-      o.watch_timeout = std::chrono::milliseconds(std::llround(common_.wait * 1000));
-      o.token = common_.token;
-      o.FromEnvironment();
-      o.tls = common_.tls;
-      o.tls_ca_file = common_.tls_ca;
-      o.tls_cert_file = common_.tls_cert;
-      o.tls_key_file = common_.tls_key;
-      CRIRL_ASSIGN_OR_RETURN(client_, Client::Connect(common_.server, o));
+      CRIRL_ASSIGN_OR_RETURN(client_, Connect(common_));
     }
     return client_.get();
   }
-  int Fail(const absl::Status& st) const { return FailRemote(st, common_.server); }
+  int Fail(const absl::Status& st) const { return FailRemote(st, common_); }
 
   // What `call` returns on the connected client, or the connection error.
   template <typename Call>
@@ -867,8 +523,7 @@ int RemoteState::RunSubmit() {
   // The dataset's domain decides the policy model (Boltzmann or Gaussian).
   absl::StatusOr<v1::DatasetInfo> info = (*c)->GetDataset(submit.dataset);
   if (!info.ok()) return r.Fail(info.status());
-  absl::StatusOr<v1::JobSpec> spec =
-      BuildSpec(submit, submit.dataset, info->header().has_continuous());
+  absl::StatusOr<v1::JobSpec> spec = BuildJobSpec(submit, submit.dataset, info->header());
   if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<v1::Job> job = (*c)->Submit(*spec, submit.request_id);
   if (!job.ok()) return r.Fail(NameSpecFlag(job.status()));
@@ -993,8 +648,15 @@ int RemoteState::RunRun() {
   Runner r(run_common);
   const auto start = std::chrono::steady_clock::now();
   // Validate the spec flags before sending anything.
-  const bool continuous_flags = HasContinuousFlags(run_spec);
-  if (absl::StatusOr<v1::JobSpec> check = BuildSpec(run_spec, "", continuous_flags); !check.ok()) {
+  // (The domain is the one the flags imply; the dataset's decides below.)
+  v1::DatasetHeader implied;
+  if (OtherDomainFlag(run_spec.flags, /*continuous=*/false).empty()) {
+    implied.mutable_finite();
+  } else {
+    implied.mutable_continuous()->set_action_dim(
+        std::max<int32_t>(1, static_cast<int32_t>(run_spec.flags.sigma.size())));
+  }
+  if (absl::StatusOr<v1::JobSpec> check = BuildJobSpec(run_spec, "", implied); !check.ok()) {
     return Fail(check.status());
   }
   int local_exit = 0;
@@ -1005,8 +667,8 @@ int RemoteState::RunRun() {
               up->dataset.dataset_id().c_str(), up->created ? "created" : "already stored",
               static_cast<long long>(up->dataset.num_episodes()),
               static_cast<long long>(up->dataset.num_steps()));
-  absl::StatusOr<v1::JobSpec> spec = BuildSpec(run_spec, up->dataset.dataset_id(),
-                                               up->dataset.header().has_continuous());
+  absl::StatusOr<v1::JobSpec> spec =
+      BuildJobSpec(run_spec, up->dataset.dataset_id(), up->dataset.header());
   if (!spec.ok()) return Fail(spec.status());
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());

@@ -63,6 +63,12 @@ check bad-rbf-centres-names-flag 3 "--rbf-centres (spec.gaussian_rbf.centres_per
 check bad-rbf-width-names-flag 3 "--rbf-width (spec.gaussian_rbf.width)" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --policy rbf --rbf-width -2
 check rbf-flag-needs-rbf-policy 3 "apply to --policy rbf only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --rbf-centres 3
 check bad-sigma-names-flag 3 "--sigma (spec.gaussian_linear.sigma)[0]" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --sigma -1
+# The in-process-only options are JobSpec fields now; the server bounds the
+# two its memory estimate assumes (a lower value is fine, as in process).
+check max-samples-above-server-limit 6 "--max-samples (spec.max_samples): 7000 is above this server's limit 6000" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --max-samples 7000
+check max-samples-remote 6 "exceed the dense solver's limit max_samples = 100" -- "$CRIRL" run "${S[@]}" --trajectories "$T" --max-samples 100 --solver dense --quiet
+check value-options-remote 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" --trajectories "$T" --value-neighbors 4 --value-bandwidth-rule adaptive --value-estimator authors --quiet
+check occupancy-on-continuous 3 "--occupancy applies to finite datasets only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --occupancy monte-carlo
 check table-of-continuous 4 "no reward table" -- "$CRIRL" result "${S[@]}" --job "$job" --table "$dir/t.csv"
 
 printf 'state_0,action_0\n-4,2.5\n-2,1.2\n0,0\n1.5,-1\n3,-2\n' > "$dir/p.csv"
