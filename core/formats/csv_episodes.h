@@ -1,7 +1,7 @@
 // Grouping CSV rows into episodes, shared by the finite (csv.cc) and
 // continuous (continuous_csv.cc) trajectory readers: the rows of an episode
 // are contiguous, `t` counts 0, 1, 2, ... within it and `done` = 1 may stand
-// only on its last row. Internal to client/io.
+// only on its last row. Internal to core/formats.
 #ifndef CRIRL_CORE_FORMATS_CSV_EPISODES_H_
 #define CRIRL_CORE_FORMATS_CSV_EPISODES_H_
 

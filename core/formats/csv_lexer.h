@@ -2,7 +2,7 @@
 // (continuous_csv.cc) readers and writers, so both follow one set of rules
 // (core/formats/csv.h): trimmed fields, '#' comments, BOM, CRLF, error messages
 // "<source>:<line>:<column> (<name>): <what>", shortest round-trip doubles.
-// Internal to client/io.
+// Internal to core/formats.
 #ifndef CRIRL_CORE_FORMATS_CSV_LEXER_H_
 #define CRIRL_CORE_FORMATS_CSV_LEXER_H_
 

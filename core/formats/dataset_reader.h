@@ -1,7 +1,7 @@
 // One reader interface for expert demonstrations in the formats the field
 // keeps them in (docs/file-formats.md):
 //
-//   kCsv    crirl's CSV (client/io/csv.h, client/io/continuous_csv.h), with
+//   kCsv    crirl's CSV (csv.h, continuous_csv.h), with
 //           foreign column names mapped by DatasetReadOptions::columns and
 //           tab-separated files (.tsv) accepted;
 //   kHdf5   Minari (episode_N groups) and D4RL (flat arrays) HDF5 files

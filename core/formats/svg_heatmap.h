@@ -1,4 +1,4 @@
-// A small SVG heat-map writer (the companion of client/io/svg_plot.h's line
+// A small SVG heat-map writer (the companion of svg_plot.h's line
 // plots): a grid of panels, each a rows x cols matrix of cells coloured on
 // one shared scale (viridis-like ramp, colour bar at the right), optional
 // per-cell glyphs (arrows, letters) and optional scatter points drawn over
