@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,58 +25,46 @@ absl::StatusOr<double> BcL2(const v1::JobSpec& spec) {
   return spec.bc_l2();
 }
 
+// A wire enum value as its core value by `table` (UNSPECIFIED listed with
+// the default's value); InvalidArgument "field: unknown value N" otherwise.
+template <typename Wire, typename Core>
+absl::StatusOr<Core> FromWire(Wire value, const char* field,
+                              std::initializer_list<std::pair<Wire, Core>> table) {
+  for (const auto& [wire, core] : table) {
+    if (wire == value) return core;
+  }
+  return Invalid(field, absl::StrCat("unknown value ", static_cast<int>(value)));
+}
+
 // ECO-R mode, criterion, tolerances and the tr-heu ratio: the part of a
 // JobSpec that means the same for finite and continuous jobs.
 absl::Status ApplySharedOptions(const v1::JobSpec& spec, EcoQOptions* eco_q, EcoROptions* eco_r,
                                 SelectionOptions* selection, SolverPath* solver) {
-  switch (spec.solver()) {
-    case v1::SOLVER_PATH_UNSPECIFIED:
-    case v1::SOLVER_PATH_AUTO:
-      *solver = SolverPath::kAuto;
-      break;
-    case v1::SOLVER_PATH_REDUCED:
-      *solver = SolverPath::kReduced;
-      break;
-    case v1::SOLVER_PATH_DENSE:
-      *solver = SolverPath::kDense;
-      break;
-    default:
-      return Invalid("spec.solver", absl::StrCat("unknown value ", spec.solver()));
-  }
+  CRIRL_ASSIGN_OR_RETURN(*solver, (FromWire<v1::SolverPath, SolverPath>(
+                                       spec.solver(), "spec.solver",
+                                       {{v1::SOLVER_PATH_UNSPECIFIED, SolverPath::kAuto},
+                                        {v1::SOLVER_PATH_AUTO, SolverPath::kAuto},
+                                        {v1::SOLVER_PATH_REDUCED, SolverPath::kReduced},
+                                        {v1::SOLVER_PATH_DENSE, SolverPath::kDense}})));
   if (spec.has_sdp_epsilon()) {
     if (!(spec.sdp_epsilon() >= 0.0) || !std::isfinite(spec.sdp_epsilon())) {
       return Invalid("spec.sdp_epsilon", absl::StrCat(spec.sdp_epsilon(), " must be >= 0"));
     }
     selection->sdp.epsilon = spec.sdp_epsilon();
   }
-  switch (spec.eco_r_mode()) {
-    case v1::ECO_R_MODE_UNSPECIFIED:
-    case v1::ECO_R_MODE_MODEL_FREE:
-      eco_r->mode = EcoRMode::kModelFree;
-      break;
-    case v1::ECO_R_MODE_MODEL_BASED:
-      eco_r->mode = EcoRMode::kModelBased;
-      break;
-    default:
-      return Invalid("spec.eco_r_mode", absl::StrCat("unknown value ", spec.eco_r_mode()));
-  }
-  switch (spec.criterion()) {
-    case v1::CRITERION_UNSPECIFIED:
-    case v1::CRITERION_TR_PROJ:
-      selection->criterion = Criterion::kTraceProjection;
-      break;
-    case v1::CRITERION_TR_HEU:
-      selection->criterion = Criterion::kTraceHeuristic;
-      break;
-    case v1::CRITERION_TR_OPT:
-      selection->criterion = Criterion::kTraceOpt;
-      break;
-    case v1::CRITERION_ME_OPT:
-      selection->criterion = Criterion::kMaxEigenvalueOpt;
-      break;
-    default:
-      return Invalid("spec.criterion", absl::StrCat("unknown value ", spec.criterion()));
-  }
+  CRIRL_ASSIGN_OR_RETURN(eco_r->mode, (FromWire<v1::EcoRMode, EcoRMode>(
+                                           spec.eco_r_mode(), "spec.eco_r_mode",
+                                           {{v1::ECO_R_MODE_UNSPECIFIED, EcoRMode::kModelFree},
+                                            {v1::ECO_R_MODE_MODEL_FREE, EcoRMode::kModelFree},
+                                            {v1::ECO_R_MODE_MODEL_BASED, EcoRMode::kModelBased}})));
+  CRIRL_ASSIGN_OR_RETURN(
+      selection->criterion,
+      (FromWire<v1::Criterion, Criterion>(spec.criterion(), "spec.criterion",
+                                          {{v1::CRITERION_UNSPECIFIED, Criterion::kTraceProjection},
+                                           {v1::CRITERION_TR_PROJ, Criterion::kTraceProjection},
+                                           {v1::CRITERION_TR_HEU, Criterion::kTraceHeuristic},
+                                           {v1::CRITERION_TR_OPT, Criterion::kTraceOpt},
+                                           {v1::CRITERION_ME_OPT, Criterion::kMaxEigenvalueOpt}})));
   if (spec.eco_q_tolerance() != 0.0) {
     if (!(spec.eco_q_tolerance() > 0.0 && spec.eco_q_tolerance() < 1.0)) {
       return Invalid("spec.eco_q_tolerance",
@@ -196,32 +185,21 @@ std::vector<std::pair<bool, std::string>> ContinuousOnlyFields(const v1::JobSpec
 // The V estimate of the shaping step and the dense solver's sample limit
 // (continuous only); unset fields keep the core defaults.
 absl::Status ApplyValueOptions(const v1::JobSpec& spec, ContinuousCrIrlOptions* o) {
-  switch (spec.value_estimator()) {
-    case v1::VALUE_ESTIMATOR_UNSPECIFIED:
-    case v1::VALUE_ESTIMATOR_KERNEL_IMPORTANCE:
-      o->value_estimator = ValueEstimator::kKernelImportance;
-      break;
-    case v1::VALUE_ESTIMATOR_AUTHORS:
-      o->value_estimator = ValueEstimator::kAuthors;
-      break;
-    default:
-      return Invalid("spec.value_estimator", absl::StrCat("unknown value ", spec.value_estimator()));
-  }
-  switch (spec.value_bandwidth_rule()) {
-    case v1::VALUE_BANDWIDTH_RULE_UNSPECIFIED:
-    case v1::VALUE_BANDWIDTH_RULE_MEDIAN:
-      o->value_bandwidth_rule = ValueBandwidthRule::kMedianNeighbour;
-      break;
-    case v1::VALUE_BANDWIDTH_RULE_ADAPTIVE:
-      o->value_bandwidth_rule = ValueBandwidthRule::kAdaptive;
-      break;
-    case v1::VALUE_BANDWIDTH_RULE_SCALE:
-      o->value_bandwidth_rule = ValueBandwidthRule::kStateScale;
-      break;
-    default:
-      return Invalid("spec.value_bandwidth_rule",
-                     absl::StrCat("unknown value ", spec.value_bandwidth_rule()));
-  }
+  CRIRL_ASSIGN_OR_RETURN(
+      o->value_estimator,
+      (FromWire<v1::ValueEstimator, ValueEstimator>(
+          spec.value_estimator(), "spec.value_estimator",
+          {{v1::VALUE_ESTIMATOR_UNSPECIFIED, ValueEstimator::kKernelImportance},
+           {v1::VALUE_ESTIMATOR_KERNEL_IMPORTANCE, ValueEstimator::kKernelImportance},
+           {v1::VALUE_ESTIMATOR_AUTHORS, ValueEstimator::kAuthors}})));
+  CRIRL_ASSIGN_OR_RETURN(
+      o->value_bandwidth_rule,
+      (FromWire<v1::ValueBandwidthRule, ValueBandwidthRule>(
+          spec.value_bandwidth_rule(), "spec.value_bandwidth_rule",
+          {{v1::VALUE_BANDWIDTH_RULE_UNSPECIFIED, ValueBandwidthRule::kMedianNeighbour},
+           {v1::VALUE_BANDWIDTH_RULE_MEDIAN, ValueBandwidthRule::kMedianNeighbour},
+           {v1::VALUE_BANDWIDTH_RULE_ADAPTIVE, ValueBandwidthRule::kAdaptive},
+           {v1::VALUE_BANDWIDTH_RULE_SCALE, ValueBandwidthRule::kStateScale}})));
   if (spec.has_value_neighbors()) {
     if (spec.value_neighbors() < 1) {
       return Invalid("spec.value_neighbors", absl::StrCat(spec.value_neighbors(), " must be >= 1"));
@@ -316,17 +294,13 @@ absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
     CRIRL_ASSIGN_OR_RETURN(o.bc.l2, BcL2(spec));
   }
   CRIRL_RETURN_IF_ERROR(ApplySharedOptions(spec, &o.eco_q, &o.eco_r, &o.selection, &o.solver));
-  switch (spec.occupancy()) {
-    case v1::OCCUPANCY_ESTIMATOR_UNSPECIFIED:
-    case v1::OCCUPANCY_ESTIMATOR_STATE_TIMES_POLICY:
-      o.occupancy = OccupancyEstimator::kStateTimesPolicy;
-      break;
-    case v1::OCCUPANCY_ESTIMATOR_MONTE_CARLO:
-      o.occupancy = OccupancyEstimator::kMonteCarlo;
-      break;
-    default:
-      return Invalid("spec.occupancy", absl::StrCat("unknown value ", spec.occupancy()));
-  }
+  CRIRL_ASSIGN_OR_RETURN(
+      o.occupancy,
+      (FromWire<v1::OccupancyEstimator, OccupancyEstimator>(
+          spec.occupancy(), "spec.occupancy",
+          {{v1::OCCUPANCY_ESTIMATOR_UNSPECIFIED, OccupancyEstimator::kStateTimesPolicy},
+           {v1::OCCUPANCY_ESTIMATOR_STATE_TIMES_POLICY, OccupancyEstimator::kStateTimesPolicy},
+           {v1::OCCUPANCY_ESTIMATOR_MONTE_CARLO, OccupancyEstimator::kMonteCarlo}})));
   for (const auto& [present, field] : ContinuousOnlyFields(spec)) {
     if (present) return Invalid(field, "only applies to continuous datasets");
   }

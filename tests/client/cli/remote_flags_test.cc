@@ -53,46 +53,37 @@ TEST(RemoteFlags, DefaultsAndKebabCaseHelp) {
   EXPECT_THAT(help, ::testing::Not(::testing::ContainsRegex("--[a-z0-9]+_")));
 }
 
-TEST(ExplainTls, UntrustedServerCertificateSaysPassTlsCa) {
+// gRPC's UNAVAILABLE texts of failed TLS handshakes (the last one is what
+// gRPC 1.51 reports when a mutual-TLS server gets no client certificate,
+// tests/integration/tls_cli_test.sh) and the fix each names.
+TEST(ExplainTls, AFailedHandshakeIsUnauthenticatedWithTheFlagThatFixesIt) {
+  struct Case {
+    const char* grpc_message;
+    const char* fix;
+  };
+  const Case cases[] = {
+      {"failed to connect to all addresses; last error: UNKNOWN: ipv4:127.0.0.1:1: Ssl "
+       "handshake failed: SSL_ERROR_SSL: error:1000007d:SSL routines:OPENSSL_internal:"
+       "CERTIFICATE_VERIFY_FAILED",
+       "pass --tls-ca with the PEM of the CA that signed it"},
+      {"Ssl handshake failed: SSL_ERROR_SSL: tlsv13 alert certificate required",
+       "pass --tls-cert and --tls-key"},
+      {"failed to connect to all addresses; last error: UNAVAILABLE: ipv4:127.0.0.1:37069: "
+       "Socket closed",
+       "pass --tls-cert and --tls-key"},
+  };
   RemoteFlags f;
   f.tls_ca = "wrong.pem";
-  const absl::Status st = ExplainTls(
-      absl::UnavailableError("failed to connect to all addresses; last error: UNKNOWN: "
-                             "ipv4:127.0.0.1:1: Ssl handshake failed: SSL_ERROR_SSL: "
-                             "error:1000007d:SSL routines:OPENSSL_internal:"
-                             "CERTIFICATE_VERIFY_FAILED"),
-      f);
-  EXPECT_EQ(st.code(), absl::StatusCode::kUnauthenticated);
-  EXPECT_THAT(std::string(st.message()), HasSubstr("pass --tls-ca"));
-  EXPECT_THAT(std::string(st.message()), HasSubstr("wrong.pem"));
-}
-
-TEST(ExplainTls, HandshakeWithoutClientCertificateSaysPassTlsCert) {
-  RemoteFlags f;
-  f.tls_ca = "ca.pem";
-  const absl::Status st = ExplainTls(
-      absl::UnavailableError("Ssl handshake failed: SSL_ERROR_SSL: tlsv13 alert certificate "
-                             "required"),
-      f);
-  EXPECT_EQ(st.code(), absl::StatusCode::kUnauthenticated);
-  EXPECT_THAT(std::string(st.message()), HasSubstr("pass --tls-cert and --tls-key"));
-}
-
-// What gRPC 1.51 reports when a mutual-TLS server gets no client
-// certificate (tests/integration/tls_cli_test.sh).
-TEST(ExplainTls, ConnectionClosedDuringTheHandshakeSaysPassTlsCert) {
-  RemoteFlags f;
-  f.tls_ca = "ca.pem";
-  const absl::Status st = ExplainTls(
-      absl::UnavailableError("failed to connect to all addresses; last error: UNAVAILABLE: "
-                             "ipv4:127.0.0.1:37069: Socket closed"),
-      f);
-  EXPECT_EQ(st.code(), absl::StatusCode::kUnauthenticated);
-  EXPECT_THAT(std::string(st.message()), HasSubstr("pass --tls-cert and --tls-key"));
+  for (const Case& c : cases) {
+    const absl::Status st = ExplainTls(absl::UnavailableError(c.grpc_message), f);
+    EXPECT_EQ(st.code(), absl::StatusCode::kUnauthenticated) << c.grpc_message;
+    EXPECT_THAT(std::string(st.message()), HasSubstr(c.fix));
+    EXPECT_THAT(std::string(st.message()), HasSubstr(c.grpc_message));
+  }
+  EXPECT_THAT(std::string(ExplainTls(absl::UnavailableError(cases[0].grpc_message), f).message()),
+              HasSubstr("--tls-ca wrong.pem"));
   // Without TLS the same words are the server being away.
-  const absl::Status plain = absl::UnavailableError(
-      "failed to connect to all addresses; last error: UNAVAILABLE: ipv4:127.0.0.1:1: Socket "
-      "closed");
+  const absl::Status plain = absl::UnavailableError(cases[2].grpc_message);
   EXPECT_EQ(ExplainTls(plain, RemoteFlags{}), plain);
 }
 
