@@ -54,6 +54,7 @@ crirl_add_tests(core/formats LIBS crirl_formats crirl_envs crirl_core)
 crirl_add_tests(proto/convert LIBS crirl_convert crirl_formats crirl_test_support_data)
 crirl_add_tests(client/cli LIBS crirl_cli_base crirl_test_support_data)
 crirl_add_tests(server LIBS crirl_server_lib crirl_test_support_server)
+crirl_add_tests(server/service LIBS crirl_service crirl_test_support_server)
 crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs crirl_test_support_server)
 # Real server on 127.0.0.1:0 driven through the C++ client library.
 crirl_add_tests(integration LIBS crirl_test_support_server crirl_envs)

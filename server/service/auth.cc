@@ -31,7 +31,7 @@ constexpr size_t kMaxTokenLength = 4096;
 absl::StatusOr<std::vector<TokenAuthenticator::Entry>> TokenAuthenticator::Parse(
     const std::string& path) {
   std::ifstream in(path);
-  if (!in) return absl::NotFoundError(absl::StrCat("--auth_tokens_file: cannot read '", path, "'"));
+  if (!in) return absl::NotFoundError(absl::StrCat("--auth-tokens-file: cannot read '", path, "'"));
   std::vector<Entry> entries;
   std::set<std::array<unsigned char, 32>> seen;
   std::string line;
@@ -69,7 +69,7 @@ absl::StatusOr<std::vector<TokenAuthenticator::Entry>> TokenAuthenticator::Parse
   }
   if (entries.empty()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("--auth_tokens_file: '", path, "' has no tokens (nobody could call)"));
+        absl::StrCat("--auth-tokens-file: '", path, "' has no tokens (nobody could call)"));
   }
   return entries;
 }
