@@ -26,6 +26,7 @@ add_library(crirl_service STATIC
   service/crirl_service.cc
   service/log_format.cc
   service/rpc_interceptor.cc
+  service/rpc_log.cc
   service/status_convert.cc
   service/upload_stream.cc)
 target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})

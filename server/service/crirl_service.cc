@@ -32,6 +32,7 @@
 #include "proto/convert/dataset_builder.h"
 #include "proto/convert/job_state.h"
 #include "server/jobs/safe_log.h"
+#include "server/service/rpc_log.h"
 #include "server/service/status_convert.h"
 #include "server/service/upload_stream.h"
 
@@ -85,52 +86,6 @@ absl::Status InterruptedStatus(const grpc::ServerContext* context, const std::st
   if (PastDeadline(context)) return absl::DeadlineExceededError("deadline passed " + what);
   return absl::CancelledError("call cancelled " + what);
 }
-
-// One log line per RPC: method, status code, latency, tenant and the
-// resource id. Ids and messages may carry client text: capped and escaped.
-class RpcLog {
- public:
-  RpcLog(const char* method, ServiceMetrics* metrics)
-      : method_(method), metrics_(metrics), start_(std::chrono::steady_clock::now()) {}
-
-  void SetId(const char* kind, const std::string& id) {
-    kind_ = kind;
-    id_ = jobs::SafeForLog(id);
-  }
-  void SetTenant(const std::string& tenant) { tenant_ = jobs::SafeForLog(tenant, 64); }
-
-  // Converts `status` (once) and logs the call.
-  grpc::Status Finish(const absl::Status& status) {
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
-            .count();
-    std::string ids;
-    if (!tenant_.empty()) absl::StrAppend(&ids, " tenant=", tenant_);
-    if (!id_.empty()) absl::StrAppend(&ids, " ", kind_, "=", id_);
-    const std::string code = absl::StatusCodeToString(status.code());
-    if (metrics_ != nullptr) metrics_->Rpc(method_, status.code(), ms / 1000.0);
-    if (status.ok()) {
-      spdlog::info("rpc={} code={} ms={:.2f}{}", method_, code, ms, ids);
-    } else {
-      const bool server_fault = status.code() == absl::StatusCode::kInternal ||
-                                status.code() == absl::StatusCode::kUnknown ||
-                                status.code() == absl::StatusCode::kDataLoss ||
-                                status.code() == absl::StatusCode::kResourceExhausted;
-      spdlog::log(server_fault ? spdlog::level::warn : spdlog::level::info,
-                  "rpc={} code={} ms={:.2f}{} error=\"{}\"", method_, code, ms, ids,
-                  jobs::SafeForLog(status.message(), 1024));
-    }
-    return ToGrpcStatus(status);
-  }
-
- private:
-  const char* method_;
-  ServiceMetrics* metrics_;
-  std::chrono::steady_clock::time_point start_;
-  const char* kind_ = "";
-  std::string id_;
-  std::string tenant_;
-};
 
 // Runs a handler body; an exception (allocation failure in a library, a
 // bug) becomes a typed status instead of gRPC's bare UNKNOWN.

@@ -1,11 +1,9 @@
 #include "server/service/rpc_interceptor.h"
 
-#include <chrono>
 #include <string>
 
-#include <spdlog/spdlog.h>
-
 #include "server/jobs/safe_log.h"
+#include "server/service/rpc_log.h"
 
 namespace crirl::service {
 namespace {
@@ -18,7 +16,7 @@ class ParseFailureInterceptor final : public grpc::experimental::Interceptor {
       : method_(info->method() == nullptr ? "" : info->method()),
         one_request_(info->type() == grpc::experimental::ServerRpcInfo::Type::UNARY ||
                      info->type() == grpc::experimental::ServerRpcInfo::Type::SERVER_STREAMING),
-        start_(std::chrono::steady_clock::now()) {}
+        log_(jobs::SafeForLog(method_.substr(method_.rfind('/') + 1), 64), nullptr) {}
 
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (one_request_ &&
@@ -32,12 +30,7 @@ class ParseFailureInterceptor final : public grpc::experimental::Interceptor {
       const std::string message =
           "request: not a valid " + short_name +
           " request message (cannot parse the payload); nothing was done";
-      methods->ModifySendStatus(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message));
-      const double ms = std::chrono::duration<double, std::milli>(
-                            std::chrono::steady_clock::now() - start_)
-                            .count();
-      spdlog::info("rpc={} code=INVALID_ARGUMENT ms={:.2f} error=\"{}\"",
-                   jobs::SafeForLog(short_name, 64), ms, message);
+      methods->ModifySendStatus(log_.Finish(absl::InvalidArgumentError(message)));
     }
     methods->Proceed();
   }
@@ -45,7 +38,7 @@ class ParseFailureInterceptor final : public grpc::experimental::Interceptor {
  private:
   const std::string method_;
   const bool one_request_;
-  const std::chrono::steady_clock::time_point start_;
+  RpcLog log_;  // its timer starts with the call
   bool parse_failed_ = false;
 };
 
