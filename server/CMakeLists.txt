@@ -28,6 +28,7 @@ add_library(crirl_service STATIC
   service/rpc_interceptor.cc
   service/rpc_log.cc
   service/status_convert.cc
+  service/stream_limits.cc
   service/upload_stream.cc)
 target_include_directories(crirl_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
@@ -38,7 +39,7 @@ target_link_libraries(crirl_service PUBLIC crirl_jobs crirl_proto gRPC::grpc++
 add_library(crirl_metrics STATIC metrics/prometheus_metrics.cc)
 target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
-  prometheus-cpp::core prometheus-cpp::pull)
+  prometheus-cpp::core civetweb::civetweb-cpp)
 
 # crirl_server_lib: the one server assembly (server.h: job manager ->
 # service -> gRPC with health, reflection, SO_REUSEPORT off, the parse-

@@ -47,6 +47,10 @@ add_test(NAME postgres.stop COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/pos
 set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres LABELS postgres TIMEOUT 60)
 
 crirl_add_tests(core LIBS crirl_core crirl_envs)
+foreach(folder base linalg finite steps continuous)
+  crirl_add_tests(core/${folder} LIBS crirl_core crirl_envs)
+endforeach()
+crirl_add_tests(core/envs LIBS crirl_envs crirl_core)
 crirl_add_tests(core/eval LIBS crirl_eval crirl_envs crirl_core)
 crirl_add_tests(core/baselines LIBS crirl_baselines crirl_envs crirl_core)
 crirl_add_tests(core/experiments LIBS crirl_experiments)
@@ -56,6 +60,7 @@ crirl_add_tests(client/cli LIBS crirl_cli_base crirl_test_support_data)
 crirl_add_tests(server LIBS crirl_server_lib crirl_test_support_server)
 crirl_add_tests(server/service LIBS crirl_service crirl_test_support_server)
 crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs crirl_test_support_server)
+crirl_add_tests(server/metrics LIBS crirl_metrics)
 # Real server on 127.0.0.1:0 driven through the C++ client library.
 crirl_add_tests(integration LIBS crirl_test_support_server crirl_envs)
 
@@ -89,10 +94,28 @@ crirl_add_script_test(python_client TIMEOUT 120
   ARGS ${PROJECT_SOURCE_DIR}/proto $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Server flags: --help, --version, kebab-case with snake_case aliases, exit 2 on bad flags.
 crirl_add_script_test(server_flags TIMEOUT 60 ARGS $<TARGET_FILE:crirl_server> ${PROJECT_VERSION})
+# --log-format json: every stderr line is JSON, libprotobuf and gRPC core included.
+crirl_add_script_test(log_json TIMEOUT 120 ARGS $<TARGET_FILE:crirl_server>)
+# A real full disk (SQLite on a 16 MiB tmpfs, root): checkpoints, the reserve, deletes, restart.
+crirl_add_script_test(disk_full TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # The crirl Python package (client/python): offline pip install, readers, Client on a real server.
 if(TARGET crirl_python)
   crirl_add_script_test(python_package TIMEOUT 300
     ARGS ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl_server>)
+  # The package's pytest suite (tests/python): RewardModel against `crirl reward
+  # eval`, the readers against the C++ readers on one table of bad files, the
+  # client, wrappers, quickstart and README snippet on a real server. Debian's
+  # interpreter: python3-pytest and python3-scipy are Debian packages.
+  find_program(CRIRL_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT CRIRL_DEBIAN_PYTHON3)
+    find_program(CRIRL_DEBIAN_PYTHON3 python3)
+  endif()
+  add_test(NAME python.pytest
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/client/python PYTHONDONTWRITEBYTECODE=1
+            CRIRL_BIN=$<TARGET_FILE:crirl> CRIRL_SERVER=$<TARGET_FILE:crirl_server>
+            CRIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+            ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.pytest PROPERTIES LABELS "integration;python" TIMEOUT 900)
 endif()
 # Continuous data through upload/run/submit/result --model/reward eval --job; store management.
 crirl_add_script_test(continuous_remote_cli TIMEOUT 300

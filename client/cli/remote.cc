@@ -45,8 +45,8 @@
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
 #include "core/formats/reward_model_json.h"
-#include "core/knn_reward.h"
-#include "core/status_macros.h"
+#include "core/continuous/knn_reward.h"
+#include "core/base/status_macros.h"
 #include "proto/convert/job_state.h"
 #include "proto/convert/stored_result.h"
 
@@ -55,7 +55,7 @@ namespace {
 
 using client::Client;
 using convert::IsFinished;
-using convert::StateName;
+constexpr auto StateName = convert::JobStateName;
 
 // ---------------------------------------------------------------- arguments
 

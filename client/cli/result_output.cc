@@ -11,14 +11,14 @@
 #include "core/formats/csv.h"
 #include "core/formats/result_json.h"
 #include "core/formats/reward_model_json.h"
-#include "core/knn_reward.h"
+#include "core/continuous/knn_reward.h"
 #include "proto/convert/job_state.h"
 #include "proto/convert/stored_result.h"
 
 namespace crirl::cli {
 
 using convert::IsFinished;
-using convert::StateName;
+constexpr auto StateName = convert::JobStateName;
 
 std::string Mib(int64_t bytes) {
   char buf[32];

@@ -12,7 +12,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "client/lib/client.h"
-#include "core/types.h"
+#include "core/base/types.h"
 #include "crirl/v1/crirl.pb.h"
 
 namespace crirl::cli {

@@ -14,7 +14,7 @@
 #include "client/cli/exit_codes.h"
 #include "client/cli/spec_flags.h"
 #include "client/cli/trajectory_input.h"
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/formats/csv.h"
 #include "core/formats/dataset_reader.h"

@@ -10,11 +10,11 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "client/cli/choice_flag.h"
-#include "core/continuous_crirl.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/formats/csv.h"
-#include "core/knn_reward.h"
-#include "core/status_macros.h"
+#include "core/continuous/knn_reward.h"
+#include "core/base/status_macros.h"
 
 namespace crirl::cli {
 namespace {

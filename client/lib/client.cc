@@ -15,7 +15,7 @@
 #include <grpcpp/support/byte_buffer.h>
 
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
 #include "proto/convert/dataset.h"
 #include "proto/convert/content_id.h"
 #include "proto/convert/dataset_builder.h"

@@ -28,9 +28,9 @@
 
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 using namespace csv_internal;  // NOLINT: the shared lexer
 namespace {
 
@@ -520,4 +520,4 @@ absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
   });
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

@@ -10,11 +10,11 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
 #include "core/formats/json_values.h"
 #include "core/formats/result_json.h"
-#include "core/status_macros.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 using Json = nlohmann::json;
@@ -344,4 +344,4 @@ absl::Status WriteContinuousResultJson(const ContinuousCrIrlResult& result,
   return WriteJsonFile(ContinuousResultToJson(result), path);
 }
 
-}  // namespace crirl::io
+}  // namespace crirl::formats

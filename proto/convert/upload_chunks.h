@@ -15,7 +15,7 @@
 #include <string_view>
 #include <vector>
 
-#include "core/continuous_dataset.h"
+#include "core/continuous/continuous_dataset.h"
 #include "proto/convert/content_id.h"
 
 namespace crirl::convert {

@@ -8,14 +8,17 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <utility>
 
-#include "absl/time/clock.h"
+#include <spdlog/spdlog.h>
+
 #include "absl/strings/str_cat.h"
-#include "core/status_macros.h"
+#include "absl/time/clock.h"
+#include "core/base/status_macros.h"
 #include "proto/convert/content_id.h"
 
 namespace crirl::jobs {
@@ -220,9 +223,24 @@ SqliteJobStore::~SqliteJobStore() {
   if (lock_fd_ >= 0) close(lock_fd_);  // releases the flock
 }
 
-int SqliteJobStore::OnWalCommit(void* store, sqlite3* /*db*/, const char* /*name*/, int frames) {
+int SqliteJobStore::OnWalCommit(void* store, sqlite3* db, const char* /*name*/, int frames) {
+  // Runs in the committing thread, under mu_, after the commit.
+  auto* self = static_cast<SqliteJobStore*>(store);
+  const int added = frames >= self->wal_frames_seen_ ? frames - self->wal_frames_seen_ : frames;
+  self->wal_frames_seen_ = frames;
+  if (frames >= kWalHardFrames && added < kCheckpointFrames) {
+    // Small commits came faster than the checkpointer copies them: fold
+    // the WAL here, before this commit returns (back-pressure), so that it
+    // stays under kWalHardFrames plus one commit. A single large commit (an
+    // upload) is left to the checkpointer, off its RPC's path.
+    const int rc =
+        sqlite3_wal_checkpoint_v2(db, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+    if (rc == SQLITE_OK) self->wal_frames_seen_ = 0;
+    absl::MutexLock lock(&self->checkpoint_mu_);
+    ++self->stats_.inline_checkpoints;
+    return SQLITE_OK;
+  }
   if (frames >= kCheckpointFrames) {
-    auto* self = static_cast<SqliteJobStore*>(store);
     absl::MutexLock lock(&self->checkpoint_mu_);
     self->checkpoint_wanted_ = true;
     self->checkpoint_cv_.Signal();
@@ -238,11 +256,60 @@ void SqliteJobStore::CheckpointLoop() {
       if (checkpoint_stop_) return;
       checkpoint_wanted_ = false;
     }
-    // PASSIVE copies what no reader still needs; what is left goes with a
-    // later commit's wake-up (or the close).
-    (void)sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr,
-                                    nullptr);
+    CheckpointOnce();
   }
+}
+
+void SqliteJobStore::CheckpointOnce() {
+  // Two steps. PASSIVE copies what it can without waiting for the writer:
+  // the bulk of the frames (a large upload's) never blocks a commit. Then,
+  // under the store's mutex (so no statement of ours is open and the
+  // writer lock is free at once), RESTART copies the few frames committed
+  // meanwhile and makes the next commit start the WAL over (writing into the
+  // file's first pages again; journal_size_limit cuts a larger file back to
+  // kWalSizeLimitBytes). The file itself stays: on a full disk those pages
+  // are where a DeleteDataset's commit goes, so space can be freed. Without that step a writer that
+  // commits while the checkpoint runs keeps the WAL from ever restarting:
+  // under steady writes it grew with every commit (32 MB for 400 job rows
+  // in the test), and SQLite's own busy wait for the writer lock lost every
+  // race to back-to-back commits.
+  int wal_frames = -1;
+  int copied_frames = -1;
+  int rc = sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_PASSIVE,
+                                     &wal_frames, &copied_frames);
+  if ((rc & 0xff) == SQLITE_FULL) {
+    // The database file cannot grow to take the WAL's pages: release the
+    // reserve (which folds the WAL itself).
+    absl::MutexLock lock(&mu_);
+    if (ReleaseReserveLocked()) rc = SQLITE_OK;
+  } else if (rc == SQLITE_OK && wal_frames >= 0) {
+    absl::MutexLock lock(&mu_);
+    rc = sqlite3_wal_checkpoint_v2(checkpoint_db_, nullptr, SQLITE_CHECKPOINT_RESTART,
+                                   nullptr, nullptr);
+    if ((rc & 0xff) == SQLITE_FULL && ReleaseReserveLocked()) rc = SQLITE_OK;
+    // BUSY: another process reads the store (the sqlite3 shell, a backup);
+    // what was copied stays copied and the next wake-up tries again.
+    if (rc == SQLITE_BUSY) rc = SQLITE_OK;
+  }
+  absl::Status st;
+  if (rc != SQLITE_OK) {
+    st = SqliteError(checkpoint_db_, rc, "checkpoint");
+  } else if (wal_frames < 0) {
+    // SQLite reports -1 when the connection has no WAL open: the checkpoint
+    // did nothing (Init's first read on this connection prevents it).
+    st = absl::InternalError("checkpoint: the checkpoint connection has no WAL open");
+  }
+  absl::MutexLock lock(&checkpoint_mu_);
+  ++stats_.checkpoints;
+  stats_.wal_frames = std::max(wal_frames, 0);
+  stats_.copied_frames = std::max(copied_frames, 0);
+  stats_.total_copied_frames += std::max(copied_frames, 0);
+  stats_.last_error = st;
+}
+
+SqliteJobStore::CheckpointStats SqliteJobStore::Checkpoints() const {
+  absl::MutexLock lock(&checkpoint_mu_);
+  return stats_;
 }
 
 absl::Status SqliteJobStore::LockLocked(const std::string& path) {
@@ -290,21 +357,78 @@ absl::Status SqliteJobStore::ExecLocked(const char* sql) {
 
 template <typename Body>
 absl::Status SqliteJobStore::TransactionLocked(Body body) {
-  {
-    auto q = stmts_->begin.Use();
-    CRIRL_RETURN_IF_ERROR(q.Run());
+  absl::Status st;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    {
+      auto q = stmts_->begin.Use();
+      st = q.Run();
+    }
+    if (st.ok()) {
+      st = body();
+      if (st.ok()) {
+        auto q = stmts_->commit.Use();
+        st = q.Run();
+        if (st.ok()) return st;
+      }
+      // The body's error (or the failed COMMIT) is what the caller sees; a
+      // failing ROLLBACK means the transaction is already gone.
+      auto q = stmts_->rollback.Use();
+      (void)q.Run();
+    }
+    // RESOURCE_EXHAUSTED is SQLITE_FULL: with the reserve released there is
+    // room for this (small) transaction.
+    if (!absl::IsResourceExhausted(st) || !ReleaseReserveLocked()) return st;
   }
-  absl::Status st = body();
-  if (st.ok()) {
-    auto q = stmts_->commit.Use();
-    st = q.Run();
-    if (st.ok()) return st;
-  }
-  // The body's error (or the failed COMMIT) is what the caller sees; a
-  // failing ROLLBACK means the transaction is already gone.
-  auto q = stmts_->rollback.Use();
-  (void)q.Run();
   return st;
+}
+
+bool SqliteJobStore::ReleaseReserveLocked() {
+  if (!low_space_) {
+    spdlog::error(
+        "store {}: the disk is full; released the {} MiB reserve so that job updates, deletes "
+        "and checkpoints go on; new datasets are refused until space is freed (delete datasets "
+        "or jobs, or free disk space)",
+        path_, reserve_bytes_ >> 20);
+  }
+  low_space_ = true;
+  if (!reserve_held_) return false;
+  reserve_held_ = false;
+  (void)unlink((path_ + ".reserve").c_str());
+  // Now the WAL can be folded into a database file that may need to grow.
+  (void)sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+  return true;
+}
+
+void SqliteJobStore::TakeReserveLocked() {
+  if (reserve_bytes_ <= 0 || reserve_held_) return;
+  const std::string reserve = path_ + ".reserve";
+  const int fd = open(reserve.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+  if (fd < 0) return;
+  const int err = posix_fallocate(fd, 0, static_cast<off_t>(reserve_bytes_));
+  close(fd);
+  if (err != 0) {
+    (void)unlink(reserve.c_str());  // keep no partial reserve
+    if (!low_space_) {
+      spdlog::warn("store {}: cannot set aside the {} MiB reserve ({}); new datasets are refused "
+                   "until there is space",
+                   path_, reserve_bytes_ >> 20, std::strerror(err));
+    }
+    low_space_ = true;
+    return;
+  }
+  reserve_held_ = true;
+  if (low_space_) {
+    spdlog::info("store {}: the {} MiB reserve is set aside again; new datasets are accepted",
+                 path_, reserve_bytes_ >> 20);
+  }
+  low_space_ = false;
+}
+
+void SqliteJobStore::AfterDeleteLocked() {
+  if (path_.empty()) return;  // ":memory:"
+  (void)ExecLocked("PRAGMA incremental_vacuum");
+  (void)sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_RESTART, nullptr, nullptr);
+  if (low_space_) TakeReserveLocked();
 }
 
 absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& options) {
@@ -313,6 +437,10 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
   // even run the migration, let alone recover the first one's jobs.
   const bool in_memory = path == ":memory:" || path.empty();
   if (options.exclusive && !in_memory) CRIRL_RETURN_IF_ERROR(LockLocked(path));
+  if (!in_memory) {
+    path_ = path;
+    reserve_bytes_ = options.reserve_bytes;
+  }
   const int rc = sqlite3_open_v2(path.c_str(), &db_,
                                  SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
                                  nullptr);
@@ -325,14 +453,36 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
   }
   sqlite3_extended_result_codes(db_, 1);
   sqlite3_busy_timeout(db_, kBusyTimeoutMs);
+  if (!in_memory) {
+    // A new (empty) file: deleted rows give their pages back to the file
+    // system (AfterDeleteLocked), so the file grows only with the data kept.
+    // It has to be set before anything is written, WAL mode included;
+    // stores created before this keep auto_vacuum = NONE (changing it needs
+    // a VACUUM, i.e. twice the space).
+    Statement pages;
+    CRIRL_RETURN_IF_ERROR(pages.Prepare(db_, "PRAGMA page_count"));
+    auto q = pages.Use();
+    CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
+    if (row && q.Int(0) == 0) CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA auto_vacuum=INCREMENTAL"));
+  }
   // ":memory:" stays in journal_mode "memory"; files switch to WAL (readers
   // never block the writer, and a commit is one append + fsync).
   CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA journal_mode=WAL"));
   CRIRL_RETURN_IF_ERROR(ExecLocked("PRAGMA synchronous=FULL"));
+  CRIRL_RETURN_IF_ERROR(ExecLocked(
+      absl::StrCat("PRAGMA journal_size_limit=", kWalSizeLimitBytes).c_str()));
   if (!in_memory &&
       sqlite3_open_v2(path.c_str(), &checkpoint_db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX,
                       nullptr) == SQLITE_OK) {
     sqlite3_busy_timeout(checkpoint_db_, kBusyTimeoutMs);
+    // A connection opens the WAL at its first read; until then SQLite's
+    // checkpoint returns OK and copies nothing (the WAL then grew without
+    // bound while the server ran). One read here opens it for good.
+    if (const int read_rc = sqlite3_exec(checkpoint_db_, "SELECT count(*) FROM sqlite_master",
+                                         nullptr, nullptr, nullptr);
+        read_rc != SQLITE_OK) {
+      return SqliteError(checkpoint_db_, read_rc, "open the checkpoint connection");
+    }
     sqlite3_wal_hook(db_, &SqliteJobStore::OnWalCommit, this);  // replaces the autocheckpoint
     checkpointer_ = std::thread([this] { CheckpointLoop(); });
   } else if (checkpoint_db_ != nullptr) {
@@ -440,7 +590,7 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
        "ORDER BY tenant LIMIT 1"},
       {&s.get_dataset_content, "SELECT content FROM datasets WHERE id = ?1 LIMIT 1"},
       {&s.list_datasets,
-       "SELECT info FROM datasets WHERE id > ?1 AND (?2 = 1 OR tenant = ?3) "
+       "SELECT info FROM datasets WHERE (id, tenant) > (?1, ?5) AND (?2 = 1 OR tenant = ?3) "
        "ORDER BY id, tenant LIMIT ?4"},
       {&s.dataset_exists,
        "SELECT 1 FROM datasets WHERE id = ?1 AND (?2 = 1 OR tenant = ?3) LIMIT 1"},
@@ -478,6 +628,7 @@ absl::Status SqliteJobStore::Init(const std::string& path, const OpenOptions& op
       {&s.count_jobs, "SELECT state, COUNT(*) FROM jobs GROUP BY state"},
   };
   for (const auto& [stmt, sql] : all) CRIRL_RETURN_IF_ERROR(stmt->Prepare(db_, sql));
+  if (!path_.empty()) TakeReserveLocked();
   return absl::OkStatus();
 }
 
@@ -497,13 +648,28 @@ absl::StatusOr<bool> SqliteJobStore::PutSerializedDataset(const v1::DatasetInfo&
   if (!stored.has_create_time()) *stored.mutable_create_time() = NowTimestamp();
   const std::string info_bytes = convert::SerializeDeterministic(stored);
   absl::MutexLock lock(&mu_);
+  if (low_space_) TakeReserveLocked();  // the operator may have freed space
+  if (low_space_) {
+    // Content the tenant already holds needs no write.
+    auto exists = stmts_->dataset_exists.Use();
+    exists.Bind(1, stored.dataset_id()).BindScope(2, Scope::Tenant(stored.tenant()));
+    CRIRL_ASSIGN_OR_RETURN(const bool held, exists.Step());
+    if (held) return false;
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the store's disk is full (its ", reserve_bytes_ >> 20,
+        " MiB reserve is in use): no new datasets until space is freed; delete datasets or "
+        "jobs, or ask the operator to free disk space"));
+  }
   auto q = stmts_->put_dataset.Use();
   q.Bind(1, stored.tenant())
       .Bind(2, stored.dataset_id())
       .BindBlob(3, info_bytes)
       .BindBlobView(4, content_bytes)
       .Bind(5, UnixMillis(stored.create_time()));
-  CRIRL_RETURN_IF_ERROR(q.Run());
+  if (absl::Status st = q.Run(); !st.ok()) {
+    if (absl::IsResourceExhausted(st)) (void)ReleaseReserveLocked();
+    return st;
+  }
   return sqlite3_changes(db_) > 0;
 }
 
@@ -528,16 +694,18 @@ absl::StatusOr<v1::store::DatasetContent> SqliteJobStore::GetDatasetContent(
 }
 
 absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
-    const Scope& scope, const std::string& after_id, int32_t limit) {
+    const Scope& scope, const std::string& after_id, const std::string& after_tenant,
+    int32_t limit) {
   absl::MutexLock lock(&mu_);
   auto q = stmts_->list_datasets.Use();
   q.Bind(1, after_id).BindScope(2, scope).Bind(4, int64_t{limit > 0 ? limit : -1});
+  q.Bind(5, after_tenant);
   return q.Protos<v1::DatasetInfo>(0);
 }
 
 absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string& id) {
   absl::MutexLock lock(&mu_);
-  return TransactionLocked([&]() -> absl::Status {
+  const absl::Status st = TransactionLocked([&]() -> absl::Status {
     {
       auto q = stmts_->dataset_exists.Use();
       q.Bind(1, id).BindScope(2, scope);
@@ -562,6 +730,8 @@ absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string
     q.Bind(1, id).BindScope(2, scope);
     return q.Run();
   });
+  if (st.ok()) AfterDeleteLocked();
+  return st;
 }
 
 // ------------------------------------------------------------ jobs
@@ -644,7 +814,7 @@ absl::Status SqliteJobStore::JobExistsLocked(const std::string& id) {
 
 absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
   absl::MutexLock lock(&mu_);
-  return TransactionLocked([&]() -> absl::Status {
+  const absl::Status st = TransactionLocked([&]() -> absl::Status {
     CRIRL_RETURN_IF_ERROR(JobExistsLocked(id));
     for (Statement* s : {&stmts_->delete_events, &stmts_->delete_result, &stmts_->delete_job}) {
       auto q = s->Use();
@@ -653,6 +823,8 @@ absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
     }
     return absl::OkStatus();
   });
+  if (st.ok()) AfterDeleteLocked();
+  return st;
 }
 
 // ------------------------------------------------------------ events

@@ -65,6 +65,13 @@ class SqliteJobStore : public JobStore {
   struct OpenOptions {
     // Take the "<path>.lock" flock (ignored for ":memory:").
     bool exclusive = true;
+    // Disk space set aside in "<path>.reserve" (files only; 0 = none). When
+    // the disk fills up, the store releases it, so that job state changes,
+    // deletes and checkpoints still have room, and refuses new datasets
+    // until the reserve can be set aside again (after deletes, or once the
+    // operator freed space). Without it a full disk wedged the store: even a
+    // DeleteDataset could not commit.
+    int64_t reserve_bytes = int64_t{4} << 20;
   };
   // Opens (creating if needed) the database at `path` and migrates the
   // schema. UNAVAILABLE if the file cannot be opened, FAILED_PRECONDITION
@@ -80,6 +87,37 @@ class SqliteJobStore : public JobStore {
 
   // The schema version this build writes.
   static constexpr int kSchemaVersion = 2;
+
+  // What the checkpoints have done (files only; all zero for ":memory:").
+  // `checkpoints` counts the background checkpointer's runs: `wal_frames`
+  // is the WAL's length in frames at the last one and `copied_frames` how
+  // many of them were in the database file when it returned (summed over
+  // all runs in `total_copied_frames`); `last_error` is the last run's
+  // status. `inline_checkpoints` counts the commits that folded the WAL
+  // themselves because it had reached kWalHardFrames.
+  struct CheckpointStats {
+    int64_t checkpoints = 0;
+    int64_t wal_frames = 0;
+    int64_t copied_frames = 0;
+    int64_t total_copied_frames = 0;
+    int64_t inline_checkpoints = 0;
+    absl::Status last_error;
+  };
+  CheckpointStats Checkpoints() const;
+  // The WAL is copied into the database file off the commit path: a commit
+  // that leaves kCheckpointFrames or more frames in the WAL (SQLite's own
+  // autocheckpoint threshold) wakes a checkpointer thread, which
+  // checkpoints through its own connection (PASSIVE: it never blocks the
+  // writer), instead of the commit doing it before it returns (for a large
+  // upload, as long as the commit itself). Files only; ":memory:" has no WAL.
+  static constexpr int kCheckpointFrames = 1000;
+  // Past this many frames (6 MiB of 4 KiB pages) a commit of fewer than
+  // kCheckpointFrames frames checkpoints (RESTART) before it returns.
+  static constexpr int kWalHardFrames = 1536;
+  // The WAL file is truncated back to this size when SQLite restarts it
+  // after a complete checkpoint (PRAGMA journal_size_limit), so a burst of
+  // writes (a large upload) does not leave a large file behind.
+  static constexpr int64_t kWalSizeLimitBytes = int64_t{4} << 20;
 
   // PutSerializedDataset binds the bytes without copying them (SQLite still
   // builds its record once).
@@ -106,24 +144,34 @@ class SqliteJobStore : public JobStore {
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status PutResultLocked(const std::string& job_id, const v1::store::StoredResult& result)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error).
+  // Runs `body` inside BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error). A
+  // transaction refused by a full disk runs once more after the reserve is
+  // released (ReleaseReserveLocked).
   template <typename Body>
   absl::Status TransactionLocked(Body body) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The disk is full: releases the reserve (true if it was held) and
+  // enters low-space mode, logged once.
+  bool ReleaseReserveLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Sets the reserve aside (posix_fallocate); leaves low-space mode when it
+  // succeeds.
+  void TakeReserveLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // After a delete: returns the freed pages to the file system (incremental
+  // vacuum; new stores are created with auto_vacuum = INCREMENTAL), folds
+  // the WAL, and in low-space mode tries to take the reserve again.
+  void AfterDeleteLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
-  // The WAL is copied into the database file off the commit path: a commit
-  // that leaves kCheckpointFrames or more frames in the WAL (SQLite's own
-  // autocheckpoint threshold) wakes checkpointer_, which checkpoints through
-  // its own connection (PASSIVE: it never blocks the writer), instead of
-  // the commit doing it before it returns (for a large upload, as long as
-  // the commit itself). Files only; ":memory:" has no WAL.
-  static constexpr int kCheckpointFrames = 1000;
   static int OnWalCommit(void* store, sqlite3* db, const char* name, int frames);
   void CheckpointLoop();
-  absl::Mutex checkpoint_mu_;
+  // One PASSIVE checkpoint through checkpoint_db_, recorded in stats_.
+  void CheckpointOnce();
+  mutable absl::Mutex checkpoint_mu_;
   absl::CondVar checkpoint_cv_;
   bool checkpoint_wanted_ ABSL_GUARDED_BY(checkpoint_mu_) = false;
   bool checkpoint_stop_ ABSL_GUARDED_BY(checkpoint_mu_) = false;
+  CheckpointStats stats_ ABSL_GUARDED_BY(checkpoint_mu_);
   sqlite3* checkpoint_db_ = nullptr;  // checkpointer_'s own connection
+  // The WAL's length at the last commit (OnWalCommit, which runs under mu_).
+  int wal_frames_seen_ = 0;
   std::thread checkpointer_;
 
   absl::Mutex mu_;
@@ -131,6 +179,10 @@ class SqliteJobStore : public JobStore {
   std::unique_ptr<Statements> stmts_ ABSL_GUARDED_BY(mu_);
 
   LeaseTable leases_ ABSL_GUARDED_BY(mu_);
+  std::string path_ ABSL_GUARDED_BY(mu_);
+  int64_t reserve_bytes_ ABSL_GUARDED_BY(mu_) = 0;
+  bool reserve_held_ ABSL_GUARDED_BY(mu_) = false;
+  bool low_space_ ABSL_GUARDED_BY(mu_) = false;
   int lock_fd_ ABSL_GUARDED_BY(mu_) = -1;
 };
 

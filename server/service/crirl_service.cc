@@ -27,8 +27,8 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "core/continuous_crirl.h"
-#include "core/status_macros.h"
+#include "core/base/status_macros.h"
+#include "core/continuous/continuous_crirl.h"
 #include "proto/convert/dataset_builder.h"
 #include "proto/convert/job_state.h"
 #include "server/jobs/safe_log.h"
@@ -47,6 +47,32 @@ constexpr int32_t kDefaultRowsPerChunk = 1024;
 
 // Page tokens are opaque to clients: web-safe base64 of "<kind>:<last id>",
 // so a token of one list cannot be replayed on another and junk is rejected.
+// A listing's page holds at most this many bytes of rows (however large the
+// rows are, e.g. their labels), so that it stays well within gRPC's default
+// 4 MiB receive limit of every client; a page cut short by it says so with
+// a next_page_token like any other.
+constexpr size_t kMaxPageBytes = size_t{2} << 20;
+
+// Moves `rows` into `page` until it holds `page_size` rows or adding the next
+// would pass kMaxPageBytes (the first row always goes in). True when rows
+// are left over: another page follows.
+template <typename Row>
+bool FillPage(std::vector<Row>& rows, int32_t page_size,
+              google::protobuf::RepeatedPtrField<Row>* page) {
+  size_t bytes = 0;
+  size_t taken = 0;
+  for (Row& row : rows) {
+    const size_t size = row.ByteSizeLong();
+    if (taken == static_cast<size_t>(page_size) || (taken > 0 && bytes + size > kMaxPageBytes)) {
+      break;
+    }
+    bytes += size;
+    ++taken;
+    *page->Add() = std::move(row);
+  }
+  return taken < rows.size();
+}
+
 std::string EncodePageToken(const std::string& kind, const std::string& last_id) {
   return absl::WebSafeBase64Escape(kind + ":" + last_id);
 }
@@ -114,6 +140,11 @@ absl::Status ServiceOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat("max_message_bytes: ", max_message_bytes,
                                                    " must be in [1, 2^31)"));
   }
+  if (max_watch_streams_per_tenant < 0 || max_uploads_per_tenant < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_watch_streams_per_tenant / max_uploads_per_tenant: ", max_watch_streams_per_tenant,
+        " / ", max_uploads_per_tenant, " must be >= 0 (0 = no cap)"));
+  }
   if (default_page_size <= 0 || max_page_size <= 0 || default_page_size > max_page_size) {
     return absl::InvalidArgumentError(absl::StrCat(
         "default_page_size: ", default_page_size, " must be in [1, max_page_size = ",
@@ -128,7 +159,13 @@ void ConfigureServerBuilder(const ServiceOptions& options, grpc::ServerBuilder* 
 
 CrIrlServiceImpl::CrIrlServiceImpl(jobs::JobStore* store, jobs::JobManager* manager,
                                    const ServiceOptions& options)
-    : store_(store), manager_(manager), options_(options) {
+    : store_(store),
+      manager_(manager),
+      options_(options),
+      watch_streams_("open WatchJob streams", "--max-watch-streams-per-tenant",
+                     options.max_watch_streams_per_tenant),
+      uploads_("uploads in progress", "--max-uploads-per-tenant",
+               options.max_uploads_per_tenant) {
   // UploadDataset reads raw messages and parses them itself: the generated
   // reader's Read() returns false for an unparseable message exactly as for
   // the end of the stream, which would store a truncated dataset. Method 0
@@ -219,6 +256,8 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
   arena_options.start_block_size = 64 << 10;
   arena_options.max_block_size = 1 << 20;
   google::protobuf::Arena arena(arena_options);
+  CRIRL_ASSIGN_OR_RETURN(const StreamLimits::Slot slot, uploads_.Acquire(who.tenant));
+  uint64_t tokens_seen = options_.auth != nullptr ? options_.auth->generation() : 0;
   v1::UploadDatasetRequest* message = nullptr;
   CRIRL_ASSIGN_OR_RETURN(bool more, ReadUploadMessage(reader, 0, &arena, &message));
   if (!more) {
@@ -251,6 +290,7 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
                                                    &flat));
     if (!more) break;
     ++index;
+    CRIRL_RETURN_IF_ERROR(StillAuthenticated(options_.auth, *context, &tokens_seen));
     if (message == nullptr) {  // a chunk the builder took as bytes
       CRIRL_RETURN_IF_ERROR(CheckDatasetSize(builder));
       continue;
@@ -335,15 +375,21 @@ absl::Status CrIrlServiceImpl::DoListDatasets(const Principal& who,
                                               v1::ListDatasetsResponse* response) {
   CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
   CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("datasets", request.page_token()));
+  // The cursor is (id, tenant): one content can be held by several tenants.
+  // A token without a tenant (from an older server) resumes after every
+  // copy of its id, as it did.
+  const size_t split = after.find('\n');
+  const std::string after_id = after.substr(0, split);
+  const std::string after_tenant =
+      split == std::string::npos ? (after.empty() ? "" : "\x7f") : after.substr(split + 1);
   // One extra row tells whether another page follows.
   CRIRL_ASSIGN_OR_RETURN(std::vector<v1::DatasetInfo> datasets,
-                         store_->ListDatasets(who.scope(), after, page_size + 1));
-  const bool more = static_cast<int64_t>(datasets.size()) > page_size;
-  if (more) datasets.resize(page_size);
-  for (v1::DatasetInfo& info : datasets) *response->add_datasets() = std::move(info);
+                         store_->ListDatasets(who.scope(), after_id, after_tenant, page_size + 1));
+  const bool more = FillPage(datasets, page_size, response->mutable_datasets());
   if (more) {
+    const v1::DatasetInfo& last = *response->datasets().rbegin();
     response->set_next_page_token(
-        EncodePageToken("datasets", response->datasets(page_size - 1).dataset_id()));
+        EncodePageToken("datasets", absl::StrCat(last.dataset_id(), "\n", last.tenant())));
   }
   return absl::OkStatus();
 }
@@ -431,11 +477,9 @@ absl::Status CrIrlServiceImpl::DoListJobs(const Principal& who, const v1::ListJo
   CRIRL_ASSIGN_OR_RETURN(std::vector<v1::Job> jobs,
                          store_->ListJobs(who.scope(), request.state(), request.dataset_id(),
                                           after, page_size + 1));
-  const bool more = static_cast<int64_t>(jobs.size()) > page_size;
-  if (more) jobs.resize(page_size);
-  for (v1::Job& job : jobs) *response->add_jobs() = std::move(job);
+  const bool more = FillPage(jobs, page_size, response->mutable_jobs());
   if (more) {
-    response->set_next_page_token(EncodePageToken("jobs", response->jobs(page_size - 1).job_id()));
+    response->set_next_page_token(EncodePageToken("jobs", response->jobs().rbegin()->job_id()));
   }
   return absl::OkStatus();
 }
@@ -478,8 +522,13 @@ absl::Status CrIrlServiceImpl::DoWatch(const Principal& who, grpc::ServerContext
     return absl::InvalidArgumentError(
         absl::StrCat("after_sequence: ", request.after_sequence(), " is negative"));
   }
+  CRIRL_ASSIGN_OR_RETURN(const StreamLimits::Slot slot, watch_streams_.Acquire(who.tenant));
   bool write_failed = false;
   int64_t last_sequence = request.after_sequence();
+  // Polled with the cancellation (every 100 ms): a token removed from the
+  // file by a reload ends the stream.
+  uint64_t tokens_seen = options_.auth != nullptr ? options_.auth->generation() : 0;
+  absl::Status revoked;
   const absl::Status status = manager_->Watch(
       who.scope(), request.job_id(), request.after_sequence(),
       [&](const v1::JobEvent& event) {
@@ -488,9 +537,12 @@ absl::Status CrIrlServiceImpl::DoWatch(const Principal& who, grpc::ServerContext
         return !write_failed;
       },
       // The caller's deadline and cancellation reach the domain here.
-      [this, context] {
-        return context->IsCancelled() || PastDeadline(context) || shutting_down_.load();
+      [&] {
+        if (revoked.ok()) revoked = StillAuthenticated(options_.auth, *context, &tokens_seen);
+        return !revoked.ok() || context->IsCancelled() || PastDeadline(context) ||
+               shutting_down_.load();
       });
+  if (!revoked.ok()) return revoked;
   if (absl::IsCancelled(status) && shutting_down_.load() && !context->IsCancelled() &&
       !PastDeadline(context)) {
     return absl::UnavailableError(absl::StrCat(
@@ -523,7 +575,7 @@ absl::StatusOr<v1::store::StoredResult> CrIrlServiceImpl::SucceededResult(
           absl::StrCat("job ", job_id, " was CANCELLED; it has no result"));
     default:
       return absl::FailedPreconditionError(
-          absl::StrCat("job ", job_id, " is ", convert::StateName(job.state()),
+          absl::StrCat("job ", job_id, " is ", convert::JobStateName(job.state()),
                        "; its result exists once it has SUCCEEDED (watch it until it finishes)"));
   }
 }

@@ -14,18 +14,18 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/continuous/knn_reward.h"
+#include "core/envs/lqg.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/reward_model_json.h"
-#include "core/continuous_crirl.h"
-#include "core/envs/lqg.h"
-#include "core/knn_reward.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
 
-namespace crirl::io {
+namespace crirl::formats {
 namespace {
 
 using ::crirl::testutil::ExpectInvalid;
@@ -579,4 +579,4 @@ TEST(ContinuousResultJson, HoldsTheModelAndReadsBackAsOne) {
 }
 
 }  // namespace
-}  // namespace crirl::io
+}  // namespace crirl::formats

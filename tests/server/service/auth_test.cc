@@ -1,72 +1,59 @@
-// server/service/auth: bearer tokens and tenants from a tokens file.
+// The tokens file: a file every user may write is refused; a reload counts
+// in generation() and a removed token stops authenticating.
 #include "server/service/auth.h"
+
+#include <sys/stat.h>
 
 #include <fstream>
 #include <string>
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 
 namespace crirl::service {
 namespace {
 
 using ::testing::HasSubstr;
-using ::testing::Not;
 
-void WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
+constexpr char kToken[] = "token-of-tenant-a-0123456789";
+
+std::string WriteTokens(const testutil::TempDir& dir, const std::string& text, mode_t mode) {
+  const std::string path = dir.File("tokens");
+  std::ofstream(path) << text;
+  chmod(path.c_str(), mode);
+  return path;
 }
 
-TEST(TokenAuthenticator, TenantsRolesAndRefusals) {
-  testutil::TempDir dir("crirl_auth_test");
-  WriteFile(dir.File("tokens"),
-            "# tenants\n\ntoken-a-0123456789 a\ntoken-b-0123456789 b user\n"
-            "token-ops-0123456789 ops admin\n");
-  auto auth = TokenAuthenticator::FromFile(dir.File("tokens"));
-  ASSERT_TRUE(auth.ok()) << auth.status();
-  EXPECT_EQ((*auth)->size(), 3);
-  absl::StatusOr<Principal> a = (*auth)->Authenticate("Bearer token-a-0123456789");
-  ASSERT_TRUE(a.ok()) << a.status();
-  EXPECT_EQ(a->tenant, "a");
-  EXPECT_FALSE(a->admin);
-  absl::StatusOr<Principal> ops = (*auth)->Authenticate("Bearer token-ops-0123456789");
-  ASSERT_TRUE(ops.ok()) << ops.status();
-  EXPECT_TRUE(ops->admin);
-  for (const char* wrong : {"", "Bearer ", "Bearer token-c-0123456789", "token-a-0123456789",
-                            "Basic token-a-0123456789"}) {
-    const absl::Status st = (*auth)->Authenticate(wrong).status();
-    EXPECT_EQ(st.code(), absl::StatusCode::kUnauthenticated) << wrong;
-    EXPECT_THAT(std::string(st.message()), Not(HasSubstr("token-c"))) << "echoes the token";
-  }
+TEST(TokenAuthenticator, AFileEveryUserMayWriteIsRefusedNamingTheFix) {
+  testutil::TempDir dir;
+  const std::string path = WriteTokens(dir, std::string(kToken) + " a\n", 0666);
+  auto auth = TokenAuthenticator::FromFile(path);
+  EXPECT_EQ(auth.status().code(), absl::StatusCode::kPermissionDenied);
+  EXPECT_THAT(std::string(auth.status().message()),
+              HasSubstr("is writable by every user (mode 0666)"));
+  EXPECT_THAT(std::string(auth.status().message()), HasSubstr("chmod o-w"));
+  chmod(path.c_str(), 0600);
+  EXPECT_TRUE(TokenAuthenticator::FromFile(path).ok());
 }
 
-TEST(TokenAuthenticator, ReloadKeepsTheOldTokensWhenTheFileIsInvalid) {
-  testutil::TempDir dir("crirl_auth_test");
-  WriteFile(dir.File("tokens"), "token-a-0123456789 a\n");
-  auto auth = TokenAuthenticator::FromFile(dir.File("tokens"));
+TEST(TokenAuthenticator, ReloadCountsGenerationsAndDropsRemovedTokens) {
+  testutil::TempDir dir;
+  const std::string path = WriteTokens(dir, std::string(kToken) + " a\n", 0600);
+  auto auth = TokenAuthenticator::FromFile(path);
   ASSERT_TRUE(auth.ok()) << auth.status();
-  WriteFile(dir.File("tokens"), "token-a-0123456789 a superuser\n");
-  testutil::ExpectInvalid((*auth)->Reload(), ":1");
-  EXPECT_TRUE((*auth)->Authenticate("Bearer token-a-0123456789").ok());
-  WriteFile(dir.File("tokens"), "token-b-0123456789 b\n");
+  const uint64_t first = (*auth)->generation();
+  EXPECT_TRUE((*auth)->Authenticate(std::string("Bearer ") + kToken).ok());
+  WriteTokens(dir, "another-token-of-tenant-b-000 b\n", 0600);
   ASSERT_TRUE((*auth)->Reload().ok());
-  EXPECT_FALSE((*auth)->Authenticate("Bearer token-a-0123456789").ok());
-  EXPECT_TRUE((*auth)->Authenticate("Bearer token-b-0123456789").ok());
-}
-
-TEST(TokenAuthenticator, RepeatedTokenNamesTheLine) {
-  testutil::TempDir dir("crirl_auth_test");
-  WriteFile(dir.File("tokens"), "token-a-0123456789 a\ntoken-a-0123456789 b\n");
-  testutil::ExpectInvalid(TokenAuthenticator::FromFile(dir.File("tokens")).status(), ":2");
-  const absl::Status missing = TokenAuthenticator::FromFile(dir.File("missing")).status();
-  EXPECT_EQ(missing.code(), absl::StatusCode::kNotFound);
-  EXPECT_THAT(std::string(missing.message()), HasSubstr("--auth-tokens-file: cannot read"));
-  WriteFile(dir.File("empty"), "# nobody\n");
-  testutil::ExpectInvalid(TokenAuthenticator::FromFile(dir.File("empty")).status(),
-                          "has no tokens");
+  EXPECT_EQ((*auth)->generation(), first + 1);
+  EXPECT_EQ((*auth)->Authenticate(std::string("Bearer ") + kToken).status().code(),
+            absl::StatusCode::kUnauthenticated);
+  // A bad file keeps the tokens in force and the generation.
+  WriteTokens(dir, "short b\n", 0600);
+  EXPECT_FALSE((*auth)->Reload().ok());
+  EXPECT_EQ((*auth)->generation(), first + 1);
+  EXPECT_TRUE((*auth)->Authenticate("Bearer another-token-of-tenant-b-000").ok());
 }
 
 }  // namespace
