@@ -42,6 +42,7 @@ add_library(crirl_core STATIC
   gaussian_policy.cc
   hessian_subspace.cc
   knn_reward.cc
+  absorbing_reward.cc
   knn_search.cc
   policy_hessian.cc
   reward_completion.cc

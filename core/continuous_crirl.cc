@@ -414,6 +414,7 @@ absl::Status ContinuousCrIrlOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(CheckOption(FiniteNonNegative(value_bandwidth), "value_bandwidth",
                                     value_bandwidth, "finite and >= 0"));
   if (max_samples < 1) return absl::InvalidArgumentError("max_samples: must be >= 1");
+  CRIRL_RETURN_IF_ERROR(absorbing.Validate());
   if (max_reduced_samples < 1) {
     return absl::InvalidArgumentError("max_reduced_samples: must be >= 1");
   }
@@ -628,7 +629,10 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model,
                          KnnRewardModel::Create(states, actions, result.reward, options.knn,
                                                 SubProgress(progress, 0.9, 1.0)));
-  result.model = std::move(model);
+  // The absorbing state of terminated episodes (issue 23).
+  CRIRL_ASSIGN_OR_RETURN(std::optional<KnnTerminalRewards> terminal,
+                         AbsorbingTerminalRewards(model, dataset, options.absorbing));
+  CRIRL_ASSIGN_OR_RETURN(result.model, model.WithTerminal(std::move(terminal)));
   sum.seconds["extension"] = phase_seconds();
   sum.seconds["total"] = Seconds(start);
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));

@@ -26,6 +26,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/absorbing_reward.h"
 #include "core/continuous_dataset.h"
 #include "core/crirl.h"
 #include "core/eco_q.h"
@@ -122,6 +123,9 @@ struct ContinuousCrIrlOptions {
   ValueBandwidthRule value_bandwidth_rule = ValueBandwidthRule::kMedianNeighbour;
   SelectionOptions selection;
   KnnRewardOptions knn;   // the extension to unseen pairs (4.3.3, 5.3.3)
+  // The reward of transitions that end an episode (core/absorbing_reward.h;
+  // no effect on data without a terminated episode).
+  AbsorbingRewardOptions absorbing;
   // Reduced (default for tr-proj) or dense path, as in CrIrlOptions.
   SolverPath solver = SolverPath::kAuto;
   EcoRProjectorOptions projector;

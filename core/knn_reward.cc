@@ -369,4 +369,60 @@ absl::StatusOr<Vector> KnnRewardModel::EvaluateBruteForce(ConstMatrixRef states,
   return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/true);
 }
 
+absl::Status KnnTerminalRewards::Validate() const {
+  if (!std::isfinite(continuing_offset)) {
+    return absl::InvalidArgumentError("terminal.continuing_offset: must be finite");
+  }
+  if (!std::isfinite(absorbing_constant)) {
+    return absl::InvalidArgumentError("terminal.absorbing_constant: must be finite");
+  }
+  if (other_terminal_constant.has_value() && !std::isfinite(*other_terminal_constant)) {
+    return absl::InvalidArgumentError("terminal.other_terminal_constant: must be finite");
+  }
+  return absl::OkStatus();
+}
+
+double KnnRewardModel::value_lower_bound() const {
+  return options_.penalty.enabled ? 0.0 : reward_min_;
+}
+
+double KnnRewardModel::value_upper_bound() const {
+  return options_.penalty.enabled ? 1.0 : reward_max_;
+}
+
+absl::StatusOr<KnnRewardModel> KnnRewardModel::WithTerminal(
+    std::optional<KnnTerminalRewards> terminal) const {
+  if (terminal.has_value()) CRIRL_RETURN_IF_ERROR(terminal->Validate());
+  KnnRewardModel copy = *this;
+  copy.terminal_ = std::move(terminal);
+  return copy;
+}
+
+absl::StatusOr<Vector> KnnRewardModel::EvaluateTransitions(
+    ConstMatrixRef states, ConstMatrixRef actions, std::span<const TransitionEnd> ends) const {
+  if (static_cast<Eigen::Index>(ends.size()) != states.rows()) {
+    return absl::InvalidArgumentError(absl::StrCat("ends: ", ends.size(), " entries, expected ",
+                                                   states.rows(), " (one per query)"));
+  }
+  CRIRL_ASSIGN_OR_RETURN(Vector out, Evaluate(states, actions));
+  if (!terminal_.has_value()) return out;
+  const KnnTerminalRewards& t = *terminal_;
+  for (Eigen::Index j = 0; j < out.size(); ++j) {
+    switch (ends[static_cast<size_t>(j)]) {
+      case TransitionEnd::kContinues:
+        out(j) += t.continuing_offset;
+        break;
+      case TransitionEnd::kAbsorbing:
+        out(j) = t.absorbing_replaces_pair_reward
+                     ? t.absorbing_constant
+                     : out(j) + t.continuing_offset + t.absorbing_constant;
+        break;
+      case TransitionEnd::kOtherTerminal:
+        out(j) += t.continuing_offset + t.other_terminal_constant.value_or(0.0);
+        break;
+    }
+  }
+  return out;
+}
+
 }  // namespace crirl

@@ -56,6 +56,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <span>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -80,6 +82,36 @@ struct KnnRewardOptions {
   // "action_bandwidth", "penalty.alpha", "penalty.bandwidth",
   // "penalty.num_neighbors"). The penalty fields are checked even when the
   // penalty is disabled.
+  absl::Status Validate() const;
+};
+
+// How a transition ends, for the terminal rewards below (issue 23).
+enum class TransitionEnd : uint8_t {
+  kContinues = 0,      // the next state is not terminal
+  kAbsorbing = 1,      // enters the absorbing state the data's terminated
+                       // episodes entered (done = 1; Car: the goal)
+  kOtherTerminal = 2,  // enters a terminal state outside the data (Car:
+                       // off the left edge or too fast)
+};
+
+// The rewards of transitions by how they end: the absorbing state of
+// episodic data (thesis 2.1: "a state s from which no other states can be
+// reached") made part of the continuous reward. A learner that stops an
+// episode at a terminal state (FQI with terminal flags) cannot see the
+// absorbing state's own reward stream, so its discounted value is folded
+// into the reward of the transition that enters it (core/absorbing_reward.h
+// derives these numbers; docs/algorithm.md "Absorbing state"):
+//   continuing     R(s,a) + continuing_offset
+//   absorbing      absorbing_constant                (absorbing_replaces_pair_reward)
+//                  R(s,a) + continuing_offset + absorbing_constant   (otherwise)
+//   other terminal R(s,a) + continuing_offset + other_terminal_constant
+//                  (unset: as a continuing transition)
+struct KnnTerminalRewards {
+  double continuing_offset = 0.0;
+  double absorbing_constant = 0.0;
+  bool absorbing_replaces_pair_reward = false;
+  std::optional<double> other_terminal_constant;
+  // InvalidArgument naming "terminal.<field>" for a non-finite value.
   absl::Status Validate() const;
 };
 
@@ -113,6 +145,18 @@ class KnnRewardModel {
   // P_max of the header comment; 0 when the penalty is disabled. Derived:
   // Create() recomputes it, it need not be serialised.
   double penalty_normalizer() const { return penalty_normalizer_; }
+  // The model's range over all of S x A: [0, 1] with the penalty (the
+  // clamped mix), [reward_min, reward_max] without (a kernel mean is a convex
+  // combination of the support values).
+  double value_lower_bound() const;
+  double value_upper_bound() const;
+
+  // The terminal rewards, unset for a model without them (every model
+  // written before issue 23): then EvaluateTransitions equals Evaluate.
+  const std::optional<KnnTerminalRewards>& terminal() const { return terminal_; }
+  // A copy of this model with `terminal` (shares the index). InvalidArgument
+  // from KnnTerminalRewards::Validate.
+  absl::StatusOr<KnnRewardModel> WithTerminal(std::optional<KnnTerminalRewards> terminal) const;
 
   // R at m query pairs: states m x ds, actions m x da (row j = pair j).
   // Uses the kd-tree: O(m (log n + k)) with no per-query allocation for joint
@@ -122,6 +166,11 @@ class KnnRewardModel {
   // The same by exhaustive O(m n) search: the reference for tests. Agrees
   // with Evaluate to round-off (bitwise, except for ties).
   absl::StatusOr<Vector> EvaluateBruteForce(ConstMatrixRef states, ConstMatrixRef actions) const;
+  // The reward of m transitions (s_j, a_j) -> s'_j that end as ends[j]
+  // (KnnTerminalRewards above; without terminal() every end gives R(s,a)).
+  // InvalidArgument as Evaluate, or "ends" when ends.size() != m.
+  absl::StatusOr<Vector> EvaluateTransitions(ConstMatrixRef states, ConstMatrixRef actions,
+                                             std::span<const TransitionEnd> ends) const;
 
   struct Index;  // kd-trees and scaled support points (defined in the .cc)
 
@@ -136,6 +185,7 @@ class KnnRewardModel {
   double reward_min_ = 0.0;
   double reward_max_ = 0.0;
   double penalty_normalizer_ = 0.0;
+  std::optional<KnnTerminalRewards> terminal_;
   std::shared_ptr<const Index> index_;
 };
 

@@ -50,6 +50,7 @@ struct SolveFlags {
   std::string value_estimator = std::string(ValueEstimatorName(options.value_estimator));
   std::string value_bandwidth_rule =
       std::string(ValueBandwidthRuleName(options.value_bandwidth_rule));
+  std::string absorbing_rule = std::string(AbsorbingRuleName(options.absorbing.rule));
   std::string model;
 };
 
@@ -151,6 +152,7 @@ absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
   o.eco_r.relative_tolerance = common.eco_r_tolerance;
   CRIRL_ASSIGN_OR_RETURN(o.value_estimator, ParseValueEstimator(f.value_estimator));
   CRIRL_ASSIGN_OR_RETURN(o.value_bandwidth_rule, ParseValueBandwidthRule(f.value_bandwidth_rule));
+  CRIRL_ASSIGN_OR_RETURN(o.absorbing.rule, ParseAbsorbingRule(f.absorbing_rule));
   CRIRL_ASSIGN_OR_RETURN(o.selection.criterion, ParseCriterion(common.criterion));
   o.selection.definiteness_ratio = common.definiteness_ratio;
   o.selection.sdp.epsilon = common.sdp_epsilon;
@@ -188,7 +190,8 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"penalty.alpha", "--alpha"},
       {"penalty.bandwidth", "--penalty-bandwidth"},
       {"penalty.num_neighbors", "--penalty-neighbors"},
-      {"max_samples", "--max-samples"}};
+      {"max_samples", "--max-samples"},
+      {"absorbing", "--absorbing-rule"}};
   // Advice inside a message ("loosen eco_q.relative_tolerance") names the
   // flag too; only dotted option paths, which no prose word matches.
   std::string text(st.message().data(), st.message().size());
@@ -224,6 +227,16 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
           ? absl::StrCat("penalty alpha ", knn.penalty.alpha, ", k_p = ", knn.penalty.num_neighbors,
                          ", sigma_p ", knn.penalty.bandwidth)
           : std::string("no penalty");
+  std::string terminal;
+  if (const auto& t = r.model->terminal(); t.has_value()) {
+    terminal = absl::StrCat(
+        "; absorbing state (", std::string(AbsorbingRuleName(o.absorbing.rule)), "): continuing R + ",
+        t->continuing_offset, ", entering it ",
+        t->absorbing_replaces_pair_reward ? "" : "R + offset + ", t->absorbing_constant,
+        t->other_terminal_constant.has_value()
+            ? absl::StrCat(", other terminal R + offset + ", *t->other_terminal_constant)
+            : std::string(", other terminal R + offset"));
+  }
   const std::string policy =
       s.rbf.has_value()
           ? absl::StrCat("Gaussian RBF (eq. 5.8), ", s.rbf->num_centres, " centres (",
@@ -258,7 +271,8 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
       s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.minCoeff() : 0.0,
       s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.maxCoeff() : 0.0,
       s.first_order_residual, static_cast<long long>(r.model->num_support()),
-      knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth, penalty.c_str(),
+      knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth,
+      (penalty + terminal).c_str(),
       s.seconds.count("total") ? s.seconds.at("total") : 0.0);
 }
 
@@ -328,6 +342,11 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
                 "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
                 "row-normalised, the thesis authors' estimator)",
                 {"kernel-importance", "authors"}));
+  add(AddChoice(&solve, "--absorbing-rule", f.absorbing_rule,
+                "reward of the transitions that end a terminated (done = 1) episode: best "
+                "(the absorbing state worth the model's maximum, every reward translated so "
+                "it is 0) | authors (the thesis authors' absorbing reward) | none",
+                {"best", "authors", "none"}));
   add(solve.add_option("--neighbors", f.options.knn.num_neighbors, "kNN extension: neighbours k")
           ->capture_default_str());
   add(solve.add_option("--state-bandwidth", f.options.knn.state_bandwidth, "kNN extension: sigma_S")
@@ -364,7 +383,9 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
   s.eval_cmd->add_option("--model", s.eval.model,
                          "reward model JSON (solve --model) or continuous result JSON (--out)")
       ->required();
-  s.eval_cmd->add_option("--points", s.eval.points, "CSV with columns state_0..,action_0..")
+  s.eval_cmd->add_option("--points", s.eval.points,
+                         "CSV with columns state_0..,action_0.. and optionally done (0 "
+                         "continues, 1 enters the absorbing state, 2 another terminal state)")
       ->required();
   s.eval_cmd->add_option("--out", s.eval.out, "write state_0..,action_0..,reward CSV (- = stdout)")
       ->capture_default_str();
@@ -483,7 +504,14 @@ int RunRewardEvalModel(const std::string& model_path, const std::string& points_
   csv.action_dim = model->action_dim();
   absl::StatusOr<io::ContinuousPoints> points = io::ReadPoints(points_path, csv);
   if (!points.ok()) return Fail(points.status());
-  absl::StatusOr<Vector> rewards = model->Evaluate(points->states, points->actions);
+  // A `done` column says how each transition ends (issue 23): the model's
+  // terminal rewards apply; without it every point is R(s, a).
+  std::vector<TransitionEnd> ends;
+  ends.reserve(points->done.size());
+  for (uint8_t d : points->done) ends.push_back(static_cast<TransitionEnd>(d));
+  absl::StatusOr<Vector> rewards =
+      points->done.empty() ? model->Evaluate(points->states, points->actions)
+                           : model->EvaluateTransitions(points->states, points->actions, ends);
   if (!rewards.ok()) return Fail(rewards.status());
   const absl::Status st =
       out_path == "-"

@@ -131,8 +131,10 @@ struct ExperimentState final : CommandGroup {
 
   CLI::App* cmd = nullptr;
   CLI::Option* policy_option = nullptr;
-  std::string name, out, adam = "standard", policy = "rbf";
-  std::vector<std::string> methods;
+  CLI::Option* absorbing_option = nullptr;
+  CLI::Option* knn_option = nullptr;
+  std::string name, out, adam = "standard", policy = "rbf", knn = "penalised";
+  std::vector<std::string> methods, absorbing;
   std::vector<double> eps;
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
   int runs = 0, iterations = 0, datasets = 0;
@@ -180,6 +182,17 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
                 "car: CR-IRL's and BC's policy model: rbf (eq. 5.8, 40 x 40 centres, as "
                 "the thesis) | linear (a ~ N(K s, 1))",
                 {"rbf", "linear"});
+  s.absorbing_option =
+      s.cmd
+          ->add_option("--absorbing", s.absorbing,
+                       "car: absorbing-state rule(s) of CR-IRL's reward, comma-separated, one "
+                       "curve each: best (default) | authors | none")
+          ->delimiter(',')
+          ->check(CLI::IsMember({"none", "authors", "best"}));
+  s.knn_option = AddChoice(s.cmd, "--knn", s.knn,
+                           "car: CR-IRL's kNN extension: penalised (5.3.3, 5 neighbours, as the "
+                           "thesis authors) | plain (4.3.3, 2 neighbours)",
+                           {"penalised", "plain"});
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--resume", s.resume,
@@ -198,6 +211,11 @@ std::optional<int> ExperimentState::RunParsed() {
 int ExperimentState::Run() {
   if (policy_option->count() > 0 && name != "car") {
     std::cerr << "crirl experiment: error: --policy applies to the car experiment only\n";
+    return 3;
+  }
+  if ((absorbing_option->count() > 0 || knn_option->count() > 0) && name != "car") {
+    std::cerr << "crirl experiment: error: --absorbing and --knn apply to the car experiment "
+                 "only\n";
     return 3;
   }
   std::error_code ec;
@@ -273,6 +291,11 @@ int ExperimentState::Run() {
     o.seed = seed;
     o.policy = policy == "linear" ? ContinuousPolicyModel::kGaussianLinear
                                   : ContinuousPolicyModel::kGaussianRbf;
+    if (knn == "plain") o.knn = KnnRewardOptions{};
+    if (!absorbing.empty()) {
+      o.absorbing.clear();
+      for (const std::string& a : absorbing) o.absorbing.push_back(*ParseAbsorbingRule(a));
+    }
     rep = eval::RunCarExperiment(o, progress);
   }
   if (!rep.ok()) {
@@ -291,6 +314,10 @@ int ExperimentState::Run() {
                                      adam != "standard" ? " --adam " + adam : "",
                                      eps.empty() ? "" : " --eps " + absl::StrJoin(eps, ","),
                                      model_free_only ? " --model-free-only" : "",
+                                     absorbing.empty()
+                                         ? ""
+                                         : " --absorbing " + absl::StrJoin(absorbing, ","),
+                                     knn != "penalised" ? " --knn " + knn : "",
                                      no_sweep ? " --no-sweep" : "",
                                      " --seed ", seed, " --out DIR");
   if (absl::Status st = WriteReport(*rep, out, command); !st.ok()) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/boltzmann_policy.h"
@@ -414,8 +415,23 @@ BatchReward KnnBatchReward(KnnRewardModel model) {
 
 car_on_hill::TransitionRewardFunction KnnTransitionReward(KnnRewardModel model) {
   return [model = std::move(model)](ConstMatrixRef states, ConstMatrixRef actions,
-                                    ConstMatrixRef /*next_states*/) -> absl::StatusOr<Vector> {
-    return model.Evaluate(states, actions);
+                                    ConstMatrixRef next_states) -> absl::StatusOr<Vector> {
+    if (next_states.rows() != states.rows() || next_states.cols() != 2) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "next_states: ", next_states.rows(), " x ", next_states.cols(), ", expected ",
+          states.rows(), " x 2 (p, v)"));
+    }
+    // The goal (+1 region) is the absorbing state the expert's terminated
+    // episodes entered; the other terminal states are outside the data.
+    std::vector<TransitionEnd> ends(static_cast<size_t>(states.rows()));
+    for (Eigen::Index i = 0; i < states.rows(); ++i) {
+      const car_on_hill::State next{next_states(i, 0), next_states(i, 1)};
+      ends[static_cast<size_t>(i)] =
+          !car_on_hill::IsTerminal(next)        ? TransitionEnd::kContinues
+          : car_on_hill::Reward(next) > 0.0     ? TransitionEnd::kAbsorbing
+                                                : TransitionEnd::kOtherTerminal;
+    }
+    return model.EvaluateTransitions(states, actions, ends);
   };
 }
 

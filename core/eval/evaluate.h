@@ -149,8 +149,11 @@ absl::StatusOr<CarEvaluationResult> EvaluateCarReward(
 BatchReward KnnBatchReward(KnnRewardModel model);
 
 // A kNN reward model over (state, action) as a Car on the Hill transition
-// reward: R(s, a), the next state ignored (CR-IRL's reward is over
-// state-action pairs).
+// reward: R(s, a) (CR-IRL's reward is over state-action pairs), with the
+// model's terminal rewards (KnnTerminalRewards) for a next state that is
+// terminal: entering the +1 region is entering the absorbing state the
+// expert's episodes ended in, any other terminal state is outside the data.
+// InvalidArgument when next_states is not states.rows() x 2.
 car_on_hill::TransitionRewardFunction KnnTransitionReward(KnnRewardModel model);
 
 }  // namespace crirl::eval

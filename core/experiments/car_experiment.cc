@@ -3,9 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "core/absorbing_reward.h"
 #include "core/continuous_crirl.h"
 #include "core/envs/car_on_hill.h"
 #include "core/eval/evaluate.h"
@@ -104,6 +110,8 @@ absl::Status CarExperimentOptions::Validate() const {
   if (!(rbf_bc_ridge >= 0.0) || !std::isfinite(rbf_bc_ridge)) {
     return absl::InvalidArgumentError("rbf_bc_ridge: must be finite and >= 0");
   }
+  CRIRL_RETURN_IF_ERROR(knn.Validate());
+  if (absorbing.empty()) return absl::InvalidArgumentError("absorbing: empty");
   return absl::OkStatus();
 }
 
@@ -133,10 +141,21 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
   rep.notes.push_back(absl::StrFormat(
       "FQI with extra-trees (%d trees, min split 5, min leaf 2), %d iterations, %d random "
       "episodes from s0, %d runs; expert = grid DP (%d^2), %d expert trajectories; CR-IRL with "
-      "%s and the unpenalised kNN extension (k = 2, sigma = 4) over (s, a); BC = mean action "
-      "of the same ML policy, clipped to [-4, 4].",
+      "%s and the %s kNN extension over (s, a) (k = %d, sigma_S = %g, sigma_A = %g%s); "
+      "absorbing-state rule(s): %s (core/absorbing_reward.h); BC = mean action of the same ML "
+      "policy, clipped to [-4, 4].",
       options.num_trees, options.fqi_iterations, options.random_episodes, options.runs,
-      options.expert_grid, options.expert_episodes, policy_text));
+      options.expert_grid, options.expert_episodes, policy_text,
+      options.knn.penalty.enabled ? "penalised (5.3.3)" : "unpenalised",
+      options.knn.num_neighbors, options.knn.state_bandwidth, options.knn.action_bandwidth,
+      options.knn.penalty.enabled
+          ? absl::StrFormat("; alpha %g, density over %d neighbours, sigma_p %g",
+                            options.knn.penalty.alpha, options.knn.penalty.num_neighbors,
+                            options.knn.penalty.bandwidth)
+          : std::string(),
+      absl::StrJoin(options.absorbing, ", ", [](std::string* out, AbsorbingRule r) {
+        out->append(AbsorbingRuleName(r));
+      })));
   CarEvaluationOptions eo;
   eo.runs = options.runs;
   eo.seed = options.seed;
@@ -171,17 +190,47 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
       co.rbf.width = options.rbf_width;
       co.bc_ridge = options.rbf_bc_ridge;
     }
+    co.knn = options.knn;
+    co.absorbing.rule = AbsorbingRule::kNone;  // applied per rule below
     CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult cr, SolveContinuous(data, co));
     rep.notes.push_back(absl::StrFormat(
         "eps %g: %d samples, %d policy parameters, policy rank %d, ECO-Q dimension %d, ECO-R "
         "dimension %d",
         eps, static_cast<int>(cr.summary.num_steps), cr.summary.num_params,
         cr.summary.eco_q.policy_rank, cr.summary.eco_q.dimension, cr.summary.eco_r.dimension));
-    CRIRL_ASSIGN_OR_RETURN(
-        CarEvaluationResult crirl,
-        EvaluateCarReward(spec, KnnTransitionReward(*cr.model), eo,
-                          SubProgress(progress, 0.25 + 0.75 * step / nsteps,
-                                      0.25 + 0.75 * (step + 1) / nsteps)));
+    // One FQI evaluation per absorbing-state rule, on the same solve.
+    struct Variant {
+      std::string label;
+      CarEvaluationResult result;
+    };
+    std::vector<Variant> variants;
+    const double nrules = static_cast<double>(options.absorbing.size());
+    for (size_t v = 0; v < options.absorbing.size(); ++v) {
+      const AbsorbingRule rule = options.absorbing[v];
+      CRIRL_ASSIGN_OR_RETURN(std::optional<KnnTerminalRewards> terminal,
+                             AbsorbingTerminalRewards(*cr.model, data, {.rule = rule}));
+      if (terminal.has_value()) {
+        rep.notes.push_back(absl::StrFormat(
+            "eps %g, rule %s: continuing offset %.6g, absorbing %s%.6g, other terminal %s", eps,
+            std::string(AbsorbingRuleName(rule)), terminal->continuing_offset,
+            terminal->absorbing_replaces_pair_reward ? "= " : "R + offset + ",
+            terminal->absorbing_constant,
+            terminal->other_terminal_constant.has_value()
+                ? absl::StrFormat("R + offset + %.6g", *terminal->other_terminal_constant)
+                : std::string("R + offset")));
+      }
+      CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model, cr.model->WithTerminal(terminal));
+      const double lo = 0.25 + 0.75 * (step + v / nrules) / nsteps;
+      const double hi = 0.25 + 0.75 * (step + (v + 1) / nrules) / nsteps;
+      CRIRL_ASSIGN_OR_RETURN(CarEvaluationResult r,
+                             EvaluateCarReward(spec, KnnTransitionReward(std::move(model)), eo,
+                                               SubProgress(progress, lo, hi)));
+      variants.push_back(
+          {options.absorbing.size() == 1
+               ? std::string("CR-IRL")
+               : absl::StrCat("CR-IRL (", std::string(AbsorbingRuleName(rule)), ")"),
+           std::move(r)});
+    }
     // BC: the ML policy CR-IRL used (its theta is the closed-form fit, B.7).
     Rollout bc;
     if (rbf) {
@@ -207,7 +256,9 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
                          "FQI converges faster to the optimal policy with the CR-IRL reward than "
                          "with the original reward, regardless of eps."};
     fig.series.push_back(SeriesFrom("true reward", truth.curves, "initial_return"));
-    fig.series.push_back(SeriesFrom("CR-IRL", crirl.curves, "initial_return"));
+    for (const Variant& v : variants) {
+      fig.series.push_back(SeriesFrom(v.label, v.result.curves, "initial_return"));
+    }
     Series bcs{"BC", xs, std::vector<double>(xs.size(), bc.discounted_return),
                std::vector<double>(xs.size(), bc.discounted_return),
                std::vector<double>(xs.size(), bc.discounted_return), true};
@@ -228,49 +279,73 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
       traj.series.push_back(TrajectorySeries(absl::StrCat("expert ", i + 1), data.episodes[i], true));
     }
     traj.series.push_back(TrajectorySeries("BC", bc.episode, false));
-    traj.series.push_back(TrajectorySeries("CR-IRL + FQI", crirl.trajectories[0], false));
+    for (const Variant& v : variants) {
+      traj.series.push_back(TrajectorySeries(absl::StrCat(v.label, " + FQI"),
+                                             v.result.trajectories[0], false));
+    }
     rep.figures.push_back(std::move(traj));
 
-    const double cr_final = crirl.curves.Find("initial_return")->summary.mean(
-        crirl.curves.Find("initial_return")->summary.mean.size() - 1);
-    const double tr_final = truth.curves.Find("initial_return")->summary.mean(
-        truth.curves.Find("initial_return")->summary.mean.size() - 1);
-    const ContinuousEpisode& ce = crirl.trajectories[0];
-    const bool cr_goal = ce.rewards.size() > 0 && ce.rewards(ce.rewards.size() - 1) > 0.0;
+    const std::string id = fig.id;
+    const auto final_of = [](const CarEvaluationResult& r) {
+      const Vector& m = r.curves.Find("initial_return")->summary.mean;
+      return m(m.size() - 1);
+    };
+    const auto goal_of = [](const ContinuousEpisode& e) {
+      return e.rewards.size() > 0 && e.rewards(e.rewards.size() - 1) > 0.0;
+    };
     const ContinuousEpisode& te = truth.trajectories[0];
-    const bool tr_goal = te.rewards.size() > 0 && te.rewards(te.rewards.size() - 1) > 0.0;
-    table.rows.push_back({EpsTag(eps), "true reward", Fmt(tr_final), tr_goal ? "yes" : "no",
-                          std::to_string(te.num_steps())});
-    table.rows.push_back({EpsTag(eps), "CR-IRL", Fmt(cr_final), cr_goal ? "yes" : "no",
-                          std::to_string(ce.num_steps())});
+    table.rows.push_back({EpsTag(eps), "true reward", Fmt(final_of(truth)),
+                          goal_of(te) ? "yes" : "no", std::to_string(te.num_steps())});
+    rep.checks.emplace_back(id + ".true reward.final_return", final_of(truth));
+    for (const Variant& v : variants) {
+      const ContinuousEpisode& ce = v.result.trajectories[0];
+      table.rows.push_back({EpsTag(eps), v.label, Fmt(final_of(v.result)),
+                            goal_of(ce) ? "yes" : "no", std::to_string(ce.num_steps())});
+      rep.checks.emplace_back(absl::StrCat(id, ".", v.label, ".final_return"),
+                              final_of(v.result));
+      rep.checks.emplace_back(absl::StrCat(id, ".", v.label, ".reached_goal"),
+                              goal_of(ce) ? 1.0 : 0.0);
+      rep.checks.emplace_back(absl::StrCat(id, ".", v.label, ".steps"),
+                              static_cast<double>(ce.num_steps()));
+    }
     table.rows.push_back({EpsTag(eps), "BC", Fmt(bc.discounted_return),
                           bc.reached_goal ? "yes" : "no", std::to_string(bc.episode.num_steps())});
     table.rows.push_back({EpsTag(eps), "expert (DP)", Fmt(expert_return), "yes",
                           std::to_string(opt.episodes[0].num_steps())});
-    const std::string id = fig.id;
-    rep.checks.emplace_back(id + ".CR-IRL.final_return", cr_final);
-    rep.checks.emplace_back(id + ".true reward.final_return", tr_final);
-    rep.checks.emplace_back(id + ".CR-IRL.reached_goal", cr_goal ? 1.0 : 0.0);
-    rep.checks.emplace_back(id + ".CR-IRL.steps", static_cast<double>(ce.num_steps()));
     rep.checks.emplace_back(id + ".BC.final_return", bc.discounted_return);
     rep.checks.emplace_back(id + ".BC.reached_goal", bc.reached_goal ? 1.0 : 0.0);
     rep.checks.emplace_back(id + ".policy_rank", cr.summary.eco_q.policy_rank);
     rep.checks.emplace_back(id + ".expert_return", expert_return);
-    // Learning speed: first FQI iteration whose return from s0 is within 1e-9
-    // of the expert's (never = iterations + 1), per method (run-mean curve).
-    for (auto [name, r] : {std::pair<const char*, const CarEvaluationResult*>{"CR-IRL", &crirl},
-                           {"true reward", &truth}}) {
-      const Vector& m = r->curves.Find("initial_return")->summary.mean;
-      double first = options.fqi_iterations + 1.0;
+    // Learning speed on the run-mean curve: the first FQI iteration within
+    // 1e-9 of the expert's return ("first_optimal") and the first at 0.9 x
+    // it ("first_090"; never = iterations + 1); and how many runs are at
+    // 0.9 x it at the last iteration ("final_runs_090", a fraction).
+    std::vector<std::pair<std::string, const CarEvaluationResult*>> speed = {
+        {"true reward", &truth}};
+    for (const Variant& v : variants) speed.emplace_back(v.label, &v.result);
+    for (const auto& [name, r] : speed) {
+      const MetricCurves& curves = *r->curves.Find("initial_return");
+      const Vector& m = curves.summary.mean;
+      double first = options.fqi_iterations + 1.0, first90 = options.fqi_iterations + 1.0;
+      for (Eigen::Index i = m.size() - 1; i >= 0; --i) {
+        if (m(i) >= expert_return - 1e-9) first = static_cast<double>(i + 1);
+      }
       for (Eigen::Index i = 0; i < m.size(); ++i) {
-        if (m(i) >= expert_return - 1e-9) {
-          first = static_cast<double>(i + 1);
+        if (m(i) >= 0.9 * expert_return - 1e-12) {
+          first90 = static_cast<double>(i + 1);
           break;
         }
       }
+      double at_end = 0.0;
+      for (const Vector& run : curves.runs) {
+        at_end += run(run.size() - 1) >= 0.9 * expert_return - 1e-12 ? 1.0 : 0.0;
+      }
       rep.checks.emplace_back(absl::StrCat(id, ".", name, ".first_optimal"), first);
+      rep.checks.emplace_back(absl::StrCat(id, ".", name, ".first_090"), first90);
+      rep.checks.emplace_back(absl::StrCat(id, ".", name, ".final_runs_090"),
+                              at_end / static_cast<double>(curves.runs.size()));
     }
-    if (rep.seeds.empty()) rep.seeds = crirl.curves.seeds;
+    if (rep.seeds.empty()) rep.seeds = truth.curves.seeds;
     step += 1.0;
   }
   rep.tables.push_back(std::move(table));

@@ -215,6 +215,14 @@ struct CarExperimentOptions {
   // Ridge of the behavioural cloning fit (B.7): delta = 0.01 makes the
   // 1600 features nearly collinear, their normal equations singular.
   double rbf_bc_ridge = 1e-6;
+  // FQI's reward from CR-IRL's (issue 23): the kNN extension, by default the
+  // thesis authors' penalised mix of 5.3.3 (0.5 x the kernel mean of the
+  // min-max scaled reward over 5 neighbours + 0.5 x the density term over 5
+  // neighbours / its maximum over D, bandwidths 4), and one CR-IRL curve per
+  // absorbing-state rule (core/absorbing_reward.h), labelled "CR-IRL" when
+  // there is one rule, "CR-IRL (<rule>)" otherwise.
+  KnnRewardOptions knn = {.num_neighbors = 5, .penalty = {.enabled = true}};
+  std::vector<AbsorbingRule> absorbing = {AbsorbingRule::kBest};
   absl::Status Validate() const;
 };
 CarExperimentOptions QuickCarExperiment();

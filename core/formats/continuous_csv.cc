@@ -434,7 +434,8 @@ absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view s
   const int64_t header_line = reader.line_number();
   CRIRL_ASSIGN_OR_RETURN(const Header header,
                          ParseHeader(source, header_line, reader.text(),
-                                     {false, false, false, false}, "state_0.., action_0.."));
+                                     {false, false, false, true},
+                                     "state_0.., action_0.. and optionally done"));
   for (const auto& [family, positions, expected] :
        {std::tuple{"state", &header.state, options.state_dim},
         std::tuple{"action", &header.action, options.action_dim}}) {
@@ -452,11 +453,23 @@ absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view s
   const Eigen::Index state_dim = static_cast<Eigen::Index>(header.state.size());
   const Eigen::Index action_dim = static_cast<Eigen::Index>(header.action.size());
   std::vector<double> states, actions;
+  std::vector<uint8_t> done;
+  const int done_col = header.scalar[kDone];
   std::vector<std::string_view> fields;  // reused: no allocation per row
   while (reader.Next()) {
     const int64_t line = reader.line_number();
     SplitFieldsInto(reader.text(), &fields);
     CRIRL_RETURN_IF_ERROR(CheckFieldCount(source, line, fields, header.names));
+    if (done_col >= 0) {
+      int64_t value = 0;
+      if (ParseInt64(Trim(fields[done_col]), &value) || value < 0 || value > 2) {
+        return FieldError(source, line, static_cast<size_t>(done_col), "done",
+                          absl::StrCat(Quote(Trim(fields[done_col])),
+                                       " is not 0, 1 or 2 (0 = continues, 1 = enters the "
+                                       "absorbing state, 2 = another terminal state)"));
+      }
+      done.push_back(static_cast<uint8_t>(value));
+    }
     for (const auto& [positions, values] :
          {std::pair{&header.state, &states}, std::pair{&header.action, &actions}}) {
       for (int col : *positions) {
@@ -472,6 +485,7 @@ absl::StatusOr<ContinuousPoints> ReadPoints(std::istream& in, std::string_view s
   ContinuousPoints points;
   points.states = FromRowMajor(states, state_dim);
   points.actions = FromRowMajor(actions, action_dim);
+  points.done = std::move(done);
   return points;
 }
 

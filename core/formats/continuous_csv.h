@@ -23,6 +23,7 @@
 #define CRIRL_CORE_FORMATS_CONTINUOUS_CSV_H_
 
 #include <cstdint>
+#include <vector>
 #include <functional>
 #include <istream>
 #include <memory>
@@ -121,12 +122,17 @@ absl::Status WriteContinuousTrajectories(const ContinuousDataset& dataset,
 // ---------------------------------------------------------------------------
 // Query points.
 //
-// Header `state_0,...,state_{d-1},action_0,...,action_{m-1}` (any order, no
-// other column); one finite (s, a) pair per row; at least one row.
+// Header `state_0,...,state_{d-1},action_0,...,action_{m-1}` and an
+// optional `done` (any order, no other column); one finite (s, a) pair per
+// row; at least one row. `done` says how the queried transition ends (issue
+// 23, KnnTerminalRewards in core/knn_reward.h): 0 it continues, 1 it enters
+// the absorbing state (as done = 1 in a trajectory file), 2 it enters a
+// terminal state outside the data; any other value is an error.
 
 struct ContinuousPoints {
   Matrix states;   // num_points x state_dim
   Matrix actions;  // num_points x action_dim
+  std::vector<uint8_t> done;  // num_points values in {0, 1, 2}, or empty: no done column
 };
 
 struct PointsCsvOptions {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -142,6 +143,15 @@ Json RewardModelToJson(const KnnRewardModel& model) {
                   {"alpha", o.penalty.alpha},
                   {"bandwidth", o.penalty.bandwidth},
                   {"num_neighbors", o.penalty.num_neighbors}};
+  if (model.terminal().has_value()) {
+    const KnnTerminalRewards& t = *model.terminal();
+    j["terminal"] = {{"continuing_offset", t.continuing_offset},
+                     {"absorbing_constant", t.absorbing_constant},
+                     {"absorbing_replaces_pair_reward", t.absorbing_replaces_pair_reward}};
+    if (t.other_terminal_constant.has_value()) {
+      j["terminal"]["other_terminal_constant"] = *t.other_terminal_constant;
+    }
+  }
   return j;
 }
 
@@ -224,8 +234,34 @@ absl::StatusOr<KnnRewardModel> RewardModelFromJson(const Json& json, std::string
                            Int32AtLeast(*k_p, Child(penalty_path, "num_neighbors"), 1));
   }
 
+  // Optional (issue 23): models written before it have no "terminal".
+  std::optional<KnnTerminalRewards> terminal;
+  if (const auto it = json.find("terminal"); it != json.end()) {
+    const std::string terminal_path = Child(path, "terminal");
+    CRIRL_RETURN_IF_ERROR(ExpectObject(*it, terminal_path));
+    KnnTerminalRewards t;
+    CRIRL_ASSIGN_OR_RETURN(const Json* offset, Member(*it, terminal_path, "continuing_offset"));
+    CRIRL_ASSIGN_OR_RETURN(t.continuing_offset,
+                           Finite(*offset, Child(terminal_path, "continuing_offset")));
+    CRIRL_ASSIGN_OR_RETURN(const Json* absorbing,
+                           Member(*it, terminal_path, "absorbing_constant"));
+    CRIRL_ASSIGN_OR_RETURN(t.absorbing_constant,
+                           Finite(*absorbing, Child(terminal_path, "absorbing_constant")));
+    CRIRL_ASSIGN_OR_RETURN(const Json* replaces,
+                           Member(*it, terminal_path, "absorbing_replaces_pair_reward"));
+    CRIRL_ASSIGN_OR_RETURN(
+        t.absorbing_replaces_pair_reward,
+        Boolean(*replaces, Child(terminal_path, "absorbing_replaces_pair_reward")));
+    if (const auto other = it->find("other_terminal_constant"); other != it->end()) {
+      CRIRL_ASSIGN_OR_RETURN(t.other_terminal_constant,
+                             Finite(*other, Child(terminal_path, "other_terminal_constant")));
+    }
+    terminal = t;
+  }
+
   absl::StatusOr<KnnRewardModel> model =
       KnnRewardModel::Create(std::move(states), std::move(actions), std::move(values), options);
+  if (model.ok()) model = model->WithTerminal(terminal);
   if (!model.ok()) {
     // Everything Create checks was checked above; keep its message rooted
     // at the model should that ever change.

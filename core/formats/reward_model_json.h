@@ -13,9 +13,15 @@
 //     "kernel":  {"num_neighbors": k, "state_bandwidth": sigma_S,
 //                 "action_bandwidth": sigma_A},
 //     "penalty": {"enabled": bool, "alpha": alpha, "bandwidth": sigma_p,
-//                 "num_neighbors": k_p}
+//                 "num_neighbors": k_p},
+//     "terminal": {"continuing_offset": c, "absorbing_constant": b,       optional
+//                  "absorbing_replaces_pair_reward": bool,
+//                  "other_terminal_constant": o}                          o optional
 //   }
-// Every key is required; unknown keys are ignored. Numbers are written in
+// Every key is required except "terminal" (KnnTerminalRewards of
+// core/knn_reward.h, issue 23: a model written before it has none and
+// rewards every transition R(s, a)) and its "other_terminal_constant";
+// unknown keys are ignored. Numbers are written in
 // shortest round-trip form, so a model read back evaluates bit-identically.
 // P_max (KnnRewardModel::penalty_normalizer) is derived and not stored.
 //

@@ -357,6 +357,18 @@ TEST(ReadPoints, Errors) {
             absl::StatusCode::kNotFound);
 }
 
+TEST(ReadPoints, OptionalDoneColumnSaysHowEachTransitionEnds) {
+  auto points = ParsePoints("state_0,action_0,done\n1,2,0\n3,4,1\n5,6,2\n");
+  ASSERT_TRUE(points.ok()) << points.status();
+  EXPECT_EQ(points->done, (std::vector<uint8_t>{0, 1, 2}));
+  points = ParsePoints("state_0,action_0\n1,2\n");
+  ASSERT_TRUE(points.ok());
+  EXPECT_TRUE(points->done.empty());
+  ExpectInvalid(ParsePoints("state_0,action_0,done\n1,2,3\n"),
+                {"points.csv:2:3 (done): \"3\" is not 0, 1 or 2"});
+  ExpectInvalid(ParsePoints("state_0,action_0,done\n1,2,yes\n"), {"(done): \"yes\""});
+}
+
 TEST(WriteEvaluatedPoints, WritesOneRowPerPoint) {
   const Matrix states = (Matrix(2, 2) << 1, 2, 3, 0.1).finished();
   const Matrix actions = (Matrix(2, 1) << -1, 1e-310).finished();
@@ -451,6 +463,62 @@ TEST(RewardModelJson, FileRoundTrip) {
   EXPECT_THAT(ReadRewardModelJson(path).status(), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(WriteRewardModelJson(model, "/nonexistent-dir/m.json").code(),
             absl::StatusCode::kNotFound);
+}
+
+TEST(RewardModelJson, TerminalRewardsRoundTrip) {
+  for (bool with_other : {false, true}) {
+    KnnTerminalRewards t{.continuing_offset = -1.0,
+                         .absorbing_constant = 1.0 / 3.0,
+                         .absorbing_replaces_pair_reward = !with_other};
+    if (with_other) t.other_terminal_constant = -19.000000000000004;
+    const auto model = RandomModel(true).WithTerminal(t);
+    ASSERT_TRUE(model.ok());
+    const Json json = Json::parse(RewardModelToJson(*model).dump(2));
+    EXPECT_EQ(json["terminal"].contains("other_terminal_constant"), with_other);
+    const auto back = RewardModelFromJson(json);
+    ASSERT_TRUE(back.ok()) << back.status();
+    ASSERT_TRUE(back->terminal().has_value());
+    EXPECT_TRUE(SameBits(back->terminal()->continuing_offset, t.continuing_offset));
+    EXPECT_TRUE(SameBits(back->terminal()->absorbing_constant, t.absorbing_constant));
+    EXPECT_EQ(back->terminal()->absorbing_replaces_pair_reward, !with_other);
+    EXPECT_EQ(back->terminal()->other_terminal_constant, t.other_terminal_constant);
+  }
+  // A model without terminal rewards writes no "terminal" key (the format
+  // of every model written before issue 23).
+  EXPECT_FALSE(RewardModelToJson(RandomModel(false)).contains("terminal"));
+  Json bad = RewardModelToJson(*RandomModel(false).WithTerminal(KnnTerminalRewards{}));
+  bad["terminal"].erase("absorbing_constant");
+  ExpectInvalid(RewardModelFromJson(bad), {"model.terminal.absorbing_constant: missing"});
+  bad["terminal"]["absorbing_constant"] = "x";
+  ExpectInvalid(RewardModelFromJson(bad), {"model.terminal.absorbing_constant: expected a number"});
+  bad["terminal"] = 3;
+  ExpectInvalid(RewardModelFromJson(bad), {"model.terminal: expected an object"});
+}
+
+// A model file written by crirl before issue 23 (`crirl car generate
+// --episodes 2 --grid 41 --seed 3`, `crirl solve --gamma 0.95 --sigma 4
+// --model` at 1c0495e) still loads, has no terminal rewards, and evaluates
+// to what that build's `crirl reward eval-model` printed.
+TEST(RewardModelJson, ModelWrittenBeforeTerminalRewardsStillLoads) {
+  const auto model = ReadRewardModelJson(std::string(CRIRL_SOURCE_DIR) +
+                                         "/tests/core/formats/testdata/"
+                                         "knn_model_before_issue23.json");
+  ASSERT_TRUE(model.ok()) << model.status();
+  EXPECT_FALSE(model->terminal().has_value());
+  EXPECT_EQ(model->num_support(), 80);
+  const Matrix states =
+      (Matrix(5, 2) << -0.5, 0, -0.5, 0, 0.2, 1.5, 0.9, 2.1, 1.2, 0.5).finished();
+  const Matrix actions = (Matrix(5, 1) << 4, -4, 4, -4, 4).finished();
+  const Vector printed = (Vector(5) << -0.0040019148087508255, -0.002078822291135665,
+                          0.04668594069212708, 0.005049555319348172, -0.09309419549218483)
+                             .finished();
+  const auto r = model->Evaluate(states, actions);
+  ASSERT_TRUE(r.ok());
+  ExpectSameBits(*r, printed, "Evaluate");
+  const std::vector<TransitionEnd> ends(5, TransitionEnd::kAbsorbing);
+  const auto rt = model->EvaluateTransitions(states, actions, ends);
+  ASSERT_TRUE(rt.ok());
+  ExpectSameBits(*rt, printed, "EvaluateTransitions");
 }
 
 // Each case edits a valid model document and names the expected message.
