@@ -1,5 +1,6 @@
 #include "core/absorbing_reward.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -16,16 +17,19 @@ std::string_view AbsorbingRuleName(AbsorbingRule rule) {
       return "authors";
     case AbsorbingRule::kBest:
       return "best";
+    case AbsorbingRule::kEcoR:
+      return "eco-r";
   }
   return "none";
 }
 
 absl::StatusOr<AbsorbingRule> ParseAbsorbingRule(std::string_view name) {
-  for (AbsorbingRule r : {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest}) {
+  for (AbsorbingRule r : {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest,
+                          AbsorbingRule::kEcoR}) {
     if (name == AbsorbingRuleName(r)) return r;
   }
   return absl::InvalidArgumentError(
-      absl::StrCat("absorbing: unknown rule '", std::string(name), "' (expected none, authors or best)"));
+      absl::StrCat("absorbing: unknown rule '", std::string(name), "' (expected none, authors, best or eco-r)"));
 }
 
 absl::Status AbsorbingRewardOptions::Validate() const {
@@ -37,6 +41,10 @@ absl::Status AbsorbingRewardOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("absorbing.authors_horizon: ", authors_horizon,
                      " must be >= authors_first_step (", authors_first_step, ")"));
+  }
+  if (!(margin >= 0.0) || !std::isfinite(margin)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("absorbing.margin: ", margin, " must be finite and >= 0"));
   }
   return absl::OkStatus();
 }
@@ -80,10 +88,19 @@ absl::StatusOr<std::optional<KnnTerminalRewards>> AbsorbingTerminalRewards(
   }
   if (!(gamma < 1.0)) {
     return absl::InvalidArgumentError(
-        "absorbing: rule 'best' needs gamma < 1 (a terminal state outside the data has no "
-        "finite discounted value at gamma = 1); use 'authors' or 'none'");
+        absl::StrCat("absorbing: rule '", std::string(AbsorbingRuleName(options.rule)),
+                     "' needs gamma < 1 (a terminal state outside the data has no finite "
+                     "discounted value at gamma = 1); use 'authors' or 'none'"));
   }
-  const double r_abs = model.value_upper_bound();
+  double r_abs = model.value_upper_bound() +
+                 options.margin * (model.value_upper_bound() - model.value_lower_bound());
+  if (options.rule == AbsorbingRule::kEcoR) {
+    // The recovered value 0 at the absorbing sample, through the model's map.
+    const KnnPenaltyOptions& p = model.options().penalty;
+    r_abs = p.enabled ? p.alpha * (span > 0.0 ? std::clamp(-lo / span, 0.0, 1.0) : 0.0) +
+                            (1.0 - p.alpha)
+                      : 0.0;
+  }
   const double r_min = model.value_lower_bound();
   t.continuing_offset = -r_abs;
   t.absorbing_constant = 0.0;  // gamma (r_abs - r_abs) / (1 - gamma)

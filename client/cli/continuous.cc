@@ -191,6 +191,7 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"penalty.bandwidth", "--penalty-bandwidth"},
       {"penalty.num_neighbors", "--penalty-neighbors"},
       {"max_samples", "--max-samples"},
+      {"absorbing.margin", "--absorbing-margin"},
       {"absorbing", "--absorbing-rule"}};
   // Advice inside a message ("loosen eco_q.relative_tolerance") names the
   // flag too; only dotted option paths, which no prose word matches.
@@ -345,8 +346,12 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
   add(AddChoice(&solve, "--absorbing-rule", f.absorbing_rule,
                 "reward of the transitions that end a terminated (done = 1) episode: best "
                 "(the absorbing state worth the model's maximum, every reward translated so "
-                "it is 0) | authors (the thesis authors' absorbing reward) | none",
-                {"best", "authors", "none"}));
+                "it is 0) | authors (the thesis authors' absorbing reward) | eco-r (the "
+                "value ECO-R gives an absorbing sample, 0, translated likewise) | none",
+                {"best", "authors", "eco-r", "none"}));
+  add(solve.add_option("--absorbing-margin", f.options.absorbing.margin,
+                       "--absorbing-rule best: r_abs = max + margin x range of the model")
+          ->capture_default_str());
   add(solve.add_option("--neighbors", f.options.knn.num_neighbors, "kNN extension: neighbours k")
           ->capture_default_str());
   add(solve.add_option("--state-bandwidth", f.options.knn.state_bandwidth, "kNN extension: sigma_S")

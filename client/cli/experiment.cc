@@ -138,6 +138,7 @@ struct ExperimentState final : CommandGroup {
   std::vector<double> eps;
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
   int runs = 0, iterations = 0, datasets = 0;
+  double absorbing_margin = 1.0;
   uint64_t seed = 1;
   int Run();
 };
@@ -186,9 +187,12 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
       s.cmd
           ->add_option("--absorbing", s.absorbing,
                        "car: absorbing-state rule(s) of CR-IRL's reward, comma-separated, one "
-                       "curve each: best (default) | authors | none")
+                       "curve each: best (default) | authors | eco-r | none")
           ->delimiter(',')
-          ->check(CLI::IsMember({"none", "authors", "best"}));
+          ->check(CLI::IsMember({"none", "authors", "best", "eco-r"}));
+  s.cmd->add_option("--absorbing-margin", s.absorbing_margin,
+                    "car: margin of the best rule (r_abs = max + margin x range)")
+      ->capture_default_str();
   s.knn_option = AddChoice(s.cmd, "--knn", s.knn,
                            "car: CR-IRL's kNN extension: penalised (5.3.3, 5 neighbours, as the "
                            "thesis authors) | plain (4.3.3, 2 neighbours)",
@@ -292,6 +296,7 @@ int ExperimentState::Run() {
     o.policy = policy == "linear" ? ContinuousPolicyModel::kGaussianLinear
                                   : ContinuousPolicyModel::kGaussianRbf;
     if (knn == "plain") o.knn = KnnRewardOptions{};
+    o.absorbing_margin = absorbing_margin;
     if (!absorbing.empty()) {
       o.absorbing.clear();
       for (const std::string& a : absorbing) o.absorbing.push_back(*ParseAbsorbingRule(a));
@@ -318,6 +323,9 @@ int ExperimentState::Run() {
                                          ? ""
                                          : " --absorbing " + absl::StrJoin(absorbing, ","),
                                      knn != "penalised" ? " --knn " + knn : "",
+                                     absorbing_margin != 1.0
+                                         ? absl::StrCat(" --absorbing-margin ", absorbing_margin)
+                                         : "",
                                      no_sweep ? " --no-sweep" : "",
                                      " --seed ", seed, " --out DIR");
   if (absl::Status st = WriteReport(*rep, out, command); !st.ok()) {

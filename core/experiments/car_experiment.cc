@@ -112,6 +112,7 @@ absl::Status CarExperimentOptions::Validate() const {
   }
   CRIRL_RETURN_IF_ERROR(knn.Validate());
   if (absorbing.empty()) return absl::InvalidArgumentError("absorbing: empty");
+  CRIRL_RETURN_IF_ERROR(AbsorbingRewardOptions{.margin = absorbing_margin}.Validate());
   return absl::OkStatus();
 }
 
@@ -142,7 +143,7 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
       "FQI with extra-trees (%d trees, min split 5, min leaf 2), %d iterations, %d random "
       "episodes from s0, %d runs; expert = grid DP (%d^2), %d expert trajectories; CR-IRL with "
       "%s and the %s kNN extension over (s, a) (k = %d, sigma_S = %g, sigma_A = %g%s); "
-      "absorbing-state rule(s): %s (core/absorbing_reward.h); BC = mean action of the same ML "
+      "absorbing-state rule(s): %s, margin %g (core/absorbing_reward.h); BC = mean action of the same ML "
       "policy, clipped to [-4, 4].",
       options.num_trees, options.fqi_iterations, options.random_episodes, options.runs,
       options.expert_grid, options.expert_episodes, policy_text,
@@ -155,7 +156,8 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
           : std::string(),
       absl::StrJoin(options.absorbing, ", ", [](std::string* out, AbsorbingRule r) {
         out->append(AbsorbingRuleName(r));
-      })));
+      }),
+      options.absorbing_margin));
   CarEvaluationOptions eo;
   eo.runs = options.runs;
   eo.seed = options.seed;
@@ -208,7 +210,9 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
     for (size_t v = 0; v < options.absorbing.size(); ++v) {
       const AbsorbingRule rule = options.absorbing[v];
       CRIRL_ASSIGN_OR_RETURN(std::optional<KnnTerminalRewards> terminal,
-                             AbsorbingTerminalRewards(*cr.model, data, {.rule = rule}));
+                             AbsorbingTerminalRewards(*cr.model, data,
+                                                      {.rule = rule,
+                                                       .margin = options.absorbing_margin}));
       if (terminal.has_value()) {
         rep.notes.push_back(absl::StrFormat(
             "eps %g, rule %s: continuing offset %.6g, absorbing %s%.6g, other terminal %s", eps,

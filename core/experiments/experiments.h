@@ -223,6 +223,7 @@ struct CarExperimentOptions {
   // there is one rule, "CR-IRL (<rule>)" otherwise.
   KnnRewardOptions knn = {.num_neighbors = 5, .penalty = {.enabled = true}};
   std::vector<AbsorbingRule> absorbing = {AbsorbingRule::kBest};
+  double absorbing_margin = 1.0;  // AbsorbingRewardOptions::margin (kBest)
   absl::Status Validate() const;
 };
 CarExperimentOptions QuickCarExperiment();

@@ -44,7 +44,8 @@ KnnRewardModel Model(const ContinuousDataset& d, bool penalty) {
 }
 
 TEST(AbsorbingReward, RuleNamesRoundTripAndUnknownIsRejected) {
-  for (AbsorbingRule r : {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest}) {
+  for (AbsorbingRule r : {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest,
+                          AbsorbingRule::kEcoR}) {
     auto parsed = ParseAbsorbingRule(AbsorbingRuleName(r));
     ASSERT_TRUE(parsed.ok());
     EXPECT_EQ(*parsed, r);
@@ -54,7 +55,8 @@ TEST(AbsorbingReward, RuleNamesRoundTripAndUnknownIsRejected) {
 
 TEST(AbsorbingReward, NoTerminatedEpisodeGivesNoTerminalRewards) {
   const ContinuousDataset d = TwoEpisodes(false, false, 0.95);
-  for (AbsorbingRule r : {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest}) {
+  for (AbsorbingRule r : {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest,
+                          AbsorbingRule::kEcoR}) {
     auto t = AbsorbingTerminalRewards(Model(d, false), d, {.rule = r});
     ASSERT_TRUE(t.ok()) << t.status();
     EXPECT_FALSE(t->has_value()) << AbsorbingRuleName(r);
@@ -83,18 +85,40 @@ TEST(AbsorbingReward, AuthorsRuleIsTheDiscountedWindowTimesTheScaledLastReward) 
 
 TEST(AbsorbingReward, BestRuleTranslatesByTheUpperBoundAndPenalisesOtherTerminals) {
   const ContinuousDataset d = TwoEpisodes(true, false, 0.9);
-  // Penalised model: values in [0, 1].
-  auto t = AbsorbingTerminalRewards(Model(d, true), d, {.rule = AbsorbingRule::kBest});
+  // Penalised model: values in [0, 1]; margin 0: r_abs = 1.
+  auto t = AbsorbingTerminalRewards(Model(d, true), d,
+                                    {.rule = AbsorbingRule::kBest, .margin = 0.0});
   ASSERT_TRUE(t.ok() && t->has_value()) << t.status();
   EXPECT_EQ((*t)->continuing_offset, -1.0);
   EXPECT_EQ((*t)->absorbing_constant, 0.0);
   EXPECT_FALSE((*t)->absorbing_replaces_pair_reward);
   EXPECT_NEAR(*(*t)->other_terminal_constant, 0.9 * (0.0 - 1.0) / 0.1, 1e-12);
   // Plain model: values in [-1, 3].
-  t = AbsorbingTerminalRewards(Model(d, false), d, {.rule = AbsorbingRule::kBest});
+  t = AbsorbingTerminalRewards(Model(d, false), d,
+                               {.rule = AbsorbingRule::kBest, .margin = 0.0});
   ASSERT_TRUE(t.ok() && t->has_value()) << t.status();
   EXPECT_EQ((*t)->continuing_offset, -3.0);
   EXPECT_NEAR(*(*t)->other_terminal_constant, 0.9 * (-1.0 - 3.0) / 0.1, 1e-12);
+  // The default margin 1: r_abs = 3 + 1 x 4 = 7.
+  t = AbsorbingTerminalRewards(Model(d, false), d, {.rule = AbsorbingRule::kBest});
+  ASSERT_TRUE(t.ok() && t->has_value()) << t.status();
+  EXPECT_EQ((*t)->continuing_offset, -7.0);
+  EXPECT_EQ((*t)->absorbing_constant, 0.0);
+  EXPECT_NEAR(*(*t)->other_terminal_constant, 0.9 * (-1.0 - 7.0) / 0.1, 1e-12);
+}
+
+TEST(AbsorbingReward, EcoRRuleMapsTheRecoveredZeroThroughTheModel) {
+  const ContinuousDataset d = TwoEpisodes(true, false, 0.9);
+  // Penalised, alpha 0.5: 0.5 x (0 - (-1)) / 4 + 0.5 = 0.625.
+  auto t = AbsorbingTerminalRewards(Model(d, true), d, {.rule = AbsorbingRule::kEcoR});
+  ASSERT_TRUE(t.ok() && t->has_value()) << t.status();
+  EXPECT_DOUBLE_EQ((*t)->continuing_offset, -0.625);
+  EXPECT_NEAR(*(*t)->other_terminal_constant, 0.9 * (0.0 - 0.625) / 0.1, 1e-12);
+  // Plain: the raw 0.
+  t = AbsorbingTerminalRewards(Model(d, false), d, {.rule = AbsorbingRule::kEcoR});
+  ASSERT_TRUE(t.ok() && t->has_value());
+  EXPECT_EQ((*t)->continuing_offset, 0.0);
+  EXPECT_NEAR(*(*t)->other_terminal_constant, 0.9 * (-1.0 - 0.0) / 0.1, 1e-12);
 }
 
 TEST(AbsorbingReward, BadInputsAreRejectedNamingTheField) {
@@ -114,6 +138,8 @@ TEST(AbsorbingReward, BadInputsAreRejectedNamingTheField) {
       AbsorbingTerminalRewards(Model(d, false), d,
                                {.authors_first_step = 30, .authors_horizon = 20}),
       "absorbing.authors_horizon");
+  ExpectInvalid(AbsorbingTerminalRewards(Model(d, false), d, {.margin = -0.5}),
+                "absorbing.margin");
 }
 
 TEST(KnnRewardModelTerminal, EvaluateTransitionsAppliesTheTerminalRewardsByEnd) {
