@@ -92,6 +92,16 @@ v1::store::StoredResult ToStoredResult(const std::string& job_id,
       c->add_values(m.rewards()(r));
     }
     *c->mutable_knn() = FromKnnOptions(m.options());
+    if (m.terminal().has_value()) {
+      const KnnTerminalRewards& t = *m.terminal();
+      v1::TerminalRewards* pt = c->mutable_terminal();
+      pt->set_continuing_offset(t.continuing_offset);
+      pt->set_absorbing_constant(t.absorbing_constant);
+      pt->set_absorbing_replaces_pair_reward(t.absorbing_replaces_pair_reward);
+      if (t.other_terminal_constant.has_value()) {
+        pt->set_other_terminal_constant(*t.other_terminal_constant);
+      }
+    }
   }
   return out;
 }
@@ -114,6 +124,16 @@ absl::StatusOr<KnnRewardModel> ToKnnRewardModel(const v1::ContinuousRewardModel&
   }
   auto model = KnnRewardModel::Create(std::move(states), std::move(actions), std::move(values),
                                       ToKnnOptions(c.knn()));
+  if (model.ok() && c.has_terminal()) {
+    KnnTerminalRewards t{.continuing_offset = c.terminal().continuing_offset(),
+                         .absorbing_constant = c.terminal().absorbing_constant(),
+                         .absorbing_replaces_pair_reward =
+                             c.terminal().absorbing_replaces_pair_reward()};
+    if (c.terminal().has_other_terminal_constant()) {
+      t.other_terminal_constant = c.terminal().other_terminal_constant();
+    }
+    model = model->WithTerminal(t);
+  }
   if (!model.ok()) {
     return absl::DataLossError(absl::StrCat("stored continuous reward model: ",
                                             model.status().message()));

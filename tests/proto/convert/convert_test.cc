@@ -791,3 +791,43 @@ TEST(ToContinuousOptions, BadGaussianRbfSpecNamesTheField) {
 
 }  // namespace
 }  // namespace crirl::convert
+
+namespace crirl::convert {
+namespace {
+
+// Issue 23: the terminal rewards travel in ContinuousRewardModel.terminal;
+// a stored model without them (every result stored before) loads without.
+TEST(ToKnnRewardModel, TerminalRewardsRoundTripThroughTheStoredResult) {
+  ContinuousCrIrlResult result;
+  result.theta = Vector::Zero(2);
+  auto model = KnnRewardModel::Create((Matrix(2, 2) << 0, 0, 1, 1).finished(),
+                                      (Matrix(2, 1) << -1, 1).finished(),
+                                      (Vector(2) << 0.25, -0.5).finished());
+  ASSERT_TRUE(model.ok());
+  result.model = *model;
+  v1::store::StoredResult plain = ToStoredResult("job", result);
+  EXPECT_FALSE(plain.header().continuous_model().has_terminal());
+  auto back = ToKnnRewardModel(plain.header().continuous_model());
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_FALSE(back->terminal().has_value());
+
+  for (bool other : {false, true}) {
+    KnnTerminalRewards t{.continuing_offset = -2.0,
+                         .absorbing_constant = 0.75,
+                         .absorbing_replaces_pair_reward = !other};
+    if (other) t.other_terminal_constant = -38.0;
+    result.model = *model->WithTerminal(t);
+    const v1::store::StoredResult stored = ToStoredResult("job", result);
+    ASSERT_TRUE(stored.header().continuous_model().has_terminal());
+    back = ToKnnRewardModel(stored.header().continuous_model());
+    ASSERT_TRUE(back.ok()) << back.status();
+    ASSERT_TRUE(back->terminal().has_value());
+    EXPECT_EQ(back->terminal()->continuing_offset, -2.0);
+    EXPECT_EQ(back->terminal()->absorbing_constant, 0.75);
+    EXPECT_EQ(back->terminal()->absorbing_replaces_pair_reward, !other);
+    EXPECT_EQ(back->terminal()->other_terminal_constant, t.other_terminal_constant);
+  }
+}
+
+}  // namespace
+}  // namespace crirl::convert
