@@ -127,9 +127,39 @@ TEST(EvaluateLqg, KnnWrapperOfTheSampledTrueRewardBehavesLikeTheTrueReward) {
   bad << 1, 2;
   EXPECT_THAT(r(bad, qa).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   auto t = KnnTransitionReward(*model);
-  auto out2 = t(qs, qa, qs);
+  const Matrix inside = (Matrix(1, 2) << 0.0, 0.0).finished();  // a non-terminal (p, v)
+  auto out2 = t(qs, qa, inside);
   ASSERT_TRUE(out2.ok());
   EXPECT_DOUBLE_EQ((*out2)(0), (*out)(0));
+  EXPECT_THAT(t(qs, qa, qs).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("next_states")));
+}
+
+// Issue 23: the Car transition reward tells the goal (the absorbing state of
+// the expert's episodes) from the other terminal states by the next state.
+TEST(KnnTransitionReward, CarGoalIsTheAbsorbingStateOtherTerminalsAreOutside) {
+  auto model = KnnRewardModel::Create((Matrix(1, 2) << 0.0, 0.0).finished(),
+                                      (Matrix(1, 1) << 4.0).finished(),
+                                      (Vector(1) << 0.5).finished());
+  ASSERT_TRUE(model.ok());
+  auto with = model->WithTerminal(KnnTerminalRewards{
+      .continuing_offset = -2.0, .absorbing_constant = 0.0, .other_terminal_constant = -38.0});
+  ASSERT_TRUE(with.ok());
+  const Matrix s = Matrix::Zero(4, 2);
+  const Matrix a = Matrix::Constant(4, 1, 4.0);
+  // Continues; enters the +1 region (p > 1, |v| <= 3); off the left edge;
+  // too fast.
+  const Matrix next = (Matrix(4, 2) << 0.5, 1.0, 1.01, 2.0, -1.01, 0.0, 0.5, 3.5).finished();
+  auto r = KnnTransitionReward(*with)(s, a, next);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_DOUBLE_EQ((*r)(0), 0.5 - 2.0);
+  EXPECT_DOUBLE_EQ((*r)(1), 0.5 - 2.0);
+  EXPECT_DOUBLE_EQ((*r)(2), 0.5 - 2.0 - 38.0);
+  EXPECT_DOUBLE_EQ((*r)(3), 0.5 - 2.0 - 38.0);
+  // A model without terminal rewards: R(s, a) whatever the end.
+  r = KnnTransitionReward(*model)(s, a, next);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(*r, Vector::Constant(4, 0.5));
 }
 
 TEST(EvaluateCar, TrueRewardFqiCurvesHaveOnePointPerIteration) {

@@ -358,5 +358,45 @@ TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
             << Check(*r, "fig5_20_eps0.BC.final_return") << "\n";
 }
 
+// Issue 23: one CR-IRL curve per absorbing-state rule, labelled by rule, with
+// the learning-speed checks; the rules' terminal rewards are in the notes.
+TEST(CarExperiment, OneCurvePerAbsorbingRule) {
+  CarExperimentOptions o{.runs = 1,
+                         .expert_episodes = 5,
+                         .eps = {0.0},
+                         .fqi_iterations = 2,
+                         .random_episodes = 60,
+                         .num_trees = 3,
+                         .expert_grid = 101};
+  o.absorbing = {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest};
+  auto r = RunCarExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(f->series.size(), 6u);  // true reward, 3 rules, BC, expert
+  EXPECT_EQ(f->series[1].label, "CR-IRL (none)");
+  EXPECT_EQ(f->series[3].label, "CR-IRL (best)");
+  EXPECT_EQ(r->tables[0].rows.size(), 6u);
+  for (const char* name : {"true reward", "CR-IRL (none)", "CR-IRL (authors)", "CR-IRL (best)"}) {
+    const double first = Check(*r, absl::StrCat("fig5_20_eps0.", name, ".first_090"));
+    EXPECT_GE(first, 1.0);
+    EXPECT_LE(first, 3.0);  // iterations + 1 = never
+    const double at_end = Check(*r, absl::StrCat("fig5_20_eps0.", name, ".final_runs_090"));
+    EXPECT_TRUE(at_end == 0.0 || at_end == 1.0);
+  }
+  // The expert's episodes all reach the top at eps 0: the best rule's
+  // terminal rewards (margin 1) are in the notes.
+  bool noted = false;
+  for (const std::string& n : r->notes) {
+    noted = noted || n.find("rule best: continuing offset -2") != std::string::npos;
+  }
+  EXPECT_TRUE(noted);
+  o.absorbing.clear();
+  EXPECT_THAT(RunCarExperiment(o).status().message(), HasSubstr("absorbing: empty"));
+  o.absorbing = {AbsorbingRule::kBest};
+  o.absorbing_margin = -1.0;
+  EXPECT_THAT(RunCarExperiment(o).status().message(), HasSubstr("absorbing.margin"));
+}
+
 }  // namespace
 }  // namespace crirl::eval
