@@ -42,6 +42,22 @@ check lqg-2d-header 0 "episode,t,state_0,state_1,action_0,action_1,reward,done" 
 check car-generate 0 "pass --gamma 0.95" -- "$CRIRL" car generate --out "$dir/c" --episodes 2 --grid 41
 check car-solve 0 "state_dim 2, action_dim 1, gamma 0.95" -- "$CRIRL" solve \
   --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --sigma 4
+# --- the absorbing state (issue 23): the car data's episodes end with done = 1
+check car-solve-absorbing 0 "absorbing state (best): continuing R + -2, entering it R + offset + 0, other terminal R + offset + -38" -- \
+  "$CRIRL" solve --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --sigma 4 --penalize \
+  --model "$dir/cm.json"
+check car-model-terminal 0 '"continuing_offset": -2.0' -- cat "$dir/cm.json"
+check car-solve-authors 0 "absorbing state (authors): continuing R + 0, entering it " -- \
+  "$CRIRL" solve --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --sigma 4 --penalize \
+  --absorbing-rule authors
+check car-solve-no-absorbing 1 "0" -- bash -c \
+  "'$CRIRL' solve --trajectories '$dir/c/trajectories.csv' --gamma 0.95 --sigma 4 --absorbing-rule none | grep -c 'absorbing state'"
+printf 'state_0,state_1,action_0,done\n-0.5,0,4,0\n-0.5,0,4,1\n-0.5,0,4,2\n' > "$dir/cpts.csv"
+check eval-done-column 0 "absorbing-continuing 0, other-continuing -38" -- bash -c \
+  "'$CRIRL' reward eval-model --model '$dir/cm.json' --points '$dir/cpts.csv' | awk -F, 'NR == 2 { r = \$4 } NR == 3 { b = \$4 } NR == 4 { o = \$4 } END { printf \"absorbing-continuing %.6g, other-continuing %.6g\\n\", b - r, o - r }'"
+printf 'state_0,state_1,action_0,done\n-0.5,0,4,7\n' > "$dir/cpts-bad.csv"
+check eval-bad-done 3 'cpts-bad.csv:2:4 (done): "7" is not 0, 1 or 2' -- \
+  "$CRIRL" reward eval-model --model "$dir/cm.json" --points "$dir/cpts-bad.csv"
 
 # --- bad inputs: exit 3 naming the file position or the field
 printf 'episode,t,state_0,action_0\n0,0,1,2\n0,1,x,1\n' > "$dir/bad1.csv"

@@ -117,4 +117,6 @@ for eps in 0 0.1 0.2; do
   holds "car-rbf-bc-reaches-goal-eps$eps" "$(value "fig5_20_eps$eps.BC.reached_goal" "$C") == 1"
 done
 check car-policy-other-experiment 3 "--policy applies to the car experiment only" -- "$CRIRL" experiment lqg --quick --policy linear --out "$dir/x"
+check car-absorbing-other-experiment 3 "--absorbing and --knn apply to the car experiment only" -- "$CRIRL" experiment taxi --quick --absorbing best --out "$dir/x"
+check car-absorbing-bad-rule 2 "--absorbing" -- "$CRIRL" experiment car --quick --absorbing goal --out "$dir/x"
 finish
