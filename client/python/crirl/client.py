@@ -46,6 +46,7 @@ class Result:
     support_actions: Optional[np.ndarray] = None
     values: Optional[np.ndarray] = None
     knn: Dict = field(default_factory=dict)
+    terminal: Optional[Dict] = None  # ContinuousRewardModel.terminal fields, or None
 
 
 class _BearerToken(grpc.UnaryUnaryClientInterceptor, grpc.UnaryStreamClientInterceptor,
@@ -289,6 +290,11 @@ class Client:
             res.support_actions = np.array(m.support_actions).reshape(-1, m.action_dim)
             res.values = np.array(m.values)
             res.knn = {f.name: v for f, v in m.knn.ListFields()}
+            # Issue 23: the rewards of transitions that end an episode
+            # (docs/file-formats.md "Absorbing state"); None when the data
+            # had no terminated episode or the result predates them.
+            res.terminal = ({f.name: v for f, v in m.terminal.ListFields()}
+                            if m.HasField("terminal") else None)
         else:
             res.reward_table = np.array([rows[s] for s in range(header.num_states)]) if rows else None
             res.visited = np.array([[v.state, v.action, v.reward] for v in header.visited_rewards])
