@@ -68,6 +68,7 @@ add_library(crirl_core STATIC
   continuous/continuous_crirl.cc
   continuous/continuous_dataset.cc
   continuous/gaussian_policy.cc
+  continuous/absorbing_reward.cc
   continuous/knn_reward.cc
   continuous/knn_search.cc
   continuous/rbf_policy_options.cc)

@@ -118,7 +118,9 @@ ContinuousCommands::ContinuousCommands(CLI::App& app) : state_(std::make_unique<
   s.eval_cmd->add_option("--model", s.eval.model,
                          "reward model JSON (solve --model) or continuous result JSON (--out)")
       ->required();
-  s.eval_cmd->add_option("--points", s.eval.points, "CSV with columns state_0..,action_0..")
+  s.eval_cmd->add_option("--points", s.eval.points,
+                         "CSV with columns state_0..,action_0.. and optionally done (0 "
+                         "continues, 1 enters the absorbing state, 2 another terminal state)")
       ->required();
   s.eval_cmd->add_option("--out", s.eval.out, "write state_0..,action_0..,reward CSV (- = stdout)")
       ->capture_default_str();
@@ -175,7 +177,14 @@ int RunRewardEvalModel(const std::string& model_path, const std::string& points_
   csv.action_dim = model->action_dim();
   absl::StatusOr<io::ContinuousPoints> points = io::ReadPoints(points_path, csv);
   if (!points.ok()) return Fail(points.status());
-  absl::StatusOr<Vector> rewards = model->Evaluate(points->states, points->actions);
+  // A `done` column says how each transition ends (issue 23): the model's
+  // terminal rewards apply; without it every point is R(s, a).
+  std::vector<TransitionEnd> ends;
+  ends.reserve(points->done.size());
+  for (uint8_t d : points->done) ends.push_back(static_cast<TransitionEnd>(d));
+  absl::StatusOr<Vector> rewards =
+      points->done.empty() ? model->Evaluate(points->states, points->actions)
+                           : model->EvaluateTransitions(points->states, points->actions, ends);
   if (!rewards.ok()) return Fail(rewards.status());
   const absl::Status st =
       out_path == "-"

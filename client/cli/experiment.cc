@@ -131,11 +131,14 @@ struct ExperimentState final : CommandGroup {
 
   CLI::App* cmd = nullptr;
   CLI::Option* policy_option = nullptr;
-  std::string name, out, adam = "standard", policy = "rbf";
-  std::vector<std::string> methods;
+  CLI::Option* absorbing_option = nullptr;
+  CLI::Option* knn_option = nullptr;
+  std::string name, out, adam = "standard", policy = "rbf", knn = "penalised";
+  std::vector<std::string> methods, absorbing;
   std::vector<double> eps;
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
   int runs = 0, iterations = 0, datasets = 0;
+  double absorbing_margin = 1.0;
   uint64_t seed = 1;
   int Run();
 };
@@ -180,6 +183,20 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
                 "car: CR-IRL's and BC's policy model: rbf (eq. 5.8, 40 x 40 centres, as "
                 "the thesis) | linear (a ~ N(K s, 1))",
                 {"rbf", "linear"});
+  s.absorbing_option =
+      s.cmd
+          ->add_option("--absorbing", s.absorbing,
+                       "car: absorbing-state rule(s) of CR-IRL's reward, comma-separated, one "
+                       "curve each: best (default) | authors | eco-r | none")
+          ->delimiter(',')
+          ->check(CLI::IsMember({"none", "authors", "best", "eco-r"}));
+  s.cmd->add_option("--absorbing-margin", s.absorbing_margin,
+                    "car: margin of the best rule (r_abs = max + margin x range)")
+      ->capture_default_str();
+  s.knn_option = AddChoice(s.cmd, "--knn", s.knn,
+                           "car: CR-IRL's kNN extension: penalised (5.3.3, 5 neighbours, as the "
+                           "thesis authors) | plain (4.3.3, 2 neighbours)",
+                           {"penalised", "plain"});
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--resume", s.resume,
@@ -199,6 +216,11 @@ int ExperimentState::Run() {
   if (policy_option->count() > 0 && name != "car") {
     return Fail(absl::InvalidArgumentError("--policy applies to the car experiment only"),
                 "crirl experiment");
+  }
+  if ((absorbing_option->count() > 0 || knn_option->count() > 0) && name != "car") {
+    std::cerr << "crirl experiment: error: --absorbing and --knn apply to the car experiment "
+                 "only\n";
+    return 3;
   }
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
@@ -274,6 +296,12 @@ int ExperimentState::Run() {
     o.seed = seed;
     o.policy = policy == "linear" ? ContinuousPolicyModel::kGaussianLinear
                                   : ContinuousPolicyModel::kGaussianRbf;
+    if (knn == "plain") o.knn = KnnRewardOptions{};
+    o.absorbing_margin = absorbing_margin;
+    if (!absorbing.empty()) {
+      o.absorbing.clear();
+      for (const std::string& a : absorbing) o.absorbing.push_back(*ParseAbsorbingRule(a));
+    }
     rep = eval::RunCarExperiment(o, progress);
   }
   if (!rep.ok()) {
@@ -292,6 +320,13 @@ int ExperimentState::Run() {
                                      adam != "standard" ? " --adam " + adam : "",
                                      eps.empty() ? "" : " --eps " + absl::StrJoin(eps, ","),
                                      model_free_only ? " --model-free-only" : "",
+                                     absorbing.empty()
+                                         ? ""
+                                         : " --absorbing " + absl::StrJoin(absorbing, ","),
+                                     knn != "penalised" ? " --knn " + knn : "",
+                                     absorbing_margin != 1.0
+                                         ? absl::StrCat(" --absorbing-margin ", absorbing_margin)
+                                         : "",
                                      no_sweep ? " --no-sweep" : "",
                                      " --seed ", seed, " --out DIR");
   if (absl::Status st = WriteReport(*rep, out, command); !st.ok()) {

@@ -116,6 +116,16 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
           ? absl::StrCat("penalty alpha ", knn.penalty.alpha, ", k_p = ", knn.penalty.num_neighbors,
                          ", sigma_p ", knn.penalty.bandwidth)
           : std::string("no penalty");
+  std::string terminal;
+  if (const auto& t = r.model->terminal(); t.has_value()) {
+    terminal = absl::StrCat(
+        "; absorbing state (", std::string(AbsorbingRuleName(o.absorbing.rule)),
+        "): continuing R + ", t->continuing_offset, ", entering it ",
+        t->absorbing_replaces_pair_reward ? "" : "R + offset + ", t->absorbing_constant,
+        t->other_terminal_constant.has_value()
+            ? absl::StrCat(", other terminal R + offset + ", *t->other_terminal_constant)
+            : std::string(", other terminal R + offset"));
+  }
   const std::string policy =
       s.rbf.has_value()
           ? absl::StrCat("Gaussian RBF (eq. 5.8), ", s.rbf->num_centres, " centres (",
@@ -150,7 +160,7 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
       s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.minCoeff() : 0.0,
       s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.maxCoeff() : 0.0,
       s.first_order_residual, static_cast<long long>(r.model->num_support()),
-      knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth, penalty.c_str(),
+      knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth, (penalty + terminal).c_str(),
       s.seconds.count("total") ? s.seconds.at("total") : 0.0);
 }
 

@@ -150,6 +150,16 @@ void AddSpecFlags(CLI::App* app, SpecFlags* f) {
                        "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
                        "row-normalised, the thesis authors' estimator)",
                        {"kernel-importance", "authors"}));
+  continuous(AddChoice(app, "--absorbing-rule", f->absorbing_rule,
+                       "reward of the transitions that end a terminated (done = 1) episode: "
+                       "best (the absorbing state worth the model's maximum + margin x range, "
+                       "every reward translated so it is 0) | authors (the thesis authors' "
+                       "absorbing reward) | eco-r (the value ECO-R gives an absorbing sample) | "
+                       "none",
+                       {"best", "authors", "eco-r", "none"}));
+  continuous(app->add_option("--absorbing-margin", f->absorbing_margin,
+                             "--absorbing-rule best: r_abs = max + margin x range of the model "
+                             "(default 1)"));
   continuous(app->add_option("--neighbors", f->neighbors,
                              absl::StrCat("kNN extension: neighbours k (default ",
                                           knn.num_neighbors, ")")));
@@ -262,6 +272,12 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
                                Choice<v1::ValueEstimator>(name, a.value_estimator,
                                                           ParseValueEstimator, ValueEstimatorName));
         spec.set_value_estimator(e);
+      } else if (name == "--absorbing-rule") {
+        CRIRL_ASSIGN_OR_RETURN(
+            const v1::AbsorbingRule r,
+            Choice<v1::AbsorbingRule>(name, a.absorbing_rule, ParseAbsorbingRule,
+                                      AbsorbingRuleName));
+        spec.set_absorbing_rule(r);
       } else if (name == "--value-bandwidth-rule") {
         CRIRL_ASSIGN_OR_RETURN(
             const v1::ValueBandwidthRule r,
@@ -273,6 +289,7 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
     if (a.value_neighbors) spec.set_value_neighbors(*a.value_neighbors);
     if (a.value_bandwidth) spec.set_value_bandwidth(*a.value_bandwidth);
     if (a.max_samples) spec.set_max_samples(*a.max_samples);
+    if (a.absorbing_margin) spec.set_absorbing_margin(*a.absorbing_margin);
   } else {
     spec.mutable_boltzmann()->set_eps(a.eps);
     for (const CLI::Option* option : a.finite_only) {
@@ -356,7 +373,9 @@ absl::Status NameSpecFlag(const absl::Status& st, FieldNames names) {
       {"spec.value_neighbors", "--value-neighbors", "value_neighbors"},
       {"spec.value_bandwidth_rule", "--value-bandwidth-rule", "value_bandwidth_rule"},
       {"spec.value_bandwidth", "--value-bandwidth", "value_bandwidth"},
-      {"spec.max_samples", "--max-samples", "max_samples"}};
+      {"spec.max_samples", "--max-samples", "max_samples"},
+      {"spec.absorbing_rule", "--absorbing-rule", "absorbing.rule"},
+      {"spec.absorbing_margin", "--absorbing-margin", "absorbing.margin"}};
   const std::string message(st.message());
   for (const Field& f : kFields) {
     if (message.rfind(f.wire, 0) == 0) {
@@ -397,6 +416,8 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"value_bandwidth_rule", "--value-bandwidth-rule"},
       {"value_bandwidth", "--value-bandwidth"},
       {"value_estimator", "--value-estimator"},
+      {"absorbing.rule", "--absorbing-rule"},
+      {"absorbing.margin", "--absorbing-margin"},
       {"selection.criterion", "--criterion"},
       {"selection.definiteness_ratio", "--definiteness-ratio"},
       {"selection.sdp", "--sdp-epsilon"},

@@ -63,6 +63,8 @@ struct SpecFlags {
   std::optional<double> state_bandwidth, action_bandwidth, alpha, penalty_bandwidth;
   bool penalize = false;
   std::optional<int64_t> max_samples;
+  std::string absorbing_rule = "best";
+  std::optional<double> absorbing_margin;
 
   // Filled by AddSpecFlags: which flag belongs to which domain, so that a
   // flag given can be told from a default.

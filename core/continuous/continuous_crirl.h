@@ -28,6 +28,7 @@
 #include "absl/status/statusor.h"
 #include "core/base/progress.h"
 #include "core/base/types.h"
+#include "core/continuous/absorbing_reward.h"
 #include "core/continuous/continuous_dataset.h"
 #include "core/continuous/gaussian_policy.h"
 #include "core/continuous/knn_reward.h"
@@ -121,6 +122,9 @@ struct ContinuousCrIrlOptions {
   ValueBandwidthRule value_bandwidth_rule = ValueBandwidthRule::kMedianNeighbour;
   SelectionOptions selection;
   KnnRewardOptions knn;   // the extension to unseen pairs (4.3.3, 5.3.3)
+  // The reward of transitions that end an episode (core/absorbing_reward.h;
+  // no effect on data without a terminated episode).
+  AbsorbingRewardOptions absorbing;
   // Reduced (default for tr-proj) or dense path, as in CrIrlOptions.
   SolverPath solver = SolverPath::kAuto;
   EcoRProjectorOptions projector;

@@ -179,7 +179,9 @@ std::vector<std::pair<bool, std::string>> ContinuousOnlyFields(const v1::JobSpec
           {spec.has_value_bandwidth(), "spec.value_bandwidth"},
           {spec.value_bandwidth_rule() != v1::VALUE_BANDWIDTH_RULE_UNSPECIFIED,
            "spec.value_bandwidth_rule"},
-          {spec.has_max_samples(), "spec.max_samples"}};
+          {spec.has_max_samples(), "spec.max_samples"},
+          {spec.absorbing_rule() != v1::ABSORBING_RULE_UNSPECIFIED, "spec.absorbing_rule"},
+          {spec.has_absorbing_margin(), "spec.absorbing_margin"}};
 }
 
 // The V estimate of the shaping step and the dense solver's sample limit
@@ -200,6 +202,22 @@ absl::Status ApplyValueOptions(const v1::JobSpec& spec, ContinuousCrIrlOptions* 
            {v1::VALUE_BANDWIDTH_RULE_MEDIAN, ValueBandwidthRule::kMedianNeighbour},
            {v1::VALUE_BANDWIDTH_RULE_ADAPTIVE, ValueBandwidthRule::kAdaptive},
            {v1::VALUE_BANDWIDTH_RULE_SCALE, ValueBandwidthRule::kStateScale}})));
+  CRIRL_ASSIGN_OR_RETURN(
+      o->absorbing.rule,
+      (FromWire<v1::AbsorbingRule, AbsorbingRule>(
+          spec.absorbing_rule(), "spec.absorbing_rule",
+          {{v1::ABSORBING_RULE_UNSPECIFIED, AbsorbingRule::kBest},
+           {v1::ABSORBING_RULE_BEST, AbsorbingRule::kBest},
+           {v1::ABSORBING_RULE_AUTHORS, AbsorbingRule::kAuthors},
+           {v1::ABSORBING_RULE_ECO_R, AbsorbingRule::kEcoR},
+           {v1::ABSORBING_RULE_NONE, AbsorbingRule::kNone}})));
+  if (spec.has_absorbing_margin()) {
+    if (!(spec.absorbing_margin() >= 0.0) || !std::isfinite(spec.absorbing_margin())) {
+      return Invalid("spec.absorbing_margin",
+                     absl::StrCat(spec.absorbing_margin(), " must be finite and >= 0"));
+    }
+    o->absorbing.margin = spec.absorbing_margin();
+  }
   if (spec.has_value_neighbors()) {
     if (spec.value_neighbors() < 1) {
       return Invalid("spec.value_neighbors", absl::StrCat(spec.value_neighbors(), " must be >= 1"));

@@ -369,6 +369,11 @@ class Client:
             res.support_actions = np.array(m.support_actions).reshape(-1, m.action_dim)
             res.values = np.array(m.values)
             res.knn = {f.name: v for f, v in m.knn.ListFields()}
+            # Issue 23: the rewards of transitions that end an episode
+            # (docs/file-formats.md "Absorbing state"); None when the data
+            # had no terminated episode or the result predates them.
+            res.terminal = ({f.name: v for f, v in m.terminal.ListFields()}
+                            if m.HasField("terminal") else None)
         else:
             res.reward_table = np.array([rows[s] for s in range(header.num_states)]) if rows else None
             res.visited = np.array([[v.state, v.action, v.reward] for v in header.visited_rewards])

@@ -176,6 +176,9 @@ class Result:
     support_actions: Optional[np.ndarray] = None
     values: Optional[np.ndarray] = None
     knn: Dict = field(default_factory=dict)
+    # ContinuousRewardModel.terminal's fields (the absorbing state's rewards),
+    # or None for a model without them.
+    terminal: Optional[Dict] = None
 
     def reward_model(self) -> RewardModel:
         """The reward as a local crirl.RewardModel: a TableRewardModel over
