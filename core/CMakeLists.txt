@@ -40,6 +40,7 @@ add_library(crirl_core STATIC
   extreme_eigenvalues.cc
   finite_mdp.cc
   gaussian_policy.cc
+  generalization.cc
   hessian_subspace.cc
   knn_reward.cc
   knn_search.cc

@@ -74,6 +74,13 @@ absl::StatusOr<Vector> FitPolicy(const GaussianRbfPolicy& policy, ConstMatrixRef
   return FitGaussianRbfPolicy(policy, states, actions, ridge);
 }
 
+// The action noise's standard deviation: sqrt of the mean diagonal of Sigma
+// (linear), sigma (RBF).
+double PolicyNoiseScale(const GaussianLinearPolicy& policy) {
+  return std::sqrt(policy.covariance().diagonal().mean());
+}
+double PolicyNoiseScale(const GaussianRbfPolicy& policy) { return std::sqrt(policy.variance()); }
+
 int32_t ActionDim(const GaussianLinearPolicy& policy) { return policy.action_dim(); }
 int32_t ActionDim(const GaussianRbfPolicy&) { return 1; }
 
@@ -424,12 +431,107 @@ absl::Status ContinuousCrIrlOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(projector.Validate());
   CRIRL_RETURN_IF_ERROR(eco_q.Validate());
   CRIRL_RETURN_IF_ERROR(eco_r.Validate());
+  CRIRL_RETURN_IF_ERROR(generalize.Validate());
+  CRIRL_RETURN_IF_ERROR(holdout.Validate());
   CRIRL_RETURN_IF_ERROR(selection.Validate());
   CRIRL_RETURN_IF_ERROR(knn.Validate());
   return absl::OkStatus();
 }
 
 namespace {
+
+// The Hessian / gradient estimator (2.36, 2.39) of `data` under `policy` at
+// theta, for the held-out diagnostic: the same per-episode terms as
+// SolveWithPolicy's.
+template <typename Policy>
+absl::StatusOr<HessianEstimator> EstimatorFor(const Policy& policy, ConstVectorRef theta,
+                                              const ContinuousDataset& data) {
+  const Matrix states = data.StackedStates();
+  const Matrix scores = policy.ScoreMatrix(theta, states, data.StackedActions());
+  const int32_t n_ep = static_cast<int32_t>(data.episodes.size());
+  SparseMatrix gamma_visits(data.NumSteps(), n_ep);
+  gamma_visits.reserve(data.NumSteps());
+  Matrix g(policy.num_params(), n_ep);
+  std::vector<Matrix> m(n_ep);
+  Eigen::Index row = 0;
+  for (int32_t e = 0; e < n_ep; ++e) {
+    gamma_visits.startVec(e);
+    const Eigen::Index len = data.episodes[e].num_steps();
+    double discount = 1.0;
+    for (Eigen::Index t = 0; t < len; ++t) {
+      gamma_visits.insertBack(row + t, e) = discount;
+      discount *= data.gamma;
+    }
+    g.col(e) = scores.middleRows(row, len).colwise().sum().transpose();
+    m[e] = g.col(e) * g.col(e).transpose() + policy.LogHessianSum(states.middleRows(row, len));
+    row += len;
+  }
+  gamma_visits.finalize();
+  return HessianEstimator::FromEpisodeTerms(std::move(g), m, gamma_visits);
+}
+
+// The held-out diagnostic of core/generalization.h (HoldoutDiagnostic) for
+// the solve of `dataset` with `options` at theta under `policy`.
+template <typename Policy>
+absl::StatusOr<HoldoutDiagnostic> RunHoldout(const ContinuousDataset& dataset,
+                                             const ContinuousCrIrlOptions& options,
+                                             const Policy& policy, ConstVectorRef theta,
+                                             const ProgressCallback& progress) {
+  const int32_t folds = options.holdout.folds;
+  HoldoutDiagnostic d;
+  d.folds = folds;
+  const Eigen::Index k = policy.num_params();
+  d.in_sample_gradient = Vector::Zero(k);
+  d.heldout_gradient = Vector::Zero(k);
+  Matrix in_hessian = Matrix::Zero(k, k), out_hessian = Matrix::Zero(k, k);
+  // Every fold solves at the full data's theta under the same policy (for
+  // the RBF policy: the same grid), without a diagnostic of its own.
+  ContinuousCrIrlOptions fold_options = options;
+  fold_options.holdout.folds = 0;
+  fold_options.theta = Vector(theta);
+  if constexpr (std::same_as<Policy, GaussianRbfPolicy>) {
+    fold_options.rbf.lower = policy.centres().colwise().minCoeff().transpose();
+    fold_options.rbf.upper = policy.centres().colwise().maxCoeff().transpose();
+    fold_options.rbf.width = policy.deltas()(0);
+  }
+  for (int32_t f = 0; f < folds; ++f) {
+    ContinuousDataset train, held;
+    for (ContinuousDataset* part : {&train, &held}) {
+      part->state_dim = dataset.state_dim;
+      part->action_dim = dataset.action_dim;
+      part->gamma = dataset.gamma;
+    }
+    for (size_t e = 0; e < dataset.episodes.size(); ++e) {
+      (static_cast<int32_t>(e % folds) == f ? held : train).episodes.push_back(dataset.episodes[e]);
+    }
+    const double lo = static_cast<double>(f) / folds, hi = static_cast<double>(f + 1) / folds;
+    CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult fit,
+                           SolveContinuous(train, fold_options, SubProgress(progress, lo, hi)));
+    const Matrix train_states = train.StackedStates(), held_states = held.StackedStates();
+    CRIRL_ASSIGN_OR_RETURN(Vector in_r, fit.model->Evaluate(train_states, train.StackedActions()));
+    CRIRL_ASSIGN_OR_RETURN(Vector out_r, fit.model->Evaluate(held_states, held.StackedActions()));
+    // [0, 1] over the training samples (the Table 5.3 convention), the same
+    // affine map on the held-out ones.
+    const double r_lo = in_r.minCoeff(), r_span = in_r.maxCoeff() - r_lo;
+    const double scale = r_span > 0.0 ? 1.0 / r_span : 1.0;
+    in_r = (in_r.array() - r_lo) * scale;
+    out_r = (out_r.array() - r_lo) * scale;
+    CRIRL_ASSIGN_OR_RETURN(HessianEstimator in_est, EstimatorFor(policy, theta, train));
+    CRIRL_ASSIGN_OR_RETURN(HessianEstimator out_est, EstimatorFor(policy, theta, held));
+    d.in_sample_gradient += in_est.Gradient(in_r) / folds;
+    d.heldout_gradient += out_est.Gradient(out_r) / folds;
+    in_hessian += in_est.Hessian(in_r) / folds;
+    out_hessian += out_est.Hessian(out_r) / folds;
+  }
+  const auto eigenvalues = [](const Matrix& h) -> Vector {
+    return Eigen::SelfAdjointEigenSolver<Matrix>(0.5 * (h + h.transpose()), Eigen::EigenvaluesOnly)
+        .eigenvalues();
+  };
+  d.in_sample_hessian_eigenvalues = eigenvalues(in_hessian);
+  d.heldout_hessian_eigenvalues = eigenvalues(out_hessian);
+  FinishHoldoutDiagnostic(out_hessian, theta, options.holdout.tolerance, &d);
+  return d;
+}
 
 // Alg. 4.1 on the samples under either Gaussian policy: the policy enters
 // through ScoreMatrix (4.9), LogDensities and the whitened log pi(a_i|s_j)
@@ -508,9 +610,33 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_q", 0.2, ""}));
   const int32_t rank_bound = static_cast<int32_t>(std::min<int64_t>(n, policy.num_params()));
+  // A Generalization (core/generalization.h) replaces the per-sample ECO-Q /
+  // ECO-R spaces with ones inside the span of `features` (n x m).
+  const Generalization generalize = BasisOf(options.generalize.method);
+  const bool in_basis = generalize != Generalization::kNone;
+  if (options.generalize.method != Generalization::kNone) {
+    sum.generalization = GeneralizationSummary{.method = options.generalize.method};
+  }
+  Matrix features;
   std::optional<EcoQResult> eco_q;
   std::optional<ScoreRangeResult> range;
-  if (dense) {
+  if (in_basis) {
+    // z = (standardised state, whitened action residual), the coordinates in
+    // which the expert's samples form a blob.
+    const WhitenedSamples white = Whitened(policy, result.theta, states, actions);
+    Matrix z(n, states.cols() + white.actions.rows());
+    const Eigen::RowVectorXd mean = states.colwise().mean();
+    for (Eigen::Index d = 0; d < states.cols(); ++d) {
+      const Vector centred = states.col(d).array() - mean(d);
+      const double sd = std::sqrt(centred.squaredNorm() / static_cast<double>(n));
+      z.col(d) = sd > 0.0 ? Vector(centred / sd) : centred;
+    }
+    z.rightCols(white.actions.rows()) = (white.actions - white.means).transpose();
+    GeneralizationSummary& gs = *sum.generalization;
+    CRIRL_ASSIGN_OR_RETURN(features, RbfFeatures(z, options.generalize, &gs.basis_width));
+    gs.basis_size = static_cast<int32_t>(features.cols());
+    sum.eco_q.dimension = static_cast<int32_t>(features.cols());
+  } else if (dense) {
     CRIRL_ASSIGN_OR_RETURN(eco_q, ComputeEcoQ(scores, delta, rank_bound, options.eco_q));
     sum.eco_q = eco_q->summary;
   } else {
@@ -525,14 +651,25 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   // path builds it in state order, the projector's banded order.
   RowSparseMatrix averaging;
   std::vector<uint32_t> state_order;
-  const bool banded = !dense && options.projector.use_banded_order;
-  CRIRL_RETURN_IF_ERROR(
-      StateAveragingOperator(Whitened(policy, result.theta, states, actions), states, log_density,
-                             options, &result.value_bandwidth, progress, &averaging,
-                             banded ? &state_order : nullptr));
+  const bool banded = !dense && !in_basis && options.projector.use_banded_order;
+  if (generalize != Generalization::kRewardBasis) {
+    CRIRL_RETURN_IF_ERROR(StateAveragingOperator(
+        Whitened(policy, result.theta, states, actions), states, log_density, options,
+        &result.value_bandwidth, progress, &averaging, banded ? &state_order : nullptr));
+  }
   std::optional<EcoRResult> eco_r;
   std::optional<EcoRProjector> projector;
-  if (dense) {
+  // Generalization: span(Psi) as an orthonormal n x p basis.
+  Matrix basis_psi;
+  if (generalize == Generalization::kQBasis) {
+    // ECO-Q (4.10) within the basis: w in null(S^T diag(delta) B); ECO-R by
+    // the shaping of (4.14): Psi = (I - pi_tilde) B null(...).
+    const Matrix c = scores.transpose() * (delta.asDiagonal() * features);
+    const Matrix q = features * NullSpace(c, &sum.generalization->constraint_rank);
+    const Matrix shaped = q - averaging * q;
+    RowSparseMatrix().swap(averaging);
+    basis_psi = OrthonormalSpan(shaped);
+  } else if (dense && !in_basis) {
     SparseMatrix op(n, n);
     {
       const SparseMatrix columns = averaging;
@@ -543,7 +680,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
     CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q->phi, options.eco_r, progress));
     sum.eco_r = eco_r->summary;
     eco_q.reset();  // |D| x |D|: release before the Hessian phase
-  } else {
+  } else if (!in_basis) {
     CRIRL_ASSIGN_OR_RETURN(
         projector,
         state_order.empty()
@@ -582,13 +719,37 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   sum.hessian_cached = true;
   sum.seconds["hessian"] = phase_seconds();
 
+  if (generalize == Generalization::kRewardBasis) {
+    // R = B u with the G(PO)MDP first-order condition G u = 0 (2.36).
+    std::vector<int64_t> lengths;
+    for (const auto& e : dataset.episodes) lengths.push_back(e.num_steps());
+    const Matrix g_features = ScoreToGoGradient(scores, lengths, dataset.gamma, features);
+    basis_psi =
+        OrthonormalSpan(features * NullSpace(g_features, &sum.generalization->constraint_rank));
+  }
+  if (in_basis) {
+    features = Matrix();
+    sum.generalization->dimension = static_cast<int32_t>(basis_psi.cols());
+    sum.eco_r.mode = options.eco_r.mode;
+    sum.eco_r.input_dimension = sum.eco_q.dimension - sum.generalization->constraint_rank;
+    sum.eco_r.dimension = static_cast<int32_t>(basis_psi.cols());
+    if (basis_psi.cols() == 0) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "generalize: the ", std::string(GeneralizationName(generalize)), " basis of ",
+          sum.generalization->basis_size, " features leaves no reward after the first-order "
+          "condition; raise generalize.basis_size"));
+    }
+  }
+
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"select", 0.7, ""}));
   CRIRL_ASSIGN_OR_RETURN(
       SelectionResult sel,
-      dense ? SelectReward(eco_r->psi, hessians, options.selection,
-                           SubProgress(progress, 0.7, 0.85))
-            : SelectRewardReduced(*projector, hessians, options.selection,
-                                  SubProgress(progress, 0.7, 0.85)));
+      in_basis ? SelectReward(basis_psi, hessians, options.selection,
+                              SubProgress(progress, 0.7, 0.85))
+      : dense  ? SelectReward(eco_r->psi, hessians, options.selection,
+                              SubProgress(progress, 0.7, 0.85))
+               : SelectRewardReduced(*projector, hessians, options.selection,
+                                     SubProgress(progress, 0.7, 0.85)));
   result.reward = std::move(sel.reward);
   sum.selection = std::move(sel.summary);
   sum.seconds["select"] = phase_seconds();
@@ -625,11 +786,35 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   sum.seconds["diagnostics"] = phase_seconds();
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.9, ""}));
+  KnnRewardOptions knn = options.knn;
+  if (ScalesExtension(options.generalize.method)) {
+    // core/generalization.h: sigma_S from the states' spread, sigma_A and
+    // sigma_p from the policy's action noise.
+    const Matrix centred = states.rowwise() - states.colwise().mean();
+    const double state_sd =
+        std::sqrt(centred.squaredNorm() / (static_cast<double>(n) * states.cols()));
+    const double action_sd = PolicyNoiseScale(policy);
+    if (state_sd > 0.0) knn.state_bandwidth = state_sd;
+    if (action_sd > 0.0) {
+      knn.action_bandwidth = action_sd;
+      knn.penalty.bandwidth = action_sd;
+    }
+    sum.generalization->extension_state_bandwidth = knn.state_bandwidth;
+    sum.generalization->extension_action_bandwidth = knn.action_bandwidth;
+  }
   CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model,
-                         KnnRewardModel::Create(states, actions, result.reward, options.knn,
+                         KnnRewardModel::Create(states, actions, result.reward, knn,
                                                 SubProgress(progress, 0.9, 1.0)));
   result.model = std::move(model);
   sum.seconds["extension"] = phase_seconds();
+  if (options.holdout.folds >= 2 && n_ep >= options.holdout.folds) {
+    CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"holdout", 0.95, ""}));
+    CRIRL_ASSIGN_OR_RETURN(HoldoutDiagnostic holdout,
+                           RunHoldout(dataset, options, policy, result.theta,
+                                      SubProgress(progress, 0.95, 1.0)));
+    sum.holdout = std::move(holdout);
+    sum.seconds["holdout"] = phase_seconds();
+  }
   sum.seconds["total"] = Seconds(start);
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));
   return result;

@@ -31,6 +31,7 @@
 #include "core/eco_q.h"
 #include "core/eco_r.h"
 #include "core/gaussian_policy.h"
+#include "core/generalization.h"
 #include "core/knn_reward.h"
 #include "core/progress.h"
 #include "core/reward_selection.h"
@@ -121,6 +122,11 @@ struct ContinuousCrIrlOptions {
   // measured no difference between the rules and the authors' estimator.
   ValueBandwidthRule value_bandwidth_rule = ValueBandwidthRule::kMedianNeighbour;
   SelectionOptions selection;
+  // Beyond the thesis (issue 23, core/generalization.h): the reward restricted
+  // to a smooth basis before ECO-Q / ECO-R (method none = Alg. 4.1), and the
+  // k-fold held-out diagnostic (holdout.folds = 0 turns it off).
+  GeneralizeOptions generalize;
+  HoldoutOptions holdout;
   KnnRewardOptions knn;   // the extension to unseen pairs (4.3.3, 5.3.3)
   // Reduced (default for tr-proj) or dense path, as in CrIrlOptions.
   SolverPath solver = SolverPath::kAuto;

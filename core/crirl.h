@@ -18,6 +18,7 @@
 #include "core/eco_q.h"
 #include "core/eco_r.h"
 #include "core/eco_r_projector.h"
+#include "core/generalization.h"
 #include "core/progress.h"
 #include "core/reward_completion.h"
 #include "core/reward_selection.h"
@@ -112,6 +113,10 @@ struct CrIrlSummary {
   // ||REINFORCE gradient estimate under R|| (2.36, optimal scalar baseline).
   double gradient_estimate_norm = 0.0;
   std::optional<CompletionSummary> completion;
+  // Continuous runs: the reward basis of a Generalization other than none
+  // (core/generalization.h), and the held-out diagnostic when it ran.
+  std::optional<GeneralizationSummary> generalization;
+  std::optional<HoldoutDiagnostic> holdout;
   // Seconds per phase: bc, occupancy, eco_q, eco_r, hessian, select,
   // diagnostics, completion, total.
   std::map<std::string, double> seconds;

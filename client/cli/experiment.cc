@@ -146,9 +146,10 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
   s.cmd = app.add_subcommand("experiment", "Run a thesis chapter-5 experiment");
   s.cmd->add_option("name", s.name,
                     "taxi | lqg | car | lqg-value (the V-estimate study of the continuous "
-                    "shaping step)")
+                    "shaping step) | lqg-generalize (issue 23: --generalize none, q-basis and "
+                    "reward-basis with the held-out diagnostic)")
       ->required()
-      ->check(CLI::IsMember({"taxi", "lqg", "car", "lqg-value"}));
+      ->check(CLI::IsMember({"taxi", "lqg", "car", "lqg-value", "lqg-generalize"}));
   s.cmd->add_flag("--quick", s.quick, "few runs / iterations (about a minute)");
   s.cmd->add_option("--runs", s.runs, "override the number of runs (0 = variant default)")
       ->check(CLI::NonNegativeNumber);
@@ -253,9 +254,14 @@ int ExperimentState::Run() {
     o.seed = seed;
     o.cache = &cache;
     rep = eval::RunLqgExperiment(o, progress);
-  } else if (name == "lqg-value") {
+  } else if (name == "lqg-value" || name == "lqg-generalize") {
     eval::LqgValueStudyOptions o =
         quick ? eval::QuickLqgValueStudy() : eval::LqgValueStudyOptions{};
+    if (name == "lqg-generalize") {
+      o.generalize = {Generalization::kNone, Generalization::kQBasis,
+                      Generalization::kRewardBasis};
+      o.landscape_episodes = 0;
+    }
     if (runs > 0) o.runs = runs;
     if (datasets > 0) o.datasets = datasets;
     if (iterations > 0) {

@@ -191,6 +191,14 @@ struct LqgValueStudyOptions {
   // with common random numbers (0 = skip): where its maximiser lies and
   // which way it slopes at k0 = -0.2, next to where the learner went.
   int32_t landscape_episodes = 200;
+  // Non-empty: the generalisation study of issue 23 instead (`crirl
+  // experiment lqg-generalize`): one CR-IRL reward per method (default V
+  // estimator), each with its held-out diagnostic (holdout_folds folds), and
+  // the table lqg_generalize: the fraction of data sets within the true
+  // reward's |k - k*| + 0.05 at each checkpoint, the number moving away from
+  // k*, and the diagnostic's verdict against that outcome.
+  std::vector<Generalization> generalize;
+  int32_t holdout_folds = 2;
   absl::Status Validate() const;
 };
 LqgValueStudyOptions QuickLqgValueStudy();

@@ -22,6 +22,7 @@ struct Variant {
   std::string name;
   ValueEstimator estimator;
   ValueBandwidthRule rule;
+  Generalization generalize = Generalization::kNone;
 };
 
 std::vector<Variant> Variants() {
@@ -93,6 +94,9 @@ absl::Status LqgValueStudyOptions::Validate() const {
     return absl::InvalidArgumentError("landscape_episodes: must be >= 0");
   }
   if (sigma2.empty()) return absl::InvalidArgumentError("sigma2: empty");
+  if (holdout_folds != 0 && holdout_folds < 2) {
+    return absl::InvalidArgumentError("holdout_folds: must be 0 (off) or >= 2");
+  }
   if (checkpoints.empty() || !std::is_sorted(checkpoints.begin(), checkpoints.end())) {
     return absl::InvalidArgumentError("checkpoints: must be non-empty and increasing");
   }
@@ -106,7 +110,15 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
   CRIRL_RETURN_IF_ERROR(options.Validate());
   CRIRL_ASSIGN_OR_RETURN(const internal::Lqg1D lqg1d, internal::MakeLqg1D());
   const double kstar = lqg1d.kstar;
-  const std::vector<Variant> variants = Variants();
+  std::vector<Variant> variants = Variants();
+  const bool generalization_study = !options.generalize.empty();
+  if (generalization_study) {
+    variants.clear();
+    for (Generalization g : options.generalize) {
+      variants.push_back({std::string(GeneralizationName(g)), ValueEstimator::kKernelImportance,
+                          ValueBandwidthRule::kMedianNeighbour, g});
+    }
+  }
   const int32_t iterations = options.checkpoints.back();
   int32_t every = options.checkpoints.front();
   for (int32_t c : options.checkpoints) every = std::gcd(every, c);
@@ -130,8 +142,25 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
        "slope at k0 towards k*", "moved away", "moved away with the slope at k0 away"},
       {}};
 
+  ExperimentTable generalize_table{
+      "lqg_generalize",
+      "1D LQG: CR-IRL per generalisation method: fraction of data sets within the true "
+      "reward's |k - k*| + 0.05 (same data set and learner seeds), moved away from k*, and the "
+      "held-out diagnostic's verdict against the outcome at the last checkpoint",
+      {"sigma^2", "reward"},
+      {}};
+  for (int32_t c : options.checkpoints) {
+    generalize_table.header.push_back(absl::StrCat("within true + 0.05, n = ", c));
+  }
+  for (const char* h : {"moved away from k*", "verdict: optimum at expert",
+                        "verdict right (at & within, or not at & not within)",
+                        "verdict not at, moved away", "median held-out step",
+                        "mean solve s", "failed"}) {
+    generalize_table.header.push_back(h);
+  }
+
   ExperimentReport rep;
-  rep.name = "lqg-value";
+  rep.name = generalization_study ? "lqg-generalize" : "lqg-value";
   rep.notes.push_back(absl::StrFormat(
       "1D LQG, k* = %.5f, k0 = -0.2 (|k0 - k*| = %.4f); %d data sets per sigma^2 (%d "
       "trajectories, seeds %llu..%llu), %d learner run(s) per reward (the same seeds for the "
@@ -166,6 +195,12 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
     // from k0 towards k* (J(-0.25) > J(-0.15)), the final k, moved away.
     std::vector<std::vector<double>> argmax(variants.size() + 1), final_k(variants.size() + 1);
     std::vector<std::vector<int>> toward(variants.size() + 1), went_away(variants.size() + 1);
+    // Generalisation study, per variant and data set: the diagnostic's
+    // verdict (1 = at the expert, -1 = no diagnostic), its held-out step,
+    // and the solve's seconds.
+    std::vector<std::vector<int>> verdict(variants.size() + 1);
+    std::vector<std::vector<double>> step_norm(variants.size() + 1), final_away(variants.size() + 1);
+    std::vector<double> solve_seconds(variants.size() + 1, 0.0);
     for (int32_t d = 0; d < options.datasets; ++d) {
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset data,
                              lqg1d.SampleExpert(s2, options.expert_episodes,
@@ -186,7 +221,18 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
         co.knn.penalty.enabled = true;
         co.value_estimator = variants[v].estimator;
         co.value_bandwidth_rule = variants[v].rule;
+        co.generalize.method = variants[v].generalize;
+        co.holdout.folds = generalization_study ? options.holdout_folds : 0;
         absl::StatusOr<ContinuousCrIrlResult> cr = SolveContinuous(data, co);
+        if (cr.ok()) {
+          solve_seconds[v + 1] += cr->summary.seconds.at("total") / options.datasets;
+          const bool has = cr->summary.holdout.has_value();
+          verdict[v + 1].push_back(has ? (cr->summary.holdout->optimum_at_expert ? 1 : 0) : -1);
+          step_norm[v + 1].push_back(has ? cr->summary.holdout->heldout_step_norm : NAN);
+        } else {
+          verdict[v + 1].push_back(-1);
+          step_norm[v + 1].push_back(NAN);
+        }
         if (!cr.ok()) {
           rep.notes.push_back(absl::StrFormat("sigma^2 %g, data set %d, %s: CR-IRL failed: %s", s2,
                                               d, variants[v].name,
@@ -203,6 +249,7 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
         if (!ok[v]) {
           ++failed[v];
           err[v].push_back(std::vector<double>(options.checkpoints.size(), NAN));
+          final_away[v].push_back(NAN);
           continue;
         }
         CRIRL_ASSIGN_OR_RETURN(
@@ -215,6 +262,7 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
         // Moved away: the final k is farther from k* than k0 was.
         const bool moved_away = std::abs(last_k - kstar) > std::abs(-0.2 - kstar);
         if (moved_away) ++away[v];
+        final_away[v].push_back(moved_away ? 1.0 : 0.0);
         if (options.landscape_episodes > 0) {
           CRIRL_ASSIGN_OR_RETURN(
               std::vector<double> j,
@@ -280,6 +328,57 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
                               away[v]);
       table.rows.push_back(std::move(row));
     }
+    for (size_t v = 0; generalization_study && v <= variants.size(); ++v) {
+      const std::string name = v == 0 ? "true reward" : variants[v - 1].name;
+      std::vector<std::string> row = {internal::EpsTag(s2), name};
+      const size_t last = options.checkpoints.size() - 1;
+      std::vector<int> within_last(options.datasets, 0);
+      for (size_t c = 0; c < options.checkpoints.size(); ++c) {
+        int32_t within = 0;
+        for (int32_t d = 0; d < options.datasets; ++d) {
+          const double mine = err[v][d][c], truth = err[0][d][c];
+          const bool in = !std::isnan(mine) && mine <= truth + 0.05;
+          within += in ? 1 : 0;
+          if (c == last) within_last[d] = in ? 1 : 0;
+        }
+        const double frac = static_cast<double>(within) / options.datasets;
+        row.push_back(absl::StrFormat("%.2f", frac));
+        rep.checks.emplace_back(absl::StrFormat("lqg_generalize.%s.sigma%g.frac_within_at%d", name,
+                                                s2, options.checkpoints[c]),
+                                frac);
+      }
+      row.push_back(std::to_string(away[v]));
+      rep.checks.emplace_back(absl::StrFormat("lqg_generalize.%s.sigma%g.moved_away", name, s2),
+                              away[v]);
+      if (v == 0) {
+        row.insert(row.end(), {"-", "-", "-", "-"});
+      } else {
+        int32_t at = 0, right = 0, judged = 0, not_at_away = 0, away_total = 0;
+        std::vector<double> steps;
+        for (int32_t d = 0; d < options.datasets; ++d) {
+          const int vd = verdict[v][d];
+          if (vd < 0) continue;
+          ++judged;
+          at += vd;
+          right += (vd == 1) == (within_last[d] == 1) ? 1 : 0;
+          if (final_away[v][d] == 1.0) {
+            ++away_total;
+            not_at_away += vd == 0 ? 1 : 0;
+          }
+          if (std::isfinite(step_norm[v][d])) steps.push_back(step_norm[v][d]);
+        }
+        row.push_back(absl::StrFormat("%d / %d", at, judged));
+        row.push_back(absl::StrFormat("%d / %d", right, judged));
+        row.push_back(absl::StrFormat("%d / %d", not_at_away, away_total));
+        row.push_back(steps.empty() ? "-" : internal::Fmt(Quantile(steps, 0.5)));
+        rep.checks.emplace_back(
+            absl::StrFormat("lqg_generalize.%s.sigma%g.verdict_right", name, s2),
+            judged > 0 ? static_cast<double>(right) / judged : 0.0);
+      }
+      row.push_back(v == 0 ? "-" : absl::StrFormat("%.3g", solve_seconds[v]));
+      row.push_back(std::to_string(failed[v]));
+      generalize_table.rows.push_back(std::move(row));
+    }
     for (size_t v = 0; options.landscape_episodes > 0 && v <= variants.size(); ++v) {
       const std::string name = v == 0 ? "true reward" : variants[v - 1].name;
       const size_t n = argmax[v].size();
@@ -308,6 +407,7 @@ absl::StatusOr<ExperimentReport> RunLqgValueStudy(const LqgValueStudyOptions& op
                                           variants[v].name, bandwidths[v]));
     }
   }
+  if (generalization_study) rep.tables.push_back(std::move(generalize_table));
   rep.tables.push_back(std::move(table));
   if (options.landscape_episodes > 0) {
     rep.tables.push_back(std::move(landscape_summary));
