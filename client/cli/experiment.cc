@@ -133,7 +133,8 @@ struct ExperimentState final : CommandGroup {
   CLI::Option* policy_option = nullptr;
   std::string name, out, adam = "standard", policy = "rbf";
   std::vector<std::string> methods;
-  std::vector<double> eps;
+  std::vector<double> eps, sigma2;
+  std::vector<std::string> generalize;
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
   int runs = 0, iterations = 0, datasets = 0;
   uint64_t seed = 1;
@@ -167,6 +168,13 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
       ->delimiter(',');
   s.cmd->add_option("--eps", s.eps, "taxi, car: expert eps values, comma-separated (default: the "
                                      "thesis's)")
+      ->delimiter(',');
+  s.cmd->add_option("--sigma2", s.sigma2,
+                    "lqg-value, lqg-generalize: expert variances, comma-separated (default 1,0.01)")
+      ->delimiter(',');
+  s.cmd->add_option("--generalize", s.generalize,
+                    "lqg-generalize: the generalize methods to compare, comma-separated (default "
+                    "none,q-basis,reward-basis,scaled-knn,q-basis-scaled,reward-basis-scaled)")
       ->delimiter(',');
   s.cmd->add_flag("--model-free-only", s.model_free_only,
                   "taxi: skip the model-based ECO-R figures (5.5-5.6)");
@@ -258,10 +266,22 @@ int ExperimentState::Run() {
     eval::LqgValueStudyOptions o =
         quick ? eval::QuickLqgValueStudy() : eval::LqgValueStudyOptions{};
     if (name == "lqg-generalize") {
-      o.generalize = {Generalization::kNone, Generalization::kQBasis,
-                      Generalization::kRewardBasis};
+      o.generalize = {Generalization::kNone,           Generalization::kQBasis,
+                      Generalization::kRewardBasis,    Generalization::kScaledExtension,
+                      Generalization::kQBasisScaled,   Generalization::kRewardBasisScaled};
+      if (!generalize.empty()) o.generalize.clear();
+      for (const std::string& g : generalize) {
+        absl::StatusOr<Generalization> parsed = ParseGeneralization(g);
+        if (!parsed.ok()) {
+          std::cerr << "crirl experiment: error: --generalize: " << parsed.status().message()
+                    << "\n";
+          return 3;
+        }
+        o.generalize.push_back(*parsed);
+      }
       o.landscape_episodes = 0;
     }
+    if (!sigma2.empty()) o.sigma2 = sigma2;
     if (runs > 0) o.runs = runs;
     if (datasets > 0) o.datasets = datasets;
     if (iterations > 0) {
@@ -296,6 +316,10 @@ int ExperimentState::Run() {
                                                         absl::StrJoin(methods, ","), "\""),
                                      adam != "standard" ? " --adam " + adam : "",
                                      eps.empty() ? "" : " --eps " + absl::StrJoin(eps, ","),
+                                     sigma2.empty() ? "" : " --sigma2 " + absl::StrJoin(sigma2, ","),
+                                     generalize.empty()
+                                         ? ""
+                                         : " --generalize " + absl::StrJoin(generalize, ","),
                                      model_free_only ? " --model-free-only" : "",
                                      no_sweep ? " --no-sweep" : "",
                                      " --seed ", seed, " --out DIR");
