@@ -50,6 +50,7 @@ struct SolveFlags {
   std::string value_estimator = std::string(ValueEstimatorName(options.value_estimator));
   std::string value_bandwidth_rule =
       std::string(ValueBandwidthRuleName(options.value_bandwidth_rule));
+  std::string generalize = std::string(GeneralizationName(options.generalize.method));
   std::string model;
 };
 
@@ -151,6 +152,7 @@ absl::StatusOr<ContinuousCrIrlOptions> BuildOptions(const SolveFlags& f,
   o.eco_r.relative_tolerance = common.eco_r_tolerance;
   CRIRL_ASSIGN_OR_RETURN(o.value_estimator, ParseValueEstimator(f.value_estimator));
   CRIRL_ASSIGN_OR_RETURN(o.value_bandwidth_rule, ParseValueBandwidthRule(f.value_bandwidth_rule));
+  CRIRL_ASSIGN_OR_RETURN(o.generalize.method, ParseGeneralization(f.generalize));
   CRIRL_ASSIGN_OR_RETURN(o.selection.criterion, ParseCriterion(common.criterion));
   o.selection.definiteness_ratio = common.definiteness_ratio;
   o.selection.sdp.epsilon = common.sdp_epsilon;
@@ -178,6 +180,9 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"value_bandwidth_rule", "--value-bandwidth-rule"},
       {"value_bandwidth", "--value-bandwidth"},
       {"value_estimator", "--value-estimator"},
+      {"generalize.basis_size", "--basis-size"},
+      {"generalize", "--generalize"},
+      {"holdout.folds", "--holdout-folds"},
       {"selection.criterion", "--criterion"},
       {"selection.definiteness_ratio", "--definiteness-ratio"},
       {"selection.sdp", "--sdp-epsilon"},
@@ -260,6 +265,22 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
       s.first_order_residual, static_cast<long long>(r.model->num_support()),
       knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth, penalty.c_str(),
       s.seconds.count("total") ? s.seconds.at("total") : 0.0);
+  if (s.generalization.has_value()) {
+    const GeneralizationSummary& g = *s.generalization;
+    std::printf("  generalize: %s, basis %d features (width %.4g), first-order rank %d, "
+                "dimension %d\n",
+                std::string(GeneralizationName(g.method)).c_str(), g.basis_size, g.basis_width,
+                g.constraint_rank, g.dimension);
+  }
+  if (s.holdout.has_value()) {
+    const HoldoutDiagnostic& h = *s.holdout;
+    std::printf("  held-out (%d folds): gradient %s in-sample %s; Hessian eigenvalues %s "
+                "in-sample %s\n  verdict: %s\n",
+                h.folds, Numbers(h.heldout_gradient).c_str(),
+                Numbers(h.in_sample_gradient).c_str(),
+                Numbers(h.heldout_hessian_eigenvalues).c_str(),
+                Numbers(h.in_sample_hessian_eigenvalues).c_str(), h.verdict.c_str());
+  }
 }
 
 }  // namespace
@@ -328,6 +349,18 @@ ContinuousCommands::ContinuousCommands(CLI::App& app, CLI::App& solve)
                 "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
                 "row-normalised, the thesis authors' estimator)",
                 {"kernel-importance", "authors"}));
+  add(AddChoice(&solve, "--generalize", f.generalize,
+                "beyond the thesis (docs/algorithm.md): none (Alg. 4.1) | q-basis | "
+                "reward-basis (Q or R in a smooth RBF basis) | scaled-knn (the extension's "
+                "bandwidths from the data) | q-basis-scaled | reward-basis-scaled",
+                {"none", "q-basis", "reward-basis", "scaled-knn", "q-basis-scaled",
+                 "reward-basis-scaled"}));
+  add(solve.add_option("--basis-size", f.options.generalize.basis_size,
+                       "RBF features of --generalize *-basis*")
+          ->capture_default_str());
+  add(solve.add_option("--holdout-folds", f.options.holdout.folds,
+                       "folds of the held-out diagnostic (0 = off)")
+          ->capture_default_str());
   add(solve.add_option("--neighbors", f.options.knn.num_neighbors, "kNN extension: neighbours k")
           ->capture_default_str());
   add(solve.add_option("--state-bandwidth", f.options.knn.state_bandwidth, "kNN extension: sigma_S")

@@ -110,6 +110,33 @@ nlohmann::json SummaryToJson(const CrIrlSummary& s) {
                        {"absorbing_state", s.completion->absorbing_state},
                        {"num_unvisited", s.completion->num_unvisited}};
   }
+  if (s.generalization.has_value()) {
+    const GeneralizationSummary& g = *s.generalization;
+    j["generalization"] = {{"method", std::string(GeneralizationName(g.method))},
+                           {"basis_size", g.basis_size},
+                           {"basis_width", g.basis_width},
+                           {"constraint_rank", g.constraint_rank},
+                           {"dimension", g.dimension},
+                           {"extension_state_bandwidth", g.extension_state_bandwidth},
+                           {"extension_action_bandwidth", g.extension_action_bandwidth}};
+  }
+  if (s.holdout.has_value()) {
+    const HoldoutDiagnostic& h = *s.holdout;
+    j["holdout"] = {
+        {"folds", h.folds},
+        {"in_sample_gradient", VectorToJson(h.in_sample_gradient)},
+        {"heldout_gradient", VectorToJson(h.heldout_gradient)},
+        {"in_sample_hessian_eigenvalues", VectorToJson(h.in_sample_hessian_eigenvalues)},
+        {"heldout_hessian_eigenvalues", VectorToJson(h.heldout_hessian_eigenvalues)},
+        {"heldout_negative_definite", h.heldout_negative_definite},
+        {"heldout_step", VectorToJson(h.heldout_step)},
+        {"heldout_step_norm", std::isfinite(h.heldout_step_norm)
+                                  ? nlohmann::json(h.heldout_step_norm)
+                                  : nlohmann::json(nullptr)},
+        {"tolerance", h.tolerance},
+        {"optimum_at_expert", h.optimum_at_expert},
+        {"verdict", h.verdict}};
+  }
   j["seconds"] = s.seconds;
   return j;
 }
