@@ -578,5 +578,41 @@ TEST(ContinuousResultJson, HoldsTheModelAndReadsBackAsOne) {
   EXPECT_TRUE(ContinuousResultToJson(no_model)["model"].is_null());
 }
 
+// Issue 23: the generalize summary and the held-out diagnostic.
+TEST(ContinuousResultJson, HasTheGeneralizationAndTheHeldOutDiagnostic) {
+  const auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/6, /*seed=*/3);
+  ASSERT_TRUE(data.ok()) << data.status();
+  ContinuousCrIrlOptions o;
+  o.generalize.method = Generalization::kRewardBasisScaled;
+  const auto result = SolveContinuous(*data, o);
+  ASSERT_TRUE(result.ok()) << result.status();
+  const Json json = ContinuousResultToJson(*result);
+  const Json& g = json["summary"]["generalization"];
+  EXPECT_EQ(g["method"], "reward-basis-scaled");
+  EXPECT_EQ(g["basis_size"], 25);
+  EXPECT_EQ(g["constraint_rank"], 1);
+  EXPECT_TRUE(SameBits(g["extension_action_bandwidth"].get<double>(),
+                       result->model->options().action_bandwidth));
+  const Json& h = json["summary"]["holdout"];
+  const HoldoutDiagnostic& d = *result->summary.holdout;
+  EXPECT_EQ(h["folds"], 2);
+  ASSERT_EQ(h["heldout_gradient"].size(), 1u);
+  EXPECT_TRUE(SameBits(h["heldout_gradient"][0].get<double>(), d.heldout_gradient(0)));
+  EXPECT_TRUE(SameBits(h["in_sample_gradient"][0].get<double>(), d.in_sample_gradient(0)));
+  EXPECT_TRUE(
+      SameBits(h["heldout_hessian_eigenvalues"][0].get<double>(), d.heldout_hessian_eigenvalues(0)));
+  EXPECT_EQ(h["optimum_at_expert"], d.optimum_at_expert);
+  EXPECT_EQ(h["verdict"], d.verdict);
+  EXPECT_EQ(h["heldout_step_norm"].is_null(), !std::isfinite(d.heldout_step_norm));
+  // Without the diagnostic and with the thesis's algorithm, neither key.
+  o.generalize.method = Generalization::kNone;
+  o.holdout.folds = 0;
+  const auto plain = SolveContinuous(*data, o);
+  ASSERT_TRUE(plain.ok());
+  const Json p = ContinuousResultToJson(*plain);
+  EXPECT_FALSE(p["summary"].contains("generalization"));
+  EXPECT_FALSE(p["summary"].contains("holdout"));
+}
+
 }  // namespace
 }  // namespace crirl::io
