@@ -330,6 +330,37 @@ TEST(LqgValueStudy, TablesAndTheTrueRewardsLandscapePeakAtKStar) {
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("landscape_episodes")));
 }
 
+// The generalisation study (issue 23): one row per method next to the true
+// reward, with the within-true + 0.05 fraction and the diagnostic's verdict.
+TEST(LqgValueStudy, GeneralizationStudyTableHasARowPerMethodAndTheVerdicts) {
+  LqgValueStudyOptions o{.datasets = 2,
+                         .sigma2 = {0.01},
+                         .checkpoints = {5},
+                         .landscape_episodes = 0,
+                         .generalize = {Generalization::kNone,
+                                        Generalization::kRewardBasisScaled}};
+  auto r = RunLqgValueStudy(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->name, "lqg-generalize");
+  ASSERT_EQ(r->tables.size(), 2u);
+  const ExperimentTable& t = r->tables[0];
+  EXPECT_EQ(t.id, "lqg_generalize");
+  ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(t.rows[0][1], "true reward");
+  EXPECT_EQ(t.rows[1][1], "none");
+  EXPECT_EQ(t.rows[2][1], "reward-basis-scaled");
+  EXPECT_EQ(t.rows[0][2], "1.00");  // the true reward is within itself + 0.05
+  // "k / 2" verdict counts for the CR-IRL rows.
+  EXPECT_THAT(t.rows[2][4], ::testing::EndsWith(" / 2"));
+  EXPECT_EQ(Check(*r, "lqg_generalize.true reward.sigma0.01.frac_within_at5"), 1.0);
+  const double right = Check(*r, "lqg_generalize.reward-basis-scaled.sigma0.01.verdict_right");
+  EXPECT_GE(right, 0.0);
+  EXPECT_LE(right, 1.0);
+  o.holdout_folds = 1;
+  EXPECT_THAT(RunLqgValueStudy(o).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("holdout_folds")));
+}
+
 TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
   const CarExperimentOptions o{.runs = 1,
                                .expert_episodes = 5,
