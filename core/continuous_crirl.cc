@@ -470,6 +470,15 @@ absl::StatusOr<HessianEstimator> EstimatorFor(const Policy& policy, ConstVectorR
   return HessianEstimator::FromEpisodeTerms(std::move(g), m, gamma_visits);
 }
 
+HoldoutDiagnostic UnavailableHoldout(int32_t folds, std::string_view why) {
+  HoldoutDiagnostic d;
+  d.folds = folds;
+  d.available = false;
+  d.heldout_step_norm = std::numeric_limits<double>::infinity();
+  d.verdict = absl::StrCat("held-out diagnostic unavailable: ", std::string(why));
+  return d;
+}
+
 // The held-out diagnostic of core/generalization.h (HoldoutDiagnostic) for
 // the solve of `dataset` with `options` at theta under `policy`.
 template <typename Policy>
@@ -505,8 +514,15 @@ absl::StatusOr<HoldoutDiagnostic> RunHoldout(const ContinuousDataset& dataset,
       (static_cast<int32_t>(e % folds) == f ? held : train).episodes.push_back(dataset.episodes[e]);
     }
     const double lo = static_cast<double>(f) / folds, hi = static_cast<double>(f + 1) / folds;
-    CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult fit,
-                           SolveContinuous(train, fold_options, SubProgress(progress, lo, hi)));
+    absl::StatusOr<ContinuousCrIrlResult> solved =
+        SolveContinuous(train, fold_options, SubProgress(progress, lo, hi));
+    if (!solved.ok()) {
+      // A cancel ends the solve; any other failure only this diagnostic.
+      if (solved.status().code() == absl::StatusCode::kCancelled) return solved.status();
+      return UnavailableHoldout(folds, absl::StrCat("fold ", f + 1, " of ", folds, ": ",
+                                                    solved.status().message()));
+    }
+    const ContinuousCrIrlResult& fit = *solved;
     const Matrix train_states = train.StackedStates(), held_states = held.StackedStates();
     CRIRL_ASSIGN_OR_RETURN(Vector in_r, fit.model->Evaluate(train_states, train.StackedActions()));
     CRIRL_ASSIGN_OR_RETURN(Vector out_r, fit.model->Evaluate(held_states, held.StackedActions()));
@@ -807,12 +823,22 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
                                                 SubProgress(progress, 0.9, 1.0)));
   result.model = std::move(model);
   sum.seconds["extension"] = phase_seconds();
-  if (options.holdout.folds >= 2 && n_ep >= options.holdout.folds) {
-    CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"holdout", 0.95, ""}));
-    CRIRL_ASSIGN_OR_RETURN(HoldoutDiagnostic holdout,
-                           RunHoldout(dataset, options, policy, result.theta,
-                                      SubProgress(progress, 0.95, 1.0)));
-    sum.holdout = std::move(holdout);
+  if (options.holdout.folds >= 2) {
+    const int32_t k = options.holdout.folds;
+    // Each training part needs two episodes: with one, the baseline of
+    // (2.39) cancels every Hessian.
+    const int32_t smallest_train = n_ep - (n_ep + k - 1) / k;
+    if (n_ep < k || smallest_train < 2) {
+      sum.holdout = UnavailableHoldout(
+          k, absl::StrCat(n_ep, " episodes are too few for ", k,
+                          " folds (each fold trains on at least 2 episodes)"));
+    } else {
+      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"holdout", 0.95, ""}));
+      CRIRL_ASSIGN_OR_RETURN(HoldoutDiagnostic holdout,
+                             RunHoldout(dataset, options, policy, result.theta,
+                                        SubProgress(progress, 0.95, 1.0)));
+      sum.holdout = std::move(holdout);
+    }
     sum.seconds["holdout"] = phase_seconds();
   }
   sum.seconds["total"] = Seconds(start);

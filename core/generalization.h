@@ -108,6 +108,9 @@ struct HoldoutOptions {
 
 struct HoldoutDiagnostic {
   int32_t folds = 0;
+  // False when it could not run (too few episodes for the folds, or a
+  // fold's solve failed): the verdict then says why, the vectors are empty.
+  bool available = true;
   Vector in_sample_gradient;             // d, mean over folds
   Vector heldout_gradient;               // d
   Vector in_sample_hessian_eigenvalues;  // increasing

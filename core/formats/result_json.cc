@@ -124,6 +124,7 @@ nlohmann::json SummaryToJson(const CrIrlSummary& s) {
     const HoldoutDiagnostic& h = *s.holdout;
     j["holdout"] = {
         {"folds", h.folds},
+        {"available", h.available},
         {"in_sample_gradient", VectorToJson(h.in_sample_gradient)},
         {"heldout_gradient", VectorToJson(h.heldout_gradient)},
         {"in_sample_hessian_eigenvalues", VectorToJson(h.in_sample_hessian_eigenvalues)},

@@ -261,6 +261,17 @@ TEST(Generalization, HoldoutDiagnosticIsInTheSummaryAndCanBeTurnedOff) {
   ASSERT_TRUE(off.ok());
   EXPECT_FALSE(off->summary.holdout.has_value());
   EXPECT_LT((off->reward - r->reward).norm(), 1e-12);  // the diagnostic changes nothing
+  // Too few episodes, or a fold whose solve fails: the diagnostic says so
+  // and the solve still succeeds.
+  const ContinuousDataset two = *testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, 2, 34);
+  auto few = SolveContinuous(two, LqgOptions(1.0, Generalization::kNone));
+  ASSERT_TRUE(few.ok()) << few.status();
+  ASSERT_TRUE(few->summary.holdout.has_value());
+  EXPECT_FALSE(few->summary.holdout->available);
+  EXPECT_FALSE(few->summary.holdout->optimum_at_expert);
+  EXPECT_THAT(few->summary.holdout->verdict,
+              HasSubstr("unavailable: 2 episodes are too few for 2 folds"));
+  EXPECT_TRUE(h.available);
   o.holdout.folds = 1;
   EXPECT_THAT(SolveContinuous(data, o).status(),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("holdout.folds")));
