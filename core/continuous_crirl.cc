@@ -810,9 +810,16 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
     const double state_sd =
         std::sqrt(centred.squaredNorm() / (static_cast<double>(n) * states.cols()));
     const double action_sd = PolicyNoiseScale(policy);
-    if (state_sd > 0.0) knn.state_bandwidth = state_sd;
-    if (action_sd > 0.0) {
+    // Only the bandwidths left at the thesis's defaults: a caller's own
+    // value (e.g. sent through a job spec that cannot name the method) wins.
+    const KnnRewardOptions thesis;
+    if (state_sd > 0.0 && knn.state_bandwidth == thesis.state_bandwidth) {
+      knn.state_bandwidth = state_sd;
+    }
+    if (action_sd > 0.0 && knn.action_bandwidth == thesis.action_bandwidth) {
       knn.action_bandwidth = action_sd;
+    }
+    if (action_sd > 0.0 && knn.penalty.bandwidth == thesis.penalty.bandwidth) {
       knn.penalty.bandwidth = action_sd;
     }
     sum.generalization->extension_state_bandwidth = knn.state_bandwidth;

@@ -31,7 +31,8 @@
 // bandwidths are taken from the data instead of the thesis's fixed
 // sigma_S = sigma_A = sigma_p = 4: sigma_S = the states' pooled standard
 // deviation, sigma_A = sigma_p = the policy's action noise (sqrt of the mean
-// diagonal of Sigma; the RBF policy's sigma). With sigma_A = 4 and an
+// diagonal of Sigma; the RBF policy's sigma). Only bandwidths left at the
+// thesis's default (4) are replaced: a value the caller chose is kept. With sigma_A = 4 and an
 // action noise of 0.1 (1D LQG, sigma^2 = 0.01) the nearest samples of a
 // learner's pair are chosen by their state alone, so the extension forgets
 // how the reward varies with the action (docs/results.md measures this).

@@ -123,6 +123,9 @@ absl::StatusOr<LqgRewardSet> LqgRewards(const lqg::LqgSpec& spec, const Continuo
   ContinuousCrIrlOptions co;
   co.covariance = Matrix::Constant(1, 1, sigma2);
   co.knn = knn;
+  // The thesis's algorithm and extension (this experiment reproduces 5.3).
+  co.generalize.method = Generalization::kNone;
+  co.holdout.folds = 0;
   CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult cr, SolveContinuous(data, co));
   set.rewards.emplace_back(Method::kCrIrl, KnnBatchReward(*cr.model));
   KnnRewardOptions plain = knn;

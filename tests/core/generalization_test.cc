@@ -234,6 +234,13 @@ TEST(Generalization, ScaledExtensionTakesItsBandwidthsFromTheData) {
   EXPECT_NEAR(knn.action_bandwidth, 0.1, 1e-12);
   EXPECT_NEAR(knn.penalty.bandwidth, 0.1, 1e-12);
   EXPECT_EQ(r->summary.generalization->extension_action_bandwidth, knn.action_bandwidth);
+  // A bandwidth the caller chose is kept.
+  auto given = LqgOptions(0.01, Generalization::kScaledExtension);
+  given.knn.state_bandwidth = 2.0;
+  auto kept = SolveContinuous(data, given);
+  ASSERT_TRUE(kept.ok());
+  EXPECT_EQ(kept->model->options().state_bandwidth, 2.0);
+  EXPECT_NEAR(kept->model->options().action_bandwidth, 0.1, 1e-12);
   // The reward over the samples is Alg. 4.1's.
   auto thesis = SolveContinuous(data, LqgOptions(0.01, Generalization::kNone));
   ASSERT_TRUE(thesis.ok());

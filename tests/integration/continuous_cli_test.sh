@@ -18,6 +18,22 @@ check result-json 0 '"format": "crirl.continuous_result.v1"' -- cat "$dir/r.json
 check model-json 0 '"format": "crirl.knn_reward_model.v1"' -- cat "$dir/m.json"
 check solve-theta-given 0 "theta given" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" \
   --theta "$dir/l/theta.csv" --penalize --sigma 1 --model "$dir/m2.json"
+# --- issue 23: --generalize and the held-out diagnostic
+check solve-generalize 0 "generalize: reward-basis-scaled, basis 25 features" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --generalize reward-basis-scaled --out "$dir/g.json"
+check solve-verdict 0 "verdict: the reward's optimum is" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --generalize scaled-knn
+check generalize-json 0 '"method": "reward-basis-scaled"' -- cat "$dir/g.json"
+check holdout-json 0 '"verdict":' -- cat "$dir/g.json"
+check holdout-off 1 "" -- bash -c "'$CRIRL' solve --trajectories '$dir/l/trajectories.csv' \
+  --holdout-folds 0 | grep -q verdict"
+check bad-generalize 2 "--generalize" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" \
+  --generalize smooth
+check scaled-keeps-given-bandwidth 0 '"state_bandwidth": 2.0' -- bash -c "'$CRIRL' solve \
+  --trajectories '$dir/l/trajectories.csv' --generalize scaled-knn --state-bandwidth 2 \
+  --model '$dir/gm.json' >/dev/null && cat '$dir/gm.json'"
+check bad-holdout-folds 3 "--holdout-folds (holdout.folds)" -- "$CRIRL" solve \
+  --trajectories "$dir/l/trajectories.csv" --holdout-folds 1
 
 printf 'state_0,action_0\n-4,2.5\n-2,1.2\n0,0\n1.5,-1\n3,-2\n' > "$dir/p.csv"
 check eval 0 "" -- "$CRIRL" reward eval-model --model "$dir/m.json" --points "$dir/p.csv" \
