@@ -71,7 +71,10 @@ Generalization BasisOf(Generalization g);
 bool ScalesExtension(Generalization g);
 
 struct GeneralizeOptions {
-  Generalization method = Generalization::kNone;
+  // The default by measurement (docs/results.md, "Rewards that generalise"):
+  // scaled-knn kept 20 / 20 fresh 1D LQG data sets per variance within the
+  // true reward's |k - k*| + 0.05; kNone reproduces the thesis.
+  Generalization method = Generalization::kScaledExtension;
   // m, the number of RBF features (capped at the number of samples), >= 1.
   int32_t basis_size = 25;
   // RBF bandwidth in z units (> 0); 0 = the median nearest-centre distance.
