@@ -59,6 +59,7 @@ add_library(crirl_core STATIC
   steps/eco_r.cc
   steps/eco_r_projector.cc
   steps/expert_policy.cc
+  steps/generalization.cc
   steps/hessian_subspace.cc
   steps/policy_hessian.cc
   steps/reward_completion.cc

@@ -135,7 +135,8 @@ struct ExperimentState final : CommandGroup {
   CLI::Option* knn_option = nullptr;
   std::string name, out, adam = "standard", policy = "rbf", knn = "penalised";
   std::vector<std::string> methods, absorbing;
-  std::vector<double> eps;
+  std::vector<double> eps, sigma2;
+  std::vector<std::string> generalize;
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
   int runs = 0, iterations = 0, datasets = 0;
   double absorbing_margin = 1.0;
@@ -149,9 +150,10 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
   s.cmd = app.add_subcommand("experiment", "Run a thesis chapter-5 experiment");
   s.cmd->add_option("name", s.name,
                     "taxi | lqg | car | lqg-value (the V-estimate study of the continuous "
-                    "shaping step)")
+                    "shaping step) | lqg-generalize (issue 23: --generalize none, q-basis and "
+                    "reward-basis with the held-out diagnostic)")
       ->required()
-      ->check(CLI::IsMember({"taxi", "lqg", "car", "lqg-value"}));
+      ->check(CLI::IsMember({"taxi", "lqg", "car", "lqg-value", "lqg-generalize"}));
   s.cmd->add_flag("--quick", s.quick, "few runs / iterations (about a minute)");
   s.cmd->add_option("--runs", s.runs, "override the number of runs (0 = variant default)")
       ->check(CLI::NonNegativeNumber);
@@ -169,6 +171,13 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
       ->delimiter(',');
   s.cmd->add_option("--eps", s.eps, "taxi, car: expert eps values, comma-separated (default: the "
                                      "thesis's)")
+      ->delimiter(',');
+  s.cmd->add_option("--sigma2", s.sigma2,
+                    "lqg-value, lqg-generalize: expert variances, comma-separated (default 1,0.01)")
+      ->delimiter(',');
+  s.cmd->add_option("--generalize", s.generalize,
+                    "lqg-generalize: the generalize methods to compare, comma-separated (default "
+                    "none,q-basis,reward-basis,scaled-knn,q-basis-scaled,reward-basis-scaled)")
       ->delimiter(',');
   s.cmd->add_flag("--model-free-only", s.model_free_only,
                   "taxi: skip the model-based ECO-R figures (5.5-5.6)");
@@ -276,9 +285,26 @@ int ExperimentState::Run() {
     o.seed = seed;
     o.cache = &cache;
     rep = eval::RunLqgExperiment(o, progress);
-  } else if (name == "lqg-value") {
+  } else if (name == "lqg-value" || name == "lqg-generalize") {
     eval::LqgValueStudyOptions o =
         quick ? eval::QuickLqgValueStudy() : eval::LqgValueStudyOptions{};
+    if (name == "lqg-generalize") {
+      o.generalize = {Generalization::kNone,           Generalization::kQBasis,
+                      Generalization::kRewardBasis,    Generalization::kScaledExtension,
+                      Generalization::kQBasisScaled,   Generalization::kRewardBasisScaled};
+      if (!generalize.empty()) o.generalize.clear();
+      for (const std::string& g : generalize) {
+        absl::StatusOr<Generalization> parsed = ParseGeneralization(g);
+        if (!parsed.ok()) {
+          std::cerr << "crirl experiment: error: --generalize: " << parsed.status().message()
+                    << "\n";
+          return 3;
+        }
+        o.generalize.push_back(*parsed);
+      }
+      o.landscape_episodes = 0;
+    }
+    if (!sigma2.empty()) o.sigma2 = sigma2;
     if (runs > 0) o.runs = runs;
     if (datasets > 0) o.datasets = datasets;
     if (iterations > 0) {
@@ -319,6 +345,10 @@ int ExperimentState::Run() {
                                                         absl::StrJoin(methods, ","), "\""),
                                      adam != "standard" ? " --adam " + adam : "",
                                      eps.empty() ? "" : " --eps " + absl::StrJoin(eps, ","),
+                                     sigma2.empty() ? "" : " --sigma2 " + absl::StrJoin(sigma2, ","),
+                                     generalize.empty()
+                                         ? ""
+                                         : " --generalize " + absl::StrJoin(generalize, ","),
                                      model_free_only ? " --model-free-only" : "",
                                      absorbing.empty()
                                          ? ""

@@ -162,6 +162,22 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
       s.first_order_residual, static_cast<long long>(r.model->num_support()),
       knn.num_neighbors, knn.state_bandwidth, knn.action_bandwidth, (penalty + terminal).c_str(),
       s.seconds.count("total") ? s.seconds.at("total") : 0.0);
+  if (s.generalization.has_value()) {
+    const GeneralizationSummary& g = *s.generalization;
+    std::printf("  generalize: %s, basis %d features (width %.4g), first-order rank %d, "
+                "dimension %d\n",
+                std::string(GeneralizationName(g.method)).c_str(), g.basis_size, g.basis_width,
+                g.constraint_rank, g.dimension);
+  }
+  if (s.holdout.has_value()) {
+    const HoldoutDiagnostic& h = *s.holdout;
+    std::printf("  held-out (%d folds): gradient %s in-sample %s; Hessian eigenvalues %s "
+                "in-sample %s\n  verdict: %s\n",
+                h.folds, Numbers(h.heldout_gradient).c_str(),
+                Numbers(h.in_sample_gradient).c_str(),
+                Numbers(h.heldout_hessian_eigenvalues).c_str(),
+                Numbers(h.in_sample_hessian_eigenvalues).c_str(), h.verdict.c_str());
+  }
 }
 
 int RunContinuous(const SolveArgs& a, const ContinuousDataset& data,

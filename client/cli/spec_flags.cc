@@ -150,6 +150,17 @@ void AddSpecFlags(CLI::App* app, SpecFlags* f) {
                        "pi(a_i|s_j)/pi(a_i|s_i)) | authors (pi(a_i|s_i) over the neighbours, "
                        "row-normalised, the thesis authors' estimator)",
                        {"kernel-importance", "authors"}));
+  continuous(AddChoice(app, "--generalize", f->generalize,
+                       "beyond the thesis (docs/algorithm.md): none (Alg. 4.1) | q-basis | "
+                       "reward-basis (Q or R in a smooth RBF basis) | scaled-knn (the "
+                       "extension's bandwidths from the data; default) | q-basis-scaled | "
+                       "reward-basis-scaled",
+                       {"none", "q-basis", "reward-basis", "scaled-knn", "q-basis-scaled",
+                        "reward-basis-scaled"}));
+  continuous(app->add_option("--basis-size", f->basis_size,
+                             "RBF features of --generalize *-basis* (default 25)"));
+  continuous(app->add_option("--holdout-folds", f->holdout_folds,
+                             "folds of the held-out diagnostic (0 = off; default 2)"));
   continuous(AddChoice(app, "--absorbing-rule", f->absorbing_rule,
                        "reward of the transitions that end a terminated (done = 1) episode: "
                        "best (the absorbing state worth the model's maximum + margin x range, "
@@ -272,6 +283,12 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
                                Choice<v1::ValueEstimator>(name, a.value_estimator,
                                                           ParseValueEstimator, ValueEstimatorName));
         spec.set_value_estimator(e);
+      } else if (name == "--generalize") {
+        CRIRL_ASSIGN_OR_RETURN(
+            const v1::Generalization g,
+            Choice<v1::Generalization>(name, a.generalize, ParseGeneralization,
+                                       GeneralizationName));
+        spec.set_generalize(g);
       } else if (name == "--absorbing-rule") {
         CRIRL_ASSIGN_OR_RETURN(
             const v1::AbsorbingRule r,
@@ -290,6 +307,8 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
     if (a.value_bandwidth) spec.set_value_bandwidth(*a.value_bandwidth);
     if (a.max_samples) spec.set_max_samples(*a.max_samples);
     if (a.absorbing_margin) spec.set_absorbing_margin(*a.absorbing_margin);
+    if (a.basis_size) spec.set_basis_size(*a.basis_size);
+    if (a.holdout_folds) spec.set_holdout_folds(*a.holdout_folds);
   } else {
     spec.mutable_boltzmann()->set_eps(a.eps);
     for (const CLI::Option* option : a.finite_only) {
@@ -375,7 +394,10 @@ absl::Status NameSpecFlag(const absl::Status& st, FieldNames names) {
       {"spec.value_bandwidth", "--value-bandwidth", "value_bandwidth"},
       {"spec.max_samples", "--max-samples", "max_samples"},
       {"spec.absorbing_rule", "--absorbing-rule", "absorbing.rule"},
-      {"spec.absorbing_margin", "--absorbing-margin", "absorbing.margin"}};
+      {"spec.absorbing_margin", "--absorbing-margin", "absorbing.margin"},
+      {"spec.generalize", "--generalize", "generalize"},
+      {"spec.basis_size", "--basis-size", "generalize.basis_size"},
+      {"spec.holdout_folds", "--holdout-folds", "holdout.folds"}};
   const std::string message(st.message());
   for (const Field& f : kFields) {
     if (message.rfind(f.wire, 0) == 0) {
@@ -418,6 +440,9 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"value_estimator", "--value-estimator"},
       {"absorbing.rule", "--absorbing-rule"},
       {"absorbing.margin", "--absorbing-margin"},
+      {"generalize.basis_size", "--basis-size"},
+      {"generalize", "--generalize"},
+      {"holdout.folds", "--holdout-folds"},
       {"selection.criterion", "--criterion"},
       {"selection.definiteness_ratio", "--definiteness-ratio"},
       {"selection.sdp", "--sdp-epsilon"},

@@ -65,6 +65,8 @@ struct SpecFlags {
   std::optional<int64_t> max_samples;
   std::string absorbing_rule = "best";
   std::optional<double> absorbing_margin;
+  std::string generalize = "scaled-knn";
+  std::optional<int32_t> basis_size, holdout_folds;
 
   // Filled by AddSpecFlags: which flag belongs to which domain, so that a
   // flag given can be told from a default.

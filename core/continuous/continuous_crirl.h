@@ -121,6 +121,11 @@ struct ContinuousCrIrlOptions {
   // measured no difference between the rules and the authors' estimator.
   ValueBandwidthRule value_bandwidth_rule = ValueBandwidthRule::kMedianNeighbour;
   SelectionOptions selection;
+  // Beyond the thesis (issue 23, core/steps/generalization.h): the reward restricted
+  // to a smooth basis before ECO-Q / ECO-R (method none = Alg. 4.1), and the
+  // k-fold held-out diagnostic (holdout.folds = 0 turns it off).
+  GeneralizeOptions generalize;
+  HoldoutOptions holdout;
   KnnRewardOptions knn;   // the extension to unseen pairs (4.3.3, 5.3.3)
   // The reward of transitions that end an episode (core/absorbing_reward.h;
   // no effect on data without a terminated episode).

@@ -14,6 +14,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/base/types.h"
+#include "core/steps/generalization.h"
 #include "core/finite/visited_pairs.h"
 #include "core/steps/behavioral_cloning.h"
 #include "core/steps/eco_q.h"
@@ -83,6 +84,10 @@ struct CrIrlSummary {
   // ||REINFORCE gradient estimate under R|| (2.36, optimal scalar baseline).
   double gradient_estimate_norm = 0.0;
   std::optional<CompletionSummary> completion;
+  // Continuous runs: the reward basis of a Generalization other than none
+  // (core/steps/generalization.h), and the held-out diagnostic when it ran.
+  std::optional<GeneralizationSummary> generalization;
+  std::optional<HoldoutDiagnostic> holdout;
   // Seconds per phase: bc, occupancy, eco_q, eco_r, hessian, select,
   // diagnostics, completion, total.
   std::map<std::string, double> seconds;

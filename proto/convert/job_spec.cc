@@ -181,7 +181,10 @@ std::vector<std::pair<bool, std::string>> ContinuousOnlyFields(const v1::JobSpec
            "spec.value_bandwidth_rule"},
           {spec.has_max_samples(), "spec.max_samples"},
           {spec.absorbing_rule() != v1::ABSORBING_RULE_UNSPECIFIED, "spec.absorbing_rule"},
-          {spec.has_absorbing_margin(), "spec.absorbing_margin"}};
+          {spec.has_absorbing_margin(), "spec.absorbing_margin"},
+          {spec.generalize() != v1::GENERALIZATION_UNSPECIFIED, "spec.generalize"},
+          {spec.has_basis_size(), "spec.basis_size"},
+          {spec.has_holdout_folds(), "spec.holdout_folds"}};
 }
 
 // The V estimate of the shaping step and the dense solver's sample limit
@@ -211,6 +214,30 @@ absl::Status ApplyValueOptions(const v1::JobSpec& spec, ContinuousCrIrlOptions* 
            {v1::ABSORBING_RULE_AUTHORS, AbsorbingRule::kAuthors},
            {v1::ABSORBING_RULE_ECO_R, AbsorbingRule::kEcoR},
            {v1::ABSORBING_RULE_NONE, AbsorbingRule::kNone}})));
+  CRIRL_ASSIGN_OR_RETURN(
+      o->generalize.method,
+      (FromWire<v1::Generalization, Generalization>(
+          spec.generalize(), "spec.generalize",
+          {{v1::GENERALIZATION_UNSPECIFIED, GeneralizeOptions().method},
+           {v1::GENERALIZATION_NONE, Generalization::kNone},
+           {v1::GENERALIZATION_Q_BASIS, Generalization::kQBasis},
+           {v1::GENERALIZATION_REWARD_BASIS, Generalization::kRewardBasis},
+           {v1::GENERALIZATION_SCALED_KNN, Generalization::kScaledExtension},
+           {v1::GENERALIZATION_Q_BASIS_SCALED, Generalization::kQBasisScaled},
+           {v1::GENERALIZATION_REWARD_BASIS_SCALED, Generalization::kRewardBasisScaled}})));
+  if (spec.has_basis_size()) {
+    if (spec.basis_size() < 1) {
+      return Invalid("spec.basis_size", absl::StrCat(spec.basis_size(), " must be >= 1"));
+    }
+    o->generalize.basis_size = spec.basis_size();
+  }
+  if (spec.has_holdout_folds()) {
+    if (spec.holdout_folds() != 0 && spec.holdout_folds() < 2) {
+      return Invalid("spec.holdout_folds",
+                     absl::StrCat(spec.holdout_folds(), " must be 0 (off) or >= 2"));
+    }
+    o->holdout.folds = spec.holdout_folds();
+  }
   if (spec.has_absorbing_margin()) {
     if (!(spec.absorbing_margin() >= 0.0) || !std::isfinite(spec.absorbing_margin())) {
       return Invalid("spec.absorbing_margin",
