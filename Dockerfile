@@ -21,9 +21,11 @@ RUN useradd --system --home /var/lib/crirl crirl && mkdir -p /var/lib/crirl \
  && chown crirl /var/lib/crirl
 USER crirl
 VOLUME /var/lib/crirl
-# 50051 gRPC, 9464 Prometheus metrics (when --metrics_listen is given).
+# 50051 gRPC, 9464 Prometheus metrics (when --metrics-listen is given). The
+# metrics endpoint binds loopback by default: to scrape from outside the
+# container, pass --metrics-listen=0.0.0.0:9464 with --metrics-token-file.
 EXPOSE 50051 9464
 ENTRYPOINT ["/usr/local/bin/crirl_server"]
 # The embedded SQLite store by default; replicas pass --store=postgresql://...
 CMD ["--listen=0.0.0.0:50051", "--store=/var/lib/crirl/crirl.db", "--workers=2", \
-     "--metrics_listen=0.0.0.0:9464"]
+     "--metrics-listen=127.0.0.1:9464"]

@@ -1,7 +1,8 @@
 # Two crirl_server replicas on one PostgreSQL 15 (docs/operations.md):
 #   docker compose -f deploy/docker-compose.yml up --build
 # gRPC on localhost:50051 and :50052 (either replica serves any call),
-# Prometheus metrics on :9464 and :9465. Scale further with more services
+# Prometheus metrics inside each container on 127.0.0.1:9464 (to scrape from
+# the host, bind 0.0.0.0:9464 and add --metrics-token-file). Scale further with more services
 # of the same shape; the database is the only state.
 x-crirl: &crirl
   build:
@@ -12,7 +13,7 @@ x-crirl: &crirl
   command: ["--listen=0.0.0.0:50051",
             "--store=postgresql://crirl:crirl@postgres:5432/crirl",
             "--workers=2", "--lease-seconds=10", "--shutdown-grace-seconds=20",
-            "--metrics-listen=0.0.0.0:9464"]
+            "--metrics-listen=127.0.0.1:9464"]
   stop_signal: SIGTERM
   stop_grace_period: 30s
   healthcheck:

@@ -129,8 +129,25 @@ int Run(ServerConfig options) {
   }
   std::unique_ptr<crirl::metrics::PrometheusMetrics> metrics;
   if (!options.metrics_listen.empty()) {
+    crirl::metrics::MetricsHttpOptions http;
+    if (!options.metrics_token_file.empty()) {
+      auto token = crirl::service::ReadTokenFile(options.metrics_token_file,
+                                                 "--metrics-token-file");
+      if (!token.ok()) {
+        spdlog::error("{}", std::string(token.status().message()));
+        return 1;
+      }
+      http.bearer_token = *std::move(token);
+    }
+    const std::string host = options.metrics_listen.substr(0, options.metrics_listen.rfind(':'));
+    if (http.bearer_token.empty() && host != "127.0.0.1" && host != "localhost" &&
+        host != "[::1]") {
+      spdlog::warn("serving metrics on {} without --metrics-token-file: anyone who reaches the "
+                   "port can read them",
+                   options.metrics_listen);
+    }
     auto started = crirl::metrics::PrometheusMetrics::Start(options.metrics_listen,
-                                                            options.jobs.workers);
+                                                            options.jobs.workers, http);
     if (!started.ok()) {
       spdlog::error("{}", std::string(started.status().message()));
       return 1;

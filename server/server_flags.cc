@@ -24,6 +24,11 @@ ABSL_FLAG(double, lease_seconds, 10,
           "loses its jobs to the others after this long");
 ABSL_FLAG(std::string, metrics_listen, "",
           "HOST:PORT serving Prometheus metrics on /metrics (empty = off)");
+ABSL_FLAG(std::string, metrics_token_file, "",
+          "file holding the bearer token every /metrics scrape must send (empty = none)");
+ABSL_FLAG(int32_t, max_watch_streams_per_tenant, 64,
+          "open WatchJob streams per tenant (0 = no cap)");
+ABSL_FLAG(int32_t, max_uploads_per_tenant, 8, "uploads in progress per tenant (0 = no cap)");
 ABSL_FLAG(int32_t, workers, 2, "worker threads running jobs");
 ABSL_FLAG(int32_t, max_queued_jobs, 1000, "queued jobs beyond which SubmitJob is refused");
 ABSL_FLAG(int64_t, max_dataset_mb, 256, "largest dataset an upload may store, MiB");
@@ -155,6 +160,15 @@ absl::Status ServerConfig::Validate() const {
     return absl::InvalidArgumentError("--metrics-listen: \"" + metrics_listen +
                                       "\" is not HOST:PORT");
   }
+  if (!metrics_token_file.empty() && metrics_listen.empty()) {
+    return absl::InvalidArgumentError("--metrics-token-file: needs --metrics-listen");
+  }
+  if (service.max_watch_streams_per_tenant < 0) {
+    return absl::InvalidArgumentError("--max-watch-streams-per-tenant: must be >= 0 (0 = no cap)");
+  }
+  if (service.max_uploads_per_tenant < 0) {
+    return absl::InvalidArgumentError("--max-uploads-per-tenant: must be >= 0 (0 = no cap)");
+  }
   if (pg_connections < 0) return absl::InvalidArgumentError("--pg-connections: must be >= 0");
   if (shutdown_grace.count() < 0) {
     return absl::InvalidArgumentError("--shutdown-grace-seconds: must be >= 0");
@@ -175,6 +189,9 @@ absl::StatusOr<ServerConfig> ServerConfigFromFlags() {
   options.store_path = absl::GetFlag(FLAGS_store);
   options.pg_connections = absl::GetFlag(FLAGS_pg_connections);
   options.metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
+  options.metrics_token_file = absl::GetFlag(FLAGS_metrics_token_file);
+  options.service.max_watch_streams_per_tenant = absl::GetFlag(FLAGS_max_watch_streams_per_tenant);
+  options.service.max_uploads_per_tenant = absl::GetFlag(FLAGS_max_uploads_per_tenant);
   const double lease_seconds = absl::GetFlag(FLAGS_lease_seconds);
   if (!(lease_seconds >= 0.03 && lease_seconds <= 3600)) {
     return absl::InvalidArgumentError(absl::StrFormat("--lease-seconds: %g must be in [0.03, 3600]", lease_seconds));

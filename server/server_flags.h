@@ -25,6 +25,7 @@ struct ServerConfig {
   std::string store_path = "crirl.db";
   int32_t pg_connections = 0;
   std::string metrics_listen;
+  std::string metrics_token_file;
   std::string auth_tokens_file;
   std::string tls_cert, tls_key, tls_client_ca;
   jobs::JobManagerOptions jobs;

@@ -49,7 +49,9 @@ spec:
               valueFrom:
                 secretKeyRef: {name: crirl-store, key: dsn}
           # Bearer tokens come from the secret crirl-auth
-          # (kubectl create secret generic crirl-auth --from-file=tokens);
+          # (kubectl create secret generic crirl-auth --from-file=tokens
+          #  --from-file=metrics-token), the scrape token too: Prometheus
+          # sends it as "authorization: {credentials_file: ...}";
           # two workers x 3 GiB per job stay under the 8Gi limit. TLS is
           # left to the mesh / ingress here: Kubernetes' gRPC probes speak
           # plaintext. To terminate TLS in crirl_server instead, add
@@ -60,7 +62,8 @@ spec:
                  "--max-queued-jobs=1000", "--max-dataset-mb=256", "--lease-seconds=10",
                  "--max-job-memory-mb=3072", "--max-attempts=3", "--log-format=json",
                  "--auth-tokens-file=/etc/crirl/tokens",
-                 "--shutdown-grace-seconds=20", "--metrics-listen=0.0.0.0:9464"]
+                 "--shutdown-grace-seconds=20", "--metrics-listen=0.0.0.0:9464",
+                 "--metrics-token-file=/etc/crirl/metrics-token"]
           ports:
             - {name: grpc, containerPort: 50051}
             - {name: metrics, containerPort: 9464}

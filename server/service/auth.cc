@@ -31,19 +31,40 @@ constexpr size_t kMaxTokenLength = 4096;
 
 }  // namespace
 
-absl::StatusOr<std::vector<TokenAuthenticator::Entry>> TokenAuthenticator::Parse(
-    const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return absl::NotFoundError(absl::StrCat("--auth-tokens-file: cannot read '", path, "'"));
+absl::Status RefuseWorldWritable(const std::string& path, const std::string& flag) {
   // Whoever can write the file can give themselves a token (an admin one):
   // a file every user may write is refused, not silently trusted.
   struct stat st {};
   if (stat(path.c_str(), &st) == 0 && (st.st_mode & S_IWOTH) != 0) {
     return absl::PermissionDeniedError(absl::StrFormat(
-        "--auth-tokens-file: '%s' is writable by every user (mode %04o), so anyone on this host "
-        "could add a token; chmod o-w '%s' (0600 is usual)",
-        path, st.st_mode & 07777, path));
+        "%s: '%s' is writable by every user (mode %04o), so anyone on this host could change "
+        "the token; chmod o-w '%s' (0600 is usual)",
+        flag, path, st.st_mode & 07777, path));
   }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::string> ReadTokenFile(const std::string& path, const std::string& flag) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError(absl::StrCat(flag, ": cannot read '", path, "'"));
+  CRIRL_RETURN_IF_ERROR(RefuseWorldWritable(path, flag));
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string token(absl::StripAsciiWhitespace(text.str()));
+  if (token.size() < 16 || token.size() > kMaxTokenLength ||
+      token.find_first_of(" \t\r\n") != std::string::npos) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        flag, ": '", path, "' must hold one token of 16 to ", kMaxTokenLength,
+        " characters without spaces"));
+  }
+  return token;
+}
+
+absl::StatusOr<std::vector<TokenAuthenticator::Entry>> TokenAuthenticator::Parse(
+    const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError(absl::StrCat("--auth-tokens-file: cannot read '", path, "'"));
+  CRIRL_RETURN_IF_ERROR(RefuseWorldWritable(path, "--auth-tokens-file"));
   std::vector<Entry> entries;
   std::set<std::array<unsigned char, 32>> seen;
   std::string line;

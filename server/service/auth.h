@@ -69,6 +69,15 @@ class TokenAuthenticator {
   std::atomic<uint64_t> generation_{0};
 };
 
+// PERMISSION_DENIED naming `flag` when every user may write `path` (a
+// secrets file anyone could change).
+absl::Status RefuseWorldWritable(const std::string& path, const std::string& flag);
+
+// The one token a file holds (surrounding whitespace dropped): 16 to 4096
+// characters without spaces; NotFound / PermissionDenied (world-writable) /
+// InvalidArgument naming `flag` otherwise.
+absl::StatusOr<std::string> ReadTokenFile(const std::string& path, const std::string& flag);
+
 // For a stream: OK while the caller of `context` still authenticates. With
 // `auth` null always OK; otherwise the token is checked again only when the
 // tokens were reloaded since *seen_generation (updated). UNAUTHENTICATED

@@ -46,4 +46,22 @@ check phases 0 "" -- grep -q 'crirl_job_phase_duration_seconds_count{phase="eco_
 check workers 0 "1" -- m crirl_workers
 check utilisation 0 "0" -- m crirl_worker_utilisation
 stop_server first
+
+# With --metrics-token-file every scrape needs the token.
+printf 'scrape-token-0123456789\n' > "$dir/metrics-token"
+chmod 600 "$dir/metrics-token"
+start_server "$dir/token.db" token --metrics-listen 127.0.0.1:0 --metrics-token-file "$dir/metrics-token"
+maddr=$(sed -n 's/^metrics on //p' "$dir/token.out" | head -1)
+check scrape-without-token 0 "401" -- curl -s -o /dev/null -w '%{http_code}' "http://$maddr/metrics"
+check scrape-wrong-token 0 "401" -- curl -s -o /dev/null -w '%{http_code}' \
+  -H 'Authorization: Bearer scrape-token-0123456788' "http://$maddr/metrics"
+check scrape-with-token 0 "crirl_workers 1" -- curl -s \
+  -H 'Authorization: Bearer scrape-token-0123456789' "http://$maddr/metrics"
+stop_server token
+chmod 666 "$dir/metrics-token"
+check world-writable-token 1 "writable by every user" -- \
+  "$SERVER" --listen 127.0.0.1:0 --store "$dir/w.db" --metrics-listen 127.0.0.1:0 \
+  --metrics-token-file "$dir/metrics-token"
+check token-needs-listen 2 "--metrics-token-file: needs --metrics-listen" -- \
+  "$SERVER" --listen 127.0.0.1:0 --store "$dir/w.db" --metrics-token-file "$dir/metrics-token"
 finish

@@ -1,8 +1,10 @@
 // The service as a team would expose it: bearer tokens and tenants, TLS,
 // upload integrity, unparseable requests, memory bounds at SubmitJob, one
 // server per store. Real gRPC on 127.0.0.1:0 (service_harness.h).
+#include <atomic>
 #include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <grpcpp/generic/generic_stub.h>
@@ -10,7 +12,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/time/clock.h"
+
 #include "client/lib/client.h"
+#include "crirl/v1/crirl.grpc.pb.h"
 #include "crirl/v1/crirl.pb.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "tests/integration/raw_call.h"
@@ -237,6 +242,86 @@ TEST(SecureServer, JobsBeyondTheMemoryLimitAreRefusedAtSubmitNamingTheField) {
   EXPECT_THAT(std::string(st.message()), HasSubstr("header.finite.num_states"));
   EXPECT_THAT(std::string(st.message()), HasSubstr("GiB"));
   EXPECT_EQ(a->ListJobs()->jobs_size(), 0);
+}
+
+// A WatchJob stream of `token` on `job_id` with a `seconds` deadline, run to
+// its end: its status. `opened` (may be null) counts the stream once its
+// first event arrived, i.e. once the server holds it open.
+grpc::Status WatchRaw(grpc::Channel* channel, const std::string& token, const std::string& job_id,
+                      int seconds, std::atomic<int>* opened = nullptr) {
+  auto stub = v1::CrIrl::NewStub(channel->shared_from_this());
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
+  context.AddMetadata("authorization", std::string("Bearer ") + token);
+  v1::WatchJobRequest request;
+  request.set_job_id(job_id);
+  auto reader = stub->WatchJob(&context, request);
+  v1::JobEvent event;
+  bool first = true;
+  while (reader->Read(&event)) {
+    if (first && opened != nullptr) ++*opened;
+    first = false;
+  }
+  return reader->Finish();
+}
+
+// Tenant a's job held RUNNING at the gate; its id.
+std::string HeldJob(ServiceHarness& h, client::Client& a) {
+  auto up = a.UploadFinite(SmallChain());
+  EXPECT_TRUE(up.ok()) << up.status();
+  h.gate().Close();
+  auto job = a.Submit(SmallSpec(up.ok() ? up->dataset.dataset_id() : ""));
+  EXPECT_TRUE(job.ok()) << job.status();
+  EXPECT_TRUE(h.gate().AwaitBlocked(1, absl::Seconds(120)));
+  return job.ok() ? job->job_id() : "";
+}
+
+TEST(SecureServer, ATokenRemovedByAReloadEndsItsOpenWatchStreamUnauthenticated) {
+  auto h = ServiceHarness::Start(HarnessOptions{});
+  ASSERT_NE(h, nullptr);
+  auto a = h->Connect(kTokenA);
+  const std::string job_id = HeldJob(*h, *a);
+  auto channel = h->Channel(false);
+  grpc::Status watched;
+  std::thread watcher([&] { watched = WatchRaw(channel.get(), kTokenA, job_id, 120); });
+  // The stream is open (the job cannot finish behind the gate) when the
+  // reload drops a's token.
+  absl::SleepFor(absl::Milliseconds(300));
+  ASSERT_TRUE(h->ReloadTokens(std::string(kTokenB) + " b\n" + kTokenAdmin + " ops admin\n").ok());
+  watcher.join();
+  EXPECT_EQ(watched.error_code(), grpc::StatusCode::UNAUTHENTICATED) << watched.error_message();
+  EXPECT_THAT(watched.error_message(), HasSubstr("the token was revoked"));
+  EXPECT_EQ(a->ListJobs().status().code(), absl::StatusCode::kUnauthenticated);
+  EXPECT_TRUE(h->Connect(kTokenAdmin)->GetJob(job_id).ok()) << "other tokens keep working";
+  h->gate().Open();
+}
+
+TEST(SecureServer, OpenWatchStreamsAreCappedPerTenant) {
+  HarnessOptions options;
+  options.service.max_watch_streams_per_tenant = 2;
+  auto h = ServiceHarness::Start(options);
+  ASSERT_NE(h, nullptr);
+  auto a = h->Connect(kTokenA);
+  const std::string job_id = HeldJob(*h, *a);
+  auto channel = h->Channel(false);
+  std::vector<std::thread> open;
+  std::vector<grpc::Status> ends(2);
+  std::atomic<int> opened{0};
+  for (int i = 0; i < 2; ++i) {
+    open.emplace_back(
+        [&, i] { ends[i] = WatchRaw(channel.get(), kTokenA, job_id, 60, &opened); });
+  }
+  for (int i = 0; i < 12000 && opened.load() < 2; ++i) absl::SleepFor(absl::Milliseconds(5));
+  ASSERT_EQ(opened.load(), 2);
+  const grpc::Status third = WatchRaw(channel.get(), kTokenA, job_id, 30);
+  EXPECT_EQ(third.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << third.error_message();
+  EXPECT_THAT(third.error_message(), HasSubstr("--max-watch-streams-per-tenant = 2"));
+  // The cap is per tenant: the admin's stream opens (and times out).
+  EXPECT_EQ(WatchRaw(channel.get(), kTokenAdmin, job_id, 1).error_code(),
+            grpc::StatusCode::DEADLINE_EXCEEDED);
+  h->gate().Open();  // the job finishes; the two streams end OK
+  for (std::thread& t : open) t.join();
+  for (const grpc::Status& st : ends) EXPECT_TRUE(st.ok()) << st.error_message();
 }
 
 TEST(SecureServer, ASecondServerOnTheSameStoreIsRefusedNamingTheHolder) {

@@ -31,6 +31,7 @@
 #include "server/service/auth.h"
 #include "server/service/crirl_service.h"
 #include "server/service/rpc_interceptor.h"
+#include "tests/support/gated_job_store.h"
 #include "tests/support/temp_dir.h"
 
 namespace crirl::testing_support {
@@ -64,6 +65,7 @@ class ServiceHarness {
     return h;
   }
   ~ServiceHarness() {
+    if (gate_) gate_->Open();
     server_.reset();  // calls end within 2 s, then the running jobs are waited for
     store_.reset();
   }
@@ -71,6 +73,13 @@ class ServiceHarness {
   std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
   std::string ca_file() const { return dir_.File("cert.pem"); }
   jobs::SqliteJobStore& store() { return *store_; }
+  // In front of the store: while closed, a job a worker starts stays RUNNING.
+  testutil::GatedJobStore& gate() { return *gate_; }
+  // Rewrites the tokens file with `text` and reloads it, as SIGHUP does.
+  absl::Status ReloadTokens(const std::string& text) {
+    std::ofstream(dir_.File("tokens")) << text;
+    return auth_->Reload();
+  }
   std::shared_ptr<grpc::Channel> Channel(bool tls) const {
     std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
     if (tls) {
@@ -128,6 +137,7 @@ class ServiceHarness {
     EXPECT_TRUE(store.ok()) << store.status();
     if (!store.ok()) return false;
     store_ = std::move(*store);
+    gate_ = std::make_unique<testutil::GatedJobStore>(store_.get());
     // The production assembly (server/server.h), as server/main.cc runs it.
     server::ServerOptions so;
     so.listen = "127.0.0.1:0";
@@ -135,7 +145,7 @@ class ServiceHarness {
     so.jobs = options_.jobs;
     so.service = options_.service;
     so.service.auth = auth_.get();
-    auto started = server::Server::BuildAndStart(store_.get(), std::move(so));
+    auto started = server::Server::BuildAndStart(gate_.get(), std::move(so));
     EXPECT_TRUE(started.ok()) << started.status();
     if (!started.ok()) return false;
     server_ = *std::move(started);
@@ -147,6 +157,7 @@ class ServiceHarness {
   TempDir dir_;
   std::unique_ptr<service::TokenAuthenticator> auth_;
   std::unique_ptr<jobs::SqliteJobStore> store_;
+  std::unique_ptr<testutil::GatedJobStore> gate_;
   std::unique_ptr<server::Server> server_;
   int port_ = 0;
 };
