@@ -48,7 +48,7 @@ target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto 
 add_library(crirl_server_lib STATIC server.cc server_flags.cc)
 target_include_directories(crirl_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_server_lib PUBLIC crirl_service crirl_jobs gRPC::grpc++
-  gRPC::grpc++_reflection absl::flags absl::flags_reflection absl::time)
+  gRPC::grpc++_reflection absl::flags absl::flags_reflection absl::time OpenSSL::Crypto)
 
 add_executable(crirl_server main.cc)
 target_link_libraries(crirl_server PRIVATE crirl_server_lib crirl_service crirl_jobs crirl_metrics

@@ -1,5 +1,10 @@
 #include "server/server.h"
 
+#include <openssl/bio.h>
+#include <openssl/err.h>
+#include <openssl/pem.h>
+#include <openssl/x509.h>
+
 #include <fstream>
 #include <sstream>
 #include <utility>
@@ -10,6 +15,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
+#include "core/base/status_macros.h"
 #include "server/service/rpc_interceptor.h"
 
 namespace crirl::server {
@@ -25,6 +31,34 @@ absl::StatusOr<std::string> ReadFile(const std::string& flag, const std::string&
 
 }  // namespace
 
+absl::Status CheckKeyMatchesCertificate(const std::string& cert_pem, const std::string& key_pem,
+                                        const std::string& cert_file,
+                                        const std::string& key_file) {
+  BIO* cert_bio = BIO_new_mem_buf(cert_pem.data(), static_cast<int>(cert_pem.size()));
+  X509* x509 = PEM_read_bio_X509(cert_bio, nullptr, nullptr, nullptr);
+  BIO_free(cert_bio);
+  if (x509 == nullptr) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--tls-cert: '", cert_file, "' holds no PEM certificate"));
+  }
+  BIO* key_bio = BIO_new_mem_buf(key_pem.data(), static_cast<int>(key_pem.size()));
+  EVP_PKEY* pkey = PEM_read_bio_PrivateKey(key_bio, nullptr, nullptr, nullptr);
+  BIO_free(key_bio);
+  absl::Status st;
+  if (pkey == nullptr) {
+    st = absl::InvalidArgumentError(absl::StrCat(
+        "--tls-key: '", key_file, "' holds no PEM private key (or it is encrypted)"));
+  } else if (X509_check_private_key(x509, pkey) != 1) {
+    st = absl::InvalidArgumentError(
+        absl::StrCat("--tls-key: '", key_file, "' is not the private key of the certificate in '",
+                     cert_file, "' (--tls-cert); give the key that was made with it"));
+  }
+  ERR_clear_error();
+  EVP_PKEY_free(pkey);
+  X509_free(x509);
+  return st;
+}
+
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> TlsCredentials(
     const std::string& cert_file, const std::string& key_file, const std::string& client_ca_file) {
   grpc::SslServerCredentialsOptions ssl(
@@ -35,6 +69,9 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> TlsCredentials(
   if (!cert.ok()) return cert.status();
   auto key = ReadFile("--tls-key", key_file);
   if (!key.ok()) return key.status();
+  // gRPC reports a key that does not belong to the certificate only when the
+  // port is bound ("cannot listen ..."), which reads like a port clash.
+  CRIRL_RETURN_IF_ERROR(CheckKeyMatchesCertificate(*cert, *key, cert_file, key_file));
   pair.cert_chain = *std::move(cert);
   pair.private_key = *std::move(key);
   ssl.pem_key_cert_pairs.push_back(std::move(pair));

@@ -90,6 +90,14 @@ absl::Status ApplySharedOptions(const v1::JobSpec& spec, EcoQOptions* eco_q, Eco
 }
 
 
+// A policy standard deviation whose square (the variance) is a normal,
+// finite double: 1e200 overflowed to an infinite variance ("spec:
+// covariance") and 1e-200 underflowed to 0, accepted here and failing the
+// job later.
+constexpr double kMinSigma = 1e-100;
+constexpr double kMaxSigma = 1e100;
+bool SigmaInRange(double sigma) { return sigma >= kMinSigma && sigma <= kMaxSigma; }
+
 // gaussian_linear (or no policy): Sigma = diag(sigma^2), sigma empty = 1.
 absl::Status ApplyLinearPolicy(const v1::JobSpec& spec, const v1::ContinuousDomain& d,
                                ContinuousCrIrlOptions* o) {
@@ -102,9 +110,10 @@ absl::Status ApplyLinearPolicy(const v1::JobSpec& spec, const v1::ContinuousDoma
   }
   o->covariance = Matrix::Identity(d.action_dim(), d.action_dim());
   for (int i = 0; i < g.sigma_size(); ++i) {
-    if (!(g.sigma(i) > 0.0) || !std::isfinite(g.sigma(i))) {
+    if (!SigmaInRange(g.sigma(i))) {
       return Invalid(absl::StrCat("spec.gaussian_linear.sigma[", i, "]"),
-                     absl::StrCat(g.sigma(i), " must be finite and > 0"));
+                     absl::StrCat(g.sigma(i), " must be in [", kMinSigma, ", ", kMaxSigma,
+                                  "] (its square is the policy's variance)"));
     }
     o->covariance(i, i) = g.sigma(i) * g.sigma(i);
   }
@@ -152,9 +161,10 @@ absl::Status ApplyRbfPolicy(const v1::JobSpec& spec, const v1::ContinuousDomain&
                    absl::StrCat(r.width(), " must be finite and > 0 (0 = the grid default)"));
   }
   o->rbf.width = r.width();
-  if (!(r.sigma() >= 0.0) || !std::isfinite(r.sigma())) {
+  if (r.sigma() != 0.0 && !SigmaInRange(r.sigma())) {
     return Invalid("spec.gaussian_rbf.sigma",
-                   absl::StrCat(r.sigma(), " must be finite and > 0 (0 = default 1)"));
+                   absl::StrCat(r.sigma(), " must be in [", kMinSigma, ", ", kMaxSigma,
+                                "] (0 = default 1; its square is the policy's variance)"));
   }
   const double sigma = r.sigma() > 0.0 ? r.sigma() : 1.0;
   o->covariance = Matrix::Constant(1, 1, sigma * sigma);

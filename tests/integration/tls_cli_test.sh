@@ -48,4 +48,10 @@ check mtls-without-client-cert 7 "pass --tls-cert and --tls-key" -- \
 check mtls-with-client-cert 0 "JOB" -- "$CRIRL" list "${S[@]}" --tls-ca "$dir/ca.pem" \
   --tls-cert "$dir/client.pem" --tls-key "$dir/client.key"
 stop_server mtls
+
+# A key that is not the certificate's: refused at start-up naming both
+# files (it read "cannot listen ... is another server using the port?").
+check key-not-of-cert 1 "is not the private key of the certificate" -- \
+  "$SERVER" --listen 127.0.0.1:0 --store "$dir/k.db" --tls-cert "$dir/server.pem" \
+  --tls-key "$dir/other.key"
 finish

@@ -65,7 +65,10 @@ std::string Describe(const convert::JobOptions& options) {
       Num(o.knn.action_bandwidth), " penalty=", o.knn.penalty.enabled, "/",
       Num(o.knn.penalty.alpha), "/", o.knn.penalty.num_neighbors, "/",
       Num(o.knn.penalty.bandwidth), " solver=", std::string(SolverPathName(o.solver)),
-      " max_samples=", o.max_samples);
+      " max_samples=", o.max_samples, " absorbing=",
+      std::string(AbsorbingRuleName(o.absorbing.rule)), "/", Num(o.absorbing.margin),
+      " generalize=", std::string(GeneralizationName(o.generalize.method)), "/",
+      o.generalize.basis_size, " holdout=", o.holdout.folds);
 }
 
 // The flags parsed as a command line would give them.
@@ -168,6 +171,20 @@ std::vector<FlagCase> Cases() {
        [](auto& o) { EXPECT_EQ(C(o).value_bandwidth_rule, ValueBandwidthRule::kAdaptive); }},
       {"--value-bandwidth-rule scale", true,
        [](auto& o) { EXPECT_EQ(C(o).value_bandwidth_rule, ValueBandwidthRule::kStateScale); }},
+      {"--absorbing-rule authors", true,
+       [](auto& o) { EXPECT_EQ(C(o).absorbing.rule, AbsorbingRule::kAuthors); }},
+      {"--absorbing-rule none", true,
+       [](auto& o) { EXPECT_EQ(C(o).absorbing.rule, AbsorbingRule::kNone); }},
+      {"--absorbing-margin 0.5", true, [](auto& o) { EXPECT_EQ(C(o).absorbing.margin, 0.5); }},
+      {"--generalize none", true,
+       [](auto& o) { EXPECT_EQ(C(o).generalize.method, Generalization::kNone); }},
+      {"--generalize reward-basis-scaled", true,
+       [](auto& o) {
+         EXPECT_EQ(C(o).generalize.method, Generalization::kRewardBasisScaled);
+       }},
+      {"--basis-size 9", true, [](auto& o) { EXPECT_EQ(C(o).generalize.basis_size, 9); }},
+      {"--holdout-folds 0", true, [](auto& o) { EXPECT_EQ(C(o).holdout.folds, 0); }},
+      {"--holdout-folds 3", true, [](auto& o) { EXPECT_EQ(C(o).holdout.folds, 3); }},
       {"--neighbors 3", true, [](auto& o) { EXPECT_EQ(C(o).knn.num_neighbors, 3); }},
       {"--state-bandwidth 2", true, [](auto& o) { EXPECT_EQ(C(o).knn.state_bandwidth, 2.0); }},
       {"--action-bandwidth 3", true,

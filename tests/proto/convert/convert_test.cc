@@ -762,6 +762,23 @@ TEST(ToContinuousOptions, GaussianRbfSpecSetsThePolicyOptions) {
   EXPECT_EQ(o->policy, ContinuousPolicyModel::kGaussianLinear);
 }
 
+// Its square is the variance: a sigma whose square overflows (1e200: it was
+// "spec: covariance") or underflows to 0 (1e-200: it was accepted and the
+// job failed later) is refused on its field.
+TEST(ToContinuousOptions, SigmaWhoseSquareIsNoNormalDoubleNamesTheField) {
+  for (const double sigma : {1e200, 1e-200, 0.0, kInf}) {
+    v1::JobSpec spec;
+    spec.mutable_gaussian_linear()->add_sigma(sigma);
+    const absl::Status st = ToContinuousOptions(spec, ContinuousHeader(1, 1)).status();
+    ExpectInvalid(st, "spec.gaussian_linear.sigma[0]");
+    EXPECT_NE(std::string(st.message()).find("must be in [1e-100, 1e+100]"), std::string::npos)
+        << st;
+  }
+  v1::JobSpec fine;
+  fine.mutable_gaussian_linear()->add_sigma(1e-50);
+  EXPECT_TRUE(ToContinuousOptions(fine, ContinuousHeader(1, 1)).ok());
+}
+
 TEST(ToContinuousOptions, BadGaussianRbfSpecNamesTheField) {
   auto bad = [](void (*mutate)(v1::JobSpec*), int32_t state_dim, int32_t action_dim,
                 const std::string& field) {
@@ -781,6 +798,8 @@ TEST(ToContinuousOptions, BadGaussianRbfSpecNamesTheField) {
   bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_width(kNaN); }, 2, 1,
       "spec.gaussian_rbf.width");
   bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_sigma(-1.0); }, 2, 1,
+      "spec.gaussian_rbf.sigma");
+  bad([](v1::JobSpec* s) { s->mutable_gaussian_rbf()->set_sigma(1e200); }, 2, 1,
       "spec.gaussian_rbf.sigma");
   bad([](v1::JobSpec* s) { s->add_theta(1.0); }, 2, 1, "spec.theta");
   bad([](v1::JobSpec*) {}, 2, 2, "spec.gaussian_rbf");
