@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
 #include "proto/convert/field_error.h"
@@ -411,7 +412,22 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
   CRIRL_RETURN_IF_ERROR(ApplyValueOptions(spec, &o));
   o.knn = ToKnnOptions(spec.knn());
   if (absl::Status st = o.knn.Validate(); !st.ok()) {
-    return Invalid("spec.knn", std::string(st.message()));
+    // The core names its own fields ("penalty.alpha: ..."): name the spec's.
+    static constexpr std::pair<std::string_view, std::string_view> kWire[] = {
+        {"penalty.num_neighbors", "spec.knn.penalty_neighbors"},
+        {"penalty.bandwidth", "spec.knn.penalty_bandwidth"},
+        {"penalty.alpha", "spec.knn.alpha"},
+        {"num_neighbors", "spec.knn.neighbors"},
+        {"state_bandwidth", "spec.knn.state_bandwidth"},
+        {"action_bandwidth", "spec.knn.action_bandwidth"}};
+    const std::string message(st.message());
+    for (const auto& [core, wire] : kWire) {
+      if (absl::StartsWith(message, absl::StrCat(core, ": "))) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(wire, message.substr(core.size())));
+      }
+    }
+    return Invalid("spec.knn", message);
   }
   if (absl::Status st = o.Validate(); !st.ok()) {
     return Invalid("spec", std::string(st.message()));

@@ -779,6 +779,20 @@ TEST(ToContinuousOptions, SigmaWhoseSquareIsNoNormalDoubleNamesTheField) {
   EXPECT_TRUE(ToContinuousOptions(fine, ContinuousHeader(1, 1)).ok());
 }
 
+// The kNN extension's checks are the core's; their errors name the spec's
+// fields, not the core's (penalty.alpha).
+TEST(ToContinuousOptions, BadKnnSpecNamesTheWireField) {
+  v1::JobSpec spec;
+  spec.mutable_knn()->set_alpha(2.0);
+  absl::Status st = ToContinuousOptions(spec, ContinuousHeader(1, 1)).status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(st.message(), "spec.knn.alpha: 2 is outside [0, 1]");
+  spec.mutable_knn()->set_alpha(0.5);
+  spec.mutable_knn()->set_penalty_bandwidth(-1.0);
+  st = ToContinuousOptions(spec, ContinuousHeader(1, 1)).status();
+  EXPECT_EQ(st.message().substr(0, 27), "spec.knn.penalty_bandwidth:") << st;
+}
+
 TEST(ToContinuousOptions, BadGaussianRbfSpecNamesTheField) {
   auto bad = [](void (*mutate)(v1::JobSpec*), int32_t state_dim, int32_t action_dim,
                 const std::string& field) {
