@@ -413,7 +413,7 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
   o.knn = ToKnnOptions(spec.knn());
   if (absl::Status st = o.knn.Validate(); !st.ok()) {
     // The core names its own fields ("penalty.alpha: ..."): name the spec's.
-    static constexpr std::pair<std::string_view, std::string_view> kWire[] = {
+    static constexpr std::pair<const char*, const char*> kWire[] = {
         {"penalty.num_neighbors", "spec.knn.penalty_neighbors"},
         {"penalty.bandwidth", "spec.knn.penalty_bandwidth"},
         {"penalty.alpha", "spec.knn.alpha"},
@@ -422,9 +422,10 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
         {"action_bandwidth", "spec.knn.action_bandwidth"}};
     const std::string message(st.message());
     for (const auto& [core, wire] : kWire) {
-      if (absl::StartsWith(message, absl::StrCat(core, ": "))) {
+      const std::string prefix = absl::StrCat(core, ": ");
+      if (absl::StartsWith(message, prefix)) {
         return absl::InvalidArgumentError(
-            absl::StrCat(wire, message.substr(core.size())));
+            absl::StrCat(wire, message.substr(prefix.size() - 2)));
       }
     }
     return Invalid("spec.knn", message);
