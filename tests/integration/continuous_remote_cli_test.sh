@@ -58,7 +58,7 @@ check watch 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$job"
 check result-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$job" --out "$dir/r.json" --model "$dir/submit.json"
 check same-model-submit 0 "" -- cmp "$dir/local.json" "$dir/submit.json"
 check finite-flag-refused 3 "--eps applies to finite datasets only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --eps 0.1
-check bad-alpha-names-flag 3 "--alpha (penalty.alpha): 2 is outside" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --alpha 2
+check bad-alpha-names-flag 3 "--alpha (spec.knn.alpha): 2 is outside [0, 1]" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --alpha 2
 check bad-rbf-centres-names-flag 3 "--rbf-centres (spec.gaussian_rbf.centres_per_dim): -1 must be >= 1" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --policy rbf --rbf-centres -1
 check bad-rbf-width-names-flag 3 "--rbf-width (spec.gaussian_rbf.width)" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --policy rbf --rbf-width -2
 check rbf-flag-needs-rbf-policy 3 "apply to --policy rbf only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --rbf-centres 3
