@@ -296,6 +296,28 @@ TEST(SecureServer, ATokenRemovedByAReloadEndsItsOpenWatchStreamUnauthenticated) 
   h->gate().Open();
 }
 
+TEST(SecureServer, ATokenRemovedByAReloadEndsItsUploadUnauthenticatedAndStoresNothing) {
+  auto h = ServiceHarness::Start(HarnessOptions{});
+  ASSERT_NE(h, nullptr);
+  auto channel = h->Channel(false);
+  auto stub = v1::CrIrl::NewStub(channel);
+  grpc::ClientContext context;
+  Authorize(&context, kTokenA);
+  v1::UploadDatasetResponse response;
+  auto writer = stub->UploadDataset(&context, &response);
+  ASSERT_TRUE(writer->Write(SmallHeader()));
+  ASSERT_TRUE(writer->Write(SmallChunk(2)));
+  // The upload is under way when the reload drops a's token; its next
+  // message ends it.
+  ASSERT_TRUE(h->ReloadTokens(std::string(kTokenB) + " b\n" + kTokenAdmin + " ops admin\n").ok());
+  (void)writer->Write(SmallChunk(2));
+  writer->WritesDone();
+  const grpc::Status st = writer->Finish();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED) << st.error_message();
+  EXPECT_THAT(st.error_message(), HasSubstr("the token was revoked"));
+  EXPECT_EQ(NumDatasets(h->store()), 0);
+}
+
 TEST(SecureServer, OpenWatchStreamsAreCappedPerTenant) {
   HarnessOptions options;
   options.service.max_watch_streams_per_tenant = 2;
