@@ -314,7 +314,10 @@ TEST(SecureServer, ATokenRemovedByAReloadEndsItsUploadUnauthenticatedAndStoresNo
   writer->WritesDone();
   const grpc::Status st = writer->Finish();
   EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED) << st.error_message();
-  EXPECT_THAT(st.error_message(), HasSubstr("the token was revoked"));
+  // Revoked mid-stream, or (when the handler had not started yet) refused at
+  // its first check: either way the stream ends and nothing is stored.
+  EXPECT_THAT(st.error_message(), ::testing::AnyOf(HasSubstr("the token was revoked"),
+                                                   HasSubstr("unknown token")));
   EXPECT_EQ(NumDatasets(h->store()), 0);
 }
 
