@@ -53,6 +53,10 @@ constexpr int32_t kDefaultRowsPerChunk = 1024;
 // a next_page_token like any other.
 constexpr size_t kMaxPageBytes = size_t{2} << 20;
 
+// A tokens generation no authenticator reaches (StillAuthenticated then
+// checks the caller again).
+constexpr uint64_t kNoTokenGeneration = ~uint64_t{0};
+
 // Moves `rows` into `page` until it holds `page_size` rows or adding the next
 // would pass kMaxPageBytes (the first row always goes in). True when rows
 // are left over: another page follows.
@@ -257,7 +261,9 @@ absl::Status CrIrlServiceImpl::DoUpload(const Principal& who, grpc::ServerContex
   arena_options.max_block_size = 1 << 20;
   google::protobuf::Arena arena(arena_options);
   CRIRL_ASSIGN_OR_RETURN(const StreamLimits::Slot slot, uploads_.Acquire(who.tenant));
-  uint64_t tokens_seen = options_.auth != nullptr ? options_.auth->generation() : 0;
+  // No generation yet: the first check authenticates again, so a reload
+  // between the call's own check and this line is not missed.
+  uint64_t tokens_seen = kNoTokenGeneration;
   v1::UploadDatasetRequest* message = nullptr;
   CRIRL_ASSIGN_OR_RETURN(bool more, ReadUploadMessage(reader, 0, &arena, &message));
   if (!more) {
@@ -527,7 +533,9 @@ absl::Status CrIrlServiceImpl::DoWatch(const Principal& who, grpc::ServerContext
   int64_t last_sequence = request.after_sequence();
   // Polled with the cancellation (every 100 ms): a token removed from the
   // file by a reload ends the stream.
-  uint64_t tokens_seen = options_.auth != nullptr ? options_.auth->generation() : 0;
+  // No generation yet: the first check authenticates again, so a reload
+  // between the call's own check and this line is not missed.
+  uint64_t tokens_seen = kNoTokenGeneration;
   absl::Status revoked;
   const absl::Status status = manager_->Watch(
       who.scope(), request.job_id(), request.after_sequence(),
