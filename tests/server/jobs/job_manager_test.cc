@@ -657,6 +657,16 @@ struct FailingManager {
   }
   std::unique_ptr<SqliteJobStore> sqlite;
   testutil::FailingWritesJobStore failing;
+  // Submits a Taxi job and waits (at most kHangGuard) until the worker
+  // holds it at the gate.
+  absl::StatusOr<v1::Job> SubmitHeld() {
+    auto job = manager->Submit(Scope::All(), TaxiSpec(), "");
+    if (job.ok() && !gated.AwaitBlocked(1, kHangGuard)) {
+      return absl::DeadlineExceededError("no worker reached the gate");
+    }
+    return job;
+  }
+
   GatedJobStore gated;
   std::unique_ptr<JobManager> manager;
 };
@@ -665,9 +675,8 @@ TEST(JobManager, EndWriteThatFailsForAWhileIsRetriedAndTheJobSucceedsOnItsFirstA
   CapturedLog log;
   FailingManager m;
   ASSERT_NE(m.manager, nullptr);
-  auto job = m.manager->Submit(Scope::All(), TaxiSpec(), "");
+  auto job = m.SubmitHeld();
   ASSERT_TRUE(job.ok()) << job.status();
-  ASSERT_TRUE(m.gated.AwaitBlocked(1, kHangGuard));
   m.failing.FailEndWrites(2);  // the disk is full for the first two tries
   m.gated.Open();
   const Watched w = WatchToEnd(m.manager.get(), job->job_id());
@@ -690,9 +699,8 @@ TEST(JobManager, JobWhoseEveryWriteIsRefusedStaysRunningThenRunsAgainWhenTheStor
   CapturedLog log;
   FailingManager m;
   ASSERT_NE(m.manager, nullptr);
-  auto job = m.manager->Submit(Scope::All(), TaxiSpec(), "");
+  auto job = m.SubmitHeld();
   ASSERT_TRUE(job.ok()) << job.status();
-  ASSERT_TRUE(m.gated.AwaitBlocked(1, kHangGuard));
   m.failing.SetFull(true);  // every write from here on fails, as on a full disk
   m.gated.Open();
   // The run stops at its first refused progress write; its end is refused
