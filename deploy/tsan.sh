@@ -75,10 +75,31 @@ done
 # Compiled against Debian's abseil headers (the same release and options.h)
 # and linked against its libraries; the run swaps in the instrumented ones.
 # -O1 -g1: line tables for the reports, and a shorter build than -O2 -g.
+# One header changes a class layout under TSan: protobuf 3.21's map_field.h
+# gives MapFieldBase two extra members (seq1_, seq2_) when __SANITIZE_THREAD__
+# is defined, so instrumented code and Debian's uninstrumented libprotobuf
+# disagree on every map field's layout (the upload handler crashed in
+# Arena::Reset -> MapFieldBase::Destruct). A copy of the header with that
+# block switched off, first on the include path, keeps Debian's layout.
+shim=$root/$build/protobuf-abi
+mkdir -p "$shim/google/protobuf"
+sed 's@^#if defined(__SANITIZE_THREAD__) || defined(THREAD_SANITIZER)$@#if 0  // deploy/tsan.sh: the layout of Debian'"'"'s uninstrumented libprotobuf@' \
+  /usr/include/google/protobuf/map_field.h > "$shim/google/protobuf/map_field.h.new"
+if ! grep -q '^#if 0  // deploy/tsan.sh' "$shim/google/protobuf/map_field.h.new"; then
+  echo "tsan.sh: /usr/include/google/protobuf/map_field.h has no TSan-only members to switch off (protobuf changed?)" >&2
+  exit 1
+fi
+# Rewritten only when it changes, so that a rerun rebuilds nothing.
+if ! cmp -s "$shim/google/protobuf/map_field.h.new" "$shim/google/protobuf/map_field.h"; then
+  mv "$shim/google/protobuf/map_field.h.new" "$shim/google/protobuf/map_field.h"
+else
+  rm "$shim/google/protobuf/map_field.h.new"
+fi
+tsan_cxx_flags="-I$shim $tsan_flags"
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCRIRL_BUILD_BENCHMARKS=OFF \
   -DCMAKE_C_COMPILER=gcc -DCMAKE_CXX_COMPILER=g++ \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
-  "-DCMAKE_CXX_FLAGS=$tsan_flags" "-DCMAKE_C_FLAGS=$tsan_flags" \
+  "-DCMAKE_CXX_FLAGS=$tsan_cxx_flags" "-DCMAKE_C_FLAGS=$tsan_flags" \
   -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread -DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=thread \
   ${CMAKE_CXX_COMPILER_LAUNCHER:+-DCMAKE_CXX_COMPILER_LAUNCHER=$CMAKE_CXX_COMPILER_LAUNCHER} \
   ${CMAKE_C_COMPILER_LAUNCHER:+-DCMAKE_C_COMPILER_LAUNCHER=$CMAKE_C_COMPILER_LAUNCHER}
@@ -91,6 +112,11 @@ targets=(server_jobs_sqlite_job_store_test server_jobs_job_store_contract_test
          integration_server_test integration_secure_server_test integration_upload_stream_test
          integration_fuzz_test)
 nice -n 10 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
+# Every object that includes map_field.h must have taken the copy.
+if (cd "$build" && ninja -t deps) | grep -q '^ */usr/include/google/protobuf/map_field.h$'; then
+  echo "tsan.sh: an object in $build includes Debian's map_field.h instead of $shim" >&2
+  exit 1
+fi
 
 # --- 3. run ----------------------------------------------------------------
 export LD_LIBRARY_PATH=$prefix/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
