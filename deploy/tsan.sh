@@ -2,8 +2,9 @@
 # Builds crirl with ThreadSanitizer in build-tsan/ and runs the job-layer and
 # service tests under it: the stores, the job manager, the reward evaluator,
 # the service pieces, the server over loopback, the security, upload-stream
-# and fuzz tests. Any TSan report fails its binary (halt_on_error). Too long
-# for CI (an instrumented abseil plus core + server + tests on 2 cores): see
+# and fuzz tests, and the abandonable calls the job workers use. Any TSan
+# report (or failed test) fails its binary (halt_on_error). Too long for CI
+# (an instrumented abseil plus core + server + tests on 2 cores): see
 # docs/operations.md.
 #   deploy/tsan.sh [regex of test binaries to run]
 #
@@ -103,6 +104,8 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCRIRL_BUILD_
   -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread -DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=thread \
   ${CMAKE_CXX_COMPILER_LAUNCHER:+-DCMAKE_CXX_COMPILER_LAUNCHER=$CMAKE_CXX_COMPILER_LAUNCHER} \
   ${CMAKE_C_COMPILER_LAUNCHER:+-DCMAKE_C_COMPILER_LAUNCHER=$CMAKE_C_COMPILER_LAUNCHER}
+# core_base_abandonable_call_test: the threads a job abandons on cancel
+# (core/base/abandonable_call.h), which the job workers use.
 # server_jobs_job_memory_test is left out: it measures peak RSS against the
 # memory estimate, which TSan's shadow memory makes meaningless.
 targets=(server_jobs_sqlite_job_store_test server_jobs_job_store_contract_test
@@ -110,7 +113,7 @@ targets=(server_jobs_sqlite_job_store_test server_jobs_job_store_contract_test
          server_service_auth_test server_service_status_convert_test server_service_upload_stream_test
          server_metrics_prometheus_metrics_test server_server_test server_server_flags_test
          integration_server_test integration_secure_server_test integration_upload_stream_test
-         integration_fuzz_test)
+         integration_fuzz_test core_base_abandonable_call_test)
 nice -n 10 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
 # Every object that includes map_field.h must have taken the copy.
 if (cd "$build" && ninja -t deps) | grep -q '^ */usr/include/google/protobuf/map_field.h$'; then
@@ -130,7 +133,7 @@ for t in "${targets[@]}"; do
   fi
 done
 # deploy/tsan.supp: third-party internals only, each entry with its reason.
-export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=4 suppressions=$root/deploy/tsan.supp"
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=4 print_suppressions=1 suppressions=$root/deploy/tsan.supp"
 # The contract tests' PostgreSQL half needs a server: the same throwaway one
 # the CTest fixture starts (skipped with the reason when it cannot start).
 export CRIRL_PG_STATE_DIR=$root/$build/test-postgres
