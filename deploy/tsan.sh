@@ -48,6 +48,11 @@ if [ ! -e "$prefix/lib/libabsl_synchronization.so.$absl_soversion" ]; then
     curl -fsSL "https://github.com/abseil/abseil-cpp/archive/refs/tags/$absl_version.tar.gz" |
       tar -xz -C "$work/src" --strip-components=1
   fi
+  if [ "$(grep '^#define ABSL_LTS_RELEASE' "$work/src/absl/base/config.h")" != \
+       "$(grep '^#define ABSL_LTS_RELEASE' /usr/include/absl/base/config.h)" ]; then
+    echo "tsan.sh: the abseil source is not the release Debian ships ($absl_version)" >&2
+    exit 1
+  fi
   # Debian's SONAME and options (upstream: SOVERSION 2206.0.0, options "2").
   sed -i "s/SOVERSION \"2206.0.0\"/SOVERSION \"$absl_soversion\"\n        VERSION \"$absl_soversion.0.0\"/" \
     "$work/src/CMake/AbseilHelpers.cmake"
