@@ -8,12 +8,18 @@
 # evaluation on stored results. No gRPC.
 add_library(crirl_jobs STATIC
   jobs/job_manager.cc
+  jobs/job_run.cc
+  jobs/job_solve.cc
   jobs/job_memory.cc
   jobs/job_store.cc
   jobs/lease_table.cc
+  jobs/pg_connection.cc
   jobs/pg_job_store.cc
+  jobs/pg_schema.cc
   jobs/reward_evaluator.cc
-  jobs/sqlite_job_store.cc)
+  jobs/sqlite_job_store.cc
+  jobs/sqlite_statement.cc
+  jobs/sqlite_store_file.cc)
 target_include_directories(crirl_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_jobs PUBLIC crirl_convert crirl_proto crirl_core
   absl::synchronization absl::time SQLite::SQLite3 PkgConfig::PQXX Threads::Threads

@@ -1,22 +1,19 @@
-// Over 500 lines by choice: the job state machine (submit, claim, run,
-// cancel, recover, watch) shares one mutex and one event log, and every
-// transition must be read next to the others to see that a job's row and
-// its events change together; splitting it would expose the lock.
+// The job manager's life cycle (start-up recovery, workers, the lease
+// thread, shutdown) and its API (Submit ... Watch). One job's run and the
+// write of its end are in job_run.cc; the class they share is in
+// job_manager_impl.h; the CR-IRL solve of a job in job_solve.cc.
 #include "server/jobs/job_manager.h"
 
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdint>
-#include <exception>
 #include <map>
-#include <new>
 #include <optional>
 #include <random>
 #include <string>
 #include <thread>
 #include <utility>
-#include <variant>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -30,14 +27,11 @@
 #include "core/base/progress.h"
 #include "core/base/status_macros.h"
 #include "core/base/validate.h"
-#include "core/continuous/continuous_crirl.h"
-#include "core/crirl.h"
 #include "proto/convert/content_id.h"
-#include "proto/convert/dataset.h"
 #include "proto/convert/job_spec.h"
 #include "proto/convert/job_state.h"
 #include "proto/convert/string_map.h"
-#include "proto/convert/stored_result.h"
+#include "server/jobs/job_manager_impl.h"
 #include "server/jobs/job_memory.h"
 #include "server/jobs/safe_log.h"
 
@@ -49,14 +43,6 @@ constexpr absl::Duration kWatchPollInterval = absl::Milliseconds(100);
 // How often a waiting Watch re-reads the store (events written by other
 // replicas).
 constexpr absl::Duration kWatchStorePollInterval = absl::Milliseconds(500);
-
-google::protobuf::Timestamp Now() {
-  const int64_t ns = absl::ToUnixNanos(absl::Now());
-  google::protobuf::Timestamp t;
-  t.set_seconds(ns / 1000000000);
-  t.set_nanos(static_cast<int32_t>(ns % 1000000000));
-  return t;
-}
 
 // "job-" + 16 hex digits: 44 bits of Unix milliseconds, then 20 random bits,
 // kept strictly increasing within the process. Fixed width, so the store's
@@ -78,8 +64,18 @@ std::string NewJobId() {
   return id;
 }
 
-// "during phase 'eco_q'", or "before its first phase" when the core had not
-// reported one yet.
+}  // namespace
+
+namespace internal {
+
+google::protobuf::Timestamp Now() {
+  const int64_t ns = absl::ToUnixNanos(absl::Now());
+  google::protobuf::Timestamp t;
+  t.set_seconds(ns / 1000000000);
+  t.set_nanos(static_cast<int32_t>(ns % 1000000000));
+  return t;
+}
+
 std::string DuringPhase(const std::string& phase) {
   return phase.empty() ? "before its first phase" : absl::StrCat("during phase '", phase, "'");
 }
@@ -89,38 +85,6 @@ void SetError(v1::Job* job, const absl::Status& status) {
   job->mutable_error()->set_message(std::string(status.message()));
 }
 
-// The CR-IRL run of one job: content -> core types -> SolveFinite or
-// SolveContinuous -> stored result (whose diagnostics carry the summary
-// JSON, built once). `options` were converted from the spec once, at
-// submission or (for a job submitted to another replica, or recovered after
-// a restart) just before the run. Exceptions (Eigen's bad_alloc on huge
-// data) become statuses so that a worker thread never takes the process down.
-absl::StatusOr<v1::store::StoredResult> Solve(const std::string& job_id,
-                                              const v1::store::DatasetContent& content,
-                                              const convert::JobOptions& options,
-                                              const ProgressCallback& progress) {
-  try {
-    if (const auto* continuous = std::get_if<ContinuousCrIrlOptions>(&options)) {
-      CRIRL_ASSIGN_OR_RETURN(ContinuousDataset dataset, convert::ToContinuousDataset(content));
-      CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
-                             SolveContinuous(dataset, *continuous, progress));
-      return convert::ToStoredResult(job_id, result);
-    }
-    CRIRL_ASSIGN_OR_RETURN(FiniteDataset dataset, convert::ToFiniteDataset(content));
-    const Matrix features = convert::StateFeatures(content.header().finite());
-    CRIRL_ASSIGN_OR_RETURN(CrIrlResult result,
-                           SolveFinite(dataset, features.size() > 0 ? &features : nullptr,
-                                       std::get<CrIrlOptions>(options), progress));
-    return convert::ToStoredResult(job_id, result);
-  } catch (const std::bad_alloc&) {
-    return absl::ResourceExhaustedError("out of memory while running CR-IRL");
-  } catch (const std::exception& e) {
-    return absl::InternalError(absl::StrCat("CR-IRL failed: ", e.what()));
-  }
-}
-
-// A job a shutdown interrupted, back to QUEUED as if it had never started:
-// the attempt is not counted against it (JobUpdate::mutate).
 bool RequeueInterrupted(v1::Job* j, std::string*) {
   j->set_state(v1::JOB_STATE_QUEUED);
   j->set_phase("");
@@ -130,7 +94,18 @@ bool RequeueInterrupted(v1::Job* j, std::string*) {
   return true;
 }
 
-}  // namespace
+std::string DefaultOwner() {
+  char host[256] = {0};
+  if (gethostname(host, sizeof(host) - 1) != 0) host[0] = '\0';
+  return absl::StrCat(host[0] != '\0' ? host : "replica", ":", getpid());
+}
+
+}  // namespace internal
+
+using internal::DuringPhase;
+using internal::Now;
+using internal::RequeueInterrupted;
+using internal::SetError;
 
 absl::Status JobManagerOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(CheckAtLeast(workers, 1, "workers"));
@@ -153,91 +128,6 @@ absl::Status JobManagerOptions::Validate() const {
   }
   return absl::OkStatus();
 }
-
-namespace {
-
-std::string DefaultOwner() {
-  char host[256] = {0};
-  if (gethostname(host, sizeof(host) - 1) != 0) host[0] = '\0';
-  return absl::StrCat(host[0] != '\0' ? host : "replica", ":", getpid());
-}
-
-}  // namespace
-
-// The store is the queue and the source of truth; every job write is one
-// atomic JobStore::UpdateJob (row + event in one transaction), fenced by the
-// lease while the job runs. mu_ guards only this replica's bookkeeping
-// (running_, stopping_, the event counter that wakes local watchers); store
-// calls are made without it except where noted.
-class JobManager::Impl {
- public:
-  Impl(JobStore* store, const JobManagerOptions& options)
-      : store_(store),
-        options_(options),
-        owner_(options.owner.empty() ? DefaultOwner() : options.owner),
-        metrics_(options.metrics != nullptr ? options.metrics : &no_metrics_) {}
-  ~Impl() { Shutdown(absl::InfiniteFuture()); }
-
-  absl::Status Recover() { return ExpireLeases(); }
-  void StartWorkers();
-  void BeginShutdown();
-  bool Shutdown(absl::Time deadline);
-
-  // The API (JobManager::Submit ... Watch) works on the state below.
-  friend class JobManager;
-
- private:
-  struct RunState {
-    Lease lease;
-    bool cancel = false;  // requested (here or, via the heartbeat, elsewhere)
-    bool lost = false;    // the lease expired and may be someone else's now
-  };
-  using Mutation = std::function<bool(v1::Job*, std::string*)>;
-  // One atomic store update; wakes local watchers when it wrote.
-  absl::StatusOr<v1::Job> Update(const std::string& job_id, JobUpdate update);
-  void NotifyEvent();
-  // Re-queues (or, with a cancel requested, cancels) jobs whose lease expired.
-  absl::Status ExpireLeases();
-  void RenewLeases();
-  void LeaseLoop();
-  void WorkerLoop();
-  void Run(const ClaimedJob& claimed);
-  // The fenced write of a job's end, retried end_write_attempts times with
-  // a doubling backoff while the store fails (not when the lease is lost or
-  // the job is gone); the last status.
-  absl::StatusOr<v1::Job> WriteEnd(const std::string& job_id, const JobUpdate& update);
-  void LogLeaseLost(const std::string& job_id, const std::string& state,
-                    const absl::Status& status);
-
-  JobStore* const store_;
-  const JobManagerOptions options_;
-  const std::string owner_;
-  JobMetrics no_metrics_;
-  JobMetrics* const metrics_;
-
-  absl::Mutex mu_;
-  absl::CondVar work_cv_;    // a job was queued here or stopping_
-  absl::CondVar events_cv_;  // event_version_ changed or stopping_
-  std::map<std::string, RunState> running_ ABSL_GUARDED_BY(mu_);
-  // Options converted at Submit, taken by the worker that runs the job if it
-  // is one of this replica's (others convert the spec again). Bounded to
-  // max_queued_jobs entries, dropping the oldest: those are the likeliest to
-  // have been claimed by another replica.
-  std::map<std::string, convert::JobOptions> planned_ ABSL_GUARDED_BY(mu_);
-  bool stopping_ ABSL_GUARDED_BY(mu_) = false;
-  bool lease_stop_ ABSL_GUARDED_BY(mu_) = false;
-  // Shutdown's deadline passed with jobs still running: their workers must
-  // not write any more (Shutdown stored the jobs back as QUEUED).
-  bool abandoned_ ABSL_GUARDED_BY(mu_) = false;
-  uint64_t event_version_ ABSL_GUARDED_BY(mu_) = 0;
-  // Since when ClaimJob fails (InfinitePast while it works), for the log.
-  absl::Time claim_failing_since_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
-  absl::Time next_claim_error_log_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
-
-  absl::Mutex workers_mu_;  // serialises StartWorkers / Shutdown
-  std::vector<std::thread> workers_ ABSL_GUARDED_BY(workers_mu_);
-  std::thread lease_thread_ ABSL_GUARDED_BY(workers_mu_);
-};
 
 absl::StatusOr<v1::Job> JobManager::Impl::Update(const std::string& job_id, JobUpdate update) {
   bool wrote = false;
@@ -495,268 +385,6 @@ void JobManager::Impl::WorkerLoop() {
     }
     metrics_->BusyWorkers(busy, options_.workers);
   }
-}
-
-void JobManager::Impl::Run(const ClaimedJob& claimed) {
-  const v1::Job& job = claimed.job;
-  const std::string& id = job.job_id();
-  const Lease lease = claimed.lease;
-  std::string phase;
-  double progress = 0.0;
-  absl::Status store_error;  // the first store failure during the run sticks
-  bool cancelled_by_request = false;
-  bool interrupted = false;
-  bool lost = false;
-  absl::Time phase_start = absl::Now();
-  absl::Time last_event = absl::Now();
-  std::string last_message;
-
-  auto fenced = [&](Mutation mutate, std::string message) {
-    JobUpdate update;
-    update.mutate = std::move(mutate);
-    update.message = std::move(message);
-    update.fence = Fence::kLeaseHeld;
-    update.lease_token = lease.token;
-    return update;
-  };
-
-  const ProgressCallback callback = [&](const Progress& p) -> bool {
-    {
-      absl::MutexLock lock(&mu_);
-      const RunState& run = running_[id];
-      if (abandoned_) return false;
-      if (run.lost) {
-        lost = true;
-        return false;
-      }
-      if (run.cancel) {
-        cancelled_by_request = true;
-        return false;
-      }
-      if (stopping_) {
-        interrupted = true;
-        return false;
-      }
-    }
-    const absl::Time now = absl::Now();
-    const double fraction = std::max(progress, std::clamp(p.fraction, 0.0, 1.0));
-    if (p.phase == phase) {
-      // Inner reports poll for cancellation; now and then they also become
-      // an event, so watchers see a long phase advance.
-      if (now - last_event < options_.progress_event_interval ||
-          (fraction == progress && p.message == last_message)) {
-        return true;
-      }
-    } else {
-      metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(now - phase_start));
-      phase_start = now;
-    }
-    phase = p.phase;
-    progress = fraction;
-    last_message = p.message;
-    last_event = now;
-    absl::StatusOr<v1::Job> updated = Update(id, fenced(
-                                                     [&](v1::Job* j, std::string*) {
-                                                       j->set_phase(phase);
-                                                       j->set_progress(progress);
-                                                       return true;
-                                                     },
-                                                     p.message));
-    if (absl::IsFailedPrecondition(updated.status())) {
-      lost = true;  // the lease is gone: stop without writing
-      return false;
-    }
-    if (absl::IsUnavailable(updated.status())) {
-      // A transient store failure costs one progress event, not the run:
-      // the final write (fenced) decides, and if it cannot be made either
-      // the lease expires and the job runs again.
-      return true;
-    }
-    if (!updated.ok()) {
-      store_error = updated.status();
-      return false;
-    }
-    return true;
-  };
-
-  std::optional<convert::JobOptions> planned;
-  {
-    absl::MutexLock lock(&mu_);
-    if (auto it = planned_.find(id); it != planned_.end()) {
-      planned = std::move(it->second);
-      planned_.erase(it);
-    }
-  }
-  absl::StatusOr<v1::store::StoredResult> result =
-      [&]() -> absl::StatusOr<v1::store::StoredResult> {
-    CRIRL_ASSIGN_OR_RETURN(const v1::store::DatasetContent content,
-                           store_->GetDatasetContent(job.spec().dataset_id()));
-    if (!planned.has_value()) {
-      CRIRL_ASSIGN_OR_RETURN(planned, convert::ToJobOptions(job.spec(), content.header()));
-    }
-    return Solve(id, content, *planned, callback);
-  }();
-  metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(absl::Now() - phase_start));
-  {
-    absl::MutexLock lock(&mu_);
-    if (abandoned_) return;  // Shutdown stored the job back already
-    if (running_[id].lost) lost = true;
-  }
-  if (lost) {
-    // The lease expired: the job is (or will be) re-run elsewhere, and the
-    // fence would refuse any write anyway.
-    metrics_->LeaseLost();
-    return;
-  }
-
-  absl::Status outcome = result.status();
-  if (result.ok()) {
-    const std::string& summary = result->header().diagnostics().summary_json();
-    JobUpdate done = fenced(
-        [&](v1::Job* j, std::string*) {
-          j->set_state(v1::JOB_STATE_SUCCEEDED);
-          j->set_progress(1.0);
-          *j->mutable_end_time() = Now();
-          return true;
-        },
-        "succeeded");
-    done.summary_json = summary;
-    done.result = &*result;  // the result and SUCCEEDED commit together
-    outcome = WriteEnd(id, done).status();
-    if (outcome.ok()) {
-      spdlog::info("job={} state=SUCCEEDED", id);
-      metrics_->JobFinished(v1::JOB_STATE_SUCCEEDED);
-      return;
-    }
-    if (absl::IsFailedPrecondition(outcome)) {
-      LogLeaseLost(id, "SUCCEEDED", outcome);
-      metrics_->LeaseLost();
-      return;
-    }
-    // The result could not be stored: record that instead (a smaller write
-    // that a full disk may still take), else the job is re-queued below.
-    outcome = absl::Status(outcome.code(),
-                           absl::StrCat("the result could not be stored: ", outcome.message()));
-  }
-
-  Mutation mutate;
-  std::string message;
-  v1::JobState final_state = v1::JOB_STATE_FAILED;
-  if (absl::IsCancelled(outcome) && cancelled_by_request) {
-    message = absl::StrCat("cancelled by request ", DuringPhase(phase));
-    final_state = v1::JOB_STATE_CANCELLED;
-    mutate = [&](v1::Job* j, std::string*) {
-      j->set_state(v1::JOB_STATE_CANCELLED);
-      *j->mutable_end_time() = Now();
-      SetError(j, absl::CancelledError(message));
-      return true;
-    };
-  } else if (!store_error.ok() && !result.ok()) {
-    // The store refused a progress write (a full disk, say): not the job's
-    // fault, so it runs again once the store takes writes, as a lost lease
-    // would (counted against max_attempts, so a store that never recovers
-    // does not loop).
-    message = absl::StrCat("re-queued: the store refused a write ", DuringPhase(phase), " (",
-                           store_error.message(), ")");
-    final_state = v1::JOB_STATE_QUEUED;
-    mutate = [&](v1::Job* j, std::string* m) {
-      if (j->attempts() >= options_.max_attempts) {
-        *m = absl::StrCat("the store refused a write ", DuringPhase(phase), " on attempt ",
-                          j->attempts(), " of ", options_.max_attempts, ": ",
-                          store_error.message());
-        message = *m;
-        j->set_state(v1::JOB_STATE_FAILED);
-        *j->mutable_end_time() = Now();
-        SetError(j, absl::Status(store_error.code(), *m));
-        return true;
-      }
-      j->set_state(v1::JOB_STATE_QUEUED);
-      j->set_phase("");
-      j->set_progress(0.0);
-      j->clear_start_time();
-      return true;
-    };
-  } else if (absl::IsCancelled(outcome) && interrupted) {
-    // Not the client's doing: resume on the next start (or on another
-    // replica at once).
-    message = absl::StrCat("interrupted by shutdown ", DuringPhase(phase),
-                           "; re-queued for the next start");
-    final_state = v1::JOB_STATE_QUEUED;
-    mutate = RequeueInterrupted;
-  } else {
-    message = std::string(outcome.message());
-    mutate = [&](v1::Job* j, std::string*) {
-      j->set_state(v1::JOB_STATE_FAILED);
-      *j->mutable_end_time() = Now();
-      SetError(j, outcome);
-      return true;
-    };
-  }
-  // Logged once the store has the outcome, so the log says what the store
-  // holds (the RPC that submitted the job is long gone); texts come from the
-  // core, with ids of this server's making.
-  const absl::StatusOr<v1::Job> stored = WriteEnd(id, fenced(mutate, message));
-  const absl::Status written = stored.status();
-  if (stored.ok()) final_state = stored->state();
-  const std::string state_name = convert::JobStateName(final_state);
-  if (written.ok()) {
-    if (final_state == v1::JOB_STATE_FAILED) {
-      spdlog::warn("job={} tenant={} state=FAILED code={} {} error=\"{}\"", id,
-                   SafeForLog(job.tenant(), 64), absl::StatusCodeToString(outcome.code()),
-                   DuringPhase(phase), SafeForLog(message, 1024));
-    } else {
-      spdlog::info("job={} state={} {}", id, state_name, SafeForLog(message, 1024));
-    }
-    if (final_state != v1::JOB_STATE_QUEUED) metrics_->JobFinished(final_state);
-    return;
-  }
-  if (absl::IsFailedPrecondition(written)) {
-    LogLeaseLost(id, state_name, written);
-    metrics_->LeaseLost();
-    return;
-  }
-  // The store refused even this: the job stays RUNNING under a lease that
-  // nobody renews from now on, and the lease sweep re-queues it (fenced)
-  // once the store takes writes again.
-  spdlog::error(
-      "job={} tenant={} could not record state={} ({}): {}; it stays RUNNING in the store and "
-      "is re-queued when its lease expires and the store accepts writes",
-      id, SafeForLog(job.tenant(), 64), state_name, SafeForLog(message, 256),
-      SafeForLog(written.message(), 512));
-  metrics_->LeaseLost();
-}
-
-absl::StatusOr<v1::Job> JobManager::Impl::WriteEnd(const std::string& job_id,
-                                                   const JobUpdate& update) {
-  absl::Duration backoff = options_.end_write_backoff;
-  for (int32_t attempt = 1;; ++attempt) {
-    absl::StatusOr<v1::Job> job = Update(job_id, update);
-    const absl::Status st = job.status();
-    // FAILED_PRECONDITION: the lease is gone (another replica may own the
-    // job); NOT_FOUND: the job was deleted. Neither improves with time.
-    if (st.ok() || absl::IsFailedPrecondition(st) || absl::IsNotFound(st) ||
-        attempt >= options_.end_write_attempts) {
-      return job;
-    }
-    spdlog::warn("job={} storing its end failed (attempt {} of {}): {}; retrying in {}", job_id,
-                 attempt, options_.end_write_attempts, SafeForLog(st.message(), 512),
-                 absl::FormatDuration(backoff));
-    absl::MutexLock lock(&mu_);
-    // The lease thread keeps the lease alive meanwhile (the job is still in
-    // running_); a shutdown cuts the wait short.
-    if (abandoned_ || running_[job_id].lost) return st;
-    const absl::Time until = absl::Now() + backoff;
-    while (!stopping_ && absl::Now() < until) work_cv_.WaitWithDeadline(&mu_, until);
-    if (abandoned_ || running_[job_id].lost) return st;
-    backoff *= 2;
-  }
-}
-
-void JobManager::Impl::LogLeaseLost(const std::string& job_id, const std::string& state,
-                                    const absl::Status& status) {
-  spdlog::warn("job={} not recorded as {}: its lease was lost ({}); the replica holding the "
-               "job now decides its outcome",
-               job_id, state, SafeForLog(status.message(), 512));
 }
 
 // ------------------------------------------------------------ API

@@ -56,7 +56,7 @@
 
 namespace crirl::jobs {
 
-class PgConnectionPool;  // pg_job_store.cc
+class PgConnectionPool;  // pg_connection.h
 
 struct PgJobStoreOptions {
   // libpq connection string or URI, e.g. postgresql://crirl@db:5432/crirl.
