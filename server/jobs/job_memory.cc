@@ -93,12 +93,13 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
       // sparse LU, plus the kNN and SCC arrays, counted in copies of
       // n x (value_neighbors + 1) entries of 12 bytes.
       // - 1D state: T is banded, built in the projector's sorted order, and
-      //   KLU factorises it with little fill: 4.5 copies. Fitted to the peak
+      //   KLU factorises it with little fill: 4 copies. Fitted to the peak
       //   RSS of bench/continuous_scaling_bench (41 / 463 / 4611 MiB above
       //   the process's own at 1e5 / 1e6 / 1e7 samples) and of a whole job
       //   (tests/server/jobs/job_memory_test.cc: +65 MiB at 1e5 before the
       //   held-out diagnostic and the scaled-kNN default, +70-71 MiB since,
-      //   when 3.5 copies gave a ratio of 0.996-1.00).
+      //   when 3.5 copies gave a ratio of 0.996-1.00; 4.5 copies would put
+      //   1e7 samples above 1.5x the bench's 4611 MiB).
       // - 2D state and more: the kNN graph over (s, a) is no band, the LU
       //   fills in, and the peak grows a little faster than n. Measured
       //   whole jobs (job_memory_test.cc) on 2D LQG, linear policy: +59 /
@@ -106,7 +107,7 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
       //   sample; 2D state with a scalar action +207 MiB and RBF +298 MiB
       //   at 1e5. 1.15 log2(n) copies (at least 4) bound them by 1.2-1.3x.
       const double kv = ContinuousCrIrlOptions().value_neighbors;
-      const double copies = ds == 1 ? 4.5 : std::max(4.0, 1.15 * std::log2(n));
+      const double copies = ds == 1 ? 4.0 : std::max(4.0, 1.15 * std::log2(n));
       add("dataset.num_steps",
           absl::StrFormat("value-estimate operator and ECO-R projector LU: %.1f x %s entries "
                           "of 12 bytes",

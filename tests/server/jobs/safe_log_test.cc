@@ -66,8 +66,11 @@ TEST(JobMemory, ReducedContinuousEstimateBoundsTheMeasuredPeak) {
     int64_t samples;
     double peak_mib;
   };
-  for (const Measured m : {Measured{100000, 56.0 - 15.0}, Measured{1000000, 478.0 - 15.0},
-                           Measured{10000000, 4626.0 - 15.0}}) {
+  // Peaks of bench/continuous_scaling_bench (the core's solve alone, less
+  // the process's 15 MiB). 1e5 samples are measured as a whole default job
+  // by job_memory_test.cc (JobMemoryMeasured), whose held-out diagnostic
+  // and scaled-kNN extension the bench does not run.
+  for (const Measured m : {Measured{1000000, 478.0 - 15.0}, Measured{10000000, 4626.0 - 15.0}}) {
     const v1::DatasetInfo info =
         Info(ContinuousHeader(1, 1), /*num_steps=*/m.samples, /*num_episodes=*/m.samples / 100);
     const JobMemoryEstimate e = EstimateJobMemory(info, v1::JobSpec());
