@@ -37,8 +37,9 @@ add_library(crirl_convert STATIC
   convert/job_state.cc
   convert/string_map.cc
   convert/mapped_bytes.cc
+  convert/result_document.cc
   convert/stored_result.cc
   convert/upload_chunks.cc)
 target_include_directories(crirl_convert PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crirl_convert PUBLIC crirl_proto crirl_core
+target_link_libraries(crirl_convert PUBLIC crirl_proto crirl_core nlohmann_json::nlohmann_json
   PRIVATE crirl_formats OpenSSL::Crypto)

@@ -41,13 +41,46 @@ target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
   prometheus-cpp::core civetweb::civetweb-cpp)
 
+# crirl_http: the web view (--http-listen): civetweb listener, the JSON API
+# over the gRPC server's in-process channel, the pages compiled into the
+# binary (embed_assets.cmake turns http/assets/* into a .cc), the SVG
+# pictures of core/figures. No include of the service: it talks gRPC.
+set(CRIRL_HTTP_ASSETS
+  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/app.css
+  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/common.js
+  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/index.html
+  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/index.js
+  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/job.html
+  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/job.js)
+# "|"-separated: a ";" list would be split into separate arguments.
+list(JOIN CRIRL_HTTP_ASSETS "|" CRIRL_HTTP_ASSET_ARG)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/http/static_assets_data.cc
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/http
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/http/static_assets_data.cc
+          "-DASSETS=${CRIRL_HTTP_ASSET_ARG}" -P ${CMAKE_CURRENT_SOURCE_DIR}/http/embed_assets.cmake
+  DEPENDS ${CRIRL_HTTP_ASSETS} ${CMAKE_CURRENT_SOURCE_DIR}/http/embed_assets.cmake
+  COMMENT "Embedding the web view's assets" VERBATIM)
+add_library(crirl_http STATIC
+  http/http_response.cc
+  http/http_server.cc
+  http/json_api.cc
+  http/reproduce_command.cc
+  http/reward_svg.cc
+  http/static_pages.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/http/static_assets_data.cc)
+target_include_directories(crirl_http PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_http PUBLIC crirl_proto gRPC::grpc++ civetweb::civetweb-cpp
+  PRIVATE crirl_convert crirl_figures crirl_formats crirl_core nlohmann_json::nlohmann_json
+  absl::strings OpenSSL::SSL)
+
 # crirl_server_lib: the one server assembly (server.h: job manager ->
 # service -> gRPC with health, reflection, SO_REUSEPORT off, the parse-
 # failure interceptor), used by main.cc and every test harness, and the
 # flag table with its kebab-case parser (server_flags.h).
 add_library(crirl_server_lib STATIC server.cc server_flags.cc)
 target_include_directories(crirl_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crirl_server_lib PUBLIC crirl_service crirl_jobs gRPC::grpc++
+target_link_libraries(crirl_server_lib PUBLIC crirl_service crirl_jobs crirl_http gRPC::grpc++
   gRPC::grpc++_reflection absl::flags absl::flags_reflection absl::time OpenSSL::Crypto)
 
 add_executable(crirl_server main.cc)

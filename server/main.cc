@@ -17,6 +17,10 @@
 // port fails to bind and exits 1 (instead of sharing the port and splitting
 // the clients between two stores).
 //
+// With --http-listen, also serves the web view and its JSON API
+// (server/http/) and prints "http listening on HOST:PORT" before the gRPC
+// line.
+//
 // Prints "listening on HOST:PORT" on stdout once serving (with the real port
 // when --listen asks for port 0), so scripts can find the server. Logs go to
 // stderr. Exit codes: 0 clean shutdown, 1 startup failure, 2 bad flags.
@@ -162,6 +166,9 @@ int Run(ServerConfig options) {
   so.credentials = credentials;
   so.jobs = options.jobs;
   so.service = options.service;
+  so.http.listen = options.http_listen;
+  so.http.tls_cert = options.tls_cert;
+  so.http.tls_key = options.tls_key;
   auto server = crirl::server::Server::BuildAndStart(store->get(), std::move(so));
   if (!server.ok()) {
     spdlog::error("{}", std::string(server.status().message()));
@@ -187,6 +194,14 @@ int Run(ServerConfig options) {
                  crirl::server::BoundAddress(options.metrics_listen, metrics->port()));
     std::printf("metrics on %s\n",
                 crirl::server::BoundAddress(options.metrics_listen, metrics->port()).c_str());
+  }
+  if ((*server)->http_port() != 0) {
+    const std::string http_address =
+        crirl::server::BoundAddress(options.http_listen, (*server)->http_port());
+    spdlog::info("serving the web view on {}://{}/ ({})",
+                 options.tls_cert.empty() ? "http" : "https", http_address,
+                 auth ? "the API needs a bearer token" : "no authentication");
+    std::printf("http listening on %s\n", http_address.c_str());
   }
   std::printf("listening on %s\n", address.c_str());
   std::fflush(stdout);

@@ -124,6 +124,17 @@ absl::StatusOr<std::unique_ptr<Server>> Server::BuildAndStart(jobs::JobStore* st
     return absl::UnavailableError(
         absl::StrCat("cannot listen on ", o.listen, " (is another server using the port?)"));
   }
+  if (!o.http.listen.empty()) {
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(-1);
+    auto http = http::HttpServer::Start(o.http, s->grpc_->InProcessChannel(args), s->address());
+    if (!http.ok()) {
+      s->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2),
+                  absl::InfiniteFuture());
+      return http.status();
+    }
+    s->http_ = *std::move(http);
+  }
   return s;
 }
 
@@ -140,6 +151,7 @@ bool Server::Shutdown(std::chrono::system_clock::time_point deadline) {
 bool Server::Shutdown(std::chrono::system_clock::time_point deadline, absl::Time jobs_deadline) {
   if (shut_down_) return jobs_stopped_;
   shut_down_ = true;
+  if (http_ != nullptr) http_->Stop();
   if (grpc::HealthCheckServiceInterface* health = grpc_->GetHealthCheckService()) {
     health->Shutdown();
   }

@@ -8,8 +8,11 @@
 //   server per port), the parse-failure interceptor and the service's
 //   builder options (message limits).
 //
-// Shutdown runs the production order within one deadline: health reports
-// NOT_SERVING, the manager stops claiming jobs and asks running ones to
+// With options.http.listen, the web view's HTTP listener starts after gRPC
+// (http/http_server.h) and stops first.
+//
+// Shutdown runs the production order within one deadline: the HTTP
+// listener stops, health reports NOT_SERVING, the manager stops claiming jobs and asks running ones to
 // stop, the service refuses new work, gRPC stops accepting and finishes
 // in-flight calls, then the manager stops (running jobs are stored back as
 // QUEUED). No flags, signals or logging here: server/main.cc owns those.
@@ -27,6 +30,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "server/jobs/job_manager.h"
+#include "server/http/http_server.h"
 #include "server/jobs/job_store.h"
 #include "server/service/crirl_service.h"
 
@@ -39,6 +43,9 @@ struct ServerOptions {
   std::shared_ptr<grpc::ServerCredentials> credentials;
   jobs::JobManagerOptions jobs;
   service::ServiceOptions service;  // .auth borrowed, may be null
+  // The web view (--http-listen): off when http.listen is empty. Its API
+  // calls go through the gRPC server's in-process channel.
+  http::HttpOptions http;
 };
 
 // TLS credentials from PEM files: the server's certificate chain and key,
@@ -65,6 +72,8 @@ class Server {
   Server& operator=(const Server&) = delete;
 
   int port() const { return port_; }
+  // The HTTP listener's port; 0 without one.
+  int http_port() const { return http_ ? http_->port() : 0; }
   // BoundAddress(options.listen, port()).
   std::string address() const;
   jobs::JobManager& manager() { return *manager_; }
@@ -84,6 +93,7 @@ class Server {
   std::unique_ptr<jobs::JobManager> manager_;
   std::unique_ptr<service::CrIrlServiceImpl> service_;
   std::unique_ptr<grpc::Server> grpc_;
+  std::unique_ptr<http::HttpServer> http_;
   int port_ = 0;
   bool shut_down_ = false;
   bool jobs_stopped_ = true;

@@ -26,6 +26,9 @@ ABSL_FLAG(std::string, metrics_listen, "",
           "HOST:PORT serving Prometheus metrics on /metrics (empty = off)");
 ABSL_FLAG(std::string, metrics_token_file, "",
           "file holding the bearer token every /metrics scrape must send (empty = none)");
+ABSL_FLAG(std::string, http_listen, "",
+          "HOST:PORT serving the web view (job list, job pages) and its JSON API /api/v1 "
+          "(empty = off; port 0 = any; HTTPS with --tls-cert)");
 ABSL_FLAG(int32_t, max_watch_streams_per_tenant, 64,
           "open WatchJob streams per tenant (0 = no cap)");
 ABSL_FLAG(int32_t, max_uploads_per_tenant, 8, "uploads in progress per tenant (0 = no cap)");
@@ -160,6 +163,9 @@ absl::Status ServerConfig::Validate() const {
     return absl::InvalidArgumentError("--metrics-listen: \"" + metrics_listen +
                                       "\" is not HOST:PORT");
   }
+  if (!http_listen.empty() && http_listen.find(':') == std::string::npos) {
+    return absl::InvalidArgumentError("--http-listen: \"" + http_listen + "\" is not HOST:PORT");
+  }
   if (!metrics_token_file.empty() && metrics_listen.empty()) {
     return absl::InvalidArgumentError("--metrics-token-file: needs --metrics-listen");
   }
@@ -190,6 +196,7 @@ absl::StatusOr<ServerConfig> ServerConfigFromFlags() {
   options.pg_connections = absl::GetFlag(FLAGS_pg_connections);
   options.metrics_listen = absl::GetFlag(FLAGS_metrics_listen);
   options.metrics_token_file = absl::GetFlag(FLAGS_metrics_token_file);
+  options.http_listen = absl::GetFlag(FLAGS_http_listen);
   options.service.max_watch_streams_per_tenant = absl::GetFlag(FLAGS_max_watch_streams_per_tenant);
   options.service.max_uploads_per_tenant = absl::GetFlag(FLAGS_max_uploads_per_tenant);
   const double lease_seconds = absl::GetFlag(FLAGS_lease_seconds);

@@ -26,6 +26,7 @@ struct ServerConfig {
   int32_t pg_connections = 0;
   std::string metrics_listen;
   std::string metrics_token_file;
+  std::string http_listen;  // "" = no web view
   std::string auth_tokens_file;
   std::string tls_cert, tls_key, tls_client_ca;
   jobs::JobManagerOptions jobs;

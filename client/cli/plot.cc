@@ -26,7 +26,7 @@
 #include "core/formats/reward_model_json.h"
 #include "core/formats/svg_plot.h"
 #include "client/cli/remote_flags.h"
-#include "core/formats/svg_heatmap.h"
+#include "core/figures/reward_figures.h"
 #include "proto/convert/stored_result.h"
 
 namespace crirl::cli {
@@ -41,22 +41,6 @@ absl::StatusOr<client::JobResult> FetchResult(const RemoteFlags& remote, const s
     return absl::Status(st.code(), absl::StrCat("--job ", job, ": ", st.message()));
   }
   return r;
-}
-
-// Column index of "state_<i>" / "action_<i>" in the joint (state, action) vector.
-absl::StatusOr<int> Coordinate(const std::string& flag, const std::string& name, int state_dim, int action_dim) {
-  auto index = [&](const std::string& prefix, int dim) -> std::optional<int> {
-    if (name.rfind(prefix, 0) != 0) return std::nullopt;
-    int i = -1;
-    const char* b = name.data() + prefix.size();
-    const auto [p, ec] = std::from_chars(b, name.data() + name.size(), i);
-    if (ec != std::errc() || p != name.data() + name.size() || i < 0 || i >= dim) return std::nullopt;
-    return i;
-  };
-  if (auto i = index("state_", state_dim)) return *i;
-  if (auto i = index("action_", action_dim)) return state_dim + *i;
-  return absl::InvalidArgumentError(absl::StrCat(flag, ": \"", name, "\" is not state_0..state_", state_dim - 1,
-                                                 " or action_0..action_", action_dim - 1));
 }
 
 }  // namespace
@@ -140,42 +124,10 @@ struct PlotState final : CommandGroup {
       if (!res.ok()) return Fail(res.status());
       r = std::move(res->table);
     }
-    if (r.rows() < taxi::kNumGridStates || r.cols() != taxi::kNumActions) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(table.empty() ? "--job" : "--table", ": reward table is ",
-                                                          r.rows(), " x ", r.cols(), ", Taxi needs ", taxi::kNumStates,
-                                                          " x ", taxi::kNumActions)));
-    }
-    static const char* const kPlaces[] = {"R", "G", "Y", "B", "taxi"};
-    std::vector<formats::HeatmapPanel> panels;
-    for (int32_t p = 0; p < 5; ++p) {
-      for (int32_t d = 0; d < 4; ++d) {
-        formats::HeatmapPanel panel;
-        panel.title = absl::StrCat("passenger ", kPlaces[p], ", destination ", kPlaces[d]);
-        panel.rows = panel.cols = 5;
-        for (int32_t row = 0; row < 5; ++row) {
-          for (int32_t col = 0; col < 5; ++col) {
-            const int32_t s = taxi::Encode({row, col, p, d});
-            Eigen::Index best = 0;
-            const double v = r.row(s).maxCoeff(&best);
-            panel.values.push_back(v);
-            using G = formats::CellGlyph;
-            const G glyphs[] = {G::kDown, G::kUp, G::kRight, G::kLeft, G::kText, G::kText};
-            // No greedy action where every action has the same reward (an
-            // unvisited state: the completion's penalty everywhere).
-            const bool tie = r.row(s).minCoeff() == v;
-            panel.glyphs.push_back(tie ? G::kNone : glyphs[best]);
-            panel.texts.push_back(tie ? "" : best == taxi::kPickup ? "P" : best == taxi::kDropoff ? "D" : "");
-          }
-        }
-        panels.push_back(std::move(panel));
-      }
-    }
-    formats::HeatmapOptions o;
-    o.title = title.empty() ? "Taxi reward: max_a R(s, a) and the greedy action (P pickup, D dropoff)" : title;
-    o.value_label = "max_a R(s,a)";
-    o.columns = 4;
-    o.panel_size = 120;
-    if (absl::Status st = formats::WriteSvgHeatmaps(panels, o, out); !st.ok()) return Fail(st);
+    absl::StatusOr<std::string> svg =
+        figures::TaxiRewardSvg(r, title, table.empty() ? "--job" : "--table");
+    if (!svg.ok()) return Fail(svg.status());
+    if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
     std::printf("wrote %s\n", out.c_str());
     return 0;
   }
@@ -194,68 +146,28 @@ struct PlotState final : CommandGroup {
       m = convert::ToKnnRewardModel(res->header.continuous_model());
     }
     if (!m.ok()) return Fail(m.status());
-    const int ds = m->state_dim(), da = m->action_dim();
-    absl::StatusOr<int> xi = Coordinate("--x", x, ds, da), yi = Coordinate("--y", y, ds, da);
-    if (!xi.ok()) return Fail(xi.status());
-    if (!yi.ok()) return Fail(yi.status());
-    if (*xi == *yi) return Fail(absl::InvalidArgumentError("--x and --y name the same coordinate"));
-    Matrix joint(m->num_support(), ds + da);
-    joint << m->support_states(), m->support_actions();
+    figures::SurfaceRequest request;
+    request.x = x;
+    request.y = y;
+    request.resolution = resolution;
+    request.title = title;
     // Samples to overlay: the given trajectories, else the model's support.
-    Matrix samples = joint;
     if (!trajectories.empty()) {
       absl::StatusOr<formats::TrajectoryData> data = ReadTrajectoryInput(trajectories, input);
       if (!data.ok()) return Fail(data.status());
       if (formats::IsFinite(*data)) return Fail(absl::InvalidArgumentError("--trajectories: finite data"));
       const auto& c = std::get<ContinuousDataset>(*data);
+      const int ds = m->state_dim(), da = m->action_dim();
       if (c.state_dim != ds || c.action_dim != da) {
         return Fail(absl::InvalidArgumentError(absl::StrCat("--trajectories: ", c.state_dim, "+", c.action_dim,
                                                             " dimensions, the model has ", ds, "+", da)));
       }
-      samples.resize(c.NumSteps(), ds + da);
-      samples << c.StackedStates(), c.StackedActions();
+      request.samples.resize(c.NumSteps(), ds + da);
+      request.samples << c.StackedStates(), c.StackedActions();
     }
-    const Eigen::RowVectorXd mean = joint.colwise().mean();
-    auto range = [&](int c) {
-      double lo = joint.col(c).minCoeff(), hi = joint.col(c).maxCoeff();
-      const double pad = hi > lo ? 0.05 * (hi - lo) : 0.5;
-      return std::pair{lo - pad, hi + pad};
-    };
-    const auto [x_lo, x_hi] = range(*xi);
-    const auto [y_lo, y_hi] = range(*yi);
-    const int n = resolution;
-    Matrix qs(n * n, ds), qa(n * n, da);
-    for (int r = 0; r < n; ++r) {
-      for (int c = 0; c < n; ++c) {
-        Eigen::RowVectorXd q = mean;
-        q(*xi) = x_lo + (c + 0.5) / n * (x_hi - x_lo);
-        q(*yi) = y_hi - (r + 0.5) / n * (y_hi - y_lo);  // row 0 at the top
-        qs.row(r * n + c) = q.head(ds);
-        qa.row(r * n + c) = q.tail(da);
-      }
-    }
-    absl::StatusOr<Vector> values = m->Evaluate(qs, qa);
-    if (!values.ok()) return Fail(values.status());
-    formats::HeatmapPanel panel;
-    panel.rows = panel.cols = n;
-    panel.values.assign(values->data(), values->data() + values->size());
-    panel.x_min = x_lo;
-    panel.x_max = x_hi;
-    panel.y_min = y_lo;
-    panel.y_max = y_hi;
-    panel.x_label = x;
-    panel.y_label = y;
-    panel.title = ds + da > 2 ? "other coordinates at the support mean" : "";
-    for (Eigen::Index i = 0; i < samples.rows(); ++i) {
-      panel.points_x.push_back(samples(i, *xi));
-      panel.points_y.push_back(samples(i, *yi));
-    }
-    formats::HeatmapOptions o;
-    o.title = title.empty() ? absl::StrCat("kNN reward over (", x, ", ", y, "), samples overlaid") : title;
-    o.value_label = "R(s, a)";
-    o.panel_size = 420;
-    o.columns = 1;
-    if (absl::Status st = formats::WriteSvgHeatmaps({panel}, o, out); !st.ok()) return Fail(st);
+    absl::StatusOr<std::string> svg = figures::RewardSurfaceSvg(*m, request);
+    if (!svg.ok()) return Fail(svg.status());
+    if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
     std::printf("wrote %s\n", out.c_str());
     return 0;
   }
@@ -290,41 +202,11 @@ struct PlotState final : CommandGroup {
       singular.assign(d.singular_values().begin(), d.singular_values().end());
       eigen.assign(d.hessian_eigenvalues().begin(), d.hessian_eigenvalues().end());
     }
-    std::vector<std::string> parts;
-    auto plot = [&](const std::vector<double>& v, const std::string& what, const std::string& label, bool log10) -> absl::Status {
-      io::PlotSeries s;
-      s.label = label;
-      for (size_t i = 0; i < v.size(); ++i) {
-        if (!std::isfinite(v[i]) || (log10 && v[i] <= 0)) continue;
-        s.x.push_back(static_cast<double>(i + 1));
-        s.mean.push_back(log10 ? std::log10(v[i]) : v[i]);
-      }
-      if (s.x.empty()) return absl::OkStatus();
-      io::PlotOptions o;
-      o.title = what;
-      o.x_label = "index";
-      o.y_label = label;
-      o.markers = true;
-      absl::StatusOr<std::string> svg = io::RenderSvgPlot({s}, o);
-      if (!svg.ok()) return svg.status();
-      std::string body = *svg;
-      if (body.rfind("<?xml", 0) == 0) body = body.substr(body.find('\n') + 1);
-      parts.push_back(std::move(body));
-      return absl::OkStatus();
-    };
-    if (absl::Status st = plot(singular, "ECO-Q: singular values of the score matrix (Alg. 4.1 step 2)", "log10 singular value", true); !st.ok()) return Fail(st);
-    if (absl::Status st = plot(eigen, "Hessian of the expected return w.r.t. theta: eigenvalues of the selected reward", "eigenvalue", false); !st.ok()) return Fail(st);
-    if (parts.empty()) return Fail(absl::InvalidArgumentError("the result has no singular values or Hessian eigenvalues"));
-    std::ofstream f(out, std::ios::binary | std::ios::trunc);
-    if (!f) return Fail(absl::NotFoundError(absl::StrCat(out, ": cannot create")));
-    const int w = 720, h = 440;
-    f << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h * parts.size() << "\">\n";
-    for (size_t i = 0; i < parts.size(); ++i) {
-      f << "<g transform=\"translate(0," << h * i << ")\">\n" << parts[i] << "</g>\n";
-    }
-    f << "</svg>\n";
-    f.flush();
-    if (!f) return Fail(absl::InternalError(absl::StrCat(out, ": write failed")));
+    // No rank cut: the result JSON does not carry the policy rank's
+    // tolerance cut for every solver, and the file stays as before.
+    absl::StatusOr<std::string> svg = figures::DiagnosticsSvg(singular, -1, eigen);
+    if (!svg.ok()) return Fail(svg.status());
+    if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
     std::printf("wrote %s\n", out.c_str());
     return 0;
   }

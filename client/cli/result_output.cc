@@ -13,6 +13,7 @@
 #include "core/formats/reward_model_json.h"
 #include "core/continuous/knn_reward.h"
 #include "proto/convert/job_state.h"
+#include "proto/convert/result_document.h"
 #include "proto/convert/stored_result.h"
 
 namespace crirl::cli {
@@ -36,38 +37,9 @@ std::string Bar(double fraction) {
   return "[" + std::string(full, '#') + std::string(kWidth - full, '-') + "] " + pct;
 }
 
-// The result document of a fetched job, written by the same writers as
-// `crirl solve --out` (core/formats), with the job id added.
+// The result document of a fetched job (proto/convert/result_document.h).
 absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const client::JobResult& r) {
-  const v1::ResultHeader& h = r.header;
-  const std::string& summary_text = h.diagnostics().summary_json();
-  nlohmann::json summary = summary_text.empty()
-                               ? nlohmann::json(nullptr)
-                               : nlohmann::json::parse(summary_text, nullptr, false);
-  Vector theta(h.theta_size());
-  for (int i = 0; i < h.theta_size(); ++i) theta(i) = h.theta(i);
-  if (h.has_continuous_model()) {
-    absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(h.continuous_model());
-    if (!model.ok()) return model.status();
-    io::ContinuousResultDocument d;
-    d.job_id = job_id;
-    d.summary = std::move(summary);
-    d.theta = std::move(theta);
-    d.model = &*model;
-    return io::ContinuousResultToJson(d);
-  }
-  io::FiniteResultDocument d;
-  d.job_id = job_id;
-  d.summary = std::move(summary);
-  d.theta = std::move(theta);
-  d.pair_reward.resize(h.visited_rewards_size());
-  for (int i = 0; i < h.visited_rewards_size(); ++i) {
-    d.pair_state.push_back(h.visited_rewards(i).state());
-    d.pair_action.push_back(h.visited_rewards(i).action());
-    d.pair_reward(i) = h.visited_rewards(i).reward();
-  }
-  if (r.table.size() > 0) d.table = &r.table;
-  return io::FiniteResultToJson(d);
+  return convert::ResultDocumentJson(job_id, r.header, r.table);
 }
 
 absl::Status WriteText(const std::string& path, const std::string& text) {

@@ -18,7 +18,7 @@ import sys
 # all but continuous. Continuous code includes no finite-only header.
 CORE_MATH = ["core", "core/base", "core/linalg", "core/finite", "core/steps", "core/continuous"]
 CORE_TIERS = CORE_MATH + ["core/envs", "core/baselines", "core/eval", "core/experiments",
-                          "core/formats"]
+                          "core/formats", "core/figures"]
 ALLOWED = {
     "core/base": [],
     "core/linalg": ["core/base"],
@@ -31,11 +31,15 @@ ALLOWED = {
     "core/eval": CORE_MATH + ["core/envs"],
     "core/experiments": CORE_MATH + ["core/envs", "core/baselines", "core/eval"],
     "core/formats": CORE_MATH,
+    "core/figures": CORE_MATH + ["core/envs", "core/formats"],
     "proto/convert": CORE_MATH + ["core/formats", "proto"],
     "server/jobs": CORE_MATH + ["proto", "proto/convert"],
     "server/service": CORE_MATH + ["proto", "proto/convert", "server/jobs"],
     "server/metrics": CORE_MATH + ["proto", "server/jobs", "server/service"],
-    "server": CORE_MATH + ["proto", "server/jobs", "server/service", "server/metrics"],
+    # The web view talks to the service through gRPC only (no service header).
+    "server/http": CORE_MATH + ["core/formats", "core/figures", "proto", "proto/convert"],
+    "server": CORE_MATH + ["proto", "server/jobs", "server/service", "server/metrics",
+                           "server/http"],
     "client/lib": CORE_MATH + ["proto", "proto/convert"],
     "client/cli": CORE_TIERS + ["proto", "proto/convert", "client/lib"],
     "client/examples": CORE_MATH + ["core/envs", "proto", "client/lib"],

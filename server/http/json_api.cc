@@ -1,0 +1,362 @@
+#include "server/http/json_api.h"
+
+#include <algorithm>
+#include <chrono>
+#include <sstream>
+#include <cstdlib>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <google/protobuf/util/json_util.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "core/formats/csv.h"
+#include "core/formats/reward_model_json.h"
+#include "proto/convert/result_document.h"
+#include "proto/convert/stored_result.h"
+#include "server/http/http_response.h"
+#include "server/http/reproduce_command.h"
+#include "server/http/reward_svg.h"
+
+namespace crirl::http {
+namespace {
+
+using grpc::StatusCode;
+
+// One unary call's time limit: the API answers from the store.
+constexpr auto kCallTimeout = std::chrono::seconds(30);
+// Events: how long a long poll may wait for new events.
+constexpr int64_t kDefaultWaitMs = 0, kMaxWaitMs = 30000;
+
+struct Query {
+  std::vector<std::pair<std::string, std::string>> params;
+  // The value of `name` ("" when absent); removes it from `params`.
+  std::string Take(const std::string& name) {
+    std::string value;
+    for (auto it = params.begin(); it != params.end();) {
+      if (it->first == name) {
+        value = it->second;
+        it = params.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    return value;
+  }
+};
+
+Query ParseQuery(const char* query_string) {
+  Query q;
+  if (query_string == nullptr) return q;
+  for (absl::string_view part : absl::StrSplit(query_string, '&', absl::SkipEmpty())) {
+    const size_t eq = part.find('=');
+    std::string name, value;
+    CivetServer::urlDecode(std::string(part.substr(0, eq)), name, true);
+    if (eq != absl::string_view::npos) {
+      CivetServer::urlDecode(std::string(part.substr(eq + 1)), value, true);
+    }
+    q.params.emplace_back(std::move(name), std::move(value));
+  }
+  return q;
+}
+
+// The query's parameters as the request message's fields, through the JSON
+// mapping (so a bad value or an unknown name is refused as JSON would be):
+// "state" accepts SUCCEEDED for JOB_STATE_SUCCEEDED.
+grpc::Status QueryToMessage(const Query& query, google::protobuf::Message* message) {
+  nlohmann::json object = nlohmann::json::object();
+  for (const auto& [name, value] : query.params) {
+    if (object.contains(name)) {
+      return grpc::Status(StatusCode::INVALID_ARGUMENT,
+                          absl::StrCat("query: ", name, " is given twice"));
+    }
+    std::string v = value;
+    if (name == "state" && !v.empty() && !absl::StartsWith(absl::AsciiStrToUpper(v), "JOB_STATE_")) {
+      v = absl::StrCat("JOB_STATE_", absl::AsciiStrToUpper(v));
+    }
+    object[name] = v;
+  }
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = false;
+  const auto status = google::protobuf::util::JsonStringToMessage(
+      object.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), message, options);
+  if (!status.ok()) {
+    return grpc::Status(StatusCode::INVALID_ARGUMENT,
+                        absl::StrCat("query: ", std::string(status.message())));
+  }
+  return grpc::Status::OK;
+}
+
+std::string ToJson(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.always_print_primitive_fields = true;
+  std::string out;
+  // Serialising a valid message cannot fail.
+  (void)google::protobuf::util::MessageToJsonString(message, &out, options);
+  return out;
+}
+
+// A client context carrying the caller's token, as the gRPC clients send
+// it (the token is only forwarded, never logged).
+void Prepare(mg_connection* conn, grpc::ClientContext* context,
+             std::chrono::system_clock::duration timeout = kCallTimeout) {
+  if (const char* authorization = mg_get_header(conn, "Authorization")) {
+    context->AddMetadata("authorization", authorization);
+  }
+  context->set_deadline(std::chrono::system_clock::now() + timeout);
+}
+
+struct FetchedResult {
+  v1::ResultHeader header;
+  Matrix table;
+  std::vector<v1::RewardTableRows> rows;
+};
+
+grpc::Status FetchResult(v1::CrIrl::Stub* stub, mg_connection* conn, const std::string& job_id,
+                         FetchedResult* out) {
+  grpc::ClientContext context;
+  Prepare(conn, &context);
+  v1::GetResultRequest request;
+  request.set_job_id(job_id);
+  std::unique_ptr<grpc::ClientReader<v1::ResultChunk>> reader = stub->GetResult(&context, request);
+  v1::ResultChunk chunk;
+  bool have_header = false;
+  while (reader->Read(&chunk)) {
+    if (chunk.has_header()) {
+      out->header = std::move(*chunk.mutable_header());
+      out->table = Matrix::Zero(out->header.num_states(), out->header.num_actions());
+      have_header = true;
+    } else if (chunk.has_table_rows() && have_header) {
+      const v1::RewardTableRows& rows = chunk.table_rows();
+      for (int i = 0; i < rows.rows_size(); ++i) {
+        const int s = rows.first_state() + i;
+        if (s < 0 || s >= out->table.rows()) continue;
+        const auto& values = rows.rows(i).values();
+        for (int a = 0; a < values.size() && a < out->table.cols(); ++a) out->table(s, a) = values[a];
+      }
+      out->rows.push_back(std::move(*chunk.mutable_table_rows()));
+    }
+  }
+  grpc::Status status = reader->Finish();
+  if (status.ok() && !have_header) {
+    return grpc::Status(StatusCode::INTERNAL, "the result stream had no header");
+  }
+  return status;
+}
+
+template <typename Request, typename Response, typename Method>
+void Unary(mg_connection* conn, v1::CrIrl::Stub* stub, Method method, const Request& request) {
+  grpc::ClientContext context;
+  Prepare(conn, &context);
+  Response response;
+  const grpc::Status status = (stub->*method)(&context, request, &response);
+  if (!status.ok()) return SendError(conn, status);
+  SendJson(conn, ToJson(response));
+}
+
+void Events(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id, Query query) {
+  int64_t wait_ms = kDefaultWaitMs;
+  if (const std::string w = query.Take("wait_ms"); !w.empty()) {
+    if (!absl::SimpleAtoi(w, &wait_ms) || wait_ms < 0 || wait_ms > kMaxWaitMs) {
+      return SendError(conn, StatusCode::INVALID_ARGUMENT,
+                       absl::StrCat("wait_ms: \"", w, "\" is not an integer in [0, ", kMaxWaitMs,
+                                    "]"));
+    }
+  }
+  v1::WatchJobRequest request;
+  if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) return SendError(conn, st);
+  request.set_job_id(job_id);
+  // The stored events come at once; a live job's stream stays open, so it is
+  // bounded by the wait (at least long enough to read the stored events).
+  grpc::ClientContext context;
+  Prepare(conn, &context, std::chrono::milliseconds(std::max<int64_t>(wait_ms, 300)));
+  std::unique_ptr<grpc::ClientReader<v1::JobEvent>> reader = stub->WatchJob(&context, request);
+  std::vector<std::string> events;
+  v1::JobEvent event;
+  while (reader->Read(&event)) {
+    events.push_back(ToJson(event));
+  }
+  const grpc::Status status = reader->Finish();
+  const bool finished = status.ok();
+  const bool interrupted = status.error_code() == StatusCode::DEADLINE_EXCEEDED;
+  if (!finished && !interrupted) return SendError(conn, status);
+  std::string body = "{\"events\":[";
+  for (size_t i = 0; i < events.size(); ++i) absl::StrAppend(&body, i ? "," : "", events[i]);
+  absl::StrAppend(&body, "],\"finished\":", finished ? "true" : "false", "}");
+  SendJson(conn, body);
+}
+
+void Result(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id, Query query) {
+  const std::string part = query.Take("part");
+  if (!query.params.empty()) {
+    return SendError(conn, StatusCode::INVALID_ARGUMENT,
+                     absl::StrCat("query: unknown parameter ", query.params.front().first));
+  }
+  if (!part.empty() && part != "summary" && part != "table" && part != "model" &&
+      part != "document") {
+    return SendError(conn, StatusCode::INVALID_ARGUMENT,
+                     absl::StrCat("part: \"", part,
+                                  "\" is not summary, table, model or document"));
+  }
+  FetchedResult r;
+  if (grpc::Status st = FetchResult(stub, conn, job_id, &r); !st.ok()) return SendError(conn, st);
+  const std::string disposition = "Content-Disposition: attachment; filename=\"";
+  if (part.empty()) {
+    std::string body = absl::StrCat("{\"header\":", ToJson(r.header), ",\"tableRows\":[");
+    for (size_t i = 0; i < r.rows.size(); ++i) absl::StrAppend(&body, i ? "," : "", ToJson(r.rows[i]));
+    absl::StrAppend(&body, "]}");
+    return SendJson(conn, body);
+  }
+  if (part == "summary") return SendJson(conn, ToJson(r.header));
+  if (part == "document") {
+    absl::StatusOr<nlohmann::json> doc = convert::ResultDocumentJson(job_id, r.header, r.table);
+    if (!doc.ok()) return SendError(conn, StatusCode::INTERNAL, std::string(doc.status().message()));
+    return SendBody(conn, 200, "application/json; charset=utf-8", doc->dump(2) + "\n", "no-store",
+                    disposition + "result.json\"\r\n");
+  }
+  if (part == "table") {
+    if (r.header.has_continuous_model()) {
+      return SendError(conn, StatusCode::FAILED_PRECONDITION,
+                       "the job's result has no reward table (continuous domain): part=model");
+    }
+    std::ostringstream csv;
+    if (absl::Status st = formats::WriteRewardTable(r.table, csv); !st.ok()) {
+      return SendError(conn, StatusCode::INTERNAL, std::string(st.message()));
+    }
+    return SendBody(conn, 200, "text/csv; charset=utf-8", csv.str(), "no-store",
+                    disposition + "reward_table.csv\"\r\n");
+  }
+  // part == "model"
+  if (!r.header.has_continuous_model()) {
+    return SendError(conn, StatusCode::FAILED_PRECONDITION,
+                     "the job's result has no kNN reward model (finite domain): part=table");
+  }
+  absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(r.header.continuous_model());
+  if (!model.ok()) return SendError(conn, StatusCode::INTERNAL, std::string(model.status().message()));
+  return SendBody(conn, 200, "application/json; charset=utf-8",
+                  formats::RewardModelToJson(*model).dump(2) + "\n", "no-store",
+                  disposition + "reward_model.json\"\r\n");
+}
+
+void Svg(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id, Query query,
+         bool reward) {
+  RewardSvgRequest request;
+  if (reward) {
+    if (std::string x = query.Take("x"); !x.empty()) request.x = std::move(x);
+    if (std::string y = query.Take("y"); !y.empty()) request.y = std::move(y);
+    if (const std::string n = query.Take("resolution"); !n.empty()) {
+      if (!absl::SimpleAtoi(n, &request.resolution)) {
+        return SendError(conn, StatusCode::INVALID_ARGUMENT,
+                         absl::StrCat("resolution: \"", n, "\" is not an integer"));
+      }
+    }
+  }
+  if (!query.params.empty()) {
+    return SendError(conn, StatusCode::INVALID_ARGUMENT,
+                     absl::StrCat("query: unknown parameter ", query.params.front().first));
+  }
+  FetchedResult r;
+  if (grpc::Status st = FetchResult(stub, conn, job_id, &r); !st.ok()) return SendError(conn, st);
+  absl::StatusOr<std::string> svg =
+      reward ? RewardSvg(r.header, r.table, request) : DiagnosticsSvg(r.header);
+  if (!svg.ok()) {
+    return SendError(conn, static_cast<StatusCode>(svg.status().code()),
+                     std::string(svg.status().message()));
+  }
+  SendBody(conn, 200, "image/svg+xml", *svg);
+}
+
+void Command(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id,
+             const std::string& grpc_address) {
+  grpc::ClientContext context;
+  Prepare(conn, &context);
+  v1::GetJobRequest request;
+  request.set_job_id(job_id);
+  v1::Job job;
+  if (grpc::Status st = stub->GetJob(&context, request, &job); !st.ok()) return SendError(conn, st);
+  const ReproduceCommand command = ReproduceCommandOf(job.spec(), grpc_address);
+  nlohmann::json body = {{"command", command.line}, {"notes", command.notes}};
+  SendJson(conn, body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+}
+
+}  // namespace
+
+JsonApi::JsonApi(std::shared_ptr<grpc::Channel> channel, std::string grpc_address)
+    : stub_(v1::CrIrl::NewStub(channel)), grpc_address_(std::move(grpc_address)) {}
+
+bool JsonApi::handleGet(CivetServer* /*server*/, mg_connection* conn) {
+  const mg_request_info* info = mg_get_request_info(conn);
+  const std::string path = info->local_uri != nullptr ? info->local_uri : "";
+  Query query = ParseQuery(info->query_string);
+  std::vector<std::string> parts = absl::StrSplit(path, '/', absl::SkipEmpty());
+  // parts[0] == "api", parts[1] == "v1".
+  if (parts.size() < 3 || parts[0] != "api" || parts[1] != "v1") {
+    SendError(conn, StatusCode::NOT_FOUND, absl::StrCat("no API route ", path));
+    return true;
+  }
+  const std::string& collection = parts[2];
+  if (collection == "datasets" && parts.size() == 3) {
+    v1::ListDatasetsRequest request;
+    if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) {
+      SendError(conn, st);
+    } else {
+      Unary<v1::ListDatasetsRequest, v1::ListDatasetsResponse>(conn, stub_.get(),
+                                                               &v1::CrIrl::Stub::ListDatasets, request);
+    }
+    return true;
+  }
+  if (collection == "datasets" && parts.size() == 4) {
+    v1::GetDatasetRequest request;
+    request.set_dataset_id(parts[3]);
+    Unary<v1::GetDatasetRequest, v1::DatasetInfo>(conn, stub_.get(), &v1::CrIrl::Stub::GetDataset,
+                                                  request);
+    return true;
+  }
+  if (collection == "jobs" && parts.size() == 3) {
+    v1::ListJobsRequest request;
+    if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) {
+      SendError(conn, st);
+    } else {
+      Unary<v1::ListJobsRequest, v1::ListJobsResponse>(conn, stub_.get(),
+                                                       &v1::CrIrl::Stub::ListJobs, request);
+    }
+    return true;
+  }
+  if (collection == "jobs" && parts.size() == 4) {
+    v1::GetJobRequest request;
+    request.set_job_id(parts[3]);
+    Unary<v1::GetJobRequest, v1::Job>(conn, stub_.get(), &v1::CrIrl::Stub::GetJob, request);
+    return true;
+  }
+  if (collection == "jobs" && parts.size() == 5) {
+    const std::string& id = parts[3];
+    const std::string& what = parts[4];
+    if (what == "events") return Events(conn, stub_.get(), id, std::move(query)), true;
+    if (what == "result") return Result(conn, stub_.get(), id, std::move(query)), true;
+    if (what == "reward.svg") return Svg(conn, stub_.get(), id, std::move(query), true), true;
+    if (what == "diagnostics.svg") return Svg(conn, stub_.get(), id, std::move(query), false), true;
+    if (what == "command") return Command(conn, stub_.get(), id, grpc_address_), true;
+  }
+  SendError(conn, StatusCode::NOT_FOUND, absl::StrCat("no API route ", path));
+  return true;
+}
+
+// The API reads only: changes go through the gRPC API (crirl, the clients).
+bool JsonApi::handlePost(CivetServer*, mg_connection* conn) {
+  SendBody(conn, 405, "application/json; charset=utf-8",
+           "{\"code\":\"UNIMPLEMENTED\",\"message\":\"the HTTP API is read-only (GET)\"}",
+           "no-store", "Allow: GET\r\n");
+  return true;
+}
+bool JsonApi::handlePut(CivetServer* server, mg_connection* conn) { return handlePost(server, conn); }
+bool JsonApi::handleDelete(CivetServer* server, mg_connection* conn) {
+  return handlePost(server, conn);
+}
+
+}  // namespace crirl::http
