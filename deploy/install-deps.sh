@@ -40,6 +40,7 @@ BUILD_PACKAGES=(
   libhdf5-dev libzip-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-h5py python3-setuptools python3-pip
   python3-scipy python3-pytest
+  chromium chromium-driver python3-selenium python3-pil
   curl openssl
 )
 

@@ -117,6 +117,16 @@ if(TARGET crirl_python)
             ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.pytest PROPERTIES LABELS "integration;python" TIMEOUT 900)
 endif()
+# The web view (issue 26) in headless Chromium driven by Selenium against a real
+# crirl_server with --http-listen and tokens (tests/browser); Debian's
+# chromium, chromium-driver and python3-selenium (deploy/install-deps.sh).
+if(TARGET crirl_python AND EXISTS /usr/bin/chromedriver)
+  add_test(NAME browser.selenium
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/client/python PYTHONDONTWRITEBYTECODE=1
+            CRIRL_BIN=$<TARGET_FILE:crirl> CRIRL_SERVER=$<TARGET_FILE:crirl_server>
+            ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/browser)
+  set_tests_properties(browser.selenium PROPERTIES LABELS "integration;browser" TIMEOUT 600)
+endif()
 # Continuous data through upload/run/submit/result --model/reward eval --job; store management.
 crirl_add_script_test(continuous_remote_cli TIMEOUT 300
   ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)

@@ -18,8 +18,11 @@ namespace {
 
 // civetweb's init_ssl callback: the certificate chain and key come from the
 // gRPC flags' two files (civetweb's own option wants both in one file).
+// CivetServer hands itself as the user data; the options are its user
+// context.
 int InitSsl(void* ssl_ctx, void* user_data) {
-  const auto* options = static_cast<const HttpOptions*>(user_data);
+  const auto* options =
+      static_cast<const HttpOptions*>(static_cast<CivetServer*>(user_data)->getUserContext());
   SSL_CTX* ctx = static_cast<SSL_CTX*>(ssl_ctx);
   if (SSL_CTX_use_certificate_chain_file(ctx, options->tls_cert.c_str()) != 1 ||
       SSL_CTX_use_PrivateKey_file(ctx, options->tls_key.c_str(), SSL_FILETYPE_PEM) != 1 ||
@@ -62,7 +65,21 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
       // No file system: every page is in the binary.
       "enable_directory_listing", "no"};
   CivetCallbacks callbacks;
-  if (tls) callbacks.init_ssl = InitSsl;
+  if (tls) {
+    // Loads civetweb's TLS support (libssl) once per process.
+    static const unsigned initialised = mg_init_library(MG_FEATURES_SSL);
+    if ((initialised & MG_FEATURES_SSL) == 0) {
+      // Debian 12's civetweb 1.15 looks up OpenSSL 1.1 names that OpenSSL 3
+      // no longer exports (SSL_get_peer_certificate; civetweb issue #1334),
+      // so it cannot serve HTTPS there: refuse rather than serve the
+      // tokens in clear next to a TLS gRPC port.
+      return absl::UnavailableError(
+          "--http-listen with --tls-cert: this civetweb cannot load OpenSSL (libssl.so) to serve "
+          "HTTPS (Debian 12's civetweb 1.15 predates OpenSSL 3, civetweb issue #1334); serve the "
+          "web view from a server without --tls-cert on loopback behind a TLS proxy");
+    }
+    callbacks.init_ssl = InitSsl;
+  }
   try {
     s->server_ = std::make_unique<CivetServer>(civet_options, &callbacks, &s->options_);
   } catch (const std::exception& e) {
