@@ -184,7 +184,11 @@ void Events(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_i
   }
   const grpc::Status status = reader->Finish();
   const bool finished = status.ok();
-  const bool interrupted = status.error_code() == StatusCode::DEADLINE_EXCEEDED;
+  // The poll's own deadline ended the stream: the client sees
+  // DEADLINE_EXCEEDED, or CANCELLED when the service noticed the cancelled
+  // call before its deadline check (nothing else cancels this call).
+  const bool interrupted = status.error_code() == StatusCode::DEADLINE_EXCEEDED ||
+                           status.error_code() == StatusCode::CANCELLED;
   if (!finished && !interrupted) return SendError(conn, status);
   std::string body = "{\"events\":[";
   for (size_t i = 0; i < events.size(); ++i) absl::StrAppend(&body, i ? "," : "", events[i]);

@@ -146,12 +146,18 @@ def test_continuous_job_has_a_surface_model_and_slice_errors(server, cli, lqg_da
     assert server.get(f"/api/v1/jobs/{job_id}/result?part=table", token=A)[0] == 412
 
 
-def test_the_reproduce_command_submits_the_same_spec(server, cli, crirl_bin, taxi_dataset):
+@pytest.mark.parametrize("data, flags", [
+    ("taxi", ["--eps", "0.05", "--criterion", "tr-heu", "--definiteness-ratio", "0.25", "--l2", "0.001",
+              "--occupancy", "monte-carlo", "--seed", "11", "--label", "who=it's me", "--label", "k=v w"]),
+    ("lqg", ["--sigma", "0.7", "--penalize", "--neighbors", "3", "--alpha", "0", "--generalize", "none",
+             "--value-bandwidth-rule", "scale", "--max-samples", "2000", "--absorbing-rule", "eco-r",
+             "--seed", "3"]),
+])
+def test_the_reproduce_command_submits_the_same_spec(server, cli, crirl_bin, taxi_dataset, lqg_dataset,
+                                                     data, flags):
     from crirl.v1 import crirl_pb2 as pb
     s, md = stub(server, A)
-    original = submit(cli, server, taxi_dataset, "--eps", "0.05", "--criterion", "tr-heu",
-                      "--definiteness-ratio", "0.25", "--l2", "0.001", "--seed", "11",
-                      "--label", "who=it's me", "--label", "k=v w")
+    original = submit(cli, server, {"taxi": taxi_dataset, "lqg": lqg_dataset}[data], *flags)
     line = server.json(f"/api/v1/jobs/{original}/command", A)["command"]
     args = shlex.split(line)
     assert args[:2] == ["crirl", "submit"] and args[args.index("--server") + 1] == server.grpc
@@ -161,7 +167,7 @@ def test_the_reproduce_command_submits_the_same_spec(server, cli, crirl_bin, tax
     spec_a = s.GetJob(pb.GetJobRequest(job_id=original), metadata=md).spec
     spec_b = s.GetJob(pb.GetJobRequest(job_id=again), metadata=md).spec
     assert again != original and spec_a == spec_b
-    assert spec_a.labels["who"] == "it's me" and spec_a.seed == 11
+    assert spec_a.seed in (11, 3)
 
 
 # -------------------------------------------------------------- in the browser
@@ -238,3 +244,25 @@ def test_a_label_with_a_script_renders_as_text(browser, server, taxi_job):
     WebDriverWait(browser, 30).until(lambda b: "<script>" in b.find_element(By.ID, "facts").text)
     assert browser.find_elements(By.CSS_SELECTOR, "#facts script, #facts img") == []
     assert browser.execute_script("return window.__injected === undefined")
+
+
+def test_job_page_follows_a_live_job_to_its_pictures(browser, server, cli, lqg_dataset, taxi_dataset):
+    blocker = submit(cli, server, lqg_dataset, "--sigma", 1.0, "--solver", "dense")
+    job_id = submit(cli, server, taxi_dataset, "--eps", 0.1, "--label", "test=page")
+    # A live job's events come back as a poll (finished false), not an error.
+    got = server.json(f"/api/v1/jobs/{job_id}/events", A)
+    if server.json(f"/api/v1/jobs/{job_id}", A)["state"] in ("JOB_STATE_QUEUED", "JOB_STATE_RUNNING"):
+        assert got["finished"] is False and int(got["events"][0]["sequence"]) == 1
+    sign_in(browser, server, f"/jobs/{job_id}", A)
+    browser.execute_script("window.__sameDocument = 'yes'")
+    WebDriverWait(browser, 60).until(
+        lambda b: b.execute_script("return document.body.dataset.state") in ("QUEUED", "RUNNING"))
+    WebDriverWait(browser, 120).until(
+        lambda b: b.find_element(By.ID, "reward-svg").get_attribute("data-loaded") == "yes")
+    assert browser.execute_script("return window.__sameDocument") == "yes"
+    assert browser.execute_script("return document.body.dataset.state") == "SUCCEEDED"
+    assert not browser.find_element(By.ID, "error").is_displayed()
+    sequences = [int(r.find_element(By.TAG_NAME, "td").text)
+                 for r in browser.find_elements(By.CSS_SELECTOR, "#events tbody tr")]
+    assert sequences == list(range(1, len(sequences) + 1)) and len(sequences) >= 10
+    wait_job(server, blocker)

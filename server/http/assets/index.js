@@ -54,6 +54,10 @@
       document.getElementById('next-page').disabled = !nextToken;
       status.textContent = jobs.length + ' jobs on this page, updated ' +
                            new Date().toLocaleTimeString();
+      // When the first page of jobs was on screen (bench/web_view_bench.py).
+      if (!document.body.dataset.renderedMs) {
+        document.body.dataset.renderedMs = String(Math.round(performance.now()));
+      }
       document.body.dataset.loaded = 'jobs';
       return true;
     } catch (error) {
