@@ -23,7 +23,7 @@ RUNTIME_PACKAGES=(
   libspdlog1.10 libfmt9 libsqlite3-0 libssl3
   libdsdp-5.8gf libglpk40 liblapack3 libblas3 libumfpack5
   libpqxx-6.4 libpq5 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0
-  libhdf5-103-1 libzip4
+  libhdf5-103-1 libzip4 libmicrohttpd12
 )
 
 BUILD_PACKAGES=(
@@ -35,7 +35,7 @@ BUILD_PACKAGES=(
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
   libsqlite3-dev libnanoflann-dev libssl-dev
   libdsdp-dev libglpk-dev liblapack-dev libblas-dev libsuitesparse-dev
-  libpqxx-dev prometheus-cpp-dev
+  libpqxx-dev prometheus-cpp-dev libmicrohttpd-dev
   postgresql-15 postgresql-client-15
   libhdf5-dev libzip-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-h5py python3-setuptools python3-pip

@@ -41,10 +41,13 @@ target_include_directories(crirl_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto absl::status
   prometheus-cpp::core civetweb::civetweb-cpp)
 
-# crirl_http: the web view (--http-listen): civetweb listener, the JSON API
+# crirl_http: the web view (--http-listen): libmicrohttpd listener (HTTPS by
+# GnuTLS; Debian 12's civetweb cannot load OpenSSL 3), the JSON API
 # over the gRPC server's in-process channel, the pages compiled into the
 # binary (embed_assets.cmake turns http/assets/* into a .cc), the SVG
 # pictures of core/figures. No include of the service: it talks gRPC.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CRIRL_MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 set(CRIRL_HTTP_ASSETS
   ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/app.css
   ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/common.js
@@ -70,9 +73,9 @@ add_library(crirl_http STATIC
   http/static_pages.cc
   ${CMAKE_CURRENT_BINARY_DIR}/http/static_assets_data.cc)
 target_include_directories(crirl_http PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crirl_http PUBLIC crirl_proto gRPC::grpc++ civetweb::civetweb-cpp
+target_link_libraries(crirl_http PUBLIC crirl_proto gRPC::grpc++ absl::status absl::statusor
   PRIVATE crirl_convert crirl_figures crirl_formats crirl_core nlohmann_json::nlohmann_json
-  absl::strings OpenSSL::SSL)
+  absl::strings PkgConfig::CRIRL_MHD)
 
 # crirl_server_lib: the one server assembly (server.h: job manager ->
 # service -> gRPC with health, reflection, SO_REUSEPORT off, the parse-

@@ -1,6 +1,6 @@
 #include "server/http/http_response.h"
 
-#include <civetweb.h>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -55,33 +55,42 @@ const char* CodeName(grpc::StatusCode code) {
   }
 }
 
-void SendBody(mg_connection* conn, int status, const std::string& content_type,
-              const std::string& body, const char* cache, const std::string& extra_headers) {
-  const std::string head = absl::StrCat(
-      "HTTP/1.1 ", status, " ", mg_get_response_code_text(conn, status), "\r\n",
-      "Content-Type: ", content_type, "\r\n",
-      "Content-Length: ", body.size(), "\r\n",
-      "Content-Security-Policy: ", kContentSecurityPolicy, "\r\n",
-      "X-Content-Type-Options: nosniff\r\n",
-      "Referrer-Policy: no-referrer\r\n",
-      "X-Frame-Options: DENY\r\n",
-      "Cross-Origin-Resource-Policy: same-origin\r\n",
-      "Cache-Control: ", cache, "\r\n", extra_headers, "\r\n");
-  mg_write(conn, head.data(), head.size());
-  mg_write(conn, body.data(), body.size());
+const std::vector<std::pair<std::string, std::string>>& SecurityHeaders() {
+  static const auto* headers = new std::vector<std::pair<std::string, std::string>>{
+      {"Content-Security-Policy", kContentSecurityPolicy},
+      {"X-Content-Type-Options", "nosniff"},
+      {"Referrer-Policy", "no-referrer"},
+      {"X-Frame-Options", "DENY"},
+      {"Cross-Origin-Resource-Policy", "same-origin"}};
+  return *headers;
 }
 
-void SendJson(mg_connection* conn, const std::string& json) {
-  SendBody(conn, 200, "application/json; charset=utf-8", json);
+HttpResponse Body(int status, std::string content_type, std::string body) {
+  HttpResponse r;
+  r.status = status;
+  r.content_type = std::move(content_type);
+  r.body = std::move(body);
+  return r;
 }
 
-void SendError(mg_connection* conn, grpc::StatusCode code, const std::string& message) {
+HttpResponse Json(std::string json) {
+  return Body(200, "application/json; charset=utf-8", std::move(json));
+}
+
+HttpResponse Attachment(std::string content_type, std::string body, const std::string& filename) {
+  HttpResponse r = Body(200, std::move(content_type), std::move(body));
+  r.headers.emplace_back("Content-Disposition",
+                         absl::StrCat("attachment; filename=\"", filename, "\""));
+  return r;
+}
+
+HttpResponse Error(grpc::StatusCode code, const std::string& message) {
   // nlohmann escapes the message (it may quote client input).
   const nlohmann::json body = {{"code", CodeName(code)}, {"message", message}};
-  SendBody(conn, HttpStatusOf(code), "application/json; charset=utf-8",
-           body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
-           "no-store",
-           code == grpc::StatusCode::UNAUTHENTICATED ? "WWW-Authenticate: Bearer\r\n" : "");
+  HttpResponse r = Body(HttpStatusOf(code), "application/json; charset=utf-8",
+                        body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  if (code == grpc::StatusCode::UNAUTHENTICATED) r.headers.emplace_back("WWW-Authenticate", "Bearer");
+  return r;
 }
 
 }  // namespace crirl::http

@@ -51,21 +51,6 @@ struct Query {
   }
 };
 
-Query ParseQuery(const char* query_string) {
-  Query q;
-  if (query_string == nullptr) return q;
-  for (absl::string_view part : absl::StrSplit(query_string, '&', absl::SkipEmpty())) {
-    const size_t eq = part.find('=');
-    std::string name, value;
-    CivetServer::urlDecode(std::string(part.substr(0, eq)), name, true);
-    if (eq != absl::string_view::npos) {
-      CivetServer::urlDecode(std::string(part.substr(eq + 1)), value, true);
-    }
-    q.params.emplace_back(std::move(name), std::move(value));
-  }
-  return q;
-}
-
 // The query's parameters as the request message's fields, through the JSON
 // mapping (so a bad value or an unknown name is refused as JSON would be):
 // "state" accepts SUCCEEDED for JOB_STATE_SUCCEEDED.
@@ -104,11 +89,9 @@ std::string ToJson(const google::protobuf::Message& message) {
 
 // A client context carrying the caller's token, as the gRPC clients send
 // it (the token is only forwarded, never logged).
-void Prepare(mg_connection* conn, grpc::ClientContext* context,
+void Prepare(const HttpRequest& req, grpc::ClientContext* context,
              std::chrono::system_clock::duration timeout = kCallTimeout) {
-  if (const char* authorization = mg_get_header(conn, "Authorization")) {
-    context->AddMetadata("authorization", authorization);
-  }
+  if (!req.authorization.empty()) context->AddMetadata("authorization", req.authorization);
   context->set_deadline(std::chrono::system_clock::now() + timeout);
 }
 
@@ -118,10 +101,10 @@ struct FetchedResult {
   std::vector<v1::RewardTableRows> rows;
 };
 
-grpc::Status FetchResult(v1::CrIrl::Stub* stub, mg_connection* conn, const std::string& job_id,
+grpc::Status FetchResult(v1::CrIrl::Stub* stub, const HttpRequest& req, const std::string& job_id,
                          FetchedResult* out) {
   grpc::ClientContext context;
-  Prepare(conn, &context);
+  Prepare(req, &context);
   v1::GetResultRequest request;
   request.set_job_id(job_id);
   std::unique_ptr<grpc::ClientReader<v1::ResultChunk>> reader = stub->GetResult(&context, request);
@@ -151,31 +134,33 @@ grpc::Status FetchResult(v1::CrIrl::Stub* stub, mg_connection* conn, const std::
 }
 
 template <typename Request, typename Response, typename Method>
-void Unary(mg_connection* conn, v1::CrIrl::Stub* stub, Method method, const Request& request) {
+HttpResponse Unary(const HttpRequest& req, v1::CrIrl::Stub* stub, Method method,
+                   const Request& request) {
   grpc::ClientContext context;
-  Prepare(conn, &context);
+  Prepare(req, &context);
   Response response;
   const grpc::Status status = (stub->*method)(&context, request, &response);
-  if (!status.ok()) return SendError(conn, status);
-  SendJson(conn, ToJson(response));
+  if (!status.ok()) return Error(status);
+  return Json(ToJson(response));
 }
 
-void Events(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id, Query query) {
+HttpResponse Events(const HttpRequest& req, v1::CrIrl::Stub* stub, const std::string& job_id,
+                   Query query) {
   int64_t wait_ms = kDefaultWaitMs;
   if (const std::string w = query.Take("wait_ms"); !w.empty()) {
     if (!absl::SimpleAtoi(w, &wait_ms) || wait_ms < 0 || wait_ms > kMaxWaitMs) {
-      return SendError(conn, StatusCode::INVALID_ARGUMENT,
+      return Error(StatusCode::INVALID_ARGUMENT,
                        absl::StrCat("wait_ms: \"", w, "\" is not an integer in [0, ", kMaxWaitMs,
                                     "]"));
     }
   }
   v1::WatchJobRequest request;
-  if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) return SendError(conn, st);
+  if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) return Error(st);
   request.set_job_id(job_id);
   // The stored events come at once; a live job's stream stays open, so it is
   // bounded by the wait (at least long enough to read the stored events).
   grpc::ClientContext context;
-  Prepare(conn, &context, std::chrono::milliseconds(std::max<int64_t>(wait_ms, 300)));
+  Prepare(req, &context, std::chrono::milliseconds(std::max<int64_t>(wait_ms, 300)));
   std::unique_ptr<grpc::ClientReader<v1::JobEvent>> reader = stub->WatchJob(&context, request);
   std::vector<std::string> events;
   v1::JobEvent event;
@@ -189,104 +174,101 @@ void Events(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_i
   // call before its deadline check (nothing else cancels this call).
   const bool interrupted = status.error_code() == StatusCode::DEADLINE_EXCEEDED ||
                            status.error_code() == StatusCode::CANCELLED;
-  if (!finished && !interrupted) return SendError(conn, status);
+  if (!finished && !interrupted) return Error(status);
   std::string body = "{\"events\":[";
   for (size_t i = 0; i < events.size(); ++i) absl::StrAppend(&body, i ? "," : "", events[i]);
   absl::StrAppend(&body, "],\"finished\":", finished ? "true" : "false", "}");
-  SendJson(conn, body);
+  return Json(body);
 }
 
-void Result(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id, Query query) {
+HttpResponse Result(const HttpRequest& req, v1::CrIrl::Stub* stub, const std::string& job_id,
+                   Query query) {
   const std::string part = query.Take("part");
   if (!query.params.empty()) {
-    return SendError(conn, StatusCode::INVALID_ARGUMENT,
+    return Error(StatusCode::INVALID_ARGUMENT,
                      absl::StrCat("query: unknown parameter ", query.params.front().first));
   }
   if (!part.empty() && part != "summary" && part != "table" && part != "model" &&
       part != "document") {
-    return SendError(conn, StatusCode::INVALID_ARGUMENT,
+    return Error(StatusCode::INVALID_ARGUMENT,
                      absl::StrCat("part: \"", part,
                                   "\" is not summary, table, model or document"));
   }
   FetchedResult r;
-  if (grpc::Status st = FetchResult(stub, conn, job_id, &r); !st.ok()) return SendError(conn, st);
-  const std::string disposition = "Content-Disposition: attachment; filename=\"";
+  if (grpc::Status st = FetchResult(stub, req, job_id, &r); !st.ok()) return Error(st);
   if (part.empty()) {
     std::string body = absl::StrCat("{\"header\":", ToJson(r.header), ",\"tableRows\":[");
     for (size_t i = 0; i < r.rows.size(); ++i) absl::StrAppend(&body, i ? "," : "", ToJson(r.rows[i]));
     absl::StrAppend(&body, "]}");
-    return SendJson(conn, body);
+    return Json(body);
   }
-  if (part == "summary") return SendJson(conn, ToJson(r.header));
+  if (part == "summary") return Json(ToJson(r.header));
   if (part == "document") {
     absl::StatusOr<nlohmann::json> doc = convert::ResultDocumentJson(job_id, r.header, r.table);
-    if (!doc.ok()) return SendError(conn, StatusCode::INTERNAL, std::string(doc.status().message()));
-    return SendBody(conn, 200, "application/json; charset=utf-8", doc->dump(2) + "\n", "no-store",
-                    disposition + "result.json\"\r\n");
+    if (!doc.ok()) return Error(StatusCode::INTERNAL, std::string(doc.status().message()));
+    return Attachment("application/json; charset=utf-8", doc->dump(2) + "\n", "result.json");
   }
   if (part == "table") {
     if (r.header.has_continuous_model()) {
-      return SendError(conn, StatusCode::FAILED_PRECONDITION,
+      return Error(StatusCode::FAILED_PRECONDITION,
                        "the job's result has no reward table (continuous domain): part=model");
     }
     std::ostringstream csv;
     if (absl::Status st = formats::WriteRewardTable(r.table, csv); !st.ok()) {
-      return SendError(conn, StatusCode::INTERNAL, std::string(st.message()));
+      return Error(StatusCode::INTERNAL, std::string(st.message()));
     }
-    return SendBody(conn, 200, "text/csv; charset=utf-8", csv.str(), "no-store",
-                    disposition + "reward_table.csv\"\r\n");
+    return Attachment("text/csv; charset=utf-8", csv.str(), "reward_table.csv");
   }
   // part == "model"
   if (!r.header.has_continuous_model()) {
-    return SendError(conn, StatusCode::FAILED_PRECONDITION,
+    return Error(StatusCode::FAILED_PRECONDITION,
                      "the job's result has no kNN reward model (finite domain): part=table");
   }
   absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(r.header.continuous_model());
-  if (!model.ok()) return SendError(conn, StatusCode::INTERNAL, std::string(model.status().message()));
-  return SendBody(conn, 200, "application/json; charset=utf-8",
-                  formats::RewardModelToJson(*model).dump(2) + "\n", "no-store",
-                  disposition + "reward_model.json\"\r\n");
+  if (!model.ok()) return Error(StatusCode::INTERNAL, std::string(model.status().message()));
+  return Attachment("application/json; charset=utf-8",
+                    formats::RewardModelToJson(*model).dump(2) + "\n", "reward_model.json");
 }
 
-void Svg(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id, Query query,
-         bool reward) {
+HttpResponse Svg(const HttpRequest& req, v1::CrIrl::Stub* stub, const std::string& job_id,
+                 Query query, bool reward) {
   RewardSvgRequest request;
   if (reward) {
     if (std::string x = query.Take("x"); !x.empty()) request.x = std::move(x);
     if (std::string y = query.Take("y"); !y.empty()) request.y = std::move(y);
     if (const std::string n = query.Take("resolution"); !n.empty()) {
       if (!absl::SimpleAtoi(n, &request.resolution)) {
-        return SendError(conn, StatusCode::INVALID_ARGUMENT,
+        return Error(StatusCode::INVALID_ARGUMENT,
                          absl::StrCat("resolution: \"", n, "\" is not an integer"));
       }
     }
   }
   if (!query.params.empty()) {
-    return SendError(conn, StatusCode::INVALID_ARGUMENT,
+    return Error(StatusCode::INVALID_ARGUMENT,
                      absl::StrCat("query: unknown parameter ", query.params.front().first));
   }
   FetchedResult r;
-  if (grpc::Status st = FetchResult(stub, conn, job_id, &r); !st.ok()) return SendError(conn, st);
+  if (grpc::Status st = FetchResult(stub, req, job_id, &r); !st.ok()) return Error(st);
   absl::StatusOr<std::string> svg =
       reward ? RewardSvg(r.header, r.table, request) : DiagnosticsSvg(r.header);
   if (!svg.ok()) {
-    return SendError(conn, static_cast<StatusCode>(svg.status().code()),
+    return Error(static_cast<StatusCode>(svg.status().code()),
                      std::string(svg.status().message()));
   }
-  SendBody(conn, 200, "image/svg+xml", *svg);
+  return Body(200, "image/svg+xml", *std::move(svg));
 }
 
-void Command(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_id,
-             const std::string& grpc_address) {
+HttpResponse Command(const HttpRequest& req, v1::CrIrl::Stub* stub, const std::string& job_id,
+                     const std::string& grpc_address) {
   grpc::ClientContext context;
-  Prepare(conn, &context);
+  Prepare(req, &context);
   v1::GetJobRequest request;
   request.set_job_id(job_id);
   v1::Job job;
-  if (grpc::Status st = stub->GetJob(&context, request, &job); !st.ok()) return SendError(conn, st);
+  if (grpc::Status st = stub->GetJob(&context, request, &job); !st.ok()) return Error(st);
   const ReproduceCommand command = ReproduceCommandOf(job.spec(), grpc_address);
   nlohmann::json body = {{"command", command.line}, {"notes", command.notes}};
-  SendJson(conn, body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  return Json(body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
 }  // namespace
@@ -294,73 +276,55 @@ void Command(mg_connection* conn, v1::CrIrl::Stub* stub, const std::string& job_
 JsonApi::JsonApi(std::shared_ptr<grpc::Channel> channel, std::string grpc_address)
     : stub_(v1::CrIrl::NewStub(channel)), grpc_address_(std::move(grpc_address)) {}
 
-bool JsonApi::handleGet(CivetServer* /*server*/, mg_connection* conn) {
-  const mg_request_info* info = mg_get_request_info(conn);
-  const std::string path = info->local_uri != nullptr ? info->local_uri : "";
-  Query query = ParseQuery(info->query_string);
-  std::vector<std::string> parts = absl::StrSplit(path, '/', absl::SkipEmpty());
+HttpResponse JsonApi::Handle(const HttpRequest& req) const {
+  // The API reads only: changes go through the gRPC API (crirl, the clients).
+  if (req.method != "GET" && req.method != "HEAD") {
+    HttpResponse r = Error(grpc::StatusCode::UNIMPLEMENTED, "the HTTP API is read-only (GET)");
+    r.status = 405;
+    r.headers.emplace_back("Allow", "GET");
+    return r;
+  }
+  Query query{req.query};
+  std::vector<std::string> parts = absl::StrSplit(req.path, '/', absl::SkipEmpty());
   // parts[0] == "api", parts[1] == "v1".
   if (parts.size() < 3 || parts[0] != "api" || parts[1] != "v1") {
-    SendError(conn, StatusCode::NOT_FOUND, absl::StrCat("no API route ", path));
-    return true;
+    return Error(StatusCode::NOT_FOUND, absl::StrCat("no API route ", req.path));
   }
+  v1::CrIrl::Stub* stub = stub_.get();
   const std::string& collection = parts[2];
   if (collection == "datasets" && parts.size() == 3) {
     v1::ListDatasetsRequest request;
-    if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) {
-      SendError(conn, st);
-    } else {
-      Unary<v1::ListDatasetsRequest, v1::ListDatasetsResponse>(conn, stub_.get(),
-                                                               &v1::CrIrl::Stub::ListDatasets, request);
-    }
-    return true;
+    if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) return Error(st);
+    return Unary<v1::ListDatasetsRequest, v1::ListDatasetsResponse>(
+        req, stub, &v1::CrIrl::Stub::ListDatasets, request);
   }
   if (collection == "datasets" && parts.size() == 4) {
     v1::GetDatasetRequest request;
     request.set_dataset_id(parts[3]);
-    Unary<v1::GetDatasetRequest, v1::DatasetInfo>(conn, stub_.get(), &v1::CrIrl::Stub::GetDataset,
-                                                  request);
-    return true;
+    return Unary<v1::GetDatasetRequest, v1::DatasetInfo>(req, stub, &v1::CrIrl::Stub::GetDataset,
+                                                         request);
   }
   if (collection == "jobs" && parts.size() == 3) {
     v1::ListJobsRequest request;
-    if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) {
-      SendError(conn, st);
-    } else {
-      Unary<v1::ListJobsRequest, v1::ListJobsResponse>(conn, stub_.get(),
-                                                       &v1::CrIrl::Stub::ListJobs, request);
-    }
-    return true;
+    if (grpc::Status st = QueryToMessage(query, &request); !st.ok()) return Error(st);
+    return Unary<v1::ListJobsRequest, v1::ListJobsResponse>(req, stub, &v1::CrIrl::Stub::ListJobs,
+                                                            request);
   }
   if (collection == "jobs" && parts.size() == 4) {
     v1::GetJobRequest request;
     request.set_job_id(parts[3]);
-    Unary<v1::GetJobRequest, v1::Job>(conn, stub_.get(), &v1::CrIrl::Stub::GetJob, request);
-    return true;
+    return Unary<v1::GetJobRequest, v1::Job>(req, stub, &v1::CrIrl::Stub::GetJob, request);
   }
   if (collection == "jobs" && parts.size() == 5) {
     const std::string& id = parts[3];
     const std::string& what = parts[4];
-    if (what == "events") return Events(conn, stub_.get(), id, std::move(query)), true;
-    if (what == "result") return Result(conn, stub_.get(), id, std::move(query)), true;
-    if (what == "reward.svg") return Svg(conn, stub_.get(), id, std::move(query), true), true;
-    if (what == "diagnostics.svg") return Svg(conn, stub_.get(), id, std::move(query), false), true;
-    if (what == "command") return Command(conn, stub_.get(), id, grpc_address_), true;
+    if (what == "events") return Events(req, stub, id, std::move(query));
+    if (what == "result") return Result(req, stub, id, std::move(query));
+    if (what == "reward.svg") return Svg(req, stub, id, std::move(query), true);
+    if (what == "diagnostics.svg") return Svg(req, stub, id, std::move(query), false);
+    if (what == "command") return Command(req, stub, id, grpc_address_);
   }
-  SendError(conn, StatusCode::NOT_FOUND, absl::StrCat("no API route ", path));
-  return true;
-}
-
-// The API reads only: changes go through the gRPC API (crirl, the clients).
-bool JsonApi::handlePost(CivetServer*, mg_connection* conn) {
-  SendBody(conn, 405, "application/json; charset=utf-8",
-           "{\"code\":\"UNIMPLEMENTED\",\"message\":\"the HTTP API is read-only (GET)\"}",
-           "no-store", "Allow: GET\r\n");
-  return true;
-}
-bool JsonApi::handlePut(CivetServer* server, mg_connection* conn) { return handlePost(server, conn); }
-bool JsonApi::handleDelete(CivetServer* server, mg_connection* conn) {
-  return handlePost(server, conn);
+  return Error(StatusCode::NOT_FOUND, absl::StrCat("no API route ", req.path));
 }
 
 }  // namespace crirl::http

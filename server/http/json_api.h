@@ -24,23 +24,21 @@
 #include <memory>
 #include <string>
 
-#include <CivetServer.h>
 #include <grpcpp/grpcpp.h>
 
 #include "crirl/v1/crirl.grpc.pb.h"
+#include "server/http/http_response.h"
 
 namespace crirl::http {
 
-class JsonApi : public CivetHandler {
+class JsonApi {
  public:
   // `channel`: the gRPC server's in-process channel (shared);
   // `grpc_address`: the gRPC listener, for the reproduce command's --server.
   JsonApi(std::shared_ptr<grpc::Channel> channel, std::string grpc_address);
 
-  bool handleGet(CivetServer* server, mg_connection* conn) override;
-  bool handlePost(CivetServer* server, mg_connection* conn) override;
-  bool handlePut(CivetServer* server, mg_connection* conn) override;
-  bool handleDelete(CivetServer* server, mg_connection* conn) override;
+  // One request under /api/ (thread-safe: the stub is).
+  HttpResponse Handle(const HttpRequest& request) const;
 
  private:
   std::unique_ptr<v1::CrIrl::Stub> stub_;

@@ -17,19 +17,16 @@ const StaticAsset* FindStaticAsset(std::string_view name) {
 
 namespace {
 
-void SendAsset(mg_connection* conn, const StaticAsset& asset) {
-  SendBody(conn, 200, asset.content_type, std::string(asset.bytes()), "no-cache");
-}
-
-void SendNotFound(mg_connection* conn) {
-  SendBody(conn, 404, "text/plain; charset=utf-8", "not found\n");
+HttpResponse Send(const StaticAsset& asset) {
+  HttpResponse r = Body(200, asset.content_type, std::string(asset.bytes()));
+  r.cache = "no-cache";
+  return r;
 }
 
 }  // namespace
 
-bool StaticPages::handleGet(CivetServer* /*server*/, mg_connection* conn) {
-  const mg_request_info* info = mg_get_request_info(conn);
-  const std::string_view path = info->local_uri != nullptr ? info->local_uri : "";
+HttpResponse StaticPage(const HttpRequest& request) {
+  const std::string_view path = request.path;
   const StaticAsset* asset = nullptr;
   if (path == "/" || path == "/index.html") {
     asset = FindStaticAsset("index.html");
@@ -43,12 +40,8 @@ bool StaticPages::handleGet(CivetServer* /*server*/, mg_connection* conn) {
       asset = FindStaticAsset(name);
     }
   }
-  if (asset == nullptr) {
-    SendNotFound(conn);
-  } else {
-    SendAsset(conn, *asset);
-  }
-  return true;
+  if (asset == nullptr) return Body(404, "text/plain; charset=utf-8", "not found\n");
+  return Send(*asset);
 }
 
 }  // namespace crirl::http

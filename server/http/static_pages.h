@@ -6,14 +6,12 @@
 #ifndef CRIRL_SERVER_HTTP_STATIC_PAGES_H_
 #define CRIRL_SERVER_HTTP_STATIC_PAGES_H_
 
-#include <CivetServer.h>
+#include "server/http/http_response.h"
 
 namespace crirl::http {
 
-class StaticPages : public CivetHandler {
- public:
-  bool handleGet(CivetServer* server, mg_connection* conn) override;
-};
+// The page, script or style sheet at request.path (404 otherwise).
+HttpResponse StaticPage(const HttpRequest& request);
 
 }  // namespace crirl::http
 

@@ -10,6 +10,7 @@ Debian /usr/bin/python3 (its grpc and selenium).
 """
 import json
 import os
+import ssl
 import subprocess
 import time
 import urllib.error
@@ -31,22 +32,24 @@ def _binary(var):
 class Server:
     """A running crirl_server: `grpc` and `http` addresses, `get` for the API."""
 
-    def __init__(self, grpc_address, http_address, proc, directory):
+    def __init__(self, grpc_address, http_address, proc, directory, cafile=None):
         self.grpc = grpc_address
         self.http = http_address
         self.proc = proc
         self.dir = directory
+        self.cafile = cafile  # set: HTTPS, verified against this certificate
 
     def url(self, path):
-        return "http://" + self.http + path
+        return ("https://" if self.cafile else "http://") + self.http + path
 
     def get(self, path, token=None, method="GET"):
         """(status, headers, body bytes) of one HTTP request."""
         request = urllib.request.Request(self.url(path), method=method)
         if token:
             request.add_header("Authorization", "Bearer " + token)
+        context = ssl.create_default_context(cafile=self.cafile) if self.cafile else None
         try:
-            with urllib.request.urlopen(request, timeout=60) as r:
+            with urllib.request.urlopen(request, timeout=60, context=context) as r:
                 return r.status, dict(r.headers), r.read()
         except urllib.error.HTTPError as e:
             return e.code, dict(e.headers), e.read()
@@ -76,17 +79,15 @@ def cli(crirl_bin):
     return run
 
 
-@pytest.fixture(scope="session")
-def server(tmp_path_factory):
+def start_server(d, *flags):
     binary = _binary("CRIRL_SERVER")
-    d = tmp_path_factory.mktemp("server")
     (d / "tokens").write_text(f"{TOKENS['a']} a\n{TOKENS['b']} b\n{TOKENS['admin']} ops admin\n")
     os.chmod(d / "tokens", 0o600)
     out = open(d / "server.out", "w")
     err = open(d / "server.err", "w")
     proc = subprocess.Popen([binary, "--listen", "127.0.0.1:0", "--http-listen", "127.0.0.1:0",
                              "--store", str(d / "crirl.db"), "--workers", "1",
-                             "--auth-tokens-file", str(d / "tokens")], stdout=out, stderr=err)
+                             "--auth-tokens-file", str(d / "tokens"), *flags], stdout=out, stderr=err)
     grpc_address = http_address = ""
     for _ in range(300):
         text = (d / "server.out").read_text()
@@ -103,12 +104,37 @@ def server(tmp_path_factory):
     if not grpc_address or not http_address:
         proc.kill()
         pytest.fail("crirl_server did not report its addresses: " + (d / "server.err").read_text())
-    yield Server(grpc_address, http_address, proc, d)
+    tls = "--tls-cert" in flags
+    return Server(grpc_address, http_address, proc, d, cafile=str(d / "cert.pem") if tls else None)
+
+
+def stop_server(server):
+    proc, d = server.proc, server.dir
     proc.terminate()
     assert proc.wait(timeout=60) == 0, (d / "server.err").read_text()[-2000:]
     log = (d / "server.err").read_text()
     for token in TOKENS.values():
         assert token not in log, "a token reached the server's log"
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    s = start_server(tmp_path_factory.mktemp("server"))
+    yield s
+    stop_server(s)
+
+
+@pytest.fixture(scope="session")
+def tls_server(tmp_path_factory):
+    """A server with --tls-cert: gRPC and the web view on the same certificate."""
+    d = tmp_path_factory.mktemp("tls")
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1",
+                    "-subj", "/CN=localhost", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost",
+                    "-keyout", str(d / "key.pem"), "-out", str(d / "cert.pem")],
+                   check=True, capture_output=True)
+    s = start_server(d, "--tls-cert", str(d / "cert.pem"), "--tls-key", str(d / "key.pem"))
+    yield s
+    stop_server(s)
 
 
 @pytest.fixture(scope="session")
@@ -162,8 +188,10 @@ def browser():
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
     options = webdriver.ChromeOptions()
+    # The HTTPS test's certificate is self-signed (its fingerprint is checked
+    # with Python's ssl against the file).
     for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--window-size=1280,1000"):
+                "--window-size=1280,1000", "--ignore-certificate-errors"):
         options.add_argument(arg)
     options.binary_location = "/usr/bin/chromium"
     driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)

@@ -266,3 +266,20 @@ def test_job_page_follows_a_live_job_to_its_pictures(browser, server, cli, lqg_d
                  for r in browser.find_elements(By.CSS_SELECTOR, "#events tbody tr")]
     assert sequences == list(range(1, len(sequences) + 1)) and len(sequences) >= 10
     wait_job(server, blocker)
+
+
+def test_https_with_the_grpc_certificate(browser, tls_server, cli):
+    import ssl as ssl_module
+    host, port = tls_server.http.rsplit(":", 1)
+    served = ssl_module.get_server_certificate((host, int(port)))
+    with open(tls_server.cafile) as f:
+        assert ssl_module.PEM_cert_to_DER_cert(served) == ssl_module.PEM_cert_to_DER_cert(f.read())
+    status, _, body = tls_server.get("/api/v1/jobs")
+    assert status == 401 and json.loads(body)["code"] == "UNAUTHENTICATED"
+    assert tls_server.json("/api/v1/jobs", A) == {"jobs": [], "nextPageToken": ""}
+    # gRPC on the same certificate.
+    cli("list", "--server", tls_server.grpc, "--tls-ca", tls_server.cafile, token=A)
+    sign_in(browser, tls_server, "/", A)
+    WebDriverWait(browser, 30).until(
+        lambda b: "jobs on this page" in b.find_element(By.ID, "status").text)
+    assert browser.current_url.startswith("https://")

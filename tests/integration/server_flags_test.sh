@@ -15,14 +15,9 @@ check "bad-value" 2 "--workers: \"many\"" -- "$SERVER" --workers=many
 check "missing-value" 2 "--store needs a value" -- "$SERVER" --store
 check "range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max-dataset-mb 0
 check "old-spelling-range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max_dataset_mb=0
-# The web view's listener (issue 26): HOST:PORT, and no HTTPS with Debian 12's
-# civetweb (it cannot load OpenSSL 3): refused at startup, not served in clear.
+# The web view's listener (issue 26): HOST:PORT.
 check "help-http" 0 "--http-listen" -- "$SERVER" --help
 check "http-not-host-port" 2 "--http-listen: \"8080\" is not HOST:PORT" -- "$SERVER" --http-listen 8080
-openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost \
-  -keyout "$dir/key.pem" -out "$dir/cert.pem" 2>/dev/null
-check "http-tls-refused" 1 "civetweb issue #1334" -- "$SERVER" --store "$dir/t.db" --listen 127.0.0.1:0 \
-  --http-listen 127.0.0.1:0 --tls-cert "$dir/cert.pem" --tls-key "$dir/key.pem"
 # The deploy files spell every server flag in kebab-case, and the server
 # knows each one (a flag it does not know exits 2 before --help).
 deploy=$(cd "$(dirname "$0")/../../deploy" && pwd)
