@@ -86,17 +86,27 @@ def list_figure(build, d):
             times.append(time.perf_counter() - t)
         api[size] = (statistics.median(times), len(body["jobs"]))
     b = browser()
-    renders = []
+    renders, fetches, scripts = [], [], []
     for _ in range(10):
         b.get("http://" + http + "/")
         WebDriverWait(b, 60).until(lambda x: x.execute_script("return document.body.dataset.renderedMs"))
-        renders.append(int(b.execute_script("return document.body.dataset.renderedMs")))
+        rendered = int(b.execute_script("return document.body.dataset.renderedMs"))
+        renders.append(rendered)
+        # The list's fetch, and the page's own work after it (JSON parse + rows).
+        entry = b.execute_script(
+            "return performance.getEntriesByType('resource').filter((e) => e.name.includes('/api/v1/jobs'))"
+            ".map((e) => [e.startTime, e.responseEnd])[0]")
+        fetches.append(entry[1] - entry[0])
+        scripts.append(rendered - entry[1])
         rows = b.execute_script("return document.querySelectorAll('#jobs tbody tr').length")
     b.quit()
     proc.terminate()
     proc.wait()
     print(f"list: 1000 jobs in the store, first page of {rows} rows on screen after "
-          f"median {statistics.median(renders)} ms, max {max(renders)} ms (10 loads: {renders})")
+          f"median {statistics.median(renders)} ms, max {max(renders)} ms (10 loads: {renders}); "
+          f"of which the /api/v1/jobs fetch median {statistics.median(fetches):.0f} ms and the "
+          f"page's parse + render after it median {statistics.median(scripts):.0f} ms; "
+          f"load average {os.getloadavg()[0]:.1f}")
     for size, (t, n) in api.items():
         print(f"list: GET /api/v1/jobs?page_size={size}: {n} jobs in median {1000 * t:.1f} ms")
 
@@ -167,10 +177,15 @@ def overhead_figure(build, d, rounds):
     print(f"overhead: alone {sorted(walls[0])}")
     print(f"overhead: polled {sorted(walls[5])}")
     job_cpu = statistics.median(cpus[0])
+    # On an idle machine the single-threaded job's wall time is its CPU time:
+    # the pollers' CPU over that time, as a share of the job's, bounds what
+    # they add to its wall time even if they shared its core.
     print(f"overhead: server CPU per job median {job_cpu:.3f} s alone, "
-          f"{statistics.median(cpus[5]):.3f} s polled; 5 pollers alone cost {http_cpu:.4f} CPU-s per s "
-          f"({sum(counts) / 20:.1f} requests/s): {100 * http_cpu * base / job_cpu:.2f} % of a job's CPU "
-          f"over its {base:.1f} s")
+          f"{statistics.median(cpus[5]):.3f} s polled; 5 pollers on an idle server cost "
+          f"{http_cpu:.4f} CPU-s per s ({sum(counts) / 20:.1f} requests/s, "
+          f"{1000 * http_cpu / (sum(counts) / 20):.2f} ms CPU per request): at most "
+          f"{100 * http_cpu:.2f} % added to a job whose wall time is its CPU time; "
+          f"load average {os.getloadavg()[0]:.1f}")
 
 
 def main():

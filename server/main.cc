@@ -202,6 +202,13 @@ int Run(ServerConfig options) {
                  options.tls_cert.empty() ? "http" : "https", http_address,
                  auth ? "the API needs a bearer token" : "no authentication");
     std::printf("http listening on %s\n", http_address.c_str());
+    if (!IsLoopback(options.http_listen) && (options.tls_cert.empty() || !auth)) {
+      spdlog::warn("serving the web view on {} beyond loopback {}{}; anyone who reaches the port "
+                   "can {}",
+                   options.http_listen, options.tls_cert.empty() ? "without TLS" : "",
+                   auth ? "" : (options.tls_cert.empty() ? " and without tokens" : "without tokens"),
+                   auth ? "read the tokens on the wire" : "read every job");
+    }
   }
   std::printf("listening on %s\n", address.c_str());
   std::fflush(stdout);

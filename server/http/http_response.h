@@ -21,6 +21,7 @@ struct HttpRequest {
   // Decoded query parameters in their order (a name may repeat).
   std::vector<std::pair<std::string, std::string>> query;
   std::string authorization;  // the Authorization header ("" = none)
+  std::string if_none_match;  // the If-None-Match header ("" = none)
 };
 
 struct HttpResponse {

@@ -49,6 +49,10 @@ MHD_Result Answer(void* cls, MHD_Connection* connection, const char* url, const 
           MHD_lookup_connection_value(connection, MHD_HEADER_KIND, MHD_HTTP_HEADER_AUTHORIZATION)) {
     request.authorization = authorization;
   }
+  if (const char* etag =
+          MHD_lookup_connection_value(connection, MHD_HEADER_KIND, MHD_HTTP_HEADER_IF_NONE_MATCH)) {
+    request.if_none_match = etag;
+  }
   HttpResponse answer;
   try {
     answer = server->Route(request);

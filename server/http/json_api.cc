@@ -32,7 +32,8 @@ using grpc::StatusCode;
 // One unary call's time limit: the API answers from the store.
 constexpr auto kCallTimeout = std::chrono::seconds(30);
 // Events: how long a long poll may wait for new events.
-constexpr int64_t kDefaultWaitMs = 0, kMaxWaitMs = 30000;
+// (A shutdown waits for a poll in flight: kept short.)
+constexpr int64_t kDefaultWaitMs = 0, kMaxWaitMs = 5000;
 
 struct Query {
   std::vector<std::pair<std::string, std::string>> params;

@@ -1,7 +1,10 @@
 #include "server/http/static_pages.h"
 
 #include <string>
+#include <functional>
 #include <string_view>
+
+#include "absl/strings/str_cat.h"
 
 #include "server/http/http_response.h"
 #include "server/http/static_assets.h"
@@ -17,9 +20,18 @@ const StaticAsset* FindStaticAsset(std::string_view name) {
 
 namespace {
 
-HttpResponse Send(const StaticAsset& asset) {
-  HttpResponse r = Body(200, asset.content_type, std::string(asset.bytes()));
+// The asset's validator: a hash of its bytes, so a browser revalidates
+// (no-cache) and gets a body-less 304 until the server's assets change.
+std::string ETagOf(const StaticAsset& asset) {
+  return absl::StrCat("\"", absl::Hex(std::hash<std::string_view>{}(asset.bytes())), "\"");
+}
+
+HttpResponse Send(const StaticAsset& asset, const std::string& if_none_match) {
+  const std::string etag = ETagOf(asset);
+  HttpResponse r = if_none_match == etag ? Body(304, asset.content_type, "")
+                                         : Body(200, asset.content_type, std::string(asset.bytes()));
   r.cache = "no-cache";
+  r.headers.emplace_back("ETag", etag);
   return r;
 }
 
@@ -41,7 +53,7 @@ HttpResponse StaticPage(const HttpRequest& request) {
     }
   }
   if (asset == nullptr) return Body(404, "text/plain; charset=utf-8", "not found\n");
-  return Send(*asset);
+  return Send(*asset, request.if_none_match);
 }
 
 }  // namespace crirl::http

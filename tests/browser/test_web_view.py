@@ -6,6 +6,8 @@ import io
 import json
 import shlex
 import subprocess
+import urllib.error
+import urllib.request
 
 import grpc
 import pytest
@@ -60,6 +62,13 @@ def test_api_without_a_token_is_401_json_and_the_shell_loads(server):
     # The HTML shells carry no data and no inline script.
     html = server.get("/")[2].decode()
     assert "<script>" not in html and "job-" not in html
+    # Assets revalidate by ETag: 304 and no body while unchanged.
+    status, headers, _ = server.get("/static/index.js")
+    assert headers["Cache-Control"] == "no-cache" and headers["ETag"].startswith('"')
+    request = urllib.request.Request(server.url("/static/index.js"), headers={"If-None-Match": headers["ETag"]})
+    with pytest.raises(urllib.error.HTTPError) as not_modified:
+        urllib.request.urlopen(request, timeout=60)
+    assert not_modified.value.code == 304 and not_modified.value.read() == b""
     assert server.get("/static/missing.js")[0] == 404
     assert server.get("/static/../../etc/passwd")[0] == 404  # no file system behind the pages
 
