@@ -15,6 +15,9 @@ check "bad-value" 2 "--workers: \"many\"" -- "$SERVER" --workers=many
 check "missing-value" 2 "--store needs a value" -- "$SERVER" --store
 check "range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max-dataset-mb 0
 check "old-spelling-range" 2 "--max-dataset-mb: 0 must be in" -- "$SERVER" --max_dataset_mb=0
+# The web view's listener (issue 26): HOST:PORT.
+check "help-http" 0 "--http-listen" -- "$SERVER" --help
+check "http-not-host-port" 2 "--http-listen: \"8080\" is not HOST:PORT" -- "$SERVER" --http-listen 8080
 # The deploy files spell every server flag in kebab-case, and the server
 # knows each one (a flag it does not know exits 2 before --help).
 deploy=$(cd "$(dirname "$0")/../../deploy" && pwd)
