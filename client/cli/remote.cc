@@ -66,7 +66,8 @@ using CommonArgs = RemoteFlags;
 struct UploadArgs {
   std::string trajectories, features;
   int num_states = 0, num_actions = 0, absorbing_state = -1, horizon = 0;
-  double gamma = 0.99;
+  double gamma = 0.0;  // 0: the file's, else 0.99 (AddGammaFlag)
+  const CLI::Option* gamma_flag = nullptr;
   std::vector<std::string> metadata;
   bool quiet = false;
   TrajectoryInputArgs input;
@@ -104,7 +105,7 @@ void AddUpload(CLI::App* app, UploadArgs* a) {
       ->check(CLI::NonNegativeNumber);
   app->add_option("--num-actions", a->num_actions, "|A| (0 = max action id + 1)")
       ->check(CLI::NonNegativeNumber);
-  app->add_option("--gamma", a->gamma, "discount factor in (0, 1]")->capture_default_str();
+  a->gamma_flag = AddGammaFlag(app, &a->gamma);
   app->add_option("--absorbing-state", a->absorbing_state, "absorbing state id, -1 for none")
       ->capture_default_str();
   app->add_option("--horizon", a->horizon, "informational horizon (0 = longest episode)")
@@ -194,6 +195,10 @@ class Runner {
   // Upload with a progress bar on a terminal for inputs over 1 MiB.
   absl::StatusOr<client::UploadResult> Upload(const UploadArgs& a, int* local_exit) {
     *local_exit = 0;
+    if (absl::Status st = CheckGammaFlag(a.gamma_flag, a.gamma); !st.ok()) {
+      *local_exit = Fail(st);
+      return st;
+    }
     if (std::optional<absl::StatusOr<client::UploadResult>> streamed = UploadStreaming(a, local_exit)) {
       return *std::move(streamed);
     }

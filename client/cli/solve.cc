@@ -29,7 +29,8 @@ namespace {
 struct SolveArgs {
   std::string trajectories, features, out, table, model;
   int num_states = 0, num_actions = 0, absorbing_state = -1;
-  double gamma = 0.99;
+  double gamma = 0.0;  // 0: the file's, else 0.99 (AddGammaFlag)
+  const CLI::Option* gamma_flag = nullptr;
   bool quiet = false;
   TrajectoryInputArgs input;
   SpecFlags spec;
@@ -220,6 +221,7 @@ std::string GivenFlag(const std::vector<const CLI::Option*>& options) {
 }
 
 int RunSolve(const SolveArgs& a) {
+  if (absl::Status st = CheckGammaFlag(a.gamma_flag, a.gamma); !st.ok()) return Fail(st);
   absl::StatusOr<formats::TrajectoryData> data = ReadTrajectoryInput(
       a.trajectories, a.input, a.num_states, a.num_actions, a.gamma);
   if (!data.ok()) return Fail(data.status());
@@ -281,7 +283,7 @@ std::unique_ptr<CommandGroup> AddSolveCommand(CLI::App& app) {
       s->add_option("--num-states", a.num_states, "|S| (0 = unknown)")->check(CLI::NonNegativeNumber);
   CLI::Option* num_actions = s->add_option("--num-actions", a.num_actions, "|A| (0 = unknown)")
                                  ->check(CLI::NonNegativeNumber);
-  s->add_option("--gamma", a.gamma, "discount factor in (0, 1]")->capture_default_str();
+  a.gamma_flag = AddGammaFlag(s, &a.gamma);
   AddSpecFlags(s, &a.spec);
   CLI::Option* absorbing =
       s->add_option("--absorbing-state", a.absorbing_state,

@@ -2,6 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/cli/choice_flag.h"
+#include "core/base/validate.h"
 
 namespace crirl::cli {
 
@@ -15,6 +16,17 @@ void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args, const std::str
                   "action, reward, done), -=NAME drops it (repeatable; csv, tsv, jsonl)");
   AddChoice(app, "--kind", args->kind, "auto | finite | continuous (auto: from the data)",
             {"auto", "finite", "continuous"});
+}
+
+CLI::Option* AddGammaFlag(CLI::App* app, double* gamma) {
+  *gamma = 0.0;
+  return app->add_option("--gamma", *gamma,
+                         "discount factor in (0, 1] (default: the file's gamma, else 0.99)");
+}
+
+absl::Status CheckGammaFlag(const CLI::Option* option, double gamma) {
+  if (option == nullptr || option->count() == 0) return absl::OkStatus();
+  return CheckDiscount(gamma, "--gamma");
 }
 
 namespace {

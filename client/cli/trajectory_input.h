@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/formats/dataset_reader.h"
 
@@ -27,6 +28,16 @@ struct TrajectoryInputArgs {
 // else).
 void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args,
                         const std::string& format_flag = "--format");
+
+// Adds --gamma to `app`, storing into `gamma`, whose default 0 means "the
+// file's discount (an HDF5 @gamma, a JSONL header's), else the core's 0.99":
+// a file's gamma wins unless --gamma is given. Returns the option for
+// CheckGammaFlag.
+CLI::Option* AddGammaFlag(CLI::App* app, double* gamma);
+
+// InvalidArgument "--gamma: V is outside (0, 1]" when `option` was given a
+// value outside (0, 1] (0 included: it would mean "the file's").
+absl::Status CheckGammaFlag(const CLI::Option* option, double gamma);
 
 // Reads `path` with the flags. Sizes and gamma as in DatasetReadOptions
 // (0 = from the file or inferred).

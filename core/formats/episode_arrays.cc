@@ -140,7 +140,7 @@ absl::StatusOr<TrajectoryData> BuildDataset(std::vector<RawEpisode> episodes,
     for (const RawEpisode& e : episodes) if (!e.rewards.has_value()) return false;
     return true;
   }();
-  const double gamma = options.gamma > 0 ? options.gamma : (file_gamma > 0 ? file_gamma : 0.99);
+  const double gamma = options.gamma != 0 ? options.gamma : (file_gamma > 0 ? file_gamma : 0.99);
 
   const SpaceKind obs_kind = KindOf(observation_space, episodes, /*observations=*/true);
   const SpaceKind act_kind = KindOf(action_space, episodes, /*observations=*/false);

@@ -178,9 +178,6 @@ def test_server_model_saved_from_python_is_what_the_cli_evaluates(client, lqg, t
     np.testing.assert_allclose(client.evaluate(result.job_id, s, a), expected, rtol=1e-9, atol=0)
 
 
-@pytest.mark.xfail(strict=True, reason="crirl upload/run pass --gamma's default 0.99 to the reader, overriding an "
-                   "HDF5 file's @gamma that crirl convert and Python keep (client/cli/remote.cc UploadArgs; "
-                   "reported to the lead): remove this marker with that fix")
 def test_same_dataset_id_for_a_file_that_declares_gamma(client, server, cli, tmp_path):
     import h5py
     path = tmp_path / "g.h5"
@@ -191,3 +188,23 @@ def test_same_dataset_id_for_a_file_that_declares_gamma(client, server, cli, tmp
     info = client.upload(str(path))
     assert info.gamma == 0.95
     assert cli("upload", "--server", server, "--quiet", "--trajectories", path).stdout.strip() == info.dataset_id
+    # An explicit --gamma still wins over the file's, and a different discount is a different dataset.
+    other = cli("upload", "--server", server, "--quiet", "--trajectories", path, "--gamma", "0.9").stdout.strip()
+    assert other != info.dataset_id
+    assert client.dataset(other).gamma == 0.9
+
+def test_local_solve_uses_the_discount_a_file_declares(cli, lqg, tmp_path):
+    path = tmp_path / "lqg.h5"
+    cli("convert", lqg / "trajectories.csv", path, "--gamma", "0.95")
+    assert "gamma 0.95\n" in cli("solve", "--trajectories", path).stdout
+    assert "gamma 0.9\n" in cli("solve", "--trajectories", path, "--gamma", "0.9").stdout
+
+
+@pytest.mark.parametrize("value", ["0", "-0.5", "1.5", "nan"])
+def test_gamma_outside_the_unit_interval_is_refused_by_the_cli(cli, tmp_path, value):
+    path = tmp_path / "t.csv"
+    path.write_text("episode,t,state,action\n0,0,0,1\n0,1,1,0\n")
+    for command in ("solve", "upload"):
+        p = cli(command, "--trajectories", path, "--gamma", value, check=False)
+        assert p.returncode != 0
+        assert f"--gamma: {value} is outside (0, 1]" in p.stderr, p.stderr

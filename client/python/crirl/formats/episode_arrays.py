@@ -118,7 +118,7 @@ def _build_dataset(episodes: List[_Raw], obs_space: _Space, act_space: _Space, o
                 raise FormatError(f"{label}: rank {a.ndim} array; crirl reads one row per step (rank 1 or 2: "
                                   "flatten image or nested observations first)")
     all_rewards = all(e.rewards is not None for e in episodes)
-    gamma = options.gamma if options.gamma > 0 else (file_gamma if file_gamma > 0 else 0.99)
+    gamma = options.gamma if options.gamma != 0 else (file_gamma if file_gamma > 0 else 0.99)
     obs_kind = _kind_of(obs_space, episodes, True)
     act_kind = _kind_of(act_space, episodes, False)
     finite = obs_kind == "discrete" and act_kind == "discrete"
