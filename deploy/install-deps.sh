@@ -23,7 +23,7 @@ RUNTIME_PACKAGES=(
   libspdlog1.10 libfmt9 libsqlite3-0 libssl3
   libdsdp-5.8gf libglpk40 liblapack3 libblas3 libumfpack5
   libpqxx-6.4 libpq5 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0
-  libhdf5-103-1 libzip4
+  libhdf5-103-1 libzip4 liblzf1
 )
 
 BUILD_PACKAGES=(
@@ -37,7 +37,7 @@ BUILD_PACKAGES=(
   libdsdp-dev libglpk-dev liblapack-dev libblas-dev libsuitesparse-dev
   libpqxx-dev prometheus-cpp-dev
   postgresql-15 postgresql-client-15
-  libhdf5-dev libzip-dev
+  libhdf5-dev libzip-dev liblzf-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-h5py python3-setuptools python3-pip
   python3-scipy python3-pytest
   curl openssl

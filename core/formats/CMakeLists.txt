@@ -9,12 +9,16 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CRIRL_HDF5 REQUIRED IMPORTED_TARGET hdf5)
 pkg_check_modules(CRIRL_LIBZIP REQUIRED IMPORTED_TARGET libzip)
+# LZF-compressed HDF5 (h5py's compression="lzf"): hdf5_lzf_filter.h says
+# why crirl registers the filter itself rather than using hdf5-plugin-lzf.
+pkg_check_modules(CRIRL_LZF REQUIRED IMPORTED_TARGET liblzf)
 add_library(crirl_formats STATIC
   continuous_csv.cc
   csv.cc
   dataset_reader.cc
   episode_arrays.cc
   hdf5_dataset.cc
+  hdf5_lzf_filter.cc
   json_values.cc
   jsonl_dataset.cc
   npy.cc
@@ -25,4 +29,5 @@ add_library(crirl_formats STATIC
   svg_plot.cc)
 target_link_libraries(crirl_formats PUBLIC crirl_core nlohmann_json::nlohmann_json
   absl::status absl::statusor absl::strings
-  PRIVATE absl::str_format PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP)
+  PRIVATE absl::str_format PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP
+  PkgConfig::CRIRL_LZF)

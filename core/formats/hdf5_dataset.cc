@@ -21,6 +21,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_replace.h"
 #include "core/formats/episode_arrays.h"
+#include "core/formats/hdf5_lzf_filter.h"
 
 namespace crirl::formats {
 namespace {
@@ -84,6 +85,28 @@ std::string TypeClassName(H5T_class_t c) {
   }
 }
 
+// Why H5Dread failed: a filter of the dataset's pipeline that this libhdf5
+// cannot decode (compression from a plugin that is not installed), else a
+// damaged file.
+std::string ReadFailure(hid_t dset) {
+  Handle plist(H5Dget_create_plist(dset), H5Pclose);
+  const int filters = plist.ok() ? H5Pget_nfilters(plist.get()) : 0;
+  for (int i = 0; i < filters; ++i) {
+    unsigned int flags = 0, config = 0;
+    size_t cd_nelmts = 0;
+    char name[256] = {0};
+    const H5Z_filter_t id = H5Pget_filter2(plist.get(), static_cast<unsigned>(i), &flags, &cd_nelmts, nullptr,
+                                           sizeof(name), name, &config);
+    if (id < 0) continue;
+    if (H5Zfilter_avail(id) <= 0) {
+      return absl::StrCat("compressed with HDF5 filter ", id, name[0] != '\0' ? absl::StrCat(" (", name, ")") : "",
+                          ", which this libhdf5 cannot decode: install the filter's plugin (HDF5_PLUGIN_PATH) "
+                          "or rewrite the file with gzip or no compression");
+    }
+  }
+  return "cannot read the data (truncated file?)";
+}
+
 // Reads dataset `name` of group `loc` as numbers; `label` = "file:path".
 absl::StatusOr<NumericArray> ReadArray(hid_t loc, const std::string& name, const std::string& label) {
   if (!Exists(loc, name)) return absl::InvalidArgumentError(absl::StrCat(label, ": missing"));
@@ -118,7 +141,7 @@ absl::StatusOr<NumericArray> ReadArray(hid_t loc, const std::string& name, const
     a.integral = cls == H5T_INTEGER;
     a.values.resize(count);
     if (count > 0 && H5Dread(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.values.data()) < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(label, ": cannot read the data (truncated file?)"));
+      return absl::InvalidArgumentError(absl::StrCat(label, ": ", ReadFailure(dset)));
     }
     return a;
   }
@@ -133,7 +156,7 @@ absl::StatusOr<NumericArray> ReadArray(hid_t loc, const std::string& name, const
     const bool is_signed = H5Tget_sign(super.get()) == H5T_SGN_2;
     std::vector<unsigned char> raw(count * size);
     if (count > 0 && H5Dread(dset, mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(label, ": cannot read the data (truncated file?)"));
+      return absl::InvalidArgumentError(absl::StrCat(label, ": ", ReadFailure(dset)));
     }
     a.integral = true;
     a.values.resize(count);
@@ -402,6 +425,7 @@ std::string BoxJson(int64_t dim) {
 
 absl::StatusOr<TrajectoryData> ReadHdf5Dataset(const std::string& path, const DatasetReadOptions& options) {
   SilenceHdf5();
+  RegisterHdf5LzfFilter();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     return absl::NotFoundError(absl::StrCat(path, ": cannot open (no such file)"));

@@ -49,6 +49,26 @@ def minari(obs, acts, rews=None, terms=None, obs_space=None, act_space=None, epi
     return h5(build)
 
 
+def lzf_minari(filter_id=None):
+    """A Minari file whose datasets h5py compressed with LZF (compression="lzf"); with `filter_id`, the
+    filter pipeline messages are patched to name an unknown filter `filter_id` called "lzx" (an object
+    header of h5py's default version 1 has no checksum), as a file from a plugin this machine lacks."""
+    def write(path):
+        import h5py
+        with h5py.File(path, "w") as h:
+            g = h.create_group("episode_0")
+            g.create_dataset("observations", data=np.arange(41) % 7, compression="lzf")
+            g.create_dataset("actions", data=np.arange(40) % 3, compression="lzf")
+            g.create_dataset("rewards", data=np.linspace(0, 1, 40), compression="lzf")
+        if filter_id is not None:
+            data = open(path, "rb").read()
+            lzf = (32000).to_bytes(2, "little") + b"\x08\x00\x01\x00\x03\x00lzf\x00"
+            assert data.count(lzf) == 3, data.count(lzf)
+            data = data.replace(lzf, filter_id.to_bytes(2, "little") + b"\x08\x00\x01\x00\x03\x00lzx\x00")
+            open(path, "wb").write(data)
+    return write
+
+
 def d4rl(**arrays):
     def build(h):
         for k, v in arrays.items():
@@ -142,6 +162,7 @@ BAD = [
                                      terminals=np.array([0, 0, 1], np.float32)), [], {}),
     ("h5-neither-layout", "x.h5", d4rl(foo=np.zeros(3)), [], {}),
     ("h5-not-hdf5", "x.h5", text("episode,t,state,action\n"), [], {}),
+    ("h5-unknown-filter", "m.h5", lzf_minari(filter_id=32099), [], {}),
     # ---- imitation npz
     ("npz-missing-terminal", "i.npz", npz(obs=np.zeros(3, np.int64), acts=np.zeros(2, np.int64),
                                           indices=np.zeros(0, np.int64)), [], {}),
@@ -182,6 +203,7 @@ BAD = [
 ]
 
 GOOD = [
+    ("minari-lzf", "m.h5", lzf_minari(), [], {}),
     ("minari-int-obs-column", "m.h5", minari(np.array([[0], [1], [2]]), np.array([1, 1]), rews=np.array([0.0, 1.0]),
                                              terms=np.array([False, True]), episodes=2), [], {}),
     ("d4rl-float32-terminals", "d.h5", d4rl(observations=np.array([0, 1, 2, 0, 1]), actions=np.array([1, 1, 0, 1, 1]),

@@ -81,7 +81,20 @@ def _h5_array(h5py, loc, name, label) -> np.ndarray:
     try:
         return obj[()]
     except OSError:
-        raise FormatError(f"{label}: cannot read the data (truncated file?)") from None
+        raise FormatError(f"{label}: {_read_failure(h5py, obj)}") from None
+
+
+def _read_failure(h5py, dataset) -> str:
+    """Why reading failed: a filter libhdf5 cannot decode, else damage (core's ReadFailure)."""
+    plist = dataset.id.get_create_plist()
+    for i in range(plist.get_nfilters()):
+        code, _flags, _values, name = plist.get_filter(i)
+        if not h5py.h5z.filter_avail(code):
+            name = name.decode("utf-8", errors="replace") if isinstance(name, bytes) else str(name)
+            named = f" ({name})" if name else ""
+            return (f"compressed with HDF5 filter {code}{named}, which this libhdf5 cannot decode: install the "
+                    "filter's plugin (HDF5_PLUGIN_PATH) or rewrite the file with gzip or no compression")
+    return "cannot read the data (truncated file?)"
 
 
 def _last_flag(flags: Optional[np.ndarray], steps: int, label: str) -> bool:
