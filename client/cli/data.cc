@@ -139,12 +139,14 @@ struct DataState final : CommandGroup {
 std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app) {
   auto state = std::make_unique<DataState>();
   DataState& s = *state;
-  s.convert = s.Runs(app.add_subcommand("convert", "Convert trajectories between formats (csv, tsv, hdf5, npz, jsonl)"),
+  s.convert = s.Runs(app.add_subcommand("convert", "Convert trajectories between formats (csv, tsv, hdf5, minari, d4rl, npz, jsonl)"),
                      [&s] { return s.RunConvert(); });
   s.convert->add_option("in", s.in, TrajectoriesHelp())->required();
   s.convert->add_option("out", s.out, "output file (format from the extension or --to)")->required();
   AddTrajectoryInput(s.convert, &s.input);
-  s.convert->add_option("--to", s.to, "output format: auto (from OUT's extension) | csv | tsv | hdf5 | npz | jsonl")
+  s.convert->add_option("--to", s.to, "output format: auto (from OUT's extension) | csv | tsv | hdf5 (Minari's episode layout, one "
+                "file) | minari (a Minari >= 0.5 dataset directory: OUT/data/metadata.json + main_data.hdf5) "
+                "| d4rl | npz | jsonl")
       ->capture_default_str();
   s.convert->add_option("--num-states", s.num_states, "|S| (0 = from the file or max id + 1)")
       ->check(CLI::NonNegativeNumber);

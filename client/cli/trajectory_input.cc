@@ -8,12 +8,15 @@ namespace crirl::cli {
 
 void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args, const std::string& format_flag) {
   app->add_option(format_flag, args->format,
-                  "trajectory file format: auto (from the extension) | csv | tsv | hdf5 (Minari, "
-                  "D4RL) | npz (imitation) | jsonl")
+                  "trajectory file format: auto (from the extension; a directory is a Minari "
+                  "dataset) | csv | tsv | hdf5 (Minari, D4RL) | minari | d4rl | npz (imitation) | jsonl")
       ->capture_default_str();
   app->add_option("--column", args->columns,
                   "FIELD=NAME: read the file's column/key NAME as crirl's FIELD (episode, t, state, "
                   "action, reward, done), -=NAME drops it (repeatable; csv, tsv, jsonl)");
+  app->add_option("--obs-key", args->obs_key,
+                  "KEY: read this key of a Dict observation space (HDF5: observations/KEY, e.g. "
+                  "observation of Minari's robotics sets)");
   AddChoice(app, "--kind", args->kind, "auto | finite | continuous (auto: from the data)",
             {"auto", "finite", "continuous"});
 }
@@ -40,6 +43,7 @@ absl::StatusOr<std::pair<formats::DatasetFormat, formats::DatasetReadOptions>> R
   options.num_states = num_states;
   options.num_actions = num_actions;
   options.gamma = gamma;
+  options.observation_key = args.obs_key;
   options.kind = args.kind == "finite"       ? formats::DataKind::kFinite
                  : args.kind == "continuous" ? formats::DataKind::kContinuous
                                              : formats::DataKind::kAuto;

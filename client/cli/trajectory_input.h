@@ -21,9 +21,10 @@ struct TrajectoryInputArgs {
   std::string format = "auto";       // --format
   std::vector<std::string> columns;  // --column FIELD=NAME (repeatable)
   std::string kind = "auto";         // --kind auto|finite|continuous
+  std::string obs_key;               // --obs-key NAME (a Dict observation space's key)
 };
 
-// Adds --format, --column and --kind to `app`. `format_flag` names the
+// Adds --format, --column, --kind and --obs-key to `app`. `format_flag` names the
 // format flag ("--format", or e.g. "--from" where --format means something
 // else).
 void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args,

@@ -20,6 +20,7 @@ add_library(crirl_formats STATIC
   hdf5_dataset.cc
   hdf5_lzf_filter.cc
   json_values.cc
+  minari_metadata.cc
   jsonl_dataset.cc
   npy.cc
   npz_dataset.cc

@@ -225,11 +225,13 @@ absl::StatusOr<DatasetFormat> ParseDatasetFormat(std::string_view name) {
   if (n == "auto" || n.empty()) return DatasetFormat::kAuto;
   if (n == "csv") return DatasetFormat::kCsv;
   if (n == "tsv") return DatasetFormat::kTsv;
-  if (n == "hdf5" || n == "h5" || n == "minari" || n == "d4rl") return DatasetFormat::kHdf5;
+  if (n == "hdf5" || n == "h5") return DatasetFormat::kHdf5;
+  if (n == "minari") return DatasetFormat::kMinari;
+  if (n == "d4rl") return DatasetFormat::kD4rl;
   if (n == "npz" || n == "imitation") return DatasetFormat::kNpz;
   if (n == "jsonl" || n == "ndjson") return DatasetFormat::kJsonl;
   return absl::InvalidArgumentError(
-      absl::StrCat("--format: \"", n, "\" is not one of auto, csv, tsv, hdf5, npz, jsonl"));
+      absl::StrCat("--format: \"", n, "\" is not one of auto, csv, tsv, hdf5, minari, d4rl, npz, jsonl"));
 }
 
 std::string_view DatasetFormatName(DatasetFormat format) {
@@ -240,11 +242,15 @@ std::string_view DatasetFormatName(DatasetFormat format) {
     case DatasetFormat::kHdf5: return "hdf5";
     case DatasetFormat::kNpz: return "npz";
     case DatasetFormat::kJsonl: return "jsonl";
+    case DatasetFormat::kMinari: return "minari";
+    case DatasetFormat::kD4rl: return "d4rl";
   }
   return "auto";
 }
 
 absl::StatusOr<DatasetFormat> FormatFromPath(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return DatasetFormat::kMinari;
   const std::string ext = absl::AsciiStrToLower(std::filesystem::path(path).extension().string());
   if (ext == ".csv" || ext == ".txt") return DatasetFormat::kCsv;
   if (ext == ".tsv" || ext == ".tab") return DatasetFormat::kTsv;
@@ -258,7 +264,9 @@ absl::StatusOr<DatasetFormat> FormatFromPath(const std::string& path) {
 
 std::unique_ptr<DatasetReader> MakeDatasetReader(DatasetFormat format) {
   switch (format) {
-    case DatasetFormat::kHdf5: return std::make_unique<FunctionReader<ReadHdf5Dataset>>();
+    case DatasetFormat::kHdf5:
+    case DatasetFormat::kMinari:
+    case DatasetFormat::kD4rl: return std::make_unique<FunctionReader<ReadHdf5Dataset>>();
     case DatasetFormat::kNpz: return std::make_unique<FunctionReader<ReadNpzDataset>>();
     case DatasetFormat::kJsonl: return std::make_unique<FunctionReader<ReadJsonlDataset>>();
     case DatasetFormat::kTsv: return std::make_unique<CsvReader>(/*tsv=*/true);
@@ -276,10 +284,18 @@ absl::StatusOr<TrajectoryData> ReadDataset(const std::string& path, DatasetForma
     format = *f;
   }
   for (const auto& [field, name] : options.columns) {
-    if (format == DatasetFormat::kHdf5 || format == DatasetFormat::kNpz) {
-      return absl::InvalidArgumentError(absl::StrCat("--column ", field, "=", name, ": ", Av(DatasetFormatName(format)),
+    if (format == DatasetFormat::kHdf5 || format == DatasetFormat::kMinari || format == DatasetFormat::kD4rl ||
+        format == DatasetFormat::kNpz) {
+      const std::string_view family = format == DatasetFormat::kNpz ? "npz" : "hdf5";
+      return absl::InvalidArgumentError(absl::StrCat("--column ", field, "=", name, ": ", Av(family),
                                                      " files have fixed keys; --column applies to csv, tsv and jsonl"));
     }
+  }
+  if (!options.observation_key.empty() && format != DatasetFormat::kHdf5 && format != DatasetFormat::kMinari &&
+      format != DatasetFormat::kD4rl) {
+    return absl::InvalidArgumentError(absl::StrCat("--obs-key ", options.observation_key, ": ",
+                                                   Av(DatasetFormatName(format)),
+                                                   " files have no Dict observations; --obs-key applies to hdf5"));
   }
   absl::StatusOr<TrajectoryData> data = MakeDatasetReader(format)->Read(path, options);
   if (!data.ok()) return data.status();
@@ -305,7 +321,8 @@ std::unique_ptr<ContinuousCsvStream> OpenContinuousCsvStream(const std::string& 
     if (!f.ok()) return nullptr;
     format = *f;
   }
-  if (format != DatasetFormat::kCsv || !options.columns.empty() || options.kind != DataKind::kAuto) {
+  if (format != DatasetFormat::kCsv || !options.columns.empty() || options.kind != DataKind::kAuto ||
+      !options.observation_key.empty()) {
     return nullptr;
   }
   std::unique_ptr<ContinuousCsvStream> stream(new ContinuousCsvStream);
@@ -350,6 +367,8 @@ absl::Status WriteDataset(const TrajectoryData& data, const std::string& path, D
   if (!valid.ok()) return valid;
   switch (format) {
     case DatasetFormat::kHdf5: return WriteHdf5Dataset(data, path);
+    case DatasetFormat::kMinari: return WriteMinariDirectory(data, path);
+    case DatasetFormat::kD4rl: return WriteD4rlHdf5(data, path);
     case DatasetFormat::kNpz: return WriteNpzDataset(data, path);
     case DatasetFormat::kJsonl: return WriteJsonlDataset(data, path);
     case DatasetFormat::kTsv: return WriteCsv(data, path, /*tsv=*/true);

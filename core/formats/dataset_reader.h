@@ -35,15 +35,19 @@
 
 namespace crirl::formats {
 
-enum class DatasetFormat { kAuto, kCsv, kTsv, kHdf5, kNpz, kJsonl };
+// kMinari and kD4rl read like kHdf5 (the reader tells the layouts apart)
+// and choose what WriteDataset writes: a Minari >= 0.5 dataset directory,
+// or D4RL's flat arrays; kHdf5 writes one file in Minari's episode layout.
+enum class DatasetFormat { kAuto, kCsv, kTsv, kHdf5, kNpz, kJsonl, kMinari, kD4rl };
 
-// "auto", "csv", "tsv", "hdf5" (also "h5"), "npz", "jsonl" (also "ndjson").
-// InvalidArgument listing the names otherwise.
+// "auto", "csv", "tsv", "hdf5" (also "h5"), "npz", "jsonl" (also "ndjson"),
+// "minari", "d4rl". InvalidArgument listing the names otherwise.
 absl::StatusOr<DatasetFormat> ParseDatasetFormat(std::string_view name);
 std::string_view DatasetFormatName(DatasetFormat format);
 // The format a path's extension names: .csv, .tsv, .h5/.hdf5/.hdf,
-// .npz, .jsonl/.ndjson/.json. InvalidArgument (naming the path and the
-// --format flag) for any other extension.
+// .npz, .jsonl/.ndjson/.json; an existing directory is a Minari dataset
+// directory. InvalidArgument (naming the path and the --format flag) for
+// any other extension.
 absl::StatusOr<DatasetFormat> FormatFromPath(const std::string& path);
 
 // Which kind of data a reader should produce. kAuto decides from the file
@@ -72,6 +76,10 @@ struct DatasetReadOptions {
   // reads obs_0, obs_1, ...). The name "-" as the crirl field drops the
   // file's column ({"-", "Unnamed: 0"}, the index column pandas writes).
   std::vector<std::pair<std::string, std::string>> columns;
+  // HDF5: the key of a Dict observation space to read (--obs-key), e.g.
+  // "observation" of Minari's robotics sets ({"observation", "achieved_goal",
+  // "desired_goal"}). Empty: the observations must be one array.
+  std::string observation_key;
 };
 
 // Reads one file of one format.
@@ -125,8 +133,9 @@ absl::StatusOr<TrajectoryData> ReadDataset(const std::string& path,
                                            const DatasetReadOptions& options = {});
 
 // Writes `data` to `path` in `format` (kAuto: FormatFromPath): CSV/TSV as
-// crirl's CSV, HDF5 in Minari's layout, npz in imitation's, JSONL one
-// episode per line. Reading the file back gives the same dataset bit for bit
+// crirl's CSV, HDF5 in Minari's layout, kMinari as a Minari dataset
+// directory (hdf5_dataset.h), kD4rl as D4RL's arrays, npz in imitation's,
+// JSONL one episode per line. Reading the file back gives the same dataset bit for bit
 // (sizes and gamma kept where the format has room: HDF5 attributes, JSONL
 // header line; CSV and npz keep neither).
 absl::Status WriteDataset(const TrajectoryData& data, const std::string& path,

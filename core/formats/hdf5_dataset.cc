@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <optional>
 #include <string>
@@ -22,6 +23,7 @@
 #include "absl/strings/str_replace.h"
 #include "core/formats/episode_arrays.h"
 #include "core/formats/hdf5_lzf_filter.h"
+#include "core/formats/minari_metadata.h"
 
 namespace crirl::formats {
 namespace {
@@ -115,8 +117,8 @@ absl::StatusOr<NumericArray> ReadArray(hid_t loc, const std::string& name, const
   if (H5Iget_type(obj.get()) == H5I_GROUP) {
     return absl::InvalidArgumentError(absl::StrCat(
         label, ": a group with keys [", absl::StrJoin(MemberNames(obj.get()), ", "),
-        "] (a nested Dict space); crirl reads flat Box or Discrete arrays: flatten the "
-        "observations into one array first"));
+        "] (a nested Dict space); crirl reads flat Box or Discrete arrays: pick one key with "
+        "--obs-key NAME or flatten the observations into one array first"));
   }
   if (H5Iget_type(obj.get()) != H5I_DATASET) {
     return absl::InvalidArgumentError(absl::StrCat(label, ": not a dataset"));
@@ -174,6 +176,22 @@ absl::StatusOr<NumericArray> ReadArray(hid_t loc, const std::string& name, const
                                                  " data, expected numbers or booleans"));
 }
 
+// The observations of `loc`: the array "observations", or with `key`
+// (--obs-key) the array "observations/<key>" of a Dict space's group.
+absl::StatusOr<NumericArray> ReadObservations(hid_t loc, const std::string& label, const std::string& key) {
+  if (key.empty() || !Exists(loc, "observations")) return ReadArray(loc, "observations", label);
+  Handle obj(H5Oopen(loc, "observations", H5P_DEFAULT), H5Oclose);
+  if (!obj.ok() || H5Iget_type(obj.get()) != H5I_GROUP) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": one array, not a Dict space's group; --obs-key ", key,
+                                                   " applies to Dict observations"));
+  }
+  if (!Exists(obj.get(), key)) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": no key ", key, " (--obs-key); keys: [",
+                                                   absl::StrJoin(MemberNames(obj.get()), ", "), "]"));
+  }
+  return ReadArray(obj.get(), key, absl::StrCat(label, "/", key));
+}
+
 // A root attribute as a string (variable or fixed length), if present.
 absl::StatusOr<std::optional<std::string>> StringAttribute(hid_t loc, const char* name,
                                                            const std::string& label) {
@@ -225,15 +243,40 @@ absl::StatusOr<std::optional<double>> NumberAttribute(hid_t loc, const char* nam
   return std::optional<double>(v);
 }
 
-// Minari's serialised gymnasium space (JSON; Python's json writes
-// Infinity / NaN for unbounded Box limits, which strict JSON lacks).
-absl::StatusOr<SpaceInfo> ParseSpace(const std::string& text, const std::string& label) {
+// Python's json writes Infinity / NaN for unbounded Box limits and missing
+// scores, which strict JSON lacks: they become null (crirl needs neither).
+nlohmann::json ParsePythonJson(const std::string& text) {
   const std::string strict = absl::StrReplaceAll(text, {{"-Infinity", "null"}, {"Infinity", "null"}, {"NaN", "null"}});
-  nlohmann::json j = nlohmann::json::parse(strict, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded() || !j.is_object() || !j.contains("type") || !j["type"].is_string()) {
+  return nlohmann::json::parse(strict, nullptr, /*allow_exceptions=*/false);
+}
+
+// One space of Minari's serialisation ({"type": "Discrete", "n": 500,
+// "start": 0}, {"type": "Box", ...}, {"type": "Dict", "subspaces": {...}}).
+// `key` (--obs-key) picks a Dict's subspace.
+absl::StatusOr<SpaceInfo> SpaceFromJson(const nlohmann::json& j, const std::string& label, const std::string& key) {
+  if (!j.is_object() || !j.contains("type") || !j["type"].is_string()) {
     return absl::InvalidArgumentError(absl::StrCat(label, ": not a serialised space (JSON with a \"type\")"));
   }
   const std::string type = j["type"].get<std::string>();
+  if (type == "Dict" && j.contains("subspaces") && j["subspaces"].is_object()) {
+    const nlohmann::json& subspaces = j["subspaces"];
+    std::vector<std::string> names;
+    for (auto it = subspaces.begin(); it != subspaces.end(); ++it) names.push_back(it.key());
+    if (key.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": a Dict space with keys [", absl::StrJoin(names, ", "),
+                                                     "]; crirl reads Discrete or Box spaces: pick one key with "
+                                                     "--obs-key NAME"));
+    }
+    if (!subspaces.contains(key)) {
+      return absl::InvalidArgumentError(absl::StrCat(label, ": --obs-key ", key, " is not a key of the Dict space [",
+                                                     absl::StrJoin(names, ", "), "]"));
+    }
+    return SpaceFromJson(subspaces[key], absl::StrCat(label, "[", key, "]"), "");
+  }
+  if (!key.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": --obs-key ", key, " applies to a Dict space, this is a ",
+                                                   type, " space"));
+  }
   SpaceInfo info;
   if (type == "Discrete") {
     if (!j.contains("n") || !j["n"].is_number_integer() || j["n"].get<int64_t>() <= 0 ||
@@ -248,22 +291,23 @@ absl::StatusOr<SpaceInfo> ParseSpace(const std::string& text, const std::string&
     info.box = true;
     return info;
   }
-  std::string keys;
-  if (type == "Dict" && j.contains("subspaces") && j["subspaces"].is_object()) {
-    std::vector<std::string> names;
-    for (auto it = j["subspaces"].begin(); it != j["subspaces"].end(); ++it) names.push_back(it.key());
-    keys = absl::StrCat(" with keys [", absl::StrJoin(names, ", "), "]");
+  return absl::InvalidArgumentError(absl::StrCat(label, ": a ", type, " space; crirl reads Discrete or Box spaces"));
+}
+
+absl::StatusOr<SpaceInfo> ParseSpace(const std::string& text, const std::string& label, const std::string& key) {
+  const nlohmann::json j = ParsePythonJson(text);
+  if (j.is_discarded()) {
+    return absl::InvalidArgumentError(absl::StrCat(label, ": not a serialised space (JSON with a \"type\")"));
   }
-  return absl::InvalidArgumentError(absl::StrCat(label, ": a ", type, " space", keys,
-                                                 "; crirl reads Discrete or Box spaces"));
+  return SpaceFromJson(j, label, key);
 }
 
 absl::StatusOr<SpaceInfo> SpaceOf(hid_t root, const std::string& source, const char* space_attr,
-                                  const char* size_attr) {
+                                  const char* size_attr, const std::string& key) {
   const std::string label = absl::StrCat(source, ":@", space_attr);
   absl::StatusOr<std::optional<std::string>> text = StringAttribute(root, space_attr, label);
   if (!text.ok()) return text.status();
-  if (text->has_value()) return ParseSpace(**text, label);
+  if (text->has_value()) return ParseSpace(**text, label, key);
   const std::string size_label = absl::StrCat(source, ":@", size_attr);
   absl::StatusOr<std::optional<double>> n = NumberAttribute(root, size_attr, size_label);
   if (!n.ok()) return n.status();
@@ -292,7 +336,7 @@ absl::StatusOr<bool> LastFlag(const std::optional<NumericArray>& flags, int64_t 
 }
 
 absl::StatusOr<std::vector<RawEpisode>> ReadMinari(hid_t root, const std::string& source,
-                                                   const std::vector<std::string>& members) {
+                                                   const std::vector<std::string>& members, const std::string& key) {
   std::vector<std::pair<int64_t, std::string>> groups;
   for (const std::string& m : members) {
     if (m.rfind("episode_", 0) != 0 || m.size() == 8) continue;
@@ -308,10 +352,10 @@ absl::StatusOr<std::vector<RawEpisode>> ReadMinari(hid_t root, const std::string
     if (!g.ok()) return absl::InvalidArgumentError(absl::StrCat(base, ": not a group"));
     RawEpisode e;
     e.label = base;
-    e.observations_label = base + "/observations";
+    e.observations_label = base + "/observations" + (key.empty() ? "" : "/" + key);
     e.actions_label = base + "/actions";
     e.rewards_label = base + "/rewards";
-    absl::StatusOr<NumericArray> obs = ReadArray(g.get(), "observations", e.observations_label);
+    absl::StatusOr<NumericArray> obs = ReadObservations(g.get(), base + "/observations", key);
     if (!obs.ok()) return obs.status();
     absl::StatusOr<NumericArray> acts = ReadArray(g.get(), "actions", e.actions_label);
     if (!acts.ok()) return acts.status();
@@ -336,8 +380,8 @@ absl::StatusOr<std::vector<RawEpisode>> ReadMinari(hid_t root, const std::string
   return episodes;
 }
 
-absl::StatusOr<std::vector<RawEpisode>> ReadD4rl(hid_t root, const std::string& source) {
-  absl::StatusOr<NumericArray> obs = ReadArray(root, "observations", source + ":observations");
+absl::StatusOr<std::vector<RawEpisode>> ReadD4rl(hid_t root, const std::string& source, const std::string& key) {
+  absl::StatusOr<NumericArray> obs = ReadObservations(root, source + ":observations", key);
   if (!obs.ok()) return obs.status();
   absl::StatusOr<NumericArray> acts = ReadArray(root, "actions", source + ":actions");
   if (!acts.ok()) return acts.status();
@@ -367,7 +411,7 @@ absl::StatusOr<std::vector<RawEpisode>> ReadD4rl(hid_t root, const std::string& 
     if (!term && !timeout && i + 1 < n) continue;
     RawEpisode e;
     e.label = absl::StrCat(source, ":steps ", begin, "..", i);
-    e.observations_label = source + ":observations";
+    e.observations_label = source + ":observations" + (key.empty() ? "" : "/" + key);
     e.actions_label = source + ":actions";
     e.rewards_label = source + ":rewards";
     e.observations_offset = e.actions_offset = e.rewards_offset = begin;
@@ -423,10 +467,18 @@ std::string BoxJson(int64_t dim) {
 
 }  // namespace
 
-absl::StatusOr<TrajectoryData> ReadHdf5Dataset(const std::string& path, const DatasetReadOptions& options) {
+absl::StatusOr<TrajectoryData> ReadHdf5Dataset(const std::string& given_path, const DatasetReadOptions& options) {
   SilenceHdf5();
   RegisterHdf5LzfFilter();
   std::error_code ec;
+  std::optional<MinariMetadata> meta;
+  std::string path = given_path;
+  if (std::filesystem::is_directory(given_path, ec)) {
+    absl::StatusOr<MinariMetadata> m = ReadMinariMetadata(given_path);
+    if (!m.ok()) return m.status();
+    meta = std::move(*m);
+    path = meta->hdf5_path;
+  }
   if (!std::filesystem::is_regular_file(path, ec)) {
     return absl::NotFoundError(absl::StrCat(path, ": cannot open (no such file)"));
   }
@@ -438,27 +490,65 @@ absl::StatusOr<TrajectoryData> ReadHdf5Dataset(const std::string& path, const Da
   Handle root(H5Gopen2(file.get(), "/", H5P_DEFAULT), H5Gclose);
   if (!root.ok()) return absl::InvalidArgumentError(absl::StrCat(path, ": no root group (damaged file?)"));
   const std::vector<std::string> members = MemberNames(root.get());
-  const bool minari = std::any_of(members.begin(), members.end(),
-                                  [](const std::string& m) { return m.rfind("episode_", 0) == 0; });
+  const int64_t episode_groups = std::count_if(members.begin(), members.end(),
+                                               [](const std::string& m) { return m.rfind("episode_", 0) == 0; });
+  const bool minari = episode_groups > 0;
   const bool d4rl = Exists(root.get(), "observations");
   if (!minari && !d4rl) {
     return absl::InvalidArgumentError(absl::StrCat(
         path, ": neither Minari's layout (episode_N groups) nor D4RL's (observations, actions, "
         "rewards, terminals, timeouts); top-level keys: [", absl::StrJoin(members, ", "), "]"));
   }
-  absl::StatusOr<SpaceInfo> obs_space = SpaceOf(root.get(), path, "observation_space", "num_states");
+  const std::string& key = options.observation_key;
+  // Minari >= 0.5 keeps the spaces in metadata.json, 0.4 in root attributes.
+  auto space = [&](const std::optional<std::string>& declared, const char* field, const char* attr,
+                   const char* size_attr, const std::string& space_key) -> absl::StatusOr<SpaceInfo> {
+    if (declared.has_value()) return ParseSpace(*declared, absl::StrCat(meta->metadata_path, " (", field, ")"), space_key);
+    return SpaceOf(root.get(), path, attr, size_attr, space_key);
+  };
+  absl::StatusOr<SpaceInfo> obs_space =
+      space(meta ? meta->observation_space : std::nullopt, "observation_space", "observation_space", "num_states", key);
   if (!obs_space.ok()) return obs_space.status();
-  absl::StatusOr<SpaceInfo> act_space = SpaceOf(root.get(), path, "action_space", "num_actions");
+  absl::StatusOr<SpaceInfo> act_space =
+      space(meta ? meta->action_space : std::nullopt, "action_space", "action_space", "num_actions", "");
   if (!act_space.ok()) return act_space.status();
   absl::StatusOr<std::optional<double>> gamma = NumberAttribute(root.get(), "gamma", path + ":@gamma");
   if (!gamma.ok()) return gamma.status();
+  if (meta && meta->gamma.has_value()) *gamma = meta->gamma;
+  if (meta && meta->total_episodes.has_value() && *meta->total_episodes != episode_groups) {
+    return absl::InvalidArgumentError(absl::StrCat(meta->metadata_path, " (total_episodes): ", *meta->total_episodes,
+                                                   ", but ", path, " holds ", episode_groups, " episode groups"));
+  }
   absl::StatusOr<std::vector<RawEpisode>> episodes =
-      minari ? ReadMinari(root.get(), path, members) : ReadD4rl(root.get(), path);
+      minari ? ReadMinari(root.get(), path, members, key) : ReadD4rl(root.get(), path, key);
   if (!episodes.ok()) return episodes.status();
+  if (meta && !meta->rewards_recorded) {
+    for (RawEpisode& e : *episodes) e.rewards.reset();
+  }
   return BuildDataset(std::move(*episodes), *obs_space, *act_space, options, path, gamma->value_or(0.0));
 }
 
-absl::Status WriteHdf5Dataset(const TrajectoryData& data, const std::string& path) {
+namespace {
+
+// The spaces crirl declares for `data`: Discrete of the dataset's sizes
+// (EffectiveNumStates / Actions), or Box with infinite bounds.
+std::pair<std::string, std::string> SpacesOf(const TrajectoryData& data) {
+  if (IsFinite(data)) {
+    const auto& f = std::get<FiniteDataset>(data);
+    return {absl::StrCat(R"({"type": "Discrete", "dtype": "int64", "start": 0, "n": )", f.EffectiveNumStates(), "}"),
+            absl::StrCat(R"({"type": "Discrete", "dtype": "int64", "start": 0, "n": )", f.EffectiveNumActions(), "}")};
+  }
+  const auto& c = std::get<ContinuousDataset>(data);
+  return {BoxJson(c.state_dim), BoxJson(c.action_dim)};
+}
+
+double GammaOf(const TrajectoryData& data) {
+  return IsFinite(data) ? std::get<FiniteDataset>(data).gamma : std::get<ContinuousDataset>(data).gamma;
+}
+
+// Minari's episode layout. `pad_rewards`: write zero rewards for data
+// without any (Minari's loader reads a rewards array unconditionally).
+absl::Status WriteEpisodes(const TrajectoryData& data, const std::string& path, bool pad_rewards) {
   SilenceHdf5();
   Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
   if (!file.ok()) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
@@ -468,20 +558,10 @@ absl::Status WriteHdf5Dataset(const TrajectoryData& data, const std::string& pat
   int64_t total_steps = 0;
   for (const RawEpisode& e : episodes) total_steps += e.actions.rows();
   const int64_t total_episodes = static_cast<int64_t>(episodes.size());
-  double gamma = 0;
-  if (finite) {
-    const auto& f = std::get<FiniteDataset>(data);
-    gamma = f.gamma;
-    const std::string obs_json = absl::StrCat(R"({"type": "Discrete", "dtype": "int64", "start": 0, "n": )", f.EffectiveNumStates(), "}");
-    const std::string act_json = absl::StrCat(R"({"type": "Discrete", "dtype": "int64", "start": 0, "n": )", f.EffectiveNumActions(), "}");
-    if (auto st = WriteStringAttribute(root, "observation_space", obs_json); !st.ok()) return st;
-    if (auto st = WriteStringAttribute(root, "action_space", act_json); !st.ok()) return st;
-  } else {
-    const auto& c = std::get<ContinuousDataset>(data);
-    gamma = c.gamma;
-    if (auto st = WriteStringAttribute(root, "observation_space", BoxJson(c.state_dim)); !st.ok()) return st;
-    if (auto st = WriteStringAttribute(root, "action_space", BoxJson(c.action_dim)); !st.ok()) return st;
-  }
+  const double gamma = GammaOf(data);
+  const auto [obs_json, act_json] = SpacesOf(data);
+  if (auto st = WriteStringAttribute(root, "observation_space", obs_json); !st.ok()) return st;
+  if (auto st = WriteStringAttribute(root, "action_space", act_json); !st.ok()) return st;
   for (auto st : {WriteNumberAttribute(root, "gamma", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &gamma),
                   WriteNumberAttribute(root, "total_episodes", H5T_STD_I64LE, H5T_NATIVE_INT64, &total_episodes),
                   WriteNumberAttribute(root, "total_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, &total_steps),
@@ -498,8 +578,11 @@ absl::Status WriteHdf5Dataset(const TrajectoryData& data, const std::string& pat
     const std::string name = absl::StrCat("episode_", i);
     Handle g(H5Gcreate2(root, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     if (!g.ok()) return absl::InternalError(absl::StrCat(path, ": cannot create group ", name));
-    if (auto st = WriteNumberAttribute(g.get(), "id", H5T_STD_I64LE, H5T_NATIVE_INT64, &i); !st.ok()) return st;
     const int64_t t = e.actions.rows();
+    for (auto st : {WriteNumberAttribute(g.get(), "id", H5T_STD_I64LE, H5T_NATIVE_INT64, &i),
+                    WriteNumberAttribute(g.get(), "total_steps", H5T_STD_I64LE, H5T_NATIVE_INT64, &t)}) {
+      if (!st.ok()) return st;
+    }
     // T + 1 observations: the last repeats the final state (not in the data).
     std::vector<double> obs = e.observations.values;
     const int64_t obs_cols = e.observations.cols();
@@ -519,12 +602,112 @@ absl::Status WriteHdf5Dataset(const TrajectoryData& data, const std::string& pat
                     WriteArray(g.get(), "truncations", bool_type.get(), bool_type.get(), {static_cast<hsize_t>(t)}, truncations.data())}) {
       if (!st.ok()) return absl::Status(st.code(), absl::StrCat(path, ":", name, ": ", st.message()));
     }
-    if (e.rewards.has_value()) {
+    if (e.rewards.has_value() || pad_rewards) {
+      const std::vector<double> zeros(e.rewards.has_value() ? 0 : t, 0.0);
+      const double* rewards = e.rewards.has_value() ? e.rewards->values.data() : zeros.data();
       if (auto st = WriteArray(g.get(), "rewards", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {static_cast<hsize_t>(t)},
-                               e.rewards->values.data());
+                               rewards);
           !st.ok()) {
         return st;
       }
+    }
+  }
+  if (H5Fflush(root, H5F_SCOPE_GLOBAL) < 0) return absl::InternalError(absl::StrCat(path, ": write failed"));
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status WriteHdf5Dataset(const TrajectoryData& data, const std::string& path) {
+  return WriteEpisodes(data, path, /*pad_rewards=*/false);
+}
+
+absl::Status WriteMinariDirectory(const TrajectoryData& data, const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path data_dir = fs::path(dir) / "data";
+  fs::create_directories(data_dir, ec);
+  if (ec) return absl::NotFoundError(absl::StrCat(data_dir.string(), ": cannot create (", ec.message(), ")"));
+  const std::vector<RawEpisode> episodes = ToRawEpisodes(data);
+  MinariMetadata m;
+  m.dataset_id = MinariDatasetIdFor(dir);
+  m.total_episodes = static_cast<int64_t>(episodes.size());
+  int64_t steps = 0;
+  bool rewards = true;
+  for (const RawEpisode& e : episodes) {
+    steps += e.actions.rows();
+    rewards = rewards && e.rewards.has_value();
+  }
+  m.total_steps = steps;
+  auto [obs_json, act_json] = SpacesOf(data);
+  m.observation_space = std::move(obs_json);
+  m.action_space = std::move(act_json);
+  m.gamma = GammaOf(data);
+  m.rewards_recorded = rewards;
+  if (auto st = WriteEpisodes(data, (data_dir / "main_data.hdf5").string(), /*pad_rewards=*/true); !st.ok()) return st;
+  const std::string meta_path = (data_dir / "metadata.json").string();
+  std::ofstream out(meta_path, std::ios::binary | std::ios::trunc);
+  out << MinariMetadataJson(m);
+  out.flush();
+  if (!out) return absl::InternalError(absl::StrCat(meta_path, ": write failed"));
+  return absl::OkStatus();
+}
+
+absl::Status WriteD4rlHdf5(const TrajectoryData& data, const std::string& path) {
+  SilenceHdf5();
+  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
+  const hid_t root = file.get();
+  const bool finite = IsFinite(data);
+  const std::vector<RawEpisode> episodes = ToRawEpisodes(data);
+  std::vector<double> obs, acts, rews;
+  std::vector<int8_t> terminals, timeouts;
+  bool rewards = true;
+  int64_t obs_cols = 1, act_cols = 1;
+  for (const RawEpisode& e : episodes) {
+    const int64_t t = e.actions.rows();
+    obs_cols = e.observations.cols();
+    act_cols = e.actions.cols();
+    // crirl's data hold T observations per episode, D4RL's rows too.
+    obs.insert(obs.end(), e.observations.values.begin(), e.observations.values.begin() + t * obs_cols);
+    acts.insert(acts.end(), e.actions.values.begin(), e.actions.values.end());
+    rewards = rewards && e.rewards.has_value();
+    if (e.rewards.has_value()) rews.insert(rews.end(), e.rewards->values.begin(), e.rewards->values.end());
+    for (int64_t i = 0; i < t; ++i) {
+      const bool last = i + 1 == t;
+      terminals.push_back(last && e.terminated ? 1 : 0);
+      timeouts.push_back(last && !e.terminated ? 1 : 0);
+    }
+  }
+  const hsize_t n = terminals.size();
+  std::vector<hsize_t> obs_dims{n}, act_dims{n};
+  if (!finite) {
+    obs_dims.push_back(static_cast<hsize_t>(obs_cols));
+    act_dims.push_back(static_cast<hsize_t>(act_cols));
+  }
+  const hid_t value_type = finite ? H5T_STD_I64LE : H5T_IEEE_F64LE;
+  Handle bool_type(H5Tenum_create(H5T_NATIVE_INT8), H5Tclose);
+  const int8_t kFalse = 0, kTrue = 1;
+  H5Tenum_insert(bool_type.get(), "FALSE", &kFalse);
+  H5Tenum_insert(bool_type.get(), "TRUE", &kTrue);
+  const double gamma = GammaOf(data);
+  for (auto st : {WriteArray(root, "observations", value_type, H5T_NATIVE_DOUBLE, obs_dims, obs.data()),
+                  WriteArray(root, "actions", value_type, H5T_NATIVE_DOUBLE, act_dims, acts.data()),
+                  WriteArray(root, "terminals", bool_type.get(), bool_type.get(), {n}, terminals.data()),
+                  WriteArray(root, "timeouts", bool_type.get(), bool_type.get(), {n}, timeouts.data()),
+                  WriteNumberAttribute(root, "gamma", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &gamma),
+                  WriteStringAttribute(root, "writer", "crirl convert")}) {
+    if (!st.ok()) return absl::Status(st.code(), absl::StrCat(path, ": ", st.message()));
+  }
+  if (rewards) {
+    if (auto st = WriteArray(root, "rewards", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, rews.data()); !st.ok()) return st;
+  }
+  if (finite) {
+    const auto& f = std::get<FiniteDataset>(data);
+    const int64_t ns = f.EffectiveNumStates(), na = f.EffectiveNumActions();
+    for (auto st : {WriteNumberAttribute(root, "num_states", H5T_STD_I64LE, H5T_NATIVE_INT64, &ns),
+                    WriteNumberAttribute(root, "num_actions", H5T_STD_I64LE, H5T_NATIVE_INT64, &na)}) {
+      if (!st.ok()) return st;
     }
   }
   if (H5Fflush(root, H5F_SCOPE_GLOBAL) < 0) return absl::InternalError(absl::StrCat(path, ": write failed"));

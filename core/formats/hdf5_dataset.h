@@ -1,5 +1,9 @@
 // Minari and D4RL demonstrations in HDF5 (libhdf5, C API).
 //
+// A Minari dataset directory (minari_metadata.h) reads its
+// data/main_data.hdf5 with the spaces, total_episodes and gamma of its
+// data/metadata.json.
+//
 // Minari layout: root groups episode_0, episode_1, ... (read in numeric
 // order), each with datasets
 //   observations  (T + 1) x d, or T + 1 ids (the last row, the observation
@@ -9,7 +13,8 @@
 //   terminations  T booleans; the last one sets the episode's `terminated`
 //   truncations   T booleans (informational)
 // A group in place of `observations` or `actions` (a gymnasium Dict space)
-// is rejected naming its keys. The spaces come from the root attributes
+// is rejected naming its keys unless DatasetReadOptions::observation_key
+// (--obs-key) picks one (observations/<key>, and the Dict space's subspace). The spaces come from the root attributes
 // `observation_space` / `action_space` (Minari's JSON serialisation:
 // {"type": "Discrete", "n": 500, "start": 0} or {"type": "Box", ...}), or
 // from our integer attributes `num_states` / `num_actions`; without either
@@ -45,6 +50,20 @@ absl::StatusOr<TrajectoryData> ReadHdf5Dataset(const std::string& path,
 // data Box spaces with infinite bounds; `gamma`, `total_episodes` and
 // `total_steps` are root attributes.
 absl::Status WriteHdf5Dataset(const TrajectoryData& data, const std::string& path);
+
+// Writes a Minari >= 0.5 dataset directory that Minari's own loader
+// (minari.MinariDataset(dir + "/data"), or minari.load_dataset(id) with `dir`
+// under ~/.minari/datasets) opens: `dir`/data/main_data.hdf5 as above plus
+// per-episode `total_steps` attributes and a rewards array (zeros, marked in
+// the metadata, when the data have none), and `dir`/data/metadata.json
+// (minari_metadata.h) with dataset_id from the directory's name.
+absl::Status WriteMinariDirectory(const TrajectoryData& data, const std::string& dir);
+
+// Writes D4RL's layout: root arrays observations (N or N x d), actions,
+// rewards (when the data have them), terminals and timeouts (each episode's
+// last step sets one of the two), and attributes gamma and, for finite data,
+// num_states / num_actions.
+absl::Status WriteD4rlHdf5(const TrajectoryData& data, const std::string& path);
 
 }  // namespace crirl::formats
 

@@ -69,6 +69,81 @@ def lzf_minari(filter_id=None):
     return write
 
 
+TAXI_V3_SPACES = ('{"type": "Discrete", "dtype": "int64", "start": 0, "n": 500}',
+                  '{"type": "Discrete", "dtype": "int64", "start": 0, "n": 6}')
+
+
+def minari_dir(episodes, obs_space, act_space, subdir="data", metadata=None, v04=False, dataset_id="crirl/test-v0"):
+    """A Minari dataset directory as Minari 0.5's own code writes it (minari/dataset/minari_storage.py
+    MinariStorage.new + update_metadata, minari/utils.py _generate_dataset_metadata,
+    minari/dataset/_storages/hdf5_storage.py update_episodes): <path>/data/metadata.json (json.dump of
+    total_episodes, total_steps, data_format, jpeg_encoding, the serialised spaces, dataset_id,
+    minari_version, ...) and <path>/data/main_data.hdf5 (track_order; episode_<id> groups with attributes
+    id and total_steps; chunked, resizable datasets observations, actions, rewards, terminations,
+    truncations; a Dict observation space as a group of arrays). `episodes`: a list of dicts of arrays
+    (observations may be a dict). v04: Minari 0.4 instead (no metadata.json, the same keys as root
+    attributes). `metadata` overrides keys; `subdir` None writes data/ itself at <path>."""
+    def write(path):
+        import json
+        import os
+        import h5py
+        data_dir = os.path.join(path, subdir) if subdir else path
+        os.makedirs(data_dir)
+        total_steps = sum(len(e["actions"]) for e in episodes)
+        meta = {"total_episodes": len(episodes), "total_steps": total_steps, "data_format": "hdf5",
+                "jpeg_encoding": True, "observation_space": obs_space, "action_space": act_space,
+                "dataset_id": dataset_id, "algorithm_name": "expert", "minari_version": "0.5.3",
+                "dataset_size": 0.1}
+        meta.update(metadata or {})
+        meta = {k: v for k, v in meta.items() if v is not None}
+        if not v04:
+            with open(os.path.join(data_dir, "metadata.json"), "w") as f:
+                json.dump(meta, f)
+
+        def add(group, key, data):
+            if isinstance(data, dict):
+                sub = group.create_group(key)
+                for k, v in data.items():
+                    add(sub, k, v)
+                return
+            data = np.asarray(data)
+            group.create_dataset(key, data=data, chunks=True, maxshape=(None, *data.shape[1:]))
+
+        with h5py.File(os.path.join(data_dir, "main_data.hdf5"), "a", track_order=True) as h:
+            if v04:
+                h.attrs.update({k: v for k, v in meta.items() if not isinstance(v, bool)})
+            for i, e in enumerate(episodes):
+                g = h.create_group(f"episode_{i}")
+                g.attrs["id"] = i
+                g.attrs["total_steps"] = len(e["actions"])
+                steps = len(e["actions"])
+                full = {"rewards": np.zeros(steps), "terminations": np.zeros(steps, bool),
+                        "truncations": np.zeros(steps, bool)}
+                full.update(e)
+                for key in ("observations", "actions", "rewards", "terminations", "truncations"):
+                    add(g, key, full[key])
+    return write
+
+
+def taxi_episodes():
+    """Two Taxi-v3-shaped episodes: ids in [0, 500), the second terminated."""
+    return [{"observations": np.array([328, 428, 328, 228]), "actions": np.array([0, 1, 3]),
+             "rewards": np.array([-1.0, -1.0, -1.0]), "truncations": np.array([False, False, True])},
+            {"observations": np.array([86, 186, 85]), "actions": np.array([0, 4]), "rewards": np.array([-1.0, 20.0]),
+             "terminations": np.array([False, True])}]
+
+
+DICT_SPACE = ('{"type": "Dict", "subspaces": {"achieved_goal": {"type": "Box", "dtype": "float64", "shape": [2], '
+              '"low": [-Infinity, -Infinity], "high": [Infinity, Infinity]}, "observation": {"type": "Box", '
+              '"dtype": "float64", "shape": [2], "low": [-Infinity, -Infinity], "high": [Infinity, Infinity]}}}')
+BOX1 = '{"type": "Box", "dtype": "float32", "shape": [1], "low": [-1.0], "high": [1.0]}'
+
+
+def dict_episodes():
+    return [{"observations": {"achieved_goal": np.zeros((3, 2)), "observation": np.arange(6.0).reshape(3, 2)},
+             "actions": np.array([[0.5], [-0.5]], np.float32), "rewards": np.array([1.0, 2.0])}]
+
+
 def d4rl(**arrays):
     def build(h):
         for k, v in arrays.items():
@@ -198,11 +273,36 @@ BAD = [
     ("jsonl-episode-reappears", "a.jsonl", text('{"episode": 0, "t": 0, "state": 1, "action": 1}\n'
                                                 '{"episode": 1, "t": 0, "state": 1, "action": 1}\n'
                                                 '{"episode": 0, "t": 1, "state": 1, "action": 1}\n'), [], {}),
+    # ---- Minari dataset directories (as Minari 0.5 writes them)
+    ("minari-dir-arrow", "ds", minari_dir(taxi_episodes(), *TAXI_V3_SPACES, metadata={"data_format": "arrow"}), [],
+     {}),
+    ("minari-dir-total-episodes", "ds", minari_dir(taxi_episodes(), *TAXI_V3_SPACES, metadata={"total_episodes": 3}),
+     [], {}),
+    ("minari-dir-space-not-a-string", "ds", minari_dir(taxi_episodes(), *TAXI_V3_SPACES,
+                                                       metadata={"observation_space": {"type": "Discrete"}}), [], {}),
+    ("minari-dir-state-out-of-range", "ds", minari_dir(taxi_episodes(), '{"type": "Discrete", "n": 300}',
+                                                       TAXI_V3_SPACES[1]), [], {}),
+    ("minari-dir-empty", "ds", lambda path: __import__("os").makedirs(path), [], {}),
+    ("minari-dir-dict-without-key", "ds", minari_dir(dict_episodes(), DICT_SPACE, BOX1), [], {}),
+    ("minari-dir-obs-key-unknown", "ds", minari_dir(dict_episodes(), DICT_SPACE, BOX1), ["--obs-key", "goal"],
+     {"obs_key": "goal"}),
+    ("minari-dir-obs-key-not-dict", "ds", minari_dir(taxi_episodes(), *TAXI_V3_SPACES), ["--obs-key", "observation"],
+     {"obs_key": "observation"}),
+    ("minari-obs-key-group-missing", "m.h5", h5(lambda h: (
+        h.create_dataset("episode_0/observations/achieved_goal", data=np.zeros((2, 1))),
+        h.create_dataset("episode_0/actions", data=np.zeros((1, 1))))), ["--obs-key", "observation"],
+     {"obs_key": "observation"}),
+    ("csv-obs-key", "a.csv", text(HDR + "0,0,1,1,0,0\n"), ["--obs-key", "observation"], {"obs_key": "observation"}),
     ("csv-bad-format-flag", "a.csv", text(HDR), ["--format", "parquet"], {"format": "parquet"}),
     ("unknown-extension", "a.parquet", text(HDR), [], {}),
 ]
 
 GOOD = [
+    ("minari-dir-taxi-v3", "ds", minari_dir(taxi_episodes(), *TAXI_V3_SPACES), [], {}),
+    ("minari-dir-data-subdir-given", "ds", minari_dir(taxi_episodes(), *TAXI_V3_SPACES, subdir=None), [], {}),
+    ("minari-0.4-root-attributes", "ds", minari_dir(taxi_episodes(), *TAXI_V3_SPACES, v04=True), [], {}),
+    ("minari-dir-dict-obs-key", "ds", minari_dir(dict_episodes(), DICT_SPACE, BOX1), ["--obs-key", "observation"],
+     {"obs_key": "observation"}),
     ("minari-lzf", "m.h5", lzf_minari(), [], {}),
     ("minari-int-obs-column", "m.h5", minari(np.array([[0], [1], [2]]), np.array([1, 1]), rews=np.array([0.0, 1.0]),
                                              terms=np.array([False, True]), episodes=2), [], {}),

@@ -180,6 +180,36 @@ TEST_F(DatasetReaderTest, RoundTripThroughEveryWriterIsExact) {
   EXPECT_EQ(back.num_actions, 3);
 }
 
+TEST_F(DatasetReaderTest, MinariDirectoryAndD4rlWritersRoundTripExactly) {
+  const FiniteDataset finite = ReadFinite(P("finite.csv"));
+  const ContinuousDataset cont = ReadContinuous(P("continuous.csv"));
+  for (DatasetFormat format : {DatasetFormat::kMinari, DatasetFormat::kD4rl}) {
+    SCOPED_TRACE(std::string(DatasetFormatName(format)));
+    // A Minari dataset is a directory, D4RL's an .h5 file.
+    const std::string ext = format == DatasetFormat::kD4rl ? ".h5" : "";
+    const std::string f = P(std::string("written_finite_") + std::string(DatasetFormatName(format)) + ext);
+    ASSERT_TRUE(WriteDataset(finite, f, format).ok());
+    ExpectSameFinite(ReadFinite(f), finite);
+    const std::string c = P(std::string("written_continuous_") + std::string(DatasetFormatName(format)) + ext);
+    ASSERT_TRUE(WriteDataset(cont, c, format).ok());
+    ExpectSameContinuous(ReadContinuous(c), cont);
+  }
+  // A directory is read as a Minari dataset, its data/ directory too.
+  EXPECT_EQ(*FormatFromPath(P("written_finite_minari")), DatasetFormat::kMinari);
+  ExpectSameFinite(ReadFinite(P("written_finite_minari/data")), finite);
+}
+
+TEST_F(DatasetReaderTest, ObsKeyAppliesToHdf5Only) {
+  DatasetReadOptions o;
+  o.observation_key = "observation";
+  absl::StatusOr<TrajectoryData> r = ReadDataset(P("finite.csv"), DatasetFormat::kAuto, o);
+  ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status().message(), HasSubstr("--obs-key observation: csv files have no Dict observations"));
+  r = ReadDataset(P("finite_minari.h5"), DatasetFormat::kAuto, o);
+  ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status().message(), HasSubstr("--obs-key observation applies to a Dict space, this is a Discrete space"));
+}
+
 TEST_F(DatasetReaderTest, WrittenFilesReadInPythonLikeTheOriginals) {
   const FiniteDataset finite = ReadFinite(P("finite.csv"));
   ASSERT_TRUE(WriteDataset(finite, P("py.h5")).ok());
@@ -249,7 +279,8 @@ TEST_F(DatasetReaderTest, KindIsForcedOrRefused) {
 
 TEST(DatasetFormat, NamesAndExtensions) {
   EXPECT_EQ(*ParseDatasetFormat("HDF5"), DatasetFormat::kHdf5);
-  EXPECT_EQ(*ParseDatasetFormat("minari"), DatasetFormat::kHdf5);
+  EXPECT_EQ(*ParseDatasetFormat("minari"), DatasetFormat::kMinari);
+  EXPECT_EQ(*ParseDatasetFormat("d4rl"), DatasetFormat::kD4rl);
   EXPECT_EQ(*ParseDatasetFormat("npz"), DatasetFormat::kNpz);
   EXPECT_EQ(ParseDatasetFormat("parquet").status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(*FormatFromPath("a/b.hdf5"), DatasetFormat::kHdf5);

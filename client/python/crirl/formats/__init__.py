@@ -34,9 +34,11 @@ def _format_of(path: str, fmt: Optional[str]) -> str:
     if fmt is not None:
         name = fmt.lower()
         if name not in _FORMAT_NAMES:
-            raise FormatError(f'--format: "{name}" is not one of auto, csv, tsv, hdf5, npz, jsonl')
+            raise FormatError(f'--format: "{name}" is not one of auto, csv, tsv, hdf5, minari, d4rl, npz, jsonl')
         if _FORMAT_NAMES[name] != "auto":
             return _FORMAT_NAMES[name]
+    if os.path.isdir(path):
+        return "hdf5"  # a Minari dataset directory
     ext = os.path.splitext(path)[1].lower()
     if ext not in _EXTENSIONS:
         raise FormatError(f'{path}: cannot tell the format from the extension "{ext}"; '
@@ -46,7 +48,7 @@ def _format_of(path: str, fmt: Optional[str]) -> str:
 
 def read(path: str, format: Optional[str] = None, columns: Optional[Dict[str, str]] = None,
          num_states: int = 0, num_actions: int = 0, gamma: Optional[float] = None,
-         kind: str = "auto") -> Dataset:
+         kind: str = "auto", obs_key: str = "") -> Dataset:
     """Reads a dataset as the CLI's readers do (core/formats/dataset_reader.h),
     accepting and refusing the same files with the same messages
     ("file:line:column (field): what", "file:episode_3/actions[7]: what"):
@@ -58,7 +60,10 @@ def read(path: str, format: Optional[str] = None, columns: Optional[Dict[str, st
     field "-" drops a column: {"-": "truncated"}) for CSV, TSV and JSONL.
     num_states / num_actions: finite sizes (0 = the file's, else max id +
     1; when both are known they must agree). gamma: 0/None keeps the file's
-    or 0.99. kind: auto | finite | continuous (--kind)."""
+    or 0.99. kind: auto | finite | continuous (--kind). A directory is a
+    Minari dataset (data/metadata.json + data/main_data.hdf5, or Minari
+    0.4's data/main_data.hdf5 alone). obs_key: the key of a Dict
+    observation space to read (--obs-key; HDF5 observations/<key>)."""
     fmt = _format_of(path, format)
     if kind not in ("auto", "finite", "continuous"):
         raise ValueError(f"kind: {kind!r} is not one of auto, finite, continuous")
@@ -67,10 +72,12 @@ def read(path: str, format: Optional[str] = None, columns: Optional[Dict[str, st
         field, name = next(iter(columns.items()))
         raise FormatError(f"--column {field}={name}: {fmt} files have fixed keys; "
                           "--column applies to csv, tsv and jsonl")
-    if not os.path.isfile(path):
+    if obs_key and fmt != "hdf5":
+        raise FormatError(f"--obs-key {obs_key}: {fmt} files have no Dict observations; --obs-key applies to hdf5")
+    if not os.path.isfile(path) and not (fmt == "hdf5" and os.path.isdir(path)):
         raise FileNotFoundError(f"{path}: cannot open (no such file)")
     options = _Options(num_states=num_states or 0, num_actions=num_actions or 0, gamma=gamma or 0.0,
-                       kind=kind, columns=columns)
+                       kind=kind, columns=columns, observation_key=obs_key or "")
     reader = {"csv": _read_csv, "tsv": _read_csv, "hdf5": _read_hdf5, "npz": _read_npz, "jsonl": _read_jsonl}
     d = reader[fmt](path, fmt, options)
     if kind == "finite" and not d.finite:

@@ -78,6 +78,7 @@ class _Options:
     gamma: float
     kind: str
     columns: Dict[str, str]
+    observation_key: str = ""
 
 
 def _fmt_double(v: float) -> str:
