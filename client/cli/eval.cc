@@ -153,9 +153,12 @@ int EvalState::Run() {
       return EvalFail(absl::InvalidArgumentError("--table: a reward table is for --env taxi (use "
                                              "--model for " + env + ")"));
     }
-    auto t = io::ReadStateFeatures(table, taxi::kNumStates);
+    // 500 rows (Taxi-v3's Discrete(500)) or 501 (crirl's Taxi).
+    auto t = io::ReadStateFeatures(table);
     if (!t.ok()) return EvalFail(absl::InvalidArgumentError("--table: " + std::string(t.status().message())));
-    reward_table = std::move(*t);
+    auto full = taxi::FullRewardTable(std::move(*t), "--table");
+    if (!full.ok()) return EvalFail(full.status());
+    reward_table = std::move(*full);
     source = table;
   } else if (!model.empty()) {
     if (env == "taxi") {
@@ -178,7 +181,9 @@ int EvalState::Run() {
             "--job: job " + job + " produced a finite reward table; --env " + env +
             " needs a continuous model"));
       }
-      reward_table = std::move(res->table);
+      auto full = taxi::FullRewardTable(std::move(res->table), "--job");
+      if (!full.ok()) return EvalFail(full.status());
+      reward_table = std::move(*full);
     } else if (res->header.has_continuous_model()) {
       if (env == "taxi") {
         return EvalFail(absl::InvalidArgumentError("--job: job " + job +

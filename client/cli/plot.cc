@@ -130,21 +130,20 @@ struct PlotState final : CommandGroup {
 
   int RunTaxi() const {
     if (table.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot taxi: give exactly one of --table, --job"));
-    Matrix r;
+    Matrix read;
     if (!table.empty()) {
-      absl::StatusOr<Matrix> t = io::ReadStateFeatures(table, taxi::kNumStates);
+      // 500 rows (Taxi-v3's Discrete(500)) or 501 (crirl's Taxi).
+      absl::StatusOr<Matrix> t = io::ReadStateFeatures(table);
       if (!t.ok()) return Fail(t.status());
-      r = std::move(*t);
+      read = std::move(*t);
     } else {
       absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
-      r = std::move(res->table);
+      read = std::move(res->table);
     }
-    if (r.rows() < taxi::kNumGridStates || r.cols() != taxi::kNumActions) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(table.empty() ? "--job" : "--table", ": reward table is ",
-                                                          r.rows(), " x ", r.cols(), ", Taxi needs ", taxi::kNumStates,
-                                                          " x ", taxi::kNumActions)));
-    }
+    absl::StatusOr<Matrix> full = taxi::FullRewardTable(std::move(read), table.empty() ? "--job" : "--table");
+    if (!full.ok()) return Fail(full.status());
+    const Matrix& r = *full;
     static const char* const kPlaces[] = {"R", "G", "Y", "B", "taxi"};
     std::vector<formats::HeatmapPanel> panels;
     for (int32_t p = 0; p < 5; ++p) {

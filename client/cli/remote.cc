@@ -203,7 +203,7 @@ class Runner {
       return *std::move(streamed);
     }
     absl::StatusOr<formats::TrajectoryData> dataset =
-        ReadTrajectoryInput(a.trajectories, a.input, a.num_states, a.num_actions, a.gamma);
+        ReadTrajectoryInput(a.trajectories, a.input, a.num_states, a.num_actions, a.gamma, a.absorbing_state);
     if (!dataset.ok()) {
       *local_exit = Fail(dataset.status());
       return dataset.status();
@@ -222,6 +222,19 @@ class Runner {
       if (!f.ok()) {
         *local_exit = Fail(f.status());
         return f.status();
+      }
+      // The server needs one row per state; local solve tolerates extra
+      // rows, so say here what makes the two agree.
+      const int32_t states = std::get<FiniteDataset>(*dataset).EffectiveNumStates();
+      if (f->rows() != states) {
+        const absl::Status st = absl::InvalidArgumentError(absl::StrCat(
+            "--features: ", a.features, " has ", f->rows(), " rows, the data ", states, " states",
+            f->rows() == states + 1
+                ? absl::StrCat(" (a file of Discrete(", states, ") states: pass --num-states ", states + 1,
+                               " --absorbing-state ", states, " to add the absorbing state)")
+                : absl::StrCat(" (pass --num-states ", f->rows(), ")")));
+        *local_exit = Fail(st);
+        return st;
       }
       features = std::move(*f);
     }

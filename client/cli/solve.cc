@@ -223,7 +223,7 @@ std::string GivenFlag(const std::vector<const CLI::Option*>& options) {
 int RunSolve(const SolveArgs& a) {
   if (absl::Status st = CheckGammaFlag(a.gamma_flag, a.gamma); !st.ok()) return Fail(st);
   absl::StatusOr<formats::TrajectoryData> data = ReadTrajectoryInput(
-      a.trajectories, a.input, a.num_states, a.num_actions, a.gamma);
+      a.trajectories, a.input, a.num_states, a.num_actions, a.gamma, a.absorbing_state);
   if (!data.ok()) return Fail(data.status());
   const bool continuous = !formats::IsFinite(*data);
   std::string other = GivenFlag(continuous ? a.finite_only : a.continuous_only);

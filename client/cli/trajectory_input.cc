@@ -60,9 +60,10 @@ absl::StatusOr<std::pair<formats::DatasetFormat, formats::DatasetReadOptions>> R
 absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& path,
                                                             const TrajectoryInputArgs& args,
                                                             int32_t num_states, int32_t num_actions,
-                                                            double gamma) {
+                                                            double gamma, int32_t absorbing_state) {
   auto options = ReadOptions(args, num_states, num_actions, gamma);
   if (!options.ok()) return options.status();
+  options->second.absorbing_state = absorbing_state;
   return formats::ReadDataset(path, options->first, options->second);
 }
 

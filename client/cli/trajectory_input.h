@@ -46,7 +46,8 @@ absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& p
                                                             const TrajectoryInputArgs& args,
                                                             int32_t num_states = 0,
                                                             int32_t num_actions = 0,
-                                                            double gamma = 0.0);
+                                                            double gamma = 0.0,
+                                                            int32_t absorbing_state = -1);
 
 // The file of ReadTrajectoryInput(path, args, ...) as a stream of episodes,
 // when it is crirl's own continuous CSV (formats::OpenContinuousCsvStream);

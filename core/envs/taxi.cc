@@ -194,4 +194,17 @@ Matrix Features(FeatureSet set) {
   return set == FeatureSet::kAdditive ? AdditiveFeatures() : Features();
 }
 
+absl::StatusOr<Matrix> FullRewardTable(Matrix table, std::string_view what) {
+  if ((table.rows() != kNumStates && table.rows() != kNumGridStates) || table.cols() != kNumActions) {
+    return absl::InvalidArgumentError(absl::StrCat(std::string(what), ": reward table is ", table.rows(), " x ", table.cols(),
+                                                   ", Taxi needs ", kNumGridStates, " or ", kNumStates, " x ",
+                                                   kNumActions));
+  }
+  if (table.rows() == kNumGridStates) {
+    table.conservativeResize(kNumStates, Eigen::NoChange);
+    table.row(kAbsorbingState).setZero();
+  }
+  return table;
+}
+
 }  // namespace crirl::taxi

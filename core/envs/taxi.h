@@ -95,6 +95,14 @@ std::string_view FeatureSetName(FeatureSet set);
 absl::StatusOr<FeatureSet> ParseFeatureSet(std::string_view name);
 Matrix Features(FeatureSet set);
 
+// A reward table as a Taxi evaluation needs it, kNumStates x kNumActions:
+// a kNumStates-row table as it is, or a kNumGridStates-row one (learned on
+// gymnasium's Taxi-v3, whose Discrete(500) has no absorbing state) with the
+// absorbing state's row appended as zeros, the value the absorbing state's
+// reward is translated to (thesis 5.2). InvalidArgument naming `what`
+// ("--table: reward table is 499 x 6, Taxi needs 500 or 501 x 6") otherwise.
+absl::StatusOr<Matrix> FullRewardTable(Matrix table, std::string_view what);
+
 }  // namespace crirl::taxi
 
 #endif  // CRIRL_CORE_ENVS_TAXI_H_

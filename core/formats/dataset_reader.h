@@ -65,6 +65,11 @@ struct DatasetReadOptions {
   // When given and the file also declares a size, the two must agree.
   int32_t num_states = 0;
   int32_t num_actions = 0;
+  // The absorbing state the caller adds (--absorbing-state), -1 for none.
+  // num_states may then exceed a file's declared Discrete(n) by one when
+  // absorbing_state == n: gymnasium's Taxi-v3 (Discrete(500)) read with
+  // --num-states 501 --absorbing-state 500 is crirl's 501-state Taxi.
+  int32_t absorbing_state = -1;
   // Discount; 0 keeps the file's (an HDF5 `gamma` attribute) or the core's
   // default 0.99.
   double gamma = 0.0;

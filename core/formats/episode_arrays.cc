@@ -99,13 +99,20 @@ absl::Status Prefixed(const absl::Status& st, std::string_view source) {
   return absl::Status(st.code(), absl::StrCat(Av(source), ": ", st.message()));
 }
 
-// Resolves one finite size: given (options) and declared must agree.
+// Resolves one finite size: given (options) and declared must agree, but
+// for states one more than declared when that extra id is the absorbing
+// state (gymnasium's Taxi-v3 is Discrete(500), crirl's Taxi has an absorbing
+// state 500: --num-states 501 --absorbing-state 500).
 absl::StatusOr<int64_t> ResolveSize(int32_t given, const SpaceInfo& space, std::string_view source,
-                                    std::string_view flag) {
+                                    std::string_view flag, int64_t absorbing_state = -1) {
   if (given > 0 && space.discrete_n.has_value() && *space.discrete_n != given) {
-    return absl::InvalidArgumentError(absl::StrCat(Av(source), ": the file declares ", *space.discrete_n,
+    const int64_t n = *space.discrete_n;
+    if (given == n + 1 && absorbing_state == n) return given;
+    const std::string hint =
+        given == n + 1 ? absl::StrCat(" (with --absorbing-state ", n, " the extra state is the absorbing one)") : "";
+    return absl::InvalidArgumentError(absl::StrCat(Av(source), ": the file declares ", n,
                                                    " ", Av(flag.substr(6)), ", ", Av(flag), " says ",
-                                                   given));
+                                                   given, hint));
   }
   if (given > 0) return given;
   return space.discrete_n.value_or(0);
@@ -161,7 +168,7 @@ absl::StatusOr<TrajectoryData> BuildDataset(std::vector<RawEpisode> episodes,
 
   if (finite) {
     absl::StatusOr<int64_t> num_states =
-        ResolveSize(options.num_states, observation_space, source, "--num-states");
+        ResolveSize(options.num_states, observation_space, source, "--num-states", options.absorbing_state);
     if (!num_states.ok()) return num_states.status();
     absl::StatusOr<int64_t> num_actions =
         ResolveSize(options.num_actions, action_space, source, "--num-actions");

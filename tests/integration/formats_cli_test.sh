@@ -71,5 +71,5 @@ done
 check "plot-taxi" 0 "wrote" -- "$CRIRL" plot taxi --table "$dir/r_csv.csv" --out "$dir/taxi.svg"
 n=$(grep -c ">passenger " "$dir/taxi.svg" 2>/dev/null || echo 0)
 if [ "$n" -eq 20 ]; then passed=$((passed+1)); else failed=$((failed+1)); echo "FAIL plot-taxi: $n panels, want 20"; fi
-check "plot-taxi-bad-table" 3 "Taxi needs 501 x 6" -- "$CRIRL" plot taxi --table "$dir/taxi/features.csv" --out "$dir/x.svg"
+check "plot-taxi-bad-table" 3 "Taxi needs 500 or 501 x 6" -- "$CRIRL" plot taxi --table "$dir/taxi/features.csv" --out "$dir/x.svg"
 finish

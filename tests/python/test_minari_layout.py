@@ -147,3 +147,76 @@ def test_d4rl_output_is_d4rl_layout(cli, taxi, tmp_path):
         np.testing.assert_array_equal(h["observations"][()], np.concatenate(csv.states))
     cli("convert", out, tmp_path / "back.csv")
     assert (tmp_path / "back.csv").read_text() == (taxi / "trajectories.csv").read_text()
+
+
+def taxi_v3_directory(taxi, path):
+    """crirl's Taxi demonstrations as a Minari dataset of gymnasium's Taxi-v3 (Discrete(500) states, no
+    absorbing state: the same encoding ((row * 5 + col) * 5 + passenger) * 4 + destination), written as
+    Minari writes it (bad_files.minari_dir)."""
+    from bad_files import TAXI_V3_SPACES, minari_dir
+    d = formats.read(str(taxi / "trajectories.csv"))
+    episodes = []
+    for s, a, r, t in zip(d.states, d.actions, d.rewards, d.terminated):
+        assert s.max() < 500
+        term, trunc = np.zeros(len(a), bool), np.zeros(len(a), bool)
+        (term if t else trunc)[-1] = True
+        episodes.append({"observations": np.append(s, s[-1]), "actions": a, "rewards": r, "terminations": term,
+                         "truncations": trunc})
+    minari_dir(episodes, *TAXI_V3_SPACES, dataset_id="gymnasium/Taxi-expert-v0")(str(path))
+    return d
+
+
+def test_taxi_v3_directory_as_crirls_501_state_taxi(cli, taxi, tmp_path, client, server):
+    tv3 = tmp_path / "taxi-v3"
+    csv = taxi_v3_directory(taxi, tv3)
+    features = ["--features", taxi / "features.csv"]
+    # Without the absorbing state the file's 500 states stand; 501 alone is refused with the fix.
+    p = cli("solve", "--trajectories", tv3, "--num-states", 501, *features, check=False)
+    assert p.returncode == 3
+    assert ("the file declares 500 states, --num-states says 501 (with --absorbing-state 500 the extra state is "
+            "the absorbing one)") in p.stderr
+    with pytest.raises(formats.FormatError, match="with --absorbing-state 500"):
+        formats.read(str(tv3), num_states=501)
+    d = formats.read(str(tv3), num_states=501, absorbing_state=500)
+    assert d.num_states == 501 and d.num_steps == csv.num_steps
+    # solve: the 501-state table equals the one solved from crirl's own CSV with the same flags.
+    flags = ["--num-states", 501, "--num-actions", 6, "--absorbing-state", 500, *features, "--quiet"]
+    cli("solve", "--trajectories", tv3, *flags, "--table", tmp_path / "r501.csv")
+    cli("solve", "--trajectories", taxi / "trajectories.csv", *flags, "--table", tmp_path / "csv501.csv")
+    assert (tmp_path / "r501.csv").read_text() == (tmp_path / "csv501.csv").read_text()
+    cli("solve", "--trajectories", tv3, *features, "--quiet", "--table", tmp_path / "r500.csv")
+    rows500 = (tmp_path / "r500.csv").read_text().splitlines()
+    assert len(rows500) == 1 + 500
+    # plot taxi and eval take the 500-row table as the 501-row one with a zero absorbing row.
+    for rows in ("r500", "r501"):
+        cli("plot", "taxi", "--table", tmp_path / f"{rows}.csv", "--out", tmp_path / f"{rows}.svg")
+    assert (tmp_path / "r500.svg").stat().st_size > 0
+    short = tmp_path / "short.csv"
+    short.write_text("\n".join(rows500[:-1]) + "\n")
+    p = cli("plot", "taxi", "--table", short, "--out", tmp_path / "x.svg", check=False)
+    assert p.returncode == 3 and "reward table is 499 x 6, Taxi needs 500 or 501 x 6" in p.stderr, p.stderr
+    for rows in ("r500", "r501"):
+        cli("eval", "--env", "taxi", "--table", tmp_path / f"{rows}.csv", "--runs", 1, "--iterations", 3,
+            "--out", tmp_path / f"eval_{rows}")
+    summaries = [json.loads((tmp_path / f"eval_{rows}" / "summary.json").read_text()) for rows in ("r500", "r501")]
+    for s in summaries:
+        s.pop("settings", None)
+        s.pop("seconds", None)
+    assert summaries[0] == summaries[1]
+    # run (remote) without the flags: the 501-row features are refused locally with the fix.
+    p = cli("run", "--server", server, "--trajectories", tv3, *features, "--quiet", check=False)
+    assert p.returncode == 3, p.stderr
+    assert ("has 501 rows, the data 500 states (a file of Discrete(500) states: pass --num-states 501 "
+            "--absorbing-state 500 to add the absorbing state)") in p.stderr, p.stderr
+    # run (remote) and Python's Client.run: the same 501-state upload, the same dataset id, the same table.
+    out = tmp_path / "remote"
+    cli("run", "--server", server, "--trajectories", tv3,
+        "--num-states", 501, "--num-actions", 6, "--absorbing-state", 500, *features, "--quiet",
+        "--table", out.with_suffix(".csv"), check=True)
+    result = client.run(str(tv3), num_states=501, num_actions=6, absorbing_state=500,
+                        features=str(taxi / "features.csv"))
+    assert result.reward_table.shape == (501, 6)
+    remote = np.loadtxt(out.with_suffix(".csv"), delimiter=",", skiprows=1)[:, 1:]
+    np.testing.assert_allclose(result.reward_table, remote, rtol=0, atol=0)
+    local = np.loadtxt(tmp_path / "r501.csv", delimiter=",", skiprows=1)[:, 1:]
+    np.testing.assert_allclose(remote, local, rtol=1e-9, atol=1e-12)

@@ -150,9 +150,12 @@ class Client:
         CLI). features: the policy's state features, a (num_states x F)
         array or a `state,f0,...` CSV path (formats.read_features; default
         one-hot). horizon 0 = the longest episode, as `crirl upload`, so the
-        same data get the same dataset id from both clients."""
+        same data get the same dataset id from both clients. A file declaring
+        Discrete(N) states takes num_states=N + 1 with absorbing_state=N (the
+        state crirl adds: gymnasium's Taxi-v3 as crirl's 501-state Taxi)."""
         if isinstance(data, str):
-            data = formats.read(data, num_states=num_states, num_actions=num_actions, **read_options)
+            data = formats.read(data, num_states=num_states, num_actions=num_actions,
+                                absorbing_state=-1 if absorbing_state is None else absorbing_state, **read_options)
         if horizon == 0:
             horizon = max(len(a) for a in data.actions)
         header = pb.DatasetHeader(gamma=gamma or data.gamma, horizon=horizon, metadata=metadata or {})

@@ -61,6 +61,23 @@ TEST(Taxi, EncodeDecodeRoundTripsAllStates) {
   EXPECT_EQ(Encode(TaxiState{4, 4, 4, 3}), 499);
 }
 
+TEST(Taxi, FullRewardTableAppendsAZeroAbsorbingRowToAGridTable) {
+  Matrix grid = Matrix::Constant(kNumGridStates, kNumActions, -1.5);
+  grid(3, 4) = 2.0;
+  absl::StatusOr<Matrix> full = FullRewardTable(grid, "--table");
+  ASSERT_TRUE(full.ok()) << full.status();
+  ASSERT_EQ(full->rows(), kNumStates);
+  EXPECT_EQ((*full)(3, 4), 2.0);
+  EXPECT_EQ(full->topRows(kNumGridStates), grid);
+  EXPECT_TRUE(full->row(kAbsorbingState).isZero(0.0));
+  Matrix own = Matrix::Constant(kNumStates, kNumActions, 0.25);
+  EXPECT_EQ(*FullRewardTable(own, "--table"), own);
+  absl::StatusOr<Matrix> bad = FullRewardTable(Matrix::Zero(499, kNumActions), "--job");
+  ASSERT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(bad.status().message(), "--job: reward table is 499 x 6, Taxi needs 500 or 501 x 6");
+  EXPECT_FALSE(FullRewardTable(Matrix::Zero(kNumStates, 5), "--table").ok());
+}
+
 TEST(Taxi, MdpValidates) {
   const FiniteMdp mdp = Mdp();
   EXPECT_TRUE(mdp.Validate().ok()) << mdp.Validate();

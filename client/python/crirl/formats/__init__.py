@@ -48,7 +48,7 @@ def _format_of(path: str, fmt: Optional[str]) -> str:
 
 def read(path: str, format: Optional[str] = None, columns: Optional[Dict[str, str]] = None,
          num_states: int = 0, num_actions: int = 0, gamma: Optional[float] = None,
-         kind: str = "auto", obs_key: str = "") -> Dataset:
+         kind: str = "auto", obs_key: str = "", absorbing_state: int = -1) -> Dataset:
     """Reads a dataset as the CLI's readers do (core/formats/dataset_reader.h),
     accepting and refusing the same files with the same messages
     ("file:line:column (field): what", "file:episode_3/actions[7]: what"):
@@ -63,7 +63,11 @@ def read(path: str, format: Optional[str] = None, columns: Optional[Dict[str, st
     or 0.99. kind: auto | finite | continuous (--kind). A directory is a
     Minari dataset (data/metadata.json + data/main_data.hdf5, or Minari
     0.4's data/main_data.hdf5 alone). obs_key: the key of a Dict
-    observation space to read (--obs-key; HDF5 observations/<key>)."""
+    observation space to read (--obs-key; HDF5 observations/<key>).
+    absorbing_state: the absorbing state the caller adds (--absorbing-state):
+    num_states may then be one more than a file's Discrete(n) when
+    absorbing_state == n (Taxi-v3's Discrete(500) as crirl's 501-state Taxi:
+    num_states=501, absorbing_state=500)."""
     fmt = _format_of(path, format)
     if kind not in ("auto", "finite", "continuous"):
         raise ValueError(f"kind: {kind!r} is not one of auto, finite, continuous")
@@ -77,7 +81,8 @@ def read(path: str, format: Optional[str] = None, columns: Optional[Dict[str, st
     if not os.path.isfile(path) and not (fmt == "hdf5" and os.path.isdir(path)):
         raise FileNotFoundError(f"{path}: cannot open (no such file)")
     options = _Options(num_states=num_states or 0, num_actions=num_actions or 0, gamma=gamma or 0.0,
-                       kind=kind, columns=columns, observation_key=obs_key or "")
+                       kind=kind, columns=columns, observation_key=obs_key or "",
+                       absorbing_state=-1 if absorbing_state is None else int(absorbing_state))
     reader = {"csv": _read_csv, "tsv": _read_csv, "hdf5": _read_hdf5, "npz": _read_npz, "jsonl": _read_jsonl}
     d = reader[fmt](path, fmt, options)
     if kind == "finite" and not d.finite:

@@ -79,6 +79,7 @@ class _Options:
     kind: str
     columns: Dict[str, str]
     observation_key: str = ""
+    absorbing_state: int = -1
 
 
 def _fmt_double(v: float) -> str:

@@ -98,9 +98,13 @@ def _check_finite(a: np.ndarray, t: int, offset: int, label: str):
         raise FormatError(f"{label}[{flat + offset}]: {_fmt_double(x.ravel()[flat])} is not finite")
 
 
-def _resolve_size(given: int, space: _Space, source: str, flag: str) -> int:
+def _resolve_size(given: int, space: _Space, source: str, flag: str, absorbing_state: int = -1) -> int:
     if given > 0 and space.discrete_n is not None and space.discrete_n != given:
-        raise FormatError(f"{source}: the file declares {space.discrete_n} {flag[6:]}, {flag} says {given}")
+        n = space.discrete_n
+        if given == n + 1 and absorbing_state == n:
+            return given  # the extra state is the absorbing one (Taxi-v3's 500 -> crirl's 501)
+        hint = f" (with --absorbing-state {n} the extra state is the absorbing one)" if given == n + 1 else ""
+        raise FormatError(f"{source}: the file declares {n} {flag[6:]}, {flag} says {given}{hint}")
     if given > 0:
         return given
     return space.discrete_n or 0
@@ -132,7 +136,7 @@ def _build_dataset(episodes: List[_Raw], obs_space: _Space, act_space: _Space, o
                           f"{'Box' if act_kind == 'box' else 'Discrete'} actions; crirl takes finite data (both "
                           "Discrete) or continuous data (both Box; force it with --kind continuous)")
     if finite:
-        ns = _resolve_size(options.num_states, obs_space, source, "--num-states")
+        ns = _resolve_size(options.num_states, obs_space, source, "--num-states", options.absorbing_state)
         na = _resolve_size(options.num_actions, act_space, source, "--num-actions")
         states, actions, rewards = [], [], []
         for e in episodes:
