@@ -424,6 +424,26 @@ absl::Status NameSpecFlag(const absl::Status& st, FieldNames names) {
 // what to change.
 absl::Status NameTheFlag(const absl::Status& st) {
   static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
+      // The wire fields a failed job's message names (convert::ForClient),
+      // first: "rbf.width" below is a part of "spec.gaussian_rbf.width".
+      {"spec.eco_q_tolerance", "--eco-q-tolerance"},
+      {"spec.eco_r_tolerance", "--eco-r-tolerance"},
+      {"spec.eco_r_mode", "--eco-r"},
+      {"spec.criterion", "--criterion"},
+      {"spec.definiteness_ratio", "--definiteness-ratio"},
+      {"spec.sdp_epsilon", "--sdp-epsilon"},
+      {"spec.unvisited_penalty", "--unvisited-penalty"},
+      {"spec.gaussian_rbf.centres_per_dim", "--rbf-centres"},
+      {"spec.gaussian_rbf.width", "--rbf-width"},
+      {"spec.bc_l2", "--l2"},
+      {"spec.knn.alpha", "--alpha"},
+      {"spec.knn.penalty_bandwidth", "--penalty-bandwidth"},
+      {"spec.knn.penalty_neighbors", "--penalty-neighbors"},
+      {"spec.absorbing_rule", "--absorbing-rule"},
+      {"spec.absorbing_margin", "--absorbing-margin"},
+      {"spec.basis_size", "--basis-size"},
+      {"spec.holdout_folds", "--holdout-folds"},
+      {"header.finite.state_features", "--features"},
       {"covariance", "--sigma"},
       {"policy", "--policy"},
       {"gain", "--diagonal-gain"},

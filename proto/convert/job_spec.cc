@@ -4,6 +4,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -444,6 +445,41 @@ absl::StatusOr<JobOptions> ToJobOptions(const v1::JobSpec& spec,
   }
   CRIRL_ASSIGN_OR_RETURN(CrIrlOptions o, ToFiniteOptions(spec, header));
   return JobOptions(std::move(o));
+}
+
+absl::Status ForClient(const absl::Status& core_failure) {
+  // Dotted core option paths only: no prose word matches one.
+  static constexpr std::pair<std::string_view, std::string_view> kSpecFieldOf[] = {
+      {"eco_q.relative_tolerance", "spec.eco_q_tolerance"},
+      {"eco_r.relative_tolerance", "spec.eco_r_tolerance"},
+      {"eco_r.mode", "spec.eco_r_mode"},
+      {"selection.criterion", "spec.criterion"},
+      {"selection.definiteness_ratio", "spec.definiteness_ratio"},
+      {"selection.sdp", "spec.sdp_epsilon"},
+      {"completion.unvisited_penalty", "spec.unvisited_penalty"},
+      {"rbf.centres_per_dim", "spec.gaussian_rbf.centres_per_dim"},
+      {"rbf.width", "spec.gaussian_rbf.width"},
+      {"bc.l2", "spec.bc_l2"},
+      {"penalty.alpha", "spec.knn.alpha"},
+      {"penalty.bandwidth", "spec.knn.penalty_bandwidth"},
+      {"penalty.num_neighbors", "spec.knn.penalty_neighbors"},
+      {"absorbing.rule", "spec.absorbing_rule"},
+      {"absorbing.margin", "spec.absorbing_margin"},
+      {"generalize.basis_size", "spec.basis_size"},
+      {"holdout.folds", "spec.holdout_folds"}};
+  if (core_failure.ok()) return core_failure;
+  std::string text(core_failure.message().data(), core_failure.message().size());
+  for (const auto& [path, field] : kSpecFieldOf) {
+    for (size_t at = text.find(path); at != std::string::npos; at = text.find(path, at + field.size())) {
+      text.replace(at, path.size(), field);
+    }
+  }
+  if (text.find("the ECO-R space is empty") != std::string::npos) {
+    absl::StrAppend(&text, "; with one-hot (tabular) features upload the dataset's state features "
+                           "(header.finite.state_features, e.g. the features.csv of `crirl taxi generate`), "
+                           "or set spec.eco_r_mode model-based");
+  }
+  return absl::Status(core_failure.code(), text);
 }
 
 }  // namespace crirl::convert

@@ -6,6 +6,7 @@
 
 #include <variant>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/continuous/knn_reward.h"
@@ -29,6 +30,15 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
 // conversion per job (SubmitJob converts, the worker runs what it got).
 using JobOptions = std::variant<CrIrlOptions, ContinuousCrIrlOptions>;
 absl::StatusOr<JobOptions> ToJobOptions(const v1::JobSpec& spec, const v1::DatasetHeader& header);
+
+// A failed job's status as a client should read it: the core's option
+// paths its message names ("loosen eco_q.relative_tolerance") become the
+// JobSpec fields that set them ("spec.eco_q_tolerance"), and an empty ECO-R
+// space also names the dataset's state features (with one-hot features every
+// visited pair has its own policy parameter). The code is kept. The one
+// table of core path -> wire field is here, beside the conversion it
+// inverts; the CLI maps the wire fields on to its flags.
+absl::Status ForClient(const absl::Status& core_failure);
 
 // kNN reward options <-> their wire form (0 = the core default; alpha:
 // unset = the core default).

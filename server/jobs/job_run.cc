@@ -15,6 +15,7 @@
 #include "absl/time/time.h"
 #include "core/base/progress.h"
 #include "core/base/status_macros.h"
+#include "proto/convert/job_spec.h"
 #include "proto/convert/job_state.h"
 #include "server/jobs/job_manager_impl.h"
 #include "server/jobs/job_solve.h"
@@ -214,11 +215,13 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
     final_state = v1::JOB_STATE_QUEUED;
     mutate = RequeueInterrupted;
   } else {
-    message = std::string(outcome.message());
-    mutate = [&](v1::Job* j, std::string*) {
+    // The core's words name its option paths; the client's are the spec's.
+    const absl::Status failure = convert::ForClient(outcome);
+    message = std::string(failure.message());
+    mutate = [&, failure](v1::Job* j, std::string*) {
       j->set_state(v1::JOB_STATE_FAILED);
       *j->mutable_end_time() = Now();
-      SetError(j, outcome);
+      SetError(j, failure);
       return true;
     };
   }

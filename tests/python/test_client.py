@@ -99,9 +99,13 @@ def test_failed_job_raises_when_asked_and_names_the_python_fix(client, taxi):
     with pytest.raises(crirl.JobFailed) as e:
         client.watch(job.job_id, raise_on_failure=True)
     assert e.value.job.state == "FAILED"
-    assert "upload(..., features=" in str(e.value) and "eco_q_tolerance" in str(e.value)
-    assert "eco_q.relative_tolerance" in final.error_message  # the server's own words are kept on the Job
-    assert "eco_q.relative_tolerance" not in str(e.value)     # the exception names submit()'s keyword
+    # The server names what a client sets (spec fields, the dataset's features), never the core's paths ...
+    assert "loosen spec.eco_q_tolerance" in final.error_message, final.error_message
+    assert "header.finite.state_features" in final.error_message and "spec.eco_r_mode model-based" in final.error_message
+    assert "eco_q.relative_tolerance" not in final.error_message
+    # ... and the exception names submit()'s and upload()'s keywords for them.
+    assert "loosen eco_q_tolerance" in str(e.value) and "upload(features=)" in str(e.value), str(e.value)
+    assert "set eco_r model-based" in str(e.value) and "spec." not in str(e.value)
 
 
 def test_tr_heu_failure_names_the_submit_keyword(client, taxi):

@@ -129,27 +129,30 @@ class Internal(CrirlError, RuntimeError):
     grpc_codes = (grpc.StatusCode.INTERNAL, grpc.StatusCode.UNKNOWN, grpc.StatusCode.DATA_LOSS)
 
 
-# The server's messages name its option paths; these are submit()'s keywords
-# (as the CLI's NameTheFlag names its flags). Only dotted paths, which no
-# prose word matches.
+# A failed job's message names the JobSpec fields (the server's
+# convert::ForClient maps the core's option paths onto them); these are
+# submit()'s keywords for them, as the CLI's NameTheFlag names its flags.
+# Only dotted paths, which no prose word matches.
 SUBMIT_NAMES = {
-    "eco_q.relative_tolerance": "eco_q_tolerance",
-    "eco_r.relative_tolerance": "eco_r_tolerance",
-    "eco_r.mode": "eco_r",
-    "selection.definiteness_ratio": "definiteness_ratio",
-    "selection.criterion": "criterion",
-    "selection.sdp": "sdp_epsilon",
-    "rbf.centres_per_dim": "rbf['centres_per_dim']",
-    "rbf.width": "rbf['width']",
-    "penalty.alpha": "knn['alpha']",
-    "penalty.bandwidth": "knn['penalty_bandwidth']",
-    "penalty.num_neighbors": "knn['penalty_neighbors']",
+    "spec.eco_q_tolerance": "eco_q_tolerance",
+    "spec.eco_r_tolerance": "eco_r_tolerance",
+    "spec.eco_r_mode": "eco_r",
+    "spec.definiteness_ratio": "definiteness_ratio",
+    "spec.criterion": "criterion",
+    "spec.sdp_epsilon": "sdp_epsilon",
+    "spec.unvisited_penalty": "penalty",
+    "spec.gaussian_rbf.centres_per_dim": "rbf['centres_per_dim']",
+    "spec.gaussian_rbf.width": "rbf['width']",
+    "spec.knn.alpha": "knn['alpha']",
+    "spec.knn.penalty_bandwidth": "knn['penalty_bandwidth']",
+    "spec.knn.penalty_neighbors": "knn['penalty_neighbors']",
+    "header.finite.state_features": "upload(features=)",
 }
 
 
 def submit_names(message: str) -> str:
-    """`message` with the server's option paths replaced by the keywords of
-    Client.submit ("loosen eco_q.relative_tolerance" -> "loosen
+    """`message` with the wire fields a failed job names replaced by the
+    keywords of Client.submit ("loosen spec.eco_q_tolerance" -> "loosen
     eco_q_tolerance")."""
     for path, name in SUBMIT_NAMES.items():
         message = message.replace(path, name)
@@ -163,10 +166,6 @@ class JobFailed(RuntimeError):
 
     def __init__(self, job):
         message = f"job {job.job_id} {job.state}: {submit_names(job.error_message) or '(no message)'}"
-        if "ECO-R space is empty" in job.error_message:
-            # The server's hint names its option fields; these are the client's.
-            message += ("; from Python: upload(..., features=...) (e.g. the features.csv of `crirl taxi "
-                        "generate`), or submit(..., eco_r='model-based') or a larger submit(..., eco_q_tolerance=)")
         super().__init__(message)
         self.job = job
 
