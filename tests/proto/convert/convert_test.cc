@@ -864,3 +864,27 @@ TEST(ToKnnRewardModel, TerminalRewardsRoundTripThroughTheStoredResult) {
 
 }  // namespace
 }  // namespace crirl::convert
+
+namespace crirl::convert {
+namespace {
+
+TEST(ForClient, CoreOptionPathsBecomeTheSpecFieldsAClientSets) {
+  const absl::Status core = absl::FailedPreconditionError(
+      "selection: the ECO-R space is empty (every reward over D moves the policy gradient); loosen "
+      "eco_q.relative_tolerance or supply more demonstrations");
+  const absl::Status client = ForClient(core);
+  EXPECT_EQ(client.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(client.message(),
+            "selection: the ECO-R space is empty (every reward over D moves the policy gradient); loosen "
+            "spec.eco_q_tolerance or supply more demonstrations; with one-hot (tabular) features upload the "
+            "dataset's state features (header.finite.state_features, e.g. the features.csv of `crirl taxi "
+            "generate`), or set spec.eco_r_mode model-based");
+  EXPECT_EQ(ForClient(absl::InvalidArgumentError("raise selection.definiteness_ratio or penalty.alpha; rbf.width"))
+                .message(),
+            "raise spec.definiteness_ratio or spec.knn.alpha; spec.gaussian_rbf.width");
+  EXPECT_EQ(ForClient(absl::InternalError("no option here")).message(), "no option here");
+  EXPECT_TRUE(ForClient(absl::OkStatus()).ok());
+}
+
+}  // namespace
+}  // namespace crirl::convert
