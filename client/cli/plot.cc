@@ -114,18 +114,22 @@ struct PlotState final : CommandGroup {
 
   int RunTaxi() const {
     if (table.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot taxi: give exactly one of --table, --job"));
-    Matrix r;
+    Matrix read;
     if (!table.empty()) {
-      absl::StatusOr<Matrix> t = io::ReadStateFeatures(table, taxi::kNumStates);
+      // 500 rows (Taxi-v3's Discrete(500)) or 501 (crirl's Taxi).
+      absl::StatusOr<Matrix> t = io::ReadStateFeatures(table);
       if (!t.ok()) return Fail(t.status());
-      r = std::move(*t);
+      read = std::move(*t);
     } else {
       absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
-      r = std::move(res->table);
+      read = std::move(res->table);
     }
+    absl::StatusOr<Matrix> full =
+        taxi::FullRewardTable(std::move(read), table.empty() ? "--job" : "--table");
+    if (!full.ok()) return Fail(full.status());
     absl::StatusOr<std::string> svg =
-        figures::TaxiRewardSvg(r, title, table.empty() ? "--job" : "--table");
+        figures::TaxiRewardSvg(*full, title, table.empty() ? "--job" : "--table");
     if (!svg.ok()) return Fail(svg.status());
     if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
     std::printf("wrote %s\n", out.c_str());

@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/formats/dataset_reader.h"
 
@@ -20,13 +21,24 @@ struct TrajectoryInputArgs {
   std::string format = "auto";       // --format
   std::vector<std::string> columns;  // --column FIELD=NAME (repeatable)
   std::string kind = "auto";         // --kind auto|finite|continuous
+  std::string obs_key;               // --obs-key NAME (a Dict observation space's key)
 };
 
-// Adds --format, --column and --kind to `app`. `format_flag` names the
+// Adds --format, --column, --kind and --obs-key to `app`. `format_flag` names the
 // format flag ("--format", or e.g. "--from" where --format means something
 // else).
 void AddTrajectoryInput(CLI::App* app, TrajectoryInputArgs* args,
                         const std::string& format_flag = "--format");
+
+// Adds --gamma to `app`, storing into `gamma`, whose default 0 means "the
+// file's discount (an HDF5 @gamma, a JSONL header's), else the core's 0.99":
+// a file's gamma wins unless --gamma is given. Returns the option for
+// CheckGammaFlag.
+CLI::Option* AddGammaFlag(CLI::App* app, double* gamma);
+
+// InvalidArgument "--gamma: V is outside (0, 1]" when `option` was given a
+// value outside (0, 1] (0 included: it would mean "the file's").
+absl::Status CheckGammaFlag(const CLI::Option* option, double gamma);
 
 // Reads `path` with the flags. Sizes and gamma as in DatasetReadOptions
 // (0 = from the file or inferred).
@@ -34,7 +46,8 @@ absl::StatusOr<formats::TrajectoryData> ReadTrajectoryInput(const std::string& p
                                                             const TrajectoryInputArgs& args,
                                                             int32_t num_states = 0,
                                                             int32_t num_actions = 0,
-                                                            double gamma = 0.0);
+                                                            double gamma = 0.0,
+                                                            int32_t absorbing_state = -1);
 
 // The file of ReadTrajectoryInput(path, args, ...) as a stream of episodes,
 // when it is crirl's own continuous CSV (formats::OpenContinuousCsvStream);

@@ -35,15 +35,19 @@
 
 namespace crirl::formats {
 
-enum class DatasetFormat { kAuto, kCsv, kTsv, kHdf5, kNpz, kJsonl };
+// kMinari and kD4rl read like kHdf5 (the reader tells the layouts apart)
+// and choose what WriteDataset writes: a Minari >= 0.5 dataset directory,
+// or D4RL's flat arrays; kHdf5 writes one file in Minari's episode layout.
+enum class DatasetFormat { kAuto, kCsv, kTsv, kHdf5, kNpz, kJsonl, kMinari, kD4rl };
 
-// "auto", "csv", "tsv", "hdf5" (also "h5"), "npz", "jsonl" (also "ndjson").
-// InvalidArgument listing the names otherwise.
+// "auto", "csv", "tsv", "hdf5" (also "h5"), "npz", "jsonl" (also "ndjson"),
+// "minari", "d4rl". InvalidArgument listing the names otherwise.
 absl::StatusOr<DatasetFormat> ParseDatasetFormat(std::string_view name);
 std::string_view DatasetFormatName(DatasetFormat format);
 // The format a path's extension names: .csv, .tsv, .h5/.hdf5/.hdf,
-// .npz, .jsonl/.ndjson/.json. InvalidArgument (naming the path and the
-// --format flag) for any other extension.
+// .npz, .jsonl/.ndjson/.json; an existing directory is a Minari dataset
+// directory. InvalidArgument (naming the path and the --format flag) for
+// any other extension.
 absl::StatusOr<DatasetFormat> FormatFromPath(const std::string& path);
 
 // Which kind of data a reader should produce. kAuto decides from the file
@@ -61,6 +65,11 @@ struct DatasetReadOptions {
   // When given and the file also declares a size, the two must agree.
   int32_t num_states = 0;
   int32_t num_actions = 0;
+  // The absorbing state the caller adds (--absorbing-state), -1 for none.
+  // num_states may then exceed a file's declared Discrete(n) by one when
+  // absorbing_state == n: gymnasium's Taxi-v3 (Discrete(500)) read with
+  // --num-states 501 --absorbing-state 500 is crirl's 501-state Taxi.
+  int32_t absorbing_state = -1;
   // Discount; 0 keeps the file's (an HDF5 `gamma` attribute) or the core's
   // default 0.99.
   double gamma = 0.0;
@@ -72,6 +81,10 @@ struct DatasetReadOptions {
   // reads obs_0, obs_1, ...). The name "-" as the crirl field drops the
   // file's column ({"-", "Unnamed: 0"}, the index column pandas writes).
   std::vector<std::pair<std::string, std::string>> columns;
+  // HDF5: the key of a Dict observation space to read (--obs-key), e.g.
+  // "observation" of Minari's robotics sets ({"observation", "achieved_goal",
+  // "desired_goal"}). Empty: the observations must be one array.
+  std::string observation_key;
 };
 
 // Reads one file of one format.
@@ -125,8 +138,9 @@ absl::StatusOr<TrajectoryData> ReadDataset(const std::string& path,
                                            const DatasetReadOptions& options = {});
 
 // Writes `data` to `path` in `format` (kAuto: FormatFromPath): CSV/TSV as
-// crirl's CSV, HDF5 in Minari's layout, npz in imitation's, JSONL one
-// episode per line. Reading the file back gives the same dataset bit for bit
+// crirl's CSV, HDF5 in Minari's layout, kMinari as a Minari dataset
+// directory (hdf5_dataset.h), kD4rl as D4RL's arrays, npz in imitation's,
+// JSONL one episode per line. Reading the file back gives the same dataset bit for bit
 // (sizes and gamma kept where the format has room: HDF5 attributes, JSONL
 // header line; CSV and npz keep neither).
 absl::Status WriteDataset(const TrajectoryData& data, const std::string& path,

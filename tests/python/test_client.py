@@ -99,9 +99,13 @@ def test_failed_job_raises_when_asked_and_names_the_python_fix(client, taxi):
     with pytest.raises(crirl.JobFailed) as e:
         client.watch(job.job_id, raise_on_failure=True)
     assert e.value.job.state == "FAILED"
-    assert "upload(..., features=" in str(e.value) and "eco_q_tolerance" in str(e.value)
-    assert "eco_q.relative_tolerance" in final.error_message  # the server's own words are kept on the Job
-    assert "eco_q.relative_tolerance" not in str(e.value)     # the exception names submit()'s keyword
+    # The server names what a client sets (spec fields, the dataset's features), never the core's paths ...
+    assert "loosen spec.eco_q_tolerance" in final.error_message, final.error_message
+    assert "header.finite.state_features" in final.error_message and "spec.eco_r_mode model-based" in final.error_message
+    assert "eco_q.relative_tolerance" not in final.error_message
+    # ... and the exception names submit()'s and upload()'s keywords for them.
+    assert "loosen eco_q_tolerance" in str(e.value) and "upload(features=)" in str(e.value), str(e.value)
+    assert "set eco_r model-based" in str(e.value) and "spec." not in str(e.value)
 
 
 def test_tr_heu_failure_names_the_submit_keyword(client, taxi):
@@ -178,9 +182,6 @@ def test_server_model_saved_from_python_is_what_the_cli_evaluates(client, lqg, t
     np.testing.assert_allclose(client.evaluate(result.job_id, s, a), expected, rtol=1e-9, atol=0)
 
 
-@pytest.mark.xfail(strict=True, reason="crirl upload/run pass --gamma's default 0.99 to the reader, overriding an "
-                   "HDF5 file's @gamma that crirl convert and Python keep (client/cli/remote.cc UploadArgs; "
-                   "reported to the lead): remove this marker with that fix")
 def test_same_dataset_id_for_a_file_that_declares_gamma(client, server, cli, tmp_path):
     import h5py
     path = tmp_path / "g.h5"
@@ -191,3 +192,23 @@ def test_same_dataset_id_for_a_file_that_declares_gamma(client, server, cli, tmp
     info = client.upload(str(path))
     assert info.gamma == 0.95
     assert cli("upload", "--server", server, "--quiet", "--trajectories", path).stdout.strip() == info.dataset_id
+    # An explicit --gamma still wins over the file's, and a different discount is a different dataset.
+    other = cli("upload", "--server", server, "--quiet", "--trajectories", path, "--gamma", "0.9").stdout.strip()
+    assert other != info.dataset_id
+    assert client.dataset(other).gamma == 0.9
+
+def test_local_solve_uses_the_discount_a_file_declares(cli, lqg, tmp_path):
+    path = tmp_path / "lqg.h5"
+    cli("convert", lqg / "trajectories.csv", path, "--gamma", "0.95")
+    assert "gamma 0.95\n" in cli("solve", "--trajectories", path).stdout
+    assert "gamma 0.9\n" in cli("solve", "--trajectories", path, "--gamma", "0.9").stdout
+
+
+@pytest.mark.parametrize("value", ["0", "-0.5", "1.5", "nan"])
+def test_gamma_outside_the_unit_interval_is_refused_by_the_cli(cli, tmp_path, value):
+    path = tmp_path / "t.csv"
+    path.write_text("episode,t,state,action\n0,0,0,1\n0,1,1,0\n")
+    for command in ("solve", "upload"):
+        p = cli(command, "--trajectories", path, "--gamma", value, check=False)
+        assert p.returncode != 0
+        assert f"--gamma: {value} is outside (0, 1]" in p.stderr, p.stderr

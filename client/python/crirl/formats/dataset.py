@@ -78,6 +78,8 @@ class _Options:
     gamma: float
     kind: str
     columns: Dict[str, str]
+    observation_key: str = ""
+    absorbing_state: int = -1
 
 
 def _fmt_double(v: float) -> str:
