@@ -133,6 +133,7 @@ struct ExperimentState final : CommandGroup {
   CLI::Option* policy_option = nullptr;
   CLI::Option* absorbing_option = nullptr;
   CLI::Option* knn_option = nullptr;
+  CLI::Option* alpha_option = nullptr;
   std::string name, out, adam = "standard", policy = "rbf", knn = "penalised";
   std::vector<std::string> methods, absorbing;
   std::vector<double> eps, sigma2;
@@ -140,6 +141,7 @@ struct ExperimentState final : CommandGroup {
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
   int runs = 0, iterations = 0, datasets = 0;
   double absorbing_margin = 1.0;
+  double alpha = 0.5;
   uint64_t seed = 1;
   int Run();
 };
@@ -177,7 +179,9 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
       ->delimiter(',');
   s.cmd->add_option("--generalize", s.generalize,
                     "lqg-generalize: the generalize methods to compare, comma-separated (default "
-                    "none,q-basis,reward-basis,scaled-knn,q-basis-scaled,reward-basis-scaled)")
+                    "none,q-basis,reward-basis,scaled-knn,q-basis-scaled,reward-basis-scaled); "
+                    "car: CR-IRL's generalize method(s), one solve and curve each (default "
+                    "scaled-knn; none = the thesis's extension)")
       ->delimiter(',');
   s.cmd->add_flag("--model-free-only", s.model_free_only,
                   "taxi: skip the model-based ECO-R figures (5.5-5.6)");
@@ -206,6 +210,12 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
                            "car: CR-IRL's kNN extension: penalised (5.3.3, 5 neighbours, as the "
                            "thesis authors) | plain (4.3.3, 2 neighbours)",
                            {"penalised", "plain"});
+  s.alpha_option =
+      s.cmd
+          ->add_option("--alpha", s.alpha,
+                       "car: weight of the recovered reward in the penalised mix (5.3.3; 1 - "
+                       "alpha weighs the density term), 0.5 as the thesis authors")
+          ->check(CLI::Range(0.0, 1.0));
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--resume", s.resume,
@@ -226,9 +236,16 @@ int ExperimentState::Run() {
     return Fail(absl::InvalidArgumentError("--policy applies to the car experiment only"),
                 "crirl experiment");
   }
-  if ((absorbing_option->count() > 0 || knn_option->count() > 0) && name != "car") {
-    std::cerr << "crirl experiment: error: --absorbing and --knn apply to the car experiment "
-                 "only\n";
+  if ((absorbing_option->count() > 0 || knn_option->count() > 0 ||
+       alpha_option->count() > 0) &&
+      name != "car") {
+    std::cerr << "crirl experiment: error: --absorbing, --knn and --alpha apply to the car "
+                 "experiment only\n";
+    return 3;
+  }
+  if (knn == "plain" && alpha_option->count() > 0) {
+    std::cerr << "crirl experiment: error: --alpha weighs the penalised mix; --knn plain has "
+                 "none\n";
     return 3;
   }
   std::error_code ec;
@@ -323,6 +340,17 @@ int ExperimentState::Run() {
     o.policy = policy == "linear" ? ContinuousPolicyModel::kGaussianLinear
                                   : ContinuousPolicyModel::kGaussianRbf;
     if (knn == "plain") o.knn = KnnRewardOptions{};
+    if (alpha_option->count() > 0) o.knn.penalty.alpha = alpha;
+    if (!generalize.empty()) o.generalize.clear();
+    for (const std::string& g : generalize) {
+      absl::StatusOr<Generalization> parsed = ParseGeneralization(g);
+      if (!parsed.ok()) {
+        std::cerr << "crirl experiment: error: --generalize: " << parsed.status().message()
+                  << "\n";
+        return 3;
+      }
+      o.generalize.push_back(*parsed);
+    }
     o.absorbing_margin = absorbing_margin;
     if (!absorbing.empty()) {
       o.absorbing.clear();
@@ -354,6 +382,9 @@ int ExperimentState::Run() {
                                          ? ""
                                          : " --absorbing " + absl::StrJoin(absorbing, ","),
                                      knn != "penalised" ? " --knn " + knn : "",
+                                     alpha_option->count() > 0
+                                         ? absl::StrCat(" --alpha ", alpha)
+                                         : "",
                                      absorbing_margin != 1.0
                                          ? absl::StrCat(" --absorbing-margin ", absorbing_margin)
                                          : "",

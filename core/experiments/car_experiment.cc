@@ -19,6 +19,7 @@
 #include "core/eval/evaluate.h"
 #include "core/experiments/experiment_common.h"
 #include "core/experiments/experiments.h"
+#include "core/steps/generalization.h"
 
 namespace crirl::eval {
 
@@ -111,9 +112,28 @@ absl::Status CarExperimentOptions::Validate() const {
     return absl::InvalidArgumentError("rbf_bc_ridge: must be finite and >= 0");
   }
   CRIRL_RETURN_IF_ERROR(knn.Validate());
+  if (generalize.empty()) return absl::InvalidArgumentError("generalize: empty");
   if (absorbing.empty()) return absl::InvalidArgumentError("absorbing: empty");
   CRIRL_RETURN_IF_ERROR(AbsorbingRewardOptions{.margin = absorbing_margin}.Validate());
   return absl::OkStatus();
+}
+
+ContinuousCrIrlOptions CarSolveOptions(const CarExperimentOptions& options) {
+  ContinuousCrIrlOptions co;
+  co.covariance = Matrix::Identity(1, 1);
+  if (options.policy == ContinuousPolicyModel::kGaussianRbf) {
+    co.policy = ContinuousPolicyModel::kGaussianRbf;
+    co.covariance = Matrix::Constant(1, 1, options.rbf_variance);
+    co.rbf.centres_per_dim = options.rbf_centres_per_dim;
+    co.rbf.lower = Eigen::Vector2d(-4.0, -3.0);
+    co.rbf.upper = Eigen::Vector2d(4.0, 3.0);
+    co.rbf.width = options.rbf_width;
+    co.bc_ridge = options.rbf_bc_ridge;
+  }
+  co.knn = options.knn;
+  if (!options.generalize.empty()) co.generalize.method = options.generalize.front();
+  co.absorbing.rule = AbsorbingRule::kNone;  // the experiment applies each rule itself
+  return co;
 }
 
 CarExperimentOptions QuickCarExperiment() {
@@ -142,9 +162,10 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
   rep.notes.push_back(absl::StrFormat(
       "FQI with extra-trees (%d trees, min split 5, min leaf 2), %d iterations, %d random "
       "episodes from s0, %d runs; expert = grid DP (%d^2), %d expert trajectories; CR-IRL with "
-      "%s and the %s kNN extension over (s, a) (k = %d, sigma_S = %g, sigma_A = %g%s); "
-      "absorbing-state rule(s): %s, margin %g (core/absorbing_reward.h); BC = mean action of the same ML "
-      "policy, clipped to [-4, 4].",
+      "%s and the %s kNN extension over (s, a) (k = %d, sigma_S = %g, sigma_A = %g%s; generalize "
+      "method(s) %s, where scaled-knn replaces the bandwidths left at 4 by the data's, listed "
+      "per eps below); absorbing-state rule(s): %s, margin %g (core/absorbing_reward.h); BC = "
+      "mean action of the same ML policy, clipped to [-4, 4].",
       options.num_trees, options.fqi_iterations, options.random_episodes, options.runs,
       options.expert_grid, options.expert_episodes, policy_text,
       options.knn.penalty.enabled ? "penalised (5.3.3)" : "unpenalised",
@@ -154,6 +175,10 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
                             options.knn.penalty.alpha, options.knn.penalty.num_neighbors,
                             options.knn.penalty.bandwidth)
           : std::string(),
+      absl::StrJoin(options.generalize, ", ",
+                    [](std::string* out, Generalization g) {
+                      out->append(GeneralizationName(g));
+                    }),
       absl::StrJoin(options.absorbing, ", ", [](std::string* out, AbsorbingRule r) {
         out->append(AbsorbingRuleName(r));
       }),
@@ -181,60 +206,74 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
     so.num_episodes = options.expert_episodes;
     so.seed = options.seed;
     CRIRL_ASSIGN_OR_RETURN(ContinuousDataset data, car_on_hill::SampleEpisodes(expert, eps, so));
-    ContinuousCrIrlOptions co;
-    co.covariance = Matrix::Identity(1, 1);
-    if (rbf) {
-      co.policy = ContinuousPolicyModel::kGaussianRbf;
-      co.covariance = Matrix::Constant(1, 1, options.rbf_variance);
-      co.rbf.centres_per_dim = options.rbf_centres_per_dim;
-      co.rbf.lower = Eigen::Vector2d(-4.0, -3.0);
-      co.rbf.upper = Eigen::Vector2d(4.0, 3.0);
-      co.rbf.width = options.rbf_width;
-      co.bc_ridge = options.rbf_bc_ridge;
-    }
-    co.knn = options.knn;
-    co.absorbing.rule = AbsorbingRule::kNone;  // applied per rule below
-    CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult cr, SolveContinuous(data, co));
-    rep.notes.push_back(absl::StrFormat(
-        "eps %g: %d samples, %d policy parameters, policy rank %d, ECO-Q dimension %d, ECO-R "
-        "dimension %d",
-        eps, static_cast<int>(cr.summary.num_steps), cr.summary.num_params,
-        cr.summary.eco_q.policy_rank, cr.summary.eco_q.dimension, cr.summary.eco_r.dimension));
-    // One FQI evaluation per absorbing-state rule, on the same solve.
+    ContinuousCrIrlOptions co = CarSolveOptions(options);
+    // One solve per generalize method, one FQI evaluation per absorbing-state
+    // rule on each solve.
     struct Variant {
       std::string label;
       CarEvaluationResult result;
     };
     std::vector<Variant> variants;
-    const double nrules = static_cast<double>(options.absorbing.size());
-    for (size_t v = 0; v < options.absorbing.size(); ++v) {
-      const AbsorbingRule rule = options.absorbing[v];
-      CRIRL_ASSIGN_OR_RETURN(std::optional<KnnTerminalRewards> terminal,
-                             AbsorbingTerminalRewards(*cr.model, data,
-                                                      {.rule = rule,
-                                                       .margin = options.absorbing_margin}));
-      if (terminal.has_value()) {
-        rep.notes.push_back(absl::StrFormat(
-            "eps %g, rule %s: continuing offset %.6g, absorbing %s%.6g, other terminal %s", eps,
-            std::string(AbsorbingRuleName(rule)), terminal->continuing_offset,
-            terminal->absorbing_replaces_pair_reward ? "= " : "R + offset + ",
-            terminal->absorbing_constant,
-            terminal->other_terminal_constant.has_value()
-                ? absl::StrFormat("R + offset + %.6g", *terminal->other_terminal_constant)
-                : std::string("R + offset")));
+    std::optional<ContinuousCrIrlResult> first_solve;
+    const double nvariants =
+        static_cast<double>(options.generalize.size() * options.absorbing.size());
+    for (size_t g = 0; g < options.generalize.size(); ++g) {
+      const Generalization method = options.generalize[g];
+      const std::string method_name(GeneralizationName(method));
+      co.generalize.method = method;
+      CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult cr, SolveContinuous(data, co));
+      const KnnRewardOptions& used = cr.model->options();
+      rep.notes.push_back(absl::StrFormat(
+          "eps %g, generalize %s: %d samples, %d policy parameters, policy rank %d, ECO-Q "
+          "dimension %d, ECO-R dimension %d; extension sigma_S %.4g, sigma_A %.4g, sigma_p %.4g; "
+          "recovered reward over D in [%.4g, %.4g]%s",
+          eps, method_name, static_cast<int>(cr.summary.num_steps), cr.summary.num_params,
+          cr.summary.eco_q.policy_rank, cr.summary.eco_q.dimension, cr.summary.eco_r.dimension,
+          used.state_bandwidth, used.action_bandwidth, used.penalty.bandwidth,
+          cr.model->reward_min(), cr.model->reward_max(),
+          cr.summary.holdout.has_value()
+              ? absl::StrCat("; held-out diagnostic: ", cr.summary.holdout->verdict)
+              : std::string()));
+      for (size_t v = 0; v < options.absorbing.size(); ++v) {
+        const AbsorbingRule rule = options.absorbing[v];
+        const std::string rule_name(AbsorbingRuleName(rule));
+        CRIRL_ASSIGN_OR_RETURN(std::optional<KnnTerminalRewards> terminal,
+                               AbsorbingTerminalRewards(*cr.model, data,
+                                                        {.rule = rule,
+                                                         .margin = options.absorbing_margin}));
+        if (terminal.has_value()) {
+          rep.notes.push_back(absl::StrFormat(
+              "eps %g, generalize %s, rule %s: continuing offset %.6g, absorbing %s%.6g, other "
+              "terminal %s",
+              eps, method_name, rule_name, terminal->continuing_offset,
+              terminal->absorbing_replaces_pair_reward ? "= " : "R + offset + ",
+              terminal->absorbing_constant,
+              terminal->other_terminal_constant.has_value()
+                  ? absl::StrFormat("R + offset + %.6g", *terminal->other_terminal_constant)
+                  : std::string("R + offset")));
+        }
+        CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model, cr.model->WithTerminal(terminal));
+        const double done = static_cast<double>(g * options.absorbing.size() + v);
+        const double lo = 0.25 + 0.75 * (step + done / nvariants) / nsteps;
+        const double hi = 0.25 + 0.75 * (step + (done + 1) / nvariants) / nsteps;
+        CRIRL_ASSIGN_OR_RETURN(CarEvaluationResult r,
+                               EvaluateCarReward(spec, KnnTransitionReward(std::move(model)), eo,
+                                                 SubProgress(progress, lo, hi)));
+        const bool many_methods = options.generalize.size() > 1;
+        const bool many_rules = options.absorbing.size() > 1;
+        std::string label = "CR-IRL";
+        if (many_methods && many_rules) {
+          label = absl::StrCat("CR-IRL (", method_name, ", ", rule_name, ")");
+        } else if (many_methods) {
+          label = absl::StrCat("CR-IRL (", method_name, ")");
+        } else if (many_rules) {
+          label = absl::StrCat("CR-IRL (", rule_name, ")");
+        }
+        variants.push_back({std::move(label), std::move(r)});
       }
-      CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model, cr.model->WithTerminal(terminal));
-      const double lo = 0.25 + 0.75 * (step + v / nrules) / nsteps;
-      const double hi = 0.25 + 0.75 * (step + (v + 1) / nrules) / nsteps;
-      CRIRL_ASSIGN_OR_RETURN(CarEvaluationResult r,
-                             EvaluateCarReward(spec, KnnTransitionReward(std::move(model)), eo,
-                                               SubProgress(progress, lo, hi)));
-      variants.push_back(
-          {options.absorbing.size() == 1
-               ? std::string("CR-IRL")
-               : absl::StrCat("CR-IRL (", std::string(AbsorbingRuleName(rule)), ")"),
-           std::move(r)});
+      if (!first_solve.has_value()) first_solve = std::move(cr);
     }
+    const ContinuousCrIrlResult& cr = *first_solve;
     // BC: the ML policy CR-IRL used (its theta is the closed-form fit, B.7).
     Rollout bc;
     if (rbf) {

@@ -226,15 +226,27 @@ struct CarExperimentOptions {
   // FQI's reward from CR-IRL's (issue 23): the kNN extension, by default the
   // thesis authors' penalised mix of 5.3.3 (0.5 x the kernel mean of the
   // min-max scaled reward over 5 neighbours + 0.5 x the density term over 5
-  // neighbours / its maximum over D, bandwidths 4), and one CR-IRL curve per
-  // absorbing-state rule (core/absorbing_reward.h), labelled "CR-IRL" when
-  // there is one rule, "CR-IRL (<rule>)" otherwise.
+  // neighbours / its maximum over D, bandwidths 4 before the generalize
+  // method's scaling below), and one CR-IRL curve per (generalize method,
+  // absorbing-state rule) (core/absorbing_reward.h), labelled "CR-IRL" when
+  // there is one of each, otherwise "CR-IRL (<method>)", "CR-IRL (<rule>)"
+  // or "CR-IRL (<method>, <rule>)" naming what varies.
   KnnRewardOptions knn = {.num_neighbors = 5, .penalty = {.enabled = true}};
+  // CR-IRL's generalize method(s) (core/steps/generalization.h), one solve
+  // and one set of curves each. Default: the solver's default, scaled-knn
+  // (the extension's bandwidths from the data; measured on Car in
+  // docs/results.md, "Car on the Hill with the scaled extension");
+  // kNone is the thesis's extension (bandwidths 4).
+  std::vector<Generalization> generalize = {Generalization::kScaledExtension};
   std::vector<AbsorbingRule> absorbing = {AbsorbingRule::kBest};
   double absorbing_margin = 1.0;  // AbsorbingRewardOptions::margin (kBest)
   absl::Status Validate() const;
 };
 CarExperimentOptions QuickCarExperiment();
+// The continuous CR-IRL options of the Car experiment's solve: its policy
+// model, kNN extension and the first generalize method, absorbing rule kNone
+// (the experiment derives each rule's terminal rewards from one solve).
+ContinuousCrIrlOptions CarSolveOptions(const CarExperimentOptions& options);
 
 // Building blocks of the LQG tables, exposed for tests.
 //

@@ -8,7 +8,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/envs/car_on_hill.h"
 #include "core/envs/lqg.h"
+#include "core/steps/generalization.h"
 #include "tests/support/status_matchers.h"
 
 namespace crirl::eval {
@@ -427,6 +429,96 @@ TEST(CarExperiment, OneCurvePerAbsorbingRule) {
   o.absorbing = {AbsorbingRule::kBest};
   o.absorbing_margin = -1.0;
   EXPECT_THAT(RunCarExperiment(o).status().message(), HasSubstr("absorbing.margin"));
+}
+
+// One CR-IRL solve per generalize method: labelled by method (and rule when
+// both vary), each solve's extension bandwidths in the notes.
+TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
+  CarExperimentOptions o{.runs = 1,
+                         .expert_episodes = 5,
+                         .eps = {0.0},
+                         .fqi_iterations = 2,
+                         .random_episodes = 60,
+                         .num_trees = 3,
+                         .expert_grid = 101};
+  o.generalize = {Generalization::kNone, Generalization::kScaledExtension};
+  auto r = RunCarExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(f->series.size(), 5u);  // true reward, 2 methods, BC, expert
+  EXPECT_EQ(f->series[1].label, "CR-IRL (none)");
+  EXPECT_EQ(f->series[2].label, "CR-IRL (scaled-knn)");
+  EXPECT_GE(Check(*r, "fig5_20_eps0.CR-IRL (scaled-knn).first_090"), 1.0);
+  // The thesis's bandwidths for none; scaled-knn takes sigma_A = sigma_p =
+  // the RBF policy's sigma (sqrt 0.01) from the data.
+  int found = 0;
+  for (const std::string& n : r->notes) {
+    if (n.find("generalize none:") != std::string::npos) {
+      EXPECT_THAT(n, HasSubstr("sigma_S 4, sigma_A 4, sigma_p 4"));
+      ++found;
+    }
+    if (n.find("generalize scaled-knn:") != std::string::npos) {
+      EXPECT_THAT(n, HasSubstr("sigma_A 0.1, sigma_p 0.1"));
+      ++found;
+    }
+  }
+  EXPECT_EQ(found, 2);
+  o.absorbing = {AbsorbingRule::kNone, AbsorbingRule::kBest};
+  o.generalize = {Generalization::kNone, Generalization::kScaledExtension};
+  r = RunCarExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  f = Figure(*r, "fig5_20_eps0");
+  ASSERT_EQ(f->series.size(), 7u);
+  EXPECT_EQ(f->series[4].label, "CR-IRL (scaled-knn, best)");
+  o.generalize.clear();
+  EXPECT_THAT(RunCarExperiment(o).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("generalize: empty")));
+}
+
+// docs/results.md, "Car on the Hill with the scaled extension": what makes
+// the default reward teach FQI from its first iteration is that it prefers
+// the expert's action at every state of the expert's path from s0 (a
+// one-step shaping reward); the thesis's extension (bandwidths 4) prefers
+// the other action on most of them. Measured on fresh data (seed 2000,
+// eps 0.1): 19 / 19 against 2 / 19 on the 301^2 expert.
+TEST(CarExperiment, ScaledExtensionPrefersTheExpertsActionAlongItsPath) {
+  CarExperimentOptions o;
+  const car_on_hill::CarOnHillSpec spec;
+  auto expert = car_on_hill::DpExpert::Solve(
+      spec, {.num_positions = 101, .num_velocities = 101});
+  ASSERT_TRUE(expert.ok()) << expert.status();
+  auto data = car_on_hill::SampleEpisodes(*expert, 0.1, {.num_episodes = 20, .seed = 2000});
+  ASSERT_TRUE(data.ok()) << data.status();
+  int agree[2] = {0, 0};
+  int steps = 0;
+  for (int m = 0; m < 2; ++m) {
+    o.generalize = {m == 0 ? Generalization::kScaledExtension : Generalization::kNone};
+    ContinuousCrIrlOptions co = CarSolveOptions(o);
+    co.holdout.folds = 0;
+    auto cr = SolveContinuous(*data, co);
+    ASSERT_TRUE(cr.ok()) << cr.status();
+    car_on_hill::State s = spec.initial_state;
+    steps = 0;
+    for (int t = 0; t < spec.horizon; ++t) {
+      const double a = expert->Action(s);
+      Matrix states(2, 2);
+      states << s.position, s.velocity, s.position, s.velocity;
+      const Matrix actions = (Matrix(2, 1) << a, -a).finished();
+      auto r = cr->model->Evaluate(states, actions);
+      ASSERT_TRUE(r.ok()) << r.status();
+      agree[m] += (*r)(0) > (*r)(1) ? 1 : 0;
+      ++steps;
+      const car_on_hill::Transition tr = car_on_hill::Step(spec, s, a);
+      s = tr.next;
+      if (tr.terminal) break;
+    }
+  }
+  EXPECT_EQ(steps, 19);
+  EXPECT_EQ(agree[0], steps);
+  EXPECT_LT(agree[1], steps / 2);
+  std::cout << "expert's action preferred on " << agree[0] << " (scaled-knn) and " << agree[1]
+            << " (none) of " << steps << " steps\n";
 }
 
 }  // namespace
