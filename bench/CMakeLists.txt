@@ -10,6 +10,12 @@ foreach(file ${bench_files})
     crirl_core benchmark::benchmark)
 endforeach()
 
+# Not a benchmark: the grid-DP proxy of FQI for screening Car on the Hill
+# rewards (bench/car_fqi_proxy.cc, docs/results.md).
+add_executable(car_fqi_proxy car_fqi_proxy.cc)
+target_link_libraries(car_fqi_proxy PRIVATE crirl_experiments crirl_eval crirl_baselines
+  crirl_envs crirl_core)
+
 # Before/after in one run (bench/run.sh, docs/benchmarks.md): with
 # -DCRIRL_BASELINE_CORE=/path/to/old/libcrirl_core.a and
 # -DCRIRL_BASELINE_SOURCE=<a checkout of the same commit> the scaling
