@@ -14,12 +14,12 @@
 //
 // Usage (key=value, any order):
 //   car_fqi_proxy eps=0.1 seed=2000 count=1 generalize=scaled-knn alpha=0.5
-//                 absorbing=best margin=1 truth=0
+//                 absorbing=best margin=1 truth=0 curve=0
 // runs data sets seed .. seed + count - 1 (20 expert trajectories each,
 // the experiment's CR-IRL settings, CarSolveOptions) and prints, per data
 // set, the first n at 0.9 x the expert's return (21 = never in 20), the
 // return at n = 20 and on how many states of the expert's path from s0 the
-// reward prefers the expert's action.
+// reward prefers the expert's action; curve=1 adds the return at n = 1..20.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -151,13 +151,14 @@ ProxyResult Run(const coh::CarOnHillSpec& spec, const coh::TransitionRewardFunct
 int main(int argc, char** argv) {
   std::map<std::string, std::string> args = {
       {"eps", "0.1"},     {"seed", "2000"}, {"count", "1"},    {"generalize", "scaled-knn"},
-      {"alpha", "0.5"},   {"absorbing", "best"}, {"margin", "1"}, {"truth", "0"}};
+      {"alpha", "0.5"},   {"absorbing", "best"}, {"margin", "1"}, {"truth", "0"},
+      {"curve", "0"}};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const size_t eq = a.find('=');
     if (eq == std::string::npos || !args.contains(a.substr(0, eq))) {
       std::fprintf(stderr, "car_fqi_proxy: unknown argument '%s' (key=value: eps, seed, count, "
-                           "generalize, alpha, absorbing, margin, truth)\n", a.c_str());
+                           "generalize, alpha, absorbing, margin, truth, curve)\n", a.c_str());
       return 2;
     }
     args[a.substr(0, eq)] = a.substr(eq + 1);
@@ -216,6 +217,10 @@ int main(int argc, char** argv) {
                 eps, static_cast<unsigned long long>(seed0 + d), args["generalize"].c_str(),
                 o.knn.penalty.alpha, used.state_bandwidth, used.action_bandwidth,
                 used.penalty.bandwidth, p.first_090, p.final_return, agree, steps);
+    if (args["curve"] == "1") {
+      for (size_t n = 0; n < p.returns.size(); ++n) std::printf(" %.3f", p.returns[n]);
+      std::printf("\n");
+    }
   }
   return 0;
 }
