@@ -139,6 +139,7 @@ struct ExperimentState final : CommandGroup {
   std::vector<double> eps, sigma2;
   std::vector<std::string> generalize;
   bool quick = false, quiet = false, model_free_only = false, no_sweep = false, resume = false;
+  bool no_true_reward = false;
   int runs = 0, iterations = 0, datasets = 0;
   double absorbing_margin = 1.0;
   double alpha = 0.5;
@@ -216,6 +217,8 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
                        "car: weight of the recovered reward in the penalised mix (5.3.3; 1 - "
                        "alpha weighs the density term), 0.5 as the thesis authors")
           ->check(CLI::Range(0.0, 1.0));
+  s.cmd->add_flag("--no-true-reward", s.no_true_reward,
+                  "car: leave out the true reward's FQI curve (the same for every eps)");
   s.cmd->add_option("--seed", s.seed, "base seed")->capture_default_str();
   s.cmd->add_option("--out", s.out, "output directory")->required();
   s.cmd->add_flag("--resume", s.resume,
@@ -341,6 +344,7 @@ int ExperimentState::Run() {
                                   : ContinuousPolicyModel::kGaussianRbf;
     if (knn == "plain") o.knn = KnnRewardOptions{};
     if (alpha_option->count() > 0) o.knn.penalty.alpha = alpha;
+    o.true_reward = !no_true_reward;
     if (!generalize.empty()) o.generalize.clear();
     for (const std::string& g : generalize) {
       absl::StatusOr<Generalization> parsed = ParseGeneralization(g);
@@ -389,6 +393,7 @@ int ExperimentState::Run() {
                                          ? absl::StrCat(" --absorbing-margin ", absorbing_margin)
                                          : "",
                                      no_sweep ? " --no-sweep" : "",
+                                     no_true_reward ? " --no-true-reward" : "",
                                      " --seed ", seed, " --out DIR");
   if (absl::Status st = WriteReport(*rep, out, command); !st.ok()) {
     std::cerr << "crirl experiment: error: " << st.message() << "\n";

@@ -192,10 +192,14 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
   std::vector<double> xs;
   for (int32_t i = 1; i <= options.fqi_iterations; ++i) xs.push_back(i);
 
-  // The true reward's curve does not depend on eps: compute it once.
-  CRIRL_ASSIGN_OR_RETURN(CarEvaluationResult truth,
-                         EvaluateCarReward(spec, car_on_hill::TrueRewardFunction(), eo,
-                                           SubProgress(progress, 0.0, 0.25)));
+  // The true reward's curve does not depend on eps: compute it once (or not
+  // at all: options.true_reward = false).
+  const double start = options.true_reward ? 0.25 : 0.0;
+  CarEvaluationResult truth;
+  if (options.true_reward) {
+    CRIRL_ASSIGN_OR_RETURN(truth, EvaluateCarReward(spec, car_on_hill::TrueRewardFunction(), eo,
+                                                    SubProgress(progress, 0.0, start)));
+  }
   ExperimentTable table{"car_final", "Car on the Hill: return from s0 per method",
                         {"eps", "method", "final FQI return", "reached +1", "steps"},
                         {}};
@@ -254,8 +258,8 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
         }
         CRIRL_ASSIGN_OR_RETURN(KnnRewardModel model, cr.model->WithTerminal(terminal));
         const double done = static_cast<double>(g * options.absorbing.size() + v);
-        const double lo = 0.25 + 0.75 * (step + done / nvariants) / nsteps;
-        const double hi = 0.25 + 0.75 * (step + (done + 1) / nvariants) / nsteps;
+        const double lo = start + (1.0 - start) * (step + done / nvariants) / nsteps;
+        const double hi = start + (1.0 - start) * (step + (done + 1) / nvariants) / nsteps;
         CRIRL_ASSIGN_OR_RETURN(CarEvaluationResult r,
                                EvaluateCarReward(spec, KnnTransitionReward(std::move(model)), eo,
                                                  SubProgress(progress, lo, hi)));
@@ -298,7 +302,9 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
                          "FQI iteration", "discounted return (true reward)", {},
                          "FQI converges faster to the optimal policy with the CR-IRL reward than "
                          "with the original reward, regardless of eps."};
-    fig.series.push_back(SeriesFrom("true reward", truth.curves, "initial_return"));
+    if (options.true_reward) {
+      fig.series.push_back(SeriesFrom("true reward", truth.curves, "initial_return"));
+    }
     for (const Variant& v : variants) {
       fig.series.push_back(SeriesFrom(v.label, v.result.curves, "initial_return"));
     }
@@ -336,10 +342,12 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
     const auto goal_of = [](const ContinuousEpisode& e) {
       return e.rewards.size() > 0 && e.rewards(e.rewards.size() - 1) > 0.0;
     };
-    const ContinuousEpisode& te = truth.trajectories[0];
-    table.rows.push_back({EpsTag(eps), "true reward", Fmt(final_of(truth)),
-                          goal_of(te) ? "yes" : "no", std::to_string(te.num_steps())});
-    rep.checks.emplace_back(id + ".true reward.final_return", final_of(truth));
+    if (options.true_reward) {
+      const ContinuousEpisode& te = truth.trajectories[0];
+      table.rows.push_back({EpsTag(eps), "true reward", Fmt(final_of(truth)),
+                            goal_of(te) ? "yes" : "no", std::to_string(te.num_steps())});
+      rep.checks.emplace_back(id + ".true reward.final_return", final_of(truth));
+    }
     for (const Variant& v : variants) {
       const ContinuousEpisode& ce = v.result.trajectories[0];
       table.rows.push_back({EpsTag(eps), v.label, Fmt(final_of(v.result)),
@@ -363,8 +371,8 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
     // 1e-9 of the expert's return ("first_optimal") and the first at 0.9 x
     // it ("first_090"; never = iterations + 1); and how many runs are at
     // 0.9 x it at the last iteration ("final_runs_090", a fraction).
-    std::vector<std::pair<std::string, const CarEvaluationResult*>> speed = {
-        {"true reward", &truth}};
+    std::vector<std::pair<std::string, const CarEvaluationResult*>> speed;
+    if (options.true_reward) speed.emplace_back("true reward", &truth);
     for (const Variant& v : variants) speed.emplace_back(v.label, &v.result);
     for (const auto& [name, r] : speed) {
       const MetricCurves& curves = *r->curves.Find("initial_return");
@@ -388,7 +396,7 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
       rep.checks.emplace_back(absl::StrCat(id, ".", name, ".final_runs_090"),
                               at_end / static_cast<double>(curves.runs.size()));
     }
-    if (rep.seeds.empty()) rep.seeds = truth.curves.seeds;
+    if (rep.seeds.empty()) rep.seeds = variants.front().result.curves.seeds;
     step += 1.0;
   }
   rep.tables.push_back(std::move(table));

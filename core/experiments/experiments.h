@@ -240,6 +240,10 @@ struct CarExperimentOptions {
   std::vector<Generalization> generalize = {Generalization::kScaledExtension};
   std::vector<AbsorbingRule> absorbing = {AbsorbingRule::kBest};
   double absorbing_margin = 1.0;  // AbsorbingRewardOptions::margin (kBest)
+  // The true reward's FQI curve (the same for every eps and generalize
+  // method); false leaves it out (its series, table row and checks), for
+  // studies that add CR-IRL runs to a true-reward curve measured before.
+  bool true_reward = true;
   absl::Status Validate() const;
 };
 CarExperimentOptions QuickCarExperiment();

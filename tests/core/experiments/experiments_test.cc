@@ -476,6 +476,30 @@ TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("generalize: empty")));
 }
 
+// true_reward = false leaves out the true reward's curve, row and checks.
+TEST(CarExperiment, WithoutTheTrueRewardCurve) {
+  CarExperimentOptions o{.runs = 1,
+                         .expert_episodes = 5,
+                         .eps = {0.0},
+                         .fqi_iterations = 2,
+                         .random_episodes = 60,
+                         .num_trees = 3,
+                         .expert_grid = 101};
+  o.true_reward = false;
+  auto r = RunCarExperiment(o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(f->series.size(), 3u);  // CR-IRL, BC, expert
+  EXPECT_EQ(f->series[0].label, "CR-IRL");
+  EXPECT_EQ(r->tables[0].rows.size(), 3u);
+  for (const auto& [name, value] : r->checks) {
+    EXPECT_EQ(name.find("true reward"), std::string::npos) << name;
+  }
+  EXPECT_GE(Check(*r, "fig5_20_eps0.CR-IRL.first_090"), 1.0);
+  EXPECT_EQ(r->seeds.size(), 1u);
+}
+
 // docs/results.md, "Car on the Hill with the scaled extension": what makes
 // the default reward teach FQI from its first iteration is that it prefers
 // the expert's action at every state of the expert's path from s0 (a
