@@ -20,6 +20,8 @@
 // set, the first n at 0.9 x the expert's return (21 = never in 20), the
 // return at n = 20 and on how many states of the expert's path from s0 the
 // reward prefers the expert's action; curve=1 adds the return at n = 1..20.
+// sigma_s / sigma_a / sigma_p are the kNN bandwidths before the generalize
+// method (scaled-knn replaces those left at 4; none keeps them).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -152,13 +154,14 @@ int main(int argc, char** argv) {
   std::map<std::string, std::string> args = {
       {"eps", "0.1"},     {"seed", "2000"}, {"count", "1"},    {"generalize", "scaled-knn"},
       {"alpha", "0.5"},   {"absorbing", "best"}, {"margin", "1"}, {"truth", "0"},
-      {"curve", "0"}};
+      {"curve", "0"},     {"sigma_s", "4"}, {"sigma_a", "4"}, {"sigma_p", "4"}};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const size_t eq = a.find('=');
     if (eq == std::string::npos || !args.contains(a.substr(0, eq))) {
       std::fprintf(stderr, "car_fqi_proxy: unknown argument '%s' (key=value: eps, seed, count, "
-                           "generalize, alpha, absorbing, margin, truth, curve)\n", a.c_str());
+                           "generalize, alpha, absorbing, margin, truth, curve, sigma_s, sigma_a, "
+                           "sigma_p)\n", a.c_str());
       return 2;
     }
     args[a.substr(0, eq)] = a.substr(eq + 1);
@@ -180,6 +183,9 @@ int main(int argc, char** argv) {
   eval::CarExperimentOptions o;
   o.generalize = {*method};
   o.knn.penalty.alpha = std::atof(args["alpha"].c_str());
+  o.knn.state_bandwidth = std::atof(args["sigma_s"].c_str());
+  o.knn.action_bandwidth = std::atof(args["sigma_a"].c_str());
+  o.knn.penalty.bandwidth = std::atof(args["sigma_p"].c_str());
   ContinuousCrIrlOptions co = eval::CarSolveOptions(o);
   co.holdout.folds = 0;
   const double eps = std::atof(args["eps"].c_str());
