@@ -104,9 +104,10 @@ C=$dir/car/checks.json
 # return 0.3972 (= 0.95^18) from s0 at iteration 11 for every eps. With the
 # thesis's RBF policy (eq. 5.8, 40 x 40 centres) BC reaches +1 for every eps,
 # not optimally (0.3406 / 0.1661 / 0.1748: 22 / 36 / 35 steps), as the
-# thesis says. Our CR-IRL reward (no reward at the goal's absorbing state)
-# does NOT teach FQI to reach the goal (docs/results.md), so only its
-# curve's range is checked.
+# thesis says. CR-IRL's reward with the default scaled extension teaches FQI
+# from iteration 1 at the full settings (docs/results.md, "Car on the Hill
+# with the scaled extension"); the quick variant (400 random episodes, 20
+# trees) was not measured for that, so only its curve's range is checked.
 for eps in 0 0.1 0.2; do
   t=$(value "fig5_20_eps$eps.true reward.final_return" "$C"); x=$(value "fig5_20_eps$eps.expert_return" "$C")
   r=$(value "fig5_20_eps$eps.CR-IRL.final_return" "$C"); b=$(value "fig5_20_eps$eps.BC.final_return" "$C")
@@ -117,6 +118,10 @@ for eps in 0 0.1 0.2; do
   holds "car-rbf-bc-reaches-goal-eps$eps" "$(value "fig5_20_eps$eps.BC.reached_goal" "$C") == 1"
 done
 check car-policy-other-experiment 3 "--policy applies to the car experiment only" -- "$CRIRL" experiment lqg --quick --policy linear --out "$dir/x"
-check car-absorbing-other-experiment 3 "--absorbing and --knn apply to the car experiment only" -- "$CRIRL" experiment taxi --quick --absorbing best --out "$dir/x"
+check car-absorbing-other-experiment 3 "--absorbing, --knn and --alpha apply to the car experiment only" -- "$CRIRL" experiment taxi --quick --absorbing best --out "$dir/x"
 check car-absorbing-bad-rule 2 "--absorbing" -- "$CRIRL" experiment car --quick --absorbing goal --out "$dir/x"
+check car-alpha-other-experiment 3 "--alpha apply to the car experiment only" -- "$CRIRL" experiment lqg --quick --alpha 0.3 --out "$dir/x"
+check car-alpha-range 2 "--alpha" -- "$CRIRL" experiment car --quick --alpha 2 --out "$dir/x"
+check car-alpha-plain 3 "--alpha weighs the penalised mix; --knn plain has none" -- "$CRIRL" experiment car --quick --knn plain --alpha 0.3 --out "$dir/x"
+check car-generalize-bad 3 "--generalize" -- "$CRIRL" experiment car --quick --generalize smooth --out "$dir/x"
 finish
