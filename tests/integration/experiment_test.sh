@@ -105,9 +105,10 @@ C=$dir/car/checks.json
 # thesis's RBF policy (eq. 5.8, 40 x 40 centres) BC reaches +1 for every eps,
 # not optimally (0.3406 / 0.1661 / 0.1748: 22 / 36 / 35 steps), as the
 # thesis says. CR-IRL's reward with the default scaled extension teaches FQI
-# from iteration 1 at the full settings (docs/results.md, "Car on the Hill
-# with the scaled extension"); the quick variant (400 random episodes, 20
-# trees) was not measured for that, so only its curve's range is checked.
+# faster than the true reward (docs/results.md, "Car on the Hill with the
+# scaled extension"); measured on the quick variant: CR-IRL first at 0.9 x
+# the expert's return at iteration 1 for every eps (true reward 11), both
+# runs still there at the last iteration, final 0.387 / 0.397 / 0.387.
 for eps in 0 0.1 0.2; do
   t=$(value "fig5_20_eps$eps.true reward.final_return" "$C"); x=$(value "fig5_20_eps$eps.expert_return" "$C")
   r=$(value "fig5_20_eps$eps.CR-IRL.final_return" "$C"); b=$(value "fig5_20_eps$eps.BC.final_return" "$C")
@@ -116,6 +117,9 @@ for eps in 0 0.1 0.2; do
   holds "car-crirl-in-range-eps$eps" "$r >= -1 && $r <= $x + 1e-9"
   holds "car-bc-suboptimal-eps$eps" "$b < $x"
   holds "car-rbf-bc-reaches-goal-eps$eps" "$(value "fig5_20_eps$eps.BC.reached_goal" "$C") == 1"
+  cf=$(value "fig5_20_eps$eps.CR-IRL.first_090" "$C"); tf=$(value "fig5_20_eps$eps.true reward.first_090" "$C")
+  holds "car-crirl-no-later-than-true-reward-eps$eps" "$cf <= $tf && $cf <= 15"
+  holds "car-crirl-still-there-eps$eps" "$(value "fig5_20_eps$eps.CR-IRL.final_runs_090" "$C") == 1"
 done
 check car-policy-other-experiment 3 "--policy applies to the car experiment only" -- "$CRIRL" experiment lqg --quick --policy linear --out "$dir/x"
 check car-absorbing-other-experiment 3 "--absorbing, --knn and --alpha apply to the car experiment only" -- "$CRIRL" experiment taxi --quick --absorbing best --out "$dir/x"
