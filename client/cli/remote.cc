@@ -478,7 +478,7 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
       "continuous reward model JSON from solve --model/--out (local, instead of --job)");
   eval_job->excludes(eval_model);
   s.eval_cmd->add_option("--points", s.eval_points,
-                         "CSV: state,action (finite --job) or state_0..,action_0.. (--model)")
+                         "CSV: state,action (finite --job) or state_0..,action_0..[,done] (continuous)")
       ->required();
   s.eval_cmd->add_option("--out", s.eval_out, "write state,action,reward CSV here (- = stdout)")
       ->capture_default_str();
@@ -611,14 +611,16 @@ int RemoteState::RunEval() {
     return 2;
   }
   Runner r(eval_common);
-  // Continuous points (state_0.., action_0.. columns) query the job's kNN model.
+  // Continuous points (state_0.., action_0.. columns, optionally done) query
+  // the job's kNN model; a done column goes as query_ends, so the answer
+  // equals `reward eval --model` on the job's model.
   if (absl::StatusOr<io::TrajectoryFormat> kind = io::DetectTrajectoryFormat(eval_points);
       kind.ok() && *kind == io::TrajectoryFormat::kContinuous) {
     absl::StatusOr<io::ContinuousPoints> cpoints = io::ReadPoints(eval_points);
     if (!cpoints.ok()) return Fail(cpoints.status());
     absl::StatusOr<Client*> cc = r.Get();
     if (!cc.ok()) return r.Fail(cc.status());
-    absl::StatusOr<Vector> crewards = (*cc)->EvaluateContinuous(eval_job, cpoints->states, cpoints->actions);
+    absl::StatusOr<Vector> crewards = (*cc)->EvaluateContinuous(eval_job, cpoints->states, cpoints->actions, cpoints->done);
     if (!crewards.ok()) return r.Fail(crewards.status());
     absl::Status st = eval_out == "-"
                           ? io::WriteEvaluatedPoints(cpoints->states, cpoints->actions, *crewards, std::cout)

@@ -533,7 +533,8 @@ absl::StatusOr<Vector> Client::EvaluateFinite(const std::string& job_id,
 
 absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
                                                   ConstMatrixRef states,
-                                                  ConstMatrixRef actions) {
+                                                  ConstMatrixRef actions,
+                                                  const std::vector<uint8_t>& ends) {
   v1::EvaluateRewardRequest request;
   request.set_job_id(job_id);
   for (Eigen::Index r = 0; r < states.rows(); ++r) {
@@ -542,6 +543,8 @@ absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
   for (Eigen::Index r = 0; r < actions.rows(); ++r) {
     for (Eigen::Index q = 0; q < actions.cols(); ++q) request.add_query_actions(actions(r, q));
   }
+  // The server checks the values (0-2) and the count.
+  for (uint8_t e : ends) request.add_query_ends(static_cast<v1::TransitionEnd>(e));
   return Evaluate(request);
 }
 

@@ -164,9 +164,13 @@ class Client {
                                         const std::vector<int32_t>& states,
                                         const std::vector<int32_t>& actions);
   // R(states.row(i), actions.row(i)) of a continuous job's kNN reward model,
-  // evaluated on the server.
+  // evaluated on the server. `ends` (empty, or one per row) says how each
+  // transition ends, as the points CSV's done column: 0 continues, 1 enters
+  // the absorbing state, 2 another terminal state (EvaluateRewardRequest.
+  // query_ends; the model's terminal rewards then apply).
   absl::StatusOr<Vector> EvaluateContinuous(const std::string& job_id, ConstMatrixRef states,
-                                            ConstMatrixRef actions);
+                                            ConstMatrixRef actions,
+                                            const std::vector<uint8_t>& ends = {});
 
   const std::string& target() const { return target_; }
 

@@ -1,6 +1,7 @@
 #include "server/jobs/reward_evaluator.h"
 
 #include <algorithm>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -79,6 +80,11 @@ absl::StatusOr<Vector> RewardEvaluator::Evaluate(const std::string& job_id,
   }
   const bool finite_result = result.table_size() > 0;
   const bool continuous_result = result.header().has_continuous_model();
+  if (request.query_ends_size() > 0 && !continuous_query) {
+    return Invalid("query_ends",
+                   "says how continuous transitions end; give it with query_states and "
+                   "query_actions (a finite query has no transitions to end)");
+  }
   if (!continuous_query) {
     if (!finite_result) {
       if (continuous_result) {
@@ -115,6 +121,25 @@ absl::StatusOr<Vector> RewardEvaluator::Evaluate(const std::string& job_id,
                    absl::StrCat(request.query_actions_size(), " values, expected ", m, " x ",
                                 c.action_dim(), " for ", m, " query states"));
   }
+  // How each queried transition ends (issue 23): empty = every one
+  // continues, the plain R(s, a); else one per query point.
+  if (request.query_ends_size() != 0 && request.query_ends_size() != m) {
+    return Invalid("query_ends", absl::StrCat(request.query_ends_size(), " values, expected 0 or ",
+                                              m, " (one per query point)"));
+  }
+  std::vector<TransitionEnd> ends;
+  ends.reserve(static_cast<size_t>(request.query_ends_size()));
+  for (int i = 0; i < request.query_ends_size(); ++i) {
+    // An open proto3 enum: any int32 arrives.
+    const int value = request.query_ends(i);
+    if (value < 0 || value > 2) {
+      return Invalid(absl::StrCat("query_ends[", i, "]"),
+                     absl::StrCat(value, " is out of range ", Range(0, 3),
+                                  " (0 continues, 1 enters the absorbing state, 2 another "
+                                  "terminal state)"));
+    }
+    ends.push_back(static_cast<TransitionEnd>(value));
+  }
   Matrix states(m, c.state_dim());
   Matrix actions(m, c.action_dim());
   for (int64_t r = 0; r < m; ++r) {
@@ -126,7 +151,11 @@ absl::StatusOr<Vector> RewardEvaluator::Evaluate(const std::string& job_id,
     }
   }
   CRIRL_ASSIGN_OR_RETURN(const std::shared_ptr<const KnnRewardModel> model, Model(job_id, c));
-  absl::StatusOr<Vector> values = model->Evaluate(states, actions);
+  // The same calls as `crirl reward eval --model` (client/cli/continuous.cc),
+  // so remote and local answers agree.
+  absl::StatusOr<Vector> values = ends.empty()
+                                      ? model->Evaluate(states, actions)
+                                      : model->EvaluateTransitions(states, actions, ends);
   if (!values.ok() && absl::IsInvalidArgument(values.status())) {
     return Invalid("query", std::string(values.status().message()));
   }

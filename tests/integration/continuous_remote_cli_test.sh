@@ -76,6 +76,29 @@ printf 'state_0,action_0\n-4,2.5\n-2,1.2\n0,0\n1.5,-1\n3,-2\n' > "$dir/p.csv"
 check reward-eval-job 0 "" -- "$CRIRL" reward eval "${S[@]}" --job "$job" --points "$dir/p.csv" --out "$dir/e_remote.csv"
 check same-eval 0 "" -- cmp "$dir/e_local.csv" "$dir/e_remote.csv"
 
+# A done column (issue 23) goes as query_ends: on a Car on the Hill job (its
+# episodes end in the absorbing state) `reward eval --job` equals
+# `reward eval-model` on the same model, terminal rewards included.
+"$CRIRL" car generate --out "$dir/c" --episodes 2 --grid 41 >/dev/null
+CAR=(--gamma 0.95 --sigma 4 --penalize)
+"$CRIRL" solve --trajectories "$dir/c/trajectories.csv" "${CAR[@]}" --model "$dir/car_local.json" --quiet
+car_dataset=$("$CRIRL" upload "${S[@]}" --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --quiet)
+car_job=$("$CRIRL" submit "${S[@]}" --dataset "$car_dataset" "${CAR[@]:2}" 2>&1)
+check watch-car 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$car_job"
+check result-car-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$car_job" --model "$dir/car_remote.json"
+check same-car-model-as-solve 0 "" -- cmp "$dir/car_local.json" "$dir/car_remote.json"
+printf 'state_0,state_1,action_0,done\n-0.5,0,4,0\n-0.5,0,4,1\n-0.5,0,4,2\n0.3,1,-4,1\n' > "$dir/cpts.csv"
+printf 'state_0,state_1,action_0\n-0.5,0,4\n-0.5,0,4\n-0.5,0,4\n0.3,1,-4\n' > "$dir/cpts-nodone.csv"
+"$CRIRL" reward eval-model --model "$dir/car_local.json" --points "$dir/cpts.csv" --out "$dir/ce_local.csv"
+check reward-eval-job-done 0 "" -- "$CRIRL" reward eval "${S[@]}" --job "$car_job" --points "$dir/cpts.csv" --out "$dir/ce_remote.csv"
+check same-eval-done 0 "" -- cmp "$dir/ce_local.csv" "$dir/ce_remote.csv"
+"$CRIRL" reward eval "${S[@]}" --job "$car_job" --points "$dir/cpts-nodone.csv" --out "$dir/ce_nodone.csv"
+check done-column-matters 1 "" -- cmp -s "$dir/ce_remote.csv" "$dir/ce_nodone.csv"
+printf 'state_0,state_1,action_0,done\n-0.5,0,4,7\n' > "$dir/cpts-bad.csv"
+check reward-eval-job-bad-done 3 'cpts-bad.csv:2:4 (done): "7" is not 0, 1 or 2' -- "$CRIRL" reward eval "${S[@]}" --job "$car_job" --points "$dir/cpts-bad.csv"
+"$CRIRL" jobs delete "${S[@]}" "$car_job" >/dev/null
+"$CRIRL" datasets delete "${S[@]}" "$car_dataset" >/dev/null
+
 # Store management and output for scripts.
 check datasets-list-header 0 "DATASET" -- "$CRIRL" datasets list "${S[@]}"
 check datasets-list 0 "$dataset" -- "$CRIRL" datasets list "${S[@]}"

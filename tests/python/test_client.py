@@ -191,3 +191,32 @@ def test_same_dataset_id_for_a_file_that_declares_gamma(client, server, cli, tmp
     info = client.upload(str(path))
     assert info.gamma == 0.95
     assert cli("upload", "--server", server, "--quiet", "--trajectories", path).stdout.strip() == info.dataset_id
+
+
+def test_evaluate_with_ends_equals_the_cli_with_a_done_column(client, server, cli, tmp_path):
+    # Car on the Hill: the expert's episodes end in the absorbing state, so the job's model has terminal
+    # rewards (issue 23), and ends= gives what `crirl reward eval-model` gives with a done column.
+    cli("car", "generate", "--out", tmp_path / "c", "--episodes", 2, "--grid", 41)
+    result = client.run(str(tmp_path / "c" / "trajectories.csv"), gamma=0.95, sigma=[4.0], knn={"penalize": True})
+    assert result.terminal is not None and result.terminal["continuing_offset"] != 0
+    cli("result", "--server", server, "--job", result.job_id, "--model", tmp_path / "m.json")
+    s = np.array([[-0.5, 0.0], [-0.5, 0.0], [-0.5, 0.0], [0.3, 1.0]])
+    a = np.array([[4.0], [4.0], [4.0], [-4.0]])
+    ends = np.array([0, 1, 2, 1])
+    with open(tmp_path / "p.csv", "w") as f:
+        f.write("state_0,state_1,action_0,done\n" +
+                "".join(f"{x[0]!r},{x[1]!r},{y[0]!r},{e}\n" for x, y, e in zip(s, a, ends)))
+    cli("reward", "eval-model", "--model", tmp_path / "m.json", "--points", tmp_path / "p.csv",
+        "--out", tmp_path / "r.csv")
+    expected = np.loadtxt(tmp_path / "r.csv", delimiter=",", skiprows=1)[:, -1]
+    got = client.evaluate(result.job_id, s, a, ends=ends)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+    plain = client.evaluate(result.job_id, s, a)
+    np.testing.assert_allclose(got[0], plain[0] + result.terminal["continuing_offset"], rtol=1e-12)
+    assert not np.allclose(got, plain)
+    with pytest.raises(ValueError, match=r"query_ends: 1 values, expected 0 or 4"):
+        client.evaluate(result.job_id, s, a, ends=[1])
+    with pytest.raises(ValueError, match=r"query_ends\[2\]: 7 is out of range"):
+        client.evaluate(result.job_id, s, a, ends=[0, 1, 7, 0])
+    with pytest.raises(ValueError, match="ends: expected a 1-D array of integers"):
+        client.evaluate(result.job_id, s, a, ends=[0.5, 1, 2, 0])

@@ -380,10 +380,17 @@ class Client:
         return res
 
     @_rpc
-    def evaluate(self, job_id: str, states, actions) -> np.ndarray:
+    def evaluate(self, job_id: str, states, actions, ends=None) -> np.ndarray:
         """The job's reward at query points, on the server: integer arrays
         (finite) or (n x d), (n x m) real arrays (continuous). For many
-        queries, Result.reward_model() evaluates locally."""
+        queries, Result.reward_model() evaluates locally.
+
+        ends (continuous only, optional): how each transition ends, one per
+        point, as the points CSV's done column: 0 continues, 1 enters the
+        absorbing state, 2 another terminal state; the model's terminal
+        rewards (Result.terminal) then apply. None = every transition
+        continues. The server checks the values (ValueError naming
+        query_ends)."""
         states, actions = np.asarray(states), np.asarray(actions)
         req = pb.EvaluateRewardRequest(job_id=job_id)
         if states.ndim == 1 and np.issubdtype(states.dtype, np.integer):
@@ -392,6 +399,11 @@ class Client:
         else:
             req.query_states.extend(np.asarray(states, float).reshape(len(states), -1).ravel().tolist())
             req.query_actions.extend(np.asarray(actions, float).reshape(len(actions), -1).ravel().tolist())
+        if ends is not None:
+            e = np.asarray(ends)
+            if e.ndim != 1 or (e.size and not np.issubdtype(e.dtype, np.integer)):
+                raise ValueError("ends: expected a 1-D array of integers 0, 1 or 2")
+            req.query_ends.extend(int(v) for v in e)
         return np.array(self.stub.EvaluateReward(req, timeout=self.timeout).rewards)
 
 

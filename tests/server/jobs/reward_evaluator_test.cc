@@ -183,5 +183,84 @@ TEST(RewardEvaluator, ContinuousErrorsNameTheField) {
               StatusIs(absl::StatusCode::kDataLoss));
 }
 
+// A stored LQG result with terminal rewards (an LQG episode never
+// terminates, so they are set by hand, as a Car on the Hill solve sets them).
+v1::store::StoredResult WithTerminalRewards(v1::store::StoredResult stored) {
+  v1::TerminalRewards* t =
+      stored.mutable_header()->mutable_continuous_model()->mutable_terminal();
+  t->set_continuing_offset(0.25);
+  t->set_absorbing_constant(3.5);
+  t->set_absorbing_replaces_pair_reward(false);
+  t->set_other_terminal_constant(-2.0);
+  return stored;
+}
+
+TEST(RewardEvaluator, QueryEndsGiveTheTransitionRewardsOfTheLocalModel) {
+  const SolvedLqg& s = Lqg();
+  ASSERT_TRUE(s.result.model.has_value());
+  const v1::store::StoredResult stored = WithTerminalRewards(s.stored);
+  const std::vector<std::pair<double, double>> points = {
+      {0.0, 0.0}, {0.5, -0.2}, {-1.0, 0.7}, {2.0, -1.0}};
+  const std::vector<TransitionEnd> ends = {TransitionEnd::kContinues, TransitionEnd::kAbsorbing,
+                                           TransitionEnd::kOtherTerminal,
+                                           TransitionEnd::kAbsorbing};
+  Matrix states(4, 1), actions(4, 1);
+  for (int i = 0; i < 4; ++i) {
+    states(i, 0) = points[i].first;
+    actions(i, 0) = points[i].second;
+  }
+  // The local model (what `crirl reward eval --model` evaluates) with the
+  // same terminal rewards.
+  auto local = s.result.model->WithTerminal(KnnTerminalRewards{
+      .continuing_offset = 0.25, .absorbing_constant = 3.5, .other_terminal_constant = -2.0});
+  ASSERT_TRUE(local.ok()) << local.status();
+  auto expected = local->EvaluateTransitions(states, actions, ends);
+  ASSERT_TRUE(expected.ok()) << expected.status();
+  auto plain = s.result.model->Evaluate(states, actions);
+  ASSERT_TRUE(plain.ok());
+  RewardEvaluator evaluator;
+  v1::EvaluateRewardRequest req = ContinuousQuery(points);
+  for (TransitionEnd e : ends) req.add_query_ends(static_cast<v1::TransitionEnd>(e));
+  auto got = evaluator.Evaluate("job-lqg-terminal", stored, req);
+  ASSERT_TRUE(got.ok()) << got.status();
+  ASSERT_EQ(got->size(), 4);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR((*got)(i), (*expected)(i), 1e-12) << i;
+  // The ends change the answer as the terminal rewards say.
+  EXPECT_NEAR((*got)(0), (*plain)(0) + 0.25, 1e-12);
+  EXPECT_NEAR((*got)(1), (*plain)(1) + 0.25 + 3.5, 1e-12);
+  EXPECT_NEAR((*got)(2), (*plain)(2) + 0.25 - 2.0, 1e-12);
+  // Without query_ends every transition continues: the plain R(s, a).
+  auto no_ends = evaluator.Evaluate("job-lqg-terminal", stored, ContinuousQuery(points));
+  ASSERT_TRUE(no_ends.ok()) << no_ends.status();
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR((*no_ends)(i), (*plain)(i), 1e-12) << i;
+}
+
+TEST(RewardEvaluator, QueryEndsErrorsNameTheField) {
+  const SolvedLqg& s = Lqg();
+  const v1::store::StoredResult stored = WithTerminalRewards(s.stored);
+  RewardEvaluator evaluator;
+  v1::EvaluateRewardRequest short_ends = ContinuousQuery({{0.0, 0.0}, {1.0, 1.0}});
+  short_ends.add_query_ends(v1::TRANSITION_END_ABSORBING);
+  EXPECT_THAT(evaluator.Evaluate("job-lqg", stored, short_ends),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "query_ends: 1 values, expected 0 or 2 (one per query point)"));
+  v1::EvaluateRewardRequest bad = ContinuousQuery({{0.0, 0.0}, {1.0, 1.0}});
+  bad.add_query_ends(v1::TRANSITION_END_CONTINUES);
+  bad.add_query_ends(static_cast<v1::TransitionEnd>(3));
+  EXPECT_THAT(evaluator.Evaluate("job-lqg", stored, bad),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("query_ends[1]: 3 is out of "
+                                                                     "range [0, 3)")));
+  bad.set_query_ends(1, static_cast<v1::TransitionEnd>(-1));
+  EXPECT_THAT(evaluator.Evaluate("job-lqg", stored, bad),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("query_ends[1]: -1")));
+  // A finite job has no transitions to end.
+  v1::EvaluateRewardRequest finite;
+  finite.add_states(0);
+  finite.add_actions(0);
+  finite.add_query_ends(v1::TRANSITION_END_ABSORBING);
+  EXPECT_THAT(evaluator.Evaluate("job-taxi", Taxi().stored, finite),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("query_ends: ")));
+}
+
 }  // namespace
 }  // namespace crirl::jobs
