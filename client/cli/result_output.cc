@@ -7,6 +7,7 @@
 #include <iostream>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "client/cli/wire_text.h"
 #include "core/formats/csv.h"
 #include "core/formats/result_json.h"
@@ -125,6 +126,21 @@ void PrintDiagnostics(const v1::ResultHeader& h, const Matrix& table) {
   if (table.size() > 0) {
     std::printf("  reward table: %d x %d\n", static_cast<int>(table.rows()),
                 static_cast<int>(table.cols()));
+  }
+  if (d.has_holdout()) {
+    // The lines `crirl solve` prints for the same diagnostic (solve.cc).
+    const v1::HeldoutDiagnostic& ho = d.holdout();
+    const auto numbers = [](const google::protobuf::RepeatedField<double>& v) {
+      std::string out = "[";
+      for (int i = 0; i < v.size(); ++i) out += (i ? ", " : "") + absl::StrCat(v[i]);
+      return out + "]";
+    };
+    std::printf("  held-out (%d folds): gradient %s in-sample %s; Hessian eigenvalues %s "
+                "in-sample %s\n  verdict: %s\n",
+                ho.folds(), numbers(ho.heldout_gradient()).c_str(),
+                numbers(ho.in_sample_gradient()).c_str(),
+                numbers(ho.heldout_hessian_eigenvalues()).c_str(),
+                numbers(ho.in_sample_hessian_eigenvalues()).c_str(), ho.verdict().c_str());
   }
 }
 

@@ -34,6 +34,26 @@ void FillDiagnostics(const CrIrlSummary& s, std::string summary_json, v1::Diagno
   g->set_summary_json(std::move(summary_json));
   g->set_solver(std::string(SolverPathName(s.solver)));
   g->set_hessian_subspace_dimension(s.selection.subspace_dimension);
+  if (s.holdout.has_value()) {
+    const HoldoutDiagnostic& h = *s.holdout;
+    v1::HeldoutDiagnostic* p = g->mutable_holdout();
+    p->set_folds(h.folds);
+    p->set_available(h.available);
+    const auto add = [](const Vector& v, google::protobuf::RepeatedField<double>* out) {
+      out->Reserve(static_cast<int>(v.size()));
+      for (Eigen::Index i = 0; i < v.size(); ++i) out->Add(v(i));
+    };
+    add(h.in_sample_gradient, p->mutable_in_sample_gradient());
+    add(h.heldout_gradient, p->mutable_heldout_gradient());
+    add(h.in_sample_hessian_eigenvalues, p->mutable_in_sample_hessian_eigenvalues());
+    add(h.heldout_hessian_eigenvalues, p->mutable_heldout_hessian_eigenvalues());
+    p->set_heldout_negative_definite(h.heldout_negative_definite);
+    add(h.heldout_step, p->mutable_heldout_step());
+    p->set_heldout_step_norm(h.heldout_step_norm);
+    p->set_tolerance(h.tolerance);
+    p->set_optimum_at_expert(h.optimum_at_expert);
+    p->set_verdict(h.verdict);
+  }
 }
 
 }  // namespace

@@ -57,6 +57,12 @@ job=$("$CRIRL" submit "${S[@]}" --dataset "$dataset" "${OPTS[@]}" 2>&1)
 check watch 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$job"
 check result-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$job" --out "$dir/r.json" --model "$dir/submit.json"
 check same-model-submit 0 "" -- cmp "$dir/local.json" "$dir/submit.json"
+# The held-out diagnostic (issue 23) through Diagnostics.holdout: `run`
+# prints the lines `solve` prints, with the same numbers.
+"$CRIRL" run "${S[@]}" --trajectories "$T" "${OPTS[@]}" --quiet > "$dir/run_out.txt"
+check run-heldout 0 "  held-out (2 folds): gradient [" -- cat "$dir/run_out.txt"
+check run-verdict 0 "  verdict: the reward's optimum is" -- cat "$dir/run_out.txt"
+check run-same-heldout-as-solve 0 "$(grep '  held-out (2 folds)' "$dir/run_out.txt")" -- "$CRIRL" solve --trajectories "$T" "${OPTS[@]}"
 check finite-flag-refused 3 "--eps applies to finite datasets only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --eps 0.1
 check bad-alpha-names-flag 3 "--alpha (spec.knn.alpha): 2 is outside [0, 1]" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --alpha 2
 check bad-rbf-centres-names-flag 3 "--rbf-centres (spec.gaussian_rbf.centres_per_dim): -1 must be >= 1" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --policy rbf --rbf-centres -1

@@ -220,3 +220,16 @@ def test_evaluate_with_ends_equals_the_cli_with_a_done_column(client, server, cl
         client.evaluate(result.job_id, s, a, ends=[0, 1, 7, 0])
     with pytest.raises(ValueError, match="ends: expected a 1-D array of integers"):
         client.evaluate(result.job_id, s, a, ends=[0.5, 1, 2, 0])
+
+
+def test_result_carries_the_heldout_diagnostic(client, lqg):
+    # The diagnostic (issue 23) through Diagnostics.holdout: the same numbers as the summary JSON.
+    result = client.run(str(lqg / "trajectories.csv"), sigma=[1.0], knn={"penalize": True})
+    h = result.holdout
+    assert h is not None and h["folds"] == 2 and h["available"], h
+    j = result.diagnostics["holdout"]
+    assert h["verdict"] == j["verdict"] and "held-out data" in h["verdict"]
+    assert h["optimum_at_expert"] == j["optimum_at_expert"]
+    np.testing.assert_array_equal(h["heldout_gradient"], np.array(j["heldout_gradient"]))
+    np.testing.assert_array_equal(h["in_sample_hessian_eigenvalues"], np.array(j["in_sample_hessian_eigenvalues"]))
+    assert h["heldout_gradient"].shape == result.theta.shape

@@ -363,6 +363,12 @@ class Client:
         res = Result(job_id=job_id, theta=np.array(header.theta),
                      diagnostics=json.loads(d.summary_json) if d.summary_json else {},
                      singular_values=np.array(d.singular_values), hessian_eigenvalues=np.array(d.hessian_eigenvalues))
+        if d.HasField("holdout"):
+            h = d.holdout
+            res.holdout = {f.name: getattr(h, f.name) for f in h.DESCRIPTOR.fields}
+            for name in ("in_sample_gradient", "heldout_gradient", "in_sample_hessian_eigenvalues",
+                         "heldout_hessian_eigenvalues", "heldout_step"):
+                res.holdout[name] = np.array(res.holdout[name], dtype=float)
         if header.HasField("continuous_model") and header.continuous_model.state_dim > 0:
             m = header.continuous_model
             res.support_states = np.array(m.support_states).reshape(-1, m.state_dim)

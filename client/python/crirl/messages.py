@@ -179,6 +179,14 @@ class Result:
     # ContinuousRewardModel.terminal's fields (the absorbing state's rewards),
     # or None for a model without them.
     terminal: Optional[Dict] = None
+    # The held-out diagnostic of a continuous result (Diagnostics.holdout,
+    # issue 23), None when none ran (finite results, holdout_folds=0):
+    # folds, available, in_sample_gradient / heldout_gradient (arrays),
+    # in_sample_hessian_eigenvalues / heldout_hessian_eigenvalues
+    # (increasing), heldout_negative_definite, heldout_step,
+    # heldout_step_norm (inf unless negative definite), tolerance,
+    # optimum_at_expert and the one-line verdict.
+    holdout: Optional[Dict] = None
 
     def reward_model(self) -> RewardModel:
         """The reward as a local crirl.RewardModel: a TableRewardModel over

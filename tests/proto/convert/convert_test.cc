@@ -21,6 +21,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "core/finite/finite_mdp.h"
@@ -717,6 +718,63 @@ TEST(ToStoredResult, FillsHeaderDiagnosticsAndTable) {
   EXPECT_EQ(d.summary_json(), io::SummaryToJson(sum).dump());
   const nlohmann::json j = nlohmann::json::parse(d.summary_json());
   EXPECT_EQ(j["data"]["num_pairs"], sum.num_pairs);
+}
+
+TEST(ToStoredResult, HeldoutDiagnosticGoesIntoDiagnostics) {
+  // Finite results have none.
+  EXPECT_FALSE(Solved().stored.header().diagnostics().has_holdout());
+  ContinuousCrIrlResult r;
+  r.theta = Vector::Constant(2, -0.5);
+  HoldoutDiagnostic h;
+  h.folds = 3;
+  h.in_sample_gradient = Vector::LinSpaced(2, 0.1, 0.2);
+  h.heldout_gradient = Vector::LinSpaced(2, -0.3, 0.4);
+  h.in_sample_hessian_eigenvalues = Vector::LinSpaced(2, -2.0, -1.0);
+  h.heldout_hessian_eigenvalues = Vector::LinSpaced(2, -3.0, -0.5);
+  h.heldout_negative_definite = true;
+  h.heldout_step = Vector::LinSpaced(2, 0.01, -0.02);
+  h.heldout_step_norm = std::hypot(0.01, 0.02);
+  h.tolerance = 0.1;
+  h.optimum_at_expert = true;
+  h.verdict = "the reward's optimum is at the expert's policy on held-out data";
+  r.summary.holdout = h;
+  const v1::Diagnostics d = ToStoredResult("job-c", r).header().diagnostics();
+  ASSERT_TRUE(d.has_holdout());
+  const v1::HeldoutDiagnostic& p = d.holdout();
+  EXPECT_EQ(p.folds(), 3);
+  EXPECT_TRUE(p.available());
+  ASSERT_EQ(p.heldout_gradient_size(), 2);
+  EXPECT_EQ(p.heldout_gradient(0), -0.3);
+  EXPECT_EQ(p.heldout_gradient(1), 0.4);
+  ASSERT_EQ(p.in_sample_gradient_size(), 2);
+  EXPECT_EQ(p.in_sample_gradient(1), 0.2);
+  ASSERT_EQ(p.heldout_hessian_eigenvalues_size(), 2);
+  EXPECT_EQ(p.heldout_hessian_eigenvalues(0), -3.0);
+  EXPECT_EQ(p.in_sample_hessian_eigenvalues(1), -1.0);
+  EXPECT_TRUE(p.heldout_negative_definite());
+  ASSERT_EQ(p.heldout_step_size(), 2);
+  EXPECT_EQ(p.heldout_step(1), -0.02);
+  EXPECT_EQ(p.heldout_step_norm(), h.heldout_step_norm);
+  EXPECT_EQ(p.tolerance(), 0.1);
+  EXPECT_TRUE(p.optimum_at_expert());
+  EXPECT_EQ(p.verdict(), h.verdict);
+  // The summary JSON says the same.
+  const nlohmann::json j = nlohmann::json::parse(d.summary_json());
+  EXPECT_EQ(j["holdout"]["verdict"], p.verdict());
+
+  // Unavailable: no vectors, an infinite step norm.
+  HoldoutDiagnostic u;
+  u.folds = 2;
+  u.available = false;
+  u.heldout_step_norm = std::numeric_limits<double>::infinity();
+  u.verdict = "held-out diagnostic unavailable: 1 episodes are too few for 2 folds";
+  r.summary.holdout = u;
+  const v1::HeldoutDiagnostic q = ToStoredResult("job-c", r).header().diagnostics().holdout();
+  EXPECT_FALSE(q.available());
+  EXPECT_EQ(q.heldout_gradient_size(), 0);
+  EXPECT_TRUE(std::isinf(q.heldout_step_norm()));
+  EXPECT_FALSE(q.optimum_at_expert());
+  EXPECT_EQ(q.verdict(), u.verdict);
 }
 
 // GaussianRbfPolicySpec -> the RBF options of eq. (5.8); 0 fields = defaults.
