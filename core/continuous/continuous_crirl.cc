@@ -225,8 +225,9 @@ absl::StatusOr<HoldoutDiagnostic> RunHoldout(const ContinuousDataset& dataset,
                                                     solved.status().message()));
     }
     const ContinuousCrIrlResult& fit = *solved;
-    const Matrix train_states = train.StackedStates(), held_states = held.StackedStates();
-    CRIRL_ASSIGN_OR_RETURN(Vector in_r, fit.model->Evaluate(train_states, train.StackedActions()));
+    const Matrix held_states = held.StackedStates();
+    // The fold model's support is the training samples in this order.
+    Vector in_r = fit.model->EvaluateSupport();
     CRIRL_ASSIGN_OR_RETURN(Vector out_r, fit.model->Evaluate(held_states, held.StackedActions()));
     // [0, 1] over the training samples (the Table 5.3 convention), the same
     // affine map on the held-out ones.

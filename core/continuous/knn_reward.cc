@@ -99,6 +99,13 @@ struct KnnRewardModel::Index {
   double penalty_scale = 1.0;
   std::vector<double> penalty_points;
   std::unique_ptr<Searcher> penalty_tree;
+  // With a separate penalty tree: P at each support pair (Create computes it
+  // for P_max), so EvaluateSupport skips the penalty searches.
+  std::vector<double> support_density;
+  // A Z-order of the support pairs (ZOrder; from the penalty space when
+  // there is a penalty, else empty until needed): the order in which
+  // Create and EvaluateSupport search them.
+  std::vector<uint32_t> support_order;
 };
 
 namespace {
@@ -257,13 +264,20 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
     std::vector<uint32_t> idx(index->k_p);
     std::vector<double> d2(index->k_p);
     double p_max = 0.0;
-    for (size_t i = 0; i < un; ++i) {
-      if (i % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.5, ""}));
+    if (!index->penalty_shared) index->support_density.resize(un);
+    // In Z-order: consecutive searches share the tree's nodes (ZOrder).
+    // The penalty space is the reward space scaled per axis, so this order
+    // serves EvaluateSupport's reward-space searches as well.
+    index->support_order = ZOrder(points.data(), un, dim);
+    for (size_t o = 0; o < un; ++o) {
+      if (o % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.5, ""}));
+      const size_t i = index->support_order[o];
       const double* q = points.data() + i * dim;
       const size_t found = SearchSorted(tree, points, dim, q, index->k_p, idx.data(), d2.data());
       double p = 0.0;
       for (size_t j = 0; j < found; ++j) p += std::exp(-0.5 * d2[j] * index->penalty_scale);
       p_max = std::max(p_max, p);
+      if (!index->penalty_shared) index->support_density[i] = p;
     }
     model.penalty_normalizer_ = p_max;
   }
@@ -298,23 +312,34 @@ namespace {
 // The model's value from sorted neighbour lists: `idx/d2` in the reward space
 // (index.k_query entries), `pidx/pd2` in the penalty space (index.k_p
 // entries) when the penalty tree is separate.
-double Combine(const KnnRewardModel& model, const KnnRewardModel::Index& index, const uint32_t* idx,
-               const double* d2, const double* pd2) {
-  const double r_hat = KernelMean(idx, d2, index.k, model.rewards());
-  if (index.k_p == 0) return r_hat;
+// The penalised mix of 5.3.3 from Rhat and the density P.
+double Mix(const KnnRewardModel& model, double r_hat, double p) {
   const double range = model.reward_max() - model.reward_min();
   const double r_bar =
       range > 0.0 ? std::clamp((r_hat - model.reward_min()) / range, 0.0, 1.0) : 0.0;
-  double p = 0.0;
-  if (index.penalty_shared) {
-    for (size_t i = 0; i < index.k_p; ++i) p += std::exp(-0.5 * d2[i] * index.penalty_scale);
-  } else {
-    for (size_t i = 0; i < index.k_p; ++i) p += std::exp(-0.5 * pd2[i]);
-  }
   const double p_bar = std::min(1.0, p / model.penalty_normalizer());
   const double alpha = model.options().penalty.alpha;
   return alpha * r_bar + (1.0 - alpha) * p_bar;
 }
+
+double Combine(const KnnRewardModel& model, const KnnRewardModel::Index& index, const uint32_t* idx,
+               const double* d2, const double* pd2) {
+  const double r_hat = KernelMean(idx, d2, index.k, model.rewards());
+  if (index.k_p == 0) return r_hat;
+  double p = 0.0;
+  if (index.penalty_shared) {
+    for (size_t i = 0; i < index.k_p; ++i) p += std::exp(-0.5 * d2[i] * index.penalty_scale);
+  } else {
+    // The expression Create uses for P (its penalty_scale is 1 here).
+    for (size_t i = 0; i < index.k_p; ++i) p += std::exp(-0.5 * pd2[i] * index.penalty_scale);
+  }
+  return Mix(model, r_hat, p);
+}
+
+// Queries are searched in blocks, each in Z-order (ZOrder): the same
+// answers as row by row, with the tree in cache. Small batches go in order.
+constexpr Eigen::Index kQueryBlock = Eigen::Index{1} << 16;
+constexpr Eigen::Index kMinOrderedBlock = 1024;
 
 // The loop Evaluate and EvaluateBruteForce share: per query row, the
 // k_query nearest scaled reward points (and, with a separate penalty space,
@@ -337,20 +362,41 @@ Vector EvaluateRows(const KnnRewardModel& model, const KnnRewardModel::Index& in
   const double inv_p = 1.0 / options.penalty.bandwidth;
   const bool separate_penalty = index.k_p > 0 && !index.penalty_shared;
   Scratch scratch(index);
-  Vector out(states.rows());
-  for (Eigen::Index j = 0; j < states.rows(); ++j) {
-    double* q = scratch.query.data();
-    ScaleInto(states.row(j), actions.row(j), inv_s, inv_a, q);
-    search(index.reward_tree.get(), index.reward_points, q, index.k_query, scratch.idx.data(),
-           scratch.d2.data());
-    if (separate_penalty) {
-      double* qp = scratch.penalty_query.data();
-      ScaleInto(states.row(j), actions.row(j), inv_p, inv_p, qp);
-      search(index.penalty_tree.get(), index.penalty_points, qp, index.k_p,
-             scratch.penalty_idx.data(), scratch.penalty_d2.data());
+  const Eigen::Index m = states.rows();
+  Vector out(m);
+  std::vector<double> block_queries;
+  std::vector<uint32_t> order;
+  for (Eigen::Index start = 0; start < m; start += kQueryBlock) {
+    const Eigen::Index len = std::min(kQueryBlock, m - start);
+    const bool ordered = !brute_force && len >= kMinOrderedBlock;
+    if (ordered) {
+      block_queries.resize(static_cast<size_t>(len) * dim);
+      for (Eigen::Index r = 0; r < len; ++r) {
+        ScaleInto(states.row(start + r), actions.row(start + r), inv_s, inv_a,
+                  block_queries.data() + r * dim);
+      }
+      order = ZOrder(block_queries.data(), static_cast<size_t>(len), dim);
     }
-    out(j) =
-        Combine(model, index, scratch.idx.data(), scratch.d2.data(), scratch.penalty_d2.data());
+    for (Eigen::Index o = 0; o < len; ++o) {
+      const Eigen::Index r = ordered ? order[o] : o;
+      const Eigen::Index j = start + r;
+      double* q = scratch.query.data();
+      if (ordered) {
+        q = block_queries.data() + r * dim;
+      } else {
+        ScaleInto(states.row(j), actions.row(j), inv_s, inv_a, q);
+      }
+      search(index.reward_tree.get(), index.reward_points, q, index.k_query, scratch.idx.data(),
+             scratch.d2.data());
+      if (separate_penalty) {
+        double* qp = scratch.penalty_query.data();
+        ScaleInto(states.row(j), actions.row(j), inv_p, inv_p, qp);
+        search(index.penalty_tree.get(), index.penalty_points, qp, index.k_p,
+               scratch.penalty_idx.data(), scratch.penalty_d2.data());
+      }
+      out(j) =
+          Combine(model, index, scratch.idx.data(), scratch.d2.data(), scratch.penalty_d2.data());
+    }
   }
   return out;
 }
@@ -361,6 +407,32 @@ absl::StatusOr<Vector> KnnRewardModel::Evaluate(ConstMatrixRef states,
                                                 ConstMatrixRef actions) const {
   CRIRL_RETURN_IF_ERROR(CheckQuery(states, actions));
   return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/false);
+}
+
+Vector KnnRewardModel::EvaluateSupport() const {
+  const Index& index = *index_;
+  if (index.k_p > 0 && index.penalty_shared) {
+    // One search serves both terms already.
+    return EvaluateRows(*this, index, states_, actions_, /*brute_force=*/false);
+  }
+  const size_t n = static_cast<size_t>(num_support());
+  const size_t dim = index.dim;
+  Scratch scratch(index);
+  Vector out(static_cast<Eigen::Index>(n));
+  // reward_points row i is support pair i scaled as Evaluate scales a
+  // query (ScaleInto), so each search is the one Evaluate makes.
+  const std::vector<uint32_t> computed = index.support_order.empty()
+                                             ? ZOrder(index.reward_points.data(), n, dim)
+                                             : std::vector<uint32_t>();
+  const std::vector<uint32_t>& order =
+      index.support_order.empty() ? computed : index.support_order;
+  for (uint32_t i : order) {
+    SearchSorted(*index.reward_tree, index.reward_points, dim, index.reward_points.data() + i * dim,
+                 index.k_query, scratch.idx.data(), scratch.d2.data());
+    const double r_hat = KernelMean(scratch.idx.data(), scratch.d2.data(), index.k, rewards_);
+    out(i) = index.k_p == 0 ? r_hat : Mix(*this, r_hat, index.support_density[i]);
+  }
+  return out;
 }
 
 absl::StatusOr<Vector> KnnRewardModel::EvaluateBruteForce(ConstMatrixRef states,

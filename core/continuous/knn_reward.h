@@ -168,6 +168,11 @@ class KnnRewardModel {
   // dimensions ds + da <= 8. InvalidArgument ("states"/"actions") for wrong
   // shapes or non-finite values; m = 0 gives an empty vector.
   absl::StatusOr<Vector> Evaluate(ConstMatrixRef states, ConstMatrixRef actions) const;
+  // Evaluate at the support pairs themselves, i.e. Evaluate(support_states(),
+  // support_actions()), bit for bit, reusing the penalty density at each
+  // support pair that Create computed for P_max (one search per pair instead
+  // of two when the penalty has its own tree).
+  Vector EvaluateSupport() const;
   // The same by exhaustive O(m n) search: the reference for tests. Agrees
   // with Evaluate to round-off (bitwise, except for ties).
   absl::StatusOr<Vector> EvaluateBruteForce(ConstMatrixRef states, ConstMatrixRef actions) const;

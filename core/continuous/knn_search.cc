@@ -264,6 +264,43 @@ absl::Status CheckNeighbourCount(size_t n, size_t k) {
 
 }  // namespace
 
+std::vector<uint32_t> ZOrder(const double* points, size_t n, size_t dim) {
+  std::vector<uint32_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = static_cast<uint32_t>(i);
+  const size_t used = std::min<size_t>(dim, 63);
+  if (n < 2 || used == 0) return order;
+  const int bits = static_cast<int>(std::min<size_t>(21, 63 / used));
+  const double cells = static_cast<double>((uint64_t{1} << bits) - 1);
+  std::vector<double> lo(used, std::numeric_limits<double>::infinity());
+  std::vector<double> scale(used, 0.0);
+  {
+    std::vector<double> hi(used, -std::numeric_limits<double>::infinity());
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t d = 0; d < used; ++d) {
+        lo[d] = std::min(lo[d], points[i * dim + d]);
+        hi[d] = std::max(hi[d], points[i * dim + d]);
+      }
+    }
+    for (size_t d = 0; d < used; ++d) {
+      const double span = hi[d] - lo[d];
+      scale[d] = span > 0.0 && std::isfinite(span) ? cells / span : 0.0;
+    }
+  }
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t key = 0;
+    for (size_t d = 0; d < used; ++d) {
+      const double x = (points[i * dim + d] - lo[d]) * scale[d];
+      const uint64_t cell = x > 0.0 ? static_cast<uint64_t>(std::min(x, cells)) : 0;
+      for (int b = 0; b < bits; ++b) key |= ((cell >> b) & 1u) << (b * used + d);
+    }
+    keyed[i] = {key, static_cast<uint32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (size_t i = 0; i < n; ++i) order[i] = keyed[i].second;
+  return order;
+}
+
 void SortByDistanceThenIndex(size_t count, uint32_t* idx, double* d2) {
   SortByDistanceThenKey(count, idx, d2, [](uint32_t i) { return i; });
 }

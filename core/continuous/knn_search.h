@@ -28,6 +28,15 @@ class Searcher {
                             std::vector<std::pair<uint32_t, double>>* out) const = 0;
 };
 
+// A Morton (Z-order) permutation of n points (row-major n x dim): the points
+// sorted by their interleaved coordinate bits (each coordinate quantised to
+// floor(63 / dim) bits, at most 21, over the points' bounding box; ties by
+// index). Consecutive points in this order are close in space, so kd-tree
+// searches issued in it revisit the same nodes and leaf points while they
+// are in cache; each search's answer does not depend on the order.
+// Dimensions beyond 63 do not enter the key.
+std::vector<uint32_t> ZOrder(const double* points, size_t n, size_t dim);
+
 // Sorts count neighbours by (d2, index), in place (insertion sort: k is small).
 void SortByDistanceThenIndex(size_t count, uint32_t* idx, double* d2);
 

@@ -322,6 +322,21 @@ TEST_P(KdTreeVsBruteForceTest, AgreeOnRandomData) {
   ASSERT_EQ(tree->size(), kQueries + 100);
   EXPECT_LE((*tree - *brute).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_TRUE(tree->allFinite());
+
+  // A batch of 3000 is searched in Z-order; batches under 1024 in row order:
+  // the same values, bit for bit. EvaluateSupport is Evaluate at the
+  // support, bit for bit, with the penalty densities Create computed.
+  auto whole = model.Evaluate(states, actions);
+  ASSERT_TRUE(whole.ok()) << whole.status();
+  Vector pieces(kSupport);
+  for (int64_t start = 0; start < kSupport; start += 500) {
+    const int64_t len = std::min<int64_t>(500, kSupport - start);
+    auto part = model.Evaluate(states.middleRows(start, len), actions.middleRows(start, len));
+    ASSERT_TRUE(part.ok()) << part.status();
+    pieces.segment(start, len) = *part;
+  }
+  EXPECT_EQ(*whole, pieces);
+  EXPECT_EQ(model.EvaluateSupport(), *whole);
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -5,6 +5,8 @@
 // values on a coarse grid, whose distances tie on both sides).
 #include "core/continuous/knn_search.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -98,6 +100,45 @@ TEST_P(AllNeighboursTest, KdTreeMatchesBruteForceBitForBitIn2DWithTies) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Neighbours, AllNeighboursTest, ::testing::Values(1, 2, 10, 37));
+
+TEST(ZOrder, InterleavesTheCoordinateBitsLowestDimensionFirst) {
+  // (1,1), (0,1), (1,0), (0,0): keys 3, 2, 1, 0 (x is bit 0, y bit 1).
+  const std::vector<double> corners = {1, 1, 0, 1, 1, 0, 0, 0};
+  EXPECT_EQ(ZOrder(corners.data(), 4, 2), (std::vector<uint32_t>{3, 2, 1, 0}));
+  // Equal keys keep index order; one point and zero points are trivial.
+  const std::vector<double> same = {5, 5, 5};
+  EXPECT_EQ(ZOrder(same.data(), 3, 1), (std::vector<uint32_t>{0, 1, 2}));
+  EXPECT_EQ(ZOrder(same.data(), 1, 1), (std::vector<uint32_t>{0}));
+  EXPECT_TRUE(ZOrder(same.data(), 0, 1).empty());
+}
+
+TEST(ZOrder, IsAPermutationThatKeepsNeighboursClose) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  constexpr size_t kN = 4096, kDim = 3;
+  std::vector<double> points(kN * kDim);
+  for (double& x : points) x = u(rng);
+  const std::vector<uint32_t> order = ZOrder(points.data(), kN, kDim);
+  std::vector<uint32_t> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  for (size_t i = 0; i < kN; ++i) ASSERT_EQ(sorted[i], i);
+  // Consecutive points in Z-order are far closer than in index order.
+  auto mean_step = [&](const std::vector<uint32_t>& o) {
+    double total = 0.0;
+    for (size_t i = 1; i < kN; ++i) {
+      double d2 = 0.0;
+      for (size_t d = 0; d < kDim; ++d) {
+        const double diff = points[o[i] * kDim + d] - points[o[i - 1] * kDim + d];
+        d2 += diff * diff;
+      }
+      total += std::sqrt(d2);
+    }
+    return total / (kN - 1);
+  };
+  std::vector<uint32_t> identity(kN);
+  for (size_t i = 0; i < kN; ++i) identity[i] = static_cast<uint32_t>(i);
+  EXPECT_LT(mean_step(order), 0.25 * mean_step(identity));
+}
 
 TEST(AllNeighbours, AllPointsWhenKIsN) {
   const std::vector<double> points = TiedPoints(40, 1, 9);
