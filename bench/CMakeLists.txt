@@ -31,3 +31,8 @@ if(CRIRL_BASELINE_CORE AND CRIRL_BASELINE_SOURCE)
                           benchmark::benchmark)
   endforeach()
 endif()
+
+# Issue 23's 2D LQG study (docs/results.md, "2D LQG"): a program, not a benchmark.
+add_executable(lqg2d_generalize_study lqg2d_generalize_study.cc)
+target_link_libraries(lqg2d_generalize_study PRIVATE crirl_experiments crirl_eval crirl_envs
+  crirl_core)
