@@ -221,7 +221,10 @@ int Main(int argc, char** argv) {
           within += o.err[c] <= out[0][d].err[c] + 0.05 ? 1 : 0;
         }
         std::sort(errs.begin(), errs.end());
-        const double median = errs.empty() ? NAN : errs[errs.size() / 2];
+        const size_t h = errs.size() / 2;
+        const double median = errs.empty()         ? NAN
+                              : errs.size() % 2 == 1 ? errs[h]
+                                                     : 0.5 * (errs[h - 1] + errs[h]);
         if (v == 0) {
           std::printf(" - | %.3f |", median);
         } else {
