@@ -57,6 +57,12 @@ job=$("$CRIRL" submit "${S[@]}" --dataset "$dataset" "${OPTS[@]}" 2>&1)
 check watch 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$job"
 check result-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$job" --out "$dir/r.json" --model "$dir/submit.json"
 check same-model-submit 0 "" -- cmp "$dir/local.json" "$dir/submit.json"
+# The held-out diagnostic (issue 23) through Diagnostics.holdout: `run`
+# prints the lines `solve` prints, with the same numbers.
+"$CRIRL" run "${S[@]}" --trajectories "$T" "${OPTS[@]}" --quiet > "$dir/run_out.txt"
+check run-heldout 0 "  held-out (2 folds): gradient [" -- cat "$dir/run_out.txt"
+check run-verdict 0 "  verdict: the reward's optimum is" -- cat "$dir/run_out.txt"
+check run-same-heldout-as-solve 0 "$(grep '  held-out (2 folds)' "$dir/run_out.txt")" -- "$CRIRL" solve --trajectories "$T" "${OPTS[@]}"
 check finite-flag-refused 3 "--eps applies to finite datasets only" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --eps 0.1
 check bad-alpha-names-flag 3 "--alpha (spec.knn.alpha): 2 is outside [0, 1]" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --alpha 2
 check bad-rbf-centres-names-flag 3 "--rbf-centres (spec.gaussian_rbf.centres_per_dim): -1 must be >= 1" -- "$CRIRL" submit "${S[@]}" --dataset "$dataset" --policy rbf --rbf-centres -1
@@ -75,6 +81,29 @@ printf 'state_0,action_0\n-4,2.5\n-2,1.2\n0,0\n1.5,-1\n3,-2\n' > "$dir/p.csv"
 "$CRIRL" reward eval-model --model "$dir/local.json" --points "$dir/p.csv" --out "$dir/e_local.csv"
 check reward-eval-job 0 "" -- "$CRIRL" reward eval "${S[@]}" --job "$job" --points "$dir/p.csv" --out "$dir/e_remote.csv"
 check same-eval 0 "" -- cmp "$dir/e_local.csv" "$dir/e_remote.csv"
+
+# A done column (issue 23) goes as query_ends: on a Car on the Hill job (its
+# episodes end in the absorbing state) `reward eval --job` equals
+# `reward eval-model` on the same model, terminal rewards included.
+"$CRIRL" car generate --out "$dir/c" --episodes 2 --grid 41 >/dev/null
+CAR=(--gamma 0.95 --sigma 4 --penalize)
+"$CRIRL" solve --trajectories "$dir/c/trajectories.csv" "${CAR[@]}" --model "$dir/car_local.json" --quiet
+car_dataset=$("$CRIRL" upload "${S[@]}" --trajectories "$dir/c/trajectories.csv" --gamma 0.95 --quiet)
+car_job=$("$CRIRL" submit "${S[@]}" --dataset "$car_dataset" "${CAR[@]:2}" 2>&1)
+check watch-car 0 "SUCCEEDED" -- "$CRIRL" watch "${S[@]}" --job "$car_job"
+check result-car-model 0 "" -- "$CRIRL" result "${S[@]}" --job "$car_job" --model "$dir/car_remote.json"
+check same-car-model-as-solve 0 "" -- cmp "$dir/car_local.json" "$dir/car_remote.json"
+printf 'state_0,state_1,action_0,done\n-0.5,0,4,0\n-0.5,0,4,1\n-0.5,0,4,2\n0.3,1,-4,1\n' > "$dir/cpts.csv"
+printf 'state_0,state_1,action_0\n-0.5,0,4\n-0.5,0,4\n-0.5,0,4\n0.3,1,-4\n' > "$dir/cpts-nodone.csv"
+"$CRIRL" reward eval-model --model "$dir/car_local.json" --points "$dir/cpts.csv" --out "$dir/ce_local.csv"
+check reward-eval-job-done 0 "" -- "$CRIRL" reward eval "${S[@]}" --job "$car_job" --points "$dir/cpts.csv" --out "$dir/ce_remote.csv"
+check same-eval-done 0 "" -- cmp "$dir/ce_local.csv" "$dir/ce_remote.csv"
+"$CRIRL" reward eval "${S[@]}" --job "$car_job" --points "$dir/cpts-nodone.csv" --out "$dir/ce_nodone.csv"
+check done-column-matters 1 "" -- cmp -s "$dir/ce_remote.csv" "$dir/ce_nodone.csv"
+printf 'state_0,state_1,action_0,done\n-0.5,0,4,7\n' > "$dir/cpts-bad.csv"
+check reward-eval-job-bad-done 3 'cpts-bad.csv:2:4 (done): "7" is not 0, 1 or 2' -- "$CRIRL" reward eval "${S[@]}" --job "$car_job" --points "$dir/cpts-bad.csv"
+"$CRIRL" jobs delete "${S[@]}" "$car_job" >/dev/null
+"$CRIRL" datasets delete "${S[@]}" "$car_dataset" >/dev/null
 
 # Store management and output for scripts.
 check datasets-list-header 0 "DATASET" -- "$CRIRL" datasets list "${S[@]}"
