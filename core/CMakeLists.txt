@@ -55,6 +55,7 @@ add_library(crirl_core STATIC
   finite/trajectory.cc
   finite/visited_pairs.cc
   steps/behavioral_cloning.cc
+  steps/bootstrap.cc
   steps/eco_q.cc
   steps/eco_r.cc
   steps/eco_r_projector.cc

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -19,6 +21,7 @@ absl::Status CrIrlOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(eco_r.Validate());
   CRIRL_RETURN_IF_ERROR(selection.Validate());
   CRIRL_RETURN_IF_ERROR(projector.Validate());
+  CRIRL_RETURN_IF_ERROR(bootstrap.Validate());
   if (max_dense_pairs < 1) return absl::InvalidArgumentError("max_dense_pairs: must be >= 1");
   if (solver == SolverPath::kReduced && selection.criterion == Criterion::kTraceHeuristic) {
     return absl::InvalidArgumentError(
@@ -27,10 +30,13 @@ absl::Status CrIrlOptions::Validate() const {
   return absl::OkStatus();
 }
 
-absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
-                                        const Matrix* state_features,
-                                        const CrIrlOptions& options,
-                                        const ProgressCallback& progress) {
+namespace {
+
+// Alg. 4.1 on the whole dataset (no bootstrap).
+absl::StatusOr<CrIrlResult> SolveFiniteOnce(const FiniteDataset& dataset,
+                                            const Matrix* state_features,
+                                            const CrIrlOptions& options,
+                                            const ProgressCallback& progress) {
   Stopwatch clock;
   CRIRL_RETURN_IF_ERROR(ValidateDataset(dataset));
   CRIRL_RETURN_IF_ERROR(options.Validate());
@@ -147,6 +153,75 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
       CompleteResult(pairs, dataset, options.completion, &result, &sum.completion));
   sum.seconds["completion"] = clock.Lap();
   sum.seconds["total"] = clock.Total();
+  return result;
+}
+
+// The bootstrap of a finite solve: replicate b solves the episodes
+// ResampleEpisodes(seed, b, N) with the same options and the full data's
+// state and action counts (so one-hot features, theta's size and the
+// completion table keep the full data's shape), and its reward over its own
+// D_b (a subset of D: every pair of a resampled episode is in D) is read at
+// D's pairs.
+absl::StatusOr<BootstrapIntervals> FiniteBootstrap(const FiniteDataset& dataset,
+                                                   const Matrix* state_features,
+                                                   const CrIrlOptions& options,
+                                                   const CrIrlResult& full,
+                                                   const ProgressCallback& progress, double lo) {
+  CrIrlOptions replicate_options = options;
+  replicate_options.bootstrap = BootstrapOptions{};
+  const int32_t num_states = dataset.EffectiveNumStates();
+  const int32_t num_actions = dataset.EffectiveNumActions();
+  const int32_t num_episodes = static_cast<int32_t>(dataset.episodes.size());
+  auto solve = [&](int32_t, const std::vector<int32_t>& episodes,
+                   const ProgressCallback& inner) -> absl::StatusOr<Vector> {
+    FiniteDataset replicate;
+    replicate.num_states = num_states;
+    replicate.num_actions = num_actions;
+    replicate.gamma = dataset.gamma;
+    replicate.episodes.reserve(episodes.size());
+    for (int32_t e : episodes) replicate.episodes.push_back(dataset.episodes[e]);
+    CRIRL_ASSIGN_OR_RETURN(CrIrlResult r,
+                           SolveFiniteOnce(replicate, state_features, replicate_options, inner));
+    Vector on_full = Vector::Constant(full.reward.size(), std::numeric_limits<double>::quiet_NaN());
+    // Both pair lists are sorted by (state, action); D_b is a subset of D.
+    size_t j = 0;
+    for (size_t i = 0; i < r.pair_state.size(); ++i) {
+      while (j < full.pair_state.size() &&
+             std::pair(full.pair_state[j], full.pair_action[j]) <
+                 std::pair(r.pair_state[i], r.pair_action[i])) {
+        ++j;
+      }
+      if (j == full.pair_state.size() || full.pair_state[j] != r.pair_state[i] ||
+          full.pair_action[j] != r.pair_action[i]) {
+        return absl::InternalError("bootstrap: a replicate visited a pair outside D");
+      }
+      on_full(static_cast<Eigen::Index>(j)) = r.reward(static_cast<Eigen::Index>(i));
+    }
+    return on_full;
+  };
+  return RunBootstrap(options.bootstrap, num_episodes, full.reward, solve, progress, lo, 1.0);
+}
+
+}  // namespace
+
+absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
+                                        const Matrix* state_features,
+                                        const CrIrlOptions& options,
+                                        const ProgressCallback& progress) {
+  const int32_t replicates = options.bootstrap.replicates;
+  // The full-data solve takes 1 / (1 + replicates) of the reported progress.
+  const double full_share = 1.0 / (1.0 + std::max(0, replicates));
+  CRIRL_ASSIGN_OR_RETURN(
+      CrIrlResult result,
+      SolveFiniteOnce(dataset, state_features, options,
+                      replicates > 0 ? SubProgress(progress, 0.0, full_share) : progress));
+  if (replicates > 0) {
+    Stopwatch clock;
+    CRIRL_ASSIGN_OR_RETURN(result.bootstrap, FiniteBootstrap(dataset, state_features, options,
+                                                             result, progress, full_share));
+    result.summary.seconds["bootstrap"] = clock.Lap();
+    result.summary.seconds["total"] += result.summary.seconds["bootstrap"];
+  }
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"done", 1.0, ""}));
   return result;
 }

@@ -22,6 +22,7 @@
 //   7-8   selection              steps/reward_selection.h; TR-opt / ME-opt: steps/sdp_criteria.h
 //   9     completion             steps/reward_completion.h; continuous: continuous/knn_reward.h
 //         what a solve reports   steps/summary.h (CrIrlSummary, SolverPath)
+//         bootstrap intervals    steps/bootstrap.h (beyond the thesis; both drivers)
 //
 // Below the steps: core/base (Eigen vocabulary, status macros, progress
 // callback, option checks, abandonable calls), core/linalg (the projector's
@@ -41,6 +42,7 @@
 #include "core/finite/trajectory.h"
 #include "core/finite/visited_pairs.h"
 #include "core/steps/behavioral_cloning.h"
+#include "core/steps/bootstrap.h"
 #include "core/steps/eco_q.h"
 #include "core/steps/eco_r.h"
 #include "core/steps/eco_r_projector.h"
@@ -79,6 +81,10 @@ struct CrIrlOptions {
   // products), Hessians come from the structured estimator
   // (policy_hessian.h).
   int64_t max_cached_hessian_doubles = kDefaultMaxCachedHessianDoubles;
+  // Episode bootstrap intervals (issue 25, core/steps/bootstrap.h): with
+  // bootstrap.replicates > 0 the solve is re-run on that many resamples of
+  // the episodes after the full-data solve, with these same options.
+  BootstrapOptions bootstrap;
   absl::Status Validate() const;
 };
 
@@ -89,6 +95,8 @@ struct CrIrlResult {
   Vector reward;                     // over D, unit norm
   std::optional<Matrix> table;       // |S| x |A|, when both sizes are known
   CrIrlSummary summary;
+  // Over D (pair_state / pair_action order), when options.bootstrap.replicates > 0.
+  std::optional<BootstrapIntervals> bootstrap;
 };
 
 // Runs CR-IRL. `state_features` (num_states x F) may be null: then one-hot
