@@ -75,7 +75,6 @@ struct UploadArgs {
 // submit / run: the solver flags (spec_flags.h) and the job's own.
 struct SpecArgs {
   std::string dataset, request_id;
-  uint64_t seed = 0;
   std::vector<std::string> labels;
   SpecFlags flags;
 };
@@ -115,7 +114,6 @@ void AddUpload(CLI::App* app, UploadArgs* a) {
 void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
   if (with_dataset) app->add_option("--dataset", a->dataset, "dataset id (from upload)")->required();
   AddSpecFlags(app, &a->flags);
-  app->add_option("--seed", a->seed, "seed recorded with the job")->capture_default_str();
   app->add_option("--label", a->labels, "KEY=VALUE label of the job (repeatable)");
   app->add_option("--request-id", a->request_id,
                   "idempotency key: resubmitting the same spec returns the same job");
@@ -152,7 +150,6 @@ absl::StatusOr<v1::JobSpec> BuildJobSpec(const SpecArgs& a, const std::string& d
                                          const v1::DatasetHeader& header) {
   CRIRL_ASSIGN_OR_RETURN(v1::JobSpec spec, BuildSpec(a.flags, header));
   spec.set_dataset_id(dataset_id);
-  spec.set_seed(a.seed);
   CRIRL_ASSIGN_OR_RETURN(const auto labels, ParsePairs("--label", a.labels));
   for (const auto& [key, value] : labels) (*spec.mutable_labels())[key] = value;
   return spec;

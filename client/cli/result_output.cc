@@ -1,6 +1,7 @@
 #include "client/cli/result_output.h"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -46,6 +47,8 @@ absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const clien
                                : nlohmann::json::parse(summary_text, nullptr, false);
   Vector theta(h.theta_size());
   for (int i = 0; i < h.theta_size(); ++i) theta(i) = h.theta(i);
+  std::optional<BootstrapIntervals> bootstrap;
+  if (h.has_bootstrap()) bootstrap = convert::FromBootstrapProto(h.bootstrap());
   if (h.has_continuous_model()) {
     absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(h.continuous_model());
     if (!model.ok()) return model.status();
@@ -54,6 +57,7 @@ absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const clien
     d.summary = std::move(summary);
     d.theta = std::move(theta);
     d.model = &*model;
+    if (bootstrap.has_value()) d.bootstrap = &*bootstrap;
     return io::ContinuousResultToJson(d);
   }
   io::FiniteResultDocument d;
@@ -67,6 +71,7 @@ absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const clien
     d.pair_reward(i) = h.visited_rewards(i).reward();
   }
   if (r.table.size() > 0) d.table = &r.table;
+  if (bootstrap.has_value()) d.bootstrap = &*bootstrap;
   return io::FiniteResultToJson(d);
 }
 

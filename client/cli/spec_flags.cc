@@ -111,6 +111,14 @@ void AddSpecFlags(CLI::App* app, SpecFlags* f) {
                                finite_defaults.selection.definiteness_ratio, ")"));
   finite(app->add_option("--unvisited-penalty", f->unvisited_penalty,
                          "reward of unvisited pairs (default: min over visited)"));
+  app->add_option("--bootstrap", f->bootstrap,
+                  "episode bootstrap: re-solve on N resamples of the episodes and report "
+                  "per-pair reward intervals (0 = off; else >= 2)");
+  app->add_option("--bootstrap-level", f->bootstrap_level,
+                  absl::StrCat("--bootstrap: coverage of the central intervals, in (0, 1) "
+                               "(default ", kDefaultBootstrapLevel, ")"));
+  app->add_option("--seed", f->seed, "the job's seed (the bootstrap's resampling)")
+      ->capture_default_str();
 
   continuous(app->add_option("--sigma", f->sigma,
                              "policy std per action component (one value = all); "
@@ -346,6 +354,9 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
   if (a.eco_q_tolerance) spec.set_eco_q_tolerance(*a.eco_q_tolerance);
   if (a.eco_r_tolerance) spec.set_eco_r_tolerance(*a.eco_r_tolerance);
   if (a.definiteness_ratio) spec.set_definiteness_ratio(*a.definiteness_ratio);
+  if (a.bootstrap) spec.set_bootstrap_replicates(*a.bootstrap);
+  if (a.bootstrap_level) spec.set_bootstrap_level(*a.bootstrap_level);
+  spec.set_seed(a.seed);
   return spec;
 }
 
@@ -397,7 +408,9 @@ absl::Status NameSpecFlag(const absl::Status& st, FieldNames names) {
       {"spec.absorbing_margin", "--absorbing-margin", "absorbing.margin"},
       {"spec.generalize", "--generalize", "generalize"},
       {"spec.basis_size", "--basis-size", "generalize.basis_size"},
-      {"spec.holdout_folds", "--holdout-folds", "holdout.folds"}};
+      {"spec.holdout_folds", "--holdout-folds", "holdout.folds"},
+      {"spec.bootstrap_replicates", "--bootstrap", "bootstrap.replicates"},
+      {"spec.bootstrap_level", "--bootstrap-level", "bootstrap.level"}};
   const std::string message(st.message());
   for (const Field& f : kFields) {
     if (message.rfind(f.wire, 0) == 0) {
@@ -453,7 +466,9 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"penalty.alpha", "--alpha"},
       {"penalty.bandwidth", "--penalty-bandwidth"},
       {"penalty.num_neighbors", "--penalty-neighbors"},
-      {"max_samples", "--max-samples"}};
+      {"max_samples", "--max-samples"},
+      {"bootstrap.replicates", "--bootstrap"},
+      {"bootstrap.level", "--bootstrap-level"}};
   // Advice inside a message ("loosen eco_q.relative_tolerance") names the
   // flag too; only dotted option paths, which no prose word matches.
   std::string text(st.message().data(), st.message().size());

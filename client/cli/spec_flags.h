@@ -9,7 +9,9 @@
 //   both domains   --theta, --criterion, --solver, --sdp-epsilon, --eco-r,
 //                  --eco-q-tolerance, --eco-r-tolerance, --definiteness-ratio,
 //                  --l2 (JobSpec.bc_l2: behavioural cloning's L2, or the
-//                  continuous fit's ridge)
+//                  continuous fit's ridge), --bootstrap, --bootstrap-level
+//                  (episode bootstrap intervals, issue 25), --seed (the
+//                  job's seed: the bootstrap's resampling)
 //   finite only    --eps, --occupancy, --unvisited-penalty
 //   continuous     --sigma, --diagonal-gain, --policy, --rbf-centres,
 //                  --rbf-width, --rbf-bias, --bc-ridge (= --l2),
@@ -67,6 +69,10 @@ struct SpecFlags {
   std::optional<double> absorbing_margin;
   std::string generalize = "scaled-knn";
   std::optional<int32_t> basis_size, holdout_folds;
+  // Both: the episode bootstrap and the job's seed.
+  std::optional<int32_t> bootstrap;
+  std::optional<double> bootstrap_level;
+  uint64_t seed = 0;
 
   // Filled by AddSpecFlags: which flag belongs to which domain, so that a
   // flag given can be told from a default.

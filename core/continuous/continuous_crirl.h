@@ -33,6 +33,7 @@
 #include "core/continuous/gaussian_policy.h"
 #include "core/continuous/knn_reward.h"
 #include "core/steps/eco_q.h"
+#include "core/steps/bootstrap.h"
 #include "core/steps/eco_r.h"
 #include "core/steps/reward_selection.h"
 #include "core/steps/summary.h"
@@ -141,6 +142,9 @@ struct ContinuousCrIrlOptions {
   // job_memory.cc, counts that, so --max_job_memory_mb bounds it first).
   int64_t max_samples = 6000;
   int64_t max_reduced_samples = 10000000;
+  // Episode bootstrap intervals at the samples (issue 25,
+  // core/steps/bootstrap.h), as in CrIrlOptions.
+  BootstrapOptions bootstrap;
   absl::Status Validate() const;
 };
 
@@ -161,6 +165,9 @@ struct ContinuousCrIrlResult {
   Vector scaled_reward_hessian_eigenvalues;
   std::optional<Vector> data_reward_hessian_eigenvalues;
   CrIrlSummary summary;  // num_pairs = samples; finite-only fields stay 0
+  // Over the samples (the model's support, in its order), when
+  // options.bootstrap.replicates > 0.
+  std::optional<BootstrapIntervals> bootstrap;
 };
 
 // pi_tilde of the module comment, the V estimate of the shaping step

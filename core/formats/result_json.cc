@@ -142,6 +142,36 @@ nlohmann::json SummaryToJson(const CrIrlSummary& s) {
   return j;
 }
 
+nlohmann::json BootstrapToJson(const BootstrapIntervals& b,
+                               const std::vector<int32_t>* pair_state,
+                               const std::vector<int32_t>* pair_action) {
+  auto number = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  nlohmann::json j;
+  j["replicates"] = b.replicates;
+  j["level"] = b.level;
+  j["seed"] = b.seed;
+  j["failed_replicates"] = b.failed_replicates;
+  j["stable_sign_fraction"] = number(b.stable_sign_fraction);
+  nlohmann::json points = nlohmann::json::array();
+  const bool finite = pair_state != nullptr && pair_action != nullptr;
+  size_t n = static_cast<size_t>(std::min({b.lower.size(), b.upper.size(), b.visited.size()}));
+  if (finite) n = std::min({n, pair_state->size(), pair_action->size()});
+  for (size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    nlohmann::json p;
+    if (finite) {
+      p["state"] = (*pair_state)[i];
+      p["action"] = (*pair_action)[i];
+    }
+    p["lower"] = number(b.lower(k));
+    p["upper"] = number(b.upper(k));
+    p["visited"] = number(b.visited(k));
+    points.push_back(std::move(p));
+  }
+  j[finite ? "pairs" : "support"] = std::move(points);
+  return j;
+}
+
 nlohmann::json FiniteResultToJson(const FiniteResultDocument& d) {
   nlohmann::json j;
   j["format"] = "crirl.finite_result.v1";
@@ -165,6 +195,9 @@ nlohmann::json FiniteResultToJson(const FiniteResultDocument& d) {
     }
     j["reward_table"] = std::move(rows);
   }
+  if (d.bootstrap != nullptr) {
+    j["bootstrap"] = BootstrapToJson(*d.bootstrap, &d.pair_state, &d.pair_action);
+  }
   return j;
 }
 
@@ -176,6 +209,7 @@ nlohmann::json ResultToJson(const CrIrlResult& r) {
   d.pair_action = r.pair_action;
   d.pair_reward = r.reward;
   if (r.table.has_value()) d.table = &*r.table;
+  if (r.bootstrap.has_value()) d.bootstrap = &*r.bootstrap;
   return FiniteResultToJson(d);
 }
 

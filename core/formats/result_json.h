@@ -17,6 +17,18 @@ namespace crirl::formats {
 
 nlohmann::json SummaryToJson(const CrIrlSummary& summary);
 
+// The "bootstrap" block of both result documents (issue 25):
+//   {"replicates", "level", "seed", "failed_replicates", "stable_sign_fraction",
+//    finite:     "pairs": [{"state", "action", "lower", "upper", "visited"}]
+//                (the pairs of "visited_rewards", in their order),
+//    continuous: "support": [{"lower", "upper", "visited"}]
+//                (the model's support points, in their order)}
+// with null for a bound no replicate gave. `pair_state` / `pair_action`
+// null = the continuous form.
+nlohmann::json BootstrapToJson(const BootstrapIntervals& bootstrap,
+                               const std::vector<int32_t>* pair_state,
+                               const std::vector<int32_t>* pair_action);
+
 // The crirl.finite_result.v1 document, from wherever its parts come (an
 // in-process CrIrlResult, or a job's stored result fetched by the remote
 // CLI): the one writer of this format. Non-finite numbers become null.
@@ -28,6 +40,7 @@ struct FiniteResultDocument {
   std::vector<int32_t> pair_action;
   Vector pair_reward;
   const Matrix* table = nullptr;  // borrowed; null = no "reward_table"
+  const BootstrapIntervals* bootstrap = nullptr;  // borrowed; null = no "bootstrap"
 };
 nlohmann::json FiniteResultToJson(const FiniteResultDocument& document);
 

@@ -360,6 +360,7 @@ Json ContinuousResultToJson(const ContinuousResultDocument& d) {
   j["theta"] = VectorToJson(d.theta);
   if (d.value_bandwidth.has_value()) j["value_bandwidth"] = *d.value_bandwidth;
   j["model"] = d.model != nullptr ? RewardModelToJson(*d.model) : Json(nullptr);
+  if (d.bootstrap != nullptr) j["bootstrap"] = BootstrapToJson(*d.bootstrap, nullptr, nullptr);
   return j;
 }
 
@@ -369,6 +370,7 @@ Json ContinuousResultToJson(const ContinuousCrIrlResult& result) {
   d.theta = result.theta;
   d.value_bandwidth = result.value_bandwidth;
   if (result.model.has_value()) d.model = &*result.model;
+  if (result.bootstrap.has_value()) d.bootstrap = &*result.bootstrap;
   return ContinuousResultToJson(d);
 }
 

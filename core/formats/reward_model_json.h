@@ -91,6 +91,9 @@ struct ContinuousResultDocument {
   Vector theta;
   std::optional<double> value_bandwidth;  // unset = no "value_bandwidth" key
   const KnnRewardModel* model = nullptr;  // borrowed; null = "model": null
+  // Borrowed; null = no "bootstrap" (result_json.h BootstrapToJson, the
+  // continuous form: one entry per support point of `model`).
+  const BootstrapIntervals* bootstrap = nullptr;
 };
 nlohmann::json ContinuousResultToJson(const ContinuousResultDocument& document);
 

@@ -279,6 +279,28 @@ absl::Status ApplyValueOptions(const v1::JobSpec& spec, ContinuousCrIrlOptions* 
   return absl::OkStatus();
 }
 
+// The episode bootstrap (both domains): replicates unset / 0 = none; the
+// seed is the job's. The server's cap on replicates is its own check
+// (server/jobs/job_memory.h CheckBootstrapReplicates).
+absl::Status ApplyBootstrap(const v1::JobSpec& spec, BootstrapOptions* o) {
+  if (spec.has_bootstrap_replicates()) {
+    const int32_t r = spec.bootstrap_replicates();
+    if (r < 0 || r == 1) {
+      return Invalid("spec.bootstrap_replicates", absl::StrCat(r, " must be 0 (off) or >= 2"));
+    }
+    o->replicates = r;
+  }
+  if (spec.has_bootstrap_level()) {
+    const double level = spec.bootstrap_level();
+    if (!(level > 0.0 && level < 1.0)) {
+      return Invalid("spec.bootstrap_level", absl::StrCat(level, " must be in (0, 1)"));
+    }
+    o->level = level;
+  }
+  o->seed = spec.seed();
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 KnnRewardOptions ToKnnOptions(const v1::KnnRewardSpec& k) {
@@ -368,6 +390,7 @@ absl::StatusOr<CrIrlOptions> ToFiniteOptions(const v1::JobSpec& spec,
     o.completion.unvisited_penalty = spec.unvisited_penalty();
   }
   o.completion.absorbing_state = AbsorbingState(d);
+  CRIRL_RETURN_IF_ERROR(ApplyBootstrap(spec, &o.bootstrap));
   // Backstops for anything the checks above did not name (a core option
   // added later): still InvalidArgument, under the spec.
   if (absl::Status st = o.Validate(); !st.ok()) {
@@ -430,6 +453,7 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
     }
     return Invalid("spec.knn", message);
   }
+  CRIRL_RETURN_IF_ERROR(ApplyBootstrap(spec, &o.bootstrap));
   if (absl::Status st = o.Validate(); !st.ok()) {
     return Invalid("spec", std::string(st.message()));
   }

@@ -38,6 +38,68 @@ void FillDiagnostics(const CrIrlSummary& s, std::string summary_json, v1::Diagno
 
 }  // namespace
 
+v1::BootstrapResult ToBootstrapProto(const BootstrapIntervals& b,
+                                     const std::vector<int32_t>* pair_state,
+                                     const std::vector<int32_t>* pair_action) {
+  v1::BootstrapResult out;
+  out.set_replicates(b.replicates);
+  out.set_level(b.level);
+  out.set_seed(b.seed);
+  out.set_failed_replicates(b.failed_replicates);
+  out.set_stable_sign_fraction(b.stable_sign_fraction);
+  const Eigen::Index n = std::min({b.lower.size(), b.upper.size(), b.visited.size()});
+  if (pair_state != nullptr && pair_action != nullptr) {
+    const size_t pairs = std::min({static_cast<size_t>(n), pair_state->size(), pair_action->size()});
+    for (size_t i = 0; i < pairs; ++i) {
+      const auto k = static_cast<Eigen::Index>(i);
+      v1::BootstrapInterval* p = out.add_pairs();
+      p->set_state((*pair_state)[i]);
+      p->set_action((*pair_action)[i]);
+      p->set_lower(b.lower(k));
+      p->set_upper(b.upper(k));
+      p->set_visited(b.visited(k));
+    }
+    return out;
+  }
+  for (Eigen::Index k = 0; k < n; ++k) {
+    out.add_lower(b.lower(k));
+    out.add_upper(b.upper(k));
+    out.add_visited(b.visited(k));
+  }
+  return out;
+}
+
+BootstrapIntervals FromBootstrapProto(const v1::BootstrapResult& p) {
+  BootstrapIntervals b;
+  b.replicates = p.replicates();
+  b.level = p.level();
+  b.seed = p.seed();
+  b.failed_replicates = p.failed_replicates();
+  b.stable_sign_fraction = p.stable_sign_fraction();
+  if (p.pairs_size() > 0) {
+    const int n = p.pairs_size();
+    b.lower.resize(n);
+    b.upper.resize(n);
+    b.visited.resize(n);
+    for (int i = 0; i < n; ++i) {
+      b.lower(i) = p.pairs(i).lower();
+      b.upper(i) = p.pairs(i).upper();
+      b.visited(i) = p.pairs(i).visited();
+    }
+    return b;
+  }
+  const int n = std::min({p.lower_size(), p.upper_size(), p.visited_size()});
+  b.lower.resize(n);
+  b.upper.resize(n);
+  b.visited.resize(n);
+  for (int i = 0; i < n; ++i) {
+    b.lower(i) = p.lower(i);
+    b.upper(i) = p.upper(i);
+    b.visited(i) = p.visited(i);
+  }
+  return b;
+}
+
 v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlResult& result) {
   const CrIrlSummary& s = result.summary;
   v1::store::StoredResult out;
@@ -67,6 +129,10 @@ v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlRes
   } else {
     h->set_num_states(s.num_states);
     h->set_num_actions(s.num_actions);
+  }
+  if (result.bootstrap.has_value()) {
+    *h->mutable_bootstrap() =
+        ToBootstrapProto(*result.bootstrap, &result.pair_state, &result.pair_action);
   }
   return out;
 }
@@ -102,6 +168,9 @@ v1::store::StoredResult ToStoredResult(const std::string& job_id,
         pt->set_other_terminal_constant(*t.other_terminal_constant);
       }
     }
+  }
+  if (result.bootstrap.has_value()) {
+    *h->mutable_bootstrap() = ToBootstrapProto(*result.bootstrap, nullptr, nullptr);
   }
   return out;
 }

@@ -5,6 +5,7 @@
 #define CRIRL_PROTO_CONVERT_STORED_RESULT_H_
 
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/continuous/continuous_crirl.h"
@@ -18,6 +19,16 @@ namespace crirl::convert {
 v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlResult& result);
 v1::store::StoredResult ToStoredResult(const std::string& job_id,
                                        const ContinuousCrIrlResult& result);
+
+// Bootstrap intervals <-> their wire form (ResultHeader.bootstrap). Finite
+// results carry one BootstrapInterval per visited pair (pair_state /
+// pair_action give their ids; null = the continuous form, the per-support
+// lists lower / upper / visited). The inverse reads either form; values
+// round-trip bit for bit.
+v1::BootstrapResult ToBootstrapProto(const BootstrapIntervals& bootstrap,
+                                     const std::vector<int32_t>* pair_state,
+                                     const std::vector<int32_t>* pair_action);
+BootstrapIntervals FromBootstrapProto(const v1::BootstrapResult& bootstrap);
 
 // Rebuilds the kNN reward model of a stored result (DataLoss if the stored
 // fields are inconsistent).

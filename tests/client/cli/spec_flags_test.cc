@@ -47,7 +47,8 @@ std::string Describe(const convert::JobOptions& options) {
         " ratio=", Num(o->selection.definiteness_ratio), " sdp=", Num(o->selection.sdp.epsilon),
         " penalty=",
         o->completion.unvisited_penalty ? Num(*o->completion.unvisited_penalty) : "-",
-        " absorbing=", o->completion.absorbing_state, " solver=", std::string(SolverPathName(o->solver)));
+        " absorbing=", o->completion.absorbing_state, " solver=", std::string(SolverPathName(o->solver)),
+        " bootstrap=", o->bootstrap.replicates, "/", Num(o->bootstrap.level), "/", o->bootstrap.seed);
   }
   const auto& o = std::get<ContinuousCrIrlOptions>(options);
   return absl::StrCat(
@@ -68,7 +69,8 @@ std::string Describe(const convert::JobOptions& options) {
       " max_samples=", o.max_samples, " absorbing=",
       std::string(AbsorbingRuleName(o.absorbing.rule)), "/", Num(o.absorbing.margin),
       " generalize=", std::string(GeneralizationName(o.generalize.method)), "/",
-      o.generalize.basis_size, " holdout=", o.holdout.folds);
+      o.generalize.basis_size, " holdout=", o.holdout.folds, " bootstrap=", o.bootstrap.replicates,
+      "/", Num(o.bootstrap.level), "/", o.bootstrap.seed);
 }
 
 // The flags parsed as a command line would give them.
@@ -206,6 +208,13 @@ std::vector<FlagCase> Cases() {
        [](auto& o) { EXPECT_EQ(C(o).eco_r.relative_tolerance, 0.06); }},
       {"--criterion tr-heu --definiteness-ratio 0.4", true,
        [](auto& o) { EXPECT_EQ(C(o).selection.definiteness_ratio, 0.4); }},
+      {"--bootstrap 20", false, [](auto& o) { EXPECT_EQ(F(o).bootstrap.replicates, 20); }},
+      {"--bootstrap 5 --bootstrap-level 0.8", true,
+       [](auto& o) {
+         EXPECT_EQ(C(o).bootstrap.replicates, 5);
+         EXPECT_EQ(C(o).bootstrap.level, 0.8);
+       }},
+      {"--bootstrap 3 --seed 7", false, [](auto& o) { EXPECT_EQ(F(o).bootstrap.seed, 7u); }},
   };
 }
 
@@ -237,6 +246,24 @@ TEST(SpecFlags, EveryFlagIsCovered) {
     if (name == "--help") continue;
     EXPECT_THAT(all, HasSubstr(name + " ")) << name << " has no case";
   }
+}
+
+TEST(SpecFlags, BadBootstrapValuesNameTheFlagBothWays) {
+  for (const char* args : {"--bootstrap 4 --bootstrap-level 0", "--bootstrap 4 --bootstrap-level 1",
+                           "--bootstrap 4 --bootstrap-level nan"}) {
+    SCOPED_TRACE(args);
+    const absl::Status local = InProcess(args, FiniteHeader(2, 2)).status();
+    testutil::ExpectInvalid(local, "--bootstrap-level (bootstrap.level): ");
+    EXPECT_THAT(std::string(local.message()), HasSubstr("must be in (0, 1)"));
+    const absl::Status remote = Remote(args, ContinuousHeader(1, 1)).status();
+    EXPECT_THAT(remote, testutil::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           HasSubstr("spec.bootstrap_level: ")));
+  }
+  testutil::ExpectInvalid(InProcess("--bootstrap 1", FiniteHeader(2, 2)).status(),
+                          "--bootstrap (bootstrap.replicates): 1 must be 0 (off) or >= 2");
+  EXPECT_THAT(Remote("--bootstrap -3", FiniteHeader(2, 2)).status(),
+              testutil::StatusIs(absl::StatusCode::kInvalidArgument,
+                                 HasSubstr("spec.bootstrap_replicates: -3")));
 }
 
 TEST(SpecFlags, DefaultsAreTheSolverDefaults) {
