@@ -67,6 +67,7 @@ add_library(crirl_core STATIC
   steps/reward_selection.cc
   steps/sdp_criteria.cc
   steps/summary.cc
+  continuous/continuous_bootstrap.cc
   continuous/continuous_crirl.cc
   continuous/value_averaging.cc
   continuous/continuous_dataset.cc

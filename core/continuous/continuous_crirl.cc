@@ -123,6 +123,7 @@ absl::Status ContinuousCrIrlOptions::Validate() const {
                                     value_bandwidth, "finite and >= 0"));
   if (max_samples < 1) return absl::InvalidArgumentError("max_samples: must be >= 1");
   CRIRL_RETURN_IF_ERROR(absorbing.Validate());
+  CRIRL_RETURN_IF_ERROR(bootstrap.Validate());
   if (max_reduced_samples < 1) {
     return absl::InvalidArgumentError("max_reduced_samples: must be >= 1");
   }
@@ -560,9 +561,9 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
 
 }  // namespace
 
-absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& dataset,
-                                                      const ContinuousCrIrlOptions& options,
-                                                      const ProgressCallback& progress) {
+absl::StatusOr<ContinuousCrIrlResult> SolveContinuousWithoutBootstrap(
+    const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options,
+    const ProgressCallback& progress) {
   const auto start = std::chrono::steady_clock::now();
   auto lap = start;
   auto phase_seconds = [&lap]() {

@@ -22,6 +22,7 @@
 #include <concepts>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string_view>
 
 #include "absl/status/status.h"
@@ -196,9 +197,38 @@ absl::StatusOr<GaussianRbfPolicy> BuildRbfPolicy(const ContinuousCrIrlOptions& o
 // Errors: InvalidArgument for bad data/options (naming the field),
 // ResourceExhausted above max_samples (dense) / max_reduced_samples (reduced), FailedPrecondition when no reward can
 // be selected, Cancelled when `progress` returns false.
+// With options.bootstrap.replicates > 0, the full-data solve is followed by
+// the episode bootstrap (core/steps/bootstrap.h; core/continuous/
+// continuous_bootstrap.cc): result.bootstrap holds the intervals at the
+// samples.
 absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& dataset,
                                                       const ContinuousCrIrlOptions& options,
                                                       const ProgressCallback& progress = {});
+
+// SolveContinuous on the full data only (options.bootstrap is not run): what
+// each bootstrap replicate runs.
+absl::StatusOr<ContinuousCrIrlResult> SolveContinuousWithoutBootstrap(
+    const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options,
+    const ProgressCallback& progress = {});
+
+// The interval-valued kNN-extended reward (issue 25): the model's extension
+// (Evaluate / EvaluateTransitions, 4.3.3) applied to the support points'
+// lower and upper bootstrap ends (`bootstrap` of the model's result; a
+// support point no replicate visited keeps its own value). The extension is
+// a convex combination of support values with weights that depend on the
+// query and the support positions only, and the penalised form (5.3.3) is
+// monotone in it when normalised by the model's own r_min / r_max, so the
+// result bounds the extension of every support reward inside the
+// intervals. `ends` empty = every transition continues. InvalidArgument as
+// KnnRewardModel::EvaluateTransitions, or "bootstrap" when its size is not
+// the model's support size.
+struct RewardInterval {
+  Vector lower, upper;
+};
+absl::StatusOr<RewardInterval> EvaluateRewardInterval(const KnnRewardModel& model,
+                                                      const BootstrapIntervals& bootstrap,
+                                                      ConstMatrixRef states, ConstMatrixRef actions,
+                                                      std::span<const TransitionEnd> ends = {});
 
 }  // namespace crirl
 

@@ -425,4 +425,15 @@ absl::StatusOr<Vector> KnnRewardModel::EvaluateTransitions(
   return out;
 }
 
+absl::StatusOr<KnnRewardModel> KnnRewardModel::WithSupportValues(Vector rewards) const {
+  if (rewards.size() != rewards_.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("rewards: ", rewards.size(),
+                                                   " values, expected ", rewards_.size()));
+  }
+  if (!rewards.allFinite()) return absl::InvalidArgumentError("rewards: not all finite");
+  KnnRewardModel copy = *this;
+  copy.rewards_ = std::move(rewards);
+  return copy;
+}
+
 }  // namespace crirl

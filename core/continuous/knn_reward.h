@@ -162,6 +162,13 @@ class KnnRewardModel {
   // A copy of this model with `terminal` (shares the index). InvalidArgument
   // from KnnTerminalRewards::Validate.
   absl::StatusOr<KnnRewardModel> WithTerminal(std::optional<KnnTerminalRewards> terminal) const;
+  // A copy of this model with other support values (same support points,
+  // options and terminal rewards; shares the index), keeping this model's
+  // reward_min / reward_max so that the penalised form normalises both
+  // alike (the bootstrap's interval ends, continuous_crirl.h
+  // EvaluateRewardInterval). InvalidArgument ("rewards") for a wrong size
+  // or a non-finite value.
+  absl::StatusOr<KnnRewardModel> WithSupportValues(Vector rewards) const;
 
   // R at m query pairs: states m x ds, actions m x da (row j = pair j).
   // Uses the kd-tree: O(m (log n + k)) with no per-query allocation for joint

@@ -1,0 +1,181 @@
+// SolveContinuous with the episode bootstrap (core/continuous/
+// continuous_bootstrap.cc) and the interval-valued kNN extension.
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <thread>
+#include <vector>
+
+#include "core/continuous/continuous_crirl.h"
+#include "core/envs/lqg.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/support/expert_data.h"
+#include "tests/support/status_matchers.h"
+
+namespace crirl {
+namespace {
+
+using ::crirl::testutil::StatusIs;
+using ::testing::HasSubstr;
+
+const ContinuousDataset& Lqg(int32_t episodes) {
+  static auto* cache = new std::map<int32_t, ContinuousDataset>();
+  auto it = cache->find(episodes);
+  if (it == cache->end()) {
+    auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, episodes, /*seed=*/17);
+    EXPECT_TRUE(data.ok()) << data.status();
+    it = cache->emplace(episodes, *std::move(data)).first;
+  }
+  return it->second;
+}
+
+ContinuousCrIrlOptions Options(int32_t replicates, uint64_t seed) {
+  ContinuousCrIrlOptions o;
+  o.covariance = Matrix::Constant(1, 1, 1.0);
+  o.bootstrap.replicates = replicates;
+  o.bootstrap.seed = seed;
+  return o;
+}
+
+void TwoThreads(int32_t n, const std::function<void(int32_t)>& task) {
+  std::atomic<int32_t> next{0};
+  auto worker = [&] {
+    for (int32_t b = next++; b < n; b = next++) task(b);
+  };
+  std::thread t(worker);
+  worker();
+  t.join();
+}
+
+TEST(ContinuousBootstrap, SameSeedSameIntervalsOnAnyThreadCount) {
+  const ContinuousDataset& data = Lqg(10);
+  ContinuousCrIrlOptions o = Options(6, 5);
+  auto a = SolveContinuous(data, o);
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(a->bootstrap.has_value());
+  o.bootstrap.executor = TwoThreads;
+  auto b = SolveContinuous(data, o);
+  ASSERT_TRUE(b.ok()) << b.status();
+  ASSERT_EQ(a->bootstrap->lower.size(), data.NumSteps());
+  for (Eigen::Index i = 0; i < a->bootstrap->lower.size(); ++i) {
+    ASSERT_EQ(std::bit_cast<uint64_t>(a->bootstrap->lower(i)),
+              std::bit_cast<uint64_t>(b->bootstrap->lower(i)));
+    ASSERT_EQ(std::bit_cast<uint64_t>(a->bootstrap->upper(i)),
+              std::bit_cast<uint64_t>(b->bootstrap->upper(i)));
+  }
+  // The full-data result is the plain solve's.
+  auto plain = SolveContinuous(data, Options(0, 5));
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_FALSE(plain->bootstrap.has_value());
+  EXPECT_EQ((plain->reward - a->reward).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(ContinuousBootstrap, IntervalsCoverTheFullRewardAndShrinkWithMoreEpisodes) {
+  auto small = SolveContinuous(Lqg(10), Options(10, 2));
+  ASSERT_TRUE(small.ok()) << small.status();
+  auto large = SolveContinuous(Lqg(40), Options(10, 2));
+  ASSERT_TRUE(large.ok()) << large.status();
+  auto summarize = [](const ContinuousCrIrlResult& r, double* inside) {
+    const BootstrapIntervals& b = *r.bootstrap;
+    const double rms = r.reward.norm() / std::sqrt(static_cast<double>(r.reward.size()));
+    std::vector<double> widths;
+    int64_t in = 0;
+    for (Eigen::Index i = 0; i < r.reward.size(); ++i) {
+      if (std::isnan(b.lower(i))) continue;
+      EXPECT_LE(b.lower(i), b.upper(i));
+      widths.push_back((b.upper(i) - b.lower(i)) / rms);
+      if (b.lower(i) <= r.reward(i) && r.reward(i) <= b.upper(i)) ++in;
+    }
+    *inside = static_cast<double>(in) / static_cast<double>(widths.size());
+    return Quantile(widths, 0.5);
+  };
+  double inside_small = 0.0, inside_large = 0.0;
+  const double w_small = summarize(*small, &inside_small);
+  const double w_large = summarize(*large, &inside_large);
+  std::cout << "1D LQG, 10 replicates: median relative width 10 episodes " << w_small
+            << " (full reward inside " << inside_small << "), 40 episodes " << w_large
+            << " (inside " << inside_large << ")\n";
+  EXPECT_GE(inside_small, 0.8);
+  EXPECT_GE(inside_large, 0.8);
+  EXPECT_LT(w_large, 0.8 * w_small);
+}
+
+TEST(ContinuousBootstrap, RbfReplicatesKeepTheFullDataGrid) {
+  ContinuousCrIrlOptions o = Options(4, 1);
+  o.policy = ContinuousPolicyModel::kGaussianRbf;
+  o.rbf.centres_per_dim = 4;
+  auto r = SolveContinuous(Lqg(10), o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_TRUE(r->bootstrap.has_value());
+  EXPECT_EQ(r->bootstrap->failed_replicates, 0);
+  EXPECT_GT(r->bootstrap->visited.mean(), 0.5);  // about 1 - 1/e of the episodes per replicate
+}
+
+TEST(ContinuousBootstrap, CancelInsideTheReplicates) {
+  int32_t polls = 0;
+  auto r = SolveContinuous(Lqg(10), Options(20, 1), [&](const Progress& p) {
+    if (p.phase != "bootstrap") return true;
+    return ++polls < 3;
+  });
+  EXPECT_THAT(r.status(), StatusIs(absl::StatusCode::kCancelled, HasSubstr("bootstrap")));
+}
+
+TEST(ContinuousBootstrap, BadLevelIsInvalidNamingTheField) {
+  ContinuousCrIrlOptions o = Options(4, 1);
+  o.bootstrap.level = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(SolveContinuous(Lqg(10), o).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("bootstrap.level")));
+}
+
+// Support values r, intervals [r - 1, r + 2]: the extension is a convex
+// combination of support values, so its interval is [R - 1, R + 2] exactly.
+TEST(EvaluateRewardInterval, ShiftsWithTheSupportEndsAndBoundsThePenalisedForm) {
+  Matrix states(5, 1), actions(5, 1);
+  states << 0.0, 1.0, 2.0, 3.0, 4.0;
+  actions << 0.0, 0.5, -0.5, 1.0, 0.0;
+  const Vector values = (Vector(5) << 0.3, -0.2, 0.5, 0.1, -0.4).finished();
+  auto model = KnnRewardModel::Create(states, actions, values);
+  ASSERT_TRUE(model.ok()) << model.status();
+  BootstrapIntervals b;
+  b.lower = values.array() - 1.0;
+  b.upper = values.array() + 2.0;
+  b.upper(3) = std::numeric_limits<double>::quiet_NaN();  // never visited: its own value
+  b.lower(3) = std::numeric_limits<double>::quiet_NaN();
+  Matrix qs(3, 1), qa(3, 1);
+  qs << 0.4, 2.5, 3.0;
+  qa << 0.1, 0.0, 1.0;
+  auto point = model->Evaluate(qs, qa);
+  ASSERT_TRUE(point.ok());
+  auto interval = EvaluateRewardInterval(*model, b, qs, qa);
+  ASSERT_TRUE(interval.ok()) << interval.status();
+  EXPECT_NEAR(interval->lower(0), (*point)(0) - 1.0, 1e-12);
+  EXPECT_NEAR(interval->upper(0), (*point)(0) + 2.0, 1e-12);
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LE(interval->lower(j), (*point)(j));
+    EXPECT_GE(interval->upper(j), (*point)(j));
+  }
+  // The penalised form normalises both ends by the model's own range.
+  KnnRewardOptions penalised;
+  penalised.penalty.enabled = true;
+  auto pm = KnnRewardModel::Create(states, actions, values, penalised);
+  ASSERT_TRUE(pm.ok());
+  auto pp = pm->Evaluate(qs, qa);
+  auto pi = EvaluateRewardInterval(*pm, b, qs, qa);
+  ASSERT_TRUE(pi.ok()) << pi.status();
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LE(pi->lower(j), (*pp)(j));
+    EXPECT_GE(pi->upper(j), (*pp)(j));
+  }
+  BootstrapIntervals wrong;
+  wrong.lower = Vector::Zero(2);
+  wrong.upper = Vector::Zero(2);
+  EXPECT_THAT(EvaluateRewardInterval(*model, wrong, qs, qa).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("bootstrap")));
+}
+
+}  // namespace
+}  // namespace crirl
