@@ -47,6 +47,12 @@ ABSL_FLAG(int32_t, max_attempts, 3,
 ABSL_FLAG(int64_t, max_job_memory_mb, 4096,
           "SubmitJob refuses jobs whose estimated memory exceeds this, MiB");
 ABSL_FLAG(std::string, log_format, "text", "log lines on stderr: text or json");
+ABSL_FLAG(int32_t, max_bootstrap_replicates, 200,
+          "SubmitJob refuses specs asking for more bootstrap replicates than this "
+          "(INVALID_ARGUMENT naming spec.bootstrap_replicates)");
+ABSL_FLAG(int32_t, bootstrap_threads, 2,
+          "threads a job's bootstrap replicates run on (the memory estimate counts one solve "
+          "per thread)");
 
 namespace crirl::server {
 namespace {
@@ -205,6 +211,16 @@ absl::StatusOr<ServerConfig> ServerConfigFromFlags() {
     return absl::InvalidArgumentError(absl::StrFormat("--max-job-memory-mb: %lld must be in [1, 2^30]", static_cast<long long>(job_mb)));
   }
   options.jobs.max_job_memory_bytes = job_mb << 20;
+  options.jobs.max_bootstrap_replicates = absl::GetFlag(FLAGS_max_bootstrap_replicates);
+  if (options.jobs.max_bootstrap_replicates < 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "--max-bootstrap-replicates: %d must be >= 0", options.jobs.max_bootstrap_replicates));
+  }
+  options.jobs.bootstrap_threads = absl::GetFlag(FLAGS_bootstrap_threads);
+  if (options.jobs.bootstrap_threads < 1 || options.jobs.bootstrap_threads > 256) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "--bootstrap-threads: %d must be in [1, 256]", options.jobs.bootstrap_threads));
+  }
   options.auth_tokens_file = absl::GetFlag(FLAGS_auth_tokens_file);
   options.tls_cert = absl::GetFlag(FLAGS_tls_cert);
   options.tls_key = absl::GetFlag(FLAGS_tls_key);

@@ -117,6 +117,8 @@ if(TARGET crirl_python)
             ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.pytest PROPERTIES LABELS "integration;python" TIMEOUT 900)
 endif()
+# Bootstrap intervals: in-process = remote bytes, reward eval intervals, the field-named limits.
+crirl_add_script_test(bootstrap_cli TIMEOUT 600 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Continuous data through upload/run/submit/result --model/reward eval --job; store management.
 crirl_add_script_test(continuous_remote_cli TIMEOUT 300
   ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include "client/cli/exit_codes.h"
 #include "client/cli/trajectory_input.h"
 #include "client/lib/client.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/continuous/knn_reward.h"
 #include "core/envs/taxi.h"
 #include "core/formats/csv.h"
@@ -41,6 +43,38 @@ absl::StatusOr<client::JobResult> FetchResult(const RemoteFlags& remote, const s
     return absl::Status(st.code(), absl::StrCat("--job ", job, ": ", st.message()));
   }
   return r;
+}
+
+// One visited pair's bootstrap interval (issue 25), in reward-table units.
+struct PairInterval {
+  int32_t state = 0, action = 0;
+  double lower = 0, upper = 0;
+};
+
+// Per state, whether its greedy action (the table's argmax) is unsettled by
+// the bootstrap: some other action's interval (a fixed value for an
+// unvisited pair) reaches the greedy pair's lower end. False for a state
+// none of whose pairs has an interval.
+std::vector<bool> UnstableGreedy(const Matrix& table, const std::vector<PairInterval>& pairs) {
+  Matrix lower = table, upper = table;
+  std::vector<bool> has(static_cast<size_t>(table.rows()), false);
+  for (const PairInterval& p : pairs) {
+    if (p.state < 0 || p.state >= table.rows() || p.action < 0 || p.action >= table.cols()) continue;
+    if (!std::isfinite(p.lower) || !std::isfinite(p.upper)) continue;
+    lower(p.state, p.action) = p.lower;
+    upper(p.state, p.action) = p.upper;
+    has[static_cast<size_t>(p.state)] = true;
+  }
+  std::vector<bool> out(static_cast<size_t>(table.rows()), false);
+  for (Eigen::Index s = 0; s < table.rows(); ++s) {
+    if (!has[static_cast<size_t>(s)]) continue;
+    Eigen::Index best = 0;
+    table.row(s).maxCoeff(&best);
+    for (Eigen::Index a = 0; a < table.cols(); ++a) {
+      if (a != best && upper(s, a) >= lower(s, best)) out[static_cast<size_t>(s)] = true;
+    }
+  }
+  return out;
 }
 
 // Column index of "state_<i>" / "action_<i>" in the joint (state, action) vector.
@@ -121,6 +155,7 @@ struct PlotState final : CommandGroup {
   std::string x = "state_0", y = "action_0";
   RemoteFlags remote;  // --job
   int resolution = 60;
+  bool interval_width = false;  // plot surface: the bootstrap interval's width
   TrajectoryInputArgs input;
 
   void AddJob(CLI::App* app) {
@@ -129,22 +164,72 @@ struct PlotState final : CommandGroup {
   }
 
   int RunTaxi() const {
-    if (table.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot taxi: give exactly one of --table, --job"));
+    if (int(!table.empty()) + int(!job.empty()) + int(!result.empty()) != 1) {
+      return Fail(absl::InvalidArgumentError("plot taxi: give exactly one of --table, --job, --result"));
+    }
     Matrix r;
+    // Bootstrap intervals (issue 25) of the result, in table units (the
+    // completion subtracts summary.completion.shift from every entry).
+    std::vector<PairInterval> intervals;
     if (!table.empty()) {
       absl::StatusOr<Matrix> t = io::ReadStateFeatures(table, taxi::kNumStates);
       if (!t.ok()) return Fail(t.status());
       r = std::move(*t);
+    } else if (!result.empty()) {
+      std::ifstream in(result);
+      if (!in) return Fail(absl::NotFoundError(absl::StrCat(result, ": cannot open")));
+      const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+      if (j.is_discarded() || !j.contains("reward_table") || !j["reward_table"].is_array()) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat(
+            result, ": not a finite crirl result with a \"reward_table\" (solve with --num-states "
+                    "and --num-actions)")));
+      }
+      const nlohmann::json& rows = j["reward_table"];
+      r.resize(static_cast<Eigen::Index>(rows.size()),
+               rows.empty() || !rows[0].is_array() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
+      for (Eigen::Index s = 0; s < r.rows(); ++s) {
+        for (Eigen::Index a = 0; a < r.cols(); ++a) {
+          const nlohmann::json& row = rows[static_cast<size_t>(s)];
+          const nlohmann::json v = row.is_array() && a < static_cast<Eigen::Index>(row.size())
+                                       ? row[static_cast<size_t>(a)] : nlohmann::json(nullptr);
+          r(s, a) = v.is_number() ? v.get<double>() : std::nan("");
+        }
+      }
+      double shift = 0.0;
+      if (j.contains("summary") && j["summary"].contains("completion")) {
+        shift = j["summary"]["completion"].value("shift", 0.0);
+      }
+      if (j.contains("bootstrap") && j["bootstrap"].contains("pairs")) {
+        for (const nlohmann::json& p : j["bootstrap"]["pairs"]) {
+          if (!p.value("lower", nlohmann::json()).is_number() ||
+              !p.value("upper", nlohmann::json()).is_number()) {
+            continue;
+          }
+          intervals.push_back({p.value("state", -1), p.value("action", -1),
+                               p["lower"].get<double>() - shift, p["upper"].get<double>() - shift});
+        }
+      }
     } else {
       absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
       r = std::move(res->table);
+      const nlohmann::json summary =
+          nlohmann::json::parse(res->header.diagnostics().summary_json(), nullptr, false);
+      double shift = 0.0;
+      if (!summary.is_discarded() && summary.contains("completion")) {
+        shift = summary["completion"].value("shift", 0.0);
+      }
+      for (const v1::BootstrapInterval& p : res->header.bootstrap().pairs()) {
+        intervals.push_back({p.state(), p.action(), p.lower() - shift, p.upper() - shift});
+      }
     }
     if (r.rows() < taxi::kNumGridStates || r.cols() != taxi::kNumActions) {
       return Fail(absl::InvalidArgumentError(absl::StrCat(table.empty() ? "--job" : "--table", ": reward table is ",
                                                           r.rows(), " x ", r.cols(), ", Taxi needs ", taxi::kNumStates,
                                                           " x ", taxi::kNumActions)));
     }
+    const std::vector<bool> unstable =
+        intervals.empty() ? std::vector<bool>() : UnstableGreedy(r, intervals);
     static const char* const kPlaces[] = {"R", "G", "Y", "B", "taxi"};
     std::vector<formats::HeatmapPanel> panels;
     for (int32_t p = 0; p < 5; ++p) {
@@ -165,13 +250,18 @@ struct PlotState final : CommandGroup {
             const bool tie = r.row(s).minCoeff() == v;
             panel.glyphs.push_back(tie ? G::kNone : glyphs[best]);
             panel.texts.push_back(tie ? "" : best == taxi::kPickup ? "P" : best == taxi::kDropoff ? "D" : "");
+            if (!unstable.empty()) panel.hatched.push_back(!tie && unstable[static_cast<size_t>(s)]);
           }
         }
         panels.push_back(std::move(panel));
       }
     }
     formats::HeatmapOptions o;
-    o.title = title.empty() ? "Taxi reward: max_a R(s, a) and the greedy action (P pickup, D dropoff)" : title;
+    o.title = title.empty() ? (unstable.empty()
+                                   ? "Taxi reward: max_a R(s, a) and the greedy action (P pickup, D dropoff)"
+                                   : "Taxi reward: max_a R(s, a), greedy action; hatched: not settled by the "
+                                     "bootstrap intervals")
+                            : title;
     o.value_label = "max_a R(s,a)";
     o.columns = 4;
     o.panel_size = 120;
@@ -183,8 +273,27 @@ struct PlotState final : CommandGroup {
   int RunSurface() const {
     if (model.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot surface: give exactly one of --model, --job"));
     absl::StatusOr<KnnRewardModel> m = absl::UnknownError("");
+    // --interval-width: the support points' bootstrap ends (issue 25).
+    std::optional<BootstrapIntervals> bootstrap;
     if (!model.empty()) {
       m = io::ReadRewardModelJson(model);
+      if (interval_width) {
+        std::ifstream in(model);
+        const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+        if (!j.is_discarded() && j.contains("bootstrap") && j["bootstrap"].contains("support")) {
+          const nlohmann::json& support = j["bootstrap"]["support"];
+          BootstrapIntervals b;
+          b.lower.resize(static_cast<Eigen::Index>(support.size()));
+          b.upper.resize(b.lower.size());
+          for (size_t i = 0; i < support.size(); ++i) {
+            const nlohmann::json lo = support[i].value("lower", nlohmann::json());
+            const nlohmann::json hi = support[i].value("upper", nlohmann::json());
+            b.lower(static_cast<Eigen::Index>(i)) = lo.is_number() ? lo.get<double>() : std::nan("");
+            b.upper(static_cast<Eigen::Index>(i)) = hi.is_number() ? hi.get<double>() : std::nan("");
+          }
+          bootstrap = std::move(b);
+        }
+      }
     } else {
       absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
@@ -192,8 +301,14 @@ struct PlotState final : CommandGroup {
         return Fail(absl::InvalidArgumentError(absl::StrCat("--job ", job, ": a finite job (use plot taxi)")));
       }
       m = convert::ToKnnRewardModel(res->header.continuous_model());
+      if (res->header.has_bootstrap()) bootstrap = convert::FromBootstrapProto(res->header.bootstrap());
     }
     if (!m.ok()) return Fail(m.status());
+    if (interval_width && !bootstrap.has_value()) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(
+          "--interval-width: ", model.empty() ? "--job " + job : model,
+          " has no bootstrap intervals (solve with --bootstrap N)")));
+    }
     const int ds = m->state_dim(), da = m->action_dim();
     absl::StatusOr<int> xi = Coordinate("--x", x, ds, da), yi = Coordinate("--y", y, ds, da);
     if (!xi.ok()) return Fail(xi.status());
@@ -236,6 +351,11 @@ struct PlotState final : CommandGroup {
     }
     absl::StatusOr<Vector> values = m->Evaluate(qs, qa);
     if (!values.ok()) return Fail(values.status());
+    if (interval_width) {
+      absl::StatusOr<RewardInterval> ends = EvaluateRewardInterval(*m, *bootstrap, qs, qa);
+      if (!ends.ok()) return Fail(ends.status());
+      values = Vector(ends->upper - ends->lower);
+    }
     formats::HeatmapPanel panel;
     panel.rows = panel.cols = n;
     panel.values.assign(values->data(), values->data() + values->size());
@@ -251,8 +371,11 @@ struct PlotState final : CommandGroup {
       panel.points_y.push_back(samples(i, *yi));
     }
     formats::HeatmapOptions o;
-    o.title = title.empty() ? absl::StrCat("kNN reward over (", x, ", ", y, "), samples overlaid") : title;
-    o.value_label = "R(s, a)";
+    o.title = title.empty() ? absl::StrCat(interval_width ? "bootstrap interval width of the kNN reward over ("
+                                                          : "kNN reward over (",
+                                           x, ", ", y, "), samples overlaid")
+                            : title;
+    o.value_label = interval_width ? "upper - lower" : "R(s, a)";
     o.panel_size = 420;
     o.columns = 1;
     if (absl::Status st = formats::WriteSvgHeatmaps({panel}, o, out); !st.ok()) return Fail(st);
@@ -338,11 +461,17 @@ std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   s.taxi = s.Runs(plot->add_subcommand("taxi", "Taxi reward heat maps with the greedy policy's arrows"),
                   [&s] { return s.RunTaxi(); });
   s.taxi->add_option("--table", s.table, "reward table CSV (state,a0..a5)");
+  s.taxi->add_option("--result", s.result,
+                     "finite result JSON (crirl solve --out); with --bootstrap intervals, cells whose "
+                     "greedy action they do not settle are hatched");
   s.AddJob(s.taxi);
   s.surface = s.Runs(
       plot->add_subcommand("surface", "a continuous reward over a 2-D slice, samples overlaid"),
       [&s] { return s.RunSurface(); });
   s.surface->add_option("--model", s.model, "kNN reward model or continuous result JSON");
+  s.surface->add_flag("--interval-width", s.interval_width,
+                      "draw the bootstrap interval's width (upper - lower of the kNN extension of "
+                      "the support intervals) instead of the reward; needs a result with --bootstrap");
   s.AddJob(s.surface);
   s.surface->add_option("--x", s.x, "horizontal coordinate: state_<i> or action_<i>")->capture_default_str();
   s.surface->add_option("--y", s.y, "vertical coordinate")->capture_default_str();

@@ -629,13 +629,21 @@ int RemoteState::RunEval() {
   const std::vector<int32_t>& actions = points->actions;
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
-  absl::StatusOr<Vector> rewards = (*c)->EvaluateFinite(eval_job, states, actions);
-  if (!rewards.ok()) return r.Fail(rewards.status());
+  absl::StatusOr<Client::RewardValues> values =
+      (*c)->EvaluateFiniteWithIntervals(eval_job, states, actions);
+  if (!values.ok()) return r.Fail(values.status());
+  // A job with bootstrap intervals (issue 25) adds their ends as columns.
+  const bool intervals = values->lower.size() == values->rewards.size() &&
+                         values->upper.size() == values->rewards.size() &&
+                         values->lower.size() > 0;
   std::ostringstream out;
-  out << "state,action,reward\n";
+  out << (intervals ? "state,action,reward,lower,upper\n" : "state,action,reward\n");
   out.precision(17);
   for (size_t i = 0; i < states.size(); ++i) {
-    out << states[i] << "," << actions[i] << "," << (*rewards)(static_cast<Eigen::Index>(i)) << "\n";
+    const auto k = static_cast<Eigen::Index>(i);
+    out << states[i] << "," << actions[i] << "," << values->rewards(k);
+    if (intervals) out << "," << values->lower(k) << "," << values->upper(k);
+    out << "\n";
   }
   if (absl::Status st = WriteText(eval_out, out.str()); !st.ok()) return Fail(st);
   return 0;

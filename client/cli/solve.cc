@@ -1,5 +1,6 @@
 #include "client/cli/solve.h"
 
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -25,6 +26,8 @@
 
 namespace crirl::cli {
 namespace {
+
+void PrintBootstrap(const std::optional<BootstrapIntervals>& b, const char* points);
 
 struct SolveArgs {
   std::string trajectories, features, out, table, model;
@@ -99,10 +102,24 @@ int RunFinite(const SolveArgs& a, const FiniteDataset& dataset, const CrIrlOptio
         s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.minCoeff() : 0.0,
         s.reward_hessian_eigenvalues.size() ? s.reward_hessian_eigenvalues.maxCoeff() : 0.0,
         s.first_order_residual, s.seconds.at("total"));
+    PrintBootstrap(result->bootstrap, "visited pairs");
     if (!a.out.empty()) std::printf("  wrote %s\n", a.out.c_str());
     if (!a.table.empty()) std::printf("  wrote %s\n", a.table.c_str());
   }
   return 0;
+}
+
+// One line on the bootstrap intervals (issue 25), when the solve ran one.
+void PrintBootstrap(const std::optional<BootstrapIntervals>& b, const char* points) {
+  if (!b.has_value()) return;
+  std::vector<double> widths;
+  for (Eigen::Index i = 0; i < b->lower.size(); ++i) {
+    if (std::isfinite(b->lower(i))) widths.push_back(b->upper(i) - b->lower(i));
+  }
+  std::printf("  bootstrap: %d replicates (%d without a reward), level %.3g: %.1f%% of the %s "
+              "have a stable sign, median interval width %.3g\n",
+              b->replicates, b->failed_replicates, b->level, 100.0 * b->stable_sign_fraction,
+              points, widths.empty() ? 0.0 : Quantile(widths, 0.5));
 }
 
 void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o,
@@ -205,6 +222,7 @@ int RunContinuous(const SolveArgs& a, const ContinuousDataset& data,
   }
   if (!a.quiet) {
     PrintSummary(data, o, *result);
+    PrintBootstrap(result->bootstrap, "samples");
     if (!a.out.empty()) std::printf("  wrote %s\n", a.out.c_str());
     if (!a.model.empty()) std::printf("  wrote %s\n", a.model.c_str());
   }

@@ -531,6 +531,24 @@ absl::StatusOr<Vector> Client::EvaluateFinite(const std::string& job_id,
   return Evaluate(request);
 }
 
+absl::StatusOr<Client::RewardValues> Client::EvaluateFiniteWithIntervals(
+    const std::string& job_id, const std::vector<int32_t>& states,
+    const std::vector<int32_t>& actions) {
+  v1::EvaluateRewardRequest request;
+  request.set_job_id(job_id);
+  request.mutable_states()->Add(states.begin(), states.end());
+  request.mutable_actions()->Add(actions.begin(), actions.end());
+  absl::StatusOr<v1::EvaluateRewardResponse> response =
+      Call(&v1::CrIrl::Stub::EvaluateReward, request);
+  if (!response.ok()) return response.status();
+  auto vec = [](const google::protobuf::RepeatedField<double>& f) {
+    Vector v(f.size());
+    for (int i = 0; i < f.size(); ++i) v(i) = f[i];
+    return v;
+  };
+  return RewardValues{vec(response->rewards()), vec(response->lower()), vec(response->upper())};
+}
+
 absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
                                                   ConstMatrixRef states,
                                                   ConstMatrixRef actions) {

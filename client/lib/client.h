@@ -163,6 +163,14 @@ class Client {
   absl::StatusOr<Vector> EvaluateFinite(const std::string& job_id,
                                         const std::vector<int32_t>& states,
                                         const std::vector<int32_t>& actions);
+  // EvaluateFinite with the job's bootstrap intervals (issue 25): lower and
+  // upper are empty when the job has none.
+  struct RewardValues {
+    Vector rewards, lower, upper;
+  };
+  absl::StatusOr<RewardValues> EvaluateFiniteWithIntervals(const std::string& job_id,
+                                                           const std::vector<int32_t>& states,
+                                                           const std::vector<int32_t>& actions);
   // R(states.row(i), actions.row(i)) of a continuous job's kNN reward model,
   // evaluated on the server.
   absl::StatusOr<Vector> EvaluateContinuous(const std::string& job_id, ConstMatrixRef states,

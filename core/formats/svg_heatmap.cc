@@ -55,6 +55,10 @@ absl::StatusOr<std::string> RenderSvgHeatmaps(const std::vector<HeatmapPanel>& p
       return absl::InvalidArgumentError(absl::StrCat(name, ": ", panel.glyphs.size(), " glyphs for ",
                                                      panel.values.size(), " cells"));
     }
+    if (!panel.hatched.empty() && panel.hatched.size() != panel.values.size()) {
+      return absl::InvalidArgumentError(absl::StrCat(name, ": ", panel.hatched.size(),
+                                                     " hatch flags for ", panel.values.size(), " cells"));
+    }
     if (!panel.texts.empty() && panel.texts.size() != panel.values.size()) {
       return absl::InvalidArgumentError(absl::StrCat(name, ": texts size differs from the cells"));
     }
@@ -106,6 +110,14 @@ absl::StatusOr<std::string> RenderSvgHeatmaps(const std::vector<HeatmapPanel>& p
         absl::StrAppend(&svg, absl::StrFormat("<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"/>\n",
                                               x, y, cw + 0.02, ch + 0.02,
                                               std::isfinite(v) ? Colour((v - lo) / span) : std::string("#dddddd")));
+        if (!panel.hatched.empty() && panel.hatched[i]) {
+          // Three parallel diagonals (bottom-left to top-right).
+          const std::string d = absl::StrFormat(
+              "M%.2f %.2fL%.2f %.2fM%.2f %.2fL%.2f %.2fM%.2f %.2fL%.2f %.2f", x, y + 0.5 * ch,
+              x + 0.5 * cw, y, x, y + ch, x + cw, y, x + 0.5 * cw, y + ch, x + cw, y + 0.5 * ch);
+          absl::StrAppend(&svg, absl::StrFormat("<path d=\"%s\" stroke=\"black\" stroke-width=\"1\" "
+                                                "stroke-opacity=\"0.6\" fill=\"none\"/>\n", d));
+        }
         if (panel.glyphs.empty() || panel.glyphs[i] == CellGlyph::kNone) continue;
         const double cx = x + cw / 2, cy = y + ch / 2, len = 0.32 * std::min(cw, ch);
         double dx = 0, dy = 0;

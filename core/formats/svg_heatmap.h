@@ -26,6 +26,10 @@ struct HeatmapPanel {
   // Empty, or rows * cols glyphs; `texts` (same size) for kText.
   std::vector<CellGlyph> glyphs;
   std::vector<std::string> texts;
+  // Empty, or rows * cols flags: a set cell is hatched (diagonal black
+  // lines over its colour), e.g. a state whose greedy action the bootstrap
+  // intervals do not settle (`crirl plot taxi --result`, issue 25).
+  std::vector<bool> hatched;
   // Data extent for scatter points and axis labels: x over the columns
   // (left to right), y over the rows (bottom to top). Used only when
   // x_min < x_max and y_min < y_max.

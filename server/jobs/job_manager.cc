@@ -113,6 +113,8 @@ absl::Status JobManagerOptions::Validate() const {
   CRIRL_RETURN_IF_ERROR(CheckAtLeast(max_attempts, 1, "max_attempts"));
   CRIRL_RETURN_IF_ERROR(CheckPositive(max_job_memory_bytes, "max_job_memory_bytes"));
   CRIRL_RETURN_IF_ERROR(CheckAtLeast(end_write_attempts, 1, "end_write_attempts"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(max_bootstrap_replicates, 0, "max_bootstrap_replicates"));
+  CRIRL_RETURN_IF_ERROR(CheckAtLeast(bootstrap_threads, 1, "bootstrap_threads"));
   if (end_write_backoff <= absl::ZeroDuration()) {
     return absl::InvalidArgumentError("end_write_backoff: must be > 0");
   }
@@ -429,7 +431,10 @@ absl::StatusOr<v1::Job> JobManager::Submit(const Scope& scope, const v1::JobSpec
   // action_dim^2 covariance), and nothing large may happen on this thread.
   CRIRL_RETURN_IF_ERROR(CheckJobShape(*info, spec));
   CRIRL_RETURN_IF_ERROR(
-      CheckJobMemory(EstimateJobMemory(*info, spec), impl_->options_.max_job_memory_bytes));
+      CheckBootstrapReplicates(spec, impl_->options_.max_bootstrap_replicates));
+  CRIRL_RETURN_IF_ERROR(CheckJobMemory(
+      EstimateJobMemory(*info, spec, impl_->options_.bootstrap_threads),
+      impl_->options_.max_job_memory_bytes));
   CRIRL_ASSIGN_OR_RETURN(convert::JobOptions options,
                          convert::ToJobOptions(spec, info->header()));
   // The queue is the store's, shared by all replicas.

@@ -66,6 +66,12 @@ struct JobManagerOptions {
   // lease sweep re-queues it once the store takes writes again.
   int32_t end_write_attempts = 5;
   absl::Duration end_write_backoff = absl::Milliseconds(200);
+  // SubmitJob refuses specs with more bootstrap replicates than this
+  // (INVALID_ARGUMENT naming spec.bootstrap_replicates; >= 0).
+  int32_t max_bootstrap_replicates = 200;
+  // Threads a job's bootstrap replicates run on (>= 1; the memory estimate
+  // counts one solve's working set per thread).
+  int32_t bootstrap_threads = 2;
   absl::Status Validate() const;
 };
 

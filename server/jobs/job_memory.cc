@@ -37,7 +37,10 @@ std::string FormatBytes(double bytes) {
   return absl::StrFormat("%.0f KiB", std::ceil(bytes / 1024));
 }
 
-JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::JobSpec& spec) {
+namespace {
+
+// One solve's working set (the terms above).
+JobMemoryEstimate EstimateSolveMemory(const v1::DatasetInfo& dataset, const v1::JobSpec& spec) {
   JobMemoryEstimate e;
   auto add = [&](std::string field, std::string what, double bytes) {
     e.terms.push_back({std::move(field), std::move(what), bytes});
@@ -160,6 +163,47 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
       absl::StrCat("Hessian estimator: 6 x ", Dims(hk, hk), " doubles plus the per-episode cache"),
       (6 * hk * hk + std::min(episodes * hk * hk, kMaxCachedHessianDoubles)) * kDouble);
   return e;
+}
+
+}  // namespace
+
+JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::JobSpec& spec,
+                                    int32_t bootstrap_threads) {
+  JobMemoryEstimate e = EstimateSolveMemory(dataset, spec);
+  const double replicates = std::max(0, spec.bootstrap_replicates());
+  if (replicates <= 0) return e;
+  // The bootstrap (core/steps/bootstrap.h): the full solve's working set is
+  // freed before the replicates start, but up to `threads` replicate solves
+  // of the same size run at once, each on its own copy of the dataset (one
+  // more per thread; the replicate is a resample of the same size), and
+  // every replicate's reward over the full-data points is kept until the
+  // quantiles (twice: per replicate and regrouped per point).
+  const double threads = std::clamp<double>(bootstrap_threads, 1, replicates);
+  const double solve_bytes = e.total_bytes;
+  const double points = dataset.header().has_continuous()
+                            ? std::max<double>(1, dataset.num_steps())
+                            : std::min<double>(std::max<double>(1, dataset.num_steps()),
+                                               std::max(1.0, double(dataset.header().finite().num_states())) *
+                                                   std::max(1.0, double(dataset.header().finite().num_actions())));
+  const double extra_solves = (threads - 1) * solve_bytes + threads * std::max<double>(0, dataset.size_bytes());
+  const double rewards = 2 * replicates * points * kDouble;
+  e.terms.push_back({"spec.bootstrap_replicates",
+                     absl::StrFormat("bootstrap: %.0f replicate solves at once (%.0f more, "
+                                     "with a dataset copy each) and %.0f replicates x %.0f "
+                                     "rewards, 2 copies",
+                                     threads, threads - 1, replicates, points),
+                     extra_solves + rewards});
+  e.total_bytes += extra_solves + rewards;
+  return e;
+}
+
+absl::Status CheckBootstrapReplicates(const v1::JobSpec& spec, int32_t max_replicates) {
+  if (!spec.has_bootstrap_replicates() || spec.bootstrap_replicates() <= max_replicates) {
+    return absl::OkStatus();
+  }
+  return absl::InvalidArgumentError(absl::StrCat(
+      "spec.bootstrap_replicates: ", spec.bootstrap_replicates(),
+      " exceeds the server's limit of ", max_replicates, " (--max-bootstrap-replicates)"));
 }
 
 absl::Status CheckJobShape(const v1::DatasetInfo& dataset, const v1::JobSpec& spec) {

@@ -40,7 +40,16 @@ struct JobMemoryEstimate {
 };
 
 // Never fails: sizes are taken as sent (the header was validated at upload).
-JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::JobSpec& spec);
+// A bootstrap (spec.bootstrap_replicates > 0) adds one term,
+// "spec.bootstrap_replicates": the replicate solves that run at once on
+// `bootstrap_threads` threads beyond the first, and the replicates' rewards.
+JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::JobSpec& spec,
+                                    int32_t bootstrap_threads = 1);
+
+// INVALID_ARGUMENT naming spec.bootstrap_replicates when the spec asks for
+// more replicates than `max_replicates` (the server's
+// --max-bootstrap-replicates).
+absl::Status CheckBootstrapReplicates(const v1::JobSpec& spec, int32_t max_replicates);
 
 // RESOURCE_EXHAUSTED when the estimate exceeds `limit_bytes`, naming the
 // largest term's field, the estimate and the limit.

@@ -124,7 +124,7 @@ void JobManager::Impl::Run(const ClaimedJob& claimed) {
     if (!planned.has_value()) {
       CRIRL_ASSIGN_OR_RETURN(planned, convert::ToJobOptions(job.spec(), content.header()));
     }
-    return SolveJob(id, content, *planned, callback);
+    return SolveJob(id, content, *planned, callback, options_.bootstrap_threads);
   }();
   metrics_->PhaseFinished(phase, absl::ToDoubleSeconds(absl::Now() - phase_start));
   {

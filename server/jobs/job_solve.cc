@@ -1,6 +1,11 @@
 #include "server/jobs/job_solve.h"
 
+#include <algorithm>
+#include <atomic>
 #include <exception>
+#include <functional>
+#include <thread>
+#include <vector>
 #include <new>
 #include <variant>
 
@@ -13,22 +18,43 @@
 
 namespace crirl::jobs {
 
+TaskExecutor ThreadExecutor(int32_t threads) {
+  if (threads <= 1) return {};
+  return [threads](int32_t num_tasks, const std::function<void(int32_t)>& task) {
+    std::atomic<int32_t> next{0};
+    auto work = [&] {
+      for (int32_t b = next++; b < num_tasks; b = next++) task(b);
+    };
+    std::vector<std::thread> helpers;
+    const int32_t extra = std::min(threads, num_tasks) - 1;
+    helpers.reserve(static_cast<size_t>(std::max(0, extra)));
+    for (int32_t t = 0; t < extra; ++t) helpers.emplace_back(work);
+    work();
+    for (std::thread& h : helpers) h.join();
+  };
+}
+
 absl::StatusOr<v1::store::StoredResult> SolveJob(const std::string& job_id,
                                                  const v1::store::DatasetContent& content,
                                                  const convert::JobOptions& options,
-                                                 const ProgressCallback& progress) {
+                                                 const ProgressCallback& progress,
+                                                 int32_t bootstrap_threads) {
   try {
-    if (const auto* continuous = std::get_if<ContinuousCrIrlOptions>(&options)) {
+    if (const auto* given = std::get_if<ContinuousCrIrlOptions>(&options)) {
+      ContinuousCrIrlOptions continuous = *given;
+      continuous.bootstrap.executor = ThreadExecutor(bootstrap_threads);
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset dataset, convert::ToContinuousDataset(content));
       CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
-                             SolveContinuous(dataset, *continuous, progress));
+                             SolveContinuous(dataset, continuous, progress));
       return convert::ToStoredResult(job_id, result);
     }
+    CrIrlOptions finite = std::get<CrIrlOptions>(options);
+    finite.bootstrap.executor = ThreadExecutor(bootstrap_threads);
     CRIRL_ASSIGN_OR_RETURN(FiniteDataset dataset, convert::ToFiniteDataset(content));
     const Matrix features = convert::StateFeatures(content.header().finite());
     CRIRL_ASSIGN_OR_RETURN(CrIrlResult result,
                            SolveFinite(dataset, features.size() > 0 ? &features : nullptr,
-                                       std::get<CrIrlOptions>(options), progress));
+                                       finite, progress));
     return convert::ToStoredResult(job_id, result);
   } catch (const std::bad_alloc&) {
     return absl::ResourceExhaustedError("out of memory while running CR-IRL");

@@ -6,10 +6,12 @@
 #ifndef CRIRL_SERVER_JOBS_JOB_SOLVE_H_
 #define CRIRL_SERVER_JOBS_JOB_SOLVE_H_
 
+#include <cstdint>
 #include <string>
 
 #include "absl/status/statusor.h"
 #include "core/base/progress.h"
+#include "core/steps/bootstrap.h"
 #include "crirl/v1/store.pb.h"
 #include "proto/convert/job_spec.h"
 
@@ -21,10 +23,18 @@ namespace crirl::jobs {
 // the run. Exceptions (Eigen's bad_alloc on huge data) become statuses
 // (RESOURCE_EXHAUSTED, INTERNAL) so that a worker thread never takes the
 // process down.
+// A bootstrap (options' bootstrap.replicates > 0) runs its replicates on
+// `bootstrap_threads` threads (1 = the worker's own thread); results do not
+// depend on the count (core/steps/bootstrap.h).
 absl::StatusOr<v1::store::StoredResult> SolveJob(const std::string& job_id,
                                                  const v1::store::DatasetContent& content,
                                                  const convert::JobOptions& options,
-                                                 const ProgressCallback& progress);
+                                                 const ProgressCallback& progress,
+                                                 int32_t bootstrap_threads = 1);
+
+// A core TaskExecutor that runs the tasks on `threads` threads (the calling
+// one and threads - 1 more), each task once, tasks taken in index order.
+TaskExecutor ThreadExecutor(int32_t threads);
 
 }  // namespace crirl::jobs
 

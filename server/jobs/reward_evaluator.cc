@@ -1,8 +1,13 @@
 #include "server/jobs/reward_evaluator.h"
 
 #include <algorithm>
+#include <limits>
+#include <map>
+#include <utility>
+#include <vector>
 
 #include "absl/status/status.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
 #include "proto/convert/field_error.h"
@@ -131,6 +136,72 @@ absl::StatusOr<Vector> RewardEvaluator::Evaluate(const std::string& job_id,
     return Invalid("query", std::string(values.status().message()));
   }
   return values;
+}
+
+absl::StatusOr<std::optional<RewardInterval>> RewardEvaluator::EvaluateInterval(
+    const std::string& job_id, const v1::store::StoredResult& result,
+    const v1::EvaluateRewardRequest& request) {
+  if (!result.header().has_bootstrap()) return std::nullopt;
+  const v1::BootstrapResult& b = result.header().bootstrap();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!result.header().has_continuous_model()) {
+    std::map<std::pair<int32_t, int32_t>, int> index;
+    for (int i = 0; i < b.pairs_size(); ++i) index[{b.pairs(i).state(), b.pairs(i).action()}] = i;
+    const int m = std::min(request.states_size(), request.actions_size());
+    RewardInterval out{Vector::Constant(m, nan), Vector::Constant(m, nan)};
+    for (int j = 0; j < m; ++j) {
+      const auto it = index.find({request.states(j), request.actions(j)});
+      if (it == index.end()) continue;
+      out.lower(j) = b.pairs(it->second).lower();
+      out.upper(j) = b.pairs(it->second).upper();
+    }
+    return out;
+  }
+  const v1::ContinuousRewardModel& c = result.header().continuous_model();
+  if (c.state_dim() <= 0 || c.action_dim() <= 0) {
+    return absl::DataLossError("stored continuous reward model has inconsistent sizes");
+  }
+  const int64_t m = request.query_states_size() / c.state_dim();
+  if (request.query_actions_size() != m * c.action_dim()) {
+    return Invalid("query_actions", absl::StrCat(request.query_actions_size(), " values, expected ",
+                                                 m * c.action_dim()));
+  }
+  const Matrix states = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
+                                                       Eigen::RowMajor>>(
+      request.query_states().data(), m, c.state_dim());
+  const Matrix actions = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
+                                                        Eigen::RowMajor>>(
+      request.query_actions().data(), m, c.action_dim());
+  std::vector<TransitionEnd> ends;
+  if (request.query_ends_size() > 0) {
+    if (request.query_ends_size() != m) {
+      return Invalid("query_ends", absl::StrCat(request.query_ends_size(), " values, expected ", m,
+                                                " (one per query point)"));
+    }
+    for (int j = 0; j < m; ++j) {
+      switch (request.query_ends(j)) {
+        case v1::TRANSITION_END_CONTINUES: ends.push_back(TransitionEnd::kContinues); break;
+        case v1::TRANSITION_END_ABSORBING: ends.push_back(TransitionEnd::kAbsorbing); break;
+        case v1::TRANSITION_END_OTHER_TERMINAL:
+          ends.push_back(TransitionEnd::kOtherTerminal);
+          break;
+        default:
+          return Invalid(absl::StrCat("query_ends[", j, "]"),
+                         absl::StrCat("unknown value ", static_cast<int>(request.query_ends(j))));
+      }
+    }
+  }
+  CRIRL_ASSIGN_OR_RETURN(const std::shared_ptr<const KnnRewardModel> model, Model(job_id, c));
+  absl::StatusOr<RewardInterval> interval = EvaluateRewardInterval(
+      *model, convert::FromBootstrapProto(b), states, actions, ends);
+  if (!interval.ok() && absl::IsInvalidArgument(interval.status())) {
+    if (absl::StartsWith(interval.status().message(), "bootstrap")) {
+      return absl::DataLossError(absl::StrCat("stored result: ", interval.status().message()));
+    }
+    return Invalid("query", std::string(interval.status().message()));
+  }
+  CRIRL_RETURN_IF_ERROR(interval.status());
+  return *std::move(interval);
 }
 
 }  // namespace crirl::jobs

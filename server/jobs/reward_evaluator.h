@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -16,6 +17,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "core/base/types.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/continuous/knn_reward.h"
 #include "crirl/v1/crirl.pb.h"
 #include "crirl/v1/store.pb.h"
@@ -35,6 +37,18 @@ class RewardEvaluator {
   absl::StatusOr<Vector> Evaluate(const std::string& job_id,
                                   const v1::store::StoredResult& result,
                                   const v1::EvaluateRewardRequest& request);
+
+  // The bootstrap interval of each queried pair (EvaluateRewardResponse
+  // lower / upper) when the result has bootstrap intervals (issue 25), else
+  // nullopt. Call after Evaluate accepted the same request. Finite: the
+  // visited pair's interval (NaN for a pair outside D or one no replicate
+  // visited); continuous: EvaluateRewardInterval (core/continuous/
+  // continuous_crirl.h) of the job's model at the query points, with the
+  // request's query_ends. DataLoss when the stored intervals do not match
+  // the stored model.
+  absl::StatusOr<std::optional<RewardInterval>> EvaluateInterval(
+      const std::string& job_id, const v1::store::StoredResult& result,
+      const v1::EvaluateRewardRequest& request);
 
  private:
   absl::StatusOr<std::shared_ptr<const KnnRewardModel>> Model(

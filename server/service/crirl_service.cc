@@ -644,6 +644,14 @@ absl::Status CrIrlServiceImpl::DoEvaluate(const Principal& who,
                          evaluator_.Evaluate(request.job_id(), result, request));
   response->mutable_rewards()->Reserve(static_cast<int>(rewards.size()));
   for (Eigen::Index i = 0; i < rewards.size(); ++i) response->add_rewards(rewards(i));
+  CRIRL_ASSIGN_OR_RETURN(const std::optional<RewardInterval> interval,
+                         evaluator_.EvaluateInterval(request.job_id(), result, request));
+  if (interval.has_value()) {
+    for (Eigen::Index i = 0; i < interval->lower.size(); ++i) {
+      response->add_lower(interval->lower(i));
+      response->add_upper(interval->upper(i));
+    }
+  }
   return absl::OkStatus();
 }
 

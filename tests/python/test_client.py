@@ -191,3 +191,39 @@ def test_same_dataset_id_for_a_file_that_declares_gamma(client, server, cli, tmp
     info = client.upload(str(path))
     assert info.gamma == 0.95
     assert cli("upload", "--server", server, "--quiet", "--trajectories", path).stdout.strip() == info.dataset_id
+
+
+def test_bootstrap_intervals_as_numpy_arrays(client, taxi, lqg):
+    # Issue 25: finite intervals line up with `visited`, EvaluateReward returns them per query, and the
+    # continuous intervals line up with the support points; same seed -> the same bits.
+    result = client.run(str(taxi / "trajectories.csv"), num_states=501, num_actions=6,
+                        features=str(taxi / "features.csv"), absorbing_state=500, eps=0.1,
+                        bootstrap=4, bootstrap_level=0.8, seed=3)
+    assert result.bootstrap["replicates"] == 4 and result.bootstrap["level"] == 0.8
+    assert result.lower.shape == result.upper.shape == (len(result.visited),)
+    seen = ~np.isnan(result.lower)
+    assert seen.any() and np.all(result.lower[seen] <= result.upper[seen])
+    assert np.all((result.visited_fraction >= 0) & (result.visited_fraction <= 1))
+    s, a = result.visited[:, 0].astype(int), result.visited[:, 1].astype(int)
+    rewards, lower, upper = client.evaluate(result.job_id, s, a, intervals=True)
+    np.testing.assert_array_equal(lower, result.lower)
+    np.testing.assert_array_equal(upper, result.upper)
+    again = client.run(str(taxi / "trajectories.csv"), num_states=501, num_actions=6,
+                       features=str(taxi / "features.csv"), absorbing_state=500, eps=0.1,
+                       bootstrap=4, bootstrap_level=0.8, seed=3)
+    np.testing.assert_array_equal(again.lower, result.lower)
+    plain = client.run(str(lqg / "trajectories.csv"), sigma=[1.0])
+    assert plain.lower is None and plain.bootstrap is None
+    with pytest.raises(ValueError, match="bootstrap"):
+        client.evaluate(plain.job_id, np.zeros((2, 1)), np.zeros((2, 1)), intervals=True)
+    cont = client.run(str(lqg / "trajectories.csv"), sigma=[1.0], bootstrap=3, seed=1)
+    assert cont.lower.shape == (len(cont.values),)
+    q = np.linspace(-2, 2, 7).reshape(-1, 1)
+    r, lo, hi = client.evaluate(cont.job_id, q, np.zeros_like(q), intervals=True)
+    assert np.all(lo <= hi) and r.shape == lo.shape == (7,)
+    with pytest.raises(crirl.errors.InvalidArgument, match="spec.bootstrap_level"):
+        client.submit(plain_dataset(client, lqg), sigma=[1.0], bootstrap=3, bootstrap_level=1.0)
+
+
+def plain_dataset(client, lqg):
+    return client.upload(str(lqg / "trajectories.csv")).dataset_id

@@ -242,7 +242,8 @@ class Client:
                definiteness_ratio: Optional[float] = None, penalty: Optional[float] = None,
                knn: Optional[Dict] = None, seed: int = 0, labels: Optional[Dict[str, str]] = None,
                request_id: Optional[str] = None, rbf: Optional[Dict] = None,
-               sdp_epsilon: Optional[float] = None) -> Job:
+               sdp_epsilon: Optional[float] = None, bootstrap: Optional[int] = None,
+               bootstrap_level: Optional[float] = None) -> Job:
         """Queues a CR-IRL job and returns it (QUEUED). eps for a finite
         Boltzmann policy, sigma (one per action component) for a continuous
         linear Gaussian one; rbf (keys of GaussianRbfPolicySpec:
@@ -252,7 +253,10 @@ class Client:
         penalty_neighbors, penalty_bandwidth). criterion: tr-proj | tr-heu |
         tr-opt | me-opt; solver: auto | reduced | dense; eco_r: model-free |
         model-based (ValueError listing them otherwise). The tolerances are
-        ECO-Q's and ECO-R's relative rank tolerances (0 = server default)."""
+        ECO-Q's and ECO-R's relative rank tolerances (0 = server default).
+        bootstrap (>= 2 replicates) and bootstrap_level (in (0, 1), default
+        0.9): episode bootstrap intervals, drawn with `seed` (Result.lower,
+        Result.upper)."""
         spec = pb.JobSpec(dataset_id=dataset_id, criterion=_choice("criterion", criterion, CRITERIA),
                           solver=_choice("solver", solver, SOLVERS),
                           eco_r_mode=_choice("eco_r", eco_r, ECO_R_MODES), eco_q_tolerance=eco_q_tolerance,
@@ -275,6 +279,10 @@ class Client:
             spec.unvisited_penalty = penalty
         if sdp_epsilon is not None:
             spec.sdp_epsilon = sdp_epsilon
+        if bootstrap is not None:
+            spec.bootstrap_replicates = bootstrap
+        if bootstrap_level is not None:
+            spec.bootstrap_level = bootstrap_level
         if knn:
             spec.knn.CopyFrom(_message(pb.KnnRewardSpec, "knn", knn))
         return Job.from_proto(self.stub.SubmitJob(
@@ -377,13 +385,29 @@ class Client:
         else:
             res.reward_table = np.array([rows[s] for s in range(header.num_states)]) if rows else None
             res.visited = np.array([[v.state, v.action, v.reward] for v in header.visited_rewards])
+        if header.HasField("bootstrap"):
+            # Issue 25: one interval per row of `visited` (finite) or per
+            # support point (continuous); NaN where no replicate visited it.
+            b = header.bootstrap
+            if b.pairs:
+                res.lower = np.array([p.lower for p in b.pairs])
+                res.upper = np.array([p.upper for p in b.pairs])
+                res.visited_fraction = np.array([p.visited for p in b.pairs])
+            else:
+                res.lower, res.upper = np.array(b.lower), np.array(b.upper)
+                res.visited_fraction = np.array(b.visited)
+            res.bootstrap = {"replicates": b.replicates, "level": b.level, "seed": b.seed,
+                             "failed_replicates": b.failed_replicates,
+                             "stable_sign_fraction": b.stable_sign_fraction}
         return res
 
     @_rpc
-    def evaluate(self, job_id: str, states, actions) -> np.ndarray:
+    def evaluate(self, job_id: str, states, actions, intervals: bool = False):
         """The job's reward at query points, on the server: integer arrays
         (finite) or (n x d), (n x m) real arrays (continuous). For many
-        queries, Result.reward_model() evaluates locally."""
+        queries, Result.reward_model() evaluates locally. intervals=True
+        returns (rewards, lower, upper), the bootstrap interval of each query
+        (ValueError when the job has none)."""
         states, actions = np.asarray(states), np.asarray(actions)
         req = pb.EvaluateRewardRequest(job_id=job_id)
         if states.ndim == 1 and np.issubdtype(states.dtype, np.integer):
@@ -392,7 +416,12 @@ class Client:
         else:
             req.query_states.extend(np.asarray(states, float).reshape(len(states), -1).ravel().tolist())
             req.query_actions.extend(np.asarray(actions, float).reshape(len(actions), -1).ravel().tolist())
-        return np.array(self.stub.EvaluateReward(req, timeout=self.timeout).rewards)
+        response = self.stub.EvaluateReward(req, timeout=self.timeout)
+        if not intervals:
+            return np.array(response.rewards)
+        if len(response.lower) != len(response.rewards):
+            raise ValueError(f"intervals: job {job_id} has no bootstrap intervals (submit with bootstrap=N)")
+        return np.array(response.rewards), np.array(response.lower), np.array(response.upper)
 
 
 def _message(cls, name: str, values: Dict):

@@ -179,6 +179,15 @@ class Result:
     # ContinuousRewardModel.terminal's fields (the absorbing state's rewards),
     # or None for a model without them.
     terminal: Optional[Dict] = None
+    # Bootstrap intervals (issue 25; None unless the job asked for them): one
+    # per row of `visited` (finite) or per support point (continuous), NaN
+    # where no replicate visited it; visited_fraction the share of the
+    # replicates that did; bootstrap the replicates, level, seed,
+    # failed_replicates and stable_sign_fraction.
+    lower: Optional[np.ndarray] = None
+    upper: Optional[np.ndarray] = None
+    visited_fraction: Optional[np.ndarray] = None
+    bootstrap: Optional[Dict] = None
 
     def reward_model(self) -> RewardModel:
         """The reward as a local crirl.RewardModel: a TableRewardModel over

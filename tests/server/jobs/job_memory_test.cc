@@ -23,6 +23,7 @@
 #include "gtest/gtest.h"
 #include "proto/convert/dataset.h"
 #include "server/jobs/job_manager.h"
+#include "server/jobs/job_memory.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/taxi_fixture.h"
@@ -83,9 +84,9 @@ Measured RunHere(const Case& c) {
   }
   v1::JobSpec spec = c.spec;
   spec.set_dataset_id(built.info.dataset_id());
-  m.estimate_bytes = EstimateJobMemory(built.info, spec).total_bytes;
-  built = testutil::BuiltDataset();
   JobManagerOptions options;
+  m.estimate_bytes = EstimateJobMemory(built.info, spec, options.bootstrap_threads).total_bytes;
+  built = testutil::BuiltDataset();
   options.workers = 1;
   options.max_job_memory_bytes = int64_t{64} << 30;
   auto manager = JobManager::Start(store->get(), options);
@@ -150,6 +151,13 @@ v1::JobSpec Rbf(int32_t centres_per_dim) {
   return spec;
 }
 
+// The spec with an episode bootstrap of `replicates` (run on the manager's
+// default bootstrap_threads, 2).
+v1::JobSpec Bootstrap(v1::JobSpec spec, int32_t replicates) {
+  spec.set_bootstrap_replicates(replicates);
+  return spec;
+}
+
 class JobMemoryMeasured : public ::testing::TestWithParam<Case> {};
 
 TEST_P(JobMemoryMeasured, EstimateBoundsThePeakWithinOneAndAHalfTimes) {
@@ -172,7 +180,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{"Linear1D", 1, 1000, Linear()}, Case{"Linear2D", 2, 1000, Linear()},
                       Case{"LinearDiagonal2D", 2, 1000, Linear(true)},
                       Case{"Linear2DScalarAction", 2, 1000, Linear(), true},
-                      Case{"Rbf1D", 1, 1000, Rbf(5)}, Case{"Rbf2D", 2, 1000, Rbf(5), true}),
+                      Case{"Rbf1D", 1, 1000, Rbf(5)}, Case{"Rbf2D", 2, 1000, Rbf(5), true},
+                      Case{"Linear1DBootstrap", 1, 1000, Bootstrap(Linear(), 4)}),
     [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
 
 }  // namespace

@@ -1,0 +1,99 @@
+// The cost of bootstrap intervals (issue 25) against the plain solve:
+// Taxi-100 (eps 0.1, the thesis's 40 features) and 1D LQG with 1e4 samples
+// (100 episodes), 100 replicates on 1 and 2 threads. Figures in
+// docs/benchmarks.md ("Bootstrap intervals").
+// Run: build/bench/bootstrap_bench --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <functional>
+#include <thread>
+#include <vector>
+
+#include "bench/bench_util.h"
+#include "core/continuous/continuous_crirl.h"
+#include "core/crirl.h"
+#include "core/envs/taxi.h"
+
+namespace crirl {
+namespace {
+
+// The executor crirl_server's SolveJob uses (server/jobs/job_solve.cc
+// ThreadExecutor), restated here: the benchmarks link the core tiers only.
+TaskExecutor Threads(int32_t threads) {
+  if (threads <= 1) return {};
+  return [threads](int32_t n, const std::function<void(int32_t)>& task) {
+    std::atomic<int32_t> next{0};
+    auto work = [&] {
+      for (int32_t b = next++; b < n; b = next++) task(b);
+    };
+    std::vector<std::thread> helpers;
+    for (int32_t t = 1; t < threads; ++t) helpers.emplace_back(work);
+    work();
+    for (std::thread& h : helpers) h.join();
+  };
+}
+
+const FiniteDataset& Taxi100() {
+  static const FiniteDataset* data = new FiniteDataset(bench::SampleTaxi(100, 1));
+  return *data;
+}
+const Matrix& TaxiFeatures() {
+  static const Matrix* f = new Matrix(taxi::Features());
+  return *f;
+}
+const ContinuousDataset& Lqg1e4() {
+  static const ContinuousDataset* data = new ContinuousDataset(bench::SampleLqg1D(100));
+  return *data;
+}
+
+// state.range(0) replicates (0 = the plain solve), state.range(1) threads.
+void BM_TaxiBootstrap(benchmark::State& state) {
+  CrIrlOptions o;
+  o.eps = 0.1;
+  o.completion.absorbing_state = taxi::kAbsorbingState;
+  o.bootstrap.replicates = static_cast<int32_t>(state.range(0));
+  o.bootstrap.seed = 1;
+  o.bootstrap.executor = Threads(static_cast<int32_t>(state.range(1)));
+  double stable = 0.0;
+  for (auto _ : state) {
+    auto r = SolveFinite(Taxi100(), &TaxiFeatures(), o);
+    if (!r.ok()) std::abort();
+    if (r->bootstrap.has_value()) stable = r->bootstrap->stable_sign_fraction;
+    benchmark::DoNotOptimize(r->reward.data());
+  }
+  state.counters["stable_sign"] = stable;
+}
+BENCHMARK(BM_TaxiBootstrap)
+    ->Args({0, 1})
+    ->Args({100, 1})
+    ->Args({100, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+void BM_Lqg1DBootstrap(benchmark::State& state) {
+  ContinuousCrIrlOptions o;
+  o.covariance = Matrix::Constant(1, 1, 1.0);
+  o.bootstrap.replicates = static_cast<int32_t>(state.range(0));
+  o.bootstrap.seed = 1;
+  o.bootstrap.executor = Threads(static_cast<int32_t>(state.range(1)));
+  for (auto _ : state) {
+    auto r = SolveContinuous(Lqg1e4(), o);
+    if (!r.ok()) std::abort();
+    benchmark::DoNotOptimize(r->reward.data());
+  }
+}
+BENCHMARK(BM_Lqg1DBootstrap)
+    ->Args({0, 1})
+    ->Args({100, 1})
+    ->Args({100, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+}  // namespace
+}  // namespace crirl
+
+BENCHMARK_MAIN();

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Bootstrap intervals (issue 25) end to end: the same data, flags and --seed
+# give a byte-identical "bootstrap" block from `crirl solve --out`
+# (in-process) and `crirl run --out` (a real crirl_server, replicates on 2
+# threads), finite and continuous; `reward eval` returns the intervals; a bad
+# level or more replicates than the server's --max-bootstrap-replicates is
+# INVALID_ARGUMENT naming the field.
+# Usage: bootstrap_cli_test.sh path/to/crirl path/to/crirl_server
+set -u
+source "$(dirname "$0")/lib.sh"
+script_args CRIRL SERVER -- "$@"
+
+start_server "$dir/crirl.db" server --max-bootstrap-replicates 6 --bootstrap-threads 2
+S=(--server "$addr" --timeout 120)
+
+check generate 0 "expert return" -- "$CRIRL" taxi generate --episodes 100 --eps 0.1 --seed 5 \
+  --out "$dir/t"
+DATA=(--trajectories "$dir/t/trajectories.csv" --features "$dir/t/features.csv"
+      --num-states 501 --num-actions 6 --absorbing-state 500 --eps 0.1)
+B=(--bootstrap 6 --bootstrap-level 0.8 --seed 11)
+check local-solve 0 "bootstrap: 6 replicates" -- "$CRIRL" solve "${DATA[@]}" "${B[@]}" \
+  --out "$dir/local.json"
+check remote-run 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" "${B[@]}" --out "$dir/remote.json"
+jq -S .bootstrap "$dir/local.json" >"$dir/local.bootstrap"
+jq -S .bootstrap "$dir/remote.json" >"$dir/remote.bootstrap"
+check finite-block 0 '"replicates": 6' -- cat "$dir/remote.bootstrap"
+check finite-remote-equals-local 0 "" -- cmp "$dir/local.bootstrap" "$dir/remote.bootstrap"
+check pairs-join-visited 0 "true" -- jq \
+  '[.visited_rewards[] | [.state, .action]] == [.bootstrap.pairs[] | [.state, .action]]' \
+  "$dir/remote.json"
+check other-seed-differs 1 "" -- bash -c "'$CRIRL' solve ${DATA[*]} --bootstrap 6 --seed 12 \
+  --bootstrap-level 0.8 --quiet --out '$dir/other.json' && jq -S .bootstrap '$dir/other.json' \
+  | cmp -s - '$dir/local.bootstrap'"
+job=$(jq -r .job_id "$dir/remote.json")
+pair=$(jq -r '.bootstrap.pairs | map(select(.lower != null)) | .[0] | "\(.state),\(.action)"' \
+  "$dir/remote.json")
+printf 'state,action\n%s\n' "$pair" >"$dir/points.csv"
+check reward-eval-interval 0 "lower,upper" -- "$CRIRL" reward eval "${S[@]}" --job "$job" \
+  --points "$dir/points.csv"
+
+check bad-level 3 "spec.bootstrap_level" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" --bootstrap 4 \
+  --bootstrap-level 1
+check bad-level-local 3 "--bootstrap-level (bootstrap.level)" -- "$CRIRL" solve "${DATA[@]}" \
+  --bootstrap 4 --bootstrap-level 0
+check over-limit 3 "INVALID_ARGUMENT" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" --bootstrap 7
+check over-limit-field 3 "spec.bootstrap_replicates: 7 exceeds the server's limit of 6" -- \
+  "$CRIRL" run "${S[@]}" "${DATA[@]}" --bootstrap 7
+
+check lqg-generate 0 "" -- "$CRIRL" lqg generate --dim 1 --episodes 10 --seed 3 --out "$dir/l"
+L=(--trajectories "$dir/l/trajectories.csv" --bootstrap 3 --seed 2)
+check lqg-local 0 "bootstrap: 3 replicates" -- "$CRIRL" solve "${L[@]}" --out "$dir/llocal.json"
+check lqg-remote 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" "${L[@]}" --out "$dir/lremote.json"
+jq -S .bootstrap "$dir/llocal.json" >"$dir/llocal.bootstrap"
+jq -S .bootstrap "$dir/lremote.json" >"$dir/lremote.bootstrap"
+check continuous-block 0 '"support"' -- cat "$dir/lremote.bootstrap"
+check continuous-remote-equals-local 0 "" -- cmp "$dir/llocal.bootstrap" "$dir/lremote.bootstrap"
+check support-count 0 "true" -- jq '(.bootstrap.support | length) == (.model.values | length)' \
+  "$dir/lremote.json"
+
+stop_server server
+finish
