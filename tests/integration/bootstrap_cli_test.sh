@@ -43,7 +43,7 @@ check bad-level 3 "spec.bootstrap_level" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" 
 check bad-level-local 3 "--bootstrap-level (bootstrap.level)" -- "$CRIRL" solve "${DATA[@]}" \
   --bootstrap 4 --bootstrap-level 0
 check over-limit 3 "INVALID_ARGUMENT" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" --bootstrap 7
-check over-limit-field 3 "spec.bootstrap_replicates: 7 exceeds the server's limit of 6" -- \
+check over-limit-field 3 "--bootstrap (spec.bootstrap_replicates): 7 exceeds the server's limit of 6" -- \
   "$CRIRL" run "${S[@]}" "${DATA[@]}" --bootstrap 7
 
 check lqg-generate 0 "" -- "$CRIRL" lqg generate --dim 1 --episodes 10 --seed 3 --out "$dir/l"
