@@ -371,7 +371,7 @@ struct PlotState final : CommandGroup {
       panel.points_y.push_back(samples(i, *yi));
     }
     formats::HeatmapOptions o;
-    o.title = title.empty() ? absl::StrCat(interval_width ? "bootstrap interval width of the kNN reward over ("
+    o.title = title.empty() ? absl::StrCat(interval_width ? "bootstrap interval width over ("
                                                           : "kNN reward over (",
                                            x, ", ", y, "), samples overlaid")
                             : title;
