@@ -57,6 +57,8 @@ void BM_TaxiBootstrap(benchmark::State& state) {
   o.bootstrap.seed = 1;
   o.bootstrap.executor = Threads(static_cast<int32_t>(state.range(1)));
   double stable = 0.0;
+  Taxi100();  // the expert and its episodes outside the timing
+  TaxiFeatures();
   for (auto _ : state) {
     auto r = SolveFinite(Taxi100(), &TaxiFeatures(), o);
     if (!r.ok()) std::abort();
@@ -71,7 +73,7 @@ BENCHMARK(BM_TaxiBootstrap)
     ->Args({100, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->Iterations(1);
+    ->Iterations(3);
 
 void BM_Lqg1DBootstrap(benchmark::State& state) {
   ContinuousCrIrlOptions o;
@@ -79,6 +81,7 @@ void BM_Lqg1DBootstrap(benchmark::State& state) {
   o.bootstrap.replicates = static_cast<int32_t>(state.range(0));
   o.bootstrap.seed = 1;
   o.bootstrap.executor = Threads(static_cast<int32_t>(state.range(1)));
+  Lqg1e4();
   for (auto _ : state) {
     auto r = SolveContinuous(Lqg1e4(), o);
     if (!r.ok()) std::abort();
@@ -91,7 +94,7 @@ BENCHMARK(BM_Lqg1DBootstrap)
     ->Args({100, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->Iterations(1);
+    ->Iterations(3);
 
 }  // namespace
 }  // namespace crirl

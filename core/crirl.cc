@@ -169,6 +169,10 @@ absl::StatusOr<BootstrapIntervals> FiniteBootstrap(const FiniteDataset& dataset,
                                                    const ProgressCallback& progress, double lo) {
   CrIrlOptions replicate_options = options;
   replicate_options.bootstrap = BootstrapOptions{};
+  // Behavioural cloning maximises the same objective on every replicate;
+  // starting it at the full data's theta, which is close, saves most of its
+  // Newton iterations (docs/benchmarks.md "Bootstrap intervals").
+  if (!options.theta.has_value()) replicate_options.bc.initial_theta = full.theta;
   const int32_t num_states = dataset.EffectiveNumStates();
   const int32_t num_actions = dataset.EffectiveNumActions();
   const int32_t num_episodes = static_cast<int32_t>(dataset.episodes.size());

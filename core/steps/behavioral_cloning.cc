@@ -131,6 +131,14 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
   for (auto& [s, counts] : by_state) data.push_back({s, counts / total});
 
   Vector theta = Vector::Zero(policy.num_params());
+  if (options.initial_theta.size() > 0) {
+    if (options.initial_theta.size() != theta.size() || !options.initial_theta.allFinite()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "bc.initial_theta: ", options.initial_theta.size(), " values (finite), expected ",
+          theta.size()));
+    }
+    theta = options.initial_theta;
+  }
   BcResult result;
   Eval ev = Evaluate(policy, data, theta, options.l2, /*with_curvature=*/true);
   int32_t it = 0;

@@ -29,6 +29,10 @@ struct BcOptions {
   int32_t max_iterations = 200;     // Newton iterations
   double gradient_tolerance = 1e-9;  // stop when ||grad L||_inf below this
   int32_t max_cg_iterations = 500;  // inner conjugate-gradient iterations
+  // Where Newton starts (size policy.num_params(); empty = zero). The
+  // bootstrap's replicates (core/steps/bootstrap.h) start at the full data's
+  // theta: the same objective, fewer iterations (docs/benchmarks.md).
+  Vector initial_theta;
   absl::Status Validate() const;
 };
 
@@ -56,7 +60,8 @@ struct BcResult {
 };
 
 // Fits theta by damped Newton-CG with Hessian-vector products in Kronecker
-// form (no k x k matrix), starting from zero. InvalidArgument for empty or
+// form (no k x k matrix), starting from options.initial_theta (zero when
+// empty). InvalidArgument for empty or
 // out-of-range samples or negative weights. `progress` (phase "bc") is
 // polled every Newton and CG iteration; CancelledError if it asks to stop.
 absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,

@@ -68,5 +68,23 @@ TEST(ServerConfigFromFlags, OutOfRangeValuesNameTheFlag) {
   EXPECT_TRUE(ServerConfigFromFlags().ok());
 }
 
+TEST(ServerConfigFromFlags, BootstrapLimitsReachTheJobManager) {
+  ASSERT_EQ(Parse({"--listen=127.0.0.1:0", "--max-bootstrap-replicates=50",
+                   "--bootstrap-threads=3"}),
+            std::nullopt);
+  absl::StatusOr<ServerConfig> c = ServerConfigFromFlags();
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->jobs.max_bootstrap_replicates, 50);
+  EXPECT_EQ(c->jobs.bootstrap_threads, 3);
+  ASSERT_EQ(Parse({"--bootstrap-threads=0"}), std::nullopt);
+  c = ServerConfigFromFlags();
+  EXPECT_THAT(std::string(c.status().message()), HasSubstr("--bootstrap-threads: 0 must be in"));
+  ASSERT_EQ(Parse({"--bootstrap-threads=2", "--max-bootstrap-replicates=-1"}), std::nullopt);
+  c = ServerConfigFromFlags();
+  EXPECT_THAT(std::string(c.status().message()),
+              HasSubstr("--max-bootstrap-replicates: -1 must be >= 0"));
+  ASSERT_EQ(Parse({"--max-bootstrap-replicates=200"}), std::nullopt);
+}
+
 }  // namespace
 }  // namespace crirl::server

@@ -4,6 +4,7 @@
 // cache_size models kept).
 #include "server/jobs/reward_evaluator.h"
 
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -181,6 +182,64 @@ TEST(RewardEvaluator, ContinuousErrorsNameTheField) {
   broken.mutable_header()->mutable_continuous_model()->mutable_values()->RemoveLast();
   EXPECT_THAT(evaluator.Evaluate("job-broken", broken, ContinuousQuery({{0.0, 0.0}})),
               StatusIs(absl::StatusCode::kDataLoss));
+}
+
+// Bootstrap intervals (issue 25): a result without them has none; with them,
+// a finite query gets its pair's interval (NaN outside D) and a continuous one
+// the extension of the support ends, which contains the point value whenever
+// every support value lies inside its interval (here: [r - 0.1, r + 0.2]).
+TEST(RewardEvaluatorIntervals, FromTheStoredBootstrap) {
+  RewardEvaluator evaluator;
+  const SolvedTaxi& taxi = Taxi();
+  v1::EvaluateRewardRequest finite;
+  finite.add_states(taxi.result.pair_state[0]);
+  finite.add_actions(taxi.result.pair_action[0]);
+  finite.add_states(taxi.result.pair_state[1]);
+  finite.add_actions(taxi.result.pair_action[1]);
+  auto none = evaluator.EvaluateInterval("job-taxi", taxi.stored, finite);
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_FALSE(none->has_value());
+
+  BootstrapIntervals b;
+  b.replicates = 10;
+  const Eigen::Index n = taxi.result.reward.size();
+  b.lower = taxi.result.reward.array() - 0.1;
+  b.upper = taxi.result.reward.array() + 0.2;
+  b.visited = Vector::Ones(n);
+  v1::store::StoredResult with = taxi.stored;
+  *with.mutable_header()->mutable_bootstrap() =
+      convert::ToBootstrapProto(b, &taxi.result.pair_state, &taxi.result.pair_action);
+  // A pair outside D: the absorbing state's.
+  finite.add_states(taxi::kAbsorbingState);
+  finite.add_actions(0);
+  auto some = evaluator.EvaluateInterval("job-taxi-b", with, finite);
+  ASSERT_TRUE(some.ok()) << some.status();
+  ASSERT_TRUE(some->has_value());
+  EXPECT_EQ((*some)->lower(0), b.lower(0));
+  EXPECT_EQ((*some)->upper(1), b.upper(1));
+  EXPECT_TRUE(std::isnan((*some)->lower(2)));
+
+  const SolvedLqg& lqg = Lqg();
+  BootstrapIntervals c;
+  c.lower = lqg.result.reward.array() - 0.1;
+  c.upper = lqg.result.reward.array() + 0.2;
+  c.visited = Vector::Ones(lqg.result.reward.size());
+  v1::store::StoredResult cont = lqg.stored;
+  *cont.mutable_header()->mutable_bootstrap() = convert::ToBootstrapProto(c, nullptr, nullptr);
+  const v1::EvaluateRewardRequest q = ContinuousQuery({{0.5, -0.3}, {-1.0, 1.0}, {2.0, 0.0}});
+  auto point = evaluator.Evaluate("job-lqg-b", cont, q);
+  ASSERT_TRUE(point.ok()) << point.status();
+  auto interval = evaluator.EvaluateInterval("job-lqg-b", cont, q);
+  ASSERT_TRUE(interval.ok()) << interval.status();
+  ASSERT_TRUE(interval->has_value());
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_NEAR((*interval)->lower(j), (*point)(j) - 0.1, 1e-12);
+    EXPECT_NEAR((*interval)->upper(j), (*point)(j) + 0.2, 1e-12);
+  }
+  // Intervals that do not match the model's support are the store's fault.
+  cont.mutable_header()->mutable_bootstrap()->mutable_lower()->RemoveLast();
+  EXPECT_THAT(evaluator.EvaluateInterval("job-lqg-b", cont, q).status(),
+              StatusIs(absl::StatusCode::kDataLoss, HasSubstr("bootstrap")));
 }
 
 }  // namespace
