@@ -75,6 +75,38 @@ BENCHMARK(BM_TaxiBootstrap)
     ->UseRealTime()
     ->Iterations(3);
 
+// What the warm start of behavioural cloning buys a replicate: one
+// resample (replicate 0 of seed 1) solved from theta = 0 (range(0) = 0) or
+// from the full data's theta (1). Counters: BC's Newton iterations and its
+// seconds.
+void BM_TaxiReplicateWarmStart(benchmark::State& state) {
+  CrIrlOptions o;
+  o.eps = 0.1;
+  o.completion.absorbing_state = taxi::kAbsorbingState;
+  FiniteDataset resample = Taxi100();
+  resample.episodes.clear();
+  for (int32_t e : ResampleEpisodes(1, 0, static_cast<int32_t>(Taxi100().episodes.size()))) {
+    resample.episodes.push_back(Taxi100().episodes[e]);
+  }
+  if (state.range(0) == 1) {
+    auto full = SolveFinite(Taxi100(), &TaxiFeatures(), o);
+    if (!full.ok()) std::abort();
+    o.bc.initial_theta = full->theta;
+  }
+  double iterations = 0, bc_seconds = 0, eco_seconds = 0;
+  for (auto _ : state) {
+    auto r = SolveFinite(resample, &TaxiFeatures(), o);
+    if (!r.ok()) std::abort();
+    iterations = r->summary.bc->iterations;
+    bc_seconds = r->summary.seconds.at("bc");
+    eco_seconds = r->summary.seconds.at("eco_q") + r->summary.seconds.at("eco_r");
+  }
+  state.counters["bc_iterations"] = iterations;
+  state.counters["bc_s"] = bc_seconds;
+  state.counters["eco_s"] = eco_seconds;
+}
+BENCHMARK(BM_TaxiReplicateWarmStart)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+
 void BM_Lqg1DBootstrap(benchmark::State& state) {
   ContinuousCrIrlOptions o;
   o.covariance = Matrix::Constant(1, 1, 1.0);
