@@ -48,7 +48,12 @@ const ContinuousDataset& Lqg1e4() {
   return *data;
 }
 
-// state.range(0) replicates (0 = the plain solve), state.range(1) threads.
+// A job's progress callback (the server always passes one; with it the
+// solvers run their uninterruptible library calls on threads of their own).
+bool KeepGoing(const Progress&) { return true; }
+
+// state.range(0) replicates (0 = the plain solve), state.range(1) threads,
+// state.range(2) = 1: with a progress callback, as in a job.
 void BM_TaxiBootstrap(benchmark::State& state) {
   CrIrlOptions o;
   o.eps = 0.1;
@@ -60,7 +65,8 @@ void BM_TaxiBootstrap(benchmark::State& state) {
   Taxi100();  // the expert and its episodes outside the timing
   TaxiFeatures();
   for (auto _ : state) {
-    auto r = SolveFinite(Taxi100(), &TaxiFeatures(), o);
+    auto r = SolveFinite(Taxi100(), &TaxiFeatures(), o,
+                         state.range(2) == 1 ? ProgressCallback(KeepGoing) : ProgressCallback());
     if (!r.ok()) std::abort();
     if (r->bootstrap.has_value()) stable = r->bootstrap->stable_sign_fraction;
     benchmark::DoNotOptimize(r->reward.data());
@@ -68,9 +74,11 @@ void BM_TaxiBootstrap(benchmark::State& state) {
   state.counters["stable_sign"] = stable;
 }
 BENCHMARK(BM_TaxiBootstrap)
-    ->Args({0, 1})
-    ->Args({100, 1})
-    ->Args({100, 2})
+    ->Args({0, 1, 0})
+    ->Args({0, 1, 1})
+    ->Args({100, 1, 0})
+    ->Args({100, 1, 1})
+    ->Args({100, 2, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(3);
@@ -115,15 +123,18 @@ void BM_Lqg1DBootstrap(benchmark::State& state) {
   o.bootstrap.executor = Threads(static_cast<int32_t>(state.range(1)));
   Lqg1e4();
   for (auto _ : state) {
-    auto r = SolveContinuous(Lqg1e4(), o);
+    auto r = SolveContinuous(Lqg1e4(), o,
+                             state.range(2) == 1 ? ProgressCallback(KeepGoing) : ProgressCallback());
     if (!r.ok()) std::abort();
     benchmark::DoNotOptimize(r->reward.data());
   }
 }
 BENCHMARK(BM_Lqg1DBootstrap)
-    ->Args({0, 1})
-    ->Args({100, 1})
-    ->Args({100, 2})
+    ->Args({0, 1, 0})
+    ->Args({0, 1, 1})
+    ->Args({100, 1, 0})
+    ->Args({100, 1, 1})
+    ->Args({100, 2, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(3);

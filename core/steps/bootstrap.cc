@@ -105,7 +105,13 @@ absl::StatusOr<BootstrapIntervals> RunBootstrap(const BootstrapOptions& options,
       slots[b] = absl::CancelledError("bootstrap stopped");
       return;
     }
-    const ProgressCallback inner = [&poll](const Progress& p) { return poll(p, false); };
+    // Without a caller's callback the replicates get none either: nothing can
+    // cancel them, and the solvers then run their uninterruptible library
+    // calls inline instead of on a thread of their own
+    // (core/base/abandonable_call.h), which costs copies of their inputs.
+    const ProgressCallback inner =
+        progress ? ProgressCallback([&poll](const Progress& p) { return poll(p, false); })
+                 : ProgressCallback();
     absl::StatusOr<Vector> r =
         solve(b, ResampleEpisodes(options.seed, b, num_episodes), inner);
     const bool counts = r.ok() || absl::IsFailedPrecondition(r.status());
