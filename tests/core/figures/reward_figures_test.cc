@@ -100,5 +100,51 @@ TEST(RewardFigures, SurfaceNamesTheBadCoordinateByItsFlag) {
   EXPECT_GE(Count(*svg, "<circle"), 20);  // the support overlaid
 }
 
+// Issue 25: a state whose greedy action's interval overlaps another action's
+// is unsettled and its cell hatched; one whose intervals separate is not.
+TEST(RewardFigures, UnsettledGreedyActionsAreHatched) {
+  Matrix r = Matrix::Constant(501, 6, -1.0);
+  r(0, 4) = 2.0;  // state 0: pickup, interval [1.5, 2.5] clear of the others
+  r(1, 0) = 1.0;  // state 1: south, but north's interval reaches it
+  r(1, 1) = 0.8;
+  const std::vector<PairInterval> pairs = {
+      {0, 4, 1.5, 2.5}, {0, 0, -1.2, -0.8}, {1, 0, 0.7, 1.3}, {1, 1, 0.5, 0.9}};
+  const std::vector<bool> unstable = UnstableGreedy(r, pairs);
+  ASSERT_EQ(unstable.size(), 501u);
+  EXPECT_FALSE(unstable[0]);
+  EXPECT_TRUE(unstable[1]);
+  EXPECT_FALSE(unstable[2]);  // no interval at all
+  absl::StatusOr<std::string> plain = TaxiRewardSvg(r, "", "reward table");
+  absl::StatusOr<std::string> hatched = TaxiRewardSvg(r, "", "reward table", unstable);
+  ASSERT_TRUE(plain.ok() && hatched.ok());
+  EXPECT_EQ(Count(*plain, "stroke-opacity=\"0.6\""), 0);
+  EXPECT_EQ(Count(*hatched, "stroke-opacity=\"0.6\""), 1);
+  EXPECT_THAT(*hatched, HasSubstr("not settled by the bootstrap intervals"));
+}
+
+// The interval-width surface: support intervals [r - 1, r + 2] give width 3
+// everywhere (the extension is a convex combination).
+TEST(RewardFigures, IntervalWidthSurfaceDrawsUpperMinusLower) {
+  const Vector values = Vector::Random(20);
+  absl::StatusOr<KnnRewardModel> model =
+      KnnRewardModel::Create(Matrix::Random(20, 1), Matrix::Random(20, 1), values);
+  ASSERT_TRUE(model.ok()) << model.status();
+  BootstrapIntervals b;
+  b.lower = values.array() - 1.0;
+  b.upper = values.array() + 2.0;
+  SurfaceRequest request;
+  request.resolution = 8;
+  request.interval_width = &b;
+  absl::StatusOr<std::string> svg = RewardSurfaceSvg(*model, request);
+  ASSERT_TRUE(svg.ok()) << svg.status();
+  EXPECT_THAT(*svg, HasSubstr("bootstrap interval width"));
+  EXPECT_THAT(*svg, HasSubstr("upper - lower"));
+  BootstrapIntervals wrong;
+  wrong.lower = wrong.upper = Vector::Zero(3);
+  request.interval_width = &wrong;
+  EXPECT_THAT(RewardSurfaceSvg(*model, request),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("bootstrap")));
+}
+
 }  // namespace
 }  // namespace crirl::figures
