@@ -55,6 +55,7 @@ add_library(crirl_core STATIC
   finite/trajectory.cc
   finite/visited_pairs.cc
   steps/behavioral_cloning.cc
+  steps/bootstrap.cc
   steps/eco_q.cc
   steps/eco_r.cc
   steps/eco_r_projector.cc
@@ -66,6 +67,7 @@ add_library(crirl_core STATIC
   steps/reward_selection.cc
   steps/sdp_criteria.cc
   steps/summary.cc
+  continuous/continuous_bootstrap.cc
   continuous/continuous_crirl.cc
   continuous/value_averaging.cc
   continuous/continuous_dataset.cc

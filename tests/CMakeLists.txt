@@ -119,6 +119,8 @@ if(TARGET crirl_python)
             ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.pytest PROPERTIES LABELS "integration;python" TIMEOUT 900)
 endif()
+# Bootstrap intervals: in-process = remote bytes, reward eval intervals, the field-named limits.
+crirl_add_script_test(bootstrap_cli TIMEOUT 600 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # The web view (issue 26) in headless Chromium driven by Selenium against a real
 # crirl_server with --http-listen and tokens (tests/browser); Debian's
 # chromium, chromium-driver and python3-selenium (deploy/install-deps.sh).

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -105,6 +106,7 @@ struct PlotState final : CommandGroup {
   std::string x = "state_0", y = "action_0";
   RemoteFlags remote;  // --job
   int resolution = 60;
+  bool interval_width = false;  // plot surface: the bootstrap interval's width
   TrajectoryInputArgs input;
 
   void AddJob(CLI::App* app) {
@@ -113,23 +115,74 @@ struct PlotState final : CommandGroup {
   }
 
   int RunTaxi() const {
-    if (table.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot taxi: give exactly one of --table, --job"));
-    Matrix read;
+    if (int(!table.empty()) + int(!job.empty()) + int(!result.empty()) != 1) {
+      return Fail(absl::InvalidArgumentError("plot taxi: give exactly one of --table, --job, --result"));
+    }
+    Matrix r;
+    // Bootstrap intervals (issue 25) of the result, in table units (the
+    // completion subtracts summary.completion.shift from every entry).
+    std::vector<figures::PairInterval> intervals;
     if (!table.empty()) {
       // 500 rows (Taxi-v3's Discrete(500)) or 501 (crirl's Taxi).
       absl::StatusOr<Matrix> t = io::ReadStateFeatures(table);
       if (!t.ok()) return Fail(t.status());
-      read = std::move(*t);
+      r = std::move(*t);
+    } else if (!result.empty()) {
+      std::ifstream in(result);
+      if (!in) return Fail(absl::NotFoundError(absl::StrCat(result, ": cannot open")));
+      const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+      if (j.is_discarded() || !j.contains("reward_table") || !j["reward_table"].is_array()) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat(
+            result, ": not a finite crirl result with a \"reward_table\" (solve with --num-states "
+                    "and --num-actions)")));
+      }
+      const nlohmann::json& rows = j["reward_table"];
+      r.resize(static_cast<Eigen::Index>(rows.size()),
+               rows.empty() || !rows[0].is_array() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
+      for (Eigen::Index s = 0; s < r.rows(); ++s) {
+        const nlohmann::json& row = rows[static_cast<size_t>(s)];
+        for (Eigen::Index a = 0; a < r.cols(); ++a) {
+          const nlohmann::json v = row.is_array() && a < static_cast<Eigen::Index>(row.size())
+                                       ? row[static_cast<size_t>(a)] : nlohmann::json(nullptr);
+          r(s, a) = v.is_number() ? v.get<double>() : std::nan("");
+        }
+      }
+      double shift = 0.0;
+      if (j.contains("summary") && j["summary"].contains("completion")) {
+        shift = j["summary"]["completion"].value("shift", 0.0);
+      }
+      if (j.contains("bootstrap") && j["bootstrap"].contains("pairs")) {
+        for (const nlohmann::json& p : j["bootstrap"]["pairs"]) {
+          if (!p.value("lower", nlohmann::json()).is_number() ||
+              !p.value("upper", nlohmann::json()).is_number()) {
+            continue;
+          }
+          intervals.push_back({p.value("state", -1), p.value("action", -1),
+                               p["lower"].get<double>() - shift, p["upper"].get<double>() - shift});
+        }
+      }
     } else {
       absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
-      read = std::move(res->table);
+      r = std::move(res->table);
+      const nlohmann::json summary =
+          nlohmann::json::parse(res->header.diagnostics().summary_json(), nullptr, false);
+      double shift = 0.0;
+      if (!summary.is_discarded() && summary.contains("completion")) {
+        shift = summary["completion"].value("shift", 0.0);
+      }
+      for (const v1::BootstrapInterval& p : res->header.bootstrap().pairs()) {
+        intervals.push_back({p.state(), p.action(), p.lower() - shift, p.upper() - shift});
+      }
     }
-    absl::StatusOr<Matrix> full =
-        taxi::FullRewardTable(std::move(read), table.empty() ? "--job" : "--table");
+    const char* what = !table.empty() ? "--table" : !result.empty() ? "--result" : "--job";
+    // 500 rows (Taxi-v3's Discrete(500)) get crirl's absorbing row.
+    absl::StatusOr<Matrix> full = taxi::FullRewardTable(std::move(r), what);
     if (!full.ok()) return Fail(full.status());
-    absl::StatusOr<std::string> svg =
-        figures::TaxiRewardSvg(*full, title, table.empty() ? "--job" : "--table");
+    r = std::move(*full);
+    const std::vector<bool> unstable =
+        intervals.empty() ? std::vector<bool>() : figures::UnstableGreedy(r, intervals);
+    absl::StatusOr<std::string> svg = figures::TaxiRewardSvg(r, title, what, unstable);
     if (!svg.ok()) return Fail(svg.status());
     if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
     std::printf("wrote %s\n", out.c_str());
@@ -139,8 +192,27 @@ struct PlotState final : CommandGroup {
   int RunSurface() const {
     if (model.empty() == job.empty()) return Fail(absl::InvalidArgumentError("plot surface: give exactly one of --model, --job"));
     absl::StatusOr<KnnRewardModel> m = absl::UnknownError("");
+    // --interval-width: the support points' bootstrap ends (issue 25).
+    std::optional<BootstrapIntervals> bootstrap;
     if (!model.empty()) {
       m = io::ReadRewardModelJson(model);
+      if (interval_width) {
+        std::ifstream in(model);
+        const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+        if (!j.is_discarded() && j.contains("bootstrap") && j["bootstrap"].contains("support")) {
+          const nlohmann::json& support = j["bootstrap"]["support"];
+          BootstrapIntervals b;
+          b.lower.resize(static_cast<Eigen::Index>(support.size()));
+          b.upper.resize(b.lower.size());
+          for (size_t i = 0; i < support.size(); ++i) {
+            const nlohmann::json lo = support[i].value("lower", nlohmann::json());
+            const nlohmann::json hi = support[i].value("upper", nlohmann::json());
+            b.lower(static_cast<Eigen::Index>(i)) = lo.is_number() ? lo.get<double>() : std::nan("");
+            b.upper(static_cast<Eigen::Index>(i)) = hi.is_number() ? hi.get<double>() : std::nan("");
+          }
+          bootstrap = std::move(b);
+        }
+      }
     } else {
       absl::StatusOr<client::JobResult> res = FetchResult(remote, job);
       if (!res.ok()) return Fail(res.status());
@@ -148,13 +220,20 @@ struct PlotState final : CommandGroup {
         return Fail(absl::InvalidArgumentError(absl::StrCat("--job ", job, ": a finite job (use plot taxi)")));
       }
       m = convert::ToKnnRewardModel(res->header.continuous_model());
+      if (res->header.has_bootstrap()) bootstrap = convert::FromBootstrapProto(res->header.bootstrap());
     }
     if (!m.ok()) return Fail(m.status());
+    if (interval_width && !bootstrap.has_value()) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(
+          "--interval-width: ", model.empty() ? "--job " + job : model,
+          " has no bootstrap intervals (solve with --bootstrap N)")));
+    }
     figures::SurfaceRequest request;
     request.x = x;
     request.y = y;
     request.resolution = resolution;
     request.title = title;
+    if (bootstrap.has_value()) request.interval_width = &*bootstrap;
     // Samples to overlay: the given trajectories, else the model's support.
     if (!trajectories.empty()) {
       absl::StatusOr<formats::TrajectoryData> data = ReadTrajectoryInput(trajectories, input);
@@ -224,11 +303,17 @@ std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   s.taxi = s.Runs(plot->add_subcommand("taxi", "Taxi reward heat maps with the greedy policy's arrows"),
                   [&s] { return s.RunTaxi(); });
   s.taxi->add_option("--table", s.table, "reward table CSV (state,a0..a5)");
+  s.taxi->add_option("--result", s.result,
+                     "finite result JSON (crirl solve --out); with --bootstrap intervals, cells whose "
+                     "greedy action they do not settle are hatched");
   s.AddJob(s.taxi);
   s.surface = s.Runs(
       plot->add_subcommand("surface", "a continuous reward over a 2-D slice, samples overlaid"),
       [&s] { return s.RunSurface(); });
   s.surface->add_option("--model", s.model, "kNN reward model or continuous result JSON");
+  s.surface->add_flag("--interval-width", s.interval_width,
+                      "draw the bootstrap interval's width (upper - lower of the kNN extension of "
+                      "the support intervals) instead of the reward; needs a result with --bootstrap");
   s.AddJob(s.surface);
   s.surface->add_option("--x", s.x, "horizontal coordinate: state_<i> or action_<i>")->capture_default_str();
   s.surface->add_option("--y", s.y, "vertical coordinate")->capture_default_str();

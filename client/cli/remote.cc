@@ -76,7 +76,6 @@ struct UploadArgs {
 // submit / run: the solver flags (spec_flags.h) and the job's own.
 struct SpecArgs {
   std::string dataset, request_id;
-  uint64_t seed = 0;
   std::vector<std::string> labels;
   SpecFlags flags;
 };
@@ -116,7 +115,6 @@ void AddUpload(CLI::App* app, UploadArgs* a) {
 void AddSpec(CLI::App* app, SpecArgs* a, bool with_dataset) {
   if (with_dataset) app->add_option("--dataset", a->dataset, "dataset id (from upload)")->required();
   AddSpecFlags(app, &a->flags);
-  app->add_option("--seed", a->seed, "seed recorded with the job")->capture_default_str();
   app->add_option("--label", a->labels, "KEY=VALUE label of the job (repeatable)");
   app->add_option("--request-id", a->request_id,
                   "idempotency key: resubmitting the same spec returns the same job");
@@ -153,7 +151,6 @@ absl::StatusOr<v1::JobSpec> BuildJobSpec(const SpecArgs& a, const std::string& d
                                          const v1::DatasetHeader& header) {
   CRIRL_ASSIGN_OR_RETURN(v1::JobSpec spec, BuildSpec(a.flags, header));
   spec.set_dataset_id(dataset_id);
-  spec.set_seed(a.seed);
   CRIRL_ASSIGN_OR_RETURN(const auto labels, ParsePairs("--label", a.labels));
   for (const auto& [key, value] : labels) (*spec.mutable_labels())[key] = value;
   return spec;
@@ -652,13 +649,21 @@ int RemoteState::RunEval() {
   const std::vector<int32_t>& actions = points->actions;
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
-  absl::StatusOr<Vector> rewards = (*c)->EvaluateFinite(eval_job, states, actions);
-  if (!rewards.ok()) return r.Fail(rewards.status());
+  absl::StatusOr<Client::RewardValues> values =
+      (*c)->EvaluateFiniteWithIntervals(eval_job, states, actions);
+  if (!values.ok()) return r.Fail(values.status());
+  // A job with bootstrap intervals (issue 25) adds their ends as columns.
+  const bool intervals = values->lower.size() == values->rewards.size() &&
+                         values->upper.size() == values->rewards.size() &&
+                         values->lower.size() > 0;
   std::ostringstream out;
-  out << "state,action,reward\n";
+  out << (intervals ? "state,action,reward,lower,upper\n" : "state,action,reward\n");
   out.precision(17);
   for (size_t i = 0; i < states.size(); ++i) {
-    out << states[i] << "," << actions[i] << "," << (*rewards)(static_cast<Eigen::Index>(i)) << "\n";
+    const auto k = static_cast<Eigen::Index>(i);
+    out << states[i] << "," << actions[i] << "," << values->rewards(k);
+    if (intervals) out << "," << values->lower(k) << "," << values->upper(k);
+    out << "\n";
   }
   if (absl::Status st = WriteText(eval_out, out.str()); !st.ok()) return Fail(st);
   return 0;

@@ -22,6 +22,7 @@
 #include <concepts>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string_view>
 
 #include "absl/status/status.h"
@@ -33,6 +34,7 @@
 #include "core/continuous/gaussian_policy.h"
 #include "core/continuous/knn_reward.h"
 #include "core/steps/eco_q.h"
+#include "core/steps/bootstrap.h"
 #include "core/steps/eco_r.h"
 #include "core/steps/reward_selection.h"
 #include "core/steps/summary.h"
@@ -141,6 +143,9 @@ struct ContinuousCrIrlOptions {
   // job_memory.cc, counts that, so --max_job_memory_mb bounds it first).
   int64_t max_samples = 6000;
   int64_t max_reduced_samples = 10000000;
+  // Episode bootstrap intervals at the samples (issue 25,
+  // core/steps/bootstrap.h), as in CrIrlOptions.
+  BootstrapOptions bootstrap;
   absl::Status Validate() const;
 };
 
@@ -161,6 +166,9 @@ struct ContinuousCrIrlResult {
   Vector scaled_reward_hessian_eigenvalues;
   std::optional<Vector> data_reward_hessian_eigenvalues;
   CrIrlSummary summary;  // num_pairs = samples; finite-only fields stay 0
+  // Over the samples (the model's support, in its order), when
+  // options.bootstrap.replicates > 0.
+  std::optional<BootstrapIntervals> bootstrap;
 };
 
 // pi_tilde of the module comment, the V estimate of the shaping step
@@ -189,9 +197,38 @@ absl::StatusOr<GaussianRbfPolicy> BuildRbfPolicy(const ContinuousCrIrlOptions& o
 // Errors: InvalidArgument for bad data/options (naming the field),
 // ResourceExhausted above max_samples (dense) / max_reduced_samples (reduced), FailedPrecondition when no reward can
 // be selected, Cancelled when `progress` returns false.
+// With options.bootstrap.replicates > 0, the full-data solve is followed by
+// the episode bootstrap (core/steps/bootstrap.h; core/continuous/
+// continuous_bootstrap.cc): result.bootstrap holds the intervals at the
+// samples.
 absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& dataset,
                                                       const ContinuousCrIrlOptions& options,
                                                       const ProgressCallback& progress = {});
+
+// SolveContinuous on the full data only (options.bootstrap is not run): what
+// each bootstrap replicate runs.
+absl::StatusOr<ContinuousCrIrlResult> SolveContinuousWithoutBootstrap(
+    const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options,
+    const ProgressCallback& progress = {});
+
+// The interval-valued kNN-extended reward (issue 25): the model's extension
+// (Evaluate / EvaluateTransitions, 4.3.3) applied to the support points'
+// lower and upper bootstrap ends (`bootstrap` of the model's result; a
+// support point no replicate visited keeps its own value). The extension is
+// a convex combination of support values with weights that depend on the
+// query and the support positions only, and the penalised form (5.3.3) is
+// monotone in it when normalised by the model's own r_min / r_max, so the
+// result bounds the extension of every support reward inside the
+// intervals. `ends` empty = every transition continues. InvalidArgument as
+// KnnRewardModel::EvaluateTransitions, or "bootstrap" when its size is not
+// the model's support size.
+struct RewardInterval {
+  Vector lower, upper;
+};
+absl::StatusOr<RewardInterval> EvaluateRewardInterval(const KnnRewardModel& model,
+                                                      const BootstrapIntervals& bootstrap,
+                                                      ConstMatrixRef states, ConstMatrixRef actions,
+                                                      std::span<const TransitionEnd> ends = {});
 
 }  // namespace crirl
 

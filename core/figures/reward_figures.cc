@@ -42,8 +42,31 @@ bool IsTaxiShaped(Eigen::Index num_states, Eigen::Index num_actions) {
          num_actions == taxi::kNumActions;
 }
 
+std::vector<bool> UnstableGreedy(const Matrix& table, const std::vector<PairInterval>& pairs) {
+  Matrix lower = table, upper = table;
+  std::vector<bool> has(static_cast<size_t>(table.rows()), false);
+  for (const PairInterval& p : pairs) {
+    if (p.state < 0 || p.state >= table.rows() || p.action < 0 || p.action >= table.cols()) continue;
+    if (!std::isfinite(p.lower) || !std::isfinite(p.upper)) continue;
+    lower(p.state, p.action) = p.lower;
+    upper(p.state, p.action) = p.upper;
+    has[static_cast<size_t>(p.state)] = true;
+  }
+  std::vector<bool> out(static_cast<size_t>(table.rows()), false);
+  for (Eigen::Index s = 0; s < table.rows(); ++s) {
+    if (!has[static_cast<size_t>(s)]) continue;
+    Eigen::Index best = 0;
+    table.row(s).maxCoeff(&best);
+    for (Eigen::Index a = 0; a < table.cols(); ++a) {
+      if (a != best && upper(s, a) >= lower(s, best)) out[static_cast<size_t>(s)] = true;
+    }
+  }
+  return out;
+}
+
 absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& r, const std::string& title,
-                                          const std::string& source) {
+                                          const std::string& source,
+                                          const std::vector<bool>& unstable) {
   if (r.rows() < taxi::kNumGridStates || r.cols() != taxi::kNumActions) {
     return absl::InvalidArgumentError(absl::StrCat(source, ": reward table is ", r.rows(), " x ",
                                                    r.cols(), ", Taxi needs ", taxi::kNumStates,
@@ -72,6 +95,10 @@ absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& r, const std::string& ti
                                 : best == taxi::kPickup  ? "P"
                                 : best == taxi::kDropoff ? "D"
                                                          : "");
+          if (!unstable.empty()) {
+            panel.hatched.push_back(!tie && static_cast<size_t>(s) < unstable.size() &&
+                                    unstable[static_cast<size_t>(s)]);
+          }
         }
       }
       panels.push_back(std::move(panel));
@@ -79,7 +106,10 @@ absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& r, const std::string& ti
   }
   formats::HeatmapOptions o;
   o.title = title.empty()
-                ? "Taxi reward: max_a R(s, a) and the greedy action (P pickup, D dropoff)"
+                ? (unstable.empty()
+                       ? "Taxi reward: max_a R(s, a) and the greedy action (P pickup, D dropoff)"
+                       : "Taxi reward: max_a R(s, a), greedy action; hatched: not settled by the "
+                         "bootstrap intervals")
                 : title;
   o.value_label = "max_a R(s,a)";
   o.columns = 4;
@@ -155,6 +185,11 @@ absl::StatusOr<std::string> RewardSurfaceSvg(const KnnRewardModel& m, const Surf
   }
   absl::StatusOr<Vector> values = m.Evaluate(qs, qa);
   if (!values.ok()) return values.status();
+  if (req.interval_width != nullptr) {
+    absl::StatusOr<RewardInterval> ends = EvaluateRewardInterval(m, *req.interval_width, qs, qa);
+    if (!ends.ok()) return ends.status();
+    values = Vector(ends->upper - ends->lower);
+  }
   formats::HeatmapPanel panel;
   panel.rows = panel.cols = n;
   panel.values.assign(values->data(), values->data() + values->size());
@@ -171,9 +206,11 @@ absl::StatusOr<std::string> RewardSurfaceSvg(const KnnRewardModel& m, const Surf
   }
   formats::HeatmapOptions o;
   o.title = req.title.empty()
-                ? absl::StrCat("kNN reward over (", req.x, ", ", req.y, "), samples overlaid")
+                ? absl::StrCat(req.interval_width != nullptr ? "bootstrap interval width over ("
+                                                             : "kNN reward over (",
+                               req.x, ", ", req.y, "), samples overlaid")
                 : req.title;
-  o.value_label = "R(s, a)";
+  o.value_label = req.interval_width != nullptr ? "upper - lower" : "R(s, a)";
   o.panel_size = 420;
   o.columns = 1;
   return formats::RenderSvgHeatmaps({panel}, o);

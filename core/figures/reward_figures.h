@@ -5,12 +5,15 @@
 #ifndef CRIRL_CORE_FIGURES_REWARD_FIGURES_H_
 #define CRIRL_CORE_FIGURES_REWARD_FIGURES_H_
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/base/types.h"
+#include "core/continuous/continuous_crirl.h"
 #include "core/continuous/knn_reward.h"
+#include "core/steps/bootstrap.h"
 
 namespace crirl::figures {
 
@@ -22,8 +25,22 @@ bool IsTaxiShaped(Eigen::Index num_states, Eigen::Index num_actions);
 // the greedy action's glyph (none where all actions tie: an unvisited
 // state). InvalidArgument naming `source` ("--table: reward table is 10 x
 // 3, Taxi needs 501 x 6") unless IsTaxiShaped. Empty `title` = the default.
+// `unstable` (empty, or one flag per state): hatch the cells whose greedy
+// action the bootstrap intervals do not settle (UnstableGreedy, issue 25).
 absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& table, const std::string& title,
-                                          const std::string& source);
+                                          const std::string& source,
+                                          const std::vector<bool>& unstable = {});
+
+// One visited pair's bootstrap interval (issue 25), in the table's units.
+struct PairInterval {
+  int32_t state = 0, action = 0;
+  double lower = 0, upper = 0;
+};
+// Per state of `table`, whether its greedy action (the row's argmax) is
+// unsettled: another action's interval (its fixed table value when the pair
+// has none) reaches the greedy pair's lower end. False for a state none of
+// whose pairs has an interval.
+std::vector<bool> UnstableGreedy(const Matrix& table, const std::vector<PairInterval>& pairs);
 
 // One panel of num_states rows x num_actions columns (R(s, a) coloured):
 // the picture of a finite reward that is not Taxi's. InvalidArgument for
@@ -43,6 +60,10 @@ struct SurfaceRequest {
   int resolution = 60;
   std::string title;
   Matrix samples;  // num_samples x (state_dim + action_dim); empty = support
+  // Set: draw the width of the bootstrap interval (upper - lower of
+  // EvaluateRewardInterval, core/continuous/continuous_crirl.h) instead of
+  // the reward (issue 25). Borrowed.
+  const BootstrapIntervals* interval_width = nullptr;
 };
 absl::StatusOr<std::string> RewardSurfaceSvg(const KnnRewardModel& model,
                                              const SurfaceRequest& request);

@@ -1,5 +1,6 @@
 #include "proto/convert/result_document.h"
 
+#include <optional>
 #include <utility>
 
 #include "core/continuous/knn_reward.h"
@@ -18,6 +19,9 @@ absl::StatusOr<nlohmann::json> ResultDocumentJson(const std::string& job_id,
                                : nlohmann::json::parse(summary_text, nullptr, false);
   Vector theta(h.theta_size());
   for (int i = 0; i < h.theta_size(); ++i) theta(i) = h.theta(i);
+  // Bootstrap intervals (issue 25): the same block as in-process results.
+  std::optional<BootstrapIntervals> bootstrap;
+  if (h.has_bootstrap()) bootstrap = FromBootstrapProto(h.bootstrap());
   if (h.has_continuous_model()) {
     absl::StatusOr<KnnRewardModel> model = ToKnnRewardModel(h.continuous_model());
     if (!model.ok()) return model.status();
@@ -26,6 +30,7 @@ absl::StatusOr<nlohmann::json> ResultDocumentJson(const std::string& job_id,
     d.summary = std::move(summary);
     d.theta = std::move(theta);
     d.model = &*model;
+    if (bootstrap.has_value()) d.bootstrap = &*bootstrap;
     return formats::ContinuousResultToJson(d);
   }
   formats::FiniteResultDocument d;
@@ -39,6 +44,7 @@ absl::StatusOr<nlohmann::json> ResultDocumentJson(const std::string& job_id,
     d.pair_reward(i) = h.visited_rewards(i).reward();
   }
   if (table.size() > 0) d.table = &table;
+  if (bootstrap.has_value()) d.bootstrap = &*bootstrap;
   return formats::FiniteResultToJson(d);
 }
 
