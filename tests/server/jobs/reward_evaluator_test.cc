@@ -261,6 +261,8 @@ TEST(RewardEvaluator, QueryEndsErrorsNameTheField) {
   finite.add_query_ends(v1::TRANSITION_END_ABSORBING);
   EXPECT_THAT(evaluator.Evaluate("job-taxi", Taxi().stored, finite),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("query_ends: ")));
+}
+
 // Bootstrap intervals (issue 25): a result without them has none; with them,
 // a finite query gets its pair's interval (NaN outside D) and a continuous one
 // the extension of the support ends, which contains the point value whenever
