@@ -28,6 +28,7 @@ RUNTIME_PACKAGES=(
 
 BUILD_PACKAGES=(
   build-essential cmake ninja-build pkg-config git ca-certificates
+  clang
   libeigen3-dev libabsl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev

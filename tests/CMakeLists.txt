@@ -70,6 +70,20 @@ add_test(NAME architecture.layering
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/architecture/layering_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(architecture.layering PROPERTIES LABELS architecture)
 
+# Abseil's lock annotations (ABSL_GUARDED_BY ...) checked by clang's
+# -Wthread-safety -Werror=thread-safety over every translation unit that
+# holds a lock, with its flags from compile_commands.json (GCC ignores them).
+find_program(CRIRL_CLANGXX NAMES clang++ clang++-14 DOC "clang for the thread-safety check")
+if(NOT CRIRL_CLANGXX)
+  message(WARNING "clang++ not found (deploy/install-deps.sh installs it): "
+                  "architecture.thread_safety will fail")
+  set(CRIRL_CLANGXX clang++)
+endif()
+add_test(NAME architecture.thread_safety
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/architecture/thread_safety_test.py
+          ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${CRIRL_CLANGXX})
+set_tests_properties(architecture.thread_safety PROPERTIES LABELS architecture)
+
 # An end-to-end script test: integration.<name> runs
 # `bash integration/<name>_test.sh ARGS...`, label integration, TIMEOUT
 # seconds when given (else CTest's default).
@@ -89,9 +103,6 @@ crirl_add_script_test(cli ARGS $<TARGET_FILE:crirl>)
 crirl_add_script_test(remote_cli TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # SIGKILL mid-job, restart on the same store: every job resumes and matches an uninterrupted run.
 crirl_add_script_test(restart TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
-# Python client (stubs generated at test time with protoc + grpc_python_plugin).
-crirl_add_script_test(python_client TIMEOUT 120
-  ARGS ${PROJECT_SOURCE_DIR}/proto $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Server flags: --help, --version, kebab-case with snake_case aliases, exit 2 on bad flags.
 crirl_add_script_test(server_flags TIMEOUT 60 ARGS $<TARGET_FILE:crirl_server> ${PROJECT_VERSION})
 # --log-format json: every stderr line is JSON, libprotobuf and gRPC core included.
@@ -100,6 +111,9 @@ crirl_add_script_test(log_json TIMEOUT 120 ARGS $<TARGET_FILE:crirl_server>)
 crirl_add_script_test(disk_full TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # The crirl Python package (client/python): offline pip install, readers, Client on a real server.
 if(TARGET crirl_python)
+  # The raw gRPC stubs of the build tree's package against a real server.
+  crirl_add_script_test(python_client TIMEOUT 120
+    ARGS ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
   crirl_add_script_test(python_package TIMEOUT 300
     ARGS ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/client/python $<TARGET_FILE:crirl_server>)
   # The package's pytest suite (tests/python): RewardModel against `crirl reward

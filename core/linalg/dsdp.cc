@@ -2,10 +2,11 @@
 
 #include <chrono>
 #include <deque>
-#include <mutex>
 #include <vector>
 
+#include "absl/base/attributes.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "core/base/status_macros.h"
 
 namespace crirl {
@@ -107,8 +108,8 @@ absl::Status DsdpRun::Run() {
   // DSDP keeps process-wide state; the job server runs several workers, so
   // solves are serialised here. It guards a third-party library's globals,
   // not ours. Declared before `problem` so it is released after DSDPDestroy.
-  static std::mutex* const dsdp_mutex = new std::mutex;
-  std::lock_guard<std::mutex> dsdp_lock(*dsdp_mutex);
+  ABSL_CONST_INIT static absl::Mutex dsdp_mutex(absl::kConstInit);
+  absl::MutexLock dsdp_lock(&dsdp_mutex);
   DsdpProblem problem;
   CRIRL_RETURN_IF_ERROR(problem.Create(num_vars, num_blocks));
   DSDP dsdp = problem.dsdp();

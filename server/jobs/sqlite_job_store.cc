@@ -103,9 +103,7 @@ absl::StatusOr<v1::DatasetInfo> SqliteJobStore::GetDatasetInfo(const Scope& scop
   absl::MutexLock lock(&mu_);
   auto q = stmts_->get_dataset_info.Use();
   q.Bind(1, id).BindScope(2, scope);
-  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-  if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
-  return q.Proto<v1::DatasetInfo>(0);
+  return q.OneProto<v1::DatasetInfo>(0, absl::StrCat("dataset '", id, "' not found"));
 }
 
 absl::StatusOr<v1::store::DatasetContent> SqliteJobStore::GetDatasetContent(
@@ -113,9 +111,7 @@ absl::StatusOr<v1::store::DatasetContent> SqliteJobStore::GetDatasetContent(
   absl::MutexLock lock(&mu_);
   auto q = stmts_->get_dataset_content.Use();
   q.Bind(1, id);
-  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-  if (!row) return absl::NotFoundError(absl::StrCat("dataset '", id, "' not found"));
-  return q.Proto<v1::store::DatasetContent>(0);
+  return q.OneProto<v1::store::DatasetContent>(0, absl::StrCat("dataset '", id, "' not found"));
 }
 
 absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
@@ -130,7 +126,7 @@ absl::StatusOr<std::vector<v1::DatasetInfo>> SqliteJobStore::ListDatasets(
 
 absl::Status SqliteJobStore::DeleteDataset(const Scope& scope, const std::string& id) {
   absl::MutexLock lock(&mu_);
-  const absl::Status st = TransactionLocked([&]() -> absl::Status {
+  const absl::Status st = TransactionLocked([&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) -> absl::Status {
     {
       auto q = stmts_->dataset_exists.Use();
       q.Bind(1, id).BindScope(2, scope);
@@ -197,9 +193,7 @@ absl::StatusOr<v1::Job> SqliteJobStore::GetJob(const std::string& id) {
 absl::StatusOr<v1::Job> SqliteJobStore::GetJobLocked(const std::string& id) {
   auto q = stmts_->get_job.Use();
   q.Bind(1, id);
-  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-  if (!row) return absl::NotFoundError(absl::StrCat("job '", id, "' not found"));
-  return q.Proto<v1::Job>(0);
+  return q.OneProto<v1::Job>(0, absl::StrCat("job '", id, "' not found"));
 }
 
 absl::StatusOr<std::optional<v1::Job>> SqliteJobStore::FindJobByRequestId(
@@ -239,7 +233,7 @@ absl::Status SqliteJobStore::JobExistsLocked(const std::string& id) {
 
 absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
   absl::MutexLock lock(&mu_);
-  const absl::Status st = TransactionLocked([&]() -> absl::Status {
+  const absl::Status st = TransactionLocked([&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) -> absl::Status {
     CRIRL_RETURN_IF_ERROR(JobExistsLocked(id));
     for (Statement* s : {&stmts_->delete_events, &stmts_->delete_result, &stmts_->delete_job}) {
       auto q = s->Use();
@@ -256,7 +250,7 @@ absl::Status SqliteJobStore::DeleteJob(const std::string& id) {
 
 absl::Status SqliteJobStore::AppendEvent(const v1::JobEvent& event) {
   absl::MutexLock lock(&mu_);
-  return TransactionLocked([&]() -> absl::Status {
+  return TransactionLocked([&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) -> absl::Status {
     CRIRL_RETURN_IF_ERROR(JobExistsLocked(event.job_id()));
     return AppendEventLocked(event);
   });
@@ -292,7 +286,7 @@ absl::StatusOr<std::vector<v1::JobEvent>> SqliteJobStore::ListEvents(const std::
 absl::Status SqliteJobStore::PutResult(const std::string& job_id,
                                        const v1::store::StoredResult& result) {
   absl::MutexLock lock(&mu_);
-  return TransactionLocked([&]() -> absl::Status {
+  return TransactionLocked([&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) -> absl::Status {
     CRIRL_RETURN_IF_ERROR(JobExistsLocked(job_id));
     return PutResultLocked(job_id, result);
   });
@@ -310,9 +304,7 @@ absl::StatusOr<v1::store::StoredResult> SqliteJobStore::GetResult(const std::str
   absl::MutexLock lock(&mu_);
   auto q = stmts_->get_result.Use();
   q.Bind(1, job_id);
-  CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());
-  if (!row) return absl::NotFoundError(absl::StrCat("no result for job '", job_id, "'"));
-  return q.Proto<v1::store::StoredResult>(0);
+  return q.OneProto<v1::store::StoredResult>(0, absl::StrCat("no result for job '", job_id, "'"));
 }
 
 // ------------------------------------------------------------ atomic updates and leases
@@ -320,7 +312,7 @@ absl::StatusOr<v1::store::StoredResult> SqliteJobStore::GetResult(const std::str
 absl::Status SqliteJobStore::CreateJob(const v1::Job& job, const std::string& message) {
   if (job.job_id().empty()) return absl::InvalidArgumentError("job_id: must not be empty");
   absl::MutexLock lock(&mu_);
-  return TransactionLocked([&]() -> absl::Status {
+  return TransactionLocked([&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) -> absl::Status {
     const absl::Status st = WriteJobRowLocked(stmts_->insert_job, job);
     if (absl::IsAlreadyExists(st)) {
       return absl::AlreadyExistsError(absl::StrCat("job '", job.job_id(), "' or request_id '",
@@ -335,7 +327,7 @@ absl::StatusOr<v1::Job> SqliteJobStore::UpdateJob(const std::string& job_id,
                                                   const JobUpdate& update) {
   absl::MutexLock lock(&mu_);
   v1::Job job;
-  CRIRL_RETURN_IF_ERROR(TransactionLocked([&]() -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(TransactionLocked([&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) -> absl::Status {
     CRIRL_ASSIGN_OR_RETURN(job, GetJobLocked(job_id));
     CRIRL_RETURN_IF_ERROR(leases_.CheckFence(job_id, job.state() == v1::JOB_STATE_RUNNING,
                                              update.fence, update.lease_token));
@@ -358,7 +350,7 @@ absl::StatusOr<std::optional<ClaimedJob>> SqliteJobStore::ClaimJob(const std::st
                                                                    const std::string& message) {
   absl::MutexLock lock(&mu_);
   std::optional<ClaimedJob> claimed;
-  CRIRL_RETURN_IF_ERROR(TransactionLocked([&]() -> absl::Status {
+  CRIRL_RETURN_IF_ERROR(TransactionLocked([&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) -> absl::Status {
     auto q = stmts_->oldest_in_state.Use();
     q.Bind(1, int64_t{v1::JOB_STATE_QUEUED});
     CRIRL_ASSIGN_OR_RETURN(const bool row, q.Step());

@@ -175,7 +175,7 @@ class SqliteJobStore : public JobStore {
   CheckpointStats stats_ ABSL_GUARDED_BY(checkpoint_mu_);
   sqlite3* checkpoint_db_ = nullptr;  // checkpointer_'s own connection
   // The WAL's length at the last commit (OnWalCommit, which runs under mu_).
-  int wal_frames_seen_ = 0;
+  int wal_frames_seen_ ABSL_GUARDED_BY(mu_) = 0;
   std::thread checkpointer_;
 
   absl::Mutex mu_;

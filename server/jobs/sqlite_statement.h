@@ -121,6 +121,14 @@ class SqliteJobStore::Statement {
       }
       return m;
     }
+    // The first row's column `col`, parsed; NotFound(`missing`) when the
+    // statement returns no row (a lookup by key).
+    template <typename Message>
+    absl::StatusOr<Message> OneProto(int col, const std::string& missing) {
+      CRIRL_ASSIGN_OR_RETURN(const bool row, Step());
+      if (!row) return absl::NotFoundError(missing);
+      return Proto<Message>(col);
+    }
     // Every remaining row's column `col`, parsed.
     template <typename Message>
     absl::StatusOr<std::vector<Message>> Protos(int col) {

@@ -54,8 +54,10 @@ SqliteJobStore::~SqliteJobStore() {
 }
 
 int SqliteJobStore::OnWalCommit(void* store, sqlite3* db, const char* /*name*/, int frames) {
-  // Runs in the committing thread, under mu_, after the commit.
+  // Runs in the committing thread, under mu_, after the commit: every
+  // commit on db_ is made under mu_ (db_ is guarded by it).
   auto* self = static_cast<SqliteJobStore*>(store);
+  self->mu_.AssertHeld();
   const int added = frames >= self->wal_frames_seen_ ? frames - self->wal_frames_seen_ : frames;
   self->wal_frames_seen_ = frames;
   if (frames >= kWalHardFrames && added < kCheckpointFrames) {

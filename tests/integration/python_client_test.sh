@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Python gRPC client against a real crirl_server: generates Python stubs from
-# the proto at test time (protoc + Debian's grpc_python_plugin), starts the
-# server on port 0 with a temp store and runs python_client_test.py
-# (python3-grpcio, python3-protobuf).
-# Usage: python_client_test.sh PROTO_DIR path/to/crirl path/to/crirl_server
+# Python gRPC client against a real crirl_server: the stubs are the build
+# tree's (CMake target crirl_python, build/client/python: the one place the
+# build generates them), the server runs on port 0 with a temp store and
+# python_client_test.py drives it (python3-grpcio, python3-protobuf).
+# Usage: python_client_test.sh PYTHON_PACKAGE_DIR path/to/crirl path/to/crirl_server
 set -u
 HERE=$(cd "$(dirname "$0")" && pwd)
 # Debian's python3-grpcio lives in /usr/lib/python3/dist-packages: prefer the
@@ -12,23 +12,20 @@ PYTHON=${PYTHON:-}
 if [ -z "$PYTHON" ]; then
   if [ -x /usr/bin/python3 ]; then PYTHON=/usr/bin/python3; else PYTHON=python3; fi
 fi
-PLUGIN=${GRPC_PYTHON_PLUGIN:-/usr/bin/grpc_python_plugin}
 source "$(dirname "$0")/lib.sh"
-script_args PROTO_DIR CRIRL SERVER -- "$@"  # CRIRL: the CLI, for the TLS round trip
+script_args PACKAGE_DIR CRIRL SERVER -- "$@"  # CRIRL: the CLI, for the TLS round trip
 
 if ! "$PYTHON" -c 'import grpc, google.protobuf' 2>/dev/null; then
   echo "FAIL $PYTHON cannot import grpc / google.protobuf (apt-get install python3-grpcio python3-protobuf)"
   exit 1
 fi
-mkdir -p "$dir/stubs"
-if ! protoc -I"$PROTO_DIR" -I/usr/include --python_out="$dir/stubs" --grpc_python_out="$dir/stubs" \
-    --plugin=protoc-gen-grpc_python="$PLUGIN" crirl/v1/crirl.proto; then
-  echo "FAIL protoc could not generate the Python stubs"; exit 1
+if [ ! -f "$PACKAGE_DIR/crirl/v1/crirl_pb2_grpc.py" ]; then
+  echo "FAIL no stubs in $PACKAGE_DIR/crirl/v1 (build the crirl_python target)"; exit 1
 fi
 
 start_server "$dir/crirl.db" server
 
-"$PYTHON" "$HERE/python_client_test.py" "$dir/stubs" "$addr"
+"$PYTHON" "$HERE/python_client_test.py" "$PACKAGE_DIR" "$addr"
 rc=$?
 if [ "$rc" -ne 0 ]; then echo "server log tail:"; tail -5 "$dir/server.err"; fi
 kill -TERM "$server_pid"; wait "$server_pid"; server_rc=$?; server_pid=""
@@ -44,7 +41,7 @@ token_b=python-tenant-b-0123456789abcdef
 printf '%s a\n%s b\n' "$token_a" "$token_b" > "$dir/tokens"
 start_server "$dir/secure.db" secure --tls_cert "$dir/cert.pem" --tls_key "$dir/key.pem" \
   --auth_tokens_file "$dir/tokens"
-"$PYTHON" "$HERE/python_client_test.py" "$dir/stubs" "$addr" "$dir/cert.pem" "$token_a" "$token_b"
+"$PYTHON" "$HERE/python_client_test.py" "$PACKAGE_DIR" "$addr" "$dir/cert.pem" "$token_a" "$token_b"
 rc=$?
 # The CLI over the same TLS port: token from the environment, then none.
 if ! CRIRL_TOKEN=$token_a "$CRIRL" list --server "$addr" --tls-ca "$dir/cert.pem" >"$dir/cli.out" 2>&1; then
