@@ -23,7 +23,6 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -213,7 +212,7 @@ class Runner {
     }
     std::optional<Matrix> features;
     if (!a.features.empty()) {
-      absl::StatusOr<Matrix> f = io::ReadStateFeatures(a.features, a.num_states);
+      absl::StatusOr<Matrix> f = formats::ReadStateFeatures(a.features, a.num_states);
       if (!f.ok()) {
         *local_exit = Fail(f.status());
         return f.status();
@@ -265,7 +264,7 @@ class Runner {
     if (file == nullptr) return std::nullopt;
     absl::StatusOr<Client*> c = Get();
     if (!c.ok()) return c.status();
-    io::ContinuousCsvEpisodes& episodes = file->episodes();
+    formats::ContinuousCsvEpisodes& episodes = file->episodes();
     client::ContinuousStream stream;
     stream.state_dim = episodes.state_dim();
     stream.action_dim = episodes.action_dim();
@@ -373,7 +372,7 @@ class Runner {
       }
       absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(r->header.continuous_model());
       if (!model.ok()) return Fail(model.status());
-      if (absl::Status st = io::WriteRewardModelJson(*model, a.model); !st.ok()) return Fail(st);
+      if (absl::Status st = formats::WriteRewardModelJson(*model, a.model); !st.ok()) return Fail(st);
     }
     if (out != nullptr) *out = std::move(*r);
     return 0;
@@ -383,6 +382,23 @@ class Runner {
   const CommonArgs& common_;
   std::unique_ptr<Client> client_;
 };
+
+// `reward eval --job`: the job's rewards at the points that were read (or
+// the read's error), written with them by `write(rewards, sink)`
+// to `out` (a path, or "-" for stdout): one body for finite and continuous
+// points, whose readers and writers differ.
+template <typename Evaluate, typename Write>
+int EvaluateAndWrite(Runner& r, const absl::Status& read, const std::string& out,
+                     Evaluate evaluate, Write write) {
+  if (!read.ok()) return Fail(read);
+  absl::StatusOr<Client*> c = r.Get();
+  if (!c.ok()) return r.Fail(c.status());
+  const absl::StatusOr<Vector> rewards = evaluate(**c);
+  if (!rewards.ok()) return r.Fail(rewards.status());
+  const absl::Status st = out == "-" ? write(*rewards, std::cout) : write(*rewards, out);
+  if (!st.ok()) return Fail(st);
+  return 0;
+}
 
 }  // namespace
 
@@ -612,36 +628,23 @@ int RemoteState::RunEval() {
   }
   Runner r(eval_common);
   // Continuous points (state_0.., action_0.. columns) query the job's kNN model.
-  if (absl::StatusOr<io::TrajectoryFormat> kind = io::DetectTrajectoryFormat(eval_points);
-      kind.ok() && *kind == io::TrajectoryFormat::kContinuous) {
-    absl::StatusOr<io::ContinuousPoints> cpoints = io::ReadPoints(eval_points);
-    if (!cpoints.ok()) return Fail(cpoints.status());
-    absl::StatusOr<Client*> cc = r.Get();
-    if (!cc.ok()) return r.Fail(cc.status());
-    absl::StatusOr<Vector> crewards = (*cc)->EvaluateContinuous(eval_job, cpoints->states, cpoints->actions);
-    if (!crewards.ok()) return r.Fail(crewards.status());
-    absl::Status st = eval_out == "-"
-                          ? io::WriteEvaluatedPoints(cpoints->states, cpoints->actions, *crewards, std::cout)
-                          : io::WriteEvaluatedPoints(cpoints->states, cpoints->actions, *crewards, eval_out);
-    if (!st.ok()) return Fail(st);
-    return 0;
+  if (absl::StatusOr<formats::TrajectoryFormat> kind = formats::DetectTrajectoryFormat(eval_points);
+      kind.ok() && *kind == formats::TrajectoryFormat::kContinuous) {
+    const absl::StatusOr<formats::ContinuousPoints> points = formats::ReadPoints(eval_points);
+    return EvaluateAndWrite(
+        r, points.status(), eval_out,
+        [&](Client& c) { return c.EvaluateContinuous(eval_job, points->states, points->actions); },
+        [&](const Vector& rewards, auto&& sink) {
+          return formats::WriteEvaluatedPoints(points->states, points->actions, rewards, sink);
+        });
   }
-  absl::StatusOr<io::StateActionPairs> points = io::ReadStateActionPairs(eval_points);
-  if (!points.ok()) return Fail(points.status());
-  const std::vector<int32_t>& states = points->states;
-  const std::vector<int32_t>& actions = points->actions;
-  absl::StatusOr<Client*> c = r.Get();
-  if (!c.ok()) return r.Fail(c.status());
-  absl::StatusOr<Vector> rewards = (*c)->EvaluateFinite(eval_job, states, actions);
-  if (!rewards.ok()) return r.Fail(rewards.status());
-  std::ostringstream out;
-  out << "state,action,reward\n";
-  out.precision(17);
-  for (size_t i = 0; i < states.size(); ++i) {
-    out << states[i] << "," << actions[i] << "," << (*rewards)(static_cast<Eigen::Index>(i)) << "\n";
-  }
-  if (absl::Status st = WriteText(eval_out, out.str()); !st.ok()) return Fail(st);
-  return 0;
+  const absl::StatusOr<formats::StateActionPairs> points = formats::ReadStateActionPairs(eval_points);
+  return EvaluateAndWrite(
+      r, points.status(), eval_out,
+      [&](Client& c) { return c.EvaluateFinite(eval_job, points->states, points->actions); },
+      [&](const Vector& rewards, auto&& sink) {
+        return formats::WriteEvaluatedPairs(*points, rewards, sink);
+      });
 }
 
 int RemoteState::RunRun() {

@@ -471,4 +471,30 @@ absl::StatusOr<StateActionPairs> ReadStateActionPairs(const std::string& path) {
   return ReadFile(path, [&](std::istream& in) { return ReadStateActionPairs(in, path); });
 }
 
+absl::Status WriteEvaluatedPairs(const StateActionPairs& pairs, ConstVectorRef rewards,
+                                 std::ostream& out) {
+  const size_t num_pairs = pairs.states.size();
+  if (pairs.actions.size() != num_pairs || static_cast<size_t>(rewards.size()) != num_pairs) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "rewards: ", num_pairs, " states, ", pairs.actions.size(), " actions and ", rewards.size(),
+        " rewards; all three must have one entry per pair"));
+  }
+  ChunkedWriter writer(out);
+  std::string* buffer = writer.buffer();
+  buffer->append("state,action,reward\n");
+  for (size_t i = 0; i < num_pairs; ++i) {
+    absl::StrAppend(buffer, pairs.states[i], ",", pairs.actions[i], ",");
+    AppendDouble(rewards(static_cast<Eigen::Index>(i)), buffer);
+    buffer->push_back('\n');
+    writer.MaybeFlush();
+  }
+  return writer.Finish();
+}
+
+absl::Status WriteEvaluatedPairs(const StateActionPairs& pairs, ConstVectorRef rewards,
+                                 const std::string& path) {
+  return WriteFile(path,
+                   [&](std::ostream& out) { return WriteEvaluatedPairs(pairs, rewards, out); });
+}
+
 }  // namespace crirl::formats

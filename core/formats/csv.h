@@ -40,7 +40,6 @@
 #include "absl/status/statusor.h"
 #include "core/base/types.h"
 #include "core/finite/trajectory.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats {
 
@@ -144,6 +143,15 @@ struct StateActionPairs {
 absl::StatusOr<StateActionPairs> ReadStateActionPairs(std::istream& in,
                                                       std::string_view source_name);
 absl::StatusOr<StateActionPairs> ReadStateActionPairs(const std::string& path);
+
+// Writes `state,action,reward` and one row per pair, the reward in shortest
+// round-trip form ("nan", "inf" or "-inf" when not finite): what `crirl
+// reward eval --job J` prints for a finite job. InvalidArgument if `pairs`'
+// states, actions and `rewards` differ in length.
+absl::Status WriteEvaluatedPairs(const StateActionPairs& pairs, ConstVectorRef rewards,
+                                 std::ostream& out);
+absl::Status WriteEvaluatedPairs(const StateActionPairs& pairs, ConstVectorRef rewards,
+                                 const std::string& path);
 
 }  // namespace crirl::formats
 

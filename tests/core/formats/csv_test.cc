@@ -613,6 +613,54 @@ TEST(WriteRewardTableTest, NonFiniteWritten) {
 }
 
 // ---------------------------------------------------------------------------
+// Evaluated (state, action) pairs.
+
+TEST(WriteEvaluatedPairsTest, ExactTextInShortestRoundTripForm) {
+  StateActionPairs pairs;
+  pairs.states = {0, 7, 3};
+  pairs.actions = {2, 0, 5};
+  Vector rewards(3);
+  rewards << 0.1, -std::numeric_limits<double>::infinity(), std::nan("");
+  std::ostringstream out;
+  ASSERT_TRUE(WriteEvaluatedPairs(pairs, rewards, out).ok());
+  EXPECT_EQ(out.str(), "state,action,reward\n0,2,0.1\n7,0,-inf\n3,5,nan\n");
+}
+
+TEST(WriteEvaluatedPairsTest, ReadsBackAsTheQueryPairs) {
+  StateActionPairs pairs;
+  pairs.states = {4, 1};
+  pairs.actions = {0, 3};
+  const Vector rewards = Vector::LinSpaced(2, -1.0 / 3.0, 2.0 / 7.0);
+  const std::string path = TempPath("evaluated_pairs.csv");
+  ASSERT_TRUE(WriteEvaluatedPairs(pairs, rewards, path).ok());
+  // The reward column is the one ReadStateActionPairs refuses; the rest
+  // reads back as the pairs that were queried.
+  ExpectInvalid(ReadStateActionPairs(path), {"reward"});
+  std::ifstream in(path);
+  std::string header, first, second;
+  std::getline(in, header);
+  std::getline(in, first);
+  std::getline(in, second);
+  EXPECT_EQ(header, "state,action,reward");
+  EXPECT_EQ(first, "4,0,-0.3333333333333333");
+  EXPECT_EQ(second, "1,3,0.2857142857142857");
+  std::filesystem::remove(path);
+}
+
+TEST(WriteEvaluatedPairsTest, LengthsThatDisagreeAreInvalid) {
+  StateActionPairs pairs;
+  pairs.states = {0, 1};
+  pairs.actions = {0};
+  std::ostringstream out;
+  ExpectInvalid(WriteEvaluatedPairs(pairs, Vector::Zero(2), out),
+                "rewards: 2 states, 1 actions and 2 rewards");
+  pairs.actions = {0, 1};
+  ExpectInvalid(WriteEvaluatedPairs(pairs, Vector::Zero(3), out),
+                "rewards: 2 states, 2 actions and 3 rewards");
+  EXPECT_EQ(out.str(), "");
+}
+
+// ---------------------------------------------------------------------------
 // Theta.
 
 TEST(ReadThetaTest, OneValuePerLine) {
