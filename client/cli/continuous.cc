@@ -170,12 +170,12 @@ std::optional<int> ContinuousCommands::Run() {
 
 int RunRewardEvalModel(const std::string& model_path, const std::string& points_path,
                        const std::string& out_path) {
-  absl::StatusOr<KnnRewardModel> model = io::ReadRewardModelJson(model_path);
+  absl::StatusOr<KnnRewardModel> model = formats::ReadRewardModelJson(model_path);
   if (!model.ok()) return Fail(model.status());
-  io::PointsCsvOptions csv;
+  formats::PointsCsvOptions csv;
   csv.state_dim = model->state_dim();
   csv.action_dim = model->action_dim();
-  absl::StatusOr<io::ContinuousPoints> points = io::ReadPoints(points_path, csv);
+  absl::StatusOr<formats::ContinuousPoints> points = formats::ReadPoints(points_path, csv);
   if (!points.ok()) return Fail(points.status());
   // A `done` column says how each transition ends (issue 23): the model's
   // terminal rewards apply; without it every point is R(s, a).
@@ -188,8 +188,8 @@ int RunRewardEvalModel(const std::string& model_path, const std::string& points_
   if (!rewards.ok()) return Fail(rewards.status());
   const absl::Status st =
       out_path == "-"
-          ? io::WriteEvaluatedPoints(points->states, points->actions, *rewards, std::cout)
-          : io::WriteEvaluatedPoints(points->states, points->actions, *rewards, out_path);
+          ? formats::WriteEvaluatedPoints(points->states, points->actions, *rewards, std::cout)
+          : formats::WriteEvaluatedPoints(points->states, points->actions, *rewards, out_path);
   if (!st.ok()) return Fail(st);
   return 0;
 }
@@ -217,29 +217,29 @@ int ContinuousCommands::State::RunLqgGenerate() {
 
   const Json expert = {
       {"format", "crirl.lqg_expert.v1"},
-      {"K", io::MatrixToJson(*gain)},
-      {"theta", io::VectorToJson(theta)},
+      {"K", formats::MatrixToJson(*gain)},
+      {"theta", formats::VectorToJson(theta)},
       {"sigma2", lqg.sigma2},
       {"expected_return", *expected},
       {"spec",
        {{"preset", lqg.dim == 1 ? "1d" : (lqg.lqg_case == "a" ? "2d-independent" : "2d-coupled")},
-        {"A", io::MatrixToJson(spec.A)},
-        {"B", io::MatrixToJson(spec.B)},
-        {"Q", io::MatrixToJson(spec.Q)},
-        {"R", io::MatrixToJson(spec.R)},
+        {"A", formats::MatrixToJson(spec.A)},
+        {"B", formats::MatrixToJson(spec.B)},
+        {"Q", formats::MatrixToJson(spec.Q)},
+        {"R", formats::MatrixToJson(spec.R)},
         {"noise_std", spec.noise_std},
         {"gamma", spec.gamma},
         {"horizon", spec.horizon},
-        {"s0", io::VectorToJson(spec.initial_state())},
+        {"s0", formats::VectorToJson(spec.initial_state())},
         {"action_clip", NumberOrNull(spec.action_clip)},
         {"state_clip", NumberOrNull(spec.state_clip)}}},
       {"sampling", {{"episodes", lqg.episodes}, {"seed", lqg.seed}}}};
 
   if (absl::Status st = MakeDirectory(lqg.out); !st.ok()) return Fail(st);
   const std::string dir = lqg.out + "/";
-  for (const absl::Status& st : {io::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
-                                 io::WriteJsonFile(expert, dir + "expert.json"),
-                                 io::WriteTheta(theta, dir + "theta.csv")}) {
+  for (const absl::Status& st : {formats::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
+                                 formats::WriteJsonFile(expert, dir + "expert.json"),
+                                 formats::WriteTheta(theta, dir + "theta.csv")}) {
     if (!st.ok()) return Fail(st);
   }
   std::printf(
@@ -292,8 +292,8 @@ int ContinuousCommands::State::RunCarGenerate() {
 
   if (absl::Status st = MakeDirectory(car.out); !st.ok()) return Fail(st);
   const std::string dir = car.out + "/";
-  for (const absl::Status& st : {io::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
-                                 io::WriteJsonFile(json, dir + "expert.json")}) {
+  for (const absl::Status& st : {formats::WriteContinuousTrajectories(*data, dir + "trajectories.csv"),
+                                 formats::WriteJsonFile(json, dir + "expert.json")}) {
     if (!st.ok()) return Fail(st);
   }
   std::printf(

@@ -153,7 +153,7 @@ int EvalState::Run() {
       return EvalFail(absl::InvalidArgumentError("--table: a reward table is for --env taxi (use "
                                              "--model for " + env + ")"));
     }
-    auto t = io::ReadStateFeatures(table, taxi::kNumStates);
+    auto t = formats::ReadStateFeatures(table, taxi::kNumStates);
     if (!t.ok()) return EvalFail(absl::InvalidArgumentError("--table: " + std::string(t.status().message())));
     reward_table = std::move(*t);
     source = table;
@@ -162,7 +162,7 @@ int EvalState::Run() {
       return EvalFail(absl::InvalidArgumentError(
           "--model: a continuous reward model is for --env lqg or car (use --table for taxi)"));
     }
-    auto m = io::ReadRewardModelJson(model);
+    auto m = formats::ReadRewardModelJson(model);
     if (!m.ok()) return EvalFail(m.status());
     reward_model = std::move(*m);
     source = model;
@@ -216,7 +216,7 @@ int EvalState::Run() {
     o.expert_eps = expert_eps;
     o.adam_bias_correction = adam == "standard";
     if (!features.empty()) {
-      auto f = io::ReadStateFeatures(features, taxi::kNumStates);
+      auto f = formats::ReadStateFeatures(features, taxi::kNumStates);
       if (!f.ok()) {
         return EvalFail(absl::InvalidArgumentError("--features: " + std::string(f.status().message())));
       }

@@ -85,18 +85,18 @@ absl::Status WriteReport(const eval::ExperimentReport& rep, const std::string& d
   }
   md += "## Figures\n\n";
   for (const eval::ExperimentFigure& f : rep.figures) {
-    std::vector<io::PlotSeries> ps;
+    std::vector<formats::PlotSeries> ps;
     bool few = false;
     for (const eval::Series& s : f.series) {
       ps.push_back({s.label, s.x, s.mean, s.lower, s.upper, s.dashed});
       few = few || s.x.size() <= 8;
     }
-    io::PlotOptions po;
+    formats::PlotOptions po;
     po.title = f.title;
     po.x_label = f.x_label;
     po.y_label = f.y_label;
     po.markers = few;
-    if (absl::Status st = io::WriteSvgPlot(ps, po, dir + "/" + f.id + ".svg"); !st.ok()) return st;
+    if (absl::Status st = formats::WriteSvgPlot(ps, po, dir + "/" + f.id + ".svg"); !st.ok()) return st;
     if (absl::Status st = WriteFigureCsv(f, dir + "/" + f.id + ".csv"); !st.ok()) return st;
     md += "### " + f.title + "\n\n![" + f.id + "](" + f.id + ".svg)\n\n";
     md += "Thesis: " + f.thesis_claim + "\n\nOurs (last point, mean [95% CI]):\n\n";

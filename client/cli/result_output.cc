@@ -49,14 +49,14 @@ absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const clien
   if (h.has_continuous_model()) {
     absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(h.continuous_model());
     if (!model.ok()) return model.status();
-    io::ContinuousResultDocument d;
+    formats::ContinuousResultDocument d;
     d.job_id = job_id;
     d.summary = std::move(summary);
     d.theta = std::move(theta);
     d.model = &*model;
-    return io::ContinuousResultToJson(d);
+    return formats::ContinuousResultToJson(d);
   }
-  io::FiniteResultDocument d;
+  formats::FiniteResultDocument d;
   d.job_id = job_id;
   d.summary = std::move(summary);
   d.theta = std::move(theta);
@@ -67,7 +67,7 @@ absl::StatusOr<nlohmann::json> ResultJson(const std::string& job_id, const clien
     d.pair_reward(i) = h.visited_rewards(i).reward();
   }
   if (r.table.size() > 0) d.table = &r.table;
-  return io::FiniteResultToJson(d);
+  return formats::FiniteResultToJson(d);
 }
 
 absl::Status WriteText(const std::string& path, const std::string& text) {
@@ -87,8 +87,8 @@ absl::Status WriteTable(const Matrix& table, const std::string& path) {
   if (table.size() == 0) {
     return absl::FailedPreconditionError("the job's result has no reward table (continuous domain)");
   }
-  if (path == "-") return io::WriteRewardTable(table, std::cout);
-  return io::WriteRewardTable(table, path);
+  if (path == "-") return formats::WriteRewardTable(table, std::cout);
+  return formats::WriteRewardTable(table, path);
 }
 
 void PrintJob(const v1::Job& job) {

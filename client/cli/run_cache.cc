@@ -45,14 +45,14 @@ json EvaluationResultToJson(const eval::EvaluationResult& r) {
   json metrics = json::array();
   for (const eval::MetricCurves& m : r.metrics) {
     json runs = json::array();
-    for (const Vector& v : m.runs) runs.push_back(io::VectorToJson(v));
+    for (const Vector& v : m.runs) runs.push_back(formats::VectorToJson(v));
     metrics.push_back({{"name", m.name},
                        {"runs", runs},
                        {"num_runs", m.summary.num_runs},
-                       {"mean", io::VectorToJson(m.summary.mean)},
-                       {"half_width", io::VectorToJson(m.summary.half_width)},
-                       {"lower", io::VectorToJson(m.summary.lower)},
-                       {"upper", io::VectorToJson(m.summary.upper)}});
+                       {"mean", formats::VectorToJson(m.summary.mean)},
+                       {"half_width", formats::VectorToJson(m.summary.half_width)},
+                       {"lower", formats::VectorToJson(m.summary.lower)},
+                       {"upper", formats::VectorToJson(m.summary.upper)}});
   }
   json reference = json::array();
   for (const auto& [name, value] : r.reference) {
@@ -160,7 +160,7 @@ absl::Status DirectoryRunCache::Store(const std::string& key,
   // leaves a truncated entry under the real name.
   const std::string path = PathOf(key), tmp = path + ".tmp";
   if (absl::Status st =
-          io::WriteJsonFile(json{{"key", key}, {"result", EvaluationResultToJson(result)}}, tmp);
+          formats::WriteJsonFile(json{{"key", key}, {"result", EvaluationResultToJson(result)}}, tmp);
       !st.ok()) {
     return st;
   }

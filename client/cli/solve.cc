@@ -61,7 +61,7 @@ int RunFinite(const SolveArgs& a, const FiniteDataset& dataset, const CrIrlOptio
     return Fail(st);
   }
   if (!a.out.empty()) {
-    if (absl::Status st = io::WriteResultJson(*result, a.out); !st.ok()) return Fail(st);
+    if (absl::Status st = formats::WriteResultJson(*result, a.out); !st.ok()) return Fail(st);
   }
   if (!a.table.empty()) {
     if (!result->table.has_value()) {
@@ -69,7 +69,7 @@ int RunFinite(const SolveArgs& a, const FiniteDataset& dataset, const CrIrlOptio
           "--table needs --num-states and --num-actions (the reward table is only defined "
           "when both sizes are known)"));
     }
-    if (absl::Status st = io::WriteRewardTable(*result->table, a.table); !st.ok())
+    if (absl::Status st = formats::WriteRewardTable(*result->table, a.table); !st.ok())
       return Fail(st);
   }
   if (!a.quiet) {
@@ -194,12 +194,12 @@ int RunContinuous(const SolveArgs& a, const ContinuousDataset& data,
     return Fail(NameTheFlag(result.status()));
   }
   if (!a.out.empty()) {
-    if (absl::Status st = io::WriteContinuousResultJson(*result, a.out); !st.ok()) {
+    if (absl::Status st = formats::WriteContinuousResultJson(*result, a.out); !st.ok()) {
       return Fail(st);
     }
   }
   if (!a.model.empty()) {
-    if (absl::Status st = io::WriteRewardModelJson(*result->model, a.model); !st.ok()) {
+    if (absl::Status st = formats::WriteRewardModelJson(*result->model, a.model); !st.ok()) {
       return Fail(st);
     }
   }
@@ -247,7 +247,7 @@ int RunSolve(const SolveArgs& a) {
   const FiniteDataset& dataset = std::get<FiniteDataset>(*data);
   std::optional<Matrix> features;
   if (!a.features.empty()) {
-    absl::StatusOr<Matrix> f = io::ReadStateFeatures(a.features, a.num_states);
+    absl::StatusOr<Matrix> f = formats::ReadStateFeatures(a.features, a.num_states);
     if (!f.ok()) return Fail(f.status());
     features = std::move(*f);
   }

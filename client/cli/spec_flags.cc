@@ -324,7 +324,7 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
   }
   if (a.l2) spec.set_bc_l2(*a.l2);
   if (!a.theta.empty()) {
-    CRIRL_ASSIGN_OR_RETURN(const Vector theta, io::ReadTheta(a.theta));
+    CRIRL_ASSIGN_OR_RETURN(const Vector theta, formats::ReadTheta(a.theta));
     spec.mutable_theta()->Add(theta.data(), theta.data() + theta.size());
   }
   CRIRL_ASSIGN_OR_RETURN(const v1::EcoRMode eco_r,

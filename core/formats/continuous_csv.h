@@ -35,7 +35,6 @@
 #include "absl/status/statusor.h"
 #include "core/base/types.h"
 #include "core/continuous/continuous_dataset.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats {
 

@@ -16,7 +16,6 @@
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
 #include "core/formats/csv_lexer.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats::csv_internal {
 

@@ -30,7 +30,6 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats::csv_internal {
 

@@ -1,6 +1,7 @@
 // crirl::io is the former name of crirl::formats (the one namespace of
-// core/formats): callers outside core/formats that still write io:: compile
-// until they are moved to formats::, then this header goes.
+// core/formats). The last caller that still writes io:: is client/cli/plot.cc
+// (through svg_plot.h, the only header that includes this one); once it
+// writes formats::, this header goes.
 #ifndef CRIRL_CORE_FORMATS_IO_NAMESPACE_H_
 #define CRIRL_CORE_FORMATS_IO_NAMESPACE_H_
 

@@ -10,7 +10,6 @@
 
 #include "absl/status/status.h"
 #include "core/base/types.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats {
 

@@ -11,7 +11,6 @@
 
 #include "absl/status/status.h"
 #include "core/crirl.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats {
 

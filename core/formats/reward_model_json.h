@@ -48,7 +48,6 @@
 #include "absl/status/statusor.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/continuous/knn_reward.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats {
 

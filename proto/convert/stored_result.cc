@@ -43,7 +43,7 @@ v1::store::StoredResult ToStoredResult(const std::string& job_id, const CrIrlRes
   v1::store::StoredResult out;
   v1::ResultHeader* h = out.mutable_header();
   h->set_job_id(job_id);
-  FillDiagnostics(s, io::SummaryToJson(s).dump(), h->mutable_diagnostics());
+  FillDiagnostics(s, formats::SummaryToJson(s).dump(), h->mutable_diagnostics());
 
   for (Eigen::Index i = 0; i < result.theta.size(); ++i) h->add_theta(result.theta(i));
   const size_t num_pairs = std::min({result.pair_state.size(), result.pair_action.size(),
@@ -76,7 +76,7 @@ v1::store::StoredResult ToStoredResult(const std::string& job_id,
   v1::store::StoredResult out;
   v1::ResultHeader* h = out.mutable_header();
   h->set_job_id(job_id);
-  FillDiagnostics(result.summary, io::ContinuousSummaryToJson(result.summary).dump(),
+  FillDiagnostics(result.summary, formats::ContinuousSummaryToJson(result.summary).dump(),
                   h->mutable_diagnostics());
   for (Eigen::Index i = 0; i < result.theta.size(); ++i) h->add_theta(result.theta(i));
   if (result.model.has_value()) {

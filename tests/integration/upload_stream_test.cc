@@ -79,7 +79,7 @@ class UploadStream : public ::testing::Test {
   }
   static std::string Csv(const ContinuousDataset& d) {
     std::ostringstream out;
-    EXPECT_TRUE(io::WriteContinuousTrajectories(d, out).ok());
+    EXPECT_TRUE(formats::WriteContinuousTrajectories(d, out).ok());
     return out.str();
   }
 
@@ -152,7 +152,7 @@ TEST_F(UploadStream, AFileErrorPartWayCancelsAndStoresNothing) {
   text += "0,0,1,2,3,4,x,6,0\n";  // episode 0 again, and a bad field
   const std::string path = WriteCsv("bad.csv", text);
   std::istringstream in(text);
-  const absl::Status expected = io::ReadContinuousTrajectories(in, path).status();
+  const absl::Status expected = formats::ReadContinuousTrajectories(in, path).status();
   ASSERT_FALSE(expected.ok());
   client::UploadOptions o;
   o.chunk_bytes = 512;  // many chunks are sent before the error
