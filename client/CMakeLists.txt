@@ -28,6 +28,7 @@ add_library(crirl_cli_commands OBJECT
   cli/remote.cc
   cli/run_cache.cc
   cli/solve.cc
+  cli/taxi.cc
   cli/trajectory_input.cc
   )
 target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_client crirl_convert crirl_formats

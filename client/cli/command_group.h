@@ -1,4 +1,4 @@
-// One group of `crirl` subcommands (remote, eval, experiment, data, plot):
+// One group of `crirl` subcommands (remote, eval, experiment, data, plot, taxi):
 // its Add...Commands(app) function registers them on a CLI::App, which must
 // outlive the group; after app.parse(), RunParsed() runs the group's
 // subcommand that was parsed and returns its exit code, or nullopt when
@@ -45,6 +45,7 @@ class CommandGroup {
 std::unique_ptr<CommandGroup> AddDataCommands(CLI::App& app);        // data.cc
 std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app);  // experiment.cc
 std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app);      // remote.cc
+std::unique_ptr<CommandGroup> AddTaxiCommands(CLI::App& app);        // taxi.cc
 
 }  // namespace crirl::cli
 
