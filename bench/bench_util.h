@@ -3,11 +3,15 @@
 #ifndef CRIRL_BENCH_BENCH_UTIL_H_
 #define CRIRL_BENCH_BENCH_UTIL_H_
 
+#include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
 #include <cstdint>
 #include <cstdlib>
+#include <string>
 #include <utility>
+
+#include "absl/status/status.h"
 
 #include "bench/core_headers.h"
 
@@ -18,6 +22,14 @@ inline double PeakRssMiB() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
+// True when `status` is OK; otherwise skips the running benchmark with its
+// message (state.SkipWithError) and returns false, so the caller returns.
+inline bool OkOrSkip(benchmark::State& state, const absl::Status& status) {
+  if (status.ok()) return true;
+  state.SkipWithError(std::string(status.message()).c_str());
+  return false;
 }
 
 // `episodes` 1D LQG episodes of the optimal gain with sigma^2 = 1, seed 1;

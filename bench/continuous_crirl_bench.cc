@@ -27,10 +27,7 @@ void BM_SolveContinuousLqg1D(benchmark::State& state) {
   std::map<std::string, double> phases;
   for (auto _ : state) {
     auto r = SolveContinuous(data, o);
-    if (!r.ok()) {
-      state.SkipWithError(std::string(r.status().message()).c_str());
-      return;
-    }
+    if (!bench::OkOrSkip(state, r.status())) return;
     phases = r->summary.seconds;
   }
   state.counters["samples"] = static_cast<double>(data.NumSteps());

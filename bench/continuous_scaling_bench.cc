@@ -25,10 +25,7 @@ void BM_SolveContinuousLqg(benchmark::State& state) {
   Vector reward;
   for (auto _ : state) {
     auto r = SolveContinuous(data, o);
-    if (!r.ok()) {
-      state.SkipWithError(std::string(r.status().message()).c_str());
-      return;
-    }
+    if (!bench::OkOrSkip(state, r.status())) return;
     phases = r->summary.seconds;
     if (r->summary.projector.has_value()) {
       projector_seconds = r->summary.projector->seconds;

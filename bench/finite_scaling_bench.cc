@@ -28,10 +28,7 @@ const FiniteDataset& Data(int episodes) {
 bool SolveOrSkip(benchmark::State& state, const FiniteDataset& data, const Matrix& features,
                  const CrIrlOptions& options, CrIrlSummary* summary) {
   auto r = SolveFinite(data, &features, options);
-  if (!r.ok()) {
-    state.SkipWithError(std::string(r.status().message()).c_str());
-    return false;
-  }
+  if (!bench::OkOrSkip(state, r.status())) return false;
   *summary = std::move(r->summary);
   return true;
 }

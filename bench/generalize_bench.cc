@@ -32,10 +32,7 @@ void BM_SolveContinuousGeneralize(benchmark::State& state) {
   double total = 0.0, holdout = 0.0;
   for (auto _ : state) {
     auto r = SolveContinuous(data, o);
-    if (!r.ok()) {
-      state.SkipWithError(std::string(r.status().message()).c_str());
-      return;
-    }
+    if (!bench::OkOrSkip(state, r.status())) return;
     total = r->summary.seconds.at("total");
     holdout = r->summary.seconds.count("holdout") ? r->summary.seconds.at("holdout") : 0.0;
   }

@@ -1,6 +1,6 @@
 // How promptly a running job can stop (issue 14, "cancel within 1 s"): the
 // longest stretch between two calls of the progress callback, which is where
-// a job polls its cancel, for the job kinds of deploy/measure_safety.sh run
+// a job polls its cancel, for the job kinds of deploy/measure-safety.sh run
 // in-process: continuous tr-proj on 1e6 1D LQG samples, and Taxi with 8000
 // expert episodes under tr-heu and tr-opt (tr-opt is stopped by its own
 // callback once DSDP runs on its abandonable thread: a full solve over ~600
@@ -81,10 +81,7 @@ void BM_PollGapsContinuousLqg(benchmark::State& state) {
       gaps.Record(p);
       return true;
     });
-    if (!r.ok()) {
-      state.SkipWithError(std::string(r.status().message()).c_str());
-      return;
-    }
+    if (!bench::OkOrSkip(state, r.status())) return;
   }
   gaps.Report(state, "continuous LQG");
 }
@@ -112,10 +109,7 @@ void TaxiGaps(benchmark::State& state, Criterion criterion, const char* name) {
       // its iterations take minutes at this size).
       return p.message.find("semidefinite program, iteration") == std::string::npos;
     });
-    if (!r.ok() && !absl::IsCancelled(r.status())) {
-      state.SkipWithError(std::string(r.status().message()).c_str());
-      return;
-    }
+    if (!absl::IsCancelled(r.status()) && !bench::OkOrSkip(state, r.status())) return;
   }
   gaps.Report(state, name);
 }

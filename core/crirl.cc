@@ -32,8 +32,6 @@ absl::StatusOr<CrIrlResult> SolveFinite(const FiniteDataset& dataset,
                                         const CrIrlOptions& options,
                                         const ProgressCallback& progress) {
   Stopwatch clock;
-  CRIRL_RETURN_IF_ERROR(ValidateDataset(dataset));
-  CRIRL_RETURN_IF_ERROR(options.Validate());
   CrIrlResult result;
   CrIrlSummary& sum = result.summary;
   // Steps 0-2 (4.2, 4.3.1): the expert's policy, D, occupancy, scores.

@@ -159,8 +159,6 @@ absl::StatusOr<PvfSolveResult> SolvePvf(const FiniteDataset& dataset,
                                         const PvfSolveOptions& options,
                                         const ProgressCallback& progress) {
   Stopwatch clock;
-  CRIRL_RETURN_IF_ERROR(ValidateDataset(dataset));
-  CRIRL_RETURN_IF_ERROR(options.Validate());
   PvfSolveResult result;
   PvfSolveSummary& sum = result.summary;
   CRIRL_ASSIGN_OR_RETURN(ExpertData data, PrepareExpertData(dataset, state_features, options,

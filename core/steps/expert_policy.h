@@ -110,12 +110,16 @@ absl::Status ValidateExpertOptions(const Options& options) {
   return options.bc.Validate();
 }
 
+// A solver's start (CR-IRL and the PVF baseline): ValidateDataset(dataset)
+// and options.Validate() (their error, before any work), then
 // PrepareExpertData with the eps, theta, bc and occupancy of `options`.
 template <typename Options>
 absl::StatusOr<ExpertData> PrepareExpertData(const FiniteDataset& dataset,
                                              const Matrix* state_features, const Options& options,
                                              const ProgressCallback& progress, Stopwatch* clock,
                                              std::map<std::string, double>* seconds) {
+  if (absl::Status st = ValidateDataset(dataset); !st.ok()) return st;
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
   return PrepareExpertData(dataset, state_features, options.eps, options.theta, options.bc,
                            options.occupancy, progress, clock, seconds);
 }
