@@ -82,7 +82,7 @@ std::string JsonEscape(const std::string& s) {
 
 absl::Status ConfigureLogging(const std::string& name, const std::string& format) {
   if (format != "text" && format != "json") {
-    return absl::InvalidArgumentError("--log_format: \"" + format + "\" is not text or json");
+    return absl::InvalidArgumentError("--log-format: \"" + format + "\" is not text or json");
   }
   auto logger = spdlog::stderr_color_mt(name);
   if (format == "json") {

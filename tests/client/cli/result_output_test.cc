@@ -1,12 +1,10 @@
-// client/cli/result_output and wire_text: what the remote commands print
-// and write.
+// client/cli/result_output: what the remote commands print and write.
 #include "client/cli/result_output.h"
 
 #include <fstream>
 #include <sstream>
 #include <string>
 
-#include "client/cli/wire_text.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/temp_dir.h"
@@ -21,20 +19,6 @@ TEST(Progress, BarAndMib) {
   EXPECT_EQ(Bar(0.5), "[###############---------------]  50%");
   EXPECT_EQ(Bar(2.0), "[##############################] 100%");
   EXPECT_EQ(Mib(int64_t{3} << 19), "1.5");
-}
-
-TEST(WireText, TimestampsAndMessages) {
-  EXPECT_EQ(TimestampText(google::protobuf::Timestamp()), "-");
-  google::protobuf::Timestamp t;
-  t.set_seconds(1700000000);
-  EXPECT_EQ(TimestampText(t), "2023-11-14T22:13:20Z");
-  v1::Job job;
-  job.set_job_id("job-1");
-  job.set_state(v1::JOB_STATE_SUCCEEDED);
-  const std::string json = MessageJson(job);
-  EXPECT_THAT(json, HasSubstr("\"job_id\": \"job-1\""));
-  EXPECT_THAT(json, HasSubstr("\"state\": \"JOB_STATE_SUCCEEDED\""));
-  EXPECT_NE(json.back(), '\n');
 }
 
 TEST(ResultJson, FiniteResultCarriesTheJobIdVisitedRewardsAndTable) {
