@@ -2,7 +2,7 @@
 # The figures of docs/operations.md "Safety figures": cancel latency of a
 # running job per kind, SIGTERM drain with a long job running, the refusal of
 # a 50000-state one-step job, and a second server on the same store.
-#   deploy/measure_safety.sh [build dir]      (default build)
+#   deploy/measure-safety.sh [build dir]      (default build)
 # Needs crirl and crirl_server built in the build dir.
 set -u
 B=${1:-build}
