@@ -15,29 +15,28 @@ openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost \
   -keyout "$dir/key.pem" -out "$dir/cert.pem" >/dev/null 2>&1
 check cert 0 "" -- test -s "$dir/cert.pem"
 
-start_server "$dir/plain.db" plain --log-format json
-# GetJob with job_id = "\xff\xfe": a proto3 string that is not UTF-8.
-check bad-utf8 0 "INVALID_ARGUMENT" -- "$PYTHON" - "$addr" <<'PY'
-import sys, grpc
-call = grpc.insecure_channel(sys.argv[1]).unary_unary("/crirl.v1.CrIrl/GetJob")
+# The gRPC status name of one unary call of raw request bytes (a Python
+# bytes literal), or "no error".
+raw_call_status() {  # ADDRESS METHOD PAYLOAD TIMEOUT_SECONDS
+  "$PYTHON" - "$@" <<'PY'
+import ast, sys, grpc
+address, method, payload, timeout = sys.argv[1], sys.argv[2], ast.literal_eval(sys.argv[3]), float(sys.argv[4])
+call = grpc.insecure_channel(address).unary_unary(method)
 try:
-    call(b"\x0a\x02\xff\xfe", timeout=20)
+    call(payload, timeout=timeout)
     print("no error")
 except grpc.RpcError as e:
     print(e.code().name)
 PY
+}
+
+start_server "$dir/plain.db" plain --log-format json
+# GetJob with job_id = "\xff\xfe": a proto3 string that is not UTF-8.
+check bad-utf8 0 "INVALID_ARGUMENT" -- raw_call_status "$addr" /crirl.v1.CrIrl/GetJob 'b"\x0a\x02\xff\xfe"' 20
 stop_server plain
 
 start_server "$dir/tls.db" tls --log-format json --tls-cert "$dir/cert.pem" --tls-key "$dir/key.pem"
-check plaintext-on-tls 0 "UNAVAILABLE" -- "$PYTHON" - "$addr" <<'PY'
-import sys, grpc
-call = grpc.insecure_channel(sys.argv[1]).unary_unary("/crirl.v1.CrIrl/ListJobs")
-try:
-    call(b"", timeout=5)
-    print("no error")
-except grpc.RpcError as e:
-    print(e.code().name)
-PY
+check plaintext-on-tls 0 "UNAVAILABLE" -- raw_call_status "$addr" /crirl.v1.CrIrl/ListJobs 'b""' 5
 stop_server tls
 
 for log in plain tls; do
