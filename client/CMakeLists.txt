@@ -6,12 +6,13 @@ target_link_libraries(crirl_client PUBLIC crirl_proto crirl_core gRPC::grpc++
 
 # The CLI units every command group shares, with their own unit tests
 # (tests/client/cli): the exit-code table, wire values and results as text
-# (wire_text, result_output), the connection flags of every
+# (wire_text, result_output), the trajectory input flags of every command
+# that reads trajectories (trajectory_input), the connection flags of every
 # command that talks to a server (cli/remote_flags.h) and the solver flags of `solve`,
 # `submit` and `run`, declared once (cli/spec_flags.h: a wire JobSpec,
 # resolved with the server's conversion).
 add_library(crirl_cli_base STATIC cli/exit_codes.cc cli/remote_flags.cc cli/result_output.cc
-  cli/spec_flags.cc cli/wire_text.cc)
+  cli/spec_flags.cc cli/trajectory_input.cc cli/wire_text.cc)
 target_include_directories(crirl_cli_base PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_cli_base PUBLIC crirl_client crirl_proto crirl_convert crirl_formats
   crirl_core CLI11::CLI11)
@@ -29,7 +30,6 @@ add_library(crirl_cli_commands OBJECT
   cli/run_cache.cc
   cli/solve.cc
   cli/taxi.cc
-  cli/trajectory_input.cc
   )
 target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_client crirl_convert crirl_formats
   crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)
