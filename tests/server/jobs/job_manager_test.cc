@@ -23,8 +23,6 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <spdlog/sinks/ringbuffer_sink.h>
-#include <spdlog/spdlog.h>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -40,6 +38,7 @@
 #include "proto/convert/dataset_builder.h"
 #include "server/jobs/pg_job_store.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "tests/support/captured_log.h"
 #include "tests/support/dataset_headers.h"
 #include "tests/support/failing_writes_job_store.h"
 #include "tests/support/gated_job_store.h"
@@ -62,6 +61,7 @@ constexpr absl::Duration kHangGuard = absl::Seconds(300);
 
 // ------------------------------------------------------------ fixtures
 
+using testutil::CapturedLog;
 using testutil::GatedJobStore;
 using testutil::TempDir;
 
@@ -606,29 +606,6 @@ TEST(JobManager, CoreFailureEndsFailedWithItsStatusCode) {
 }
 
 // ------------------------------------------------------------ failed writes
-
-// The default logger's lines while it lives (then the previous logger).
-class CapturedLog {
- public:
-  CapturedLog()
-      : previous_(spdlog::default_logger()),
-        sink_(std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1000)) {
-    spdlog::set_default_logger(std::make_shared<spdlog::logger>("captured", sink_));
-  }
-  ~CapturedLog() { spdlog::set_default_logger(previous_); }
-  // The lines that mention `needle`.
-  std::vector<std::string> Lines(const std::string& needle) const {
-    std::vector<std::string> out;
-    for (const std::string& line : sink_->last_formatted()) {
-      if (line.find(needle) != std::string::npos) out.push_back(line);
-    }
-    return out;
-  }
-
- private:
-  std::shared_ptr<spdlog::logger> previous_;
-  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink_;
-};
 
 // Waits (at most kHangGuard) until `done` holds.
 template <typename Pred>
