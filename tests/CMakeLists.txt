@@ -55,12 +55,14 @@ crirl_add_tests(core/eval LIBS crirl_eval crirl_envs crirl_core)
 crirl_add_tests(core/baselines LIBS crirl_baselines crirl_envs crirl_core)
 crirl_add_tests(core/experiments LIBS crirl_experiments)
 crirl_add_tests(core/formats LIBS crirl_formats crirl_envs crirl_core)
+crirl_add_tests(core/figures LIBS crirl_figures crirl_formats crirl_envs crirl_core)
 crirl_add_tests(proto/convert LIBS crirl_convert crirl_formats crirl_test_support_data)
 crirl_add_tests(client/cli LIBS crirl_cli_base crirl_test_support_data)
 crirl_add_tests(server LIBS crirl_server_lib crirl_test_support_server)
 crirl_add_tests(server/service LIBS crirl_service crirl_test_support_server)
 crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs crirl_test_support_server)
 crirl_add_tests(server/metrics LIBS crirl_metrics)
+crirl_add_tests(server/http LIBS crirl_http)
 # Real server on 127.0.0.1:0 driven through the C++ client library.
 crirl_add_tests(integration LIBS crirl_test_support_server crirl_envs)
 
@@ -130,6 +132,16 @@ if(TARGET crirl_python)
             CRIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}
             ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.pytest PROPERTIES LABELS "integration;python" TIMEOUT 900)
+endif()
+# The web view (issue 26) in headless Chromium driven by Selenium against a real
+# crirl_server with --http-listen and tokens (tests/browser); Debian's
+# chromium, chromium-driver and python3-selenium (deploy/install-deps.sh).
+if(TARGET crirl_python AND EXISTS /usr/bin/chromedriver)
+  add_test(NAME browser.selenium
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/client/python PYTHONDONTWRITEBYTECODE=1
+            CRIRL_BIN=$<TARGET_FILE:crirl> CRIRL_SERVER=$<TARGET_FILE:crirl_server>
+            ${CRIRL_DEBIAN_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/browser)
+  set_tests_properties(browser.selenium PROPERTIES LABELS "integration;browser" TIMEOUT 600)
 endif()
 # Continuous data through upload/run/submit/result --model/reward eval --job; store management.
 crirl_add_script_test(continuous_remote_cli TIMEOUT 300
