@@ -154,7 +154,7 @@ int EvalState::Run() {
                                              "--model for " + env + ")"));
     }
     // 500 rows (Taxi-v3's Discrete(500)) or 501 (crirl's Taxi).
-    auto t = io::ReadStateFeatures(table);
+    auto t = formats::ReadStateFeatures(table);
     if (!t.ok()) return EvalFail(absl::InvalidArgumentError("--table: " + std::string(t.status().message())));
     auto full = taxi::FullRewardTable(std::move(*t), "--table");
     if (!full.ok()) return EvalFail(full.status());
@@ -165,7 +165,7 @@ int EvalState::Run() {
       return EvalFail(absl::InvalidArgumentError(
           "--model: a continuous reward model is for --env lqg or car (use --table for taxi)"));
     }
-    auto m = io::ReadRewardModelJson(model);
+    auto m = formats::ReadRewardModelJson(model);
     if (!m.ok()) return EvalFail(m.status());
     reward_model = std::move(*m);
     source = model;
@@ -221,7 +221,7 @@ int EvalState::Run() {
     o.expert_eps = expert_eps;
     o.adam_bias_correction = adam == "standard";
     if (!features.empty()) {
-      auto f = io::ReadStateFeatures(features, taxi::kNumStates);
+      auto f = formats::ReadStateFeatures(features, taxi::kNumStates);
       if (!f.ok()) {
         return EvalFail(absl::InvalidArgumentError("--features: " + std::string(f.status().message())));
       }

@@ -53,7 +53,7 @@ absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metri
   std::string line;
   int line_no = 0;
   int mean_col = -1, low_col = -1, high_col = -1;
-  io::PlotSeries s;
+  formats::PlotSeries s;
   s.label = metric;
   std::vector<std::string> metrics;
   while (std::getline(in, line)) {
@@ -93,11 +93,11 @@ absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metri
     }
   }
   if (s.x.empty()) return absl::InvalidArgumentError(absl::StrCat(csv_path, ": no data rows"));
-  io::PlotOptions o;
+  formats::PlotOptions o;
   o.title = title.empty() ? absl::StrCat("learning curve: ", metric, " (mean, 95% interval)") : title;
   o.x_label = "iteration";
   o.y_label = metric;
-  return io::WriteSvgPlot({s}, o, svg_path);
+  return formats::WriteSvgPlot({s}, o, svg_path);
 }
 
 struct PlotState final : CommandGroup {
@@ -124,7 +124,7 @@ struct PlotState final : CommandGroup {
     std::vector<figures::PairInterval> intervals;
     if (!table.empty()) {
       // 500 rows (Taxi-v3's Discrete(500)) or 501 (crirl's Taxi).
-      absl::StatusOr<Matrix> t = io::ReadStateFeatures(table);
+      absl::StatusOr<Matrix> t = formats::ReadStateFeatures(table);
       if (!t.ok()) return Fail(t.status());
       r = std::move(*t);
     } else if (!result.empty()) {
@@ -195,7 +195,7 @@ struct PlotState final : CommandGroup {
     // --interval-width: the support points' bootstrap ends (issue 25).
     std::optional<BootstrapIntervals> bootstrap;
     if (!model.empty()) {
-      m = io::ReadRewardModelJson(model);
+      m = formats::ReadRewardModelJson(model);
       if (interval_width) {
         std::ifstream in(model);
         const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);

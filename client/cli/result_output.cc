@@ -60,8 +60,8 @@ absl::Status WriteTable(const Matrix& table, const std::string& path) {
   if (table.size() == 0) {
     return absl::FailedPreconditionError("the job's result has no reward table (continuous domain)");
   }
-  if (path == "-") return io::WriteRewardTable(table, std::cout);
-  return io::WriteRewardTable(table, path);
+  if (path == "-") return formats::WriteRewardTable(table, std::cout);
+  return formats::WriteRewardTable(table, path);
 }
 
 void PrintJob(const v1::Job& job) {

@@ -11,7 +11,6 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/formats/io_namespace.h"
 
 namespace crirl::formats {
 
