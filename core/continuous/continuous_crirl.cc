@@ -200,6 +200,10 @@ absl::StatusOr<HoldoutDiagnostic> RunHoldout(const ContinuousDataset& dataset,
   // the RBF policy: the same grid), without a diagnostic of its own.
   ContinuousCrIrlOptions fold_options = options;
   fold_options.holdout.folds = 0;
+  // A fold's solve is a plain one: the job's bootstrap intervals come from
+  // its own replicates, not from each fold's (which cost folds x replicates
+  // more solves).
+  fold_options.bootstrap = BootstrapOptions{};
   fold_options.theta = Vector(theta);
   if constexpr (std::same_as<Policy, GaussianRbfPolicy>) {
     fold_options.rbf.lower = policy.centres().colwise().minCoeff().transpose();

@@ -243,6 +243,13 @@ HttpResponse Svg(const HttpRequest& req, v1::CrIrl::Stub* stub, const std::strin
                          absl::StrCat("resolution: \"", n, "\" is not an integer"));
       }
     }
+    if (const std::string w = query.Take("width"); !w.empty()) {
+      if (w != "0" && w != "1") {
+        return Error(StatusCode::INVALID_ARGUMENT,
+                     absl::StrCat("width: \"", w, "\" is not 0 or 1"));
+      }
+      request.interval_width = w == "1";
+    }
   }
   if (!query.params.empty()) {
     return Error(StatusCode::INVALID_ARGUMENT,

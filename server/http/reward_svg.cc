@@ -1,6 +1,9 @@
 #include "server/http/reward_svg.h"
 
+#include <optional>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "core/continuous/knn_reward.h"
 #include "core/figures/reward_figures.h"
@@ -19,10 +22,39 @@ absl::StatusOr<std::string> RewardSvg(const v1::ResultHeader& header, const Matr
     surface.x_flag = "x";
     surface.y_flag = "y";
     surface.resolution = request.resolution;
+    std::optional<BootstrapIntervals> bootstrap;
+    if (request.interval_width) {
+      if (!header.has_bootstrap()) {
+        return absl::InvalidArgumentError(
+            "width: the job's result has no bootstrap intervals (submit with --bootstrap N)");
+      }
+      bootstrap = convert::FromBootstrapProto(header.bootstrap());
+      surface.interval_width = &*bootstrap;
+    }
     return figures::RewardSurfaceSvg(*model, surface);
   }
+  if (request.interval_width) {
+    return absl::InvalidArgumentError("width: only for continuous results");
+  }
   if (figures::IsTaxiShaped(table.rows(), table.cols())) {
-    return figures::TaxiRewardSvg(table, "", "reward table");
+    // The intervals are stored in reward units; the table is shifted by the
+    // completion (summary.completion.shift), as `crirl plot taxi --job` reads.
+    std::vector<bool> unstable;
+    if (header.has_bootstrap() && header.bootstrap().pairs_size() > 0) {
+      const nlohmann::json summary =
+          nlohmann::json::parse(header.diagnostics().summary_json(), nullptr, false);
+      double shift = 0.0;
+      if (!summary.is_discarded() && summary.is_object() && summary.contains("completion") &&
+          summary["completion"].is_object()) {
+        shift = summary["completion"].value("shift", 0.0);
+      }
+      std::vector<figures::PairInterval> pairs;
+      for (const v1::BootstrapInterval& p : header.bootstrap().pairs()) {
+        pairs.push_back({p.state(), p.action(), p.lower() - shift, p.upper() - shift});
+      }
+      unstable = figures::UnstableGreedy(table, pairs);
+    }
+    return figures::TaxiRewardSvg(table, "", "reward table", unstable);
   }
   return figures::StateActionRewardSvg(table, "");
 }

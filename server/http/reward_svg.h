@@ -25,10 +25,17 @@ struct RewardSvgRequest {
   // and grid cells per side, from the query (?x=&y=&resolution=).
   std::string x = "state_0", y = "action_0";
   int resolution = 60;
+  // Continuous results with bootstrap intervals (?width=1): draw the
+  // interval's width instead of the reward, as `crirl plot surface
+  // --interval-width`.
+  bool interval_width = false;
 };
 
 // InvalidArgument naming the query parameter ("x: \"state_7\" is not
-// state_0..state_1 or action_0..action_0").
+// state_0..state_1 or action_0..action_0"; "width: ..." for a result
+// without bootstrap intervals). A Taxi result with bootstrap intervals has
+// the cells whose greedy action they do not settle hatched, as `crirl plot
+// taxi --job`.
 absl::StatusOr<std::string> RewardSvg(const v1::ResultHeader& header, const Matrix& table,
                                       const RewardSvgRequest& request);
 

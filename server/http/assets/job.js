@@ -96,6 +96,7 @@
     if (!continuous) return base + '/reward.svg';
     const params = new URLSearchParams({ x: document.getElementById('x').value,
                                          y: document.getElementById('y').value });
+    if (document.getElementById('width').checked) params.set('width', '1');
     return base + '/reward.svg?' + params.toString();
   }
 
@@ -105,6 +106,8 @@
     const summary = await crirl.api(base + '/result?part=summary');
     continuous = Boolean(summary.continuousModel && summary.continuousModel.stateDim);
     document.getElementById('reward-controls').hidden = !continuous;
+    // Bootstrap intervals (issue 25): their width can be drawn instead.
+    document.getElementById('width-control').hidden = !(continuous && summary.bootstrap);
     document.getElementById('download-table').hidden = continuous;
     document.getElementById('download-model').hidden = !continuous;
     await Promise.all([showPicture('reward-svg', 'reward-error', rewardPath()),

@@ -11,6 +11,7 @@
 
 #include "core/continuous/continuous_crirl.h"
 #include "core/envs/lqg.h"
+#include "absl/strings/match.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
@@ -102,6 +103,37 @@ TEST(ContinuousBootstrap, IntervalsCoverTheFullRewardAndShrinkWithMoreEpisodes) 
   EXPECT_GE(inside_small, 0.8);
   EXPECT_GE(inside_large, 0.8);
   EXPECT_LT(w_large, 0.8 * w_small);
+}
+
+// The held-out diagnostic's fold solves (on by default) are plain solves: a
+// job's bootstrap runs its replicates once, not once more per fold (it did:
+// 2 folds x 4 replicates extra, seen as repeated "bootstrap" phases in the
+// web view's timeline).
+TEST(ContinuousBootstrap, TheHeldOutFoldsDoNotBootstrapAgain) {
+  const ContinuousDataset& data = Lqg(10);
+  ContinuousCrIrlOptions o = Options(4, 3);
+  ASSERT_GE(o.holdout.folds, 2);
+  int32_t replicate_reports = 0;
+  const ProgressCallback count = [&](const Progress& p) {
+    if (p.phase == "bootstrap" && absl::StrContains(p.message, "replicate 1/")) ++replicate_reports;
+    return true;
+  };
+  // Every replicate reports "replicate 1/4: <phase>" until the first one
+  // ends: count the starts of bootstraps by the first report of each run.
+  int32_t bootstraps = 0;
+  bool in_bootstrap = false;
+  const ProgressCallback runs = [&](const Progress& p) {
+    count(p);
+    const bool now = p.phase == "bootstrap";
+    if (now && !in_bootstrap) ++bootstraps;
+    in_bootstrap = now;
+    return true;
+  };
+  auto r = SolveContinuous(data, o, runs);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_TRUE(r->bootstrap.has_value());
+  EXPECT_EQ(bootstraps, 1) << "bootstrap phases: one for the job, none inside the held-out folds";
+  EXPECT_GT(replicate_reports, 0);
 }
 
 TEST(ContinuousBootstrap, RbfReplicatesKeepTheFullDataGrid) {
