@@ -221,8 +221,19 @@ absl::StatusOr<HoldoutDiagnostic> RunHoldout(const ContinuousDataset& dataset,
       (static_cast<int32_t>(e % folds) == f ? held : train).episodes.push_back(dataset.episodes[e]);
     }
     const double lo = static_cast<double>(f) / folds, hi = static_cast<double>(f + 1) / folds;
+    // The fold's own phases are reported inside this one ("holdout", "fold
+    // 1/2: eco_r"), so a job's timeline is not the solve's phases again.
+    const ProgressCallback fold_progress = SubProgress(progress, lo, hi);
+    const ProgressCallback as_holdout =
+        fold_progress ? ProgressCallback([&fold_progress, f, folds](const Progress& p) {
+          Progress q = p;
+          q.phase = "holdout";
+          q.message = absl::StrCat("fold ", f + 1, "/", folds, ": ", p.phase);
+          return fold_progress(q);
+        })
+                      : ProgressCallback();
     absl::StatusOr<ContinuousCrIrlResult> solved =
-        SolveContinuous(train, fold_options, SubProgress(progress, lo, hi));
+        SolveContinuous(train, fold_options, as_holdout);
     if (!solved.ok()) {
       // A cancel ends the solve; any other failure only this diagnostic.
       if (solved.status().code() == absl::StatusCode::kCancelled) return solved.status();

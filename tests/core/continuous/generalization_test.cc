@@ -1,5 +1,6 @@
 #include "core/steps/generalization.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -7,6 +8,7 @@
 
 #include "core/continuous/continuous_crirl.h"
 #include "core/envs/lqg.h"
+#include "absl/strings/str_join.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
@@ -246,6 +248,27 @@ TEST(Generalization, ScaledExtensionTakesItsBandwidthsFromTheData) {
   ASSERT_TRUE(thesis.ok());
   EXPECT_LT((r->reward - thesis->reward).norm(), 1e-12);
   EXPECT_FALSE(thesis->summary.generalization.has_value());
+}
+
+// The folds' solves report inside the "holdout" phase ("fold 1/2: eco_r"):
+// a job's timeline shows each phase of the solve once (they were reported
+// again, fold by fold, as bc, occupancy, ... in the web view).
+TEST(Generalization, HoldoutFoldsReportInsideTheHoldoutPhase) {
+  const ContinuousDataset data = *testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, 10, 33);
+  std::vector<std::string> phases;
+  std::vector<std::string> fold_messages;
+  const ProgressCallback record = [&](const Progress& p) {
+    if (phases.empty() || phases.back() != p.phase) phases.push_back(p.phase);
+    if (p.phase == "holdout" && !p.message.empty()) fold_messages.push_back(p.message);
+    return true;
+  };
+  auto r = SolveContinuous(data, LqgOptions(1.0, Generalization::kNone), record);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(std::count(phases.begin(), phases.end(), "bc"), 1) << absl::StrJoin(phases, " ");
+  EXPECT_EQ(std::count(phases.begin(), phases.end(), "holdout"), 1) << absl::StrJoin(phases, " ");
+  ASSERT_FALSE(fold_messages.empty());
+  EXPECT_EQ(fold_messages.front().rfind("fold 1/2: ", 0), 0u) << fold_messages.front();
+  EXPECT_EQ(fold_messages.back().rfind("fold 2/2: ", 0), 0u) << fold_messages.back();
 }
 
 TEST(Generalization, HoldoutDiagnosticIsInTheSummaryAndCanBeTurnedOff) {
