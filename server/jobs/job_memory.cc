@@ -188,7 +188,16 @@ JobMemoryEstimate EstimateJobMemory(const v1::DatasetInfo& dataset, const v1::Jo
                             : std::min<double>(std::max<double>(1, dataset.num_steps()),
                                                std::max(1.0, double(dataset.header().finite().num_states())) *
                                                    std::max(1.0, double(dataset.header().finite().num_actions())));
-  const double extra_solves = (threads - 1) * solve_bytes + threads * std::max<double>(0, dataset.size_bytes());
+  // A continuous replicate skips the held-out diagnostic and keeps no
+  // full-data result: measured at 1e5 1D LQG samples (job_memory_test.cc,
+  // Linear1DBootstrap, 4 replicates on 2 threads), the second replicate
+  // thread adds +49 MiB where the plain job peaks at +66.5 MiB and its
+  // estimate is 76.6 MiB, so 0.65 of the estimate per extra thread (1.0
+  // counted 1.44-1.52x the measured peak). Finite replicates stay at the
+  // whole solve's estimate (not measured; they are small).
+  const double replicate_share = dataset.header().has_continuous() ? 0.65 : 1.0;
+  const double extra_solves = (threads - 1) * replicate_share * solve_bytes +
+                              threads * std::max<double>(0, dataset.size_bytes());
   const double rewards = 2 * replicates * points * kDouble;
   e.terms.push_back({"spec.bootstrap_replicates",
                      absl::StrFormat("bootstrap: %.0f replicate solves at once (%.0f more, "
