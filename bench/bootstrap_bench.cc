@@ -5,35 +5,18 @@
 // Run: build/bench/bootstrap_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <functional>
-#include <thread>
 #include <vector>
 
 #include "bench/bench_util.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
+#include "server/jobs/job_solve.h"
 
 namespace crirl {
 namespace {
-
-// The executor crirl_server's SolveJob uses (server/jobs/job_solve.cc
-// ThreadExecutor), restated here: the benchmarks link the core tiers only.
-TaskExecutor Threads(int32_t threads) {
-  if (threads <= 1) return {};
-  return [threads](int32_t n, const std::function<void(int32_t)>& task) {
-    std::atomic<int32_t> next{0};
-    auto work = [&] {
-      for (int32_t b = next++; b < n; b = next++) task(b);
-    };
-    std::vector<std::thread> helpers;
-    for (int32_t t = 1; t < threads; ++t) helpers.emplace_back(work);
-    work();
-    for (std::thread& h : helpers) h.join();
-  };
-}
 
 const FiniteDataset& Taxi100() {
   static const FiniteDataset* data = new FiniteDataset(bench::SampleTaxi(100, 1));
@@ -60,7 +43,7 @@ void BM_TaxiBootstrap(benchmark::State& state) {
   o.completion.absorbing_state = taxi::kAbsorbingState;
   o.bootstrap.replicates = static_cast<int32_t>(state.range(0));
   o.bootstrap.seed = 1;
-  o.bootstrap.executor = Threads(static_cast<int32_t>(state.range(1)));
+  o.bootstrap.executor = jobs::ThreadExecutor(static_cast<int32_t>(state.range(1)));
   double stable = 0.0;
   Taxi100();  // the expert and its episodes outside the timing
   TaxiFeatures();
@@ -120,7 +103,7 @@ void BM_Lqg1DBootstrap(benchmark::State& state) {
   o.covariance = Matrix::Constant(1, 1, 1.0);
   o.bootstrap.replicates = static_cast<int32_t>(state.range(0));
   o.bootstrap.seed = 1;
-  o.bootstrap.executor = Threads(static_cast<int32_t>(state.range(1)));
+  o.bootstrap.executor = jobs::ThreadExecutor(static_cast<int32_t>(state.range(1)));
   Lqg1e4();
   for (auto _ : state) {
     auto r = SolveContinuous(Lqg1e4(), o,
