@@ -124,6 +124,22 @@ absl::Status WriteReport(const eval::ExperimentReport& rep, const std::string& d
   return absl::OkStatus();
 }
 
+// --generalize NAME ... (each a Generalization name) replaces *methods
+// when given; false, with the error printed, on an unknown name.
+bool ReadGeneralize(const std::vector<std::string>& names, std::vector<Generalization>* methods) {
+  if (names.empty()) return true;
+  methods->clear();
+  for (const std::string& g : names) {
+    absl::StatusOr<Generalization> parsed = ParseGeneralization(g);
+    if (!parsed.ok()) {
+      std::cerr << "crirl experiment: error: --generalize: " << parsed.status().message() << "\n";
+      return false;
+    }
+    methods->push_back(*parsed);
+  }
+  return true;
+}
+
 }  // namespace
 
 struct ExperimentState final : CommandGroup {
@@ -312,16 +328,7 @@ int ExperimentState::Run() {
       o.generalize = {Generalization::kNone,           Generalization::kQBasis,
                       Generalization::kRewardBasis,    Generalization::kScaledExtension,
                       Generalization::kQBasisScaled,   Generalization::kRewardBasisScaled};
-      if (!generalize.empty()) o.generalize.clear();
-      for (const std::string& g : generalize) {
-        absl::StatusOr<Generalization> parsed = ParseGeneralization(g);
-        if (!parsed.ok()) {
-          std::cerr << "crirl experiment: error: --generalize: " << parsed.status().message()
-                    << "\n";
-          return 3;
-        }
-        o.generalize.push_back(*parsed);
-      }
+      if (!ReadGeneralize(generalize, &o.generalize)) return 3;
       o.landscape_episodes = 0;
     }
     if (!sigma2.empty()) o.sigma2 = sigma2;
@@ -345,16 +352,7 @@ int ExperimentState::Run() {
     if (knn == "plain") o.knn = KnnRewardOptions{};
     if (alpha_option->count() > 0) o.knn.penalty.alpha = alpha;
     o.true_reward = !no_true_reward;
-    if (!generalize.empty()) o.generalize.clear();
-    for (const std::string& g : generalize) {
-      absl::StatusOr<Generalization> parsed = ParseGeneralization(g);
-      if (!parsed.ok()) {
-        std::cerr << "crirl experiment: error: --generalize: " << parsed.status().message()
-                  << "\n";
-        return 3;
-      }
-      o.generalize.push_back(*parsed);
-    }
+    if (!ReadGeneralize(generalize, &o.generalize)) return 3;
     o.absorbing_margin = absorbing_margin;
     if (!absorbing.empty()) {
       o.absorbing.clear();
