@@ -139,16 +139,16 @@ for t in "${targets[@]}"; do
 done
 # deploy/tsan.supp: third-party internals only, each entry with its reason.
 export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 history_size=4 print_suppressions=1 suppressions=$root/deploy/tsan.supp"
-# Control run (deploy/tsan_probe.cc): a counter under an absl::Mutex must be
+# Control run (deploy/tsan-probe.cc): a counter under an absl::Mutex must be
 # clean (the instrumented abseil is in effect) and the same counter without
 # the lock must be reported with the suppressions in force.
-g++ -std=c++20 $tsan_flags -O1 -g1 deploy/tsan_probe.cc -o "$build/tsan_probe" -labsl_synchronization
-if ! "$build/tsan_probe" locked; then
+g++ -std=c++20 $tsan_flags -O1 -g1 deploy/tsan-probe.cc -o "$build/tsan-probe" -labsl_synchronization
+if ! "$build/tsan-probe" locked; then
   echo "tsan.sh: TSan reports a race on a counter guarded by an absl::Mutex: the instrumented abseil is not in effect" >&2
   exit 1
 fi
-if "$build/tsan_probe" racy 2>/dev/null; then
-  echo "tsan.sh: TSan missed a plain data race (deploy/tsan_probe.cc racy): check deploy/tsan.supp" >&2
+if "$build/tsan-probe" racy 2>/dev/null; then
+  echo "tsan.sh: TSan missed a plain data race (deploy/tsan-probe.cc racy): check deploy/tsan.supp" >&2
   exit 1
 fi
 echo "control: a locked counter clean, an unlocked one reported"

@@ -1,8 +1,8 @@
 // The control run of deploy/tsan.sh, before the test binaries:
-//   tsan_probe locked  two threads add to a counter under an absl::Mutex; a
+//   tsan-probe locked  two threads add to a counter under an absl::Mutex; a
 //                      clean exit shows that the instrumented abseil is the
 //                      one loaded (Debian's would make this a "race").
-//   tsan_probe racy    the same without the lock; TSan must report it (exit
+//   tsan-probe racy    the same without the lock; TSan must report it (exit
 //                      66) with deploy/tsan.supp in force.
 #include <cstdio>
 #include <cstring>
@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   if (racy) return 0;  // TSan's exit code decides
   absl::MutexLock lock(&mu);
   if (locked_count != 20000) {
-    std::fprintf(stderr, "tsan_probe: counted %d, expected 20000\n", locked_count);
+    std::fprintf(stderr, "tsan-probe: counted %d, expected 20000\n", locked_count);
     return 1;
   }
   return 0;
