@@ -17,6 +17,12 @@ target_include_directories(crirl_cli_base PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crirl_cli_base PUBLIC crirl_client crirl_proto crirl_convert crirl_formats
   crirl_core CLI11::CLI11)
 
+# The run cache of `crirl experiment --resume` (cli/run_cache.h), its own
+# unit so that tests/client/cli tests it without linking every command.
+add_library(crirl_cli_run_cache STATIC cli/run_cache.cc)
+target_include_directories(crirl_cli_run_cache PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_cli_run_cache PUBLIC crirl_experiments crirl_eval crirl_formats crirl_core)
+
 # The `crirl` subcommands, compiled once for both executables (crirl and
 # crirl-eval). In-process solving, generators, the evaluator and the
 # experiments run here, so the CLI links every core tier; the server does not.
@@ -27,11 +33,10 @@ add_library(crirl_cli_commands OBJECT
   cli/experiment.cc
   cli/plot.cc
   cli/remote.cc
-  cli/run_cache.cc
   cli/solve.cc
   cli/taxi.cc
   )
-target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_client crirl_convert crirl_figures crirl_formats
+target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_cli_run_cache crirl_client crirl_convert crirl_figures crirl_formats
   crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)
 
 add_executable(crirl cli/main.cc)
