@@ -14,7 +14,6 @@
 #include <fstream>
 #include <memory>
 #include <utility>
-#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -32,6 +31,7 @@
 #include "server/service/crirl_service.h"
 #include "server/service/rpc_interceptor.h"
 #include "tests/support/gated_job_store.h"
+#include "tests/support/small_chain.h"
 #include "tests/support/temp_dir.h"
 
 namespace crirl::testing_support {
@@ -162,37 +162,9 @@ class ServiceHarness {
   int port_ = 0;
 };
 
-// A small finite dataset (a random walk on a 6-state chain) whose job
-// finishes in milliseconds.
-inline FiniteDataset SmallChain(uint32_t seed = 3) {
-  std::mt19937 rng(seed);
-  FiniteDataset d;
-  d.num_states = 6;
-  d.num_actions = 2;
-  d.gamma = 0.9;
-  for (int e = 0; e < 12; ++e) {
-    Episode ep;
-    int s = static_cast<int>(rng() % 6);
-    for (int t = 0; t < 8; ++t) {
-      const int a = (rng() % 4 == 0) ? 0 : 1;  // mostly "right"
-      ep.steps.push_back({s, a});
-      s = a == 1 ? std::min(5, s + 1) : std::max(0, s - 1);
-    }
-    d.episodes.push_back(std::move(ep));
-  }
-  return d;
-}
-
-// Model-based ECO-R: with a tabular policy the model-free ECO-R are exactly
-// zero (docs/algorithm.md), so the job would fail by design.
-inline v1::JobSpec SmallSpec(const std::string& dataset_id) {
-  v1::JobSpec spec;
-  spec.set_dataset_id(dataset_id);
-  spec.mutable_boltzmann()->set_eps(0.0);
-  spec.set_eco_r_mode(v1::ECO_R_MODE_MODEL_BASED);
-  spec.set_solver(v1::SOLVER_PATH_REDUCED);
-  return spec;
-}
+// The small chain data set and its job (tests/support/small_chain.h).
+using testutil::SmallChain;
+using testutil::SmallSpec;
 
 }  // namespace crirl::testing_support
 

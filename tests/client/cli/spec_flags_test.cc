@@ -21,6 +21,7 @@
 #include "proto/convert/job_spec.h"
 #include "tests/support/dataset_headers.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace crirl::cli {
 namespace {
@@ -116,8 +117,12 @@ const ContinuousCrIrlOptions& C(const convert::JobOptions& o) {
   return std::get<ContinuousCrIrlOptions>(o);
 }
 
+// In a directory of this process: a shared name under the test temp dir was
+// rewritten by another run of this test on the same machine (read back as
+// "no data rows").
 std::string ThetaFile(const std::vector<double>& values) {
-  const std::string path = absl::StrCat(testing::TempDir(), "/theta_", values.size(), ".csv");
+  static const testutil::TempDir dir("spec_flags");  // removed at exit
+  const std::string path = dir.File(absl::StrCat("theta_", values.size(), ".csv"));
   std::ofstream out(path);
   for (double v : values) out << v << "\n";
   return path;
