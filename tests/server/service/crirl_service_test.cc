@@ -113,38 +113,49 @@ void ExpectError(const grpc::Status& st, grpc::StatusCode code, const std::strin
   EXPECT_EQ(st.error_message(), message);
 }
 
-TEST(CrIrlService, UploadSubmitWatchAndResultRoundTrip) {
-  auto s = InProcessService::Start();
-  ASSERT_NE(s, nullptr);
-  auto stub = s->Stub();
+// The service with options_ (set them before Start), and a stub of it.
+class CrIrlServiceTest : public ::testing::Test {
+ protected:
+  void Start() {
+    service_ = InProcessService::Start(options_);
+    ASSERT_NE(service_, nullptr);
+    stub_ = service_->Stub();
+  }
+  InProcessServiceOptions options_;
+  std::unique_ptr<InProcessService> service_;
+  std::unique_ptr<v1::CrIrl::Stub> stub_;
+};
+
+TEST_F(CrIrlServiceTest, UploadSubmitWatchAndResultRoundTrip) {
+  ASSERT_NO_FATAL_FAILURE(Start());
 
   v1::UploadDatasetResponse first, again;
-  ASSERT_TRUE(Upload(*stub, &first).ok());
+  ASSERT_TRUE(Upload(*stub_, &first).ok());
   EXPECT_TRUE(first.created());
   EXPECT_THAT(first.dataset().dataset_id(), StartsWith("sha256:"));
   EXPECT_EQ(first.dataset().num_steps(), 96);
   EXPECT_EQ(first.dataset().num_episodes(), 12);
-  ASSERT_TRUE(Upload(*stub, &again).ok());
+  ASSERT_TRUE(Upload(*stub_, &again).ok());
   EXPECT_FALSE(again.created()) << "the same content is stored once";
   EXPECT_EQ(again.dataset().dataset_id(), first.dataset().dataset_id());
 
   v1::GetDatasetRequest get;
   get.set_dataset_id(first.dataset().dataset_id());
   v1::DatasetInfo info;
-  ASSERT_TRUE(stub->GetDataset(Context().get(), get, &info).ok());
+  ASSERT_TRUE(stub_->GetDataset(Context().get(), get, &info).ok());
   EXPECT_EQ(info.num_steps(), 96);
   EXPECT_EQ(info.create_time().seconds(), first.dataset().create_time().seconds());
 
-  const v1::Job job = Submitted(*stub, first.dataset().dataset_id());
+  const v1::Job job = Submitted(*stub_, first.dataset().dataset_id());
   EXPECT_THAT(job.job_id(), StartsWith("job-"));
   EXPECT_EQ(job.spec().dataset_id(), first.dataset().dataset_id());
-  const Watched watched = Watch(*stub, job.job_id());
+  const Watched watched = Watch(*stub_, job.job_id());
   ASSERT_TRUE(watched.status.ok()) << watched.status.error_message();
   ASSERT_FALSE(watched.events.empty());
   EXPECT_EQ(watched.events.front().sequence(), 1);
   EXPECT_EQ(watched.events.back().state(), v1::JOB_STATE_SUCCEEDED);
   // after_sequence resumes after the events already seen: nothing is repeated.
-  const Watched rest = Watch(*stub, job.job_id(), watched.events.back().sequence());
+  const Watched rest = Watch(*stub_, job.job_id(), watched.events.back().sequence());
   ASSERT_TRUE(rest.status.ok()) << rest.status.error_message();
   EXPECT_THAT(rest.events, SizeIs(0));
 
@@ -154,7 +165,7 @@ TEST(CrIrlService, UploadSubmitWatchAndResultRoundTrip) {
   result_request.set_job_id(job.job_id());
   result_request.set_rows_per_chunk(4);
   auto context = Context();
-  auto reader = stub->GetResult(context.get(), result_request);
+  auto reader = stub_->GetResult(context.get(), result_request);
   std::vector<v1::ResultChunk> chunks;
   v1::ResultChunk chunk;
   while (reader->Read(&chunk)) chunks.push_back(chunk);
@@ -175,49 +186,47 @@ TEST(CrIrlService, UploadSubmitWatchAndResultRoundTrip) {
   evaluate.add_states(5);
   evaluate.add_actions(1);
   v1::EvaluateRewardResponse rewards;
-  ASSERT_TRUE(stub->EvaluateReward(Context().get(), evaluate, &rewards).ok());
+  ASSERT_TRUE(stub_->EvaluateReward(Context().get(), evaluate, &rewards).ok());
   ASSERT_THAT(rewards.rewards(), SizeIs(1));
   EXPECT_EQ(rewards.rewards(0), chunks[2].table_rows().rows(1).values(1));
 }
 
-TEST(CrIrlService, ValidationErrorsNameTheField) {
-  auto s = InProcessService::Start();
-  ASSERT_NE(s, nullptr);
-  auto stub = s->Stub();
+TEST_F(CrIrlServiceTest, ValidationErrorsNameTheField) {
+  ASSERT_NO_FATAL_FAILURE(Start());
   const auto kInvalid = grpc::StatusCode::INVALID_ARGUMENT;
 
-  ExpectError(GetJob(*stub, ""), kInvalid, "job_id: required");
-  ExpectError(GetJob(*stub, std::string(300, 'j')), kInvalid, "job_id: 300 bytes, at most 256");
+  ExpectError(GetJob(*stub_, ""), kInvalid, "job_id: required");
+  ExpectError(GetJob(*stub_, std::string(300, 'j')), kInvalid, "job_id: 300 bytes, at most 256");
   v1::DeleteDatasetRequest delete_dataset;
   v1::DeleteDatasetResponse deleted;
-  ExpectError(stub->DeleteDataset(Context().get(), delete_dataset, &deleted), kInvalid,
+  ExpectError(stub_->DeleteDataset(Context().get(), delete_dataset, &deleted), kInvalid,
               "dataset_id: required");
 
   v1::ListJobsRequest list;
   v1::ListJobsResponse listed;
   list.set_page_size(-1);
-  ExpectError(ListJobs(*stub, list, &listed), kInvalid,
+  ExpectError(ListJobs(*stub_, list, &listed), kInvalid,
               "page_size: -1 is negative (0 means the default, 50)");
   list.set_page_size(0);
   list.set_state(static_cast<v1::JobState>(99));
-  ExpectError(ListJobs(*stub, list, &listed), kInvalid, "state: 99 is not a JobState");
+  ExpectError(ListJobs(*stub_, list, &listed), kInvalid, "state: 99 is not a JobState");
   list.set_state(v1::JOB_STATE_UNSPECIFIED);
   list.set_page_token("junk");
-  const grpc::Status junk = ListJobs(*stub, list, &listed);
+  const grpc::Status junk = ListJobs(*stub_, list, &listed);
   EXPECT_EQ(junk.error_code(), kInvalid);
   EXPECT_THAT(junk.error_message(), StartsWith("page_token: not a token returned by jobs listing"));
 
   grpc::Status st;
-  Submit(*stub, v1::JobSpec(), &st);
+  Submit(*stub_, v1::JobSpec(), &st);
   ExpectError(st, kInvalid, "spec.dataset_id: is required");
 
-  const Watched watched = Watch(*stub, "job-1", -3);
+  const Watched watched = Watch(*stub_, "job-1", -3);
   ExpectError(watched.status, kInvalid, "after_sequence: -3 is negative");
 
   // An upload whose first message is a chunk.
   v1::UploadDatasetResponse response;
   auto context = Context();
-  auto writer = stub->UploadDataset(context.get(), &response);
+  auto writer = stub_->UploadDataset(context.get(), &response);
   v1::UploadDatasetRequest chunk_first;
   chunk_first.mutable_chunk()->add_finite_steps()->set_state(1);
   writer->Write(chunk_first);
@@ -225,40 +234,35 @@ TEST(CrIrlService, ValidationErrorsNameTheField) {
   ExpectError(writer->Finish(), kInvalid, "header: the first message must carry the header");
 }
 
-TEST(CrIrlService, UnknownIdsAreNotFound) {
-  auto s = InProcessService::Start();
-  ASSERT_NE(s, nullptr);
-  auto stub = s->Stub();
+TEST_F(CrIrlServiceTest, UnknownIdsAreNotFound) {
+  ASSERT_NO_FATAL_FAILURE(Start());
   const auto kNotFound = grpc::StatusCode::NOT_FOUND;
 
-  ExpectError(GetJob(*stub, "job-0123456789abcdef"), kNotFound,
+  ExpectError(GetJob(*stub_, "job-0123456789abcdef"), kNotFound,
               "job 'job-0123456789abcdef' not found");
   v1::CancelJobRequest cancel;
   cancel.set_job_id("job-0123456789abcdef");
   v1::Job job;
-  EXPECT_EQ(stub->CancelJob(Context().get(), cancel, &job).error_code(), kNotFound);
-  EXPECT_EQ(Watch(*stub, "job-0123456789abcdef").status.error_code(), kNotFound);
+  EXPECT_EQ(stub_->CancelJob(Context().get(), cancel, &job).error_code(), kNotFound);
+  EXPECT_EQ(Watch(*stub_, "job-0123456789abcdef").status.error_code(), kNotFound);
 
   v1::GetDatasetRequest get;
   get.set_dataset_id("sha256:" + std::string(64, '0'));
   v1::DatasetInfo info;
-  EXPECT_EQ(stub->GetDataset(Context().get(), get, &info).error_code(), kNotFound);
+  EXPECT_EQ(stub_->GetDataset(Context().get(), get, &info).error_code(), kNotFound);
   grpc::Status st;
-  Submit(*stub, testutil::SmallSpec(get.dataset_id()), &st);
+  Submit(*stub_, testutil::SmallSpec(get.dataset_id()), &st);
   ExpectError(st, kNotFound, "spec.dataset_id: dataset '" + get.dataset_id() + "' not found");
 }
 
-TEST(CrIrlService, LimitsAreResourceExhaustedNamingTheLimit) {
-  InProcessServiceOptions options;
-  options.service.max_dataset_bytes = 512;  // the header fits, the steps do not
-  options.service.max_watch_streams_per_tenant = 1;
-  auto s = InProcessService::Start(options);
-  ASSERT_NE(s, nullptr);
-  auto stub = s->Stub();
+TEST_F(CrIrlServiceTest, LimitsAreResourceExhaustedNamingTheLimit) {
+  options_.service.max_dataset_bytes = 512;  // the header fits, the steps do not
+  options_.service.max_watch_streams_per_tenant = 1;
+  ASSERT_NO_FATAL_FAILURE(Start());
   const auto kExhausted = grpc::StatusCode::RESOURCE_EXHAUSTED;
 
   v1::UploadDatasetResponse response;
-  const grpc::Status upload = Upload(*stub, &response);
+  const grpc::Status upload = Upload(*stub_, &response);
   EXPECT_EQ(upload.error_code(), kExhausted) << upload.error_message();
   EXPECT_THAT(upload.error_message(),
               StartsWith("dataset exceeds the server's limit of 512 bytes ("));
@@ -269,32 +273,29 @@ TEST(CrIrlService, LimitsAreResourceExhaustedNamingTheLimit) {
   const int32_t limit = ContinuousCrIrlOptions().max_samples;
   spec.set_max_samples(limit + 1);
   grpc::Status st;
-  Submit(*stub, spec, &st);
+  Submit(*stub_, spec, &st);
   ExpectError(st, kExhausted,
               "spec.max_samples: " + std::to_string(limit + 1) + " is above this server's limit " +
                   std::to_string(limit) + " (the dense solver is O(n^3))");
 }
 
-TEST(CrIrlService, OpenWatchStreamsAreCappedAndShutdownEndsThemUnavailable) {
-  InProcessServiceOptions options;
-  options.service.max_watch_streams_per_tenant = 1;
-  options.jobs.workers = 1;
-  auto s = InProcessService::Start(options);
-  ASSERT_NE(s, nullptr);
-  auto stub = s->Stub();
-  const std::string dataset_id = UploadedId(*stub);
-  s->gate().Close();  // the job's worker stops at the gate: it stays RUNNING
-  const v1::Job job = Submitted(*stub, dataset_id);
-  ASSERT_TRUE(s->gate().AwaitBlocked(1, absl::Seconds(30)));
+TEST_F(CrIrlServiceTest, OpenWatchStreamsAreCappedAndShutdownEndsThemUnavailable) {
+  options_.service.max_watch_streams_per_tenant = 1;
+  options_.jobs.workers = 1;
+  ASSERT_NO_FATAL_FAILURE(Start());
+  const std::string dataset_id = UploadedId(*stub_);
+  service_->gate().Close();  // the job's worker stops at the gate: it stays RUNNING
+  const v1::Job job = Submitted(*stub_, dataset_id);
+  ASSERT_TRUE(service_->gate().AwaitBlocked(1, absl::Seconds(30)));
 
   // One stream open: the tenant's second is refused.
   v1::WatchJobRequest request;
   request.set_job_id(job.job_id());
   auto context = Context();
-  auto open = stub->WatchJob(context.get(), request);
+  auto open = stub_->WatchJob(context.get(), request);
   v1::JobEvent event;
   ASSERT_TRUE(open->Read(&event));  // the stream is open once its first event arrived
-  const Watched second = Watch(*stub, job.job_id());
+  const Watched second = Watch(*stub_, job.job_id());
   EXPECT_EQ(second.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_THAT(second.status.error_message(), HasSubstr("--max-watch-streams-per-tenant"));
 
@@ -302,14 +303,14 @@ TEST(CrIrlService, OpenWatchStreamsAreCappedAndShutdownEndsThemUnavailable) {
   v1::EvaluateRewardRequest evaluate;
   evaluate.set_job_id(job.job_id());
   v1::EvaluateRewardResponse rewards;
-  const grpc::Status early = stub->EvaluateReward(Context().get(), evaluate, &rewards);
+  const grpc::Status early = stub_->EvaluateReward(Context().get(), evaluate, &rewards);
   EXPECT_EQ(early.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(early.error_message(),
               HasSubstr("; its result exists once it has SUCCEEDED (watch it until it finishes)"));
 
   // BeginShutdown ends the open stream UNAVAILABLE, saying where to resume.
   int64_t last = event.sequence();
-  s->service().BeginShutdown();
+  service_->service().BeginShutdown();
   while (open->Read(&event)) last = event.sequence();
   const grpc::Status ended = open->Finish();
   EXPECT_EQ(ended.error_code(), grpc::StatusCode::UNAVAILABLE) << ended.error_message();
@@ -317,20 +318,17 @@ TEST(CrIrlService, OpenWatchStreamsAreCappedAndShutdownEndsThemUnavailable) {
               HasSubstr("watch again with after_sequence = " + std::to_string(last) + ")"));
 }
 
-TEST(CrIrlService, ListJobsPagesWithinTheClampedPageSize) {
-  InProcessServiceOptions options;
-  options.service.default_page_size = 1;
-  options.service.max_page_size = 2;
-  auto s = InProcessService::Start(options);
-  ASSERT_NE(s, nullptr);
-  auto stub = s->Stub();
-  const std::string dataset_id = UploadedId(*stub);
+TEST_F(CrIrlServiceTest, ListJobsPagesWithinTheClampedPageSize) {
+  options_.service.default_page_size = 1;
+  options_.service.max_page_size = 2;
+  ASSERT_NO_FATAL_FAILURE(Start());
+  const std::string dataset_id = UploadedId(*stub_);
   std::vector<std::string> submitted;
-  for (int i = 0; i < 3; ++i) submitted.push_back(Submitted(*stub, dataset_id).job_id());
+  for (int i = 0; i < 3; ++i) submitted.push_back(Submitted(*stub_, dataset_id).job_id());
 
   v1::ListJobsRequest request;
   v1::ListJobsResponse page;
-  ASSERT_TRUE(ListJobs(*stub, request, &page).ok());  // page_size 0: the default
+  ASSERT_TRUE(ListJobs(*stub_, request, &page).ok());  // page_size 0: the default
   EXPECT_THAT(page.jobs(), SizeIs(1));
   request.set_page_size(100);  // clamped to max_page_size
   std::vector<std::string> listed;
@@ -338,7 +336,7 @@ TEST(CrIrlService, ListJobsPagesWithinTheClampedPageSize) {
   std::string jobs_token;
   do {
     page.Clear();
-    ASSERT_TRUE(ListJobs(*stub, request, &page).ok());
+    ASSERT_TRUE(ListJobs(*stub_, request, &page).ok());
     page_sizes.push_back(page.jobs_size());
     for (const v1::Job& job : page.jobs()) listed.push_back(job.job_id());
     request.set_page_token(page.next_page_token());
@@ -352,11 +350,11 @@ TEST(CrIrlService, ListJobsPagesWithinTheClampedPageSize) {
   // A token of the job listing is not one of the dataset listing.
   v1::ListDatasetsRequest datasets_request;
   v1::ListDatasetsResponse datasets;
-  ASSERT_TRUE(stub->ListDatasets(Context().get(), datasets_request, &datasets).ok());
+  ASSERT_TRUE(stub_->ListDatasets(Context().get(), datasets_request, &datasets).ok());
   EXPECT_THAT(datasets.datasets(), SizeIs(1));
   EXPECT_TRUE(datasets.next_page_token().empty());
   datasets_request.set_page_token(jobs_token);
-  const grpc::Status replayed = stub->ListDatasets(Context().get(), datasets_request, &datasets);
+  const grpc::Status replayed = stub_->ListDatasets(Context().get(), datasets_request, &datasets);
   EXPECT_EQ(replayed.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(replayed.error_message(),
               StartsWith("page_token: not a token returned by datasets listing"));
