@@ -117,6 +117,18 @@ TaxiExperimentOptions SmallTaxi(int32_t runs, int32_t iterations, int32_t expert
           .trajectory_counts = {}};
 }
 
+// A small Car on the Hill experiment: one run of 5 expert episodes at eps 0,
+// 2 FQI iterations on 60 random episodes with 3 trees, a 101^2 DP expert.
+CarExperimentOptions SmallCar() {
+  return {.runs = 1,
+          .expert_episodes = 5,
+          .eps = {0.0},
+          .fqi_iterations = 2,
+          .random_episodes = 60,
+          .num_trees = 3,
+          .expert_grid = 101};
+}
+
 TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
   const TaxiExperimentOptions o = SmallTaxi(/*runs=*/2, /*iterations=*/40, /*expert_episodes=*/50);
   auto r = RunTaxiExperiment(o);
@@ -394,13 +406,7 @@ TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
 // Issue 23: one CR-IRL curve per absorbing-state rule, labelled by rule, with
 // the learning-speed checks; the rules' terminal rewards are in the notes.
 TEST(CarExperiment, OneCurvePerAbsorbingRule) {
-  CarExperimentOptions o{.runs = 1,
-                         .expert_episodes = 5,
-                         .eps = {0.0},
-                         .fqi_iterations = 2,
-                         .random_episodes = 60,
-                         .num_trees = 3,
-                         .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
   o.absorbing = {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest};
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
@@ -434,13 +440,7 @@ TEST(CarExperiment, OneCurvePerAbsorbingRule) {
 // One CR-IRL solve per generalize method: labelled by method (and rule when
 // both vary), each solve's extension bandwidths in the notes.
 TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
-  CarExperimentOptions o{.runs = 1,
-                         .expert_episodes = 5,
-                         .eps = {0.0},
-                         .fqi_iterations = 2,
-                         .random_episodes = 60,
-                         .num_trees = 3,
-                         .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
   o.generalize = {Generalization::kNone, Generalization::kScaledExtension};
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
@@ -478,13 +478,7 @@ TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
 
 // true_reward = false leaves out the true reward's curve, row and checks.
 TEST(CarExperiment, WithoutTheTrueRewardCurve) {
-  CarExperimentOptions o{.runs = 1,
-                         .expert_episodes = 5,
-                         .eps = {0.0},
-                         .fqi_iterations = 2,
-                         .random_episodes = 60,
-                         .num_trees = 3,
-                         .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
   o.true_reward = false;
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();

@@ -196,29 +196,43 @@ SqliteJobStore::CheckpointStats AwaitCheckpoints(const SqliteJobStore& store, in
   return store.Checkpoints();
 }
 
-TEST(SqliteJobStore, CheckpointerCopiesTheWalIntoTheDatabaseFileWhileOpen) {
+// A store in a fresh directory that took a ~6 MB dataset in one commit
+// (more than kCheckpointFrames (1000) 4 KiB frames), once the background
+// checkpointer has run after it.
+struct StoreWithLargeDataset {
+  explicit StoreWithLargeDataset(const std::string& name)
+      : path(dir.File(name)), store(OpenOrDie(path)) {
+    info = LargeDataset("sha256:large", 6 << 20, &content);
+    if (store == nullptr) return;
+    put = store->PutDataset(info, content).status();
+    stats = AwaitCheckpoints(*store, 1);
+  }
   TempDir dir;
-  const std::string path = dir.File("wal.db");
-  auto store = OpenOrDie(path);
-  ASSERT_NE(store, nullptr);
+  const std::string path;
+  std::unique_ptr<SqliteJobStore> store;
   v1::store::DatasetContent content;
-  // ~6 MB in one commit: more than kCheckpointFrames (1000) 4 KiB frames.
-  const v1::DatasetInfo info = LargeDataset("sha256:large", 6 << 20, &content);
-  ASSERT_TRUE(store->PutDataset(info, content).ok());
-  const SqliteJobStore::CheckpointStats stats = AwaitCheckpoints(*store, 1);
-  ASSERT_GE(stats.checkpoints, 1);
-  EXPECT_TRUE(stats.last_error.ok()) << stats.last_error;
-  EXPECT_GT(stats.wal_frames, SqliteJobStore::kCheckpointFrames);
-  EXPECT_EQ(stats.copied_frames, stats.wal_frames);
+  v1::DatasetInfo info;
+  absl::Status put;
+  SqliteJobStore::CheckpointStats stats;
+};
+
+TEST(SqliteJobStore, CheckpointerCopiesTheWalIntoTheDatabaseFileWhileOpen) {
+  StoreWithLargeDataset s("wal.db");
+  ASSERT_NE(s.store, nullptr);
+  ASSERT_TRUE(s.put.ok()) << s.put;
+  ASSERT_GE(s.stats.checkpoints, 1);
+  EXPECT_TRUE(s.stats.last_error.ok()) << s.stats.last_error;
+  EXPECT_GT(s.stats.wal_frames, SqliteJobStore::kCheckpointFrames);
+  EXPECT_EQ(s.stats.copied_frames, s.stats.wal_frames);
   // The content is in the database file itself, not only in the WAL (it
   // stayed at 4 KiB before: the checkpoint connection had no WAL open).
-  EXPECT_GT(FileSize(path), int64_t{5} << 20);
+  EXPECT_GT(FileSize(s.path), int64_t{5} << 20);
   // The next commit restarts the WAL and cuts it back to the size limit.
-  ASSERT_TRUE(store->PutJob(MakeJob("job-1", info.dataset_id(), v1::JOB_STATE_QUEUED)).ok());
-  EXPECT_LE(FileSize(path + "-wal"), SqliteJobStore::kWalSizeLimitBytes);
-  auto got = store->GetDatasetContent(info.dataset_id());
+  ASSERT_TRUE(s.store->PutJob(MakeJob("job-1", s.info.dataset_id(), v1::JOB_STATE_QUEUED)).ok());
+  EXPECT_LE(FileSize(s.path + "-wal"), SqliteJobStore::kWalSizeLimitBytes);
+  auto got = s.store->GetDatasetContent(s.info.dataset_id());
   ASSERT_TRUE(got.ok()) << got.status();
-  EXPECT_EQ(got->finite_steps_size(), content.finite_steps_size());
+  EXPECT_EQ(got->finite_steps_size(), s.content.finite_steps_size());
 }
 
 TEST(SqliteJobStore, WalStaysBoundedUnderManySmallCommits) {
@@ -252,20 +266,15 @@ TEST(SqliteJobStore, WalStaysBoundedUnderManySmallCommits) {
 }
 
 TEST(SqliteJobStore, ADeletedDatasetGivesItsSpaceBackToTheFileSystem) {
-  TempDir dir;
-  const std::string path = dir.File("shrink.db");
-  auto store = OpenOrDie(path);
-  ASSERT_NE(store, nullptr);
-  v1::store::DatasetContent content;
-  const v1::DatasetInfo info = LargeDataset("sha256:large", 6 << 20, &content);
-  ASSERT_TRUE(store->PutDataset(info, content).ok());
-  AwaitCheckpoints(*store, 1);
-  const int64_t full = FileSize(path);
+  StoreWithLargeDataset s("shrink.db");
+  ASSERT_NE(s.store, nullptr);
+  ASSERT_TRUE(s.put.ok()) << s.put;
+  const int64_t full = FileSize(s.path);
   EXPECT_GT(full, int64_t{5} << 20);
-  ASSERT_TRUE(store->DeleteDataset(Scope::All(), info.dataset_id()).ok());
+  ASSERT_TRUE(s.store->DeleteDataset(Scope::All(), s.info.dataset_id()).ok());
   // auto_vacuum = INCREMENTAL on a new file, a vacuum and a checkpoint after
   // the delete: the file is back to its tables' few pages.
-  EXPECT_LT(FileSize(path), int64_t{256} << 10) << "was " << full << " bytes";
+  EXPECT_LT(FileSize(s.path), int64_t{256} << 10) << "was " << full << " bytes";
 }
 
 TEST(SqliteJobStore, UnreadableRowIsDataLoss) {
