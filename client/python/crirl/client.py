@@ -274,18 +274,12 @@ class Client:
             spec.boltzmann.CopyFrom(pb.BoltzmannPolicySpec(eps=eps or 0.0))
         if theta is not None:
             spec.theta.extend(np.asarray(theta, float).ravel().tolist())
-        if bc_l2 is not None:
-            spec.bc_l2 = bc_l2
-        if definiteness_ratio is not None:
-            spec.definiteness_ratio = definiteness_ratio
-        if penalty is not None:
-            spec.unvisited_penalty = penalty
-        if sdp_epsilon is not None:
-            spec.sdp_epsilon = sdp_epsilon
-        if bootstrap is not None:
-            spec.bootstrap_replicates = bootstrap
-        if bootstrap_level is not None:
-            spec.bootstrap_level = bootstrap_level
+        # The optional fields are set only when given (unset: the server's default).
+        for field, value in (("bc_l2", bc_l2), ("definiteness_ratio", definiteness_ratio),
+                             ("unvisited_penalty", penalty), ("sdp_epsilon", sdp_epsilon),
+                             ("bootstrap_replicates", bootstrap), ("bootstrap_level", bootstrap_level)):
+            if value is not None:
+                setattr(spec, field, value)
         if knn:
             spec.knn.CopyFrom(_message(pb.KnnRewardSpec, "knn", knn))
         return Job.from_proto(self.stub.SubmitJob(

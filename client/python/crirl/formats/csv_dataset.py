@@ -7,8 +7,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from crirl.formats.csv_lexer import (_field_error, _looks_numeric, _parse_finite, _parse_int32, _parse_int64,
-                                     _quote, _split)
+from crirl.formats.csv_lexer import (_field_error, _header, _looks_numeric, _parse_finite, _parse_int32,
+                                     _parse_int64, _quote, _split)
 from crirl.formats.dataset import Dataset, FormatError, _check_gamma, _Options
 
 
@@ -152,17 +152,23 @@ class _Grouper:
         return new
 
 
+def _gamma_after_rows(path, episodes, options: _Options) -> float:
+    """The dataset's discount once its rows are read (FormatError when only
+    the header was there, or for a gamma outside (0, 1])."""
+    if not episodes:
+        raise FormatError(f"{path}: no data rows (only a header)")
+    gamma = options.gamma or 0.99
+    _check_gamma(path, gamma)
+    return gamma
+
+
 _FINITE_COLUMNS = ("episode", "t", "state", "action", "reward", "done")
 
 
 def _read_csv(path, fmt, options: _Options) -> Dataset:
     lines = _normalise_csv(path, fmt == "tsv", options)
     content = _content_lines(lines)
-    first = next(content, None)
-    if first is None:
-        raise FormatError(f"{path}: no data rows (the file is empty)")
-    header_line, header_text = first
-    names = _split(header_text)
+    header_line, names = _header(path, content)
     continuous = any(n.startswith("state_") or n.startswith("action_") for n in names)
     if continuous:
         if options.kind == "finite":
@@ -227,10 +233,7 @@ def _read_finite_csv(path, header_line, names, content, options: _Options) -> Da
         actions[-1].append(a)
         rewards[-1].append(r)
         terminated[-1] = done
-    if not states:
-        raise FormatError(f"{path}: no data rows (only a header)")
-    gamma = options.gamma or 0.99
-    _check_gamma(path, gamma)
+    gamma = _gamma_after_rows(path, states, options)
     return Dataset(states=[np.array(x, dtype=np.int64) for x in states],
                    actions=[np.array(x, dtype=np.int64) for x in actions],
                    rewards=[np.array(x, dtype=np.float64) for x in rewards] if rc >= 0 else None,
@@ -314,10 +317,7 @@ def _read_continuous_csv(path, line, names, content, options: _Options) -> Datas
                 raise grouper.error_at(row_line, col, str(e)) from None
         episodes[-1].append(values)
         terminated[-1] = done
-    if not episodes:
-        raise FormatError(f"{path}: no data rows (only a header)")
-    gamma = options.gamma or 0.99
-    _check_gamma(path, gamma)
+    gamma = _gamma_after_rows(path, episodes, options)
     ds, da = len(cols["state"]), len(cols["action"])
     arrays = [np.array(e, dtype=np.float64) for e in episodes]
     return Dataset(states=[x[:, :ds] for x in arrays], actions=[x[:, ds:ds + da] for x in arrays],

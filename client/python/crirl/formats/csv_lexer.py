@@ -5,7 +5,7 @@ integer and real parsers and their messages, and FieldError's form
 from __future__ import annotations
 
 import re
-from typing import List
+from typing import List, Tuple
 
 import numpy as np
 
@@ -27,6 +27,16 @@ def _csv_lines(path: str):
 
 def _split(line: str) -> List[str]:
     return [f.strip(" \t\r\f\v") for f in line.split(",")]
+
+
+def _header(path: str, lines) -> Tuple[int, List[str]]:
+    """(line number, fields) of the header, the first of the content
+    `lines`; FormatError when the file has none."""
+    first = next(lines, None)
+    if first is None:
+        raise FormatError(f"{path}: no data rows (the file is empty)")
+    line, text = first
+    return line, _split(text)
 
 
 def _quote(text: str) -> str:

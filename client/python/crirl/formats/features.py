@@ -6,8 +6,8 @@ from typing import Dict, List
 
 import numpy as np
 
-from crirl.formats.csv_lexer import (_csv_lines, _field_error, _looks_numeric, _parse_finite, _parse_int32,
-                                     _quote, _split)
+from crirl.formats.csv_lexer import (_csv_lines, _field_error, _header, _looks_numeric, _parse_finite,
+                                     _parse_int32, _quote, _split)
 from crirl.formats.dataset import FormatError
 
 
@@ -19,11 +19,7 @@ def read_features(path: str, num_states: int = 0) -> np.ndarray:
     if not os.path.exists(path):
         raise FileNotFoundError(f"cannot open {path}: No such file or directory")
     lines = _csv_lines(path)
-    first = next(lines, None)
-    if first is None:
-        raise FormatError(f"{path}: no data rows (the file is empty)")
-    header_line, header_text = first
-    header = _split(header_text)
+    header_line, header = _header(path, lines)
     if header[0] != "state":
         raise _field_error(path, header_line, 0, header[0],
                            f'the first column of the header must be "state", got {_quote(header[0])}'
