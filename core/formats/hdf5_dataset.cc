@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_replace.h"
 #include "core/formats/episode_arrays.h"
@@ -55,6 +56,14 @@ class Handle {
 // libhdf5 prints its error stack to stderr by default; our messages say
 // what went wrong instead.
 void SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+// A new (truncated) file for writing; NotFound when it cannot be created.
+absl::StatusOr<Handle> CreateFile(const std::string& path) {
+  SilenceHdf5();
+  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
+  return file;
+}
 
 bool Exists(hid_t loc, const std::string& name) { return H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0; }
 
@@ -549,9 +558,7 @@ double GammaOf(const TrajectoryData& data) {
 // Minari's episode layout. `pad_rewards`: write zero rewards for data
 // without any (Minari's loader reads a rewards array unconditionally).
 absl::Status WriteEpisodes(const TrajectoryData& data, const std::string& path, bool pad_rewards) {
-  SilenceHdf5();
-  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-  if (!file.ok()) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
+  CRIRL_ASSIGN_OR_RETURN(const Handle file, CreateFile(path));
   const hid_t root = file.get();
   const bool finite = IsFinite(data);
   const std::vector<RawEpisode> episodes = ToRawEpisodes(data);
@@ -654,9 +661,7 @@ absl::Status WriteMinariDirectory(const TrajectoryData& data, const std::string&
 }
 
 absl::Status WriteD4rlHdf5(const TrajectoryData& data, const std::string& path) {
-  SilenceHdf5();
-  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-  if (!file.ok()) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
+  CRIRL_ASSIGN_OR_RETURN(const Handle file, CreateFile(path));
   const hid_t root = file.get();
   const bool finite = IsFinite(data);
   const std::vector<RawEpisode> episodes = ToRawEpisodes(data);
