@@ -630,7 +630,9 @@ struct FailingManager {
     options.end_write_backoff = absl::Milliseconds(5);
     auto started = JobManager::Start(&gated, options);
     EXPECT_TRUE(started.ok()) << started.status();
-    if (started.ok()) manager = *std::move(started);
+    if (!started.ok()) return;
+    manager = *std::move(started);
+    held = SubmitHeld();
   }
   std::unique_ptr<SqliteJobStore> sqlite;
   testutil::FailingWritesJobStore failing;
@@ -646,23 +648,24 @@ struct FailingManager {
 
   GatedJobStore gated;
   std::unique_ptr<JobManager> manager;
+  // The Taxi job the constructor submitted, held at the gate.
+  absl::StatusOr<v1::Job> held = absl::UnavailableError("the job manager did not start");
 };
 
 TEST(JobManager, EndWriteThatFailsForAWhileIsRetriedAndTheJobSucceedsOnItsFirstAttempt) {
   CapturedLog log;
   FailingManager m;
-  ASSERT_NE(m.manager, nullptr);
-  auto job = m.SubmitHeld();
-  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_TRUE(m.held.ok()) << m.held.status();
+  const std::string job_id = m.held->job_id();
   m.failing.FailEndWrites(2);  // the disk is full for the first two tries
   m.gated.Open();
-  const Watched w = WatchToEnd(m.manager.get(), job->job_id());
+  const Watched w = WatchToEnd(m.manager.get(), job_id);
   ASSERT_TRUE(w.status.ok()) << w.status;
-  const v1::Job done = GetOrDie(m.manager.get(), job->job_id());
+  const v1::Job done = GetOrDie(m.manager.get(), job_id);
   EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.DebugString();
   EXPECT_EQ(done.attempts(), 1) << "the outcome was kept, not re-run";
   EXPECT_EQ(m.failing.refused(), 2);
-  auto result = m.sqlite->GetResult(job->job_id());
+  auto result = m.sqlite->GetResult(job_id);
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_EQ(result->table_size(), 501);
   // The worker logs after the write that the watcher already saw.
@@ -675,26 +678,25 @@ TEST(JobManager, EndWriteThatFailsForAWhileIsRetriedAndTheJobSucceedsOnItsFirstA
 TEST(JobManager, JobWhoseEveryWriteIsRefusedStaysRunningThenRunsAgainWhenTheStoreRecovers) {
   CapturedLog log;
   FailingManager m;
-  ASSERT_NE(m.manager, nullptr);
-  auto job = m.SubmitHeld();
-  ASSERT_TRUE(job.ok()) << job.status();
+  ASSERT_TRUE(m.held.ok()) << m.held.status();
+  const std::string job_id = m.held->job_id();
   m.failing.SetFull(true);  // every write from here on fails, as on a full disk
   m.gated.Open();
   // The run stops at its first refused progress write; its end is refused
   // end_write_attempts (4) times.
   ASSERT_TRUE(AwaitTrue([&] { return !log.Lines("could not record").empty(); }));
-  const std::vector<std::string> lines = log.Lines(job->job_id());
+  const std::vector<std::string> lines = log.Lines(job_id);
   EXPECT_EQ(log.Lines("could not record state=QUEUED").size(), 1u)
       << "the log says what the store holds: " << ::testing::PrintToString(lines);
   EXPECT_THAT(log.Lines("state=FAILED"), ::testing::IsEmpty());
   EXPECT_EQ(log.Lines("storing its end failed").size(), 3u);
-  const v1::Job stuck = GetOrDie(m.manager.get(), job->job_id());
+  const v1::Job stuck = GetOrDie(m.manager.get(), job_id);
   EXPECT_EQ(stuck.state(), v1::JOB_STATE_RUNNING) << "and the store says RUNNING";
 
   m.failing.SetFull(false);  // space again: the sweep re-queues, a worker re-runs
-  const Watched w = WatchToEnd(m.manager.get(), job->job_id());
+  const Watched w = WatchToEnd(m.manager.get(), job_id);
   ASSERT_TRUE(w.status.ok()) << w.status;
-  const v1::Job done = GetOrDie(m.manager.get(), job->job_id());
+  const v1::Job done = GetOrDie(m.manager.get(), job_id);
   EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.DebugString();
   EXPECT_EQ(done.attempts(), 2);
   bool requeued = false;
