@@ -5,8 +5,6 @@
 #include <openssl/pem.h>
 #include <openssl/x509.h>
 
-#include <fstream>
-#include <sstream>
 #include <utility>
 #include <vector>
 
@@ -16,20 +14,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
 #include "core/base/status_macros.h"
+#include "server/http/pem_file.h"
 #include "server/service/rpc_interceptor.h"
 
 namespace crirl::server {
-namespace {
-
-absl::StatusOr<std::string> ReadFile(const std::string& flag, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat(flag, ": cannot read '", path, "'"));
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-}  // namespace
 
 absl::Status CheckKeyMatchesCertificate(const std::string& cert_pem, const std::string& key_pem,
                                         const std::string& cert_file,
@@ -65,9 +53,9 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> TlsCredentials(
       client_ca_file.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
                              : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
   grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
-  auto cert = ReadFile("--tls-cert", cert_file);
+  auto cert = http::ReadPemFile("--tls-cert", cert_file);
   if (!cert.ok()) return cert.status();
-  auto key = ReadFile("--tls-key", key_file);
+  auto key = http::ReadPemFile("--tls-key", key_file);
   if (!key.ok()) return key.status();
   // gRPC reports a key that does not belong to the certificate only when the
   // port is bound ("cannot listen ..."), which reads like a port clash.
@@ -76,7 +64,7 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> TlsCredentials(
   pair.private_key = *std::move(key);
   ssl.pem_key_cert_pairs.push_back(std::move(pair));
   if (!client_ca_file.empty()) {
-    auto ca = ReadFile("--tls-client-ca", client_ca_file);
+    auto ca = http::ReadPemFile("--tls-client-ca", client_ca_file);
     if (!ca.ok()) return ca.status();
     ssl.pem_root_certs = *std::move(ca);
   }

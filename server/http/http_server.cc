@@ -6,26 +6,17 @@
 #include <microhttpd.h>
 
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "server/http/json_api.h"
+#include "server/http/pem_file.h"
 #include "server/http/static_pages.h"
 
 namespace crirl::http {
 namespace {
-
-absl::StatusOr<std::string> ReadPem(const std::string& flag, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat(flag, ": cannot read '", path, "'"));
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
 
 MHD_Result CollectQuery(void* cls, MHD_ValueKind /*kind*/, const char* key, const char* value) {
   auto* query = static_cast<std::vector<std::pair<std::string, std::string>>*>(cls);
@@ -122,9 +113,9 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
   s->api_ = std::make_unique<JsonApi>(std::move(channel), grpc_address);
   const bool tls = !options.tls_cert.empty();
   if (tls) {
-    absl::StatusOr<std::string> cert = ReadPem("--tls-cert", options.tls_cert);
+    absl::StatusOr<std::string> cert = ReadPemFile("--tls-cert", options.tls_cert);
     if (!cert.ok()) return cert.status();
-    absl::StatusOr<std::string> key = ReadPem("--tls-key", options.tls_key);
+    absl::StatusOr<std::string> key = ReadPemFile("--tls-key", options.tls_key);
     if (!key.ok()) return key.status();
     s->tls_cert_pem_ = *std::move(cert);
     s->tls_key_pem_ = *std::move(key);
