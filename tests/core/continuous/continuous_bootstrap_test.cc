@@ -1,12 +1,10 @@
 // SolveContinuous with the episode bootstrap (core/continuous/
 // continuous_bootstrap.cc) and the interval-valued kNN extension.
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
 #include <limits>
 #include <map>
-#include <thread>
 #include <vector>
 
 #include "core/continuous/continuous_crirl.h"
@@ -16,6 +14,7 @@
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/two_thread_executor.h"
 
 namespace crirl {
 namespace {
@@ -42,23 +41,13 @@ ContinuousCrIrlOptions Options(int32_t replicates, uint64_t seed) {
   return o;
 }
 
-void TwoThreads(int32_t n, const std::function<void(int32_t)>& task) {
-  std::atomic<int32_t> next{0};
-  auto worker = [&] {
-    for (int32_t b = next++; b < n; b = next++) task(b);
-  };
-  std::thread t(worker);
-  worker();
-  t.join();
-}
-
 TEST(ContinuousBootstrap, SameSeedSameIntervalsOnAnyThreadCount) {
   const ContinuousDataset& data = Lqg(10);
   ContinuousCrIrlOptions o = Options(6, 5);
   auto a = SolveContinuous(data, o);
   ASSERT_TRUE(a.ok()) << a.status();
   ASSERT_TRUE(a->bootstrap.has_value());
-  o.bootstrap.executor = TwoThreads;
+  o.bootstrap.executor = testutil::RunOnTwoThreads;
   auto b = SolveContinuous(data, o);
   ASSERT_TRUE(b.ok()) << b.status();
   ASSERT_EQ(a->bootstrap->lower.size(), data.NumSteps());

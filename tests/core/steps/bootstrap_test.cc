@@ -6,7 +6,6 @@
 #include "core/steps/bootstrap.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
@@ -20,6 +19,7 @@
 #include "gtest/gtest.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/two_thread_executor.h"
 
 namespace crirl {
 namespace {
@@ -235,15 +235,7 @@ TEST(FiniteBootstrap, SameSeedSameIntervalsOnAnyThreadCount) {
   auto a = SolveFinite(data, &Features(), options);
   ASSERT_TRUE(a.ok()) << a.status();
   ASSERT_TRUE(a->bootstrap.has_value());
-  options.bootstrap.executor = [](int32_t n, const std::function<void(int32_t)>& task) {
-    std::atomic<int32_t> next{0};
-    auto worker = [&] {
-      for (int32_t b = next++; b < n; b = next++) task(b);
-    };
-    std::thread t(worker);
-    worker();
-    t.join();
-  };
+  options.bootstrap.executor = testutil::RunOnTwoThreads;
   auto b = SolveFinite(data, &Features(), options);
   ASSERT_TRUE(b.ok()) << b.status();
   const BootstrapIntervals& x = *a->bootstrap;
