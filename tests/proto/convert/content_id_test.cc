@@ -22,6 +22,7 @@ namespace crirl::convert {
 namespace {
 
 using ::crirl::testutil::IsOkAndHolds;
+using ::crirl::testutil::StatusIs;
 using ::testing::MatchesRegex;
 
 // ------------------------------------------------------------ content ids
@@ -79,6 +80,19 @@ TEST(ContentId, IdIsTheSha256OfTheDeterministicContent) {
   v1::DatasetInfo info;
   const v1::store::DatasetContent content = Build(SmallFiniteHeader(), {SmallChunk()}, &info);
   EXPECT_THAT(ContentId(SerializeDeterministic(content)), IsOkAndHolds(info.dataset_id()));
+}
+
+TEST(ContentHasher, PiecesGiveTheIdOfTheWhole) {
+  const std::string whole = "the quick brown fox jumps over the lazy dog";
+  for (size_t cut = 0; cut <= whole.size(); cut += 7) {
+    ContentHasher hasher;
+    hasher.Update(std::string_view(whole).substr(0, cut));
+    hasher.Update(std::string_view(whole).substr(cut));
+    EXPECT_EQ(hasher.Finish().value(), ContentId(whole).value());
+  }
+  ContentHasher empty;
+  EXPECT_THAT(empty.Finish(), IsOkAndHolds(ContentId("").value()));
+  EXPECT_THAT(empty.Finish().status(), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 }  // namespace

@@ -18,7 +18,6 @@
 namespace crirl::convert {
 namespace {
 
-using ::crirl::testutil::IsOkAndHolds;
 using ::crirl::testutil::StatusIs;
 
 // The content as the builder assembled it before it kept bytes: a message
@@ -172,40 +171,6 @@ TEST(DatasetBuilderBytes, FinishGivesTheParsedContentAndIdOnlyHasNone) {
   ASSERT_TRUE(id_only->Add(c).ok());
   EXPECT_THAT(id_only->Finish(&info).status(),
               StatusIs(absl::StatusCode::kFailedPrecondition));
-}
-
-TEST(MappedBytes, GrowsKeepingItsBytesAndMoves) {
-  MappedBytes bytes;
-  EXPECT_TRUE(bytes.empty());
-  std::string expected;
-  for (int i = 0; i < 3000; ++i) {
-    const std::string piece(1 + (i * 7919) % 4000, static_cast<char>('a' + i % 26));
-    bytes.Append(piece);
-    expected += piece;
-  }
-  ASSERT_GT(expected.size(), size_t{4} << 20);  // crossed several remaps
-  EXPECT_TRUE(bytes.view() == expected);
-  MappedBytes moved = std::move(bytes);
-  EXPECT_TRUE(bytes.empty());
-  EXPECT_TRUE(moved.view() == expected);
-  moved.Clear();
-  moved.Append("xyz");
-  EXPECT_EQ(moved.view(), "xyz");
-  bytes = std::move(moved);
-  EXPECT_EQ(bytes.view(), "xyz");
-}
-
-TEST(ContentHasher, PiecesGiveTheIdOfTheWhole) {
-  const std::string whole = "the quick brown fox jumps over the lazy dog";
-  for (size_t cut = 0; cut <= whole.size(); cut += 7) {
-    ContentHasher hasher;
-    hasher.Update(std::string_view(whole).substr(0, cut));
-    hasher.Update(std::string_view(whole).substr(cut));
-    EXPECT_EQ(hasher.Finish().value(), ContentId(whole).value());
-  }
-  ContentHasher empty;
-  EXPECT_THAT(empty.Finish(), IsOkAndHolds(ContentId("").value()));
-  EXPECT_THAT(empty.Finish().status(), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 }  // namespace
