@@ -25,21 +25,7 @@ inline std::string Range(int64_t lo, int64_t hi) {
   return absl::StrCat("[", lo, ", ", hi, ")");
 }
 
-// The values of a repeated double field as a Vector; InvalidArgument naming
-// "field[i]" for the first value that is not finite.
-template <typename Repeated>
-absl::StatusOr<Vector> FiniteVector(const std::string& field, const Repeated& values) {
-  Vector out(values.size());
-  for (int i = 0; i < values.size(); ++i) {
-    if (!std::isfinite(values[i])) {
-      return Invalid(absl::StrCat(field, "[", i, "]"), absl::StrCat(values[i], " is not finite"));
-    }
-    out(i) = values[i];
-  }
-  return out;
-}
-
-// InvalidArgument naming `field` unless every value is finite.
+// InvalidArgument naming "field[i]" for the first value that is not finite.
 template <typename Repeated>
 absl::Status CheckFinite(const std::string& field, const Repeated& values) {
   for (int i = 0; i < values.size(); ++i) {
@@ -48,6 +34,16 @@ absl::Status CheckFinite(const std::string& field, const Repeated& values) {
     }
   }
   return absl::OkStatus();
+}
+
+// The values of a repeated double field as a Vector; InvalidArgument naming
+// "field[i]" for the first value that is not finite (CheckFinite).
+template <typename Repeated>
+absl::StatusOr<Vector> FiniteVector(const std::string& field, const Repeated& values) {
+  if (absl::Status st = CheckFinite(field, values); !st.ok()) return st;
+  Vector out(values.size());
+  for (int i = 0; i < values.size(); ++i) out(i) = values[i];
+  return out;
 }
 
 }  // namespace crirl::convert
