@@ -22,7 +22,6 @@ namespace crirl::convert {
 namespace {
 
 using ::crirl::testutil::IsOkAndHolds;
-using ::crirl::testutil::StatusIs;
 using ::testing::MatchesRegex;
 
 // ------------------------------------------------------------ content ids
@@ -92,7 +91,7 @@ TEST(ContentHasher, PiecesGiveTheIdOfTheWhole) {
   }
   ContentHasher empty;
   EXPECT_THAT(empty.Finish(), IsOkAndHolds(ContentId("").value()));
-  EXPECT_THAT(empty.Finish().status(), StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_THAT(empty.Finish().status(), testutil::StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 }  // namespace
