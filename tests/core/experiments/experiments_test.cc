@@ -117,6 +117,13 @@ TaxiExperimentOptions SmallTaxi(int32_t runs, int32_t iterations, int32_t expert
           .trajectory_counts = {}};
 }
 
+// The labels of the figure's series, in order.
+std::vector<std::string> Labels(const ExperimentFigure& figure) {
+  std::vector<std::string> labels;
+  for (const auto& series : figure.series) labels.push_back(series.label);
+  return labels;
+}
+
 // A small Car on the Hill experiment: one run of 5 expert episodes at eps 0,
 // 2 FQI iterations on 60 random episodes with 3 trees, a 101^2 DP expert.
 CarExperimentOptions SmallCar() {
@@ -412,9 +419,9 @@ TEST(CarExperiment, OneCurvePerAbsorbingRule) {
   ASSERT_TRUE(r.ok()) << r.status();
   const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
   ASSERT_NE(f, nullptr);
-  ASSERT_EQ(f->series.size(), 6u);  // true reward, 3 rules, BC, expert
-  EXPECT_EQ(f->series[1].label, "CR-IRL (none)");
-  EXPECT_EQ(f->series[3].label, "CR-IRL (best)");
+  EXPECT_EQ(Labels(*f), (std::vector<std::string>{"true reward", "CR-IRL (none)",
+                                                  "CR-IRL (authors)", "CR-IRL (best)", "BC",
+                                                  "expert (DP)"}));
   EXPECT_EQ(r->tables[0].rows.size(), 6u);
   for (const char* name : {"true reward", "CR-IRL (none)", "CR-IRL (authors)", "CR-IRL (best)"}) {
     const double first = Check(*r, absl::StrCat("fig5_20_eps0.", name, ".first_090"));
@@ -446,9 +453,8 @@ TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
   ASSERT_TRUE(r.ok()) << r.status();
   const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
   ASSERT_NE(f, nullptr);
-  ASSERT_EQ(f->series.size(), 5u);  // true reward, 2 methods, BC, expert
-  EXPECT_EQ(f->series[1].label, "CR-IRL (none)");
-  EXPECT_EQ(f->series[2].label, "CR-IRL (scaled-knn)");
+  EXPECT_EQ(Labels(*f), (std::vector<std::string>{"true reward", "CR-IRL (none)",
+                                                  "CR-IRL (scaled-knn)", "BC", "expert (DP)"}));
   EXPECT_GE(Check(*r, "fig5_20_eps0.CR-IRL (scaled-knn).first_090"), 1.0);
   // The thesis's bandwidths for none; scaled-knn takes sigma_A = sigma_p =
   // the RBF policy's sigma (sqrt 0.01) from the data.
@@ -469,8 +475,11 @@ TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
   r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   f = Figure(*r, "fig5_20_eps0");
-  ASSERT_EQ(f->series.size(), 7u);
-  EXPECT_EQ(f->series[4].label, "CR-IRL (scaled-knn, best)");
+  ASSERT_NE(f, nullptr);
+  EXPECT_EQ(Labels(*f),
+            (std::vector<std::string>{"true reward", "CR-IRL (none, none)", "CR-IRL (none, best)",
+                                      "CR-IRL (scaled-knn, none)", "CR-IRL (scaled-knn, best)",
+                                      "BC", "expert (DP)"}));
   o.generalize.clear();
   EXPECT_THAT(RunCarExperiment(o).status(),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("generalize: empty")));
@@ -484,8 +493,7 @@ TEST(CarExperiment, WithoutTheTrueRewardCurve) {
   ASSERT_TRUE(r.ok()) << r.status();
   const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
   ASSERT_NE(f, nullptr);
-  ASSERT_EQ(f->series.size(), 3u);  // CR-IRL, BC, expert
-  EXPECT_EQ(f->series[0].label, "CR-IRL");
+  EXPECT_EQ(Labels(*f), (std::vector<std::string>{"CR-IRL", "BC", "expert (DP)"}));
   EXPECT_EQ(r->tables[0].rows.size(), 3u);
   for (const auto& [name, value] : r->checks) {
     EXPECT_EQ(name.find("true reward"), std::string::npos) << name;
