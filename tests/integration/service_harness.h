@@ -2,7 +2,8 @@
 // assembled by server/server.h exactly as server/main.cc runs it (SQLite
 // store -> job manager -> service -> gRPC server with the parse-failure
 // interceptor, health service and SO_REUSEPORT off), for the security and
-// fuzz tests. Temp files live in a per-test directory.
+// fuzz tests: tests/support/test_server.h's TestServer with a tokens file
+// and certificates. Temp files live in a per-test directory.
 #ifndef CRIRL_TESTS_INTEGRATION_SERVICE_HARNESS_H_
 #define CRIRL_TESTS_INTEGRATION_SERVICE_HARNESS_H_
 
@@ -24,15 +25,13 @@
 
 #include "client/lib/client.h"
 #include "core/finite/trajectory.h"
-#include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/server.h"
 #include "server/service/auth.h"
-#include "server/service/crirl_service.h"
-#include "server/service/rpc_interceptor.h"
 #include "tests/support/gated_job_store.h"
 #include "tests/support/small_chain.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_server.h"
 
 namespace crirl::testing_support {
 
@@ -64,17 +63,11 @@ class ServiceHarness {
     if (!h->Init()) return nullptr;
     return h;
   }
-  ~ServiceHarness() {
-    if (gate_) gate_->Open();
-    server_.reset();  // calls end within 2 s, then the running jobs are waited for
-    store_.reset();
-  }
-
-  std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
+  std::string target() const { return server_->target(); }
   std::string ca_file() const { return dir_.File("cert.pem"); }
-  jobs::SqliteJobStore& store() { return *store_; }
+  jobs::SqliteJobStore& store() { return server_->store(); }
   // In front of the store: while closed, a job a worker starts stays RUNNING.
-  testutil::GatedJobStore& gate() { return *gate_; }
+  testutil::GatedJobStore& gate() { return server_->gate(); }
   // Rewrites the tokens file with `text` and reloads it, as SIGHUP does.
   absl::Status ReloadTokens(const std::string& text) {
     std::ofstream(dir_.File("tokens")) << text;
@@ -133,33 +126,20 @@ class ServiceHarness {
           {ReadAll(dir_.File("key.pem")), ReadAll(dir_.File("cert.pem"))});
       creds = grpc::SslServerCredentials(ssl);
     }
-    auto store = jobs::SqliteJobStore::Open(dir_.File("crirl.db"));
-    EXPECT_TRUE(store.ok()) << store.status();
-    if (!store.ok()) return false;
-    store_ = std::move(*store);
-    gate_ = std::make_unique<testutil::GatedJobStore>(store_.get());
     // The production assembly (server/server.h), as server/main.cc runs it.
     server::ServerOptions so;
-    so.listen = "127.0.0.1:0";
     so.credentials = creds;
     so.jobs = options_.jobs;
     so.service = options_.service;
     so.service.auth = auth_.get();
-    auto started = server::Server::BuildAndStart(gate_.get(), std::move(so));
-    EXPECT_TRUE(started.ok()) << started.status();
-    if (!started.ok()) return false;
-    server_ = *std::move(started);
-    port_ = server_->port();
-    return true;
+    server_ = testutil::TestServer::Start(dir_.File("crirl.db"), std::move(so));
+    return server_ != nullptr;
   }
 
   const HarnessOptions options_;
   TempDir dir_;
   std::unique_ptr<service::TokenAuthenticator> auth_;
-  std::unique_ptr<jobs::SqliteJobStore> store_;
-  std::unique_ptr<testutil::GatedJobStore> gate_;
-  std::unique_ptr<server::Server> server_;
-  int port_ = 0;
+  std::unique_ptr<testutil::TestServer> server_;  // stops before the authenticator goes
 };
 
 // The small chain data set and its job (tests/support/small_chain.h).

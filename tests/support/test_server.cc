@@ -9,16 +9,21 @@ namespace crirl::testutil {
 std::unique_ptr<TestServer> TestServer::Start(const std::string& db_path,
                                               const jobs::JobManagerOptions& job_options,
                                               const service::ServiceOptions& service_options) {
+  crirl::server::ServerOptions options;
+  options.jobs = job_options;
+  options.service = service_options;
+  return Start(db_path, std::move(options));
+}
+
+std::unique_ptr<TestServer> TestServer::Start(const std::string& db_path,
+                                              crirl::server::ServerOptions options) {
   auto server = std::unique_ptr<TestServer>(new TestServer);
   auto store = jobs::SqliteJobStore::Open(db_path);
   EXPECT_TRUE(store.ok()) << store.status();
   if (!store.ok()) return nullptr;
   server->sqlite_ = std::move(*store);
   server->gate_ = std::make_unique<GatedJobStore>(server->sqlite_.get());
-  crirl::server::ServerOptions options;
   options.listen = "127.0.0.1:0";
-  options.jobs = job_options;
-  options.service = service_options;
   auto started = crirl::server::Server::BuildAndStart(server->gate_.get(), std::move(options));
   EXPECT_TRUE(started.ok()) << started.status();
   if (!started.ok()) return nullptr;

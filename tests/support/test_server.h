@@ -27,6 +27,11 @@ class TestServer {
   static std::unique_ptr<TestServer> Start(const std::string& db_path,
                                            const jobs::JobManagerOptions& job_options = {},
                                            const service::ServiceOptions& service_options = {});
+  // The same with every option of the assembly (TLS credentials, tokens
+  // through service.auth, ...); it listens on 127.0.0.1:0 whatever
+  // options.listen says.
+  static std::unique_ptr<TestServer> Start(const std::string& db_path,
+                                           crirl::server::ServerOptions options);
   ~TestServer() { Stop(); }
 
   // Idempotent; opens the gate first so no worker stays blocked.
