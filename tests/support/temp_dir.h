@@ -36,6 +36,14 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// `name` in a directory of this process's own, removed at exit: for the
+// files of tests that share one name per test binary (a name right under the
+// test temp dir is rewritten by another run of the same test on the host).
+inline std::string ProcessTempFile(const std::string& name) {
+  static const TempDir dir("crirl_files");
+  return dir.File(name);
+}
+
 }  // namespace crirl::testutil
 
 #endif  // CRIRL_TESTS_SUPPORT_TEMP_DIR_H_

@@ -121,8 +121,7 @@ const ContinuousCrIrlOptions& C(const convert::JobOptions& o) {
 // rewritten by another run of this test on the same machine (read back as
 // "no data rows").
 std::string ThetaFile(const std::vector<double>& values) {
-  static const testutil::TempDir dir("spec_flags");  // removed at exit
-  const std::string path = dir.File(absl::StrCat("theta_", values.size(), ".csv"));
+  const std::string path = testutil::ProcessTempFile(absl::StrCat("theta_", values.size(), ".csv"));
   std::ofstream out(path);
   for (double v : values) out << v << "\n";
   return path;

@@ -24,6 +24,7 @@
 #include "tests/support/expert_data.h"
 #include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace crirl::formats {
 namespace {
@@ -31,16 +32,13 @@ namespace {
 using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::ExpectSameBits;
 using ::crirl::testutil::ExpectSameEpisodes;
+using ::crirl::testutil::ProcessTempFile;
 using ::crirl::testutil::SameBits;
 using ::crirl::testutil::StatusIs;
 
 using ::testing::HasSubstr;
 using Json = nlohmann::json;
 
-std::string TempPath(const std::string& name) {
-  return (std::filesystem::path(::testing::TempDir()) / ("crirl_continuous_io_test_" + name))
-      .string();
-}
 
 absl::StatusOr<ContinuousDataset> Parse(const std::string& text,
                                         const ContinuousCsvOptions& options = {}) {
@@ -246,7 +244,7 @@ TEST(ReadContinuousTrajectories, DatasetValidationIsPrefixedWithTheSource) {
 }
 
 TEST(ReadContinuousTrajectories, MissingFileIsNotFound) {
-  const auto result = ReadContinuousTrajectories(TempPath("does_not_exist.csv"));
+  const auto result = ReadContinuousTrajectories(ProcessTempFile("does_not_exist.csv"));
   ASSERT_FALSE(result.ok());
   EXPECT_THAT(result.status(), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(std::string(result.status().message()), HasSubstr("does_not_exist.csv"));
@@ -288,7 +286,7 @@ TEST(WriteContinuousTrajectories, FileRoundTripOfSampledLqgData) {
   const lqg::LqgSpec spec = lqg::Spec2DCoupled();
   const auto data = testutil::SampleLqgExpert(spec, 1.0, /*num_episodes=*/3, /*seed=*/7);
   ASSERT_TRUE(data.ok()) << data.status();
-  const std::string path = TempPath("lqg.csv");
+  const std::string path = ProcessTempFile("lqg.csv");
   ASSERT_TRUE(WriteContinuousTrajectories(*data, path).ok());
   const auto back = ReadContinuousTrajectories(path, {.gamma = spec.gamma});
   ASSERT_TRUE(back.ok()) << back.status();
@@ -321,7 +319,7 @@ TEST(DetectTrajectoryFormat, LooksAtTheHeaderOnly) {
   EXPECT_EQ(detect("episode,t,state_3,action\n"), TrajectoryFormat::kContinuous);
   EXPECT_EQ(detect("\xEF\xBB\xBF" "episode,t,action_0,state\n"), TrajectoryFormat::kContinuous);
   EXPECT_EQ(detect(""), TrajectoryFormat::kFinite);
-  const auto missing = DetectTrajectoryFormat(TempPath("missing.csv"));
+  const auto missing = DetectTrajectoryFormat(ProcessTempFile("missing.csv"));
   EXPECT_THAT(missing.status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
@@ -353,7 +351,7 @@ TEST(ReadPoints, Errors) {
   ExpectInvalid(ParsePoints("state_0,action_0\n1\n"), {"points.csv:2:2 (action_0): missing field"});
   ExpectInvalid(ParsePoints("state_0,action_0\n"), {"points.csv: no data rows (only a header)"});
   ExpectInvalid(ParsePoints(""), {"points.csv: no data rows (the file is empty)"});
-  EXPECT_EQ(ReadPoints(TempPath("missing_points.csv")).status().code(),
+  EXPECT_EQ(ReadPoints(ProcessTempFile("missing_points.csv")).status().code(),
             absl::StatusCode::kNotFound);
 }
 
@@ -454,7 +452,7 @@ TEST(RewardModelJson, RoundTripKeepsFieldsAndEvaluations) {
 
 TEST(RewardModelJson, FileRoundTrip) {
   const KnnRewardModel model = RandomModel(true, 9);
-  const std::string path = TempPath("model.json");
+  const std::string path = ProcessTempFile("model.json");
   ASSERT_TRUE(WriteRewardModelJson(model, path).ok());
   const auto back = ReadRewardModelJson(path);
   ASSERT_TRUE(back.ok()) << back.status();
@@ -628,7 +626,7 @@ TEST(ContinuousResultJson, HoldsTheModelAndReadsBackAsOne) {
   EXPECT_TRUE(SameBits(json["value_bandwidth"].get<double>(), result->value_bandwidth));
   EXPECT_EQ(json["model"]["values"].size(), 300u);
 
-  const std::string path = TempPath("result.json");
+  const std::string path = ProcessTempFile("result.json");
   ASSERT_TRUE(WriteContinuousResultJson(*result, path).ok());
   const auto model = ReadRewardModelJson(path);
   ASSERT_TRUE(model.ok()) << model.status();

@@ -16,6 +16,7 @@
 #include "gtest/gtest.h"
 #include "tests/support/same_bits.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 
 namespace crirl::formats {
 namespace {
@@ -23,6 +24,7 @@ namespace {
 using ::crirl::testutil::ExpectInvalid;
 using ::crirl::testutil::ExpectSameBits;
 using ::crirl::testutil::ExpectSameEpisodes;
+using ::crirl::testutil::ProcessTempFile;
 using ::crirl::testutil::SameBits;
 using ::crirl::testutil::StatusIs;
 
@@ -45,9 +47,6 @@ absl::StatusOr<Vector> ParseTheta(const std::string& text) {
   return ReadTheta(in, "theta.csv");
 }
 
-std::string TempPath(const std::string& name) {
-  return (std::filesystem::path(::testing::TempDir()) / ("crirl_csv_test_" + name)).string();
-}
 
 std::string ReadAll(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -106,7 +105,7 @@ TEST_P(EveryReaderTest, TextWithoutDataRowsRejected) {
 }
 
 TEST_P(EveryReaderTest, PathNotFound) {
-  const std::string path = TempPath(GetParam().missing_file);
+  const std::string path = ProcessTempFile(GetParam().missing_file);
   EXPECT_THAT(GetParam().read(path), StatusIs(absl::StatusCode::kNotFound, HasSubstr(path)));
 }
 
@@ -374,7 +373,7 @@ TEST(ReadFiniteTrajectoriesTest, ValidateDatasetErrorsArePrefixedWithSource) {
 }
 
 TEST(ReadFiniteTrajectoriesTest, PathErrorsUsePathAsSource) {
-  const std::string path = TempPath("bad_traj.csv");
+  const std::string path = ProcessTempFile("bad_traj.csv");
   {
     std::ofstream out(path, std::ios::binary);
     out << "episode,t,state,action\n0,0,x,1\n";
@@ -445,7 +444,7 @@ TEST(WriteFiniteTrajectoriesTest, RoundTripWithoutRewards) {
 
 TEST(WriteFiniteTrajectoriesTest, RoundTripThroughFile) {
   const FiniteDataset dataset = SampleDataset(/*with_rewards=*/true);
-  const std::string path = TempPath("traj_roundtrip.csv");
+  const std::string path = ProcessTempFile("traj_roundtrip.csv");
   ASSERT_TRUE(WriteFiniteTrajectories(dataset, path).ok());
   const auto result =
       ReadFiniteTrajectories(path, {.num_states = 11, .num_actions = 4, .gamma = 0.95});
@@ -458,7 +457,7 @@ TEST(WriteFiniteTrajectoriesTest, RoundTripThroughFile) {
 }
 
 TEST(WriteFiniteTrajectoriesTest, UnwritablePath) {
-  const std::string path = TempPath("no_such_dir/sub/traj.csv");
+  const std::string path = ProcessTempFile("no_such_dir/sub/traj.csv");
   EXPECT_THAT(WriteFiniteTrajectories(SampleDataset(true), path),
               StatusIs(absl::StatusCode::kNotFound, HasSubstr(path)));
 }
@@ -566,7 +565,7 @@ TEST(WriteStateFeaturesTest, RoundTripBitIdentical) {
 
 TEST(WriteStateFeaturesTest, RoundTripThroughFile) {
   const Matrix m = SampleMatrix();
-  const std::string path = TempPath("features_roundtrip.csv");
+  const std::string path = ProcessTempFile("features_roundtrip.csv");
   ASSERT_TRUE(WriteStateFeatures(m, path).ok());
   const auto result = ReadStateFeatures(path);
   ASSERT_TRUE(result.ok()) << result.status();
@@ -595,7 +594,7 @@ TEST(WriteRewardTableTest, ExactText) {
 
 TEST(WriteRewardTableTest, RoundTripViaReadStateFeatures) {
   const Matrix r = SampleMatrix();
-  const std::string path = TempPath("reward_roundtrip.csv");
+  const std::string path = ProcessTempFile("reward_roundtrip.csv");
   ASSERT_TRUE(WriteRewardTable(r, path).ok());
   EXPECT_THAT(ReadAll(path), ::testing::StartsWith("state,a0,a1,a2\n"));
   const auto result = ReadStateFeatures(path, 4);
@@ -631,7 +630,7 @@ TEST(WriteEvaluatedPairsTest, ReadsBackAsTheQueryPairs) {
   pairs.states = {4, 1};
   pairs.actions = {0, 3};
   const Vector rewards = Vector::LinSpaced(2, -1.0 / 3.0, 2.0 / 7.0);
-  const std::string path = TempPath("evaluated_pairs.csv");
+  const std::string path = ProcessTempFile("evaluated_pairs.csv");
   ASSERT_TRUE(WriteEvaluatedPairs(pairs, rewards, path).ok());
   // The reward column is the one ReadStateActionPairs refuses; the rest
   // reads back as the pairs that were queried.
@@ -714,7 +713,7 @@ TEST(WriteThetaTest, RoundTripBitIdentical) {
   theta << 0.1, -1.0 / 3.0, 1e-310, 6.02214076e23, -0.0,
       std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max(),
       -std::numeric_limits<double>::min(), 0.30000000000000004;
-  const std::string path = TempPath("theta_roundtrip.csv");
+  const std::string path = ProcessTempFile("theta_roundtrip.csv");
   ASSERT_TRUE(WriteTheta(theta, path).ok());
   const auto result = ReadTheta(path);
   ASSERT_TRUE(result.ok()) << result.status();
