@@ -383,13 +383,10 @@ TEST(LqgValueStudy, GeneralizationStudyTableHasARowPerMethodAndTheVerdicts) {
 }
 
 TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
-  const CarExperimentOptions o{.runs = 1,
-                               .expert_episodes = 5,
-                               .eps = {0.0},
-                               .fqi_iterations = 3,
-                               .random_episodes = 100,
-                               .num_trees = 5,
-                               .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
+  o.fqi_iterations = 3;
+  o.random_episodes = 100;
+  o.num_trees = 5;
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   // car_on_hill.h: the DP expert reaches the top in 19 steps from s0.
