@@ -62,7 +62,7 @@ crirl_add_tests(server LIBS crirl_server_lib crirl_test_support_server)
 crirl_add_tests(server/service LIBS crirl_service crirl_test_support_server)
 crirl_add_tests(server/jobs POSTGRES LIBS crirl_jobs crirl_test_support_server)
 crirl_add_tests(server/metrics LIBS crirl_metrics)
-crirl_add_tests(server/http LIBS crirl_http crirl_core)
+crirl_add_tests(server/http LIBS crirl_http crirl_test_support_server crirl_core)
 # Real server on 127.0.0.1:0 driven through the C++ client library.
 crirl_add_tests(integration LIBS crirl_test_support_server crirl_envs)
 

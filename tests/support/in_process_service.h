@@ -17,11 +17,14 @@
 #include <gtest/gtest.h>
 
 #include "crirl/v1/crirl.grpc.pb.h"
+#include "proto/convert/dataset.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "server/service/crirl_service.h"
 #include "server/service/rpc_interceptor.h"
 #include "tests/support/gated_job_store.h"
+#include "tests/support/small_chain.h"
+#include "tests/support/taxi_fixture.h"
 #include "tests/support/temp_dir.h"
 
 namespace crirl::testutil {
@@ -72,6 +75,24 @@ class InProcessService {
       grpc_->Wait();
     }
     if (manager_) manager_->Shutdown();
+  }
+
+  // Uploads the small chain (small_chain.h) through the generated stub: the
+  // header, then its 96 steps in one chunk. The call's status.
+  grpc::Status UploadSmallChain(v1::UploadDatasetResponse* response) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    auto stub = Stub();
+    auto writer = stub->UploadDataset(&context, response);
+    v1::UploadDatasetRequest message;
+    *message.mutable_header() = convert::ToFiniteHeader(SmallChain(), {});
+    writer->Write(message);
+    for (const v1::StepChunk& chunk : ToChunks(SmallChain(), false, Chunking::kOneChunk)) {
+      *message.mutable_chunk() = chunk;
+      if (!writer->Write(message)) break;
+    }
+    writer->WritesDone();
+    return writer->Finish();
   }
 
   std::shared_ptr<grpc::Channel> Channel() {

@@ -18,10 +18,8 @@
 #include "core/continuous/continuous_crirl.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
-#include "proto/convert/dataset.h"
 #include "tests/support/in_process_service.h"
 #include "tests/support/small_chain.h"
-#include "tests/support/taxi_fixture.h"
 
 namespace crirl::service {
 namespace {
@@ -39,26 +37,9 @@ std::unique_ptr<grpc::ClientContext> Context() {
   return context;
 }
 
-// Uploads the small chain (header, then one chunk of its 96 steps).
-grpc::Status Upload(v1::CrIrl::Stub& stub, v1::UploadDatasetResponse* response) {
-  auto context = Context();
-  auto writer = stub.UploadDataset(context.get(), response);
-  v1::UploadDatasetRequest header;
-  *header.mutable_header() = convert::ToFiniteHeader(testutil::SmallChain(), {});
-  EXPECT_TRUE(writer->Write(header));
-  for (const v1::StepChunk& chunk :
-       testutil::ToChunks(testutil::SmallChain(), false, testutil::Chunking::kOneChunk)) {
-    v1::UploadDatasetRequest message;
-    *message.mutable_chunk() = chunk;
-    if (!writer->Write(message)) break;
-  }
-  writer->WritesDone();
-  return writer->Finish();
-}
-
-std::string UploadedId(v1::CrIrl::Stub& stub) {
+std::string UploadedId(InProcessService& service) {
   v1::UploadDatasetResponse response;
-  const grpc::Status st = Upload(stub, &response);
+  const grpc::Status st = service.UploadSmallChain(&response);
   EXPECT_TRUE(st.ok()) << st.error_message();
   return response.dataset().dataset_id();
 }
@@ -130,12 +111,12 @@ TEST_F(CrIrlServiceTest, UploadSubmitWatchAndResultRoundTrip) {
   ASSERT_NO_FATAL_FAILURE(Start());
 
   v1::UploadDatasetResponse first, again;
-  ASSERT_TRUE(Upload(*stub_, &first).ok());
+  ASSERT_TRUE(service_->UploadSmallChain(&first).ok());
   EXPECT_TRUE(first.created());
   EXPECT_THAT(first.dataset().dataset_id(), StartsWith("sha256:"));
   EXPECT_EQ(first.dataset().num_steps(), 96);
   EXPECT_EQ(first.dataset().num_episodes(), 12);
-  ASSERT_TRUE(Upload(*stub_, &again).ok());
+  ASSERT_TRUE(service_->UploadSmallChain(&again).ok());
   EXPECT_FALSE(again.created()) << "the same content is stored once";
   EXPECT_EQ(again.dataset().dataset_id(), first.dataset().dataset_id());
 
@@ -262,7 +243,7 @@ TEST_F(CrIrlServiceTest, LimitsAreResourceExhaustedNamingTheLimit) {
   const auto kExhausted = grpc::StatusCode::RESOURCE_EXHAUSTED;
 
   v1::UploadDatasetResponse response;
-  const grpc::Status upload = Upload(*stub_, &response);
+  const grpc::Status upload = service_->UploadSmallChain(&response);
   EXPECT_EQ(upload.error_code(), kExhausted) << upload.error_message();
   EXPECT_THAT(upload.error_message(),
               StartsWith("dataset exceeds the server's limit of 512 bytes ("));
@@ -283,7 +264,7 @@ TEST_F(CrIrlServiceTest, OpenWatchStreamsAreCappedAndShutdownEndsThemUnavailable
   options_.service.max_watch_streams_per_tenant = 1;
   options_.jobs.workers = 1;
   ASSERT_NO_FATAL_FAILURE(Start());
-  const std::string dataset_id = UploadedId(*stub_);
+  const std::string dataset_id = UploadedId(*service_);
   service_->gate().Close();  // the job's worker stops at the gate: it stays RUNNING
   const v1::Job job = Submitted(*stub_, dataset_id);
   ASSERT_TRUE(service_->gate().AwaitBlocked(1, absl::Seconds(30)));
@@ -322,7 +303,7 @@ TEST_F(CrIrlServiceTest, ListJobsPagesWithinTheClampedPageSize) {
   options_.service.default_page_size = 1;
   options_.service.max_page_size = 2;
   ASSERT_NO_FATAL_FAILURE(Start());
-  const std::string dataset_id = UploadedId(*stub_);
+  const std::string dataset_id = UploadedId(*service_);
   std::vector<std::string> submitted;
   for (int i = 0; i < 3; ++i) submitted.push_back(Submitted(*stub_, dataset_id).job_id());
 
