@@ -117,6 +117,25 @@ TaxiExperimentOptions SmallTaxi(int32_t runs, int32_t iterations, int32_t expert
           .trajectory_counts = {}};
 }
 
+// The labels of the figure's series, in order.
+std::vector<std::string> Labels(const ExperimentFigure& figure) {
+  std::vector<std::string> labels;
+  for (const auto& series : figure.series) labels.push_back(series.label);
+  return labels;
+}
+
+// A small Car on the Hill experiment: one run of 5 expert episodes at eps 0,
+// 2 FQI iterations on 60 random episodes with 3 trees, a 101^2 DP expert.
+CarExperimentOptions SmallCar() {
+  return {.runs = 1,
+          .expert_episodes = 5,
+          .eps = {0.0},
+          .fqi_iterations = 2,
+          .random_episodes = 60,
+          .num_trees = 3,
+          .expert_grid = 101};
+}
+
 TEST(TaxiExperiment, CurvesOfEveryMethodShareTheAxisAndCrIrlLearns) {
   const TaxiExperimentOptions o = SmallTaxi(/*runs=*/2, /*iterations=*/40, /*expert_episodes=*/50);
   auto r = RunTaxiExperiment(o);
@@ -364,13 +383,10 @@ TEST(LqgValueStudy, GeneralizationStudyTableHasARowPerMethodAndTheVerdicts) {
 }
 
 TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
-  const CarExperimentOptions o{.runs = 1,
-                               .expert_episodes = 5,
-                               .eps = {0.0},
-                               .fqi_iterations = 3,
-                               .random_episodes = 100,
-                               .num_trees = 5,
-                               .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
+  o.fqi_iterations = 3;
+  o.random_episodes = 100;
+  o.num_trees = 5;
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   // car_on_hill.h: the DP expert reaches the top in 19 steps from s0.
@@ -394,21 +410,15 @@ TEST(CarExperiment, ExpertReturnAndTrajectoriesOnTinyFqi) {
 // Issue 23: one CR-IRL curve per absorbing-state rule, labelled by rule, with
 // the learning-speed checks; the rules' terminal rewards are in the notes.
 TEST(CarExperiment, OneCurvePerAbsorbingRule) {
-  CarExperimentOptions o{.runs = 1,
-                         .expert_episodes = 5,
-                         .eps = {0.0},
-                         .fqi_iterations = 2,
-                         .random_episodes = 60,
-                         .num_trees = 3,
-                         .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
   o.absorbing = {AbsorbingRule::kNone, AbsorbingRule::kAuthors, AbsorbingRule::kBest};
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
   ASSERT_NE(f, nullptr);
-  ASSERT_EQ(f->series.size(), 6u);  // true reward, 3 rules, BC, expert
-  EXPECT_EQ(f->series[1].label, "CR-IRL (none)");
-  EXPECT_EQ(f->series[3].label, "CR-IRL (best)");
+  EXPECT_EQ(Labels(*f), (std::vector<std::string>{"true reward", "CR-IRL (none)",
+                                                  "CR-IRL (authors)", "CR-IRL (best)", "BC",
+                                                  "expert (DP)"}));
   EXPECT_EQ(r->tables[0].rows.size(), 6u);
   for (const char* name : {"true reward", "CR-IRL (none)", "CR-IRL (authors)", "CR-IRL (best)"}) {
     const double first = Check(*r, absl::StrCat("fig5_20_eps0.", name, ".first_090"));
@@ -434,21 +444,14 @@ TEST(CarExperiment, OneCurvePerAbsorbingRule) {
 // One CR-IRL solve per generalize method: labelled by method (and rule when
 // both vary), each solve's extension bandwidths in the notes.
 TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
-  CarExperimentOptions o{.runs = 1,
-                         .expert_episodes = 5,
-                         .eps = {0.0},
-                         .fqi_iterations = 2,
-                         .random_episodes = 60,
-                         .num_trees = 3,
-                         .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
   o.generalize = {Generalization::kNone, Generalization::kScaledExtension};
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
   ASSERT_NE(f, nullptr);
-  ASSERT_EQ(f->series.size(), 5u);  // true reward, 2 methods, BC, expert
-  EXPECT_EQ(f->series[1].label, "CR-IRL (none)");
-  EXPECT_EQ(f->series[2].label, "CR-IRL (scaled-knn)");
+  EXPECT_EQ(Labels(*f), (std::vector<std::string>{"true reward", "CR-IRL (none)",
+                                                  "CR-IRL (scaled-knn)", "BC", "expert (DP)"}));
   EXPECT_GE(Check(*r, "fig5_20_eps0.CR-IRL (scaled-knn).first_090"), 1.0);
   // The thesis's bandwidths for none; scaled-knn takes sigma_A = sigma_p =
   // the RBF policy's sigma (sqrt 0.01) from the data.
@@ -469,8 +472,11 @@ TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
   r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   f = Figure(*r, "fig5_20_eps0");
-  ASSERT_EQ(f->series.size(), 7u);
-  EXPECT_EQ(f->series[4].label, "CR-IRL (scaled-knn, best)");
+  ASSERT_NE(f, nullptr);
+  EXPECT_EQ(Labels(*f),
+            (std::vector<std::string>{"true reward", "CR-IRL (none, none)", "CR-IRL (none, best)",
+                                      "CR-IRL (scaled-knn, none)", "CR-IRL (scaled-knn, best)",
+                                      "BC", "expert (DP)"}));
   o.generalize.clear();
   EXPECT_THAT(RunCarExperiment(o).status(),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("generalize: empty")));
@@ -478,20 +484,13 @@ TEST(CarExperiment, OneSolvePerGeneralizeMethod) {
 
 // true_reward = false leaves out the true reward's curve, row and checks.
 TEST(CarExperiment, WithoutTheTrueRewardCurve) {
-  CarExperimentOptions o{.runs = 1,
-                         .expert_episodes = 5,
-                         .eps = {0.0},
-                         .fqi_iterations = 2,
-                         .random_episodes = 60,
-                         .num_trees = 3,
-                         .expert_grid = 101};
+  CarExperimentOptions o = SmallCar();
   o.true_reward = false;
   auto r = RunCarExperiment(o);
   ASSERT_TRUE(r.ok()) << r.status();
   const ExperimentFigure* f = Figure(*r, "fig5_20_eps0");
   ASSERT_NE(f, nullptr);
-  ASSERT_EQ(f->series.size(), 3u);  // CR-IRL, BC, expert
-  EXPECT_EQ(f->series[0].label, "CR-IRL");
+  EXPECT_EQ(Labels(*f), (std::vector<std::string>{"CR-IRL", "BC", "expert (DP)"}));
   EXPECT_EQ(r->tables[0].rows.size(), 3u);
   for (const auto& [name, value] : r->checks) {
     EXPECT_EQ(name.find("true reward"), std::string::npos) << name;

@@ -81,5 +81,18 @@ TEST(ContentId, IdIsTheSha256OfTheDeterministicContent) {
   EXPECT_THAT(ContentId(SerializeDeterministic(content)), IsOkAndHolds(info.dataset_id()));
 }
 
+TEST(ContentHasher, PiecesGiveTheIdOfTheWhole) {
+  const std::string whole = "the quick brown fox jumps over the lazy dog";
+  for (size_t cut = 0; cut <= whole.size(); cut += 7) {
+    ContentHasher hasher;
+    hasher.Update(std::string_view(whole).substr(0, cut));
+    hasher.Update(std::string_view(whole).substr(cut));
+    EXPECT_EQ(hasher.Finish().value(), ContentId(whole).value());
+  }
+  ContentHasher empty;
+  EXPECT_THAT(empty.Finish(), IsOkAndHolds(ContentId("").value()));
+  EXPECT_THAT(empty.Finish().status(), testutil::StatusIs(absl::StatusCode::kFailedPrecondition));
+}
+
 }  // namespace
 }  // namespace crirl::convert
