@@ -64,6 +64,7 @@ BENCHMARK(BM_TaxiBootstrap)
     ->Args({100, 2, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
+    ->MeasureProcessCPUTime()
     ->Iterations(3);
 
 // What the warm start of behavioural cloning buys a replicate: one

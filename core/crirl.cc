@@ -32,11 +32,24 @@ absl::Status CrIrlOptions::Validate() const {
 
 namespace {
 
+// What a bootstrap replicate may skip or shortcut because only its reward
+// over its own D is read (FiniteBootstrap): the reward is the one the full
+// solve of the same data gives (to round-off; tests/core/crirl_test.cc).
+struct ReplicateShortcuts {
+  // ECO-Q's range from a pivoted QR when it certifies the SVD's rank
+  // decision (ComputeScoreRangeByQr), the SVD otherwise.
+  bool qr_score_range = false;
+  // No diagnostics of the final reward (its Hessian's spectrum, residuals)
+  // and no completion to the |S| x |A| table: only D's ids are filled.
+  bool reward_only = false;
+};
+
 // Alg. 4.1 on the whole dataset (no bootstrap).
 absl::StatusOr<CrIrlResult> SolveFiniteOnce(const FiniteDataset& dataset,
                                             const Matrix* state_features,
                                             const CrIrlOptions& options,
-                                            const ProgressCallback& progress) {
+                                            const ProgressCallback& progress,
+                                            const ReplicateShortcuts& shortcuts = {}) {
   Stopwatch clock;
   CrIrlResult result;
   CrIrlSummary& sum = result.summary;
@@ -86,8 +99,11 @@ absl::StatusOr<CrIrlResult> SolveFiniteOnce(const FiniteDataset& dataset,
     CRIRL_ASSIGN_OR_RETURN(eco_r, ComputeEcoR(op, eco_q.phi, options.eco_r, progress));
     sum.eco_r = eco_r->summary;
   } else {
-    CRIRL_ASSIGN_OR_RETURN(ScoreRangeResult range,
-                           ComputeScoreRange(scores.scores, delta, rank_bound, options.eco_q));
+    CRIRL_ASSIGN_OR_RETURN(
+        ScoreRangeResult range,
+        shortcuts.qr_score_range
+            ? ComputeScoreRangeByQr(scores.scores, delta, rank_bound, options.eco_q)
+            : ComputeScoreRange(scores.scores, delta, rank_bound, options.eco_q));
     sum.eco_q = range.summary;
     sum.seconds["eco_q"] = clock.Lap();
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
@@ -133,6 +149,12 @@ absl::StatusOr<CrIrlResult> SolveFiniteOnce(const FiniteDataset& dataset,
   result.reward = std::move(sel.reward);
   sum.selection = std::move(sel.summary);
   sum.seconds["select"] = clock.Lap();
+
+  if (shortcuts.reward_only) {
+    PairIds(pairs, &result.pair_state, &result.pair_action);
+    sum.seconds["total"] = clock.Total();
+    return result;
+  }
 
   // Diagnostics of the final reward.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"diagnostics", 0.9, ""}));
@@ -183,7 +205,9 @@ absl::StatusOr<BootstrapIntervals> FiniteBootstrap(const FiniteDataset& dataset,
     replicate.episodes.reserve(episodes.size());
     for (int32_t e : episodes) replicate.episodes.push_back(dataset.episodes[e]);
     CRIRL_ASSIGN_OR_RETURN(CrIrlResult r,
-                           SolveFiniteOnce(replicate, state_features, replicate_options, inner));
+                           SolveFiniteOnce(replicate, state_features, replicate_options, inner,
+                                           ReplicateShortcuts{.qr_score_range = true,
+                                                              .reward_only = true}));
     Vector on_full = Vector::Constant(full.reward.size(), std::numeric_limits<double>::quiet_NaN());
     // Both pair lists are sorted by (state, action); D_b is a subset of D.
     size_t j = 0;

@@ -142,6 +142,7 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
   BcResult result;
   Eval ev = Evaluate(policy, data, theta, options.l2, /*with_curvature=*/true);
   int32_t it = 0;
+  int64_t cg_iterations = 0;
   double gnorm = ev.gradient.cwiseAbs().maxCoeff();
   // Levenberg damping: grows when a step fails, shrinks when it succeeds.
   double damping = 1e-3;
@@ -158,6 +159,7 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
     for (int32_t k = 0; k < options.max_cg_iterations && std::sqrt(rr) > cg_tol; ++k) {
       CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, absl::StrCat("iteration ", it)}));
       Matrix hp = NegHessianTimes(policy, data, ev, p, options.l2) + damping * p;
+      ++cg_iterations;
       const double curv = (p.array() * hp.array()).sum();
       if (curv <= 1e-300) {
         if (k == 0) d = g;  // fall back to steepest ascent
@@ -198,6 +200,7 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
   }
   result.summary.converged = gnorm <= options.gradient_tolerance;
   result.summary.iterations = it;
+  result.summary.cg_iterations = cg_iterations;
   result.summary.gradient_norm = gnorm;
   result.summary.objective = ev.objective;
   result.summary.mean_log_likelihood = ev.mean_log_likelihood;

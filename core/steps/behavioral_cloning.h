@@ -49,6 +49,7 @@ struct BcSummary {
   double gradient_norm = 0.0;        // ||grad L||_inf at the solution
   double theta_norm = 0.0;
   int32_t iterations = 0;
+  int64_t cg_iterations = 0;         // conjugate-gradient steps, over all iterations
   bool converged = false;
   int64_t num_samples = 0;
   double seconds = 0.0;

@@ -1,9 +1,11 @@
 #include "core/steps/eco_q.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include "absl/strings/str_cat.h"
@@ -91,6 +93,56 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRange(ConstMatrixRef scores, ConstV
       RankSummary(svd.singularValues(), scores.rows(), scores.cols(), rank_bound, options);
   result.range = svd.matrixU().leftCols(result.summary.policy_rank);
   result.summary.seconds = SecondsSince(start);
+  return result;
+}
+
+absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
+                                                       ConstVectorRef delta, int32_t rank_bound,
+                                                       const EcoQOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (absl::Status st = options.Validate(); !st.ok()) return st;
+  if (absl::Status st = CheckInputs(scores, delta); !st.ok()) return st;
+  const Matrix weighted = delta.asDiagonal() * scores;
+  const Eigen::Index n = weighted.rows();
+  const Eigen::Index k = weighted.cols();
+  const Eigen::Index m = std::min(n, k);
+  Eigen::ColPivHouseholderQR<Matrix> qr(weighted);
+  const Matrix& packed = qr.matrixQR();
+  const double r11 = m > 0 ? std::abs(packed(0, 0)) : 0.0;
+  const double tol = options.relative_tolerance;
+  Eigen::Index p = 0;
+  while (p < m && std::abs(packed(p, p)) > tol * r11) ++p;
+  bool certified = p > 0;
+  double lower = 0.0, trailing = 0.0;
+  if (certified) {
+    // ||R22||_F: the rows below p of the upper triangle (the rest of the
+    // packed matrix below the diagonal holds the Householder vectors).
+    for (Eigen::Index j = p; j < k; ++j) {
+      const Eigen::Index rows = std::min(j + 1, m) - p;
+      if (rows > 0) trailing += packed.col(j).segment(p, rows).squaredNorm();
+    }
+    trailing = std::sqrt(trailing);
+    const Matrix r11_inverse = packed.topLeftCorner(p, p).triangularView<Eigen::Upper>().solve(
+        Matrix::Identity(p, p));
+    const double inv_norm = r11_inverse.norm();
+    lower = std::isfinite(inv_norm) && inv_norm > 0.0 ? 1.0 / inv_norm : 0.0;
+    certified = lower > tol * weighted.norm() && trailing <= tol * r11;
+  }
+  if (!certified) return ComputeScoreRange(scores, delta, rank_bound, options);
+  ScoreRangeResult result;
+  result.range = qr.householderQ().setLength(p) * Matrix::Identity(n, p);
+  EcoQSummary& s = result.summary;
+  s.num_pairs = static_cast<int32_t>(n);
+  s.num_params = static_cast<int32_t>(k);
+  s.policy_rank = static_cast<int32_t>(p);
+  s.rank_bound = rank_bound;
+  s.dimension = static_cast<int32_t>(n - p);
+  s.relative_tolerance = tol;
+  s.absolute_threshold = tol * r11;
+  s.spectrum_gap =
+      trailing > 0.0 ? lower / trailing : std::numeric_limits<double>::infinity();
+  s.rank_from_qr = true;
+  s.seconds = SecondsSince(start);
   return result;
 }
 

@@ -33,6 +33,9 @@ struct EcoQSummary {
   // how clear the rank decision was.
   double spectrum_gap = 0.0;
   Vector singular_values;       // all min(|D|, k), decreasing
+  // ComputeScoreRangeByQr: the rank was certified by the pivoted QR (no
+  // SVD ran, singular_values is empty).
+  bool rank_from_qr = false;
   double seconds = 0.0;
 };
 
@@ -57,6 +60,26 @@ struct ScoreRangeResult {
 absl::StatusOr<ScoreRangeResult> ComputeScoreRange(ConstMatrixRef scores, ConstVectorRef delta,
                                                    int32_t rank_bound,
                                                    const EcoQOptions& options = {});
+
+// The same rank and range as ComputeScoreRange, from a column-pivoted QR of
+// D G = Q R P^T (about 3x cheaper than the SVD on Taxi-100's 327 x 234)
+// whenever the QR proves that the SVD's rank rule gives the same rank p:
+// with R = [R11 R12; 0 R22] (R11 p x p, p = the pivots above
+// relative_tolerance |r_11|) and tau = relative_tolerance sigma_max,
+//   sigma_p(D G) >= sigma_min(R11) >= 1 / ||R11^-1||_F > relative_tolerance ||D G||_F >= tau,
+//   sigma_{p+1}(D G) <= ||R22||_2 <= ||R22||_F <= relative_tolerance |r_11| <= tau
+// (|r_11| is the largest column norm, <= sigma_max <= ||D G||_F). Then
+// range = the first p columns of Q, the same subspace as the SVD's U_p up
+// to an angle of at most ||R22||_2 / sigma_p (Wedin): round-off. When the
+// bounds do not separate (a singular value near the threshold) it returns
+// ComputeScoreRange's answer. The bootstrap's replicates use it
+// (core/crirl.cc): they need the range, not the spectrum, so the summary's
+// singular_values are empty and spectrum_gap is
+// sigma_min(R11)'s lower bound over ||R22||_F (a lower bound of the gap's)
+// when the QR decided (rank_from_qr = true).
+absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
+                                                       ConstVectorRef delta, int32_t rank_bound,
+                                                       const EcoQOptions& options = {});
 
 }  // namespace crirl
 

@@ -317,6 +317,71 @@ TEST(FiniteBootstrap, IntervalsShrinkWithMoreEpisodes) {
   EXPECT_LT(w_large, 0.7 * w_small) << "100 episodes: " << w_small << ", 1000: " << w_large;
 }
 
+// The replicates' fast path (warm-started BC, ECO-Q's range from a pivoted
+// QR, no diagnostics or completion; core/crirl.cc) gives the reward a
+// from-scratch SolveFinite of the same resampled episodes gives: with 2
+// replicates the intervals are read off the two rescaled rewards (type 7
+// quantiles of 2 values), and they match to 1e-5 of the reward's largest
+// entry: BC stops at ||grad||_inf <= 1e-9 from two different starts (the
+// full data's theta, zero) and its Hessian is at least l2 = 1e-4, so theta
+// agrees to about 1e-5 (seen: 9e-7 of the largest entry).
+TEST(FiniteBootstrap, ReplicateRewardsEqualFromScratchSolvesOfTheResamples) {
+  const FiniteDataset data = Taxi(100, 5);
+  const CrIrlOptions options = TaxiOptions(2, 17);
+  auto boot = SolveFinite(data, &Features(), options);
+  ASSERT_TRUE(boot.ok()) << boot.status();
+  ASSERT_EQ(boot->bootstrap->failed_replicates, 0);
+  const Vector& full = boot->reward;
+  const Eigen::Index n = full.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Vector> on_full;
+  for (int32_t b = 0; b < 2; ++b) {
+    FiniteDataset resample = data;
+    resample.episodes.clear();
+    for (int32_t e : ResampleEpisodes(17, b, static_cast<int32_t>(data.episodes.size()))) {
+      resample.episodes.push_back(data.episodes[e]);
+    }
+    auto r = SolveFinite(resample, &Features(), TaxiOptions(0, 0));
+    ASSERT_TRUE(r.ok()) << r.status();
+    Vector v = Vector::Constant(n, nan);
+    for (size_t i = 0; i < r->pair_state.size(); ++i) {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (boot->pair_state[j] == r->pair_state[i] && boot->pair_action[j] == r->pair_action[i]) {
+          v(j) = r->reward(static_cast<Eigen::Index>(i));
+        }
+      }
+    }
+    double full_sq = 0.0, rep_sq = 0.0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (std::isnan(v(j))) continue;
+      full_sq += full(j) * full(j);
+      rep_sq += v(j) * v(j);
+    }
+    on_full.push_back(v * std::sqrt(full_sq / rep_sq));
+  }
+  const double tolerance = 1e-5 * full.cwiseAbs().maxCoeff();
+  int32_t compared = 0;
+  double deviation = 0.0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    std::vector<double> values;
+    for (const Vector& v : on_full) {
+      if (!std::isnan(v(j))) values.push_back(v(j));
+    }
+    if (values.empty()) {
+      EXPECT_TRUE(std::isnan(boot->bootstrap->lower(j))) << j;
+      continue;
+    }
+    EXPECT_NEAR(boot->bootstrap->lower(j), Quantile(values, 0.05), tolerance) << j;
+    EXPECT_NEAR(boot->bootstrap->upper(j), Quantile(values, 0.95), tolerance) << j;
+    deviation = std::max({deviation, std::abs(boot->bootstrap->lower(j) - Quantile(values, 0.05)),
+                          std::abs(boot->bootstrap->upper(j) - Quantile(values, 0.95))});
+    ++compared;
+  }
+  std::cout << "fast-path replicates vs from-scratch solves: largest bound difference "
+            << deviation << " (largest reward entry " << full.cwiseAbs().maxCoeff() << ")\n";
+  EXPECT_GT(compared, n / 2);
+}
+
 TEST(FiniteBootstrap, CancelInsideTheReplicatesStopsTheSolve) {
   const FiniteDataset data = Taxi(100, 5);
   int32_t bootstrap_polls = 0;

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include "absl/status/status.h"
@@ -606,6 +607,54 @@ TEST(EcoR, ModeNamesRoundTrip) {
     ASSERT_TRUE(parsed.ok());
     EXPECT_EQ(*parsed, mode);
   }
+}
+
+// --- ComputeScoreRangeByQr: the bootstrap replicates' range ---------------
+
+TEST(ScoreRangeByQr, SameRankAndRangeAsTheSvdOnRankDeficientScores) {
+  // 60 pairs, 20 parameters, rank 8 (as Taxi's scores, whose rank is below k).
+  const Matrix scores = testutil::RandomMatrix(60, 8, 1) * testutil::RandomMatrix(8, 20, 2);
+  const Vector delta = testutil::RandomVector(60, 3).cwiseAbs().array() + 0.1;
+  auto svd = ComputeScoreRange(scores, delta, 20);
+  auto qr = ComputeScoreRangeByQr(scores, delta, 20);
+  ASSERT_TRUE(svd.ok()) << svd.status();
+  ASSERT_TRUE(qr.ok()) << qr.status();
+  EXPECT_TRUE(qr->summary.rank_from_qr);
+  EXPECT_FALSE(svd->summary.rank_from_qr);
+  EXPECT_EQ(svd->summary.policy_rank, 8);
+  EXPECT_EQ(qr->summary.policy_rank, 8);
+  EXPECT_EQ(qr->summary.dimension, 52);
+  EXPECT_TRUE(qr->summary.singular_values.size() == 0);
+  ASSERT_EQ(qr->range.cols(), 8);
+  // Orthonormal, and the same subspace: equal orthogonal projectors.
+  EXPECT_LT((qr->range.transpose() * qr->range - Matrix::Identity(8, 8)).cwiseAbs().maxCoeff(),
+            1e-12);
+  const Matrix p_svd = svd->range * svd->range.transpose();
+  const Matrix p_qr = qr->range * qr->range.transpose();
+  EXPECT_LT((p_svd - p_qr).cwiseAbs().maxCoeff(), 1e-10);
+  // Bad input is the SVD path's error.
+  EXPECT_EQ(ComputeScoreRangeByQr(scores, Vector::Ones(3), 20).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(ScoreRangeByQr, FallsBackToTheSvdWhenASingularValueIsNearTheThreshold) {
+  // Singular values 1, 0.5 and 1.05e-10: the third is above the rank rule's
+  // threshold (1e-10 sigma_max) but inside the QR bounds' slack
+  // (1e-10 ||W||_F = 1.12e-10), so only the SVD can decide it.
+  Eigen::HouseholderQR<Matrix> left(testutil::RandomMatrix(10, 3, 4));
+  Eigen::HouseholderQR<Matrix> right(testutil::RandomMatrix(3, 3, 5));
+  const Matrix u = left.householderQ() * Matrix::Identity(10, 3);
+  const Matrix v = right.householderQ() * Matrix::Identity(3, 3);
+  const Vector sigma = (Vector(3) << 1.0, 0.5, 1.05e-10).finished();
+  const Matrix scores = u * sigma.asDiagonal() * v.transpose();
+  auto qr = ComputeScoreRangeByQr(scores, Vector::Ones(10), 3);
+  auto svd = ComputeScoreRange(scores, Vector::Ones(10), 3);
+  ASSERT_TRUE(qr.ok()) << qr.status();
+  ASSERT_TRUE(svd.ok()) << svd.status();
+  EXPECT_FALSE(qr->summary.rank_from_qr);
+  EXPECT_EQ(qr->summary.policy_rank, 3);
+  EXPECT_EQ(qr->summary.singular_values.size(), 3);
+  EXPECT_EQ((qr->range - svd->range).cwiseAbs().maxCoeff(), 0.0);
 }
 
 }  // namespace
