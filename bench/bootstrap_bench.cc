@@ -7,6 +7,8 @@
 
 #include <cstdlib>
 #include <functional>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "bench/bench_util.h"
@@ -69,8 +71,10 @@ BENCHMARK(BM_TaxiBootstrap)
 
 // What the warm start of behavioural cloning buys a replicate: one
 // resample (replicate 0 of seed 1) solved from theta = 0 (range(0) = 0) or
-// from the full data's theta (1). Counters: BC's Newton iterations and its
-// seconds.
+// from the full data's theta (1). Counters: BC's Newton and CG iterations
+// and the milliseconds of every phase (the plain solve's phases: the
+// replicates themselves skip diagnostics and completion and take ECO-Q's
+// range from a pivoted QR, core/crirl.cc).
 void BM_TaxiReplicateWarmStart(benchmark::State& state) {
   CrIrlOptions o;
   o.eps = 0.1;
@@ -85,17 +89,21 @@ void BM_TaxiReplicateWarmStart(benchmark::State& state) {
     if (!full.ok()) std::abort();
     o.bc.initial_theta = full->theta;
   }
-  double iterations = 0, bc_seconds = 0, eco_seconds = 0;
+  double iterations = 0, cg_iterations = 0;
+  std::map<std::string, double> seconds;
   for (auto _ : state) {
     auto r = SolveFinite(resample, &TaxiFeatures(), o);
     if (!r.ok()) std::abort();
     iterations = r->summary.bc->iterations;
-    bc_seconds = r->summary.seconds.at("bc");
-    eco_seconds = r->summary.seconds.at("eco_q") + r->summary.seconds.at("eco_r");
+    cg_iterations = static_cast<double>(r->summary.bc->cg_iterations);
+    for (const auto& [phase, s] : r->summary.seconds) seconds[phase] += s;
   }
   state.counters["bc_iterations"] = iterations;
-  state.counters["bc_s"] = bc_seconds;
-  state.counters["eco_s"] = eco_seconds;
+  state.counters["cg_iterations"] = cg_iterations;
+  // Mean wall milliseconds per phase: where a solve of one resample goes.
+  for (const auto& [phase, s] : seconds) {
+    state.counters[phase + "_ms"] = 1e3 * s / static_cast<double>(state.iterations());
+  }
 }
 BENCHMARK(BM_TaxiReplicateWarmStart)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 

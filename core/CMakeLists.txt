@@ -28,7 +28,9 @@
 # sparse LU, an SVD or eigendecomposition, a DSDP solve, a kNN build) on a
 # thread of its own so that a cancel returns at once (reason at the top of
 # base/abandonable_call.h, whose absl::Mutex hands the result back);
-# linalg/dsdp.cc serialises solves around DSDP's process-wide state.
+# linalg/dsdp.cc serialises solves around DSDP's process-wide state;
+# base/thread_executor.cc is the thread pool a caller may hand the bootstrap
+# (the solvers never start it themselves).
 find_path(DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp REQUIRED)
 find_library(DSDP_LIBRARY dsdp REQUIRED)
 find_path(UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
@@ -46,6 +48,7 @@ find_package(LAPACK REQUIRED)
 add_library(crirl_core STATIC
   crirl.cc
   base/abandonable_call.cc
+  base/thread_executor.cc
   linalg/dsdp.cc
   linalg/extreme_eigenvalues.cc
   linalg/sparse_lu.cc

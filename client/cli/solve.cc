@@ -1,9 +1,11 @@
 #include "client/cli/solve.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "client/cli/exit_codes.h"
 #include "client/cli/spec_flags.h"
 #include "client/cli/trajectory_input.h"
+#include "core/base/thread_executor.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/formats/csv.h"
@@ -35,6 +38,9 @@ struct SolveArgs {
   double gamma = 0.0;  // 0: the file's, else 0.99 (AddGammaFlag)
   const CLI::Option* gamma_flag = nullptr;
   bool quiet = false;
+  // --bootstrap's replicates on this many threads (0 = the machine's cores);
+  // the intervals are the same bit for bit whatever the count.
+  int bootstrap_threads = 0;
   TrajectoryInputArgs input;
   SpecFlags spec;
   // The data flags of one domain (the spec flags keep their own lists).
@@ -47,8 +53,15 @@ std::string Numbers(const Vector& v) {
   return absl::StrCat("[", absl::StrJoin(parts, ", "), "]");
 }
 
-int RunFinite(const SolveArgs& a, const FiniteDataset& dataset, const CrIrlOptions& o,
+// The executor of --bootstrap-threads (0: one thread per core).
+TaskExecutor BootstrapExecutor(int threads) {
+  if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return ThreadExecutor(threads);
+}
+
+int RunFinite(const SolveArgs& a, const FiniteDataset& dataset, CrIrlOptions o,
               const Matrix* features) {
+  o.bootstrap.executor = BootstrapExecutor(a.bootstrap_threads);
   auto result = SolveFinite(dataset, features, o);
   if (!result.ok()) {
     absl::Status st = NameTheFlag(result.status());
@@ -199,7 +212,8 @@ void PrintSummary(const ContinuousDataset& data, const ContinuousCrIrlOptions& o
 }
 
 int RunContinuous(const SolveArgs& a, const ContinuousDataset& data,
-                  const ContinuousCrIrlOptions& o) {
+                  ContinuousCrIrlOptions o) {
+  o.bootstrap.executor = BootstrapExecutor(a.bootstrap_threads);
   absl::StatusOr<ContinuousCrIrlResult> result = SolveContinuous(data, o);
   if (!result.ok()) {
     if (result.status().code() == absl::StatusCode::kResourceExhausted) {
@@ -311,6 +325,11 @@ std::unique_ptr<CommandGroup> AddSolveCommand(CLI::App& app) {
   CLI::Option* table = s->add_option("--table", a.table, "write the completed reward table CSV here");
   a.finite_only = {features, num_states, num_actions, absorbing, table};
   s->add_flag("--quiet", a.quiet, "print nothing on success");
+  s->add_option("--bootstrap-threads", a.bootstrap_threads,
+                "--bootstrap: run the replicates on this many threads (0 = one per core); "
+                "the intervals do not depend on it")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
   a.continuous_only = {s->add_option("--model", a.model, "write the reward model JSON here")
                            ->group("Continuous data (header state_0.., action_0..)")};
   return group;

@@ -76,7 +76,11 @@ double BoltzmannPolicy::LogProb(ConstVectorRef theta, int32_t s, int32_t a) cons
 
 void BoltzmannPolicy::ActionFactors(ConstVectorRef theta, int32_t s, int32_t a, Vector* c,
                                     Matrix* m) const {
-  const Vector p = Softmax(theta, s);
+  ActionFactorsFromSoftmax(Softmax(theta, s), a, c, m);
+}
+
+void BoltzmannPolicy::ActionFactorsFromSoftmax(ConstVectorRef p, int32_t a, Vector* c,
+                                               Matrix* m) const {
   const double pi_a = (1.0 - eps_) * p(a) + eps_ / num_actions_;
   // u = grad W / W in action space (see header). For eps = 0, u = e_a
   // exactly; computing it as p_a / p_a would give NaN once p_a underflows.

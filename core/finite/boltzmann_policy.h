@@ -59,6 +59,10 @@ class BoltzmannPolicy {
   // Lets callers accumulate sums without forming k x k matrices per pair.
   void ActionFactors(ConstVectorRef theta, int32_t s, int32_t a, Vector* c,
                      Matrix* m) const;
+  // The same factors from softmax(theta^T zeta_s) = `softmax` (size
+  // num_actions, e.g. one row of a batched logits product), for callers that
+  // evaluate many states at once (behavioural cloning).
+  void ActionFactorsFromSoftmax(ConstVectorRef softmax, int32_t a, Vector* c, Matrix* m) const;
 
  private:
   BoltzmannPolicy(Matrix features, int32_t num_actions, double eps)

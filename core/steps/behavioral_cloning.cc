@@ -10,10 +10,13 @@
 namespace crirl {
 namespace {
 
-// Per visited state: action counts (normalised by total weight).
-struct StateCounts {
-  int32_t state;
-  Vector counts;  // size |A|
+// The visited states' data, gathered once so that every evaluation and
+// every CG product is two small GEMMs over all states at once (per-state
+// row products allocated temporaries and dominated BC's time).
+struct StateData {
+  std::vector<int32_t> states;  // visited states, increasing
+  Matrix features;              // |states| x num_features, row i = zeta_{states[i]}
+  Matrix counts;                // |states| x |A|, normalised by the total weight
 };
 
 struct Eval {
@@ -23,46 +26,56 @@ struct Eval {
   std::vector<Matrix> curvature;  // per state, |A| x |A| sum_a n_sa m_sa
 };
 
-Eval Evaluate(const BoltzmannPolicy& policy, const std::vector<StateCounts>& data,
-              ConstVectorRef theta, double l2, bool with_curvature) {
+Eval Evaluate(const BoltzmannPolicy& policy, const StateData& data, ConstVectorRef theta,
+              double l2, bool with_curvature) {
   const int32_t na = policy.num_actions();
   const int32_t nf = policy.num_features();
+  const double eps = policy.eps();
+  const Eigen::Index num_states = data.features.rows();
+  Eigen::Map<const Matrix> theta_mat(theta.data(), nf, na);
   Eval ev;
-  ev.gradient = Matrix::Zero(nf, na);
-  if (with_curvature) ev.curvature.resize(data.size());
+  if (with_curvature) ev.curvature.resize(static_cast<size_t>(num_states));
+  // Row i: softmax(theta^T zeta_s) with the max subtracted
+  // (BoltzmannPolicy::Softmax, batched).
+  Matrix softmax = data.features * theta_mat;
+  Matrix g = Matrix::Zero(num_states, na);  // row i: sum_a n_sa c_sa
   Vector c;
   Matrix m;
-  for (size_t i = 0; i < data.size(); ++i) {
-    const StateCounts& sc = data[i];
-    const Vector probs = policy.Probabilities(theta, sc.state);
-    Vector g = Vector::Zero(na);
-    Matrix mm = Matrix::Zero(na, na);
+  for (Eigen::Index i = 0; i < num_states; ++i) {
+    auto row = softmax.row(i);
+    row.array() -= row.maxCoeff();
+    row = row.array().exp().matrix();
+    row /= row.sum();
+    const Vector p = row.transpose();
+    Matrix mm;
+    if (with_curvature) mm = Matrix::Zero(na, na);
     for (int32_t a = 0; a < na; ++a) {
-      const double n = sc.counts(a);
+      const double n = data.counts(i, a);
       if (n == 0.0) continue;
-      ev.mean_log_likelihood += n * std::log(probs(a));
-      policy.ActionFactors(theta, sc.state, a, &c, with_curvature ? &m : nullptr);
-      g += n * c;
+      ev.mean_log_likelihood += n * std::log((1.0 - eps) * p(a) + eps / na);
+      policy.ActionFactorsFromSoftmax(p, a, &c, with_curvature ? &m : nullptr);
+      g.row(i) += n * c.transpose();
       if (with_curvature) mm += n * m;
     }
-    ev.gradient += policy.features().row(sc.state).transpose() * g.transpose();
-    if (with_curvature) ev.curvature[i] = std::move(mm);
+    if (with_curvature) ev.curvature[static_cast<size_t>(i)] = std::move(mm);
   }
-  Eigen::Map<const Matrix> theta_mat(theta.data(), nf, na);
+  ev.gradient = data.features.transpose() * g;
   ev.objective = ev.mean_log_likelihood - 0.5 * l2 * theta.squaredNorm();
   ev.gradient -= l2 * theta_mat;
   return ev;
 }
 
-// (-Hessian of L) v, in Kronecker form: kron(M, z z^T) vec(V) = vec(z z^T V M).
-Matrix NegHessianTimes(const BoltzmannPolicy& policy, const std::vector<StateCounts>& data,
-                       const Eval& ev, const Matrix& v, double l2) {
-  Matrix out = l2 * v;
-  for (size_t i = 0; i < data.size(); ++i) {
-    const auto z = policy.features().row(data[i].state);
-    const Eigen::RowVectorXd zv = z * v;  // 1 x |A|
-    out -= z.transpose() * (zv * ev.curvature[i]);
+// (-Hessian of L) v, in Kronecker form: kron(M, z z^T) vec(V) = vec(z z^T V M),
+// summed over the states: l2 V - Z^T W with W's row i = (Z V)_i M_i.
+// `zv` and `w` are |states| x |A| scratch.
+Matrix NegHessianTimes(const StateData& data, const Eval& ev, const Matrix& v, double l2,
+                       Matrix* zv, Matrix* w) {
+  zv->noalias() = data.features * v;
+  for (Eigen::Index i = 0; i < zv->rows(); ++i) {
+    w->row(i).noalias() = zv->row(i) * ev.curvature[static_cast<size_t>(i)];
   }
+  Matrix out = l2 * v;
+  out.noalias() -= data.features.transpose() * (*w);
   return out;
 }
 
@@ -126,9 +139,16 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
     total += p.weight;
   }
   if (!(total > 0.0)) return absl::InvalidArgumentError("samples: all weights are zero");
-  std::vector<StateCounts> data;
-  data.reserve(by_state.size());
-  for (auto& [s, counts] : by_state) data.push_back({s, counts / total});
+  StateData data;
+  data.features.resize(static_cast<Eigen::Index>(by_state.size()), nf);
+  data.counts.resize(static_cast<Eigen::Index>(by_state.size()), na);
+  for (auto& [s, counts] : by_state) {
+    const Eigen::Index i = static_cast<Eigen::Index>(data.states.size());
+    data.states.push_back(s);
+    data.features.row(i) = policy.features().row(s);
+    data.counts.row(i) = counts.transpose() / total;
+  }
+  Matrix zv(data.features.rows(), na), w(data.features.rows(), na);
 
   Vector theta = Vector::Zero(policy.num_params());
   if (options.initial_theta.size() > 0) {
@@ -158,7 +178,7 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
     const double cg_tol = std::min(0.1, std::sqrt(gnorm)) * std::sqrt(rr);
     for (int32_t k = 0; k < options.max_cg_iterations && std::sqrt(rr) > cg_tol; ++k) {
       CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, absl::StrCat("iteration ", it)}));
-      Matrix hp = NegHessianTimes(policy, data, ev, p, options.l2) + damping * p;
+      Matrix hp = NegHessianTimes(data, ev, p, options.l2, &zv, &w) + damping * p;
       ++cg_iterations;
       const double curv = (p.array() * hp.array()).sum();
       if (curv <= 1e-300) {
@@ -207,7 +227,10 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
   result.summary.theta_norm = theta.norm();
   result.summary.num_samples = static_cast<int64_t>(samples.size());
   double taken = 0.0;
-  for (const StateCounts& sc : data) taken += sc.counts.dot(policy.Probabilities(theta, sc.state));
+  for (size_t i = 0; i < data.states.size(); ++i) {
+    taken += data.counts.row(static_cast<Eigen::Index>(i))
+                 .dot(policy.Probabilities(theta, data.states[i]).transpose());
+  }
   result.summary.mean_taken_probability = taken;
   result.theta = std::move(theta);
   result.summary.seconds =

@@ -24,23 +24,19 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/base/progress.h"
+#include "core/base/thread_executor.h"
 #include "core/base/types.h"
 
 namespace crirl {
 
 inline constexpr double kDefaultBootstrapLevel = 0.9;
 
-// Runs task(0), ..., task(num_tasks - 1), each exactly once, in any order and
-// possibly concurrently, and returns when every call has returned. Results
-// never depend on the order: each task writes its own slot.
-using TaskExecutor =
-    std::function<void(int32_t num_tasks, const std::function<void(int32_t)>& task)>;
-
 struct BootstrapOptions {
   int32_t replicates = 0;  // 0 = no bootstrap; >= 2 otherwise
   double level = kDefaultBootstrapLevel;  // central interval's coverage, in (0, 1)
   uint64_t seed = 0;  // replicate b's episodes depend on (seed, b) only
-  // Empty = the replicates run one after the other on the caller's thread.
+  // Empty = the replicates run one after the other on the caller's thread;
+  // ThreadExecutor(n) (core/base/thread_executor.h) runs them on n threads.
   TaskExecutor executor;
   // InvalidArgument naming "bootstrap.replicates" (negative, or 1: one
   // replicate has no spread) or "bootstrap.level" (not in (0, 1), NaN).

@@ -47,10 +47,12 @@ ALLOWED = {
 }
 # System headers that the core tiers must not use (STYLE.md: core is math).
 CORE_FORBIDDEN = re.compile(r"#include\s*[<\"](grpcpp/|grpc/|google/protobuf/|spdlog/|thread>)")
-# The one core file allowed a thread: it runs an uninterruptible library call
+# The core files allowed a thread: abandonable_call.cc runs an uninterruptible library call
 # (the ECO-R projector's sparse LU, an SVD, a DSDP solve, a kNN tree build) so that a cancel
 # returns at once; the reason is at the top of core/base/abandonable_call.h.
-CORE_THREAD_EXCEPTIONS = {"core/base/abandonable_call.cc"}
+# core/base/thread_executor.cc is the thread pool a caller (crirl_server,
+# crirl solve) may hand the bootstrap; the solvers never start it themselves.
+CORE_THREAD_EXCEPTIONS = {"core/base/abandonable_call.cc", "core/base/thread_executor.cc"}
 INCLUDE = re.compile(r'^\s*#\s*include\s*"([^"]+)"', re.M)
 
 

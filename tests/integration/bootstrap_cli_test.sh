@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Bootstrap intervals (issue 25) end to end: the same data, flags and --seed
 # give a byte-identical "bootstrap" block from `crirl solve --out`
-# (in-process) and `crirl run --out` (a real crirl_server, replicates on 2
-# threads), finite and continuous; `reward eval` returns the intervals; a bad
+# (in-process, on 1, 3 or one thread per core) and `crirl run --out` (a real
+# crirl_server, replicates on 2 threads), finite and continuous; `reward eval` returns the intervals; a bad
 # level or more replicates than the server's --max-bootstrap-replicates is
 # INVALID_ARGUMENT naming the field.
 # Usage: bootstrap_cli_test.sh path/to/crirl path/to/crirl_server
@@ -24,6 +24,17 @@ check remote-run 0 "SUCCEEDED" -- "$CRIRL" run "${S[@]}" "${DATA[@]}" "${B[@]}" 
 jq -S .bootstrap "$dir/local.json" >"$dir/local.bootstrap"
 jq -S .bootstrap "$dir/remote.json" >"$dir/remote.bootstrap"
 check finite-block 0 '"replicates": 6' -- cat "$dir/remote.bootstrap"
+# crirl solve runs the replicates on --bootstrap-threads (default one per
+# core): the block is the same bit for bit on 1 and on 3 threads.
+for threads in 1 3; do
+  check "local-threads-$threads" 0 "" -- "$CRIRL" solve "${DATA[@]}" "${B[@]}" --quiet \
+    --bootstrap-threads "$threads" --out "$dir/threads$threads.json"
+  jq -S .bootstrap "$dir/threads$threads.json" >"$dir/threads$threads.bootstrap"
+  check "local-threads-$threads-equal" 0 "" -- cmp "$dir/local.bootstrap" \
+    "$dir/threads$threads.bootstrap"
+done
+check bad-threads 2 "--bootstrap-threads" -- "$CRIRL" solve "${DATA[@]}" --bootstrap 4 \
+  --bootstrap-threads -1
 check finite-remote-equals-local 0 "" -- cmp "$dir/local.bootstrap" "$dir/remote.bootstrap"
 check pairs-join-visited 0 "true" -- jq \
   '[.visited_rewards[] | [.state, .action]] == [.bootstrap.pairs[] | [.state, .action]]' \
