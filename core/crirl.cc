@@ -34,7 +34,8 @@ namespace {
 
 // What a bootstrap replicate may skip or shortcut because only its reward
 // over its own D is read (FiniteBootstrap): the reward is the one the full
-// solve of the same data gives (to round-off; tests/core/crirl_test.cc).
+// solve of the same data gives (to solver tolerance; tests/core/steps/
+// bootstrap_test.cc, ReplicateRewardsEqualFromScratchSolvesOfTheResamples).
 struct ReplicateShortcuts {
   // ECO-Q's range from a pivoted QR when it certifies the SVD's rank
   // decision (ComputeScoreRangeByQr), the SVD otherwise.
