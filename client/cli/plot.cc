@@ -122,6 +122,9 @@ struct PlotState final : CommandGroup {
     // Bootstrap intervals (issue 25) of the result, in table units (the
     // completion subtracts summary.completion.shift from every entry).
     std::vector<figures::PairInterval> intervals;
+    // The pairs the data visit (a result's visited_rewards): they span the
+    // colour scale. --table has none; the figure infers them.
+    std::vector<std::pair<int32_t, int32_t>> visited;
     if (!table.empty()) {
       // 500 rows (Taxi-v3's Discrete(500)) or 501 (crirl's Taxi).
       absl::StatusOr<Matrix> t = formats::ReadStateFeatures(table);
@@ -151,6 +154,11 @@ struct PlotState final : CommandGroup {
       if (j.contains("summary") && j["summary"].contains("completion")) {
         shift = j["summary"]["completion"].value("shift", 0.0);
       }
+      if (j.contains("visited_rewards") && j["visited_rewards"].is_array()) {
+        for (const nlohmann::json& p : j["visited_rewards"]) {
+          if (p.is_object()) visited.push_back({p.value("state", -1), p.value("action", -1)});
+        }
+      }
       if (j.contains("bootstrap") && j["bootstrap"].contains("pairs")) {
         for (const nlohmann::json& p : j["bootstrap"]["pairs"]) {
           if (!p.value("lower", nlohmann::json()).is_number() ||
@@ -174,6 +182,9 @@ struct PlotState final : CommandGroup {
       for (const v1::BootstrapInterval& p : res->header.bootstrap().pairs()) {
         intervals.push_back({p.state(), p.action(), p.lower() - shift, p.upper() - shift});
       }
+      for (const v1::VisitedReward& v : res->header.visited_rewards()) {
+        visited.push_back({v.state(), v.action()});
+      }
     }
     const char* what = !table.empty() ? "--table" : !result.empty() ? "--result" : "--job";
     // 500 rows (Taxi-v3's Discrete(500)) get crirl's absorbing row.
@@ -182,7 +193,9 @@ struct PlotState final : CommandGroup {
     r = std::move(*full);
     const std::vector<bool> unstable =
         intervals.empty() ? std::vector<bool>() : figures::UnstableGreedy(r, intervals);
-    absl::StatusOr<std::string> svg = figures::TaxiRewardSvg(r, title, what, unstable);
+    absl::StatusOr<std::string> svg = figures::TaxiRewardSvg(
+        r, title, what, unstable,
+        visited.empty() ? std::vector<bool>() : figures::VisitedPairFlags(r.rows(), r.cols(), visited));
     if (!svg.ok()) return Fail(svg.status());
     if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
     std::printf("wrote %s\n", out.c_str());

@@ -9,9 +9,9 @@
 namespace crirl::taxi {
 namespace {
 
-constexpr int32_t kRows = 5;
-constexpr int32_t kCols = 5;
-constexpr int32_t kNumLocations = 4;
+constexpr int32_t kRows = kGridRows;
+constexpr int32_t kCols = kGridCols;
+constexpr int32_t kNumLocations = kNumLandmarks;
 
 // The map of taxi.h (and of gym's Taxi-v3), used directly as the wall table:
 // cell (row, col) is character kMap[row + 1][2 * col + 1]; the character to
@@ -95,6 +95,16 @@ Outcome Transition(int32_t id, int32_t action) {
 }
 
 }  // namespace
+
+bool WallEast(int32_t row, int32_t col) { return !CanMoveEast(row, col); }
+
+TaxiState Landmark(int32_t location) {
+  return {kLocations[location][0], kLocations[location][1], 0, 0};
+}
+
+char LandmarkLetter(int32_t location) {
+  return kMap[kLocations[location][0] + 1][2 * kLocations[location][1] + 1];
+}
 
 int32_t Encode(const TaxiState& state) {
   return ((state.row * kCols + state.col) * 5 + state.passenger) *

@@ -52,6 +52,19 @@ struct TaxiState {
 };
 
 int32_t Encode(const TaxiState& state);
+
+// The map drawn above, for pictures (core/figures): kRows x kCols cells.
+inline constexpr int32_t kGridRows = 5;
+inline constexpr int32_t kGridCols = 5;
+inline constexpr int32_t kNumLandmarks = 4;
+// True when a wall (or the border, col == kGridCols - 1) stops the taxi
+// moving east from (row, col): the dynamics' own test. Precondition: the
+// cell is on the grid.
+bool WallEast(int32_t row, int32_t col);
+// Landmark `location` (0 R, 1 G, 2 Y, 3 B, as `passenger`/`destination`)
+// as a state with only row and col set, and its letter.
+TaxiState Landmark(int32_t location);
+char LandmarkLetter(int32_t location);
 // Precondition: 0 <= id < kNumGridStates.
 TaxiState Decode(int32_t id);
 

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <charconv>
-#include <fstream>
 #include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
 #include <optional>
 #include <utility>
 
@@ -64,13 +66,84 @@ std::vector<bool> UnstableGreedy(const Matrix& table, const std::vector<PairInte
   return out;
 }
 
+std::vector<bool> VisitedPairFlags(Eigen::Index rows, Eigen::Index cols,
+                                   const std::vector<std::pair<int32_t, int32_t>>& pairs) {
+  std::vector<bool> flags(static_cast<size_t>(rows * cols), false);
+  for (const auto& [s, a] : pairs) {
+    if (s < 0 || s >= rows || a < 0 || a >= cols) continue;
+    flags[static_cast<size_t>(s * cols + a)] = true;
+  }
+  return flags;
+}
+
+std::vector<bool> InferVisitedPairs(const Matrix& table) {
+  const Eigen::Index rows = table.rows(), cols = table.cols();
+  std::vector<bool> flags(static_cast<size_t>(rows * cols), true);
+  std::map<double, int> tie_values;
+  for (Eigen::Index s = 0; s < rows; ++s) {
+    if (cols > 0 && table.row(s).minCoeff() == table.row(s).maxCoeff()) ++tie_values[table(s, 0)];
+  }
+  if (tie_values.empty()) return flags;
+  double penalty = tie_values.begin()->first;
+  int most = 0;
+  for (const auto& [v, n] : tie_values) {
+    if (n > most) {
+      most = n;
+      penalty = v;
+    }
+  }
+  for (Eigen::Index s = 0; s < rows; ++s) {
+    const bool tied = table.row(s).minCoeff() == table.row(s).maxCoeff();
+    for (Eigen::Index a = 0; a < cols; ++a) {
+      if (tied || table(s, a) == penalty) flags[static_cast<size_t>(s * cols + a)] = false;
+    }
+  }
+  return flags;
+}
+
 absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& r, const std::string& title,
                                           const std::string& source,
-                                          const std::vector<bool>& unstable) {
+                                          const std::vector<bool>& unstable,
+                                          const std::vector<bool>& visited_in) {
   if (r.rows() < taxi::kNumGridStates || r.cols() != taxi::kNumActions) {
     return absl::InvalidArgumentError(absl::StrCat(source, ": reward table is ", r.rows(), " x ",
                                                    r.cols(), ", Taxi needs ", taxi::kNumStates,
                                                    " x ", taxi::kNumActions));
+  }
+  const std::vector<bool> visited = visited_in.empty() ? InferVisitedPairs(r) : visited_in;
+  if (visited.size() != static_cast<size_t>(r.size())) {
+    return absl::InvalidArgumentError(absl::StrCat(source, ": ", visited.size(),
+                                                   " visited flags for ", r.rows(), " x ",
+                                                   r.cols(), " pairs"));
+  }
+  auto is_visited = [&](int32_t s, Eigen::Index a) {
+    return visited[static_cast<size_t>(s * r.cols() + a)];
+  };
+  // The colour range: R over the visited grid pairs (the absorbing state is
+  // not drawn), so an unvisited pair's penalty does not stretch the scale.
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int32_t s = 0; s < taxi::kNumGridStates; ++s) {
+    for (Eigen::Index a = 0; a < r.cols(); ++a) {
+      if (!is_visited(s, a) || !std::isfinite(r(s, a))) continue;
+      lo = std::min(lo, r(s, a));
+      hi = std::max(hi, r(s, a));
+    }
+  }
+  // Taxi-v3's map, one source of truth (core/envs/taxi.h): a wall east of
+  // (row, col) is the edge x = col + 1 from y = row to row + 1.
+  std::vector<formats::GridLine> walls;
+  for (int32_t row = 0; row < taxi::kGridRows; ++row) {
+    for (int32_t col = 0; col + 1 < taxi::kGridCols; ++col) {
+      if (taxi::WallEast(row, col)) {
+        walls.push_back({col + 1.0, static_cast<double>(row), col + 1.0, row + 1.0});
+      }
+    }
+  }
+  std::vector<std::string> landmarks(static_cast<size_t>(taxi::kGridRows * taxi::kGridCols));
+  for (int32_t l = 0; l < taxi::kNumLandmarks; ++l) {
+    const taxi::TaxiState at = taxi::Landmark(l);
+    landmarks[static_cast<size_t>(at.row * taxi::kGridCols + at.col)] =
+        std::string(1, taxi::LandmarkLetter(l));
   }
   static const char* const kPlaces[] = {"R", "G", "Y", "B", "taxi"};
   std::vector<formats::HeatmapPanel> panels;
@@ -78,13 +151,19 @@ absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& r, const std::string& ti
     for (int32_t d = 0; d < 4; ++d) {
       formats::HeatmapPanel panel;
       panel.title = absl::StrCat("passenger ", kPlaces[p], ", destination ", kPlaces[d]);
-      panel.rows = panel.cols = 5;
-      for (int32_t row = 0; row < 5; ++row) {
-        for (int32_t col = 0; col < 5; ++col) {
+      panel.rows = taxi::kGridRows;
+      panel.cols = taxi::kGridCols;
+      panel.walls = walls;
+      panel.corner_labels = landmarks;
+      for (int32_t row = 0; row < taxi::kGridRows; ++row) {
+        for (int32_t col = 0; col < taxi::kGridCols; ++col) {
           const int32_t s = taxi::Encode({row, col, p, d});
           Eigen::Index best = 0;
           const double v = r.row(s).maxCoeff(&best);
           panel.values.push_back(v);
+          bool any_visited = false;
+          for (Eigen::Index a = 0; a < r.cols(); ++a) any_visited = any_visited || is_visited(s, a);
+          panel.unvisited.push_back(!any_visited);
           using G = formats::CellGlyph;
           const G glyphs[] = {G::kDown, G::kUp, G::kRight, G::kLeft, G::kText, G::kText};
           // No greedy action where every action has the same reward (an
@@ -113,7 +192,14 @@ absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& r, const std::string& ti
                 : title;
   o.value_label = "max_a R(s,a)";
   o.columns = 4;
-  o.panel_size = 120;
+  o.panel_size = 160;
+  if (lo < hi) {
+    o.value_min = lo;
+    o.value_max = hi;
+  }
+  o.unvisited_label = "state no demonstration visits (not on the colour scale)";
+  o.hatched_label = unstable.empty() ? "" : "greedy action not settled by the bootstrap intervals";
+  o.walls_label = "wall (R, G, Y, B: the landmarks)";
   return formats::RenderSvgHeatmaps(panels, o);
 }
 

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -21,15 +22,37 @@ namespace crirl::figures {
 // 500 grid states, optionally the absorbing state 500, 6 actions).
 bool IsTaxiShaped(Eigen::Index num_states, Eigen::Index num_actions);
 
-// Twenty 5 x 5 panels (passenger x destination): max_a R(s, a) per cell and
-// the greedy action's glyph (none where all actions tie: an unvisited
-// state). InvalidArgument naming `source` ("--table: reward table is 10 x
-// 3, Taxi needs 501 x 6") unless IsTaxiShaped. Empty `title` = the default.
+// Twenty 5 x 5 panels (passenger x destination) on Taxi-v3's map (the
+// walls of core/envs/taxi.h drawn thick, the R/G/Y/B landmarks lettered in
+// their cells): max_a R(s, a) per cell and the greedy action's glyph (none
+// where all actions tie). InvalidArgument naming `source` ("--table:
+// reward table is 10 x 3, Taxi needs 501 x 6") unless IsTaxiShaped. Empty
+// `title` = the default.
 // `unstable` (empty, or one flag per state): hatch the cells whose greedy
 // action the bootstrap intervals do not settle (UnstableGreedy, issue 25).
+// `visited` (empty, or rows x cols flags, s * cols + a; VisitedPairFlags):
+// the pairs the data visit. The colour scale spans R over the visited
+// pairs only, and a state without one is drawn unvisited (grey,
+// back-hatched, named in the legend). Empty: InferVisitedPairs(table).
 absl::StatusOr<std::string> TaxiRewardSvg(const Matrix& table, const std::string& title,
                                           const std::string& source,
-                                          const std::vector<bool>& unstable = {});
+                                          const std::vector<bool>& unstable = {},
+                                          const std::vector<bool>& visited = {});
+
+// rows x cols flags (s * cols + a) set at the given (state, action) pairs
+// (a result's "visited_rewards"); pairs off the table are ignored.
+std::vector<bool> VisitedPairFlags(Eigen::Index rows, Eigen::Index cols,
+                                   const std::vector<std::pair<int32_t, int32_t>>& pairs);
+
+// The visited pairs as far as a completed table shows them (no result at
+// hand, e.g. `plot taxi --table`): a row whose actions all tie is
+// unvisited (the completion gave each the penalty, thesis 5.2), and with p
+// the value most of those rows share, entries equal to p in the other rows
+// are taken as unvisited too (the penalty of their unvisited actions). A
+// visited pair that happens to equal p is then left off the scale: with
+// the default penalty (the minimum over D) that only moves the scale's
+// lower end to the next value.
+std::vector<bool> InferVisitedPairs(const Matrix& table);
 
 // One visited pair's bootstrap interval (issue 25), in the table's units.
 struct PairInterval {

@@ -32,12 +32,67 @@ std::string Escape(const std::string& s) {
 
 std::string Num(double v) { return absl::StrFormat("%.2f", v); }
 
-std::string TickLabel(double v) {
+}  // namespace
+
+std::string TickText(double v, double step) {
   if (v == 0.0) return "0";
-  return absl::StrFormat("%.4g", v);
+  if (!(step > 0) || !std::isfinite(step)) return absl::StrFormat("%.4g", v);
+  // The fewest decimals that show the step (0.25 -> 2, 500 -> 0).
+  int decimals = 0;
+  for (; decimals < 12; ++decimals) {
+    const double scaled = step * std::pow(10.0, decimals);
+    if (std::abs(scaled - std::round(scaled)) < 1e-6 * scaled) break;
+  }
+  const double a = std::abs(v);
+  if (a >= 1e6 || a < 1e-4) {
+    // Scientific: as many significant digits as the step needs.
+    const double e = std::floor(std::log10(step));
+    const double mantissa = step / std::pow(10.0, e);  // 1, 2, 2.5, 5: 2.5 needs a digit more
+    const int extra = std::abs(mantissa - std::round(mantissa)) < 1e-6 ? 0 : 1;
+    const int digits = static_cast<int>(std::floor(std::log10(a)) - e) + 1 + extra;
+    return absl::StrFormat("%.*g", std::clamp(digits, 1, 15), v);
+  }
+  return absl::StrFormat("%.*f", decimals, v);
 }
 
-}  // namespace
+std::vector<double> AxisTicks(double lo, double hi) {
+  // A span at the doubles' resolution has no round step (and the multiples
+  // of a tiny step would not be distinct doubles): one tick.
+  if (!(std::isfinite(lo) && std::isfinite(hi) && lo < hi) ||
+      hi - lo <= 1e-7 * std::max(std::abs(lo), std::abs(hi))) {
+    return {lo};
+  }
+  const double k0 = std::floor(std::log10(hi - lo));
+  // Candidates m x 10^k over the decades around the span; the count of the
+  // step's multiples inside [lo, hi] is exact (a relative slack absorbs
+  // round-off at the ends). 1, 2, 2.5, 5 always give one count in [4, 8]
+  // (consecutive steps differ by at most 2x; checked over random ranges in
+  // svg_plot_test).
+  double best_step = 0;
+  int best_score = 1 << 30;
+  for (double k = k0 - 2; k <= k0 + 1; k += 1.0) {
+    const double mags[] = {1.0, 2.0, 2.5, 5.0};
+    for (double m : mags) {
+      const double step = m * std::pow(10.0, k);
+      const double first = std::ceil(lo / step - 1e-9), last = std::floor(hi / step + 1e-9);
+      const int n = static_cast<int>(last - first) + 1;
+      if (n < 4 || n > 8) continue;
+      const int score = 2 * std::abs(n - 6) + (m == 2.5 ? 1 : 0);
+      if (score < best_score) {
+        best_score = score;
+        best_step = step;
+      }
+    }
+  }
+  if (best_step == 0) return {lo, hi};
+  std::vector<double> ticks;
+  const double first = std::ceil(lo / best_step - 1e-9), last = std::floor(hi / best_step + 1e-9);
+  for (int j = 0; j <= static_cast<int>(last - first); ++j) {
+    const double i = first + j;
+    ticks.push_back(i == 0.0 ? 0.0 : i * best_step);
+  }
+  return ticks;
+}
 
 absl::Status PlotOptions::Validate() const {
   if (width < 100 || height < 100) {
@@ -138,14 +193,14 @@ absl::StatusOr<std::string> RenderSvgPlot(const std::vector<PlotSeries>& series,
     o << "<line x1=\"" << Num(X(t)) << "\" y1=\"" << Num(top) << "\" x2=\"" << Num(X(t))
       << "\" y2=\"" << Num(top + ph) << "\" stroke=\"#e0e0e0\"/>\n";
     o << "<text x=\"" << Num(X(t)) << "\" y=\"" << Num(top + ph + 16)
-      << "\" text-anchor=\"middle\">" << TickLabel(t) << "</text>\n";
+      << "\" text-anchor=\"middle\">" << TickText(t, xt.size() > 1 ? xt[1] - xt[0] : 0) << "</text>\n";
   }
   for (double t : yt) {
     if (t < ymin - 1e-12 || t > ymax + 1e-12) continue;
     o << "<line x1=\"" << Num(left) << "\" y1=\"" << Num(Y(t)) << "\" x2=\"" << Num(left + pw)
       << "\" y2=\"" << Num(Y(t)) << "\" stroke=\"#e0e0e0\"/>\n";
     o << "<text x=\"" << Num(left - 6) << "\" y=\"" << Num(Y(t) + 4)
-      << "\" text-anchor=\"end\">" << TickLabel(t) << "</text>\n";
+      << "\" text-anchor=\"end\">" << TickText(t, yt.size() > 1 ? yt[1] - yt[0] : 0) << "</text>\n";
   }
   o << "<rect x=\"" << Num(left) << "\" y=\"" << Num(top) << "\" width=\"" << Num(pw)
     << "\" height=\"" << Num(ph) << "\" fill=\"none\" stroke=\"black\"/>\n";

@@ -34,6 +34,17 @@ struct PlotOptions {
 // 5 x 10^k). lo == hi gives ticks around the value. Precondition: finite.
 std::vector<double> NiceTicks(double lo, double hi, int target = 6);
 
+// Axis ticks inside [lo, hi] (both ends included, up to round-off): steps
+// of 1, 2, 2.5 or 5 x 10^k, 4 to 8 ticks, as close to 6 as the steps allow
+// (2.5 loses ties). {lo} when lo >= hi, either is not finite, or the span
+// is below 1e-7 of their magnitude.
+std::vector<double> AxisTicks(double lo, double hi);
+
+// A tick's text: "0" for zero; else fixed-point with the fewest decimals
+// that show `step` (0.25 -> "-0.75", 500 -> "1500"), scientific with the
+// digits the step needs beyond 1e6 or under 1e-4; step <= 0: %.4g.
+std::string TickText(double value, double step = 0);
+
 // The SVG document. InvalidArgument naming the series ("series[2] (CR-IRL):
 // x has 5 values, mean 4") for mismatched sizes, non-finite values, or no
 // point at all.

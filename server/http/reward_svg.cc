@@ -1,6 +1,8 @@
 #include "server/http/reward_svg.h"
 
+#include <cstdint>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -54,7 +56,13 @@ absl::StatusOr<std::string> RewardSvg(const v1::ResultHeader& header, const Matr
       }
       unstable = figures::UnstableGreedy(table, pairs);
     }
-    return figures::TaxiRewardSvg(table, "", "reward table", unstable);
+    // The visited pairs draw the colour scale (as `crirl plot taxi --job`).
+    std::vector<std::pair<int32_t, int32_t>> visited;
+    for (const v1::VisitedReward& v : header.visited_rewards()) visited.push_back({v.state(), v.action()});
+    return figures::TaxiRewardSvg(
+        table, "", "reward table", unstable,
+        visited.empty() ? std::vector<bool>()
+                        : figures::VisitedPairFlags(table.rows(), table.cols(), visited));
   }
   return figures::StateActionRewardSvg(table, "");
 }

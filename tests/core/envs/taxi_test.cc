@@ -125,6 +125,31 @@ TEST(Taxi, WallsBlockBothWays) {
   }
 }
 
+// The map the pictures draw (WallEast, Landmark) is the one the dynamics
+// use: east is blocked exactly where WallEast says, and the landmarks are
+// where pick-up is legal.
+TEST(Taxi, DrawnWallsAndLandmarksAreTheDynamics) {
+  const FiniteMdp mdp = Mdp();
+  int walls = 0;
+  for (int32_t r = 0; r < kGridRows; ++r) {
+    for (int32_t c = 0; c < kGridCols; ++c) {
+      const bool blocked = Next(mdp, At(r, c), kEast).next == Encode(At(r, c));
+      EXPECT_EQ(WallEast(r, c), blocked) << r << "," << c;
+      walls += WallEast(r, c) && c < kGridCols - 1;
+    }
+  }
+  EXPECT_EQ(walls, 6);
+  const char letters[] = {'R', 'G', 'Y', 'B'};
+  for (int32_t l = 0; l < kNumLandmarks; ++l) {
+    EXPECT_EQ(LandmarkLetter(l), letters[l]);
+    const TaxiState at = Landmark(l);
+    const int32_t other = (l + 1) % kNumLandmarks;
+    EXPECT_EQ(Next(mdp, At(at.row, at.col, l, other), kPickup).reward, -1.0);
+  }
+  EXPECT_EQ(Landmark(kB).row, 4);
+  EXPECT_EQ(Landmark(kB).col, 3);
+}
+
 TEST(Taxi, BordersBlock) {
   const FiniteMdp mdp = Mdp();
   for (int32_t c = 0; c < 5; ++c) {

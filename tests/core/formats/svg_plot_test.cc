@@ -1,5 +1,8 @@
 #include "core/formats/svg_plot.h"
 
+#include <algorithm>
+#include <cmath>
+#include <random>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -70,6 +73,44 @@ TEST(SvgPlot, NiceTicksCoverTheRangeWithRoundSteps) {
   std::vector<double> c = NiceTicks(3, 3);
   EXPECT_LE(c.front(), 3);
   EXPECT_GE(c.back(), 3);
+}
+
+TEST(SvgPlot, AxisTicksAreFourToEightRoundNumbersInsideTheRange) {
+  EXPECT_EQ(AxisTicks(0, 1), (std::vector<double>{0, 0.2, 0.4, 0.6000000000000001, 0.8, 1}));
+  EXPECT_EQ(AxisTicks(-1, 1), (std::vector<double>{-1, -0.5, 0, 0.5, 1}));
+  EXPECT_EQ(AxisTicks(3, 3), (std::vector<double>{3}));
+  EXPECT_EQ(AxisTicks(3, 3 + 1e-15).size(), 1u);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1), e(-4, 4);
+  for (int k = 0; k < 20000; ++k) {
+    const double lo = 100 * u(rng) * std::pow(10.0, std::round(3 * u(rng)));
+    const double hi = lo + std::pow(10.0, e(rng));
+    const std::vector<double> t = AxisTicks(lo, hi);
+    if (hi - lo <= 1e-7 * std::max(std::abs(lo), std::abs(hi))) {  // below label resolution
+      EXPECT_EQ(t.size(), 1u);
+      continue;
+    }
+    ASSERT_GE(t.size(), 4u) << lo << " " << hi;
+    ASSERT_LE(t.size(), 8u) << lo << " " << hi;
+    const double step = t[1] - t[0];
+    const double mag = std::pow(10.0, std::floor(std::log10(step) + 1e-9));
+    const double m = step / mag;  // 9.9999999 when round-off puts step just under 10^k
+    EXPECT_TRUE(std::abs(m - 1) < 1e-6 || std::abs(m - 2) < 1e-6 || std::abs(m - 2.5) < 1e-6 ||
+                std::abs(m - 5) < 1e-6 || std::abs(m - 10) < 1e-6)
+        << "step " << step << " for [" << lo << ", " << hi << "]";
+    EXPECT_GE(t.front(), lo - 1e-9 * (hi - lo));
+    EXPECT_LE(t.back(), hi + 1e-9 * (hi - lo));
+    EXPECT_LT(t.front() - lo, step * (1 + 1e-9));  // no room for one more below
+    EXPECT_LT(hi - t.back(), step * (1 + 1e-9));
+  }
+  EXPECT_EQ(TickText(0.30000000000000004, 0.1), "0.3");
+  EXPECT_EQ(TickText(-0.75, 0.25), "-0.75");
+  EXPECT_EQ(TickText(1500, 500), "1500");
+  EXPECT_EQ(TickText(97658.20250, 2.5e-5), "97658.202500");
+  EXPECT_EQ(TickText(2e6, 5e5), "2e+06");
+  EXPECT_EQ(TickText(2.5e6, 5e5), "2.5e+06");
+  EXPECT_EQ(TickText(-0.0, 1), "0");
+  EXPECT_EQ(TickText(0.30000000000000004), "0.3");
 }
 
 TEST(SvgPlot, WriteReportsAnUncreatableFile) {
