@@ -31,7 +31,7 @@ add_library(crirl_cli_commands OBJECT
   cli/solve.cc
   cli/taxi.cc
   )
-target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_client crirl_convert crirl_figures crirl_formats
+target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_client crirl_convert crirl_figures crirl_formats crirl_svg_render
   crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)
 
 add_executable(crirl cli/main.cc)

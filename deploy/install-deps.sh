@@ -24,6 +24,7 @@ RUNTIME_PACKAGES=(
   libdsdp-5.8gf libglpk40 liblapack3 libblas3 libumfpack5
   libpqxx-6.4 libpq5 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0
   libhdf5-103-1 libzip4 libmicrohttpd12 liblzf1
+  librsvg2-2 libcairo2
 )
 
 BUILD_PACKAGES=(
@@ -39,6 +40,7 @@ BUILD_PACKAGES=(
   libpqxx-dev prometheus-cpp-dev libmicrohttpd-dev
   postgresql-15 postgresql-client-15
   libhdf5-dev libzip-dev liblzf-dev
+  librsvg2-dev libcairo2-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-h5py python3-setuptools python3-pip
   python3-scipy python3-pytest
   chromium chromium-driver python3-selenium python3-pil

@@ -54,7 +54,7 @@ crirl_add_tests(core/envs LIBS crirl_envs crirl_core)
 crirl_add_tests(core/eval LIBS crirl_eval crirl_envs crirl_core)
 crirl_add_tests(core/baselines LIBS crirl_baselines crirl_envs crirl_core)
 crirl_add_tests(core/experiments LIBS crirl_experiments)
-crirl_add_tests(core/formats LIBS crirl_formats crirl_envs crirl_core)
+crirl_add_tests(core/formats LIBS crirl_formats crirl_svg_render PkgConfig::CRIRL_RSVG crirl_envs crirl_core)
 crirl_add_tests(core/figures LIBS crirl_figures crirl_formats crirl_envs crirl_core)
 crirl_add_tests(proto/convert LIBS crirl_convert crirl_formats crirl_test_support_data)
 crirl_add_tests(client/cli LIBS crirl_cli_base crirl_test_support_data)
@@ -150,6 +150,8 @@ crirl_add_script_test(continuous_remote_cli TIMEOUT 300
   ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # Trajectory formats through the CLI (convert, solve on HDF5/npz/JSONL, --column, broken files, plot).
 crirl_add_script_test(formats_cli TIMEOUT 300 ARGS $<TARGET_FILE:crirl> ${PROJECT_SOURCE_DIR})
+# `crirl plot` on real solves and eval runs: Taxi map, surface, curves, --format png|pdf|svg.
+crirl_add_script_test(plot_cli TIMEOUT 300 ARGS $<TARGET_FILE:crirl>)
 # Uploads over 4 MiB (chunked) and the --max-dataset-mb limit.
 crirl_add_script_test(large_upload TIMEOUT 300 ARGS $<TARGET_FILE:crirl> $<TARGET_FILE:crirl_server>)
 # One server per port (no SO_REUSEPORT) and the Prometheus /metrics endpoint.

@@ -310,9 +310,10 @@ int EvalState::Run() {
   if (!no_plot) {
     // The learning curve of the return, drawn from the CSV just written
     // (the same code as `crirl plot curves`).
+    // With the environment's references of the return (the expert's ...).
     if (absl::Status st = PlotCurvesCsv(out + "/curves.csv", "return",
                                         absl::StrCat(env, ": return of the policy learned on the reward (mean, 95% interval)"),
-                                        out + "/curves.svg");
+                                        out + "/curves.svg", ReferencesFor(result.reference, {"return"}));
         !st.ok()) {
       return EvalFail(st);
     }

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -13,9 +14,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_replace.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "client/cli/exit_codes.h"
@@ -25,7 +29,9 @@
 #include "core/envs/taxi.h"
 #include "core/formats/csv.h"
 #include "core/formats/reward_model_json.h"
+#include "core/formats/curves_csv.h"
 #include "core/formats/svg_plot.h"
+#include "core/formats/svg_render.h"
 #include "client/cli/remote_flags.h"
 #include "core/figures/reward_figures.h"
 #include "proto/convert/stored_result.h"
@@ -46,68 +52,154 @@ absl::StatusOr<client::JobResult> FetchResult(const RemoteFlags& remote, const s
 
 }  // namespace
 
-absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metric, const std::string& title,
-                           const std::string& svg_path) {
-  std::ifstream in(csv_path);
-  if (!in) return absl::NotFoundError(absl::StrCat(csv_path, ": cannot open"));
-  std::string line;
-  int line_no = 0;
-  int mean_col = -1, low_col = -1, high_col = -1;
-  formats::PlotSeries s;
-  s.label = metric;
-  std::vector<std::string> metrics;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string text(absl::StripAsciiWhitespace(line));
-    if (text.empty() || text[0] == '#') continue;
-    std::vector<std::string> fields = absl::StrSplit(text, ',');
-    if (mean_col < 0) {
-      for (size_t c = 0; c < fields.size(); ++c) {
-        if (absl::EndsWith(fields[c], "_mean")) metrics.push_back(fields[c].substr(0, fields[c].size() - 5));
-        if (fields[c] == metric + "_mean") mean_col = static_cast<int>(c);
-        if (fields[c] == metric + "_ci_low") low_col = static_cast<int>(c);
-        if (fields[c] == metric + "_ci_high") high_col = static_cast<int>(c);
+std::vector<formats::PlotReference> ReferencesFor(
+    const std::vector<std::pair<std::string, double>>& named, const std::vector<std::string>& metrics) {
+  std::vector<formats::PlotReference> out;
+  for (const auto& [name, value] : named) {
+    if (!std::isfinite(value)) continue;
+    for (const std::string& m : metrics) {
+      // <who>_<metric> (expert_return ...) is in the metric's units; so is
+      // LQG's optimal_gain for the gain k.
+      if (absl::EndsWith(name, absl::StrCat("_", m)) || (m == "k" && name == "optimal_gain")) {
+        out.push_back({absl::StrReplaceAll(name, {{"_", " "}}), value});
       }
-      if (fields.empty() || fields[0] != "iteration" || mean_col < 0) {
-        return absl::InvalidArgumentError(absl::StrCat(csv_path, ":", line_no, ": no column ", metric,
-                                                       "_mean in an eval curves header (metrics: ",
-                                                       absl::StrJoin(metrics, ", "), ")"));
-      }
-      continue;
-    }
-    double v[4];
-    const int cols[4] = {0, mean_col, low_col, high_col};
-    for (int k = 0; k < 4; ++k) {
-      if (cols[k] < 0) { v[k] = std::nan(""); continue; }
-      if (cols[k] >= static_cast<int>(fields.size()) ||
-          std::from_chars(fields[cols[k]].data(), fields[cols[k]].data() + fields[cols[k]].size(), v[k]).ec != std::errc() ||
-          !std::isfinite(v[k])) {
-        return absl::InvalidArgumentError(absl::StrCat(csv_path, ":", line_no, ":", cols[k] + 1, ": not a finite number"));
-      }
-    }
-    s.x.push_back(v[0]);
-    s.mean.push_back(v[1]);
-    if (low_col >= 0 && high_col >= 0) {
-      s.lower.push_back(v[2]);
-      s.upper.push_back(v[3]);
     }
   }
-  if (s.x.empty()) return absl::InvalidArgumentError(absl::StrCat(csv_path, ": no data rows"));
+  return out;
+}
+
+namespace {
+
+absl::StatusOr<formats::PlotReference> ParseReference(const std::string& text) {
+  const size_t eq = text.rfind('=');
+  double value = 0;
+  if (eq == std::string::npos || eq == 0 ||
+      !absl::SimpleAtod(absl::string_view(text).substr(eq + 1), &value) || !std::isfinite(value)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--reference: \"", absl::CHexEscape(text), "\" is not NAME=VALUE (e.g. expert=-0.6)"));
+  }
+  return formats::PlotReference{text.substr(0, eq), value};
+}
+
+absl::StatusOr<std::vector<formats::PlotReference>> SummaryReferences(
+    const std::string& path, const std::vector<std::string>& metrics) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError(absl::StrCat("--summary: ", path, ": cannot open"));
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("reference") || !j["reference"].is_object()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--summary: ", path, ": not a crirl eval summary.json (no \"reference\" object)"));
+  }
+  std::vector<std::pair<std::string, double>> named;
+  std::vector<std::string> names;
+  for (const auto& [name, value] : j["reference"].items()) {
+    names.push_back(name);
+    if (value.is_number()) named.push_back({name, value.get<double>()});  // NaN is written as null
+  }
+  std::vector<formats::PlotReference> out = ReferencesFor(named, metrics);
+  if (out.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("--summary: ", path, " has no reference for ",
+                                                   absl::StrJoin(metrics, ", "), " (it has: ",
+                                                   absl::StrJoin(names, ", "), ")"));
+  }
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<std::string> CurvesSvg(const CurvesPlot& plot) {
+  if (plot.csv_paths.empty()) return absl::InvalidArgumentError("--curves: no file");
+  if (plot.metrics.empty()) return absl::InvalidArgumentError("--metric: none");
+  if (!plot.names.empty() && plot.names.size() != plot.csv_paths.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("--name: ", plot.names.size(), " names for ",
+                                                   plot.csv_paths.size(), " --curves files"));
+  }
+  // Legend names of the files: --name, else the directory crirl eval wrote
+  // into (DIR/curves.csv), else the file's stem.
+  std::vector<std::string> names = plot.names;
+  if (names.empty()) {
+    for (const std::string& p : plot.csv_paths) {
+      const std::filesystem::path path(p);
+      const std::string dir = path.parent_path().filename().string();
+      names.push_back(dir.empty() || dir == "." ? path.stem().string() : dir);
+    }
+  }
+  std::vector<formats::PlotSeries> series;
+  for (size_t f = 0; f < plot.csv_paths.size(); ++f) {
+    for (const std::string& m : plot.metrics) {
+      absl::StatusOr<formats::Curve> c = formats::ReadEvalCurve(plot.csv_paths[f], m);
+      if (!c.ok()) return c.status();
+      formats::PlotSeries s;
+      if (plot.csv_paths.size() == 1 && plot.names.empty()) {
+        s.label = m;
+      } else if (plot.metrics.size() == 1) {
+        s.label = names[f];
+      } else {
+        s.label = absl::StrCat(names[f], ": ", m);
+      }
+      s.x = std::move(c->x);
+      s.mean = std::move(c->mean);
+      s.lower = std::move(c->lower);
+      s.upper = std::move(c->upper);
+      series.push_back(std::move(s));
+    }
+  }
   formats::PlotOptions o;
-  o.title = title.empty() ? absl::StrCat("learning curve: ", metric, " (mean, 95% interval)") : title;
+  o.title = !plot.title.empty() ? plot.title
+            : plot.metrics.size() == 1
+                ? absl::StrCat("learning curve", series.size() > 1 ? "s" : "", ": ", plot.metrics[0],
+                               " (mean, 95% interval)")
+                : "learning curves (mean, 95% interval)";
   o.x_label = "iteration";
-  o.y_label = metric;
-  return formats::WriteSvgPlot({s}, o, svg_path);
+  o.y_label = plot.metrics.size() == 1 ? plot.metrics[0] : absl::StrJoin(plot.metrics, ", ");
+  // The same reference from two summaries (two runs of one environment) once.
+  for (const formats::PlotReference& r : plot.references) {
+    const bool seen = std::any_of(o.references.begin(), o.references.end(), [&](const auto& q) {
+      return q.label == r.label && q.value == r.value;
+    });
+    if (!seen) o.references.push_back(r);
+  }
+  return formats::RenderSvgPlot(series, o);
+}
+
+absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metric, const std::string& title,
+                           const std::string& svg_path,
+                           const std::vector<formats::PlotReference>& references) {
+  CurvesPlot plot;
+  plot.csv_paths = {csv_path};
+  plot.metrics = {metric};
+  plot.title = title;
+  plot.references = references;
+  absl::StatusOr<std::string> svg = CurvesSvg(plot);
+  if (!svg.ok()) return svg.status();
+  return figures::WriteSvgFile(*svg, svg_path);
 }
 
 struct PlotState final : CommandGroup {
   CLI::App *taxi = nullptr, *surface = nullptr, *curves = nullptr, *diagnostics = nullptr;
-  std::string table, model, job, result, curves_csv, trajectories, out, metric = "return", title;
+  std::string table, model, job, result, trajectories, out, title, format;
+  std::vector<std::string> curves_csv, names, metrics = {"return"}, references, summaries;
   std::string x = "state_0", y = "action_0";
   RemoteFlags remote;  // --job
   int resolution = 60;
   bool interval_width = false;  // plot surface: the bootstrap interval's width
   TrajectoryInputArgs input;
+
+  // Writes the figure to --out as --format (default: the extension's
+  // format, else SVG) and says so.
+  int Emit(const std::string& svg) const {
+    formats::ImageFormat f = formats::ImageFormatForPath(out);
+    if (!format.empty()) {
+      absl::StatusOr<formats::ImageFormat> parsed = formats::ParseImageFormat(format);
+      if (!parsed.ok()) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat("--format: ", parsed.status().message())));
+      }
+      f = *parsed;
+    }
+    if (absl::Status st = formats::WriteFigure(svg, out, f); !st.ok()) return Fail(st);
+    std::printf("wrote %s\n", out.c_str());
+    return 0;
+  }
 
   void AddJob(CLI::App* app) {
     app->add_option("--job", job, "a finished job's id (with --server)");
@@ -197,9 +289,7 @@ struct PlotState final : CommandGroup {
         r, title, what, unstable,
         visited.empty() ? std::vector<bool>() : figures::VisitedPairFlags(r.rows(), r.cols(), visited));
     if (!svg.ok()) return Fail(svg.status());
-    if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
-    std::printf("wrote %s\n", out.c_str());
-    return 0;
+    return Emit(*svg);
   }
 
   int RunSurface() const {
@@ -263,15 +353,28 @@ struct PlotState final : CommandGroup {
     }
     absl::StatusOr<std::string> svg = figures::RewardSurfaceSvg(*m, request);
     if (!svg.ok()) return Fail(svg.status());
-    if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
-    std::printf("wrote %s\n", out.c_str());
-    return 0;
+    return Emit(*svg);
   }
 
   int RunCurves() const {
-    if (absl::Status st = PlotCurvesCsv(curves_csv, metric, title, out); !st.ok()) return Fail(st);
-    std::printf("wrote %s\n", out.c_str());
-    return 0;
+    CurvesPlot plot;
+    plot.csv_paths = curves_csv;
+    plot.names = names;
+    plot.metrics = metrics;
+    plot.title = title;
+    for (const std::string& r : references) {
+      absl::StatusOr<formats::PlotReference> parsed = ParseReference(r);
+      if (!parsed.ok()) return Fail(parsed.status());
+      plot.references.push_back(*parsed);
+    }
+    for (const std::string& path : summaries) {
+      absl::StatusOr<std::vector<formats::PlotReference>> refs = SummaryReferences(path, metrics);
+      if (!refs.ok()) return Fail(refs.status());
+      plot.references.insert(plot.references.end(), refs->begin(), refs->end());
+    }
+    absl::StatusOr<std::string> svg = CurvesSvg(plot);
+    if (!svg.ok()) return Fail(svg.status());
+    return Emit(*svg);
   }
 
   int RunDiagnostics() const {
@@ -302,16 +405,14 @@ struct PlotState final : CommandGroup {
     // tolerance cut for every solver, and the file stays as before.
     absl::StatusOr<std::string> svg = figures::DiagnosticsSvg(singular, -1, eigen);
     if (!svg.ok()) return Fail(svg.status());
-    if (absl::Status st = figures::WriteSvgFile(*svg, out); !st.ok()) return Fail(st);
-    std::printf("wrote %s\n", out.c_str());
-    return 0;
+    return Emit(*svg);
   }
 };
 
 std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   auto state = std::make_unique<PlotState>();
   PlotState& s = *state;
-  CLI::App* plot = app.add_subcommand("plot", "SVG pictures: Taxi reward maps, reward surfaces, learning curves, diagnostics");
+  CLI::App* plot = app.add_subcommand("plot", "Figures (SVG, PNG, PDF): Taxi reward maps, reward surfaces, learning curves, diagnostics");
   plot->require_subcommand(1);
   s.taxi = s.Runs(plot->add_subcommand("taxi", "Taxi reward heat maps with the greedy policy's arrows"),
                   [&s] { return s.RunTaxi(); });
@@ -331,19 +432,33 @@ std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   s.surface->add_option("--x", s.x, "horizontal coordinate: state_<i> or action_<i>")->capture_default_str();
   s.surface->add_option("--y", s.y, "vertical coordinate")->capture_default_str();
   s.surface->add_option("--trajectories", s.trajectories, "samples to overlay (default: the model's support)");
-  AddTrajectoryInput(s.surface, &s.input);
+  // --format is the figure's (png, pdf, svg): the trajectories' one is
+  // --trajectories-format here.
+  AddTrajectoryInput(s.surface, &s.input, "--trajectories-format");
   s.surface->add_option("--resolution", s.resolution, "grid cells per side")->capture_default_str()->check(CLI::Range(4, 400));
   s.curves = s.Runs(plot->add_subcommand("curves", "learning curves of crirl eval (curves.csv)"),
                     [&s] { return s.RunCurves(); });
-  s.curves->add_option("--curves", s.curves_csv, "crirl eval's DIR/curves.csv")->required();
-  s.curves->add_option("--metric", s.metric, "metric to plot (return, kl, k, success, ...)")->capture_default_str();
+  s.curves->add_option("--curves", s.curves_csv,
+                       "crirl eval's DIR/curves.csv; repeat for several runs (one series each, named by DIR)")
+      ->required();
+  s.curves->add_option("--name", s.names, "legend name of each --curves file, in order (default: its directory)");
+  s.curves->add_option("--metric", s.metrics,
+                       "metric to plot (return, discounted, kl, k, success, ...); repeat for several")
+      ->capture_default_str();
+  s.curves->add_option("--reference", s.references,
+                       "a horizontal reference line NAME=VALUE (e.g. expert=-0.6); repeatable");
+  s.curves->add_option("--summary", s.summaries,
+                       "crirl eval's DIR/summary.json: draw its references in the metric's units "
+                       "(expert/optimal/uniform return; LQG's optimal gain for k); repeatable");
   s.diagnostics = s.Runs(
       plot->add_subcommand("diagnostics", "ECO-Q singular values and Hessian eigenvalues of a result"),
       [&s] { return s.RunDiagnostics(); });
   s.diagnostics->add_option("--result", s.result, "result JSON (crirl solve --out or crirl result)");
   s.AddJob(s.diagnostics);
   for (CLI::App* sub : {s.taxi, s.surface, s.curves, s.diagnostics}) {
-    sub->add_option("--out", s.out, "SVG file to write")->required();
+    sub->add_option("--out", s.out, "file to write (.svg, .png or .pdf)")->required();
+    sub->add_option("--format", s.format,
+                    "png | pdf | svg (default: from --out's extension, else svg); PNG at 2x, PDF in vector");
     sub->add_option("--title", s.title, "figure title");
   }
   return state;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdlib>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -355,7 +356,13 @@ absl::StatusOr<std::string> DiagnosticsSvg(const std::vector<double>& singular, 
     return absl::InvalidArgumentError(
         "the result has no singular values or Hessian eigenvalues");
   }
-  const int w = 720, h = 440;
+  // As wide as the widest part (a long legend label widens a plot).
+  int w = 720;
+  const int h = 440;
+  for (const std::string& part : parts) {
+    const size_t at = part.find("width=\"");
+    if (at != std::string::npos) w = std::max(w, std::atoi(part.c_str() + at + 7));
+  }
   std::string out = absl::StrCat("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"", w,
                                  "\" height=\"", h * parts.size(), "\">\n");
   for (size_t i = 0; i < parts.size(); ++i) {

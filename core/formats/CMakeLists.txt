@@ -15,6 +15,7 @@ pkg_check_modules(CRIRL_LZF REQUIRED IMPORTED_TARGET liblzf)
 add_library(crirl_formats STATIC
   continuous_csv.cc
   csv.cc
+  curves_csv.cc
   dataset_reader.cc
   episode_arrays.cc
   hdf5_dataset.cc
@@ -32,3 +33,12 @@ target_link_libraries(crirl_formats PUBLIC crirl_core nlohmann_json::nlohmann_js
   absl::status absl::statusor absl::strings
   PRIVATE absl::str_format PkgConfig::CRIRL_HDF5 PkgConfig::CRIRL_LIBZIP
   PkgConfig::CRIRL_LZF)
+
+# crirl_svg_render: SVG -> PNG / PDF (librsvg + cairo) for `crirl plot
+# --format`. Its own target so that only the CLI loads librsvg, cairo and
+# glib (svg_render.h); GLOBAL so tests can decode the PNGs with cairo.
+pkg_check_modules(CRIRL_RSVG REQUIRED IMPORTED_TARGET GLOBAL librsvg-2.0 cairo)
+add_library(crirl_svg_render STATIC svg_render.cc)
+target_include_directories(crirl_svg_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crirl_svg_render PUBLIC absl::status absl::statusor
+  PRIVATE absl::strings PkgConfig::CRIRL_RSVG)

@@ -302,7 +302,8 @@ absl::StatusOr<std::string> RenderSvgHeatmaps(const std::vector<HeatmapPanel>& p
   // Colour bar with round ticks.
   const int bx = width - bar_w + 10, by = title_h + panel_title_h, bh = std::max(size, 120);
   for (int k = 0; k < 50; ++k) {
-    absl::StrAppend(&svg, absl::StrFormat("<rect x=\"%d\" y=\"%.2f\" width=\"16\" height=\"%.2f\" fill=\"%s\"/>\n", bx,
+    // crispEdges: no anti-aliased seams between the bar's steps.
+    absl::StrAppend(&svg, absl::StrFormat("<rect x=\"%d\" y=\"%.2f\" width=\"16\" height=\"%.2f\" fill=\"%s\" shape-rendering=\"crispEdges\"/>\n", bx,
                                           by + bh * (49 - k) / 50.0, bh / 50.0 + 0.05, Colour(k / 49.0)));
   }
   absl::StrAppend(&svg, absl::StrFormat(

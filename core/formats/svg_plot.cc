@@ -32,6 +32,44 @@ std::string Escape(const std::string& s) {
 
 std::string Num(double v) { return absl::StrFormat("%.2f", v); }
 
+// Series i's dash pattern ("" = solid) and marker shape, cycled: the
+// second cue besides the colour, for grayscale prints.
+constexpr const char* kDashes[] = {"", "7,3", "2,2.5", "9,3,2,3", "4,4", "12,3,2,3,2,3"};
+constexpr int kNumShapes = 5;  // circle, square, triangle, diamond, cross
+constexpr const char* kReferenceDashes[] = {"1.5,3", "8,3,1.5,3", "12,5", "4,2.5", "1.5,7"};
+
+template <typename T, size_t N>
+constexpr size_t Size(const T (&)[N]) {
+  return N;
+}
+
+// A marker of `shape` centred at (x, y), radius r, filled with `colour`
+// (white-outlined so it reads on a band and on another line).
+std::string Marker(int shape, double x, double y, double r, const char* colour) {
+  const std::string paint = absl::StrFormat(" fill=\"%s\" stroke=\"white\" stroke-width=\"0.8\"", colour);
+  switch (shape % kNumShapes) {
+    case 0:
+      return absl::StrFormat("<circle class=\"marker\" cx=\"%.2f\" cy=\"%.2f\" r=\"%.2f\"%s/>\n", x, y, r, paint);
+    case 1:
+      return absl::StrFormat("<rect class=\"marker\" x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\"%s/>\n",
+                             x - 0.9 * r, y - 0.9 * r, 1.8 * r, 1.8 * r, paint);
+    case 2:
+      return absl::StrFormat("<path class=\"marker\" d=\"M%.2f %.2fL%.2f %.2fL%.2f %.2fZ\"%s/>\n", x, y - 1.2 * r,
+                             x + 1.1 * r, y + 0.8 * r, x - 1.1 * r, y + 0.8 * r, paint);
+    case 3:
+      return absl::StrFormat("<path class=\"marker\" d=\"M%.2f %.2fL%.2f %.2fL%.2f %.2fL%.2f %.2fZ\"%s/>\n", x,
+                             y - 1.25 * r, x + 1.1 * r, y, x, y + 1.25 * r, x - 1.1 * r, y, paint);
+    default:
+      return absl::StrFormat("<path class=\"marker\" d=\"M%.2f %.2fL%.2f %.2fM%.2f %.2fL%.2f %.2f\" stroke=\"%s\" "
+                             "stroke-width=\"2\" fill=\"none\"/>\n",
+                             x - r, y - r, x + r, y + r, x - r, y + r, x + r, y - r, colour);
+  }
+}
+
+std::string DashAttr(const char* dash) {
+  return dash[0] == '\0' ? std::string() : absl::StrCat(" stroke-dasharray=\"", dash, "\"");
+}
+
 }  // namespace
 
 std::string TickText(double v, double step) {
@@ -166,6 +204,15 @@ absl::StatusOr<std::string> RenderSvgPlot(const std::vector<PlotSeries>& series,
     }
   }
   if (points == 0) return absl::InvalidArgumentError("series: no point to plot");
+  for (size_t i = 0; i < options.references.size(); ++i) {
+    const double v = options.references[i].value;
+    if (!std::isfinite(v)) {
+      return absl::InvalidArgumentError(absl::StrCat("references[", i, "] (",
+                                                     options.references[i].label, "): not finite"));
+    }
+    ymin = std::min(ymin, v);
+    ymax = std::max(ymax, v);
+  }
   const std::vector<double> xt = NiceTicks(xmin, xmax), yt = NiceTicks(ymin, ymax);
   xmin = std::min(xmin, xt.front());
   xmax = std::max(xmax, xt.back());
@@ -174,15 +221,23 @@ absl::StatusOr<std::string> RenderSvgPlot(const std::vector<PlotSeries>& series,
   if (xmax == xmin) xmax = xmin + 1.0;
   if (ymax == ymin) ymax = ymin + 1.0;
 
-  const double W = options.width, H = options.height;
-  const double left = 70, right = 180, top = 40, bottom = 50;
-  const double pw = W - left - right, ph = H - top - bottom;
+  // The legend column widens the figure past options.width when a label
+  // would not fit (about 7 px per character at 12 px), the plot area stays.
+  size_t longest = 0;
+  for (const PlotSeries& s : series) longest = std::max(longest, s.label.size());
+  for (const PlotReference& r : options.references) {
+    longest = std::max(longest, r.label.size() + TickText(r.value).size() + 3);
+  }
+  const double right = std::max(180.0, 56.0 + 7.0 * static_cast<double>(longest));
+  const double W = options.width + (right - 180.0), H = options.height;
+  const double left = 70, top = 40, bottom = 50;
+  const double pw = options.width - 180.0 - left, ph = H - top - bottom;
   auto X = [&](double x) { return left + (x - xmin) / (xmax - xmin) * pw; };
   auto Y = [&](double y) { return top + (ymax - y) / (ymax - ymin) * ph; };
 
   std::ostringstream o;
-  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << options.width << "\" height=\""
-    << options.height << "\" viewBox=\"0 0 " << options.width << " " << options.height
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\""
+    << options.height << "\" viewBox=\"0 0 " << W << " " << options.height
     << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   o << "<text x=\"" << Num(W / 2) << "\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">"
@@ -218,26 +273,60 @@ absl::StatusOr<std::string> RenderSvgPlot(const std::vector<PlotSeries>& series,
     for (size_t j = s.x.size(); j-- > 0;) o << Num(X(s.x[j])) << "," << Num(Y(s.lower[j])) << " ";
     o << "\"/>\n";
   }
+  // Several series: each its own dash pattern and marker shape (at up to
+  // 8 of its points, staggered between series so they do not pile up).
+  const bool styled = series.size() > 1;
+  double ly = top + 10;
   for (size_t i = 0; i < series.size(); ++i) {
     const PlotSeries& s = series[i];
     if (s.x.empty()) continue;
-    const char* c = kColours[i % (sizeof(kColours) / sizeof(kColours[0]))];
+    const char* c = kColours[i % Size(kColours)];
+    const std::string dash =
+        s.dashed ? DashAttr("6,4") : styled ? DashAttr(kDashes[i % Size(kDashes)]) : std::string();
+    const int shape = static_cast<int>(i);
     o << "<polyline class=\"line\" fill=\"none\" stroke=\"" << c << "\" stroke-width=\"1.8\""
-      << (s.dashed ? " stroke-dasharray=\"6,4\"" : "") << " points=\"";
+      << dash << " points=\"";
     for (size_t j = 0; j < s.x.size(); ++j) o << Num(X(s.x[j])) << "," << Num(Y(s.mean[j])) << " ";
     o << "\"/>\n";
     if (options.markers) {
       for (size_t j = 0; j < s.x.size(); ++j) {
-        o << "<circle cx=\"" << Num(X(s.x[j])) << "\" cy=\"" << Num(Y(s.mean[j]))
-          << "\" r=\"3\" fill=\"" << c << "\"/>\n";
+        o << (styled ? Marker(shape, X(s.x[j]), Y(s.mean[j]), 3.2, c)
+                     : absl::StrFormat("<circle cx=\"%s\" cy=\"%s\" r=\"3\" fill=\"%s\"/>\n",
+                                       Num(X(s.x[j])), Num(Y(s.mean[j])), c));
+      }
+    } else if (styled && !s.dashed) {
+      const size_t n = s.x.size(), count = std::min<size_t>(8, n);
+      for (size_t k = 0; k < count; ++k) {
+        // Evenly spaced, shifted by a fraction of the gap per series.
+        const double at = (k + (static_cast<double>(i % 4) + 1) / 5.0) * n / count;
+        const size_t j = std::min(n - 1, static_cast<size_t>(at));
+        o << Marker(shape, X(s.x[j]), Y(s.mean[j]), 3.2, c);
       }
     }
-    const double ly = top + 10 + 18.0 * static_cast<double>(i);
     o << "<line x1=\"" << Num(left + pw + 12) << "\" y1=\"" << Num(ly) << "\" x2=\""
-      << Num(left + pw + 36) << "\" y2=\"" << Num(ly) << "\" stroke=\"" << c
-      << "\" stroke-width=\"2\"" << (s.dashed ? " stroke-dasharray=\"6,4\"" : "") << "/>\n";
-    o << "<text x=\"" << Num(left + pw + 42) << "\" y=\"" << Num(ly + 4) << "\">"
+      << Num(left + pw + 40) << "\" y2=\"" << Num(ly) << "\" stroke=\"" << c
+      << "\" stroke-width=\"2\"" << dash << "/>\n";
+    if ((styled && !s.dashed) || options.markers) {
+      o << (styled ? Marker(shape, left + pw + 26, ly, 3.2, c)
+                   : absl::StrFormat("<circle cx=\"%s\" cy=\"%s\" r=\"3\" fill=\"%s\"/>\n",
+                                     Num(left + pw + 26), Num(ly), c));
+    }
+    o << "<text x=\"" << Num(left + pw + 46) << "\" y=\"" << Num(ly + 4) << "\">"
       << Escape(s.label) << "</text>\n";
+    ly += 18;
+  }
+  for (size_t i = 0; i < options.references.size(); ++i) {
+    const PlotReference& r = options.references[i];
+    const std::string dash = DashAttr(kReferenceDashes[i % Size(kReferenceDashes)]);
+    o << "<line class=\"reference\" x1=\"" << Num(left) << "\" y1=\"" << Num(Y(r.value))
+      << "\" x2=\"" << Num(left + pw) << "\" y2=\"" << Num(Y(r.value))
+      << "\" stroke=\"#333333\" stroke-width=\"1.4\"" << dash << "/>\n";
+    o << "<line x1=\"" << Num(left + pw + 12) << "\" y1=\"" << Num(ly) << "\" x2=\""
+      << Num(left + pw + 40) << "\" y2=\"" << Num(ly) << "\" stroke=\"#333333\" stroke-width=\"1.4\""
+      << dash << "/>\n";
+    o << "<text x=\"" << Num(left + pw + 46) << "\" y=\"" << Num(ly + 4) << "\">"
+      << Escape(absl::StrCat(r.label, " (", TickText(r.value), ")")) << "</text>\n";
+    ly += 18;
   }
   o << "</svg>\n";
   return o.str();

@@ -1,8 +1,10 @@
 // A small SVG line-plot writer for the experiment figures: one or more
 // series (x, mean, lower, upper), each drawn as a line with a translucent
-// 95%-interval band, linear axes with "nice" ticks, a title and a legend.
-// No dependencies beyond the standard library; deterministic output (same
-// input, same bytes).
+// 95%-interval band, horizontal reference lines (e.g. the expert's return),
+// linear axes with "nice" ticks, a title and a legend. Series differ by
+// colour and also by dash pattern and marker shape, so a grayscale print
+// still tells them apart. No dependencies beyond the standard library;
+// deterministic output (same input, same bytes).
 #ifndef CRIRL_CORE_FORMATS_SVG_PLOT_H_
 #define CRIRL_CORE_FORMATS_SVG_PLOT_H_
 
@@ -19,7 +21,15 @@ struct PlotSeries {
   std::vector<double> x, mean;
   // Optional band; empty = no band. Same size as x otherwise.
   std::vector<double> lower, upper;
+  // A reference-like series (e.g. a rank cut): dashed "6,4", no style
+  // markers of its own.
   bool dashed = false;
+};
+
+// A horizontal line at y = value across the plot, named in the legend.
+struct PlotReference {
+  std::string label;
+  double value = 0;
 };
 
 struct PlotOptions {
@@ -27,6 +37,9 @@ struct PlotOptions {
   int width = 720, height = 440;
   // Draw markers at the points (for few-point series, e.g. sensitivity plots).
   bool markers = false;
+  // Drawn dark grey with their own dash patterns (dotted first); the y
+  // range includes them. Finite values only.
+  std::vector<PlotReference> references;
   absl::Status Validate() const;  // width, height >= 100
 };
 

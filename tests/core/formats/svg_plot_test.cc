@@ -113,6 +113,46 @@ TEST(SvgPlot, AxisTicksAreFourToEightRoundNumbersInsideTheRange) {
   EXPECT_EQ(TickText(0.30000000000000004), "0.3");
 }
 
+// Several series differ by dash pattern and marker shape as well as colour
+// (grayscale prints); reference lines span the plot, enter the y range and
+// the legend with their value.
+TEST(SvgPlot, SeriesGetDistinctDashesAndMarkersAndReferencesSpanThePlot) {
+  std::vector<double> x(20), a(20), b(20);
+  for (int i = 0; i < 20; ++i) {
+    x[i] = i;
+    a[i] = 0.05 * i;
+    b[i] = 1 - 0.05 * i;
+  }
+  std::vector<PlotSeries> s = {{"crirl", x, a, {}, {}, false}, {"true reward", x, b, {}, {}, false}};
+  PlotOptions o;
+  o.references = {{"expert", -2.0}, {"uniform", 0.5}};
+  absl::StatusOr<std::string> svg = RenderSvgPlot(s, o);
+  ASSERT_TRUE(svg.ok()) << svg.status();
+  EXPECT_EQ(Count(*svg, "class=\"reference\""), 2u);
+  // Spanning the plot area (x 70 .. 540) at y = -2, the bottom tick.
+  EXPECT_THAT(*svg, HasSubstr("<line class=\"reference\" x1=\"70.00\" y1=\"390.00\" x2=\"540.00\" y2=\"390.00\""));
+  EXPECT_THAT(*svg, HasSubstr(">expert (-2)</text>"));
+  EXPECT_THAT(*svg, HasSubstr(">uniform (0.5)</text>"));
+  EXPECT_THAT(*svg, HasSubstr("stroke-dasharray=\"1.5,3\""));      // first reference: dotted
+  EXPECT_THAT(*svg, HasSubstr("stroke-dasharray=\"8,3,1.5,3\""));  // second: dash-dot
+  // Series 0 solid with circles, series 1 dashed "7,3" with squares: 8 on
+  // the line + 1 in the legend each.
+  EXPECT_EQ(Count(*svg, "<circle class=\"marker\""), 9u);
+  EXPECT_EQ(Count(*svg, "<rect class=\"marker\""), 9u);
+  EXPECT_EQ(Count(*svg, "stroke-dasharray=\"7,3\""), 2u);  // line and legend
+  const size_t first_line = svg->find("class=\"line\"");
+  EXPECT_EQ(svg->substr(first_line, svg->find("/>", first_line) - first_line).find("dasharray"),
+            std::string::npos);
+  // One series: a plain line, no style markers.
+  absl::StatusOr<std::string> one = RenderSvgPlot({s[0]}, PlotOptions{});
+  ASSERT_TRUE(one.ok());
+  EXPECT_EQ(Count(*one, "class=\"marker\""), 0u);
+  EXPECT_EQ(Count(*one, "stroke-dasharray"), 0u);
+  o.references = {{"bad", std::nan("")}};
+  EXPECT_THAT(RenderSvgPlot(s, o), StatusIs(absl::StatusCode::kInvalidArgument,
+                                            HasSubstr("references[0] (bad): not finite")));
+}
+
 TEST(SvgPlot, WriteReportsAnUncreatableFile) {
   std::vector<PlotSeries> s = {{"a", {0, 1}, {0, 1}, {}, {}, false}};
   EXPECT_EQ(WriteSvgPlot(s, PlotOptions{}, "/nonexistent/dir/x.svg").code(),

@@ -1,0 +1,34 @@
+// Reader of `crirl eval`'s learning curves (DIR/curves.csv), on the one CSV
+// lexer (csv_lexer.h, the rules of csv.h): header
+//   iteration,<m>_mean,<m>_ci_low,<m>_ci_high,...   (one triple per metric)
+// then one row per recorded iteration. `crirl plot curves` draws it.
+#ifndef CRIRL_CORE_FORMATS_CURVES_CSV_H_
+#define CRIRL_CORE_FORMATS_CURVES_CSV_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+
+namespace crirl::formats {
+
+struct Curve {
+  std::vector<double> x, mean;
+  // Empty when the file has no <m>_ci_low / <m>_ci_high columns.
+  std::vector<double> lower, upper;
+};
+
+// The metrics a curves header names (the <m> of every <m>_mean column).
+std::vector<std::string> CurveMetrics(const std::vector<std::string>& header);
+
+// `metric`'s curve. InvalidArgument "<path>:<line>:<column> (<name>):
+// <what>" for a bad header (first column not `iteration`, no <metric>_mean:
+// the message lists the metrics the file has), a row with another field
+// count, or a value that is not a finite number; "<path>: no data rows ..."
+// for a file without rows; NotFound when it cannot be opened.
+absl::StatusOr<Curve> ReadEvalCurve(const std::string& path, std::string_view metric);
+
+}  // namespace crirl::formats
+
+#endif  // CRIRL_CORE_FORMATS_CURVES_CSV_H_

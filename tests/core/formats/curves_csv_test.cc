@@ -1,0 +1,83 @@
+// crirl eval's curves.csv reader: the metric's columns by name, on the CSV
+// lexer's rules (comments, CRLF, trimmed fields), errors naming file, line,
+// column and field.
+#include "core/formats/curves_csv.h"
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/support/status_matchers.h"
+
+namespace crirl::formats {
+namespace {
+
+using ::crirl::testutil::StatusIs;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+std::string Write(const std::string& name, const std::string& text) {
+  const std::string path = (std::filesystem::path(::testing::TempDir()) / name).string();
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+constexpr char kCurves[] =
+    "iteration,return_mean,return_ci_low,return_ci_high,kl_mean,kl_ci_low,kl_ci_high\r\n"
+    "# a comment\n"
+    "0, -394.5,-400,-389,22.5,22,23\n"
+    "\n"
+    "10,-300,-310,-290,20,19.5,20.5\n";
+
+TEST(CurvesCsv, ReadsTheMetricsColumnsByName) {
+  const std::string path = Write("curves.csv", kCurves);
+  absl::StatusOr<Curve> r = ReadEvalCurve(path, "return");
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_THAT(r->x, ElementsAre(0, 10));
+  EXPECT_THAT(r->mean, ElementsAre(-394.5, -300));
+  EXPECT_THAT(r->lower, ElementsAre(-400, -310));
+  EXPECT_THAT(r->upper, ElementsAre(-389, -290));
+  absl::StatusOr<Curve> kl = ReadEvalCurve(path, "kl");
+  ASSERT_TRUE(kl.ok()) << kl.status();
+  EXPECT_THAT(kl->mean, ElementsAre(22.5, 20));
+  EXPECT_THAT(CurveMetrics({"iteration", "return_mean", "return_ci_low", "k_mean"}),
+              ElementsAre("return", "k"));
+}
+
+TEST(CurvesCsv, NoIntervalColumnsGiveNoBand) {
+  absl::StatusOr<Curve> r = ReadEvalCurve(Write("mean_only.csv", "iteration,k_mean\n0,1\n5,2\n"), "k");
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_THAT(r->mean, ElementsAre(1, 2));
+  EXPECT_TRUE(r->lower.empty() && r->upper.empty());
+}
+
+TEST(CurvesCsv, ErrorsNameTheFileLineAndField) {
+  const std::string path = Write("c.csv", kCurves);
+  EXPECT_THAT(ReadEvalCurve(path, "success"),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr(path + ":1:1: no column success_mean (metrics: return, kl)")));
+  const std::string bad = Write("bad.csv", "iteration,return_mean\n0,1\n10,x\n");
+  EXPECT_THAT(ReadEvalCurve(bad, "return"),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr(bad + ":3:2 (return_mean): \"x\" is not a number")));
+  const std::string nan = Write("nan.csv", "iteration,return_mean\n0,nan\n");
+  EXPECT_THAT(ReadEvalCurve(nan, "return"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:2 (return_mean)")));
+  const std::string shortrow = Write("short.csv", "iteration,return_mean,kl_mean\n0,1\n");
+  EXPECT_THAT(ReadEvalCurve(shortrow, "return"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:3 (kl_mean): missing field")));
+  const std::string header = Write("header.csv", "step,return_mean\n0,1\n");
+  EXPECT_THAT(ReadEvalCurve(header, "return"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":1:1: an eval curves header starts")));
+  const std::string empty = Write("empty.csv", "iteration,return_mean\n");
+  EXPECT_THAT(ReadEvalCurve(empty, "return"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("no data rows (only a header)")));
+  EXPECT_THAT(ReadEvalCurve("/nonexistent/curves.csv", "return"), StatusIs(absl::StatusCode::kNotFound));
+}
+
+}  // namespace
+}  // namespace crirl::formats
