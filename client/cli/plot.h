@@ -9,10 +9,11 @@
 //        R(s, a) on a scale over the visited pairs, unvisited states hatched,
 //        arrows / P / D the greedy action argmax_a R(s, a)
 //   plot surface     (--model M.json | --job ID) [--x state_0] [--y action_0]
-//                    [--trajectories F] [--resolution 60] --out F.svg
+//                    [--trajectories F [--trajectories-format F]]
+//                    [--resolution 60] --out F.svg
 //        a continuous reward over a 2-D slice (the other coordinates at the
-//        mean of the model's support), the samples overlaid (the model's
-//        support, or the given trajectories)
+//        mean of the model's support), round ticks, the samples overlaid
+//        as light markers (the model's support, or the given trajectories)
 //   plot curves      --curves DIR/curves.csv [--curves DIR2/curves.csv ...]
 //                    [--name N ...] [--metric return ...]
 //                    [--reference NAME=VALUE ...] [--summary DIR/summary.json]
