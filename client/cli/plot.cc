@@ -1,15 +1,13 @@
 #include "client/cli/plot.h"
 
 #include <algorithm>
-#include <charconv>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
-#include <sstream>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -20,16 +18,14 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_replace.h"
-#include "absl/strings/str_split.h"
-#include "absl/strings/strip.h"
 #include "client/cli/exit_codes.h"
 #include "client/cli/trajectory_input.h"
 #include "client/lib/client.h"
 #include "core/continuous/knn_reward.h"
 #include "core/envs/taxi.h"
 #include "core/formats/csv.h"
-#include "core/formats/reward_model_json.h"
 #include "core/formats/curves_csv.h"
+#include "core/formats/reward_model_json.h"
 #include "core/formats/svg_plot.h"
 #include "core/formats/svg_render.h"
 #include "client/cli/remote_flags.h"
