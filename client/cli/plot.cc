@@ -121,7 +121,28 @@ absl::StatusOr<std::string> CurvesSvg(const CurvesPlot& plot) {
     }
   }
   std::vector<formats::PlotSeries> series;
+  bool any_figure = false, any_eval = false;
   for (size_t f = 0; f < plot.csv_paths.size(); ++f) {
+    absl::StatusOr<bool> figure = formats::IsExperimentFigureCsv(plot.csv_paths[f]);
+    if (!figure.ok()) return figure.status();
+    if (*figure) {
+      // A `crirl experiment` figure: its own series (--metric is eval's).
+      any_figure = true;
+      absl::StatusOr<std::vector<formats::NamedCurve>> curves =
+          formats::ReadExperimentFigure(plot.csv_paths[f]);
+      if (!curves.ok()) return curves.status();
+      for (formats::NamedCurve& c : *curves) {
+        formats::PlotSeries s;
+        s.label = plot.csv_paths.size() == 1 ? c.name : absl::StrCat(names[f], ": ", c.name);
+        s.x = std::move(c.curve.x);
+        s.mean = std::move(c.curve.mean);
+        s.lower = std::move(c.curve.lower);
+        s.upper = std::move(c.curve.upper);
+        series.push_back(std::move(s));
+      }
+      continue;
+    }
+    any_eval = true;
     for (const std::string& m : plot.metrics) {
       absl::StatusOr<formats::Curve> c = formats::ReadEvalCurve(plot.csv_paths[f], m);
       if (!c.ok()) return c.status();
@@ -141,13 +162,21 @@ absl::StatusOr<std::string> CurvesSvg(const CurvesPlot& plot) {
     }
   }
   formats::PlotOptions o;
-  o.title = !plot.title.empty() ? plot.title
-            : plot.metrics.size() == 1
-                ? absl::StrCat("learning curve", series.size() > 1 ? "s" : "", ": ", plot.metrics[0],
-                               " (mean, 95% interval)")
-                : "learning curves (mean, 95% interval)";
-  o.x_label = "iteration";
-  o.y_label = plot.metrics.size() == 1 ? plot.metrics[0] : absl::StrJoin(plot.metrics, ", ");
+  if (!plot.title.empty()) {
+    o.title = plot.title;
+  } else if (any_figure) {
+    o.title = "curves (mean, 95% interval)";
+  } else {
+    o.title = plot.metrics.size() == 1
+                  ? absl::StrCat("learning curve", series.size() > 1 ? "s" : "", ": ",
+                                 plot.metrics[0], " (mean, 95% interval)")
+                  : "learning curves (mean, 95% interval)";
+  }
+  o.x_label = !plot.x_label.empty() ? plot.x_label : any_figure ? "x" : "iteration";
+  o.y_label = !plot.y_label.empty()                   ? plot.y_label
+              : any_figure && !any_eval               ? "mean"
+              : plot.metrics.size() == 1              ? plot.metrics[0]
+                                                      : absl::StrJoin(plot.metrics, ", ");
   // The same reference from two summaries (two runs of one environment) once.
   for (const formats::PlotReference& r : plot.references) {
     const bool seen = std::any_of(o.references.begin(), o.references.end(), [&](const auto& q) {
@@ -173,7 +202,7 @@ absl::Status PlotCurvesCsv(const std::string& csv_path, const std::string& metri
 
 struct PlotState final : CommandGroup {
   CLI::App *taxi = nullptr, *surface = nullptr, *curves = nullptr, *diagnostics = nullptr;
-  std::string table, model, job, result, trajectories, out, title, format;
+  std::string table, model, job, result, trajectories, out, title, format, x_label, y_label;
   std::vector<std::string> curves_csv, names, metrics = {"return"}, references, summaries;
   std::string x = "state_0", y = "action_0";
   RemoteFlags remote;  // --job
@@ -358,6 +387,8 @@ struct PlotState final : CommandGroup {
     plot.names = names;
     plot.metrics = metrics;
     plot.title = title;
+    plot.x_label = x_label;
+    plot.y_label = y_label;
     for (const std::string& r : references) {
       absl::StatusOr<formats::PlotReference> parsed = ParseReference(r);
       if (!parsed.ok()) return Fail(parsed.status());
@@ -432,11 +463,14 @@ std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app) {
   // --trajectories-format here.
   AddTrajectoryInput(s.surface, &s.input, "--trajectories-format");
   s.surface->add_option("--resolution", s.resolution, "grid cells per side")->capture_default_str()->check(CLI::Range(4, 400));
-  s.curves = s.Runs(plot->add_subcommand("curves", "learning curves of crirl eval (curves.csv)"),
+  s.curves = s.Runs(plot->add_subcommand("curves", "learning curves of crirl eval (curves.csv) or crirl experiment figures"),
                     [&s] { return s.RunCurves(); });
   s.curves->add_option("--curves", s.curves_csv,
-                       "crirl eval's DIR/curves.csv; repeat for several runs (one series each, named by DIR)")
+                       "crirl eval's DIR/curves.csv (one series per --metric, named by DIR), or a crirl "
+                       "experiment figure's DIR/<id>.csv (its series); repeatable")
       ->required();
+  s.curves->add_option("--x-label", s.x_label, "horizontal axis label (default: iteration; x for experiment figures)");
+  s.curves->add_option("--y-label", s.y_label, "vertical axis label (default: the metric)");
   s.curves->add_option("--name", s.names, "legend name of each --curves file, in order (default: its directory)");
   s.curves->add_option("--metric", s.metrics,
                        "metric to plot (return, discounted, kl, k, success, ...); repeat for several")

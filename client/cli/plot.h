@@ -19,7 +19,8 @@
 //                    [--reference NAME=VALUE ...] [--summary DIR/summary.json]
 //                    --out F.svg
 //        learning curves of `crirl eval` with their 95% bands, one series
-//        per file x metric, reference lines
+//        per file x metric (or a `crirl experiment` figure CSV's series),
+//        reference lines
 //   plot diagnostics (--result R.json | --job ID) --out F.svg
 //        ECO-Q singular values and reward-Hessian eigenvalues
 #ifndef CRIRL_CLIENT_CLI_PLOT_H_
@@ -42,13 +43,14 @@ namespace crirl::cli {
 // Registers the subcommands above on `app` (which must outlive the group).
 std::unique_ptr<CommandGroup> AddPlotCommands(CLI::App& app);
 
-// What `plot curves` draws: each metric of each eval curves.csv
-// (core/formats/curves_csv.h) as one series, named by `names` (one per
-// file; empty: the file's directory), and the reference lines.
+// What `plot curves` draws: each metric of each eval curves.csv, and every
+// series of each experiment figure CSV (core/formats/curves_csv.h), as one
+// series, named by `names` (one per file; empty: the file's directory),
+// and the reference lines.
 struct CurvesPlot {
   std::vector<std::string> csv_paths, names, metrics = {"return"};
   std::vector<formats::PlotReference> references;  // identical ones drawn once
-  std::string title;                               // empty: the default
+  std::string title, x_label, y_label;             // empty: the defaults
 };
 // The SVG. InvalidArgument naming the file and line for a malformed file or
 // an absent metric, naming --name for a count other than the files'.

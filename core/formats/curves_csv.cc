@@ -1,5 +1,6 @@
 #include "core/formats/curves_csv.h"
 
+#include <algorithm>
 #include <fstream>
 
 #include "absl/strings/match.h"
@@ -70,6 +71,75 @@ absl::StatusOr<Curve> ReadEvalCurve(const std::string& path, std::string_view me
   }
   if (absl::Status st = lex::EndOfDataRows(reader, path, any); !st.ok()) return st;
   return curve;
+}
+
+absl::StatusOr<bool> IsExperimentFigureCsv(const std::string& path) {
+  std::ifstream file;
+  if (absl::Status st = lex::OpenForReading(path, &file); !st.ok()) return st;
+  lex::LineReader reader(file);
+  if (absl::Status st = lex::ReadHeaderLine(reader, path); !st.ok()) return st;
+  const std::vector<std::string_view> header = lex::SplitFields(reader.text());
+  return !header.empty() && header[0] == "series";
+}
+
+absl::StatusOr<std::vector<NamedCurve>> ReadExperimentFigure(const std::string& path) {
+  std::ifstream file;
+  if (absl::Status st = lex::OpenForReading(path, &file); !st.ok()) return st;
+  lex::LineReader reader(file);
+  if (absl::Status st = lex::ReadHeaderLine(reader, path); !st.ok()) return st;
+  const std::vector<std::string> header = {"series", "x", "mean", "ci_low", "ci_high"};
+  std::vector<std::string> got;
+  for (std::string_view f : lex::SplitFields(reader.text())) got.emplace_back(f);
+  if (got != header) {
+    return lex::FieldError(path, reader.line_number(), 0, "",
+                           "an experiment figure header is series,x,mean,ci_low,ci_high");
+  }
+  std::vector<NamedCurve> out;
+  std::vector<std::string_view> fields;
+  bool any = false;
+  while (reader.Next()) {
+    const std::string_view line = reader.text();
+    const int64_t n = reader.line_number();
+    // The label: "..." up to the next quote (experiment.cc writes labels
+    // quoted and without quotes inside), or a bare field.
+    std::string label;
+    std::string_view rest;
+    if (!line.empty() && line.front() == '"') {
+      const size_t close = line.find('"', 1);
+      if (close == std::string_view::npos) return lex::FieldError(path, n, 0, "series", "unterminated quote");
+      label = std::string(line.substr(1, close - 1));
+      rest = lex::Trim(line.substr(close + 1));
+      if (rest.empty() || rest.front() != ',') {
+        return lex::FieldError(path, n, 0, "series", "text after the closing quote");
+      }
+      rest.remove_prefix(1);
+    } else {
+      const size_t comma = line.find(',');
+      label = std::string(lex::Trim(line.substr(0, comma)));
+      rest = comma == std::string_view::npos ? std::string_view() : line.substr(comma + 1);
+    }
+    lex::SplitFieldsInto(rest, &fields);
+    fields.insert(fields.begin(), std::string_view(label));
+    if (absl::Status st = lex::CheckFieldCount(path, n, fields, header); !st.ok()) return st;
+    double v[4];
+    for (size_t c = 1; c < 5; ++c) {
+      if (auto error = lex::ParseFiniteDouble(fields[c], &v[c - 1])) {
+        return lex::FieldError(path, n, c, header[c], *error);
+      }
+    }
+    auto it = std::find_if(out.begin(), out.end(), [&](const NamedCurve& c) { return c.name == label; });
+    if (it == out.end()) {
+      out.push_back({label, {}});
+      it = out.end() - 1;
+    }
+    it->curve.x.push_back(v[0]);
+    it->curve.mean.push_back(v[1]);
+    it->curve.lower.push_back(v[2]);
+    it->curve.upper.push_back(v[3]);
+    any = true;
+  }
+  if (absl::Status st = lex::EndOfDataRows(reader, path, any); !st.ok()) return st;
+  return out;
 }
 
 }  // namespace crirl::formats

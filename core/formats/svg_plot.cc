@@ -288,13 +288,16 @@ absl::StatusOr<std::string> RenderSvgPlot(const std::vector<PlotSeries>& series,
       << dash << " points=\"";
     for (size_t j = 0; j < s.x.size(); ++j) o << Num(X(s.x[j])) << "," << Num(Y(s.mean[j])) << " ";
     o << "\"/>\n";
-    if (options.markers) {
+    // Markers at every point on request, except on a long series among
+    // several (it gets the 8 style markers instead: 30 shapes per line
+    // bury the lines).
+    if (options.markers && (!styled || s.x.size() <= 12)) {
       for (size_t j = 0; j < s.x.size(); ++j) {
         o << (styled ? Marker(shape, X(s.x[j]), Y(s.mean[j]), 3.2, c)
                      : absl::StrFormat("<circle cx=\"%s\" cy=\"%s\" r=\"3\" fill=\"%s\"/>\n",
                                        Num(X(s.x[j])), Num(Y(s.mean[j])), c));
       }
-    } else if (styled && !s.dashed) {
+    } else if (styled && (!s.dashed || options.markers)) {
       const size_t n = s.x.size(), count = std::min<size_t>(8, n);
       for (size_t k = 0; k < count; ++k) {
         // Evenly spaced, shifted by a fraction of the gap per series.

@@ -35,7 +35,9 @@ struct PlotReference {
 struct PlotOptions {
   std::string title, x_label, y_label;
   int width = 720, height = 440;
-  // Draw markers at the points (for few-point series, e.g. sensitivity plots).
+  // Draw markers at the points (for few-point series, e.g. sensitivity
+  // plots); among several series, one longer than 12 points gets its 8
+  // style markers instead.
   bool markers = false;
   // Drawn dark grey with their own dash patterns (dotted first); the y
   // range includes them. Finite values only.

@@ -88,4 +88,13 @@ check "curves-summary-not-eval" 3 "not a crirl eval summary.json" -- \
   "$CRIRL" plot curves --curves "$dir/crirl/curves.csv" --summary "$dir/r.json" --out "$dir/x.svg"
 check "curves-summary-no-metric" 3 "has no reference for kl (it has: expert_return, optimal_return, uniform_return)" -- \
   "$CRIRL" plot curves --curves "$dir/crirl/curves.csv" --metric kl --summary "$dir/crirl/summary.json" --out "$dir/x.svg"
+# An experiment figure CSV (the layout crirl experiment writes: quoted
+# labels, here one with a comma): its series, and a --reference line.
+printf 'series,x,mean,ci_low,ci_high\n"k*",0,-0.6,-0.6,-0.6\n"k*",300,-0.6,-0.6,-0.6\n"CR-IRL (eco-r, best)",0,-0.2,-0.25,-0.15\n"CR-IRL (eco-r, best)",300,-0.5,-0.55,-0.45\n"true reward",0,-0.2,-0.2,-0.2\n"true reward",300,-0.55,-0.6,-0.5\n' >"$dir/fig.csv"
+check "curves-experiment-figure" 0 "wrote" -- "$CRIRL" plot curves --curves "$dir/fig.csv" --reference "k*=-0.6" \
+  --x-label "REINFORCE iteration" --y-label k --out "$dir/fig.svg"
+expect "figure-lines" "$(count "$dir/fig.svg" 'class="line"')" 3
+expect "figure-comma-label" "$(count "$dir/fig.svg" '>CR-IRL (eco-r, best)</text>')" 1
+expect "figure-reference" "$(count "$dir/fig.svg" '>k\* (-0.6)</text>')" 1
+expect "figure-x-label" "$(count "$dir/fig.svg" '>REINFORCE iteration</text>')" 1
 finish

@@ -79,5 +79,45 @@ TEST(CurvesCsv, ErrorsNameTheFileLineAndField) {
   EXPECT_THAT(ReadEvalCurve("/nonexistent/curves.csv", "return"), StatusIs(absl::StatusCode::kNotFound));
 }
 
+// An experiment figure as crirl experiment writes it: quoted labels (one
+// with a comma), series in order of first appearance.
+TEST(CurvesCsv, ReadsAnExperimentFiguresSeries) {
+  const std::string path = Write("fig.csv",
+                                 "series,x,mean,ci_low,ci_high\n"
+                                 "\"k*\",0,-0.6,-0.6,-0.6\n"
+                                 "\"k*\",300,-0.6,-0.6,-0.6\n"
+                                 "\"CR-IRL (eco-r, best)\",0,-0.2,-0.25,-0.15\n"
+                                 "\"CR-IRL (eco-r, best)\",10,-0.3,-0.35,-0.25\n"
+                                 "bare,0,1,1,1\n");
+  ASSERT_TRUE(*IsExperimentFigureCsv(path));
+  EXPECT_FALSE(*IsExperimentFigureCsv(Write("eval.csv", kCurves)));
+  absl::StatusOr<std::vector<NamedCurve>> f = ReadExperimentFigure(path);
+  ASSERT_TRUE(f.ok()) << f.status();
+  ASSERT_EQ(f->size(), 3u);
+  EXPECT_EQ((*f)[0].name, "k*");
+  EXPECT_THAT((*f)[0].curve.x, ElementsAre(0, 300));
+  EXPECT_EQ((*f)[1].name, "CR-IRL (eco-r, best)");
+  EXPECT_THAT((*f)[1].curve.mean, ElementsAre(-0.2, -0.3));
+  EXPECT_THAT((*f)[1].curve.lower, ElementsAre(-0.25, -0.35));
+  EXPECT_THAT((*f)[1].curve.upper, ElementsAre(-0.15, -0.25));
+  EXPECT_EQ((*f)[2].name, "bare");
+}
+
+TEST(CurvesCsv, ExperimentFigureErrorsNameTheLineAndField) {
+  const std::string head = "series,x,mean,ci_low,ci_high\n";
+  const std::string quote = Write("q.csv", head + "\"open,0,1,1,1\n");
+  EXPECT_THAT(ReadExperimentFigure(quote),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:1 (series): unterminated quote")));
+  const std::string value = Write("v.csv", head + "\"a, b\",0,1,x,1\n");
+  EXPECT_THAT(ReadExperimentFigure(value),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:4 (ci_low): \"x\" is not a number")));
+  const std::string fields = Write("f.csv", head + "\"a\",0,1,1\n");
+  EXPECT_THAT(ReadExperimentFigure(fields),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:5 (ci_high): missing field")));
+  const std::string header = Write("h.csv", "series,x,mean\n\"a\",0,1\n");
+  EXPECT_THAT(ReadExperimentFigure(header),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":1:1: an experiment figure header")));
+}
+
 }  // namespace
 }  // namespace crirl::formats

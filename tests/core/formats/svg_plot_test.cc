@@ -148,6 +148,15 @@ TEST(SvgPlot, SeriesGetDistinctDashesAndMarkersAndReferencesSpanThePlot) {
   ASSERT_TRUE(one.ok());
   EXPECT_EQ(Count(*one, "class=\"marker\""), 0u);
   EXPECT_EQ(Count(*one, "stroke-dasharray"), 0u);
+  // markers = true: every point of a short series, the 8 style markers of a
+  // long one (20 points here), so the lines are not buried.
+  std::vector<PlotSeries> mixed = {s[0], {"few", {0, 5, 10}, {0.2, 0.4, 0.6}, {}, {}, false}};
+  PlotOptions with_markers;
+  with_markers.markers = true;
+  absl::StatusOr<std::string> m = RenderSvgPlot(mixed, with_markers);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(Count(*m, "<circle class=\"marker\""), 9u);  // 8 + legend
+  EXPECT_EQ(Count(*m, "<rect class=\"marker\""), 4u);    // 3 points + legend
   o.references = {{"bad", std::nan("")}};
   EXPECT_THAT(RenderSvgPlot(s, o), StatusIs(absl::StatusCode::kInvalidArgument,
                                             HasSubstr("references[0] (bad): not finite")));
