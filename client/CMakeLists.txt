@@ -31,8 +31,10 @@ add_library(crirl_cli_commands OBJECT
   cli/solve.cc
   cli/taxi.cc
   )
-target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_client crirl_convert crirl_figures crirl_formats crirl_svg_render
+target_link_libraries(crirl_cli_commands PUBLIC crirl_cli_base crirl_client crirl_convert crirl_figures crirl_formats
   crirl_experiments crirl_eval crirl_baselines crirl_envs crirl_core CLI11::CLI11)
+# `crirl plot --format png|pdf` (core/formats/svg_render.h): only the CLI loads librsvg + cairo.
+target_link_libraries(crirl_cli_commands PUBLIC crirl_svg_render)
 
 add_executable(crirl cli/main.cc)
 target_link_libraries(crirl PRIVATE crirl_cli_commands)
