@@ -14,12 +14,18 @@
 namespace crirl {
 namespace {
 
+// Replicates whose full-data solve (up to the reward) took less than this
+// run without an inner progress callback (ContinuousBootstrap).
+constexpr double kPolledReplicateSeconds = 0.1;
+
 // Replicate b solves the episodes ResampleEpisodes(seed, b, N) with the
 // options of the full solve, except that what must not move between
 // replicates is pinned to the full data's: the RBF grid's range (its
 // default is the data's min / max, which a resample shrinks), and the
 // held-out diagnostic is skipped (it reports, it does not change the
-// reward). A sample that appears in several copies (its episode drawn more
+// reward), and so are the kNN extension and the result's diagnostics
+// (ContinuousSolveOutput::kRewardOnly: nothing of them reaches the
+// intervals). A sample that appears in several copies (its episode drawn more
 // than once) gets the mean of its copies' rewards.
 absl::StatusOr<BootstrapIntervals> ContinuousBootstrap(const ContinuousDataset& dataset,
                                                        const ContinuousCrIrlOptions& options,
@@ -40,16 +46,36 @@ absl::StatusOr<BootstrapIntervals> ContinuousBootstrap(const ContinuousDataset& 
     offset[e + 1] = offset[e] + dataset.episodes[e].states.rows();
   }
   const Eigen::Index num_samples = full.reward.size();
+  // A replicate costs about what the full solve took up to its reward (same
+  // number of samples, same options). When that is short, the replicates
+  // run without the inner callback: RunBootstrap still polls the caller
+  // between replicates (a cancel waits for at most the replicates in
+  // flight, well under a second), and the solvers then run their
+  // uninterruptible library calls inline instead of on a thread each with
+  // copies of their inputs (core/base/abandonable_call.h), which on 1e4 LQG
+  // samples cost about a third of a replicate. Only progress messages
+  // differ ("replicate k/N" without the inner phase); no value does.
+  double reward_seconds = 0.0;
+  for (const char* phase : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select"}) {
+    if (auto it = full.summary.seconds.find(phase); it != full.summary.seconds.end()) {
+      reward_seconds += it->second;
+    }
+  }
+  const bool poll_inside = reward_seconds >= kPolledReplicateSeconds;
   auto solve = [&](int32_t, const std::vector<int32_t>& episodes,
-                   const ProgressCallback& inner) -> absl::StatusOr<Vector> {
+                   const ProgressCallback& polled) -> absl::StatusOr<Vector> {
+    const ProgressCallback inner = poll_inside ? polled : ProgressCallback();
     ContinuousDataset replicate;
     replicate.state_dim = dataset.state_dim;
     replicate.action_dim = dataset.action_dim;
     replicate.gamma = dataset.gamma;
     replicate.episodes.reserve(episodes.size());
     for (int32_t e : episodes) replicate.episodes.push_back(dataset.episodes[e]);
+    // Only the reward at the samples is kept: the replicate stops after the
+    // selection (no kNN extension, no result diagnostics).
     CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult r,
-                           SolveContinuousWithoutBootstrap(replicate, replicate_options, inner));
+                           SolveContinuousWithoutBootstrap(replicate, replicate_options, inner,
+                                                           ContinuousSolveOutput::kRewardOnly));
     Vector sum = Vector::Zero(num_samples);
     Vector copies = Vector::Zero(num_samples);
     Eigen::Index j = 0;

@@ -276,7 +276,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
     const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options, const Policy& policy,
     ConstMatrixRef states, ConstMatrixRef actions, SolverPath path,
     std::chrono::steady_clock::time_point start, double setup_seconds,
-    const ProgressCallback& progress) {
+    const ProgressCallback& progress, ContinuousSolveOutput output) {
   auto lap = std::chrono::steady_clock::now();
   auto phase_seconds = [&lap]() {
     const double s = Seconds(lap);
@@ -488,6 +488,10 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   result.reward = std::move(sel.reward);
   sum.selection = std::move(sel.summary);
   sum.seconds["select"] = phase_seconds();
+  if (output == ContinuousSolveOutput::kRewardOnly) {
+    sum.seconds["total"] = Seconds(start);
+    return result;
+  }
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"diagnostics", 0.85, ""}));
   const Matrix h_final = hessians.Hessian(result.reward);
@@ -579,7 +583,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
 
 absl::StatusOr<ContinuousCrIrlResult> SolveContinuousWithoutBootstrap(
     const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options,
-    const ProgressCallback& progress) {
+    const ProgressCallback& progress, ContinuousSolveOutput output) {
   const auto start = std::chrono::steady_clock::now();
   auto lap = start;
   auto phase_seconds = [&lap]() {
@@ -613,7 +617,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuousWithoutBootstrap(
     CRIRL_ASSIGN_OR_RETURN(GaussianRbfPolicy policy, BuildRbfPolicy(options, states));
     CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
                            SolveWithPolicy(dataset, options, policy, states, actions, path,
-                                           start, phase_seconds(), progress));
+                                           start, phase_seconds(), progress, output));
     RbfPolicySummary rbf;
     rbf.centres_per_dim = options.rbf.centres_per_dim;
     rbf.num_centres = policy.num_centres();
@@ -639,7 +643,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuousWithoutBootstrap(
                          GaussianLinearPolicy::Create(covariance, dataset.state_dim, options.gain));
   ContinuousCrIrlResult result;
   CRIRL_ASSIGN_OR_RETURN(result, SolveWithPolicy(dataset, options, policy, states, actions, path,
-                                                 start, phase_seconds(), progress));
+                                                 start, phase_seconds(), progress, output));
   result.summary.policy_model = "gaussian-linear";
   return result;
 }

@@ -155,7 +155,8 @@ struct ContinuousCrIrlResult {
   // kGaussianRbf: with theta it is the behavioural-cloning policy.
   std::optional<GaussianRbfPolicy> rbf_policy;
   Vector reward;                        // over the samples, unit norm
-  std::optional<KnnRewardModel> model;  // always set on success
+  // Set on success (empty only for ContinuousSolveOutput::kRewardOnly).
+  std::optional<KnnRewardModel> model;
   // Bandwidth used by the V estimate (for kAdaptive the median of the
   // per-sample bandwidths; 0 for kAuthors, which has no kernel).
   double value_bandwidth = 0.0;
@@ -205,11 +206,21 @@ absl::StatusOr<ContinuousCrIrlResult> SolveContinuous(const ContinuousDataset& d
                                                       const ContinuousCrIrlOptions& options,
                                                       const ProgressCallback& progress = {});
 
-// SolveContinuous on the full data only (options.bootstrap is not run): what
-// each bootstrap replicate runs.
+// What SolveContinuousWithoutBootstrap computes. kRewardOnly stops once the
+// reward over the samples is selected: no "diagnostics" phase (the Hessian
+// eigenvalues of the result), no kNN extension (result.model stays empty),
+// no terminal rewards and no held-out diagnostic. The reward, theta, the
+// value bandwidth and the summary's phases up to "select" are those of the
+// full solve, bit for bit. It is what a bootstrap replicate needs (its
+// reward at the samples) and nothing more.
+enum class ContinuousSolveOutput { kFull, kRewardOnly };
+
+// SolveContinuous on the full data only (options.bootstrap is not run); with
+// kRewardOnly, what each bootstrap replicate runs.
 absl::StatusOr<ContinuousCrIrlResult> SolveContinuousWithoutBootstrap(
     const ContinuousDataset& dataset, const ContinuousCrIrlOptions& options,
-    const ProgressCallback& progress = {});
+    const ProgressCallback& progress = {},
+    ContinuousSolveOutput output = ContinuousSolveOutput::kFull);
 
 // The interval-valued kNN-extended reward (issue 25): the model's extension
 // (Evaluate / EvaluateTransitions, 4.3.3) applied to the support points'

@@ -1,6 +1,7 @@
 #include "core/continuous/knn_search.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -79,6 +80,49 @@ inline bool Before(double d2a, uint32_t ia, double d2b, uint32_t ib) {
 absl::Status PollAt(size_t j, const std::function<absl::Status()>& poll) {
   if (poll && j % kPollEvery == 0) return poll();
   return absl::OkStatus();
+}
+
+// Sorts `items` by (key, index) when they come in increasing index order:
+// a stable LSD radix sort on the key (11-bit digits; a digit on which every
+// key agrees is skipped), the same permutation as std::sort on the pairs in
+// about a third of the time for the 1e4-1e6 points of a solve. Small inputs
+// go to std::sort.
+void SortByKeyThenIndex(std::vector<std::pair<uint64_t, uint32_t>>* items) {
+  const size_t n = items->size();
+  if (n < 1024) {
+    std::sort(items->begin(), items->end());
+    return;
+  }
+  constexpr int kDigitBits = 11;
+  constexpr size_t kBuckets = size_t{1} << kDigitBits;
+  uint64_t varying = 0;
+  const uint64_t first = (*items)[0].first;
+  for (const auto& item : *items) varying |= item.first ^ first;
+  std::vector<std::pair<uint64_t, uint32_t>> buffer(n);
+  std::pair<uint64_t, uint32_t>* src = items->data();
+  std::pair<uint64_t, uint32_t>* dst = buffer.data();
+  std::vector<size_t> start(kBuckets);
+  for (int shift = 0; shift < 64; shift += kDigitBits) {
+    if (((varying >> shift) & (kBuckets - 1)) == 0) continue;
+    std::fill(start.begin(), start.end(), 0);
+    for (size_t i = 0; i < n; ++i) ++start[(src[i].first >> shift) & (kBuckets - 1)];
+    size_t sum = 0;
+    for (size_t& c : start) {
+      const size_t count = c;
+      c = sum;
+      sum += count;
+    }
+    for (size_t i = 0; i < n; ++i) dst[start[(src[i].first >> shift) & (kBuckets - 1)]++] = src[i];
+    std::swap(src, dst);
+  }
+  if (src != items->data()) std::copy(src, src + n, items->data());
+}
+
+// A key whose unsigned order is the order of the doubles (finite or
+// infinite, not NaN), with -0 and +0 equal as they compare.
+uint64_t OrderedKey(double x) {
+  const uint64_t bits = std::bit_cast<uint64_t>(x + 0.0);  // -0 + 0 = +0
+  return (bits >> 63) != 0 ? ~bits : bits | (uint64_t{1} << 63);
 }
 
 absl::Status KdTreeNeighbours(const std::vector<double>& points, size_t dim, size_t k,
@@ -167,13 +211,13 @@ absl::Status SortedWindowNeighbours(std::span<const double> x, size_t k, uint32_
   std::vector<double> v(n);
   {
     // (value, index) pairs sort in the same order as indices compared
-    // through x, without an indirect load per comparison.
-    std::vector<std::pair<double, uint32_t>> keyed(n);
-    for (size_t i = 0; i < n; ++i) keyed[i] = {x[i], static_cast<uint32_t>(i)};
-    std::sort(keyed.begin(), keyed.end());
+    // through x, without an indirect load per comparison (as ordered keys).
+    std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
+    for (size_t i = 0; i < n; ++i) keyed[i] = {OrderedKey(x[i]), static_cast<uint32_t>(i)};
+    SortByKeyThenIndex(&keyed);
     for (size_t p = 0; p < n; ++p) {
-      v[p] = keyed[p].first;
       order[p] = keyed[p].second;
+      v[p] = x[order[p]];
     }
   }
   // [run_start[p], run_end[p]): the run of values equal to v[p].
@@ -243,9 +287,24 @@ absl::Status SortedWindowNeighbours(std::span<const double> x, size_t k, uint32_
     uint32_t* oi = idx + row * k;
     double* od = d2 + row * k;
     size_t c = 0;
-    for (size_t pos = a; pos < b; ++pos, ++c) {
-      oi[c] = label(pos);
-      od[c] = dist(pos);
+    if (a < b) {
+      // [a, b) around p, merged outwards by distance: the sort below then
+      // only reorders equal distances (it would give the same lists from
+      // any order, in more moves).
+      size_t l = p, r = p;
+      while (l > a || r < b) {
+        const double dl = l > a ? dist(l - 1) : kInf;
+        const double dr = r < b ? dist(r) : kInf;
+        if (dr <= dl) {
+          oi[c] = label(r);
+          od[c++] = dr;
+          ++r;
+        } else {
+          --l;
+          oi[c] = label(l);
+          od[c++] = dl;
+        }
+      }
     }
     for (size_t q2 = 0; q2 < t; ++q2, ++c) {
       oi[c] = ties[q2];
@@ -296,7 +355,7 @@ std::vector<uint32_t> ZOrder(const double* points, size_t n, size_t dim) {
     }
     keyed[i] = {key, static_cast<uint32_t>(i)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  SortByKeyThenIndex(&keyed);
   for (size_t i = 0; i < n; ++i) order[i] = keyed[i].second;
   return order;
 }

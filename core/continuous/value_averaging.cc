@@ -162,14 +162,17 @@ absl::Status StateAveragingOperator(WhitenedSamples whitened, ConstMatrixRef sta
       }
       mx = std::max(mx, logw[q]);
     }
+    // Each exponential once (the same values as taking it again below).
     double sum = 0.0;
-    for (size_t q = 0; q < k; ++q) sum += std::exp(logw[q] - mx);
+    for (size_t q = 0; q < k; ++q) {
+      logw[q] = std::exp(logw[q] - mx);
+      sum += logw[q];
+    }
     if (!(sum > 0.0) || !std::isfinite(sum)) {
       return absl::InternalError(
           absl::StrCat("value estimate: no usable neighbour weight at sample ", sample(j)));
     }
-    for (size_t q = 0; q < k; ++q)
-      row[q] = {idx[j * k + q], std::exp(logw[q] - mx) / sum};
+    for (size_t q = 0; q < k; ++q) row[q] = {idx[j * k + q], logw[q] / sum};
     std::sort(row.begin(), row.begin() + static_cast<std::ptrdiff_t>(k));
     for (size_t q = 0; q < k; ++q, ++pos) {
       inner[pos] = static_cast<int>(row[q].first);
