@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -170,8 +171,9 @@ std::optional<int> ContinuousCommands::Run() {
 
 int RunRewardEvalModel(const std::string& model_path, const std::string& points_path,
                        const std::string& out_path) {
-  absl::StatusOr<KnnRewardModel> model = formats::ReadRewardModelJson(model_path);
-  if (!model.ok()) return Fail(model.status());
+  absl::StatusOr<formats::RewardModelFile> file = formats::ReadRewardModelFile(model_path);
+  if (!file.ok()) return Fail(file.status());
+  const KnnRewardModel* model = &file->model;
   formats::PointsCsvOptions csv;
   csv.state_dim = model->state_dim();
   csv.action_dim = model->action_dim();
@@ -186,10 +188,22 @@ int RunRewardEvalModel(const std::string& model_path, const std::string& points_
       points->done.empty() ? model->Evaluate(points->states, points->actions)
                            : model->EvaluateTransitions(points->states, points->actions, ends);
   if (!rewards.ok()) return Fail(rewards.status());
-  const absl::Status st =
-      out_path == "-"
-          ? formats::WriteEvaluatedPoints(points->states, points->actions, *rewards, std::cout)
-          : formats::WriteEvaluatedPoints(points->states, points->actions, *rewards, out_path);
+  // A result document with bootstrap intervals (issue 25) adds the interval
+  // of each point as columns, what EvaluateReward answers for the job.
+  std::optional<RewardInterval> interval;
+  if (file->bootstrap.has_value()) {
+    absl::StatusOr<RewardInterval> i = EvaluateRewardInterval(
+        *model, *file->bootstrap, points->states, points->actions, ends);
+    if (!i.ok()) return Fail(i.status());
+    interval = *std::move(i);
+  }
+  const auto write = [&](auto&& sink) {
+    return interval.has_value()
+               ? formats::WriteEvaluatedPoints(points->states, points->actions, *rewards,
+                                               interval->lower, interval->upper, sink)
+               : formats::WriteEvaluatedPoints(points->states, points->actions, *rewards, sink);
+  };
+  const absl::Status st = out_path == "-" ? write(std::cout) : write(out_path);
   if (!st.ok()) return Fail(st);
   return 0;
 }

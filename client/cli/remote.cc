@@ -398,19 +398,25 @@ class Runner {
   std::unique_ptr<Client> client_;
 };
 
-// `reward eval --job`: the job's rewards at the points that were read (or
-// the read's error), written with them by `write(rewards, sink)`
-// to `out` (a path, or "-" for stdout): one body for finite and continuous
-// points, whose readers and writers differ.
+// A job's answer has bootstrap intervals (issue 25) when both ends come
+// with one entry per point.
+bool HasIntervals(const Client::RewardValues& v) {
+  return v.rewards.size() > 0 && v.lower.size() == v.rewards.size() &&
+         v.upper.size() == v.rewards.size();
+}
+
+// `reward eval --job`: the job's rewards (and intervals) at the points that
+// were read (or the read's error), written with them by `write(values,
+// sink)` to `out` (a path, or "-" for stdout).
 template <typename Evaluate, typename Write>
 int EvaluateAndWrite(Runner& r, const absl::Status& read, const std::string& out,
                      Evaluate evaluate, Write write) {
   if (!read.ok()) return Fail(read);
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
-  const absl::StatusOr<Vector> rewards = evaluate(**c);
-  if (!rewards.ok()) return r.Fail(rewards.status());
-  const absl::Status st = out == "-" ? write(*rewards, std::cout) : write(*rewards, out);
+  const absl::StatusOr<Client::RewardValues> values = evaluate(**c);
+  if (!values.ok()) return r.Fail(values.status());
+  const absl::Status st = out == "-" ? write(*values, std::cout) : write(*values, out);
   if (!st.ok()) return Fail(st);
   return 0;
 }
@@ -511,7 +517,8 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
   s.eval_cmd->add_option("--points", s.eval_points,
                          "CSV: state,action (finite --job) or state_0..,action_0..[,done] (continuous)")
       ->required();
-  s.eval_cmd->add_option("--out", s.eval_out, "write state,action,reward CSV here (- = stdout)")
+  s.eval_cmd->add_option("--out", s.eval_out,
+                         "write state,action,reward[,lower,upper] CSV here (- = stdout)")
       ->capture_default_str();
   AddCommon(s.eval_cmd, &s.eval_common);
 
@@ -651,10 +658,15 @@ int RemoteState::RunEval() {
     return EvaluateAndWrite(
         r, points.status(), eval_out,
         [&](Client& c) {
-          return c.EvaluateContinuous(eval_job, points->states, points->actions, points->done);
+          return c.EvaluateContinuousWithIntervals(eval_job, points->states, points->actions,
+                                                   points->done);
         },
-        [&](const Vector& rewards, auto&& sink) {
-          return formats::WriteEvaluatedPoints(points->states, points->actions, rewards, sink);
+        [&](const Client::RewardValues& v, auto&& sink) {
+          // A job with bootstrap intervals adds their ends as columns.
+          return HasIntervals(v) ? formats::WriteEvaluatedPoints(points->states, points->actions,
+                                                                 v.rewards, v.lower, v.upper, sink)
+                                 : formats::WriteEvaluatedPoints(points->states, points->actions,
+                                                                 v.rewards, sink);
         });
   }
   absl::StatusOr<formats::StateActionPairs> points = formats::ReadStateActionPairs(eval_points);
@@ -667,9 +679,7 @@ int RemoteState::RunEval() {
       (*c)->EvaluateFiniteWithIntervals(eval_job, states, actions);
   if (!values.ok()) return r.Fail(values.status());
   // A job with bootstrap intervals (issue 25) adds their ends as columns.
-  const bool intervals = values->lower.size() == values->rewards.size() &&
-                         values->upper.size() == values->rewards.size() &&
-                         values->lower.size() > 0;
+  const bool intervals = HasIntervals(*values);
   std::ostringstream out;
   out << (intervals ? "state,action,reward,lower,upper\n" : "state,action,reward\n");
   out.precision(17);

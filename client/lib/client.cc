@@ -549,10 +549,11 @@ absl::StatusOr<Client::RewardValues> Client::EvaluateFiniteWithIntervals(
   return RewardValues{vec(response->rewards()), vec(response->lower()), vec(response->upper())};
 }
 
-absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
-                                                  ConstMatrixRef states,
-                                                  ConstMatrixRef actions,
-                                                  const std::vector<uint8_t>& ends) {
+namespace {
+
+v1::EvaluateRewardRequest ContinuousRequest(const std::string& job_id, ConstMatrixRef states,
+                                            ConstMatrixRef actions,
+                                            const std::vector<uint8_t>& ends) {
   v1::EvaluateRewardRequest request;
   request.set_job_id(job_id);
   for (Eigen::Index r = 0; r < states.rows(); ++r) {
@@ -563,7 +564,30 @@ absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
   }
   // The server checks the values (0-2) and the count.
   for (uint8_t e : ends) request.add_query_ends(static_cast<v1::TransitionEnd>(e));
-  return Evaluate(request);
+  return request;
+}
+
+}  // namespace
+
+absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
+                                                  ConstMatrixRef states,
+                                                  ConstMatrixRef actions,
+                                                  const std::vector<uint8_t>& ends) {
+  return Evaluate(ContinuousRequest(job_id, states, actions, ends));
+}
+
+absl::StatusOr<Client::RewardValues> Client::EvaluateContinuousWithIntervals(
+    const std::string& job_id, ConstMatrixRef states, ConstMatrixRef actions,
+    const std::vector<uint8_t>& ends) {
+  absl::StatusOr<v1::EvaluateRewardResponse> response = Call(
+      &v1::CrIrl::Stub::EvaluateReward, ContinuousRequest(job_id, states, actions, ends));
+  if (!response.ok()) return response.status();
+  auto vec = [](const google::protobuf::RepeatedField<double>& f) {
+    Vector v(f.size());
+    for (int i = 0; i < f.size(); ++i) v(i) = f[i];
+    return v;
+  };
+  return RewardValues{vec(response->rewards()), vec(response->lower()), vec(response->upper())};
 }
 
 absl::StatusOr<Vector> Client::Evaluate(const v1::EvaluateRewardRequest& request) {

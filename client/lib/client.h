@@ -179,6 +179,11 @@ class Client {
   absl::StatusOr<Vector> EvaluateContinuous(const std::string& job_id, ConstMatrixRef states,
                                             ConstMatrixRef actions,
                                             const std::vector<uint8_t>& ends = {});
+  // The same with the job's bootstrap interval at each point (lower / upper
+  // empty when the job has none), as EvaluateFiniteWithIntervals.
+  absl::StatusOr<RewardValues> EvaluateContinuousWithIntervals(
+      const std::string& job_id, ConstMatrixRef states, ConstMatrixRef actions,
+      const std::vector<uint8_t>& ends = {});
 
   const std::string& target() const { return target_; }
 

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/base/call_once.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "core/base/abandonable_call.h"
@@ -19,6 +20,7 @@ namespace crirl {
 namespace {
 
 constexpr int64_t kMaxSupport = int64_t{1} << 31;
+constexpr size_t kThreadedBuildSupport = size_t{1} << 18;
 
 // One squared distance, used by both search paths so that they see the same
 // floating-point values.
@@ -90,7 +92,18 @@ struct KnnRewardModel::Index {
   size_t k_p = 0;                     // min(k_p, n); 0 without the penalty
   size_t k_query = 0;                 // neighbours fetched from the reward tree
   std::vector<double> reward_points;  // n x dim, (s / sigma_S, a / sigma_A)
-  std::unique_ptr<Searcher> reward_tree;
+  // The kd-tree over reward_points, built by Create when it needs it (the
+  // penalty shares it) and otherwise at the first search (RewardTree):
+  // a solve's own model is written out, not evaluated, so its tree would be
+  // built for nothing.
+  mutable std::unique_ptr<Searcher> reward_tree;
+  mutable absl::once_flag reward_tree_once;
+  const Searcher& RewardTree() const {
+    absl::call_once(reward_tree_once, [this] {
+      if (reward_tree == nullptr) reward_tree = MakeSearcher(reward_points, dim);
+    });
+    return *reward_tree;
+  }
   // With the penalty: when sigma_S == sigma_A the penalty space is the reward
   // space times sigma_S / sigma_p, so the k_p nearest come from reward_tree
   // and d2_p = d2 * penalty_scale; otherwise a second tree over
@@ -223,8 +236,11 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
   // A tree build cannot be polled inside (nanoflann; ~3 s at 1e7 samples):
   // with a callback it runs on a thread of its own while this one polls
   // (core/base/abandonable_call.h). The thread owns what it touches (`index`).
+  // Below kThreadedBuildSupport points a build takes well under 0.1 s (the
+  // 3 s above scale to ~80 ms at 2^18) and runs inline: a thread of its own
+  // would cost more than the wait it saves a cancel.
   const std::function<absl::Status()> poll_build =
-      progress ? std::function<absl::Status()>([&progress] {
+      progress && un >= kThreadedBuildSupport ? std::function<absl::Status()>([&progress] {
         return ReportProgress(progress, {"extension", 0.1, "index"});
       })
                : std::function<absl::Status()>();
@@ -241,7 +257,7 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
         poll_build);
   };
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.1, "index"}));
-  CRIRL_RETURN_IF_ERROR(build_tree(false));
+  if (index->penalty_shared) CRIRL_RETURN_IF_ERROR(build_tree(false));
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "index"}));
 
   if (penalty) {
@@ -361,6 +377,7 @@ Vector EvaluateRows(const KnnRewardModel& model, const KnnRewardModel::Index& in
   const double inv_a = 1.0 / options.action_bandwidth;
   const double inv_p = 1.0 / options.penalty.bandwidth;
   const bool separate_penalty = index.k_p > 0 && !index.penalty_shared;
+  const Searcher* reward_tree = brute_force ? nullptr : &index.RewardTree();
   Scratch scratch(index);
   const Eigen::Index m = states.rows();
   Vector out(m);
@@ -386,7 +403,7 @@ Vector EvaluateRows(const KnnRewardModel& model, const KnnRewardModel::Index& in
       } else {
         ScaleInto(states.row(j), actions.row(j), inv_s, inv_a, q);
       }
-      search(index.reward_tree.get(), index.reward_points, q, index.k_query, scratch.idx.data(),
+      search(reward_tree, index.reward_points, q, index.k_query, scratch.idx.data(),
              scratch.d2.data());
       if (separate_penalty) {
         double* qp = scratch.penalty_query.data();
@@ -426,8 +443,9 @@ Vector KnnRewardModel::EvaluateSupport() const {
                                              : std::vector<uint32_t>();
   const std::vector<uint32_t>& order =
       index.support_order.empty() ? computed : index.support_order;
+  const Searcher& reward_tree = index.RewardTree();
   for (uint32_t i : order) {
-    SearchSorted(*index.reward_tree, index.reward_points, dim, index.reward_points.data() + i * dim,
+    SearchSorted(reward_tree, index.reward_points, dim, index.reward_points.data() + i * dim,
                  index.k_query, scratch.idx.data(), scratch.d2.data());
     const double r_hat = KernelMean(scratch.idx.data(), scratch.d2.data(), index.k, rewards_);
     out(i) = index.k_p == 0 ? r_hat : Mix(*this, r_hat, index.support_density[i]);

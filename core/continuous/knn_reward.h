@@ -123,9 +123,12 @@ struct KnnTerminalRewards {
 class KnnRewardModel {
  public:
   // support_states n x ds, support_actions n x da, rewards size n (n >= 1,
-  // ds, da >= 1, all finite, n < 2^31). Builds the kd-tree(s) over the
-  // scaled support (O(n log n)) and, with the penalty, P_max (n k_p-NN
-  // queries). InvalidArgument naming the field: "support_states",
+  // ds, da >= 1, all finite, n < 2^31). With the penalty, builds its
+  // kd-tree over the scaled support (O(n log n)) and P_max (n k_p-NN
+  // queries). The reward space's kd-tree is built here when the penalty
+  // shares it (sigma_S == sigma_A), otherwise by the first evaluation
+  // (once, thread-safe; copies share it): a solve's own model is usually
+  // written out, not evaluated. InvalidArgument naming the field: "support_states",
   // "support_actions", "rewards", or an options field.
   // `progress` (phase "extension") is polled every 20 ms while a kd-tree is
   // built (on a thread of its own when `progress` is set,

@@ -494,8 +494,12 @@ absl::StatusOr<ContinuousPoints> ReadPoints(const std::string& path,
   return ReadFile(path, [&](std::istream& in) { return ReadPoints(in, path, options); });
 }
 
-absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
-                                  ConstVectorRef rewards, std::ostream& out) {
+namespace {
+
+// WriteEvaluatedPoints, with lower / upper columns when `interval`.
+absl::Status WriteEvaluated(ConstMatrixRef states, ConstMatrixRef actions, ConstVectorRef rewards,
+                            const std::pair<ConstVectorRef, ConstVectorRef>* interval,
+                            std::ostream& out) {
   if (states.cols() == 0 || actions.cols() == 0) {
     return absl::InvalidArgumentError(absl::StrCat(
         "states, actions: ", states.cols(), " and ", actions.cols(),
@@ -506,10 +510,16 @@ absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
         "rewards: ", states.rows(), " states, ", actions.rows(), " actions and ", rewards.size(),
         " rewards; all three must have one entry per point"));
   }
+  if (interval != nullptr &&
+      (interval->first.size() != states.rows() || interval->second.size() != states.rows())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "lower, upper: ", interval->first.size(), " and ", interval->second.size(),
+        " entries for ", states.rows(), " points; both need one per point"));
+  }
   ChunkedWriter writer(out);
   std::string* buffer = writer.buffer();
   AppendVectorHeader(buffer, states.cols(), actions.cols());
-  buffer->append(",reward\n");
+  buffer->append(interval != nullptr ? ",reward,lower,upper\n" : ",reward\n");
   for (Eigen::Index i = 0; i < states.rows(); ++i) {
     for (Eigen::Index j = 0; j < states.cols(); ++j) {
       if (j > 0) buffer->push_back(',');
@@ -521,16 +531,44 @@ absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
     }
     buffer->push_back(',');
     AppendDouble(rewards(i), buffer);  // to_chars spells non-finite as nan / inf / -inf
+    if (interval != nullptr) {
+      buffer->push_back(',');
+      AppendDouble(interval->first(i), buffer);
+      buffer->push_back(',');
+      AppendDouble(interval->second(i), buffer);
+    }
     buffer->push_back('\n');
     writer.MaybeFlush();
   }
   return writer.Finish();
 }
 
+}  // namespace
+
+absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
+                                  ConstVectorRef rewards, std::ostream& out) {
+  return WriteEvaluated(states, actions, rewards, nullptr, out);
+}
+
 absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
                                   ConstVectorRef rewards, const std::string& path) {
   return WriteFile(path, [&](std::ostream& out) {
     return WriteEvaluatedPoints(states, actions, rewards, out);
+  });
+}
+
+absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
+                                  ConstVectorRef rewards, ConstVectorRef lower,
+                                  ConstVectorRef upper, std::ostream& out) {
+  const std::pair<ConstVectorRef, ConstVectorRef> interval(lower, upper);
+  return WriteEvaluated(states, actions, rewards, &interval, out);
+}
+
+absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
+                                  ConstVectorRef rewards, ConstVectorRef lower,
+                                  ConstVectorRef upper, const std::string& path) {
+  return WriteFile(path, [&](std::ostream& out) {
+    return WriteEvaluatedPoints(states, actions, rewards, lower, upper, out);
   });
 }
 

@@ -156,6 +156,17 @@ absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
 absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
                                   ConstVectorRef rewards, const std::string& path);
 
+// The same with the bootstrap interval of each point (issue 25): columns
+// `...,reward,lower,upper`, the names of the finite `reward eval` output and
+// of EvaluateReward's lower / upper. InvalidArgument ("lower, upper") unless
+// both have one entry per point.
+absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
+                                  ConstVectorRef rewards, ConstVectorRef lower,
+                                  ConstVectorRef upper, std::ostream& out);
+absl::Status WriteEvaluatedPoints(ConstMatrixRef states, ConstMatrixRef actions,
+                                  ConstVectorRef rewards, ConstVectorRef lower,
+                                  ConstVectorRef upper, const std::string& path);
+
 }  // namespace crirl::formats
 
 #endif  // CRIRL_CORE_FORMATS_CONTINUOUS_CSV_H_

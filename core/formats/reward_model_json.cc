@@ -275,7 +275,59 @@ absl::Status WriteRewardModelJson(const KnnRewardModel& model, const std::string
   return WriteJsonFile(RewardModelToJson(model), path);
 }
 
+namespace {
+
+// The continuous "bootstrap" block of a result document (BootstrapToJson).
+absl::StatusOr<BootstrapIntervals> SupportIntervalsFromJson(const Json& block,
+                                                            Eigen::Index num_support) {
+  CRIRL_RETURN_IF_ERROR(ExpectObject(block, "bootstrap"));
+  CRIRL_ASSIGN_OR_RETURN(const Json* support, Member(block, "bootstrap", "support"));
+  if (!support->is_array()) {
+    return PathError("bootstrap.support",
+                     absl::StrCat("expected an array, got ", Describe(*support)));
+  }
+  if (static_cast<Eigen::Index>(support->size()) != num_support) {
+    return PathError("bootstrap.support",
+                     absl::StrCat(support->size(), " entries, expected ", num_support,
+                                  " (one per support point)"));
+  }
+  BootstrapIntervals b;
+  if (const auto it = block.find("replicates"); it != block.end() && it->is_number_integer()) {
+    b.replicates = it->get<int32_t>();
+  }
+  if (const auto it = block.find("level"); it != block.end() && it->is_number()) {
+    b.level = it->get<double>();
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  b.lower = Vector::Constant(num_support, nan);
+  b.upper = Vector::Constant(num_support, nan);
+  b.visited = Vector::Constant(num_support, nan);
+  for (Eigen::Index i = 0; i < num_support; ++i) {
+    const std::string at = Element("bootstrap.support", static_cast<size_t>(i));
+    const Json& entry = (*support)[static_cast<size_t>(i)];
+    CRIRL_RETURN_IF_ERROR(ExpectObject(entry, at));
+    for (auto [key, out] : {std::pair{"lower", &b.lower}, std::pair{"upper", &b.upper},
+                            std::pair{"visited", &b.visited}}) {
+      const auto it = entry.find(key);
+      if (it == entry.end() || it->is_null()) continue;
+      if (!it->is_number()) {
+        return PathError(Child(at, key),
+                         absl::StrCat("expected a number or null, got ", Describe(*it)));
+      }
+      (*out)(i) = it->get<double>();
+    }
+  }
+  return b;
+}
+
+}  // namespace
+
 absl::StatusOr<KnnRewardModel> ReadRewardModelJson(std::istream& in, std::string_view source) {
+  CRIRL_ASSIGN_OR_RETURN(RewardModelFile file, ReadRewardModelFile(in, source));
+  return std::move(file.model);
+}
+
+absl::StatusOr<RewardModelFile> ReadRewardModelFile(std::istream& in, std::string_view source) {
   Json document;
   try {
     document = Json::parse(in);
@@ -293,8 +345,9 @@ absl::StatusOr<KnnRewardModel> ReadRewardModelJson(std::istream& in, std::string
 
   absl::StatusOr<KnnRewardModel> model;
   const auto format = document.is_object() ? document.find("format") : document.end();
-  if (format != document.end() && format->is_string() &&
-      format->get<std::string>() == kContinuousResultFormat) {
+  const bool result_document = format != document.end() && format->is_string() &&
+                               format->get<std::string>() == kContinuousResultFormat;
+  if (result_document) {
     const auto member = document.find("model");
     model = member == document.end() ? PathError("model", "missing")
                                      : RewardModelFromJson(*member, "model");
@@ -308,14 +361,29 @@ absl::StatusOr<KnnRewardModel> ReadRewardModelJson(std::istream& in, std::string
                                format == document.end() ? std::string("no format")
                                                         : format->dump()));
   }
-  if (!model.ok()) {
-    return absl::Status(model.status().code(),
-                        absl::StrCat(Av(source), ": ", model.status().message()));
+  const auto prefixed = [source](const absl::Status& st) {
+    return absl::Status(st.code(), absl::StrCat(Av(source), ": ", st.message()));
+  };
+  if (!model.ok()) return prefixed(model.status());
+  RewardModelFile file{*std::move(model), std::nullopt};
+  if (result_document) {
+    if (const auto block = document.find("bootstrap");
+        block != document.end() && !block->is_null()) {
+      absl::StatusOr<BootstrapIntervals> b =
+          SupportIntervalsFromJson(*block, file.model.num_support());
+      if (!b.ok()) return prefixed(b.status());
+      file.bootstrap = *std::move(b);
+    }
   }
-  return model;
+  return file;
 }
 
 absl::StatusOr<KnnRewardModel> ReadRewardModelJson(const std::string& path) {
+  CRIRL_ASSIGN_OR_RETURN(RewardModelFile file, ReadRewardModelFile(path));
+  return std::move(file.model);
+}
+
+absl::StatusOr<RewardModelFile> ReadRewardModelFile(const std::string& path) {
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) {
     return absl::NotFoundError(absl::StrCat("cannot open ", path, ": it is a directory"));
@@ -327,7 +395,7 @@ absl::StatusOr<KnnRewardModel> ReadRewardModelJson(const std::string& path) {
     return absl::NotFoundError(
         absl::StrCat("cannot open ", path, ": ", saved != 0 ? std::strerror(saved) : "failed"));
   }
-  return ReadRewardModelJson(in, path);
+  return ReadRewardModelFile(in, path);
 }
 
 Json ContinuousSummaryToJson(const CrIrlSummary& s) {

@@ -76,6 +76,22 @@ absl::StatusOr<KnnRewardModel> ReadRewardModelJson(std::istream& in,
                                                    std::string_view source_name);
 absl::StatusOr<KnnRewardModel> ReadRewardModelJson(const std::string& path);
 
+// What `crirl reward eval --model` reads: the model, and, from a continuous
+// result document with a "bootstrap" block (BootstrapToJson's continuous
+// form, one entry per support point), the support intervals (lower / upper;
+// null reads as NaN, "no replicate gave one"; visited as given). A reward
+// model document, or a result without the block, has no intervals. Errors as
+// ReadRewardModelJson, and InvalidArgument naming the path for a bad block
+// ("bootstrap.support: 3 entries, expected 4 (one per support point)",
+// "bootstrap.support[2].lower: expected a number or null, got ...").
+struct RewardModelFile {
+  KnnRewardModel model;
+  std::optional<BootstrapIntervals> bootstrap;
+};
+absl::StatusOr<RewardModelFile> ReadRewardModelFile(std::istream& in,
+                                                    std::string_view source_name);
+absl::StatusOr<RewardModelFile> ReadRewardModelFile(const std::string& path);
+
 // The summary of a continuous run: SummaryToJson (result_json.h) with the
 // "policy" block describing the Gaussian linear policy a ~ N(K s, Sigma).
 // Used for `crirl solve --out` and for a job's stored summary alike.

@@ -2,7 +2,8 @@
 # Bootstrap intervals (issue 25) end to end: the same data, flags and --seed
 # give a byte-identical "bootstrap" block from `crirl solve --out`
 # (in-process) and `crirl run --out` (a real crirl_server, replicates on 2
-# threads), finite and continuous; `reward eval` returns the intervals; a bad
+# threads), finite and continuous; `reward eval` returns the intervals (on a
+# job and on a continuous result file, the same columns as finite); a bad
 # level or more replicates than the server's --max-bootstrap-replicates is
 # INVALID_ARGUMENT naming the field.
 # Usage: bootstrap_cli_test.sh path/to/crirl path/to/crirl_server
@@ -56,6 +57,26 @@ check continuous-block 0 '"support"' -- cat "$dir/lremote.bootstrap"
 check continuous-remote-equals-local 0 "" -- cmp "$dir/llocal.bootstrap" "$dir/lremote.bootstrap"
 check support-count 0 "true" -- jq '(.bootstrap.support | length) == (.model.values | length)' \
   "$dir/lremote.json"
+# `reward eval` on the continuous job and on its result file: the interval
+# columns of the finite output (lower,upper), the same bytes both ways; a
+# model without intervals (solve --model) keeps the three columns.
+ljob=$(jq -r .job_id "$dir/lremote.json")
+jq -r '"state_0,action_0",
+  "\(.model.support_states[0][0]),\(.model.support_actions[0][0])", "0.25,-0.5"' \
+  "$dir/lremote.json" >"$dir/cpoints.csv"
+check continuous-eval-remote 0 "" -- "$CRIRL" reward eval "${S[@]}" --job "$ljob" \
+  --points "$dir/cpoints.csv" --out "$dir/cremote.csv"
+check continuous-eval-columns 0 "state_0,action_0,reward,lower,upper" -- head -1 "$dir/cremote.csv"
+check continuous-eval-local 0 "" -- "$CRIRL" reward eval --model "$dir/lremote.json" \
+  --points "$dir/cpoints.csv" --out "$dir/clocal.csv"
+check continuous-eval-remote-equals-local 0 "" -- cmp "$dir/cremote.csv" "$dir/clocal.csv"
+check continuous-eval-bounds 0 "true" -- bash -c "tail -n +2 '$dir/clocal.csv' | \
+  awk -F, '{ if (!(\$4 <= \$5)) bad = 1 } END { print (NR == 2 && !bad) ? \"true\" : \"false\" }'"
+check lqg-model-only 0 "" -- "$CRIRL" solve --trajectories "$dir/l/trajectories.csv" --seed 2 \
+  --model "$dir/lmodel.json" --quiet
+check continuous-eval-no-intervals 0 "true" -- bash -c "'$CRIRL' reward eval --model \
+  '$dir/lmodel.json' --points '$dir/cpoints.csv' | head -1 | grep -qx 'state_0,action_0,reward' \
+  && echo true"
 
 stop_server server
 finish

@@ -105,6 +105,78 @@ TEST(ContinuousBootstrap, IntervalsCoverTheFullRewardAndShrinkWithMoreEpisodes) 
   EXPECT_LT(w_large, 0.8 * w_small);
 }
 
+// Each replicate is the solve of its resampled episodes from scratch (the
+// same options; the held-out diagnostic, which does not change the reward,
+// and the kNN extension, which the intervals do not use, are skipped): the
+// intervals of 2 replicates are, bit for bit, the quantiles of those two
+// solves' rewards mapped onto the full-data samples and rescaled.
+TEST(ContinuousBootstrap, EachReplicateIsTheFromScratchSolveOfItsResample) {
+  const ContinuousDataset& data = Lqg(10);
+  const ContinuousCrIrlOptions o = Options(2, 9);
+  ASSERT_GE(o.holdout.folds, 2);
+  auto boot = SolveContinuous(data, o);
+  ASSERT_TRUE(boot.ok()) << boot.status();
+  ASSERT_TRUE(boot->bootstrap.has_value());
+  const Eigen::Index n = data.NumSteps();
+  std::vector<int64_t> offset(data.episodes.size() + 1, 0);
+  for (size_t e = 0; e < data.episodes.size(); ++e) {
+    offset[e + 1] = offset[e] + data.episodes[e].num_steps();
+  }
+  std::vector<std::vector<double>> per_point(static_cast<size_t>(n));
+  for (int32_t b = 0; b < 2; ++b) {
+    const std::vector<int32_t> episodes =
+        ResampleEpisodes(9, b, static_cast<int32_t>(data.episodes.size()));
+    ContinuousDataset resample = data;
+    resample.episodes.clear();
+    for (int32_t e : episodes) resample.episodes.push_back(data.episodes[e]);
+    auto scratch = SolveContinuous(resample, Options(0, 0));
+    ASSERT_TRUE(scratch.ok()) << scratch.status();
+    // The reward-only solve a replicate runs gives the same reward, no model.
+    auto reward_only = SolveContinuousWithoutBootstrap(resample, Options(0, 0), {},
+                                                       ContinuousSolveOutput::kRewardOnly);
+    ASSERT_TRUE(reward_only.ok()) << reward_only.status();
+    EXPECT_FALSE(reward_only->model.has_value());
+    EXPECT_FALSE(reward_only->summary.holdout.has_value());
+    ASSERT_EQ(reward_only->reward.size(), scratch->reward.size());
+    EXPECT_EQ((reward_only->reward - scratch->reward).cwiseAbs().maxCoeff(), 0.0);
+    // Mapped onto the full data: the mean of a sample's copies.
+    Vector sum = Vector::Zero(n), copies = Vector::Zero(n);
+    Eigen::Index j = 0;
+    for (int32_t e : episodes) {
+      for (int64_t i = offset[e]; i < offset[e + 1]; ++i, ++j) {
+        sum(i) += scratch->reward(j);
+        copies(i) += 1.0;
+      }
+    }
+    double full_sq = 0.0, rep_sq = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (copies(i) == 0.0) continue;
+      const double v = sum(i) / copies(i);
+      full_sq += boot->reward(i) * boot->reward(i);
+      rep_sq += v * v;
+    }
+    const double scale = std::sqrt(full_sq / rep_sq);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (copies(i) > 0.0) per_point[static_cast<size_t>(i)].push_back(scale * (sum(i) / copies(i)));
+    }
+  }
+  int64_t both = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::vector<double>& values = per_point[static_cast<size_t>(i)];
+    if (values.empty()) {
+      EXPECT_TRUE(std::isnan(boot->bootstrap->lower(i))) << "sample " << i;
+      continue;
+    }
+    if (values.size() == 2) ++both;
+    // The quantile levels as RunBootstrap writes them ((1 -+ level) / 2).
+    ASSERT_EQ(boot->bootstrap->lower(i), Quantile(values, (1.0 - o.bootstrap.level) / 2.0))
+        << "sample " << i;
+    ASSERT_EQ(boot->bootstrap->upper(i), Quantile(values, (1.0 + o.bootstrap.level) / 2.0))
+        << "sample " << i;
+  }
+  EXPECT_GT(both, 0);
+}
+
 // The held-out diagnostic's fold solves (on by default) are plain solves: a
 // job's bootstrap runs its replicates once, not once more per fold (it did:
 // 2 folds x 4 replicates extra, seen as repeated "bootstrap" phases in the

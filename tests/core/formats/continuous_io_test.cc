@@ -18,6 +18,7 @@
 #include "core/continuous/knn_reward.h"
 #include "core/envs/lqg.h"
 #include "core/formats/continuous_csv.h"
+#include "core/formats/result_json.h"
 #include "core/formats/reward_model_json.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -384,6 +385,23 @@ TEST(WriteEvaluatedPoints, WritesOneRowPerPoint) {
   EXPECT_THAT(std::string(st.message()), HasSubstr("rewards"));
 }
 
+// Issue 25: the interval columns, named as the finite `reward eval` output.
+TEST(WriteEvaluatedPoints, WithIntervalsAddsLowerAndUpperColumns) {
+  const Matrix states = (Matrix(2, 1) << 1, 3).finished();
+  const Matrix actions = (Matrix(2, 1) << -1, 0.5).finished();
+  const Vector rewards = (Vector(2) << 0.25, 0.5).finished();
+  const Vector lower = (Vector(2) << 0.125, 0.375).finished();
+  const Vector upper = (Vector(2) << 0.5, 0.75).finished();
+  std::ostringstream out;
+  ASSERT_TRUE(WriteEvaluatedPoints(states, actions, rewards, lower, upper, out).ok());
+  EXPECT_EQ(out.str(),
+            "state_0,action_0,reward,lower,upper\n"
+            "1,-1,0.25,0.125,0.5\n"
+            "3,0.5,0.5,0.375,0.75\n");
+  const absl::Status st = WriteEvaluatedPoints(states, actions, rewards, lower, Vector(1), out);
+  EXPECT_THAT(st, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("lower, upper")));
+}
+
 // ---------------------------------------------------------------------------
 // Reward model JSON.
 
@@ -608,6 +626,55 @@ TEST(RewardModelJson, DocumentErrorsStartWithTheSource) {
   const size_t at = text.find("\"state_bandwidth\":") + std::strlen("\"state_bandwidth\":");
   text.replace(at, text.find('}', at) - at, "1e400");
   ExpectInvalid(read(text), {"m.json: not valid JSON: number overflow parsing '1e400'"});
+}
+
+// Issue 25: a continuous result document's "bootstrap" block comes with
+// the model, one interval per support point (null = NaN); a model document
+// has none.
+TEST(RewardModelFile, ReadsTheSupportIntervalsOfAResultDocument) {
+  const KnnRewardModel model = RandomModel(true);
+  const Eigen::Index n = model.num_support();
+  BootstrapIntervals b;
+  b.replicates = 4;
+  b.level = 0.8;
+  b.lower = Vector::LinSpaced(n, -1.0, 0.0);
+  b.upper = Vector::LinSpaced(n, 0.0, 1.0);
+  b.visited = Vector::Constant(n, 0.75);
+  b.lower(3) = std::numeric_limits<double>::quiet_NaN();
+  Json doc = {{"format", "crirl.continuous_result.v1"},
+              {"model", RewardModelToJson(model)},
+              {"bootstrap", BootstrapToJson(b, nullptr, nullptr)}};
+  auto read = [](const Json& j) {
+    std::istringstream in(j.dump());
+    return ReadRewardModelFile(in, "r.json");
+  };
+  const auto file = read(doc);
+  ASSERT_TRUE(file.ok()) << file.status();
+  ASSERT_TRUE(file->bootstrap.has_value());
+  EXPECT_EQ(file->bootstrap->replicates, 4);
+  EXPECT_EQ(file->bootstrap->level, 0.8);
+  EXPECT_TRUE(std::isnan(file->bootstrap->lower(3)));
+  b.lower(3) = file->bootstrap->lower(3);
+  ExpectSameBits(file->bootstrap->lower, b.lower, "lower");
+  ExpectSameBits(file->bootstrap->upper, b.upper, "upper");
+  ExpectSameBits(file->bootstrap->visited, b.visited, "visited");
+  ExpectSameEvaluations(file->model, model);
+
+  Json short_block = doc;
+  short_block["bootstrap"]["support"].erase(0);
+  ExpectInvalid(read(short_block),
+                {"r.json: bootstrap.support: ", "entries, expected 40 (one per support point)"});
+  Json bad_entry = doc;
+  bad_entry["bootstrap"]["support"][2]["upper"] = "high";
+  ExpectInvalid(read(bad_entry),
+                {"r.json: bootstrap.support[2].upper: expected a number or null"});
+  doc.erase("bootstrap");
+  const auto plain = read(doc);
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_FALSE(plain->bootstrap.has_value());
+  const auto model_only = read(RewardModelToJson(model));
+  ASSERT_TRUE(model_only.ok()) << model_only.status();
+  EXPECT_FALSE(model_only->bootstrap.has_value());
 }
 
 // ---------------------------------------------------------------------------
