@@ -241,6 +241,10 @@ absl::StatusOr<HoldoutDiagnostic> RunHoldout(const ContinuousDataset& dataset,
                                                     solved.status().message()));
     }
     const ContinuousCrIrlResult& fit = *solved;
+    // The fold's model is evaluated here: its trees and P_max (which a
+    // solve's own model leaves to its first evaluation) under this phase's
+    // callback, so that a cancel still lands inside them.
+    CRIRL_RETURN_IF_ERROR(fit.model->Prepare(as_holdout));
     const Matrix held_states = held.StackedStates();
     // The fold model's support is the training samples in this order.
     Vector in_r = fit.model->EvaluateSupport();

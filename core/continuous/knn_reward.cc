@@ -11,8 +11,10 @@
 #include <vector>
 
 #include "absl/base/call_once.h"
+#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "core/base/abandonable_call.h"
 #include "core/base/status_macros.h"
 
@@ -111,14 +113,25 @@ struct KnnRewardModel::Index {
   bool penalty_shared = false;
   double penalty_scale = 1.0;
   std::vector<double> penalty_points;
-  std::unique_ptr<Searcher> penalty_tree;
-  // With a separate penalty tree: P at each support pair (Create computes it
-  // for P_max), so EvaluateSupport skips the penalty searches.
-  std::vector<double> support_density;
-  // A Z-order of the support pairs (ZOrder; from the penalty space when
-  // there is a penalty, else empty until needed): the order in which
-  // Create and EvaluateSupport search them.
-  std::vector<uint32_t> support_order;
+  mutable std::unique_ptr<Searcher> penalty_tree;  // built by Prepare
+  // The penalty's derived state, computed by Prepare (once; the first
+  // evaluation, or a solve that evaluates its own model, asks for it): the
+  // separate penalty tree, P_max, P at each support pair (with a separate
+  // tree, so that EvaluateSupport skips the penalty searches) and a Z-order
+  // of the support pairs (ZOrder, from the penalty space: the order in
+  // which Prepare and EvaluateSupport search them; else empty). A model
+  // written out without being evaluated (a job's, `crirl solve --model`'s)
+  // never pays for them; every reader recomputes them anyway.
+  mutable absl::Mutex prepare_mu;
+  mutable bool prepared ABSL_GUARDED_BY(prepare_mu) = false;
+  // Written by Prepare before `prepared` is set, read only after.
+  mutable double penalty_normalizer = 0.0;
+  mutable std::vector<double> support_density;
+  mutable std::vector<uint32_t> support_order;
+  // Returns at once when prepared; CancelledError when `progress` asks to
+  // stop (nothing is kept: the next call starts again).
+  absl::Status Prepare(const std::shared_ptr<const Index>& self,
+                       const ProgressCallback& progress) const;
 };
 
 namespace {
@@ -233,33 +246,6 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
   for (size_t i = 0; i < un; ++i)
     ScaleInto(support_states.row(i), support_actions.row(i), inv_s, inv_a,
               index->reward_points.data() + i * dim);
-  // A tree build cannot be polled inside (nanoflann; ~3 s at 1e7 samples):
-  // with a callback it runs on a thread of its own while this one polls
-  // (core/base/abandonable_call.h). The thread owns what it touches (`index`).
-  // Below kThreadedBuildSupport points a build takes well under 0.1 s (the
-  // 3 s above scale to ~80 ms at 2^18) and runs inline: a thread of its own
-  // would cost more than the wait it saves a cancel.
-  const std::function<absl::Status()> poll_build =
-      progress && un >= kThreadedBuildSupport ? std::function<absl::Status()>([&progress] {
-        return ReportProgress(progress, {"extension", 0.1, "index"});
-      })
-               : std::function<absl::Status()>();
-  const auto build_tree = [&poll_build, &index, dim](bool penalty_tree) {
-    return RunAbandonable(
-        [index, dim, penalty_tree] {
-          if (penalty_tree) {
-            index->penalty_tree = MakeSearcher(index->penalty_points, dim);
-          } else {
-            index->reward_tree = MakeSearcher(index->reward_points, dim);
-          }
-          return absl::OkStatus();
-        },
-        poll_build);
-  };
-  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.1, "index"}));
-  if (index->penalty_shared) CRIRL_RETURN_IF_ERROR(build_tree(false));
-  CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "index"}));
-
   if (penalty) {
     const double inv_p = 1.0 / options.penalty.bandwidth;
     if (index->penalty_shared) {
@@ -270,39 +256,93 @@ absl::StatusOr<KnnRewardModel> KnnRewardModel::Create(Matrix support_states, Mat
       for (size_t i = 0; i < un; ++i)
         ScaleInto(support_states.row(i), support_actions.row(i), inv_p, inv_p,
                   index->penalty_points.data() + i * dim);
-      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "penalty index"}));
-      CRIRL_RETURN_IF_ERROR(build_tree(true));
     }
-    // P_max = max_i sum over the k_p nearest of support pair i.
-    const std::vector<double>& points =
-        index->penalty_shared ? index->reward_points : index->penalty_points;
-    const Searcher& tree = index->penalty_shared ? *index->reward_tree : *index->penalty_tree;
-    std::vector<uint32_t> idx(index->k_p);
-    std::vector<double> d2(index->k_p);
-    double p_max = 0.0;
-    if (!index->penalty_shared) index->support_density.resize(un);
-    // In Z-order: consecutive searches share the tree's nodes (ZOrder).
-    // The penalty space is the reward space scaled per axis, so this order
-    // serves EvaluateSupport's reward-space searches as well.
-    index->support_order = ZOrder(points.data(), un, dim);
-    for (size_t o = 0; o < un; ++o) {
-      if (o % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.5, ""}));
-      const size_t i = index->support_order[o];
-      const double* q = points.data() + i * dim;
-      const size_t found = SearchSorted(tree, points, dim, q, index->k_p, idx.data(), d2.data());
-      double p = 0.0;
-      for (size_t j = 0; j < found; ++j) p += std::exp(-0.5 * d2[j] * index->penalty_scale);
-      p_max = std::max(p_max, p);
-      if (!index->penalty_shared) index->support_density[i] = p;
-    }
-    model.penalty_normalizer_ = p_max;
+    // The trees and P_max: Prepare (at the first evaluation, or when asked).
+    CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.4, "penalty index"}));
   }
-
   model.states_ = std::move(support_states);
   model.actions_ = std::move(support_actions);
   model.rewards_ = std::move(rewards);
   model.index_ = std::move(index);
   return model;
+}
+
+absl::Status KnnRewardModel::Index::Prepare(const std::shared_ptr<const Index>& self,
+                                            const ProgressCallback& progress) const {
+  absl::MutexLock lock(&prepare_mu);
+  if (prepared || k_p == 0) return absl::OkStatus();
+  const size_t un = reward_points.size() / dim;
+  // A tree build cannot be polled inside (nanoflann; ~3 s at 1e7 samples):
+  // with a callback and at least kThreadedBuildSupport points it runs on a
+  // thread of its own while this one polls (core/base/abandonable_call.h);
+  // the thread owns what it touches (`self`, the holder). Below, a build
+  // takes well under 0.1 s (the 3 s above scale to ~80 ms at 2^18) and runs
+  // inline: a thread would cost more than the wait it saves a cancel.
+  const std::function<absl::Status()> poll_build =
+      progress && un >= kThreadedBuildSupport ? std::function<absl::Status()>([&progress] {
+        return ReportProgress(progress, {"extension", 0.4, "penalty index"});
+      })
+                                              : std::function<absl::Status()>();
+  const Searcher* tree = nullptr;
+  if (penalty_shared) {
+    // The shared tree is the reward tree (built once, as RewardTree does).
+    auto holder = std::make_shared<const Searcher*>(nullptr);
+    CRIRL_RETURN_IF_ERROR(RunAbandonable(
+        [self, holder] {
+          *holder = &self->RewardTree();
+          return absl::OkStatus();
+        },
+        poll_build));
+    tree = *holder;
+  } else {
+    if (penalty_tree == nullptr) {
+      auto holder = std::make_shared<std::unique_ptr<Searcher>>();
+      CRIRL_RETURN_IF_ERROR(RunAbandonable(
+          [self, holder] {
+            *holder = MakeSearcher(self->penalty_points, self->dim);
+            return absl::OkStatus();
+          },
+          poll_build));
+      penalty_tree = std::move(*holder);
+    }
+    tree = penalty_tree.get();
+  }
+  // P_max = max_i sum over the k_p nearest of support pair i.
+  const std::vector<double>& points = penalty_shared ? reward_points : penalty_points;
+  std::vector<uint32_t> idx(k_p);
+  std::vector<double> d2(k_p);
+  double p_max = 0.0;
+  std::vector<double> density(penalty_shared ? 0 : un);
+  // In Z-order: consecutive searches share the tree's nodes (ZOrder).
+  // The penalty space is the reward space scaled per axis, so this order
+  // serves EvaluateSupport's reward-space searches as well.
+  std::vector<uint32_t> order = ZOrder(points.data(), un, dim);
+  for (size_t o = 0; o < un; ++o) {
+    if (o % 4096 == 0) CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"extension", 0.5, ""}));
+    const size_t i = order[o];
+    const double* q = points.data() + i * dim;
+    const size_t found = SearchSorted(*tree, points, dim, q, k_p, idx.data(), d2.data());
+    double p = 0.0;
+    for (size_t j = 0; j < found; ++j) p += std::exp(-0.5 * d2[j] * penalty_scale);
+    p_max = std::max(p_max, p);
+    if (!penalty_shared) density[i] = p;
+  }
+  penalty_normalizer = p_max;
+  support_density = std::move(density);
+  support_order = std::move(order);
+  prepared = true;
+  return absl::OkStatus();
+}
+
+absl::Status KnnRewardModel::Prepare(const ProgressCallback& progress) const {
+  return index_->Prepare(index_, progress);
+}
+
+double KnnRewardModel::penalty_normalizer() const {
+  if (!options_.penalty.enabled) return 0.0;
+  // Without a callback nothing can stop it.
+  (void)index_->Prepare(index_, {});
+  return index_->penalty_normalizer;
 }
 
 absl::Status KnnRewardModel::CheckQuery(ConstMatrixRef states, ConstMatrixRef actions) const {
@@ -329,11 +369,13 @@ namespace {
 // (index.k_query entries), `pidx/pd2` in the penalty space (index.k_p
 // entries) when the penalty tree is separate.
 // The penalised mix of 5.3.3 from Rhat and the density P.
-double Mix(const KnnRewardModel& model, double r_hat, double p) {
+// (The model's index is prepared: its penalty_normalizer is P_max.)
+double Mix(const KnnRewardModel& model, const KnnRewardModel::Index& index, double r_hat,
+           double p) {
   const double range = model.reward_max() - model.reward_min();
   const double r_bar =
       range > 0.0 ? std::clamp((r_hat - model.reward_min()) / range, 0.0, 1.0) : 0.0;
-  const double p_bar = std::min(1.0, p / model.penalty_normalizer());
+  const double p_bar = std::min(1.0, p / index.penalty_normalizer);
   const double alpha = model.options().penalty.alpha;
   return alpha * r_bar + (1.0 - alpha) * p_bar;
 }
@@ -349,7 +391,7 @@ double Combine(const KnnRewardModel& model, const KnnRewardModel::Index& index, 
     // The expression Create uses for P (its penalty_scale is 1 here).
     for (size_t i = 0; i < index.k_p; ++i) p += std::exp(-0.5 * pd2[i] * index.penalty_scale);
   }
-  return Mix(model, r_hat, p);
+  return Mix(model, index, r_hat, p);
 }
 
 // Queries are searched in blocks, each in Z-order (ZOrder): the same
@@ -423,10 +465,13 @@ Vector EvaluateRows(const KnnRewardModel& model, const KnnRewardModel::Index& in
 absl::StatusOr<Vector> KnnRewardModel::Evaluate(ConstMatrixRef states,
                                                 ConstMatrixRef actions) const {
   CRIRL_RETURN_IF_ERROR(CheckQuery(states, actions));
+  CRIRL_RETURN_IF_ERROR(Prepare());
   return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/false);
 }
 
 Vector KnnRewardModel::EvaluateSupport() const {
+  // Without a callback nothing can stop it.
+  (void)Prepare();
   const Index& index = *index_;
   if (index.k_p > 0 && index.penalty_shared) {
     // One search serves both terms already.
@@ -448,7 +493,7 @@ Vector KnnRewardModel::EvaluateSupport() const {
     SearchSorted(reward_tree, index.reward_points, dim, index.reward_points.data() + i * dim,
                  index.k_query, scratch.idx.data(), scratch.d2.data());
     const double r_hat = KernelMean(scratch.idx.data(), scratch.d2.data(), index.k, rewards_);
-    out(i) = index.k_p == 0 ? r_hat : Mix(*this, r_hat, index.support_density[i]);
+    out(i) = index.k_p == 0 ? r_hat : Mix(*this, index, r_hat, index.support_density[i]);
   }
   return out;
 }
@@ -456,6 +501,7 @@ Vector KnnRewardModel::EvaluateSupport() const {
 absl::StatusOr<Vector> KnnRewardModel::EvaluateBruteForce(ConstMatrixRef states,
                                                           ConstMatrixRef actions) const {
   CRIRL_RETURN_IF_ERROR(CheckQuery(states, actions));
+  CRIRL_RETURN_IF_ERROR(Prepare());
   return EvaluateRows(*this, *index_, states, actions, /*brute_force=*/true);
 }
 

@@ -123,17 +123,13 @@ struct KnnTerminalRewards {
 class KnnRewardModel {
  public:
   // support_states n x ds, support_actions n x da, rewards size n (n >= 1,
-  // ds, da >= 1, all finite, n < 2^31). With the penalty, builds its
-  // kd-tree over the scaled support (O(n log n)) and P_max (n k_p-NN
-  // queries). The reward space's kd-tree is built here when the penalty
-  // shares it (sigma_S == sigma_A), otherwise by the first evaluation
-  // (once, thread-safe; copies share it): a solve's own model is usually
-  // written out, not evaluated. InvalidArgument naming the field: "support_states",
-  // "support_actions", "rewards", or an options field.
-  // `progress` (phase "extension") is polled every 20 ms while a kd-tree is
-  // built (on a thread of its own when `progress` is set,
-  // core/base/abandonable_call.h) and while the penalty normaliser is computed;
-  // CancelledError as soon as it asks to stop.
+  // ds, da >= 1, all finite, n < 2^31). Scales the support; the kd-trees
+  // and, with the penalty, P_max are built by Prepare at the first
+  // evaluation (once, thread-safe; copies share them): a solve's own model
+  // is usually written out, not evaluated, and every reader rebuilds them.
+  // InvalidArgument naming the field: "support_states", "support_actions",
+  // "rewards", or an options field. `progress` (phase "extension") is
+  // polled; CancelledError when it asks to stop.
   static absl::StatusOr<KnnRewardModel> Create(Matrix support_states, Matrix support_actions,
                                                Vector rewards,
                                                const KnnRewardOptions& options = {},
@@ -151,8 +147,16 @@ class KnnRewardModel {
   double reward_min() const { return reward_min_; }
   double reward_max() const { return reward_max_; }
   // P_max of the header comment; 0 when the penalty is disabled. Derived:
-  // Create() recomputes it, it need not be serialised.
-  double penalty_normalizer() const { return penalty_normalizer_; }
+  // computed (Prepare) at the first call or evaluation, it need not be
+  // serialised.
+  double penalty_normalizer() const;
+  // Builds what evaluations need and Create leaves to the first one (once per
+  // model, shared by its copies, thread-safe): the penalty's kd-tree and
+  // P_max (n k_p-NN queries), the reward tree when the penalty shares it.
+  // A solve that evaluates its own model calls it with its callback: polled
+  // as Create is (phase "extension"); CancelledError when `progress` asks to
+  // stop (nothing is kept). Evaluations call it without one.
+  absl::Status Prepare(const ProgressCallback& progress = {}) const;
   // The model's range over all of S x A: [0, 1] with the penalty (the
   // clamped mix), [reward_min, reward_max] without (a kernel mean is a convex
   // combination of the support values).
@@ -204,7 +208,6 @@ class KnnRewardModel {
   KnnRewardOptions options_;
   double reward_min_ = 0.0;
   double reward_max_ = 0.0;
-  double penalty_normalizer_ = 0.0;
   std::optional<KnnTerminalRewards> terminal_;
   std::shared_ptr<const Index> index_;
 };
