@@ -44,8 +44,8 @@ void BM_KnnRewardEvaluate(benchmark::State& state) {
                                       Uniform(n, 1, 3, 1.0).col(0), Options(penalised));
   if (!model.ok()) std::abort();
   const Matrix qs = Uniform(kQueries, ds, 4, 4.5), qa = Uniform(kQueries, da, 5, 4.5);
-  // The first evaluation builds the reward tree when Create did not
-  // (knn_reward.h): outside the timing, as Create's own build was.
+  // The first evaluation builds the trees and P_max (KnnRewardModel::Prepare,
+  // knn_reward.h): outside the timing, as Create's own build was.
   if (!model->Evaluate(qs.topRows(1), qa.topRows(1)).ok()) std::abort();
   for (auto _ : state) {
     auto r = model->Evaluate(qs, qa);

@@ -2,8 +2,8 @@
 // visited state-action pairs D (the "support") extended to all of S x A by
 // kernel k-nearest-neighbour regression (thesis 4.3.3), optionally with the
 // soft penalisation of 5.3.3. This is the model a server stores, ships and
-// evaluates; it is a value type (cheap to copy: the kd-tree is shared and
-// immutable) whose fields are exposed so a JSON/protobuf layer can write
+// evaluates; it is a value type (cheap to copy: the kd-trees are shared,
+// built once at the first evaluation, Prepare) whose fields are exposed so a JSON/protobuf layer can write
 // them and rebuild the model with Create().
 //
 // Kernel (4.3.3), on the joint space:
@@ -31,7 +31,7 @@
 //            support pairs of the unnormalised kernel with sigma_S = sigma_A =
 //            sigma_p (nearest in the space (s, a) / sigma_p),
 //            P_max = max over support pairs (s'', a'') of P(s'', a'')
-//            (precomputed by Create; each support pair counts itself, so
+//            (computed once, by Prepare; each support pair counts itself, so
 //            P_max >= 1).
 // Choices (documented deviations):
 //   * The thesis applies the penalised formula only to pairs not in D. We
@@ -152,7 +152,8 @@ class KnnRewardModel {
   double penalty_normalizer() const;
   // Builds what evaluations need and Create leaves to the first one (once per
   // model, shared by its copies, thread-safe): the penalty's kd-tree and
-  // P_max (n k_p-NN queries), the reward tree when the penalty shares it.
+  // P_max (n k_p-NN queries) and the reward tree when the penalty shares it
+  // (otherwise the first reward-space search builds that one).
   // A solve that evaluates its own model calls it with its callback: polled
   // as Create is (phase "extension"); CancelledError when `progress` asks to
   // stop (nothing is kept). Evaluations call it without one.
@@ -184,7 +185,7 @@ class KnnRewardModel {
   absl::StatusOr<Vector> Evaluate(ConstMatrixRef states, ConstMatrixRef actions) const;
   // Evaluate at the support pairs themselves, i.e. Evaluate(support_states(),
   // support_actions()), bit for bit, reusing the penalty density at each
-  // support pair that Create computed for P_max (one search per pair instead
+  // support pair that Prepare computed for P_max (one search per pair instead
   // of two when the penalty has its own tree).
   Vector EvaluateSupport() const;
   // The same by exhaustive O(m n) search: the reference for tests. Agrees
