@@ -2,8 +2,8 @@
 // visited state-action pairs D (the "support") extended to all of S x A by
 // kernel k-nearest-neighbour regression (thesis 4.3.3), optionally with the
 // soft penalisation of 5.3.3. This is the model a server stores, ships and
-// evaluates; it is a value type (cheap to copy: the kd-tree is shared and
-// immutable) whose fields are exposed so a JSON/protobuf layer can write
+// evaluates; it is a value type (cheap to copy: the kd-trees are shared,
+// built once at the first evaluation, Prepare) whose fields are exposed so a JSON/protobuf layer can write
 // them and rebuild the model with Create().
 //
 // Kernel (4.3.3), on the joint space:
@@ -31,7 +31,7 @@
 //            support pairs of the unnormalised kernel with sigma_S = sigma_A =
 //            sigma_p (nearest in the space (s, a) / sigma_p),
 //            P_max = max over support pairs (s'', a'') of P(s'', a'')
-//            (precomputed by Create; each support pair counts itself, so
+//            (computed once, by Prepare; each support pair counts itself, so
 //            P_max >= 1).
 // Choices (documented deviations):
 //   * The thesis applies the penalised formula only to pairs not in D. We
@@ -123,14 +123,13 @@ struct KnnTerminalRewards {
 class KnnRewardModel {
  public:
   // support_states n x ds, support_actions n x da, rewards size n (n >= 1,
-  // ds, da >= 1, all finite, n < 2^31). Builds the kd-tree(s) over the
-  // scaled support (O(n log n)) and, with the penalty, P_max (n k_p-NN
-  // queries). InvalidArgument naming the field: "support_states",
-  // "support_actions", "rewards", or an options field.
-  // `progress` (phase "extension") is polled every 20 ms while a kd-tree is
-  // built (on a thread of its own when `progress` is set,
-  // core/base/abandonable_call.h) and while the penalty normaliser is computed;
-  // CancelledError as soon as it asks to stop.
+  // ds, da >= 1, all finite, n < 2^31). Scales the support; the kd-trees
+  // and, with the penalty, P_max are built by Prepare at the first
+  // evaluation (once, thread-safe; copies share them): a solve's own model
+  // is usually written out, not evaluated, and every reader rebuilds them.
+  // InvalidArgument naming the field: "support_states", "support_actions",
+  // "rewards", or an options field. `progress` (phase "extension") is
+  // polled; CancelledError when it asks to stop.
   static absl::StatusOr<KnnRewardModel> Create(Matrix support_states, Matrix support_actions,
                                                Vector rewards,
                                                const KnnRewardOptions& options = {},
@@ -148,8 +147,17 @@ class KnnRewardModel {
   double reward_min() const { return reward_min_; }
   double reward_max() const { return reward_max_; }
   // P_max of the header comment; 0 when the penalty is disabled. Derived:
-  // Create() recomputes it, it need not be serialised.
-  double penalty_normalizer() const { return penalty_normalizer_; }
+  // computed (Prepare) at the first call or evaluation, it need not be
+  // serialised.
+  double penalty_normalizer() const;
+  // Builds what evaluations need and Create leaves to the first one (once per
+  // model, shared by its copies, thread-safe): the penalty's kd-tree and
+  // P_max (n k_p-NN queries) and the reward tree when the penalty shares it
+  // (otherwise the first reward-space search builds that one).
+  // A solve that evaluates its own model calls it with its callback: polled
+  // as Create is (phase "extension"); CancelledError when `progress` asks to
+  // stop (nothing is kept). Evaluations call it without one.
+  absl::Status Prepare(const ProgressCallback& progress = {}) const;
   // The model's range over all of S x A: [0, 1] with the penalty (the
   // clamped mix), [reward_min, reward_max] without (a kernel mean is a convex
   // combination of the support values).
@@ -177,7 +185,7 @@ class KnnRewardModel {
   absl::StatusOr<Vector> Evaluate(ConstMatrixRef states, ConstMatrixRef actions) const;
   // Evaluate at the support pairs themselves, i.e. Evaluate(support_states(),
   // support_actions()), bit for bit, reusing the penalty density at each
-  // support pair that Create computed for P_max (one search per pair instead
+  // support pair that Prepare computed for P_max (one search per pair instead
   // of two when the penalty has its own tree).
   Vector EvaluateSupport() const;
   // The same by exhaustive O(m n) search: the reference for tests. Agrees
@@ -201,7 +209,6 @@ class KnnRewardModel {
   KnnRewardOptions options_;
   double reward_min_ = 0.0;
   double reward_max_ = 0.0;
-  double penalty_normalizer_ = 0.0;
   std::optional<KnnTerminalRewards> terminal_;
   std::shared_ptr<const Index> index_;
 };
