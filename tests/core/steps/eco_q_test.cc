@@ -637,6 +637,33 @@ TEST(ScoreRangeByQr, SameRankAndRangeAsTheSvdOnRankDeficientScores) {
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST(ScoreRangeByQr, SameRangeAsTheSvdWhenTheRankSpansSeveralReflectorBlocks) {
+  // Rank 110 > 2 blocks of 48 reflectors: Q's thin columns are built block by
+  // block on shrinking corners (eco_q.cc ThinQ), the last block partial.
+  const Matrix scores = testutil::RandomMatrix(170, 110, 6) * testutil::RandomMatrix(110, 130, 7);
+  const Vector delta = testutil::RandomVector(170, 8).cwiseAbs().array() + 0.1;
+  auto svd = ComputeScoreRange(scores, delta, 130);
+  auto qr = ComputeScoreRangeByQr(scores, delta, 130);
+  ASSERT_TRUE(svd.ok()) << svd.status();
+  ASSERT_TRUE(qr.ok()) << qr.status();
+  EXPECT_TRUE(qr->summary.rank_from_qr);
+  EXPECT_EQ(svd->summary.policy_rank, 110);
+  EXPECT_EQ(qr->summary.policy_rank, 110);
+  ASSERT_EQ(qr->range.rows(), 170);
+  ASSERT_EQ(qr->range.cols(), 110);
+  EXPECT_LT((qr->range.transpose() * qr->range - Matrix::Identity(110, 110)).cwiseAbs().maxCoeff(),
+            1e-12);
+  const Matrix p_svd = svd->range * svd->range.transpose();
+  const Matrix p_qr = qr->range * qr->range.transpose();
+  EXPECT_LT((p_svd - p_qr).cwiseAbs().maxCoeff(), 1e-10);
+  // The columns are Q's own (not only the same span): those of the explicit
+  // product with the pivoted QR's Householder sequence, to round-off.
+  const Matrix weighted = delta.asDiagonal() * scores;
+  Eigen::ColPivHouseholderQR<Matrix> reference(weighted);
+  const Matrix q = reference.householderQ().setLength(110) * Matrix::Identity(170, 110);
+  EXPECT_LT((qr->range - q).cwiseAbs().maxCoeff(), 1e-13);
+}
+
 TEST(ScoreRangeByQr, FallsBackToTheSvdWhenASingularValueIsNearTheThreshold) {
   // Singular values 1, 0.5 and 1.05e-10: the third is above the rank rule's
   // threshold (1e-10 sigma_max) but inside the QR bounds' slack
