@@ -103,7 +103,8 @@ absl::StatusOr<CrIrlResult> SolveFiniteOnce(const FiniteDataset& dataset,
     CRIRL_ASSIGN_OR_RETURN(
         ScoreRangeResult range,
         shortcuts.qr_score_range
-            ? ComputeScoreRangeByQr(scores.scores, delta, rank_bound, options.eco_q)
+            ? ComputeScoreRangeByQr(scores.scores, delta, rank_bound, options.eco_q,
+                                    policy.num_actions())
             : ComputeScoreRange(scores.scores, delta, rank_bound, options.eco_q));
     sum.eco_q = range.summary;
     sum.seconds["eco_q"] = clock.Lap();

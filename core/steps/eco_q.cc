@@ -89,6 +89,34 @@ Matrix ThinQ(const Matrix& packed, const Vector& householder_coeffs, Eigen::Inde
   return q;
 }
 
+// W (H (x) I) for W = D G with num_blocks column blocks of equal width w
+// (block a = the parameters of action a) and H the num_blocks x
+// (num_blocks - 1) Helmert basis of 1^perp (column b: 1 / sqrt((b+1)(b+2))
+// on rows 0..b, -(b+1) / sqrt((b+1)(b+2)) on row b + 1), and the Frobenius
+// norm of the rest W - W (H H^T (x) I) = W (11^T / num_blocks (x) I), whose
+// every block is the mean block: sqrt(num_blocks) ||mean block||_F.
+struct ShiftReduced {
+  Matrix w;
+  double rest_norm = 0.0;
+};
+ShiftReduced ReduceShiftInvariance(const Matrix& weighted, Eigen::Index num_blocks) {
+  const Eigen::Index n = weighted.rows();
+  const Eigen::Index w = weighted.cols() / num_blocks;
+  ShiftReduced out;
+  out.w.resize(n, (num_blocks - 1) * w);
+  // Running sum of blocks 0..b: column block b is (prefix_b - (b+1) block_{b+1})
+  // / sqrt((b+1)(b+2)).
+  Matrix prefix = weighted.leftCols(w);
+  for (Eigen::Index b = 0; b + 1 < num_blocks; ++b) {
+    const double count = static_cast<double>(b + 1);
+    const auto next = weighted.middleCols((b + 1) * w, w);
+    out.w.middleCols(b * w, w) = (prefix - count * next) / std::sqrt(count * (count + 1.0));
+    prefix += next;
+  }
+  out.rest_norm = prefix.norm() / std::sqrt(static_cast<double>(num_blocks));
+  return out;
+}
+
 }  // namespace
 
 absl::StatusOr<EcoQResult> ComputeEcoQ(ConstMatrixRef scores, ConstVectorRef delta,
@@ -124,15 +152,32 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRange(ConstMatrixRef scores, ConstV
 
 absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
                                                        ConstVectorRef delta, int32_t rank_bound,
-                                                       const EcoQOptions& options) {
+                                                       const EcoQOptions& options,
+                                                       int32_t num_action_blocks) {
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status st = options.Validate(); !st.ok()) return st;
   if (absl::Status st = CheckInputs(scores, delta); !st.ok()) return st;
+  if (num_action_blocks < 1 || scores.cols() % num_action_blocks != 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "num_action_blocks: ", num_action_blocks, " does not divide the ", scores.cols(),
+        " score columns"));
+  }
   const Matrix weighted = delta.asDiagonal() * scores;
   const Eigen::Index n = weighted.rows();
   const Eigen::Index k = weighted.cols();
-  const Eigen::Index m = std::min(n, k);
-  Eigen::ColPivHouseholderQR<Matrix> qr(weighted);
+  // W = W' (H (x) I)^T + E with W' = W (H (x) I) (orthonormal columns, so
+  // range(W') is in range(W)) and E the blocks' mean, round-off for a
+  // softmax's scores. The QR runs on W' (k - k / |A| columns, about 30 %
+  // fewer flops on Taxi-100) and the bounds below absorb ||E||_F (Weyl).
+  ShiftReduced reduced;
+  double rest = 0.0;
+  if (num_action_blocks > 1) {
+    reduced = ReduceShiftInvariance(weighted, num_action_blocks);
+    rest = reduced.rest_norm;
+  }
+  const Matrix& factored = num_action_blocks > 1 ? reduced.w : weighted;
+  const Eigen::Index m = std::min(n, factored.cols());
+  Eigen::ColPivHouseholderQR<Matrix> qr(factored);
   const Matrix& packed = qr.matrixQR();
   const double r11 = m > 0 ? std::abs(packed(0, 0)) : 0.0;
   const double tol = options.relative_tolerance;
@@ -143,7 +188,7 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
   if (certified) {
     // ||R22||_F: the rows below p of the upper triangle (the rest of the
     // packed matrix below the diagonal holds the Householder vectors).
-    for (Eigen::Index j = p; j < k; ++j) {
+    for (Eigen::Index j = p; j < factored.cols(); ++j) {
       const Eigen::Index rows = std::min(j + 1, m) - p;
       if (rows > 0) trailing += packed.col(j).segment(p, rows).squaredNorm();
     }
@@ -152,7 +197,10 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
         Matrix::Identity(p, p));
     const double inv_norm = r11_inverse.norm();
     lower = std::isfinite(inv_norm) && inv_norm > 0.0 ? 1.0 / inv_norm : 0.0;
-    certified = lower > tol * weighted.norm() && trailing <= tol * r11;
+    // sigma_p(W) >= sigma_p(W') - ||E|| and sigma_{p+1}(W) <= ||R22|| + ||E||,
+    // against tol ||W||_F >= tol sigma_max(W) and tol (|r'_11| - ||E||) <=
+    // tol sigma_max(W) (|r'_11| <= sigma_max(W') <= sigma_max(W) + ||E||).
+    certified = lower - rest > tol * weighted.norm() && trailing + rest <= tol * (r11 - rest);
   }
   if (!certified) return ComputeScoreRange(scores, delta, rank_bound, options);
   ScoreRangeResult result;
@@ -165,8 +213,8 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
   s.dimension = static_cast<int32_t>(n - p);
   s.relative_tolerance = tol;
   s.absolute_threshold = tol * r11;
-  s.spectrum_gap =
-      trailing > 0.0 ? lower / trailing : std::numeric_limits<double>::infinity();
+  s.spectrum_gap = trailing + rest > 0.0 ? (lower - rest) / (trailing + rest)
+                                         : std::numeric_limits<double>::infinity();
   s.rank_from_qr = true;
   s.seconds = SecondsSince(start);
   return result;

@@ -77,9 +77,20 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRange(ConstMatrixRef scores, ConstV
 // singular_values are empty and spectrum_gap is
 // sigma_min(R11)'s lower bound over ||R22||_F (a lower bound of the gap's)
 // when the QR decided (rank_from_qr = true).
+//
+// num_action_blocks = |A| > 1 says the columns are |A| equal blocks (block a
+// = action a's parameters, ScoreMatrix's layout) that sum to zero, as a
+// softmax's scores do (sum_a grad_{theta_a} log pi = (sum_a c_a) zeta = 0):
+// the QR then factors W' = W (H (x) I), H an orthonormal basis of 1^perp
+// (|A| - 1 columns), which has W's nonzero singular values and range up to
+// the blocks' mean E (round-off); the bounds above are widened by ||E||_F
+// (sigma_p(W) >= sigma_p(W') - ||E||, sigma_{p+1}(W) <= ||R22|| + ||E||), so
+// a wrong claim only sends the call to the SVD. InvalidArgument when it does
+// not divide the number of columns.
 absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
                                                        ConstVectorRef delta, int32_t rank_bound,
-                                                       const EcoQOptions& options = {});
+                                                       const EcoQOptions& options = {},
+                                                       int32_t num_action_blocks = 1);
 
 }  // namespace crirl
 

@@ -664,6 +664,72 @@ TEST(ScoreRangeByQr, SameRangeAsTheSvdWhenTheRankSpansSeveralReflectorBlocks) {
   EXPECT_LT((qr->range - q).cwiseAbs().maxCoeff(), 1e-13);
 }
 
+// Softmax-like scores: row j = kron(c_j, zeta_j) with sum(c_j) = 0 (c_j =
+// e_a - pi(.|s) for a Boltzmann policy), |A| = num_actions blocks of width
+// num_features; zeta_j from `rank_features` directions so the rank is
+// below (|A| - 1) num_features.
+Matrix SoftmaxLikeScores(int64_t num_pairs, int64_t num_actions, int64_t num_features,
+                         int64_t rank_features, uint64_t seed) {
+  const Matrix c = testutil::RandomMatrix(num_pairs, num_actions, seed);
+  const Matrix zeta = testutil::RandomMatrix(num_pairs, rank_features, seed + 1) *
+                      testutil::RandomMatrix(rank_features, num_features, seed + 2);
+  Matrix scores(num_pairs, num_actions * num_features);
+  for (int64_t j = 0; j < num_pairs; ++j) {
+    const Vector cj = c.row(j).transpose().array() - c.row(j).mean();
+    for (int64_t a = 0; a < num_actions; ++a)
+      scores.row(j).segment(a * num_features, num_features) = cj(a) * zeta.row(j);
+  }
+  return scores;
+}
+
+TEST(ScoreRangeByQr, SoftmaxBlocksGiveTheSvdsRankAndRangeFromFewerColumns) {
+  // 6 actions x 20 features = 120 columns; the blocks sum to zero, so the
+  // rank is at most 5 x 12 = 60 (12 feature directions).
+  const Matrix scores = SoftmaxLikeScores(150, 6, 20, 12, 9);
+  const Vector delta = testutil::RandomVector(150, 12).cwiseAbs().array() + 0.1;
+  auto svd = ComputeScoreRange(scores, delta, 120);
+  auto plain = ComputeScoreRangeByQr(scores, delta, 120);
+  auto reduced = ComputeScoreRangeByQr(scores, delta, 120, {}, 6);
+  ASSERT_TRUE(svd.ok()) << svd.status();
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  ASSERT_TRUE(reduced.ok()) << reduced.status();
+  EXPECT_EQ(svd->summary.policy_rank, 60);
+  EXPECT_EQ(plain->summary.policy_rank, 60);
+  EXPECT_EQ(reduced->summary.policy_rank, 60);
+  EXPECT_TRUE(reduced->summary.rank_from_qr);
+  EXPECT_EQ(reduced->summary.num_params, 120);
+  EXPECT_EQ(reduced->summary.dimension, 90);
+  ASSERT_EQ(reduced->range.cols(), 60);
+  EXPECT_LT((reduced->range.transpose() * reduced->range - Matrix::Identity(60, 60))
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-12);
+  const Matrix p_svd = svd->range * svd->range.transpose();
+  EXPECT_LT((p_svd - reduced->range * reduced->range.transpose()).cwiseAbs().maxCoeff(), 1e-10);
+  EXPECT_LT((p_svd - plain->range * plain->range.transpose()).cwiseAbs().maxCoeff(), 1e-10);
+}
+
+TEST(ScoreRangeByQr, BlocksThatDoNotSumToZeroSendTheCallToTheSvd) {
+  // A claim of 2 action blocks on scores without the structure: the blocks'
+  // mean is not round-off, the widened bounds cannot separate, and the
+  // answer is the SVD's, rank 8 and all.
+  const Matrix scores = testutil::RandomMatrix(60, 8, 1) * testutil::RandomMatrix(8, 20, 2);
+  const Vector delta = testutil::RandomVector(60, 3).cwiseAbs().array() + 0.1;
+  auto svd = ComputeScoreRange(scores, delta, 20);
+  auto qr = ComputeScoreRangeByQr(scores, delta, 20, {}, 2);
+  ASSERT_TRUE(svd.ok()) << svd.status();
+  ASSERT_TRUE(qr.ok()) << qr.status();
+  EXPECT_FALSE(qr->summary.rank_from_qr);
+  EXPECT_EQ(qr->summary.policy_rank, 8);
+  EXPECT_EQ((qr->range - svd->range).cwiseAbs().maxCoeff(), 0.0);
+  // A block count that does not divide the columns is refused, by name.
+  auto bad = ComputeScoreRangeByQr(scores, delta, 20, {}, 3);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(bad.status().message()), testing::HasSubstr("num_action_blocks"));
+  EXPECT_EQ(ComputeScoreRangeByQr(scores, delta, 20, {}, 0).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
 TEST(ScoreRangeByQr, FallsBackToTheSvdWhenASingularValueIsNearTheThreshold) {
   // Singular values 1, 0.5 and 1.05e-10: the third is above the rank rule's
   // threshold (1e-10 sigma_max) but inside the QR bounds' slack
