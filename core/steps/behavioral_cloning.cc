@@ -23,7 +23,10 @@ struct Eval {
   double objective = 0.0;
   double mean_log_likelihood = 0.0;
   Matrix gradient;               // num_features x |A| (theta layout)
-  std::vector<Matrix> curvature;  // per state, |A| x |A| sum_a n_sa m_sa
+  // |states| x |A|^2: row i holds state i's |A| x |A| sum_a n_sa m_sa,
+  // entry (b, a) in column b |A| + a, so that the CG product runs down
+  // columns over all states at once (NegHessianTimes).
+  Matrix curvature;
 };
 
 Eval Evaluate(const BoltzmannPolicy& policy, const StateData& data, ConstVectorRef theta,
@@ -34,30 +37,30 @@ Eval Evaluate(const BoltzmannPolicy& policy, const StateData& data, ConstVectorR
   const Eigen::Index num_states = data.features.rows();
   Eigen::Map<const Matrix> theta_mat(theta.data(), nf, na);
   Eval ev;
-  if (with_curvature) ev.curvature.resize(static_cast<size_t>(num_states));
+  if (with_curvature) ev.curvature.setZero(num_states, na * na);
   // Row i: softmax(theta^T zeta_s) with the max subtracted
   // (BoltzmannPolicy::Softmax, batched).
   Matrix softmax = data.features * theta_mat;
   Matrix g = Matrix::Zero(num_states, na);  // row i: sum_a n_sa c_sa
-  Vector c;
+  Vector c, p;
   Matrix m;
   for (Eigen::Index i = 0; i < num_states; ++i) {
     auto row = softmax.row(i);
     row.array() -= row.maxCoeff();
     row = row.array().exp().matrix();
     row /= row.sum();
-    const Vector p = row.transpose();
-    Matrix mm;
-    if (with_curvature) mm = Matrix::Zero(na, na);
+    p = row.transpose();
     for (int32_t a = 0; a < na; ++a) {
       const double n = data.counts(i, a);
       if (n == 0.0) continue;
       ev.mean_log_likelihood += n * std::log((1.0 - eps) * p(a) + eps / na);
       policy.ActionFactorsFromSoftmax(p, a, &c, with_curvature ? &m : nullptr);
       g.row(i) += n * c.transpose();
-      if (with_curvature) mm += n * m;
+      if (with_curvature) {
+        for (int32_t b = 0; b < na; ++b)
+          for (int32_t a2 = 0; a2 < na; ++a2) ev.curvature(i, b * na + a2) += n * m(b, a2);
+      }
     }
-    if (with_curvature) ev.curvature[static_cast<size_t>(i)] = std::move(mm);
   }
   ev.gradient = data.features.transpose() * g;
   ev.objective = ev.mean_log_likelihood - 0.5 * l2 * theta.squaredNorm();
@@ -67,12 +70,18 @@ Eval Evaluate(const BoltzmannPolicy& policy, const StateData& data, ConstVectorR
 
 // (-Hessian of L) v, in Kronecker form: kron(M, z z^T) vec(V) = vec(z z^T V M),
 // summed over the states: l2 V - Z^T W with W's row i = (Z V)_i M_i.
-// `zv` and `w` are |states| x |A| scratch.
+// `zv` and `w` are |states| x |A| scratch. W's column a is
+// sum_b (Z V)_{:, b} .* M_{:, (b, a)}: |A|^2 vector operations over the
+// states instead of one |A| x |A| GEMV call per state (those calls'
+// overhead was an eighth of a bootstrap replicate's time on Taxi-100).
 Matrix NegHessianTimes(const StateData& data, const Eval& ev, const Matrix& v, double l2,
                        Matrix* zv, Matrix* w) {
   zv->noalias() = data.features * v;
-  for (Eigen::Index i = 0; i < zv->rows(); ++i) {
-    w->row(i).noalias() = zv->row(i) * ev.curvature[static_cast<size_t>(i)];
+  const Eigen::Index na = zv->cols();
+  for (Eigen::Index a = 0; a < na; ++a) {
+    w->col(a) = zv->col(0).cwiseProduct(ev.curvature.col(a));
+    for (Eigen::Index b = 1; b < na; ++b)
+      w->col(a) += zv->col(b).cwiseProduct(ev.curvature.col(b * na + a));
   }
   Matrix out = l2 * v;
   out.noalias() -= data.features.transpose() * (*w);

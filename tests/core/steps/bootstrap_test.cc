@@ -264,6 +264,11 @@ TEST(FiniteBootstrap, FullDataRewardLiesInsideItsIntervalsOnTaxi100) {
   auto r = SolveFinite(data, &Features(), TaxiOptions(40, 1));
   ASSERT_TRUE(r.ok()) << r.status();
   const BootstrapIntervals& b = *r->bootstrap;
+  // Some pairs' rewards are zero in exact arithmetic (1e-13 here, against
+  // entries of 0.2): there the reward and both bounds are round-off, and
+  // whether one lies inside the others changes with the summation order of
+  // any kernel. Containment is up to round-off of the largest entry.
+  const double round_off = 1e-9 * r->reward.cwiseAbs().maxCoeff();
   int64_t inside = 0, counted = 0;
   for (Eigen::Index i = 0; i < r->reward.size(); ++i) {
     ASSERT_GE(b.visited(i), 0.0);
@@ -271,7 +276,7 @@ TEST(FiniteBootstrap, FullDataRewardLiesInsideItsIntervalsOnTaxi100) {
     if (std::isnan(b.lower(i))) continue;
     ASSERT_LE(b.lower(i), b.upper(i));
     ++counted;
-    if (b.lower(i) <= r->reward(i) && r->reward(i) <= b.upper(i)) ++inside;
+    if (b.lower(i) - round_off <= r->reward(i) && r->reward(i) <= b.upper(i) + round_off) ++inside;
   }
   ASSERT_GT(counted, r->reward.size() / 2);
   const double fraction = static_cast<double>(inside) / static_cast<double>(counted);
