@@ -5,11 +5,11 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Householder>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include "absl/strings/str_cat.h"
+#include "core/linalg/thin_householder_q.h"
 
 namespace crirl {
 
@@ -62,31 +62,6 @@ EcoQSummary RankSummary(const Vector& sv, Eigen::Index n, Eigen::Index k, int32_
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-// The first p columns of Q = H_0 ... H_{p-1} (the Householder reflectors
-// stored below the diagonal of `packed`, LAPACK's layout), i.e. Q [I_p; 0].
-// Applied from the last reflector on, the block of reflectors [k, end) acts
-// on rows >= k of a matrix that is still [I_k 0; 0 X] there, so it only
-// needs the (n - k) x (p - k) corner: about half the flops of applying the
-// whole sequence to an n x p identity (householderQ() * Identity(n, p)),
-// and the skipped products are exact zeros, so the result differs from
-// that product by round-off only (the reflectors' blocking changes the
-// summation order). Blocks of 48 reflectors (Eigen's own block size; it
-// splits them in two inside) were the fastest on Taxi-100's 327 x 194 Q
-// (docs/benchmarks.md "Bootstrap intervals").
-Matrix ThinQ(const Matrix& packed, const Vector& householder_coeffs, Eigen::Index p) {
-  constexpr Eigen::Index kBlock = 48;
-  const Eigen::Index n = packed.rows();
-  Matrix q = Matrix::Identity(n, p);
-  for (Eigen::Index end = p; end > 0;) {
-    const Eigen::Index k = std::max<Eigen::Index>(0, end - kBlock);
-    auto corner = q.block(k, k, n - k, p - k);
-    corner.applyOnTheLeft(Eigen::householderSequence(packed.block(k, k, n - k, end - k),
-                                                     householder_coeffs.segment(k, end - k)));
-    end = k;
-  }
-  return q;
 }
 
 // W (H (x) I) for W = D G with num_blocks column blocks of equal width w
@@ -204,7 +179,7 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
   }
   if (!certified) return ComputeScoreRange(scores, delta, rank_bound, options);
   ScoreRangeResult result;
-  result.range = ThinQ(packed, qr.hCoeffs(), p);
+  result.range = ThinHouseholderQ(packed, qr.hCoeffs(), p);
   EcoQSummary& s = result.summary;
   s.num_pairs = static_cast<int32_t>(n);
   s.num_params = static_cast<int32_t>(k);

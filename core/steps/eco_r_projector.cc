@@ -22,6 +22,7 @@
 #include "core/base/abandonable_call.h"
 #include "core/base/status_macros.h"
 #include "core/linalg/sparse_lu.h"
+#include "core/linalg/thin_householder_q.h"
 #include "core/linalg/strongly_connected_components.h"
 
 namespace crirl {
@@ -577,7 +578,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     Eigen::ColPivHouseholderQR<Matrix> qr(gen);
     qr.setThreshold(options.complement_tolerance);
     qy = static_cast<int32_t>(qr.rank());
-    out.q_ = qr.householderQ() * Matrix::Identity(n, qy);
+    out.q_ = ThinHouseholderQ(qr.matrixQR(), qr.hCoeffs(), qy);
   } else {
     out.q_ = Matrix(n, 0);
   }
