@@ -521,35 +521,17 @@ absl::StatusOr<JobResult> Client::GetResult(const std::string& job_id, int32_t r
   return result;
 }
 
-absl::StatusOr<Vector> Client::EvaluateFinite(const std::string& job_id,
-                                              const std::vector<int32_t>& states,
-                                              const std::vector<int32_t>& actions) {
-  v1::EvaluateRewardRequest request;
-  request.set_job_id(job_id);
-  request.mutable_states()->Add(states.begin(), states.end());
-  request.mutable_actions()->Add(actions.begin(), actions.end());
-  return Evaluate(request);
-}
-
-absl::StatusOr<Client::RewardValues> Client::EvaluateFiniteWithIntervals(
-    const std::string& job_id, const std::vector<int32_t>& states,
-    const std::vector<int32_t>& actions) {
-  v1::EvaluateRewardRequest request;
-  request.set_job_id(job_id);
-  request.mutable_states()->Add(states.begin(), states.end());
-  request.mutable_actions()->Add(actions.begin(), actions.end());
-  absl::StatusOr<v1::EvaluateRewardResponse> response =
-      Call(&v1::CrIrl::Stub::EvaluateReward, request);
-  if (!response.ok()) return response.status();
-  auto vec = [](const google::protobuf::RepeatedField<double>& f) {
-    Vector v(f.size());
-    for (int i = 0; i < f.size(); ++i) v(i) = f[i];
-    return v;
-  };
-  return RewardValues{vec(response->rewards()), vec(response->lower()), vec(response->upper())};
-}
-
 namespace {
+
+v1::EvaluateRewardRequest FiniteRequest(const std::string& job_id,
+                                        const std::vector<int32_t>& states,
+                                        const std::vector<int32_t>& actions) {
+  v1::EvaluateRewardRequest request;
+  request.set_job_id(job_id);
+  request.mutable_states()->Add(states.begin(), states.end());
+  request.mutable_actions()->Add(actions.begin(), actions.end());
+  return request;
+}
 
 v1::EvaluateRewardRequest ContinuousRequest(const std::string& job_id, ConstMatrixRef states,
                                             ConstMatrixRef actions,
@@ -567,7 +549,25 @@ v1::EvaluateRewardRequest ContinuousRequest(const std::string& job_id, ConstMatr
   return request;
 }
 
+Vector ToVector(const google::protobuf::RepeatedField<double>& f) {
+  Vector v(f.size());
+  for (int i = 0; i < f.size(); ++i) v(i) = f[i];
+  return v;
+}
+
 }  // namespace
+
+absl::StatusOr<Vector> Client::EvaluateFinite(const std::string& job_id,
+                                              const std::vector<int32_t>& states,
+                                              const std::vector<int32_t>& actions) {
+  return Evaluate(FiniteRequest(job_id, states, actions));
+}
+
+absl::StatusOr<Client::RewardValues> Client::EvaluateFiniteWithIntervals(
+    const std::string& job_id, const std::vector<int32_t>& states,
+    const std::vector<int32_t>& actions) {
+  return EvaluateWithIntervals(FiniteRequest(job_id, states, actions));
+}
 
 absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
                                                   ConstMatrixRef states,
@@ -579,24 +579,23 @@ absl::StatusOr<Vector> Client::EvaluateContinuous(const std::string& job_id,
 absl::StatusOr<Client::RewardValues> Client::EvaluateContinuousWithIntervals(
     const std::string& job_id, ConstMatrixRef states, ConstMatrixRef actions,
     const std::vector<uint8_t>& ends) {
-  absl::StatusOr<v1::EvaluateRewardResponse> response = Call(
-      &v1::CrIrl::Stub::EvaluateReward, ContinuousRequest(job_id, states, actions, ends));
-  if (!response.ok()) return response.status();
-  auto vec = [](const google::protobuf::RepeatedField<double>& f) {
-    Vector v(f.size());
-    for (int i = 0; i < f.size(); ++i) v(i) = f[i];
-    return v;
-  };
-  return RewardValues{vec(response->rewards()), vec(response->lower()), vec(response->upper())};
+  return EvaluateWithIntervals(ContinuousRequest(job_id, states, actions, ends));
 }
 
 absl::StatusOr<Vector> Client::Evaluate(const v1::EvaluateRewardRequest& request) {
   absl::StatusOr<v1::EvaluateRewardResponse> response =
       Call(&v1::CrIrl::Stub::EvaluateReward, request);
   if (!response.ok()) return response.status();
-  Vector rewards(response->rewards_size());
-  for (int i = 0; i < response->rewards_size(); ++i) rewards(i) = response->rewards(i);
-  return rewards;
+  return ToVector(response->rewards());
+}
+
+absl::StatusOr<Client::RewardValues> Client::EvaluateWithIntervals(
+    const v1::EvaluateRewardRequest& request) {
+  absl::StatusOr<v1::EvaluateRewardResponse> response =
+      Call(&v1::CrIrl::Stub::EvaluateReward, request);
+  if (!response.ok()) return response.status();
+  return RewardValues{ToVector(response->rewards()), ToVector(response->lower()),
+                      ToVector(response->upper())};
 }
 
 }  // namespace crirl::client

@@ -189,6 +189,7 @@ class Client {
 
  private:
   absl::StatusOr<Vector> Evaluate(const v1::EvaluateRewardRequest& request);
+  absl::StatusOr<RewardValues> EvaluateWithIntervals(const v1::EvaluateRewardRequest& request);
   Client(std::string target, const ClientOptions& options, std::shared_ptr<grpc::Channel> channel,
          std::unique_ptr<v1::CrIrl::Stub> stub);
   // Sets the call's deadline (0 = none) and its authorization metadata.
