@@ -14,10 +14,6 @@
 namespace crirl {
 namespace {
 
-// Replicates whose full-data solve (up to the reward) took less than this
-// run without an inner progress callback (ContinuousBootstrap).
-constexpr double kPolledReplicateSeconds = 0.1;
-
 // Replicate b solves the episodes ResampleEpisodes(seed, b, N) with the
 // options of the full solve, except that what must not move between
 // replicates is pinned to the full data's: the RBF grid's range (its
@@ -46,22 +42,10 @@ absl::StatusOr<BootstrapIntervals> ContinuousBootstrap(const ContinuousDataset& 
     offset[e + 1] = offset[e] + dataset.episodes[e].states.rows();
   }
   const Eigen::Index num_samples = full.reward.size();
-  // A replicate costs about what the full solve took up to its reward (same
-  // number of samples, same options). When that is short, the replicates
-  // run without the inner callback: RunBootstrap still polls the caller
-  // between replicates (a cancel waits for at most the replicates in
-  // flight, well under a second), and the solvers then run their
-  // uninterruptible library calls inline instead of on a thread each with
-  // copies of their inputs (core/base/abandonable_call.h), which on 1e4 LQG
-  // samples cost about a third of a replicate. Only progress messages
-  // differ ("replicate k/N" without the inner phase); no value does.
-  double reward_seconds = 0.0;
-  for (const char* phase : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select"}) {
-    if (auto it = full.summary.seconds.find(phase); it != full.summary.seconds.end()) {
-      reward_seconds += it->second;
-    }
-  }
-  const bool poll_inside = reward_seconds >= kPolledReplicateSeconds;
+  // Replicates of a short solve run without the inner callback
+  // (PollReplicatesInside; on 1e4 LQG samples the abandonable calls' threads
+  // and copies cost about a third of a replicate).
+  const bool poll_inside = PollReplicatesInside(full.summary.seconds);
   auto solve = [&](int32_t, const std::vector<int32_t>& episodes,
                    const ProgressCallback& polled) -> absl::StatusOr<Vector> {
     const ProgressCallback inner = poll_inside ? polled : ProgressCallback();

@@ -57,6 +57,15 @@ std::vector<int32_t> ResampleEpisodes(uint64_t seed, int32_t replicate, int32_t 
   return out;
 }
 
+bool PollReplicatesInside(const std::map<std::string, double>& seconds) {
+  constexpr double kPolledReplicateSeconds = 0.1;
+  double reward_seconds = 0.0;
+  for (const char* phase : {"bc", "occupancy", "eco_q", "eco_r", "hessian", "select"}) {
+    if (auto it = seconds.find(phase); it != seconds.end()) reward_seconds += it->second;
+  }
+  return reward_seconds >= kPolledReplicateSeconds;
+}
+
 double Quantile(std::vector<double> values, double q) {
   std::sort(values.begin(), values.end());
   const double h = (static_cast<double>(values.size()) - 1.0) * std::clamp(q, 0.0, 1.0);

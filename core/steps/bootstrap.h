@@ -19,6 +19,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -94,6 +96,17 @@ absl::StatusOr<BootstrapIntervals> RunBootstrap(const BootstrapOptions& options,
                                                 const ReplicateSolve& solve,
                                                 const ProgressCallback& progress, double lo,
                                                 double hi);
+
+// Whether replicates should be polled inside their solve: a replicate costs
+// about what the full-data solve took up to its reward (phases "bc",
+// "occupancy", "eco_q", "eco_r", "hessian", "select" of `seconds`, the solve
+// summary's timings). Under 0.1 s it is not: RunBootstrap still polls the
+// caller between replicates (a cancel waits for at most the replicates in
+// flight, well under a second), and without an inner callback the solvers
+// run their uninterruptible library calls inline instead of on a thread each
+// with copies of their inputs (core/base/abandonable_call.h). Only progress
+// messages differ ("replicate k/N" without the inner phase); no value does.
+bool PollReplicatesInside(const std::map<std::string, double>& seconds);
 
 // The q-quantile (q in [0, 1]) of `values` (not empty) by linear
 // interpolation between order statistics (Hyndman-Fan type 7, R's default).

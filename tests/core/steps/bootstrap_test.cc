@@ -10,9 +10,11 @@
 #include <cstdint>
 #include <iostream>
 #include <limits>
+#include <string>
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
 #include "gmock/gmock.h"
@@ -377,6 +379,37 @@ TEST(FiniteBootstrap, ReplicateRewardsEqualFromScratchSolvesOfTheResamples) {
   std::cout << "fast-path replicates vs from-scratch solves: largest bound difference "
             << deviation << " (largest reward entry " << full.cwiseAbs().maxCoeff() << ")\n";
   EXPECT_GT(compared, n / 2);
+}
+
+// A replicate costs about the full solve up to its reward: below 0.1 s of
+// those phases the replicates are polled only between them (no inner
+// callback, so the solvers' library calls run inline).
+TEST(PollReplicatesInside, CountsThePhasesUpToTheRewardAgainst100Ms) {
+  EXPECT_FALSE(PollReplicatesInside({}));
+  EXPECT_FALSE(PollReplicatesInside({{"bc", 0.03}, {"eco_q", 0.03}, {"select", 0.03}}));
+  EXPECT_TRUE(PollReplicatesInside({{"bc", 0.04}, {"eco_r", 0.04}, {"hessian", 0.02}}));
+  // Later phases (diagnostics, completion, the held-out folds) do not count.
+  EXPECT_FALSE(PollReplicatesInside(
+      {{"bc", 0.01}, {"diagnostics", 5.0}, {"completion", 5.0}, {"holdout", 5.0}, {"total", 9.0}}));
+}
+
+TEST(FiniteBootstrap, ShortSolvesPollTheirReplicatesOnlyBetweenThem) {
+  const FiniteDataset data = Taxi(100, 5);
+  std::vector<std::string> messages;
+  auto r = SolveFinite(data, &Features(), TaxiOptions(6, 1), [&](const Progress& p) {
+    if (p.phase == "bootstrap") messages.push_back(p.message);
+    return true;
+  });
+  ASSERT_TRUE(r.ok()) << r.status();
+  // Taxi-100 takes ~30 ms up to its reward on an idle machine; a loaded one
+  // may take longer, so check the messages against the rule's answer.
+  std::vector<std::string> between;
+  for (int i = 1; i <= 6; ++i) between.push_back(absl::StrCat("replicate ", i, "/6"));
+  if (!PollReplicatesInside(r->summary.seconds)) {
+    EXPECT_EQ(messages, between);
+  } else {
+    EXPECT_GT(messages.size(), between.size()) << "inner phases are reported too";
+  }
 }
 
 TEST(FiniteBootstrap, CancelInsideTheReplicatesStopsTheSolve) {
