@@ -9,9 +9,6 @@ foreach(file ${bench_files})
   target_link_libraries(${name} PRIVATE crirl_experiments crirl_eval crirl_baselines crirl_envs
     crirl_core benchmark::benchmark)
 endforeach()
-# The bootstrap's replicates on threads as crirl_server runs them
-# (server/jobs/job_solve.h ThreadExecutor).
-target_link_libraries(bootstrap_bench PRIVATE crirl_jobs)
 
 # Not a benchmark: the grid-DP proxy of FQI for screening Car on the Hill
 # rewards (bench/car_fqi_proxy.cc, docs/results.md).

@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "bench/bench_util.h"
+#include "core/base/thread_executor.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
-#include "server/jobs/job_solve.h"
 
 namespace crirl {
 namespace {
@@ -45,7 +45,7 @@ void BM_TaxiBootstrap(benchmark::State& state) {
   o.completion.absorbing_state = taxi::kAbsorbingState;
   o.bootstrap.replicates = static_cast<int32_t>(state.range(0));
   o.bootstrap.seed = 1;
-  o.bootstrap.executor = jobs::ThreadExecutor(static_cast<int32_t>(state.range(1)));
+  o.bootstrap.executor = ThreadExecutor(static_cast<int32_t>(state.range(1)));
   double stable = 0.0;
   Taxi100();  // the expert and its episodes outside the timing
   TaxiFeatures();
@@ -113,7 +113,7 @@ void BM_Lqg1DBootstrap(benchmark::State& state) {
   o.covariance = Matrix::Constant(1, 1, 1.0);
   o.bootstrap.replicates = static_cast<int32_t>(state.range(0));
   o.bootstrap.seed = 1;
-  o.bootstrap.executor = jobs::ThreadExecutor(static_cast<int32_t>(state.range(1)));
+  o.bootstrap.executor = ThreadExecutor(static_cast<int32_t>(state.range(1)));
   Lqg1e4();
   for (auto _ : state) {
     auto r = SolveContinuous(Lqg1e4(), o,

@@ -6,14 +6,13 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
+#include "core/base/thread_executor.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "proto/convert/dataset.h"
 #include "proto/convert/stored_result.h"
 
 namespace crirl::jobs {
-
-TaskExecutor ThreadExecutor(int32_t threads) { return crirl::ThreadExecutor(threads); }
 
 absl::StatusOr<v1::store::StoredResult> SolveJob(const std::string& job_id,
                                                  const v1::store::DatasetContent& content,
@@ -23,14 +22,14 @@ absl::StatusOr<v1::store::StoredResult> SolveJob(const std::string& job_id,
   try {
     if (const auto* given = std::get_if<ContinuousCrIrlOptions>(&options)) {
       ContinuousCrIrlOptions continuous = *given;
-      continuous.bootstrap.executor = ThreadExecutor(bootstrap_threads);
+      continuous.bootstrap.executor = crirl::ThreadExecutor(bootstrap_threads);
       CRIRL_ASSIGN_OR_RETURN(ContinuousDataset dataset, convert::ToContinuousDataset(content));
       CRIRL_ASSIGN_OR_RETURN(ContinuousCrIrlResult result,
                              SolveContinuous(dataset, continuous, progress));
       return convert::ToStoredResult(job_id, result);
     }
     CrIrlOptions finite = std::get<CrIrlOptions>(options);
-    finite.bootstrap.executor = ThreadExecutor(bootstrap_threads);
+    finite.bootstrap.executor = crirl::ThreadExecutor(bootstrap_threads);
     CRIRL_ASSIGN_OR_RETURN(FiniteDataset dataset, convert::ToFiniteDataset(content));
     const Matrix features = convert::StateFeatures(content.header().finite());
     CRIRL_ASSIGN_OR_RETURN(CrIrlResult result,

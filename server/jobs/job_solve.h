@@ -32,11 +32,6 @@ absl::StatusOr<v1::store::StoredResult> SolveJob(const std::string& job_id,
                                                  const ProgressCallback& progress,
                                                  int32_t bootstrap_threads = 1);
 
-// crirl::ThreadExecutor (core/base/thread_executor.h, which `crirl solve`
-// uses too): the tasks on `threads` threads (the calling one and
-// threads - 1 more), each task once, tasks taken in index order.
-TaskExecutor ThreadExecutor(int32_t threads);
-
 }  // namespace crirl::jobs
 
 #endif  // CRIRL_SERVER_JOBS_JOB_SOLVE_H_
