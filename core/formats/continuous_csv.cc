@@ -245,14 +245,9 @@ absl::Status ReadEpisodeRows(LineReader& reader, std::string_view source, const 
     return status;
   };
 
-  std::vector<std::string_view> fields;  // reused: no allocation per row
-  while (reader.Next()) {
-    const int64_t line = reader.line_number();
-    EpisodeKey key;
-    CRIRL_RETURN_IF_ERROR(grouper.SplitRow(reader, &fields, &key));
-    auto error_at = [&](int col, std::string_view what) {
-      return grouper.ErrorAt(line, col, what);
-    };
+  CRIRL_RETURN_IF_ERROR(grouper.ForEachRow(reader, [&](int64_t line,
+                                                       const std::vector<std::string_view>& fields,
+                                                       EpisodeKey& key) -> absl::Status {
     CRIRL_RETURN_IF_ERROR(grouper.ParseDone(line, fields, &key));
 
     // Episode grouping (before the values, so that the previous episode is
@@ -265,19 +260,22 @@ absl::Status ReadEpisodeRows(LineReader& reader, std::string_view source, const 
          {std::pair{&header.state, &states}, std::pair{&header.action, &actions}}) {
       for (int col : *positions) {
         double value = 0.0;
-        if (auto error = ParseFiniteDouble(fields[col], &value)) return error_at(col, *error);
+        if (auto error = ParseFiniteDouble(fields[col], &value)) {
+          return grouper.ErrorAt(line, col, *error);
+        }
         values->push_back(value);
       }
     }
     if (reward_col >= 0) {
       double value = 0.0;
       if (auto error = ParseFiniteDouble(fields[reward_col], &value)) {
-        return error_at(reward_col, *error);
+        return grouper.ErrorAt(line, reward_col, *error);
       }
       rewards.push_back(value);
     }
     terminated = key.done;
-  }
+    return absl::OkStatus();
+  }));
   return FinishEpisodes(reader, source, any_rows, close_episode);
 }
 

@@ -107,24 +107,19 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
   std::vector<Step> steps;
   auto close_episode = [&] { dataset.episodes.back().steps.assign(steps.begin(), steps.end()); };
 
-  std::vector<std::string_view> fields;  // reused: no allocation per row
-  while (reader.Next()) {
-    const int64_t line = reader.line_number();
-    EpisodeKey key;
-    CRIRL_RETURN_IF_ERROR(grouper.SplitRow(reader, &fields, &key));
-    auto error_at = [&](int col, std::string_view what) {
-      return grouper.ErrorAt(line, col, what);
-    };
+  CRIRL_RETURN_IF_ERROR(grouper.ForEachRow(reader, [&](int64_t line,
+                                                       const std::vector<std::string_view>& fields,
+                                                       EpisodeKey& key) -> absl::Status {
     Step step;
     if (auto error = ParseInt32(fields[state_col], &step.state)) {
-      return error_at(state_col, *error);
+      return grouper.ErrorAt(line, state_col, *error);
     }
     if (auto error = ParseInt32(fields[action_col], &step.action)) {
-      return error_at(action_col, *error);
+      return grouper.ErrorAt(line, action_col, *error);
     }
     if (reward_col >= 0) {
       if (auto error = ParseFiniteDouble(fields[reward_col], &step.reward)) {
-        return error_at(reward_col, *error);
+        return grouper.ErrorAt(line, reward_col, *error);
       }
     }
     CRIRL_RETURN_IF_ERROR(grouper.ParseDone(line, fields, &key));
@@ -132,10 +127,11 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     // Ids.
     auto check_id = [&](int col, int32_t value, int32_t size, std::string_view size_name)
         -> absl::Status {
-      if (value < 0) return error_at(col, absl::StrCat(value, " is negative"));
+      if (value < 0) return grouper.ErrorAt(line, col, absl::StrCat(value, " is negative"));
       if (size > 0 && value >= size) {
-        return error_at(col, absl::StrCat(value, " is out of range [0, ", size, ") (",
-                                          Av(size_name), " = ", size, ")"));
+        return grouper.ErrorAt(line, col,
+                               absl::StrCat(value, " is out of range [0, ", size, ") (",
+                                            Av(size_name), " = ", size, ")"));
       }
       return absl::OkStatus();
     };
@@ -153,7 +149,8 @@ absl::StatusOr<FiniteDataset> ReadFiniteTrajectories(
     }
     steps.push_back(step);
     dataset.episodes.back().terminated = key.done;
-  }
+    return absl::OkStatus();
+  }));
   CRIRL_RETURN_IF_ERROR(FinishEpisodes(reader, source, !dataset.episodes.empty(), [&] {
     close_episode();
     return absl::OkStatus();

@@ -35,22 +35,22 @@ class EpisodeGrouper {
       : source_(source), names_(names), episode_col_(episode_col), t_col_(t_col),
         done_col_(done_col) {}
 
-  // Splits the reader's current row into `fields`, checks that it has one
-  // field per header column, and parses its episode and t into `key`.
-  absl::Status SplitRow(const LineReader& reader, std::vector<std::string_view>* fields,
-                        EpisodeKey* key) const {
-    SplitFieldsInto(reader.text(), fields);
-    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source_, reader.line_number(), *fields, names_));
-    return ParseIdAndT(reader.line_number(), *fields, key);
-  }
-
-  // Parses the row's episode and t fields into `key`.
-  absl::Status ParseIdAndT(int64_t line, const std::vector<std::string_view>& fields,
-                           EpisodeKey* key) const {
-    if (auto error = ParseInt64(fields[episode_col_], &key->id)) {
-      return ErrorAt(line, episode_col_, *error);
+  // The data rows after the header, one call of on_row(line, fields, key)
+  // each, in file order: `fields` holds the row's fields (one per header
+  // column, reused between rows) and `key` its episode and t (SplitRow below);
+  // on_row parses the rest of the row, done included (ParseDone: each reader
+  // calls it where the order of its errors wants it), and places the row
+  // (Add). The first error, SplitRow's or
+  // on_row's, ends the loop; the caller then checks the reader
+  // (FinishEpisodes).
+  template <typename OnRow>
+  absl::Status ForEachRow(LineReader& reader, const OnRow& on_row) {
+    std::vector<std::string_view> fields;  // reused: no allocation per row
+    while (reader.Next()) {
+      EpisodeKey key;
+      CRIRL_RETURN_IF_ERROR(SplitRow(reader, &fields, &key));
+      CRIRL_RETURN_IF_ERROR(on_row(reader.line_number(), fields, key));
     }
-    if (auto error = ParseInt32(fields[t_col_], &key->t)) return ErrorAt(line, t_col_, *error);
     return absl::OkStatus();
   }
 
@@ -105,6 +105,25 @@ class EpisodeGrouper {
   }
 
  private:
+  // Splits the reader's current row into `fields`, checks that it has one
+  // field per header column, and parses its episode and t into `key`.
+  absl::Status SplitRow(const LineReader& reader, std::vector<std::string_view>* fields,
+                        EpisodeKey* key) const {
+    SplitFieldsInto(reader.text(), fields);
+    CRIRL_RETURN_IF_ERROR(CheckFieldCount(source_, reader.line_number(), *fields, names_));
+    return ParseIdAndT(reader.line_number(), *fields, key);
+  }
+
+  // Parses the row's episode and t fields into `key`.
+  absl::Status ParseIdAndT(int64_t line, const std::vector<std::string_view>& fields,
+                           EpisodeKey* key) const {
+    if (auto error = ParseInt64(fields[episode_col_], &key->id)) {
+      return ErrorAt(line, episode_col_, *error);
+    }
+    if (auto error = ParseInt32(fields[t_col_], &key->t)) return ErrorAt(line, t_col_, *error);
+    return absl::OkStatus();
+  }
+
   std::string_view source_;
   const std::vector<std::string>& names_;
   int episode_col_, t_col_, done_col_;
