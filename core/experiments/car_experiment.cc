@@ -308,14 +308,8 @@ absl::StatusOr<ExperimentReport> RunCarExperiment(const CarExperimentOptions& op
     for (const Variant& v : variants) {
       fig.series.push_back(SeriesFrom(v.label, v.result.curves, "initial_return"));
     }
-    Series bcs{"BC", xs, std::vector<double>(xs.size(), bc.discounted_return),
-               std::vector<double>(xs.size(), bc.discounted_return),
-               std::vector<double>(xs.size(), bc.discounted_return), true};
-    fig.series.push_back(bcs);
-    Series ex{"expert (DP)", xs, std::vector<double>(xs.size(), expert_return),
-              std::vector<double>(xs.size(), expert_return),
-              std::vector<double>(xs.size(), expert_return), true};
-    fig.series.push_back(ex);
+    fig.series.push_back(internal::Reference("BC", xs, bc.discounted_return));
+    fig.series.push_back(internal::Reference("expert (DP)", xs, expert_return));
     rep.figures.push_back(fig);
 
     ExperimentFigure traj{FigId("fig5_21", "eps", eps),

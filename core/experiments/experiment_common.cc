@@ -81,6 +81,11 @@ Series Flat(Series s, const std::vector<double>& x) {
   return s;
 }
 
+Series Reference(const std::string& label, const std::vector<double>& x, double value) {
+  const std::vector<double> line(x.size(), value);
+  return Series{label, x, line, line, line, true};
+}
+
 double MeanSpeed(const EvaluationResult& r, double never) {
   if (r.speed.empty()) return never;
   double sum = 0.0;

@@ -49,6 +49,9 @@ std::string FigId(const char* stem, const char* var, double v);  // "fig5_3_eps0
 Series SeriesFrom(const std::string& label, const EvaluationResult& r, const std::string& metric);
 // A one-point series (a policy producer) stretched flat over `x`.
 Series Flat(Series s, const std::vector<double>& x);
+// A dashed reference line: `value` at every point of `x`, no interval
+// (e.g. the expert's return, the optimal gain k*).
+Series Reference(const std::string& label, const std::vector<double>& x, double value);
 // Mean over runs of the first iteration reaching the speed fraction (runs
 // that never reach it count as `never`).
 double MeanSpeed(const EvaluationResult& r, double never);

@@ -306,8 +306,8 @@ absl::StatusOr<ExperimentReport> RunLqgExperiment(const LqgExperimentOptions& op
                           "REINFORCE iteration", "expected return (true reward)", {},
                           "The deviation of k with sigma^2 = 1 does not affect the average "
                           "return."};
-    kfig.series.push_back(Series{"k*", {0.0, static_cast<double>(options.iterations)},
-                                 {kstar, kstar}, {kstar, kstar}, {kstar, kstar}, true});
+    kfig.series.push_back(
+        internal::Reference("k*", {0.0, static_cast<double>(options.iterations)}, kstar));
     for (auto& [method, reward] : set.rewards) {
       const std::string name(MethodName(method));
       // Every setting the learner runs depend on (the expert data: seed,
