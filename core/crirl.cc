@@ -5,8 +5,6 @@
 #include <limits>
 #include <utility>
 
-#include <Eigen/Eigenvalues>
-
 #include "absl/strings/str_cat.h"
 #include "core/base/enum_names.h"
 #include "core/base/status_macros.h"
@@ -160,14 +158,7 @@ absl::StatusOr<CrIrlResult> SolveFiniteOnce(const FiniteDataset& dataset,
 
   // Diagnostics of the final reward.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"diagnostics", 0.9, ""}));
-  const Matrix h_final = hessians.Hessian(result.reward);
-  sum.reward_hessian_trace = h_final.trace();
-  sum.reward_hessian_eigenvalues =
-      Eigen::SelfAdjointEigenSolver<Matrix>(h_final, Eigen::EigenvaluesOnly).eigenvalues();
-  const double rnorm = result.reward.norm();
-  sum.first_order_residual =
-      (scores.scores.transpose() * (delta.asDiagonal() * result.reward)).norm() / rnorm;
-  sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
+  SummarizeRewardDiagnostics(hessians, scores.scores, delta, result.reward, &sum);
   sum.seconds["diagnostics"] = clock.Lap();
 
   // Step 9: completion.

@@ -498,13 +498,7 @@ absl::StatusOr<ContinuousCrIrlResult> SolveWithPolicy(
   }
 
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"diagnostics", 0.85, ""}));
-  const Matrix h_final = hessians.Hessian(result.reward);
-  sum.reward_hessian_trace = h_final.trace();
-  sum.reward_hessian_eigenvalues =
-      Eigen::SelfAdjointEigenSolver<Matrix>(h_final, Eigen::EigenvaluesOnly).eigenvalues();
-  sum.first_order_residual =
-      (scores.transpose() * (delta.asDiagonal() * result.reward)).norm() / result.reward.norm();
-  sum.gradient_estimate_norm = hessians.Gradient(result.reward).norm();
+  SummarizeRewardDiagnostics(hessians, scores, delta, result.reward, &sum);
   const auto eigenvalues = [](const Matrix& h) -> Vector {
     return Eigen::SelfAdjointEigenSolver<Matrix>(h, Eigen::EigenvaluesOnly).eigenvalues();
   };

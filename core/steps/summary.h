@@ -93,6 +93,16 @@ struct CrIrlSummary {
   std::map<std::string, double> seconds;
 };
 
+class HessianEstimator;  // core/steps/policy_hessian.h
+
+// The diagnostics of the final reward R over D (`reward`, |D|) into `sum`,
+// both drivers: H(R) from `hessians` (2.39), its trace and eigenvalues
+// (increasing); the first-order residual ||G^T diag(delta) R|| / ||R|| of
+// the scores G (|D| x k_active) on the occupancy estimate `delta` (|D|);
+// ||REINFORCE gradient estimate under R|| (2.36).
+void SummarizeRewardDiagnostics(const HessianEstimator& hessians, ConstMatrixRef scores,
+                                ConstVectorRef delta, ConstVectorRef reward, CrIrlSummary* sum);
+
 }  // namespace crirl
 
 #endif  // CRIRL_CORE_STEPS_SUMMARY_H_
