@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cstdlib>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <optional>
@@ -14,6 +13,7 @@
 #include "core/envs/taxi.h"
 #include "core/formats/svg_heatmap.h"
 #include "core/formats/svg_plot.h"
+#include "core/formats/whole_file.h"
 
 namespace crirl::figures {
 namespace {
@@ -373,12 +373,7 @@ absl::StatusOr<std::string> DiagnosticsSvg(const std::vector<double>& singular, 
 }
 
 absl::Status WriteSvgFile(const std::string& svg, const std::string& path) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
-  out << svg;
-  out.flush();
-  if (!out) return absl::InternalError(absl::StrCat(path, ": write failed"));
-  return absl::OkStatus();
+  return formats::WriteWholeFile(svg, path);
 }
 
 }  // namespace crirl::figures

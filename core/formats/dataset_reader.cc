@@ -29,6 +29,7 @@
 #include "core/formats/hdf5_dataset.h"
 #include "core/formats/jsonl_dataset.h"
 #include "core/formats/npz_dataset.h"
+#include "core/formats/whole_file.h"
 
 namespace crirl::formats {
 namespace {
@@ -210,12 +211,7 @@ absl::Status WriteCsv(const TrajectoryData& data, const std::string& path, bool 
   if (!st.ok()) return st;
   std::string text = out.str();
   if (tsv) std::replace(text.begin(), text.end(), ',', '\t');
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
-  file << text;
-  file.flush();
-  if (!file) return absl::InternalError(absl::StrCat(path, ": write failed"));
-  return absl::OkStatus();
+  return WriteWholeFile(text, path);
 }
 
 }  // namespace

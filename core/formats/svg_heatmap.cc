@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 
 #include "absl/strings/str_cat.h"
@@ -351,18 +350,6 @@ absl::StatusOr<std::string> RenderSvgHeatmaps(const std::vector<HeatmapPanel>& p
   }
   svg += "</svg>\n";
   return svg;
-}
-
-absl::Status WriteSvgHeatmaps(const std::vector<HeatmapPanel>& panels, const HeatmapOptions& options,
-                              const std::string& path) {
-  absl::StatusOr<std::string> svg = RenderSvgHeatmaps(panels, options);
-  if (!svg.ok()) return svg.status();
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
-  out << *svg;
-  out.flush();
-  if (!out) return absl::InternalError(absl::StrCat(path, ": write failed"));
-  return absl::OkStatus();
 }
 
 }  // namespace crirl::formats

@@ -89,8 +89,6 @@ struct HeatmapOptions {
 // svg_plot.h).
 absl::StatusOr<std::string> RenderSvgHeatmaps(const std::vector<HeatmapPanel>& panels,
                                               const HeatmapOptions& options);
-absl::Status WriteSvgHeatmaps(const std::vector<HeatmapPanel>& panels, const HeatmapOptions& options,
-                              const std::string& path);
 
 }  // namespace crirl::formats
 

@@ -6,10 +6,10 @@
 
 #include <cctype>
 #include <cmath>
-#include <fstream>
 #include <memory>
 
 #include "absl/strings/str_cat.h"
+#include "core/formats/whole_file.h"
 
 namespace crirl::formats {
 namespace {
@@ -184,12 +184,7 @@ absl::Status WriteFigure(std::string_view svg, const std::string& path, ImageFor
     if (!rendered.ok()) return rendered.status();
     bytes = std::move(*rendered);
   }
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return absl::NotFoundError(absl::StrCat(path, ": cannot create"));
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.flush();
-  if (!out) return absl::InternalError(absl::StrCat(path, ": write failed"));
-  return absl::OkStatus();
+  return WriteWholeFile(bytes, path);
 }
 
 }  // namespace crirl::formats
