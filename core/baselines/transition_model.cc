@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
+#include "core/steps/episode_transitions.h"
 
 namespace crirl {
 
@@ -48,35 +49,34 @@ absl::StatusOr<TransitionModelResult> EstimateTransitionModel(
   std::vector<std::map<int32_t, double>> next(num_pairs);
   result.counts = Matrix::Zero(num_states, num_actions);
   Vector initial = Vector::Zero(num_states);
-  for (size_t i = 0; i < dataset.episodes.size(); ++i) {
-    const Episode& e = dataset.episodes[i];
-    if (e.steps.front().state == absorbing) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "episodes[", i, "]: starts in the absorbing state ", absorbing));
-    }
-    initial(e.steps.front().state) += 1.0;
-    for (size_t t = 0; t < e.steps.size(); ++t) {
-      const int32_t s = e.steps[t].state, a = e.steps[t].action;
-      int32_t successor = -1;
-      if (t + 1 < e.steps.size()) {
-        successor = e.steps[t + 1].state;
-      } else if (e.terminated) {
-        if (absorbing < 0) {
-          return absl::InvalidArgumentError(absl::StrCat(
-              "absorbing_state: episodes[", i, "] is terminated but no absorbing state "
-              "was given to move to"));
-        }
-        successor = absorbing;
-        ++sum.terminal_transitions;
-      } else {
-        ++sum.unknown_successors;
-        continue;
+  CRIRL_RETURN_IF_ERROR(ForEachTransition(dataset, [&](size_t i, size_t t, const Step& step,
+                                                       int32_t successor) -> absl::Status {
+    if (t == 0) {
+      if (step.state == absorbing) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "episodes[", i, "]: starts in the absorbing state ", absorbing));
       }
-      next[static_cast<int64_t>(s) * num_actions + a][successor] += 1.0;
-      result.counts(s, a) += 1.0;
-      ++sum.counted_transitions;
+      initial(step.state) += 1.0;
     }
-  }
+    if (successor == kUnknownSuccessor) {
+      ++sum.unknown_successors;
+      return absl::OkStatus();
+    }
+    if (successor == kAbsorbedSuccessor) {
+      if (absorbing < 0) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "absorbing_state: episodes[", i, "] is terminated but no absorbing state "
+            "was given to move to"));
+      }
+      successor = absorbing;
+      ++sum.terminal_transitions;
+    }
+    const int32_t s = step.state, a = step.action;
+    next[static_cast<int64_t>(s) * num_actions + a][successor] += 1.0;
+    result.counts(s, a) += 1.0;
+    ++sum.counted_transitions;
+    return absl::OkStatus();
+  }));
 
   FiniteMdp& mdp = result.mdp;
   mdp.num_states = num_states;

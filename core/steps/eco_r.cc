@@ -13,6 +13,7 @@
 #include "core/base/abandonable_call.h"
 #include "core/base/enum_names.h"
 #include "core/base/status_macros.h"
+#include "core/steps/episode_transitions.h"
 
 namespace crirl {
 
@@ -54,17 +55,13 @@ SparseMatrix ModelBasedBellmanOperator(const VisitedPairs& pairs,
   // Successor counts per pair; -1 stands for the absorbing state.
   std::vector<std::map<int32_t, double>> next(n);
   std::vector<double> total(n, 0.0);
-  for (const Episode& e : dataset.episodes) {
-    for (size_t t = 0; t < e.steps.size(); ++t) {
-      const int32_t j = pairs.Find(e.steps[t].state, e.steps[t].action);
-      if (t + 1 < e.steps.size()) {
-        next[j][e.steps[t + 1].state] += 1.0;
-        total[j] += 1.0;
-      } else if (e.terminated) {
-        total[j] += 1.0;  // mass to the absorbing state, whose value is zero
-      }
-    }
-  }
+  ForEachTransition(dataset, [&](size_t, size_t, const Step& step, int32_t successor) {
+    if (successor == kUnknownSuccessor) return;
+    const int32_t j = pairs.Find(step.state, step.action);
+    // kAbsorbedSuccessor: mass to the absorbing state, whose value is zero.
+    if (successor != kAbsorbedSuccessor) next[j][successor] += 1.0;
+    total[j] += 1.0;
+  });
   std::vector<Eigen::Triplet<double>> trip;
   int32_t missing = 0;
   for (int32_t j = 0; j < n; ++j) {
