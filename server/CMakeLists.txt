@@ -54,12 +54,28 @@ target_link_libraries(crirl_metrics PUBLIC crirl_jobs crirl_service crirl_proto 
 # pictures of core/figures. No include of the service: it talks gRPC.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CRIRL_MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
+# The two HTML pages share one shell, http/assets/page.html.in (head, header,
+# sign-in form): crirl_http_page writes NAME.html into the build tree from it,
+# with the page's title, subtitle and script, and http/assets/NAME.main.html
+# as the content of its <main>.
+function(crirl_http_page name title subtitle script)
+  set(main_file ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/${name}.main.html)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${main_file})
+  file(READ ${main_file} PAGE_MAIN)
+  set(PAGE_TITLE "${title}")
+  set(PAGE_SUBTITLE "${subtitle}")
+  set(PAGE_SCRIPT "${script}")
+  configure_file(${CMAKE_CURRENT_SOURCE_DIR}/http/assets/page.html.in
+                 ${CMAKE_CURRENT_BINARY_DIR}/http/assets/${name}.html @ONLY)
+endfunction()
+crirl_http_page(index "crirl jobs" "CR-IRL jobs" index.js)
+crirl_http_page(job "crirl job" "job" job.js)
 set(CRIRL_HTTP_ASSETS
   ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/app.css
   ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/common.js
-  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/index.html
+  ${CMAKE_CURRENT_BINARY_DIR}/http/assets/index.html
   ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/index.js
-  ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/job.html
+  ${CMAKE_CURRENT_BINARY_DIR}/http/assets/job.html
   ${CMAKE_CURRENT_SOURCE_DIR}/http/assets/job.js)
 # "|"-separated: a ";" list would be split into separate arguments.
 list(JOIN CRIRL_HTTP_ASSETS "|" CRIRL_HTTP_ASSET_ARG)

@@ -213,13 +213,11 @@ std::unique_ptr<CommandGroup> AddExperimentCommands(CLI::App& app) {
                 "car: CR-IRL's and BC's policy model: rbf (eq. 5.8, 40 x 40 centres, as "
                 "the thesis) | linear (a ~ N(K s, 1))",
                 {"rbf", "linear"});
-  s.absorbing_option =
-      s.cmd
-          ->add_option("--absorbing", s.absorbing,
-                       "car: absorbing-state rule(s) of CR-IRL's reward, comma-separated, one "
-                       "curve each: best (default) | authors | eco-r | none")
-          ->delimiter(',')
-          ->check(CLI::IsMember({"none", "authors", "best", "eco-r"}));
+  s.absorbing_option = AddChoices(s.cmd, "--absorbing", s.absorbing,
+                                  "car: absorbing-state rule(s) of CR-IRL's reward, "
+                                  "comma-separated, one curve each: best (default) | authors | "
+                                  "eco-r | none",
+                                  {"none", "authors", "best", "eco-r"});
   s.cmd->add_option("--absorbing-margin", s.absorbing_margin,
                     "car: margin of the best rule (r_abs = max + margin x range)")
       ->capture_default_str();

@@ -37,15 +37,18 @@ absl::StatusOr<Enum> ProtoChoice(const std::string& flag, std::string_view name)
 }
 
 // A choice flag checked by the core's parser (its message, which names the
-// choices), then carried as the proto enum of the same name.
+// choices), then carried as the proto enum of the same name: `set` is the
+// spec's setter of that field (&v1::JobSpec::set_criterion).
 template <typename Enum, typename Parse, typename NameOf>
-absl::StatusOr<Enum> Choice(const std::string& flag, const std::string& value, Parse parse,
-                            NameOf name_of) {
+absl::Status SetChoice(const std::string& flag, const std::string& value, Parse parse,
+                       NameOf name_of, void (v1::JobSpec::*set)(Enum), v1::JobSpec* spec) {
   auto parsed = parse(value);
   if (!parsed.ok()) {
     return absl::InvalidArgumentError(absl::StrCat(flag, ": ", parsed.status().message()));
   }
-  return ProtoChoice<Enum>(flag, name_of(*parsed));
+  CRIRL_ASSIGN_OR_RETURN(const Enum wire, ProtoChoice<Enum>(flag, name_of(*parsed)));
+  (spec->*set)(wire);
+  return absl::OkStatus();
 }
 
 // A value the wire reads as "the default" that the solver rejects.
@@ -287,28 +290,20 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
       if (option->count() == 0) continue;
       const std::string name = option->get_name();
       if (name == "--value-estimator") {
-        CRIRL_ASSIGN_OR_RETURN(const v1::ValueEstimator e,
-                               Choice<v1::ValueEstimator>(name, a.value_estimator,
-                                                          ParseValueEstimator, ValueEstimatorName));
-        spec.set_value_estimator(e);
+        CRIRL_RETURN_IF_ERROR(SetChoice(name, a.value_estimator, ParseValueEstimator,
+                                        ValueEstimatorName, &v1::JobSpec::set_value_estimator,
+                                        &spec));
       } else if (name == "--generalize") {
-        CRIRL_ASSIGN_OR_RETURN(
-            const v1::Generalization g,
-            Choice<v1::Generalization>(name, a.generalize, ParseGeneralization,
-                                       GeneralizationName));
-        spec.set_generalize(g);
+        CRIRL_RETURN_IF_ERROR(SetChoice(name, a.generalize, ParseGeneralization,
+                                        GeneralizationName, &v1::JobSpec::set_generalize, &spec));
       } else if (name == "--absorbing-rule") {
-        CRIRL_ASSIGN_OR_RETURN(
-            const v1::AbsorbingRule r,
-            Choice<v1::AbsorbingRule>(name, a.absorbing_rule, ParseAbsorbingRule,
-                                      AbsorbingRuleName));
-        spec.set_absorbing_rule(r);
+        CRIRL_RETURN_IF_ERROR(SetChoice(name, a.absorbing_rule, ParseAbsorbingRule,
+                                        AbsorbingRuleName, &v1::JobSpec::set_absorbing_rule,
+                                        &spec));
       } else if (name == "--value-bandwidth-rule") {
-        CRIRL_ASSIGN_OR_RETURN(
-            const v1::ValueBandwidthRule r,
-            Choice<v1::ValueBandwidthRule>(name, a.value_bandwidth_rule, ParseValueBandwidthRule,
-                                           ValueBandwidthRuleName));
-        spec.set_value_bandwidth_rule(r);
+        CRIRL_RETURN_IF_ERROR(SetChoice(name, a.value_bandwidth_rule, ParseValueBandwidthRule,
+                                        ValueBandwidthRuleName,
+                                        &v1::JobSpec::set_value_bandwidth_rule, &spec));
       }
     }
     if (a.value_neighbors) spec.set_value_neighbors(*a.value_neighbors);
@@ -321,11 +316,9 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
     spec.mutable_boltzmann()->set_eps(a.eps);
     for (const CLI::Option* option : a.finite_only) {
       if (option->count() > 0 && option->get_name() == "--occupancy") {
-        CRIRL_ASSIGN_OR_RETURN(
-            const v1::OccupancyEstimator o,
-            Choice<v1::OccupancyEstimator>("--occupancy", a.occupancy, ParseOccupancyEstimator,
-                                           OccupancyEstimatorName));
-        spec.set_occupancy(o);
+        CRIRL_RETURN_IF_ERROR(SetChoice("--occupancy", a.occupancy, ParseOccupancyEstimator,
+                                        OccupancyEstimatorName, &v1::JobSpec::set_occupancy,
+                                        &spec));
       }
     }
     if (a.unvisited_penalty) spec.set_unvisited_penalty(*a.unvisited_penalty);
@@ -335,17 +328,12 @@ absl::StatusOr<v1::JobSpec> BuildSpec(const SpecFlags& a, const v1::DatasetHeade
     CRIRL_ASSIGN_OR_RETURN(const Vector theta, formats::ReadTheta(a.theta));
     spec.mutable_theta()->Add(theta.data(), theta.data() + theta.size());
   }
-  CRIRL_ASSIGN_OR_RETURN(const v1::EcoRMode eco_r,
-                         Choice<v1::EcoRMode>("--eco-r", a.eco_r, ParseEcoRMode, EcoRModeName));
-  spec.set_eco_r_mode(eco_r);
-  CRIRL_ASSIGN_OR_RETURN(
-      const v1::Criterion criterion,
-      Choice<v1::Criterion>("--criterion", a.criterion, ParseCriterion, CriterionName));
-  spec.set_criterion(criterion);
-  CRIRL_ASSIGN_OR_RETURN(
-      const v1::SolverPath solver,
-      Choice<v1::SolverPath>("--solver", a.solver, ParseSolverPath, SolverPathName));
-  spec.set_solver(solver);
+  CRIRL_RETURN_IF_ERROR(SetChoice("--eco-r", a.eco_r, ParseEcoRMode, EcoRModeName,
+                                  &v1::JobSpec::set_eco_r_mode, &spec));
+  CRIRL_RETURN_IF_ERROR(SetChoice("--criterion", a.criterion, ParseCriterion, CriterionName,
+                                  &v1::JobSpec::set_criterion, &spec));
+  CRIRL_RETURN_IF_ERROR(SetChoice("--solver", a.solver, ParseSolverPath, SolverPathName,
+                                  &v1::JobSpec::set_solver, &spec));
   if (a.sdp_epsilon) spec.set_sdp_epsilon(*a.sdp_epsilon);
   CRIRL_RETURN_IF_ERROR(RefuseZero("--eco-q-tolerance", "eco_q.relative_tolerance",
                                    a.eco_q_tolerance == 0.0, "in (0, 1)"));

@@ -1,6 +1,7 @@
-// The web view's files (server/http/assets/: the HTML shells, their
-// scripts and the style sheet), compiled into the binary by
-// embed_assets.cmake. The HTML carries no data: the scripts fetch it from
+// The web view's files (server/http/assets/: the HTML shells, written at
+// configure time from the one template page.html.in and each page's
+// NAME.main.html; their scripts and the style sheet), compiled into the
+// binary by embed_assets.cmake. The HTML carries no data: the scripts fetch it from
 // the JSON API with the tab's token.
 #ifndef CRIRL_SERVER_HTTP_STATIC_ASSETS_H_
 #define CRIRL_SERVER_HTTP_STATIC_ASSETS_H_

@@ -94,6 +94,24 @@ absl::StatusOr<std::string> DecodePageToken(const std::string& kind, const std::
   return raw.substr(prefix.size());
 }
 
+// One page of a listing of `kind` ("jobs", "datasets"): `fetch(after,
+// limit)` reads at most `limit` rows past the page token's cursor; it is
+// asked for one row more than the page holds, which tells whether another
+// page follows, and then `cursor_of(last row of the page)` is the cursor of
+// the next_page_token.
+template <typename Row, typename Fetch, typename CursorOf>
+absl::Status ListPage(const std::string& kind, int32_t page_size, const std::string& page_token,
+                      Fetch fetch, CursorOf cursor_of,
+                      google::protobuf::RepeatedPtrField<Row>* page,
+                      std::string* next_page_token) {
+  CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken(kind, page_token));
+  CRIRL_ASSIGN_OR_RETURN(std::vector<Row> rows, fetch(after, page_size + 1));
+  if (FillPage(rows, page_size, page)) {
+    *next_page_token = EncodePageToken(kind, cursor_of(*page->rbegin()));
+  }
+  return absl::OkStatus();
+}
+
 // Ids are server-made ("job-" + 16 hex, "sha256:" + 64 hex): anything much
 // longer is refused before it reaches the store or a message.
 constexpr size_t kMaxIdBytes = 256;
@@ -380,24 +398,21 @@ absl::Status CrIrlServiceImpl::DoListDatasets(const Principal& who,
                                               const v1::ListDatasetsRequest& request,
                                               v1::ListDatasetsResponse* response) {
   CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
-  CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("datasets", request.page_token()));
   // The cursor is (id, tenant): one content can be held by several tenants.
   // A token without a tenant (from an older server) resumes after every
   // copy of its id, as it did.
-  const size_t split = after.find('\n');
-  const std::string after_id = after.substr(0, split);
-  const std::string after_tenant =
-      split == std::string::npos ? (after.empty() ? "" : "\x7f") : after.substr(split + 1);
-  // One extra row tells whether another page follows.
-  CRIRL_ASSIGN_OR_RETURN(std::vector<v1::DatasetInfo> datasets,
-                         store_->ListDatasets(who.scope(), after_id, after_tenant, page_size + 1));
-  const bool more = FillPage(datasets, page_size, response->mutable_datasets());
-  if (more) {
-    const v1::DatasetInfo& last = *response->datasets().rbegin();
-    response->set_next_page_token(
-        EncodePageToken("datasets", absl::StrCat(last.dataset_id(), "\n", last.tenant())));
-  }
-  return absl::OkStatus();
+  auto fetch = [&](const std::string& after, int32_t limit) {
+    const size_t split = after.find('\n');
+    const std::string after_id = after.substr(0, split);
+    const std::string after_tenant =
+        split == std::string::npos ? (after.empty() ? "" : "\x7f") : after.substr(split + 1);
+    return store_->ListDatasets(who.scope(), after_id, after_tenant, limit);
+  };
+  auto cursor_of = [](const v1::DatasetInfo& last) {
+    return absl::StrCat(last.dataset_id(), "\n", last.tenant());
+  };
+  return ListPage("datasets", page_size, request.page_token(), fetch, cursor_of,
+                  response->mutable_datasets(), response->mutable_next_page_token());
 }
 
 grpc::Status CrIrlServiceImpl::DeleteDataset(grpc::ServerContext* context,
@@ -479,15 +494,12 @@ absl::Status CrIrlServiceImpl::DoListJobs(const Principal& who, const v1::ListJo
     CRIRL_RETURN_IF_ERROR(RequireId("dataset_id", request.dataset_id()));
   }
   CRIRL_ASSIGN_OR_RETURN(const int32_t page_size, PageSize(request.page_size()));
-  CRIRL_ASSIGN_OR_RETURN(const std::string after, DecodePageToken("jobs", request.page_token()));
-  CRIRL_ASSIGN_OR_RETURN(std::vector<v1::Job> jobs,
-                         store_->ListJobs(who.scope(), request.state(), request.dataset_id(),
-                                          after, page_size + 1));
-  const bool more = FillPage(jobs, page_size, response->mutable_jobs());
-  if (more) {
-    response->set_next_page_token(EncodePageToken("jobs", response->jobs().rbegin()->job_id()));
-  }
-  return absl::OkStatus();
+  auto fetch = [&](const std::string& after, int32_t limit) {
+    return store_->ListJobs(who.scope(), request.state(), request.dataset_id(), after, limit);
+  };
+  return ListPage("jobs", page_size, request.page_token(), fetch,
+                  [](const v1::Job& last) { return last.job_id(); }, response->mutable_jobs(),
+                  response->mutable_next_page_token());
 }
 
 grpc::Status CrIrlServiceImpl::CancelJob(grpc::ServerContext* context,

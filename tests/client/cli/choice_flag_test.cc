@@ -1,5 +1,6 @@
 // client/cli/choice_flag.h: a choice flag shows its choices and default in
-// --help, takes a listed value and refuses any other naming the flag.
+// --help, takes a listed value and refuses any other naming the flag; a
+// list of choices checks every comma-separated item.
 #include "client/cli/choice_flag.h"
 
 #include <algorithm>
@@ -54,6 +55,19 @@ TEST(AddChoice, NumericChoices) {
   EXPECT_EQ(neighbours, 5);
   app.clear();
   EXPECT_EQ(Parse(app, {"--neighbours", "3"}), "--neighbours: 3 not in {1,2,5}");
+}
+
+TEST(AddChoices, EveryItemOfTheCommaSeparatedListMustBeAChoice) {
+  CLI::App app("test");
+  std::vector<std::string> rules;
+  AddChoices(&app, "--absorbing", rules, "", {"none", "best", "eco-r"});
+  EXPECT_THAT(app.help(), HasSubstr("--absorbing TEXT:{none,best,eco-r} ..."));
+  EXPECT_EQ(Parse(app, {"--absorbing", "best,eco-r"}), "");
+  EXPECT_EQ(rules, (std::vector<std::string>{"best", "eco-r"}));
+  app.clear();
+  rules.clear();
+  EXPECT_EQ(Parse(app, {"--absorbing", "best,authors"}),
+            "--absorbing: authors not in {none,best,eco-r}");
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// server/http/static_pages: `/` and `/jobs/ID` are the two HTML shells, the
+// server/http/static_pages: `/` and `/jobs/ID` are the two HTML shells (one
+// template, assets/page.html.in, with each page's <main>), the
 // scripts and style are under /static/ (no HTML there, no sub-folders), and
 // an asset revalidates by its ETag (304 without a body).
 #include "server/http/static_pages.h"
@@ -32,6 +33,30 @@ TEST(StaticPage, TheJobListAndTheJobPageAreTheirShells) {
   const HttpResponse job = Page("/jobs/job-0123456789abcdef");
   EXPECT_EQ(job.status, 200);
   EXPECT_THAT(job.body, HasSubstr("<script src=\"/static/job.js\" defer></script>"));
+}
+
+// Both pages are written from one shell (assets/page.html.in): each has its
+// own title, subtitle and script, and the shell's head and sign-in form.
+TEST(StaticPage, BothPagesShareTheShellWithTheirOwnTitleAndScript) {
+  const HttpResponse list = Page("/");
+  const HttpResponse job = Page("/jobs/job-0123456789abcdef");
+  ASSERT_EQ(list.status, 200);
+  ASSERT_EQ(job.status, 200);
+  EXPECT_THAT(list.body, StartsWith("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n"));
+  EXPECT_THAT(job.body, StartsWith("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n"));
+  EXPECT_THAT(job.body, HasSubstr("<title>crirl job</title>"));
+  EXPECT_THAT(list.body, HasSubstr("<span class=\"sub\">CR-IRL jobs</span>"));
+  EXPECT_THAT(job.body, HasSubstr("<span class=\"sub\">job</span>"));
+  EXPECT_THAT(list.body, HasSubstr("<script src=\"/static/index.js\" defer></script>"));
+  for (const HttpResponse* page : {&list, &job}) {
+    EXPECT_THAT(page->body, HasSubstr("<script src=\"/static/common.js\" defer></script>"));
+    EXPECT_THAT(page->body, HasSubstr("<form id=\"login\" class=\"login\" hidden>"));
+    EXPECT_THAT(page->body, HasSubstr("<main id=\"content\">\n  <"));
+    EXPECT_THAT(page->body, testing::EndsWith("</main>\n</body>\n</html>\n"));
+    EXPECT_THAT(page->body, testing::Not(HasSubstr("@PAGE_")));
+  }
+  EXPECT_THAT(list.body, HasSubstr("<table id=\"jobs\">"));
+  EXPECT_THAT(job.body, HasSubstr("<table id=\"events\">"));
 }
 
 TEST(StaticPage, ScriptsAndStyleComeFromStatic) {
