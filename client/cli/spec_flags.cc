@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/generated_enum_reflection.h>
@@ -360,47 +361,54 @@ absl::StatusOr<convert::JobOptions> ResolveSpecFlags(const SpecFlags& flags,
 
 // ---------------------------------------------------------------- naming
 
+namespace {
+
+// (wire field, flag, core option) of every flag that sets a JobSpec field:
+// longest wire prefix first.
+struct SpecField {
+  std::string_view wire, flag, core;
+};
+constexpr SpecField kSpecFields[] = {
+    {"spec.gaussian_linear.sigma", "--sigma", "covariance"},
+    {"spec.gaussian_rbf.centres_per_dim", "--rbf-centres", "rbf.centres_per_dim"},
+    {"spec.gaussian_rbf.width", "--rbf-width", "rbf.width"},
+    {"spec.gaussian_rbf.sigma", "--sigma", "covariance"},
+    {"spec.gaussian_rbf", "--policy", "policy"},
+    {"spec.knn.neighbors", "--neighbors", "num_neighbors"},
+    {"spec.knn.state_bandwidth", "--state-bandwidth", "state_bandwidth"},
+    {"spec.knn.action_bandwidth", "--action-bandwidth", "action_bandwidth"},
+    {"spec.knn.alpha", "--alpha", "penalty.alpha"},
+    {"spec.knn.penalty_neighbors", "--penalty-neighbors", "penalty.num_neighbors"},
+    {"spec.knn.penalty_bandwidth", "--penalty-bandwidth", "penalty.bandwidth"},
+    {"spec.boltzmann.eps", "--eps", "eps"},
+    {"spec.theta", "--theta", "theta"},
+    {"spec.bc_l2", "--l2", "bc.l2"},
+    {"spec.eco_q_tolerance", "--eco-q-tolerance", "eco_q.relative_tolerance"},
+    {"spec.eco_r_tolerance", "--eco-r-tolerance", "eco_r.relative_tolerance"},
+    {"spec.eco_r_mode", "--eco-r", "eco_r.mode"},
+    {"spec.criterion", "--criterion", "selection.criterion"},
+    {"spec.definiteness_ratio", "--definiteness-ratio", "selection.definiteness_ratio"},
+    {"spec.unvisited_penalty", "--unvisited-penalty", "completion.unvisited_penalty"},
+    {"spec.sdp_epsilon", "--sdp-epsilon", "selection.sdp"},
+    {"spec.occupancy", "--occupancy", "occupancy"},
+    {"spec.value_estimator", "--value-estimator", "value_estimator"},
+    {"spec.value_neighbors", "--value-neighbors", "value_neighbors"},
+    {"spec.value_bandwidth_rule", "--value-bandwidth-rule", "value_bandwidth_rule"},
+    {"spec.value_bandwidth", "--value-bandwidth", "value_bandwidth"},
+    {"spec.max_samples", "--max-samples", "max_samples"},
+    {"spec.absorbing_rule", "--absorbing-rule", "absorbing.rule"},
+    {"spec.absorbing_margin", "--absorbing-margin", "absorbing.margin"},
+    {"spec.generalize", "--generalize", "generalize"},
+    {"spec.basis_size", "--basis-size", "generalize.basis_size"},
+    {"spec.holdout_folds", "--holdout-folds", "holdout.folds"},
+    {"spec.bootstrap_replicates", "--bootstrap", "bootstrap.replicates"},
+    {"spec.bootstrap_level", "--bootstrap-level", "bootstrap.level"}};
+
+}  // namespace
+
 absl::Status NameSpecFlag(const absl::Status& st, FieldNames names) {
-  // (wire field, flag, core option): longest wire prefix first.
-  struct Field {
-    std::string_view wire, flag, core;
-  };
-  static constexpr Field kFields[] = {
-      {"spec.gaussian_linear.sigma", "--sigma", "covariance"},
-      {"spec.gaussian_rbf.centres_per_dim", "--rbf-centres", "rbf.centres_per_dim"},
-      {"spec.gaussian_rbf.width", "--rbf-width", "rbf.width"},
-      {"spec.gaussian_rbf.sigma", "--sigma", "covariance"},
-      {"spec.gaussian_rbf", "--policy", "policy"},
-      {"spec.knn.neighbors", "--neighbors", "num_neighbors"},
-      {"spec.knn.state_bandwidth", "--state-bandwidth", "state_bandwidth"},
-      {"spec.knn.action_bandwidth", "--action-bandwidth", "action_bandwidth"},
-      {"spec.knn.alpha", "--alpha", "penalty.alpha"},
-      {"spec.knn.penalty_neighbors", "--penalty-neighbors", "penalty.num_neighbors"},
-      {"spec.knn.penalty_bandwidth", "--penalty-bandwidth", "penalty.bandwidth"},
-      {"spec.boltzmann.eps", "--eps", "eps"},
-      {"spec.theta", "--theta", "theta"},
-      {"spec.bc_l2", "--l2", "bc.l2"},
-      {"spec.eco_q_tolerance", "--eco-q-tolerance", "eco_q.relative_tolerance"},
-      {"spec.eco_r_tolerance", "--eco-r-tolerance", "eco_r.relative_tolerance"},
-      {"spec.eco_r_mode", "--eco-r", "eco_r.mode"},
-      {"spec.definiteness_ratio", "--definiteness-ratio", "selection.definiteness_ratio"},
-      {"spec.unvisited_penalty", "--unvisited-penalty", "completion.unvisited_penalty"},
-      {"spec.sdp_epsilon", "--sdp-epsilon", "selection.sdp"},
-      {"spec.occupancy", "--occupancy", "occupancy"},
-      {"spec.value_estimator", "--value-estimator", "value_estimator"},
-      {"spec.value_neighbors", "--value-neighbors", "value_neighbors"},
-      {"spec.value_bandwidth_rule", "--value-bandwidth-rule", "value_bandwidth_rule"},
-      {"spec.value_bandwidth", "--value-bandwidth", "value_bandwidth"},
-      {"spec.max_samples", "--max-samples", "max_samples"},
-      {"spec.absorbing_rule", "--absorbing-rule", "absorbing.rule"},
-      {"spec.absorbing_margin", "--absorbing-margin", "absorbing.margin"},
-      {"spec.generalize", "--generalize", "generalize"},
-      {"spec.basis_size", "--basis-size", "generalize.basis_size"},
-      {"spec.holdout_folds", "--holdout-folds", "holdout.folds"},
-      {"spec.bootstrap_replicates", "--bootstrap", "bootstrap.replicates"},
-      {"spec.bootstrap_level", "--bootstrap-level", "bootstrap.level"}};
   const std::string message(st.message());
-  for (const Field& f : kFields) {
+  for (const SpecField& f : kSpecFields) {
     if (message.rfind(f.wire, 0) == 0) {
       const std::string_view field = names == FieldNames::kWire ? f.wire : f.core;
       return absl::Status(st.code(), absl::StrCat(std::string(f.flag), " (", std::string(field), ")",
@@ -424,26 +432,9 @@ absl::Status NameSpecFlag(const absl::Status& st, FieldNames names) {
 // ("state_bandwidth: ..."); say which flag sets the field, so the user knows
 // what to change.
 absl::Status NameTheFlag(const absl::Status& st) {
-  static constexpr std::pair<std::string_view, std::string_view> kFlags[] = {
-      // The wire fields a failed job's message names (convert::ForClient),
-      // first: "rbf.width" below is a part of "spec.gaussian_rbf.width".
-      {"spec.eco_q_tolerance", "--eco-q-tolerance"},
-      {"spec.eco_r_tolerance", "--eco-r-tolerance"},
-      {"spec.eco_r_mode", "--eco-r"},
-      {"spec.criterion", "--criterion"},
-      {"spec.definiteness_ratio", "--definiteness-ratio"},
-      {"spec.sdp_epsilon", "--sdp-epsilon"},
-      {"spec.unvisited_penalty", "--unvisited-penalty"},
-      {"spec.gaussian_rbf.centres_per_dim", "--rbf-centres"},
-      {"spec.gaussian_rbf.width", "--rbf-width"},
-      {"spec.bc_l2", "--l2"},
-      {"spec.knn.alpha", "--alpha"},
-      {"spec.knn.penalty_bandwidth", "--penalty-bandwidth"},
-      {"spec.knn.penalty_neighbors", "--penalty-neighbors"},
-      {"spec.absorbing_rule", "--absorbing-rule"},
-      {"spec.absorbing_margin", "--absorbing-margin"},
-      {"spec.basis_size", "--basis-size"},
-      {"spec.holdout_folds", "--holdout-folds"},
+  // The core's option names -> flags; "rbf.width" is a part of
+  // "spec.gaussian_rbf.width", so the wire fields go first (below).
+  static constexpr std::pair<std::string_view, std::string_view> kCoreFlags[] = {
       {"header.finite.state_features", "--features"},
       {"covariance", "--sigma"},
       {"policy", "--policy"},
@@ -477,6 +468,18 @@ absl::Status NameTheFlag(const absl::Status& st) {
       {"max_samples", "--max-samples"},
       {"bootstrap.replicates", "--bootstrap"},
       {"bootstrap.level", "--bootstrap-level"}};
+  // The wire fields a failed job's message names (convert::ForClient), in
+  // the order of its table, each with the flag that sets it; then the core's.
+  static const std::vector<std::pair<std::string_view, std::string_view>> kFlags = [] {
+    std::vector<std::pair<std::string_view, std::string_view>> flags;
+    for (const convert::CoreOptionField& field : convert::CoreOptionFields()) {
+      const SpecField* f = std::find_if(std::begin(kSpecFields), std::end(kSpecFields),
+                                        [&](const SpecField& f) { return f.wire == field.spec_field; });
+      if (f != std::end(kSpecFields)) flags.emplace_back(f->wire, f->flag);
+    }
+    flags.insert(flags.end(), std::begin(kCoreFlags), std::end(kCoreFlags));
+    return flags;
+  }();
   // Advice inside a message ("loosen eco_q.relative_tolerance") names the
   // flag too; only dotted option paths, which no prose word matches.
   std::string text(st.message().data(), st.message().size());

@@ -471,9 +471,8 @@ absl::StatusOr<JobOptions> ToJobOptions(const v1::JobSpec& spec,
   return JobOptions(std::move(o));
 }
 
-absl::Status ForClient(const absl::Status& core_failure) {
-  // Dotted core option paths only: no prose word matches one.
-  static constexpr std::pair<std::string_view, std::string_view> kSpecFieldOf[] = {
+std::span<const CoreOptionField> CoreOptionFields() {
+  static constexpr CoreOptionField kSpecFieldOf[] = {
       {"eco_q.relative_tolerance", "spec.eco_q_tolerance"},
       {"eco_r.relative_tolerance", "spec.eco_r_tolerance"},
       {"eco_r.mode", "spec.eco_r_mode"},
@@ -491,9 +490,13 @@ absl::Status ForClient(const absl::Status& core_failure) {
       {"absorbing.margin", "spec.absorbing_margin"},
       {"generalize.basis_size", "spec.basis_size"},
       {"holdout.folds", "spec.holdout_folds"}};
+  return kSpecFieldOf;
+}
+
+absl::Status ForClient(const absl::Status& core_failure) {
   if (core_failure.ok()) return core_failure;
   std::string text(core_failure.message().data(), core_failure.message().size());
-  for (const auto& [path, field] : kSpecFieldOf) {
+  for (const auto& [path, field] : CoreOptionFields()) {
     for (size_t at = text.find(path); at != std::string::npos; at = text.find(path, at + field.size())) {
       text.replace(at, path.size(), field);
     }

@@ -4,6 +4,8 @@
 #ifndef CRIRL_PROTO_CONVERT_JOB_SPEC_H_
 #define CRIRL_PROTO_CONVERT_JOB_SPEC_H_
 
+#include <span>
+#include <string_view>
 #include <variant>
 
 #include "absl/status/status.h"
@@ -31,13 +33,22 @@ absl::StatusOr<ContinuousCrIrlOptions> ToContinuousOptions(const v1::JobSpec& sp
 using JobOptions = std::variant<CrIrlOptions, ContinuousCrIrlOptions>;
 absl::StatusOr<JobOptions> ToJobOptions(const v1::JobSpec& spec, const v1::DatasetHeader& header);
 
+// A core option path a failed job's message may name and the JobSpec field
+// that sets it: the one table of core path -> wire field, beside the
+// conversion it inverts. Dotted paths only, which no prose word matches.
+// The CLI names the flag of each of these wire fields (cli::NameTheFlag).
+struct CoreOptionField {
+  std::string_view core_path;   // "eco_q.relative_tolerance"
+  std::string_view spec_field;  // "spec.eco_q_tolerance"
+};
+std::span<const CoreOptionField> CoreOptionFields();
+
 // A failed job's status as a client should read it: the core's option
 // paths its message names ("loosen eco_q.relative_tolerance") become the
-// JobSpec fields that set them ("spec.eco_q_tolerance"), and an empty ECO-R
-// space also names the dataset's state features (with one-hot features every
-// visited pair has its own policy parameter). The code is kept. The one
-// table of core path -> wire field is here, beside the conversion it
-// inverts; the CLI maps the wire fields on to its flags.
+// JobSpec fields that set them ("spec.eco_q_tolerance", CoreOptionFields),
+// and an empty ECO-R space also names the dataset's state features (with
+// one-hot features every visited pair has its own policy parameter). The
+// code is kept.
 absl::Status ForClient(const absl::Status& core_failure);
 
 // kNN reward options <-> their wire form (0 = the core default; alpha:

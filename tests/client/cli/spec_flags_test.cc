@@ -331,5 +331,25 @@ TEST(SpecFlags, SolverErrorsNameTheFlagAndTheOption) {
                           "--rbf-width (rbf.width)");
 }
 
+// A failed job's message names the wire fields of convert::ForClient's
+// table: NameTheFlag gives each its flag, at the start and inside advice.
+TEST(SpecFlags, EveryWireFieldAFailedJobNamesGetsItsFlag) {
+  const absl::Status failed = convert::ForClient(absl::FailedPreconditionError(
+      "selection.sdp: no solution; loosen eco_q.relative_tolerance or raise penalty.alpha"));
+  EXPECT_EQ(NameTheFlag(failed).message(),
+            "--sdp-epsilon (spec.sdp_epsilon): no solution; loosen --eco-q-tolerance or raise "
+            "--alpha");
+  EXPECT_EQ(NameTheFlag(absl::UnknownError("spec.criterion: 9 is not a Criterion")).message(),
+            "--criterion (spec.criterion): 9 is not a Criterion");
+  ASSERT_FALSE(convert::CoreOptionFields().empty());
+  for (const convert::CoreOptionField& f : convert::CoreOptionFields()) {
+    const std::string field(f.spec_field);
+    const absl::Status named = NameTheFlag(absl::InvalidArgumentError(field + ": bad"));
+    EXPECT_THAT(std::string(named.message()), testing::MatchesRegex("--[a-z0-9-]+ \\(" + field +
+                                                                   "\\): bad"))
+        << f.core_path;
+  }
+}
+
 }  // namespace
 }  // namespace crirl::cli
