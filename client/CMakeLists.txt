@@ -33,6 +33,7 @@ add_library(crirl_cli_commands OBJECT
   cli/experiment.cc
   cli/plot.cc
   cli/remote.cc
+  cli/remote_runner.cc
   cli/solve.cc
   cli/taxi.cc
   )

@@ -16,7 +16,9 @@
 // every command takes the connection flags of client/cli/remote_flags.h
 // (--server, --timeout, --token, --tls...). `--job J` may also be given as
 // the first positional argument. Exit codes: client/cli/exit_codes.h;
-// errors from the server print "crirl: error: CODE: message".
+// errors from the server print "crirl: error: CODE: message". The steps that
+// talk to the server (upload, watch to the end, write a result) are
+// client/cli/remote_runner.h's.
 #include <unistd.h>
 
 #include <chrono>
@@ -36,6 +38,7 @@
 #include "client/cli/continuous.h"
 #include "client/cli/exit_codes.h"
 #include "client/cli/remote_flags.h"
+#include "client/cli/remote_runner.h"
 #include "client/cli/result_output.h"
 #include "client/cli/spec_flags.h"
 #include "client/cli/trajectory_input.h"
@@ -43,11 +46,8 @@
 #include "client/lib/client.h"
 #include "core/formats/continuous_csv.h"
 #include "core/formats/csv.h"
-#include "core/formats/reward_model_json.h"
-#include "core/continuous/knn_reward.h"
 #include "core/base/status_macros.h"
 #include "proto/convert/job_state.h"
-#include "proto/convert/stored_result.h"
 
 namespace crirl::cli {
 namespace {
@@ -62,25 +62,11 @@ constexpr auto StateName = convert::JobStateName;
 // watch and run).
 using CommonArgs = RemoteFlags;
 
-struct UploadArgs {
-  std::string trajectories, features;
-  int num_states = 0, num_actions = 0, absorbing_state = -1, horizon = 0;
-  double gamma = 0.0;  // 0: the file's, else 0.99 (AddGammaFlag)
-  const CLI::Option* gamma_flag = nullptr;
-  std::vector<std::string> metadata;
-  bool quiet = false;
-  TrajectoryInputArgs input;
-};
-
 // submit / run: the solver flags (spec_flags.h) and the job's own.
 struct SpecArgs {
   std::string dataset, request_id;
   std::vector<std::string> labels;
   SpecFlags flags;
-};
-
-struct ResultArgs {
-  std::string format = "json", out = "-", table, model;
 };
 
 struct ListArgs {
@@ -132,19 +118,6 @@ void AddResultOutputs(CLI::App* app, ResultArgs* a, bool with_format) {
                   "continuous: write the kNN reward model JSON here (as crirl solve --model)");
 }
 
-absl::StatusOr<std::map<std::string, std::string>> ParsePairs(
-    const std::string& flag, const std::vector<std::string>& items) {
-  std::map<std::string, std::string> out;
-  for (const std::string& item : items) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      return absl::InvalidArgumentError(flag + ": \"" + item + "\" is not KEY=VALUE");
-    }
-    out[item.substr(0, eq)] = item.substr(eq + 1);
-  }
-  return out;
-}
-
 // The wire spec of submit/run for a dataset with `header`.
 absl::StatusOr<v1::JobSpec> BuildJobSpec(const SpecArgs& a, const std::string& dataset_id,
                                          const v1::DatasetHeader& header) {
@@ -167,237 +140,6 @@ absl::StatusOr<v1::JobState> ParseState(const std::string& name) {
 
 // ---------------------------------------------------------------- commands
 
-class Runner {
- public:
-  explicit Runner(const CommonArgs& common) : common_(common) {}
-
-  // Connects lazily; exits through FailRemote on error.
-  absl::StatusOr<Client*> Get() {
-    if (client_ == nullptr) {
-      CRIRL_ASSIGN_OR_RETURN(client_, Connect(common_));
-    }
-    return client_.get();
-  }
-  int Fail(const absl::Status& st) const { return FailRemote(st, common_); }
-
-  // What `call` returns on the connected client, or the connection error.
-  template <typename Call>
-  absl::StatusOr<v1::Job> JobCall(Call call) {
-    absl::StatusOr<Client*> c = Get();
-    if (!c.ok()) return c.status();
-    return call(**c);
-  }
-
-  // Upload with a progress bar on a terminal for inputs over 1 MiB.
-  absl::StatusOr<client::UploadResult> Upload(const UploadArgs& a, int* local_exit) {
-    *local_exit = 0;
-    if (absl::Status st = CheckGammaFlag(a.gamma_flag, a.gamma); !st.ok()) {
-      *local_exit = Fail(st);
-      return st;
-    }
-    if (std::optional<absl::StatusOr<client::UploadResult>> streamed = UploadStreaming(a, local_exit)) {
-      return *std::move(streamed);
-    }
-    absl::StatusOr<formats::TrajectoryData> dataset =
-        ReadTrajectoryInput(a.trajectories, a.input, a.num_states, a.num_actions, a.gamma, a.absorbing_state);
-    if (!dataset.ok()) {
-      *local_exit = Fail(dataset.status());
-      return dataset.status();
-    }
-    const bool continuous = !formats::IsFinite(*dataset);
-    if (continuous && (!a.features.empty() || a.absorbing_state >= 0)) {
-      const absl::Status st = absl::InvalidArgumentError(absl::StrCat(
-          a.features.empty() ? "--absorbing-state" : "--features", " applies to finite data only; ",
-          a.trajectories, " holds continuous trajectories"));
-      *local_exit = Fail(st);
-      return st;
-    }
-    std::optional<Matrix> features;
-    if (!a.features.empty()) {
-      absl::StatusOr<Matrix> f = formats::ReadStateFeatures(a.features, a.num_states);
-      if (!f.ok()) {
-        *local_exit = Fail(f.status());
-        return f.status();
-      }
-      // The server needs one row per state; local solve tolerates extra
-      // rows, so say here what makes the two agree.
-      const int32_t states = std::get<FiniteDataset>(*dataset).EffectiveNumStates();
-      if (f->rows() != states) {
-        const absl::Status st = absl::InvalidArgumentError(absl::StrCat(
-            "--features: ", a.features, " has ", f->rows(), " rows, the data ", states, " states",
-            f->rows() == states + 1
-                ? absl::StrCat(" (a file of Discrete(", states, ") states: pass --num-states ", states + 1,
-                               " --absorbing-state ", states, " to add the absorbing state)")
-                : absl::StrCat(" (pass --num-states ", f->rows(), ")")));
-        *local_exit = Fail(st);
-        return st;
-      }
-      features = std::move(*f);
-    }
-    absl::StatusOr<std::map<std::string, std::string>> metadata =
-        ParsePairs("--metadata", a.metadata);
-    if (!metadata.ok()) {
-      *local_exit = Fail(metadata.status());
-      return metadata.status();
-    }
-    client::UploadOptions o;
-    o.features = features ? &*features : nullptr;
-    if (a.absorbing_state >= 0) o.absorbing_state = a.absorbing_state;
-    o.horizon = a.horizon;
-    o.metadata = std::move(*metadata);
-    const bool tty = isatty(fileno(stderr)) && !a.quiet;
-    bool drew = false;
-    if (tty) {
-      o.progress = [&drew](int64_t sent, int64_t total) {
-        if (total < (int64_t{1} << 20)) return;
-        drew = true;
-        std::fprintf(stderr, "\rupload %s %s / %s MiB", Bar(static_cast<double>(sent) / total).c_str(),
-                     Mib(sent).c_str(), Mib(total).c_str());
-        std::fflush(stderr);
-      };
-    }
-    CRIRL_ASSIGN_OR_RETURN(Client * c, Get());
-    absl::StatusOr<client::UploadResult> result =
-        continuous ? c->UploadContinuous(std::get<ContinuousDataset>(*dataset), o)
-                   : c->UploadFinite(std::get<FiniteDataset>(*dataset), o);
-    if (drew) std::fprintf(stderr, "\n");
-    return result;
-  }
-
-  // crirl's own continuous CSV is sent while it is parsed (the file mapped,
-  // never held as a dataset; the id and step count in the trailer). nullopt
-  // when the input is anything else, or a flag would fail, so that Upload's
-  // reading path reports every error in its order.
-  std::optional<absl::StatusOr<client::UploadResult>> UploadStreaming(const UploadArgs& a,
-                                                                      int* local_exit) {
-    if (!a.features.empty() || a.absorbing_state >= 0) return std::nullopt;
-    absl::StatusOr<std::map<std::string, std::string>> metadata =
-        ParsePairs("--metadata", a.metadata);
-    if (!metadata.ok()) return std::nullopt;
-    std::unique_ptr<formats::ContinuousCsvStream> file =
-        OpenTrajectoryStream(a.trajectories, a.input, a.num_states, a.num_actions, a.gamma);
-    if (file == nullptr) return std::nullopt;
-    absl::StatusOr<Client*> c = Get();
-    if (!c.ok()) return c.status();
-    formats::ContinuousCsvEpisodes& episodes = file->episodes();
-    client::ContinuousStream stream;
-    stream.state_dim = episodes.state_dim();
-    stream.action_dim = episodes.action_dim();
-    stream.gamma = file->gamma();
-    if (a.horizon == 0) stream.longest_episode = episodes.LongestEpisode();
-    absl::Status local;  // the file's error, if reading it failed
-    stream.produce = [&](const auto& on_episode) {
-      local = episodes.ReadEpisodes(on_episode);
-      return local;
-    };
-    client::UploadOptions o;
-    o.horizon = a.horizon;
-    o.metadata = std::move(*metadata);
-    const bool tty = isatty(fileno(stderr)) && !a.quiet;
-    bool drew = false;
-    if (tty) {
-      // The total of the stream is not known: the bar shows the file read.
-      const int64_t total = file->size_bytes();
-      o.progress = [&drew, &episodes, total](int64_t, int64_t) {
-        if (total < (int64_t{1} << 20)) return;
-        drew = true;
-        const int64_t read = episodes.bytes_read();
-        std::fprintf(stderr, "\rupload %s %s / %s MiB read", Bar(static_cast<double>(read) / total).c_str(),
-                     Mib(read).c_str(), Mib(total).c_str());
-        std::fflush(stderr);
-      };
-    }
-    absl::StatusOr<client::UploadResult> result = (*c)->UploadContinuousStream(stream, o);
-    if (drew) std::fprintf(stderr, "\n");
-    if (!local.ok() && !result.ok()) *local_exit = Fail(local);
-    return result;
-  }
-
-  // Follows the job to its end; the exit code by its final state.
-  int WatchToEnd(const std::string& job_id, bool quiet_lines) {
-    absl::StatusOr<Client*> c = Get();
-    if (!c.ok()) return Fail(c.status());
-    const bool tty = isatty(fileno(stdout));
-    bool drew = false;
-    const absl::Status st = (*c)->Watch(job_id, [&](const v1::JobEvent& e) {
-      if (tty) {
-        std::printf("\r%s %-10s %-12s %-30.30s", Bar(e.progress()).c_str(), StateName(e.state()).c_str(),
-                    e.phase().c_str(), e.message().c_str());
-        std::fflush(stdout);
-        drew = true;
-      } else if (!quiet_lines) {
-        std::printf("%lld %s %s %.3f %s\n", static_cast<long long>(e.sequence()),
-                    StateName(e.state()).c_str(), e.phase().empty() ? "-" : e.phase().c_str(),
-                    e.progress(), e.message().c_str());
-        std::fflush(stdout);
-      }
-      return true;
-    });
-    if (drew) std::printf("\n");
-    if (!st.ok()) return Fail(st);
-    // The job itself says how (and why) it ended.
-    absl::StatusOr<v1::Job> job = (*c)->GetJob(job_id);
-    if (!job.ok()) return Fail(job.status());
-    switch (job->state()) {
-      case v1::JOB_STATE_SUCCEEDED:
-        std::printf("job %s SUCCEEDED\n", job_id.c_str());
-        return 0;
-      case v1::JOB_STATE_FAILED: {
-        const auto code = static_cast<absl::StatusCode>(job->error().code());
-        std::cerr << "crirl: error: job " << job_id << " FAILED: " << absl::StatusCodeToString(code)
-                  << ": " << NameTheFlag(absl::UnknownError(job->error().message())).message() << "\n";
-        // The job's own error decides, as for `crirl solve` (e.g. 4 when the
-        // data admits no selectable reward); a transport code of the job is
-        // not the server being unavailable now.
-        return FailedJobExitCode(code);
-      }
-      case v1::JOB_STATE_CANCELLED:
-        std::cerr << "crirl: error: job " << job_id << " was cancelled\n";
-        return 1;
-      default:
-        std::cerr << "crirl: error: the watch ended while job " << job_id << " is "
-                  << StateName(job->state()) << "\n";
-        return 1;
-    }
-  }
-
-  int WriteResult(const std::string& job_id, const ResultArgs& a, bool json_to_out,
-                  client::JobResult* out = nullptr) {
-    absl::StatusOr<Client*> c = Get();
-    if (!c.ok()) return Fail(c.status());
-    absl::StatusOr<client::JobResult> r = (*c)->GetResult(job_id);
-    if (!r.ok()) return Fail(r.status());
-    if (!a.out.empty()) {
-      absl::Status st;
-      if (json_to_out && a.format == "json") {
-        absl::StatusOr<nlohmann::json> doc = ResultJson(job_id, *r);
-        st = doc.ok() ? WriteText(a.out, doc->dump(2) + "\n") : doc.status();
-      } else {
-        st = WriteTable(r->table, a.out);
-      }
-      if (!st.ok()) return Fail(st);
-    }
-    if (!a.table.empty()) {
-      if (absl::Status st = WriteTable(r->table, a.table); !st.ok()) return Fail(st);
-    }
-    if (!a.model.empty()) {
-      if (!r->header.has_continuous_model()) {
-        return Fail(absl::FailedPreconditionError(
-            "--model: the job's result has no continuous reward model (finite domain: use --table)"));
-      }
-      absl::StatusOr<KnnRewardModel> model = convert::ToKnnRewardModel(r->header.continuous_model());
-      if (!model.ok()) return Fail(model.status());
-      if (absl::Status st = formats::WriteRewardModelJson(*model, a.model); !st.ok()) return Fail(st);
-    }
-    if (out != nullptr) *out = std::move(*r);
-    return 0;
-  }
-
- private:
-  const CommonArgs& common_;
-  std::unique_ptr<Client> client_;
-};
-
 // A job's answer has bootstrap intervals (issue 25) when both ends come
 // with one entry per point.
 bool HasIntervals(const Client::RewardValues& v) {
@@ -409,7 +151,7 @@ bool HasIntervals(const Client::RewardValues& v) {
 // were read (or the read's error), written with them by `write(values,
 // sink)` to `out` (a path, or "-" for stdout).
 template <typename Evaluate, typename Write>
-int EvaluateAndWrite(Runner& r, const absl::Status& read, const std::string& out,
+int EvaluateAndWrite(RemoteRunner& r, const absl::Status& read, const std::string& out,
                      Evaluate evaluate, Write write) {
   if (!read.ok()) return Fail(read);
   absl::StatusOr<Client*> c = r.Get();
@@ -537,7 +279,7 @@ std::unique_ptr<CommandGroup> AddRemoteCommands(CLI::App& app) {
 
 
 int RemoteState::RunUpload() {
-  Runner r(upload_common);
+  RemoteRunner r(upload_common);
   int local_exit = 0;
   absl::StatusOr<client::UploadResult> up = r.Upload(upload, &local_exit);
   if (local_exit != 0) return local_exit;
@@ -555,7 +297,7 @@ int RemoteState::RunUpload() {
 }
 
 int RemoteState::RunSubmit() {
-  Runner r(submit_common);
+  RemoteRunner r(submit_common);
   absl::StatusOr<Client*> c = r.Get();
   if (!c.ok()) return r.Fail(c.status());
   // The dataset's domain decides the policy model (Boltzmann or Gaussian).
@@ -570,7 +312,7 @@ int RemoteState::RunSubmit() {
 }
 
 int RemoteState::RunStatus() {
-  Runner r(status_common);
+  RemoteRunner r(status_common);
   absl::StatusOr<v1::Job> job = r.JobCall([&](Client& c) { return c.GetJob(status_job); });
   if (!job.ok()) return r.Fail(job.status());
   if (json) {
@@ -582,17 +324,17 @@ int RemoteState::RunStatus() {
 }
 
 int RemoteState::RunWatch() {
-  Runner r(watch_common);
+  RemoteRunner r(watch_common);
   return r.WatchToEnd(watch_job, /*quiet_lines=*/false);
 }
 
 int RemoteState::RunResult() {
-  Runner r(result_common);
+  RemoteRunner r(result_common);
   return r.WriteResult(result_job, result, /*json_to_out=*/true);
 }
 
 int RemoteState::RunList() {
-  Runner r(list_common);
+  RemoteRunner r(list_common);
   client::ListJobsQuery q;
   if (!list.state.empty()) {
     absl::StatusOr<v1::JobState> state = ParseState(list.state);
@@ -634,7 +376,7 @@ int RemoteState::RunList() {
 }
 
 int RemoteState::RunCancel() {
-  Runner r(cancel_common);
+  RemoteRunner r(cancel_common);
   absl::StatusOr<v1::Job> job = r.JobCall([&](Client& c) { return c.Cancel(cancel_job); });
   if (!job.ok()) return r.Fail(job.status());
   std::printf("job %s: %s%s\n", job->job_id().c_str(), StateName(job->state()).c_str(),
@@ -648,7 +390,7 @@ int RemoteState::RunEval() {
     std::cerr << "crirl: error: reward eval needs --job J (remote) or --model M (local)\n";
     return 2;
   }
-  Runner r(eval_common);
+  RemoteRunner r(eval_common);
   // Continuous points (state_0.., action_0.. columns, optionally done) query
   // the job's kNN model; a done column goes as query_ends, so the answer
   // equals `reward eval --model` on the job's model.
@@ -694,7 +436,7 @@ int RemoteState::RunEval() {
 }
 
 int RemoteState::RunRun() {
-  Runner r(run_common);
+  RemoteRunner r(run_common);
   const auto start = std::chrono::steady_clock::now();
   // Validate the spec flags before sending anything.
   // (The domain is the one the flags imply; the dataset's decides below.)

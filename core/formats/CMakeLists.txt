@@ -19,6 +19,7 @@ add_library(crirl_formats STATIC
   dataset_reader.cc
   episode_arrays.cc
   hdf5_dataset.cc
+  hdf5_writer.cc
   hdf5_lzf_filter.cc
   json_values.cc
   minari_metadata.cc
