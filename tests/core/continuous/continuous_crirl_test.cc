@@ -10,6 +10,7 @@
 #include "core/envs/lqg.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/support/continuous_solve.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/status_matchers.h"
 
@@ -294,13 +295,11 @@ TEST(ContinuousCrIrl, SortedStateOrderGivesTheIndexOrderReward) {
   ASSERT_TRUE(data.ok()) << data.status();
   ContinuousCrIrlOptions o = DefaultOptions();
   o.solver = SolverPath::kReduced;
-  auto sorted = SolveContinuous(*data, o);
+  auto sorted = testutil::SolveContinuousWithProjector(*data, o);
   ASSERT_TRUE(sorted.ok()) << sorted.status();
   o.projector.use_banded_order = false;
-  auto index_order = SolveContinuous(*data, o);
+  auto index_order = testutil::SolveContinuousWithProjector(*data, o);
   ASSERT_TRUE(index_order.ok()) << index_order.status();
-  ASSERT_TRUE(sorted->summary.projector.has_value());
-  ASSERT_TRUE(index_order->summary.projector.has_value());
   EXPECT_TRUE(sorted->summary.projector->given_order);
   EXPECT_FALSE(index_order->summary.projector->given_order);
   EXPECT_EQ(sorted->summary.eco_r.dimension, index_order->summary.eco_r.dimension);

@@ -15,6 +15,7 @@
 #include <Eigen/QR>
 
 #include "core/base/abandonable_call.h"
+#include "core/base/status_macros.h"
 #include "core/continuous/continuous_crirl.h"
 #include "core/continuous/gaussian_policy.h"
 #include "core/crirl.h"
@@ -23,6 +24,7 @@
 #include "core/envs/taxi_expert.h"
 #include "core/steps/eco_r_projector.h"
 #include "gtest/gtest.h"
+#include "tests/support/continuous_solve.h"
 #include "tests/support/expert_data.h"
 #include "tests/support/held_call.h"
 #include "tests/support/status_matchers.h"
@@ -51,13 +53,11 @@ TEST_P(LqgBackendTest, MatchesEigenSparseLu) {
   ContinuousCrIrlOptions o;
   o.covariance = sigma;
   o.projector.sparse_lu = SparseLuBackend::kEigen;
-  auto eigen = SolveContinuous(*data, o);
+  auto eigen = testutil::SolveContinuousWithProjector(*data, o);
   ASSERT_TRUE(eigen.ok()) << eigen.status();
   o.projector.sparse_lu = backend;
-  auto other = SolveContinuous(*data, o);
+  auto other = testutil::SolveContinuousWithProjector(*data, o);
   ASSERT_TRUE(other.ok()) << other.status();
-  ASSERT_TRUE(eigen->summary.projector.has_value());
-  ASSERT_TRUE(other->summary.projector.has_value());
   EXPECT_EQ(other->summary.projector->complement_dimension,
             eigen->summary.projector->complement_dimension);
   EXPECT_EQ(other->summary.projector->num_closed_classes,
@@ -103,26 +103,45 @@ TEST(EcoRProjectorBackends, KluAndUmfpackMatchEigenSparseLuOnTaxi) {
   }
 }
 
+// The kNN value-averaging operator T (ValueAveragingOperator) of the linear
+// Gaussian policy (covariance I, full gain, every parameter `theta_value`) on
+// `num_episodes` LQG expert episodes of dimension `dim` sampled with `seed`,
+// the operator A = I - T, and the stacked states they are built on.
+struct LqgAveraging {
+  Matrix states;
+  SparseMatrix averaging;  // T
+  SparseMatrix op;         // A = I - T
+};
+
+absl::StatusOr<LqgAveraging> LqgAveragingOperator(int dim, int32_t num_episodes, uint64_t seed,
+                                                  double theta_value) {
+  CRIRL_ASSIGN_OR_RETURN(
+      const ContinuousDataset data,
+      testutil::SampleLqgExpert(testutil::LqgSpecOfDim(dim), 1.0, num_episodes, seed));
+  ContinuousCrIrlOptions o;
+  o.covariance = Matrix::Identity(dim, dim);
+  CRIRL_ASSIGN_OR_RETURN(const GaussianLinearPolicy policy,
+                         GaussianLinearPolicy::Create(o.covariance, dim, GainStructure::kFull));
+  LqgAveraging out;
+  out.states = data.StackedStates();
+  const Vector theta = Vector::Constant(policy.num_params(), theta_value);
+  CRIRL_ASSIGN_OR_RETURN(out.averaging, ValueAveragingOperator(policy, theta, out.states,
+                                                               data.StackedActions(), o, nullptr));
+  SparseMatrix ident(out.states.rows(), out.states.rows());
+  ident.setIdentity();
+  out.op = ident - out.averaging;
+  return out;
+}
+
 // CreateFromTransition(T) is Create(I - T) without the copies: the same
 // projector to round-off (the diagonal 1 - (1 - T_jj) is where they differ),
 // on a kNN operator with closed classes and on a random chain.
 TEST(EcoRProjectorTransition, TransitionInputMatchesOperatorInput) {
-  auto data = testutil::SampleLqgExpert(lqg::Spec2DCoupled(), 1.0, /*num_episodes=*/20,
-                                        /*seed=*/9);
-  ASSERT_TRUE(data.ok()) << data.status();
-  ContinuousCrIrlOptions o;
-  o.covariance = Matrix::Identity(2, 2);
-  auto policy = GaussianLinearPolicy::Create(o.covariance, 2, GainStructure::kFull);
-  ASSERT_TRUE(policy.ok()) << policy.status();
-  const Matrix states = data->StackedStates();
-  const Matrix actions = data->StackedActions();
-  const Vector theta = Vector::Constant(policy->num_params(), -0.3);
-  auto averaging = ValueAveragingOperator(*policy, theta, states, actions, o, nullptr);
-  ASSERT_TRUE(averaging.ok()) << averaging.status();
-  const Eigen::Index n = states.rows();
-  SparseMatrix ident(n, n);
-  ident.setIdentity();
-  const SparseMatrix op = ident - *averaging;
+  auto knn = LqgAveragingOperator(2, /*num_episodes=*/20, /*seed=*/9, /*theta_value=*/-0.3);
+  ASSERT_TRUE(knn.ok()) << knn.status();
+  const SparseMatrix& averaging = knn->averaging;
+  const SparseMatrix& op = knn->op;
+  const Eigen::Index n = knn->states.rows();
   std::mt19937 rng(4);
   std::normal_distribution<double> normal;
   Matrix g(n, 4);
@@ -130,7 +149,7 @@ TEST(EcoRProjectorTransition, TransitionInputMatchesOperatorInput) {
   const Matrix range = Eigen::HouseholderQR<Matrix>(g).householderQ() * Matrix::Identity(n, 4);
   auto from_op = EcoRProjector::Create(op, range);
   ASSERT_TRUE(from_op.ok()) << from_op.status();
-  auto from_t = EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range);
+  auto from_t = EcoRProjector::CreateFromTransition(RowSparseMatrix(averaging), range);
   ASSERT_TRUE(from_t.ok()) << from_t.status();
   EXPECT_GT(from_t->summary().num_closed_classes, 0);
   EXPECT_GT(from_t->summary().num_transient_pairs, 0);
@@ -146,17 +165,11 @@ TEST(EcoRProjectorTransition, TransitionInputMatchesOperatorInput) {
 // the same classes and the same projector to round-off, on a 1D LQG kNN
 // operator with closed classes and ties (every episode starts at s0).
 TEST(EcoRProjectorTransition, BandedOrderMatchesIndexOrder) {
-  auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, /*num_episodes=*/40, /*seed=*/3);
-  ASSERT_TRUE(data.ok()) << data.status();
-  ContinuousCrIrlOptions o;
-  o.covariance = Matrix::Identity(1, 1);
-  auto policy = GaussianLinearPolicy::Create(o.covariance, 1, GainStructure::kFull);
-  ASSERT_TRUE(policy.ok()) << policy.status();
-  const Matrix states = data->StackedStates();
-  const Matrix actions = data->StackedActions();
-  const Vector theta = Vector::Constant(policy->num_params(), -0.4);
-  auto averaging = ValueAveragingOperator(*policy, theta, states, actions, o, nullptr);
-  ASSERT_TRUE(averaging.ok()) << averaging.status();
+  auto knn = LqgAveragingOperator(1, /*num_episodes=*/40, /*seed=*/3, /*theta_value=*/-0.4);
+  ASSERT_TRUE(knn.ok()) << knn.status();
+  const SparseMatrix& averaging = knn->averaging;
+  const SparseMatrix& op = knn->op;
+  const Matrix& states = knn->states;
   const Eigen::Index n = states.rows();
   std::vector<uint32_t> order(static_cast<size_t>(n));
   for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -168,24 +181,21 @@ TEST(EcoRProjectorTransition, BandedOrderMatchesIndexOrder) {
   std::normal_distribution<double> normal;
   Matrix g(n, 2);
   for (Eigen::Index i = 0; i < g.size(); ++i) g.data()[i] = normal(rng);
-  SparseMatrix ident(n, n);
-  ident.setIdentity();
-  const SparseMatrix op = ident - *averaging;
   const Matrix atg = op.transpose() * g;
   const Matrix range = Eigen::HouseholderQR<Matrix>(atg).householderQ() * Matrix::Identity(n, 2);
-  auto index_order = EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range);
+  auto index_order = EcoRProjector::CreateFromTransition(RowSparseMatrix(averaging), range);
   ASSERT_TRUE(index_order.ok()) << index_order.status();
   auto banded =
-      EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range, {}, {}, order);
+      EcoRProjector::CreateFromTransition(RowSparseMatrix(averaging), range, {}, {}, order);
   ASSERT_TRUE(banded.ok()) << banded.status();
   EcoRProjectorOptions ignore;
   ignore.use_banded_order = false;
   auto ignored =
-      EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range, ignore, {}, order);
+      EcoRProjector::CreateFromTransition(RowSparseMatrix(averaging), range, ignore, {}, order);
   ASSERT_TRUE(ignored.ok()) << ignored.status();
   EcoRProjectorOptions eigen_options;
   eigen_options.sparse_lu = SparseLuBackend::kEigen;
-  auto eigen = EcoRProjector::CreateFromTransition(RowSparseMatrix(*averaging), range,
+  auto eigen = EcoRProjector::CreateFromTransition(RowSparseMatrix(averaging), range,
                                                    eigen_options, {}, order);
   ASSERT_TRUE(eigen.ok()) << eigen.status();
   EXPECT_TRUE(banded->summary().given_order);
