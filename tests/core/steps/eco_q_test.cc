@@ -20,6 +20,7 @@
 
 #include "absl/status/status.h"
 #include "core/base/abandonable_call.h"
+#include "core/base/status_macros.h"
 #include "core/envs/taxi.h"
 #include "core/envs/taxi_expert.h"
 #include "core/finite/boltzmann_policy.h"
@@ -611,27 +612,46 @@ TEST(EcoR, ModeNamesRoundTrip) {
 
 // --- ComputeScoreRangeByQr: the bootstrap replicates' range ---------------
 
+// ComputeScoreRange (the SVD) and ComputeScoreRangeByQr of the same scores.
+struct SvdAndQrRanges {
+  ScoreRangeResult svd;
+  ScoreRangeResult qr;
+};
+
+absl::StatusOr<SvdAndQrRanges> SvdAndQr(const Matrix& scores, const Vector& delta,
+                                        int32_t rank_bound) {
+  SvdAndQrRanges out;
+  CRIRL_ASSIGN_OR_RETURN(out.svd, ComputeScoreRange(scores, delta, rank_bound));
+  CRIRL_ASSIGN_OR_RETURN(out.qr, ComputeScoreRangeByQr(scores, delta, rank_bound));
+  return out;
+}
+
+// `qr` against `svd` on the same scores: the QR certified the rank itself,
+// both found `rank`, and the QR's range is orthonormal and the SVD's subspace
+// (equal orthogonal projectors).
+void ExpectTheSvdsRankAndRange(const ScoreRangeResult& svd, const ScoreRangeResult& qr,
+                               int32_t rank) {
+  EXPECT_TRUE(qr.summary.rank_from_qr);
+  EXPECT_EQ(svd.summary.policy_rank, rank);
+  EXPECT_EQ(qr.summary.policy_rank, rank);
+  ASSERT_EQ(qr.range.cols(), rank);
+  EXPECT_LT((qr.range.transpose() * qr.range - Matrix::Identity(rank, rank)).cwiseAbs().maxCoeff(),
+            1e-12);
+  const Matrix p_svd = svd.range * svd.range.transpose();
+  const Matrix p_qr = qr.range * qr.range.transpose();
+  EXPECT_LT((p_svd - p_qr).cwiseAbs().maxCoeff(), 1e-10);
+}
+
 TEST(ScoreRangeByQr, SameRankAndRangeAsTheSvdOnRankDeficientScores) {
   // 60 pairs, 20 parameters, rank 8 (as Taxi's scores, whose rank is below k).
   const Matrix scores = testutil::RandomMatrix(60, 8, 1) * testutil::RandomMatrix(8, 20, 2);
   const Vector delta = testutil::RandomVector(60, 3).cwiseAbs().array() + 0.1;
-  auto svd = ComputeScoreRange(scores, delta, 20);
-  auto qr = ComputeScoreRangeByQr(scores, delta, 20);
-  ASSERT_TRUE(svd.ok()) << svd.status();
-  ASSERT_TRUE(qr.ok()) << qr.status();
-  EXPECT_TRUE(qr->summary.rank_from_qr);
-  EXPECT_FALSE(svd->summary.rank_from_qr);
-  EXPECT_EQ(svd->summary.policy_rank, 8);
-  EXPECT_EQ(qr->summary.policy_rank, 8);
-  EXPECT_EQ(qr->summary.dimension, 52);
-  EXPECT_TRUE(qr->summary.singular_values.size() == 0);
-  ASSERT_EQ(qr->range.cols(), 8);
-  // Orthonormal, and the same subspace: equal orthogonal projectors.
-  EXPECT_LT((qr->range.transpose() * qr->range - Matrix::Identity(8, 8)).cwiseAbs().maxCoeff(),
-            1e-12);
-  const Matrix p_svd = svd->range * svd->range.transpose();
-  const Matrix p_qr = qr->range * qr->range.transpose();
-  EXPECT_LT((p_svd - p_qr).cwiseAbs().maxCoeff(), 1e-10);
+  auto ranges = SvdAndQr(scores, delta, 20);
+  ASSERT_TRUE(ranges.ok()) << ranges.status();
+  ASSERT_NO_FATAL_FAILURE(ExpectTheSvdsRankAndRange(ranges->svd, ranges->qr, 8));
+  EXPECT_FALSE(ranges->svd.summary.rank_from_qr);
+  EXPECT_EQ(ranges->qr.summary.dimension, 52);
+  EXPECT_TRUE(ranges->qr.summary.singular_values.size() == 0);
   // Bad input is the SVD path's error.
   EXPECT_EQ(ComputeScoreRangeByQr(scores, Vector::Ones(3), 20).status().code(),
             absl::StatusCode::kInvalidArgument);
@@ -642,26 +662,16 @@ TEST(ScoreRangeByQr, SameRangeAsTheSvdWhenTheRankSpansSeveralReflectorBlocks) {
   // block on shrinking corners (eco_q.cc ThinQ), the last block partial.
   const Matrix scores = testutil::RandomMatrix(170, 110, 6) * testutil::RandomMatrix(110, 130, 7);
   const Vector delta = testutil::RandomVector(170, 8).cwiseAbs().array() + 0.1;
-  auto svd = ComputeScoreRange(scores, delta, 130);
-  auto qr = ComputeScoreRangeByQr(scores, delta, 130);
-  ASSERT_TRUE(svd.ok()) << svd.status();
-  ASSERT_TRUE(qr.ok()) << qr.status();
-  EXPECT_TRUE(qr->summary.rank_from_qr);
-  EXPECT_EQ(svd->summary.policy_rank, 110);
-  EXPECT_EQ(qr->summary.policy_rank, 110);
-  ASSERT_EQ(qr->range.rows(), 170);
-  ASSERT_EQ(qr->range.cols(), 110);
-  EXPECT_LT((qr->range.transpose() * qr->range - Matrix::Identity(110, 110)).cwiseAbs().maxCoeff(),
-            1e-12);
-  const Matrix p_svd = svd->range * svd->range.transpose();
-  const Matrix p_qr = qr->range * qr->range.transpose();
-  EXPECT_LT((p_svd - p_qr).cwiseAbs().maxCoeff(), 1e-10);
+  auto ranges = SvdAndQr(scores, delta, 130);
+  ASSERT_TRUE(ranges.ok()) << ranges.status();
+  ASSERT_EQ(ranges->qr.range.rows(), 170);
+  ASSERT_NO_FATAL_FAILURE(ExpectTheSvdsRankAndRange(ranges->svd, ranges->qr, 110));
   // The columns are Q's own (not only the same span): those of the explicit
   // product with the pivoted QR's Householder sequence, to round-off.
   const Matrix weighted = delta.asDiagonal() * scores;
   Eigen::ColPivHouseholderQR<Matrix> reference(weighted);
   const Matrix q = reference.householderQ().setLength(110) * Matrix::Identity(170, 110);
-  EXPECT_LT((qr->range - q).cwiseAbs().maxCoeff(), 1e-13);
+  EXPECT_LT((ranges->qr.range - q).cwiseAbs().maxCoeff(), 1e-13);
 }
 
 // Softmax-like scores: row j = kron(c_j, zeta_j) with sum(c_j) = 0 (c_j =
@@ -693,19 +703,11 @@ TEST(ScoreRangeByQr, SoftmaxBlocksGiveTheSvdsRankAndRangeFromFewerColumns) {
   ASSERT_TRUE(svd.ok()) << svd.status();
   ASSERT_TRUE(plain.ok()) << plain.status();
   ASSERT_TRUE(reduced.ok()) << reduced.status();
-  EXPECT_EQ(svd->summary.policy_rank, 60);
+  ASSERT_NO_FATAL_FAILURE(ExpectTheSvdsRankAndRange(*svd, *reduced, 60));
   EXPECT_EQ(plain->summary.policy_rank, 60);
-  EXPECT_EQ(reduced->summary.policy_rank, 60);
-  EXPECT_TRUE(reduced->summary.rank_from_qr);
   EXPECT_EQ(reduced->summary.num_params, 120);
   EXPECT_EQ(reduced->summary.dimension, 90);
-  ASSERT_EQ(reduced->range.cols(), 60);
-  EXPECT_LT((reduced->range.transpose() * reduced->range - Matrix::Identity(60, 60))
-                .cwiseAbs()
-                .maxCoeff(),
-            1e-12);
   const Matrix p_svd = svd->range * svd->range.transpose();
-  EXPECT_LT((p_svd - reduced->range * reduced->range.transpose()).cwiseAbs().maxCoeff(), 1e-10);
   EXPECT_LT((p_svd - plain->range * plain->range.transpose()).cwiseAbs().maxCoeff(), 1e-10);
 }
 
