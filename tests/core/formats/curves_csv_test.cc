@@ -55,27 +55,39 @@ TEST(CurvesCsv, NoIntervalColumnsGiveNoBand) {
   EXPECT_TRUE(r->lower.empty() && r->upper.empty());
 }
 
+// A file a reader refuses: its INVALID_ARGUMENT message is the file's path
+// followed by `error` (line, column and field, then what is wrong).
+struct BadFile {
+  const char* name;
+  std::string text;
+  const char* error;
+};
+
+template <typename Read>
+void ExpectEachRefusedNamingThePath(const std::vector<BadFile>& cases, Read read) {
+  for (const BadFile& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string path = Write(c.name, c.text);
+    EXPECT_THAT(read(path),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(path + c.error)));
+  }
+}
+
 TEST(CurvesCsv, ErrorsNameTheFileLineAndField) {
   const std::string path = Write("c.csv", kCurves);
   EXPECT_THAT(ReadEvalCurve(path, "success"),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr(path + ":1:1: no column success_mean (metrics: return, kl)")));
-  const std::string bad = Write("bad.csv", "iteration,return_mean\n0,1\n10,x\n");
-  EXPECT_THAT(ReadEvalCurve(bad, "return"),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr(bad + ":3:2 (return_mean): \"x\" is not a number")));
-  const std::string nan = Write("nan.csv", "iteration,return_mean\n0,nan\n");
-  EXPECT_THAT(ReadEvalCurve(nan, "return"),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:2 (return_mean)")));
-  const std::string shortrow = Write("short.csv", "iteration,return_mean,kl_mean\n0,1\n");
-  EXPECT_THAT(ReadEvalCurve(shortrow, "return"),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:3 (kl_mean): missing field")));
-  const std::string header = Write("header.csv", "step,return_mean\n0,1\n");
-  EXPECT_THAT(ReadEvalCurve(header, "return"),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":1:1: an eval curves header starts")));
-  const std::string empty = Write("empty.csv", "iteration,return_mean\n");
-  EXPECT_THAT(ReadEvalCurve(empty, "return"),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("no data rows (only a header)")));
+  ExpectEachRefusedNamingThePath(
+      {
+          {"bad.csv", "iteration,return_mean\n0,1\n10,x\n",
+           ":3:2 (return_mean): \"x\" is not a number"},
+          {"nan.csv", "iteration,return_mean\n0,nan\n", ":2:2 (return_mean)"},
+          {"short.csv", "iteration,return_mean,kl_mean\n0,1\n", ":2:3 (kl_mean): missing field"},
+          {"header.csv", "step,return_mean\n0,1\n", ":1:1: an eval curves header starts"},
+          {"empty.csv", "iteration,return_mean\n", ": no data rows (only a header)"},
+      },
+      [](const std::string& file) { return ReadEvalCurve(file, "return"); });
   EXPECT_THAT(ReadEvalCurve("/nonexistent/curves.csv", "return"), StatusIs(absl::StatusCode::kNotFound));
 }
 
@@ -105,18 +117,14 @@ TEST(CurvesCsv, ReadsAnExperimentFiguresSeries) {
 
 TEST(CurvesCsv, ExperimentFigureErrorsNameTheLineAndField) {
   const std::string head = "series,x,mean,ci_low,ci_high\n";
-  const std::string quote = Write("q.csv", head + "\"open,0,1,1,1\n");
-  EXPECT_THAT(ReadExperimentFigure(quote),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:1 (series): unterminated quote")));
-  const std::string value = Write("v.csv", head + "\"a, b\",0,1,x,1\n");
-  EXPECT_THAT(ReadExperimentFigure(value),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:4 (ci_low): \"x\" is not a number")));
-  const std::string fields = Write("f.csv", head + "\"a\",0,1,1\n");
-  EXPECT_THAT(ReadExperimentFigure(fields),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":2:5 (ci_high): missing field")));
-  const std::string header = Write("h.csv", "series,x,mean\n\"a\",0,1\n");
-  EXPECT_THAT(ReadExperimentFigure(header),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(":1:1: an experiment figure header")));
+  ExpectEachRefusedNamingThePath(
+      {
+          {"q.csv", head + "\"open,0,1,1,1\n", ":2:1 (series): unterminated quote"},
+          {"v.csv", head + "\"a, b\",0,1,x,1\n", ":2:4 (ci_low): \"x\" is not a number"},
+          {"f.csv", head + "\"a\",0,1,1\n", ":2:5 (ci_high): missing field"},
+          {"h.csv", "series,x,mean\n\"a\",0,1\n", ":1:1: an experiment figure header"},
+      },
+      [](const std::string& file) { return ReadExperimentFigure(file); });
 }
 
 }  // namespace
