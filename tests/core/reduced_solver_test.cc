@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdint>
 #include <iostream>
-#include <map>
 #include <optional>
 #include <random>
 #include <string>
@@ -41,12 +40,7 @@ using ::crirl::testutil::StatusIs;
 using ::testing::HasSubstr;
 
 const FiniteDataset& TaxiData(double eps) {
-  static auto* cache = new std::map<double, FiniteDataset>();
-  if (auto it = cache->find(eps); it != cache->end()) return it->second;
-  auto sampled = testutil::SampleTaxiExpert(eps, /*num_episodes=*/100, /*seed=*/20240601);
-  EXPECT_TRUE(sampled.ok()) << sampled.status();
-  FiniteDataset data = sampled.ok() ? std::move(sampled->data) : FiniteDataset();
-  return cache->emplace(eps, std::move(data)).first->second;
+  return testutil::CachedTaxiExpert(eps, /*num_episodes=*/100, /*seed=*/20240601).data;
 }
 
 CrIrlOptions Options(double eps, EcoRMode mode, SolverPath path) {

@@ -1,10 +1,13 @@
 // Seeded expert demonstrations for tests: the eps-Boltzmann Taxi expert
-// (thesis 5.2) and the LQG's optimal linear-Gaussian policy (thesis 5.3).
-// Header-only; the test links crirl_envs and crirl_core.
+// (thesis 5.2) and the LQG's optimal linear-Gaussian policy (thesis 5.3),
+// sampled per call or once per test binary (Cached*). Header-only; the test
+// links crirl_envs and crirl_core.
 #ifndef CRIRL_TESTS_SUPPORT_EXPERT_DATA_H_
 #define CRIRL_TESTS_SUPPORT_EXPERT_DATA_H_
 
 #include <cstdint>
+#include <map>
+#include <tuple>
 #include <utility>
 
 #include "absl/status/statusor.h"
@@ -15,6 +18,7 @@
 #include "core/envs/taxi_expert.h"
 #include "core/finite/finite_mdp.h"
 #include "core/finite/trajectory.h"
+#include "gtest/gtest.h"
 
 namespace crirl::testutil {
 
@@ -56,6 +60,42 @@ inline absl::StatusOr<ContinuousDataset> SampleLqgExpert(const lqg::LqgSpec& spe
   so.num_episodes = num_episodes;
   so.seed = seed;
   return lqg::SampleEpisodes(spec, gain, variance * Matrix::Identity(m, m), so);
+}
+
+namespace internal {
+
+// The value of make() (an absl::StatusOr) for `key`, made on the first call
+// and kept for the life of the test binary; each caller's lambda type has
+// its own cache. An error fails the test that asked first and leaves a
+// default value.
+template <typename Key, typename Make>
+const auto& OncePerKey(const Key& key, Make make) {
+  using Value = typename decltype(make())::value_type;
+  static auto* cache = new std::map<Key, Value>();
+  auto it = cache->find(key);
+  if (it == cache->end()) {
+    auto made = make();
+    EXPECT_TRUE(made.ok()) << made.status();
+    it = cache->emplace(key, made.ok() ? *std::move(made) : Value()).first;
+  }
+  return it->second;
+}
+
+}  // namespace internal
+
+// SampleTaxiExpert / SampleLqgExpert (on LqgSpecOfDim(dim)) sampled once per
+// argument list for the life of the test binary: the data that the tests of
+// a file share. A sampling error fails the first test that asks and leaves
+// an empty dataset.
+inline const TaxiExpertData& CachedTaxiExpert(double eps, int32_t num_episodes, uint64_t seed) {
+  return internal::OncePerKey(std::make_tuple(eps, num_episodes, seed),
+                              [&] { return SampleTaxiExpert(eps, num_episodes, seed); });
+}
+inline const ContinuousDataset& CachedLqgExpert(int dim, double variance, int32_t num_episodes,
+                                                uint64_t seed) {
+  return internal::OncePerKey(std::make_tuple(dim, variance, num_episodes, seed), [&] {
+    return SampleLqgExpert(LqgSpecOfDim(dim), variance, num_episodes, seed);
+  });
 }
 
 }  // namespace crirl::testutil

@@ -4,7 +4,6 @@
 #include <cstdint>
 #include <iostream>
 #include <limits>
-#include <map>
 #include <vector>
 
 #include "core/continuous/continuous_crirl.h"
@@ -22,15 +21,9 @@ namespace {
 using ::crirl::testutil::StatusIs;
 using ::testing::HasSubstr;
 
+// The 1D LQG expert's episodes.
 const ContinuousDataset& Lqg(int32_t episodes) {
-  static auto* cache = new std::map<int32_t, ContinuousDataset>();
-  auto it = cache->find(episodes);
-  if (it == cache->end()) {
-    auto data = testutil::SampleLqgExpert(lqg::Spec1D(), 1.0, episodes, /*seed=*/17);
-    EXPECT_TRUE(data.ok()) << data.status();
-    it = cache->emplace(episodes, *std::move(data)).first;
-  }
-  return it->second;
+  return testutil::CachedLqgExpert(1, 1.0, episodes, /*seed=*/17);
 }
 
 ContinuousCrIrlOptions Options(int32_t replicates, uint64_t seed) {
