@@ -157,9 +157,7 @@ int EnvInt(const char* name, int fallback) {
 }
 
 TEST(Fuzz, MalformedAndRandomPayloadsOnEveryRpcChangeNothingSilently) {
-  HarnessOptions options;
-  options.jobs.workers = 1;
-  auto h = ServiceHarness::Start(options);
+  auto h = ServiceHarness::Start([](HarnessOptions& o) { o.jobs.workers = 1; });
   ASSERT_NE(h, nullptr);
   auto a = h->Connect(kTokenA);
   // The seeded state that must survive: a dataset and a finished job.

@@ -150,9 +150,7 @@ TEST(SecureServer, ATenantCannotSeeListEvaluateOrDeleteAnotherTenantsResources) 
 }
 
 TEST(SecureServer, TlsRoundTripWithTheClientLibrary) {
-  HarnessOptions o;
-  o.tls = true;
-  auto h = ServiceHarness::Start(o);
+  auto h = ServiceHarness::Start([](HarnessOptions& o) { o.tls = true; });
   ASSERT_NE(h, nullptr);
   auto tls = h->Connect(kTokenA, /*tls=*/true);
   auto up = tls->UploadFinite(SmallChain());
@@ -322,9 +320,8 @@ TEST(SecureServer, ATokenRemovedByAReloadEndsItsUploadUnauthenticatedAndStoresNo
 }
 
 TEST(SecureServer, OpenWatchStreamsAreCappedPerTenant) {
-  HarnessOptions options;
-  options.service.max_watch_streams_per_tenant = 2;
-  auto h = ServiceHarness::Start(options);
+  auto h = ServiceHarness::Start(
+      [](HarnessOptions& o) { o.service.max_watch_streams_per_tenant = 2; });
   ASSERT_NE(h, nullptr);
   auto a = h->Connect(kTokenA);
   const std::string job_id = HeldJob(*h, *a);

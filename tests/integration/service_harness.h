@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <utility>
 #include <sstream>
@@ -62,6 +63,14 @@ class ServiceHarness {
     std::unique_ptr<ServiceHarness> h(new ServiceHarness(options));
     if (!h->Init()) return nullptr;
     return h;
+  }
+  // The default options with `change` applied, e.g.
+  // Start([](HarnessOptions& o) { o.tls = true; }).
+  static std::unique_ptr<ServiceHarness> Start(
+      const std::function<void(HarnessOptions&)>& change) {
+    HarnessOptions options;
+    change(options);
+    return Start(options);
   }
   std::string target() const { return server_->target(); }
   std::string ca_file() const { return dir_.File("cert.pem"); }
