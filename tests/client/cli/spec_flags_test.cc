@@ -127,10 +127,18 @@ std::string ThetaFile(const std::vector<double>& values) {
   return path;
 }
 
+// A flag of an option that both domains' options have under the same name:
+// one case on finite data and one on continuous data, with the same check.
+template <typename Check>
+std::vector<FlagCase> BothDomains(const std::string& args, Check check) {
+  return {{args, false, [check](const convert::JobOptions& o) { check(F(o)); }},
+          {args, true, [check](const convert::JobOptions& o) { check(C(o)); }}};
+}
+
 std::vector<FlagCase> Cases() {
   const std::string theta4 = ThetaFile({0.5, -1, 2, 0.25});  // finite: 2 actions x 2 states
   const std::string theta1 = ThetaFile({-0.75});             // continuous 1 x 1 gain
-  return {
+  std::vector<FlagCase> cases = {
       // Finite data (2 states, 2 actions, one-hot features).
       {"--eps 0.2", false, [](auto& o) { EXPECT_EQ(F(o).eps, 0.2); }},
       {"--l2 0.003", false, [](auto& o) { EXPECT_EQ(F(o).bc.l2, 0.003); }},
@@ -142,19 +150,10 @@ std::vector<FlagCase> Cases() {
       {"--unvisited-penalty 0", false,
        [](auto& o) { EXPECT_EQ(F(o).completion.unvisited_penalty, 0.0); }},
       {"--theta " + theta4, false, [](auto& o) { EXPECT_EQ(F(o).theta->size(), 4); }},
-      {"--criterion tr-heu", false,
-       [](auto& o) { EXPECT_EQ(F(o).selection.criterion, Criterion::kTraceHeuristic); }},
       {"--criterion me-opt --sdp-epsilon 0.5", false,
        [](auto& o) { EXPECT_EQ(F(o).selection.sdp.epsilon, 0.5); }},
-      {"--solver dense", false, [](auto& o) { EXPECT_EQ(F(o).solver, SolverPath::kDense); }},
       {"--eco-r model-based", false,
        [](auto& o) { EXPECT_EQ(F(o).eco_r.mode, EcoRMode::kModelBased); }},
-      {"--eco-q-tolerance 0.01", false,
-       [](auto& o) { EXPECT_EQ(F(o).eco_q.relative_tolerance, 0.01); }},
-      {"--eco-r-tolerance 0.02", false,
-       [](auto& o) { EXPECT_EQ(F(o).eco_r.relative_tolerance, 0.02); }},
-      {"--definiteness-ratio 0", false,
-       [](auto& o) { EXPECT_EQ(F(o).selection.definiteness_ratio, 0.0); }},
       // Continuous data (state_dim 1, action_dim 1).
       {"--sigma 0.5", true, [](auto& o) { EXPECT_EQ(C(o).covariance(0, 0), 0.25); }},
       {"--diagonal-gain", true,
@@ -203,28 +202,41 @@ std::vector<FlagCase> Cases() {
       {"--penalize --penalty-bandwidth 1.5", true,
        [](auto& o) { EXPECT_EQ(C(o).knn.penalty.bandwidth, 1.5); }},
       {"--max-samples 100", true, [](auto& o) { EXPECT_EQ(C(o).max_samples, 100); }},
-      {"--criterion tr-opt", true,
-       [](auto& o) { EXPECT_EQ(C(o).selection.criterion, Criterion::kTraceOpt); }},
-      {"--solver reduced", true, [](auto& o) { EXPECT_EQ(C(o).solver, SolverPath::kReduced); }},
-      {"--eco-q-tolerance 0.05", true,
-       [](auto& o) { EXPECT_EQ(C(o).eco_q.relative_tolerance, 0.05); }},
-      {"--eco-r-tolerance 0.06", true,
-       [](auto& o) { EXPECT_EQ(C(o).eco_r.relative_tolerance, 0.06); }},
-      {"--criterion tr-heu --definiteness-ratio 0.4", true,
-       [](auto& o) { EXPECT_EQ(C(o).selection.definiteness_ratio, 0.4); }},
-      {"--bootstrap 20", false, [](auto& o) { EXPECT_EQ(F(o).bootstrap.replicates, 20); }},
-      {"--bootstrap 5 --bootstrap-level 0.8", true,
-       [](auto& o) {
-         EXPECT_EQ(C(o).bootstrap.replicates, 5);
-         EXPECT_EQ(C(o).bootstrap.level, 0.8);
-       }},
-      {"--bootstrap 3 --seed 7", false, [](auto& o) { EXPECT_EQ(F(o).bootstrap.seed, 7u); }},
   };
+  // Options of both domains (the same field of CrIrlOptions and
+  // ContinuousCrIrlOptions): each case on finite and on continuous data.
+  for (const std::vector<FlagCase>& both : {
+           BothDomains("--criterion tr-heu",
+                       [](auto& o) { EXPECT_EQ(o.selection.criterion, Criterion::kTraceHeuristic); }),
+           BothDomains("--criterion tr-opt",
+                       [](auto& o) { EXPECT_EQ(o.selection.criterion, Criterion::kTraceOpt); }),
+           BothDomains("--solver dense", [](auto& o) { EXPECT_EQ(o.solver, SolverPath::kDense); }),
+           BothDomains("--solver reduced",
+                       [](auto& o) { EXPECT_EQ(o.solver, SolverPath::kReduced); }),
+           BothDomains("--eco-q-tolerance 0.01",
+                       [](auto& o) { EXPECT_EQ(o.eco_q.relative_tolerance, 0.01); }),
+           BothDomains("--eco-r-tolerance 0.02",
+                       [](auto& o) { EXPECT_EQ(o.eco_r.relative_tolerance, 0.02); }),
+           BothDomains("--definiteness-ratio 0",
+                       [](auto& o) { EXPECT_EQ(o.selection.definiteness_ratio, 0.0); }),
+           BothDomains("--criterion tr-heu --definiteness-ratio 0.4",
+                       [](auto& o) { EXPECT_EQ(o.selection.definiteness_ratio, 0.4); }),
+           BothDomains("--bootstrap 20", [](auto& o) { EXPECT_EQ(o.bootstrap.replicates, 20); }),
+           BothDomains("--bootstrap 5 --bootstrap-level 0.8",
+                       [](auto& o) {
+                         EXPECT_EQ(o.bootstrap.replicates, 5);
+                         EXPECT_EQ(o.bootstrap.level, 0.8);
+                       }),
+           BothDomains("--bootstrap 3 --seed 7", [](auto& o) { EXPECT_EQ(o.bootstrap.seed, 7u); }),
+       }) {
+    cases.insert(cases.end(), both.begin(), both.end());
+  }
+  return cases;
 }
 
 TEST(SpecFlags, EveryFlagResolvesTheSameInProcessAndRemotely) {
   for (const FlagCase& c : Cases()) {
-    SCOPED_TRACE(c.args);
+    SCOPED_TRACE(c.args + (c.continuous ? " (continuous)" : " (finite)"));
     const v1::DatasetHeader header = c.continuous ? ContinuousHeader(1, 1) : FiniteHeader(2, 2);
     absl::StatusOr<convert::JobOptions> local = InProcess(c.args, header);
     absl::StatusOr<convert::JobOptions> remote = Remote(c.args, header);
