@@ -207,7 +207,9 @@ std::vector<FlagCase> Cases() {
   // ContinuousCrIrlOptions): each case on finite and on continuous data.
   for (const std::vector<FlagCase>& both : {
            BothDomains("--criterion tr-heu",
-                       [](auto& o) { EXPECT_EQ(o.selection.criterion, Criterion::kTraceHeuristic); }),
+                       [](auto& o) {
+                         EXPECT_EQ(o.selection.criterion, Criterion::kTraceHeuristic);
+                       }),
            BothDomains("--criterion tr-opt",
                        [](auto& o) { EXPECT_EQ(o.selection.criterion, Criterion::kTraceOpt); }),
            BothDomains("--solver dense", [](auto& o) { EXPECT_EQ(o.solver, SolverPath::kDense); }),
