@@ -12,14 +12,25 @@
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
 
-ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
+namespace {
+
+// The flags' defaults are the options' own (ServerConfig in server_flags.h,
+// jobs::JobManagerOptions, service::ServiceOptions), stated once there.
+const crirl::server::ServerConfig& Defaults() {
+  static const crirl::server::ServerConfig defaults;
+  return defaults;
+}
+
+}  // namespace
+
+ABSL_FLAG(std::string, listen, Defaults().listen,
           "address to serve on, HOST:PORT (port 0 = any); 0.0.0.0:PORT to accept other hosts");
-ABSL_FLAG(std::string, store, "crirl.db",
+ABSL_FLAG(std::string, store, Defaults().store_path,
           "job store: a path or sqlite:PATH (embedded SQLite, one replica), or a PostgreSQL URI "
           "postgresql://USER@HOST[:PORT]/DB (shared by any number of replicas)");
-ABSL_FLAG(int32_t, pg_connections, 0,
+ABSL_FLAG(int32_t, pg_connections, Defaults().pg_connections,
           "PostgreSQL store: connections in the pool (0 = workers + 6)");
-ABSL_FLAG(double, lease_seconds, 10,
+ABSL_FLAG(double, lease_seconds, absl::ToDoubleSeconds(Defaults().jobs.lease_ttl),
           "how long a claimed job stays leased without a heartbeat; a replica that dies "
           "loses its jobs to the others after this long");
 ABSL_FLAG(std::string, metrics_listen, "",
@@ -29,14 +40,18 @@ ABSL_FLAG(std::string, metrics_token_file, "",
 ABSL_FLAG(std::string, http_listen, "",
           "HOST:PORT serving the web view (job list, job pages) and its JSON API /api/v1 "
           "(empty = off; port 0 = any; HTTPS with --tls-cert)");
-ABSL_FLAG(int32_t, max_watch_streams_per_tenant, 64,
+ABSL_FLAG(int32_t, max_watch_streams_per_tenant, Defaults().service.max_watch_streams_per_tenant,
           "open WatchJob streams per tenant (0 = no cap)");
-ABSL_FLAG(int32_t, max_uploads_per_tenant, 8, "uploads in progress per tenant (0 = no cap)");
-ABSL_FLAG(int32_t, workers, 2, "worker threads running jobs");
-ABSL_FLAG(int32_t, max_queued_jobs, 1000, "queued jobs beyond which SubmitJob is refused");
-ABSL_FLAG(int64_t, max_dataset_mb, 256, "largest dataset an upload may store, MiB");
-ABSL_FLAG(int64_t, max_message_mb, 16, "largest message the server accepts, MiB");
-ABSL_FLAG(int32_t, shutdown_grace_seconds, 5,
+ABSL_FLAG(int32_t, max_uploads_per_tenant, Defaults().service.max_uploads_per_tenant,
+          "uploads in progress per tenant (0 = no cap)");
+ABSL_FLAG(int32_t, workers, Defaults().jobs.workers, "worker threads running jobs");
+ABSL_FLAG(int32_t, max_queued_jobs, Defaults().jobs.max_queued_jobs,
+          "queued jobs beyond which SubmitJob is refused");
+ABSL_FLAG(int64_t, max_dataset_mb, Defaults().service.max_dataset_bytes >> 20,
+          "largest dataset an upload may store, MiB");
+ABSL_FLAG(int64_t, max_message_mb, Defaults().service.max_message_bytes >> 20,
+          "largest message the server accepts, MiB");
+ABSL_FLAG(int32_t, shutdown_grace_seconds, static_cast<int32_t>(Defaults().shutdown_grace.count()),
           "on SIGTERM/SIGINT, how long in-flight calls and running jobs may take to stop");
 ABSL_FLAG(std::string, auth_tokens_file, "",
           "bearer tokens, one \"TOKEN TENANT [user|admin]\" a line (reloaded on SIGHUP); "
@@ -45,15 +60,15 @@ ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain of the server (with 
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of the server");
 ABSL_FLAG(std::string, tls_client_ca, "",
           "PEM CA bundle: require and verify client certificates (mutual TLS)");
-ABSL_FLAG(int32_t, max_attempts, 3,
+ABSL_FLAG(int32_t, max_attempts, Defaults().jobs.max_attempts,
           "starts of a job in all; a job the process dies under this often ends FAILED");
-ABSL_FLAG(int64_t, max_job_memory_mb, 4096,
+ABSL_FLAG(int64_t, max_job_memory_mb, Defaults().jobs.max_job_memory_bytes >> 20,
           "SubmitJob refuses jobs whose estimated memory exceeds this, MiB");
-ABSL_FLAG(std::string, log_format, "text", "log lines on stderr: text or json");
-ABSL_FLAG(int32_t, max_bootstrap_replicates, 200,
+ABSL_FLAG(std::string, log_format, Defaults().log_format, "log lines on stderr: text or json");
+ABSL_FLAG(int32_t, max_bootstrap_replicates, Defaults().jobs.max_bootstrap_replicates,
           "SubmitJob refuses specs asking for more bootstrap replicates than this "
           "(INVALID_ARGUMENT naming spec.bootstrap_replicates)");
-ABSL_FLAG(int32_t, bootstrap_threads, 2,
+ABSL_FLAG(int32_t, bootstrap_threads, Defaults().jobs.bootstrap_threads,
           "threads a job's bootstrap replicates run on (the memory estimate counts one solve "
           "per thread)");
 

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "absl/flags/commandlineflag.h"
+#include "absl/flags/reflection.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 
@@ -84,6 +86,45 @@ TEST(ServerConfigFromFlags, BootstrapLimitsReachTheJobManager) {
   EXPECT_THAT(std::string(c.status().message()),
               HasSubstr("--max-bootstrap-replicates: -1 must be >= 0"));
   ASSERT_EQ(Parse({"--max-bootstrap-replicates=200"}), std::nullopt);
+}
+
+// The flags' defaults are read from the options (stated once, in
+// ServerConfig, JobManagerOptions and ServiceOptions): with every flag at its
+// default, the configuration is the default-constructed one.
+TEST(ServerConfigFromFlags, TheFlagsDefaultsAreTheOptionsOwn) {
+  int reset = 0;
+  for (const auto& [name, flag] : absl::GetAllFlags()) {
+    if (flag->Filename().find("server/server_flags.cc") == std::string::npos) continue;
+    std::string error;
+    ASSERT_TRUE(flag->ParseFrom(flag->DefaultValue(), &error)) << name << ": " << error;
+    ++reset;
+  }
+  EXPECT_GE(reset, 20);
+  absl::StatusOr<ServerConfig> c = ServerConfigFromFlags();
+  ASSERT_TRUE(c.ok()) << c.status();
+  const ServerConfig d;
+  EXPECT_EQ(c->listen, d.listen);
+  EXPECT_EQ(c->store_path, d.store_path);
+  EXPECT_EQ(c->pg_connections, d.pg_connections);
+  EXPECT_EQ(c->log_format, d.log_format);
+  EXPECT_EQ(c->shutdown_grace, d.shutdown_grace);
+  EXPECT_EQ(c->jobs.workers, d.jobs.workers);
+  EXPECT_EQ(c->jobs.max_queued_jobs, d.jobs.max_queued_jobs);
+  EXPECT_EQ(c->jobs.lease_ttl, d.jobs.lease_ttl);
+  EXPECT_EQ(c->jobs.max_attempts, d.jobs.max_attempts);
+  EXPECT_EQ(c->jobs.max_job_memory_bytes, d.jobs.max_job_memory_bytes);
+  EXPECT_EQ(c->jobs.max_bootstrap_replicates, d.jobs.max_bootstrap_replicates);
+  EXPECT_EQ(c->jobs.bootstrap_threads, d.jobs.bootstrap_threads);
+  EXPECT_EQ(c->service.max_dataset_bytes, d.service.max_dataset_bytes);
+  EXPECT_EQ(c->service.max_message_bytes, d.service.max_message_bytes);
+  EXPECT_EQ(c->service.max_watch_streams_per_tenant, d.service.max_watch_streams_per_tenant);
+  EXPECT_EQ(c->service.max_uploads_per_tenant, d.service.max_uploads_per_tenant);
+  // What --help prints as the defaults (the values the docs state).
+  EXPECT_EQ(absl::FindCommandLineFlag("workers")->DefaultValue(), "2");
+  EXPECT_EQ(absl::FindCommandLineFlag("lease_seconds")->DefaultValue(), "10");
+  EXPECT_EQ(absl::FindCommandLineFlag("max_dataset_mb")->DefaultValue(), "256");
+  EXPECT_EQ(absl::FindCommandLineFlag("max_job_memory_mb")->DefaultValue(), "4096");
+  EXPECT_EQ(absl::FindCommandLineFlag("listen")->DefaultValue(), "127.0.0.1:50051");
 }
 
 }  // namespace
