@@ -5,9 +5,12 @@
 // Run: build/bench/bootstrap_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include <Eigen/QR>
+
 #include <cstdlib>
 #include <functional>
 #include <map>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -16,6 +19,8 @@
 #include "core/continuous/continuous_crirl.h"
 #include "core/crirl.h"
 #include "core/envs/taxi.h"
+#include "core/linalg/pivoted_qr.h"
+#include "core/steps/behavioral_cloning.h"
 
 namespace crirl {
 namespace {
@@ -108,6 +113,32 @@ void BM_TaxiReplicateWarmStart(benchmark::State& state) {
 }
 BENCHMARK(BM_TaxiReplicateWarmStart)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 
+// Behavioural cloning alone on that resample from the full data's theta
+// (a replicate's BC: Newton-CG, core/steps/behavioral_cloning.h).
+void BM_TaxiReplicateBc(benchmark::State& state) {
+  CrIrlOptions o;
+  o.eps = 0.1;
+  o.completion.absorbing_state = taxi::kAbsorbingState;
+  auto full = SolveFinite(Taxi100(), &TaxiFeatures(), o);
+  if (!full.ok()) std::abort();
+  FiniteDataset resample = Taxi100();
+  resample.episodes.clear();
+  for (int32_t e : ResampleEpisodes(1, 0, static_cast<int32_t>(Taxi100().episodes.size()))) {
+    resample.episodes.push_back(Taxi100().episodes[e]);
+  }
+  auto policy = BoltzmannPolicy::Create(TaxiFeatures(), taxi::kNumActions, o.eps);
+  if (!policy.ok()) std::abort();
+  const std::vector<WeightedPair> samples = SamplesFromDataset(resample);
+  BcOptions bc;
+  bc.initial_theta = full->theta;
+  for (auto _ : state) {
+    auto fit = FitBoltzmann(*policy, samples, bc);
+    if (!fit.ok()) std::abort();
+    benchmark::DoNotOptimize(fit->theta.data());
+  }
+}
+BENCHMARK(BM_TaxiReplicateBc)->Unit(benchmark::kMillisecond);
+
 void BM_Lqg1DBootstrap(benchmark::State& state) {
   ContinuousCrIrlOptions o;
   o.covariance = Matrix::Constant(1, 1, 1.0);
@@ -131,6 +162,34 @@ BENCHMARK(BM_Lqg1DBootstrap)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(3);
+
+// The replicates' two pivoted QRs on their Taxi-100 sizes: ECO-Q's
+// 327 x 195 D G (H (x) I) of rank ~183 and the projector's 327 x 186
+// complement generators (full rank), as seeded random products of that
+// rank. range(3) = 0: Eigen's unblocked ColPivHouseholderQR; b > 0:
+// BlockedPivotedQr with blocks of b columns (core/linalg/pivoted_qr.h).
+void BM_PivotedQr(benchmark::State& state) {
+  const Eigen::Index rows = state.range(0), cols = state.range(1), rank = state.range(2);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal;
+  Matrix x(rows, rank), y(rank, cols);
+  for (double& v : x.reshaped()) v = normal(rng);
+  for (double& v : y.reshaped()) v = normal(rng);
+  const Matrix a = x * y;
+  for (auto _ : state) {
+    if (state.range(3) == 0) {
+      Eigen::ColPivHouseholderQR<Matrix> qr(a);
+      benchmark::DoNotOptimize(qr.matrixQR().data());
+    } else {
+      PivotedQr qr = BlockedPivotedQr(a, state.range(3));
+      benchmark::DoNotOptimize(qr.packed.data());
+    }
+  }
+}
+BENCHMARK(BM_PivotedQr)
+    ->ArgsProduct({{327}, {195}, {183}, {0, 1, 8, 16, 32, 64}})
+    ->ArgsProduct({{327}, {186}, {186}, {0, 32}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace crirl

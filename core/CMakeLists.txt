@@ -51,6 +51,7 @@ add_library(crirl_core STATIC
   base/thread_executor.cc
   linalg/dsdp.cc
   linalg/extreme_eigenvalues.cc
+  linalg/pivoted_qr.cc
   linalg/sparse_lu.cc
   linalg/strongly_connected_components.cc
   finite/boltzmann_policy.cc

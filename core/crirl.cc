@@ -109,7 +109,14 @@ absl::StatusOr<CrIrlResult> SolveFiniteOnce(const FiniteDataset& dataset,
     sum.eco_q = range.summary;
     sum.seconds["eco_q"] = clock.Lap();
     CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.35, ""}));
-    CRIRL_ASSIGN_OR_RETURN(projector, EcoRProjector::Create(op, range.range, options.projector, progress));
+    // tr-proj projects one vector (the trace functional): the complement's
+    // reflectors are applied to it instead of forming its basis.
+    EcoRProjectorOptions projector_options = options.projector;
+    if (options.selection.criterion == Criterion::kTraceProjection) {
+      projector_options.form_complement_basis = false;
+    }
+    CRIRL_ASSIGN_OR_RETURN(projector,
+                           EcoRProjector::Create(op, range.range, projector_options, progress));
     sum.projector = projector->summary();
     sum.eco_r.mode = options.eco_r.mode;
     sum.eco_r.input_dimension = range.summary.dimension;

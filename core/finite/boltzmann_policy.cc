@@ -84,19 +84,24 @@ void BoltzmannPolicy::ActionFactorsFromSoftmax(ConstVectorRef p, int32_t a, Vect
   const double pi_a = (1.0 - eps_) * p(a) + eps_ / num_actions_;
   // u = grad W / W in action space (see header). For eps = 0, u = e_a
   // exactly; computing it as p_a / p_a would give NaN once p_a underflows.
-  Vector u = Vector::Zero(num_actions_);
+  // u is built in c's storage and m in its own, so a caller that reuses c
+  // and m across pairs (behavioural cloning's Evaluate) allocates nothing.
+  Vector local;
+  Vector& u = c != nullptr ? *c : local;
   if (eps_ == 0.0) {
+    u.setZero(num_actions_);
     u(a) = 1.0;
   } else {
     u = (eps_ / num_actions_) * p / pi_a;
     u(a) += (1.0 - eps_) * p(a) / pi_a;
   }
-  if (c != nullptr) *c = u - p;
   if (m != nullptr) {
-    Matrix mm = -u * u.transpose() + p * p.transpose();
-    mm.diagonal() += u - p;
-    *m = std::move(mm);
+    m->resize(num_actions_, num_actions_);
+    m->noalias() = p * p.transpose();
+    m->noalias() -= u * u.transpose();
   }
+  u -= p;  // c = u - p
+  if (m != nullptr) m->diagonal() += u;
 }
 
 Vector BoltzmannPolicy::Score(ConstVectorRef theta, int32_t s, int32_t a) const {

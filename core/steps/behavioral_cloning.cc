@@ -1,8 +1,10 @@
 #include "core/steps/behavioral_cloning.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <string>
 
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
@@ -17,15 +19,43 @@ struct StateData {
   std::vector<int32_t> states;  // visited states, increasing
   Matrix features;              // |states| x num_features, row i = zeta_{states[i]}
   Matrix counts;                // |states| x |A|, normalised by the total weight
+  // The same rows in compressed form when at most kSparseDensity of the
+  // entries are nonzero (indicator features: 5 of 40 on Taxi, 1 of |S| for
+  // one-hot states): the products below then skip the zeros' terms, which
+  // add exact zeros in the dense GEMMs.
+  bool sparse = false;
+  RowSparseMatrix sparse_features;
+  Eigen::SparseMatrix<double> sparse_features_by_column;  // the same, compressed columns
+
+  // Z X (|states| x |A|) and Z^T Y (num_features x |A|).
+  template <typename Dst>
+  void Times(ConstMatrixRef x, Dst* out) const {
+    if (sparse) {
+      out->noalias() = sparse_features * x;
+    } else {
+      out->noalias() = features * x;
+    }
+  }
+  template <typename Dst>
+  void TransposeTimes(ConstMatrixRef y, Dst* out) const {
+    if (sparse) {
+      out->noalias() = sparse_features.transpose() * y;
+    } else {
+      out->noalias() = features.transpose() * y;
+    }
+  }
 };
+constexpr double kSparseDensity = 0.25;
 
 struct Eval {
   double objective = 0.0;
   double mean_log_likelihood = 0.0;
   Matrix gradient;               // num_features x |A| (theta layout)
-  // |states| x |A|^2: row i holds state i's |A| x |A| sum_a n_sa m_sa,
-  // entry (b, a) in column b |A| + a, so that the CG product runs down
-  // columns over all states at once (NegHessianTimes).
+  // State i's |A| x |A| sum_a n_sa m_sa, entry (b, a) at index b |A| + a
+  // of its slot: dense features, |states| x |A|^2 with slot = row i, so
+  // that the CG product runs down columns over all states at once; sparse
+  // features, |A|^2 x |states| with slot = column i, contiguous for the
+  // per-state product (NegHessianTimes).
   Matrix curvature;
 };
 
@@ -37,10 +67,17 @@ Eval Evaluate(const BoltzmannPolicy& policy, const StateData& data, ConstVectorR
   const Eigen::Index num_states = data.features.rows();
   Eigen::Map<const Matrix> theta_mat(theta.data(), nf, na);
   Eval ev;
-  if (with_curvature) ev.curvature.setZero(num_states, na * na);
+  if (with_curvature) {
+    if (data.sparse) {
+      ev.curvature.setZero(na * na, num_states);
+    } else {
+      ev.curvature.setZero(num_states, na * na);
+    }
+  }
   // Row i: softmax(theta^T zeta_s) with the max subtracted
   // (BoltzmannPolicy::Softmax, batched).
-  Matrix softmax = data.features * theta_mat;
+  Matrix softmax(num_states, na);
+  data.Times(theta_mat, &softmax);
   Matrix g = Matrix::Zero(num_states, na);  // row i: sum_a n_sa c_sa
   Vector c, p;
   Matrix m;
@@ -56,36 +93,119 @@ Eval Evaluate(const BoltzmannPolicy& policy, const StateData& data, ConstVectorR
       ev.mean_log_likelihood += n * std::log((1.0 - eps) * p(a) + eps / na);
       policy.ActionFactorsFromSoftmax(p, a, &c, with_curvature ? &m : nullptr);
       g.row(i) += n * c.transpose();
-      if (with_curvature) {
+      if (with_curvature && data.sparse) {
+        double* slot = ev.curvature.col(i).data();
+        for (int32_t b = 0; b < na; ++b)
+          for (int32_t a2 = 0; a2 < na; ++a2) slot[b * na + a2] += n * m(b, a2);
+      } else if (with_curvature) {
         for (int32_t b = 0; b < na; ++b)
           for (int32_t a2 = 0; a2 < na; ++a2) ev.curvature(i, b * na + a2) += n * m(b, a2);
       }
     }
   }
-  ev.gradient = data.features.transpose() * g;
+  data.TransposeTimes(g, &ev.gradient);
   ev.objective = ev.mean_log_likelihood - 0.5 * l2 * theta.squaredNorm();
   ev.gradient -= l2 * theta_mat;
   return ev;
 }
 
+// Scratch of the CG products, allocated once per fit.
+struct Workspace {
+  Matrix zv, w;  // dense features: |states| x |A|
+  // Sparse features: V, W and Z^T W with the |A| values of a feature (a
+  // state) contiguous.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> v_rows, w_rows, out_rows;
+};
+
+// The sparse features' product in two passes: per state i, W_i = (Z V)_i M_i
+// gathered from its few features' rows of V; per feature f, (Z^T W)_f
+// gathered from its states' rows of W (Z^T in compressed columns). Both
+// accumulate in registers: scattering z_i W_i into Z^T W's rows instead
+// chained every state's stores to the previous one's through the rows of
+// the features they share. kNa = |A| when it is small and fixed, 0 for any
+// (`na` then gives it).
+template <int kNa>
+void SparseNegHessianProduct(const StateData& data, const Eval& ev, Eigen::Index na_runtime,
+                             Workspace* ws) {
+  constexpr int kMax = kNa > 0 ? kNa : 1;
+  const Eigen::Index na = kNa > 0 ? kNa : na_runtime;
+  const RowSparseMatrix& z = data.sparse_features;
+  const double* vr = ws->v_rows.data();
+  double* w_rows = ws->w_rows.data();
+  {
+    const int* outer = z.outerIndexPtr();
+    const int* inner = z.innerIndexPtr();
+    const double* values = z.valuePtr();
+    for (Eigen::Index i = 0; i < z.outerSize(); ++i) {
+      double zv_fixed[kMax];
+      double* zv = kNa > 0 ? zv_fixed : ws->zv.data();
+      for (Eigen::Index c = 0; c < na; ++c) zv[c] = 0.0;
+      for (int k = outer[i]; k < outer[i + 1]; ++k) {
+        const double zik = values[k];
+        const double* row = vr + static_cast<Eigen::Index>(inner[k]) * na;
+        for (Eigen::Index c = 0; c < na; ++c) zv[c] += zik * row[c];
+      }
+      const double* m = ev.curvature.col(i).data();
+      double* w = w_rows + i * na;
+      for (Eigen::Index a = 0; a < na; ++a) w[a] = zv[0] * m[a];
+      for (Eigen::Index b = 1; b < na; ++b) {
+        const double zb = zv[b];
+        const double* mb = m + b * na;
+        for (Eigen::Index a = 0; a < na; ++a) w[a] += zb * mb[a];
+      }
+    }
+  }
+  const Eigen::SparseMatrix<double>& zt = data.sparse_features_by_column;
+  const int* outer = zt.outerIndexPtr();
+  const int* inner = zt.innerIndexPtr();
+  const double* values = zt.valuePtr();
+  for (Eigen::Index f = 0; f < zt.outerSize(); ++f) {
+    double acc_fixed[kMax];
+    double* acc = kNa > 0 ? acc_fixed : ws->out_rows.row(f).data();
+    for (Eigen::Index c = 0; c < na; ++c) acc[c] = 0.0;
+    for (int k = outer[f]; k < outer[f + 1]; ++k) {
+      const double zif = values[k];
+      const double* w = w_rows + static_cast<Eigen::Index>(inner[k]) * na;
+      for (Eigen::Index c = 0; c < na; ++c) acc[c] += zif * w[c];
+    }
+    if (kNa > 0) {
+      for (Eigen::Index c = 0; c < na; ++c) ws->out_rows(f, c) = acc[c];
+    }
+  }
+}
+
 // (-Hessian of L) v, in Kronecker form: kron(M, z z^T) vec(V) = vec(z z^T V M),
 // summed over the states: l2 V - Z^T W with W's row i = (Z V)_i M_i.
-// `zv` and `w` are |states| x |A| scratch. W's column a is
-// sum_b (Z V)_{:, b} .* M_{:, (b, a)}: |A|^2 vector operations over the
-// states instead of one |A| x |A| GEMV call per state (those calls'
-// overhead was an eighth of a bootstrap replicate's time on Taxi-100).
+// Dense features: W's column a is sum_b (Z V)_{:, b} .* M_{:, (b, a)}, |A|^2
+// vector operations over the states between two GEMMs (one |A| x |A| GEMV
+// call per state was an eighth of a bootstrap replicate's time on
+// Taxi-100). Sparse features: SparseNegHessianProduct.
 Matrix NegHessianTimes(const StateData& data, const Eval& ev, const Matrix& v, double l2,
-                       Matrix* zv, Matrix* w) {
-  zv->noalias() = data.features * v;
-  const Eigen::Index na = zv->cols();
-  for (Eigen::Index a = 0; a < na; ++a) {
-    w->col(a) = zv->col(0).cwiseProduct(ev.curvature.col(a));
-    for (Eigen::Index b = 1; b < na; ++b)
-      w->col(a) += zv->col(b).cwiseProduct(ev.curvature.col(b * na + a));
+                       Workspace* ws) {
+  const Eigen::Index na = v.cols();
+  if (!data.sparse) {
+    data.Times(v, &ws->zv);
+    for (Eigen::Index a = 0; a < na; ++a) {
+      ws->w.col(a) = ws->zv.col(0).cwiseProduct(ev.curvature.col(a));
+      for (Eigen::Index b = 1; b < na; ++b)
+        ws->w.col(a) += ws->zv.col(b).cwiseProduct(ev.curvature.col(b * na + a));
+    }
+    Matrix out(v.rows(), v.cols());
+    data.TransposeTimes(ws->w, &out);
+    return l2 * v - out;
   }
-  Matrix out = l2 * v;
-  out.noalias() -= data.features.transpose() * (*w);
-  return out;
+  ws->v_rows = v;
+  switch (na) {
+    case 2: SparseNegHessianProduct<2>(data, ev, na, ws); break;
+    case 3: SparseNegHessianProduct<3>(data, ev, na, ws); break;
+    case 4: SparseNegHessianProduct<4>(data, ev, na, ws); break;
+    case 5: SparseNegHessianProduct<5>(data, ev, na, ws); break;
+    case 6: SparseNegHessianProduct<6>(data, ev, na, ws); break;
+    case 7: SparseNegHessianProduct<7>(data, ev, na, ws); break;
+    case 8: SparseNegHessianProduct<8>(data, ev, na, ws); break;
+    default: SparseNegHessianProduct<0>(data, ev, na, ws); break;
+  }
+  return l2 * v - ws->out_rows;
 }
 
 }  // namespace
@@ -157,7 +277,24 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
     data.features.row(i) = policy.features().row(s);
     data.counts.row(i) = counts.transpose() / total;
   }
-  Matrix zv(data.features.rows(), na), w(data.features.rows(), na);
+  const Eigen::Index nonzeros = (data.features.array() != 0.0).count();
+  if (static_cast<double>(nonzeros) <=
+      kSparseDensity * static_cast<double>(data.features.size())) {
+    data.sparse = true;
+    data.sparse_features = data.features.sparseView(0.0, 0.0);
+    data.sparse_features.makeCompressed();
+    data.sparse_features_by_column = data.sparse_features;
+    data.sparse_features_by_column.makeCompressed();
+  }
+  Workspace workspace;
+  if (data.sparse) {
+    workspace.zv.resize(na, 1);  // one state's (Z V)_i when |A| > 8
+    workspace.w_rows.resize(data.features.rows(), na);
+    workspace.out_rows.resize(nf, na);
+  } else {
+    workspace.zv.resize(data.features.rows(), na);
+    workspace.w.resize(data.features.rows(), na);
+  }
 
   Vector theta = Vector::Zero(policy.num_params());
   if (options.initial_theta.size() > 0) {
@@ -185,9 +322,10 @@ absl::StatusOr<BcResult> FitBoltzmann(const BoltzmannPolicy& policy,
     Matrix p = r;
     double rr = r.squaredNorm();
     const double cg_tol = std::min(0.1, std::sqrt(gnorm)) * std::sqrt(rr);
+    const std::string what = progress ? absl::StrCat("iteration ", it) : std::string();
     for (int32_t k = 0; k < options.max_cg_iterations && std::sqrt(rr) > cg_tol; ++k) {
-      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, absl::StrCat("iteration ", it)}));
-      Matrix hp = NegHessianTimes(data, ev, p, options.l2, &zv, &w) + damping * p;
+      CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"bc", 0.0, what}));
+      Matrix hp = NegHessianTimes(data, ev, p, options.l2, &workspace) + damping * p;
       ++cg_iterations;
       const double curv = (p.array() * hp.array()).sum();
       if (curv <= 1e-300) {

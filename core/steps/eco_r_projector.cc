@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Householder>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -21,6 +22,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/base/abandonable_call.h"
 #include "core/base/status_macros.h"
+#include "core/linalg/pivoted_qr.h"
 #include "core/linalg/sparse_lu.h"
 #include "core/linalg/thin_householder_q.h"
 #include "core/linalg/strongly_connected_components.h"
@@ -575,13 +577,21 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
       const double norm = gen.col(j).norm();
       if (norm > 0.0) gen.col(j) /= norm;
     }
-    Eigen::ColPivHouseholderQR<Matrix> qr(gen);
-    qr.setThreshold(options.complement_tolerance);
-    qy = static_cast<int32_t>(qr.rank());
-    out.q_ = ThinHouseholderQ(qr.matrixQR(), qr.hCoeffs(), qy);
+    // Blocked (core/linalg/pivoted_qr.h): the same pivoting and rank rule
+    // as Eigen's ColPivHouseholderQR with setThreshold.
+    PivotedQr qr = BlockedPivotedQr(std::move(gen));
+    qy = static_cast<int32_t>(qr.Rank(options.complement_tolerance));
+    if (options.form_complement_basis) {
+      out.q_ = ThinHouseholderQ(qr.packed, qr.tau, qy);
+    } else {
+      out.q_ = Matrix(n, 0);
+      out.reflectors_ = std::move(qr.packed);
+      out.tau_ = qr.tau.head(qy);
+    }
   } else {
     out.q_ = Matrix(n, 0);
   }
+  out.num_reflectors_ = options.form_complement_basis ? 0 : qy;
   if (ordered) {
     // Back from the relabelling: row p is pair banded_order[p].
     Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> back(n);
@@ -591,6 +601,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
       out.mu_ = back * out.mu_;
       out.mu_.makeCompressed();
     }
+    if (out.num_reflectors_ > 0) out.back_ = std::move(back);
   }
   s.complement_dimension = qy + f;
   s.dimension = n - s.complement_dimension;
@@ -598,22 +609,53 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   return out;
 }
 
+// Q_y = B H_0 ... H_{r'-1} [I; 0] with B the relabelling (identity when
+// none) when Q_y is kept as its reflectors.
+Matrix EcoRProjector::ReflectedTransposeTimes(ConstMatrixRef y) const {
+  Matrix w = back_.size() > 0 ? Matrix(back_.transpose() * y) : Matrix(y);
+  auto h = Eigen::householderSequence(reflectors_, tau_);
+  h.setLength(num_reflectors_);
+  w.applyOnTheLeft(h.adjoint());
+  return w;
+}
+
 Matrix EcoRProjector::ComplementTransposeTimes(ConstMatrixRef y) const {
-  Matrix out(q_.cols() + mu_.cols(), y.cols());
-  out.topRows(q_.cols()) = q_.transpose() * y;
+  const Eigen::Index qy = q_.cols() + num_reflectors_;
+  Matrix out(qy + mu_.cols(), y.cols());
+  if (num_reflectors_ > 0) {
+    out.topRows(qy) = ReflectedTransposeTimes(y).topRows(qy);
+  } else {
+    out.topRows(qy) = q_.transpose() * y;
+  }
   out.bottomRows(mu_.cols()) = mu_.transpose() * y;
   return out;
 }
 
 Matrix EcoRProjector::ComplementTransposeTimes(const SparseMatrix& y) const {
-  Matrix out(q_.cols() + mu_.cols(), y.cols());
-  out.topRows(q_.cols()) = (y.transpose() * q_).transpose();
+  const Eigen::Index qy = q_.cols() + num_reflectors_;
+  Matrix out(qy + mu_.cols(), y.cols());
+  if (num_reflectors_ > 0) {
+    out.topRows(qy) = ReflectedTransposeTimes(Matrix(y)).topRows(qy);
+  } else {
+    out.topRows(qy) = (y.transpose() * q_).transpose();
+  }
   out.bottomRows(mu_.cols()) = Matrix(SparseMatrix(mu_.transpose() * y));
   return out;
 }
 
 Matrix EcoRProjector::Apply(ConstMatrixRef y) const {
-  Matrix out = y - q_ * (q_.transpose() * y);
+  Matrix out;
+  if (num_reflectors_ > 0) {
+    // (I - Q_y Q_y^T) y = B H [0; (H^T B^T y) below row r'].
+    Matrix w = ReflectedTransposeTimes(y);
+    w.topRows(num_reflectors_).setZero();
+    auto h = Eigen::householderSequence(reflectors_, tau_);
+    h.setLength(num_reflectors_);
+    w.applyOnTheLeft(h);
+    out = back_.size() > 0 ? Matrix(back_ * w) : std::move(w);
+  } else {
+    out = y - q_ * (q_.transpose() * y);
+  }
   if (mu_.cols() > 0) out -= mu_ * (mu_.transpose() * y);
   return out;
 }

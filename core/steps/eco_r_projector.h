@@ -52,6 +52,13 @@ struct EcoRProjectorOptions {
   // Entries of T = I - A at or below this are treated as zero (see .cc).
   double prune_tolerance = 1e-13;
   SparseLuBackend sparse_lu = SparseLuBackend::kKlu;
+  // Form the complement's dense basis Q_y (|D| x r') from its QR's
+  // reflectors (true), or keep the reflectors and apply them in Apply and
+  // ComplementTransposeTimes (false). Forming Q_y costs about as much as
+  // applying the reflectors to r' / 2 vectors, so a caller that projects a
+  // few (tr-proj projects one: the finite solver sets false for it) saves
+  // it. The same projector to round-off.
+  bool form_complement_basis = true;
   // Use CreateFromTransition's banded_order when one is given (false: ignore
   // it, the reference path: index order, KLU's BTF + AMD).
   bool use_banded_order = true;
@@ -166,7 +173,16 @@ class EcoRProjector {
                                                   const ProgressCallback& progress,
                                                   std::span<const uint32_t> banded_order,
                                                   bool relabelled);
-  Matrix q_;         // |D| x r'
+  // Q_y^T y with Q_y kept as reflectors: the first r' rows of H^T B^T y.
+  Matrix ReflectedTransposeTimes(ConstMatrixRef y) const;
+  Matrix q_;         // |D| x r' (empty when kept as reflectors)
+  // form_complement_basis = false: Q_y = B H_0 ... H_{r'-1} [I; 0], the
+  // reflectors packed below the diagonal of reflectors_ (its QR's layout),
+  // tau_ their coefficients, B = back_ the relabelling (empty: none).
+  Matrix reflectors_;
+  Vector tau_;
+  Eigen::Index num_reflectors_ = 0;
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> back_;
   SparseMatrix mu_;  // |D| x f
   EcoRProjectorSummary summary_;
 };

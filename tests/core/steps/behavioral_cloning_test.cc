@@ -133,6 +133,51 @@ TEST_P(BcEpsTest, GradientVanishesAtTheSolution) {
   }
 }
 
+// Indicator features (at most a quarter of the entries nonzero) take the
+// sparse products; the same features with every zero replaced by 1e-300
+// (the same objective to far below round-off) take the dense GEMMs: the
+// same fit, with |A| = 4 (a fixed-size kernel) and |A| = 11 (the general
+// one), stationary for the independently computed gradient.
+TEST(BehavioralCloning, SparseFeaturesGiveTheDenseFit) {
+  for (int32_t num_actions : {4, 11}) {
+    SCOPED_TRACE(num_actions);
+    const int32_t num_states = 30;
+    const int32_t num_features = 12;
+    std::mt19937_64 rng(5);
+    Matrix features = Matrix::Zero(num_states, num_features);
+    for (int32_t s = 0; s < num_states; ++s) {
+      features(s, s % 8) = 1.0;           // 8 "positions"
+      features(s, 8 + (s / 8) % 4) = 0.5;  // 4 "targets"
+    }
+    Matrix dense_features = features;
+    for (double& v : dense_features.reshaped()) {
+      if (v == 0.0) v = 1e-300;
+    }
+    std::uniform_int_distribution<int32_t> state(0, num_states - 1), action(0, num_actions - 1);
+    std::vector<WeightedPair> samples;
+    for (int32_t n = 0; n < 600; ++n) {
+      const int32_t s = state(rng);
+      // Mostly the action s mod |A|: a peaked, not separable, expert.
+      const int32_t a = n % 3 == 0 ? action(rng) : s % num_actions;
+      samples.push_back({s, a, 1.0});
+    }
+    auto sparse_policy = BoltzmannPolicy::Create(features, num_actions, 0.1);
+    auto dense_policy = BoltzmannPolicy::Create(dense_features, num_actions, 0.1);
+    ASSERT_TRUE(sparse_policy.ok() && dense_policy.ok());
+    auto sparse = FitBoltzmann(*sparse_policy, samples);
+    auto dense = FitBoltzmann(*dense_policy, samples);
+    ASSERT_TRUE(sparse.ok()) << sparse.status();
+    ASSERT_TRUE(dense.ok()) << dense.status();
+    EXPECT_TRUE(sparse->summary.converged);
+    EXPECT_TRUE(dense->summary.converged);
+    EXPECT_EQ(sparse->summary.iterations, dense->summary.iterations);
+    EXPECT_LT((sparse->theta - dense->theta).lpNorm<Eigen::Infinity>(), 1e-7);
+    EXPECT_NEAR(sparse->summary.objective, dense->summary.objective, 1e-12);
+    const Vector g = ObjectiveGradient(*sparse_policy, samples, sparse->theta, BcOptions{}.l2);
+    EXPECT_LT(g.lpNorm<Eigen::Infinity>(), 1e-8);
+  }
+}
+
 // Every state always takes the same action: the unregularised maximum
 // likelihood is at infinity.
 std::vector<WeightedPair> SeparableSamples() {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <span>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -325,6 +326,54 @@ TEST(EcoRProjectorTransition, BandedTransitionIsTheRelabelledTransition) {
       EcoRProjector::CreateFromBandedTransition(std::move(negative), order, p.range).status();
   EXPECT_THAT(bad, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_NE(bad.message().find("at (7, 7)"), std::string::npos) << bad.message();
+}
+
+// form_complement_basis = false keeps the complement's reflectors instead of
+// forming Q_y: the same projector and the same Q^T y (dense and sparse y)
+// to round-off, in index order and in a banded order (the reflectors then
+// live in the relabelled order), with a closed class (Mu) beside Q_y.
+TEST(EcoRProjectorComplement, ReflectorsGiveTheFormedBasisProjector) {
+  const int32_t n = 60;
+  const ChainProblem p = RandomChain(n, 5);
+  SparseMatrix ident(n, n);
+  ident.setIdentity();
+  const RowSparseMatrix t = SparseMatrix(ident - p.op);
+  std::vector<uint32_t> order(n);
+  for (int32_t i = 0; i < n; ++i) order[i] = static_cast<uint32_t>(i);
+  std::shuffle(order.begin(), order.end(), std::mt19937(6));
+  EcoRProjectorOptions reflectors;
+  reflectors.form_complement_basis = false;
+  const Matrix y = Matrix::Identity(n, n);
+  SparseMatrix sparse_y(n, 2);
+  sparse_y.insert(3, 0) = 1.5;
+  sparse_y.insert(40, 1) = -2.0;
+  for (bool banded : {false, true}) {
+    SCOPED_TRACE(banded ? "banded order" : "index order");
+    const std::span<const uint32_t> o = banded ? std::span<const uint32_t>(order)
+                                               : std::span<const uint32_t>();
+    auto formed = EcoRProjector::CreateFromTransition(RowSparseMatrix(t), p.range, {}, {}, o);
+    ASSERT_TRUE(formed.ok()) << formed.status();
+    auto kept = EcoRProjector::CreateFromTransition(RowSparseMatrix(t), p.range, reflectors, {}, o);
+    ASSERT_TRUE(kept.ok()) << kept.status();
+    EXPECT_GT(kept->summary().num_closed_classes, 0);
+    EXPECT_EQ(kept->summary().complement_dimension, formed->summary().complement_dimension);
+    EXPECT_EQ(kept->dimension(), formed->dimension());
+    const Matrix p_kept = kept->Apply(y);
+    EXPECT_LT((p_kept - formed->Apply(y)).cwiseAbs().maxCoeff(), 1e-13);
+    // Still an orthogonal projector of rank dimension().
+    EXPECT_LT((p_kept * p_kept - p_kept).cwiseAbs().maxCoeff(), 1e-13);
+    EXPECT_LT((p_kept - p_kept.transpose()).cwiseAbs().maxCoeff(), 1e-13);
+    EXPECT_NEAR(p_kept.trace(), kept->dimension(), 1e-12);
+    EXPECT_LT((kept->ComplementTransposeTimes(y) - formed->ComplementTransposeTimes(y))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-13);
+    EXPECT_LT((kept->ComplementTransposeTimes(sparse_y) -
+               formed->ComplementTransposeTimes(sparse_y))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-13);
+  }
 }
 
 // The transient LU runs on its own thread while the caller polls: a cancel
