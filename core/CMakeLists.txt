@@ -52,6 +52,7 @@ add_library(crirl_core STATIC
   linalg/dsdp.cc
   linalg/extreme_eigenvalues.cc
   linalg/pivoted_qr.cc
+  linalg/triangular_inverse.cc
   linalg/sparse_lu.cc
   linalg/strongly_connected_components.cc
   finite/boltzmann_policy.cc

@@ -4,12 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <utility>
 
-#include <Eigen/QR>
 #include <Eigen/SVD>
 
 #include "absl/strings/str_cat.h"
+#include "core/linalg/pivoted_qr.h"
 #include "core/linalg/thin_householder_q.h"
+#include "core/linalg/triangular_inverse.h"
 
 namespace crirl {
 
@@ -150,10 +152,13 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
     reduced = ReduceShiftInvariance(weighted, num_action_blocks);
     rest = reduced.rest_norm;
   }
-  const Matrix& factored = num_action_blocks > 1 ? reduced.w : weighted;
-  const Eigen::Index m = std::min(n, factored.cols());
-  Eigen::ColPivHouseholderQR<Matrix> qr(factored);
-  const Matrix& packed = qr.matrixQR();
+  const Eigen::Index factored_cols = num_action_blocks > 1 ? reduced.w.cols() : weighted.cols();
+  const Eigen::Index m = std::min(n, factored_cols);
+  // Blocked (core/linalg/pivoted_qr.h): ColPivHouseholderQR's pivoting with
+  // the trailing updates as GEMMs.
+  const PivotedQr qr =
+      BlockedPivotedQr(num_action_blocks > 1 ? std::move(reduced.w) : Matrix(weighted));
+  const Matrix& packed = qr.packed;
   const double r11 = m > 0 ? std::abs(packed(0, 0)) : 0.0;
   const double tol = options.relative_tolerance;
   Eigen::Index p = 0;
@@ -163,13 +168,13 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
   if (certified) {
     // ||R22||_F: the rows below p of the upper triangle (the rest of the
     // packed matrix below the diagonal holds the Householder vectors).
-    for (Eigen::Index j = p; j < factored.cols(); ++j) {
+    for (Eigen::Index j = p; j < packed.cols(); ++j) {
       const Eigen::Index rows = std::min(j + 1, m) - p;
       if (rows > 0) trailing += packed.col(j).segment(p, rows).squaredNorm();
     }
     trailing = std::sqrt(trailing);
-    const Matrix r11_inverse = packed.topLeftCorner(p, p).triangularView<Eigen::Upper>().solve(
-        Matrix::Identity(p, p));
+    Matrix r11_inverse = packed.topLeftCorner(p, p).triangularView<Eigen::Upper>();
+    InvertUpperTriangular(&r11_inverse);
     const double inv_norm = r11_inverse.norm();
     lower = std::isfinite(inv_norm) && inv_norm > 0.0 ? 1.0 / inv_norm : 0.0;
     // sigma_p(W) >= sigma_p(W') - ||E|| and sigma_{p+1}(W) <= ||R22|| + ||E||,
@@ -179,7 +184,7 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
   }
   if (!certified) return ComputeScoreRange(scores, delta, rank_bound, options);
   ScoreRangeResult result;
-  result.range = ThinHouseholderQ(packed, qr.hCoeffs(), p);
+  result.range = ThinHouseholderQ(packed, qr.tau, p);
   EcoQSummary& s = result.summary;
   s.num_pairs = static_cast<int32_t>(n);
   s.num_params = static_cast<int32_t>(k);
