@@ -6,6 +6,8 @@
 #ifndef CRIRL_CORE_LINALG_SPARSE_LU_H_
 #define CRIRL_CORE_LINALG_SPARSE_LU_H_
 
+#include <utility>
+
 #include <Eigen/SparseLU>
 #include <klu.h>
 #include <umfpack.h>
@@ -110,8 +112,10 @@ class KluLu {
     if (numeric_ == nullptr) return common_.status != KLU_OK ? common_.status : -1;
     return common_.status == KLU_OK ? 0 : common_.status;
   }
-  Matrix solve(const Matrix& b) const {
-    Matrix x = b;
+  Matrix solve(const Matrix& b) const { return solve(Matrix(b)); }
+  // In b's storage (KLU solves in place): no second |rows| x |cols| matrix.
+  Matrix solve(Matrix&& b) const {
+    Matrix x = std::move(b);
     klu_solve(symbolic_, numeric_, static_cast<int>(x.rows()), static_cast<int>(x.cols()),
               x.data(), &common_);
     return x;

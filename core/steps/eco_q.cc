@@ -71,26 +71,34 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 // (num_blocks - 1) Helmert basis of 1^perp (column b: 1 / sqrt((b+1)(b+2))
 // on rows 0..b, -(b+1) / sqrt((b+1)(b+2)) on row b + 1), and the Frobenius
 // norm of the rest W - W (H H^T (x) I) = W (11^T / num_blocks (x) I), whose
-// every block is the mean block: sqrt(num_blocks) ||mean block||_F.
+// every block is the mean block: sqrt(num_blocks) ||mean block||_F. W is
+// formed one block at a time (its |D| x k copy was the replicate's largest
+// fresh allocation); its Frobenius norm comes out too.
 struct ShiftReduced {
   Matrix w;
   double rest_norm = 0.0;
+  double weighted_norm = 0.0;  // ||W||_F
 };
-ShiftReduced ReduceShiftInvariance(const Matrix& weighted, Eigen::Index num_blocks) {
-  const Eigen::Index n = weighted.rows();
-  const Eigen::Index w = weighted.cols() / num_blocks;
+ShiftReduced ReduceShiftInvariance(ConstMatrixRef scores, ConstVectorRef delta,
+                                   Eigen::Index num_blocks) {
+  const Eigen::Index n = scores.rows();
+  const Eigen::Index w = scores.cols() / num_blocks;
   ShiftReduced out;
   out.w.resize(n, (num_blocks - 1) * w);
   // Running sum of blocks 0..b: column block b is (prefix_b - (b+1) block_{b+1})
   // / sqrt((b+1)(b+2)).
-  Matrix prefix = weighted.leftCols(w);
+  Matrix prefix = delta.asDiagonal() * scores.leftCols(w);
+  double squared = prefix.squaredNorm();
+  Matrix next(n, w);
   for (Eigen::Index b = 0; b + 1 < num_blocks; ++b) {
     const double count = static_cast<double>(b + 1);
-    const auto next = weighted.middleCols((b + 1) * w, w);
+    next.noalias() = delta.asDiagonal() * scores.middleCols((b + 1) * w, w);
+    squared += next.squaredNorm();
     out.w.middleCols(b * w, w) = (prefix - count * next) / std::sqrt(count * (count + 1.0));
     prefix += next;
   }
   out.rest_norm = prefix.norm() / std::sqrt(static_cast<double>(num_blocks));
+  out.weighted_norm = std::sqrt(squared);
   return out;
 }
 
@@ -139,25 +147,27 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
         "num_action_blocks: ", num_action_blocks, " does not divide the ", scores.cols(),
         " score columns"));
   }
-  const Matrix weighted = delta.asDiagonal() * scores;
-  const Eigen::Index n = weighted.rows();
-  const Eigen::Index k = weighted.cols();
+  const Eigen::Index n = scores.rows();
+  const Eigen::Index k = scores.cols();
   // W = W' (H (x) I)^T + E with W' = W (H (x) I) (orthonormal columns, so
   // range(W') is in range(W)) and E the blocks' mean, round-off for a
   // softmax's scores. The QR runs on W' (k - k / |A| columns, about 30 %
   // fewer flops on Taxi-100) and the bounds below absorb ||E||_F (Weyl).
   ShiftReduced reduced;
   double rest = 0.0;
+  double weighted_norm = 0.0;
   if (num_action_blocks > 1) {
-    reduced = ReduceShiftInvariance(weighted, num_action_blocks);
+    reduced = ReduceShiftInvariance(scores, delta, num_action_blocks);
     rest = reduced.rest_norm;
+    weighted_norm = reduced.weighted_norm;
+  } else {
+    reduced.w = delta.asDiagonal() * scores;  // W itself
+    weighted_norm = reduced.w.norm();
   }
-  const Eigen::Index factored_cols = num_action_blocks > 1 ? reduced.w.cols() : weighted.cols();
-  const Eigen::Index m = std::min(n, factored_cols);
+  const Eigen::Index m = std::min(n, reduced.w.cols());
   // Blocked (core/linalg/pivoted_qr.h): ColPivHouseholderQR's pivoting with
   // the trailing updates as GEMMs.
-  const PivotedQr qr =
-      BlockedPivotedQr(num_action_blocks > 1 ? std::move(reduced.w) : Matrix(weighted));
+  const PivotedQr qr = BlockedPivotedQr(std::move(reduced.w));
   const Matrix& packed = qr.packed;
   const double r11 = m > 0 ? std::abs(packed(0, 0)) : 0.0;
   const double tol = options.relative_tolerance;
@@ -180,7 +190,7 @@ absl::StatusOr<ScoreRangeResult> ComputeScoreRangeByQr(ConstMatrixRef scores,
     // sigma_p(W) >= sigma_p(W') - ||E|| and sigma_{p+1}(W) <= ||R22|| + ||E||,
     // against tol ||W||_F >= tol sigma_max(W) and tol (|r'_11| - ||E||) <=
     // tol sigma_max(W) (|r'_11| <= sigma_max(W') <= sigma_max(W) + ||E||).
-    certified = lower - rest > tol * weighted.norm() && trailing + rest <= tol * (r11 - rest);
+    certified = lower - rest > tol * weighted_norm && trailing + rest <= tol * (r11 - rest);
   }
   if (!certified) return ComputeScoreRange(scores, delta, rank_bound, options);
   ScoreRangeResult result;

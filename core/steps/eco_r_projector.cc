@@ -11,6 +11,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -44,9 +45,13 @@ struct FactoredBlock {
   // small classes of 1e6 1D LQG samples).
   bool dense = false;
   Eigen::PartialPivLU<Matrix> dense_lu;
-  Matrix Solve(const Matrix& rhs) const {
+  Matrix Solve(Matrix rhs) const {
     if (dense) return dense_lu.solve(rhs);
-    return lu.solve(rhs);
+    if constexpr (std::is_same_v<Lu, KluLu>) {
+      return lu.solve(std::move(rhs));  // in place
+    } else {
+      return lu.solve(rhs);
+    }
   }
 };
 
@@ -73,7 +78,7 @@ constexpr int32_t kThreadedClassSize = 20000;
 template <class Lu>
 absl::StatusOr<Matrix> BlockSolve(const std::shared_ptr<FactoredBlock<Lu>>& block, Matrix rhs,
                                   const std::function<absl::Status()>& poll) {
-  if (!poll) return block->Solve(rhs);
+  if (!poll) return block->Solve(std::move(rhs));
   auto in = std::make_shared<Matrix>(std::move(rhs));
   auto out = std::make_shared<Matrix>();
   CRIRL_RETURN_IF_ERROR(RunAbandonable(
