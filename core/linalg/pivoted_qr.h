@@ -38,7 +38,7 @@ struct PivotedQr {
 // Factors `a` (taken by value: moved in, factored in place). Columns are
 // processed in blocks of `block_size` (>= 1; 1 is the unblocked algorithm);
 // a block ends early when a column norm must be recomputed, as in dlaqps.
-PivotedQr BlockedPivotedQr(Matrix a, Eigen::Index block_size = 32);
+PivotedQr BlockedPivotedQr(Matrix a, Eigen::Index block_size = 16);
 
 }  // namespace crirl
 

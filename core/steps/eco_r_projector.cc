@@ -451,7 +451,11 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
   // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
-  Matrix v = score_range;
+  // V = U unless some direction of range(U) is dropped below; read in
+  // place (a |D| x r copy per solve was a fresh allocation, page faults and
+  // all, on every bootstrap replicate).
+  Matrix intersected;
+  bool use_intersected = false;
   const Eigen::Index r = score_range.cols();
   if (f > 0 && r > 0) {
     Matrix x = Matrix::Zero(f, r);
@@ -477,16 +481,23 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     int32_t dropped = 0;
     while (dropped < sv.size() && sv(dropped) > options.intersection_tolerance) ++dropped;
     s.intersection_dropped = dropped;
-    v = score_range * svd.matrixV().rightCols(r - dropped);
+    intersected = score_range * svd.matrixV().rightCols(r - dropped);
+    use_intersected = true;
   }
+  const RangeRef v = use_intersected ? RangeRef(intersected) : RangeRef(score_range);
 
   // Particular solutions of A^T Y = V: the transient rows first, then each
   // class's rows from A_cc^T y_c = v_c - (A^T y_T)_c, solved with the same
   // LU as the class's mu_c below.
   const Eigen::Index nv = v.cols();
-  Matrix y = Matrix::Zero(n, nv);
+  Matrix y;
   Matrix class_rhs;  // v - A^T y_T (its class rows are used)
-  if (nv > 0) {
+  if (nv > 0 && nt == n) {
+    // Every pair transient (tpos is the identity): Y = A^-T V, solved in
+    // its own storage.
+    CRIRL_ASSIGN_OR_RETURN(y, BlockSolve(transient, Matrix(v), poll_solves));
+  } else if (nv > 0) {
+    y.setZero(n, nv);
     if (nt > 0) {
       Matrix vt(nt, nv);
       for (int32_t i = 0; i < n; ++i)
@@ -577,7 +588,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "complement"}));
   int32_t qy = 0;
   if (nv > 0) {
-    Matrix gen = y - out.mu_ * (out.mu_.transpose() * y);
+    Matrix gen = f > 0 ? Matrix(y - out.mu_ * (out.mu_.transpose() * y)) : std::move(y);
     for (Eigen::Index j = 0; j < gen.cols(); ++j) {
       const double norm = gen.col(j).norm();
       if (norm > 0.0) gen.col(j) /= norm;
