@@ -13,7 +13,8 @@
 #   base/         the Eigen vocabulary, status macros, progress callback,
 #                 option checks, enum names, abandonable calls
 #   linalg/       the projector's sparse LU back ends (KLU, UMFPACK, Eigen) and
-#                 SCC search, the DSDP adapter, extreme eigenvalues (Lanczos)
+#                 SCC search, the DSDP adapter, extreme eigenvalues (Lanczos),
+#                 the blocked pivoted QR, thin Q and triangular inverse
 #   finite/       finite data, the eps-Boltzmann policy, visited pairs D, MDPs
 #   steps/        the steps of Alg. 4.1 (BC, ECO-Q, ECO-R and its projector,
 #                 Hessians, selection, SDP criteria, completion) and the
