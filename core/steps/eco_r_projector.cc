@@ -11,9 +11,11 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
+#include <Eigen/Householder>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -21,6 +23,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/base/abandonable_call.h"
 #include "core/base/status_macros.h"
+#include "core/linalg/pivoted_qr.h"
 #include "core/linalg/sparse_lu.h"
 #include "core/linalg/thin_householder_q.h"
 #include "core/linalg/strongly_connected_components.h"
@@ -42,9 +45,13 @@ struct FactoredBlock {
   // small classes of 1e6 1D LQG samples).
   bool dense = false;
   Eigen::PartialPivLU<Matrix> dense_lu;
-  Matrix Solve(const Matrix& rhs) const {
+  Matrix Solve(Matrix rhs) const {
     if (dense) return dense_lu.solve(rhs);
-    return lu.solve(rhs);
+    if constexpr (std::is_same_v<Lu, KluLu>) {
+      return lu.solve(std::move(rhs));  // in place
+    } else {
+      return lu.solve(rhs);
+    }
   }
 };
 
@@ -71,7 +78,7 @@ constexpr int32_t kThreadedClassSize = 20000;
 template <class Lu>
 absl::StatusOr<Matrix> BlockSolve(const std::shared_ptr<FactoredBlock<Lu>>& block, Matrix rhs,
                                   const std::function<absl::Status()>& poll) {
-  if (!poll) return block->Solve(rhs);
+  if (!poll) return block->Solve(std::move(rhs));
   auto in = std::make_shared<Matrix>(std::move(rhs));
   auto out = std::make_shared<Matrix>();
   CRIRL_RETURN_IF_ERROR(RunAbandonable(
@@ -444,7 +451,11 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   // A_TT h_T = -A_Tc 1_c on the transient pairs. H^T U needs only
   // z = A_TT^{-T} U_T (r solves, not f): h_T^T U_T = (-A_Tc 1_c)^T z.
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "intersection"}));
-  Matrix v = score_range;
+  // V = U unless some direction of range(U) is dropped below; read in
+  // place (a |D| x r copy per solve was a fresh allocation, page faults and
+  // all, on every bootstrap replicate).
+  Matrix intersected;
+  bool use_intersected = false;
   const Eigen::Index r = score_range.cols();
   if (f > 0 && r > 0) {
     Matrix x = Matrix::Zero(f, r);
@@ -470,16 +481,23 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
     int32_t dropped = 0;
     while (dropped < sv.size() && sv(dropped) > options.intersection_tolerance) ++dropped;
     s.intersection_dropped = dropped;
-    v = score_range * svd.matrixV().rightCols(r - dropped);
+    intersected = score_range * svd.matrixV().rightCols(r - dropped);
+    use_intersected = true;
   }
+  const RangeRef v = use_intersected ? RangeRef(intersected) : RangeRef(score_range);
 
   // Particular solutions of A^T Y = V: the transient rows first, then each
   // class's rows from A_cc^T y_c = v_c - (A^T y_T)_c, solved with the same
   // LU as the class's mu_c below.
   const Eigen::Index nv = v.cols();
-  Matrix y = Matrix::Zero(n, nv);
+  Matrix y;
   Matrix class_rhs;  // v - A^T y_T (its class rows are used)
-  if (nv > 0) {
+  if (nv > 0 && nt == n) {
+    // Every pair transient (tpos is the identity): Y = A^-T V, solved in
+    // its own storage.
+    CRIRL_ASSIGN_OR_RETURN(y, BlockSolve(transient, Matrix(v), poll_solves));
+  } else if (nv > 0) {
+    y.setZero(n, nv);
     if (nt > 0) {
       Matrix vt(nt, nv);
       for (int32_t i = 0; i < n; ++i)
@@ -570,18 +588,26 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   CRIRL_RETURN_IF_ERROR(ReportProgress(progress, {"eco_r", 0.45, "complement"}));
   int32_t qy = 0;
   if (nv > 0) {
-    Matrix gen = y - out.mu_ * (out.mu_.transpose() * y);
+    Matrix gen = f > 0 ? Matrix(y - out.mu_ * (out.mu_.transpose() * y)) : std::move(y);
     for (Eigen::Index j = 0; j < gen.cols(); ++j) {
       const double norm = gen.col(j).norm();
       if (norm > 0.0) gen.col(j) /= norm;
     }
-    Eigen::ColPivHouseholderQR<Matrix> qr(gen);
-    qr.setThreshold(options.complement_tolerance);
-    qy = static_cast<int32_t>(qr.rank());
-    out.q_ = ThinHouseholderQ(qr.matrixQR(), qr.hCoeffs(), qy);
+    // Blocked (core/linalg/pivoted_qr.h): the same pivoting and rank rule
+    // as Eigen's ColPivHouseholderQR with setThreshold.
+    PivotedQr qr = BlockedPivotedQr(std::move(gen));
+    qy = static_cast<int32_t>(qr.Rank(options.complement_tolerance));
+    if (options.form_complement_basis) {
+      out.q_ = ThinHouseholderQ(qr.packed, qr.tau, qy);
+    } else {
+      out.q_ = Matrix(n, 0);
+      out.reflectors_ = std::move(qr.packed);
+      out.tau_ = qr.tau.head(qy);
+    }
   } else {
     out.q_ = Matrix(n, 0);
   }
+  out.num_reflectors_ = options.form_complement_basis ? 0 : qy;
   if (ordered) {
     // Back from the relabelling: row p is pair banded_order[p].
     Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> back(n);
@@ -591,6 +617,7 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
       out.mu_ = back * out.mu_;
       out.mu_.makeCompressed();
     }
+    if (out.num_reflectors_ > 0) out.back_ = std::move(back);
   }
   s.complement_dimension = qy + f;
   s.dimension = n - s.complement_dimension;
@@ -598,22 +625,53 @@ absl::StatusOr<EcoRProjector> EcoRProjector::CreateWith(RowSparseMatrix& t,
   return out;
 }
 
+// Q_y = B H_0 ... H_{r'-1} [I; 0] with B the relabelling (identity when
+// none) when Q_y is kept as its reflectors.
+Matrix EcoRProjector::ReflectedTransposeTimes(ConstMatrixRef y) const {
+  Matrix w = back_.size() > 0 ? Matrix(back_.transpose() * y) : Matrix(y);
+  auto h = Eigen::householderSequence(reflectors_, tau_);
+  h.setLength(num_reflectors_);
+  w.applyOnTheLeft(h.adjoint());
+  return w;
+}
+
 Matrix EcoRProjector::ComplementTransposeTimes(ConstMatrixRef y) const {
-  Matrix out(q_.cols() + mu_.cols(), y.cols());
-  out.topRows(q_.cols()) = q_.transpose() * y;
+  const Eigen::Index qy = q_.cols() + num_reflectors_;
+  Matrix out(qy + mu_.cols(), y.cols());
+  if (num_reflectors_ > 0) {
+    out.topRows(qy) = ReflectedTransposeTimes(y).topRows(qy);
+  } else {
+    out.topRows(qy) = q_.transpose() * y;
+  }
   out.bottomRows(mu_.cols()) = mu_.transpose() * y;
   return out;
 }
 
 Matrix EcoRProjector::ComplementTransposeTimes(const SparseMatrix& y) const {
-  Matrix out(q_.cols() + mu_.cols(), y.cols());
-  out.topRows(q_.cols()) = (y.transpose() * q_).transpose();
+  const Eigen::Index qy = q_.cols() + num_reflectors_;
+  Matrix out(qy + mu_.cols(), y.cols());
+  if (num_reflectors_ > 0) {
+    out.topRows(qy) = ReflectedTransposeTimes(Matrix(y)).topRows(qy);
+  } else {
+    out.topRows(qy) = (y.transpose() * q_).transpose();
+  }
   out.bottomRows(mu_.cols()) = Matrix(SparseMatrix(mu_.transpose() * y));
   return out;
 }
 
 Matrix EcoRProjector::Apply(ConstMatrixRef y) const {
-  Matrix out = y - q_ * (q_.transpose() * y);
+  Matrix out;
+  if (num_reflectors_ > 0) {
+    // (I - Q_y Q_y^T) y = B H [0; (H^T B^T y) below row r'].
+    Matrix w = ReflectedTransposeTimes(y);
+    w.topRows(num_reflectors_).setZero();
+    auto h = Eigen::householderSequence(reflectors_, tau_);
+    h.setLength(num_reflectors_);
+    w.applyOnTheLeft(h);
+    out = back_.size() > 0 ? Matrix(back_ * w) : std::move(w);
+  } else {
+    out = y - q_ * (q_.transpose() * y);
+  }
   if (mu_.cols() > 0) out -= mu_ * (mu_.transpose() * y);
   return out;
 }
