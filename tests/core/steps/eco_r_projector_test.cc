@@ -287,18 +287,30 @@ TEST(EcoRProjectorTransition, BandedOrderMustBeAPermutation) {
   EXPECT_LT((ok->Apply(y) - reference->Apply(y)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+// A random chain, its transition T = I - A, and a shuffled order of its
+// pairs (seeded by order_seed).
+struct ShuffledChain {
+  ChainProblem problem;
+  RowSparseMatrix transition;
+  std::vector<uint32_t> order;
+};
+
+ShuffledChain RandomShuffledChain(int32_t n, uint32_t seed, uint32_t order_seed) {
+  ShuffledChain c{RandomChain(n, seed), {}, std::vector<uint32_t>(n)};
+  SparseMatrix ident(n, n);
+  ident.setIdentity();
+  c.transition = RowSparseMatrix(SparseMatrix(ident - c.problem.op));
+  for (int32_t i = 0; i < n; ++i) c.order[i] = static_cast<uint32_t>(i);
+  std::shuffle(c.order.begin(), c.order.end(), std::mt19937(order_seed));
+  return c;
+}
+
 // CreateFromBandedTransition takes P^T T P itself: the same projector, bit
 // for bit, as CreateFromTransition relabelling T by the same order, and with
 // use_banded_order = false the same as T in index order.
 TEST(EcoRProjectorTransition, BandedTransitionIsTheRelabelledTransition) {
   const int32_t n = 60;
-  const ChainProblem p = RandomChain(n, 3);
-  SparseMatrix ident(n, n);
-  ident.setIdentity();
-  const RowSparseMatrix t = SparseMatrix(ident - p.op);
-  std::vector<uint32_t> order(n);
-  for (int32_t i = 0; i < n; ++i) order[i] = static_cast<uint32_t>(i);
-  std::shuffle(order.begin(), order.end(), std::mt19937(4));
+  const auto [p, t, order] = RandomShuffledChain(n, 3, 4);
   std::vector<uint32_t> rank(n);
   for (int32_t q = 0; q < n; ++q) rank[order[q]] = static_cast<uint32_t>(q);
   std::vector<Eigen::Triplet<double>> trip;
@@ -344,13 +356,7 @@ TEST(EcoRProjectorTransition, BandedTransitionIsTheRelabelledTransition) {
 // live in the relabelled order), with a closed class (Mu) beside Q_y.
 TEST(EcoRProjectorComplement, ReflectorsGiveTheFormedBasisProjector) {
   const int32_t n = 60;
-  const ChainProblem p = RandomChain(n, 5);
-  SparseMatrix ident(n, n);
-  ident.setIdentity();
-  const RowSparseMatrix t = SparseMatrix(ident - p.op);
-  std::vector<uint32_t> order(n);
-  for (int32_t i = 0; i < n; ++i) order[i] = static_cast<uint32_t>(i);
-  std::shuffle(order.begin(), order.end(), std::mt19937(6));
+  const auto [p, t, order] = RandomShuffledChain(n, 5, 6);
   EcoRProjectorOptions reflectors;
   reflectors.form_complement_basis = false;
   const Matrix y = Matrix::Identity(n, n);
