@@ -26,16 +26,34 @@ ScoreMatrix ComputeScores(const BoltzmannPolicy& policy, ConstVectorRef theta,
   const int32_t nfa = static_cast<int32_t>(out.active_features.size());
   for (int32_t a = 0; a < na; ++a)
     for (int32_t f : out.active_features) out.active_params.push_back(a * nf + f);
-  out.scores.resize(pairs.size(), na * nfa);
+  // Row j is kron(c_j, zeta_s) on the active features: only the state's
+  // nonzero features are written (the rest of the row stays 0), since the
+  // column-major rows are strided by |D| (a dense row fill was most of this
+  // function for Taxi's 5-of-40 indicator features).
+  out.scores.setZero(pairs.size(), na * nfa);
   out.action_score.resize(pairs.size());
   out.action_hessian.resize(pairs.size());
+  std::vector<int32_t> nz_index;
+  std::vector<double> nz_value;
   for (int32_t j = 0; j < pairs.size(); ++j) {
-    policy.ActionFactors(theta, pairs.state(j), pairs.action(j), &out.action_score[j],
+    const int32_t s = pairs.state(j);
+    if (j == 0 || s != pairs.state(j - 1)) {
+      nz_index.clear();
+      nz_value.clear();
+      for (int32_t i = 0; i < nfa; ++i) {
+        const double z = policy.features()(s, out.active_features[i]);
+        if (z == 0.0) continue;
+        nz_index.push_back(i);
+        nz_value.push_back(z);
+      }
+    }
+    policy.ActionFactors(theta, s, pairs.action(j), &out.action_score[j],
                          &out.action_hessian[j]);
-    for (int32_t a = 0; a < na; ++a)
-      for (int32_t i = 0; i < nfa; ++i)
-        out.scores(j, a * nfa + i) =
-            out.action_score[j](a) * policy.features()(pairs.state(j), out.active_features[i]);
+    const int32_t nnz = static_cast<int32_t>(nz_index.size());
+    for (int32_t a = 0; a < na; ++a) {
+      const double c = out.action_score[j](a);
+      for (int32_t p = 0; p < nnz; ++p) out.scores(j, a * nfa + nz_index[p]) = c * nz_value[p];
+    }
   }
   return out;
 }
@@ -81,10 +99,28 @@ HessianEstimator HessianEstimator::Prepare(const BoltzmannPolicy& policy,
   est.counts_.resize(num_pairs, n_ep);
   est.counts_.setFromTriplets(trip.begin(), trip.end());  // sums duplicates
   est.counts_.makeCompressed();
-  // g_e = sum_t grad log pi = S^T c_e; S^T stored contiguously so that each
-  // visit reads one column (the transposed view would stride by |D|).
-  const Matrix scores_t = scores.scores.transpose();
-  est.g_ = scores_t * est.counts_;
+  // g_e = sum_t grad log pi = S^T c_e, accumulated from the factors of
+  // S's rows (row j = kron(c_j, zeta_s), nonzero only on the state's
+  // features) instead of a transposed copy of S times the counts: the same
+  // products (c_j(a) zeta_s(f)) n_je, summed over j in the same order, so
+  // the same numbers, without reading S's zeros.
+  est.g_.setZero(est.k_, n_ep);
+  const int32_t nfa = est.num_active_features_;
+  for (int32_t e = 0; e < n_ep; ++e) {
+    double* g = est.g_.col(e).data();
+    for (SparseMatrix::InnerIterator it(est.counts_, e); it; ++it) {
+      const int32_t j = static_cast<int32_t>(it.row());
+      const double n_je = it.value();
+      const int32_t v = est.pair_vstate_[j];
+      const int32_t f0 = est.feature_begin_[v], f1 = est.feature_begin_[v + 1];
+      const Vector& c = scores.action_score[j];
+      for (int32_t a = 0; a < est.num_actions_; ++a) {
+        double* ga = g + static_cast<Eigen::Index>(a) * nfa;
+        for (int32_t p = f0; p < f1; ++p)
+          ga[est.feature_index_[p]] += (c(a) * est.feature_value_[p]) * n_je;
+      }
+    }
+  }
   est.gamma_ = pairs.discounted_visits();
   return est;
 }
