@@ -62,6 +62,24 @@ void ExpectMatchesReference(const Problem& p) {
   EXPECT_TRUE(cached->cached());
   EXPECT_TRUE(reference->cached());
   EXPECT_LT(RelativeDiff(structured->episode_scores(), reference->episode_scores()), 1e-13);
+  // Independently of the estimator's sparse bookkeeping: S's row j is the
+  // policy's score grad log pi(a_j | s_j) on the active parameters, and g_e
+  // is the sum of its steps' scores (eq. 2.39's sum_t grad log pi).
+  const ScoreMatrix& s = *p.scores;
+  for (int32_t j = 0; j < p.pairs->size(); ++j) {
+    const Vector full = p.policy->Score(p.theta, p.pairs->state(j), p.pairs->action(j));
+    for (size_t c = 0; c < s.active_params.size(); ++c) {
+      ASSERT_NEAR(s.scores(j, static_cast<Eigen::Index>(c)), full(s.active_params[c]),
+                  1e-14 * std::max(1.0, full.cwiseAbs().maxCoeff()))
+          << "pair " << j << " param " << s.active_params[c];
+    }
+  }
+  for (int32_t e = 0; e < reference->num_episodes(); ++e) {
+    Vector g = Vector::Zero(s.scores.cols());
+    for (const Step& st : p.data.episodes[e].steps)
+      g += s.scores.row(p.pairs->Find(st.state, st.action)).transpose();
+    ASSERT_LT(RelativeDiff(structured->episode_scores().col(e), g), 1e-14) << "episode " << e;
+  }
   // w_e = ||M_e||^2 from the factored form vs from the formed M_e.
   for (int32_t e = 0; e < reference->num_episodes(); ++e) {
     const Matrix m = reference->EpisodeMatrix(e);
